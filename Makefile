@@ -1,0 +1,32 @@
+# The two commands of the README: `make demo` and `make test`. Both bootstrap
+# .venv from PyPI (pinned in requirements.txt) on a machine with Python 3.11.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: venv demo test bench experiment clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt setup.py setup.cfg package.xml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/arm_launch --scenario composite --controller pid --bag bags/demo --overwrite --plot bags/demo.png
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/python -m arm_graph.bench
+
+experiment: $(STAMP)
+	$(BIN)/arm_experiment --scenario all --controller pid computed_torque --out out/experiment
+
+clean:
+	rm -rf $(VENV) build install log out *.egg-info

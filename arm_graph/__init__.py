@@ -1,0 +1,1 @@
+"""The node graph's shared plumbing: topic names and QoS, launcher, bag recorder."""

@@ -1,0 +1,51 @@
+"""Topic names, message types and QoS of the graph: one table every node uses.
+
+All data topics are reliable with a deep history so that neither a controller
+nor the recorder ever loses a sample (the lockstep protocol depends on it and
+the bag tests count it); ``/robot_description`` is latched (transient local).
+This module imports no rclpy: the nodes build their ``QoSProfile`` from
+:data:`QOS` so the recorder can write the same profile into the bag.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+JOINT_STATES = "/joint_states"
+JOINT_COMMANDS = "/joint_commands"
+REFERENCE = "/reference"
+ARM_STATUS = "/arm_status"
+CLOCK = "/clock"
+ROBOT_DESCRIPTION = "/robot_description"
+PARAMETER_EVENTS = "/parameter_events"
+ROSOUT = "/rosout"
+
+SIM_NODE = "arm_sim"
+RECORDER_NODE = "bag_recorder"
+SUPERVISOR_NODE = "supervisor"
+
+
+@dataclass(frozen=True)
+class Qos:
+    reliability: str = "reliable"
+    durability: str = "volatile"
+    depth: int = 1000
+
+
+DATA_QOS = Qos()
+LATCHED_QOS = Qos(durability="transient_local", depth=1)
+
+
+def controller_status_topic(node_name: str) -> str:
+    """Each controller node's own status topic, ``/<node>/status``."""
+    return f"/{node_name}/status"
+
+
+# topic -> (type, qos) of the topics the simulator and controllers publish.
+GRAPH_TOPICS = {
+    JOINT_STATES: ("sensor_msgs/msg/JointState", DATA_QOS),
+    JOINT_COMMANDS: ("sensor_msgs/msg/JointState", DATA_QOS),
+    REFERENCE: ("trajectory_msgs/msg/JointTrajectory", DATA_QOS),
+    ARM_STATUS: ("diagnostic_msgs/msg/DiagnosticArray", DATA_QOS),
+    CLOCK: ("rosgraph_msgs/msg/Clock", DATA_QOS),
+    ROBOT_DESCRIPTION: ("std_msgs/msg/String", LATCHED_QOS),
+}

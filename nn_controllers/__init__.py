@@ -1,0 +1,1 @@
+"""Control laws (PID, computed torque, MRAC ...), the in-process engine and the controller node."""

@@ -1,0 +1,90 @@
+"""The controller interface every control law implements, and the registry.
+
+A controller commands a subset of the joints (one joint for the decentralized
+laws of Ch. 3, all of them for computed torque). It is built from an immutable
+config (see :mod:`.params`), keeps its changing state in itself, and is driven
+one sample at a time by :meth:`Controller.step`, which is the one definition
+of a control step shared by the in-process engine and the ``joint_controller``
+node.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from stanford_arm_sim.signals import Observation
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """Efforts for the controller's joints (N m or N) and named diagnostics."""
+
+    effort: np.ndarray
+    diagnostics: dict = field(default_factory=dict)
+
+
+class Controller(ABC):
+    """Base class: a control law for ``joints`` (indices into the arm's joints).
+
+    Subclasses set ``name`` (the registry key), ``config_type`` (a frozen
+    dataclass declared with :func:`.params.param`) and ``centralized`` (True if
+    it needs all joints at once), and implement :meth:`reset` and :meth:`step`.
+    """
+
+    name: ClassVar[str]
+    config_type: ClassVar[type]
+    centralized: ClassVar[bool] = False
+
+    def __init__(self, config, joints: tuple[int, ...], n_joints: int, period: float):
+        if not joints or any(not 0 <= j < n_joints for j in joints):
+            raise ValueError(f"joints {joints!r} are not indices of a {n_joints}-joint arm")
+        if self.centralized and tuple(joints) != tuple(range(n_joints)):
+            raise ValueError(f"{self.name} is centralized: it must command all {n_joints} joints")
+        if not self.centralized and len(joints) != 1:
+            raise ValueError(f"{self.name} is decentralized: one controller per joint")
+        self.config = config
+        self.joints = tuple(joints)
+        self.n_joints = n_joints
+        self.period = period
+
+    def reconfigure(self, config) -> None:
+        """Take new parameter values while running (gains take effect at the next step)."""
+        self.config = config
+
+    @abstractmethod
+    def reset(self, obs: Observation) -> None:
+        """Clear the state; ``obs`` is the first sample of the run."""
+
+    @abstractmethod
+    def step(self, obs: Observation) -> ControlOutput:
+        """The command for sample k, held until sample k+1."""
+
+
+REGISTRY: dict[str, type[Controller]] = {}
+
+
+def register(cls: type[Controller]) -> type[Controller]:
+    """Class decorator: make a controller findable by ``cls.name``."""
+    if cls.name in REGISTRY:
+        raise ValueError(f"controller type {cls.name!r} registered twice")
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+def controller_type(name: str) -> type[Controller]:
+    """The controller class registered as ``name``; ValueError lists the known ones."""
+    import nn_controllers.laws  # noqa: F401  (registers the bundled laws)
+
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown controller type {name!r}; known: {', '.join(sorted(REGISTRY))}") from None
+
+
+def controller_names() -> list[str]:
+    import nn_controllers.laws  # noqa: F401
+
+    return sorted(REGISTRY)

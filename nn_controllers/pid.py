@@ -1,0 +1,40 @@
+"""Independent-joint PID (Sec. 2.4.1), the classical decentralized baseline.
+
+Discrete form at sample k with e = y_d - y:
+``u(k) = K_p e(k) + K_i T sum_{j<=k} e(j) + K_d (y'_d(k) - y'(k))``;
+the integral is clamped to +-``integral_limit`` (anti-windup).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import ControlOutput, Controller, register
+from .params import param
+
+
+@dataclass(frozen=True)
+class PidConfig:
+    kp: float = param(900.0, "proportional gain (N m/rad or N/m)", 0.0, 1e6)
+    ki: float = param(2000.0, "integral gain (N m/(rad s) or N/(m s))", 0.0, 1e7)
+    kd: float = param(120.0, "derivative gain on the velocity error (N m s/rad or N s/m)", 0.0, 1e5)
+    integral_limit: float = param(1.0, "clamp of the integrated error (rad s or m s)", 0.0, 1e3)
+
+
+@register
+class Pid(Controller):
+    name = "pid"
+    config_type = PidConfig
+
+    def reset(self, obs) -> None:
+        self.integral = 0.0
+
+    def step(self, obs) -> ControlOutput:
+        j = self.joints[0]
+        c = self.config
+        e = obs.reference.position[j] - obs.position[j]
+        de = obs.reference.velocity[j] - obs.velocity[j]
+        self.integral = min(max(self.integral + self.period * e, -c.integral_limit), c.integral_limit)
+        u = c.kp * e + c.ki * self.integral + c.kd * de
+        return ControlOutput(np.array([u]), {"error": e})

@@ -1,0 +1,39 @@
+"""ament_python package nn_arm_control: installs with pip into a venv or with colcon in a ROS 2 workspace."""
+from glob import glob
+
+from setuptools import setup
+
+PACKAGE = "nn_arm_control"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=["stanford_arm_sim", "nn_controllers", "rule_supervisor", "arm_graph"],
+    package_data={
+        "stanford_arm_sim": ["scenarios/*.yaml"],
+        "nn_controllers": ["config/*.yaml"],
+    },
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("nn_controllers/config/*.yaml")),
+        (f"share/{PACKAGE}/scenarios", glob("stanford_arm_sim/scenarios/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="nn_arm_control maintainers",
+    maintainer_email="maintainers@nn-arm-control.invalid",
+    description="Neural-network-based adaptive control of the Stanford arm as a ROS 2 node graph",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "arm_sim = stanford_arm_sim.sim_node:main",
+            "joint_controller = nn_controllers.controller_node:main",
+            "bag_recorder = arm_graph.recorder_node:main",
+            "arm_launch = arm_graph.launcher:main",
+            "arm_experiment = nn_controllers.experiment:main",
+            "arm_bag_repair = arm_graph.bag_repair:main",
+        ],
+    },
+)

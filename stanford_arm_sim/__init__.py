@@ -1,0 +1,1 @@
+"""Simulated Stanford arm: model, dynamics, scenarios and the ``arm_sim`` node."""

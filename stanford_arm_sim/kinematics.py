@@ -1,0 +1,54 @@
+"""Closed-form kinematics of the Stanford arm's first three joints (DH frames 0-3).
+
+The tool point is the origin of DH frame 3, the tip of the boom:
+``p = (c1 s2 q3 - s1 d2,  s1 s2 q3 + c1 d2,  d1 + c2 q3)``.
+The test suite checks this against Pinocchio's forward kinematics.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .dh import STANFORD_DH
+
+D1 = STANFORD_DH[0].d
+D2 = STANFORD_DH[1].d
+
+
+def forward_position(q) -> np.ndarray:
+    """Tool position (m) for joint vectors ``q`` of shape (3,) or (N, 3)."""
+    q = np.asarray(q, dtype=float)
+    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
+    c1, s1, c2, s2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
+    return np.stack([c1 * s2 * q3 - s1 * D2, s1 * s2 * q3 + c1 * D2, D1 + c2 * q3], axis=-1)
+
+
+class UnreachableError(ValueError):
+    """A Cartesian goal that no joint vector within the limits reaches."""
+
+
+def inverse_position(p) -> np.ndarray:
+    """Joint vector (q1, q2, q3) that puts the tool at ``p`` (base frame, m).
+
+    Of the two arm configurations the one with ``q2`` in [0, pi] (boom in front
+    of the shoulder offset) is returned. Raises :class:`UnreachableError` with
+    the reason when ``p`` is closer to the z axis than the shoulder offset d2 or
+    needs a boom stroke or angle outside the joint limits.
+    """
+    x, y, z = (float(c) for c in p)
+    r2 = x * x + y * y - D2 * D2
+    if r2 < 0:
+        raise UnreachableError(
+            f"point {tuple(p)} is {np.sqrt(x * x + y * y):.4f} m from the base z axis, "
+            f"inside the shoulder offset d2 = {D2} m")
+    rho = np.sqrt(r2)
+    h = z - D1
+    q3 = float(np.hypot(rho, h))
+    q2 = float(np.arctan2(rho, h))
+    q1 = float(np.arctan2(y, x) - np.arctan2(D2, rho))
+    q1 = float((q1 + np.pi) % (2 * np.pi) - np.pi)
+    q = np.array([q1, q2, q3])
+    for value, link in zip(q, STANFORD_DH[:3]):
+        if not link.lower <= value <= link.upper:
+            raise UnreachableError(
+                f"point {tuple(p)} needs {link.name} = {value:.4f}, outside [{link.lower:.4f}, {link.upper:.4f}]")
+    return q

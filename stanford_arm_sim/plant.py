@@ -1,0 +1,168 @@
+"""The simulated plant: the Stanford arm under sampled, held commands (Sec. 2.3, 3.3.1).
+
+:class:`ArmSimulation` is the one definition of a plant step used by the
+in-process engine and by the ``arm_sim`` node: :meth:`observe` gives the
+controllers sample k, :meth:`advance` holds the command vector over one
+control period T (RK4 substeps of ``integration_step``), applying the
+scenario's events, effort saturation and joint end stops, and refusing any
+non-finite command. Configuration (:class:`PlantConfig`) is immutable; the
+changing part is :class:`PlantState`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .arm import Payload, StanfordArm
+from .integrator import rk4_hold
+from .scenario import Scenario
+from .signals import Observation
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Sampling and physical settings of the simulated plant (SI units)."""
+
+    control_period: float = 0.01
+    integration_step: float = 0.0025
+    friction: tuple[float, ...] = (0.0, 0.0, 0.0)
+    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits
+
+    def validate(self) -> "PlantConfig":
+        if not (np.isfinite(self.control_period) and self.control_period > 0):
+            raise ValueError(f"control_period must be a positive number of seconds, got {self.control_period!r}")
+        if not (np.isfinite(self.integration_step) and self.integration_step > 0):
+            raise ValueError(f"integration_step must be positive, got {self.integration_step!r}")
+        ratio = self.control_period / self.integration_step
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"control_period ({self.control_period}) must be a whole multiple of integration_step "
+                f"({self.integration_step})")
+        if any(not np.isfinite(f) or f < 0 for f in self.friction):
+            raise ValueError(f"friction coefficients must be finite and >= 0, got {self.friction!r}")
+        if self.effort_limits is not None and any(not e > 0 for e in self.effort_limits):
+            raise ValueError(f"effort_limits must be positive, got {self.effort_limits!r}")
+        return self
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_period / self.integration_step))
+
+    @property
+    def period_ns(self) -> int:
+        return int(round(self.control_period * 1e9))
+
+
+RUNNING, FINISHED, DIVERGED, FAILED = "running", "finished", "diverged", "failed"
+
+
+@dataclass
+class PlantState:
+    """The mutable part of the plant: sample index, joint state and counters."""
+
+    k: int
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+    power: bool = True
+    load: bool = False
+    power_off_until: int = -1
+    saturations: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=int))
+    limit_hits: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=int))
+    status: str = RUNNING
+    message: str = ""
+
+
+class ArmSimulation:
+    """One run of a scenario on the three-joint Stanford arm."""
+
+    def __init__(self, scenario: Scenario, config: PlantConfig | None = None):
+        self.config = (config or PlantConfig()).validate()
+        self.scenario = scenario
+        self.arm = StanfordArm(joints=scenario.joints, friction=self.config.friction)
+        if self.config.effort_limits is not None:
+            if len(self.config.effort_limits) != scenario.joints:
+                raise ValueError(f"effort_limits needs {scenario.joints} values")
+            self.arm.effort_limit = np.array(self.config.effort_limits, dtype=float)
+        self.joint_names = self.arm.joint_names
+        self.steps = scenario.steps(self.config.control_period)
+        self.reference = scenario.reference(self.config.control_period)
+        self._events = {}
+        for ev in scenario.events(self.config.control_period):
+            self._events.setdefault(ev.k, []).append(ev)
+        self._friction = self.config.friction if any(self.config.friction) else None
+        if self._friction is not None:
+            self._friction = np.array(self._friction, dtype=float)
+        n = scenario.joints
+        q0 = np.clip(scenario.initial_position, self.arm.lower, self.arm.upper)
+        self.state = PlantState(k=0, position=q0, velocity=np.zeros(n), effort=np.zeros(n),
+                                saturations=np.zeros(n, dtype=int), limit_hits=np.zeros(n, dtype=int))
+        self._apply_events(0)
+
+    @property
+    def done(self) -> bool:
+        return self.state.k >= self.steps or self.state.status != RUNNING
+
+    def time(self, k: int) -> float:
+        return k * self.config.control_period
+
+    def observe(self) -> Observation:
+        """What the controllers see at the current sample k."""
+        s = self.state
+        return Observation(k=s.k, t=self.time(s.k), position=s.position.copy(), velocity=s.velocity.copy(),
+                           effort=s.effort.copy(), reference=self.reference.point(s.k),
+                           reference_next=self.reference.point(s.k + 1), power=s.power, load=s.load)
+
+    def _apply_events(self, k: int) -> None:
+        s = self.state
+        for ev in self._events.get(k, ()):
+            if ev.kind == "grasp":
+                self.arm.attach_payload(Payload.cube(ev.mass, ev.side))
+                s.load = True
+            elif ev.kind == "release":
+                self.arm.detach_payload()
+                s.load = False
+            elif ev.kind == "power_failure":
+                s.power_off_until = k + ev.samples
+        s.power = not (k < s.power_off_until)
+
+    def advance(self, command) -> None:
+        """Hold ``command`` (one effort per joint) over [t_k, t_k+1) and move to sample k+1.
+
+        Raises ValueError for a command of the wrong size or with a non-finite
+        entry: the plant never integrates a NaN. Efforts beyond the limits are
+        clipped and counted; a joint reaching a limit stops there (end stop,
+        counted); a non-finite state ends the run as ``diverged``.
+        """
+        s = self.state
+        if s.status != RUNNING:
+            raise RuntimeError(f"the run has ended ({s.status}: {s.message})")
+        u = np.asarray(command, dtype=float)
+        if u.shape != s.position.shape:
+            raise ValueError(f"command must have {len(s.position)} efforts, got shape {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"non-finite command {u.tolist()} refused")
+        limit = self.arm.effort_limit
+        over = np.abs(u) > limit
+        if over.any():
+            s.saturations += over
+            u = np.clip(u, -limit, limit)
+        if not s.power:
+            u = np.zeros_like(u)
+        q, v = rk4_hold(self.arm.model, self.arm.data, s.position, s.velocity, u,
+                        self.config.integration_step, self.config.substeps, self._friction)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            s.status, s.message = DIVERGED, f"non-finite plant state at sample {s.k + 1}"
+            return
+        low, high = q < self.arm.lower, q > self.arm.upper
+        if low.any() or high.any():
+            # An end stop: the joint stays at the limit and loses the velocity into it.
+            s.limit_hits += low | high
+            q = np.clip(q, self.arm.lower, self.arm.upper)
+            v = np.where((low & (v < 0)) | (high & (v > 0)), 0.0, v)
+        s.position, s.velocity, s.effort = q, v, u
+        s.k += 1
+        self._apply_events(s.k)
+        if s.k >= self.steps:
+            s.status = FINISHED

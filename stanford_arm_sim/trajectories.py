@@ -1,0 +1,115 @@
+"""Reference motion primitives: each maps the local time of a segment to (y_d, y'_d, y''_d).
+
+Every primitive starts at the previous segment's end position ``q0`` and is
+evaluated on the sample instants that fall inside it, so a scenario is a
+sequence of segments with no gaps. Each returns three arrays of shape (N, n).
+The acceleration profile is what decides which effect a motion excites, so it
+is stated for each primitive.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _vec(value, n, what):
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what} must be finite, got {value!r}")
+    return arr
+
+
+def hold(q0, tau, duration):
+    """Stand still at ``q0``."""
+    z = np.zeros((len(tau), len(q0)))
+    return np.broadcast_to(q0, z.shape).copy(), z, z.copy()
+
+
+def quintic(q0, tau, duration, to):
+    """Minimum-jerk rest-to-rest move to ``to``: acceleration continuous, zero at both ends."""
+    q1 = _vec(to, len(q0), "quintic 'to'")
+    s = np.clip(tau / duration, 0.0, 1.0)[:, None]
+    d = q1 - q0
+    pos = q0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    vel = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
+    acc = d * (60 * s - 180 * s**2 + 120 * s**3) / duration**2
+    return pos, vel, acc
+
+
+def parabolic(q0, tau, duration, to):
+    """Bang-bang move to ``to``: constant acceleration +A then -A, A = 4 (to - q0) / D^2.
+
+    Position is two parabolas; the acceleration jumps at the start, the middle
+    and the end, which is what a high-speed point-to-point motion asks of the arm.
+    """
+    q1 = _vec(to, len(q0), "parabolic 'to'")
+    accel = 4.0 * (q1 - q0) / duration**2
+    t = np.clip(tau, 0.0, duration)[:, None]
+    half = duration / 2
+    first = t < half
+    tr = duration - t
+    pos = np.where(first, q0 + 0.5 * accel * t**2, q1 - 0.5 * accel * tr**2)
+    vel = np.where(first, accel * t, accel * tr)
+    acc = np.where(first, accel, -accel) * (tau < duration)[:, None]
+    return pos, vel, acc
+
+
+def cosine(q0, tau, duration, amplitude, frequency):
+    """Oscillation ``q0 + A (1 - cos(2 pi f t))`` per joint, starting from rest.
+
+    The acceleration ``A (2 pi f)^2 cos(2 pi f t)`` changes sign every half
+    period; with several joints at once it drives the coupling inertias.
+    """
+    n = len(q0)
+    amp = _vec(amplitude, n, "cosine 'amplitude'")
+    w = 2 * np.pi * _vec(frequency, n, "cosine 'frequency'")
+    wt = w * tau[:, None]
+    return q0 + amp * (1 - np.cos(wt)), amp * w * np.sin(wt), amp * w**2 * np.cos(wt)
+
+
+def step(q0, tau, duration, to, at, natural_frequency):
+    """A position step to ``to`` at local time ``at``, shaped by a critically damped
+    second-order reference model of natural frequency ``wn`` (rad/s):
+    ``y_d = q0 + (to - q0)(1 - (1 + wn s) exp(-wn s))``, ``s = t - at``.
+
+    Velocity stays continuous; the acceleration jumps from 0 to ``(to - q0) wn^2``.
+    """
+    q1 = _vec(to, len(q0), "step 'to'")
+    wn = float(natural_frequency)
+    if not wn > 0:
+        raise ValueError(f"step 'natural_frequency' must be positive, got {natural_frequency!r}")
+    d = q1 - q0
+    s = np.maximum(tau - at, 0.0)[:, None]
+    e = np.exp(-wn * s)
+    on = (tau >= at)[:, None]
+    pos = q0 + d * (1 - (1 + wn * s) * e) * on
+    vel = d * wn**2 * s * e * on
+    acc = d * wn**2 * (1 - wn * s) * e * on
+    return pos, vel, acc
+
+
+def learning_signal(q0, tau, duration, amplitude):
+    """The learning signal that precedes a trajectory (Sec. 3.3): two raised-cosine
+    bumps per joint, at one and two cycles over the preamble, summed, so every
+    joint moves, the motion is rich enough to excite the estimators and the
+    reference is back at rest at ``q0`` when the trajectory starts."""
+    n = len(q0)
+    amp = _vec(amplitude, n, "preamble 'amplitude'")
+    pos = np.zeros((len(tau), n))
+    vel = np.zeros_like(pos)
+    acc = np.zeros_like(pos)
+    for cycles, sign in ((1, 1.0), (2, -0.5)):
+        w = 2 * np.pi * cycles / duration
+        wt = w * np.clip(tau, 0.0, duration)[:, None]
+        pos += sign * amp * 0.5 * (1 - np.cos(wt))
+        vel += sign * amp * 0.5 * w * np.sin(wt)
+        acc += sign * amp * 0.5 * w**2 * np.cos(wt)
+    return q0 + pos, vel, acc
+
+
+PRIMITIVES = {
+    "hold": hold,
+    "quintic": quintic,
+    "parabolic": parabolic,
+    "cosine": cosine,
+    "step": step,
+}

@@ -1,0 +1,59 @@
+"""URDF of the Stanford arm generated from the DH table in :mod:`stanford_arm_sim.dh`.
+
+Each DH row ``Rz(theta) Tz(d) Tx(a) Rx(alpha)`` becomes a moving joint about (or
+along) z of frame i-1 followed by a fixed joint carrying ``Tz(d) Tx(a) Rx(alpha)``
+for a revolute joint (``Tz(d)`` is the motion of a prismatic one and ``Rz(theta)``
+its fixed origin). Link ``link_i`` is therefore exactly DH frame i, so its COM and
+inertia are written as the table gives them, and a joint vector means the same
+pose here as in any DH-based tool.
+"""
+from __future__ import annotations
+
+from .dh import STANFORD_DH, check_joint_count
+
+# Effort limits (N m, N) are not in the published data; these are the
+# saturation levels of the simulated amplifiers, chosen well above the loads of
+# the Chapter 3 motions so that saturation is an event worth counting.
+DEFAULT_EFFORT_LIMITS = (200.0, 200.0, 400.0, 20.0, 20.0, 20.0)
+DEFAULT_VELOCITY_LIMITS = (6.0, 6.0, 3.0, 8.0, 8.0, 8.0)
+
+
+def _origin(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> str:
+    return ('<origin xyz="{:.17g} {:.17g} {:.17g}" rpy="{:.17g} {:.17g} {:.17g}"/>'
+            .format(*xyz, *rpy))
+
+
+def stanford_arm_urdf(joints: int = 3, effort_limits=DEFAULT_EFFORT_LIMITS) -> str:
+    """URDF text of the first ``joints`` joints of the Stanford arm."""
+    check_joint_count(joints)
+    out = ['<?xml version="1.0"?>', '<robot name="stanford_arm">', '  <link name="base_link"/>']
+    parent = "base_link"
+    for i, link in enumerate(STANFORD_DH[:joints], start=1):
+        moving = f"link_{i}_joint"
+        if link.kind == "revolute":
+            joint_origin = _origin()
+            # URDF applies xyz before rpy: Trans(a, 0, d) Rx(alpha) = Tz(d) Tx(a) Rx(alpha).
+            fixed = _origin((link.a, 0.0, link.d), (link.alpha, 0.0, 0.0))
+        else:
+            joint_origin = _origin(rpy=(0.0, 0.0, link.theta))
+            fixed = _origin((link.a, 0.0, 0.0), (link.alpha, 0.0, 0.0))
+        out += [
+            f'  <joint name="{link.name}" type="{link.kind}">',
+            f'    <parent link="{parent}"/>', f'    <child link="{moving}"/>',
+            f'    {joint_origin}', '    <axis xyz="0 0 1"/>',
+            f'    <limit lower="{link.lower:.17g}" upper="{link.upper:.17g}" '
+            f'effort="{effort_limits[i - 1]:.17g}" velocity="{DEFAULT_VELOCITY_LIMITS[i - 1]:.17g}"/>',
+            f'    <dynamics damping="0" friction="0"/>',
+            '  </joint>',
+            f'  <link name="{moving}"/>',
+            f'  <joint name="link_{i}_dh_offset" type="fixed">',
+            f'    <parent link="{moving}"/>', f'    <child link="link_{i}"/>', f'    {fixed}',
+            '  </joint>',
+            f'  <link name="link_{i}">', '    <inertial>',
+            f'      {_origin(link.com)}', f'      <mass value="{link.mass:.17g}"/>',
+            '      <inertia ixx="{:.17g}" ixy="0" ixz="0" iyy="{:.17g}" iyz="0" izz="{:.17g}"/>'.format(*link.inertia),
+            '    </inertial>', '  </link>',
+        ]
+        parent = f"link_{i}"
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
