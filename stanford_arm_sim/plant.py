@@ -138,7 +138,7 @@ class ArmSimulation:
         s = self.state
         if s.status != RUNNING:
             raise RuntimeError(f"the run has ended ({s.status}: {s.message})")
-        u = np.asarray(command, dtype=float)
+        u = np.array(command, dtype=float)  # a copy: state.effort must not alias the caller's buffer
         if u.shape != s.position.shape:
             raise ValueError(f"command must have {len(s.position)} efforts, got shape {u.shape}")
         if not np.all(np.isfinite(u)):

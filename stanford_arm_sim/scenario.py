@@ -142,6 +142,15 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
     def fail(msg):
         raise ScenarioError(f"{source}: {msg}")
 
+    def number(value, what):
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            x = float("nan")
+        if not np.isfinite(x):
+            fail(f"{what} must be a finite number, got {value!r}")
+        return x
+
     if not isinstance(data, dict):
         fail("a scenario is a mapping with keys name, duration, start, segments")
     for key in ("name", "duration", "segments"):
@@ -154,20 +163,27 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
             fail(f"start_cartesian: {exc}")
     if "start" not in data:
         fail("missing key 'start' (joint values) or 'start_cartesian' (tool position, m)")
-    start = np.asarray(data["start"], dtype=float)
-    joints = len(start)
-    if joints != 3 or not np.all(np.isfinite(start)):
+    try:
+        start = np.asarray(data["start"], dtype=float)
+    except (TypeError, ValueError):
+        start = np.full(1, np.nan)
+    joints = start.size
+    if start.shape != (3,) or not np.all(np.isfinite(start)):
         fail(f"start must be 3 finite joint values, got {data['start']!r}")
-    duration = float(data["duration"])
+    duration = number(data["duration"], "duration")
     if not duration > 0:
         fail(f"duration must be positive, got {data['duration']!r}")
+    if not isinstance(data["segments"], list):
+        fail(f"segments must be a list of segments, got {data['segments']!r}")
     segments = []
     for i, seg in enumerate(data["segments"]):
+        if not isinstance(seg, dict):
+            fail(f"segment {i}: a segment is a mapping with type, duration and arguments, got {seg!r}")
         seg = dict(seg)
         kind = seg.pop("type", None)
         if kind not in trajectories.PRIMITIVES:
             fail(f"segment {i}: type must be one of {sorted(trajectories.PRIMITIVES)}, got {kind!r}")
-        seg_duration = float(seg.pop("duration", 0.0))
+        seg_duration = number(seg.pop("duration", 0.0), f"segment {i} ({kind}): duration")
         if not seg_duration > 0:
             fail(f"segment {i} ({kind}): duration must be positive")
         if "cycles" in seg:
@@ -180,8 +196,13 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
                 fail(f"segment {i} ({kind}): {exc}")
         segments.append({"type": kind, "duration": seg_duration, "args": seg})
     pre = data.get("preamble", {}) or {}
-    preamble = float(pre.get("duration", 0.0))
-    amplitude = np.broadcast_to(np.asarray(pre.get("amplitude", [0.01, 0.01, 0.005]), dtype=float), (joints,))
+    if not isinstance(pre, dict):
+        fail(f"preamble must be a mapping with duration and amplitude, got {pre!r}")
+    preamble = number(pre.get("duration", 0.0), "preamble duration")
+    amplitude = np.asarray(pre.get("amplitude", [0.01, 0.01, 0.005]), dtype=float)
+    if amplitude.shape not in ((), (joints,)) or not np.all(np.isfinite(amplitude)):
+        fail(f"preamble amplitude must be one number or {joints} finite values, got {pre.get('amplitude')!r}")
+    amplitude = np.broadcast_to(amplitude, (joints,))
     if preamble < 0:
         fail("preamble duration must be >= 0")
     initial = data.get("initial_position")
@@ -190,19 +211,32 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
             initial = inverse_position(data["initial_cartesian"])
         except ValueError as exc:
             fail(f"initial_cartesian: {exc}")
-    initial = start.copy() if initial is None else np.asarray(initial, dtype=float)
+    try:
+        initial = start.copy() if initial is None else np.asarray(initial, dtype=float)
+    except (TypeError, ValueError):
+        initial = np.full(1, np.nan)
     if initial.shape != (joints,) or not np.all(np.isfinite(initial)):
         fail(f"initial_position must be {joints} finite values")
     events = []
+    if not isinstance(data.get("events", []) or [], list):
+        fail(f"events must be a list of events, got {data['events']!r}")
     for i, ev in enumerate(data.get("events", []) or []):
+        if not isinstance(ev, dict):
+            fail(f"event {i}: an event is a mapping with type and time, got {ev!r}")
         kind = ev.get("type")
         if kind not in _EVENT_KEYS:
             fail(f"event {i}: type must be one of {sorted(_EVENT_KEYS)}, got {kind!r}")
         missing = _EVENT_KEYS[kind] - set(ev)
         if missing or "time" not in ev:
             fail(f"event {i} ({kind}): missing {sorted(missing | ({'time'} - set(ev)))}")
-        if not 0 <= float(ev["time"]) <= duration:
+        if not 0 <= number(ev["time"], f"event {i} ({kind}): time") <= duration:
             fail(f"event {i} ({kind}): time {ev['time']} outside the run [0, {duration}]")
+        if kind == "grasp" and not (number(ev["mass"], f"event {i} (grasp): mass") > 0
+                                    and number(ev["side"], f"event {i} (grasp): side") > 0):
+            fail(f"event {i} (grasp): mass and side must be positive, got {ev['mass']!r}, {ev['side']!r}")
+        if kind == "power_failure" and not (isinstance(ev["samples"], int) and not isinstance(ev["samples"], bool)
+                                            and ev["samples"] >= 1):
+            fail(f"event {i} (power_failure): samples must be a whole number >= 1, got {ev['samples']!r}")
         events.append(dict(ev))
     scenario = Scenario(
         name=str(data["name"]), description=str(data.get("description", "")).strip().splitlines()[0]

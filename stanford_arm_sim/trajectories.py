@@ -12,7 +12,10 @@ import numpy as np
 
 
 def _vec(value, n, what):
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    arr = np.asarray(value, dtype=float)
+    if arr.shape not in ((), (n,)):
+        raise ValueError(f"{what} must be one number or {n} (one per joint), got {value!r}")
+    arr = np.broadcast_to(arr, (n,)).copy()
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{what} must be finite, got {value!r}")
     return arr

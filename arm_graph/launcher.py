@@ -1,0 +1,276 @@
+"""``arm_launch``: start the whole graph for one scenario, wait for it, stop it cleanly.
+
+Every node is its own process (``--composed``: all of them in this process on
+one executor), on a DDS domain of its own with localhost-only discovery, so
+two launches never hear each other. Start order: recorder, controllers,
+simulator; the simulator waits until all of them are matched, runs the
+scenario and exits; then the controllers and last the recorder get SIGINT, so
+the bag holds every message. If a node dies before the end, the rest are
+stopped and the launcher exits non-zero naming it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from arm_graph import topics
+
+
+@dataclass
+class NodeSpec:
+    """A node to start: its ROS name, the module whose ``main`` runs it, its ROS arguments."""
+
+    name: str
+    module: str
+    ros_args: list = field(default_factory=list)
+
+
+def _p(name, value) -> list:
+    if isinstance(value, bool):
+        value = "true" if value else "false"
+    return ["-p", f"{name}:={value}"]
+
+
+def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
+    """The recorder (if any), the controller nodes and the simulator, in start order."""
+    from nn_controllers.base import controller_type
+    from nn_controllers.engine import controller_node_name
+    from nn_controllers.param_file import default_params_file
+    from stanford_arm_sim.dh import joint_names
+
+    cls = controller_type(args.controller)
+    names = joint_names(3)
+    params_file = args.params_file or default_params_file(cls.name)
+    common = _p("control_period", args.control_period)
+    specs = []
+    if args.bag:
+        specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node",
+                              _p("output", os.path.abspath(args.bag)) + _p("overwrite", args.overwrite)))
+    joints = [None] if cls.centralized else list(names)
+    for joint in joints:
+        node = controller_node_name(args.controller, joint)
+        ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", args.controller) + common
+        if Path(params_file).exists():
+            ros += ["--params-file", str(params_file)]
+        specs.append(NodeSpec(node, "nn_controllers.controller_node", ros))
+    n_ctrl = len(joints)
+    sim = (_p("scenario", args.scenario) + _p("mode", args.mode) + common
+           + _p("duration", float(args.duration or 0.0))
+           + _p("required_subscribers", n_ctrl + (1 if args.bag else 0))
+           + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
+    specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", sim))
+    return specs
+
+
+def isolated_env(domain_id: int | None) -> dict:
+    """This process's environment on its own DDS domain, discovering only on localhost."""
+    env = dict(os.environ)
+    if domain_id is None:
+        domain_id = int(env.get("ROS_DOMAIN_ID", "")) if env.get("ROS_DOMAIN_ID", "").isdigit() \
+            else random.Random(os.getpid()).randint(1, 101)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+class Running:
+    """A started node process whose output is relayed with a ``[name]`` prefix."""
+
+    def __init__(self, spec: NodeSpec, env: dict, quiet: bool):
+        self.spec = spec
+        self.tail: list[str] = []
+        self.proc = subprocess.Popen([sys.executable, "-m", spec.module, "--ros-args", *spec.ros_args],
+                                     env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     start_new_session=True)
+        self._relay = threading.Thread(target=self._pump, args=(quiet,), daemon=True)
+        self._relay.start()
+
+    def _pump(self, quiet: bool) -> None:
+        for line in self.proc.stdout:
+            line = line.rstrip("\n")
+            self.tail = (self.tail + [line])[-20:]
+            if not quiet:
+                print(f"[{self.spec.name}] {line}", flush=True)
+
+    def stop(self, timeout: float) -> int:
+        """SIGINT, then SIGKILL if it has not exited after ``timeout`` s; the exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._relay.join(timeout=2)
+        return self.proc.returncode
+
+
+def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool) -> tuple[int, str]:
+    """Run the graph; (exit code, error message or '')."""
+    running = [Running(s, env, quiet) for s in specs]
+    sim = running[-1]
+    deadline = time.monotonic() + timeout
+    error = ""
+    try:
+        while sim.proc.poll() is None:
+            dead = [r for r in running[:-1] if r.proc.poll() is not None]
+            if dead:
+                error = "; ".join(f"node /{r.spec.name} exited with code {r.proc.returncode} before the run ended"
+                                  + (f": {r.tail[-1]}" if r.tail else "") for r in dead)
+                break
+            if time.monotonic() > deadline:
+                error = f"the run did not end within {timeout} s"
+                break
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        error = "interrupted"
+    codes = {}
+    # Simulator first (if it still runs), then controllers, recorder last: it must see every message.
+    codes[sim.spec.name] = sim.stop(10.0)
+    recorders = [r for r in running[:-1] if r.spec.module == "arm_graph.recorder_node"]
+    for r in running[:-1]:
+        if r not in recorders:
+            codes[r.spec.name] = r.stop(10.0)
+    for r in recorders:
+        codes[r.spec.name] = r.stop(30.0)
+    if not error:
+        failed = [f"/{n} exited with code {c}" for n, c in codes.items() if c != 0]
+        error = "; ".join(failed)
+    return (0 if not error else 1), error
+
+
+def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
+    """All nodes in this process, on one executor (the same node classes)."""
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
+    from arm_graph.node_runtime import run
+
+    def make():
+        nodes = []
+        for s in specs:
+            cli = ["--ros-args", *s.ros_args]
+            if s.module == "stanford_arm_sim.sim_node":
+                from stanford_arm_sim.sim_node import ArmSimNode
+                nodes.append(ArmSimNode(cli_args=cli))
+            elif s.module == "nn_controllers.controller_node":
+                from nn_controllers.controller_node import JointControllerNode
+                nodes.append(JointControllerNode(s.name, cli_args=cli))
+            else:
+                from arm_graph.recorder_node import BagRecorderNode
+                nodes.append(BagRecorderNode(cli_args=cli))
+        # Finish order: simulator, controllers, recorder.
+        return [nodes[-1]] + [n for n in nodes[:-1] if n.get_name() != topics.RECORDER_NODE] + \
+               [n for n in nodes[:-1] if n.get_name() == topics.RECORDER_NODE]
+
+    code = run(make, args=[])
+    return code, ("" if code == 0 else f"composed graph exited with code {code}")
+
+
+def print_summary(metrics: dict) -> None:
+    names = ("joint_1", "joint_2", "joint_3")
+    print(f"scenario {metrics['scenario']}: {metrics['steps']} steps, status {metrics['status']}"
+          + (f" ({metrics['message']})" if metrics.get("message") else ""))
+    print("  RMS joint error: " + ", ".join(f"{n} {e:.3e}" for n, e in zip(names, metrics["rms_joint_error"])))
+    print("  max joint error: " + ", ".join(f"{n} {e:.3e}" for n, e in zip(names, metrics["max_joint_error"])))
+    print(f"  end effector: RMS {metrics['rms_ee_error']:.3e} m, max {metrics['max_ee_error']:.3e} m")
+    print(f"  saturations {metrics['saturations']}, end-stop hits {metrics['limit_hits']}, "
+          f"rejected commands {metrics['rejected_commands']}, deadline misses {metrics['deadline_misses']}")
+    if metrics.get("steps_per_second"):
+        print(f"  {metrics['steps_per_second']:.0f} steps/s ({metrics['wall_time']:.2f} s wall)")
+    if "period_jitter_p99" in metrics:
+        print(f"  period jitter p99 {metrics['period_jitter_p99'] * 1e3:.3f} ms, "
+              f"max {metrics['period_jitter_max'] * 1e3:.3f} ms")
+
+
+def parse_args(argv):
+    from nn_controllers.base import controller_names
+
+    ap = argparse.ArgumentParser(prog="arm_launch", description=__doc__.splitlines()[0])
+    ap.add_argument("--list", action="store_true", help="print the scenarios, one a line, name first, and exit")
+    ap.add_argument("--scenario", default="composite", help="bundled scenario name or path (default composite)")
+    ap.add_argument("--controller", default="pid", choices=controller_names(), help="control law (default pid)")
+    ap.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
+    ap.add_argument("--duration", type=float, default=None, help="run length (s) instead of the scenario's")
+    ap.add_argument("--bag", default=None, help="record the run into this bag folder")
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing bag folder")
+    ap.add_argument("--composed", action="store_true", help="run every node in this process on one executor")
+    ap.add_argument("--params-file", default=None, help="controller parameter file (ROS 2 --params-file format)")
+    ap.add_argument("--control-period", type=float, default=0.01, help="sampling period T (s)")
+    ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: derived from the pid)")
+    ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
+    ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
+    ap.add_argument("--plot", default=None, help="write a PNG of the recorded run here (needs --bag)")
+    ap.add_argument("--quiet", action="store_true", help="do not relay the nodes' output")
+    args = ap.parse_args(argv)
+    if args.duration is not None and not args.duration > 0:
+        ap.error("--duration must be positive")
+    if not args.control_period > 0:
+        ap.error("--control-period must be positive")
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        ap.error("--domain-id must be in 0..232")
+    if args.timeout <= 0:
+        ap.error("--timeout must be positive")
+    if args.plot and not args.bag:
+        ap.error("--plot needs --bag")
+    return args
+
+
+def main(argv=None) -> int:
+    from stanford_arm_sim.scenario import ScenarioError, list_scenarios, load_scenario
+
+    args = parse_args(argv)
+    if args.list:
+        for name, description in list_scenarios():
+            print(f"{name}  {description}")
+        return 0
+    try:
+        load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"arm_launch: error: {exc}", file=sys.stderr)
+        return 2
+    if args.bag and Path(args.bag).exists() and not args.overwrite:
+        print(f"arm_launch: error: bag folder {args.bag} exists; pass --overwrite or choose another", file=sys.stderr)
+        return 2
+    env = isolated_env(args.domain_id)
+    with tempfile.TemporaryDirectory() as tmp:
+        metrics_file = os.path.join(tmp, "metrics.json")
+        specs = graph_nodes(args, metrics_file)
+        print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
+              f"{'composed' if args.composed else f'{len(specs)} processes'}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
+              flush=True)
+        if args.composed:
+            code, error = run_composed(specs, env)
+        else:
+            code, error = run_processes(specs, env, args.timeout, args.quiet)
+        metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
+    if metrics is not None:
+        print_summary(metrics)
+        if args.metrics_out:
+            Path(args.metrics_out).write_text(json.dumps(metrics, indent=2))
+        if metrics["status"] != "finished":
+            code, error = 1, error or metrics.get("message", metrics["status"])
+    elif not error:
+        code, error = 1, "the simulator wrote no metrics"
+    if args.plot and code == 0:
+        from arm_graph.bag_plot import plot_bag
+        plot_bag(args.bag, args.plot)
+        print(f"plot: {args.plot}")
+    if args.bag:
+        print(f"bag: {args.bag}")
+    if error:
+        print(f"arm_launch: error: {error}", file=sys.stderr)
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

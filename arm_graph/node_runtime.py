@@ -1,0 +1,92 @@
+"""Process lifetime of the graph's nodes: init, spin, clean stop, exit code.
+
+rclpy's default handlers shut the context down on SIGINT, after which a node
+can no longer flush its last messages. Here SIGINT, SIGTERM and SIGHUP only
+set a flag; the spin loop then returns, every node gets :meth:`finish` (the
+controllers wait for their last commands to be acknowledged, the recorder
+drains and closes its bag) and the context is shut down in ``finally``. A
+normal stop prints no traceback.
+
+A node that ends the run by itself (the simulator) sets ``exit_code`` to an
+int; the loop stops once every such node in the process has done so.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+
+class StopFlag:
+    """Set by a signal; wakes the spin loop within one poll period."""
+
+    def __init__(self):
+        self.event = threading.Event()
+        self.signal_name = ""
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, self._handle)
+
+    def _handle(self, signum, frame) -> None:
+        self.signal_name = signal.Signals(signum).name
+        self.event.set()
+
+    def __bool__(self) -> bool:
+        return self.event.is_set()
+
+
+def spin_nodes(nodes, stop: StopFlag, poll: float = 0.1) -> None:
+    """Spin ``nodes`` on one executor until stopped or every self-ending node has ended."""
+    executor = SingleThreadedExecutor()
+    for n in nodes:
+        executor.add_node(n)
+    enders = [n for n in nodes if hasattr(n, "exit_code")]
+    try:
+        while not stop and rclpy.ok():
+            if enders and all(n.exit_code is not None for n in enders):
+                break
+            executor.spin_once(timeout_sec=poll)
+    except ExternalShutdownException:
+        pass
+    finally:
+        for n in nodes:
+            executor.remove_node(n)
+        executor.shutdown(timeout_sec=0)
+
+
+def run(make_nodes, args=None) -> int:
+    """Entry point body: build the nodes with ``make_nodes()``, spin, finish, return the exit code."""
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    stop.install()
+    nodes = []
+    code = 0
+    try:
+        nodes = make_nodes()
+        spin_nodes(nodes, stop)
+        for n in nodes:
+            finish = getattr(n, "finish", None)
+            if finish is not None:
+                finish()
+        codes = [n.exit_code for n in nodes if getattr(n, "exit_code", None) is not None]
+        code = max(codes) if codes else 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except StartupError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+class StartupError(Exception):
+    """A node cannot start with the parameters it was given (the message says which)."""

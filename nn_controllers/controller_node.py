@@ -1,0 +1,187 @@
+"""Node ``joint_controller``: one control law on the graph, named ``/<joint>_controller``.
+
+Rebuilds sample k's :class:`Observation` from ``/joint_states``, ``/reference``
+and ``/arm_status`` (whichever arrives last completes it), calls the law's
+:meth:`step` - the same call the in-process engine makes - and publishes the
+effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
+``/<node>/status``. A repeated sample (the simulator re-sends one that seemed
+lost) gets the cached answer again, so the law steps exactly once per sample.
+
+Parameters: ``joint`` (a joint name, or ``all`` for a centralized law),
+``controller`` (registered type), ``control_period``, then the law's own
+parameters from its schema, declared with ranges and validated on set: a
+rejected value leaves the running law untouched.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_graph import topics
+from arm_graph.messages import decode_observation, joint_state, sample_of, status_msg
+from arm_graph.node_runtime import StartupError, run
+from arm_graph.ros_qos import qos_profile
+from stanford_arm_sim.dh import joint_names
+
+from .base import controller_type
+from .params import build_config, schema
+
+
+def _descriptor(spec) -> ParameterDescriptor:
+    extra = {}
+    if isinstance(spec.default, bool) or spec.low is None and spec.high is None:
+        pass
+    elif isinstance(spec.default, int):
+        extra["integer_range"] = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    elif isinstance(spec.default, float):
+        extra["floating_point_range"] = [FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high),
+                                                            step=0.0)]
+    constraints = f"one of {', '.join(map(str, spec.choices))}" if spec.choices else ""
+    return ParameterDescriptor(description=spec.description, read_only=spec.read_only,
+                               additional_constraints=constraints, **extra)
+
+
+class JointControllerNode(Node):
+    def __init__(self, node_name: str | None = None, **kwargs):
+        super().__init__(node_name or "joint_controller", **kwargs)
+        self.declare_parameter("joint", "joint_1", ParameterDescriptor(
+            description="joint this node commands, or 'all' for a centralized law", read_only=True))
+        self.declare_parameter("controller", "pid", ParameterDescriptor(
+            description="registered controller type", read_only=True))
+        self.declare_parameter("control_period", 0.01, ParameterDescriptor(
+            description="sampling period T (s); must equal the simulator's", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=1.0, step=0.0)]))
+        joint = self.get_parameter("joint").value
+        kind = self.get_parameter("controller").value
+        self.period = self.get_parameter("control_period").value
+        self.period_ns = int(round(self.period * 1e9))
+        try:
+            self.cls = controller_type(kind)
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        self.all_names = joint_names(3)
+        if joint == "all":
+            joints = tuple(range(len(self.all_names)))
+        elif joint in self.all_names:
+            joints = (self.all_names.index(joint),)
+        else:
+            raise StartupError(f"joint must be one of {', '.join(self.all_names)} or 'all', got {joint!r}")
+        self.specs = {s.name: s for s in schema(self.cls.config_type)}
+        for spec in self.specs.values():
+            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
+        try:
+            config = build_config(self.cls.config_type,
+                                  {n: self.get_parameter(n).value for n in self.specs})
+            self.law = self.cls(config, joints, len(self.all_names), self.period)
+        except ValueError as exc:
+            raise StartupError(f"{self.get_name()}: {exc}") from None
+        self.names = [self.all_names[j] for j in joints]
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+        data = qos_profile(topics.DATA_QOS)
+        self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
+        self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(self.get_name()), data)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
+        self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, data)
+        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_status, data)
+        self.parts: dict[int, dict] = {}
+        self.last_k = -1
+        self.last_command = None
+        self.reset_done = False
+        self.get_logger().info(f"{kind} on {', '.join(self.names)}")
+
+    # -- parameters: validate in one callback, apply in another ------------
+    def _validate(self, params) -> SetParametersResult:
+        values = {n: self.get_parameter(n).value for n in self.specs}
+        for prm in params:
+            if prm.name in self.specs:
+                values[prm.name] = prm.value
+        try:
+            build_config(self.cls.config_type, values)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, params) -> None:
+        if any(p.name in self.specs for p in params):
+            values = {n: self.get_parameter(n).value for n in self.specs}
+            self.law.reconfigure(build_config(self.cls.config_type, values))
+
+    # -- sample assembly ---------------------------------------------------
+    def _on_state(self, msg):
+        self._add("state", msg)
+
+    def _on_reference(self, msg):
+        self._add("reference", msg)
+
+    def _on_status(self, msg):
+        # Only running samples want a command: the final one ("finished") and errors do not.
+        if msg.status and msg.status[0].message == "running":
+            self._add("status", msg)
+
+    def _add(self, part, msg) -> None:
+        try:
+            k = sample_of(msg.header.stamp, self.period_ns)
+        except ValueError as exc:
+            self.get_logger().error(f"{part} message ignored: {exc}")
+            return
+        slot = self.parts.setdefault(k, {})
+        slot[part] = msg
+        if len(slot) == 3:
+            del self.parts[k]
+            for old in [j for j in self.parts if j < k]:
+                del self.parts[old]
+            self._step(k, slot)
+
+    def _step(self, k: int, slot: dict) -> None:
+        if k == self.last_k:
+            self.pub_cmd.publish(self.last_command)
+            return
+        obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
+        if not self.reset_done:
+            self.law.reset(obs)
+            self.reset_done = True
+        out = self.law.step(obs)
+        if not np.all(np.isfinite(out.effort)):
+            self.get_logger().error(f"sample {k}: the law returned a non-finite effort {out.effort.tolist()}; "
+                                    "nothing sent")
+            return
+        t_ns = k * self.period_ns
+        cmd = joint_state(self.names, t_ns, [], [], out.effort)
+        self.pub_cmd.publish(cmd)
+        self.last_k, self.last_command = k, cmd
+        values = {key: (float(v) if isinstance(v, (float, np.floating)) else v) for key, v in out.diagnostics.items()}
+        values["command"] = [float(x) for x in out.effort] if len(out.effort) > 1 else float(out.effort[0])
+        self.pub_status.publish(status_msg(t_ns, self.get_name(), "ok", "running", values))
+
+    def finish(self) -> None:
+        self.pub_cmd.wait_for_all_acked(Duration(seconds=2.0))
+        self.pub_status.wait_for_all_acked(Duration(seconds=2.0))
+
+
+def default_node_name(argv) -> str:
+    """``<joint>_controller`` from a ``-p joint:=...`` argument (``arm_controller`` for all)."""
+    joint = "joint_1"
+    for a, b in zip(argv, argv[1:]):
+        if a in ("-p", "--param") and b.startswith("joint:="):
+            joint = b.split(":=", 1)[1]
+    return "arm_controller" if joint == "all" else f"{joint}_controller"
+
+
+def main(args=None):
+    import sys
+
+    argv = sys.argv if args is None else args
+    raise SystemExit(run(lambda: [JointControllerNode(default_node_name(argv))], argv))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,122 @@
+"""PNG plots of runs: one run in detail, and the end-effector error of several controllers.
+
+Figures are drawn on matplotlib's Agg canvas directly (no pyplot), so plotting
+works headless and never touches the global backend of a host program.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from stanford_arm_sim.dh import STANFORD_DH
+
+from .metrics import ee_error
+
+_KIND = {link.name: link.kind for link in STANFORD_DH}
+
+
+def _units(joint: str) -> tuple[str, str]:
+    """(position unit, effort unit) of a joint."""
+    return ("m", "N") if _KIND.get(joint) == "prismatic" else ("rad", "N m")
+
+
+def _spans(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[first, last] sample indices of each run of True in ``mask``."""
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1))
+
+
+def _mark_events(ax, log) -> None:
+    """Shade power-failure samples (actuation is zero until the next sample) and
+    draw a line at each grasp (solid) and release (dotted)."""
+    power = np.asarray(log.power, dtype=bool)
+    for first, last in _spans(~power):
+        ax.axvspan(log.t[first], log.t[last] + log.period, color="tab:red", alpha=0.15, lw=0,
+                   label="power failure")
+    load = np.asarray(log.load, dtype=int)
+    change = np.nonzero(np.diff(load))[0] + 1
+    if load[0]:
+        change = np.concatenate(([0], change))
+    for k in change:
+        grasp = bool(load[k])
+        ax.axvline(log.t[k], color="tab:purple", lw=1.0, ls="-" if grasp else ":",
+                   label="grasp" if grasp else "release")
+
+
+def _save(fig: Figure, path) -> Path:
+    path = Path(path)
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
+    """One run: reference vs measured position, position error and applied effort
+    of each joint (one column per joint), and the end-effector error below;
+    power failures and grasps from the log's power/load columns are marked."""
+    n = len(log.joint_names)
+    fig = Figure(figsize=(4.2 * n, 11), layout="constrained")
+    grid = fig.add_gridspec(4, n)
+    t = log.t
+    for i, joint in enumerate(log.joint_names):
+        pos_unit, effort_unit = _units(joint)
+        ax = fig.add_subplot(grid[0, i])
+        ax.plot(t, log.ref_position[:, i], "k--", lw=1.0, label="reference")
+        ax.plot(t, log.position[:, i], "tab:blue", lw=1.2, label="measured")
+        ax.set_title(joint)
+        ax.set_ylabel(f"position ({pos_unit})")
+        ax.legend(loc="best", fontsize="small")
+        ax = fig.add_subplot(grid[1, i])
+        ax.plot(t, log.ref_position[:, i] - log.position[:, i], "tab:orange", lw=1.2)
+        ax.set_ylabel(f"error $y_d - y$ ({pos_unit})")
+        ax = fig.add_subplot(grid[2, i])
+        # effort[k] was applied over the interval that ended at sample k.
+        ax.plot(t, log.effort[:, i], "tab:green", lw=1.2, drawstyle="steps-pre")
+        ax.set_ylabel(f"applied effort ({effort_unit})")
+        ax.set_xlabel("t (s)")
+    ax = fig.add_subplot(grid[3, :])
+    ax.plot(t, 1e3 * ee_error(log.position, log.ref_position), "tab:red", lw=1.2,
+            label="end-effector error")
+    if band is not None:
+        ax.axhline(1e3 * band, color="gray", ls="--", lw=1.0, label=f"learning band {1e3 * band:g} mm")
+    ax.set_ylabel("|p(y_d) - p(y)| (mm)")
+    ax.set_xlabel("t (s)")
+    for a in fig.axes:
+        _mark_events(a, log)
+        a.grid(True, alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    ax.legend(unique.values(), unique.keys(), loc="best", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_comparison(logs: dict, path, title: str = "", band: float | None = None) -> Path:
+    """End-effector error (log scale) of several runs of one scenario; ``logs``
+    maps a label (the controller) to its RunLog."""
+    fig = Figure(figsize=(10, 5), layout="constrained")
+    ax = fig.add_subplot()
+    for label, log in logs.items():
+        ax.plot(log.t, 1e3 * ee_error(log.position, log.ref_position), lw=1.2,
+                label=f"{label} ({log.status})" if log.status != "finished" else label)
+    if band is not None:
+        ax.axhline(1e3 * band, color="gray", ls="--", lw=1.0, label=f"learning band {1e3 * band:g} mm")
+    if logs:
+        # Events are the scenario's, the same in every run: mark them once, from
+        # the run that lasted longest (a run that ended early logs no later events).
+        _mark_events(ax, max(logs.values(), key=lambda g: int(np.isfinite(g.position).all(axis=1).sum())))
+    # Zero error (e.g. at t = 0 without a start mismatch) has no place on a log axis.
+    ax.set_yscale("log", nonpositive="mask")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("end-effector error (mm)")
+    ax.grid(True, which="both", alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    ax.legend(unique.values(), unique.keys(), loc="best", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)

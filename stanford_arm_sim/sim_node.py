@@ -1,0 +1,309 @@
+"""Node ``arm_sim``: the simulated Stanford arm on the graph.
+
+Publishes, for every sample k: ``/joint_states`` (position, velocity, applied
+effort), ``/reference`` (the reference at k and k+1), ``/arm_status`` (power,
+load, counters, run status) and ``/clock``; latches the URDF on
+``/robot_description``. Takes ``/joint_commands`` (JointState: joint names and
+efforts, stamped with the sample they answer).
+
+``mode = lockstep``: publish k, wait for every joint's command for k, integrate,
+publish k+1 - as fast as the graph allows and reproducible bit for bit.
+``mode = realtime``: a wall-clock timer at T; whatever command arrived last is
+held, and a joint whose command for k is not in by the tick is a deadline miss.
+
+The physics is :class:`stanford_arm_sim.plant.ArmSimulation`, the same object
+the in-process engine steps.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+
+import numpy as np
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.duration import Duration
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from rosgraph_msgs.msg import Clock
+from diagnostic_msgs.msg import DiagnosticArray
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_graph import topics
+from arm_graph.messages import encode_sample, sample_of, status_msg
+from arm_graph.node_runtime import StartupError, run
+from arm_graph.ros_qos import qos_profile
+
+from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
+from .scenario import ScenarioError, load_scenario
+
+
+def _range(low, high, integer=False):
+    if integer:
+        return {"integer_range": [IntegerRange(from_value=low, to_value=high, step=1)]}
+    return {"floating_point_range": [FloatingPointRange(from_value=low, to_value=high, step=0.0)]}
+
+
+class ArmSimNode(Node):
+    """The simulator node; ``exit_code`` is None while running, then 0 (finished) or 1 (error)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(topics.SIM_NODE, **kwargs)
+        p = self._declare_parameters()
+        try:
+            scenario = load_scenario(p["scenario"])
+            if p["duration"] > 0:
+                scenario = dataclasses.replace(scenario, duration=p["duration"])
+            friction = tuple(p["friction"]) if p["friction"] else (0.0,) * scenario.joints
+            config = PlantConfig(control_period=p["control_period"], integration_step=p["integration_step"],
+                                 friction=friction)
+            self.sim = ArmSimulation(scenario, config)
+        except (ScenarioError, ValueError) as exc:
+            raise StartupError(str(exc)) from None
+        self.params = p
+        self.exit_code: int | None = None
+        self.names = self.sim.joint_names
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.period_ns = self.sim.config.period_ns
+        self.realtime = p["mode"] == "realtime"
+        data = qos_profile(topics.DATA_QOS)
+        self.pub_state = self.create_publisher(JointState, topics.JOINT_STATES, data)
+        self.pub_ref = self.create_publisher(JointTrajectory, topics.REFERENCE, data)
+        self.pub_status = self.create_publisher(DiagnosticArray, topics.ARM_STATUS, data)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, data)
+        self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, qos_profile(topics.LATCHED_QOS))
+        self.pub_urdf.publish(String(data=self.sim.arm.urdf))
+        self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+
+        n = len(self.names)
+        self.pending = np.full(n, np.nan)     # commands received for the current sample
+        self.held = np.zeros(n)               # realtime: the last command of each joint
+        self.rejected = 0
+        self.stale = 0
+        self.deadline_misses = 0
+        self.resends = 0
+        self.periods: list[float] = []
+        self.log_q = [self.sim.state.position.copy()]
+        self.started = False
+        self.ready_since = None
+        self.last_publish = 0.0
+        self.wall_start = None
+        self.error = ""
+        self._startup_deadline = time.monotonic() + p["start_timeout"]
+        self._timer = self.create_timer(0.02, self._wait_for_graph)
+        self.get_logger().info(
+            f"scenario {scenario.name!r}: {self.sim.steps} steps of {config.control_period} s, mode {p['mode']}; "
+            f"waiting for {p['required_subscribers']} subscriber(s) and {p['required_command_publishers']} "
+            f"command publisher(s)")
+
+    # -- parameters -------------------------------------------------------
+    def _declare_parameters(self) -> dict:
+        ro = dict(read_only=True)
+        decl = [
+            ("scenario", "parabolic", ParameterDescriptor(description="bundled scenario name or path to a scenario YAML", **ro)),
+            ("mode", "lockstep", ParameterDescriptor(description="lockstep | realtime", additional_constraints="lockstep or realtime", **ro)),
+            ("control_period", 0.01, ParameterDescriptor(description="sampling period T (s)", **_range(1e-4, 1.0), **ro)),
+            ("integration_step", 0.0025, ParameterDescriptor(description="RK4 step (s); T must be a whole multiple", **_range(1e-5, 1.0), **ro)),
+            ("friction", [0.0, 0.0, 0.0], ParameterDescriptor(description="viscous friction B_v per joint (N m s/rad, N s/m)", **ro)),
+            ("duration", 0.0, ParameterDescriptor(description="run length (s); 0 = the scenario's own", **_range(0.0, 3600.0), **ro)),
+            ("command_timeout", 5.0, ParameterDescriptor(description="lockstep: seconds to wait for every joint's command before the run ends with an error", **_range(0.01, 600.0))),
+            ("resend_interval", 0.5, ParameterDescriptor(description="lockstep: republish a sample whose commands are overdue by this long (s)", **_range(0.01, 600.0))),
+            ("required_subscribers", 1, ParameterDescriptor(description="subscribers of /joint_states to wait for before sample 0", **_range(0, 64, True), **ro)),
+            ("required_command_publishers", 1, ParameterDescriptor(description="publishers of /joint_commands to wait for before sample 0", **_range(0, 64, True), **ro)),
+            ("start_timeout", 60.0, ParameterDescriptor(description="seconds to wait for the graph before giving up", **_range(0.1, 3600.0), **ro)),
+            ("metrics_file", "", ParameterDescriptor(description="if set, write the run's metrics (JSON) here at the end", **ro)),
+        ]
+        for name, default, desc in decl:
+            self.declare_parameter(name, default, desc)
+        values = {name: self.get_parameter(name).value for name, _, _ in decl}
+        if values["mode"] not in ("lockstep", "realtime"):
+            raise StartupError(f"mode must be lockstep or realtime, got {values['mode']!r}")
+        return values
+
+    def _validate_parameters(self, params) -> SetParametersResult:
+        for prm in params:
+            if prm.name in ("command_timeout", "resend_interval"):
+                v = prm.value
+                if not isinstance(v, float) or not math.isfinite(v) or v <= 0:
+                    return SetParametersResult(successful=False, reason=f"{prm.name} must be a positive number of seconds")
+        return SetParametersResult(successful=True)
+
+    # -- start-up ---------------------------------------------------------
+    def _wait_for_graph(self) -> None:
+        p = self.params
+        subs = min(self.pub_state.get_subscription_count(), self.pub_ref.get_subscription_count(),
+                   self.pub_status.get_subscription_count())
+        pubs = self.sub_cmd.get_publisher_count()
+        now = time.monotonic()
+        if subs >= p["required_subscribers"] and pubs >= p["required_command_publishers"]:
+            # Matching is not symmetric in time: give the other side a moment to match us too.
+            if self.ready_since is None:
+                self.ready_since = now
+            if now - self.ready_since >= 0.3:
+                self._timer.cancel()
+                self._start()
+            return
+        self.ready_since = None
+        if now > self._startup_deadline:
+            self._timer.cancel()
+            self._end(1, f"graph not ready after {p['start_timeout']} s: {subs} of {p['required_subscribers']} "
+                         f"subscribers, {pubs} of {p['required_command_publishers']} command publishers")
+
+    def _start(self) -> None:
+        self.started = True
+        self.wall_start = time.monotonic()
+        self.get_logger().info("graph ready: starting the run")
+        self._publish_sample()
+        if self.realtime:
+            self._last_tick = time.monotonic()
+            self._timer = self.create_timer(self.sim.config.control_period, self._on_tick)
+        else:
+            self._timer = self.create_timer(0.05, self._watchdog)
+
+    # -- the step ---------------------------------------------------------
+    def _counters(self) -> dict:
+        s = self.sim.state
+        out = {"mode": self.params["mode"], "rejected_commands": self.rejected, "stale_commands": self.stale,
+               "deadline_misses": self.deadline_misses}
+        for i, n in enumerate(self.names):
+            out[f"saturations.{n}"] = int(s.saturations[i])
+            out[f"limit_hits.{n}"] = int(s.limit_hits[i])
+        return out
+
+    def _publish_sample(self, level="ok", message=RUNNING) -> None:
+        obs = self.sim.observe()
+        js, ref, status, clock = encode_sample(self.names, obs, self.period_ns, self._counters(), level, message)
+        self.pub_clock.publish(clock)
+        self.pub_ref.publish(ref)
+        self.pub_status.publish(status)
+        self.pub_state.publish(js)
+        self.last_publish = time.monotonic()
+
+    def _on_command(self, msg: JointState) -> None:
+        if not self.started or self.exit_code is not None:
+            return
+        try:
+            k = sample_of(msg.header.stamp, self.period_ns)
+        except ValueError as exc:
+            self._reject(f"command from {msg.name}: {exc}")
+            return
+        if len(msg.name) != len(msg.effort):
+            self._reject(f"command with {len(msg.name)} names and {len(msg.effort)} efforts")
+            return
+        current = self.sim.state.k
+        for name, effort in zip(msg.name, msg.effort):
+            i = self.index.get(name)
+            if i is None:
+                self._reject(f"command for unknown joint {name!r}; joints are {', '.join(self.names)}")
+                continue
+            if not math.isfinite(effort):
+                self._reject(f"non-finite effort {effort!r} for {name} at sample {k} refused")
+                continue
+            if k != current:
+                # A late or repeated answer to an earlier sample: never applied to this one.
+                self.stale += 1
+                continue
+            self.pending[i] = effort
+            if self.realtime:
+                self.held[i] = effort
+        if not self.realtime and not np.isnan(self.pending).any():
+            self._advance(self.pending.copy())
+
+    def _reject(self, why: str) -> None:
+        self.rejected += 1
+        self.get_logger().error(why)
+
+    def _advance(self, u) -> None:
+        self.pending[:] = np.nan
+        self.sim.advance(u)
+        s = self.sim.state
+        self.log_q.append(s.position.copy())
+        if s.status == DIVERGED:
+            self._end(1, s.message)
+        elif s.status == FINISHED:
+            self._publish_sample(message=FINISHED)
+            self._end(0, "")
+        else:
+            self._publish_sample()
+
+    def _watchdog(self) -> None:
+        if self.exit_code is not None:
+            return
+        waited = time.monotonic() - self.last_publish
+        if waited > self.params["command_timeout"]:
+            missing = [n for n, u in zip(self.names, self.pending) if np.isnan(u)]
+            self._end(1, f"no command from {', '.join(missing)} for sample {self.sim.state.k} within "
+                         f"{self.params['command_timeout']} s")
+        elif waited > self.params["resend_interval"] * (self.resends + 1):
+            # A sample lost during discovery would stall the loop for good; repeat it.
+            self.resends += 1
+            self._publish_sample()
+
+    def _on_tick(self) -> None:
+        if self.exit_code is not None:
+            return
+        now = time.monotonic()
+        self.periods.append(now - self._last_tick)
+        self._last_tick = now
+        missing = np.isnan(self.pending)
+        self.deadline_misses += int(missing.sum())
+        u = np.where(missing, self.held, self.pending)
+        self._advance(u)
+
+    # -- the end ----------------------------------------------------------
+    def metrics(self) -> dict:
+        from nn_controllers.metrics import tracking_metrics  # the same metrics as arm_experiment
+
+        s = self.sim.state
+        q = np.array(self.log_q)
+        ref = self.sim.reference.position[:len(q)]
+        t = np.arange(len(q)) * self.sim.config.control_period
+        out = tracking_metrics(t, q, ref, s.saturations)
+        wall = (time.monotonic() - self.wall_start) if self.wall_start else 0.0
+        out.update(scenario=self.sim.scenario.name, mode=self.params["mode"], steps=int(s.k), status=s.status,
+                   message=self.error, limit_hits=s.limit_hits.tolist(), rejected_commands=self.rejected,
+                   stale_commands=self.stale, deadline_misses=self.deadline_misses, resends=self.resends,
+                   wall_time=wall, steps_per_second=(s.k / wall if wall > 0 else None))
+        if self.periods:
+            jitter = np.abs(np.array(self.periods) - self.sim.config.control_period)
+            out["period_jitter_p99"] = float(np.percentile(jitter, 99))
+            out["period_jitter_max"] = float(jitter.max())
+        return out
+
+    def _end(self, code: int, error: str) -> None:
+        if self.exit_code is not None:
+            return
+        self._timer.cancel()
+        self.error = error
+        s = self.sim.state
+        if error:
+            if s.status == RUNNING:
+                s.status = "failed"
+            self.get_logger().error(error)
+            t_ns = s.k * self.period_ns
+            self.pub_status.publish(status_msg(t_ns, "arm_sim", "error", s.status,
+                                               dict(self._counters(), sample=s.k, error=error)))
+        else:
+            self.get_logger().info(f"finished {s.k} steps")
+        path = self.params["metrics_file"]
+        if path:
+            with open(path, "w") as f:
+                json.dump(self.metrics(), f, indent=2)
+        self.exit_code = code
+
+    def finish(self) -> None:
+        """Make sure the subscribers (the recorder above all) have every message."""
+        for pub in (self.pub_state, self.pub_ref, self.pub_status, self.pub_clock):
+            pub.wait_for_all_acked(Duration(seconds=5.0))
+
+
+def main(args=None):
+    raise SystemExit(run(lambda: [ArmSimNode()], args))
+
+
+if __name__ == "__main__":
+    main()
