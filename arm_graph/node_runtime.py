@@ -17,6 +17,7 @@ import sys
 import threading
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
@@ -77,7 +78,8 @@ def run(make_nodes, args=None) -> int:
         code = max(codes) if codes else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
-    except StartupError as exc:
+    except (StartupError, ParameterException) as exc:
+        # Bad parameters at start-up: one line, exit code 2, like a bad command line.
         print(f"error: {exc}", file=sys.stderr)
         code = 2
     finally:

@@ -1,2 +1,2 @@
 """Imports every bundled control law so that each registers itself."""
-from nn_controllers import computed_torque, pid  # noqa: F401
+from nn_controllers import computed_torque, mrac, pid  # noqa: F401

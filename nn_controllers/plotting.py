@@ -58,8 +58,9 @@ def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
     of each joint (one column per joint), and the end-effector error below;
     power failures and grasps from the log's power/load columns are marked."""
     n = len(log.joint_names)
-    fig = Figure(figsize=(4.2 * n, 11), layout="constrained")
-    grid = fig.add_gridspec(4, n)
+    # A fixed layout: constrained layout would double the drawing time of this figure.
+    fig = Figure(figsize=(4.2 * n, 11))
+    grid = fig.add_gridspec(4, n, left=0.07, right=0.985, bottom=0.05, top=0.925, hspace=0.32, wspace=0.3)
     t = log.t
     for i, joint in enumerate(log.joint_names):
         pos_unit, effort_unit = _units(joint)

@@ -30,9 +30,10 @@ def inverse_position(p) -> np.ndarray:
     """Joint vector (q1, q2, q3) that puts the tool at ``p`` (base frame, m).
 
     Of the two arm configurations the one with ``q2`` in [0, pi] (boom in front
-    of the shoulder offset) is returned. Raises :class:`UnreachableError` with
-    the reason when ``p`` is closer to the z axis than the shoulder offset d2 or
-    needs a boom stroke or angle outside the joint limits.
+    of the shoulder offset) is returned, or the mirrored one (``q2`` < 0) when
+    only that one is within the joint limits. Raises :class:`UnreachableError`
+    with the reason when ``p`` is closer to the z axis than the shoulder offset
+    d2 or needs a boom stroke or angle outside the joint limits.
     """
     x, y, z = (float(c) for c in p)
     r2 = x * x + y * y - D2 * D2
@@ -43,12 +44,16 @@ def inverse_position(p) -> np.ndarray:
     rho = np.sqrt(r2)
     h = z - D1
     q3 = float(np.hypot(rho, h))
-    q2 = float(np.arctan2(rho, h))
-    q1 = float(np.arctan2(y, x) - np.arctan2(D2, rho))
-    q1 = float((q1 + np.pi) % (2 * np.pi) - np.pi)
-    q = np.array([q1, q2, q3])
-    for value, link in zip(q, STANFORD_DH[:3]):
-        if not link.lower <= value <= link.upper:
-            raise UnreachableError(
-                f"point {tuple(p)} needs {link.name} = {value:.4f}, outside [{link.lower:.4f}, {link.upper:.4f}]")
-    return q
+    reasons = []
+    for sign in (1.0, -1.0):  # boom in front of the shoulder offset first, then the mirrored arm
+        q2 = sign * float(np.arctan2(rho, h))
+        q1 = float(np.arctan2(y, x) - np.arctan2(D2, sign * rho))
+        q1 = float((q1 + np.pi) % (2 * np.pi) - np.pi)
+        q = np.array([q1, q2, q3])
+        bad = [(value, link) for value, link in zip(q, STANFORD_DH[:3]) if not link.lower <= value <= link.upper]
+        if not bad:
+            return q
+        value, link = bad[0]
+        reasons.append(f"{link.name} = {value:.4f}, outside [{link.lower:.4f}, {link.upper:.4f}]")
+    detail = reasons[0] if reasons[0] == reasons[1] else f"{reasons[0]} (mirrored arm: {reasons[1]})"
+    raise UnreachableError(f"point {tuple(float(c) for c in p)} needs {detail}")

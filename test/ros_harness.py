@@ -1,0 +1,99 @@
+"""Helpers for tests that run real nodes over DDS.
+
+Every test gets its own ROS_DOMAIN_ID and localhost-only discovery, so tests
+(and parallel test runs on the same machine) never hear each other.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+_rng = random.SystemRandom()
+_used: set[int] = set()
+
+
+def fresh_domain() -> int:
+    while True:
+        d = _rng.randint(1, 200)
+        if d not in _used:
+            _used.add(d)
+            return d
+
+
+def ros_env(domain: int) -> dict:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    return env
+
+
+class NodeProcess:
+    """A node started as ``python -m module --ros-args ...``; output captured."""
+
+    def __init__(self, module: str, ros_args, env: dict):
+        self.proc = subprocess.Popen([sys.executable, "-m", module, "--ros-args", *ros_args], env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.output = ""
+
+    def wait(self, timeout: float) -> int:
+        out, _ = self.proc.communicate(timeout=timeout)
+        self.output += out
+        return self.proc.returncode
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        try:
+            return self.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.wait(5)
+            raise AssertionError(f"node did not stop on {sig!r}:\n{self.output}")
+
+
+@contextlib.contextmanager
+def node_processes():
+    """Collects NodeProcess objects and kills any still running at the end of the test."""
+    procs: list[NodeProcess] = []
+    try:
+        yield procs
+    finally:
+        for p in procs:
+            if p.proc.poll() is None:
+                p.proc.kill()
+                p.proc.communicate()
+
+
+@contextlib.contextmanager
+def probe_node(domain: int, name: str = "test_probe"):
+    """An rclpy node in this test process on ``domain`` (its own context), with an executor."""
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node(name, context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        yield node, ex
+    finally:
+        ex.shutdown(timeout_sec=0)
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
+def spin_until(ex, predicate, timeout: float, what: str = "condition") -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        ex.spin_once(timeout_sec=0.05)
