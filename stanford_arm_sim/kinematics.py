@@ -53,7 +53,7 @@ def inverse_position(p) -> np.ndarray:
         bad = [(value, link) for value, link in zip(q, STANFORD_DH[:3]) if not link.lower <= value <= link.upper]
         if not bad:
             return q
-        value, link = bad[0]
-        reasons.append(f"{link.name} = {value:.4f}, outside [{link.lower:.4f}, {link.upper:.4f}]")
+        reasons.append(", ".join(f"{link.name} = {value:.4f}, outside [{link.lower:.4f}, {link.upper:.4f}]"
+                                 for value, link in bad))
     detail = reasons[0] if reasons[0] == reasons[1] else f"{reasons[0]} (mirrored arm: {reasons[1]})"
     raise UnreachableError(f"point {tuple(float(c) for c in p)} needs {detail}")

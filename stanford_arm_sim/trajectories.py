@@ -92,7 +92,8 @@ def step(q0, tau, duration, to, at, natural_frequency):
 
 def learning_signal(q0, tau, duration, amplitude):
     """The learning signal that precedes a trajectory (Sec. 3.3): two raised-cosine
-    bumps per joint, at one and two cycles over the preamble, summed, so every
+    bumps per joint, at one and two cycles over the preamble, weighted 1 and -1/4 so
+    that the acceleration starts and ends at zero, summed, so every
     joint moves, the motion is rich enough to excite the estimators and the
     reference is back at rest at ``q0`` when the trajectory starts."""
     n = len(q0)
@@ -100,7 +101,7 @@ def learning_signal(q0, tau, duration, amplitude):
     pos = np.zeros((len(tau), n))
     vel = np.zeros_like(pos)
     acc = np.zeros_like(pos)
-    for cycles, sign in ((1, 1.0), (2, -0.5)):
+    for cycles, sign in ((1, 1.0), (2, -0.25)):
         w = 2 * np.pi * cycles / duration
         wt = w * np.clip(tau, 0.0, duration)[:, None]
         pos += sign * amp * 0.5 * (1 - np.cos(wt))

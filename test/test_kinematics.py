@@ -40,14 +40,14 @@ def test_mirrored_configuration_is_returned_only_when_the_first_is_out_of_limits
         q_ik = inverse_position(p)
         np.testing.assert_allclose(forward_position(q_ik), p, atol=1e-9)
         assert np.all(q_ik >= arm.lower) and np.all(q_ik <= arm.upper)
-        twin_q1 = (q[0] + np.pi + 2 * np.arctan2(STANFORD_DH[1].d, abs(np.sin(q[1])) * q[2]) + np.pi) % (2 * np.pi) - np.pi
+        # The other configuration reaching p: q2 -> -q2, q1 turned so that the shoulder offset still points at p.
+        rs, d2 = np.sin(q[1]) * q[2], STANFORD_DH[1].d
+        twin_q1 = (q[0] + np.arctan2(d2, rs) - np.arctan2(d2, -rs) + np.pi) % (2 * np.pi) - np.pi
+        np.testing.assert_allclose(forward_position([twin_q1, -q[1], q[2]]), p, atol=1e-12)
         if q[1] < 0 and abs(twin_q1) <= arm.upper[0]:
             assert q_ik[1] > 0          # the preferred configuration was available
         elif q[1] < 0:
             np.testing.assert_allclose(q_ik, q, atol=1e-9)   # only the mirrored one was
-    # A case where only the mirrored configuration is within the limits.
-    q = np.array([0.3, -0.8, 0.9])
-    np.testing.assert_allclose(inverse_position(forward_position(q)), q, atol=1e-12)
 
 
 def test_the_dissertation_goal_is_reachable():
@@ -68,10 +68,23 @@ def test_unreachable_points_raise_with_a_reason(point, reason):
         inverse_position(point)
 
 
-def test_a_point_needing_joint_1_beyond_its_limit_is_unreachable():
-    beyond = STANFORD_DH[0].upper + 0.1
-    with pytest.raises(UnreachableError, match="joint_1"):
-        inverse_position(forward_position([beyond, 1.0, 0.8]))
+def test_a_point_needing_joint_2_beyond_its_limit_in_both_configurations_is_unreachable():
+    beyond = STANFORD_DH[1].upper + 0.05       # boom pointing almost straight down
+    with pytest.raises(UnreachableError, match="joint_2"):
+        inverse_position(forward_position([0.0, beyond, 0.8]))
+
+
+def test_a_point_needing_joint_1_beyond_its_limit_in_both_configurations_is_unreachable():
+    # Boom almost vertical (tiny q2), heading into the +-170 deg dead zone of joint 1:
+    # both configurations need |q1| > 170 deg.
+    p = forward_position([3.1, 0.006, 0.8])
+    with pytest.raises(UnreachableError, match="joint_1.*mirrored arm: joint_1"):
+        inverse_position(p)
+
+
+def test_a_reachable_point_needing_the_mirrored_arm_is_accepted():
+    q = np.array([0.3, -0.8, 0.9])            # q2 >= 0 twin would need q1 beyond 170 deg
+    np.testing.assert_allclose(inverse_position(forward_position(q)), q, atol=1e-12)
 
 
 def test_unreachable_error_is_a_value_error():
