@@ -166,8 +166,8 @@ def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
                 from nn_controllers.controller_node import JointControllerNode
                 nodes.append(JointControllerNode(s.name, cli_args=cli))
             else:
-                from arm_graph.recorder_node import BagRecorderNode
-                nodes.append(BagRecorderNode(cli_args=cli))
+                from arm_graph.recorder_node import BagRecorder
+                nodes.append(BagRecorder(cli_args=cli))
         # Finish order: simulator, controllers, recorder.
         return [nodes[-1]] + [n for n in nodes[:-1] if n.get_name() != topics.RECORDER_NODE] + \
                [n for n in nodes[:-1] if n.get_name() == topics.RECORDER_NODE]
@@ -262,8 +262,10 @@ def main(argv=None) -> int:
     elif not error:
         code, error = 1, "the simulator wrote no metrics"
     if args.plot and code == 0:
-        from arm_graph.bag_plot import plot_bag
-        plot_bag(args.bag, args.plot)
+        from arm_graph.bag_analysis import run_log_from_bag
+        from nn_controllers.plotting import plot_run
+        plot_run(run_log_from_bag(args.bag, args.control_period), args.plot,
+                 title=f"{args.scenario} - {args.controller} ({args.mode}, from the bag)")
         print(f"plot: {args.plot}")
     if args.bag:
         print(f"bag: {args.bag}")

@@ -1,0 +1,587 @@
+"""``make bench``: how fast the closed loop runs, in process and on the graph, side by side.
+
+One run measures, each against its own floor:
+
+1. the in-process closed loop (:func:`nn_controllers.engine.run_closed_loop`,
+   3-joint plant, one PID per joint) as a multiple of real time, and its time
+   per control step as a multiple of the bare ``pinocchio.aba`` calls the RK4
+   needs for that step (4 per substep); for comparison the hand-written
+   integrator alone and a textbook ``f(t, x)`` RK4 with ``np.concatenate``;
+2. the lockstep graph (``arm_launch --mode lockstep``), multi-process and
+   ``--composed``, in steps per second and as a fraction of a bare rclpy
+   publish/subscribe round trip between two processes (ping-pong);
+3. the realtime graph at T = 10 ms: deadline misses and period jitter;
+4. the update time of every registered controller type on real observations.
+
+Every ROS measurement runs on a DDS domain of its own (distinct
+``ROS_DOMAIN_ID``, localhost-only discovery). ``--quick`` scales every size
+by 1/6 (realtime 10 s instead of 60 s). This is a tool, not a test: the test
+suite only smoke-tests these functions with tiny sizes.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+SCENARIO = "composite"
+GOAL_REALTIME_FACTOR = 100.0
+GOAL_FLOOR_RATIO = 3.0
+# Domains 215..232 are outside the ranges the launcher (1..101) and the tests (1..200) draw from.
+DOMAIN_RANGE = range(215, 233)
+
+
+# -- sizes ---------------------------------------------------------------------
+def sizes(scale: float = 1.0) -> dict:
+    """Every measurement's size at ``scale`` (1 = the full benchmark, 1/6 = ``--quick``)."""
+    return {
+        "inprocess_seconds": 3.0 * scale,
+        "floor_seconds": 1.0 * scale,
+        "naive_seconds": 1.0 * scale,
+        "controller_steps": max(5, int(round(1080 * scale))),
+        "pingpong_exchanges": max(10, int(round(2000 * scale))),
+        "pingpong_warmup": max(5, int(round(200 * scale))),
+        "lockstep_duration": max(0.1, round(12.0 * scale, 2)),
+        "realtime_duration": max(0.2, round(60.0 * scale, 2)),
+    }
+
+
+def ros_env(domain_id: int) -> dict:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    return env
+
+
+def pick_domains(count: int, base: int | None = None) -> list[int]:
+    """``count`` distinct domain ids: ``base, base+1, ...`` or drawn from :data:`DOMAIN_RANGE`."""
+    if base is not None:
+        return [base + i for i in range(count)]
+    return random.SystemRandom().sample(list(DOMAIN_RANGE), count)
+
+
+# -- 1. in process -------------------------------------------------------------
+def _joint_names():
+    from stanford_arm_sim.dh import joint_names
+    return joint_names(3)
+
+
+def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid") -> dict:
+    """Repeat ``run_closed_loop`` for about ``seconds`` of (timed) wall time.
+
+    Building the controllers (a YAML read) is outside the timing; the plant's
+    construction inside ``run_closed_loop`` is inside (about 1 ms a run).
+    Returns the totals and the last run's log (for the floor's inputs).
+    """
+    from nn_controllers.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.plant import PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    config = PlantConfig()
+    names = _joint_names()
+    runs = steps = 0
+    wall = 0.0
+    log = None
+    while runs == 0 or wall < seconds:
+        controllers = build_controllers(controller, names, config.control_period)
+        t0 = time.perf_counter()
+        log = run_closed_loop(sc, controllers, config)
+        wall += time.perf_counter() - t0
+        if log.status != "finished":
+            raise RuntimeError(f"in-process run of {scenario} ended {log.status}: {log.message}")
+        runs += 1
+        steps += len(log.t) - 1
+    simulated = steps * config.control_period
+    return {"scenario": scenario, "controller": controller, "runs": runs, "steps": steps,
+            "simulated_seconds": simulated, "wall_seconds": wall, "realtime_factor": simulated / wall,
+            "us_per_step": wall / steps * 1e6, "substeps": config.substeps,
+            "integration_step": config.integration_step, "_log": log}
+
+
+def trajectory_inputs(log) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(q_k, v_k, tau applied over [k, k+1)) of every step of a logged run: the ABA's real inputs."""
+    n = len(log.t) - 1
+    return [(np.array(log.position[k]), np.array(log.velocity[k]), np.array(log.effort[k + 1]))
+            for k in range(n) if np.all(np.isfinite(log.effort[k + 1]))]
+
+
+def _repeat_timed(body, seconds: float) -> tuple[int, float]:
+    """Call ``body()`` (one pass) until ``seconds`` have passed; (passes, total seconds)."""
+    body()   # warm-up
+    passes, total = 0, 0.0
+    while passes == 0 or total < seconds:
+        t0 = time.perf_counter()
+        body()
+        total += time.perf_counter() - t0
+        passes += 1
+    return passes, total
+
+
+def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
+    """The bare ``pin.aba`` calls: time per call on the trajectory's inputs, and per control step.
+
+    A fresh 3-joint arm model (no payload, no friction); the loop does nothing
+    but call ``aba(model, data, q, v, tau)`` on preallocated float64 arrays.
+    """
+    import pinocchio as pin
+    from stanford_arm_sim.arm import StanfordArm
+
+    arm = StanfordArm(joints=3)
+    model, data, aba = arm.model, arm.data, pin.aba
+
+    def one_pass():
+        for q, v, tau in inputs:
+            aba(model, data, q, v, tau)
+
+    passes, total = _repeat_timed(one_pass, seconds)
+    per_call = total / (passes * len(inputs))
+    calls_per_step = 4 * substeps
+    return {"aba_calls": passes * len(inputs), "us_per_aba": per_call * 1e6, "aba_per_step": calls_per_step,
+            "us_per_step": per_call * calls_per_step * 1e6}
+
+
+def integrator_only(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
+    """The project's :func:`rk4_hold` alone, one control period from each logged state."""
+    from stanford_arm_sim.arm import StanfordArm
+    from stanford_arm_sim.integrator import rk4_hold
+
+    arm = StanfordArm(joints=3)
+    model, data = arm.model, arm.data
+
+    def one_pass():
+        for q, v, tau in inputs:
+            rk4_hold(model, data, q, v, tau, h, substeps)
+
+    passes, total = _repeat_timed(one_pass, seconds)
+    return {"us_per_step": total / (passes * len(inputs)) * 1e6}
+
+
+def naive_rk4_hold(model, data, q, v, tau, h, substeps):
+    """The textbook way: a generic RK4 on the stacked state ``x = [q, v]`` of ``x' = f(t, x)``."""
+    import pinocchio as pin
+
+    n = len(q)
+
+    def f(t, x):
+        return np.concatenate([x[n:], pin.aba(model, data, x[:n], x[n:], tau)])
+
+    def rk4_step(f, t, x, dt):
+        k1 = f(t, x)
+        k2 = f(t + dt / 2, x + dt / 2 * k1)
+        k3 = f(t + dt / 2, x + dt / 2 * k2)
+        k4 = f(t + dt, x + dt * k3)
+        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    x = np.concatenate([q, v])
+    t = 0.0
+    for _ in range(substeps):
+        x = rk4_step(f, t, x, h)
+        t += h
+    return x[:n], x[n:]
+
+
+def naive_rk4(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
+    """:func:`naive_rk4_hold`, one control period from each logged state."""
+    from stanford_arm_sim.arm import StanfordArm
+
+    arm = StanfordArm(joints=3)
+    model, data = arm.model, arm.data
+
+    def one_pass():
+        for q, v, tau in inputs:
+            naive_rk4_hold(model, data, q, v, tau, h, substeps)
+
+    passes, total = _repeat_timed(one_pass, seconds)
+    return {"us_per_step": total / (passes * len(inputs)) * 1e6}
+
+
+def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:
+    """Time of ``step()`` of every registered controller type on the observations of a closed loop.
+
+    Each type runs ``scenario`` in closed loop with itself (again from the
+    start while fewer than ``steps`` samples were timed); every ``step()`` call
+    is timed on its own. ``us_per_joint`` is a call's time divided by the
+    joints it commands (3 for a centralized law); ``us_per_sample`` is all the
+    controllers of one sample together. A type that fails is reported with its
+    error instead of numbers.
+    """
+    from nn_controllers.base import controller_names
+    from nn_controllers.engine import build_controllers
+    from stanford_arm_sim.plant import ArmSimulation, PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    config = PlantConfig()
+    joint_names = _joint_names()
+    out = {}
+    for name in (controller_names() if names is None else names):
+        try:
+            timed: list[float] = []       # seconds per step() call
+            per_sample: list[float] = []
+            n_ctrl = joints_per = 0
+            while len(per_sample) < steps:
+                controllers = build_controllers(name, joint_names, config.control_period)
+                n_ctrl, joints_per = len(controllers), len(controllers[0].joints)
+                sim = ArmSimulation(sc, config)
+                obs = sim.observe()
+                for c in controllers:
+                    c.reset(obs)
+                u = np.empty(sc.joints)
+                fresh = 0
+                while not sim.done and len(per_sample) < steps:
+                    obs = sim.observe()
+                    sample = 0.0
+                    for c in controllers:
+                        t0 = time.perf_counter()
+                        effort = c.step(obs).effort
+                        dt = time.perf_counter() - t0
+                        timed.append(dt)
+                        sample += dt
+                        u[list(c.joints)] = effort
+                    per_sample.append(sample)
+                    fresh += 1
+                    if not np.all(np.isfinite(u)):
+                        break
+                    sim.advance(u)
+                if fresh == 0:
+                    raise RuntimeError("no sample could be timed")
+            calls = np.array(timed) * 1e6
+            out[name] = {"controllers": n_ctrl, "joints_per_controller": joints_per, "calls": len(calls),
+                         "us_per_call": float(calls.mean()), "us_per_call_median": float(np.median(calls)),
+                         "us_per_joint": float(calls.mean()) / joints_per,
+                         "us_per_sample": float(np.mean(per_sample)) * 1e6}
+        except Exception as exc:  # a draft law must not take the whole benchmark down
+            out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+    return out
+
+
+# -- 2. ping-pong: the bare rclpy round trip -------------------------------------
+PING_TOPIC, PONG_TOPIC = "/bench/ping", "/bench/pong"
+RESULT_PREFIX = "BENCH_RESULT "
+
+
+def _make_executor(kind: str):
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
+
+
+def events_executor_available() -> bool:
+    try:
+        from rclpy.experimental import EventsExecutor  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _pingpong_role(role: str, exchanges: int, warmup: int, timeout: float, executor_kind: str = "single") -> int:
+    """One side of the ping-pong, in its own process (``--role ping|pong``).
+
+    Both sides use what the graph's nodes use: an executor spun with
+    ``spin_once`` (``single``: the SingleThreadedExecutor of
+    :mod:`arm_graph.node_runtime`; ``events``: rclpy's C++ EventsExecutor),
+    the graph's data QoS (reliable, volatile, depth 1000) and JointState
+    messages built by :func:`arm_graph.messages.joint_state`.
+    The ping sends sample i (stamped i ms) with 3 positions, velocities and
+    efforts; the pong answers with a one-joint command with the same stamp,
+    as a controller does; the ping sends i+1 from the answer's callback.
+    """
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import JointState
+
+    from arm_graph import topics
+    from arm_graph.messages import joint_state, stamp_ns
+    from arm_graph.node_runtime import StopFlag
+    from arm_graph.ros_qos import qos_profile
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    stop.install()
+    qos = qos_profile(topics.DATA_QOS)
+    names = _joint_names()
+    node = Node(f"bench_{role}")
+    executor = _make_executor(executor_kind)
+    executor.add_node(node)
+    code = 0
+    try:
+        if role == "pong":
+            pub = node.create_publisher(JointState, PONG_TOPIC, qos)
+
+            def answer(msg):
+                pub.publish(joint_state(names[:1], stamp_ns(msg.header.stamp), [], [], [msg.effort[0]]))
+
+            node.create_subscription(JointState, PING_TOPIC, answer, qos)
+            while not stop and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+            return 0
+
+        pub = node.create_publisher(JointState, PING_TOPIC, qos)
+        total = warmup + exchanges
+        state = {"next": 0, "sent_at": 0.0, "t0": None, "t1": None}
+        lat = np.empty(exchanges)
+        q, v, e = np.array([0.1, 0.9, 0.6]), np.zeros(3), np.array([1.0, 2.0, 3.0])
+
+        def send(i):
+            state["sent_at"] = time.perf_counter()
+            pub.publish(joint_state(names, i * 1_000_000, q, v, e))
+
+        def reply(msg):
+            i = stamp_ns(msg.header.stamp) // 1_000_000
+            if i != state["next"]:
+                return   # an answer to a resent ping
+            now = time.perf_counter()
+            if i >= warmup:
+                lat[i - warmup] = now - state["sent_at"]
+            if i == warmup - 1:
+                state["t0"] = now
+            state["next"] = i + 1
+            if i + 1 == total:
+                state["t1"] = now
+            else:
+                send(i + 1)
+
+        sub = node.create_subscription(JointState, PONG_TOPIC, reply, qos)
+        deadline = time.monotonic() + timeout
+        while pub.get_subscription_count() < 1 or sub.get_publisher_count() < 1:
+            if stop or time.monotonic() > deadline:
+                raise RuntimeError("the pong never matched")
+            executor.spin_once(timeout_sec=0.02)
+        send(0)
+        resends = 0
+        while state["t1"] is None:
+            if stop or time.monotonic() > deadline:
+                raise RuntimeError(f"ping-pong did not finish within {timeout} s (at {state['next']} of {total})")
+            executor.spin_once(timeout_sec=0.1)
+            if time.perf_counter() - state["sent_at"] > 0.5:
+                # A ping sent before the pong's side had matched us: send it again.
+                resends += 1
+                send(state["next"])
+        wall = state["t1"] - state["t0"]
+        result = {"executor": executor_kind, "exchanges": exchanges, "warmup": warmup, "wall_seconds": wall,
+                  "round_trips_per_second": exchanges / wall, "us_per_round_trip": wall / exchanges * 1e6,
+                  "latency_p50_us": float(np.percentile(lat, 50) * 1e6),
+                  "latency_p99_us": float(np.percentile(lat, 99) * 1e6), "resends": resends}
+        print(RESULT_PREFIX + json.dumps(result), flush=True)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 1
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+def _stop(proc: subprocess.Popen, timeout: float = 10.0) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def ping_pong(domain_id: int, exchanges: int = 2000, warmup: int = 200, timeout: float = 120.0,
+              executor: str = "single") -> dict:
+    """Round trips per second between two rclpy processes on ``domain_id`` (see :func:`_pingpong_role`)."""
+    env = ros_env(domain_id)
+    base = [sys.executable, "-m", "arm_graph.bench", "--exchanges", str(exchanges), "--warmup", str(warmup),
+            "--timeout", str(timeout), "--executor", executor, "--role"]
+    pong = subprocess.Popen(base + ["pong"], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        ping = subprocess.run(base + ["ping"], env=env, capture_output=True, text=True, timeout=timeout + 30)
+    finally:
+        _stop(pong)
+        pong.communicate()
+    lines = [ln for ln in ping.stdout.splitlines() if ln.startswith(RESULT_PREFIX)]
+    if ping.returncode != 0 or not lines:
+        raise RuntimeError(f"ping-pong failed (exit {ping.returncode}): {ping.stdout[-2000:]}{ping.stderr[-2000:]}")
+    out = json.loads(lines[-1][len(RESULT_PREFIX):])
+    out["domain_id"] = domain_id
+    return out
+
+
+# -- 2, 3. the graph -------------------------------------------------------------
+def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, duration: float | None = None,
+              scenario: str = SCENARIO, controller: str = "pid", timeout: float | None = None) -> dict:
+    """``arm_launch --quiet --mode MODE [--composed]`` as a subprocess; the simulator's metrics."""
+    if timeout is None:
+        timeout = 120.0 + 10.0 * (duration or 10.0)
+    with tempfile.TemporaryDirectory(prefix="arm_bench_") as tmp:
+        metrics_file = Path(tmp) / "metrics.json"
+        cmd = [sys.executable, "-m", "arm_graph.launcher", "--quiet", "--mode", mode, "--scenario", scenario,
+               "--controller", controller, "--metrics-out", str(metrics_file), "--domain-id", str(domain_id),
+               "--timeout", str(timeout)]
+        if duration is not None:
+            cmd += ["--duration", str(duration)]
+        if composed:
+            cmd.append("--composed")
+        t0 = time.monotonic()
+        proc = subprocess.Popen(cmd, env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True)
+        try:
+            output, _ = proc.communicate(timeout=timeout + 30)
+        except subprocess.TimeoutExpired:
+            _stop(proc, 30.0)
+            output, _ = proc.communicate()
+            raise RuntimeError(f"{' '.join(cmd[2:])} did not end within {timeout + 30} s:\n{output[-3000:]}")
+        elapsed = time.monotonic() - t0
+        if proc.returncode != 0 or not metrics_file.exists():
+            raise RuntimeError(f"{' '.join(cmd[2:])} failed (exit {proc.returncode}):\n{output[-3000:]}")
+        m = json.loads(metrics_file.read_text())
+    keep = ("scenario", "mode", "steps", "status", "wall_time", "steps_per_second", "deadline_misses",
+            "stale_commands", "rejected_commands", "resends", "period_jitter_p99", "period_jitter_max")
+    out = {k: m[k] for k in keep if k in m}
+    out.update(composed=composed, domain_id=domain_id, process_seconds=elapsed, controller=controller)
+    return out
+
+
+# -- everything ------------------------------------------------------------------
+def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | None = None,
+            progress=print) -> dict:
+    """Every measurement at ``scale`` (see :func:`sizes`), in a fixed order, one at a time."""
+    import pinocchio as pin
+
+    s = sizes(scale)
+    domains = pick_domains(5, domain_base)
+    res: dict = {"scale": scale, "sizes": s,
+                 "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                             "pinocchio": pin.__version__, "numpy": np.__version__,
+                             "rmw": os.environ.get("RMW_IMPLEMENTATION", "default (Fast DDS)"),
+                             "loadavg_start": list(os.getloadavg())}}
+    progress(f"in-process closed loop ({s['inprocess_seconds']:.2f} s) ...")
+    loop = inprocess_loop(s["inprocess_seconds"])
+    log = loop.pop("_log")
+    inputs = trajectory_inputs(log)
+    progress("floor: bare pin.aba calls, integrator alone, naive RK4 ...")
+    floor = aba_floor(inputs, loop["substeps"], s["floor_seconds"])
+    integ = integrator_only(inputs, loop["substeps"], loop["integration_step"], s["floor_seconds"])
+    naive = naive_rk4(inputs, loop["substeps"], loop["integration_step"], s["naive_seconds"])
+    loop["floor_ratio"] = loop["us_per_step"] / floor["us_per_step"]
+    integ["floor_ratio"] = integ["us_per_step"] / floor["us_per_step"]
+    naive["floor_ratio"] = naive["us_per_step"] / floor["us_per_step"]
+    res.update(in_process=loop, aba_floor=floor, integrator_only=integ, naive_rk4=naive)
+    progress(f"controller update times ({s['controller_steps']} samples each) ...")
+    res["controllers"] = controller_update_times(s["controller_steps"])
+    progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
+    pp = ping_pong(domains[0], s["pingpong_exchanges"], s["pingpong_warmup"])
+    res["ping_pong"] = pp
+    if events_executor_available():
+        progress(f"ping-pong on the EventsExecutor (domain {domains[4]}) ...")
+        res["ping_pong_events"] = ping_pong(domains[4], s["pingpong_exchanges"], s["pingpong_warmup"],
+                                            executor="events")
+    for key, composed, dom in (("lockstep", False, domains[1]), ("lockstep_composed", True, domains[2])):
+        progress(f"{key} ({s['lockstep_duration']} s of {SCENARIO}, domain {dom}) ...")
+        r = graph_run(dom, "lockstep", composed, s["lockstep_duration"])
+        r["pingpong_ratio"] = r["steps_per_second"] / pp["round_trips_per_second"]
+        res[key] = r
+    if not skip_realtime:
+        progress(f"realtime ({s['realtime_duration']} s of {SCENARIO} at 100 Hz, domain {domains[3]}) ...")
+        res["realtime"] = graph_run(domains[3], "realtime", False, s["realtime_duration"])
+    res["machine"]["loadavg_end"] = list(os.getloadavg())
+    return res
+
+
+def _goal(ok: bool) -> str:
+    return "yes" if ok else "**no**"
+
+
+def markdown(res: dict) -> str:
+    """The results as markdown tables (measurement, value, goal / floor)."""
+    rows = []
+    lp, fl, ig, nv = res["in_process"], res["aba_floor"], res["integrator_only"], res["naive_rk4"]
+    rows.append(("in-process loop, multiple of real time", f"{lp['realtime_factor']:.1f}x",
+                 f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(lp['realtime_factor'] >= GOAL_REALTIME_FACTOR)}"))
+    rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
+                 f"{lp['runs']} runs of {lp['scenario']}, {lp['steps']} steps"))
+    rows.append(("floor: bare pin.aba", f"{fl['us_per_aba']:.3f} us/call x {fl['aba_per_step']} "
+                 f"= {fl['us_per_step']:.1f} us/step", "4 ABA x substeps per control period"))
+    rows.append(("in-process loop / floor", f"{lp['floor_ratio']:.2f}x",
+                 f"<= {GOAL_FLOOR_RATIO:.0f}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)}"))
+    rows.append(("integrator (rk4_hold) alone / floor", f"{ig['floor_ratio']:.2f}x", f"{ig['us_per_step']:.1f} us/step"))
+    rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x", f"{nv['us_per_step']:.1f} us/step"))
+    for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor, as the nodes)"),
+                       ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor)")):
+        pp = res.get(key)
+        if pp:
+            rows.append((label, f"{pp['round_trips_per_second']:.0f} round trips/s",
+                         f"{pp['us_per_round_trip']:.0f} us each, p99 {pp['latency_p99_us']:.0f} us, "
+                         f"{pp['exchanges']} exchanges"))
+    for key, label in (("lockstep", "lockstep graph, multi-process"), ("lockstep_composed", "lockstep graph, composed")):
+        r = res.get(key)
+        if r:
+            rows.append((label, f"{r['steps_per_second']:.0f} steps/s",
+                         f"{r['pingpong_ratio']:.3f} x ping-pong rate; {r['steps']} steps in {r['wall_time']:.2f} s"))
+    rt = res.get("realtime")
+    if rt:
+        rows.append(("realtime 100 Hz, deadline misses", f"{rt['deadline_misses']}",
+                     f"0: {_goal(rt['deadline_misses'] == 0)}; {rt['steps']} steps"))
+        rows.append(("realtime 100 Hz, period jitter p99", f"{rt['period_jitter_p99'] * 1e3:.3f} ms",
+                     f"max {rt['period_jitter_max'] * 1e3:.3f} ms"))
+    out = ["| measurement | value | goal / notes |", "| --- | --- | --- |"]
+    out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    m = res.get("machine", {})
+    if "loadavg_start" in m:
+        rows_note = f"{m.get('cpus')} CPUs; load average (1 min) {m['loadavg_start'][0]:.2f} at the start"
+        if "loadavg_end" in m:
+            rows_note += f", {m['loadavg_end'][0]:.2f} at the end"
+        out.append(f"| machine | {rows_note} | numbers are noisy when the load exceeds the CPU count |")
+    out += ["", "| controller | controllers x joints | us per step() | us per joint | us per sample |",
+            "| --- | --- | --- | --- | --- |"]
+    for name, c in res.get("controllers", {}).items():
+        if "error" in c:
+            out.append(f"| {name} | - | error: {c['error']} | - | - |")
+        else:
+            out.append(f"| {name} | {c['controllers']} x {c['joints_per_controller']} | {c['us_per_call']:.1f} "
+                       f"(median {c['us_per_call_median']:.1f}) | {c['us_per_joint']:.1f} | {c['us_per_sample']:.1f} |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m arm_graph.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="every size / 6: realtime 10 s instead of 60 s")
+    ap.add_argument("--skip-realtime", action="store_true", help="leave out the realtime run")
+    ap.add_argument("--out", default=None, help="also write the results as JSON here")
+    ap.add_argument("--domain-base", type=int, default=None,
+                    help="use ROS_DOMAIN_ID base..base+4 (default: drawn from 215..232)")
+    ap.add_argument("--scale", type=float, default=None, help=argparse.SUPPRESS)   # tests: tiny sizes
+    # The ping-pong's processes (internal).
+    ap.add_argument("--role", choices=("ping", "pong"), default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--exchanges", type=int, default=2000, help=argparse.SUPPRESS)
+    ap.add_argument("--warmup", type=int, default=200, help=argparse.SUPPRESS)
+    ap.add_argument("--timeout", type=float, default=120.0, help=argparse.SUPPRESS)
+    ap.add_argument("--executor", choices=("single", "events"), default="single", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.role:
+        return _pingpong_role(args.role, args.exchanges, args.warmup, args.timeout, args.executor)
+    if args.domain_base is not None and not 0 <= args.domain_base <= 228:
+        ap.error("--domain-base must be in 0..228")
+    scale = args.scale if args.scale is not None else (1.0 / 6.0 if args.quick else 1.0)
+    if not scale > 0:
+        ap.error("--scale must be positive")
+    res = run_all(scale, args.skip_realtime, args.domain_base, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    table = markdown(res)
+    print(table)
+    if args.out:
+        res["table"] = table
+        Path(args.out).write_text(json.dumps(res, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,197 @@
+"""The ``bag_recorder`` node: records topics of the graph, as received on the wire, into a bag.
+
+Parameters:
+
+``output`` (string, required)
+    The bag folder to create (``<output>/<name>_0.mcap`` and ``metadata.yaml``).
+``topics`` (string array, default empty)
+    Topics to record. Empty records every topic: the graph's own topics
+    (:data:`arm_graph.topics.GRAPH_TOPICS`) are subscribed at start, so the
+    recorder is matched before the simulator publishes, and any other topic
+    is added as soon as the graph shows a publisher for it.
+``overwrite`` (bool, default false)
+    Replace an existing ``output`` folder instead of refusing to start.
+
+SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
+drained, the MCAP file is finished and ``metadata.yaml`` is written last. The
+file is synced about once a second, so a SIGKILL loses at most the last second
+(``arm_bag_repair`` restores the rest). Exit code 2 means bad parameters.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .node_runtime import StartupError, run
+from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec
+from .ros_qos import qos_profile
+from .topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
+
+GRAPH_POLL_S = 0.2
+SYNC_PERIOD_S = 1.0
+# How long the stream must stay quiet after a stop request before the bag is closed.
+DRAIN_IDLE_S = 0.3
+
+
+def offered_qos(profile: QoSProfile) -> OfferedQos:
+    """An rclpy QoS profile as the bag stores it."""
+    return OfferedQos(
+        history=profile.history.short_key, depth=profile.depth,
+        reliability=profile.reliability.short_key, durability=profile.durability.short_key,
+        deadline_ns=profile.deadline.nanoseconds, lifespan_ns=profile.lifespan.nanoseconds,
+        liveliness=profile.liveliness.short_key,
+        liveliness_lease_duration_ns=profile.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+def request_matching(offers: list[QoSProfile]) -> QoSProfile:
+    """A subscription QoS that matches every offer, as rosbag2 adapts it.
+
+    Reliable and transient local only when every publisher offers them
+    (a reliable or transient-local request would not match the others).
+    """
+    reliable = all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
+    latched = all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=DATA_QOS.depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def message_class(type_name: str) -> type:
+    """The Python class of ``pkg/msg/Type``, needed to create a subscription to it."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+def _descriptor(description: str) -> ParameterDescriptor:
+    # Read only: the recording is set up once, at start.
+    return ParameterDescriptor(description=description, read_only=True)
+
+
+class BagRecorder(Node):
+    """Subscribes raw to the topics to record and writes what arrives into a :class:`BagWriter`."""
+
+    def __init__(self, **kwargs):
+        super().__init__(RECORDER_NODE, **kwargs)
+        output = self.declare_parameter("output", Parameter.Type.STRING, _descriptor(
+            "bag folder to create (required)")).value
+        topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, _descriptor(
+            "topics to record; empty records every topic")).value
+        overwrite = self.declare_parameter("overwrite", False, _descriptor(
+            "replace an existing output folder")).value
+        if not output:
+            raise StartupError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
+        self._only = frozenset(topics or ())
+        self._types: dict[str, str] = {}  # subscribed topic -> type
+        self._skipped: set[str] = set()  # topics reported unrecordable once
+        self.received = 0
+        for topic, (type_name, qos) in GRAPH_TOPICS.items():
+            if self._wanted(topic):
+                self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
+        # Last, so that a failure above leaves no half-made bag folder behind.
+        try:
+            self._writer = BagWriter(output, overwrite=overwrite)
+        except BagExistsError as e:
+            raise StartupError(f"{e}; pass -p overwrite:=true to replace it") from None
+        except (BagError, OSError) as e:
+            raise StartupError(f"cannot create bag {output}: {e}") from None
+        self.create_timer(GRAPH_POLL_S, self._poll_graph)
+        self.create_timer(SYNC_PERIOD_S, self._writer.sync)
+        self.get_logger().info(f"recording to {self._writer.folder}")
+
+    def _wanted(self, topic: str) -> bool:
+        return not self._only or topic in self._only
+
+    def _subscribe(self, topic: str, type_name: str, msg_class: type, qos: QoSProfile) -> None:
+        self.create_subscription(
+            msg_class, topic, lambda data: self._on_message(topic, data), qos, raw=True)
+        self._types[topic] = type_name
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        log_time_ns = time.time_ns()
+        if not self._writer.has_topic(topic):
+            self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
+        self._writer.write(topic, log_time_ns, data)
+        self.received += 1
+
+    def _add_to_bag(self, topic: str, type_name: str, publishers: list) -> None:
+        # A topic enters the bag once its publishers are known, so that the bag
+        # stores the QoS they actually offer (as rosbag2 does).
+        offers = [offered_qos(p.qos_profile) for p in publishers]
+        if not offers:
+            # Only a graph topic can get here (its publisher left before it was
+            # seen): store what the graph table says its publishers offer.
+            offers = [OfferedQos.from_table(GRAPH_TOPICS[topic][1])]
+        self._writer.add_topic(TopicSpec.for_type(topic, type_name, offers))
+        self.get_logger().info(f"recording {topic} ({type_name})")
+
+    def _poll_graph(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if self._writer.has_topic(topic) or topic in self._skipped or not self._wanted(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            if topic in self._types:  # subscribed at start; its publishers just appeared
+                self._add_to_bag(topic, self._types[topic], publishers)
+                continue
+            if len(types) != 1:
+                self._skip(topic, f"it carries several types {types}")
+                continue
+            try:
+                msg_class = message_class(types[0])
+                self._add_to_bag(topic, types[0], publishers)
+            except (BagError, ImportError, AttributeError, ValueError) as e:
+                self._skip(topic, f"cannot record type {types[0]}: {e}")
+                continue
+            self._subscribe(topic, types[0], msg_class,
+                            request_matching([p.qos_profile for p in publishers]))
+
+    def _skip(self, topic: str, why: str) -> None:
+        self._skipped.add(topic)
+        self.get_logger().warning(f"not recording {topic}: {why}")
+
+    def finish(self) -> None:
+        """Drain what DDS still holds for us, then finish the bag (MCAP summary, then metadata.yaml)."""
+        try:
+            self._drain()
+        finally:
+            self._writer.close()
+        self.get_logger().info(
+            f"wrote {self._writer.message_count} messages to {self._writer.folder}")
+
+    def _drain(self) -> None:
+        # Messages published before the stop request may still be queued in DDS;
+        # take them until the stream has been quiet for DRAIN_IDLE_S. A short
+        # timeout returns as soon as work is ready, so this drains as fast as
+        # timeout 0 without spinning the CPU. A private executor, because the
+        # process's spin loop has already let go of this node.
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        try:
+            last_seen, quiet_since = self.received, time.monotonic()
+            while time.monotonic() - quiet_since < DRAIN_IDLE_S:
+                executor.spin_once(timeout_sec=0.01)
+                if self.received != last_seen:
+                    last_seen, quiet_since = self.received, time.monotonic()
+        except ExternalShutdownException:
+            pass
+        finally:
+            executor.remove_node(self)
+            executor.shutdown(timeout_sec=0)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(lambda: [BagRecorder()], args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
