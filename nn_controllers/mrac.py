@@ -1,4 +1,118 @@
-"""Decentralized MRAC (Ch. 3): DRAFT"""
+"""Decentralized model reference adaptive control of Chapter 3 (Lozano-Landau, Sec. 3.2).
+
+One controller per joint i controls the joint *velocity*, which has no
+sampled zero near the unit circle, and gets position tracking from the
+modified velocity reference (3.1)::
+
+    y'_d(k+1) = y'_r(k+1) + c [y_r(k) - y(k)]
+
+(y_r, y'_r the reference position and velocity). The plant of joint i is one
+of the linearized subsystem models of :mod:`.subsystem_models`,
+``y'(k+1) = a_1 y'(k) + b_0 u(k) + C v(k) + V = theta^T phi(k)``. The
+objective is ``D(d^-1)[y'(k+1) - y'_d(k+1)] = 0`` with the designer's stable
+``D(d^-1) = 1 + d1 d^-1 + d2 d^-2`` (3.6); writing ``D - A = d^-1 R`` the
+control (3.15) is the u(k) that makes the estimated model meet it::
+
+    u(k) = (1/b^_0) [D y'_d(k+1) - R^ y'(k) - sum_j C^_j v_j(k) - V^]
+         = (1/b^_0) [y'_d(k+1) + d1 (y'_d(k) - y'(k)) + d2 (y'_d(k-1) - y'(k-1))
+                     - a^_1 y'(k) - sum_j C^_j v_j(k) - V^]
+
+(the models have ``B = b_0``, so the ``B*`` term of (3.15) is absent). The
+parameters are estimated by RLS with forgetting (3.16)-(3.18), see
+:mod:`.rls`. The estimator learns the plant parameters ``[b_0, a_1, C, V]``
+with target ``y'(k)``; this is (3.16) with the known part of ``R`` (the
+coefficients of D) moved to the measured side, so the a-priori error
+``eps(k) = D y'(k) - theta^(k-1)^T phi(k-1)`` is exactly the same number. The
+input entry of ``phi(k-1)`` is the effort actually applied over the last
+interval (``Observation.effort``: after saturation, zero during a power
+failure), so saturation and power failures never feed the estimator a torque
+the arm did not get.
+
+Normalization. b_0 is about T / inertia ~ 2e-3 while the other parameters are
+of order 0.1-1, so with ``F(0) = f0 I`` a single sample can move b^_0 by many
+times its size (on the first sample of every preamble scenario gravity drove
+it below zero). The estimators therefore work on ``b_0 / b0_initial`` with the
+input entry ``u b0_initial`` (a velocity change): the same model, every
+parameter of order one. Measured with b0_initial = 3e-3: the start-up error
+peak of the preamble scenarios fell from 3.57 to 0.99 mm and their RMS errors
+fell by 14-70 % (mrac1 coupling_inertia 0.51 -> 0.33, parabolic 0.49 -> 0.19;
+composite, dominated by its initial offset, by 0.2 %);
+mismatched_start and cartesian_goal moved by < 5 %. ``b0_initial`` is
+therefore fixed for the controller's lifetime (read-only).
+
+Readings of the scan and the defaults, measured with ``run_closed_loop`` on
+the bundled scenarios at T = 0.01 s (numbers: RMS end-effector error, mm,
+before the start-up dither of the last item, which moves them by < 1 % except
+where stated there):
+
+* ``c`` is per sample in the scan ("0.3 to 0.6 for a critically damped
+  response"); here ``position_gain`` is in SI units, ``c_si = c / T``. With
+  deadbeat velocity tracking and trapezoidal integration of the position the
+  error obeys ``e(k+1) = e(k) - (c/2)(e(k) + e(k-1))``, critically damped at
+  ``c = 6 - 4 sqrt(2) = 0.343``: default 34 1/s (scale it with 1/T). On
+  ``mismatched_start`` (0.1 rad initial error, the effort saturates) 34 1/s
+  gives <= 6 % overshoot and 2 % settling in 0.07-0.13 s; 40 1/s gives 12-20 %,
+  60 1/s over 50 %. Larger values do lower the error of the smooth motions
+  (50 1/s: mrac1 coupling_inertia 0.25 -> 0.18) at the price of that overshoot.
+* D is not in the scan: default ``D = 1`` (deadbeat, d1 = d2 = 0). d1 = -0.2
+  or D = (1 - 0.2 d^-1)(1 - 0.3 d^-1) raised the error of every scenario
+  (mrac2 coupling_inertia 0.41 -> 0.51, 0.72) and only saturated fewer samples.
+* ``b0_initial = 2e-3`` (T / 5 kg m^2, the inertia of joints 2 and 3): start-up
+  peak 0.62 mm; 1e-3, 3e-3, 5e-3 gave 1.35, 0.99, 1.46 mm.
+* ``b0_min = 5e-4`` (T / 20 kg m^2) floors ``|b^_0|`` in the law, keeping its
+  sign, so the law never divides by a vanishing estimate. It must stay below
+  every joint's b_0: with 1e-3 (above the loaded joint 3's ~9.6e-4) mrac2 on
+  unknown_load went 0.30 -> 0.92; with 1e-4 cartesian_goal 0.12 -> 0.16.
+* ``b0_positive``: b_0 > 0 physically (a torque accelerates its joint its
+  way), and discrete MRAC assumes the sign of b_0 known, so the estimate is
+  projected onto ``b^_0 >= b0_min`` after each update. Before the
+  normalization, model 1 on mismatched_start at c = 50-60 1/s estimated
+  b^_0 < 0 three samples in (saturated torques, 11 parameters) and drove joint
+  1 into its end stop; with it no bundled scenario needs the projection, which
+  stays as a guard.
+* F(0) = 10000 I and lambda = 0.98 as in the scan. trace(F) <= 10 trace(F(0))
+  (``trace_ratio = 10``): against 1, mrac1 improves on coupling_inertia 0.32 ->
+  0.25, effective_inertia 0.16 -> 0.11, unknown_load 0.31 -> 0.24; mrac2 is
+  unchanged, 100 gains < 5 % more. lambda = 0.95 would lower mrac2's errors
+  (unknown_load 0.30 -> 0.18) but is not the dissertation's value.
+* Learning signal: the scenarios' 0.2 s preamble is in the reference, and the
+  controller adapts from its first sample. On top, ``learning_amplitude`` = 2
+  N m of PRBS (7-bit maximal-length sequence) dither is added over the first
+  ``learning_time`` = 0.1 s, for references without a preamble: mrac3
+  cartesian_goal 0.088 -> 0.070, learning_preamble 0.160 -> 0.153, every other
+  run within 1 %; 10 N m over 0.2 s made every run worse. Set the amplitude to
+  0 to switch it off.
+
+Variant switching (Sec. 3.4, 6.3): :meth:`Mrac.set_variant` takes effect at the
+start of the next :meth:`Mrac.step`, which reports ``switched``. How the new
+variant's estimator starts is ``switch_mode``:
+
+* ``scratch``: from theta(0), F(0), as at the start of a run;
+* ``inherit`` (default): as scratch, except that b_0, a_1 and the constant V
+  (when both models have one; model 1 has none) take the old estimator's values;
+* ``parallel``: all three estimators learn at every sample from the same
+  data, so a switch only changes whose estimate computes u (bumpless).
+
+Measured on seven tasks with switches (composite 2->1 at 0.4 s, 1->2 at
+2.58 s, 2->1 at 3.0 s; power_failure 2->1->2 around the failure, unknown_load
+2->1 at the grasp, step and parabolic 2->1->2 at the acceleration jumps,
+coupling_inertia 2->1 and effective_inertia 1->2 at 0.2 s): summed RMS error
+scratch 6.07, inherit 6.04, parallel 6.47 mm (composite 4.40, 4.40, 4.45;
+after its first 0.4 s 1.07, 1.04, 1.27 against 1.13 and 1.28 for control 1 or
+2 alone). With a switch every 5 samples: inherit 5.71, scratch 6.01, parallel
+6.32. Copying the F block of the common parameters as well was worse (6.20).
+Part of why switching beats either control alone is that a restarted
+estimator is alert again (F = F(0)): a switch acts as a covariance reset.
+
+Stability advice: keep ``position_gain`` near 0.34/T; keep ``b0_min`` below
+T over the largest effective inertia the joint can have (with its load);
+a D with roots near the unit circle slows the velocity loop and lets the
+coupling through; keep ``b0_positive`` unless a joint's sign is unknown.
+
+Nothing non-finite leaves :meth:`Mrac.step`: the estimator rejects non-finite
+samples, and a non-finite command is replaced by the last finite one
+(``held`` in the diagnostics).
+"""
 from __future__ import annotations
 
 import math
@@ -13,124 +127,186 @@ from .subsystem_models import A1, B0, History, regressor, subsystem_model
 
 VARIANTS = (1, 2, 3)
 SWITCH_MODES = ("scratch", "inherit", "parallel")
+_VARIANT_HELP = "subsystem model the control is built on: 1 (11 parameters), 2 (3) or 3 (7)"
 
 
 @dataclass(frozen=True)
 class MracConfig:
-    variant: int = param(2, "subsystem model the control is built on: 1 (11 parameters), 2 (3), 3 (7)", 1, 3)
-    switch_mode: str = param("parallel", "how a variant's estimator starts when switched to",
+    variant: int = param(2, _VARIANT_HELP, 1, 3)
+    switch_mode: str = param("inherit", "how the estimator of a variant switched to starts: "
+                             "scratch, inherit (common parameters copied) or parallel (all learn always)",
                              choices=SWITCH_MODES)
-    position_gain: float = param(34.0, "c of (3.1) in SI units, 1/s (the scan's per-sample c is c T)",
-                                 0.0, 1000.0)
-    d1: float = param(0.0, "D(d^-1) = 1 + d1 d^-1 + d2 d^-2, the velocity error dynamics", -2.0, 2.0)
+    position_gain: float = param(34.0, "c of (3.1) in 1/s (the scan's per-sample c is c T); "
+                                 "critically damped at 0.343/T", 0.0, 1000.0)
+    d1: float = param(0.0, "D(d^-1) = 1 + d1 d^-1 + d2 d^-2: velocity error dynamics (0, 0: deadbeat)",
+                      -2.0, 2.0)
     d2: float = param(0.0, "second coefficient of D(d^-1)", -1.0, 1.0)
     forgetting: float = param(0.98, "RLS forgetting factor lambda of (3.18)", 0.5, 1.0)
     initial_gain: float = param(1e4, "RLS initial gain F(0) = f0 I", 1e-6, 1e12)
-    trace_ratio: float = param(1.0, "bound of trace(F) as a multiple of trace(F(0))", 1e-6, 1e6)
-    b0_initial: float = param(3e-3, "initial estimate of b_0", 1e-9, 1.0)
+    trace_ratio: float = param(10.0, "bound of trace(F) as a multiple of trace(F(0))", 1e-6, 1e6)
+    b0_initial: float = param(2e-3, "initial estimate of b_0 ((rad/s)/(N m) per sample, ~T/inertia); "
+                              "also the unit b_0 is estimated in, so fixed at start", 1e-9, 1.0, read_only=True)
     a1_initial: float = param(1.0, "initial estimate of a_1", -2.0, 2.0)
-    b0_min: float = param(2e-4, "floor of |b^_0| in the control law", 1e-12, 1.0)
+    b0_min: float = param(5e-4, "floor of |b^_0| in the control law (5e-4: T / 20 kg m^2)", 1e-12, 1.0)
+    b0_positive: bool = param(True, "project the estimate onto b^_0 >= b0_min (a torque's sign is known)")
+    learning_time: float = param(0.1, "seconds from the start of the run during which a PRBS dither is added",
+                                 0.0, 60.0)
+    learning_amplitude: float = param(2.0, "amplitude of that dither (N m or N)", 0.0, 1000.0)
 
     def validate(self) -> None:
-        # Roots of z^2 + d1 z + d2 inside the unit circle (Jury): |d2| < 1, |d1| < 1 + d2.
+        check_variant(self.variant)
+        if self.switch_mode not in SWITCH_MODES:
+            raise ValueError(f"switch_mode must be one of {', '.join(SWITCH_MODES)}; got {self.switch_mode!r}")
+        # Roots of z^2 + d1 z + d2 strictly inside the unit circle (Jury test).
         if not (abs(self.d2) < 1 and abs(self.d1) < 1 + self.d2):
             raise ValueError(f"D(d^-1) = 1 + {self.d1} d^-1 + {self.d2} d^-2 is not stable; "
                              "choose |d2| < 1 and |d1| < 1 + d2 (d1 = d2 = 0 is deadbeat)")
 
 
+def check_variant(v) -> int:
+    """``v`` as an int if it is the integer 1, 2 or 3; ValueError otherwise."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v not in VARIANTS:
+        raise ValueError(f"variant must be the integer 1, 2 or 3 (the subsystem models of Sec. 3.2), got {v!r}")
+    return int(v)
+
+
+def floor_b0(b0: float, b0_min: float) -> float:
+    """``b0`` with its magnitude raised to at least ``b0_min``, sign kept (0 counts as positive)."""
+    return math.copysign(max(abs(b0), b0_min), b0)
+
+
+def _prbs_next(state: int) -> int:
+    """Next state of the 7-bit maximal-length LFSR x^7 + x^6 + 1 (period 127)."""
+    return ((state << 1) | (((state >> 6) ^ (state >> 5)) & 1)) & 0x7F
+
+
 @register
 class Mrac(Controller):
+    """The MRAC of one joint on subsystem model ``config.variant``.
+
+    State: ``variant`` (the model in use), ``estimators`` (one :class:`Rls`
+    per model; in scratch and inherit modes only the active one learns),
+    ``history`` of all joints' positions and velocities, the past modified
+    velocity references, and the last finite command.
+    """
+
     name = "mrac"
     config_type = MracConfig
 
     def __init__(self, config, joints, n_joints, period):
+        config.validate()
         super().__init__(config, joints, n_joints, period)
         self.models = {v: subsystem_model(v, self.joints[0], n_joints) for v in VARIANTS}
-        self._pending = None
+        # The estimators learn b_0 / b0_initial (order 1) from u b0_initial (a velocity change),
+        # so that F(0) = f0 I weighs every parameter alike. Fixed for the controller's lifetime.
+        self.b0_scale = config.b0_initial
 
     # -- estimators ----------------------------------------------------------
-    def _theta0(self, v):
-        m = self.models[v]
-        theta = np.zeros(m.size)
-        theta[B0], theta[A1] = self.config.b0_initial, self.config.a1_initial
-        return theta
+    def _scale(self, v: int) -> np.ndarray:
+        """Physical parameters = the estimator's parameters * scale (entrywise)."""
+        s = np.ones(self.models[v].size)
+        s[B0] = self.b0_scale
+        return s
 
-    def _estimator(self, v):
+    def estimate(self, v: int) -> np.ndarray:
+        """theta^ of model ``v`` in physical units: [b_0, a_1, ...] as in :mod:`.subsystem_models`."""
+        return self.estimators[v].theta * self._scale(v)
+
+    def set_estimate(self, v: int, theta) -> None:
+        """Overwrite theta^ of model ``v`` (physical units), e.g. with known parameters."""
+        self.estimators[v].state.theta = np.asarray(theta, dtype=float) / self._scale(v)
+
+    def _new_estimator(self, v: int) -> Rls:
         c = self.config
         n = self.models[v].size
-        return Rls(n, self._theta0(v), c.initial_gain, c.forgetting, c.trace_ratio * n * c.initial_gain)
+        theta = np.zeros(n)
+        theta[B0], theta[A1] = c.b0_initial, c.a1_initial
+        return Rls(n, theta / self._scale(v), c.initial_gain, c.forgetting, c.trace_ratio * n * c.initial_gain)
+
+    def _inherited(self, old: int, new: int) -> Rls:
+        """A fresh estimator of ``new`` whose b_0, a_1 and V (if both models have one) are ``old``'s (Sec. 6.3)."""
+        src, dst = self.models[old], self.models[new]
+        pairs = [(B0, B0), (A1, A1)]
+        if src.constant is not None and dst.constant is not None:
+            pairs.append((src.constant, dst.constant))
+        est = self._new_estimator(new)
+        for a, b in pairs:
+            est.state.theta[b] = self.estimators[old].state.theta[a]
+        return est
 
     def reset(self, obs) -> None:
         self.variant = self.config.variant
         self._pending = None
         self.history = History(self.n_joints)
-        self.estimators = {v: self._estimator(v) for v in VARIANTS}
-        self.phi_prev = None
-        self.desired = np.zeros(2)   # y'_d(k), y'_d(k-1): the past of D y'_d
+        self.estimators = {v: self._new_estimator(v) for v in VARIANTS}
+        self.phi_prev = None            # phi(k-1) of every model, input slot filled at step k
+        self.desired = np.zeros(2)      # y'_d(k), y'_d(k-1), for D(d^-1) y'_d(k+1)
         self.last_command = 0.0
+        self._prbs = 1 + self.joints[0] * 37  # a different phase of the sequence per joint
 
     def set_variant(self, v) -> None:
-        """Switch to model ``v`` at the next :meth:`step`."""
-        if isinstance(v, bool) or v not in VARIANTS:
-            raise ValueError(f"variant must be 1, 2 or 3 (the subsystem models of Sec. 3.2), got {v!r}")
-        self._pending = int(v)
+        """Use model ``v`` (1, 2 or 3) from the next :meth:`step` on."""
+        self._pending = check_variant(v)
 
     def reconfigure(self, config) -> None:
+        """New parameters: RLS settings apply at once, a new ``variant`` at the next step."""
+        config.validate()
         super().reconfigure(config)
-        for v, est in self.estimators.items():
+        for est in self.estimators.values():
             est.forgetting = config.forgetting
             est.trace_max = config.trace_ratio * est.n * config.initial_gain
         if config.variant != self.variant:
             self.set_variant(config.variant)
 
-    def _switch(self, new):
-        old = self.variant
-        mode = self.config.switch_mode
-        if mode == "scratch":
-            self.estimators[new] = self._estimator(new)
-        elif mode == "inherit":
-            src, dst = self.models[old], self.models[new]
-            est = self._estimator(new)
-            pairs = [(B0, B0), (A1, A1)]
-            if src.constant is not None and dst.constant is not None:
-                pairs.append((src.constant, dst.constant))
-            for a, b in pairs:
-                est.state.theta[b] = self.estimators[old].state.theta[a]
-            self.estimators[new] = est
+    def _apply_switch(self) -> bool:
+        new, self._pending = self._pending, None
+        if new is None or new == self.variant:
+            return False
+        if self.config.switch_mode == "scratch":
+            self.estimators[new] = self._new_estimator(new)
+        elif self.config.switch_mode == "inherit":
+            self.estimators[new] = self._inherited(self.variant, new)
         self.variant = new
+        return True
+
+    def _learn(self, obs, i: int) -> float:
+        """Update the estimators with (phi(k-1), y'(k)); the active one's a-priori error."""
+        c = self.config
+        eps = 0.0
+        learning = VARIANTS if c.switch_mode == "parallel" else (self.variant,)
+        for v in learning:
+            phi = self.phi_prev[v]
+            phi[0] = obs.effort[i]
+            est = self.estimators[v]
+            e = est.update(phi * self._scale(v), obs.velocity[i])
+            if c.b0_positive and est.state.theta[B0] * self.b0_scale < c.b0_min:
+                est.state.theta[B0] = c.b0_min / self.b0_scale
+            if v == self.variant:
+                eps = e
+        return eps
+
+    def _dither(self) -> float:
+        self._prbs = _prbs_next(self._prbs)
+        return self.config.learning_amplitude * (1.0 if self._prbs & 1 else -1.0)
 
     def step(self, obs) -> ControlOutput:
         c = self.config
         i = self.joints[0]
-        switched = False
-        if self._pending is not None:
-            if self._pending != self.variant:
-                self._switch(self._pending)
-                switched = True
-            self._pending = None
+        switched = self._apply_switch()
         self.history.push(obs.position, obs.velocity)
-        y_vel = float(obs.velocity[i])
-        eps = 0.0
-        if self.phi_prev is not None:
-            u_applied = float(obs.effort[i])
-            active = VARIANTS if c.switch_mode == "parallel" else (self.variant,)
-            for v in active:
-                phi = self.phi_prev[v]
-                phi[0] = u_applied
-                e = self.estimators[v].update(phi, y_vel)
-                if v == self.variant:
-                    eps = e
+        eps = self._learn(obs, i) if self.phi_prev is not None else 0.0
         self.phi_prev = {v: regressor(v, i, self.history) for v in VARIANTS}
-        # (3.1): velocity reference with position feedback.
+
         yd_next = float(obs.reference_next.velocity[i]) + c.position_gain * (
-            float(obs.reference.position[i]) - float(obs.position[i]))
-        theta = self.estimators[self.variant].theta
+            float(obs.reference.position[i]) - float(obs.position[i]))            # (3.1)
+        theta = self.estimate(self.variant)
         phi = self.phi_prev[self.variant]
-        b0 = float(theta[B0])
-        b0_used = math.copysign(max(abs(b0), c.b0_min), b0)
         vel = self.history.velocity[:, i]
-        target = yd_next + c.d1 * (self.desired[0] - vel[0]) + c.d2 * (self.desired[1] - vel[1])
-        u = (target - float(theta[1:] @ phi[1:])) / b0_used
+        with np.errstate(all="ignore"):  # a non-finite observation is caught below, not warned about
+            target = yd_next + c.d1 * (self.desired[0] - vel[0]) + c.d2 * (self.desired[1] - vel[1])
+            u = (target - float(theta[1:] @ phi[1:])) / floor_b0(float(theta[B0]), c.b0_min)  # (3.15)
+        if obs.t < c.learning_time:
+            u += self._dither()
         held = not math.isfinite(u)
         if held:
             u = self.last_command
@@ -138,40 +314,49 @@ class Mrac(Controller):
             self.last_command = u
         if math.isfinite(yd_next):
             self.desired = np.array([yd_next, self.desired[0]])
-        s = yd_next - float(theta[A1]) * y_vel - b0 * u
-        diag = {"variant": self.variant, "a1": float(theta[A1]), "b0": b0, "prediction_error": eps,
-                "command": u, "s": s, "held": held, "switched": switched}
-        return ControlOutput(np.array([u]), diag)
+        # Rule 4's s_i(k): the part of the desired motion the local model a_1, b_0 does not explain.
+        s = yd_next - float(theta[A1]) * float(obs.velocity[i]) - float(theta[B0]) * u
+        diagnostics = {"variant": self.variant, "a1": float(theta[A1]), "b0": float(theta[B0]),
+                       "prediction_error": eps, "command": u, "s": s if math.isfinite(s) else 0.0,
+                       "desired_velocity": yd_next if math.isfinite(yd_next) else 0.0,
+                       "held": held, "switched": switched}
+        return ControlOutput(np.array([u]), diagnostics)
 
 
 @dataclass(frozen=True)
 class Mrac1Config(MracConfig):
-    variant: int = param(1, "subsystem model the control is built on: 1 (11 parameters), 2 (3), 3 (7)", 1, 3)
+    variant: int = param(1, _VARIANT_HELP, 1, 3)
 
 
 @dataclass(frozen=True)
 class Mrac2Config(MracConfig):
-    variant: int = param(2, "subsystem model the control is built on: 1 (11 parameters), 2 (3), 3 (7)", 1, 3)
+    variant: int = param(2, _VARIANT_HELP, 1, 3)
 
 
 @dataclass(frozen=True)
 class Mrac3Config(MracConfig):
-    variant: int = param(3, "subsystem model the control is built on: 1 (11 parameters), 2 (3), 3 (7)", 1, 3)
+    variant: int = param(3, _VARIANT_HELP, 1, 3)
 
 
 @register
 class Mrac1(Mrac):
+    """``mrac`` starting on model 1 ("control 1")."""
+
     name = "mrac1"
     config_type = Mrac1Config
 
 
 @register
 class Mrac2(Mrac):
+    """``mrac`` starting on model 2 ("control 2")."""
+
     name = "mrac2"
     config_type = Mrac2Config
 
 
 @register
 class Mrac3(Mrac):
+    """``mrac`` starting on model 3 ("control 3")."""
+
     name = "mrac3"
     config_type = Mrac3Config

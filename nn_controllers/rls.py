@@ -19,7 +19,8 @@ Covariance bound. With ``lambda < 1`` and no excitation (``phi`` constant or
 zero: the arm at rest) (3.18) reduces to ``F(k) = F(k-1)/lambda`` in the
 unexcited directions: ``0.98^-k`` doubles every 34 samples and overflows
 float64 after about 35 000 samples (6 min at 100 Hz); long before that the
-huge gain turns the first new excitation, or noise, into a parameter burst.
+huge gain makes the estimate jump at the first noise or unmodelled effect
+once excitation returns (covariance wind-up and "bursting").
 The estimator therefore bounds ``trace(F)`` by ``trace_max`` (default
 ``trace(F(0))``): when an update exceeds it, ``F`` is scaled down to the bound
 (a constant-trace algorithm). Scaling was chosen over resetting ``F`` to

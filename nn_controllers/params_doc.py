@@ -1,0 +1,34 @@
+"""Markdown tables of every registered controller's parameters, from their schemas.
+
+``python -m nn_controllers.params_doc`` prints what the README's controller
+section shows; a test checks the README lists every parameter.
+"""
+from __future__ import annotations
+
+from .base import controller_names, controller_type
+from .params import schema
+
+
+def _range(spec) -> str:
+    if spec.choices:
+        return " \\| ".join(map(str, spec.choices))
+    if spec.low is None and spec.high is None:
+        return ""
+    return f"[{spec.low:g}, {spec.high:g}]"
+
+
+def controller_table(name: str) -> str:
+    cls = controller_type(name)
+    kind = "centralized (one node, `joint:=all`)" if cls.centralized else "decentralized (one node per joint)"
+    rows = [f"**`{name}`**: {kind}", "", "| parameter | default | range | meaning |", "|---|---|---|---|"]
+    for spec in schema(cls.config_type):
+        rows.append(f"| `{spec.name}` | {spec.default!r} | {_range(spec)} | {spec.description} |")
+    return "\n".join(rows)
+
+
+def main() -> None:
+    print("\n\n".join(controller_table(n) for n in controller_names()))
+
+
+if __name__ == "__main__":
+    main()
