@@ -66,7 +66,7 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     n_ctrl = len(joints)
     sim = (_p("scenario", args.scenario) + _p("mode", args.mode) + common
            + _p("duration", float(args.duration or 0.0))
-           + _p("required_subscribers", n_ctrl + (1 if args.bag else 0))
+           + _p("required_subscribers", n_ctrl + (1 if args.bag else 0) + args.extra_subscribers)
            + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
     specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", sim))
     return specs
@@ -210,6 +210,9 @@ def parse_args(argv):
     ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
     ap.add_argument("--plot", default=None, help="write a PNG of the recorded run here (needs --bag)")
+    ap.add_argument("--extra-subscribers", type=int, default=0, metavar="N",
+                    help="sample 0 also waits for N more subscribers of the simulator's topics "
+                         "(a tool of yours that must see the whole run)")
     ap.add_argument("--quiet", action="store_true", help="do not relay the nodes' output")
     args = ap.parse_args(argv)
     if args.duration is not None and not args.duration > 0:
@@ -218,6 +221,8 @@ def parse_args(argv):
         ap.error("--control-period must be positive")
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         ap.error("--domain-id must be in 0..232")
+    if not 0 <= args.extra_subscribers <= 32:
+        ap.error("--extra-subscribers must be in 0..32")
     if args.timeout <= 0:
         ap.error("--timeout must be positive")
     if args.plot and not args.bag:

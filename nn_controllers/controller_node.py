@@ -83,6 +83,11 @@ class JointControllerNode(Node):
         except ValueError as exc:
             raise StartupError(f"{self.get_name()}: {exc}") from None
         self.names = [self.all_names[j] for j in joints]
+        self.declare_parameter("apply_at_sample", -1, ParameterDescriptor(
+            description="parameter changes take effect at the first sample >= this one that the node "
+                        "controls (-1: the next); set it before, or atomically with, the change",
+            integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)]))
+        self.scheduled: list[tuple[int, object]] = []   # (sample, config) waiting to take effect
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
@@ -104,6 +109,10 @@ class JointControllerNode(Node):
         for prm in params:
             if prm.name in self.specs:
                 values[prm.name] = prm.value
+            elif prm.name == "apply_at_sample" and prm.value >= 0 and prm.value <= self.last_k:
+                return SetParametersResult(successful=False, reason=(
+                    f"apply_at_sample = {prm.value} has already been controlled (last sample: {self.last_k}); "
+                    "choose a later sample or -1 for the next one"))
         try:
             build_config(self.cls.config_type, values)
         except ValueError as exc:
@@ -111,9 +120,20 @@ class JointControllerNode(Node):
         return SetParametersResult(successful=True)
 
     def _apply(self, params) -> None:
+        # Accepted changes wait in a queue and take effect at the start of a step, never
+        # half-way through one: at apply_at_sample if given, else at the next sample.
         if any(p.name in self.specs for p in params):
             values = {n: self.get_parameter(n).value for n in self.specs}
-            self.law.reconfigure(build_config(self.cls.config_type, values))
+            at = self.get_parameter("apply_at_sample").value
+            self.scheduled.append((at, build_config(self.cls.config_type, values)))
+            self.scheduled.sort(key=lambda item: item[0])
+
+    def _apply_scheduled(self, k: int) -> list:
+        due = [cfg for at, cfg in self.scheduled if at <= k]
+        self.scheduled = [(at, cfg) for at, cfg in self.scheduled if at > k]
+        for cfg in due:
+            self.law.reconfigure(cfg)
+        return due
 
     # -- sample assembly ---------------------------------------------------
     def _on_state(self, msg):
@@ -149,6 +169,8 @@ class JointControllerNode(Node):
         if not self.reset_done:
             self.law.reset(obs)
             self.reset_done = True
+        if self.scheduled and self._apply_scheduled(k):
+            self.get_logger().info(f"sample {k}: new parameters in force")
         out = self.law.step(obs)
         if not np.all(np.isfinite(out.effort)):
             self.get_logger().error(f"sample {k}: the law returned a non-finite effort {out.effort.tolist()}; "

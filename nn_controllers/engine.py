@@ -75,9 +75,50 @@ class RunLog:
     limit_hits: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
 
+@dataclass(frozen=True)
+class ParameterChange:
+    """New parameter ``values`` for the controller of ``joint`` (a name, or ``all``), in force
+    from sample ``k`` on: what a SetParameters request with ``apply_at_sample = k`` does on the graph."""
+
+    k: int
+    joint: str
+    values: dict
+
+    @staticmethod
+    def parse(text: str) -> "ParameterChange":
+        """``K:JOINT:NAME=VALUE[,NAME=VALUE...]``, e.g. ``40:joint_1:variant=1``."""
+        import yaml
+
+        try:
+            k, joint, assignments = text.split(":", 2)
+            values = {}
+            for item in assignments.split(","):
+                name, value = item.split("=", 1)
+                values[name.strip()] = yaml.safe_load(value)
+            return ParameterChange(int(k), joint.strip(), values)
+        except ValueError:
+            raise ValueError(f"parameter change {text!r} is not K:JOINT:NAME=VALUE[,NAME=VALUE...] "
+                             "(e.g. 40:joint_1:variant=1)") from None
+
+
+def _apply_changes(changes, k, controllers, joint_names) -> None:
+    for change in changes:
+        if change.k != k:
+            continue
+        for c in controllers:
+            names = "all" if c.centralized else joint_names[c.joints[0]]
+            if names == change.joint:
+                c.reconfigure(build_config(type(c.config), change.values, base=c.config))
+                break
+        else:
+            raise ValueError(f"parameter change at sample {k}: no controller for joint {change.joint!r}")
+
+
 def run_closed_loop(scenario: Scenario, controllers: list[Controller],
-                    plant_config: PlantConfig | None = None, steps: int | None = None) -> RunLog:
-    """Run ``scenario`` under ``controllers`` and return the log."""
+                    plant_config: PlantConfig | None = None, steps: int | None = None,
+                    changes: tuple[ParameterChange, ...] = ()) -> RunLog:
+    """Run ``scenario`` under ``controllers`` and return the log; ``changes`` reconfigure
+    controllers at given samples, just before they compute that sample's command."""
     sim = ArmSimulation(scenario, plant_config)
     n = scenario.joints
     total = sim.steps if steps is None else min(steps, sim.steps)
@@ -103,6 +144,8 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
         if k >= total or sim.done:
             break
         obs = sim.observe()
+        if changes:
+            _apply_changes(changes, k, controllers, sim.joint_names)
         for c, idx in zip(controllers, index):
             u[idx] = c.step(obs).effort
         log.command[k] = u

@@ -28,7 +28,8 @@ from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
 
 from .base import controller_names, controller_type
-from .engine import RunLog, build_controllers, run_closed_loop
+from .engine import ParameterChange, RunLog, build_controllers, run_closed_loop
+from .params import build_config
 from .metrics import tracking_metrics
 from .plotting import plot_comparison, plot_run
 from .run_io import write_run_csv
@@ -51,17 +52,18 @@ def with_duration(scenario: Scenario, duration: float | None, period: float) -> 
 
 
 def run_one(scenario, controller: str, plant_config: PlantConfig | None = None, params_file=None,
-            duration: float | None = None) -> RunLog:
+            duration: float | None = None, changes=()) -> RunLog:
     """One closed-loop run of ``scenario`` (a Scenario, or a name or path for
     :func:`load_scenario`) under the registered ``controller``, configured from
-    ``params_file`` (None: the controller's bundled file) as its nodes would be."""
+    ``params_file`` (None: the controller's bundled file) as its nodes would be;
+    ``changes`` (:class:`ParameterChange`) reconfigure controllers mid-run."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     config = (plant_config or PlantConfig()).validate()
     scenario = with_duration(scenario, duration, config.control_period)
     controllers = build_controllers(controller, joint_names(scenario.joints), config.control_period,
                                     params_file)
-    return run_closed_loop(scenario, controllers, config)
+    return run_closed_loop(scenario, controllers, config, changes=tuple(changes))
 
 
 def run_metrics(log: RunLog, scenario: str, controller: str, band: float = DEFAULT_BAND,
@@ -155,7 +157,7 @@ def write_summary(metrics: list[dict], out) -> str:
 
 
 def run_batch(scenarios: list[Scenario], controllers: list[str], out, plant_config: PlantConfig | None = None,
-              params_file=None, band: float = DEFAULT_BAND, progress: bool = True) -> list[dict]:
+              params_file=None, band: float = DEFAULT_BAND, progress: bool = True, changes=()) -> list[dict]:
     """Run every scenario under every controller, write each run and the
     per-scenario comparison plot into ``out``, and return the runs' metrics."""
     out = Path(out)
@@ -167,7 +169,7 @@ def run_batch(scenarios: list[Scenario], controllers: list[str], out, plant_conf
             for controller in controllers:
                 bar.set_postfix_str(f"{scenario.name}/{controller}")
                 start = time.perf_counter()
-                log = run_one(scenario, controller, plant_config, params_file)
+                log = run_one(scenario, controller, plant_config, params_file, changes=changes)
                 wall = time.perf_counter() - start
                 results.append(write_run(log, out / scenario.name / controller, scenario.name, controller,
                                          band=band, wall_time=wall))
@@ -217,6 +219,18 @@ def check_controllers(controllers: list[str], scenarios: list[Scenario], plant_c
                 raise ValueError(f"{controller} from {source}: {exc}") from None
 
 
+def check_changes(changes, controllers: list[str], scenarios: list[Scenario]) -> None:
+    """ValueError unless every change names a joint each controller has and values its config accepts."""
+    for change in changes:
+        for name in controllers:
+            cls = controller_type(name)
+            joints = ("all",) if cls.centralized else joint_names(scenarios[0].joints)
+            if change.joint not in joints:
+                raise ValueError(f"--change {change.k}:{change.joint}: {name} has controllers for "
+                                 f"{', '.join(joints)}")
+            build_config(cls.config_type, change.values)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with its error on one line (usage stays available under --help)."""
 
@@ -253,6 +267,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="RK4 step of the plant; T must be a whole multiple of it (default %(default)s)")
     p.add_argument("--band", type=_positive, default=DEFAULT_BAND, metavar="METERS",
                    help="end-effector error band of the learning time (default %(default)s)")
+    p.add_argument("--change", action="append", default=[], metavar="K:JOINT:NAME=VALUE",
+                   help="reconfigure a controller from sample K on, e.g. 40:joint_1:variant=1 (repeatable); "
+                        "the same as a SetParameters request with apply_at_sample = K on the graph")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table on stdout")
     return p
 
@@ -269,12 +286,18 @@ def main(argv=None) -> int:
         scenarios = [with_duration(s, args.duration, plant.control_period) for s in resolve_scenarios(args.scenario)]
         controllers = resolve_controllers(args.controller)
         check_controllers(controllers, scenarios, plant, args.params_file)
+        changes = tuple(ParameterChange.parse(text) for text in args.change)
+        check_changes(changes, controllers, scenarios)
         args.out.mkdir(parents=True, exist_ok=True)
     except (ValueError, OSError) as exc:  # ScenarioError is a ValueError
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    results = run_batch(scenarios, controllers, args.out, plant, args.params_file, args.band,
-                        progress=not args.quiet)
+    try:
+        results = run_batch(scenarios, controllers, args.out, plant, args.params_file, args.band,
+                            progress=not args.quiet, changes=changes)
+    except ValueError as exc:  # a --change naming a joint or parameter the controller does not have
+        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
     table = write_summary(results, args.out)
     if not args.quiet:
         print(table, end="")

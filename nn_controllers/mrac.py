@@ -252,6 +252,8 @@ class Mrac(Controller):
         """New parameters: RLS settings apply at once, a new ``variant`` at the next step."""
         config.validate()
         super().reconfigure(config)
+        if not hasattr(self, "estimators"):
+            return  # not started yet: reset() builds everything from the new config
         for est in self.estimators.values():
             est.forgetting = config.forgetting
             est.trace_max = config.trace_ratio * est.n * config.initial_gain
