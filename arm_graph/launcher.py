@@ -50,7 +50,7 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
 
     cls = controller_type(args.controller)
     names = joint_names(3)
-    params_file = args.params_file or default_params_file(cls.name)
+    params_file = args.params_file or default_params_file(cls.params_file_name())
     common = _p("control_period", args.control_period)
     specs = []
     if args.bag:

@@ -37,6 +37,12 @@ class Controller(ABC):
     name: ClassVar[str]
     config_type: ClassVar[type]
     centralized: ClassVar[bool] = False
+    # Bundled parameter file ``nn_controllers/config/<params_file>.yaml``; empty: ``<name>.yaml``.
+    params_file: ClassVar[str] = ""
+
+    @classmethod
+    def params_file_name(cls) -> str:
+        return cls.params_file or cls.name
 
     def __init__(self, config, joints: tuple[int, ...], n_joints: int, period: float):
         if not joints or any(not 0 <= j < n_joints for j in joints):

@@ -30,7 +30,7 @@ def controller_node_name(controller: str, joint_name: str | None) -> str:
 def controller_config(controller: str, node_name: str, params_file=None, overrides=None):
     """The typed config a controller node of this name gets from the parameter file."""
     cls = controller_type(controller)
-    path = default_params_file(controller) if params_file is None else Path(params_file)
+    path = default_params_file(cls.params_file_name()) if params_file is None else Path(params_file)
     values = node_parameters(path, node_name) if path.exists() else {}
     known = {f.name for f in __import__("dataclasses").fields(cls.config_type)}
     values = {k: v for k, v in values.items() if k in known}

@@ -346,6 +346,7 @@ class Mrac1(Mrac):
 
     name = "mrac1"
     config_type = Mrac1Config
+    params_file = "mrac"
 
 
 @register
@@ -354,6 +355,7 @@ class Mrac2(Mrac):
 
     name = "mrac2"
     config_type = Mrac2Config
+    params_file = "mrac"
 
 
 @register
@@ -362,3 +364,4 @@ class Mrac3(Mrac):
 
     name = "mrac3"
     config_type = Mrac3Config
+    params_file = "mrac"

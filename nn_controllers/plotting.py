@@ -5,9 +5,11 @@ works headless and never touches the global backend of a host program.
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -121,3 +123,82 @@ def plot_comparison(logs: dict, path, title: str = "", band: float | None = None
     if title:
         fig.suptitle(title)
     return _save(fig, path)
+
+
+def plot_error_panels(logs: dict, path, title: str = "", band: float | None = None,
+                      zoom: tuple[float, float] | None = None, zoom_label: str = "",
+                      colors: dict | None = None) -> Path:
+    """End-effector error of several runs of one scenario (log scale), a
+    magnified panel over ``zoom`` = (t0, t1) seconds (shaded on the full view),
+    and one panel of |y_d - y| per joint. ``logs`` maps a label to its RunLog;
+    ``colors`` optionally maps a label to a matplotlib colour."""
+    colors = colors or {}
+    logs = dict(logs)
+    joints = next(iter(logs.values())).joint_names if logs else ()
+    n = max(len(joints), 1)
+    # A fixed layout (constrained layout triples the drawing time of this figure).
+    fig = Figure(figsize=(10, 9))
+    grid = fig.add_gridspec(3, n, height_ratios=(1.15, 1.0, 0.9), left=0.075, right=0.985, bottom=0.055,
+                            top=0.935, hspace=0.38, wspace=0.28)
+    full = fig.add_subplot(grid[0, :])
+    magnified = fig.add_subplot(grid[1, :]) if zoom is not None else None
+    # The longest run carries every event of the scenario (see plot_comparison).
+    longest = (max(logs.values(), key=lambda g: int(np.isfinite(g.position).all(axis=1).sum()))
+               if logs else None)
+    for ax in (full, magnified):
+        if ax is None:
+            continue
+        for label, log in logs.items():
+            shown = label if log.status == "finished" else f"{label} ({log.status})"
+            ax.plot(log.t, 1e3 * ee_error(log.position, log.ref_position), lw=1.2, label=shown,
+                    color=colors.get(label))
+        if band is not None:
+            ax.axhline(1e3 * band, color="gray", ls="--", lw=1.0, label=f"learning band {1e3 * band:g} mm")
+        if longest is not None:
+            _mark_events(ax, longest)
+        ax.set_yscale("log", nonpositive="mask")
+        ax.set_ylabel("end-effector error (mm)")
+        ax.grid(True, which="both", alpha=0.3)
+    full.set_xlabel("t (s)")
+    if magnified is not None:
+        t0, t1 = zoom
+        full.axvspan(t0, t1, color="gold", alpha=0.18, lw=0, label="magnified below")
+        magnified.set_xlim(t0, t1)
+        # Scale the magnified panel to the data inside the interval.
+        inside = [1e3 * ee_error(g.position, g.ref_position)[(g.t >= t0) & (g.t <= t1)] for g in logs.values()]
+        values = np.concatenate(inside) if inside else np.zeros(0)
+        values = values[np.isfinite(values) & (values > 0)]
+        if values.size:
+            magnified.set_ylim(values.min() / 1.5, values.max() * 1.5)
+        magnified.set_xlabel("t (s)")
+        magnified.set_title(zoom_label or f"magnified: {t0:g}-{t1:g} s", fontsize="medium")
+    handles, labels = full.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    full.legend(unique.values(), unique.keys(), loc="upper right", fontsize="small", ncol=2)
+    for i, joint in enumerate(joints):
+        pos_unit, _ = _units(joint)
+        ax = fig.add_subplot(grid[2, i])
+        for label, log in logs.items():
+            ax.plot(log.t, np.abs(log.ref_position[:, i] - log.position[:, i]), lw=1.0, color=colors.get(label))
+        if longest is not None:
+            _mark_events(ax, longest)
+        ax.set_yscale("log", nonpositive="mask")
+        ax.set_title(f"{joint}: |y_d - y| ({pos_unit})", fontsize="medium")
+        ax.set_xlabel("t (s)")
+        ax.grid(True, which="both", alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return _save_compact(fig, path)
+
+
+def _save_compact(fig: Figure, path) -> Path:
+    """Save as a 256-colour palette PNG (a third of the size of the RGBA one;
+    line plots lose nothing visible). Pillow comes with matplotlib."""
+    path = Path(path)
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=100, format="png")
+    buf.seek(0)
+    with Image.open(buf) as im:
+        im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+    return path

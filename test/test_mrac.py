@@ -301,10 +301,12 @@ def test_aliases_differ_only_in_the_default_variant():
                 for c in build_controllers(f"mrac{v}", JOINTS, T)] == [v] * 3
 
 
-def test_parameter_file_restates_the_defaults_for_every_joint_node():
-    defaults = {s.name: s.default for s in schema(MracConfig)}
+def test_parameter_file_restates_the_defaults_for_every_joint_node_but_the_variant():
+    defaults = {s.name: s.default for s in schema(MracConfig) if s.name != "variant"}
     for joint in JOINTS:
         assert node_parameters(default_params_file("mrac"), f"{joint}_controller") == defaults
+    for v in (1, 2, 3):  # the aliases read the same file and keep their own starting variant
+        assert controller_type(f"mrac{v}").params_file_name() == "mrac"
 
 
 def test_diagnostics_carry_what_the_supervisor_needs():

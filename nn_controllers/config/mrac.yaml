@@ -1,12 +1,11 @@
 # Decentralized MRAC of Chapter 3 (nn_controllers/mrac.py), one node per joint
 # (ROS 2 --params-file format). The values are the schema's defaults, chosen by
-# measurement on the bundled scenarios (see the module docstring); the same on
-# every joint, so `mrac1`, `mrac2` and `mrac3`, which have no file of their own,
-# behave exactly like `mrac` with that `variant`. F(0) = 10000 I and
-# lambda = 0.98 are the dissertation's (Sec. 3.3.1).
+# measurement on the bundled scenarios (see the module docstring), the same on
+# every joint. `mrac1`, `mrac2` and `mrac3` read this file too; `variant` is
+# left out because it is what tells them apart (start on model 1, 2 or 3).
+# F(0) = 10000 I and lambda = 0.98 are the dissertation's (Sec. 3.3.1).
 joint_1_controller:
   ros__parameters:
-    variant: 2
     switch_mode: inherit
     position_gain: 34.0
     d1: 0.0
@@ -22,7 +21,6 @@ joint_1_controller:
     learning_amplitude: 2.0
 joint_2_controller:
   ros__parameters:
-    variant: 2
     switch_mode: inherit
     position_gain: 34.0
     d1: 0.0
@@ -38,7 +36,6 @@ joint_2_controller:
     learning_amplitude: 2.0
 joint_3_controller:
   ros__parameters:
-    variant: 2
     switch_mode: inherit
     position_gain: 34.0
     d1: 0.0
