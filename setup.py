@@ -25,7 +25,7 @@ setup(
     maintainer_email="maintainers@nn-arm-control.invalid",
     description="Neural-network-based adaptive control of the Stanford arm as a ROS 2 node graph",
     license="Apache-2.0",
-    tests_require=["pytest"],
+    extras_require={"test": ["pytest"]},
     entry_points={
         "console_scripts": [
             "arm_sim = stanford_arm_sim.sim_node:main",

@@ -40,8 +40,12 @@ def controller_status_topic(node_name: str) -> str:
     return f"/{node_name}/status"
 
 
-# topic -> (type, qos) of the topics the simulator and controllers publish.
+# topic -> (type, qos) of the topics the simulator and controllers publish; the
+# recorder subscribes to all of them before the run starts (parameter events
+# above all: a variant switch requested early must be in the bag).
 GRAPH_TOPICS = {
+    PARAMETER_EVENTS: ("rcl_interfaces/msg/ParameterEvent", DATA_QOS),
+    ROSOUT: ("rcl_interfaces/msg/Log", DATA_QOS),
     JOINT_STATES: ("sensor_msgs/msg/JointState", DATA_QOS),
     JOINT_COMMANDS: ("sensor_msgs/msg/JointState", DATA_QOS),
     REFERENCE: ("trajectory_msgs/msg/JointTrajectory", DATA_QOS),

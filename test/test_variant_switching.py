@@ -56,6 +56,10 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
          "--extra-subscribers", "1"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         with probe_node(domain) as (node, ex):
+            # The recorder must already hear /parameter_events, or the requests below are not in the bag.
+            spin_until(ex, lambda: any(i.node_name == topics.RECORDER_NODE for i in
+                                       node.get_subscriptions_info_by_topic(topics.PARAMETER_EVENTS)),
+                       60, "the recorder on /parameter_events")
             for k, joint, variant in CHANGES:
                 result = _set(node, ex, f"{joint}_controller", [_int("apply_at_sample", k), _int("variant", variant)])
                 assert result.successful, result.reason
