@@ -1,0 +1,47 @@
+"""The supervisor interface: a decision unit that picks each joint's MRAC variant (Sec. 3.4.2-3.5).
+
+At every sample k, after the joint controllers have computed their commands
+for k, the supervisor sees the observation of k and each controller's
+diagnostics of k (variant in force, a^_1, b^_0, command u, s, ...) and decides
+the variant of every joint. A decision taken on sample k is in force from
+sample k+1: in the in-process engine as a :class:`ParameterChange` at k+1, on
+the graph as a SetParametersAtomically request ``apply_at_sample = k+1`` that
+is answered before the simulator publishes k+1. The two paths therefore give
+the same run, bit for bit.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+from stanford_arm_sim.signals import Observation
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The variant joint ``joint`` should use from sample k+1 on, and why.
+
+    ``source`` names what decided: ``"rule 1"`` .. ``"rule 5"`` (or a named rule
+    of Table 3.1, e.g. ``"load"``) for the rule base, ``"classifier"`` for the
+    network; ``score`` is the network's raw output (NaN for rules).
+    """
+
+    joint: str
+    variant: int
+    source: str
+    score: float = float("nan")
+
+
+class Supervisor(ABC):
+    """Base class of the decision units; ``name`` is its registry key (``rules``, ``classifier``)."""
+
+    name = ""
+
+    @abstractmethod
+    def reset(self, obs: Observation, variants: dict[str, int]) -> None:
+        """Start a run: ``obs`` is sample 0, ``variants`` the variant each joint starts on."""
+
+    @abstractmethod
+    def decide(self, obs: Observation, diagnostics: dict[str, dict]) -> list[Decision]:
+        """One decision per joint for sample k; ``diagnostics`` maps joint name -> that joint
+        controller's diagnostics of sample k (see ``nn_controllers.mrac.Mrac.step``)."""
