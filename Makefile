@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench experiment clean
+.PHONY: venv demo test bench experiment chapter3 clean
 
 venv: $(STAMP)
 
@@ -27,6 +27,9 @@ bench: $(STAMP)
 
 experiment: $(STAMP)
 	$(BIN)/arm_experiment --scenario all --controller pid computed_torque --out out/experiment
+
+chapter3: $(STAMP)
+	$(BIN)/python -m nn_controllers.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

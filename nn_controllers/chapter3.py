@@ -188,9 +188,6 @@ class _Noisy(_Proxy):
         super().__init__(inner)
         self.noise = noise
 
-    def reset(self, obs):
-        self.inner.reset(obs)
-
     def step(self, obs):
         return self.inner.step(self.noise(obs))
 
@@ -229,6 +226,14 @@ class Probe:
         return bool(self.noise or self.commanded)
 
 
+
+
+def default_forgetting() -> float:
+    """The bundled MRAC forgetting factor (joint 1), for the texts."""
+    return controller_config("mrac1", controller_node_name("mrac1", joint_names(3)[0])).forgetting
+
+
+DEFAULT_LABEL = "defaults (no noise, applied effort)"
 PROBES = (
     Probe("forgetting_0.90", "RLS forgetting factor lambda = 0.90", {"forgetting": 0.90}),
     Probe("forgetting_0.95", "lambda = 0.95", {"forgetting": 0.95}),
@@ -534,7 +539,8 @@ def _claim_section(claim: dict, explanation: str) -> str:
             row = rows.setdefault(d["scenario"], [d["scenario"], f"{_mm(d['baseline_rms_ee_error'])} "
                                                   f"({_mm(d['baseline_max_ee_error'])})"])
             row.append(f"{_mm(d['rms_ee_error'])} ({_mm(d['max_ee_error'])})" + ("" if d["holds"] else " **no**"))
-        header = ["motion", "computed torque"] + [_short(c) for c in ADAPTIVE if any(d["controller"] == c for d in details)]
+        present = [c for c in ADAPTIVE if any(d["controller"] == c for d in details)]
+        header = ["motion", "computed torque"] + [_short(c) for c in present]
         out.append("RMS (max) end-effector error, mm; **no** marks a control that does not beat computed torque.\n")
         out.append(_md_table(header, list(rows.values())))
     elif key in ("b", "c"):
@@ -562,11 +568,6 @@ def _best_under(probe: dict, scenario: str) -> str:
     return best(by, scenario)[0] if any(s == scenario for s, _ in by) else "-"
 
 
-def _probe_verdicts(probes: dict, key: str) -> dict:
-    return {p: next(c for c in probes["settings"][p]["claims"] if c["claim"] == key)
-            for p in probes["settings"]}
-
-
 def explain_a(claims, probes, by) -> str:
     claim = claims["a"]
     fails = [d for d in claim["details"] if not d["holds"]]
@@ -576,19 +577,25 @@ def explain_a(claims, probes, by) -> str:
             "inertia error only; a run where it wins is one where that model error is too small to matter.")
 
 
-def _convergence(conv: dict) -> tuple[str, str]:
+def _convergence(conv: dict) -> tuple[str, str, bool]:
     """(the medians as text, the window in which each control's peak prediction
-    error first falls below 10 % of its start-up value)."""
+    error first falls below 10 % of its start-up value, whether every control
+    got there within the 0.2 s learning signal)."""
     windows = list(conv[next(iter(conv))])
     values = "; ".join(f"{_short(c)} " + " / ".join("-" if v is None else f"{v:.1e}" for v in conv[c].values())
                        for c in conv)
     values = f"in the windows {', '.join(w + ' s' for w in windows)}: {values}"
-    settle = []
+    settle, early = [], True
     for c, w in conv.items():
         first = next(iter(w.values()))
         hit = next((k for k, v in w.items() if v is not None and first and v < 0.1 * first), None)
         settle.append(f"{_short(c)} {hit + ' s' if hit else 'not within 0.4 s'}")
-    return values, "; ".join(settle)
+        early = early and hit is not None and float(hit.split("-")[1]) <= 0.2 + 1e-9
+    return values, "; ".join(settle), early
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
 
 
 def _change(new: float, old: float) -> str:
@@ -600,23 +607,24 @@ def explain_b(claims, probes, by) -> str:
     fails = [d for d in claim["details"] if not d["holds"]]
     if not fails:
         return ""
+    lam = default_forgetting()
     gaps = ", ".join(f"{d['scenario']} {_mm(d['winner_rms_ee_error'])} mm against {_short(d['best'])}'s "
                      f"{_mm(d['best_rms_ee_error'])} mm (+{_pct(d['winner_rms_ee_error'], d['best_rms_ee_error'])})"
                      for d in fails)
     paras = [f"Control 2 is not the best where the dissertation says it is: {gaps}. A reading: model 2 lumps "
              "gravity, the coupling torques and the change of the effective inertia into one constant V_i that "
-             "RLS can follow only by forgetting; with lambda = 0.98 the estimator remembers about "
-             "1/(1 - lambda) = 50 samples (0.5 s), as long as the fast parts of these motions, so V^_i lags. "
+             f"RLS can follow only by forgetting; with lambda = {lam:g} the estimator remembers about "
+             f"1/(1 - lambda) = {1 / (1 - lam):.0f} samples, as long as the fast parts of these motions, so V^_i lags. "
              "Model 1 writes gravity and coupling as (locally linear) functions of the joint positions, so its "
              "parameters change slowly along a smooth motion and it predicts what model 2 has to chase."]
     conv = probes.get("estimator_convergence", {})
     if conv:
-        values, settle = _convergence(conv)
+        values, settle, early = _convergence(conv)
         paras.append("The dissertation credits control 2 with the fastest convergence. Here the peak a-priori "
                      f"prediction error (median over the motions) falls below 10 % of its start-up value within "
-                     f"{settle} ({values}; rad/s, m/s for joint_3): every estimator has converged before the "
-                     "motion starts at 0.2 s, so fewer parameters buy no head start and what remains is the "
-                     "structure of the models.")
+                     f"{settle} ({values}; rad/s, m/s for joint_3)"
+                     + (": every estimator has converged before the motion starts at 0.2 s, so fewer parameters "
+                        "buy no head start and what remains is the structure of the models." if early else "."))
     settings = probes.get("settings", {})
     default = index(probes.get("default_runs", []))
     sweep = []
@@ -633,7 +641,7 @@ def explain_b(claims, probes, by) -> str:
                     for d in c["details"] if (d["scenario"], "mrac1") in default]
         sweep.append(f"{p['label']}: control 2 best in {c['holds']} of {c['cases']}"
                      + (f" (elsewhere {elsewhere})" if elsewhere else "")
-                     + f"; RMS change against lambda = 0.98, control 2 {', '.join(changes2)}, "
+                     + f"; RMS change against lambda = {lam:g}, control 2 {', '.join(changes2)}, "
                        f"control 1 {', '.join(changes1)}")
     if sweep:
         scen = ", ".join(d["scenario"] for d in claim["details"])
@@ -645,11 +653,12 @@ def explain_b(claims, probes, by) -> str:
                                for d in claim["details"] if (d['scenario'], c) in default])
                    for c in ("mrac1", "mrac2")}
             if rel["mrac2"] < rel["mrac1"]:
-                text += (" A shorter memory helps control 2 far more than control 1, which supports the "
+                text += (" A shorter memory helps control 2 more than control 1, which supports the "
                          "reading that control 2's error is the lag of V^_i; but even then control 2 is not "
                          "consistently the best.")
             else:
-                text += " A shorter memory does not help control 2 more than control 1, which does not support that reading."
+                text += (" A shorter memory does not help control 2 more than control 1, which does not "
+                         "support that reading.")
         paras.append(text)
     noise = []
     for key in ("noise_0.1", "noise_1"):
@@ -659,8 +668,8 @@ def explain_b(claims, probes, by) -> str:
             noise.append(f"{settings[key]['label']}: control 2 best in {c['holds']} of {c['cases']}"
                          + (f" ({', '.join(wins)})" if wins else ""))
     if noise:
-        paras.append("Sensor noise, which should hurt the 11-parameter model most: " + "; ".join(noise) + ".")
-    paras.append("The scan's lambda = 0.98, the scenarios and the controller defaults were kept; the claim is "
+        paras.append("Sensor noise (expected to favour the model with the fewest parameters): " + "; ".join(noise) + ".")
+    paras.append(f"The scan's lambda = {lam:g}, the scenarios and the controller defaults were kept; the claim is "
                  "reported as measured.")
     return "\n\n".join(paras)
 
@@ -676,7 +685,8 @@ def explain_c(claims, probes, by) -> str:
     for d in fails:
         s = d["scenario"]
         text = (f"On {s} {_short(d['best'])} has the lowest RMS error ({_mm(d['best_rms_ee_error'])} mm), "
-                f"control 1 {_mm(d['winner_rms_ee_error'])} mm (+{_pct(d['winner_rms_ee_error'], d['best_rms_ee_error'])}).")
+                f"control 1 {_mm(d['winner_rms_ee_error'])} mm "
+                f"(+{_pct(d['winner_rms_ee_error'], d['best_rms_ee_error'])}).")
         w = windows.get(s)
         if w:
             te = next(iter(w.values()))["event_time"]
@@ -685,8 +695,8 @@ def explain_c(claims, probes, by) -> str:
             best_after = min(w, key=lambda c: w[c]["after"] if w[c]["after"] is not None else math.inf)
             best_trans = min(w, key=lambda c: w[c]["transient"] if w[c]["transient"] is not None else math.inf)
             text += (f" Split at the event ({te:g} s) into before / the {EVENT_TRANSIENT:g} s after it / the rest "
-                     f"(RMS, mm): {parts}. {_short(best_trans)} is best over the transient, which dominates the "
-                     f"RMS, and {_short(best_after)} after it.")
+                     f"(RMS, mm): {parts}. {_cap(_short(best_trans))} is best over the transient, which dominates "
+                     f"the RMS, and {_short(best_after)} after it.")
             if s == "power_failure" and best_trans != "mrac1":
                 text += (" During the 40 ms failure no control acts, so the error grows alike for all three; "
                          "the recovery is then set mostly by the position loop (3.1), c = 34 1/s, common to "
@@ -709,6 +719,13 @@ def explain_c(claims, probes, by) -> str:
     return "\n\n".join(out)
 
 
+def _first_to_settle(case: dict) -> str | None:
+    """The control with the strictly shortest learning time in a claim-(d) case (None if none is)."""
+    times = {c: math.inf if v is None else v for c, v in case["learning_time"].items()}
+    first = min(times, key=times.get)
+    return first if math.isfinite(times[first]) and sum(v == times[first] for v in times.values()) == 1 else None
+
+
 def explain_d(claims, probes, by) -> str:
     claim = claims["d"]
     lines = []
@@ -726,33 +743,44 @@ def explain_d(claims, probes, by) -> str:
         lines.append(f"At the {1e3 * BAND:g} mm band the learning time mostly does not separate the controls: "
                      + "; ".join(parts) + ".")
     if others:
-        lines.append("Where the times differ, the order is not 1 > 3 > 2: "
-                     + "; ".join(f"{d['scenario']} " + " / ".join(
-                         "never" if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
-                         for c in LEARNING_ORDER) for d in others)
-                     + " s (controls 1 / 3 / 2); the learning time of a motion with an event is its recovery "
-                     "from the event, not the convergence of the estimator at the start.")
+        with_event = [d["scenario"] for d in others if d["scenario"] in probes.get("event_windows", {})]
+        without = [d["scenario"] for d in others if d["scenario"] not in with_event]
+        text = ("Where the times differ, the order is not 1 > 3 > 2: "
+                + "; ".join(f"{d['scenario']} " + " / ".join(
+                    "never" if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
+                    for c in LEARNING_ORDER) for d in others) + " s (controls 1 / 3 / 2).")
+        if with_event:
+            text += f" On {', '.join(with_event)} the learning time is the recovery from the event"
+            text += (f", and on {', '.join(without)} the end of the last excursion above the band during the "
+                     "motion" if without else "")
+            text += "; neither measures the convergence of the estimator at the start."
+        elif without:
+            text += (f" On {', '.join(without)} it is the end of the last excursion above the band during the "
+                     "motion, not the convergence of the estimator at the start.")
+        lines.append(text)
     lb = probes.get("learning_bands", {})
     if lb:
-        counts = []
+        counts, fastest_total = [], 0
         for b, c in lb["claims"].items():
-            first = sum(1 for d in c["details"] if not d["tie"] and d["learning_time"]["mrac1"] is not None
-                        and all(d["learning_time"]["mrac1"] < (math.inf if d["learning_time"][o] is None
-                                                                else d["learning_time"][o]) for o in ("mrac2", "mrac3")))
-            counts.append(f"{b} mm: holds in {c['holds']} of {c['cases']}, control 1 the fastest in {first}")
-        lines.append("At finer bands: " + "; ".join(counts) + ". Where the band separates the controls at all, "
-                     "control 1 - the one claimed slowest - tends to settle first, because its error is the "
-                     "smallest (table above)." if any(int(x.split(' fastest in ')[1]) for x in counts) else
-                     "At finer bands: " + "; ".join(counts) + ".")
+            fastest = sum(1 for d in c["details"] if _first_to_settle(d) == "mrac1")
+            fastest_total += fastest
+            counts.append(f"{b} mm: holds in {c['holds']} of {c['cases']}, control 1 the first to settle in {fastest}")
+        text = "At finer bands: " + "; ".join(counts) + "."
+        if fastest_total:
+            text += (" Where a band separates the controls, control 1 - claimed the slowest - is often the first "
+                     "to settle, because its error is the smallest (table above).")
+        lines.append(text)
     conv = probes.get("estimator_convergence", {})
     if conv:
-        values, settle = _convergence(conv)
-        lines.append("Measured on the estimators directly, the median peak a-priori prediction error falls below "
-                     f"10 % of its start-up value within {settle} ({values}). With F(0) = 10000 I on "
-                     "normalized parameters, the 0.2 s learning signal and the PRBS dither of the first 0.1 s, "
-                     "every model is identified within the learning signal, so the ordering by number of "
-                     "parameters (11, 7, 3) has no time to show in the end-effector error; it would need an "
-                     "estimator that converges over many more samples than this one.")
+        values, settle, early = _convergence(conv)
+        text = ("Measured on the estimators directly, the median peak a-priori prediction error falls below "
+                f"10 % of its start-up value within {settle} ({values}).")
+        if early:
+            text += (" With F(0) = 10000 I on normalized parameters, the 0.2 s learning signal and the PRBS "
+                     "dither of the first 0.1 s, every model is identified within the learning signal, so the "
+                     "ordering by number of parameters (11, 7, 3) has no time to show in the end-effector error; "
+                     "it would need an estimator that converges over many more samples than this one.")
+        lines.append(text)
     return "\n\n".join(lines)
 
 
@@ -793,7 +821,7 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "page, the table and the metrics identically. Only the \"why it differs\" paragraphs are hand-written "
         "text, with their numbers filled in from the runs.",
         "",
-        "Regenerate (from the repository root; about 15 s):",
+        "Regenerate (from the repository root; under a minute):",
         "",
         "```",
         COMMAND,
@@ -866,7 +894,7 @@ def _probe_section(probes: dict, inputs: dict) -> list[str]:
     settings = probes.get("settings", {})
     if settings:
         scen = inputs["scenarios"]
-        rows = [["default (lambda = 0.98)"] + [_short(best(index(probes["default_runs"]), s)[0]) for s in scen]
+        rows = [[DEFAULT_LABEL] + [_short(best(index(probes["default_runs"]), s)[0]) for s in scen]
                 + [c["verdict"] for c in probes["default_claims"] if c["claim"] in "abc"]]
         for p in settings.values():
             rows.append([p["label"]] + [_short(_best_under(p, s)) for s in scen]
@@ -877,7 +905,7 @@ def _probe_section(probes: dict, inputs: dict) -> list[str]:
                   _md_table(["variation"] + scen + ["(a)", "(b)", "(c)"], rows),
                   "RMS end-effector error (mm) of controls 1 / 2 / 3 under each variation:", ""]
         rows = []
-        for label, runs in [("default (lambda = 0.98)", probes["default_runs"])] + \
+        for label, runs in [(DEFAULT_LABEL, probes["default_runs"])] + \
                 [(p["label"], p["runs"]) for p in settings.values()]:
             by = index(runs)
             rows.append([label] + [" / ".join(_mm(score(by[(s, c)])) if (s, c) in by else "-" for c in ADAPTIVE)
@@ -886,9 +914,14 @@ def _probe_section(probes: dict, inputs: dict) -> list[str]:
     lb = probes.get("learning_bands")
     if lb:
         scen = list(lb["times"])
-        rows = [[f"{b} mm"] + [" / ".join("never" if lb["times"][s][c][b] is None else f"{lb['times'][s][c][b]:.2f}"
-                                          for c in LEARNING_ORDER) for s in scen] + [lb["claims"][b]["verdict"]]
-                for b in lb["bands"]]
+        def cell(s, c, b):
+            if c not in lb["times"][s]:
+                return "-"
+            v = lb["times"][s][c][b]
+            return "never" if v is None else f"{v:.2f}"
+
+        rows = [[f"{b} mm"] + [" / ".join(cell(s, c, b) for c in LEARNING_ORDER) for s in scen]
+                + [lb["claims"][b]["verdict"]] for b in lb["bands"]]
         lines += ["### Learning time at finer bands", "",
                   "Learning time (s) of controls 1 / 3 / 2 (the claimed order, longest first) at each band, and "
                   "the verdict of (d) at that band:", "",
@@ -942,7 +975,7 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
             if figures is not None:
                 t0, t1, what = zoom_interval(scenario)
                 plot_error_panels({LABELS.get(c, c): g for c, g in logs.items()}, figures / f"{scenario.name}.png",
-                                  title=f"{scenario.name}: {scenario.description}"[:110], band=band,
+                                  title=_figure_title(scenario.name), band=band,
                                   zoom=(t0, t1), zoom_label=f"magnified: {what}",
                                   colors={LABELS.get(c, c): COLORS.get(c) for c in logs})
         result_probes = {}
@@ -978,6 +1011,11 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
             c: {w: float(np.median([v[w] for v in convergence[c] if v[w] is not None]))
                 for w in convergence[c][0]} for c in adaptive if convergence[c]}
     return {"runs": runs, "claims": evaluate_claims(runs), "probes": result_probes}
+
+
+def _figure_title(name: str) -> str:
+    fig = FIGURE.get(name)
+    return f"{name}: end-effector and joint errors" + (f" (Fig. {fig} analogue)" if fig else "")
 
 
 def _positive(text: str) -> float:

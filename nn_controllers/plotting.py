@@ -139,7 +139,7 @@ def plot_error_panels(logs: dict, path, title: str = "", band: float | None = No
     # A fixed layout (constrained layout triples the drawing time of this figure).
     fig = Figure(figsize=(10, 9))
     grid = fig.add_gridspec(3, n, height_ratios=(1.15, 1.0, 0.9), left=0.075, right=0.985, bottom=0.055,
-                            top=0.935, hspace=0.38, wspace=0.28)
+                            top=0.875, hspace=0.38, wspace=0.28)
     full = fig.add_subplot(grid[0, :])
     magnified = fig.add_subplot(grid[1, :]) if zoom is not None else None
     # The longest run carries every event of the scenario (see plot_comparison).
@@ -174,7 +174,9 @@ def plot_error_panels(logs: dict, path, title: str = "", band: float | None = No
         magnified.set_title(zoom_label or f"magnified: {t0:g}-{t1:g} s", fontsize="medium")
     handles, labels = full.get_legend_handles_labels()
     unique = dict(zip(labels, handles))
-    full.legend(unique.values(), unique.keys(), loc="upper right", fontsize="small", ncol=2)
+    # Above the axes, so that no curve hides behind it.
+    fig.legend(unique.values(), unique.keys(), loc="upper center", bbox_to_anchor=(0.5, 0.955), ncol=4,
+               fontsize="small", frameon=False)
     for i, joint in enumerate(joints):
         pos_unit, _ = _units(joint)
         ax = fig.add_subplot(grid[2, i])
@@ -187,7 +189,7 @@ def plot_error_panels(logs: dict, path, title: str = "", band: float | None = No
         ax.set_xlabel("t (s)")
         ax.grid(True, which="both", alpha=0.3)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, y=0.99)
     return _save_compact(fig, path)
 
 
