@@ -43,7 +43,8 @@ therefore fixed for the controller's lifetime (read-only).
 Readings of the scan and the defaults, measured with ``run_closed_loop`` on
 the bundled scenarios at T = 0.01 s (numbers: RMS end-effector error, mm,
 before the start-up dither of the last item, which moves them by < 1 % except
-where stated there):
+where stated there; effective_inertia figures are of the scenario's first
+version, which varied H11 by 16 % only - ``make chapter3`` has current ones):
 
 * ``c`` is per sample in the scan ("0.3 to 0.6 for a critically damped
   response"); here ``position_gain`` is in SI units, ``c_si = c / T``. With
