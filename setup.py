@@ -34,6 +34,7 @@ setup(
             "arm_launch = arm_graph.launcher:main",
             "arm_experiment = nn_controllers.experiment:main",
             "arm_bag_repair = arm_graph.bag_repair:main",
+            "supervisor = rule_supervisor.supervisor_node:main",
         ],
     },
 )

@@ -89,23 +89,30 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
     sc = load_scenario(scenario)
     config = PlantConfig()
     names = _joint_names()
-    runs = steps = 0
+    per_step: list[float] = []    # seconds per step of each run
+    cpu_per_step: list[float] = []
+    steps = 0
     wall = 0.0
     log = None
-    while runs == 0 or wall < seconds:
+    while not per_step or wall < seconds:
         controllers = build_controllers(controller, names, config.control_period)
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time(), time.perf_counter()
         log = run_closed_loop(sc, controllers, config)
-        wall += time.perf_counter() - t0
+        dt, dc = time.perf_counter() - t0, time.thread_time() - c0
         if log.status != "finished":
             raise RuntimeError(f"in-process run of {scenario} ended {log.status}: {log.message}")
-        runs += 1
+        wall += dt
         steps += len(log.t) - 1
-    simulated = steps * config.control_period
-    return {"scenario": scenario, "controller": controller, "runs": runs, "steps": steps,
-            "simulated_seconds": simulated, "wall_seconds": wall, "realtime_factor": simulated / wall,
-            "us_per_step": wall / steps * 1e6, "substeps": config.substeps,
-            "integration_step": config.integration_step, "_log": log}
+        per_step.append(dt / (len(log.t) - 1))
+        cpu_per_step.append(dc / (len(log.t) - 1))
+    median = float(np.median(per_step))
+    return {"scenario": scenario, "controller": controller, "runs": len(per_step), "steps": steps,
+            "simulated_seconds": steps * config.control_period, "wall_seconds": wall,
+            "realtime_factor": config.control_period / median,
+            "realtime_factor_mean": steps * config.control_period / wall,
+            "us_per_step": median * 1e6, "us_per_step_min": min(per_step) * 1e6,
+            "cpu_us_per_step": float(np.median(cpu_per_step)) * 1e6,
+            "substeps": config.substeps, "integration_step": config.integration_step, "_log": log}
 
 
 def trajectory_inputs(log) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -115,16 +122,27 @@ def trajectory_inputs(log) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
             for k in range(n) if np.all(np.isfinite(log.effort[k + 1]))]
 
 
-def _repeat_timed(body, seconds: float) -> tuple[int, float]:
-    """Call ``body()`` (one pass) until ``seconds`` have passed; (passes, total seconds)."""
+def _repeat_timed(body, seconds: float) -> tuple[np.ndarray, np.ndarray]:
+    """Call ``body()`` (one pass) until ``seconds`` have passed; wall and CPU seconds of each pass.
+
+    Every timing in this module is reported as the median over passes (or
+    runs): robust to the other processes of a shared machine, and the same
+    statistic for a loop and its floor. The CPU time (this thread's) does not
+    count the time other processes had the core; on a busy machine the ratios
+    by CPU time are the ones to trust.
+    """
     body()   # warm-up
-    passes, total = 0, 0.0
-    while passes == 0 or total < seconds:
-        t0 = time.perf_counter()
+    times: list[float] = []
+    cpu: list[float] = []
+    total = 0.0
+    while not times or total < seconds:
+        c0, t0 = time.thread_time(), time.perf_counter()
         body()
-        total += time.perf_counter() - t0
-        passes += 1
-    return passes, total
+        dt = time.perf_counter() - t0
+        cpu.append(time.thread_time() - c0)
+        times.append(dt)
+        total += dt
+    return np.array(times), np.array(cpu)
 
 
 def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
@@ -143,11 +161,13 @@ def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
         for q, v, tau in inputs:
             aba(model, data, q, v, tau)
 
-    passes, total = _repeat_timed(one_pass, seconds)
-    per_call = total / (passes * len(inputs))
+    times, cpu = _repeat_timed(one_pass, seconds)
+    per_call = float(np.median(times)) / len(inputs)
     calls_per_step = 4 * substeps
-    return {"aba_calls": passes * len(inputs), "us_per_aba": per_call * 1e6, "aba_per_step": calls_per_step,
-            "us_per_step": per_call * calls_per_step * 1e6}
+    return {"aba_calls": len(times) * len(inputs), "us_per_aba": per_call * 1e6, "aba_per_step": calls_per_step,
+            "us_per_step": per_call * calls_per_step * 1e6,
+            "us_per_step_min": float(times.min()) / len(inputs) * calls_per_step * 1e6,
+            "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * calls_per_step * 1e6}
 
 
 def integrator_only(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
@@ -162,8 +182,10 @@ def integrator_only(inputs, substeps: int, h: float, seconds: float = 1.0) -> di
         for q, v, tau in inputs:
             rk4_hold(model, data, q, v, tau, h, substeps)
 
-    passes, total = _repeat_timed(one_pass, seconds)
-    return {"us_per_step": total / (passes * len(inputs)) * 1e6}
+    times, cpu = _repeat_timed(one_pass, seconds)
+    return {"us_per_step": float(np.median(times)) / len(inputs) * 1e6,
+            "us_per_step_min": float(times.min()) / len(inputs) * 1e6,
+            "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * 1e6}
 
 
 def naive_rk4_hold(model, data, q, v, tau, h, substeps):
@@ -201,8 +223,10 @@ def naive_rk4(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
         for q, v, tau in inputs:
             naive_rk4_hold(model, data, q, v, tau, h, substeps)
 
-    passes, total = _repeat_timed(one_pass, seconds)
-    return {"us_per_step": total / (passes * len(inputs)) * 1e6}
+    times, cpu = _repeat_timed(one_pass, seconds)
+    return {"us_per_step": float(np.median(times)) / len(inputs) * 1e6,
+            "us_per_step_min": float(times.min()) / len(inputs) * 1e6,
+            "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * 1e6}
 
 
 def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:
@@ -473,6 +497,9 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     integ = integrator_only(inputs, loop["substeps"], loop["integration_step"], s["floor_seconds"])
     naive = naive_rk4(inputs, loop["substeps"], loop["integration_step"], s["naive_seconds"])
     loop["floor_ratio"] = loop["us_per_step"] / floor["us_per_step"]
+    loop["floor_ratio_min"] = loop["us_per_step_min"] / floor["us_per_step_min"]
+    for r in (loop, integ, naive):
+        r["floor_ratio_cpu"] = r["cpu_us_per_step"] / floor["cpu_us_per_step"]
     integ["floor_ratio"] = integ["us_per_step"] / floor["us_per_step"]
     naive["floor_ratio"] = naive["us_per_step"] / floor["us_per_step"]
     res.update(in_process=loop, aba_floor=floor, integrator_only=integ, naive_rk4=naive)
@@ -508,13 +535,17 @@ def markdown(res: dict) -> str:
     rows.append(("in-process loop, multiple of real time", f"{lp['realtime_factor']:.1f}x",
                  f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(lp['realtime_factor'] >= GOAL_REALTIME_FACTOR)}"))
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
-                 f"{lp['runs']} runs of {lp['scenario']}, {lp['steps']} steps"))
+                 f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
+                 f"best run {lp['us_per_step_min']:.1f} us"))
     rows.append(("floor: bare pin.aba", f"{fl['us_per_aba']:.3f} us/call x {fl['aba_per_step']} "
                  f"= {fl['us_per_step']:.1f} us/step", "4 ABA x substeps per control period"))
     rows.append(("in-process loop / floor", f"{lp['floor_ratio']:.2f}x",
-                 f"<= {GOAL_FLOOR_RATIO:.0f}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)}"))
-    rows.append(("integrator (rk4_hold) alone / floor", f"{ig['floor_ratio']:.2f}x", f"{ig['us_per_step']:.1f} us/step"))
-    rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x", f"{nv['us_per_step']:.1f} us/step"))
+                 f"<= {GOAL_FLOOR_RATIO:.0f}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)} "
+                 f"(by CPU time {lp['floor_ratio_cpu']:.2f}x; best run vs best pass {lp['floor_ratio_min']:.2f}x)"))
+    rows.append(("integrator (rk4_hold) alone / floor", f"{ig['floor_ratio']:.2f}x",
+                 f"{ig['us_per_step']:.1f} us/step; by CPU time {ig['floor_ratio_cpu']:.2f}x"))
+    rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x",
+                 f"{nv['us_per_step']:.1f} us/step; by CPU time {nv['floor_ratio_cpu']:.2f}x"))
     for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor, as the nodes)"),
                        ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor)")):
         pp = res.get(key)

@@ -64,9 +64,14 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
             ros += ["--params-file", str(params_file)]
         specs.append(NodeSpec(node, "nn_controllers.controller_node", ros))
     n_ctrl = len(joints)
+    supervised = args.supervisor is not None
+    if supervised:
+        specs.append(NodeSpec(topics.SUPERVISOR_NODE, "rule_supervisor.supervisor_node",
+                              _p("mode", args.supervisor) + _p("lockstep", args.mode == "lockstep") + common))
     sim = (_p("scenario", args.scenario) + _p("mode", args.mode) + common
            + _p("duration", float(args.duration or 0.0))
-           + _p("required_subscribers", n_ctrl + (1 if args.bag else 0) + args.extra_subscribers)
+           + _p("required_subscribers", n_ctrl + (1 if args.bag else 0) + int(supervised) + args.extra_subscribers)
+           + _p("wait_for_supervisor", supervised)
            + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
     specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", sim))
     return specs
@@ -165,6 +170,9 @@ def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
             elif s.module == "nn_controllers.controller_node":
                 from nn_controllers.controller_node import JointControllerNode
                 nodes.append(JointControllerNode(s.name, cli_args=cli))
+            elif s.module == "rule_supervisor.supervisor_node":
+                from rule_supervisor.supervisor_node import SupervisorNode
+                nodes.append(SupervisorNode(cli_args=cli))
             else:
                 from arm_graph.recorder_node import BagRecorder
                 nodes.append(BagRecorder(cli_args=cli))
@@ -200,6 +208,8 @@ def parse_args(argv):
     ap.add_argument("--scenario", default="composite", help="bundled scenario name or path (default composite)")
     ap.add_argument("--controller", default="pid", choices=controller_names(), help="control law (default pid)")
     ap.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
+    ap.add_argument("--supervisor", default=None, choices=("rules", "classifier", "off"),
+                    help="run the supervisor node that picks each MRAC joint's variant (default: none)")
     ap.add_argument("--duration", type=float, default=None, help="run length (s) instead of the scenario's")
     ap.add_argument("--bag", default=None, help="record the run into this bag folder")
     ap.add_argument("--overwrite", action="store_true", help="replace an existing bag folder")

@@ -22,6 +22,7 @@ ROSOUT = "/rosout"
 SIM_NODE = "arm_sim"
 RECORDER_NODE = "bag_recorder"
 SUPERVISOR_NODE = "supervisor"
+SUPERVISOR_DECISIONS = "/supervisor/decisions"
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,8 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_graph import topics
-from arm_graph.messages import decode_observation, joint_state, sample_of, status_msg
+from arm_graph.assembly import SampleAssembler
+from arm_graph.messages import decode_observation, joint_state, status_msg
 from arm_graph.node_runtime import StartupError, run
 from arm_graph.ros_qos import qos_profile
 from stanford_arm_sim.dh import joint_names
@@ -97,7 +98,8 @@ class JointControllerNode(Node):
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
         self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, data)
         self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_status, data)
-        self.parts: dict[int, dict] = {}
+        self.assembler = SampleAssembler(("state", "reference", "status"), self.period_ns, self._step,
+                                         self.get_logger().error)
         self.last_k = -1
         self.last_command = None
         self.reset_done = False
@@ -137,33 +139,21 @@ class JointControllerNode(Node):
 
     # -- sample assembly ---------------------------------------------------
     def _on_state(self, msg):
-        self._add("state", msg)
+        self.assembler.add("state", msg)
 
     def _on_reference(self, msg):
-        self._add("reference", msg)
+        self.assembler.add("reference", msg)
 
     def _on_status(self, msg):
         # Only running samples want a command: the final one ("finished") and errors do not.
         if msg.status and msg.status[0].message == "running":
-            self._add("status", msg)
-
-    def _add(self, part, msg) -> None:
-        try:
-            k = sample_of(msg.header.stamp, self.period_ns)
-        except ValueError as exc:
-            self.get_logger().error(f"{part} message ignored: {exc}")
-            return
-        slot = self.parts.setdefault(k, {})
-        slot[part] = msg
-        if len(slot) == 3:
-            del self.parts[k]
-            for old in [j for j in self.parts if j < k]:
-                del self.parts[old]
-            self._step(k, slot)
+            self.assembler.add("status", msg)
 
     def _step(self, k: int, slot: dict) -> None:
         if k == self.last_k:
+            # A re-sent sample: answer it again, the law does not step twice.
             self.pub_cmd.publish(self.last_command)
+            self.pub_status.publish(self.last_status)
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
         if not self.reset_done:
@@ -182,7 +172,8 @@ class JointControllerNode(Node):
         self.last_k, self.last_command = k, cmd
         values = {key: (float(v) if isinstance(v, (float, np.floating)) else v) for key, v in out.diagnostics.items()}
         values["command"] = [float(x) for x in out.effort] if len(out.effort) > 1 else float(out.effort[0])
-        self.pub_status.publish(status_msg(t_ns, self.get_name(), "ok", "running", values))
+        self.last_status = status_msg(t_ns, self.get_name(), "ok", "running", values)
+        self.pub_status.publish(self.last_status)
 
     def finish(self) -> None:
         self.pub_cmd.wait_for_all_acked(Duration(seconds=2.0))

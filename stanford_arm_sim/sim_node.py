@@ -78,6 +78,11 @@ class ArmSimNode(Node):
         self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, qos_profile(topics.LATCHED_QOS))
         self.pub_urdf.publish(String(data=self.sim.arm.urdf))
         self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data)
+        self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
+        self.supervised_k = -1      # the last sample the supervisor has settled
+        if self.wait_supervisor:
+            self.sub_decisions = self.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS,
+                                                          self._on_decisions, data)
         self.add_on_set_parameters_callback(self._validate_parameters)
 
         n = len(self.names)
@@ -117,6 +122,7 @@ class ArmSimNode(Node):
             ("required_subscribers", 1, ParameterDescriptor(description="subscribers of /joint_states to wait for before sample 0", **_range(0, 64, True), **ro)),
             ("required_command_publishers", 1, ParameterDescriptor(description="publishers of /joint_commands to wait for before sample 0", **_range(0, 64, True), **ro)),
             ("start_timeout", 60.0, ParameterDescriptor(description="seconds to wait for the graph before giving up", **_range(0.1, 3600.0), **ro)),
+            ("wait_for_supervisor", False, ParameterDescriptor(description="lockstep: also wait for /supervisor/decisions of each sample before integrating (the supervisor is part of the step)", **ro)),
             ("metrics_file", "", ParameterDescriptor(description="if set, write the run's metrics (JSON) here at the end", **ro)),
         ]
         for name, default, desc in decl:
@@ -212,8 +218,25 @@ class ArmSimNode(Node):
             self.pending[i] = effort
             if self.realtime:
                 self.held[i] = effort
-        if not self.realtime and not np.isnan(self.pending).any():
-            self._advance(self.pending.copy())
+        if not self.realtime:
+            self._advance_if_complete()
+
+    def _on_decisions(self, msg) -> None:
+        if not self.started or self.exit_code is not None:
+            return
+        try:
+            self.supervised_k = max(self.supervised_k, sample_of(msg.header.stamp, self.period_ns))
+        except ValueError as exc:
+            self._reject(f"supervisor decisions: {exc}")
+            return
+        self._advance_if_complete()
+
+    def _advance_if_complete(self) -> None:
+        if np.isnan(self.pending).any():
+            return
+        if self.wait_supervisor and self.supervised_k < self.sim.state.k:
+            return
+        self._advance(self.pending.copy())
 
     def _reject(self, why: str) -> None:
         self.rejected += 1
@@ -238,6 +261,8 @@ class ArmSimNode(Node):
         waited = time.monotonic() - self.last_publish
         if waited > self.params["command_timeout"]:
             missing = [n for n, u in zip(self.names, self.pending) if np.isnan(u)]
+            if self.wait_supervisor and self.supervised_k < self.sim.state.k:
+                missing.append("the supervisor")
             self._end(1, f"no command from {', '.join(missing)} for sample {self.sim.state.k} within "
                          f"{self.params['command_timeout']} s")
         elif waited > self.params["resend_interval"] * (self.resends + 1):
