@@ -77,12 +77,36 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     return specs
 
 
+_claimed: list = []  # lock files held open for the life of the process
+
+
+def claim_domain(low: int = 1, high: int = 200) -> int:
+    """A ROS_DOMAIN_ID no other process on this machine has claimed: an exclusive lock on
+    ``<tmp>/nn_arm_control_domains/<id>.lock``, held until this process exits, so that
+    concurrent launches and test runs never share a domain."""
+    import fcntl
+
+    folder = Path(tempfile.gettempdir()) / "nn_arm_control_domains"
+    folder.mkdir(exist_ok=True)
+    candidates = list(range(low, high + 1))
+    random.SystemRandom().shuffle(candidates)
+    for d in candidates:
+        f = open(folder / f"{d}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _claimed.append(f)
+        return d
+    raise RuntimeError(f"every ROS_DOMAIN_ID in {low}..{high} is claimed by another process")
+
+
 def isolated_env(domain_id: int | None) -> dict:
     """This process's environment on its own DDS domain, discovering only on localhost."""
     env = dict(os.environ)
     if domain_id is None:
-        domain_id = int(env.get("ROS_DOMAIN_ID", "")) if env.get("ROS_DOMAIN_ID", "").isdigit() \
-            else random.Random(os.getpid()).randint(1, 101)
+        domain_id = claim_domain()
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("PYTHONUNBUFFERED", "1")
@@ -216,7 +240,8 @@ def parse_args(argv):
     ap.add_argument("--composed", action="store_true", help="run every node in this process on one executor")
     ap.add_argument("--params-file", default=None, help="controller parameter file (ROS 2 --params-file format)")
     ap.add_argument("--control-period", type=float, default=0.01, help="sampling period T (s)")
-    ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: derived from the pid)")
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID (default: one no other launch or test on this machine holds)")
     ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
     ap.add_argument("--plot", default=None, help="write a PNG of the recorded run here (needs --bag)")

@@ -4,6 +4,24 @@ It runs exactly the step the ROS graph runs - :meth:`ArmSimulation.observe`,
 each controller's :meth:`Controller.step`, the efforts assembled by joint, then
 :meth:`ArmSimulation.advance` - so a lockstep run of the node graph gives the
 same trajectory to the last bit (tested against recorded bags).
+
+Supervision (issue 4). ``run_closed_loop(..., supervisor=S)`` lets a decision
+unit (:class:`rule_supervisor.base.Supervisor`) pick each joint's MRAC
+variant. On every sample k, after every controller has stepped, ``S.decide``
+sees the observation of k and each joint's diagnostics of k; a decision whose
+variant differs from the one that joint's controller will use at k+1 becomes a
+``ParameterChange(k + 1, joint, {"variant": v})``, applied through the same
+:func:`_apply_changes` as the ``changes`` argument, after the ``changes`` of
+k+1 - exactly a SetParameters request with ``apply_at_sample = k + 1`` on the
+graph. A variant that ``changes`` sets for a joint at k+1 overrides the
+supervisor's decision of k for that joint (the decision is logged, not
+applied). A supervised run therefore equals, bit for bit, the unsupervised run
+given ``changes`` plus the decisions turned into ParameterChanges
+(:func:`decision_changes`). Every decision is logged in ``RunLog.decisions``
+as ``(k, joint, variant, source, score)`` and the variant in force at every
+sample in ``RunLog.variant``. Only decentralized MRAC controllers (a
+``variant`` parameter) can be supervised: anything else is refused with a
+ValueError before the run starts.
 """
 from __future__ import annotations
 
@@ -73,6 +91,13 @@ class RunLog:
     message: str = ""
     saturations: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     limit_hits: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    # The variant in force at sample k per joint (rows x joints; 0 for a controller without
+    # variants, and for samples the run never reached). The final row, where no controller
+    # steps, holds the variant the controllers would have used there.
+    variant: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=int))
+    # Supervised runs: every decision, (k, joint, variant, source, score); decided on sample k,
+    # in force from k+1. Empty without a supervisor.
+    decisions: list = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -114,11 +139,70 @@ def _apply_changes(changes, k, controllers, joint_names) -> None:
             raise ValueError(f"parameter change at sample {k}: no controller for joint {change.joint!r}")
 
 
+def _has_variant(c: Controller) -> bool:
+    """A decentralized controller whose config has a ``variant`` (the MRAC); wrappers that
+    only offer ``joints``, ``reset`` and ``step`` have none."""
+    import dataclasses
+
+    config = getattr(c, "config", None)
+    return (not getattr(c, "centralized", False) and dataclasses.is_dataclass(config)
+            and any(f.name == "variant" for f in dataclasses.fields(config)))
+
+
+def _reported_variant(diagnostics: dict) -> int:
+    v = diagnostics.get("variant", 0)
+    return int(v) if isinstance(v, (int, np.integer)) and not isinstance(v, bool) else 0
+
+
+def check_supervisable(controllers, joint_names, supervisor_name: str = "supervisor") -> None:
+    """ValueError unless every controller is a decentralized one with a ``variant`` parameter (MRAC)."""
+    for c in controllers:
+        if not _has_variant(c):
+            where = "all joints" if getattr(c, "centralized", False) else joint_names[c.joints[0]]
+            raise ValueError(f"supervisor {supervisor_name!r} picks MRAC variants, but the controller of {where} "
+                             f"({getattr(c, 'name', type(c).__name__)}) has no variant parameter; "
+                             "supervise mrac, mrac1, mrac2 or mrac3")
+
+
+def decision_changes(log: RunLog, changes=()) -> list[ParameterChange]:
+    """The ParameterChanges the supervisor of ``log`` made (``changes``: those the run was given):
+    one at k+1 per decision of sample k whose variant differs from the one the joint would
+    otherwise have used at k+1 and is not overridden by a variant in ``changes`` at k+1.
+    ``changes`` followed by these, without a supervisor, is the same run."""
+    names = list(log.joint_names)
+    out, upcoming, given, at = [], None, set(), None
+    for k, joint, variant, _, _ in log.decisions:
+        if k != at:
+            at, upcoming = k, _next_variants(list(log.variant[k]), changes, k + 1, names)
+            given = _variant_changed(changes, k + 1, names)
+        i = names.index(joint)
+        if i not in given and variant != upcoming[i]:
+            out.append(ParameterChange(k + 1, joint, {"variant": variant}))
+            upcoming[i] = variant
+    return out
+
+
+def _next_variants(current: list[int], changes, k: int, joint_names) -> list[int]:
+    """The variant each joint's controller will use at sample k: ``current`` after the changes of k."""
+    out = list(current)
+    for i in _variant_changed(changes, k, joint_names):
+        out[i] = [c.values["variant"] for c in changes if c.k == k and c.joint == joint_names[i]
+                  and "variant" in c.values][-1]
+    return out
+
+
+def _variant_changed(changes, k: int, joint_names) -> set[int]:
+    """The joints (indices) whose variant one of ``changes`` sets at sample k."""
+    return {i for c in changes if c.k == k and "variant" in c.values
+            for i, name in enumerate(joint_names) if name == c.joint}
+
+
 def run_closed_loop(scenario: Scenario, controllers: list[Controller],
                     plant_config: PlantConfig | None = None, steps: int | None = None,
-                    changes: tuple[ParameterChange, ...] = ()) -> RunLog:
+                    changes: tuple[ParameterChange, ...] = (), supervisor=None) -> RunLog:
     """Run ``scenario`` under ``controllers`` and return the log; ``changes`` reconfigure
-    controllers at given samples, just before they compute that sample's command."""
+    controllers at given samples, just before they compute that sample's command;
+    ``supervisor`` (a :class:`rule_supervisor.base.Supervisor`) switches MRAC variants."""
     sim = ArmSimulation(scenario, plant_config)
     n = scenario.joints
     total = sim.steps if steps is None else min(steps, sim.steps)
@@ -130,11 +214,23 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
                  ref_position=sim.reference.position[:rows].copy(),
                  ref_velocity=sim.reference.velocity[:rows].copy(),
                  ref_acceleration=sim.reference.acceleration[:rows].copy(),
-                 power=np.ones(rows, dtype=bool), load=np.zeros(rows, dtype=bool))
+                 power=np.ones(rows, dtype=bool), load=np.zeros(rows, dtype=bool),
+                 variant=np.zeros((rows, n), dtype=int))
+    names = sim.joint_names
+    if supervisor is not None:
+        check_supervisable(controllers, names, getattr(supervisor, "name", "") or type(supervisor).__name__)
     obs = sim.observe()
     for c in controllers:
         c.reset(obs)
+    if supervisor is not None:
+        supervisor.reset(obs, {names[c.joints[0]]: int(c.config.variant) for c in controllers})
     index = [list(c.joints) for c in controllers]
+    # The variant each joint's controller will use at the coming sample (0: no variants).
+    variants = [0] * n
+    for c in controllers:
+        if _has_variant(c):
+            variants[c.joints[0]] = int(c.config.variant)
+    decided: list[ParameterChange] = []  # the supervisor's changes of the coming sample
     u = np.empty(n)
     k = 0
     while True:
@@ -142,13 +238,36 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
         log.position[k], log.velocity[k], log.effort[k] = s.position, s.velocity, s.effort
         log.power[k], log.load[k] = s.power, s.load
         if k >= total or sim.done:
+            log.variant[k] = _next_variants(variants, changes, k, names)
             break
         obs = sim.observe()
         if changes:
-            _apply_changes(changes, k, controllers, sim.joint_names)
+            _apply_changes(changes, k, controllers, names)
+        if decided:
+            _apply_changes(decided, k, controllers, names)
+            decided = []
+        diagnostics = {}
         for c, idx in zip(controllers, index):
-            u[idx] = c.step(obs).effort
+            out = c.step(obs)
+            u[idx] = out.effort
+            if len(idx) == 1:
+                diagnostics[names[idx[0]]] = out.diagnostics
+                variants[idx[0]] = _reported_variant(out.diagnostics)
         log.command[k] = u
+        log.variant[k] = variants
+        if supervisor is not None:
+            upcoming = _next_variants(variants, changes, k + 1, names)
+            given = _variant_changed(changes, k + 1, names)  # a variant given in `changes` wins
+            for d in supervisor.decide(obs, diagnostics):
+                if d.joint not in diagnostics:
+                    raise ValueError(f"supervisor decided for joint {d.joint!r} at sample {k}; "
+                                     f"the joints are {', '.join(names)}")
+                log.decisions.append((k, d.joint, int(d.variant), d.source, float(d.score)))
+                i = names.index(d.joint)
+                if i not in given and d.variant != upcoming[i]:
+                    decided.append(ParameterChange(k + 1, d.joint, {"variant": d.variant}))
+                    upcoming[i] = d.variant
+            variants = upcoming
         if not np.all(np.isfinite(u)):
             sim.state.status, sim.state.message = "failed", f"controller returned non-finite effort at sample {k}"
             break

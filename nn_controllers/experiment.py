@@ -6,6 +6,15 @@ the closed loop the ROS graph runs, without ROS. A run leaves
 ``metrics.json`` and ``plot.png``; the batch ends with ``OUT/summary.csv``,
 ``OUT/summary.md`` (also printed) and ``OUT/<scenario>/comparison.png``.
 
+``--supervisor NAME`` (``rules``; see :mod:`rule_supervisor.registry`) lets a
+decision unit switch the MRAC variant of every joint during each run (issue
+4); only MRAC controllers can be supervised. A supervised run is written to
+``OUT/<scenario>/<controller>+<supervisor>/``; its ``run.csv`` has one extra
+column ``variant_<joint>`` per joint after the usual ones (the variant in force
+at sample k), and ``decisions.csv`` lists every decision: ``k, joint, variant,
+source, score, switch`` (decided on sample k, in force from k+1; ``switch`` is
+1 if it changed the joint's variant; ``score`` empty for the rule base).
+
 Exit status: 0 if every run finished, 1 if any run failed or diverged, 2 for
 bad input (unknown names, bad numbers, unreadable parameter file).
 """
@@ -28,7 +37,7 @@ from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
 
 from .base import controller_names, controller_type
-from .engine import ParameterChange, RunLog, build_controllers, run_closed_loop
+from .engine import ParameterChange, RunLog, build_controllers, check_supervisable, run_closed_loop
 from .params import build_config
 from .metrics import tracking_metrics
 from .plotting import plot_comparison, plot_run
@@ -51,19 +60,39 @@ def with_duration(scenario: Scenario, duration: float | None, period: float) -> 
     return dataclasses.replace(scenario, duration=float(duration))
 
 
+def build_supervisor(supervisor, joints, period: float):
+    """``supervisor`` as a Supervisor: None stays None, a name is built from the registry with
+    its bundled parameter file, an instance is used as is."""
+    if supervisor is None or not isinstance(supervisor, str):
+        return supervisor
+    from rule_supervisor.registry import build_supervisor as build
+
+    return build(supervisor, joints, period)
+
+
+def run_label(controller: str, supervisor=None) -> str:
+    """The name a run is filed under: ``<controller>``, or ``<controller>+<supervisor>``."""
+    if supervisor is None:
+        return controller
+    return f"{controller}+{supervisor if isinstance(supervisor, str) else supervisor.name}"
+
+
 def run_one(scenario, controller: str, plant_config: PlantConfig | None = None, params_file=None,
-            duration: float | None = None, changes=()) -> RunLog:
+            duration: float | None = None, changes=(), supervisor=None) -> RunLog:
     """One closed-loop run of ``scenario`` (a Scenario, or a name or path for
     :func:`load_scenario`) under the registered ``controller``, configured from
     ``params_file`` (None: the controller's bundled file) as its nodes would be;
-    ``changes`` (:class:`ParameterChange`) reconfigure controllers mid-run."""
+    ``changes`` (:class:`ParameterChange`) reconfigure controllers mid-run;
+    ``supervisor`` (a registered name such as ``rules``, or a Supervisor) switches
+    the MRAC variants."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     config = (plant_config or PlantConfig()).validate()
     scenario = with_duration(scenario, duration, config.control_period)
-    controllers = build_controllers(controller, joint_names(scenario.joints), config.control_period,
-                                    params_file)
-    return run_closed_loop(scenario, controllers, config, changes=tuple(changes))
+    joints = joint_names(scenario.joints)
+    controllers = build_controllers(controller, joints, config.control_period, params_file)
+    return run_closed_loop(scenario, controllers, config, changes=tuple(changes),
+                           supervisor=build_supervisor(supervisor, joints, config.control_period))
 
 
 def run_metrics(log: RunLog, scenario: str, controller: str, band: float = DEFAULT_BAND,
@@ -93,13 +122,42 @@ def run_metrics(log: RunLog, scenario: str, controller: str, band: float = DEFAU
     return out
 
 
+def _append_variant_columns(log: RunLog, path: Path) -> None:
+    """Add ``variant_<joint>`` columns after the existing ones of a written run CSV."""
+    lines = path.read_text().splitlines()
+    extra = [",".join(f"variant_{j}" for j in log.joint_names)]
+    extra += [",".join(str(int(v)) for v in row) for row in log.variant]
+    if len(extra) != len(lines):
+        raise ValueError(f"{path}: {len(lines)} lines, the variant log has {len(extra)}")
+    path.write_text("".join(f"{a},{b}\n" for a, b in zip(lines, extra)))
+
+
+def write_decisions_csv(log: RunLog, path) -> Path:
+    """``decisions.csv``: one row per decision, ``k, joint, variant, source, score, switch``."""
+    path = Path(path)
+    index = {j: i for i, j in enumerate(log.joint_names)}
+    with path.open("w", newline="") as f:
+        out = csv.writer(f, lineterminator="\n")
+        out.writerow(["k", "joint", "variant", "source", "score", "switch"])
+        for k, joint, variant, source, score in log.decisions:
+            switch = k + 1 < len(log.variant) and log.variant[k, index[joint]] != log.variant[k + 1, index[joint]] \
+                and log.variant[k + 1, index[joint]] == variant
+            out.writerow([k, joint, variant, source, "" if score != score else float.__repr__(float(score)),
+                          int(switch)])
+    return path
+
+
 def write_run(log: RunLog, folder, scenario: str, controller: str, *, band: float = DEFAULT_BAND,
-              wall_time: float | None = None) -> dict:
+              wall_time: float | None = None, supervised: bool = False) -> dict:
     """Write ``run.csv``, ``metrics.json`` and ``plot.png`` of one run into
-    ``folder`` (created if missing) and return the metrics."""
+    ``folder`` (created if missing) and return the metrics; a ``supervised`` run
+    also gets the variant columns and ``decisions.csv``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     write_run_csv(log, folder / "run.csv")
+    if supervised:
+        _append_variant_columns(log, folder / "run.csv")
+        write_decisions_csv(log, folder / "decisions.csv")
     metrics = run_metrics(log, scenario, controller, band, wall_time)
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     title = f"{scenario} / {controller}" + ("" if log.status == FINISHED else f" - {log.status}: {log.message}")
@@ -157,9 +215,11 @@ def write_summary(metrics: list[dict], out) -> str:
 
 
 def run_batch(scenarios: list[Scenario], controllers: list[str], out, plant_config: PlantConfig | None = None,
-              params_file=None, band: float = DEFAULT_BAND, progress: bool = True, changes=()) -> list[dict]:
-    """Run every scenario under every controller, write each run and the
-    per-scenario comparison plot into ``out``, and return the runs' metrics."""
+              params_file=None, band: float = DEFAULT_BAND, progress: bool = True, changes=(),
+              supervisor: str | None = None) -> list[dict]:
+    """Run every scenario under every controller (each supervised by ``supervisor``, a
+    registered name, if given), write each run and the per-scenario comparison plot
+    into ``out``, and return the runs' metrics."""
     out = Path(out)
     results = []
     with tqdm(total=len(scenarios) * len(controllers), unit="run", file=sys.stderr,
@@ -167,13 +227,15 @@ def run_batch(scenarios: list[Scenario], controllers: list[str], out, plant_conf
         for scenario in scenarios:
             logs = {}
             for controller in controllers:
-                bar.set_postfix_str(f"{scenario.name}/{controller}")
+                label = run_label(controller, supervisor)
+                bar.set_postfix_str(f"{scenario.name}/{label}")
                 start = time.perf_counter()
-                log = run_one(scenario, controller, plant_config, params_file, changes=changes)
+                log = run_one(scenario, controller, plant_config, params_file, changes=changes,
+                              supervisor=supervisor)
                 wall = time.perf_counter() - start
-                results.append(write_run(log, out / scenario.name / controller, scenario.name, controller,
-                                         band=band, wall_time=wall))
-                logs[controller] = log
+                results.append(write_run(log, out / scenario.name / label, scenario.name, label,
+                                         band=band, wall_time=wall, supervised=supervisor is not None))
+                logs[label] = log
                 bar.update()
             plot_comparison(logs, out / scenario.name / "comparison.png",
                             title=f"{scenario.name}: end-effector error", band=band)
@@ -217,6 +279,24 @@ def check_controllers(controllers: list[str], scenarios: list[Scenario], plant_c
             except ValueError as exc:
                 source = params_file or "its bundled parameter file"
                 raise ValueError(f"{controller} from {source}: {exc}") from None
+
+
+def check_supervisor(supervisor: str | None, controllers: list[str], scenarios: list[Scenario],
+                     plant_config: PlantConfig, params_file=None) -> None:
+    """ValueError unless ``supervisor`` is registered, its parameter file loads and every
+    controller can be supervised (decentralized MRAC)."""
+    if supervisor is None:
+        return
+    from rule_supervisor.registry import supervisor_names
+
+    if supervisor not in supervisor_names():
+        raise ValueError(f"unknown supervisor {supervisor!r}; known: {', '.join(supervisor_names())}")
+    for joints in sorted({s.joints for s in scenarios}):
+        names = joint_names(joints)
+        build_supervisor(supervisor, names, plant_config.control_period)
+        for controller in controllers:
+            built = build_controllers(controller, names, plant_config.control_period, params_file)
+            check_supervisable(built, names, supervisor)
 
 
 def check_changes(changes, controllers: list[str], scenarios: list[Scenario]) -> None:
@@ -270,6 +350,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--change", action="append", default=[], metavar="K:JOINT:NAME=VALUE",
                    help="reconfigure a controller from sample K on, e.g. 40:joint_1:variant=1 (repeatable); "
                         "the same as a SetParameters request with apply_at_sample = K on the graph")
+    p.add_argument("--supervisor", metavar="NAME", default=None,
+                   help="switch the MRAC variants during each run with this decision unit (rules); "
+                        "off by default; only mrac controllers can be supervised")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table on stdout")
     return p
 
@@ -288,13 +371,14 @@ def main(argv=None) -> int:
         check_controllers(controllers, scenarios, plant, args.params_file)
         changes = tuple(ParameterChange.parse(text) for text in args.change)
         check_changes(changes, controllers, scenarios)
+        check_supervisor(args.supervisor, controllers, scenarios, plant, args.params_file)
         args.out.mkdir(parents=True, exist_ok=True)
     except (ValueError, OSError) as exc:  # ScenarioError is a ValueError
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     try:
         results = run_batch(scenarios, controllers, args.out, plant, args.params_file, args.band,
-                            progress=not args.quiet, changes=changes)
+                            progress=not args.quiet, changes=changes, supervisor=args.supervisor)
     except ValueError as exc:  # a --change naming a joint or parameter the controller does not have
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

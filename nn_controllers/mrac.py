@@ -260,6 +260,8 @@ class Mrac(Controller):
             est.trace_max = config.trace_ratio * est.n * config.initial_gain
         if config.variant != self.variant:
             self.set_variant(config.variant)
+        else:
+            self._pending = None  # the latest config wins: back to the variant in use cancels a switch
 
     def _apply_switch(self) -> bool:
         new, self._pending = self._pending, None

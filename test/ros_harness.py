@@ -7,25 +7,19 @@ from __future__ import annotations
 
 import contextlib
 import os
-import random
 import signal
 import subprocess
 import sys
 import time
 
 import rclpy
+
+from arm_graph.launcher import claim_domain
 from rclpy.executors import SingleThreadedExecutor
 
-_rng = random.SystemRandom()
-_used: set[int] = set()
-
-
 def fresh_domain() -> int:
-    while True:
-        d = _rng.randint(1, 200)
-        if d not in _used:
-            _used.add(d)
-            return d
+    """A domain this test process holds exclusively (see :func:`arm_graph.launcher.claim_domain`)."""
+    return claim_domain()
 
 
 def ros_env(domain: int) -> dict:

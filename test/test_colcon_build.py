@@ -21,7 +21,8 @@ import pytest
 
 PACKAGE = "nn_arm_control"
 REPO = Path(__file__).resolve().parents[1]
-EXECUTABLES = ("arm_sim", "joint_controller", "bag_recorder", "arm_launch", "arm_experiment", "arm_bag_repair")
+EXECUTABLES = ("arm_sim", "joint_controller", "bag_recorder", "arm_launch", "arm_experiment", "arm_bag_repair",
+               "supervisor")
 # Folders of the repository that are not part of the package source (local state, outputs).
 TOP_LEVEL_SKIP = {".git", ".venv", "bags", "build", "install", "log", "out"}
 ANYWHERE_SKIP = {"__pycache__", ".pytest_cache"}

@@ -169,9 +169,16 @@ def test_pid_reconfigure_takes_effect_at_the_next_step():
 
 
 def test_pid_reads_per_joint_gains_from_its_parameter_file():
+    import yaml
+
+    from nn_controllers.param_file import default_params_file
+
     controllers = build_controllers("pid", JOINTS, T)
-    assert [c.config.kp for c in controllers] == [900.0, 2500.0, 2500.0]
-    assert [c.config.ki for c in controllers] == [2000.0, 6000.0, 10000.0]
+    file = yaml.safe_load(default_params_file("pid").read_text())
+    for c, joint in zip(controllers, JOINTS):
+        gains = file[f"{joint}_controller"]["ros__parameters"]
+        assert (c.config.kp, c.config.ki, c.config.kd) == (gains["kp"], gains["ki"], gains["kd"])
+    assert len({c.config.ki for c in controllers}) > 1, "per-joint gains, not one set for all"
     override = build_controllers("pid", JOINTS, T, overrides={"kd": 1.0})
     assert [c.config.kd for c in override] == [1.0, 1.0, 1.0]
 

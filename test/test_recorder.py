@@ -19,30 +19,35 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from arm_graph import bag
+from arm_graph.launcher import claim_domain
 from arm_graph.recorder_node import offered_qos, request_matching
 from arm_graph.ros_qos import qos_profile
 from arm_graph.topics import DATA_QOS, JOINT_STATES, ROSOUT
 
-# One DDS domain per test process, so concurrent runs and other graphs stay apart.
-DOMAIN_ID = 100 + os.getpid() % 81
 BIN = Path(sys.executable).parent
 MATCH_TIMEOUT_S = 20.0
 EXIT_TIMEOUT_S = 15.0
 
 
-@pytest.fixture(scope="module")
-def ros_env():
-    """The environment of this module's ROS processes: its own domain, localhost only."""
+@pytest.fixture()
+def domain_id():
+    """Each test on a DDS domain of its own (held exclusively by this process)."""
+    return claim_domain()
+
+
+@pytest.fixture()
+def ros_env(domain_id):
+    """The environment of this test's ROS processes: its own domain, localhost only."""
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
+        mp.setenv("ROS_DOMAIN_ID", str(domain_id))
         mp.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         yield dict(os.environ)
 
 
-@pytest.fixture(scope="module")
-def context(ros_env):
+@pytest.fixture()
+def context(ros_env, domain_id):
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    rclpy.init(context=ctx, domain_id=domain_id)
     yield ctx
     rclpy.try_shutdown(context=ctx)
 

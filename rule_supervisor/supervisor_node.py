@@ -1,0 +1,251 @@
+"""Node ``supervisor``: picks each joint's MRAC variant and sets it through the parameter service.
+
+Every sample k it gathers ``/joint_states``, ``/reference``, ``/arm_status`` and
+each joint controller's ``/<joint>_controller/status`` (the diagnostics of k),
+asks its decision unit (:mod:`rule_supervisor.registry`: the rule base or the
+trained classifier) for every joint's variant, and for each joint whose
+variant changes sends that controller a ``SetParametersAtomically`` request
+``apply_at_sample = k+1, variant = v``. A refused or unanswered request is
+logged and retried up to ``max_retries`` times, never stopping the run. The
+decisions of k (joint, variant, rule or score, outcome) go out on
+``/supervisor/decisions`` once every request of k is settled; in lockstep the
+simulator waits for that message before publishing k+1, so a decision taken
+on sample k is in force from sample k+1, deterministically.
+
+``mode`` (``rules`` | ``classifier`` | ``off``) can be changed at any time; the
+new unit starts at the next sample from the variants then in force.
+"""
+from __future__ import annotations
+
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, Parameter, ParameterDescriptor,
+                                ParameterType, ParameterValue, SetParametersResult)
+from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.duration import Duration
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_graph import topics
+from arm_graph.assembly import SampleAssembler
+from arm_graph.messages import decode_observation, stamp, status_values
+from arm_graph.node_runtime import StartupError, run
+from arm_graph.ros_qos import qos_profile
+
+from .registry import build_supervisor, supervisor_names
+
+MODES = ("rules", "classifier", "off")
+
+
+def parse_value(text: str):
+    """A diagnostics value as the controller had it: int, float (repr round-trips exactly) or bool."""
+    if text in ("True", "False"):
+        return text == "True"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _int_param(name: str, value: int) -> Parameter:
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value))
+
+
+class _Request:
+    """One variant change on its way to a controller."""
+
+    def __init__(self, joint: str, variant: int, k: int):
+        self.joint, self.variant, self.k = joint, variant, k
+        self.attempts = 0
+        self.future = None
+        self.sent_at = 0.0
+        self.outcome = ""   # "" while pending, then "set", "refused: ...", "timeout"
+
+
+class SupervisorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(topics.SUPERVISOR_NODE, **kwargs)
+        self.declare_parameter("mode", "rules", ParameterDescriptor(
+            description="decision unit: rules | classifier | off", additional_constraints="rules, classifier or off"))
+        self.declare_parameter("joints", ["joint_1", "joint_2", "joint_3"], ParameterDescriptor(
+            description="joints to supervise; their controllers are /<joint>_controller", read_only=True))
+        self.declare_parameter("control_period", 0.01, ParameterDescriptor(
+            description="sampling period T (s)", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=1.0, step=0.0)]))
+        self.declare_parameter("lockstep", True, ParameterDescriptor(
+            description="decisions of sample k apply at k+1 and the simulator waits for them; "
+                        "false: apply at the next sample each controller reaches", read_only=True))
+        self.declare_parameter("service_timeout", 2.0, ParameterDescriptor(
+            description="seconds to wait for a controller's answer before retrying",
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0, step=0.0)]))
+        self.declare_parameter("max_retries", 3, ParameterDescriptor(
+            description="retries of a refused or unanswered request before giving up on it",
+            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)]))
+        self.declare_parameter("params_file", "", ParameterDescriptor(
+            description="decision units' thresholds/weights file (empty: the bundled one)", read_only=True))
+        mode = self.get_parameter("mode").value
+        if mode not in MODES:
+            raise StartupError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        self.joints = list(self.get_parameter("joints").value)
+        self.period = self.get_parameter("control_period").value
+        self.period_ns = int(round(self.period * 1e9))
+        self.lockstep = self.get_parameter("lockstep").value
+        self.params_file = self.get_parameter("params_file").value or None
+        self.unit = None
+        self.mode = None
+        self._want_mode = mode
+        try:
+            self._build(mode)
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        self.add_on_set_parameters_callback(self._validate)
+
+        data = qos_profile(topics.DATA_QOS)
+        self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
+        self.clients = {j: self.create_client(SetParametersAtomically,
+                                              f"/{j}_controller/set_parameters_atomically") for j in self.joints}
+        parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
+        self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error)
+        self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.assembler.add("state", m), data)
+        self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
+        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_arm_status, data)
+        for j in self.joints:
+            self.create_subscription(DiagnosticArray, topics.controller_status_topic(f"{j}_controller"),
+                                     lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
+        self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
+        self.started = False
+        self.current = None                     # (k, decisions, requests) being settled
+        self.last_k, self.last_msg = -1, None
+        self.refusals = 0
+        self.timeouts = 0
+        self.create_timer(0.02, self._check_requests)
+        self.get_logger().info(f"supervising {', '.join(self.joints)} with {mode}")
+
+    # -- mode -------------------------------------------------------------
+    def _build(self, mode: str) -> None:
+        self.unit = None if mode == "off" else build_supervisor(mode, self.joints, self.period, self.params_file)
+        self.mode = mode
+
+    def _validate(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name == "mode":
+                if p.value not in MODES:
+                    return SetParametersResult(successful=False,
+                                               reason=f"mode must be one of {', '.join(MODES)}, got {p.value!r}")
+                if p.value != "off" and p.value not in supervisor_names():
+                    return SetParametersResult(successful=False, reason=f"no decision unit {p.value!r}")
+                self._want_mode = p.value
+        return SetParametersResult(successful=True)
+
+    # -- the step ----------------------------------------------------------
+    def _on_arm_status(self, msg) -> None:
+        if msg.status and msg.status[0].message == "running":
+            self.assembler.add("status", msg)
+
+    def _on_sample(self, k: int, slot: dict) -> None:
+        if k == self.last_k:
+            # A re-sent sample: the decisions stand, say them again.
+            self.pub.publish(self.last_msg)
+            return
+        if self.current is not None:
+            self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            return
+        obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
+        diags = {j: {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values}
+                 for j in self.joints}
+        if not self.started:
+            self.variants = {j: int(diags[j].get("variant", 0)) for j in self.joints}
+            self.started = True
+        if self._want_mode != self.mode:
+            self._build(self._want_mode)
+            if self.unit is not None:
+                self.unit.reset(obs, dict(self.variants))
+        elif k == 0 and self.unit is not None:
+            self.unit.reset(obs, dict(self.variants))
+        decisions = [] if self.unit is None else self.unit.decide(obs, diags)
+        requests = []
+        for d in decisions:
+            if d.variant != self.variants.get(d.joint):
+                req = _Request(d.joint, d.variant, k)
+                self._send(req)
+                requests.append(req)
+        self.current = (k, decisions, requests)
+        self._check_requests()
+
+    def _send(self, req: _Request) -> None:
+        client = self.clients[req.joint]
+        req.attempts += 1
+        req.sent_at = time.monotonic()
+        if not client.service_is_ready():
+            req.future = None
+            return
+        at = req.k + 1 if self.lockstep else -1
+        req.future = client.call_async(SetParametersAtomically.Request(
+            parameters=[_int_param("apply_at_sample", at), _int_param("variant", req.variant)]))
+
+    def _check_requests(self) -> None:
+        if self.current is None:
+            return
+        k, decisions, requests = self.current
+        timeout = self.get_parameter("service_timeout").value
+        retries = self.get_parameter("max_retries").value
+        now = time.monotonic()
+        for req in requests:
+            if req.outcome:
+                continue
+            if req.future is not None and req.future.done():
+                result = req.future.result().result
+                if result.successful:
+                    req.outcome = "set"
+                    self.variants[req.joint] = req.variant
+                    continue
+                self.refusals += 1
+                self.get_logger().error(f"sample {k}: /{req.joint}_controller refused variant {req.variant}: "
+                                        f"{result.reason}")
+                failure = f"refused: {result.reason}"
+            elif now - req.sent_at > timeout:
+                self.timeouts += 1
+                self.get_logger().error(f"sample {k}: /{req.joint}_controller did not answer within {timeout} s")
+                failure = "timeout"
+            else:
+                continue
+            if req.attempts > retries:
+                req.outcome = failure
+            else:
+                self._send(req)
+        if all(r.outcome for r in requests):
+            self._publish(k, decisions, {r.joint: r for r in requests})
+            self.current = None
+
+    def _publish(self, k: int, decisions, requests: dict) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp = stamp(k * self.period_ns)
+        for d in decisions:
+            req = requests.get(d.joint)
+            st = DiagnosticStatus(level=DiagnosticStatus.OK if req is None or req.outcome == "set"
+                                  else DiagnosticStatus.ERROR, name=d.joint, message=d.source,
+                                  hardware_id=self.mode)
+            st.values = [KeyValue(key="sample", value=str(k)), KeyValue(key="variant", value=str(d.variant)),
+                         KeyValue(key="score", value=repr(float(d.score))),
+                         KeyValue(key="in_force_from", value=str(k + 1)),
+                         KeyValue(key="request", value="none" if req is None else req.outcome)]
+            msg.status.append(st)
+        self.pub.publish(msg)
+        self.last_k, self.last_msg = k, msg
+
+    def finish(self) -> None:
+        self.pub.wait_for_all_acked(Duration(seconds=2.0))
+
+
+def main(args=None):
+    raise SystemExit(run(lambda: [SupervisorNode()], args))
+
+
+if __name__ == "__main__":
+    main()
