@@ -37,6 +37,8 @@ from arm_graph.ros_qos import qos_profile
 from .registry import build_supervisor, supervisor_names
 
 MODES = ("rules", "classifier", "off")
+MRAC_KEYS = ("variant", "a1", "b0", "prediction_error", "s")
+NEUTRAL = {"variant": 2, "a1": 0.0, "b0": 0.0, "prediction_error": 0.0, "s": 0.0, "switched": False}
 
 
 def parse_value(text: str):
@@ -108,7 +110,7 @@ class SupervisorNode(Node):
 
         data = qos_profile(topics.DATA_QOS)
         self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
-        self.clients = {j: self.create_client(SetParametersAtomically,
+        self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{j}_controller/set_parameters_atomically") for j in self.joints}
         parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error)
@@ -122,6 +124,7 @@ class SupervisorNode(Node):
         self.started = False
         self.current = None                     # (k, decisions, requests) being settled
         self.last_k, self.last_msg = -1, None
+        self.foreign: set[str] = set()          # joints whose controller is not an MRAC
         self.refusals = 0
         self.timeouts = 0
         self.create_timer(0.02, self._check_requests)
@@ -157,7 +160,7 @@ class SupervisorNode(Node):
             self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
-        diags = {j: {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values}
+        diags = {j: self._mrac_inputs(j, {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values})
                  for j in self.joints}
         if not self.started:
             self.variants = {j: int(diags[j].get("variant", 0)) for j in self.joints}
@@ -178,8 +181,20 @@ class SupervisorNode(Node):
         self.current = (k, decisions, requests)
         self._check_requests()
 
+    def _mrac_inputs(self, joint: str, diag: dict) -> dict:
+        """The controller's diagnostics; a controller that is not an MRAC (a stale or foreign
+        node) gets neutral estimates, so the run goes on and its refusals are logged."""
+        if all(key in diag for key in MRAC_KEYS):
+            return diag
+        if joint not in self.foreign:
+            self.foreign.add(joint)
+            self.get_logger().error(f"/{joint}_controller reports no MRAC estimates "
+                                    f"(missing {', '.join(k for k in MRAC_KEYS if k not in diag)}); "
+                                    "its rule inputs are neutral and it will likely refuse variants")
+        return dict(NEUTRAL, command=float(diag.get("command", 0.0)))
+
     def _send(self, req: _Request) -> None:
-        client = self.clients[req.joint]
+        client = self.param_clients[req.joint]
         req.attempts += 1
         req.sent_at = time.monotonic()
         if not client.service_is_ready():
