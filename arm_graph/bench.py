@@ -10,13 +10,16 @@ One run measures, each against its own floor:
 2. the lockstep graph (``arm_launch --mode lockstep``), multi-process and
    ``--composed``, in steps per second and as a fraction of a bare rclpy
    publish/subscribe round trip between two processes (ping-pong);
-3. the realtime graph at T = 10 ms: deadline misses and period jitter;
+3. the realtime graph at T = 10 ms: deadline misses and period jitter, next
+   to the machine's own floor (a bare Python loop sleeping to 10 ms deadlines);
 4. the update time of every registered controller type on real observations.
 
-Every ROS measurement runs on a DDS domain of its own (distinct
-``ROS_DOMAIN_ID``, localhost-only discovery). ``--quick`` scales every size
-by 1/6 (realtime 10 s instead of 60 s). This is a tool, not a test: the test
-suite only smoke-tests these functions with tiny sizes.
+Timings are medians over runs or passes (and, in process, also by CPU time,
+which does not count the time other processes had the core). Every ROS
+measurement runs on a DDS domain of its own (distinct ``ROS_DOMAIN_ID``,
+localhost-only discovery). ``--quick`` scales every size by 1/6 (realtime
+10 s instead of 60 s). This is a tool, not a test: the test suite only
+smoke-tests these functions with tiny sizes.
 """
 from __future__ import annotations
 
@@ -53,6 +56,7 @@ def sizes(scale: float = 1.0) -> dict:
         "pingpong_warmup": max(5, int(round(200 * scale))),
         "lockstep_duration": max(0.1, round(12.0 * scale, 2)),
         "realtime_duration": max(0.2, round(60.0 * scale, 2)),
+        "sleep_jitter_duration": max(0.1, round(10.0 * scale, 2)),
     }
 
 
@@ -80,7 +84,8 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
 
     Building the controllers (a YAML read) is outside the timing; the plant's
     construction inside ``run_closed_loop`` is inside (about 1 ms a run).
-    Returns the totals and the last run's log (for the floor's inputs).
+    The per-step figures are the median over runs; ``_log`` is the last
+    run's log (the floor's inputs; not JSON).
     """
     from nn_controllers.engine import build_controllers, run_closed_loop
     from stanford_arm_sim.plant import PlantConfig
@@ -475,6 +480,30 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
     return out
 
 
+def sleep_jitter(seconds: float = 10.0, period: float = 0.01) -> dict:
+    """The machine's own timer floor: a bare Python loop sleeping to absolute deadlines every ``period``.
+
+    Measured like the simulator's realtime jitter (|period - T| between
+    consecutive wake-ups), without ROS: what a 100 Hz loop gets on this
+    machine at all.
+    """
+    n = max(2, int(round(seconds / period)))
+    t0 = time.monotonic()
+    last = t0
+    periods = []
+    for k in range(1, n + 1):
+        delay = t0 + k * period - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        now = time.monotonic()
+        periods.append(now - last)
+        last = now
+    jitter = np.abs(np.array(periods) - period)
+    return {"period": period, "wakeups": n, "jitter_p50": float(np.median(jitter)),
+            "jitter_p99": float(np.percentile(jitter, 99)), "jitter_max": float(jitter.max()),
+            "late_wakeups": int(np.sum(np.array(periods) > 1.5 * period))}
+
+
 # -- everything ------------------------------------------------------------------
 def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | None = None,
             progress=print) -> dict:
@@ -518,6 +547,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
         r["pingpong_ratio"] = r["steps_per_second"] / pp["round_trips_per_second"]
         res[key] = r
     if not skip_realtime:
+        progress(f"timer floor: a bare 100 Hz sleep loop ({s['sleep_jitter_duration']} s) ...")
+        res["sleep_jitter"] = sleep_jitter(s["sleep_jitter_duration"])
         progress(f"realtime ({s['realtime_duration']} s of {SCENARIO} at 100 Hz, domain {domains[3]}) ...")
         res["realtime"] = graph_run(domains[3], "realtime", False, s["realtime_duration"])
     res["machine"]["loadavg_end"] = list(os.getloadavg())
@@ -564,6 +595,11 @@ def markdown(res: dict) -> str:
                      f"0: {_goal(rt['deadline_misses'] == 0)}; {rt['steps']} steps"))
         rows.append(("realtime 100 Hz, period jitter p99", f"{rt['period_jitter_p99'] * 1e3:.3f} ms",
                      f"max {rt['period_jitter_max'] * 1e3:.3f} ms"))
+    sj = res.get("sleep_jitter")
+    if sj:
+        rows.append(("timer floor: bare 100 Hz sleep loop, jitter p99", f"{sj['jitter_p99'] * 1e3:.3f} ms",
+                     f"max {sj['jitter_max'] * 1e3:.3f} ms; {sj['late_wakeups']} of {sj['wakeups']} wake-ups "
+                     f"> 1.5 T late (no ROS: the machine itself)"))
     out = ["| measurement | value | goal / notes |", "| --- | --- | --- |"]
     out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     m = res.get("machine", {})

@@ -12,6 +12,7 @@ int; the loop stops once every such node in the process has done so.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -41,9 +42,27 @@ class StopFlag:
         return self.event.is_set()
 
 
+def make_executor():
+    """rclpy's C++ EventsExecutor where there is one, else the SingleThreadedExecutor.
+
+    The EventsExecutor dispatches each message without rebuilding a wait set
+    in Python (the SingleThreadedExecutor's cost per ``spin_once`` grows with
+    every publisher, subscription, service and QoS event of the process's
+    nodes). ``ARM_EXECUTOR=single`` forces the SingleThreadedExecutor.
+    """
+    if os.environ.get("ARM_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def spin_nodes(nodes, stop: StopFlag, poll: float = 0.1) -> None:
     """Spin ``nodes`` on one executor until stopped or every self-ending node has ended."""
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     for n in nodes:
         executor.add_node(n)
     enders = [n for n in nodes if hasattr(n, "exit_code")]

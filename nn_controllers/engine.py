@@ -231,30 +231,37 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
         if _has_variant(c):
             variants[c.joints[0]] = int(c.config.variant)
     decided: list[ParameterChange] = []  # the supervisor's changes of the coming sample
-    u = np.empty(n)
+    # Rows are collected in lists and written into the log once at the end: a row
+    # assignment into a 2-D array per sample and signal costs more than a PID step.
+    position, velocity, effort, power, load, command, variant = [], [], [], [], [], [], []
+    observe, advance, isfinite = sim.observe, sim.advance, np.isfinite
+    s = sim.state
     k = 0
     while True:
-        s = sim.state
-        log.position[k], log.velocity[k], log.effort[k] = s.position, s.velocity, s.effort
-        log.power[k], log.load[k] = s.power, s.load
+        position.append(s.position)     # the plant replaces these arrays every step, never mutates them
+        velocity.append(s.velocity)
+        effort.append(s.effort)
+        power.append(s.power)
+        load.append(s.load)
         if k >= total or sim.done:
-            log.variant[k] = _next_variants(variants, changes, k, names)
+            variant.append(_next_variants(variants, changes, k, names))
             break
-        obs = sim.observe()
+        obs = observe()
         if changes:
             _apply_changes(changes, k, controllers, names)
         if decided:
             _apply_changes(decided, k, controllers, names)
             decided = []
         diagnostics = {}
+        u = np.empty(n)
         for c, idx in zip(controllers, index):
             out = c.step(obs)
             u[idx] = out.effort
             if len(idx) == 1:
                 diagnostics[names[idx[0]]] = out.diagnostics
                 variants[idx[0]] = _reported_variant(out.diagnostics)
-        log.command[k] = u
-        log.variant[k] = variants
+        command.append(u)
+        variant.append(list(variants))
         if supervisor is not None:
             upcoming = _next_variants(variants, changes, k + 1, names)
             given = _variant_changed(changes, k + 1, names)  # a variant given in `changes` wins
@@ -268,13 +275,19 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
                     decided.append(ParameterChange(k + 1, d.joint, {"variant": d.variant}))
                     upcoming[i] = d.variant
             variants = upcoming
-        if not np.all(np.isfinite(u)):
-            sim.state.status, sim.state.message = "failed", f"controller returned non-finite effort at sample {k}"
+        if not isfinite(u).all():
+            s.status, s.message = "failed", f"controller returned non-finite effort at sample {k}"
             break
-        sim.advance(u)
-        if sim.state.status == "diverged":
+        advance(u)
+        if s.status == "diverged":
             break
         k += 1
+    done = len(position)
+    log.position[:done], log.velocity[:done], log.effort[:done] = position, velocity, effort
+    log.power[:done], log.load[:done] = power, load
+    log.variant[:len(variant)] = variant
+    if command:
+        log.command[:len(command)] = command
     log.status, log.message = sim.state.status, sim.state.message
     log.saturations, log.limit_hits = sim.state.saturations.copy(), sim.state.limit_hits.copy()
     return log

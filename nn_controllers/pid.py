@@ -33,8 +33,9 @@ class Pid(Controller):
     def step(self, obs) -> ControlOutput:
         j = self.joints[0]
         c = self.config
-        e = obs.reference.position[j] - obs.position[j]
-        de = obs.reference.velocity[j] - obs.velocity[j]
+        # Python floats: the same IEEE double arithmetic as numpy's scalars, a fraction of the overhead.
+        e = float(obs.reference.position[j]) - float(obs.position[j])
+        de = float(obs.reference.velocity[j]) - float(obs.velocity[j])
         self.integral = min(max(self.integral + self.period * e, -c.integral_limit), c.integral_limit)
         u = c.kp * e + c.ki * self.integral + c.kd * de
         return ControlOutput(np.array([u]), {"error": e})

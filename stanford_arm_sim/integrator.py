@@ -3,7 +3,10 @@
 Written out for this one system rather than as a generic ``f(t, x)`` solver:
 no state stacking, no closures, the four ABA calls and a dozen vector
 operations per substep. That is what keeps the loop within a small factor of
-the bare ABA calls (see ``make bench``).
+the bare ABA calls (see ``make bench``). For the three-joint arm the vector
+operations are done on Python floats (:func:`_rk4_hold3`): numpy's per-call
+overhead on a 3-vector is ten times the arithmetic, and the same IEEE
+operations in the same order give the same bits.
 """
 from __future__ import annotations
 
@@ -17,6 +20,8 @@ def rk4_hold(model, data, q, v, tau, h, substeps, friction=None):
     Returns new arrays (q, v); ``friction`` is the viscous coefficient vector B_v
     or None for none. Prismatic and revolute joints only (q and v alike).
     """
+    if substeps >= 1 and isinstance(q, np.ndarray) and isinstance(v, np.ndarray) and q.shape == v.shape == (3,):
+        return _rk4_hold3(model, data, q, v, tau, h, substeps, friction)
     aba = pin.aba
     h2 = 0.5 * h
     h6 = h / 6.0
@@ -40,3 +45,53 @@ def rk4_hold(model, data, q, v, tau, h, substeps, friction=None):
         q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
         v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
     return q, v
+
+
+def _rk4_hold3(model, data, q, v, tau, h, substeps, friction):
+    """:func:`rk4_hold` for three joints, bit for bit: each numpy expression above, per element.
+
+    Stage k's velocity is (w, x, y)[k-2], its acceleration a<k><joint>; only the
+    ABA arguments become arrays.
+    """
+    aba = pin.aba
+    arr = np.array
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    q0, q1, q2 = q.tolist()
+    v0, v1, v2 = v.tolist()
+    qa, va = q, v
+    if friction is not None:
+        t0, t1, t2 = np.asarray(tau, dtype=float).tolist()
+        f0, f1, f2 = np.asarray(friction, dtype=float).tolist()
+    for _ in range(substeps):
+        if friction is None:
+            a10, a11, a12 = aba(model, data, qa, va, tau).tolist()
+            w0, w1, w2 = v0 + h2 * a10, v1 + h2 * a11, v2 + h2 * a12
+            a20, a21, a22 = aba(model, data, arr((q0 + h2 * v0, q1 + h2 * v1, q2 + h2 * v2)),
+                                arr((w0, w1, w2)), tau).tolist()
+            x0, x1, x2 = v0 + h2 * a20, v1 + h2 * a21, v2 + h2 * a22
+            a30, a31, a32 = aba(model, data, arr((q0 + h2 * w0, q1 + h2 * w1, q2 + h2 * w2)),
+                                arr((x0, x1, x2)), tau).tolist()
+            y0, y1, y2 = v0 + h * a30, v1 + h * a31, v2 + h * a32
+            a40, a41, a42 = aba(model, data, arr((q0 + h * x0, q1 + h * x1, q2 + h * x2)),
+                                arr((y0, y1, y2)), tau).tolist()
+        else:
+            a10, a11, a12 = aba(model, data, qa, va,
+                                arr((t0 - f0 * v0, t1 - f1 * v1, t2 - f2 * v2))).tolist()
+            w0, w1, w2 = v0 + h2 * a10, v1 + h2 * a11, v2 + h2 * a12
+            a20, a21, a22 = aba(model, data, arr((q0 + h2 * v0, q1 + h2 * v1, q2 + h2 * v2)), arr((w0, w1, w2)),
+                                arr((t0 - f0 * w0, t1 - f1 * w1, t2 - f2 * w2))).tolist()
+            x0, x1, x2 = v0 + h2 * a20, v1 + h2 * a21, v2 + h2 * a22
+            a30, a31, a32 = aba(model, data, arr((q0 + h2 * w0, q1 + h2 * w1, q2 + h2 * w2)), arr((x0, x1, x2)),
+                                arr((t0 - f0 * x0, t1 - f1 * x1, t2 - f2 * x2))).tolist()
+            y0, y1, y2 = v0 + h * a30, v1 + h * a31, v2 + h * a32
+            a40, a41, a42 = aba(model, data, arr((q0 + h * x0, q1 + h * x1, q2 + h * x2)), arr((y0, y1, y2)),
+                                arr((t0 - f0 * y0, t1 - f1 * y1, t2 - f2 * y2))).tolist()
+        q0 = q0 + h6 * (v0 + 2.0 * (w0 + x0) + y0)
+        q1 = q1 + h6 * (v1 + 2.0 * (w1 + x1) + y1)
+        q2 = q2 + h6 * (v2 + 2.0 * (w2 + x2) + y2)
+        v0 = v0 + h6 * (a10 + 2.0 * (a20 + a30) + a40)
+        v1 = v1 + h6 * (a11 + 2.0 * (a21 + a31) + a41)
+        v2 = v2 + h6 * (a12 + 2.0 * (a22 + a32) + a42)
+        qa, va = arr((q0, q1, q2)), arr((v0, v1, v2))
+    return qa, va

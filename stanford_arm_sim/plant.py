@@ -17,7 +17,7 @@ import numpy as np
 from .arm import Payload, StanfordArm
 from .integrator import rk4_hold
 from .scenario import Scenario
-from .signals import Observation
+from .signals import Observation, ReferencePoint
 
 
 @dataclass(frozen=True)
@@ -88,9 +88,15 @@ class ArmSimulation:
         self.joint_names = self.arm.joint_names
         self.steps = scenario.steps(self.config.control_period)
         self.reference = scenario.reference(self.config.control_period)
+        r = self.reference
+        # Sample k's ReferencePoint, built once (observe() runs every sample).
+        self._ref_points = [ReferencePoint(r.position[k], r.velocity[k], r.acceleration[k])
+                            for k in range(len(r.position))]
         self._events = {}
         for ev in scenario.events(self.config.control_period):
             self._events.setdefault(ev.k, []).append(ev)
+        self._substeps = self.config.substeps
+        self._finite_limits = bool(np.isfinite(self.arm.lower).all() and np.isfinite(self.arm.upper).all())
         self._friction = self.config.friction if any(self.config.friction) else None
         if self._friction is not None:
             self._friction = np.array(self._friction, dtype=float)
@@ -110,9 +116,11 @@ class ArmSimulation:
     def observe(self) -> Observation:
         """What the controllers see at the current sample k."""
         s = self.state
-        return Observation(k=s.k, t=self.time(s.k), position=s.position.copy(), velocity=s.velocity.copy(),
-                           effort=s.effort.copy(), reference=self.reference.point(s.k),
-                           reference_next=self.reference.point(s.k + 1), power=s.power, load=s.load)
+        k, pts = s.k, self._ref_points
+        last = len(pts) - 1          # Reference.point: past the end, the last row
+        return Observation(k=k, t=k * self.config.control_period, position=s.position.copy(),
+                           velocity=s.velocity.copy(), effort=s.effort.copy(), reference=pts[min(k, last)],
+                           reference_next=pts[min(k + 1, last)], power=s.power, load=s.load)
 
     def _apply_events(self, k: int) -> None:
         s = self.state
@@ -141,26 +149,30 @@ class ArmSimulation:
         u = np.array(command, dtype=float)  # a copy: state.effort must not alias the caller's buffer
         if u.shape != s.position.shape:
             raise ValueError(f"command must have {len(s.position)} efforts, got shape {u.shape}")
-        if not np.all(np.isfinite(u)):
-            raise ValueError(f"non-finite command {u.tolist()} refused")
-        limit = self.arm.effort_limit
-        over = np.abs(u) > limit
-        if over.any():
+        arm = self.arm
+        limit = arm.effort_limit
+        # One test for the common case, finite and within the limits (NaN compares False).
+        if not (np.abs(u) <= limit).all():
+            if not np.isfinite(u).all():
+                raise ValueError(f"non-finite command {u.tolist()} refused")
+            over = np.abs(u) > limit
             s.saturations += over
             u = np.clip(u, -limit, limit)
         if not s.power:
             u = np.zeros_like(u)
-        q, v = rk4_hold(self.arm.model, self.arm.data, s.position, s.velocity, u,
-                        self.config.integration_step, self.config.substeps, self._friction)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            s.status, s.message = DIVERGED, f"non-finite plant state at sample {s.k + 1}"
-            return
-        low, high = q < self.arm.lower, q > self.arm.upper
-        if low.any() or high.any():
-            # An end stop: the joint stays at the limit and loses the velocity into it.
-            s.limit_hits += low | high
-            q = np.clip(q, self.arm.lower, self.arm.upper)
-            v = np.where((low & (v < 0)) | (high & (v > 0)), 0.0, v)
+        q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, u,
+                        self.config.integration_step, self._substeps, self._friction)
+        # The common case in one test: inside finite limits (so finite) and a finite velocity.
+        if not (self._finite_limits and ((arm.lower <= q) & (q <= arm.upper)).all() and np.isfinite(v).all()):
+            if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                s.status, s.message = DIVERGED, f"non-finite plant state at sample {s.k + 1}"
+                return
+            low, high = q < arm.lower, q > arm.upper
+            if low.any() or high.any():
+                # An end stop: the joint stays at the limit and loses the velocity into it.
+                s.limit_hits += low | high
+                q = np.clip(q, arm.lower, arm.upper)
+                v = np.where((low & (v < 0)) | (high & (v > 0)), 0.0, v)
         s.position, s.velocity, s.effort = q, v, u
         s.k += 1
         self._apply_events(s.k)
