@@ -98,6 +98,7 @@ class ArmSimNode(Node):
         self.ready_since = None
         self.last_publish = 0.0
         self.wall_start = None
+        self._last_tick = None   # realtime: wall time of the last tick (None: clock not started)
         self.error = ""
         self._startup_deadline = time.monotonic() + p["start_timeout"]
         self._timer = self.create_timer(0.02, self._wait_for_graph)
@@ -166,11 +167,15 @@ class ArmSimNode(Node):
         self.wall_start = time.monotonic()
         self.get_logger().info("graph ready: starting the run")
         self._publish_sample()
-        if self.realtime:
-            self._last_tick = time.monotonic()
-            self._timer = self.create_timer(self.sim.config.control_period, self._on_tick)
-        else:
-            self._timer = self.create_timer(0.05, self._watchdog)
+        # Lockstep throughout; in realtime mode too until every joint has answered
+        # sample 0, so the clock starts on a warm graph rather than counting
+        # first-call latencies (imports, allocations) as deadline misses.
+        self._timer = self.create_timer(0.05, self._watchdog)
+
+    def _start_clock(self) -> None:
+        self._timer.cancel()
+        self._last_tick = time.monotonic()
+        self._timer = self.create_timer(self.sim.config.control_period, self._on_tick)
 
     # -- the step ---------------------------------------------------------
     def _counters(self) -> dict:
@@ -220,6 +225,8 @@ class ArmSimNode(Node):
                 self.held[i] = effort
         if not self.realtime:
             self._advance_if_complete()
+        elif self._last_tick is None and not np.isnan(self.pending).any():
+            self._start_clock()
 
     def _on_decisions(self, msg) -> None:
         if not self.started or self.exit_code is not None:

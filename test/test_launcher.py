@@ -61,3 +61,15 @@ def test_a_lockstep_run_finishes_and_reports_metrics(tmp_path, composed):
     assert m["rejected_commands"] == 0 and m["deadline_misses"] == 0
     assert "end effector: RMS" in r.stdout
     assert "Traceback" not in r.stdout + r.stderr
+
+
+def test_a_realtime_run_holds_the_clock_and_reports_misses_and_jitter(tmp_path):
+    out = tmp_path / "metrics.json"
+    r = launch("--scenario", "step", "--mode", "realtime", "--duration", "0.5", "--quiet", "--metrics-out", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = json.loads(out.read_text())
+    assert m["status"] == "finished" and m["steps"] == 50 and m["mode"] == "realtime"
+    # Wall-clock paced: 50 periods of 10 ms cannot take less than ~0.49 s.
+    assert m["wall_time"] >= 0.49
+    assert m["deadline_misses"] >= 0 and m["period_jitter_p99"] >= 0
+    assert "period jitter p99" in r.stdout
