@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench experiment chapter3 clean
+.PHONY: venv demo test bench experiment chapter3 classifier composite clean
 
 venv: $(STAMP)
 
@@ -17,7 +17,7 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/arm_launch --scenario composite --controller pid --bag bags/demo --overwrite --plot bags/demo.png
+	$(BIN)/arm_launch --scenario composite --controller mrac2 --supervisor classifier --bag bags/demo --overwrite --plot bags/demo.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
@@ -30,6 +30,12 @@ experiment: $(STAMP)
 
 chapter3: $(STAMP)
 	$(BIN)/python -m nn_controllers.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
+
+classifier: $(STAMP)
+	$(BIN)/arm_train_classifier
+
+composite: $(STAMP)
+	$(BIN)/python -m rule_supervisor.composite --out docs/composite --report docs/composite_report.md
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

@@ -12,7 +12,7 @@ setup(
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml"],
-        "rule_supervisor": ["config/*.yaml"],
+        "rule_supervisor": ["config/*.yaml", "config/*.json"],
     },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
@@ -36,6 +36,7 @@ setup(
             "arm_experiment = nn_controllers.experiment:main",
             "arm_bag_repair = arm_graph.bag_repair:main",
             "supervisor = rule_supervisor.supervisor_node:main",
+            "arm_train_classifier = rule_supervisor.train_classifier:main",
         ],
     },
 )

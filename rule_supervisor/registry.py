@@ -22,6 +22,7 @@ NODE_NAME = "supervisor"
 # name -> "module:Class", imported when first asked for (a classifier needs more than numpy).
 _TYPES = {
     "rules": "rule_supervisor.rules:RuleBase",
+    "classifier": "rule_supervisor.classifier:ClassifierSupervisor",
 }
 _LOADED: dict[str, type[Supervisor]] = {}
 
