@@ -827,6 +827,10 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         COMMAND,
         "```",
         "",
+        "The switched control of Sec. 3.4.2 - 3.5 (rule base and NN classifier choosing these controls per "
+        "joint on the composite task, Figs. 3.19 - 3.21) is measured on its own page: "
+        "[composite_report.md](composite_report.md) (`make composite`).",
+        "",
     ]
     if inputs.get("shortened"):
         lines += [f"**This page comes from a shortened configuration:** {inputs['shortened']}.", ""]

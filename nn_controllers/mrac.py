@@ -123,8 +123,8 @@ import numpy as np
 
 from .base import ControlOutput, Controller, register
 from .params import param
-from .rls import Rls
-from .subsystem_models import A1, B0, History, regressor, subsystem_model
+from .rls import MODERATE, Rls
+from .subsystem_models import A1, B0, History, regressor_getter, subsystem_model
 
 VARIANTS = (1, 2, 3)
 SWITCH_MODES = ("scratch", "inherit", "parallel")
@@ -201,28 +201,35 @@ class Mrac(Controller):
         # The estimators learn b_0 / b0_initial (order 1) from u b0_initial (a velocity change),
         # so that F(0) = f0 I weighs every parameter alike. Fixed for the controller's lifetime.
         self.b0_scale = config.b0_initial
+        self._scales = {}
+        for v, model in self.models.items():
+            scale = np.ones(model.size)
+            scale[B0] = self.b0_scale
+            scale.flags.writeable = False
+            self._scales[v] = scale
+        self._joint = self.joints[0]
+        # phi_i(k) of each model, picked from History.flat (input slot 0).
+        self._regressors = {v: regressor_getter(v, self.joints[0], n_joints) for v in VARIANTS}
 
     # -- estimators ----------------------------------------------------------
     def _scale(self, v: int) -> np.ndarray:
-        """Physical parameters = the estimator's parameters * scale (entrywise)."""
-        s = np.ones(self.models[v].size)
-        s[B0] = self.b0_scale
-        return s
+        """Physical parameters = the estimator's parameters * scale (entrywise; read-only)."""
+        return self._scales[v]
 
     def estimate(self, v: int) -> np.ndarray:
         """theta^ of model ``v`` in physical units: [b_0, a_1, ...] as in :mod:`.subsystem_models`."""
-        return self.estimators[v].theta * self._scale(v)
+        return self.estimators[v].theta * self._scales[v]
 
     def set_estimate(self, v: int, theta) -> None:
         """Overwrite theta^ of model ``v`` (physical units), e.g. with known parameters."""
-        self.estimators[v].state.theta = np.asarray(theta, dtype=float) / self._scale(v)
+        self.estimators[v].state.theta = np.asarray(theta, dtype=float) / self._scales[v]
 
     def _new_estimator(self, v: int) -> Rls:
         c = self.config
         n = self.models[v].size
         theta = np.zeros(n)
         theta[B0], theta[A1] = c.b0_initial, c.a1_initial
-        return Rls(n, theta / self._scale(v), c.initial_gain, c.forgetting, c.trace_ratio * n * c.initial_gain)
+        return Rls(n, theta / self._scales[v], c.initial_gain, c.forgetting, c.trace_ratio * n * c.initial_gain)
 
     def _inherited(self, old: int, new: int) -> Rls:
         """A fresh estimator of ``new`` whose b_0, a_1 and V (if both models have one) are ``old``'s (Sec. 6.3)."""
@@ -231,17 +238,24 @@ class Mrac(Controller):
         if src.constant is not None and dst.constant is not None:
             pairs.append((src.constant, dst.constant))
         est = self._new_estimator(new)
+        theta = est.theta.copy()
         for a, b in pairs:
-            est.state.theta[b] = self.estimators[old].state.theta[a]
+            theta[b] = self.estimators[old].state.theta[a]
+        est.state.theta = theta
         return est
 
     def reset(self, obs) -> None:
         self.variant = self.config.variant
         self._pending = None
-        self.history = History(self.n_joints)
+        self.history = History(self.n_joints, MODERATE)
         self.estimators = {v: self._new_estimator(v) for v in VARIANTS}
-        self.phi_prev = None            # phi(k-1) of every model, input slot filled at step k
-        self.desired = np.zeros(2)      # y'_d(k), y'_d(k-1), for D(d^-1) y'_d(k+1)
+        # phi(k) of each model, rewritten in place at every step (input slot 0 filled at k+1),
+        # and the models whose buffer holds phi(k-1) at the start of a step: those that
+        # learnt at k-1 (the active one, or all three in parallel mode); None before sample 0.
+        self._phi = {v: np.zeros(m.size) for v, m in self.models.items()}
+        self._phi_known = {v: phi[1:] for v, phi in self._phi.items()}   # all but the input slot
+        self._phi_fresh = None
+        self.desired = (0.0, 0.0)       # y'_d(k), y'_d(k-1), for D(d^-1) y'_d(k+1)
         self.last_command = 0.0
         self._prbs = 1 + self.joints[0] * 37  # a different phase of the sequence per joint
 
@@ -274,18 +288,26 @@ class Mrac(Controller):
         self.variant = new
         return True
 
-    def _learn(self, obs, i: int) -> float:
-        """Update the estimators with (phi(k-1), y'(k)); the active one's a-priori error."""
+    def _learn(self, learning, effort: float, y: float) -> float:
+        """Update the estimators of ``learning`` with (phi(k-1), y'(k)); the active one's a-priori
+        error. ``effort``: the one applied over the last interval, times ``b0_scale``.
+
+        The caller holds ``np.errstate(over="ignore", invalid="ignore")`` (overflow is rejected
+        by the estimator, not warned about) unless the estimators are ``moderate`` and phi(k-1)
+        and y'(k) finite and below ``MODERATE``, so that nothing can overflow."""
         c = self.config
+        project, b0_min, scale = c.b0_positive, c.b0_min, self.b0_scale
+        phis, estimators = self._phi, self.estimators
         eps = 0.0
-        learning = VARIANTS if c.switch_mode == "parallel" else (self.variant,)
         for v in learning:
-            phi = self.phi_prev[v]
-            phi[0] = obs.effort[i]
-            est = self.estimators[v]
-            e = est.update(phi * self._scale(v), obs.velocity[i])
-            if c.b0_positive and est.state.theta[B0] * self.b0_scale < c.b0_min:
-                est.state.theta[B0] = c.b0_min / self.b0_scale
+            phi = phis[v]
+            phi[0] = effort
+            est = estimators[v]
+            e = est.update_unchecked(phi, y)
+            if project:
+                theta = est.state.theta
+                if theta.item(B0) * scale < b0_min:
+                    theta[B0] = b0_min / scale   # <= 1 / 1e-9: the estimator stays moderate
             if v == self.variant:
                 eps = e
         return eps
@@ -295,21 +317,60 @@ class Mrac(Controller):
         return self.config.learning_amplitude * (1.0 if self._prbs & 1 else -1.0)
 
     def step(self, obs) -> ControlOutput:
+        # Scalars are Python floats and dot products ndarray.dot: the same IEEE operations as
+        # the array expressions they replace, in far fewer calls into numpy. No floating-point
+        # warning can arise from moderate data (the usual case), so np.errstate, which costs
+        # more than a small array operation, is only entered for the others (a non-finite
+        # observation, caught below; a diverging estimate, rejected by the estimator).
         c = self.config
-        i = self.joints[0]
-        switched = self._apply_switch()
-        self.history.push(obs.position, obs.velocity)
-        eps = self._learn(obs, i) if self.phi_prev is not None else 0.0
-        self.phi_prev = {v: regressor(v, i, self.history) for v in VARIANTS}
+        i = self._joint
+        switched = self._pending is not None and self._apply_switch()
+        variant = self.variant
+        learning = VARIANTS if c.switch_mode == "parallel" else (variant,)
+        history = self.history
+        fresh = self._phi_fresh
+        regressors, phis = self._regressors, self._phi
+        if fresh is not None and fresh != learning:
+            for v in learning:
+                if v not in fresh:
+                    # Just switched to v (or to parallel mode): phi_v(k-1) from the samples up to
+                    # k-1, before sample k is pushed - the regressor every model had at k-1.
+                    phis[v][...] = regressors[v](history.flat)
+        history.push(obs.position, obs.velocity)
+        flat = history.flat
+        n = self.n_joints
+        y, y_prev = flat[3 * n + i], flat[4 * n + i]                               # y'(k), y'(k-1)
+        est = self.estimators[variant]
+        if fresh is None:
+            eps = 0.0
+        else:
+            effort = float(obs.effort[i]) * self.b0_scale
+            # phi(k-1) and y'(k) moderate (samples k .. k-3 clean), the estimators too.
+            if (history.clean == 4 and -MODERATE < effort < MODERATE
+                    and (est.moderate if len(learning) == 1
+                         else all(self.estimators[v].moderate for v in learning))):
+                eps = self._learn(learning, effort, y)
+            else:
+                with np.errstate(over="ignore", invalid="ignore"):
+                    eps = self._learn(learning, effort, y)
+        for v in learning:
+            phis[v][...] = regressors[v](flat)                                      # phi(k), u(k) = 0
+        self._phi_fresh = learning
+        theta = est.state.theta          # b_0 / b0_initial, the rest in physical units
+        if history.clean >= 3 and est.moderate:
+            known = float(theta[1:].dot(self._phi_known[variant]))
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):
+                known = float(theta[1:].dot(self._phi_known[variant]))
 
         yd_next = float(obs.reference_next.velocity[i]) + c.position_gain * (
-            float(obs.reference.position[i]) - float(obs.position[i]))            # (3.1)
-        theta = self.estimate(self.variant)
-        phi = self.phi_prev[self.variant]
-        vel = self.history.velocity[:, i]
-        with np.errstate(all="ignore"):  # a non-finite observation is caught below, not warned about
-            target = yd_next + c.d1 * (self.desired[0] - vel[0]) + c.d2 * (self.desired[1] - vel[1])
-            u = (target - float(theta[1:] @ phi[1:])) / floor_b0(float(theta[B0]), c.b0_min)  # (3.15)
+            float(obs.reference.position[i]) - flat[i])                             # (3.1)
+        b0, a1 = theta.item(B0) * self.b0_scale, theta.item(A1)
+        desired = self.desired
+        target = yd_next + c.d1 * (desired[0] - y) + c.d2 * (desired[1] - y_prev)
+        b0_min = c.b0_min
+        floor = abs(b0)                      # floor_b0 inline: max(|b0|, b0_min), b0's sign
+        u = (target - known) / math.copysign(b0_min if b0_min > floor else floor, b0)  # (3.15)
         if obs.t < c.learning_time:
             u += self._dither()
         held = not math.isfinite(u)
@@ -318,10 +379,10 @@ class Mrac(Controller):
         else:
             self.last_command = u
         if math.isfinite(yd_next):
-            self.desired = np.array([yd_next, self.desired[0]])
+            self.desired = (yd_next, desired[0])
         # Rule 4's s_i(k): the part of the desired motion the local model a_1, b_0 does not explain.
-        s = yd_next - float(theta[A1]) * float(obs.velocity[i]) - float(theta[B0]) * u
-        diagnostics = {"variant": self.variant, "a1": float(theta[A1]), "b0": float(theta[B0]),
+        s = yd_next - a1 * y - b0 * u
+        diagnostics = {"variant": variant, "a1": a1, "b0": b0,
                        "prediction_error": eps, "command": u, "s": s if math.isfinite(s) else 0.0,
                        "desired_velocity": yd_next if math.isfinite(yd_next) else 0.0,
                        "held": held, "switched": switched}

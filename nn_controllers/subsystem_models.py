@@ -16,7 +16,11 @@ Models are numbered as the controls built on them ("control 1/2/3").
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
+from operator import itemgetter
+from typing import Callable
 
 import numpy as np
 
@@ -42,22 +46,66 @@ class History:
     Row 0 is sample k. Before the first sample is pushed the rows are zero; the
     first :meth:`push` fills every row with that sample, i.e. the arm is taken
     to have been at rest there, which is what the regressors need at k = 0.
+
+    The samples are kept in one tuple of floats, :attr:`flat`:
+    ``q(k), q(k-1), q(k-2), y'(k), y'(k-1)`` (n entries each), then the
+    constants 0 and 1; every :func:`regressor_getter` picks its entries from it.
+    ``position`` (3 x n) and ``velocity`` (2 x n) are arrays built from it on
+    access (copies: writing into one does not change the history).
+
+    With a ``bound``, :attr:`clean` counts the latest pushes (the first counts
+    as 3: it fills three rows) whose positions and velocities were all finite
+    and below ``bound`` in magnitude, up to 4: ``clean >= 3`` means all of
+    :attr:`flat`, ``clean == 4`` also what it held before the last push.
     """
 
-    def __init__(self, n_joints: int):
-        self.position = np.zeros((3, n_joints))
-        self.velocity = np.zeros((2, n_joints))
+    def __init__(self, n_joints: int, bound: float | None = None):
+        n = self.n_joints = int(n_joints)
+        self.flat = (0.0,) * (5 * n) + _CONSTANTS
         self.empty = True
+        self.bound = bound
+        self.clean = 0
+        self._shape = (n,)
+        # q(k) + y'(k) + the old flat -> the new flat: q(k), old q(k), old q(k-1), y'(k), old y'(k), 0, 1.
+        old = 2 * n
+        self._shift = itemgetter(*range(n), *range(old, old + 2 * n), *range(n, 2 * n),
+                                 *range(old + 3 * n, old + 4 * n), old + 5 * n, old + 5 * n + 1)
+
+    @property
+    def position(self) -> np.ndarray:
+        n = self.n_joints
+        return np.array(self.flat[:3 * n]).reshape(3, n)
+
+    @property
+    def velocity(self) -> np.ndarray:
+        n = self.n_joints
+        return np.array(self.flat[3 * n:5 * n]).reshape(2, n)
+
+    def _floats(self, x) -> list:
+        """``x`` as a list of n floats, converted (a scalar broadcast) as into a float array row."""
+        return np.broadcast_to(np.asarray(x, dtype=float), self._shape).tolist()
 
     def push(self, position, velocity) -> None:
+        # The sim's observations are float64 arrays: tolist() gives their values as Python floats.
+        shape = self._shape
+        q = (position.tolist() if type(position) is np.ndarray and position.dtype is _F64
+             and position.shape == shape else self._floats(position))
+        v = (velocity.tolist() if type(velocity) is np.ndarray and velocity.dtype is _F64
+             and velocity.shape == shape else self._floats(velocity))
+        # hypot does not overflow, and a nan or inf makes it nan or inf, which fail the test.
+        clean = self.bound is not None and math.hypot(*q, *v) < self.bound
         if self.empty:
-            self.position[:] = position
-            self.velocity[:] = velocity
+            self.flat = tuple(q * 3 + v * 2) + _CONSTANTS
             self.empty = False
-            return
-        self.position = np.roll(self.position, 1, axis=0)
-        self.velocity = np.roll(self.velocity, 1, axis=0)
-        self.position[0], self.velocity[0] = position, velocity
+            self.clean = 3 if clean else 0
+        else:
+            self.flat = self._shift((*q, *v, *self.flat))
+            n = self.clean
+            self.clean = (n + 1 if n < 4 else 4) if clean else 0
+
+
+_F64 = np.dtype(np.float64)
+_CONSTANTS = (0.0, 1.0)
 
 
 def _model_1(n_joints: int) -> SubsystemModel:
@@ -82,20 +130,30 @@ def subsystem_model(variant: int, joint: int, n_joints: int = 3) -> SubsystemMod
     raise ValueError(f"variant must be 1, 2 or 3 (the subsystem models of Sec. 3.2), got {variant!r}")
 
 
+@lru_cache(maxsize=None)
+def regressor_getter(variant: int, joint: int, n_joints: int = 3) -> Callable[[list], tuple]:
+    """A function of :attr:`History.flat` that returns ``phi_i(k)`` of model ``variant`` for joint
+    ``joint`` as a tuple, with 0 in the input slot: the entries picked by one ``itemgetter``."""
+    n = n_joints
+    q0, q1, q2, v0, v1, zero, one = 0, n, 2 * n, 3 * n, 4 * n, 5 * n, 5 * n + 1
+    if variant == 1:
+        # Columns j, rows k, k-1, k-2: c_j0 y_j(k) + c_j1 y_j(k-1) + c_j2 y_j(k-2).
+        index = [zero, v0 + joint] + [r + j for j in range(n) for r in (q0, q1, q2)]
+    elif variant == 2:
+        index = [zero, v0 + joint, one]
+    elif variant == 3:
+        index = [zero, v0 + joint] + [r + j for j in range(n) if j != joint for r in (v0, v1)] + [one]
+    else:
+        raise ValueError(f"variant must be 1, 2 or 3 (the subsystem models of Sec. 3.2), got {variant!r}")
+    return itemgetter(*index)
+
+
 def regressor(variant: int, joint: int, history: History, u: float = 0.0) -> np.ndarray:
     """``phi_i(k)`` of model ``variant`` for joint ``joint`` at the newest sample of ``history``.
 
     ``u`` fills the input slot; the controller leaves it 0 while computing u(k)
     and writes the applied effort into it once it is known.
     """
-    i = joint
-    v = history.velocity
-    if variant == 1:
-        # Columns j, rows k, k-1, k-2: c_j0 y_j(k) + c_j1 y_j(k-1) + c_j2 y_j(k-2).
-        return np.concatenate(([u, v[0, i]], history.position.T.ravel()))
-    if variant == 2:
-        return np.array([u, v[0, i], 1.0])
-    if variant == 3:
-        others = [j for j in range(v.shape[1]) if j != i]
-        return np.concatenate(([u, v[0, i]], v[:, others].T.ravel(), [1.0]))
-    raise ValueError(f"variant must be 1, 2 or 3 (the subsystem models of Sec. 3.2), got {variant!r}")
+    phi = np.array(regressor_getter(variant, joint, history.n_joints)(history.flat))
+    phi[0] = u
+    return phi
