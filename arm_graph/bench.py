@@ -447,7 +447,8 @@ def ping_pong(domain_id: int, exchanges: int = 2000, warmup: int = 200, timeout:
 
 # -- 2, 3. the graph -------------------------------------------------------------
 def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, duration: float | None = None,
-              scenario: str = SCENARIO, controller: str = "pid", timeout: float | None = None) -> dict:
+              scenario: str = SCENARIO, controller: str = "pid", timeout: float | None = None,
+              supervisor: str | None = None) -> dict:
     """``arm_launch --quiet --mode MODE [--composed]`` as a subprocess; the simulator's metrics."""
     if timeout is None:
         timeout = 120.0 + 10.0 * (duration or 10.0)
@@ -460,6 +461,8 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
             cmd += ["--duration", str(duration)]
         if composed:
             cmd.append("--composed")
+        if supervisor:
+            cmd += ["--supervisor", supervisor]
         t0 = time.monotonic()
         proc = subprocess.Popen(cmd, env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True)
@@ -476,7 +479,8 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
     keep = ("scenario", "mode", "steps", "status", "wall_time", "steps_per_second", "deadline_misses",
             "stale_commands", "rejected_commands", "resends", "period_jitter_p99", "period_jitter_max")
     out = {k: m[k] for k in keep if k in m}
-    out.update(composed=composed, domain_id=domain_id, process_seconds=elapsed, controller=controller)
+    out.update(composed=composed, domain_id=domain_id, process_seconds=elapsed, controller=controller,
+               supervisor=supervisor)
     return out
 
 
@@ -511,7 +515,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     import pinocchio as pin
 
     s = sizes(scale)
-    domains = pick_domains(5, domain_base)
+    domains = pick_domains(7, domain_base)
     res: dict = {"scale": scale, "sizes": s,
                  "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                              "pinocchio": pin.__version__, "numpy": np.__version__,
@@ -532,6 +536,10 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     integ["floor_ratio"] = integ["us_per_step"] / floor["us_per_step"]
     naive["floor_ratio"] = naive["us_per_step"] / floor["us_per_step"]
     res.update(in_process=loop, aba_floor=floor, integrator_only=integ, naive_rk4=naive)
+    progress(f"in-process closed loop with three MRAC joints ({s['inprocess_seconds']:.2f} s) ...")
+    mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
+    mrac.pop("_log")
+    res["in_process_mrac"] = mrac
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
@@ -546,6 +554,11 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
         r = graph_run(dom, "lockstep", composed, s["lockstep_duration"])
         r["pingpong_ratio"] = r["steps_per_second"] / pp["round_trips_per_second"]
         res[key] = r
+    for key, sup, dom in (("lockstep_mrac", None, domains[5]), ("lockstep_supervised", "rules", domains[6])):
+        progress(f"{key} (mrac2{' + ' + sup if sup else ''}, {s['lockstep_duration']} s, domain {dom}) ...")
+        res[key] = graph_run(dom, "lockstep", False, s["lockstep_duration"], controller="mrac2", supervisor=sup)
+    res["lockstep_supervised"]["unsupervised_ratio"] = (res["lockstep_supervised"]["steps_per_second"]
+                                                        / res["lockstep_mrac"]["steps_per_second"])
     if not skip_realtime:
         progress(f"timer floor: a bare 100 Hz sleep loop ({s['sleep_jitter_duration']} s) ...")
         res["sleep_jitter"] = sleep_jitter(s["sleep_jitter_duration"])
@@ -565,6 +578,12 @@ def markdown(res: dict) -> str:
     lp, fl, ig, nv = res["in_process"], res["aba_floor"], res["integrator_only"], res["naive_rk4"]
     rows.append(("in-process loop, multiple of real time", f"{lp['realtime_factor']:.1f}x",
                  f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(lp['realtime_factor'] >= GOAL_REALTIME_FACTOR)}"))
+    mr = res.get("in_process_mrac")
+    if mr:
+        rows.append(("in-process loop with three MRAC joints (mrac2), multiple of real time",
+                     f"{mr['realtime_factor']:.1f}x",
+                     f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
+                     f"{mr['us_per_step']:.1f} us/step"))
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
                  f"best run {lp['us_per_step_min']:.1f} us"))
@@ -589,6 +608,14 @@ def markdown(res: dict) -> str:
         if r:
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s",
                          f"{r['pingpong_ratio']:.3f} x ping-pong rate; {r['steps']} steps in {r['wall_time']:.2f} s"))
+    for key, label in (("lockstep_mrac", "lockstep graph, three MRAC joints"),
+                       ("lockstep_supervised", "lockstep graph, three MRAC joints + rule supervisor")):
+        r = res.get(key)
+        if r:
+            note = f"{r['steps']} steps in {r['wall_time']:.2f} s"
+            if "unsupervised_ratio" in r:
+                note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor; " + note
+            rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
     rt = res.get("realtime")
     if rt:
         rows.append(("realtime 100 Hz, deadline misses", f"{rt['deadline_misses']}",

@@ -187,8 +187,20 @@ class Mrac(Controller):
 
     State: ``variant`` (the model in use), ``estimators`` (one :class:`Rls`
     per model; in scratch and inherit modes only the active one learns),
-    ``history`` of all joints' positions and velocities, the past modified
-    velocity references, and the last finite command.
+    ``history`` of all joints' positions and velocities, the regressors of
+    the models that learn, the past modified velocity references, and the
+    last finite command.
+
+    Cost. :meth:`step` runs once per joint and sample in every experiment, so
+    it computes only what the result needs, with as few numpy calls as give
+    the same bits: only the learning models' regressors (in scratch and
+    inherit modes the active one's; at a switch the new model's phi(k-1) is
+    formed from the samples up to k-1, before sample k is pushed, which is
+    what it was when every model's regressor was formed at every sample), kept
+    in preallocated arrays; the scalar part of the law in Python floats; and
+    ``np.errstate`` only when the data could overflow (see
+    :attr:`.rls.Rls.moderate`). On the composite task this took a step from
+    ~95 to ~12-14 us.
     """
 
     name = "mrac"
@@ -207,9 +219,10 @@ class Mrac(Controller):
             scale[B0] = self.b0_scale
             scale.flags.writeable = False
             self._scales[v] = scale
-        self._joint = self.joints[0]
+        self._joint = i = self.joints[0]
+        self._velocity_index = (3 * n_joints + i, 4 * n_joints + i)   # y'_i(k), y'_i(k-1) in History.flat
         # phi_i(k) of each model, picked from History.flat (input slot 0).
-        self._regressors = {v: regressor_getter(v, self.joints[0], n_joints) for v in VARIANTS}
+        self._regressors = {v: regressor_getter(v, i, n_joints) for v in VARIANTS}
 
     # -- estimators ----------------------------------------------------------
     def _scale(self, v: int) -> np.ndarray:
@@ -338,8 +351,8 @@ class Mrac(Controller):
                     phis[v][...] = regressors[v](history.flat)
         history.push(obs.position, obs.velocity)
         flat = history.flat
-        n = self.n_joints
-        y, y_prev = flat[3 * n + i], flat[4 * n + i]                               # y'(k), y'(k-1)
+        at, at_prev = self._velocity_index
+        y, y_prev = flat[at], flat[at_prev]                                        # y'(k), y'(k-1)
         est = self.estimators[variant]
         if fresh is None:
             eps = 0.0

@@ -65,7 +65,6 @@ class History:
         self.empty = True
         self.bound = bound
         self.clean = 0
-        self._shape = (n,)
         # q(k) + y'(k) + the old flat -> the new flat: q(k), old q(k), old q(k-1), y'(k), old y'(k), 0, 1.
         old = 2 * n
         self._shift = itemgetter(*range(n), *range(old, old + 2 * n), *range(n, 2 * n),
@@ -82,29 +81,32 @@ class History:
         return np.array(self.flat[3 * n:5 * n]).reshape(2, n)
 
     def _floats(self, x) -> list:
-        """``x`` as a list of n floats, converted (a scalar broadcast) as into a float array row."""
-        return np.broadcast_to(np.asarray(x, dtype=float), self._shape).tolist()
+        """``x`` as a list of n floats, converted as when assigned to a row of a float array."""
+        row = np.empty(self.n_joints)
+        row[...] = x
+        return row.tolist()
 
     def push(self, position, velocity) -> None:
-        # The sim's observations are float64 arrays: tolist() gives their values as Python floats.
-        shape = self._shape
-        q = (position.tolist() if type(position) is np.ndarray and position.dtype is _F64
-             and position.shape == shape else self._floats(position))
-        v = (velocity.tolist() if type(velocity) is np.ndarray and velocity.dtype is _F64
-             and velocity.shape == shape else self._floats(velocity))
+        # The sim's observations are float64 arrays: tolist() gives their values as floats.
+        n = self.n_joints
+        try:
+            q, v = position.tolist(), velocity.tolist()
+        except AttributeError:
+            q = v = None
+        if q is None or len(q) != n or len(v) != n or type(q[0]) is not float or type(v[0]) is not float:
+            q, v = self._floats(position), self._floats(velocity)
         # hypot does not overflow, and a nan or inf makes it nan or inf, which fail the test.
-        clean = self.bound is not None and math.hypot(*q, *v) < self.bound
+        ok = self.bound is not None and math.hypot(*q, *v) < self.bound
         if self.empty:
             self.flat = tuple(q * 3 + v * 2) + _CONSTANTS
             self.empty = False
-            self.clean = 3 if clean else 0
+            self.clean = 3 if ok else 0
         else:
             self.flat = self._shift((*q, *v, *self.flat))
-            n = self.clean
-            self.clean = (n + 1 if n < 4 else 4) if clean else 0
+            clean = self.clean
+            self.clean = (clean + 1 if clean < 4 else 4) if ok else 0
 
 
-_F64 = np.dtype(np.float64)
 _CONSTANTS = (0.0, 1.0)
 
 
@@ -131,7 +133,7 @@ def subsystem_model(variant: int, joint: int, n_joints: int = 3) -> SubsystemMod
 
 
 @lru_cache(maxsize=None)
-def regressor_getter(variant: int, joint: int, n_joints: int = 3) -> Callable[[list], tuple]:
+def regressor_getter(variant: int, joint: int, n_joints: int = 3) -> Callable[[tuple], tuple]:
     """A function of :attr:`History.flat` that returns ``phi_i(k)`` of model ``variant`` for joint
     ``joint`` as a tuple, with 0 in the input slot: the entries picked by one ``itemgetter``."""
     n = n_joints

@@ -331,3 +331,165 @@ def test_closed_loop_on_the_step_scenario(name):
     m = tracking_metrics(log.t, log.position, log.ref_position)
     assert log.status == "finished"
     assert m["rms_ee_error"] < 1e-3 and m["max_ee_error"] < 3e-3   # computed torque: 4.9 / 14 mm
+
+
+# -- the history ------------------------------------------------------------------------------
+def test_history_keeps_three_positions_and_two_velocities_as_floats():
+    h = History(3)
+    np.testing.assert_array_equal(h.position, np.zeros((3, 3)))      # zero before the first sample
+    h.push(np.array([1.0, 2.0, 3.0]), [4, 5, 6])                      # a list of ints is converted
+    np.testing.assert_array_equal(h.position, [[1, 2, 3]] * 3)       # the arm at rest before k = 0
+    np.testing.assert_array_equal(h.velocity, [[4, 5, 6]] * 2)
+    h.push(np.array([7.0, 8.0, 9.0], dtype=np.float32), 0.5)         # a scalar is broadcast
+    np.testing.assert_array_equal(h.position, [[7, 8, 9], [1, 2, 3], [1, 2, 3]])
+    np.testing.assert_array_equal(h.velocity, [[0.5] * 3, [4, 5, 6]])
+    assert all(type(x) is float for x in h.flat)
+    h.position[0, 0] = 99.0                                          # the arrays are copies
+    assert h.position[0, 0] == 7.0
+    with pytest.raises(ValueError):
+        h.push(np.zeros(2), np.zeros(3))
+
+
+def test_history_counts_the_clean_samples():
+    h = History(3, bound=1e20)
+    clean = []
+    for q in ([0.1] * 3, [0.2] * 3, [np.nan, 0, 0], [0.3] * 3, [1e30, 0, 0], [0.4] * 3, [0.5] * 3):
+        h.push(np.array(q), np.zeros(3))
+        clean.append(h.clean)
+    assert clean == [3, 4, 0, 1, 0, 1, 2]
+    h = History(3)                                                   # no bound: not tracked
+    h.push(np.zeros(3), np.zeros(3))
+    assert h.clean == 0
+
+
+# -- the optimised step against the controller as first written ------------------------------
+class PrintedMrac:
+    """Mrac.step as first implemented - every model's regressor formed at every sample from a
+    shifted array history, (3.16)-(3.18) as printed, numpy scalars: the oracle that the
+    optimised controller must match bit for bit."""
+
+    def __init__(self, config, i):
+        self.c, self.i, self.variant, self.pending = config, i, config.variant, None
+        self.scale = {v: np.r_[config.b0_initial, np.ones(SIZES[v] - 1)] for v in SIZES}
+        self.models = {v: subsystem_model(v, i) for v in SIZES}
+        self.est = {v: self.fresh(v) for v in SIZES}
+        self.q, self.v, self.empty = np.zeros((3, 3)), np.zeros((2, 3)), True
+        self.phi_prev, self.desired, self.last, self.prbs = None, np.zeros(2), 0.0, 1 + i * 37
+
+    def fresh(self, v):
+        c, n = self.c, SIZES[v]
+        theta = np.zeros(n)
+        theta[0], theta[1] = c.b0_initial, c.a1_initial
+        return [theta / self.scale[v], c.initial_gain * np.eye(n), c.trace_ratio * n * c.initial_gain]
+
+    def regressor(self, v):
+        i, q, w = self.i, self.q, self.v
+        if v == 1:
+            return np.concatenate(([0.0, w[0, i]], q.T.ravel()))
+        if v == 2:
+            return np.array([0.0, w[0, i], 1.0])
+        others = [j for j in range(3) if j != i]
+        return np.concatenate(([0.0, w[0, i]], w[:, others].T.ravel(), [1.0]))
+
+    def update(self, est, phi, y):
+        theta, gain, trace_max = est
+        lam = self.c.forgetting
+        if not (np.all(np.isfinite(phi)) and np.isfinite(y)):
+            return 0.0
+        with np.errstate(over="ignore", invalid="ignore"):
+            eps = y - float(theta @ phi)
+            f = gain @ phi
+            q = float(phi @ f)
+            theta = theta + f * (eps / (1.0 + q))
+            gain = (gain - np.outer(f, f) / (lam + q)) / lam
+            gain = 0.5 * (gain + gain.T)
+            trace = float(np.trace(gain))
+            if trace > trace_max:
+                gain *= trace_max / trace
+        if not (np.isfinite(eps) and np.all(np.isfinite(theta)) and np.all(np.isfinite(gain))):
+            return 0.0
+        est[0], est[1] = theta, gain
+        return eps
+
+    def step(self, obs):
+        c, i = self.c, self.i
+        switched = False
+        if self.pending is not None and self.pending != self.variant:
+            new = self.pending
+            if c.switch_mode == "scratch":
+                self.est[new] = self.fresh(new)
+            elif c.switch_mode == "inherit":
+                old, est = self.models[self.variant], self.fresh(new)
+                pairs = [(0, 0), (1, 1)] + ([(old.constant, self.models[new].constant)]
+                                            if old.constant is not None and new != 1 else [])
+                for a, b in pairs:
+                    est[0][b] = self.est[self.variant][0][a]
+                self.est[new] = est
+            self.variant, switched = new, True
+        self.pending = None
+        if self.empty:
+            self.q[:], self.v[:], self.empty = obs.position, obs.velocity, False
+        else:
+            self.q, self.v = np.roll(self.q, 1, axis=0), np.roll(self.v, 1, axis=0)
+            self.q[0], self.v[0] = obs.position, obs.velocity
+        eps = 0.0
+        if self.phi_prev is not None:
+            for v in (SIZES if c.switch_mode == "parallel" else (self.variant,)):
+                phi = self.phi_prev[v]
+                phi[0] = obs.effort[i]
+                e = self.update(self.est[v], phi * self.scale[v], obs.velocity[i])
+                if c.b0_positive and self.est[v][0][0] * c.b0_initial < c.b0_min:
+                    self.est[v][0][0] = c.b0_min / c.b0_initial
+                eps = e if v == self.variant else eps
+        self.phi_prev = {v: self.regressor(v) for v in SIZES}
+        yd = float(obs.reference_next.velocity[i]) + c.position_gain * (
+            float(obs.reference.position[i]) - float(obs.position[i]))
+        theta, phi = self.est[self.variant][0] * self.scale[self.variant], self.phi_prev[self.variant]
+        with np.errstate(all="ignore"):
+            target = yd + c.d1 * (self.desired[0] - self.v[0, i]) + c.d2 * (self.desired[1] - self.v[1, i])
+            u = (target - float(theta[1:] @ phi[1:])) / floor_b0(float(theta[0]), c.b0_min)
+        if obs.t < c.learning_time:
+            self.prbs = ((self.prbs << 1) | (((self.prbs >> 6) ^ (self.prbs >> 5)) & 1)) & 0x7F
+            u += c.learning_amplitude * (1.0 if self.prbs & 1 else -1.0)
+        held = not math.isfinite(u)
+        u = self.last if held else u
+        self.last = u
+        if math.isfinite(yd):
+            self.desired = np.array([yd, self.desired[0]])
+        s = yd - float(theta[1]) * float(obs.velocity[i]) - float(theta[0]) * u
+        return u, {"variant": self.variant, "a1": float(theta[1]), "b0": float(theta[0]),
+                   "prediction_error": eps, "command": u, "s": s if math.isfinite(s) else 0.0,
+                   "desired_velocity": yd if math.isfinite(yd) else 0.0, "held": held, "switched": switched}
+
+
+@pytest.mark.parametrize("mode", ["inherit", "scratch", "parallel"])
+def test_the_step_is_bit_identical_to_the_controller_as_first_written(mode):
+    import warnings
+
+    sim = ArmSimulation(load_scenario("composite"))
+    config = dataclasses.replace(MracConfig(), switch_mode=mode, d1=-0.3, d2=0.05)
+    fast, slow = [Mrac(config, (j,), 3, T) for j in range(3)], [PrintedMrac(config, j) for j in range(3)]
+    obs = sim.observe()
+    for c in fast:
+        c.reset(obs)
+    bad = {50: dict(velocity=np.array([np.inf, 0.1, 0.1])), 51: dict(position=np.array([0.1, np.nan, 0.5])),
+           90: dict(velocity=np.array([1e200, 0.0, 0.0])), 91: dict(effort=np.array([1e300, 1.0, 1.0]))}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")       # neither warns on overflow (the original did not)
+        for k in range(sim.steps):
+            if k % 7 == 3:                   # a switch every 7 samples, to every model in turn
+                for j, (a, b) in enumerate(zip(fast, slow)):
+                    a.set_variant(1 + (k + j) % 3)
+                    b.pending = 1 + (k + j) % 3
+            obs = sim.observe()
+            if k in bad:
+                obs = dataclasses.replace(obs, **bad[k])
+            outs = [c.step(obs) for c in fast]
+            for out, ref in zip(outs, slow):
+                u, diag = ref.step(obs)
+                assert out.effort.tobytes() == np.array([u]).tobytes(), k
+                assert out.diagnostics == diag, k
+            sim.advance(np.concatenate([o.effort for o in outs]))
+            if sim.done:
+                break
+    assert k > 300 and sim.state.status != "diverged"

@@ -110,3 +110,93 @@ def test_bad_arguments_say_what_to_fix(kwargs, match):
 def test_wrong_regressor_size_is_an_error():
     with pytest.raises(ValueError, match="phi must have 3 entries"):
         Rls(3).update([1.0, 2.0], 0.0)
+
+
+# -- the fast update against the equations as printed ------------------------------------------
+class PrintedRls:
+    """(3.16)-(3.18) with the trace bound, the symmetrisation and the rejection, written out
+    as the estimator was first implemented: the oracle the optimised update must match bit for bit."""
+
+    def __init__(self, theta, f0, lam, trace_max):
+        self.theta, self.gain, self.lam, self.trace_max, self.rejected = np.array(theta, float), \
+            f0 * np.eye(len(theta)), lam, trace_max, 0
+
+    def update(self, phi, y):
+        phi = np.asarray(phi, dtype=float)
+        if not (np.all(np.isfinite(phi)) and np.isfinite(y)):
+            self.rejected += 1
+            return 0.0
+        with np.errstate(over="ignore", invalid="ignore"):
+            eps = y - float(self.theta @ phi)
+            f = self.gain @ phi
+            q = float(phi @ f)
+            theta = self.theta + f * (eps / (1.0 + q))
+            gain = (self.gain - np.outer(f, f) / (self.lam + q)) / self.lam
+            gain = 0.5 * (gain + gain.T)
+            trace = float(np.trace(gain))
+            if trace > self.trace_max:
+                gain *= self.trace_max / trace
+        if not (np.isfinite(eps) and np.all(np.isfinite(theta)) and np.all(np.isfinite(gain))):
+            self.rejected += 1
+            return 0.0
+        self.theta, self.gain = theta, gain
+        return eps
+
+
+@pytest.mark.parametrize("n", [1, 3, 7, 11])
+def test_the_update_is_bit_identical_to_the_equations_as_printed(n, rng):
+    import warnings
+
+    theta0 = rng.normal(size=n)
+    est, ref = Rls(n, theta0, f0=50.0, forgetting=0.97, trace_max=8.0 * n * 50.0), \
+        PrintedRls(theta0, 50.0, 0.97, 8.0 * n * 50.0)
+    scaled = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")           # and no floating-point warning on the way
+        for k in range(600):
+            phi = rng.normal(size=n) * (1e-3 if k % 150 < 90 else 3.0)   # spells of poor excitation
+            y = float(rng.normal())
+            if k == 200:                         # a theta from outside, as set_estimate does
+                est.state.theta = ref.theta = rng.normal(size=n)
+            if k == 300:                         # an asymmetric gain from outside: symmetrised again
+                g = ref.gain + 1e-3 * np.triu(np.ones((n, n)), 1)
+                est.state.gain, ref.gain = g.copy(), g.copy()
+            if k in (400, 401):                  # non-finite and overflowing samples are rejected
+                phi = np.full(n, np.nan) if k == 400 else np.full(n, 1e200)
+            e, r = est.update(phi, y), ref.update(phi, y)
+            assert np.float64(e).tobytes() == np.float64(r).tobytes(), k
+            assert est.theta.tobytes() == ref.theta.tobytes(), k
+            assert est.gain.tobytes() == ref.gain.tobytes(), k
+            assert est.state.rejected == ref.rejected
+            scaled += abs(np.trace(ref.gain) - ref.trace_max) < 1e-9 * ref.trace_max
+    assert est.state.rejected == 2 and 10 < scaled < 500   # both paths of the trace bound were taken
+
+
+def test_the_trace_is_summed_in_numpys_order(rng):
+    from nn_controllers.rls import _diagonal_sum
+
+    for n in list(range(1, 20)) + [64, 130]:
+        fn = _diagonal_sum(n)
+        assert fn is not None, n
+        for _ in range(20):
+            m = rng.normal(size=(n, n)) * 10.0 ** rng.integers(-9, 10, size=(n, n))
+            assert np.float64(fn(m.diagonal().tolist())).tobytes() == m.trace().tobytes()
+
+
+def test_the_state_is_replaced_not_written_into_and_moderate_tracks_it():
+    est = Rls(3, theta0=[0.1, 0.2, 0.3])
+    assert est.moderate
+    theta, gain = est.theta, est.gain
+    before = theta.copy(), gain.copy()
+    est.update([1.0, 2.0, 3.0], 1.0)
+    assert est.theta is not theta and est.gain is not gain
+    np.testing.assert_array_equal(theta, before[0])
+    np.testing.assert_array_equal(gain, before[1])
+    assert est.moderate
+    est.state.theta = np.array([1e30, 0.0, 0.0])      # from outside, and huge: not moderate
+    assert not est.moderate
+    est.update([1e-30, 0.0, 0.0], 1.0)
+    assert not est.moderate                            # its estimate stays huge
+    est.state.theta = np.zeros(3)
+    est.update([1.0, 0.0, 0.0], 1.0)
+    assert est.moderate
