@@ -65,7 +65,7 @@ from stanford_arm_sim.scenario import Scenario, load_scenario
 
 from .base import controller_type
 from .engine import build_controllers, controller_node_name, controller_config, run_closed_loop
-from .experiment import run_metrics, with_duration
+from .experiment import positive_number, run_metrics, with_duration
 from .metrics import ee_error, tracking_metrics
 from .plotting import plot_error_panels
 
@@ -1022,16 +1022,6 @@ def _figure_title(name: str) -> str:
     return f"{name}: end-effector and joint errors" + (f" (Fig. {fig} analogue)" if fig else "")
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="The Chapter 3 comparison (Sec. 3.3, Table 3.1): runs, "
                                 "table, figures, metrics and the report page with computed verdicts.")
@@ -1042,8 +1032,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="motions (default: every Chapter 3 motion)")
     p.add_argument("--controller", nargs="+", default=list(CONTROLLERS), metavar="NAME",
                    help="controllers (default: %(default)s)")
-    p.add_argument("--duration", type=_positive, metavar="SECONDS", help="shorten every run (tests)")
-    p.add_argument("--band", type=_positive, default=BAND, metavar="METERS",
+    p.add_argument("--duration", type=positive_number, metavar="SECONDS", help="shorten every run (tests)")
+    p.add_argument("--band", type=positive_number, default=BAND, metavar="METERS",
                    help="learning-time band on the end-effector error (default %(default)s)")
     p.add_argument("--no-probes", action="store_true", help="skip the probe runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table on stdout")

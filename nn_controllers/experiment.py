@@ -318,7 +318,8 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _positive(text: str) -> float:
+def positive_number(text: str) -> float:
+    """argparse type: a finite number > 0."""
     try:
         value = float(text)
     except ValueError:
@@ -337,15 +338,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", nargs="+", required=True, metavar="NAME",
                    help=f"registered controller types ({', '.join(controller_names())}) or '{ALL}'")
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created if missing)")
-    p.add_argument("--duration", type=_positive, metavar="SECONDS",
+    p.add_argument("--duration", type=positive_number, metavar="SECONDS",
                    help="run every scenario for this long instead of its own duration")
     p.add_argument("--params-file", type=Path, metavar="FILE",
                    help="ROS 2 parameter file for the controller nodes (default: each controller's bundled file)")
-    p.add_argument("--control-period", type=_positive, default=defaults.control_period, metavar="SECONDS",
+    p.add_argument("--control-period", type=positive_number, default=defaults.control_period, metavar="SECONDS",
                    help="control period T (default %(default)s)")
-    p.add_argument("--integration-step", type=_positive, default=defaults.integration_step, metavar="SECONDS",
+    p.add_argument("--integration-step", type=positive_number, default=defaults.integration_step, metavar="SECONDS",
                    help="RK4 step of the plant; T must be a whole multiple of it (default %(default)s)")
-    p.add_argument("--band", type=_positive, default=DEFAULT_BAND, metavar="METERS",
+    p.add_argument("--band", type=positive_number, default=DEFAULT_BAND, metavar="METERS",
                    help="end-effector error band of the learning time (default %(default)s)")
     p.add_argument("--change", action="append", default=[], metavar="K:JOINT:NAME=VALUE",
                    help="reconfigure a controller from sample K on, e.g. 40:joint_1:variant=1 (repeatable); "

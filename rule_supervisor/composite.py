@@ -61,6 +61,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from nn_controllers.chapter3 import finite
 from nn_controllers.engine import ParameterChange, build_controllers, run_closed_loop
 from nn_controllers.metrics import ee_error, tracking_metrics
 from stanford_arm_sim.dh import joint_names as arm_joint_names
@@ -495,16 +496,6 @@ def write_decisions(log, path) -> None:
     from nn_controllers.experiment import write_decisions_csv
 
     write_decisions_csv(log, path)
-
-
-def finite(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [finite(v) for v in obj]
-    return obj
 
 
 def _md(header, rows) -> str:
