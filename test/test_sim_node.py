@@ -113,3 +113,51 @@ def test_unknown_scenario_exits_2_with_one_line():
         assert sim.wait(30) == 2
         assert "unknown scenario 'no_such_motion'" in sim.output
         assert "Traceback" not in sim.output
+
+
+def _recorded_errors(bag):
+    from arm_graph.bag import read_bag
+
+    msgs = read_bag(bag)
+    def level(s):  # a `byte` field: bytes from rclpy, int or bytes from the MCAP decoder
+        return s.level[0] if isinstance(s.level, (bytes, bytearray)) else int(s.level)
+
+    return [s for _, m in msgs[topics.ARM_STATUS] for s in m.status if level(s) == 2], msgs
+
+
+def test_silent_joint_and_divergence_are_recorded_in_a_closed_bag(tmp_path):
+    """The error that ends a run is in the bag, and the bag is complete (metadata written)."""
+    from arm_graph.bag import read_metadata
+
+    for name, extra, efforts, needle in (
+            ("silent", ["-p", "command_timeout:=1.0"], None, "no command from joint_3"),
+            ("diverged", ["-p", "effort_limits:=[1.0e308, 1.0e308, 1.0e308]"], [1e308, -1e308, 1e308],
+             "non-finite plant state")):
+        domain = fresh_domain()
+        bag = tmp_path / name
+        with node_processes() as procs, probe_node(domain) as (node, ex):
+            drv = Driver(node)
+            rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={bag}"], ros_env(domain))
+            procs.append(rec)
+            sim = NodeProcess("stanford_arm_sim.sim_node",
+                              ["-p", "scenario:=parabolic", "-p", "required_subscribers:=2",
+                               "-p", "required_command_publishers:=1", *extra], ros_env(domain))
+            procs.append(sim)
+            spin_until(ex, lambda: drv.states, 30, "sample 0")
+            k = 0
+            while sim.alive() and k < 20:
+                if efforts is None:
+                    drv.command(k, ["joint_1", "joint_2"], [0.0, 0.0])   # joint_3 stays silent
+                else:
+                    drv.command(k, list(NAMES), efforts)
+                ex.spin_once(timeout_sec=0.2)
+                k = max(k, drv.last_k())
+            assert sim.wait(30) == 1, sim.output
+            assert rec.stop() == 0, rec.output
+        errors, msgs = _recorded_errors(bag)
+        assert errors and needle in status_values_from(errors[-1])["error"], (name, errors)
+        assert read_metadata(bag)["message_count"] == sum(len(v) for v in msgs.values())
+
+
+def status_values_from(status):
+    return {kv.key: kv.value for kv in status.values}
