@@ -200,7 +200,7 @@ class Mrac(Controller):
     in preallocated arrays; the scalar part of the law in Python floats; and
     ``np.errstate`` only when the data could overflow (see
     :attr:`.rls.Rls.moderate`). On the composite task this took a step from
-    ~95 to ~12-14 us.
+    ~65 to ~12-14 us on the same machine, with bit-identical results.
     """
 
     name = "mrac"

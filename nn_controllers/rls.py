@@ -256,11 +256,12 @@ class Rls:
 
         * ``ndarray.dot`` for ``@`` (the same BLAS call); scalars in 0-d arrays; the trace
           summed in Python in numpy's order (:func:`_diagonal_sum`);
-        * (3.17) and (3.18) in one pass over the stack S = [F; theta^T]: with the column
-          w = [F phi; -eps / (1 + q)], S - w (F phi)^T has ``F_ij - f_i f_j`` on top (then
-          divided by lambda + q and by lambda, rows of F only) and
-          ``theta_j - (-c f_j) = theta_j + c f_j`` at the bottom, bit for bit (IEEE
-          negation, products and x - (-y) = x + y are exact rearrangements);
+        * (3.17) and (3.18) in one pass over the stack S = [F; theta^T]: with f = F phi,
+          c = eps / (1 + q) and the column w = [f; -c], the product w f^T holds
+          ``f_i f_j`` in the rows of F (divided by lambda + q before, and the difference
+          by lambda after, the subtraction from S) and ``-c f_j`` in the last, where
+          S minus it is ``theta_j - (-c f_j) = theta_j + c f_j``: bit for bit, as IEEE
+          negation is exact and ``x - (-y)`` is ``x + y``;
         * a non-finite phi or y makes ``eps`` non-finite (``x * inf`` and ``x * nan`` are
           never finite), so checking ``eps`` rejects the same samples as checking phi and y;
         * F(k) is symmetrised only if F(k-1) is not known to be exactly symmetric: with

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -21,8 +22,8 @@ import pytest
 
 PACKAGE = "nn_arm_control"
 REPO = Path(__file__).resolve().parents[1]
-EXECUTABLES = ("arm_sim", "joint_controller", "bag_recorder", "arm_launch", "arm_experiment", "arm_bag_repair",
-               "supervisor")
+# Every console script of setup.py must be an executable `ros2 run` finds.
+EXECUTABLES = tuple(re.findall(r'"(\w+) = [\w.]+:main"', (Path(__file__).resolve().parents[1] / "setup.py").read_text()))
 # Folders of the repository that are not part of the package source (local state, outputs).
 TOP_LEVEL_SKIP = {".git", ".venv", "bags", "build", "install", "log", "out"}
 ANYWHERE_SKIP = {"__pycache__", ".pytest_cache"}

@@ -1,6 +1,7 @@
 """Decentralized MRAC (nn_controllers.mrac, .subsystem_models): models, control law, switching, faults."""
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -464,8 +465,6 @@ class PrintedMrac:
 
 @pytest.mark.parametrize("mode", ["inherit", "scratch", "parallel"])
 def test_the_step_is_bit_identical_to_the_controller_as_first_written(mode):
-    import warnings
-
     sim = ArmSimulation(load_scenario("composite"))
     config = dataclasses.replace(MracConfig(), switch_mode=mode, d1=-0.3, d2=0.05)
     fast, slow = [Mrac(config, (j,), 3, T) for j in range(3)], [PrintedMrac(config, j) for j in range(3)]

@@ -1,8 +1,10 @@
 """RLS with forgetting (nn_controllers.rls): the equations (3.16)-(3.18), least squares, forgetting, bounds."""
+import warnings
+
 import numpy as np
 import pytest
 
-from nn_controllers.rls import Rls
+from nn_controllers.rls import Rls, _diagonal_sum
 
 
 def test_one_update_is_exactly_3_17_and_3_18(rng):
@@ -145,8 +147,6 @@ class PrintedRls:
 
 @pytest.mark.parametrize("n", [1, 3, 7, 11])
 def test_the_update_is_bit_identical_to_the_equations_as_printed(n, rng):
-    import warnings
-
     theta0 = rng.normal(size=n)
     est, ref = Rls(n, theta0, f0=50.0, forgetting=0.97, trace_max=8.0 * n * 50.0), \
         PrintedRls(theta0, 50.0, 0.97, 8.0 * n * 50.0)
@@ -173,8 +173,6 @@ def test_the_update_is_bit_identical_to_the_equations_as_printed(n, rng):
 
 
 def test_the_trace_is_summed_in_numpys_order(rng):
-    from nn_controllers.rls import _diagonal_sum
-
     for n in list(range(1, 20)) + [64, 130]:
         fn = _diagonal_sum(n)
         assert fn is not None, n
