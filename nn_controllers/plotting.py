@@ -55,6 +55,16 @@ def _save(fig: Figure, path) -> Path:
     return path
 
 
+def _finish(fig, ax, title: str, path) -> Path:
+    """One legend entry per label (events are marked on every axis), the title, the file."""
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    ax.legend(unique.values(), unique.keys(), loc="best", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
 def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
     """One run: reference vs measured position, position error and applied effort
     of each joint (one column per joint), and the end-effector error below;
@@ -90,12 +100,7 @@ def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
     for a in fig.axes:
         _mark_events(a, log)
         a.grid(True, alpha=0.3)
-    handles, labels = ax.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    ax.legend(unique.values(), unique.keys(), loc="best", fontsize="small")
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _finish(fig, ax, title, path)
 
 
 def plot_comparison(logs: dict, path, title: str = "", band: float | None = None) -> Path:
@@ -117,12 +122,7 @@ def plot_comparison(logs: dict, path, title: str = "", band: float | None = None
     ax.set_xlabel("t (s)")
     ax.set_ylabel("end-effector error (mm)")
     ax.grid(True, which="both", alpha=0.3)
-    handles, labels = ax.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    ax.legend(unique.values(), unique.keys(), loc="best", fontsize="small")
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _finish(fig, ax, title, path)
 
 
 def plot_error_panels(logs: dict, path, title: str = "", band: float | None = None,
