@@ -25,7 +25,7 @@ ValueError before the run starts.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +50,7 @@ def controller_config(controller: str, node_name: str, params_file=None, overrid
     cls = controller_type(controller)
     path = default_params_file(cls.params_file_name()) if params_file is None else Path(params_file)
     values = node_parameters(path, node_name) if path.exists() else {}
-    known = {f.name for f in __import__("dataclasses").fields(cls.config_type)}
+    known = {f.name for f in fields(cls.config_type)}
     values = {k: v for k, v in values.items() if k in known}
     values.update(overrides or {})
     return build_config(cls.config_type, values)
