@@ -25,7 +25,7 @@ ValueError before the run starts.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -142,11 +142,9 @@ def _apply_changes(changes, k, controllers, joint_names) -> None:
 def _has_variant(c: Controller) -> bool:
     """A decentralized controller whose config has a ``variant`` (the MRAC); wrappers that
     only offer ``joints``, ``reset`` and ``step`` have none."""
-    import dataclasses
-
     config = getattr(c, "config", None)
-    return (not getattr(c, "centralized", False) and dataclasses.is_dataclass(config)
-            and any(f.name == "variant" for f in dataclasses.fields(config)))
+    return (not getattr(c, "centralized", False) and is_dataclass(config)
+            and any(f.name == "variant" for f in fields(config)))
 
 
 def _reported_variant(diagnostics: dict) -> int:
