@@ -113,6 +113,17 @@ def isolated_env(domain_id: int | None) -> dict:
     return env
 
 
+def _die_with_parent() -> None:
+    """In the child: get SIGTERM when the launcher dies, even by SIGKILL (Linux prctl), so no
+    node outlives it; elsewhere a no-op."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 class Running:
     """A started node process whose output is relayed with a ``[name]`` prefix."""
 
@@ -121,7 +132,7 @@ class Running:
         self.tail: list[str] = []
         self.proc = subprocess.Popen([sys.executable, "-m", spec.module, "--ros-args", *spec.ros_args],
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True)
+                                     start_new_session=True, preexec_fn=_die_with_parent)
         self._relay = threading.Thread(target=self._pump, args=(quiet,), daemon=True)
         self._relay.start()
 

@@ -73,3 +73,31 @@ def test_a_realtime_run_holds_the_clock_and_reports_misses_and_jitter(tmp_path):
     assert m["wall_time"] >= 0.49
     assert m["deadline_misses"] >= 0 and m["period_jitter_p99"] >= 0
     assert "period jitter p99" in r.stdout
+
+
+def test_no_node_outlives_a_killed_launcher(tmp_path):
+    import os
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()),
+                             "--scenario", "composite", "--duration", "60", "--mode", "realtime"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    children = []
+    deadline = time.monotonic() + 60
+    while len(children) < 4 and time.monotonic() < deadline:   # three controllers and the simulator
+        out = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout
+        children = [int(p) for p in out.split()]
+        time.sleep(0.2)
+    assert len(children) >= 4, "the nodes did not start"
+    proc.kill()
+    proc.communicate()
+    deadline = time.monotonic() + 20
+    alive = children
+    while alive and time.monotonic() < deadline:
+        alive = [p for p in alive if os.path.exists(f"/proc/{p}") and
+                 open(f"/proc/{p}/stat").read().split()[2] != "Z"]
+        time.sleep(0.2)
+    for p in alive:
+        os.kill(p, signal.SIGKILL)
+    assert not alive, f"nodes {alive} outlived the launcher"
