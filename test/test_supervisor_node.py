@@ -81,7 +81,7 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
                                      ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
                                       "-p", f"controller:={law}", *common], env))
         sup = NodeProcess("rule_supervisor.supervisor_node",
-                          ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=1.0", *common], env)
+                          ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=5.0", *common], env)
         procs.append(sup)
         sim = NodeProcess("stanford_arm_sim.sim_node",
                           ["-p", "scenario:=composite", "-p", "duration:=0.8", "-p", "required_subscribers:=5",
@@ -99,7 +99,12 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
                if st.name == "joint_2" and status_values_of(st)["request"].startswith("refused")]
     assert refused, "the refusal is in the bag"
     assert len(msgs[topics.JOINT_STATES]) == 81
-    assert any(int(status_values(m)["variant"]) == 1 for _, m in msgs[topics.controller_status_topic("joint_1_controller")])
+    # The other joints are still switched: joint_1 goes to control 1 at the acceleration jump (Rule 2).
+    joint_1 = [st for _, m in msgs[topics.SUPERVISOR_DECISIONS] for st in m.status if st.name == "joint_1"]
+    requests = [status_values_of(st)["request"] for st in joint_1 if status_values_of(st)["request"] != "none"]
+    assert requests and all(r == "set" for r in requests), (requests, sup.output[-3000:])
+    assert any(int(status_values(m)["variant"]) == 1
+               for _, m in msgs[topics.controller_status_topic("joint_1_controller")]), sup.output[-3000:]
 
 
 def test_mode_switches_at_run_time_and_bad_modes_are_refused():
