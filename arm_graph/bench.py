@@ -175,22 +175,28 @@ def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
             "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * calls_per_step * 1e6}
 
 
-def integrator_only(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
-    """The project's :func:`rk4_hold` alone, one control period from each logged state."""
+def _time_integrator(integrate, inputs, substeps: int, h: float, seconds: float) -> dict:
+    """``integrate(model, data, q, v, tau, h, substeps)`` over one control period from each logged state."""
     from stanford_arm_sim.arm import StanfordArm
-    from stanford_arm_sim.integrator import rk4_hold
 
     arm = StanfordArm(joints=3)
     model, data = arm.model, arm.data
 
     def one_pass():
         for q, v, tau in inputs:
-            rk4_hold(model, data, q, v, tau, h, substeps)
+            integrate(model, data, q, v, tau, h, substeps)
 
     times, cpu = _repeat_timed(one_pass, seconds)
     return {"us_per_step": float(np.median(times)) / len(inputs) * 1e6,
             "us_per_step_min": float(times.min()) / len(inputs) * 1e6,
             "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * 1e6}
+
+
+def integrator_only(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
+    """The project's :func:`rk4_hold` alone, one control period from each logged state."""
+    from stanford_arm_sim.integrator import rk4_hold
+
+    return _time_integrator(rk4_hold, inputs, substeps, h, seconds)
 
 
 def naive_rk4_hold(model, data, q, v, tau, h, substeps):
@@ -219,19 +225,7 @@ def naive_rk4_hold(model, data, q, v, tau, h, substeps):
 
 def naive_rk4(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
     """:func:`naive_rk4_hold`, one control period from each logged state."""
-    from stanford_arm_sim.arm import StanfordArm
-
-    arm = StanfordArm(joints=3)
-    model, data = arm.model, arm.data
-
-    def one_pass():
-        for q, v, tau in inputs:
-            naive_rk4_hold(model, data, q, v, tau, h, substeps)
-
-    times, cpu = _repeat_timed(one_pass, seconds)
-    return {"us_per_step": float(np.median(times)) / len(inputs) * 1e6,
-            "us_per_step_min": float(times.min()) / len(inputs) * 1e6,
-            "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * 1e6}
+    return _time_integrator(naive_rk4_hold, inputs, substeps, h, seconds)
 
 
 def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:

@@ -91,3 +91,17 @@ def spin_until(ex, predicate, timeout: float, what: str = "condition") -> None:
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout} s waiting for {what}")
         ex.spin_once(timeout_sec=0.05)
+
+
+def assert_bag_equals_csv(bag, csv_path) -> None:
+    """The lockstep bag's trajectory and commands equal arm_experiment's run.csv bit for bit."""
+    import numpy as np
+
+    from arm_graph.bag_analysis import run_log_from_bag
+    from nn_controllers.run_io import read_run_csv
+
+    csv = read_run_csv(csv_path)
+    log = run_log_from_bag(bag)
+    for i, j in enumerate(log.joint_names):
+        assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
+        assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j

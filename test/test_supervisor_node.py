@@ -13,10 +13,8 @@ import numpy as np
 
 from arm_graph import topics
 from arm_graph.bag import read_bag
-from arm_graph.bag_analysis import run_log_from_bag
 from arm_graph.messages import sample_of, status_values
-from nn_controllers.run_io import read_run_csv
-from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env
+from ros_harness import assert_bag_equals_csv, NodeProcess, fresh_domain, node_processes, ros_env
 
 DURATION = "1.0"
 PERIOD_NS = 10_000_000
@@ -39,18 +37,14 @@ def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_p
                         "--controller", "mrac2", "--supervisor", "rules", "--duration", DURATION, "--out", str(out),
                         "--quiet"], capture_output=True, text=True, timeout=300)
     assert e.returncode == 0, e.stdout + e.stderr
-    csv = read_run_csv(out / "composite" / "mrac2+rules" / "run.csv")
-    log = run_log_from_bag(bag)
-    for i, j in enumerate(log.joint_names):
-        assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
-        assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
+    assert_bag_equals_csv(bag, out / "composite" / "mrac2+rules" / "run.csv")
 
     msgs = read_bag(bag)
     decisions = msgs[topics.SUPERVISOR_DECISIONS]
     steps = round(float(DURATION) / 0.01)
     assert len(decisions) == steps                      # one per controlled sample
     switches = 0
-    for j in log.joint_names:
+    for j in ("joint_1", "joint_2", "joint_3"):
         v = _variants(msgs, j)
         decided = {sample_of(m.header.stamp, PERIOD_NS): st for _, m in decisions for st in m.status if st.name == j}
         for k in range(steps - 1):

@@ -22,11 +22,9 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_graph import topics
 from arm_graph.bag import read_bag
-from arm_graph.bag_analysis import run_log_from_bag
 from arm_graph.messages import sample_of, status_values
 from arm_graph.ros_qos import qos_profile
-from nn_controllers.run_io import read_run_csv
-from ros_harness import fresh_domain, probe_node, spin_until
+from ros_harness import assert_bag_equals_csv, fresh_domain, probe_node, spin_until
 
 DURATION = "1.5"
 CHANGES = [(40, "joint_1", 1), (70, "joint_2", 3), (110, "joint_1", 2)]
@@ -103,8 +101,4 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
                         *[a for k, j, v in CHANGES for a in ("--change", f"{k}:{j}:variant={v}")]],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
-    csv = read_run_csv(out_dir / "composite" / "mrac2" / "run.csv")
-    log = run_log_from_bag(bag)
-    for i, j in enumerate(log.joint_names):
-        assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
-        assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
+    assert_bag_equals_csv(bag, out_dir / "composite" / "mrac2" / "run.csv")
