@@ -29,13 +29,13 @@ experiment: $(STAMP)
 	$(BIN)/arm_experiment --scenario all --controller pid computed_torque --out out/experiment
 
 chapter3: $(STAMP)
-	$(BIN)/python -m nn_controllers.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
+	$(BIN)/python -m arm_studies.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
 
 classifier: $(STAMP)
 	$(BIN)/arm_train_classifier
 
 composite: $(STAMP)
-	$(BIN)/python -m rule_supervisor.composite --out docs/composite --report docs/composite_report.md
+	$(BIN)/python -m arm_studies.composite --out docs/composite --report docs/composite_report.md
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

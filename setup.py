@@ -8,7 +8,8 @@ PACKAGE = "nn_arm_control"
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=["stanford_arm_sim", "nn_controllers", "rule_supervisor", "arm_graph"],
+    packages=["arm_interfaces", "stanford_arm_sim", "nn_controllers", "nn_controllers.networks", "rule_supervisor",
+              "arm_graph", "arm_studies"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml"],
@@ -33,7 +34,7 @@ setup(
             "joint_controller = nn_controllers.controller_node:main",
             "bag_recorder = arm_graph.recorder_node:main",
             "arm_launch = arm_graph.launcher:main",
-            "arm_experiment = nn_controllers.experiment:main",
+            "arm_experiment = arm_graph.experiment:main",
             "arm_bag_repair = arm_graph.bag_repair:main",
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",

@@ -27,7 +27,7 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
-from .topics import Qos
+from arm_interfaces.topics import Qos
 
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9
@@ -80,7 +80,7 @@ class OfferedQos:
 
     @classmethod
     def from_table(cls, qos: Qos) -> OfferedQos:
-        """What a graph publisher built from :mod:`arm_graph.topics` offers."""
+        """What a graph publisher built from :mod:`arm_interfaces.topics` offers."""
         return cls(reliability=qos.reliability, durability=qos.durability,
                    history="keep_last", depth=qos.depth)
 

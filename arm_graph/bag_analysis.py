@@ -11,9 +11,9 @@ import numpy as np
 
 from nn_controllers.engine import RunLog
 
-from . import topics
+from arm_interfaces import topics
 from .bag import read_bag
-from .messages import sample_of, status_values
+from arm_interfaces.messages import sample_of, status_values
 
 
 def run_log_from_bag(path, period: float = 0.01) -> RunLog:

@@ -238,7 +238,7 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
     controllers of one sample together. A type that fails is reported with its
     error instead of numbers.
     """
-    from nn_controllers.base import controller_names
+    from nn_controllers.registry import controller_names
     from nn_controllers.engine import build_controllers
     from stanford_arm_sim.plant import ArmSimulation, PlantConfig
     from stanford_arm_sim.scenario import load_scenario
@@ -314,9 +314,9 @@ def _pingpong_role(role: str, exchanges: int, warmup: int, timeout: float, execu
 
     Both sides use what the graph's nodes use: an executor spun with
     ``spin_once`` (``single``: the SingleThreadedExecutor of
-    :mod:`arm_graph.node_runtime`; ``events``: rclpy's C++ EventsExecutor),
+    :mod:`arm_interfaces.node_runtime`; ``events``: rclpy's C++ EventsExecutor),
     the graph's data QoS (reliable, volatile, depth 1000) and JointState
-    messages built by :func:`arm_graph.messages.joint_state`.
+    messages built by :func:`arm_interfaces.messages.joint_state`.
     The ping sends sample i (stamped i ms) with 3 positions, velocities and
     efforts; the pong answers with a one-joint command with the same stamp,
     as a controller does; the ping sends i+1 from the answer's callback.
@@ -326,10 +326,10 @@ def _pingpong_role(role: str, exchanges: int, warmup: int, timeout: float, execu
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import JointState
 
-    from arm_graph import topics
-    from arm_graph.messages import joint_state, stamp_ns
-    from arm_graph.node_runtime import StopFlag
-    from arm_graph.ros_qos import qos_profile
+    from arm_interfaces import topics
+    from arm_interfaces.messages import joint_state, stamp_ns
+    from arm_interfaces.node_runtime import StopFlag
+    from arm_interfaces.ros_qos import qos_profile
 
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()

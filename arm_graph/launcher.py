@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from arm_graph import topics
+from arm_interfaces import topics
 
 
 @dataclass
@@ -43,7 +43,7 @@ def _p(name, value) -> list:
 
 def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     """The recorder (if any), the controller nodes and the simulator, in start order."""
-    from nn_controllers.base import controller_type
+    from nn_controllers.registry import controller_type
     from nn_controllers.engine import controller_node_name
     from nn_controllers.param_file import default_params_file
     from stanford_arm_sim.dh import joint_names
@@ -193,7 +193,7 @@ def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool)
 def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
     """All nodes in this process, on one executor (the same node classes)."""
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
-    from arm_graph.node_runtime import run
+    from arm_interfaces.node_runtime import run
 
     def make():
         nodes = []
@@ -236,7 +236,7 @@ def print_summary(metrics: dict) -> None:
 
 
 def parse_args(argv):
-    from nn_controllers.base import controller_names
+    from nn_controllers.registry import controller_names
 
     ap = argparse.ArgumentParser(prog="arm_launch", description=__doc__.splitlines()[0])
     ap.add_argument("--list", action="store_true", help="print the scenarios, one a line, name first, and exit")
@@ -314,7 +314,7 @@ def main(argv=None) -> int:
         code, error = 1, "the simulator wrote no metrics"
     if args.plot and code == 0:
         from arm_graph.bag_analysis import run_log_from_bag
-        from nn_controllers.plotting import plot_run
+        from arm_graph.plotting import plot_run
         plot_run(run_log_from_bag(args.bag, args.control_period), args.plot,
                  title=f"{args.scenario} - {args.controller} ({args.mode}, from the bag)")
         print(f"plot: {args.plot}")

@@ -6,7 +6,7 @@ Parameters:
     The bag folder to create (``<output>/<name>_0.mcap`` and ``metadata.yaml``).
 ``topics`` (string array, default empty)
     Topics to record. Empty records every topic: the graph's own topics
-    (:data:`arm_graph.topics.GRAPH_TOPICS`) are subscribed at start, so the
+    (:data:`arm_interfaces.topics.GRAPH_TOPICS`) are subscribed at start, so the
     recorder is matched before the simulator publishes, and any other topic
     is added as soon as the graph shows a publisher for it.
 ``overwrite`` (bool, default false)
@@ -29,10 +29,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .node_runtime import StartupError, run
+from arm_interfaces.node_runtime import StartupError, run
 from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec
-from .ros_qos import qos_profile
-from .topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
+from arm_interfaces.ros_qos import qos_profile
+from arm_interfaces.topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
 
 GRAPH_POLL_S = 0.2
 SYNC_PERIOD_S = 1.0

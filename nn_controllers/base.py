@@ -6,6 +6,8 @@ config (see :mod:`.params`), keeps its changing state in itself, and is driven
 one sample at a time by :meth:`Controller.step`, which is the one definition
 of a control step shared by the in-process engine and the ``joint_controller``
 node.
+
+The registry of controller types by name is :mod:`.registry`, above the laws.
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from stanford_arm_sim.signals import Observation
+from arm_interfaces.signals import Observation
 
 
 @dataclass(frozen=True)
@@ -67,30 +69,3 @@ class Controller(ABC):
     @abstractmethod
     def step(self, obs: Observation) -> ControlOutput:
         """The command for sample k, held until sample k+1."""
-
-
-REGISTRY: dict[str, type[Controller]] = {}
-
-
-def register(cls: type[Controller]) -> type[Controller]:
-    """Class decorator: make a controller findable by ``cls.name``."""
-    if cls.name in REGISTRY:
-        raise ValueError(f"controller type {cls.name!r} registered twice")
-    REGISTRY[cls.name] = cls
-    return cls
-
-
-def controller_type(name: str) -> type[Controller]:
-    """The controller class registered as ``name``; ValueError lists the known ones."""
-    import nn_controllers.laws  # noqa: F401  (registers the bundled laws)
-
-    try:
-        return REGISTRY[name]
-    except KeyError:
-        raise ValueError(f"unknown controller type {name!r}; known: {', '.join(sorted(REGISTRY))}") from None
-
-
-def controller_names() -> list[str]:
-    import nn_controllers.laws  # noqa: F401
-
-    return sorted(REGISTRY)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from stanford_arm_sim.arm import StanfordArm
 
-from .base import ControlOutput, Controller, register
+from .base import ControlOutput, Controller
 from .params import param
 
 
@@ -26,7 +26,6 @@ class ComputedTorqueConfig:
                             choices=("reference", "measured"))
 
 
-@register
 class ComputedTorque(Controller):
     name = "computed_torque"
     config_type = ComputedTorqueConfig

@@ -24,14 +24,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from arm_graph import topics
-from arm_graph.assembly import SampleAssembler
-from arm_graph.messages import decode_observation, joint_state, status_msg
-from arm_graph.node_runtime import StartupError, run
-from arm_graph.ros_qos import qos_profile
+from arm_interfaces import topics
+from arm_interfaces.assembly import SampleAssembler
+from arm_interfaces.messages import decode_observation, joint_state, status_msg
+from arm_interfaces.node_runtime import StartupError, run
+from arm_interfaces.ros_qos import qos_profile
 from stanford_arm_sim.dh import joint_names
 
-from .base import controller_type
+from .registry import controller_type
 from .params import build_config, schema
 
 

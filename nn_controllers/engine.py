@@ -33,7 +33,8 @@ import numpy as np
 from stanford_arm_sim.plant import ArmSimulation, PlantConfig
 from stanford_arm_sim.scenario import Scenario
 
-from .base import Controller, controller_type
+from .base import Controller
+from .registry import controller_type
 from .param_file import default_params_file, node_parameters
 from .params import build_config
 

@@ -121,7 +121,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import ControlOutput, Controller, register
+from .base import ControlOutput, Controller
 from .params import param
 from .rls import MODERATE, Rls
 from .subsystem_models import A1, B0, History, regressor_getter, subsystem_model
@@ -181,7 +181,6 @@ def _prbs_next(state: int) -> int:
     return ((state << 1) | (((state >> 6) ^ (state >> 5)) & 1)) & 0x7F
 
 
-@register
 class Mrac(Controller):
     """The MRAC of one joint on subsystem model ``config.variant``.
 
@@ -417,7 +416,6 @@ class Mrac3Config(MracConfig):
     variant: int = param(3, _VARIANT_HELP, 1, 3)
 
 
-@register
 class Mrac1(Mrac):
     """``mrac`` starting on model 1 ("control 1")."""
 
@@ -426,7 +424,6 @@ class Mrac1(Mrac):
     params_file = "mrac"
 
 
-@register
 class Mrac2(Mrac):
     """``mrac`` starting on model 2 ("control 2")."""
 
@@ -435,7 +432,6 @@ class Mrac2(Mrac):
     params_file = "mrac"
 
 
-@register
 class Mrac3(Mrac):
     """``mrac`` starting on model 3 ("control 3")."""
 

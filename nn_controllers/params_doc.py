@@ -5,7 +5,7 @@ section shows; a test checks the README lists every parameter.
 """
 from __future__ import annotations
 
-from .base import controller_names, controller_type
+from .registry import controller_names, controller_type
 from .params import schema
 
 

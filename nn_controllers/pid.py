@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import ControlOutput, Controller, register
+from .base import ControlOutput, Controller
 from .params import param
 
 
@@ -22,7 +22,6 @@ class PidConfig:
     integral_limit: float = param(1.0, "clamp of the integrated error (rad s or m s)", 0.0, 1e3)
 
 
-@register
 class Pid(Controller):
     name = "pid"
     config_type = PidConfig

@@ -14,7 +14,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
-from stanford_arm_sim.signals import Observation
+from arm_interfaces.signals import Observation
 
 
 @dataclass(frozen=True)

@@ -82,7 +82,7 @@ import math
 from collections import deque
 from dataclasses import dataclass, fields
 
-from stanford_arm_sim.signals import Observation
+from arm_interfaces.signals import Observation
 
 from .base import Decision, Supervisor
 

@@ -32,7 +32,7 @@ nets, stored with each), targets 1 / 2, on-line over ``--epochs`` epochs with
 the samples reshuffled every epoch from ``seed``: per-neuron RLS (3.34)-(3.36)
 (``rls``, the dissertation's; forgetting ``lam``, ``P(0) = p0 I``, trace of P
 bounded by its initial value) or back-propagation (3.23) (``backprop``,
-step ``lr``), both from :mod:`rule_supervisor.training`. Defaults
+step ``lr``), both from :mod:`nn_controllers.networks.training`. Defaults
 (:data:`DEFAULTS`): seed 0, 20 epochs, the trainer's lam = 0.99 and p0 = 100
 (back-propagation: lr = 0.1, as in ``mapping_demo``); the training MSE changes
 little after the first 5 epochs (joint_1 3.92 initially, 0.093 after 4, 0.065
@@ -73,9 +73,9 @@ from stanford_arm_sim.scenario import load_scenario
 from .base import Decision, Supervisor
 from .classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
                          default_weights_file, feature_names, features)
-from .mlp import InputScaler, Mlp
+from nn_controllers.networks.mlp import InputScaler, Mlp
 from .registry import build_supervisor
-from .training import BackpropTrainer, RlsTrainer
+from nn_controllers.networks.training import BackpropTrainer, RlsTrainer
 
 PROG = "arm_train_classifier"
 CONTROLLER = "mrac2"

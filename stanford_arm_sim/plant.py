@@ -17,7 +17,7 @@ import numpy as np
 from .arm import Payload, StanfordArm
 from .integrator import rk4_hold
 from .scenario import Scenario
-from .signals import Observation, ReferencePoint
+from arm_interfaces.signals import Observation, ReferencePoint
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import yaml
 
 from . import trajectories
 from .kinematics import inverse_position
-from .signals import ReferencePoint
+from arm_interfaces.signals import ReferencePoint
 
 
 class ScenarioError(ValueError):

@@ -32,10 +32,10 @@ from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
-from arm_graph import topics
-from arm_graph.messages import encode_sample, sample_of, status_msg
-from arm_graph.node_runtime import StartupError, run
-from arm_graph.ros_qos import qos_profile
+from arm_interfaces import topics
+from arm_interfaces.messages import encode_sample, sample_of, status_msg
+from arm_interfaces.node_runtime import StartupError, run
+from arm_interfaces.ros_qos import qos_profile
 
 from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
 from .scenario import ScenarioError, load_scenario
@@ -290,7 +290,7 @@ class ArmSimNode(Node):
 
     # -- the end ----------------------------------------------------------
     def metrics(self) -> dict:
-        from nn_controllers.metrics import tracking_metrics  # the same metrics as arm_experiment
+        from stanford_arm_sim.metrics import tracking_metrics  # the same metrics as arm_experiment
 
         s = self.sim.state
         q = np.array(self.log_q)

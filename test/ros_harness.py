@@ -98,7 +98,7 @@ def assert_bag_equals_csv(bag, csv_path) -> None:
     import numpy as np
 
     from arm_graph.bag_analysis import run_log_from_bag
-    from nn_controllers.run_io import read_run_csv
+    from arm_graph.run_io import read_run_csv
 
     csv = read_run_csv(csv_path)
     log = run_log_from_bag(bag)

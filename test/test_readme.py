@@ -4,7 +4,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from nn_controllers.base import controller_names
+from nn_controllers.registry import controller_names
 from nn_controllers.params_doc import controller_table
 from stanford_arm_sim.scenario import list_scenarios
 

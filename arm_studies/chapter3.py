@@ -1,0 +1,1093 @@
+"""The Chapter 3 comparison (Sec. 3.3, Figs. 3.5-3.10, Table 3.1) as one command.
+
+::
+
+    python -m arm_studies.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
+
+runs computed torque (10 % inertia error), PID and the decentralized MRAC on
+subsystem models 1, 2 and 3 ("controls 1-3") on every Chapter 3 motion with
+the in-process engine (:mod:`.engine`, the closed loop the ROS graph runs),
+and writes into ``--out``:
+
+* ``table.md``: Table 3.1 reproduced - per scenario x controller the RMS and
+  maximum position error of each joint and of the end effector, the learning
+  time to the :data:`BAND` and the saturated samples per joint;
+* ``metrics.json``: the inputs, every run's :func:`.experiment.run_metrics`,
+  the verdict of every claim of Sec. 3.3-3.4.1 and the probes;
+* ``<scenario>.png``: the end-effector error of the five controllers, a
+  magnified panel (:func:`zoom_interval`) and the per-joint errors.
+
+``--report`` writes the page that states, for each claim, whether this
+implementation confirms it. Every verdict is computed from the measured
+metrics by the ``claim_*`` functions below; only the paragraphs that explain a
+claim that does not hold are hand-written (with their numbers filled in from
+the probes), and they are printed only when the claim does not hold.
+
+Definitions (the same text is on the report page):
+
+* end-effector error: ``|p(y_d) - p(y)|``, p the forward kinematics of the
+  first three joints; joint error ``e_i = y_d,i - y_i``; RMS and max over every
+  sample of the run, the 0.2 s learning signal included;
+* *best* in a motion: the lowest RMS end-effector error among the five
+  controllers (a run that did not finish counts as the worst); *beats*: a
+  lower RMS end-effector error;
+* *learning time*: the first instant after which the end-effector error stays
+  below the band for the rest of the run (:func:`.metrics.tracking_metrics`):
+  0 if it never leaves the band, "never" if it is above the band at the end.
+
+The probes (other forgetting factors, sensor noise, an estimator fed the
+commanded instead of the applied effort, learning times at finer bands,
+error windows around the events, the estimators' prediction errors) never
+change a verdict; they are there to explain the ones that differ from the
+dissertation. Nothing here tunes a scenario or a controller default.
+
+Output is deterministic: no wall times are written (they are printed), and
+the sensor noise of the probe comes from a fixed seed.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from stanford_arm_sim.dh import STANFORD_DH, joint_names
+from stanford_arm_sim.plant import FINISHED, PlantConfig
+from stanford_arm_sim.scenario import Scenario, load_scenario
+
+from nn_controllers.registry import controller_type
+from nn_controllers.engine import build_controllers, controller_node_name, controller_config, run_closed_loop
+from arm_graph.experiment import positive_number, run_metrics, with_duration
+from stanford_arm_sim.metrics import ee_error, tracking_metrics
+from arm_graph.plotting import plot_error_panels
+
+PROG = "python -m arm_studies.chapter3"
+COMMAND = f"{PROG} --out docs/chapter3 --report docs/chapter3_report.md"
+
+SCENARIOS = ("parabolic", "step", "effective_inertia", "coupling_inertia", "unknown_load", "power_failure")
+BASELINE = "computed_torque"
+ADAPTIVE = ("mrac1", "mrac2", "mrac3")
+CONTROLLERS = (BASELINE, "pid") + ADAPTIVE
+BAND = 1e-3  # m: the learning-time band on the end-effector error
+LEARNING_BANDS = (1e-3, 5e-4, 2e-4, 1e-4)  # probe: learning time at finer bands
+LEARNING_WINDOW = 0.4  # s: the learning signal (0.2 s) and the first 0.2 s of the motion
+EVENT_TRANSIENT = 0.3  # s after an event counted as its transient (probe windows)
+
+LABELS = {"computed_torque": "computed torque (10 % H error)", "pid": "PID",
+          "mrac1": "control 1 (model 1)", "mrac2": "control 2 (model 2)", "mrac3": "control 3 (model 3)"}
+COLORS = {"computed_torque": "black", "pid": "tab:gray", "mrac1": "tab:blue", "mrac2": "tab:orange",
+          "mrac3": "tab:green"}
+FIGURE = {"parabolic": "3.5", "step": "3.6", "effective_inertia": "3.7", "coupling_inertia": "3.8",
+          "unknown_load": "3.9", "power_failure": "3.10"}
+
+# The claims of SEED_NOTES 1.4. Step has an acceleration jump at 0.4 s and the
+# parabolic profile jumps at its start, middle and end, so the dissertation's
+# "high-speed smooth motions" (control 2) and "acceleration discontinuities"
+# (control 1) overlap; the claims are evaluated as stated: step and parabolic
+# under (b).
+SMOOTH = ("parabolic", "step", "effective_inertia")
+DISCONTINUOUS = ("coupling_inertia", "unknown_load", "power_failure")
+LEARNING_ORDER = ("mrac1", "mrac3", "mrac2")  # claimed: longest learning time first
+
+CLAIM_TEXT = {
+    "a": "All adaptive controls beat computed torque in every motion.",
+    "b": "Control 2 is best for high-speed smooth motions (parabolic, step, effective inertia).",
+    "c": "Control 1 is best with rapidly varying coupling inertia, power failure and an unknown load.",
+    "d": "Learning time: control 1 > control 3 > control 2.",
+}
+
+CONFIRMED, PARTLY, NOT_CONFIRMED, NOT_EVALUATED = "confirmed", "partly confirmed", "not confirmed", "not evaluated"
+
+
+# -- scenario timing --------------------------------------------------------
+def event_time(scenario: Scenario) -> float | None:
+    """The first event of the motion (grasp, power failure, or the instant a
+    ``step`` segment jumps), in seconds; None for a motion without one."""
+    times = [float(ev["time"]) for ev in scenario.events_spec]
+    t0 = scenario.preamble
+    for seg in scenario.segments:
+        if seg["type"] == "step":
+            times.append(t0 + float(seg["args"].get("at", 0.0)))
+        t0 += seg["duration"]
+    times = [t for t in times if t <= scenario.duration]
+    return min(times) if times else None
+
+
+def zoom_interval(scenario: Scenario) -> tuple[float, float, str]:
+    """(t0, t1, what) of the magnified panel: the transient after the event if
+    the motion has one (from 50 ms before to 450 ms after), else the learning
+    phase, the first :data:`LEARNING_WINDOW` seconds."""
+    te = event_time(scenario)
+    if te is None:
+        t1 = min(LEARNING_WINDOW, scenario.duration)
+        return 0.0, t1, f"learning: the first {t1:g} s (0.2 s learning signal, then the start of the motion)"
+    kind = scenario.events_spec[0]["type"].replace("_", " ") if scenario.events_spec else "step"
+    t0, t1 = max(0.0, te - 0.05), min(scenario.duration, te + 0.45)
+    return t0, t1, f"transient after the {kind} at {te:g} s ({t0:g}-{t1:g} s)"
+
+
+# -- runs -------------------------------------------------------------------
+class _Proxy:
+    """A controller seen through a wrapper: same joints, reset passed on; the
+    engine only uses ``joints``, ``reset`` and ``step``."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.joints = inner.joints
+        self.centralized = getattr(inner, "centralized", False)
+
+    def reset(self, obs):
+        self.inner.reset(obs)
+
+    def step(self, obs):
+        return self.inner.step(obs)
+
+
+class _Recorder(_Proxy):
+    """Pass-through that keeps the MRAC's a-priori prediction error per step
+    (the trajectory is bit-identical to an unwrapped run)."""
+
+    def __init__(self, inner):
+        super().__init__(inner)
+        self.prediction_error = []
+
+    def step(self, obs):
+        out = self.inner.step(obs)
+        self.prediction_error.append(float(out.diagnostics.get("prediction_error", math.nan)))
+        return out
+
+
+class _SensorNoise:
+    """Gaussian noise on the measured positions (sigma) and velocities
+    (sqrt(2) sigma / T, a backward difference of the noisy position), the same
+    draw for every controller at a sample, from a fixed seed."""
+
+    def __init__(self, sigma: float, period: float, seed: int = 0):
+        self.sigma, self.sigma_v = sigma, math.sqrt(2.0) * sigma / period
+        self.rng = np.random.default_rng(seed)
+        self.k, self.draw = None, None
+
+    def __call__(self, obs):
+        if obs.k != self.k:
+            n = len(obs.position)
+            self.k = obs.k
+            self.draw = (self.rng.normal(0.0, self.sigma, n), self.rng.normal(0.0, self.sigma_v, n))
+        return dataclasses.replace(obs, position=obs.position + self.draw[0], velocity=obs.velocity + self.draw[1])
+
+
+class _Noisy(_Proxy):
+    def __init__(self, inner, noise: _SensorNoise):
+        super().__init__(inner)
+        self.noise = noise
+
+    def step(self, obs):
+        return self.inner.step(self.noise(obs))
+
+
+class _CommandedEffort(_Proxy):
+    """The controller is told the effort it commanded last instead of the one
+    the plant applied (after saturation; zero during a power failure)."""
+
+    def __init__(self, inner):
+        super().__init__(inner)
+        self.last = None
+
+    def step(self, obs):
+        if self.last is not None:
+            effort = np.array(obs.effort, dtype=float)
+            effort[list(self.joints)] = self.last
+            obs = dataclasses.replace(obs, effort=effort)
+        out = self.inner.step(obs)
+        self.last = np.array(out.effort, dtype=float)
+        return out
+
+
+@dataclass(frozen=True)
+class Probe:
+    """A variation for the probes: MRAC parameter ``overrides`` and/or a
+    ``wrap`` of every controller (``noise`` sigma, or ``commanded`` effort)."""
+
+    key: str
+    label: str
+    overrides: dict = field(default_factory=dict)
+    noise: float = 0.0
+    commanded: bool = False
+
+    @property
+    def touches_baselines(self) -> bool:
+        return bool(self.noise or self.commanded)
+
+
+
+
+def default_forgetting() -> float:
+    """The bundled MRAC forgetting factor (joint 1), for the texts."""
+    return controller_config("mrac1", controller_node_name("mrac1", joint_names(3)[0])).forgetting
+
+
+DEFAULT_LABEL = "defaults (no noise, applied effort)"
+PROBES = (
+    Probe("forgetting_0.90", "RLS forgetting factor lambda = 0.90", {"forgetting": 0.90}),
+    Probe("forgetting_0.95", "lambda = 0.95", {"forgetting": 0.95}),
+    Probe("forgetting_0.995", "lambda = 0.995", {"forgetting": 0.995}),
+    Probe("noise_0.1", "sensor noise 0.1 mrad / 0.1 mm (velocity 14 mrad/s), seed 0", noise=1e-4),
+    Probe("noise_1", "sensor noise 1 mrad / 1 mm (velocity 0.14 rad/s), seed 0", noise=1e-3),
+    Probe("commanded_effort", "estimators fed the commanded, not the applied, effort", commanded=True),
+)
+
+
+def run(scenario: Scenario, controller: str, plant: PlantConfig, probe: Probe | None = None,
+        record: bool = False):
+    """One closed-loop run; returns (log, recorders or None)."""
+    overrides = probe.overrides if probe is not None and controller in ADAPTIVE else None
+    controllers = build_controllers(controller, joint_names(scenario.joints), plant.control_period,
+                                    None, overrides)
+    if probe is not None and probe.noise:
+        noise = _SensorNoise(probe.noise, plant.control_period, seed=0)
+        controllers = [_Noisy(c, noise) for c in controllers]
+    if probe is not None and probe.commanded:
+        controllers = [_CommandedEffort(c) for c in controllers]
+    recorders = None
+    if record:
+        recorders = controllers = [_Recorder(c) for c in controllers]
+    log = run_closed_loop(scenario, controllers, plant)
+    return log, recorders
+
+
+def clean_metrics(log, scenario: str, controller: str, band: float) -> dict:
+    """:func:`.experiment.run_metrics` without the wall time (the files must be reproducible)."""
+    m = run_metrics(log, scenario, controller, band)
+    m.pop("wall_time", None)
+    return m
+
+
+# -- claims -------------------------------------------------------------------
+def index(metrics) -> dict:
+    """{(scenario, controller): metrics} from a list of metric dicts."""
+    return {(m["scenario"], m["controller"]): m for m in metrics}
+
+
+def score(m: dict, key: str = "rms_ee_error") -> float:
+    """``m[key]``; +inf for a run that did not finish (it counts as the worst)."""
+    return float(m[key]) if m.get("status", FINISHED) == FINISHED else math.inf
+
+
+def _scenarios(by: dict) -> list[str]:
+    return list(dict.fromkeys(s for s, _ in by))
+
+
+def _controllers(by: dict) -> list[str]:
+    return list(dict.fromkeys(c for _, c in by))
+
+
+def verdict(cases: list[dict]) -> str:
+    """confirmed if every case holds, partly if some do, not confirmed if none; not evaluated without cases."""
+    if not cases:
+        return NOT_EVALUATED
+    held = sum(c["holds"] for c in cases)
+    return CONFIRMED if held == len(cases) else PARTLY if held else NOT_CONFIRMED
+
+
+def _claim(key: str, cases: list[dict], note: str = "") -> dict:
+    return {"claim": key, "statement": CLAIM_TEXT[key], "verdict": verdict(cases),
+            "holds": sum(c["holds"] for c in cases), "cases": len(cases), "details": cases, "note": note}
+
+
+def _mm(x: float) -> str:
+    return "did not finish" if not math.isfinite(x) else f"{1e3 * x:.3f}"
+
+
+def claim_a(by: dict) -> dict:
+    """(a): in every scenario, every adaptive control has a lower RMS end-effector error than computed torque."""
+    cases = []
+    for s in _scenarios(by):
+        if (s, BASELINE) not in by:
+            continue
+        base = score(by[(s, BASELINE)])
+        for c in ADAPTIVE:
+            if (s, c) not in by:
+                continue
+            rms, mx = score(by[(s, c)]), score(by[(s, c)], "max_ee_error")
+            cases.append({"scenario": s, "controller": c, "holds": rms < base,
+                          "rms_ee_error": rms, "baseline_rms_ee_error": base,
+                          "max_ee_error": mx, "baseline_max_ee_error": score(by[(s, BASELINE)], "max_ee_error"),
+                          "ratio": rms / base if base > 0 and math.isfinite(base) else None})
+    return _claim("a", cases)
+
+
+def best(by: dict, scenario: str, key: str = "rms_ee_error") -> tuple[str, float]:
+    """The controller with the lowest ``key`` in ``scenario`` (ties: the first in run order)."""
+    runs = [(c, score(m, key)) for (s, c), m in by.items() if s == scenario]
+    return min(runs, key=lambda r: r[1])
+
+
+def claim_best(key: str, by: dict, winner: str, scenarios) -> dict:
+    """``winner`` has the lowest RMS end-effector error of all controllers run, in each of ``scenarios``."""
+    cases = []
+    for s in scenarios:
+        if (s, winner) not in by:
+            continue
+        name, value = best(by, s)
+        by_max = best(by, s, "max_ee_error")[0]
+        cases.append({"scenario": s, "holds": name == winner, "best": name, "best_rms_ee_error": value,
+                      "winner_rms_ee_error": score(by[(s, winner)]), "best_by_max": by_max,
+                      "rms_ee_error": {c: score(m) for (s2, c), m in by.items() if s2 == s},
+                      "max_ee_error": {c: score(m, "max_ee_error") for (s2, c), m in by.items() if s2 == s}})
+    return _claim(key, cases)
+
+
+def claim_b(by: dict) -> dict:
+    return claim_best("b", by, "mrac2", SMOOTH)
+
+
+def claim_c(by: dict) -> dict:
+    return claim_best("c", by, "mrac1", DISCONTINUOUS)
+
+
+def _lt(m: dict) -> float:
+    """Learning time, +inf for "never" or a run that did not finish."""
+    lt = m.get("learning_time")
+    return math.inf if lt is None or m.get("status", FINISHED) != FINISHED else float(lt)
+
+
+def claim_d(by: dict) -> dict:
+    """(d): in each scenario, learning time of control 1 > control 3 > control 2 (strictly; "never" is longest)."""
+    cases = []
+    for s in _scenarios(by):
+        if not all((s, c) in by for c in LEARNING_ORDER):
+            continue
+        lts = [_lt(by[(s, c)]) for c in LEARNING_ORDER]
+        holds = all(a > b for a, b in zip(lts, lts[1:]))
+        tie = len(set(lts)) == 1
+        cases.append({"scenario": s, "holds": holds, "tie": tie,
+                      "learning_time": {c: (None if math.isinf(v) else v) for c, v in zip(LEARNING_ORDER, lts)},
+                      "band": by[(s, LEARNING_ORDER[0])].get("learning_band")})
+    ties = sum(c["tie"] for c in cases)
+    note = f"{ties} of {len(cases)} motions: all three learning times equal" if ties else ""
+    return _claim("d", cases, note)
+
+
+CLAIMS = {"a": claim_a, "b": claim_b, "c": claim_c, "d": claim_d}
+
+
+def evaluate_claims(metrics) -> list[dict]:
+    """Every claim's verdict and evidence, computed from a list of metric dicts."""
+    by = index(metrics)
+    return [fn(by) for fn in CLAIMS.values()]
+
+
+# -- probes --------------------------------------------------------------------
+def learning_times(log, bands) -> dict:
+    """{band in mm (str): learning time or None} of one log."""
+    return {f"{1e3 * b:g}": tracking_metrics(log.t, log.position, log.ref_position, band=b)["learning_time"]
+            for b in bands}
+
+
+def _window_rms(log, t0: float, t1: float) -> float | None:
+    e = ee_error(log.position, log.ref_position)
+    mask = (log.t >= t0 - 1e-9) & (log.t < t1 - 1e-9) & np.isfinite(e)
+    return float(np.sqrt(np.mean(e[mask] ** 2))) if mask.any() else None
+
+
+def event_windows(log, scenario: Scenario) -> dict | None:
+    """RMS end-effector error before the event, over its transient and after."""
+    te = event_time(scenario)
+    if te is None:
+        return None
+    t_end = scenario.duration + 1e-6
+    return {"event_time": te,
+            "before": _window_rms(log, 0.0, te),
+            "transient": _window_rms(log, te, te + EVENT_TRANSIENT),
+            "after": _window_rms(log, te + EVENT_TRANSIENT, t_end)}
+
+
+ESTIMATOR_WINDOWS = ((0.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4))
+
+
+def estimator_windows(recorders, period: float) -> dict:
+    """Peak over joints of |a-priori prediction error| (rad/s or m/s) in each
+    of :data:`ESTIMATOR_WINDOWS`, from the recorded MRAC diagnostics."""
+    eps = np.abs(np.array([r.prediction_error for r in recorders], dtype=float)).T
+    t = np.arange(len(eps)) * period
+    out = {}
+    for a, b in ESTIMATOR_WINDOWS:
+        mask = (t >= a - 1e-9) & (t < b - 1e-9)
+        out[f"{a:g}-{b:g}"] = float(np.nanmax(eps[mask])) if mask.any() else None
+    return out
+
+
+def compact(m: dict) -> dict:
+    """The part of a run's metrics the claim evaluators use."""
+    return {k: m[k] for k in ("scenario", "controller", "status", "rms_ee_error", "max_ee_error",
+                              "learning_time", "learning_band") if k in m}
+
+
+# -- tables ------------------------------------------------------------------------
+_KIND = {link.name: link.kind for link in STANFORD_DH}
+
+
+def joint_unit(joint: str) -> str:
+    """Unit of a joint's error in the table: mm for the prismatic joint, mrad otherwise."""
+    return "mm" if _KIND.get(joint) == "prismatic" else "mrad"
+
+
+def _num(x) -> str:
+    return f"{1e3 * x:.3f}"
+
+
+def _learning(m: dict) -> str:
+    return "never" if m["learning_time"] is None else f"{m['learning_time']:.2f}"
+
+
+def table_markdown(metrics: list[dict]) -> str:
+    """Table 3.1 reproduced: one line per run. Errors in mm (end effector,
+    prismatic joint) or mrad (revolute joints), 3 decimals; learning time in s."""
+    joints = metrics[0]["joint_names"] if metrics else []
+    band = metrics[0]["learning_band"] if metrics else BAND
+    units = [joint_unit(j) for j in joints]
+    header = (["scenario", "controller", "RMS ee (mm)", "max ee (mm)"]
+              + [f"RMS {j} ({u})" for j, u in zip(joints, units)]
+              + [f"max {j} ({u})" for j, u in zip(joints, units)]
+              + [f"learning time, {1e3 * band:g} mm (s)", "saturated samples", "status"])
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    for m in metrics:
+        status = m["status"] if m["status"] == FINISHED else f"{m['status']}: {m['message']}"
+        cells = ([m["scenario"], m["controller"], _num(m["rms_ee_error"]), _num(m["max_ee_error"])]
+                 + [_num(v) for v in m["rms_joint_error"]] + [_num(v) for v in m["max_joint_error"]]
+                 + [_learning(m), ", ".join(str(s) for s in m["saturations"]), status])
+        lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def table_page(metrics: list[dict], band: float) -> str:
+    return (f"# Table 3.1 reproduced: Chapter 3 motions x controllers\n\n"
+            f"Generated by `{COMMAND}`; do not edit. RMS and max over every sample of the run "
+            f"(the 0.2 s learning signal included). ee: end-effector error |p(y_d) - p(y)|. "
+            f"Learning time: first instant after which the end-effector error stays below "
+            f"{1e3 * band:g} mm (0: never above it; never: above it at the end). Saturated samples: "
+            f"samples whose command exceeded the joint's effort limit, per joint.\n\n"
+            + table_markdown(metrics))
+
+
+def finite(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    return obj
+
+
+def _md_table(header: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+# -- report ----------------------------------------------------------------------
+def _pct(a: float, b: float) -> str:
+    """How much larger a is than b, in percent."""
+    return f"{100 * (a / b - 1):.0f} %" if b > 0 and math.isfinite(a) and math.isfinite(b) else "n/a"
+
+
+def _short(c: str) -> str:
+    return {"mrac1": "control 1", "mrac2": "control 2", "mrac3": "control 3",
+            "computed_torque": "computed torque", "pid": "PID"}.get(c, c)
+
+
+def _evidence(claim: dict) -> str:
+    """One line of numbers for the summary table."""
+    key, details = claim["claim"], claim["details"]
+    if not details:
+        return "no run of the motions and controllers it needs"
+    if key == "a":
+        worst = max(details, key=lambda d: d["ratio"] if d["ratio"] is not None else math.inf)
+        fails = [f"{d['controller']} on {d['scenario']}" for d in details if not d["holds"]]
+        ratio = "n/a" if worst["ratio"] is None else f"{worst['ratio']:.3f}"
+        text = (f"{claim['holds']}/{claim['cases']} (motion, control) pairs; worst ratio adaptive/computed "
+                f"torque {ratio} ({_short(worst['controller'])}, {worst['scenario']})")
+        return text + (f"; fails: {', '.join(fails)}" if fails else "")
+    if key in ("b", "c"):
+        return "; ".join(f"{d['scenario']}: best {_short(d['best'])} {_mm(d['best_rms_ee_error'])} mm"
+                         + ("" if d["holds"] else f" vs {_mm(d['winner_rms_ee_error'])} mm") for d in details)
+    if key == "d":
+        def fmt(v):
+            return "never" if v is None else f"{v:.2f}"
+        return "; ".join(f"{d['scenario']}: " + " / ".join(fmt(d["learning_time"][c]) for c in LEARNING_ORDER)
+                         for d in details) + " s (controls 1 / 3 / 2)"
+    return ""
+
+
+def _claim_section(claim: dict, explanation: str) -> str:
+    key, details = claim["claim"], claim["details"]
+    out = [f"### ({key}) {claim['statement']}\n",
+           f"**Verdict: {claim['verdict']}** ({claim['holds']} of {claim['cases']} cases hold"
+           + (f"; {claim['note']}" if claim["note"] else "") + ").\n"]
+    if key == "a":
+        rows = {}
+        for d in details:
+            row = rows.setdefault(d["scenario"], [d["scenario"], f"{_mm(d['baseline_rms_ee_error'])} "
+                                                  f"({_mm(d['baseline_max_ee_error'])})"])
+            row.append(f"{_mm(d['rms_ee_error'])} ({_mm(d['max_ee_error'])})" + ("" if d["holds"] else " **no**"))
+        present = [c for c in ADAPTIVE if any(d["controller"] == c for d in details)]
+        header = ["motion", "computed torque"] + [_short(c) for c in present]
+        out.append("RMS (max) end-effector error, mm; **no** marks a control that does not beat computed torque.\n")
+        out.append(_md_table(header, list(rows.values())))
+    elif key in ("b", "c"):
+        controllers = list(dict.fromkeys(c for d in details for c in d["rms_ee_error"]))
+        header = ["motion"] + [_short(c) for c in controllers] + ["best (RMS)", "best (max)", "holds"]
+        rows = [[d["scenario"]] + [f"{_mm(d['rms_ee_error'][c])} ({_mm(d['max_ee_error'][c])})" for c in controllers]
+                + [_short(d["best"]), _short(d["best_by_max"]), "yes" if d["holds"] else "**no**"] for d in details]
+        out.append("RMS (max) end-effector error, mm. Best = lowest RMS; the max is shown for comparison.\n")
+        out.append(_md_table(header, rows))
+    elif key == "d":
+        header = ["motion"] + [f"{_short(c)} (s)" for c in LEARNING_ORDER] + ["1 > 3 > 2"]
+        rows = [[d["scenario"]] + ["never" if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
+                                   for c in LEARNING_ORDER]
+                + ["yes" if d["holds"] else ("tie" if d["tie"] else "**no**")] for d in details]
+        band = details[0]["band"] if details else BAND
+        out.append(f"Learning time to the {1e3 * band:g} mm band.\n")
+        out.append(_md_table(header, rows))
+    if explanation and claim["verdict"] != CONFIRMED:
+        out.append(f"**Why it differs** (interpretation; the numbers are measured):\n\n{explanation}\n")
+    return "\n".join(out)
+
+
+def _best_under(probe: dict, scenario: str) -> str:
+    by = index(probe["runs"])
+    return best(by, scenario)[0] if any(s == scenario for s, _ in by) else "-"
+
+
+def explain_a(claims, probes, by) -> str:
+    claim = claims["a"]
+    fails = [d for d in claim["details"] if not d["holds"]]
+    lines = [f"- {_short(d['controller'])} on {d['scenario']}: {_mm(d['rms_ee_error'])} mm against "
+             f"{_mm(d['baseline_rms_ee_error'])} mm for computed torque." for d in fails]
+    return ("\n".join(lines) + "\n\nComputed torque here has the exact f + g along the reference and a 10 % "
+            "inertia error only; a run where it wins is one where that model error is too small to matter.")
+
+
+def _convergence(conv: dict) -> tuple[str, str, bool]:
+    """(the medians as text, the window in which each control's peak prediction
+    error first falls below 10 % of its start-up value, whether every control
+    got there within the 0.2 s learning signal)."""
+    windows = list(conv[next(iter(conv))])
+    values = "; ".join(f"{_short(c)} " + " / ".join("-" if v is None else f"{v:.1e}" for v in conv[c].values())
+                       for c in conv)
+    values = f"in the windows {', '.join(w + ' s' for w in windows)}: {values}"
+    settle, early = [], True
+    for c, w in conv.items():
+        first = next(iter(w.values()))
+        hit = next((k for k, v in w.items() if v is not None and first and v < 0.1 * first), None)
+        settle.append(f"{_short(c)} {hit + ' s' if hit else 'not within 0.4 s'}")
+        early = early and hit is not None and float(hit.split("-")[1]) <= 0.2 + 1e-9
+    return values, "; ".join(settle), early
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def _change(new: float, old: float) -> str:
+    return f"{100 * (new / old - 1):+.0f} %" if old > 0 and math.isfinite(new) and math.isfinite(old) else "n/a"
+
+
+def explain_b(claims, probes, by) -> str:
+    claim = claims["b"]
+    fails = [d for d in claim["details"] if not d["holds"]]
+    if not fails:
+        return ""
+    lam = default_forgetting()
+    gaps = ", ".join(f"{d['scenario']} {_mm(d['winner_rms_ee_error'])} mm against {_short(d['best'])}'s "
+                     f"{_mm(d['best_rms_ee_error'])} mm (+{_pct(d['winner_rms_ee_error'], d['best_rms_ee_error'])})"
+                     for d in fails)
+    paras = [f"Control 2 is not the best where the dissertation says it is: {gaps}. A reading: model 2 lumps "
+             "gravity, the coupling torques and the change of the effective inertia into one constant V_i that "
+             f"RLS can follow only by forgetting; with lambda = {lam:g} the estimator remembers about "
+             f"1/(1 - lambda) = {1 / (1 - lam):.0f} samples, as long as the fast parts of these motions, so V^_i lags. "
+             "Model 1 writes gravity and coupling as (locally linear) functions of the joint positions, so its "
+             "parameters change slowly along a smooth motion and it predicts what model 2 has to chase."]
+    conv = probes.get("estimator_convergence", {})
+    if conv:
+        values, settle, early = _convergence(conv)
+        paras.append("The dissertation credits control 2 with the fastest convergence. Here the peak a-priori "
+                     f"prediction error (median over the motions) falls below 10 % of its start-up value within "
+                     f"{settle} ({values}; rad/s, m/s for joint_3)"
+                     + (": every estimator has converged before the motion starts at 0.2 s, so fewer parameters "
+                        "buy no head start and what remains is the structure of the models." if early else "."))
+    settings = probes.get("settings", {})
+    default = index(probes.get("default_runs", []))
+    sweep = []
+    for key in ("forgetting_0.90", "forgetting_0.95", "forgetting_0.995"):
+        if key not in settings:
+            continue
+        p = settings[key]
+        c = next(x for x in p["claims"] if x["claim"] == "b")
+        pb = index(p["runs"])
+        elsewhere = ", ".join(f"{d['scenario']} {_short(d['best'])}" for d in c["details"] if not d["holds"])
+        changes2 = [_change(score(pb[(d['scenario'], 'mrac2')]), score(default[(d['scenario'], 'mrac2')]))
+                    for d in c["details"] if (d["scenario"], "mrac2") in default]
+        changes1 = [_change(score(pb[(d['scenario'], 'mrac1')]), score(default[(d['scenario'], 'mrac1')]))
+                    for d in c["details"] if (d["scenario"], "mrac1") in default]
+        sweep.append(f"{p['label']}: control 2 best in {c['holds']} of {c['cases']}"
+                     + (f" (elsewhere {elsewhere})" if elsewhere else "")
+                     + f"; RMS change against lambda = {lam:g}, control 2 {', '.join(changes2)}, "
+                       f"control 1 {', '.join(changes1)}")
+    if sweep:
+        scen = ", ".join(d["scenario"] for d in claim["details"])
+        text = f"Forgetting-factor probe (changes listed for {scen}): " + "; ".join(sweep) + "."
+        short = settings.get("forgetting_0.90")
+        if short is not None:
+            pb = index(short["runs"])
+            rel = {c: np.mean([score(pb[(d['scenario'], c)]) / score(default[(d['scenario'], c)])
+                               for d in claim["details"] if (d['scenario'], c) in default])
+                   for c in ("mrac1", "mrac2")}
+            if rel["mrac2"] < rel["mrac1"]:
+                text += (" A shorter memory helps control 2 more than control 1, which supports the "
+                         "reading that control 2's error is the lag of V^_i; but even then control 2 is not "
+                         "consistently the best.")
+            else:
+                text += (" A shorter memory does not help control 2 more than control 1, which does not "
+                         "support that reading.")
+        paras.append(text)
+    noise = []
+    for key in ("noise_0.1", "noise_1"):
+        if key in settings:
+            c = next(x for x in settings[key]["claims"] if x["claim"] == "b")
+            wins = [d["scenario"] for d in c["details"] if d["holds"]]
+            noise.append(f"{settings[key]['label']}: control 2 best in {c['holds']} of {c['cases']}"
+                         + (f" ({', '.join(wins)})" if wins else ""))
+    if noise:
+        paras.append("Sensor noise (expected to favour the model with the fewest parameters): " + "; ".join(noise) + ".")
+    paras.append(f"The scan's lambda = {lam:g}, the scenarios and the controller defaults were kept; the claim is "
+                 "reported as measured.")
+    return "\n\n".join(paras)
+
+
+def explain_c(claims, probes, by) -> str:
+    claim = claims["c"]
+    fails = [d for d in claim["details"] if not d["holds"]]
+    if not fails:
+        return ""
+    out = []
+    windows = probes.get("event_windows", {})
+    settings = probes.get("settings", {})
+    for d in fails:
+        s = d["scenario"]
+        text = (f"On {s} {_short(d['best'])} has the lowest RMS error ({_mm(d['best_rms_ee_error'])} mm), "
+                f"control 1 {_mm(d['winner_rms_ee_error'])} mm "
+                f"(+{_pct(d['winner_rms_ee_error'], d['best_rms_ee_error'])}).")
+        w = windows.get(s)
+        if w:
+            te = next(iter(w.values()))["event_time"]
+            parts = "; ".join(f"{_short(c)} {_mm(v['before'] or 0)} / {_mm(v['transient'] or 0)} / "
+                              f"{_mm(v['after'] or 0)}" for c, v in w.items())
+            best_after = min(w, key=lambda c: w[c]["after"] if w[c]["after"] is not None else math.inf)
+            best_trans = min(w, key=lambda c: w[c]["transient"] if w[c]["transient"] is not None else math.inf)
+            text += (f" Split at the event ({te:g} s) into before / the {EVENT_TRANSIENT:g} s after it / the rest "
+                     f"(RMS, mm): {parts}. {_cap(_short(best_trans))} is best over the transient, which dominates "
+                     f"the RMS, and {_short(best_after)} after it.")
+            if s == "power_failure" and best_trans != "mrac1":
+                text += (" During the 40 ms failure no control acts, so the error grows alike for all three; "
+                         "the recovery is then set mostly by the position loop (3.1), c = 34 1/s, common to "
+                         "them, and model 1's extra parameters do not shorten it.")
+        p = settings.get("commanded_effort")
+        if p is not None:
+            pb = index(p["runs"])
+            if all((s, c) in pb for c in ADAPTIVE):
+                nums = ", ".join(f"{_short(c)} {_mm(score(pb[(s, c)]))}" for c in ADAPTIVE)
+                winner = best(pb, s)[0]
+                text += (f" Probe: with the estimators fed the commanded instead of the applied effort - as an "
+                         f"adaptive law that is not told of a failure or a saturation would be - the RMS errors on "
+                         f"{s} are {nums} mm, best {_short(winner)}.")
+                if winner == "mrac1":
+                    text += (" Model 1, which explains the motion largely by the joint positions, is the least "
+                             "misled by a torque that was never applied; the dissertation's claim would follow "
+                             "if its estimator saw the commanded torque. This implementation gives the estimator "
+                             "the applied one (nn_controllers/mrac.py), and keeps it.")
+        out.append(text)
+    return "\n\n".join(out)
+
+
+def _first_to_settle(case: dict) -> str | None:
+    """The control with the strictly shortest learning time in a claim-(d) case (None if none is)."""
+    times = {c: math.inf if v is None else v for c, v in case["learning_time"].items()}
+    first = min(times, key=times.get)
+    return first if math.isfinite(times[first]) and sum(v == times[first] for v in times.values()) == 1 else None
+
+
+def explain_d(claims, probes, by) -> str:
+    claim = claims["d"]
+    lines = []
+    ties = [d for d in claim["details"] if d["tie"]]
+    others = [d for d in claim["details"] if not d["tie"] and not d["holds"]]
+    if ties:
+        zero = [d["scenario"] for d in ties if d["learning_time"]["mrac1"] == 0]
+        same = [f"{d['scenario']} ({d['learning_time']['mrac1']:.2f} s)" for d in ties
+                if d["learning_time"]["mrac1"] not in (0, None)]
+        parts = []
+        if zero:
+            parts.append(f"on {', '.join(zero)} no control ever leaves the band (learning time 0)")
+        if same:
+            parts.append(f"on {', '.join(same)} all three settle at the same sample after the event")
+        lines.append(f"At the {1e3 * BAND:g} mm band the learning time mostly does not separate the controls: "
+                     + "; ".join(parts) + ".")
+    if others:
+        with_event = [d["scenario"] for d in others if d["scenario"] in probes.get("event_windows", {})]
+        without = [d["scenario"] for d in others if d["scenario"] not in with_event]
+        text = ("Where the times differ, the order is not 1 > 3 > 2: "
+                + "; ".join(f"{d['scenario']} " + " / ".join(
+                    "never" if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
+                    for c in LEARNING_ORDER) for d in others) + " s (controls 1 / 3 / 2).")
+        if with_event:
+            text += f" On {', '.join(with_event)} the learning time is the recovery from the event"
+            text += (f", and on {', '.join(without)} the end of the last excursion above the band during the "
+                     "motion" if without else "")
+            text += "; neither measures the convergence of the estimator at the start."
+        elif without:
+            text += (f" On {', '.join(without)} it is the end of the last excursion above the band during the "
+                     "motion, not the convergence of the estimator at the start.")
+        lines.append(text)
+    lb = probes.get("learning_bands", {})
+    if lb:
+        counts, fastest_total = [], 0
+        for b, c in lb["claims"].items():
+            fastest = sum(1 for d in c["details"] if _first_to_settle(d) == "mrac1")
+            fastest_total += fastest
+            counts.append(f"{b} mm: holds in {c['holds']} of {c['cases']}, control 1 the first to settle in {fastest}")
+        text = "At finer bands: " + "; ".join(counts) + "."
+        if fastest_total:
+            text += (" Where a band separates the controls, control 1 - claimed the slowest - is often the first "
+                     "to settle, because its error is the smallest (table above).")
+        lines.append(text)
+    conv = probes.get("estimator_convergence", {})
+    if conv:
+        values, settle, early = _convergence(conv)
+        text = ("Measured on the estimators directly, the median peak a-priori prediction error falls below "
+                f"10 % of its start-up value within {settle} ({values}).")
+        if early:
+            text += (" With F(0) = 10000 I on normalized parameters, the 0.2 s learning signal and the PRBS "
+                     "dither of the first 0.1 s, every model is identified within the learning signal, so the "
+                     "ordering by number of parameters (11, 7, 3) has no time to show in the end-effector error; "
+                     "it would need an estimator that converges over many more samples than this one.")
+        lines.append(text)
+    return "\n\n".join(lines)
+
+
+EXPLAIN = {"a": explain_a, "b": explain_b, "c": explain_c, "d": explain_d}
+
+
+def _config_lines(controllers, joints, plant) -> list[str]:
+    """Each controller's configuration as its nodes get it (bundled parameter files)."""
+    out = []
+    names = joint_names(joints)
+    for c in controllers:
+        cls = controller_type(c)
+        nodes = [controller_node_name(c, None)] if cls.centralized else [controller_node_name(c, n) for n in names]
+        configs = {n: dataclasses.asdict(controller_config(c, n)) for n in nodes}
+        distinct = list({json.dumps(v, sort_keys=True): v for v in configs.values()}.values())
+        if len(distinct) == 1:
+            text = ", ".join(f"{k} = {v}" for k, v in distinct[0].items())
+            out.append(f"- `{c}` ({LABELS.get(c, c)}): {text}")
+        else:
+            per = "; ".join(f"{n}: " + ", ".join(f"{k} = {v}" for k, v in cfg.items()) for n, cfg in configs.items())
+            out.append(f"- `{c}` ({LABELS.get(c, c)}): {per}")
+    return out
+
+
+def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
+    """The report page; figures linked relative to the page."""
+    inputs, claims_list, probes = result["inputs"], result["claims"], result["probes"]
+    claims = {c["claim"]: c for c in claims_list}
+    by = index(result["runs"])
+    rel = Path(os.path.relpath(out_dir.resolve(), report_path.resolve().parent)).as_posix()
+    band = inputs["band"]
+    lines = [
+        "# Chapter 3 comparison: decentralized MRAC against computed torque and PID",
+        "",
+        "Sec. 3.3 - 3.4.1, Figs. 3.5 - 3.10 and Table 3.1 of the dissertation, measured with this "
+        "implementation. Generated, not written: the verdicts below are computed from the measured metrics "
+        "by `arm_studies/chapter3.py` (`claim_a` ... `claim_d`); rerunning the command regenerates this "
+        "page, the table and the metrics identically. Only the \"why it differs\" paragraphs are hand-written "
+        "text, with their numbers filled in from the runs.",
+        "",
+        "Regenerate (from the repository root; under a minute):",
+        "",
+        "```",
+        COMMAND,
+        "```",
+        "",
+        "The switched control of Sec. 3.4.2 - 3.5 (rule base and NN classifier choosing these controls per "
+        "joint on the composite task, Figs. 3.19 - 3.21) is measured on its own page: "
+        "[composite_report.md](composite_report.md) (`make composite`).",
+        "",
+    ]
+    if inputs.get("shortened"):
+        lines += [f"**This page comes from a shortened configuration:** {inputs['shortened']}.", ""]
+    lines += [
+        "## Inputs",
+        "",
+        f"- Motions (`stanford_arm_sim/scenarios/<name>.yaml`): {', '.join(inputs['scenarios'])}.",
+        f"- Controllers: {', '.join(inputs['controllers'])}, each from its bundled parameter file "
+        "(`nn_controllers/config/`):",
+        *[f"  {line}" for line in inputs["controller_config"]],
+        f"- Plant: control period T = {inputs['control_period']} s, RK4 step {inputs['integration_step']} s; "
+        "in-process engine (`nn_controllers.engine.run_closed_loop`, the loop the ROS graph runs).",
+        f"- Learning-time band: {1e3 * band:g} mm on the end-effector error.",
+        "",
+        "## Definitions",
+        "",
+        "- End-effector error: |p(y_d) - p(y)|, p the forward kinematics of the three joints; joint error "
+        "e_i = y_d,i - y_i. RMS and max over every sample of the run, the 0.2 s learning signal included.",
+        "- *Best* in a motion: the lowest RMS end-effector error among the controllers run (the max is shown "
+        "beside it); a run that did not finish counts as the worst. *Beats*: a lower RMS end-effector error.",
+        f"- *Learning time*: the first instant after which the end-effector error stays below {1e3 * band:g} mm "
+        "for the rest of the run (`tracking_metrics(..., band=...)`): 0 if it never leaves the band, never if "
+        "it is above the band at the end. (d) holds in a motion if the times are strictly ordered 1 > 3 > 2 "
+        "(never counts as the longest); equal times do not hold.",
+        "- Verdict: *confirmed* if the claim holds in every case, *partly confirmed* if in some, "
+        "*not confirmed* if in none.",
+        "- Step has an acceleration jump at 0.4 s and the parabolic profile jumps at its start, middle and "
+        "end, so the dissertation's \"high-speed smooth motions\" (control 2) and \"acceleration "
+        "discontinuities\" (control 1) overlap. The claims are evaluated as stated: parabolic, step and "
+        "effective inertia under (b); coupling inertia, unknown load and power failure under (c).",
+        "",
+        "## Verdicts",
+        "",
+        _md_table(["claim", "verdict", "numbers"],
+                  [[f"({c['claim']}) {c['statement']}", f"**{c['verdict']}**", _evidence(c)] for c in claims_list]),
+        "## The claims in detail",
+        "",
+    ]
+    for c in claims_list:
+        explanation = EXPLAIN[c["claim"]](claims, probes, by) if c["verdict"] not in (CONFIRMED, NOT_EVALUATED) else ""
+        lines += [_claim_section(c, explanation), ""]
+    lines += ["## Table 3.1 (reproduced)", "",
+              f"Also in [`{rel}/table.md`]({rel}/table.md); every run's full metrics in "
+              f"[`{rel}/metrics.json`]({rel}/metrics.json). Errors in mm (end effector, prismatic joint_3) or "
+              f"mrad (revolute joints); learning time to {1e3 * band:g} mm in s; saturated samples per joint.", "",
+              table_markdown(result["runs"]), "## Figures", ""]
+    for s in inputs["scenarios"]:
+        z = inputs["zoom"][s]
+        fig = FIGURE.get(s)
+        lines += [f"![{s}]({rel}/{s}.png)", "",
+                  f"*{'Fig. ' + fig + ' (analogue), ' if fig else ''}{s}*: end-effector error of the "
+                  f"{len(inputs['controllers'])} controllers (log scale, top), magnified over the {z['what']} "
+                  f"(middle; shaded on the top panel), and |y_d - y| per joint (bottom). Dashed: the "
+                  f"{1e3 * band:g} mm band; red shading: power failure; purple line: grasp.", ""]
+    lines += _probe_section(probes, inputs)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _probe_section(probes: dict, inputs: dict) -> list[str]:
+    if not probes:
+        return []
+    lines = ["## Probes (never used for the verdicts)", "",
+             "Extra runs and measures that explain the verdicts; the scenarios and the controller defaults "
+             "are those above.", ""]
+    settings = probes.get("settings", {})
+    if settings:
+        scen = inputs["scenarios"]
+        rows = [[DEFAULT_LABEL] + [_short(best(index(probes["default_runs"]), s)[0]) for s in scen]
+                + [c["verdict"] for c in probes["default_claims"] if c["claim"] in "abc"]]
+        for p in settings.values():
+            rows.append([p["label"]] + [_short(_best_under(p, s)) for s in scen]
+                        + [c["verdict"] for c in p["claims"] if c["claim"] in "abc"])
+        lines += ["### Best control (lowest RMS end-effector error) under variations", "",
+                  "MRAC parameter variations rerun the three controls only (computed torque and PID unchanged); "
+                  "noise and the commanded-effort probe rerun all five controllers.", "",
+                  _md_table(["variation"] + scen + ["(a)", "(b)", "(c)"], rows),
+                  "RMS end-effector error (mm) of controls 1 / 2 / 3 under each variation:", ""]
+        rows = []
+        for label, runs in [(DEFAULT_LABEL, probes["default_runs"])] + \
+                [(p["label"], p["runs"]) for p in settings.values()]:
+            by = index(runs)
+            rows.append([label] + [" / ".join(_mm(score(by[(s, c)])) if (s, c) in by else "-" for c in ADAPTIVE)
+                                   for s in scen])
+        lines += [_md_table(["variation"] + scen, rows)]
+    lb = probes.get("learning_bands")
+    if lb:
+        scen = list(lb["times"])
+        def cell(s, c, b):
+            if c not in lb["times"][s]:
+                return "-"
+            v = lb["times"][s][c][b]
+            return "never" if v is None else f"{v:.2f}"
+
+        rows = [[f"{b} mm"] + [" / ".join(cell(s, c, b) for c in LEARNING_ORDER) for s in scen]
+                + [lb["claims"][b]["verdict"]] for b in lb["bands"]]
+        lines += ["### Learning time at finer bands", "",
+                  "Learning time (s) of controls 1 / 3 / 2 (the claimed order, longest first) at each band, and "
+                  "the verdict of (d) at that band:", "",
+                  _md_table(["band"] + scen + ["(d)"], rows)]
+    windows = probes.get("event_windows")
+    if windows:
+        rows = []
+        for s, w in windows.items():
+            for c, v in w.items():
+                rows.append([s, f"{v['event_time']:g}", _short(c)]
+                            + [_mm(v[k]) if v[k] is not None else "-" for k in ("before", "transient", "after")])
+        lines += ["### Error around the events", "",
+                  f"RMS end-effector error (mm) before the event, over the {EVENT_TRANSIENT:g} s after it, and "
+                  "after that:", "",
+                  _md_table(["motion", "event (s)", "control", "before", "transient", "after"], rows)]
+    conv = probes.get("estimator_convergence")
+    if conv:
+        windows = list(conv[next(iter(conv))])
+        rows = [[_short(c)] + [f"{v:.1e}" if v is not None else "-" for v in conv[c].values()] for c in conv]
+        lines += ["### Estimator convergence", "",
+                  "Median over the motions of the peak (over joints) |a-priori prediction error| "
+                  "eps(k) = y'(k) - theta^(k-1)^T phi(k-1) (rad/s; m/s for joint_3) in each window:", "",
+                  _md_table(["control"] + [f"{w} s" for w in windows], rows)]
+    return lines
+
+
+# -- the command ---------------------------------------------------------------
+def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfig, band: float = BAND,
+            probes: bool = True, progress: bool = True, figures: Path | None = None) -> dict:
+    """Run everything; return {"inputs", "runs", "claims", "probes"} (and draw the figures into ``figures``)."""
+    adaptive = [c for c in controllers if c in ADAPTIVE]
+    probe_runs = sum(len(scenarios) * (len(controllers) if p.touches_baselines else len(adaptive))
+                     for p in PROBES) if probes else 0
+    total = len(scenarios) * len(controllers) + probe_runs
+    runs, windows, convergence, lt_times = [], {}, {c: [] for c in adaptive}, {}
+    with tqdm(total=total, unit="run", file=sys.stderr, disable=not progress) as bar:
+        for scenario in scenarios:
+            logs = {}
+            for c in controllers:
+                bar.set_postfix_str(f"{scenario.name}/{c}")
+                log, recorders = run(scenario, c, plant, record=c in ADAPTIVE)
+                runs.append(clean_metrics(log, scenario.name, c, band))
+                logs[c] = log
+                if c in ADAPTIVE:
+                    convergence[c].append(estimator_windows(recorders, plant.control_period))
+                    lt_times.setdefault(scenario.name, {})[c] = learning_times(log, LEARNING_BANDS)
+                    w = event_windows(log, scenario)
+                    if w is not None:
+                        windows.setdefault(scenario.name, {})[c] = w
+                bar.update()
+            if figures is not None:
+                t0, t1, what = zoom_interval(scenario)
+                plot_error_panels({LABELS.get(c, c): g for c, g in logs.items()}, figures / f"{scenario.name}.png",
+                                  title=_figure_title(scenario.name), band=band,
+                                  zoom=(t0, t1), zoom_label=f"magnified: {what}",
+                                  colors={LABELS.get(c, c): COLORS.get(c) for c in logs})
+        result_probes = {}
+        if probes:
+            settings = {}
+            default = [compact(m) for m in runs]
+            for p in PROBES:
+                rerun = controllers if p.touches_baselines else adaptive
+                out = [m for m in default if m["controller"] not in rerun]
+                for scenario in scenarios:
+                    for c in rerun:
+                        bar.set_postfix_str(f"{p.key}: {scenario.name}/{c}")
+                        log, _ = run(scenario, c, plant, p)
+                        out.append(compact(clean_metrics(log, scenario.name, c, band)))
+                        bar.update()
+                order = {(s.name, c): i for i, (s, c) in enumerate((s, c) for s in scenarios for c in controllers)}
+                out.sort(key=lambda m: order[(m["scenario"], m["controller"])])
+                settings[p.key] = {"label": p.label, "overrides": p.overrides, "noise": p.noise,
+                                   "commanded_effort": p.commanded, "runs": out, "claims": evaluate_claims(out)}
+            result_probes["default_runs"] = default
+            result_probes["default_claims"] = evaluate_claims(default)
+            result_probes["settings"] = settings
+    if probes and adaptive:
+        bands = [f"{1e3 * b:g}" for b in LEARNING_BANDS]
+        claims_at = {}
+        for b, bval in zip(bands, LEARNING_BANDS):
+            ms = [dict(compact(m), learning_time=lt_times[m["scenario"]][m["controller"]][b], learning_band=bval)
+                  for m in runs if m["controller"] in ADAPTIVE]
+            claims_at[b] = claim_d(index(ms))
+        result_probes["learning_bands"] = {"bands": bands, "times": lt_times, "claims": claims_at}
+        result_probes["event_windows"] = windows
+        result_probes["estimator_convergence"] = {
+            c: {w: float(np.median([v[w] for v in convergence[c] if v[w] is not None]))
+                for w in convergence[c][0]} for c in adaptive if convergence[c]}
+    return {"runs": runs, "claims": evaluate_claims(runs), "probes": result_probes}
+
+
+def _figure_title(name: str) -> str:
+    fig = FIGURE.get(name)
+    return f"{name}: end-effector and joint errors" + (f" (Fig. {fig} analogue)" if fig else "")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description="The Chapter 3 comparison (Sec. 3.3, Table 3.1): runs, "
+                                "table, figures, metrics and the report page with computed verdicts.")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR",
+                   help="folder for table.md, metrics.json and the figures (created if missing)")
+    p.add_argument("--report", type=Path, metavar="FILE", help="write the report page here")
+    p.add_argument("--scenario", nargs="+", default=list(SCENARIOS), metavar="NAME",
+                   help="motions (default: every Chapter 3 motion)")
+    p.add_argument("--controller", nargs="+", default=list(CONTROLLERS), metavar="NAME",
+                   help="controllers (default: %(default)s)")
+    p.add_argument("--duration", type=positive_number, metavar="SECONDS", help="shorten every run (tests)")
+    p.add_argument("--band", type=positive_number, default=BAND, metavar="METERS",
+                   help="learning-time band on the end-effector error (default %(default)s)")
+    p.add_argument("--no-probes", action="store_true", help="skip the probe runs")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no table on stdout")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    start = time.perf_counter()
+    plant = PlantConfig().validate()
+    try:
+        scenarios = [with_duration(load_scenario(s), args.duration, plant.control_period) for s in args.scenario]
+        for c in args.controller:
+            controller_type(c)
+    except (ValueError, OSError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    controllers = list(dict.fromkeys(args.controller))
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    result = compute(scenarios, controllers, plant, args.band, probes=not args.no_probes,
+                     progress=not args.quiet, figures=out)
+    shortened = []
+    if [s.name for s in scenarios] != list(SCENARIOS):
+        shortened.append(f"motions {', '.join(s.name for s in scenarios)}")
+    if controllers != list(CONTROLLERS):
+        shortened.append(f"controllers {', '.join(controllers)}")
+    if args.duration is not None:
+        shortened.append(f"duration {args.duration:g} s")
+    if args.band != BAND:
+        shortened.append(f"band {1e3 * args.band:g} mm")
+    if args.no_probes:
+        shortened.append("no probes")
+    result["inputs"] = {
+        "command": COMMAND, "scenarios": [s.name for s in scenarios], "controllers": controllers,
+        "band": args.band, "control_period": plant.control_period, "integration_step": plant.integration_step,
+        "duration_override": args.duration, "shortened": "; ".join(shortened),
+        "controller_config": _config_lines(controllers, scenarios[0].joints if scenarios else 3, plant),
+        "zoom": {s.name: dict(zip(("t0", "t1", "what"), zoom_interval(s))) for s in scenarios},
+    }
+    result = {k: result[k] for k in ("inputs", "claims", "runs", "probes")}
+    table = table_page(result["runs"], args.band)
+    (out / "table.md").write_text(table)
+    (out / "metrics.json").write_text(json.dumps(finite(result), indent=1, allow_nan=False) + "\n")
+    if args.report is not None:
+        args.report.parent.mkdir(parents=True, exist_ok=True)
+        args.report.write_text(report_markdown(result, out, args.report))
+    if not args.quiet:
+        print(table_markdown(result["runs"]), end="")
+        for c in result["claims"]:
+            print(f"({c['claim']}) {c['verdict']}: {_evidence(c)}")
+        print(f"{PROG}: {len(result['runs'])} runs (+ probes) in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    return 0 if all(m["status"] == FINISHED for m in result["runs"]) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

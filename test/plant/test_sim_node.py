@@ -1,0 +1,163 @@
+"""The arm_sim node over DDS, driven by a hand-written controller in the test process:
+bad commands are refused and counted, a silent joint ends the run naming it, a
+diverging plant ends with an error status, and the lockstep protocol waits."""
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_interfaces import topics
+from arm_interfaces.messages import joint_state, sample_of, status_values
+from arm_interfaces.ros_qos import qos_profile
+from ros_harness import NodeProcess, fresh_domain, node_processes, probe_node, ros_env, spin_until
+
+PERIOD_NS = 10_000_000
+NAMES = ("joint_1", "joint_2", "joint_3")
+
+
+def _sim(domain, *extra):
+    return NodeProcess("stanford_arm_sim.sim_node",
+                       ["-p", "scenario:=parabolic", "-p", "required_subscribers:=1",
+                        "-p", "required_command_publishers:=1", *extra], ros_env(domain))
+
+
+class Driver:
+    """Subscribes like a controller; records states and statuses; publishes commands."""
+
+    def __init__(self, node):
+        qos = qos_profile(topics.DATA_QOS)
+        self.states, self.statuses, self.urdf = [], [], []
+        node.create_subscription(JointState, topics.JOINT_STATES, self.states.append, qos)
+        node.create_subscription(DiagnosticArray, topics.ARM_STATUS, self.statuses.append, qos)
+        # The simulator waits for subscribers on all of its per-sample topics.
+        node.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: None, qos)
+        node.create_subscription(String, topics.ROBOT_DESCRIPTION, self.urdf.append,
+                                 qos_profile(topics.LATCHED_QOS))
+        self.pub = node.create_publisher(JointState, topics.JOINT_COMMANDS, qos)
+
+    def command(self, k, names, efforts):
+        self.pub.publish(joint_state(names, k * PERIOD_NS, [], [], efforts))
+
+    def last_k(self):
+        return sample_of(self.states[-1].header.stamp, PERIOD_NS) if self.states else -1
+
+
+def test_bad_commands_are_refused_counted_and_the_plant_stays_finite():
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        drv = Driver(node)
+        sim = _sim(domain, "-p", "duration:=0.05")
+        procs.append(sim)
+        spin_until(ex, lambda: drv.states, 30, "sample 0")
+        spin_until(ex, lambda: drv.urdf, 5, "the latched URDF")
+        assert "<robot name=\"stanford_arm\">" in drv.urdf[0].data
+        drv.command(0, ["joint_7"], [1.0])
+        drv.command(0, ["joint_1", "joint_2", "joint_3"], [math.nan, 0.0, 0.0])
+        drv.command(0, ["joint_1", "joint_2", "joint_3"], [0.0, math.inf, 0.0])
+        ex.spin_once(timeout_sec=0.3)
+        assert drv.last_k() == 0, "a sample with refused commands must not advance"
+        for k in range(5):
+            drv.command(k, list(NAMES), [0.0, 0.0, 50.0])
+            spin_until(ex, lambda: drv.last_k() == k + 1, 10, f"sample {k + 1}")
+        assert sim.wait(20) == 0, sim.output
+        spin_until(ex, lambda: status_values(drv.statuses[-1]).get("sample") == "5", 5, "final status")
+        final = status_values(drv.statuses[-1])
+        assert final["rejected_commands"] == "3"
+        assert all(math.isfinite(x) for m in drv.states for x in (*m.position, *m.velocity, *m.effort))
+        assert "unknown joint 'joint_7'" in sim.output and "non-finite effort" in sim.output
+        assert "Traceback" not in sim.output
+
+
+def test_a_silent_joint_ends_the_run_with_an_error_naming_it():
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        drv = Driver(node)
+        sim = _sim(domain, "-p", "command_timeout:=1.0")
+        procs.append(sim)
+        spin_until(ex, lambda: drv.states, 30, "sample 0")
+        drv.command(0, ["joint_1", "joint_2"], [0.0, 0.0])   # joint_3 never answers
+        assert sim.wait(20) == 1, sim.output
+        spin_until(ex, lambda: any(s.status[0].level == s.status[0].ERROR for s in drv.statuses), 5, "error status")
+        err = [s for s in drv.statuses if s.status[0].level == s.status[0].ERROR][-1]
+        assert "joint_3" in status_values(err)["error"] and "joint_1" not in status_values(err)["error"]
+        assert "no command from joint_3 for sample 0" in sim.output
+
+
+def test_a_diverging_plant_ends_the_run_with_an_error_status():
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        drv = Driver(node)
+        sim = _sim(domain, "-p", "effort_limits:=[1.0e308, 1.0e308, 1.0e308]")
+        procs.append(sim)
+        spin_until(ex, lambda: drv.states, 30, "sample 0")
+        k = 0
+        while sim.alive() and k < 20:
+            drv.command(k, list(NAMES), [1e308, -1e308, 1e308])
+            ex.spin_once(timeout_sec=0.2)
+            k = max(k, drv.last_k())
+        assert sim.wait(20) == 1, sim.output
+        spin_until(ex, lambda: any(s.status[0].message == "diverged" for s in drv.statuses), 5, "diverged status")
+        assert "non-finite plant state" in sim.output
+        assert all(math.isfinite(x) for m in drv.states for x in m.position)
+
+
+def test_unknown_scenario_exits_2_with_one_line():
+    domain = fresh_domain()
+    with node_processes() as procs:
+        sim = NodeProcess("stanford_arm_sim.sim_node", ["-p", "scenario:=no_such_motion"], ros_env(domain))
+        procs.append(sim)
+        assert sim.wait(30) == 2
+        assert "unknown scenario 'no_such_motion'" in sim.output
+        assert "Traceback" not in sim.output
+
+
+def _recorded_errors(bag):
+    from arm_graph.bag import read_bag
+
+    msgs = read_bag(bag)
+    def level(s):  # a `byte` field: bytes from rclpy, int or bytes from the MCAP decoder
+        return s.level[0] if isinstance(s.level, (bytes, bytearray)) else int(s.level)
+
+    return [s for _, m in msgs[topics.ARM_STATUS] for s in m.status if level(s) == 2], msgs
+
+
+def test_silent_joint_and_divergence_are_recorded_in_a_closed_bag(tmp_path):
+    """The error that ends a run is in the bag, and the bag is complete (metadata written)."""
+    from arm_graph.bag import read_metadata
+
+    for name, extra, efforts, needle in (
+            ("silent", ["-p", "command_timeout:=1.0"], None, "no command from joint_3"),
+            ("diverged", ["-p", "effort_limits:=[1.0e308, 1.0e308, 1.0e308]"], [1e308, -1e308, 1e308],
+             "non-finite plant state")):
+        domain = fresh_domain()
+        bag = tmp_path / name
+        with node_processes() as procs, probe_node(domain) as (node, ex):
+            drv = Driver(node)
+            rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={bag}"], ros_env(domain))
+            procs.append(rec)
+            sim = NodeProcess("stanford_arm_sim.sim_node",
+                              ["-p", "scenario:=parabolic", "-p", "required_subscribers:=2",
+                               "-p", "required_command_publishers:=1", *extra], ros_env(domain))
+            procs.append(sim)
+            spin_until(ex, lambda: drv.states, 30, "sample 0")
+            k = 0
+            while sim.alive() and k < 20:
+                if efforts is None:
+                    drv.command(k, ["joint_1", "joint_2"], [0.0, 0.0])   # joint_3 stays silent
+                else:
+                    drv.command(k, list(NAMES), efforts)
+                ex.spin_once(timeout_sec=0.2)
+                k = max(k, drv.last_k())
+            assert sim.wait(30) == 1, sim.output
+            assert rec.stop() == 0, rec.output
+        errors, msgs = _recorded_errors(bag)
+        assert errors and needle in status_values_from(errors[-1])["error"], (name, errors)
+        assert read_metadata(bag)["message_count"] == sum(len(v) for v in msgs.values())
+
+
+def status_values_from(status):
+    return {kv.key: kv.value for kv in status.values}

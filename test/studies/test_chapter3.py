@@ -1,0 +1,186 @@
+"""The Chapter 3 comparison command: files, table = metrics, determinism, and the claim evaluators."""
+import json
+import math
+import re
+
+import pytest
+
+from arm_studies import chapter3
+from arm_studies.chapter3 import (CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, claim_a, claim_b, claim_c,
+                                     claim_d, event_time, index, main, table_markdown, verdict, zoom_interval)
+from stanford_arm_sim.scenario import load_scenario
+
+SCENARIOS = ("step", "power_failure")
+CONTROLLERS = ("computed_torque", "mrac1", "mrac2")
+DURATION = "1.0"  # long enough for the step (0.4 s) and the power failure (0.8 s)
+
+
+def _args(out, report):
+    return ["--out", str(out), "--report", str(report), "--scenario", *SCENARIOS,
+            "--controller", *CONTROLLERS, "--duration", DURATION, "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    """The shortened configuration, generated twice into different folders."""
+    outs = []
+    for name in ("first", "second"):
+        root = tmp_path_factory.mktemp(name)
+        code = main(_args(root / "chapter3", root / "report.md"))
+        outs.append((code, root))
+    return outs
+
+
+def test_files_exist(generated):
+    code, root = generated[0]
+    assert code == 0
+    out = root / "chapter3"
+    for name in ("table.md", "metrics.json", "report.md"):
+        path = root / name if name == "report.md" else out / name
+        assert path.stat().st_size > 0, name
+    for s in SCENARIOS:
+        png = out / f"{s}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert png.stat().st_size < 200_000, f"{png} is {png.stat().st_size} bytes"
+    report = (root / "report.md").read_text()
+    assert chapter3.COMMAND in report
+    assert "shortened configuration" in report
+    for s in SCENARIOS:
+        assert f"](chapter3/{s}.png)" in report  # figure links relative to the page
+
+
+def test_rerun_is_identical(generated):
+    (_, a), (_, b) = generated
+    for name in ("table.md", "metrics.json"):
+        assert (a / "chapter3" / name).read_text() == (b / "chapter3" / name).read_text(), name
+    assert (a / "report.md").read_text() == (b / "report.md").read_text()
+    assert "wall_time" not in (a / "chapter3" / "metrics.json").read_text()
+
+
+def _table_rows(text):
+    rows = [line.strip("|").split("|") for line in text.splitlines() if line.startswith("| ")]
+    header = [c.strip() for c in rows[0]]
+    return [dict(zip(header, (c.strip() for c in row))) for row in rows[1:]]
+
+
+def test_table_numbers_equal_metrics(generated):
+    _, root = generated[0]
+    result = json.loads((root / "chapter3" / "metrics.json").read_text())
+    rows = _table_rows((root / "chapter3" / "table.md").read_text())
+    runs = result["runs"]
+    assert [(r["scenario"], r["controller"]) for r in rows] == [(m["scenario"], m["controller"]) for m in runs]
+    assert [(m["scenario"], m["controller"]) for m in runs] == [(s, c) for s in SCENARIOS for c in CONTROLLERS]
+    for row, m in zip(rows, runs):
+        assert float(row["RMS ee (mm)"]) == round(1e3 * m["rms_ee_error"], 3)
+        assert float(row["max ee (mm)"]) == round(1e3 * m["max_ee_error"], 3)
+        for i, joint in enumerate(m["joint_names"]):
+            unit = "mm" if joint == "joint_3" else "mrad"
+            assert float(row[f"RMS {joint} ({unit})"]) == round(1e3 * m["rms_joint_error"][i], 3)
+            assert float(row[f"max {joint} ({unit})"]) == round(1e3 * m["max_joint_error"][i], 3)
+        learning = row["learning time, 1 mm (s)"]
+        assert (m["learning_time"] is None) if learning == "never" else float(learning) == round(m["learning_time"], 2)
+        assert row["saturated samples"] == ", ".join(str(s) for s in m["saturations"])
+        assert m["learning_band"] == chapter3.BAND
+    # The report embeds the same table and the verdicts computed from these metrics.
+    report = (root / "report.md").read_text()
+    assert table_markdown(runs) in report
+    assert [c["verdict"] for c in result["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(runs)]
+    for c in result["claims"]:
+        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** |" in report
+
+
+def test_event_times_and_zoom():
+    assert event_time(load_scenario("step")) == pytest.approx(0.4)
+    assert event_time(load_scenario("unknown_load")) == pytest.approx(0.6)
+    assert event_time(load_scenario("power_failure")) == pytest.approx(0.8)
+    assert event_time(load_scenario("coupling_inertia")) is None
+    t0, t1, what = zoom_interval(load_scenario("parabolic"))
+    assert (t0, t1) == (0.0, 0.4) and what.startswith("learning")
+    t0, t1, what = zoom_interval(load_scenario("power_failure"))
+    assert t0 == pytest.approx(0.75) and t1 == pytest.approx(1.25) and "power failure" in what
+
+
+# -- the claim evaluators on constructed metrics -------------------------------------------
+def _m(scenario, controller, rms, mx=None, learning=0.0, status="finished"):
+    return {"scenario": scenario, "controller": controller, "status": status, "rms_ee_error": rms,
+            "max_ee_error": 2 * rms if mx is None else mx, "learning_time": learning, "learning_band": 1e-3}
+
+
+def _runs(values, scenarios=chapter3.SCENARIOS, **kw):
+    """values: {controller: rms} (the same in every scenario) or {scenario: {controller: rms}}."""
+    out = []
+    for s in scenarios:
+        per = values.get(s, values)
+        out += [_m(s, c, rms, **kw) for c, rms in per.items()]
+    return out
+
+
+def test_verdict_levels():
+    assert verdict([]) == NOT_EVALUATED
+    assert verdict([{"holds": True}, {"holds": True}]) == CONFIRMED
+    assert verdict([{"holds": True}, {"holds": False}]) == PARTLY
+    assert verdict([{"holds": False}]) == NOT_CONFIRMED
+
+
+def test_claim_a():
+    holds = index(_runs({"computed_torque": 5e-3, "pid": 1e-2, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}))
+    c = claim_a(holds)
+    assert c["verdict"] == CONFIRMED and c["cases"] == 3 * len(chapter3.SCENARIOS)
+    fails = _runs({"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4})
+    next(m for m in fails if m["scenario"] == "step" and m["controller"] == "mrac3")["rms_ee_error"] = 6e-3
+    c = claim_a(index(fails))
+    assert c["verdict"] == PARTLY
+    assert [(d["scenario"], d["controller"]) for d in c["details"] if not d["holds"]] == [("step", "mrac3")]
+    # A run that did not finish never beats the baseline, however small its error over the samples it has.
+    broken = _runs({"computed_torque": 5e-3, "mrac1": 1e-4}, scenarios=("step",))
+    broken[1]["status"] = "diverged"
+    assert claim_a(index(broken))["verdict"] == NOT_CONFIRMED
+
+
+def test_claim_b_and_c():
+    as_claimed = {s: {"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 3e-4} for s in chapter3.SMOOTH}
+    as_claimed.update({s: {"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}
+                       for s in chapter3.DISCONTINUOUS})
+    by = index(_runs(as_claimed))
+    assert claim_b(by)["verdict"] == CONFIRMED
+    assert claim_c(by)["verdict"] == CONFIRMED
+    control1_everywhere = index(_runs({"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}))
+    b = claim_b(control1_everywhere)
+    assert b["verdict"] == NOT_CONFIRMED and {d["best"] for d in b["details"]} == {"mrac1"}
+    assert claim_c(control1_everywhere)["verdict"] == CONFIRMED
+    # Best is by RMS, not by max.
+    runs = [_m("power_failure", "mrac1", 1e-4, mx=9e-3), _m("power_failure", "mrac2", 2e-4, mx=1e-3)]
+    c = claim_c(index(runs))
+    assert c["verdict"] == CONFIRMED and c["details"][0]["best_by_max"] == "mrac2"
+    # Without the claimed winner, nothing to evaluate.
+    assert claim_b(index(_runs({"mrac1": 1e-4}, scenarios=("step",))))["verdict"] == NOT_EVALUATED
+
+
+def test_claim_d():
+    def runs(times):
+        return index([_m(s, c, 1e-4, learning=t) for s in ("step", "parabolic") for c, t in times.items()])
+
+    assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}))["verdict"] == CONFIRMED
+    # "never" (None) is the longest learning time.
+    assert claim_d(runs({"mrac1": None, "mrac3": 0.4, "mrac2": 0.3}))["verdict"] == CONFIRMED
+    wrong = claim_d(runs({"mrac1": 0.3, "mrac3": 0.4, "mrac2": 0.5}))
+    assert wrong["verdict"] == NOT_CONFIRMED and not any(d["tie"] for d in wrong["details"])
+    tie = claim_d(runs({"mrac1": 0.0, "mrac3": 0.0, "mrac2": 0.0}))
+    assert tie["verdict"] == NOT_CONFIRMED and all(d["tie"] for d in tie["details"]) and "equal" in tie["note"]
+    # A partial order (1 > 3 = 2) does not hold.
+    assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.3, "mrac2": 0.3}))["verdict"] == NOT_CONFIRMED
+    assert claim_d(runs({"mrac1": 0.5, "mrac2": 0.3}))["verdict"] == NOT_EVALUATED
+
+
+def test_explanations_follow_the_numbers():
+    """The hand-written paragraphs appear only under a claim that does not hold."""
+    result = {"runs": [], "claims": [], "probes": {}}
+    good = _runs({s: {"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 3e-4} for s in chapter3.SMOOTH},
+                 scenarios=chapter3.SMOOTH)
+    claims = {c["claim"]: c for c in chapter3.evaluate_claims(good)}
+    assert chapter3.explain_b(claims, result["probes"], index(good)) == ""
+    bad = _runs({"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}, scenarios=chapter3.SMOOTH)
+    claims = {c["claim"]: c for c in chapter3.evaluate_claims(bad)}
+    text = chapter3.explain_b(claims, result["probes"], index(bad))
+    assert "0.200 mm against control 1's 0.100 mm (+100 %)" in text
+    assert math.isfinite(float(re.search(r"\+(\d+) %", text).group(1)))
