@@ -4,7 +4,8 @@ Publishes, for every sample k: ``/joint_states`` (position, velocity, applied
 effort), ``/reference`` (the reference at k and k+1), ``/arm_status`` (power,
 load, counters, run status) and ``/clock``; latches the URDF on
 ``/robot_description``. Takes ``/joint_commands`` (JointState: joint names and
-efforts, stamped with the sample they answer).
+efforts, stamped with the sample they answer); a command message with any
+invalid entry is refused whole (:mod:`stanford_arm_sim.commands`).
 
 ``mode = lockstep``: publish k, wait for every joint's command for k, integrate,
 publish k+1 - as fast as the graph allows and reproducible bit for bit.
@@ -33,10 +34,11 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_graph import topics
-from arm_graph.messages import encode_sample, sample_of, status_msg
+from arm_graph.messages import encode_sample, sample_of, stamp_ns, status_msg
 from arm_graph.node_runtime import StartupError, run
 from arm_graph.ros_qos import qos_profile
 
+from .commands import Refused, Stale, validate_command
 from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
 from .scenario import ScenarioError, load_scenario
 
@@ -199,27 +201,17 @@ class ArmSimNode(Node):
     def _on_command(self, msg: JointState) -> None:
         if not self.started or self.exit_code is not None:
             return
-        try:
-            k = sample_of(msg.header.stamp, self.period_ns)
-        except ValueError as exc:
-            self._reject(f"command from {msg.name}: {exc}")
+        # Judged whole before anything is applied (see stanford_arm_sim.commands).
+        verdict = validate_command(msg.name, msg.effort, stamp_ns(msg.header.stamp), self.period_ns,
+                                   self.sim.state.k, self.index)
+        if isinstance(verdict, Refused):
+            self._reject(verdict.reason)
             return
-        if len(msg.name) != len(msg.effort):
-            self._reject(f"command with {len(msg.name)} names and {len(msg.effort)} efforts")
+        if isinstance(verdict, Stale):
+            # A late or repeated answer to an earlier sample: never applied to this one.
+            self.stale += 1
             return
-        current = self.sim.state.k
-        for name, effort in zip(msg.name, msg.effort):
-            i = self.index.get(name)
-            if i is None:
-                self._reject(f"command for unknown joint {name!r}; joints are {', '.join(self.names)}")
-                continue
-            if not math.isfinite(effort):
-                self._reject(f"non-finite effort {effort!r} for {name} at sample {k} refused")
-                continue
-            if k != current:
-                # A late or repeated answer to an earlier sample: never applied to this one.
-                self.stale += 1
-                continue
+        for i, effort in verdict.entries:
             self.pending[i] = effort
             if self.realtime:
                 self.held[i] = effort
