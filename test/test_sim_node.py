@@ -4,6 +4,7 @@ diverging plant ends with an error status, and the lockstep protocol waits."""
 from __future__ import annotations
 
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
@@ -42,6 +43,14 @@ class Driver:
     def command(self, k, names, efforts):
         self.pub.publish(joint_state(names, k * PERIOD_NS, [], [], efforts))
 
+    def wait_matched(self, ex, timeout=30):
+        """The simulator starts once it sees our publisher, but our publisher may not have
+        matched its subscription yet: a command published before that would be lost."""
+        spin_until(ex, lambda: self.pub.get_subscription_count() >= 1, timeout, "the simulator's command subscription")
+
+    def rejected(self):
+        return max((int(status_values(s).get("rejected_commands", 0)) for s in self.statuses), default=0)
+
     def last_k(self):
         return sample_of(self.states[-1].header.stamp, PERIOD_NS) if self.states else -1
 
@@ -53,13 +62,22 @@ def test_bad_commands_are_refused_counted_and_the_plant_stays_finite():
         sim = _sim(domain, "-p", "duration:=0.05")
         procs.append(sim)
         spin_until(ex, lambda: drv.states, 30, "sample 0")
-        spin_until(ex, lambda: drv.urdf, 5, "the latched URDF")
+        spin_until(ex, lambda: drv.urdf, 20, "the latched URDF")
         assert "<robot name=\"stanford_arm\">" in drv.urdf[0].data
+        drv.wait_matched(ex)
         drv.command(0, ["joint_7"], [1.0])
         drv.command(0, ["joint_1", "joint_2", "joint_3"], [math.nan, 0.0, 0.0])
         drv.command(0, ["joint_1", "joint_2", "joint_3"], [0.0, math.inf, 0.0])
-        ex.spin_once(timeout_sec=0.3)
+        # Every joint now has an entry from a message that was refused in part: the sample
+        # must not advance. The simulator re-sends sample 0 while it waits (resend_interval),
+        # its status counting the refusals; once all three are counted, give a sample 1
+        # a generous grace period to show up.
+        spin_until(ex, lambda: drv.rejected() == 3, 20, "three rejections in /arm_status")
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
         assert drv.last_k() == 0, "a sample with refused commands must not advance"
+        assert all(sample_of(m.header.stamp, PERIOD_NS) == 0 for m in drv.states)
         for k in range(5):
             drv.command(k, list(NAMES), [0.0, 0.0, 50.0])
             spin_until(ex, lambda: drv.last_k() == k + 1, 10, f"sample {k + 1}")
@@ -79,6 +97,7 @@ def test_a_silent_joint_ends_the_run_with_an_error_naming_it():
         sim = _sim(domain, "-p", "command_timeout:=1.0")
         procs.append(sim)
         spin_until(ex, lambda: drv.states, 30, "sample 0")
+        drv.wait_matched(ex)
         drv.command(0, ["joint_1", "joint_2"], [0.0, 0.0])   # joint_3 never answers
         assert sim.wait(20) == 1, sim.output
         spin_until(ex, lambda: any(s.status[0].level == s.status[0].ERROR for s in drv.statuses), 5, "error status")
@@ -94,6 +113,7 @@ def test_a_diverging_plant_ends_the_run_with_an_error_status():
         sim = _sim(domain, "-p", "effort_limits:=[1.0e308, 1.0e308, 1.0e308]")
         procs.append(sim)
         spin_until(ex, lambda: drv.states, 30, "sample 0")
+        drv.wait_matched(ex)
         k = 0
         while sim.alive() and k < 20:
             drv.command(k, list(NAMES), [1e308, -1e308, 1e308])
@@ -144,6 +164,7 @@ def test_silent_joint_and_divergence_are_recorded_in_a_closed_bag(tmp_path):
                                "-p", "required_command_publishers:=1", *extra], ros_env(domain))
             procs.append(sim)
             spin_until(ex, lambda: drv.states, 30, "sample 0")
+            drv.wait_matched(ex)
             k = 0
             while sim.alive() and k < 20:
                 if efforts is None:
