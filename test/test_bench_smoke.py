@@ -85,6 +85,7 @@ def test_sizes_scale():
     assert quick["lockstep_duration"] < full["lockstep_duration"]
 
 
+@pytest.mark.ros   # runs the graph over DDS (`make stress`)
 def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
     """main(): ping-pong, lockstep (multi-process and composed) and realtime at a tiny size; JSON and table."""
     out = tmp_path / "bench.json"

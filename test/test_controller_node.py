@@ -9,6 +9,8 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 
 from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env, spin_until, probe_node
 
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
+
 
 def _double(name, value):
     return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))

@@ -20,6 +20,8 @@ from arm_graph.bag_analysis import run_log_from_bag
 from nn_controllers.run_io import read_run_csv
 from ros_harness import fresh_domain
 
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
+
 DURATION = "0.6"
 
 

@@ -10,6 +10,8 @@ import pytest
 from ros_harness import fresh_domain
 from stanford_arm_sim.scenario import list_scenarios
 
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
+
 
 def launch(*args, timeout=180):
     return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()), *args],

@@ -24,6 +24,8 @@ from arm_graph.recorder_node import offered_qos, request_matching
 from arm_graph.ros_qos import qos_profile
 from arm_graph.topics import DATA_QOS, JOINT_STATES, ROSOUT
 
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
+
 BIN = Path(sys.executable).parent
 MATCH_TIMEOUT_S = 20.0
 EXIT_TIMEOUT_S = 15.0

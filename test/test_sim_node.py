@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import time
 
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -15,6 +16,8 @@ from arm_graph import topics
 from arm_graph.messages import joint_state, sample_of, status_values
 from arm_graph.ros_qos import qos_profile
 from ros_harness import NodeProcess, fresh_domain, node_processes, probe_node, ros_env, spin_until
+
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 PERIOD_NS = 10_000_000
 NAMES = ("joint_1", "joint_2", "joint_3")

@@ -10,11 +10,14 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from arm_graph import topics
 from arm_graph.bag import read_bag
 from arm_graph.messages import sample_of, status_values
 from ros_harness import assert_bag_equals_csv, NodeProcess, fresh_domain, node_processes, ros_env
+
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 DURATION = "1.0"
 PERIOD_NS = 10_000_000

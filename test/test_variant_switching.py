@@ -14,6 +14,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters, SetParametersAtomically
@@ -25,6 +26,8 @@ from arm_graph.bag import read_bag
 from arm_graph.messages import sample_of, status_values
 from arm_graph.ros_qos import qos_profile
 from ros_harness import assert_bag_equals_csv, fresh_domain, probe_node, spin_until
+
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 DURATION = "1.5"
 CHANGES = [(40, "joint_1", 1), (70, "joint_2", 3), (110, "joint_1", 2)]
