@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench experiment chapter3 classifier composite clean
+.PHONY: venv demo test stress bench experiment chapter3 classifier composite clean
 
 venv: $(STAMP)
 
@@ -21,6 +21,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The DDS tests (marker `ros`) STRESS_N times (default 5) with every core busy;
+# a table of passes and failures per test. STRESS_ARGS selects other tests.
+stress: $(STAMP)
+	$(BIN)/python test/stress.py
 
 bench: $(STAMP)
 	$(BIN)/python -m arm_graph.bench
