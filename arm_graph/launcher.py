@@ -20,7 +20,7 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from arm_interfaces import topics
@@ -28,11 +28,37 @@ from arm_interfaces import topics
 
 @dataclass
 class NodeSpec:
-    """A node to start: its ROS name, the module whose ``main`` runs it, its ROS arguments."""
+    """A node to start: its ROS name, the module whose ``main`` runs it, the console script
+    that calls that ``main`` (what ``ros2 run nn_arm_control <executable>`` starts), its ROS
+    arguments."""
 
     name: str
     module: str
+    executable: str
     ros_args: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class GraphOptions:
+    """What the graph is started with: ``arm_launch``'s options and the launch arguments of
+    ``launch/arm.launch.py`` both become one of these, and :func:`graph_nodes` turns it into
+    the node list, so the two front ends cannot start different graphs."""
+
+    scenario: str = "composite"
+    controller: str = "pid"
+    supervisor: str | None = None       # None, "rules", "classifier" or "off"
+    mode: str = "lockstep"
+    duration: float | None = None       # None: the scenario's own
+    bag: str | None = None
+    overwrite: bool = False
+    params_file: str | None = None      # None: the controller type's bundled file
+    control_period: float = 0.01
+    extra_subscribers: int = 0
+
+    @classmethod
+    def from_args(cls, args) -> "GraphOptions":
+        """The options of a parsed ``arm_launch`` command line."""
+        return cls(**{f.name: getattr(args, f.name) for f in fields(cls)})
 
 
 def _p(name, value) -> list:
@@ -41,39 +67,41 @@ def _p(name, value) -> list:
     return ["-p", f"{name}:={value}"]
 
 
-def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
-    """The recorder (if any), the controller nodes and the simulator, in start order."""
+def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]:
+    """The recorder (if any), the controller nodes, the supervisor (if any) and the simulator,
+    in start order; ``metrics_file``: where the simulator writes the run's metrics ('' none)."""
     from nn_controllers.registry import controller_type
     from nn_controllers.engine import controller_node_name
     from nn_controllers.param_file import default_params_file
     from stanford_arm_sim.dh import joint_names
 
-    cls = controller_type(args.controller)
+    o = options
+    cls = controller_type(o.controller)
     names = joint_names(3)
-    params_file = args.params_file or default_params_file(cls.params_file_name())
-    common = _p("control_period", args.control_period)
+    params_file = o.params_file or default_params_file(cls.params_file_name())
+    common = _p("control_period", o.control_period)
     specs = []
-    if args.bag:
-        specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node",
-                              _p("output", os.path.abspath(args.bag)) + _p("overwrite", args.overwrite)))
+    if o.bag:
+        specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node", "bag_recorder",
+                              _p("output", os.path.abspath(o.bag)) + _p("overwrite", o.overwrite)))
     joints = [None] if cls.centralized else list(names)
     for joint in joints:
-        node = controller_node_name(args.controller, joint)
-        ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", args.controller) + common
+        node = controller_node_name(o.controller, joint)
+        ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", o.controller) + common
         if Path(params_file).exists():
             ros += ["--params-file", str(params_file)]
-        specs.append(NodeSpec(node, "nn_controllers.controller_node", ros))
+        specs.append(NodeSpec(node, "nn_controllers.controller_node", "joint_controller", ros))
     n_ctrl = len(joints)
-    supervised = args.supervisor is not None
+    supervised = o.supervisor is not None
     if supervised:
-        specs.append(NodeSpec(topics.SUPERVISOR_NODE, "rule_supervisor.supervisor_node",
-                              _p("mode", args.supervisor) + _p("lockstep", args.mode == "lockstep") + common))
-    sim = (_p("scenario", args.scenario) + _p("mode", args.mode) + common
-           + _p("duration", float(args.duration or 0.0))
-           + _p("required_subscribers", n_ctrl + (1 if args.bag else 0) + int(supervised) + args.extra_subscribers)
+        specs.append(NodeSpec(topics.SUPERVISOR_NODE, "rule_supervisor.supervisor_node", "supervisor",
+                              _p("mode", o.supervisor) + _p("lockstep", o.mode == "lockstep") + common))
+    sim = (_p("scenario", o.scenario) + _p("mode", o.mode) + common
+           + _p("duration", float(o.duration or 0.0))
+           + _p("required_subscribers", n_ctrl + (1 if o.bag else 0) + int(supervised) + o.extra_subscribers)
            + _p("wait_for_supervisor", supervised)
            + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
-    specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", sim))
+    specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", "arm_sim", sim))
     return specs
 
 
@@ -295,7 +323,7 @@ def main(argv=None) -> int:
     env = isolated_env(args.domain_id)
     with tempfile.TemporaryDirectory() as tmp:
         metrics_file = os.path.join(tmp, "metrics.json")
-        specs = graph_nodes(args, metrics_file)
+        specs = graph_nodes(GraphOptions.from_args(args), metrics_file)
         print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
               f"{'composed' if args.composed else f'{len(specs)} processes'}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
               flush=True)

@@ -122,6 +122,9 @@ def test_installed_layout(ws):
         == bundled_yaml("stanford_arm_sim/scenarios")
     assert sorted(p.name for p in (ws.prefix / "share" / PACKAGE / "config").glob("*.yaml")) \
         == bundled_yaml("nn_controllers/config")
+    # The ros2 launch file, where `ros2 launch nn_arm_control arm.launch.py` looks for it.
+    launch_file = ws.prefix / "share" / PACKAGE / "launch" / "arm.launch.py"
+    assert launch_file.is_file() and launch_file.read_text() == (REPO / "launch" / "arm.launch.py").read_text()
 
     lib = ws.prefix / "lib" / PACKAGE
     assert sorted(p.name for p in lib.iterdir()) == sorted(EXECUTABLES)
