@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +47,7 @@ _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _PRIMITIVES = frozenset({
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
     "int32", "uint32", "int64", "uint64", "string", "wstring"})
+MCAP_MAGIC = b"\x89MCAP0\r\n"
 _TYPE_NAME = re.compile(r"^([a-zA-Z][a-zA-Z0-9_]*)/(?:msg/)?([a-zA-Z][a-zA-Z0-9_]*)$")
 
 
@@ -57,6 +57,88 @@ class BagError(Exception):
 
 class BagExistsError(BagError):
     """The output folder of a new bag already exists and overwriting was not asked for."""
+
+
+class NotABagError(BagError):
+    """Overwriting was asked for, but what is at the output path is not a bag this recorder wrote."""
+
+
+# A crashed arm_bag_repair leaves its staging folder (a bag itself) inside the bag it repaired.
+_REPAIR_STAGING = re.compile(r"^\.repair-\d+$")
+_METADATA_TMP = METADATA_FILE + ".tmp"
+
+
+def bag_files(folder: str | os.PathLike) -> list[Path]:
+    """Every file of the bag at ``folder``, deepest first, ready to be removed one by one.
+
+    ``folder`` must be recognisably a bag this recorder (or ``arm_bag_repair``)
+    wrote: a real folder holding nothing but ``*.mcap`` files (each empty or
+    starting with the MCAP magic), at most a rosbag2 ``metadata.yaml``, the
+    ``metadata.yaml.tmp`` of an interrupted atomic write and the staging
+    folder of an interrupted repair (itself such a bag). A complete bag, a
+    partial one left by a killed recorder and an empty folder qualify. Anything
+    else raises :class:`NotABagError` naming what does not belong; nothing is
+    removed here.
+    """
+    folder = Path(folder)
+    return _bag_files(folder, nested=False)
+
+
+def _bag_files(folder: Path, nested: bool) -> list[Path]:
+    def refuse(why: str):
+        raise NotABagError(f"{folder} is not a bag this recorder wrote ({why}); "
+                           f"refusing to overwrite it: remove it yourself or choose another path")
+
+    if folder.is_symlink():
+        refuse("it is a symbolic link")
+    if not folder.is_dir():
+        refuse("it is not a folder" if folder.exists() else "it does not exist")
+    here = Path.cwd().resolve()
+    resolved = folder.resolve()
+    if resolved == here or resolved in here.parents:
+        refuse("it is the current directory or one of its parents")
+    files: list[Path] = []
+    for entry in sorted(folder.iterdir()):
+        name = entry.name
+        if entry.is_symlink():
+            refuse(f"{name} is a symbolic link")
+        if entry.is_dir():
+            if nested or not _REPAIR_STAGING.match(name):
+                refuse(f"it holds the folder {name}")
+            files += _bag_files(entry, nested=True)
+            files.append(entry)
+            continue
+        if not entry.is_file():
+            refuse(f"{name} is not a regular file")
+        if name.endswith(".mcap"):
+            with open(entry, "rb") as f:
+                head = f.read(len(MCAP_MAGIC))
+            if head and not MCAP_MAGIC.startswith(head):
+                refuse(f"{name} is not an MCAP file")
+        elif name == METADATA_FILE:
+            try:
+                info = yaml.safe_load(entry.read_text())
+            except (yaml.YAMLError, UnicodeDecodeError):
+                info = None
+            if not isinstance(info, dict) or "rosbag2_bagfile_information" not in info:
+                refuse(f"{name} is not rosbag2 metadata")
+        elif name != _METADATA_TMP:
+            refuse(f"it holds {name}, which is not part of a bag")
+        files.append(entry)
+    return files
+
+
+def remove_bag(folder: str | os.PathLike) -> None:
+    """Delete the bag at ``folder`` (see :func:`bag_files`), or raise :class:`NotABagError`
+    having touched nothing. Files go one by one, then the (now empty) folders, so a
+    file that appears meanwhile makes the removal fail rather than vanish."""
+    folder = Path(folder)
+    for path in bag_files(folder):
+        if path.is_dir():
+            path.rmdir()
+        else:
+            path.unlink()
+    folder.rmdir()
 
 
 @dataclass(frozen=True)
@@ -222,10 +304,7 @@ class BagWriter:
         if self.folder.exists() or self.folder.is_symlink():
             if not overwrite:
                 raise BagExistsError(f"bag folder {self.folder} already exists")
-            if self.folder.is_dir() and not self.folder.is_symlink():
-                shutil.rmtree(self.folder)
-            else:
-                self.folder.unlink()
+            remove_bag(self.folder)
         self.folder.mkdir(parents=True)
         self.file_name = file_name or f"{self.folder.name}_0.mcap"
         self.mcap_path = self.folder / self.file_name

@@ -17,9 +17,7 @@ from pathlib import Path
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
-from .bag import METADATA_FILE, BagError, BagInfo, BagWriter, TopicSpec, bag_info, mcap_file
-
-MCAP_MAGIC = b"\x89MCAP0\r\n"
+from .bag import MCAP_MAGIC, METADATA_FILE, BagError, BagInfo, BagWriter, TopicSpec, bag_info, mcap_file
 
 
 @dataclass

@@ -289,9 +289,17 @@ def main(argv=None) -> int:
     except ScenarioError as exc:
         print(f"arm_launch: error: {exc}", file=sys.stderr)
         return 2
-    if args.bag and Path(args.bag).exists() and not args.overwrite:
-        print(f"arm_launch: error: bag folder {args.bag} exists; pass --overwrite or choose another", file=sys.stderr)
-        return 2
+    if args.bag and (Path(args.bag).exists() or Path(args.bag).is_symlink()):
+        if not args.overwrite:
+            print(f"arm_launch: error: bag folder {args.bag} exists; pass --overwrite or choose another",
+                  file=sys.stderr)
+            return 2
+        from arm_graph.bag import BagError, bag_files
+        try:
+            bag_files(args.bag)   # the recorder removes it only if it is a bag; refuse before anything starts
+        except BagError as exc:
+            print(f"arm_launch: error: {exc}", file=sys.stderr)
+            return 2
     env = isolated_env(args.domain_id)
     with tempfile.TemporaryDirectory() as tmp:
         metrics_file = os.path.join(tmp, "metrics.json")

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import shutil
+from pathlib import Path
 
 import pytest
 import yaml
@@ -197,6 +198,65 @@ def test_existing_folder_is_refused_unless_overwrite(small_bag):
     with bag.BagWriter(small_bag, overwrite=True):
         pass
     assert bag.bag_info(small_bag).message_count == 0
+
+
+def _tree(root):
+    """Every path under ``root`` with its bytes (None for a folder): what 'touch nothing' compares."""
+    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes())
+            for p in sorted(root.rglob("*"))}
+
+
+@pytest.mark.parametrize("make, why", [
+    (lambda f: (f.mkdir(), (f / "notes.txt").write_text("precious")), "it holds notes.txt"),
+    (lambda f: (f.mkdir(), (f / "run_0.mcap").write_bytes(b"\x89MCAP0\r\n"),
+                (f / "notes.txt").write_text("precious")), "it holds notes.txt"),
+    (lambda f: f.write_text("a plain file"), "it is not a folder"),
+    (lambda f: (f.mkdir(), (f / "sub").mkdir(), (f / "sub" / "x").write_text("x")), "holds the folder sub"),
+    (lambda f: (f.mkdir(), (f / "run_0.mcap").write_text("not mcap at all")), "run_0.mcap is not an MCAP file"),
+    (lambda f: (f.mkdir(), (f / "metadata.yaml").write_text("shopping: [milk]\n")), "not rosbag2 metadata"),
+    (lambda f: (f.parent.joinpath("target").mkdir(), f.symlink_to(f.parent / "target")), "symbolic link"),
+])
+def test_overwrite_refuses_what_is_not_a_bag_and_touches_nothing(tmp_path, make, why):
+    make(tmp_path / "out")
+    before = _tree(tmp_path)
+    with pytest.raises(bag.NotABagError, match=why):
+        bag.BagWriter(tmp_path / "out", overwrite=True)
+    assert _tree(tmp_path) == before
+
+
+@pytest.mark.parametrize("where", [".", "..", "repo"])
+def test_overwrite_refuses_the_current_directory_and_its_parents(small_bag, tmp_path, monkeypatch, where):
+    # Even a folder that looks like a bag: the user's working directory is never removed.
+    monkeypatch.chdir(small_bag)
+    target = {"." : ".", "..": "..", "repo": str(tmp_path)}[where]
+    before = _tree(tmp_path)
+    with pytest.raises(bag.NotABagError, match="current directory or one of its parents"):
+        bag.BagWriter(target, overwrite=True)
+    assert _tree(tmp_path) == before
+
+
+def test_overwrite_refuses_the_repository_root(tmp_path):
+    root = Path(bag.__file__).resolve().parents[1]
+    with pytest.raises(bag.NotABagError, match="not a bag this recorder wrote"):
+        bag.bag_files(root)
+    assert (root / "setup.py").is_file()
+
+
+def test_overwrite_replaces_a_complete_a_partial_and_an_empty_bag(small_bag, tmp_path):
+    # Partial: a killed recorder (no metadata.yaml), a torn metadata write, a killed repair.
+    partial = tmp_path / "partial"
+    partial.mkdir()
+    (partial / "partial_0.mcap").write_bytes(bag.MCAP_MAGIC + b"torn")
+    (partial / "metadata.yaml.tmp").write_text("rosbag2_bagfile_inf")
+    staging = partial / ".repair-4242"
+    staging.mkdir()
+    (staging / "partial_0.mcap").write_bytes(b"")
+    (tmp_path / "empty").mkdir()
+    for folder in (small_bag, partial, tmp_path / "empty"):
+        with bag.BagWriter(folder, overwrite=True):
+            pass
+        assert sorted(p.name for p in folder.iterdir()) == sorted(["metadata.yaml", f"{folder.name}_0.mcap"])
+        assert bag.bag_info(folder).message_count == 0
 
 
 def test_empty_bag_is_complete(tmp_path):

@@ -43,6 +43,35 @@ def test_bad_arguments_exit_2_with_one_line(args, needle):
     assert len(errors) == 1
 
 
+def launch_in(cwd, *args, timeout=180):
+    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()), *args],
+                          capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+def _tree(root):
+    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes()) for p in sorted(root.rglob("*"))}
+
+
+@pytest.mark.parametrize("target, make", [
+    ("out", lambda d: ((d / "out").mkdir(), (d / "out" / "thesis.tex").write_text("precious"))),
+    ("out", lambda d: (d / "out").write_text("a plain file")),
+    (".", lambda d: (d / "run_0.mcap").write_bytes(b"")),   # even when . looks like a bag
+    ("..", lambda d: None),
+], ids=["foreign-file", "plain-file", "dot", "parent"])
+def test_overwrite_refuses_what_the_recorder_did_not_write(tmp_path, target, make):
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "keep.txt").write_text("mine")
+    make(work)
+    before = _tree(tmp_path)
+    r = launch_in(work, "--scenario", "step", "--duration", "0.1", "--bag", target, "--overwrite", timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "refusing to overwrite" in r.stderr and "Traceback" not in r.stdout + r.stderr
+    assert len([line for line in r.stderr.splitlines() if "error" in line]) == 1
+    assert "ROS_DOMAIN_ID" not in r.stdout, "refused before any node started"
+    assert _tree(tmp_path) == before
+
+
 def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path):
     params = tmp_path / "bad.yaml"
     params.write_text("joint_2_controller:\n  ros__parameters:\n    kp: -5.0\n")

@@ -209,10 +209,22 @@ def test_missing_output_is_refused(tmp_path, ros_env):
     assert "'output' is required" in proc.stderr and "Traceback" not in proc.stderr
 
 
+def test_overwrite_refuses_a_folder_with_a_foreign_file(tmp_path, ros_env):
+    output, log = tmp_path / "run", tmp_path / "recorder.log"
+    with bag.BagWriter(output):
+        pass
+    (output / "notes.txt").write_text("precious")
+    with recorder(ros_env, log, output, "overwrite:=true") as proc:
+        assert proc.wait(EXIT_TIMEOUT_S) == 2
+    text = log.read_text()
+    assert "not a bag this recorder wrote" in text and "notes.txt" in text and "Traceback" not in text
+    assert sorted(p.name for p in output.iterdir()) == ["metadata.yaml", "notes.txt", "run_0.mcap"]
+
+
 def test_overwrite_replaces_the_folder(tmp_path, ros_env):
     output, log = tmp_path / "run", tmp_path / "recorder.log"
     output.mkdir()
-    (output / "stale.txt").write_text("old")
+    (output / "run_0.mcap").write_bytes(bag.MCAP_MAGIC)   # what a killed recorder leaves
     with recorder(ros_env, log, output, "overwrite:=true") as proc:
         deadline = time.monotonic() + MATCH_TIMEOUT_S
         while "recording to" not in log.read_text():
