@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import json
 import math
 import sys
@@ -34,40 +33,18 @@ from tqdm import tqdm
 
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
-from stanford_arm_sim.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
+from stanford_arm_sim.scenario import Scenario, load_scenario
 
-from nn_controllers.registry import controller_names, controller_type
-from nn_controllers.engine import ParameterChange, RunLog, build_controllers, check_supervisable, run_closed_loop
-from nn_controllers.params import build_config
+from nn_controllers.registry import controller_names
+from nn_controllers.engine import ParameterChange, RunLog, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import tracking_metrics
 from .plotting import plot_comparison, plot_run
+from .run_checks import (ALL, build_supervisor, check_changes, check_controllers, check_run,  # noqa: F401
+                         check_supervisor, resolve_controllers, resolve_scenarios, with_duration)
 from .run_io import write_run_csv
 
 PROG = "arm_experiment"
 DEFAULT_BAND = 0.005  # m: the learning-time band on the end-effector error
-ALL = "all"
-
-
-def with_duration(scenario: Scenario, duration: float | None, period: float) -> Scenario:
-    """``scenario`` run for ``duration`` seconds instead of its own (None: unchanged).
-
-    Events after the new end never happen; the reference is cut where the run ends.
-    """
-    if duration is None:
-        return scenario
-    if not (math.isfinite(duration) and round(duration / period) >= 1):
-        raise ValueError(f"duration must be at least one control period ({period} s), got {duration!r}")
-    return dataclasses.replace(scenario, duration=float(duration))
-
-
-def build_supervisor(supervisor, joints, period: float):
-    """``supervisor`` as a Supervisor: None stays None, a name is built from the registry with
-    its bundled parameter file, an instance is used as is."""
-    if supervisor is None or not isinstance(supervisor, str):
-        return supervisor
-    from rule_supervisor.registry import build_supervisor as build
-
-    return build(supervisor, joints, period)
 
 
 def run_label(controller: str, supervisor=None) -> str:
@@ -242,75 +219,6 @@ def run_batch(scenarios: list[Scenario], controllers: list[str], out, plant_conf
     return results
 
 
-def resolve_scenarios(names: list[str]) -> list[Scenario]:
-    """The scenarios named (``all``: every bundled one), in order, without repeats."""
-    expanded = []
-    for name in names:
-        expanded += [n for n, _ in list_scenarios()] if name == ALL else [name]
-    scenarios = [load_scenario(n) for n in dict.fromkeys(expanded)]
-    seen = {}
-    for s in scenarios:
-        if s.name in seen:
-            raise ScenarioError(f"{s.source} and {seen[s.name]} are both named {s.name!r}; "
-                                f"their runs would share OUT/{s.name}")
-        seen[s.name] = s.source
-    return scenarios
-
-
-def resolve_controllers(names: list[str]) -> list[str]:
-    """The registered controller types named (``all``: every one), in order, without repeats."""
-    expanded = []
-    for name in names:
-        expanded += controller_names() if name == ALL else [name]
-    for name in expanded:
-        controller_type(name)  # ValueError naming the known types
-    return list(dict.fromkeys(expanded))
-
-
-def check_controllers(controllers: list[str], scenarios: list[Scenario], plant_config: PlantConfig,
-                      params_file=None) -> None:
-    """Build each controller once so a bad parameter file fails before any run."""
-    if params_file is not None and not Path(params_file).is_file():
-        raise ValueError(f"parameter file {params_file} not found")
-    for joints in sorted({s.joints for s in scenarios}):
-        for controller in controllers:
-            try:
-                build_controllers(controller, joint_names(joints), plant_config.control_period, params_file)
-            except ValueError as exc:
-                source = params_file or "its bundled parameter file"
-                raise ValueError(f"{controller} from {source}: {exc}") from None
-
-
-def check_supervisor(supervisor: str | None, controllers: list[str], scenarios: list[Scenario],
-                     plant_config: PlantConfig, params_file=None) -> None:
-    """ValueError unless ``supervisor`` is registered, its parameter file loads and every
-    controller can be supervised (decentralized MRAC)."""
-    if supervisor is None:
-        return
-    from rule_supervisor.registry import supervisor_names
-
-    if supervisor not in supervisor_names():
-        raise ValueError(f"unknown supervisor {supervisor!r}; known: {', '.join(supervisor_names())}")
-    for joints in sorted({s.joints for s in scenarios}):
-        names = joint_names(joints)
-        build_supervisor(supervisor, names, plant_config.control_period)
-        for controller in controllers:
-            built = build_controllers(controller, names, plant_config.control_period, params_file)
-            check_supervisable(built, names, supervisor)
-
-
-def check_changes(changes, controllers: list[str], scenarios: list[Scenario]) -> None:
-    """ValueError unless every change names a joint each controller has and values its config accepts."""
-    for change in changes:
-        for name in controllers:
-            cls = controller_type(name)
-            joints = ("all",) if cls.centralized else joint_names(scenarios[0].joints)
-            if change.joint not in joints:
-                raise ValueError(f"--change {change.k}:{change.joint}: {name} has controllers for "
-                                 f"{', '.join(joints)}")
-            build_config(cls.config_type, change.values)
-
-
 class _Parser(argparse.ArgumentParser):
     """argparse with its error on one line (usage stays available under --help)."""
 
@@ -366,17 +274,21 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help (0) or an argument error already reported (2)
         return int(exc.code or 0)
     try:
-        plant = PlantConfig(control_period=args.control_period, integration_step=args.integration_step).validate()
-        scenarios = [with_duration(s, args.duration, plant.control_period) for s in resolve_scenarios(args.scenario)]
-        controllers = resolve_controllers(args.controller)
-        check_controllers(controllers, scenarios, plant, args.params_file)
-        changes = tuple(ParameterChange.parse(text) for text in args.change)
-        check_changes(changes, controllers, scenarios)
-        check_supervisor(args.supervisor, controllers, scenarios, plant, args.params_file)
+        if args.supervisor == "off":
+            raise ValueError("--supervisor off is the graph's idle mode; arm_experiment runs unsupervised "
+                             "without --supervisor")
+        plan = check_run(args.scenario, args.controller, control_period=args.control_period,
+                         integration_step=args.integration_step, duration=args.duration,
+                         params_file=args.params_file, supervisor=args.supervisor, changes=args.change)
+        if args.out.exists() and not args.out.is_dir():
+            raise ValueError(f"--out {args.out}: exists and is not a folder")
         args.out.mkdir(parents=True, exist_ok=True)
     except (ValueError, OSError) as exc:  # ScenarioError is a ValueError
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    for note in plan.notes:
+        print(f"{PROG}: note: {note}", file=sys.stderr)
+    scenarios, controllers, plant, changes = list(plan.scenarios), list(plan.controllers), plan.plant, plan.changes
     try:
         results = run_batch(scenarios, controllers, args.out, plant, args.params_file, args.band,
                             progress=not args.quiet, changes=changes, supervisor=args.supervisor)

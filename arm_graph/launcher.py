@@ -14,6 +14,7 @@ import argparse
 import json
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -38,6 +39,16 @@ class NodeSpec:
 def _p(name, value) -> list:
     if isinstance(value, bool):
         value = "true" if value else "false"
+    elif isinstance(value, str):
+        import yaml
+
+        try:
+            same = yaml.safe_load(value) == value
+        except yaml.YAMLError:
+            same = False
+        if not same:
+            # rcl reads a -p value as YAML: off, yes, 1e3 or a: b would not stay text.
+            value = "'" + value.replace("'", "''") + "'"
     return ["-p", f"{name}:={value}"]
 
 
@@ -60,7 +71,7 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     for joint in joints:
         node = controller_node_name(args.controller, joint)
         ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", args.controller) + common
-        if Path(params_file).exists():
+        if args.params_file or Path(params_file).exists():
             ros += ["--params-file", str(params_file)]
         specs.append(NodeSpec(node, "nn_controllers.controller_node", ros))
     n_ctrl = len(joints)
@@ -76,6 +87,8 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", sim))
     return specs
 
+
+DEFAULT_TIMEOUT_S = 600.0
 
 _claimed: list = []  # lock files held open for the life of the process
 
@@ -156,18 +169,33 @@ class Running:
         return self.proc.returncode
 
 
+def node_error_line(tail: list[str]) -> str:
+    """The line of a node's output that says why it failed: its last error line, else its last line."""
+    for line in reversed(tail):
+        if re.search(r"\berror\b", line, re.IGNORECASE):
+            return line.strip()
+    return tail[-1].strip() if tail else ""
+
+
+def _exit_report(r: Running, ended_early: bool) -> str:
+    why = node_error_line(r.tail)
+    return (f"node /{r.spec.name} exited with code {r.proc.returncode}"
+            + (" before the run ended" if ended_early else "") + (f": {why}" if why else ""))
+
+
 def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool) -> tuple[int, str]:
     """Run the graph; (exit code, error message or '')."""
-    running = [Running(s, env, quiet) for s in specs]
-    sim = running[-1]
+    running: list[Running] = []
     deadline = time.monotonic() + timeout
     error = ""
     try:
+        for s in specs:
+            running.append(Running(s, env, quiet))
+        sim = running[-1]
         while sim.proc.poll() is None:
             dead = [r for r in running[:-1] if r.proc.poll() is not None]
             if dead:
-                error = "; ".join(f"node /{r.spec.name} exited with code {r.proc.returncode} before the run ended"
-                                  + (f": {r.tail[-1]}" if r.tail else "") for r in dead)
+                error = "; ".join(_exit_report(r, True) for r in dead)
                 break
             if time.monotonic() > deadline:
                 error = f"the run did not end within {timeout} s"
@@ -177,16 +205,14 @@ def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool)
         error = "interrupted"
     codes = {}
     # Simulator first (if it still runs), then controllers, recorder last: it must see every message.
-    codes[sim.spec.name] = sim.stop(10.0)
-    recorders = [r for r in running[:-1] if r.spec.module == "arm_graph.recorder_node"]
-    for r in running[:-1]:
+    recorders = [r for r in running if r.spec.module == "arm_graph.recorder_node"]
+    for r in reversed(running):
         if r not in recorders:
             codes[r.spec.name] = r.stop(10.0)
     for r in recorders:
         codes[r.spec.name] = r.stop(30.0)
     if not error:
-        failed = [f"/{n} exited with code {c}" for n, c in codes.items() if c != 0]
-        error = "; ".join(failed)
+        error = "; ".join(_exit_report(r, False) for r in running if codes[r.spec.name] != 0)
     return (0 if not error else 1), error
 
 
@@ -253,7 +279,8 @@ def parse_args(argv):
     ap.add_argument("--control-period", type=float, default=0.01, help="sampling period T (s)")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID (default: one no other launch or test on this machine holds)")
-    ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
+    ap.add_argument("--timeout", type=float, default=None,
+                    help=f"give up after this many seconds (default {DEFAULT_TIMEOUT_S:g}; not with --composed)")
     ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
     ap.add_argument("--plot", default=None, help="write a PNG of the recorded run here (needs --bag)")
     ap.add_argument("--extra-subscribers", type=int, default=0, metavar="N",
@@ -269,15 +296,23 @@ def parse_args(argv):
         ap.error("--domain-id must be in 0..232")
     if not 0 <= args.extra_subscribers <= 32:
         ap.error("--extra-subscribers must be in 0..32")
-    if args.timeout <= 0:
-        ap.error("--timeout must be positive")
     if args.plot and not args.bag:
         ap.error("--plot needs --bag")
     return args
 
 
+def check_args(args):
+    """:func:`arm_graph.run_checks.check_run` for this command line: the run plan, or ValueError."""
+    from arm_graph.run_checks import check_run
+
+    return check_run([args.scenario], [args.controller], control_period=args.control_period,
+                     duration=args.duration, params_file=args.params_file, supervisor=args.supervisor,
+                     outputs=[("--plot", args.plot), ("--metrics-out", args.metrics_out)],
+                     timeout=args.timeout, composed=args.composed, bag=args.bag, overwrite=args.overwrite)
+
+
 def main(argv=None) -> int:
-    from stanford_arm_sim.scenario import ScenarioError, list_scenarios, load_scenario
+    from stanford_arm_sim.scenario import list_scenarios
 
     args = parse_args(argv)
     if args.list:
@@ -285,21 +320,13 @@ def main(argv=None) -> int:
             print(f"{name}  {description}")
         return 0
     try:
-        load_scenario(args.scenario)
-    except ScenarioError as exc:
-        print(f"arm_launch: error: {exc}", file=sys.stderr)
+        plan = check_args(args)
+    except ValueError as exc:   # ScenarioError is one
+        print(f"arm_launch: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    if args.bag and (Path(args.bag).exists() or Path(args.bag).is_symlink()):
-        if not args.overwrite:
-            print(f"arm_launch: error: bag folder {args.bag} exists; pass --overwrite or choose another",
-                  file=sys.stderr)
-            return 2
-        from arm_graph.bag import BagError, bag_files
-        try:
-            bag_files(args.bag)   # the recorder removes it only if it is a bag; refuse before anything starts
-        except BagError as exc:
-            print(f"arm_launch: error: {exc}", file=sys.stderr)
-            return 2
+    for note in plan.notes:
+        print(f"arm_launch: note: {note}", file=sys.stderr)
+    timeout = DEFAULT_TIMEOUT_S if args.timeout is None else args.timeout
     env = isolated_env(args.domain_id)
     with tempfile.TemporaryDirectory() as tmp:
         metrics_file = os.path.join(tmp, "metrics.json")
@@ -310,7 +337,7 @@ def main(argv=None) -> int:
         if args.composed:
             code, error = run_composed(specs, env)
         else:
-            code, error = run_processes(specs, env, args.timeout, args.quiet)
+            code, error = run_processes(specs, env, timeout, args.quiet)
         metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
     if metrics is not None:
         print_summary(metrics)

@@ -18,6 +18,7 @@ new unit starts at the next sample from the variants then in force.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, Parameter, ParameterDescriptor,
@@ -33,6 +34,9 @@ from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.messages import decode_observation, stamp, status_values
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
+
+from nn_controllers.param_file import read_params_file
+from stanford_arm_sim.dh import joint_names
 
 from .registry import build_supervisor, supervisor_names
 
@@ -95,6 +99,10 @@ class SupervisorNode(Node):
         if mode not in MODES:
             raise StartupError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         self.joints = list(self.get_parameter("joints").value)
+        known = joint_names(3)
+        unknown = [j for j in self.joints if j not in known]
+        if not self.joints or unknown or len(set(self.joints)) != len(self.joints):
+            raise StartupError(f"joints must be distinct names among {', '.join(known)}, got {self.joints!r}")
         self.period = self.get_parameter("control_period").value
         self.period_ns = int(round(self.period * 1e9))
         self.lockstep = self.get_parameter("lockstep").value
@@ -103,6 +111,11 @@ class SupervisorNode(Node):
         self.mode = None
         self._want_mode = mode
         try:
+            if self.params_file is not None:
+                # Checked even in mode off: a later switch to rules must not find it broken.
+                if not Path(self.params_file).is_file():
+                    raise ValueError(f"params_file {self.params_file} not found")
+                read_params_file(self.params_file)
             self._build(mode)
         except ValueError as exc:
             raise StartupError(str(exc)) from None

@@ -56,6 +56,22 @@ class PlantConfig:
 
 RUNNING, FINISHED, DIVERGED, FAILED = "running", "finished", "diverged", "failed"
 
+# The most control steps one run may have (an hour at 10 ms): the reference and the
+# logs are held in memory, about a kilobyte per sample.
+MAX_STEPS = 360_000
+
+
+def check_steps(scenario: Scenario, period: float) -> int:
+    """The number of control steps of ``scenario`` at ``period``; ValueError unless 1..MAX_STEPS."""
+    steps = scenario.steps(period)
+    if steps < 1:
+        raise ValueError(f"scenario {scenario.name}: duration {scenario.duration:g} s is shorter than one "
+                         f"control period ({period:g} s); the run would have no step")
+    if steps > MAX_STEPS:
+        raise ValueError(f"scenario {scenario.name}: {scenario.duration:g} s at a control period of {period:g} s "
+                         f"is {steps} steps; at most {MAX_STEPS} are allowed")
+    return steps
+
 
 @dataclass
 class PlantState:
@@ -86,7 +102,7 @@ class ArmSimulation:
                 raise ValueError(f"effort_limits needs {scenario.joints} values")
             self.arm.effort_limit = np.array(self.config.effort_limits, dtype=float)
         self.joint_names = self.arm.joint_names
-        self.steps = scenario.steps(self.config.control_period)
+        self.steps = check_steps(scenario, self.config.control_period)
         self.reference = scenario.reference(self.config.control_period)
         r = self.reference
         # Sample k's ReferencePoint, built once (observe() runs every sample).

@@ -8,6 +8,8 @@ present, is part of the run and shifts nothing else.
 """
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -16,6 +18,7 @@ import numpy as np
 import yaml
 
 from . import trajectories
+from .dh import STANFORD_DH
 from .kinematics import inverse_position
 from arm_interfaces.signals import ReferencePoint
 
@@ -128,95 +131,205 @@ def load_scenario(name_or_path: str) -> Scenario:
             raise ScenarioError(
                 f"unknown scenario {name_or_path!r}; known: {', '.join(sorted(files))} (or a path to a .yaml file)")
     try:
-        data = yaml.safe_load(path.read_text())
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
+        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
     return parse_scenario(data, source=str(path))
 
 
+# The longest run a scenario may ask for: one hour (the arm_sim ``duration`` range).
+MAX_DURATION = 3600.0
 _EVENT_KEYS = {"grasp": {"mass", "side"}, "release": set(), "power_failure": {"samples"}}
+_TOP_KEYS = ("name", "description", "excites", "duration", "start", "start_cartesian", "initial_position",
+             "initial_cartesian", "preamble", "segments", "events")
+# Per segment type: its vector arguments (one number or one per joint) and scalar ones.
+_SEGMENT_ARGS = {
+    "hold": ((), ()),
+    "quintic": (("to",), ()),
+    "parabolic": (("to",), ()),
+    "cosine": (("amplitude", "frequency"), ()),
+    "step": (("to",), ("at", "natural_frequency")),
+}
+_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
+
+
+def _is_number(value) -> bool:
+    # YAML's true/false and quoted text are not numbers, whatever float() makes of them.
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def _text_hint(value) -> str:
+    try:
+        float(value)
+    except (TypeError, ValueError):
+        return ""
+    if isinstance(value, str):
+        # PyYAML (YAML 1.1) reads 1e9 as text: a float needs a dot and a signed exponent.
+        return " (text, not a number; YAML numbers are written like 1.5 or 1.0e+3)"
+    return ""
 
 
 def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
-    """Validate a scenario mapping and build the :class:`Scenario`."""
+    """Validate a scenario mapping and build the :class:`Scenario`.
+
+    Every refusal is a :class:`ScenarioError` naming ``source`` and the key at
+    fault. Numbers must be YAML numbers (not text, not booleans) and finite;
+    the duration is at most :data:`MAX_DURATION`; unknown keys are refused
+    (a misspelt optional key would otherwise be ignored); every pose the
+    scenario names and the whole reference stay inside the joint limits.
+    """
     def fail(msg):
         raise ScenarioError(f"{source}: {msg}")
 
     def number(value, what):
-        try:
-            x = float(value)
-        except (TypeError, ValueError):
-            x = float("nan")
-        if not np.isfinite(x):
-            fail(f"{what} must be a finite number, got {value!r}")
+        if not _is_number(value) or not math.isfinite(float(value)):
+            fail(f"{what} must be a finite number, got {value!r}{_text_hint(value)}")
+        return float(value)
+
+    def vector(value, what, n, scalar_ok=True):
+        items = value.tolist() if isinstance(value, np.ndarray) else value
+        if isinstance(items, (list, tuple)):
+            if len(items) != n or not all(_is_number(x) and math.isfinite(float(x)) for x in items):
+                fail(f"{what} must be {'one number or ' if scalar_ok else ''}{n} finite numbers "
+                     f"(one per joint), got {value!r}")
+            return np.array([float(x) for x in items])
+        if scalar_ok and _is_number(items) and math.isfinite(float(items)):
+            return np.full(n, float(items))
+        fail(f"{what} must be {'one number or ' if scalar_ok else ''}{n} finite numbers (one per joint), "
+             f"got {value!r}")
+
+    def text(key, required=False):
+        value = data.get(key)
+        if value is None and not required:
+            return ""
+        if not isinstance(value, str) or not value.strip():
+            fail(f"{key} must be a non-blank line of text, got {value!r}")
+        return value.strip().splitlines()[0].strip()
+
+    def duration_of(value, what, allow_zero=False):
+        x = number(value, what)
+        if not (x >= 0 if allow_zero else x > 0):
+            fail(f"{what} must be {'>= 0' if allow_zero else 'positive'}, got {value!r}")
+        if x > MAX_DURATION:
+            fail(f"{what} must be at most {MAX_DURATION:g} s, got {value!r}")
         return x
+
+    def keys_of(mapping, allowed, what):
+        unknown = [k for k in mapping if k not in allowed]
+        if unknown:
+            fail(f"{what}unknown key {unknown[0]!r}; allowed: {', '.join(allowed) or 'none'}")
 
     if not isinstance(data, dict):
         fail("a scenario is a mapping with keys name, duration, start, segments")
+    keys_of(data, _TOP_KEYS, "")
     for key in ("name", "duration", "segments"):
         if key not in data:
             fail(f"missing key {key!r}")
+    name = text("name", required=True)
+    if not _NAME.match(name):
+        fail(f"name must be letters, digits, '_', '-' and '.' (it names the output folder), got {name!r}")
+    description = text("description")
+    excites = text("excites")
     if "start_cartesian" in data:
+        if "start" in data:
+            fail("give start (joint values) or start_cartesian (tool position, m), not both")
+        cart = vector(data["start_cartesian"], "start_cartesian", 3, scalar_ok=False)
         try:
-            data = dict(data, start=inverse_position(data["start_cartesian"]))
+            data = dict(data, start=inverse_position(cart))
         except ValueError as exc:
             fail(f"start_cartesian: {exc}")
     if "start" not in data:
         fail("missing key 'start' (joint values) or 'start_cartesian' (tool position, m)")
-    try:
-        start = np.asarray(data["start"], dtype=float)
-    except (TypeError, ValueError):
-        start = np.full(1, np.nan)
+    start = vector(data["start"], "start", 3, scalar_ok=False)
     joints = start.size
-    if start.shape != (3,) or not np.all(np.isfinite(start)):
-        fail(f"start must be 3 finite joint values, got {data['start']!r}")
-    duration = number(data["duration"], "duration")
-    if not duration > 0:
-        fail(f"duration must be positive, got {data['duration']!r}")
+    names = [link.name for link in STANFORD_DH[:joints]]
+    lower = np.array([link.lower for link in STANFORD_DH[:joints]])
+    upper = np.array([link.upper for link in STANFORD_DH[:joints]])
+
+    def within_limits(q, what):
+        for i, (value, low, high) in enumerate(zip(q, lower, upper)):
+            if not low <= value <= high:
+                side = f"below its lower limit {low:.6g}" if value < low else f"above its upper limit {high:.6g}"
+                unit = "m" if STANFORD_DH[i].kind == "prismatic" else "rad"
+                fail(f"{what}: {names[i]} = {value:.6g} {unit} is {side} {unit}")
+
+    within_limits(start, "start")
+    duration = duration_of(data["duration"], "duration")
     if not isinstance(data["segments"], list):
         fail(f"segments must be a list of segments, got {data['segments']!r}")
     segments = []
+    q_end = start
     for i, seg in enumerate(data["segments"]):
         if not isinstance(seg, dict):
             fail(f"segment {i}: a segment is a mapping with type, duration and arguments, got {seg!r}")
         seg = dict(seg)
         kind = seg.pop("type", None)
-        if kind not in trajectories.PRIMITIVES:
+        if not isinstance(kind, str) or kind not in trajectories.PRIMITIVES:
             fail(f"segment {i}: type must be one of {sorted(trajectories.PRIMITIVES)}, got {kind!r}")
-        seg_duration = number(seg.pop("duration", 0.0), f"segment {i} ({kind}): duration")
-        if not seg_duration > 0:
-            fail(f"segment {i} ({kind}): duration must be positive")
-        if "cycles" in seg:
-            # Whole cycles return a cosine segment to rest exactly at its end.
-            seg["frequency"] = np.asarray(seg.pop("cycles"), dtype=float) / seg_duration
+        what = f"segment {i} ({kind})"
+        if "duration" not in seg:
+            fail(f"{what}: duration missing")
+        seg_duration = duration_of(seg.pop("duration"), f"{what}: duration")
+        vectors, scalars = _SEGMENT_ARGS[kind]
+        allowed = list(vectors + scalars)
+        if "to" in vectors:
+            allowed.append("to_cartesian")
+        if "frequency" in vectors:
+            allowed.append("cycles")
+        keys_of(seg, allowed, f"{what}: ")
         if "to_cartesian" in seg:
+            if "to" in seg:
+                fail(f"{what}: give to or to_cartesian, not both")
+            cart = vector(seg.pop("to_cartesian"), f"{what}: to_cartesian", 3, scalar_ok=False)
             try:
-                seg["to"] = inverse_position(seg.pop("to_cartesian")).tolist()
+                seg["to"] = inverse_position(cart)
             except ValueError as exc:
-                fail(f"segment {i} ({kind}): {exc}")
-        segments.append({"type": kind, "duration": seg_duration, "args": seg})
+                fail(f"{what}: {exc}")
+        if "cycles" in seg:
+            if "frequency" in seg:
+                fail(f"{what}: give frequency or cycles, not both")
+            # Whole cycles return a cosine segment to rest exactly at its end.
+            seg["frequency"] = vector(seg.pop("cycles"), f"{what}: cycles", joints) / seg_duration
+        args = {}
+        for key in vectors:
+            if key not in seg:
+                fail(f"{what}: missing key {key!r}" + (" (or 'cycles')" if key == "frequency" else ""))
+            args[key] = vector(seg[key], f"{kind} {key!r}", joints)
+        for key in scalars:
+            if key not in seg:
+                fail(f"{what}: missing key {key!r}")
+            args[key] = number(seg[key], f"{what}: {key}")
+        if kind == "step" and not args["natural_frequency"] > 0:
+            fail(f"{what}: step 'natural_frequency' must be positive, got {seg['natural_frequency']!r}")
+        if kind == "step" and not 0 <= args["at"] <= seg_duration:
+            fail(f"{what}: at must be within the segment [0, {seg_duration:g}], got {seg['at']!r}")
+        if "to" in args:
+            within_limits(args["to"], f"{what}: to")
+        segments.append({"type": kind, "duration": seg_duration,
+                         "args": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in args.items()}})
     pre = data.get("preamble", {}) or {}
     if not isinstance(pre, dict):
         fail(f"preamble must be a mapping with duration and amplitude, got {pre!r}")
-    preamble = number(pre.get("duration", 0.0), "preamble duration")
-    amplitude = np.asarray(pre.get("amplitude", [0.01, 0.01, 0.005]), dtype=float)
-    if amplitude.shape not in ((), (joints,)) or not np.all(np.isfinite(amplitude)):
-        fail(f"preamble amplitude must be one number or {joints} finite values, got {pre.get('amplitude')!r}")
-    amplitude = np.broadcast_to(amplitude, (joints,))
-    if preamble < 0:
-        fail("preamble duration must be >= 0")
+    keys_of(pre, ("duration", "amplitude"), "preamble: ")
+    preamble = duration_of(pre.get("duration", 0.0), "preamble duration", allow_zero=True)
+    amplitude = vector(pre.get("amplitude", [0.01, 0.01, 0.005]), "preamble amplitude", joints)
     initial = data.get("initial_position")
+    if initial is not None and "initial_cartesian" in data:
+        fail("give initial_position or initial_cartesian, not both")
     if initial is None and "initial_cartesian" in data:
+        cart = vector(data["initial_cartesian"], "initial_cartesian", 3, scalar_ok=False)
         try:
-            initial = inverse_position(data["initial_cartesian"])
+            initial = inverse_position(cart)
         except ValueError as exc:
             fail(f"initial_cartesian: {exc}")
-    try:
-        initial = start.copy() if initial is None else np.asarray(initial, dtype=float)
-    except (TypeError, ValueError):
-        initial = np.full(1, np.nan)
-    if initial.shape != (joints,) or not np.all(np.isfinite(initial)):
-        fail(f"initial_position must be {joints} finite values")
+    initial = start.copy() if initial is None else vector(initial, "initial_position", joints, scalar_ok=False)
+    within_limits(initial, "initial_position")
     events = []
     if not isinstance(data.get("events", []) or [], list):
         fail(f"events must be a list of events, got {data['events']!r}")
@@ -224,28 +337,54 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
         if not isinstance(ev, dict):
             fail(f"event {i}: an event is a mapping with type and time, got {ev!r}")
         kind = ev.get("type")
-        if kind not in _EVENT_KEYS:
+        if not isinstance(kind, str) or kind not in _EVENT_KEYS:
             fail(f"event {i}: type must be one of {sorted(_EVENT_KEYS)}, got {kind!r}")
+        keys_of(ev, ["type", "time", *sorted(_EVENT_KEYS[kind])], f"event {i} ({kind}): ")
         missing = _EVENT_KEYS[kind] - set(ev)
         if missing or "time" not in ev:
             fail(f"event {i} ({kind}): missing {sorted(missing | ({'time'} - set(ev)))}")
-        if not 0 <= number(ev["time"], f"event {i} ({kind}): time") <= duration:
+        time = number(ev["time"], f"event {i} ({kind}): time")
+        if not 0 <= time <= duration:
             fail(f"event {i} ({kind}): time {ev['time']} outside the run [0, {duration}]")
-        if kind == "grasp" and not (number(ev["mass"], f"event {i} (grasp): mass") > 0
-                                    and number(ev["side"], f"event {i} (grasp): side") > 0):
-            fail(f"event {i} (grasp): mass and side must be positive, got {ev['mass']!r}, {ev['side']!r}")
-        if kind == "power_failure" and not (isinstance(ev["samples"], int) and not isinstance(ev["samples"], bool)
-                                            and ev["samples"] >= 1):
-            fail(f"event {i} (power_failure): samples must be a whole number >= 1, got {ev['samples']!r}")
-        events.append(dict(ev))
+        event = {"type": kind, "time": time}
+        if kind == "grasp":
+            event["mass"] = number(ev["mass"], f"event {i} (grasp): mass")
+            event["side"] = number(ev["side"], f"event {i} (grasp): side")
+            if not (event["mass"] > 0 and event["side"] > 0):
+                fail(f"event {i} (grasp): mass and side must be positive, got {ev['mass']!r}, {ev['side']!r}")
+        if kind == "power_failure":
+            samples = ev["samples"]
+            if not (isinstance(samples, int) and not isinstance(samples, bool) and 1 <= samples <= 10**6):
+                fail(f"event {i} (power_failure): samples must be a whole number in 1..1000000, got {samples!r}")
+            event["samples"] = samples
+        events.append(event)
     scenario = Scenario(
-        name=str(data["name"]), description=str(data.get("description", "")).strip().splitlines()[0]
-        if data.get("description") else "", duration=duration, joints=joints, start=start,
+        name=name, description=description, duration=duration, joints=joints, start=start,
         initial_position=initial, preamble=preamble, preamble_amplitude=np.array(amplitude),
-        segments=tuple(segments), events_spec=tuple(events), source=source,
-        excites=str(data.get("excites", "")))
-    try:
-        scenario.reference(0.01)
-    except (TypeError, ValueError) as exc:
-        fail(f"bad segment arguments: {exc}")
+        segments=tuple(segments), events_spec=tuple(events), source=source, excites=excites)
+    # The whole reference, as sampled at the default period, must be finite and reachable.
+    with np.errstate(all="ignore"):
+        try:
+            ref = scenario.reference(0.01).position
+        except (TypeError, ValueError) as exc:
+            fail(f"bad segment arguments: {exc}")
+    bad = ~(np.isfinite(ref) & (ref >= lower - 1e-9) & (ref <= upper + 1e-9))
+    if bad.any():
+        k, j = (int(x) for x in np.argwhere(bad)[0])
+        fail(f"the reference leaves the joint limits at t = {k * 0.01:.2f} s ({_piece_at(scenario, k * 0.01)}): "
+             f"{names[j]} = {ref[k, j]:.6g}, limits [{lower[j]:.6g}, {upper[j]:.6g}]")
     return scenario
+
+
+def _piece_at(scenario: Scenario, t: float) -> str:
+    """Which part of the scenario's timeline ``t`` falls in, for messages."""
+    t0 = 0.0
+    if scenario.preamble > 0:
+        if t < scenario.preamble:
+            return "preamble"
+        t0 = scenario.preamble
+    for i, seg in enumerate(scenario.segments):
+        if t < t0 + seg["duration"]:
+            return f"segment {i} ({seg['type']})"
+        t0 += seg["duration"]
+    return "after the last segment"

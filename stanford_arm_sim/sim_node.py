@@ -43,6 +43,21 @@ from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
 from .scenario import ScenarioError, load_scenario
 
 
+def _check_writable(path: str) -> None:
+    """StartupError unless a file can be written at ``path`` (checked before the run, not after)."""
+    import os
+    from pathlib import Path
+
+    target = Path(path)
+    folder = target.parent
+    if target.is_dir():
+        raise StartupError(f"metrics_file {path}: is a folder")
+    if not folder.is_dir():
+        raise StartupError(f"metrics_file {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise StartupError(f"metrics_file {path}: folder {folder} is not writable")
+
+
 def _range(low, high, integer=False):
     if integer:
         return {"integer_range": [IntegerRange(from_value=low, to_value=high, step=1)]}
@@ -66,6 +81,8 @@ class ArmSimNode(Node):
             self.sim = ArmSimulation(scenario, config)
         except (ScenarioError, ValueError) as exc:
             raise StartupError(str(exc)) from None
+        if p["metrics_file"]:
+            _check_writable(p["metrics_file"])
         self.params = p
         self.exit_code: int | None = None
         self.names = self.sim.joint_names
@@ -317,8 +334,12 @@ class ArmSimNode(Node):
             self.get_logger().info(f"finished {s.k} steps")
         path = self.params["metrics_file"]
         if path:
-            with open(path, "w") as f:
-                json.dump(self.metrics(), f, indent=2)
+            try:
+                with open(path, "w") as f:
+                    json.dump(self.metrics(), f, indent=2)
+            except OSError as exc:
+                self.get_logger().error(f"cannot write metrics_file {path}: {exc.strerror or exc}")
+                code = max(code, 1)
         self.exit_code = code
 
     def finish(self) -> None:

@@ -134,3 +134,22 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
         assert f.result().values[0].string_value == "rules"
         assert sup.alive()
         assert sup.stop() == 0 and "Traceback" not in sup.output
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["-p", "joints:=[joint_9]"], "joints must be distinct names among joint_1, joint_2, joint_3"),
+    (["-p", "joints:=[joint_1, joint_1]"], "joints must be distinct"),
+    (["-p", "params_file:={broken}"], "not valid YAML"),
+    (["-p", "mode:='off'", "-p", "params_file:={broken}"], "not valid YAML"),
+    (["-p", "params_file:=/no/such/supervisor.yaml"], "not found"),
+])
+def test_bad_supervisor_parameters_exit_2_with_one_line(tmp_path, extra, needle):
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("supervisor:\n  ros__parameters:\n    mode: [unclosed\n")
+    with node_processes() as procs:
+        node = NodeProcess("rule_supervisor.supervisor_node", [a.format(broken=broken) for a in extra],
+                           ros_env(fresh_domain()))
+        procs.append(node)
+        assert node.wait(30) == 2, node.output
+    assert needle in node.output and "Traceback" not in node.output, node.output
+

@@ -185,3 +185,29 @@ def test_installed_entry_point(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "| learning_preamble | pid |" in done.stdout
     assert (tmp_path / "learning_preamble" / "pid" / "run.csv").exists()
+
+
+def test_the_same_checks_as_arm_launch_exit_2(tmp_path, capsys):
+    short = tmp_path / "short.yaml"
+    short.write_text("name: short\nduration: 0.004\nstart: [0.0, 0.8, 0.6]\nsegments: [{type: hold, duration: 0.004}]\n")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("/**:\n  ros__parameters:\n    kp: [unclosed\n")
+    cases = [
+        (["--scenario", str(short), "--controller", "pid"], "shorter than one control period"),
+        (["--scenario", "step", "--controller", "pid", "--params-file", str(broken)], "not valid YAML"),
+        (["--scenario", "step", "--controller", "mrac2", "--duration", "0.2", "--change", "20:joint_1:variant=1"],
+         "sample 20 is outside the run of step (samples 0..19)"),
+        (["--scenario", "step", "--controller", "computed_torque", "--supervisor", "rules"], "no variant parameter"),
+    ]
+    for argv, needle in cases:
+        assert main(argv + ["--out", str(tmp_path / "out"), "--quiet"]) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and needle in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_duration_that_cuts_off_events_is_noted(tmp_path, capsys):
+    assert main(["--scenario", "unknown_load", "--controller", "pid", "--duration", "0.3", "--quiet",
+                 "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err
+    assert "note: --duration 0.3 ends unknown_load before grasp at 0.6 s; that event does not happen" in err

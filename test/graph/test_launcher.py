@@ -72,13 +72,73 @@ def test_overwrite_refuses_what_the_recorder_did_not_write(tmp_path, target, mak
     assert _tree(tmp_path) == before
 
 
-def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path):
-    params = tmp_path / "bad.yaml"
-    params.write_text("joint_2_controller:\n  ros__parameters:\n    kp: -5.0\n")
-    r = launch("--scenario", "parabolic", "--params-file", str(params), "--quiet", timeout=120)
-    assert r.returncode != 0
-    assert "/joint_2_controller exited with code 2" in r.stderr
+def _files(tmp_path):
+    """Bad input files for the up-front checks, made in ``tmp_path``; name -> path."""
+    made = {}
+    for name, text in {
+        "kp.yaml": "joint_2_controller:\n  ros__parameters:\n    kp: -5.0\n",
+        "broken.yaml": "joint_2_controller:\n  ros__parameters:\n    kp: [unclosed\n",
+        "mixed.yaml": "joint_2_controller:\n  ros__parameters:\n    kp: [1, 'a']\n",
+        "big.yaml": "name: big\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\npreamble: {duration: 0.2, amplitude: big}\n"
+                    "segments: [{type: hold, duration: 0.8}]\n",
+        "short.yaml": "name: short\nduration: 0.004\nstart: [0.0, 0.8, 0.6]\n"
+                      "segments: [{type: hold, duration: 0.004}]\n",
+        "far.yaml": "name: far\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\n"
+                    "segments: [{type: quintic, duration: 1.0, to: [0.0, 0.8, 2.0]}]\n",
+    }.items():
+        (tmp_path / name).write_text(text)
+        made[name.split(".")[0]] = str(tmp_path / name)
+    (tmp_path / "latin1.yaml").write_bytes(b"name: caf\xe9\nduration: 1.0\n")
+    made["latin1"] = str(tmp_path / "latin1.yaml")
+    (tmp_path / "existing").mkdir()
+    made["existing"] = str(tmp_path / "existing")
+    made["nodir"] = str(tmp_path / "no" / "such" / "dir")
+    return made
+
+
+UP_FRONT = [
+    (["--params-file", "{nodir}/p.yaml"], "parameter file {nodir}/p.yaml not found"),
+    (["--params-file", "{kp}"], "kp"),
+    (["--params-file", "{broken}"], "not valid YAML"),
+    (["--params-file", "{mixed}"], "one type"),
+    (["--scenario", "{big}"], "big.yaml: preamble amplitude"),
+    (["--scenario", "{far}"], "joint_3 = 2 m is above its upper limit 1.27"),
+    (["--scenario", "{latin1}"], "not UTF-8"),
+    (["--metrics-out", "{nodir}/m.json"], "--metrics-out {nodir}/m.json: folder {nodir} does not exist"),
+    (["--bag", "{existing}", "--overwrite", "--plot", "{nodir}/p.png"], "--plot {nodir}/p.png: folder"),
+    (["--bag", "{existing}"], "exists; pass --overwrite"),
+    (["--supervisor", "rules", "--controller", "pid"], "no variant parameter"),
+    (["--supervisor", "rules", "--controller", "computed_torque"], "no variant parameter"),
+    (["--timeout", "nan"], "--timeout must be a positive number"),
+    (["--timeout", "5", "--composed"], "--timeout does not apply to --composed"),
+    (["--control-period", "0.003"], "whole multiple"),
+    (["--duration", "7200"], "at most 3600"),
+    (["--duration", "0.004"], "at least one control period"),
+    (["--scenario", "{short}"], "short.yaml: scenario short: duration 0.004 s is shorter than one control period"),
+]
+
+
+@pytest.mark.parametrize("args, needle", UP_FRONT, ids=[" ".join(a) for a, _ in UP_FRONT])
+def test_bad_input_is_refused_before_any_node_starts(tmp_path, args, needle):
+    files = _files(tmp_path)
+    r = launch(*[a.format(**files) for a in args], "--quiet", timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert needle.format(**files) in r.stderr
     assert "Traceback" not in r.stdout + r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "ROS_DOMAIN_ID" not in r.stdout, "refused before any node started"
+
+
+def test_a_node_that_fails_is_reported_with_its_own_error_line(tmp_path):
+    # Past the up-front checks (a graph_nodes caller such as a launch file skips them): the
+    # simulator refuses a duration beyond its parameter range; its error line is the report.
+    from arm_graph.launcher import NodeSpec, isolated_env, run_processes
+    spec = NodeSpec("arm_sim", "stanford_arm_sim.sim_node", ["-p", "duration:=7200.0", "-p", "required_subscribers:=0",
+                                                             "-p", "required_command_publishers:=0"])
+    code, error = run_processes([spec], isolated_env(fresh_domain()), timeout=60, quiet=True)
+    assert code == 1
+    assert error.startswith("node /arm_sim exited with code 2: ")
+    assert "duration" in error and "7200" in error, error
 
 
 @pytest.mark.parametrize("composed", [False, True])
@@ -132,3 +192,16 @@ def test_no_node_outlives_a_killed_launcher(tmp_path):
     for p in alive:
         os.kill(p, signal.SIGKILL)
     assert not alive, f"nodes {alive} outlived the launcher"
+
+
+def test_string_parameters_reach_the_nodes_as_text():
+    # rcl reads `-p mode:=off` as the boolean false: --supervisor off must arrive as 'off'.
+    import argparse
+
+    from arm_graph.launcher import graph_nodes
+    args = argparse.Namespace(controller="mrac2", params_file=None, control_period=0.01, bag=None, overwrite=False,
+                              supervisor="off", mode="lockstep", scenario="composite", duration=None,
+                              extra_subscribers=0)
+    specs = {s.name: s for s in graph_nodes(args, "/tmp/m.json")}
+    assert "mode:='off'" in specs["supervisor"].ros_args
+    assert "scenario:=composite" in specs["arm_sim"].ros_args

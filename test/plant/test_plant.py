@@ -1,4 +1,6 @@
 """The simulated plant (stanford_arm_sim.plant.ArmSimulation): one step, events, limits, failures."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -54,7 +56,9 @@ def test_effort_limits_need_one_value_per_joint():
 
 
 def test_initial_state_and_observation():
-    sim = ArmSimulation(scenario(initial_position=[0.05, 0.7, 2.0]))
+    # A scenario file cannot say this (parse_scenario refuses poses outside the limits);
+    # the plant still clips what it is given.
+    sim = ArmSimulation(dataclasses.replace(scenario(), initial_position=np.array([0.05, 0.7, 2.0])))
     s = sim.state
     assert s.k == 0 and s.status == RUNNING and s.power and not s.load and not sim.done
     np.testing.assert_array_equal(s.position, [0.05, 0.7, 1.27])      # clipped to the stroke
@@ -283,3 +287,13 @@ def test_friction_setting_reaches_the_dynamics():
         sim.advance([20.0, 20.0, 80.0])
         sim.advance([20.0, 20.0, 80.0])
     assert np.all(np.abs(rough.state.velocity) < np.abs(smooth.state.velocity))
+
+
+@pytest.mark.parametrize("duration, period, match", [
+    (0.004, 0.01, "shorter than one control period"),
+    (3600.0, 0.001, "at most 360000"),
+])
+def test_a_run_of_no_step_or_of_too_many_is_refused(duration, period, match):
+    sc = dataclasses.replace(scenario(), duration=duration)
+    with pytest.raises(ValueError, match=match):
+        ArmSimulation(sc, PlantConfig(control_period=period, integration_step=period / 4))

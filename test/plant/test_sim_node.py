@@ -185,3 +185,17 @@ def test_silent_joint_and_divergence_are_recorded_in_a_closed_bag(tmp_path):
 
 def status_values_from(status):
     return {kv.key: kv.value for kv in status.values}
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["-p", "metrics_file:=/no/such/folder/m.json"], "metrics_file /no/such/folder/m.json: folder /no/such/folder"),
+    (["-p", "duration:=0.004"], "shorter than one control period"),
+    (["-p", "control_period:=0.003"], "whole multiple"),
+])
+def test_bad_start_parameters_exit_2_with_one_line_before_the_run(extra, needle):
+    with node_processes() as procs:
+        sim = _sim(fresh_domain(), *extra)
+        procs.append(sim)
+        assert sim.wait(30) == 2, sim.output
+    assert needle in sim.output and "Traceback" not in sim.output, sim.output
+    assert "waiting for" not in sim.output, "refused before it waited for the graph"
