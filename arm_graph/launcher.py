@@ -88,31 +88,58 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     return specs
 
 
+# How long the nodes may take to stop once asked (they bound their own final flush below this).
+STOP_TIMEOUT_S = 10.0
 DEFAULT_TIMEOUT_S = 600.0
+RECORDER_STOP_TIMEOUT_S = 30.0
 
 _claimed: list = []  # lock files held open for the life of the process
+
+
+# The domains this process or an ancestor holds, passed down to child processes (a test claims
+# a domain, then starts arm_launch --domain-id on it: the lock is the test's, for its children too).
+HELD_DOMAINS_ENV = "NN_ARM_CONTROL_HELD_DOMAINS"
+
+
+def _try_lock(d: int) -> bool:
+    import fcntl
+
+    folder = Path(tempfile.gettempdir()) / "nn_arm_control_domains"
+    folder.mkdir(exist_ok=True)
+    f = open(folder / f"{d}.lock", "w")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return False
+    _claimed.append(f)
+    held = [x for x in os.environ.get(HELD_DOMAINS_ENV, "").split(",") if x]
+    os.environ[HELD_DOMAINS_ENV] = ",".join(held + [str(d)])
+    return True
 
 
 def claim_domain(low: int = 1, high: int = 200) -> int:
     """A ROS_DOMAIN_ID no other process on this machine has claimed: an exclusive lock on
     ``<tmp>/nn_arm_control_domains/<id>.lock``, held until this process exits, so that
     concurrent launches and test runs never share a domain."""
-    import fcntl
-
-    folder = Path(tempfile.gettempdir()) / "nn_arm_control_domains"
-    folder.mkdir(exist_ok=True)
     candidates = list(range(low, high + 1))
     random.SystemRandom().shuffle(candidates)
     for d in candidates:
-        f = open(folder / f"{d}.lock", "w")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _claimed.append(f)
-        return d
+        if _try_lock(d):
+            return d
     raise RuntimeError(f"every ROS_DOMAIN_ID in {low}..{high} is claimed by another process")
+
+
+def lock_domain(d: int) -> None:
+    """Hold the lock of an explicitly chosen ROS_DOMAIN_ID as :func:`claim_domain` holds its
+    own; ValueError if another launch or test on this machine holds it (two graphs on one
+    domain mix their messages). A domain an ancestor process holds is ours to use."""
+    if str(d) in os.environ.get(HELD_DOMAINS_ENV, "").split(","):
+        return
+    if not _try_lock(d):
+        raise ValueError(f"ROS_DOMAIN_ID {d} is in use by another arm_launch or test on this machine "
+                         "(two graphs on one domain mix their messages); choose another --domain-id "
+                         "or leave it out for a free one")
 
 
 def isolated_env(domain_id: int | None) -> dict:
@@ -183,6 +210,24 @@ def _exit_report(r: Running, ended_early: bool) -> str:
             + (" before the run ended" if ended_early else "") + (f": {why}" if why else ""))
 
 
+def _stop_all(runs: list[Running], timeout: float) -> dict:
+    """SIGINT to every one of ``runs`` at once, SIGKILL to those still running after ``timeout`` s;
+    their exit codes. At once, so a dead peer that every node waits for costs its wait once."""
+    for r in runs:
+        if r.proc.poll() is None:
+            r.proc.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout
+    for r in runs:
+        try:
+            r.proc.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            r.proc.kill()
+            r.proc.wait()
+    for r in runs:
+        r._relay.join(timeout=2)
+    return {r.spec.name: r.proc.returncode for r in runs}
+
+
 def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool) -> tuple[int, str]:
     """Run the graph; (exit code, error message or '')."""
     running: list[Running] = []
@@ -201,16 +246,19 @@ def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool)
                 error = f"the run did not end within {timeout} s"
                 break
             time.sleep(0.05)
-    except KeyboardInterrupt:
-        error = "interrupted"
-    codes = {}
-    # Simulator first (if it still runs), then controllers, recorder last: it must see every message.
+    except KeyboardInterrupt as exc:
+        error = str(exc) or "interrupted"
+    # The simulator and the controllers (and supervisor) together, the recorder last: it must
+    # see every message. Each node bounds its own final flush (a few seconds at most).
     recorders = [r for r in running if r.spec.module == "arm_graph.recorder_node"]
-    for r in reversed(running):
-        if r not in recorders:
-            codes[r.spec.name] = r.stop(10.0)
-    for r in recorders:
-        codes[r.spec.name] = r.stop(30.0)
+    others = [r for r in reversed(running) if r not in recorders]
+    while True:
+        try:
+            codes = _stop_all(others, STOP_TIMEOUT_S)
+            codes.update(_stop_all(recorders, RECORDER_STOP_TIMEOUT_S))
+            break
+        except KeyboardInterrupt:   # a second signal while stopping: finish stopping all the same
+            continue
     if not error:
         error = "; ".join(_exit_report(r, False) for r in running if codes[r.spec.name] != 0)
     return (0 if not error else 1), error
@@ -253,7 +301,8 @@ def print_summary(metrics: dict) -> None:
     print("  max joint error: " + ", ".join(f"{n} {e:.3e}" for n, e in zip(names, metrics["max_joint_error"])))
     print(f"  end effector: RMS {metrics['rms_ee_error']:.3e} m, max {metrics['max_ee_error']:.3e} m")
     print(f"  saturations {metrics['saturations']}, end-stop hits {metrics['limit_hits']}, "
-          f"rejected commands {metrics['rejected_commands']}, deadline misses {metrics['deadline_misses']}")
+          f"rejected commands {metrics['rejected_commands']}, deadline misses {metrics['deadline_misses']}"
+          + (f", command conflicts {metrics['command_conflicts']}" if metrics.get("command_conflicts") else ""))
     if metrics.get("steps_per_second"):
         print(f"  {metrics['steps_per_second']:.0f} steps/s ({metrics['wall_time']:.2f} s wall)")
     if "period_jitter_p99" in metrics:
@@ -301,6 +350,15 @@ def parse_args(argv):
     return args
 
 
+class Stopped(KeyboardInterrupt):
+    """The launcher was asked to stop by a signal other than SIGINT (the message says which)."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    signal.signal(signum, signal.SIG_IGN)   # once: the stop that follows must not be interrupted
+    raise Stopped(f"stopped by {signal.Signals(signum).name}")
+
+
 def check_args(args):
     """:func:`arm_graph.run_checks.check_run` for this command line: the run plan, or ValueError."""
     from arm_graph.run_checks import check_run
@@ -324,21 +382,37 @@ def main(argv=None) -> int:
     except ValueError as exc:   # ScenarioError is one
         print(f"arm_launch: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    if args.domain_id is not None:
+        try:
+            lock_domain(args.domain_id)
+        except ValueError as exc:
+            print(f"arm_launch: error: {exc}", file=sys.stderr)
+            return 2
     for note in plan.notes:
         print(f"arm_launch: note: {note}", file=sys.stderr)
     timeout = DEFAULT_TIMEOUT_S if args.timeout is None else args.timeout
     env = isolated_env(args.domain_id)
-    with tempfile.TemporaryDirectory() as tmp:
-        metrics_file = os.path.join(tmp, "metrics.json")
-        specs = graph_nodes(args, metrics_file)
-        print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
-              f"{'composed' if args.composed else f'{len(specs)} processes'}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
-              flush=True)
-        if args.composed:
-            code, error = run_composed(specs, env)
-        else:
-            code, error = run_processes(specs, env, timeout, args.quiet)
-        metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    stopped_by = None
+    try:
+        with tempfile.TemporaryDirectory(prefix="arm_launch_") as tmp:
+            metrics_file = os.path.join(tmp, "metrics.json")
+            specs = graph_nodes(args, metrics_file)
+            print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
+                  f"{'composed' if args.composed else f'{len(specs)} processes'}, "
+                  f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
+            try:
+                if args.composed:
+                    code, error = run_composed(specs, env)
+                else:
+                    code, error = run_processes(specs, env, timeout, args.quiet)
+            except Stopped as exc:   # before the nodes were all started
+                code, error = 1, str(exc)
+            if error.startswith("stopped by SIG"):
+                stopped_by = error
+            metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     if metrics is not None:
         print_summary(metrics)
         if args.metrics_out:
@@ -348,15 +422,20 @@ def main(argv=None) -> int:
     elif not error:
         code, error = 1, "the simulator wrote no metrics"
     if args.plot and code == 0:
-        from arm_graph.bag_analysis import run_log_from_bag
+        from arm_graph.bag_analysis import read_run_from_bag
         from arm_graph.plotting import plot_run
-        plot_run(run_log_from_bag(args.bag, args.control_period), args.plot,
-                 title=f"{args.scenario} - {args.controller} ({args.mode}, from the bag)")
+        log, foreign = read_run_from_bag(args.bag, args.control_period)
+        if foreign:
+            print(f"arm_launch: note: {foreign} /joint_states messages in the bag were not the simulator's "
+                  f"and are left out of the plot", file=sys.stderr)
+        plot_run(log, args.plot, title=f"{args.scenario} - {args.controller} ({args.mode}, from the bag)")
         print(f"plot: {args.plot}")
     if args.bag:
         print(f"bag: {args.bag}")
     if error:
         print(f"arm_launch: error: {error}", file=sys.stderr)
+    if stopped_by:
+        return 128 + signal.SIGTERM
     return code
 
 

@@ -15,6 +15,7 @@ rejected value leaves the running law untouched.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -176,8 +177,12 @@ class JointControllerNode(Node):
         self.pub_status.publish(self.last_status)
 
     def finish(self) -> None:
-        self.pub_cmd.wait_for_all_acked(Duration(seconds=2.0))
-        self.pub_status.wait_for_all_acked(Duration(seconds=2.0))
+        # 2 s for both topics together: a peer that died never acknowledges.
+        deadline = time.monotonic() + 2.0
+        for pub in (self.pub_cmd, self.pub_status):
+            left = deadline - time.monotonic()
+            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                break
 
 
 def default_node_name(argv) -> str:

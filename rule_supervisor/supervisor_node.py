@@ -140,6 +140,7 @@ class SupervisorNode(Node):
         self.foreign: set[str] = set()          # joints whose controller is not an MRAC
         self.refusals = 0
         self.timeouts = 0
+        self.skipped = 0                        # samples that arrived while one was being settled
         self.create_timer(0.02, self._check_requests)
         self.get_logger().info(f"supervising {', '.join(self.joints)} with {mode}")
 
@@ -170,7 +171,16 @@ class SupervisorNode(Node):
             self.pub.publish(self.last_msg)
             return
         if self.current is not None:
-            self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            # Realtime does not wait for the decisions: a sample that arrives while the
+            # previous one's requests are out is skipped, as expected, and counted. In
+            # lockstep the simulator waits for every decision, so this is a fault.
+            self.skipped += 1
+            if self.lockstep:
+                self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            elif self.skipped == 1:
+                self.get_logger().warning(f"sample {k} arrived while sample {self.current[0]} is still being "
+                                          "settled: skipped (realtime does not wait for decisions; "
+                                          "skipped samples are counted and reported at the end)")
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values})
@@ -268,6 +278,8 @@ class SupervisorNode(Node):
         self.last_k, self.last_msg = k, msg
 
     def finish(self) -> None:
+        if self.skipped:
+            self.get_logger().warning(f"{self.skipped} sample(s) skipped while an earlier one was being settled")
         self.pub.wait_for_all_acked(Duration(seconds=2.0))
 
 

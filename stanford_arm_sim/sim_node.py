@@ -43,6 +43,14 @@ from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
 from .scenario import ScenarioError, load_scenario
 
 
+def _gid(gid) -> str:
+    return ".".join(f"{b:02x}" for b in gid)
+
+
+# Bound on the final flush (every topic together) when the node stops.
+FINISH_TIMEOUT_S = 3.0
+
+
 def _check_writable(path: str) -> None:
     """StartupError unless a file can be written at ``path`` (checked before the run, not after)."""
     import os
@@ -109,6 +117,10 @@ class ArmSimNode(Node):
         self.held = np.zeros(n)               # realtime: the last command of each joint
         self.rejected = 0
         self.stale = 0
+        self.conflicts = 0                    # a joint commanded twice, differently, for one sample
+        self.other_simulators = 0             # most other arm_sim nodes seen on the domain at once
+        self._next_sim_check = 0.0
+        self.received: dict[int, dict] = {}   # sample -> {joint index: first effort received}
         self.deadline_misses = 0
         self.resends = 0
         self.periods: list[float] = []
@@ -161,7 +173,22 @@ class ArmSimNode(Node):
         return SetParametersResult(successful=True)
 
     # -- start-up ---------------------------------------------------------
+    def _check_other_simulators(self) -> None:
+        """Warn once if another arm_sim is on this domain: its samples would mix with ours
+        (two launches given one --domain-id). Looked at once a second."""
+        now = time.monotonic()
+        if now < self._next_sim_check:
+            return
+        self._next_sim_check = now + 1.0
+        others = sum(1 for name, _ in self.get_node_names_and_namespaces() if name == topics.SIM_NODE) - 1
+        if others > 0 and not self.other_simulators:
+            self.get_logger().warning(
+                f"{others} other {topics.SIM_NODE} node(s) on ROS_DOMAIN_ID {self.context.get_domain_id()}: their "
+                f"{topics.JOINT_STATES} and commands mix with this run's; give each launch its own domain")
+        self.other_simulators = max(self.other_simulators, others)
+
     def _wait_for_graph(self) -> None:
+        self._check_other_simulators()
         p = self.params
         subs = min(self.pub_state.get_subscription_count(), self.pub_ref.get_subscription_count(),
                    self.pub_status.get_subscription_count())
@@ -200,7 +227,7 @@ class ArmSimNode(Node):
     def _counters(self) -> dict:
         s = self.sim.state
         out = {"mode": self.params["mode"], "rejected_commands": self.rejected, "stale_commands": self.stale,
-               "deadline_misses": self.deadline_misses}
+               "deadline_misses": self.deadline_misses, "command_conflicts": self.conflicts}
         for i, n in enumerate(self.names):
             out[f"saturations.{n}"] = int(s.saturations[i])
             out[f"limit_hits.{n}"] = int(s.limit_hits[i])
@@ -227,7 +254,9 @@ class ArmSimNode(Node):
         if isinstance(verdict, Stale):
             # A late or repeated answer to an earlier sample: never applied to this one.
             self.stale += 1
+            self._note_received(verdict.k, self._entries(msg))
             return
+        self._note_received(verdict.k, verdict.entries)
         for i, effort in verdict.entries:
             self.pending[i] = effort
             if self.realtime:
@@ -236,6 +265,37 @@ class ArmSimNode(Node):
             self._advance_if_complete()
         elif self._last_tick is None and not np.isnan(self.pending).any():
             self._start_clock()
+
+    def _entries(self, msg) -> tuple:
+        return tuple((self.index[n], float(u)) for n, u in zip(msg.name, msg.effort))
+
+    def _note_received(self, k: int, entries) -> None:
+        """Two different efforts for one joint and sample: a second publisher commands it.
+
+        A controller answers a re-sent sample with the same effort, so a repeat is no
+        conflict; a node answering every sample besides the controller (or a second
+        graph on the domain) is. Counted in /arm_status; the publishers named once.
+        """
+        seen = self.received.setdefault(k, {})
+        for i, effort in entries:
+            first = seen.setdefault(i, effort)
+            if first != effort and not (first != first and effort != effort):
+                self.conflicts += 1
+                if self.conflicts == 1:
+                    self._report_conflict(k, self.names[i], first, effort)
+        # Only the last few samples can still be answered late; forget older ones.
+        for old in [j for j in self.received if j < k - 16]:
+            del self.received[old]
+
+    def _report_conflict(self, k: int, joint: str, first: float, second: float) -> None:
+        publishers = self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)
+        controllers = {f"{n}_controller" for n in self.names} | {"arm_controller"}
+        strangers = [p for p in publishers if p.node_name not in controllers] or publishers
+        who = ", ".join(f"/{p.node_name.lstrip('/')} (gid {_gid(p.endpoint_gid)})" for p in strangers)
+        self.get_logger().error(
+            f"{joint} got two different commands for sample {k} ({first!r}, then {second!r}): a second "
+            f"publisher commands it; {topics.JOINT_COMMANDS} is published by {who or 'nobody left'}; "
+            "further conflicts are only counted (command_conflicts in /arm_status)")
 
     def _on_decisions(self, msg) -> None:
         if not self.started or self.exit_code is not None:
@@ -274,6 +334,7 @@ class ArmSimNode(Node):
     def _watchdog(self) -> None:
         if self.exit_code is not None:
             return
+        self._check_other_simulators()
         waited = time.monotonic() - self.last_publish
         if waited > self.params["command_timeout"]:
             missing = [n for n, u in zip(self.names, self.pending) if np.isnan(u)]
@@ -289,6 +350,7 @@ class ArmSimNode(Node):
     def _on_tick(self) -> None:
         if self.exit_code is not None:
             return
+        self._check_other_simulators()
         now = time.monotonic()
         self.periods.append(now - self._last_tick)
         self._last_tick = now
@@ -310,6 +372,7 @@ class ArmSimNode(Node):
         out.update(scenario=self.sim.scenario.name, mode=self.params["mode"], steps=int(s.k), status=s.status,
                    message=self.error, limit_hits=s.limit_hits.tolist(), rejected_commands=self.rejected,
                    stale_commands=self.stale, deadline_misses=self.deadline_misses, resends=self.resends,
+                   command_conflicts=self.conflicts, other_simulators=self.other_simulators,
                    wall_time=wall, steps_per_second=(s.k / wall if wall > 0 else None))
         if self.periods:
             jitter = np.abs(np.array(self.periods) - self.sim.config.control_period)
@@ -343,9 +406,18 @@ class ArmSimNode(Node):
         self.exit_code = code
 
     def finish(self) -> None:
-        """Make sure the subscribers (the recorder above all) have every message."""
+        """Make sure the subscribers (the recorder above all) have every message.
+
+        At most FINISH_TIMEOUT_S in all: a subscriber that died without leaving the
+        graph never acknowledges, and waiting for it per topic made the stop take 20 s.
+        """
+        deadline = time.monotonic() + FINISH_TIMEOUT_S
         for pub in (self.pub_state, self.pub_ref, self.pub_status, self.pub_clock):
-            pub.wait_for_all_acked(Duration(seconds=5.0))
+            left = deadline - time.monotonic()
+            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(f"not every subscriber of {pub.topic_name} acknowledged the last "
+                                          f"messages within {FINISH_TIMEOUT_S} s")
+                break
 
 
 def main(args=None):

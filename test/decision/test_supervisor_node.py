@@ -153,3 +153,36 @@ def test_bad_supervisor_parameters_exit_2_with_one_line(tmp_path, extra, needle)
         assert node.wait(30) == 2, node.output
     assert needle in node.output and "Traceback" not in node.output, node.output
 
+
+def test_realtime_overruns_are_a_counted_warning_not_an_error_stream():
+    import rclpy
+    from rule_supervisor.supervisor_node import SupervisorNode
+
+    class Log:
+        def __init__(self):
+            self.lines = []
+
+        def error(self, text):
+            self.lines.append(("error", text))
+
+        def warning(self, text):
+            self.lines.append(("warning", text))
+
+        info = warning
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    try:
+        for lockstep, level in ((False, "warning"), (True, "error")):
+            node = SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", f"lockstep:={str(lockstep).lower()}"])
+            log = Log()
+            node.get_logger = lambda log=log: log
+            node.current = (4, [], [])   # sample 4 still being settled
+            for k in (5, 6, 7):
+                node._on_sample(k, {})
+            assert node.skipped == 3
+            levels = [lv for lv, text in log.lines if "still being settled" in text]
+            assert levels == ([level] if not lockstep else [level] * 3), log.lines
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -205,3 +205,92 @@ def test_string_parameters_reach_the_nodes_as_text():
     specs = {s.name: s for s in graph_nodes(args, "/tmp/m.json")}
     assert "mode:='off'" in specs["supervisor"].ros_args
     assert "scenario:=composite" in specs["arm_sim"].ros_args
+
+
+def test_an_explicit_domain_held_by_another_launch_is_refused():
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\n"
+                               "from arm_graph.launcher import claim_domain\n"
+                               "print(claim_domain(), flush=True)\n"
+                               "sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        taken = int(holder.stdout.readline())
+        r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(taken),
+                            "--scenario", "step", "--duration", "0.1", "--quiet"],
+                           capture_output=True, text=True, timeout=60)
+    finally:
+        holder.stdin.close()
+        holder.wait(10)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"ROS_DOMAIN_ID {taken} is in use by another arm_launch or test" in r.stderr
+    assert "Traceback" not in r.stderr and "ROS_DOMAIN_ID=" not in r.stdout
+
+
+class _Started:
+    """arm_launch in the background, realtime for a long time; waits until the run has started."""
+
+    def __init__(self, *args, env=None):
+        import threading
+
+        self.proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()),
+                                      "--scenario", "composite", "--mode", "realtime", "--duration", "60", *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        self.lines, self.err = [], []
+        self.started = threading.Event()
+        threading.Thread(target=self._read, daemon=True).start()
+        threading.Thread(target=lambda: self.err.extend(self.proc.stderr), daemon=True).start()
+        assert self.started.wait(90), "the run did not start:\n" + "".join(self.lines)
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.append(line)
+            if "starting the run" in line:
+                self.started.set()
+
+    def child(self, needle):
+        import os
+
+        out = subprocess.run(["pgrep", "-P", str(self.proc.pid)], capture_output=True, text=True).stdout
+        for pid in map(int, out.split()):
+            if needle in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
+                return pid
+        raise AssertionError(f"no child process of arm_launch runs {needle}")
+
+    def wait(self, timeout):
+        import time
+
+        self.proc.wait(timeout)
+        time.sleep(0.2)   # let the readers finish
+        return self.proc.returncode, "".join(self.lines), "".join(self.err)
+
+
+def test_after_a_node_dies_the_whole_graph_stops_within_seconds(tmp_path):
+    import os
+    import signal
+    import time
+
+    run = _Started("--bag", str(tmp_path / "bag"))
+    os.kill(run.child("joint:=joint_2"), signal.SIGKILL)
+    killed = time.monotonic()
+    code, out, err = run.wait(60)
+    stopped_after = time.monotonic() - killed
+    assert code == 1, out + err
+    assert "node /joint_2_controller exited with code -9 before the run ended" in err
+    # It was 11-20 s: the simulator waited 5 s per topic for the dead subscriber's acks.
+    assert stopped_after < 8.0, f"{stopped_after:.1f} s to stop"
+    from arm_graph.bag import read_metadata
+    assert read_metadata(tmp_path / "bag")["message_count"] > 0, "the bag is closed"
+
+
+def test_sigterm_says_why_it_stopped_and_cleans_up(tmp_path):
+    import os
+    import signal
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    run = _Started(env=dict(os.environ, TMPDIR=str(tmp)))
+    run.proc.send_signal(signal.SIGTERM)
+    code, out, err = run.wait(60)
+    assert code == 128 + signal.SIGTERM
+    assert "arm_launch: error: stopped by SIGTERM" in err, err
+    assert "Traceback" not in out + err
+    assert [p.name for p in tmp.iterdir() if p.name.startswith("arm_launch_")] == []

@@ -93,6 +93,37 @@ def test_bad_commands_are_refused_counted_and_the_plant_stays_finite():
         assert "Traceback" not in sim.output
 
 
+def test_a_second_publisher_commanding_a_joint_is_counted_and_named_once():
+    import rclpy
+
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        drv = Driver(node)
+        rogue_node = rclpy.create_node("rogue", context=node.context)
+        ex.add_node(rogue_node)
+        rogue = rogue_node.create_publisher(JointState, topics.JOINT_COMMANDS, qos_profile(topics.DATA_QOS))
+        sim = _sim(domain, "-p", "duration:=0.05")
+        procs.append(sim)
+        spin_until(ex, lambda: drv.states, 30, "sample 0")
+        drv.wait_matched(ex)
+        spin_until(ex, lambda: rogue.get_subscription_count() >= 1, 30, "the rogue matched")
+        for k in range(5):
+            # The controller answers first; the rogue answers the same sample differently.
+            drv.command(k, ["joint_1", "joint_2"], [0.0, 0.0])
+            rogue.publish(joint_state(["joint_1"], k * PERIOD_NS, [], [], [7.0]))
+            ex.spin_once(timeout_sec=0.05)
+            drv.command(k, ["joint_3"], [50.0])
+            spin_until(ex, lambda: drv.last_k() == k + 1, 10, f"sample {k + 1}")
+        assert sim.wait(20) == 0, sim.output
+        spin_until(ex, lambda: status_values(drv.statuses[-1]).get("sample") == "5", 5, "final status")
+        ex.remove_node(rogue_node)
+        rogue_node.destroy_node()
+    conflicts = int(status_values(drv.statuses[-1])["command_conflicts"])
+    assert conflicts == 5, sim.output
+    assert sim.output.count("a second publisher commands it") == 1, sim.output
+    assert "/rogue (gid " in sim.output and "joint_1 got two different commands for sample 0" in sim.output
+
+
 def test_a_silent_joint_ends_the_run_with_an_error_naming_it():
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
@@ -199,3 +230,16 @@ def test_bad_start_parameters_exit_2_with_one_line_before_the_run(extra, needle)
         assert sim.wait(30) == 2, sim.output
     assert needle in sim.output and "Traceback" not in sim.output, sim.output
     assert "waiting for" not in sim.output, "refused before it waited for the graph"
+
+
+def test_a_second_simulator_on_the_domain_is_warned_about():
+    domain = fresh_domain()
+    with node_processes() as procs:
+        # Neither ever starts (no subscribers): both wait, and look at the graph meanwhile.
+        sims = [_sim(domain, "-p", "start_timeout:=6.0") for _ in range(2)]
+        procs.extend(sims)
+        for sim in sims:
+            assert sim.wait(40) == 1
+    assert all("1 other arm_sim node(s) on ROS_DOMAIN_ID" in sim.output for sim in sims), \
+        [sim.output for sim in sims]
+    assert all(sim.output.count("other arm_sim") == 1 for sim in sims)

@@ -1,0 +1,46 @@
+"""run_log_from_bag on a bag that holds messages the simulator did not send (issue 8)."""
+from __future__ import annotations
+
+import numpy as np
+from mcap_ros2._dynamic import serialize_dynamic
+
+from arm_graph import bag
+from arm_graph.bag_analysis import read_run_from_bag, run_log_from_bag
+from arm_interfaces.topics import DATA_QOS, JOINT_STATES
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+NAMES = ["joint_1", "joint_2", "joint_3"]
+PERIOD_NS = 10_000_000
+
+
+def _state(k, names=NAMES, n=3, t_ns=None, q=None):
+    t_ns = k * PERIOD_NS if t_ns is None else t_ns
+    q = [0.1 * k] * n if q is None else q
+    return {"header": {"stamp": {"sec": t_ns // 1_000_000_000, "nanosec": t_ns % 1_000_000_000}},
+            "name": names, "position": q, "velocity": [0.0] * n, "effort": [1.0] * n}
+
+
+def test_foreign_joint_states_are_skipped_and_counted(tmp_path):
+    encode = serialize_dynamic(JOINT_STATE, bag.message_definition(JOINT_STATE))[JOINT_STATE]
+    spec = bag.TopicSpec.for_type(JOINT_STATES, JOINT_STATE, [bag.OfferedQos.from_table(DATA_QOS)])
+    foreign = [
+        _state(2, t_ns=2 * PERIOD_NS + 3_000_000),            # off the sampling grid
+        _state(3, names=NAMES[:2], n=2),                      # short arrays
+        {**_state(4), "position": [1.0]},                     # names and values disagree
+        _state(5, names=["wrist_1", "wrist_2", "wrist_3"]),   # another robot's joints
+        _state(6, q=[9.0, 9.0, 9.0]),                         # a second, different sample 6
+    ]
+    with bag.BagWriter(tmp_path / "run") as writer:
+        writer.add_topic(spec)
+        t = 1_700_000_000_000_000_000
+        for k in range(10):
+            writer.write(JOINT_STATES, t + k, encode(_state(k)))
+            if k == 6:
+                writer.write(JOINT_STATES, t + k, encode(_state(6)))   # a re-send: the same sample again
+            if 2 <= k <= 6:
+                writer.write(JOINT_STATES, t + k, encode(foreign[k - 2]))
+    log, skipped = read_run_from_bag(tmp_path / "run")
+    assert skipped == len(foreign)
+    assert log.joint_names == tuple(NAMES)
+    np.testing.assert_array_equal(log.position[:, 0], [0.1 * k for k in range(10)])
+    assert run_log_from_bag(tmp_path / "run").position.shape == (10, 3)
