@@ -243,3 +243,14 @@ def test_a_second_simulator_on_the_domain_is_warned_about():
     assert all("1 other arm_sim node(s) on ROS_DOMAIN_ID" in sim.output for sim in sims), \
         [sim.output for sim in sims]
     assert all(sim.output.count("other arm_sim") == 1 for sim in sims)
+
+
+def test_a_malformed_scenario_file_exits_2_naming_file_and_key(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text("name: big\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\npreamble: {duration: 0.2, amplitude: big}\n"
+                    "segments: [{type: cosine, duration: 0.8, amplitude: 0.1, cycles: abc}]\n")
+    with node_processes() as procs:
+        sim = NodeProcess("stanford_arm_sim.sim_node", ["-p", f"scenario:={path}"], ros_env(fresh_domain()))
+        procs.append(sim)
+        assert sim.wait(30) == 2, sim.output
+    assert f"{path}: segment 0 (cosine): cycles" in sim.output and "Traceback" not in sim.output, sim.output
