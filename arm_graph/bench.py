@@ -449,8 +449,9 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
     with tempfile.TemporaryDirectory(prefix="arm_bench_") as tmp:
         metrics_file = Path(tmp) / "metrics.json"
         cmd = [sys.executable, "-m", "arm_graph.launcher", "--quiet", "--mode", mode, "--scenario", scenario,
-               "--controller", controller, "--metrics-out", str(metrics_file), "--domain-id", str(domain_id),
-               "--timeout", str(timeout)]
+               "--controller", controller, "--metrics-out", str(metrics_file), "--domain-id", str(domain_id)]
+        if not composed:   # a composed graph runs in the launcher's process; the subprocess timeout below bounds it
+            cmd += ["--timeout", str(timeout)]
         if duration is not None:
             cmd += ["--duration", str(duration)]
         if composed:
