@@ -355,7 +355,8 @@ class Stopped(KeyboardInterrupt):
 
 
 def _on_sigterm(signum, frame) -> None:
-    signal.signal(signum, signal.SIG_IGN)   # once: the stop that follows must not be interrupted
+    for sig in (signal.SIGTERM, signal.SIGHUP):   # once: the stop that follows must not be interrupted
+        signal.signal(sig, signal.SIG_IGN)
     raise Stopped(f"stopped by {signal.Signals(signum).name}")
 
 
@@ -392,8 +393,9 @@ def main(argv=None) -> int:
         print(f"arm_launch: note: {note}", file=sys.stderr)
     timeout = DEFAULT_TIMEOUT_S if args.timeout is None else args.timeout
     env = isolated_env(args.domain_id)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    stopped_by = None
+    stop_signals = (signal.SIGTERM, signal.SIGHUP)
+    previous = {sig: signal.signal(sig, _on_sigterm) for sig in stop_signals}
+    stopped_by, metrics = None, None
     try:
         with tempfile.TemporaryDirectory(prefix="arm_launch_") as tmp:
             metrics_file = os.path.join(tmp, "metrics.json")
@@ -401,22 +403,25 @@ def main(argv=None) -> int:
             print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
                   f"{'composed' if args.composed else f'{len(specs)} processes'}, "
                   f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
-            try:
-                if args.composed:
-                    code, error = run_composed(specs, env)
-                else:
-                    code, error = run_processes(specs, env, timeout, args.quiet)
-            except Stopped as exc:   # before the nodes were all started
-                code, error = 1, str(exc)
-            if error.startswith("stopped by SIG"):
-                stopped_by = error
+            if args.composed:
+                code, error = run_composed(specs, env)
+            else:
+                code, error = run_processes(specs, env, timeout, args.quiet)
             metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
+    except Stopped as exc:   # outside the run itself (run_processes stops the nodes it started)
+        code, error = 1, str(exc)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if error.startswith("stopped by SIG"):
+        stopped_by = signal.Signals[error.split()[-1]]
     if metrics is not None:
         print_summary(metrics)
         if args.metrics_out:
-            Path(args.metrics_out).write_text(json.dumps(metrics, indent=2))
+            try:
+                Path(args.metrics_out).write_text(json.dumps(metrics, indent=2))
+            except OSError as exc:   # checked before the run; gone since
+                code, error = 1, error or f"cannot write --metrics-out {args.metrics_out}: {exc.strerror or exc}"
         if metrics["status"] != "finished":
             code, error = 1, error or metrics.get("message", metrics["status"])
     elif not error:
@@ -435,7 +440,7 @@ def main(argv=None) -> int:
     if error:
         print(f"arm_launch: error: {error}", file=sys.stderr)
     if stopped_by:
-        return 128 + signal.SIGTERM
+        return 128 + stopped_by
     return code
 
 
