@@ -10,7 +10,9 @@ Parameters:
     recorder is matched before the simulator publishes, and any other topic
     is added as soon as the graph shows a publisher for it.
 ``overwrite`` (bool, default false)
-    Replace an existing ``output`` folder instead of refusing to start.
+    Replace an existing ``output`` folder instead of refusing to start, but only
+    if it is a bag this recorder wrote (:func:`arm_graph.bag.bag_files`): any
+    other folder or file is refused at start (exit code 2) and left untouched.
 
 SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
 drained, the MCAP file is finished and ``metadata.yaml`` is written last. The
@@ -86,7 +88,7 @@ class BagRecorder(Node):
         topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, _descriptor(
             "topics to record; empty records every topic")).value
         overwrite = self.declare_parameter("overwrite", False, _descriptor(
-            "replace an existing output folder")).value
+            "replace an existing output folder, if it is a bag this recorder wrote")).value
         if not output:
             raise StartupError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
         self._only = frozenset(topics or ())
