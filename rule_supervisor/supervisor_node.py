@@ -18,6 +18,7 @@ new unit starts at the next sample from the variants then in force.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, Parameter, ParameterDescriptor,
@@ -33,6 +34,9 @@ from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.messages import decode_observation, stamp, status_values
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
+
+from nn_controllers.param_file import read_params_file
+from stanford_arm_sim.dh import joint_names
 
 from .registry import build_supervisor, supervisor_names
 
@@ -95,6 +99,10 @@ class SupervisorNode(Node):
         if mode not in MODES:
             raise StartupError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         self.joints = list(self.get_parameter("joints").value)
+        known = joint_names(3)
+        unknown = [j for j in self.joints if j not in known]
+        if not self.joints or unknown or len(set(self.joints)) != len(self.joints):
+            raise StartupError(f"joints must be distinct names among {', '.join(known)}, got {self.joints!r}")
         self.period = self.get_parameter("control_period").value
         self.period_ns = int(round(self.period * 1e9))
         self.lockstep = self.get_parameter("lockstep").value
@@ -103,6 +111,11 @@ class SupervisorNode(Node):
         self.mode = None
         self._want_mode = mode
         try:
+            if self.params_file is not None:
+                # Checked even in mode off: a later switch to rules must not find it broken.
+                if not Path(self.params_file).is_file():
+                    raise ValueError(f"params_file {self.params_file} not found")
+                read_params_file(self.params_file)
             self._build(mode)
         except ValueError as exc:
             raise StartupError(str(exc)) from None
@@ -127,6 +140,7 @@ class SupervisorNode(Node):
         self.foreign: set[str] = set()          # joints whose controller is not an MRAC
         self.refusals = 0
         self.timeouts = 0
+        self.skipped = 0                        # samples that arrived while one was being settled
         self.create_timer(0.02, self._check_requests)
         self.get_logger().info(f"supervising {', '.join(self.joints)} with {mode}")
 
@@ -157,7 +171,16 @@ class SupervisorNode(Node):
             self.pub.publish(self.last_msg)
             return
         if self.current is not None:
-            self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            # Realtime does not wait for the decisions: a sample that arrives while the
+            # previous one's requests are out is skipped, as expected, and counted. In
+            # lockstep the simulator waits for every decision, so this is a fault.
+            self.skipped += 1
+            if self.lockstep:
+                self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            elif self.skipped == 1:
+                self.get_logger().warning(f"sample {k} arrived while sample {self.current[0]} is still being "
+                                          "settled: skipped (realtime does not wait for decisions; "
+                                          "skipped samples are counted and reported at the end)")
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values})
@@ -255,6 +278,8 @@ class SupervisorNode(Node):
         self.last_k, self.last_msg = k, msg
 
     def finish(self) -> None:
+        if self.skipped:
+            self.get_logger().warning(f"{self.skipped} sample(s) skipped while an earlier one was being settled")
         self.pub.wait_for_all_acked(Duration(seconds=2.0))
 
 

@@ -43,13 +43,102 @@ def test_bad_arguments_exit_2_with_one_line(args, needle):
     assert len(errors) == 1
 
 
-def test_a_node_that_dies_stops_the_run_and_is_named(tmp_path):
-    params = tmp_path / "bad.yaml"
-    params.write_text("joint_2_controller:\n  ros__parameters:\n    kp: -5.0\n")
-    r = launch("--scenario", "parabolic", "--params-file", str(params), "--quiet", timeout=120)
-    assert r.returncode != 0
-    assert "/joint_2_controller exited with code 2" in r.stderr
+def launch_in(cwd, *args, timeout=180):
+    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()), *args],
+                          capture_output=True, text=True, timeout=timeout, cwd=cwd)
+
+
+def _tree(root):
+    return {str(p.relative_to(root)): (None if p.is_dir() else p.read_bytes()) for p in sorted(root.rglob("*"))}
+
+
+@pytest.mark.parametrize("target, make", [
+    ("out", lambda d: ((d / "out").mkdir(), (d / "out" / "thesis.tex").write_text("precious"))),
+    ("out", lambda d: (d / "out").write_text("a plain file")),
+    (".", lambda d: (d / "run_0.mcap").write_bytes(b"")),   # even when . looks like a bag
+    ("..", lambda d: None),
+], ids=["foreign-file", "plain-file", "dot", "parent"])
+def test_overwrite_refuses_what_the_recorder_did_not_write(tmp_path, target, make):
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "keep.txt").write_text("mine")
+    make(work)
+    before = _tree(tmp_path)
+    r = launch_in(work, "--scenario", "step", "--duration", "0.1", "--bag", target, "--overwrite", timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "refusing to overwrite" in r.stderr and "Traceback" not in r.stdout + r.stderr
+    assert len([line for line in r.stderr.splitlines() if "error" in line]) == 1
+    assert "ROS_DOMAIN_ID" not in r.stdout, "refused before any node started"
+    assert _tree(tmp_path) == before
+
+
+def _files(tmp_path):
+    """Bad input files for the up-front checks, made in ``tmp_path``; name -> path."""
+    made = {}
+    for name, text in {
+        "kp.yaml": "joint_2_controller:\n  ros__parameters:\n    kp: -5.0\n",
+        "broken.yaml": "joint_2_controller:\n  ros__parameters:\n    kp: [unclosed\n",
+        "mixed.yaml": "joint_2_controller:\n  ros__parameters:\n    kp: [1, 'a']\n",
+        "big.yaml": "name: big\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\npreamble: {duration: 0.2, amplitude: big}\n"
+                    "segments: [{type: hold, duration: 0.8}]\n",
+        "short.yaml": "name: short\nduration: 0.004\nstart: [0.0, 0.8, 0.6]\n"
+                      "segments: [{type: hold, duration: 0.004}]\n",
+        "far.yaml": "name: far\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\n"
+                    "segments: [{type: quintic, duration: 1.0, to: [0.0, 0.8, 2.0]}]\n",
+    }.items():
+        (tmp_path / name).write_text(text)
+        made[name.split(".")[0]] = str(tmp_path / name)
+    (tmp_path / "latin1.yaml").write_bytes(b"name: caf\xe9\nduration: 1.0\n")
+    made["latin1"] = str(tmp_path / "latin1.yaml")
+    (tmp_path / "existing").mkdir()
+    made["existing"] = str(tmp_path / "existing")
+    made["nodir"] = str(tmp_path / "no" / "such" / "dir")
+    return made
+
+
+UP_FRONT = [
+    (["--params-file", "{nodir}/p.yaml"], "parameter file {nodir}/p.yaml not found"),
+    (["--params-file", "{kp}"], "kp"),
+    (["--params-file", "{broken}"], "not valid YAML"),
+    (["--params-file", "{mixed}"], "one type"),
+    (["--scenario", "{big}"], "big.yaml: preamble amplitude"),
+    (["--scenario", "{far}"], "joint_3 = 2 m is above its upper limit 1.27"),
+    (["--scenario", "{latin1}"], "not UTF-8"),
+    (["--metrics-out", "{nodir}/m.json"], "--metrics-out {nodir}/m.json: folder {nodir} does not exist"),
+    (["--bag", "{existing}", "--overwrite", "--plot", "{nodir}/p.png"], "--plot {nodir}/p.png: folder"),
+    (["--bag", "{existing}"], "exists; pass --overwrite"),
+    (["--supervisor", "rules", "--controller", "pid"], "no variant parameter"),
+    (["--supervisor", "rules", "--controller", "computed_torque"], "no variant parameter"),
+    (["--timeout", "nan"], "--timeout must be a positive number"),
+    (["--timeout", "5", "--composed"], "--timeout does not apply to --composed"),
+    (["--control-period", "0.003"], "whole multiple"),
+    (["--duration", "7200"], "at most 3600"),
+    (["--duration", "0.004"], "at least one control period"),
+    (["--scenario", "{short}"], "short.yaml: scenario short: duration 0.004 s is shorter than one control period"),
+]
+
+
+@pytest.mark.parametrize("args, needle", UP_FRONT, ids=[" ".join(a) for a, _ in UP_FRONT])
+def test_bad_input_is_refused_before_any_node_starts(tmp_path, args, needle):
+    files = _files(tmp_path)
+    r = launch(*[a.format(**files) for a in args], "--quiet", timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert needle.format(**files) in r.stderr
     assert "Traceback" not in r.stdout + r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "ROS_DOMAIN_ID" not in r.stdout, "refused before any node started"
+
+
+def test_a_node_that_fails_is_reported_with_its_own_error_line(tmp_path):
+    # Past the up-front checks (a graph_nodes caller such as a launch file skips them): the
+    # simulator refuses a duration beyond its parameter range; its error line is the report.
+    from arm_graph.launcher import NodeSpec, isolated_env, run_processes
+    spec = NodeSpec("arm_sim", "stanford_arm_sim.sim_node", "arm_sim", ["-p", "duration:=7200.0", "-p", "required_subscribers:=0",
+                                                             "-p", "required_command_publishers:=0"])
+    code, error = run_processes([spec], isolated_env(fresh_domain()), timeout=60, quiet=True)
+    assert code == 1
+    assert error.startswith("node /arm_sim exited with code 2: ")
+    assert "duration" in error and "7200" in error, error
 
 
 @pytest.mark.parametrize("composed", [False, True])
@@ -103,3 +192,105 @@ def test_no_node_outlives_a_killed_launcher(tmp_path):
     for p in alive:
         os.kill(p, signal.SIGKILL)
     assert not alive, f"nodes {alive} outlived the launcher"
+
+
+def test_string_parameters_reach_the_nodes_as_text():
+    # rcl reads `-p mode:=off` as the boolean false: --supervisor off must arrive as 'off'.
+    import argparse
+
+    from arm_graph.launcher import graph_nodes
+    args = argparse.Namespace(controller="mrac2", params_file=None, control_period=0.01, bag=None, overwrite=False,
+                              supervisor="off", mode="lockstep", scenario="composite", duration=None,
+                              extra_subscribers=0)
+    specs = {s.name: s for s in graph_nodes(args, "/tmp/m.json")}
+    assert "mode:='off'" in specs["supervisor"].ros_args
+    assert "scenario:=composite" in specs["arm_sim"].ros_args
+
+
+def test_an_explicit_domain_held_by_another_launch_is_refused():
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\n"
+                               "from arm_graph.launcher import claim_domain\n"
+                               "print(claim_domain(), flush=True)\n"
+                               "sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        taken = int(holder.stdout.readline())
+        r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(taken),
+                            "--scenario", "step", "--duration", "0.1", "--quiet"],
+                           capture_output=True, text=True, timeout=60)
+    finally:
+        holder.stdin.close()
+        holder.wait(10)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"ROS_DOMAIN_ID {taken} is in use by another arm_launch or test" in r.stderr
+    assert "Traceback" not in r.stderr and "ROS_DOMAIN_ID=" not in r.stdout
+
+
+class _Started:
+    """arm_launch in the background, realtime for a long time; waits until the run has started."""
+
+    def __init__(self, *args, env=None):
+        import threading
+
+        self.proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()),
+                                      "--scenario", "composite", "--mode", "realtime", "--duration", "60", *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        self.lines, self.err = [], []
+        self.started = threading.Event()
+        threading.Thread(target=self._read, daemon=True).start()
+        threading.Thread(target=lambda: self.err.extend(self.proc.stderr), daemon=True).start()
+        assert self.started.wait(90), "the run did not start:\n" + "".join(self.lines)
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.append(line)
+            if "starting the run" in line:
+                self.started.set()
+
+    def child(self, needle):
+        import os
+
+        out = subprocess.run(["pgrep", "-P", str(self.proc.pid)], capture_output=True, text=True).stdout
+        for pid in map(int, out.split()):
+            if needle in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
+                return pid
+        raise AssertionError(f"no child process of arm_launch runs {needle}")
+
+    def wait(self, timeout):
+        import time
+
+        self.proc.wait(timeout)
+        time.sleep(0.2)   # let the readers finish
+        return self.proc.returncode, "".join(self.lines), "".join(self.err)
+
+
+def test_after_a_node_dies_the_whole_graph_stops_within_seconds(tmp_path):
+    import os
+    import signal
+    import time
+
+    run = _Started("--bag", str(tmp_path / "bag"))
+    os.kill(run.child("joint:=joint_2"), signal.SIGKILL)
+    killed = time.monotonic()
+    code, out, err = run.wait(60)
+    stopped_after = time.monotonic() - killed
+    assert code == 1, out + err
+    assert "node /joint_2_controller exited with code -9 before the run ended" in err
+    # It was 11-20 s: the simulator waited 5 s per topic for the dead subscriber's acks.
+    assert stopped_after < 8.0, f"{stopped_after:.1f} s to stop"
+    from arm_graph.bag import read_metadata
+    assert read_metadata(tmp_path / "bag")["message_count"] > 0, "the bag is closed"
+
+
+def test_sigterm_says_why_it_stopped_and_cleans_up(tmp_path):
+    import os
+    import signal
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    run = _Started(env=dict(os.environ, TMPDIR=str(tmp)))
+    run.proc.send_signal(signal.SIGTERM)
+    code, out, err = run.wait(60)
+    assert code == 128 + signal.SIGTERM
+    assert "arm_launch: error: stopped by SIGTERM" in err, err
+    assert "Traceback" not in out + err
+    assert [p.name for p in tmp.iterdir() if p.name.startswith("arm_launch_")] == []
