@@ -388,14 +388,23 @@ def _on_sigterm(signum, frame) -> None:
     raise Stopped(f"stopped by {signal.Signals(signum).name}")
 
 
-def check_args(args):
-    """:func:`arm_graph.run_checks.check_run` for this command line: the run plan, or ValueError."""
+def check_options(options: GraphOptions, **launcher_only):
+    """:func:`arm_graph.run_checks.check_run` for these graph options (``launcher_only``: what
+    only ``arm_launch`` has, outputs, timeout, composed); the run plan, or ValueError. The
+    ``ros2 launch`` file makes the same checks before it starts a node."""
     from arm_graph.run_checks import check_run
 
-    return check_run([args.scenario], [args.controller], control_period=args.control_period,
-                     duration=args.duration, params_file=args.params_file, supervisor=args.supervisor,
-                     outputs=[("--plot", args.plot), ("--metrics-out", args.metrics_out)],
-                     timeout=args.timeout, composed=args.composed, bag=args.bag, overwrite=args.overwrite)
+    o = options
+    return check_run([o.scenario], [o.controller], control_period=o.control_period, duration=o.duration,
+                     params_file=o.params_file, supervisor=o.supervisor, bag=o.bag, overwrite=o.overwrite,
+                     **launcher_only)
+
+
+def check_args(args):
+    """:func:`check_options` for this command line: the run plan, or ValueError."""
+    return check_options(GraphOptions.from_args(args),
+                         outputs=[("--plot", args.plot), ("--metrics-out", args.metrics_out)],
+                         timeout=args.timeout, composed=args.composed)
 
 
 def main(argv=None) -> int:

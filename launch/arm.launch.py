@@ -7,7 +7,8 @@ The same nodes, names and parameters as ``arm_launch`` (one function,
 ROS_DOMAIN_ID. When ``arm_sim`` has run the scenario the whole launch shuts down: the
 controllers, the supervisor and the recorder get SIGINT and the recorder closes the bag. A
 node that exits with a non-zero code (``arm_sim`` included) ends the launch with an error, so
-``ros2 launch`` exits 1. ``ros2 launch -s nn_arm_control arm.launch.py`` lists the arguments.
+``ros2 launch`` exits 1; so do bad arguments, refused by ``arm_launch``'s own checks before any
+node starts. ``ros2 launch -s nn_arm_control arm.launch.py`` lists the arguments.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
@@ -17,7 +18,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from arm_graph.launch_arguments import PACKAGE, arguments, options_from_arguments
-from arm_graph.launcher import graph_nodes
+from arm_graph.launcher import check_options, graph_nodes
 from arm_interfaces.topics import SIM_NODE
 
 
@@ -37,6 +38,8 @@ def _exit_handler(name: str, state: dict):
 
 def _graph(context):
     options = options_from_arguments({a.name: LaunchConfiguration(a.name).perform(context) for a in arguments()})
+    # arm_launch's up-front checks; a ValueError ends the launch with its one line, before any node starts.
+    check_options(options)
     state = {"finished": False}
     actions = []
     for spec in graph_nodes(options):

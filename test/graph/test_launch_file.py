@@ -24,20 +24,22 @@ from arm_graph.launcher import GraphOptions, graph_nodes, parse_args
 ROOT = Path(__file__).resolve().parents[2]
 LAUNCH_FILE = ROOT / "launch" / "arm.launch.py"
 SETUP = (ROOT / "setup.py").read_text()
+MRAC_PARAMS = str(ROOT / "nn_controllers" / "config" / "mrac.yaml")
+NO_BAG = "bags/never_recorded_by_the_launch_file_test"   # a bag folder that does not exist
 
 # (launch arguments, the same choices as arm_launch options)
 COMBINATIONS = [
     ({}, []),
-    ({"scenario": "step", "controller": "mrac2", "supervisor": "rules", "bag": "bags/run1"},
-     ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--bag", "bags/run1"]),
+    ({"scenario": "step", "controller": "mrac2", "supervisor": "rules", "bag": NO_BAG},
+     ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--bag", NO_BAG]),
     ({"controller": "computed_torque", "mode": "realtime", "duration": "1.5"},
      ["--controller", "computed_torque", "--mode", "realtime", "--duration", "1.5"]),
-    ({"controller": "mrac1", "supervisor": "classifier", "control_period": "0.005", "bag": "/tmp/b",
+    ({"controller": "mrac1", "supervisor": "classifier", "control_period": "0.005", "bag": NO_BAG,
       "overwrite": "true"},
-     ["--controller", "mrac1", "--supervisor", "classifier", "--control-period", "0.005", "--bag", "/tmp/b",
+     ["--controller", "mrac1", "--supervisor", "classifier", "--control-period", "0.005", "--bag", NO_BAG,
       "--overwrite"]),
-    ({"controller": "mrac3", "supervisor": "off", "params_file": "my.yaml", "scenario": "unknown_load"},
-     ["--controller", "mrac3", "--supervisor", "off", "--params-file", "my.yaml", "--scenario", "unknown_load"]),
+    ({"controller": "mrac3", "supervisor": "off", "params_file": MRAC_PARAMS, "scenario": "unknown_load"},
+     ["--controller", "mrac3", "--supervisor", "off", "--params-file", MRAC_PARAMS, "--scenario", "unknown_load"]),
 ]
 
 
@@ -184,3 +186,13 @@ def test_arm_sim_failing_fails_the_launch(launch_file):
 def test_setup_installs_the_launch_file():
     assert '(f"share/{PACKAGE}/launch", glob("launch/*.launch.py"))' in SETUP
     assert LAUNCH_FILE.name.endswith(".launch.py")
+
+
+@pytest.mark.parametrize("bad, why", [
+    ({"scenario": "no_such_scenario"}, "no_such_scenario"),
+    ({"controller": "pid", "supervisor": "rules"}, "has no variant parameter"),
+    ({"params_file": "/nonexistent/params.yaml"}, "/nonexistent/params.yaml"),
+])
+def test_the_launch_file_makes_arm_launchs_checks_before_any_node(launch_file, bad, why):
+    with pytest.raises(ValueError, match=why):
+        _actions(launch_file, bad)
