@@ -7,6 +7,14 @@ control period T (RK4 substeps of ``integration_step``), applying the
 scenario's events, effort saturation and joint end stops, and refusing any
 non-finite command. Configuration (:class:`PlantConfig`) is immutable; the
 changing part is :class:`PlantState`.
+
+Sensor noise (off by default): ``position_noise`` and ``velocity_noise`` are
+standard deviations per joint of Gaussian noise added to what
+:meth:`ArmSimulation.observe` shows the controllers, never to the state the
+plant integrates. The draws come from ``noise_seed`` alone: one row of
+standard normals per sample k (positions, then velocities), drawn when the
+simulation is built, so sample k's noise is the same however often or in
+whichever order it is observed, in-process or on the graph.
 """
 from __future__ import annotations
 
@@ -28,6 +36,9 @@ class PlantConfig:
     integration_step: float = 0.0025
     friction: tuple[float, ...] = (0.0, 0.0, 0.0)
     effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits
+    position_noise: tuple[float, ...] | None = None  # std per joint (rad, m) of the observed position; None: off
+    velocity_noise: tuple[float, ...] | None = None  # std per joint (rad/s, m/s) of the observed velocity; None: off
+    noise_seed: int = 0                              # seeds the sensor noise, the only source of its draws
 
     def validate(self) -> "PlantConfig":
         if not (np.isfinite(self.control_period) and self.control_period > 0):
@@ -43,7 +54,19 @@ class PlantConfig:
             raise ValueError(f"friction coefficients must be finite and >= 0, got {self.friction!r}")
         if self.effort_limits is not None and any(not e > 0 for e in self.effort_limits):
             raise ValueError(f"effort_limits must be positive, got {self.effort_limits!r}")
+        for name in ("position_noise", "velocity_noise"):
+            std = getattr(self, name)
+            if std is not None and any(not (np.isfinite(x) and x >= 0) for x in std):
+                raise ValueError(f"{name} must be finite standard deviations >= 0, got {std!r}")
+        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, (int, np.integer)) \
+                or self.noise_seed < 0:
+            raise ValueError(f"noise_seed must be a whole number >= 0, got {self.noise_seed!r}")
         return self
+
+    @property
+    def noisy(self) -> bool:
+        """True if the observations carry sensor noise."""
+        return any(any(std) for std in (self.position_noise, self.velocity_noise) if std is not None)
 
     @property
     def substeps(self) -> int:
@@ -104,7 +127,23 @@ class ArmSimulation:
         q0 = np.clip(scenario.initial_position, self.arm.lower, self.arm.upper)
         self.state = PlantState(k=0, position=q0, velocity=np.zeros(n), effort=np.zeros(n),
                                 saturations=np.zeros(n, dtype=int), limit_hits=np.zeros(n, dtype=int))
+        self._noise = self._draw_noise(n) if self.config.noisy else None
         self._apply_events(0)
+
+    def _draw_noise(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity noise of every sample 0..N, rows k (see the module docstring)."""
+        cfg = self.config
+        std = []
+        for name in ("position_noise", "velocity_noise"):
+            value = getattr(cfg, name)
+            value = np.zeros(n) if value is None else np.array(value, dtype=float)
+            if value.shape != (n,):
+                raise ValueError(f"{name} needs {n} values, got {getattr(cfg, name)!r}")
+            std.append(value)
+        # Row k holds sample k's draws, positions first: the order of successive
+        # rng.normal(0, std, n) calls, positions then velocities, sample after sample.
+        z = np.random.default_rng(int(cfg.noise_seed)).standard_normal((self.steps + 1, 2, n))
+        return z[:, 0] * std[0], z[:, 1] * std[1]
 
     @property
     def done(self) -> bool:
@@ -118,8 +157,13 @@ class ArmSimulation:
         s = self.state
         k, pts = s.k, self._ref_points
         last = len(pts) - 1          # Reference.point: past the end, the last row
-        return Observation(k=k, t=k * self.config.control_period, position=s.position.copy(),
-                           velocity=s.velocity.copy(), effort=s.effort.copy(), reference=pts[min(k, last)],
+        if self._noise is None:
+            position, velocity = s.position.copy(), s.velocity.copy()
+        else:                        # new arrays: the state itself stays noise-free
+            row = min(k, len(self._noise[0]) - 1)
+            position, velocity = s.position + self._noise[0][row], s.velocity + self._noise[1][row]
+        return Observation(k=k, t=k * self.config.control_period, position=position,
+                           velocity=velocity, effort=s.effort.copy(), reference=pts[min(k, last)],
                            reference_next=pts[min(k + 1, last)], power=s.power, load=s.load)
 
     def _apply_events(self, k: int) -> None:

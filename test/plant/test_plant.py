@@ -283,3 +283,67 @@ def test_friction_setting_reaches_the_dynamics():
         sim.advance([20.0, 20.0, 80.0])
         sim.advance([20.0, 20.0, 80.0])
     assert np.all(np.abs(rough.state.velocity) < np.abs(smooth.state.velocity))
+
+
+# -- sensor noise ---------------------------------------------------------------------
+NOISE = dict(position_noise=(1e-3, 2e-3, 0.0), velocity_noise=(0.1, 0.0, 0.2), noise_seed=7)
+
+
+def _noisy_run(config, steps=10):
+    sim = ArmSimulation(scenario(), config)
+    seen, true = [], []
+    for _ in range(steps):
+        obs = sim.observe()
+        seen.append((obs.position, obs.velocity))
+        true.append((sim.state.position.copy(), sim.state.velocity.copy()))
+        sim.advance(hold_command(sim))
+    return sim, seen, true
+
+
+def test_sensor_noise_is_off_by_default():
+    assert not PlantConfig().noisy and not PlantConfig(position_noise=(0.0,) * 3).noisy
+    sim, seen, true = _noisy_run(PlantConfig())
+    for (q, v), (tq, tv) in zip(seen, true):
+        np.testing.assert_array_equal(q, tq)
+        np.testing.assert_array_equal(v, tv)
+
+
+def test_sensor_noise_touches_the_observation_only():
+    """The state integrates the commands as without noise; the observation is state + the seed's draws."""
+    clean = ArmSimulation(scenario())
+    sim, seen, true = _noisy_run(PlantConfig(**NOISE))
+    z = np.random.default_rng(7).standard_normal((sim.steps + 1, 2, 3))
+    for k, ((q, v), (tq, tv)) in enumerate(zip(seen, true)):
+        np.testing.assert_array_equal(q, tq + z[k, 0] * NOISE["position_noise"])
+        np.testing.assert_array_equal(v, tv + z[k, 1] * NOISE["velocity_noise"])
+        assert q[2] == tq[2] and v[1] == tv[1]                         # zero std: that joint is exact
+        assert not np.array_equal(q, tq)
+        # The plant under the same commands, noise or not, follows the same state.
+        np.testing.assert_array_equal(clean.state.position, tq)
+        clean.advance(sim.arm.gravity(tq) + 400.0 * (np.array(START) - tq) - 40.0 * tv)
+
+
+def test_sensor_noise_is_a_function_of_seed_and_sample():
+    a = ArmSimulation(scenario(), PlantConfig(**NOISE))
+    b = ArmSimulation(scenario(), PlantConfig(**NOISE))
+    other = ArmSimulation(scenario(), PlantConfig(**dict(NOISE, noise_seed=8)))
+    first = a.observe()
+    np.testing.assert_array_equal(a.observe().position, first.position)   # observed twice: the same draw
+    np.testing.assert_array_equal(b.observe().position, first.position)   # another simulation: the same draw
+    assert not np.array_equal(other.observe().position, first.position)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(position_noise=(1e-3, -1e-3, 0.0)), "position_noise"),
+    (dict(velocity_noise=(np.nan, 0.0, 0.0)), "velocity_noise"),
+    (dict(position_noise=(1e-3,) * 3, noise_seed=-1), "noise_seed"),
+    (dict(position_noise=(1e-3,) * 3, noise_seed=1.5), "noise_seed"),
+])
+def test_bad_sensor_noise_is_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        PlantConfig(**kwargs).validate()
+
+
+def test_sensor_noise_needs_one_value_per_joint():
+    with pytest.raises(ValueError, match="position_noise needs 3"):
+        ArmSimulation(scenario(), PlantConfig(position_noise=(1e-3, 1e-3)))
