@@ -35,6 +35,7 @@ setup(
             "bag_recorder = arm_graph.recorder_node:main",
             "arm_launch = arm_graph.launcher:main",
             "arm_experiment = arm_graph.experiment:main",
+            "arm_sweep = arm_graph.sweep:main",
             "arm_bag_repair = arm_graph.bag_repair:main",
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",

@@ -1,0 +1,396 @@
+"""``arm_sweep SPEC --out DIR``: parameter sweeps and Monte Carlo studies on Dask.
+
+Each run of a spec (:mod:`.sweep_spec`) is the in-process engine's closed loop
+(:func:`execute`: the controllers built as :func:`.experiment.run_one` builds
+them, :func:`nn_controllers.engine.run_closed_loop`, then
+:func:`.experiment.run_metrics`), so its result depends on its configuration
+alone. Three ways to run them (:func:`run_many`):
+
+* ``--workers N``: a Dask ``LocalCluster`` of N single-threaded worker
+  processes on the loopback interface, no dashboard (default: one per core);
+* ``--scheduler ADDRESS``: an existing Dask cluster (``tcp://host:8786``); the
+  workers need this package installed;
+* ``--serial``: no Dask, one run after the other in this process.
+
+``OUT/`` receives:
+
+* ``runs/<key>.json``: each finished run's result, keyed by the hash of its
+  configuration (:meth:`.sweep_spec.RunSpec.key`), written as soon as it
+  arrives; a restart skips every run found there (Ctrl-C, a killed worker or
+  machine: rerun the same command);
+* ``runs/<key>.csv``: the run's :mod:`.run_io` CSV, with ``--save-runs``;
+* ``results.csv`` (and ``results.parquet`` when pyarrow is installed): one row
+  per run in spec order: ``run, key, scenario, controller``, every axis value
+  (plus ``repeat``, ``seed``), ``status, error``, then every metric of
+  ``metrics.json`` (per-joint lists in ``<metric>_<joint>`` columns; no wall
+  time, so the table is the same bit for bit on any worker count);
+* ``plots/``: the metric (``--metric``, default ``rms_ee_error``) against each
+  numeric axis, a heatmap over the first two, box plots over repeats.
+
+A run that raises is a row with status ``error`` and its message (stored: it
+fails the same way again). A run whose worker died is ``lost`` and not stored,
+so a restart runs it; Dask itself reschedules the in-flight runs of a dead
+worker first. Exit status: 0 if every run finished, 1 if any did not, 2 for a
+spec that cannot run (one line naming the key, before any run), 130 after
+Ctrl-C.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import logging
+import math
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tqdm import tqdm
+
+from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.dh import joint_names
+
+from .experiment import build_supervisor, run_label, run_metrics
+from .run_io import write_run_csv
+from .sweep_spec import RunSpec, SpecError, Sweep, load_spec
+
+PROG = "arm_sweep"
+ERROR, LOST = "error", "lost"  # a run that raised; a run whose worker died (not stored)
+DEFAULT_METRIC = "rms_ee_error"
+
+
+@dataclass
+class RunResult:
+    """What one run returns: its key, outcome and metrics (``wall_time`` is kept apart from them)."""
+
+    key: str
+    status: str
+    error: str = ""
+    metrics: dict | None = None
+    wall_time: float | None = None
+    run_csv: str | None = field(default=None, repr=False)
+
+    def to_json(self) -> dict:
+        return {"key": self.key, "status": self.status, "error": self.error, "metrics": self.metrics,
+                "wall_time": self.wall_time}
+
+
+def execute(run: RunSpec, save_run: bool = False) -> RunResult:
+    """One run: the engine's closed loop on the run's configuration; never raises for the run's own errors."""
+    start = time.perf_counter()
+    key = run.key()
+    try:
+        scenario = run.load_scenario()
+        plant = run.plant_config()
+        names = joint_names(scenario.joints)
+        controllers = build_controllers(run.controller, names, plant.control_period, run.params_file,
+                                        dict(run.params))
+        supervisor = build_supervisor(run.supervisor, names, plant.control_period)
+        log = run_closed_loop(scenario, controllers, plant, supervisor=supervisor)
+        metrics = run_metrics(log, scenario.name, run_label(run.controller, run.supervisor), run.band)
+        metrics.pop("wall_time", None)
+        text = None
+        if save_run:  # returned as text: a worker on another machine may not see OUT
+            with tempfile.TemporaryDirectory(prefix="arm_sweep_") as tmp:
+                text = write_run_csv(log, Path(tmp) / "run.csv").read_text()
+    except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the end of the sweep
+        return RunResult(key, ERROR, f"{type(exc).__name__}: {' '.join(str(exc).split())}",
+                         wall_time=time.perf_counter() - start)
+    status = metrics["status"]
+    return RunResult(key, status, "" if status == "finished" else metrics.get("message", ""), metrics,
+                     time.perf_counter() - start, text)
+
+
+# -- execution --------------------------------------------------------------------------
+class _Imports:
+    """A Dask worker plugin that imports modules on every worker (also those the nanny restarts)."""
+
+    name = "arm-sweep-imports"
+
+    def __init__(self, modules):
+        self.modules = tuple(modules)
+
+    def setup(self, worker=None):
+        import importlib
+
+        for module in self.modules:
+            importlib.import_module(module)
+
+    def teardown(self, worker=None):
+        pass
+
+    def transition(self, *args, **kwargs):
+        pass
+
+
+def local_cluster(workers: int):
+    """A LocalCluster of ``workers`` single-threaded processes, loopback only, no dashboard."""
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, silence_logs=logging.ERROR)
+
+
+def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, serial: bool = False,
+             save_runs: bool = False, imports=(), on_result=None) -> list[RunResult]:
+    """Run ``runs`` (RunSpecs) and return their results in the same order.
+
+    ``serial``: in this process; else on ``scheduler`` (an address) or on a new
+    LocalCluster of ``workers`` (default: one per core), torn down at the end.
+    Identical configurations run once. ``on_result(i, result)`` is called as
+    each run ``i`` (its first index) finishes, in completion order.
+    """
+    keys = [r.key() for r in runs]
+    first = {}
+    for i, k in enumerate(keys):
+        first.setdefault(k, i)
+    results: dict[str, RunResult] = {}
+    todo = [(k, runs[i]) for k, i in first.items()]
+    if serial:
+        for k, run in todo:
+            results[k] = execute(run, save_runs)
+            if on_result is not None:
+                on_result(first[k], results[k])
+    else:
+        from dask.distributed import Client
+
+        cluster = None if scheduler else local_cluster(workers or os.cpu_count() or 1)
+        try:
+            with Client(scheduler or cluster) as client:
+                if imports:
+                    client.register_plugin(_Imports(imports))
+                _gather(client, todo, save_runs, results, first, on_result)
+        finally:
+            if cluster is not None:
+                cluster.close()
+    return [results[k] for k in keys]
+
+
+def _gather(client, todo, save_runs, results, first, on_result) -> None:
+    from dask.distributed import as_completed
+
+    futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k for k, run in todo}
+    try:
+        for future in as_completed(futures):
+            k = futures[future]
+            if future.status == "finished":
+                results[k] = future.result()
+            else:  # the run never returned: its worker died (KilledWorker) or the cluster went away
+                exc = future.exception()
+                results[k] = RunResult(k, LOST, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+            if on_result is not None:
+                on_result(first[k], results[k])
+    finally:
+        for future in futures:
+            future.cancel()
+
+
+# -- the results directory ---------------------------------------------------------------
+def stored(out: Path, key: str) -> RunResult | None:
+    """The stored result of run ``key`` in ``out``, or None (a half-written file counts as none)."""
+    path = out / "runs" / f"{key}.json"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if data.get("key") != key:
+        return None
+    return RunResult(key, data["status"], data.get("error", ""), data.get("metrics"), data.get("wall_time"))
+
+
+def store(out: Path, result: RunResult) -> None:
+    """Write one result atomically (a Ctrl-C never leaves a half file under the final name)."""
+    folder = out / "runs"
+    folder.mkdir(parents=True, exist_ok=True)
+    if result.run_csv is not None:
+        _atomic_write(folder / f"{result.key}.csv", result.run_csv)
+    _atomic_write(folder / f"{result.key}.json", json.dumps(result.to_json(), indent=1, allow_nan=True) + "\n")
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _text(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return str(int(v))
+    if isinstance(v, float):
+        return "" if v != v else float.__repr__(v)
+    return str(v)
+
+
+META = ("run", "key", "scenario", "controller")
+SKIPPED_METRICS = ("scenario", "controller", "status", "message", "joint_names", "wall_time")
+
+
+def table_rows(sweep: Sweep, results: list[RunResult | None]) -> list[dict]:
+    """One row per run of ``sweep`` (None: not run yet, status ``pending``)."""
+    rows = []
+    for i, (run, res) in enumerate(zip(sweep.runs, results)):
+        row = {"run": i, "key": run.key(), "scenario": run.scenario, "controller": run.controller}
+        row.update((k, v) for k, v in run.labels if k not in META)
+        row["status"] = "pending" if res is None else res.status
+        row["error"] = "" if res is None else res.error
+        m = (res.metrics if res is not None else None) or {}
+        if m:
+            row["scenario"], row["controller"] = m["scenario"], m["controller"]
+        names = m.get("joint_names", [])
+        for name, value in m.items():
+            if name in SKIPPED_METRICS:
+                continue
+            if isinstance(value, list) and len(value) == len(names):
+                row.update((f"{name}_{j}", v) for j, v in zip(names, value))
+            else:
+                row[name] = value
+        rows.append(row)
+    return rows
+
+
+def write_table(rows: list[dict], out: Path) -> list[Path]:
+    """``results.csv`` (floats as the shortest text that parses back to the same double), and
+    ``results.parquet`` if pyarrow is installed; returns the files written."""
+    fields = list(dict.fromkeys(key for row in rows for key in row))
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(fields)
+    for row in rows:
+        writer.writerow([_text(row.get(f)) for f in fields])
+    _atomic_write(out / "results.csv", buffer.getvalue())
+    written = [out / "results.csv"]
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return written
+    columns = {}
+    for f in fields:
+        values = [row.get(f) for row in rows]
+        kinds = {type(v) for v in values if v is not None}
+        if kinds <= {int, float} and kinds:
+            values = [None if v is None else float(v) for v in values] if float in kinds else values
+        elif kinds:
+            values = [None if v is None else _text(v) for v in values]
+        columns[f] = values
+    tmp = out / "results.parquet.part"
+    pq.write_table(pa.table(columns), tmp)
+    os.replace(tmp, out / "results.parquet")
+    return written + [out / "results.parquet"]
+
+
+# -- the command ---------------------------------------------------------------------------
+def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, serial=False, save_runs=False,
+                  progress=False) -> tuple[list[RunResult | None], int]:
+    """Run the runs of ``sweep`` not yet stored in ``out`` and store them; returns every run's
+    result (in spec order) and how many ran now."""
+    out.mkdir(parents=True, exist_ok=True)
+    keys = [r.key() for r in sweep.runs]
+    done = {k: stored(out, k) for k in dict.fromkeys(keys)}
+    done = {k: v for k, v in done.items() if v is not None and (not save_runs or (out / "runs" / f"{k}.csv").exists())}
+    missing = [r for r, k in zip(sweep.runs, keys) if k not in done]
+    unique_missing = len(dict.fromkeys(r.key() for r in missing))
+    bar = tqdm(total=unique_missing, unit="run", file=sys.stderr, disable=not progress or not unique_missing)
+
+    def arrived(_, result):
+        if result.status != LOST:
+            store(out, result)
+        done[result.key] = result
+        bar.update()
+
+    try:
+        run_many(missing, workers=workers, scheduler=scheduler, serial=serial, save_runs=save_runs,
+                 imports=sweep.imports, on_result=arrived)
+    finally:
+        bar.close()
+    return [done.get(k) for k in keys], unique_missing
+
+
+def finish(sweep: Sweep, out: Path, results, metric: str = DEFAULT_METRIC) -> list[dict]:
+    rows = table_rows(sweep, results)
+    write_table(rows, out)
+    from .sweep_plots import plot_sweep
+
+    plot_sweep(sweep, rows, out / "plots", metric)
+    return rows
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Run the runs of a sweep spec (YAML) with the in-process engine, serially "
+                "or on Dask, and write one table with a row per run, plus plots. Resumable: finished runs "
+                "are skipped when the same command is run again.")
+    p.add_argument("spec", type=Path, metavar="SPEC", help="sweep spec (YAML, see docs/sweeps/)")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created if missing)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.1:8786")
+    where.add_argument("--serial", action="store_true", help="no Dask: every run in this process, in order")
+    p.add_argument("--save-runs", action="store_true", help="keep each run's run.csv (OUT/runs/<key>.csv)")
+    p.add_argument("--metric", default=DEFAULT_METRIC, metavar="NAME", help="metric of the plots (default %(default)s)")
+    p.add_argument("--dry-run", action="store_true", help="check the spec and list the runs; run nothing")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+    return p
+
+
+def main(argv=None) -> int:
+    """The ``arm_sweep`` command; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    if args.workers is not None and args.workers < 1:
+        print(f"{PROG}: error: --workers must be at least 1, got {args.workers}", file=sys.stderr)
+        return 2
+    try:
+        sweep = load_spec(args.spec)
+    except SpecError as exc:
+        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    if args.dry_run:
+        for i, run in enumerate(sweep.runs):
+            print(i, run.key(), " ".join(f"{k}={v}" for k, v in run.labels) or run.scenario)
+        return 0
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        print(f"{PROG}: error: --out {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+    progress = not args.quiet and sys.stderr.isatty()
+    try:
+        results, ran = sweep_results(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
+                                     serial=args.serial, save_runs=args.save_runs, progress=progress)
+    except KeyboardInterrupt:
+        keys = [r.key() for r in sweep.runs]
+        results = [stored(args.out, k) for k in keys]
+        finish(sweep, args.out, results, args.metric)
+        have = sum(r is not None for r in results)
+        print(f"{PROG}: interrupted: {have} of {len(keys)} runs stored in {args.out}; run the same command "
+              "again to finish", file=sys.stderr)
+        return 130
+    rows = finish(sweep, args.out, results, args.metric)
+    wall = time.perf_counter() - start
+    counts = {}
+    for row in rows:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    if not args.quiet:
+        print(f"{PROG}: {len(rows)} runs ({ran} run now, {len(rows) - ran} from {args.out / 'runs'}); "
+              + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) + f"; {wall:.1f} s; table "
+              f"{args.out / 'results.csv'}", file=sys.stderr)
+    return 0 if all(row["status"] == "finished" for row in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
