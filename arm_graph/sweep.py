@@ -40,7 +40,6 @@ import argparse
 import csv
 import io
 import json
-import logging
 import math
 import os
 import sys
@@ -106,43 +105,15 @@ def execute(run: RunSpec, save_run: bool = False) -> RunResult:
 
 
 # -- execution --------------------------------------------------------------------------
-class _Imports:
-    """A Dask worker plugin that imports modules on every worker (also those the nanny restarts)."""
-
-    name = "arm-sweep-imports"
-
-    def __init__(self, modules):
-        self.modules = tuple(modules)
-
-    def setup(self, worker=None):
-        import importlib
-
-        for module in self.modules:
-            importlib.import_module(module)
-
-    def teardown(self, worker=None):
-        pass
-
-    def transition(self, *args, **kwargs):
-        pass
-
-
-def local_cluster(workers: int):
-    """A LocalCluster of ``workers`` single-threaded processes, loopback only, no dashboard."""
-    from dask.distributed import LocalCluster
-
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address=None, silence_logs=logging.ERROR)
-
-
 def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, serial: bool = False,
              save_runs: bool = False, imports=(), on_result=None) -> list[RunResult]:
     """Run ``runs`` (RunSpecs) and return their results in the same order.
 
     ``serial``: in this process; else on ``scheduler`` (an address) or on a new
-    LocalCluster of ``workers`` (default: one per core), torn down at the end.
-    Identical configurations run once. ``on_result(i, result)`` is called as
-    each run ``i`` (its first index) finishes, in completion order.
+    LocalCluster of ``workers`` (default: one per core), torn down at the end
+    (:mod:`.sweep_dask`). Identical configurations run once. ``on_result(i,
+    result)`` is called as each run ``i`` (its first index) finishes, in
+    completion order; ``imports``: modules every worker imports first.
     """
     keys = [r.key() for r in runs]
     first = {}
@@ -150,43 +121,21 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
         first.setdefault(k, i)
     results: dict[str, RunResult] = {}
     todo = [(k, runs[i]) for k, i in first.items()]
+
+    def arrived(k, result):
+        results[k] = result
+        if on_result is not None:
+            on_result(first[k], result)
+
     if serial:
         for k, run in todo:
-            results[k] = execute(run, save_runs)
-            if on_result is not None:
-                on_result(first[k], results[k])
-    else:
-        from dask.distributed import Client
+            arrived(k, execute(run, save_runs))
+    elif todo:
+        from .sweep_dask import run_on_dask
 
-        cluster = None if scheduler else local_cluster(workers or os.cpu_count() or 1)
-        try:
-            with Client(scheduler or cluster) as client:
-                if imports:
-                    client.register_plugin(_Imports(imports))
-                _gather(client, todo, save_runs, results, first, on_result)
-        finally:
-            if cluster is not None:
-                cluster.close()
+        run_on_dask(todo, execute, save_runs, arrived, workers=workers or os.cpu_count() or 1,
+                    scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text))
     return [results[k] for k in keys]
-
-
-def _gather(client, todo, save_runs, results, first, on_result) -> None:
-    from dask.distributed import as_completed
-
-    futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k for k, run in todo}
-    try:
-        for future in as_completed(futures):
-            k = futures[future]
-            if future.status == "finished":
-                results[k] = future.result()
-            else:  # the run never returned: its worker died (KilledWorker) or the cluster went away
-                exc = future.exception()
-                results[k] = RunResult(k, LOST, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
-            if on_result is not None:
-                on_result(first[k], results[k])
-    finally:
-        for future in futures:
-            future.cancel()
 
 
 # -- the results directory ---------------------------------------------------------------

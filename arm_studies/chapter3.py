@@ -66,6 +66,8 @@ from stanford_arm_sim.scenario import Scenario, load_scenario
 from nn_controllers.registry import controller_type
 from nn_controllers.engine import build_controllers, controller_node_name, controller_config, run_closed_loop
 from arm_graph.experiment import positive_number, run_metrics, with_duration
+from arm_graph.sweep import run_many
+from arm_graph.sweep_spec import RunSpec
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from arm_graph.plotting import plot_error_panels
 
@@ -260,6 +262,30 @@ def run(scenario: Scenario, controller: str, plant: PlantConfig, probe: Probe | 
         recorders = controllers = [_Recorder(c) for c in controllers]
     log = run_closed_loop(scenario, controllers, plant)
     return log, recorders
+
+
+def probe_runs(probe: Probe, scenarios, controllers, plant: PlantConfig, band: float) -> list[RunSpec]:
+    """The runs of a forgetting or noise probe as sweep runs (:mod:`arm_graph.sweep`): the
+    overrides as controller parameters of the adaptive laws, the noise as the plant's sensor
+    noise (sigma, velocity sqrt(2) sigma / T, seed 0: the draws of :class:`_SensorNoise`)."""
+    settings = {"control_period": plant.control_period, "integration_step": plant.integration_step}
+    if probe.noise:
+        settings.update(sensor_noise=probe.noise, noise_seed=0)
+    return [RunSpec(scenario=s.source or s.name, controller=c, duration=s.duration, band=band,
+                    params=tuple(sorted((probe.overrides if c in ADAPTIVE else {}).items())),
+                    plant=tuple(sorted(settings.items())))
+            for s in scenarios for c in controllers]
+
+
+def probe_metrics(probe: Probe, scenarios, controllers, plant: PlantConfig, band: float, done=None) -> list[dict]:
+    """:func:`clean_metrics` of every scenario x controller run of ``probe``, in that order,
+    run by the sweep runner (serially)."""
+    results = run_many(probe_runs(probe, scenarios, controllers, plant, band), serial=True,
+                       on_result=None if done is None else lambda i, r: done())
+    for r in results:
+        if r.metrics is None:
+            raise RuntimeError(f"probe {probe.key}: {r.error}")
+    return [r.metrics for r in results]
 
 
 def clean_metrics(log, scenario: str, controller: str, band: float) -> dict:
@@ -989,12 +1015,16 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
             for p in PROBES:
                 rerun = controllers if p.touches_baselines else adaptive
                 out = [m for m in default if m["controller"] not in rerun]
-                for scenario in scenarios:
-                    for c in rerun:
-                        bar.set_postfix_str(f"{p.key}: {scenario.name}/{c}")
-                        log, _ = run(scenario, c, plant, p)
-                        out.append(compact(clean_metrics(log, scenario.name, c, band)))
-                        bar.update()
+                if p.commanded:  # a wrapper of the estimators' input, not a setting: run here
+                    for scenario in scenarios:
+                        for c in rerun:
+                            bar.set_postfix_str(f"{p.key}: {scenario.name}/{c}")
+                            log, _ = run(scenario, c, plant, p)
+                            out.append(compact(clean_metrics(log, scenario.name, c, band)))
+                            bar.update()
+                else:  # a controller parameter or the plant's sensor noise: through the sweep runner
+                    bar.set_postfix_str(p.key)
+                    out += [compact(m) for m in probe_metrics(p, scenarios, rerun, plant, band, bar.update)]
                 order = {(s.name, c): i for i, (s, c) in enumerate((s, c) for s in scenarios for c in controllers)}
                 out.sort(key=lambda m: order[(m["scenario"], m["controller"])])
                 settings[p.key] = {"label": p.label, "overrides": p.overrides, "noise": p.noise,

@@ -1,0 +1,60 @@
+"""The Dask side of :mod:`.sweep`: a loopback LocalCluster or an existing scheduler, one task per run.
+
+Kept apart so that ``--serial`` and the studies that run sweeps serially never
+import distributed.
+"""
+from __future__ import annotations
+
+import importlib
+import logging
+
+from distributed import Client, LocalCluster, as_completed
+from distributed.diagnostics.plugin import WorkerPlugin
+
+
+class ImportModules(WorkerPlugin):
+    """Imports modules on every worker, also on those a nanny restarts (plugins registering controller types)."""
+
+    name = "arm-sweep-imports"
+
+    def __init__(self, modules):
+        self.modules = tuple(modules)
+
+    def setup(self, worker):
+        for module in self.modules:
+            importlib.import_module(module)
+
+
+def local_cluster(workers: int) -> LocalCluster:
+    """``workers`` single-threaded worker processes (each with a nanny that restarts it if it
+    dies), on 127.0.0.1 only, no dashboard."""
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, silence_logs=logging.ERROR)
+
+
+def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,
+                imports=(), lost) -> None:
+    """Submit ``execute(run, save_runs)`` for every ``(key, run)`` of ``todo`` and call
+    ``arrived(key, result)`` as each completes; a task that never returned (its worker died
+    past Dask's retries, the cluster went away) arrives as ``lost(key, text)``."""
+    cluster = None if scheduler else local_cluster(workers)
+    try:
+        with Client(scheduler or cluster) as client:
+            if imports:
+                client.register_plugin(ImportModules(imports))
+            futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k
+                       for k, run in todo}
+            try:
+                for future in as_completed(futures):
+                    k = futures[future]
+                    if future.status == "finished":
+                        arrived(k, future.result())
+                    else:
+                        exc = future.exception()
+                        arrived(k, lost(k, f"{type(exc).__name__}: {' '.join(str(exc).split())}"))
+            finally:
+                for future in futures:
+                    future.cancel()
+    finally:
+        if cluster is not None:
+            cluster.close()

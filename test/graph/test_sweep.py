@@ -1,0 +1,317 @@
+"""arm_sweep: spec refusals, the table, 1 vs 2 workers bit for bit, resume after an interruption,
+failed runs and a worker that dies mid-sweep."""
+import csv
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from arm_graph import sweep
+from arm_graph.sweep import main
+from arm_graph.sweep_spec import SpecError, derived_seed, load_spec
+
+ARM_SWEEP = str(Path(sys.executable).with_name("arm_sweep"))
+
+# 2 forgetting factors x 2 payloads x 2 repeats with sensor noise: 8 short runs.
+SMALL = {
+    "sweep": 1, "name": "small",
+    "base": {"scenario": "unknown_load", "controller": "mrac2", "duration": 0.7,
+             "plant": {"sensor_noise": 1.0e-4}},
+    "axes": {"mrac.forgetting": [0.9, 0.99], "plant.payload_mass": [2.0, 5.4]},
+    "repeats": 2,
+}
+
+
+def write_spec(path: Path, spec: dict) -> Path:
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return path
+
+
+def rows(out: Path) -> list[dict]:
+    with (out / "results.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# -- refusals -----------------------------------------------------------------------
+def _with(**base):
+    """SMALL with these base keys replaced."""
+    spec = json.loads(json.dumps(SMALL))
+    spec["base"].update(base)
+    return spec
+
+
+REFUSALS = [
+    # (what, spec, text the one line must hold)
+    ("unknown parameter", {**SMALL, "axes": {"mrac.nope": [1.0]}}, "axes.mrac.nope"),
+    ("out of range", {**SMALL, "axes": {"mrac.forgetting": [0.9, 1.5]}}, "axes.mrac.forgetting"),
+    ("out of range in base", _with(params={"mrac.forgetting": -1.0}), "base.params.mrac.forgetting"),
+    ("unknown scenario", _with(scenario="no_such_motion"), "base.scenario"),
+    ("unknown scenario on an axis", {**SMALL, "axes": {"scenario": ["step", "no_such_motion"]}}, "axes.scenario"),
+    ("unknown controller", _with(controller="no_such_law"), "base.controller"),
+    ("unknown controller type in a key", {**SMALL, "axes": {"nolaw.kp": [1.0]}}, "axes.nolaw.kp"),
+    ("empty axis", {**SMALL, "axes": {"mrac.forgetting": []}}, "axes.mrac.forgetting"),
+    ("empty grid", {**SMALL, "axes": {"plant.payload_mass": {"grid": {"start": 1, "stop": 2, "num": 0}}}},
+     "axes.plant.payload_mass"),
+    ("unknown plant setting", {**SMALL, "axes": {"plant.gravity": [9.0]}}, "axes.plant.gravity"),
+    ("negative friction", {**SMALL, "axes": {"plant.friction": [1.0, -1.0]}}, "axes.plant.friction"),
+    ("payload without a grasp", _with(scenario="step"), "axes.plant.payload_mass"),
+    ("parameter of no run's law", {**SMALL, "axes": {"pid.kp": [10.0]}}, "axes.pid.kp"),
+    ("unknown top key", {**SMALL, "axis": {}}, "axis"),
+    ("seed and repeats", _with(plant={"noise_seed": 3}), "repeats"),
+    ("unknown supervisor", _with(supervisor="oracle"), "supervisor"),
+]
+
+
+@pytest.mark.parametrize("what, spec, key", REFUSALS, ids=[r[0] for r in REFUSALS])
+def test_a_bad_spec_is_refused_before_any_run(tmp_path, capsys, what, spec, key):
+    out = tmp_path / "out"
+    code = main([str(write_spec(tmp_path / "spec.yaml", spec)), "--out", str(out), "--serial"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and err.startswith("arm_sweep: error: "), err
+    assert key in err, err
+    assert "Traceback" not in err
+    assert not out.exists()   # nothing ran, nothing was written
+
+
+def test_a_missing_or_broken_spec_is_one_line(tmp_path, capsys):
+    assert main([str(tmp_path / "none.yaml"), "--out", str(tmp_path / "o")]) == 2
+    (tmp_path / "bad.yaml").write_text("sweep: [1\n")
+    assert main([str(tmp_path / "bad.yaml"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "cannot read" in err[0] and "not valid YAML" in err[1]
+
+
+def test_the_example_spec_loads():
+    root = Path(__file__).resolve().parents[2]
+    s = load_spec(root / "docs" / "sweeps" / "forgetting_noise.yaml")
+    assert len(s.runs) == 4 * 3 * 3 and s.axes == ("mrac.forgetting", "plant.sensor_noise")
+
+
+# -- expansion ---------------------------------------------------------------------------
+def test_grid_random_and_derived_seeds(tmp_path):
+    spec = {"sweep": 1, "base": {"scenario": "unknown_load", "controller": "computed_torque"},
+            "axes": {"computed_torque.inertia_error": {"grid": {"start": -0.2, "stop": 0.2, "num": 3}},
+                     "plant.payload_side": {"random": {"count": 2, "low": 0.05, "high": 0.2, "seed": 4}},
+                     "plant.sensor_noise": [1.0e-3]},
+            "repeats": 3}
+    a = load_spec(write_spec(tmp_path / "a.yaml", spec))
+    b = load_spec(write_spec(tmp_path / "b.yaml", spec))
+    assert len(a.runs) == 3 * 2 * 3
+    assert [r.key() for r in a.runs] == [r.key() for r in b.runs]          # the same runs every time
+    assert len({r.key() for r in a.runs}) == len(a.runs)
+    labels = [dict(r.labels) for r in a.runs]
+    assert [x["computed_torque.inertia_error"] for x in labels[::6]] == [-0.2, 0.0, 0.2]
+    sides = {x["plant.payload_side"] for x in labels}
+    assert len(sides) == 2 and all(0.05 <= v <= 0.2 for v in sides)
+    first = a.runs[0]
+    seed = dict(first.plant)["noise_seed"]
+    assert seed == dict(first.labels)["seed"]
+    without = {**first.configuration(), "plant": {k: v for k, v in first.plant if k != "noise_seed"}}
+    text = json.dumps({"configuration": without, "repeat": 0}, sort_keys=True, separators=(",", ":"))
+    assert seed == derived_seed(without, 0) == int(hashlib.sha256(text.encode()).hexdigest()[:8], 16)
+    assert len({dict(r.plant)["noise_seed"] for r in a.runs[:3]}) == 3     # one seed per repeat
+    pc = first.plant_config()
+    assert pc.position_noise == (1e-3,) * 3 and pc.velocity_noise == (2 ** 0.5 * 1e-3 / 0.01,) * 3
+    assert first.load_scenario().events_spec[0]["side"] == dict(first.labels)["plant.payload_side"]
+
+
+def test_a_parameter_reaches_the_laws_of_its_type_only(tmp_path):
+    spec = {"sweep": 1, "base": {"scenario": "step", "controller": "pid"},
+            "axes": {"controller": ["pid", "mrac1"], "mrac.forgetting": [0.9, 0.95]}}
+    s = load_spec(write_spec(tmp_path / "s.yaml", spec))
+    params = [(r.controller, dict(r.params)) for r in s.runs]
+    assert params == [("pid", {}), ("pid", {}), ("mrac1", {"forgetting": 0.9}), ("mrac1", {"forgetting": 0.95})]
+    assert s.runs[0].key() == s.runs[1].key()  # the same configuration: run once
+
+
+# -- running -------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def serial_sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("serial")
+    spec = write_spec(root / "small.yaml", SMALL)
+    code = main([str(spec), "--out", str(root / "out"), "--serial", "--quiet", "--save-runs"])
+    return code, spec, root / "out"
+
+
+def test_table_has_a_row_per_run_with_axes_metrics_and_status(serial_sweep):
+    code, spec, out = serial_sweep
+    assert code == 0
+    table = rows(out)
+    s = load_spec(spec)
+    assert [r["key"] for r in table] == [run.key() for run in s.runs]
+    for row, run in zip(table, s.runs):
+        labels = dict(run.labels)
+        assert float(row["mrac.forgetting"]) == labels["mrac.forgetting"]
+        assert float(row["plant.payload_mass"]) == labels["plant.payload_mass"]
+        assert int(row["seed"]) == labels["seed"] and int(row["repeat"]) == labels["repeat"]
+        assert row["status"] == "finished" and row["error"] == ""
+        stored = json.loads((out / "runs" / f"{row['key']}.json").read_text())["metrics"]
+        assert float(row["rms_ee_error"]) == stored["rms_ee_error"]
+        assert float(row["max_joint_error_joint_3"]) == stored["max_joint_error"][2]
+        assert (out / "runs" / f"{row['key']}.csv").stat().st_size > 0
+    assert "wall_time" not in table[0]
+    # Repeats differ only by their noise draws: other results, same everything else.
+    assert table[0]["rms_ee_error"] != table[1]["rms_ee_error"]
+    plots = sorted(p.name for p in (out / "plots").iterdir())
+    assert "rms_ee_error_heatmap.png" in plots and "rms_ee_error_repeats.png" in plots
+    assert "rms_ee_error_vs_mrac.forgetting.png" in plots
+
+
+def test_parquet_holds_the_csv(serial_sweep):
+    import pyarrow.parquet as pq
+
+    _, _, out = serial_sweep
+    t = pq.read_table(out / "results.parquet").to_pydict()
+    table = rows(out)
+    assert t["key"] == [r["key"] for r in table]
+    assert t["rms_ee_error"] == [float(r["rms_ee_error"]) for r in table]
+
+
+def test_a_run_is_the_engine_run(serial_sweep):
+    """The row of a run equals arm_experiment's metrics of the same configuration, computed directly."""
+    from arm_graph.experiment import run_metrics
+    from nn_controllers.engine import build_controllers, run_closed_loop
+
+    _, spec, out = serial_sweep
+    run = load_spec(spec).runs[3]
+    scenario = run.load_scenario()
+    log = run_closed_loop(scenario, build_controllers("mrac2", ("joint_1", "joint_2", "joint_3"), 0.01, None,
+                                                      dict(run.params)), run.plant_config())
+    direct = run_metrics(log, scenario.name, "mrac2", run.band)
+    direct.pop("wall_time")
+    assert json.loads((out / "runs" / f"{run.key()}.json").read_text())["metrics"] == json.loads(json.dumps(direct))
+
+
+def test_one_and_two_workers_give_the_serial_table_bit_for_bit(serial_sweep, tmp_path):
+    _, spec, serial_out = serial_sweep
+    for workers in ("1", "2"):
+        out = tmp_path / f"w{workers}"
+        assert main([str(spec), "--out", str(out), "--workers", workers, "--quiet"]) == 0
+        assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes(), workers
+
+
+def test_restart_runs_only_the_missing_runs(serial_sweep, tmp_path, capsys):
+    _, spec, serial_out = serial_sweep
+    out = tmp_path / "out"
+    assert main([str(spec), "--out", str(out), "--serial"]) == 0
+    keys = [r["key"] for r in rows(out)]
+    kept = {k: (out / "runs" / f"{k}.json").stat().st_mtime_ns for k in keys[2:]}
+    for k in keys[:2]:
+        (out / "runs" / f"{k}.json").unlink()
+    capsys.readouterr()
+    assert main([str(spec), "--out", str(out), "--serial"]) == 0
+    assert "(2 run now, 6 from" in capsys.readouterr().err
+    assert {k: (out / "runs" / f"{k}.json").stat().st_mtime_ns for k in keys[2:]} == kept
+    assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
+
+
+def test_ctrl_c_then_restart_completes_the_sweep(serial_sweep, tmp_path):
+    """SIGINT mid-sweep: exit 130, the finished runs stay; the same command runs only the rest."""
+    _, spec, serial_out = serial_sweep
+    out = tmp_path / "out"
+    proc = subprocess.Popen([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(list((out / "runs").glob("*.json"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    done = len(list((out / "runs").glob("*.json")))
+    if proc.returncode == 0:  # finished before the signal arrived: nothing to resume
+        pytest.fail(f"the sweep ended before SIGINT; stderr: {err}")
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and 2 <= done < 8
+    assert [r["status"] for r in rows(out)].count("pending") == 8 - done
+    again = subprocess.run([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], capture_output=True, text=True,
+                           timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f"({8 - done} run now, {done} from" in again.stderr
+    assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
+
+
+PLUGIN = '''
+"""Test controllers: one raises on sample 3, one kills its process on sample 3 while a marker file exists."""
+import os
+
+from nn_controllers.pid import Pid
+from nn_controllers.registry import register
+
+
+@register
+class Raising(Pid):
+    name = "raising_pid"
+
+    def step(self, obs):
+        if obs.k == 3:
+            raise ValueError("raised on purpose at sample 3")
+        return super().step(obs)
+
+
+@register
+class Dying(Pid):
+    name = "dying_pid"
+
+    def step(self, obs):
+        if obs.k == 3 and os.path.exists(os.environ["ARM_SWEEP_TEST_DIE"]):
+            os._exit(17)
+        return super().step(obs)
+'''
+
+
+def _plugin(tmp_path, controllers):
+    (tmp_path / "sweep_test_plugin.py").write_text(textwrap.dedent(PLUGIN))
+    spec = {"sweep": 1, "imports": ["sweep_test_plugin"],
+            "base": {"scenario": "step", "controller": "pid", "duration": 0.3},
+            "axes": {"controller": controllers, "pid.kp": [800.0, 1000.0, 1200.0]}}
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]),
+               ARM_SWEEP_TEST_DIE=str(tmp_path / "die"),
+               # no retries: a run that kills its worker is given up at once (Dask's default retries it 3 times)
+               DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0")
+    return write_spec(tmp_path / "plugin.yaml", spec), env
+
+
+def test_a_failed_run_is_a_row_and_the_sweep_goes_on(tmp_path):
+    spec, env = _plugin(tmp_path, ["pid", "raising_pid"])
+    r = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "out"), "--serial"], capture_output=True,
+                       text=True, env=env, timeout=300)
+    assert r.returncode == 1, r.stderr
+    table = rows(tmp_path / "out")
+    assert [t["status"] for t in table] == ["finished"] * 3 + ["error"] * 3
+    assert all(t["error"] == "ValueError: raised on purpose at sample 3" for t in table[3:])
+    assert table[0]["rms_ee_error"] and not table[3]["rms_ee_error"]
+
+
+def test_a_dying_worker_loses_only_its_runs_and_a_restart_completes_them(tmp_path):
+    spec, env = _plugin(tmp_path, ["pid", "dying_pid"])
+    (tmp_path / "die").write_text("")
+    out = tmp_path / "out"
+    cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--workers", "2"]
+    first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert first.returncode == 1, first.stderr
+    table = rows(out)
+    lost = [t for t in table if t["status"] == "lost"]
+    # Lost: the dying runs, and at most the runs that were in flight on a worker as it died.
+    assert all(t["status"] in ("finished", "lost") for t in table)
+    assert any(t["status"] == "finished" for t in table)
+    assert {t["key"] for t in table if t["controller"] == "dying_pid"} <= {t["key"] for t in lost}
+    assert all("KilledWorker" in t["error"] for t in lost)
+    assert sorted(p.stem for p in (out / "runs").glob("*.json")) == sorted(
+        t["key"] for t in table if t["status"] == "finished")
+    (tmp_path / "die").unlink()
+    second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert second.returncode == 0, second.stderr
+    assert f"({len(lost)} run now, {6 - len(lost)} from" in second.stderr
+    assert [t["status"] for t in rows(out)] == ["finished"] * 6
+    # The restarted runs are the runs of a clean serial sweep.
+    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
+                           capture_output=True, text=True, env=env, timeout=300)
+    assert clean.returncode == 0, clean.stderr
+    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
