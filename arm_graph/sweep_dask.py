@@ -47,11 +47,13 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
             try:
                 for future in as_completed(futures):
                     k = futures[future]
-                    if future.status == "finished":
-                        arrived(k, future.result())
-                    else:
-                        exc = future.exception()
-                        arrived(k, lost(k, f"{type(exc).__name__}: {' '.join(str(exc).split())}"))
+                    try:
+                        # A result lives on its worker until gathered: a worker that dies
+                        # in between loses it too (Dask recomputes it, or gives up).
+                        result = future.result()
+                    except Exception as exc:  # noqa: BLE001 - KilledWorker, CancelledError, a lost connection
+                        result = lost(k, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+                    arrived(k, result)
             finally:
                 for future in futures:
                     future.cancel()
