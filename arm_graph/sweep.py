@@ -14,10 +14,10 @@ alone. Three ways to run them (:func:`run_many`):
 
 ``OUT/`` receives:
 
-* ``runs/<key>.json``: each finished run's result, keyed by the hash of its
-  configuration (:meth:`.sweep_spec.RunSpec.key`), written as soon as it
-  arrives; a restart skips every run found there (Ctrl-C, a killed worker or
-  machine: rerun the same command);
+* ``runs.jsonl``: each finished run's result, one line keyed by the hash of
+  its configuration (:meth:`.sweep_spec.RunSpec.key`), appended as soon as it
+  arrives (:class:`ResultStore`); a restart skips every run found there
+  (Ctrl-C, a killed worker or machine: rerun the same command);
 * ``runs/<key>.csv``: the run's :mod:`.run_io` CSV, with ``--save-runs``;
 * ``results.csv`` (and ``results.parquet`` when pyarrow is installed): one row
   per run in spec order: ``run, key, scenario, controller``, every axis value
@@ -106,14 +106,15 @@ def execute(run: RunSpec, save_run: bool = False) -> RunResult:
 
 # -- execution --------------------------------------------------------------------------
 def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, serial: bool = False,
-             save_runs: bool = False, imports=(), on_result=None) -> list[RunResult]:
+             save_runs: bool = False, imports=(), on_result=None, client=None) -> list[RunResult]:
     """Run ``runs`` (RunSpecs) and return their results in the same order.
 
     ``serial``: in this process; else on ``scheduler`` (an address) or on a new
     LocalCluster of ``workers`` (default: one per core), torn down at the end
     (:mod:`.sweep_dask`). Identical configurations run once. ``on_result(i,
     result)`` is called as each run ``i`` (its first index) finishes, in
-    completion order; ``imports``: modules every worker imports first.
+    completion order; ``imports``: modules every worker imports first; ``client``: an
+    open Dask Client to run on instead (left open).
     """
     keys = [r.key() for r in runs]
     first = {}
@@ -134,30 +135,61 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
         from .sweep_dask import run_on_dask
 
         run_on_dask(todo, execute, save_runs, arrived, workers=workers or os.cpu_count() or 1,
-                    scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text))
+                    scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text),
+                    client=client)
     return [results[k] for k in keys]
 
 
 # -- the results directory ---------------------------------------------------------------
-def stored(out: Path, key: str) -> RunResult | None:
-    """The stored result of run ``key`` in ``out``, or None (a half-written file counts as none)."""
-    path = out / "runs" / f"{key}.json"
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    if data.get("key") != key:
-        return None
-    return RunResult(key, data["status"], data.get("error", ""), data.get("metrics"), data.get("wall_time"))
+STORE = "runs.jsonl"
 
 
-def store(out: Path, result: RunResult) -> None:
-    """Write one result atomically (a Ctrl-C never leaves a half file under the final name)."""
-    folder = out / "runs"
-    folder.mkdir(parents=True, exist_ok=True)
-    if result.run_csv is not None:
-        _atomic_write(folder / f"{result.key}.csv", result.run_csv)
-    _atomic_write(folder / f"{result.key}.json", json.dumps(result.to_json(), indent=1, allow_nan=True) + "\n")
+class ResultStore:
+    """``OUT/runs.jsonl``: one JSON line per finished run, appended (and flushed) as it arrives.
+
+    Appending a line costs a fraction of a millisecond where a file per run costs
+    several; a line cut short by a kill is ignored when read, so that run counts
+    as missing. The last line of a key wins. Run CSVs (``--save-runs``) are
+    files of their own, ``OUT/runs/<key>.csv``, written before their line.
+    """
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self.path = self.out / STORE
+
+    def load(self) -> dict[str, RunResult]:
+        found = {}
+        try:
+            text = self.path.read_text()
+        except FileNotFoundError:
+            return found
+        for line in text.splitlines():
+            try:
+                data = json.loads(line)
+                result = RunResult(data["key"], data["status"], data.get("error", ""), data.get("metrics"),
+                                   data.get("wall_time"))
+            except (ValueError, KeyError, TypeError):
+                continue  # a torn line: that run is missing
+            found[result.key] = result
+        return found
+
+    def __enter__(self):
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.open("a")
+        if self._file.tell() and not self.path.read_bytes().endswith(b"\n"):
+            self._file.write("\n")  # after a torn last line: start a fresh one
+        return self
+
+    def add(self, result: RunResult) -> None:
+        if result.run_csv is not None:
+            folder = self.out / "runs"
+            folder.mkdir(exist_ok=True)
+            _atomic_write(folder / f"{result.key}.csv", result.run_csv)
+        self._file.write(json.dumps(result.to_json(), separators=(",", ":"), allow_nan=True) + "\n")
+        self._file.flush()
+
+    def __exit__(self, *exc):
+        self._file.close()
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -239,25 +271,27 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
                   progress=False) -> tuple[list[RunResult | None], int]:
     """Run the runs of ``sweep`` not yet stored in ``out`` and store them; returns every run's
     result (in spec order) and how many ran now."""
-    out.mkdir(parents=True, exist_ok=True)
     keys = [r.key() for r in sweep.runs]
-    done = {k: stored(out, k) for k in dict.fromkeys(keys)}
-    done = {k: v for k, v in done.items() if v is not None and (not save_runs or (out / "runs" / f"{k}.csv").exists())}
+    store = ResultStore(out)
+    found = store.load()
+    done = {k: found[k] for k in dict.fromkeys(keys)
+            if k in found and (not save_runs or (out / "runs" / f"{k}.csv").exists())}
     missing = [r for r, k in zip(sweep.runs, keys) if k not in done]
     unique_missing = len(dict.fromkeys(r.key() for r in missing))
     bar = tqdm(total=unique_missing, unit="run", file=sys.stderr, disable=not progress or not unique_missing)
 
-    def arrived(_, result):
-        if result.status != LOST:
-            store(out, result)
-        done[result.key] = result
-        bar.update()
+    with store:
+        def arrived(_, result):
+            if result.status != LOST:
+                store.add(result)
+            done[result.key] = result
+            bar.update()
 
-    try:
-        run_many(missing, workers=workers, scheduler=scheduler, serial=serial, save_runs=save_runs,
-                 imports=sweep.imports, on_result=arrived)
-    finally:
-        bar.close()
+        try:
+            run_many(missing, workers=workers, scheduler=scheduler, serial=serial, save_runs=save_runs,
+                     imports=sweep.imports, on_result=arrived)
+        finally:
+            bar.close()
     return [done.get(k) for k in keys], unique_missing
 
 
@@ -323,7 +357,8 @@ def main(argv=None) -> int:
                                      serial=args.serial, save_runs=args.save_runs, progress=progress)
     except KeyboardInterrupt:
         keys = [r.key() for r in sweep.runs]
-        results = [stored(args.out, k) for k in keys]
+        found = ResultStore(args.out).load()
+        results = [found.get(k) for k in keys]
         finish(sweep, args.out, results, args.metric)
         have = sum(r is not None for r in results)
         print(f"{PROG}: interrupted: {have} of {len(keys)} runs stored in {args.out}; run the same command "

@@ -33,30 +33,38 @@ def local_cluster(workers: int) -> LocalCluster:
 
 
 def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,
-                imports=(), lost) -> None:
+                imports=(), lost, client=None) -> None:
     """Submit ``execute(run, save_runs)`` for every ``(key, run)`` of ``todo`` and call
     ``arrived(key, result)`` as each completes; a task that never returned (its worker died
-    past Dask's retries, the cluster went away) arrives as ``lost(key, text)``."""
+    past Dask's retries, the cluster went away) arrives as ``lost(key, text)``. ``client``:
+    an open Client to use (it stays open); else one on ``scheduler`` or on a new
+    LocalCluster of ``workers``, both closed at the end."""
+    if client is not None:
+        _submit(client, todo, execute, save_runs, arrived, imports, lost)
+        return
     cluster = None if scheduler else local_cluster(workers)
     try:
-        with Client(scheduler or cluster) as client:
-            if imports:
-                client.register_plugin(ImportModules(imports))
-            futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k
-                       for k, run in todo}
-            try:
-                for future in as_completed(futures):
-                    k = futures[future]
-                    try:
-                        # A result lives on its worker until gathered: a worker that dies
-                        # in between loses it too (Dask recomputes it, or gives up).
-                        result = future.result()
-                    except Exception as exc:  # noqa: BLE001 - KilledWorker, CancelledError, a lost connection
-                        result = lost(k, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
-                    arrived(k, result)
-            finally:
-                for future in futures:
-                    future.cancel()
+        with Client(scheduler or cluster) as own:
+            _submit(own, todo, execute, save_runs, arrived, imports, lost)
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _submit(client, todo, execute, save_runs, arrived, imports, lost) -> None:
+    if imports:
+        client.register_plugin(ImportModules(imports))
+    futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k for k, run in todo}
+    try:
+        for future in as_completed(futures):
+            k = futures[future]
+            try:
+                # A result lives on its worker until gathered: a worker that dies
+                # in between loses it too (Dask recomputes it, or gives up).
+                result = future.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker, CancelledError, a lost connection
+                result = lost(k, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+            arrived(k, result)
+    finally:
+        for future in futures:
+            future.cancel()

@@ -35,6 +35,12 @@ def write_spec(path: Path, spec: dict) -> Path:
     return path
 
 
+def stored(out: Path) -> dict:
+    """key -> result line of OUT/runs.jsonl."""
+    lines = (out / "runs.jsonl").read_text().splitlines() if (out / "runs.jsonl").exists() else []
+    return {json.loads(line)["key"]: json.loads(line) for line in lines}
+
+
 def rows(out: Path) -> list[dict]:
     with (out / "results.csv").open(newline="") as f:
         return list(csv.DictReader(f))
@@ -154,9 +160,9 @@ def test_table_has_a_row_per_run_with_axes_metrics_and_status(serial_sweep):
         assert float(row["plant.payload_mass"]) == labels["plant.payload_mass"]
         assert int(row["seed"]) == labels["seed"] and int(row["repeat"]) == labels["repeat"]
         assert row["status"] == "finished" and row["error"] == ""
-        stored = json.loads((out / "runs" / f"{row['key']}.json").read_text())["metrics"]
-        assert float(row["rms_ee_error"]) == stored["rms_ee_error"]
-        assert float(row["max_joint_error_joint_3"]) == stored["max_joint_error"][2]
+        m = stored(out)[row["key"]]["metrics"]
+        assert float(row["rms_ee_error"]) == m["rms_ee_error"]
+        assert float(row["max_joint_error_joint_3"]) == m["max_joint_error"][2]
         assert (out / "runs" / f"{row['key']}.csv").stat().st_size > 0
     assert "wall_time" not in table[0]
     # Repeats differ only by their noise draws: other results, same everything else.
@@ -188,7 +194,7 @@ def test_a_run_is_the_engine_run(serial_sweep):
                                                       dict(run.params)), run.plant_config())
     direct = run_metrics(log, scenario.name, "mrac2", run.band)
     direct.pop("wall_time")
-    assert json.loads((out / "runs" / f"{run.key()}.json").read_text())["metrics"] == json.loads(json.dumps(direct))
+    assert stored(out)[run.key()]["metrics"] == json.loads(json.dumps(direct))
 
 
 def test_one_and_two_workers_give_the_serial_table_bit_for_bit(serial_sweep, tmp_path):
@@ -200,18 +206,22 @@ def test_one_and_two_workers_give_the_serial_table_bit_for_bit(serial_sweep, tmp
 
 
 def test_restart_runs_only_the_missing_runs(serial_sweep, tmp_path, capsys):
+    """Two results lost (their lines removed, one more cut in half as a kill would): the restart runs those three."""
     _, spec, serial_out = serial_sweep
     out = tmp_path / "out"
     assert main([str(spec), "--out", str(out), "--serial"]) == 0
-    keys = [r["key"] for r in rows(out)]
-    kept = {k: (out / "runs" / f"{k}.json").stat().st_mtime_ns for k in keys[2:]}
-    for k in keys[:2]:
-        (out / "runs" / f"{k}.json").unlink()
+    lines = (out / "runs.jsonl").read_text().splitlines(keepends=True)
+    kept = "".join(lines[2:-1])
+    (out / "runs.jsonl").write_text(kept + lines[-1][:40])
     capsys.readouterr()
     assert main([str(spec), "--out", str(out), "--serial"]) == 0
-    assert "(2 run now, 6 from" in capsys.readouterr().err
-    assert {k: (out / "runs" / f"{k}.json").stat().st_mtime_ns for k in keys[2:]} == kept
+    assert "(3 run now, 5 from" in capsys.readouterr().err
+    text = (out / "runs.jsonl").read_text()
+    assert text.startswith(kept) and len(text.splitlines()) == 5 + 1 + 3   # the torn line stays, ignored
     assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
+    capsys.readouterr()
+    assert main([str(spec), "--out", str(out), "--serial"]) == 0          # nothing left to run
+    assert "(0 run now, 8 from" in capsys.readouterr().err
 
 
 def test_ctrl_c_then_restart_completes_the_sweep(serial_sweep, tmp_path):
@@ -220,11 +230,11 @@ def test_ctrl_c_then_restart_completes_the_sweep(serial_sweep, tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while len(list((out / "runs").glob("*.json"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
+    while len(stored(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    done = len(list((out / "runs").glob("*.json")))
+    done = len(stored(out))
     if proc.returncode == 0:  # finished before the signal arrived: nothing to resume
         pytest.fail(f"the sweep ended before SIGINT; stderr: {err}")
     assert proc.returncode == 130, err
@@ -303,8 +313,7 @@ def test_a_dying_worker_loses_only_its_runs_and_a_restart_completes_them(tmp_pat
     assert any(t["status"] == "finished" for t in table)
     assert {t["key"] for t in table if t["controller"] == "dying_pid"} <= {t["key"] for t in lost}
     assert all("KilledWorker" in t["error"] for t in lost)
-    assert sorted(p.stem for p in (out / "runs").glob("*.json")) == sorted(
-        t["key"] for t in table if t["status"] == "finished")
+    assert sorted(stored(out)) == sorted(t["key"] for t in table if t["status"] == "finished")
     (tmp_path / "die").unlink()
     second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert second.returncode == 0, second.stderr

@@ -1,0 +1,194 @@
+"""``make bench`` (sweeps): throughput of :mod:`.sweep` serial and on 1 and 2 Dask workers, and
+the runner's overhead per run against calling the engine directly.
+
+* throughput: the same ``runs`` runs (``unknown_load`` under control 2, one
+  forgetting factor each) serially and on a LocalCluster of 1 and of 2
+  workers, in runs per second. The cluster is started and each worker warmed
+  up (one run) before the clock starts; the start-up time is reported apart.
+  Goal: 2 workers at >= 1.7x serial (on a 2-core machine).
+* overhead: ``short`` runs of 0.2 s (``step``, PID) called directly
+  (controllers built, :func:`nn_controllers.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
+  the serial runner with its result store (:func:`.sweep.sweep_results`), and
+  on one Dask worker; the added time per run, as a share of the direct run.
+  Goal: <= 10 % serial.
+
+``--sweep-demo SPEC`` instead times one whole ``arm_sweep`` sweep (e.g.
+``docs/sweeps/demo_1000.yaml``, 1,000 runs) into a fresh folder. Medians over
+``--passes``; the machine's other load counts in every number (said in the
+report). A tool, not a test: the suite smoke-tests it at tiny sizes.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.plant import PlantConfig
+from stanford_arm_sim.scenario import load_scenario
+
+from .experiment import run_metrics, with_duration
+from .sweep import run_many, sweep_results
+from .sweep_spec import RunSpec, Sweep
+
+GOAL_SPEEDUP = 1.7
+GOAL_OVERHEAD = 0.10
+
+
+def throughput_runs(count: int, duration: float | None = None) -> list[RunSpec]:
+    """``count`` distinct runs of unknown_load under mrac2 (forgetting factors 0.9 .. 0.999)."""
+    return [RunSpec(scenario="unknown_load", controller="mrac2", duration=duration,
+                    params=(("forgetting", float(f)),)) for f in np.linspace(0.9, 0.999, count)]
+
+
+def short_runs(count: int, duration: float = 0.2) -> list[RunSpec]:
+    """``count`` distinct short runs of step under PID (proportional gains 800 .. 1200)."""
+    return [RunSpec(scenario="step", controller="pid", duration=duration, params=(("kp", float(k)),))
+            for k in np.linspace(800.0, 1200.0, count)]
+
+
+def direct(runs) -> None:
+    """The engine called directly, as a script would (each scenario loaded once): controllers
+    built, the closed loop, the metrics - what each run of a sweep does, without the runner."""
+    plant = PlantConfig()
+    scenarios = {name: load_scenario(name) for name in {r.scenario for r in runs}}
+    for r in runs:
+        scenario = with_duration(scenarios[r.scenario], r.duration, plant.control_period)
+        controllers = build_controllers(r.controller, joint_names(scenario.joints), plant.control_period, None,
+                                        dict(r.params))
+        log = run_closed_loop(scenario, controllers, plant)
+        run_metrics(log, scenario.name, r.controller, r.band)
+
+
+def _sweep_of(runs) -> Sweep:
+    return Sweep(name="bench", axes=(), repeats=1, runs=tuple(runs))
+
+
+def _timed(body, passes: int) -> float:
+    times = []
+    for _ in range(passes):
+        start = time.perf_counter()
+        body()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def _with_cluster(workers: int, body):
+    """(start-up seconds, body(client)) on a fresh LocalCluster, each worker warmed up by one run."""
+    from distributed import Client
+
+    from .sweep_dask import local_cluster
+
+    start = time.perf_counter()
+    cluster = local_cluster(workers)
+    try:
+        with Client(cluster) as client:
+            client.wait_for_workers(workers)
+            warm = short_runs(workers, duration=0.05)
+            run_many(warm, client=client)
+            startup = time.perf_counter() - start
+            return startup, body(client)
+    finally:
+        cluster.close()
+
+
+def throughput(count: int = 24, passes: int = 3, duration: float | None = None) -> dict:
+    """Runs per second serial and on 1 and 2 workers, the same runs."""
+    runs = throughput_runs(count, duration)
+    run_many(runs[:1], serial=True)  # imports and caches warm, as the workers are
+    out = {"runs": count, "passes": passes,
+           "serial_s": _timed(lambda: run_many(runs, serial=True), passes)}
+    for workers in (1, 2):
+        startup, seconds = _with_cluster(workers, lambda c: _timed(lambda: run_many(runs, client=c), passes))
+        out[f"workers_{workers}_s"], out[f"workers_{workers}_startup_s"] = seconds, startup
+    for key in ("serial", "workers_1", "workers_2"):
+        out[f"{key}_runs_per_s"] = count / out[f"{key}_s"]
+    out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
+    out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
+    out["cpus"] = os.cpu_count()
+    return out
+
+
+def overhead(count: int = 50, passes: int = 3, duration: float = 0.2) -> dict:
+    """Seconds per short run: direct, through the serial runner (with its result store), on one worker."""
+    runs = short_runs(count, duration)
+    direct(runs[:1])
+
+    def through_runner():
+        with tempfile.TemporaryDirectory(prefix="arm_sweep_bench_") as tmp:
+            sweep_results(_sweep_of(runs), Path(tmp), serial=True)
+
+    out = {"runs": count, "duration": duration,
+           "direct_s": _timed(lambda: direct(runs), passes) / count,
+           "serial_s": _timed(through_runner, passes) / count}
+    _, one = _with_cluster(1, lambda c: _timed(lambda: run_many(runs, client=c), passes))
+    out["worker_1_s"] = one / count
+    for key in ("serial", "worker_1"):
+        out[f"{key}_overhead"] = out[f"{key}_s"] / out["direct_s"] - 1.0
+    return out
+
+
+def sweep_demo(spec: Path, workers: int | None = None) -> dict:
+    """Wall time of one whole ``arm_sweep SPEC`` into a new folder (cluster start-up included)."""
+    with tempfile.TemporaryDirectory(prefix="arm_sweep_demo_") as tmp:
+        cmd = [str(Path(sys.executable).with_name("arm_sweep")), str(spec), "--out", str(Path(tmp) / "out"),
+               "--quiet"] + ([] if workers is None else ["--workers", str(workers)])
+        start = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        wall = time.perf_counter() - start
+        rows = (Path(tmp) / "out" / "results.csv").read_text().count("\n") - 1 if done.returncode in (0, 1) else 0
+    return {"spec": str(spec), "workers": workers or os.cpu_count(), "runs": rows, "wall_s": wall,
+            "exit": done.returncode, "stderr": done.stderr[-2000:]}
+
+
+def markdown(tp: dict, oh: dict) -> str:
+    ok = lambda good: "goal met" if good else "goal NOT met"  # noqa: E731
+    lines = ["| sweep measurement | result | goal |", "|---|---|---|",
+             f"| runs/s serial ({tp['runs']} runs of unknown_load, mrac2) | {tp['serial_runs_per_s']:.2f} | |",
+             f"| runs/s on 1 Dask worker | {tp['workers_1_runs_per_s']:.2f} ({tp['speedup_1']:.2f}x serial; "
+             f"cluster start {tp['workers_1_startup_s']:.1f} s) | |",
+             f"| runs/s on 2 Dask workers | {tp['workers_2_runs_per_s']:.2f} ({tp['speedup_2']:.2f}x serial; "
+             f"cluster start {tp['workers_2_startup_s']:.1f} s) | >= {GOAL_SPEEDUP}x serial: "
+             f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)} |",
+             f"| overhead per {oh['duration']:g} s run, serial runner vs engine direct | "
+             f"{1e3 * (oh['serial_s'] - oh['direct_s']):+.2f} ms = {100 * oh['serial_overhead']:+.1f} % "
+             f"of {1e3 * oh['direct_s']:.1f} ms | <= {100 * GOAL_OVERHEAD:g} %: "
+             f"{ok(oh['serial_overhead'] <= GOAL_OVERHEAD)} |",
+             f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs engine direct | "
+             f"{1e3 * (oh['worker_1_s'] - oh['direct_s']):+.2f} ms = {100 * oh['worker_1_overhead']:+.1f} % | |"]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m arm_graph.sweep_bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=24, help="throughput runs (default %(default)s)")
+    ap.add_argument("--short-runs", type=int, default=50, help="overhead runs (default %(default)s)")
+    ap.add_argument("--passes", type=int, default=3, help="timed passes, median (default %(default)s)")
+    ap.add_argument("--sweep-demo", type=Path, metavar="SPEC", help="time this whole sweep instead")
+    ap.add_argument("--workers", type=int, default=None, help="--sweep-demo: workers (default: one per core)")
+    ap.add_argument("--out", type=Path, default=None, help="also write the results as JSON here")
+    args = ap.parse_args(argv)
+    if args.sweep_demo is not None:
+        res = sweep_demo(args.sweep_demo, args.workers)
+        print(f"| {res['runs']}-run sweep ({args.sweep_demo}), {res['workers']} workers | "
+              f"{res['wall_s']:.0f} s wall ({res['runs'] / res['wall_s']:.2f} runs/s) | |")
+        if res["exit"] not in (0, 1):
+            print(res["stderr"], file=sys.stderr)
+    else:
+        res = {"throughput": throughput(args.runs, args.passes), "overhead": overhead(args.short_runs, args.passes)}
+        print(markdown(res["throughput"], res["overhead"]), end="")
+    if args.out is not None:
+        args.out.write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
