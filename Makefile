@@ -29,6 +29,12 @@ stress: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m arm_graph.bench
+	$(BIN)/python -m arm_graph.sweep_bench
+
+# The 1,000-run sweep of the README's performance table, timed (a few minutes on 2 cores).
+.PHONY: sweep-demo
+sweep-demo: $(STAMP)
+	$(BIN)/python -m arm_graph.sweep_bench --sweep-demo docs/sweeps/demo_1000.yaml
 
 experiment: $(STAMP)
 	$(BIN)/arm_experiment --scenario all --controller pid computed_torque --out out/experiment

@@ -4,13 +4,15 @@ the runner's overhead per run against calling the engine directly.
 * throughput: the same ``runs`` runs (``unknown_load`` under control 2, one
   forgetting factor each) serially and on a LocalCluster of 1 and of 2
   workers, in runs per second. The cluster is started and each worker warmed
-  up (one run) before the clock starts; the start-up time is reported apart.
+  up (one run) before the clock starts (the start-up time is reported apart),
+  the three taking turns in every pass.
   Goal: 2 workers at >= 1.7x serial (on a 2-core machine).
 * overhead: ``short`` runs of 0.2 s (``step``, PID) called directly
   (controllers built, :func:`nn_controllers.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
   the serial runner with its result store (:func:`.sweep.sweep_results`), and
-  on one Dask worker; the added time per run, as a share of the direct run.
-  Goal: <= 10 % serial.
+  on one Dask worker; the added time per run, as a share of the direct run,
+  in CPU time of this process (serial; the machine's other load does not
+  inflate it) and in wall time. Goal: <= 10 % serial.
 
 ``--sweep-demo SPEC`` instead times one whole ``arm_sweep`` sweep (e.g.
 ``docs/sweeps/demo_1000.yaml``, 1,000 runs) into a fresh folder. Medians over
@@ -72,53 +74,82 @@ def _sweep_of(runs) -> Sweep:
     return Sweep(name="bench", axes=(), repeats=1, runs=tuple(runs))
 
 
-def _timed(body, passes: int) -> float:
-    times = []
+def _interleaved(bodies: dict, passes: int) -> dict:
+    """Median wall and CPU (this process) seconds of each body, the bodies taking turns in every
+    pass so that a change in the machine's other load hits them alike."""
+    wall = {name: [] for name in bodies}
+    cpu = {name: [] for name in bodies}
     for _ in range(passes):
-        start = time.perf_counter()
-        body()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+        for name, body in bodies.items():
+            w, c = time.perf_counter(), time.process_time()
+            body()
+            wall[name].append(time.perf_counter() - w)
+            cpu[name].append(time.process_time() - c)
+    return {name: (float(np.median(wall[name])), float(np.median(cpu[name]))) for name in bodies}
 
 
-def _with_cluster(workers: int, body):
-    """(start-up seconds, body(client)) on a fresh LocalCluster, each worker warmed up by one run."""
-    from distributed import Client
+class _Clusters:
+    """LocalClusters of the given sizes, open side by side, each worker warmed up by one run."""
 
-    from .sweep_dask import local_cluster
+    def __init__(self, sizes):
+        self.sizes = sizes
 
-    start = time.perf_counter()
-    cluster = local_cluster(workers)
-    try:
-        with Client(cluster) as client:
-            client.wait_for_workers(workers)
-            warm = short_runs(workers, duration=0.05)
-            run_many(warm, client=client)
-            startup = time.perf_counter() - start
-            return startup, body(client)
-    finally:
-        cluster.close()
+    def __enter__(self):
+        from distributed import Client
+
+        from .sweep_dask import local_cluster
+
+        self.clusters, self.clients, self.startup = {}, {}, {}
+        for n in self.sizes:
+            start = time.perf_counter()
+            self.clusters[n] = local_cluster(n)
+            self.clients[n] = Client(self.clusters[n])
+            self.clients[n].wait_for_workers(n)
+            run_many(short_runs(n, duration=0.05), client=self.clients[n])
+            self.startup[n] = time.perf_counter() - start
+        return self
+
+    def __exit__(self, *exc):
+        for n in self.sizes:
+            self.clients[n].close()
+            self.clusters[n].close()
 
 
-def throughput(count: int = 24, passes: int = 3, duration: float | None = None) -> dict:
-    """Runs per second serial and on 1 and 2 workers, the same runs."""
+class _Open:
+    """Clusters opened by the caller: entered and left without closing them."""
+
+    def __init__(self, clusters):
+        self.clusters = clusters
+
+    def __enter__(self):
+        return self.clusters
+
+    def __exit__(self, *exc):
+        pass
+
+
+def throughput(count: int = 24, passes: int = 3, duration: float | None = None, clusters=None) -> dict:
+    """Runs per second serial and on 1 and 2 workers, the same runs (``clusters``: open
+    :class:`_Clusters` of sizes 1 and 2 to use; default: new ones)."""
     runs = throughput_runs(count, duration)
     run_many(runs[:1], serial=True)  # imports and caches warm, as the workers are
-    out = {"runs": count, "passes": passes,
-           "serial_s": _timed(lambda: run_many(runs, serial=True), passes)}
-    for workers in (1, 2):
-        startup, seconds = _with_cluster(workers, lambda c: _timed(lambda: run_many(runs, client=c), passes))
-        out[f"workers_{workers}_s"], out[f"workers_{workers}_startup_s"] = seconds, startup
-    for key in ("serial", "workers_1", "workers_2"):
-        out[f"{key}_runs_per_s"] = count / out[f"{key}_s"]
-    out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
+    out = {"runs": count, "passes": passes, "cpus": os.cpu_count(), "load_before": os.getloadavg()[0]}
+    with (_Clusters((1, 2)) if clusters is None else _Open(clusters)) as c:
+        timed = _interleaved({"serial": lambda: run_many(runs, serial=True),
+                              "workers_1": lambda: run_many(runs, client=c.clients[1]),
+                              "workers_2": lambda: run_many(runs, client=c.clients[2])}, passes)
+        out.update({f"workers_{n}_startup_s": c.startup[n] for n in (1, 2)})
+    for key, (wall, _) in timed.items():
+        out[f"{key}_s"], out[f"{key}_runs_per_s"] = wall, count / wall
     out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
-    out["cpus"] = os.cpu_count()
+    out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
     return out
 
 
-def overhead(count: int = 50, passes: int = 3, duration: float = 0.2) -> dict:
-    """Seconds per short run: direct, through the serial runner (with its result store), on one worker."""
+def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=None) -> dict:
+    """Seconds per short run: direct, through the serial runner (with its result store), on one
+    worker; wall time, and for the in-process two also CPU time (which the machine's other
+    load does not inflate)."""
     runs = short_runs(count, duration)
     direct(runs[:1])
 
@@ -126,13 +157,15 @@ def overhead(count: int = 50, passes: int = 3, duration: float = 0.2) -> dict:
         with tempfile.TemporaryDirectory(prefix="arm_sweep_bench_") as tmp:
             sweep_results(_sweep_of(runs), Path(tmp), serial=True)
 
-    out = {"runs": count, "duration": duration,
-           "direct_s": _timed(lambda: direct(runs), passes) / count,
-           "serial_s": _timed(through_runner, passes) / count}
-    _, one = _with_cluster(1, lambda c: _timed(lambda: run_many(runs, client=c), passes))
-    out["worker_1_s"] = one / count
-    for key in ("serial", "worker_1"):
-        out[f"{key}_overhead"] = out[f"{key}_s"] / out["direct_s"] - 1.0
+    with (_Clusters((1,)) if clusters is None else _Open(clusters)) as c:
+        timed = _interleaved({"direct": lambda: direct(runs), "serial": through_runner,
+                              "worker_1": lambda: run_many(runs, client=c.clients[1])}, passes)
+    out = {"runs": count, "duration": duration, "passes": passes}
+    for key, (wall, cpu) in timed.items():
+        out[f"{key}_s"], out[f"{key}_cpu_s"] = wall / count, cpu / count
+    out["serial_overhead"] = out["serial_s"] / out["direct_s"] - 1.0
+    out["serial_cpu_overhead"] = out["serial_cpu_s"] / out["direct_cpu_s"] - 1.0
+    out["worker_1_overhead"] = out["worker_1_s"] / out["direct_s"] - 1.0
     return out
 
 
@@ -141,11 +174,13 @@ def sweep_demo(spec: Path, workers: int | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="arm_sweep_demo_") as tmp:
         cmd = [str(Path(sys.executable).with_name("arm_sweep")), str(spec), "--out", str(Path(tmp) / "out"),
                "--quiet"] + ([] if workers is None else ["--workers", str(workers)])
+        load = os.getloadavg()[0]
         start = time.perf_counter()
         done = subprocess.run(cmd, capture_output=True, text=True)
         wall = time.perf_counter() - start
         rows = (Path(tmp) / "out" / "results.csv").read_text().count("\n") - 1 if done.returncode in (0, 1) else 0
     return {"spec": str(spec), "workers": workers or os.cpu_count(), "runs": rows, "wall_s": wall,
+            "load_before": load,
             "exit": done.returncode, "stderr": done.stderr[-2000:]}
 
 
@@ -159,11 +194,14 @@ def markdown(tp: dict, oh: dict) -> str:
              f"cluster start {tp['workers_2_startup_s']:.1f} s) | >= {GOAL_SPEEDUP}x serial: "
              f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)} |",
              f"| overhead per {oh['duration']:g} s run, serial runner vs engine direct | "
-             f"{1e3 * (oh['serial_s'] - oh['direct_s']):+.2f} ms = {100 * oh['serial_overhead']:+.1f} % "
-             f"of {1e3 * oh['direct_s']:.1f} ms | <= {100 * GOAL_OVERHEAD:g} %: "
-             f"{ok(oh['serial_overhead'] <= GOAL_OVERHEAD)} |",
+             f"CPU {1e3 * (oh['serial_cpu_s'] - oh['direct_cpu_s']):+.2f} ms = "
+             f"{100 * oh['serial_cpu_overhead']:+.1f} % of {1e3 * oh['direct_cpu_s']:.2f} ms; wall "
+             f"{100 * oh['serial_overhead']:+.1f} % of {1e3 * oh['direct_s']:.2f} ms | <= {100 * GOAL_OVERHEAD:g} % "
+             f"(CPU): {ok(oh['serial_cpu_overhead'] <= GOAL_OVERHEAD)} |",
              f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs engine direct | "
-             f"{1e3 * (oh['worker_1_s'] - oh['direct_s']):+.2f} ms = {100 * oh['worker_1_overhead']:+.1f} % | |"]
+             f"wall {1e3 * (oh['worker_1_s'] - oh['direct_s']):+.2f} ms = {100 * oh['worker_1_overhead']:+.1f} % | |"]
+    lines.append(f"\n{tp['cpus']} CPUs; 1-minute load average {tp['load_before']:.1f} when the throughput "
+                 "passes began (other processes share the cores: every number counts their load).")
     return "\n".join(lines) + "\n"
 
 
@@ -179,7 +217,8 @@ def main(argv=None) -> int:
     if args.sweep_demo is not None:
         res = sweep_demo(args.sweep_demo, args.workers)
         print(f"| {res['runs']}-run sweep ({args.sweep_demo}), {res['workers']} workers | "
-              f"{res['wall_s']:.0f} s wall ({res['runs'] / res['wall_s']:.2f} runs/s) | |")
+              f"{res['wall_s']:.0f} s wall ({res['runs'] / res['wall_s']:.2f} runs/s; load average "
+              f"{res['load_before']:.1f} at the start) | |")
         if res["exit"] not in (0, 1):
             print(res["stderr"], file=sys.stderr)
     else:

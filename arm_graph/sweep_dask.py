@@ -28,8 +28,11 @@ class ImportModules(WorkerPlugin):
 def local_cluster(workers: int) -> LocalCluster:
     """``workers`` single-threaded worker processes (each with a nanny that restarts it if it
     dies), on 127.0.0.1 only, no dashboard."""
+    # The scheduler serves HTTP (health, metrics) even without a dashboard; by default on port
+    # 8787, taken by whichever cluster came first: any free port, on loopback too.
     return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address=None, silence_logs=logging.ERROR)
+                        dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                        silence_logs=logging.ERROR)
 
 
 def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,

@@ -324,3 +324,18 @@ def test_a_dying_worker_loses_only_its_runs_and_a_restart_completes_them(tmp_pat
                            capture_output=True, text=True, env=env, timeout=300)
     assert clean.returncode == 0, clean.stderr
     assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+
+
+def test_sweep_bench_at_tiny_sizes():
+    """make bench's sweep rows still compute: sane numbers and a complete table, no timing asserted."""
+    from arm_graph import sweep_bench
+
+    with sweep_bench._Clusters((1, 2)) as clusters:
+        tp = sweep_bench.throughput(count=2, passes=1, duration=0.05, clusters=clusters)
+        oh = sweep_bench.overhead(count=2, passes=1, duration=0.05, clusters=clusters)
+    for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2"):
+        assert tp[key] > 0, key
+    for key in ("direct_s", "serial_s", "worker_1_s", "direct_cpu_s", "serial_cpu_s"):
+        assert oh[key] > 0, key
+    table = sweep_bench.markdown(tp, oh)
+    assert table.count("\n| ") == 5 and "goal" in table
