@@ -110,9 +110,20 @@ class _Clusters:
         return self
 
     def __exit__(self, *exc):
-        for n in self.sizes:
+        for n in reversed(self.sizes):  # the first cluster restores the log levels it silenced: last
             self.clients[n].close()
             self.clusters[n].close()
+
+
+def _dask_cpu(client, runs) -> float:
+    """CPU seconds the runs cost on Dask: every worker process plus this one (client and, for a
+    LocalCluster, the scheduler) - what the machine's other load does not inflate."""
+    before = client.run(time.process_time)
+    here = time.process_time()
+    run_many(runs, client=client)
+    here = time.process_time() - here
+    after = client.run(time.process_time)
+    return here + sum(after[w] - before[w] for w in after if w in before)
 
 
 class _Open:
@@ -139,6 +150,9 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
                               "workers_1": lambda: run_many(runs, client=c.clients[1]),
                               "workers_2": lambda: run_many(runs, client=c.clients[2])}, passes)
         out.update({f"workers_{n}_startup_s": c.startup[n] for n in (1, 2)})
+        out["serial_cpu_per_run_s"] = timed["serial"][1] / count
+        for n in (1, 2):
+            out[f"workers_{n}_cpu_per_run_s"] = _dask_cpu(c.clients[n], runs) / count
     for key, (wall, _) in timed.items():
         out[f"{key}_s"], out[f"{key}_runs_per_s"] = wall, count / wall
     out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
@@ -160,12 +174,14 @@ def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=N
     with (_Clusters((1,)) if clusters is None else _Open(clusters)) as c:
         timed = _interleaved({"direct": lambda: direct(runs), "serial": through_runner,
                               "worker_1": lambda: run_many(runs, client=c.clients[1])}, passes)
-    out = {"runs": count, "duration": duration, "passes": passes}
+        worker_cpu = _dask_cpu(c.clients[1], runs) / count
+    out = {"runs": count, "duration": duration, "passes": passes, "worker_1_cpu_s": worker_cpu}
     for key, (wall, cpu) in timed.items():
         out[f"{key}_s"], out[f"{key}_cpu_s"] = wall / count, cpu / count
     out["serial_overhead"] = out["serial_s"] / out["direct_s"] - 1.0
     out["serial_cpu_overhead"] = out["serial_cpu_s"] / out["direct_cpu_s"] - 1.0
     out["worker_1_overhead"] = out["worker_1_s"] / out["direct_s"] - 1.0
+    out["worker_1_cpu_overhead"] = out["worker_1_cpu_s"] / out["direct_cpu_s"] - 1.0
     return out
 
 
@@ -193,13 +209,17 @@ def markdown(tp: dict, oh: dict) -> str:
              f"| runs/s on 2 Dask workers | {tp['workers_2_runs_per_s']:.2f} ({tp['speedup_2']:.2f}x serial; "
              f"cluster start {tp['workers_2_startup_s']:.1f} s) | >= {GOAL_SPEEDUP}x serial: "
              f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)} |",
+             f"| CPU per run (all processes): serial, 1 worker, 2 workers | "
+             f"{1e3 * tp['serial_cpu_per_run_s']:.1f} ms, {1e3 * tp['workers_1_cpu_per_run_s']:.1f} ms, "
+             f"{1e3 * tp['workers_2_cpu_per_run_s']:.1f} ms | Dask's cost per run, free of the other load |",
              f"| overhead per {oh['duration']:g} s run, serial runner vs engine direct | "
              f"CPU {1e3 * (oh['serial_cpu_s'] - oh['direct_cpu_s']):+.2f} ms = "
              f"{100 * oh['serial_cpu_overhead']:+.1f} % of {1e3 * oh['direct_cpu_s']:.2f} ms; wall "
              f"{100 * oh['serial_overhead']:+.1f} % of {1e3 * oh['direct_s']:.2f} ms | <= {100 * GOAL_OVERHEAD:g} % "
              f"(CPU): {ok(oh['serial_cpu_overhead'] <= GOAL_OVERHEAD)} |",
              f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs engine direct | "
-             f"wall {1e3 * (oh['worker_1_s'] - oh['direct_s']):+.2f} ms = {100 * oh['worker_1_overhead']:+.1f} % | |"]
+             f"CPU (worker + client + scheduler) {1e3 * (oh['worker_1_cpu_s'] - oh['direct_cpu_s']):+.2f} ms = "
+            f"{100 * oh['worker_1_cpu_overhead']:+.1f} %; wall {100 * oh['worker_1_overhead']:+.1f} % | |"]
     lines.append(f"\n{tp['cpus']} CPUs; 1-minute load average {tp['load_before']:.1f} when the throughput "
                  "passes began (other processes share the cores: every number counts their load).")
     return "\n".join(lines) + "\n"

@@ -333,9 +333,10 @@ def test_sweep_bench_at_tiny_sizes():
     with sweep_bench._Clusters((1, 2)) as clusters:
         tp = sweep_bench.throughput(count=2, passes=1, duration=0.05, clusters=clusters)
         oh = sweep_bench.overhead(count=2, passes=1, duration=0.05, clusters=clusters)
-    for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2"):
+    for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2",
+                "serial_cpu_per_run_s", "workers_2_cpu_per_run_s"):
         assert tp[key] > 0, key
     for key in ("direct_s", "serial_s", "worker_1_s", "direct_cpu_s", "serial_cpu_s"):
         assert oh[key] > 0, key
     table = sweep_bench.markdown(tp, oh)
-    assert table.count("\n| ") == 5 and "goal" in table
+    assert table.count("\n| ") == 6 and "goal" in table
