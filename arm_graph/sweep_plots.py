@@ -4,8 +4,9 @@
   and the mean at each axis value (line), the other axes pooled;
 * ``<metric>_heatmap.png``: the mean over the first two numeric axes (the
   others pooled), when there are two;
-* ``<metric>_repeats.png``: with ``repeats`` > 1, a box plot per value of the
-  first axis of the spread over repeats (and the other axes).
+* ``<metric>_repeats.png``: with ``repeats`` > 1 or a ``plant.noise_seed``
+  axis, a box plot per value of the first other axis of the spread over the
+  seeds (and the remaining axes). Seed axes are never an x axis.
 
 Runs that did not finish are left out and counted in the titles.
 """
@@ -17,6 +18,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from .sweep_spec import SEED_AXES
 
 
 def _safe(name: str) -> str:
@@ -86,8 +89,10 @@ def plot_sweep(sweep, rows: list[dict], folder: Path, metric: str) -> list[Path]
         ax.set_title(f"{sweep.name}: mean {metric}{_note(rows, used)}", fontsize=9)
         fig.tight_layout()
         written.append(_save(fig, folder / f"{_safe(metric)}_heatmap.png"))
-    if sweep.repeats > 1:
-        first = sweep.axes[0] if sweep.axes else None
+    seeded = sweep.repeats > 1 or any(a in SEED_AXES for a in sweep.axes)
+    if seeded:
+        others = [a for a in sweep.axes if a not in SEED_AXES]
+        first = others[0] if others else None
         groups = sorted({r[first] for r in used}, key=str) if first else [None]
         data = [[r[metric] for r in used if first is None or r[first] == g] for g in groups]
         fig = Figure(figsize=(6, 4))
@@ -98,7 +103,8 @@ def plot_sweep(sweep, rows: list[dict], folder: Path, metric: str) -> list[Path]
         ax.set_xlabel(first or "")
         ax.set_ylabel(metric)
         ax.grid(alpha=0.3)
-        ax.set_title(f"{sweep.name}: {metric} over {sweep.repeats} repeats{_note(rows, used)}", fontsize=9)
+        over = f"{sweep.repeats} repeats" if sweep.repeats > 1 else "noise seeds"
+        ax.set_title(f"{sweep.name}: {metric} over {over}{_note(rows, used)}", fontsize=9)
         fig.tight_layout()
         written.append(_save(fig, folder / f"{_safe(metric)}_repeats.png"))
     return written

@@ -84,6 +84,7 @@ PLANT_KEYS = ("friction", "effort_limits", "payload_mass", "payload_side", "posi
               "sensor_noise", "noise_seed", "control_period", "integration_step")
 PER_JOINT = ("friction", "effort_limits", "position_noise", "velocity_noise")
 SEED_BITS = 32
+SEED_AXES = ("plant.noise_seed",)  # labels of draws, not magnitudes: spread, not an x axis
 
 
 class SpecError(ValueError):
@@ -253,9 +254,11 @@ class Sweep:
 
     @property
     def numeric_axes(self) -> list[str]:
-        """Axes whose every value is a number (for plots)."""
+        """Axes whose every value is a number, seeds left out (for plots)."""
         out = []
         for axis in self.axes:
+            if axis in SEED_AXES:
+                continue
             values = [dict(r.labels)[axis] for r in self.runs]
             if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
                 out.append(axis)

@@ -205,6 +205,29 @@ def test_one_and_two_workers_give_the_serial_table_bit_for_bit(serial_sweep, tmp
         assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes(), workers
 
 
+def test_an_existing_scheduler_gives_the_same_table(serial_sweep, tmp_path):
+    from arm_graph.sweep_dask import local_cluster
+
+    _, spec, serial_out = serial_sweep
+    cluster = local_cluster(1)
+    try:
+        assert main([str(spec), "--out", str(tmp_path / "out"), "--scheduler", cluster.scheduler_address,
+                     "--quiet"]) == 0
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+    finally:
+        cluster.close()
+    assert (tmp_path / "out" / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
+
+
+def test_bad_worker_count_is_refused(tmp_path, capsys):
+    spec = write_spec(tmp_path / "s.yaml", SMALL)
+    assert main([str(spec), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    assert main([str(spec), "--out", str(tmp_path / "o"), "--workers", "2", "--serial"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "--workers" in err[0] and "not allowed with" in err[1]
+    assert not (tmp_path / "o").exists()
+
+
 def test_restart_runs_only_the_missing_runs(serial_sweep, tmp_path, capsys):
     """Two results lost (their lines removed, one more cut in half as a kill would): the restart runs those three."""
     _, spec, serial_out = serial_sweep
