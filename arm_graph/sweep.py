@@ -355,6 +355,9 @@ def main(argv=None) -> int:
     try:
         results, ran = sweep_results(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
                                      serial=args.serial, save_runs=args.save_runs, progress=progress)
+    except ConnectionError as exc:  # --scheduler: nobody there
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         keys = [r.key() for r in sweep.runs]
         found = ResultStore(args.out).load()

@@ -47,7 +47,12 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
         return
     cluster = None if scheduler else local_cluster(workers)
     try:
-        with Client(scheduler or cluster) as own:
+        try:
+            own = Client(scheduler or cluster)
+        except (OSError, TimeoutError) as exc:
+            raise ConnectionError(f"cannot reach the Dask scheduler at {scheduler}: "
+                                  f"{' '.join(str(exc).split())}") from None
+        with own:
             _submit(own, todo, execute, save_runs, arrived, imports, lost)
     finally:
         if cluster is not None:

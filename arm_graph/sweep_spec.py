@@ -236,7 +236,14 @@ def scenario_for(scenario: Scenario, plant: dict, duration: float | None) -> Sce
 
 def _number(value, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise SpecError(f"{key}: a finite number, got {value!r}")
+        hint = ""
+        if isinstance(value, str):
+            try:
+                float(value)
+                hint = f" (YAML reads {value} as text: write it with a dot, e.g. 1.0e-4)"
+            except ValueError:
+                pass
+        raise SpecError(f"{key}: a finite number, got {value!r}{hint}")
     return float(value)
 
 
@@ -400,8 +407,8 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
     for module in imports:
         try:
             importlib.import_module(module)
-        except ImportError as exc:
-            raise SpecError(f"imports: cannot import {module!r}: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - whatever a plugin raises, one line naming it
+            raise SpecError(f"imports: cannot import {module!r}: {type(exc).__name__}: {exc}") from None
     base = data.get("base")
     if not isinstance(base, dict):
         raise SpecError(f"base: a mapping with at least scenario and controller, got {base!r}")
