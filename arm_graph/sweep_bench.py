@@ -85,7 +85,8 @@ def _interleaved(bodies: dict, passes: int) -> dict:
             body()
             wall[name].append(time.perf_counter() - w)
             cpu[name].append(time.process_time() - c)
-    return {name: (float(np.median(wall[name])), float(np.median(cpu[name]))) for name in bodies}
+    return {name: (float(np.median(wall[name])), float(np.median(cpu[name])), float(np.min(wall[name])))
+            for name in bodies}
 
 
 class _Clusters:
@@ -153,10 +154,13 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
         out["serial_cpu_per_run_s"] = timed["serial"][1] / count
         for n in (1, 2):
             out[f"workers_{n}_cpu_per_run_s"] = _dask_cpu(c.clients[n], runs) / count
-    for key, (wall, _) in timed.items():
-        out[f"{key}_s"], out[f"{key}_runs_per_s"] = wall, count / wall
+    for key, (wall, _, best) in timed.items():
+        out[f"{key}_s"], out[f"{key}_runs_per_s"], out[f"{key}_best_s"] = wall, count / wall, best
     out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
     out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
+    # The best pass of each: the least disturbed by the other load (as timeit takes the minimum).
+    out["speedup_1_best"] = out["serial_best_s"] / out["workers_1_best_s"]
+    out["speedup_2_best"] = out["serial_best_s"] / out["workers_2_best_s"]
     return out
 
 
@@ -176,12 +180,14 @@ def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=N
                               "worker_1": lambda: run_many(runs, client=c.clients[1])}, passes)
         worker_cpu = _dask_cpu(c.clients[1], runs) / count
     out = {"runs": count, "duration": duration, "passes": passes, "worker_1_cpu_s": worker_cpu}
-    for key, (wall, cpu) in timed.items():
-        out[f"{key}_s"], out[f"{key}_cpu_s"] = wall / count, cpu / count
+    for key, (wall, cpu, best) in timed.items():
+        out[f"{key}_s"], out[f"{key}_cpu_s"], out[f"{key}_best_s"] = wall / count, cpu / count, best / count
     out["serial_overhead"] = out["serial_s"] / out["direct_s"] - 1.0
     out["serial_cpu_overhead"] = out["serial_cpu_s"] / out["direct_cpu_s"] - 1.0
     out["worker_1_overhead"] = out["worker_1_s"] / out["direct_s"] - 1.0
     out["worker_1_cpu_overhead"] = out["worker_1_cpu_s"] / out["direct_cpu_s"] - 1.0
+    out["serial_best_overhead"] = out["serial_best_s"] / out["direct_best_s"] - 1.0
+    out["worker_1_best_overhead"] = out["worker_1_best_s"] / out["direct_best_s"] - 1.0
     return out
 
 
@@ -201,25 +207,31 @@ def sweep_demo(spec: Path, workers: int | None = None) -> dict:
 
 
 def markdown(tp: dict, oh: dict) -> str:
-    ok = lambda good: "goal met" if good else "goal NOT met"  # noqa: E731
-    lines = ["| sweep measurement | result | goal |", "|---|---|---|",
-             f"| runs/s serial ({tp['runs']} runs of unknown_load, mrac2) | {tp['serial_runs_per_s']:.2f} | |",
-             f"| runs/s on 1 Dask worker | {tp['workers_1_runs_per_s']:.2f} ({tp['speedup_1']:.2f}x serial; "
-             f"cluster start {tp['workers_1_startup_s']:.1f} s) | |",
-             f"| runs/s on 2 Dask workers | {tp['workers_2_runs_per_s']:.2f} ({tp['speedup_2']:.2f}x serial; "
-             f"cluster start {tp['workers_2_startup_s']:.1f} s) | >= {GOAL_SPEEDUP}x serial: "
-             f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)} |",
-             f"| CPU per run (all processes): serial, 1 worker, 2 workers | "
-             f"{1e3 * tp['serial_cpu_per_run_s']:.1f} ms, {1e3 * tp['workers_1_cpu_per_run_s']:.1f} ms, "
-             f"{1e3 * tp['workers_2_cpu_per_run_s']:.1f} ms | Dask's cost per run, free of the other load |",
-             f"| overhead per {oh['duration']:g} s run, serial runner vs engine direct | "
-             f"CPU {1e3 * (oh['serial_cpu_s'] - oh['direct_cpu_s']):+.2f} ms = "
-             f"{100 * oh['serial_cpu_overhead']:+.1f} % of {1e3 * oh['direct_cpu_s']:.2f} ms; wall "
-             f"{100 * oh['serial_overhead']:+.1f} % of {1e3 * oh['direct_s']:.2f} ms | <= {100 * GOAL_OVERHEAD:g} % "
-             f"(CPU): {ok(oh['serial_cpu_overhead'] <= GOAL_OVERHEAD)} |",
-             f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs engine direct | "
-             f"CPU (worker + client + scheduler) {1e3 * (oh['worker_1_cpu_s'] - oh['direct_cpu_s']):+.2f} ms = "
-            f"{100 * oh['worker_1_cpu_overhead']:+.1f} %; wall {100 * oh['worker_1_overhead']:+.1f} % | |"]
+    ok = lambda good: "met" if good else "**not met**"  # noqa: E731
+    ms = lambda x: f"{1e3 * x:.2f} ms"  # noqa: E731
+    lines = ["| sweep measurement | median of passes | best pass | goal |", "|---|---|---|---|",
+             f"| runs/s serial ({tp['runs']} runs of unknown_load, mrac2; {tp['passes']} passes) | "
+             f"{tp['serial_runs_per_s']:.2f} | {tp['runs'] / tp['serial_best_s']:.2f} | |",
+             f"| runs/s on 1 Dask worker (cluster start {tp['workers_1_startup_s']:.1f} s, not counted) | "
+             f"{tp['workers_1_runs_per_s']:.2f} = {tp['speedup_1']:.2f}x serial | "
+             f"{tp['speedup_1_best']:.2f}x serial | |",
+             f"| runs/s on 2 Dask workers (cluster start {tp['workers_2_startup_s']:.1f} s, not counted) | "
+             f"{tp['workers_2_runs_per_s']:.2f} = {tp['speedup_2']:.2f}x serial | "
+             f"{tp['speedup_2_best']:.2f}x serial | >= {GOAL_SPEEDUP}x serial: median "
+             f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)}, best {ok(tp['speedup_2_best'] >= GOAL_SPEEDUP)} |",
+             f"| CPU per run, all processes: serial / 1 worker / 2 workers | "
+             f"{ms(tp['serial_cpu_per_run_s'])} / {ms(tp['workers_1_cpu_per_run_s'])} / "
+             f"{ms(tp['workers_2_cpu_per_run_s'])} | | what Dask adds per run, in CPU time |",
+             f"| overhead per {oh['duration']:g} s run ({oh['runs']} runs), serial runner (with its result store) "
+             f"vs the engine called directly | wall {100 * oh['serial_overhead']:+.1f} % of {ms(oh['direct_s'])}; "
+             f"CPU {100 * oh['serial_cpu_overhead']:+.1f} % of {ms(oh['direct_cpu_s'])} | "
+             f"wall {100 * oh['serial_best_overhead']:+.1f} % of {ms(oh['direct_best_s'])} | "
+             f"<= {100 * GOAL_OVERHEAD:g} %: median {ok(oh['serial_overhead'] <= GOAL_OVERHEAD)}, "
+             f"CPU {ok(oh['serial_cpu_overhead'] <= GOAL_OVERHEAD)}, best "
+             f"{ok(oh['serial_best_overhead'] <= GOAL_OVERHEAD)} |",
+             f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs the engine called directly | "
+             f"wall {100 * oh['worker_1_overhead']:+.1f} %; CPU (worker + client + scheduler) "
+             f"{100 * oh['worker_1_cpu_overhead']:+.1f} % | wall {100 * oh['worker_1_best_overhead']:+.1f} % | |"]
     lines.append(f"\n{tp['cpus']} CPUs; 1-minute load average {tp['load_before']:.1f} when the throughput "
                  "passes began (other processes share the cores: every number counts their load).")
     return "\n".join(lines) + "\n"

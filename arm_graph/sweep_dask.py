@@ -8,6 +8,8 @@ from __future__ import annotations
 import importlib
 import logging
 
+import dask
+
 from distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
@@ -30,9 +32,12 @@ def local_cluster(workers: int) -> LocalCluster:
     dies), on 127.0.0.1 only, no dashboard."""
     # The scheduler serves HTTP (health, metrics) even without a dashboard; by default on port
     # 8787, taken by whichever cluster came first: any free port, on loopback too.
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                        silence_logs=logging.ERROR)
+    # Without a dashboard nobody reads the workers' statistical profile, which samples the
+    # running task's stack 100 times a second: off. The nannies keep this config for restarts.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                            silence_logs=logging.ERROR)
 
 
 def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,

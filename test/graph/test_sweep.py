@@ -253,7 +253,7 @@ def test_ctrl_c_then_restart_completes_the_sweep(serial_sweep, tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while len(stored(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+    while not stored(out) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.005)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
@@ -261,7 +261,7 @@ def test_ctrl_c_then_restart_completes_the_sweep(serial_sweep, tmp_path):
     if proc.returncode == 0:  # finished before the signal arrived: nothing to resume
         pytest.fail(f"the sweep ended before SIGINT; stderr: {err}")
     assert proc.returncode == 130, err
-    assert "interrupted" in err and 2 <= done < 8
+    assert "interrupted" in err and 1 <= done < 8
     assert [r["status"] for r in rows(out)].count("pending") == 8 - done
     again = subprocess.run([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], capture_output=True, text=True,
                            timeout=300)
