@@ -40,7 +40,6 @@ import argparse
 import csv
 import io
 import json
-import math
 import os
 import sys
 import tempfile
@@ -275,7 +274,7 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
     store = ResultStore(out)
     found = store.load()
     done = {k: found[k] for k in dict.fromkeys(keys)
-            if k in found and (not save_runs or (out / "runs" / f"{k}.csv").exists())}
+            if k in found and (not save_runs or found[k].metrics is None or (out / "runs" / f"{k}.csv").exists())}
     missing = [r for r, k in zip(sweep.runs, keys) if k not in done]
     unique_missing = len(dict.fromkeys(r.key() for r in missing))
     bar = tqdm(total=unique_missing, unit="run", file=sys.stderr, disable=not progress or not unique_missing)

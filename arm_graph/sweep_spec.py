@@ -72,6 +72,7 @@ from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import Scenario, load_scenario
 
 from nn_controllers.engine import build_controllers
+from nn_controllers.param_file import default_params_file
 from nn_controllers.params import schema
 from nn_controllers.registry import controller_names, controller_type
 
@@ -114,10 +115,15 @@ class RunSpec:
     labels: tuple = field(default=(), compare=False)  # ((axis key, value), ...), in axis order
 
     def configuration(self) -> dict:
-        """The canonical configuration: what :meth:`key` hashes (files by their content)."""
-        return {"scenario": self.scenario, "scenario_file": _file_digest(self.scenario),
+        """The canonical configuration: what :meth:`key` hashes. The scenario and the parameter
+        file enter by their content too (bundled ones included), so an edited file is a new run;
+        the code does not (after changing a law, sweep into a new folder)."""
+        params_file = self.params_file
+        if params_file is None:
+            params_file = str(default_params_file(controller_type(self.controller).params_file_name()))
+        return {"scenario": self.scenario, "scenario_file": _file_digest(_scenario(self.scenario).source),
                 "controller": self.controller, "supervisor": self.supervisor,
-                "params_file": self.params_file, "params_file_digest": _file_digest(self.params_file),
+                "params_file": self.params_file, "params_file_digest": _file_digest(params_file),
                 "duration": self.duration, "band": self.band,
                 "params": dict(self.params), "plant": dict(self.plant)}
 

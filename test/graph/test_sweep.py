@@ -14,9 +14,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from arm_graph import sweep
 from arm_graph.sweep import main
-from arm_graph.sweep_spec import SpecError, derived_seed, load_spec
+from arm_graph.sweep_spec import derived_seed, load_spec
 
 ARM_SWEEP = str(Path(sys.executable).with_name("arm_sweep"))
 
