@@ -5,7 +5,9 @@ the runner's overhead per run against calling the engine directly.
   forgetting factor each) serially and on a LocalCluster of 1 and of 2
   workers, in runs per second. The cluster is started and each worker warmed
   up (one run) before the clock starts (the start-up time is reported apart),
-  the three taking turns in every pass.
+  the three taking turns in every pass; next to them, the floor: the same runs
+  on a bare ``ProcessPoolExecutor(2)`` (what two processes get from the
+  machine at the time, without Dask).
   Goal: 2 workers at >= 1.7x serial (on a 2-core machine).
 * overhead: ``short`` runs of 0.2 s (``step``, PID) called directly
   (controllers built, :func:`nn_controllers.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from concurrent.futures import ProcessPoolExecutor
 import os
 import subprocess
 import sys
@@ -38,7 +41,7 @@ from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
 from .experiment import run_metrics, with_duration
-from .sweep import run_many, sweep_results
+from .sweep import execute, run_many, sweep_results
 from .sweep_spec import RunSpec, Sweep
 
 GOAL_SPEEDUP = 1.7
@@ -146,10 +149,12 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
     runs = throughput_runs(count, duration)
     run_many(runs[:1], serial=True)  # imports and caches warm, as the workers are
     out = {"runs": count, "passes": passes, "cpus": os.cpu_count(), "load_before": os.getloadavg()[0]}
-    with (_Clusters((1, 2)) if clusters is None else _Open(clusters)) as c:
+    with (_Clusters((1, 2)) if clusters is None else _Open(clusters)) as c, ProcessPoolExecutor(2) as pool:
+        list(pool.map(execute, short_runs(2, duration=0.05)))  # the pool's processes started and warm
         timed = _interleaved({"serial": lambda: run_many(runs, serial=True),
                               "workers_1": lambda: run_many(runs, client=c.clients[1]),
-                              "workers_2": lambda: run_many(runs, client=c.clients[2])}, passes)
+                              "workers_2": lambda: run_many(runs, client=c.clients[2]),
+                              "pool_2": lambda: list(pool.map(execute, runs))}, passes)
         out.update({f"workers_{n}_startup_s": c.startup[n] for n in (1, 2)})
         out["serial_cpu_per_run_s"] = timed["serial"][1] / count
         for n in (1, 2):
@@ -161,6 +166,9 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
     # The best pass of each: the least disturbed by the other load (as timeit takes the minimum).
     out["speedup_1_best"] = out["serial_best_s"] / out["workers_1_best_s"]
     out["speedup_2_best"] = out["serial_best_s"] / out["workers_2_best_s"]
+    # The floor: what two plain processes get from this machine now, without Dask.
+    out["pool_speedup_2"] = out["serial_s"] / out["pool_2_s"]
+    out["pool_speedup_2_best"] = out["serial_best_s"] / out["pool_2_best_s"]
     return out
 
 
@@ -219,6 +227,9 @@ def markdown(tp: dict, oh: dict) -> str:
              f"{tp['workers_2_runs_per_s']:.2f} = {tp['speedup_2']:.2f}x serial | "
              f"{tp['speedup_2_best']:.2f}x serial | >= {GOAL_SPEEDUP}x serial: median "
              f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)}, best {ok(tp['speedup_2_best'] >= GOAL_SPEEDUP)} |",
+             f"| floor: the same runs on a bare ProcessPoolExecutor(2), no Dask | "
+             f"{tp['pool_2_runs_per_s']:.2f} = {tp['pool_speedup_2']:.2f}x serial | "
+             f"{tp['pool_speedup_2_best']:.2f}x serial | what 2 processes can get from the machine now |",
              f"| CPU per run, all processes: serial / 1 worker / 2 workers | "
              f"{ms(tp['serial_cpu_per_run_s'])} / {ms(tp['workers_1_cpu_per_run_s'])} / "
              f"{ms(tp['workers_2_cpu_per_run_s'])} | | what Dask adds per run, in CPU time |",

@@ -361,4 +361,5 @@ def test_sweep_bench_at_tiny_sizes():
     for key in ("direct_s", "serial_s", "worker_1_s", "direct_cpu_s", "serial_cpu_s"):
         assert oh[key] > 0, key
     table = sweep_bench.markdown(tp, oh)
-    assert table.count("\n| ") == 6 and "goal" in table
+    assert table.count("\n| ") == 7 and "goal" in table
+    assert tp["pool_speedup_2"] > 0
