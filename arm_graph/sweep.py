@@ -372,7 +372,7 @@ def main(argv=None) -> int:
     for row in rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
     if not args.quiet:
-        print(f"{PROG}: {len(rows)} runs ({ran} run now, {len(rows) - ran} from {args.out / 'runs'}); "
+        print(f"{PROG}: {len(rows)} runs ({ran} run now, {len(rows) - ran} from {args.out / STORE}); "
               + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) + f"; {wall:.1f} s; table "
               f"{args.out / 'results.csv'}", file=sys.stderr)
     return 0 if all(row["status"] == "finished" for row in rows) else 1
