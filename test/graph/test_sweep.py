@@ -246,32 +246,11 @@ def test_restart_runs_only_the_missing_runs(serial_sweep, tmp_path, capsys):
     assert "(0 run now, 8 from" in capsys.readouterr().err
 
 
-def test_ctrl_c_then_restart_completes_the_sweep(serial_sweep, tmp_path):
-    """SIGINT mid-sweep: exit 130, the finished runs stay; the same command runs only the rest."""
-    _, spec, serial_out = serial_sweep
-    out = tmp_path / "out"
-    proc = subprocess.Popen([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not stored(out) and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.005)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    done = len(stored(out))
-    if proc.returncode == 0:  # finished before the signal arrived: nothing to resume
-        pytest.fail(f"the sweep ended before SIGINT; stderr: {err}")
-    assert proc.returncode == 130, err
-    assert "interrupted" in err and 1 <= done < 8
-    assert [r["status"] for r in rows(out)].count("pending") == 8 - done
-    again = subprocess.run([ARM_SWEEP, str(spec), "--out", str(out), "--serial"], capture_output=True, text=True,
-                           timeout=300)
-    assert again.returncode == 0, again.stderr
-    assert f"({8 - done} run now, {done} from" in again.stderr
-    assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
-
-
 PLUGIN = '''
-"""Test controllers: one raises on sample 3, one kills its process on sample 3 while a marker file exists."""
+"""Test controllers: one raises on sample 3; one waits at sample 3, one kills its process there, while a
+marker file exists."""
 import os
+import time
 
 from nn_controllers.pid import Pid
 from nn_controllers.registry import register
@@ -284,6 +263,17 @@ class Raising(Pid):
     def step(self, obs):
         if obs.k == 3:
             raise ValueError("raised on purpose at sample 3")
+        return super().step(obs)
+
+
+@register
+class Blocking(Pid):
+    name = "blocking_pid"
+
+    def step(self, obs):
+        deadline = time.monotonic() + 120.0
+        while obs.k == 3 and os.path.exists(os.environ["ARM_SWEEP_TEST_BLOCK"]) and time.monotonic() < deadline:
+            time.sleep(0.01)
         return super().step(obs)
 
 
@@ -304,7 +294,7 @@ def _plugin(tmp_path, controllers):
             "base": {"scenario": "step", "controller": "pid", "duration": 0.3},
             "axes": {"controller": controllers, "pid.kp": [800.0, 1000.0, 1200.0]}}
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]),
-               ARM_SWEEP_TEST_DIE=str(tmp_path / "die"),
+               ARM_SWEEP_TEST_DIE=str(tmp_path / "die"), ARM_SWEEP_TEST_BLOCK=str(tmp_path / "block"),
                # no retries: a run that kills its worker is given up at once (Dask's default retries it 3 times)
                DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0")
     return write_spec(tmp_path / "plugin.yaml", spec), env
@@ -363,3 +353,30 @@ def test_sweep_bench_at_tiny_sizes():
     table = sweep_bench.markdown(tp, oh)
     assert table.count("\n| ") == 7 and "goal" in table
     assert tp["pool_speedup_2"] > 0
+
+
+def test_ctrl_c_then_restart_completes_the_sweep(tmp_path):
+    """SIGINT mid-sweep (while a run waits on a marker file): exit 130, the finished runs stay;
+    the same command runs only the rest and gives the table of an uninterrupted sweep."""
+    spec, env = _plugin(tmp_path, ["pid", "blocking_pid"])
+    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
+                           capture_output=True, text=True, env=env, timeout=300)
+    assert clean.returncode == 0, clean.stderr
+    (tmp_path / "block").write_text("")
+    out = tmp_path / "out"
+    cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--serial"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 120
+    while len(stored(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert proc.poll() is None, proc.communicate()[1]   # the 4th run (blocking_pid) waits: mid-sweep
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted: 3 of 6 runs stored" in err
+    assert [r["status"] for r in rows(out)] == ["finished"] * 3 + ["pending"] * 3
+    (tmp_path / "block").unlink()
+    again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "(3 run now, 3 from" in again.stderr
+    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
