@@ -1,0 +1,276 @@
+"""``make bench`` (sweeps): throughput of :mod:`.sweep` serial and on 1 and 2 Dask workers, and
+the runner's overhead per run against calling the engine directly.
+
+* throughput: the same ``runs`` runs (``unknown_load`` under control 2, one
+  forgetting factor each) serially and on a LocalCluster of 1 and of 2
+  workers, in runs per second. The cluster is started and each worker warmed
+  up (one run) before the clock starts (the start-up time is reported apart),
+  the three taking turns in every pass; next to them, the floor: the same runs
+  on a bare ``ProcessPoolExecutor(2)`` (what two processes get from the
+  machine at the time, without Dask).
+  Goal: 2 workers at >= 1.7x serial (on a 2-core machine).
+* overhead: ``short`` runs of 0.2 s (``step``, PID) called directly
+  (controllers built, :func:`nn_controllers.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
+  the serial runner with its result store (:func:`.sweep.sweep_results`), and
+  on one Dask worker; the added time per run, as a share of the direct run,
+  in CPU time of this process (serial; the machine's other load does not
+  inflate it) and in wall time. Goal: <= 10 % serial.
+
+``--sweep-demo SPEC`` instead times one whole ``arm_sweep`` sweep (e.g.
+``docs/sweeps/demo_1000.yaml``, 1,000 runs) into a fresh folder. Medians over
+``--passes``; the machine's other load counts in every number (said in the
+report). A tool, not a test: the suite smoke-tests it at tiny sizes.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.plant import PlantConfig
+from stanford_arm_sim.scenario import load_scenario
+
+from .experiment import run_metrics, with_duration
+from .sweep import execute, run_many, sweep_results
+from .sweep_spec import RunSpec, Sweep
+
+GOAL_SPEEDUP = 1.7
+GOAL_OVERHEAD = 0.10
+
+
+def throughput_runs(count: int, duration: float | None = None) -> list[RunSpec]:
+    """``count`` distinct runs of unknown_load under mrac2 (forgetting factors 0.9 .. 0.999)."""
+    return [RunSpec(scenario="unknown_load", controller="mrac2", duration=duration,
+                    params=(("forgetting", float(f)),)) for f in np.linspace(0.9, 0.999, count)]
+
+
+def short_runs(count: int, duration: float = 0.2) -> list[RunSpec]:
+    """``count`` distinct short runs of step under PID (proportional gains 800 .. 1200)."""
+    return [RunSpec(scenario="step", controller="pid", duration=duration, params=(("kp", float(k)),))
+            for k in np.linspace(800.0, 1200.0, count)]
+
+
+def direct(runs) -> None:
+    """The engine called directly, as a script would (each scenario loaded once): controllers
+    built, the closed loop, the metrics - what each run of a sweep does, without the runner."""
+    plant = PlantConfig()
+    scenarios = {name: load_scenario(name) for name in {r.scenario for r in runs}}
+    for r in runs:
+        scenario = with_duration(scenarios[r.scenario], r.duration, plant.control_period)
+        controllers = build_controllers(r.controller, joint_names(scenario.joints), plant.control_period, None,
+                                        dict(r.params))
+        log = run_closed_loop(scenario, controllers, plant)
+        run_metrics(log, scenario.name, r.controller, r.band)
+
+
+def _sweep_of(runs) -> Sweep:
+    return Sweep(name="bench", axes=(), repeats=1, runs=tuple(runs))
+
+
+def _interleaved(bodies: dict, passes: int) -> dict:
+    """Median wall and CPU (this process) seconds of each body, the bodies taking turns in every
+    pass so that a change in the machine's other load hits them alike."""
+    wall = {name: [] for name in bodies}
+    cpu = {name: [] for name in bodies}
+    for _ in range(passes):
+        for name, body in bodies.items():
+            w, c = time.perf_counter(), time.process_time()
+            body()
+            wall[name].append(time.perf_counter() - w)
+            cpu[name].append(time.process_time() - c)
+    return {name: (float(np.median(wall[name])), float(np.median(cpu[name])), float(np.min(wall[name])))
+            for name in bodies}
+
+
+class _Clusters:
+    """LocalClusters of the given sizes, open side by side, each worker warmed up by one run."""
+
+    def __init__(self, sizes):
+        self.sizes = sizes
+
+    def __enter__(self):
+        from distributed import Client
+
+        from .sweep_dask import local_cluster
+
+        self.clusters, self.clients, self.startup = {}, {}, {}
+        for n in self.sizes:
+            start = time.perf_counter()
+            self.clusters[n] = local_cluster(n)
+            self.clients[n] = Client(self.clusters[n])
+            self.clients[n].wait_for_workers(n)
+            run_many(short_runs(n, duration=0.05), client=self.clients[n])
+            self.startup[n] = time.perf_counter() - start
+        return self
+
+    def __exit__(self, *exc):
+        for n in reversed(self.sizes):  # the first cluster restores the log levels it silenced: last
+            self.clients[n].close()
+            self.clusters[n].close()
+
+
+def _dask_cpu(client, runs) -> float:
+    """CPU seconds the runs cost on Dask: every worker process plus this one (client and, for a
+    LocalCluster, the scheduler) - what the machine's other load does not inflate."""
+    before = client.run(time.process_time)
+    here = time.process_time()
+    run_many(runs, client=client)
+    here = time.process_time() - here
+    after = client.run(time.process_time)
+    return here + sum(after[w] - before[w] for w in after if w in before)
+
+
+class _Open:
+    """Clusters opened by the caller: entered and left without closing them."""
+
+    def __init__(self, clusters):
+        self.clusters = clusters
+
+    def __enter__(self):
+        return self.clusters
+
+    def __exit__(self, *exc):
+        pass
+
+
+def throughput(count: int = 24, passes: int = 3, duration: float | None = None, clusters=None) -> dict:
+    """Runs per second serial and on 1 and 2 workers, the same runs (``clusters``: open
+    :class:`_Clusters` of sizes 1 and 2 to use; default: new ones)."""
+    runs = throughput_runs(count, duration)
+    run_many(runs[:1], serial=True)  # imports and caches warm, as the workers are
+    out = {"runs": count, "passes": passes, "cpus": os.cpu_count(), "load_before": os.getloadavg()[0]}
+    with (_Clusters((1, 2)) if clusters is None else _Open(clusters)) as c, ProcessPoolExecutor(2) as pool:
+        list(pool.map(execute, short_runs(2, duration=0.05)))  # the pool's processes started and warm
+        timed = _interleaved({"serial": lambda: run_many(runs, serial=True),
+                              "workers_1": lambda: run_many(runs, client=c.clients[1]),
+                              "workers_2": lambda: run_many(runs, client=c.clients[2]),
+                              "pool_2": lambda: list(pool.map(execute, runs))}, passes)
+        out.update({f"workers_{n}_startup_s": c.startup[n] for n in (1, 2)})
+        out["serial_cpu_per_run_s"] = timed["serial"][1] / count
+        for n in (1, 2):
+            out[f"workers_{n}_cpu_per_run_s"] = _dask_cpu(c.clients[n], runs) / count
+    for key, (wall, _, best) in timed.items():
+        out[f"{key}_s"], out[f"{key}_runs_per_s"], out[f"{key}_best_s"] = wall, count / wall, best
+    out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
+    out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
+    # The best pass of each: the least disturbed by the other load (as timeit takes the minimum).
+    out["speedup_1_best"] = out["serial_best_s"] / out["workers_1_best_s"]
+    out["speedup_2_best"] = out["serial_best_s"] / out["workers_2_best_s"]
+    # The floor: what two plain processes get from this machine now, without Dask.
+    out["pool_speedup_2"] = out["serial_s"] / out["pool_2_s"]
+    out["pool_speedup_2_best"] = out["serial_best_s"] / out["pool_2_best_s"]
+    return out
+
+
+def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=None) -> dict:
+    """Seconds per short run: direct, through the serial runner (with its result store), on one
+    worker; wall time, and for the in-process two also CPU time (which the machine's other
+    load does not inflate)."""
+    runs = short_runs(count, duration)
+    direct(runs[:1])
+
+    def through_runner():
+        with tempfile.TemporaryDirectory(prefix="arm_sweep_bench_") as tmp:
+            sweep_results(_sweep_of(runs), Path(tmp), serial=True)
+
+    with (_Clusters((1,)) if clusters is None else _Open(clusters)) as c:
+        timed = _interleaved({"direct": lambda: direct(runs), "serial": through_runner,
+                              "worker_1": lambda: run_many(runs, client=c.clients[1])}, passes)
+        worker_cpu = _dask_cpu(c.clients[1], runs) / count
+    out = {"runs": count, "duration": duration, "passes": passes, "worker_1_cpu_s": worker_cpu}
+    for key, (wall, cpu, best) in timed.items():
+        out[f"{key}_s"], out[f"{key}_cpu_s"], out[f"{key}_best_s"] = wall / count, cpu / count, best / count
+    out["serial_overhead"] = out["serial_s"] / out["direct_s"] - 1.0
+    out["serial_cpu_overhead"] = out["serial_cpu_s"] / out["direct_cpu_s"] - 1.0
+    out["worker_1_overhead"] = out["worker_1_s"] / out["direct_s"] - 1.0
+    out["worker_1_cpu_overhead"] = out["worker_1_cpu_s"] / out["direct_cpu_s"] - 1.0
+    out["serial_best_overhead"] = out["serial_best_s"] / out["direct_best_s"] - 1.0
+    out["worker_1_best_overhead"] = out["worker_1_best_s"] / out["direct_best_s"] - 1.0
+    return out
+
+
+def sweep_demo(spec: Path, workers: int | None = None) -> dict:
+    """Wall time of one whole ``arm_sweep SPEC`` into a new folder (cluster start-up included)."""
+    with tempfile.TemporaryDirectory(prefix="arm_sweep_demo_") as tmp:
+        cmd = [str(Path(sys.executable).with_name("arm_sweep")), str(spec), "--out", str(Path(tmp) / "out"),
+               "--quiet"] + ([] if workers is None else ["--workers", str(workers)])
+        load = os.getloadavg()[0]
+        start = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        wall = time.perf_counter() - start
+        rows = (Path(tmp) / "out" / "results.csv").read_text().count("\n") - 1 if done.returncode in (0, 1) else 0
+    return {"spec": str(spec), "workers": workers or os.cpu_count(), "runs": rows, "wall_s": wall,
+            "load_before": load,
+            "exit": done.returncode, "stderr": done.stderr[-2000:]}
+
+
+def markdown(tp: dict, oh: dict) -> str:
+    ok = lambda good: "met" if good else "**not met**"  # noqa: E731
+    ms = lambda x: f"{1e3 * x:.2f} ms"  # noqa: E731
+    lines = ["| sweep measurement | median of passes | best pass | goal |", "|---|---|---|---|",
+             f"| runs/s serial ({tp['runs']} runs of unknown_load, mrac2; {tp['passes']} passes) | "
+             f"{tp['serial_runs_per_s']:.2f} | {tp['runs'] / tp['serial_best_s']:.2f} | |",
+             f"| runs/s on 1 Dask worker (cluster start {tp['workers_1_startup_s']:.1f} s, not counted) | "
+             f"{tp['workers_1_runs_per_s']:.2f} = {tp['speedup_1']:.2f}x serial | "
+             f"{tp['speedup_1_best']:.2f}x serial | |",
+             f"| runs/s on 2 Dask workers (cluster start {tp['workers_2_startup_s']:.1f} s, not counted) | "
+             f"{tp['workers_2_runs_per_s']:.2f} = {tp['speedup_2']:.2f}x serial | "
+             f"{tp['speedup_2_best']:.2f}x serial | >= {GOAL_SPEEDUP}x serial: median "
+             f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)}, best {ok(tp['speedup_2_best'] >= GOAL_SPEEDUP)} |",
+             f"| floor: the same runs on a bare ProcessPoolExecutor(2), no Dask | "
+             f"{tp['pool_2_runs_per_s']:.2f} = {tp['pool_speedup_2']:.2f}x serial | "
+             f"{tp['pool_speedup_2_best']:.2f}x serial | what 2 processes can get from the machine now |",
+             f"| CPU per run, all processes: serial / 1 worker / 2 workers | "
+             f"{ms(tp['serial_cpu_per_run_s'])} / {ms(tp['workers_1_cpu_per_run_s'])} / "
+             f"{ms(tp['workers_2_cpu_per_run_s'])} | | what Dask adds per run, in CPU time |",
+             f"| overhead per {oh['duration']:g} s run ({oh['runs']} runs), serial runner (with its result store) "
+             f"vs the engine called directly | wall {100 * oh['serial_overhead']:+.1f} % of {ms(oh['direct_s'])}; "
+             f"CPU {100 * oh['serial_cpu_overhead']:+.1f} % of {ms(oh['direct_cpu_s'])} | "
+             f"wall {100 * oh['serial_best_overhead']:+.1f} % of {ms(oh['direct_best_s'])} | "
+             f"<= {100 * GOAL_OVERHEAD:g} %: median {ok(oh['serial_overhead'] <= GOAL_OVERHEAD)}, "
+             f"CPU {ok(oh['serial_cpu_overhead'] <= GOAL_OVERHEAD)}, best "
+             f"{ok(oh['serial_best_overhead'] <= GOAL_OVERHEAD)} |",
+             f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs the engine called directly | "
+             f"wall {100 * oh['worker_1_overhead']:+.1f} %; CPU (worker + client + scheduler) "
+             f"{100 * oh['worker_1_cpu_overhead']:+.1f} % | wall {100 * oh['worker_1_best_overhead']:+.1f} % | |"]
+    lines.append(f"\n{tp['cpus']} CPUs; 1-minute load average {tp['load_before']:.1f} when the throughput "
+                 "passes began (other processes share the cores: every number counts their load).")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m arm_graph.sweep_bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=24, help="throughput runs (default %(default)s)")
+    ap.add_argument("--short-runs", type=int, default=50, help="overhead runs (default %(default)s)")
+    ap.add_argument("--passes", type=int, default=3, help="timed passes, median (default %(default)s)")
+    ap.add_argument("--sweep-demo", type=Path, metavar="SPEC", help="time this whole sweep instead")
+    ap.add_argument("--workers", type=int, default=None, help="--sweep-demo: workers (default: one per core)")
+    ap.add_argument("--out", type=Path, default=None, help="also write the results as JSON here")
+    args = ap.parse_args(argv)
+    if args.sweep_demo is not None:
+        res = sweep_demo(args.sweep_demo, args.workers)
+        print(f"| {res['runs']}-run sweep ({args.sweep_demo}), {res['workers']} workers | "
+              f"{res['wall_s']:.0f} s wall ({res['runs'] / res['wall_s']:.2f} runs/s; load average "
+              f"{res['load_before']:.1f} at the start) | |")
+        if res["exit"] not in (0, 1):
+            print(res["stderr"], file=sys.stderr)
+    else:
+        res = {"throughput": throughput(args.runs, args.passes), "overhead": overhead(args.short_runs, args.passes)}
+        print(markdown(res["throughput"], res["overhead"]), end="")
+    if args.out is not None:
+        args.out.write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
