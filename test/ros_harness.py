@@ -93,6 +93,28 @@ def spin_until(ex, predicate, timeout: float, what: str = "condition") -> None:
         ex.spin_once(timeout_sec=0.05)
 
 
+def call_service(ex, client, request, timeout: float = 60.0, resend_after: float = 5.0):
+    """The response to ``request``, sent once the service is ready and sent again every
+    ``resend_after`` s until an answer to any of the copies arrives. Under load a response can
+    be lost while the server is still matching the client's response reader (the service looks
+    ready to the client before the server has matched it back); only idempotent requests
+    (parameter sets and gets) may be sent this way."""
+    deadline = time.monotonic() + timeout
+    spin_until(ex, client.service_is_ready, timeout, f"service {client.srv_name}")
+    futures = []
+    while True:
+        futures.append(client.call_async(request))
+        resend_at = min(deadline, time.monotonic() + resend_after)
+        while time.monotonic() < resend_at:
+            for f in futures:
+                if f.done():
+                    return f.result()
+            ex.spin_once(timeout_sec=0.05)
+        if time.monotonic() >= deadline:
+            raise AssertionError(f"no answer from {client.srv_name} within {timeout} s "
+                                 f"({len(futures)} requests sent)")
+
+
 def assert_bag_equals_csv(bag, csv_path) -> None:
     """The lockstep bag's trajectory and commands equal arm_experiment's run.csv bit for bit."""
     import numpy as np

@@ -7,7 +7,7 @@ import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 
-from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env, spin_until, probe_node
+from ros_harness import NodeProcess, call_service, fresh_domain, node_processes, ros_env, probe_node
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
@@ -16,11 +16,8 @@ def _double(name, value):
     return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
 
 
-def _call(node, ex, client, request, timeout=10.0):
-    spin_until(ex, lambda: client.service_is_ready(), timeout, f"service {client.srv_name}")
-    future = client.call_async(request)
-    spin_until(ex, future.done, timeout, "service response")
-    return future.result()
+def _call(node, ex, client, request):
+    return call_service(ex, client, request)
 
 
 def test_rejected_parameters_say_why_and_keep_old_values():

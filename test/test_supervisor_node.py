@@ -108,7 +108,7 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import GetParameters, SetParameters
 
-    from ros_harness import probe_node, spin_until
+    from ros_harness import call_service, probe_node
 
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
@@ -116,21 +116,15 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
         procs.append(sup)
         set_client = node.create_client(SetParameters, "/supervisor/set_parameters")
         get_client = node.create_client(GetParameters, "/supervisor/get_parameters")
-        spin_until(ex, set_client.service_is_ready, 60, "/supervisor/set_parameters")
 
         def set_mode(value):
-            f = set_client.call_async(SetParameters.Request(parameters=[Parameter(
-                name="mode", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))]))
-            spin_until(ex, f.done, 30, "answer")
-            return f.result().results[0]
+            return call_service(ex, set_client, SetParameters.Request(parameters=[Parameter(
+                name="mode", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])).results[0]
 
         bad = set_mode("astrology")
         assert not bad.successful and "mode must be one of" in bad.reason
         for mode in ("classifier", "off", "rules"):
             assert set_mode(mode).successful, mode
-        spin_until(ex, get_client.service_is_ready, 30, "/supervisor/get_parameters")
-        f = get_client.call_async(GetParameters.Request(names=["mode"]))
-        spin_until(ex, f.done, 30, "answer")
-        assert f.result().values[0].string_value == "rules"
+        assert call_service(ex, get_client, GetParameters.Request(names=["mode"])).values[0].string_value == "rules"
         assert sup.alive()
         assert sup.stop() == 0 and "Traceback" not in sup.output

@@ -25,7 +25,7 @@ from arm_graph import topics
 from arm_graph.bag import read_bag
 from arm_graph.messages import sample_of, status_values
 from arm_graph.ros_qos import qos_profile
-from ros_harness import assert_bag_equals_csv, fresh_domain, probe_node, spin_until
+from ros_harness import assert_bag_equals_csv, call_service, fresh_domain, probe_node, spin_until
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
@@ -42,10 +42,8 @@ def _set(node, ex, target, params, atomically=True):
     srv, name = (SetParametersAtomically, "set_parameters_atomically") if atomically else \
         (SetParameters, "set_parameters")
     client = node.create_client(srv, f"/{target}/{name}")
-    spin_until(ex, client.service_is_ready, 60, f"/{target}/{name}")
-    future = client.call_async(srv.Request(parameters=params))
-    spin_until(ex, future.done, 30, f"answer of /{target}")
-    return future.result().result if atomically else future.result().results[0]
+    response = call_service(ex, client, srv.Request(parameters=params))
+    return response.result if atomically else response.results[0]
 
 
 def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path):
