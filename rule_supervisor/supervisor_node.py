@@ -6,11 +6,18 @@ asks its decision unit (:mod:`rule_supervisor.registry`: the rule base or the
 trained classifier) for every joint's variant, and for each joint whose
 variant changes sends that controller a ``SetParametersAtomically`` request
 ``apply_at_sample = k+1, variant = v``. A refused or unanswered request is
-logged and retried up to ``max_retries`` times, never stopping the run. The
+logged and retried up to ``max_retries`` times, never stopping the run; an
+answer to any attempt settles it (a reply that was only slow still counts). The
 decisions of k (joint, variant, rule or score, outcome) go out on
 ``/supervisor/decisions`` once every request of k is settled; in lockstep the
 simulator waits for that message before publishing k+1, so a decision taken
 on sample k is in force from sample k+1, deterministically.
+
+The node subscribes to the samples only once every supervised controller's
+parameter service is ready: the simulator counts it among the subscribers it
+waits for, so the run cannot start before the supervisor can reach the
+controllers (slow discovery would otherwise turn the first requests into
+timeouts).
 
 ``mode`` (``rules`` | ``classifier`` | ``off``) can be changed at any time; the
 new unit starts at the next sample from the variants then in force.
@@ -65,7 +72,7 @@ class _Request:
     def __init__(self, joint: str, variant: int, k: int):
         self.joint, self.variant, self.k = joint, variant, k
         self.attempts = 0
-        self.future = None
+        self.futures = []     # one per attempt sent; the first answer settles the request
         self.sent_at = 0.0
         self.outcome = ""   # "" while pending, then "set", "refused: ...", "timeout"
 
@@ -114,12 +121,6 @@ class SupervisorNode(Node):
                                               f"/{j}_controller/set_parameters_atomically") for j in self.joints}
         parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error)
-        self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.assembler.add("state", m), data)
-        self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
-        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_arm_status, data)
-        for j in self.joints:
-            self.create_subscription(DiagnosticArray, topics.controller_status_topic(f"{j}_controller"),
-                                     lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
         self.started = False
         self.current = None                     # (k, decisions, requests) being settled
@@ -128,7 +129,31 @@ class SupervisorNode(Node):
         self.refusals = 0
         self.timeouts = 0
         self.create_timer(0.02, self._check_requests)
+        self.joined = False
+        self._waiting_since = time.monotonic()
+        self._join_timer = self.create_timer(0.05, self._join_when_ready)
         self.get_logger().info(f"supervising {', '.join(self.joints)} with {mode}")
+
+    # -- start-up ----------------------------------------------------------
+    def _join_when_ready(self) -> None:
+        """Subscribe to the samples once every controller's parameter service is ready."""
+        missing = [j for j, c in self.param_clients.items() if not c.service_is_ready()]
+        if missing:
+            if self._waiting_since is not None and time.monotonic() - self._waiting_since > 10.0:
+                self._waiting_since = None    # say it once
+                self.get_logger().warning("still waiting for the parameter services of "
+                                          + ", ".join(f"/{j}_controller" for j in missing))
+            return
+        self._join_timer.cancel()
+        data = qos_profile(topics.DATA_QOS)
+        self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.assembler.add("state", m), data)
+        self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
+        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_arm_status, data)
+        for j in self.joints:
+            self.create_subscription(DiagnosticArray, topics.controller_status_topic(f"{j}_controller"),
+                                     lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
+        self.joined = True
+        self.get_logger().info("every controller's parameter service is ready: subscribed to the samples")
 
     # -- mode -------------------------------------------------------------
     def _build(self, mode: str) -> None:
@@ -157,7 +182,9 @@ class SupervisorNode(Node):
             self.pub.publish(self.last_msg)
             return
         if self.current is not None:
-            self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            if k != self.current[0]:
+                self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
+            # else: the simulator re-sent the sample being settled; its decisions follow once settled.
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values})
@@ -198,11 +225,11 @@ class SupervisorNode(Node):
         req.attempts += 1
         req.sent_at = time.monotonic()
         if not client.service_is_ready():
-            req.future = None
             return
         at = req.k + 1 if self.lockstep else -1
-        req.future = client.call_async(SetParametersAtomically.Request(
-            parameters=[_int_param("apply_at_sample", at), _int_param("variant", req.variant)]))
+        # The same request every attempt, so that answering it twice changes nothing.
+        req.futures.append(client.call_async(SetParametersAtomically.Request(
+            parameters=[_int_param("apply_at_sample", at), _int_param("variant", req.variant)])))
 
     def _check_requests(self) -> None:
         if self.current is None:
@@ -214,8 +241,10 @@ class SupervisorNode(Node):
         for req in requests:
             if req.outcome:
                 continue
-            if req.future is not None and req.future.done():
-                result = req.future.result().result
+            answered = [f for f in req.futures if f.done()]
+            if answered:
+                req.futures = [f for f in req.futures if not f.done()]
+                result = answered[0].result().result
                 if result.successful:
                     req.outcome = "set"
                     self.variants[req.joint] = req.variant

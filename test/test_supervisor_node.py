@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -128,3 +129,40 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
         assert call_service(ex, get_client, GetParameters.Request(names=["mode"])).values[0].string_value == "rules"
         assert sup.alive()
         assert sup.stop() == 0 and "Traceback" not in sup.output
+
+
+def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_controller():
+    """The simulator waits for the supervisor's subscriptions, so the run cannot start before
+    every controller's parameter service is ready to the supervisor (no timeouts from slow
+    discovery). Here the controllers are stand-ins: services in the test process."""
+    from rcl_interfaces.srv import SetParametersAtomically
+    from rcl_interfaces.msg import SetParametersResult
+
+    from ros_harness import probe_node, spin_until
+
+    def supervisor_subscribes(node):
+        return any(i.node_name == topics.SUPERVISOR_NODE
+                   for i in node.get_subscriptions_info_by_topic(topics.JOINT_STATES))
+
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        sup = NodeProcess("rule_supervisor.supervisor_node", ["-p", "mode:=rules"], ros_env(domain))
+        procs.append(sup)
+        own = node.create_client(SetParametersAtomically, "/supervisor/set_parameters_atomically")
+        spin_until(ex, own.service_is_ready, 60, "the supervisor's own parameter service")
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed before any controller's service was there"
+        answer = lambda request, response: SetParametersAtomically.Response(
+            result=SetParametersResult(successful=True))
+        for j in ("joint_1", "joint_2"):
+            node.create_service(SetParametersAtomically, f"/{j}_controller/set_parameters_atomically", answer)
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed while /joint_3_controller was missing"
+        node.create_service(SetParametersAtomically, "/joint_3_controller/set_parameters_atomically", answer)
+        spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
+        assert sup.stop() == 0 and "Traceback" not in sup.output
+        assert "subscribed to the samples" in sup.output
