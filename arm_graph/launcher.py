@@ -3,8 +3,10 @@
 Every node is its own process (``--composed``: all of them in this process on
 one executor), on a DDS domain of its own with localhost-only discovery, so
 two launches never hear each other. Start order: recorder, controllers,
-simulator; the simulator waits until all of them are matched, runs the
-scenario and exits; then the controllers and last the recorder get SIGINT, so
+simulator; the simulator waits until all of them are matched (and each
+controller and the supervisor subscribe to its samples only once their own
+publishers have matched every subscriber counted here), runs the scenario and
+exits; then the controllers and last the recorder get SIGINT, so
 the bag holds every message. If a node dies before the end, the rest are
 stopped and the launcher exits non-zero naming it.
 """
@@ -57,17 +59,24 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
         specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node",
                               _p("output", os.path.abspath(args.bag)) + _p("overwrite", args.overwrite)))
     joints = [None] if cls.centralized else list(names)
+    supervised = args.supervisor is not None
+    recorded = 1 if args.bag else 0
+    # Every node joins the run (subscribes to the simulator's samples, which the simulator
+    # waits for) only once its own publishers have matched all of their subscribers.
     for joint in joints:
         node = controller_node_name(args.controller, joint)
         ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", args.controller) + common
+        ros += _p("required_command_subscribers", 1 + recorded) + \
+            _p("required_status_subscribers", recorded + int(supervised))
         if Path(params_file).exists():
             ros += ["--params-file", str(params_file)]
         specs.append(NodeSpec(node, "nn_controllers.controller_node", ros))
     n_ctrl = len(joints)
-    supervised = args.supervisor is not None
     if supervised:
+        waits = args.mode == "lockstep"    # the simulator subscribes to the decisions in lockstep only
         specs.append(NodeSpec(topics.SUPERVISOR_NODE, "rule_supervisor.supervisor_node",
-                              _p("mode", args.supervisor) + _p("lockstep", args.mode == "lockstep") + common))
+                              _p("mode", args.supervisor) + _p("lockstep", args.mode == "lockstep") + common
+                              + _p("required_subscribers", int(waits) + recorded)))
     sim = (_p("scenario", args.scenario) + _p("mode", args.mode) + common
            + _p("duration", float(args.duration or 0.0))
            + _p("required_subscribers", n_ctrl + (1 if args.bag else 0) + int(supervised) + args.extra_subscribers)

@@ -7,6 +7,13 @@ effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
 ``/<node>/status``. A repeated sample (the simulator re-sends one that seemed
 lost) gets the cached answer again, so the law steps exactly once per sample.
 
+With ``required_command_subscribers`` / ``required_status_subscribers`` set
+(the launcher sets them), the node subscribes to the samples only once its
+command and status publishers have matched that many subscribers (the
+simulator, the recorder, the supervisor). The simulator waits for the
+controllers' subscriptions, so nothing a controller publishes for sample 0 can
+be lost to a subscriber that was still being matched.
+
 Parameters: ``joint`` (a joint name, or ``all`` for a centralized law),
 ``controller`` (registered type), ``control_period``, then the law's own
 parameters from its schema, declared with ranges and validated on set: a
@@ -88,6 +95,11 @@ class JointControllerNode(Node):
             description="parameter changes take effect at the first sample >= this one that the node "
                         "controls (-1: the next); set it before, or atomically with, the change",
             integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)]))
+        for name, who in (("required_command_subscribers", "/joint_commands (the simulator, the recorder)"),
+                          ("required_status_subscribers", "its status topic (the recorder, the supervisor)")):
+            self.declare_parameter(name, 0, ParameterDescriptor(
+                description=f"matched subscribers of {who} to wait for before subscribing to the samples",
+                read_only=True, integer_range=[IntegerRange(from_value=0, to_value=64, step=1)]))
         self.scheduled: list[tuple[int, object]] = []   # (sample, config) waiting to take effect
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
@@ -95,15 +107,37 @@ class JointControllerNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
         self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(self.get_name()), data)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
-        self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, data)
-        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_status, data)
         self.assembler = SampleAssembler(("state", "reference", "status"), self.period_ns, self._step,
                                          self.get_logger().error)
         self.last_k = -1
         self.last_command = None
         self.reset_done = False
+        self.joined = False
+        self._join_timer = None
+        if self._ready_to_join():
+            self._join()
+        else:
+            self._join_timer = self.create_timer(0.02, self._join_when_ready)
         self.get_logger().info(f"{kind} on {', '.join(self.names)}")
+
+    # -- start-up ----------------------------------------------------------
+    def _ready_to_join(self) -> bool:
+        return (self.pub_cmd.get_subscription_count() >= self.get_parameter("required_command_subscribers").value
+                and self.pub_status.get_subscription_count()
+                >= self.get_parameter("required_status_subscribers").value)
+
+    def _join_when_ready(self) -> None:
+        if self._ready_to_join():
+            self._join_timer.cancel()
+            self._join()
+
+    def _join(self) -> None:
+        """Subscribe to the simulator's per-sample topics (the simulator waits for this)."""
+        data = qos_profile(topics.DATA_QOS)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
+        self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, data)
+        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_status, data)
+        self.joined = True
 
     # -- parameters: validate in one callback, apply in another ------------
     def _validate(self, params) -> SetParametersResult:

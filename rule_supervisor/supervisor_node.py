@@ -14,10 +14,12 @@ simulator waits for that message before publishing k+1, so a decision taken
 on sample k is in force from sample k+1, deterministically.
 
 The node subscribes to the samples only once every supervised controller's
-parameter service is ready: the simulator counts it among the subscribers it
-waits for, so the run cannot start before the supervisor can reach the
-controllers (slow discovery would otherwise turn the first requests into
-timeouts).
+parameter service is ready and its decisions publisher has matched
+``required_subscribers`` subscribers (the simulator, the recorder; the
+launcher sets it): the simulator counts it among the subscribers it waits for,
+so the run cannot start before the supervisor can reach the controllers (slow
+discovery would otherwise turn the first requests into timeouts) nor before
+its first decisions can reach the simulator.
 
 ``mode`` (``rules`` | ``classifier`` | ``off``) can be changed at any time; the
 new unit starts at the next sample from the variants then in force.
@@ -96,6 +98,9 @@ class SupervisorNode(Node):
         self.declare_parameter("max_retries", 3, ParameterDescriptor(
             description="retries of a refused or unanswered request before giving up on it",
             integer_range=[IntegerRange(from_value=0, to_value=100, step=1)]))
+        self.declare_parameter("required_subscribers", 0, ParameterDescriptor(
+            description="matched subscribers of /supervisor/decisions to wait for before subscribing to the samples",
+            read_only=True, integer_range=[IntegerRange(from_value=0, to_value=64, step=1)]))
         self.declare_parameter("params_file", "", ParameterDescriptor(
             description="decision units' thresholds/weights file (empty: the bundled one)", read_only=True))
         mode = self.get_parameter("mode").value
@@ -136,13 +141,17 @@ class SupervisorNode(Node):
 
     # -- start-up ----------------------------------------------------------
     def _join_when_ready(self) -> None:
-        """Subscribe to the samples once every controller's parameter service is ready."""
-        missing = [j for j, c in self.param_clients.items() if not c.service_is_ready()]
+        """Subscribe to the samples once every controller's parameter service is ready and the
+        decisions have their subscribers."""
+        missing = [f"the parameter service of /{j}_controller" for j, c in self.param_clients.items()
+                   if not c.service_is_ready()]
+        required = self.get_parameter("required_subscribers").value
+        if self.pub.get_subscription_count() < required:
+            missing.append(f"{required} subscriber(s) of {topics.SUPERVISOR_DECISIONS}")
         if missing:
             if self._waiting_since is not None and time.monotonic() - self._waiting_since > 10.0:
                 self._waiting_since = None    # say it once
-                self.get_logger().warning("still waiting for the parameter services of "
-                                          + ", ".join(f"/{j}_controller" for j in missing))
+                self.get_logger().warning(f"still waiting for {', '.join(missing)}")
             return
         self._join_timer.cancel()
         data = qos_profile(topics.DATA_QOS)

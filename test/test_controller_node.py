@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 
-from ros_harness import NodeProcess, call_service, fresh_domain, node_processes, ros_env, probe_node
+from ros_harness import NodeProcess, call_service, fresh_domain, node_processes, probe_node, ros_env, spin_until
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
@@ -62,3 +63,44 @@ def test_bad_startup_parameters_exit_2_with_a_reason(args, message):
         assert code == 2, p.output
         assert message in p.output
         assert "Traceback" not in p.output
+
+
+def test_the_controller_subscribes_to_the_samples_only_once_its_publishers_are_matched():
+    """The simulator starts once every controller subscribes to its samples; a controller
+    subscribes only when its command and status publishers have matched the subscribers the
+    launcher counted, so its answer to sample 0 cannot be lost to one still being matched."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+
+    from arm_graph import topics
+    from arm_graph.ros_qos import qos_profile
+
+    def controller_subscribes():
+        return any(i.node_name == "joint_2_controller" for i in node.get_subscriptions_info_by_topic(topics.JOINT_STATES))
+
+    def grace(seconds=1.0):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        ctrl = NodeProcess("nn_controllers.controller_node",
+                           ["-r", "__node:=joint_2_controller", "-p", "joint:=joint_2", "-p", "controller:=pid",
+                            "-p", "required_command_subscribers:=1", "-p", "required_status_subscribers:=1"],
+                           ros_env(domain))
+        procs.append(ctrl)
+        client = node.create_client(GetParameters, "/joint_2_controller/get_parameters")
+        values = _call(node, ex, client, GetParameters.Request(
+            names=["required_command_subscribers", "required_status_subscribers"])).values
+        assert [v.integer_value for v in values] == [1, 1]
+        grace()
+        assert not controller_subscribes(), "subscribed with no subscriber of its publishers"
+        qos = qos_profile(topics.DATA_QOS)
+        node.create_subscription(JointState, topics.JOINT_COMMANDS, lambda m: None, qos)
+        grace()
+        assert not controller_subscribes(), "subscribed while its status topic had no subscriber"
+        node.create_subscription(DiagnosticArray, topics.controller_status_topic("joint_2_controller"),
+                                 lambda m: None, qos)
+        spin_until(ex, controller_subscribes, 30, "the controller's /joint_states subscription")
+        assert ctrl.stop() == 0 and "Traceback" not in ctrl.output

@@ -103,3 +103,28 @@ def test_no_node_outlives_a_killed_launcher(tmp_path):
     for p in alive:
         os.kill(p, signal.SIGKILL)
     assert not alive, f"nodes {alive} outlived the launcher"
+
+
+def _ros_params(spec) -> dict:
+    args = spec.ros_args
+    return dict(b.split(":=", 1) for a, b in zip(args, args[1:]) if a == "-p")
+
+
+@pytest.mark.parametrize("argv, commands, statuses, decisions", [
+    (["--controller", "pid"], "1", "0", None),
+    (["--controller", "pid", "--bag", "b"], "2", "1", None),
+    (["--controller", "mrac2", "--supervisor", "rules", "--bag", "b"], "2", "2", "2"),
+    (["--controller", "mrac2", "--supervisor", "rules", "--mode", "realtime"], "1", "1", "0"),
+])
+def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, statuses, decisions):
+    """No ROS here: the counts the launcher hands the controllers and the supervisor (the
+    simulator, the recorder, the supervisor as subscribers of what they publish)."""
+    from arm_graph.launcher import graph_nodes, parse_args
+
+    specs = graph_nodes(parse_args(argv), "metrics.json")
+    ctrl = [_ros_params(s) for s in specs if s.module == "nn_controllers.controller_node"]
+    assert len(ctrl) == 3
+    for p in ctrl:
+        assert (p["required_command_subscribers"], p["required_status_subscribers"]) == (commands, statuses)
+    sup = [_ros_params(s) for s in specs if s.module == "rule_supervisor.supervisor_node"]
+    assert [p["required_subscribers"] for p in sup] == ([] if decisions is None else [decisions])

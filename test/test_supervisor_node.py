@@ -75,11 +75,14 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
         rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={bag}"], env)
         procs.append(rec)
         for joint, law in (("joint_1", "mrac2"), ("joint_2", "pid"), ("joint_3", "mrac2")):
+            # As the launcher starts them: each node joins once what it publishes is matched.
             procs.append(NodeProcess("nn_controllers.controller_node",
                                      ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
-                                      "-p", f"controller:={law}", *common], env))
+                                      "-p", f"controller:={law}", "-p", "required_command_subscribers:=2",
+                                      "-p", "required_status_subscribers:=2", *common], env))
         sup = NodeProcess("rule_supervisor.supervisor_node",
-                          ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=5.0", *common], env)
+                          ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=5.0",
+                           "-p", "required_subscribers:=2", *common], env)
         procs.append(sup)
         sim = NodeProcess("stanford_arm_sim.sim_node",
                           ["-p", "scenario:=composite", "-p", "duration:=0.8", "-p", "required_subscribers:=5",
@@ -134,9 +137,13 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
 def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_controller():
     """The simulator waits for the supervisor's subscriptions, so the run cannot start before
     every controller's parameter service is ready to the supervisor (no timeouts from slow
-    discovery). Here the controllers are stand-ins: services in the test process."""
+    discovery) nor before its decisions publisher has matched the simulator. Here the
+    controllers and the simulator are stand-ins in the test process."""
     from rcl_interfaces.srv import SetParametersAtomically
+    from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.msg import SetParametersResult
+
+    from arm_graph.ros_qos import qos_profile
 
     from ros_harness import probe_node, spin_until
 
@@ -146,7 +153,8 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
 
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
-        sup = NodeProcess("rule_supervisor.supervisor_node", ["-p", "mode:=rules"], ros_env(domain))
+        sup = NodeProcess("rule_supervisor.supervisor_node", ["-p", "mode:=rules", "-p", "required_subscribers:=1"],
+                          ros_env(domain))
         procs.append(sup)
         own = node.create_client(SetParametersAtomically, "/supervisor/set_parameters_atomically")
         spin_until(ex, own.service_is_ready, 60, "the supervisor's own parameter service")
@@ -163,6 +171,12 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
             ex.spin_once(timeout_sec=0.05)
         assert not supervisor_subscribes(node), "subscribed while /joint_3_controller was missing"
         node.create_service(SetParametersAtomically, "/joint_3_controller/set_parameters_atomically", answer)
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed before /supervisor/decisions had its subscriber"
+        node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None,
+                                 qos_profile(topics.DATA_QOS))
         spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
         assert sup.stop() == 0 and "Traceback" not in sup.output
         assert "subscribed to the samples" in sup.output
