@@ -8,6 +8,7 @@ reference and command of the run.
 """
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -29,9 +30,27 @@ def _launch(tmp_path, name, scenario, controller, *extra):
     bag = tmp_path / name
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--scenario", scenario, "--controller",
                         controller, "--duration", DURATION, "--bag", str(bag), "--quiet",
+                        "--metrics-out", str(tmp_path / f"{name}.json"),
                         "--domain-id", str(fresh_domain()), *extra], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return bag
+
+
+def _distinct(entries, key):
+    """One message per key. The simulator re-sends a sample whose commands are overdue (a
+    stalled process on a busy machine) and the controllers answer it again, so the bag may
+    hold a message twice; every copy must be the same message."""
+    out = {}
+    for _, m in entries:
+        k = key(m)
+        if k in out:
+            assert out[k] == m, f"two different messages for {k}"
+        out[k] = m
+    return out
+
+
+def _stamp(m):
+    return m.header.stamp.sec, m.header.stamp.nanosec
 
 
 def _experiment(tmp_path, scenario, controller):
@@ -62,11 +81,10 @@ def test_two_lockstep_runs_record_identical_trajectories(tmp_path):
     a = read_bag(_launch(tmp_path, "a", "composite", "pid", "--composed"))
     b = read_bag(_launch(tmp_path, "b", "composite", "pid"))
     for topic in (topics.JOINT_STATES, topics.JOINT_COMMANDS, topics.REFERENCE):
-        key = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec, tuple(m.name) if hasattr(m, "name") else ())
-        ma = sorted((m for _, m in a[topic]), key=key)
-        mb = sorted((m for _, m in b[topic]), key=key)
-        assert len(ma) == len(mb) > 0
-        for x, y in zip(ma, mb):
+        key = lambda m: (_stamp(m), tuple(m.name) if hasattr(m, "name") else ())
+        da, db = _distinct(a[topic], key), _distinct(b[topic], key)
+        assert sorted(da) == sorted(db) and da
+        for x, y in ((da[k], db[k]) for k in sorted(da)):
             if topic == topics.REFERENCE:
                 assert [p.positions for p in x.points] == [p.positions for p in y.points]
             else:
@@ -76,15 +94,25 @@ def test_two_lockstep_runs_record_identical_trajectories(tmp_path):
 
 def test_the_bag_holds_every_message_of_the_run(tmp_path):
     bag = _launch(tmp_path, "count", "power_failure", "pid")
+    resends = json.loads((tmp_path / "count.json").read_text())["resends"]   # 0 unless a process stalled
     steps = round(float(DURATION) / 0.01)
     msgs = read_bag(bag)
-    assert len(msgs[topics.JOINT_STATES]) == steps + 1
-    assert len(msgs[topics.REFERENCE]) == steps + 1
-    assert len(msgs[topics.CLOCK]) == steps + 1
-    assert len(msgs[topics.ARM_STATUS]) == steps + 1
-    assert len(msgs[topics.JOINT_COMMANDS]) == 3 * steps          # one per joint per step
+    # Each sample once, and once more for each time the simulator re-sent one.
+    for topic in (topics.JOINT_STATES, topics.REFERENCE):
+        assert len(msgs[topic]) == steps + 1 + resends, topic
+        assert len(_distinct(msgs[topic], _stamp)) == steps + 1, topic
+    # (A re-sent status may count a late duplicate command that the first one did not.)
+    assert len(msgs[topics.ARM_STATUS]) == steps + 1 + resends
+    assert len({_stamp(m) for _, m in msgs[topics.ARM_STATUS]}) == steps + 1
+    assert len(msgs[topics.CLOCK]) == steps + 1 + resends
+    assert len({(m.clock.sec, m.clock.nanosec) for _, m in msgs[topics.CLOCK]}) == steps + 1
+    # One command per joint per step (a controller answers a re-sent sample again).
+    commands = msgs[topics.JOINT_COMMANDS]
+    assert len(_distinct(commands, lambda m: (_stamp(m), tuple(m.name)))) == 3 * steps
+    assert 3 * steps <= len(commands) <= 3 * (steps + resends)
     for node in ("joint_1_controller", "joint_2_controller", "joint_3_controller"):
-        assert len(msgs[topics.controller_status_topic(node)]) == steps
+        status = msgs[topics.controller_status_topic(node)]
+        assert len(_distinct(status, _stamp)) == steps and steps <= len(status) <= steps + resends
     assert len(msgs[topics.ROBOT_DESCRIPTION]) == 1
     assert topics.PARAMETER_EVENTS in msgs and topics.ROSOUT in msgs
     meta = read_metadata(bag)

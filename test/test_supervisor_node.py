@@ -44,9 +44,18 @@ def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_p
     assert_bag_equals_csv(bag, out / "composite" / "mrac2+rules" / "run.csv")
 
     msgs = read_bag(bag)
-    decisions = msgs[topics.SUPERVISOR_DECISIONS]
     steps = round(float(DURATION) / 0.01)
-    assert len(decisions) == steps                      # one per controlled sample
+    # One per controlled sample; the supervisor says them again if the simulator re-sends a
+    # sample (a stalled process on a busy machine), and then they must be the same.
+    decisions, first = [], {}
+    for t, m in msgs[topics.SUPERVISOR_DECISIONS]:
+        k = sample_of(m.header.stamp, PERIOD_NS)
+        if k in first:
+            assert m == first[k], f"two different decisions for sample {k}"
+        else:
+            first[k] = m
+            decisions.append((t, m))
+    assert sorted(first) == list(range(steps))
     switches = 0
     for j in ("joint_1", "joint_2", "joint_3"):
         v = _variants(msgs, j)
