@@ -72,11 +72,8 @@ def test_the_controller_subscribes_to_the_samples_only_once_its_publishers_are_m
     from diagnostic_msgs.msg import DiagnosticArray
     from sensor_msgs.msg import JointState
 
-    from arm_graph import topics
-    from arm_graph.ros_qos import qos_profile
-
     def controller_subscribes():
-        return any(i.node_name == "joint_2_controller" for i in node.get_subscriptions_info_by_topic(topics.JOINT_STATES))
+        return any(i.node_name == "joint_2_controller" for i in node.get_subscriptions_info_by_topic("/joint_states"))
 
     def grace(seconds=1.0):
         end = time.monotonic() + seconds
@@ -96,11 +93,9 @@ def test_the_controller_subscribes_to_the_samples_only_once_its_publishers_are_m
         assert [v.integer_value for v in values] == [1, 1]
         grace()
         assert not controller_subscribes(), "subscribed with no subscriber of its publishers"
-        qos = qos_profile(topics.DATA_QOS)
-        node.create_subscription(JointState, topics.JOINT_COMMANDS, lambda m: None, qos)
+        node.create_subscription(JointState, "/joint_commands", lambda m: None, 10)   # reliable, volatile
         grace()
         assert not controller_subscribes(), "subscribed while its status topic had no subscriber"
-        node.create_subscription(DiagnosticArray, topics.controller_status_topic("joint_2_controller"),
-                                 lambda m: None, qos)
+        node.create_subscription(DiagnosticArray, "/joint_2_controller/status", lambda m: None, 10)
         spin_until(ex, controller_subscribes, 30, "the controller's /joint_states subscription")
         assert ctrl.stop() == 0 and "Traceback" not in ctrl.output

@@ -152,8 +152,6 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.msg import SetParametersResult
 
-    from arm_graph.ros_qos import qos_profile
-
     from ros_harness import probe_node, spin_until
 
     def supervisor_subscribes(node):
@@ -184,8 +182,7 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
         while time.monotonic() < grace_end:
             ex.spin_once(timeout_sec=0.05)
         assert not supervisor_subscribes(node), "subscribed before /supervisor/decisions had its subscriber"
-        node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None,
-                                 qos_profile(topics.DATA_QOS))
+        node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None, 10)  # reliable
         spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
         assert sup.stop() == 0 and "Traceback" not in sup.output
         assert "subscribed to the samples" in sup.output
