@@ -57,19 +57,29 @@ def stop_hogs(hogs: list[subprocess.Popen]) -> None:
 
 
 def run_pytest(cmd, log) -> int:
-    """pytest's exit code; if this script is stopped meanwhile, pytest gets SIGINT first so its
-    fixtures stop the nodes it started, then SIGKILL if it does not end within 30 s."""
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    """pytest's exit code. pytest runs in a process group of its own; if this script is stopped
+    meanwhile, the group (pytest and the nodes its tests started) gets SIGINT, so nodes stop
+    cleanly, then SIGKILL after 30 s, so nothing is left running."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            start_new_session=True)
     try:
         return proc.wait()
     except BaseException:
-        proc.send_signal(signal.SIGINT)
+        _signal_group(proc, signal.SIGINT)
         try:
             proc.wait(30)
         except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+            pass
+        _signal_group(proc, signal.SIGKILL)
+        proc.wait()
         raise
+
+
+def _signal_group(proc: subprocess.Popen, sig: int) -> None:
+    try:
+        os.killpg(proc.pid, sig)
+    except ProcessLookupError:
+        pass
 
 
 def node_id(case: ET.Element) -> str:
