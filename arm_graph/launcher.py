@@ -3,8 +3,10 @@
 Every node is its own process (``--composed``: all of them in this process on
 one executor), on a DDS domain of its own with localhost-only discovery, so
 two launches never hear each other. Start order: recorder, controllers,
-simulator; the simulator waits until all of them are matched, runs the
-scenario and exits; then the controllers and last the recorder get SIGINT, so
+simulator; the simulator waits until all of them are matched (and each
+controller and the supervisor subscribe to its samples only once their own
+publishers have matched every subscriber counted here), runs the scenario and
+exits; then the controllers and last the recorder get SIGINT, so
 the bag holds every message. If a node dies before the end, the rest are
 stopped and the launcher exits non-zero naming it.
 """
@@ -96,20 +98,27 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
         specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node", "bag_recorder",
                               _p("output", os.path.abspath(o.bag)) + _p("overwrite", o.overwrite)))
     joints = [None] if cls.centralized else list(names)
+    supervised = o.supervisor is not None
+    recorded = 1 if o.bag else 0
+    # Every node joins the run (subscribes to the simulator's samples, which the simulator
+    # waits for) only once its own publishers have matched all of their subscribers.
     for joint in joints:
         node = controller_node_name(o.controller, joint)
         ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", o.controller) + common
+        ros += _p("required_command_subscribers", 1 + recorded) + \
+            _p("required_status_subscribers", recorded + int(supervised))
         if o.params_file or Path(params_file).exists():
             ros += ["--params-file", str(params_file)]
         specs.append(NodeSpec(node, "nn_controllers.controller_node", "joint_controller", ros))
     n_ctrl = len(joints)
-    supervised = o.supervisor is not None
     if supervised:
+        waits = o.mode == "lockstep"    # the simulator subscribes to the decisions in lockstep only
         specs.append(NodeSpec(topics.SUPERVISOR_NODE, "rule_supervisor.supervisor_node", "supervisor",
-                              _p("mode", o.supervisor) + _p("lockstep", o.mode == "lockstep") + common))
+                              _p("mode", o.supervisor) + _p("lockstep", o.mode == "lockstep") + common
+                              + _p("required_subscribers", int(waits) + recorded)))
     sim = (_p("scenario", o.scenario) + _p("mode", o.mode) + common
            + _p("duration", float(o.duration or 0.0))
-           + _p("required_subscribers", n_ctrl + (1 if o.bag else 0) + int(supervised) + o.extra_subscribers)
+           + _p("required_subscribers", n_ctrl + recorded + int(supervised) + o.extra_subscribers)
            + _p("wait_for_supervisor", supervised)
            + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
     specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", "arm_sim", sim))

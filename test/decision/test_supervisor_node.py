@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -43,9 +44,18 @@ def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_p
     assert_bag_equals_csv(bag, out / "composite" / "mrac2+rules" / "run.csv")
 
     msgs = read_bag(bag)
-    decisions = msgs[topics.SUPERVISOR_DECISIONS]
     steps = round(float(DURATION) / 0.01)
-    assert len(decisions) == steps                      # one per controlled sample
+    # One per controlled sample; the supervisor says them again if the simulator re-sends a
+    # sample (a stalled process on a busy machine), and then they must be the same.
+    decisions, first = [], {}
+    for t, m in msgs[topics.SUPERVISOR_DECISIONS]:
+        k = sample_of(m.header.stamp, PERIOD_NS)
+        if k in first:
+            assert m == first[k], f"two different decisions for sample {k}"
+        else:
+            first[k] = m
+            decisions.append((t, m))
+    assert sorted(first) == list(range(steps))
     switches = 0
     for j in ("joint_1", "joint_2", "joint_3"):
         v = _variants(msgs, j)
@@ -74,11 +84,14 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
         rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={bag}"], env)
         procs.append(rec)
         for joint, law in (("joint_1", "mrac2"), ("joint_2", "pid"), ("joint_3", "mrac2")):
+            # As the launcher starts them: each node joins once what it publishes is matched.
             procs.append(NodeProcess("nn_controllers.controller_node",
                                      ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
-                                      "-p", f"controller:={law}", *common], env))
+                                      "-p", f"controller:={law}", "-p", "required_command_subscribers:=2",
+                                      "-p", "required_status_subscribers:=2", *common], env))
         sup = NodeProcess("rule_supervisor.supervisor_node",
-                          ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=5.0", *common], env)
+                          ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=5.0",
+                           "-p", "required_subscribers:=2", *common], env)
         procs.append(sup)
         sim = NodeProcess("stanford_arm_sim.sim_node",
                           ["-p", "scenario:=composite", "-p", "duration:=0.8", "-p", "required_subscribers:=5",
@@ -108,7 +121,7 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import GetParameters, SetParameters
 
-    from ros_harness import probe_node, spin_until
+    from ros_harness import call_service, probe_node
 
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
@@ -116,22 +129,16 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
         procs.append(sup)
         set_client = node.create_client(SetParameters, "/supervisor/set_parameters")
         get_client = node.create_client(GetParameters, "/supervisor/get_parameters")
-        spin_until(ex, set_client.service_is_ready, 60, "/supervisor/set_parameters")
 
         def set_mode(value):
-            f = set_client.call_async(SetParameters.Request(parameters=[Parameter(
-                name="mode", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))]))
-            spin_until(ex, f.done, 30, "answer")
-            return f.result().results[0]
+            return call_service(ex, set_client, SetParameters.Request(parameters=[Parameter(
+                name="mode", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])).results[0]
 
         bad = set_mode("astrology")
         assert not bad.successful and "mode must be one of" in bad.reason
         for mode in ("classifier", "off", "rules"):
             assert set_mode(mode).successful, mode
-        spin_until(ex, get_client.service_is_ready, 30, "/supervisor/get_parameters")
-        f = get_client.call_async(GetParameters.Request(names=["mode"]))
-        spin_until(ex, f.done, 30, "answer")
-        assert f.result().values[0].string_value == "rules"
+        assert call_service(ex, get_client, GetParameters.Request(names=["mode"])).values[0].string_value == "rules"
         assert sup.alive()
         assert sup.stop() == 0 and "Traceback" not in sup.output
 
@@ -186,3 +193,48 @@ def test_realtime_overruns_are_a_counted_warning_not_an_error_stream():
             node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_controller():
+    """The simulator waits for the supervisor's subscriptions, so the run cannot start before
+    every controller's parameter service is ready to the supervisor (no timeouts from slow
+    discovery) nor before its decisions publisher has matched the simulator. Here the
+    controllers and the simulator are stand-ins in the test process."""
+    from rcl_interfaces.srv import SetParametersAtomically
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rcl_interfaces.msg import SetParametersResult
+
+    from ros_harness import probe_node, spin_until
+
+    def supervisor_subscribes(node):
+        return any(i.node_name == topics.SUPERVISOR_NODE
+                   for i in node.get_subscriptions_info_by_topic(topics.JOINT_STATES))
+
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        sup = NodeProcess("rule_supervisor.supervisor_node", ["-p", "mode:=rules", "-p", "required_subscribers:=1"],
+                          ros_env(domain))
+        procs.append(sup)
+        own = node.create_client(SetParametersAtomically, "/supervisor/set_parameters_atomically")
+        spin_until(ex, own.service_is_ready, 60, "the supervisor's own parameter service")
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed before any controller's service was there"
+        answer = lambda request, response: SetParametersAtomically.Response(
+            result=SetParametersResult(successful=True))
+        for j in ("joint_1", "joint_2"):
+            node.create_service(SetParametersAtomically, f"/{j}_controller/set_parameters_atomically", answer)
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed while /joint_3_controller was missing"
+        node.create_service(SetParametersAtomically, "/joint_3_controller/set_parameters_atomically", answer)
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed before /supervisor/decisions had its subscriber"
+        node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None, 10)  # reliable
+        spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
+        assert sup.stop() == 0 and "Traceback" not in sup.output
+        assert "subscribed to the samples" in sup.output
