@@ -90,6 +90,34 @@ def step(q0, tau, duration, to, at, natural_frequency):
     return pos, vel, acc
 
 
+def sines(q0, tau, duration, amplitude, angular_frequency):
+    """A sum of sinusoids ``q0 + sum_j a_ij sin(w_j t)`` per joint i (Sec. 4.5, Fig. 4.18: the
+    training reference made of sin(10t/3), sin(20t/3) and sin(10t)).
+
+    ``angular_frequency``: the m frequencies w_j (rad/s); ``amplitude``: one row of m amplitudes for
+    every joint, or one row per joint. The reference starts at ``q0`` with zero acceleration; its
+    initial velocity ``sum_j a_ij w_j`` is zero when the amplitudes are chosen so (the bundled
+    scenarios do: the arm starts at rest). The acceleration ``-sum_j a_ij w_j^2 sin(w_j t)`` is
+    smooth and changes sign often.
+    """
+    n = len(q0)
+    w = np.asarray(angular_frequency, dtype=float)
+    if w.ndim != 1 or w.size < 1 or not np.all(np.isfinite(w)) or not np.all(w > 0):
+        raise ValueError(f"sines 'angular_frequency' must be a list of positive finite rad/s, got {angular_frequency!r}")
+    amp = np.asarray(amplitude, dtype=float)
+    if amp.shape == w.shape:
+        amp = np.broadcast_to(amp, (n, w.size))
+    if amp.shape != (n, w.size) or not np.all(np.isfinite(amp)):
+        raise ValueError(f"sines 'amplitude' must be {w.size} finite values (all joints) or {n} rows of "
+                         f"{w.size} (one per joint), got {amplitude!r}")
+    wt = np.asarray(tau, dtype=float)[:, None, None] * w            # (N, 1, m)
+    s, c = np.sin(wt), np.cos(wt)
+    pos = q0 + (amp * s).sum(axis=2)
+    vel = (amp * w * c).sum(axis=2)
+    acc = -(amp * w**2 * s).sum(axis=2)
+    return pos, vel, acc
+
+
 def learning_signal(q0, tau, duration, amplitude):
     """The learning signal that precedes a trajectory (Sec. 3.3): two raised-cosine
     bumps per joint, at one and two cycles over the preamble, weighted 1 and -1/4 so
@@ -116,4 +144,5 @@ PRIMITIVES = {
     "parabolic": parabolic,
     "cosine": cosine,
     "step": step,
+    "sines": sines,
 }

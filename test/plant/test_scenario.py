@@ -250,3 +250,60 @@ def test_valid_file_by_path(tmp_path):
     sc = load_scenario(str(path))
     assert sc.name == "mine" and sc.steps(T) == 50 and sc.source == str(path)
     assert Path(sc.source).is_file()
+
+
+# -- the sum-of-sines segment (Sec. 4.5) -------------------------------------------------
+def test_sines_segment_is_the_sum_of_its_sinusoids():
+    w = [10 / 3, 20 / 3, 10.0]
+    amp = [[0.15, 0.15, -0.15], [0.1, -0.2, 0.1], [0.09, 0.0, -0.03]]
+    sc = parse_scenario(dict(name="s", duration=2.4, start=[0.0, 0.8, 0.7],
+                             segments=[{"type": "sines", "duration": 2.4, "angular_frequency": w,
+                                        "amplitude": amp}]))
+    ref = sc.reference(T)
+    t = np.arange(240) * T
+    for i in range(3):
+        q = sc.start[i] + sum(a * np.sin(wj * t) for a, wj in zip(amp[i], w))
+        np.testing.assert_allclose(ref.position[:240, i], q, atol=1e-12)
+        np.testing.assert_allclose(ref.velocity[:240, i], sum(a * wj * np.cos(wj * t) for a, wj in zip(amp[i], w)),
+                                   atol=1e-12)
+        np.testing.assert_allclose(ref.acceleration[:240, i],
+                                   -sum(a * wj**2 * np.sin(wj * t) for a, wj in zip(amp[i], w)), atol=1e-12)
+
+
+def test_sines_amplitudes_of_one_row_apply_to_every_joint():
+    sc = parse_scenario(dict(name="s", duration=1.0, start=[0.0, 0.8, 0.7],
+                             segments=[{"type": "sines", "duration": 1.0, "angular_frequency": [2.0, 4.0],
+                                        "amplitude": [0.02, -0.01]}]))
+    ref = sc.reference(T)
+    np.testing.assert_allclose(ref.position[:100] - sc.start, np.tile((ref.position[:100] - sc.start)[:, :1], 3),
+                               atol=1e-15)
+    np.testing.assert_allclose(ref.velocity[0], 0.0, atol=1e-15)      # 0.02 * 2 - 0.01 * 4
+
+
+@pytest.mark.parametrize("segment, match", [
+    ({"angular_frequency": [1.0, 2.0], "amplitude": [[0.1, 0.1], [0.1, 0.1]]}, "sines 'amplitude'"),
+    ({"angular_frequency": [1.0, 2.0], "amplitude": [0.1, 0.1, 0.1]}, "sines 'amplitude'"),
+    ({"angular_frequency": [1.0, -2.0], "amplitude": [0.1, 0.1]}, "angular_frequency"),
+    ({"angular_frequency": [], "amplitude": []}, "angular_frequency"),
+    ({"angular_frequency": [1.0, float("nan")], "amplitude": [0.1, 0.1]}, "angular_frequency"),
+    ({"angular_frequency": [1.0], "amplitude": [float("inf")]}, "sines 'amplitude'"),
+    ({"amplitude": [0.1]}, "angular_frequency"),
+])
+def test_malformed_sines_segment_is_refused(segment, match):
+    data = with_(segments=[dict(type="sines", duration=1.0, **segment)])
+    with pytest.raises(ScenarioError, match=match):
+        parse_scenario(data, source="case.yaml")
+
+
+def test_the_dnn_training_reference_is_the_dissertations():
+    """240 samples at T of sin(10t/3), sin(20t/3), sin(10t) per joint, starting at rest; the
+    mismatched run has the same reference and starts elsewhere."""
+    train, run = load_scenario("dnn_training"), load_scenario("dnn_mismatch")
+    assert train.steps(T) == 240 and run.steps(T) == 240
+    seg = train.segments[0]
+    assert seg["type"] == "sines"
+    np.testing.assert_array_equal(seg["args"]["angular_frequency"], [10 / 3, 20 / 3, 10.0])
+    np.testing.assert_array_equal(train.reference(T).position, run.reference(T).position)
+    np.testing.assert_array_equal(train.initial_position, train.start)
+    assert np.all(np.abs(run.initial_position - run.start) > 0.01)
+    np.testing.assert_allclose(train.reference(T).velocity[0], 0.0, atol=1e-15)
