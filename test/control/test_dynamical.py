@@ -1,0 +1,236 @@
+"""The dynamical network of Sec. 4.2: equilibrium solver, W = 0 vs the MLP, gradient, LMS, serialization."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from nn_controllers.networks.dynamical import (DynamicalConfig, DynamicalNetwork, LmsConfig, _relax_source,
+                                               lms_step)
+from nn_controllers.networks.mlp import Mlp
+
+
+def _net(n=3, m=2, seed=0, w_scale=0.3, **cfg):
+    rng = np.random.default_rng(seed)
+    return DynamicalNetwork(DynamicalConfig(m, n, **cfg), rng.uniform(-1, 1, n),
+                            w_scale * rng.uniform(-1, 1, (n, n)), rng.uniform(-1, 1, (n, m)))
+
+
+def _residual(net, eq):
+    return np.max(np.abs(eq.u - net.W @ net.g(eq.u) - net.B @ eq.z))
+
+
+# -- the solver ----------------------------------------------------------------------------
+def test_converges_on_contractive_W():
+    """|W| max g' < 1 makes the map a contraction: it converges from anywhere, to the stable equilibrium."""
+    net = _net(w_scale=0.8 / (3 * 40.0))          # max g' = (2/pi) 20 pi = 40 at the default gain
+    eq = net.equilibrium(u0=[5.0, -5.0, 0.3])
+    rng = np.random.default_rng(1)
+    for z in rng.uniform(-1, 1, (50, 2)):
+        assert net.relax(z, eq)
+        assert eq.converged and 1 <= eq.iterations < net.config.max_iter
+        assert _residual(net, eq) < 1e-9
+        J = net.W * net.g_prime(eq.u)[None, :]       # W D
+        assert max(abs(np.linalg.eigvals(J))) < 1   # stable for the map, hence for (4.2)
+    assert eq.failures == 0 and eq.solves == 50
+
+
+def test_converges_in_the_saturated_region_with_W_identity():
+    """Example 4.1's start (W = B = I): the equilibria are saturated (|u| ~ 1) and found in a few iterations."""
+    net = DynamicalNetwork.identity(DynamicalConfig(2, 2), c=[0.1, 0.1])
+    eq = net.equilibrium()
+    for z in np.linspace(-0.5, 0.5, 21):
+        assert net.relax([z, -z], eq)
+        assert _residual(net, eq) < 1e-9
+        assert np.all(net.g_prime(eq.u) < 0.1)      # saturated: g'(0) = 40 at the default gain
+    assert eq.max_iterations <= 10
+
+
+def test_reports_failure_on_non_contractive_W_and_keeps_the_last_good_equilibrium():
+    net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, 2.0], -2.0 * np.eye(2), np.eye(2))
+    eq = net.equilibrium()
+    assert net.relax([10.0, -10.0], eq)             # saturated: g' ~ 1e-4, contractive there
+    good = eq.u
+    # At z = 0 the only equilibrium is u = 0, where W D = -80 I: the iteration falls into a 2-cycle.
+    y = net.output([0.0, 0.0], eq)
+    assert not eq.converged and eq.iterations == net.config.max_iter and eq.failures == 1
+    assert np.array_equal(eq.u, good)               # the fallback: the last good equilibrium
+    assert y == pytest.approx(net.c @ good) and math.isfinite(y)
+    # A later input that has a reachable stable equilibrium is solved again.
+    assert net.relax([10.0, -10.0], eq) and eq.converged and eq.failures == 1
+
+
+def test_non_finite_input_fails_without_a_non_finite_state():
+    net = _net(gain=2.0)
+    eq = net.equilibrium()
+    assert net.relax([0.1, 0.2], eq)
+    good = eq.u
+    for bad in ([math.nan, 0.0], [math.inf, 0.0], [0.0, -math.inf]):
+        y = net.output(bad, eq)
+        assert not eq.converged and np.array_equal(eq.u, good) and math.isfinite(y)
+    assert eq.failures == 3
+    # Huge finite inputs are clipped to 1e6 (as the MLP's), so the output stays finite.
+    y = net.output([1e308, -1e308], eq)
+    assert eq.converged and math.isfinite(y) and y == net.output([1e6, -1e6], net.equilibrium(eq.u))
+
+
+def test_kernel_is_the_fixed_point_iteration():
+    """The unrolled kernel equals a plain numpy iteration step for step."""
+    net = _net(n=3, m=4, w_scale=0.01)
+    z = np.array([0.3, -0.2, 0.1, 0.05])
+    u = np.zeros(3)
+    for _ in range(200):
+        new = net.W @ net.g(u) + net.B @ z
+        if np.sum(np.abs(new - u)) <= net.config.tol * (1 + np.sum(np.abs(new))):
+            u = new
+            break
+        u = new
+    eq = net.equilibrium()
+    assert net.relax(z, eq)
+    np.testing.assert_allclose(eq.u, u, rtol=1e-14, atol=1e-15)
+    assert "for it in range(1, cap + 1):" in _relax_source(3, 4)
+
+
+# -- W = 0 ---------------------------------------------------------------------------------
+def test_W_zero_is_the_static_mlp():
+    """(4.6): with W = 0 and the output read through g, the net is the 3-layer MLP (bias-free)."""
+    rng = np.random.default_rng(2)
+    n, m = 4, 3
+    B, c = rng.uniform(-2, 2, (n, m)), rng.uniform(-2, 2, n)
+    net = DynamicalNetwork(DynamicalConfig(m, n, gain=1.0, sigmoid="bipolar", output="sigmoid"),
+                           c, np.zeros((n, n)), B)
+    mlp = Mlp((m, n, 1), [B, c[None, :]], [np.zeros(n), np.zeros(1)])
+    Z = rng.uniform(-3, 3, (100, m))
+    y_dyn = net.outputs(Z)
+    y_mlp = mlp.forward(Z)[:, 0]
+    np.testing.assert_allclose(y_dyn, y_mlp, rtol=1e-13, atol=1e-15)
+    # ... and not with W != 0 (the comparison can fail).
+    net.W[:] = 0.5 * np.eye(n)
+    assert np.max(np.abs(net.outputs(Z) - y_mlp)) > 1e-2
+
+
+def test_W_zero_with_the_state_output_is_linear():
+    """The scan's (4.3) reading y = c^T u*: W = 0 leaves the linear map c^T B z (docs/decisions.md)."""
+    net = _net(n=3, m=2)
+    net.W[:] = 0.0
+    Z = np.random.default_rng(3).uniform(-1, 1, (20, 2))
+    np.testing.assert_allclose(net.outputs(Z), Z @ (net.B.T @ net.c), rtol=1e-13, atol=1e-15)
+
+
+# -- gradient ------------------------------------------------------------------------------
+@pytest.mark.parametrize("sigmoid, output, gain", [("atan", "state", 2.0), ("atan", "sigmoid", 2.0),
+                                                   ("bipolar", "sigmoid", 1.0), ("atan", "state", 20 * math.pi)])
+def test_gradient_matches_finite_differences(sigmoid, output, gain):
+    w_scale = 0.3 if gain < 10 else 0.005       # a contractive W with g' not negligible: D W^T matters
+    net = _net(n=3, m=2, seed=4, w_scale=w_scale, sigmoid=sigmoid, output=output, gain=gain, tol=1e-14)
+    z = np.array([0.004, -0.003]) if gain > 10 else np.array([0.4, -0.3])
+    start = net.equilibrium()
+    grad = net.gradient(z, start.copy())
+    assert grad["converged"]
+    h = 1e-6
+    for name in ("c", "W", "B"):
+        param = getattr(net, name)
+        fd = np.zeros_like(param)
+        for idx in np.ndindex(param.shape):
+            old = param[idx]
+            param[idx] = old + h
+            yp = net.output(z, start.copy())
+            param[idx] = old - h
+            ym = net.output(z, start.copy())
+            param[idx] = old
+            fd[idx] = (yp - ym) / (2 * h)
+        np.testing.assert_allclose(grad[name], fd, rtol=1e-5, atol=1e-8, err_msg=name)
+    # The adjoint is (I - W D)^-T a, obtained without an inverse; the saturated form drops D W^T.
+    eq = start.copy()
+    net.relax(z, eq)
+    D = net.g_prime(eq.u)
+    a = net.c if output == "state" else D * net.c
+    lam, ok = net.hidden_sensitivity(eq)
+    assert ok
+    np.testing.assert_allclose(lam, np.linalg.solve((np.eye(3) - net.W * D[None, :]).T, a), rtol=1e-10)
+    sat, _ = net.hidden_sensitivity(eq, "saturated")
+    assert np.max(np.abs(sat - lam)) > 1e-3 * np.max(np.abs(lam))
+
+
+# -- LMS -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("hidden_error", ["adjoint", "saturated"])
+def test_one_lms_step_reduces_the_error_on_a_fixed_sample(hidden_error):
+    net = _net(n=3, m=2, seed=5, w_scale=0.3, gain=2.0)
+    z, y_d = np.array([0.5, -0.2]), 1.5
+    start = net.equilibrium()
+    before = y_d - net.output(z, start.copy())
+    eq = start.copy()
+    c0, W0, B0 = net.c.copy(), net.W.copy(), net.B.copy()
+    err = lms_step(net, eq, z, y_d, LmsConfig(0.2, 0.2, 0.2, hidden_error=hidden_error))
+    assert err == before
+    assert not (np.array_equal(net.c, c0) or np.array_equal(net.W, W0) or np.array_equal(net.B, B0))
+    after = y_d - net.output(z, start.copy())
+    assert abs(after) < abs(before)
+    if hidden_error == "adjoint":   # the exact gradient: the change is the first-order prediction
+        g = _net(n=3, m=2, seed=5, w_scale=0.3, gain=2.0).gradient(z, start.copy())
+        predicted = 0.2 * before * sum(float(np.sum(g[k] ** 2)) for k in ("c", "W", "B"))
+        assert before - after == pytest.approx(predicted, rel=0.1)
+
+
+def test_lms_step_sizes_select_what_learns():
+    net = _net(n=2, m=2, seed=6, gain=2.0)
+    W0, B0 = net.W.copy(), net.B.copy()
+    eq = net.equilibrium()
+    lms_step(net, eq, [0.3, 0.1], 2.0, LmsConfig(0.5, 0.0, 0.0))
+    assert np.array_equal(net.W, W0) and np.array_equal(net.B, B0)
+
+
+def test_lms_learns_nothing_at_an_unconverged_equilibrium():
+    net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, 2.0], -2.0 * np.eye(2), np.eye(2))
+    eq = net.equilibrium(u0=[0.5, 0.5])
+    c0 = net.c.copy()
+    err = lms_step(net, eq, [0.0, 0.0], 1.0, LmsConfig(0.5, 0.5, 0.5))
+    assert not eq.converged and math.isfinite(err) and np.array_equal(net.c, c0)
+
+
+# -- serialization -------------------------------------------------------------------------
+def test_serialization_round_trips_exactly(tmp_path):
+    net = _net(n=3, m=4, seed=7, output="sigmoid", gain=17.3, tol=1e-12, max_iter=57)
+    net.c[:] = [1 / 3, math.pi, -1e-300]
+    net.provenance = {"data": "example 4.1, gain 0.5", "seed": 3, "passes": 85, "mu": [0.5, 0.5, 0.0]}
+    back = DynamicalNetwork.from_dict(json.loads(json.dumps(net.to_dict())))
+    assert back == net
+    for name in ("c", "W", "B"):
+        assert getattr(back, name).tobytes() == getattr(net, name).tobytes()
+    path = tmp_path / "net.json"
+    net.save(path)
+    loaded = DynamicalNetwork.load(path)
+    assert loaded == net and loaded.provenance["passes"] == 85
+    Z = np.random.default_rng(8).uniform(-1, 1, (30, 4))
+    assert loaded.outputs(Z).tobytes() == net.outputs(Z).tobytes()
+    path.write_text(path.read_text())               # same text, same file: saving is deterministic
+    net.save(tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
+
+
+def test_from_dict_refuses_other_data():
+    d = _net().to_dict()
+    with pytest.raises(ValueError, match="not an"):
+        DynamicalNetwork.from_dict({**d, "format": "nn_arm_control.mlp"})
+    with pytest.raises(ValueError, match="shape"):
+        DynamicalNetwork.from_dict({**d, "W": [[1.0, 2.0]]})
+    with pytest.raises(ValueError, match="finite"):
+        DynamicalNetwork.from_dict({**d, "c": [math.nan, 0.0, 0.0]})
+    with pytest.raises(ValueError, match="malformed"):
+        DynamicalNetwork.from_dict({k: v for k, v in d.items() if k != "B"})
+
+
+@pytest.mark.parametrize("kw, match", [({"n_hidden": 0}, "n_hidden"), ({"gain": -1.0}, "gain"),
+                                       ({"tol": math.nan}, "tol"), ({"sigmoid": "relu"}, "sigmoid"),
+                                       ({"output": "x"}, "output"), ({"max_iter": 1.5}, "max_iter")])
+def test_config_validation(kw, match):
+    args = {"n_inputs": 2, "n_hidden": 2, **kw}
+    with pytest.raises(ValueError, match=match):
+        DynamicalConfig(**args)
+
+
+def test_lms_config_validation():
+    with pytest.raises(ValueError, match="mu2"):
+        LmsConfig(0.1, -0.1, 0.0)
+    with pytest.raises(ValueError, match="hidden_error"):
+        LmsConfig(hidden_error="inverse")
