@@ -12,7 +12,7 @@ setup(
               "arm_graph", "arm_studies"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
-        "nn_controllers": ["config/*.yaml"],
+        "nn_controllers": ["config/*.yaml", "config/*.json"],
         "rule_supervisor": ["config/*.yaml", "config/*.json"],
     },
     data_files=[
@@ -38,6 +38,7 @@ setup(
             "arm_bag_repair = arm_graph.bag_repair:main",
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",
+            "arm_train_dnn = nn_controllers.train_dnn:main",
         ],
     },
 )

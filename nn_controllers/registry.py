@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from .base import Controller
 from .computed_torque import ComputedTorque
+from .dnn import Dnn
 from .mrac import Mrac, Mrac1, Mrac2, Mrac3
 from .pid import Pid
 
-BUNDLED: tuple[type[Controller], ...] = (Pid, ComputedTorque, Mrac, Mrac1, Mrac2, Mrac3)
+BUNDLED: tuple[type[Controller], ...] = (Pid, ComputedTorque, Mrac, Mrac1, Mrac2, Mrac3, Dnn)
 
 REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in BUNDLED}
 

@@ -65,3 +65,31 @@ def test_bad_startup_parameters_exit_2_with_a_reason(args, message):
         assert code == 2, p.output
         assert message in p.output
         assert "Traceback" not in p.output
+
+
+@pytest.mark.parametrize("weights, message", [
+    ("absent.json", "absent.json: no such file"),
+    ("corrupt.json", "corrupt.json: not valid JSON"),
+    ("other_delays.json", "joint_1 was trained with delays (m1..m6) = (3, 2, 0, 3, 2, 1), the controller has "
+                          "(2, 2, 0, 2, 2, 1)"),
+])
+def test_a_bad_dnn_weights_file_stops_the_node_with_one_line(tmp_path, weights, message):
+    import json
+
+    from nn_controllers.dnn import default_weights_file
+
+    (tmp_path / "corrupt.json").write_text("{not json")
+    doc = json.loads(default_weights_file().read_text())
+    doc["joints"]["joint_1"]["delays"] = [3, 2, 0, 3, 2, 1]
+    (tmp_path / "other_delays.json").write_text(json.dumps(doc))
+    domain = fresh_domain()
+    with node_processes() as procs:
+        p = NodeProcess("nn_controllers.controller_node",
+                        ["-p", "controller:=dnn", "-p", f"weights_file:={tmp_path / weights}"], ros_env(domain))
+        procs.append(p)
+        code = p.wait(30)
+        assert code == 2, p.output
+        assert message in p.output and str(tmp_path) in p.output
+        assert "Traceback" not in p.output
+        errors = [line for line in p.output.splitlines() if line.startswith("error:")]
+        assert len(errors) == 1, p.output

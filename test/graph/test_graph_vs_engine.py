@@ -43,7 +43,8 @@ def _experiment(tmp_path, scenario, controller):
     return read_run_csv(out / scenario / controller / "run.csv")
 
 
-@pytest.mark.parametrize("scenario, controller", [("composite", "pid"), ("unknown_load", "computed_torque")])
+@pytest.mark.parametrize("scenario, controller", [("composite", "pid"), ("unknown_load", "computed_torque"),
+                                                  ("dnn_mismatch", "dnn")])
 def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, controller):
     bag = _launch(tmp_path, "run", scenario, controller)
     log = run_log_from_bag(bag)
