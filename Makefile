@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 classifier composite clean
+.PHONY: venv demo test stress bench experiment chapter3 classifier composite dnn-weights chapter4-arm clean
 
 venv: $(STAMP)
 
@@ -41,6 +41,14 @@ classifier: $(STAMP)
 
 composite: $(STAMP)
 	$(BIN)/python -m arm_studies.composite --out docs/composite --report docs/composite_report.md
+
+# The dnn controller's networks (arm_train_dnn), then their check; the Sec. 4.5 arm study and its page.
+dnn-weights: $(STAMP)
+	$(BIN)/arm_train_dnn
+	$(BIN)/arm_train_dnn --check
+
+chapter4-arm: $(STAMP)
+	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

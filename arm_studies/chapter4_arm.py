@@ -1,0 +1,286 @@
+"""The arm of Chapter 4 (Sec. 4.5, Tables 4.1-4.2, Fig. 4.19) as one command.
+
+::
+
+    python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md
+
+runs, with the in-process engine (the closed loop the ROS graph runs, bit for
+bit), the decentralized ``dnn`` controller with the bundled trained networks
+(``arm_train_dnn``) and, on the same runs, the static-network baseline, MRAC
+controls 1 and 2 and computed torque, on the training reference tracked from a
+mismatched start (``dnn_mismatch``) and on the Chapter 3 motions, and writes:
+
+* ``metrics.json``: every run's RMS and maximum end-effector error after
+  0.2 s, saturations, the dnn diagnostics (floor hits, equilibrium failures,
+  held commands), the verdict and the probes;
+* ``dnn_mismatch_joints.png``: desired and actual joint positions under dnn
+  (Fig. 4.19's content); ``<scenario>.png``: the end-effector error of every
+  controller.
+
+``--report`` writes the page. The verdict is computed by :func:`verdict` from
+the metrics, against the criterion :data:`CLOSELY` stated below and on the
+page. Output is deterministic (no wall times are written).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from arm_graph.plotting import plot_comparison
+from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.arm import DEFAULT_EFFORT_LIMITS
+from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.metrics import ee_error
+from stanford_arm_sim.scenario import load_scenario
+
+T = 0.01
+JOINTS = joint_names(3)
+AFTER = 0.2            # s: "after the first 0.2 seconds" (Sec. 4.5)
+MAIN = "dnn_mismatch"
+MOTIONS = ("parabolic", "step", "effective_inertia", "coupling_inertia", "unknown_load", "power_failure")
+# label -> (controller type, overrides)
+CONTROLLERS = {
+    "dnn": ("dnn", {}),
+    "dnn static": ("dnn", {"network": "static"}),
+    "mrac1": ("mrac1", {}),
+    "mrac2": ("mrac2", {}),
+    "computed_torque": ("computed_torque", {}),
+}
+# Probes: on-line learning on (the dynamical nets with the default step sizes, the static nets).
+PROBES = {
+    "dnn + on-line LMS": ("dnn", {"online_learning": True}),
+    "dnn static + on-line backprop": ("dnn", {"network": "static", "online_learning": True}),
+}
+# What "the joint outputs closely follow the required patterns after the first 0.2 s" is tested as,
+# on dnn_mismatch: after t = 0.2 s the end-effector error stays below 10 % of the initial end-effector
+# mismatch (max) and its RMS below 2 % of it, with no saturated sample after 0.2 s.
+CLOSELY = {"max_fraction": 0.10, "rms_fraction": 0.02}
+CLOSELY_TEXT = ("after t = 0.2 s, the maximum end-effector error is at most 10 % of the initial end-effector "
+                "mismatch and its RMS at most 2 % of it, with no saturated sample after 0.2 s; "
+                "confirmed if all hold, partly if the RMS condition holds but not the maximum, "
+                "not confirmed otherwise")
+
+
+def run(scenario: str, controller: str, overrides: dict):
+    sc = load_scenario(scenario)
+    cs = build_controllers(controller, JOINTS, T, overrides=overrides)
+    diag = {"floor_hits": 0, "equilibrium_failures": 0, "held_commands": 0}
+    log = run_closed_loop(sc, cs)
+    if controller == "dnn":
+        for c in cs:
+            diag["floor_hits"] += c.floor_hits
+            diag["equilibrium_failures"] += c.model.equilibrium_failures
+            diag["held_commands"] += c.held_commands
+    return log, diag
+
+
+def metrics_of(log, diag: dict) -> dict:
+    ok = np.all(np.isfinite(log.position), axis=1)
+    ee = ee_error(log.position[ok], log.ref_position[ok])
+    k0 = int(round(AFTER / T))
+    after = ee[k0:]
+    sat_after = int(np.sum(np.abs(log.effort[k0 + 1:]) >= 0.999 * np.array(DEFAULT_EFFORT_LIMITS[:3])))
+    out = {"status": log.status, "initial_ee_error": float(ee[0]),
+           "rms_ee_after": float(np.sqrt(np.mean(after**2))) if after.size else math.nan,
+           "max_ee_after": float(after.max()) if after.size else math.nan,
+           "rms_ee_all": float(np.sqrt(np.mean(ee**2))), "saturations": [int(s) for s in log.saturations],
+           "saturated_samples_after": sat_after,
+           "max_joint_error_after": np.max(np.abs(log.position[ok][k0:] - log.ref_position[ok][k0:]),
+                                           axis=0).tolist()}
+    out.update(diag)
+    return out
+
+
+def verdict(m: dict) -> dict:
+    """The claim of Sec. 4.5 on dnn_mismatch under dnn, against :data:`CLOSELY`."""
+    e0 = m["initial_ee_error"]
+    max_ok = m["status"] == "finished" and m["max_ee_after"] <= CLOSELY["max_fraction"] * e0
+    rms_ok = m["status"] == "finished" and m["rms_ee_after"] <= CLOSELY["rms_fraction"] * e0
+    sat_ok = m["saturated_samples_after"] == 0
+    if max_ok and rms_ok and sat_ok:
+        word = "confirmed"
+    elif rms_ok:
+        word = "partly"
+    else:
+        word = "not confirmed"
+    return {"verdict": word, "max_ok": max_ok, "rms_ok": rms_ok, "no_saturation_after": sat_ok,
+            "max_limit": CLOSELY["max_fraction"] * e0, "rms_limit": CLOSELY["rms_fraction"] * e0}
+
+
+def plot_joints(log, path) -> None:
+    from arm_graph.plotting import _save_compact
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    units = ("rad", "rad", "m")
+    for i, joint in enumerate(JOINTS):
+        ax = fig.add_subplot(3, 1, i + 1)
+        ax.plot(log.t, log.ref_position[:, i], "k--", lw=1.0, label="desired")
+        ax.plot(log.t, log.position[:, i], lw=1.2, label="dnn")
+        ax.axvline(AFTER, color="gray", lw=0.8, ls=":")
+        ax.set_ylabel(f"{joint} ({units[i]})")
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(loc="upper right")
+    ax.set_xlabel("t (s)")
+    fig.suptitle("dnn on dnn_mismatch: desired and actual joint positions (cf. Fig. 4.19)")
+    _save_compact(fig, path)
+
+
+def study(out: Path, progress: bool = True) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for scenario in (MAIN,) + MOTIONS:
+        logs = {}
+        for label, (ctl, ov) in list(CONTROLLERS.items()) + (list(PROBES.items()) if scenario == MAIN else []):
+            log, diag = run(scenario, ctl, ov)
+            results.setdefault(scenario, {})[label] = metrics_of(log, diag)
+            if label in CONTROLLERS:
+                logs[label] = log
+            if progress:
+                m = results[scenario][label]
+                print(f"{scenario:18s} {label:30s} {m['status']:9s} RMS after 0.2 s {1e3 * m['rms_ee_after']:9.3f} mm",
+                      file=sys.stderr)
+        if scenario == MAIN:
+            plot_joints(logs["dnn"], out / f"{MAIN}_joints.png")
+        plot_comparison(logs, out / f"{scenario}.png", title=f"{scenario}: end-effector error")
+    doc = {"after_s": AFTER, "criterion": CLOSELY_TEXT, "controllers": {k: [c, o] for k, (c, o) in CONTROLLERS.items()},
+           "probes": {k: [c, o] for k, (c, o) in PROBES.items()}, "runs": results,
+           "verdict": verdict(results[MAIN]["dnn"]),
+           "verdict_static": verdict(results[MAIN]["dnn static"])}
+    (out / "metrics.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
+    return doc
+
+
+def _mm(x) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{1e3 * x:.2f}"
+
+
+def report(doc: dict, out: Path, path: Path) -> str:
+    rel = Path("chapter4_arm") if out.name == "chapter4_arm" else out
+    runs = doc["runs"]
+    v = doc["verdict"]
+    m = runs[MAIN]["dnn"]
+    lines = [
+        "# Chapter 4 on the arm: the decentralized `dnn` controller (Sec. 4.5, Tables 4.1-4.2)",
+        "",
+        "Generated by `python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report "
+        "docs/chapter4_arm_report.md` (`make chapter4-arm`); every number below comes from that command, the "
+        "verdict from `verdict()` in `arm_studies/chapter4_arm.py`. The networks are the bundled "
+        "`nn_controllers/config/dnn_weights.json`, regenerated byte for byte by `arm_train_dnn` "
+        "(`arm_train_dnn --check`).",
+        "",
+        "## What runs",
+        "",
+        "Per joint i, NN_phi_i and NN_psi_i are dynamical networks (Sec. 4.2) with the delays of Table 4.1 "
+        "((2,2,0,2,2,1), (2,2,0,2,2,1), (3,2,0,3,2,1)) and the hidden nodes of Table 4.2 (2, 2, 3), identifying "
+        "the joint velocity model (4.21) `q'(k+1) = phi + psi u(k)`; the control is (4.20) with the velocity "
+        "reference (3.1) and the floor `psi_min`. They were trained off line by LMS (4.8)-(4.11) on the arm "
+        "under computed torque along the 2.4 s reference of sin(10t/3), sin(20t/3), sin(10t) (`dnn_training`, "
+        "240 samples at T = 0.01 s) with a +-5 N m random dither added to the computed torque (without it the "
+        "closed-loop data do not identify psi: see `nn_controllers/train_dnn.py`). `dnn static` is the same "
+        "model with 3-layer MLPs (back-propagation), trained by the same command on the same data. On-line "
+        "learning is off in the bundled configuration (the probes below say why).",
+        "",
+        "## The claim",
+        "",
+        "> \"The Stanford arm is required to follow the reference trajectories of Fig. 4.19 with an initial "
+        "mismatch. After the first 0.2 seconds of the 2.4 second trajectory, the joint outputs closely follow "
+        "the required patterns.\"",
+        "",
+        f"Tested as (fixed in the code, `CLOSELY`, before the runs of this page): {doc['criterion']}. "
+        "An exploratory run of the controller on this scenario was made while the controller was developed, "
+        "before the criterion was written down; the criterion is relative to the mismatch and was not changed "
+        "after.",
+        "",
+        f"**Verdict: {v['verdict']}.** On `{MAIN}` the initial end-effector mismatch is "
+        f"{_mm(m['initial_ee_error'])} mm; after 0.2 s the dnn controller's end-effector error has RMS "
+        f"{_mm(m['rms_ee_after'])} mm (limit {_mm(v['rms_limit'])} mm: {'met' if v['rms_ok'] else 'not met'}) "
+        f"and maximum {_mm(m['max_ee_after'])} mm (limit {_mm(v['max_limit'])} mm: "
+        f"{'met' if v['max_ok'] else 'not met'}); {m['saturated_samples_after']} saturated samples after 0.2 s; "
+        f"psi floor hits {m['floor_hits']}, equilibrium failures {m['equilibrium_failures']}, held commands "
+        f"{m['held_commands']}. The static-network baseline under the same criterion: "
+        f"**{doc['verdict_static']['verdict']}**.",
+        "",
+        f"![joints]({rel}/{MAIN}_joints.png)",
+        "",
+        "## The same runs under the other controllers",
+        "",
+        "RMS / max end-effector error after 0.2 s (mm); the runs are the same scenario files, the same plant and "
+        "the same start. `*`: the run did not finish.",
+        "",
+        "| scenario | " + " | ".join(f"`{c}`" for c in CONTROLLERS) + " |",
+        "|---|" + "---|" * len(CONTROLLERS),
+    ]
+    for scenario in (MAIN,) + MOTIONS:
+        cells = []
+        for c in CONTROLLERS:
+            r = runs[scenario][c]
+            star = "" if r["status"] == "finished" else "*"
+            cells.append(f"{_mm(r['rms_ee_after'])} / {_mm(r['max_ee_after'])}{star}")
+        lines.append(f"| `{scenario}` | " + " | ".join(cells) + " |")
+    best = {s: min(CONTROLLERS, key=lambda c: runs[s][c]["rms_ee_after"] if runs[s][c]["status"] == "finished"
+                   else math.inf) for s in (MAIN,) + MOTIONS}
+    dnn_vs = {c: sum(runs[s]["dnn"]["rms_ee_after"] < runs[s][c]["rms_ee_after"] for s in (MAIN,) + MOTIONS)
+              for c in CONTROLLERS if c != "dnn"}
+    n = len(MOTIONS) + 1
+    lines += [
+        "",
+        "Lowest RMS per scenario: " + ", ".join(f"`{s}` {best[s]}" for s in best) + ". "
+        "The dnn controller has the lower RMS error than " + ", ".join(f"{c} on {k} of {n}" for c, k in dnn_vs.items())
+        + " scenarios.",
+        "",
+        "dnn diagnostics per scenario (floor hits / equilibrium failures / held commands, summed over the "
+        "joints): " + ", ".join(f"`{s}` {runs[s]['dnn']['floor_hits']} / {runs[s]['dnn']['equilibrium_failures']}"
+                                f" / {runs[s]['dnn']['held_commands']}" for s in (MAIN,) + MOTIONS) + ".",
+        "",
+        "The Chapter 3 motions start with the 0.2 s learning signal and no mismatch, and they leave the "
+        "training reference's range (the dissertation warns that the training trajectories must be chosen "
+        "with respect to the ones to be followed): they measure how far the identified models carry.",
+        "",
+    ]
+    for s in (MAIN,) + MOTIONS:
+        lines.append(f"![{s}]({rel}/{s}.png)")
+    lines += ["", "## Probes: on-line learning during control", "",
+              "| run on `dnn_mismatch` | status | RMS after 0.2 s (mm) | max after 0.2 s (mm) | saturations | "
+              "floor hits | equilibrium failures |", "|---|---|---|---|---|---|---|"]
+    for label in ("dnn", "dnn static") + tuple(PROBES):
+        r = runs[MAIN][label]
+        lines.append(f"| {label} | {r['status']} | {_mm(r['rms_ee_after'])} | {_mm(r['max_ee_after'])} | "
+                     f"{r['saturations']} | {r['floor_hits']} | {r['equilibrium_failures']} |")
+    on, off = runs[MAIN]["dnn + on-line LMS"], runs[MAIN]["dnn"]
+    lines += ["",
+              "On-line LMS on the dynamical nets (step sizes mu1 = mu2 = mu3 = 0.01, the schema's defaults) "
+              + ("makes tracking worse on this run" if on["rms_ee_after"] > off["rms_ee_after"] else
+                 "improves tracking on this run")
+              + f" (RMS after 0.2 s {_mm(on['rms_ee_after'])} against {_mm(off['rms_ee_after'])} mm, saturations "
+              f"{on['saturations']}); this is why the bundled configuration has on-line learning off. The "
+              "static nets with one back-propagation step per sample "
+              + ("do better than without" if runs[MAIN]["dnn static + on-line backprop"]["rms_ee_after"]
+                 < runs[MAIN]["dnn static"]["rms_ee_after"] else "do not do better than without") + ".",
+              ""]
+    text = "\n".join(lines) + "\n"
+    path.write_text(text)
+    return text
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m arm_studies.chapter4_arm", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", type=Path, default=Path("docs/chapter4_arm"))
+    p.add_argument("--report", type=Path, default=None)
+    p.add_argument("--quiet", action="store_true")
+    args = p.parse_args(argv)
+    doc = study(args.out, progress=not args.quiet)
+    if args.report is not None:
+        report(doc, args.out, args.report)
+    print(f"verdict: {doc['verdict']['verdict']}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
