@@ -87,6 +87,7 @@ API summary::
     eq = net.equilibrium()                              # relaxation state + diagnostics
     y = net.output(z, eq)                               # relax from eq.u, y (4.3)
     err = lms_step(net, eq, z, y_d, LmsConfig(0.5, 0.5, 0.0))   # one on-line step
+    lms_update(net, eq, e, lms)                         # learn e at the equilibrium in eq
 """
 from __future__ import annotations
 
@@ -464,19 +465,30 @@ def lms_step(net: DynamicalNetwork, eq: Equilibrium, z, y_d: float, lms: LmsConf
     make a weight non-finite.
     """
     ok = net.relax(z, eq)
-    y = net.read(eq)
-    err = float(y_d) - y
-    if not ok or not math.isfinite(err):
-        return err
+    err = float(y_d) - net.read(eq)
+    if ok:
+        lms_update(net, eq, err * scale, lms)
+    return err
+
+
+def lms_update(net: DynamicalNetwork, eq: Equilibrium, e: float, lms: LmsConfig) -> bool:
+    """The weight update of (4.8)-(4.10) for output error ``e`` at the equilibrium held in ``eq``.
+
+    For callers that relaxed already (``net.output(z, eq)``) and learn from an
+    error known later, as the identification model does. Returns False, and
+    changes nothing, if the last solve did not converge, the sensitivity does
+    not converge, ``e`` is not finite or a weight would leave the bound.
+    """
+    if not (eq.converged and math.isfinite(e)):
+        return False
     lam, ok_lam = net._sensitivity(eq, lms.hidden_error)
     if not ok_lam:
-        return err
-    e = err * scale
+        return False
     g = eq._g
     dc = eq._u if net.config.output == "state" else g
     a1, a2, a3 = lms.mu1 * e, lms.mu2 * e, lms.mu3 * e
     new_c = [ci + a1 * x for ci, x in zip(net.c.tolist(), dc)]                         # (4.8)
-    new_W = [[w + a2 * li * gj for w, gj in zip(row, g)]                              # (4.9), e_i = err lambda_i (4.11)
+    new_W = [[w + a2 * li * gj for w, gj in zip(row, g)]                              # (4.9), e_i = e lambda_i (4.11)
              for row, li in zip(net.W.tolist(), lam)]
     total = sum(new_c) + sum([sum(row) for row in new_W])
     if a3:
@@ -485,9 +497,9 @@ def lms_step(net: DynamicalNetwork, eq: Equilibrium, z, y_d: float, lms: LmsConf
     if not (math.isfinite(total) and max(map(abs, new_c)) <= WEIGHT_LIMIT
             and max([max(map(abs, row)) for row in new_W]) <= WEIGHT_LIMIT
             and (not a3 or max([max(map(abs, row)) for row in new_B]) <= WEIGHT_LIMIT)):
-        return err
+        return False
     net.c[:] = new_c
     net.W[:] = new_W
     if a3:
         net.B[:] = new_B
-    return err
+    return True

@@ -163,6 +163,11 @@ class _Trainer:
     def _update(self, us, D) -> bool:   # pragma: no cover - abstract
         raise NotImplementedError
 
+    def predict(self, x) -> np.ndarray:
+        """Output ``(n_L,)`` of the current weights for one raw input ``x`` (no :class:`Mlp` is built)."""
+        x0 = np.clip(self.scaler.apply(np.asarray(x, dtype=float)), -INPUT_CLIP, INPUT_CLIP)
+        return self._forward(x0)[-1]
+
     def step(self, x, y_d) -> np.ndarray:
         """Learn one sample (raw input ``x``, target ``y_d``); returns the a-priori error ``y_d - y``."""
         x0 = np.clip(self.scaler.apply(np.asarray(x, dtype=float)), -INPUT_CLIP, INPUT_CLIP)
