@@ -76,7 +76,7 @@ from stanford_arm_sim.dh import joint_names
 
 from .base import ControlOutput, Controller
 from .networks.dynamical import DynamicalNetwork, LmsConfig, lms_step
-from .networks.mlp import Mlp
+from .networks.mlp import INPUT_CLIP, Mlp
 from .params import param
 
 FORMAT = "nn_arm_control.dnn_weights"
@@ -218,28 +218,47 @@ class _DynamicNet:
 
 
 class _StaticNet:
-    """A 3-layer MLP (the static baseline); one back-propagation step (3.23) per call to learn."""
+    """A 3-layer MLP (the static baseline): forward pass (3.22) and one back-propagation step (3.23)
+    per call to learn, on the net's own weight arrays (the :class:`Mlp` is rebuilt by :attr:`net`)."""
 
     kind = "static"
 
     def __init__(self, net: Mlp, lr: float):
-        self.net = net
+        if len(net.weights) != 2 or net.sizes[-1] != 1:
+            raise ValueError(f"the static nets are 3-layer nets with one output, got sizes {net.sizes}")
+        self._scaler = net.scaler
+        self.w0, self.b0 = net.weights[0].copy(), net.biases[0].copy()
+        self.w1, self.b1 = net.weights[1][0].copy(), float(net.biases[1][0])
         self.lr = lr
         self.failures = 0
         self.iterations = 0
+        self._x = self._h = None
+
+    @property
+    def net(self) -> Mlp:
+        sizes = (self.w0.shape[1], self.w0.shape[0], 1)
+        return Mlp(sizes, [self.w0, self.w1[None, :]], [self.b0, np.array([self.b1])], self._scaler)
 
     def value(self, z) -> float:
-        return float(self.net.forward(z)[0])
+        # Clipped as Mlp.activations does (INPUT_CLIP): any finite input gives a finite output.
+        x = np.clip((np.asarray(z, dtype=float) - self._scaler.offset) / self._scaler.scale, -INPUT_CLIP, INPUT_CLIP)
+        h = np.tanh(0.5 * (self.w0.dot(x) + self.b0))          # (3.22): 2 / (1 + exp(-a)) - 1
+        self._x, self._h = x, h
+        return float(self.w1.dot(h)) + self.b1
 
     def learn(self, z, y: float, err: float, scale: float = 1.0) -> None:
+        """Back-propagation (3.23) of ``scale * err`` at the last evaluation (``z`` is its input)."""
         e = err * scale
-        if not math.isfinite(e):
+        if not math.isfinite(e) or self._h is None:
             return
-        gw, gb = self.net.gradient(z, [y + e])
-        weights = [w - self.lr * g for w, g in zip(self.net.weights, gw)]
-        biases = [b - self.lr * g for b, g in zip(self.net.biases, gb)]
-        if all(np.all(np.isfinite(w)) for w in weights) and all(np.all(np.isfinite(b)) for b in biases):
-            self.net = self.net.with_params(weights, biases)
+        x, h, lr = self._x, self._h, self.lr
+        d_hidden = 0.5 * (1.0 - h * h) * (self.w1 * e)          # (3.32)-(3.33)
+        w1 = self.w1 + (lr * e) * h
+        w0 = self.w0 + lr * np.outer(d_hidden, x)
+        b1 = self.b1 + lr * e
+        b0 = self.b0 + lr * d_hidden
+        if math.isfinite(w1.sum() + w0.sum() + b1 + b0.sum()):
+            self.w0, self.b0, self.w1, self.b1 = w0, b0, w1, b1
 
 
 @dataclass

@@ -29,6 +29,20 @@ the controller does with ``online_learning`` on. ``passes`` repetitions of the
 240 samples, each from fresh equilibria and history (as a run starts). Input
 and output scales come from the data first (:func:`scaling_of`).
 
+Defaults (:data:`DEFAULTS`), chosen on the training data's prediction error
+only, never on a tracking run: LMS steps mu1 = mu2 = mu3 = 0.01 (0.05 and above
+made the a-priori error grow within 10 passes on joints 1 and 3, with
+equilibrium failures; 0.003 learns at half the rate), back-propagation step
+0.05, 20 passes of each. Over 60 passes the dynamical nets' a-priori error
+(mean squared, (rad/s)^2 or (m/s)^2) went 1.98e-3 -> 5.5e-4 (pass 20) ->
+3.5e-4 (pass 60) on joint 1, 1.51e-4 -> 3.9e-5 -> 6.1e-5 on joint 2 (it rises
+again after pass 40) and 1.35e-3 -> 4.9e-5 -> 3.6e-5 on joint 3; the static
+nets' 4.6e-2 -> 2.8e-4 -> 1.9e-4, 3.2e-2 -> 2.2e-5 -> 1.0e-5, 2.5e-3 -> 2.1e-5
+-> 1.5e-5. A linear least-squares fit of the same decentralized model (phi and
+psi linear in the regressors) leaves 1.8e-4, 1.2e-5 and 2.4e-5: the rest is
+the other joints' dither and torques, which a joint's own regressors do not
+see. The whole command takes about 4 s.
+
 Initial weights. Dynamical nets: ``W(0) = I`` and ``c(0) = 0`` (Example 4.1's
 W(0) = I; c(0) = 0 so that an untrained net adds nothing to the known parts of
 the model), ``B(0)`` uniform in ``[-1/sqrt(m), 1/sqrt(m)]`` from
@@ -211,15 +225,19 @@ def train_joint(i: int, q, v, u, v_end, config: dict, scaling: dict, kind: str):
         psi = Mlp.create((delays.n_psi, n_psi, 1), seed=seed + 100)
         passes = int(config["static_passes"])
     mu, lr = tuple(config["mu"]), float(config["lr"])
+    # Pass 0: the untrained nets; pass p: the mean squared a-priori error while learning in pass p.
     curve = [run_pass(_fresh(delays, phi, psi, scaling, kind, mu, lr), q, v, u, v_end, learn=False)]
     failures = 0
     for _ in range(passes):
         model = _fresh(delays, phi, psi, scaling, kind, mu, lr)
-        run_pass(model, q, v, u, v_end, learn=True)
+        curve.append(run_pass(model, q, v, u, v_end, learn=True))
         failures += model.equilibrium_failures
         phi, psi = model.phi_net.net, model.psi_net.net
-        curve.append(run_pass(_fresh(delays, phi, psi, scaling, kind, mu, lr), q, v, u, v_end, learn=False))
-    record = {"mse_per_pass": curve, "passes": passes, "equilibrium_failures_while_training": failures}
+    final = run_pass(_fresh(delays, phi, psi, scaling, kind, mu, lr), q, v, u, v_end, learn=False)
+    record = {"mse_per_pass": curve, "mse_after_training": final, "passes": passes,
+              "mse": "mean over the samples of e^2, e = q'(k+1) - (phi^ + psi^ u(k)) in (rad/s)^2 or (m/s)^2; "
+                     "pass 0 and after training: without learning; pass p: a-priori errors while learning",
+              "equilibrium_failures_while_training": failures}
     return phi, psi, record
 
 
@@ -240,7 +258,7 @@ def build_document(config: dict, progress: bool = False, data=None) -> dict:
             entry.setdefault("training", {})[kind] = record
             if progress:
                 print(f"{PROG}: {joint} {kind}: prediction MSE {record['mse_per_pass'][0]:.3g} -> "
-                      f"{record['mse_per_pass'][-1]:.3g} (rad/s)^2 after {record['passes']} passes",
+                      f"{record['mse_after_training']:.3g} after {record['passes']} passes",
                       file=sys.stderr)
         joints[joint] = entry
     return {

@@ -228,3 +228,23 @@ def test_dnn_tracks_its_training_reference_from_a_mismatched_start():
     err = np.abs(log.position - log.ref_position)
     assert np.all(err[0] > 0.019)                                          # it starts away ...
     assert np.all(err[20:].max(axis=0) < 0.01)                             # ... and follows after 0.2 s
+
+
+def test_the_static_nets_are_the_chapter_3_mlp_and_its_backprop_step():
+    from nn_controllers.dnn import _StaticNet
+    from nn_controllers.networks.mlp import Mlp
+
+    rng = np.random.default_rng(4)
+    mlp = Mlp.create((7, 3, 1), seed=2)
+    net = _StaticNet(mlp, lr=0.1)
+    for _ in range(5):
+        z = rng.uniform(-1, 1, 7)
+        y = net.value(z)
+        assert y == pytest.approx(float(mlp.forward(z)[0]), rel=1e-13)
+        err = float(rng.normal())
+        net.learn(z, y, err, 0.5)
+        gw, gb = mlp.gradient(z, [y + 0.5 * err])                   # E = 1/2 (y_d - y)^2, y_d - y = 0.5 err
+        mlp = mlp.with_params([w - 0.1 * g for w, g in zip(mlp.weights, gw)],
+                              [b - 0.1 * g for b, g in zip(mlp.biases, gb)])
+        for a, b in zip(net.net.weights + net.net.biases, mlp.weights + mlp.biases):
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)
