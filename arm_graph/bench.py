@@ -57,6 +57,7 @@ def sizes(scale: float = 1.0) -> dict:
         "lockstep_duration": max(0.1, round(12.0 * scale, 2)),
         "realtime_duration": max(0.2, round(60.0 * scale, 2)),
         "sleep_jitter_duration": max(0.1, round(10.0 * scale, 2)),
+        "train_dnn_passes": max(1, int(round(20 * min(scale, 1.0)))),
     }
 
 
@@ -118,6 +119,52 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
             "us_per_step": median * 1e6, "us_per_step_min": min(per_step) * 1e6,
             "cpu_us_per_step": float(np.median(cpu_per_step)) * 1e6,
             "substeps": config.substeps, "integration_step": config.integration_step, "_log": log}
+
+
+def dnn_equilibrium_iterations(scenario: str = SCENARIO) -> dict:
+    """Fixed-point iterations per step of the dnn controllers' equilibrium solves, over one run.
+
+    Per joint and sample, the iterations of NN_phi's and NN_psi's solves (the
+    nets relax from their previous equilibria); median, p99 and max over all.
+    """
+    from nn_controllers.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.plant import PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    config = PlantConfig()
+    controllers = build_controllers("dnn", _joint_names(), config.control_period)
+    per_solve: list[int] = []
+
+    class Recording:
+        """The dnn controller of one joint, recording its nets' iterations after each step."""
+
+        def __init__(self, law):
+            self.law, self.joints, self.centralized = law, law.joints, False
+
+        def reset(self, obs):
+            self.law.reset(obs)
+
+        def step(self, obs):
+            out = self.law.step(obs)
+            per_solve.extend((self.law.model.phi_net.iterations, self.law.model.psi_net.iterations))
+            return out
+
+    log = run_closed_loop(load_scenario(scenario), [Recording(c) for c in controllers], config)
+    it = np.array(per_solve, dtype=float)
+    failures = sum(c.model.equilibrium_failures for c in controllers)
+    return {"scenario": scenario, "status": log.status, "solves": int(it.size),
+            "median": float(np.median(it)), "p99": float(np.percentile(it, 99)), "max": int(it.max()),
+            "failures": int(failures)}
+
+
+def train_dnn_time(passes: int = 20) -> dict:
+    """Wall time of ``arm_train_dnn``'s whole regeneration (data run, both kinds of nets), in process."""
+    from nn_controllers import train_dnn
+
+    config = train_dnn.config_from(passes=passes, static_passes=passes)
+    t0, c0 = time.perf_counter(), time.process_time()
+    train_dnn.render(train_dnn.build_document(config))
+    return {"passes": passes, "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0}
 
 
 def trajectory_inputs(log) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -534,6 +581,14 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
     res["in_process_mrac"] = mrac
+    progress(f"in-process closed loop with three dnn joints ({s['inprocess_seconds']:.2f} s) ...")
+    dnn = inprocess_loop(s["inprocess_seconds"], controller="dnn")
+    dnn.pop("_log")
+    res["in_process_dnn"] = dnn
+    progress("dnn equilibrium iterations per solve (one run) ...")
+    res["dnn_iterations"] = dnn_equilibrium_iterations()
+    progress(f"arm_train_dnn ({s['train_dnn_passes']} passes) ...")
+    res["train_dnn"] = train_dnn_time(s["train_dnn_passes"])
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
@@ -566,6 +621,27 @@ def _goal(ok: bool) -> str:
     return "yes" if ok else "**no**"
 
 
+def dnn_rows(res: dict) -> list[tuple[str, str, str]]:
+    """The rows of the dnn measurements (those present in ``res``)."""
+    rows = []
+    dn = res.get("in_process_dnn")
+    if dn:
+        rows.append(("in-process loop with three dnn joints, multiple of real time",
+                     f"{dn['realtime_factor']:.1f}x",
+                     f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(dn['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
+                     f"{dn['us_per_step']:.1f} us/step"))
+    di = res.get("dnn_iterations")
+    if di:
+        rows.append(("dnn equilibrium iterations per solve", f"median {di['median']:g}, p99 {di['p99']:g}",
+                     f"max {di['max']}; {di['solves']} solves of NN_phi and NN_psi on {di['scenario']}, "
+                     f"{di['failures']} not converged"))
+    td = res.get("train_dnn")
+    if td:
+        rows.append(("arm_train_dnn, whole regeneration", f"{td['seconds']:.1f} s",
+                     f"{td['passes']} passes of each net kind; CPU {td['cpu_seconds']:.1f} s"))
+    return rows
+
+
 def markdown(res: dict) -> str:
     """The results as markdown tables (measurement, value, goal / floor)."""
     rows = []
@@ -578,6 +654,7 @@ def markdown(res: dict) -> str:
                      f"{mr['realtime_factor']:.1f}x",
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
                      f"{mr['us_per_step']:.1f} us/step"))
+    rows += dnn_rows(res)
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
                  f"best run {lp['us_per_step_min']:.1f} us"))

@@ -114,3 +114,15 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
         domains.add(res["ping_pong_events"]["domain_id"])
     assert len(domains) == 4 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
+
+
+def test_dnn_measurements():
+    it = bench.dnn_equilibrium_iterations("step")
+    assert it["status"] == "finished" and it["solves"] == 2 * 3 * 120
+    assert 1 <= it["median"] <= it["p99"] <= it["max"]
+    tr = bench.train_dnn_time(passes=1)
+    assert tr["passes"] == 1 and positive(tr["seconds"])
+    rows = bench.dnn_rows({"in_process_dnn": {"realtime_factor": 150.0, "us_per_step": 66.0},
+                           "dnn_iterations": it, "train_dnn": tr})
+    assert [r[0] for r in rows] == ["in-process loop with three dnn joints, multiple of real time",
+                                    "dnn equilibrium iterations per solve", "arm_train_dnn, whole regeneration"]
