@@ -51,10 +51,14 @@ CONTROLLERS = {
     "mrac2": ("mrac2", {}),
     "computed_torque": ("computed_torque", {}),
 }
-# Probes: on-line learning on (the dynamical nets with the default step sizes, the static nets).
+# Probes: on-line learning on: the dynamical nets with plain LMS (4.8)-(4.11) and with normalized LMS
+# at the default step 0.01 and at 0.05; the static nets with back-propagation.
 PROBES = {
-    "dnn + on-line LMS": ("dnn", {"online_learning": True}),
-    "dnn static + on-line backprop": ("dnn", {"network": "static", "online_learning": True}),
+    "dnn + on-line LMS, plain": ("dnn", {"online_learning": True, "normalized_lms": False}),
+    "dnn + on-line LMS, normalized": ("dnn", {"online_learning": True}),
+    "dnn + on-line LMS, normalized, mu = 0.05": ("dnn", {"online_learning": True, "mu1": 0.05, "mu2": 0.05,
+                                                       "mu3": 0.05}),
+    "dnn static + on-line backprop, normalized": ("dnn", {"network": "static", "online_learning": True}),
 }
 # What "the joint outputs closely follow the required patterns after the first 0.2 s" is tested as,
 # on dnn_mismatch: after t = 0.2 s the end-effector error stays below 10 % of the initial end-effector
@@ -132,10 +136,12 @@ def plot_joints(log, path) -> None:
     _save_compact(fig, path)
 
 
-def study(out: Path, progress: bool = True) -> dict:
+def study(out: Path, progress: bool = True, motions=MOTIONS) -> dict:
+    """Every run; ``motions``: the Chapter 3 scenarios besides dnn_mismatch (all by default)."""
     out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for scenario in (MAIN,) + MOTIONS:
+    motions = tuple(motions)
+    for scenario in (MAIN,) + motions:
         logs = {}
         for label, (ctl, ov) in list(CONTROLLERS.items()) + (list(PROBES.items()) if scenario == MAIN else []):
             log, diag = run(scenario, ctl, ov)
@@ -149,7 +155,7 @@ def study(out: Path, progress: bool = True) -> dict:
         if scenario == MAIN:
             plot_joints(logs["dnn"], out / f"{MAIN}_joints.png")
         plot_comparison(logs, out / f"{scenario}.png", title=f"{scenario}: end-effector error")
-    doc = {"after_s": AFTER, "criterion": CLOSELY_TEXT, "controllers": {k: [c, o] for k, (c, o) in CONTROLLERS.items()},
+    doc = {"after_s": AFTER, "criterion": CLOSELY_TEXT, "motions": list(motions), "controllers": {k: [c, o] for k, (c, o) in CONTROLLERS.items()},
            "probes": {k: [c, o] for k, (c, o) in PROBES.items()}, "runs": results,
            "verdict": verdict(results[MAIN]["dnn"]),
            "verdict_static": verdict(results[MAIN]["dnn static"])}
@@ -164,6 +170,7 @@ def _mm(x) -> str:
 def report(doc: dict, out: Path, path: Path) -> str:
     rel = Path("chapter4_arm") if out.name == "chapter4_arm" else out
     runs = doc["runs"]
+    motions = tuple(doc["motions"])
     v = doc["verdict"]
     m = runs[MAIN]["dnn"]
     lines = [
@@ -217,7 +224,7 @@ def report(doc: dict, out: Path, path: Path) -> str:
         "| scenario | " + " | ".join(f"`{c}`" for c in CONTROLLERS) + " |",
         "|---|" + "---|" * len(CONTROLLERS),
     ]
-    for scenario in (MAIN,) + MOTIONS:
+    for scenario in (MAIN,) + motions:
         cells = []
         for c in CONTROLLERS:
             r = runs[scenario][c]
@@ -225,10 +232,10 @@ def report(doc: dict, out: Path, path: Path) -> str:
             cells.append(f"{_mm(r['rms_ee_after'])} / {_mm(r['max_ee_after'])}{star}")
         lines.append(f"| `{scenario}` | " + " | ".join(cells) + " |")
     best = {s: min(CONTROLLERS, key=lambda c: runs[s][c]["rms_ee_after"] if runs[s][c]["status"] == "finished"
-                   else math.inf) for s in (MAIN,) + MOTIONS}
-    dnn_vs = {c: sum(runs[s]["dnn"]["rms_ee_after"] < runs[s][c]["rms_ee_after"] for s in (MAIN,) + MOTIONS)
+                   else math.inf) for s in (MAIN,) + motions}
+    dnn_vs = {c: sum(runs[s]["dnn"]["rms_ee_after"] < runs[s][c]["rms_ee_after"] for s in (MAIN,) + motions)
               for c in CONTROLLERS if c != "dnn"}
-    n = len(MOTIONS) + 1
+    n = len(motions) + 1
     lines += [
         "",
         "Lowest RMS per scenario: " + ", ".join(f"`{s}` {best[s]}" for s in best) + ". "
@@ -237,14 +244,14 @@ def report(doc: dict, out: Path, path: Path) -> str:
         "",
         "dnn diagnostics per scenario (floor hits / equilibrium failures / held commands, summed over the "
         "joints): " + ", ".join(f"`{s}` {runs[s]['dnn']['floor_hits']} / {runs[s]['dnn']['equilibrium_failures']}"
-                                f" / {runs[s]['dnn']['held_commands']}" for s in (MAIN,) + MOTIONS) + ".",
+                                f" / {runs[s]['dnn']['held_commands']}" for s in (MAIN,) + motions) + ".",
         "",
         "The Chapter 3 motions start with the 0.2 s learning signal and no mismatch, and they leave the "
         "training reference's range (the dissertation warns that the training trajectories must be chosen "
         "with respect to the ones to be followed): they measure how far the identified models carry.",
         "",
     ]
-    for s in (MAIN,) + MOTIONS:
+    for s in (MAIN,) + motions:
         lines.append(f"![{s}]({rel}/{s}.png)")
     lines += ["", "## Probes: on-line learning during control", "",
               "| run on `dnn_mismatch` | status | RMS after 0.2 s (mm) | max after 0.2 s (mm) | saturations | "
@@ -253,16 +260,25 @@ def report(doc: dict, out: Path, path: Path) -> str:
         r = runs[MAIN][label]
         lines.append(f"| {label} | {r['status']} | {_mm(r['rms_ee_after'])} | {_mm(r['max_ee_after'])} | "
                      f"{r['saturations']} | {r['floor_hits']} | {r['equilibrium_failures']} |")
-    on, off = runs[MAIN]["dnn + on-line LMS"], runs[MAIN]["dnn"]
+    off = runs[MAIN]["dnn"]
+    plain, norm = runs[MAIN]["dnn + on-line LMS, plain"], runs[MAIN]["dnn + on-line LMS, normalized"]
+    fast = runs[MAIN]["dnn + on-line LMS, normalized, mu = 0.05"]
+
+    def compare(r):
+        if r["status"] != "finished" or not r["rms_ee_after"] <= 10 * off["rms_ee_after"]:
+            return f"fails (RMS after 0.2 s {_mm(r['rms_ee_after'])} mm, saturations {r['saturations']})"
+        word = "lowers" if r["rms_ee_after"] < off["rms_ee_after"] else "raises"
+        return f"{word} the RMS error after 0.2 s to {_mm(r['rms_ee_after'])} mm (from {_mm(off['rms_ee_after'])})"
+
     lines += ["",
-              "On-line LMS on the dynamical nets (step sizes mu1 = mu2 = mu3 = 0.01, the schema's defaults) "
-              + ("makes tracking worse on this run" if on["rms_ee_after"] > off["rms_ee_after"] else
-                 "improves tracking on this run")
-              + f" (RMS after 0.2 s {_mm(on['rms_ee_after'])} against {_mm(off['rms_ee_after'])} mm, saturations "
-              f"{on['saturations']}); this is why the bundled configuration has on-line learning off. The "
-              "static nets with one back-propagation step per sample "
-              + ("do better than without" if runs[MAIN]["dnn static + on-line backprop"]["rms_ee_after"]
-                 < runs[MAIN]["dnn static"]["rms_ee_after"] else "do not do better than without") + ".",
+              "On-line learning during control, with the step sizes of the schema (mu1 = mu2 = mu3 = 0.01): plain "
+              f"LMS (4.8)-(4.11) {compare(plain)}; normalized LMS (the error divided by 1 + |z|^2 of the net's "
+              f"input) {compare(norm)}; normalized with mu = 0.05 {compare(fast)}. Why plain LMS fails: the nets' "
+              "inputs are the regressors whitened over the training data, where |z| <= 3; during control from a "
+              "mismatched start they reach |z| ~ 50-100 (the differences q(k) - q(k-1) that had little variance "
+              "in training), so a fixed step has mu |z|^2 >> 2, the LMS stability bound. On-line learning stays "
+              "off in the bundled configuration, as on the arm in the dissertation; the verdict above is for "
+              "that configuration.",
               ""]
     text = "\n".join(lines) + "\n"
     path.write_text(text)
@@ -273,9 +289,11 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m arm_studies.chapter4_arm", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", type=Path, default=Path("docs/chapter4_arm"))
     p.add_argument("--report", type=Path, default=None)
+    p.add_argument("--motions", nargs="*", default=list(MOTIONS), help="Chapter 3 scenarios to run besides "
+                   f"{MAIN} (default: all of %(default)s)")
     p.add_argument("--quiet", action="store_true")
     args = p.parse_args(argv)
-    doc = study(args.out, progress=not args.quiet)
+    doc = study(args.out, progress=not args.quiet, motions=args.motions)
     if args.report is not None:
         report(doc, args.out, args.report)
     print(f"verdict: {doc['verdict']['verdict']}", file=sys.stderr)

@@ -51,11 +51,19 @@ in the diagnostics, published on ``/<node>/status``); nothing is learnt from
 it. A non-finite command is replaced by the last finite one (``held``), so a
 non-finite effort never leaves :meth:`Dnn.step`.
 
-On-line learning (``online_learning``): at every sample k the error
+On-line learning (``online_learning``, off by default: the dissertation uses
+the trained networks on the arm): at every sample k the error
 ``e(k) = q'(k) - y^(k)`` of the prediction made at k-1 updates both nets by
 one LMS step (4.8)-(4.11) with ``mu1``, ``mu2``, ``mu3`` (the static nets: one
-back-propagation step of size ``static_lr``), exactly the step the off-line
-training (``arm_train_dnn``) repeats over the training data.
+back-propagation step of size ``static_lr``), the step the off-line training
+(``arm_train_dnn``) repeats over the training data. With ``normalized_lms``
+(default) the error is divided by ``1 + |z|^2`` of the net's input first
+(normalized LMS). Measured on ``dnn_mismatch``: during control the whitened
+inputs reach |z| ~ 50-100 (at most 3 on the training data), so plain LMS
+with mu = 0.01 has ``mu |z|^2 >> 2`` and joint 3 ran into its end stop (even
+at mu = 0.001); normalized, mu = 0.01 and 0.05 stayed stable on
+dnn_mismatch, parabolic, composite and unknown_load (0.2 did not).
+``docs/chapter4_arm_report.md`` has the probes.
 
 The static baseline (``network = static``): the same model with NN_phi and
 NN_psi the 3-layer MLPs of :mod:`.networks.mlp` (same inputs, same hidden
@@ -75,7 +83,7 @@ import numpy as np
 from stanford_arm_sim.dh import joint_names
 
 from .base import ControlOutput, Controller
-from .networks.dynamical import DynamicalNetwork, LmsConfig, lms_step
+from .networks.dynamical import DynamicalNetwork, LmsConfig, lms_update
 from .networks.mlp import INPUT_CLIP, Mlp
 from .params import param
 
@@ -156,8 +164,6 @@ class Regressors:
         self.started = False
         self.phi_offset, self.phi_map = (np.asarray(a, dtype=float) for a in phi_scaling)
         self.psi_offset, self.psi_map = (np.asarray(a, dtype=float) for a in psi_scaling)
-        self.z_phi = np.empty(d.n_phi)
-        self.z_psi = np.empty(d.n_psi)
 
     def push(self, q: float, v: float, u_prev: float) -> None:
         if not self.started:
@@ -179,15 +185,11 @@ class Regressors:
         d = self.delays
         return self.q[:d.m4 + 1] + self.v[:d.m5 + 1] + self.u[:d.m6]
 
-    def inputs(self) -> tuple[np.ndarray, np.ndarray]:
-        """(z_phi, z_psi) of the current sample: [1, scaled regressors] (views of preallocated buffers)."""
-        z = self.z_phi
-        z[0] = 1.0
-        z[1:] = self.phi_map.dot(np.subtract(self.raw_phi(), self.phi_offset))
-        w = self.z_psi
-        w[0] = 1.0
-        w[1:] = self.psi_map.dot(np.subtract(self.raw_psi(), self.psi_offset))
-        return z, w
+    def inputs(self) -> tuple[list, list]:
+        """(z_phi, z_psi) of the current sample: [1, whitened regressors], as lists of floats."""
+        z = self.phi_map.dot(np.subtract(self.raw_phi(), self.phi_offset)).tolist()
+        w = self.psi_map.dot(np.subtract(self.raw_psi(), self.psi_offset)).tolist()
+        return [1.0] + z, [1.0] + w
 
 
 class _DynamicNet:
@@ -205,8 +207,9 @@ class _DynamicNet:
         return self.net.read(self.eq)
 
     def learn(self, z, y: float, err: float, scale: float = 1.0) -> None:
-        """Move the output at ``z`` (currently ``y``, the state's equilibrium) along ``scale * err``."""
-        lms_step(self.net, self.eq, z, y + err, self.lms, scale)
+        """One LMS step (4.8)-(4.11) on the output error ``scale * err`` at the equilibrium of the last
+        solve, which was for ``z`` (nothing is learnt if that solve failed)."""
+        lms_update(self.net, self.eq, err * scale, self.lms)
 
     @property
     def failures(self) -> int:
@@ -269,8 +272,8 @@ class Prediction:
     psi: float
     f: float
     p: float
-    z_phi: np.ndarray
-    z_psi: np.ndarray
+    z_phi: list
+    z_psi: list
 
 
 class JointModel:
@@ -288,7 +291,7 @@ class JointModel:
         self.psi0 = float(scaling["psi_scale"])
         self.regressors = Regressors(delays, scaling["phi_inputs"], scaling["psi_inputs"])
         self.last: Prediction | None = None
-        self.u_last = 0.0
+        self.normalized = False     # normalized LMS (on-line): errors divided by 1 + |z|^2
 
     def observe(self, q: float, v: float, u_prev: float) -> None:
         self.regressors.push(q, v, u_prev)
@@ -305,8 +308,12 @@ class JointModel:
         if not math.isfinite(e):
             return e
         e_n = e / self.s_y
-        self.phi_net.learn(last.z_phi, last.f, e_n)
-        self.psi_net.learn(last.z_psi, last.p, e_n, self.psi0 * u_prev / self.s_y)
+        e_phi = e_psi = e_n
+        if self.normalized:
+            e_phi = e_n / (1.0 + sum([x * x for x in last.z_phi]))
+            e_psi = e_n / (1.0 + sum([x * x for x in last.z_psi]))
+        self.phi_net.learn(last.z_phi, last.f, e_phi)
+        self.psi_net.learn(last.z_psi, last.p, e_psi, self.psi0 * u_prev / self.s_y)
         return e
 
     def predict(self) -> Prediction:
@@ -315,7 +322,7 @@ class JointModel:
         f = self.phi_net.value(z_phi)
         p = self.psi_net.value(z_psi)
         v = self.regressors.v[0]
-        self.last = Prediction(v + self.s_y * f, self.psi0 * (1.0 + p), f, p, z_phi.copy(), z_psi.copy())
+        self.last = Prediction(v + self.s_y * f, self.psi0 * (1.0 + p), f, p, z_phi, z_psi)
         return self.last
 
     @property
@@ -430,6 +437,9 @@ class DnnConfig:
                          "(the 3-layer MLP baseline)", choices=NETWORKS, read_only=True)
     online_learning: bool = param(False, "keep learning during control: one LMS step (4.8)-(4.11) per sample on "
                                   "the prediction error e(k), NN_psi on u(k-1) e(k) (4.13)")
+    normalized_lms: bool = param(True, "divide the on-line learning error by 1 + |z|^2 (normalized LMS): "
+                                 "during control the whitened inputs leave the training range (|z| up to ~100 "
+                                 "against <= 3) and a fixed step diverges")
     mu1: float = param(0.01, "on-line LMS step of the output weights c (4.8)", 0.0, 10.0)
     mu2: float = param(0.01, "on-line LMS step of the recurrent weights W (4.9)", 0.0, 10.0)
     mu3: float = param(0.01, "on-line LMS step of the input weights B (4.10)", 0.0, 10.0)
@@ -477,13 +487,15 @@ class Dnn(Controller):
 
     def _build(self) -> None:
         c = self.config
-        self.model = joint_model(self.document, self.path, self.joint_name, c.delays(self.joints[0]), c.network, self.period,
-                                 (c.mu1, c.mu2, c.mu3), c.static_lr)
+        self.model = joint_model(self.document, self.path, self.joint_name, c.delays(self.joints[0]), c.network,
+                                 self.period, (c.mu1, c.mu2, c.mu3), c.static_lr)
+        self.model.normalized = c.normalized_lms
 
     def reconfigure(self, config) -> None:
         super().reconfigure(config)
         if not hasattr(self, "model"):
             return
+        self.model.normalized = config.normalized_lms
         lms = LmsConfig(config.mu1, config.mu2, config.mu3)
         for net in (self.model.phi_net, self.model.psi_net):
             if net.kind == "dynamic":

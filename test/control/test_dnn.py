@@ -248,3 +248,16 @@ def test_the_static_nets_are_the_chapter_3_mlp_and_its_backprop_step():
                               [b - 0.1 * g for b, g in zip(mlp.biases, gb)])
         for a, b in zip(net.net.weights + net.net.biases, mlp.weights + mlp.biases):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)
+
+
+def test_normalized_online_lms_keeps_the_loop_stable_where_plain_lms_does_not():
+    """The whitened inputs leave the training range during control (|z| ~ 100); normalized LMS divides
+    the step by 1 + |z|^2 (the documented probe of docs/chapter4_arm_report.md)."""
+    sc = load_scenario("dnn_mismatch")
+    errors = {}
+    for normalized in (True, False):
+        log = run_closed_loop(sc, build_controllers("dnn", JOINTS, T, overrides={
+            "online_learning": True, "normalized_lms": normalized}))
+        errors[normalized] = np.abs(log.position - log.ref_position)[20:].max(axis=0)
+    assert np.all(errors[True] < 0.02), errors[True]
+    assert errors[False].max() > 0.1, errors[False]
