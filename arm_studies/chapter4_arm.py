@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_graph.plotting import plot_comparison
+from nn_controllers.dnn import DnnConfig, default_weights_file
 from nn_controllers.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.arm import DEFAULT_EFFORT_LIMITS
 from stanford_arm_sim.dh import joint_names
@@ -70,16 +71,41 @@ CLOSELY_TEXT = ("after t = 0.2 s, the maximum end-effector error is at most 10 %
                 "not confirmed otherwise")
 
 
+class _Recording:
+    """A dnn controller whose one-step prediction errors e(k) = q'(k) - y^(k) are kept per sample."""
+
+    def __init__(self, law):
+        self.law, self.joints, self.centralized = law, law.joints, False
+        self.errors: list[float] = []
+
+    def reset(self, obs):
+        self.law.reset(obs)
+
+    def step(self, obs):
+        out = self.law.step(obs)
+        self.errors.append(float(out.diagnostics["prediction_error"]))
+        return out
+
+
 def run(scenario: str, controller: str, overrides: dict):
     sc = load_scenario(scenario)
     cs = build_controllers(controller, JOINTS, T, overrides=overrides)
     diag = {"floor_hits": 0, "equilibrium_failures": 0, "held_commands": 0}
-    log = run_closed_loop(sc, cs)
-    if controller == "dnn":
-        for c in cs:
-            diag["floor_hits"] += c.floor_hits
-            diag["equilibrium_failures"] += c.model.equilibrium_failures
-            diag["held_commands"] += c.held_commands
+    if controller != "dnn":
+        return run_closed_loop(sc, cs), diag
+    rec = [_Recording(c) for c in cs]
+    log = run_closed_loop(sc, rec)
+    k0 = int(round(AFTER / T))
+    for c in cs:
+        diag["floor_hits"] += c.floor_hits
+        diag["equilibrium_failures"] += c.model.equilibrium_failures
+        diag["held_commands"] += c.held_commands
+    # One-step prediction error of the identified models along the run (from sample 1 on), per joint.
+    with np.errstate(over="ignore"):       # a diverging probe's errors overflow: inf, not a warning
+        diag["prediction_rms"] = [float(np.sqrt(np.mean(np.square(r.errors[1:])))) for r in rec]
+        diag["prediction_rms_after"] = [float(np.sqrt(np.mean(np.square(r.errors[k0:])))) for r in rec]
+    diag["prediction_median_after"] = [float(np.median(np.abs(r.errors[k0:]))) for r in rec]
+    diag["floor_hits_per_joint"] = [c.floor_hits for c in cs]
     return log, diag
 
 
@@ -90,6 +116,7 @@ def metrics_of(log, diag: dict) -> dict:
     after = ee[k0:]
     sat_after = int(np.sum(np.abs(log.effort[k0 + 1:]) >= 0.999 * np.array(DEFAULT_EFFORT_LIMITS[:3])))
     out = {"status": log.status, "initial_ee_error": float(ee[0]),
+           "time_of_max_after": float((k0 + int(np.argmax(after))) * T) if after.size else math.nan,
            "rms_ee_after": float(np.sqrt(np.mean(after**2))) if after.size else math.nan,
            "max_ee_after": float(after.max()) if after.size else math.nan,
            "rms_ee_all": float(np.sqrt(np.mean(ee**2))), "saturations": [int(s) for s in log.saturations],
@@ -167,6 +194,31 @@ def _mm(x) -> str:
     return "-" if x is None or not math.isfinite(x) else f"{1e3 * x:.2f}"
 
 
+def _why(doc: dict) -> str:
+    """Probes of the verdict: where the error peaks, how well the identified models predict along the run."""
+    runs = doc["runs"]
+    m, st = runs[MAIN]["dnn"], runs[MAIN]["dnn static"]
+    train = json.loads(default_weights_file().read_text())["joints"]
+    rms_train = {kind: [math.sqrt(train[j]["training"][kind]["mse_after_training"]) for j in JOINTS]
+                 for kind in ("dynamic", "static")}
+    def fmt(xs, unit="rad"):
+        return ", ".join(f"{x:.4f} {unit if i < 2 else unit.replace('rad', 'm')}" for i, x in enumerate(xs))
+
+    return (f"Probes. Under dnn the largest end-effector error after 0.2 s is at t = {m['time_of_max_after']:.2f} s "
+            f"(largest errors of joints 1-3 after 0.2 s: {fmt(m['max_joint_error_after'])}). The identified "
+            f"models' one-step velocity prediction error along this run, RMS per joint after 0.2 s: dynamical nets "
+            f"{fmt(m['prediction_rms_after'], 'rad/s')}, static nets {fmt(st['prediction_rms_after'], 'rad/s')}; on "
+            f"the training data after training: dynamical {fmt(rms_train['dynamic'], 'rad/s')}, static "
+            f"{fmt(rms_train['static'], 'rad/s')}; median absolute prediction error after 0.2 s: dynamical "
+            f"{fmt(m['prediction_median_after'], 'rad/s')}, static {fmt(st['prediction_median_after'], 'rad/s')}; "
+            f"psi floor hits per joint: dynamical {m['floor_hits_per_joint']}, static {st['floor_hits_per_joint']} "
+            f"(the floor is {100 * DnnConfig().psi_min / train['joint_3']['scaling']['psi_scale']:.0f} % of joint 3's "
+            "least-squares input gain psi_0: a psi^ under it is far from the data). With (4.20) the velocity error of each sample is the model's prediction "
+            "error, so the ranking of the two kinds of nets in tracking follows the ranking of their prediction "
+            "errors; the dissertation's finding that the dynamical network identifies better than the static one "
+            "(Examples 4.1-4.5) does not carry over to the arm here, with the training of `arm_train_dnn`.")
+
+
 def report(doc: dict, out: Path, path: Path) -> str:
     rel = Path("chapter4_arm") if out.name == "chapter4_arm" else out
     runs = doc["runs"]
@@ -192,7 +244,7 @@ def report(doc: dict, out: Path, path: Path) -> str:
         "240 samples at T = 0.01 s) with a +-5 N m random dither added to the computed torque (without it the "
         "closed-loop data do not identify psi: see `nn_controllers/train_dnn.py`). `dnn static` is the same "
         "model with 3-layer MLPs (back-propagation), trained by the same command on the same data. On-line "
-        "learning is off in the bundled configuration (the probes below say why).",
+        "learning is off in the bundled configuration, as on the arm in the dissertation (probes below).",
         "",
         "## The claim",
         "",
@@ -213,6 +265,8 @@ def report(doc: dict, out: Path, path: Path) -> str:
         f"psi floor hits {m['floor_hits']}, equilibrium failures {m['equilibrium_failures']}, held commands "
         f"{m['held_commands']}. The static-network baseline under the same criterion: "
         f"**{doc['verdict_static']['verdict']}**.",
+        "",
+        _why(doc),
         "",
         f"![joints]({rel}/{MAIN}_joints.png)",
         "",
