@@ -164,6 +164,20 @@ class Regressors:
         self.started = False
         self.phi_offset, self.phi_map = (np.asarray(a, dtype=float) for a in phi_scaling)
         self.psi_offset, self.psi_map = (np.asarray(a, dtype=float) for a in psi_scaling)
+        # Both nets' inputs in one product: z = M h - b, h = [q(k)..., q'(k)..., u(k-1)...] the whole
+        # history; M = [T_phi S_phi; T_psi S_psi] (S picks each net's regressors), b = [T_phi o_phi; T_psi o_psi].
+        n_h = self.nq + self.nv + self.nu
+
+        def pick(nq, nv, nu):
+            rows = [i for i in range(nq)] + [self.nq + i for i in range(nv)] + [self.nq + self.nv + i for i in range(nu)]
+            S = np.zeros((len(rows), n_h))
+            S[np.arange(len(rows)), rows] = 1.0
+            return S
+
+        S_phi, S_psi = pick(d.m1 + 1, d.m2 + 1, d.m3), pick(d.m4 + 1, d.m5 + 1, d.m6)
+        self._map = np.vstack([self.phi_map @ S_phi, self.psi_map @ S_psi])
+        self._bias = np.concatenate([self.phi_map @ self.phi_offset, self.psi_map @ self.psi_offset])
+        self._split = d.n_phi - 1
 
     def push(self, q: float, v: float, u_prev: float) -> None:
         if not self.started:
@@ -186,10 +200,11 @@ class Regressors:
         return self.q[:d.m4 + 1] + self.v[:d.m5 + 1] + self.u[:d.m6]
 
     def inputs(self) -> tuple[list, list]:
-        """(z_phi, z_psi) of the current sample: [1, whitened regressors], as lists of floats."""
-        z = self.phi_map.dot(np.subtract(self.raw_phi(), self.phi_offset)).tolist()
-        w = self.psi_map.dot(np.subtract(self.raw_psi(), self.psi_offset)).tolist()
-        return [1.0] + z, [1.0] + w
+        """(z_phi, z_psi) of the current sample: [1, whitened regressors] (``T (x - offset)`` of each
+        net's regressors x, computed as ``T x - T offset``), as lists of floats."""
+        z = (self._map.dot(self.q + self.v + self.u) - self._bias).tolist()
+        n = self._split
+        return [1.0] + z[:n], [1.0] + z[n:]
 
 
 class _DynamicNet:
@@ -264,7 +279,7 @@ class _StaticNet:
             self.w0, self.b0, self.w1, self.b1 = w0, b0, w1, b1
 
 
-@dataclass
+@dataclass(slots=True)
 class Prediction:
     """What the model said at sample k: phi^, psi^ (before the floor) and the net inputs."""
 
