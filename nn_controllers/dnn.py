@@ -26,9 +26,10 @@ Readings (docs/decisions.md, "The dnn joint controller"):
   inverse has the sampled zero at -1 (MRAC's docstring). Position tracking
   comes from the modified velocity reference (3.1),
   ``y_d(k+1) = q'_r(k+1) + c [q_r(k) - q(k)]``, ``c = position_gain``.
-* Scaling. The nets see every regressor mapped onto [-1, 1] by the range of
-  the training data (stored with the weights), plus a constant input 1: (4.2)
-  has no bias, and without one a net cannot give the constant part of phi
+* Scaling. The nets see the regressors whitened over the training data
+  (``z = T (x - mean)``, uncorrelated unit-variance components: the delayed
+  samples q(k), q(k-1), ... are nearly collinear, and LMS on them crawled;
+  stored with the weights), plus a constant input 1: (4.2) has no bias, and without one a net cannot give the constant part of phi
   (gravity). NN_phi gives the velocity change over one sample in units of
   ``s_y`` (its largest size in the training data) and NN_psi the input gain
   relative to ``psi_0``, a least-squares estimate of the mean input gain from
@@ -43,6 +44,9 @@ Readings (docs/decisions.md, "The dnn joint controller"):
 * ``|psi^|`` is floored at ``psi_min`` with the known sign (positive: a torque
   accelerates its joint its way), as MRAC's ``b0_min``; every hit is counted
   (``floor_hits``).
+
+Cost: about 21 us per joint and sample (CPU time, composite, bundled nets),
+of which the two equilibrium solves are about 13 us (``make bench``).
 
 Equilibria. Each net keeps its :class:`~.networks.dynamical.Equilibrium`; a
 solve that does not converge keeps the last good equilibrium (the

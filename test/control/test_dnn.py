@@ -261,3 +261,22 @@ def test_normalized_online_lms_keeps_the_loop_stable_where_plain_lms_does_not():
         errors[normalized] = np.abs(log.position - log.ref_position)[20:].max(axis=0)
     assert np.all(errors[True] < 0.02), errors[True]
     assert errors[False].max() > 0.1, errors[False]
+
+
+def test_the_net_inputs_are_the_whitened_regressors_of_4_21():
+    from nn_controllers.dnn import Delays, Regressors
+
+    d = Delays(3, 2, 0, 3, 2, 1)
+    rng = np.random.default_rng(0)
+    (o1, T1), (o2, T2) = (rng.normal(size=7), rng.normal(size=(7, 7))), (rng.normal(size=8), rng.normal(size=(8, 8)))
+    r = Regressors(d, (o1, T1), (o2, T2))
+    samples = rng.normal(size=(6, 3))
+    for q, v, u in samples:
+        r.push(q, v, u)
+    q, v, u = samples[::-1, 0], samples[::-1, 1], samples[::-1, 2]       # newest first
+    assert r.raw_phi() == [*q[:4], *v[:3]]                                 # q(k)..q(k-3), q'(k)..q'(k-2), no u
+    assert r.raw_psi() == [*q[:4], *v[:3], u[0]]                           # ... and u(k-1)
+    z_phi, z_psi = r.inputs()
+    assert z_phi[0] == z_psi[0] == 1.0
+    np.testing.assert_allclose(z_phi[1:], T1 @ (np.array(r.raw_phi()) - o1), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(z_psi[1:], T2 @ (np.array(r.raw_psi()) - o2), rtol=1e-12, atol=1e-12)
