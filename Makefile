@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 classifier composite clean
+.PHONY: venv demo test stress bench experiment chapter3 chapter4 classifier composite clean
 
 venv: $(STAMP)
 
@@ -35,6 +35,9 @@ experiment: $(STAMP)
 
 chapter3: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
+
+chapter4: $(STAMP)
+	$(BIN)/python -m arm_studies.chapter4 --out docs/chapter4 --report docs/chapter4_report.md
 
 classifier: $(STAMP)
 	$(BIN)/arm_train_classifier

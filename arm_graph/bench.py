@@ -228,6 +228,49 @@ def naive_rk4(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
     return _time_integrator(naive_rk4_hold, inputs, substeps, h, seconds)
 
 
+def dynamical_network(passes: int = 3) -> dict:
+    """The dynamical network of Sec. 4.2 on Example 4.4's identification (Chen's plant, 400 samples):
+    equilibrium iterations per solve (median, p99, max, failures) and time per evaluation and per LMS step.
+
+    NN_phi (3 inputs, 2 nodes, taught y(k+1)) and NN_psi (3 inputs, 3 nodes, taught the plant's constant
+    psi = 1.2) start at ``W = B = I``, ``c = 0.1`` and learn with mu = 0.1 for ``passes`` passes; every
+    solve of both nets is counted; then one pass of evaluations alone is timed."""
+    from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig, lms_step
+
+    k = np.arange(1, 401)
+    r = np.pi * k / 4.0
+    u = 0.2 * (np.sin(0.5 * r) + np.cos(2 * r) + np.sin(3 * r) ** 2 + np.cos(4 * r) ** 3 + np.cos(5 * r)
+               + np.sin(20 * r))
+    y = np.zeros(401)
+    for i in range(400):
+        y[i + 1] = 0.8 * np.sin(2.0 * y[i]) + 1.2 * u[i]
+    Z = [[y[i], y[i - 1], y[i - 2]] for i in range(2, 400)]
+    nets = [DynamicalNetwork.identity(DynamicalConfig(3, n), c=[0.1] * n) for n in (2, 3)]
+    eqs = [n.equilibrium() for n in nets]
+    lms = LmsConfig(0.1, 0.1, 0.0)
+    its, learn_time, steps = [], 0.0, 0
+    for _ in range(passes):
+        for i, z in enumerate(Z):
+            t0 = time.perf_counter()
+            for n, eq in zip(nets, eqs):
+                lms_step(n, eq, z, y[i + 3] if n is nets[0] else 1.2, lms)
+                its.append(eq.iterations)
+            learn_time += time.perf_counter() - t0
+            steps += 2
+    eval_time, evals = 0.0, 0
+    t0 = time.perf_counter()
+    for z in Z:
+        for n, eq in zip(nets, eqs):
+            n.output(z, eq)
+    eval_time = time.perf_counter() - t0
+    evals = 2 * len(Z)
+    its = np.array(its)
+    return {"solves": int(its.size), "failures": int(sum(eq.failures for eq in eqs)),
+            "iterations_median": float(np.median(its)), "iterations_p99": float(np.percentile(its, 99)),
+            "iterations_max": int(its.max()), "us_per_eval": 1e6 * eval_time / evals,
+            "us_per_lms_step": 1e6 * learn_time / steps}
+
+
 def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:
     """Time of ``step()`` of every registered controller type on the observations of a closed loop.
 
@@ -534,6 +577,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
     res["in_process_mrac"] = mrac
+    progress("dynamical network (Sec. 4.2): equilibrium iterations and evaluation time ...")
+    res["dynamical_network"] = dynamical_network()
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
@@ -590,6 +635,13 @@ def markdown(res: dict) -> str:
                  f"{ig['us_per_step']:.1f} us/step; by CPU time {ig['floor_ratio_cpu']:.2f}x"))
     rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x",
                  f"{nv['us_per_step']:.1f} us/step; by CPU time {nv['floor_ratio_cpu']:.2f}x"))
+    dn = res.get("dynamical_network")
+    if dn:
+        rows.append(("dynamical network (Sec. 4.2), equilibrium iterations per solve",
+                     f"median {dn['iterations_median']:.0f}, p99 {dn['iterations_p99']:.0f}",
+                     f"max {dn['iterations_max']}, {dn['failures']} failed of {dn['solves']} (Example 4.4 "
+                     f"identification, LMS on); {dn['us_per_eval']:.1f} us per evaluation, "
+                     f"{dn['us_per_lms_step']:.1f} us per LMS step"))
     for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor, as the nodes)"),
                        ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor)")):
         pp = res.get(key)

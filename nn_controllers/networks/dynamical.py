@@ -169,11 +169,12 @@ class Equilibrium:
     the fallback), ``g`` its sigmoid outputs ``g(u)``, ``z`` the input it is the
     equilibrium for; ``converged`` and ``iterations`` describe the last solve;
     ``solves`` and ``failures`` count them all; ``max_iterations`` is the
-    largest iteration count of a converged solve. Held as tuples of floats
+    largest iteration count of a converged solve, ``total_iterations`` their sum. Held as tuples of floats
     (the solver's kernel works on Python floats); the properties give arrays.
     """
 
-    __slots__ = ("_u", "_g", "_z", "converged", "iterations", "solves", "failures", "max_iterations")
+    __slots__ = ("_u", "_g", "_z", "converged", "iterations", "solves", "failures", "max_iterations",
+                 "total_iterations")
 
     def __init__(self, n: int, m: int, u0=None):
         u = np.zeros(n) if u0 is None else np.array(u0, dtype=float).reshape(n)
@@ -187,6 +188,7 @@ class Equilibrium:
         self.solves = 0
         self.failures = 0
         self.max_iterations = 0
+        self.total_iterations = 0
 
     @property
     def u(self) -> np.ndarray:
@@ -356,6 +358,7 @@ class DynamicalNetwork:
         eq._g = tuple([s * f(k * x) for x in u])
         eq._z = zt
         eq.converged = True
+        eq.total_iterations += it
         if it > eq.max_iterations:
             eq.max_iterations = it
         return True

@@ -38,6 +38,11 @@ psi_min``, as MRAC's ``b0_min``): below it the floor is used and
 (``observe(..., learn=False)``). ``u_limit`` (default none) clips the command
 and ``u_clips`` counts it.
 
+``psi_scale`` (default 1): ``psi^ = psi_scale NN_psi``. For a sampled
+continuous plant (4.16) of relative degree two, ``y(k+1)`` depends on ``u(k)``
+through about ``g T^2 / 2``; with ``psi_scale = T^2 / 2`` the net learns the
+order-one ``g`` instead of a number of order 1e-5 (docs/decisions.md).
+
 Per sample k, in this order::
 
     e = model.observe(y_k)          # learns from e(k) if a prediction exists (and learn=True)
@@ -153,7 +158,8 @@ class IdentificationModel:
     """``y(k+1) = phi^ + psi^ u(k)`` (4.13) with its regressor history, learning and control law (4.20)."""
 
     def __init__(self, phi_regressor: Regressor, psi_regressor: Regressor, phi, psi,
-                 psi_min: float = 1e-3, psi_sign: float = 1.0, u_limit: float = math.inf):
+                 psi_min: float = 1e-3, psi_sign: float = 1.0, u_limit: float = math.inf,
+                 psi_scale: float = 1.0):
         if phi_regressor.orders != psi_regressor.orders:
             raise ValueError("phi and psi regressors must cover the same output derivatives")
         for name, reg, net in (("phi", phi_regressor, phi), ("psi", psi_regressor, psi)):
@@ -165,6 +171,9 @@ class IdentificationModel:
             raise ValueError(f"psi_sign must be +1 or -1, got {psi_sign!r}")
         if not u_limit > 0:
             raise ValueError(f"u_limit must be positive, got {u_limit!r}")
+        if not (math.isfinite(psi_scale) and psi_scale > 0):
+            raise ValueError(f"psi_scale must be positive and finite, got {psi_scale!r}")
+        self.psi_scale = float(psi_scale)
         self.phi_regressor, self.psi_regressor = phi_regressor, psi_regressor
         self.phi, self.psi = phi, psi
         self.psi_min, self.psi_sign, self.u_limit = float(psi_min), float(psi_sign), float(u_limit)
@@ -231,14 +240,14 @@ class IdentificationModel:
         e = y_now[0] - y_hat
         if learn and math.isfinite(e):
             self.phi.learn(e)                   # NN_phi from e
-            self.psi.learn(u * e)               # NN_psi from u e (4.13)
+            self.psi.learn(self.psi_scale * u * e)   # NN_psi from u e (4.13), d e / d NN_psi = psi_scale u
         return e
 
     def evaluate(self) -> tuple[float, float]:
         """phi^ and psi^ at the current sample's regressors."""
         z_phi, z_psi = self.regressors()
         self.phi_value = self.phi.evaluate(z_phi)
-        self.psi_value = self.psi.evaluate(z_psi)
+        self.psi_value = self.psi_scale * self.psi.evaluate(z_psi)
         return self.phi_value, self.psi_value
 
     def apply(self, u: float) -> float:

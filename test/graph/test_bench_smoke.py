@@ -114,3 +114,21 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
         domains.add(res["ping_pong_events"]["domain_id"])
     assert len(domains) == 4 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
+
+
+def test_dynamical_network_iterations():
+    r = bench.dynamical_network(passes=1)
+    assert r["solves"] == 2 * 398 and 0 <= r["failures"] < r["solves"]
+    assert 1 <= r["iterations_median"] <= r["iterations_p99"] <= r["iterations_max"]
+    assert positive(r["us_per_eval"]) and positive(r["us_per_lms_step"])
+    assert "equilibrium iterations per solve" in bench.markdown(_minimal_result(r))
+
+
+def _minimal_result(dn):
+    """The markdown of a result holding only the keys markdown() always reads, plus the network row."""
+    loop = {"realtime_factor": 1.0, "us_per_step": 1.0, "runs": 1, "scenario": "s", "steps": 1,
+            "us_per_step_min": 1.0, "floor_ratio": 1.0, "floor_ratio_cpu": 1.0, "floor_ratio_min": 1.0}
+    floor = {"us_per_aba": 1.0, "aba_per_step": 1, "us_per_step": 1.0}
+    integ = {"floor_ratio": 1.0, "us_per_step": 1.0, "floor_ratio_cpu": 1.0}
+    return {"in_process": loop, "aba_floor": floor, "integrator_only": integ, "naive_rk4": integ,
+            "dynamical_network": dn}

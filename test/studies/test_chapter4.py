@@ -1,0 +1,157 @@
+"""The Chapter 4 command: determinism, the committed page = the code's rendering of the committed metrics,
+and the claim evaluators on constructed numbers."""
+import copy
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from arm_studies import chapter4
+from arm_studies.chapter4 import (CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, claim_41a, claim_41b, claim_41c,
+                                  claim_42, claim_43, claim_44a, claim_44b, claim_45, main, relative_changes,
+                                  settled_pass, verdict)
+
+ROOT = Path(__file__).resolve().parents[2]
+COMMITTED_OUT = ROOT / "docs" / "chapter4"
+COMMITTED_REPORT = ROOT / "docs" / "chapter4_report.md"
+SCALE = "0.02"      # pass counts x 0.02 (at least 2 passes each), no probes: seconds, not minutes
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    """The shortened configuration, generated once (the result of compute() kept for the --check tests)."""
+    root = tmp_path_factory.mktemp("chapter4")
+    kept = []
+    real = chapter4.compute
+
+    def keep(*a, **kw):
+        kept.append(real(*a, **kw))
+        return copy.deepcopy(kept[-1])
+
+    chapter4.compute = keep
+    try:
+        code = main(["--out", str(root / "chapter4"), "--report", str(root / "report.md"), "--scale", SCALE,
+                     "--no-probes", "--quiet"])
+    finally:
+        chapter4.compute = real
+    return code, root, kept[0]
+
+
+def _check_args(root):
+    return ["--out", str(root / "chapter4"), "--report", str(root / "report.md"), "--scale", SCALE, "--no-probes",
+            "--check", "--quiet"]
+
+
+def test_files_and_determinism(generated):
+    code, root, _ = generated
+    assert code == 0
+    report = (root / "report.md").read_text()
+    assert chapter4.COMMAND in report and "shortened configuration" in report
+    pngs = sorted(p.name for p in (root / "chapter4").glob("*.png"))
+    assert len(pngs) == 10
+    for name in pngs:
+        assert f"](chapter4/{name})" in report            # links relative to the page
+        assert (root / "chapter4" / name).stat().st_size < 150_000
+    # A second, independent run (--check regenerates everything) gives the same bytes.
+    assert main(_check_args(root)) == 0
+
+
+def test_check_notices_a_changed_file(generated, monkeypatch):
+    _, root, result = generated
+    monkeypatch.setattr(chapter4, "compute", lambda *a, **kw: copy.deepcopy(result))
+    assert main(_check_args(root)) == 0
+    for path in (root / "report.md", root / "chapter4" / "metrics.json", root / "chapter4" / "ex44.png"):
+        old = path.read_bytes()
+        path.write_bytes(old + b"\n")
+        assert main(_check_args(root)) == 1, path
+        path.write_bytes(old)
+    assert main(_check_args(root)) == 0
+
+
+def test_verdicts_in_the_generated_page_are_the_evaluators(generated):
+    _, root, _ = generated
+    result = json.loads((root / "chapter4" / "metrics.json").read_text())
+    assert [c["verdict"] for c in chapter4.evaluate_claims(result)] == [c["verdict"] for c in result["claims"]]
+    report = (root / "report.md").read_text()
+    for c in result["claims"]:
+        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** |" in report
+
+
+def test_committed_page_is_the_rendering_of_the_committed_metrics():
+    """docs/chapter4_report.md is exactly what the code writes from docs/chapter4/metrics.json, its verdicts
+    are what the evaluators compute from those numbers, and every figure it links is committed.
+    (`make chapter4` regenerates both; `--check` compares a fresh run byte for byte.)"""
+    result = json.loads((COMMITTED_OUT / "metrics.json").read_text())
+    assert result["inputs"]["shortened"] == ""
+    assert [c["verdict"] for c in chapter4.evaluate_claims(result)] == [c["verdict"] for c in result["claims"]]
+    figures = sorted(p.name for p in COMMITTED_OUT.glob("*.png"))
+    page = chapter4.report_markdown(result, figures, COMMITTED_OUT, COMMITTED_REPORT)
+    assert page == COMMITTED_REPORT.read_text()
+    for name in figures:
+        assert f"](chapter4/{name})" in page
+
+
+def test_bad_scale_is_refused(capsys, tmp_path):
+    assert main(["--out", str(tmp_path), "--scale", "0"]) == 2
+    assert "--scale" in capsys.readouterr().err
+
+
+# -- evaluators on constructed numbers ------------------------------------------------------
+def _41(gain, dyn2, static_last, passes=200):
+    dyn = [1.0, 0.5, dyn2] + [dyn2] * 3
+    st = [1.0] * passes + [static_last]
+    return {"gain": gain, "dynamic": {"frozen": dyn, "a-priori": dyn}, "static": {"frozen": st, "a-priori": st}}
+
+
+def test_verdict_levels():
+    assert verdict([]) == NOT_EVALUATED
+    assert verdict([{"holds": True}]) == CONFIRMED
+    assert verdict([{"holds": True}, {"holds": False}]) == PARTLY
+    assert verdict([{"holds": False}]) == NOT_CONFIRMED
+
+
+def test_claims_41():
+    runs = [_41(0.5, 5e-5, 3e-3), _41(0.8, 5e-5, 2e-3)]
+    assert claim_41a(runs)["verdict"] == CONFIRMED and claim_41a(runs)["cases"] == 4
+    assert claim_41b(runs)["verdict"] == CONFIRMED
+    assert claim_41c(runs)["verdict"] == CONFIRMED
+    runs = [_41(0.5, 5e-5, 3e-3), _41(0.8, 2e-4, 1e-2)]
+    assert claim_41a(runs)["verdict"] == PARTLY
+    assert claim_41b(runs)["verdict"] == PARTLY          # 1e-2 is not "about 3e-3" (factor 3)
+    # Fewer than 200 static passes cannot confirm "after 200 passes"; a non-finite MSE (None) never holds.
+    short = [_41(0.5, 5e-5, 3e-3, passes=20)]
+    assert claim_41b(short)["verdict"] == NOT_CONFIRMED
+    broken = [_41(0.5, None, 3e-3)]
+    assert claim_41a(broken)["verdict"] == NOT_CONFIRMED and claim_41c(broken)["verdict"] == NOT_CONFIRMED
+
+
+def test_settling():
+    assert relative_changes([[1.0, 0.0], [1.0, 0.1], [1.0, 0.1]]) == pytest.approx([0.1, 0.0])
+    changes = [0.5, 1e-4, 0.2, 1e-4, 1e-5, 1e-6]
+    assert settled_pass(changes, 1e-3) == 4               # below from pass 4 to the end (not pass 2: it rises again)
+    assert settled_pass(changes + [0.1], 1e-3) is None    # above at the cap: never
+    assert settled_pass([1e-5], 1e-3) == 1
+
+
+def test_claims_44():
+    def r(d, s):
+        return {"dynamic": {"settled": {"0.001": d}}, "static": {"settled": {"0.001": s}}}
+
+    assert claim_44a(r(14, 55))["verdict"] == CONFIRMED
+    assert claim_44a(r(None, 55))["verdict"] == NOT_CONFIRMED
+    assert claim_44a(r(3, None))["verdict"] == CONFIRMED        # never is the slowest
+    assert claim_44a(r(None, None))["verdict"] == NOT_CONFIRMED
+    assert claim_44b(r(14, 55))["verdict"] == CONFIRMED
+    assert claim_44b(r(28, 111))["verdict"] == PARTLY            # factor 2 holds for 28, not for 111
+    assert claim_44b(r(None, 6))["verdict"] == NOT_CONFIRMED
+
+
+def test_claims_42_43_45():
+    assert claim_42({"dynamic": {"frozen": [1.0, 1e-3]}, "static": {"frozen": [1.0, 1e-2]}})["verdict"] == CONFIRMED
+    assert claim_42({"dynamic": {"frozen": [1.0, None]}, "static": {"frozen": [1.0, 1e-2]}})["verdict"] == NOT_CONFIRMED
+    runs = [{"gain": 0.5, "reference": "u1", "dynamic": {"rms": 0.1}, "static": {"rms": 0.2}},
+            {"gain": 0.5, "reference": "u2", "dynamic": {"rms": math.inf}, "static": {"rms": 0.2}}]
+    assert claim_43(runs)["verdict"] == PARTLY
+    runs = [{"omega": 1.0, "dynamic": {"rms": 0.1}, "static": {"rms": None}}]
+    assert claim_45(runs)["verdict"] == CONFIRMED
