@@ -15,9 +15,12 @@ import numpy as np
 import pytest
 
 from arm_interfaces import topics
+from arm_interfaces.messages import status_values
 from arm_graph.bag import bag_info, read_bag, read_metadata
 from arm_graph.bag_analysis import run_log_from_bag
 from arm_graph.run_io import read_run_csv
+from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.scenario import load_scenario
 from ros_harness import fresh_domain
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
@@ -57,6 +60,22 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
         assert np.array_equal(log.ref_position[:, i], csv[f"ref_q_{j}"]), j
     assert np.array_equal(log.power, csv["power"]) and np.array_equal(log.load, csv["load"])
     assert log.status == "finished"
+    if controller == "dnn":
+        # The law's counters reach the status topic (floor hits, equilibrium failures, held commands)
+        # and are those of the same law run in process.
+        msgs = read_bag(bag)
+        for j in log.joint_names:
+            values = [status_values(m) for _, m in msgs[topics.controller_status_topic(f"{j}_controller")]]
+            assert len(values) == round(float(DURATION) / 0.01)
+            for key in ("phi", "psi", "floor_hits", "equilibrium_failures", "held_commands"):
+                assert key in values[-1], (j, key)
+        cs = build_controllers("dnn", log.joint_names, 0.01)
+        run_closed_loop(load_scenario(scenario), cs, steps=round(float(DURATION) / 0.01))
+        for j, c in zip(log.joint_names, cs):
+            status = msgs[topics.controller_status_topic(f"{j}_controller")]
+            last = status_values(max((m for _, m in status), key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)))
+            assert int(last["floor_hits"]) == c.floor_hits, j
+            assert int(last["equilibrium_failures"]) == c.model.equilibrium_failures, j
 
 
 def test_two_lockstep_runs_record_identical_trajectories(tmp_path):
