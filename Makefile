@@ -52,6 +52,7 @@ dnn-weights: $(STAMP)
 
 chapter4-arm: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md
+	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md --check
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

@@ -26,7 +26,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -186,8 +188,19 @@ def study(out: Path, progress: bool = True, motions=MOTIONS) -> dict:
            "probes": {k: [c, o] for k, (c, o) in PROBES.items()}, "runs": results,
            "verdict": verdict(results[MAIN]["dnn"]),
            "verdict_static": verdict(results[MAIN]["dnn static"])}
-    (out / "metrics.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
+    (out / "metrics.json").write_text(json.dumps(finite(doc), indent=1, allow_nan=False) + "\n")
     return doc
+
+
+def finite(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    return obj
 
 
 def _mm(x) -> str:
@@ -219,8 +232,10 @@ def _why(doc: dict) -> str:
             "(Examples 4.1-4.5) does not carry over to the arm here, with the training of `arm_train_dnn`.")
 
 
-def report(doc: dict, out: Path, path: Path) -> str:
-    rel = Path("chapter4_arm") if out.name == "chapter4_arm" else out
+def report(doc: dict, out: Path, path: Path, rel: str | None = None) -> str:
+    """Write the page to ``path``; ``rel``: the figures' folder as the page links it (default: ``out``
+    relative to the page's folder)."""
+    rel = os.path.relpath(out, path.parent) if rel is None else rel
     runs = doc["runs"]
     motions = tuple(doc["motions"])
     v = doc["verdict"]
@@ -345,13 +360,37 @@ def main(argv=None) -> int:
     p.add_argument("--report", type=Path, default=None)
     p.add_argument("--motions", nargs="*", default=list(MOTIONS), help="Chapter 3 scenarios to run besides "
                    f"{MAIN} (default: all of %(default)s)")
+    p.add_argument("--check", action="store_true", help="write nothing: regenerate in a temporary folder and "
+                   "compare byte for byte with the files in --out and --report (exit 1 if any differs)")
     p.add_argument("--quiet", action="store_true")
     args = p.parse_args(argv)
+    if args.check:
+        return _check(args)
     doc = study(args.out, progress=not args.quiet, motions=args.motions)
     if args.report is not None:
         report(doc, args.out, args.report)
     print(f"verdict: {doc['verdict']['verdict']}", file=sys.stderr)
     return 0
+
+
+def _check(args) -> int:
+    prog = "arm_studies.chapter4_arm"
+    with tempfile.TemporaryDirectory() as tmp:
+        fresh = Path(tmp) / "out"
+        doc = study(fresh, progress=False, motions=args.motions)
+        names = sorted(p.name for p in fresh.iterdir())
+        differ = [str(args.out / n) for n in names
+                  if not (args.out / n).is_file() or (args.out / n).read_bytes() != (fresh / n).read_bytes()]
+        if args.report is not None:
+            rel = os.path.relpath(args.out, args.report.parent)
+            text = report(doc, fresh, Path(tmp) / "report.md", rel)
+            if not args.report.is_file() or args.report.read_text() != text:
+                differ.append(str(args.report))
+    for path in differ:
+        print(f"{prog}: differs from a fresh run: {path}", file=sys.stderr)
+    if not differ and not args.quiet:
+        print(f"{prog}: {len(names) + (args.report is not None)} files identical to a fresh run")
+    return 1 if differ else 0
 
 
 if __name__ == "__main__":

@@ -38,3 +38,14 @@ def test_a_short_regeneration_writes_the_page_figures_and_metrics(tmp_path):
     assert f"**Verdict: {doc['verdict']['verdict']}.**" in text
     for png in (f"{ch4.MAIN}.png", f"{ch4.MAIN}_joints.png"):
         assert (out / png).stat().st_size > 1000 and f"{png})" in text
+
+
+def test_check_finds_a_fresh_run_identical_and_flags_a_changed_file(tmp_path, capsys):
+    out, page = tmp_path / "figures", tmp_path / "page.md"
+    args = ["--out", str(out), "--report", str(page), "--motions", "--quiet"]
+    assert ch4.main(args) == 0
+    assert "](figures/dnn_mismatch.png)" in page.read_text()                 # linked relative to the page
+    assert ch4.main(args + ["--check"]) == 0                    # the regeneration is identical
+    page.write_text(page.read_text().replace("Verdict", "verdict"))
+    assert ch4.main(args + ["--check"]) == 1
+    assert f"differs from a fresh run: {page}" in capsys.readouterr().err
