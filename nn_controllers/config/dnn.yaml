@@ -1,8 +1,9 @@
 # Decentralized indirect adaptive control with dynamical networks (nn_controllers/dnn.py,
 # Sec. 4.5), one node per joint (ROS 2 --params-file format). The delays m1..m6 (parameters, -1 by
 # default) are then Table 4.1's for each joint; they must match the trained networks in the
-# weights file (checked at start-up). On-line learning is off: with it the dynamical nets'
-# joint 3 diverges on the bundled scenarios (docs/chapter4_arm_report.md). The weights
+# weights file (checked at start-up). On-line learning is off, as on the arm in the
+# dissertation; switched on, keep normalized_lms (plain LMS diverges in closed loop:
+# docs/chapter4_arm_report.md). The weights
 # file is written by arm_train_dnn (empty: the bundled nn_controllers/config/dnn_weights.json).
 joint_1_controller:
   ros__parameters:
