@@ -24,6 +24,7 @@ page. Output is deterministic (no wall times are written).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -63,6 +64,9 @@ PROBES = {
                                                        "mu3": 0.05}),
     "dnn static + on-line backprop, normalized": ("dnn", {"network": "static", "online_learning": True}),
 }
+# The sensitivity probe: the same run from a start moved by this much on every joint (rad, m).
+NUDGE = 1e-9
+SENSITIVE = ("dnn", "dnn static", "mrac2")
 # What "the joint outputs closely follow the required patterns after the first 0.2 s" is tested as,
 # on dnn_mismatch: after t = 0.2 s the end-effector error stays below 10 % of the initial end-effector
 # mismatch (max) and its RMS below 2 % of it, with no saturated sample after 0.2 s.
@@ -89,8 +93,11 @@ class _Recording:
         return out
 
 
-def run(scenario: str, controller: str, overrides: dict):
+def run(scenario: str, controller: str, overrides: dict, nudge: float = 0.0):
+    """One run; ``nudge``: added to the start position of every joint (rad, m), for the sensitivity probe."""
     sc = load_scenario(scenario)
+    if nudge:
+        sc = dataclasses.replace(sc, initial_position=sc.initial_position + nudge)
     cs = build_controllers(controller, JOINTS, T, overrides=overrides)
     diag = {"floor_hits": 0, "equilibrium_failures": 0, "held_commands": 0}
     if controller != "dnn":
@@ -187,7 +194,10 @@ def study(out: Path, progress: bool = True, motions=MOTIONS) -> dict:
     doc = {"after_s": AFTER, "criterion": CLOSELY_TEXT, "motions": list(motions), "controllers": {k: [c, o] for k, (c, o) in CONTROLLERS.items()},
            "probes": {k: [c, o] for k, (c, o) in PROBES.items()}, "runs": results,
            "verdict": verdict(results[MAIN]["dnn"]),
-           "verdict_static": verdict(results[MAIN]["dnn static"])}
+           "verdict_static": verdict(results[MAIN]["dnn static"]),
+           "sensitivity": {"nudge": NUDGE, "runs": {
+               sc: {label: metrics_of(*run(sc, *CONTROLLERS[label], nudge=NUDGE)) for label in SENSITIVE}
+               for sc in (MAIN,) + motions}}}
     (out / "metrics.json").write_text(json.dumps(finite(doc), indent=1, allow_nan=False) + "\n")
     return doc
 
@@ -322,6 +332,28 @@ def report(doc: dict, out: Path, path: Path, rel: str | None = None) -> str:
     ]
     for s in (MAIN,) + motions:
         lines.append(f"![{s}]({rel}/{s}.png)")
+    sens = doc["sensitivity"]["runs"]
+
+    def change(label):
+        """The largest relative change of the RMS error after 0.2 s over the scenarios, and where."""
+        rel = {sc: abs(sens[sc][label]["rms_ee_after"] / runs[sc][label]["rms_ee_after"] - 1.0) for sc in sens}
+        worst = max(rel, key=rel.get)
+        return rel[worst], worst
+
+    cells = []
+    for label in SENSITIVE:
+        r, where = change(label)
+        cells.append(f"{label} {100 * r:.2g} % (`{where}`)" if r > 0 else f"{label} 0 (bit-identical RMS)")
+    dyn, _ = change("dnn")
+    lines += ["", "## Probe: sensitivity to the start", "",
+              f"Every run of the table again, with the arm's start moved by {doc['sensitivity']['nudge']:g} (rad, "
+              "rad, m) on every joint. Largest relative change of the RMS end-effector error after 0.2 s over the "
+              "scenarios: " + ", ".join(cells) + "."
+              + (" A likely cause, not isolated here: the dynamical nets start from W(0) = I, so each hidden node "
+                 "is bistable (u = g(u) + Bz has two "
+                 "stable equilibria when |Bz| is small) and the relaxation from the last equilibrium gives the net "
+                 "a memory: which branch a node is on can depend on digits far below any physical meaning."
+                 if dyn > 1e-3 else ""), ""]
     lines += ["", "## Probes: on-line learning during control", "",
               "| run on `dnn_mismatch` | status | RMS after 0.2 s (mm) | max after 0.2 s (mm) | saturations | "
               "floor hits | equilibrium failures |", "|---|---|---|---|---|---|---|"]
