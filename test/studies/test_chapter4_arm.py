@@ -25,9 +25,10 @@ def test_the_verdict_is_the_stated_criterion(m, word):
     assert ch4.verdict(m)["verdict"] == word
 
 
-def test_a_short_regeneration_writes_the_page_figures_and_metrics(tmp_path):
-    out, page = tmp_path / "chapter4_arm", tmp_path / "report.md"
-    assert ch4.main(["--out", str(out), "--report", str(page), "--motions", "--quiet"]) == 0
+def test_a_short_regeneration_writes_the_page_figures_and_metrics_and_check_compares_them(tmp_path, capsys):
+    out, page = tmp_path / "figures", tmp_path / "page.md"
+    args = ["--out", str(out), "--report", str(page), "--motions", "--quiet"]
+    assert ch4.main(args) == 0
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc["runs"]) == {ch4.MAIN}
     assert set(doc["runs"][ch4.MAIN]) == set(ch4.CONTROLLERS) | set(ch4.PROBES)
@@ -37,15 +38,8 @@ def test_a_short_regeneration_writes_the_page_figures_and_metrics(tmp_path):
     text = page.read_text()
     assert f"**Verdict: {doc['verdict']['verdict']}.**" in text
     for png in (f"{ch4.MAIN}.png", f"{ch4.MAIN}_joints.png"):
-        assert (out / png).stat().st_size > 1000 and f"{png})" in text
-
-
-def test_check_finds_a_fresh_run_identical_and_flags_a_changed_file(tmp_path, capsys):
-    out, page = tmp_path / "figures", tmp_path / "page.md"
-    args = ["--out", str(out), "--report", str(page), "--motions", "--quiet"]
-    assert ch4.main(args) == 0
-    assert "](figures/dnn_mismatch.png)" in page.read_text()                 # linked relative to the page
+        assert (out / png).stat().st_size > 1000 and f"](figures/{png})" in text     # linked relative to the page
     assert ch4.main(args + ["--check"]) == 0                    # the regeneration is identical
-    page.write_text(page.read_text().replace("Verdict", "verdict"))
+    page.write_text(text.replace("Verdict", "verdict"))
     assert ch4.main(args + ["--check"]) == 1
     assert f"differs from a fresh run: {page}" in capsys.readouterr().err
