@@ -924,6 +924,19 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+TRACES = ("t", "y_d", "y_ref", "y", "u")   # per-sample signals of the tracking runs: in the figures only
+
+
+def without_traces(obj):
+    """``obj`` without the per-sample signals of the tracking runs (metrics.json keeps the numbers)."""
+    if isinstance(obj, dict):
+        is_run = "rms" in obj
+        return {k: without_traces(v) for k, v in obj.items() if not (is_run and k in TRACES)}
+    if isinstance(obj, list):
+        return [without_traces(v) for v in obj]
+    return obj
+
+
 def finite(obj):
     """``obj`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
     if isinstance(obj, float):
@@ -963,7 +976,7 @@ def main(argv=None) -> int:
                         "readings": READINGS, "definitions": DEFINITIONS}
     result = {k: result[k] for k in ("inputs", "claims", "example_41", "example_42", "example_43", "example_44",
                                      "example_45", "probes")}
-    metrics = json.dumps(finite(result), indent=1, allow_nan=False) + "\n"
+    metrics = json.dumps(finite(without_traces(result)), indent=1, allow_nan=False) + "\n"
     if args.check:
         return _check(result, metrics, args)
     figures = write_figures(result, args.out)

@@ -150,3 +150,17 @@ def test_mismatched_net_sizes_are_refused():
         IdentificationModel(Regressor((2,)), Regressor((1,)), net, FixedLearner(1.0))
     with pytest.raises(ValueError, match="psi_min"):
         IdentificationModel(Regressor((1,)), Regressor((1,)), net, FixedLearner(1.0), psi_min=0.0)
+
+
+def test_psi_scale_multiplies_psi_and_its_learning_signal():
+    """psi^ = psi_scale NN_psi (a sampled continuous plant): the prediction and NN_psi's error scale with it."""
+    phi = Spy(1, lambda z: 0.5)
+    psi = Spy(1, lambda z: 2.0)
+    model = IdentificationModel(Regressor((0,)), Regressor((0,)), phi, psi, psi_scale=1e-4, psi_min=1e-5)
+    model.evaluate()
+    assert model.psi_value == pytest.approx(2e-4)
+    assert model.apply(3.0) == pytest.approx(0.5 + 2e-4 * 3.0)
+    e = model.observe([1.0])
+    assert phi.taught == [e] and psi.taught == [pytest.approx(1e-4 * 3.0 * e)]
+    model.evaluate()
+    assert model.control(0.5 + 2e-4) == pytest.approx(1.0)
