@@ -110,7 +110,8 @@ DEFINITIONS = [
     f"\"About x\": within a factor {ABOUT:g} of x.",
     f"*Settled* (Example 4.4): the first pass p after which the relative change of the weight vector "
     f"(both nets, all weights) per pass, |theta_p - theta_(p-1)| / |theta_(p-1)|, stays below "
-    f"{SETTLE_THRESHOLD:g} for every pass up to the cap of {PASSES_44}; never if it is above at the cap. "
+    f"{SETTLE_THRESHOLD:g} for every pass up to the cap of {PASSES_44}; never if it is above at the cap "
+    f"(fixed before the first Example 4.4 run). "
     f"\"About 14 and 55\": within a factor {SETTLE_FACTOR:g} of each.",
     f"Tracking error (Examples 4.3, 4.5): RMS of y_d - y over the whole run (4.3: 400 samples; 4.5: 8 s), "
     f"on-line learning on; *better*: a lower RMS. A run whose output is not finite counts as the worst.",
@@ -559,6 +560,13 @@ def compute_probes(passes41: dict, ex41, ex42, passes44: int, passes42: int) -> 
                                       "mse_min": {d: _min(r["dynamic"][d]) for d in MSE_DEFINITIONS},
                                       "mse_last": {d: r["dynamic"][d][-1] for d in MSE_DEFINITIONS},
                                       "solver": r["dynamic_solver"]})
+    out["example_41_psi_true"] = []
+    for g in GAINS_41:
+        r = example_41(g, passes41, psi_fixed=g)
+        out["example_41_psi_true"].append({
+            "gain": g, "dynamic_pass2": {d: _at(r["dynamic"][d], 2) for d in MSE_DEFINITIONS},
+            "static_last": {d: _v(r["static"][d][-1]) for d in MSE_DEFINITIONS},
+            "static_pass2": {d: _at(r["static"][d], 2) for d in MSE_DEFINITIONS}})
     # The best a model of this form can do: least squares of phi on [y(k), y(k-1), 1] (linear + constant).
     for g in GAINS_41:
         u = input_41()
@@ -760,6 +768,14 @@ def explanations(result: dict) -> dict:
             out["4.4"] = ("Step-size probes (settled pass at the stated threshold and at the probe thresholds):\n\n"
                           + _md_table(["probe", f"{SETTLE_THRESHOLD:g}"] + [f"{t:g}" for t in SETTLE_PROBES]
                                       + ["last MSE"], rows))
+    if claims["4.1c"]["verdict"] != CONFIRMED and pr.get("example_41_psi_true"):
+        rows = [[f"{p['gain']:g}", d, _e(p["dynamic_pass2"][d]), _e(p["static_pass2"][d]), _e(p["static_last"][d]),
+                 "yes" if _lt(p["dynamic_pass2"][d], p["static_last"][d]) else "no"]
+                for p in pr["example_41_psi_true"] for d in MSE_DEFINITIONS]
+        out["4.1c"] = ("Both nets again with psi fixed at the plant's true gain (the probe that lets NN_phi's target "
+                       "be a function of its inputs):\n\n"
+                       + _md_table(["gain", "MSE", "dynamic, pass 2", "static, pass 2", "static, last",
+                                    "dynamic at 2 below static at the last"], rows))
     if claims["4.2"]["verdict"] != CONFIRMED and pr.get("example_42"):
         r = result["example_42"]
         rows = [[p["probe"], _e(p["frozen_last"]), _e(p["frozen_min"]), _e(p["apriori_last"]), _failures(p["solver"])]
@@ -802,7 +818,7 @@ def report_markdown(result: dict, figures: list[str], out_dir: Path, report_path
         L += [f"**This is a shortened configuration** ({inp['shortened']}); the committed page is the full one.", ""]
     L += ["## Readings of the scan", ""]
     L += [f"- {x}" for x in READINGS] + [""]
-    L += ["## Definitions (fixed before the numbers)", ""] + [f"- {x}" for x in DEFINITIONS] + [""]
+    L += ["## Definitions", ""] + [f"- {x}" for x in DEFINITIONS] + [""]
     L += ["## Verdicts", "", "| claim | verdict | numbers |", "|---|---|---|"]
     for c in result["claims"]:
         L.append(f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** | {_evidence(c)} |")
@@ -828,6 +844,8 @@ def report_markdown(result: dict, figures: list[str], out_dir: Path, report_path
     L.append("")
     if "4.1a" in ex:
         L += ["**Why it differs** (interpretation; the numbers are measured):", "", ex["4.1a"], ""]
+    if "4.1c" in ex:
+        L += [ex["4.1c"], ""]
     # 4.2
     r = result["example_42"]
     L += ["## Example 4.2: identification of the continuous plant (4.17)", "",

@@ -71,9 +71,13 @@ sit in the saturated region of g (``D -> 0``), which is the scan's stated
 reason for needing no inverse. ``"adjoint"`` (default) is the exact gradient
 (tested against finite differences).
 
-Per-step cost. :meth:`DynamicalNetwork.output` works in preallocated buffers
-of the :class:`Equilibrium` (no array is allocated per iteration); a
-two-node net evaluates in a few microseconds per iteration.
+Per-step cost. The relaxation and the sensitivity run in code unrolled for
+the net's size (generated once per ``(n, m)``, plain float arithmetic: numpy's
+per-call overhead is larger than the work on two or three entries); the state
+holds tuples of floats, so no array is allocated per iteration. A two-node
+net evaluates in about 6 us (6 iterations), an LMS step in about 25 us
+(process time on a loaded 2-core machine; ``make bench`` row "dynamical
+network"). ``z`` may be a list or tuple (cheapest) or an array.
 
 Serialization. :meth:`DynamicalNetwork.to_dict` gives JSON-able floats (their
 ``repr`` round-trips float64 exactly) and a free ``provenance`` dict (data,
