@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -35,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_graph.plotting import plot_comparison
+from nn_controllers import train_dnn
 from nn_controllers.dnn import DnnConfig, default_weights_file
 from nn_controllers.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.arm import DEFAULT_EFFORT_LIMITS
@@ -197,9 +199,32 @@ def study(out: Path, progress: bool = True, motions=MOTIONS) -> dict:
            "verdict_static": verdict(results[MAIN]["dnn static"]),
            "sensitivity": {"nudge": NUDGE, "runs": {
                sc: {label: metrics_of(*run(sc, *CONTROLLERS[label], nudge=NUDGE)) for label in SENSITIVE}
-               for sc in (MAIN,) + motions}}}
+               for sc in (MAIN,) + motions}},
+           "no_recurrence": no_recurrence((MAIN,) + motions)}
     (out / "metrics.json").write_text(json.dumps(finite(doc), indent=1, allow_nan=False) + "\n")
     return doc
+
+
+@functools.lru_cache(maxsize=1)
+def _no_recurrence_weights() -> str:
+    """The weights file of the W = 0 probe (deterministic: trained once per process)."""
+    config = train_dnn.config_from()
+    config["w0"], config["mu"] = 0.0, (config["mu"][0], 0.0, config["mu"][2])
+    return train_dnn.render(train_dnn.build_document(config))
+
+
+def no_recurrence(scenarios) -> dict:
+    """The probe "W = 0": the dynamical nets trained by the same command with W(0) = 0 and mu2 = 0, so
+    that W stays 0 and each net is the linear map c^T B z of its inputs (output c^T u*); then the same runs."""
+    text = _no_recurrence_weights()
+    doc = json.loads(text)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "no_recurrence.json"
+        path.write_text(text)
+        runs = {sc: metrics_of(*run(sc, "dnn", {"weights_file": str(path)})) for sc in scenarios}
+    return {"command": doc["command"],
+            "training_mse": {j: doc["joints"][j]["training"]["dynamic"]["mse_after_training"] for j in JOINTS},
+            "runs": runs}
 
 
 def finite(obj):
@@ -332,6 +357,23 @@ def report(doc: dict, out: Path, path: Path, rel: str | None = None) -> str:
     ]
     for s in (MAIN,) + motions:
         lines.append(f"![{s}]({rel}/{s}.png)")
+    nr = doc["no_recurrence"]
+    nr_better = [sc for sc in nr["runs"] if nr["runs"][sc]["rms_ee_after"] < runs[sc]["dnn"]["rms_ee_after"]]
+    static_best = sum(runs[sc]["dnn static"]["rms_ee_after"] < min(runs[sc]["dnn"]["rms_ee_after"],
+                                                                  nr["runs"][sc]["rms_ee_after"]) for sc in nr["runs"])
+    lines += ["", "## Probe: the dynamical nets without recurrence (W = 0)", "",
+              f"The same nets trained by `{nr['command']}`: W(0) = 0 and no learning of W, so each net is the "
+              "linear map c^T B z of its inputs. Prediction MSE on the training data after training "
+              "(joints 1-3): " + ", ".join(f"{nr['training_mse'][j]:.2e}" for j in JOINTS) + " (with W: "
+              + ", ".join(f"{json.loads(default_weights_file().read_text())['joints'][j]['training']['dynamic']['mse_after_training']:.2e}"
+                          for j in JOINTS)
+              + "). RMS / max end-effector error after 0.2 s (mm): " + "; ".join(
+                  f"`{sc}` {_mm(nr['runs'][sc]['rms_ee_after'])} / {_mm(nr['runs'][sc]['max_ee_after'])}"
+                  for sc in nr["runs"])
+              + f". Without W the RMS error is lower than with it on {len(nr_better)} of {len(nr['runs'])} "
+              "scenarios, so " + ("the recurrent weights help the tracking" if len(nr_better) * 2 < len(nr["runs"])
+                                  else "the recurrent weights do not help the tracking")
+              + f"; the static MLP is lower than both on {static_best} of {len(nr['runs'])}.", ""]
     sens = doc["sensitivity"]["runs"]
 
     def change(label):

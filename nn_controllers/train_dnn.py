@@ -43,7 +43,8 @@ psi linear in the regressors) leaves 1.8e-4, 1.2e-5 and 2.4e-5: the rest is
 the other joints' dither and torques, which a joint's own regressors do not
 see. The whole command takes about 4 s.
 
-Initial weights. Dynamical nets: ``W(0) = I`` and ``c(0) = 0`` (Example 4.1's
+Initial weights. Dynamical nets: ``W(0) = I`` (``w0`` = 1; the studies' probe
+"W = 0" sets ``w0`` = 0 and mu2 = 0 in process) and ``c(0) = 0`` (Example 4.1's
 W(0) = I; c(0) = 0 so that an untrained net adds nothing to the known parts of
 the model), ``B(0)`` uniform in ``[-1/sqrt(m), 1/sqrt(m)]`` from
 ``numpy.random.default_rng(seed)`` (the inputs are not the hidden nodes, so
@@ -75,7 +76,7 @@ SCENARIO = "dnn_training"
 TEACHER = "computed_torque"
 JOINTS = joint_names(3)
 # mu1, mu2, mu3 of the off-line LMS, the static nets' back-propagation step, passes, seed.
-DEFAULTS = {"passes": 20, "static_passes": 20, "seed": 0, "mu": (0.01, 0.01, 0.01), "lr": 0.05,
+DEFAULTS = {"passes": 20, "static_passes": 20, "seed": 0, "mu": (0.01, 0.01, 0.01), "lr": 0.05, "w0": 1.0,
             "dither": (5.0, 5.0, 5.0)}
 DATA_HASH = "sha256 of 'N,3' then q, q', u (the applied effort, u[k] over [k, k+1]), float64 little-endian"
 
@@ -170,11 +171,13 @@ def scaling_of(delays: Delays, q, v, u, v_end) -> dict:
                              "regressors of NN_phi); psi_0 = b"}
 
 
-def initial_dynamic(n_inputs: int, n_hidden: int, rng) -> DynamicalNetwork:
+def initial_dynamic(n_inputs: int, n_hidden: int, rng, w0: float = 1.0) -> DynamicalNetwork:
+    """``W(0) = w0 I``, ``c(0) = 0``, ``B(0)`` uniform in ``[-1/sqrt(m), 1/sqrt(m)]``. ``w0 = 0`` with
+    ``mu2 = 0`` keeps ``W = 0``: with the output ``c^T u*`` the net is then the linear map ``c^T B z``."""
     lim = 1.0 / np.sqrt(n_inputs)
     B = rng.uniform(-lim, lim, size=(n_hidden, n_inputs))
     return DynamicalNetwork(DynamicalConfig(n_inputs=n_inputs, n_hidden=n_hidden), np.zeros(n_hidden),
-                            np.eye(n_hidden), B)
+                            w0 * np.eye(n_hidden), B)
 
 
 def run_pass(model: JointModel, q, v, u, v_end, learn: bool = True) -> float:
@@ -218,7 +221,8 @@ def train_joint(i: int, q, v, u, v_end, config: dict, scaling: dict, kind: str):
     seed = int(config["seed"]) + i
     if kind == "dynamic":
         rng = np.random.default_rng(seed)
-        phi, psi = initial_dynamic(delays.n_phi, n_phi, rng), initial_dynamic(delays.n_psi, n_psi, rng)
+        w0 = float(config["w0"])
+        phi, psi = initial_dynamic(delays.n_phi, n_phi, rng, w0), initial_dynamic(delays.n_psi, n_psi, rng, w0)
         passes = int(config["passes"])
     else:
         phi = Mlp.create((delays.n_phi, n_phi, 1), seed=seed)
@@ -267,7 +271,7 @@ def build_document(config: dict, progress: bool = False, data=None) -> dict:
         "command": command_of(config),
         "period": period,
         "model": "q'(k+1) = phi^ + psi^ u(k) (4.21), phi^ = q'(k) + s_y f(z_phi), psi^ = psi_0 (1 + p(z_psi)); "
-                 "z = [1, regressors scaled onto [-1, 1]] (nn_controllers/dnn.py)",
+                 "z = [1, regressors whitened over the training data] (nn_controllers/dnn.py)",
         "data": {"scenario": SCENARIO, "teacher": f"{TEACHER}, bundled parameters", "samples": int(q.shape[0]),
                  "sha256": data_hash(q, v, u), "hash": DATA_HASH},
         "training": {"seed": int(config["seed"]), "passes": int(config["passes"]),
@@ -276,7 +280,7 @@ def build_document(config: dict, progress: bool = False, data=None) -> dict:
                              "hidden_error": LmsConfig().hidden_error},
                      "static_backprop_step": float(config["lr"]),
                      "order": "time order, one step per sample, every pass from fresh equilibria and history",
-                     "initial_weights": "dynamic: W(0) = I, c(0) = 0, B(0) ~ U[-1/sqrt(m), 1/sqrt(m)] from "
+                     "initial_weights": f"dynamic: W(0) = {float(config['w0']):g} I, c(0) = 0, B(0) ~ U[-1/sqrt(m), 1/sqrt(m)] from "
                                         "default_rng(seed + joint index); static: Mlp.create((m, n, 1), "
                                         "seed + joint index) (NN_psi: + 100)"},
         "joints": joints,
@@ -288,6 +292,9 @@ def command_of(config: dict) -> str:
     for key in ("passes", "static_passes", "seed"):
         if config[key] != DEFAULTS[key]:
             parts.append(f"--{key.replace('_', '-')} {config[key]}")
+    extra = [f"{key} = {config[key]!r}" for key in ("mu", "lr", "w0") if config[key] != DEFAULTS[key]]
+    if extra:   # settings with no command-line flag (probes of the studies), named so the file says so
+        parts.append(f"(in process, with {', '.join(extra)})")
     return " ".join(parts)
 
 
@@ -298,7 +305,7 @@ def render(doc: dict) -> str:
 def config_from(passes=None, static_passes=None, seed=None) -> dict:
     given = {"passes": passes, "static_passes": static_passes, "seed": seed}
     out = {k: (DEFAULTS[k] if v is None else v) for k, v in given.items()}
-    out["mu"], out["lr"] = DEFAULTS["mu"], DEFAULTS["lr"]
+    out["mu"], out["lr"], out["w0"] = DEFAULTS["mu"], DEFAULTS["lr"], DEFAULTS["w0"]
     return out
 
 
