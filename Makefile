@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 classifier composite clean
+.PHONY: venv demo test stress bench experiment chapter3 chapter4 classifier composite dnn-weights chapter4-arm clean
 
 venv: $(STAMP)
 
@@ -42,11 +42,23 @@ experiment: $(STAMP)
 chapter3: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
 
+chapter4: $(STAMP)
+	$(BIN)/python -m arm_studies.chapter4 --out docs/chapter4 --report docs/chapter4_report.md
+
 classifier: $(STAMP)
 	$(BIN)/arm_train_classifier
 
 composite: $(STAMP)
 	$(BIN)/python -m arm_studies.composite --out docs/composite --report docs/composite_report.md
+
+# The dnn controller's networks (arm_train_dnn), then their check; the Sec. 4.5 arm study and its page.
+dnn-weights: $(STAMP)
+	$(BIN)/arm_train_dnn
+	$(BIN)/arm_train_dnn --check
+
+chapter4-arm: $(STAMP)
+	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md
+	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md --check
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

@@ -57,6 +57,7 @@ def sizes(scale: float = 1.0) -> dict:
         "lockstep_duration": max(0.1, round(12.0 * scale, 2)),
         "realtime_duration": max(0.2, round(60.0 * scale, 2)),
         "sleep_jitter_duration": max(0.1, round(10.0 * scale, 2)),
+        "train_dnn_passes": max(1, int(round(20 * min(scale, 1.0)))),
     }
 
 
@@ -118,6 +119,52 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
             "us_per_step": median * 1e6, "us_per_step_min": min(per_step) * 1e6,
             "cpu_us_per_step": float(np.median(cpu_per_step)) * 1e6,
             "substeps": config.substeps, "integration_step": config.integration_step, "_log": log}
+
+
+def dnn_equilibrium_iterations(scenario: str = SCENARIO) -> dict:
+    """Fixed-point iterations per step of the dnn controllers' equilibrium solves, over one run.
+
+    Per joint and sample, the iterations of NN_phi's and NN_psi's solves (the
+    nets relax from their previous equilibria); median, p99 and max over all.
+    """
+    from nn_controllers.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.plant import PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    config = PlantConfig()
+    controllers = build_controllers("dnn", _joint_names(), config.control_period)
+    per_solve: list[int] = []
+
+    class Recording:
+        """The dnn controller of one joint, recording its nets' iterations after each step."""
+
+        def __init__(self, law):
+            self.law, self.joints, self.centralized = law, law.joints, False
+
+        def reset(self, obs):
+            self.law.reset(obs)
+
+        def step(self, obs):
+            out = self.law.step(obs)
+            per_solve.extend((self.law.model.phi_net.iterations, self.law.model.psi_net.iterations))
+            return out
+
+    log = run_closed_loop(load_scenario(scenario), [Recording(c) for c in controllers], config)
+    it = np.array(per_solve, dtype=float)
+    failures = sum(c.model.equilibrium_failures for c in controllers)
+    return {"scenario": scenario, "status": log.status, "solves": int(it.size),
+            "median": float(np.median(it)), "p99": float(np.percentile(it, 99)), "max": int(it.max()),
+            "failures": int(failures)}
+
+
+def train_dnn_time(passes: int = 20) -> dict:
+    """Wall time of ``arm_train_dnn``'s whole regeneration (data run, both kinds of nets), in process."""
+    from nn_controllers import train_dnn
+
+    config = train_dnn.config_from(passes=passes, static_passes=passes)
+    t0, c0 = time.perf_counter(), time.process_time()
+    train_dnn.render(train_dnn.build_document(config))
+    return {"passes": passes, "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0}
 
 
 def trajectory_inputs(log) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -226,6 +273,49 @@ def naive_rk4_hold(model, data, q, v, tau, h, substeps):
 def naive_rk4(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
     """:func:`naive_rk4_hold`, one control period from each logged state."""
     return _time_integrator(naive_rk4_hold, inputs, substeps, h, seconds)
+
+
+def dynamical_network(passes: int = 3) -> dict:
+    """The dynamical network of Sec. 4.2 on Example 4.4's identification (Chen's plant, 400 samples):
+    equilibrium iterations per solve (median, p99, max, failures) and time per evaluation and per LMS step.
+
+    NN_phi (3 inputs, 2 nodes, taught y(k+1)) and NN_psi (3 inputs, 3 nodes, taught the plant's constant
+    psi = 1.2) start at ``W = B = I``, ``c = 0.1`` and learn with mu = 0.1 for ``passes`` passes; every
+    solve of both nets is counted; then one pass of evaluations alone is timed."""
+    from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig, lms_step
+
+    k = np.arange(1, 401)
+    r = np.pi * k / 4.0
+    u = 0.2 * (np.sin(0.5 * r) + np.cos(2 * r) + np.sin(3 * r) ** 2 + np.cos(4 * r) ** 3 + np.cos(5 * r)
+               + np.sin(20 * r))
+    y = np.zeros(401)
+    for i in range(400):
+        y[i + 1] = 0.8 * np.sin(2.0 * y[i]) + 1.2 * u[i]
+    Z = [[y[i], y[i - 1], y[i - 2]] for i in range(2, 400)]
+    nets = [DynamicalNetwork.identity(DynamicalConfig(3, n), c=[0.1] * n) for n in (2, 3)]
+    eqs = [n.equilibrium() for n in nets]
+    lms = LmsConfig(0.1, 0.1, 0.0)
+    its, learn_time, steps = [], 0.0, 0
+    for _ in range(passes):
+        for i, z in enumerate(Z):
+            t0 = time.perf_counter()
+            for n, eq in zip(nets, eqs):
+                lms_step(n, eq, z, y[i + 3] if n is nets[0] else 1.2, lms)
+                its.append(eq.iterations)
+            learn_time += time.perf_counter() - t0
+            steps += 2
+    eval_time, evals = 0.0, 0
+    t0 = time.perf_counter()
+    for z in Z:
+        for n, eq in zip(nets, eqs):
+            n.output(z, eq)
+    eval_time = time.perf_counter() - t0
+    evals = 2 * len(Z)
+    its = np.array(its)
+    return {"solves": int(its.size), "failures": int(sum(eq.failures for eq in eqs)),
+            "iterations_median": float(np.median(its)), "iterations_p99": float(np.percentile(its, 99)),
+            "iterations_max": int(its.max()), "us_per_eval": 1e6 * eval_time / evals,
+            "us_per_lms_step": 1e6 * learn_time / steps}
 
 
 def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:
@@ -535,6 +625,16 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
     res["in_process_mrac"] = mrac
+    progress("dynamical network (Sec. 4.2): equilibrium iterations and evaluation time ...")
+    res["dynamical_network"] = dynamical_network()
+    progress(f"in-process closed loop with three dnn joints ({s['inprocess_seconds']:.2f} s) ...")
+    dnn = inprocess_loop(s["inprocess_seconds"], controller="dnn")
+    dnn.pop("_log")
+    res["in_process_dnn"] = dnn
+    progress("dnn equilibrium iterations per solve (one run) ...")
+    res["dnn_iterations"] = dnn_equilibrium_iterations()
+    progress(f"arm_train_dnn ({s['train_dnn_passes']} passes) ...")
+    res["train_dnn"] = train_dnn_time(s["train_dnn_passes"])
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
@@ -567,6 +667,27 @@ def _goal(ok: bool) -> str:
     return "yes" if ok else "**no**"
 
 
+def dnn_rows(res: dict) -> list[tuple[str, str, str]]:
+    """The rows of the dnn measurements (those present in ``res``)."""
+    rows = []
+    dn = res.get("in_process_dnn")
+    if dn:
+        rows.append(("in-process loop with three dnn joints, multiple of real time",
+                     f"{dn['realtime_factor']:.1f}x",
+                     f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(dn['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
+                     f"{dn['us_per_step']:.1f} us/step"))
+    di = res.get("dnn_iterations")
+    if di:
+        rows.append(("dnn equilibrium iterations per solve", f"median {di['median']:g}, p99 {di['p99']:g}",
+                     f"max {di['max']}; {di['solves']} solves of NN_phi and NN_psi on {di['scenario']}, "
+                     f"{di['failures']} not converged"))
+    td = res.get("train_dnn")
+    if td:
+        rows.append(("arm_train_dnn, whole regeneration", f"{td['seconds']:.1f} s",
+                     f"{td['passes']} passes of each net kind; CPU {td['cpu_seconds']:.1f} s"))
+    return rows
+
+
 def markdown(res: dict) -> str:
     """The results as markdown tables (measurement, value, goal / floor)."""
     rows = []
@@ -579,6 +700,7 @@ def markdown(res: dict) -> str:
                      f"{mr['realtime_factor']:.1f}x",
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
                      f"{mr['us_per_step']:.1f} us/step"))
+    rows += dnn_rows(res)
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
                  f"best run {lp['us_per_step_min']:.1f} us"))
@@ -591,6 +713,13 @@ def markdown(res: dict) -> str:
                  f"{ig['us_per_step']:.1f} us/step; by CPU time {ig['floor_ratio_cpu']:.2f}x"))
     rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x",
                  f"{nv['us_per_step']:.1f} us/step; by CPU time {nv['floor_ratio_cpu']:.2f}x"))
+    dn = res.get("dynamical_network")
+    if dn:
+        rows.append(("dynamical network (Sec. 4.2), equilibrium iterations per solve",
+                     f"median {dn['iterations_median']:.0f}, p99 {dn['iterations_p99']:.0f}",
+                     f"max {dn['iterations_max']}, {dn['failures']} failed of {dn['solves']} (Example 4.4 "
+                     f"identification, LMS on); {dn['us_per_eval']:.1f} us per evaluation, "
+                     f"{dn['us_per_lms_step']:.1f} us per LMS step"))
     for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor, as the nodes)"),
                        ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor)")):
         pp = res.get(key)

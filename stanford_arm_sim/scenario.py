@@ -155,7 +155,10 @@ _SEGMENT_ARGS = {
     "parabolic": (("to",), ()),
     "cosine": (("amplitude", "frequency"), ()),
     "step": (("to",), ("at", "natural_frequency")),
+    # sines: m angular frequencies, and m amplitudes (every joint) or one row of m per joint.
+    "sines": ((), ()),
 }
+_SINES_KEYS = ("angular_frequency", "amplitude")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
 
 
@@ -203,6 +206,16 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
             return np.full(n, float(items))
         fail(f"{what} must be {'one number or ' if scalar_ok else ''}{n} finite numbers (one per joint), "
              f"got {value!r}")
+
+    def numbers(value, what):
+        """A list of finite numbers, or a list of such lists (as plain floats)."""
+        items = value.tolist() if isinstance(value, np.ndarray) else value
+        if isinstance(items, (list, tuple)) and items and all(isinstance(x, (list, tuple)) for x in items):
+            return [numbers(x, what) for x in items]
+        if not isinstance(items, (list, tuple)) or not items or \
+                not all(_is_number(x) and math.isfinite(float(x)) for x in items):
+            fail(f"{what} must be a non-empty list of finite numbers (or of such lists), got {value!r}")
+        return [float(x) for x in items]
 
     def text(key, required=False):
         value = data.get(key)
@@ -276,6 +289,19 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
         if "duration" not in seg:
             fail(f"{what}: duration missing")
         seg_duration = duration_of(seg.pop("duration"), f"{what}: duration")
+        if kind == "sines":
+            keys_of(seg, _SINES_KEYS, f"{what}: ")
+            args = {}
+            for key in _SINES_KEYS:
+                if key not in seg:
+                    fail(f"{what}: missing key {key!r}")
+                args[key] = numbers(seg[key], f"{what}: sines {key!r}")
+            try:   # the shapes, and positive frequencies, as the primitive checks them
+                trajectories.sines(np.zeros(joints), np.zeros(1), seg_duration, **args)
+            except ValueError as exc:
+                fail(f"{what}: {exc}")
+            segments.append({"type": kind, "duration": seg_duration, "args": args})
+            continue
         vectors, scalars = _SEGMENT_ARGS[kind]
         allowed = list(vectors + scalars)
         if "to" in vectors:
