@@ -72,6 +72,7 @@ MSE_TARGET_41 = 1e-4            # claim (4.1a): below by pass 2
 STATIC_MSE_41 = 3e-3            # claim (4.1b): "only reduced to 3e-3" after 200 passes
 ABOUT = 3.0                     # "about x": within a factor ABOUT of x
 MSE_DEFINITIONS = ("frozen", "a-priori")
+STATIC_SEEDS_41 = (1, 2, 3, 4)  # probe: other random initial weights of the static net
 
 PASSES_44 = 200                 # cap of the weight-settling runs
 DYN_MU_44 = (0.1, 0.1, 0.0)
@@ -242,17 +243,19 @@ def _curves(model: IdentificationModel, Y, U, passes: int) -> dict:
 
 # -- Example 4.1 --------------------------------------------------------------------------------
 def example_41(gain: float, passes: dict, dyn_kw: dict | None = None, psi_fixed: float = 1.0,
-               dyn_mu=DYN_MU_41, static: bool = True, static_lr: float = STATIC_MU_41) -> dict:
+               dyn_mu=DYN_MU_41, static: bool = True, static_lr: float = STATIC_MU_41, static_seed: int = 0,
+               dynamic: bool = True) -> dict:
     u = input_41()
     y = record_414(u, gain)
     out = {"gain": gain, "psi_fixed": psi_fixed}
-    dyn = IdentificationModel(Regressor((1,)), Regressor((0,)), dynamic_learner(2, 2, dyn_mu, **(dyn_kw or {})),
-                              FixedLearner(psi_fixed))
-    out["dynamic"] = _curves(dyn, y, u, passes["dynamic"])
-    out["dynamic_solver"] = _counters(dyn)
-    out["_dynamic_model"] = dyn
+    if dynamic:
+        dyn = IdentificationModel(Regressor((1,)), Regressor((0,)), dynamic_learner(2, 2, dyn_mu, **(dyn_kw or {})),
+                                  FixedLearner(psi_fixed))
+        out["dynamic"] = _curves(dyn, y, u, passes["dynamic"])
+        out["dynamic_solver"] = _counters(dyn)
+        out["_dynamic_model"] = dyn
     if static:
-        st = IdentificationModel(Regressor((1,)), Regressor((0,)), static_learner(2, 2, static_lr),
+        st = IdentificationModel(Regressor((1,)), Regressor((0,)), static_learner(2, 2, static_lr, seed=static_seed),
                                  FixedLearner(psi_fixed))
         out["static"] = _curves(st, y, u, passes["static"])
         out["_static_model"] = st
@@ -560,6 +563,12 @@ def compute_probes(passes41: dict, ex41, ex42, passes44: int, passes42: int) -> 
                                       "mse_min": {d: _min(r["dynamic"][d]) for d in MSE_DEFINITIONS},
                                       "mse_last": {d: r["dynamic"][d][-1] for d in MSE_DEFINITIONS},
                                       "solver": r["dynamic_solver"]})
+    out["example_41_seeds"] = []
+    for g in GAINS_41:
+        for seed in STATIC_SEEDS_41:
+            r = example_41(g, passes41, static_seed=seed, dynamic=False)
+            out["example_41_seeds"].append({"gain": g, "seed": seed,
+                                            "static_last": {d: _v(r["static"][d][-1]) for d in MSE_DEFINITIONS}})
     out["example_41_psi_true"] = []
     for g in GAINS_41:
         r = example_41(g, passes41, psi_fixed=g)
@@ -768,6 +777,13 @@ def explanations(result: dict) -> dict:
             out["4.4"] = ("Step-size probes (settled pass at the stated threshold and at the probe thresholds):\n\n"
                           + _md_table(["probe", f"{SETTLE_THRESHOLD:g}"] + [f"{t:g}" for t in SETTLE_PROBES]
                                       + ["last MSE"], rows))
+    if claims["4.1b"]["verdict"] != CONFIRMED and pr.get("example_41_seeds"):
+        rows = [[f"{p['gain']:g}", str(p["seed"])] + [_e(p["static_last"][d]) for d in MSE_DEFINITIONS]
+                + ["yes" if STATIC_MSE_41 / ABOUT <= _v(p["static_last"]["frozen"]) <= STATIC_MSE_41 * ABOUT else "no"]
+                for p in pr["example_41_seeds"]]
+        out["4.1b"] = ("The static net from other random initial weights (uniform in [0, 1]), MSE after the last "
+                       "pass:\n\n" + _md_table(["gain", "seed"] + [f"MSE ({d})" for d in MSE_DEFINITIONS]
+                                                 + ["about 3e-3 (frozen)"], rows))
     if claims["4.1c"]["verdict"] != CONFIRMED and pr.get("example_41_psi_true"):
         rows = [[f"{p['gain']:g}", d, _e(p["dynamic_pass2"][d]), _e(p["static_pass2"][d]), _e(p["static_last"][d]),
                  "yes" if _lt(p["dynamic_pass2"][d], p["static_last"][d]) else "no"]
@@ -844,8 +860,9 @@ def report_markdown(result: dict, figures: list[str], out_dir: Path, report_path
     L.append("")
     if "4.1a" in ex:
         L += ["**Why it differs** (interpretation; the numbers are measured):", "", ex["4.1a"], ""]
-    if "4.1c" in ex:
-        L += [ex["4.1c"], ""]
+    for key in ("4.1b", "4.1c"):
+        if key in ex:
+            L += [ex[key], ""]
     # 4.2
     r = result["example_42"]
     L += ["## Example 4.2: identification of the continuous plant (4.17)", "",

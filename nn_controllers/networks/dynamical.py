@@ -26,7 +26,7 @@ MLP's (3.22)) and ``gain = 1``, ``W = 0`` is exactly the
 
 The equilibrium solver (:meth:`DynamicalNetwork.relax`). Fixed-point
 iteration ``u <- W g(u) + B z`` started from the previous equilibrium
-(:class:`Equilibrium` holds it), until ``max|u_new - u| <= tol (1 + max|u_new|)``
+(:class:`Equilibrium` holds it), until ``sum|u_new - u| <= tol (1 + sum|u_new|)``
 or ``max_iter`` iterations. Why fixed point and not Newton: a fixed point of
 the iteration is attracting only if the spectral radius of ``W D`` (``D =
 diag g'(u*)``) is below 1, so every equilibrium it converges to has the
