@@ -11,8 +11,9 @@ from .base import Controller
 from .computed_torque import ComputedTorque
 from .mrac import Mrac, Mrac1, Mrac2, Mrac3
 from .pid import Pid
+from .vsc import Vsc
 
-BUNDLED: tuple[type[Controller], ...] = (Pid, ComputedTorque, Mrac, Mrac1, Mrac2, Mrac3)
+BUNDLED: tuple[type[Controller], ...] = (Pid, ComputedTorque, Mrac, Mrac1, Mrac2, Mrac3, Vsc)
 
 REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in BUNDLED}
 

@@ -1,0 +1,244 @@
+"""Variable structure (sliding mode) control of one joint, Chapter 5 (Sec. 5.2-5.5).
+
+The joint subsystem (5.21): ``y1' = y2``, ``y2' = a^p(.) + b^p(.) u``. Errors
+are ``e = reference - plant`` (``e1 = y_d - y``, ``e2 = y'_d - y'``), so
+``e2' = y''_d - a^p - b^p u`` and the reaching law (5.6) ``s' = -p sgn(s)``
+gives the control (5.7), (5.23), (5.25)::
+
+    line (5.12):      s = c e1 + e2,                       u = [y''_d - a^p + c e2 + p sgn(s)] / b^p
+    integral (5.11):  s = e2 + 2 lam e1 + lam^2 int e1,    u = [y''_d - a^p + 2 lam e2 + lam^2 e1 + p sgn(s)] / b^p
+
+A positive ``s`` (the plant lags) raises ``u``. With an exact model ``s``
+reaches zero in ``|s(0)| / p`` and stays; a disturbance ``v`` in ``e2'``
+(model error, coupling, an unknown load) is rejected while ``p > |v|``
+(Theorem 5.1, (5.10)). Regulation is the same law with a constant reference
+(``y'_d = y''_d = 0``, (5.22)-(5.23)), model following (5.26) with the
+reference model's ``y''_m`` as ``y''_d``.
+
+Where ``a^p`` and ``b^p`` come from (``source``):
+
+* ``model``: the Pinocchio model of the bare arm (the controller knows nothing
+  of a grasped load), its inertia matrix scaled by ``1 + inertia_error`` as
+  computed torque's is. Joint i's row of ``H y'' + n = tau`` is
+  ``H_ii y_i'' = tau_i - n_i - sum_(j != i) H_ij y_j''``: a decentralized
+  controller knows every joint's measured state and reference but not the other
+  joints' accelerations, so it takes their *reference* accelerations,
+  ``b^p = 1 / H^_ii`` and ``a^p = -(n^_i + sum_(j != i) H^_ij y''_d,j) / H^_ii``;
+  what the other joints' tracking error adds is part of the disturbance p must
+  exceed.
+
+Safety. ``|b^p|`` is held at ``b_min`` or above with its known sign (positive:
+a torque accelerates its own joint its way), and each hit is counted
+(``b_floor_hits``). A non-finite ``a^p`` or ``b^p`` from a learnt source falls
+back to the model's value, a non-finite command to the last finite one; both
+are counted (``nonfinite``). Nothing non-finite leaves :meth:`Vsc.step`.
+
+Chattering is measured in every run: the diagnostics carry the cumulative
+number of sign changes of ``s`` (``s_sign_changes``) and the total variation of
+``u`` (``u_variation``), the boundary layer (``boundary_layer = phi > 0``:
+``sat(s/phi)`` instead of ``sgn(s)``, off by default as in the dissertation)
+is there to reduce both.
+
+Adaptive slope (Sec. 5.3.2, ``adaptive: true``, on the line): reach the
+shallow line ``c`` with ``p_max``; once there (Definition 5.2: ``s`` changed
+sign), plan ``k`` lines and ``dT`` from the distance to the origin
+(:func:`.sliding.choose_lines`, (5.18)-(5.20), share ``e = share``), slide for
+``dT`` with ``p_line``, then push for ``push_time`` with ``p_max`` towards the
+origin under the old line's law and take the slope of the point reached,
+``c_i = -e2/e1`` (5.19), as the next line (so the state is on it), and so on
+until the ``k``-th line, which is kept. On the integral surface the schedule
+steps ``lam`` with ``2 lam_i = c_i`` (``2 lam`` is the surface's ``e1``
+coefficient), and the integral is restarted at each new value so that the
+state is on the new surface.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from stanford_arm_sim.arm import StanfordArm
+
+from .base import ControlOutput, Controller
+from .params import param
+from .sliding import SURFACES, choose_lines, next_slope, switching
+
+SOURCES = ("model",)
+REACH, SLIDE, PUSH = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class VscConfig:
+    surface: str = param("line", "sliding surface: line s = c e1 + e2 (5.12) or integral "
+                         "s = e2 + 2 lam e1 + lam^2 int e1 (5.11)", choices=SURFACES)
+    p: float = param(5.0, "reaching-law gain p of (5.6) (rad/s^2 or m/s^2): s' = -p sgn(s)", 0.0, 1e4)
+    c: float = param(1.0, "slope c of the line (5.12) (1/s); adaptive: the first, shallow line", 1e-3, 1e3)
+    lam: float = param(5.0, "lambda of the integral surface (5.11) (1/s); adaptive: the first value",
+                       1e-3, 1e3)
+    boundary_layer: float = param(0.0, "phi: sat(s/phi) instead of sgn(s); 0 = sgn (the dissertation's)",
+                                  0.0, 1e3)
+    adaptive: bool = param(False, "step the slope up (Sec. 5.3.2): p_max to reach, p_line on the lines")
+    p_max: float = param(20.0, "largest gain, used to reach and to push to the next line (Fig. 5.5: 20)",
+                         1e-3, 1e4)
+    p_line: float = param(1.0, "adaptive: gain while sliding on a line", 0.0, 1e4)
+    share: float = param(0.8, "adaptive: least sliding-time share e of (5.18)", 0.01, 0.99)
+    push_time: float = param(0.1, "adaptive: dt, the push between two lines (s) (Fig. 5.5: 0.1)", 1e-3, 10.0)
+    epsilon: float = param(1e-3, "adaptive: radius of the target neighbourhood of the origin "
+                           "(phase plane of e1, e2)", 1e-9, 10.0)
+    max_lines: int = param(50, "adaptive: most lines k the schedule may plan", 1, 500)
+    c_max: float = param(20.0, "adaptive: steepest slope a push may set (1/s); c_max T well below 1 keeps "
+                         "the sampled line stable", 1e-3, 1e4)
+    source: str = param("model", "where a^p and b^p come from: model (Pinocchio, bare arm)",
+                        choices=SOURCES)
+    inertia_error: float = param(0.1, "relative error of the model inertia matrix H^ = (1+e) H", -0.9, 10.0)
+    b_min: float = param(1e-3, "floor of |b^p| (1/(kg m^2) or 1/kg); the sign is known positive", 1e-9, 1e3)
+
+    def validate(self) -> None:
+        if self.adaptive and self.p_line > self.p_max:
+            raise ValueError(f"p_line = {self.p_line} is above p_max = {self.p_max}")
+        if self.adaptive and self.c > self.c_max:
+            raise ValueError(f"c = {self.c} is above c_max = {self.c_max}")
+
+
+class Vsc(Controller):
+    """Sliding-mode control of one joint; state: the integral of e1, the adaptive phase, the
+    line index and slope, the chattering counters, the last finite command."""
+
+    name = "vsc"
+    config_type = VscConfig
+
+    def __init__(self, config, joints, n_joints, period):
+        config.validate()
+        super().__init__(config, joints, n_joints, period)
+        self.model = StanfordArm(joints=n_joints)
+        self._j = self.joints[0]
+
+    def reconfigure(self, config) -> None:
+        config.validate()
+        super().reconfigure(config)
+
+    def reset(self, obs) -> None:
+        c = self.config
+        self.integral = 0.0
+        self.phase = REACH
+        self.slope = c.c if c.surface == "line" else 2.0 * c.lam
+        self.line = 1
+        self.lines = 1
+        self.schedule = None
+        self.phase_start = 0.0
+        self.reached_at = -1.0
+        self.last_s = 0.0
+        self.last_u = None
+        self.sign_changes = 0
+        self.u_variation = 0.0
+        self.b_floor_hits = 0
+        self.nonfinite = 0
+        self._reach_sign = 0.0
+        self._push_sign = 1.0
+
+    # -- the model of (5.21) ---------------------------------------------------------
+    def model_terms(self, obs) -> tuple[float, float]:
+        """``(a^p, b^p)`` of this joint from the Pinocchio model (see the module docstring)."""
+        j = self._j
+        H = self.model.mass_matrix(obs.position)
+        n = self.model.nonlinear_effects(obs.position, obs.velocity)
+        scale = 1.0 + self.config.inertia_error
+        acc = obs.reference.acceleration
+        coupling = 0.0
+        for i in range(self.n_joints):
+            if i != j:
+                coupling += H[j, i] * acc[i]
+        hjj = H[j, j] * scale
+        return -(n[j] + scale * coupling) / hjj, 1.0 / hjj
+
+    # -- the law -----------------------------------------------------------------------
+    def step(self, obs) -> ControlOutput:
+        cfg = self.config
+        j, T, t = self._j, self.period, obs.t
+        r = obs.reference
+        e1 = float(r.position[j] - obs.position[j])
+        e2 = float(r.velocity[j] - obs.velocity[j])
+        a, b = self.model_terms(obs)
+        if not (math.isfinite(a) and math.isfinite(b)):
+            self.nonfinite += 1
+            a, b = 0.0, 1.0 / max(1.0, cfg.b_min)
+        if b < cfg.b_min:
+            self.b_floor_hits += 1
+            b = cfg.b_min
+        if cfg.surface == "integral":
+            self.integral += T * e1
+        s = self._surface(e1, e2)
+
+        p, sw = cfg.p, None
+        if cfg.adaptive:
+            p, sw = self._adapt(obs, e1, e2, s)
+            s = self._surface(e1, e2)   # the slope may have changed
+        if sw is None:
+            sw = switching(s, cfg.boundary_layer)
+        if cfg.surface == "line":
+            eq = self.slope * e2 if cfg.adaptive else cfg.c * e2
+        else:
+            lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
+            eq = 2.0 * lam * e2 + lam * lam * e1
+        u = (float(r.acceleration[j]) - a + eq + p * sw) / b
+        if not math.isfinite(u):
+            self.nonfinite += 1
+            u = 0.0 if self.last_u is None else self.last_u
+        if self.last_u is not None:
+            self.u_variation += abs(u - self.last_u)
+        if (s > 0.0 and self.last_s < 0.0) or (s < 0.0 and self.last_s > 0.0):
+            self.sign_changes += 1
+        if s != 0.0:
+            self.last_s = s
+        self.last_u = u
+        diag = {"s": s, "e1": e1, "e2": e2, "p": p, "slope": self.slope, "a": a, "b": b,
+                "phase": self.phase, "line": self.line, "lines": self.lines,
+                "reached_at": self.reached_at, "s_sign_changes": self.sign_changes,
+                "u_variation": self.u_variation, "b_floor_hits": self.b_floor_hits,
+                "nonfinite": self.nonfinite}
+        return ControlOutput(np.array([u]), diag)
+
+    def _surface(self, e1: float, e2: float) -> float:
+        cfg = self.config
+        if cfg.surface == "line":
+            c = self.slope if cfg.adaptive else cfg.c
+            return c * e1 + e2
+        lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
+        return e2 + 2.0 * lam * e1 + lam * lam * self.integral
+
+    def _adapt(self, obs, e1: float, e2: float, s: float) -> tuple[float, float | None]:
+        """The phase machine of Sec. 5.3.2; returns the gain and, in a push, the forced switch sign."""
+        cfg, t = self.config, obs.t
+        if self.phase == REACH:
+            if self._reach_sign == 0.0:
+                self._reach_sign = 1.0 if s > 0 else (-1.0 if s < 0 else 0.0)
+            if self._reach_sign != 0.0 and s * self._reach_sign > 0.0:
+                return cfg.p_max, None
+            # Definition 5.2: the manifold is reached; plan the lines (5.18)-(5.20).
+            self.reached_at = t
+            rho0 = math.hypot(e1, e2)
+            if rho0 > cfg.epsilon:
+                self.schedule = choose_lines(rho0, self.slope, cfg.push_time, cfg.p_max, cfg.epsilon,
+                                             cfg.share, cfg.max_lines, cfg.c_max)
+                self.lines = self.schedule.k
+            self.phase, self.phase_start = SLIDE, t
+            return cfg.p_line, None
+        if self.phase == SLIDE:
+            if (self.schedule is not None and self.line < self.lines
+                    and t - self.phase_start >= self.schedule.dT - 1e-9):
+                self.phase, self.phase_start = PUSH, t
+                self._push_sign = 1.0 if e1 > 0 else -1.0
+            else:
+                return cfg.p_line, None
+        # PUSH: p_max towards the origin under the old line's law, for push_time or until the
+        # point reached is on the steepest allowed line (sliding.push).
+        if (t - self.phase_start < cfg.push_time - 1e-9 and e1 * self._push_sign > 0.0
+                and cfg.c_max * e1 * self._push_sign + e2 * self._push_sign > 0.0):
+            return cfg.p_max, self._push_sign
+        self.slope = next_slope(e1, e2, self.slope, cfg.c_max)
+        if cfg.surface == "integral":
+            self.integral = 0.0
+        self.line += 1
+        self.phase, self.phase_start = SLIDE, t
+        return cfg.p_line, None
