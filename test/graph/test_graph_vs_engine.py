@@ -34,16 +34,17 @@ def _launch(tmp_path, name, scenario, controller, *extra):
     return bag
 
 
-def _experiment(tmp_path, scenario, controller):
+def _experiment(tmp_path, scenario, controller, *extra):
     out = tmp_path / "experiment"
     r = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", scenario, "--controller",
-                        controller, "--duration", DURATION, "--out", str(out), "--quiet"],
+                        controller, "--duration", DURATION, "--out", str(out), "--quiet", *extra],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return read_run_csv(out / scenario / controller / "run.csv")
 
 
-@pytest.mark.parametrize("scenario, controller", [("composite", "pid"), ("unknown_load", "computed_torque")])
+@pytest.mark.parametrize("scenario, controller", [("composite", "pid"), ("unknown_load", "computed_torque"),
+                                                  ("vsc_tracking", "vsc")])
 def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, controller):
     bag = _launch(tmp_path, "run", scenario, controller)
     log = run_log_from_bag(bag)
@@ -55,6 +56,20 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
         assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
         assert np.array_equal(log.ref_position[:, i], csv[f"ref_q_{j}"]), j
     assert np.array_equal(log.power, csv["power"]) and np.array_equal(log.load, csv["load"])
+    assert log.status == "finished"
+
+
+def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path):
+    """The adaptive sliding-mode law (phase machine, planned lines, pushes) on the graph and in process."""
+    params = tmp_path / "vsc_adaptive.yaml"
+    params.write_text("".join(f"{j}_controller:\n  ros__parameters:\n    adaptive: true\n    c: 0.6\n"
+                              for j in ("joint_1", "joint_2", "joint_3")))
+    bag = _launch(tmp_path, "run", "vsc_regulation", "vsc", "--params-file", str(params))
+    log = run_log_from_bag(bag)
+    csv = _experiment(tmp_path, "vsc_regulation", "vsc", "--params-file", str(params))
+    for i, j in enumerate(log.joint_names):
+        assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
+        assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
     assert log.status == "finished"
 
 
