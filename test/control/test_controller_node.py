@@ -65,3 +65,39 @@ def test_bad_startup_parameters_exit_2_with_a_reason(args, message):
         assert code == 2, p.output
         assert message in p.output
         assert "Traceback" not in p.output
+
+
+def _string(name, value):
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))
+
+
+def _bool(name, value):
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value))
+
+
+def test_vsc_refuses_out_of_range_gains_and_slopes_over_the_service():
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        ctrl = NodeProcess("nn_controllers.controller_node",
+                           ["-r", "__node:=joint_2_controller", "-p", "joint:=joint_2", "-p", "controller:=vsc",
+                            "-p", "p:=8.0", "-p", "adaptive:=true"], ros_env(domain))
+        procs.append(ctrl)
+        set_client = node.create_client(SetParameters, "/joint_2_controller/set_parameters")
+        get_client = node.create_client(GetParameters, "/joint_2_controller/get_parameters")
+        bad = {"negative p": [_double("p", -1.0)], "zero slope": [_double("c", 0.0)],
+               "zero lambda": [_double("lam", 0.0)], "zero p_max": [_double("p_max", 0.0)],
+               "unknown surface": [_string("surface", "plane")], "unknown source": [_string("source", "oracle")],
+               "p_line above p_max": [_double("p_line", 50.0)]}
+        for why, prms in bad.items():
+            result = _call(node, ex, set_client, SetParameters.Request(parameters=prms)).results[0]
+            assert not result.successful, why
+            assert prms[0].name in result.reason, (why, result.reason)
+        good = _call(node, ex, set_client, SetParameters.Request(parameters=[_double("c", 2.2)])).results[0]
+        assert good.successful, good.reason
+        names = ["p", "c", "lam", "p_max", "surface", "p_line", "adaptive"]
+        values = _call(node, ex, get_client, GetParameters.Request(names=names)).values
+        assert [v.double_value for v in values[:4]] == [8.0, 2.2, 5.0, 20.0]
+        assert values[4].string_value == "line" and values[5].double_value == 1.0 and values[6].bool_value
+        assert ctrl.alive()
+        assert ctrl.stop() == 0
+        assert "Traceback" not in ctrl.output
