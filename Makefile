@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 classifier composite clean
+.PHONY: venv demo test stress bench experiment chapter3 classifier composite chapter5 vsc_nn clean
 
 venv: $(STAMP)
 
@@ -41,6 +41,12 @@ classifier: $(STAMP)
 
 composite: $(STAMP)
 	$(BIN)/python -m arm_studies.composite --out docs/composite --report docs/composite_report.md
+
+chapter5: $(STAMP)
+	$(BIN)/python -m arm_studies.chapter5 --out docs/chapter5 --report docs/chapter5_report.md
+
+vsc_nn: $(STAMP)
+	$(BIN)/python -m nn_controllers.train_vsc
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

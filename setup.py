@@ -12,7 +12,7 @@ setup(
               "arm_graph", "arm_studies"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
-        "nn_controllers": ["config/*.yaml"],
+        "nn_controllers": ["config/*.yaml", "config/*.json"],
         "rule_supervisor": ["config/*.yaml", "config/*.json"],
     },
     data_files=[

@@ -29,9 +29,9 @@ Where ``a^p`` and ``b^p`` come from (``source``):
 
 Safety. ``|b^p|`` is held at ``b_min`` or above with its known sign (positive:
 a torque accelerates its own joint its way), and each hit is counted
-(``b_floor_hits``). A non-finite ``a^p`` or ``b^p`` from a learnt source falls
-back to the model's value, a non-finite command to the last finite one; both
-are counted (``nonfinite``). Nothing non-finite leaves :meth:`Vsc.step`.
+(``b_floor_hits``). A non-finite ``a^p`` or ``b^p``, or a command that overflows,
+holds the last finite command; a non-finite NN_p output falls back to the
+law's ``p sgn(s)``; each is counted (``nonfinite``). Nothing non-finite leaves :meth:`Vsc.step`.
 
 Chattering is measured in every run: the diagnostics carry the cumulative
 number of sign changes of ``s`` (``s_sign_changes``) and the total variation of
@@ -62,9 +62,11 @@ from stanford_arm_sim.arm import StanfordArm
 
 from .base import ControlOutput, Controller
 from .params import param
+from .p_network import load_networks, nn_p_output
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
 SOURCES = ("model",)
+GAIN_SOURCES = ("law", "nn")
 REACH, SLIDE, PUSH = 0, 1, 2
 
 
@@ -91,8 +93,12 @@ class VscConfig:
                          "the sampled line stable", 1e-3, 1e4)
     source: str = param("model", "where a^p and b^p come from: model (Pinocchio, bare arm)",
                         choices=SOURCES)
+    gain_source: str = param("law", "the switching term: law = p sgn(s) of (5.6) (fixed p, or the adaptive "
+                             "schedule's), nn = NN_p's output, hard-limited to [-p_max, p_max]", choices=GAIN_SOURCES)
+    nn_weights: str = param("", "NN_p weight file (JSON); empty = the bundled nn_controllers/config/vsc_nn_p.json",
+                            read_only=True)
     inertia_error: float = param(0.1, "relative error of the model inertia matrix H^ = (1+e) H", -0.9, 10.0)
-    b_min: float = param(1e-3, "floor of |b^p| (1/(kg m^2) or 1/kg); the sign is known positive", 1e-9, 1e3)
+    b_min: float = param(1e-3, "floor of the magnitude of b^p (1/(kg m^2) or 1/kg); its sign is known: positive", 1e-9, 1e3)
 
     def validate(self) -> None:
         if self.adaptive and self.p_line > self.p_max:
@@ -113,9 +119,18 @@ class Vsc(Controller):
         super().__init__(config, joints, n_joints, period)
         self.model = StanfordArm(joints=n_joints)
         self._j = self.joints[0]
+        self.net = None
+        if config.gain_source == "nn":
+            nets = load_networks(config.nn_weights)
+            name = f"joint_{self._j + 1}"
+            if name not in nets:
+                raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
+            self.net = nets[name]
 
     def reconfigure(self, config) -> None:
         config.validate()
+        if config.gain_source == "nn" and self.net is None:
+            raise ValueError("gain_source nn needs NN_p, which is loaded at start: start the law with gain_source nn")
         super().reconfigure(config)
 
     def reset(self, obs) -> None:
@@ -136,6 +151,8 @@ class Vsc(Controller):
         self.nonfinite = 0
         self._reach_sign = 0.0
         self._push_sign = 1.0
+        self._prev = None           # (e1, e2, integral) of the last sample, for NN_p's residual
+        self.last_w = 0.0
 
     # -- the model of (5.21) ---------------------------------------------------------
     def model_terms(self, obs) -> tuple[float, float]:
@@ -160,9 +177,9 @@ class Vsc(Controller):
         e1 = float(r.position[j] - obs.position[j])
         e2 = float(r.velocity[j] - obs.velocity[j])
         a, b = self.model_terms(obs)
-        if not (math.isfinite(a) and math.isfinite(b)):
-            self.nonfinite += 1
-            a, b = 0.0, 1.0 / max(1.0, cfg.b_min)
+        bad = not (math.isfinite(a) and math.isfinite(b))
+        if bad:
+            a, b = 0.0, 1.0
         if b < cfg.b_min:
             self.b_floor_hits += 1
             b = cfg.b_min
@@ -176,13 +193,14 @@ class Vsc(Controller):
             s = self._surface(e1, e2)   # the slope may have changed
         if sw is None:
             sw = switching(s, cfg.boundary_layer)
+        w = self.switching_term(s, e1, e2, p * sw)
         if cfg.surface == "line":
             eq = self.slope * e2 if cfg.adaptive else cfg.c * e2
         else:
             lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
             eq = 2.0 * lam * e2 + lam * lam * e1
-        u = (float(r.acceleration[j]) - a + eq + p * sw) / b
-        if not math.isfinite(u):
+        u = (float(r.acceleration[j]) - a + eq + w) / b
+        if bad or not math.isfinite(u):
             self.nonfinite += 1
             u = 0.0 if self.last_u is None else self.last_u
         if self.last_u is not None:
@@ -192,20 +210,50 @@ class Vsc(Controller):
         if s != 0.0:
             self.last_s = s
         self.last_u = u
-        diag = {"s": s, "e1": e1, "e2": e2, "p": p, "slope": self.slope, "a": a, "b": b,
+        self.last_w = w
+        self._prev = (e1, e2, self.integral)
+        diag = {"s": s, "e1": e1, "e2": e2, "p": p, "w": w, "slope": self.slope, "a": a, "b": b,
                 "phase": self.phase, "line": self.line, "lines": self.lines,
                 "reached_at": self.reached_at, "s_sign_changes": self.sign_changes,
                 "u_variation": self.u_variation, "b_floor_hits": self.b_floor_hits,
                 "nonfinite": self.nonfinite}
         return ControlOutput(np.array([u]), diag)
 
-    def _surface(self, e1: float, e2: float) -> float:
+    def _surface(self, e1: float, e2: float, integral: float | None = None) -> float:
         cfg = self.config
         if cfg.surface == "line":
             c = self.slope if cfg.adaptive else cfg.c
             return c * e1 + e2
         lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
-        return e2 + 2.0 * lam * e1 + lam * lam * self.integral
+        return e2 + 2.0 * lam * e1 + lam * lam * (self.integral if integral is None else integral)
+
+    def slope_now(self) -> float:
+        """The surface's e1 coefficient in force: c, or 2 lambda."""
+        cfg = self.config
+        if cfg.adaptive:
+            return self.slope
+        return cfg.c if cfg.surface == "line" else 2.0 * cfg.lam
+
+    def features(self, s: float) -> tuple[float, float, float]:
+        """NN_p's inputs but the desired rate (:data:`.p_network.FEATURES`): ``s``, the residual
+        ``r = (s(k) - s(k-1)) / T + w(k-1)`` (s(k-1) on the current surface), the slope."""
+        if self._prev is None:
+            r = 0.0
+        else:
+            r = (s - self._surface(*self._prev)) / self.period + self.last_w
+        return s, r, self.slope_now()
+
+    def switching_term(self, s: float, e1: float, e2: float, w_law: float) -> float:
+        """The term that replaces ``p sgn(s)`` in (5.7): the law's, or NN_p's (Sec. 5.5.2), whose
+        desired rate of s is the law's ``-w_law``; a non-finite NN_p output falls back to the law's."""
+        if self.net is None or self.config.gain_source != "nn":
+            return w_law
+        s_, r, slope = self.features(s)
+        w = nn_p_output(self.net, (s_, r, -w_law, slope), self.config.p_max)
+        if w is None:
+            self.nonfinite += 1
+            return w_law
+        return w
 
     def _adapt(self, obs, e1: float, e2: float, s: float) -> tuple[float, float | None]:
         """The phase machine of Sec. 5.3.2; returns the gain and, in a push, the forced switch sign."""
@@ -238,6 +286,8 @@ class Vsc(Controller):
             return cfg.p_max, self._push_sign
         self.slope = next_slope(e1, e2, self.slope, cfg.c_max)
         if cfg.surface == "integral":
+            if self._prev is not None:   # keep s(k) - s(k-1) of the residual across the restart
+                self._prev = (self._prev[0], self._prev[1], self._prev[2] - self.integral)
             self.integral = 0.0
         self.line += 1
         self.phase, self.phase_start = SLIDE, t

@@ -1,0 +1,85 @@
+"""NN_p of Sec. 5.3.3 and 5.5.2: the network that gives the switching term of the sliding-mode law.
+
+In (5.7) the switching term is ``p sgn(s)``, a signed number. NN_p outputs that
+signed number, ``w`` in ``[-p_max, p_max]`` (the scan: "values of p_i in the
+range [-p_imax, +p_imax]"), after a hard limiter, from the state of the joint's
+sliding motion and the line parameters; the law then uses ``w`` in place of
+``p sgn(s)``. The reaching condition is "relaxed" (the scan): w need not have
+the sign of s.
+
+Inputs (:data:`FEATURES`), per joint at sample k:
+
+* ``s(k)``, the surface value;
+* ``r(k) = (s(k) - s(k-1)) / T + w(k-1)``: the rate of s the last command
+  produced, plus that command. With ``s' = -w + v`` (the law's model error,
+  the coupling and an unknown load in ``v``), ``r`` is the disturbance ``v`` as
+  seen over the last sample;
+* ``y_d(k)``, the desired rate of s: the reaching law's ``-p sgn(s)`` with the
+  gain in force (p, or p_line / p_max of the schedule);
+* the slope ``c`` (or ``2 lambda``) of the current surface.
+
+NN_p is the inverse of the "plant" ``w -> s'``: given the state and the
+desired rate it gives the w that produces it. It is a static MLP
+(:mod:`.networks.mlp`, the Chapter 3 network; the Chapter 4 dynamical network
+was not yet available to build on, see docs/decisions.md), trained by
+:mod:`.train_vsc` with the general-then-specialized scheme of Fig. 5.6.
+
+A finite input always gives an output in ``[-p_max, p_max]``: the MLP clips
+its scaled inputs (any finite input gives a finite output) and the hard
+limiter clips the output; a non-finite output (impossible for finite inputs,
+but inputs may not be finite) is reported as None so that the law falls back
+to ``p sgn(s)``.
+"""
+from __future__ import annotations
+
+import json
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .networks.mlp import Mlp
+
+FEATURES = ("s", "residual", "desired_rate", "slope")
+FORMAT = "nn_arm_control.vsc_nn_p"
+BUNDLED_FILE = "vsc_nn_p.json"
+
+
+def hard_limit(w: float, p_max: float) -> float:
+    """The hard limiter after NN_p: ``w`` clipped to ``[-p_max, p_max]``."""
+    return p_max if w > p_max else (-p_max if w < -p_max else w)
+
+
+def nn_p_output(net: Mlp, x, p_max: float) -> float | None:
+    """NN_p's switching term for input ``x`` (:data:`FEATURES`), hard-limited; None if not finite."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = float(net.predict(np.asarray(x, dtype=float))[0])
+    if not math.isfinite(y):
+        return None
+    return hard_limit(y, p_max)
+
+
+def bundled_path() -> Path:
+    return Path(str(resources.files("nn_controllers").joinpath("config", BUNDLED_FILE)))
+
+
+def save_networks(path, nets: dict[str, Mlp], meta: dict) -> str:
+    """Write the per-joint NN_p nets (and how they were made) as JSON; returns the text written."""
+    doc = {"format": FORMAT, "version": 1, "features": list(FEATURES), "meta": meta,
+           "networks": {name: net.to_dict() for name, net in sorted(nets.items())}}
+    text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
+    Path(path).write_text(text)
+    return text
+
+
+def load_networks(path=None) -> dict[str, Mlp]:
+    """The per-joint NN_p nets of ``path`` (default: the bundled file); ValueError if unreadable."""
+    p = bundled_path() if path in (None, "") else Path(path)
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"cannot read NN_p weights {p}: {exc}") from None
+    if doc.get("format") != FORMAT or doc.get("features") != list(FEATURES):
+        raise ValueError(f"{p} is not an NN_p weight file of this version (format {FORMAT}, features {FEATURES})")
+    return {name: Mlp.from_dict(d) for name, d in doc["networks"].items()}

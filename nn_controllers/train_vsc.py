@@ -1,0 +1,212 @@
+"""Training NN_p by the general-then-specialized inverse-dynamics scheme of Fig. 5.6.
+
+::
+
+    python -m nn_controllers.train_vsc            # writes nn_controllers/config/vsc_nn_p.json
+    python -m nn_controllers.train_vsc --check    # regenerates in memory, compares byte for byte
+
+The "plant" NN_p inverts is ``w -> s'``: the switching term the law applies at
+sample k and the rate ``y(k) = (s(k+1) - s(k)) / T`` of the surface it
+produces on the arm (one joint, the others under the same law). Per joint:
+
+1. **General learning** (Fig. 2.3.b): the arm runs the law on the 4 s
+   training reference ``vsc_identification`` (sin(10t/3), sin(20t/3),
+   sin(10t)), with and without the 5.4 kg load grasped at 2 s, on lines and
+   integral surfaces of several slopes, while the switching term is the law's
+   plus a uniform random excitation over ``[-p_max, p_max]``. Each sample gives
+   the input ``(s(k), r(k), y(k), slope)`` and the target ``w(k)``: the net
+   learns which w produced the rate y. NN_plant is trained on this wide range;
+   NN_error, the same structure, on the same runs with an excitation of a tenth
+   of the range (small signals, where the scan assumes the plant linear).
+2. **Specialized learning** (Fig. 2.3.c): NN_p runs in the loop on the tasks
+   of Sec. 5.5 (regulation with the load, tracking with the load), asked for
+   the reaching law's rate ``y_d = -p sgn(s)``; the output error
+   ``e_o = y_d - y`` is mapped to the net's error by NN_error,
+   ``e_n = NN_error(x, y_d) - NN_error(x, y)`` ("u_d - u = f_d(y_d) - f_d(y)"),
+   and NN_p learns the target ``w + e_n`` at that sample by one
+   back-propagation step, on line, over ``passes`` passes.
+
+Everything is seeded: the same command writes the same bytes. The learning
+curves (MSE per epoch of the general phase, RMS of e_o per specialized pass)
+are stored in the weight file's ``meta`` for the Chapter 5 report.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stanford_arm_sim.scenario import load_scenario
+
+from .engine import run_closed_loop
+from .networks.mlp import InputScaler, Mlp
+from .networks.training import BackpropTrainer, train_backprop
+from .p_network import bundled_path, load_networks, nn_p_output, save_networks
+from .vsc import Vsc, VscConfig
+
+JOINTS = ("joint_1", "joint_2", "joint_3")
+PERIOD = 0.01
+SIZES = (4, 8, 1)
+SEED = 5
+P_MAX = 20.0
+GENERAL_SURFACES = (("line", 0.6), ("line", 2.0), ("line", 5.0), ("line", 20.0),
+                    ("integral", 1.5), ("integral", 8.0))
+GENERAL_EPOCHS = 8
+GENERAL_LR = 0.003
+SPECIALIZED_PASSES = 6
+SPECIALIZED_LR = 0.02
+# The tasks of Sec. 5.5 with the load, under the adaptive schedule (the "after training" runs).
+TASKS = (("vsc_regulation_load", {"adaptive": True, "c": 0.6}),
+         ("vsc_tracking", {"surface": "integral", "adaptive": True, "lam": 0.3}))
+
+
+class _ExcitedVsc(Vsc):
+    """The law with ``w = law + uniform excitation``; records ``(s, r, slope, w)`` per sample."""
+
+    def __init__(self, config, joints, n_joints, period, amplitude, rng):
+        super().__init__(config, joints, n_joints, period)
+        self.amplitude, self.rng, self.rows = amplitude, rng, []
+
+    def switching_term(self, s, e1, e2, w_law):
+        w = w_law + self.rng.uniform(-self.amplitude, self.amplitude)
+        self.rows.append((*self.features(s), w))
+        return w
+
+
+def _with_load(scenario):
+    events = tuple(scenario.events_spec) + ({"time": 2.0, "type": "grasp", "mass": 5.4, "side": 0.1},)
+    return dataclasses.replace(scenario, events_spec=events)
+
+
+def general_data(amplitude: float, seed: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per joint ``(X, Y)``: inputs ``(s(k), r(k), y(k), slope)`` and targets ``w(k)``."""
+    base = load_scenario("vsc_identification")
+    rng = np.random.default_rng(seed)
+    rows = {j: [] for j in JOINTS}
+    for scenario in (base, _with_load(base)):
+        for surface, slope in GENERAL_SURFACES:
+            values = {"surface": surface, "p": 5.0, "p_max": P_MAX}
+            values["c" if surface == "line" else "lam"] = slope if surface == "line" else slope / 2
+            cfg = dataclasses.replace(VscConfig(), **values)
+            ctrls = [_ExcitedVsc(cfg, (i,), 3, PERIOD, amplitude, rng) for i in range(3)]
+            run_closed_loop(scenario, ctrls)
+            for i, c in enumerate(ctrls):
+                data = np.array(c.rows)
+                # y(k) = r(k+1) - w(k): the rate of s that w(k) produced.
+                y = data[1:, 1] - data[:-1, 3]
+                rows[JOINTS[i]].append(np.column_stack([data[:-1, 0], data[:-1, 1], y, data[:-1, 2],
+                                                        data[:-1, 3]]))
+    out = {}
+    for j, parts in rows.items():
+        d = np.vstack(parts)
+        out[j] = (d[:, :4], d[:, 4:5])
+    return out
+
+
+def train_general(data, seed: int, epochs: int):
+    nets, curves = {}, {}
+    for i, (j, (X, Y)) in enumerate(sorted(data.items())):
+        net = Mlp.create(SIZES, seed=seed + i, scaler=InputScaler.fit(X, "std"))
+        # On-line back-propagation (3.23) of Chapter 3. The inputs have heavy tails (the pushes, the
+        # grasp), so they are standardized rather than range-scaled. Measured on joint 2, MSE after 8
+        # epochs: backprop mu = 0.003: 3.5, mu = 0.01: 4.0; RLS lambda 0.99, P(0) = 10 I: 5.2;
+        # lambda 1, 100 I: 21; RLS 0.999, 100 I with range scaling: 57; the least-squares linear fit
+        # of the same data: 6.5.
+        net, curve = train_backprop(net, X, Y, epochs, lr=GENERAL_LR, seed=seed + i)
+        nets[j], curves[j] = net, [float(v) for v in curve]
+    return nets, curves
+
+
+class _SpecializedVsc(Vsc):
+    """NN_p in the loop, learning on line from ``e_o`` mapped by NN_error (Fig. 5.6)."""
+
+    def __init__(self, config, joints, n_joints, period, trainer, nn_error):
+        super().__init__(config, joints, n_joints, period)
+        self.trainer, self.nn_error, self.pending, self.errors = trainer, nn_error, None, []
+
+    def switching_term(self, s, e1, e2, w_law):
+        s_, r, slope = self.features(s)
+        if self.pending is not None:
+            x, w = self.pending
+            y = r - w                                    # the rate w(k-1) produced
+            e_o = x[2] - y
+            self.errors.append(e_o)
+            hi = nn_p_output(self.nn_error, x, 1e9)
+            lo = nn_p_output(self.nn_error, (x[0], x[1], y, x[3]), 1e9)
+            if hi is not None and lo is not None:
+                self.trainer.step(np.array(x), np.array([w + (hi - lo)]))
+        x = (s_, r, -w_law, slope)
+        w = nn_p_output(self.trainer.net, x, self.config.p_max)
+        if w is None:
+            w = w_law
+        self.pending = (x, w)
+        return w
+
+
+def train_specialized(nets, nn_error, passes: int, lr: float, seed: int):
+    trainers = {j: BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
+    curves = {j: [] for j in nets}
+    for _ in range(passes):
+        for name, values in TASKS:
+            cfg = dataclasses.replace(VscConfig(), gain_source="law", p_max=P_MAX, **values)
+            ctrls = [_SpecializedVsc(cfg, (i,), 3, PERIOD, trainers[j], nn_error[j]) for i, j in enumerate(JOINTS)]
+            run_closed_loop(load_scenario(name), ctrls)
+            for j, c in zip(JOINTS, ctrls):
+                e = np.array(c.errors)
+                curves[j].append(float(np.sqrt(np.mean(e * e))) if len(e) else 0.0)
+    return {j: t.net for j, t in trainers.items()}, curves
+
+
+def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES):
+    """The NN_p nets and the metadata (settings, learning curves) of one deterministic training."""
+    t0 = time.perf_counter()
+    wide = general_data(P_MAX, seed)
+    small = general_data(P_MAX / 10, seed + 100)
+    nets, general_curves = train_general(wide, seed, general_epochs)
+    nn_error, error_curves = train_general(small, seed + 10, general_epochs)
+    t_general = time.perf_counter() - t0
+    nets, specialized = train_specialized(nets, nn_error, passes, SPECIALIZED_LR, seed)
+    meta = {"seed": seed, "sizes": list(SIZES), "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": GENERAL_LR,
+            "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
+            "specialized_lr": SPECIALIZED_LR, "tasks": [[n, v] for n, v in TASKS],
+            "samples": {j: int(X.shape[0]) for j, (X, _) in wide.items()},
+            "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
+                       "specialized_rms_e_o": specialized}}
+    timings = {"general_s": t_general, "total_s": time.perf_counter() - t0}
+    return nets, meta, timings
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m nn_controllers.train_vsc", description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default=None, help="weight file to write (default: the bundled one)")
+    ap.add_argument("--check", action="store_true", help="regenerate in memory and compare with the file")
+    args = ap.parse_args(argv)
+    out = Path(args.out) if args.out else bundled_path()
+    nets, meta, timings = train()
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        text = save_networks(Path(d) / "w.json", nets, meta)
+    if args.check:
+        try:
+            old = out.read_text()
+        except OSError as exc:
+            print(f"cannot read {out}: {exc}", file=sys.stderr)
+            return 2
+        if old != text:
+            print(f"{out} differs from a fresh training (run python -m nn_controllers.train_vsc)", file=sys.stderr)
+            return 1
+        print(f"{out}: identical to a fresh training ({timings['total_s']:.1f} s)")
+        return 0
+    out.write_text(text)
+    load_networks(out)
+    print(f"wrote {out} (general {timings['general_s']:.1f} s, total {timings['total_s']:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
