@@ -184,9 +184,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m nn_controllers.train_vsc", description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=None, help="weight file to write (default: the bundled one)")
     ap.add_argument("--check", action="store_true", help="regenerate in memory and compare with the file")
+    ap.add_argument("--epochs", type=int, default=GENERAL_EPOCHS, help="general-learning epochs")
+    ap.add_argument("--passes", type=int, default=SPECIALIZED_PASSES, help="specialized-learning passes")
     args = ap.parse_args(argv)
+    if args.epochs < 0 or args.passes < 0:
+        print("--epochs and --passes must be >= 0", file=sys.stderr)
+        return 2
     out = Path(args.out) if args.out else bundled_path()
-    nets, meta, timings = train()
+    nets, meta, timings = train(general_epochs=args.epochs, passes=args.passes)
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:

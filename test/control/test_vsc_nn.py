@@ -1,0 +1,83 @@
+"""NN_p of Chapter 5 (nn_controllers/p_network.py, nn_controllers/train_vsc.py)."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from nn_controllers import train_vsc
+from nn_controllers.engine import build_controllers, run_closed_loop
+from nn_controllers.networks.mlp import InputScaler, Mlp
+from nn_controllers.p_network import FEATURES, hard_limit, load_networks, nn_p_output
+from stanford_arm_sim.scenario import load_scenario
+
+JOINTS = ("joint_1", "joint_2", "joint_3")
+
+
+def test_hard_limiter():
+    assert hard_limit(25.0, 20.0) == 20.0 and hard_limit(-1e300, 20.0) == -20.0 and hard_limit(3.5, 20.0) == 3.5
+
+
+@pytest.mark.parametrize("which", ["bundled", "random"])
+def test_nn_p_output_stays_within_limits_for_any_finite_input(which):
+    rng = np.random.default_rng(11)
+    if which == "bundled":
+        nets = list(load_networks().values())
+    else:    # large weights: the limiter, not the training, must keep the output in range
+        nets = [Mlp.create((4, 8, 1), seed=s, init_range=50.0, scaler=InputScaler.identity(4)) for s in range(3)]
+    extremes = [0.0, -0.0, 1e-300, -1e-300, 1.0, -1.0, 1e6, -1e6, 1e300, -1e300,
+                np.finfo(float).max, -np.finfo(float).max]
+    inputs = [rng.normal(0, 10, 4) for _ in range(300)]
+    inputs += [rng.choice(extremes, 4) for _ in range(300)]
+    inputs += [10.0 ** rng.uniform(-300, 300, 4) * rng.choice([-1, 1], 4) for _ in range(300)]
+    for p_max in (0.5, 20.0, 1e4):
+        for net in nets:
+            for x in inputs:
+                w = nn_p_output(net, x, p_max)
+                assert w is not None and math.isfinite(w) and -p_max <= w <= p_max, (x, w)
+    assert nn_p_output(nets[0], [math.nan, 0.0, 0.0, 1.0], 20.0) is None   # not finite in: reported
+
+
+def test_bundled_file_has_one_net_per_joint_and_its_learning_curves():
+    nets = load_networks()
+    assert sorted(nets) == list(JOINTS)
+    assert all(n.sizes == train_vsc.SIZES and n.config.n_inputs == len(FEATURES) for n in nets.values())
+    from nn_controllers.p_network import bundled_path
+    meta = json.loads(bundled_path().read_text())["meta"]
+    curves = meta["curves"]
+    for key in ("general_mse", "nn_error_mse"):
+        for j in JOINTS:
+            assert len(curves[key][j]) == meta["general_epochs"] + 1
+            assert curves[key][j][-1] < curves[key][j][0]       # general learning learnt something
+    assert all(len(curves["specialized_rms_e_o"][j]) == meta["specialized_passes"] * len(meta["tasks"])
+               for j in JOINTS)
+
+
+def test_nn_gain_source_runs_finite_and_reports_the_switching_term():
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides={"gain_source": "nn", "adaptive": True, "c": 0.6})
+    log = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=80)
+    assert np.all(np.isfinite(log.command[:80]))
+    assert all(c.net is not None and abs(c.last_w) <= c.config.p_max for c in cs)
+
+
+def test_bad_weight_file_is_refused_clearly(tmp_path):
+    bad = tmp_path / "w.json"
+    bad.write_text('{"format": "something else"}')
+    with pytest.raises(ValueError, match="not an NN_p weight file"):
+        build_controllers("vsc", JOINTS, 0.01, overrides={"gain_source": "nn", "nn_weights": str(bad)})
+    with pytest.raises(ValueError, match="cannot read NN_p weights"):
+        load_networks(tmp_path / "missing.json")
+
+
+def test_training_is_byte_for_byte_deterministic_and_check_detects_a_change(tmp_path, capsys):
+    out = tmp_path / "w.json"
+    args = ["--epochs", "1", "--passes", "1", "--out", str(out)]
+    assert train_vsc.main(args) == 0
+    first = out.read_text()
+    assert train_vsc.main(args + ["--check"]) == 0
+    out.write_text(first.replace('"seed": 5', '"seed": 6'))
+    assert train_vsc.main(args + ["--check"]) == 1
+    assert "differs" in capsys.readouterr().err
+    assert train_vsc.main(["--epochs", "-1"]) == 2
