@@ -79,7 +79,8 @@ def _joint_names():
     return joint_names(3)
 
 
-def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid") -> dict:
+def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid",
+                   overrides: dict | None = None) -> dict:
     """Repeat ``run_closed_loop`` for about ``seconds`` of (timed) wall time.
 
     Building the controllers (a YAML read) is outside the timing; the plant's
@@ -100,7 +101,7 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
     wall = 0.0
     log = None
     while not per_step or wall < seconds:
-        controllers = build_controllers(controller, names, config.control_period)
+        controllers = build_controllers(controller, names, config.control_period, overrides=overrides)
         c0, t0 = time.thread_time(), time.perf_counter()
         log = run_closed_loop(sc, controllers, config)
         dt, dc = time.perf_counter() - t0, time.thread_time() - c0
@@ -228,7 +229,8 @@ def naive_rk4(inputs, substeps: int, h: float, seconds: float = 1.0) -> dict:
     return _time_integrator(naive_rk4_hold, inputs, substeps, h, seconds)
 
 
-def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:
+def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None,
+                            overrides: dict | None = None) -> dict:
     """Time of ``step()`` of every registered controller type on the observations of a closed loop.
 
     Each type runs ``scenario`` in closed loop with itself (again from the
@@ -253,7 +255,7 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
             per_sample: list[float] = []
             n_ctrl = joints_per = 0
             while len(per_sample) < steps:
-                controllers = build_controllers(name, joint_names, config.control_period)
+                controllers = build_controllers(name, joint_names, config.control_period, overrides=overrides)
                 n_ctrl, joints_per = len(controllers), len(controllers[0].joints)
                 sim = ArmSimulation(sc, config)
                 obs = sim.observe()
@@ -286,6 +288,22 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
         except Exception as exc:  # a draft law must not take the whole benchmark down
             out[name] = {"error": f"{type(exc).__name__}: {exc}"}
     return out
+
+
+VSC_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6}
+VSC_VARIANTS = {"vsc (adaptive)": {"adaptive": True, "c": 0.6}, "vsc (adaptive, NN_p)": VSC_NN}
+
+
+def vsc_training_time(scale: float = 1.0) -> dict:
+    """Wall time of NN_p's training (general data and learning, then specialized); at ``scale`` < 1
+    with fewer epochs and passes (the bundled weights use the defaults)."""
+    from nn_controllers import train_vsc
+
+    epochs = max(1, int(round(train_vsc.GENERAL_EPOCHS * scale)))
+    passes = max(1, int(round(train_vsc.SPECIALIZED_PASSES * scale)))
+    _, _, timings = train_vsc.train(general_epochs=epochs, passes=passes)
+    return {"general_epochs": epochs, "passes": passes, "general_s": timings["general_s"],
+            "total_s": timings["total_s"]}
 
 
 # -- 2. ping-pong: the bare rclpy round trip -------------------------------------
@@ -534,8 +552,18 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
     res["in_process_mrac"] = mrac
+    for key, over in (("in_process_vsc", None), ("in_process_vsc_nn", VSC_NN)):
+        progress(f"in-process closed loop with three vsc joints {over or ''} ({s['inprocess_seconds']:.2f} s) ...")
+        r = inprocess_loop(s["inprocess_seconds"], controller="vsc", overrides=over)
+        r.pop("_log")
+        res[key] = r
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
+    for label, over in VSC_VARIANTS.items():
+        res["controllers"][label] = controller_update_times(s["controller_steps"], names=["vsc"],
+                                                            overrides=over)["vsc"]
+    progress("NN_p training (nn_controllers.train_vsc) ...")
+    res["vsc_training"] = vsc_training_time(scale)
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
     pp = ping_pong(domains[0], s["pingpong_exchanges"], s["pingpong_warmup"])
     res["ping_pong"] = pp
@@ -578,6 +606,13 @@ def markdown(res: dict) -> str:
                      f"{mr['realtime_factor']:.1f}x",
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
                      f"{mr['us_per_step']:.1f} us/step"))
+    for key, label in (("in_process_vsc", "in-process loop with three vsc joints (bundled: line, p = 5, c = 1)"),
+                       ("in_process_vsc_nn", "in-process loop with three vsc joints (adaptive, NN_p)")):
+        vr = res.get(key)
+        if vr:
+            rows.append((label, f"{vr['realtime_factor']:.1f}x",
+                         f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(vr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
+                         f"{vr['us_per_step']:.1f} us/step"))
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
                  f"best run {lp['us_per_step_min']:.1f} us"))
@@ -610,6 +645,13 @@ def markdown(res: dict) -> str:
             if "unsupervised_ratio" in r:
                 note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor; " + note
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
+    vt = res.get("vsc_training")
+    if vt:
+        from nn_controllers.train_vsc import GENERAL_EPOCHS, SPECIALIZED_PASSES
+
+        rows.append(("NN_p training (general + specialized, `train_vsc`)", f"{vt['total_s']:.1f} s",
+                     f"general data and learning {vt['general_s']:.1f} s; {vt['general_epochs']} epochs, "
+                     f"{vt['passes']} passes (the bundled weights: {GENERAL_EPOCHS} and {SPECIALIZED_PASSES})"))
     rt = res.get("realtime")
     if rt:
         rows.append(("realtime 100 Hz, deadline misses", f"{rt['deadline_misses']}",
