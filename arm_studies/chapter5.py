@@ -56,17 +56,21 @@ CLOSE = 1.5           # Fig. 5.5 "curves stay very close": max/min dT across rho
 ADAPTIVE_LINE = {"adaptive": True, "c": 0.6}
 ADAPTIVE_INTEGRAL = {"surface": "integral", "adaptive": True, "lam": 0.3}
 NN = {"gain_source": "nn"}
+ALL_NN = {"gain_source": "nn", "source": "nn"}
+NN_P_ROW, ALL_NN_ROW = "adaptive + NN_p", "adaptive, NN_a/NN_b + NN_p"
+ADAPTIVE_ROWS = ("adaptive", NN_P_ROW, ALL_NN_ROW)
 REGULATION = {
     "p=5, c=1": {"p": 5.0, "c": 1.0}, "p=5, c=5": {"p": 5.0, "c": 5.0},
     "p=1, c=1": {"p": 1.0, "c": 1.0}, "p=1, c=5": {"p": 1.0, "c": 5.0},
     "adaptive": ADAPTIVE_LINE,
 }
-LOAD = dict(REGULATION, **{"adaptive + NN_p": {**ADAPTIVE_LINE, **NN}})
+LOAD = dict(REGULATION, **{NN_P_ROW: {**ADAPTIVE_LINE, **NN}, ALL_NN_ROW: {**ADAPTIVE_LINE, **ALL_NN}})
 FOLLOWING = {"c=2.2, p=5": {"p": 5.0, "c": 2.2}, "adaptive": ADAPTIVE_LINE,
-             "adaptive + NN_p": {**ADAPTIVE_LINE, **NN}}
+             NN_P_ROW: {**ADAPTIVE_LINE, **NN}, ALL_NN_ROW: {**ADAPTIVE_LINE, **ALL_NN}}
 TRACKING = {"p=8, lam=15": {"surface": "integral", "p": 8.0, "lam": 15.0},
             "p=22, lam=3": {"surface": "integral", "p": 22.0, "lam": 3.0},
-            "adaptive": ADAPTIVE_INTEGRAL, "adaptive + NN_p": {**ADAPTIVE_INTEGRAL, **NN}}
+            "adaptive": ADAPTIVE_INTEGRAL, NN_P_ROW: {**ADAPTIVE_INTEGRAL, **NN},
+            ALL_NN_ROW: {**ADAPTIVE_INTEGRAL, **ALL_NN}}
 COMPARISON = ("mrac1", "computed_torque")
 PROBE_P_LINE = 20.0   # probe: the schedule with p_line = p_max on the lines
 
@@ -212,6 +216,72 @@ def schedule_end_probe() -> list[dict]:
     return out
 
 
+# -- NN_a, NN_b on their training data (Fig. 5.7) --------------------------------------------
+def identification_replay() -> dict:
+    """The bundled NN_a, NN_b replayed (frozen) on the computed-torque record they were trained on:
+    the predicted acceleration a^p + b^p u against the measured one, and b^p against 1/H_ii."""
+    from nn_controllers.train_vsc import identification_data
+    from nn_controllers.vsc_identifiers import JointIdentifier, load_identifiers
+    from stanford_arm_sim.arm import StanfordArm
+
+    data = identification_data()
+    ids = load_identifiers()
+    arm = StanfordArm()
+    q_all = np.column_stack([data[j][0][:, 1] for j in JOINTS])
+    inv_h = np.array([1.0 / np.diag(arm.mass_matrix(q)) for q in q_all])
+    out = {}
+    for i, name in enumerate(JOINTS):
+        Y, U = data[name]
+        ji = JointIdentifier(*ids[name], T)
+        pred, b = [], []
+        for k in range(len(U) - 1):
+            ak, bk = ji.terms(Y[k, 1], Y[k, 2])
+            pred.append(ak + bk * U[k])
+            b.append(bk)
+            ji.applied(U[k])
+        pred, b = np.array(pred), np.array(b)
+        meas = Y[1:, 0]
+        out[name] = {"t": (np.arange(len(meas)) * T).tolist(), "measured": meas.tolist(), "predicted": pred.tolist(),
+                     "b_nn": b.tolist(), "b_model": inv_h[:-1, i].tolist(),
+                     "rms_measured": float(np.sqrt(np.mean(meas ** 2))),
+                     "rms_error": float(np.sqrt(np.mean((meas - pred) ** 2))),
+                     "mean_b_nn": float(b.mean()), "mean_b_model": float(inv_h[:-1, i].mean())}
+    return out
+
+
+def fig_5_7(rep, path):
+    fig = Figure(figsize=(11, 6))
+    for i, j in enumerate(JOINTS):
+        r = rep[j]
+        ax = fig.add_subplot(2, 3, i + 1)
+        ax.plot(r["t"], r["measured"], lw=0.8, color="k", label="measured y''")
+        ax.plot(r["t"], r["predicted"], lw=0.8, color="tab:red", label="a^p + b^p u (NN_a, NN_b)")
+        ax.set(title=j, xlabel="t (s)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+        ax = fig.add_subplot(2, 3, i + 4)
+        ax.plot(r["t"], r["b_nn"], lw=0.8, color="tab:red", label="b^p (NN_b)")
+        ax.plot(r["t"], r["b_model"], lw=0.8, color="k", label="1 / H_ii")
+        ax.set(xlabel="t (s)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Fig. 5.7: NN_a, NN_b on the computed-torque training record (4 s reference)")
+    fig.tight_layout()
+    _save_compact(fig, path)
+
+
+def fig_id_learning(meta, path):
+    fig = Figure(figsize=(6, 3.6))
+    ax = fig.add_subplot(1, 1, 1)
+    for j, c in sorted(meta["mse_per_pass"].items()):
+        ax.plot(range(len(c)), c, marker=".", lw=0.8, label=j)
+    ax.set(title="NN_a, NN_b: prediction MSE of y'' per pass", xlabel="pass", yscale="log")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save_compact(fig, path)
+
+
 # -- claims ---------------------------------------------------------------------------------
 def verdict(oks: list[bool]) -> str:
     if oks and all(oks):
@@ -302,27 +372,31 @@ def claim_chattering(reg) -> dict:
 
 
 def claim_load(load) -> dict:
-    nn = load["adaptive + NN_p"]["max_ee_after_event"]
     before = load["adaptive"]["max_ee_after_event"]
-    fixed = {k: v["max_ee_after_event"] for k, v in load.items() if k not in ("adaptive", "adaptive + NN_p")}
-    ok = nn < before and all(nn < f for f in fixed.values())
+    fixed = {k: v["max_ee_after_event"] for k, v in load.items() if k not in ADAPTIVE_ROWS}
+    oks = []
+    for row in (NN_P_ROW, ALL_NN_ROW):
+        nn = load[row]["max_ee_after_event"]
+        oks.append(nn < before and all(nn < f for f in fixed.values()))
     return {"id": "L1", "text": "Robustness to the unknown 5.4 kg load at t = 2 s (Fig. 5.12): after NN training the "
             "adaptive law keeps the tool closer to the goal than before training and than the fixed (p, c).",
-            "verdict": verdict([ok]),
-            "numbers": f"max EE error after the grasp: NN_p {_mm(nn)}, before training {_mm(before)}; "
-                       + ", ".join(f"{k} {_mm(v)}" for k, v in fixed.items())}
+            "verdict": verdict(oks),
+            "numbers": "max EE error after the grasp: " + ", ".join(f"{k} {_mm(load[k]['max_ee_after_event'])}"
+                                                                     for k in load)}
 
 
 def claim_following(fol) -> dict:
-    a, b, c = (fol[k]["after_reaching"]["rms"] for k in ("adaptive", "adaptive + NN_p", "c=2.2, p=5"))
+    c = fol["c=2.2, p=5"]["after_reaching"]["rms"]
+    oks = [fol[k]["after_reaching"]["rms"] < c for k in ADAPTIVE_ROWS]
     return {"id": "M1", "text": "Model following (5.26): the adaptive law follows the sinusoidal reference models "
-            "more closely than the constant slope c = 2.2.", "verdict": verdict([a < c, b < c]),
-            "numbers": f"RMS EE error after reaching: adaptive {_mm(a)}, adaptive + NN_p {_mm(b)}, c = 2.2 {_mm(c)}"}
+            "more closely than the constant slope c = 2.2.", "verdict": verdict(oks),
+            "numbers": "RMS EE error after reaching: " + ", ".join(f"{k} {_mm(fol[k]['after_reaching']['rms'])}"
+                                                                 for k in fol)}
 
 
 def claim_order(tr) -> dict:
     oks, parts = [], []
-    for key in ("adaptive + NN_p", "adaptive"):
+    for key in (ALL_NN_ROW, NN_P_ROW, "adaptive"):
         m = tr[key]["after_reaching"]
         oks.append(m["max"] <= ORDER_OF and m["rms"] <= ORDER_OF)
         parts.append(f"{key}: RMS {_mm(m['rms'])}, max {_mm(m['max'])} from t = {m['from']:.2f} s")
@@ -333,7 +407,7 @@ def claim_order(tr) -> dict:
 
 def claim_tracking_best(tr) -> dict:
     fixed = {k: tr[k]["after_reaching"]["rms"] for k in ("p=8, lam=15", "p=22, lam=3")}
-    oks = [tr[a]["after_reaching"]["rms"] < min(fixed.values()) for a in ("adaptive + NN_p", "adaptive")]
+    oks = [tr[a]["after_reaching"]["rms"] < min(fixed.values()) for a in ADAPTIVE_ROWS]
     return {"id": "T2", "text": "Tracking: the adaptive scheme beats the fixed (p, lambda) = (8, 15) and (22, 3).",
             "verdict": verdict(oks),
             "numbers": ", ".join(f"{k} {_mm(tr[k]['after_reaching']['rms'])}" for k in tr) + " (RMS after reaching)"}
@@ -341,7 +415,7 @@ def claim_tracking_best(tr) -> dict:
 
 # -- figures ---------------------------------------------------------------------------------
 COLORS = {"p=5, c=1": "tab:blue", "p=5, c=5": "tab:orange", "p=1, c=1": "tab:green", "p=1, c=5": "tab:red",
-          "adaptive": "black", "adaptive + NN_p": "tab:purple", "c=2.2, p=5": "tab:blue",
+          "adaptive": "black", NN_P_ROW: "tab:purple", ALL_NN_ROW: "tab:brown", "c=2.2, p=5": "tab:blue",
           "p=8, lam=15": "tab:blue", "p=22, lam=3": "tab:orange", "mrac1": "tab:olive",
           "computed_torque": "tab:gray"}
 
@@ -505,14 +579,16 @@ def report(res: dict, figdir: str) -> str:
          "overrides each run names. Errors are e = reference - plant; line (5.12) s = c e1 + e2, integral "
          "surface (5.11) s = e2 + 2 lam e1 + lam^2 int e1, reaching law (5.6) s' = -p sgn(s), control (5.7). "
          "a^p, b^p from the Pinocchio model of the bare arm with computed torque's 10 % inertia error "
-         "(`source: model`; the NN_a, NN_b identifiers of Chapter 4 are not built yet, see below).",
+         "(`source: model`), or from NN_a, NN_b, Chapter 4's dynamical networks (`source: nn`, rows "
+         f"*{ALL_NN_ROW}*; below).",
          "- Adaptive runs: Sec. 5.3.2's schedule - reach the shallow line c1 = 0.6 (lam1 = 0.3 on the "
          "integral surface) with p_max = 20, plan k lines and dT by (5.18)-(5.20) for e = 80 %, slide with "
          "p_line = 1, push for dt = 0.1 s with p_max between lines.",
          "- NN_p runs (`gain_source: nn`): the bundled weights `nn_controllers/config/vsc_nn_p.json`, made by "
          "`python -m nn_controllers.train_vsc` (general then specialized learning, Fig. 5.6; learning curves "
-         "below). NN_p is the static MLP of Chapter 3: the Chapter 4 dynamical network was not on main when "
-         "this was built.",
+         "below). NN_p is the static MLP of Chapter 3 (it was built before the Chapter 4 network was "
+         "available; NN_a and NN_b are dynamical networks). NN_p was trained with the model-based a^p, b^p and is "
+         "used unchanged with NN_a, NN_b.",
          "- Scenarios (`stanford_arm_sim/scenarios/`): `vsc_regulation` and `vsc_regulation_load` (the goal "
          "(0.3, 0.5, 0.5) m from the reachable start (0.5, 0.2, 0.9) m; the dissertation's (0.1, 0.1, 0.1) m "
          "is out of reach, docs/decisions.md), `vsc_model_following`, `vsc_tracking`.",
@@ -556,6 +632,19 @@ def report(res: dict, figdir: str) -> str:
           "control 1 and computed torque (10 % inertia error, bundled parameters) run the same task.", "",
           run_table(res["tracking"], after_event=True, after_reach=True), "",
           f"![Fig. 5.16]({figdir}/fig5_16_errors.png)", "", f"![Fig. 5.17]({figdir}/fig5_17_phase.png)", ""]
+    idn = res["identification"]
+    L += ["## NN_a, NN_b (Sec. 5.5.1, Fig. 5.7)", "",
+          f"Per joint the Chapter 4 identification model with two dynamical networks (hidden nodes "
+          f"{', '.join(map(str, idn['meta']['hidden']))}; Table 4.1 delays), y''(k) = a^p + b^p u(k), trained by "
+          f"series-parallel LMS (mu = {idn['meta']['mu']}, {idn['meta']['passes']} passes) on computed torque along "
+          "the 4 s reference `vsc_identification`; the torque in units of its RMS. Replayed frozen on that record:",
+          "", _table(["joint", "MSE first / last pass", "RMS measured y''", "RMS prediction error",
+                      "mean b^p (NN_b)", "mean 1/H_ii (model)"],
+                     [[j, f"{idn['meta']['mse_per_pass'][j][0]:.3g} / {idn['meta']['mse_per_pass'][j][-1]:.3g}",
+                       f"{r['rms_measured']:.3g}", f"{r['rms_error']:.3g}", f"{r['mean_b_nn']:.3f}",
+                       f"{r['mean_b_model']:.3f}"] for j, r in idn["replay"].items()]), "",
+          f"![Fig. 5.7]({figdir}/fig5_7_identification.png)", "", f"![NN_a, NN_b learning]({figdir}/nn_ab_learning.png)",
+          ""]
     meta = res["nn_p"]
     L += ["## NN_p training (Fig. 5.6)", "",
           f"Per joint a {'-'.join(map(str, meta['sizes']))} MLP; general learning {meta['general_epochs']} epochs "
@@ -635,6 +724,14 @@ def explanations(res) -> list[str]:
                 "reaching time of Definition 5.2 is one sample here: p_max reaches the shallow surface at once). NN_p (a static MLP "
                 "inverse of w -> s' from one sample's residual, not the dissertation's dynamical network) "
                 "removes part of (i): compare the adaptive rows before and after NN training.", ""]
+        rp = res["identification"]["replay"]
+        out += ["- **The NN_a/NN_b rows.** The identified b^p is low: mean NN_b output against the model's "
+                "1/H_ii " + ", ".join(f"{j} {r['mean_b_nn']:.3f} vs {r['mean_b_model']:.3f}" for j, r in rp.items())
+                + ", so u = (...)/b^p is too large by that ratio (saturated samples per joint in tracking: "
+                f"{res['tracking'][ALL_NN_ROW]['saturations']}), and a^p carries an RMS prediction error of "
+                + ", ".join(f"{r['rms_error']:.2f}" for r in rp.values()) + " (rad/s^2, m/s^2) on the training "
+                "record itself, a disturbance of the size of p_line. Computed torque along one reference excites "
+                "joint 1's input little (its torque RMS is the smallest), which is where NN_b is furthest off.", ""]
     if failed("R1") or failed("R3"):
         out += ["- **R1, R3.** The adaptive schedule reaches the shallow line c1 = 0.6 within a few samples "
                 "(a large p_max from rest), then spends dT on it: the early part of the motion is slow, and the "
@@ -683,7 +780,7 @@ def compute(out: Path, figdir: str = "chapter5") -> dict:
     load = {k: vsc_metrics(*r, event_time=2.0) for k, r in load_runs.items()}
     fig_phase(load_runs, 2, out / "fig5_12_load_phase.png",
               "Fig. 5.12: joint 3 phase plane, 5.4 kg load at t = 2 s: before / after NN training",
-              [("p=5, c=5", "p=1, c=5", "adaptive"), ("adaptive + NN_p",)])
+              [("p=5, c=5", "p=1, c=5", "adaptive"), (NN_P_ROW, ALL_NN_ROW)])
     fig_errors(load_runs, out / "fig5_12_errors.png", "End-effector error, regulation with the load at t = 2 s",
                event=2.0)
 
@@ -693,13 +790,13 @@ def compute(out: Path, figdir: str = "chapter5") -> dict:
         fol[k]["after_reaching"] = after_reaching(log, fol[k]["reached"] or 0.0)
     fig_errors(fol_runs, out / "fig5_13_errors.png", "Fig. 5.13: end-effector error, model following (5.26)")
     fig_phase(fol_runs, 2, out / "fig5_14_phase.png", "Fig. 5.14: joint 3 phase plane, model following",
-              [("c=2.2, p=5",), ("adaptive", "adaptive + NN_p")])
+              [("c=2.2, p=5",), ADAPTIVE_ROWS])
 
     tr_runs = {k: run("vsc_tracking", "vsc", v) for k, v in TRACKING.items()}
     tr = {k: vsc_metrics(*r, event_time=0.6) for k, r in tr_runs.items()}
     for k, (log, _) in tr_runs.items():
         tr[k]["after_reaching"] = after_reaching(log, tr[k]["reached"] or 0.0)
-    start = tr["adaptive + NN_p"]["reached"] or 0.0
+    start = tr[ALL_NN_ROW]["reached"] or 0.0
     for c in COMPARISON:
         log, recs = run("vsc_tracking", c)
         tr_runs[c] = (log, recs)
@@ -708,10 +805,19 @@ def compute(out: Path, figdir: str = "chapter5") -> dict:
     fig_errors(tr_runs, out / "fig5_16_errors.png", "Fig. 5.16: end-effector error, tracking (load at 0.6 s)",
                event=0.6)
     fig_phase(tr_runs, 2, out / "fig5_17_phase.png", "Fig. 5.17: joint 3 phase plane, tracking",
-              [("p=8, lam=15", "p=22, lam=3"), ("adaptive", "adaptive + NN_p")])
+              [("p=8, lam=15", "p=22, lam=3"), ADAPTIVE_ROWS])
 
     meta = json.loads(bundled_path().read_text())["meta"]
     fig_learning(meta, out / "nn_p_learning.png")
+    from nn_controllers.vsc_identifiers import bundled_path as ab_path
+
+    id_meta = json.loads(ab_path().read_text())["meta"]
+    fig_id_learning(id_meta, out / "nn_ab_learning.png")
+    replay = identification_replay()
+    fig_5_7(replay, out / "fig5_7_identification.png")
+    identification = {"meta": id_meta, "replay": {j: {k: v for k, v in r.items()
+                                                       if k not in ("t", "measured", "predicted", "b_nn", "b_model")}
+                                                   for j, r in replay.items()}}
 
     dist = []
     for name, runs, windows in (("regulation + load, adaptive", load_runs["adaptive"], ((1.0, 2.0), (2.0, 4.0))),
@@ -728,7 +834,7 @@ def compute(out: Path, figdir: str = "chapter5") -> dict:
 
     res = {"command": COMMAND, "simple": {"settings": SIMPLE, "theorem_5_2": grid,
                                           "schedules": {str(k): v for k, v in sim.items()}},
-           "chosen": chosen_k, "regulation": reg, "load": load, "following": fol, "tracking": tr,
+           "chosen": chosen_k, "identification": identification, "regulation": reg, "load": load, "following": fol, "tracking": tr,
            "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
                                          "specialized_lr", "curves")},
            "probes": {"disturbance": dist, "p_line_max": pmax, "schedule_end": end_probe}}

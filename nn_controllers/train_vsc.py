@@ -2,8 +2,12 @@
 
 ::
 
-    python -m nn_controllers.train_vsc            # writes nn_controllers/config/vsc_nn_p.json
+    python -m nn_controllers.train_vsc            # writes nn_controllers/config/vsc_nn_p.json, vsc_nn_ab.json
     python -m nn_controllers.train_vsc --check    # regenerates in memory, compares byte for byte
+
+NN_a and NN_b (:mod:`.vsc_identifiers`, Sec. 5.5.1) are trained first: the
+dynamical networks of Chapter 4 by series-parallel LMS on computed-torque data
+along the 4 s reference, ``ID_PASSES`` passes, step sizes ``ID_MU``.
 
 The "plant" NN_p inverts is ``w -> s'``: the switching term the law applies at
 sample k and the rate ``y(k) = (s(k+1) - s(k)) / T`` of the surface it
@@ -47,6 +51,9 @@ from .networks.mlp import InputScaler, Mlp
 from .networks.training import BackpropTrainer, train_backprop
 from .p_network import bundled_path, load_networks, nn_p_output, save_networks
 from .vsc import Vsc, VscConfig
+from . import vsc_identifiers as ident
+from .networks.dynamical import LmsConfig
+from .networks.identification import identify
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 PERIOD = 0.01
@@ -62,6 +69,38 @@ SPECIALIZED_LR = 0.02
 # The tasks of Sec. 5.5 with the load, under the adaptive schedule (the "after training" runs).
 TASKS = (("vsc_regulation_load", {"adaptive": True, "c": 0.6}),
          ("vsc_tracking", {"surface": "integral", "adaptive": True, "lam": 0.3}))
+
+
+ID_PASSES = 30
+ID_MU = 0.002     # measured: 0.005 left joints 1 and 3 at twice the MSE; 0.0005 had not settled in 10 passes
+
+
+def identification_data():
+    """Per joint ``(Y, U)``: ``Y[k] = (y''(k), y(k), y'(k))`` with ``y''(k) = (y'(k) - y'(k-1)) / T`` and
+    ``U[k]`` the torque applied over [k, k+1], from computed torque along ``vsc_identification``."""
+    from .engine import build_controllers
+
+    log = run_closed_loop(load_scenario("vsc_identification"), build_controllers("computed_torque", JOINTS, PERIOD))
+    q, v, u = log.position, log.velocity, log.effort
+    out = {}
+    for j, name in enumerate(JOINTS):
+        acc = np.r_[0.0, (v[1:, j] - v[:-1, j]) / PERIOD]
+        out[name] = (np.column_stack([acc, q[:, j], v[:, j]]), np.r_[u[1:, j], 0.0])
+    return out
+
+
+def train_identifiers(seed: int = SEED, passes: int = ID_PASSES):
+    """NN_a, NN_b per joint: ``{joint: (net_a, net_b, u_scale)}`` and the learning curves."""
+    nets, curves = {}, {}
+    for j, (name, (Y, U)) in enumerate(identification_data().items()):
+        scale = float(np.sqrt(np.mean(U[:-1] ** 2)))
+        a, b = ident.initial_networks(j, seed)
+        model = ident.build_model(a, b, LmsConfig(ID_MU, ID_MU, ID_MU))
+        curve = identify(model, Y, U / scale, passes)
+        nets[name] = (model.phi.net, model.psi.net, scale)
+        curves[name] = [float(x) for x in curve]
+    return nets, {"seed": seed, "passes": passes, "mu": ID_MU, "hidden": list(ident.HIDDEN),
+                  "u_scale": {j: s for j, (_, _, s) in nets.items()}, "mse_per_pass": curves}
 
 
 class _ExcitedVsc(Vsc):
@@ -186,30 +225,43 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true", help="regenerate in memory and compare with the file")
     ap.add_argument("--epochs", type=int, default=GENERAL_EPOCHS, help="general-learning epochs")
     ap.add_argument("--passes", type=int, default=SPECIALIZED_PASSES, help="specialized-learning passes")
+    ap.add_argument("--id-passes", type=int, default=ID_PASSES, help="NN_a/NN_b identification passes")
+    ap.add_argument("--out-ab", default=None, help="NN_a/NN_b weight file (default: the bundled one)")
     args = ap.parse_args(argv)
-    if args.epochs < 0 or args.passes < 0:
-        print("--epochs and --passes must be >= 0", file=sys.stderr)
+    if args.epochs < 0 or args.passes < 0 or args.id_passes < 0:
+        print("--epochs, --passes and --id-passes must be >= 0", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else bundled_path()
+    out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
+    t0 = time.perf_counter()
+    id_nets, id_meta = train_identifiers(passes=args.id_passes)
+    t_id = time.perf_counter() - t0
     nets, meta, timings = train(general_epochs=args.epochs, passes=args.passes)
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
-        text = save_networks(Path(d) / "w.json", nets, meta)
+        texts = {out: save_networks(Path(d) / "w.json", nets, meta), out_ab: ident.render(id_nets, id_meta)}
     if args.check:
-        try:
-            old = out.read_text()
-        except OSError as exc:
-            print(f"cannot read {out}: {exc}", file=sys.stderr)
-            return 2
-        if old != text:
-            print(f"{out} differs from a fresh training (run python -m nn_controllers.train_vsc)", file=sys.stderr)
-            return 1
-        print(f"{out}: identical to a fresh training ({timings['total_s']:.1f} s)")
-        return 0
-    out.write_text(text)
+        bad = 0
+        for path, text in texts.items():
+            try:
+                old = path.read_text()
+            except OSError as exc:
+                print(f"cannot read {path}: {exc}", file=sys.stderr)
+                return 2
+            if old != text:
+                print(f"{path} differs from a fresh training (run python -m nn_controllers.train_vsc)",
+                      file=sys.stderr)
+                bad = 1
+            else:
+                print(f"{path}: identical to a fresh training")
+        return bad
+    for path, text in texts.items():
+        path.write_text(text)
     load_networks(out)
-    print(f"wrote {out} (general {timings['general_s']:.1f} s, total {timings['total_s']:.1f} s)")
+    ident.load_identifiers(out_ab)
+    print(f"wrote {out} and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
+          f"total {timings['total_s']:.1f} s)")
     return 0
 
 

@@ -15,7 +15,9 @@ reaches zero in ``|s(0)| / p`` and stays; a disturbance ``v`` in ``e2'``
 (``y'_d = y''_d = 0``, (5.22)-(5.23)), model following (5.26) with the
 reference model's ``y''_m`` as ``y''_d``.
 
-Where ``a^p`` and ``b^p`` come from (``source``):
+Where ``a^p`` and ``b^p`` come from (``source``; ``nn``: NN_a and NN_b of
+:mod:`.vsc_identifiers`, Chapter 4's dynamical networks, a non-finite output
+replaced by the model's value for that sample and counted):
 
 * ``model``: the Pinocchio model of the bare arm (the controller knows nothing
   of a grasped load), its inertia matrix scaled by ``1 + inertia_error`` as
@@ -63,9 +65,10 @@ from stanford_arm_sim.arm import StanfordArm
 from .base import ControlOutput, Controller
 from .params import param
 from .p_network import load_networks, nn_p_output
+from .vsc_identifiers import JointIdentifier, load_identifiers
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
-SOURCES = ("model",)
+SOURCES = ("model", "nn")
 GAIN_SOURCES = ("law", "nn")
 REACH, SLIDE, PUSH = 0, 1, 2
 
@@ -91,8 +94,10 @@ class VscConfig:
     max_lines: int = param(50, "adaptive: most lines k the schedule may plan", 1, 500)
     c_max: float = param(20.0, "adaptive: steepest slope a push may set (1/s); c_max T well below 1 keeps "
                          "the sampled line stable", 1e-3, 1e4)
-    source: str = param("model", "where a^p and b^p come from: model (Pinocchio, bare arm)",
-                        choices=SOURCES)
+    source: str = param("model", "where a^p and b^p come from: model (Pinocchio, bare arm) or nn "
+                        "(NN_a, NN_b: Chapter 4 dynamical networks, Sec. 5.5.1)", choices=SOURCES)
+    nn_identifiers: str = param("", "NN_a/NN_b weight file (JSON); empty = the bundled "
+                                "nn_controllers/config/vsc_nn_ab.json", read_only=True)
     gain_source: str = param("law", "the switching term: law = p sgn(s) of (5.6) (fixed p, or the adaptive "
                              "schedule's), nn = NN_p's output, hard-limited to [-p_max, p_max]", choices=GAIN_SOURCES)
     nn_weights: str = param("", "NN_p weight file (JSON); empty = the bundled nn_controllers/config/vsc_nn_p.json",
@@ -126,11 +131,20 @@ class Vsc(Controller):
             if name not in nets:
                 raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
             self.net = nets[name]
+        self.identifier = None
+        if config.source == "nn":
+            ids = load_identifiers(config.nn_identifiers)
+            name = f"joint_{self._j + 1}"
+            if name not in ids:
+                raise ValueError(f"NN_a/NN_b weights {config.nn_identifiers or 'bundled'} have no networks for {name}")
+            self.identifier = JointIdentifier(*ids[name], period)
 
     def reconfigure(self, config) -> None:
         config.validate()
         if config.gain_source == "nn" and self.net is None:
             raise ValueError("gain_source nn needs NN_p, which is loaded at start: start the law with gain_source nn")
+        if config.source == "nn" and self.identifier is None:
+            raise ValueError("source nn needs NN_a and NN_b, which are loaded at start: start the law with source nn")
         super().reconfigure(config)
 
     def reset(self, obs) -> None:
@@ -152,6 +166,9 @@ class Vsc(Controller):
         self._reach_sign = 0.0
         self._push_sign = 1.0
         self._prev = None           # (e1, e2, integral) of the last sample, for NN_p's residual
+        if self.identifier is not None:
+            j = self._j
+            self.identifier.reset(float(obs.position[j]), float(obs.velocity[j]))
         self.last_w = 0.0
 
     # -- the model of (5.21) ---------------------------------------------------------
@@ -176,7 +193,13 @@ class Vsc(Controller):
         r = obs.reference
         e1 = float(r.position[j] - obs.position[j])
         e2 = float(r.velocity[j] - obs.velocity[j])
-        a, b = self.model_terms(obs)
+        if self.identifier is not None and cfg.source == "nn":
+            a, b = self.identifier.terms(float(obs.position[j]), float(obs.velocity[j]))
+            if not (math.isfinite(a) and math.isfinite(b)):
+                self.nonfinite += 1          # a net that fails: the model's value for this sample
+                a, b = self.model_terms(obs)
+        else:
+            a, b = self.model_terms(obs)
         bad = not (math.isfinite(a) and math.isfinite(b))
         if bad:
             a, b = 0.0, 1.0
@@ -211,6 +234,8 @@ class Vsc(Controller):
             self.last_s = s
         self.last_u = u
         self.last_w = w
+        if self.identifier is not None:
+            self.identifier.applied(u)
         self._prev = (e1, e2, self.integral)
         diag = {"s": s, "e1": e1, "e2": e2, "p": p, "w": w, "slope": self.slope, "a": a, "b": b,
                 "phase": self.phase, "line": self.line, "lines": self.lines,

@@ -19,6 +19,9 @@ joint_1_controller:
     max_lines: 50
     c_max: 20.0
     source: model
+    nn_identifiers: ""
+    gain_source: law
+    nn_weights: ""
     inertia_error: 0.1
     b_min: 0.001
 joint_2_controller:
@@ -37,6 +40,9 @@ joint_2_controller:
     max_lines: 50
     c_max: 20.0
     source: model
+    nn_identifiers: ""
+    gain_source: law
+    nn_weights: ""
     inertia_error: 0.1
     b_min: 0.001
 joint_3_controller:
@@ -55,5 +61,8 @@ joint_3_controller:
     max_lines: 50
     c_max: 20.0
     source: model
+    nn_identifiers: ""
+    gain_source: law
+    nn_weights: ""
     inertia_error: 0.1
     b_min: 0.001

@@ -72,12 +72,42 @@ def test_bad_weight_file_is_refused_clearly(tmp_path):
 
 
 def test_training_is_byte_for_byte_deterministic_and_check_detects_a_change(tmp_path, capsys):
-    out = tmp_path / "w.json"
-    args = ["--epochs", "1", "--passes", "1", "--out", str(out)]
+    out, out_ab = tmp_path / "w.json", tmp_path / "ab.json"
+    args = ["--epochs", "1", "--passes", "1", "--id-passes", "1", "--out", str(out), "--out-ab", str(out_ab)]
     assert train_vsc.main(args) == 0
     first = out.read_text()
+    assert json.loads(out_ab.read_text())["meta"]["passes"] == 1
     assert train_vsc.main(args + ["--check"]) == 0
     out.write_text(first.replace('"seed": 5', '"seed": 6'))
     assert train_vsc.main(args + ["--check"]) == 1
     assert "differs" in capsys.readouterr().err
     assert train_vsc.main(["--epochs", "-1"]) == 2
+
+
+# -- NN_a, NN_b (source nn) ------------------------------------------------------------------
+def test_bundled_identifiers_learnt_and_are_used_by_the_law():
+    from nn_controllers.vsc_identifiers import bundled_path as ab_path, load_identifiers
+
+    ids = load_identifiers()
+    assert sorted(ids) == list(JOINTS)
+    meta = json.loads(ab_path().read_text())["meta"]
+    for j in JOINTS:
+        curve = meta["mse_per_pass"][j]
+        assert len(curve) == meta["passes"] + 1 and curve[-1] < 0.5 * curve[0]
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
+    model = build_controllers("vsc", JOINTS, 0.01)
+    sc = load_scenario("vsc_tracking")
+    log = run_closed_loop(sc, cs, steps=60)
+    assert np.all(np.isfinite(log.command[:60]))
+    assert all(c.identifier is not None and c.nonfinite == 0 for c in cs)
+    ref = run_closed_loop(sc, model, steps=60)
+    assert not np.array_equal(log.command[:60], ref.command[:60])     # the nets, not the model, are in use
+
+
+def test_a_failing_identifier_falls_back_to_the_model_for_that_sample():
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
+    for c in cs:
+        c.identifier.terms = lambda q, v: (math.nan, 0.3)
+    log = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=10)
+    ref = run_closed_loop(load_scenario("vsc_tracking"), build_controllers("vsc", JOINTS, 0.01), steps=10)
+    assert np.array_equal(log.command[:10], ref.command[:10]) and all(c.nonfinite == 10 for c in cs)
