@@ -291,19 +291,24 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
 
 
 VSC_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6}
-VSC_VARIANTS = {"vsc (adaptive)": {"adaptive": True, "c": 0.6}, "vsc (adaptive, NN_p)": VSC_NN}
+VSC_VARIANTS = {"vsc (adaptive)": {"adaptive": True, "c": 0.6}, "vsc (adaptive, NN_p)": VSC_NN,
+                "vsc (adaptive, NN_a/NN_b + NN_p)": {**VSC_NN, "source": "nn"}}
 
 
 def vsc_training_time(scale: float = 1.0) -> dict:
-    """Wall time of NN_p's training (general data and learning, then specialized); at ``scale`` < 1
-    with fewer epochs and passes (the bundled weights use the defaults)."""
+    """Wall time of the training of NN_a, NN_b (identification) and of NN_p (general data and learning,
+    then specialized); at ``scale`` < 1 with fewer passes and epochs (the bundled weights use the defaults)."""
     from nn_controllers import train_vsc
 
+    id_passes = max(1, int(round(train_vsc.ID_PASSES * scale)))
+    t0 = time.perf_counter()
+    train_vsc.train_identifiers(passes=id_passes)
+    t_id = time.perf_counter() - t0
     epochs = max(1, int(round(train_vsc.GENERAL_EPOCHS * scale)))
     passes = max(1, int(round(train_vsc.SPECIALIZED_PASSES * scale)))
     _, _, timings = train_vsc.train(general_epochs=epochs, passes=passes)
-    return {"general_epochs": epochs, "passes": passes, "general_s": timings["general_s"],
-            "total_s": timings["total_s"]}
+    return {"id_passes": id_passes, "id_s": t_id, "general_epochs": epochs, "passes": passes,
+            "general_s": timings["general_s"], "total_s": timings["total_s"]}
 
 
 # -- 2. ping-pong: the bare rclpy round trip -------------------------------------
@@ -552,7 +557,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
     res["in_process_mrac"] = mrac
-    for key, over in (("in_process_vsc", None), ("in_process_vsc_nn", VSC_NN)):
+    for key, over in (("in_process_vsc", None), ("in_process_vsc_nn", VSC_NN),
+                      ("in_process_vsc_all_nn", {**VSC_NN, "source": "nn"})):
         progress(f"in-process closed loop with three vsc joints {over or ''} ({s['inprocess_seconds']:.2f} s) ...")
         r = inprocess_loop(s["inprocess_seconds"], controller="vsc", overrides=over)
         r.pop("_log")
@@ -607,7 +613,8 @@ def markdown(res: dict) -> str:
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
                      f"{mr['us_per_step']:.1f} us/step"))
     for key, label in (("in_process_vsc", "in-process loop with three vsc joints (bundled: line, p = 5, c = 1)"),
-                       ("in_process_vsc_nn", "in-process loop with three vsc joints (adaptive, NN_p)")):
+                       ("in_process_vsc_nn", "in-process loop with three vsc joints (adaptive, NN_p)"),
+                       ("in_process_vsc_all_nn", "in-process loop with three vsc joints (adaptive, NN_a/NN_b + NN_p)")):
         vr = res.get(key)
         if vr:
             rows.append((label, f"{vr['realtime_factor']:.1f}x",
@@ -647,8 +654,10 @@ def markdown(res: dict) -> str:
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
     vt = res.get("vsc_training")
     if vt:
-        from nn_controllers.train_vsc import GENERAL_EPOCHS, SPECIALIZED_PASSES
+        from nn_controllers.train_vsc import GENERAL_EPOCHS, ID_PASSES, SPECIALIZED_PASSES
 
+        rows.append(("NN_a, NN_b training (identification, `train_vsc`)", f"{vt['id_s']:.1f} s",
+                     f"3 joints, {vt['id_passes']} LMS passes over 400 samples (the bundled weights: {ID_PASSES})"))
         rows.append(("NN_p training (general + specialized, `train_vsc`)", f"{vt['total_s']:.1f} s",
                      f"general data and learning {vt['general_s']:.1f} s; {vt['general_epochs']} epochs, "
                      f"{vt['passes']} passes (the bundled weights: {GENERAL_EPOCHS} and {SPECIALIZED_PASSES})"))

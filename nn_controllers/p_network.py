@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .networks.mlp import Mlp
+from .networks.mlp import INPUT_CLIP, Mlp
 
 FEATURES = ("s", "residual", "desired_rate", "slope")
 FORMAT = "nn_arm_control.vsc_nn_p"
@@ -55,6 +55,48 @@ def nn_p_output(net: Mlp, x, p_max: float) -> float | None:
     """NN_p's switching term for input ``x`` (:data:`FEATURES`), hard-limited; None if not finite."""
     with np.errstate(over="ignore", invalid="ignore"):
         y = float(net.predict(np.asarray(x, dtype=float))[0])
+    if not math.isfinite(y):
+        return None
+    return hard_limit(y, p_max)
+
+
+class FastNet:
+    """The same net evaluated on Python floats, for the control loop: a 4-8-1 net through numpy's
+    per-call overhead costs about 15 us, this about 3 us. Equal to :meth:`Mlp.predict` to rounding
+    (the sums run in another order), and always the same bits for the same input."""
+
+    def __init__(self, net: Mlp):
+        if net.config.n_outputs != 1:
+            raise ValueError("NN_p has one output")
+        self.offset = [float(x) for x in net.scaler.offset]
+        self.scale = [float(x) for x in net.scaler.scale]
+        self.layers = [([[float(x) for x in row] for row in w], [float(x) for x in b])
+                       for w, b in zip(net.weights, net.biases)]
+
+    def __call__(self, x) -> float:
+        clip = INPUT_CLIP
+        h = []
+        for xi, o, sc in zip(x, self.offset, self.scale):
+            v = (xi - o) / sc
+            h.append(clip if v > clip else (-clip if v < -clip else v))   # NaN passes through
+        last = len(self.layers) - 1
+        for l, (w, b) in enumerate(self.layers):
+            out = []
+            for row, bias in zip(w, b):
+                a = bias
+                for wi, hi in zip(row, h):
+                    a += wi * hi
+                out.append(a if l == last else math.tanh(0.5 * a))
+            h = out
+        return h[0]
+
+
+def fast_output(net: FastNet, x, p_max: float) -> float | None:
+    """:func:`nn_p_output` on a :class:`FastNet`."""
+    try:
+        y = net(x)
+    except OverflowError:
+        return None
     if not math.isfinite(y):
         return None
     return hard_limit(y, p_max)

@@ -232,14 +232,20 @@ def line_schedule(k: int, rho0: float, c1: float, dt: float, p_max: float, epsil
 def choose_lines(rho0: float, c1: float, dt: float, p_max: float, epsilon: float, share: float,
                  max_lines: int = 50, c_max: float = 20.0) -> Schedule:
     """The schedule with the most lines (least total time, O 5.2) whose share (5.18) is at least
-    ``share`` (O 5.1); one line always qualifies (share 1). Tries k = 1 .. max_lines, so it ends."""
+    ``share`` (O 5.1); one line always qualifies (share 1).
+
+    The qualifying k are 1 .. K: at a given dT the first k slopes do not depend on how many follow,
+    so a longer schedule has a larger ``sum c_i`` and its fixed point dT(k) is no larger, while the
+    dT a share needs, :func:`share_dT`, grows with k. The search therefore stops at the first k that
+    fails (or at ``max_lines``)."""
     if not 0.0 < share < 1.0:
         raise ValueError(f"the sliding-time share e must be in (0, 1), got {share}")
     best = line_schedule(1, rho0, c1, dt, p_max, epsilon, c_max)
     for k in range(2, max_lines + 1):
         sch = line_schedule(k, rho0, c1, dt, p_max, epsilon, c_max)
-        if sch.share >= share:
-            best = sch
+        if sch.share < share:
+            break
+        best = sch
     return best
 
 

@@ -64,7 +64,7 @@ from stanford_arm_sim.arm import StanfordArm
 
 from .base import ControlOutput, Controller
 from .params import param
-from .p_network import load_networks, nn_p_output
+from .p_network import FastNet, fast_output, load_networks
 from .vsc_identifiers import JointIdentifier, load_identifiers
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
@@ -131,6 +131,7 @@ class Vsc(Controller):
             if name not in nets:
                 raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
             self.net = nets[name]
+            self._fast = FastNet(self.net)
         self.identifier = None
         if config.source == "nn":
             ids = load_identifiers(config.nn_identifiers)
@@ -175,16 +176,16 @@ class Vsc(Controller):
     def model_terms(self, obs) -> tuple[float, float]:
         """``(a^p, b^p)`` of this joint from the Pinocchio model (see the module docstring)."""
         j = self._j
-        H = self.model.mass_matrix(obs.position)
-        n = self.model.nonlinear_effects(obs.position, obs.velocity)
+        row = self.model.inertia_row(obs.position, j)
+        n = float(self.model.nonlinear_effects(obs.position, obs.velocity)[j])
         scale = 1.0 + self.config.inertia_error
         acc = obs.reference.acceleration
         coupling = 0.0
         for i in range(self.n_joints):
             if i != j:
-                coupling += H[j, i] * acc[i]
-        hjj = H[j, j] * scale
-        return -(n[j] + scale * coupling) / hjj, 1.0 / hjj
+                coupling += row[i] * float(acc[i])
+        hjj = row[j] * scale
+        return -(n + scale * coupling) / hjj, 1.0 / hjj
 
     # -- the law -----------------------------------------------------------------------
     def step(self, obs) -> ControlOutput:
@@ -274,7 +275,7 @@ class Vsc(Controller):
         if self.net is None or self.config.gain_source != "nn":
             return w_law
         s_, r, slope = self.features(s)
-        w = nn_p_output(self.net, (s_, r, -w_law, slope), self.config.p_max)
+        w = fast_output(self._fast, (s_, r, -w_law, slope), self.config.p_max)
         if w is None:
             self.nonfinite += 1
             return w_law

@@ -76,6 +76,12 @@ class StanfordArm:
         M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
         return np.triu(M) + np.triu(M, 1).T
 
+    def inertia_row(self, q, j: int) -> list[float]:
+        """Row ``j`` of H(y) (including armature) as floats: the CRBA's upper triangle read
+        symmetrically, without forming the full matrix (a per-joint controller needs one row)."""
+        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
+        return [float(M[min(i, j), max(i, j)]) for i in range(self.joints)]
+
     def gravity(self, q) -> np.ndarray:
         """g(y): the torques that hold the arm still at ``q``."""
         return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)).copy()

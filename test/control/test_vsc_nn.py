@@ -10,7 +10,7 @@ import pytest
 from nn_controllers import train_vsc
 from nn_controllers.engine import build_controllers, run_closed_loop
 from nn_controllers.networks.mlp import InputScaler, Mlp
-from nn_controllers.p_network import FEATURES, hard_limit, load_networks, nn_p_output
+from nn_controllers.p_network import FEATURES, FastNet, fast_output, hard_limit, load_networks, nn_p_output
 from stanford_arm_sim.scenario import load_scenario
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
@@ -34,10 +34,14 @@ def test_nn_p_output_stays_within_limits_for_any_finite_input(which):
     inputs += [10.0 ** rng.uniform(-300, 300, 4) * rng.choice([-1, 1], 4) for _ in range(300)]
     for p_max in (0.5, 20.0, 1e4):
         for net in nets:
+            fast = FastNet(net)          # what the law evaluates in the loop
             for x in inputs:
                 w = nn_p_output(net, x, p_max)
                 assert w is not None and math.isfinite(w) and -p_max <= w <= p_max, (x, w)
+                v = fast_output(fast, x, p_max)
+                assert v is not None and -p_max <= v <= p_max and abs(v - w) <= 1e-9 * max(1.0, abs(w)), (x, v, w)
     assert nn_p_output(nets[0], [math.nan, 0.0, 0.0, 1.0], 20.0) is None   # not finite in: reported
+    assert fast_output(FastNet(nets[0]), [math.nan, 0.0, 0.0, 1.0], 20.0) is None
 
 
 def test_bundled_file_has_one_net_per_joint_and_its_learning_curves():

@@ -95,10 +95,12 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
     res = json.loads(out.read_text())
     assert positive(res["in_process"]["realtime_factor"]) and positive(res["in_process"]["floor_ratio"])
     assert positive(res["naive_rk4"]["floor_ratio"])
-    for key in ("in_process_vsc", "in_process_vsc_nn"):
+    for key in ("in_process_vsc", "in_process_vsc_nn", "in_process_vsc_all_nn"):
         assert res[key]["controller"] == "vsc" and positive(res[key]["realtime_factor"])
     assert "error" not in res["controllers"]["vsc (adaptive, NN_p)"]
-    assert positive(res["vsc_training"]["total_s"]) and "NN_p training" in table
+    assert "error" not in res["controllers"]["vsc (adaptive, NN_a/NN_b + NN_p)"]
+    assert positive(res["vsc_training"]["total_s"]) and positive(res["vsc_training"]["id_s"])
+    assert "NN_p training" in table and "NN_a, NN_b training" in table
     pp = res["ping_pong"]
     assert pp["exchanges"] == 10 and positive(pp["round_trips_per_second"])
     domains = {pp["domain_id"]}

@@ -309,3 +309,13 @@ def test_friction_dissipates_exactly_the_viscous_power():
     dissipated = np.sum(0.5 * (power[1:] + power[:-1])) * h
     assert dissipated > 0.5
     assert e[-1] - e[0] == pytest.approx(-dissipated, rel=1e-4)
+
+
+def test_inertia_row_is_the_row_of_the_mass_matrix():
+    from stanford_arm_sim.arm import StanfordArm
+
+    arm = StanfordArm()
+    for q in ([0.1, 0.7, 0.5], [-1.0, 1.4, 0.9]):
+        H = arm.mass_matrix(q)
+        for j in range(3):
+            assert arm.inertia_row(q, j) == H[j].tolist()
