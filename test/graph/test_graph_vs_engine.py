@@ -59,10 +59,12 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
     assert log.status == "finished"
 
 
-def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path):
-    """The adaptive sliding-mode law (phase machine, planned lines, pushes) on the graph and in process."""
+@pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n"])
+def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path, extra):
+    """The adaptive sliding-mode law (phase machine, planned lines, pushes; and with NN_a, NN_b, NN_p)
+    on the graph and in process."""
     params = tmp_path / "vsc_adaptive.yaml"
-    params.write_text("".join(f"{j}_controller:\n  ros__parameters:\n    adaptive: true\n    c: 0.6\n"
+    params.write_text("".join(f"{j}_controller:\n  ros__parameters:\n    adaptive: true\n    c: 0.6\n{extra}"
                               for j in ("joint_1", "joint_2", "joint_3")))
     bag = _launch(tmp_path, "run", "vsc_regulation", "vsc", "--params-file", str(params))
     log = run_log_from_bag(bag)
