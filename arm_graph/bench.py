@@ -617,9 +617,11 @@ def markdown(res: dict) -> str:
                        ("in_process_vsc_all_nn", "in-process loop with three vsc joints (adaptive, NN_a/NN_b + NN_p)")):
         vr = res.get(key)
         if vr:
+            cpu_factor = 1e6 * vr["substeps"] * vr["integration_step"] / vr["cpu_us_per_step"]
             rows.append((label, f"{vr['realtime_factor']:.1f}x",
                          f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(vr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
-                         f"{vr['us_per_step']:.1f} us/step"))
+                         f"{vr['us_per_step']:.1f} us/step; by CPU time {cpu_factor:.1f}x "
+                         f"({vr['cpu_us_per_step']:.1f} us/step)"))
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
                  f"best run {lp['us_per_step_min']:.1f} us"))

@@ -631,6 +631,9 @@ def report(res: dict, figdir: str) -> str:
           "2 s motion from an initial mismatch, 5.4 kg grasped at t = 0.6 s, integral surface (5.11). MRAC "
           "control 1 and computed torque (10 % inertia error, bundled parameters) run the same task.", "",
           run_table(res["tracking"], after_event=True, after_reach=True), "",
+          "Ranked by RMS EE error after reaching: " + ", ".join(
+              f"{i + 1}. {k} ({_mm(v['after_reaching']['rms'])})" for i, (k, v) in enumerate(
+                  sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"]))) + ".", "",
           f"![Fig. 5.16]({figdir}/fig5_16_errors.png)", "", f"![Fig. 5.17]({figdir}/fig5_17_phase.png)", ""]
     idn = res["identification"]
     L += ["## NN_a, NN_b (Sec. 5.5.1, Fig. 5.7)", "",
