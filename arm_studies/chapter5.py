@@ -726,15 +726,19 @@ def explanations(res) -> list[str]:
                 f"still has a max of {_mm(pm['tracking']['after_reaching']['max'])} after reaching (the "
                 "reaching time of Definition 5.2 is one sample here: p_max reaches the shallow surface at once). NN_p (a static MLP "
                 "inverse of w -> s' from one sample's residual, not the dissertation's dynamical network) "
-                "removes part of (i): compare the adaptive rows before and after NN training.", ""]
+                "changes the largest EE error after the grasp from "
+                f"{_mm(tr['adaptive']['max_ee_after_event'])} to {_mm(tr[NN_P_ROW]['max_ee_after_event'])} "
+                f"(tracking) and from {_mm(res['load']['adaptive']['max_ee_after_event'])} to "
+                f"{_mm(res['load'][NN_P_ROW]['max_ee_after_event'])} (regulation).", ""]
         rp = res["identification"]["replay"]
-        out += ["- **The NN_a/NN_b rows.** The identified b^p is low: mean NN_b output against the model's "
+        low = [j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]]
+        out += ["- **The NN_a/NN_b rows.** The identified b^p is not the model's: mean NN_b output against "
                 "1/H_ii " + ", ".join(f"{j} {r['mean_b_nn']:.3f} vs {r['mean_b_model']:.3f}" for j, r in rp.items())
-                + ", so u = (...)/b^p is too large by that ratio (saturated samples per joint in tracking: "
+                + f"; where it is low ({', '.join(low) or 'none'}) u = (...)/b^p is too large by that ratio "
+                "(saturated samples per joint in tracking: "
                 f"{res['tracking'][ALL_NN_ROW]['saturations']}), and a^p carries an RMS prediction error of "
                 + ", ".join(f"{r['rms_error']:.2f}" for r in rp.values()) + " (rad/s^2, m/s^2) on the training "
-                "record itself, a disturbance of the size of p_line. Computed torque along one reference excites "
-                "joint 1's input little (its torque RMS is the smallest), which is where NN_b is furthest off.", ""]
+                "record itself, a disturbance of the size of p_line." + _least_excited(res), ""]
     if failed("R1") or failed("R3"):
         out += ["- **R1, R3.** The adaptive schedule reaches the shallow line c1 = 0.6 within a few samples "
                 "(a large p_max from rest), then spends dT on it: the early part of the motion is slow, and the "
@@ -742,10 +746,23 @@ def explanations(res) -> list[str]:
     if failed("M1"):
         f = res["following"]
         out += ["- **M1.** " + ", ".join(f"{k}: {_mm(f[k]['after_reaching']['rms'])}" for k in f) + ". NN_p's "
-                "specialized learning saw only the regulation and tracking tasks; on the sinusoidal reference "
-                "models its residual input leaves the range it was trained on, and where an adaptive row is worse "
-                "than c = 2.2 this is why (the model-based adaptive row shows the schedule itself).", ""]
+                "specialized learning saw only the regulation and tracking tasks, and its general learning only "
+                "the training reference: model following is a task it was not trained on. The model-based "
+                "adaptive row shows the schedule itself.", ""]
     return out
+
+
+def _least_excited(res) -> str:
+    """A sentence if the joint with the least torque in the training record is the one NN_b gets worst."""
+    idn = res["identification"]
+    scales = idn["meta"]["u_scale"]
+    off = {j: abs(r["mean_b_nn"] / r["mean_b_model"] - 1.0) for j, r in idn["replay"].items()}
+    least, worst = min(scales, key=scales.get), max(off, key=off.get)
+    if least != worst:
+        return ""
+    return (f" Computed torque along the one training reference excites {least}'s input least (torque RMS "
+            f"{scales[least]:.1f} against {', '.join(f'{v:.1f}' for j, v in scales.items() if j != least)}), "
+            f"and that is where NN_b is furthest off ({100 * off[least]:.0f} %).")
 
 
 # -- main ------------------------------------------------------------------------------------------

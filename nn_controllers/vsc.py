@@ -141,6 +141,10 @@ class Vsc(Controller):
             self.identifier = JointIdentifier(*ids[name], period)
 
     def reconfigure(self, config) -> None:
+        """New parameters from the next step on. In adaptive mode ``c`` (``lam``) is the first line's
+        slope: the slope in force is state and changes only by the schedule (or at the next reset).
+        NN_p and NN_a/NN_b are loaded at start, so ``gain_source``/``source`` nn is refused here if
+        the law did not start with it."""
         config.validate()
         if config.gain_source == "nn" and self.net is None:
             raise ValueError("gain_source nn needs NN_p, which is loaded at start: start the law with gain_source nn")

@@ -62,6 +62,10 @@ def test_reference_derivatives_are_consistent(bundled):
     h = 0.0005
     ref = bundled.reference(h)
     p, v, a = ref.position, ref.velocity, ref.acceleration
+    if bundled.preamble == 0 and all(seg["type"] == "hold" for seg in bundled.segments):
+        # A regulation task (Ch. 5: the reference stands at the goal): it must stand exactly still.
+        assert np.all(p == p[0]) and not np.any(v) and not np.any(a)
+        return
     dp = np.diff(p, axis=0)
     dv = np.diff(v, axis=0)
     trap_p = 0.5 * h * (v[1:] + v[:-1])
