@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 chapter4 classifier composite dnn-weights chapter4-arm clean
+.PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean
 
 venv: $(STAMP)
 
@@ -59,6 +59,12 @@ dnn-weights: $(STAMP)
 chapter4-arm: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md
 	$(BIN)/python -m arm_studies.chapter4_arm --out docs/chapter4_arm --report docs/chapter4_arm_report.md --check
+
+chapter5: $(STAMP)
+	$(BIN)/python -m arm_studies.chapter5 --out docs/chapter5 --report docs/chapter5_report.md
+
+vsc_nn: $(STAMP)
+	$(BIN)/python -m nn_controllers.train_vsc
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

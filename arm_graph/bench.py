@@ -80,7 +80,8 @@ def _joint_names():
     return joint_names(3)
 
 
-def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid") -> dict:
+def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid",
+                   overrides: dict | None = None) -> dict:
     """Repeat ``run_closed_loop`` for about ``seconds`` of (timed) wall time.
 
     Building the controllers (a YAML read) is outside the timing; the plant's
@@ -101,7 +102,7 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
     wall = 0.0
     log = None
     while not per_step or wall < seconds:
-        controllers = build_controllers(controller, names, config.control_period)
+        controllers = build_controllers(controller, names, config.control_period, overrides=overrides)
         c0, t0 = time.thread_time(), time.perf_counter()
         log = run_closed_loop(sc, controllers, config)
         dt, dc = time.perf_counter() - t0, time.thread_time() - c0
@@ -318,7 +319,8 @@ def dynamical_network(passes: int = 3) -> dict:
             "us_per_lms_step": 1e6 * learn_time / steps}
 
 
-def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None) -> dict:
+def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=None,
+                            overrides: dict | None = None) -> dict:
     """Time of ``step()`` of every registered controller type on the observations of a closed loop.
 
     Each type runs ``scenario`` in closed loop with itself (again from the
@@ -343,7 +345,7 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
             per_sample: list[float] = []
             n_ctrl = joints_per = 0
             while len(per_sample) < steps:
-                controllers = build_controllers(name, joint_names, config.control_period)
+                controllers = build_controllers(name, joint_names, config.control_period, overrides=overrides)
                 n_ctrl, joints_per = len(controllers), len(controllers[0].joints)
                 sim = ArmSimulation(sc, config)
                 obs = sim.observe()
@@ -376,6 +378,27 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
         except Exception as exc:  # a draft law must not take the whole benchmark down
             out[name] = {"error": f"{type(exc).__name__}: {exc}"}
     return out
+
+
+VSC_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6}
+VSC_VARIANTS = {"vsc (adaptive)": {"adaptive": True, "c": 0.6}, "vsc (adaptive, NN_p)": VSC_NN,
+                "vsc (adaptive, NN_a/NN_b + NN_p)": {**VSC_NN, "source": "nn"}}
+
+
+def vsc_training_time(scale: float = 1.0) -> dict:
+    """Wall time of the training of NN_a, NN_b (identification) and of NN_p (general data and learning,
+    then specialized); at ``scale`` < 1 with fewer passes and epochs (the bundled weights use the defaults)."""
+    from nn_controllers import train_vsc
+
+    id_passes = max(1, int(round(train_vsc.ID_PASSES * scale)))
+    t0 = time.perf_counter()
+    train_vsc.train_identifiers(passes=id_passes)
+    t_id = time.perf_counter() - t0
+    epochs = max(1, int(round(train_vsc.GENERAL_EPOCHS * scale)))
+    passes = max(1, int(round(train_vsc.SPECIALIZED_PASSES * scale)))
+    _, _, timings = train_vsc.train(general_epochs=epochs, passes=passes)
+    return {"id_passes": id_passes, "id_s": t_id, "general_epochs": epochs, "passes": passes,
+            "general_s": timings["general_s"], "total_s": timings["total_s"]}
 
 
 # -- 2. ping-pong: the bare rclpy round trip -------------------------------------
@@ -635,8 +658,19 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     res["dnn_iterations"] = dnn_equilibrium_iterations()
     progress(f"arm_train_dnn ({s['train_dnn_passes']} passes) ...")
     res["train_dnn"] = train_dnn_time(s["train_dnn_passes"])
+    for key, over in (("in_process_vsc", None), ("in_process_vsc_nn", VSC_NN),
+                      ("in_process_vsc_all_nn", {**VSC_NN, "source": "nn"})):
+        progress(f"in-process closed loop with three vsc joints {over or ''} ({s['inprocess_seconds']:.2f} s) ...")
+        r = inprocess_loop(s["inprocess_seconds"], controller="vsc", overrides=over)
+        r.pop("_log")
+        res[key] = r
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
+    for label, over in VSC_VARIANTS.items():
+        res["controllers"][label] = controller_update_times(s["controller_steps"], names=["vsc"],
+                                                            overrides=over)["vsc"]
+    progress("NN_p training (nn_controllers.train_vsc) ...")
+    res["vsc_training"] = vsc_training_time(scale)
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
     pp = ping_pong(domains[0], s["pingpong_exchanges"], s["pingpong_warmup"])
     res["ping_pong"] = pp
@@ -701,6 +735,16 @@ def markdown(res: dict) -> str:
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
                      f"{mr['us_per_step']:.1f} us/step"))
     rows += dnn_rows(res)
+    for key, label in (("in_process_vsc", "in-process loop with three vsc joints (bundled: line, p = 5, c = 1)"),
+                       ("in_process_vsc_nn", "in-process loop with three vsc joints (adaptive, NN_p)"),
+                       ("in_process_vsc_all_nn", "in-process loop with three vsc joints (adaptive, NN_a/NN_b + NN_p)")):
+        vr = res.get(key)
+        if vr:
+            cpu_factor = 1e6 * vr["substeps"] * vr["integration_step"] / vr["cpu_us_per_step"]
+            rows.append((label, f"{vr['realtime_factor']:.1f}x",
+                         f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(vr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
+                         f"{vr['us_per_step']:.1f} us/step; by CPU time {cpu_factor:.1f}x "
+                         f"({vr['cpu_us_per_step']:.1f} us/step)"))
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
                  f"best run {lp['us_per_step_min']:.1f} us"))
@@ -740,6 +784,15 @@ def markdown(res: dict) -> str:
             if "unsupervised_ratio" in r:
                 note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor; " + note
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
+    vt = res.get("vsc_training")
+    if vt:
+        from nn_controllers.train_vsc import GENERAL_EPOCHS, ID_PASSES, SPECIALIZED_PASSES
+
+        rows.append(("NN_a, NN_b training (identification, `train_vsc`)", f"{vt['id_s']:.1f} s",
+                     f"3 joints, {vt['id_passes']} LMS passes over 400 samples (the bundled weights: {ID_PASSES})"))
+        rows.append(("NN_p training (general + specialized, `train_vsc`)", f"{vt['total_s']:.1f} s",
+                     f"general data and learning {vt['general_s']:.1f} s; {vt['general_epochs']} epochs, "
+                     f"{vt['passes']} passes (the bundled weights: {GENERAL_EPOCHS} and {SPECIALIZED_PASSES})"))
     rt = res.get("realtime")
     if rt:
         rows.append(("realtime 100 Hz, deadline misses", f"{rt['deadline_misses']}",

@@ -12,8 +12,9 @@ from .computed_torque import ComputedTorque
 from .dnn import Dnn
 from .mrac import Mrac, Mrac1, Mrac2, Mrac3
 from .pid import Pid
+from .vsc import Vsc
 
-BUNDLED: tuple[type[Controller], ...] = (Pid, ComputedTorque, Mrac, Mrac1, Mrac2, Mrac3, Dnn)
+BUNDLED: tuple[type[Controller], ...] = (Pid, ComputedTorque, Mrac, Mrac1, Mrac2, Mrac3, Dnn, Vsc)
 
 REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in BUNDLED}
 

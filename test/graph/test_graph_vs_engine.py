@@ -56,17 +56,17 @@ def _stamp(m):
     return m.header.stamp.sec, m.header.stamp.nanosec
 
 
-def _experiment(tmp_path, scenario, controller):
+def _experiment(tmp_path, scenario, controller, *extra):
     out = tmp_path / "experiment"
     r = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", scenario, "--controller",
-                        controller, "--duration", DURATION, "--out", str(out), "--quiet"],
+                        controller, "--duration", DURATION, "--out", str(out), "--quiet", *extra],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return read_run_csv(out / scenario / controller / "run.csv")
 
 
 @pytest.mark.parametrize("scenario, controller", [("composite", "pid"), ("unknown_load", "computed_torque"),
-                                                  ("dnn_mismatch", "dnn")])
+                                                  ("dnn_mismatch", "dnn"), ("vsc_tracking", "vsc")])
 def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, controller):
     bag = _launch(tmp_path, "run", scenario, controller)
     log = run_log_from_bag(bag)
@@ -95,6 +95,22 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
             last = status_values(max((m for _, m in status), key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)))
             assert int(last["floor_hits"]) == c.floor_hits, j
             assert int(last["equilibrium_failures"]) == c.model.equilibrium_failures, j
+
+
+@pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n"])
+def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path, extra):
+    """The adaptive sliding-mode law (phase machine, planned lines, pushes; and with NN_a, NN_b, NN_p)
+    on the graph and in process."""
+    params = tmp_path / "vsc_adaptive.yaml"
+    params.write_text("".join(f"{j}_controller:\n  ros__parameters:\n    adaptive: true\n    c: 0.6\n{extra}"
+                              for j in ("joint_1", "joint_2", "joint_3")))
+    bag = _launch(tmp_path, "run", "vsc_regulation", "vsc", "--params-file", str(params))
+    log = run_log_from_bag(bag)
+    csv = _experiment(tmp_path, "vsc_regulation", "vsc", "--params-file", str(params))
+    for i, j in enumerate(log.joint_names):
+        assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
+        assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
+    assert log.status == "finished"
 
 
 def test_two_lockstep_runs_record_identical_trajectories(tmp_path):

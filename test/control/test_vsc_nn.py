@@ -1,0 +1,117 @@
+"""NN_p of Chapter 5 (nn_controllers/p_network.py, nn_controllers/train_vsc.py)."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from nn_controllers import train_vsc
+from nn_controllers.engine import build_controllers, run_closed_loop
+from nn_controllers.networks.mlp import InputScaler, Mlp
+from nn_controllers.p_network import FEATURES, FastNet, fast_output, hard_limit, load_networks, nn_p_output
+from stanford_arm_sim.scenario import load_scenario
+
+JOINTS = ("joint_1", "joint_2", "joint_3")
+
+
+def test_hard_limiter():
+    assert hard_limit(25.0, 20.0) == 20.0 and hard_limit(-1e300, 20.0) == -20.0 and hard_limit(3.5, 20.0) == 3.5
+
+
+@pytest.mark.parametrize("which", ["bundled", "random"])
+def test_nn_p_output_stays_within_limits_for_any_finite_input(which):
+    rng = np.random.default_rng(11)
+    if which == "bundled":
+        nets = list(load_networks().values())
+    else:    # large weights: the limiter, not the training, must keep the output in range
+        nets = [Mlp.create((4, 8, 1), seed=s, init_range=50.0, scaler=InputScaler.identity(4)) for s in range(3)]
+    extremes = [0.0, -0.0, 1e-300, -1e-300, 1.0, -1.0, 1e6, -1e6, 1e300, -1e300,
+                np.finfo(float).max, -np.finfo(float).max]
+    inputs = [rng.normal(0, 10, 4) for _ in range(300)]
+    inputs += [rng.choice(extremes, 4) for _ in range(300)]
+    inputs += [10.0 ** rng.uniform(-300, 300, 4) * rng.choice([-1, 1], 4) for _ in range(300)]
+    for p_max in (0.5, 20.0, 1e4):
+        for net in nets:
+            fast = FastNet(net)          # what the law evaluates in the loop
+            for x in inputs:
+                w = nn_p_output(net, x, p_max)
+                assert w is not None and math.isfinite(w) and -p_max <= w <= p_max, (x, w)
+                v = fast_output(fast, x, p_max)
+                assert v is not None and -p_max <= v <= p_max and abs(v - w) <= 1e-9 * max(1.0, abs(w)), (x, v, w)
+    assert nn_p_output(nets[0], [math.nan, 0.0, 0.0, 1.0], 20.0) is None   # not finite in: reported
+    assert fast_output(FastNet(nets[0]), [math.nan, 0.0, 0.0, 1.0], 20.0) is None
+
+
+def test_bundled_file_has_one_net_per_joint_and_its_learning_curves():
+    nets = load_networks()
+    assert sorted(nets) == list(JOINTS)
+    assert all(n.sizes == train_vsc.SIZES and n.config.n_inputs == len(FEATURES) for n in nets.values())
+    from nn_controllers.p_network import bundled_path
+    meta = json.loads(bundled_path().read_text())["meta"]
+    curves = meta["curves"]
+    for key in ("general_mse", "nn_error_mse"):
+        for j in JOINTS:
+            assert len(curves[key][j]) == meta["general_epochs"] + 1
+            assert curves[key][j][-1] < curves[key][j][0]       # general learning learnt something
+    assert all(len(curves["specialized_rms_e_o"][j]) == meta["specialized_passes"] * len(meta["tasks"])
+               for j in JOINTS)
+
+
+def test_nn_gain_source_runs_finite_and_reports_the_switching_term():
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides={"gain_source": "nn", "adaptive": True, "c": 0.6})
+    log = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=80)
+    assert np.all(np.isfinite(log.command[:80]))
+    assert all(c.net is not None and abs(c.last_w) <= c.config.p_max for c in cs)
+
+
+def test_bad_weight_file_is_refused_clearly(tmp_path):
+    bad = tmp_path / "w.json"
+    bad.write_text('{"format": "something else"}')
+    with pytest.raises(ValueError, match="not an NN_p weight file"):
+        build_controllers("vsc", JOINTS, 0.01, overrides={"gain_source": "nn", "nn_weights": str(bad)})
+    with pytest.raises(ValueError, match="cannot read NN_p weights"):
+        load_networks(tmp_path / "missing.json")
+
+
+def test_training_is_byte_for_byte_deterministic_and_check_detects_a_change(tmp_path, capsys):
+    out, out_ab = tmp_path / "w.json", tmp_path / "ab.json"
+    args = ["--epochs", "1", "--passes", "1", "--id-passes", "1", "--out", str(out), "--out-ab", str(out_ab)]
+    assert train_vsc.main(args) == 0
+    first = out.read_text()
+    assert json.loads(out_ab.read_text())["meta"]["passes"] == 1
+    assert train_vsc.main(args + ["--check"]) == 0
+    out.write_text(first.replace('"seed": 5', '"seed": 6'))
+    assert train_vsc.main(args + ["--check"]) == 1
+    assert "differs" in capsys.readouterr().err
+    assert train_vsc.main(["--epochs", "-1"]) == 2
+
+
+# -- NN_a, NN_b (source nn) ------------------------------------------------------------------
+def test_bundled_identifiers_learnt_and_are_used_by_the_law():
+    from nn_controllers.vsc_identifiers import bundled_path as ab_path, load_identifiers
+
+    ids = load_identifiers()
+    assert sorted(ids) == list(JOINTS)
+    meta = json.loads(ab_path().read_text())["meta"]
+    for j in JOINTS:
+        curve = meta["mse_per_pass"][j]
+        assert len(curve) == meta["passes"] + 1 and curve[-1] < 0.5 * curve[0]
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
+    model = build_controllers("vsc", JOINTS, 0.01)
+    sc = load_scenario("vsc_tracking")
+    log = run_closed_loop(sc, cs, steps=60)
+    assert np.all(np.isfinite(log.command[:60]))
+    assert all(c.identifier is not None and c.nonfinite == 0 for c in cs)
+    ref = run_closed_loop(sc, model, steps=60)
+    assert not np.array_equal(log.command[:60], ref.command[:60])     # the nets, not the model, are in use
+
+
+def test_a_failing_identifier_falls_back_to_the_model_for_that_sample():
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
+    for c in cs:
+        c.identifier.terms = lambda q, v: (math.nan, 0.3)
+    log = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=10)
+    ref = run_closed_loop(load_scenario("vsc_tracking"), build_controllers("vsc", JOINTS, 0.01), steps=10)
+    assert np.array_equal(log.command[:10], ref.command[:10]) and all(c.nonfinite == 10 for c in cs)
