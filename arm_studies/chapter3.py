@@ -97,6 +97,17 @@ SMOOTH = ("parabolic", "step", "effective_inertia")
 DISCONTINUOUS = ("coupling_inertia", "unknown_load", "power_failure")
 LEARNING_ORDER = ("mrac1", "mrac3", "mrac2")  # claimed: longest learning time first
 
+# Claim (d) as the text measures it (Sec. 3.3.3: "a learning signal is applied during the first
+# 0.2 sec. to enable the adaptation algorithm to converge ... This also permits a relative
+# evaluation of the convergence rates"). Defined before any number was looked at
+# (docs/decisions.md, "Learning time of claim (d)"): per joint, P = the peak |a-priori prediction
+# error| over samples 1..CONVERGENCE_START (the estimator's first errors from theta(0)); the joint
+# has converged at the first sample of the learning signal from which |eps| stays at or below
+# CONVERGENCE_FRACTION * P up to the end of the learning signal; the run's convergence time is
+# that of its slowest joint, None ("not within the learning signal") if a joint never gets there.
+CONVERGENCE_FRACTION = 0.1
+CONVERGENCE_START = 5   # samples: the first 50 ms at T = 0.01 s
+
 CLAIM_TEXT = {
     "a": "All adaptive controls beat computed torque in every motion.",
     "b": "Control 2 is best for high-speed smooth motions (parabolic, step, effective inertia).",
@@ -228,26 +239,54 @@ class Probe:
 
 
 
+@dataclass(frozen=True)
+class Reading:
+    """One reading of the text the claims are evaluated under: what the MRAC estimators are
+    told the input was (``estimator_input`` of :class:`nn_controllers.mrac.MracConfig`)."""
+
+    key: str
+    label: str
+    estimator_input: str = "commanded"
+
+    @property
+    def overrides(self) -> dict:
+        return {"estimator_input": self.estimator_input}
+
+    def touches(self, controller: str) -> bool:
+        """Whether ``controller``'s runs differ under this reading from the text's."""
+        return controller in ADAPTIVE and self.estimator_input != READINGS[0].estimator_input
+
+
+# The first is the text's reading (the verdicts, figures, Table 3.1 and probes); the others are
+# reported beside it.
+READINGS = (
+    Reading("text", "text's reading (estimators see the commanded input)", "commanded"),
+    Reading("applied", "estimators see the applied input", "applied"),
+)
+
+
 def default_forgetting() -> float:
     """The bundled MRAC forgetting factor (joint 1), for the texts."""
     return controller_config("mrac1", controller_node_name("mrac1", joint_names(3)[0])).forgetting
 
 
-DEFAULT_LABEL = "defaults (no noise, applied effort)"
+DEFAULT_LABEL = "defaults (no noise, commanded input)"
 PROBES = (
     Probe("forgetting_0.90", "RLS forgetting factor lambda = 0.90", {"forgetting": 0.90}),
     Probe("forgetting_0.95", "lambda = 0.95", {"forgetting": 0.95}),
     Probe("forgetting_0.995", "lambda = 0.995", {"forgetting": 0.995}),
     Probe("noise_0.1", "sensor noise 0.1 mrad / 0.1 mm (velocity 14 mrad/s), seed 0", noise=1e-4),
     Probe("noise_1", "sensor noise 1 mrad / 1 mm (velocity 0.14 rad/s), seed 0", noise=1e-3),
-    Probe("commanded_effort", "estimators fed the commanded, not the applied, effort", commanded=True),
 )
 
 
 def run(scenario: Scenario, controller: str, plant: PlantConfig, probe: Probe | None = None,
-        record: bool = False):
-    """One closed-loop run; returns (log, recorders or None)."""
-    overrides = probe.overrides if probe is not None and controller in ADAPTIVE else None
+        record: bool = False, reading: Reading | None = None):
+    """One closed-loop run under ``reading`` (None: the text's); returns (log, recorders or None)."""
+    reading = reading or READINGS[0]
+    overrides = None
+    if controller in ADAPTIVE:
+        overrides = dict(reading.overrides, **(probe.overrides if probe is not None else {}))
     controllers = build_controllers(controller, joint_names(scenario.joints), plant.control_period,
                                     None, overrides)
     if probe is not None and probe.noise:
@@ -352,24 +391,26 @@ def claim_c(by: dict) -> dict:
     return claim_best("c", by, "mrac1", DISCONTINUOUS)
 
 
-def _lt(m: dict) -> float:
-    """Learning time, +inf for "never" or a run that did not finish."""
-    lt = m.get("learning_time")
+def _lt(m: dict, key: str = "learning_time") -> float:
+    """Learning (convergence) time, +inf for "never" or a run that did not finish."""
+    lt = m.get(key)
     return math.inf if lt is None or m.get("status", FINISHED) != FINISHED else float(lt)
 
 
-def claim_d(by: dict) -> dict:
-    """(d): in each scenario, learning time of control 1 > control 3 > control 2 (strictly; "never" is longest)."""
+def claim_d(by: dict, key: str = "convergence_time") -> dict:
+    """(d): in each scenario, learning time of control 1 > control 3 > control 2 (strictly; "never" is
+    longest). ``key``: ``convergence_time`` (the text's: convergence within the learning signal,
+    :func:`convergence_time`) or ``learning_time`` (settling after events: the last exit from the band)."""
     cases = []
     for s in _scenarios(by):
-        if not all((s, c) in by for c in LEARNING_ORDER):
+        if not all((s, c) in by and key in by[(s, c)] for c in LEARNING_ORDER):
             continue
-        lts = [_lt(by[(s, c)]) for c in LEARNING_ORDER]
+        lts = [_lt(by[(s, c)], key) for c in LEARNING_ORDER]
         holds = all(a > b for a, b in zip(lts, lts[1:]))
         tie = len(set(lts)) == 1
         cases.append({"scenario": s, "holds": holds, "tie": tie,
                       "learning_time": {c: (None if math.isinf(v) else v) for c, v in zip(LEARNING_ORDER, lts)},
-                      "band": by[(s, LEARNING_ORDER[0])].get("learning_band")})
+                      "band": by[(s, LEARNING_ORDER[0])].get("learning_band"), "key": key})
     ties = sum(c["tie"] for c in cases)
     note = f"{ties} of {len(cases)} motions: all three learning times equal" if ties else ""
     return _claim("d", cases, note)
@@ -382,6 +423,33 @@ def evaluate_claims(metrics) -> list[dict]:
     """Every claim's verdict and evidence, computed from a list of metric dicts."""
     by = index(metrics)
     return [fn(by) for fn in CLAIMS.values()]
+
+
+def settling_claim(metrics) -> dict:
+    """(d) measured by the band metric instead: settling after events (an alternative, not the text's)."""
+    return claim_d(index(metrics), "learning_time")
+
+
+def convergence_time(recorders, period: float, window: float,
+                     fraction: float = CONVERGENCE_FRACTION, start: int = CONVERGENCE_START) -> float | None:
+    """The convergence time of claim (d) (see :data:`CONVERGENCE_FRACTION`) from the recorded
+    a-priori prediction errors of every joint, within the learning signal [0, ``window``)."""
+    n = int(round(window / period))
+    times = []
+    for r in recorders:
+        eps = np.abs(np.asarray(r.prediction_error[:n], dtype=float))
+        if len(eps) <= start or not np.isfinite(eps).all():
+            return None
+        peak = float(eps[1:start + 1].max())
+        if peak == 0.0:
+            times.append(0.0)
+            continue
+        above = np.nonzero(eps > fraction * peak)[0]
+        k = int(above[-1]) + 1 if len(above) else 0
+        if k >= n:
+            return None
+        times.append(k * period)
+    return max(times) if times else None
 
 
 # -- probes --------------------------------------------------------------------
@@ -427,7 +495,7 @@ def estimator_windows(recorders, period: float) -> dict:
 def compact(m: dict) -> dict:
     """The part of a run's metrics the claim evaluators use."""
     return {k: m[k] for k in ("scenario", "controller", "status", "rms_ee_error", "max_ee_error",
-                              "learning_time", "learning_band") if k in m}
+                              "learning_time", "learning_band", "convergence_time") if k in m}
 
 
 # -- tables ------------------------------------------------------------------------
@@ -447,6 +515,12 @@ def _learning(m: dict) -> str:
     return "never" if m["learning_time"] is None else f"{m['learning_time']:.2f}"
 
 
+def _convergence_cell(m: dict) -> str:
+    if "convergence_time" not in m:
+        return "-"
+    return "not within" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
+
+
 def table_markdown(metrics: list[dict]) -> str:
     """Table 3.1 reproduced: one line per run. Errors in mm (end effector,
     prismatic joint) or mrad (revolute joints), 3 decimals; learning time in s."""
@@ -456,13 +530,14 @@ def table_markdown(metrics: list[dict]) -> str:
     header = (["scenario", "controller", "RMS ee (mm)", "max ee (mm)"]
               + [f"RMS {j} ({u})" for j, u in zip(joints, units)]
               + [f"max {j} ({u})" for j, u in zip(joints, units)]
-              + [f"learning time, {1e3 * band:g} mm (s)", "saturated samples", "status"])
+              + ["convergence time (s)", f"settling after events, {1e3 * band:g} mm (s)", "saturated samples",
+                 "status"])
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     for m in metrics:
         status = m["status"] if m["status"] == FINISHED else f"{m['status']}: {m['message']}"
         cells = ([m["scenario"], m["controller"], _num(m["rms_ee_error"]), _num(m["max_ee_error"])]
                  + [_num(v) for v in m["rms_joint_error"]] + [_num(v) for v in m["max_joint_error"]]
-                 + [_learning(m), ", ".join(str(s) for s in m["saturations"]), status])
+                 + [_convergence_cell(m), _learning(m), ", ".join(str(s) for s in m["saturations"]), status])
         lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -471,8 +546,10 @@ def table_page(metrics: list[dict], band: float) -> str:
     return (f"# Table 3.1 reproduced: Chapter 3 motions x controllers\n\n"
             f"Generated by `{COMMAND}`; do not edit. RMS and max over every sample of the run "
             f"(the 0.2 s learning signal included). ee: end-effector error |p(y_d) - p(y)|. "
-            f"Learning time: first instant after which the end-effector error stays below "
-            f"{1e3 * band:g} mm (0: never above it; never: above it at the end). Saturated samples: "
+            f"Convergence time (adaptive controls): the slowest joint's |a-priori prediction error| "
+            f"falls to and stays at or below {100 * CONVERGENCE_FRACTION:g} % of its start-up peak within the "
+            f"0.2 s learning signal (not within: it does not). Settling after events: first instant after which "
+            f"the end-effector error stays below {1e3 * band:g} mm (0: never above it; never: above it at the end). Saturated samples: "
             f"samples whose command exceeded the joint's effort limit, per joint.\n\n"
             + table_markdown(metrics))
 
@@ -522,7 +599,8 @@ def _evidence(claim: dict) -> str:
                          + ("" if d["holds"] else f" vs {_mm(d['winner_rms_ee_error'])} mm") for d in details)
     if key == "d":
         def fmt(v):
-            return "never" if v is None else f"{v:.2f}"
+            return ("never" if details[0].get("key") == "learning_time" else "not within") if v is None \
+                else f"{v:.2f}"
         return "; ".join(f"{d['scenario']}: " + " / ".join(fmt(d["learning_time"][c]) for c in LEARNING_ORDER)
                          for d in details) + " s (controls 1 / 3 / 2)"
     return ""
@@ -552,11 +630,17 @@ def _claim_section(claim: dict, explanation: str) -> str:
         out.append(_md_table(header, rows))
     elif key == "d":
         header = ["motion"] + [f"{_short(c)} (s)" for c in LEARNING_ORDER] + ["1 > 3 > 2"]
-        rows = [[d["scenario"]] + ["never" if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
+        never = "never" if details and details[0].get("key") == "learning_time" else "not within"
+        rows = [[d["scenario"]] + [never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
                                    for c in LEARNING_ORDER]
                 + ["yes" if d["holds"] else ("tie" if d["tie"] else "**no**")] for d in details]
         band = details[0]["band"] if details else BAND
-        out.append(f"Learning time to the {1e3 * band:g} mm band.\n")
+        if details and details[0].get("key", "convergence_time") == "convergence_time":
+            out.append(f"Convergence time within the learning signal (s; the slowest joint's; *not within* "
+                       f"0.2 s counts as the longest): |eps| stays at or below "
+                       f"{100 * CONVERGENCE_FRACTION:g} % of its start-up peak.\n")
+        else:
+            out.append(f"Settling after events: the last exit from the {1e3 * band:g} mm band.\n")
         out.append(_md_table(header, rows))
     if explanation and claim["verdict"] != CONFIRMED:
         out.append(f"**Why it differs** (interpretation; the numbers are measured):\n\n{explanation}\n")
@@ -701,20 +785,12 @@ def explain_c(claims, probes, by) -> str:
                 text += (" During the 40 ms failure no control acts, so the error grows alike for all three; "
                          "the recovery is then set mostly by the position loop (3.1), c = 34 1/s, common to "
                          "them, and model 1's extra parameters do not shorten it.")
-        p = settings.get("commanded_effort")
-        if p is not None:
-            pb = index(p["runs"])
+        for r in list(probes.get("readings", {}).values())[1:]:
+            pb = index(r["runs"])
             if all((s, c) in pb for c in ADAPTIVE):
                 nums = ", ".join(f"{_short(c)} {_mm(score(pb[(s, c)]))}" for c in ADAPTIVE)
-                winner = best(pb, s)[0]
-                text += (f" Probe: with the estimators fed the commanded instead of the applied effort - as an "
-                         f"adaptive law that is not told of a failure or a saturation would be - the RMS errors on "
-                         f"{s} are {nums} mm, best {_short(winner)}.")
-                if winner == "mrac1":
-                    text += (" Model 1, which explains the motion largely by the joint positions, is the least "
-                             "misled by a torque that was never applied; the dissertation's claim would follow "
-                             "if its estimator saw the commanded torque. This implementation gives the estimator "
-                             "the applied one (nn_controllers/mrac.py), and keeps it.")
+                text += f" Under the other reading ({r['label']}) the RMS errors on {s} are {nums} mm, " \
+                        f"best {_short(best(pb, s)[0])}."
         out.append(text)
     return "\n\n".join(out)
 
@@ -726,8 +802,57 @@ def _first_to_settle(case: dict) -> str | None:
     return first if math.isfinite(times[first]) and sum(v == times[first] for v in times.values()) == 1 else None
 
 
+def _times(d: dict, never: str = "not within") -> str:
+    return " / ".join(never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
+                      for c in LEARNING_ORDER)
+
+
+def _median_time(ms: list[dict], controller: str) -> str:
+    v = [math.inf if m.get("convergence_time") is None else m["convergence_time"]
+         for m in ms if m["controller"] == controller]
+    if not v:
+        return "-"
+    med = float(np.median(v))
+    return "not within 0.2 s" if not math.isfinite(med) else f"{med:.2f} s"
+
+
 def explain_d(claims, probes, by) -> str:
+    """Why (d), measured as the text measures it (convergence within the learning signal), fails."""
     claim = claims["d"]
+    lines = []
+    ties = [d for d in claim["details"] if d["tie"]]
+    others = [d for d in claim["details"] if not d["tie"] and not d["holds"]]
+    if ties:
+        lines.append("All three controls converge at the same sample on "
+                     + ", ".join(f"{d['scenario']} ({_times(d).split(' / ')[0]} s)" for d in ties) + ".")
+    if others:
+        lines.append("Where the times differ, the order is not 1 > 3 > 2: "
+                     + "; ".join(f"{d['scenario']} {_times(d)}" for d in others) + " s (controls 1 / 3 / 2).")
+    def no_later(details):
+        both = [d for d in details if None not in (d["learning_time"]["mrac1"], d["learning_time"]["mrac2"])]
+        return sum(d["learning_time"]["mrac1"] <= d["learning_time"]["mrac2"] for d in both), len(details)
+
+    n, total = no_later(claim["details"])
+    lines.append(f"Control 1 (11 parameters) converges no later than control 2 (3 parameters) in {n} of {total} "
+                 "motions (both within the learning signal).")
+    window = probes.get("learning_window", {})
+    if window:
+        parts = []
+        for p in window.values():
+            c = p["claim"]
+            medians = ", ".join(f"{_short(x)} {_median_time(p['runs'], x)}" for x in LEARNING_ORDER)
+            n, total = no_later(c["details"])
+            parts.append(f"{p['label']}: (d) {c['verdict']} ({c['holds']} of {c['cases']}); median convergence "
+                         f"time {medians}; control 1 no later than control 2 (both within) in {n} of {total}")
+        lines.append("Mechanism probe (the learning signal alone, 0-0.2 s, everything else as above; the "
+                     "suggested reading: with noise-free data and F(0) = 10000 I the RLS identifies even the "
+                     "11 parameters of model 1 within a few samples, and model 1's regressors contain model "
+                     "2's, so it learns as fast): " + "; ".join(parts) + ".")
+    return "\n\n".join(lines)
+
+
+def explain_settling(claim: dict, probes: dict) -> str:
+    """Why (d) measured by the band metric (settling after events) fails."""
     lines = []
     ties = [d for d in claim["details"] if d["tie"]]
     others = [d for d in claim["details"] if not d["tie"] and not d["holds"]]
@@ -737,10 +862,10 @@ def explain_d(claims, probes, by) -> str:
                 if d["learning_time"]["mrac1"] not in (0, None)]
         parts = []
         if zero:
-            parts.append(f"on {', '.join(zero)} no control ever leaves the band (learning time 0)")
+            parts.append(f"on {', '.join(zero)} no control ever leaves the band (settling time 0)")
         if same:
             parts.append(f"on {', '.join(same)} all three settle at the same sample after the event")
-        lines.append(f"At the {1e3 * BAND:g} mm band the learning time mostly does not separate the controls: "
+        lines.append(f"At the {1e3 * BAND:g} mm band settling after events mostly does not separate the controls: "
                      + "; ".join(parts) + ".")
     if others:
         with_event = [d["scenario"] for d in others if d["scenario"] in probes.get("event_windows", {})]
@@ -750,7 +875,7 @@ def explain_d(claims, probes, by) -> str:
                     "never" if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
                     for c in LEARNING_ORDER) for d in others) + " s (controls 1 / 3 / 2).")
         if with_event:
-            text += f" On {', '.join(with_event)} the learning time is the recovery from the event"
+            text += f" On {', '.join(with_event)} the settling time is the recovery from the event"
             text += (f", and on {', '.join(without)} the end of the last excursion above the band during the "
                      "motion" if without else "")
             text += "; neither measures the convergence of the estimator at the start."
@@ -778,8 +903,8 @@ def explain_d(claims, probes, by) -> str:
         if early:
             text += (" With F(0) = 10000 I on normalized parameters, the 0.2 s learning signal and the PRBS "
                      "dither of the first 0.1 s, every model is identified within the learning signal, so the "
-                     "ordering by number of parameters (11, 7, 3) has no time to show in the end-effector error; "
-                     "it would need an estimator that converges over many more samples than this one.")
+                     "ordering by number of parameters (11, 7, 3) has no time to show in the end-effector error "
+                     "after it.")
         lines.append(text)
     return "\n\n".join(lines)
 
@@ -851,10 +976,25 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "e_i = y_d,i - y_i. RMS and max over every sample of the run, the 0.2 s learning signal included.",
         "- *Best* in a motion: the lowest RMS end-effector error among the controllers run (the max is shown "
         "beside it); a run that did not finish counts as the worst. *Beats*: a lower RMS end-effector error.",
-        f"- *Learning time*: the first instant after which the end-effector error stays below {1e3 * band:g} mm "
-        "for the rest of the run (`tracking_metrics(..., band=...)`): 0 if it never leaves the band, never if "
-        "it is above the band at the end. (d) holds in a motion if the times are strictly ordered 1 > 3 > 2 "
-        "(never counts as the longest); equal times do not hold.",
+        "- *Learning time* (claim (d), as the text measures it: \"a learning signal is applied during the first "
+        "0.2 sec. to enable the adaptation algorithm to converge ... This also permits a relative evaluation of "
+        "the convergence rates\", Sec. 3.3.3): the *convergence time* from the cold start of the run. Per joint, "
+        f"P = the peak |a-priori prediction error| eps(k) over samples 1-{CONVERGENCE_START}; the joint has "
+        f"converged at the first sample of the learning signal from which |eps| stays at or below "
+        f"{100 * CONVERGENCE_FRACTION:g} % of P up to the end of the learning signal (0.2 s); the run's "
+        "convergence time is its slowest joint's, *not within* if a joint never gets there. Fixed before any "
+        "number was looked at (docs/decisions.md). (d) holds in a motion if the times are strictly ordered "
+        "1 > 3 > 2 (*not within* counts as the longest); equal times do not hold.",
+        f"- *Settling after events* (the band metric; an alternative reading of (d), not the text's): the first "
+        f"instant after which the end-effector error stays below {1e3 * band:g} mm for the rest of the run "
+        "(`tracking_metrics(..., band=...)`, key `learning_time`): 0 if it never leaves the band, never if it is "
+        "above the band at the end; it is set by the last event of the run.",
+        "- *Readings*: " + "; ".join(f"**{r['label']}**" + (" (the verdicts, Table 3.1, the figures and the "
+                                                            "probes)" if i == 0 else "")
+                                    for i, r in enumerate(result.get("readings", {}).values())) + ". "
+        "`estimator_input` of `nn_controllers/mrac.py`: *commanded*, the estimator's input entry is the command "
+        "the controller sent (it is not told of a power failure or a saturation); *applied*, the effort the "
+        "plant applied (zero during the power failure).",
         "- Verdict: *confirmed* if the claim holds in every case, *partly confirmed* if in some, "
         "*not confirmed* if in none.",
         "- Step has an acceleration jump at 0.4 s and the parabolic profile jumps at its start, middle and "
@@ -864,18 +1004,26 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "",
         "## Verdicts",
         "",
-        _md_table(["claim", "verdict", "numbers"],
-                  [[f"({c['claim']}) {c['statement']}", f"**{c['verdict']}**", _evidence(c)] for c in claims_list]),
+        *_verdict_table(result),
         "## The claims in detail",
         "",
     ]
     for c in claims_list:
-        explanation = EXPLAIN[c["claim"]](claims, probes, by) if c["verdict"] not in (CONFIRMED, NOT_EVALUATED) else ""
+        explanation = (EXPLAIN[c["claim"]](claims, dict(probes, readings=result.get("readings", {})), by)
+                       if c["verdict"] not in (CONFIRMED, NOT_EVALUATED) else "")
         lines += [_claim_section(c, explanation), ""]
+        if c["claim"] == "d" and result.get("readings"):
+            st = next(iter(result["readings"].values()))["settling"]
+            if st["cases"]:
+                section = _claim_section(dict(st, statement=SETTLING_STATEMENT),
+                                         explain_settling(st, probes) if st["verdict"] != CONFIRMED else "")
+                lines += [section.replace("### (d) ", "#### (d, alternative metric) ", 1), ""]
+    lines += _readings_section(result)
     lines += ["## Table 3.1 (reproduced)", "",
               f"Also in [`{rel}/table.md`]({rel}/table.md); every run's full metrics in "
               f"[`{rel}/metrics.json`]({rel}/metrics.json). Errors in mm (end effector, prismatic joint_3) or "
-              f"mrad (revolute joints); learning time to {1e3 * band:g} mm in s; saturated samples per joint.", "",
+              f"mrad (revolute joints); convergence time and settling after events ({1e3 * band:g} mm) in s; saturated "
+              f"samples per joint.", "",
               table_markdown(result["runs"]), "## Figures", ""]
     for s in inputs["scenarios"]:
         z = inputs["zoom"][s]
@@ -887,6 +1035,47 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
                   f"{1e3 * band:g} mm band; red shading: power failure; purple line: grasp.", ""]
     lines += _probe_section(probes, inputs)
     return "\n".join(lines).rstrip() + "\n"
+
+
+SETTLING_STATEMENT = "Learning time measured as settling after events (1 mm band): control 1 > control 3 > control 2."
+
+
+def _verdict_table(result: dict) -> list[str]:
+    """The verdicts under the text's reading, and beside them under the other readings."""
+    readings = list(result.get("readings", {}).values())
+    alt = readings[1:]
+    header = ["claim", "verdict (text's reading)", "numbers"] + [r["label"] for r in alt]
+    rows = []
+    for c in result["claims"]:
+        rows.append([f"({c['claim']}) {c['statement']}", f"**{c['verdict']}**", _evidence(c)]
+                    + [next(x["verdict"] for x in r["claims"] if x["claim"] == c["claim"]) for r in alt])
+    if readings:
+        st = readings[0]["settling"]
+        rows.append([f"(d, alternative metric) {SETTLING_STATEMENT}", st["verdict"], _evidence(st)]
+                    + [r["settling"]["verdict"] for r in alt])
+    return [_md_table(header, rows)]
+
+
+def _readings_section(result: dict) -> list[str]:
+    """Each claim's numbers under the readings other than the text's."""
+    readings = list(result.get("readings", {}).values())
+    if len(readings) < 2:
+        return []
+    lines = ["## The claims under the other readings", "",
+             "The same runs, motions and controller parameters, except what the reading changes (runs that "
+             "the reading does not change are shared).", ""]
+    for r in readings[1:]:
+        rows = [[f"({c['claim']})", c["verdict"], _evidence(c)] for c in r["claims"]]
+        rows.append(["(d, settling after events)", r["settling"]["verdict"], _evidence(r["settling"])])
+        lines += [f"### {_cap(r['label'])}", "", _md_table(["claim", "verdict", "numbers"], rows)]
+        first = readings[0]
+        by_alt, by_text = index(r["runs"]), index(first["runs"])
+        rms = [[s] + [f"{_mm(score(by_text[(s, c)]))} / {_mm(score(by_alt[(s, c)]))}" for c in ADAPTIVE]
+               for s in _scenarios(by_alt) if all((s, c) in by_alt and (s, c) in by_text for c in ADAPTIVE)]
+        if rms:
+            lines += [f"RMS end-effector error (mm), {first['label']} / {r['label']}:", "",
+                      _md_table(["motion"] + [_short(c) for c in ADAPTIVE], rms)]
+    return lines
 
 
 def _probe_section(probes: dict, inputs: dict) -> list[str]:
@@ -952,6 +1141,38 @@ def _probe_section(probes: dict, inputs: dict) -> list[str]:
     return lines
 
 
+# The mechanism probe of claim (d): if every model is identified within a few samples because
+# the data are noise-free and F(0) is large, a smaller F(0) (slower RLS) or noisy measurements
+# should let the number of parameters show in the convergence time. Learning signal only.
+WINDOW_PROBES = (
+    Probe("gain_100", "F(0) = 100 I", {"initial_gain": 100.0}),
+    Probe("gain_1", "F(0) = 1 I", {"initial_gain": 1.0}),
+    Probe("noise_0.1", "sensor noise 0.1 mrad / 0.1 mm, seed 0", noise=1e-4),
+)
+
+
+def learning_window_probes(scenarios, adaptive, plant, bar=None) -> dict:
+    """Claim (d) on the learning signal alone (runs cut at its end) under :data:`WINDOW_PROBES`."""
+    out = {}
+    for p in WINDOW_PROBES:
+        ms = []
+        for scenario in scenarios:
+            if scenario.preamble <= 0:
+                continue
+            short = with_duration(scenario, scenario.preamble, plant.control_period)
+            for c in adaptive:
+                if bar is not None:
+                    bar.set_postfix_str(f"{p.key}: {scenario.name}/{c} (learning signal)")
+                log, recorders = run(short, c, plant, p, record=True)
+                ms.append({"scenario": scenario.name, "controller": c, "status": log.status,
+                           "convergence_time": convergence_time(recorders, plant.control_period,
+                                                                scenario.preamble)})
+                if bar is not None:
+                    bar.update()
+        out[p.key] = {"label": p.label, "runs": ms, "claim": claim_d(index(ms))}
+    return out
+
+
 # -- the command ---------------------------------------------------------------
 def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfig, band: float = BAND,
             probes: bool = True, progress: bool = True, figures: Path | None = None) -> dict:
@@ -959,7 +1180,9 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
     adaptive = [c for c in controllers if c in ADAPTIVE]
     probe_runs = sum(len(scenarios) * (len(controllers) if p.touches_baselines else len(adaptive))
                      for p in PROBES) if probes else 0
-    total = len(scenarios) * len(controllers) + probe_runs
+    reading_runs = sum(len(scenarios) * sum(r.touches(c) for c in controllers) for r in READINGS[1:])
+    window_runs = len(scenarios) * len(adaptive) * len(WINDOW_PROBES) if probes else 0
+    total = len(scenarios) * len(controllers) + probe_runs + reading_runs + window_runs
     runs, windows, convergence, lt_times = [], {}, {c: [] for c in adaptive}, {}
     with tqdm(total=total, unit="run", file=sys.stderr, disable=not progress) as bar:
         for scenario in scenarios:
@@ -970,6 +1193,8 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
                 runs.append(clean_metrics(log, scenario.name, c, band))
                 logs[c] = log
                 if c in ADAPTIVE:
+                    runs[-1]["convergence_time"] = convergence_time(recorders, plant.control_period,
+                                                                    scenario.preamble)
                     convergence[c].append(estimator_windows(recorders, plant.control_period))
                     lt_times.setdefault(scenario.name, {})[c] = learning_times(log, LEARNING_BANDS)
                     w = event_windows(log, scenario)
@@ -982,7 +1207,28 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
                                   title=_figure_title(scenario.name), band=band,
                                   zoom=(t0, t1), zoom_label=f"magnified: {what}",
                                   colors={LABELS.get(c, c): COLORS.get(c) for c in logs})
+        readings = {READINGS[0].key: {"label": READINGS[0].label, "estimator_input": READINGS[0].estimator_input,
+                                      "runs": [compact(m) for m in runs]}}
+        for r in READINGS[1:]:
+            out = []
+            for m in runs:
+                if not r.touches(m["controller"]):
+                    out.append(compact(m))
+                    continue
+                scenario = next(x for x in scenarios if x.name == m["scenario"])
+                bar.set_postfix_str(f"{r.key}: {scenario.name}/{m['controller']}")
+                log, recorders = run(scenario, m["controller"], plant, record=True, reading=r)
+                out.append(compact(dict(clean_metrics(log, scenario.name, m["controller"], band),
+                                        convergence_time=convergence_time(recorders, plant.control_period,
+                                                                          scenario.preamble))))
+                bar.update()
+            readings[r.key] = {"label": r.label, "estimator_input": r.estimator_input, "runs": out}
+        for v in readings.values():
+            v["claims"] = evaluate_claims(v["runs"])
+            v["settling"] = settling_claim(v["runs"])
         result_probes = {}
+        if probes and adaptive:
+            result_probes["learning_window"] = learning_window_probes(scenarios, adaptive, plant, bar)
         if probes:
             settings = {}
             default = [compact(m) for m in runs]
@@ -1014,7 +1260,7 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
         result_probes["estimator_convergence"] = {
             c: {w: float(np.median([v[w] for v in convergence[c] if v[w] is not None]))
                 for w in convergence[c][0]} for c in adaptive if convergence[c]}
-    return {"runs": runs, "claims": evaluate_claims(runs), "probes": result_probes}
+    return {"runs": runs, "claims": evaluate_claims(runs), "readings": readings, "probes": result_probes}
 
 
 def _figure_title(name: str) -> str:
@@ -1074,7 +1320,7 @@ def main(argv=None) -> int:
         "controller_config": _config_lines(controllers, scenarios[0].joints if scenarios else 3, plant),
         "zoom": {s.name: dict(zip(("t0", "t1", "what"), zoom_interval(s))) for s in scenarios},
     }
-    result = {k: result[k] for k in ("inputs", "claims", "runs", "probes")}
+    result = {k: result[k] for k in ("inputs", "claims", "readings", "runs", "probes")}
     table = table_page(result["runs"], args.band)
     (out / "table.md").write_text(table)
     (out / "metrics.json").write_text(json.dumps(finite(result), indent=1, allow_nan=False) + "\n")

@@ -22,11 +22,24 @@ parameters are estimated by RLS with forgetting (3.16)-(3.18), see
 :mod:`.rls`. The estimator learns the plant parameters ``[b_0, a_1, C, V]``
 with target ``y'(k)``; this is (3.16) with the known part of ``R`` (the
 coefficients of D) moved to the measured side, so the a-priori error
-``eps(k) = D y'(k) - theta^(k-1)^T phi(k-1)`` is exactly the same number. The
-input entry of ``phi(k-1)`` is the effort actually applied over the last
-interval (``Observation.effort``: after saturation, zero during a power
-failure), so saturation and power failures never feed the estimator a torque
-the arm did not get.
+``eps(k) = D y'(k) - theta^(k-1)^T phi(k-1)`` is exactly the same number.
+
+The input entry of ``phi(k-1)`` (``estimator_input``): ``commanded`` (default)
+is the command this controller sent at k-1, limited to the drive's rating
+``effort_limit`` that the controller knows (its own output stage saturates
+there; the bundled file gives the URDF's limits), as an adaptive law that is
+not told of a power failure sees it; ``applied`` is the effort the plant
+applied over the last interval (``Observation.effort``: after saturation, zero
+during a power failure). Without the limit the commanded reading feeds the
+estimator torques the drive cannot give whenever a motion saturates (step,
+the composite task's mismatched start): measured, the rule-switched composite
+run went from 4.4 to 17.5 mm RMS. The default is the dissertation's
+reading: it zeroes "the input torques applied to the joints" during the power
+failure of Sec. 3.5.4 and calls control 1 robust to it (Sec. 3.4.1 (d)),
+which describes an estimator that goes on believing its own command; with the
+applied effort the estimator is told of the failure and there is nothing to
+be robust to (docs/decisions.md, "Estimator input during a power failure";
+both readings side by side in docs/chapter3_report.md).
 
 Normalization. b_0 is about T / inertia ~ 2e-3 while the other parameters are
 of order 0.1-1, so with ``F(0) = f0 I`` a single sample can move b^_0 by many
@@ -128,6 +141,7 @@ from .subsystem_models import A1, B0, History, regressor_getter, subsystem_model
 
 VARIANTS = (1, 2, 3)
 SWITCH_MODES = ("scratch", "inherit", "parallel")
+ESTIMATOR_INPUTS = ("commanded", "applied")
 _VARIANT_HELP = "subsystem model the control is built on: 1 (11 parameters), 2 (3) or 3 (7)"
 
 
@@ -153,11 +167,19 @@ class MracConfig:
     learning_time: float = param(0.1, "seconds from the start of the run during which a PRBS dither is added",
                                  0.0, 60.0)
     learning_amplitude: float = param(2.0, "amplitude of that dither (N m or N)", 0.0, 1000.0)
+    estimator_input: str = param("commanded", "input entry of the estimator's regressor: commanded (the command "
+                                 "this controller sent) or applied (the plant's effort: after saturation, zero "
+                                 "during a power failure)", choices=ESTIMATOR_INPUTS)
+    effort_limit: float = param(0.0, "the drive's rating (N m or N) the commanded input is limited to "
+                                "(the controller's output stage saturates there); 0: no limit", 0.0, 1e9)
 
     def validate(self) -> None:
         check_variant(self.variant)
         if self.switch_mode not in SWITCH_MODES:
             raise ValueError(f"switch_mode must be one of {', '.join(SWITCH_MODES)}; got {self.switch_mode!r}")
+        if self.estimator_input not in ESTIMATOR_INPUTS:
+            raise ValueError(f"estimator_input must be one of {', '.join(ESTIMATOR_INPUTS)}; "
+                             f"got {self.estimator_input!r}")
         # Roots of z^2 + d1 z + d2 strictly inside the unit circle (Jury test).
         if not (abs(self.d2) < 1 and abs(self.d1) < 1 + self.d2):
             raise ValueError(f"D(d^-1) = 1 + {self.d1} d^-1 + {self.d2} d^-2 is not stable; "
@@ -269,6 +291,7 @@ class Mrac(Controller):
         self._phi_fresh = None
         self.desired = (0.0, 0.0)       # y'_d(k), y'_d(k-1), for D(d^-1) y'_d(k+1)
         self.last_command = 0.0
+        self._sent = 0.0                # u(k-1) as sent: the estimator's input when it is "commanded"
         self._prbs = 1 + self.joints[0] * 37  # a different phase of the sequence per joint
 
     def set_variant(self, v) -> None:
@@ -356,7 +379,8 @@ class Mrac(Controller):
         if fresh is None:
             eps = 0.0
         else:
-            effort = float(obs.effort[i]) * self.b0_scale
+            sent = self._sent if c.estimator_input == "commanded" else float(obs.effort[i])
+            effort = sent * self.b0_scale
             # phi(k-1) and y'(k) moderate (samples k .. k-3 clean), the estimators too.
             if (history.clean == 4 and -MODERATE < effort < MODERATE
                     and (est.moderate if len(learning) == 1
@@ -390,6 +414,8 @@ class Mrac(Controller):
             u = self.last_command
         else:
             self.last_command = u
+        limit = c.effort_limit
+        self._sent = u if limit <= 0.0 or -limit <= u <= limit else math.copysign(limit, u)
         if math.isfinite(yd_next):
             self.desired = (yd_next, desired[0])
         # Rule 4's s_i(k): the part of the desired motion the local model a_1, b_0 does not explain.

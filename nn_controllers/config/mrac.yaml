@@ -3,7 +3,9 @@
 # measurement on the bundled scenarios (see the module docstring), the same on
 # every joint. `mrac1`, `mrac2` and `mrac3` read this file too; `variant` is
 # left out because it is what tells them apart (start on model 1, 2 or 3).
-# F(0) = 10000 I and lambda = 0.98 are the dissertation's (Sec. 3.3.1).
+# F(0) = 10000 I and lambda = 0.98 are the dissertation's (Sec. 3.3.1). effort_limit: the
+# URDF's effort limits (stanford_arm_sim/urdf.py), the drive rating the commanded estimator
+# input is limited to (see estimator_input in nn_controllers/mrac.py).
 joint_1_controller:
   ros__parameters:
     switch_mode: inherit
@@ -19,6 +21,8 @@ joint_1_controller:
     b0_positive: true
     learning_time: 0.1
     learning_amplitude: 2.0
+    estimator_input: commanded
+    effort_limit: 200.0
 joint_2_controller:
   ros__parameters:
     switch_mode: inherit
@@ -34,6 +38,8 @@ joint_2_controller:
     b0_positive: true
     learning_time: 0.1
     learning_amplitude: 2.0
+    estimator_input: commanded
+    effort_limit: 200.0
 joint_3_controller:
   ros__parameters:
     switch_mode: inherit
@@ -49,3 +55,5 @@ joint_3_controller:
     b0_positive: true
     learning_time: 0.1
     learning_amplitude: 2.0
+    estimator_input: commanded
+    effort_limit: 400.0

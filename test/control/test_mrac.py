@@ -8,6 +8,7 @@ import pytest
 
 from nn_controllers.registry import controller_type
 from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.urdf import DEFAULT_EFFORT_LIMITS
 from stanford_arm_sim.metrics import tracking_metrics
 from nn_controllers.mrac import Mrac, MracConfig, floor_b0
 from nn_controllers.param_file import default_params_file, node_parameters
@@ -154,7 +155,7 @@ def test_the_law_divides_by_the_floored_b0_with_its_sign():
 
 
 def test_b0_estimate_is_projected_onto_its_known_sign():
-    c = mrac(variant=2, b0_min=1e-3)
+    c = mrac(variant=2, b0_min=1e-3, estimator_input="applied")
     obs0 = obs_at(0, [0, 0, 0], [0, 0, 0], [0, 0, 0], 0.0, 0.0, 0)
     c.reset(obs0)
     c.step(obs0)
@@ -162,7 +163,7 @@ def test_b0_estimate_is_projected_onto_its_known_sign():
     obs1 = obs_at(1, [0, 0, 0], [-5.0, 0, 0], [1e4, 0, 0], 0.0, 0.0, 0)
     c.step(obs1)
     assert c.estimate(2)[0] == pytest.approx(1e-3)
-    free = mrac(variant=2, b0_min=1e-3, b0_positive=False)
+    free = mrac(variant=2, b0_min=1e-3, b0_positive=False, estimator_input="applied")
     free.reset(obs0)
     free.step(obs0)
     free.step(obs1)
@@ -170,7 +171,9 @@ def test_b0_estimate_is_projected_onto_its_known_sign():
 
 
 def test_the_start_up_dither_is_a_prbs_of_the_set_amplitude_for_the_set_time():
-    plain, dithered = mrac(learning_amplitude=0.0), mrac(learning_amplitude=2.0, learning_time=0.1)
+    # Applied input (zero here): the two estimators see the same data, only the command differs.
+    plain = mrac(learning_amplitude=0.0, estimator_input="applied")
+    dithered = mrac(learning_amplitude=2.0, learning_time=0.1, estimator_input="applied")
     diffs = []
     for k in range(15):
         obs = obs_at(k, [0.1, 0, 0], [0.0, 0, 0], [0, 0, 0], 0.1, 0.0, 0)
@@ -304,8 +307,11 @@ def test_aliases_differ_only_in_the_default_variant():
 
 def test_parameter_file_restates_the_defaults_for_every_joint_node_but_the_variant():
     defaults = {s.name: s.default for s in schema(MracConfig) if s.name != "variant"}
-    for joint in JOINTS:
-        assert node_parameters(default_params_file("mrac"), f"{joint}_controller") == defaults
+    for i, joint in enumerate(JOINTS):
+        # effort_limit is per joint: the URDF's limits, the drive rating the commanded input is limited to.
+        values = node_parameters(default_params_file("mrac"), f"{joint}_controller")
+        assert values.pop("effort_limit") == DEFAULT_EFFORT_LIMITS[i]
+        assert values == {k: v for k, v in defaults.items() if k != "effort_limit"}
     for v in (1, 2, 3):  # the aliases read the same file and keep their own starting variant
         assert controller_type(f"mrac{v}").params_file_name() == "mrac"
 
@@ -328,10 +334,36 @@ def test_s_is_rule_4s_unexplained_motion():
 @pytest.mark.parametrize("name", ["mrac1", "mrac2", "mrac3"])
 def test_closed_loop_on_the_step_scenario(name):
     sc = load_scenario("step")
-    log = run_closed_loop(sc, build_controllers(name, JOINTS, T))
+    log = run_closed_loop(sc, build_controllers(name, JOINTS, T, overrides={"estimator_input": "applied"}))
     m = tracking_metrics(log.t, log.position, log.ref_position)
     assert log.status == "finished"
     assert m["rms_ee_error"] < 1e-3 and m["max_ee_error"] < 3e-3   # computed torque: 4.9 / 14 mm
+    # The default (commanded input) is fed the unsaturated command on the step's saturated samples:
+    # larger errors (measured 2.8-4.2 mm max), still well below computed torque's.
+    log = run_closed_loop(sc, build_controllers(name, JOINTS, T))
+    m = tracking_metrics(log.t, log.position, log.ref_position)
+    assert log.status == "finished" and log.saturations.sum() > 0
+    assert m["rms_ee_error"] < 1e-3 and m["max_ee_error"] < 5e-3
+
+
+def test_the_commanded_input_is_what_the_controller_sent_whatever_the_plant_applied():
+    """estimator_input: commanded ignores Observation.effort (a power failure, a saturation);
+    applied learns from it."""
+    runs = {}
+    for mode in ("commanded", "applied"):
+        for told in ("sent", "zero"):
+            c = mrac(variant=2, estimator_input=mode)
+            obs = obs_at(0, [0, 0, 0], [0, 0, 0], [0, 0, 0], 0.1, 0.5, 0)
+            c.reset(obs)
+            u = c.step(obs).effort[0]
+            effort = [u, 0, 0] if told == "sent" else [0, 0, 0]     # "zero": a power failure
+            c.step(obs_at(1, [0.001, 0, 0], [0.05, 0, 0], effort, 0.1, 0.5, 0))
+            runs[mode, told] = c.estimate(2)
+    np.testing.assert_array_equal(runs["commanded", "sent"], runs["commanded", "zero"])
+    np.testing.assert_array_equal(runs["commanded", "sent"], runs["applied", "sent"])
+    assert not np.array_equal(runs["applied", "sent"], runs["applied", "zero"])
+    with pytest.raises(ValueError, match="estimator_input"):
+        mrac(estimator_input="measured")
 
 
 # -- the history ------------------------------------------------------------------------------
@@ -466,7 +498,8 @@ class PrintedMrac:
 @pytest.mark.parametrize("mode", ["inherit", "scratch", "parallel"])
 def test_the_step_is_bit_identical_to_the_controller_as_first_written(mode):
     sim = ArmSimulation(load_scenario("composite"))
-    config = dataclasses.replace(MracConfig(), switch_mode=mode, d1=-0.3, d2=0.05)
+    # The reference implementation learns from the applied effort (estimator_input: applied).
+    config = dataclasses.replace(MracConfig(), switch_mode=mode, d1=-0.3, d2=0.05, estimator_input="applied")
     fast, slow = [Mrac(config, (j,), 3, T) for j in range(3)], [PrintedMrac(config, j) for j in range(3)]
     obs = sim.observe()
     for c in fast:

@@ -133,14 +133,22 @@ def test_a_supervisor_deciding_for_an_unknown_joint_is_an_error():
         run_closed_loop(load_scenario("composite"), build_controllers("mrac2", JOINTS, T), steps=5, supervisor=Bad())
 
 
-def test_rules_beat_both_fixed_controls_on_composite(composite):
+def test_rules_beat_both_fixed_controls_on_composite_with_the_applied_estimator_input():
+    """With the estimators told the applied effort. Under the default (commanded) input the switch
+    to control 1 at the power failure restarts its estimator just when the data lie, and the
+    rule-switched run is worse than both fixed controls: docs/composite_report.md reports both."""
     def rms(log, start=0):
         e = ee_error(log.position, log.ref_position)[start:]
         return float(np.sqrt(np.mean(e**2)))
 
-    fixed = [run_one("composite", c) for c in ("mrac1", "mrac2")]
-    assert rms(composite) < min(rms(f) for f in fixed)
-    assert rms(composite, 40) < min(rms(f, 40) for f in fixed)   # after the initial offset (0.4 s)
+    applied = {"estimator_input": "applied"}
+    def run(controller, supervisor=None):
+        return run_closed_loop(load_scenario("composite"), build_controllers(controller, JOINTS, T, None, applied),
+                               supervisor=supervisor)
+    switched = run("mrac2", build_supervisor("rules", JOINTS, T))
+    fixed = [run(c) for c in ("mrac1", "mrac2")]
+    assert rms(switched) < min(rms(f) for f in fixed)
+    assert rms(switched, 40) < min(rms(f, 40) for f in fixed)   # after the initial offset (0.4 s)
 
 
 def test_arm_experiment_with_a_supervisor_writes_variants_and_decisions(tmp_path, capsys):

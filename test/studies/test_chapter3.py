@@ -77,7 +77,7 @@ def test_table_numbers_equal_metrics(generated):
             unit = "mm" if joint == "joint_3" else "mrad"
             assert float(row[f"RMS {joint} ({unit})"]) == round(1e3 * m["rms_joint_error"][i], 3)
             assert float(row[f"max {joint} ({unit})"]) == round(1e3 * m["max_joint_error"][i], 3)
-        learning = row["learning time, 1 mm (s)"]
+        learning = row["settling after events, 1 mm (s)"]
         assert (m["learning_time"] is None) if learning == "never" else float(learning) == round(m["learning_time"], 2)
         assert row["saturated samples"] == ", ".join(str(s) for s in m["saturations"])
         assert m["learning_band"] == chapter3.BAND
@@ -85,6 +85,13 @@ def test_table_numbers_equal_metrics(generated):
     report = (root / "report.md").read_text()
     assert table_markdown(runs) in report
     assert [c["verdict"] for c in result["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(runs)]
+    # Every reading's verdicts are computed from its own runs; the first reading is the text's.
+    readings = list(result["readings"].values())
+    assert readings[0]["estimator_input"] == "commanded" and readings[1]["estimator_input"] == "applied"
+    for r in readings:
+        assert [c["verdict"] for c in r["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(r["runs"])]
+    for m in runs:
+        assert ("convergence_time" in m) == (m["controller"] in chapter3.ADAPTIVE)
     for c in result["claims"]:
         assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** |" in report
 
@@ -158,7 +165,8 @@ def test_claim_b_and_c():
 
 def test_claim_d():
     def runs(times):
-        return index([_m(s, c, 1e-4, learning=t) for s in ("step", "parabolic") for c, t in times.items()])
+        return index([dict(_m(s, c, 1e-4, learning=t), convergence_time=t)
+                      for s in ("step", "parabolic") for c, t in times.items()])
 
     assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}))["verdict"] == CONFIRMED
     # "never" (None) is the longest learning time.
@@ -170,6 +178,23 @@ def test_claim_d():
     # A partial order (1 > 3 = 2) does not hold.
     assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.3, "mrac2": 0.3}))["verdict"] == NOT_CONFIRMED
     assert claim_d(runs({"mrac1": 0.5, "mrac2": 0.3}))["verdict"] == NOT_EVALUATED
+    # The text's metric (convergence within the learning signal) and the band metric are separate keys.
+    mixed = index([dict(_m("step", c, 1e-4, learning=lt), convergence_time=ct)
+                   for c, lt, ct in (("mrac1", 0.1, 0.09), ("mrac3", 0.2, 0.08), ("mrac2", 0.3, 0.07))])
+    assert claim_d(mixed)["verdict"] == CONFIRMED
+    assert claim_d(mixed, "learning_time")["verdict"] == NOT_CONFIRMED
+
+
+def test_convergence_time_is_the_slowest_joints_last_exit_from_the_fraction():
+    class R:
+        def __init__(self, eps):
+            self.prediction_error = eps
+    fast = R([0.0, 1.0, 0.5, 0.2, 0.05, 0.02] + [0.01] * 14)       # below 10 % of 1.0 from sample 4
+    slow = R([0.0, 2.0, 1.0, 0.5, 0.3, 0.1] + [0.3] * 5 + [0.1] * 9)  # from sample 11 (0.1 is not > 0.2)
+    assert chapter3.convergence_time([fast], 0.01, 0.2) == pytest.approx(0.04)
+    assert chapter3.convergence_time([fast, slow], 0.01, 0.2) == pytest.approx(0.11)
+    never = R([0.0, 1.0] + [0.05] * 17 + [0.5])                     # above again at the last sample
+    assert chapter3.convergence_time([fast, never], 0.01, 0.2) is None
 
 
 def test_explanations_follow_the_numbers():
