@@ -88,11 +88,10 @@ COLORS = {"computed_torque": "black", "pid": "tab:gray", "mrac1": "tab:blue", "m
 FIGURE = {"parabolic": "3.5", "step": "3.6", "effective_inertia": "3.7", "coupling_inertia": "3.8",
           "unknown_load": "3.9", "power_failure": "3.10"}
 
-# The claims of SEED_NOTES 1.4. Step has an acceleration jump at 0.4 s and the
-# parabolic profile jumps at its start, middle and end, so the dissertation's
-# "high-speed smooth motions" (control 2) and "acceleration discontinuities"
-# (control 1) overlap; the claims are evaluated as stated: step and parabolic
-# under (b).
+# The claims of SEED_NOTES 1.4. The parabolic motion is the text's end-effector parabola (smooth,
+# scenarios/parabolic.yaml); step has an acceleration jump at 0.4 s, so for step the dissertation's
+# "high-speed smooth motions" (control 2) and "acceleration discontinuities" (control 1) overlap;
+# the claims are evaluated as stated: step under (b).
 SMOOTH = ("parabolic", "step", "effective_inertia")
 DISCONTINUOUS = ("coupling_inertia", "unknown_load", "power_failure")
 LEARNING_ORDER = ("mrac1", "mrac3", "mrac2")  # claimed: longest learning time first
@@ -997,10 +996,14 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "plant applied (zero during the power failure).",
         "- Verdict: *confirmed* if the claim holds in every case, *partly confirmed* if in some, "
         "*not confirmed* if in none.",
-        "- Step has an acceleration jump at 0.4 s and the parabolic profile jumps at its start, middle and "
-        "end, so the dissertation's \"high-speed smooth motions\" (control 2) and \"acceleration "
-        "discontinuities\" (control 1) overlap. The claims are evaluated as stated: parabolic, step and "
-        "effective inertia under (b); coupling inertia, unknown load and power failure under (c).",
+        "- Motions as the text describes them: the parabolic motion is a parabola of the end effector in the "
+        "base frame through the closed-form inverse kinematics, smooth, without acceleration jumps (Sec. 3.3.2); "
+        "the unknown load is grasped on the effective-inertia trajectory (Sec. 3.3.5). The earlier readings "
+        "(a joint-space bang-bang motion, a grasp on a separate quintic) are the bundled scenarios "
+        "`parabolic_joint` and `unknown_load_quintic`. Step has an acceleration jump at 0.4 s, so for step the "
+        "dissertation's \"high-speed smooth motions\" (control 2) and \"acceleration discontinuities\" "
+        "(control 1) overlap. The claims are evaluated as stated: parabolic, step and effective inertia under "
+        "(b); coupling inertia, unknown load and power failure under (c).",
         "",
         "## Verdicts",
         "",

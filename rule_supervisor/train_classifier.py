@@ -91,7 +91,7 @@ TRAINING = (
              "base's test on the model parameters themselves is off in the bundled configuration"),
     ("power_failure", "robustness to power failures (control 1, Rule 3)"),
     ("unknown_load", "robustness when grasping unknown loads (control 1)"),
-    ("parabolic", "default case (control 2): high-speed smooth motion between three acceleration jumps"),
+    ("parabolic", "default case (control 2): high-speed smooth motion (an end-effector parabola)"),
 )
 HELD_OUT = ("composite", "mismatched_start", "cartesian_goal")
 DEFAULTS = {"seed": 0, "epochs": 20, "algorithm": "rls", "lam": 0.99, "p0": 100.0, "lr": 0.1}

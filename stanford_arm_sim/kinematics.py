@@ -57,3 +57,39 @@ def inverse_position(p) -> np.ndarray:
                                  for value, link in bad))
     detail = reasons[0] if reasons[0] == reasons[1] else f"{reasons[0]} (mirrored arm: {reasons[1]})"
     raise UnreachableError(f"point {tuple(float(c) for c in p)} needs {detail}")
+
+
+def jacobian(q) -> np.ndarray:
+    """dp/dq of :func:`forward_position` at one joint vector ``q`` (3 x 3)."""
+    q1, q2, q3 = (float(x) for x in q)
+    c1, s1, c2, s2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
+    return np.array([[-s1 * s2 * q3 - c1 * D2, c1 * c2 * q3, c1 * s2],
+                     [c1 * s2 * q3 - s1 * D2, s1 * c2 * q3, s1 * s2],
+                     [0.0, -s2 * q3, c2]])
+
+
+def joint_motion(p, pd, pdd, branch=None):
+    """Joint position, velocity and acceleration that move the tool along the Cartesian
+    samples ``p, pd, pdd`` (each N x 3, base frame): ``q = IK(p)``, ``q' = J^-1 p'``,
+    ``q'' = J^-1 (p'' - J' q')`` (J' q' as the derivative of J along q', by central
+    differences: its error is O(1e-10) here, far below the sampled motion's).
+
+    ``branch``: a joint vector the first sample must equal (the segment's start); a
+    UnreachableError if the inverse kinematics picks another configuration there.
+    """
+    p, pd, pdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, pd, pdd))
+    q = np.array([inverse_position(x) for x in p]).reshape(len(p), 3)
+    if branch is not None and len(q) and not np.allclose(q[0], branch, atol=1e-9):
+        raise UnreachableError(f"the path starts at joints {np.round(q[0], 6).tolist()}, not at the segment's "
+                               f"start {np.round(np.asarray(branch, dtype=float), 6).tolist()}")
+    qd = np.empty_like(q)
+    qdd = np.empty_like(q)
+    h = 1e-6
+    for k in range(len(q)):
+        jac = jacobian(q[k])
+        if abs(np.linalg.det(jac)) < 1e-9:
+            raise UnreachableError(f"the path passes a singular pose at joints {np.round(q[k], 6).tolist()}")
+        qd[k] = np.linalg.solve(jac, pd[k])
+        jdot_qd = (jacobian(q[k] + h * qd[k]) - jacobian(q[k] - h * qd[k])) @ qd[k] / (2 * h)
+        qdd[k] = np.linalg.solve(jac, pdd[k] - jdot_qd)
+    return q, qd, qdd

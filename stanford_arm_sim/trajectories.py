@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .kinematics import forward_position, joint_motion
+
 
 def _vec(value, n, what):
     arr = np.asarray(value, dtype=float)
@@ -54,6 +56,37 @@ def parabolic(q0, tau, duration, to):
     vel = np.where(first, accel * t, accel * tr)
     acc = np.where(first, accel, -accel) * (tau < duration)[:, None]
     return pos, vel, acc
+
+
+def cartesian_parabola(q0, tau, duration, end_cartesian, height):
+    """The end effector on a parabola in the base frame, rest to rest (Sec. 3.3.2, Fig. 3.5.a: "the
+    end effector is made to track a parabolic trajectory"), mapped into joints by the closed-form
+    inverse kinematics (:func:`.kinematics.joint_motion`).
+
+    From p0 = p(q0) to ``end_cartesian`` (m): ``p(s) = p0 + s (p1 - p0) + 4 h s (1 - s) e_z``, a
+    parabola in the vertical plane through p0 and p1 whose vertex is ``height`` (m) above the chord
+    at its middle, with the path parameter ``s(t) = 10 u^3 - 15 u^4 + 6 u^5``, u = t / D: the tool
+    starts and stops at rest and its acceleration is continuous (zero at both ends), so the joint
+    accelerations have no jumps (a smooth high-speed motion).
+    """
+    p0 = forward_position(q0)
+    p1 = _vec(end_cartesian, 3, "cartesian_parabola 'end_cartesian'")
+    h = float(height)
+    if not np.isfinite(h):
+        raise ValueError(f"cartesian_parabola 'height' must be finite, got {height!r}")
+    u = np.clip(tau / duration, 0.0, 1.0)[:, None]
+    s = 10 * u**3 - 15 * u**4 + 6 * u**5
+    sd = (30 * u**2 - 60 * u**3 + 30 * u**4) / duration
+    sdd = (60 * u - 180 * u**2 + 120 * u**3) / duration**2
+    ez = np.array([0.0, 0.0, 1.0])
+    d = p1 - p0
+    # p = p0 + s d + 4 h (s - s^2) e_z; dp/ds = d + 4 h (1 - 2 s) e_z; d2p/ds2 = -8 h e_z
+    dp = d + 4 * h * (1 - 2 * s) * ez
+    p = p0 + s * d + 4 * h * (s - s**2) * ez
+    pd = dp * sd
+    pdd = dp * sdd - 8 * h * ez * sd**2
+    joint_motion(p0, np.zeros(3), np.zeros(3), branch=q0)   # the IK's configuration is the start's
+    return joint_motion(p, pd, pdd)
 
 
 def cosine(q0, tau, duration, amplitude, frequency):
@@ -114,6 +147,7 @@ PRIMITIVES = {
     "hold": hold,
     "quintic": quintic,
     "parabolic": parabolic,
+    "cartesian_parabola": cartesian_parabola,
     "cosine": cosine,
     "step": step,
 }
