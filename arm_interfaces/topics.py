@@ -10,6 +10,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+# JointState.effort on both: the joint torques (N m; N on the prismatic joint 3), or, when the
+# simulator's ``actuator`` parameter is ``dc_motor``, the armature voltages (V) of the joints'
+# DC motors (stanford_arm_sim/motor.py); on /joint_states the effort applied over the last period.
 JOINT_STATES = "/joint_states"
 JOINT_COMMANDS = "/joint_commands"
 REFERENCE = "/reference"

@@ -238,30 +238,64 @@ class Probe:
 
 
 
+# MRAC parameters on the DC motor plant, where u is an armature voltage: the torque-plant values
+# scaled by the motors' torque per volt at standstill (gain = N K_t / R_m = 5 N m/V, 10 N/V;
+# docs/decisions.md, "DC motor model of the plant"): b0_initial = T gain / 5 kg m^2, b0_min =
+# T gain / 20 kg m^2, the 2 N m dither as 0.4 V, the drive rating the amplifier's 40 V.
+MOTOR_MRAC = {"b0_initial": 0.01, "b0_min": 2.5e-3, "learning_amplitude": 0.4, "effort_limit": 40.0}
+
+
 @dataclass(frozen=True)
 class Reading:
     """One reading of the text the claims are evaluated under: what the MRAC estimators are
-    told the input was (``estimator_input`` of :class:`nn_controllers.mrac.MracConfig`)."""
+    told the input was (``estimator_input`` of :class:`nn_controllers.mrac.MracConfig`) and what
+    drives the joints (``actuator`` of :class:`stanford_arm_sim.plant.PlantConfig`: ``dc_motor``,
+    the armature voltages of (2.32)-(2.33), or ``torque``)."""
 
     key: str
     label: str
     estimator_input: str = "commanded"
+    actuator: str = "dc_motor"
 
     @property
     def overrides(self) -> dict:
-        return {"estimator_input": self.estimator_input}
+        extra = MOTOR_MRAC if self.actuator == "dc_motor" else {}
+        return dict(extra, estimator_input=self.estimator_input)
 
     def touches(self, controller: str) -> bool:
         """Whether ``controller``'s runs differ under this reading from the text's."""
+        if self.actuator != READINGS[0].actuator:
+            return True
         return controller in ADAPTIVE and self.estimator_input != READINGS[0].estimator_input
 
 
-# The first is the text's reading (the verdicts, figures, Table 3.1 and probes); the others are
-# reported beside it.
+# The first is the text's reading (the verdicts, figures, Table 3.1 and probes): DC motors driven
+# by armature voltages (Sec. 3.3.1: "the control section calculates the armature voltages"), the
+# estimators not told of a power failure. The others are reported beside it.
 READINGS = (
-    Reading("text", "text's reading (estimators see the commanded input)", "commanded"),
-    Reading("applied", "estimators see the applied input", "applied"),
+    Reading("text", "text's reading: DC motors, estimators see the commanded input", "commanded", "dc_motor"),
+    Reading("motor_applied", "DC motors, estimators see the applied input", "applied", "dc_motor"),
+    Reading("torque_commanded", "torque-driven plant, commanded input", "commanded", "torque"),
+    Reading("torque_applied", "torque-driven plant, applied input (the earlier implementation)", "applied",
+            "torque"),
 )
+
+
+class _VoltageDrive(_Proxy):
+    """A torque-commanding controller (computed torque, PID) on the DC motor plant: its torque is
+    turned into the armature voltage that gives it at the measured velocity, by the motors'
+    nominal model (:meth:`stanford_arm_sim.motor.DcMotors.voltage_for_torque`): an amplifier
+    with back-e.m.f. compensation. The MRAC needs none: it learns the voltage-to-velocity model."""
+
+    def __init__(self, inner, motors):
+        super().__init__(inner)
+        idx = list(inner.joints)
+        self.gain, self.damping, self.idx = motors.gain[idx], motors.damping[idx], idx
+
+    def step(self, obs):
+        out = self.inner.step(obs)
+        volts = (np.asarray(out.effort, dtype=float) + self.damping * obs.velocity[self.idx]) / self.gain
+        return dataclasses.replace(out, effort=volts)
 
 
 def default_forgetting() -> float:
@@ -283,11 +317,14 @@ def run(scenario: Scenario, controller: str, plant: PlantConfig, probe: Probe | 
         record: bool = False, reading: Reading | None = None):
     """One closed-loop run under ``reading`` (None: the text's); returns (log, recorders or None)."""
     reading = reading or READINGS[0]
+    plant = dataclasses.replace(plant, actuator=reading.actuator)
     overrides = None
     if controller in ADAPTIVE:
         overrides = dict(reading.overrides, **(probe.overrides if probe is not None else {}))
     controllers = build_controllers(controller, joint_names(scenario.joints), plant.control_period,
                                     None, overrides)
+    if reading.actuator == "dc_motor" and controller not in ADAPTIVE:
+        controllers = [_VoltageDrive(c, plant.motors) for c in controllers]
     if probe is not None and probe.noise:
         noise = _SensorNoise(probe.noise, plant.control_period, seed=0)
         controllers = [_Noisy(c, noise) for c in controllers]
@@ -966,7 +1003,13 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "(`nn_controllers/config/`):",
         *[f"  {line}" for line in inputs["controller_config"]],
         f"- Plant: control period T = {inputs['control_period']} s, RK4 step {inputs['integration_step']} s; "
-        "in-process engine (`nn_controllers.engine.run_closed_loop`, the loop the ROS graph runs).",
+        "in-process engine (`nn_controllers.engine.run_closed_loop`, the loop the ROS graph runs). Under the "
+        "text's reading the joints are driven by DC motors (`PlantConfig(actuator=\"dc_motor\")`, "
+        "`stanford_arm_sim/motor.py`, assumed constants in docs/decisions.md): the controllers' output is an "
+        "armature voltage; the MRAC's parameters then are the bundled ones with "
+        + ", ".join(f"{k} = {v:g}" for k, v in MOTOR_MRAC.items())
+        + " (the torque values scaled by the motors' 5 N m/V), and computed torque and PID drive the motors "
+        "through their nominal inverse model (an amplifier with back-e.m.f. compensation).",
         f"- Learning-time band: {1e3 * band:g} mm on the end-effector error.",
         "",
         "## Definitions",
@@ -1211,7 +1254,7 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
                                   zoom=(t0, t1), zoom_label=f"magnified: {what}",
                                   colors={LABELS.get(c, c): COLORS.get(c) for c in logs})
         readings = {READINGS[0].key: {"label": READINGS[0].label, "estimator_input": READINGS[0].estimator_input,
-                                      "runs": [compact(m) for m in runs]}}
+                                      "actuator": READINGS[0].actuator, "runs": [compact(m) for m in runs]}}
         for r in READINGS[1:]:
             out = []
             for m in runs:
@@ -1225,7 +1268,8 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
                                         convergence_time=convergence_time(recorders, plant.control_period,
                                                                           scenario.preamble))))
                 bar.update()
-            readings[r.key] = {"label": r.label, "estimator_input": r.estimator_input, "runs": out}
+            readings[r.key] = {"label": r.label, "estimator_input": r.estimator_input, "actuator": r.actuator,
+                               "runs": out}
         for v in readings.values():
             v["claims"] = evaluate_claims(v["runs"])
             v["settling"] = settling_claim(v["runs"])

@@ -7,6 +7,14 @@ control period T (RK4 substeps of ``integration_step``), applying the
 scenario's events, effort saturation and joint end stops, and refusing any
 non-finite command. Configuration (:class:`PlantConfig`) is immutable; the
 changing part is :class:`PlantState`.
+
+``PlantConfig.actuator`` says what a command is: ``torque`` (default) - the
+joint torques (forces) themselves, the arm driven without actuator dynamics;
+``dc_motor`` - the armature voltages of the joints' DC motors ((2.32)-(2.33),
+:mod:`.motor`): the voltage is held over the period, the back e.m.f. acts
+inside it (a velocity-dependent damping integrated with the arm), the limits
+are the amplifier's voltage limits, and a power failure opens the armature
+circuit (no current, no torque: only the friction B_v acts).
 """
 from __future__ import annotations
 
@@ -16,6 +24,7 @@ import numpy as np
 
 from .arm import Payload, StanfordArm
 from .integrator import rk4_hold
+from .motor import ACTUATORS, STANFORD_MOTORS, DcMotors
 from .scenario import Scenario
 from arm_interfaces.signals import Observation, ReferencePoint
 
@@ -27,7 +36,9 @@ class PlantConfig:
     control_period: float = 0.01
     integration_step: float = 0.0025
     friction: tuple[float, ...] = (0.0, 0.0, 0.0)
-    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits
+    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits (dc_motor: the voltage limits)
+    actuator: str = "torque"                         # torque | dc_motor: what a command is
+    motors: DcMotors = STANFORD_MOTORS               # the motors' constants (dc_motor only)
 
     def validate(self) -> "PlantConfig":
         if not (np.isfinite(self.control_period) and self.control_period > 0):
@@ -43,6 +54,10 @@ class PlantConfig:
             raise ValueError(f"friction coefficients must be finite and >= 0, got {self.friction!r}")
         if self.effort_limits is not None and any(not e > 0 for e in self.effort_limits):
             raise ValueError(f"effort_limits must be positive, got {self.effort_limits!r}")
+        if self.actuator not in ACTUATORS:
+            raise ValueError(f"actuator must be one of {', '.join(ACTUATORS)}, got {self.actuator!r}")
+        if not isinstance(self.motors, DcMotors):
+            raise ValueError(f"motors must be a DcMotors, got {type(self.motors).__name__}")
         return self
 
     @property
@@ -81,6 +96,16 @@ class ArmSimulation:
         self.config = (config or PlantConfig()).validate()
         self.scenario = scenario
         self.arm = StanfordArm(joints=scenario.joints, friction=self.config.friction)
+        self._motor = None
+        if self.config.actuator == "dc_motor":
+            motors = self.config.motors
+            if motors.joints != scenario.joints:
+                raise ValueError(f"the motor constants are for {motors.joints} joints, the scenario has "
+                                 f"{scenario.joints}")
+            base = np.array(self.config.friction, dtype=float)
+            # (gain, damping with power, damping without: the open armature carries no current)
+            self._motor = (motors.gain, base + motors.damping, base + np.asarray(motors.viscous, dtype=float))
+            self.arm.effort_limit = np.array(motors.voltage_limit, dtype=float)
         if self.config.effort_limits is not None:
             if len(self.config.effort_limits) != scenario.joints:
                 raise ValueError(f"effort_limits needs {scenario.joints} values")
@@ -160,8 +185,14 @@ class ArmSimulation:
             u = np.clip(u, -limit, limit)
         if not s.power:
             u = np.zeros_like(u)
-        q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, u,
-                        self.config.integration_step, self._substeps, self._friction)
+        if self._motor is None:
+            q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, u,
+                            self.config.integration_step, self._substeps, self._friction)
+        else:
+            # The voltage is held; the back e.m.f. is a damping integrated with the arm.
+            gain, damping_on, damping_off = self._motor
+            q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, gain * u,
+                            self.config.integration_step, self._substeps, damping_on if s.power else damping_off)
         # The common case in one test: inside finite limits (so finite) and a finite velocity.
         if not (self._finite_limits and ((arm.lower <= q) & (q <= arm.upper)).all() and np.isfinite(v).all()):
             if not (np.isfinite(q).all() and np.isfinite(v).all()):

@@ -62,7 +62,7 @@ class ArmSimNode(Node):
             friction = tuple(p["friction"]) if p["friction"] else (0.0,) * scenario.joints
             limits = None if list(p["effort_limits"]) == [0.0] else tuple(p["effort_limits"])
             config = PlantConfig(control_period=p["control_period"], integration_step=p["integration_step"],
-                                 friction=friction, effort_limits=limits)
+                                 friction=friction, effort_limits=limits, actuator=p["actuator"])
             self.sim = ArmSimulation(scenario, config)
         except (ScenarioError, ValueError) as exc:
             raise StartupError(str(exc)) from None
@@ -118,7 +118,8 @@ class ArmSimNode(Node):
             ("control_period", 0.01, ParameterDescriptor(description="sampling period T (s)", **_range(1e-4, 1.0), **ro)),
             ("integration_step", 0.0025, ParameterDescriptor(description="RK4 step (s); T must be a whole multiple", **_range(1e-5, 1.0), **ro)),
             ("friction", [0.0, 0.0, 0.0], ParameterDescriptor(description="viscous friction B_v per joint (N m s/rad, N s/m)", **ro)),
-            ("effort_limits", [0.0], ParameterDescriptor(description="saturation level per joint (N m, N); [0.0] = the URDF's limits", **ro)),
+            ("effort_limits", [0.0], ParameterDescriptor(description="saturation level per joint (N m, N; V with actuator dc_motor); [0.0] = the URDF's limits (dc_motor: the amplifier's)", **ro)),
+            ("actuator", "torque", ParameterDescriptor(description="what a command's effort is: torque (joint torques/forces) or dc_motor (armature voltages of the DC motor model (2.32)-(2.33), stanford_arm_sim/motor.py)", additional_constraints="torque or dc_motor", **ro)),
             ("duration", 0.0, ParameterDescriptor(description="run length (s); 0 = the scenario's own", **_range(0.0, 3600.0), **ro)),
             ("command_timeout", 5.0, ParameterDescriptor(description="lockstep: seconds to wait for every joint's command before the run ends with an error", **_range(0.01, 600.0))),
             ("resend_interval", 0.5, ParameterDescriptor(description="lockstep: republish a sample whose commands are overdue by this long (s)", **_range(0.01, 600.0))),

@@ -138,6 +138,16 @@ def test_unknown_scenario_exits_2_with_one_line():
         assert "Traceback" not in sim.output
 
 
+def test_unknown_actuator_exits_2_with_one_line():
+    domain = fresh_domain()
+    with node_processes() as procs:
+        sim = NodeProcess("stanford_arm_sim.sim_node", ["-p", "actuator:=hydraulic"], ros_env(domain))
+        procs.append(sim)
+        assert sim.wait(30) == 2
+        assert "actuator must be one of torque, dc_motor" in sim.output
+        assert "Traceback" not in sim.output
+
+
 def _recorded_errors(bag):
     from arm_graph.bag import read_bag
 

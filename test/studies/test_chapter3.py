@@ -87,7 +87,8 @@ def test_table_numbers_equal_metrics(generated):
     assert [c["verdict"] for c in result["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(runs)]
     # Every reading's verdicts are computed from its own runs; the first reading is the text's.
     readings = list(result["readings"].values())
-    assert readings[0]["estimator_input"] == "commanded" and readings[1]["estimator_input"] == "applied"
+    assert [(r["estimator_input"], r["actuator"]) for r in readings] == [
+        ("commanded", "dc_motor"), ("applied", "dc_motor"), ("commanded", "torque"), ("applied", "torque")]
     for r in readings:
         assert [c["verdict"] for c in r["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(r["runs"])]
     for m in runs:
