@@ -37,6 +37,7 @@ chapter3: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
 
 classifier: $(STAMP)
+	$(BIN)/arm_fix_thresholds
 	$(BIN)/arm_train_classifier
 
 composite: $(STAMP)

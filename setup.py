@@ -38,6 +38,7 @@ setup(
             "arm_bag_repair = arm_graph.bag_repair:main",
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",
+            "arm_fix_thresholds = rule_supervisor.thresholds:main",
         ],
     },
 )

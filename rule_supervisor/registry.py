@@ -56,12 +56,14 @@ def default_params_file() -> Path:
     return Path(str(resources.files("rule_supervisor") / "config" / "supervisor.yaml"))
 
 
-def build_supervisor(name: str | None, joint_names, period: float, params_file=None) -> Supervisor:
-    """The supervisor ``name`` for these joints, configured from ``params_file`` (None: bundled)."""
+def build_supervisor(name: str | None, joint_names, period: float, params_file=None,
+                     overrides: dict | None = None) -> Supervisor:
+    """The supervisor ``name`` for these joints, configured from ``params_file`` (None: bundled),
+    with ``overrides`` (flat names, e.g. ``selection`` or ``joint_1.acc_jump``) on top."""
     path = default_params_file() if params_file is None else Path(params_file)
     if not path.is_file():
         raise ValueError(f"supervisor parameter file {path} not found")
-    values = node_parameters(path, NODE_NAME)
+    values = dict(node_parameters(path, NODE_NAME), **(overrides or {}))
     if name is None:
         name = values.get("mode", "rules")
     cls = supervisor_type(name)

@@ -72,9 +72,23 @@ are blank in the scan and are read from the text that explains them):
 * Table 3.1's other rows (fast convergence, effective inertia, both fast
   convergence and coupling, the default) all give control 2: Rule 5.
 
+Rule 2's literal form (``acc_jump = 0``): any sign change of the desired
+acceleration, as the scan writes it (``y''_d(k+1) / y''_d(k) < 0``), smooth
+crossings included.
+
+Selection (``selection``, the file's top-level key or the node parameter):
+``per_joint`` - each joint's rules decide its own control; ``common`` - one
+selection for all joints together, as the composite task of Sec. 3.5.4 makes
+it ("all three joints were required to make the same selection of adaptive
+control algorithm at any given instant"): every joint's rules are evaluated
+(their windows opened on their own facts), and if Rule 1 holds any joint the
+controls stay, else control 1 if any joint's rules ask for it, else control 2.
+All joints then switch at the same sample.
+
 Thresholds are per joint (:class:`RuleConfig`); the seed gives joint 1's for
-one task (Y_0 = 3.80, S_0 = 1.80, m_1..m_5 = 5, 18, 12, 3, 3), and the bundled
-``config/supervisor.yaml`` says how the others were chosen.
+one task (Y_0 = 3.80, S_0 = 1.80, m_1..m_5 = 5, 18, 12, 3, 3); the others are
+fixed from the training scenarios alone by :mod:`rule_supervisor.thresholds`,
+which writes the bundled ``config/supervisor.yaml``.
 """
 from __future__ import annotations
 
@@ -87,6 +101,7 @@ from arm_interfaces.signals import Observation
 from .base import Decision, Supervisor
 
 CONTROL_1, CONTROL_2 = 1, 2
+SELECTIONS = ("per_joint", "common")
 WINDOW_RULES = ("rule 2", "rule 3", "load", "parameters")  # window rules, in priority order
 
 
@@ -106,7 +121,7 @@ class RuleConfig:
     m3: int = 12              # Rule 3: samples of control 1 after a power failure
     m4: int = 3               # Rule 4: s* compares s(k) with s(k - m4)
     m5: int = 3               # Rule 4: y* compares y''_d(k+1) with y''_d(k+1 - m5)
-    acc_jump: float = 5.0     # Rule 2: least jump of a sign change of y''_d that is a discontinuity
+    acc_jump: float = 5.0     # Rule 2: least jump of a sign change of y''_d that is a discontinuity (0: any)
     acc_floor: float = 1.0    # Rule 4: floor of y*'s denominator
     s_floor: float = 0.005    # Rule 4: floor of s*'s denominator
     m_load: int = 18          # load: samples of control 1 after the load status changes
@@ -128,10 +143,10 @@ class RuleConfig:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise ValueError(f"{f.name} must be a finite number, got {v!r}")
                 object.__setattr__(self, f.name, float(v))
-        for name in ("y0", "s0", "acc_jump", "acc_floor", "s_floor"):
+        for name in ("y0", "s0", "acc_floor", "s_floor"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        for name in ("eps_max", "b0_jump", "a1_jump"):
+        for name in ("eps_max", "b0_jump", "a1_jump", "acc_jump"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0 (0 switches the test off), got {getattr(self, name)}")
 
@@ -159,7 +174,7 @@ class RuleBase(Supervisor):
 
     name = "rules"
 
-    def __init__(self, configs: dict, period: float = 0.01):
+    def __init__(self, configs: dict, period: float = 0.01, selection: str = "per_joint"):
         if not configs:
             raise ValueError("the rule base needs the RuleConfig of at least one joint")
         for joint, cfg in configs.items():
@@ -167,6 +182,9 @@ class RuleBase(Supervisor):
                 raise ValueError(f"{joint}: expected a RuleConfig, got {type(cfg).__name__}")
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")
+        if selection not in SELECTIONS:
+            raise ValueError(f"selection must be one of {', '.join(SELECTIONS)}, got {selection!r}")
+        self.selection = selection
         self.configs = dict(configs)
         self.joint_names = tuple(configs)
         self.period = float(period)
@@ -177,7 +195,8 @@ class RuleBase(Supervisor):
         """Build from flat node parameters ``<joint>.<field>``, as the ``supervisor`` node reads
         them; a field a joint's section leaves out takes the default. Names without a dot
         (``mode`` and the node's own settings) and sections of joints the arm does not have
-        are not the rule base's and are ignored; an unknown ``<joint>.<field>`` is an error."""
+        are not the rule base's and are ignored, except ``selection``; an unknown
+        ``<joint>.<field>`` is an error."""
         known = set(RuleConfig.names())
         per_joint = {j: {} for j in joint_names}
         unknown = []
@@ -198,7 +217,7 @@ class RuleBase(Supervisor):
                 configs[joint] = RuleConfig(**kw)
             except ValueError as exc:
                 raise ValueError(f"{joint}: {exc}") from None
-        return cls(configs, period)
+        return cls(configs, period, values.get("selection", "per_joint"))
 
     def reset(self, obs: Observation, variants: dict[str, int]) -> None:
         missing = [j for j in self.joint_names if j not in variants]
@@ -217,7 +236,21 @@ class RuleBase(Supervisor):
                 raise ValueError(f"no diagnostics for joint {joint!r} at sample {obs.k}") from None
             variant, source = self._decide_joint(obs, i, self.configs[joint], self.state[joint], diag)
             out.append(Decision(joint, variant, source))
+        if self.selection == "common":
+            out = self._common(out)
         return out
+
+    @staticmethod
+    def _common(per_joint: list[Decision]) -> list[Decision]:
+        """One selection for all joints: Rule 1 of any joint holds them all, else control 1 if any
+        joint's rules ask for it, else control 2; the source names the joint whose rule decided."""
+        held = next((d for d in per_joint if d.source == "rule 1"), None)
+        if held is not None:
+            variant, why = held.variant, held
+        else:
+            why = next((d for d in per_joint if d.variant == CONTROL_1), per_joint[0])
+            variant = why.variant
+        return [Decision(d.joint, variant, f"{why.source} ({why.joint})") for d in per_joint]
 
     # -- one joint ------------------------------------------------------------
     @staticmethod
@@ -232,7 +265,7 @@ class RuleBase(Supervisor):
         # Facts of sample k: open the windows whatever Rule 1 says now.
         a_now = float(obs.reference.acceleration[i])
         a_next = float(obs.reference_next.acceleration[i])
-        if a_next * a_now < 0 and abs(a_next - a_now) >= cfg.acc_jump:
+        if a_next * a_now < 0 and (cfg.acc_jump == 0 or abs(a_next - a_now) >= cfg.acc_jump):
             st.until["rule 2"] = k + cfg.m2
         if not obs.power:
             st.until["rule 3"] = k + cfg.m3

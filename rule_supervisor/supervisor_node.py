@@ -91,6 +91,9 @@ class SupervisorNode(Node):
             integer_range=[IntegerRange(from_value=0, to_value=100, step=1)]))
         self.declare_parameter("params_file", "", ParameterDescriptor(
             description="decision units' thresholds/weights file (empty: the bundled one)", read_only=True))
+        self.declare_parameter("selection", "", ParameterDescriptor(
+            description="rule base: per_joint (each joint its own control) or common (one selection for all "
+                        "joints, as in Sec. 3.5.4); empty: the parameter file's", read_only=True))
         mode = self.get_parameter("mode").value
         if mode not in MODES:
             raise StartupError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
@@ -99,6 +102,8 @@ class SupervisorNode(Node):
         self.period_ns = int(round(self.period * 1e9))
         self.lockstep = self.get_parameter("lockstep").value
         self.params_file = self.get_parameter("params_file").value or None
+        selection = self.get_parameter("selection").value
+        self.unit_overrides = {"selection": selection} if selection else {}
         self.unit = None
         self.mode = None
         self._want_mode = mode
@@ -132,7 +137,8 @@ class SupervisorNode(Node):
 
     # -- mode -------------------------------------------------------------
     def _build(self, mode: str) -> None:
-        self.unit = None if mode == "off" else build_supervisor(mode, self.joints, self.period, self.params_file)
+        self.unit = None if mode == "off" else build_supervisor(mode, self.joints, self.period, self.params_file,
+                                                                  self.unit_overrides)
         self.mode = mode
 
     def _validate(self, params) -> SetParametersResult:

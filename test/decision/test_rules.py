@@ -140,6 +140,41 @@ def test_rule_2_fires_on_a_sign_change_that_is_a_jump(acc, acc_next, fires):
     assert (d.variant, d.source) == ((1, "rule 2") if fires else (2, "rule 5"))
 
 
+def test_rule_2_literal_form_fires_on_any_sign_change():
+    """acc_jump = 0: y''_d(k+1) / y''_d(k) < 0 as the scan writes it, smooth crossings included."""
+    literal = replace(CFG, acc_jump=0.0)
+    for acc, acc_next, fires in ((2.0, -2.0, True), (1e-12, -1e-12, True), (0.0, 18.0, False), (5.0, 30.0, False)):
+        loop = Loop(cfg=literal, start=2)
+        loop.run(10)
+        d = loop.step(acc=acc, acc_next=acc_next)
+        assert (d.variant, d.source) == ((1, "rule 2") if fires else (2, "rule 5")), (acc, acc_next)
+
+
+def test_common_selection_switches_every_joint_at_the_same_sample():
+    """selection = common (Sec. 3.5.4): joint 3's Rule 2 switches all three joints; per joint only joint 3."""
+    cfgs = {"joint_1": CFG, "joint_2": CFG, "joint_3": replace(CFG, acc_jump=2.5)}
+    for selection in ("common", "per_joint"):
+        sup = RuleBase(cfgs, selection=selection)
+        variants = dict.fromkeys(JOINTS, 2)
+        sup.reset(obs(0), variants)
+        seen = []
+        for k in range(40):
+            o = obs(k, acc=-1.5, acc_next=1.5) if k == 10 else obs(k)
+            ds = sup.decide(o, {j: diag(variants[j]) for j in JOINTS})
+            variants = {d.joint: d.variant for d in ds}
+            seen.append(tuple(variants[j] for j in JOINTS))
+            if k == 10:
+                at_jump = [d.source for d in ds]
+        if selection == "common":
+            assert all(len(set(v)) == 1 for v in seen)
+            assert seen[9] == (2, 2, 2) and seen[10] == (1, 1, 1)
+            assert at_jump == ["rule 2 (joint_3)"] * 3
+        else:
+            assert seen[10] == (2, 2, 1)
+    with pytest.raises(ValueError, match="selection must be one of per_joint, common"):
+        RuleBase(cfgs, selection="majority")
+
+
 def test_rule_2_uses_the_joint_s_own_threshold():
     sup = RuleBase({"joint_1": CFG, "joint_3": replace(CFG, acc_jump=2.5)})
     sup.reset(obs(0), {"joint_1": 2, "joint_3": 2})
@@ -300,7 +335,7 @@ def test_the_rules_are_per_joint():
     ({"s0": -1.8}, "s0 must be > 0"),
     ({"y0": float("nan")}, "y0 must be a finite number"),
     ({"s_floor": float("inf")}, "s_floor must be a finite number"),
-    ({"acc_jump": 0}, "acc_jump must be > 0"),
+    ({"acc_jump": -1.0}, "acc_jump must be >= 0"),
     ({"eps_max": -0.1}, "eps_max must be >= 0"),
     ({"s0": "1.8"}, "s0 must be a finite number"),
     ({"a1_jump": False}, "a1_jump must be a finite number"),
@@ -344,7 +379,10 @@ def test_bundled_parameter_file():
     # every field of every joint is in the file (nothing silently defaulted)
     for j in JOINTS:
         assert {f"{j}.{name}" for name in RuleConfig.names()} <= set(values), j
-    assert sup.configs["joint_3"].acc_jump == 2.5
+    # fixed from the training scenarios (rule_supervisor/thresholds.py): joint 3's reference
+    # accelerations are smaller, so is its threshold
+    assert 0 < sup.configs["joint_3"].acc_jump < sup.configs["joint_1"].acc_jump
+    assert values["selection"] == "per_joint" and sup.selection == "per_joint"
     assert build_supervisor(None, JOINTS, 0.01).name == "rules"   # name from the file's mode
 
 

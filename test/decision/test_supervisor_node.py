@@ -95,7 +95,10 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
     refused = [st for _, m in msgs[topics.SUPERVISOR_DECISIONS] for st in m.status
                if st.name == "joint_2" and status_values_of(st)["request"].startswith("refused")]
     assert refused, "the refusal is in the bag"
-    assert len(msgs[topics.JOINT_STATES]) == 81
+    # Every sample of the run was published; a sample whose commands were overdue while joint_2's
+    # refusals were retried is re-sent (resend_interval), so count distinct samples.
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in msgs[topics.JOINT_STATES]]
+    assert len(set(stamps)) == 81 and len(stamps) - len(set(stamps)) <= 2
     # The other joints are still switched: joint_1 goes to control 1 at the acceleration jump (Rule 2).
     joint_1 = [st for _, m in msgs[topics.SUPERVISOR_DECISIONS] for st in m.status if st.name == "joint_1"]
     requests = [status_values_of(st)["request"] for st in joint_1 if status_values_of(st)["request"] != "none"]
@@ -134,3 +137,46 @@ def test_mode_switches_at_run_time_and_bad_modes_are_refused():
         assert f.result().values[0].string_value == "rules"
         assert sup.alive()
         assert sup.stop() == 0 and "Traceback" not in sup.output
+
+
+def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):
+    """selection:=common (Sec. 3.5.4): one selection for all joints, so all three controllers
+    change variant at the same samples, and the graph gives the in-process common-mode run."""
+    from nn_controllers.engine import build_controllers, run_closed_loop
+    from rule_supervisor.registry import build_supervisor
+    from stanford_arm_sim.scenario import load_scenario
+    import dataclasses
+
+    from nn_controllers.param_file import default_params_file
+
+    params = default_params_file("mrac")      # as the launcher gives the controller nodes
+    domain = fresh_domain()
+    env = ros_env(domain)
+    bag = tmp_path / "common"
+    common = ["-p", "control_period:=0.01"]
+    with node_processes() as procs:
+        rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={bag}"], env)
+        procs.append(rec)
+        for joint in ("joint_1", "joint_2", "joint_3"):
+            procs.append(NodeProcess("nn_controllers.controller_node",
+                                     ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
+                                      "-p", "controller:=mrac2", "--params-file", str(params), *common], env))
+        procs.append(NodeProcess("rule_supervisor.supervisor_node",
+                                 ["-p", "mode:=rules", "-p", "selection:=common", *common], env))
+        sim = NodeProcess("stanford_arm_sim.sim_node",
+                          ["-p", "scenario:=composite", "-p", f"duration:={DURATION}", "-p", "required_subscribers:=5",
+                           "-p", "required_command_publishers:=3", "-p", "wait_for_supervisor:=true", *common], env)
+        procs.append(sim)
+        assert sim.wait(120) == 0, sim.output
+        for p in procs[1:-1]:
+            assert p.stop() == 0, p.output
+        assert rec.stop() == 0, rec.output
+    msgs = read_bag(bag)
+    v = np.array([_variants(msgs, j) for j in ("joint_1", "joint_2", "joint_3")])
+    assert (v == v[0]).all()                                   # every joint, every sample
+    assert (np.diff(v[0]) != 0).sum() >= 1                      # and it does switch
+    sc = dataclasses.replace(load_scenario("composite"), duration=float(DURATION))
+    log = run_closed_loop(sc, build_controllers("mrac2", ("joint_1", "joint_2", "joint_3"), 0.01),
+                          supervisor=build_supervisor("rules", ("joint_1", "joint_2", "joint_3"), 0.01,
+                                                      overrides={"selection": "common"}))
+    np.testing.assert_array_equal(v.T, log.variant[:v.shape[1]])
