@@ -9,9 +9,15 @@ grasp at 2.4 s, effective-inertia-rich motion, power failure at 3.0 s) with the
 in-process engine (the loop the ROS graph runs) under
 
 * control 1 only (``mrac1``) and control 2 only (``mrac2``);
-* the decentralized MRAC starting on control 2, switched per joint by the rule
-  base (``rules``, bundled ``config/supervisor.yaml``) and by the trained
-  classifier (``classifier``, bundled ``config/classifier.json``);
+* the decentralized MRAC starting on control 2, switched by the rule base
+  with one selection for all joints (``rules``, :data:`SELECTION`, the text's
+  reading; bundled ``config/supervisor.yaml``, whose thresholds
+  ``arm_fix_thresholds`` fixes from the training scenarios alone - rerun here
+  first and compared with the file) and per joint by the trained classifier
+  (``classifier``, bundled ``config/classifier.json``);
+* the rule-switched run under the alternative readings (per-joint selection,
+  Rule 2's literal form, the parameter rule on, the estimators told the
+  applied input), each against the fixed controls with the same input;
 * (probe) the switching schedule the dissertation describes for this task, all
   joints together: control 2 for t < 0.4 s, control 1 for 0.4-2.58 s, control 2
   for 2.58-3.0 s, control 1 from 3.0 s (as ``ParameterChange``s);
@@ -70,7 +76,10 @@ from stanford_arm_sim.scenario import load_scenario
 
 from rule_supervisor.base import Decision, Supervisor
 from rule_supervisor.classifier import ClassifierSupervisor, default_weights_file, features, load_document
-from rule_supervisor.registry import build_supervisor
+from rule_supervisor.registry import build_supervisor, default_params_file
+from rule_supervisor import thresholds as threshold_procedure
+from rule_supervisor import state_classifier as sc_mod
+from rule_supervisor.train_classifier import HELD_OUT, TRAINING, agreement_stats
 
 PROG = "python -m arm_studies.composite"
 COMMAND = f"{PROG} --out docs/composite --report docs/composite_report.md"
@@ -93,6 +102,17 @@ PROBE_SEEDS = (1, 2, 3, 4)
 RANDOM_SEEDS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9)
 RANDOM_P1, RANDOM_DWELL = 0.25, 5     # the null model: control 1 a quarter of the time, m_1 = 5 samples
 TIMING_REPEATS = 30
+# The text's reading of the composite task (Sec. 3.5.4, OCR 4084-4087: "all three joints were
+# required to make the same selection of adaptive control algorithm at any given instant"): the
+# rule-switched run makes one selection for all joints. The classifier stays per joint (its nets
+# are trained on the per-joint rule base, the bundled file's selection).
+SELECTION = "common"
+FAILURE_WINDOW = (3.0, 3.3)   # s: the power failure at 3.0 s and its transient
+
+
+def rules_unit(period: float, **overrides) -> Supervisor:
+    """The bundled rule base with the study's selection (``overrides`` on top)."""
+    return build_supervisor("rules", JOINTS, period, overrides=dict({"selection": SELECTION}, **overrides))
 
 
 # -- runs ----------------------------------------------------------------------------
@@ -159,9 +179,10 @@ def schedule_changes(period: float) -> tuple[ParameterChange, ...]:
                  for t, v in SCHEDULE[1:] for j in JOINTS)
 
 
-def run(controller: str, supervisor=None, changes=(), plant: PlantConfig | None = None):
+def run(controller: str, supervisor=None, changes=(), plant: PlantConfig | None = None, overrides=None):
     plant = (plant or PlantConfig()).validate()
-    return run_closed_loop(load_scenario(SCENARIO), build_controllers(controller, JOINTS, plant.control_period),
+    return run_closed_loop(load_scenario(SCENARIO),
+                           build_controllers(controller, JOINTS, plant.control_period, None, overrides),
                            plant, changes=tuple(changes), supervisor=supervisor)
 
 
@@ -207,7 +228,7 @@ def run_all(classifier: ClassifierSupervisor, plant: PlantConfig, progress: bool
             elif unit == "schedule":
                 logs[label] = run(controller, changes=schedule_changes(plant.control_period), plant=plant)
             elif unit == "rules":
-                replay = _Replay(build_supervisor("rules", JOINTS, plant.control_period))
+                replay = _Replay(rules_unit(plant.control_period))
                 logs[label] = run(controller, replay, plant=plant)
                 extra["replay"] = replay
             else:
@@ -241,6 +262,89 @@ def same_variant(a, b) -> dict:
     va, vb = a.variant[:-1], b.variant[:-1]
     return {"overall": float(np.mean(va == vb)),
             "per_joint": {j: float(np.mean(va[:, i] == vb[:, i])) for i, j in enumerate(JOINTS)}}
+
+
+def threshold_check() -> dict:
+    """Rerun the threshold procedure (training scenarios only) and compare with the bundled file."""
+    fixed = threshold_procedure.fix()
+    return {"reproduced": threshold_procedure.render(fixed) == default_params_file().read_text(),
+            "evidence": fixed["evidence"]}
+
+
+def rule_readings(plant: PlantConfig, candidate: dict, progress: bool = True) -> list[dict]:
+    """The rule-switched run under the text's reading and the alternatives, each against the fixed
+    controls with the same estimator input (thresholds as fixed from the training scenarios)."""
+    literal = {f"{j}.acc_jump": 0.0 for j in JOINTS}
+    parameter_rule = {f"{j}.{k}": v for j, c in candidate.items() for k, v in c.items()}
+    applied = {"estimator_input": "applied"}
+    variants = [
+        ("text's reading: common selection, thresholds as fixed", {}, None),
+        ("per-joint selection", {"selection": "per_joint"}, None),
+        ("Rule 2 literal (any sign change of y''_d), common", literal, None),
+        ("parameter rule on (its candidate thresholds), common", parameter_rule, None),
+        ("estimators see the applied input, common", {}, applied),
+        ("estimators see the applied input, per joint", {"selection": "per_joint"}, applied),
+    ]
+    def failure_window(log) -> float:
+        e = ee_error(log.position, log.ref_position)
+        mask = (log.t >= FAILURE_WINDOW[0] - 1e-9) & (log.t < FAILURE_WINDOW[1] - 1e-9)
+        return float(np.sqrt(np.mean(e[mask] ** 2)))
+
+    def switched_at_failure(log) -> bool:
+        k = int(round(FAILURE_WINDOW[0] / plant.control_period))
+        return bool((log.variant[k:k + 6] != log.variant[k - 1]).any())
+
+    fixed, out = {}, []
+    with tqdm(total=len(variants) + 4, unit="run", file=sys.stderr, disable=not progress,
+              desc=f"{PROG} readings") as bar:
+        for label, sup, ctrl in variants:
+            key = json.dumps(ctrl, sort_keys=True)
+            if key not in fixed:
+                fixed[key] = {}
+                for name, c in (("control 1 only", "mrac1"), ("control 2 only", "mrac2")):
+                    log = run(c, plant=plant, overrides=ctrl)
+                    fixed[key][name] = dict(metrics_of(log), failure_window=failure_window(log))
+                bar.update(2)
+            log = run("mrac2", rules_unit(plant.control_period, **sup), plant=plant, overrides=ctrl)
+            m = dict(metrics_of(log), failure_window=failure_window(log), switched_at_failure=switched_at_failure(log))
+            bar.update()
+            row = {"label": label, "metrics": m, "fixed": fixed[key]}
+            for k in ("rms_ee_error", "rms_ee_error_after"):
+                row[f"beats_both_{k}"] = all(m[k] < f[k] for f in fixed[key].values())
+            out.append(row)
+    return out
+
+
+STATE_KAPPA_GOAL = 0.6   # issue 10: Cohen's kappa against the rule base on the held-out scenarios
+
+
+def state_classifier_study(plant: PlantConfig, progress: bool = True) -> dict:
+    """Beyond the dissertation (:mod:`rule_supervisor.state_classifier`): nets given the rules'
+    state, trained on the training scenarios' rule-base runs, measured teacher forced on the
+    held-out scenarios and closed loop on the composite task. Returns the numbers and the nets."""
+    period = plant.control_period
+    data = {}
+    names = [n for n, _ in TRAINING] + list(HELD_OUT)
+    for name in tqdm(names, unit="run", file=sys.stderr, disable=not progress, desc=f"{PROG} state classifier"):
+        teacher = sc_mod.FeatureTeacher(build_supervisor("rules", JOINTS, period),
+                                        build_supervisor("rules", JOINTS, period))
+        run_closed_loop(load_scenario(name), build_controllers("mrac2", JOINTS, period), plant, supervisor=teacher)
+        data[name] = (np.array(teacher.x), np.array(teacher.y))
+    train_names = [n for n, _ in TRAINING]
+    X = np.concatenate([data[n][0] for n in train_names])
+    Y = np.concatenate([data[n][1] for n in train_names])
+    nets = sc_mod.train(X, Y, JOINTS)
+    out = {"sizes": list(sc_mod.SIZES), "features": list(sc_mod.FEATURES), "kappa_goal": STATE_KAPPA_GOAL}
+    for key, group in (("training", train_names), ("held_out", list(HELD_OUT))):
+        Xg = np.concatenate([data[n][0] for n in group])
+        Yg = np.concatenate([data[n][1] for n in group])
+        pred = sc_mod.classify(nets, Xg, JOINTS)
+        out[key] = {"overall": agreement_stats(pred, Yg),
+                    "per_scenario": {n: agreement_stats(sc_mod.classify(nets, data[n][0], JOINTS), data[n][1])
+                                     for n in group}}
+    unit = sc_mod.StateClassifierSupervisor(build_supervisor("rules", JOINTS, period), nets)
+    out["composite_run"] = metrics_of(run("mrac2", unit, plant=plant))
+    return {"result": out, "nets": nets}
 
 
 def verdicts(m: dict) -> list[dict]:
@@ -524,6 +628,89 @@ def _us(s) -> str:
     return f"{1e6 * s:.1f} us"
 
 
+def _rule_readings_section(result: dict) -> list[str]:
+    rows = result.get("rule_readings", [])
+    if not rows:
+        return []
+    ev = result["thresholds"]["evidence"]
+    yn = {True: "**yes**", False: "**no**"}
+    lines = ["### The rule-switched run under the text's reading and the alternatives", "",
+             "Each against control 1 alone and control 2 alone with the same estimator input. The parameter "
+             "rule (Table 3.1, \"robustness to discontinuities in model parameters\") is off in the bundled "
+             "thresholds because the procedure found it does not help on the training scenarios (summed RMS "
+             f"error with it {_mm(ev['summed_rms_ee_error']['on'])} mm, without it "
+             f"{_mm(ev['summed_rms_ee_error']['off'])} mm); its row runs it with the thresholds the procedure "
+             "computed for it.", "",
+             _md(["reading", "RMS ee (mm)", f"RMS after {AFTER:g} s (mm)", "control 1 only", "control 2 only",
+                  "beats both (whole)", f"beats both (after {AFTER:g} s)",
+                  f"RMS {FAILURE_WINDOW[0]:g}-{FAILURE_WINDOW[1]:g} s (mm): switched / control 1 / control 2",
+                  "switch at the failure", "switches (joints 1, 2, 3)"],
+                 [[r["label"], _mm(r["metrics"]["rms_ee_error"]), _mm(r["metrics"]["rms_ee_error_after"]),
+                   f"{_mm(r['fixed']['control 1 only']['rms_ee_error'])} / "
+                   f"{_mm(r['fixed']['control 1 only']['rms_ee_error_after'])}",
+                   f"{_mm(r['fixed']['control 2 only']['rms_ee_error'])} / "
+                   f"{_mm(r['fixed']['control 2 only']['rms_ee_error_after'])}",
+                   yn[r["beats_both_rms_ee_error"]], yn[r["beats_both_rms_ee_error_after"]],
+                   f"{_mm(r['metrics']['failure_window'])} / {_mm(r['fixed']['control 1 only']['failure_window'])}"
+                   f" / {_mm(r['fixed']['control 2 only']['failure_window'])}",
+                   "yes" if r["metrics"]["switched_at_failure"] else "no",
+                   ", ".join(str(n) for n in r["metrics"]["switches"])] for r in rows])]
+    text = rows[0]
+    if not (text["beats_both_rms_ee_error"] and text["beats_both_rms_ee_error_after"]):
+        worst = max(text["fixed"][f]["failure_window"] for f in text["fixed"])
+        if text["metrics"]["failure_window"] > worst:
+            ok = [r["label"] for r in rows[1:] if r["beats_both_rms_ee_error"] and r["beats_both_rms_ee_error_after"]]
+            lines += ["**Why it fails under the text's reading** (interpretation; the numbers are measured): the "
+                      f"loss is at the power failure - over {FAILURE_WINDOW[0]:g}-{FAILURE_WINDOW[1]:g} s the "
+                      f"rule-switched run has {_mm(text['metrics']['failure_window'])} mm RMS against at most "
+                      f"{_mm(worst)} mm for either fixed control. Rule 3 switches to control 1 when the power "
+                      "fails, and a switch starts the new variant's estimator afresh (F = F(0), `switch_mode` "
+                      "inherit: a covariance reset) exactly on the samples where the commanded input it learns "
+                      "from was never applied, so it learns the failure as a change of the plant. Where the "
+                      "run does not switch at the failure (it was on control 1 already) or the estimator is "
+                      "told the applied input, the switched control beats both"
+                      + (f" ({'; '.join(ok)})" if ok else "") + ".", ""]
+    return lines
+
+
+def _state_section(result: dict, timing: dict | None) -> list[str]:
+    st = result.get("state_classifier")
+    if not st:
+        return []
+    ho, tr = st["held_out"]["overall"], st["training"]["overall"]
+    kappa = ho["kappa"]
+    goal = kappa is not None and kappa >= st["kappa_goal"]
+    m, fixed = st["composite_run"], {f: result["metrics"][f] for f in FIXED}
+    beats = {k: all(m[k] < f[k] for f in fixed.values()) for k in ("rms_ee_error", "rms_ee_error_after")}
+    lines = ["## Beyond the dissertation: a classifier given the rules' inputs", "",
+             f"`rule_supervisor/state_classifier.py`: one MLP {'-'.join(map(str, st['sizes']))} per joint whose "
+             f"inputs are the rule base's own state ({', '.join(st['features'])}), kept by the rule base's "
+             "fact-keeping step; trained with RLS (seed 0, 20 epochs, lam = 0.99, p0 = 100) on the same training "
+             "scenarios' rule-base runs (per joint, bundled thresholds) as the dissertation's net, which is kept "
+             "as specified above. Trained afresh by this command (deterministic); not bundled.", "",
+             _md(["data", "samples", "agreement", "always control 2", "recall control 1", "kappa"],
+                 [[name, v["samples"], _pct(v["agreement"]), _pct(v["always_control_2"]),
+                   _pct(v["recall_control_1"]) if v["recall_control_1"] is not None else "-",
+                   f"{v['kappa']:.2f}" if v["kappa"] is not None else "-"]
+                  for name, v in [("training", tr), ("held-out", ho)]
+                  + [(f"`{n}` (held out)", v) for n, v in st["held_out"]["per_scenario"].items()]]),
+             f"Goal (issue 10): kappa >= {st['kappa_goal']:g} on the held-out scenarios: "
+             + ("**met**" if goal else "**not met**") + f" ({kappa:.2f}; the dissertation's net: "
+             f"{result['classifier']['agreement']['held_out']['overall']['kappa']:.2f}).", "",
+             f"Closed loop on the composite task (per joint, commanded input): RMS {_mm(m['rms_ee_error'])} mm, "
+             f"after {AFTER:g} s {_mm(m['rms_ee_error_after'])} mm; beats both fixed controls: whole run "
+             + ("yes" if beats["rms_ee_error"] else "no") + f", after {AFTER:g} s "
+             + ("yes" if beats["rms_ee_error_after"] else "no") + ".", ""]
+    if timing is not None and "state classifier" in timing:
+        t, r = timing["state classifier"]["median"], timing["rules (per joint)"]["median"]
+        lines += [f"Decision time per sample (wall time, the replay of the next section): state classifier "
+                  f"{_us(t)}, the per-joint rule base {_us(r)}: "
+                  + ("no longer than the rule base's (goal met)." if t <= r else
+                     f"{t / r:.1f} times the rule base's (goal not met): it keeps the rule base's state and then "
+                     "evaluates three nets, where the rule base only walks its priority list."), ""]
+    return lines
+
+
 def report_markdown(result: dict, out: Path, report: Path, timing: dict | None) -> str:
     rel = os.path.relpath(out, report.parent)
     m, doc = result["metrics"], result["classifier"]
@@ -544,9 +731,15 @@ def report_markdown(result: dict, out: Path, report: Path, timing: dict | None) 
         f"- Scenario `{SCENARIO}` (3.6 s): mismatched start, coupling-rich motion to 2.58 s, grasp of an unknown "
         "5.4 kg load at 2.4 s, effective-inertia-rich motion after 2.58 s, power failure at 3.0 s (4 samples of "
         "zero torque). In-process engine, T = 0.01 s.",
-        "- Runs: `mrac1` (control 1 only), `mrac2` (control 2 only), `mrac2` switched per joint by the rule "
-        "base (bundled `rule_supervisor/config/supervisor.yaml`) and by the classifier (bundled "
-        "`rule_supervisor/config/classifier.json`), both starting on control 2. Probe: the dissertation's "
+        "- Runs: `mrac1` (control 1 only), `mrac2` (control 2 only), `mrac2` switched by the rule base with one "
+        "selection for all joints (the text's reading, Sec. 3.5.4: \"all three joints were required to make the "
+        "same selection\"; `selection: common`; thresholds of the bundled `rule_supervisor/config/supervisor.yaml`, "
+        "fixed by `arm_fix_thresholds` from the training scenarios alone before this task is run - rerun here: "
+        + ("reproduced byte for byte" if result["thresholds"]["reproduced"] else "**not reproduced**")
+        + ") and per joint by the classifier (bundled `rule_supervisor/config/classifier.json`, trained on the "
+        "per-joint rule base), both starting on control 2. The estimators see the commanded input "
+        "(`estimator_input`, the text's reading; the applied input below); torque-driven plant. Probe: the "
+        "dissertation's "
         "timeline for this task applied as a fixed schedule, all joints together (control 2 before 0.4 s, "
         "control 1 0.4-2.58 s, control 2 2.58-3.0 s, control 1 from 3.0 s).",
         f"- Metrics: end-effector error |p(y_d) - p(y)|; RMS and max over the whole run and over t >= {AFTER:g} s "
@@ -589,6 +782,7 @@ def report_markdown(result: dict, out: Path, report: Path, timing: dict | None) 
     if fail_t is not None and all(lt is not None and lt > fail_t for lt in lts):
         lines += [f"Every run's learning time is set by the power failure at {fail_t:g} s (every run is above the "
                   f"{1e3 * BAND:g} mm band after it), so it does not tell the runs apart.", ""]
+    lines += _rule_readings_section(result)
     claim = {(v["run"], v["window"]): v["beats_both"] for v in result["verdicts"]}
     for label in SWITCHED:
         whole, after = claim[(label, "whole run")], claim[(label, f"after {AFTER:g} s")]
@@ -649,6 +843,7 @@ def report_markdown(result: dict, out: Path, report: Path, timing: dict | None) 
         "motion only as far as the new motion resembles the training motions.",
         "",
     ]
+    lines += _state_section(result, timing)
     if timing is not None:
         r, c = timing["rules"], timing["classifier"]
         p = timing.get("classifier (Mlp.forward per net)")
@@ -766,6 +961,8 @@ def memory_share(doc: dict) -> float:
 
 def compute(plant: PlantConfig, weights=None, progress: bool = True, probes: bool = True,
             jobs: int | None = None) -> dict:
+    # First the thresholds, from the training scenarios alone; then the composite task.
+    check = threshold_check()
     doc = load_document(weights)
     cls = ClassifierSupervisor.from_document(doc, JOINTS, period=plant.control_period)
     runs = run_all(cls, plant, progress)
@@ -784,15 +981,19 @@ def compute(plant: PlantConfig, weights=None, progress: bool = True, probes: boo
                                                 == schedule_variant(logs[label].t[:-1])[:, None]))
                            for label in SWITCHED},
         "memory_share": memory_share(doc),
+        "thresholds": check,
+        "rule_readings": rule_readings(plant, check["evidence"]["candidate_parameter_thresholds"], progress),
         "power_failure_time": _failure_time(logs["control 1 only"]),
         "classifier": {k: doc[k] for k in ("command", "sizes", "inputs", "input_reading", "threshold", "output",
                                            "data", "agreement")}
         | {"training": {k: doc["training"][k] for k in ("algorithm", "seed", "epochs", "settings")}},
     }
+    state = state_classifier_study(plant, progress)
+    result["state_classifier"] = state["result"]
     if probes:
         result["random_switching"] = random_probe(plant, metrics, progress)
         result["probes"] = run_probes(plant, progress, jobs)
-    return {"result": result, "logs": logs, "classifier": cls, "replay": runs["replay"]}
+    return {"result": result, "logs": logs, "classifier": cls, "replay": runs["replay"], "state_nets": state["nets"]}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -821,9 +1022,12 @@ def main(argv=None) -> int:
     result, logs = out["result"], out["logs"]
     timing = None
     if args.timing_repeats > 0:
-        rules = build_supervisor("rules", JOINTS, plant.control_period)
+        rules = rules_unit(plant.control_period)
         units = {"rules": rules, "classifier": out["classifier"], "classifier (Mlp.forward per net)":
-                 _PerNet(out["classifier"])}
+                 _PerNet(out["classifier"]),
+                 "rules (per joint)": build_supervisor("rules", JOINTS, plant.control_period),
+                 "state classifier": sc_mod.StateClassifierSupervisor(
+                     build_supervisor("rules", JOINTS, plant.control_period), out["state_nets"])}
         timing = time_decisions(units, out["replay"], args.timing_repeats)
     folder = args.out
     folder.mkdir(parents=True, exist_ok=True)

@@ -255,6 +255,12 @@ class RuleBase(Supervisor):
     # -- one joint ------------------------------------------------------------
     @staticmethod
     def _decide_joint(obs: Observation, i: int, cfg: RuleConfig, st: _JointState, diag: dict) -> tuple[int, str]:
+        RuleBase._observe(obs, i, cfg, st, diag)
+        return RuleBase._choose(obs.k + 1, cfg, st)
+
+    @staticmethod
+    def _observe(obs: Observation, i: int, cfg: RuleConfig, st: _JointState, diag: dict) -> None:
+        """The facts of sample k: the variant in force, the windows opened, the histories of s and y''_d."""
         k = obs.k
         variant = int(diag["variant"])
         if variant != st.variant or diag.get("switched", False):
@@ -285,8 +291,10 @@ class RuleBase(Supervisor):
         st.s.append(float(diag["s"]))
         st.acc.append(a_next)
 
-        # The decision for sample k+1, rules in priority order.
-        n = k + 1
+    @staticmethod
+    def _choose(n: int, cfg: RuleConfig, st: _JointState) -> tuple[int, str]:
+        """The decision for sample n = k+1, rules in priority order."""
+        variant = st.variant
         if n - st.since < cfg.m1:
             return variant, "rule 1"
         for rule in WINDOW_RULES:
