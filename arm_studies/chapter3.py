@@ -869,8 +869,13 @@ def explain_d(claims, probes, by) -> str:
         return sum(d["learning_time"]["mrac1"] <= d["learning_time"]["mrac2"] for d in both), len(details)
 
     n, total = no_later(claim["details"])
+    same = sum(d["learning_time"]["mrac1"] == d["learning_time"]["mrac2"] for d in claim["details"])
     lines.append(f"Control 1 (11 parameters) converges no later than control 2 (3 parameters) in {n} of {total} "
-                 "motions (both within the learning signal).")
+                 f"motions (both within the learning signal), at the same sample in {same}."
+                 + (" So the number of parameters does not set the convergence here: with noise-free data and "
+                    "F(0) = 10000 I, what limits both estimators is the excitation - the learning signal and the "
+                    "PRBS dither of the first 0.1 s, which they see alike - and model 1, whose regressors contain "
+                    "model 2's, learns as fast." if same == total and total else ""))
     window = probes.get("learning_window", {})
     if window:
         parts = []
@@ -880,10 +885,15 @@ def explain_d(claims, probes, by) -> str:
             n, total = no_later(c["details"])
             parts.append(f"{p['label']}: (d) {c['verdict']} ({c['holds']} of {c['cases']}); median convergence "
                          f"time {medians}; control 1 no later than control 2 (both within) in {n} of {total}")
+        slow = [p["label"] for p in window.values()
+                if all(m.get("convergence_time") is None for m in p["runs"])]
         lines.append("Mechanism probe (the learning signal alone, 0-0.2 s, everything else as above; the "
                      "suggested reading: with noise-free data and F(0) = 10000 I the RLS identifies even the "
                      "11 parameters of model 1 within a few samples, and model 1's regressors contain model "
-                     "2's, so it learns as fast): " + "; ".join(parts) + ".")
+                     "2's, so it learns as fast): " + "; ".join(parts) + "."
+                     + (f" Under {', '.join(slow)} no control gets within {100 * CONVERGENCE_FRACTION:g} % of its "
+                        "start-up error within the 0.2 s, so at this threshold the probe cannot order them either."
+                        if slow else ""))
     return "\n\n".join(lines)
 
 
@@ -982,7 +992,7 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "page, the table and the metrics identically. Only the \"why it differs\" paragraphs are hand-written "
         "text, with their numbers filled in from the runs.",
         "",
-        "Regenerate (from the repository root; under a minute):",
+        "Regenerate (from the repository root; a few minutes):",
         "",
         "```",
         COMMAND,

@@ -55,6 +55,7 @@ bundled weights file with the default command, compared byte for byte.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -67,7 +68,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from arm_studies.chapter3 import finite
+from arm_studies.chapter3 import MOTOR_MRAC, finite
 from nn_controllers.engine import ParameterChange, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from stanford_arm_sim.dh import joint_names as arm_joint_names
@@ -277,13 +278,16 @@ def rule_readings(plant: PlantConfig, candidate: dict, progress: bool = True) ->
     literal = {f"{j}.acc_jump": 0.0 for j in JOINTS}
     parameter_rule = {f"{j}.{k}": v for j, c in candidate.items() for k, v in c.items()}
     applied = {"estimator_input": "applied"}
+    motor = dataclasses.replace(plant, actuator="dc_motor")
     variants = [
-        ("text's reading: common selection, thresholds as fixed", {}, None),
-        ("per-joint selection", {"selection": "per_joint"}, None),
-        ("Rule 2 literal (any sign change of y''_d), common", literal, None),
-        ("parameter rule on (its candidate thresholds), common", parameter_rule, None),
-        ("estimators see the applied input, common", {}, applied),
-        ("estimators see the applied input, per joint", {"selection": "per_joint"}, applied),
+        ("text's reading: common selection, thresholds as fixed", {}, None, plant),
+        ("per-joint selection", {"selection": "per_joint"}, None, plant),
+        ("Rule 2 literal (any sign change of y''_d), common", literal, None, plant),
+        ("parameter rule on (its candidate thresholds), common", parameter_rule, None, plant),
+        ("estimators see the applied input, common", {}, applied, plant),
+        ("estimators see the applied input, per joint", {"selection": "per_joint"}, applied, plant),
+        ("DC motor plant (voltages; MRAC as in the Chapter 3 report), common", {}, MOTOR_MRAC, motor),
+        ("DC motor plant, estimators see the applied input, common", {}, dict(MOTOR_MRAC, **applied), motor),
     ]
     def failure_window(log) -> float:
         e = ee_error(log.position, log.ref_position)
@@ -295,17 +299,17 @@ def rule_readings(plant: PlantConfig, candidate: dict, progress: bool = True) ->
         return bool((log.variant[k:k + 6] != log.variant[k - 1]).any())
 
     fixed, out = {}, []
-    with tqdm(total=len(variants) + 4, unit="run", file=sys.stderr, disable=not progress,
+    with tqdm(total=len(variants) + 8, unit="run", file=sys.stderr, disable=not progress,
               desc=f"{PROG} readings") as bar:
-        for label, sup, ctrl in variants:
-            key = json.dumps(ctrl, sort_keys=True)
+        for label, sup, ctrl, pl in variants:
+            key = json.dumps([ctrl, pl.actuator], sort_keys=True)
             if key not in fixed:
                 fixed[key] = {}
                 for name, c in (("control 1 only", "mrac1"), ("control 2 only", "mrac2")):
-                    log = run(c, plant=plant, overrides=ctrl)
+                    log = run(c, plant=pl, overrides=ctrl)
                     fixed[key][name] = dict(metrics_of(log), failure_window=failure_window(log))
                 bar.update(2)
-            log = run("mrac2", rules_unit(plant.control_period, **sup), plant=plant, overrides=ctrl)
+            log = run("mrac2", rules_unit(pl.control_period, **sup), plant=pl, overrides=ctrl)
             m = dict(metrics_of(log), failure_window=failure_window(log), switched_at_failure=switched_at_failure(log))
             bar.update()
             row = {"label": label, "metrics": m, "fixed": fixed[key]}
