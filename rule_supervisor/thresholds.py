@@ -221,7 +221,11 @@ def main(argv=None) -> int:
         print(f"{PROG}: {out} {'is' if same else 'is NOT'} reproduced byte for byte "
               f"({time.perf_counter() - start:.1f} s)", file=sys.stderr)
         return 0 if same else 1
-    out.write_text(text)
+    try:
+        out.write_text(text)
+    except OSError as exc:
+        print(f"{PROG}: error: cannot write {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     print(f"{PROG}: wrote {out} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
     return 0
 

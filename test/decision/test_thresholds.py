@@ -49,3 +49,9 @@ def test_the_bundled_file_is_what_the_procedure_writes(training_only, capsys):
     assert build_supervisor("rules", ("joint_1", "joint_2", "joint_3"), 0.01).selection == "per_joint"
     common = build_supervisor("rules", ("joint_1", "joint_2", "joint_3"), 0.01, overrides={"selection": "common"})
     assert common.selection == "common"
+
+
+def test_an_unwritable_output_is_one_line_and_exit_2(tmp_path, capsys):
+    assert thresholds.main(["--out", str(tmp_path / "no_such_folder" / "supervisor.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
