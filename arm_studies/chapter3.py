@@ -303,7 +303,11 @@ def default_forgetting() -> float:
     return controller_config("mrac1", controller_node_name("mrac1", joint_names(3)[0])).forgetting
 
 
-DEFAULT_LABEL = "defaults (no noise, commanded input)"
+# The forgetting-factor and noise probes run on the torque-driven plant with the commanded input
+# (the setting the sweep runner, arm_graph.sweep, reproduces) and are compared with that reading's
+# runs, not with the text's reading's.
+PROBE_READING = "torque_commanded"
+DEFAULT_LABEL = "defaults (no noise; torque-driven plant, commanded input)"
 PROBES = (
     Probe("forgetting_0.90", "RLS forgetting factor lambda = 0.90", {"forgetting": 0.90}),
     Probe("forgetting_0.95", "lambda = 0.95", {"forgetting": 0.95}),
@@ -765,7 +769,8 @@ def explain_b(claims, probes, by) -> str:
                        f"control 1 {', '.join(changes1)}")
     if sweep:
         scen = ", ".join(d["scenario"] for d in claim["details"])
-        text = f"Forgetting-factor probe (changes listed for {scen}): " + "; ".join(sweep) + "."
+        text = (f"Forgetting-factor probe (on the torque-driven plant with the commanded input; changes listed for "
+                f"{scen}): " + "; ".join(sweep) + ".")
         short = settings.get("forgetting_0.90")
         if short is not None:
             pb = index(short["runs"])
@@ -788,7 +793,8 @@ def explain_b(claims, probes, by) -> str:
             noise.append(f"{settings[key]['label']}: control 2 best in {c['holds']} of {c['cases']}"
                          + (f" ({', '.join(wins)})" if wins else ""))
     if noise:
-        paras.append("Sensor noise (expected to favour the model with the fewest parameters): " + "; ".join(noise) + ".")
+        paras.append("Sensor noise (expected to favour the model with the fewest parameters; torque-driven plant, "
+                     "commanded input): " + "; ".join(noise) + ".")
     paras.append(f"The scan's lambda = {lam:g}, the scenarios and the controller defaults were kept; the claim is "
                  "reported as measured.")
     return "\n\n".join(paras)
@@ -1149,8 +1155,10 @@ def _probe_section(probes: dict, inputs: dict) -> list[str]:
             rows.append([p["label"]] + [_short(_best_under(p, s)) for s in scen]
                         + [c["verdict"] for c in p["claims"] if c["claim"] in "abc"])
         lines += ["### Best control (lowest RMS end-effector error) under variations", "",
+                  "On the torque-driven plant with the commanded input (the reading the sweep runner reproduces), "
+                  "against that reading's runs.", "",
                   "MRAC parameter variations rerun the three controls only (computed torque and PID unchanged); "
-                  "noise and the commanded-effort probe rerun all five controllers.", "",
+                  "the noise probes rerun all five controllers.", "",
                   _md_table(["variation"] + scen + ["(a)", "(b)", "(c)"], rows),
                   "RMS end-effector error (mm) of controls 1 / 2 / 3 under each variation:", ""]
         rows = []
@@ -1288,14 +1296,15 @@ def compute(scenarios: list[Scenario], controllers: list[str], plant: PlantConfi
             result_probes["learning_window"] = learning_window_probes(scenarios, adaptive, plant, bar)
         if probes:
             settings = {}
-            default = [compact(m) for m in runs]
+            default = list(readings[PROBE_READING]["runs"])
+            probe_reading = next(r for r in READINGS if r.key == PROBE_READING)
             for p in PROBES:
                 rerun = controllers if p.touches_baselines else adaptive
                 out = [m for m in default if m["controller"] not in rerun]
                 for scenario in scenarios:
                     for c in rerun:
                         bar.set_postfix_str(f"{p.key}: {scenario.name}/{c}")
-                        log, _ = run(scenario, c, plant, p)
+                        log, _ = run(scenario, c, plant, p, reading=probe_reading)
                         out.append(compact(clean_metrics(log, scenario.name, c, band)))
                         bar.update()
                 order = {(s.name, c): i for i, (s, c) in enumerate((s, c) for s in scenarios for c in controllers)}
