@@ -46,6 +46,7 @@ chapter4: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter4 --out docs/chapter4 --report docs/chapter4_report.md
 
 classifier: $(STAMP)
+	$(BIN)/arm_fix_thresholds
 	$(BIN)/arm_train_classifier
 
 composite: $(STAMP)

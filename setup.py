@@ -41,6 +41,7 @@ setup(
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",
             "arm_train_dnn = nn_controllers.train_dnn:main",
+            "arm_fix_thresholds = rule_supervisor.thresholds:main",
         ],
     },
 )

@@ -15,6 +15,14 @@ plant integrates. The draws come from ``noise_seed`` alone: one row of
 standard normals per sample k (positions, then velocities), drawn when the
 simulation is built, so sample k's noise is the same however often or in
 whichever order it is observed, in-process or on the graph.
+
+``PlantConfig.actuator`` says what a command is: ``torque`` (default) - the
+joint torques (forces) themselves, the arm driven without actuator dynamics;
+``dc_motor`` - the armature voltages of the joints' DC motors ((2.32)-(2.33),
+:mod:`.motor`): the voltage is held over the period, the back e.m.f. acts
+inside it (a velocity-dependent damping integrated with the arm), the limits
+are the amplifier's voltage limits, and a power failure opens the armature
+circuit (no current, no torque: only the friction B_v acts).
 """
 from __future__ import annotations
 
@@ -24,6 +32,7 @@ import numpy as np
 
 from .arm import Payload, StanfordArm
 from .integrator import rk4_hold
+from .motor import ACTUATORS, STANFORD_MOTORS, DcMotors
 from .scenario import Scenario
 from arm_interfaces.signals import Observation, ReferencePoint
 
@@ -39,6 +48,9 @@ class PlantConfig:
     position_noise: tuple[float, ...] | None = None  # std per joint (rad, m) of the observed position; None: off
     velocity_noise: tuple[float, ...] | None = None  # std per joint (rad/s, m/s) of the observed velocity; None: off
     noise_seed: int = 0                              # seeds the sensor noise, the only source of its draws
+    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits (dc_motor: the voltage limits)
+    actuator: str = "torque"                         # torque | dc_motor: what a command is
+    motors: DcMotors = STANFORD_MOTORS               # the motors' constants (dc_motor only)
 
     def validate(self) -> "PlantConfig":
         if not (np.isfinite(self.control_period) and self.control_period > 0):
@@ -61,6 +73,10 @@ class PlantConfig:
         if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, (int, np.integer)) \
                 or self.noise_seed < 0:
             raise ValueError(f"noise_seed must be a whole number >= 0, got {self.noise_seed!r}")
+        if self.actuator not in ACTUATORS:
+            raise ValueError(f"actuator must be one of {', '.join(ACTUATORS)}, got {self.actuator!r}")
+        if not isinstance(self.motors, DcMotors):
+            raise ValueError(f"motors must be a DcMotors, got {type(self.motors).__name__}")
         return self
 
     @property
@@ -120,6 +136,16 @@ class ArmSimulation:
         self.config = (config or PlantConfig()).validate()
         self.scenario = scenario
         self.arm = StanfordArm(joints=scenario.joints, friction=self.config.friction)
+        self._motor = None
+        if self.config.actuator == "dc_motor":
+            motors = self.config.motors
+            if motors.joints != scenario.joints:
+                raise ValueError(f"the motor constants are for {motors.joints} joints, the scenario has "
+                                 f"{scenario.joints}")
+            base = np.array(self.config.friction, dtype=float)
+            # (gain, damping with power, damping without: the open armature carries no current)
+            self._motor = (motors.gain, base + motors.damping, base + np.asarray(motors.viscous, dtype=float))
+            self.arm.effort_limit = np.array(motors.voltage_limit, dtype=float)
         if self.config.effort_limits is not None:
             if len(self.config.effort_limits) != scenario.joints:
                 raise ValueError(f"effort_limits needs {scenario.joints} values")
@@ -220,8 +246,14 @@ class ArmSimulation:
             u = np.clip(u, -limit, limit)
         if not s.power:
             u = np.zeros_like(u)
-        q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, u,
-                        self.config.integration_step, self._substeps, self._friction)
+        if self._motor is None:
+            q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, u,
+                            self.config.integration_step, self._substeps, self._friction)
+        else:
+            # The voltage is held; the back e.m.f. is a damping integrated with the arm.
+            gain, damping_on, damping_off = self._motor
+            q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, gain * u,
+                            self.config.integration_step, self._substeps, damping_on if s.power else damping_off)
         # The common case in one test: inside finite limits (so finite) and a finite velocity.
         if not (self._finite_limits and ((arm.lower <= q) & (q <= arm.upper)).all() and np.isfinite(v).all()):
             if not (np.isfinite(q).all() and np.isfinite(v).all()):

@@ -157,6 +157,8 @@ _SEGMENT_ARGS = {
     "step": (("to",), ("at", "natural_frequency")),
     # sines: m angular frequencies, and m amplitudes (every joint) or one row of m per joint.
     "sines": ((), ()),
+    # cartesian_parabola: the tool's end point in the base frame (m) and the vertex height (m).
+    "cartesian_parabola": ((), ("height",)),
 }
 _SINES_KEYS = ("angular_frequency", "amplitude")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
@@ -304,6 +306,8 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
             continue
         vectors, scalars = _SEGMENT_ARGS[kind]
         allowed = list(vectors + scalars)
+        if kind == "cartesian_parabola":
+            allowed.append("end_cartesian")
         if "to" in vectors:
             allowed.append("to_cartesian")
         if "frequency" in vectors:
@@ -331,6 +335,10 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
             if key not in seg:
                 fail(f"{what}: missing key {key!r}")
             args[key] = number(seg[key], f"{what}: {key}")
+        if kind == "cartesian_parabola":
+            if "end_cartesian" not in seg:
+                fail(f"{what}: missing key 'end_cartesian'")
+            args["end_cartesian"] = vector(seg["end_cartesian"], f"{what}: end_cartesian", 3, scalar_ok=False)
         if kind == "step" and not args["natural_frequency"] > 0:
             fail(f"{what}: step 'natural_frequency' must be positive, got {seg['natural_frequency']!r}")
         if kind == "step" and not 0 <= args["at"] <= seg_duration:
