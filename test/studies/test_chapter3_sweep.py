@@ -40,6 +40,8 @@ def test_plant_sensor_noise_is_the_old_noise_wrapper_bit_for_bit():
     scenario = load_scenario("unknown_load")
     probe = PROBES["noise_0.1"]
     through_runner = chapter3.probe_metrics(probe, [scenario], list(chapter3.CONTROLLERS), plant, chapter3.BAND)
+    # The probes' reading: the torque-driven plant, the estimators told the commanded input.
+    reading = next(r for r in chapter3.READINGS if r.key == chapter3.PROBE_READING)
     for c, m in zip(chapter3.CONTROLLERS, through_runner):
-        log, _ = chapter3.run(scenario, c, plant, probe)
+        log, _ = chapter3.run(scenario, c, plant, probe, reading=reading)
         assert m == chapter3.clean_metrics(log, scenario.name, c, chapter3.BAND), c
