@@ -449,7 +449,7 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
     with tempfile.TemporaryDirectory(prefix="arm_bench_") as tmp:
         metrics_file = Path(tmp) / "metrics.json"
         cmd = [sys.executable, "-m", "arm_graph.launcher", "--quiet", "--mode", mode, "--scenario", scenario,
-               "--controller", controller, "--metrics-out", str(metrics_file), "--domain-id", str(domain_id),
+               "--controller", controller, "--metrics-out", str(metrics_file), "--isolated", "--domain-id", str(domain_id),
                "--timeout", str(timeout)]
         if duration is not None:
             cmd += ["--duration", str(duration)]

@@ -1,8 +1,13 @@
 """``arm_launch``: start the whole graph for one scenario, wait for it, stop it cleanly.
 
 Every node is its own process (``--composed``: all of them in this process on
-one executor), on a DDS domain of its own with localhost-only discovery, so
-two launches never hear each other. Start order: recorder, controllers,
+one executor). As any ROS 2 launcher, it runs them on the domain of the shell
+it was started from (``ROS_DOMAIN_ID``, 0 when unset) with that shell's
+discovery settings (``ROS_AUTOMATIC_DISCOVERY_RANGE``, ``ROS_STATIC_PEERS``), so
+``ros2 node list`` in a second shell of the same environment sees the graph.
+``--isolated`` instead claims a domain no other launch or test on this machine
+holds, with localhost-only discovery, so that parallel runs never hear each
+other (the tests and the benchmark use it). Start order: recorder, controllers,
 simulator; the simulator waits until all of them are matched, runs the
 scenario and exits; then the controllers and last the recorder get SIGINT, so
 the bag holds every message. If a node dies before the end, the rest are
@@ -109,8 +114,29 @@ def isolated_env(domain_id: int | None) -> dict:
         domain_id = claim_domain()
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # Static peers would reach beyond localhost; an isolated graph has none.
+    env.pop("ROS_STATIC_PEERS", None)
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
+
+
+def user_env(domain_id: int | None) -> dict:
+    """This process's environment as the user set it up: ``ROS_DOMAIN_ID`` from ``domain_id``,
+    else from the environment, else 0 (the ROS 2 default); discovery settings untouched."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else env_domain_id())
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def env_domain_id() -> int:
+    """The environment's ``ROS_DOMAIN_ID`` (0 when unset or empty); ValueError if it is not one."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return 0
+    if not text.isdigit() or not 0 <= int(text) <= 232:
+        raise ValueError(f"ROS_DOMAIN_ID={text!r} in the environment is not a domain id in 0..232")
+    return int(text)
 
 
 def _die_with_parent() -> None:
@@ -192,7 +218,11 @@ def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool)
 
 def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
     """All nodes in this process, on one executor (the same node classes)."""
-    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
+    for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+        if k in env:
+            os.environ[k] = env[k]
+        else:
+            os.environ.pop(k, None)
     from arm_interfaces.node_runtime import run
 
     def make():
@@ -252,7 +282,11 @@ def parse_args(argv):
     ap.add_argument("--params-file", default=None, help="controller parameter file (ROS 2 --params-file format)")
     ap.add_argument("--control-period", type=float, default=0.01, help="sampling period T (s)")
     ap.add_argument("--domain-id", type=int, default=None,
-                    help="ROS_DOMAIN_ID (default: one no other launch or test on this machine holds)")
+                    help="ROS_DOMAIN_ID (default: the environment's, 0 when unset; with --isolated: "
+                         "one no other launch or test on this machine holds)")
+    ap.add_argument("--isolated", action="store_true",
+                    help="run on a private domain with localhost-only discovery, so that parallel "
+                         "runs never hear each other (the tests and the benchmark use it)")
     ap.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
     ap.add_argument("--plot", default=None, help="write a PNG of the recorded run here (needs --bag)")
@@ -292,12 +326,20 @@ def main(argv=None) -> int:
     if args.bag and Path(args.bag).exists() and not args.overwrite:
         print(f"arm_launch: error: bag folder {args.bag} exists; pass --overwrite or choose another", file=sys.stderr)
         return 2
-    env = isolated_env(args.domain_id)
+    try:
+        env = isolated_env(args.domain_id) if args.isolated else user_env(args.domain_id)
+    except ValueError as exc:
+        print(f"arm_launch: error: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:
+        print(f"arm_launch: error: {exc}", file=sys.stderr)
+        return 1
     with tempfile.TemporaryDirectory() as tmp:
         metrics_file = os.path.join(tmp, "metrics.json")
         specs = graph_nodes(args, metrics_file)
         print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
-              f"{'composed' if args.composed else f'{len(specs)} processes'}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}",
+              f"{'composed' if args.composed else f'{len(specs)} processes'}, ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}"
+              + (" (isolated, localhost only)" if args.isolated else ""),
               flush=True)
         if args.composed:
             code, error = run_composed(specs, env)

@@ -33,7 +33,7 @@ def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_p
     bag = tmp_path / "supervised"
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--scenario", "composite", "--controller",
                         "mrac2", "--supervisor", "rules", "--duration", DURATION, "--bag", str(bag), "--quiet",
-                        "--domain-id", str(fresh_domain())], capture_output=True, text=True, timeout=300)
+                        "--isolated", "--domain-id", str(fresh_domain())], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     out = tmp_path / "experiment"
     e = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", "composite",

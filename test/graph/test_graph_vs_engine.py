@@ -29,7 +29,7 @@ def _launch(tmp_path, name, scenario, controller, *extra):
     bag = tmp_path / name
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--scenario", scenario, "--controller",
                         controller, "--duration", DURATION, "--bag", str(bag), "--quiet",
-                        "--domain-id", str(fresh_domain()), *extra], capture_output=True, text=True, timeout=300)
+                        "--isolated", "--domain-id", str(fresh_domain()), *extra], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return bag
 

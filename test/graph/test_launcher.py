@@ -14,7 +14,8 @@ pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 
 def launch(*args, timeout=180):
-    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()), *args],
+    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
+                           *args],
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -82,7 +83,7 @@ def test_no_node_outlives_a_killed_launcher(tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()),
+    proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                              "--scenario", "composite", "--duration", "60", "--mode", "realtime"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     children = []

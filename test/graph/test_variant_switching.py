@@ -53,7 +53,7 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
     bag = tmp_path / "switches"
     launcher = subprocess.Popen(
         [sys.executable, "-m", "arm_graph.launcher", "--scenario", "composite", "--controller", "mrac2",
-         "--duration", DURATION, "--bag", str(bag), "--quiet", "--domain-id", str(domain),
+         "--duration", DURATION, "--bag", str(bag), "--quiet", "--isolated", "--domain-id", str(domain),
          "--extra-subscribers", "1"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         with probe_node(domain) as (node, ex):
