@@ -36,6 +36,7 @@ setup(
             "arm_launch = arm_graph.launcher:main",
             "arm_experiment = arm_graph.experiment:main",
             "arm_bag_repair = arm_graph.bag_repair:main",
+            "arm_bag_play = arm_graph.bag_play_node:main",
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",
         ],

@@ -1,0 +1,196 @@
+"""``arm_bag_play``: publish a recorded bag on its recorded topics, as ``ros2 bag play`` would.
+
+``ros2 bag play`` needs a full ROS install (rosbag2 is not on PyPI); this
+player needs only rclpy. It publishes the recorded wire bytes (raw: nothing is
+decoded or re-encoded) with the recorded types and the QoS the recorded
+publishers offered (``/robot_description`` latched), on the recorded timing
+divided by ``--rate``. With ``--clock`` (the default) ``/clock`` is played
+too, so that nodes with ``use_sim_time`` follow the recorded simulated time;
+a bag without ``/clock`` gets one from the header stamps of its messages.
+
+It runs on the shell's ``ROS_DOMAIN_ID``. ``--wait-for N`` holds the first
+message until every played topic has N subscribers. SIGINT (Ctrl-C), SIGTERM
+and SIGHUP stop it cleanly. A bag it cannot read is refused with one line and
+exit code 2 (a recording that did not finish: run ``arm_bag_repair`` on it).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+
+from .bag import BagError
+from .playback import Playback, PlayQos, load_playback
+
+PROG = "arm_bag_play"
+# Longest sleep between checks of the stop flag and progress updates.
+TICK_S = 0.05
+
+
+def _qos_profile(q: PlayQos):
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=q.depth,
+        reliability=ReliabilityPolicy.RELIABLE if q.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if q.durability == "transient_local"
+        else DurabilityPolicy.VOLATILE)
+
+
+def _message_class(type_name: str):
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+class Progress:
+    """One line, rewritten in place, on a terminal only."""
+
+    def __init__(self, stream, total_s: float, rate: float):
+        self.stream, self.total_s, self.rate = stream, total_s, rate
+        self.enabled = stream.isatty()
+        self._last = 0.0
+
+    def show(self, recorded_s: float, sent: int, force: bool = False) -> None:
+        now = time.monotonic()
+        if not self.enabled or (not force and now - self._last < 0.1):
+            return
+        self._last = now
+        self.stream.write(f"\r{PROG}: {recorded_s:7.2f} / {self.total_s:.2f} s (x{self.rate:g}), "
+                          f"{sent} messages\033[K")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class Player:
+    """Publishers for a :class:`Playback` on one rclpy node, and the timed loop that feeds them."""
+
+    def __init__(self, node, play: Playback):
+        from rosgraph_msgs.msg import Clock
+
+        self.node, self.play = node, play
+        self.publishers = {}
+        for topic in play.topics.values():
+            self.publishers[topic.name] = node.create_publisher(
+                _message_class(topic.type), topic.name, _qos_profile(topic.qos))
+        self._clock_pub = None
+        if play.synthesized_clock:
+            from arm_interfaces.ros_qos import qos_profile
+            from arm_interfaces.topics import CLOCK, DATA_QOS
+
+            self._clock_pub = node.create_publisher(Clock, CLOCK, qos_profile(DATA_QOS))
+            self._clock = Clock
+        self.sent = 0
+
+    def wait_for_subscribers(self, count: int, stop) -> bool:
+        """Until every played topic has ``count`` subscribers; False if stopped first."""
+        pubs = list(self.publishers.values()) + ([self._clock_pub] if self._clock_pub else [])
+        while not stop():
+            if all(p.get_subscription_count() >= count for p in pubs):
+                return True
+            time.sleep(TICK_S)
+        return False
+
+    def play_once(self, rate: float, stop, progress: Progress) -> bool:
+        """One pass over the window at ``rate`` x recorded speed; False if stopped."""
+        t0 = time.monotonic()
+        for m in self.play.messages:
+            due = t0 + m.offset_ns / 1e9 / rate
+            while True:
+                if stop():
+                    return False
+                remaining = due - time.monotonic()
+                if remaining <= 0:
+                    break
+                progress.show((time.monotonic() - t0) * rate, self.sent)
+                time.sleep(min(remaining, TICK_S))
+            if m.clock_ns is not None:
+                msg = self._clock()
+                msg.clock.sec, msg.clock.nanosec = divmod(m.clock_ns, 1_000_000_000)
+                self._clock_pub.publish(msg)
+            # bytes: rclpy publishes them as they are (publish_raw), no serialization.
+            self.publishers[m.topic].publish(m.data)
+            self.sent += 1
+        progress.show(self.play.duration_ns / 1e9, self.sent, force=True)
+        return True
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog=PROG, description="Publish a recorded bag on its recorded topics "
+                                 "(wire bytes, recorded QoS and timing), as ros2 bag play would.")
+    ap.add_argument("bag", help="bag folder (or its .mcap file)")
+    ap.add_argument("--rate", type=float, default=1.0, help="playback speed, multiple of the recorded (default 1)")
+    ap.add_argument("--start", type=float, default=0.0, metavar="S",
+                    help="start S seconds after the bag's first message (default 0)")
+    ap.add_argument("--duration", type=float, default=None, metavar="D", help="play D seconds of the bag")
+    ap.add_argument("--topics", nargs="+", default=None, metavar="TOPIC", help="play only these topics")
+    ap.add_argument("--loop", action="store_true", help="play again and again until interrupted")
+    ap.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
+                    help="also publish /clock, the recorded simulated time (default on)")
+    ap.add_argument("--wait-for", type=int, default=0, metavar="N",
+                    help="hold the first message until every played topic has N subscribers")
+    args = ap.parse_args(argv)
+    if not (args.rate > 0 and args.rate < float("inf")):
+        ap.error("--rate must be positive")
+    if args.start < 0:
+        ap.error("--start must be >= 0")
+    if args.duration is not None and not args.duration > 0:
+        ap.error("--duration must be positive")
+    if args.wait_for < 0:
+        ap.error("--wait-for must be >= 0")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        play = load_playback(args.bag, args.topics, args.start, args.duration, args.clock)
+    except (BagError, ValueError, OSError) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    if not play.messages:
+        print(f"{PROG}: error: {args.bag}: no message in the window asked for", file=sys.stderr)
+        return 2
+
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from arm_interfaces.node_runtime import StopFlag
+
+    rclpy.init(args=["--ros-args"], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    stop.install()
+    node = rclpy.create_node("arm_bag_play", start_parameter_services=False)
+    try:
+        player = Player(node, play)
+        print(f"{PROG}: {len(play.messages)} messages on {len(play.topics)} topics, "
+              f"{play.duration_ns / 1e9:.3f} s at x{args.rate:g}"
+              + (", /clock from header stamps" if play.synthesized_clock else ""), file=sys.stderr, flush=True)
+        if args.wait_for:
+            print(f"{PROG}: waiting for {args.wait_for} subscriber(s) on every topic", file=sys.stderr, flush=True)
+            player.wait_for_subscribers(args.wait_for, lambda: bool(stop))
+        progress = Progress(sys.stderr, play.duration_ns / 1e9, args.rate)
+        while not stop:
+            if not player.play_once(args.rate, lambda: bool(stop), progress) or not args.loop:
+                break
+        progress.done()
+        # Give reliable subscribers the time to take the last messages before the writers go.
+        deadline = time.monotonic() + 2.0
+        while not stop and time.monotonic() < deadline and not all(
+                p.wait_for_all_acked(rclpy.duration.Duration(seconds=0.1)) for p in player.publishers.values()):
+            pass
+        print(f"{PROG}: {'stopped by ' + stop.signal_name + ', ' if stop else ''}published {player.sent} messages",
+              file=sys.stderr, flush=True)
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
