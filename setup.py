@@ -37,6 +37,7 @@ setup(
             "arm_experiment = arm_graph.experiment:main",
             "arm_bag_repair = arm_graph.bag_repair:main",
             "arm_bag_play = arm_graph.bag_play_node:main",
+            "arm_bag_report = arm_graph.bag_report:main",
             "supervisor = rule_supervisor.supervisor_node:main",
             "arm_train_classifier = rule_supervisor.train_classifier:main",
         ],

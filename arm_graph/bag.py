@@ -217,7 +217,7 @@ class BagWriter:
     """
 
     def __init__(self, folder: str | os.PathLike, *, overwrite: bool = False,
-                 file_name: str | None = None):
+                 file_name: str | None = None, custom_data: dict[str, str] | None = None):
         self.folder = Path(folder)
         if self.folder.exists() or self.folder.is_symlink():
             if not overwrite:
@@ -235,6 +235,8 @@ class BagWriter:
         self._writer.start(profile=MCAP_PROFILE, library=LIBRARY)
         self._topics: dict[str, _TopicState] = {}
         self._schemas: dict[str, int] = {}
+        # metadata.yaml's custom_data (rosbag2 `record --custom-data KEY=VALUE`): what the run was.
+        self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._first_ns: int | None = None
         self._last_ns: int | None = None
         self._unsynced = False
@@ -332,7 +334,7 @@ class BagWriter:
                 "duration": {"nanoseconds": duration},
                 "message_count": count,
             }],
-            "custom_data": {},
+            "custom_data": dict(self.custom_data),
             "ros_distro": ROS_DISTRO,
         }
 

@@ -3,7 +3,13 @@
 Row k holds sample k: the state from ``/joint_states``, the reference from
 point 0 of ``/reference``, power and load from ``/arm_status`` and, per joint,
 the command each controller sent on ``/joint_commands`` for k. Duplicates of a
-sample (re-sent by the simulator) collapse to one row.
+sample (re-sent by the simulator) collapse to one row. The saturation and
+end-stop counts are the last ``/arm_status``'s; the variant in force per joint
+comes from each controller's ``/<node>/status`` and the decisions from
+``/supervisor/decisions``, as the engine logs them (:class:`RunLog`).
+
+:func:`run_identity` reads what the run was (scenario, controller, supervisor)
+from the nodes' parameters recorded on ``/parameter_events``.
 """
 from __future__ import annotations
 
@@ -16,10 +22,51 @@ from .bag import read_bag
 from arm_interfaces.messages import sample_of, status_values
 
 
-def run_log_from_bag(path, period: float = 0.01) -> RunLog:
-    """The run in bag ``path`` (a lockstep or realtime run of ``arm_sim``)."""
+def _parameter(value):
+    """The Python value of a recorded rcl_interfaces/ParameterValue."""
+    field = {1: "bool_value", 2: "integer_value", 3: "double_value", 4: "string_value",
+             5: "byte_array_value", 6: "bool_array_value", 7: "integer_array_value",
+             8: "double_array_value", 9: "string_array_value"}.get(value.type)
+    return None if field is None else getattr(value, field)
+
+
+def node_parameters(bag: dict) -> dict[str, dict]:
+    """node name -> {parameter: value} as first declared (``new_parameters`` of /parameter_events)."""
+    out: dict[str, dict] = {}
+    for _, event in bag.get(topics.PARAMETER_EVENTS, []):
+        params = out.setdefault(event.node.lstrip("/"), {})
+        for p in event.new_parameters:
+            params.setdefault(p.name, _parameter(p.value))
+    return out
+
+
+def run_identity(bag: dict, custom_data: dict | None = None) -> dict:
+    """``scenario``, ``controller``, ``supervisor`` (None when there is none), ``mode`` of a
+    recorded run: from the bag's ``custom_data`` (``arm_launch`` stores them there), else
+    from its nodes' parameters as declared on /parameter_events (which a recorder may
+    have missed: a node declares them before discovery has matched it); None for what
+    the bag does not say."""
+    custom = custom_data or {}
+    if custom.get("scenario") and custom.get("controller"):
+        return {"scenario": custom["scenario"], "mode": custom.get("mode") or None,
+                "controller": custom["controller"], "supervisor": custom.get("supervisor") or None,
+                "control_period": float(custom["control_period"]) if custom.get("control_period") else None}
+    params = node_parameters(bag)
+    sim = params.get(topics.SIM_NODE, {})
+    controllers = sorted({p["controller"] for p in params.values() if "controller" in p and "joint" in p})
+    supervisor = params.get(topics.SUPERVISOR_NODE, {}).get("mode")
+    if supervisor is None and bag.get(topics.SUPERVISOR_DECISIONS):
+        supervisor = bag[topics.SUPERVISOR_DECISIONS][0][1].status[0].hardware_id or "supervisor"
+    return {"scenario": sim.get("scenario"), "mode": sim.get("mode"),
+            "controller": "+".join(controllers) if controllers else None, "supervisor": supervisor,
+            "control_period": sim.get("control_period")}
+
+
+def run_log_from_bag(path, period: float = 0.01, bag: dict | None = None) -> RunLog:
+    """The run in bag ``path`` (a lockstep or realtime run of ``arm_sim``); ``bag``: its
+    messages already read with :func:`read_bag`."""
     period_ns = int(round(period * 1e9))
-    bag = read_bag(path)
+    bag = read_bag(path) if bag is None else bag
     states = {sample_of(m.header.stamp, period_ns): m for _, m in bag.get(topics.JOINT_STATES, [])}
     if not states:
         raise ValueError(f"{path}: no {topics.JOINT_STATES} messages")
@@ -47,6 +94,7 @@ def run_log_from_bag(path, period: float = 0.01) -> RunLog:
             if k < rows and name in index:
                 log.command[k, index[name]] = effort
     status = ""
+    values = {}
     for _, m in bag.get(topics.ARM_STATUS, []):
         values = status_values(m)
         k = sample_of(m.header.stamp, period_ns)
@@ -56,4 +104,46 @@ def run_log_from_bag(path, period: float = 0.01) -> RunLog:
         if values.get("error"):
             log.message = values["error"]
     log.status = status
+    log.saturations = np.array([int(values.get(f"saturations.{j}", 0)) for j in names], dtype=int)
+    log.limit_hits = np.array([int(values.get(f"limit_hits.{j}", 0)) for j in names], dtype=int)
+    _variants_and_decisions(bag, log, index, period_ns)
     return log
+
+
+def _variants_and_decisions(bag: dict, log: RunLog, index: dict, period_ns: int) -> None:
+    """``log.variant`` from the controllers' status topics, ``log.decisions`` from the supervisor's."""
+    rows = len(log.t)
+    params = node_parameters(bag)
+    variant = np.zeros((rows, len(index)), dtype=int)
+    reported = np.zeros((rows, len(index)), dtype=bool)
+    status_topics = {t[1:-len("/status")] for t in bag if t.endswith("/status") and t.count("/") == 2}
+    for node in sorted(status_topics):
+        # The node's joint parameter, else its name (<joint>_controller, engine.controller_node_name).
+        joint = params.get(node, {}).get("joint") or node.removesuffix("_controller")
+        msgs = bag.get(topics.controller_status_topic(node), [])
+        if joint not in index or not msgs:
+            continue
+        i = index[joint]
+        for _, m in msgs:
+            k = sample_of(m.header.stamp, period_ns)
+            v = status_values(m).get("variant")
+            if v is not None and k < rows:
+                variant[k, i], reported[k, i] = int(v), True
+    decisions = []
+    for _, m in bag.get(topics.SUPERVISOR_DECISIONS, []):
+        for st in m.status:
+            v = {kv.key: kv.value for kv in st.values}
+            decisions.append((int(v["sample"]), st.name, int(v["variant"]), st.message, float(v["score"])))
+    # A re-sent sample repeats its decisions: one entry per (sample, joint), in order.
+    log.decisions = list({(d[0], d[1]): d for d in sorted(decisions, key=lambda d: d[0])}.values())
+    # Samples no controller reported (the final one): the variant in force carries on,
+    # changed by the decisions of the sample before, as the engine logs it.
+    for k in range(1, rows):
+        for i in range(len(index)):
+            if not reported[k, i]:
+                variant[k, i] = variant[k - 1, i]
+    if rows >= 2:
+        for k, joint, v, _, _ in log.decisions:
+            if k == rows - 2 and joint in index and not reported[rows - 1, index[joint]]:
+                variant[rows - 1, index[joint]] = v
+    log.variant = variant

@@ -148,10 +148,11 @@ def write_decisions_csv(log: RunLog, path) -> Path:
 
 
 def write_run(log: RunLog, folder, scenario: str, controller: str, *, band: float = DEFAULT_BAND,
-              wall_time: float | None = None, supervised: bool = False) -> dict:
+              wall_time: float | None = None, supervised: bool = False, title: str | None = None) -> dict:
     """Write ``run.csv``, ``metrics.json`` and ``plot.png`` of one run into
     ``folder`` (created if missing) and return the metrics; a ``supervised`` run
-    also gets the variant columns and ``decisions.csv``."""
+    also gets the variant columns and ``decisions.csv``. ``title``: the plot's
+    (default ``<scenario> / <controller>``)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     write_run_csv(log, folder / "run.csv")
@@ -160,7 +161,8 @@ def write_run(log: RunLog, folder, scenario: str, controller: str, *, band: floa
         write_decisions_csv(log, folder / "decisions.csv")
     metrics = run_metrics(log, scenario, controller, band, wall_time)
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    title = f"{scenario} / {controller}" + ("" if log.status == FINISHED else f" - {log.status}: {log.message}")
+    title = (title or f"{scenario} / {controller}") + \
+        ("" if log.status == FINISHED else f" - {log.status}: {log.message}")
     plot_run(log, folder / "plot.png", title=title, band=band)
     return metrics
 
@@ -183,17 +185,18 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
-def markdown_table(metrics: list[dict]) -> str:
-    """The summary as a markdown table, one line per run."""
+def markdown_table(metrics: list[dict], labels: tuple[str, list] | None = None) -> str:
+    """The summary as a markdown table, one line per run; ``labels`` = (heading, one
+    label per run) adds a first column."""
     band = metrics[0]["learning_band"] if metrics else DEFAULT_BAND
-    header = ["scenario", "controller", "RMS ee error (mm)", "max ee error (mm)",
+    header = ([labels[0]] if labels else []) + ["scenario", "controller", "RMS ee error (mm)", "max ee error (mm)",
               "RMS joint errors (rad, rad, m)", f"learning time, {1e3 * band:g} mm band (s)",
               "saturations", "status"]
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    for m in metrics:
+    for r, m in enumerate(metrics):
         learning = "never" if m["learning_time"] is None else f"{m['learning_time']:.2f}"
         status = m["status"] if m["status"] == FINISHED else f"{m['status']}: {m['message']}"
-        cells = [m["scenario"], m["controller"], f"{1e3 * m['rms_ee_error']:.3f}",
+        cells = ([labels[1][r]] if labels else []) + [m["scenario"], m["controller"], f"{1e3 * m['rms_ee_error']:.3f}",
                  f"{1e3 * m['max_ee_error']:.3f}", ", ".join(f"{e:.2e}" for e in m["rms_joint_error"]),
                  learning, ", ".join(str(s) for s in m["saturations"]), status]
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")

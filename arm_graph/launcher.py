@@ -59,8 +59,12 @@ def graph_nodes(args, metrics_file: str) -> list[NodeSpec]:
     common = _p("control_period", args.control_period)
     specs = []
     if args.bag:
+        # What the run is, in metadata.yaml (custom_data), for arm_bag_report.
+        run = {"scenario": args.scenario, "controller": args.controller, "supervisor": args.supervisor or "",
+               "mode": args.mode, "control_period": repr(float(args.control_period))}
         specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node",
-                              _p("output", os.path.abspath(args.bag)) + _p("overwrite", args.overwrite)))
+                              _p("output", os.path.abspath(args.bag)) + _p("overwrite", args.overwrite)
+                              + _p("custom_data", json.dumps([f"{k}={v}" for k, v in run.items()]))))
     joints = [None] if cls.centralized else list(names)
     for joint in joints:
         node = controller_node_name(args.controller, joint)
@@ -356,9 +360,11 @@ def main(argv=None) -> int:
         code, error = 1, "the simulator wrote no metrics"
     if args.plot and code == 0:
         from arm_graph.bag_analysis import run_log_from_bag
+        from arm_graph.bag_report import run_title
         from arm_graph.plotting import plot_run
+        supervisor = args.supervisor if args.supervisor != "off" else None
         plot_run(run_log_from_bag(args.bag, args.control_period), args.plot,
-                 title=f"{args.scenario} - {args.controller} ({args.mode}, from the bag)")
+                 title=run_title(args.scenario, args.controller, supervisor, args.mode))
         print(f"plot: {args.plot}")
     if args.bag:
         print(f"bag: {args.bag}")

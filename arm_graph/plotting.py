@@ -68,11 +68,15 @@ def _finish(fig, ax, title: str, path) -> Path:
 def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
     """One run: reference vs measured position, position error and applied effort
     of each joint (one column per joint), and the end-effector error below;
-    power failures and grasps from the log's power/load columns are marked."""
+    power failures and grasps from the log's power/load columns are marked. A
+    supervised run (``log.decisions``) gets one more row: the variant in force
+    per joint, each switch labelled with what decided it (the rule that fired)."""
     n = len(log.joint_names)
+    supervised = bool(getattr(log, "decisions", None)) and np.size(log.variant) > 0
+    rows = 5 if supervised else 4
     # A fixed layout: constrained layout would double the drawing time of this figure.
-    fig = Figure(figsize=(4.2 * n, 11))
-    grid = fig.add_gridspec(4, n, left=0.07, right=0.985, bottom=0.05, top=0.925, hspace=0.32, wspace=0.3)
+    fig = Figure(figsize=(4.2 * n, 11 + 2.4 * (rows - 4)))
+    grid = fig.add_gridspec(rows, n, left=0.07, right=0.985, bottom=0.05, top=0.925, hspace=0.32, wspace=0.3)
     t = log.t
     for i, joint in enumerate(log.joint_names):
         pos_unit, effort_unit = _units(joint)
@@ -90,6 +94,8 @@ def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
         ax.plot(t, log.effort[:, i], "tab:green", lw=1.2, drawstyle="steps-pre")
         ax.set_ylabel(f"applied effort ({effort_unit})")
         ax.set_xlabel("t (s)")
+        if supervised:
+            _plot_variants(fig.add_subplot(grid[4, i]), log, i)
     ax = fig.add_subplot(grid[3, :])
     ax.plot(t, 1e3 * ee_error(log.position, log.ref_position), "tab:red", lw=1.2,
             label="end-effector error")
@@ -101,6 +107,22 @@ def plot_run(log, path, title: str = "", band: float | None = None) -> Path:
         _mark_events(a, log)
         a.grid(True, alpha=0.3)
     return _finish(fig, ax, title, path)
+
+
+def _plot_variants(ax, log, i: int) -> None:
+    """The variant in force at each sample of joint ``i``; a decision of sample k that
+    switched the variant (in force from k+1) is labelled with its source."""
+    joint = log.joint_names[i]
+    v = np.asarray(log.variant)[:, i]
+    ax.plot(log.t, v, "tab:purple", lw=1.4, drawstyle="steps-post")
+    for k, j, variant, source, _ in log.decisions:
+        if j == joint and k + 1 < len(v) and v[k] != v[k + 1] and v[k + 1] == variant:
+            ax.annotate(source, (log.t[k + 1], variant), xytext=(2, 4), textcoords="offset points",
+                        fontsize="x-small", rotation=60, color="tab:purple")
+    ax.set_ylim(0.5, 3.9)
+    ax.set_yticks([1, 2, 3])
+    ax.set_ylabel("MRAC variant in force")
+    ax.set_xlabel("t (s)")
 
 
 def plot_comparison(logs: dict, path, title: str = "", band: float | None = None) -> Path:

@@ -11,6 +11,10 @@ Parameters:
     is added as soon as the graph shows a publisher for it.
 ``overwrite`` (bool, default false)
     Replace an existing ``output`` folder instead of refusing to start.
+``custom_data`` (string array, default empty)
+    ``KEY=VALUE`` pairs stored in ``metadata.yaml``'s ``custom_data``, as
+    ``ros2 bag record --custom-data`` does; ``arm_launch`` stores what the run
+    is (scenario, controller, supervisor, mode, control period).
 
 SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
 drained, the MCAP file is finished and ``metadata.yaml`` is written last. The
@@ -87,8 +91,14 @@ class BagRecorder(Node):
             "topics to record; empty records every topic")).value
         overwrite = self.declare_parameter("overwrite", False, _descriptor(
             "replace an existing output folder")).value
+        custom = self.declare_parameter("custom_data", Parameter.Type.STRING_ARRAY, _descriptor(
+            "KEY=VALUE pairs stored in metadata.yaml's custom_data")).value or []
         if not output:
             raise StartupError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
+        bad = [c for c in custom if "=" not in c or not c.split("=", 1)[0]]
+        if bad:
+            raise StartupError(f"custom_data entries must be KEY=VALUE, got {bad[0]!r}")
+        custom_data = dict(c.split("=", 1) for c in custom)
         self._only = frozenset(topics or ())
         self._types: dict[str, str] = {}  # subscribed topic -> type
         self._skipped: set[str] = set()  # topics reported unrecordable once
@@ -98,7 +108,7 @@ class BagRecorder(Node):
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
         # Last, so that a failure above leaves no half-made bag folder behind.
         try:
-            self._writer = BagWriter(output, overwrite=overwrite)
+            self._writer = BagWriter(output, overwrite=overwrite, custom_data=custom_data)
         except BagExistsError as e:
             raise StartupError(f"{e}; pass -p overwrite:=true to replace it") from None
         except (BagError, OSError) as e:

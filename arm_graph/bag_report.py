@@ -1,0 +1,194 @@
+"""``arm_bag_report``: metrics, plots and tables of recorded runs, from their bags alone.
+
+For each bag, ``OUT/<bag>/`` gets what ``arm_experiment`` writes for a run, by
+the same code (:func:`arm_graph.experiment.write_run`) on the run read back
+from the bag (:func:`arm_graph.bag_analysis.run_log_from_bag`): ``run.csv``,
+``metrics.json`` (same keys, same definitions; ``wall_time`` is the recorded
+span of ``/joint_states``) and ``plot.png``; a supervised run also gets the
+``variant_<joint>`` columns, ``decisions.csv`` and a row of the variant in
+force per joint in the plot. Several bags also give ``OUT/comparison.png``
+(end-effector error of each) and ``OUT/summary.md`` / ``OUT/summary.csv``.
+
+``--csv`` also exports every topic as ``OUT/<bag>/topics/<topic>.csv``: one row
+per message (``log_time_ns`` first), one column per field, nested fields
+joined with ``.``, arrays by index, and ``diagnostic_msgs/KeyValue`` lists by
+key (``status.0.values.power``), so pandas or a spreadsheet reads a run without
+ROS. ``--foxglove DIR`` writes a copy of one bag with ``/tf`` and
+``/tf_static`` added (:mod:`arm_graph.foxglove`).
+
+Exit status: 0 when every bag was reported, 2 for a bag that cannot be read
+(one line each).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+from .bag import BagError, read_bag, read_metadata
+from .bag_analysis import run_identity, run_log_from_bag
+
+PROG = "arm_bag_report"
+
+
+def _flatten(value, prefix: str, row: dict) -> None:
+    if isinstance(value, (bytes, bytearray)):
+        row[prefix] = value.hex()
+    elif isinstance(value, (list, tuple)):
+        if value and all(_is_key_value(v) for v in value):
+            for kv in value:
+                row[f"{prefix}.{kv.key}"] = kv.value
+        else:
+            for i, v in enumerate(value):
+                _flatten(v, f"{prefix}.{i}", row)
+    elif hasattr(value, "__slots__") and not isinstance(value, (str, int, float, bool)):
+        for name in value.__slots__:
+            _flatten(getattr(value, name), f"{prefix}.{name}" if prefix else name, row)
+    elif isinstance(value, float):
+        # repr: float64 fields read back bit-exactly.
+        row[prefix] = repr(value)
+    else:
+        row[prefix] = value
+
+
+def _is_key_value(v) -> bool:
+    return getattr(v, "__slots__", None) is not None and list(v.__slots__) == ["key", "value"]
+
+
+def flat_row(message) -> dict:
+    """One decoded message as ``{field.path: value}``."""
+    row: dict = {}
+    _flatten(message, "", row)
+    return row
+
+
+def topic_file_name(topic: str) -> str:
+    return topic.strip("/").replace("/", "__") + ".csv"
+
+
+def export_topics(bag: dict, folder: Path) -> list[Path]:
+    """``folder/<topic>.csv`` for every topic of a read bag; the files written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for topic, messages in sorted(bag.items()):
+        rows = [{"log_time_ns": t, **flat_row(m)} for t, m in messages]
+        columns = list(dict.fromkeys(key for row in rows for key in row)) or ["log_time_ns"]
+        path = folder / topic_file_name(topic)
+        with path.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=columns, lineterminator="\n")
+            writer.writeheader()
+            writer.writerows(rows)
+        written.append(path)
+    return written
+
+
+def _custom_data(path) -> dict:
+    path = Path(path)
+    return (read_metadata(path).get("custom_data") or {}) if path.is_dir() else {}
+
+
+def _recorded_span(bag: dict) -> float | None:
+    from arm_interfaces import topics
+
+    times = [t for t, _ in bag.get(topics.JOINT_STATES, [])]
+    return (max(times) - min(times)) / 1e9 if times else None
+
+
+def run_title(scenario: str, controller: str, supervisor: str | None, mode: str | None = None) -> str:
+    """A run's plot title; it names the supervisor when there is one (the variants are its)."""
+    return (f"{scenario} - {controller}" + (f", variants by the {supervisor} supervisor" if supervisor else "")
+            + (f" ({mode}, from the bag)" if mode else ""))
+
+
+def report_bag(path, out: Path, csv_topics: bool = False) -> tuple[dict, object]:
+    """Write one bag's report into ``out``; (metrics, RunLog)."""
+    from .experiment import DEFAULT_BAND, run_label, write_run
+
+    bag = read_bag(path)
+    ident = run_identity(bag, _custom_data(path))
+    log = run_log_from_bag(path, ident["control_period"] or 0.01, bag=bag)
+    scenario = ident["scenario"] or Path(path).name
+    controller = ident["controller"] or "unknown"
+    supervised = bool(log.decisions)
+    label = run_label(controller, ident["supervisor"] if supervised else None)
+    metrics = write_run(log, out, scenario, label, band=DEFAULT_BAND, wall_time=_recorded_span(bag),
+                        supervised=supervised,
+                        title=run_title(scenario, controller, ident["supervisor"] if supervised else None,
+                                        ident["mode"]))
+    if csv_topics:
+        export_topics(bag, out / "topics")
+    return metrics, log
+
+
+def _folder_names(bags: list[str]) -> list[str]:
+    """A distinct output folder name per bag (its folder name, numbered on a clash)."""
+    names, seen = [], {}
+    for b in bags:
+        name = Path(b).resolve().name.removesuffix(".mcap") or "bag"
+        seen[name] = seen.get(name, 0) + 1
+        names.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
+    return names
+
+
+def write_comparison(results: list[tuple[str, dict, object]], out: Path) -> str:
+    """``comparison.png``, ``summary.csv`` and ``summary.md`` of several reported bags; the table."""
+    from .experiment import DEFAULT_BAND, markdown_table, summary_rows
+    from .plotting import plot_comparison
+
+    names = [n for n, _, _ in results]
+    metrics = [m for _, m, _ in results]
+    scenarios = sorted({m["scenario"] for m in metrics})
+    plot_comparison({n: log for n, _, log in results}, out / "comparison.png",
+                    title=f"{', '.join(scenarios)}: end-effector error", band=DEFAULT_BAND)
+    rows = [{"bag": n, **row} for n, row in zip(names, summary_rows(metrics))]
+    fields = list(dict.fromkeys(key for row in rows for key in row))
+    with (out / "summary.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
+    table = markdown_table(metrics, labels=("bag", names))
+    (out / "summary.md").write_text(f"# {PROG} summary\n\n{table}")
+    return table
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog=PROG, description="Metrics, plots and tables of recorded runs from their bags "
+                                 "(what arm_experiment writes for a run), a comparison of several, CSV exports.")
+    ap.add_argument("bags", nargs="+", metavar="BAG", help="bag folders (or .mcap files)")
+    ap.add_argument("--out", required=True, help="folder for the report (created; existing files are replaced)")
+    ap.add_argument("--csv", action="store_true", help="also export every topic as a flat CSV")
+    ap.add_argument("--foxglove", default=None, metavar="DIR",
+                    help="write a copy of the (one) bag with /tf and /tf_static into the new bag folder DIR")
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.foxglove and len(args.bags) != 1:
+        print(f"{PROG}: error: --foxglove takes exactly one bag", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    results, failed = [], False
+    for name, path in zip(_folder_names(args.bags), args.bags):
+        try:
+            metrics, log = report_bag(path, out / name, args.csv)
+        except (BagError, ValueError, KeyError, OSError) as e:
+            print(f"{PROG}: error: {path}: {e}", file=sys.stderr)
+            failed = True
+            continue
+        results.append((name, metrics, log))
+        print(f"{name}: {metrics['scenario']} / {metrics['controller']}, {metrics['steps']} steps, "
+              f"{metrics['status']}; RMS ee error {1e3 * metrics['rms_ee_error']:.3f} mm -> {out / name}")
+    if len(results) > 1:
+        print(write_comparison(results, out), end="")
+    if args.foxglove and results:
+        from .foxglove import write_foxglove_bag
+
+        try:
+            info = write_foxglove_bag(args.bags[0], args.foxglove)
+        except (BagError, ValueError, OSError) as e:
+            print(f"{PROG}: error: {e}", file=sys.stderr)
+            return 2
+        print(f"foxglove: {info.folder} ({info.message_count} messages, /tf and /tf_static added)")
+    return 2 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
