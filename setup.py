@@ -20,6 +20,8 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("nn_controllers/config/*.yaml")),
         (f"share/{PACKAGE}/scenarios", glob("stanford_arm_sim/scenarios/*.yaml")),
+        (f"share/{PACKAGE}/urdf", ["urdf/stanford_arm.urdf"]),
+        (f"share/{PACKAGE}/foxglove", ["foxglove/nn_arm_control.json"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

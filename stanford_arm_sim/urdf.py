@@ -57,3 +57,34 @@ def stanford_arm_urdf(joints: int = 3, effort_limits=DEFAULT_EFFORT_LIMITS) -> s
         parent = f"link_{i}"
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+# The shipped copy, installed under share/nn_arm_control/urdf/ (test/plant/test_urdf_file.py
+# checks that it equals the generator's output).
+URDF_FILE = "urdf/stanford_arm.urdf"
+
+
+def main(argv=None) -> int:
+    """``python -m stanford_arm_sim.urdf [--check] [--out FILE]``: write (or check) the shipped URDF."""
+    import argparse
+    import sys
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser(prog="python -m stanford_arm_sim.urdf", description=main.__doc__)
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / URDF_FILE),
+                    help="file to write (default: the repository's urdf/stanford_arm.urdf)")
+    ap.add_argument("--check", action="store_true", help="exit 1 if the file differs from the generator's output")
+    args = ap.parse_args(argv)
+    text, path = stanford_arm_urdf(3), Path(args.out)
+    if args.check:
+        same = path.is_file() and path.read_text() == text
+        print(f"{path}: {'up to date' if same else 'differs from stanford_arm_urdf(3)'}")
+        return 0 if same else 1
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -122,6 +122,12 @@ def test_installed_layout(ws):
         == bundled_yaml("stanford_arm_sim/scenarios")
     assert sorted(p.name for p in (ws.prefix / "share" / PACKAGE / "config").glob("*.yaml")) \
         == bundled_yaml("nn_controllers/config")
+    # The URDF and the Foxglove layout, byte for byte the repository's.
+    for rel in ("urdf/stanford_arm.urdf", "foxglove/nn_arm_control.json"):
+        installed = ws.prefix / "share" / PACKAGE / rel
+        assert installed.is_file() and installed.read_bytes() == (REPO / rel).read_bytes(), installed
+    assert sorted(p.name for p in (ws.prefix / "share" / PACKAGE / "urdf").iterdir()) == ["stanford_arm.urdf"]
+    assert sorted(p.name for p in (ws.prefix / "share" / PACKAGE / "foxglove").iterdir()) == ["nn_arm_control.json"]
 
     lib = ws.prefix / "lib" / PACKAGE
     assert sorted(p.name for p in lib.iterdir()) == sorted(EXECUTABLES)

@@ -1,0 +1,175 @@
+"""The Foxglove copy of a bag, read back by an independent reader, and the shipped layout.
+
+/tf is decoded with the standard tf2_msgs/TFMessage definition (written out
+below, not the file's schema) by mcap_ros2's decoder, and the transforms are
+compared with the plant model's forward kinematics (Pinocchio in
+stanford_arm_sim/arm.py, and the closed-form kinematics) at sampled k.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from mcap.reader import make_reader
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
+
+from arm_graph.bag import bag_info, mcap_file, read_bag
+from arm_graph.foxglove import installed_description, rihs01
+from ros_harness import fresh_domain
+from stanford_arm_sim.arm import StanfordArm
+from stanford_arm_sim.kinematics import forward_position
+
+pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
+
+REPO = Path(__file__).resolve().parents[2]
+SEP = "=" * 80
+# tf2_msgs/msg/TFMessage and its dependencies as ROS 2 Jazzy defines them (fields only).
+STANDARD_TF_MESSAGE = "\n".join([
+    "geometry_msgs/TransformStamped[] transforms", SEP, "MSG: geometry_msgs/TransformStamped",
+    "std_msgs/Header header", "string child_frame_id", "Transform transform", SEP, "MSG: std_msgs/Header",
+    "builtin_interfaces/Time stamp", "string frame_id", SEP, "MSG: builtin_interfaces/Time", "int32 sec",
+    "uint32 nanosec", SEP, "MSG: geometry_msgs/Transform", "Vector3 translation", "Quaternion rotation", SEP,
+    "MSG: geometry_msgs/Vector3", "float64 x", "float64 y", "float64 z", SEP, "MSG: geometry_msgs/Quaternion",
+    "float64 x 0", "float64 y 0", "float64 z 0", "float64 w 1", ""])
+# The type hash of tf2_msgs/msg/TFMessage in ROS 2 Jazzy.
+JAZZY_TF_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("foxglove")
+    bag, fox = tmp / "run", tmp / "run_foxglove"
+    r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
+                        "--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules",
+                        "--duration", "0.5", "--bag", str(bag), "--quiet"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(bag), "--out", str(tmp / "report"),
+                        "--foxglove", str(fox)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return bag, fox
+
+
+def _matrix(t) -> np.ndarray:
+    """The 4x4 homogeneous matrix of a decoded geometry_msgs/Transform."""
+    x, y, z, w = t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w
+    m = np.eye(4)
+    m[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                 [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                 [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    m[:3, 3] = [t.translation.x, t.translation.y, t.translation.z]
+    return m
+
+
+def test_the_tf_hash_is_jazzys_and_the_method_reproduces_installed_hashes():
+    for type_name in ("geometry_msgs/msg/TransformStamped", "geometry_msgs/msg/PoseArray",
+                      "sensor_msgs/msg/JointState"):
+        package, _, name = type_name.split("/")
+        from arm_graph.bag import share_dir
+        stored = json.loads((share_dir(package) / "msg" / f"{name}.json").read_text())["type_hashes"][0]
+        assert rihs01(*installed_description(type_name)) == stored["hash_string"]
+    from arm_graph.foxglove import type_description_hash
+    assert type_description_hash() == JAZZY_TF_HASH
+
+
+def test_transforms_decode_with_the_standard_definition_and_equal_forward_kinematics(exported):
+    bag, fox = exported
+    decoder = DecoderFactory().decoder_for("cdr", Schema(id=1, name="tf2_msgs/msg/TFMessage", encoding="ros2msg",
+                                                         data=STANDARD_TF_MESSAGE.encode()))
+    tf, static = [], []
+    with open(mcap_file(fox), "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=["/tf", "/tf_static"], log_time_order=True):
+            (tf if channel.topic == "/tf" else static).append((message.log_time, decoder(message.data)))
+    assert len(static) == 1
+    fixed = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in static[0][1].transforms}
+    states = {}
+    for log_time, js in read_bag(bag)["/joint_states"]:
+        states.setdefault(js.header.stamp.sec * 10**9 + js.header.stamp.nanosec, (log_time, js))
+    samples = sorted(states)
+    assert len(tf) == len(samples) == 51
+    arm = StanfordArm(3)
+    for k in (0, 17, 33, 50):
+        log_time, js = states[samples[k]]
+        stamp_ns, msg = tf[k]
+        assert stamp_ns == log_time
+        moving = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in msg.transforms}
+        frames = {**fixed, **moving}
+        assert set(moving) == {"link_1_joint", "link_2_joint", "link_3_joint"}
+        q = np.array(js.position)
+        pin.framesForwardKinematics(arm.model, arm.data, q)
+        for i in (1, 2, 3):
+            chain, frame = np.eye(4), f"link_{i}"
+            while frame != "base_link":
+                parent, m = frames[frame]
+                chain, frame = m @ chain, parent
+            expected = arm.data.oMf[arm.model.getFrameId(f"link_{i}")].homogeneous
+            np.testing.assert_allclose(chain, expected, atol=1e-12, rtol=0)
+        np.testing.assert_allclose(chain[:3, 3], arm.tool_position(q), atol=1e-12, rtol=0)
+        np.testing.assert_allclose(chain[:3, 3], forward_position(q), atol=1e-9, rtol=0)
+
+
+def test_the_copy_is_a_consistent_rosbag2_bag_holding_every_original_message(exported):
+    bag, fox = exported
+    info = bag_info(fox)
+    original = bag_info(bag)
+    counts = {}
+    with open(mcap_file(fox), "rb") as f:
+        reader = make_reader(f)
+        raw = {}
+        for _, channel, message in reader.iter_messages(log_time_order=True):
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            raw.setdefault(channel.topic, []).append(bytes(message.data))
+        summary = reader.get_summary()
+    # A topic the recorder added but got no message on is listed with 0, in both.
+    counts.update({c.topic: 0 for c in summary.channels.values() if c.topic not in counts})
+    assert {t: i.message_count for t, i in info.topics.items()} == counts
+    assert info.message_count == sum(counts.values()) == original.message_count + counts["/tf"] \
+        + counts["/tf_static"] + counts["/tracking_error"]
+    assert info.duration_ns == original.duration_ns and info.starting_time_ns == original.starting_time_ns
+    assert info.topics["/tf"].type == "tf2_msgs/msg/TFMessage"
+    assert [q["durability"] for q in info.topics["/tf_static"].offered_qos_profiles] == ["transient_local"]
+    hashes = {c.topic: c.metadata["topic_type_hash"] for c in summary.channels.values()}
+    assert hashes["/tf"] == hashes["/tf_static"] == JAZZY_TF_HASH
+    with open(mcap_file(bag), "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            raw[channel.topic].remove(bytes(message.data))   # every original message, byte for byte
+    assert {t for t, left in raw.items() if left} == {"/tf", "/tf_static", "/tracking_error"}
+    assert info.topics.keys() - original.topics.keys() == {"/tf", "/tf_static", "/tracking_error"}
+    # y_d - y per sample, for the layout's error plots.
+    copy = read_bag(fox)
+    ref = {m.header.stamp.nanosec + 10**9 * m.header.stamp.sec: m.points[0].positions for _, m in copy["/reference"]}
+    for _, e in copy["/tracking_error"][::10]:
+        js = next(m for _, m in copy["/joint_states"] if m.header.stamp == e.header.stamp)
+        k = e.header.stamp.nanosec + 10**9 * e.header.stamp.sec
+        assert list(e.position) == [a - b for a, b in zip(ref[k], js.position)]
+
+
+def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported):
+    _, fox = exported
+    layout = json.loads((REPO / "foxglove" / "nn_arm_control.json").read_text())
+    panels = layout["configById"]
+    paths = [p["value"] for c in panels.values() for p in c.get("paths", [])]
+    paths += [c[key] for c in panels.values() for key in ("topicPath", "topicToRender") if key in c]
+    topics = set(bag_info(fox).topics)
+    used = {re.match(r"(/[\w/]+?)(?=\.|\{|$)", p).group(1) for p in paths}
+    assert used <= topics, used - topics
+    assert {"/joint_states", "/reference", "/tracking_error", "/arm_status", "/supervisor/decisions",
+            "/joint_1_controller/status"} <= used
+    for i, j in enumerate(("joint_1", "joint_2", "joint_3")):
+        assert f"/joint_states.position[{i}]" in paths and f"/reference.points[0].positions[{i}]" in paths
+        assert f"/tracking_error.position[{i}]" in paths and f"/joint_states.effort[{i}]" in paths
+        assert f'/{j}_controller/status.status[0].values[:]{{key=="variant"}}.value' in paths
+        assert f'/supervisor/decisions.status[:]{{name=="{j}"}}.message' in paths
+    urdf = [c["layers"]["urdf"] for c in panels.values() if "layers" in c]
+    assert urdf and urdf[0]["topic"] == "/robot_description"
+    # Every panel of the tree is configured, and every configured panel is in the tree.
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+    assert sorted(leaves(layout["layout"])) == sorted(panels)
