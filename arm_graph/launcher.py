@@ -157,8 +157,9 @@ def _die_with_parent() -> None:
 class Running:
     """A started node process whose output is relayed with a ``[name]`` prefix."""
 
-    def __init__(self, spec: NodeSpec, env: dict, quiet: bool):
+    def __init__(self, spec: NodeSpec, env: dict, quiet: bool, out=print):
         self.spec = spec
+        self._out = out
         self.tail: list[str] = []
         self.proc = subprocess.Popen([sys.executable, "-m", spec.module, "--ros-args", *spec.ros_args],
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -171,7 +172,7 @@ class Running:
             line = line.rstrip("\n")
             self.tail = (self.tail + [line])[-20:]
             if not quiet:
-                print(f"[{self.spec.name}] {line}", flush=True)
+                self._out(f"[{self.spec.name}] {line}")
 
     def stop(self, timeout: float) -> int:
         """SIGINT, then SIGKILL if it has not exited after ``timeout`` s; the exit code."""
@@ -186,9 +187,11 @@ class Running:
         return self.proc.returncode
 
 
-def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool) -> tuple[int, str]:
-    """Run the graph; (exit code, error message or '')."""
-    running = [Running(s, env, quiet) for s in specs]
+def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool,
+                  out=None) -> tuple[int, str]:
+    """Run the graph; (exit code, error message or ''). ``out`` prints the relayed node output."""
+    out = out or (lambda line: print(line, flush=True))
+    running = [Running(s, env, quiet, out) for s in specs]
     sim = running[-1]
     deadline = time.monotonic() + timeout
     error = ""
@@ -323,7 +326,7 @@ def main(argv=None) -> int:
             print(f"{name}  {description}")
         return 0
     try:
-        load_scenario(args.scenario)
+        scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         print(f"arm_launch: error: {exc}", file=sys.stderr)
         return 2
@@ -338,6 +341,10 @@ def main(argv=None) -> int:
     except RuntimeError as exc:
         print(f"arm_launch: error: {exc}", file=sys.stderr)
         return 1
+    # One live line (sample k of N, steps/s) on a terminal only; its monitor is one more subscriber.
+    progress = sys.stdout.isatty() and not args.composed
+    if progress:
+        args.extra_subscribers += 1
     with tempfile.TemporaryDirectory() as tmp:
         metrics_file = os.path.join(tmp, "metrics.json")
         specs = graph_nodes(args, metrics_file)
@@ -347,6 +354,16 @@ def main(argv=None) -> int:
               flush=True)
         if args.composed:
             code, error = run_composed(specs, env)
+        elif progress:
+            from arm_graph.progress_node import ProgressLine, SampleMonitor
+
+            steps = int(round((args.duration or scenario.duration) / args.control_period))
+            line = ProgressLine(sys.stdout, steps)
+            monitor = SampleMonitor(env, args.control_period, line).start()
+            try:
+                code, error = run_processes(specs, env, args.timeout, args.quiet, out=line.println)
+            finally:
+                monitor.stop()
         else:
             code, error = run_processes(specs, env, args.timeout, args.quiet)
         metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None

@@ -160,7 +160,8 @@ class JointControllerNode(Node):
             self.law.reset(obs)
             self.reset_done = True
         if self.scheduled and self._apply_scheduled(k):
-            self.get_logger().info(f"sample {k}: new parameters in force")
+            # Per-sample events are DEBUG: a supervised run switches dozens of times.
+            self.get_logger().debug(f"sample {k}: new parameters in force")
         out = self.law.step(obs)
         if not np.all(np.isfinite(out.effort)):
             self.get_logger().error(f"sample {k}: the law returned a non-finite effort {out.effort.tolist()}; "
