@@ -23,6 +23,26 @@ def _origin(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> str:
             .format(*xyz, *rpy))
 
 
+# Visual geometry only (Foxglove, RViz); dynamics use the inertials alone.
+VISUAL_RADIUS = 0.05
+
+
+def _visual(xyz, geometry: str) -> list[str]:
+    return ['    <visual>', f'      {_origin(xyz)}', f'      <geometry>{geometry}</geometry>', '    </visual>']
+
+
+def _moving_link(name: str, link) -> list[str]:
+    """The link a revolute joint moves, before its DH offset: a cylinder along z over the
+    offset d (the column of joint 1, the shoulder of joint 2), a sphere where d is 0."""
+    if link.kind != "revolute":
+        return [f'  <link name="{name}"/>']
+    if link.d:
+        shape = f'<cylinder radius="{VISUAL_RADIUS:.17g}" length="{abs(link.d):.17g}"/>'
+        return [f'  <link name="{name}">', *_visual((0.0, 0.0, link.d / 2), shape), '  </link>']
+    return [f'  <link name="{name}">', *_visual((0.0, 0.0, 0.0), f'<sphere radius="{VISUAL_RADIUS:.17g}"/>'),
+            '  </link>']
+
+
 def stanford_arm_urdf(joints: int = 3, effort_limits=DEFAULT_EFFORT_LIMITS) -> str:
     """URDF text of the first ``joints`` joints of the Stanford arm."""
     check_joint_count(joints)
@@ -45,14 +65,19 @@ def stanford_arm_urdf(joints: int = 3, effort_limits=DEFAULT_EFFORT_LIMITS) -> s
             f'effort="{effort_limits[i - 1]:.17g}" velocity="{DEFAULT_VELOCITY_LIMITS[i - 1]:.17g}"/>',
             f'    <dynamics damping="0" friction="0"/>',
             '  </joint>',
-            f'  <link name="{moving}"/>',
+            *_moving_link(moving, link),
             f'  <joint name="link_{i}_dh_offset" type="fixed">',
             f'    <parent link="{moving}"/>', f'    <child link="link_{i}"/>', f'    {fixed}',
             '  </joint>',
             f'  <link name="link_{i}">', '    <inertial>',
             f'      {_origin(link.com)}', f'      <mass value="{link.mass:.17g}"/>',
             '      <inertia ixx="{:.17g}" ixy="0" ixz="0" iyy="{:.17g}" iyz="0" izz="{:.17g}"/>'.format(*link.inertia),
-            '    </inertial>', '  </link>',
+            '    </inertial>',
+            # The boom of a prismatic joint: its full travel, behind the tip (frame i's origin).
+            *(_visual((0.0, 0.0, -link.upper / 2),
+                      f'<cylinder radius="{0.8 * VISUAL_RADIUS:.17g}" length="{link.upper:.17g}"/>')
+              if link.kind == "prismatic" else []),
+            '  </link>',
         ]
         parent = f"link_{i}"
     out.append("</robot>")

@@ -9,7 +9,12 @@
     <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="200" velocity="6"/>
     <dynamics damping="0" friction="0"/>
   </joint>
-  <link name="link_1_joint"/>
+  <link name="link_1_joint">
+    <visual>
+      <origin xyz="0 0 0.20599999999999999" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.050000000000000003" length="0.41199999999999998"/></geometry>
+    </visual>
+  </link>
   <joint name="link_1_dh_offset" type="fixed">
     <parent link="link_1_joint"/>
     <child link="link_1"/>
@@ -30,7 +35,12 @@
     <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="200" velocity="6"/>
     <dynamics damping="0" friction="0"/>
   </joint>
-  <link name="link_2_joint"/>
+  <link name="link_2_joint">
+    <visual>
+      <origin xyz="0 0 0.076999999999999999" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.050000000000000003" length="0.154"/></geometry>
+    </visual>
+  </link>
   <joint name="link_2_dh_offset" type="fixed">
     <parent link="link_2_joint"/>
     <child link="link_2"/>
@@ -63,5 +73,9 @@
       <mass value="4.25"/>
       <inertia ixx="2.5099999999999998" ixy="0" ixz="0" iyy="2.5099999999999998" iyz="0" izz="0.0060000000000000001"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.63500000000000001" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.040000000000000008" length="1.27"/></geometry>
+    </visual>
   </link>
 </robot>
