@@ -26,6 +26,10 @@ from .playback import Playback, PlayQos, load_playback
 PROG = "arm_bag_play"
 # Longest sleep between checks of the stop flag and progress updates.
 TICK_S = 0.05
+# After --wait-for is met: a writer counts a subscriber as matched before that
+# subscriber has matched the writer, and a volatile subscriber drops what comes
+# before; the first messages would be lost without this settle time.
+SETTLE_S = 0.5
 
 
 def _qos_profile(q: PlayQos):
@@ -91,7 +95,10 @@ class Player:
         pubs = list(self.publishers.values()) + ([self._clock_pub] if self._clock_pub else [])
         while not stop():
             if all(p.get_subscription_count() >= count for p in pubs):
-                return True
+                end = time.monotonic() + SETTLE_S
+                while not stop() and time.monotonic() < end:
+                    time.sleep(TICK_S)
+                return not stop()
             time.sleep(TICK_S)
         return False
 
@@ -132,7 +139,8 @@ def parse_args(argv):
     ap.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
                     help="also publish /clock, the recorded simulated time (default on)")
     ap.add_argument("--wait-for", type=int, default=0, metavar="N",
-                    help="hold the first message until every played topic has N subscribers")
+                    help="hold the first message until every played topic has N subscribers "
+                         "(then 0.5 s for them to finish matching)")
     args = ap.parse_args(argv)
     if not (args.rate > 0 and args.rate < float("inf")):
         ap.error("--rate must be positive")

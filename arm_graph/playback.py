@@ -155,6 +155,8 @@ def load_playback(path: str | os.PathLike, topics: list[str] | None = None, star
                 wanted.discard(CLOCK)
             raw = [(m.log_time, c.topic, bytes(m.data))
                    for _, c, m in reader.iter_messages(topics=sorted(wanted), log_time_order=True)]
+            # --start counts from the bag's first message, whichever topics are played.
+            bag_start = summary.statistics.message_start_time if summary.statistics else None
     except (McapError, EOFError, struct.error) as e:
         raise BagError(f"{mcap_path}: cannot read as a complete MCAP file ({e}); "
                        f"if its recorder was killed, run arm_bag_repair first") from e
@@ -162,7 +164,7 @@ def load_playback(path: str | os.PathLike, topics: list[str] | None = None, star
     play = Playback(bag=Path(path), topics=selected)
     if not raw:
         return play
-    first = raw[0][0] + int(round(start * 1e9))
+    first = (raw[0][0] if bag_start is None else min(bag_start, raw[0][0])) + int(round(start * 1e9))
     last = None if duration is None else first + int(round(duration * 1e9))
     latched_before: dict[str, deque] = {}
     window = []

@@ -144,15 +144,21 @@ def test_window_topics_and_latched_messages(source_bag):
     assert len(full.messages) == sum(len(v) for v in original.values())
     assert full.topics["/robot_description"].qos.durability == "transient_local"
     assert full.topics["/joint_states"].qos.reliability == "reliable"
-    part = load_playback(source_bag, topics=["/joint_states"], start=0.5, duration=0.4)
+    # --start counts from the bag's first message; the run starts some time after it.
+    first = min(t for msgs in original.values() for t, _ in msgs)
+    start = (original["/joint_states"][0][0] - first) / 1e9 + 0.3
+    part = load_playback(source_bag, topics=["/joint_states"], start=start, duration=0.4)
     states = [m for m in part.messages if m.topic == "/joint_states"]
-    # 0.4 s of a 100 Hz realtime recording, give or take the recorder's jitter.
-    assert 30 <= len(states) <= 50
+    begin = first + int(round(start * 1e9))
+    expected = [d for t, d in original["/joint_states"] if begin <= t < begin + 400_000_000]
+    assert [m.data for m in states] == expected and len(expected) >= 10
     assert all(0 <= m.offset_ns < 0.4e9 for m in part.messages)
     assert set(part.topics) == {"/joint_states", "/clock"}   # --clock (default) keeps /clock
     assert set(load_playback(source_bag, topics=["/joint_states"], clock=False).topics) == {"/joint_states"}
     # A latched topic starting later still delivers its last message(s), at the start.
-    late = load_playback(source_bag, start=1.0)
+    after_description = (original["/robot_description"][-1][0] - first) / 1e9 + 0.3
+    late = load_playback(source_bag, start=after_description)
+    assert late.messages
     at_start = [m for m in late.messages if m.offset_ns == 0]
     assert [m.data for m in at_start if m.topic == "/robot_description"] == \
         [d for _, d in original["/robot_description"]][-1:]
