@@ -101,6 +101,29 @@ def run_title(scenario: str, controller: str, supervisor: str | None, mode: str 
             + (f" ({mode}, from the bag)" if mode else ""))
 
 
+def completeness_warnings(bag: dict, log) -> list[str]:
+    """What the bag lacks of the run it records: samples without a joint's command, controllers
+    whose status topic the recorder did not get (it matched their publishers late or never)."""
+    import numpy as np
+
+    from arm_interfaces import topics
+
+    controlled = int(np.all(np.isfinite(log.position), axis=1).sum()) - 1
+    out = []
+    for i, joint in enumerate(log.joint_names):
+        missing = int(np.isnan(log.command[:controlled, i]).sum())
+        if missing:
+            out.append(f"{joint}: no recorded command for {missing} of {controlled} samples")
+    for topic in sorted(t for t in bag if t.endswith("/status") and t.count("/") == 2):
+        got = len({m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in bag[topic]})
+        if got < controlled:
+            out.append(f"{topic}: {got} of {controlled} samples recorded")
+    if log.decisions and len({d[0] for d in log.decisions}) < controlled:
+        out.append(f"{topics.SUPERVISOR_DECISIONS}: decisions of {len({d[0] for d in log.decisions})} "
+                   f"of {controlled} samples recorded")
+    return out
+
+
 def report_bag(path, out: Path, csv_topics: bool = False) -> tuple[dict, object]:
     """Write one bag's report into ``out``; (metrics, RunLog)."""
     from .experiment import DEFAULT_BAND, run_label, write_run
@@ -118,6 +141,9 @@ def report_bag(path, out: Path, csv_topics: bool = False) -> tuple[dict, object]
                                         ident["mode"]))
     if csv_topics:
         export_topics(bag, out / "topics")
+    for warning in completeness_warnings(bag, log):
+        print(f"{PROG}: warning: {path}: {warning}; the columns and plots from it are incomplete",
+              file=sys.stderr)
     return metrics, log
 
 

@@ -115,10 +115,14 @@ def _plot_variants(ax, log, i: int) -> None:
     joint = log.joint_names[i]
     v = np.asarray(log.variant)[:, i]
     ax.plot(log.t, v, "tab:purple", lw=1.4, drawstyle="steps-post")
-    for k, j, variant, source, _ in log.decisions:
+    sources = {d[3] for d in log.decisions}
+    # One source (the classifier) says nothing per switch: it goes in the title instead.
+    for k, j, variant, source, _ in log.decisions if len(sources) > 1 else ():
         if j == joint and k + 1 < len(v) and v[k] != v[k + 1] and v[k + 1] == variant:
             ax.annotate(source, (log.t[k + 1], variant), xytext=(2, 4), textcoords="offset points",
                         fontsize="x-small", rotation=60, color="tab:purple")
+    if len(sources) == 1:
+        ax.set_title(f"variants decided by: {next(iter(sources))}", fontsize="small")
     ax.set_ylim(0.5, 3.9)
     ax.set_yticks([1, 2, 3])
     ax.set_ylabel("MRAC variant in force")

@@ -108,3 +108,32 @@ def test_an_unreadable_bag_is_one_line_exit_2(runs, tmp_path):
                         str(tmp_path / "out")], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert "no such bag" in r.stderr
+
+
+def test_a_bag_missing_a_controllers_messages_is_reported_as_incomplete(runs, tmp_path):
+    """The recorder can miss a node it matched late; the report says so instead of plotting gaps silently."""
+    from mcap.reader import make_reader
+
+    from arm_graph.bag import BagWriter, TopicSpec, mcap_file
+
+    tmp, _ = runs
+    source, copy = tmp / "supervised", tmp_path / "incomplete"
+    with open(mcap_file(source), "rb") as f, BagWriter(copy) as w:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        for c in summary.channels.values():
+            s = summary.schemas[c.schema_id]
+            w.add_topic(TopicSpec(c.topic, s.name, c.metadata["offered_qos_profiles"],
+                                  c.metadata["topic_type_hash"], s.data.decode()))
+        for _, c, m in reader.iter_messages(log_time_order=True):
+            if c.topic != "/joint_2_controller/status":
+                w.write(c.topic, m.log_time, m.data)
+    from arm_graph.bag import read_metadata
+    assert read_metadata(copy)["topics_with_message_count"]
+    r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(copy), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "warning" in r.stderr and "/joint_2_controller/status: 0 of 60 samples recorded" in r.stderr
+    full = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(source), "--out", str(tmp_path / "o2")],
+                          capture_output=True, text=True, timeout=120)
+    assert full.returncode == 0 and "warning" not in full.stderr, full.stderr
