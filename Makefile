@@ -16,6 +16,8 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
+# On your ROS_DOMAIN_ID (0 when unset), as ROS launchers run: a second shell of the same
+# environment sees the graph (`arm_launch --isolated` would claim a private domain).
 demo: $(STAMP)
 	$(BIN)/arm_launch --scenario composite --controller mrac2 --supervisor classifier --bag bags/demo --overwrite --plot bags/demo.png
 
