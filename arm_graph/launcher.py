@@ -1,8 +1,13 @@
 """``arm_launch``: start the whole graph for one scenario, wait for it, stop it cleanly.
 
 Every node is its own process (``--composed``: all of them in this process on
-one executor), on a DDS domain of its own with localhost-only discovery, so
-two launches never hear each other. Start order: recorder, controllers,
+one executor). As any ROS 2 launcher, it runs them on the domain of the shell
+it was started from (``ROS_DOMAIN_ID``, 0 when unset) with that shell's
+discovery settings (``ROS_AUTOMATIC_DISCOVERY_RANGE``, ``ROS_STATIC_PEERS``), so
+``ros2 node list`` in a second shell of the same environment sees the graph.
+``--isolated`` instead claims a domain no other launch or test on this machine
+holds, with localhost-only discovery, so that parallel runs never hear each
+other (the tests and the benchmark use it). Start order: recorder, controllers,
 simulator; the simulator waits until all of them are matched (and each
 controller and the supervisor subscribe to its samples only once their own
 publishers have matched every subscriber counted here), runs the scenario and
@@ -95,8 +100,12 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
     common = _p("control_period", o.control_period)
     specs = []
     if o.bag:
+        # What the run is, in metadata.yaml (custom_data), for arm_bag_report.
+        run = {"scenario": o.scenario, "controller": o.controller, "supervisor": o.supervisor or "",
+               "mode": o.mode, "control_period": repr(float(o.control_period))}
         specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node", "bag_recorder",
-                              _p("output", os.path.abspath(o.bag)) + _p("overwrite", o.overwrite)))
+                              _p("output", os.path.abspath(o.bag)) + _p("overwrite", o.overwrite)
+                              + _p("custom_data", json.dumps([f"{k}={v}" for k, v in run.items()]))))
     joints = [None] if cls.centralized else list(names)
     supervised = o.supervisor is not None
     recorded = 1 if o.bag else 0
@@ -176,7 +185,7 @@ def lock_domain(d: int) -> None:
     if not _try_lock(d):
         raise ValueError(f"ROS_DOMAIN_ID {d} is in use by another arm_launch or test on this machine "
                          "(two graphs on one domain mix their messages); choose another --domain-id "
-                         "or leave it out for a free one")
+                         "(or ROS_DOMAIN_ID), or pass --isolated for a free one")
 
 
 def isolated_env(domain_id: int | None) -> dict:
@@ -186,8 +195,29 @@ def isolated_env(domain_id: int | None) -> dict:
         domain_id = claim_domain()
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # Static peers would reach beyond localhost; an isolated graph has none.
+    env.pop("ROS_STATIC_PEERS", None)
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
+
+
+def user_env(domain_id: int | None) -> dict:
+    """This process's environment as the user set it up: ``ROS_DOMAIN_ID`` from ``domain_id``,
+    else from the environment, else 0 (the ROS 2 default); discovery settings untouched."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else env_domain_id())
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def env_domain_id() -> int:
+    """The environment's ``ROS_DOMAIN_ID`` (0 when unset or empty); ValueError if it is not one."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return 0
+    if not text.isdigit() or not 0 <= int(text) <= 232:
+        raise ValueError(f"ROS_DOMAIN_ID={text!r} in the environment is not a domain id in 0..232")
+    return int(text)
 
 
 def _die_with_parent() -> None:
@@ -204,8 +234,9 @@ def _die_with_parent() -> None:
 class Running:
     """A started node process whose output is relayed with a ``[name]`` prefix."""
 
-    def __init__(self, spec: NodeSpec, env: dict, quiet: bool):
+    def __init__(self, spec: NodeSpec, env: dict, quiet: bool, out=print):
         self.spec = spec
+        self._out = out
         self.tail: list[str] = []
         self.proc = subprocess.Popen([sys.executable, "-m", spec.module, "--ros-args", *spec.ros_args],
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -218,7 +249,7 @@ class Running:
             line = line.rstrip("\n")
             self.tail = (self.tail + [line])[-20:]
             if not quiet:
-                print(f"[{self.spec.name}] {line}", flush=True)
+                self._out(f"[{self.spec.name}] {line}")
 
     def stop(self, timeout: float) -> int:
         """SIGINT, then SIGKILL if it has not exited after ``timeout`` s; the exit code."""
@@ -265,14 +296,16 @@ def _stop_all(runs: list[Running], timeout: float) -> dict:
     return {r.spec.name: r.proc.returncode for r in runs}
 
 
-def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool) -> tuple[int, str]:
-    """Run the graph; (exit code, error message or '')."""
+def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool,
+                  out=None) -> tuple[int, str]:
+    """Run the graph; (exit code, error message or ''). ``out`` prints the relayed node output."""
+    out = out or (lambda line: print(line, flush=True))
     running: list[Running] = []
     deadline = time.monotonic() + timeout
     error = ""
     try:
         for s in specs:
-            running.append(Running(s, env, quiet))
+            running.append(Running(s, env, quiet, out))
         sim = running[-1]
         while sim.proc.poll() is None:
             dead = [r for r in running[:-1] if r.proc.poll() is not None]
@@ -303,7 +336,11 @@ def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool)
 
 def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
     """All nodes in this process, on one executor (the same node classes)."""
-    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
+    for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+        if k in env:
+            os.environ[k] = env[k]
+        else:
+            os.environ.pop(k, None)
     from arm_interfaces.node_runtime import run
 
     def make():
@@ -364,7 +401,11 @@ def parse_args(argv):
     ap.add_argument("--params-file", default=None, help="controller parameter file (ROS 2 --params-file format)")
     ap.add_argument("--control-period", type=float, default=0.01, help="sampling period T (s)")
     ap.add_argument("--domain-id", type=int, default=None,
-                    help="ROS_DOMAIN_ID (default: one no other launch or test on this machine holds)")
+                    help="ROS_DOMAIN_ID (default: the environment's, 0 when unset; with --isolated: "
+                         "one no other launch or test on this machine holds)")
+    ap.add_argument("--isolated", action="store_true",
+                    help="run on a private domain with localhost-only discovery, so that parallel "
+                         "runs never hear each other (the tests and the benchmark use it)")
     ap.add_argument("--timeout", type=float, default=None,
                     help=f"give up after this many seconds (default {DEFAULT_TIMEOUT_S:g}; not with --composed)")
     ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
@@ -429,16 +470,27 @@ def main(argv=None) -> int:
     except ValueError as exc:   # ScenarioError is one
         print(f"arm_launch: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    if args.domain_id is not None:
-        try:
-            lock_domain(args.domain_id)
-        except ValueError as exc:
-            print(f"arm_launch: error: {exc}", file=sys.stderr)
-            return 2
+    try:
+        if args.isolated:
+            env = isolated_env(args.domain_id)   # a claimed domain is held already; an explicit one is locked
+            if args.domain_id is not None:
+                lock_domain(args.domain_id)
+        else:
+            env = user_env(args.domain_id)
+            lock_domain(int(env["ROS_DOMAIN_ID"]))
+    except ValueError as exc:
+        print(f"arm_launch: error: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:
+        print(f"arm_launch: error: {exc}", file=sys.stderr)
+        return 1
     for note in plan.notes:
         print(f"arm_launch: note: {note}", file=sys.stderr)
     timeout = DEFAULT_TIMEOUT_S if args.timeout is None else args.timeout
-    env = isolated_env(args.domain_id)
+    # One live line (sample k of N, steps/s) on a terminal only; its monitor is one more subscriber.
+    progress = sys.stdout.isatty() and not args.composed
+    if progress:
+        args.extra_subscribers += 1
     stop_signals = (signal.SIGTERM, signal.SIGHUP)
     previous = {sig: signal.signal(sig, _on_sigterm) for sig in stop_signals}
     stopped_by, metrics = None, None
@@ -448,9 +500,20 @@ def main(argv=None) -> int:
             specs = graph_nodes(GraphOptions.from_args(args), metrics_file)
             print(f"arm_launch: {args.scenario} with {args.controller}, {args.mode}, "
                   f"{'composed' if args.composed else f'{len(specs)} processes'}, "
-                  f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}", flush=True)
+                  f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}" + (" (isolated, localhost only)" if args.isolated else ""),
+                  flush=True)
             if args.composed:
                 code, error = run_composed(specs, env)
+            elif progress:
+                from arm_graph.progress_node import ProgressLine, SampleMonitor
+
+                steps = plan.scenarios[0].steps(args.control_period)
+                line = ProgressLine(sys.stdout, steps)
+                monitor = SampleMonitor(env, args.control_period, line).start()
+                try:
+                    code, error = run_processes(specs, env, timeout, args.quiet, out=line.println)
+                finally:
+                    monitor.stop()
             else:
                 code, error = run_processes(specs, env, timeout, args.quiet)
             metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
@@ -474,12 +537,14 @@ def main(argv=None) -> int:
         code, error = 1, "the simulator wrote no metrics"
     if args.plot and code == 0:
         from arm_graph.bag_analysis import read_run_from_bag
+        from arm_graph.bag_report import run_title
         from arm_graph.plotting import plot_run
         log, foreign = read_run_from_bag(args.bag, args.control_period)
         if foreign:
             print(f"arm_launch: note: {foreign} /joint_states messages in the bag were not the simulator's "
                   f"and are left out of the plot", file=sys.stderr)
-        plot_run(log, args.plot, title=f"{args.scenario} - {args.controller} ({args.mode}, from the bag)")
+        supervisor = args.supervisor if args.supervisor != "off" else None
+        plot_run(log, args.plot, title=run_title(args.scenario, args.controller, supervisor, args.mode))
         print(f"plot: {args.plot}")
     if args.bag:
         print(f"bag: {args.bag}")

@@ -14,7 +14,8 @@ pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 
 def launch(*args, timeout=180):
-    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()), *args],
+    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
+                           *args],
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -44,7 +45,7 @@ def test_bad_arguments_exit_2_with_one_line(args, needle):
 
 
 def launch_in(cwd, *args, timeout=180):
-    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()), *args],
+    return subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()), *args],
                           capture_output=True, text=True, timeout=timeout, cwd=cwd)
 
 
@@ -171,7 +172,7 @@ def test_no_node_outlives_a_killed_launcher(tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()),
+    proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                              "--scenario", "composite", "--duration", "60", "--mode", "realtime"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     children = []
@@ -214,7 +215,7 @@ def test_an_explicit_domain_held_by_another_launch_is_refused():
                                "sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         taken = int(holder.stdout.readline())
-        r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(taken),
+        r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(taken),
                             "--scenario", "step", "--duration", "0.1", "--quiet"],
                            capture_output=True, text=True, timeout=60)
     finally:
@@ -231,7 +232,7 @@ class _Started:
     def __init__(self, *args, env=None):
         import threading
 
-        self.proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--domain-id", str(fresh_domain()),
+        self.proc = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                                       "--scenario", "composite", "--mode", "realtime", "--duration", "60", *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         self.lines, self.err = [], []
