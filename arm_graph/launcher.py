@@ -70,8 +70,12 @@ class GraphOptions:
 
 
 def _p(name, value) -> list:
+    """``-p name:=value`` with ``value`` written so that rcl, which reads it as YAML, gets it back:
+    text stays text, a list of strings is a string array."""
     if isinstance(value, bool):
         value = "true" if value else "false"
+    elif isinstance(value, (list, tuple)):
+        value = json.dumps([str(x) for x in value])   # a YAML flow sequence of quoted strings
     elif isinstance(value, str):
         import yaml
 
@@ -105,7 +109,7 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
                "mode": o.mode, "control_period": repr(float(o.control_period))}
         specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node", "bag_recorder",
                               _p("output", os.path.abspath(o.bag)) + _p("overwrite", o.overwrite)
-                              + _p("custom_data", json.dumps([f"{k}={v}" for k, v in run.items()]))))
+                              + _p("custom_data", [f"{k}={v}" for k, v in run.items()])))
     joints = [None] if cls.centralized else list(names)
     supervised = o.supervisor is not None
     recorded = 1 if o.bag else 0
@@ -115,7 +119,8 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
         node = controller_node_name(o.controller, joint)
         ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", o.controller) + common
         ros += _p("required_command_subscribers", 1 + recorded) + \
-            _p("required_status_subscribers", recorded + int(supervised))
+            _p("required_status_subscribers", recorded + int(supervised)) + \
+            _p("required_parameter_event_subscribers", recorded)
         if o.params_file or Path(params_file).exists():
             ros += ["--params-file", str(params_file)]
         specs.append(NodeSpec(node, "nn_controllers.controller_node", "joint_controller", ros))

@@ -7,10 +7,11 @@ effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
 ``/<node>/status``. A repeated sample (the simulator re-sends one that seemed
 lost) gets the cached answer again, so the law steps exactly once per sample.
 
-With ``required_command_subscribers`` / ``required_status_subscribers`` set
-(the launcher sets them), the node subscribes to the samples only once its
-command and status publishers have matched that many subscribers (the
-simulator, the recorder, the supervisor). The simulator waits for the
+With ``required_command_subscribers`` / ``required_status_subscribers`` /
+``required_parameter_event_subscribers`` set (the launcher sets them), the node
+subscribes to the samples only once its command, status and parameter-event
+publishers have matched that many subscribers (the simulator, the recorder, the
+supervisor). The simulator waits for the
 controllers' subscriptions, so nothing a controller publishes for sample 0 can
 be lost to a subscriber that was still being matched.
 
@@ -97,7 +98,8 @@ class JointControllerNode(Node):
                         "controls (-1: the next); set it before, or atomically with, the change",
             integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)]))
         for name, who in (("required_command_subscribers", "/joint_commands (the simulator, the recorder)"),
-                          ("required_status_subscribers", "its status topic (the recorder, the supervisor)")):
+                          ("required_status_subscribers", "its status topic (the recorder, the supervisor)"),
+                          ("required_parameter_event_subscribers", "its /parameter_events (the recorder)")):
             self.declare_parameter(name, 0, ParameterDescriptor(
                 description=f"matched subscribers of {who} to wait for before subscribing to the samples",
                 read_only=True, integer_range=[IntegerRange(from_value=0, to_value=64, step=1)]))
@@ -123,9 +125,14 @@ class JointControllerNode(Node):
 
     # -- start-up ----------------------------------------------------------
     def _ready_to_join(self) -> bool:
+        # rclpy's Node keeps its /parameter_events publisher private; it is the one whose
+        # events (a variant switch) the bag must hold, so its matches are counted too.
+        events = self._parameter_event_publisher
         return (self.pub_cmd.get_subscription_count() >= self.get_parameter("required_command_subscribers").value
                 and self.pub_status.get_subscription_count()
-                >= self.get_parameter("required_status_subscribers").value)
+                >= self.get_parameter("required_status_subscribers").value
+                and events.get_subscription_count()
+                >= self.get_parameter("required_parameter_event_subscribers").value)
 
     def _join_when_ready(self) -> None:
         if self._ready_to_join():

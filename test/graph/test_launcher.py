@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -208,16 +209,22 @@ def test_string_parameters_reach_the_nodes_as_text():
     assert "scenario:=composite" in specs["arm_sim"].ros_args
 
 
-def test_an_explicit_domain_held_by_another_launch_is_refused():
+@pytest.mark.parametrize("how", ["--isolated --domain-id", "--domain-id", "ROS_DOMAIN_ID"])
+def test_a_domain_held_by_another_launch_is_refused(how):
+    """Two graphs on one domain mix their messages: whether the domain is chosen with
+    ``--domain-id`` (isolated or not) or comes from the shell's ROS_DOMAIN_ID, a domain another
+    launch holds is refused before any node starts."""
     holder = subprocess.Popen([sys.executable, "-c", "import sys, time\n"
                                "from arm_graph.launcher import claim_domain\n"
                                "print(claim_domain(), flush=True)\n"
                                "sys.stdin.read()"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         taken = int(holder.stdout.readline())
-        r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(taken),
+        env = dict(os.environ, ROS_DOMAIN_ID=str(taken)) if how == "ROS_DOMAIN_ID" else None
+        choice = [] if how == "ROS_DOMAIN_ID" else how.split() + [str(taken)]
+        r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", *choice,
                             "--scenario", "step", "--duration", "0.1", "--quiet"],
-                           capture_output=True, text=True, timeout=60)
+                           capture_output=True, text=True, timeout=60, env=env)
     finally:
         holder.stdin.close()
         holder.wait(10)
@@ -295,3 +302,29 @@ def test_sigterm_says_why_it_stopped_and_cleans_up(tmp_path):
     assert "arm_launch: error: stopped by SIGTERM" in err, err
     assert "Traceback" not in out + err
     assert [p.name for p in tmp.iterdir() if p.name.startswith("arm_launch_")] == []
+
+
+def _ros_params(spec) -> dict:
+    args = spec.ros_args
+    return dict(b.split(":=", 1) for a, b in zip(args, args[1:]) if a == "-p")
+
+
+@pytest.mark.parametrize("argv, commands, statuses, decisions", [
+    (["--controller", "pid"], "1", "0", None),
+    (["--controller", "pid", "--bag", "b"], "2", "1", None),
+    (["--controller", "mrac2", "--supervisor", "rules", "--bag", "b"], "2", "2", "2"),
+    (["--controller", "mrac2", "--supervisor", "rules", "--mode", "realtime"], "1", "1", "0"),
+])
+def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, statuses, decisions):
+    """No ROS here: the counts the launcher hands the controllers and the supervisor (the
+    simulator, the recorder, the supervisor as subscribers of what they publish)."""
+    from arm_graph.launcher import GraphOptions, graph_nodes, parse_args
+
+    specs = graph_nodes(GraphOptions.from_args(parse_args(argv)), "metrics.json")
+    ctrl = [_ros_params(s) for s in specs if s.module == "nn_controllers.controller_node"]
+    assert len(ctrl) == 3
+    for p in ctrl:
+        assert (p["required_command_subscribers"], p["required_status_subscribers"]) == (commands, statuses)
+        assert p["required_parameter_event_subscribers"] == ("1" if "--bag" in argv else "0")
+    sup = [_ros_params(s) for s in specs if s.module == "rule_supervisor.supervisor_node"]
+    assert [p["required_subscribers"] for p in sup] == ([] if decisions is None else [decisions])

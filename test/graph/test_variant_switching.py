@@ -55,10 +55,13 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
          "--extra-subscribers", "1"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         with probe_node(domain) as (node, ex):
-            # The recorder must already hear /parameter_events, or the requests below are not in the bag.
-            spin_until(ex, lambda: any(i.node_name == topics.RECORDER_NODE for i in
-                                       node.get_subscriptions_info_by_topic(topics.PARAMETER_EVENTS)),
-                       60, "the recorder on /parameter_events")
+            # The recorder must already hear every controller's /parameter_events, or the requests
+            # below are not in the bag: a controller joins the run (subscribes to /joint_states)
+            # only once its parameter-event publisher has matched the recorder.
+            controllers = {f"{j}_controller" for j in ("joint_1", "joint_2", "joint_3")}
+            spin_until(ex, lambda: controllers <= {i.node_name for i in
+                                                   node.get_subscriptions_info_by_topic(topics.JOINT_STATES)},
+                       60, "every controller to join the run")
             for k, joint, variant in CHANGES:
                 result = _set(node, ex, f"{joint}_controller", [_int("apply_at_sample", k), _int("variant", variant)])
                 assert result.successful, result.reason
