@@ -44,7 +44,8 @@ experiment: $(STAMP)
 chapter3: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter3 --out docs/chapter3 --report docs/chapter3_report.md
 
-chapter4: $(STAMP)
+# Both Chapter 4 pages: the SISO examples (4.1-4.5) and the dnn arm controller of Sec. 4.5.
+chapter4: $(STAMP) chapter4-arm
 	$(BIN)/python -m arm_studies.chapter4 --out docs/chapter4 --report docs/chapter4_report.md
 
 classifier: $(STAMP)
