@@ -31,3 +31,10 @@ def test_readme_names_every_executable():
     setup = (ROOT / "setup.py").read_text()
     for exe in re.findall(r'"(\w+) = [\w.]+:main"', setup):
         assert f"`{exe}`" in README, exe
+
+
+def test_the_folder_make_demo_writes_into_ships():
+    """`make demo` plots to bags/demo.png, and the launcher refuses an output in a folder that
+    does not exist (checked before the run), so bags/ must be there in a fresh clone."""
+    assert "--plot bags/demo.png" in (ROOT / "Makefile").read_text()
+    assert (ROOT / "bags" / "README.md").is_file()
