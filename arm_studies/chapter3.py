@@ -59,6 +59,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from arm_studies.jsonable import finite
 from stanford_arm_sim.dh import STANFORD_DH, joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import Scenario, load_scenario
@@ -597,17 +598,6 @@ def table_page(metrics: list[dict], band: float) -> str:
             f"the end-effector error stays below {1e3 * band:g} mm (0: never above it; never: above it at the end). Saturated samples: "
             f"samples whose command exceeded the joint's effort limit, per joint.\n\n"
             + table_markdown(metrics))
-
-
-def finite(obj):
-    """``obj`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [finite(v) for v in obj]
-    return obj
 
 
 def _md_table(header: list[str], rows: list[list]) -> str:

@@ -53,6 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_studies.jsonable import finite
 from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
 from nn_controllers.networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
                                                     StaticLearner, identify, parameters)
@@ -969,17 +970,6 @@ def without_traces(obj):
         return {k: without_traces(v) for k, v in obj.items() if not (is_run and k in TRACES)}
     if isinstance(obj, list):
         return [without_traces(v) for v in obj]
-    return obj
-
-
-def finite(obj):
-    """``obj`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [finite(v) for v in obj]
     return obj
 
 

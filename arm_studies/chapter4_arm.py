@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_studies.jsonable import finite
 from arm_graph.plotting import plot_comparison
 from nn_controllers import train_dnn
 from nn_controllers.dnn import DnnConfig, default_weights_file
@@ -225,17 +226,6 @@ def no_recurrence(scenarios) -> dict:
     return {"command": doc["command"],
             "training_mse": {j: doc["joints"][j]["training"]["dynamic"]["mse_after_training"] for j in JOINTS},
             "runs": runs}
-
-
-def finite(obj):
-    """``obj`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [finite(v) for v in obj]
-    return obj
 
 
 def _mm(x) -> str:

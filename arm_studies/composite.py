@@ -68,7 +68,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from arm_studies.chapter3 import MOTOR_MRAC, finite
+from arm_studies.chapter3 import MOTOR_MRAC
+from arm_studies.jsonable import finite
 from nn_controllers.engine import ParameterChange, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from stanford_arm_sim.dh import joint_names as arm_joint_names

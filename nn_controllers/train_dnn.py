@@ -66,6 +66,7 @@ from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
+from .generated_file import check_regenerated
 from .dnn import (FORMAT, TABLE_4_1, TABLE_4_2, VERSION, Delays, JointModel, Regressors, _DynamicNet, _StaticNet,
                   default_weights_file)
 from .networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
@@ -341,22 +342,7 @@ def main(argv=None) -> int:
         return 2
     elapsed = time.perf_counter() - start
     if args.check:
-        if not out.is_file():
-            print(f"{PROG}: {out} does not exist", file=sys.stderr)
-            return 1
-        old = out.read_text()
-        if old != text:
-            try:
-                a, b = json.loads(old), json.loads(text)
-                keys = [k for k in dict.fromkeys(list(a) + list(b)) if a.get(k) != b.get(k)]
-            except json.JSONDecodeError:
-                keys = ["(the file is not JSON)"]
-            print(f"{PROG}: {out} differs from what `{command_of(config)}` generates (in: {', '.join(keys)}); "
-                  "regenerate it with that command", file=sys.stderr)
-            return 1
-        if not args.quiet:
-            print(f"{PROG}: {out} is reproduced byte for byte by `{command_of(config)}` ({elapsed:.1f} s)")
-        return 0
+        return check_regenerated(PROG, out, text, command_of(config), elapsed, args.quiet)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
     if not args.quiet:

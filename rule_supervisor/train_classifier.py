@@ -73,6 +73,7 @@ from stanford_arm_sim.scenario import load_scenario
 from .base import Decision, Supervisor
 from .classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
                          default_weights_file, feature_names, features)
+from nn_controllers.generated_file import check_regenerated
 from nn_controllers.networks.mlp import InputScaler, Mlp
 from .registry import build_supervisor
 from nn_controllers.networks.training import BackpropTrainer, RlsTrainer
@@ -365,22 +366,7 @@ def main(argv=None) -> int:
         return 2
     elapsed = time.perf_counter() - start
     if args.check:
-        if not out.is_file():
-            print(f"{PROG}: {out} does not exist", file=sys.stderr)
-            return 1
-        old = out.read_text()
-        if old != text:
-            try:
-                a, b = json.loads(old), json.loads(text)
-                keys = [k for k in dict.fromkeys(list(a) + list(b)) if a.get(k) != b.get(k)]
-            except json.JSONDecodeError:
-                keys = ["(the file is not JSON)"]
-            print(f"{PROG}: {out} differs from what `{_command(config)}` generates (in: {', '.join(keys)}); "
-                  f"regenerate it with that command", file=sys.stderr)
-            return 1
-        if not args.quiet:
-            print(f"{PROG}: {out} is reproduced byte for byte by `{_command(config)}` ({elapsed:.1f} s)")
-        return 0
+        return check_regenerated(PROG, out, text, _command(config), elapsed, args.quiet)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
     if not args.quiet:

@@ -1,0 +1,32 @@
+"""``--check`` of a bundled file that a command generates (trained weights, data sets).
+
+The trainers (``arm_train_dnn``, ``arm_train_classifier``) regenerate their JSON
+file deterministically; ``--check`` compares the regenerated text with the
+committed file byte for byte and, when they differ, names the top-level keys
+that differ and the command that regenerates the file.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def check_regenerated(prog: str, path: Path, text: str, command: str, elapsed: float, quiet: bool = False) -> int:
+    """0 if ``path`` holds ``text`` exactly; else 1, with one line on stderr saying why."""
+    if not path.is_file():
+        print(f"{prog}: {path} does not exist", file=sys.stderr)
+        return 1
+    old = path.read_text()
+    if old != text:
+        try:
+            a, b = json.loads(old), json.loads(text)
+            keys = [k for k in dict.fromkeys(list(a) + list(b)) if a.get(k) != b.get(k)]
+        except json.JSONDecodeError:
+            keys = ["(the file is not JSON)"]
+        print(f"{prog}: {path} differs from what `{command}` generates (in: {', '.join(keys)}); "
+              "regenerate it with that command", file=sys.stderr)
+        return 1
+    if not quiet:
+        print(f"{prog}: {path} is reproduced byte for byte by `{command}` ({elapsed:.1f} s)")
+    return 0
