@@ -251,6 +251,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--duration", type=positive_number, metavar="SECONDS",
                    help="run every scenario for this long instead of its own duration")
+    p.add_argument("--drop-late-events", action="store_true",
+                   help="let --duration end a scenario before some of its events (refused otherwise)")
     p.add_argument("--params-file", type=Path, metavar="FILE",
                    help="ROS 2 parameter file for the controller nodes (default: each controller's bundled file)")
     p.add_argument("--control-period", type=positive_number, default=defaults.control_period, metavar="SECONDS",
@@ -282,6 +284,7 @@ def main(argv=None) -> int:
                              "without --supervisor")
         plan = check_run(args.scenario, args.controller, control_period=args.control_period,
                          integration_step=args.integration_step, duration=args.duration,
+                         drop_late_events=args.drop_late_events,
                          params_file=args.params_file, supervisor=args.supervisor, changes=args.change)
         if args.out.exists() and not args.out.is_dir():
             raise ValueError(f"--out {args.out}: exists and is not a folder")

@@ -42,6 +42,8 @@ def arguments() -> tuple[LaunchArgument, ...]:
         LaunchArgument("mode", d.mode, "lockstep: as fast as the graph allows, reproducible; "
                        "realtime: a wall-clock timer at the control period", MODES),
         LaunchArgument("duration", "0.0", "run length (s); 0 = the scenario's own"),
+        LaunchArgument("drop_late_events", "false", "let duration end the scenario before some of its "
+                       "events (refused otherwise; true | false)", ("true", "false")),
         LaunchArgument("bag", "", "record the run into this bag folder (empty: no recording)"),
         LaunchArgument("overwrite", "false", "replace an existing bag folder (true | false)", ("true", "false")),
         LaunchArgument("params_file", "", "controller parameter file, ROS 2 --params-file format "
@@ -77,6 +79,7 @@ def options_from_arguments(values: Mapping[str, str]) -> GraphOptions:
         raise ValueError("launch argument control_period must be positive")
     return GraphOptions(scenario=v["scenario"], controller=v["controller"],
                         supervisor=None if v["supervisor"] == "none" else v["supervisor"],
-                        mode=v["mode"], duration=duration or None, bag=v["bag"] or None,
+                        mode=v["mode"], duration=duration or None,
+                        drop_late_events=v["drop_late_events"] == "true", bag=v["bag"] or None,
                         overwrite=v["overwrite"] == "true", params_file=v["params_file"] or None,
                         control_period=period)

@@ -57,6 +57,7 @@ class GraphOptions:
     supervisor: str | None = None       # None, "rules", "classifier" or "off"
     mode: str = "lockstep"
     duration: float | None = None       # None: the scenario's own
+    drop_late_events: bool = False      # a duration may end the scenario before some of its events
     bag: str | None = None
     overwrite: bool = False
     params_file: str | None = None      # None: the controller type's bundled file
@@ -400,6 +401,8 @@ def parse_args(argv):
     ap.add_argument("--supervisor", default=None, choices=("rules", "classifier", "off"),
                     help="run the supervisor node that picks each MRAC joint's variant (default: none)")
     ap.add_argument("--duration", type=float, default=None, help="run length (s) instead of the scenario's")
+    ap.add_argument("--drop-late-events", action="store_true",
+                    help="let --duration end the scenario before some of its events (refused otherwise)")
     ap.add_argument("--bag", default=None, help="record the run into this bag folder")
     ap.add_argument("--overwrite", action="store_true", help="replace an existing bag folder")
     ap.add_argument("--composed", action="store_true", help="run every node in this process on one executor")
@@ -451,7 +454,7 @@ def check_options(options: GraphOptions, **launcher_only):
 
     o = options
     return check_run([o.scenario], [o.controller], control_period=o.control_period, duration=o.duration,
-                     params_file=o.params_file, supervisor=o.supervisor, bag=o.bag, overwrite=o.overwrite,
+                     drop_late_events=o.drop_late_events, params_file=o.params_file, supervisor=o.supervisor, bag=o.bag, overwrite=o.overwrite,
                      **launcher_only)
 
 

@@ -5,7 +5,8 @@ ValueError (a :class:`~stanford_arm_sim.scenario.ScenarioError` is one) as one
 line with exit code 2, before a node starts or a run begins. It checks, in
 order: the plant's sampling (period a whole multiple of the integration
 step); every scenario (file, poses within the joint limits, a duration of 1 ..
-:data:`~stanford_arm_sim.plant.MAX_STEPS` steps at that period); the
+:data:`~stanford_arm_sim.plant.MAX_STEPS` steps at that period, and one that
+reaches every event unless ``drop_late_events``); the
 controllers and their parameter file (present, readable by rcl, values within
 the schemas); the supervisor (registered, and every controller has MRAC
 variants); ``--change`` (a joint the controller has, accepted values, a
@@ -13,9 +14,8 @@ sample inside the run); output files (their folder exists and is writable);
 the launcher's ``--timeout`` (finite, positive, not with ``--composed``) and
 ``--bag --overwrite`` (only a bag the recorder wrote is replaced).
 
-Things that are allowed but probably not meant, such as ``--duration``
-ending a scenario before some of its events, come back as notes for the
-front end to print.
+What is allowed but worth saying, such as the events ``--drop-late-events``
+drops, comes back as notes for the front end to print.
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ from nn_controllers.params import build_config
 from nn_controllers.registry import controller_names, controller_type
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig, check_steps
-from stanford_arm_sim.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
+from stanford_arm_sim.scenario import Scenario, ScenarioError, describe_events, list_scenarios, load_scenario
 
 ALL = "all"
 # The supervisor node's mode that decides nothing (the graph only); not a registered unit.
@@ -196,20 +196,27 @@ def check_bag_output(bag, overwrite: bool) -> None:
         raise ValueError(str(exc)) from None
 
 
-def events_cut_off(scenario: Scenario, original: Scenario) -> str:
-    """A note if ``scenario`` (``original`` with a new duration) ends before some of its events."""
-    lost = [ev for ev in original.events_spec if ev["time"] > scenario.duration]
+def check_events_reached(scenario: Scenario, original: Scenario, drop_late_events: bool) -> str:
+    """ValueError if ``scenario`` (``original`` with a new duration) ends before some of its
+    events, unless ``drop_late_events``: then a note saying which do not happen ("" if none)."""
+    lost = original.events_after(scenario.duration)
     if not lost:
         return ""
-    what = ", ".join(f"{ev['type']} at {ev['time']:g} s" for ev in lost)
+    what = describe_events(lost)
+    if not drop_late_events:
+        latest = max(ev["time"] for ev in lost)
+        raise ScenarioError(f"--duration {scenario.duration:g} ends {scenario.name} before {what}; give a "
+                            f"--duration of at least {latest:g} s, or --drop-late-events to run it without "
+                            f"{'that event' if len(lost) == 1 else 'those events'}")
     return (f"--duration {scenario.duration:g} ends {scenario.name} before {what}; "
-            f"{'that event does' if len(lost) == 1 else 'those events do'} not happen")
+            f"{'that event does' if len(lost) == 1 else 'those events do'} not happen (--drop-late-events)")
 
 
 def check_run(scenarios: list, controllers: list[str], *, control_period: float,
               integration_step: float | None = None, duration: float | None = None, params_file=None,
               supervisor: str | None = None, changes=(), outputs=(), timeout: float | None = None,
-              composed: bool = False, bag=None, overwrite: bool = False) -> RunPlan:
+              composed: bool = False, bag=None, overwrite: bool = False,
+              drop_late_events: bool = False) -> RunPlan:
     """Every check both front ends make before a run (see the module docstring).
 
     ``scenarios`` are names, paths (``all``: every bundled one) or Scenario
@@ -229,7 +236,7 @@ def check_run(scenarios: list, controllers: list[str], *, control_period: float,
             check_steps(s, plant.control_period)
         except ValueError as exc:
             raise ScenarioError(f"{s.source or s.name}: {exc}") from None
-        note = events_cut_off(s, original)
+        note = check_events_reached(s, original, drop_late_events)
         if note:
             notes.append(note)
         resolved.append(s)

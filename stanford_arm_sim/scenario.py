@@ -106,6 +106,15 @@ class Scenario:
                              side=float(ev.get("side", 0.0)), samples=int(ev.get("samples", 0))))
         return tuple(sorted(out, key=lambda e: e.k))
 
+    def events_after(self, duration: float) -> tuple[dict, ...]:
+        """The events a run cut to ``duration`` seconds never reaches (their specs)."""
+        return tuple(ev for ev in self.events_spec if ev["time"] > duration)
+
+
+def describe_events(events) -> str:
+    """``grasp at 2.4 s, power_failure at 3 s``: events by type and time, for messages."""
+    return ", ".join(f"{ev['type']} at {ev['time']:g} s" for ev in events)
+
 
 SCENARIO_DIR = "scenarios"
 

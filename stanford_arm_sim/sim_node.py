@@ -40,7 +40,7 @@ from arm_interfaces.ros_qos import qos_profile
 
 from .commands import Refused, Stale, validate_command
 from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
-from .scenario import ScenarioError, load_scenario
+from .scenario import ScenarioError, describe_events, load_scenario
 
 
 def _gid(gid) -> str:
@@ -79,9 +79,10 @@ class ArmSimNode(Node):
         super().__init__(topics.SIM_NODE, **kwargs)
         p = self._declare_parameters()
         try:
-            scenario = load_scenario(p["scenario"])
+            original = load_scenario(p["scenario"])
+            scenario = original
             if p["duration"] > 0:
-                scenario = dataclasses.replace(scenario, duration=p["duration"])
+                scenario = dataclasses.replace(original, duration=p["duration"])
             friction = tuple(p["friction"]) if p["friction"] else (0.0,) * scenario.joints
             limits = None if list(p["effort_limits"]) == [0.0] else tuple(p["effort_limits"])
             config = PlantConfig(control_period=p["control_period"], integration_step=p["integration_step"],
@@ -91,6 +92,11 @@ class ArmSimNode(Node):
             raise StartupError(str(exc)) from None
         if p["metrics_file"]:
             _check_writable(p["metrics_file"])
+        lost = original.events_after(scenario.duration)
+        if lost:
+            # Allowed here (the front ends refuse it without --drop-late-events), never silent.
+            self.get_logger().warning(f"duration {scenario.duration:g} s ends {scenario.name} before "
+                                      f"{describe_events(lost)}: not applied")
         self.params = p
         self.exit_code: int | None = None
         self.names = self.sim.joint_names
@@ -117,10 +123,12 @@ class ArmSimNode(Node):
         self.held = np.zeros(n)               # realtime: the last command of each joint
         self.rejected = 0
         self.stale = 0
-        self.conflicts = 0                    # a joint commanded twice, differently, for one sample
+        self.conflicts = 0                    # (sample, joint) pairs commanded by a second publisher
         self.other_simulators = 0             # most other arm_sim nodes seen on the domain at once
         self._next_sim_check = 0.0
-        self.received: dict[int, dict] = {}   # sample -> {joint index: first effort received}
+        self.received: dict[int, dict] = {}   # sample -> {joint index: (first effort, commands received)}
+        self.published: dict[int, int] = {}  # sample -> times it was published (re-sends included)
+        self.conflicted: set = set()          # (sample, joint index) already counted as a conflict
         self.deadline_misses = 0
         self.resends = 0
         self.periods: list[float] = []
@@ -241,6 +249,7 @@ class ArmSimNode(Node):
         self.pub_ref.publish(ref)
         self.pub_status.publish(status)
         self.pub_state.publish(js)
+        self.published[obs.k] = self.published.get(obs.k, 0) + 1
         self.last_publish = time.monotonic()
 
     def _on_command(self, msg: JointState) -> None:
@@ -271,32 +280,42 @@ class ArmSimNode(Node):
         return tuple((self.index[n], float(u)) for n, u in zip(msg.name, msg.effort))
 
     def _note_received(self, k: int, entries) -> None:
-        """Two different efforts for one joint and sample: a second publisher commands it.
+        """A second publisher commanding a joint: counted once per (sample, joint).
 
-        A controller answers a re-sent sample with the same effort, so a repeat is no
-        conflict; a node answering every sample besides the controller (or a second
-        graph on the domain) is. Counted in /arm_status; the publishers named once.
+        A controller answers each publication of a sample once, with the same effort
+        when the sample is re-sent. So a joint commanded for sample k differently, or
+        more often than sample k was published, has a second publisher: a node
+        answering every sample besides its controller, or a second graph on the
+        domain, even one sending the very same effort. Counted in /arm_status
+        (command_conflicts); the publishers are named once.
         """
         seen = self.received.setdefault(k, {})
         for i, effort in entries:
-            first = seen.setdefault(i, effort)
-            if first != effort and not (first != first and effort != effort):
+            first, count = seen.get(i, (effort, 0))
+            seen[i] = (first, count + 1)
+            differs = first != effort and not (first != first and effort != effort)
+            if (differs or count + 1 > self.published.get(k, 0)) and (k, i) not in self.conflicted:
+                self.conflicted.add((k, i))
                 self.conflicts += 1
                 if self.conflicts == 1:
-                    self._report_conflict(k, self.names[i], first, effort)
+                    what = (f"two different commands for sample {k} ({first!r}, then {effort!r})" if differs else
+                            f"{count + 1} commands for sample {k}, published {self.published.get(k, 0)} time(s)")
+                    self._report_conflict(self.names[i], what)
         # Only the last few samples can still be answered late; forget older ones.
         for old in [j for j in self.received if j < k - 16]:
             del self.received[old]
+        for old in [j for j in self.published if j < k - 16]:
+            del self.published[old]
+        self.conflicted = {(j, i) for j, i in self.conflicted if j >= k - 16}
 
-    def _report_conflict(self, k: int, joint: str, first: float, second: float) -> None:
+    def _report_conflict(self, joint: str, what: str) -> None:
         publishers = self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)
         controllers = {f"{n}_controller" for n in self.names} | {"arm_controller"}
         strangers = [p for p in publishers if p.node_name not in controllers] or publishers
         who = ", ".join(f"/{p.node_name.lstrip('/')} (gid {_gid(p.endpoint_gid)})" for p in strangers)
         self.get_logger().error(
-            f"{joint} got two different commands for sample {k} ({first!r}, then {second!r}): a second "
-            f"publisher commands it; {topics.JOINT_COMMANDS} is published by {who or 'nobody left'}; "
-            "further conflicts are only counted (command_conflicts in /arm_status)")
+            f"{joint} got {what}: a second publisher commands it; {topics.JOINT_COMMANDS} is published by "
+            f"{who or 'nobody left'}; further conflicts are only counted (command_conflicts in /arm_status)")
 
     def _on_decisions(self, msg) -> None:
         if not self.started or self.exit_code is not None:

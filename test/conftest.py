@@ -1,6 +1,10 @@
-"""Shared fixtures of the unit tests (keep this file small)."""
+"""Shared fixtures of the unit tests, and one check over the whole suite (keep this file small)."""
+import subprocess
+
 import numpy as np
 import pytest
+
+TRACEBACK = "Traceback (most recent call last)"
 
 
 @pytest.fixture
@@ -16,3 +20,54 @@ def random_q(rng):
         span = arm.upper - arm.lower
         return arm.lower + margin * span + (1 - 2 * margin) * span * rng.random((n, arm.joints))
     return draw
+
+
+# -- no Python traceback anywhere in the suite (issue 8) ------------------------------------
+# Whatever a test feeds a command or a node, good input or bad, what it prints must never
+# hold a traceback: bad input gets one line. Checked on the output of every child process a
+# test reads (subprocess.run and Popen.communicate, the ros_harness nodes included) and on the
+# output pytest captures, so a test need not remember to look.
+
+def _tracebacks(texts) -> list:
+    found = []
+    for text in texts:
+        if isinstance(text, bytes):
+            text = text.decode(errors="replace")
+        if text and TRACEBACK in text:
+            found.append(text[text.index(TRACEBACK) - 2000 if text.index(TRACEBACK) > 2000 else 0:][:6000])
+    return found
+
+
+def _expects_tracebacks(item) -> bool:
+    return item.get_closest_marker("traceback_expected") is not None
+
+
+@pytest.fixture(autouse=True)
+def _no_traceback_from_child_processes(request, monkeypatch):
+    if _expects_tracebacks(request.node):
+        yield
+        return
+    found = []
+    communicate = subprocess.Popen.communicate
+
+    def checked(self, *args, **kwargs):
+        out, err = communicate(self, *args, **kwargs)
+        found.extend(f"{self.args!r} printed:\n{t}" for t in _tracebacks((out, err)))
+        return out, err
+
+    monkeypatch.setattr(subprocess.Popen, "communicate", checked)
+    yield
+    if found:
+        pytest.fail("a Python traceback in a child process's output:\n" + "\n---\n".join(found), pytrace=False)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    # At "call" the sections hold the set-up's output too.
+    if report.when == "call" and report.passed and not _expects_tracebacks(item):
+        found = _tracebacks(text for _, text in report.sections)
+        if found:
+            report.outcome = "failed"
+            report.longrepr = f"a Python traceback in the captured output ({report.when}):\n" + "\n---\n".join(found)

@@ -153,7 +153,7 @@ def test_rules_beat_both_fixed_controls_on_composite_with_the_applied_estimator_
 
 def test_arm_experiment_with_a_supervisor_writes_variants_and_decisions(tmp_path, capsys):
     assert main(["--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules", "--out", str(tmp_path),
-                 "--duration", "0.6", "--quiet"]) == 0
+                 "--duration", "0.6", "--drop-late-events", "--quiet"]) == 0
     folder = tmp_path / "composite" / "mrac2+rules"
     data = read_run_csv(folder / "run.csv")
     names = run_columns(JOINTS)
@@ -171,7 +171,7 @@ def test_arm_experiment_with_a_supervisor_writes_variants_and_decisions(tmp_path
     assert all(r["score"] == "" for r in rows)
     # unsupervised runs keep the old layout and write no decisions
     assert main(["--scenario", "composite", "--controller", "mrac2", "--out", str(tmp_path / "plain"),
-                 "--duration", "0.1", "--quiet"]) == 0
+                 "--duration", "0.1", "--drop-late-events", "--quiet"]) == 0
     assert list(read_run_csv(tmp_path / "plain" / "composite" / "mrac2" / "run.csv")) == names
     assert not (tmp_path / "plain" / "composite" / "mrac2" / "decisions.csv").exists()
 
@@ -181,7 +181,8 @@ def test_arm_experiment_with_a_supervisor_writes_variants_and_decisions(tmp_path
     (["--controller", "mrac2", "--supervisor", "nope"], "unknown supervisor 'nope'"),
 ])
 def test_arm_experiment_refuses_bad_supervision(tmp_path, capsys, argv, needle):
-    assert main(["--scenario", "composite", "--out", str(tmp_path / "out"), "--duration", "0.1", *argv]) == 2
+    assert main(["--scenario", "composite", "--out", str(tmp_path / "out"), "--duration", "0.1",
+                 "--drop-late-events", *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and needle in err, err
     assert not (tmp_path / "out" / "summary.csv").exists()

@@ -26,7 +26,7 @@ def batch(tmp_path_factory):
     """A 2 scenario x 2 controller batch of 0.3 s runs: (exit code, output folder)."""
     out = tmp_path_factory.mktemp("batch")
     code = main(["--scenario", *SCENARIOS, "--controller", *CONTROLLERS, "--out", str(out),
-                 "--duration", "0.3", "--quiet"])
+                 "--duration", "0.3", "--drop-late-events", "--quiet"])
     return code, out
 
 
@@ -206,8 +206,16 @@ def test_the_same_checks_as_arm_launch_exit_2(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_a_duration_that_cuts_off_events_is_noted(tmp_path, capsys):
-    assert main(["--scenario", "unknown_load", "--controller", "pid", "--duration", "0.3", "--quiet",
-                 "--out", str(tmp_path / "out")]) == 0
+def test_a_duration_that_cuts_off_events_is_refused_unless_they_are_dropped(tmp_path, capsys):
+    argv = ["--scenario", "unknown_load", "--controller", "pid", "--duration", "0.3", "--quiet",
+            "--out", str(tmp_path / "out")]
+    assert main(argv) == 2
     err = capsys.readouterr().err
-    assert "note: --duration 0.3 ends unknown_load before grasp at 0.6 s; that event does not happen" in err
+    assert err == ("arm_experiment: error: --duration 0.3 ends unknown_load before grasp at 0.6 s; give a "
+                   "--duration of at least 0.6 s, or --drop-late-events to run it without that event\n")
+    assert not (tmp_path / "out").exists()
+    assert main([*argv, "--drop-late-events"]) == 0
+    err = capsys.readouterr().err
+    assert ("note: --duration 0.3 ends unknown_load before grasp at 0.6 s; that event does not happen "
+            "(--drop-late-events)") in err
+    assert main([*argv[:5], "0.6", *argv[6:]]) == 0     # an event at the last instant is reached

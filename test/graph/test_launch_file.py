@@ -32,8 +32,8 @@ COMBINATIONS = [
     ({}, []),
     ({"scenario": "step", "controller": "mrac2", "supervisor": "rules", "bag": NO_BAG},
      ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--bag", NO_BAG]),
-    ({"controller": "computed_torque", "mode": "realtime", "duration": "1.5"},
-     ["--controller", "computed_torque", "--mode", "realtime", "--duration", "1.5"]),
+    ({"controller": "computed_torque", "mode": "realtime", "duration": "1.5", "drop_late_events": "true"},
+     ["--controller", "computed_torque", "--mode", "realtime", "--duration", "1.5", "--drop-late-events"]),
     ({"controller": "mrac1", "supervisor": "classifier", "control_period": "0.005", "bag": NO_BAG,
       "overwrite": "true"},
      ["--controller", "mrac1", "--supervisor", "classifier", "--control-period", "0.005", "--bag", NO_BAG,
@@ -192,6 +192,7 @@ def test_setup_installs_the_launch_file():
     ({"scenario": "no_such_scenario"}, "no_such_scenario"),
     ({"controller": "pid", "supervisor": "rules"}, "has no variant parameter"),
     ({"params_file": "/nonexistent/params.yaml"}, "/nonexistent/params.yaml"),
+    ({"duration": "1.5"}, r"ends composite before grasp at 2.4 s, power_failure at 3 s; .* --drop-late-events"),
 ])
 def test_the_launch_file_makes_arm_launchs_checks_before_any_node(launch_file, bad, why):
     with pytest.raises(ValueError, match=why):

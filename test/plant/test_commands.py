@@ -78,7 +78,8 @@ def sim_node():
     rclpy.init(context=ctx, domain_id=claim_domain())
     node = ArmSimNode(context=ctx)
     node._timer.cancel()       # the graph wait: this test drives the node by hand
-    node.started = True
+    node._start()              # publishes sample 0, as when the graph is ready
+    node._timer.cancel()       # its watchdog: nothing spins this node
     try:
         yield node
     finally:
@@ -116,3 +117,21 @@ def test_the_node_never_steps_on_efforts_merged_from_refused_commands(sim_node):
     sim_node._on_command(command(["joint_1"], [0.0], 1))
     assert sim_node.sim.state.k == 2
     assert sim_node._counters()["rejected_commands"] == 4
+
+
+def test_a_joint_answered_more_often_than_its_sample_was_published_is_a_conflict(sim_node):
+    """Identical efforts from two publishers are told apart by their number: a controller
+    answers each publication of a sample once, a re-sent sample twice."""
+    sim_node._on_command(command(["joint_1"], [0.5], 0))
+    assert sim_node.conflicts == 0
+    sim_node._on_command(command(["joint_1"], [0.5], 0))        # nobody re-sent sample 0
+    assert sim_node.conflicts == 1
+    sim_node._on_command(command(["joint_1"], [0.5], 0))        # the same pair counts once
+    assert sim_node.conflicts == 1
+    sim_node._publish_sample()                                 # the watchdog re-sends sample 0
+    sim_node._on_command(command(["joint_2"], [0.0], 0))
+    sim_node._on_command(command(["joint_2"], [0.0], 0))        # the answer to the re-send
+    assert sim_node.conflicts == 1
+    sim_node._on_command(command(["joint_2"], [0.0], 0))        # a third answer to two publications
+    assert sim_node.conflicts == 2
+    assert sim_node._counters()["command_conflicts"] == 2

@@ -93,7 +93,13 @@ def test_bad_commands_are_refused_counted_and_the_plant_stays_finite():
         assert "Traceback" not in sim.output
 
 
-def test_a_second_publisher_commanding_a_joint_is_counted_and_named_once():
+@pytest.mark.parametrize("rogue_effort, needle", [
+    (7.0, "joint_1 got two different commands for sample 0 (0.0, then 7.0)"),
+    # The very effort the controller sends: no harm done to the plant, but a second node
+    # answers every sample, and the simulator still sees it (more answers than publications).
+    (0.0, "joint_1 got 2 commands for sample 0, published 1 time(s)"),
+])
+def test_a_second_publisher_commanding_a_joint_is_counted_and_named_once(rogue_effort, needle):
     import rclpy
 
     domain = fresh_domain()
@@ -102,15 +108,16 @@ def test_a_second_publisher_commanding_a_joint_is_counted_and_named_once():
         rogue_node = rclpy.create_node("rogue", context=node.context)
         ex.add_node(rogue_node)
         rogue = rogue_node.create_publisher(JointState, topics.JOINT_COMMANDS, qos_profile(topics.DATA_QOS))
-        sim = _sim(domain, "-p", "duration:=0.05")
+        # No re-sends: a re-sent sample may rightly be answered twice.
+        sim = _sim(domain, "-p", "duration:=0.05", "-p", "resend_interval:=600.0", "-p", "command_timeout:=60.0")
         procs.append(sim)
         spin_until(ex, lambda: drv.states, 30, "sample 0")
         drv.wait_matched(ex)
         spin_until(ex, lambda: rogue.get_subscription_count() >= 1, 30, "the rogue matched")
         for k in range(5):
-            # The controller answers first; the rogue answers the same sample differently.
+            # The controller and the rogue both answer joint_1 of sample k.
             drv.command(k, ["joint_1", "joint_2"], [0.0, 0.0])
-            rogue.publish(joint_state(["joint_1"], k * PERIOD_NS, [], [], [7.0]))
+            rogue.publish(joint_state(["joint_1"], k * PERIOD_NS, [], [], [rogue_effort]))
             ex.spin_once(timeout_sec=0.05)
             drv.command(k, ["joint_3"], [50.0])
             spin_until(ex, lambda: drv.last_k() == k + 1, 10, f"sample {k + 1}")
@@ -121,7 +128,7 @@ def test_a_second_publisher_commanding_a_joint_is_counted_and_named_once():
     conflicts = int(status_values(drv.statuses[-1])["command_conflicts"])
     assert conflicts == 5, sim.output
     assert sim.output.count("a second publisher commands it") == 1, sim.output
-    assert "/rogue (gid " in sim.output and "joint_1 got two different commands for sample 0" in sim.output
+    assert "/rogue (gid " in sim.output and needle in sim.output, sim.output
 
 
 def test_a_silent_joint_ends_the_run_with_an_error_naming_it():
