@@ -565,8 +565,8 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
                "--controller", controller, "--metrics-out", str(metrics_file), "--isolated", "--domain-id", str(domain_id)]
         if not composed:   # a composed graph runs in the launcher's process; the subprocess timeout below bounds it
             cmd += ["--timeout", str(timeout)]
-        if duration is not None:
-            cmd += ["--duration", str(duration)]
+        if duration is not None:   # a throughput probe: a shortened scenario may drop its events
+            cmd += ["--duration", str(duration), "--drop-late-events"]
         if composed:
             cmd.append("--composed")
         if supervisor:

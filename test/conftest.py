@@ -67,7 +67,10 @@ def pytest_runtest_makereport(item, call):
     report = outcome.get_result()
     # At "call" the sections hold the set-up's output too.
     if report.when == "call" and report.passed and not _expects_tracebacks(item):
-        found = _tracebacks(text for _, text in report.sections)
+        # stdout and stderr: what a user would see. Not "Captured log": pytest collects every
+        # record there, also those the program's own handlers do not print (Dask logs an INFO
+        # record with a traceback when a client disconnects; arm_sweep prints ERROR and up).
+        found = _tracebacks(text for name, text in report.sections if not name.startswith("Captured log"))
         if found:
             report.outcome = "failed"
             report.longrepr = f"a Python traceback in the captured output ({report.when}):\n" + "\n---\n".join(found)

@@ -33,12 +33,12 @@ def _variants(msgs, joint):
 def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_path):
     bag = tmp_path / "supervised"
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--scenario", "composite", "--controller",
-                        "mrac2", "--supervisor", "rules", "--duration", DURATION, "--bag", str(bag), "--quiet",
+                        "mrac2", "--supervisor", "rules", "--duration", DURATION, "--drop-late-events", "--bag", str(bag), "--quiet",
                         "--isolated", "--domain-id", str(fresh_domain())], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     out = tmp_path / "experiment"
     e = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", "composite",
-                        "--controller", "mrac2", "--supervisor", "rules", "--duration", DURATION, "--out", str(out),
+                        "--controller", "mrac2", "--supervisor", "rules", "--duration", DURATION, "--drop-late-events", "--out", str(out),
                         "--quiet"], capture_output=True, text=True, timeout=300)
     assert e.returncode == 0, e.stdout + e.stderr
     assert_bag_equals_csv(bag, out / "composite" / "mrac2+rules" / "run.csv")

@@ -28,10 +28,10 @@ def runs(tmp_path_factory):
     """A rule-supervised MRAC run through the graph and the same run in process; a short PID run."""
     tmp = tmp_path_factory.mktemp("report")
     _launch(tmp / "supervised", "--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules",
-            "--duration", DURATION)
+            "--duration", DURATION, "--drop-late-events")
     _launch(tmp / "pid", "--scenario", "step", "--controller", "pid", "--duration", "0.3")
     e = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", "composite", "--controller",
-                        "mrac2", "--supervisor", "rules", "--duration", DURATION, "--out", str(tmp / "experiment"),
+                        "mrac2", "--supervisor", "rules", "--duration", DURATION, "--drop-late-events", "--out", str(tmp / "experiment"),
                         "--quiet"], capture_output=True, text=True, timeout=300)
     assert e.returncode == 0, e.stdout + e.stderr
     r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(tmp / "supervised"), str(tmp / "pid"),

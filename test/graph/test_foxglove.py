@@ -48,7 +48,7 @@ def exported(tmp_path_factory):
     bag, fox = tmp / "run", tmp / "run_foxglove"
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                         "--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules",
-                        "--duration", "0.5", "--bag", str(bag), "--quiet"], capture_output=True, text=True,
+                        "--duration", "0.5", "--drop-late-events", "--bag", str(bag), "--quiet"], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(bag), "--out", str(tmp / "report"),

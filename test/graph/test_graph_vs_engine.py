@@ -29,10 +29,16 @@ pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 DURATION = "0.6"
 
 
-def _launch(tmp_path, name, scenario, controller, *extra):
+def _shortened(duration) -> list:
+    """``--duration`` (None: the whole scenario, events and all); a shortened run may end
+    before some of the scenario's events."""
+    return [] if duration is None else ["--duration", duration, "--drop-late-events"]
+
+
+def _launch(tmp_path, name, scenario, controller, *extra, duration=DURATION):
     bag = tmp_path / name
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--scenario", scenario, "--controller",
-                        controller, "--duration", DURATION, "--bag", str(bag), "--quiet",
+                        controller, *_shortened(duration), "--bag", str(bag), "--quiet",
                         "--metrics-out", str(tmp_path / f"{name}.json"),
                         "--isolated", "--domain-id", str(fresh_domain()), *extra], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -56,21 +62,27 @@ def _stamp(m):
     return m.header.stamp.sec, m.header.stamp.nanosec
 
 
-def _experiment(tmp_path, scenario, controller, *extra):
+def _experiment(tmp_path, scenario, controller, *extra, duration=DURATION):
     out = tmp_path / "experiment"
     r = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", scenario, "--controller",
-                        controller, "--duration", DURATION, "--out", str(out), "--quiet", *extra],
+                        controller, *_shortened(duration), "--out", str(out), "--quiet", *extra],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return read_run_csv(out / scenario / controller / "run.csv")
 
 
-@pytest.mark.parametrize("scenario, controller", [("composite", "pid"), ("unknown_load", "computed_torque"),
-                                                  ("dnn_mismatch", "dnn"), ("vsc_tracking", "vsc")])
-def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, controller):
-    bag = _launch(tmp_path, "run", scenario, controller)
+# composite whole (3.6 s): its grasp at 2.4 s and power failure at 3.0 s happen on both sides.
+@pytest.mark.parametrize("scenario, controller, duration", [
+    ("composite", "pid", None), ("unknown_load", "computed_torque", "1.0"),
+    ("dnn_mismatch", "dnn", DURATION), ("vsc_tracking", "vsc", DURATION)])
+def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, controller, duration):
+    bag = _launch(tmp_path, "run", scenario, controller, duration=duration)
     log = run_log_from_bag(bag)
-    csv = _experiment(tmp_path, scenario, controller)
+    csv = _experiment(tmp_path, scenario, controller, duration=duration)
+    if duration is None or float(duration) > 0.6:
+        assert log.load.any() and log.load[0] == 0, "the grasp happened"
+    if duration is None:
+        assert 0 < (~log.power).sum() <= 5, "the power failure happened"
     for i, j in enumerate(log.joint_names):
         assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
         assert np.array_equal(log.velocity[:, i], csv[f"v_{j}"]), j
@@ -129,9 +141,9 @@ def test_two_lockstep_runs_record_identical_trajectories(tmp_path):
 
 
 def test_the_bag_holds_every_message_of_the_run(tmp_path):
-    bag = _launch(tmp_path, "count", "power_failure", "pid")
+    bag = _launch(tmp_path, "count", "power_failure", "pid", duration="1.0")   # the failure at 0.8 s included
     resends = json.loads((tmp_path / "count.json").read_text())["resends"]   # 0 unless a process stalled
-    steps = round(float(DURATION) / 0.01)
+    steps = 100
     msgs = read_bag(bag)
     # Each sample once, and once more for each time the simulator re-sent one.
     for topic in (topics.JOINT_STATES, topics.REFERENCE):

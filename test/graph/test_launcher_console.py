@@ -47,7 +47,7 @@ def test_a_progress_line_on_a_terminal_and_the_summary_at_the_end():
 def test_per_sample_events_are_debug():
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                         "--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules",
-                        "--duration", "0.6"], capture_output=True, text=True, timeout=240)
+                        "--duration", "0.6", "--drop-late-events"], capture_output=True, text=True, timeout=240)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "new parameters in force" not in r.stdout
     relayed = [line for line in r.stdout.splitlines() if line.startswith("[")]

@@ -51,7 +51,7 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
     bag = tmp_path / "switches"
     launcher = subprocess.Popen(
         [sys.executable, "-m", "arm_graph.launcher", "--scenario", "composite", "--controller", "mrac2",
-         "--duration", DURATION, "--bag", str(bag), "--quiet", "--isolated", "--domain-id", str(domain),
+         "--duration", DURATION, "--drop-late-events", "--bag", str(bag), "--quiet", "--isolated", "--domain-id", str(domain),
          "--extra-subscribers", "1"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         with probe_node(domain) as (node, ex):
@@ -101,7 +101,7 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
 
     out_dir = tmp_path / "experiment"
     r = subprocess.run([sys.executable, "-m", "arm_graph.experiment", "--scenario", "composite",
-                        "--controller", "mrac2", "--duration", DURATION, "--out", str(out_dir), "--quiet",
+                        "--controller", "mrac2", "--duration", DURATION, "--drop-late-events", "--out", str(out_dir), "--quiet",
                         *[a for k, j, v in CHANGES for a in ("--change", f"{k}:{j}:variant={v}")]],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
