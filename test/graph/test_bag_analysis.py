@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from mcap_ros2._dynamic import serialize_dynamic
 
-from arm_graph import bag
-from arm_graph.bag_analysis import read_run_from_bag, run_log_from_bag
+from arm_graph import bag, bag_analysis
+from arm_graph.bag_analysis import run_log_from_bag
 from arm_interfaces.topics import DATA_QOS, JOINT_STATES
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -20,27 +21,47 @@ def _state(k, names=NAMES, n=3, t_ns=None, q=None):
             "name": names, "position": q, "velocity": [0.0] * n, "effort": [1.0] * n}
 
 
-def test_foreign_joint_states_are_skipped_and_counted(tmp_path):
+FOREIGN = {   # kind -> the message, written after the simulator's sample 2 .. 6
+    "off-grid": _state(2, t_ns=2 * PERIOD_NS + 3_000_000),    # off the sampling grid
+    "short": _state(3, names=NAMES[:2], n=2),                  # short arrays
+    "mismatched": {**_state(4), "position": [1.0]},           # names and values disagree
+    "other-robot": _state(5, names=["wrist_1", "wrist_2", "wrist_3"]),   # another robot's joints
+    "second-sample": _state(6, q=[9.0, 9.0, 9.0]),             # a second, different sample 6
+}
+AFTER = {kind: 2 + i for i, kind in enumerate(FOREIGN)}
+
+
+def _write(path, foreign: dict):
+    """Ten samples of the simulator, sample 6 re-sent unchanged, and ``foreign[k]`` after sample k."""
     encode = serialize_dynamic(JOINT_STATE, bag.message_definition(JOINT_STATE))[JOINT_STATE]
     spec = bag.TopicSpec.for_type(JOINT_STATES, JOINT_STATE, [bag.OfferedQos.from_table(DATA_QOS)])
-    foreign = [
-        _state(2, t_ns=2 * PERIOD_NS + 3_000_000),            # off the sampling grid
-        _state(3, names=NAMES[:2], n=2),                      # short arrays
-        {**_state(4), "position": [1.0]},                     # names and values disagree
-        _state(5, names=["wrist_1", "wrist_2", "wrist_3"]),   # another robot's joints
-        _state(6, q=[9.0, 9.0, 9.0]),                         # a second, different sample 6
-    ]
-    with bag.BagWriter(tmp_path / "run") as writer:
+    with bag.BagWriter(path) as writer:
         writer.add_topic(spec)
         t = 1_700_000_000_000_000_000
         for k in range(10):
             writer.write(JOINT_STATES, t + k, encode(_state(k)))
             if k == 6:
                 writer.write(JOINT_STATES, t + k, encode(_state(6)))   # a re-send: the same sample again
-            if 2 <= k <= 6:
-                writer.write(JOINT_STATES, t + k, encode(foreign[k - 2]))
-    log, skipped = read_run_from_bag(tmp_path / "run")
-    assert skipped == len(foreign)
+            if k in foreign:
+                writer.write(JOINT_STATES, t + k, encode(foreign[k]))
+
+
+def _assert_the_simulators_run(log):
     assert log.joint_names == tuple(NAMES)
+    assert log.position.shape == (10, 3)
     np.testing.assert_array_equal(log.position[:, 0], [0.1 * k for k in range(10)])
-    assert run_log_from_bag(tmp_path / "run").position.shape == (10, 3)
+
+
+@pytest.mark.parametrize("kind", sorted(FOREIGN))
+def test_one_foreign_joint_state_leaves_the_simulators_run(tmp_path, kind):
+    # What --plot reads: each kind alone made run_log_from_bag raise or mix in the foreign values.
+    _write(tmp_path / "run", {AFTER[kind]: FOREIGN[kind]})
+    _assert_the_simulators_run(run_log_from_bag(tmp_path / "run"))
+
+
+def test_foreign_joint_states_are_skipped_and_counted(tmp_path):
+    _write(tmp_path / "run", {AFTER[kind]: message for kind, message in FOREIGN.items()})
+    log, skipped = bag_analysis.read_run_from_bag(tmp_path / "run")
+    assert skipped == len(FOREIGN)
+    _assert_the_simulators_run(log)
+    _assert_the_simulators_run(run_log_from_bag(tmp_path / "run"))
