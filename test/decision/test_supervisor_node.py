@@ -190,9 +190,11 @@ def test_realtime_overruns_are_a_counted_warning_not_an_error_stream():
             node.current = (4, [], [])   # sample 4 still being settled
             for k in (5, 6, 7):
                 node._on_sample(k, {})
-            assert node.skipped == 3
             levels = [lv for lv, text in log.lines if "still being settled" in text]
             assert levels == ([level] if not lockstep else [level] * 3), log.lines
+            assert node.skipped == 3
+            node.finish()   # the count, once, at the end of the run
+            assert log.lines[-1] == ("warning", "3 sample(s) skipped while an earlier one was being settled")
             node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
