@@ -187,22 +187,41 @@ def test_installed_entry_point(tmp_path):
     assert (tmp_path / "learning_preamble" / "pid" / "run.csv").exists()
 
 
-def test_the_same_checks_as_arm_launch_exit_2(tmp_path, capsys):
-    short = tmp_path / "short.yaml"
-    short.write_text("name: short\nduration: 0.004\nstart: [0.0, 0.8, 0.6]\nsegments: [{type: hold, duration: 0.004}]\n")
-    broken = tmp_path / "broken.yaml"
-    broken.write_text("/**:\n  ros__parameters:\n    kp: [unclosed\n")
-    cases = [
-        (["--scenario", str(short), "--controller", "pid"], "shorter than one control period"),
-        (["--scenario", "step", "--controller", "pid", "--params-file", str(broken)], "not valid YAML"),
-        (["--scenario", "step", "--controller", "mrac2", "--duration", "0.2", "--change", "20:joint_1:variant=1"],
-         "sample 20 is outside the run of step (samples 0..19)"),
-        (["--scenario", "step", "--controller", "computed_torque", "--supervisor", "rules"], "no variant parameter"),
-    ]
-    for argv, needle in cases:
-        assert main(argv + ["--out", str(tmp_path / "out"), "--quiet"]) == 2, argv
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1 and needle in err, err
+BAD_FILES = {
+    "short.yaml": "name: short\nduration: 0.004\nstart: [0.0, 0.8, 0.6]\nsegments: [{type: hold, duration: 0.004}]\n",
+    "broken.yaml": "/**:\n  ros__parameters:\n    kp: [unclosed\n",
+    "big.yaml": "name: big\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\npreamble: {duration: 0.2, amplitude: big}\n"
+                "segments: [{type: hold, duration: 0.8}]\n",
+    "blank.yaml": "name: blank\ndescription: ' '\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\n"
+                  "segments: [{type: hold, duration: 1.0}]\n",
+    "far.yaml": "name: far\nduration: 1.0\nstart: [0.0, 0.8, 2.0]\nsegments: [{type: hold, duration: 1.0}]\n",
+}
+SAME_CHECKS = [
+    (["--scenario", "{short.yaml}", "--controller", "pid"], "shorter than one control period"),
+    (["--scenario", "step", "--controller", "pid", "--params-file", "{broken.yaml}"], "not valid YAML"),
+    (["--scenario", "step", "--controller", "mrac2", "--duration", "0.2", "--change", "20:joint_1:variant=1"],
+     "sample 20 is outside the run of step (samples 0..19)"),
+    (["--scenario", "step", "--controller", "computed_torque", "--supervisor", "rules"], "no variant parameter"),
+    # Each scenario message names the file and the key (a traceback or a bare conversion error before).
+    (["--scenario", "{big.yaml}", "--controller", "pid"], "big.yaml: preamble amplitude must be"),
+    (["--scenario", "{blank.yaml}", "--controller", "pid"], "blank.yaml: description must be a non-blank line"),
+    (["--scenario", "{latin1.yaml}", "--controller", "pid"], "latin1.yaml: not UTF-8"),
+    (["--scenario", "{far.yaml}", "--controller", "pid"], "far.yaml: start: joint_3 = 2 m is above its upper limit 1.27 m"),
+]
+
+
+@pytest.mark.parametrize("argv, needle", SAME_CHECKS, ids=[" ".join(a) for a, _ in SAME_CHECKS])
+def test_the_same_checks_as_arm_launch_exit_2(tmp_path, capsys, argv, needle):
+    files = {}
+    for name, text in BAD_FILES.items():
+        (tmp_path / name).write_text(text)
+        files[name] = str(tmp_path / name)
+    (tmp_path / "latin1.yaml").write_bytes(b"name: caf\xe9\nduration: 1.0\n")
+    files["latin1.yaml"] = str(tmp_path / "latin1.yaml")
+    argv = [files[a[1:-1]] if a.startswith("{") else a for a in argv]
+    assert main(argv + ["--out", str(tmp_path / "out"), "--quiet"]) == 2, argv
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err, err
     assert not (tmp_path / "out").exists()
 
 
