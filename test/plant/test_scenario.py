@@ -207,6 +207,22 @@ MALFORMED = {
                          r"segment 0 \(quintic\).*joint_3"),
     "bad step frequency": (with_(segments=[{"type": "step", "duration": 1.0, "to": 0.5, "at": 0.1,
                                             "natural_frequency": 0.0}]), "natural_frequency"),
+    # Issue 8: each of these gave a traceback (ValueError, IndexError, MemoryError) or was accepted.
+    "text amplitude": (with_(preamble={"duration": 0.2, "amplitude": "big"}),
+                       re.escape("preamble amplitude must be one number or 3 finite numbers (one per joint), got 'big'")),
+    "text cycles": (with_(segments=[{"type": "cosine", "duration": 1.0, "amplitude": 0.1, "cycles": "abc"}]),
+                    re.escape("segment 0 (cosine): cycles must be one number or 3 finite numbers")),
+    "blank description": (with_(description="  "), "description must be a non-blank line of text"),
+    "boolean duration": (with_(duration=True), "duration must be a finite number, got True"),
+    "huge duration": (with_(duration=1e9, segments=[{"type": "hold", "duration": 1e9}]),
+                      "duration must be at most 3600 s, got 1000000000.0"),
+    "start above a limit": (with_(start=[0.0, 0.8, 2.0]), "start: joint_3 = 2 m is above its upper limit 1.27 m"),
+    "start below a limit": (with_(start=[-4.0, 0.8, 0.6]),
+                            "start: joint_1 = -4 rad is below its lower limit -2.96706 rad"),
+    "initial outside a limit": (with_(initial_position=[0.0, 0.8, 2.0]),
+                                "initial_position: joint_3 = 2 m is above its upper limit 1.27 m"),
+    "target outside a limit": (with_(segments=[{"type": "quintic", "duration": 1.0, "to": [0.0, 0.8, 0.1]}]),
+                               re.escape("segment 0 (quintic): to: joint_3 = 0.1 m is below its lower limit 0.3048 m")),
 }
 
 
@@ -244,6 +260,13 @@ def test_invalid_yaml_is_refused(tmp_path):
     path = tmp_path / "broken.yaml"
     path.write_text("name: [unclosed\n")
     with pytest.raises(ScenarioError, match="not valid YAML"):
+        load_scenario(str(path))
+
+
+def test_a_file_that_is_not_utf8_is_refused_naming_it(tmp_path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes(b"name: caf\xe9\nduration: 1.0\n")
+    with pytest.raises(ScenarioError, match=re.escape(f"{path}: not UTF-8 text (byte 9")):
         load_scenario(str(path))
 
 
