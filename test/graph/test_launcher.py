@@ -87,6 +87,8 @@ def _files(tmp_path):
                       "segments: [{type: hold, duration: 0.004}]\n",
         "far.yaml": "name: far\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\n"
                     "segments: [{type: quintic, duration: 1.0, to: [0.0, 0.8, 2.0]}]\n",
+        "blank.yaml": "name: blank\ndescription: ' '\nduration: 1.0\nstart: [0.0, 0.8, 0.6]\n"
+                      "segments: [{type: hold, duration: 1.0}]\n",
     }.items():
         (tmp_path / name).write_text(text)
         made[name.split(".")[0]] = str(tmp_path / name)
@@ -106,6 +108,7 @@ UP_FRONT = [
     (["--scenario", "{big}"], "big.yaml: preamble amplitude"),
     (["--scenario", "{far}"], "joint_3 = 2 m is above its upper limit 1.27"),
     (["--scenario", "{latin1}"], "not UTF-8"),
+    (["--scenario", "{blank}"], "blank.yaml: description must be a non-blank line of text"),
     (["--metrics-out", "{nodir}/m.json"], "--metrics-out {nodir}/m.json: folder {nodir} does not exist"),
     (["--bag", "{existing}", "--overwrite", "--plot", "{nodir}/p.png"], "--plot {nodir}/p.png: folder"),
     (["--bag", "{existing}"], "exists; pass --overwrite"),
@@ -301,7 +304,9 @@ def test_sigterm_says_why_it_stopped_and_cleans_up(tmp_path):
     assert code == 128 + signal.SIGTERM
     assert "arm_launch: error: stopped by SIGTERM" in err, err
     assert "Traceback" not in out + err
-    assert [p.name for p in tmp.iterdir() if p.name.startswith("arm_launch_")] == []
+    # Nothing is left in TMPDIR but the shared folder of domain locks (the run's temp folder
+    # was once named tmpXXXX, so a check for arm_launch_* alone could not see it left behind).
+    assert sorted(p.name for p in tmp.iterdir() if p.name != "nn_arm_control_domains") == []
 
 
 def _ros_params(spec) -> dict:
