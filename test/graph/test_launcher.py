@@ -120,6 +120,9 @@ UP_FRONT = [
     (["--duration", "7200"], "at most 3600"),
     (["--duration", "0.004"], "at least one control period"),
     (["--scenario", "{short}"], "short.yaml: scenario short: duration 0.004 s is shorter than one control period"),
+    (["--scenario", "unknown_load", "--duration", "0.3"],
+     "--duration 0.3 ends unknown_load before grasp at 0.6 s; give a --duration of at least 0.6 s, or "
+     "--drop-late-events to run it without that event"),
 ]
 
 

@@ -271,3 +271,12 @@ def test_a_malformed_scenario_file_exits_2_naming_file_and_key(tmp_path):
         procs.append(sim)
         assert sim.wait(30) == 2, sim.output
     assert f"{path}: segment 0 (cosine): cycles" in sim.output and "Traceback" not in sim.output, sim.output
+
+
+def test_a_duration_that_ends_the_scenario_before_an_event_is_warned_about():
+    """Started by hand, ``arm_sim`` accepts it (the front ends refuse it without
+    --drop-late-events), but says which events will not happen."""
+    sim = _sim(fresh_domain(), "-p", "scenario:=unknown_load", "-p", "duration:=0.3", "-p", "start_timeout:=0.5")
+    assert sim.wait(30) == 1, sim.output           # nobody joins: "graph not ready"
+    assert "duration 0.3 s ends unknown_load before grasp at 0.6 s: not applied" in sim.output, sim.output
+    assert "WARN" in sim.output
