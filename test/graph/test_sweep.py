@@ -365,7 +365,10 @@ def test_ctrl_c_then_restart_completes_the_sweep(tmp_path):
     (tmp_path / "block").write_text("")
     out = tmp_path / "out"
     cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--serial"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env)
+    # As from a terminal: a suite started in the background (`make test &`, nohup) hands its
+    # children SIGINT ignored, and Python then never raises KeyboardInterrupt.
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while len(stored(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
