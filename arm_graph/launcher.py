@@ -346,7 +346,9 @@ def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
             os.environ[k] = env[k]
         else:
             os.environ.pop(k, None)
-    from arm_interfaces.node_runtime import run
+    from arm_interfaces.node_runtime import StopFlag, run
+
+    made = []   # the simulator, once built: it ends the run by itself
 
     def make():
         nodes = []
@@ -365,10 +367,22 @@ def run_composed(specs: list[NodeSpec], env: dict) -> tuple[int, str]:
                 from arm_graph.recorder_node import BagRecorder
                 nodes.append(BagRecorder(cli_args=cli))
         # Finish order: simulator, controllers, recorder.
+        made.append(nodes[-1])
         return [nodes[-1]] + [n for n in nodes[:-1] if n.get_name() != topics.RECORDER_NODE] + \
                [n for n in nodes[:-1] if n.get_name() == topics.RECORDER_NODE]
 
-    code = run(make, args=[])
+    # run() stops the nodes on SIGINT/SIGTERM/SIGHUP itself (so that they finish and the bag
+    # closes); which signal it was decides the report, as in run_processes.
+    stop = StopFlag()
+    code = run(make, args=[], stop=stop)
+    if made and made[0].exit_code is not None:
+        return code, ("" if code == 0 else f"composed graph exited with code {code}")   # a late signal
+    if stop.signal_name == "SIGINT":
+        return 1, "interrupted"
+    if stop.signal_name:
+        for sig in (signal.SIGTERM, signal.SIGHUP):   # as _on_sigterm: the report must not be interrupted
+            signal.signal(sig, signal.SIG_IGN)
+        return 1, f"stopped by {stop.signal_name}"
     return code, ("" if code == 0 else f"composed graph exited with code {code}")
 
 

@@ -26,16 +26,25 @@ from rclpy.signals import SignalHandlerOptions
 class StopFlag:
     """Set by a signal; wakes the spin loop within one poll period."""
 
+    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
     def __init__(self):
         self.event = threading.Event()
-        self.signal_name = ""
+        self.signal_name = ""   # the first signal's name ("SIGTERM"); "" while none came
+        self._previous: dict = {}
 
     def install(self) -> None:
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-            signal.signal(sig, self._handle)
+        self._previous = {sig: signal.signal(sig, self._handle) for sig in self.SIGNALS}
+
+    def restore(self) -> None:
+        """The handlers from before :meth:`install` (a composed launcher goes on after the run)."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous = {}
 
     def _handle(self, signum, frame) -> None:
-        self.signal_name = signal.Signals(signum).name
+        if not self.event.is_set():
+            self.signal_name = signal.Signals(signum).name
         self.event.set()
 
     def __bool__(self) -> bool:
@@ -79,10 +88,15 @@ def spin_nodes(nodes, stop: StopFlag, poll: float = 0.1) -> None:
         executor.shutdown(timeout_sec=0)
 
 
-def run(make_nodes, args=None) -> int:
-    """Entry point body: build the nodes with ``make_nodes()``, spin, finish, return the exit code."""
+def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
+    """Entry point body: build the nodes with ``make_nodes()``, spin, finish, return the exit code.
+
+    ``stop``: the caller's flag, to learn afterwards which signal (if any) stopped the nodes
+    (the composed launcher reports it); its handlers are restored on return.
+    """
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = StopFlag()
+    own_flag = stop is None
+    stop = StopFlag() if own_flag else stop
     stop.install()
     nodes = []
     code = 0
@@ -106,6 +120,8 @@ def run(make_nodes, args=None) -> int:
             n.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        if not own_flag:
+            stop.restore()   # a node process keeps its flag to the end: a late signal changes nothing
     return code
 
 

@@ -244,13 +244,14 @@ class _Started:
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         self.lines, self.err = [], []
         self.started = threading.Event()
-        threading.Thread(target=self._read, daemon=True).start()
-        threading.Thread(target=lambda: self.err.extend(self.proc.stderr), daemon=True).start()
-        assert self.started.wait(90), "the run did not start:\n" + "".join(self.lines)
+        # A node process's log reaches the launcher's stdout; a composed node's, its stderr.
+        threading.Thread(target=self._read, args=(self.proc.stdout, self.lines), daemon=True).start()
+        threading.Thread(target=self._read, args=(self.proc.stderr, self.err), daemon=True).start()
+        assert self.started.wait(90), "the run did not start:\n" + "".join(self.lines + self.err)
 
-    def _read(self):
-        for line in self.proc.stdout:
-            self.lines.append(line)
+    def _read(self, stream, lines):
+        for line in stream:
+            lines.append(line)
             if "starting the run" in line:
                 self.started.set()
 
@@ -302,6 +303,30 @@ def test_sigterm_says_why_it_stopped_and_cleans_up(tmp_path):
     assert "arm_launch: error: stopped by SIGTERM" in err, err
     assert "Traceback" not in out + err
     assert [p.name for p in tmp.iterdir() if p.name.startswith("arm_launch_")] == []
+
+
+def test_sigterm_to_a_composed_launch_says_why_it_stopped_and_cleans_up(tmp_path):
+    """As the multi-process launcher: the composed one used to report 'the simulator wrote no
+    metrics' (its nodes' runtime had taken the signal) and exit 1."""
+    import os
+    import signal
+
+    from arm_graph.bag import bag_info, read_bag
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    bag = tmp_path / "bag"
+    run = _Started("--composed", "--bag", str(bag), env=dict(os.environ, TMPDIR=str(tmp)))
+    run.proc.send_signal(signal.SIGTERM)
+    code, out, err = run.wait(60)
+    assert code == 128 + signal.SIGTERM, out + err
+    assert "arm_launch: error: stopped by SIGTERM" in err, err
+    assert "wrote no metrics" not in err
+    assert "Traceback" not in out + err
+    assert [p.name for p in tmp.iterdir() if p.name.startswith("arm_launch_")] == []
+    info = bag_info(bag)   # closed: metadata.yaml and the MCAP summary are written
+    states = read_bag(bag)["/joint_states"]
+    assert 0 < len(states) == info.topics["/joint_states"].message_count
 
 
 def _ros_params(spec) -> dict:
