@@ -22,7 +22,13 @@ discovery would otherwise turn the first requests into timeouts) nor before
 its first decisions can reach the simulator.
 
 ``mode`` (``rules`` | ``classifier`` | ``off``) can be changed at any time; the
-new unit starts at the next sample from the variants then in force.
+new unit starts at the next sample from the variants then in force. It is built
+(its files read) when the parameter is set, so a unit that cannot be built is
+refused with the reason, and the sample callback never reads a file.
+
+A request given up on (no answer after every retry) may still be answered
+later: a late "set" is logged and taken as in force, so the supervisor's view
+of each joint's variant follows the controller's.
 """
 from __future__ import annotations
 
@@ -126,14 +132,14 @@ class SupervisorNode(Node):
         self.unit_overrides = {"selection": selection} if selection else {}
         self.unit = None
         self.mode = None
-        self._want_mode = mode
+        self._next = None     # (mode, unit) built when `mode` was set, in force from the next sample
         try:
             if self.params_file is not None:
                 # Checked even in mode off: a later switch to rules must not find it broken.
                 if not Path(self.params_file).is_file():
                     raise ValueError(f"params_file {self.params_file} not found")
                 read_params_file(self.params_file)
-            self._build(mode)
+            self.unit, self.mode = self._build(mode), mode
         except ValueError as exc:
             raise StartupError(str(exc)) from None
         self.add_on_set_parameters_callback(self._validate)
@@ -152,6 +158,7 @@ class SupervisorNode(Node):
         self.refusals = 0
         self.timeouts = 0
         self.skipped = 0                        # samples that arrived while one was being settled
+        self.given_up: list[_Request] = []      # requests settled as failed, whose answers may still come
         self.create_timer(0.02, self._check_requests)
         self.joined = False
         self._waiting_since = time.monotonic()
@@ -184,12 +191,13 @@ class SupervisorNode(Node):
         self.get_logger().info("every controller's parameter service is ready: subscribed to the samples")
 
     # -- mode -------------------------------------------------------------
-    def _build(self, mode: str) -> None:
-        self.unit = None if mode == "off" else build_supervisor(mode, self.joints, self.period, self.params_file,
-                                                                  self.unit_overrides)
-        self.mode = mode
+    def _build(self, mode: str):
+        """The decision unit of ``mode`` (None for off); ValueError if its files are unusable."""
+        return None if mode == "off" else build_supervisor(mode, self.joints, self.period, self.params_file,
+                                                           self.unit_overrides)
 
     def _validate(self, params) -> SetParametersResult:
+        switch = self._next
         for p in params:
             if p.name == "mode":
                 if p.value not in MODES:
@@ -197,7 +205,16 @@ class SupervisorNode(Node):
                                                reason=f"mode must be one of {', '.join(MODES)}, got {p.value!r}")
                 if p.value != "off" and p.value not in supervisor_names():
                     return SetParametersResult(successful=False, reason=f"no decision unit {p.value!r}")
-                self._want_mode = p.value
+                if p.value == self.mode:
+                    switch = None      # back to the unit in force: no switch (it keeps its state)
+                    continue
+                # Built here, not in the sample callback: reading the classifier's weights there
+                # held up sample k's decisions (and, in lockstep, the whole graph).
+                try:
+                    switch = p.value, self._build(p.value)
+                except ValueError as exc:
+                    return SetParametersResult(successful=False, reason=f"mode {p.value}: {exc}")
+        self._next = switch
         return SetParametersResult(successful=True)
 
     # -- the step ----------------------------------------------------------
@@ -231,8 +248,8 @@ class SupervisorNode(Node):
         if not self.started:
             self.variants = {j: int(diags[j].get("variant", 0)) for j in self.joints}
             self.started = True
-        if self._want_mode != self.mode:
-            self._build(self._want_mode)
+        if self._next is not None:
+            (self.mode, self.unit), self._next = self._next, None
             if self.unit is not None:
                 self.unit.reset(obs, dict(self.variants))
         elif k == 0 and self.unit is not None:
@@ -270,7 +287,30 @@ class SupervisorNode(Node):
         req.futures.append(client.call_async(SetParametersAtomically.Request(
             parameters=[_int_param("apply_at_sample", at), _int_param("variant", req.variant)])))
 
+    def _forget(self, req: _Request) -> None:
+        """Stop waiting for ``req``'s other copies (the client would keep them pending forever)."""
+        client = self.param_clients[req.joint]
+        for f in req.futures:
+            client.remove_pending_request(f)
+        req.futures = []
+
+    def _check_late_answers(self) -> None:
+        for req in list(self.given_up):
+            answered = [f for f in req.futures if f.done()]
+            if not answered:
+                continue
+            result = answered[0].result().result
+            self._forget(req)
+            self.given_up.remove(req)
+            if result.successful:
+                # The controller took it (from sample k+1 in lockstep): so must the supervisor's view.
+                self.variants[req.joint] = req.variant
+                self.get_logger().warning(f"sample {req.k}: /{req.joint}_controller answered late: variant "
+                                          f"{req.variant} was set after all (the decisions say {req.outcome})")
+
     def _check_requests(self) -> None:
+        if self.given_up:
+            self._check_late_answers()
         if self.current is None:
             return
         k, decisions, requests = self.current
@@ -287,6 +327,10 @@ class SupervisorNode(Node):
                 if result.successful:
                     req.outcome = "set"
                     self.variants[req.joint] = req.variant
+                    self._forget(req)
+                    for old in [g for g in self.given_up if g.joint == req.joint]:
+                        self._forget(old)     # answered in order: the newer request is the last word
+                        self.given_up.remove(old)
                     continue
                 self.refusals += 1
                 self.get_logger().error(f"sample {k}: /{req.joint}_controller refused variant {req.variant}: "
@@ -300,6 +344,11 @@ class SupervisorNode(Node):
                 continue
             if req.attempts > retries:
                 req.outcome = failure
+                self.get_logger().error(f"sample {k}: gave up on variant {req.variant} for /{req.joint}_controller "
+                                        f"after {req.attempts} attempt(s) ({failure}); it keeps variant "
+                                        f"{self.variants.get(req.joint)}")
+                if req.futures:
+                    self.given_up.append(req)   # copies still unanswered: a late answer is taken
             else:
                 self._send(req)
         if all(r.outcome for r in requests):

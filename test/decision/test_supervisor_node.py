@@ -284,3 +284,106 @@ def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):
                           supervisor=build_supervisor("rules", ("joint_1", "joint_2", "joint_3"), 0.01,
                                                       overrides={"selection": "common"}))
     np.testing.assert_array_equal(v.T, log.variant[:v.shape[1]])
+
+
+def test_a_mode_switch_builds_its_unit_when_set_and_refuses_one_that_cannot_be_built(tmp_path, monkeypatch):
+    """The unit (the classifier's weights file) used to be read in the sample callback, holding up
+    that sample's decisions, and a missing file raised there; now the set builds it or is refused."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    import rule_supervisor.supervisor_node as sn
+    from rule_supervisor.registry import default_params_file
+
+    params = tmp_path / "supervisor.yaml"
+    params.write_text(default_params_file().read_text().replace(
+        "    mode: rules\n", "    mode: rules\n    classifier_weights: /no/such/classifier.json\n"))
+    builds = []
+    real_build = sn.build_supervisor
+    monkeypatch.setattr(sn, "build_supervisor", lambda mode, *a: builds.append(mode) or real_build(mode, *a))
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    try:
+        node = sn.SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "mode:=rules",
+                                                        "-p", f"params_file:={params}"])
+        assert builds == ["rules"]
+        bad = node.set_parameters([Parameter("mode", value="classifier")])[0]
+        assert not bad.successful and "classifier weights file /no/such/classifier.json not found" in bad.reason
+        assert node.get_parameter("mode").value == "rules" and node.mode == "rules"
+        node.destroy_node()
+
+        builds.clear()
+        node = sn.SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "mode:=rules"])
+        assert node.set_parameters([Parameter("mode", value="classifier")])[0].successful
+        assert builds == ["rules", "classifier"], "built when set, before any sample"
+        assert node.set_parameters([Parameter("mode", value="rules")])[0].successful
+        assert builds == ["rules", "classifier"], "back to the unit in force: nothing to build"
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
+def test_a_late_answer_to_a_request_given_up_on_is_taken_as_in_force():
+    """A controller that answers after the supervisor gave up has still set the variant; the
+    supervisor's view of the joint's variant used to stay on the old one for good."""
+    import rclpy
+    from rcl_interfaces.msg import SetParametersResult
+    from rcl_interfaces.srv import SetParametersAtomically
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.task import Future
+
+    from rule_supervisor.supervisor_node import SupervisorNode, _Request
+    from ros_harness import spin_until
+
+    class Log:
+        def __init__(self):
+            self.lines = []
+
+        def error(self, text):
+            self.lines.append(("error", text))
+
+        def warning(self, text):
+            self.lines.append(("warning", text))
+
+        info = debug = warning
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    gate = Future()
+    asked = []
+    ex = SingleThreadedExecutor(context=ctx)
+    try:
+        controller = rclpy.create_node("joint_1_controller", context=ctx, start_parameter_services=False)
+
+        async def answer_late(request, response):
+            asked.append(request)
+            await gate
+            response.result = SetParametersResult(successful=True)
+            return response
+
+        controller.create_service(SetParametersAtomically, "/joint_1_controller/set_parameters_atomically",
+                                  answer_late)
+        sup = SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "joints:=[joint_1]",
+                                                    "-p", "service_timeout:=0.2", "-p", "max_retries:=0"])
+        log = Log()
+        sup.get_logger = lambda: log
+        ex.add_node(controller)
+        ex.add_node(sup)
+        spin_until(ex, sup.param_clients["joint_1"].service_is_ready, 30, "the controller's service")
+        sup.variants = {"joint_1": 2}
+        req = _Request("joint_1", 1, 5)
+        sup._send(req)
+        sup.current = (5, [], [req])
+        spin_until(ex, lambda: sup.current is None, 30, "the request to be given up")
+        assert req.outcome == "timeout" and sup.variants["joint_1"] == 2
+        spin_until(ex, lambda: asked, 30, "the request to reach the controller")
+        gate.set_result(None)
+        spin_until(ex, lambda: sup.variants["joint_1"] == 1, 30, "the late answer to be taken")
+        assert any(lv == "error" and "gave up on variant 1 for /joint_1_controller after 1 attempt(s) (timeout)"
+                   in text for lv, text in log.lines), log.lines
+        assert any(lv == "warning" and "answered late: variant 1 was set after all" in text
+                   for lv, text in log.lines), log.lines
+        assert not sup.given_up and not sup.param_clients["joint_1"]._pending_requests
+    finally:
+        ex.shutdown(timeout_sec=0)
+        rclpy.shutdown(context=ctx)
