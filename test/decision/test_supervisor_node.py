@@ -262,11 +262,16 @@ def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):
         rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={bag}"], env)
         procs.append(rec)
         for joint in ("joint_1", "joint_2", "joint_3"):
+            # As the launcher starts them: each node joins once the recorder (and the simulator,
+            # the supervisor) hear what it publishes, or the bag may miss a joint's first samples.
             procs.append(NodeProcess("nn_controllers.controller_node",
                                      ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
-                                      "-p", "controller:=mrac2", "--params-file", str(params), *common], env))
+                                      "-p", "controller:=mrac2", "--params-file", str(params),
+                                      "-p", "required_command_subscribers:=2", "-p", "required_status_subscribers:=2",
+                                      *common], env))
         procs.append(NodeProcess("rule_supervisor.supervisor_node",
-                                 ["-p", "mode:=rules", "-p", "selection:=common", *common], env))
+                                 ["-p", "mode:=rules", "-p", "selection:=common", "-p", "required_subscribers:=2",
+                                  *common], env))
         sim = NodeProcess("stanford_arm_sim.sim_node",
                           ["-p", "scenario:=composite", "-p", f"duration:={DURATION}", "-p", "required_subscribers:=5",
                            "-p", "required_command_publishers:=3", "-p", "wait_for_supervisor:=true", *common], env)
