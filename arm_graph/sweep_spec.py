@@ -18,6 +18,7 @@ A spec (``sweep: 1`` is its format version) looks like::
       plant.noise_seed: {random: {count: 10, low: 0, high: 1000000, seed: 1, integer: true}}
       mrac.forgetting: [0.9, 0.95, 0.99]
     repeats: 1                  # runs per grid point, each with its own derived noise seed
+    drop_late_events: false     # true: a duration may end a scenario before some of its events
     imports: []                 # modules imported first, in the client and on every worker
                                 # (controller types registered by a plugin)
 
@@ -50,7 +51,9 @@ Python's ``hash()``), so it is the same on every machine and worker count.
 Every run is checked before any starts (:func:`load_spec` raises
 :class:`SpecError`, one line naming the key): unknown keys and names, values
 outside a parameter's declared range, unknown scenarios, controllers or
-supervisors, empty axes, a payload on a scenario that grasps nothing.
+supervisors, empty axes, a payload on a scenario that grasps nothing (within
+the run's duration), a duration that ends a scenario before some of its events
+(unless ``drop_late_events: true``).
 """
 from __future__ import annotations
 
@@ -69,7 +72,7 @@ import yaml
 
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig
-from stanford_arm_sim.scenario import Scenario, load_scenario
+from stanford_arm_sim.scenario import Scenario, describe_events, load_scenario
 
 from nn_controllers.engine import build_controllers
 from nn_controllers.param_file import default_params_file
@@ -80,7 +83,7 @@ SPEC_VERSION = 1
 DEFAULT_BAND = 0.005  # m, as arm_experiment
 RUN_KEYS = ("scenario", "controller", "supervisor", "duration", "params_file")
 BASE_KEYS = RUN_KEYS + ("band", "params", "plant")
-TOP_KEYS = ("sweep", "name", "description", "base", "axes", "repeats", "imports")
+TOP_KEYS = ("sweep", "name", "description", "base", "axes", "repeats", "imports", "drop_late_events")
 PLANT_KEYS = ("friction", "effort_limits", "payload_mass", "payload_side", "position_noise", "velocity_noise",
               "sensor_noise", "noise_seed", "control_period", "integration_step")
 PER_JOINT = ("friction", "effort_limits", "position_noise", "velocity_noise")
@@ -228,9 +231,10 @@ def scenario_for(scenario: Scenario, plant: dict, duration: float | None) -> Sce
     mass, side = plant.get("payload_mass"), plant.get("payload_side")
     if mass is None and side is None:
         return scenario
-    if not any(ev["type"] == "grasp" for ev in scenario.events_spec):
+    if not any(ev["type"] == "grasp" and ev["time"] <= scenario.duration for ev in scenario.events_spec):
         key = "plant.payload_mass" if mass is not None else "plant.payload_side"
-        raise SpecError(f"{key}: scenario {scenario.name!r} grasps no payload")
+        raise SpecError(f"{key}: scenario {scenario.name!r} grasps no payload"
+                        + (f" in {scenario.duration:g} s" if duration is not None else ""))
     events = []
     for ev in scenario.events_spec:
         if ev["type"] == "grasp":
@@ -457,6 +461,9 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
         raise SpecError(f"repeats: a whole number >= 1, got {repeats!r}")
     if repeats > 1 and ("plant.noise_seed" in axis_values or plant.get("noise_seed") is not None):
         raise SpecError("repeats: each repeat derives its own plant.noise_seed; do not also set plant.noise_seed")
+    drop_late_events = data.get("drop_late_events", False)
+    if not isinstance(drop_late_events, bool):
+        raise SpecError(f"drop_late_events: true or false, got {drop_late_events!r}")
     for key in ("scenario", "controller"):
         if fixed[key] is None and key not in axis_values:
             raise SpecError(f"base.{key}: missing (give it in base or as an axis)")
@@ -466,7 +473,7 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
     for point in itertools.product(*(axis_values[k] for k in keys)):
         values = dict(fixed, **dict(zip(keys, point)))
         labels = tuple(zip(keys, point))
-        base_run = _resolve(values, band, keys)
+        base_run = _resolve(values, band, keys, drop_late_events)
         for r in range(repeats):
             run = base_run
             if repeats > 1:
@@ -491,7 +498,7 @@ def _where(key: str, axes) -> str:
     return f"base.{key}"
 
 
-def _resolve(values: dict, band: float, axes) -> RunSpec:
+def _resolve(values: dict, band: float, axes, drop_late_events: bool = False) -> RunSpec:
     """One run from the merged base and axis values (the checks that need the whole run)."""
     scenario, controller = values["scenario"], values["controller"]
     for key in ("scenario", "controller", "supervisor", "params_file"):
@@ -511,6 +518,11 @@ def _resolve(values: dict, band: float, axes) -> RunSpec:
         duration = _number(duration, _where("duration", axes))
         if not duration > 0:
             raise SpecError(f"{_where('duration', axes)}: must be positive, got {duration!r}")
+        lost = sc.events_after(duration)
+        if lost and not drop_late_events:
+            # As arm_launch and arm_experiment: a shortened run is not silently another scenario.
+            raise SpecError(f"{_where('duration', axes)}: {duration:g} s ends {sc.name} before "
+                            f"{describe_events(lost)}; give a longer duration, or drop_late_events: true")
     params = {}
     for key, v in values.items():
         if "." in key and not key.startswith("plant.") and _applies(key, controller):

@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from arm_graph.sweep import main
-from arm_graph.sweep_spec import derived_seed, load_spec
+from arm_graph.sweep_spec import SpecError, derived_seed, load_spec, parse_spec
 
 ARM_SWEEP = str(Path(sys.executable).with_name("arm_sweep"))
 
@@ -72,6 +72,13 @@ REFUSALS = [
     ("unknown top key", {**SMALL, "axis": {}}, "axis"),
     ("seed and repeats", _with(plant={"noise_seed": 3}), "repeats"),
     ("unknown supervisor", _with(supervisor="oracle"), "supervisor"),
+    # The grid would hold runs that differ in a payload they never grasp.
+    ("a duration that ends the scenario before its grasp", _with(duration=0.5),
+     "base.duration: 0.5 s ends unknown_load before grasp at 0.6 s; give a longer duration, or "
+     "drop_late_events: true"),
+    ("a payload on a grasp the duration drops", {**_with(duration=0.5), "drop_late_events": True},
+     "axes.plant.payload_mass: scenario 'unknown_load' grasps no payload in 0.5 s"),
+    ("drop_late_events as text", {**SMALL, "drop_late_events": "yes"}, "drop_late_events: true or false"),
 ]
 
 
@@ -85,6 +92,14 @@ def test_a_bad_spec_is_refused_before_any_run(tmp_path, capsys, what, spec, key)
     assert key in err, err
     assert "Traceback" not in err
     assert not out.exists()   # nothing ran, nothing was written
+
+
+def test_drop_late_events_lets_a_duration_end_the_scenario_before_its_events():
+    spec = {**_with(duration=0.5), "axes": {"mrac.forgetting": [0.9, 0.99]}, "drop_late_events": True}
+    sweep = parse_spec(spec)
+    assert [r.load_scenario().duration for r in sweep.runs] == [0.5] * 4
+    with pytest.raises(SpecError, match="ends unknown_load before grasp at 0.6 s"):
+        parse_spec({**spec, "drop_late_events": False})
 
 
 def test_a_missing_or_broken_spec_is_one_line(tmp_path, capsys):
