@@ -164,28 +164,31 @@ def test_bad_supervisor_parameters_exit_2_with_one_line(tmp_path, extra, needle)
     assert needle in node.output and "Traceback" not in node.output, node.output
 
 
+class RecordingLog:
+    """Stands in for a node's logger: (level, text) lines; info and debug count as warnings."""
+
+    def __init__(self):
+        self.lines = []
+
+    def error(self, text):
+        self.lines.append(("error", text))
+
+    def warning(self, text):
+        self.lines.append(("warning", text))
+
+    info = debug = warning
+
+
 def test_realtime_overruns_are_a_counted_warning_not_an_error_stream():
     import rclpy
     from rule_supervisor.supervisor_node import SupervisorNode
-
-    class Log:
-        def __init__(self):
-            self.lines = []
-
-        def error(self, text):
-            self.lines.append(("error", text))
-
-        def warning(self, text):
-            self.lines.append(("warning", text))
-
-        info = warning
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=fresh_domain())
     try:
         for lockstep, level in ((False, "warning"), (True, "error")):
             node = SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", f"lockstep:={str(lockstep).lower()}"])
-            log = Log()
+            log = RecordingLog()
             node.get_logger = lambda log=log: log
             node.current = (4, [], [])   # sample 4 still being settled
             for k in (5, 6, 7):
@@ -342,18 +345,6 @@ def test_a_late_answer_to_a_request_given_up_on_is_taken_as_in_force():
     from rule_supervisor.supervisor_node import SupervisorNode, _Request
     from ros_harness import spin_until
 
-    class Log:
-        def __init__(self):
-            self.lines = []
-
-        def error(self, text):
-            self.lines.append(("error", text))
-
-        def warning(self, text):
-            self.lines.append(("warning", text))
-
-        info = debug = warning
-
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=fresh_domain())
     gate = Future()
@@ -372,7 +363,7 @@ def test_a_late_answer_to_a_request_given_up_on_is_taken_as_in_force():
                                   answer_late)
         sup = SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "joints:=[joint_1]",
                                                     "-p", "service_timeout:=0.2", "-p", "max_retries:=0"])
-        log = Log()
+        log = RecordingLog()
         sup.get_logger = lambda: log
         ex.add_node(controller)
         ex.add_node(sup)
