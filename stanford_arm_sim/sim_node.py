@@ -290,23 +290,28 @@ class ArmSimNode(Node):
         (command_conflicts); the publishers are named once.
         """
         seen = self.received.setdefault(k, {})
+        # None: a sample older than the window kept below (a realtime controller far behind),
+        # whose publications are forgotten; its answers are judged by their effort only.
+        published = self.published.get(k)
         for i, effort in entries:
             first, count = seen.get(i, (effort, 0))
             seen[i] = (first, count + 1)
             differs = first != effort and not (first != first and effort != effort)
-            if (differs or count + 1 > self.published.get(k, 0)) and (k, i) not in self.conflicted:
+            extra = published is not None and count + 1 > published
+            if (differs or extra) and (k, i) not in self.conflicted:
                 self.conflicted.add((k, i))
                 self.conflicts += 1
                 if self.conflicts == 1:
                     what = (f"two different commands for sample {k} ({first!r}, then {effort!r})" if differs else
-                            f"{count + 1} commands for sample {k}, published {self.published.get(k, 0)} time(s)")
+                            f"{count + 1} commands for sample {k}, published {published} time(s)")
                     self._report_conflict(self.names[i], what)
         # Only the last few samples can still be answered late; forget older ones.
         for old in [j for j in self.received if j < k - 16]:
             del self.received[old]
         for old in [j for j in self.published if j < k - 16]:
             del self.published[old]
-        self.conflicted = {(j, i) for j, i in self.conflicted if j >= k - 16}
+        if self.conflicted:
+            self.conflicted = {(j, i) for j, i in self.conflicted if j >= k - 16}
 
     def _report_conflict(self, joint: str, what: str) -> None:
         publishers = self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)

@@ -135,3 +135,17 @@ def test_a_joint_answered_more_often_than_its_sample_was_published_is_a_conflict
     sim_node._on_command(command(["joint_2"], [0.0], 0))        # a third answer to two publications
     assert sim_node.conflicts == 2
     assert sim_node._counters()["command_conflicts"] == 2
+
+
+def test_an_answer_far_behind_the_run_is_stale_not_a_conflict(sim_node):
+    """A realtime controller stalled for more than the 16 samples kept: its late answer is
+    stale, and no second publisher is inferred from publications already forgotten."""
+    import numpy as np
+
+    sim_node.realtime = True
+    for k in range(20):
+        sim_node._on_command(command(list(NAMES), [0.0, 0.0, 0.0], k))
+        sim_node._advance(np.zeros(3))     # the realtime tick
+    assert sim_node.sim.state.k == 20 and sim_node.conflicts == 0
+    sim_node._on_command(command(["joint_1"], [0.0], 1))
+    assert sim_node.stale == 1 and sim_node.conflicts == 0
