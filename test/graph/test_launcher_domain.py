@@ -33,8 +33,10 @@ node.create_subscription(JointState, "/joint_states", lambda m: got.append(m.hea
 node.create_subscription(JointTrajectory, "/reference", lambda m: None, 1000)
 node.create_subscription(DiagnosticArray, "/arm_status", lambda m: None, 1000)
 names = set()
+# Every node the test asserts on: discovery names them one by one, in no set order.
+want = {"arm_sim", "joint_1_controller", "joint_2_controller", "joint_3_controller"}
 deadline = time.monotonic() + 120
-while time.monotonic() < deadline and not (len(got) >= 10 and {"arm_sim", "joint_1_controller"} <= names):
+while time.monotonic() < deadline and not (len(got) >= 10 and want <= names):
     rclpy.spin_once(node, timeout_sec=0.05)
     names |= {n for n, ns in node.get_node_names_and_namespaces()}
 print(json.dumps({"nodes": sorted(names), "joint_states": len(got)}), flush=True)
