@@ -142,6 +142,7 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
 
 # How long the nodes may take to stop once asked (they bound their own final flush below this).
 STOP_TIMEOUT_S = 10.0
+TAIL_LINES = 60           # of each node's output, kept for its error report and stack dump
 DEFAULT_TIMEOUT_S = 600.0
 RECORDER_STOP_TIMEOUT_S = 30.0
 
@@ -244,6 +245,8 @@ class Running:
         self.spec = spec
         self._out = out
         self.tail: list[str] = []
+        self.stuck = ""      # where a node that would not stop was, from its stack dump
+        self.lines = 0       # lines of output so far
         self.proc = subprocess.Popen([sys.executable, "-m", spec.module, "--ros-args", *spec.ros_args],
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      start_new_session=True, preexec_fn=_die_with_parent)
@@ -253,21 +256,10 @@ class Running:
     def _pump(self, quiet: bool) -> None:
         for line in self.proc.stdout:
             line = line.rstrip("\n")
-            self.tail = (self.tail + [line])[-20:]
+            self.tail = (self.tail + [line])[-TAIL_LINES:]
+            self.lines += 1
             if not quiet:
                 self._out(f"[{self.spec.name}] {line}")
-
-    def stop(self, timeout: float) -> int:
-        """SIGINT, then SIGKILL if it has not exited after ``timeout`` s; the exit code."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self._relay.join(timeout=2)
-        return self.proc.returncode
 
 
 def node_error_line(tail: list[str]) -> str:
@@ -279,9 +271,25 @@ def node_error_line(tail: list[str]) -> str:
 
 
 def _exit_report(r: Running, ended_early: bool) -> str:
+    if r.stuck:
+        return f"node /{r.spec.name} did not stop on SIGINT and was killed; it was at {r.stuck}"
     why = node_error_line(r.tail)
     return (f"node /{r.spec.name} exited with code {r.proc.returncode}"
             + (" before the run ended" if ended_early else "") + (f": {why}" if why else ""))
+
+
+def _where_stuck(r: Running) -> str:
+    """Ask a node that does not stop for its Python stacks (SIGUSR1: faulthandler, registered
+    by arm_interfaces.node_runtime) and sum up the main thread's innermost frames."""
+    mark = r.lines
+    r.proc.send_signal(signal.SIGUSR1)
+    deadline = time.monotonic() + 1.5
+    while time.monotonic() < deadline and r.lines == mark:
+        time.sleep(0.05)
+    time.sleep(0.3)   # the rest of the dump
+    dump = r.tail[-(r.lines - mark):] if r.lines > mark else []
+    frames = [line.strip() for line in dump if line.strip().startswith("File ")]
+    return "; ".join(frames[:3]) or "an unknown place (no stack dump)"
 
 
 def _stop_all(runs: list[Running], timeout: float) -> dict:
@@ -295,6 +303,7 @@ def _stop_all(runs: list[Running], timeout: float) -> dict:
         try:
             r.proc.wait(max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
+            r.stuck = _where_stuck(r)
             r.proc.kill()
             r.proc.wait()
     for r in runs:

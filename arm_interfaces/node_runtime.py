@@ -12,6 +12,7 @@ int; the loop stops once every such node in the process has done so.
 """
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
@@ -94,6 +95,9 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
     ``stop``: the caller's flag, to learn afterwards which signal (if any) stopped the nodes
     (the composed launcher reports it); its handlers are restored on return.
     """
+    # A node that will not stop can be asked where it is: `kill -USR1 PID` prints every
+    # thread's Python stack (the launcher does so before it kills a node that ignored SIGINT).
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     own_flag = stop is None
     stop = StopFlag() if own_flag else stop

@@ -361,3 +361,45 @@ def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, 
         assert p["required_parameter_event_subscribers"] == ("1" if "--bag" in argv else "0")
     sup = [_ros_params(s) for s in specs if s.module == "rule_supervisor.supervisor_node"]
     assert [p["required_subscribers"] for p in sup] == ([] if decisions is None else [decisions])
+
+
+STUCK_NODE = '''
+import time
+
+from rclpy.node import Node
+
+from arm_interfaces.node_runtime import run
+
+
+class Stuck(Node):
+    def __init__(self):
+        super().__init__("stuck")
+        self.get_logger().info("spinning")
+
+    def finish(self):
+        while True:          # a teardown that never returns
+            time.sleep(0.05)
+
+
+raise SystemExit(run(lambda: [Stuck()]))
+'''
+
+
+def test_a_node_that_does_not_stop_is_killed_and_the_report_says_where_it_was(tmp_path):
+    import time
+
+    from arm_graph.launcher import NodeSpec, Running, _exit_report, _stop_all
+    from ros_harness import ros_env
+
+    (tmp_path / "stuck_node.py").write_text(STUCK_NODE)
+    env = dict(ros_env(fresh_domain()), PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    r = Running(NodeSpec("stuck", "stuck_node", "stuck_node"), env, quiet=True)
+    deadline = time.monotonic() + 60
+    while not any("spinning" in line for line in r.tail) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert r.proc.poll() is None, r.tail
+    codes = _stop_all([r], timeout=1.0)
+    assert codes == {"stuck": -9}
+    report = _exit_report(r, False)
+    assert report.startswith("node /stuck did not stop on SIGINT and was killed; it was at File "), report
+    assert "stuck_node.py" in report and "in finish" in report, report
