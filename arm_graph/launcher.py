@@ -477,8 +477,8 @@ def check_options(options: GraphOptions, **launcher_only):
 
     o = options
     return check_run([o.scenario], [o.controller], control_period=o.control_period, duration=o.duration,
-                     drop_late_events=o.drop_late_events, params_file=o.params_file, supervisor=o.supervisor, bag=o.bag, overwrite=o.overwrite,
-                     **launcher_only)
+                     drop_late_events=o.drop_late_events, params_file=o.params_file, supervisor=o.supervisor,
+                     bag=o.bag, overwrite=o.overwrite, **launcher_only)
 
 
 def check_args(args):
