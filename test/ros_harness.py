@@ -127,3 +127,25 @@ def assert_bag_equals_csv(bag, csv_path) -> None:
     for i, j in enumerate(log.joint_names):
         assert np.array_equal(log.position[:, i], csv[f"q_{j}"]), j
         assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
+
+
+def run_on_a_terminal(args, env=None, stdout: bool = True, timeout: float = 240) -> tuple[int, str]:
+    """Run ``args`` with its stderr, and its stdout unless ``stdout`` is False (then it goes
+    nowhere), on a pseudo-terminal, as in a user's shell: (exit code, what the terminal showed)."""
+    import pty
+
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen(args, env=env, stdout=follower if stdout else subprocess.DEVNULL, stderr=follower,
+                            stdin=subprocess.DEVNULL)
+    os.close(follower)
+    chunks = []
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:   # the child closed its end
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(leader)
+    return proc.wait(timeout=timeout), b"".join(chunks).decode(errors="replace")

@@ -9,7 +9,6 @@ time and the whole playback lasts the recorded span / rate within 10 % + 60 ms.
 """
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -21,7 +20,7 @@ from mcap.reader import make_reader
 
 from arm_graph.bag import BagWriter, TopicSpec, mcap_file
 from arm_graph.playback import header_stamp_ns, load_playback
-from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env
+from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env, run_on_a_terminal
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
@@ -182,25 +181,10 @@ def test_a_bag_without_clock_gets_one_from_the_header_stamps(source_bag, tmp_pat
 
 
 def test_a_progress_line_shows_on_a_terminal_only(source_bag):
-    import pty
-
     env = ros_env(fresh_domain())
     args = [sys.executable, "-m", "arm_graph.bag_play_node", str(source_bag), "--rate", "4"]
-    leader, follower = pty.openpty()
-    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=follower)
-    os.close(follower)
-    chunks = []
-    while True:
-        try:
-            data = os.read(leader, 4096)
-        except OSError:   # the child closed its end
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(leader)
-    assert proc.wait(timeout=60) == 0
-    on_tty = b"".join(chunks).decode()
+    code, on_tty = run_on_a_terminal(args, env=env, stdout=False, timeout=60)
+    assert code == 0
     assert "\r" in on_tty and " messages" in on_tty and " s (x4)" in on_tty
     piped = subprocess.run(args, env=env, capture_output=True, text=True, timeout=60)
     assert piped.returncode == 0 and "\r" not in piped.stderr and " s (x4)" not in piped.stderr

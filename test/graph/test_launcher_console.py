@@ -1,41 +1,21 @@
 """arm_launch's console: a live progress line on a terminal only, per-sample events at DEBUG."""
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
 import pytest
 
-from ros_harness import fresh_domain
+from ros_harness import fresh_domain, run_on_a_terminal
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
-
-
-def _on_a_terminal(args, timeout=240) -> tuple[int, str]:
-    import pty
-
-    leader, follower = pty.openpty()
-    proc = subprocess.Popen(args, stdout=follower, stderr=follower, stdin=subprocess.DEVNULL)
-    os.close(follower)
-    chunks = []
-    while True:
-        try:
-            data = os.read(leader, 4096)
-        except OSError:   # the child closed its end
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(leader)
-    return proc.wait(timeout=timeout), b"".join(chunks).decode(errors="replace")
 
 
 def test_a_progress_line_on_a_terminal_and_the_summary_at_the_end():
     def launch():
         return [sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                 "--scenario", "step", "--controller", "pid", "--duration", "1.0"]
-    code, out = _on_a_terminal(launch())
+    code, out = run_on_a_terminal(launch())
     assert code == 0, out
     assert "\rsample " in out and " of 100, " in out and " steps/s" in out
     # The line ends on the last sample, then the summary follows as before.
