@@ -1,4 +1,4 @@
-"""``--check`` of a bundled file that a command generates (trained weights, data sets).
+"""``--check`` of a bundled file that a command generates (trained weights, data sets), or its writing.
 
 The trainers (``arm_train_dnn``, ``arm_train_classifier``) regenerate their JSON
 file deterministically; ``--check`` compares the regenerated text with the
@@ -29,4 +29,16 @@ def check_regenerated(prog: str, path: Path, text: str, command: str, elapsed: f
         return 1
     if not quiet:
         print(f"{prog}: {path} is reproduced byte for byte by `{command}` ({elapsed:.1f} s)")
+    return 0
+
+
+def write_or_check(prog: str, path: Path, text: str, command: str, elapsed: float, check: bool,
+                   quiet: bool = False) -> int:
+    """The end of a trainer: ``--check`` (:func:`check_regenerated`), or write ``text`` to ``path``."""
+    if check:
+        return check_regenerated(prog, path, text, command, elapsed, quiet)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    if not quiet:
+        print(f"{prog}: wrote {path} in {elapsed:.1f} s", file=sys.stderr)
     return 0

@@ -66,7 +66,7 @@ from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
-from .generated_file import check_regenerated
+from .generated_file import write_or_check
 from .dnn import (FORMAT, TABLE_4_1, TABLE_4_2, VERSION, Delays, JointModel, Regressors, _DynamicNet, _StaticNet,
                   default_weights_file)
 from .networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
@@ -341,13 +341,7 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     elapsed = time.perf_counter() - start
-    if args.check:
-        return check_regenerated(PROG, out, text, command_of(config), elapsed, args.quiet)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
-    if not args.quiet:
-        print(f"{PROG}: wrote {out} in {elapsed:.1f} s", file=sys.stderr)
-    return 0
+    return write_or_check(PROG, out, text, command_of(config), elapsed, args.check, args.quiet)
 
 
 if __name__ == "__main__":

@@ -73,7 +73,7 @@ from stanford_arm_sim.scenario import load_scenario
 from .base import Decision, Supervisor
 from .classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
                          default_weights_file, feature_names, features)
-from nn_controllers.generated_file import check_regenerated
+from nn_controllers.generated_file import write_or_check
 from nn_controllers.networks.mlp import InputScaler, Mlp
 from .registry import build_supervisor
 from nn_controllers.networks.training import BackpropTrainer, RlsTrainer
@@ -365,14 +365,9 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     elapsed = time.perf_counter() - start
-    if args.check:
-        return check_regenerated(PROG, out, text, _command(config), elapsed, args.quiet)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
-    if not args.quiet:
+    if not (args.check or args.quiet):
         print(summary(json.loads(text)))
-        print(f"{PROG}: wrote {out} in {elapsed:.1f} s", file=sys.stderr)
-    return 0
+    return write_or_check(PROG, out, text, _command(config), elapsed, args.check, args.quiet)
 
 
 if __name__ == "__main__":
