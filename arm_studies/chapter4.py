@@ -53,6 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_studies.fresh_run import differs, report_check
 from arm_studies.jsonable import finite
 from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
 from nn_controllers.networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
@@ -1019,26 +1020,15 @@ def main(argv=None) -> int:
 def _check(result: dict, metrics: str, args) -> int:
     """Regenerate into a temporary folder and compare byte for byte with the committed files."""
     import tempfile
-    differ = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         figures = write_figures(result, tmp)
-        for name in figures:
-            old = args.out / name
-            if not old.is_file() or old.read_bytes() != (tmp / name).read_bytes():
-                differ.append(str(old))
-    old = args.out / "metrics.json"
-    if not old.is_file() or old.read_text() != metrics:
-        differ.append(str(old))
-    if args.report is not None:
-        text = report_markdown(result, figures, args.out, args.report)
-        if not args.report.is_file() or args.report.read_text() != text:
-            differ.append(str(args.report))
-    for path in differ:
-        print(f"{PROG}: differs from a fresh run: {path}", file=sys.stderr)
-    if not differ and not args.quiet:
-        print(f"{PROG}: {len(figures) + 1 + (args.report is not None)} files identical to a fresh run")
-    return 1 if differ else 0
+        differ = [str(args.out / name) for name in figures if differs(args.out / name, (tmp / name).read_bytes())]
+    if differs(args.out / "metrics.json", metrics):
+        differ.append(str(args.out / "metrics.json"))
+    if args.report is not None and differs(args.report, report_markdown(result, figures, args.out, args.report)):
+        differ.append(str(args.report))
+    return report_check(PROG, differ, len(figures) + 1 + (args.report is not None), args.quiet)
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_studies.fresh_run import differs, report_check
 from arm_studies.jsonable import finite
 from arm_graph.plotting import plot_comparison
 from nn_controllers import train_dnn
@@ -443,18 +444,12 @@ def _check(args) -> int:
         fresh = Path(tmp) / "out"
         doc = study(fresh, progress=False, motions=args.motions)
         names = sorted(p.name for p in fresh.iterdir())
-        differ = [str(args.out / n) for n in names
-                  if not (args.out / n).is_file() or (args.out / n).read_bytes() != (fresh / n).read_bytes()]
+        differ = [str(args.out / n) for n in names if differs(args.out / n, (fresh / n).read_bytes())]
         if args.report is not None:
             rel = os.path.relpath(args.out, args.report.parent)
-            text = report(doc, fresh, Path(tmp) / "report.md", rel)
-            if not args.report.is_file() or args.report.read_text() != text:
+            if differs(args.report, report(doc, fresh, Path(tmp) / "report.md", rel)):
                 differ.append(str(args.report))
-    for path in differ:
-        print(f"{prog}: differs from a fresh run: {path}", file=sys.stderr)
-    if not differ and not args.quiet:
-        print(f"{prog}: {len(names) + (args.report is not None)} files identical to a fresh run")
-    return 1 if differ else 0
+    return report_check(prog, differ, len(names) + (args.report is not None), args.quiet)
 
 
 if __name__ == "__main__":
