@@ -68,7 +68,7 @@ chapter5: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter5 --out docs/chapter5 --report docs/chapter5_report.md
 
 vsc_nn: $(STAMP)
-	$(BIN)/python -m nn_controllers.train_vsc
+	$(BIN)/python -m arm_runtime.train_vsc
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

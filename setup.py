@@ -8,8 +8,8 @@ PACKAGE = "nn_arm_control"
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=["arm_interfaces", "stanford_arm_sim", "nn_controllers", "nn_controllers.networks", "rule_supervisor",
-              "arm_graph", "arm_studies"],
+    packages=["arm_interfaces", "arm_networks", "stanford_arm_sim", "nn_controllers", "rule_supervisor",
+              "arm_runtime", "arm_graph", "arm_studies"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml", "config/*.json"],
@@ -43,9 +43,9 @@ setup(
             "arm_bag_play = arm_graph.bag_play_node:main",
             "arm_bag_report = arm_graph.bag_report:main",
             "supervisor = rule_supervisor.supervisor_node:main",
-            "arm_train_classifier = rule_supervisor.train_classifier:main",
-            "arm_train_dnn = nn_controllers.train_dnn:main",
-            "arm_fix_thresholds = rule_supervisor.thresholds:main",
+            "arm_train_classifier = arm_runtime.train_classifier:main",
+            "arm_train_dnn = arm_runtime.train_dnn:main",
+            "arm_fix_thresholds = arm_runtime.thresholds:main",
         ],
     },
 )

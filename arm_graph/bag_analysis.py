@@ -18,7 +18,7 @@ from collections import Counter
 
 import numpy as np
 
-from nn_controllers.engine import RunLog
+from arm_runtime.engine import RunLog
 
 from arm_interfaces import topics
 from arm_interfaces.messages import sample_of, status_values

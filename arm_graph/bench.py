@@ -2,7 +2,7 @@
 
 One run measures, each against its own floor:
 
-1. the in-process closed loop (:func:`nn_controllers.engine.run_closed_loop`,
+1. the in-process closed loop (:func:`arm_runtime.engine.run_closed_loop`,
    3-joint plant, one PID per joint) as a multiple of real time, and its time
    per control step as a multiple of the bare ``pinocchio.aba`` calls the RK4
    needs for that step (4 per substep); for comparison the hand-written
@@ -89,7 +89,7 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
     The per-step figures are the median over runs; ``_log`` is the last
     run's log (the floor's inputs; not JSON).
     """
-    from nn_controllers.engine import build_controllers, run_closed_loop
+    from arm_runtime.engine import build_controllers, run_closed_loop
     from stanford_arm_sim.plant import PlantConfig
     from stanford_arm_sim.scenario import load_scenario
 
@@ -128,7 +128,7 @@ def dnn_equilibrium_iterations(scenario: str = SCENARIO) -> dict:
     Per joint and sample, the iterations of NN_phi's and NN_psi's solves (the
     nets relax from their previous equilibria); median, p99 and max over all.
     """
-    from nn_controllers.engine import build_controllers, run_closed_loop
+    from arm_runtime.engine import build_controllers, run_closed_loop
     from stanford_arm_sim.plant import PlantConfig
     from stanford_arm_sim.scenario import load_scenario
 
@@ -160,7 +160,7 @@ def dnn_equilibrium_iterations(scenario: str = SCENARIO) -> dict:
 
 def train_dnn_time(passes: int = 20) -> dict:
     """Wall time of ``arm_train_dnn``'s whole regeneration (data run, both kinds of nets), in process."""
-    from nn_controllers import train_dnn
+    from arm_runtime import train_dnn
 
     config = train_dnn.config_from(passes=passes, static_passes=passes)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -283,7 +283,7 @@ def dynamical_network(passes: int = 3) -> dict:
     NN_phi (3 inputs, 2 nodes, taught y(k+1)) and NN_psi (3 inputs, 3 nodes, taught the plant's constant
     psi = 1.2) start at ``W = B = I``, ``c = 0.1`` and learn with mu = 0.1 for ``passes`` passes; every
     solve of both nets is counted; then one pass of evaluations alone is timed."""
-    from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig, lms_step
+    from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig, lms_step
 
     k = np.arange(1, 401)
     r = np.pi * k / 4.0
@@ -331,7 +331,7 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
     error instead of numbers.
     """
     from nn_controllers.registry import controller_names
-    from nn_controllers.engine import build_controllers
+    from arm_runtime.engine import build_controllers
     from stanford_arm_sim.plant import ArmSimulation, PlantConfig
     from stanford_arm_sim.scenario import load_scenario
 
@@ -388,7 +388,7 @@ VSC_VARIANTS = {"vsc (adaptive)": {"adaptive": True, "c": 0.6}, "vsc (adaptive, 
 def vsc_training_time(scale: float = 1.0) -> dict:
     """Wall time of the training of NN_a, NN_b (identification) and of NN_p (general data and learning,
     then specialized); at ``scale`` < 1 with fewer passes and epochs (the bundled weights use the defaults)."""
-    from nn_controllers import train_vsc
+    from arm_runtime import train_vsc
 
     id_passes = max(1, int(round(train_vsc.ID_PASSES * scale)))
     t0 = time.perf_counter()
@@ -669,7 +669,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     for label, over in VSC_VARIANTS.items():
         res["controllers"][label] = controller_update_times(s["controller_steps"], names=["vsc"],
                                                             overrides=over)["vsc"]
-    progress("NN_p training (nn_controllers.train_vsc) ...")
+    progress("NN_p training (arm_runtime.train_vsc) ...")
     res["vsc_training"] = vsc_training_time(scale)
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
     pp = ping_pong(domains[0], s["pingpong_exchanges"], s["pingpong_warmup"])
@@ -786,7 +786,7 @@ def markdown(res: dict) -> str:
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
     vt = res.get("vsc_training")
     if vt:
-        from nn_controllers.train_vsc import GENERAL_EPOCHS, ID_PASSES, SPECIALIZED_PASSES
+        from arm_runtime.train_vsc import GENERAL_EPOCHS, ID_PASSES, SPECIALIZED_PASSES
 
         rows.append(("NN_a, NN_b training (identification, `train_vsc`)", f"{vt['id_s']:.1f} s",
                      f"3 joints, {vt['id_passes']} LMS passes over 400 samples (the bundled weights: {ID_PASSES})"))

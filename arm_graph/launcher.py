@@ -94,8 +94,8 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
     """The recorder (if any), the controller nodes, the supervisor (if any) and the simulator,
     in start order; ``metrics_file``: where the simulator writes the run's metrics ('' none)."""
     from nn_controllers.registry import controller_type
-    from nn_controllers.engine import controller_node_name
-    from nn_controllers.param_file import default_params_file
+    from arm_runtime.engine import controller_node_name
+    from nn_controllers.registry import default_params_file
     from stanford_arm_sim.dh import joint_names
 
     o = options

@@ -25,8 +25,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from nn_controllers.engine import ParameterChange, build_controllers, check_supervisable
-from nn_controllers.param_file import read_params_file
+from arm_runtime.engine import ParameterChange, build_controllers, check_supervisable
+from arm_interfaces.param_file import read_params_file
 from nn_controllers.params import build_config
 from nn_controllers.registry import controller_names, controller_type
 from stanford_arm_sim.dh import joint_names

@@ -1,4 +1,4 @@
-"""The run CSV: one row per sample k of a :class:`~nn_controllers.engine.RunLog`.
+"""The run CSV: one row per sample k of a :class:`~arm_runtime.engine.RunLog`.
 
 Columns are ``k, t, power, load`` and then, for each joint ``j`` in order,
 ``q_j, v_j, effort_j, command_j, ref_q_j, ref_v_j, ref_a_j``. Floats are

@@ -2,7 +2,7 @@
 
 Each run of a spec (:mod:`.sweep_spec`) is the in-process engine's closed loop
 (:func:`execute`: the controllers built as :func:`.experiment.run_one` builds
-them, :func:`nn_controllers.engine.run_closed_loop`, then
+them, :func:`arm_runtime.engine.run_closed_loop`, then
 :func:`.experiment.run_metrics`), so its result depends on its configuration
 alone. Three ways to run them (:func:`run_many`):
 
@@ -49,7 +49,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.dh import joint_names
 
 from .experiment import build_supervisor, run_label, run_metrics

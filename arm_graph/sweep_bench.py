@@ -10,7 +10,7 @@ the runner's overhead per run against calling the engine directly.
   machine at the time, without Dask).
   Goal: 2 workers at >= 1.7x serial (on a 2-core machine).
 * overhead: ``short`` runs of 0.2 s (``step``, PID) called directly
-  (controllers built, :func:`nn_controllers.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
+  (controllers built, :func:`arm_runtime.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
   the serial runner with its result store (:func:`.sweep.sweep_results`), and
   on one Dask worker; the added time per run, as a share of the direct run,
   in CPU time of this process (serial; the machine's other load does not
@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario

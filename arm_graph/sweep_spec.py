@@ -74,8 +74,8 @@ from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import Scenario, describe_events, load_scenario
 
-from nn_controllers.engine import build_controllers
-from nn_controllers.param_file import default_params_file
+from arm_runtime.engine import build_controllers
+from nn_controllers.registry import default_params_file
 from nn_controllers.params import schema
 from nn_controllers.registry import controller_names, controller_type
 

@@ -65,7 +65,7 @@ from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import Scenario, load_scenario
 
 from nn_controllers.registry import controller_type
-from nn_controllers.engine import build_controllers, controller_node_name, controller_config, run_closed_loop
+from arm_runtime.engine import build_controllers, controller_node_name, controller_config, run_closed_loop
 from arm_graph.experiment import positive_number, run_metrics, with_duration
 from arm_graph.sweep import run_many
 from arm_graph.sweep_spec import RunSpec
@@ -1013,7 +1013,7 @@ def report_markdown(result: dict, out_dir: Path, report_path: Path) -> str:
         "(`nn_controllers/config/`):",
         *[f"  {line}" for line in inputs["controller_config"]],
         f"- Plant: control period T = {inputs['control_period']} s, RK4 step {inputs['integration_step']} s; "
-        "in-process engine (`nn_controllers.engine.run_closed_loop`, the loop the ROS graph runs). Under the "
+        "in-process engine (`arm_runtime.engine.run_closed_loop`, the loop the ROS graph runs). Under the "
         "text's reading the joints are driven by DC motors (`PlantConfig(actuator=\"dc_motor\")`, "
         "`stanford_arm_sim/motor.py`, assumed constants in docs/decisions.md): the controllers' output is an "
         "armature voltage; the MRAC's parameters then are the bundled ones with "

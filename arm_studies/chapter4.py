@@ -5,10 +5,10 @@
     python -m arm_studies.chapter4 --out docs/chapter4 --report docs/chapter4_report.md
 
 identifies and controls the single-input plants of Examples 4.1-4.5 with the
-dynamical network (:mod:`nn_controllers.networks.dynamical`) and the static
-MLP of Chapter 3 with back-propagation (:mod:`nn_controllers.networks.training`),
+dynamical network (:mod:`arm_networks.dynamical`) and the static
+MLP of Chapter 3 with back-propagation (:mod:`arm_networks.training`),
 both inside the identification model (4.13) and the control law (4.20)
-(:mod:`nn_controllers.networks.identification`), and writes into ``--out`` the
+(:mod:`arm_networks.identification`), and writes into ``--out`` the
 figures and ``metrics.json`` (every curve, run and probe), and with
 ``--report`` the page that states, for each claim, whether it reproduces.
 Every verdict is computed from the metrics by the ``claim_*`` functions; the
@@ -55,10 +55,10 @@ import numpy as np
 
 from arm_studies.fresh_run import differs, report_check
 from arm_studies.jsonable import finite
-from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
-from nn_controllers.networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
+from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
+from arm_networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
                                                     StaticLearner, identify, parameters)
-from nn_controllers.networks.mlp import Mlp
+from arm_networks.mlp import Mlp
 
 PROG = "python -m arm_studies.chapter4"
 COMMAND = f"{PROG} --out docs/chapter4 --report docs/chapter4_report.md"
@@ -827,7 +827,7 @@ def report_markdown(result: dict, figures: list[str], out_dir: Path, report_path
     inp = result["inputs"]
     L = ["# Chapter 4: dynamical neural networks for identification and indirect control (Examples 4.1-4.5)", "",
          "Sec. 4.2 - 4.4 and Figs. 4.3 - 4.16 of the dissertation, measured with this implementation "
-         "(`nn_controllers/networks/dynamical.py`, `identification.py`, `training.py`). Generated, not written: "
+         "(`arm_networks/dynamical.py`, `identification.py`, `training.py`). Generated, not written: "
          "the verdicts are computed from the measured numbers by `arm_studies/chapter4.py` (`claim_*`); "
          "rerunning the command regenerates this page, the figures and `metrics.json` identically. The "
          "decentralized arm controller of Sec. 4.5 is measured separately.", "",

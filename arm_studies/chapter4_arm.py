@@ -38,9 +38,9 @@ import numpy as np
 from arm_studies.fresh_run import differs, report_check
 from arm_studies.jsonable import finite
 from arm_graph.plotting import plot_comparison
-from nn_controllers import train_dnn
+from arm_runtime import train_dnn
 from nn_controllers.dnn import DnnConfig, default_weights_file
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.arm import DEFAULT_EFFORT_LIMITS
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.metrics import ee_error
@@ -283,7 +283,7 @@ def report(doc: dict, out: Path, path: Path, rel: str | None = None) -> str:
         "reference (3.1) and the floor `psi_min`. They were trained off line by LMS (4.8)-(4.11) on the arm "
         "under computed torque along the 2.4 s reference of sin(10t/3), sin(20t/3), sin(10t) (`dnn_training`, "
         "240 samples at T = 0.01 s) with a +-5 N m random dither added to the computed torque (without it the "
-        "closed-loop data do not identify psi: see `nn_controllers/train_dnn.py`). `dnn static` is the same "
+        "closed-loop data do not identify psi: see `arm_runtime/train_dnn.py`). `dnn static` is the same "
         "model with 3-layer MLPs (back-propagation), trained by the same command on the same data. On-line "
         "learning is off in the bundled configuration, as on the arm in the dissertation (probes below).",
         "",

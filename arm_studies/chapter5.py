@@ -32,7 +32,7 @@ from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
 from nn_controllers import sliding
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from nn_controllers.p_network import bundled_path
 from arm_graph.plotting import _save_compact
 
@@ -220,7 +220,7 @@ def schedule_end_probe() -> list[dict]:
 def identification_replay() -> dict:
     """The bundled NN_a, NN_b replayed (frozen) on the computed-torque record they were trained on:
     the predicted acceleration a^p + b^p u against the measured one, and b^p against 1/H_ii."""
-    from nn_controllers.train_vsc import identification_data
+    from arm_runtime.train_vsc import identification_data
     from nn_controllers.vsc_identifiers import JointIdentifier, load_identifiers
     from stanford_arm_sim.arm import StanfordArm
 
@@ -585,7 +585,7 @@ def report(res: dict, figdir: str) -> str:
          "integral surface) with p_max = 20, plan k lines and dT by (5.18)-(5.20) for e = 80 %, slide with "
          "p_line = 1, push for dt = 0.1 s with p_max between lines.",
          "- NN_p runs (`gain_source: nn`): the bundled weights `nn_controllers/config/vsc_nn_p.json`, made by "
-         "`python -m nn_controllers.train_vsc` (general then specialized learning, Fig. 5.6; learning curves "
+         "`python -m arm_runtime.train_vsc` (general then specialized learning, Fig. 5.6; learning curves "
          "below). NN_p is the static MLP of Chapter 3 (it was built before the Chapter 4 network was "
          "available; NN_a and NN_b are dynamical networks). NN_p was trained with the model-based a^p, b^p and is "
          "used unchanged with NN_a, NN_b.",
@@ -655,7 +655,7 @@ def report(res: dict, figdir: str) -> str:
           "the 4 s training reference with a random excitation over [-p_max, p_max]; NN_error the same on a "
           f"tenth of that range; specialized learning {meta['specialized_passes']} passes over the regulation "
           f"and tracking tasks (mu = {meta['specialized_lr']}). Regenerate and check byte for byte: "
-          "`python -m nn_controllers.train_vsc --check`.", "", f"![learning curves]({figdir}/nn_p_learning.png)", ""]
+          "`python -m arm_runtime.train_vsc --check`.", "", f"![learning curves]({figdir}/nn_p_learning.png)", ""]
     L += ["## Probes", "", "They change no verdict; they explain the ones that differ from the dissertation.", ""]
     pr = res["probes"]
     L += ["**Theorem 5.1 on the arm.** The disturbance v = (s(k+1) - s(k))/T + w(k) that the gain must exceed "

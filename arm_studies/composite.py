@@ -70,7 +70,7 @@ from tqdm import tqdm
 
 from arm_studies.chapter3 import MOTOR_MRAC
 from arm_studies.jsonable import finite
-from nn_controllers.engine import ParameterChange, build_controllers, run_closed_loop
+from arm_runtime.engine import ParameterChange, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from stanford_arm_sim.dh import joint_names as arm_joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
@@ -79,9 +79,9 @@ from stanford_arm_sim.scenario import load_scenario
 from rule_supervisor.base import Decision, Supervisor
 from rule_supervisor.classifier import ClassifierSupervisor, default_weights_file, features, load_document
 from rule_supervisor.registry import build_supervisor, default_params_file
-from rule_supervisor import thresholds as threshold_procedure
+from arm_runtime import thresholds as threshold_procedure
 from rule_supervisor import state_classifier as sc_mod
-from rule_supervisor.train_classifier import HELD_OUT, TRAINING, agreement_stats
+from arm_runtime.train_classifier import HELD_OUT, TRAINING, agreement_stats
 
 PROG = "python -m arm_studies.composite"
 COMMAND = f"{PROG} --out docs/composite --report docs/composite_report.md"
@@ -413,7 +413,7 @@ class _PerNet(Supervisor):
 # -- probes -----------------------------------------------------------------------------
 def _probe(task):
     """One probe, in a worker process: train with ``config`` and measure it."""
-    from rule_supervisor import train_classifier as tc
+    from arm_runtime import train_classifier as tc
 
     key, config, parts, period = task
     doc = tc.build_document(config, progress=False, parts=parts)
@@ -453,7 +453,7 @@ def random_probe(plant: PlantConfig, metrics: dict, progress: bool = True) -> di
 
 
 def run_probes(plant: PlantConfig, progress: bool = True, jobs: int | None = None) -> dict:
-    from rule_supervisor import train_classifier as tc
+    from arm_runtime import train_classifier as tc
 
     scen = [s for s, _ in tc.TRAINING] + list(tc.HELD_OUT)
     collected = [tc.collect(s, plant=plant) for s in scen]

@@ -56,8 +56,8 @@ from typing import Callable
 
 import numpy as np
 
-from nn_controllers.networks.mlp import Mlp
-from nn_controllers.networks.training import epochs_to_reach, train_backprop, train_rls
+from arm_networks.mlp import Mlp
+from arm_networks.training import epochs_to_reach, train_backprop, train_rls
 
 
 @dataclass(frozen=True)
@@ -337,7 +337,7 @@ python -m arm_studies.mapping --out docs/mapping
   (3.23)-(3.33) and the per-neuron RLS (3.34)-(3.36) with e_j = delta_j (the
   error at neuron j's linear sum: the output error back-propagated and
   multiplied by the sigmoid derivative (1 - x_j^2)/2) are implemented as
-  printed (`nn_controllers/networks/training.py`). The maps, the number of samples, the
+  printed (`arm_networks/training.py`). The maps, the number of samples, the
   forgetting factor, P(0), the learning rate and the initial weights are not
   given; they are the choices stated above, so the comparison is of these
   algorithms, not a replot of Figs. 3.15-3.16.

@@ -1,1 +1,1 @@
-"""Control laws (PID, computed torque, MRAC ...), the in-process engine and the controller node."""
+"""Control laws (PID, computed torque, MRAC, dnn, VSC), their parameter schemas and registry, and the controller node."""

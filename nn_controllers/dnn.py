@@ -87,8 +87,8 @@ import numpy as np
 from stanford_arm_sim.dh import joint_names
 
 from .base import ControlOutput, Controller
-from .networks.dynamical import DynamicalNetwork, LmsConfig, lms_update
-from .networks.mlp import INPUT_CLIP, Mlp
+from arm_networks.dynamical import DynamicalNetwork, LmsConfig, lms_update
+from arm_networks.mlp import INPUT_CLIP, Mlp
 from .params import param
 
 FORMAT = "nn_arm_control.dnn_weights"

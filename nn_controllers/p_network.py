@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .networks.mlp import INPUT_CLIP, Mlp
+from arm_networks.mlp import INPUT_CLIP, Mlp
 
 FEATURES = ("s", "residual", "desired_rate", "slope")
 FORMAT = "nn_arm_control.vsc_nn_p"

@@ -7,6 +7,9 @@ on it before the run (e.g. from a plugin's import).
 """
 from __future__ import annotations
 
+from importlib import resources
+from pathlib import Path
+
 from .base import Controller
 from .computed_torque import ComputedTorque
 from .dnn import Dnn
@@ -37,3 +40,8 @@ def controller_type(name: str) -> type[Controller]:
 
 def controller_names() -> list[str]:
     return sorted(REGISTRY)
+
+
+def default_params_file(controller: str) -> Path:
+    """The bundled parameter file of a controller type (``nn_controllers/config/<type>.yaml``)."""
+    return Path(str(resources.files("nn_controllers") / "config" / f"{controller}.yaml"))

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
-from .networks.identification import DynamicalLearner, IdentificationModel, Regressor
+from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
+from arm_networks.identification import DynamicalLearner, IdentificationModel, Regressor
 
 FORMAT = "nn_arm_control.vsc_nn_ab"
 BUNDLED_FILE = "vsc_nn_ab.json"

@@ -1,9 +1,9 @@
 """The trained NN classifier that replaces the rule base (Sec. 3.5.4) as a :class:`Supervisor`.
 
-One MLP 11-11-20-1 per joint (:mod:`nn_controllers.networks.mlp`: a linear input
+One MLP 11-11-20-1 per joint (:mod:`arm_networks.mlp`: a linear input
 layer, two hidden layers of bipolar sigmoids (3.22), a linear output), trained
 with the rule base as teacher (``arm_train_classifier``,
-:mod:`rule_supervisor.train_classifier`). At sample k every joint's net sees
+:mod:`arm_runtime.train_classifier`). At sample k every joint's net sees
 the same 11 inputs (:func:`features`), scaled with the :class:`InputScaler`
 stored with its weights::
 
@@ -59,7 +59,7 @@ import numpy as np
 from arm_interfaces.signals import Observation
 
 from .base import Decision, Supervisor
-from nn_controllers.networks.mlp import INPUT_CLIP, Mlp
+from arm_networks.mlp import INPUT_CLIP, Mlp
 
 FORMAT = "nn_arm_control.classifier"
 VERSION = 1

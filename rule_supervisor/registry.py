@@ -3,7 +3,7 @@
 ``build_supervisor(name, joint_names, period, params_file)`` reads the node
 ``supervisor``'s section of a ROS 2 ``--params-file`` (default: the bundled
 ``rule_supervisor/config/supervisor.yaml``) with
-:func:`nn_controllers.param_file.node_parameters` and hands the flat values
+:func:`arm_interfaces.param_file.node_parameters` and hands the flat values
 (``joint_1.y0``, ..., ``mode``) to the class's ``from_parameters(joint_names,
 period, values)``, the constructor every registered supervisor provides.
 ``name=None`` takes the file's ``mode``.
@@ -14,7 +14,7 @@ import importlib
 from importlib import resources
 from pathlib import Path
 
-from nn_controllers.param_file import node_parameters
+from arm_interfaces.param_file import node_parameters
 
 from .base import Supervisor
 

@@ -87,7 +87,7 @@ All joints then switch at the same sample.
 
 Thresholds are per joint (:class:`RuleConfig`); the seed gives joint 1's for
 one task (Y_0 = 3.80, S_0 = 1.80, m_1..m_5 = 5, 18, 12, 3, 3); the others are
-fixed from the training scenarios alone by :mod:`rule_supervisor.thresholds`,
+fixed from the training scenarios alone by :mod:`arm_runtime.thresholds`,
 which writes the bundled ``config/supervisor.yaml``.
 """
 from __future__ import annotations

@@ -30,8 +30,8 @@ import math
 
 import numpy as np
 
-from nn_controllers.networks.mlp import InputScaler, Mlp
-from nn_controllers.networks.training import RlsTrainer
+from arm_networks.mlp import InputScaler, Mlp
+from arm_networks.training import RlsTrainer
 
 from .base import Decision, Supervisor
 from .rules import CONTROL_1, CONTROL_2, WINDOW_RULES, RuleBase, _JointState

@@ -50,7 +50,7 @@ from arm_interfaces.messages import decode_observation, stamp, status_values
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
 
-from nn_controllers.param_file import read_params_file
+from arm_interfaces.param_file import read_params_file
 from stanford_arm_sim.dh import joint_names
 
 from .registry import build_supervisor, supervisor_names

@@ -9,7 +9,7 @@ kernel if this script itself is killed). Not part of ``make test``.
 Environment (or the matching options):
   STRESS_N       repetitions (default 5)
   STRESS_ARGS    pytest arguments selecting the tests (default ``-m ros``),
-                 e.g. ``STRESS_ARGS="test/test_sim_node.py -m ros"``
+                 e.g. ``STRESS_ARGS="test/graph/test_sim_node.py -m ros"``
   STRESS_HOGS    busy processes (default: the number of cores)
   STRESS_OUT     folder for each repetition's log and JUnit XML (default out/stress)
 

@@ -7,7 +7,7 @@ import pytest
 from nn_controllers.base import Controller
 from nn_controllers.registry import controller_names, controller_type, register
 from nn_controllers.computed_torque import ComputedTorque, ComputedTorqueConfig
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from nn_controllers.params import build_config, schema
 from nn_controllers.pid import Pid, PidConfig
 from stanford_arm_sim.arm import StanfordArm
@@ -172,7 +172,7 @@ def test_pid_reconfigure_takes_effect_at_the_next_step():
 def test_pid_reads_per_joint_gains_from_its_parameter_file():
     import yaml
 
-    from nn_controllers.param_file import default_params_file
+    from nn_controllers.registry import default_params_file
 
     controllers = build_controllers("pid", JOINTS, T)
     file = yaml.safe_load(default_params_file("pid").read_text())

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from arm_interfaces.signals import Observation, ReferencePoint
-from nn_controllers import train_dnn
+from arm_runtime import train_dnn
 from nn_controllers.dnn import (TABLE_4_1, TABLE_4_2, Dnn, DnnConfig, WeightsError, default_weights_file,
                                 read_weights)
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.scenario import load_scenario
 
 T = 0.01
@@ -232,7 +232,7 @@ def test_dnn_tracks_its_training_reference_from_a_mismatched_start():
 
 def test_the_static_nets_are_the_chapter_3_mlp_and_its_backprop_step():
     from nn_controllers.dnn import _StaticNet
-    from nn_controllers.networks.mlp import Mlp
+    from arm_networks.mlp import Mlp
 
     rng = np.random.default_rng(4)
     mlp = Mlp.create((7, 3, 1), seed=2)

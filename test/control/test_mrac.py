@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from nn_controllers.registry import controller_type
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.urdf import DEFAULT_EFFORT_LIMITS
 from stanford_arm_sim.metrics import tracking_metrics
 from nn_controllers.mrac import Mrac, MracConfig, floor_b0
-from nn_controllers.param_file import default_params_file, node_parameters
+from arm_interfaces.param_file import node_parameters
+from nn_controllers.registry import default_params_file
 from nn_controllers.params import build_config, schema
 from nn_controllers.subsystem_models import History, regressor, subsystem_model
 from stanford_arm_sim.plant import ArmSimulation

@@ -1,10 +1,11 @@
-"""Parameter schemas (nn_controllers.params) and ROS-style parameter files (nn_controllers.param_file)."""
+"""Parameter schemas (nn_controllers.params) and ROS-style parameter files (arm_interfaces.param_file)."""
 import math
 from dataclasses import FrozenInstanceError, dataclass
 
 import pytest
 
-from nn_controllers.param_file import default_params_file, node_parameters
+from arm_interfaces.param_file import node_parameters
+from nn_controllers.registry import default_params_file
 from nn_controllers.params import ParamSpec, build_config, param, schema
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from arm_interfaces.signals import Observation, ReferencePoint
 from nn_controllers import sliding
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from nn_controllers.params import build_config
 from nn_controllers.vsc import Vsc, VscConfig
 from stanford_arm_sim.scenario import load_scenario, parse_scenario

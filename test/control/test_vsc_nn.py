@@ -1,4 +1,4 @@
-"""NN_p of Chapter 5 (nn_controllers/p_network.py, nn_controllers/train_vsc.py)."""
+"""NN_p of Chapter 5 (nn_controllers/p_network.py, arm_runtime/train_vsc.py)."""
 from __future__ import annotations
 
 import json
@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from nn_controllers import train_vsc
-from nn_controllers.engine import build_controllers, run_closed_loop
-from nn_controllers.networks.mlp import InputScaler, Mlp
+from arm_runtime import train_vsc
+from arm_runtime.engine import build_controllers, run_closed_loop
+from arm_networks.mlp import InputScaler, Mlp
 from nn_controllers.p_network import FEATURES, FastNet, fast_output, hard_limit, load_networks, nn_p_output
 from stanford_arm_sim.scenario import load_scenario
 

@@ -5,13 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from nn_controllers.engine import build_controllers, run_closed_loop
-from arm_studies import composite
-from rule_supervisor import train_classifier as tc
+from arm_runtime.engine import build_controllers, run_closed_loop
+from arm_runtime import train_classifier as tc
 from rule_supervisor.base import Decision
 from rule_supervisor.classifier import (SIZES, ClassifierSupervisor, default_weights_file, feature_names, features,
                                         load_document)
-from nn_controllers.networks.mlp import Mlp
+from arm_networks.mlp import Mlp
 from rule_supervisor.registry import build_supervisor, supervisor_names, supervisor_type
 from stanford_arm_sim.scenario import load_scenario
 from arm_interfaces.signals import Observation, ReferencePoint
@@ -210,20 +209,3 @@ def test_supervised_run_with_the_classifier_is_deterministic():
         assert math.isfinite(score) and variant == (1 if score < 1.5 else 2)
         assert a.variant[k + 1, index[joint]] == variant        # decided on k, in force from k+1
     assert set(a.variant[:-1].ravel()) == {1, 2}
-
-
-# -- the composite experiment's helpers ---------------------------------------------------
-def test_composite_schedule_and_verdicts():
-    changes = composite.schedule_changes(T)
-    assert sorted({c.k for c in changes}) == [40, 258, 300]
-    assert [c.values["variant"] for c in changes if c.joint == "joint_1"] == [1, 2, 1]
-    t = np.arange(360) * T
-    v = composite.schedule_variant(t)
-    assert v[39] == 2 and v[40] == 1 and v[257] == 1 and v[258] == 2 and v[299] == 2 and v[300] == 1
-    m = {label: {"status": "finished", "rms_ee_error": x, "rms_ee_error_after": y}
-         for label, x, y in [("control 1 only", 4.0, 1.0), ("control 2 only", 4.5, 1.2),
-                             ("rule-switched", 3.9, 1.1), ("classifier-switched", 4.2, 0.9),
-                             ("dissertation's schedule", 3.0, 0.5)]}
-    got = {(r["run"], r["window"]): r["beats_both"] for r in composite.verdicts(m)}
-    assert got[("rule-switched", "whole run")] and not got[("rule-switched", "after 0.4 s")]
-    assert not got[("classifier-switched", "whole run")] and got[("classifier-switched", "after 0.4 s")]

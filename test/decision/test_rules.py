@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from nn_controllers.param_file import node_parameters
+from arm_interfaces.param_file import node_parameters
 from rule_supervisor.base import Decision
 from rule_supervisor.registry import build_supervisor, default_params_file, supervisor_names, supervisor_type
 from rule_supervisor.rules import RuleBase, RuleConfig
@@ -379,7 +379,7 @@ def test_bundled_parameter_file():
     # every field of every joint is in the file (nothing silently defaulted)
     for j in JOINTS:
         assert {f"{j}.{name}" for name in RuleConfig.names()} <= set(values), j
-    # fixed from the training scenarios (rule_supervisor/thresholds.py): joint 3's reference
+    # fixed from the training scenarios (arm_runtime/thresholds.py): joint 3's reference
     # accelerations are smaller, so is its threshold
     assert 0 < sup.configs["joint_3"].acc_jump < sup.configs["joint_1"].acc_jump
     assert values["selection"] == "per_joint" and sup.selection == "per_joint"

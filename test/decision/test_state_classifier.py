@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from rule_supervisor import state_classifier as sc
 from rule_supervisor.registry import build_supervisor
 from rule_supervisor.rules import RuleBase, RuleConfig
-from rule_supervisor.train_classifier import agreement_stats
+from arm_runtime.train_classifier import agreement_stats
 from stanford_arm_sim.scenario import load_scenario
 
 JOINTS = ("joint_1", "joint_2", "joint_3")

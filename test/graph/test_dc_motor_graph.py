@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from arm_graph.bag_analysis import run_log_from_bag
-from nn_controllers.engine import build_controllers, run_closed_loop
-from nn_controllers.param_file import default_params_file
+from arm_runtime.engine import build_controllers, run_closed_loop
+from nn_controllers.registry import default_params_file
 from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario

@@ -20,7 +20,7 @@ from arm_interfaces.messages import status_values
 from arm_graph.bag import bag_info, read_bag, read_metadata
 from arm_graph.bag_analysis import run_log_from_bag
 from arm_graph.run_io import read_run_csv
-from nn_controllers.engine import build_controllers, run_closed_loop
+from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.scenario import load_scenario
 from ros_harness import fresh_domain
 

@@ -199,7 +199,7 @@ def test_parquet_holds_the_csv(serial_sweep):
 def test_a_run_is_the_engine_run(serial_sweep):
     """The row of a run equals arm_experiment's metrics of the same configuration, computed directly."""
     from arm_graph.experiment import run_metrics
-    from nn_controllers.engine import build_controllers, run_closed_loop
+    from arm_runtime.engine import build_controllers, run_closed_loop
 
     _, spec, out = serial_sweep
     run = load_spec(spec).runs[3]

@@ -71,11 +71,11 @@ def sim_node():
     """An arm_sim node in this process, marked as started; nothing spins it."""
     import rclpy
 
-    from arm_graph.launcher import claim_domain
+    from ros_harness import fresh_domain
     from stanford_arm_sim.sim_node import ArmSimNode
 
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=claim_domain())
+    rclpy.init(context=ctx, domain_id=fresh_domain())
     node = ArmSimNode(context=ctx)
     node._timer.cancel()       # the graph wait: this test drives the node by hand
     node._start()              # publishes sample 0, as when the graph is ready

@@ -21,7 +21,7 @@ the standard 3-layer feed-forward net, which holds only if the output is
 the net is the linear map ``c^T B z``. Both are implemented; with
 ``output="sigmoid"``, ``sigmoid="bipolar"`` (``g(u) = tanh(gain u / 2)``, the
 MLP's (3.22)) and ``gain = 1``, ``W = 0`` is exactly the
-:class:`~nn_controllers.networks.mlp.Mlp` ``(m, n, 1)`` with weights ``B``,
+:class:`~arm_networks.mlp.Mlp` ``(m, n, 1)`` with weights ``B``,
 ``c`` and zero biases (tested). See docs/decisions.md.
 
 The equilibrium solver (:meth:`DynamicalNetwork.relax`). Fixed-point

@@ -1,13 +1,13 @@
-"""Reading ROS 2 ``--params-file`` YAML without ROS, for the in-process engine.
+"""Reading ROS 2 ``--params-file`` YAML without ROS, for the in-process engine and the nodes.
 
 Same rules as rcl's parser for the parts this project uses: top-level keys are
 node names (with or without the leading slash) or the wildcard ``/**``, each
 holding ``ros__parameters``; nested mappings flatten to dotted names; a node's
-own section overrides the wildcard.
+own section overrides the wildcard. Each package finds its own bundled files
+(``nn_controllers.registry.default_params_file``, ``rule_supervisor.registry.default_params_file``).
 """
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 import yaml
@@ -88,8 +88,3 @@ def node_parameters(path, node_name: str) -> dict:
             raise ValueError(f"{path}: section {key!r} has no ros__parameters")
         values.update(_flatten(section["ros__parameters"] or {}))
     return values
-
-
-def default_params_file(controller: str) -> Path:
-    """The bundled parameter file of a controller type (``nn_controllers/config/<type>.yaml``)."""
-    return Path(str(resources.files("nn_controllers") / "config" / f"{controller}.yaml"))

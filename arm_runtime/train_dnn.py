@@ -66,11 +66,11 @@ from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
-from .generated_file import write_or_check
-from .dnn import (FORMAT, TABLE_4_1, TABLE_4_2, VERSION, Delays, JointModel, Regressors, _DynamicNet, _StaticNet,
-                  default_weights_file)
-from .networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
-from .networks.mlp import Mlp
+from arm_interfaces.generated_file import write_or_check
+from nn_controllers.dnn import (FORMAT, TABLE_4_1, TABLE_4_2, VERSION, Delays, JointModel, Regressors, _DynamicNet, _StaticNet,
+                                default_weights_file)
+from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
+from arm_networks.mlp import Mlp
 
 PROG = "arm_train_dnn"
 SCENARIO = "dnn_training"

@@ -32,7 +32,7 @@ nets, stored with each), targets 1 / 2, on-line over ``--epochs`` epochs with
 the samples reshuffled every epoch from ``seed``: per-neuron RLS (3.34)-(3.36)
 (``rls``, the dissertation's; forgetting ``lam``, ``P(0) = p0 I``, trace of P
 bounded by its initial value) or back-propagation (3.23) (``backprop``,
-step ``lr``), both from :mod:`nn_controllers.networks.training`. Defaults
+step ``lr``), both from :mod:`arm_networks.training`. Defaults
 (:data:`DEFAULTS`): seed 0, 20 epochs, the trainer's lam = 0.99 and p0 = 100
 (back-propagation: lr = 0.1, as in ``mapping_demo``); the training MSE changes
 little after the first 5 epochs (joint_1 3.92 initially, 0.093 after 4, 0.065
@@ -70,13 +70,13 @@ from stanford_arm_sim.dh import joint_names as arm_joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
-from .base import Decision, Supervisor
-from .classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
-                         default_weights_file, feature_names, features)
-from nn_controllers.generated_file import write_or_check
-from nn_controllers.networks.mlp import InputScaler, Mlp
-from .registry import build_supervisor
-from nn_controllers.networks.training import BackpropTrainer, RlsTrainer
+from rule_supervisor.base import Decision, Supervisor
+from rule_supervisor.classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
+                                   default_weights_file, feature_names, features)
+from arm_interfaces.generated_file import write_or_check
+from arm_networks.mlp import InputScaler, Mlp
+from rule_supervisor.registry import build_supervisor
+from arm_networks.training import BackpropTrainer, RlsTrainer
 
 PROG = "arm_train_classifier"
 CONTROLLER = "mrac2"
@@ -133,7 +133,7 @@ class Part:
 
 def collect(scenario: str, controller: str = CONTROLLER, plant: PlantConfig | None = None) -> Part:
     """Run ``scenario`` under ``controller`` supervised by the bundled rule base; its samples."""
-    from nn_controllers.engine import build_controllers, run_closed_loop
+    from arm_runtime.engine import build_controllers, run_closed_loop
 
     plant = (plant or PlantConfig()).validate()
     teacher = _Teacher(build_supervisor("rules", JOINTS, plant.control_period))

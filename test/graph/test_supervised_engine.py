@@ -4,7 +4,7 @@ import csv
 import numpy as np
 import pytest
 
-from nn_controllers.engine import ParameterChange, build_controllers, decision_changes, run_closed_loop
+from arm_runtime.engine import ParameterChange, build_controllers, decision_changes, run_closed_loop
 from arm_graph.experiment import main, run_one
 from stanford_arm_sim.metrics import ee_error
 from arm_graph.run_io import read_run_csv, run_columns

@@ -1,10 +1,10 @@
-"""The multilayer perceptron (nn_controllers.networks.mlp): (3.22), (3.33), back-propagated gradient, serialization, init."""
+"""The multilayer perceptron (arm_networks.mlp): (3.22), (3.33), back-propagated gradient, serialization, init."""
 import json
 
 import numpy as np
 import pytest
 
-from nn_controllers.networks.mlp import InputScaler, Mlp, MlpConfig, bipolar_sigmoid, bipolar_sigmoid_derivative_from_output
+from arm_networks.mlp import InputScaler, Mlp, MlpConfig, bipolar_sigmoid, bipolar_sigmoid_derivative_from_output
 
 
 def test_bipolar_sigmoid_is_3_22_with_range_minus_one_to_one():

@@ -1,9 +1,9 @@
-"""Training of the MLP (nn_controllers.networks.training): RLS (3.34)-(3.36) and back-propagation (3.23), bounds, no NaN."""
+"""Training of the MLP (arm_networks.training): RLS (3.34)-(3.36) and back-propagation (3.23), bounds, no NaN."""
 import numpy as np
 import pytest
 
-from nn_controllers.networks.mlp import InputScaler, Mlp
-from nn_controllers.networks.training import (BackpropTrainer, RlsTrainer, epochs_to_reach, train_backprop,
+from arm_networks.mlp import InputScaler, Mlp
+from arm_networks.training import (BackpropTrainer, RlsTrainer, epochs_to_reach, train_backprop,
                                       train_rls)
 
 
@@ -204,16 +204,3 @@ def test_the_classifier_shape_trains_with_its_scaler():
     assert curve[-1] < 0.2 * curve[0]
     assert np.mean(np.sign(trained.predict(X)) == Y) >= 0.95
     assert Mlp.from_dict(trained.to_dict()) == trained and trained.scaler == net.scaler
-
-
-def test_mapping_demo_smoke(tmp_path):
-    from arm_studies import mapping as mapping_demo
-    summary = mapping_demo.run(tmp_path, samples=12, epochs=2, inits=1, jobs=1, quiet=True)
-    assert {p.name for p in tmp_path.iterdir()} == {"mapping_sine_product.png", "mapping_gaussian_bump.png",
-                                                     "summary.json", "table.md", "README.md"}
-    assert summary["nets"]["3-layer"]["weights"] == summary["nets"]["4-layer"]["weights"] == 25
-    for entry in summary["tasks"].values():
-        assert set(entry["runs"]) == {"rls/3-layer", "backprop/3-layer", "rls/4-layer", "backprop/4-layer"}
-        assert all(c["verdict"] in ("holds", "holds in part", "does not hold", "undecided")
-                   for c in entry["claims"].values())
-    assert "python -m arm_studies.mapping --out docs/mapping" in (tmp_path / "README.md").read_text()

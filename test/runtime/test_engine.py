@@ -1,9 +1,9 @@
-"""The in-process closed loop (nn_controllers.engine) and its tracking metrics."""
+"""The in-process closed loop (arm_runtime.engine) and its tracking metrics."""
 import numpy as np
 import pytest
 
 from nn_controllers.base import ControlOutput, Controller
-from nn_controllers.engine import build_controllers, controller_config, controller_node_name, run_closed_loop
+from arm_runtime.engine import build_controllers, controller_config, controller_node_name, run_closed_loop
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from nn_controllers.pid import PidConfig
 from stanford_arm_sim import plant as plant_module

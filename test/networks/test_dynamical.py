@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from nn_controllers.networks.dynamical import (DynamicalConfig, DynamicalNetwork, LmsConfig, _relax_source,
+from arm_networks.dynamical import (DynamicalConfig, DynamicalNetwork, LmsConfig, _relax_source,
                                                lms_step)
-from nn_controllers.networks.mlp import Mlp
+from arm_networks.mlp import Mlp
 
 
 def _net(n=3, m=2, seed=0, w_scale=0.3, **cfg):

@@ -2,8 +2,8 @@
 
 ::
 
-    python -m nn_controllers.train_vsc            # writes nn_controllers/config/vsc_nn_p.json, vsc_nn_ab.json
-    python -m nn_controllers.train_vsc --check    # regenerates in memory, compares byte for byte
+    python -m arm_runtime.train_vsc            # writes nn_controllers/config/vsc_nn_p.json, vsc_nn_ab.json
+    python -m arm_runtime.train_vsc --check    # regenerates in memory, compares byte for byte
 
 NN_a and NN_b (:mod:`.vsc_identifiers`, Sec. 5.5.1) are trained first: the
 dynamical networks of Chapter 4 by series-parallel LMS on computed-torque data
@@ -47,13 +47,13 @@ import numpy as np
 from stanford_arm_sim.scenario import load_scenario
 
 from .engine import run_closed_loop
-from .networks.mlp import InputScaler, Mlp
-from .networks.training import BackpropTrainer, train_backprop
-from .p_network import bundled_path, load_networks, nn_p_output, save_networks
-from .vsc import Vsc, VscConfig
-from . import vsc_identifiers as ident
-from .networks.dynamical import LmsConfig
-from .networks.identification import identify
+from arm_networks.mlp import InputScaler, Mlp
+from arm_networks.training import BackpropTrainer, train_backprop
+from nn_controllers.p_network import bundled_path, load_networks, nn_p_output, save_networks
+from nn_controllers.vsc import Vsc, VscConfig
+from nn_controllers import vsc_identifiers as ident
+from arm_networks.dynamical import LmsConfig
+from arm_networks.identification import identify
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 PERIOD = 0.01
@@ -220,7 +220,7 @@ def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = 
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m nn_controllers.train_vsc", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m arm_runtime.train_vsc", description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=None, help="weight file to write (default: the bundled one)")
     ap.add_argument("--check", action="store_true", help="regenerate in memory and compare with the file")
     ap.add_argument("--epochs", type=int, default=GENERAL_EPOCHS, help="general-learning epochs")
@@ -250,7 +250,7 @@ def main(argv=None) -> int:
                 print(f"cannot read {path}: {exc}", file=sys.stderr)
                 return 2
             if old != text:
-                print(f"{path} differs from a fresh training (run python -m nn_controllers.train_vsc)",
+                print(f"{path} differs from a fresh training (run python -m arm_runtime.train_vsc)",
                       file=sys.stderr)
                 bad = 1
             else:

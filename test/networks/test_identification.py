@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
-from nn_controllers.networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
+from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
+from arm_networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
                                                     StaticLearner, identify, parameters, table41_regressors)
-from nn_controllers.networks.mlp import Mlp
+from arm_networks.mlp import Mlp
 
 
 class Spy:

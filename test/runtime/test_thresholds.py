@@ -1,10 +1,10 @@
 """The rule base's thresholds are fixed from the training scenarios alone (issue 10)."""
 import pytest
 
-from rule_supervisor import thresholds
+from arm_runtime import thresholds
 from rule_supervisor.registry import build_supervisor, default_params_file
 from rule_supervisor.rules import RuleConfig
-from rule_supervisor.train_classifier import HELD_OUT
+from arm_runtime.train_classifier import HELD_OUT
 from stanford_arm_sim import scenario as scenario_module
 
 

@@ -33,10 +33,10 @@ import numpy as np
 from stanford_arm_sim.plant import ArmSimulation, PlantConfig
 from stanford_arm_sim.scenario import Scenario
 
-from .base import Controller
-from .registry import controller_type
-from .param_file import default_params_file, node_parameters
-from .params import build_config
+from arm_interfaces.param_file import node_parameters
+from nn_controllers.base import Controller
+from nn_controllers.params import build_config
+from nn_controllers.registry import controller_type, default_params_file
 
 CENTRAL_NODE = "arm_controller"
 

@@ -24,7 +24,7 @@ weights ``weights[l]`` of shape ``(n_{l+1}, n_l)`` (row i: the weights into node
 i) and ``biases[l]`` of shape ``(n_{l+1},)``, and an :class:`InputScaler`
 ``x_scaled = (x - offset) / scale`` applied before the input layer and stored
 with the weights. Nothing here mutates a net in place: training
-(``nn_controllers.networks.training``) returns a new one.
+(``arm_networks.training``) returns a new one.
 
 Extreme inputs. Scaled inputs are clipped to ``+-INPUT_CLIP`` (1e6) before the
 input layer so that any finite input gives a finite output (a finite product

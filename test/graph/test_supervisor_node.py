@@ -251,12 +251,12 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
 def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):
     """selection:=common (Sec. 3.5.4): one selection for all joints, so all three controllers
     change variant at the same samples, and the graph gives the in-process common-mode run."""
-    from nn_controllers.engine import build_controllers, run_closed_loop
+    from arm_runtime.engine import build_controllers, run_closed_loop
     from rule_supervisor.registry import build_supervisor
     from stanford_arm_sim.scenario import load_scenario
     import dataclasses
 
-    from nn_controllers.param_file import default_params_file
+    from nn_controllers.registry import default_params_file
 
     params = default_params_file("mrac")      # as the launcher gives the controller nodes
     domain = fresh_domain()
