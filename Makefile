@@ -33,7 +33,7 @@ bench: $(STAMP)
 	$(BIN)/python -m arm_graph.bench
 	$(BIN)/python -m arm_graph.sweep_bench
 
-# The 1,000-run sweep of the README's performance table, timed (a few minutes on 2 cores).
+# The 1,000-run sweep of docs/performance.md's table, timed (a few minutes on 2 cores).
 .PHONY: sweep-demo
 sweep-demo: $(STAMP)
 	$(BIN)/python -m arm_graph.sweep_bench --sweep-demo docs/sweeps/demo_1000.yaml

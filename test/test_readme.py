@@ -1,15 +1,80 @@
-"""The README stays true: it lists every scenario, controller type, parameter and executable."""
+"""The README and the pages of docs/ stay true.
+
+The README is the front door: short, every page it links there, every link in it and in
+docs/*.md resolving (files and #anchors), every `make` target they name in the Makefile, its
+summary of the results equal to the report pages' verdicts. The tables moved to docs/ stay
+complete: every scenario, every executable, every make target.
+"""
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-from nn_controllers.registry import controller_names
-from nn_controllers.params_doc import controller_table
+import yaml
+
 from stanford_arm_sim.scenario import list_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
+DOCS = sorted((ROOT / "docs").glob("*.md"))
+PAGES = [ROOT / "README.md", *DOCS]
+
+# Pages another branch writes (docs/nodes.md: every node's parameters, generated from their
+# schemas). Linked already; a link to one is not checked while it is missing, and the test
+# below fails as soon as it lands, so that it leaves this set and gets checked like the rest.
+AWAITED = {ROOT / "docs" / "nodes.md"}
+
+
+def _prose(text: str) -> str:
+    """The text outside fenced code blocks, inline code spans replaced by a placeholder."""
+    kept, fence = [], False
+    for line in text.split("\n"):
+        if line.startswith("```"):
+            fence = not fence
+        elif not fence:
+            kept.append(re.sub(r"`[^`]*`", "x", line))
+    return "\n".join(kept)
+
+
+def _code_lines(text: str) -> list[str]:
+    lines, fence = [], False
+    for line in text.split("\n"):
+        if line.startswith("```"):
+            fence = not fence
+        elif fence:
+            lines.append(line)
+    return lines
+
+
+def _links(text: str) -> list[str]:
+    return re.findall(r"\[[^\]]*\]\(([^)\s]+)\)", _prose(text))
+
+
+def _anchor(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = heading.strip().lower().replace("`", "")
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def _anchors(page: Path) -> set[str]:
+    seen: dict[str, int] = {}
+    out = set()
+    fence = False
+    for line in page.read_text().split("\n"):
+        if line.startswith("```"):
+            fence = not fence
+            continue
+        m = None if fence else re.match(r"^#+ (.*)$", line)
+        if m:
+            a = _anchor(m.group(1))
+            n = seen.get(a, 0)
+            out.add(a if n == 0 else f"{a}-{n}")
+            seen[a] = n + 1
+    return out
+
+
+def _make_targets() -> set[str]:
+    return set(re.findall(r"^([\w-]+):", (ROOT / "Makefile").read_text(), re.M))
 
 
 def test_readme_starts_with_the_two_commands():
@@ -17,20 +82,143 @@ def test_readme_starts_with_the_two_commands():
     assert re.findall(r"^make (\w+)", first_block, re.M) == ["demo", "test"]
 
 
-def test_readme_shows_every_scenario():
+def test_readme_is_a_front_door():
+    assert len(README.split("\n")) < 200
+    assert "../shared" not in README, "a clone has no ../shared: cite the dissertation instead"
+    assert not re.search(r"\bissues? \d+", README), "the README cites no issue numbers"
+
+
+def test_every_page_the_readme_links_exists():
+    pages = [t for t in _links(README) if not re.match(r"^[a-z]+:", t) and not t.startswith("#")]
+    assert {"docs/launching.md", "docs/nodes.md", "docs/bad_input.md", "docs/sweeps.md",
+            "docs/performance.md", "docs/developing.md", "CITATION.cff"} <= {t.split("#")[0] for t in pages}
+    for target in pages:
+        path = ROOT / target.split("#")[0]
+        assert path.exists() or path in AWAITED, f"README links {target}, which does not exist"
+
+
+def test_awaited_pages_are_still_missing():
+    for page in AWAITED:
+        assert not page.exists(), f"{page.relative_to(ROOT)} is there now: take it out of AWAITED"
+
+
+def test_every_relative_link_resolves():
+    broken = []
+    for page in PAGES:
+        for target in _links(page.read_text()):
+            if re.match(r"^[a-z]+:", target):
+                continue
+            file, _, anchor = target.partition("#")
+            path = (page.parent / file).resolve() if file else page
+            name = f"{page.relative_to(ROOT)}: {target}"
+            if path in AWAITED:
+                continue
+            if not path.exists():
+                broken.append(f"{name} (no such file)")
+            elif anchor and (path.suffix != ".md" or anchor not in _anchors(path)):
+                broken.append(f"{name} (no such heading)")
+    assert not broken, broken
+
+
+def test_every_make_target_named_exists():
+    targets = _make_targets()
+    for page in PAGES:
+        text = page.read_text()
+        named = re.findall(r"`make ([\w-]+)", text)
+        named += [m.group(1) for line in _code_lines(text) if (m := re.match(r"^\s*make ([\w-]+)", line))]
+        for target in named:
+            assert target in targets, f"{page.relative_to(ROOT)} names `make {target}`, which the Makefile lacks"
+
+
+def test_the_targets_table_lists_every_target():
+    page = (ROOT / "docs" / "developing.md").read_text()
+    rows = set(re.findall(r"^\| `make ([\w-]+)` \|", page, re.M))
+    assert rows == _make_targets(), "docs/developing.md's table of make targets"
+
+
+def test_the_launching_page_shows_every_scenario():
+    page = (ROOT / "docs" / "launching.md").read_text()
     for name, _ in list_scenarios():
-        assert f"| `{name}` |" in README, name
+        assert f"| `{name}` |" in page, name
 
 
-def test_readme_parameter_tables_are_the_generated_ones():
-    for name in controller_names():
-        assert controller_table(name) in README, f"regenerate with python -m nn_controllers.params_doc ({name})"
-
-
-def test_readme_names_every_executable():
+def test_the_docs_name_every_executable():
+    text = README + "".join((ROOT / "docs" / p).read_text()
+                            for p in ("launching.md", "sweeps.md", "developing.md"))
     setup = (ROOT / "setup.py").read_text()
     for exe in re.findall(r'"(\w+) = [\w.]+:main"', setup):
-        assert f"`{exe}`" in README, exe
+        assert f"`{exe}`" in text, exe
+
+
+# The README's results table against the pages' verdicts.
+CLASSES = {"confirmed": 1, "partly confirmed": 2, "not confirmed": 3,
+           "holds": 1, "holds in part": 2, "does not hold": 3}
+
+
+def _section(text: str, heading: str) -> str:
+    start = text.index(heading)
+    end = text.find("\n## ", start + len(heading))
+    return text[start:] if end < 0 else text[start:end]
+
+
+def _labelled_verdicts(page: str) -> list[tuple[str | None, int]]:
+    """Rows `| (label) claim | verdict | ...` of a page's verdict table."""
+    out = []
+    for line in _section(page, "\n## Verdicts").split("\n"):
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) > 3 and (m := re.match(r"^(\([^)]+\))", cells[1])):
+            out.append((m.group(1), CLASSES[cells[2].strip("*")]))
+    return out
+
+
+def _verdicts(name: str) -> list[tuple[str | None, int]]:
+    page = (ROOT / "docs" / name).read_text()
+    if name == "chapter4_arm_report.md":
+        return [(None, CLASSES[re.search(r"\*\*Verdict: ([a-z ]+)\.\*\*", page).group(1)])]
+    if name == "mapping/README.md":
+        rows = [line.split("|") for line in _section(page, "\n## The dissertation's claims").split("\n")]
+        return [(None, CLASSES[r[2].strip()]) for r in rows if len(r) > 3 and r[2].strip() in CLASSES]
+    if name == "composite_report.md":
+        return [(None, CLASSES[v]) for _, v in
+                re.findall(r"for the \*\*([\w-]+)\*\* run: (does not hold|holds)", page)]
+    return _labelled_verdicts(page)
+
+
+def test_the_readme_results_are_the_pages_verdicts():
+    rows = {}
+    for line in README.split("\n"):
+        if m := re.search(r"\]\(docs/([\w/]+\.md)\)", line):
+            if line.startswith("| Ch."):
+                rows[m.group(1)] = [c.strip() for c in line.split("|")[1:-1]]
+    assert set(rows) == {"chapter3_report.md", "mapping/README.md", "composite_report.md",
+                         "chapter4_report.md", "chapter4_arm_report.md", "chapter5_report.md"}
+    for name, cells in rows.items():
+        verdicts = _verdicts(name)
+        assert verdicts, name
+        filled = {i for i in (1, 2, 3) if cells[i]}
+        assert filled == {v for _, v in verdicts}, f"{name}: the README's columns against the page's verdicts"
+        for label, column in verdicts:
+            if label is not None:
+                where = [i for i in (1, 2, 3) if label in cells[i]]
+                assert where == [column], f"{name}: {label} belongs in column {column}, README has it in {where}"
+
+
+def test_the_composite_row_names_which_run_holds():
+    cells = next(line for line in README.split("\n") if "(docs/composite_report.md)" in line).split("|")
+    page = (ROOT / "docs" / "composite_report.md").read_text()
+    for run, verdict in re.findall(r"for the \*\*([\w-]+)\*\* run: (does not hold|holds)", page):
+        assert run in cells[1 + CLASSES[verdict]], run
+
+
+def test_citation_file_cites_the_software_and_the_dissertation():
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    assert cff["cff-version"] == "1.2.0"
+    assert cff["type"] == "software"
+    version = re.search(r'version="([^"]+)"', (ROOT / "setup.py").read_text()).group(1)
+    assert cff["version"] == version
+    assert f"<license>{cff['license']}</license>" in (ROOT / "package.xml").read_text()
+    thesis = [r for r in cff["references"] if r["type"] == "thesis"]
+    assert len(thesis) == 1 and thesis[0]["title"] in README
 
 
 def test_the_folder_make_demo_writes_into_ships():

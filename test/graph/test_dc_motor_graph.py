@@ -18,7 +18,7 @@ pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 DURATION = 0.5
-# The MRAC on voltages (README, arm_sim's `actuator`; arm_studies.chapter3.MOTOR_MRAC).
+# The MRAC on voltages (docs/nodes.md, arm_sim's `actuator`; arm_studies.chapter3.MOTOR_MRAC).
 MOTOR = {"b0_initial": 0.01, "b0_min": 0.0025, "learning_amplitude": 0.4, "effort_limit": 40.0}
 
 
