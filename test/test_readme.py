@@ -120,6 +120,13 @@ def test_every_relative_link_resolves():
     assert not broken, broken
 
 
+def test_every_file_the_front_pages_name_exists():
+    """Paths in code spans of the README and docs/developing.md (`test/control/...py`)."""
+    for page in (ROOT / "README.md", ROOT / "docs" / "developing.md"):
+        for path in re.findall(r"`([\w.-]+(?:/[\w.-]+)+\.(?:py|yaml|json|md|cfg|urdf))`", page.read_text()):
+            assert (ROOT / path).is_file(), f"{page.relative_to(ROOT)} names {path}"
+
+
 def test_every_make_target_named_exists():
     targets = _make_targets()
     for page in PAGES:
