@@ -5,6 +5,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
+# Numeric kernels pinned for every target (arm_interfaces/kernels.py): numpy's SIMD dispatch capped
+# at AVX2 and OpenBLAS's Haswell kernels, so runs and generated files have the same bits on any
+# x86-64 machine of that level or above.
+export NPY_DISABLE_CPU_FEATURES = X86_V4 AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR
+export OPENBLAS_CORETYPE = Haswell
+
 .PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean
 
 venv: $(STAMP)

@@ -11,6 +11,8 @@ import json
 import sys
 from pathlib import Path
 
+from . import kernels
+
 
 def check_regenerated(prog: str, path: Path, text: str, command: str, elapsed: float, quiet: bool = False) -> int:
     """0 if ``path`` holds ``text`` exactly; else 1, with one line on stderr saying why."""
@@ -25,7 +27,7 @@ def check_regenerated(prog: str, path: Path, text: str, command: str, elapsed: f
         except json.JSONDecodeError:
             keys = ["(the file is not JSON)"]
         print(f"{prog}: {path} differs from what `{command}` generates (in: {', '.join(keys)}); "
-              "regenerate it with that command", file=sys.stderr)
+              "regenerate it with that command" + ("" if kernels.pinned() else f"; {kernels.HINT}"), file=sys.stderr)
         return 1
     if not quiet:
         print(f"{prog}: {path} is reproduced byte for byte by `{command}` ({elapsed:.1f} s)")

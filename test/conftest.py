@@ -1,7 +1,11 @@
 """Shared fixtures of the unit tests, and one check over the whole suite (keep this file small)."""
 import subprocess
 
-import numpy as np
+from arm_interfaces import kernels
+
+kernels.pin()   # before numpy is imported: the committed files were generated at these kernels
+
+import numpy as np  # noqa: E402
 import pytest
 
 TRACEBACK = "Traceback (most recent call last)"
