@@ -11,10 +11,14 @@ metadata carries ``offered_qos_profiles`` and ``topic_type_hash``.
 """
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
 import re
+import struct
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -63,9 +67,122 @@ class NotABagError(BagError):
     """Overwriting was asked for, but what is at the output path is not a bag this recorder wrote."""
 
 
-# A crashed arm_bag_repair leaves its staging folder (a bag itself) inside the bag it repaired.
+class BagInUseError(BagError):
+    """The bag is being written right now: its writer holds the bag's lock (:data:`LOCK_FILE`)."""
+
+
+class BagWriteError(BagError):
+    """A write of the bag failed: the bag was closed as it stands (no ``metadata.yaml``)."""
+
+
+class DiskFullError(BagWriteError):
+    """The bag's file system is full: the bag was closed as it stands (no ``metadata.yaml``)."""
+
+
+# A crashed arm_bag_repair leaves its staging folder (a bag itself) inside the bag it repaired
+# (older versions), or its staging file beside the file it repaired.
 _REPAIR_STAGING = re.compile(r"^\.repair-\d+$")
+_REPAIR_TMP = re.compile(r"^.+\.mcap\.repair-\d+\.tmp$")
 _METADATA_TMP = METADATA_FILE + ".tmp"
+# The advisory lock (flock) a bag's writer holds from before its first byte until metadata.yaml
+# is written: every tool that reads, repairs or replaces a bag asks it first (docs/decisions.md).
+LOCK_FILE = ".recording.lock"
+# A Metadata record written first in every MCAP file this recorder writes: the bag's custom_data,
+# so that arm_bag_repair can restore it from a file whose recorder was killed.
+CUSTOM_DATA_RECORD = "nn_arm_control.custom_data"
+
+
+def _lock_holder(fd: int) -> str:
+    try:
+        text = os.pread(fd, 200, 0).decode(errors="replace").split()
+    except OSError:
+        text = []
+    return f"pid {text[0]}" if text and text[0].isdigit() else "a process"
+
+
+def live_writer(folder: str | os.PathLike) -> str | None:
+    """Who is writing the bag at ``folder`` right now ("pid 1234"), or None when no one is.
+
+    A lock file nobody holds is what a killed recorder leaves: the bag is not live then.
+    """
+    path = Path(folder) / LOCK_FILE
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return _lock_holder(fd)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
+def in_use_message(folder: str | os.PathLike, holder: str) -> str:
+    return (f"{folder} is being recorded right now ({holder} holds {Path(folder) / LOCK_FILE}); "
+            f"wait until the recording ends (--wait), or stop it first")
+
+
+def check_not_live(folder: str | os.PathLike, wait: bool = False) -> None:
+    """BagInUseError (one line naming the writer) if the bag at ``folder`` is being written;
+    with ``wait``, block until its writer has closed it instead."""
+    holder = live_writer(folder)
+    if holder is None:
+        return
+    if not wait:
+        raise BagInUseError(in_use_message(folder, holder))
+    print(f"waiting for the recording of {folder} ({holder}) to end", file=sys.stderr, flush=True)
+    path = Path(folder) / LOCK_FILE
+    while True:
+        try:
+            fd = os.open(path, os.O_RDONLY)
+        except OSError:
+            return   # removed: the writer closed the bag
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH)   # blocks until the writer lets go
+            if os.fstat(fd).st_nlink == 0 or live_writer(folder) is None:
+                return
+        finally:
+            os.close(fd)
+        time.sleep(0.05)
+
+
+def _folder_of(path: Path) -> Path:
+    return path if path.is_dir() else path.parent
+
+
+def written_by_us(mcap_path: str | os.PathLike) -> bool | None:
+    """True if the MCAP file's Header names this recorder (:data:`LIBRARY`), False if it names
+    another program, None if it has no readable Header."""
+    try:
+        with open(mcap_path, "rb") as f:
+            head = f.read(len(MCAP_MAGIC) + 9 + 4 + 512)
+    except OSError:
+        return None
+    if not head.startswith(MCAP_MAGIC) or len(head) < len(MCAP_MAGIC) + 13 or head[len(MCAP_MAGIC)] != 0x01:
+        return None
+    at = len(MCAP_MAGIC) + 9
+    n = int.from_bytes(head[at:at + 4], "little")
+    at += 4 + n
+    if at + 4 > len(head):
+        return None
+    n = int.from_bytes(head[at:at + 4], "little")
+    library = head[at + 4:at + 4 + n]
+    return library.decode(errors="replace") == LIBRARY if len(library) == n else None
+
+
+def repair_hint(mcap_path: str | os.PathLike) -> str:
+    """What a tool that cannot read ``mcap_path`` tells its user to do: run arm_bag_repair, but
+    only on a file this recorder wrote (a repair never touches another program's file)."""
+    ours = written_by_us(mcap_path)
+    if ours:
+        return "if its recorder was killed, run arm_bag_repair first"
+    if ours is False:
+        return "it was not written by this project's recorder, and arm_bag_repair will not change it"
+    return "it is not an MCAP file this project's recorder wrote"
 
 
 def bag_files(folder: str | os.PathLike) -> list[Path]:
@@ -97,6 +214,9 @@ def _bag_files(folder: Path, nested: bool) -> list[Path]:
     resolved = folder.resolve()
     if resolved == here or resolved in here.parents:
         refuse("it is the current directory or one of its parents")
+    holder = live_writer(folder)
+    if holder is not None:
+        raise BagInUseError(in_use_message(folder, holder) + "; refusing to overwrite it")
     files: list[Path] = []
     for entry in sorted(folder.iterdir()):
         name = entry.name
@@ -122,7 +242,7 @@ def _bag_files(folder: Path, nested: bool) -> list[Path]:
                 info = None
             if not isinstance(info, dict) or "rosbag2_bagfile_information" not in info:
                 refuse(f"{name} is not rosbag2 metadata")
-        elif name != _METADATA_TMP:
+        elif name not in (_METADATA_TMP, LOCK_FILE) and not _REPAIR_TMP.match(name):
             refuse(f"it holds {name}, which is not part of a bag")
         files.append(entry)
     return files
@@ -306,26 +426,65 @@ class BagWriter:
                 raise BagExistsError(f"bag folder {self.folder} already exists")
             remove_bag(self.folder)
         self.folder.mkdir(parents=True)
+        self._closed = False
+        # The lock first: from here until metadata.yaml is written the folder is this writer's.
+        self._lock = os.open(self.folder / LOCK_FILE, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+        fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.write(self._lock, f"{os.getpid()}\n".encode())
         self.file_name = file_name or f"{self.folder.name}_0.mcap"
         self.mcap_path = self.folder / self.file_name
-        self._file = open(self.mcap_path, "wb")
-        # rosbag2's MCAP defaults: chunked, uncompressed.
-        self._writer = Writer(self._file, compression=CompressionType.NONE)
-        self._writer.start(profile=MCAP_PROFILE, library=LIBRARY)
-        self._topics: dict[str, _TopicState] = {}
-        self._schemas: dict[str, int] = {}
+        self._file = None
         # metadata.yaml's custom_data (rosbag2 `record --custom-data KEY=VALUE`): what the run was.
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
+        self._topics: dict[str, _TopicState] = {}
+        self._schemas: dict[str, int] = {}
         self._first_ns: int | None = None
         self._last_ns: int | None = None
         self._unsynced = False
-        self._closed = False
+        with self._guard():
+            self._file = open(self.mcap_path, "wb")
+            # rosbag2's MCAP defaults: chunked, uncompressed.
+            self._writer = Writer(self._file, compression=CompressionType.NONE)
+            self._writer.start(profile=MCAP_PROFILE, library=LIBRARY)
+            self._writer.add_metadata(CUSTOM_DATA_RECORD, dict(self.custom_data))
 
     def __enter__(self) -> BagWriter:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, value, tb) -> None:
+        # A failure part way leaves the bag as it stands, without metadata.yaml: never a
+        # complete-looking bag for an incomplete output.
+        if kind is None:
+            self.close()
+        else:
+            self.abort()
+
+    def _guard(self):
+        return _WriteGuard(self)
+
+    def abort(self) -> None:
+        """Close the MCAP file as it stands (no summary, no ``metadata.yaml``) and let go of the
+        lock: what a killed recorder leaves, so ``arm_bag_repair`` can restore what was written."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._file is not None:
+            try:
+                self._writer.flush()   # the buffered chunk, if the disk takes it
+            except (OSError, AttributeError):
+                pass
+            try:
+                self._file.close()
+            except OSError:
+                pass   # the buffer that could not be written (a full disk) is lost, the rest stands
+        self._release()
+
+    def _release(self) -> None:
+        try:
+            os.unlink(self.folder / LOCK_FILE)
+        except OSError:
+            pass
+        os.close(self._lock)
 
     @property
     def message_count(self) -> int:
@@ -338,6 +497,10 @@ class BagWriter:
         """Register a topic's schema and channel; messages on it may follow."""
         if spec.name in self._topics:
             raise BagError(f"topic {spec.name} is already in the bag")
+        with self._guard():
+            self._add_topic(spec)
+
+    def _add_topic(self, spec: TopicSpec) -> None:
         schema_id = self._schemas.get(spec.type)
         if schema_id is None:
             schema_id = self._writer.register_schema(
@@ -355,10 +518,13 @@ class BagWriter:
         state = self._topics.get(topic)
         if state is None:
             raise BagError(f"topic {topic} was not added to the bag")
-        self._writer.add_message(
-            channel_id=state.channel_id, log_time=log_time_ns, data=data,
-            publish_time=log_time_ns if publish_time_ns is None else publish_time_ns,
-            sequence=sequence)
+        if self._closed:
+            raise BagError(f"bag {self.folder} is closed")
+        with self._guard():
+            self._writer.add_message(
+                channel_id=state.channel_id, log_time=log_time_ns, data=data,
+                publish_time=log_time_ns if publish_time_ns is None else publish_time_ns,
+                sequence=sequence)
         state.message_count += 1
         self._first_ns = log_time_ns if self._first_ns is None else min(self._first_ns, log_time_ns)
         self._last_ns = log_time_ns if self._last_ns is None else max(self._last_ns, log_time_ns)
@@ -367,58 +533,127 @@ class BagWriter:
     def sync(self) -> None:
         """Write the buffered chunk and fsync the MCAP file."""
         if self._unsynced and not self._closed:
-            self._writer.flush()
-            os.fsync(self._file.fileno())
+            with self._guard():
+                self._writer.flush()
+                self._file.flush()
+                os.fsync(self._file.fileno())
             self._unsynced = False
 
     def close(self) -> None:
         """Finish the MCAP file (summary, indexes), then write ``metadata.yaml`` atomically."""
         if self._closed:
             return
-        self._closed = True
         info = self._metadata()
-        self._writer.add_metadata(MCAP_METADATA_NAME, {"serialized_metadata": _dump(info)})
-        self._writer.finish()
-        self._file.flush()
-        os.fsync(self._file.fileno())
-        self._file.close()
-        _write_atomically(self.folder / METADATA_FILE, _dump({"rosbag2_bagfile_information": info}))
+        with self._guard():
+            self._writer.add_metadata(MCAP_METADATA_NAME, {"serialized_metadata": _dump(info)})
+            self._writer.finish()
+            self._file.flush()
+            os.fsync(self._file.fileno())
+            self._file.close()
+            write_atomically(self.folder / METADATA_FILE, _dump({"rosbag2_bagfile_information": info}))
+        self._closed = True
+        self._release()
 
     def _metadata(self) -> dict:
         start = self._first_ns or 0
         duration = (self._last_ns - start) if self._last_ns is not None else 0
-        count = self.message_count
-        return {
-            "version": METADATA_VERSION,
-            "storage_identifier": STORAGE_IDENTIFIER,
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
+        topics = [(t.spec.name, t.spec.type, MESSAGE_ENCODING, t.spec.offered_qos_profiles,
+                   t.spec.type_description_hash, t.message_count) for t in self._topics.values()]
+        return _metadata_dict([(self.file_name, start, duration, self.message_count)], topics, self.custom_data)
+
+
+def _metadata_dict(files: list[tuple[str, int, int, int]], topics: list[tuple], custom_data: dict) -> dict:
+    """rosbag2's metadata: ``files`` (name, start ns, duration ns, messages), ``topics`` (name,
+    type, serialization format, offered QoS text, type hash, messages)."""
+    starts = [f[1] for f in files if f[3]]
+    ends = [f[1] + f[2] for f in files if f[3]]
+    start = min(starts) if starts else 0
+    return {
+        "version": METADATA_VERSION,
+        "storage_identifier": STORAGE_IDENTIFIER,
+        "duration": {"nanoseconds": (max(ends) - start) if ends else 0},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": sum(f[3] for f in files),
+        "topics_with_message_count": [
+            {"topic_metadata": {
+                "name": name,
+                "type": type_name,
+                "serialization_format": encoding,
+                "offered_qos_profiles": _qos_list(qos),
+                "type_description_hash": type_hash_text,
+             },
+             "message_count": count}
+            for name, type_name, encoding, qos, type_hash_text, count in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [f[0] for f in files],
+        "files": [{
+            "path": name,
+            "starting_time": {"nanoseconds_since_epoch": f_start},
+            "duration": {"nanoseconds": f_duration},
             "message_count": count,
-            "topics_with_message_count": [
-                {"topic_metadata": {
-                    "name": t.spec.name,
-                    "type": t.spec.type,
-                    "serialization_format": MESSAGE_ENCODING,
-                    "offered_qos_profiles": yaml.safe_load(t.spec.offered_qos_profiles) or [],
-                    "type_description_hash": t.spec.type_description_hash,
-                 },
-                 "message_count": t.message_count}
-                for t in self._topics.values()],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [self.file_name],
-            "files": [{
-                "path": self.file_name,
-                "starting_time": {"nanoseconds_since_epoch": start},
-                "duration": {"nanoseconds": duration},
-                "message_count": count,
-            }],
-            "custom_data": dict(self.custom_data),
-            "ros_distro": ROS_DISTRO,
-        }
+        } for name, f_start, f_duration, count in files],
+        "custom_data": {str(k): str(v) for k, v in custom_data.items()},
+        "ros_distro": ROS_DISTRO,
+    }
 
 
-def _write_atomically(path: Path, text: str) -> None:
+def _qos_list(text: str) -> list:
+    try:
+        qos = yaml.safe_load(text or "")
+    except yaml.YAMLError:
+        return []
+    return qos if isinstance(qos, list) else []
+
+
+def bag_metadata(folder: Path, file_names: list[str], custom_data: dict) -> dict:
+    """The ``rosbag2_bagfile_information`` of the bag made of these complete MCAP files of ``folder``,
+    from their summaries (a topic in several files counts once, its messages summed)."""
+    files, topics = [], {}
+    for name in file_names:
+        with open(folder / name, "rb") as f:
+            summary = make_reader(f).get_summary()
+        stats = summary.statistics
+        count = stats.message_count if stats else 0
+        start = stats.message_start_time if stats and count else 0
+        files.append((name, start, (stats.message_end_time - start) if stats and count else 0, count))
+        for channel in summary.channels.values():
+            schema = summary.schemas.get(channel.schema_id)
+            n = stats.channel_message_counts.get(channel.id, 0) if stats else 0
+            key = channel.topic
+            if key in topics:
+                topics[key][5] += n
+                continue
+            topics[key] = [channel.topic, schema.name if schema else "", channel.message_encoding,
+                           channel.metadata.get("offered_qos_profiles", ""),
+                           channel.metadata.get("topic_type_hash", ""), n]
+    return _metadata_dict(files, [tuple(t) for t in topics.values()], custom_data)
+
+
+class _WriteGuard:
+    """Around every write of a :class:`BagWriter`: a full disk (or any other failed write)
+    aborts the bag as it stands and becomes one :class:`BagError` naming the bag."""
+
+    def __init__(self, writer: BagWriter):
+        self.writer = writer
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, tb):
+        if kind is None or not issubclass(kind, OSError):
+            return False
+        w = self.writer
+        w.abort()
+        written = sum(t.message_count for t in w._topics.values())
+        if value.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise DiskFullError(f"disk full: bag {w.folder} closed as it stands after {written} messages "
+                                f"(no metadata.yaml); free some space, then run arm_bag_repair {w.folder}") from None
+        raise BagWriteError(f"cannot write bag {w.folder}: {value.strerror or value}; closed as it stands "
+                       f"after {written} messages (no metadata.yaml)") from None
+
+
+def write_atomically(path: Path, text: str) -> None:
     # Readers take the presence of metadata.yaml to mean "complete": it must never be partial.
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w") as f:
@@ -434,24 +669,47 @@ def _write_atomically(path: Path, text: str) -> None:
 
 
 def read_metadata(folder: str | os.PathLike) -> dict:
-    """The ``rosbag2_bagfile_information`` mapping of a complete bag folder."""
-    path = Path(folder) / METADATA_FILE
+    """The ``rosbag2_bagfile_information`` mapping of a complete bag folder; BagError (one
+    line) for a bag being recorded, one that did not finish, or a metadata.yaml that is not one."""
+    folder = Path(folder)
+    check_not_live(folder)
+    path = folder / METADATA_FILE
     if not path.is_file():
-        raise BagError(f"{folder}: no {METADATA_FILE}; the recording did not finish "
-                       f"(run arm_bag_repair {folder})")
-    info = yaml.safe_load(path.read_text())
-    if not isinstance(info, dict) or "rosbag2_bagfile_information" not in info:
+        mcaps = sorted(folder.glob("*.mcap")) if folder.is_dir() else []
+        advice = repair_hint(mcaps[0]) if mcaps else "it holds no .mcap file"
+        raise BagError(f"{folder}: no {METADATA_FILE}; the recording did not finish ({advice})"
+                       if mcaps else f"{folder}: no {METADATA_FILE} ({advice})")
+    try:
+        info = yaml.safe_load(path.read_bytes())
+    except (yaml.YAMLError, UnicodeDecodeError, OSError) as e:
+        raise BagError(f"{path}: not a rosbag2 metadata file ({_first_line(e)})") from None
+    if not isinstance(info, dict) or not isinstance(info.get("rosbag2_bagfile_information"), dict):
         raise BagError(f"{path}: not a rosbag2 metadata file")
-    return info["rosbag2_bagfile_information"]
+    info = info["rosbag2_bagfile_information"]
+    files = info.get("relative_file_paths")
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) and f for f in files):
+        raise BagError(f"{path}: relative_file_paths is not a list of file names")
+    for name in files:
+        target = (folder / name)
+        if Path(name).is_absolute() or ".." in Path(name).parts or not target.is_file():
+            raise BagError(f"{path} lists {name!r}, which is not a file of the bag folder")
+    return info
+
+
+def _first_line(e: Exception) -> str:
+    return (str(e).strip().splitlines() or [type(e).__name__])[0]
 
 
 def mcap_file(path: str | os.PathLike) -> Path:
-    """The MCAP file of a bag folder (or the file itself when given one)."""
+    """The MCAP file of a bag folder (or the file itself when given one); BagError while the
+    bag is being recorded."""
     path = Path(path)
     if path.is_file():
+        check_not_live(path.parent)
         return path
     if not path.is_dir():
         raise BagError(f"{path}: no such bag folder or MCAP file")
+    check_not_live(path)
     if (path / METADATA_FILE).is_file():
         return path / read_metadata(path)["relative_file_paths"][0]
     if (path / f"{path.name}_0.mcap").is_file():
@@ -460,6 +718,11 @@ def mcap_file(path: str | os.PathLike) -> Path:
     if len(candidates) != 1:
         raise BagError(f"{path}: expected one .mcap file, found {len(candidates)}")
     return candidates[0]
+
+
+# What the mcap reader raises for bytes that are not a whole, well-formed MCAP file.
+READ_ERRORS = (McapError, EOFError, OSError, ValueError, KeyError, IndexError, TypeError, struct.error,
+               UnicodeDecodeError, AssertionError, OverflowError, MemoryError)
 
 
 def read_bag(path: str | os.PathLike) -> dict[str, list[tuple[int, Any]]]:
@@ -473,13 +736,16 @@ def read_bag(path: str | os.PathLike) -> dict[str, list[tuple[int, Any]]]:
     try:
         with open(mcap_path, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
-            for channel in reader.get_summary().channels.values():
+            summary = reader.get_summary()
+            if summary is None:
+                raise McapError("no summary section")
+            for channel in summary.channels.values():
                 messages[channel.topic] = []
             for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
                 messages[channel.topic].append((message.log_time, decoded))
-    except (McapError, EOFError, ValueError) as e:
-        raise BagError(f"{mcap_path}: cannot read as a complete MCAP file ({e}); "
-                       f"if its recorder was killed, run arm_bag_repair first") from e
+    except READ_ERRORS as e:
+        raise BagError(f"{mcap_path}: cannot read as a complete MCAP file of ROS 2 messages "
+                       f"({_first_line(e)}); {repair_hint(mcap_path)}") from None
     return messages
 
 
@@ -520,15 +786,18 @@ class BagInfo:
 def bag_info(path: str | os.PathLike) -> BagInfo:
     """Summary of a complete bag folder."""
     info = read_metadata(path)
-    return BagInfo(
-        folder=Path(path),
-        files=list(info["relative_file_paths"]),
-        starting_time_ns=info["starting_time"]["nanoseconds_since_epoch"],
-        duration_ns=info["duration"]["nanoseconds"],
-        message_count=info["message_count"],
-        topics={t["topic_metadata"]["name"]: TopicInfo(
-                    type=t["topic_metadata"]["type"], message_count=t["message_count"],
-                    offered_qos_profiles=t["topic_metadata"]["offered_qos_profiles"])
-                for t in info["topics_with_message_count"]},
-        ros_distro=info["ros_distro"],
-    )
+    try:
+        return BagInfo(
+            folder=Path(path),
+            files=list(info["relative_file_paths"]),
+            starting_time_ns=int(info["starting_time"]["nanoseconds_since_epoch"]),
+            duration_ns=int(info["duration"]["nanoseconds"]),
+            message_count=int(info["message_count"]),
+            topics={t["topic_metadata"]["name"]: TopicInfo(
+                        type=t["topic_metadata"]["type"], message_count=int(t["message_count"]),
+                        offered_qos_profiles=t["topic_metadata"].get("offered_qos_profiles") or [])
+                    for t in info["topics_with_message_count"]},
+            ros_distro=info.get("ros_distro", ""),
+        )
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
+        raise BagError(f"{Path(path) / METADATA_FILE}: not rosbag2 metadata ({type(e).__name__}: {e})") from None

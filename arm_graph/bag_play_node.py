@@ -19,8 +19,9 @@ import argparse
 import importlib
 import sys
 import time
+from pathlib import Path
 
-from .bag import BagError
+from .bag import BagError, check_not_live
 from .playback import Playback, PlayQos, load_playback
 
 PROG = "arm_bag_play"
@@ -42,9 +43,28 @@ def _qos_profile(q: PlayQos):
         else DurabilityPolicy.VOLATILE)
 
 
+def _folder(bag: str) -> Path:
+    return Path(bag) if Path(bag).is_dir() else Path(bag).parent
+
+
 def _message_class(type_name: str):
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+    """The Python class of ``pkg/msg/Type``; ImportError when it is not installed here."""
+    parts = type_name.split("/")
+    package, kind, name = parts if len(parts) == 3 else (parts[0], "msg", parts[-1])
+    try:
+        return getattr(importlib.import_module(f"{package}.{kind}"), name)
+    except (ImportError, AttributeError, ValueError) as e:
+        raise ImportError(f"no Python module for {type_name} here ({type(e).__name__}: {e})") from None
+
+
+def drop_unpublishable(play: Playback) -> None:
+    """Leave out the topics whose type has no Python module here (rclpy publishes only the
+    types it can import), saying which in ``play.skipped``."""
+    for topic in list(play.topics.values()):
+        try:
+            _message_class(topic.type)
+        except ImportError as e:
+            play.drop(topic.name, str(e))
 
 
 class Progress:
@@ -138,16 +158,18 @@ def parse_args(argv):
     ap.add_argument("--loop", action="store_true", help="play again and again until interrupted")
     ap.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
                     help="also publish /clock, the recorded simulated time (default on)")
+    ap.add_argument("--wait", action="store_true",
+                    help="if the bag is being recorded, wait until the recording ends, then play it")
     ap.add_argument("--wait-for", type=int, default=0, metavar="N",
                     help="hold the first message until every played topic has N subscribers "
                          "(then 0.5 s for them to finish matching)")
     args = ap.parse_args(argv)
     if not (args.rate > 0 and args.rate < float("inf")):
         ap.error("--rate must be positive")
-    if args.start < 0:
-        ap.error("--start must be >= 0")
-    if args.duration is not None and not args.duration > 0:
-        ap.error("--duration must be positive")
+    if not (args.start >= 0 and args.start < float("inf")):
+        ap.error("--start must be a finite number of seconds >= 0")
+    if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
+        ap.error("--duration must be a finite positive number of seconds")
     if args.wait_for < 0:
         ap.error("--wait-for must be >= 0")
     return args
@@ -156,10 +178,15 @@ def parse_args(argv):
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
+        if args.wait:
+            check_not_live(_folder(args.bag), wait=True)
         play = load_playback(args.bag, args.topics, args.start, args.duration, args.clock)
     except (BagError, ValueError, OSError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
+    drop_unpublishable(play)
+    for topic, why in sorted(play.skipped.items()):
+        print(f"{PROG}: skipping {topic}: {why}", file=sys.stderr)
     if not play.messages:
         print(f"{PROG}: error: {args.bag}: no message in the window asked for", file=sys.stderr)
         return 2

@@ -16,8 +16,14 @@ key (``status.0.values.power``), so pandas or a spreadsheet reads a run without
 ROS. ``--foxglove DIR`` writes a copy of one bag with ``/tf`` and
 ``/tf_static`` added (:mod:`arm_graph.foxglove`).
 
-Exit status: 0 when every bag was reported, 2 for a bag that cannot be read
-(one line each).
+A bag being recorded is refused (``--wait``: waited for), and so is an ``--out``
+or ``--foxglove`` folder that is, or lies inside, an input bag's folder (the
+report would write into the recording it reads).
+
+Exit status: 0 when every bag was reported; 1 when every bag was reported but
+some metric of a report is not a number (NaN: the bag lacks what it is computed
+from, e.g. no ``/reference``; a warning names them); 2 for a bag that cannot be
+read (one line each) or refused options.
 """
 from __future__ import annotations
 
@@ -26,7 +32,7 @@ import csv
 import sys
 from pathlib import Path
 
-from .bag import BagError, read_bag, read_metadata
+from .bag import BagError, check_not_live, read_bag, read_metadata
 from .bag_analysis import run_identity, run_log_from_bag
 
 PROG = "arm_bag_report"
@@ -178,6 +184,36 @@ def write_comparison(results: list[tuple[str, dict, object]], out: Path) -> str:
     return table
 
 
+def nan_metrics(metrics: dict) -> list[str]:
+    """The names of the metrics that are not numbers (NaN), per-joint lists included."""
+    import math
+
+    def bad(v) -> bool:
+        if isinstance(v, (list, tuple)):
+            return any(bad(x) for x in v)
+        return isinstance(v, float) and math.isnan(v)
+
+    return [name for name, v in metrics.items() if bad(v)]
+
+
+def _bag_folder(path: str) -> Path:
+    p = Path(path).resolve()
+    return p.parent if p.is_file() else p
+
+
+def check_outputs(bags: list[str], out: str, foxglove: str | None) -> None:
+    """ValueError unless ``out`` (and ``foxglove``) lie outside every input bag's folder."""
+    for option, target in (("--out", out), ("--foxglove", foxglove)):
+        if target is None:
+            continue
+        t = Path(target).resolve()
+        for b in bags:
+            folder = _bag_folder(b)
+            if t == folder or folder in t.parents:
+                raise ValueError(f"{option} {target} is {'the folder of' if t == folder else 'inside'} the input "
+                                 f"bag {b}; a report never writes into a bag: choose a folder outside it")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog=PROG, description="Metrics, plots and tables of recorded runs from their bags "
                                  "(what arm_experiment writes for a run), a comparison of several, CSV exports.")
@@ -186,22 +222,37 @@ def main(argv=None) -> int:
     ap.add_argument("--csv", action="store_true", help="also export every topic as a flat CSV")
     ap.add_argument("--foxglove", default=None, metavar="DIR",
                     help="write a copy of the (one) bag with /tf and /tf_static into the new bag folder DIR")
+    ap.add_argument("--wait", action="store_true",
+                    help="if a bag is being recorded, wait until the recording ends, then report it")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     if args.foxglove and len(args.bags) != 1:
         print(f"{PROG}: error: --foxglove takes exactly one bag", file=sys.stderr)
         return 2
+    try:
+        check_outputs(args.bags, args.out, args.foxglove)
+    except ValueError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
     out = Path(args.out)
-    results, failed = [], False
+    results, failed, not_numbers = [], False, False
     for name, path in zip(_folder_names(args.bags), args.bags):
         try:
+            if args.wait:
+                check_not_live(_bag_folder(path), wait=True)
             metrics, log = report_bag(path, out / name, args.csv)
-        except (BagError, ValueError, KeyError, OSError) as e:
+        except (BagError, ValueError, KeyError, IndexError, TypeError, AttributeError, OSError) as e:
             print(f"{PROG}: error: {path}: {e}", file=sys.stderr)
             failed = True
             continue
         results.append((name, metrics, log))
         print(f"{name}: {metrics['scenario']} / {metrics['controller']}, {metrics['steps']} steps, "
               f"{metrics['status']}; RMS ee error {1e3 * metrics['rms_ee_error']:.3f} mm -> {out / name}")
+        nan = nan_metrics(metrics)
+        if nan:
+            not_numbers = True
+            print(f"{PROG}: warning: {path}: {', '.join(nan)} {'is' if len(nan) == 1 else 'are'} not a number "
+                  f"(NaN): the bag lacks what {'it is' if len(nan) == 1 else 'they are'} computed from",
+                  file=sys.stderr)
     if len(results) > 1:
         print(write_comparison(results, out), end="")
     if args.foxglove and results:
@@ -213,7 +264,7 @@ def main(argv=None) -> int:
             print(f"{PROG}: error: {e}", file=sys.stderr)
             return 2
         print(f"foxglove: {info.folder} ({info.message_count} messages, /tf and /tf_static added)")
-    return 2 if failed else 0
+    return 2 if failed else (1 if not_numbers else 0)
 
 
 if __name__ == "__main__":

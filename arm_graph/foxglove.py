@@ -28,14 +28,14 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
 from arm_interfaces import topics
-from .bag import (BagError, BagInfo, BagWriter, OfferedQos, TopicSpec, bag_info, message_definition,
-                  read_metadata, serialize_qos_profiles, share_dir, _DEFINITION_SEPARATOR)
+from .bag import (READ_ERRORS, BagError, BagExistsError, BagInfo, BagInUseError, BagWriter, NotABagError,
+                  OfferedQos, TopicSpec, bag_info, mcap_file, message_definition, read_metadata, remove_bag, repair_hint, serialize_qos_profiles,
+                  share_dir, _DEFINITION_SEPARATOR, _first_line)
 
 TF = "/tf"
 TF_STATIC = "/tf_static"
@@ -130,13 +130,12 @@ def _tf_message(stamp_ns: int, transforms) -> dict:
 
 def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, overwrite: bool = False) -> BagInfo:
     """Write bag ``output``: every message of bag ``source`` plus /tf, /tf_static, /tracking_error."""
-    from stanford_arm_sim.urdf import stanford_arm_urdf
-
     source = Path(source)
     metadata = read_metadata(source) if source.is_dir() else {}
-    src_mcap = source / metadata["relative_file_paths"][0] if metadata else source
-    if Path(output).resolve() == source.resolve():
-        raise BagError("--foxglove must name a new bag folder, not the bag itself")
+    src_mcap = source / metadata["relative_file_paths"][0] if metadata else mcap_file(source)
+    out = Path(output).resolve()
+    if out == source.resolve() or source.resolve() in out.parents or out in src_mcap.resolve().parents:
+        raise BagError("--foxglove must name a new bag folder, not the bag itself or a folder in or around it")
     try:
         with open(src_mcap, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -157,17 +156,39 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
                 records.append((channel.id, message))
                 if channel.topic == topics.JOINT_STATES:
                     states.append((message.log_time, decoded))
-                elif channel.topic == topics.REFERENCE:
+                elif channel.topic == topics.REFERENCE and decoded.points:
                     references.setdefault(_ns(decoded.header.stamp), decoded.points[0])
                 elif channel.topic == topics.ROBOT_DESCRIPTION and urdf is None:
                     urdf = decoded.data
-    except (McapError, EOFError, ValueError, KeyError) as e:
-        raise BagError(f"{src_mcap}: cannot read as a complete MCAP file ({e})") from e
+    except READ_ERRORS as e:
+        raise BagError(f"{src_mcap}: cannot read as a complete MCAP file of ROS 2 messages "
+                       f"({_first_line(e)}); {repair_hint(src_mcap)}") from None
     if not states:
         raise BagError(f"{source}: no {topics.JOINT_STATES} messages to compute transforms from")
     if any(s.name in (TF, TF_STATIC, TRACKING_ERROR) for s in specs.values()):
         raise BagError(f"{source} already has {TF}, {TF_STATIC} or {TRACKING_ERROR}")
-    kinematics = LinkTransforms(urdf or stanford_arm_urdf(len(states[0][1].name)))
+    from stanford_arm_sim.urdf import stanford_arm_urdf
+
+    try:
+        kinematics = LinkTransforms(urdf or stanford_arm_urdf(len(states[0][1].name)))
+    except (ValueError, RuntimeError, KeyError, AttributeError, ET.ParseError) as e:
+        raise BagError(f"{source}: no usable URDF for the transforms ({type(e).__name__}: {e})") from None
+    try:
+        return _write(output, overwrite, metadata, specs, records, states, references, kinematics)
+    except (BagExistsError, NotABagError, BagInUseError):
+        raise   # the output folder was not ours to write: nothing of it was touched
+    except (BagError, KeyError, ValueError, IndexError, TypeError, AttributeError) as e:
+        # BagWriter closed the output without metadata.yaml (never a complete-looking bag for a
+        # failed export); the partial copy is of no use, so it goes too.
+        if Path(output).is_dir():
+            remove_bag(output)
+        if isinstance(e, BagError):
+            raise
+        raise BagError(f"{source}: cannot export for Foxglove ({type(e).__name__}: {e}); "
+                       f"nothing was left at {output}") from None
+
+
+def _write(output, overwrite, metadata, specs, records, states, references, kinematics) -> BagInfo:
     tf_schema = tf_message_definition()
     encode_tf = serialize_dynamic(TF_TYPE, tf_schema)[TF_TYPE]
     js_type = "sensor_msgs/msg/JointState"

@@ -262,20 +262,54 @@ class Running:
                 self._out(f"[{self.spec.name}] {line}")
 
 
+_TRACEBACK = "Traceback (most recent call last):"
+# rcutils/rclpy log lines: "[LEVEL] [time] [logger]: text".
+_LOG_LEVEL = re.compile(r"^\s*\[(DEBUG|INFO|WARN|ERROR|FATAL)\]")
+
+
 def node_error_line(tail: list[str]) -> str:
-    """The line of a node's output that says why it failed: its last error line, else its last line."""
-    for line in reversed(tail):
-        if re.search(r"\berror\b", line, re.IGNORECASE):
-            return line.strip()
-    return tail[-1].strip() if tail else ""
+    """The line of a node's output that says why it failed, '' if none does.
+
+    In order: the node's own one-line error (``error: ...``, as :mod:`arm_interfaces.node_runtime`
+    prints it); the exception line that ends a Python traceback; the last line logged at
+    ERROR or FATAL; the last line that mentions an error and is not logged at a lower level
+    (rcutils' "[WARN] ... Error occurred at:" is a side effect of the failure, not its cause).
+    """
+    lines = [line.strip() for line in tail]
+    for line in reversed(lines):
+        if line.startswith("error: "):
+            return line
+    starts = [i for i, line in enumerate(lines) if line == _TRACEBACK]
+    if starts:
+        # The exception line: not indented (frames and code are), not a log line.
+        exception = [t.strip() for t in tail[starts[-1] + 1:]
+                     if t.strip() and not t[0].isspace() and not _LOG_LEVEL.match(t)]
+        if exception:
+            return exception[-1]
+    for line in reversed(lines):
+        level = _LOG_LEVEL.match(line)
+        if level and level.group(1) in ("ERROR", "FATAL"):
+            return line
+    for line in reversed(lines):
+        level = _LOG_LEVEL.match(line)
+        if re.search(r"\berror\b", line, re.IGNORECASE) and not level:
+            return line
+    return ""
 
 
 def _exit_report(r: Running, ended_early: bool) -> str:
     if r.stuck:
         return f"node /{r.spec.name} did not stop on SIGINT and was killed; it was at {r.stuck}"
+    code = r.proc.returncode
+    when = " before the run ended" if ended_early else ""
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"node /{r.spec.name} was killed by {name}{when}"
     why = node_error_line(r.tail)
-    return (f"node /{r.spec.name} exited with code {r.proc.returncode}"
-            + (" before the run ended" if ended_early else "") + (f": {why}" if why else ""))
+    return f"node /{r.spec.name} exited with code {code}{when}" + (f": {why}" if why else "")
 
 
 def _where_stuck(r: Running) -> str:
@@ -456,6 +490,11 @@ def parse_args(argv):
         ap.error("--extra-subscribers must be in 0..32")
     if args.plot and not args.bag:
         ap.error("--plot needs --bag")
+    if args.plot:
+        plot, bag = Path(args.plot).resolve(), Path(args.bag).resolve()
+        if plot == bag or bag in plot.parents:
+            ap.error(f"--plot {args.plot} is {'the bag folder' if plot == bag else 'inside the bag folder'} "
+                     f"--bag {args.bag}; write the plot outside the bag")
     return args
 
 

@@ -11,6 +11,7 @@ The node that publishes it is :mod:`arm_graph.bag_play_node`.
 """
 from __future__ import annotations
 
+import math
 import os
 import struct
 from collections import deque
@@ -18,11 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from arm_interfaces.topics import CLOCK
-from .bag import BagError, mcap_file, read_metadata
+from .bag import READ_ERRORS, BagError, _first_line, _TYPE_NAME as _TYPE, mcap_file, read_metadata, repair_hint
 
 
 @dataclass(frozen=True)
@@ -38,16 +38,30 @@ class PlayQos:
     def from_offers(cls, text: str) -> PlayQos:
         """One profile for all recorded offers: reliable (transient local) only if every
         offer was, as rosbag2 adapts it, so that every subscriber the original
-        publishers matched also matches the player."""
-        offers = yaml.safe_load(text or "") or []
-        if not isinstance(offers, list) or not offers:
+        publishers matched also matches the player. Offers that are not profiles are
+        ignored; a depth is kept within 1 .. :data:`MAX_DEPTH`."""
+        try:
+            offers = yaml.safe_load(text or "") or []
+        except yaml.YAMLError:
+            offers = []
+        offers = [o for o in offers if isinstance(o, dict)] if isinstance(offers, list) else []
+        if not offers:
             return cls()
         reliable = all(o.get("reliability") == "reliable" for o in offers)
         latched = all(o.get("durability") == "transient_local" for o in offers)
-        depths = [int(o.get("depth") or 0) for o in offers]
+        depths = [_depth(o.get("depth")) for o in offers]
         return cls(reliability="reliable" if reliable else "best_effort",
                    durability="transient_local" if latched else "volatile",
-                   history="keep_last", depth=max(max(depths), 1))
+                   history="keep_last", depth=min(max(max(depths), 1), MAX_DEPTH))
+
+
+# A bag's offered QoS is data like any other: a depth of 10**12 would have DDS reserve that
+# many samples. The graph's own topics keep 1000 (arm_interfaces.topics).
+MAX_DEPTH = 10_000
+
+
+def _depth(value) -> int:
+    return value if isinstance(value, int) and not isinstance(value, bool) else 0
 
 
 @dataclass(frozen=True)
@@ -83,6 +97,14 @@ class Playback:
     duration_ns: int = 0
     # True when /clock is made from header stamps (the bag holds no /clock).
     synthesized_clock: bool = False
+    # Topics of the bag left out, and why (no ROS 2 CDR channel, a type that cannot be published).
+    skipped: dict[str, str] = field(default_factory=dict)
+
+    def drop(self, topic: str, why: str) -> None:
+        """Leave ``topic`` out (its messages too), saying why in :attr:`skipped`."""
+        self.topics.pop(topic, None)
+        self.messages = [m for m in self.messages if m.topic != topic]
+        self.skipped[topic] = why
 
 
 def header_stamp_ns(data: bytes) -> int | None:
@@ -127,28 +149,36 @@ def load_playback(path: str | os.PathLike, topics: list[str] | None = None, star
     With ``clock``, ``/clock`` is played even when ``topics`` leaves it out; a bag
     without ``/clock`` gets one made from the header stamps of the played messages.
     """
-    if start < 0 or (duration is not None and duration <= 0):
-        raise ValueError("--start must be >= 0 and --duration > 0")
+    if not (math.isfinite(start) and start >= 0) or (duration is not None and not (math.isfinite(duration)
+                                                                                       and duration > 0)):
+        raise ValueError("--start must be a finite number >= 0 and --duration a finite number > 0")
     mcap_path = open_bag(path)
     try:
         with open(mcap_path, "rb") as f:
             reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None:
-                raise BagError(f"{mcap_path}: the MCAP file has no summary; run arm_bag_repair on its bag")
+                raise BagError(f"{mcap_path}: the MCAP file has no summary; {repair_hint(mcap_path)}")
             all_topics = {}
             headers = {}
+            skipped = {}
             for channel in summary.channels.values():
                 schema = summary.schemas.get(channel.schema_id)
-                if schema is None:
+                if schema is None or channel.message_encoding != "cdr" or schema.encoding != "ros2msg":
+                    skipped[channel.topic] = (f"{channel.message_encoding!r} messages"
+                                              + (f" of {schema.encoding!r} schema {schema.name!r}" if schema else
+                                                 " without schema") + ", not ROS 2 CDR")
+                    continue
+                if not _TYPE.match(schema.name):
+                    skipped[channel.topic] = f"{schema.name!r} is not a ROS 2 message type name"
                     continue
                 all_topics[channel.topic] = PlayTopic(channel.topic, schema.name, PlayQos.from_offers(
                     channel.metadata.get("offered_qos_profiles", "")))
                 headers[channel.topic] = _has_header(schema.data.decode(errors="replace"))
-            unknown = sorted(set(topics or ()) - set(all_topics))
+            unknown = sorted(set(topics or ()) - set(all_topics) - set(skipped))
             if unknown:
                 raise ValueError(f"{path} has no topic {', '.join(unknown)}; it holds {', '.join(sorted(all_topics))}")
-            wanted = set(all_topics) if topics is None else set(topics)
+            wanted = set(all_topics) if topics is None else set(topics) - set(skipped)
             if clock and CLOCK in all_topics:
                 wanted.add(CLOCK)
             elif not clock and topics is None:
@@ -157,11 +187,12 @@ def load_playback(path: str | os.PathLike, topics: list[str] | None = None, star
                    for _, c, m in reader.iter_messages(topics=sorted(wanted), log_time_order=True)]
             # --start counts from the bag's first message, whichever topics are played.
             bag_start = summary.statistics.message_start_time if summary.statistics else None
-    except (McapError, EOFError, struct.error) as e:
-        raise BagError(f"{mcap_path}: cannot read as a complete MCAP file ({e}); "
-                       f"if its recorder was killed, run arm_bag_repair first") from e
+    except READ_ERRORS as e:
+        raise BagError(f"{mcap_path}: cannot read as a complete MCAP file ({_first_line(e)}); "
+                       f"{repair_hint(mcap_path)}") from None
     selected = {t: all_topics[t] for t in sorted(wanted)}
-    play = Playback(bag=Path(path), topics=selected)
+    play = Playback(bag=Path(path), topics=selected,
+                    skipped={t: why for t, why in skipped.items() if topics is None or t in topics})
     if not raw:
         return play
     first = (raw[0][0] if bag_start is None else min(bag_start, raw[0][0])) + int(round(start * 1e9))

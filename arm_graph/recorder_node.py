@@ -28,6 +28,7 @@ from __future__ import annotations
 import importlib
 import sys
 import time
+from contextlib import contextmanager
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -35,8 +36,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from arm_interfaces.node_runtime import StartupError, run
-from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec
+from arm_interfaces.node_runtime import NodeFailure, StartupError, run
+from .bag import BagError, BagExistsError, BagWriteError, BagWriter, OfferedQos, TopicSpec
 from arm_interfaces.ros_qos import qos_profile
 from arm_interfaces.topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
 
@@ -116,7 +117,7 @@ class BagRecorder(Node):
         except (BagError, OSError) as e:
             raise StartupError(f"cannot create bag {output}: {e}") from None
         self.create_timer(GRAPH_POLL_S, self._poll_graph)
-        self.create_timer(SYNC_PERIOD_S, self._writer.sync)
+        self.create_timer(SYNC_PERIOD_S, self._sync)
         self.get_logger().info(f"recording to {self._writer.folder}")
 
     def _wanted(self, topic: str) -> bool:
@@ -129,10 +130,15 @@ class BagRecorder(Node):
 
     def _on_message(self, topic: str, data: bytes) -> None:
         log_time_ns = time.time_ns()
-        if not self._writer.has_topic(topic):
-            self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
-        self._writer.write(topic, log_time_ns, data)
+        with _stop_on_write_failure():
+            if not self._writer.has_topic(topic):
+                self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
+            self._writer.write(topic, log_time_ns, data)
         self.received += 1
+
+    def _sync(self) -> None:
+        with _stop_on_write_failure():
+            self._writer.sync()
 
     def _add_to_bag(self, topic: str, type_name: str, publishers: list) -> None:
         # A topic enters the bag once its publishers are known, so that the bag
@@ -160,7 +166,8 @@ class BagRecorder(Node):
                 continue
             try:
                 msg_class = message_class(types[0])
-                self._add_to_bag(topic, types[0], publishers)
+                with _stop_on_write_failure():
+                    self._add_to_bag(topic, types[0], publishers)
             except (BagError, ImportError, AttributeError, ValueError) as e:
                 self._skip(topic, f"cannot record type {types[0]}: {e}")
                 continue
@@ -176,7 +183,8 @@ class BagRecorder(Node):
         try:
             self._drain()
         finally:
-            self._writer.close()
+            with _stop_on_write_failure():
+                self._writer.close()
         self.get_logger().info(
             f"wrote {self._writer.message_count} messages to {self._writer.folder}")
 
@@ -199,6 +207,16 @@ class BagRecorder(Node):
         finally:
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0)
+
+
+@contextmanager
+def _stop_on_write_failure():
+    """A bag that can no longer be written (a full disk: :class:`~arm_graph.bag.DiskFullError`)
+    has been closed as it stands by its writer; the recorder stops with that one line."""
+    try:
+        yield
+    except BagWriteError as e:
+        raise NodeFailure(str(e)) from None
 
 
 def main(args: list[str] | None = None) -> int:

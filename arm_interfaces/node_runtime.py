@@ -119,6 +119,10 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
         # Bad parameters at start-up: one line, exit code 2, like a bad command line.
         print(f"error: {exc}", file=sys.stderr)
         code = 2
+    except NodeFailure as exc:
+        # A node that cannot go on (the recorder on a full disk) has made its state safe itself.
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 1
     finally:
         for n in nodes:
             n.destroy_node()
@@ -131,3 +135,8 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
 
 class StartupError(Exception):
     """A node cannot start with the parameters it was given (the message says which)."""
+
+
+class NodeFailure(Exception):
+    """A node cannot go on and has left what it owns in a safe state (the message says what):
+    raised from a callback, it ends :func:`run` with one line and exit code 1, no traceback."""

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -281,10 +282,11 @@ def test_metadata_yaml_is_written_last(tmp_path):
     writer.write(JOINT_STATES, LOG_TIMES[0], joint_state(0))
     writer.sync()
     assert not (tmp_path / "run" / "metadata.yaml").exists()
-    with pytest.raises(bag.BagError, match="arm_bag_repair"):
-        bag.bag_info(tmp_path / "run")
-    with pytest.raises(bag.BagError, match="arm_bag_repair"):
-        bag.read_bag(tmp_path / "run")
+    # While it is written, a reader is told so (and never advised to repair it).
+    for read in (bag.bag_info, bag.read_bag):
+        with pytest.raises(bag.BagInUseError, match=f"being recorded right now \\(pid {os.getpid()} ") as e:
+            read(tmp_path / "run")
+        assert "arm_bag_repair" not in str(e.value)
     writer.close()
     assert bag.bag_info(tmp_path / "run").message_count == 1
 

@@ -289,7 +289,7 @@ def test_after_a_node_dies_the_whole_graph_stops_within_seconds(tmp_path):
     code, out, err = run.wait(60)
     stopped_after = time.monotonic() - killed
     assert code == 1, out + err
-    assert "node /joint_2_controller exited with code -9 before the run ended" in err
+    assert "node /joint_2_controller was killed by SIGKILL before the run ended\n" in err, err
     # It was 11-20 s: the simulator waited 5 s per topic for the dead subscriber's acks.
     assert stopped_after < 8.0, f"{stopped_after:.1f} s to stop"
     from arm_graph.bag import read_metadata
