@@ -36,7 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from arm_interfaces.node_runtime import NodeFailure, StartupError, run
+from arm_interfaces.node_runtime import StartupError, run
 from .bag import BagError, BagExistsError, BagWriteError, BagWriter, OfferedQos, TopicSpec
 from arm_interfaces.ros_qos import qos_profile
 from arm_interfaces.topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
@@ -106,6 +106,7 @@ class BagRecorder(Node):
         self._types: dict[str, str] = {}  # subscribed topic -> type
         self._skipped: set[str] = set()  # topics reported unrecordable once
         self.received = 0
+        self.failure = ""   # why the bag can no longer be written (node_runtime stops the node)
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
@@ -128,16 +129,30 @@ class BagRecorder(Node):
             msg_class, topic, lambda data: self._on_message(topic, data), qos, raw=True)
         self._types[topic] = type_name
 
+    @contextmanager
+    def _stop_on_write_failure(self):
+        """A bag that can no longer be written (a full disk: :class:`~arm_graph.bag.DiskFullError`)
+        has been closed as it stands by its writer; the recorder stops, saying so in one line
+        (:mod:`arm_interfaces.node_runtime` prints ``failure``, exit code 1)."""
+        try:
+            yield
+        except BagWriteError as e:
+            self.failure = str(e)
+
     def _on_message(self, topic: str, data: bytes) -> None:
+        if self.failure:
+            return
         log_time_ns = time.time_ns()
-        with _stop_on_write_failure():
+        with self._stop_on_write_failure():
             if not self._writer.has_topic(topic):
                 self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
             self._writer.write(topic, log_time_ns, data)
         self.received += 1
 
     def _sync(self) -> None:
-        with _stop_on_write_failure():
+        if self.failure:
+            return
+        with self._stop_on_write_failure():
             self._writer.sync()
 
     def _add_to_bag(self, topic: str, type_name: str, publishers: list) -> None:
@@ -152,6 +167,8 @@ class BagRecorder(Node):
         self.get_logger().info(f"recording {topic} ({type_name})")
 
     def _poll_graph(self) -> None:
+        if self.failure:
+            return
         for topic, types in self.get_topic_names_and_types():
             if self._writer.has_topic(topic) or topic in self._skipped or not self._wanted(topic):
                 continue
@@ -166,7 +183,7 @@ class BagRecorder(Node):
                 continue
             try:
                 msg_class = message_class(types[0])
-                with _stop_on_write_failure():
+                with self._stop_on_write_failure():
                     self._add_to_bag(topic, types[0], publishers)
             except (BagError, ImportError, AttributeError, ValueError) as e:
                 self._skip(topic, f"cannot record type {types[0]}: {e}")
@@ -183,8 +200,10 @@ class BagRecorder(Node):
         try:
             self._drain()
         finally:
-            with _stop_on_write_failure():
+            with self._stop_on_write_failure():
                 self._writer.close()
+        if self.failure:
+            return
         self.get_logger().info(
             f"wrote {self._writer.message_count} messages to {self._writer.folder}")
 
@@ -207,16 +226,6 @@ class BagRecorder(Node):
         finally:
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0)
-
-
-@contextmanager
-def _stop_on_write_failure():
-    """A bag that can no longer be written (a full disk: :class:`~arm_graph.bag.DiskFullError`)
-    has been closed as it stands by its writer; the recorder stops with that one line."""
-    try:
-        yield
-    except BagWriteError as e:
-        raise NodeFailure(str(e)) from None
 
 
 def main(args: list[str] | None = None) -> int:

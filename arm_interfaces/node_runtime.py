@@ -8,7 +8,11 @@ drains and closes its bag) and the context is shut down in ``finally``. A
 normal stop prints no traceback.
 
 A node that ends the run by itself (the simulator) sets ``exit_code`` to an
-int; the loop stops once every such node in the process has done so.
+int; the loop stops once every such node in the process has done so. A node
+that cannot go on (the recorder on a full disk) makes what it owns safe and
+sets ``failure`` to a one-line reason: the loop stops, the other nodes finish,
+the reason is printed as ``error: ...`` and the exit code is 1 (no exception
+leaves a callback, so the executor prints no stack).
 """
 from __future__ import annotations
 
@@ -80,6 +84,8 @@ def spin_nodes(nodes, stop: StopFlag, poll: float = 0.1) -> None:
         while not stop and rclpy.ok():
             if enders and all(n.exit_code is not None for n in enders):
                 break
+            if any(getattr(n, "failure", "") for n in nodes):
+                break
             executor.spin_once(timeout_sec=poll)
     except ExternalShutdownException:
         pass
@@ -107,22 +113,23 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
     try:
         nodes = make_nodes()
         spin_nodes(nodes, stop)
+        failures = [n.failure for n in nodes if getattr(n, "failure", "")]
         for n in nodes:
             finish = getattr(n, "finish", None)
-            if finish is not None:
+            if finish is not None and not getattr(n, "failure", ""):
                 finish()
         codes = [n.exit_code for n in nodes if getattr(n, "exit_code", None) is not None]
         code = max(codes) if codes else 0
+        for failure in failures:
+            print(f"error: {failure}", file=sys.stderr, flush=True)
+            code = max(code, 1)
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
     except (StartupError, ParameterException) as exc:
         # Bad parameters at start-up: one line, exit code 2, like a bad command line.
         print(f"error: {exc}", file=sys.stderr)
         code = 2
-    except NodeFailure as exc:
-        # A node that cannot go on (the recorder on a full disk) has made its state safe itself.
-        print(f"error: {exc}", file=sys.stderr, flush=True)
-        code = 1
+
     finally:
         for n in nodes:
             n.destroy_node()
@@ -136,7 +143,3 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
 class StartupError(Exception):
     """A node cannot start with the parameters it was given (the message says which)."""
 
-
-class NodeFailure(Exception):
-    """A node cannot go on and has left what it owns in a safe state (the message says what):
-    raised from a callback, it ends :func:`run` with one line and exit code 1, no traceback."""
