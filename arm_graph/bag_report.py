@@ -13,8 +13,8 @@ force per joint in the plot. Several bags also give ``OUT/comparison.png``
 per message (``log_time_ns`` first), one column per field, nested fields
 joined with ``.``, arrays by index, and ``diagnostic_msgs/KeyValue`` lists by
 key (``status.0.values.power``), so pandas or a spreadsheet reads a run without
-ROS. ``--foxglove DIR`` writes a copy of one bag with ``/tf`` and
-``/tf_static`` added (:mod:`arm_graph.foxglove`).
+ROS. ``--foxglove DIR`` writes a copy of one bag with ``/transforms`` and
+``/transforms_static`` added (:mod:`arm_graph.foxglove`).
 
 A bag being recorded is refused (``--wait``: waited for), and so is an ``--out``
 or ``--foxglove`` folder that is, or lies inside, an input bag's folder (the
@@ -221,7 +221,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="folder for the report (created; existing files are replaced)")
     ap.add_argument("--csv", action="store_true", help="also export every topic as a flat CSV")
     ap.add_argument("--foxglove", default=None, metavar="DIR",
-                    help="write a copy of the (one) bag with /tf and /tf_static into the new bag folder DIR")
+                    help="write a copy of the (one) bag with its transforms (/transforms, /transforms_static) "
+                         "into the new bag folder DIR")
     ap.add_argument("--wait", action="store_true",
                     help="if a bag is being recorded, wait until the recording ends, then report it")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
@@ -263,7 +264,7 @@ def main(argv=None) -> int:
         except (BagError, ValueError, OSError) as e:
             print(f"{PROG}: error: {e}", file=sys.stderr)
             return 2
-        print(f"foxglove: {info.folder} ({info.message_count} messages, /tf and /tf_static added)")
+        print(f"foxglove: {info.folder} ({info.message_count} messages, /transforms and /transforms_static added)")
     return 2 if failed else (1 if not_numbers else 0)
 
 

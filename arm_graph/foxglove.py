@@ -1,18 +1,21 @@
-"""A copy of a bag that Foxglove's 3D panel can animate: ``/tf`` and ``/tf_static`` added.
+"""A copy of a bag that Foxglove's 3D panel can animate: ``/transforms`` and ``/transforms_static`` added.
 
-Foxglove moves a URDF by its transforms, and ``tf2_msgs`` is not a PyPI
-wheel, so they are written here without it: the ``ros2msg`` schema of
-``tf2_msgs/msg/TFMessage`` is the standard one (its one-line ``.msg`` text
-below, then the installed ``geometry_msgs/TransformStamped`` and its
-dependencies, as rosbag2 concatenates them) and the CDR comes from
-``mcap_ros2``'s dynamic serialization of that text. Its RIHS01 type hash is
-computed as rosidl does (:func:`type_description_hash`).
+Foxglove moves a URDF by its transforms. It reads them from
+``tf2_msgs/msg/TFMessage`` and equally from ``geometry_msgs/msg/TransformStamped``
+messages on any topic; the copy uses the second, one message per transform,
+because ``tf2_msgs`` is not a PyPI wheel and rclpy publishes only the types it
+can import: so ``arm_bag_play`` plays the copy, transforms included, and
+a bridge hands them to a live Foxglove. The topics are not named ``/tf`` and
+``/tf_static``, where ROS tools expect TFMessage. Schema and type hash are the
+installed ones (:meth:`TopicSpec.for_type`); the CDR comes from ``mcap_ros2``'s
+dynamic serialization.
 
 The transforms follow the recorded URDF (``/robot_description``, else the
 generator's): for every sample on ``/joint_states``, each moving joint's
 parent-link -> child-link transform from Pinocchio's forward kinematics of
-that URDF at q_k on ``/tf``, and the fixed joints once on ``/tf_static``
-(transient local). They are stamped with the log time of the sample (the
+that URDF at q_k on ``/transforms``, and the fixed joints once on
+``/transforms_static`` (transient local, a history of one per fixed joint).
+They are stamped with the log time of the sample (the
 timeline Foxglove plays; ``/joint_states`` carries t_k = k T). ``/tracking_error``
 (``sensor_msgs/JointState``: y_d - y as position, its rate as velocity, per
 sample) is added for the layout's error plots. Every recorded message is
@@ -21,8 +24,6 @@ counts and times match the MCAP file.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -34,54 +35,21 @@ from mcap_ros2.decoder import DecoderFactory
 
 from arm_interfaces import topics
 from .bag import (READ_ERRORS, BagError, BagExistsError, BagInfo, BagInUseError, BagWriter, NotABagError,
-                  OfferedQos, TopicSpec, bag_info, mcap_file, message_definition, read_metadata, remove_bag, repair_hint, serialize_qos_profiles,
-                  share_dir, _DEFINITION_SEPARATOR, _first_line)
+                  OfferedQos, TopicSpec, bag_info, mcap_file, message_definition, read_metadata, remove_bag,
+                  repair_hint, _first_line)
 
-TF = "/tf"
-TF_STATIC = "/tf_static"
+TF = "/transforms"
+TF_STATIC = "/transforms_static"
 TRACKING_ERROR = "/tracking_error"
-TF_TYPE = "tf2_msgs/msg/TFMessage"
-# tf2_msgs/msg/TFMessage.msg (ROS 2 Jazzy), the whole file.
-TF_MESSAGE_MSG = "geometry_msgs/TransformStamped[] transforms\n"
-# What tf2_ros's broadcasters offer: /tf volatile, /tf_static latched.
+TF_TYPE = "geometry_msgs/msg/TransformStamped"
+# As tf2_ros's broadcasters offer theirs: dynamic volatile, static latched (the depth of the
+# static topic is its number of transforms, so that a late subscriber gets every one).
 TF_QOS = OfferedQos(reliability="reliable", durability="volatile", history="keep_last", depth=100)
-TF_STATIC_QOS = OfferedQos(reliability="reliable", durability="transient_local", history="keep_last", depth=1)
 
 
-def tf_message_definition() -> str:
-    """The ``ros2msg`` schema text of tf2_msgs/msg/TFMessage, as rosbag2_storage_mcap writes it."""
-    return (TF_MESSAGE_MSG + f"\n{_DEFINITION_SEPARATOR}\nMSG: geometry_msgs/TransformStamped\n"
-            + message_definition("geometry_msgs/msg/TransformStamped"))
-
-
-def _hashable(description: dict) -> dict:
-    return {"type_name": description["type_name"],
-            "fields": [{"name": f["name"], "type": f["type"]} for f in description["fields"]]}
-
-
-def rihs01(type_description: dict, referenced: list[dict]) -> str:
-    """The RIHS01 hash of a type description, as rosidl_generator_type_description computes it:
-    SHA-256 of the JSON of the description without default values, referenced types sorted."""
-    data = {"type_description": _hashable(type_description),
-            "referenced_type_descriptions": [_hashable(t) for t in sorted(referenced, key=lambda t: t["type_name"])]}
-    return "RIHS01_" + hashlib.sha256(json.dumps(data, separators=(", ", ": ")).encode()).hexdigest()
-
-
-def installed_description(type_name: str) -> tuple[dict, list[dict]]:
-    """(type description, referenced descriptions) of an installed type, from its ``.json``."""
-    package, _, name = type_name.split("/")
-    msg = json.loads((share_dir(package) / "msg" / f"{name}.json").read_text())["type_description_msg"]
-    return msg["type_description"], msg["referenced_type_descriptions"]
-
-
-def type_description_hash() -> str:
-    """RIHS01 of tf2_msgs/msg/TFMessage: one field, an unbounded sequence of TransformStamped."""
-    stamped, referenced = installed_description("geometry_msgs/msg/TransformStamped")
-    # type_id 145: FIELD_TYPE_NESTED_TYPE (1) + the unbounded-sequence offset (144).
-    description = {"type_name": TF_TYPE, "fields": [{"name": "transforms", "type": {
-        "type_id": 145, "capacity": 0, "string_capacity": 0,
-        "nested_type_name": "geometry_msgs/msg/TransformStamped"}, "default_value": ""}]}
-    return rihs01(description, [stamped, *referenced])
+def _static_qos(transforms: int) -> OfferedQos:
+    return OfferedQos(reliability="reliable", durability="transient_local", history="keep_last",
+                      depth=max(transforms, 1))
 
 
 def urdf_joints(urdf: str) -> list[tuple[str, str, str, str]]:
@@ -118,14 +86,15 @@ class LinkTransforms:
         return out
 
 
-def _tf_message(stamp_ns: int, transforms) -> dict:
+def _tf_messages(stamp_ns: int, transforms) -> list[dict]:
+    """One geometry_msgs/TransformStamped per (parent, child, translation, quaternion)."""
     sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    return {"transforms": [{
+    return [{
         "header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": parent},
         "child_frame_id": child,
         "transform": {"translation": {"x": float(t[0]), "y": float(t[1]), "z": float(t[2])},
                       "rotation": {"x": float(r[0]), "y": float(r[1]), "z": float(r[2]), "w": float(r[3])}}}
-        for parent, child, t, r in transforms]}
+        for parent, child, t, r in transforms]
 
 
 def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, overwrite: bool = False) -> BagInfo:
@@ -189,22 +158,20 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
 
 
 def _write(output, overwrite, metadata, specs, records, states, references, kinematics) -> BagInfo:
-    tf_schema = tf_message_definition()
-    encode_tf = serialize_dynamic(TF_TYPE, tf_schema)[TF_TYPE]
+    encode_tf = serialize_dynamic(TF_TYPE, message_definition(TF_TYPE))[TF_TYPE]
     js_type = "sensor_msgs/msg/JointState"
     encode_js = serialize_dynamic(js_type, message_definition(js_type))[js_type]
-    tf_hash = type_description_hash()
 
     with BagWriter(output, overwrite=overwrite, custom_data=metadata.get("custom_data") or {}) as writer:
         for spec in specs.values():
             writer.add_topic(spec)
-        for name, qos in ((TF_STATIC, TF_STATIC_QOS), (TF, TF_QOS)):
-            writer.add_topic(TopicSpec(name=name, type=TF_TYPE, offered_qos_profiles=serialize_qos_profiles([qos]),
-                                       type_description_hash=tf_hash, definition=tf_schema))
+        for name, qos in ((TF_STATIC, _static_qos(len(kinematics.fixed))), (TF, TF_QOS)):
+            writer.add_topic(TopicSpec.for_type(name, TF_TYPE, [qos]))
         writer.add_topic(TopicSpec.for_type(TRACKING_ERROR, js_type, [OfferedQos.from_table(topics.DATA_QOS)]))
         first = states[0][0]
         q0 = np.zeros(kinematics.model.nq)
-        writer.write(TF_STATIC, first, encode_tf(_tf_message(first, kinematics.at(q0, kinematics.fixed))))
+        for transform in _tf_messages(first, kinematics.at(q0, kinematics.fixed)):
+            writer.write(TF_STATIC, first, encode_tf(transform))
         added = []
         seen = set()
         for log_time, js in states:
@@ -213,7 +180,8 @@ def _write(output, overwrite, metadata, specs, records, states, references, kine
                 continue
             seen.add(k_ns)
             q = _ordered(js, kinematics.joint_names)
-            added.append((log_time, TF, encode_tf(_tf_message(log_time, kinematics.at(q, kinematics.moving)))))
+            added += [(log_time, TF, encode_tf(transform))
+                      for transform in _tf_messages(log_time, kinematics.at(q, kinematics.moving))]
             ref = references.get(k_ns)
             if ref is not None:
                 error = {"header": {"stamp": {"sec": js.header.stamp.sec, "nanosec": js.header.stamp.nanosec},

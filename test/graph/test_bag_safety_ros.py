@@ -19,7 +19,6 @@ from sensor_msgs.msg import JointState
 
 from arm_graph import bag
 from arm_graph.bag_repair import repair
-from arm_graph.foxglove import tf_message_definition
 from arm_interfaces.ros_qos import qos_profile
 from arm_interfaces.topics import DATA_QOS
 from ros_harness import fresh_domain, ros_env
@@ -146,7 +145,8 @@ def test_the_player_skips_what_it_cannot_publish_with_one_line_each(tmp_path):
         huge = "- {history: keep_last, depth: 1000000000000, reliability: reliable, durability: volatile}\n"
         spec = js_spec()
         writer.add_topic(bag.TopicSpec(spec.name, spec.type, huge, spec.type_description_hash, spec.definition))
-        writer.add_topic(bag.TopicSpec("/tf", "tf2_msgs/msg/TFMessage", "", "", tf_message_definition()))
+        writer.add_topic(bag.TopicSpec("/tf", "tf2_msgs/msg/TFMessage", "", "",
+                                       "geometry_msgs/TransformStamped[] transforms\n"))
         writer.add_topic(bag.TopicSpec("/odd", "no_such_msgs/msg/Thing", "", "", "int32 a\n"))
         for k in range(20):
             writer.write(spec.name, 1_000_000 * k, joint_state(k))

@@ -1,9 +1,9 @@
-"""The Foxglove copy of a bag, read back by an independent reader, and the shipped layout.
+"""The Foxglove copy of a bag, read back by an independent reader, played, and the shipped layout.
 
-/tf is decoded with the standard tf2_msgs/TFMessage definition (written out
-below, not the file's schema) by mcap_ros2's decoder, and the transforms are
-compared with the plant model's forward kinematics (Pinocchio in
-stanford_arm_sim/arm.py, and the closed-form kinematics) at sampled k.
+/transforms is decoded with the standard geometry_msgs/TransformStamped definition
+(written out below, not the file's schema) by mcap_ros2's decoder, and the
+transforms are compared with the plant model's forward kinematics (Pinocchio
+in stanford_arm_sim/arm.py, and the closed-form kinematics) at sampled k.
 """
 from __future__ import annotations
 
@@ -20,9 +20,8 @@ from mcap.reader import make_reader
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
-from arm_graph.bag import bag_info, mcap_file, read_bag
-from arm_graph.foxglove import installed_description, rihs01
-from ros_harness import fresh_domain
+from arm_graph.bag import bag_info, mcap_file, read_bag, type_hash
+from ros_harness import fresh_domain, ros_env
 from stanford_arm_sim.arm import StanfordArm
 from stanford_arm_sim.kinematics import forward_position
 
@@ -30,16 +29,14 @@ pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 REPO = Path(__file__).resolve().parents[2]
 SEP = "=" * 80
-# tf2_msgs/msg/TFMessage and its dependencies as ROS 2 Jazzy defines them (fields only).
-STANDARD_TF_MESSAGE = "\n".join([
-    "geometry_msgs/TransformStamped[] transforms", SEP, "MSG: geometry_msgs/TransformStamped",
+# geometry_msgs/msg/TransformStamped and its dependencies as ROS 2 Jazzy defines them (fields only).
+STANDARD_TRANSFORM_STAMPED = "\n".join([
     "std_msgs/Header header", "string child_frame_id", "Transform transform", SEP, "MSG: std_msgs/Header",
     "builtin_interfaces/Time stamp", "string frame_id", SEP, "MSG: builtin_interfaces/Time", "int32 sec",
     "uint32 nanosec", SEP, "MSG: geometry_msgs/Transform", "Vector3 translation", "Quaternion rotation", SEP,
     "MSG: geometry_msgs/Vector3", "float64 x", "float64 y", "float64 z", SEP, "MSG: geometry_msgs/Quaternion",
     "float64 x 0", "float64 y 0", "float64 z 0", "float64 w 1", ""])
-# The type hash of tf2_msgs/msg/TFMessage in ROS 2 Jazzy.
-JAZZY_TF_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+TF, TF_STATIC = "/transforms", "/transforms_static"
 
 
 @pytest.fixture(scope="module")
@@ -68,27 +65,20 @@ def _matrix(t) -> np.ndarray:
     return m
 
 
-def test_the_tf_hash_is_jazzys_and_the_method_reproduces_installed_hashes():
-    for type_name in ("geometry_msgs/msg/TransformStamped", "geometry_msgs/msg/PoseArray",
-                      "sensor_msgs/msg/JointState"):
-        package, _, name = type_name.split("/")
-        from arm_graph.bag import share_dir
-        stored = json.loads((share_dir(package) / "msg" / f"{name}.json").read_text())["type_hashes"][0]
-        assert rihs01(*installed_description(type_name)) == stored["hash_string"]
-    from arm_graph.foxglove import type_description_hash
-    assert type_description_hash() == JAZZY_TF_HASH
-
-
 def test_transforms_decode_with_the_standard_definition_and_equal_forward_kinematics(exported):
     bag, fox = exported
-    decoder = DecoderFactory().decoder_for("cdr", Schema(id=1, name="tf2_msgs/msg/TFMessage", encoding="ros2msg",
-                                                         data=STANDARD_TF_MESSAGE.encode()))
-    tf, static = [], []
+    decoder = DecoderFactory().decoder_for("cdr", Schema(id=1, name="geometry_msgs/msg/TransformStamped",
+                                                         encoding="ros2msg", data=STANDARD_TRANSFORM_STAMPED.encode()))
+    by_time, static = {}, []
     with open(mcap_file(fox), "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(topics=["/tf", "/tf_static"], log_time_order=True):
-            (tf if channel.topic == "/tf" else static).append((message.log_time, decoder(message.data)))
-    assert len(static) == 1
-    fixed = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in static[0][1].transforms}
+        for _, channel, message in make_reader(f).iter_messages(topics=[TF, TF_STATIC], log_time_order=True):
+            if channel.topic == TF:
+                by_time.setdefault(message.log_time, []).append(decoder(message.data))
+            else:
+                static.append(decoder(message.data))
+    tf = sorted(by_time.items())
+    assert len(static) == 3   # the fixed DH offsets, one message each
+    fixed = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in static}
     states = {}
     for log_time, js in read_bag(bag)["/joint_states"]:
         states.setdefault(js.header.stamp.sec * 10**9 + js.header.stamp.nanosec, (log_time, js))
@@ -97,9 +87,10 @@ def test_transforms_decode_with_the_standard_definition_and_equal_forward_kinema
     arm = StanfordArm(3)
     for k in (0, 17, 33, 50):
         log_time, js = states[samples[k]]
-        stamp_ns, msg = tf[k]
+        stamp_ns, msgs = tf[k]
         assert stamp_ns == log_time
-        moving = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in msg.transforms}
+        assert all(t.header.stamp.sec * 10**9 + t.header.stamp.nanosec == log_time for t in msgs)
+        moving = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in msgs}
         frames = {**fixed, **moving}
         assert set(moving) == {"link_1_joint", "link_2_joint", "link_3_joint"}
         q = np.array(js.position)
@@ -130,18 +121,19 @@ def test_the_copy_is_a_consistent_rosbag2_bag_holding_every_original_message(exp
     # A topic the recorder added but got no message on is listed with 0, in both.
     counts.update({c.topic: 0 for c in summary.channels.values() if c.topic not in counts})
     assert {t: i.message_count for t, i in info.topics.items()} == counts
-    assert info.message_count == sum(counts.values()) == original.message_count + counts["/tf"] \
-        + counts["/tf_static"] + counts["/tracking_error"]
+    assert info.message_count == sum(counts.values()) == original.message_count + counts[TF] \
+        + counts[TF_STATIC] + counts["/tracking_error"]
     assert info.duration_ns == original.duration_ns and info.starting_time_ns == original.starting_time_ns
-    assert info.topics["/tf"].type == "tf2_msgs/msg/TFMessage"
-    assert [q["durability"] for q in info.topics["/tf_static"].offered_qos_profiles] == ["transient_local"]
+    assert info.topics[TF].type == info.topics[TF_STATIC].type == "geometry_msgs/msg/TransformStamped"
+    assert [(q["durability"], q["depth"]) for q in info.topics[TF_STATIC].offered_qos_profiles] == \
+        [("transient_local", 3)]
     hashes = {c.topic: c.metadata["topic_type_hash"] for c in summary.channels.values()}
-    assert hashes["/tf"] == hashes["/tf_static"] == JAZZY_TF_HASH
+    assert hashes[TF] == hashes[TF_STATIC] == type_hash("geometry_msgs/msg/TransformStamped")
     with open(mcap_file(bag), "rb") as f:
         for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
             raw[channel.topic].remove(bytes(message.data))   # every original message, byte for byte
-    assert {t for t, left in raw.items() if left} == {"/tf", "/tf_static", "/tracking_error"}
-    assert info.topics.keys() - original.topics.keys() == {"/tf", "/tf_static", "/tracking_error"}
+    assert {t for t, left in raw.items() if left} == {TF, TF_STATIC, "/tracking_error"}
+    assert info.topics.keys() - original.topics.keys() == {TF, TF_STATIC, "/tracking_error"}
     # y_d - y per sample, for the layout's error plots.
     copy = read_bag(fox)
     ref = {m.header.stamp.nanosec + 10**9 * m.header.stamp.sec: m.points[0].positions for _, m in copy["/reference"]}
@@ -173,3 +165,13 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
     def leaves(node):
         return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
     assert sorted(leaves(layout["layout"])) == sorted(panels)
+
+
+def test_the_player_plays_every_topic_of_the_copy(exported):
+    # The types the project writes are the player's to publish: none is skipped.
+    _, fox = exported
+    r = subprocess.run([sys.executable, "-m", "arm_graph.bag_play_node", str(fox), "--rate", "5"],
+                       env=ros_env(fresh_domain()), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "skipping" not in r.stderr, r.stderr
+    assert r.stderr.splitlines()[-1] == f"arm_bag_play: published {bag_info(fox).message_count} messages", r.stderr
