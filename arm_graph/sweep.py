@@ -211,6 +211,31 @@ META = ("run", "key", "scenario", "controller")
 SKIPPED_METRICS = ("scenario", "controller", "status", "message", "joint_names", "wall_time")
 
 
+def metric_columns(band: float, joints: int = 3) -> list[str]:
+    """The numeric columns of ``results.csv`` that ``--metric`` can name: the metrics of a run
+    (per joint: ``<metric>_<joint>``), as :func:`table_rows` lays them out, read off the metrics
+    of a two-sample run made of zeros (the same code as every run's)."""
+    import numpy as np
+
+    from nn_controllers.engine import RunLog
+
+    names = joint_names(joints)
+    z = np.zeros((2, joints))
+    log = RunLog(joint_names=tuple(names), period=0.01, t=np.arange(2) * 0.01, position=z, velocity=z,
+                 effort=z, command=z, ref_position=z, ref_velocity=z, ref_acceleration=z,
+                 power=np.ones(2, dtype=bool), load=np.zeros(2, dtype=bool), status="finished",
+                 saturations=np.zeros(joints, dtype=int), limit_hits=np.zeros(joints, dtype=int))
+    columns = []
+    for name, value in run_metrics(log, "s", "c", band).items():
+        if name in SKIPPED_METRICS:
+            continue
+        if isinstance(value, list) and len(value) == joints:
+            columns += [f"{name}_{j}" for j in names]
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            columns.append(name)
+    return columns
+
+
 def table_rows(sweep: Sweep, results: list[RunResult | None]) -> list[dict]:
     """One row per run of ``sweep`` (None: not run yet, status ``pending``)."""
     rows = []
@@ -339,6 +364,11 @@ def main(argv=None) -> int:
         sweep = load_spec(args.spec)
     except SpecError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    known = metric_columns(sweep.runs[0].band) if sweep.runs else []
+    if sweep.runs and args.metric not in known:
+        print(f"{PROG}: error: --metric {args.metric}: not a metric of the runs; known: {', '.join(known)}",
+              file=sys.stderr)
         return 2
     if args.dry_run:
         for i, run in enumerate(sweep.runs):

@@ -398,3 +398,16 @@ def test_ctrl_c_then_restart_completes_the_sweep(tmp_path):
     assert again.returncode == 0, again.stderr
     assert "(3 run now, 3 from" in again.stderr
     assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+
+
+def test_an_unknown_metric_is_refused_before_any_run(tmp_path):
+    # A misspelt --metric gave a sweep without plots and exit 0 (issue 19).
+    out = tmp_path / "out"
+    spec = Path(__file__).resolve().parents[2] / "docs" / "sweeps" / "forgetting_noise.yaml"
+    r = subprocess.run([ARM_SWEEP, str(spec), "--out", str(out),
+                        "--serial", "--metric", "rms_ee_eror"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    [line] = r.stderr.strip().splitlines()
+    assert line.startswith("arm_sweep: error: --metric rms_ee_eror: not a metric of the runs; known: ") \
+        and "rms_ee_error" in line, line
+    assert not out.exists()
