@@ -150,10 +150,6 @@ def check_not_live(folder: str | os.PathLike, wait: bool = False) -> None:
         time.sleep(0.05)
 
 
-def _folder_of(path: Path) -> Path:
-    return path if path.is_dir() else path.parent
-
-
 def written_by_us(mcap_path: str | os.PathLike) -> bool | None:
     """True if the MCAP file's Header names this recorder (:data:`LIBRARY`), False if it names
     another program, None if it has no readable Header."""
@@ -739,6 +735,12 @@ def read_bag(path: str | os.PathLike) -> dict[str, list[tuple[int, Any]]]:
             summary = reader.get_summary()
             if summary is None:
                 raise McapError("no summary section")
+            foreign = sorted(f"{c.topic} ({c.message_encoding or 'no encoding'})"
+                             for c in summary.channels.values() if c.message_encoding != MESSAGE_ENCODING)
+            if foreign:
+                raise BagError(f"{mcap_path}: {', '.join(foreign)} "
+                               f"{'holds' if len(foreign) == 1 else 'hold'} messages that are not ROS 2 CDR "
+                               f"(the only encoding this tool reads); {repair_hint(mcap_path)}")
             for channel in summary.channels.values():
                 messages[channel.topic] = []
             for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
