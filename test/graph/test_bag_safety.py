@@ -460,7 +460,8 @@ def test_player_refuses_infinite_windows(good_bag, args, says):
     # The node's own refusal.
     (["[INFO] [1.0] [arm_sim]: x", "error: parameter 'duration' must be in 0..3600"],
      "error: parameter 'duration' must be in 0..3600"),
-    (["[INFO] [1.0] [n]: 0 errors so far", "[ERROR] [1.2] [n]: lost the simulator"], "[ERROR] [1.2] [n]: lost the simulator"),
+    (["[INFO] [1.0] [n]: 0 errors so far", "[ERROR] [1.2] [n]: lost the simulator"],
+     "[ERROR] [1.2] [n]: lost the simulator"),
     (["[INFO] [1.0] [n]: 0 errors so far", "[INFO] [1.0] [n]: spinning"], ""),
 ])
 def test_the_launcher_quotes_the_nodes_own_error(tail, line):
