@@ -1,18 +1,21 @@
-"""A copy of a bag that Foxglove's 3D panel can animate: ``/tf`` and ``/tf_static`` added.
+"""A copy of a bag that Foxglove's 3D panel can animate: ``/transforms`` and ``/transforms_static`` added.
 
-Foxglove moves a URDF by its transforms, and ``tf2_msgs`` is not a PyPI
-wheel, so they are written here without it: the ``ros2msg`` schema of
-``tf2_msgs/msg/TFMessage`` is the standard one (its one-line ``.msg`` text
-below, then the installed ``geometry_msgs/TransformStamped`` and its
-dependencies, as rosbag2 concatenates them) and the CDR comes from
-``mcap_ros2``'s dynamic serialization of that text. Its RIHS01 type hash is
-computed as rosidl does (:func:`type_description_hash`).
+Foxglove moves a URDF by its transforms. It reads them from
+``tf2_msgs/msg/TFMessage`` and equally from ``geometry_msgs/msg/TransformStamped``
+messages on any topic; the copy uses the second, one message per transform,
+because ``tf2_msgs`` is not a PyPI wheel and rclpy publishes only the types it
+can import: so ``arm_bag_play`` plays the copy, transforms included, and
+a bridge hands them to a live Foxglove. The topics are not named ``/tf`` and
+``/tf_static``, where ROS tools expect TFMessage. Schema and type hash are the
+installed ones (:meth:`TopicSpec.for_type`); the CDR comes from ``mcap_ros2``'s
+dynamic serialization.
 
 The transforms follow the recorded URDF (``/robot_description``, else the
 generator's): for every sample on ``/joint_states``, each moving joint's
 parent-link -> child-link transform from Pinocchio's forward kinematics of
-that URDF at q_k on ``/tf``, and the fixed joints once on ``/tf_static``
-(transient local). They are stamped with the log time of the sample (the
+that URDF at q_k on ``/transforms``, and the fixed joints once on
+``/transforms_static`` (transient local, a history of one per fixed joint).
+They are stamped with the log time of the sample (the
 timeline Foxglove plays; ``/joint_states`` carries t_k = k T). ``/tracking_error``
 (``sensor_msgs/JointState``: y_d - y as position, its rate as velocity, per
 sample) is added for the layout's error plots. Every recorded message is
@@ -21,67 +24,32 @@ counts and times match the MCAP file.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
 from arm_interfaces import topics
-from .bag import (BagError, BagInfo, BagWriter, OfferedQos, TopicSpec, bag_info, message_definition,
-                  read_metadata, serialize_qos_profiles, share_dir, _DEFINITION_SEPARATOR)
+from .bag import (READ_ERRORS, BagError, BagExistsError, BagInfo, BagInUseError, BagWriter, NotABagError,
+                  OfferedQos, TopicSpec, bag_info, mcap_file, message_definition, read_metadata, remove_bag,
+                  repair_hint, _first_line)
 
-TF = "/tf"
-TF_STATIC = "/tf_static"
+TF = "/transforms"
+TF_STATIC = "/transforms_static"
 TRACKING_ERROR = "/tracking_error"
-TF_TYPE = "tf2_msgs/msg/TFMessage"
-# tf2_msgs/msg/TFMessage.msg (ROS 2 Jazzy), the whole file.
-TF_MESSAGE_MSG = "geometry_msgs/TransformStamped[] transforms\n"
-# What tf2_ros's broadcasters offer: /tf volatile, /tf_static latched.
+TF_TYPE = "geometry_msgs/msg/TransformStamped"
+# As tf2_ros's broadcasters offer theirs: dynamic volatile, static latched (the depth of the
+# static topic is its number of transforms, so that a late subscriber gets every one).
 TF_QOS = OfferedQos(reliability="reliable", durability="volatile", history="keep_last", depth=100)
-TF_STATIC_QOS = OfferedQos(reliability="reliable", durability="transient_local", history="keep_last", depth=1)
 
 
-def tf_message_definition() -> str:
-    """The ``ros2msg`` schema text of tf2_msgs/msg/TFMessage, as rosbag2_storage_mcap writes it."""
-    return (TF_MESSAGE_MSG + f"\n{_DEFINITION_SEPARATOR}\nMSG: geometry_msgs/TransformStamped\n"
-            + message_definition("geometry_msgs/msg/TransformStamped"))
-
-
-def _hashable(description: dict) -> dict:
-    return {"type_name": description["type_name"],
-            "fields": [{"name": f["name"], "type": f["type"]} for f in description["fields"]]}
-
-
-def rihs01(type_description: dict, referenced: list[dict]) -> str:
-    """The RIHS01 hash of a type description, as rosidl_generator_type_description computes it:
-    SHA-256 of the JSON of the description without default values, referenced types sorted."""
-    data = {"type_description": _hashable(type_description),
-            "referenced_type_descriptions": [_hashable(t) for t in sorted(referenced, key=lambda t: t["type_name"])]}
-    return "RIHS01_" + hashlib.sha256(json.dumps(data, separators=(", ", ": ")).encode()).hexdigest()
-
-
-def installed_description(type_name: str) -> tuple[dict, list[dict]]:
-    """(type description, referenced descriptions) of an installed type, from its ``.json``."""
-    package, _, name = type_name.split("/")
-    msg = json.loads((share_dir(package) / "msg" / f"{name}.json").read_text())["type_description_msg"]
-    return msg["type_description"], msg["referenced_type_descriptions"]
-
-
-def type_description_hash() -> str:
-    """RIHS01 of tf2_msgs/msg/TFMessage: one field, an unbounded sequence of TransformStamped."""
-    stamped, referenced = installed_description("geometry_msgs/msg/TransformStamped")
-    # type_id 145: FIELD_TYPE_NESTED_TYPE (1) + the unbounded-sequence offset (144).
-    description = {"type_name": TF_TYPE, "fields": [{"name": "transforms", "type": {
-        "type_id": 145, "capacity": 0, "string_capacity": 0,
-        "nested_type_name": "geometry_msgs/msg/TransformStamped"}, "default_value": ""}]}
-    return rihs01(description, [stamped, *referenced])
+def _static_qos(transforms: int) -> OfferedQos:
+    return OfferedQos(reliability="reliable", durability="transient_local", history="keep_last",
+                      depth=max(transforms, 1))
 
 
 def urdf_joints(urdf: str) -> list[tuple[str, str, str, str]]:
@@ -118,25 +86,25 @@ class LinkTransforms:
         return out
 
 
-def _tf_message(stamp_ns: int, transforms) -> dict:
+def _tf_messages(stamp_ns: int, transforms) -> list[dict]:
+    """One geometry_msgs/TransformStamped per (parent, child, translation, quaternion)."""
     sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    return {"transforms": [{
+    return [{
         "header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": parent},
         "child_frame_id": child,
         "transform": {"translation": {"x": float(t[0]), "y": float(t[1]), "z": float(t[2])},
                       "rotation": {"x": float(r[0]), "y": float(r[1]), "z": float(r[2]), "w": float(r[3])}}}
-        for parent, child, t, r in transforms]}
+        for parent, child, t, r in transforms]
 
 
 def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, overwrite: bool = False) -> BagInfo:
     """Write bag ``output``: every message of bag ``source`` plus /tf, /tf_static, /tracking_error."""
-    from stanford_arm_sim.urdf import stanford_arm_urdf
-
     source = Path(source)
     metadata = read_metadata(source) if source.is_dir() else {}
-    src_mcap = source / metadata["relative_file_paths"][0] if metadata else source
-    if Path(output).resolve() == source.resolve():
-        raise BagError("--foxglove must name a new bag folder, not the bag itself")
+    src_mcap = source / metadata["relative_file_paths"][0] if metadata else mcap_file(source)
+    out = Path(output).resolve()
+    if out == source.resolve() or source.resolve() in out.parents or out in src_mcap.resolve().parents:
+        raise BagError("--foxglove must name a new bag folder, not the bag itself or a folder in or around it")
     try:
         with open(src_mcap, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -157,33 +125,53 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
                 records.append((channel.id, message))
                 if channel.topic == topics.JOINT_STATES:
                     states.append((message.log_time, decoded))
-                elif channel.topic == topics.REFERENCE:
+                elif channel.topic == topics.REFERENCE and decoded.points:
                     references.setdefault(_ns(decoded.header.stamp), decoded.points[0])
                 elif channel.topic == topics.ROBOT_DESCRIPTION and urdf is None:
                     urdf = decoded.data
-    except (McapError, EOFError, ValueError, KeyError) as e:
-        raise BagError(f"{src_mcap}: cannot read as a complete MCAP file ({e})") from e
+    except READ_ERRORS as e:
+        raise BagError(f"{src_mcap}: cannot read as a complete MCAP file of ROS 2 messages "
+                       f"({_first_line(e)}); {repair_hint(src_mcap)}") from None
     if not states:
         raise BagError(f"{source}: no {topics.JOINT_STATES} messages to compute transforms from")
     if any(s.name in (TF, TF_STATIC, TRACKING_ERROR) for s in specs.values()):
         raise BagError(f"{source} already has {TF}, {TF_STATIC} or {TRACKING_ERROR}")
-    kinematics = LinkTransforms(urdf or stanford_arm_urdf(len(states[0][1].name)))
-    tf_schema = tf_message_definition()
-    encode_tf = serialize_dynamic(TF_TYPE, tf_schema)[TF_TYPE]
+    from stanford_arm_sim.urdf import stanford_arm_urdf
+
+    try:
+        kinematics = LinkTransforms(urdf or stanford_arm_urdf(len(states[0][1].name)))
+    except (ValueError, RuntimeError, KeyError, AttributeError, ET.ParseError) as e:
+        raise BagError(f"{source}: no usable URDF for the transforms ({type(e).__name__}: {e})") from None
+    try:
+        return _write(output, overwrite, metadata, specs, records, states, references, kinematics)
+    except (BagExistsError, NotABagError, BagInUseError):
+        raise   # the output folder was not ours to write: nothing of it was touched
+    except (BagError, KeyError, ValueError, IndexError, TypeError, AttributeError) as e:
+        # BagWriter closed the output without metadata.yaml (never a complete-looking bag for a
+        # failed export); the partial copy is of no use, so it goes too.
+        if Path(output).is_dir():
+            remove_bag(output)
+        if isinstance(e, BagError):
+            raise
+        raise BagError(f"{source}: cannot export for Foxglove ({type(e).__name__}: {e}); "
+                       f"nothing was left at {output}") from None
+
+
+def _write(output, overwrite, metadata, specs, records, states, references, kinematics) -> BagInfo:
+    encode_tf = serialize_dynamic(TF_TYPE, message_definition(TF_TYPE))[TF_TYPE]
     js_type = "sensor_msgs/msg/JointState"
     encode_js = serialize_dynamic(js_type, message_definition(js_type))[js_type]
-    tf_hash = type_description_hash()
 
     with BagWriter(output, overwrite=overwrite, custom_data=metadata.get("custom_data") or {}) as writer:
         for spec in specs.values():
             writer.add_topic(spec)
-        for name, qos in ((TF_STATIC, TF_STATIC_QOS), (TF, TF_QOS)):
-            writer.add_topic(TopicSpec(name=name, type=TF_TYPE, offered_qos_profiles=serialize_qos_profiles([qos]),
-                                       type_description_hash=tf_hash, definition=tf_schema))
+        for name, qos in ((TF_STATIC, _static_qos(len(kinematics.fixed))), (TF, TF_QOS)):
+            writer.add_topic(TopicSpec.for_type(name, TF_TYPE, [qos]))
         writer.add_topic(TopicSpec.for_type(TRACKING_ERROR, js_type, [OfferedQos.from_table(topics.DATA_QOS)]))
         first = states[0][0]
         q0 = np.zeros(kinematics.model.nq)
-        writer.write(TF_STATIC, first, encode_tf(_tf_message(first, kinematics.at(q0, kinematics.fixed))))
+        for transform in _tf_messages(first, kinematics.at(q0, kinematics.fixed)):
+            writer.write(TF_STATIC, first, encode_tf(transform))
         added = []
         seen = set()
         for log_time, js in states:
@@ -192,7 +180,8 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
                 continue
             seen.add(k_ns)
             q = _ordered(js, kinematics.joint_names)
-            added.append((log_time, TF, encode_tf(_tf_message(log_time, kinematics.at(q, kinematics.moving)))))
+            added += [(log_time, TF, encode_tf(transform))
+                      for transform in _tf_messages(log_time, kinematics.at(q, kinematics.moving))]
             ref = references.get(k_ns)
             if ref is not None:
                 error = {"header": {"stamp": {"sec": js.header.stamp.sec, "nanosec": js.header.stamp.nanosec},
