@@ -78,11 +78,11 @@ def _p(name, value) -> list:
     elif isinstance(value, (list, tuple)):
         value = json.dumps([str(x) for x in value])   # a YAML flow sequence of quoted strings
     elif isinstance(value, str):
-        import yaml
+        from arm_interfaces.yaml_io import load_yaml_text
 
         try:
-            same = yaml.safe_load(value) == value
-        except yaml.YAMLError:
+            same = load_yaml_text(value) == value
+        except ValueError:
             same = False
         if not same:
             # rcl reads a -p value as YAML: off, yes, 1e3 or a: b would not stay text.

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from nn_controllers.engine import ParameterChange, build_controllers, check_supervisable
-from nn_controllers.param_file import read_params_file
+from nn_controllers.engine import CENTRAL_NODE, controller_node_name
+from nn_controllers.param_file import read_params_file, section_pattern
 from nn_controllers.params import build_config
 from nn_controllers.registry import controller_names, controller_type
 from stanford_arm_sim.dh import joint_names
@@ -102,7 +103,15 @@ def check_params_file(params_file) -> None:
         return
     if not Path(params_file).is_file():
         raise ValueError(f"parameter file {params_file} not found")
-    read_params_file(params_file)
+    data = read_params_file(params_file)
+    nodes = ["/" + controller_node_name("", j) for j in joint_names(6)] + ["/" + CENTRAL_NODE]
+    for key in data:
+        # The file goes to the controller nodes only: a section none of them matches would
+        # be read by nobody, so what it sets would silently not happen.
+        if not any(section_pattern(params_file, key).fullmatch(n) for n in nodes):
+            raise ValueError(f"parameter file {params_file}: section {key!r} matches no controller node "
+                             f"({', '.join(n[1:] for n in nodes)}); the file is given to the controller "
+                             "nodes only")
 
 
 def check_controllers(controllers: list[str], scenarios: list[Scenario], plant_config: PlantConfig,

@@ -55,6 +55,7 @@ from stanford_arm_sim.dh import joint_names
 from .experiment import build_supervisor, run_label, run_metrics
 from .run_io import write_run_csv
 from .sweep_spec import RunSpec, SpecError, Sweep, load_spec
+from arm_interfaces.yaml_io import load_json_text
 
 PROG = "arm_sweep"
 ERROR, LOST = "error", "lost"  # a run that raised; a run whose worker died (not stored)
@@ -164,7 +165,7 @@ class ResultStore:
             return found
         for line in text.splitlines():
             try:
-                data = json.loads(line)
+                data = load_json_text(line, str(self.path))
                 result = RunResult(data["key"], data["status"], data.get("error", ""), data.get("metrics"),
                                    data.get("wall_time"))
             except (ValueError, KeyError, TypeError):

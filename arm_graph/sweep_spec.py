@@ -68,8 +68,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from arm_interfaces.yaml_io import InputError, load_yaml
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import Scenario, describe_events, load_scenario
@@ -391,11 +391,9 @@ def load_spec(path) -> Sweep:
     """Read and validate the spec at ``path``; :class:`SpecError` (one line, naming the key) if it cannot run."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise SpecError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
+        data = load_yaml(path, "sweep spec")
+    except InputError as exc:
+        raise SpecError(str(exc)) from None
     try:
         return parse_spec(data, source=str(path))
     except SpecError as exc:

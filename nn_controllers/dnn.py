@@ -76,7 +76,6 @@ on the same data.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -90,6 +89,7 @@ from .base import ControlOutput, Controller
 from .networks.dynamical import DynamicalNetwork, LmsConfig, lms_update
 from .networks.mlp import INPUT_CLIP, Mlp
 from .params import param
+from arm_interfaces.yaml_io import InputError, load_json
 
 FORMAT = "nn_arm_control.dnn_weights"
 VERSION = 1
@@ -361,17 +361,12 @@ class WeightsError(ValueError):
 def read_weights(path) -> dict:
     """The parsed weights document; WeightsError if missing, unreadable or not this format."""
     path = Path(path)
+    if not path.exists():
+        raise WeightsError(f"weights file {path}: no such file (regenerate the bundled one with arm_train_dnn)")
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise WeightsError(f"weights file {path}: no such file (regenerate the bundled one with arm_train_dnn)") \
-            from None
-    except OSError as exc:
-        raise WeightsError(f"weights file {path}: cannot be read: {exc.strerror or exc}") from None
-    try:
-        doc = json.loads(text)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise WeightsError(f"weights file {path}: not valid JSON ({exc})") from None
+        doc = load_json(path, "weights file")
+    except InputError as exc:
+        raise WeightsError(str(exc)) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
         got = (doc.get("format"), doc.get("version")) if isinstance(doc, dict) else type(doc).__name__
         raise WeightsError(f"weights file {path}: not a {FORMAT} version {VERSION} file (got {got!r})")

@@ -35,8 +35,9 @@ from stanford_arm_sim.scenario import Scenario
 
 from .base import Controller
 from .registry import controller_type
-from .param_file import default_params_file, node_parameters
-from .params import build_config
+from .param_file import default_params_file, node_parameter_sources
+from .params import LAUNCHER_PARAMETERS, ROS_NODE_PARAMETERS, RUN_TIME_PARAMETERS, build_config, schema
+from arm_interfaces.yaml_io import load_yaml_text
 
 CENTRAL_NODE = "arm_controller"
 
@@ -50,9 +51,21 @@ def controller_config(controller: str, node_name: str, params_file=None, overrid
     """The typed config a controller node of this name gets from the parameter file."""
     cls = controller_type(controller)
     path = default_params_file(cls.params_file_name()) if params_file is None else Path(params_file)
-    values = node_parameters(path, node_name) if path.exists() else {}
-    known = {f.name for f in fields(cls.config_type)}
-    values = {k: v for k, v in values.items() if k in known}
+    sources = node_parameter_sources(path, node_name) if path.exists() else {}
+    known = {s.name for s in schema(cls.config_type)}
+    for name, (_, section) in sources.items():
+        # A name the law does not have would be dropped here and ignored by the node:
+        # a misspelt gain must not pass for a tuned one.
+        where = f"parameter file {path}: section {section!r}: {name!r}"
+        if name in LAUNCHER_PARAMETERS:
+            raise ValueError(f"{where} is set by the launcher on each node (here {node_name}); "
+                             "remove it from the file")
+        if name in RUN_TIME_PARAMETERS:
+            raise ValueError(f"{where} is set at run time (SetParameters), not in a parameter file")
+        if name not in known and name not in ROS_NODE_PARAMETERS:
+            raise ValueError(f"{where} is not a parameter of {controller} (node {node_name}); "
+                             f"known: {', '.join(sorted(known))}")
+    values = {name: value for name, (value, _) in sources.items() if name in known}
     values.update(overrides or {})
     return build_config(cls.config_type, values)
 
@@ -113,14 +126,12 @@ class ParameterChange:
     @staticmethod
     def parse(text: str) -> "ParameterChange":
         """``K:JOINT:NAME=VALUE[,NAME=VALUE...]``, e.g. ``40:joint_1:variant=1``."""
-        import yaml
-
         try:
             k, joint, assignments = text.split(":", 2)
             values = {}
             for item in assignments.split(","):
                 name, value = item.split("=", 1)
-                values[name.strip()] = yaml.safe_load(value)
+                values[name.strip()] = load_yaml_text(value, f"parameter change {text!r}")
             return ParameterChange(int(k), joint.strip(), values)
         except ValueError:
             raise ValueError(f"parameter change {text!r} is not K:JOINT:NAME=VALUE[,NAME=VALUE...] "

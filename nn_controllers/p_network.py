@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .networks.mlp import INPUT_CLIP, Mlp
+from arm_interfaces.yaml_io import load_json
 
 FEATURES = ("s", "residual", "desired_rate", "slope")
 FORMAT = "nn_arm_control.vsc_nn_p"
@@ -119,8 +120,8 @@ def load_networks(path=None) -> dict[str, Mlp]:
     """The per-joint NN_p nets of ``path`` (default: the bundled file); ValueError if unreadable."""
     p = bundled_path() if path in (None, "") else Path(path)
     try:
-        doc = json.loads(p.read_text())
-    except (OSError, ValueError) as exc:
+        doc = load_json(p, "NN_p weights file")
+    except ValueError as exc:
         raise ValueError(f"cannot read NN_p weights {p}: {exc}") from None
     if doc.get("format") != FORMAT or doc.get("features") != list(FEATURES):
         raise ValueError(f"{p} is not an NN_p weight file of this version (format {FORMAT}, features {FEATURES})")

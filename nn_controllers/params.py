@@ -13,6 +13,17 @@ from dataclasses import dataclass
 from typing import Any
 
 
+# What a controller node declares besides its law's schema (nn_controllers/controller_node.py).
+# The launcher sets these on each node itself, after which a parameter file would override
+# them (rcl applies the file after the command line's -p values): refused in a file.
+LAUNCHER_PARAMETERS = ("joint", "controller", "control_period", "required_command_subscribers",
+                       "required_status_subscribers", "required_parameter_event_subscribers")
+# Set at run time with SetParameters (the sample a change takes effect at); not in a file.
+RUN_TIME_PARAMETERS = ("apply_at_sample",)
+# Every rclpy node's own; they do not change a law, so the in-process engine ignores them.
+ROS_NODE_PARAMETERS = ("use_sim_time", "start_type_description_service")
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     name: str

@@ -34,6 +34,7 @@ import numpy as np
 
 from .networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
 from .networks.identification import DynamicalLearner, IdentificationModel, Regressor
+from arm_interfaces.yaml_io import load_json
 
 FORMAT = "nn_arm_control.vsc_nn_ab"
 BUNDLED_FILE = "vsc_nn_ab.json"
@@ -103,8 +104,8 @@ def render(nets: dict, meta: dict) -> str:
 def load_identifiers(path=None) -> dict[str, tuple[DynamicalNetwork, DynamicalNetwork, float]]:
     p = bundled_path() if path in (None, "") else Path(path)
     try:
-        doc = json.loads(p.read_text())
-    except (OSError, ValueError) as exc:
+        doc = load_json(p, "NN_a/NN_b weights file")
+    except ValueError as exc:
         raise ValueError(f"cannot read NN_a/NN_b weights {p}: {exc}") from None
     if doc.get("format") != FORMAT:
         raise ValueError(f"{p} is not an NN_a/NN_b weight file (format {FORMAT})")

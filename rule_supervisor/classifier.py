@@ -49,7 +49,6 @@ same code, so both paths take the same decisions bit for bit.
 """
 from __future__ import annotations
 
-import json
 import math
 from importlib import resources
 from pathlib import Path
@@ -57,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_interfaces.signals import Observation
+from arm_interfaces.yaml_io import load_json
 
 from .base import Decision, Supervisor
 from nn_controllers.networks.mlp import INPUT_CLIP, Mlp
@@ -97,10 +97,7 @@ def load_document(path=None) -> dict:
     path = default_weights_file() if path is None else Path(path)
     if not path.is_file():
         raise ValueError(f"classifier weights file {path} not found; regenerate it with arm_train_classifier")
-    try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not JSON ({exc})") from None
+    doc = load_json(path, "classifier weights file")
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
         raise ValueError(f"{path}: not an {FORMAT} version {VERSION} file")
     return doc

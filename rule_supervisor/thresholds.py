@@ -46,7 +46,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from arm_interfaces.yaml_io import load_yaml_text
 
 from nn_controllers.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.dh import joint_names as arm_joint_names
@@ -215,7 +216,7 @@ def main(argv=None) -> int:
     out = args.out or default_params_file()
     start = time.perf_counter()
     text = render(fix())
-    yaml.safe_load(text)   # it is valid YAML
+    load_yaml_text(text, "the rendered supervisor parameter file")   # valid YAML, no key twice
     if args.check:
         same = out.is_file() and out.read_text() == text
         print(f"{PROG}: {out} {'is' if same else 'is NOT'} reproduced byte for byte "

@@ -15,12 +15,12 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from . import trajectories
 from .dh import STANFORD_DH
 from .kinematics import inverse_position
 from arm_interfaces.signals import ReferencePoint
+from arm_interfaces.yaml_io import InputError, load_yaml
 
 
 class ScenarioError(ValueError):
@@ -140,15 +140,9 @@ def load_scenario(name_or_path: str) -> Scenario:
             raise ScenarioError(
                 f"unknown scenario {name_or_path!r}; known: {', '.join(sorted(files))} (or a path to a .yaml file)")
     try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
+        data = load_yaml(path, "scenario")
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
     return parse_scenario(data, source=str(path))
 
 

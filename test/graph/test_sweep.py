@@ -107,7 +107,7 @@ def test_a_missing_or_broken_spec_is_one_line(tmp_path, capsys):
     (tmp_path / "bad.yaml").write_text("sweep: [1\n")
     assert main([str(tmp_path / "bad.yaml"), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 2 and "cannot read" in err[0] and "not valid YAML" in err[1]
+    assert len(err) == 2 and "cannot be read" in err[0] and "not valid YAML" in err[1]
 
 
 def test_the_example_spec_loads():
