@@ -50,7 +50,7 @@ def read_text(path, what: str = "file", max_bytes: int = MAX_YAML_BYTES) -> str:
     try:
         size = path.stat().st_size
         if path.is_dir():
-            raise InputError(f"{what} {path}: is a folder, not a file")
+            raise InputError(f"{what} {path}: cannot be read (a folder, not a file)")
         if size > max_bytes:
             raise InputError(f"{what} {path}: {size} bytes, more than the {max_bytes} bytes this project "
                              "reads from such a file")
