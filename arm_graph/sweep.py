@@ -142,6 +142,59 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
 
 # -- the results directory ---------------------------------------------------------------
 STORE = "runs.jsonl"
+# Everything arm_sweep writes into --out (and the .part files it renames into place).
+OWN_FILES = (STORE, "results.csv", "results.parquet")
+OWN_FOLDERS = {"runs": ".csv", "plots": ".png"}
+# LocalCluster worker processes per core, at most: past that they only queue for the cores.
+WORKERS_PER_CORE = 4
+
+
+def check_out(out: Path) -> None:
+    """ValueError unless ``out`` is a new folder or one that holds this kind of sweep's results
+    only (resume): its ``runs.jsonl`` and nothing arm_sweep would not have written. A user's own
+    ``results.csv`` or ``plots/*.png`` are never overwritten, through a symbolic link neither."""
+    if not (out.exists() or out.is_symlink()):
+        parent = next((p for p in out.absolute().parents if p.exists()), Path("/"))
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise ValueError(f"--out {out}: cannot create it ({parent} is not writable)")
+        return
+    if not out.is_dir():
+        raise ValueError(f"--out {out}: exists and is not a folder")
+    entries = sorted(out.iterdir())
+    if entries:
+        foreign = []
+        for entry in entries:
+            name = entry.name.removesuffix(".part")
+            if entry.is_symlink():
+                foreign.append(entry.name)
+            elif entry.is_dir() and name in OWN_FOLDERS:
+                foreign += [f"{entry.name}/{p.name}" for p in entry.iterdir()
+                            if p.is_symlink() or not p.is_file() or not p.name.removesuffix(".part").endswith(
+                                OWN_FOLDERS[name])]
+            elif not (entry.is_file() and name in OWN_FILES):
+                foreign.append(entry.name)
+        store = out / STORE
+        if not store.is_file() or store.is_symlink():
+            raise ValueError(f"--out {out}: holds files that no sweep wrote there (no {STORE}: "
+                             f"{', '.join(e.name for e in entries[:3])}{', ...' if len(entries) > 3 else ''}); "
+                             "sweep into a new folder")
+        if foreign:
+            raise ValueError(f"--out {out}: holds files arm_sweep does not write ({', '.join(foreign[:3])}"
+                             f"{', ...' if len(foreign) > 3 else ''}); sweep into a new folder, or move them")
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out}: not writable")
+
+
+def check_scheduler(address: str) -> None:
+    """ValueError unless ``address`` is a Dask address (scheme, host and port); reaching it is
+    tried later."""
+    from distributed.comm.addressing import get_address_host_port
+
+    try:
+        get_address_host_port(address)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler {address}: not a Dask scheduler address like tcp://HOST:8786 "
+                         f"({' '.join(str(exc).split())})") from None
 
 
 class ResultStore:
@@ -333,12 +386,16 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    if args.workers is not None and args.workers < 1:
-        print(f"{PROG}: error: --workers must be at least 1, got {args.workers}", file=sys.stderr)
-        return 2
+    most = WORKERS_PER_CORE * (os.cpu_count() or 1)
     try:
+        if args.workers is not None and not 1 <= args.workers <= most:
+            raise ValueError(f"--workers must be 1 to {most} ({WORKERS_PER_CORE} per core), got {args.workers}")
+        if args.scheduler is not None:
+            check_scheduler(args.scheduler)
         sweep = load_spec(args.spec)
-    except SpecError as exc:
+        if not args.dry_run:
+            check_out(args.out)
+    except ValueError as exc:   # SpecError is one
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     if args.dry_run:
@@ -357,6 +414,10 @@ def main(argv=None) -> int:
                                      serial=args.serial, save_runs=args.save_runs, progress=progress)
     except ConnectionError as exc:  # --scheduler: nobody there
         print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:   # a read-only or full file system under --out
+        print(f"{PROG}: error: --out {args.out}: cannot write {exc.filename or 'there'}: {exc.strerror or exc}",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         keys = [r.key() for r in sweep.runs]

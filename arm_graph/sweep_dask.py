@@ -54,7 +54,7 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
     try:
         try:
             own = Client(scheduler or cluster)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise ConnectionError(f"cannot reach the Dask scheduler at {scheduler}: "
                                   f"{' '.join(str(exc).split())}") from None
         with own:

@@ -88,6 +88,9 @@ PLANT_KEYS = ("friction", "effort_limits", "payload_mass", "payload_side", "posi
               "sensor_noise", "noise_seed", "control_period", "integration_step")
 PER_JOINT = ("friction", "effort_limits", "position_noise", "velocity_noise")
 SEED_BITS = 32
+# The most runs one spec may make: counted from the spec (axis lengths times repeats) before
+# any axis or run is expanded, so a typo of 10^9 costs nothing. 100 times the 1,000-run demo.
+MAX_RUNS = 100_000
 SEED_AXES = ("plant.noise_seed",)  # labels of draws, not magnitudes: spread, not an x axis
 
 
@@ -282,6 +285,31 @@ class Sweep:
         return out
 
 
+def _axis_length(value) -> int | None:
+    """How many values an axis has, read from the spec without making them (None: a form that
+    :func:`_axis_values` refuses, or a bad count it names)."""
+    if isinstance(value, list):
+        return len(value)
+    if isinstance(value, dict) and len(value) == 1:
+        kind, args = next(iter(value.items()))
+        if kind == "values" and isinstance(args, list):
+            return len(args)
+        if kind in ("grid", "random") and isinstance(args, dict):
+            n = args.get("num" if kind == "grid" else "count")
+            if isinstance(n, int) and not isinstance(n, bool) and n >= 0:
+                return n
+    return None
+
+
+def count_runs(axes: dict, repeats) -> int:
+    """The runs a spec's ``axes`` and ``repeats`` make (the product), without making them."""
+    total = repeats if isinstance(repeats, int) and not isinstance(repeats, bool) and repeats > 0 else 1
+    for value in axes.values():
+        n = _axis_length(value)
+        total *= 1 if n is None else n
+    return total
+
+
 def _axis_values(key: str, value) -> list:
     where = f"axes.{key}"
     if isinstance(value, list):
@@ -446,6 +474,14 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
     axes = data.get("axes") or {}
     if not isinstance(axes, dict):
         raise SpecError(f"axes: a mapping of axis key to values, got {axes!r}")
+    repeats = data.get("repeats", 1)
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise SpecError(f"repeats: a whole number >= 1, got {repeats!r}")
+    total = count_runs(axes, repeats)
+    if total > MAX_RUNS:
+        sizes = [f"{_axis_length(v)} {k}" for k, v in axes.items() if _axis_length(v) is not None]
+        raise SpecError(f"the spec makes {total} runs ({' x '.join(sizes + [f'{repeats} repeats'])}), more "
+                        f"than the {MAX_RUNS} one sweep may have; split it into several specs")
     axis_values = {}
     for key, value in axes.items():
         key = str(key)
@@ -454,9 +490,6 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
         if "." in key and not key.startswith("plant."):
             values = [_check_param(key, v, f"axes.{key}") for v in values]
         axis_values[key] = values
-    repeats = data.get("repeats", 1)
-    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
-        raise SpecError(f"repeats: a whole number >= 1, got {repeats!r}")
     if repeats > 1 and ("plant.noise_seed" in axis_values or plant.get("noise_seed") is not None):
         raise SpecError("repeats: each repeat derives its own plant.noise_seed; do not also set plant.noise_seed")
     drop_late_events = data.get("drop_late_events", False)
@@ -521,10 +554,17 @@ def _resolve(values: dict, band: float, axes, drop_late_events: bool = False) ->
             # As arm_launch and arm_experiment: a shortened run is not silently another scenario.
             raise SpecError(f"{_where('duration', axes)}: {duration:g} s ends {sc.name} before "
                             f"{describe_events(lost)}; give a longer duration, or drop_late_events: true")
-    params = {}
+    params, given = {}, {}
     for key, v in values.items():
         if "." in key and not key.startswith("plant.") and _applies(key, controller):
-            params[key.partition(".")[2]] = v
+            name = key.partition(".")[2]
+            if name in given:
+                # mrac.forgetting and mrac2.forgetting: the row would be labelled by both, and
+                # run with whichever came last.
+                raise SpecError(f"{_where(given[name], axes)} and {_where(key, axes)} both set {name} of "
+                                f"{controller}; a parameter may be set by one key only")
+            given[name] = key
+            params[name] = v
     plant = {key[len("plant."):]: v for key, v in values.items() if key.startswith("plant.") and v is not None}
     run = RunSpec(scenario=scenario, controller=controller, supervisor=values.get("supervisor"),
                   params_file=values.get("params_file"), duration=duration, band=band,
