@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from .messages import sample_of
+from .messages import check_sample_message, sample_of
 
 
 class SampleAssembler:
@@ -11,19 +11,36 @@ class SampleAssembler:
     calls ``on_complete(k, parts)`` once all ``parts`` of k are in; older incomplete
     samples are dropped then, since lockstep never goes back."""
 
+    # Refusals logged one by one; after that only counted (``refused``), so that a flood of
+    # forged messages cannot flood the log too.
+    LOGGED = 5
+
     def __init__(self, parts, period_ns: int, on_complete: Callable[[int, dict], None],
-                 on_error: Callable[[str], None]):
+                 on_error: Callable[[str], None], joints=None):
         self.parts = frozenset(parts)
         self.period_ns = period_ns
         self.on_complete = on_complete
         self.on_error = on_error
+        self.joints = None if joints is None else tuple(joints)
         self.pending: dict[int, dict] = {}
+        self.refused = 0
+
+    def _refuse(self, why: str) -> None:
+        self.refused += 1
+        if self.refused <= self.LOGGED:
+            more = "; further ones are only counted" if self.refused == self.LOGGED else ""
+            self.on_error(f"{why}{more}")
 
     def add(self, part: str, msg) -> None:
+        """Slot ``msg`` as ``part`` of its sample. A message that is not what the simulator
+        or a controller publishes (given ``joints``: see check_sample_message) is counted
+        and skipped: it never replaces a good one, and never reaches a law."""
         try:
             k = sample_of(msg.header.stamp, self.period_ns)
+            if self.joints is not None:
+                check_sample_message(msg, self.joints)
         except ValueError as exc:
-            self.on_error(f"{part} message ignored: {exc}")
+            self._refuse(f"{part} message ignored: {exc}")
             return
         slot = self.pending.setdefault(k, {})
         slot[part] = msg

@@ -17,6 +17,9 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from arm_interfaces.signals import Observation, ReferencePoint
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
+# The most diagnostic values a status may carry (a controller sends about a dozen): a bound
+# on the work a message from the wire can cause.
+MAX_STATUS_VALUES = 256
 
 
 def stamp(t_ns: int) -> Time:
@@ -90,6 +93,49 @@ def encode_sample(names, obs: Observation, period_ns: int, status: dict, level="
             reference_msg(names, t_ns, period_ns, obs.reference, obs.reference_next),
             status_msg(t_ns, "arm_sim", level, message, values),
             clock_msg(t_ns))
+
+
+def _finite(values, what: str) -> None:
+    if not np.all(np.isfinite(np.asarray(values, dtype=float))):
+        raise ValueError(f"{what}: not finite")
+
+
+def check_sample_message(msg, joints) -> None:
+    """ValueError unless ``msg`` is one of a sample's messages as the simulator and the
+    controllers publish them for ``joints`` (their names): a state with exactly these names
+    and one finite position, velocity and effort each; a reference for these joints with two
+    points (k and k+1) of finite values; a status with one entry of at most
+    :data:`MAX_STATUS_VALUES` values. Every size is compared before anything is read, so a
+    forged message costs what its header costs."""
+    n = len(joints)
+    if isinstance(msg, JointState):
+        sizes = (len(msg.name), len(msg.position), len(msg.velocity), len(msg.effort))
+        if sizes != (n,) * 4:
+            raise ValueError(f"joint state with {sizes[0]} names, {sizes[1]} positions, {sizes[2]} velocities "
+                             f"and {sizes[3]} efforts; {n} joints expected")
+        if tuple(msg.name) != tuple(joints):
+            raise ValueError(f"joint state for {', '.join(msg.name)}; expected {', '.join(joints)}")
+        for what in ("position", "velocity", "effort"):
+            _finite(getattr(msg, what), f"joint state {what}")
+    elif isinstance(msg, JointTrajectory):
+        if len(msg.joint_names) != n or len(msg.points) != 2:
+            raise ValueError(f"reference with {len(msg.joint_names)} joints and {len(msg.points)} points; "
+                             f"{n} joints and 2 points (samples k and k+1) expected")
+        if tuple(msg.joint_names) != tuple(joints):
+            raise ValueError(f"reference for {', '.join(msg.joint_names)}; expected {', '.join(joints)}")
+        for pt in msg.points:
+            for what in ("positions", "velocities", "accelerations"):
+                values = getattr(pt, what)
+                if len(values) != n:
+                    raise ValueError(f"reference point with {len(values)} {what}; {n} expected")
+                _finite(values, f"reference {what}")
+    elif isinstance(msg, DiagnosticArray):
+        if len(msg.status) != 1 or len(msg.status[0].values) > MAX_STATUS_VALUES:
+            raise ValueError(f"status with {len(msg.status)} entries "
+                             f"({len(msg.status[0].values) if msg.status else 0} values); one entry of at most "
+                             f"{MAX_STATUS_VALUES} values expected")
+    else:
+        raise ValueError(f"unexpected message type {type(msg).__name__}")
 
 
 def _ref(pt: JointTrajectoryPoint) -> ReferencePoint:

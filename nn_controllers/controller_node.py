@@ -111,7 +111,7 @@ class JointControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
         self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(self.get_name()), data)
         self.assembler = SampleAssembler(("state", "reference", "status"), self.period_ns, self._step,
-                                         self.get_logger().error)
+                                         self.get_logger().error, joints=self.all_names)
         self.last_k = -1
         self.last_command = None
         self.reset_done = False

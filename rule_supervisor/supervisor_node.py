@@ -149,7 +149,8 @@ class SupervisorNode(Node):
         self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{j}_controller/set_parameters_atomically") for j in self.joints}
         parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
-        self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error)
+        self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
+                                         joints=joint_names(3))
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
         self.started = False
         self.current = None                     # (k, decisions, requests) being settled

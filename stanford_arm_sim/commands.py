@@ -53,6 +53,10 @@ def validate_command(names: Sequence[str], efforts: Sequence[float], t_ns: int, 
     problem found is the reason of the refusal; a message is refused once,
     however many of its entries are bad.
     """
+    if len(names) > len(index) or len(efforts) > len(index):
+        # Sizes first: a message of 10^6 names is refused for what its header says.
+        return Refused(f"command for {len(names)} joints refused: the plant has {len(index)} "
+                       f"({', '.join(index)}), and each may be named once")
     names, efforts = list(names), list(efforts)
     who = f"command for {', '.join(names) or 'no joint'}"
     if len(names) != len(efforts):
@@ -63,7 +67,8 @@ def validate_command(names: Sequence[str], efforts: Sequence[float], t_ns: int, 
     unknown = [n for n in names if n not in index]
     if unknown:
         return Refused(f"{who} refused: unknown joint {unknown[0]!r}; joints are {', '.join(index)}")
-    twice = sorted({n for n in names if names.count(n) > 1})
+    seen: set = set()
+    twice = sorted({n for n in names if n in seen or seen.add(n)})
     if twice:
         return Refused(f"{who} refused: joint {twice[0]!r} named more than once")
     for name, effort in zip(names, efforts):

@@ -149,3 +149,35 @@ def test_an_answer_far_behind_the_run_is_stale_not_a_conflict(sim_node):
     assert sim_node.sim.state.k == 20 and sim_node.conflicts == 0
     sim_node._on_command(command(["joint_1"], [0.0], 1))
     assert sim_node.stale == 1 and sim_node.conflicts == 0
+
+
+class _Counted(list):
+    """A list that counts how often its items are read (the work a check does on it)."""
+
+    reads = 0
+
+    def __iter__(self):
+        for x in super().__iter__():
+            type(self).reads += 1
+            yield x
+
+    def count(self, x):
+        type(self).reads += len(self)
+        return super().count(x)
+
+
+def test_a_message_of_a_million_names_is_refused_by_its_size_before_any_entry_is_read():
+    """Issue 19: 10^6 names froze arm_sim (a quadratic duplicate check)."""
+    names, efforts = _Counted(["joint_1"] * 10**6), _Counted([0.0] * 10**6)
+    _Counted.reads = 0
+    v = validate_command(names, efforts, 4 * T_NS, T_NS, 4, INDEX)
+    assert isinstance(v, Refused) and "command for 1000000 joints refused: the plant has 3" in v.reason
+    assert _Counted.reads == 0
+
+
+def test_the_duplicate_check_reads_each_name_once():
+    names = _Counted(["joint_1", "joint_2", "joint_2"])
+    _Counted.reads = 0
+    v = validate_command(names, [0.0, 0.0, 0.0], 4 * T_NS, T_NS, 4, INDEX)
+    assert isinstance(v, Refused) and "joint 'joint_2' named more than once" in v.reason
+    assert _Counted.reads <= 3 * len(names)   # list(), the unknown-name pass, the duplicate pass
