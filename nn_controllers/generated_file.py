@@ -8,8 +8,23 @@ that differ and the command that regenerates the file.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
+
+
+def out_problem(path: Path) -> str | None:
+    """Why a trainer could not write its file at ``path`` (a folder, a folder that is a file,
+    not writable), or None: asked before the training, which takes minutes, not after it."""
+    path = Path(path)
+    if path.is_dir():
+        return f"--out {path}: is a folder; give the file to write"
+    parent = next((p for p in path.absolute().parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        return f"--out {path}: {parent} is a file, not a folder"
+    if parent is not None and not os.access(parent, os.W_OK | os.X_OK):
+        return f"--out {path}: {parent} is not writable"
+    return None
 
 
 def check_regenerated(prog: str, path: Path, text: str, command: str, elapsed: float, quiet: bool = False) -> int:
@@ -37,8 +52,12 @@ def write_or_check(prog: str, path: Path, text: str, command: str, elapsed: floa
     """The end of a trainer: ``--check`` (:func:`check_regenerated`), or write ``text`` to ``path``."""
     if check:
         return check_regenerated(prog, path, text, command, elapsed, quiet)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    except OSError as exc:
+        print(f"{prog}: error: cannot write {path}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     if not quiet:
         print(f"{prog}: wrote {path} in {elapsed:.1f} s", file=sys.stderr)
     return 0

@@ -66,7 +66,7 @@ from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
-from .generated_file import write_or_check
+from .generated_file import out_problem, write_or_check
 from .dnn import (FORMAT, TABLE_4_1, TABLE_4_2, VERSION, Delays, JointModel, Regressors, _DynamicNet, _StaticNet,
                   default_weights_file)
 from .networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
@@ -333,6 +333,10 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: --passes and --static-passes must be >= 0", file=sys.stderr)
         return 2
     out = default_weights_file() if args.out is None else args.out
+    problem = None if args.check else out_problem(out)
+    if problem:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+        return 2
     config = config_from(args.passes, args.static_passes, args.seed)
     start = time.perf_counter()
     try:

@@ -47,6 +47,7 @@ import numpy as np
 from stanford_arm_sim.scenario import load_scenario
 
 from .engine import run_closed_loop
+from .generated_file import out_problem
 from .networks.mlp import InputScaler, Mlp
 from .networks.training import BackpropTrainer, train_backprop
 from .p_network import bundled_path, load_networks, nn_p_output, save_networks
@@ -233,6 +234,11 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
+    for option, path in (("--out", out), ("--out-ab", out_ab)):
+        problem = None if args.check else out_problem(path)
+        if problem:
+            print(f"train_vsc: error: {problem.replace('--out', option, 1)}", file=sys.stderr)
+            return 2
     t0 = time.perf_counter()
     id_nets, id_meta = train_identifiers(passes=args.id_passes)
     t_id = time.perf_counter() - t0

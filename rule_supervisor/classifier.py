@@ -130,20 +130,40 @@ class ClassifierSupervisor(Supervisor):
     # -- construction -------------------------------------------------------------
     @classmethod
     def from_document(cls, doc: dict, joint_names=None, threshold=None, period: float = 0.01):
-        """From a weights-file dict; ``joint_names`` (None: the file's) must all have a net."""
-        nets = doc["nets"]
-        names = tuple(doc["joints"]) if joint_names is None else tuple(joint_names)
+        """From a weights-file dict; ``joint_names`` (None: the file's) must all have a net.
+        ValueError, never a KeyError, for a document that lacks or garbles a part: a run-time
+        switch to ``classifier`` is refused with the reason, and the running unit stays."""
+        nets = doc.get("nets")
+        if not isinstance(nets, dict):
+            raise ValueError(f"the classifier weights have no 'nets' mapping of joint to net, got {nets!r:.60}")
+        if joint_names is None:
+            joints = doc.get("joints")
+            if not isinstance(joints, list) or not all(isinstance(j, str) for j in joints):
+                raise ValueError(f"the classifier weights have no 'joints' list of names, got {joints!r:.60}")
+            joint_names = joints
+        names = tuple(joint_names)
         missing = [j for j in names if j not in nets]
         if missing:
             raise ValueError(f"the classifier weights have no net for joint(s) {', '.join(missing)} "
-                             f"(they have {', '.join(nets)})")
-        return cls({j: Mlp.from_dict(nets[j]) for j in names},
-                   doc.get("threshold", DEFAULT_THRESHOLD) if threshold is None else threshold, period)
+                             f"(they have {', '.join(map(str, nets))})")
+        built = {}
+        for j in names:
+            try:
+                built[j] = Mlp.from_dict(nets[j])
+            except (KeyError, TypeError, AttributeError, IndexError, ValueError) as exc:
+                what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())
+                raise ValueError(f"the classifier net of {j} is malformed ({what})") from None
+        return cls(built, doc.get("threshold", DEFAULT_THRESHOLD) if threshold is None else threshold, period)
 
     @classmethod
     def from_file(cls, path=None, joint_names=None, threshold=None, period: float = 0.01):
         """From a weights file (None: the bundled ``config/classifier.json``)."""
-        return cls.from_document(load_document(path), joint_names, threshold, period)
+        path = default_weights_file() if path is None else Path(path)
+        try:
+            return cls.from_document(load_document(path), joint_names, threshold, period)
+        except ValueError as exc:
+            text = str(exc)
+            raise ValueError(text if str(path) in text else f"classifier weights file {path}: {text}") from None
 
     @classmethod
     def from_parameters(cls, joint_names, period: float, values: dict) -> "ClassifierSupervisor":

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_interfaces.yaml_io import load_yaml_text
+from nn_controllers.generated_file import out_problem
 
 from nn_controllers.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.dh import joint_names as arm_joint_names
@@ -214,6 +215,10 @@ def main(argv=None) -> int:
     p.add_argument("--check", action="store_true", help="exit 1 if the file differs from what would be written")
     args = p.parse_args(argv)
     out = args.out or default_params_file()
+    problem = None if args.check else out_problem(out)
+    if problem:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+        return 2
     start = time.perf_counter()
     text = render(fix())
     load_yaml_text(text, "the rendered supervisor parameter file")   # valid YAML, no key twice

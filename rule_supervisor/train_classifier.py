@@ -73,7 +73,7 @@ from stanford_arm_sim.scenario import load_scenario
 from .base import Decision, Supervisor
 from .classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
                          default_weights_file, feature_names, features)
-from nn_controllers.generated_file import write_or_check
+from nn_controllers.generated_file import out_problem, write_or_check
 from nn_controllers.networks.mlp import InputScaler, Mlp
 from .registry import build_supervisor
 from nn_controllers.networks.training import BackpropTrainer, RlsTrainer
@@ -357,6 +357,10 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: --epochs must be >= 0", file=sys.stderr)
         return 2
     out = default_weights_file() if args.out is None else args.out
+    problem = None if args.check else out_problem(out)
+    if problem:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+        return 2
     config = config_from(args.seed, args.epochs, args.algorithm, args.lam, args.p0, args.lr)
     start = time.perf_counter()
     try:

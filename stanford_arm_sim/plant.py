@@ -37,6 +37,12 @@ from .scenario import Scenario
 from arm_interfaces.signals import Observation, ReferencePoint
 
 
+# Bounds of the sampling (the ranges arm_sim and the controller nodes declare).
+MIN_CONTROL_PERIOD, MAX_CONTROL_PERIOD = 1e-4, 1.0
+MIN_INTEGRATION_STEP = 1e-5
+MAX_SUBSTEPS = 1000
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """Sampling and physical settings of the simulated plant (SI units)."""
@@ -57,6 +63,17 @@ class PlantConfig:
             raise ValueError(f"control_period must be a positive number of seconds, got {self.control_period!r}")
         if not (np.isfinite(self.integration_step) and self.integration_step > 0):
             raise ValueError(f"integration_step must be positive, got {self.integration_step!r}")
+        # The nodes' declared ranges (arm_sim, the controllers), and a bound on the RK4 work of
+        # one sample: an integration step of 1e-9 s would make every sample 10^7 steps.
+        if not MIN_CONTROL_PERIOD <= self.control_period <= MAX_CONTROL_PERIOD:
+            raise ValueError(f"control_period must be {MIN_CONTROL_PERIOD} to {MAX_CONTROL_PERIOD} s, "
+                             f"got {self.control_period!r}")
+        if self.integration_step < MIN_INTEGRATION_STEP:
+            raise ValueError(f"integration_step must be at least {MIN_INTEGRATION_STEP} s, got "
+                             f"{self.integration_step!r}")
+        if self.control_period / self.integration_step > MAX_SUBSTEPS + 1e-9:
+            raise ValueError(f"integration_step {self.integration_step!r} makes more than {MAX_SUBSTEPS} RK4 "
+                             f"steps per control period ({self.control_period!r} s)")
         ratio = self.control_period / self.integration_step
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(

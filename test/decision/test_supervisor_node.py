@@ -385,3 +385,43 @@ def test_a_late_answer_to_a_request_given_up_on_is_taken_as_in_force():
     finally:
         ex.shutdown(timeout_sec=0)
         rclpy.shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("garble", ["no nets", "net without sizes", "net not a mapping",
+                                    "weights of the wrong shape"])
+def test_a_switch_to_a_malformed_classifier_is_refused_with_the_reason(tmp_path, garble):
+    """Issue 19: a KeyError from a malformed weights file crashed the node at a run-time switch."""
+    import json
+
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    import rule_supervisor.supervisor_node as sn
+    from rule_supervisor.classifier import default_weights_file
+    from rule_supervisor.registry import default_params_file
+
+    doc = json.loads(default_weights_file().read_text())
+    if garble == "no nets":
+        del doc["nets"]
+    elif garble == "net without sizes":
+        del doc["nets"]["joint_1"]["sizes"]
+    elif garble == "net not a mapping":
+        doc["nets"]["joint_2"] = [1, 2, 3]
+    else:
+        doc["nets"]["joint_3"]["weights"][0] = [0.5]
+    weights = tmp_path / "classifier.json"
+    weights.write_text(json.dumps(doc))
+    params = tmp_path / "supervisor.yaml"
+    params.write_text(default_params_file().read_text().replace(
+        "    mode: rules\n", f"    mode: rules\n    classifier_weights: {weights}\n"))
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    try:
+        node = sn.SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "mode:=rules",
+                                                        "-p", f"params_file:={params}"])
+        result = node.set_parameters([Parameter("mode", value="classifier")])[0]
+        assert not result.successful and str(weights) in result.reason, result.reason
+        assert node.get_parameter("mode").value == "rules" and node.mode == "rules"
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -44,6 +44,10 @@ def assert_same_state(a, b):
     (dict(friction=(0.0, -1.0, 0.0)), "friction"),
     (dict(friction=(0.0, np.inf, 0.0)), "friction"),
     (dict(effort_limits=(100.0, 0.0, 100.0)), "effort_limits"),
+    # issue 19: unbounded work per sample
+    (dict(integration_step=1e-9), "integration_step must be at least 1e-05"),
+    (dict(control_period=1.0, integration_step=1e-4), "more than 1000 RK4 steps"),
+    (dict(control_period=10.0, integration_step=0.01), "control_period must be 0.0001 to 1.0"),
 ])
 def test_bad_plant_config_is_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
