@@ -1,0 +1,95 @@
+"""Property-based (issue 19): any parameter file and any sweep spec is either accepted and
+runnable, or refused with one line (a ValueError; SpecError is one), never another exception.
+
+Files are generated around valid ones - sections named as rcl allows and as it does not
+(globs, namespaces, other nodes), parameter names the controller has, misspelt ones and
+ones the launcher sets, values of every type, repeated keys and aliases in the text - and
+written to disk, so the one loader is exercised too. Accepted parameter files run a few
+samples in process; accepted sweep specs run their first run. Bounded (``max_examples``).
+"""
+from __future__ import annotations
+
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from arm_graph.run_checks import check_run
+from arm_graph.sweep import execute
+from arm_graph.sweep_spec import MAX_RUNS, parse_spec
+from nn_controllers.engine import build_controllers, run_closed_loop
+from stanford_arm_sim.dh import joint_names
+
+SECTIONS = ["/**", "/*", "**", "joint_1_controller", "/joint_2_controller", "/**/joint_3_controller",
+            "joint_*_controller", "ns/joint_1_controller", "arm_sim", "a-b", "", "/", "//x"]
+NAMES = ["kp", "kd", "ki", "integral_limit", "kpp", "joint", "controller", "control_period", "use_sim_time",
+         "apply_at_sample", "nested.kp"]
+scalars = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**6, 10**6), st.booleans(),
+                    st.none(), st.text(max_size=6), st.sampled_from([0.0, 1.0, 100.0, 1e300, -1.0]))
+values = st.one_of(scalars, st.lists(scalars, max_size=3))
+
+
+@st.composite
+def parameter_texts(draw):
+    lines = []
+    for section in draw(st.lists(st.sampled_from(SECTIONS), min_size=1, max_size=3)):
+        lines.append(f"{yaml.safe_dump(section).strip().removesuffix('...').strip()}:")
+        lines.append("  ros__parameters:")
+        for name in draw(st.lists(st.sampled_from(NAMES), max_size=4)):   # may repeat: a duplicate key
+            lines.append(f"    {name}: {yaml.safe_dump(draw(values), default_flow_style=True).strip()}"
+                         .replace("\n...", ""))
+    text = "\n".join(lines) + "\n"
+    if draw(st.booleans()):
+        text = draw(st.sampled_from(["x: &a [1, 2]\ny: *a\n", "\xff\xfe", "- a list\n", "[1, 2\n", ""])) + text
+    return text
+
+
+@settings(max_examples=80, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                                  HealthCheck.function_scoped_fixture])
+@given(text=parameter_texts())
+def test_a_parameter_file_runs_or_is_refused_with_one_line(tmp_path, text):
+    path = tmp_path / "params.yaml"
+    path.write_bytes(text.encode("utf-8", errors="surrogateescape") if "\xff" not in text
+                     else b"\xff\xfe" + text[2:].encode())
+    try:
+        plan = check_run(["step"], ["pid"], control_period=0.01, duration=0.03, params_file=path)
+    except ValueError as exc:
+        assert str(path) in str(exc), exc   # names the file
+        return
+    controllers = build_controllers("pid", joint_names(3), 0.01, path)
+    log = run_closed_loop(plan.scenarios[0], controllers, plan.plant)
+    assert log.status == "finished"
+
+
+AXES = ["pid.kp", "pid.kd", "mrac.forgetting", "mrac2.forgetting", "plant.friction", "plant.sensor_noise",
+        "plant.integration_step", "duration", "scenario", "controller", "pid.kpp"]
+axis_values = st.one_of(
+    st.lists(scalars, min_size=0, max_size=3),
+    st.builds(lambda n, a, b: {"grid": {"start": a, "stop": b, "num": n}},
+              st.one_of(st.integers(-1, 4), st.sampled_from([10**9, 10**12])), scalars, scalars),
+    st.builds(lambda n, s: {"random": {"count": n, "low": 0.0, "high": 1.0, "seed": s}},
+              st.one_of(st.integers(0, 3), st.just(10**9)), st.integers(-1, 5)),
+    scalars)
+
+
+@st.composite
+def sweep_specs(draw):
+    spec = {"sweep": draw(st.sampled_from([1, 1, 1, 2, "1"])),
+            "base": {"scenario": draw(st.sampled_from(["step", "step", "no_such", 3])),
+                     "controller": draw(st.sampled_from(["pid", "mrac2", "nope"])), "duration": 0.03},
+            "axes": {k: draw(axis_values) for k in draw(st.lists(st.sampled_from(AXES), max_size=3, unique=True))}}
+    if draw(st.booleans()):
+        spec["repeats"] = draw(st.one_of(st.integers(-1, 3), st.just(10**9), scalars))
+    return spec
+
+
+@settings(max_examples=80, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
+@given(spec=sweep_specs())
+def test_a_sweep_spec_runs_or_is_refused_with_one_line(spec):
+    try:
+        sweep = parse_spec(spec)
+    except ValueError as exc:   # SpecError
+        assert str(exc).strip()
+        return
+    assert 1 <= len(sweep.runs) <= MAX_RUNS
+    result = execute(sweep.runs[0])
+    assert result.status in ("finished", "error", "diverged", "stopped"), result
