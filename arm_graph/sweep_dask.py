@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import importlib
 import logging
+import signal
+import threading
 
 import dask
 
@@ -34,10 +36,20 @@ def local_cluster(workers: int) -> LocalCluster:
     # 8787, taken by whichever cluster came first: any free port, on loopback too.
     # Without a dashboard nobody reads the workers' statistical profile, which samples the
     # running task's stack 100 times a second: off. The nannies keep this config for restarts.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                            dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                            silence_logs=logging.ERROR)
+    # Ctrl-C on a terminal goes to the whole process group: the workers would die of it half-way
+    # through an import (tracebacks, "Nanny failed to start") while this process stores what
+    # finished. Spawned with SIGINT ignored, which they inherit, they are stopped by the
+    # cluster's teardown instead; a Ctrl-C during these few seconds of start-up is dropped.
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                silence_logs=logging.ERROR)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
 
 
 def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,

@@ -130,3 +130,30 @@ def test_a_duplicate_key_in_the_store_line_is_not_a_result(tmp_path):
                                          + ', "status": "error"}\n')
     assert ResultStore(tmp_path).load() == {}
     assert os.path.exists(tmp_path / "runs.jsonl")
+
+
+def test_ctrl_c_on_a_dask_sweep_is_one_line(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group, the LocalCluster's workers too."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    spec = write_spec(tmp_path / "s.yaml", {"sweep": 1, "base": {"scenario": "composite", "controller": "mrac2"},
+                                            "axes": {"mrac.forgetting": [0.9, 0.95, 0.97, 0.98, 0.99, 0.995]}})
+    out = tmp_path / "out"
+    proc = subprocess.Popen([str(Path(sys.executable).with_name("arm_sweep")), str(spec), "--out", str(out),
+                             "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    store = out / "runs.jsonl"
+    deadline = time.monotonic() + 240
+    while proc.poll() is None and time.monotonic() < deadline and not (
+            store.exists() and store.read_text().count("\n") >= 1):
+        time.sleep(0.02)
+    assert proc.poll() is None, proc.communicate()[0]
+    os.killpg(proc.pid, signal.SIGINT)
+    output, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, output
+    assert "Traceback" not in output and "Nanny failed" not in output, output
+    assert output.strip().splitlines()[-1].startswith("arm_sweep: interrupted: ")
