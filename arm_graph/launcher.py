@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from arm_interfaces import topics
+from arm_interfaces.yaml_io import load_json
 
 
 @dataclass
@@ -547,7 +548,7 @@ def main(argv=None) -> int:
                     monitor.stop()
             else:
                 code, error = run_processes(specs, env, timeout, args.quiet)
-            metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
+            metrics = load_json(metrics_file, "metrics file") if Path(metrics_file).exists() else None
     except Stopped as exc:   # outside the run itself (run_processes stops the nodes it started)
         code, error = 1, str(exc)
     finally:

@@ -38,6 +38,7 @@ import numpy as np
 from arm_studies.fresh_run import differs, report_check
 from arm_studies.jsonable import finite
 from arm_graph.plotting import plot_comparison
+from arm_interfaces.yaml_io import load_json, load_json_text
 from nn_controllers import train_dnn
 from nn_controllers.dnn import DnnConfig, default_weights_file
 from nn_controllers.engine import build_controllers, run_closed_loop
@@ -219,7 +220,7 @@ def no_recurrence(scenarios) -> dict:
     """The probe "W = 0": the dynamical nets trained by the same command with W(0) = 0 and mu2 = 0, so
     that W stays 0 and each net is the linear map c^T B z of its inputs (output c^T u*); then the same runs."""
     text = _no_recurrence_weights()
-    doc = json.loads(text)
+    doc = load_json_text(text, "the no-recurrence weights")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "no_recurrence.json"
         path.write_text(text)
@@ -237,7 +238,7 @@ def _why(doc: dict) -> str:
     """Probes of the verdict: where the error peaks, how well the identified models predict along the run."""
     runs = doc["runs"]
     m, st = runs[MAIN]["dnn"], runs[MAIN]["dnn static"]
-    train = json.loads(default_weights_file().read_text())["joints"]
+    train = load_json(default_weights_file(), "weights file")["joints"]
     rms_train = {kind: [math.sqrt(train[j]["training"][kind]["mse_after_training"]) for j in JOINTS]
                  for kind in ("dynamic", "static")}
     def fmt(xs, unit="rad"):
@@ -356,7 +357,7 @@ def report(doc: dict, out: Path, path: Path, rel: str | None = None) -> str:
               f"The same nets trained by `{nr['command']}`: W(0) = 0 and no learning of W, so each net is the "
               "linear map c^T B z of its inputs. Prediction MSE on the training data after training "
               "(joints 1-3): " + ", ".join(f"{nr['training_mse'][j]:.2e}" for j in JOINTS) + " (with W: "
-              + ", ".join(f"{json.loads(default_weights_file().read_text())['joints'][j]['training']['dynamic']['mse_after_training']:.2e}"
+              + ", ".join(f"{load_json(default_weights_file(), 'weights file')['joints'][j]['training']['dynamic']['mse_after_training']:.2e}"
                           for j in JOINTS)
               + "). RMS / max end-effector error after 0.2 s (mm): " + "; ".join(
                   f"`{sc}` {_mm(nr['runs'][sc]['rms_ee_after'])} / {_mm(nr['runs'][sc]['max_ee_after'])}"

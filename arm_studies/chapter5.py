@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from arm_interfaces.yaml_io import load_json
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
@@ -827,11 +828,11 @@ def compute(out: Path, figdir: str = "chapter5") -> dict:
     fig_phase(tr_runs, 2, out / "fig5_17_phase.png", "Fig. 5.17: joint 3 phase plane, tracking",
               [("p=8, lam=15", "p=22, lam=3"), ADAPTIVE_ROWS])
 
-    meta = json.loads(bundled_path().read_text())["meta"]
+    meta = load_json(bundled_path(), "NN_p weights file")["meta"]
     fig_learning(meta, out / "nn_p_learning.png")
     from nn_controllers.vsc_identifiers import bundled_path as ab_path
 
-    id_meta = json.loads(ab_path().read_text())["meta"]
+    id_meta = load_json(ab_path(), "NN_a/NN_b weights file")["meta"]
     fig_id_learning(id_meta, out / "nn_ab_learning.png")
     replay = identification_replay()
     fig_5_7(replay, out / "fig5_7_identification.png")
