@@ -595,6 +595,7 @@ def _resolve(values: dict, band: float, axes, drop_late_events: bool = False) ->
 def _check_runs(runs, axes) -> None:
     """Build each distinct controller set (and supervisor) once: cross-field and file errors before any run."""
     from .experiment import check_supervisor  # same layer; experiment imports no sweep module
+    from .run_checks import check_params_file
 
     for key in axes:
         if "." in key and not key.startswith("plant.") and not any(_applies(key, r.controller) for r in runs):
@@ -608,6 +609,10 @@ def _check_runs(runs, axes) -> None:
         seen.add(probe)
         if run.params_file is not None and not Path(run.params_file).is_file():
             raise SpecError(f"params_file: {run.params_file} not found")
+        try:
+            check_params_file(run.params_file)   # as arm_launch and arm_experiment check it
+        except ValueError as exc:
+            raise SpecError(f"params_file: {' '.join(str(exc).split())}") from None
         period = run.plant_config().control_period
         try:
             build_controllers(run.controller, joint_names(run.n_joints()), period, run.params_file, dict(run.params))

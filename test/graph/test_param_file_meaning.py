@@ -50,6 +50,8 @@ BAD = {
     "dead_section": ("arm_sim:\n  ros__parameters:\n    kp: 1.0\n", ["'arm_sim'", "matches no controller node"]),
     "namespace": ("ns:\n  joint_1_controller:\n" + "  " + PID.format(kp=1.0).replace("\n    ", "\n      "),
                   ["'ns'", "full name"]),
+    "too big": ("joint_1_controller:\n  ros__parameters:\n    kp: 1.0\n" + "# padding\n" * 500_000,
+                ["bytes, more than the 4194304 bytes"]),
     "duplicate": ("joint_1_controller:\n  ros__parameters:\n    kp: 1.0\n    kp: 2.0\n", ["'kp'", ":4", ":3"]),
 }
 

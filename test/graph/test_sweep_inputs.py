@@ -157,3 +157,10 @@ def test_ctrl_c_on_a_dask_sweep_is_one_line(tmp_path):
     assert proc.returncode == 130, output
     assert "Traceback" not in output and "Nanny failed" not in output, output
     assert output.strip().splitlines()[-1].startswith("arm_sweep: interrupted: ")
+
+
+def test_a_params_file_is_checked_as_arm_experiment_checks_it(tmp_path, capsys):
+    params = tmp_path / "p.yaml"
+    params.write_text("arm_sim:\n  ros__parameters:\n    kp: 1.0\n")
+    spec = write_spec(tmp_path / "s.yaml", {**SMALL, "base": {**SMALL["base"], "params_file": str(params)}})
+    refused(capsys, [str(spec), "--out", str(tmp_path / "o"), "--serial"], "section 'arm_sim' matches no controller")
