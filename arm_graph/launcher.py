@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from arm_interfaces import topics
+from arm_interfaces.yaml_io import load_json
 
 
 @dataclass
@@ -78,11 +79,11 @@ def _p(name, value) -> list:
     elif isinstance(value, (list, tuple)):
         value = json.dumps([str(x) for x in value])   # a YAML flow sequence of quoted strings
     elif isinstance(value, str):
-        import yaml
+        from arm_interfaces.yaml_io import load_yaml_text
 
         try:
-            same = yaml.safe_load(value) == value
-        except yaml.YAMLError:
+            same = load_yaml_text(value) == value
+        except ValueError:
             same = False
         if not same:
             # rcl reads a -p value as YAML: off, yes, 1e3 or a: b would not stay text.
@@ -586,7 +587,7 @@ def main(argv=None) -> int:
                     monitor.stop()
             else:
                 code, error = run_processes(specs, env, timeout, args.quiet)
-            metrics = json.loads(Path(metrics_file).read_text()) if Path(metrics_file).exists() else None
+            metrics = load_json(metrics_file, "metrics file") if Path(metrics_file).exists() else None
     except Stopped as exc:   # outside the run itself (run_processes stops the nodes it started)
         code, error = 1, str(exc)
     finally:

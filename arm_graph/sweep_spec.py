@@ -68,8 +68,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from arm_interfaces.yaml_io import InputError, load_yaml
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import Scenario, describe_events, load_scenario
@@ -88,6 +88,9 @@ PLANT_KEYS = ("friction", "effort_limits", "payload_mass", "payload_side", "posi
               "sensor_noise", "noise_seed", "control_period", "integration_step")
 PER_JOINT = ("friction", "effort_limits", "position_noise", "velocity_noise")
 SEED_BITS = 32
+# The most runs one spec may make: counted from the spec (axis lengths times repeats) before
+# any axis or run is expanded, so a typo of 10^9 costs nothing. 100 times the 1,000-run demo.
+MAX_RUNS = 100_000
 SEED_AXES = ("plant.noise_seed",)  # labels of draws, not magnitudes: spread, not an x axis
 
 
@@ -282,6 +285,31 @@ class Sweep:
         return out
 
 
+def _axis_length(value) -> int | None:
+    """How many values an axis has, read from the spec without making them (None: a form that
+    :func:`_axis_values` refuses, or a bad count it names)."""
+    if isinstance(value, list):
+        return len(value)
+    if isinstance(value, dict) and len(value) == 1:
+        kind, args = next(iter(value.items()))
+        if kind == "values" and isinstance(args, list):
+            return len(args)
+        if kind in ("grid", "random") and isinstance(args, dict):
+            n = args.get("num" if kind == "grid" else "count")
+            if isinstance(n, int) and not isinstance(n, bool) and n >= 0:
+                return n
+    return None
+
+
+def count_runs(axes: dict, repeats) -> int:
+    """The runs a spec's ``axes`` and ``repeats`` make (the product), without making them."""
+    total = repeats if isinstance(repeats, int) and not isinstance(repeats, bool) and repeats > 0 else 1
+    for value in axes.values():
+        n = _axis_length(value)
+        total *= 1 if n is None else n
+    return total
+
+
 def _axis_values(key: str, value) -> list:
     where = f"axes.{key}"
     if isinstance(value, list):
@@ -391,11 +419,9 @@ def load_spec(path) -> Sweep:
     """Read and validate the spec at ``path``; :class:`SpecError` (one line, naming the key) if it cannot run."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise SpecError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
+        data = load_yaml(path, "sweep spec")
+    except InputError as exc:
+        raise SpecError(str(exc)) from None
     try:
         return parse_spec(data, source=str(path))
     except SpecError as exc:
@@ -448,6 +474,14 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
     axes = data.get("axes") or {}
     if not isinstance(axes, dict):
         raise SpecError(f"axes: a mapping of axis key to values, got {axes!r}")
+    repeats = data.get("repeats", 1)
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise SpecError(f"repeats: a whole number >= 1, got {repeats!r}")
+    total = count_runs(axes, repeats)
+    if total > MAX_RUNS:
+        sizes = [f"{_axis_length(v)} {k}" for k, v in axes.items() if _axis_length(v) is not None]
+        raise SpecError(f"the spec makes {total} runs ({' x '.join(sizes + [f'{repeats} repeats'])}), more "
+                        f"than the {MAX_RUNS} one sweep may have; split it into several specs")
     axis_values = {}
     for key, value in axes.items():
         key = str(key)
@@ -456,9 +490,6 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
         if "." in key and not key.startswith("plant."):
             values = [_check_param(key, v, f"axes.{key}") for v in values]
         axis_values[key] = values
-    repeats = data.get("repeats", 1)
-    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
-        raise SpecError(f"repeats: a whole number >= 1, got {repeats!r}")
     if repeats > 1 and ("plant.noise_seed" in axis_values or plant.get("noise_seed") is not None):
         raise SpecError("repeats: each repeat derives its own plant.noise_seed; do not also set plant.noise_seed")
     drop_late_events = data.get("drop_late_events", False)
@@ -523,10 +554,17 @@ def _resolve(values: dict, band: float, axes, drop_late_events: bool = False) ->
             # As arm_launch and arm_experiment: a shortened run is not silently another scenario.
             raise SpecError(f"{_where('duration', axes)}: {duration:g} s ends {sc.name} before "
                             f"{describe_events(lost)}; give a longer duration, or drop_late_events: true")
-    params = {}
+    params, given = {}, {}
     for key, v in values.items():
         if "." in key and not key.startswith("plant.") and _applies(key, controller):
-            params[key.partition(".")[2]] = v
+            name = key.partition(".")[2]
+            if name in given:
+                # mrac.forgetting and mrac2.forgetting: the row would be labelled by both, and
+                # run with whichever came last.
+                raise SpecError(f"{_where(given[name], axes)} and {_where(key, axes)} both set {name} of "
+                                f"{controller}; a parameter may be set by one key only")
+            given[name] = key
+            params[name] = v
     plant = {key[len("plant."):]: v for key, v in values.items() if key.startswith("plant.") and v is not None}
     run = RunSpec(scenario=scenario, controller=controller, supervisor=values.get("supervisor"),
                   params_file=values.get("params_file"), duration=duration, band=band,
@@ -557,6 +595,7 @@ def _resolve(values: dict, band: float, axes, drop_late_events: bool = False) ->
 def _check_runs(runs, axes) -> None:
     """Build each distinct controller set (and supervisor) once: cross-field and file errors before any run."""
     from .experiment import check_supervisor  # same layer; experiment imports no sweep module
+    from .run_checks import check_params_file
 
     for key in axes:
         if "." in key and not key.startswith("plant.") and not any(_applies(key, r.controller) for r in runs):
@@ -570,6 +609,10 @@ def _check_runs(runs, axes) -> None:
         seen.add(probe)
         if run.params_file is not None and not Path(run.params_file).is_file():
             raise SpecError(f"params_file: {run.params_file} not found")
+        try:
+            check_params_file(run.params_file)   # as arm_launch and arm_experiment check it
+        except ValueError as exc:
+            raise SpecError(f"params_file: {' '.join(str(exc).split())}") from None
         period = run.plant_config().control_period
         try:
             build_controllers(run.controller, joint_names(run.n_joints()), period, run.params_file, dict(run.params))
