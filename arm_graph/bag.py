@@ -51,6 +51,10 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 _TYPE_NAME = re.compile(r"^([a-zA-Z][a-zA-Z0-9_]*)/(?:msg/)?([a-zA-Z][a-zA-Z0-9_]*)$")
 
 
+# --compress choices: MCAP chunk compression (zstd needs the zstandard package, pinned).
+CHUNK_COMPRESSION = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD}
+
+
 class BagError(Exception):
     """A bag folder or MCAP file that cannot be written, read or repaired as asked."""
 
@@ -299,7 +303,10 @@ class BagWriter:
     """
 
     def __init__(self, folder: str | os.PathLike, *, overwrite: bool = False,
-                 file_name: str | None = None, custom_data: dict[str, str] | None = None):
+                 file_name: str | None = None, custom_data: dict[str, str] | None = None,
+                 compression: str = "none"):
+        if compression not in CHUNK_COMPRESSION:
+            raise BagError(f"unknown chunk compression {compression!r}: one of {', '.join(CHUNK_COMPRESSION)}")
         self.folder = Path(folder)
         if self.folder.exists() or self.folder.is_symlink():
             if not overwrite:
@@ -309,8 +316,9 @@ class BagWriter:
         self.file_name = file_name or f"{self.folder.name}_0.mcap"
         self.mcap_path = self.folder / self.file_name
         self._file = open(self.mcap_path, "wb")
-        # rosbag2's MCAP defaults: chunked, uncompressed.
-        self._writer = Writer(self._file, compression=CompressionType.NONE)
+        # rosbag2's MCAP defaults: chunked, uncompressed; zstd as its storage preset
+        # (`ros2 bag record --storage-preset-profile zstd_fast`) compresses each chunk.
+        self._writer = Writer(self._file, compression=CHUNK_COMPRESSION[compression])
         self._writer.start(profile=MCAP_PROFILE, library=LIBRARY)
         self._topics: dict[str, _TopicState] = {}
         self._schemas: dict[str, int] = {}

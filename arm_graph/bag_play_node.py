@@ -9,7 +9,10 @@ too, so that nodes with ``use_sim_time`` follow the recorded simulated time;
 a bag without ``/clock`` gets one from the header stamps of its messages.
 
 It runs on the shell's ``ROS_DOMAIN_ID``. ``--wait-for N`` holds the first
-message until every played topic has N subscribers. SIGINT (Ctrl-C), SIGTERM
+message until the topics named with ``--topics`` have N subscribers each (then
+for as long as it takes), or, without ``--topics``, every played topic
+(``/clock`` too) for at most ``--wait-timeout`` seconds (default 10); the
+waiting line names the topics still lacking subscribers. SIGINT (Ctrl-C), SIGTERM
 and SIGHUP stop it cleanly. A bag it cannot read is refused with one line and
 exit code 2 (a recording that did not finish: run ``arm_bag_repair`` on it).
 """
@@ -30,6 +33,8 @@ TICK_S = 0.05
 # subscriber has matched the writer, and a volatile subscriber drops what comes
 # before; the first messages would be lost without this settle time.
 SETTLE_S = 0.5
+# --wait-for on every played topic: some (/clock, /rosout) may have no subscriber at all.
+WAIT_ALL_TIMEOUT_S = 10.0
 
 
 def _qos_profile(q: PlayQos):
@@ -90,17 +95,38 @@ class Player:
             self._clock = Clock
         self.sent = 0
 
-    def wait_for_subscribers(self, count: int, stop) -> bool:
-        """Until every played topic has ``count`` subscribers; False if stopped first."""
-        pubs = list(self.publishers.values()) + ([self._clock_pub] if self._clock_pub else [])
+    def waited_publishers(self, topics: list[str] | None) -> dict:
+        """topic -> publisher of the topics ``--wait-for`` waits on: ``topics``, else every played one."""
+        pubs = dict(self.publishers)
+        if self._clock_pub is not None:
+            pubs[self._clock_pub.topic_name] = self._clock_pub
+        return pubs if topics is None else {t: pubs[t] for t in topics if t in pubs}
+
+    def lacking(self, pubs: dict, count: int) -> list[str]:
+        """The topics of ``pubs`` with fewer than ``count`` subscribers, sorted."""
+        return sorted(t for t, p in pubs.items() if p.get_subscription_count() < count)
+
+    def wait_for_subscribers(self, count: int, stop, topics: list[str] | None = None,
+                             timeout: float | None = None, say=lambda line: None) -> list[str]:
+        """Until each of ``topics`` (None: every played topic) has ``count`` subscribers, or
+        ``timeout`` s (None: no limit) have passed; the topics still lacking them ([] when
+        met), after a settle time. ``say`` gets a line each time that list changes."""
+        pubs = self.waited_publishers(topics)
+        deadline = None if timeout is None else time.monotonic() + timeout
+        said = None
         while not stop():
-            if all(p.get_subscription_count() >= count for p in pubs):
+            missing = self.lacking(pubs, count)
+            if missing != said:
+                if missing:
+                    say(f"waiting for {count} subscriber(s) on {', '.join(missing)}")
+                said = missing
+            if not missing or (deadline is not None and time.monotonic() > deadline):
                 end = time.monotonic() + SETTLE_S
                 while not stop() and time.monotonic() < end:
                     time.sleep(TICK_S)
-                return not stop()
+                return missing
             time.sleep(TICK_S)
-        return False
+        return self.lacking(pubs, count)
 
     def play_once(self, rate: float, stop, progress: Progress) -> bool:
         """One pass over the window at ``rate`` x recorded speed; False if stopped."""
@@ -126,9 +152,18 @@ class Player:
         return True
 
 
+PLAY_EXAMPLES = """examples:
+  arm_bag_play bags/demo                                   # as recorded, with /clock
+  arm_bag_play bags/demo --rate 0.1 --start 2.3 --duration 1.0
+  arm_bag_play bags/demo --topics /joint_states --wait-for 1   # once a subscriber of /joint_states is there
+  arm_bag_play bags/demo --loop --no-clock                 # again and again; Ctrl-C stops
+"""
+
+
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog=PROG, description="Publish a recorded bag on its recorded topics "
-                                 "(wire bytes, recorded QoS and timing), as ros2 bag play would.")
+                                 "(wire bytes, recorded QoS and timing), as ros2 bag play would.",
+                                 epilog=PLAY_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("bag", help="bag folder (or its .mcap file)")
     ap.add_argument("--rate", type=float, default=1.0, help="playback speed, multiple of the recorded (default 1)")
     ap.add_argument("--start", type=float, default=0.0, metavar="S",
@@ -139,8 +174,12 @@ def parse_args(argv):
     ap.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
                     help="also publish /clock, the recorded simulated time (default on)")
     ap.add_argument("--wait-for", type=int, default=0, metavar="N",
-                    help="hold the first message until every played topic has N subscribers "
+                    help="hold the first message until the --topics named have N subscribers each, or "
+                         "without --topics every played topic (/clock too) for at most --wait-timeout s "
                          "(then 0.5 s for them to finish matching)")
+    ap.add_argument("--wait-timeout", type=float, default=None, metavar="S",
+                    help="play after S seconds of --wait-for even if some topic still lacks subscribers "
+                         f"(default {WAIT_ALL_TIMEOUT_S:g} s without --topics, no limit with --topics)")
     args = ap.parse_args(argv)
     if not (args.rate > 0 and args.rate < float("inf")):
         ap.error("--rate must be positive")
@@ -150,6 +189,8 @@ def parse_args(argv):
         ap.error("--duration must be positive")
     if args.wait_for < 0:
         ap.error("--wait-for must be >= 0")
+    if args.wait_timeout is not None and not (args.wait_timeout >= 0 and args.wait_timeout < float("inf")):
+        ap.error("--wait-timeout must be >= 0")
     return args
 
 
@@ -179,8 +220,15 @@ def main(argv=None) -> int:
               f"{play.duration_ns / 1e9:.3f} s at x{args.rate:g}"
               + (", /clock from header stamps" if play.synthesized_clock else ""), file=sys.stderr, flush=True)
         if args.wait_for:
-            print(f"{PROG}: waiting for {args.wait_for} subscriber(s) on every topic", file=sys.stderr, flush=True)
-            player.wait_for_subscribers(args.wait_for, lambda: bool(stop))
+            timeout = args.wait_timeout
+            if timeout is None and args.topics is None:
+                timeout = WAIT_ALL_TIMEOUT_S
+            missing = player.wait_for_subscribers(
+                args.wait_for, lambda: bool(stop), args.topics, timeout,
+                say=lambda line: print(f"{PROG}: {line}", file=sys.stderr, flush=True))
+            if missing and not stop:
+                print(f"{PROG}: playing after {timeout:g} s without {args.wait_for} subscriber(s) on "
+                      f"{', '.join(missing)}", file=sys.stderr, flush=True)
         progress = Progress(sys.stderr, play.duration_ns / 1e9, args.rate)
         while not stop:
             if not player.play_once(args.rate, lambda: bool(stop), progress) or not args.loop:

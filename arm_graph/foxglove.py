@@ -12,8 +12,11 @@ The transforms follow the recorded URDF (``/robot_description``, else the
 generator's): for every sample on ``/joint_states``, each moving joint's
 parent-link -> child-link transform from Pinocchio's forward kinematics of
 that URDF at q_k on ``/tf``, and the fixed joints once on ``/tf_static``
-(transient local). They are stamped with the log time of the sample (the
-timeline Foxglove plays; ``/joint_states`` carries t_k = k T). ``/tracking_error``
+(transient local). Each ``/tf`` message carries the header stamp of the
+``/joint_states`` message it is computed from (t_k = k T, as robot_state_publisher
+stamps a transform with its JointState's stamp: a viewer looks transforms up by
+the stamp of the data it shows) and is logged at that message's log time.
+``/tracking_error``
 (``sensor_msgs/JointState``: y_d - y as position, its rate as velocity, per
 sample) is added for the layout's error plots. Every recorded message is
 copied byte for byte; ``metadata.yaml`` is written by :class:`BagWriter`, so
@@ -183,7 +186,8 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
         writer.add_topic(TopicSpec.for_type(TRACKING_ERROR, js_type, [OfferedQos.from_table(topics.DATA_QOS)]))
         first = states[0][0]
         q0 = np.zeros(kinematics.model.nq)
-        writer.write(TF_STATIC, first, encode_tf(_tf_message(first, kinematics.at(q0, kinematics.fixed))))
+        writer.write(TF_STATIC, first, encode_tf(_tf_message(_ns(states[0][1].header.stamp),
+                                                             kinematics.at(q0, kinematics.fixed))))
         added = []
         seen = set()
         for log_time, js in states:
@@ -192,7 +196,7 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
                 continue
             seen.add(k_ns)
             q = _ordered(js, kinematics.joint_names)
-            added.append((log_time, TF, encode_tf(_tf_message(log_time, kinematics.at(q, kinematics.moving)))))
+            added.append((log_time, TF, encode_tf(_tf_message(k_ns, kinematics.at(q, kinematics.moving)))))
             ref = references.get(k_ns)
             if ref is not None:
                 error = {"header": {"stamp": {"sec": js.header.stamp.sec, "nanosec": js.header.stamp.nanosec},

@@ -46,6 +46,9 @@ def arguments() -> tuple[LaunchArgument, ...]:
                        "events (refused otherwise; true | false)", ("true", "false")),
         LaunchArgument("bag", "", "record the run into this bag folder (empty: no recording)"),
         LaunchArgument("overwrite", "false", "replace an existing bag folder (true | false)", ("true", "false")),
+        LaunchArgument("compress", d.compress, "MCAP chunk compression of the bag (none | zstd)", ("none", "zstd")),
+        LaunchArgument("use_sim_time", "auto", "log the bag at simulated time (auto: in lockstep only)",
+                       ("auto", "true", "false")),
         LaunchArgument("params_file", "", "controller parameter file, ROS 2 --params-file format "
                        "(empty: the controller type's bundled file)"),
         LaunchArgument("control_period", str(d.control_period), "sampling period T (s)"),
@@ -82,4 +85,5 @@ def options_from_arguments(values: Mapping[str, str]) -> GraphOptions:
                         mode=v["mode"], duration=duration or None,
                         drop_late_events=v["drop_late_events"] == "true", bag=v["bag"] or None,
                         overwrite=v["overwrite"] == "true", params_file=v["params_file"] or None,
-                        control_period=period)
+                        control_period=period, compress=v["compress"],
+                        use_sim_time=None if v["use_sim_time"] == "auto" else v["use_sim_time"] == "true")

@@ -63,6 +63,8 @@ class GraphOptions:
     params_file: str | None = None      # None: the controller type's bundled file
     control_period: float = 0.01
     extra_subscribers: int = 0
+    use_sim_time: bool | None = None    # the recorder's log times: None = simulated in lockstep only
+    compress: str = "none"              # the bag's MCAP chunk compression: none or zstd
 
     @classmethod
     def from_args(cls, args) -> "GraphOptions":
@@ -108,8 +110,10 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
         # What the run is, in metadata.yaml (custom_data), for arm_bag_report.
         run = {"scenario": o.scenario, "controller": o.controller, "supervisor": o.supervisor or "",
                "mode": o.mode, "control_period": repr(float(o.control_period))}
+        sim_time = o.mode == "lockstep" if o.use_sim_time is None else o.use_sim_time
         specs.append(NodeSpec(topics.RECORDER_NODE, "arm_graph.recorder_node", "bag_recorder",
                               _p("output", os.path.abspath(o.bag)) + _p("overwrite", o.overwrite)
+                              + _p("log_sim_time", sim_time) + _p("compression", o.compress)
                               + _p("custom_data", [f"{k}={v}" for k, v in run.items()])))
     joints = [None] if cls.centralized else list(names)
     supervised = o.supervisor is not None
@@ -227,17 +231,6 @@ def env_domain_id() -> int:
     return int(text)
 
 
-def _die_with_parent() -> None:
-    """In the child: get SIGTERM when the launcher dies, even by SIGKILL (Linux prctl), so no
-    node outlives it; elsewhere a no-op."""
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 class Running:
     """A started node process whose output is relayed with a ``[name]`` prefix."""
 
@@ -247,9 +240,13 @@ class Running:
         self.tail: list[str] = []
         self.stuck = ""      # where a node that would not stop was, from its stack dump
         self.lines = 0       # lines of output so far
-        self.proc = subprocess.Popen([sys.executable, "-m", spec.module, "--ros-args", *spec.ros_args],
+        # Through arm_graph.die_with_parent, which sets the node's die-with-parent signal in the
+        # child itself: no preexec_fn (unsafe while the relay threads of the nodes started
+        # before are alive).
+        self.proc = subprocess.Popen([sys.executable, "-m", "arm_graph.die_with_parent", str(os.getpid()),
+                                      spec.module, "--ros-args", *spec.ros_args],
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True, preexec_fn=_die_with_parent)
+                                     start_new_session=True)
         self._relay = threading.Thread(target=self._pump, args=(quiet,), daemon=True)
         self._relay.start()
 
@@ -413,14 +410,26 @@ def print_summary(metrics: dict) -> None:
               f"max {metrics['period_jitter_max'] * 1e3:.3f} ms")
 
 
+LAUNCH_EXAMPLES = """examples:
+  arm_launch --scenario composite --controller mrac2 --supervisor classifier --bag bags/demo --plot bags/demo.png
+  arm_launch --scenario step --controller pid --mode realtime --duration 2 --bag bags/rt --compress zstd
+  arm_launch --list                                    # the bundled scenarios
+  arm_launch --isolated --scenario step --quiet        # on a private domain, no node output
+"""
+
+
 def parse_args(argv):
     from nn_controllers.registry import controller_names
 
-    ap = argparse.ArgumentParser(prog="arm_launch", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="arm_launch", description=__doc__.splitlines()[0], epilog=LAUNCH_EXAMPLES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--list", action="store_true", help="print the scenarios, one a line, name first, and exit")
     ap.add_argument("--scenario", default="composite", help="bundled scenario name or path (default composite)")
     ap.add_argument("--controller", default="pid", choices=controller_names(), help="control law (default pid)")
-    ap.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
+    ap.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"),
+                    help="lockstep: each sample waits for every controller's command, as fast as the graph "
+                         "allows and reproducible bit for bit; realtime: a wall-clock timer at the control "
+                         "period, late commands count as deadline misses (default lockstep)")
     ap.add_argument("--supervisor", default=None, choices=("rules", "classifier", "off"),
                     help="run the supervisor node that picks each MRAC joint's variant (default: none)")
     ap.add_argument("--duration", type=float, default=None, help="run length (s) instead of the scenario's")
@@ -428,6 +437,12 @@ def parse_args(argv):
                     help="let --duration end the scenario before some of its events (refused otherwise)")
     ap.add_argument("--bag", default=None, help="record the run into this bag folder")
     ap.add_argument("--overwrite", action="store_true", help="replace an existing bag folder")
+    ap.add_argument("--compress", default="none", choices=("none", "zstd"),
+                    help="MCAP chunk compression of the bag (default none, as rosbag2; zstd: about 4x smaller)")
+    ap.add_argument("--use-sim-time", action=argparse.BooleanOptionalAction, default=None,
+                    help="log the bag's messages at their simulated time (/clock, header stamps), as "
+                         "ros2 bag record --use-sim-time, instead of their wall-clock receive time "
+                         "(default: on in lockstep, off in realtime)")
     ap.add_argument("--composed", action="store_true", help="run every node in this process on one executor")
     ap.add_argument("--params-file", default=None, help="controller parameter file (ROS 2 --params-file format)")
     ap.add_argument("--control-period", type=float, default=0.01, help="sampling period T (s)")

@@ -17,6 +17,20 @@ Parameters:
     ``KEY=VALUE`` pairs stored in ``metadata.yaml``'s ``custom_data``, as
     ``ros2 bag record --custom-data`` does; ``arm_launch`` stores what the run
     is (scenario, controller, supervisor, mode, control period).
+``log_sim_time`` (bool, default false)
+    Log each message at the simulated time it belongs to (``ros2 bag record
+    --use-sim-time``; :class:`arm_graph.sim_time.SimLogTime`: ``/clock``, else
+    the message's header stamp) instead of the wall-clock time it was received.
+    ``arm_launch`` turns it on in lockstep, where wall-clock receive times say
+    only how fast the machine was. ``custom_data`` records which one the bag
+    uses: ``time_basis`` is ``sim_time`` or ``receive_time``.
+``compression`` (string, default ``none``)
+    MCAP chunk compression: ``none`` (rosbag2's default) or ``zstd`` (about 4x
+    smaller; rosbags, Foxglove and every tool of this project read it).
+
+At the end ``custom_data`` also gets ``run_status``: the message of the
+simulator's last recorded ``/arm_status`` (``finished``, or how far the run got),
+for ``arm_bag_info``.
 
 SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
 drained, the MCAP file is finished and ``metadata.yaml`` is written last. The
@@ -29,21 +43,25 @@ import importlib
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 from arm_interfaces.node_runtime import StartupError, run
-from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec
+from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec, message_definition
+from .sim_time import RECEIVE_TIME, SIM_TIME, TIME_BASIS_KEY, SimLogTime, starts_with_header
 from arm_interfaces.ros_qos import qos_profile
-from arm_interfaces.topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
+from arm_interfaces.topics import ARM_STATUS, DATA_QOS, GRAPH_TOPICS, RECORDER_NODE, SIM_NODE
 
 GRAPH_POLL_S = 0.2
 SYNC_PERIOD_S = 1.0
 # How long the stream must stay quiet after a stop request before the bag is closed.
 DRAIN_IDLE_S = 0.3
+RUN_STATUS_KEY = "run_status"
 
 
 def offered_qos(profile: QoSProfile) -> OfferedQos:
@@ -95,22 +113,31 @@ class BagRecorder(Node):
             "replace an existing output folder, if it is a bag this recorder wrote")).value
         custom = self.declare_parameter("custom_data", Parameter.Type.STRING_ARRAY, _descriptor(
             "KEY=VALUE pairs stored in metadata.yaml's custom_data")).value or []
+        sim_time = self.declare_parameter("log_sim_time", False, _descriptor(
+            "log messages at their simulated time (/clock, header stamps), not at wall-clock receipt")).value
+        compression = self.declare_parameter("compression", "none", _descriptor(
+            "MCAP chunk compression: none or zstd")).value
         if not output:
             raise StartupError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
         bad = [c for c in custom if "=" not in c or not c.split("=", 1)[0]]
         if bad:
             raise StartupError(f"custom_data entries must be KEY=VALUE, got {bad[0]!r}")
         custom_data = dict(c.split("=", 1) for c in custom)
+        custom_data[TIME_BASIS_KEY] = SIM_TIME if sim_time else RECEIVE_TIME
+        self._sim_time = SimLogTime() if sim_time else None
+        self._stamped: dict[str, bool] = {}  # topic -> its type starts with a std_msgs/Header
         self._only = frozenset(topics or ())
         self._types: dict[str, str] = {}  # subscribed topic -> type
         self._skipped: set[str] = set()  # topics reported unrecordable once
         self.received = 0
+        self._last_status: bytes | None = None  # the last /arm_status, for custom_data's run_status
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
         # Last, so that a failure above leaves no half-made bag folder behind.
         try:
-            self._writer = BagWriter(output, overwrite=overwrite, custom_data=custom_data)
+            self._writer = BagWriter(output, overwrite=overwrite, custom_data=custom_data,
+                                     compression=compression)
         except BagExistsError as e:
             raise StartupError(f"{e}; pass -p overwrite:=true to replace it") from None
         except (BagError, OSError) as e:
@@ -126,13 +153,20 @@ class BagRecorder(Node):
         self.create_subscription(
             msg_class, topic, lambda data: self._on_message(topic, data), qos, raw=True)
         self._types[topic] = type_name
+        if self._sim_time is not None:
+            self._stamped[topic] = starts_with_header(message_definition(type_name))
 
     def _on_message(self, topic: str, data: bytes) -> None:
-        log_time_ns = time.time_ns()
+        if self._sim_time is None:
+            log_time_ns = time.time_ns()
+        else:
+            log_time_ns = self._sim_time.log_time(topic, data, self._stamped[topic])
         if not self._writer.has_topic(topic):
             self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
         self._writer.write(topic, log_time_ns, data)
         self.received += 1
+        if topic == ARM_STATUS:
+            self._last_status = data
 
     def _add_to_bag(self, topic: str, type_name: str, publishers: list) -> None:
         # A topic enters the bag once its publishers are known, so that the bag
@@ -175,10 +209,23 @@ class BagRecorder(Node):
         """Drain what DDS still holds for us, then finish the bag (MCAP summary, then metadata.yaml)."""
         try:
             self._drain()
+            status = self._run_status()
+            if status is not None:
+                self._writer.custom_data[RUN_STATUS_KEY] = status
         finally:
             self._writer.close()
         self.get_logger().info(
             f"wrote {self._writer.message_count} messages to {self._writer.folder}")
+
+    def _run_status(self) -> str | None:
+        """The simulator's status message in the last /arm_status recorded (None: none)."""
+        if self._last_status is None:
+            return None
+        try:
+            msg = deserialize_message(self._last_status, DiagnosticArray)
+        except Exception:   # not ours to judge: a foreign publisher's bytes; the bag has them as they came
+            return None
+        return next((st.message for st in reversed(msg.status) if st.name == SIM_NODE), None)
 
     def _drain(self) -> None:
         # Messages published before the stop request may still be queued in DDS;

@@ -188,3 +188,31 @@ def test_a_progress_line_shows_on_a_terminal_only(source_bag):
     assert "\r" in on_tty and " messages" in on_tty and " s (x4)" in on_tty
     piped = subprocess.run(args, env=env, capture_output=True, text=True, timeout=60)
     assert piped.returncode == 0 and "\r" not in piped.stderr and " s (x4)" not in piped.stderr
+
+
+def test_wait_for_waits_only_on_the_named_topics_and_names_those_lacking(source_bag, tmp_path):
+    """A subscriber of /joint_states alone gets the played /joint_states (the player also plays /clock,
+    which nobody subscribes to); without --topics the wait is bounded and says which topics lack."""
+    env = ros_env(fresh_domain())
+    out = tmp_path / "joint_states_only"
+    with node_processes() as procs:
+        rec = NodeProcess("arm_graph.recorder_node", ["-p", f"output:={out}", "-p", "topics:=['/joint_states']"], env)
+        procs.append(rec)
+        named = subprocess.run([sys.executable, "-m", "arm_graph.bag_play_node", str(source_bag), "--topics",
+                                "/joint_states", "--wait-for", "1", "--rate", "10"],
+                               env=env, capture_output=True, text=True, timeout=120)
+        assert named.returncode == 0, named.stderr
+        every = subprocess.run([sys.executable, "-m", "arm_graph.bag_play_node", str(source_bag), "--wait-for", "1",
+                                "--wait-timeout", "1", "--duration", "0.1"],
+                               env=env, capture_output=True, text=True, timeout=120)
+        assert every.returncode == 0, every.stderr
+        time.sleep(0.5)
+        assert rec.stop(signal.SIGINT, timeout=30) == 0, rec.output
+    waiting = [line for line in named.stderr.splitlines() if "waiting" in line]
+    assert all(line.endswith("subscriber(s) on /joint_states") for line in waiting), named.stderr
+    original = raw_messages(source_bag)["/joint_states"]
+    assert [d for _, d in raw_messages(out)["/joint_states"]][:len(original)] == [d for _, d in original]
+    lacking = every.stderr.splitlines()[-2]
+    assert lacking.startswith("arm_bag_play: playing after 1 s without 1 subscriber(s) on /arm_status, /clock"), \
+        every.stderr
+    assert "/joint_states" not in lacking

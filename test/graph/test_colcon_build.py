@@ -126,7 +126,7 @@ def test_installed_layout(ws):
     launch_file = ws.prefix / "share" / PACKAGE / "launch" / "arm.launch.py"
     assert launch_file.is_file() and launch_file.read_text() == (REPO / "launch" / "arm.launch.py").read_text()
     # The URDF and the Foxglove layout, byte for byte the repository's.
-    for rel in ("urdf/stanford_arm.urdf", "foxglove/nn_arm_control.json"):
+    for rel in ("urdf/stanford_arm.urdf", "foxglove/nn_arm_control.json", "plotjuggler/nn_arm_control.xml"):
         installed = ws.prefix / "share" / PACKAGE / rel
         assert installed.is_file() and installed.read_bytes() == (REPO / rel).read_bytes(), installed
     assert sorted(p.name for p in (ws.prefix / "share" / PACKAGE / "urdf").iterdir()) == ["stanford_arm.urdf"]

@@ -22,6 +22,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from arm_graph.bag import bag_info, mcap_file, read_bag
 from arm_graph.foxglove import installed_description, rihs01
+from arm_graph.sim_time import starts_with_header
 from ros_harness import fresh_domain
 from stanford_arm_sim.arm import StanfordArm
 from stanford_arm_sim.kinematics import forward_position
@@ -48,7 +49,9 @@ def exported(tmp_path_factory):
     bag, fox = tmp / "run", tmp / "run_foxglove"
     r = subprocess.run([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(fresh_domain()),
                         "--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules",
-                        "--duration", "0.5", "--drop-late-events", "--bag", str(bag), "--quiet"], capture_output=True, text=True,
+                        "--duration", "0.5", "--drop-late-events", "--bag", str(bag), "--quiet",
+                        # Wall-clock log times, so that the /tf stamps (simulated time) can be told from them.
+                        "--no-use-sim-time"], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(bag), "--out", str(tmp / "report"),
@@ -94,6 +97,11 @@ def test_transforms_decode_with_the_standard_definition_and_equal_forward_kinema
         states.setdefault(js.header.stamp.sec * 10**9 + js.header.stamp.nanosec, (log_time, js))
     samples = sorted(states)
     assert len(tf) == len(samples) == 51
+    # Each /tf message: the header stamp of the /joint_states it is computed from, at that message's log time.
+    for (log_time, msg), k_ns in zip(tf, samples):
+        assert log_time == states[k_ns][0] and log_time > 10**18   # wall clock: not the stamp
+        assert {t.header.stamp.sec * 10**9 + t.header.stamp.nanosec for t in msg.transforms} == {k_ns}
+    assert {t.header.stamp.sec * 10**9 + t.header.stamp.nanosec for t in static[0][1].transforms} == {0}
     arm = StanfordArm(3)
     for k in (0, 17, 33, 50):
         log_time, js = states[samples[k]]
@@ -167,9 +175,37 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
         assert f"/tracking_error.position[{i}]" in paths and f"/joint_states.effort[{i}]" in paths
         assert f'/{j}_controller/status.status[0].values[:]{{key=="variant"}}.value' in paths
         assert f'/supervisor/decisions.status[:]{{name=="{j}"}}.message' in paths
+    # Every plot on the run's own time: the header stamps (t_k = k T), not when a message was received.
+    with open(mcap_file(fox), "rb") as f:
+        summary = make_reader(f).get_summary()
+    stamped = {c.topic for c in summary.channels.values()
+               if starts_with_header(summary.schemas[c.schema_id].data.decode())}
+    plotted = {re.match(r"(/[\w/]+?)(?=\.|\{|$)", p["value"]).group(1) for c in panels.values() for p in c.get("paths", [])}
+    assert {p["timestampMethod"] for c in panels.values() for p in c.get("paths", [])} == {"headerStamp"}
+    assert plotted <= stamped, plotted - stamped
     urdf = [c["layers"]["urdf"] for c in panels.values() if "layers" in c]
     assert urdf and urdf[0]["topic"] == "/robot_description"
     # Every panel of the tree is configured, and every configured panel is in the tree.
     def leaves(node):
         return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
     assert sorted(leaves(layout["layout"])) == sorted(panels)
+
+
+def test_the_plotjuggler_layout_plots_topics_joints_and_fields_of_the_copy(exported):
+    import xml.etree.ElementTree as ET
+
+    _, fox = exported
+    root = ET.parse(REPO / "plotjuggler" / "nn_arm_control.xml").getroot()
+    curves = [c.get("name") for c in root.iter("curve")]
+    copy = read_bag(fox)
+    names = list(copy["/joint_states"][0][1].name)
+    for curve in curves:
+        # PlotJuggler's ROS 2 parser: /<topic>/<joint>/<field> for a JointState, arrays as [i] otherwise.
+        match = re.fullmatch(r"(/\w+)/(joint_\d)/(position|velocity|effort)", curve) or \
+            re.fullmatch(r"(/reference)/points\[0\]/positions\[(\d)\]", curve)
+        assert match, curve
+        topic, which = match.group(1), match.group(2)
+        assert topic in copy and copy[topic], curve
+        assert (which in names) if which.startswith("joint_") else int(which) < len(names), curve
+    assert {c.split("/")[2] for c in curves if c.startswith("/joint_states/")} == set(names)
+    assert [t.get("tab_name") for t in root.iter("Tab")] == names
