@@ -21,7 +21,10 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 demo: $(STAMP)
 	$(BIN)/arm_launch --scenario composite --controller mrac2 --supervisor classifier --bag bags/demo --overwrite --plot bags/demo.png
 
+# The HTML report's test renders the page in Debian's headless Chromium: installed here when it
+# is missing and we are root (CI); without it that test fails.
 test: $(STAMP)
+	@if ! command -v chromium >/dev/null && [ "$$(id -u)" = 0 ]; then apt-get update && apt-get install -y chromium; fi
 	$(BIN)/python -m pytest
 
 # The DDS tests (marker `ros`) STRESS_N times (default 5) with every core busy;

@@ -4,16 +4,19 @@ For each bag, ``OUT/<bag>/`` gets what ``arm_experiment`` writes for a run, by
 the same code (:func:`arm_graph.experiment.write_run`) on the run read back
 from the bag (:func:`arm_graph.bag_analysis.run_log_from_bag`): ``run.csv``,
 ``metrics.json`` (same keys, same definitions; ``wall_time`` is the recorded
-span of ``/joint_states``) and ``plot.png``; a supervised run also gets the
+span of ``/joint_states`` in a bag on wall-clock receive time, null in one on
+simulated time) and ``plot.png``; a supervised run also gets the
 ``variant_<joint>`` columns, ``decisions.csv`` and a row of the variant in
 force per joint in the plot. Several bags also give ``OUT/comparison.png``
 (end-effector error of each) and ``OUT/summary.md`` / ``OUT/summary.csv``.
 
-``--csv`` also exports every topic as ``OUT/<bag>/topics/<topic>.csv``: one row
-per message (``log_time_ns`` first), one column per field, nested fields
-joined with ``.``, arrays by index, and ``diagnostic_msgs/KeyValue`` lists by
-key (``status.0.values.power``), so pandas or a spreadsheet reads a run without
-ROS. ``--foxglove DIR`` writes a copy of one bag with ``/tf`` and
+``--csv`` also exports every topic as ``OUT/<bag>/topics/<topic>.csv`` and
+``<topic>.parquet`` (:mod:`arm_graph.topic_export`): one row per message, ``t``
+(simulated time, s) and ``log_time_ns`` first, one column per field, joint
+arrays by joint (``joint_2.effort``), units in the Parquet schema, so pandas,
+PlotJuggler or a spreadsheet reads a run without ROS. ``--html`` also writes ``OUT/<bag>/report.html`` (:mod:`arm_graph.html_report`): one
+self-contained page with the metrics, interactive time plots and a 3-D
+animation of the arm. ``--foxglove DIR`` writes a copy of one bag with ``/tf`` and
 ``/tf_static`` added (:mod:`arm_graph.foxglove`).
 
 Exit status: 0 when every bag was reported, 2 for a bag that cannot be read
@@ -32,65 +35,19 @@ from .bag_analysis import run_identity, run_log_from_bag
 PROG = "arm_bag_report"
 
 
-def _flatten(value, prefix: str, row: dict) -> None:
-    if isinstance(value, (bytes, bytearray)):
-        row[prefix] = value.hex()
-    elif isinstance(value, (list, tuple)):
-        if value and all(_is_key_value(v) for v in value):
-            for kv in value:
-                row[f"{prefix}.{kv.key}"] = kv.value
-        else:
-            for i, v in enumerate(value):
-                _flatten(v, f"{prefix}.{i}", row)
-    elif hasattr(value, "__slots__") and not isinstance(value, (str, int, float, bool)):
-        for name in value.__slots__:
-            _flatten(getattr(value, name), f"{prefix}.{name}" if prefix else name, row)
-    elif isinstance(value, float):
-        # repr: float64 fields read back bit-exactly.
-        row[prefix] = repr(value)
-    else:
-        row[prefix] = value
-
-
-def _is_key_value(v) -> bool:
-    return getattr(v, "__slots__", None) is not None and list(v.__slots__) == ["key", "value"]
-
-
-def flat_row(message) -> dict:
-    """One decoded message as ``{field.path: value}``."""
-    row: dict = {}
-    _flatten(message, "", row)
-    return row
-
-
-def topic_file_name(topic: str) -> str:
-    return topic.strip("/").replace("/", "__") + ".csv"
-
-
-def export_topics(bag: dict, folder: Path) -> list[Path]:
-    """``folder/<topic>.csv`` for every topic of a read bag; the files written."""
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    for topic, messages in sorted(bag.items()):
-        rows = [{"log_time_ns": t, **flat_row(m)} for t, m in messages]
-        columns = list(dict.fromkeys(key for row in rows for key in row)) or ["log_time_ns"]
-        path = folder / topic_file_name(topic)
-        with path.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=columns, lineterminator="\n")
-            writer.writeheader()
-            writer.writerows(rows)
-        written.append(path)
-    return written
-
-
 def _custom_data(path) -> dict:
     path = Path(path)
     return (read_metadata(path).get("custom_data") or {}) if path.is_dir() else {}
 
 
-def _recorded_span(bag: dict) -> float | None:
+def _recorded_span(bag: dict, custom_data: dict) -> float | None:
+    """The wall-clock span of ``/joint_states``; None for a bag logged on simulated time (it has none)."""
     from arm_interfaces import topics
 
+    from .sim_time import SIM_TIME, TIME_BASIS_KEY
+
+    if custom_data.get(TIME_BASIS_KEY) == SIM_TIME:
+        return None
     times = [t for t, _ in bag.get(topics.JOINT_STATES, [])]
     return (max(times) - min(times)) / 1e9 if times else None
 
@@ -124,23 +81,36 @@ def completeness_warnings(bag: dict, log) -> list[str]:
     return out
 
 
-def report_bag(path, out: Path, csv_topics: bool = False) -> tuple[dict, object]:
+def report_bag(path, out: Path, csv_topics: bool = False, html: bool = False) -> tuple[dict, object]:
     """Write one bag's report into ``out``; (metrics, RunLog)."""
     from .experiment import DEFAULT_BAND, run_label, write_run
 
     bag = read_bag(path)
-    ident = run_identity(bag, _custom_data(path))
+    custom = _custom_data(path)
+    ident = run_identity(bag, custom)
     log = run_log_from_bag(path, ident["control_period"] or 0.01, bag=bag)
     scenario = ident["scenario"] or Path(path).name
     controller = ident["controller"] or "unknown"
     supervised = bool(log.decisions)
     label = run_label(controller, ident["supervisor"] if supervised else None)
-    metrics = write_run(log, out, scenario, label, band=DEFAULT_BAND, wall_time=_recorded_span(bag),
+    metrics = write_run(log, out, scenario, label, band=DEFAULT_BAND, wall_time=_recorded_span(bag, custom),
                         supervised=supervised,
                         title=run_title(scenario, controller, ident["supervisor"] if supervised else None,
                                         ident["mode"]))
     if csv_topics:
+        from .topic_export import export_topics
+
         export_topics(bag, out / "topics")
+    if html:
+        from arm_interfaces import topics
+        from stanford_arm_sim.urdf import stanford_arm_urdf
+
+        from .html_report import write_html
+
+        described = bag.get(topics.ROBOT_DESCRIPTION)
+        urdf = described[0][1].data if described else stanford_arm_urdf(len(log.joint_names))
+        write_html(log, metrics, urdf, out / "report.html",
+                   run_title(scenario, controller, ident["supervisor"] if supervised else None, ident["mode"]))
     for warning in completeness_warnings(bag, log):
         print(f"{PROG}: warning: {path}: {warning}; the columns and plots from it are incomplete",
               file=sys.stderr)
@@ -178,12 +148,25 @@ def write_comparison(results: list[tuple[str, dict, object]], out: Path) -> str:
     return table
 
 
+REPORT_EXAMPLES = """examples:
+  arm_bag_report bags/demo --out out/demo_report --html        # + report.html: open it in a browser
+  arm_bag_report bags/demo bags/load --out out/compare --csv   # + comparison, summary, topics/*.csv|parquet
+  arm_bag_report bags/demo --out out/demo_report --foxglove bags/demo_foxglove   # open that in Foxglove
+"""
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog=PROG, description="Metrics, plots and tables of recorded runs from their bags "
-                                 "(what arm_experiment writes for a run), a comparison of several, CSV exports.")
+                                 "(what arm_experiment writes for a run), a comparison of several, CSV exports.",
+                                 epilog=REPORT_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("bags", nargs="+", metavar="BAG", help="bag folders (or .mcap files)")
     ap.add_argument("--out", required=True, help="folder for the report (created; existing files are replaced)")
-    ap.add_argument("--csv", action="store_true", help="also export every topic as a flat CSV")
+    ap.add_argument("--csv", action="store_true",
+                    help="also export every topic as CSV and Parquet (OUT/<bag>/topics/): t in seconds of "
+                         "simulated time, columns by joint (joint_2.effort), units in the Parquet schema")
+    ap.add_argument("--html", action="store_true",
+                    help="also write OUT/<bag>/report.html: one self-contained page (metrics, interactive time "
+                         "plots, a 3-D animation of the arm), nothing fetched when it is viewed")
     ap.add_argument("--foxglove", default=None, metavar="DIR",
                     help="write a copy of the (one) bag with /tf and /tf_static into the new bag folder DIR")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
@@ -194,7 +177,7 @@ def main(argv=None) -> int:
     results, failed = [], False
     for name, path in zip(_folder_names(args.bags), args.bags):
         try:
-            metrics, log = report_bag(path, out / name, args.csv)
+            metrics, log = report_bag(path, out / name, args.csv, args.html)
         except (BagError, ValueError, KeyError, OSError) as e:
             print(f"{PROG}: error: {path}: {e}", file=sys.stderr)
             failed = True

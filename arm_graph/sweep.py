@@ -234,9 +234,38 @@ def table_rows(sweep: Sweep, results: list[RunResult | None]) -> list[dict]:
     return rows
 
 
-def write_table(rows: list[dict], out: Path) -> list[Path]:
+def provenance(sweep: Sweep) -> dict[str, str]:
+    """What ``results.parquet`` stores about where its rows come from (schema metadata): the spec's
+    text (``spec``), its ``base`` settings as JSON, and the commit of this package's checkout
+    (``commit``; '' outside a git checkout, ``-dirty`` appended when it has uncommitted changes)."""
+    import subprocess
+
+    import yaml
+
+    path = Path(sweep.source)
+    text = path.read_text() if path.is_file() else ""
+    try:
+        data = yaml.safe_load(text) if text else {}
+    except yaml.YAMLError:
+        data = {}
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+        commit = head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "") if head.returncode == 0 else ""
+    except (OSError, subprocess.TimeoutExpired):
+        commit = ""
+    base = data.get("base") if isinstance(data, dict) else None
+    return {"spec": text, "spec_path": path.name, "base": json.dumps(base or {}, sort_keys=True),
+            "commit": commit}
+
+
+def write_table(rows: list[dict], out: Path, metadata: dict[str, str] | None = None) -> list[Path]:
     """``results.csv`` (floats as the shortest text that parses back to the same double), and
-    ``results.parquet`` if pyarrow is installed; returns the files written."""
+    ``results.parquet`` if pyarrow is installed, ``metadata`` in its schema (:func:`provenance`);
+    returns the files written."""
     fields = list(dict.fromkeys(key for row in rows for key in row))
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
@@ -260,7 +289,10 @@ def write_table(rows: list[dict], out: Path) -> list[Path]:
             values = [None if v is None else _text(v) for v in values]
         columns[f] = values
     tmp = out / "results.parquet.part"
-    pq.write_table(pa.table(columns), tmp)
+    table = pa.table(columns)
+    if metadata:
+        table = table.replace_schema_metadata(metadata)
+    pq.write_table(table, tmp)
     os.replace(tmp, out / "results.parquet")
     return written + [out / "results.parquet"]
 
@@ -296,7 +328,7 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
 
 def finish(sweep: Sweep, out: Path, results, metric: str = DEFAULT_METRIC) -> list[dict]:
     rows = table_rows(sweep, results)
-    write_table(rows, out)
+    write_table(rows, out, provenance(sweep))
     from .sweep_plots import plot_sweep
 
     plot_sweep(sweep, rows, out / "plots", metric)
@@ -308,10 +340,18 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+SWEEP_EXAMPLES = """examples:
+  arm_sweep docs/sweeps/forgetting_noise.yaml --out out/sweep                 # a LocalCluster, one worker per core
+  arm_sweep docs/sweeps/forgetting_noise.yaml --out out/sweep --dry-run       # list the runs, run nothing
+  arm_sweep docs/sweeps/forgetting_noise.yaml --out out/sweep --scheduler tcp://10.0.0.1:8786
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Run the runs of a sweep spec (YAML) with the in-process engine, serially "
                 "or on Dask, and write one table with a row per run, plus plots. Resumable: finished runs "
-                "are skipped when the same command is run again.")
+                "are skipped when the same command is run again.", epilog=SWEEP_EXAMPLES,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("spec", type=Path, metavar="SPEC", help="sweep spec (YAML, see docs/sweeps/)")
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created if missing)")
     where = p.add_mutually_exclusive_group()

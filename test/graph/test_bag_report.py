@@ -9,7 +9,8 @@ import sys
 import pytest
 
 from arm_graph.bag import read_bag
-from arm_graph.bag_report import flat_row, run_title
+from arm_graph.bag_report import run_title
+from arm_graph.topic_export import flat_row
 from ros_harness import fresh_domain
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
@@ -35,7 +36,7 @@ def runs(tmp_path_factory):
                         "--quiet"], capture_output=True, text=True, timeout=300)
     assert e.returncode == 0, e.stdout + e.stderr
     r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(tmp / "supervised"), str(tmp / "pid"),
-                        "--out", str(tmp / "report"), "--csv"], capture_output=True, text=True, timeout=300)
+                        "--out", str(tmp / "report"), "--csv", "--html"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     return tmp, r
 
@@ -47,8 +48,8 @@ def test_metrics_variants_and_decisions_equal_arm_experiments(runs):
     expected = json.loads((expected_dir / "metrics.json").read_text())
     got = json.loads((got_dir / "metrics.json").read_text())
     assert set(got) == set(expected)
-    # wall_time: the engine's compute time there, the recorded span of the run here.
-    assert got["wall_time"] > 0
+    # wall_time: the engine's compute time there; a bag logged on simulated time has none.
+    assert got["wall_time"] is None and expected["wall_time"] > 0
     assert {k: v for k, v in got.items() if k != "wall_time"} == \
         {k: v for k, v in expected.items() if k != "wall_time"}
     assert expected["controller"] == "mrac2+rules" and any(expected["saturations"])   # nothing vacuous
@@ -84,8 +85,17 @@ def test_csv_export_is_one_row_per_message_one_column_per_field(runs):
     states = bag["/joint_states"]
     assert len(rows) == len(states)
     for row, (t, m) in zip(rows, states):
-        assert int(row["log_time_ns"]) == t and row["name.1"] == m.name[1]
-        assert [float(row[f"position.{i}"]) for i in range(3)] == list(m.position)   # bit-exact
+        assert int(row["log_time_ns"]) == t
+        assert float(row["t"]) == (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) / 1e9   # simulated s
+        assert [float(row[f"{j}.position"]) for j in m.name] == list(m.position)   # by joint, bit-exact
+    assert [float(r["t"]) for r in rows[:3]] == [0.0, 0.01, 0.02]
+    # Each controller sends its own joint: a column is one joint in every row.
+    with (folder / "joint_commands.csv").open() as f:
+        commands = list(csv.DictReader(f))
+    assert len(commands) == len(bag["/joint_commands"]) > 0
+    for row, (_, m) in zip(commands, bag["/joint_commands"]):
+        assert {k: v for k, v in row.items() if k.endswith(".effort") and v} == \
+            {f"{j}.effort": repr(e) for j, e in zip(m.name, m.effort)}
     with (folder / "arm_status.csv").open() as f:
         status = list(csv.DictReader(f))
     assert status[-1]["status.0.message"] == "finished"
@@ -94,6 +104,29 @@ def test_csv_export_is_one_row_per_message_one_column_per_field(runs):
     assert {p.name for p in folder.glob("*.csv")} >= {"supervisor__decisions.csv", "joint_1_controller__status.csv",
                                                        "robot_description.csv", "parameter_events.csv"}
     assert flat_row(states[0][1])["header.stamp.sec"] == 0
+
+
+def test_parquet_beside_each_csv_round_trips_in_pandas_with_units(runs):
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    tmp, _ = runs
+    folder = tmp / "report" / "supervised" / "topics"
+    csvs = sorted(folder.glob("*.csv"))
+    assert csvs and sorted(p.with_suffix(".csv") for p in folder.glob("*.parquet")) == csvs
+    for path in csvs:
+        df = pd.read_parquet(path.with_suffix(".parquet"))
+        assert list(df.columns) == list(pd.read_csv(path, nrows=0).columns), path
+    states = pd.read_parquet(folder / "joint_states.parquet")
+    from_csv = pd.read_csv(folder / "joint_states.csv")
+    for column in ("t", "joint_1.position", "joint_3.velocity", "joint_2.effort"):
+        assert states[column].tolist() == from_csv[column].tolist()   # the same doubles
+    units = states.attrs["units"]
+    assert (units["t"], units["joint_1.position"], units["joint_3.position"], units["joint_2.velocity"],
+            units["joint_1.effort"], units["joint_3.effort"]) == ("s", "rad", "m", "rad/s", "N m", "N")
+    assert pq.read_schema(folder / "joint_states.parquet").field("joint_3.velocity").metadata == {b"unit": b"m/s"}
+    reference = pd.read_parquet(folder / "reference.parquet")
+    assert reference.attrs["units"]["points.0.joint_2.accelerations"] == "rad/s^2"
 
 
 def test_titles_name_the_supervisor():
@@ -137,3 +170,52 @@ def test_a_bag_missing_a_controllers_messages_is_reported_as_incomplete(runs, tm
     full = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(source), "--out", str(tmp_path / "o2")],
                           capture_output=True, text=True, timeout=120)
     assert full.returncode == 0 and "warning" not in full.stderr, full.stderr
+
+
+def _chromium() -> str:
+    import shutil
+
+    found = shutil.which("chromium") or shutil.which("chromium-browser")
+    # Fails, never skips: `make test` installs Debian's chromium when it is missing (as root, as CI runs).
+    assert found, "no chromium on PATH: apt-get install -y chromium (make test does it as root)"
+    return found
+
+
+def _browse(page, *what, tmp_path=None) -> subprocess.CompletedProcess:
+    """Headless Chromium on ``page``, offline (every host name resolves to nothing), after 20 s of virtual
+    time for the scripts; WebGL on SwiftShader, as on a machine without a GPU."""
+    args = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+            "--use-angle=swiftshader", "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND",
+            "--window-size=1280,1400", "--virtual-time-budget=20000", f"--user-data-dir={tmp_path / 'profile'}",
+            *what, page.as_uri()]
+    r = subprocess.run(args, capture_output=True, text=True, timeout=240, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r
+
+
+def test_the_html_report_renders_offline_in_headless_chromium_with_its_plots_and_the_arm(runs, tmp_path):
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    from arm_graph.html_report import ARM_COLOR
+
+    tmp, _ = runs
+    page = tmp / "report" / "supervised" / "report.html"
+    text = page.read_text()
+    assert "<script src=" not in text and "<link " not in text   # everything embedded
+    dom = _browse(page, "--dump-dom", tmp_path=tmp_path).stdout
+    plots = dom[dom.index('id="timeplots"'):]
+    # 3 joints x (y, y_d, error, applied effort, command) + 3 variants + 3 decision series, drawn as SVG.
+    assert plots.count('class="trace scatter') == 21, plots.count('class="trace scatter')
+    arm = dom[dom.index('id="arm3d"'):dom.index('id="metrics"')]
+    assert "<canvas" in arm and "gl-container" in arm
+    assert 'id="metrics"' in dom and ">rms_ee_error<" in dom
+    shot = tmp_path / "shot.png"
+    _browse(page, f"--screenshot={shot}", tmp_path=tmp_path)
+    pixels = (mpimg.imread(shot)[:, :, :3] * 255).round()
+    arm_rgb = np.array([int(ARM_COLOR[i:i + 2], 16) for i in (1, 3, 5)])
+    drawn = np.all(np.abs(pixels - arm_rgb) < 40, axis=2)
+    # The arm's links, drawn in the WebGL canvas in a colour nothing else on the page uses.
+    assert drawn.sum() > 300, drawn.sum()
+    rows = np.flatnonzero(drawn.any(axis=1))
+    assert rows.max() < 700   # in the 3-D view at the top of the page

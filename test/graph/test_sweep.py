@@ -196,6 +196,21 @@ def test_parquet_holds_the_csv(serial_sweep):
     assert t["rms_ee_error"] == [float(r["rms_ee_error"]) for r in table]
 
 
+def test_parquet_stores_the_spec_its_base_settings_and_the_commit(serial_sweep):
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    _, spec, out = serial_sweep
+    meta = {k.decode(): v.decode() for k, v in pq.read_schema(out / "results.parquet").metadata.items()}
+    assert meta["spec"] == spec.read_text() and yaml.safe_load(meta["spec"]) == SMALL
+    assert json.loads(meta["base"]) == SMALL["base"]
+    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                          cwd=Path(__file__).parent).stdout.strip()
+    assert meta["commit"].removesuffix("-dirty") == head and len(head) == 40
+    df = pd.read_parquet(out / "results.parquet")   # what a pandas user does
+    assert list(df["key"]) == [r["key"] for r in rows(out)]
+
+
 def test_a_run_is_the_engine_run(serial_sweep):
     """The row of a run equals arm_experiment's metrics of the same configuration, computed directly."""
     from arm_graph.experiment import run_metrics

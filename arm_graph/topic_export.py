@@ -1,0 +1,195 @@
+"""Every topic of a bag as a table pandas, PlotJuggler or a spreadsheet loads: CSV and Parquet.
+
+One row per message, in log-time order. The first columns are ``t``, the
+simulated time of the message in seconds (its header stamp t_k = k T; for
+``/clock`` its value; for a message without a header the last ``/clock``
+recorded before it, which in a bag on simulated time is its log time) and
+``log_time_ns``, the bag's log time. Then one column per field: nested
+fields joined with ``.``, arrays by index, ``diagnostic_msgs/KeyValue`` lists
+by key (``status.0.values.power``), and the arrays that run parallel to a
+message's joint names (``sensor_msgs/JointState``'s ``name``,
+``trajectory_msgs/JointTrajectory``'s ``joint_names``) by joint:
+``joint_2.effort``, ``points.0.joint_2.positions``. So a column means one
+joint in every row, also on ``/joint_commands``, where each controller sends
+its own joint.
+
+The CSV writes floats as the shortest text that parses back to the same
+double. The Parquet file beside it holds the same columns, typed, with each
+column's unit in its field metadata (``unit``: ``s``, ``rad``, ``m/s``,
+``N m``, ``V`` for the efforts of a run on the DC-motor actuator, ...) and all
+of them in the schema metadata, under ``units`` and under ``PANDAS_ATTRS``,
+which pandas reads back as ``DataFrame.attrs["units"]``.
+"""
+from __future__ import annotations
+
+import bisect
+import csv
+import json
+import os
+from pathlib import Path
+
+from arm_interfaces import topics
+from stanford_arm_sim.dh import STANFORD_DH
+
+from .bag_analysis import node_parameters
+
+# The fields that carry joint values, and their unit per joint kind; the effort's depends on the actuator.
+_UNITS = {
+    "revolute": {"position": "rad", "positions": "rad", "velocity": "rad/s", "velocities": "rad/s",
+                 "accelerations": "rad/s^2", "effort": "N m"},
+    "prismatic": {"position": "m", "positions": "m", "velocity": "m/s", "velocities": "m/s",
+                  "accelerations": "m/s^2", "effort": "N"},
+}
+_FIXED_UNITS = {"t": "s", "log_time_ns": "ns"}
+JOINT_KINDS = {link.name: link.kind for link in STANFORD_DH}
+
+
+def _is_key_value(v) -> bool:
+    return getattr(v, "__slots__", None) is not None and list(v.__slots__) == ["key", "value"]
+
+
+def _is_message(v) -> bool:
+    return hasattr(v, "__slots__") and not isinstance(v, (str, int, float, bool))
+
+
+def _names(message) -> list[str] | None:
+    """The joint names the arrays of ``message`` run parallel to (None: it has none)."""
+    for field in ("name", "joint_names"):
+        names = getattr(message, field, None)
+        if isinstance(names, (list, tuple)) and names and all(isinstance(n, str) for n in names):
+            return list(names)
+    return None
+
+
+def _flatten(value, prefix: str, row: dict, names: list[str] | None) -> None:
+    if isinstance(value, (bytes, bytearray)):
+        row[prefix] = value.hex()
+    elif isinstance(value, (list, tuple)):
+        if value and all(_is_key_value(v) for v in value):
+            for kv in value:
+                row[f"{prefix}.{kv.key}"] = kv.value
+        elif names and len(value) == len(names) and all(isinstance(v, (int, float)) for v in value):
+            head, _, field = prefix.rpartition(".")
+            for joint, v in zip(names, value):
+                row[f"{head}.{joint}.{field}" if head else f"{joint}.{field}"] = v
+        else:
+            for i, v in enumerate(value):
+                _flatten(v, f"{prefix}.{i}", row, names)
+    elif _is_message(value):
+        own = _names(value) or names
+        for name in value.__slots__:
+            field_value = getattr(value, name)
+            if own is not None and name in ("name", "joint_names") and _names(value) is not None:
+                continue   # the names are in the column names
+            _flatten(field_value, f"{prefix}.{name}" if prefix else name, row, own)
+    else:
+        row[prefix] = value
+
+
+def flat_row(message) -> dict:
+    """One decoded message as ``{field.path: value}``, joint arrays by joint name (``joint_2.effort``)."""
+    row: dict = {}
+    _flatten(message, "", row, None)
+    return row
+
+
+def _stamp_ns(message) -> int | None:
+    stamp = getattr(getattr(message, "header", None), "stamp", None)
+    if stamp is None:
+        stamp = getattr(message, "clock", None)
+    if stamp is None or not hasattr(stamp, "nanosec"):
+        return None
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def unit_of(column: str, effort_unit: dict[str, str]) -> str:
+    """The unit of an exported column ('' when it has none)."""
+    if column in _FIXED_UNITS:
+        return _FIXED_UNITS[column]
+    parts = column.split(".")
+    if len(parts) >= 2 and parts[-2] in JOINT_KINDS:
+        joint, field = parts[-2], parts[-1]
+        if field == "effort":
+            return effort_unit.get(joint, "")
+        return _UNITS[JOINT_KINDS[joint]].get(field, "")
+    if parts[-2:] == ["stamp", "sec"]:
+        return "s"
+    if parts[-2:] == ["stamp", "nanosec"]:
+        return "ns"
+    return ""
+
+
+def effort_units(bag: dict) -> dict[str, str]:
+    """joint -> unit of its effort: the joint torque (N m, N on the prismatic joint), or the armature
+    voltage (V) when the simulator ran its DC-motor actuator (``actuator`` parameter)."""
+    actuator = node_parameters(bag).get(topics.SIM_NODE, {}).get("actuator")
+    return {j: "V" if actuator == "dc_motor" else _UNITS[kind]["effort"] for j, kind in JOINT_KINDS.items()}
+
+
+def topic_file_name(topic: str, suffix: str = ".csv") -> str:
+    return topic.strip("/").replace("/", "__") + suffix
+
+
+def _text(v) -> str:
+    if v is None:
+        return ""
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def _rows(bag: dict, topic: str, clock: list[tuple[int, int]]) -> list[dict]:
+    clock_times = [c[0] for c in clock]
+    rows = []
+    for log_time, m in bag[topic]:
+        t_ns = _stamp_ns(m)
+        if t_ns is None:
+            i = bisect.bisect_right(clock_times, log_time) - 1
+            t_ns = clock[i][1] if i >= 0 else 0
+        rows.append({"t": t_ns / 1e9, "log_time_ns": log_time, **flat_row(m)})
+    return rows
+
+
+def _parquet(rows: list[dict], columns: list[str], units: dict[str, str], path: Path, topic: str) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fields, arrays = [], []
+    for c in columns:
+        values = [row.get(c) for row in rows]
+        kinds = {type(v) for v in values if v is not None}
+        if kinds == {bool}:
+            kind = pa.bool_()
+        elif kinds == {int}:
+            kind = pa.int64()
+        elif kinds and kinds <= {int, float}:
+            kind, values = pa.float64(), [None if v is None else float(v) for v in values]
+        else:
+            kind, values = pa.string(), [None if v is None else str(v) for v in values]
+        fields.append(pa.field(c, kind, metadata={"unit": units[c]} if units[c] else None))
+        arrays.append(pa.array(values, type=kind))
+    shown = {c: u for c, u in units.items() if u}
+    schema = pa.schema(fields, metadata={"units": json.dumps(shown), "topic": topic,
+                                         "PANDAS_ATTRS": json.dumps({"units": shown, "topic": topic})})
+    tmp = path.with_name(path.name + ".part")
+    pq.write_table(pa.Table.from_arrays(arrays, schema=schema), tmp)
+    os.replace(tmp, path)
+
+
+def export_topics(bag: dict, folder: Path) -> list[Path]:
+    """``folder/<topic>.csv`` and ``folder/<topic>.parquet`` for every topic of a read bag; the files written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    clock = sorted((log_time, _stamp_ns(m)) for log_time, m in bag.get(topics.CLOCK, []))
+    efforts = effort_units(bag)
+    written = []
+    for topic in sorted(bag):
+        rows = _rows(bag, topic, clock)
+        columns = list(dict.fromkeys(key for row in [{"t": 0, "log_time_ns": 0}, *rows] for key in row))
+        units = {c: unit_of(c, efforts) for c in columns}
+        path = folder / topic_file_name(topic)
+        with path.open("w", newline="") as f:
+            writer = csv.writer(f, lineterminator="\n")
+            writer.writerow(columns)
+            writer.writerows([_text(row.get(c)) for c in columns] for row in rows)
+        parquet = folder / topic_file_name(topic, ".parquet")
+        _parquet(rows, columns, units, parquet, topic)
+        written += [path, parquet]
+    return written
