@@ -58,12 +58,24 @@ def _log_times(bag: Path) -> tuple[dict, dict, dict]:
     return times, stamps, custom
 
 
+RUN = ("--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules", "--duration", "0.5",
+       "--drop-late-events")
+
+
+@pytest.fixture(scope="module")
+def lockstep(tmp_path_factory):
+    """The same lockstep run recorded uncompressed and with zstd chunk compression."""
+    tmp = tmp_path_factory.mktemp("sim_time")
+    _launch(tmp / "plain", *RUN)
+    _launch(tmp / "zstd", *RUN, "--compress", "zstd")
+    return tmp
+
+
 @pytest.mark.ros
-def test_a_lockstep_bag_is_logged_on_simulated_time_stepping_by_exactly_t(tmp_path):
-    bag = tmp_path / "lockstep"
-    _launch(bag, "--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules",
-            "--duration", "0.5", "--drop-late-events")
-    times, stamps, custom = _log_times(bag)
+@pytest.mark.parametrize("name", ["plain", "zstd"])
+def test_a_lockstep_bag_is_logged_on_simulated_time_stepping_by_exactly_t(lockstep, name):
+    bag = lockstep / name
+    times, stamps, custom = _log_times(bag)   # rosbags reads the zstd chunks too
     assert custom["time_basis"] == "sim_time" and custom["run_status"] == "finished"
     samples = sorted(set(times["/joint_states"]))
     assert samples == [k * T_NS for k in range(51)]   # 0, T, ..., 50 T: steps of exactly T
@@ -83,3 +95,36 @@ def test_a_realtime_bag_keeps_wall_clock_receive_times(tmp_path):
     assert custom["time_basis"] == "receive_time"
     assert all(t > 1_600_000_000 * 10**9 for t in times["/joint_states"])   # seconds since 1970
     assert all(s < 10**9 for _, s in stamps["/joint_states"])              # stamped t_k = k T from 0
+
+
+@pytest.mark.ros
+def test_a_zstd_bag_is_smaller_and_every_tool_reads_it_as_the_uncompressed_one(lockstep, tmp_path):
+    from mcap.reader import make_reader
+
+    from arm_graph.bag import mcap_file, read_bag
+    from arm_graph.bag_info import describe
+    from arm_graph.playback import load_playback
+
+    plain, zstd = lockstep / "plain", lockstep / "zstd"
+    with open(mcap_file(zstd), "rb") as f:
+        assert {c.compression for c in make_reader(f).get_summary().chunk_indexes} == {"zstd"}
+    assert describe(zstd)["compression"] == "zstd" and describe(plain)["compression"] == ""
+    assert mcap_file(zstd).stat().st_size < mcap_file(plain).stat().st_size / 2
+    # The same messages, byte for byte, per topic (lockstep: the same run).
+    a, b = read_bag(plain), read_bag(zstd)
+    assert a.keys() == b.keys() and len(a["/joint_states"]) == 51
+    assert [m.position for _, m in a["/joint_states"]] == [m.position for _, m in b["/joint_states"]]
+    # What the player would publish; /rosout and /parameter_events differ from run to run.
+    played = [[(m.offset_ns, m.topic, m.data) for m in load_playback(bag, ["/joint_states", "/reference"]).messages]
+              for bag in (plain, zstd)]
+    assert played[0] == played[1] and len(played[0]) == 51 * 2 + 51   # /clock comes along
+    for name in ("plain", "zstd"):
+        r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(lockstep / name), "--out",
+                            str(tmp_path / name), "--foxglove", str(tmp_path / f"{name}_foxglove")],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        r = subprocess.run([sys.executable, "-m", "arm_graph.bag_repair", str(lockstep / name)],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+    assert (tmp_path / "zstd" / "zstd" / "run.csv").read_text() == (tmp_path / "plain" / "plain" / "run.csv").read_text()
+    assert read_bag(tmp_path / "zstd_foxglove").keys() == read_bag(tmp_path / "plain_foxglove").keys()
