@@ -7,7 +7,8 @@ them, :func:`nn_controllers.engine.run_closed_loop`, then
 alone. Three ways to run them (:func:`run_many`):
 
 * ``--workers N``: a Dask ``LocalCluster`` of N single-threaded worker
-  processes on the loopback interface, no dashboard (default: one per core);
+  processes on the loopback interface (default: one per core), no dashboard
+  unless ``--dashboard`` asks for it (its link is printed);
 * ``--scheduler ADDRESS``: an existing Dask cluster (``tcp://host:8786``); the
   workers need this package installed;
 * ``--serial``: no Dask, one run after the other in this process.
@@ -105,7 +106,8 @@ def execute(run: RunSpec, save_run: bool = False) -> RunResult:
 
 # -- execution --------------------------------------------------------------------------
 def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, serial: bool = False,
-             save_runs: bool = False, imports=(), on_result=None, client=None) -> list[RunResult]:
+             save_runs: bool = False, imports=(), on_result=None, client=None,
+             dashboard: str | None = None) -> list[RunResult]:
     """Run ``runs`` (RunSpecs) and return their results in the same order.
 
     ``serial``: in this process; else on ``scheduler`` (an address) or on a new
@@ -113,7 +115,19 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
     (:mod:`.sweep_dask`). Identical configurations run once. ``on_result(i,
     result)`` is called as each run ``i`` (its first index) finishes, in
     completion order; ``imports``: modules every worker imports first; ``client``: an
-    open Dask Client to run on instead (left open).
+    open Dask Client to run on instead (left open); ``dashboard``: the new LocalCluster's
+    dashboard address (``127.0.0.1:8787``; None: no dashboard). A scheduler without
+    workers is warned about on stderr (the runs wait for one).
+
+    From Python, on a cluster of your own::
+
+        from distributed import Client
+        from arm_graph.sweep import run_many
+        from arm_graph.sweep_spec import load_spec
+
+        with Client("tcp://10.0.0.1:8786") as client:
+            results = run_many(load_spec("docs/sweeps/forgetting_noise.yaml").runs, client=client)
+        rows = [r.metrics for r in results]   # RunResult: key, status, error, metrics, ...
     """
     keys = [r.key() for r in runs]
     first = {}
@@ -135,7 +149,7 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
 
         run_on_dask(todo, execute, save_runs, arrived, workers=workers or os.cpu_count() or 1,
                     scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text),
-                    client=client)
+                    client=client, dashboard=dashboard)
     return [results[k] for k in keys]
 
 
@@ -299,7 +313,7 @@ def write_table(rows: list[dict], out: Path, metadata: dict[str, str] | None = N
 
 # -- the command ---------------------------------------------------------------------------
 def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, serial=False, save_runs=False,
-                  progress=False) -> tuple[list[RunResult | None], int]:
+                  progress=False, dashboard=None) -> tuple[list[RunResult | None], int]:
     """Run the runs of ``sweep`` not yet stored in ``out`` and store them; returns every run's
     result (in spec order) and how many ran now."""
     keys = [r.key() for r in sweep.runs]
@@ -320,7 +334,7 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
 
         try:
             run_many(missing, workers=workers, scheduler=scheduler, serial=serial, save_runs=save_runs,
-                     imports=sweep.imports, on_result=arrived)
+                     imports=sweep.imports, on_result=arrived, dashboard=dashboard)
         finally:
             bar.close()
     return [done.get(k) for k in keys], unique_missing
@@ -358,6 +372,9 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: one per core)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.1:8786")
     where.add_argument("--serial", action="store_true", help="no Dask: every run in this process, in order")
+    p.add_argument("--dashboard", nargs="?", const="127.0.0.1:8787", default=None, metavar="ADDRESS",
+                   help="serve the LocalCluster's Dask dashboard (default address 127.0.0.1:8787) and print "
+                        "its link; with --scheduler, print that scheduler's link (off by default)")
     p.add_argument("--save-runs", action="store_true", help="keep each run's run.csv (OUT/runs/<key>.csv)")
     p.add_argument("--metric", default=DEFAULT_METRIC, metavar="NAME", help="metric of the plots (default %(default)s)")
     p.add_argument("--dry-run", action="store_true", help="check the spec and list the runs; run nothing")
@@ -372,6 +389,9 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    if args.dashboard and args.serial:
+        print(f"{PROG}: error: --dashboard needs Dask (not --serial)", file=sys.stderr)
+        return 2
     if args.workers is not None and args.workers < 1:
         print(f"{PROG}: error: --workers must be at least 1, got {args.workers}", file=sys.stderr)
         return 2
@@ -393,7 +413,8 @@ def main(argv=None) -> int:
     progress = not args.quiet and sys.stderr.isatty()
     try:
         results, ran = sweep_results(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
-                                     serial=args.serial, save_runs=args.save_runs, progress=progress)
+                                     serial=args.serial, save_runs=args.save_runs, progress=progress,
+                                     dashboard=args.dashboard)
     except ConnectionError as exc:  # --scheduler: nobody there
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import sys
 
 import dask
 
@@ -27,9 +28,17 @@ class ImportModules(WorkerPlugin):
             importlib.import_module(module)
 
 
-def local_cluster(workers: int) -> LocalCluster:
+def _stderr(line: str) -> None:
+    print(f"arm_sweep: {line}", file=sys.stderr, flush=True)
+
+
+def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
     """``workers`` single-threaded worker processes (each with a nanny that restarts it if it
-    dies), on 127.0.0.1 only, no dashboard."""
+    dies), on 127.0.0.1 only; no dashboard unless ``dashboard`` names its address
+    (``127.0.0.1:8787``; it needs bokeh, pinned)."""
+    if dashboard:
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=dashboard, silence_logs=logging.ERROR)
     # The scheduler serves HTTP (health, metrics) even without a dashboard; by default on port
     # 8787, taken by whichever cluster came first: any free port, on loopback too.
     # Without a dashboard nobody reads the workers' statistical profile, which samples the
@@ -40,17 +49,30 @@ def local_cluster(workers: int) -> LocalCluster:
                             silence_logs=logging.ERROR)
 
 
+def warn_if_no_workers(client, where: str, say=_stderr) -> bool:
+    """Say so when the scheduler of ``client`` has no worker (the runs would wait for one in
+    silence); True if it has none."""
+    if client.scheduler_info().get("workers"):
+        return False
+    address = client.scheduler.address
+    say(f"warning: the Dask scheduler {where} has no workers; the runs wait until one connects "
+        f"(start one with: dask worker {address})")
+    return True
+
+
 def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,
-                imports=(), lost, client=None) -> None:
+                imports=(), lost, client=None, dashboard: str | None = None, say=_stderr) -> None:
     """Submit ``execute(run, save_runs)`` for every ``(key, run)`` of ``todo`` and call
     ``arrived(key, result)`` as each completes; a task that never returned (its worker died
     past Dask's retries, the cluster went away) arrives as ``lost(key, text)``. ``client``:
     an open Client to use (it stays open); else one on ``scheduler`` or on a new
-    LocalCluster of ``workers``, both closed at the end."""
+    LocalCluster of ``workers``, both closed at the end. ``dashboard``: the LocalCluster's
+    dashboard address (None: none); its link is said, as is a scheduler without workers."""
     if client is not None:
+        warn_if_no_workers(client, f"of the client at {client.scheduler.address}", say)
         _submit(client, todo, execute, save_runs, arrived, imports, lost)
         return
-    cluster = None if scheduler else local_cluster(workers)
+    cluster = None if scheduler else local_cluster(workers, dashboard)
     try:
         try:
             own = Client(scheduler or cluster)
@@ -58,6 +80,12 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
             raise ConnectionError(f"cannot reach the Dask scheduler at {scheduler}: "
                                   f"{' '.join(str(exc).split())}") from None
         with own:
+            if dashboard or scheduler:
+                link = own.dashboard_link if dashboard else None
+                if link:
+                    say(f"dashboard: {link}")
+            if scheduler:
+                warn_if_no_workers(own, f"at {scheduler}", say)
             _submit(own, todo, execute, save_runs, arrived, imports, lost)
     finally:
         if cluster is not None:

@@ -248,6 +248,54 @@ def test_an_existing_scheduler_gives_the_same_table(serial_sweep, tmp_path):
     assert (tmp_path / "out" / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
 
 
+def test_a_scheduler_without_workers_is_warned_about_and_the_runs_wait_for_one(tmp_path):
+    import threading
+
+    from arm_graph.sweep_dask import local_cluster
+
+    spec = write_spec(tmp_path / "one.yaml", {**SMALL, "axes": {"mrac.forgetting": [0.9]}, "repeats": 1})
+    cluster = local_cluster(0)
+    try:
+        proc = subprocess.Popen([ARM_SWEEP, str(spec), "--out", str(tmp_path / "out"), "--scheduler",
+                                 cluster.scheduler_address, "--quiet"], stderr=subprocess.PIPE, text=True)
+        first = []
+        reader = threading.Thread(target=lambda: first.append(proc.stderr.readline()), daemon=True)
+        reader.start()
+        reader.join(120)
+        assert first and first[0].startswith("arm_sweep: warning: the Dask scheduler at tcp://127.0.0.1:") \
+            and f"no workers; the runs wait until one connects (start one with: dask worker " \
+                f"{cluster.scheduler_address})" in first[0], first
+        cluster.scale(1)
+        _, rest = proc.communicate(timeout=240)
+        assert proc.returncode == 0, rest
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        cluster.close()
+    assert len(rows(tmp_path / "out")) == 1
+
+
+def test_the_dashboard_is_opt_in(tmp_path):
+    import urllib.error
+    import urllib.request
+
+    from arm_graph.sweep_dask import local_cluster
+
+    for dashboard in (None, "127.0.0.1:0"):
+        cluster = local_cluster(1, dashboard)
+        try:
+            if dashboard is None:   # the scheduler's HTTP server (health, metrics) has no dashboard
+                with pytest.raises(urllib.error.HTTPError, match="404"):
+                    urllib.request.urlopen(cluster.dashboard_link, timeout=60)
+                continue
+            with urllib.request.urlopen(cluster.dashboard_link, timeout=60) as page:   # bokeh serves it
+                assert page.status == 200 and b"Dask" in page.read()
+        finally:
+            cluster.close()
+    assert main([str(write_spec(tmp_path / "s.yaml", SMALL)), "--out", str(tmp_path / "o"), "--serial",
+                 "--dashboard"]) == 2
+
+
 def test_bad_worker_count_is_refused(tmp_path, capsys):
     spec = write_spec(tmp_path / "s.yaml", SMALL)
     assert main([str(spec), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
