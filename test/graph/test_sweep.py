@@ -275,6 +275,23 @@ def test_a_scheduler_without_workers_is_warned_about_and_the_runs_wait_for_one(t
     assert len(rows(tmp_path / "out")) == 1
 
 
+def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
+    from distributed import Client
+
+    from arm_graph.sweep import run_many
+    from arm_graph.sweep_dask import local_cluster
+
+    _, spec, serial_out = serial_sweep
+    cluster = local_cluster(1)
+    try:
+        with Client(cluster.scheduler_address) as client:
+            results = run_many(load_spec(spec).runs, client=client)
+            assert client.status == "running"   # left open
+    finally:
+        cluster.close()
+    assert [r.metrics["rms_ee_error"] for r in results] == [float(r["rms_ee_error"]) for r in rows(serial_out)]
+
+
 def test_the_dashboard_is_opt_in(tmp_path):
     import urllib.error
     import urllib.request
