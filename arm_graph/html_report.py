@@ -165,3 +165,67 @@ def write_html(log, metrics: dict, urdf: str, path: str | Path, title: str) -> P
     tmp.write_text(page)
     tmp.replace(path)
     return path
+
+
+SWEEP_PAGE = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
+<style>body {{ font-family: sans-serif; margin: 1em 2em; }} table {{ border-collapse: collapse; font-size: 80%; }}
+th, td {{ border: 1px solid #ccc; padding: 2px 6px; text-align: right; }}</style>
+<script type="text/javascript">{plotly}</script></head>
+<body><h1>{title}</h1>
+{plots}
+<h2>runs</h2>
+{table}
+</body></html>
+"""
+
+
+def sweep_figure(sweep, rows: list[dict], metric: str):
+    """``metric`` against each numeric axis (every finished run, its axis value on x; hover: the run),
+    and, over repeats or noise seeds, a box per value of the first axis."""
+    import math
+
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    from .sweep_spec import SEED_AXES
+
+    used = [r for r in rows if r["status"] == "finished" and isinstance(r.get(metric), (int, float))
+            and math.isfinite(r[metric])]
+    axes = sweep.numeric_axes
+    seeded = sweep.repeats > 1 or any(a in SEED_AXES for a in sweep.axes)
+    titles = [f"{metric} vs {a}" for a in axes] + ([f"{metric} over repeats"] if seeded else [])
+    fig = make_subplots(rows=max(len(titles), 1), cols=1, subplot_titles=titles or [metric])
+    for i, axis in enumerate(axes):
+        fig.add_trace(go.Scatter(x=[r[axis] for r in used], y=[r[metric] for r in used], mode="markers",
+                                 name=f"runs vs {axis}", text=[f"run {r['run']} ({r['key']})" for r in used]),
+                      row=i + 1, col=1)
+        fig.update_xaxes(title_text=axis, row=i + 1, col=1)
+    if seeded:
+        others = [a for a in sweep.axes if a not in SEED_AXES]
+        first = others[0] if others else None
+        for g in sorted({r[first] for r in used}, key=str) if first else [None]:
+            fig.add_trace(go.Box(y=[r[metric] for r in used if first is None or r[first] == g],
+                                 name="all" if g is None else f"{first} = {g}"), row=len(titles), col=1)
+    if not titles:
+        fig.add_trace(go.Bar(x=[r["run"] for r in used], y=[r[metric] for r in used], name=metric))
+    fig.update_yaxes(title_text=metric)
+    fig.update_layout(height=380 * max(len(titles), 1), showlegend=False)
+    return fig
+
+
+def write_sweep_html(sweep, rows: list[dict], metric: str, path: str | Path) -> Path:
+    """One self-contained page of a sweep: its plots (interactive) and its table, row per run."""
+    from plotly.offline import get_plotlyjs
+
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
+    body = "".join("<tr>" + "".join(f"<td>{_cell(row.get(c))}</td>" for c in columns) + "</tr>" for row in rows)
+    plots = sweep_figure(sweep, rows, metric).to_html(full_html=False, include_plotlyjs=False, div_id="sweepplots",
+                                                       config={"displaylogo": False})
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(SWEEP_PAGE.format(title=html.escape(f"sweep {sweep.name}: {metric}"), plotly=get_plotlyjs(),
+                                     plots=plots, table=f'<table id="runs"><tr>{head}</tr>{body}</table>'))
+    tmp.replace(path)
+    return path

@@ -26,7 +26,9 @@ alone. Three ways to run them (:func:`run_many`):
   ``metrics.json`` (per-joint lists in ``<metric>_<joint>`` columns; no wall
   time, so the table is the same bit for bit on any worker count);
 * ``plots/``: the metric (``--metric``, default ``rms_ee_error``) against each
-  numeric axis, a heatmap over the first two, box plots over repeats.
+  numeric axis, a heatmap over the first two, box plots over repeats;
+* ``report.html`` with ``--html``: those plots, interactive, and the table, in
+  one self-contained page (:func:`.html_report.write_sweep_html`).
 
 A run that raises is a row with status ``error`` and its message (stored: it
 fails the same way again). A run whose worker died is ``lost`` and not stored,
@@ -340,12 +342,16 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
     return [done.get(k) for k in keys], unique_missing
 
 
-def finish(sweep: Sweep, out: Path, results, metric: str = DEFAULT_METRIC) -> list[dict]:
+def finish(sweep: Sweep, out: Path, results, metric: str = DEFAULT_METRIC, html: bool = False) -> list[dict]:
     rows = table_rows(sweep, results)
     write_table(rows, out, provenance(sweep))
     from .sweep_plots import plot_sweep
 
     plot_sweep(sweep, rows, out / "plots", metric)
+    if html:
+        from .html_report import write_sweep_html
+
+        write_sweep_html(sweep, rows, metric, out / "report.html")
     return rows
 
 
@@ -377,6 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "its link; with --scheduler, print that scheduler's link (off by default)")
     p.add_argument("--save-runs", action="store_true", help="keep each run's run.csv (OUT/runs/<key>.csv)")
     p.add_argument("--metric", default=DEFAULT_METRIC, metavar="NAME", help="metric of the plots (default %(default)s)")
+    p.add_argument("--html", action="store_true",
+                   help="also write OUT/report.html: the plots (interactive) and the table in one "
+                        "self-contained page")
     p.add_argument("--dry-run", action="store_true", help="check the spec and list the runs; run nothing")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     return p
@@ -422,12 +431,12 @@ def main(argv=None) -> int:
         keys = [r.key() for r in sweep.runs]
         found = ResultStore(args.out).load()
         results = [found.get(k) for k in keys]
-        finish(sweep, args.out, results, args.metric)
+        finish(sweep, args.out, results, args.metric, args.html)
         have = sum(r is not None for r in results)
         print(f"{PROG}: interrupted: {have} of {len(keys)} runs stored in {args.out}; run the same command "
               "again to finish", file=sys.stderr)
         return 130
-    rows = finish(sweep, args.out, results, args.metric)
+    rows = finish(sweep, args.out, results, args.metric, args.html)
     wall = time.perf_counter() - start
     counts = {}
     for row in rows:

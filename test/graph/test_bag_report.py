@@ -11,6 +11,7 @@ import pytest
 from arm_graph.bag import read_bag
 from arm_graph.bag_report import run_title
 from arm_graph.topic_export import flat_row
+from browser import browse
 from ros_harness import fresh_domain
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
@@ -172,27 +173,6 @@ def test_a_bag_missing_a_controllers_messages_is_reported_as_incomplete(runs, tm
     assert full.returncode == 0 and "warning" not in full.stderr, full.stderr
 
 
-def _chromium() -> str:
-    import shutil
-
-    found = shutil.which("chromium") or shutil.which("chromium-browser")
-    # Fails, never skips: `make test` installs Debian's chromium when it is missing (as root, as CI runs).
-    assert found, "no chromium on PATH: apt-get install -y chromium (make test does it as root)"
-    return found
-
-
-def _browse(page, *what, tmp_path=None) -> subprocess.CompletedProcess:
-    """Headless Chromium on ``page``, offline (every host name resolves to nothing), after 20 s of virtual
-    time for the scripts; WebGL on SwiftShader, as on a machine without a GPU."""
-    args = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-            "--use-angle=swiftshader", "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND",
-            "--window-size=1280,1400", "--virtual-time-budget=20000", f"--user-data-dir={tmp_path / 'profile'}",
-            *what, page.as_uri()]
-    r = subprocess.run(args, capture_output=True, text=True, timeout=240, cwd=tmp_path)
-    assert r.returncode == 0, r.stderr[-2000:]
-    return r
-
-
 def test_the_html_report_renders_offline_in_headless_chromium_with_its_plots_and_the_arm(runs, tmp_path):
     import matplotlib.image as mpimg
     import numpy as np
@@ -203,7 +183,7 @@ def test_the_html_report_renders_offline_in_headless_chromium_with_its_plots_and
     page = tmp / "report" / "supervised" / "report.html"
     text = page.read_text()
     assert "<script src=" not in text and "<link " not in text   # everything embedded
-    dom = _browse(page, "--dump-dom", tmp_path=tmp_path).stdout
+    dom = browse(page, "--dump-dom", tmp_path=tmp_path).stdout
     plots = dom[dom.index('id="timeplots"'):]
     # 3 joints x (y, y_d, error, applied effort, command) + 3 variants + 3 decision series, drawn as SVG.
     assert plots.count('class="trace scatter') == 21, plots.count('class="trace scatter')
@@ -211,7 +191,7 @@ def test_the_html_report_renders_offline_in_headless_chromium_with_its_plots_and
     assert "<canvas" in arm and "gl-container" in arm
     assert 'id="metrics"' in dom and ">rms_ee_error<" in dom
     shot = tmp_path / "shot.png"
-    _browse(page, f"--screenshot={shot}", tmp_path=tmp_path)
+    browse(page, f"--screenshot={shot}", tmp_path=tmp_path)
     pixels = (mpimg.imread(shot)[:, :, :3] * 255).round()
     arm_rgb = np.array([int(ARM_COLOR[i:i + 2], 16) for i in (1, 3, 5)])
     drawn = np.all(np.abs(pixels - arm_rgb) < 40, axis=2)

@@ -158,7 +158,7 @@ def test_a_parameter_reaches_the_laws_of_its_type_only(tmp_path):
 def serial_sweep(tmp_path_factory):
     root = tmp_path_factory.mktemp("serial")
     spec = write_spec(root / "small.yaml", SMALL)
-    code = main([str(spec), "--out", str(root / "out"), "--serial", "--quiet", "--save-runs"])
+    code = main([str(spec), "--out", str(root / "out"), "--serial", "--quiet", "--save-runs", "--html"])
     return code, spec, root / "out"
 
 
@@ -209,6 +209,19 @@ def test_parquet_stores_the_spec_its_base_settings_and_the_commit(serial_sweep):
     assert meta["commit"].removesuffix("-dirty") == head and len(head) == 40
     df = pd.read_parquet(out / "results.parquet")   # what a pandas user does
     assert list(df["key"]) == [r["key"] for r in rows(out)]
+
+
+def test_the_html_page_renders_offline_with_its_plots_and_every_run(serial_sweep, tmp_path):
+    from browser import browse
+
+    _, _, out = serial_sweep
+    page = out / "report.html"
+    assert "<script src=" not in page.read_text()
+    dom = browse(page, "--dump-dom", tmp_path=tmp_path).stdout
+    plots = dom[dom.index('id="sweepplots"'):dom.index('id="runs"')]
+    # rms_ee_error vs each of the two axes, and a box per forgetting factor over the repeats.
+    assert plots.count('class="trace scatter') == 2 and plots.count('class="trace boxes') == 2
+    assert dom[dom.index('id="runs"'):].count("<tr>") == 1 + len(rows(out))
 
 
 def test_a_run_is_the_engine_run(serial_sweep):
