@@ -471,6 +471,8 @@ def parse_args(argv):
         ap.error("--extra-subscribers must be in 0..32")
     if args.plot and not args.bag:
         ap.error("--plot needs --bag")
+    if (args.compress != "none" or args.use_sim_time is not None) and not args.bag:
+        ap.error("--compress and --use-sim-time set the bag's recording: they need --bag")
     return args
 
 

@@ -35,6 +35,9 @@ def test_list_prints_one_scenario_a_line_name_first():
     (["--duration", "-1"], "--duration must be positive"),
     (["--duration", "abc"], "invalid float value"),
     (["--plot", "x.png"], "--plot needs --bag"),
+    (["--compress", "zstd"], "they need --bag"),
+    (["--no-use-sim-time"], "they need --bag"),
+    (["--bag", "b", "--compress", "lz4"], "invalid choice: 'lz4'"),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, needle):
     r = launch(*args)
