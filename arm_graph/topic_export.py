@@ -76,12 +76,11 @@ def _flatten(value, prefix: str, row: dict, names: list[str] | None) -> None:
             for i, v in enumerate(value):
                 _flatten(v, f"{prefix}.{i}", row, names)
     elif _is_message(value):
-        own = _names(value) or names
+        mine = _names(value)
         for name in value.__slots__:
-            field_value = getattr(value, name)
-            if own is not None and name in ("name", "joint_names") and _names(value) is not None:
-                continue   # the names are in the column names
-            _flatten(field_value, f"{prefix}.{name}" if prefix else name, row, own)
+            if mine is not None and name in ("name", "joint_names"):
+                continue   # the joint names are in the column names
+            _flatten(getattr(value, name), f"{prefix}.{name}" if prefix else name, row, mine or names)
     else:
         row[prefix] = value
 
