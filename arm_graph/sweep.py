@@ -7,7 +7,8 @@ them, :func:`arm_runtime.engine.run_closed_loop`, then
 alone. Three ways to run them (:func:`run_many`):
 
 * ``--workers N``: a Dask ``LocalCluster`` of N single-threaded worker
-  processes on the loopback interface, no dashboard (default: one per core);
+  processes on the loopback interface (default: one per core), no dashboard
+  unless ``--dashboard`` asks for it (its link is printed);
 * ``--scheduler ADDRESS``: an existing Dask cluster (``tcp://host:8786``); the
   workers need this package installed;
 * ``--serial``: no Dask, one run after the other in this process.
@@ -25,7 +26,9 @@ alone. Three ways to run them (:func:`run_many`):
   ``metrics.json`` (per-joint lists in ``<metric>_<joint>`` columns; no wall
   time, so the table is the same bit for bit on any worker count);
 * ``plots/``: the metric (``--metric``, default ``rms_ee_error``) against each
-  numeric axis, a heatmap over the first two, box plots over repeats.
+  numeric axis, a heatmap over the first two, box plots over repeats;
+* ``report.html`` with ``--html``: those plots, interactive, and the table, in
+  one self-contained page (:func:`.html_report.write_sweep_html`).
 
 A run that raises is a row with status ``error`` and its message (stored: it
 fails the same way again). A run whose worker died is ``lost`` and not stored,
@@ -106,7 +109,8 @@ def execute(run: RunSpec, save_run: bool = False) -> RunResult:
 
 # -- execution --------------------------------------------------------------------------
 def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, serial: bool = False,
-             save_runs: bool = False, imports=(), on_result=None, client=None) -> list[RunResult]:
+             save_runs: bool = False, imports=(), on_result=None, client=None,
+             dashboard: str | None = None) -> list[RunResult]:
     """Run ``runs`` (RunSpecs) and return their results in the same order.
 
     ``serial``: in this process; else on ``scheduler`` (an address) or on a new
@@ -114,7 +118,19 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
     (:mod:`.sweep_dask`). Identical configurations run once. ``on_result(i,
     result)`` is called as each run ``i`` (its first index) finishes, in
     completion order; ``imports``: modules every worker imports first; ``client``: an
-    open Dask Client to run on instead (left open).
+    open Dask Client to run on instead (left open); ``dashboard``: the new LocalCluster's
+    dashboard address (``127.0.0.1:8787``; None: no dashboard). A scheduler without
+    workers is warned about on stderr (the runs wait for one).
+
+    From Python, on a cluster of your own::
+
+        from distributed import Client
+        from arm_graph.sweep import run_many
+        from arm_graph.sweep_spec import load_spec
+
+        with Client("tcp://10.0.0.1:8786") as client:
+            results = run_many(load_spec("docs/sweeps/forgetting_noise.yaml").runs, client=client)
+        rows = [r.metrics for r in results]   # RunResult: key, status, error, metrics, ...
     """
     keys = [r.key() for r in runs]
     first = {}
@@ -136,7 +152,7 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
 
         run_on_dask(todo, execute, save_runs, arrived, workers=workers or os.cpu_count() or 1,
                     scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text),
-                    client=client)
+                    client=client, dashboard=dashboard)
     return [results[k] for k in keys]
 
 
@@ -313,9 +329,38 @@ def table_rows(sweep: Sweep, results: list[RunResult | None]) -> list[dict]:
     return rows
 
 
-def write_table(rows: list[dict], out: Path) -> list[Path]:
+def provenance(sweep: Sweep) -> dict[str, str]:
+    """What ``results.parquet`` stores about where its rows come from (schema metadata): the spec's
+    text (``spec``), its ``base`` settings as JSON, and the commit of this package's checkout
+    (``commit``; '' outside a git checkout, ``-dirty`` appended when it has uncommitted changes)."""
+    import subprocess
+
+    import yaml
+
+    path = Path(sweep.source)
+    text = path.read_text() if path.is_file() else ""
+    try:
+        data = yaml.safe_load(text) if text else {}
+    except yaml.YAMLError:
+        data = {}
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+        commit = head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "") if head.returncode == 0 else ""
+    except (OSError, subprocess.TimeoutExpired):
+        commit = ""
+    base = data.get("base") if isinstance(data, dict) else None
+    return {"spec": text, "spec_path": path.name, "base": json.dumps(base or {}, sort_keys=True),
+            "commit": commit}
+
+
+def write_table(rows: list[dict], out: Path, metadata: dict[str, str] | None = None) -> list[Path]:
     """``results.csv`` (floats as the shortest text that parses back to the same double), and
-    ``results.parquet`` if pyarrow is installed; returns the files written."""
+    ``results.parquet`` if pyarrow is installed, ``metadata`` in its schema (:func:`provenance`);
+    returns the files written."""
     fields = list(dict.fromkeys(key for row in rows for key in row))
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
@@ -339,14 +384,17 @@ def write_table(rows: list[dict], out: Path) -> list[Path]:
             values = [None if v is None else _text(v) for v in values]
         columns[f] = values
     tmp = out / "results.parquet.part"
-    pq.write_table(pa.table(columns), tmp)
+    table = pa.table(columns)
+    if metadata:
+        table = table.replace_schema_metadata(metadata)
+    pq.write_table(table, tmp)
     os.replace(tmp, out / "results.parquet")
     return written + [out / "results.parquet"]
 
 
 # -- the command ---------------------------------------------------------------------------
 def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, serial=False, save_runs=False,
-                  progress=False) -> tuple[list[RunResult | None], int]:
+                  progress=False, dashboard=None) -> tuple[list[RunResult | None], int]:
     """Run the runs of ``sweep`` not yet stored in ``out`` and store them; returns every run's
     result (in spec order) and how many ran now."""
     keys = [r.key() for r in sweep.runs]
@@ -367,18 +415,22 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
 
         try:
             run_many(missing, workers=workers, scheduler=scheduler, serial=serial, save_runs=save_runs,
-                     imports=sweep.imports, on_result=arrived)
+                     imports=sweep.imports, on_result=arrived, dashboard=dashboard)
         finally:
             bar.close()
     return [done.get(k) for k in keys], unique_missing
 
 
-def finish(sweep: Sweep, out: Path, results, metric: str = DEFAULT_METRIC) -> list[dict]:
+def finish(sweep: Sweep, out: Path, results, metric: str = DEFAULT_METRIC, html: bool = False) -> list[dict]:
     rows = table_rows(sweep, results)
-    write_table(rows, out)
+    write_table(rows, out, provenance(sweep))
     from .sweep_plots import plot_sweep
 
     plot_sweep(sweep, rows, out / "plots", metric)
+    if html:
+        from .html_report import write_sweep_html
+
+        write_sweep_html(sweep, rows, metric, out / "report.html")
     return rows
 
 
@@ -387,18 +439,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+SWEEP_EXAMPLES = """examples:
+  arm_sweep docs/sweeps/forgetting_noise.yaml --out out/sweep                 # a LocalCluster, one worker per core
+  arm_sweep docs/sweeps/forgetting_noise.yaml --out out/sweep --dry-run       # list the runs, run nothing
+  arm_sweep docs/sweeps/forgetting_noise.yaml --out out/sweep --scheduler tcp://10.0.0.1:8786
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Run the runs of a sweep spec (YAML) with the in-process engine, serially "
                 "or on Dask, and write one table with a row per run, plus plots. Resumable: finished runs "
-                "are skipped when the same command is run again.")
+                "are skipped when the same command is run again.", epilog=SWEEP_EXAMPLES,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("spec", type=Path, metavar="SPEC", help="sweep spec (YAML, see docs/sweeps/)")
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created if missing)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: one per core)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.1:8786")
     where.add_argument("--serial", action="store_true", help="no Dask: every run in this process, in order")
+    p.add_argument("--dashboard", nargs="?", const="127.0.0.1:8787", default=None, metavar="ADDRESS",
+                   help="serve the LocalCluster's Dask dashboard (default address 127.0.0.1:8787) and print "
+                        "its link; with --scheduler, print that scheduler's link (off by default)")
     p.add_argument("--save-runs", action="store_true", help="keep each run's run.csv (OUT/runs/<key>.csv)")
     p.add_argument("--metric", default=DEFAULT_METRIC, metavar="NAME", help="metric of the plots (default %(default)s)")
+    p.add_argument("--html", action="store_true",
+                   help="also write OUT/report.html: the plots (interactive) and the table in one "
+                        "self-contained page")
     p.add_argument("--dry-run", action="store_true", help="check the spec and list the runs; run nothing")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     return p
@@ -411,6 +477,9 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    if args.dashboard and args.serial:
+        print(f"{PROG}: error: --dashboard needs Dask (not --serial)", file=sys.stderr)
+        return 2
     most = WORKERS_PER_CORE * (os.cpu_count() or 1)
     try:
         if args.workers is not None and not 1 <= args.workers <= most:
@@ -441,7 +510,8 @@ def main(argv=None) -> int:
     progress = not args.quiet and sys.stderr.isatty()
     try:
         results, ran = sweep_results(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
-                                     serial=args.serial, save_runs=args.save_runs, progress=progress)
+                                     serial=args.serial, save_runs=args.save_runs, progress=progress,
+                                     dashboard=args.dashboard)
     except ConnectionError as exc:  # --scheduler: nobody there
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
@@ -453,12 +523,12 @@ def main(argv=None) -> int:
         keys = [r.key() for r in sweep.runs]
         found = ResultStore(args.out).load()
         results = [found.get(k) for k in keys]
-        finish(sweep, args.out, results, args.metric)
+        finish(sweep, args.out, results, args.metric, args.html)
         have = sum(r is not None for r in results)
         print(f"{PROG}: interrupted: {have} of {len(keys)} runs stored in {args.out}; run the same command "
               "again to finish", file=sys.stderr)
         return 130
-    rows = finish(sweep, args.out, results, args.metric)
+    rows = finish(sweep, args.out, results, args.metric, args.html)
     wall = time.perf_counter() - start
     counts = {}
     for row in rows:

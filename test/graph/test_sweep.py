@@ -158,7 +158,7 @@ def test_a_parameter_reaches_the_laws_of_its_type_only(tmp_path):
 def serial_sweep(tmp_path_factory):
     root = tmp_path_factory.mktemp("serial")
     spec = write_spec(root / "small.yaml", SMALL)
-    code = main([str(spec), "--out", str(root / "out"), "--serial", "--quiet", "--save-runs"])
+    code = main([str(spec), "--out", str(root / "out"), "--serial", "--quiet", "--save-runs", "--html"])
     return code, spec, root / "out"
 
 
@@ -196,6 +196,34 @@ def test_parquet_holds_the_csv(serial_sweep):
     assert t["rms_ee_error"] == [float(r["rms_ee_error"]) for r in table]
 
 
+def test_parquet_stores_the_spec_its_base_settings_and_the_commit(serial_sweep):
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    _, spec, out = serial_sweep
+    meta = {k.decode(): v.decode() for k, v in pq.read_schema(out / "results.parquet").metadata.items()}
+    assert meta["spec"] == spec.read_text() and yaml.safe_load(meta["spec"]) == SMALL
+    assert json.loads(meta["base"]) == SMALL["base"]
+    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                          cwd=Path(__file__).parent).stdout.strip()
+    assert meta["commit"].removesuffix("-dirty") == head and len(head) == 40
+    df = pd.read_parquet(out / "results.parquet")   # what a pandas user does
+    assert list(df["key"]) == [r["key"] for r in rows(out)]
+
+
+def test_the_html_page_renders_offline_with_its_plots_and_every_run(serial_sweep, tmp_path):
+    from browser import browse
+
+    _, _, out = serial_sweep
+    page = out / "report.html"
+    assert "<script src=" not in page.read_text()
+    dom = browse(page, "--dump-dom", tmp_path=tmp_path).stdout
+    plots = dom[dom.index('id="sweepplots"'):dom.index('id="runs"')]
+    # rms_ee_error vs each of the two axes, and a box per forgetting factor over the repeats.
+    assert plots.count('class="trace scatter') == 2 and plots.count('class="trace boxes') == 2
+    assert dom[dom.index('id="runs"'):].count("<tr>") == 1 + len(rows(out))
+
+
 def test_a_run_is_the_engine_run(serial_sweep):
     """The row of a run equals arm_experiment's metrics of the same configuration, computed directly."""
     from arm_graph.experiment import run_metrics
@@ -231,6 +259,71 @@ def test_an_existing_scheduler_gives_the_same_table(serial_sweep, tmp_path):
     finally:
         cluster.close()
     assert (tmp_path / "out" / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
+
+
+def test_a_scheduler_without_workers_is_warned_about_and_the_runs_wait_for_one(tmp_path):
+    import threading
+
+    from arm_graph.sweep_dask import local_cluster
+
+    spec = write_spec(tmp_path / "one.yaml", {**SMALL, "axes": {"mrac.forgetting": [0.9]}, "repeats": 1})
+    cluster = local_cluster(0)
+    try:
+        proc = subprocess.Popen([ARM_SWEEP, str(spec), "--out", str(tmp_path / "out"), "--scheduler",
+                                 cluster.scheduler_address, "--quiet"], stderr=subprocess.PIPE, text=True)
+        first = []
+        reader = threading.Thread(target=lambda: first.append(proc.stderr.readline()), daemon=True)
+        reader.start()
+        reader.join(120)
+        assert first and first[0].startswith("arm_sweep: warning: the Dask scheduler at tcp://127.0.0.1:") \
+            and f"no workers; the runs wait until one connects (start one with: dask worker " \
+                f"{cluster.scheduler_address})" in first[0], first
+        cluster.scale(1)
+        _, rest = proc.communicate(timeout=240)
+        assert proc.returncode == 0, rest
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        cluster.close()
+    assert len(rows(tmp_path / "out")) == 1
+
+
+def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
+    from distributed import Client
+
+    from arm_graph.sweep import run_many
+    from arm_graph.sweep_dask import local_cluster
+
+    _, spec, serial_out = serial_sweep
+    cluster = local_cluster(1)
+    try:
+        with Client(cluster.scheduler_address) as client:
+            results = run_many(load_spec(spec).runs, client=client)
+            assert client.status == "running"   # left open
+    finally:
+        cluster.close()
+    assert [r.metrics["rms_ee_error"] for r in results] == [float(r["rms_ee_error"]) for r in rows(serial_out)]
+
+
+def test_the_dashboard_is_opt_in(tmp_path):
+    import urllib.error
+    import urllib.request
+
+    from arm_graph.sweep_dask import local_cluster
+
+    for dashboard in (None, "127.0.0.1:0"):
+        cluster = local_cluster(1, dashboard)
+        try:
+            if dashboard is None:   # the scheduler's HTTP server (health, metrics) has no dashboard
+                with pytest.raises(urllib.error.HTTPError, match="404"):
+                    urllib.request.urlopen(cluster.dashboard_link, timeout=60)
+                continue
+            with urllib.request.urlopen(cluster.dashboard_link, timeout=60) as page:   # bokeh serves it
+                assert page.status == 200 and b"Dask" in page.read()
+        finally:
+            cluster.close()
+    assert main([str(write_spec(tmp_path / "s.yaml", SMALL)), "--out", str(tmp_path / "o"), "--serial",
+                 "--dashboard"]) == 2
 
 
 def test_bad_worker_count_is_refused(tmp_path, capsys):
