@@ -9,7 +9,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=["arm_interfaces", "stanford_arm_sim", "nn_controllers", "nn_controllers.networks", "rule_supervisor",
-              "arm_graph", "arm_studies"],
+              "arm_graph", "arm_studies", "arm_studies.common"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml", "config/*.json"],

@@ -53,7 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_studies.fresh_run import differs, report_check
+from arm_studies.common.check import differs, report_check
 from arm_studies.jsonable import finite
 from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
 from nn_controllers.networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_studies.fresh_run import differs, report_check
+from arm_studies.common.check import differs, report_check
 from arm_studies.jsonable import finite
 from arm_graph.plotting import plot_comparison
 from nn_controllers import train_dnn
