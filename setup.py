@@ -9,11 +9,13 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=["arm_interfaces", "stanford_arm_sim", "nn_controllers", "nn_controllers.networks", "rule_supervisor",
-              "arm_graph", "arm_studies", "arm_studies.common"],
+              "arm_graph", "arm_studies", "arm_studies.common",
+              "arm_studies.chapter4_arm"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml", "config/*.json"],
         "rule_supervisor": ["config/*.yaml", "config/*.json"],
+        "arm_studies.chapter4_arm": ["*.j2", "*.md"],
     },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),

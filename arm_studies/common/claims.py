@@ -46,10 +46,12 @@ def sensitivity_count(verdicts: Mapping[str, str], positive: str) -> str:
     return f"{positive} under {k} of {len(verdicts)} readings"
 
 
-def verdict_cell(claim: Claim, text_verdict: str, alternatives: Mapping[str, str] | None = None) -> str:
+def verdict_cell(claim: Claim, text_verdict: str, alternatives: Mapping[str, str] | None = None,
+                 reading: str = "the text's reading") -> str:
     """A verdict row's cell: the text-reading verdict with its OCR line, and the sensitivity count
-    (``alternatives``: every reading's verdict, the text's reading among them) where there are any."""
-    cell = f'**{text_verdict}** under the text\'s reading (OCR: "{claim.ocr}")'
+    (``alternatives``: every reading's verdict, the text's reading among them) where there are any.
+    ``reading``: what the first verdict is under, where the text leaves a choice open."""
+    cell = f'**{text_verdict}** under {reading} (OCR: "{claim.ocr}")'
     if alternatives:
         cell += f"; {sensitivity_count(alternatives, claim.positive)}"
     return cell

@@ -16,6 +16,11 @@ def environment(folder: str) -> jinja2.Environment:
                               autoescape=False)
 
 
-def render(package_file: str, template: str = "report.md.j2", **context) -> str:
-    """Render ``template`` of the folder of ``package_file`` (a study's ``__file__``) with ``context``."""
-    return environment(str(Path(package_file).resolve().parent)).get_template(template).render(**context)
+def render(package_file: str, template: str = "report.md.j2", filters: dict | None = None, **context) -> str:
+    """Render ``template`` of the folder of ``package_file`` (a study's ``__file__``) with ``context``;
+    ``filters``: the study's own formatting filters (``{{ x|mm }}``)."""
+    env = environment(str(Path(package_file).resolve().parent))
+    if filters:
+        env = env.overlay()
+        env.filters.update(filters)
+    return env.get_template(template).render(**context)

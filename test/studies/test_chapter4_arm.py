@@ -5,7 +5,12 @@ import json
 
 import pytest
 
-from arm_studies import chapter4_arm as ch4
+from arm_studies.chapter4_arm import claims
+from arm_studies.chapter4_arm.readings import LEDGER
+from arm_studies.chapter4_arm.study import main
+from arm_studies.common.claims import unknown_thresholds
+
+MAIN = LEDGER.value("main")
 
 
 def metrics(e0=0.05, rms=0.0005, mx=0.004, sat=0, status="finished"):
@@ -21,25 +26,28 @@ def metrics(e0=0.05, rms=0.0005, mx=0.004, sat=0, status="finished"):
     (metrics(status="diverged"), "not confirmed"),
 ])
 def test_the_verdict_is_the_stated_criterion(m, word):
-    assert ch4.CLOSELY == {"max_fraction": 0.10, "rms_fraction": 0.02}
-    assert ch4.verdict(m)["verdict"] == word
+    assert LEDGER.value("closely") == {"max_fraction": 0.10, "rms_fraction": 0.02}
+    assert claims.verdict(m)["verdict"] == word
+    assert unknown_thresholds(claims.CLAIMS, LEDGER) == []
 
 
 def test_a_short_regeneration_writes_the_page_figures_and_metrics_and_check_compares_them(tmp_path, capsys):
     out, page = tmp_path / "figures", tmp_path / "page.md"
     args = ["--out", str(out), "--report", str(page), "--motions", "--quiet"]
-    assert ch4.main(args) == 0
+    with LEDGER.tracking() as used:
+        assert main(args) == 0
+    assert set(LEDGER.names) - used == {"motions"}          # every reading used; --motions replaced that one
     doc = json.loads((out / "metrics.json").read_text())
-    assert set(doc["runs"]) == {ch4.MAIN}
-    assert set(doc["runs"][ch4.MAIN]) == set(ch4.CONTROLLERS) | set(ch4.PROBES)
-    m = doc["runs"][ch4.MAIN]["dnn"]
+    assert set(doc["runs"]) == {MAIN}
+    assert set(doc["runs"][MAIN]) == set(LEDGER.value("controllers")) | set(LEDGER.value("probes"))
+    m = doc["runs"][MAIN]["dnn"]
     assert m["status"] == "finished" and m["initial_ee_error"] > 0.03
-    assert doc["verdict"] == ch4.verdict(m)
+    assert doc["verdict"] == claims.verdict(m)
     text = page.read_text()
     assert f"**Verdict: {doc['verdict']['verdict']}.**" in text
-    for png in (f"{ch4.MAIN}.png", f"{ch4.MAIN}_joints.png"):
+    for png in (f"{MAIN}.png", f"{MAIN}_joints.png"):
         assert (out / png).stat().st_size > 1000 and f"](figures/{png})" in text     # linked relative to the page
-    assert ch4.main(args + ["--check"]) == 0                    # the regeneration is identical
+    assert main(args + ["--check"]) == 0                    # the regeneration is identical
     page.write_text(text.replace("Verdict", "verdict"))
-    assert ch4.main(args + ["--check"]) == 1
+    assert main(args + ["--check"]) == 1
     assert f"differs from a fresh run: {page}" in capsys.readouterr().err

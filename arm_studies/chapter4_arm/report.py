@@ -1,0 +1,142 @@
+"""The Chapter 4 arm page: numbers formatted here, the prose in ``report.md.j2`` (and the hand-written
+explanations in ``why_it_differs.md`` and ``why_lms_fails.md`` beside it)."""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+from arm_studies.common.claims import sensitivity_table, verdict_cell
+from arm_studies.common.tables import markdown_table
+from arm_studies.common.templates import render
+from nn_controllers.dnn import DnnConfig, default_weights_file
+
+from .claims import CLAIM, verdict
+from .readings import LEDGER
+from .runs import JOINTS
+
+
+def _mm(x) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{1e3 * x:.2f}"
+
+
+def _fmt(xs, unit="rad") -> str:
+    return ", ".join(f"{x:.4f} {unit if i < 2 else unit.replace('rad', 'm')}" for i, x in enumerate(xs))
+
+
+def _probes(doc: dict, main: str) -> dict:
+    """Where the error peaks, how well the identified models predict along the run."""
+    m, st = doc["runs"][main]["dnn"], doc["runs"][main]["dnn static"]
+    train = json.loads(default_weights_file().read_text())["joints"]
+    rms_train = {kind: [math.sqrt(train[j]["training"][kind]["mse_after_training"]) for j in JOINTS]
+                 for kind in ("dynamic", "static")}
+    return {"max_joint": _fmt(m["max_joint_error_after"]),
+            "rms_dyn": _fmt(m["prediction_rms_after"], "rad/s"),
+            "rms_static": _fmt(st["prediction_rms_after"], "rad/s"),
+            "train_dyn": _fmt(rms_train["dynamic"], "rad/s"), "train_static": _fmt(rms_train["static"], "rad/s"),
+            "median_dyn": _fmt(m["prediction_median_after"], "rad/s"),
+            "median_static": _fmt(st["prediction_median_after"], "rad/s"),
+            "floor_dyn": m["floor_hits_per_joint"], "floor_static": st["floor_hits_per_joint"],
+            "floor_percent": f"{100 * DnnConfig().psi_min / train['joint_3']['scaling']['psi_scale']:.0f}"}
+
+
+def _comparison(runs: dict, scenarios, controllers) -> dict:
+    rows = []
+    for scenario in scenarios:
+        cells = [f"{_mm(runs[scenario][c]['rms_ee_after'])} / {_mm(runs[scenario][c]['max_ee_after'])}"
+                 f"{'' if runs[scenario][c]['status'] == 'finished' else '*'}" for c in controllers]
+        rows.append([f"`{scenario}`"] + cells)
+    best = {s: min(controllers, key=lambda c: runs[s][c]["rms_ee_after"] if runs[s][c]["status"] == "finished"
+                   else math.inf) for s in scenarios}
+    dnn_vs = {c: sum(runs[s]["dnn"]["rms_ee_after"] < runs[s][c]["rms_ee_after"] for s in scenarios)
+              for c in controllers if c != "dnn"}
+    return {"table": markdown_table(["scenario"] + [f"`{c}`" for c in controllers], rows),
+            "best": ", ".join(f"`{s}` {best[s]}" for s in best),
+            "dnn_vs": ", ".join(f"{c} on {k} of {len(scenarios)}" for c, k in dnn_vs.items()),
+            "diagnostics": ", ".join(f"`{s}` {runs[s]['dnn']['floor_hits']} / {runs[s]['dnn']['equilibrium_failures']}"
+                                     f" / {runs[s]['dnn']['held_commands']}" for s in scenarios)}
+
+
+def _no_recurrence(doc: dict) -> dict:
+    runs, nr = doc["runs"], doc["no_recurrence"]
+    with_w = json.loads(default_weights_file().read_text())["joints"]
+    return {"command": nr["command"], "n": len(nr["runs"]),
+            "training": ", ".join(f"{nr['training_mse'][j]:.2e}" for j in JOINTS),
+            "training_with_w": ", ".join(f"{with_w[j]['training']['dynamic']['mse_after_training']:.2e}"
+                                         for j in JOINTS),
+            "cells": "; ".join(f"`{sc}` {_mm(nr['runs'][sc]['rms_ee_after'])} / {_mm(nr['runs'][sc]['max_ee_after'])}"
+                               for sc in nr["runs"]),
+            "better": sum(nr["runs"][sc]["rms_ee_after"] < runs[sc]["dnn"]["rms_ee_after"] for sc in nr["runs"]),
+            "static_best": sum(runs[sc]["dnn static"]["rms_ee_after"] < min(runs[sc]["dnn"]["rms_ee_after"],
+                                                                           nr["runs"][sc]["rms_ee_after"])
+                               for sc in nr["runs"])}
+
+
+def _sensitivity(doc: dict, sensitive) -> tuple[str, bool]:
+    """The largest relative change of each controller's RMS error after 0.2 s over the scenarios, and where;
+    whether the dynamical nets' change is large enough to name its likely cause."""
+    runs, sens = doc["runs"], doc["sensitivity"]["runs"]
+
+    def change(label):
+        rel = {sc: abs(sens[sc][label]["rms_ee_after"] / runs[sc][label]["rms_ee_after"] - 1.0) for sc in sens}
+        worst = max(rel, key=rel.get)
+        return rel[worst], worst
+
+    cells = []
+    for label in sensitive:
+        r, where = change(label)
+        cells.append(f"{label} {100 * r:.2g} % (`{where}`)" if r > 0 else f"{label} 0 (bit-identical RMS)")
+    return ", ".join(cells), change("dnn")[0] > 1e-3
+
+
+def _online(runs: dict, main: str, probes) -> dict:
+    off = runs[main]["dnn"]
+
+    def compare(r):
+        if r["status"] != "finished" or not r["rms_ee_after"] <= 10 * off["rms_ee_after"]:
+            return f"fails (RMS after 0.2 s {_mm(r['rms_ee_after'])} mm, saturations {r['saturations']})"
+        word = "lowers" if r["rms_ee_after"] < off["rms_ee_after"] else "raises"
+        return f"{word} the RMS error after 0.2 s to {_mm(r['rms_ee_after'])} mm (from {_mm(off['rms_ee_after'])})"
+
+    rows = [[label, r["status"], _mm(r["rms_ee_after"]), _mm(r["max_ee_after"]), r["saturations"], r["floor_hits"],
+             r["equilibrium_failures"]] for label in ("dnn", "dnn static") + tuple(probes)
+            for r in [runs[main][label]]]
+    header = [f"run on `{main}`", "status", "RMS after 0.2 s (mm)", "max after 0.2 s (mm)", "saturations",
+              "floor hits", "equilibrium failures"]
+    names = list(probes)
+    return {"probes": markdown_table(header, rows), "plain": compare(runs[main][names[0]]),
+            "norm": compare(runs[main][names[1]]), "fast": compare(runs[main][names[2]])}
+
+
+def _readings(doc: dict, main: str, probes, ledger) -> dict:
+    """The claim under the reading closest to the text (the bundled dnn, on-line learning off) and under the
+    alternatives the study already runs on the claim's scenario: on-line learning on, the nudged start, W = 0."""
+    runs = doc["runs"][main]
+    alternatives = {"the text's reading: bundled nets, on-line learning off": runs["dnn"]}
+    alternatives.update({f"online_learning: {label}": runs[label] for label in probes if label.startswith("dnn +")})
+    alternatives[f"start moved by {doc['sensitivity']['nudge']:g}"] = doc["sensitivity"]["runs"][main]["dnn"]
+    alternatives["nets without recurrence (W = 0)"] = doc["no_recurrence"]["runs"][main]
+    verdicts = {label: verdict(m, ledger)["verdict"] for label, m in alternatives.items()}
+    numbers = {label: f"RMS {_mm(m['rms_ee_after'])} mm, max {_mm(m['max_ee_after'])} mm after 0.2 s"
+               for label, m in alternatives.items()}
+    return {"ledger": ledger.markdown(), "verdict_cell": verdict_cell(CLAIM, doc["verdict"]["verdict"], verdicts),
+            "readings_table": sensitivity_table(verdicts, numbers)}
+
+
+def report(doc: dict, out: Path, path: Path, rel: str | None = None, ledger=LEDGER) -> str:
+    """Write the page to ``path``; ``rel``: the figures' folder as the page links it (default: ``out``
+    relative to the page's folder)."""
+    rel = os.path.relpath(out, path.parent) if rel is None else rel
+    main, controllers, probes = ledger.values("main", "controllers", "probes")
+    scenarios = (main,) + tuple(doc["motions"])
+    sensitivity, bistable = _sensitivity(doc, ledger.value("sensitive"))
+    text = render(__file__, "report.md.j2", {"mm": _mm}, weights=ledger.value("weights"), criterion=doc["criterion"],
+                  v=doc["verdict"], m=doc["runs"][main]["dnn"], main=main, rel=rel,
+                  static_verdict=doc["verdict_static"]["verdict"], met=lambda ok: "met" if ok else "not met",
+                  p=_probes(doc, main), scenarios=scenarios, nr=_no_recurrence(doc),
+                  nudge=doc["sensitivity"]["nudge"], sensitivity=sensitivity, bistable=bistable,
+                  **_comparison(doc["runs"], scenarios, controllers), **_online(doc["runs"], main, probes),
+                  **_readings(doc, main, probes, ledger))
+    path.write_text(text)
+    return text
