@@ -59,6 +59,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from arm_studies.common.tables import markdown_table
 from arm_studies.jsonable import finite
 from stanford_arm_sim.dh import STANFORD_DH, joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
@@ -601,9 +602,7 @@ def table_page(metrics: list[dict], band: float) -> str:
 
 
 def _md_table(header: list[str], rows: list[list]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
+    return markdown_table(header, rows) + "\n"
 
 
 # -- report ----------------------------------------------------------------------

@@ -53,6 +53,8 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_studies.common.figures import save_figure
+from arm_studies.common.tables import markdown_table
 from arm_studies.common.check import differs, report_check
 from arm_studies.jsonable import finite
 from nn_controllers.networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
@@ -608,16 +610,7 @@ def compute_probes(passes41: dict, ex41, ex42, passes44: int, passes42: int) -> 
 
 # -- figures --------------------------------------------------------------------------------------
 def _save(fig, path: Path) -> None:
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
-    FigureCanvasAgg(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=90, format="png", metadata={"Software": None})
-    buf.seek(0)
-    with Image.open(buf) as im:
-        im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+    save_figure(fig, path, dpi=90)
 
 
 def _fig(rows=1, cols=1, size=(8, 4.5)):
@@ -719,9 +712,7 @@ def _p(x) -> str:
 
 
 def _md_table(header: list[str], rows: list[list]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
+    return markdown_table(header, rows) + "\n"
 
 
 def _evidence(c: dict) -> str:
