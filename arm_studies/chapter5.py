@@ -34,6 +34,7 @@ from stanford_arm_sim.scenario import load_scenario
 from nn_controllers import sliding
 from nn_controllers.engine import build_controllers, run_closed_loop
 from nn_controllers.p_network import bundled_path
+from arm_studies.common.tables import markdown_table
 from arm_graph.plotting import _save_compact
 
 PROG = "python -m arm_studies.chapter5"
@@ -529,9 +530,7 @@ def fig_learning(meta, path):
 
 # -- the page ----------------------------------------------------------------------------------
 def _table(header, rows) -> str:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
-    return "\n".join(out)
+    return markdown_table(header, rows)
 
 
 def _t(x):

@@ -68,6 +68,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from arm_studies.common.figures import save_figure
 from arm_studies.chapter3 import MOTOR_MRAC
 from arm_studies.jsonable import finite
 from nn_controllers.engine import ParameterChange, build_controllers, run_closed_loop
@@ -480,19 +481,7 @@ def run_probes(plant: PlantConfig, progress: bool = True, jobs: int | None = Non
 # -- figures ----------------------------------------------------------------------------
 def _save(fig, path) -> Path:
     """A 256-colour palette PNG at 100 dpi (line plots lose nothing visible; well under 200 KB)."""
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
-
-    path = Path(path)
-    FigureCanvasAgg(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=100, format="png", metadata={"Software": None})
-    buf.seek(0)
-    with Image.open(buf) as im:
-        im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
-    return path
+    return save_figure(fig, path)
 
 
 def _events(ax, log, label=True) -> None:
