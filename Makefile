@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean
+.PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean mapping reports reports-check
 
 venv: $(STAMP)
 
@@ -66,6 +66,18 @@ chapter4-arm: $(STAMP)
 
 chapter5: $(STAMP)
 	$(BIN)/python -m arm_studies.chapter5 --out docs/chapter5 --report docs/chapter5_report.md
+
+mapping: $(STAMP)
+	$(BIN)/python -m arm_studies.mapping --out docs/mapping
+
+# Every study page (arm_studies/reports.py lists them), one after the other: the long runs are
+# chapter3 and composite. reports-check: a fresh run of each, compared byte for byte with docs/
+# (the composite page's wall-time decision times left out).
+reports: $(STAMP)
+	$(BIN)/python -m arm_studies.reports
+
+reports-check: $(STAMP)
+	$(BIN)/python -m arm_studies.reports --check
 
 vsc_nn: $(STAMP)
 	$(BIN)/python -m nn_controllers.train_vsc
