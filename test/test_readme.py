@@ -184,7 +184,9 @@ def _verdicts(name: str) -> list[tuple[str | None, int]]:
         return [(None, CLASSES[re.search(r"\*\*Verdict: ([a-z ]+)\.\*\*", page).group(1)])]
     if name == "mapping/README.md":
         rows = [line.split("|") for line in _section(page, "\n## The dissertation's claims").split("\n")]
-        return [(None, CLASSES[r[2].strip()]) for r in rows if len(r) > 3 and r[2].strip() in CLASSES]
+        # the verdict cell: "**holds in part** under the reading closest to the text (OCR: ...); ..."
+        cells = [re.match(r"\*\*([a-z ]+)\*\*", r[2].strip()) for r in rows if len(r) > 3]
+        return [(None, CLASSES[m.group(1)]) for m in cells if m and m.group(1) in CLASSES]
     if name == "composite_report.md":
         return [(None, CLASSES[v]) for _, v in
                 re.findall(r"for the \*\*([\w-]+)\*\* run: (does not hold|holds)", page)]
