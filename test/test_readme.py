@@ -174,7 +174,9 @@ def _labelled_verdicts(page: str) -> list[tuple[str | None, int]]:
     for line in _section(page, "\n## Verdicts").split("\n"):
         cells = [c.strip() for c in line.split("|")]
         if len(cells) > 3 and (m := re.match(r"^(\([^)]+\))", cells[1])):
-            out.append((m.group(1), CLASSES[cells[2].strip("*")]))
+            # the verdict cell: "word", "**word**", or "**word** under the text's reading (OCR: ...); ..."
+            word = re.match(r"\*{0,2}([a-z ]+?)\*{0,2}(?= under |$)", cells[2]).group(1)
+            out.append((m.group(1), CLASSES[word]))
     return out
 
 

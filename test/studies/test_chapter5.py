@@ -1,5 +1,5 @@
-"""The Chapter 5 study (arm_studies/chapter5.py): verdicts computed from the numbers, the committed page true
-to its metrics, deterministic figures. The full regeneration is `make chapter5` (about a minute)."""
+"""The Chapter 5 study (arm_studies.chapter5): verdicts computed from the numbers by the claims as data,
+every setting from the ledger, the committed page and files a fresh run's, deterministic figures."""
 from __future__ import annotations
 
 import json
@@ -7,7 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from arm_studies import chapter5 as ch5
+from arm_studies.chapter5 import claims, figures, runs, study
+from arm_studies.chapter5.readings import LEDGER
+from arm_studies.chapter5.report import COMMAND
+from arm_studies.common.claims import unknown_thresholds, verdict_cell
 
 ROOT = Path(__file__).resolve().parents[2]
 METRICS = ROOT / "docs" / "chapter5" / "metrics.json"
@@ -19,40 +22,50 @@ def committed():
     return json.loads(METRICS.read_text())
 
 
-def test_committed_verdicts_are_the_claim_functions_of_the_committed_numbers(committed):
+def test_committed_verdicts_are_the_claims_of_the_committed_numbers(committed):
     m = dict(committed)
     # metrics.json is written with sorted keys; the claims list the runs in the study's order.
-    for key, order in (("regulation", ch5.REGULATION), ("load", ch5.LOAD), ("following", ch5.FOLLOWING),
-                       ("tracking", tuple(ch5.TRACKING) + ch5.COMPARISON)):
-        m[key] = {k: m[key][k] for k in order}
+    order = runs.rows()
+    for key in ("regulation", "load", "following"):
+        m[key] = {k: m[key][k] for k in order[key]}
+    m["tracking"] = {k: m["tracking"][k] for k in tuple(order["tracking"]) + LEDGER.value("comparison")}
     sim = {float(k): v for k, v in m["simple"]["schedules"].items()}
-    again = [ch5.claim_fig53(sim), ch5.claim_fig55(sim), ch5.claim_theorem(m["simple"]["theorem_5_2"]),
-             ch5.claim_schedule_end(m["probes"]["schedule_end"]), ch5.claim_regulation_fastest(m["regulation"]),
-             ch5.claim_two_lines(m["regulation"]), ch5.claim_share(m["regulation"]),
-             ch5.claim_chattering(m["regulation"]), ch5.claim_load(m["load"]), ch5.claim_following(m["following"]),
-             ch5.claim_order(m["tracking"]), ch5.claim_tracking_best(m["tracking"])]
-    assert [(c["id"], c["verdict"], c["numbers"]) for c in again] == \
-           [(c["id"], c["verdict"], c["numbers"]) for c in m["claims"]]
+    measured = {"S1": sim, "S2": sim, "S3": m["simple"]["theorem_5_2"], "S4": m["probes"]["schedule_end"],
+                "R1": m["regulation"], "R2": m["regulation"], "R3": m["regulation"], "R4": m["regulation"],
+                "L1": m["load"], "M1": m["following"], "T1": m["tracking"], "T2": m["tracking"]}
+    again = [claims.evaluate(c.id, measured[c.id]) for c in claims.CLAIMS]
+    assert again == m["claims"]
     page = REPORT.read_text()
     for c in m["claims"]:
-        assert f"({c['id']}) {c['text']} | **{c['verdict']}** | {c['numbers']} |" in page
-    assert ch5.COMMAND in page and "](chapter5/fig5_5.png)" in page
+        cell = verdict_cell(claims.BY_ID[c["id"]], c["verdict"])
+        assert f"| ({c['id']}) {c['text']} | {cell}" in page and f" | {c['numbers']} |" in page
+    assert COMMAND in page and "](chapter5/fig5_5.png)" in page
+    assert page.index("## Readings") < page.index("## Verdicts")
 
 
 def _tracking(rms, mx, fixed=(0.004, 0.009)):
     rows = {"p=8, lam=15": fixed[0], "p=22, lam=3": fixed[1]}
     out = {k: {"after_reaching": {"rms": v, "max": v, "from": 0.1}} for k, v in rows.items()}
-    for k in ch5.ADAPTIVE_ROWS:
+    for k in claims.ADAPTIVE_ROWS:
         out[k] = {"after_reaching": {"rms": rms, "max": mx, "from": 0.1}}
     return out
 
 
 def test_the_order_of_1e_3_claim_is_a_stated_number():
-    assert ch5.claim_order(_tracking(0.001, 0.003))["verdict"] == "confirmed"
-    assert ch5.claim_order(_tracking(0.001, 0.004))["verdict"] == "not confirmed"     # max above 10^-2.5 m
-    assert ch5.claim_order(_tracking(0.0035, 0.003))["verdict"] == "not confirmed"
-    assert ch5.claim_tracking_best(_tracking(0.001, 0.003))["verdict"] == "confirmed"
-    assert ch5.claim_tracking_best(_tracking(0.005, 0.005))["verdict"] == "not confirmed"
+    def word(cid, tr, **rows):
+        return claims.evaluate(cid, tr, **rows)["verdict"]
+
+    assert word("T1", _tracking(0.001, 0.003)) == "confirmed"
+    assert word("T1", _tracking(0.001, 0.004)) == "not confirmed"     # max above 10^-2.5 m
+    assert word("T1", _tracking(0.0035, 0.003)) == "not confirmed"
+    assert word("T2", _tracking(0.001, 0.003)) == "confirmed"
+    assert word("T2", _tracking(0.005, 0.005)) == "not confirmed"
+    tr = _tracking(0.005, 0.005)
+    tr["adaptive"] = {"after_reaching": {"rms": 0.001, "max": 0.002, "from": 0.1}}
+    assert word("T1", tr) == "partly confirmed" and word("T1", tr, rows=("adaptive",)) == "confirmed"
+    # the threshold is the ledger's: a stricter reading turns the same numbers down
+    assert claims.evaluate("T1", tr, LEDGER.replaced(order_of=1e-3), rows=("adaptive",))["verdict"] == \
+        "not confirmed"
 
 
 def test_regulation_claims_on_constructed_numbers():
@@ -62,23 +75,33 @@ def test_regulation_claims_on_constructed_numbers():
         return out
 
     fast = {"p=5, c=1": None, "p=5, c=5": 2.0, "p=1, c=1": None, "p=1, c=5": 3.0, "adaptive": 1.5}
-    assert ch5.claim_regulation_fastest(reg(fast))["verdict"] == "confirmed"
-    assert ch5.claim_regulation_fastest(reg(dict(fast, adaptive=None)))["verdict"] == "not confirmed"
-    assert ch5.claim_two_lines(reg(fast, lines=(2, 3, 2)))["verdict"] == "partly confirmed"
-    assert ch5.claim_share(reg(fast, shares=(0.79, 0.5, 0.7)))["verdict"] == "not confirmed"
+    assert claims.evaluate("R1", reg(fast))["verdict"] == "confirmed"
+    assert claims.evaluate("R1", reg(dict(fast, adaptive=None)))["verdict"] == "not confirmed"
+    assert claims.evaluate("R2", reg(fast, lines=(2, 3, 2)))["verdict"] == "partly confirmed"
+    assert claims.evaluate("R3", reg(fast, shares=(0.79, 0.5, 0.7)))["verdict"] == "not confirmed"
 
 
 def test_simplified_system_figures_are_deterministic(tmp_path):
-    sim = ch5.simple_schedules()
+    sim = runs.simple_schedules()
     for name in ("a", "b"):
-        ch5.fig_5_3(sim, tmp_path / f"{name}.png")
+        figures.fig_5_3(sim, tmp_path / f"{name}.png")
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
     assert (tmp_path / "a.png").read_bytes() == (ROOT / "docs" / "chapter5" / "fig5_3.png").read_bytes()
+
+
+def test_every_reading_is_used_every_threshold_declared_and_a_fresh_run_is_the_committed_one(capsys):
+    """The whole study (about 15 s): the runs take every setting from the ledger, and --check finds the
+    committed figures, metrics.json and page identical to a fresh run's."""
+    assert unknown_thresholds(claims.CLAIMS, LEDGER) == []
+    with LEDGER.tracking() as used:
+        code = study.main(["--out", str(ROOT / "docs" / "chapter5"), "--report", str(REPORT), "--check"])
+    assert set(LEDGER.names) - used == set()
+    assert code == 0, capsys.readouterr().err
 
 
 def test_bad_out_is_one_line_and_exit_2(tmp_path, capsys):
     f = tmp_path / "file"
     f.write_text("x")
-    assert ch5.main(["--out", str(f)]) == 2
+    assert study.main(["--out", str(f)]) == 2
     err = capsys.readouterr().err
     assert "not a folder" in err and "Traceback" not in err

@@ -1,0 +1,189 @@
+"""The claims of Chapter 5, fixed before the runs: each a predicate over the measured numbers with its
+thresholds read from the ledger. ``evaluate_*`` return the verdict row's numbers as well; a claim's
+verdict is *confirmed* if it holds in every case, *partly confirmed* in some, *not confirmed* in none."""
+from __future__ import annotations
+
+import numpy as np
+
+from arm_studies.common.claims import Claim
+
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, LEDGER, NN_P_ROW
+
+VERDICTS = ("confirmed", "partly confirmed", "not confirmed")
+
+
+def verdict(oks: list[bool]) -> str:
+    if oks and all(oks):
+        return "confirmed"
+    return "partly confirmed" if any(oks) else "not confirmed"
+
+
+def mm(x) -> str:
+    return "n/a" if x is None else f"{1e3 * x:.3f} mm"
+
+
+def _fig53(sim, th):
+    oks, parts = [], []
+    for rho in th["rho_53"]:
+        tot = [r["total"] for r in sim[rho]]
+        oks.append(all(b <= a + 1e-12 for a, b in zip(tot, tot[1:])))
+        parts.append(f"rho0 = {rho:g}: T(1) = {tot[0]:.2f} s, least T = {min(tot):.2f} s at k = "
+                     f"{int(np.argmin(tot)) + 1}, T(50) = {tot[-1]:.2f} s")
+    return verdict(oks), "; ".join(parts)
+
+
+def _fig55(sim, th):
+    rho, k_max = th["rho_55"], th["k_max"]
+
+    def spread(k):
+        v = [sim[r][k - 1]["dT"] for r in rho]
+        return max(v) / min(v)
+
+    s2, s50 = spread(2), spread(k_max)
+    return (verdict([s50 < s2, s50 <= th["close"]]),
+            f"max/min of dT across rho0: {s2:.2f} at k = 2, {s50:.2f} at k = {k_max}")
+
+
+def _theorem(grid, th):
+    ok = grid["clear_agree"] == grid["clear_total"]
+    return (verdict([ok, grid["agree"] == grid["total"]]),
+            f"exact flows agree with (5.17) in {grid['agree']}/{grid['total']} cases, "
+            f"{grid['clear_agree']}/{grid['clear_total']} where its two sides differ by {th['clear']:g}x or more")
+
+
+def _schedule_end(probe, th):
+    oks = [p["final_rho"] <= th["epsilon"] * th["end_tolerance"] for p in probe]
+    worst = max(p["ratio_to_epsilon"] for p in probe)
+    ratios = ", ".join(f"{p['ratio_to_epsilon']:.1f}" for p in probe)
+    rhos = ", ".join(f"{p['rho0']:g}" for p in probe)
+    return verdict(oks), f"final distance / epsilon: {ratios} (rho0 = {rhos}; worst {worst:.1f})"
+
+
+def _regulation_fastest(reg, th):
+    times = {k: v["settle_time"] for k, v in reg.items()}
+    a = times["adaptive"]
+    ok = a is not None and all(o is None or a < o for k, o in times.items() if k != "adaptive")
+    return verdict([ok]), ", ".join(f"{k}: {'never' if v is None else f'{v:.2f} s'}" for k, v in times.items())
+
+
+def _two_lines(reg, th):
+    ks = [j["lines"] for j in reg["adaptive"]["joints"]]
+    return verdict([k == th["lines"] for k in ks]), f"k per joint: {ks}"
+
+
+def _share(reg, th):
+    sh = [j["sliding_share"] for j in reg["adaptive"]["joints"]]
+    return verdict([s >= th["share"] for s in sh]), "share per joint: " + ", ".join(f"{100 * s:.0f} %" for s in sh)
+
+
+def _chattering(reg, th):
+    oks, parts = [], []
+    for c in (1, 5):     # the regulation reading's pairs: p = 5 and p = 1 on the same line c
+        tb, ts = sum(reg[f"p=5, c={c}"]["u_total_variation"]), sum(reg[f"p=1, c={c}"]["u_total_variation"])
+        oks.append(tb > ts)
+        parts.append(f"c = {c}: TV(u) {tb:.0f} (p = 5) vs {ts:.0f} (p = 1)")
+    return verdict(oks), "; ".join(parts)
+
+
+def _load(load, th):
+    before = load["adaptive"]["max_ee_after_event"]
+    fixed = [v["max_ee_after_event"] for k, v in load.items() if k not in ADAPTIVE_ROWS]
+    oks = []
+    for row in (NN_P_ROW, ALL_NN_ROW):
+        nn = load[row]["max_ee_after_event"]
+        oks.append(nn < before and all(nn < f for f in fixed))
+    return verdict(oks), "max EE error after the grasp: " + ", ".join(
+        f"{k} {mm(load[k]['max_ee_after_event'])}" for k in load)
+
+
+def _following(fol, th):
+    c = fol[next(iter(th["following"]))]["after_reaching"]["rms"]
+    oks = [fol[k]["after_reaching"]["rms"] < c for k in ADAPTIVE_ROWS]
+    return verdict(oks), "RMS EE error after reaching: " + ", ".join(
+        f"{k} {mm(fol[k]['after_reaching']['rms'])}" for k in fol)
+
+
+def _order(tr, th, rows=(ALL_NN_ROW, NN_P_ROW, "adaptive")):
+    oks, parts = [], []
+    for key in rows:
+        m = tr[key]["after_reaching"]
+        oks.append(m["max"] <= th["order_of"] and m["rms"] <= th["order_of"])
+        parts.append(f"{key}: RMS {mm(m['rms'])}, max {mm(m['max'])} from t = {m['from']:.2f} s")
+    return verdict(oks), "; ".join(parts)
+
+
+def _tracking_best(tr, th, rows=ADAPTIVE_ROWS):
+    fixed = min(tr[k]["after_reaching"]["rms"] for k in th["tracking"])
+    oks = [tr[a]["after_reaching"]["rms"] < fixed for a in rows]
+    return verdict(oks), ", ".join(f"{k} {mm(tr[k]['after_reaching']['rms'])}" for k in tr) + " (RMS after reaching)"
+
+
+def _claim(id, statement, ocr, rule, thresholds=()):
+    claim = Claim(id, statement, ocr, lambda m, th: rule(m, th)[0], tuple(thresholds), VERDICTS)
+    RULES[id] = rule
+    return claim
+
+
+RULES: dict = {}
+CLAIMS = (
+    _claim("S1", "Fig. 5.3: the larger k, the smaller the total time T = k dT + (k-1) dt.",
+           "As it is seen from the graph, the larger the k gets, the smaller is the tot.al convergence time.",
+           _fig53, ("rho_53",)),
+    _claim("S2", "Fig. 5.5: although rho0 varies widely ({rho_lo:g} to {rho_hi:g}), the dT(k) curves stay "
+           "very close as k grows (here: within a factor {close} at k = {k_max}).",
+           "although the initial p's vary very largely, the curves stay very close to one other as k increases",
+           _fig55, ("rho_55", "k_max", "close")),
+    _claim("S3", "Theorem 5.2 (5.17): the steeper line reaches the epsilon neighbourhood first iff "
+           "ln(rho0/eps)/(c1 c2) > x10/p.", "For two motions starting from the same initial position and continuing "
+           "on two different sliding lines, with slopes Cl and C2, as depicted in Fig. 5.1,", _theorem, ("clear",)),
+    _claim("S4", "The planned k lines of (5.19)-(5.20) bring the simplified system within epsilon of the origin.",
+           "the sliding time until the system trajectories get to an € neighborhood of the origin",
+           _schedule_end, ("epsilon", "end_tolerance")),
+    _claim("R1", "Regulation (Figs. 5.10-5.11): the adaptive slope and gain bring the tool to the goal faster "
+           "than the four fixed (p, c) (time to stay within {band_mm:g} mm).",
+           "a plot of the enor profiles for the entire trajectory in the above five cases, shown in Fig. 5.11.a, "
+           "conclusively demonstrates the advantages of the present scheme", _regulation_fastest, ("band",)),
+    _claim("R2", "With e = 80 %, k = 2 sliding lines for these initial conditions.",
+           "A parameter value for e of 80% was selected and the conesponding number of switching surfaces for "
+           "these initial conditions is found to be k = 2.", _two_lines, ("lines",)),
+    _claim("R3", "The adaptive run slides (Definition 5.1) for at least e = 80 % of the time after first "
+           "reaching its line (Definition 5.2).", "A parameter value for e of 80% was selected", _share,
+           ("share",)),
+    _claim("R4", "Large gains chatter more (Sec. 5.2): p = 5 gives a larger total variation of u than p = 1 on "
+           "the same line.", "This is not a desirable approach since large control gains yield excessive chattering "
+           "around the sliding manifold.", _chattering, ("regulation",)),
+    _claim("L1", "Robustness to the unknown 5.4 kg load at t = 2 s (Fig. 5.12): after NN training the adaptive "
+           "law keeps the tool closer to the goal than before training and than the fixed (p, c).",
+           "Figures 5.12.a aJld 5.12.b respectively show the phase plane trajectories before and after the neural "
+           "network training is completed for these cases, once again conclusively demonstrating the superior "
+           "performance features of the present algorithm.", _load),
+    _claim("M1", "Model following (5.26): the adaptive law follows the sinusoidal reference models more closely "
+           "than the constant slope c = 2.2.", "In Fig. 5.14.a, b and care shown the corresponding phase-plane "
+           "trajectories for a selected constant sliding slope of c = 2.2.", _following, ("following",)),
+    _claim("T1", "Tracking (Fig. 5.16): the adaptive scheme's errors are of the order of 1e-3 m (stated here: RMS "
+           "and max end-effector error after the reaching phase below 10^-2.5 m = {order_mm:.2f} mm).",
+           "It may be noted that the errors resulting from the adaptive scheme are almost negligible (of the "
+           "order of 1O-3m).", _order, ("order_of",)),
+    _claim("T2", "Tracking: the adaptive scheme beats the fixed (p, lambda) = (8, 15) and (22, 3).",
+           "the three cases of Pi = 8 and ni = 15 (ni being the sliding manifold parameter), Pi = 22 and n i = 3, "
+           "and both Pi and nj's adaptively varied", _tracking_best, ("tracking",)),
+)
+BY_ID = {c.id: c for c in CLAIMS}
+
+
+def statement(claim: Claim, ledger=LEDGER) -> str:
+    """The claim's statement with the ledger's numbers filled in."""
+    rho = ledger.value("rho_55")
+    return claim.statement.format(rho_lo=rho[0], rho_hi=rho[-1], close=ledger.value("close"),
+                                  k_max=ledger.value("k_max"), band_mm=ledger.value("band") * 1e3,
+                                  order_mm=ledger.value("order_of") * 1e3)
+
+
+def evaluate(claim_id: str, measured, ledger=LEDGER, **rows) -> dict:
+    """The verdict row of one claim: ``id``, ``text``, ``verdict`` (through :meth:`Claim.judge`), ``numbers``;
+    ``rows``: the rows a tracking claim is judged on (the sensitivity readings use the adaptive row only)."""
+    claim = BY_ID[claim_id]
+    word, numbers = RULES[claim_id](measured, claim.threshold_values(ledger), **rows)
+    if not rows:
+        word = claim.judge(measured, ledger)
+    return {"id": claim_id, "text": statement(claim, ledger), "verdict": word, "numbers": numbers}

@@ -1,0 +1,73 @@
+"""The readings of the Chapter 5 study (Sec. 5.3-5.5, Figs. 5.3-5.5, 5.10-5.17): every value the runs,
+the simplified system, the probes and the claims use, with its source."""
+from __future__ import annotations
+
+from arm_studies.common.ledger import Ledger, assumed, text
+
+NN_P_ROW, ALL_NN_ROW = "adaptive + NN_p", "adaptive, NN_a/NN_b + NN_p"
+ADAPTIVE_ROWS = ("adaptive", NN_P_ROW, ALL_NN_ROW)     # the rows of the adaptive schedule, before and after NN
+
+LEDGER = Ledger("chapter5", (
+    text("period", 0.01, "For identifying the robot dynamics given by (5.21), we used a sampling rate of 0.01 "
+         "seconds.", what="control period T (s)"),
+    text("c1", 0.6, "we set c = c} = 0.6 for the initial minimum slope", what="the shallow first line c1 of the "
+         "adaptive schedule and of the simplified system"),
+    text("p_max", 20.0, "with 6t and Pmax being selected as 0.1 sec. and 20, respectively",
+         what="largest gain p_max (reaching, pushes between lines)"),
+    text("push_time", 0.1, "with 6t and Pmax being selected as 0.1 sec. and 20, respectively",
+         what="dt: the push between two lines (s)"),
+    text("share", 0.8, "A parameter value for e of 80% was selected", what="e: the share of the time spent "
+         "sliding that plans k and dT (5.18)-(5.20)"),
+    assumed("epsilon", 1e-3, what="epsilon: the neighbourhood the schedule plans to reach"),
+    assumed("c_max", 20.0, what="the steepest slope a schedule may step up to"),
+    assumed("k_max", 50, what="the most lines a schedule may plan (also Figs. 5.3, 5.5 up to k = 50)"),
+    assumed("p_line", 1.0, alternatives=(20.0,), what="the gain while sliding on a line of the schedule "
+            "(the bundled vsc.yaml); the alternative p_line = p_max runs as a probe on the adaptive rows"),
+    assumed("lam1", 0.3, what="lam1: the shallow first surface of the adaptive schedule on the integral "
+            "surface (5.11)"),
+    text("rho_53", (0.1, 1.0, 10.0), "We conducted several simulation runs for Pl,O = 0.1, 1 and 10 and plotted "
+         "the change of T with respect to k in Fig. 5.3.", what="rho0 of Fig. 5.3"),
+    text("rho_54", (0.3, 1.0, 20.0), "for Pl,O = 0.3,1,20 and k = 2,10,18 and 50", what="rho0 of Fig. 5.4"),
+    text("k_54", (2, 10, 18, 50), "for Pl,O = 0.3,1,20 and k = 2,10,18 and 50", what="k of Fig. 5.4"),
+    text("rho_55", (0.1, 0.3, 1.0, 3.0, 10.0, 20.0, 40.0), "with the initial distance Pl,O varying from 0.1 to "
+         "40 units", what="rho0 of Fig. 5.5 (the values between the ends assumed)"),
+    text("shares", (0.5, 0.6, 0.7, 0.8, 0.9), "the objective given in 0 5.1 for e = 0.5,0.6, 0.7,0.8 and 0.9",
+         what="the shares e superimposed on Fig. 5.5"),
+    assumed("close", 1.5, what="S2's \"curves stay very close\": max/min of dT across rho0 at k = k_max "
+            "within this factor"),
+    assumed("theorem_grid", {"x10": (0.1, 0.3, 1.0, 3.0), "c": ((0.3, 0.6), (0.6, 1.2), (1.0, 3.0), (2.0, 6.0),
+                                                                (5.0, 10.0)), "p": (0.5, 1.0, 5.0, 20.0)},
+            what="the cases S3 checks (5.17) on: x10, (c1, c2), p"),
+    assumed("clear", 2.0, what="S3: a case is clear when the two sides of (5.17) differ by this factor or more"),
+    assumed("end_tolerance", 1.000001, shown="1.000001", what="S4: the planned motion ends within epsilon times this"),
+    assumed("band", 1e-3, what="R1: settled once the end-effector error stays below this (m)"),
+    assumed("sliding_band", 2.0, what="Definition 5.1 on samples: sliding while abs(s) <= this x max(p, abs(w)) T"),
+    text("regulation", {"p=5, c=1": {"p": 5.0, "c": 1.0}, "p=5, c=5": {"p": 5.0, "c": 5.0},
+                        "p=1, c=1": {"p": 1.0, "c": 1.0}, "p=1, c=5": {"p": 1.0, "c": 5.0}},
+         "for the values Pi = 5, Ci = 1 and Pi = 5, Ci = 5 in Fig. 5.1O.a, for Pi = 1,Ci = 1 and Pi = 1,ci = [) "
+         "ill Fig. 5.1O.b", what="the fixed (p, c) of the regulation runs",
+         shown="p=5, c=1; p=5, c=5; p=1, c=1; p=1, c=5"),
+    text("lines", 2, "the conesponding number of switching surfaces for these initial conditions is found to be "
+         "k = 2", what="R2: the lines k of the adaptive regulation run"),
+    text("load_event", 2.0, "the robot arm was required to pick up an unknown load of 5.4 kg. at t=2 sec.",
+         what="the grasp of the regulation + load runs (s; in the scenario `vsc_regulation_load`)"),
+    text("following", {"c=2.2, p=5": {"p": 5.0, "c": 2.2}}, "the corresponding phase-plane trajectories for a "
+         "selected constant sliding slope of c = 2.2", what="the fixed line of model following (p = 5 assumed)",
+         shown="c=2.2, p=5"),
+    text("tracking", {"p=8, lam=15": {"surface": "integral", "p": 8.0, "lam": 15.0},
+                      "p=22, lam=3": {"surface": "integral", "p": 22.0, "lam": 3.0}},
+         "the three cases of Pi = 8 and ni = 15 (ni being the sliding manifold parameter), Pi = 22 and n i = 3",
+         what="the fixed (p, lam) of the tracking runs, integral surface (5.11)", shown="p=8, lam=15; p=22, lam=3"),
+    text("tracking_event", 0.6, "the inertial parameters were suddenly changed at t=O.6 sec.",
+         what="the grasp of the tracking runs (s; in the scenario `vsc_tracking`)"),
+    text("order_of", 10 ** -2.5, "the errors resulting from the adaptive scheme are almost negligible (of the "
+         "order of 1O-3m)", what="T1: \"of the order of 1e-3 m\" read as RMS and max below 10^-2.5 m = 3.16 mm "
+         "(the reading is assumed)", shown="10^-2.5 m"),
+    assumed("nn_rows", {NN_P_ROW: {"gain_source": "nn"}, ALL_NN_ROW: {"gain_source": "nn", "source": "nn"}},
+            what="the rows after NN training: NN_p gives p; NN_a, NN_b give a^p, b^p",
+            shown=f"{NN_P_ROW}: gain_source = nn; {ALL_NN_ROW}: also source = nn"),
+    assumed("comparison", ("mrac1", "computed_torque"), what="the controllers of the tracking comparison row"),
+    assumed("before_event", 0.3, what="the window before a grasp whose RMS error the probes report (s)"),
+    assumed("disturbance_windows", {"load": ((1.0, 2.0), (2.0, 4.0)), "tracking": ((0.3, 0.6), (0.6, 2.0))},
+            what="the windows of the Theorem 5.1 probe (s)"),
+))

@@ -1,0 +1,139 @@
+"""The Chapter 5 page: numbers and tables formatted here, the prose in ``report.md.j2`` and the
+hand-written explanations of the claims that do not hold in ``why_it_differs.md`` beside it."""
+from __future__ import annotations
+
+from arm_studies.common.claims import sensitivity_table, verdict_cell
+from arm_studies.common.tables import markdown_table
+from arm_studies.common.templates import render
+
+from .claims import BY_ID, evaluate, mm
+from .readings import ALL_NN_ROW, LEDGER, NN_P_ROW
+
+PROG = "python -m arm_studies.chapter5"
+COMMAND = f"{PROG} --out docs/chapter5 --report docs/chapter5_report.md"
+SENSITIVE = ("T1", "T2")      # the claims the p_line = p_max probe gives a second reading of
+
+
+def _t(x):
+    return "never" if x is None else f"{x:.2f}"
+
+
+def _slashed(xs, fmt) -> str:
+    return " / ".join(fmt(x) for x in xs)
+
+
+def run_table(metrics: dict, band: float, after_event: bool = False, after_reach: bool = False) -> str:
+    header = ["run", "RMS EE", "max EE", "final EE", f"settled ({band * 1e3:g} mm), s"]
+    if after_event:
+        header += ["max EE after grasp"]
+    if after_reach:
+        header += ["from (s)", "RMS after reaching", "max after reaching"]
+    header += ["reaching time per joint (s)", "lines k", "sliding share", "sign changes of s /s", "TV(u)"]
+    rows = []
+    for name, m in metrics.items():
+        row = [name, mm(m["rms_ee"]), mm(m["max_ee"]), mm(m["final_ee"]), _t(m["settle_time"])]
+        if after_event:
+            row.append(mm(m.get("max_ee_after_event")))
+        if after_reach:
+            ar = m["after_reaching"]
+            row += [f"{ar['from']:.2f}", mm(ar["rms"]), mm(ar["max"])]
+        js = m.get("joints")
+        if js:
+            row += [_slashed(js, lambda j: _t(j["reaching_time"])), _slashed(js, lambda j: str(j["lines"])),
+                    _slashed(js, lambda j: f"{100 * j['sliding_share']:.0f} %"),
+                    _slashed(js, lambda j: f"{j['s_sign_changes_per_s']:.0f}")]
+        else:
+            row += ["-", "-", "-", "-"]
+        row.append(_slashed(m["u_total_variation"], lambda x: f"{x:.0f}"))
+        rows.append(row)
+    return markdown_table(header, rows)
+
+
+def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
+    """T1 and T2 on the model-based adaptive row alone, under p_line = 1 (the runs) and p_line = p_max (the
+    probe): each claim's verdict per reading, and the table behind the counts."""
+    alt = ledger["p_line"].alternatives[0]
+    probe = res["probes"]["p_line_max"]["tracking"]
+    readings = {f"p_line = {ledger.value('p_line'):g}": res["tracking"],
+                f"p_line = {alt:g} (probe)": {**res["tracking"], "adaptive": probe}}
+    verdicts = {cid: {label: evaluate(cid, tr, ledger, rows=("adaptive",))["verdict"] for label, tr in readings.items()}
+                for cid in SENSITIVE}
+    numbers = {label: f"RMS {mm(tr['adaptive']['after_reaching']['rms'])}, max "
+                      f"{mm(tr['adaptive']['after_reaching']['max'])} after reaching"
+               for label, tr in readings.items()}
+    table = sensitivity_table({k: " / ".join(verdicts[c][k] for c in SENSITIVE) for k in readings}, numbers)
+    return verdicts, table.replace("| verdict |", "| verdict (T1 / T2) |", 1)
+
+
+def _verdicts(res: dict, ledger) -> tuple[str, str]:
+    sens, table = _sensitivity(res, ledger)
+    rows = [[f"({c['id']}) {c['text']}", verdict_cell(BY_ID[c["id"]], c["verdict"], sens.get(c["id"])),
+             c["numbers"]] for c in res["claims"]]
+    return markdown_table(["claim", "verdict", "numbers"], rows), table
+
+
+def _simple_tables(res: dict, ledger) -> str:
+    shares, ch = ledger.value("shares"), res["chosen"]
+    return markdown_table(["rho0"] + [f"e = {e:g}" for e in shares],
+                          [[f"{rho:g}"] + [f"k = {ch[str(rho)][str(e)]['k']}, dT = {ch[str(rho)][str(e)]['dT']:.3f} s"
+                                           for e in shares] for rho in ledger.value("rho_55")])
+
+
+def _identification(idn: dict) -> str:
+    return markdown_table(["joint", "MSE first / last pass", "RMS measured y''", "RMS prediction error",
+                           "mean b^p (NN_b)", "mean 1/H_ii (model)"],
+                          [[j, f"{idn['meta']['mse_per_pass'][j][0]:.3g} / {idn['meta']['mse_per_pass'][j][-1]:.3g}",
+                            f"{r['rms_measured']:.3g}", f"{r['rms_error']:.3g}", f"{r['mean_b_nn']:.3f}",
+                            f"{r['mean_b_model']:.3f}"] for j, r in idn["replay"].items()])
+
+
+def _probe_tables(pr: dict) -> tuple[str, str]:
+    dist = markdown_table(["run", "window", "median v (1/2/3)", "95 % v (1/2/3)", "median p (1/2/3)"],
+                          [[r["run"], r["window"], _slashed(r["joints"], lambda j: f"{j['median_v']:.2f}"),
+                            _slashed(r["joints"], lambda j: f"{j['p95_v']:.2f}"),
+                            _slashed(r["joints"], lambda j: f"{j['median_p']:.1f}")] for r in pr["disturbance"]])
+    pmax = markdown_table(["task", "RMS EE", "max EE after the event", "RMS after reaching", "max after reaching",
+                           "TV(u)"],
+                          [[k, mm(v["rms_ee"]), mm(v.get("max_ee_after_event")), mm(v["after_reaching"]["rms"]),
+                            mm(v["after_reaching"]["max"]), _slashed(v["u_total_variation"], lambda x: f"{x:.0f}")]
+                           for k, v in pr["p_line_max"].items()])
+    return dist, pmax
+
+
+def _least_excited(res) -> dict | None:
+    """The numbers of a sentence if the joint with the least torque in the training record is the one NN_b
+    gets worst (None otherwise)."""
+    idn = res["identification"]
+    scales = idn["meta"]["u_scale"]
+    off = {j: abs(r["mean_b_nn"] / r["mean_b_model"] - 1.0) for j, r in idn["replay"].items()}
+    least, worst = min(scales, key=scales.get), max(off, key=off.get)
+    if least != worst:
+        return None
+    return {"least": least, "scale": f"{scales[least]:.1f}", "off": f"{100 * off[least]:.0f}",
+            "others": ", ".join(f"{v:.1f}" for j, v in scales.items() if j != least)}
+
+
+def report(res: dict, figdir: str, ledger=LEDGER) -> str:
+    verdicts, sensitivity = _verdicts(res, ledger)
+    dist, pmax = _probe_tables(res["probes"])
+    failed = {c["id"] for c in res["claims"] if c["verdict"] != "confirmed"}
+    dist_by = {r["run"] + r["window"]: r["joints"] for r in res["probes"]["disturbance"]}
+    ranked = sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"])
+    rp = res["identification"]["replay"]
+    text = render(__file__, "report.md.j2", {"mm": mm}, res=res, figdir=figdir, command=COMMAND,
+                  ledger=ledger.markdown(), verdicts=verdicts, sensitivity=sensitivity, failed=failed,
+                  period=ledger.value("period"), c1=ledger.value("c1"), lam1=ledger.value("lam1"),
+                  p_max=f"{ledger.value('p_max'):g}", share=f"{100 * ledger.value('share'):g}",
+                  p_line=f"{ledger.value('p_line'):g}", push_time=ledger.value("push_time"),
+                  band_mm=f"{ledger.value('band') * 1e3:g}",
+                  probe_p_line=f"{ledger['p_line'].alternatives[0]:g}", S=res["simple"]["settings"],
+                  NN_P_ROW=NN_P_ROW, ALL_NN_ROW=ALL_NN_ROW, simple_table=_simple_tables(res, ledger),
+                  regulation=run_table(res["regulation"], ledger.value("band")),
+                  load=run_table(res["load"], ledger.value("band"), after_event=True),
+                  following=run_table(res["following"], ledger.value("band"), after_reach=True),
+                  tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
+                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, pmax=pmax,
+                  after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
+                  low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],
+                  least_excited=_least_excited(res))
+    return text.rstrip() + "\n"

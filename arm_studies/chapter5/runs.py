@@ -1,0 +1,227 @@
+"""The runs of the Chapter 5 study, every setting from the ledger: the sliding-mode law ``vsc``
+(:mod:`nn_controllers.vsc`) in the in-process engine's closed loop (the one the ROS graph runs), the
+simplified second-order system (5.13) of Figs. 5.3-5.5 and Theorem 5.2, NN_a/NN_b replayed on their
+training record (Fig. 5.7), and the probes (Theorem 5.1's disturbance, p_line = p_max, the schedule's end)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arm_runtime.engine import build_controllers, run_closed_loop
+from nn_controllers import sliding
+from stanford_arm_sim.metrics import ee_error
+from stanford_arm_sim.scenario import load_scenario
+
+from .readings import LEDGER
+
+JOINTS = ("joint_1", "joint_2", "joint_3")
+SCHEDULE = {"p_max": "p_max", "p_line": "p_line", "share": "share", "push_time": "push_time",
+            "epsilon": "epsilon", "max_lines": "k_max", "c_max": "c_max"}   # vsc parameter -> reading
+
+
+class Recorder:
+    """A controller that keeps every step's diagnostics (the engine sees only joints/reset/step)."""
+
+    def __init__(self, inner):
+        self.inner, self.joints, self.rows = inner, inner.joints, []
+        self.centralized = getattr(inner, "centralized", False)
+
+    def reset(self, obs):
+        self.inner.reset(obs)
+
+    def step(self, obs):
+        out = self.inner.step(obs)
+        self.rows.append(out.diagnostics)
+        return out
+
+    def series(self, key) -> np.ndarray:
+        return np.array([float(r[key]) for r in self.rows])
+
+
+def simple(ledger=LEDGER) -> dict:
+    """The simplified system's settings (Fig. 5.5's dt and p_max, c1 of Sec. 5.5.2)."""
+    return {"c1": ledger.value("c1"), "dt": ledger.value("push_time"), "p_max": ledger.value("p_max"),
+            "epsilon": ledger.value("epsilon"), "c_max": ledger.value("c_max")}
+
+
+def rows(ledger=LEDGER) -> dict:
+    """Each task's runs as data: ``task -> {row label: vsc overrides}`` (the schedule's from the ledger)."""
+    base = {key: ledger.value(name) for key, name in SCHEDULE.items()}
+    line = {"adaptive": True, "c": ledger.value("c1")}
+    integral = {"surface": "integral", "adaptive": True, "lam": ledger.value("lam1")}
+    nn = ledger.value("nn_rows")
+
+    def task(fixed, adaptive, with_nn=True):
+        out = {**fixed, "adaptive": adaptive}
+        if with_nn:
+            out.update({k: {**adaptive, **v} for k, v in nn.items()})
+        return {k: {**base, **v} for k, v in out.items()}
+
+    return {"regulation": task(ledger.value("regulation"), line, with_nn=False),
+            "load": task(ledger.value("regulation"), line),
+            "following": task(ledger.value("following"), line),
+            "tracking": task(ledger.value("tracking"), integral),
+            "probe_load": {**base, **line, "p_line": ledger["p_line"].alternatives[0]},
+            "probe_tracking": {**base, **integral, "p_line": ledger["p_line"].alternatives[0]}}
+
+
+def run(scenario: str, controller: str, overrides: dict | None = None, ledger=LEDGER):
+    ctrls = [Recorder(c) for c in build_controllers(controller, JOINTS, ledger.value("period"),
+                                                    overrides=overrides)]
+    log = run_closed_loop(load_scenario(scenario), ctrls)
+    return log, ctrls
+
+
+def settle_time(t, ee, band):
+    above = np.flatnonzero(ee > band)
+    if not len(above):
+        return 0.0
+    return None if above[-1] + 1 >= len(t) else float(t[above[-1] + 1])
+
+
+def _joint(r, n: int, period: float, factor: float) -> dict:
+    s, p, w = r.series("s"), r.series("p"), r.series("w")
+    k = sliding.reaching_sample(s)
+    band = factor * np.maximum(p, np.abs(w)) * period
+    on = sliding.sliding_samples(s, band)
+    after = n - (k if k is not None else n)
+    inner = r.inner
+    return {"reaching_time": None if k is None else float(k * period),
+            "sliding_share": float(on.sum() / after) if after else 0.0,
+            "s_sign_changes_per_s": sliding.sign_changes_per_second(s, period),
+            "lines": int(inner.lines), "final_slope": float(inner.slope),
+            "planned": None if inner.schedule is None else {
+                "k": inner.schedule.k, "dT": inner.schedule.dT, "share": inner.schedule.share,
+                "rho0": inner.schedule.rho0},
+            "b_floor_hits": int(inner.b_floor_hits), "nonfinite": int(inner.nonfinite)}
+
+
+def vsc_metrics(log, recs, event_time=None, ledger=LEDGER) -> dict:
+    """The run's numbers (Definitions 5.1, 5.2 on the samples; chattering)."""
+    period = ledger.value("period")
+    ee = ee_error(log.position, log.ref_position)
+    n = len(log.t) - 1
+    out = {"status": log.status, "rms_ee": float(np.sqrt(np.mean(ee ** 2))), "max_ee": float(ee.max()),
+           "final_ee": float(ee[-1]), "settle_time": settle_time(log.t, ee, ledger.value("band")),
+           "saturations": [int(x) for x in log.saturations],
+           "u_total_variation": [sliding.total_variation(log.command[:n, i]) for i in range(3)]}
+    if recs and recs[0].rows and "slope" in recs[0].rows[0]:   # a vsc run (MRAC reports an s too)
+        factor = ledger.value("sliding_band")
+        joints = [_joint(r, n, period, factor) for r in recs]
+        out["joints"] = joints
+        reach = [j["reaching_time"] for j in joints]
+        out["reached"] = None if any(x is None for x in reach) else max(reach)
+    if event_time is not None:
+        ke = int(round(event_time / period))
+        k0 = max(0, ke - int(round(ledger.value("before_event") / period)))
+        out["rms_ee_before_event"] = float(np.sqrt(np.mean(ee[k0:ke] ** 2)))
+        out["max_ee_after_event"] = float(ee[ke:].max())
+        out["rms_ee_after_event"] = float(np.sqrt(np.mean(ee[ke:] ** 2)))
+    return out
+
+
+def after_reaching(log, start: float, ledger=LEDGER) -> dict:
+    ee = ee_error(log.position, log.ref_position)
+    k = int(round(start / ledger.value("period")))
+    return {"from": start, "rms": float(np.sqrt(np.mean(ee[k:] ** 2))), "max": float(ee[k:].max())}
+
+
+def disturbance_probe(recs, t0: float, t1: float, ledger=LEDGER) -> list[dict]:
+    """Theorem 5.1's bound seen on the arm: v(k) = (s(k+1) - s(k))/T + w(k) on samples whose surface
+    did not change; median and 95th percentile of |v| in [t0, t1) against the gain in force."""
+    period = ledger.value("period")
+    out = []
+    for r in recs:
+        s, w, slope, p = r.series("s"), r.series("w"), r.series("slope"), r.series("p")
+        v = (s[1:] - s[:-1]) / period + w[:-1]
+        same = slope[1:] == slope[:-1]
+        k0, k1 = int(round(t0 / period)), int(round(t1 / period))
+        sel = np.abs(v[k0:k1][same[k0:k1]])
+        out.append({"median_v": float(np.median(sel)) if len(sel) else None,
+                    "p95_v": float(np.percentile(sel, 95)) if len(sel) else None,
+                    "median_p": float(np.median(p[k0:k1]))})
+    return out
+
+
+# -- the simplified system (Figs. 5.3-5.5, Theorem 5.2) ------------------------------------
+def simple_schedules(ledger=LEDGER) -> dict:
+    S = simple(ledger)
+    out = {}
+    for rho in sorted(set(ledger.value("rho_53") + ledger.value("rho_54") + ledger.value("rho_55"))):
+        out[rho] = []
+        for k in range(1, ledger.value("k_max") + 1):
+            sch = sliding.line_schedule(k, rho, S["c1"], S["dt"], S["p_max"], S["epsilon"], S["c_max"])
+            out[rho].append({"k": k, "dT": sch.dT, "total": sch.total_time, "share": sch.share,
+                             "slopes": list(sch.slopes)})
+    return out
+
+
+def chosen(rho: float, share: float, ledger=LEDGER):
+    S = simple(ledger)
+    return sliding.choose_lines(rho, S["c1"], S["dt"], S["p_max"], S["epsilon"], share, ledger.value("k_max"),
+                                S["c_max"])
+
+
+def theorem_grid(ledger=LEDGER) -> dict:
+    grid, eps, clear = ledger.value("theorem_grid"), ledger.value("epsilon"), ledger.value("clear")
+    agree, total, clear_agree, clear_total = 0, 0, 0, 0
+    for x10 in grid["x10"]:
+        for c1, c2 in grid["c"]:
+            for p in grid["p"]:
+                lhs = math.log(x10 / eps) / (c1 * c2)
+                rhs = x10 / p
+                t1 = sliding.total_time_one_line(x10, 0.0, c1, p, eps)
+                t2 = sliding.total_time_one_line(x10, 0.0, c2, p, eps)
+                ok = (t2 < t1) == sliding.theorem_5_2(x10, x10, c1, c2, p, eps)
+                agree += ok
+                total += 1
+                if max(lhs, rhs) >= clear * min(lhs, rhs):
+                    clear_agree += ok
+                    clear_total += 1
+    return {"agree": agree, "total": total, "clear_agree": clear_agree, "clear_total": clear_total}
+
+
+def schedule_end_probe(ledger=LEDGER) -> list[dict]:
+    """Where the planned motion really ends: the schedule assumes rho_{i,1} = rho_{i+1,0}."""
+    S = simple(ledger)
+    out = []
+    for rho in ledger.value("rho_55"):
+        sch = chosen(rho, ledger.value("share"), ledger)
+        _, x1, x2, _ = sliding.simulate_schedule(sch, S["p_max"], 1e-9, S["c_max"])
+        out.append({"rho0": rho, "k": sch.k, "final_rho": float(math.hypot(x1[-1], x2[-1])),
+                    "ratio_to_epsilon": float(math.hypot(x1[-1], x2[-1]) / S["epsilon"])})
+    return out
+
+
+def identification_replay(ledger=LEDGER) -> dict:
+    """The bundled NN_a, NN_b replayed (frozen) on the computed-torque record they were trained on:
+    the predicted acceleration a^p + b^p u against the measured one, and b^p against 1/H_ii (Fig. 5.7)."""
+    from arm_runtime.train_vsc import identification_data
+    from nn_controllers.vsc_identifiers import JointIdentifier, load_identifiers
+    from stanford_arm_sim.arm import StanfordArm
+
+    period = ledger.value("period")
+    data = identification_data()
+    ids = load_identifiers()
+    arm = StanfordArm()
+    q_all = np.column_stack([data[j][0][:, 1] for j in JOINTS])
+    inv_h = np.array([1.0 / np.diag(arm.mass_matrix(q)) for q in q_all])
+    out = {}
+    for i, name in enumerate(JOINTS):
+        Y, U = data[name]
+        ji = JointIdentifier(*ids[name], period)
+        pred, b = [], []
+        for k in range(len(U) - 1):
+            ak, bk = ji.terms(Y[k, 1], Y[k, 2])
+            pred.append(ak + bk * U[k])
+            b.append(bk)
+            ji.applied(U[k])
+        pred, b = np.array(pred), np.array(b)
+        meas = Y[1:, 0]
+        out[name] = {"t": (np.arange(len(meas)) * period).tolist(), "measured": meas.tolist(),
+                     "predicted": pred.tolist(), "b_nn": b.tolist(), "b_model": inv_h[:-1, i].tolist(),
+                     "rms_measured": float(np.sqrt(np.mean(meas ** 2))),
+                     "rms_error": float(np.sqrt(np.mean((meas - pred) ** 2))),
+                     "mean_b_nn": float(b.mean()), "mean_b_model": float(inv_h[:-1, i].mean())}
+    return out

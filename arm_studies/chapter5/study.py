@@ -1,0 +1,193 @@
+"""The Chapter 5 reproduction (Sec. 5.3-5.5, Figs. 5.3-5.5, 5.10-5.17) as one command.
+
+::
+
+    python -m arm_studies.chapter5 --out docs/chapter5 --report docs/chapter5_report.md
+
+runs the sliding-mode law ``vsc`` (:mod:`nn_controllers.vsc`) with the in-process engine and the
+simplified second-order system of (5.13) (:mod:`.runs`, every setting from :mod:`.readings`), and
+writes into ``--out`` the figures and ``metrics.json`` (every run's numbers, every verdict, every
+probe); ``--report`` writes the page (:mod:`.report`). Every verdict is computed from the measured
+numbers by the claims of :mod:`.claims`. Output is deterministic: no wall times are written;
+``--check`` compares a fresh run with the files.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from arm_interfaces.yaml_io import load_json
+from arm_studies.common.check import check_fresh
+from nn_controllers.p_network import bundled_path
+
+from . import figures as F
+from .claims import CLAIMS, evaluate
+from .readings import ADAPTIVE_ROWS, LEDGER
+from .report import COMMAND, PROG, report
+from .runs import (after_reaching, chosen, disturbance_probe, identification_replay, rows, run,
+                   schedule_end_probe, simple, simple_schedules, theorem_grid, vsc_metrics)
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return None if not math.isfinite(float(obj)) else float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    return obj
+
+
+def _simplified(out: Path, ledger) -> dict:
+    sim, grid, end_probe = simple_schedules(ledger), theorem_grid(ledger), schedule_end_probe(ledger)
+    chosen_k = {str(rho): {str(e): {"k": chosen(rho, e, ledger).k, "dT": chosen(rho, e, ledger).dT}
+                           for e in ledger.value("shares")} for rho in ledger.value("rho_55")}
+    F.fig_5_3(sim, out / "fig5_3.png", ledger)
+    F.fig_5_4(out / "fig5_4.png", ledger)
+    F.fig_5_5(sim, out / "fig5_5.png", ledger)
+    return {"sim": sim, "grid": grid, "end_probe": end_probe, "chosen": chosen_k}
+
+
+def _arm_tasks(out: Path, ledger) -> tuple[dict, dict]:
+    """The four tasks of Sec. 5.5.2 and the comparison row; their metrics and their runs."""
+    _, nn_p, all_nn = ADAPTIVE_ROWS
+    runs, task_rows, load_t, track_t = {}, rows(ledger), ledger.value("load_event"), ledger.value("tracking_event")
+    runs["regulation"] = {k: run("vsc_regulation", "vsc", v, ledger) for k, v in task_rows["regulation"].items()}
+    reg = {k: vsc_metrics(*r, ledger=ledger) for k, r in runs["regulation"].items()}
+    F.fig_phase(runs["regulation"], 2, out / "fig5_10_phase_joint3.png", "Fig. 5.10: joint 3 phase plane (regulation)",
+                [("p=5, c=1", "p=5, c=5"), ("p=1, c=1", "p=1, c=5"), ("adaptive",)])
+    F.fig_errors(runs["regulation"], out / "fig5_11_errors.png", "Fig. 5.11a: end-effector error, regulation",
+                 ledger=ledger)
+    F.fig_velocity(runs["regulation"]["adaptive"][0], out / "fig5_11b_velocity.png",
+                   "Fig. 5.11b: velocity errors, adaptive")
+
+    runs["load"] = {k: run("vsc_regulation_load", "vsc", v, ledger) for k, v in task_rows["load"].items()}
+    load = {k: vsc_metrics(*r, event_time=load_t, ledger=ledger) for k, r in runs["load"].items()}
+    F.fig_phase(runs["load"], 2, out / "fig5_12_load_phase.png",
+                "Fig. 5.12: joint 3 phase plane, 5.4 kg load at t = 2 s: before / after NN training",
+                [("p=5, c=5", "p=1, c=5", "adaptive"), (nn_p, all_nn)])
+    F.fig_errors(runs["load"], out / "fig5_12_errors.png", "End-effector error, regulation with the load at t = 2 s",
+                 event=load_t, ledger=ledger)
+
+    runs["following"] = {k: run("vsc_model_following", "vsc", v, ledger) for k, v in task_rows["following"].items()}
+    fol = {k: vsc_metrics(*r, ledger=ledger) for k, r in runs["following"].items()}
+    for k, (log, _) in runs["following"].items():
+        fol[k]["after_reaching"] = after_reaching(log, fol[k]["reached"] or 0.0, ledger)
+    F.fig_errors(runs["following"], out / "fig5_13_errors.png",
+                 "Fig. 5.13: end-effector error, model following (5.26)", ledger=ledger)
+    F.fig_phase(runs["following"], 2, out / "fig5_14_phase.png", "Fig. 5.14: joint 3 phase plane, model following",
+                [tuple(ledger.value("following")), ADAPTIVE_ROWS])
+
+    tr_runs = {k: run("vsc_tracking", "vsc", v, ledger) for k, v in task_rows["tracking"].items()}
+    tr = {k: vsc_metrics(*r, event_time=track_t, ledger=ledger) for k, r in tr_runs.items()}
+    for k, (log, _) in tr_runs.items():
+        tr[k]["after_reaching"] = after_reaching(log, tr[k]["reached"] or 0.0, ledger)
+    start = tr[all_nn]["reached"] or 0.0      # controllers without s: from the NN_a/NN_b run's reaching
+    for c in ledger.value("comparison"):
+        log, recs = run("vsc_tracking", c, ledger=ledger)
+        tr_runs[c] = (log, recs)
+        tr[c] = vsc_metrics(log, recs, event_time=track_t, ledger=ledger)
+        tr[c]["after_reaching"] = after_reaching(log, start, ledger)
+    runs["tracking"] = tr_runs
+    F.fig_errors(tr_runs, out / "fig5_16_errors.png", "Fig. 5.16: end-effector error, tracking (load at 0.6 s)",
+                 event=track_t, ledger=ledger)
+    F.fig_phase(tr_runs, 2, out / "fig5_17_phase.png", "Fig. 5.17: joint 3 phase plane, tracking",
+                [tuple(ledger.value("tracking")), ADAPTIVE_ROWS])
+    return {"regulation": reg, "load": load, "following": fol, "tracking": tr}, runs
+
+
+def _networks(out: Path, ledger) -> tuple[dict, dict]:
+    from nn_controllers.vsc_identifiers import bundled_path as ab_path
+
+    meta = load_json(bundled_path(), "NN_p weights file")["meta"]
+    F.fig_learning(meta, out / "nn_p_learning.png")
+    id_meta = load_json(ab_path(), "NN_a/NN_b weights file")["meta"]
+    F.fig_id_learning(id_meta, out / "nn_ab_learning.png")
+    replay = identification_replay(ledger)
+    F.fig_5_7(replay, out / "fig5_7_identification.png")
+    series = ("t", "measured", "predicted", "b_nn", "b_model")
+    identification = {"meta": id_meta, "replay": {j: {k: v for k, v in r.items() if k not in series}
+                                                   for j, r in replay.items()}}
+    return identification, meta
+
+
+def _probes(runs: dict, ledger) -> dict:
+    windows, task_rows = ledger.value("disturbance_windows"), rows(ledger)
+    dist = []
+    for name, r, key in (("regulation + load, adaptive", runs["load"]["adaptive"], "load"),
+                         ("tracking, adaptive", runs["tracking"]["adaptive"], "tracking")):
+        for t0, t1 in windows[key]:
+            dist.append({"run": name, "window": f"[{t0:g}, {t1:g}) s",
+                         "joints": disturbance_probe(r[1], t0, t1, ledger)})
+    pmax = {}
+    for name, scen, over, ev in (("regulation + load", "vsc_regulation_load", task_rows["probe_load"],
+                                  ledger.value("load_event")),
+                                 ("tracking", "vsc_tracking", task_rows["probe_tracking"],
+                                  ledger.value("tracking_event"))):
+        log, recs = run(scen, "vsc", over, ledger)
+        m = vsc_metrics(log, recs, event_time=ev, ledger=ledger)
+        m["after_reaching"] = after_reaching(log, m["reached"] or 0.0, ledger)
+        pmax[name] = m
+    return {"disturbance": dist, "p_line_max": pmax}
+
+
+def compute(out: Path, ledger=LEDGER) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    s = _simplified(out, ledger)
+    tasks, runs = _arm_tasks(out, ledger)
+    identification, meta = _networks(out, ledger)
+    probes = {**_probes(runs, ledger), "schedule_end": s["end_probe"]}
+    res = {"command": COMMAND, "simple": {"settings": simple(ledger), "theorem_5_2": s["grid"],
+                                          "schedules": {str(k): v for k, v in s["sim"].items()}},
+           "chosen": s["chosen"], "identification": identification, **tasks,
+           "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
+                                         "specialized_lr", "curves")},
+           "probes": probes}
+    measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
+                "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
+                "R4": tasks["regulation"], "L1": tasks["load"], "M1": tasks["following"],
+                "T1": tasks["tracking"], "T2": tasks["tracking"]}
+    res["claims"] = [evaluate(c.id, measured[c.id], ledger) for c in CLAIMS]
+    res = _jsonable(res)
+    (out / "metrics.json").write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
+    return res
+
+
+def _figdir(out: Path, page: Path) -> str:
+    """The figures' folder as the page links it: relative to the page's folder when inside it."""
+    out, parent = out.resolve(), page.resolve().parent
+    return out.relative_to(parent).as_posix() if out.is_relative_to(parent) else out.as_posix()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog=PROG, description="The Chapter 5 reproduction: figures, metrics, report.")
+    ap.add_argument("--out", required=True, help="folder for the figures and metrics.json")
+    ap.add_argument("--report", default=None, help="write the report page (markdown) here")
+    ap.add_argument("--check", action="store_true", help="write nothing: regenerate in a temporary folder and "
+                    "compare byte for byte with the files in --out and --report (exit 1 if any differs)")
+    ap.add_argument("--quiet", action="store_true", help="with --check: no line when everything is identical")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        print(f"{PROG}: --out {out} exists and is not a folder", file=sys.stderr)
+        return 2
+    if args.check:
+        def produce(folder, page, rel):
+            res = compute(folder)
+            if page is not None:
+                page.write_text(report(res, rel))
+        return check_fresh(PROG, produce, out, None if args.report is None else Path(args.report), args.quiet)
+    res = compute(out)
+    if args.report:
+        rep = Path(args.report)
+        rep.write_text(report(res, _figdir(out, rep)))
+    for c in res["claims"]:
+        print(f"({c['id']}) {c['verdict']}: {c['numbers']}")
+    return 0
