@@ -126,6 +126,7 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
                   p_max=f"{ledger.value('p_max'):g}", share=f"{100 * ledger.value('share'):g}",
                   p_line=f"{ledger.value('p_line'):g}", push_time=ledger.value("push_time"),
                   band_mm=f"{ledger.value('band') * 1e3:g}",
+                  sliding_band=f"{ledger.value('sliding_band'):g}", before_event=ledger.value("before_event"),
                   probe_p_line=f"{ledger['p_line'].alternatives[0]:g}", S=res["simple"]["settings"],
                   NN_P_ROW=NN_P_ROW, ALL_NN_ROW=ALL_NN_ROW, simple_table=_simple_tables(res, ledger),
                   regulation=run_table(res["regulation"], ledger.value("band")),

@@ -81,6 +81,16 @@ def test_regulation_claims_on_constructed_numbers():
     assert claims.evaluate("R3", reg(fast, shares=(0.79, 0.5, 0.7)))["verdict"] == "not confirmed"
 
 
+def test_every_vsc_run_takes_the_schedule_from_the_ledger():
+    book = LEDGER.replaced(p_line=2.0, share=0.7, k_max=9)
+    plan = runs.rows(book)
+    overrides = [v for task in ("regulation", "load", "following", "tracking") for v in plan[task].values()]
+    assert overrides and all(o["p_line"] == 2.0 and o["share"] == 0.7 and o["max_lines"] == 9 for o in overrides)
+    assert plan["probe_tracking"]["p_line"] == LEDGER["p_line"].alternatives[0] == plan["probe_load"]["p_line"]
+    assert plan["tracking"]["adaptive"]["lam"] == LEDGER.value("lam1")
+    assert set(plan["load"]) == set(LEDGER.value("regulation")) | set(claims.ADAPTIVE_ROWS)
+
+
 def test_simplified_system_figures_are_deterministic(tmp_path):
     sim = runs.simple_schedules()
     for name in ("a", "b"):
