@@ -10,12 +10,13 @@ setup(
     version="0.1.0",
     packages=["arm_interfaces", "arm_networks", "stanford_arm_sim", "nn_controllers", "rule_supervisor",
               "arm_runtime", "arm_graph", "arm_studies", "arm_studies.common",
-              "arm_studies.chapter4_arm", "arm_studies.mapping"],
+              "arm_studies.chapter4_arm", "arm_studies.composite", "arm_studies.mapping"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml", "config/*.json"],
         "rule_supervisor": ["config/*.yaml", "config/*.json"],
         "arm_studies.chapter4_arm": ["*.j2", "*.md"],
+        "arm_studies.composite": ["*.j2", "*.md"],
         "arm_studies.mapping": ["*.j2", "*.md"],
     },
     data_files=[

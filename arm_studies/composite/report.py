@@ -1,0 +1,233 @@
+"""The composite page: numbers formatted here, the prose in ``report.md.j2`` (and the hand-written
+explanations in ``why_it_differs.md`` beside it)."""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+from arm_studies.common.claims import verdict_cell
+from arm_studies.common.tables import markdown_table
+from arm_studies.common.templates import render
+from stanford_arm_sim.plant import FINISHED
+
+from .claims import BEATS, BEATS_BOTH, FASTER, SWITCHED, beats_word, windows
+from .readings import LEDGER
+
+
+def _mm(x) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{1e3 * x:.3f}"
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.1f} %"
+
+
+def _lt(x) -> str:
+    return "never" if x is None else f"{x:.2f}"
+
+
+def _kappa(k) -> str:
+    return "-" if k is None else f"{k:.2f}"
+
+
+def _us(s) -> str:
+    return f"{1e6 * s:.1f} us"
+
+
+def _joined(xs) -> str:
+    return ", ".join(str(n) for n in xs)
+
+
+FILTERS = {"mm": _mm, "pct": _pct, "lt": _lt, "kappa": _kappa, "us": _us, "joined": _joined}
+
+
+def _setup_tables(result: dict, ledger) -> dict:
+    m, doc = result["metrics"], result["classifier"]
+    data = doc["data"]
+    scenarios = markdown_table(
+        ["scenario", "Table 3.1 row", "samples", "rule base's control-1 decisions (joints 1, 2, 3)"],
+        [[f"`{s['scenario']}`", s["table_3_1"], data["samples"]["per_scenario"][s["scenario"]],
+          _joined(data["teacher_control_1"][s["scenario"]])] for s in data["training_scenarios"]]
+        + [[f"`{s}` (held out)", "-", data["samples"]["per_scenario"][s], _joined(data["teacher_control_1"][s])]
+           for s in data["held_out_scenarios"]])
+    after = ledger.value("after")
+    results = markdown_table(
+        ["run", "RMS ee error (mm)", "max ee error (mm)", f"RMS after {after:g} s (mm)", f"max after {after:g} s (mm)",
+         f"learning time, {1e3 * ledger.value('band'):g} mm (s)", "switches (joints 1, 2, 3)",
+         "time on control 1 (joints 1, 2, 3)"],
+        [[label, _mm(v["rms_ee_error"]), _mm(v["max_ee_error"]), _mm(v["rms_ee_error_after"]),
+          _mm(v["max_ee_error_after"]), _lt(v["learning_time"]), _joined(v["switches"]),
+          ", ".join(f"{100 * f:.0f} %" for f in v["control_1_fraction"])]
+         + ([] if v["status"] == FINISHED else [v["status"]]) for label, v in m.items()])
+    t = doc["training"]
+    classifier = {"sizes": "-".join(str(s) for s in doc["sizes"]), "threshold": f"{doc['threshold']:g}",
+                  "settings": ", ".join(f"{k} = {v}" for k, v in t["settings"].items())}
+    return {"scenarios_table": scenarios, "results_table": results, "c": classifier}
+
+
+def _alternatives(result: dict, ledger) -> dict:
+    """Per (run, window): every reading's verdict where the study runs alternatives (the rule readings for
+    the rule-switched run, the classifier probes for the classifier-switched run)."""
+    out = {}
+    for key, what in windows(ledger):
+        rows = result.get("rule_readings", [])
+        if rows:
+            out[("rule-switched", what)] = {r["label"]: BEATS if r[f"beats_both_{key}"] else "does not beat both"
+                                            for r in rows}
+        probes = result.get("probes")
+        if probes:
+            fixed = {f: result["metrics"][f][key] for f in ledger.value("fixed")}
+            words = {"bundled (rls seed 0)": beats_word(result["metrics"]["classifier-switched"][key], fixed, ledger)}
+            words.update({k: beats_word(p["metrics"][key], fixed, ledger) for k, p in probes.items() if k != "bundled"})
+            out[("classifier-switched", what)] = words
+    return out
+
+
+def _verdicts_table(result: dict, ledger) -> str:
+    alts = _alternatives(result, ledger)
+    rows = []
+    for v in result["verdicts"]:
+        word = BEATS if v["beats_both"] else "does not beat both"
+        rows.append([v["run"], v["window"], _mm(v["rms_ee_error"]), _mm(v["fixed"]["control 1 only"]),
+                     _mm(v["fixed"]["control 2 only"]),
+                     "**yes**" if v["beats_both"] else ("**no** (beats " + (", ".join(v["beats"]) or "neither") + ")"),
+                     verdict_cell(BEATS_BOTH, word, alts.get((v["run"], v["window"])))])
+    return markdown_table(["run", "window", "RMS ee error (mm)", "control 1 only", "control 2 only", "beats both",
+                           "verdict row (sensitivity: the readings and probes tables below)"], rows)
+
+
+def _rule_readings_table(rows: list, ledger) -> str:
+    after, (f0, f1) = ledger.value("after"), ledger.value("failure_window")
+    yn = {True: "**yes**", False: "**no**"}
+    return markdown_table(
+        ["reading", "RMS ee (mm)", f"RMS after {after:g} s (mm)", "control 1 only", "control 2 only",
+         "beats both (whole)", f"beats both (after {after:g} s)",
+         f"RMS {f0:g}-{f1:g} s (mm): switched / control 1 / control 2", "switch at the failure",
+         "switches (joints 1, 2, 3)"],
+        [[r["label"], _mm(r["metrics"]["rms_ee_error"]), _mm(r["metrics"]["rms_ee_error_after"]),
+          f"{_mm(r['fixed']['control 1 only']['rms_ee_error'])} / "
+          f"{_mm(r['fixed']['control 1 only']['rms_ee_error_after'])}",
+          f"{_mm(r['fixed']['control 2 only']['rms_ee_error'])} / "
+          f"{_mm(r['fixed']['control 2 only']['rms_ee_error_after'])}",
+          yn[r["beats_both_rms_ee_error"]], yn[r["beats_both_rms_ee_error_after"]],
+          f"{_mm(r['metrics']['failure_window'])} / {_mm(r['fixed']['control 1 only']['failure_window'])}"
+          f" / {_mm(r['fixed']['control 2 only']['failure_window'])}",
+          "yes" if r["metrics"]["switched_at_failure"] else "no", _joined(r["metrics"]["switches"])] for r in rows])
+
+
+def _failure_reason(rows: list) -> dict | None:
+    """Where the text's reading loses at the power failure: its numbers and the readings that win."""
+    text = rows[0]
+    if text["beats_both_rms_ee_error"] and text["beats_both_rms_ee_error_after"]:
+        return None
+    worst = max(text["fixed"][f]["failure_window"] for f in text["fixed"])
+    if text["metrics"]["failure_window"] <= worst:
+        return None
+    ok = [r["label"] for r in rows[1:] if r["beats_both_rms_ee_error"] and r["beats_both_rms_ee_error_after"]]
+    return {"switched": text["metrics"]["failure_window"], "worst": worst, "ok": "; ".join(ok)}
+
+
+def _agreement_tables(doc: dict) -> dict:
+    a = doc["agreement"]
+    rows = []
+    for which in ("training", "held_out"):
+        for scope, stats in [("overall", a[which]["overall"])] + list(a[which]["per_joint"].items()):
+            rows.append([which.replace("_", "-"), scope, stats["samples"], _pct(stats["agreement"]),
+                         _pct(stats["always_control_2"]), _pct(stats["recall_control_1"]),
+                         _pct(stats["recall_control_2"]), _kappa(stats["kappa"])])
+    per = [[f"`{s}`", which.replace("_", "-"), _pct(v["overall"]["agreement"]), _pct(v["overall"]["always_control_2"]),
+            _pct(v["overall"]["recall_control_1"]), _kappa(v["overall"]["kappa"])]
+           for which in ("training", "held_out") for s, v in a[which]["per_scenario"].items()]
+    return {"agreement_table": markdown_table(["data", "joint", "samples", "agreement", "always control 2",
+                                               "recall control 1", "recall control 2", "kappa"], rows),
+            "per_scenario_table": markdown_table(["scenario", "set", "agreement", "always control 2",
+                                                  "recall control 1", "kappa"], per)}
+
+
+def _state(result: dict, ledger) -> dict | None:
+    st = result.get("state_classifier")
+    if not st:
+        return None
+    ho, tr = st["held_out"]["overall"], st["training"]["overall"]
+    m, fixed = st["composite_run"], {f: result["metrics"][f] for f in ledger.value("fixed")}
+    beats = {k: beats_word(m[k], {f: v[k] for f, v in fixed.items()}, ledger) == BEATS for k, _ in windows(ledger)}
+    rows = [[name, v["samples"], _pct(v["agreement"]), _pct(v["always_control_2"]),
+             _pct(v["recall_control_1"]) if v["recall_control_1"] is not None else "-",
+             f"{v['kappa']:.2f}" if v["kappa"] is not None else "-"]
+            for name, v in [("training", tr), ("held-out", ho)]
+            + [(f"`{n}` (held out)", v) for n, v in st["held_out"]["per_scenario"].items()]]
+    kappa = ho["kappa"]
+    return {"st": st, "m": m, "beats": beats, "kappa": kappa, "goal": kappa is not None and kappa >= st["kappa_goal"],
+            "sizes": "-".join(map(str, st["sizes"])), "features": ", ".join(st["features"]),
+            "table": markdown_table(["data", "samples", "agreement", "always control 2", "recall control 1",
+                                     "kappa"], rows)}
+
+
+def _timing(timing: dict | None, ledger) -> dict | None:
+    if timing is None:
+        return None
+    r, c = timing["rules"], timing["classifier"]
+    ratio = c["median"] / r["median"]
+    word = FASTER.judge({"ratio": ratio}, ledger)
+    return {"r": r, "c": c, "p": timing.get("classifier (Mlp.forward per net)"), "ratio": f"{ratio:.2f}",
+            "faster": word == "faster", "cell": verdict_cell(FASTER, word), "all": timing}
+
+
+def _probes_table(result: dict, ledger) -> str | None:
+    probes = result.get("probes")
+    if not probes:
+        return None
+    m, a = result["metrics"], result["classifier"]["agreement"]
+    scenario, after = ledger.value("scenario"), ledger.value("after")
+    claim = {(v["run"], v["window"]): v["beats_both"] for v in result["verdicts"]}
+    (whole_key, whole), (after_key, late) = windows(ledger)
+    rows = [["bundled (rls seed 0)", _pct(a["training"]["overall"]["agreement"]),
+             _pct(a["held_out"]["overall"]["agreement"]), _kappa(a["held_out"]["overall"]["kappa"]),
+             _pct(a["held_out"]["overall"]["recall_control_1"]),
+             _pct(a["held_out"]["per_scenario"][scenario]["overall"]["agreement"]),
+             _mm(m["classifier-switched"][whole_key]), _mm(m["classifier-switched"][after_key]),
+             "yes" if claim[("classifier-switched", whole)] else "no",
+             "yes" if claim[("classifier-switched", late)] else "no"]]
+    fixed = {k: {f: m[f][k] for f in ledger.value("fixed")} for k in (whole_key, after_key)}
+    for key, pr in probes.items():
+        if key == "bundled":
+            continue
+        pm, pa = pr["metrics"], pr["agreement"]
+        rows.append([f"`{pr['command']}`", _pct(pa["training"]["overall"]), _pct(pa["held_out"]["overall"]),
+                     _kappa(pa["held_out"]["kappa"]), _pct(pa["held_out"]["recall_control_1"]),
+                     _pct(pa["held_out"]["composite"]), _mm(pm[whole_key]), _mm(pm[after_key])]
+                    + ["yes" if beats_word(pm[k], fixed[k], ledger) == BEATS else "no" for k in (whole_key, after_key)])
+    return markdown_table(["net", "agreement, training", "agreement, held-out", "kappa, held-out",
+                           "recall control 1, held-out", "agreement, composite", "classifier-switched RMS (mm)",
+                           f"RMS after {after:g} s (mm)", "beats both (whole)",
+                           f"beats both (after {after:g} s)"], rows)
+
+
+def _claims(result: dict, ledger) -> list[dict]:
+    claim = {(v["run"], v["window"]): v["beats_both"] for v in result["verdicts"]}
+    (_, whole), (_, late) = windows(ledger)
+    return [{"run": label, "whole": claim[(label, whole)], "after": claim[(label, late)]} for label in SWITCHED]
+
+
+def report_markdown(result: dict, out: Path, report: Path, timing: dict | None, ledger=LEDGER) -> str:
+    """The page, from the measured ``result`` (``timing``: the wall times, or None)."""
+    rel = os.path.relpath(out, report.parent)
+    m = result["metrics"]
+    lts = [v["learning_time"] for v in m.values()]
+    fail_t = result.get("power_failure_time")
+    rows = result.get("rule_readings", [])
+    rnd = result.get("random_switching")
+    text = render(__file__, "report.md.j2", FILTERS, ledger=ledger.markdown(), r=result, rel=rel,
+                  doc=result["classifier"], after=ledger.value("after"), band=ledger.value("band"),
+                  zoom=ledger.value("zoom"), window=ledger.value("failure_window"), scenario=ledger.value("scenario"),
+                  weights=ledger.value("weights"), thresholds=ledger.value("thresholds"),
+                  seeds=ledger.value("random")["seeds"],
+                  learning_by_failure=fail_t is not None and all(lt is not None and lt > fail_t for lt in lts),
+                  verdicts_table=_verdicts_table(result, ledger),
+                  rule_table=_rule_readings_table(rows, ledger) if rows else None,
+                  reason=_failure_reason(rows) if rows else None, claims=_claims(result, ledger),
+                  state=_state(result, ledger), timing=_timing(timing, ledger), rnd=rnd,
+                  probes_table=_probes_table(result, ledger), **_setup_tables(result, ledger),
+                  **_agreement_tables(result["classifier"]))
+    return text.rstrip() + "\n"

@@ -1,0 +1,240 @@
+"""The runs of the composite task, every setting from the ledger: the in-process engine's closed loop (the
+loop the ROS graph runs) under each fixed control, the rule base, the classifier and the text's schedule; the
+rule-switched run under the alternative readings; the agreement of the classifier with the rule base."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+
+import numpy as np
+from tqdm import tqdm
+
+from arm_runtime import thresholds as threshold_procedure
+from arm_runtime.engine import ParameterChange, build_controllers, run_closed_loop
+from rule_supervisor.base import Supervisor
+from rule_supervisor.classifier import ClassifierSupervisor
+from rule_supervisor.registry import build_supervisor, default_params_file
+from stanford_arm_sim.dh import joint_names as arm_joint_names
+from stanford_arm_sim.metrics import ee_error, tracking_metrics
+from stanford_arm_sim.plant import PlantConfig
+from stanford_arm_sim.scenario import load_scenario
+
+from .claims import beats, windows
+from .readings import LEDGER
+
+PROG = "python -m arm_studies.composite"
+JOINTS = tuple(arm_joint_names(3))
+
+
+def plant_of(ledger=LEDGER, actuator: str | None = None) -> PlantConfig:
+    """The plant of the ledger's period and actuator (``actuator``: another reading's)."""
+    return PlantConfig(control_period=ledger.value("period"),
+                       actuator=ledger.value("actuator") if actuator is None else actuator).validate()
+
+
+def rules_unit(period: float, selection: str, **overrides) -> Supervisor:
+    """The bundled rule base with ``selection`` (``common``, ``per_joint``; ``overrides`` on top)."""
+    return build_supervisor("rules", JOINTS, period, overrides=dict({"selection": selection}, **overrides))
+
+
+class Shadow(Supervisor):
+    """Acts as ``unit`` (its decisions are the ones applied); ``observer`` decides on the same
+    samples and diagnostics and its decisions are only recorded."""
+
+    def __init__(self, unit: Supervisor, observer: Supervisor):
+        self.unit, self.observer = unit, observer
+        self.name = unit.name
+        self.observed = []
+
+    def reset(self, obs, variants):
+        self.unit.reset(obs, variants)
+        self.observer.reset(obs, variants)
+
+    def decide(self, obs, diagnostics):
+        out = self.unit.decide(obs, diagnostics)
+        self.observed.append([d.variant for d in self.observer.decide(obs, diagnostics)])
+        return out
+
+
+class Replay(Supervisor):
+    """Records every (observation, diagnostics) the wrapped unit sees, for the timing replay."""
+
+    def __init__(self, unit: Supervisor):
+        self.unit = unit
+        self.name = unit.name
+        self.start = None
+        self.samples = []
+
+    def reset(self, obs, variants):
+        self.start = (obs, dict(variants))
+        self.unit.reset(obs, variants)
+
+    def decide(self, obs, diagnostics):
+        self.samples.append((obs, {j: dict(d) for j, d in diagnostics.items()}))
+        return self.unit.decide(obs, diagnostics)
+
+
+def schedule_changes(period: float, ledger=LEDGER) -> tuple[ParameterChange, ...]:
+    """The text's timeline (``schedule``) as variant changes of every joint."""
+    return tuple(ParameterChange(int(round(t / period)), j, {"variant": v})
+                 for t, v in ledger.value("schedule")[1:] for j in JOINTS)
+
+
+def schedule_variant(t: np.ndarray, ledger=LEDGER) -> np.ndarray:
+    out = np.zeros(len(t), dtype=int)
+    for t0, v in ledger.value("schedule"):
+        out[t >= t0 - 1e-9] = v
+    return out
+
+
+def run(controller: str, supervisor=None, changes=(), plant: PlantConfig | None = None, overrides=None,
+        ledger=LEDGER):
+    plant = (plant or plant_of(ledger)).validate()
+    return run_closed_loop(load_scenario(ledger.value("scenario")),
+                           build_controllers(controller, JOINTS, plant.control_period, None, overrides),
+                           plant, changes=tuple(changes), supervisor=supervisor)
+
+
+def metrics_of(log, ledger=LEDGER) -> dict:
+    """RMS / max end-effector error over the run and after ``after``, learning time, switching."""
+    whole = tracking_metrics(log.t, log.position, log.ref_position, log.saturations, ledger.value("band"))
+    late = log.t >= ledger.value("after") - 1e-9
+    after = tracking_metrics(log.t[late], log.position[late], log.ref_position[late])
+    v = log.variant[:-1]
+    return {"status": log.status, "rms_ee_error": whole["rms_ee_error"], "max_ee_error": whole["max_ee_error"],
+            "rms_ee_error_after": after["rms_ee_error"], "max_ee_error_after": after["max_ee_error"],
+            "learning_time": whole["learning_time"], "rms_joint_error": whole["rms_joint_error"],
+            "switches": [int(n) for n in (np.diff(v, axis=0) != 0).sum(axis=0)],
+            "control_1_fraction": [float(f) for f in (v == 1).mean(axis=0)],
+            "saturations": whole["saturations"]}
+
+
+def switch_times(log) -> dict:
+    """{joint: [(t, new variant), ...]} where the variant in force changes."""
+    out = {}
+    for i, j in enumerate(log.joint_names):
+        v = log.variant[:-1, i]
+        ks = np.nonzero(np.diff(v))[0] + 1
+        out[j] = [(float(log.t[k]), int(v[k])) for k in ks]
+    return out
+
+
+def run_all(classifier: ClassifierSupervisor, plant: PlantConfig, progress: bool = True, ledger=LEDGER) -> dict:
+    """Every run of the table; the classifier run with the (teacher's) rule base shadowing it."""
+    logs, extra = {}, {}
+    runs, period = ledger.value("runs"), plant.control_period
+    with tqdm(total=len(runs) + 1, unit="run", file=sys.stderr, disable=not progress, desc=PROG) as bar:
+        for label, controller, unit in runs:
+            bar.set_postfix_str(label)
+            if unit is None:
+                logs[label] = run(controller, plant=plant, ledger=ledger)
+            elif unit == "schedule":
+                logs[label] = run(controller, changes=schedule_changes(period, ledger), plant=plant, ledger=ledger)
+            elif unit == "rules":
+                replay = Replay(rules_unit(period, ledger.value("selection")))
+                logs[label] = run(controller, replay, plant=plant, ledger=ledger)
+                extra["replay"] = replay
+            else:
+                shadow = Shadow(classifier, rules_unit(period, ledger.value("teacher_selection")))
+                logs[label] = run(controller, shadow, plant=plant, ledger=ledger)
+                extra["shadow"] = shadow.observed
+            bar.update()
+        bar.set_postfix_str("classifier (no shadow)")
+        plain = run("mrac2", classifier, plant=plant, ledger=ledger)
+        bar.update()
+    c = logs["classifier-switched"]
+    extra["shadow_is_plain"] = (plain.position.tobytes() == c.position.tobytes()
+                                and plain.variant.tobytes() == c.variant.tobytes() and plain.decisions == c.decisions)
+    return {"logs": logs, **extra}
+
+
+def closed_loop_agreement(log, observed) -> dict:
+    """The classifier's decisions of its own run against the shadowing rule base's."""
+    mine = np.array([[v for _, _, v, _, _ in log.decisions[k * len(JOINTS):(k + 1) * len(JOINTS)]]
+                     for k in range(len(observed))])
+    theirs = np.array(observed)
+    return {"samples": int(theirs.shape[0]),
+            "overall": float(np.mean(mine == theirs)),
+            "per_joint": {j: float(np.mean(mine[:, i] == theirs[:, i])) for i, j in enumerate(JOINTS)},
+            "rules_control_1": [int(n) for n in (theirs == 1).sum(axis=0)],
+            "classifier_control_1": [int(n) for n in (mine == 1).sum(axis=0)]}
+
+
+def same_variant(a, b) -> dict:
+    va, vb = a.variant[:-1], b.variant[:-1]
+    return {"overall": float(np.mean(va == vb)),
+            "per_joint": {j: float(np.mean(va[:, i] == vb[:, i])) for i, j in enumerate(JOINTS)}}
+
+
+def threshold_check() -> dict:
+    """Rerun the threshold procedure (training scenarios only) and compare with the bundled file."""
+    fixed = threshold_procedure.fix()
+    return {"reproduced": threshold_procedure.render(fixed) == default_params_file().read_text(),
+            "evidence": fixed["evidence"]}
+
+
+def memory_share(doc: dict, ledger=LEDGER) -> float:
+    """Share of the training decisions taken by a rule that depends on the past (``memory_rules``)."""
+    total = memo = 0
+    rules = ledger.value("memory_rules")
+    for s in (x["scenario"] for x in doc["data"]["training_scenarios"]):
+        for rule, n in doc["data"]["teacher_sources"][s].items():
+            total += n
+            if rule in rules:
+                memo += n
+    return memo / total if total else float("nan")
+
+
+def reading_setup(changes: dict, candidate: dict, ledger=LEDGER):
+    """(supervisor overrides, controller overrides, plant, selection) of one rule reading."""
+    get = lambda name: changes.get(name, ledger.value(name))      # noqa: E731 - the reading or the text's
+    sup = {}
+    if get("rule_2") == "literal":
+        sup.update({f"{j}.acc_jump": 0.0 for j in JOINTS})
+    if get("parameter_rule"):
+        sup.update({f"{j}.{k}": v for j, c in candidate.items() for k, v in c.items()})
+    ctrl = {"estimator_input": "applied"} if get("estimator_input") == "applied" else None
+    actuator = get("actuator")
+    if actuator == "dc_motor":
+        ctrl = dict(ledger.value("motor_mrac"), **(ctrl or {}))
+    return sup, ctrl, plant_of(ledger, actuator), get("selection")
+
+
+def _failure(log, ledger) -> tuple[float, bool]:
+    """RMS end-effector error over ``failure_window``, and whether the variant changes at the failure."""
+    (t0, t1), n = ledger.value("failure_window"), ledger.value("failure_switch")
+    e = ee_error(log.position, log.ref_position)
+    mask = (log.t >= t0 - 1e-9) & (log.t < t1 - 1e-9)
+    k = int(round(t0 / log.period))
+    return float(np.sqrt(np.mean(e[mask] ** 2))), bool((log.variant[k:k + n] != log.variant[k - 1]).any())
+
+
+def rule_readings(candidate: dict, progress: bool = True, ledger=LEDGER) -> list[dict]:
+    """The rule-switched run under the text's reading and the alternatives (``rule_readings``), each against
+    the fixed controls with the same estimator input (thresholds as fixed from the training scenarios)."""
+    readings, margin = ledger.value("rule_readings"), ledger.value("margin")
+    setups = [(label, *reading_setup(changes, candidate, ledger)) for label, changes in readings]
+    keys = {json.dumps([ctrl, pl.actuator], sort_keys=True) for _, _, ctrl, pl, _ in setups}
+    fixed, out = {}, []
+    with tqdm(total=len(readings) + 2 * len(keys), unit="run", file=sys.stderr, disable=not progress,
+              desc=f"{PROG} readings") as bar:
+        for label, sup, ctrl, pl, selection in setups:
+            key = json.dumps([ctrl, pl.actuator], sort_keys=True)
+            if key not in fixed:
+                fixed[key] = {}
+                for name, c in (("control 1 only", "mrac1"), ("control 2 only", "mrac2")):
+                    log = run(c, plant=pl, overrides=ctrl, ledger=ledger)
+                    fixed[key][name] = dict(metrics_of(log, ledger), failure_window=_failure(log, ledger)[0])
+                bar.update(2)
+            log = run("mrac2", rules_unit(pl.control_period, selection, **sup), plant=pl, overrides=ctrl,
+                      ledger=ledger)
+            window, switched = _failure(log, ledger)
+            m = dict(metrics_of(log, ledger), failure_window=window, switched_at_failure=switched)
+            bar.update()
+            row = {"label": label, "metrics": m, "fixed": fixed[key]}
+            for k, _ in windows(ledger):
+                against = {f: v[k] for f, v in fixed[key].items()}
+                row[f"beats_both_{k}"] = len(beats(m[k], against, margin)) == len(against)
+            out.append(row)
+    return out
