@@ -15,31 +15,31 @@ from .claims import BEATS, BEATS_BOTH, FASTER, SWITCHED, beats_word, windows
 from .readings import LEDGER
 
 
-def _mm(x) -> str:
+def mm(x) -> str:
     return "-" if x is None or not math.isfinite(x) else f"{1e3 * x:.3f}"
 
 
-def _pct(x) -> str:
+def pct(x) -> str:
     return "-" if x is None else f"{100 * x:.1f} %"
 
 
-def _lt(x) -> str:
+def lt(x) -> str:
     return "never" if x is None else f"{x:.2f}"
 
 
-def _kappa(k) -> str:
+def kappa(k) -> str:
     return "-" if k is None else f"{k:.2f}"
 
 
-def _us(s) -> str:
+def us(s) -> str:
     return f"{1e6 * s:.1f} us"
 
 
-def _joined(xs) -> str:
+def joined(xs) -> str:
     return ", ".join(str(n) for n in xs)
 
 
-FILTERS = {"mm": _mm, "pct": _pct, "lt": _lt, "kappa": _kappa, "us": _us, "joined": _joined}
+FILTERS = {"mm": mm, "pct": pct, "lt": lt, "kappa": kappa, "us": us, "joined": joined}
 
 
 def _setup_tables(result: dict, ledger) -> dict:
@@ -48,16 +48,16 @@ def _setup_tables(result: dict, ledger) -> dict:
     scenarios = markdown_table(
         ["scenario", "Table 3.1 row", "samples", "rule base's control-1 decisions (joints 1, 2, 3)"],
         [[f"`{s['scenario']}`", s["table_3_1"], data["samples"]["per_scenario"][s["scenario"]],
-          _joined(data["teacher_control_1"][s["scenario"]])] for s in data["training_scenarios"]]
-        + [[f"`{s}` (held out)", "-", data["samples"]["per_scenario"][s], _joined(data["teacher_control_1"][s])]
+          joined(data["teacher_control_1"][s["scenario"]])] for s in data["training_scenarios"]]
+        + [[f"`{s}` (held out)", "-", data["samples"]["per_scenario"][s], joined(data["teacher_control_1"][s])]
            for s in data["held_out_scenarios"]])
     after = ledger.value("after")
     results = markdown_table(
         ["run", "RMS ee error (mm)", "max ee error (mm)", f"RMS after {after:g} s (mm)", f"max after {after:g} s (mm)",
          f"learning time, {1e3 * ledger.value('band'):g} mm (s)", "switches (joints 1, 2, 3)",
          "time on control 1 (joints 1, 2, 3)"],
-        [[label, _mm(v["rms_ee_error"]), _mm(v["max_ee_error"]), _mm(v["rms_ee_error_after"]),
-          _mm(v["max_ee_error_after"]), _lt(v["learning_time"]), _joined(v["switches"]),
+        [[label, mm(v["rms_ee_error"]), mm(v["max_ee_error"]), mm(v["rms_ee_error_after"]),
+          mm(v["max_ee_error_after"]), lt(v["learning_time"]), joined(v["switches"]),
           ", ".join(f"{100 * f:.0f} %" for f in v["control_1_fraction"])]
          + ([] if v["status"] == FINISHED else [v["status"]]) for label, v in m.items()])
     t = doc["training"]
@@ -89,8 +89,8 @@ def _verdicts_table(result: dict, ledger) -> str:
     rows = []
     for v in result["verdicts"]:
         word = BEATS if v["beats_both"] else "does not beat both"
-        rows.append([v["run"], v["window"], _mm(v["rms_ee_error"]), _mm(v["fixed"]["control 1 only"]),
-                     _mm(v["fixed"]["control 2 only"]),
+        rows.append([v["run"], v["window"], mm(v["rms_ee_error"]), mm(v["fixed"]["control 1 only"]),
+                     mm(v["fixed"]["control 2 only"]),
                      "**yes**" if v["beats_both"] else ("**no** (beats " + (", ".join(v["beats"]) or "neither") + ")"),
                      verdict_cell(BEATS_BOTH, word, alts.get((v["run"], v["window"])))])
     return markdown_table(["run", "window", "RMS ee error (mm)", "control 1 only", "control 2 only", "beats both",
@@ -105,15 +105,15 @@ def _rule_readings_table(rows: list, ledger) -> str:
          "beats both (whole)", f"beats both (after {after:g} s)",
          f"RMS {f0:g}-{f1:g} s (mm): switched / control 1 / control 2", "switch at the failure",
          "switches (joints 1, 2, 3)"],
-        [[r["label"], _mm(r["metrics"]["rms_ee_error"]), _mm(r["metrics"]["rms_ee_error_after"]),
-          f"{_mm(r['fixed']['control 1 only']['rms_ee_error'])} / "
-          f"{_mm(r['fixed']['control 1 only']['rms_ee_error_after'])}",
-          f"{_mm(r['fixed']['control 2 only']['rms_ee_error'])} / "
-          f"{_mm(r['fixed']['control 2 only']['rms_ee_error_after'])}",
+        [[r["label"], mm(r["metrics"]["rms_ee_error"]), mm(r["metrics"]["rms_ee_error_after"]),
+          f"{mm(r['fixed']['control 1 only']['rms_ee_error'])} / "
+          f"{mm(r['fixed']['control 1 only']['rms_ee_error_after'])}",
+          f"{mm(r['fixed']['control 2 only']['rms_ee_error'])} / "
+          f"{mm(r['fixed']['control 2 only']['rms_ee_error_after'])}",
           yn[r["beats_both_rms_ee_error"]], yn[r["beats_both_rms_ee_error_after"]],
-          f"{_mm(r['metrics']['failure_window'])} / {_mm(r['fixed']['control 1 only']['failure_window'])}"
-          f" / {_mm(r['fixed']['control 2 only']['failure_window'])}",
-          "yes" if r["metrics"]["switched_at_failure"] else "no", _joined(r["metrics"]["switches"])] for r in rows])
+          f"{mm(r['metrics']['failure_window'])} / {mm(r['fixed']['control 1 only']['failure_window'])}"
+          f" / {mm(r['fixed']['control 2 only']['failure_window'])}",
+          "yes" if r["metrics"]["switched_at_failure"] else "no", joined(r["metrics"]["switches"])] for r in rows])
 
 
 def _failure_reason(rows: list) -> dict | None:
@@ -133,11 +133,11 @@ def _agreement_tables(doc: dict) -> dict:
     rows = []
     for which in ("training", "held_out"):
         for scope, stats in [("overall", a[which]["overall"])] + list(a[which]["per_joint"].items()):
-            rows.append([which.replace("_", "-"), scope, stats["samples"], _pct(stats["agreement"]),
-                         _pct(stats["always_control_2"]), _pct(stats["recall_control_1"]),
-                         _pct(stats["recall_control_2"]), _kappa(stats["kappa"])])
-    per = [[f"`{s}`", which.replace("_", "-"), _pct(v["overall"]["agreement"]), _pct(v["overall"]["always_control_2"]),
-            _pct(v["overall"]["recall_control_1"]), _kappa(v["overall"]["kappa"])]
+            rows.append([which.replace("_", "-"), scope, stats["samples"], pct(stats["agreement"]),
+                         pct(stats["always_control_2"]), pct(stats["recall_control_1"]),
+                         pct(stats["recall_control_2"]), kappa(stats["kappa"])])
+    per = [[f"`{s}`", which.replace("_", "-"), pct(v["overall"]["agreement"]), pct(v["overall"]["always_control_2"]),
+            pct(v["overall"]["recall_control_1"]), kappa(v["overall"]["kappa"])]
            for which in ("training", "held_out") for s, v in a[which]["per_scenario"].items()]
     return {"agreement_table": markdown_table(["data", "joint", "samples", "agreement", "always control 2",
                                                "recall control 1", "recall control 2", "kappa"], rows),
@@ -152,8 +152,8 @@ def _state(result: dict, ledger) -> dict | None:
     ho, tr = st["held_out"]["overall"], st["training"]["overall"]
     m, fixed = st["composite_run"], {f: result["metrics"][f] for f in ledger.value("fixed")}
     beats = {k: beats_word(m[k], {f: v[k] for f, v in fixed.items()}, ledger) == BEATS for k, _ in windows(ledger)}
-    rows = [[name, v["samples"], _pct(v["agreement"]), _pct(v["always_control_2"]),
-             _pct(v["recall_control_1"]) if v["recall_control_1"] is not None else "-",
+    rows = [[name, v["samples"], pct(v["agreement"]), pct(v["always_control_2"]),
+             pct(v["recall_control_1"]) if v["recall_control_1"] is not None else "-",
              f"{v['kappa']:.2f}" if v["kappa"] is not None else "-"]
             for name, v in [("training", tr), ("held-out", ho)]
             + [(f"`{n}` (held out)", v) for n, v in st["held_out"]["per_scenario"].items()]]
@@ -182,11 +182,11 @@ def _probes_table(result: dict, ledger) -> str | None:
     scenario, after = ledger.value("scenario"), ledger.value("after")
     claim = {(v["run"], v["window"]): v["beats_both"] for v in result["verdicts"]}
     (whole_key, whole), (after_key, late) = windows(ledger)
-    rows = [["bundled (rls seed 0)", _pct(a["training"]["overall"]["agreement"]),
-             _pct(a["held_out"]["overall"]["agreement"]), _kappa(a["held_out"]["overall"]["kappa"]),
-             _pct(a["held_out"]["overall"]["recall_control_1"]),
-             _pct(a["held_out"]["per_scenario"][scenario]["overall"]["agreement"]),
-             _mm(m["classifier-switched"][whole_key]), _mm(m["classifier-switched"][after_key]),
+    rows = [["bundled (rls seed 0)", pct(a["training"]["overall"]["agreement"]),
+             pct(a["held_out"]["overall"]["agreement"]), kappa(a["held_out"]["overall"]["kappa"]),
+             pct(a["held_out"]["overall"]["recall_control_1"]),
+             pct(a["held_out"]["per_scenario"][scenario]["overall"]["agreement"]),
+             mm(m["classifier-switched"][whole_key]), mm(m["classifier-switched"][after_key]),
              "yes" if claim[("classifier-switched", whole)] else "no",
              "yes" if claim[("classifier-switched", late)] else "no"]]
     fixed = {k: {f: m[f][k] for f in ledger.value("fixed")} for k in (whole_key, after_key)}
@@ -194,9 +194,9 @@ def _probes_table(result: dict, ledger) -> str | None:
         if key == "bundled":
             continue
         pm, pa = pr["metrics"], pr["agreement"]
-        rows.append([f"`{pr['command']}`", _pct(pa["training"]["overall"]), _pct(pa["held_out"]["overall"]),
-                     _kappa(pa["held_out"]["kappa"]), _pct(pa["held_out"]["recall_control_1"]),
-                     _pct(pa["held_out"]["composite"]), _mm(pm[whole_key]), _mm(pm[after_key])]
+        rows.append([f"`{pr['command']}`", pct(pa["training"]["overall"]), pct(pa["held_out"]["overall"]),
+                     kappa(pa["held_out"]["kappa"]), pct(pa["held_out"]["recall_control_1"]),
+                     pct(pa["held_out"]["composite"]), mm(pm[whole_key]), mm(pm[after_key])]
                     + ["yes" if beats_word(pm[k], fixed[k], ledger) == BEATS else "no" for k in (whole_key, after_key)])
     return markdown_table(["net", "agreement, training", "agreement, held-out", "kappa, held-out",
                            "recall control 1, held-out", "agreement, composite", "classifier-switched RMS (mm)",

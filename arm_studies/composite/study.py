@@ -36,7 +36,7 @@ from stanford_arm_sim.plant import FINISHED
 from . import figures, probes, runs
 from .claims import verdicts
 from .readings import LEDGER
-from .report import _lt, _mm, _us, report_markdown
+from .report import lt, mm, us, report_markdown
 
 PROG = runs.PROG
 COMMAND = f"{PROG} --out docs/composite --report docs/composite_report.md"
@@ -122,13 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _summary(result: dict, timing: dict | None, ledger) -> None:
     after = ledger.value("after")
     for label, v in result["metrics"].items():
-        print(f"{label:25s} RMS {_mm(v['rms_ee_error'])} mm, after {after:g} s {_mm(v['rms_ee_error_after'])} mm, "
-              f"max {_mm(v['max_ee_error'])} mm, learning time {_lt(v['learning_time'])} s, "
+        print(f"{label:25s} RMS {mm(v['rms_ee_error'])} mm, after {after:g} s {mm(v['rms_ee_error_after'])} mm, "
+              f"max {mm(v['max_ee_error'])} mm, learning time {lt(v['learning_time'])} s, "
               f"switches {v['switches']}")
     for v in result["verdicts"]:
         print(f"{v['run']} beats both fixed controls ({v['window']}): {v['beats_both']}")
     for name, t in (timing or {}).items():
-        print(f"decision time per sample, {name}: {_us(t['median'])} (wall time; varies)")
+        print(f"decision time per sample, {name}: {us(t['median'])} (wall time; varies)")
 
 
 def main(argv=None, ledger=LEDGER) -> int:
