@@ -202,8 +202,10 @@ def test_wait_for_waits_only_on_the_named_topics_and_names_those_lacking(source_
                                 "/joint_states", "--wait-for", "1", "--rate", "10"],
                                env=env, capture_output=True, text=True, timeout=120)
         assert named.returncode == 0, named.stderr
+        # The timeout leaves a fresh player time to discover the recorder's subscription under load
+        # (1 s was not always enough on a busy 2-core machine); the other topics never get one.
         every = subprocess.run([sys.executable, "-m", "arm_graph.bag_play_node", str(source_bag), "--wait-for", "1",
-                                "--wait-timeout", "1", "--duration", "0.1"],
+                                "--wait-timeout", "8", "--duration", "0.1"],
                                env=env, capture_output=True, text=True, timeout=120)
         assert every.returncode == 0, every.stderr
         time.sleep(0.5)
@@ -213,6 +215,6 @@ def test_wait_for_waits_only_on_the_named_topics_and_names_those_lacking(source_
     original = raw_messages(source_bag)["/joint_states"]
     assert [d for _, d in raw_messages(out)["/joint_states"]][:len(original)] == [d for _, d in original]
     lacking = every.stderr.splitlines()[-2]
-    assert lacking.startswith("arm_bag_play: playing after 1 s without 1 subscriber(s) on /arm_status, /clock"), \
+    assert lacking.startswith("arm_bag_play: playing after 8 s without 1 subscriber(s) on /arm_status, /clock"), \
         every.stderr
     assert "/joint_states" not in lacking
