@@ -24,28 +24,53 @@ MLP's (3.22)) and ``gain = 1``, ``W = 0`` is exactly the
 :class:`~nn_controllers.networks.mlp.Mlp` ``(m, n, 1)`` with weights ``B``,
 ``c`` and zero biases (tested). See docs/decisions.md.
 
-The equilibrium solver (:meth:`DynamicalNetwork.relax`). Fixed-point
-iteration ``u <- W g(u) + B z`` started from the previous equilibrium
-(:class:`Equilibrium` holds it), until ``sum|u_new - u| <= tol (1 + sum|u_new|)``
-or ``max_iter`` iterations. Why fixed point and not Newton: a fixed point of
-the iteration is attracting only if the spectral radius of ``W D`` (``D =
-diag g'(u*)``) is below 1, so every equilibrium it converges to has the
-eigenvalues of ``-I + W D`` in the left half plane: it is a *stable*
-equilibrium of (4.2), as (4.3) requires; Newton converges to unstable ones
-as happily. In the saturated region the steep sigmoid has ``g' ~ 0.01``, so
-the iteration contracts by about ``0.01 |W|`` per step (a handful of
-iterations, measured in ``make bench`` and docs/decisions.md).
+The equilibrium solver (:meth:`DynamicalNetwork.relax`). ``u*`` must be a
+*stable* equilibrium of (4.2): one where the Jacobian ``J = -I + W D``
+(``D = diag g'(u*)``) is Hurwitz (every eigenvalue has a negative real part).
+Two stages, both started from the previous equilibrium (:class:`Equilibrium`
+holds it):
 
-Failure and fallback. If the iteration has not met the tolerance after
-``max_iter`` iterations, or produces a non-finite value, the solve *fails*:
-the state keeps its last good equilibrium (the fallback; before any success
-it is the initial state, zeros by default), ``converged`` is False and
-``failures`` counts it, and the output is ``c^T`` of that fallback (or
-``c^T g(.)``). A non-finite or unconverged iterate is never returned or kept.
-A non-finite input ``z`` fails the same way without iterating; finite inputs
-are clipped to ``+-INPUT_CLIP`` (1e6, as the MLP's) and LMS refuses a step that
-would make a weight exceed ``WEIGHT_LIMIT`` (1e100), so with weights built
-below that bound every product stays finite.
+1. Fast path: the fixed-point iteration ``u <- W g(u) + B z`` until
+   ``sum|u_new - u| <= tol (1 + sum|u_new|)`` or ``max_iter`` iterations
+   (``u_new - u`` is the right-hand side ``F(u)`` of (4.2), so this is a
+   residual test). It converges only where the spectral radius of ``W D`` is
+   below 1; where it does, the point is accepted if ``J`` is Hurwitz
+   (Gershgorin discs in the left half plane, the cheap test that holds in the
+   saturated region where ``g' ~ 0.01``, else the eigenvalues). A handful of
+   iterations (``make bench``).
+2. Relaxation along (4.2) itself, when the fast path does not converge or
+   stops at an unstable point (it stops at once at a start that is an
+   equilibrium, e.g. ``u = 0`` for ``B z = 0``, stable or not): the
+   trajectory of du/dt = F(u) from the same start, integrated by an adaptive
+   Bogacki-Shampine 3(2) pair (at most ``RELAX_MAX_STEPS`` steps), and, once
+   the residual is below ``NEWTON_SWITCH``, Newton's method on ``F(u) = 0``
+   (at most ``NEWTON_MAX_ITER`` iterations) to the fast path's tolerance.
+   Newton's result is accepted only if ``J`` is Hurwitz there; otherwise the
+   integration goes on. Stable equilibria attract the trajectory, and the
+   trajectory is what (4.2) defines, so the equilibrium found is the one the
+   network's own dynamics reach from the previous state, whatever the
+   spectral radius of ``W D`` (up to 16 in Example 4.4, where the fixed point
+   fails).
+
+Where both stages converge from the same start to the same equilibrium they
+agree within the tolerance (tested), so the fast path changes no result the
+dynamics would give. See docs/decisions.md (2026-12-20).
+
+Failure and fallback. The solve *fails* if neither stage reaches a stable
+equilibrium: the trajectory has not settled after ``RELAX_MAX_STEPS`` steps
+(a limit cycle, or a slow approach), or it rests at an unstable equilibrium
+(a start exactly at one: the dynamics stay there), or a value is not finite.
+Then the state keeps its last good equilibrium (the fallback; before any
+success it is the initial state, zeros by default), ``converged`` is False,
+``failures`` counts it, and a record of it (solve index, reason, input,
+start, residual, steps) is kept in ``Equilibrium.failure_log`` (the first
+``FAILURE_LOG`` of them; ``failure_reasons`` counts all by reason). The
+output is ``c^T`` of that fallback (or ``c^T g(.)``). A non-finite,
+unconverged or unstable point is never returned or kept. A non-finite input
+``z`` fails the same way without iterating; finite inputs are clipped to
+``+-INPUT_CLIP`` (1e6, as the MLP's) and LMS refuses a step that would make a
+weight exceed ``WEIGHT_LIMIT`` (1e100), so with weights built below that
+bound every product stays finite.
 
 Learning (4.7)-(4.11), :func:`lms_step`. With ``E = 1/2 (y_d - y)^2`` and the
 equilibrium condition differentiated (implicit function theorem),
@@ -62,10 +87,13 @@ error back-propagated to the hidden nodes (4.11)::
     w_ij += mu_2 e_i g_j(u*_j)                         (4.9)
     b_ij += mu_3 e_i z_j                               (4.10)
 
-``lambda`` is not computed with a matrix inverse: it is the fixed point of
-``lambda <- a + D W^T lambda``, which contracts under exactly the condition
-under which the forward iteration converged (``D W^T = (W D)^T``), and is
-relaxed the same way (recurrent back-propagation). ``hidden_error="saturated"``
+``lambda`` is first relaxed as the fixed point of ``lambda <- a + D W^T
+lambda`` (recurrent back-propagation), which contracts under exactly the
+condition under which the forward iteration converges (``D W^T = (W D)^T``);
+at a stable equilibrium the relaxation found (spectral radius of ``W D`` at
+or above 1) it does not, and ``lambda`` is the solution of the linear system
+``(I - D W^T) lambda = a`` (non-singular there: ``J`` is Hurwitz, so 1 is not
+an eigenvalue of ``W D``). ``hidden_error="saturated"``
 uses ``lambda = a`` instead: the scan's LMS form, exact when the equilibria
 sit in the saturated region of g (``D -> 0``), which is the scan's stated
 reason for needing no inverse. ``"adjoint"`` (default) is the exact gradient
@@ -111,6 +139,11 @@ DEFAULT_GAIN = 20.0 * math.pi
 SIGMOIDS = ("atan", "bipolar")
 OUTPUTS = ("state", "sigmoid")
 HIDDEN_ERRORS = ("adjoint", "saturated")
+RELAX_MAX_STEPS = 5000   # integration steps of (4.2) per solve when the fixed point fails
+RELAX_RTOL = 1e-6        # local error tolerance of the integration (relative to 1 + |u|)
+NEWTON_SWITCH = 1e-3     # residual sum|F(u)| / (1 + sum|u + F(u)|) below which Newton finishes
+NEWTON_MAX_ITER = 20     # Newton iterations per attempt
+FAILURE_LOG = 100        # failure records kept per Equilibrium (all are counted)
 
 
 @dataclass(frozen=True)
@@ -171,14 +204,20 @@ class Equilibrium:
 
     ``u`` the last converged equilibrium (the start of the next relaxation and
     the fallback), ``g`` its sigmoid outputs ``g(u)``, ``z`` the input it is the
-    equilibrium for; ``converged`` and ``iterations`` describe the last solve;
-    ``solves`` and ``failures`` count them all; ``max_iterations`` is the
-    largest iteration count of a converged solve, ``total_iterations`` their sum. Held as tuples of floats
-    (the solver's kernel works on Python floats); the properties give arrays.
+    equilibrium for; ``converged``, ``iterations`` (fixed-point iterations) and
+    ``steps`` (integration steps of (4.2), 0 if the fast path was accepted)
+    describe the last solve; ``solves`` and ``failures`` count them all,
+    ``dynamics_solves`` those that needed the relaxation along (4.2),
+    ``unstable_rejected`` the fast-path results refused as unstable;
+    ``max_iterations`` is the largest iteration count of a converged solve,
+    ``total_iterations`` their sum. ``failure_log`` holds a record (dict) of
+    each of the first ``FAILURE_LOG`` failures, ``failure_reasons`` counts all
+    failures by reason. Held as tuples of floats (the solver's kernel works on
+    Python floats); the properties give arrays.
     """
 
-    __slots__ = ("_u", "_g", "_z", "converged", "iterations", "solves", "failures", "max_iterations",
-                 "total_iterations")
+    __slots__ = ("_u", "_g", "_z", "converged", "iterations", "steps", "solves", "failures", "max_iterations",
+                 "total_iterations", "dynamics_solves", "unstable_rejected", "failure_log", "failure_reasons")
 
     def __init__(self, n: int, m: int, u0=None):
         u = np.zeros(n) if u0 is None else np.array(u0, dtype=float).reshape(n)
@@ -189,10 +228,15 @@ class Equilibrium:
         self._z = (0.0,) * m
         self.converged = True
         self.iterations = 0
+        self.steps = 0
         self.solves = 0
         self.failures = 0
         self.max_iterations = 0
         self.total_iterations = 0
+        self.dynamics_solves = 0
+        self.unstable_rejected = 0
+        self.failure_log: list[dict] = []
+        self.failure_reasons: dict[str, int] = {}
 
     @property
     def u(self) -> np.ndarray:
@@ -210,7 +254,18 @@ class Equilibrium:
         other = Equilibrium.__new__(Equilibrium)
         for k in self.__slots__:
             setattr(other, k, getattr(self, k))
+        other.failure_log = [dict(r) for r in self.failure_log]
+        other.failure_reasons = dict(self.failure_reasons)
         return other
+
+    def _fail(self, reason: str, z, start, residual: float, iterations: int, steps: int) -> bool:
+        self.converged = False
+        self.failures += 1
+        self.failure_reasons[reason] = self.failure_reasons.get(reason, 0) + 1
+        if len(self.failure_log) < FAILURE_LOG:
+            self.failure_log.append({"solve": self.solves, "reason": reason, "z": list(z), "start": list(start),
+                                     "residual": residual, "iterations": iterations, "steps": steps})
+        return False
 
 
 def _tuple(names) -> str:
@@ -334,29 +389,36 @@ class DynamicalNetwork:
 
     # ------------------------------------------------------------------ equilibrium
     def relax(self, z, eq: Equilibrium) -> bool:
-        """Solve ``u* = W g(u*) + B z`` (4.4) from ``eq.u``; True if converged.
+        """Solve for the stable equilibrium of (4.2) for input ``z`` from ``eq.u``; True if found.
 
-        ``z``: a sequence of ``n_inputs`` floats (list, tuple or array). On
-        success the state holds the new equilibrium; on failure (cap reached,
-        non-finite iterate or input) it keeps the last good one.
-        ``eq.converged``, ``eq.iterations``, ``eq.failures`` report it.
+        ``z``: a sequence of ``n_inputs`` floats (list, tuple or array). The
+        fixed-point iteration (4.4) first, accepted if it converges to a point
+        where ``-I + W D`` is Hurwitz; else the relaxation along (4.2) from the
+        same start, finished by Newton (:meth:`relax_dynamics`). On success the
+        state holds the new equilibrium; on failure (no stable equilibrium
+        reached, non-finite input) it keeps the last good one, and the failure
+        is counted and recorded (``eq.failures``, ``eq.failure_log``).
         """
         cfg = self.config
         zt = z.tolist() if isinstance(z, np.ndarray) else list(map(float, z))
         eq.solves += 1
+        eq.steps = 0
         if not all(map(math.isfinite, zt)):
             eq.iterations = 0
-            eq.converged = False
-            eq.failures += 1
-            return False
+            return eq._fail("non-finite input", zt, eq._u, math.nan, 0, 0)
         zt = tuple([x if -INPUT_CLIP <= x <= INPUT_CLIP else math.copysign(INPUT_CLIP, x) for x in zt])
-        u, it = self._relax(self.W.tolist(), self.B.tolist(), zt, eq._u, self._f, self._k, self._s,
-                            cfg.tol, cfg.max_iter)
+        W = self.W.tolist()
+        u, it = self._relax(W, self.B.tolist(), zt, eq._u, self._f, self._k, self._s, cfg.tol, cfg.max_iter)
         eq.iterations = it
+        if u is not None and not self._hurwitz(W, u):
+            eq.unstable_rejected += 1
+            u = None
         if u is None:
-            eq.converged = False
-            eq.failures += 1
-            return False
+            eq.dynamics_solves += 1
+            u, steps, reason, residual = self._dynamics(zt, eq._u)
+            eq.steps = steps
+            if u is None:
+                return eq._fail(reason, zt, eq._u, residual, it, steps)
         f, k, s = self._f, self._k, self._s
         eq._u = u
         eq._g = tuple([s * f(k * x) for x in u])
@@ -366,6 +428,115 @@ class DynamicalNetwork:
         if it > eq.max_iterations:
             eq.max_iterations = it
         return True
+
+    def relax_dynamics(self, z, u0) -> tuple[np.ndarray | None, dict]:
+        """The relaxation stage alone: integrate (4.2) from ``u0`` for input ``z``, finish with Newton.
+
+        Returns ``(u, info)``: ``u`` the stable equilibrium reached (None if
+        none), ``info`` with ``steps``, ``reason`` (None on success) and
+        ``residual``. For tests and studies; :meth:`relax` uses it when the
+        fast path fails.
+        """
+        zt = tuple(float(x) for x in np.asarray(z, dtype=float).reshape(self.config.n_inputs))
+        u, steps, reason, residual = self._dynamics(zt, tuple(np.asarray(u0, dtype=float).reshape(-1).tolist()))
+        return (None if u is None else np.array(u)), {"steps": steps, "reason": reason, "residual": residual}
+
+    def jacobian(self, u) -> np.ndarray:
+        """``J = -I + W D(u)``, the Jacobian of the right-hand side of (4.2) at ``u``."""
+        u = np.asarray(u, dtype=float)
+        return self.W * self.g_prime(u)[None, :] - np.eye(self.config.n_hidden)
+
+    def _d(self, u) -> list:
+        k, s = self._k, self._s
+        if self.config.sigmoid == "atan":
+            return [s * k / (1.0 + (k * x) * (k * x)) for x in u]
+        return [k * (1.0 - t * t) for t in map(self._f, [k * x for x in u])]
+
+    def _hurwitz(self, W: list, u) -> bool:
+        """Whether ``-I + W D(u)`` is Hurwitz: Gershgorin first (rows, then columns), else the eigenvalues."""
+        d = self._d(u)
+        WD = [[w * dj for w, dj in zip(row, d)] for row in W]
+        n = len(d)
+        if all(WD[i][i] + sum(abs(WD[i][j]) for j in range(n) if j != i) < 1.0 for i in range(n)):
+            return True
+        if all(WD[j][j] + sum(abs(WD[i][j]) for i in range(n) if i != j) < 1.0 for j in range(n)):
+            return True
+        ev = np.linalg.eigvals(np.array(WD) - np.eye(n))
+        return bool(np.all(np.isfinite(ev)) and np.max(ev.real) < 0.0)
+
+    def _dynamics(self, zt: tuple, u0: tuple):
+        """Integrate du/dt = F(u) = -u + W g(u) + B z (4.2) from ``u0``; Newton once the residual is small.
+
+        Adaptive Bogacki-Shampine 3(2) (error per step below ``RELAX_RTOL (1 +
+        |u|)``, max norm), at most ``RELAX_MAX_STEPS`` accepted or rejected
+        steps. Returns ``(u, steps, reason, residual)``, ``u`` a tuple or None.
+        """
+        tol = self.config.tol
+        W, c = self.W, self.B @ np.array(zt)
+        n = self.config.n_hidden
+        eye = np.eye(n)
+
+        def F(u):
+            return W @ self.g(u) + c - u
+
+        def small(u, r):   # the fast path's criterion: sum|F(u)| <= tol (1 + sum|u + F(u)|)
+            return float(np.sum(np.abs(r))) / (1.0 + float(np.sum(np.abs(u + r))))
+
+        u = np.array(u0, dtype=float)
+        r = F(u)
+        h = 0.1
+        hold = 0              # steps left before Newton may be tried again (after an unstable or failed attempt)
+        steps = 0
+        while True:
+            if not np.all(np.isfinite(r)):
+                return None, steps, "non-finite state", math.nan
+            res = small(u, r)
+            if hold == 0 and res <= NEWTON_SWITCH:
+                v, ok = self._newton(u, r, F, eye, small, tol)
+                if ok and self._hurwitz(W.tolist(), v.tolist()):
+                    return tuple(v.tolist()), steps, None, small(v, F(v))
+                if res <= tol and (not ok or np.sum(np.abs(v - u)) <= tol * (1.0 + np.sum(np.abs(u)))):
+                    # The trajectory rests at an unstable equilibrium (a start exactly at one): it stays there.
+                    return None, steps, "unstable equilibrium", res
+                hold = 20
+            if steps >= RELAX_MAX_STEPS:
+                return None, steps, "not settled", res
+            steps += 1
+            hold = max(0, hold - 1)
+            k1 = r
+            k2 = F(u + 0.5 * h * k1)
+            k3 = F(u + 0.75 * h * k2)
+            new = u + h * (2.0 * k1 + 3.0 * k2 + 4.0 * k3) / 9.0
+            k4 = F(new)
+            err = h * np.max(np.abs(-5.0 * k1 / 72.0 + k2 / 12.0 + k3 / 9.0 - k4 / 8.0))
+            scale = RELAX_RTOL * (1.0 + np.max(np.abs(u)))
+            if not math.isfinite(err):
+                h *= 0.25
+                continue
+            if err <= scale:
+                u, r = new, k4
+            # Step control of a third-order pair, growth limited to 5x, and h at most 10 time units.
+            h = min(10.0, h * min(5.0, max(0.2, 0.9 * (scale / err) ** (1.0 / 3.0) if err > 0 else 5.0)))
+
+    def _newton(self, u, r, F, eye, small, tol):
+        """Newton's method on F(u) = 0 from ``u``; ``(v, converged)``; stops if the residual grows."""
+        v, rv = u, r
+        last = small(v, rv)
+        for _ in range(NEWTON_MAX_ITER):
+            if last <= tol:
+                return v, True
+            J = self.W * self.g_prime(v)[None, :] - eye
+            try:
+                dv = np.linalg.solve(J, -rv)
+            except np.linalg.LinAlgError:
+                return v, False
+            v = v + dv
+            rv = F(v)
+            now = small(v, rv)
+            if not (now < last):
+                return v, bool(now <= tol)
+            last = now
+        return v, bool(last <= tol)
 
     def read(self, eq: Equilibrium) -> float:
         """The output (4.3) at the state's equilibrium: ``c^T u*`` (or ``c^T g(u*)``)."""
@@ -387,28 +558,34 @@ class DynamicalNetwork:
 
     # ------------------------------------------------------------------ gradient
     def hidden_sensitivity(self, eq: Equilibrium, form: str = "adjoint") -> tuple[np.ndarray, bool]:
-        """``lambda = dy/d(B z)`` at ``eq``'s equilibrium: the fixed point of ``lambda <- a + D W^T lambda``.
+        """``lambda = dy/d(B z)`` at ``eq``'s equilibrium: the solution of ``lambda = a + D W^T lambda``.
 
         ``a = c`` (``D c`` for ``output="sigmoid"``), ``D = diag g'(u*)``. Relaxed
-        with the solver's tolerance and cap (no matrix inverse); returns
-        ``(lambda, converged)``; not converged: ``lambda = a``.
+        as a fixed point with the solver's tolerance and cap; where that does not
+        converge (spectral radius of ``W D`` at or above 1), solved as the linear
+        system ``(I - D W^T) lambda = a``. Returns ``(lambda, converged)``; not
+        converged (singular or non-finite): ``lambda = a``.
         ``form="saturated"``: ``lambda = a`` (the ``D W^T`` term dropped).
         """
         lam, ok = self._sensitivity(eq, form)
         return np.array(lam), ok
 
     def _sensitivity(self, eq: Equilibrium, form: str) -> tuple[tuple, bool]:
-        f, k, s = self._f, self._k, self._s
-        if self.config.sigmoid == "atan":
-            d = [s * k / (1.0 + (k * x) * (k * x)) for x in eq._u]
-        else:
-            d = [k * (1.0 - t * t) for t in map(f, [k * x for x in eq._u])]
+        d = self._d(eq._u)
         c = self.c.tolist()
         a = tuple(c) if self.config.output == "state" else tuple([ci * di for ci, di in zip(c, d)])
         if form == "saturated":
             return a, True
         lam, _ = self._adjoint(self.W.tolist(), a, d, self.config.tol, self.config.max_iter)
-        return (a, False) if lam is None else (lam, True)
+        if lam is not None:
+            return lam, True
+        # Spectral radius of W D >= 1 (an equilibrium from the relaxation): solve (I - D W^T) lambda = a.
+        A = np.eye(self.config.n_hidden) - np.array(d)[:, None] * self.W.T
+        try:
+            lam = np.linalg.solve(A, np.array(a))
+        except np.linalg.LinAlgError:
+            return a, False
+        return (tuple(lam.tolist()), True) if np.all(np.isfinite(lam)) else (a, False)
 
     def gradient(self, z, eq: Equilibrium, form: str = "adjoint") -> dict:
         """``y`` and ``dy/dc``, ``dy/dW``, ``dy/dB`` at the equilibrium for ``z`` relaxed from ``eq``.

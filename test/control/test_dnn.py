@@ -189,10 +189,14 @@ def test_a_non_finite_observation_never_gives_a_non_finite_command():
 
 
 def test_a_non_converging_equilibrium_is_counted_and_the_last_good_one_used(tmp_path):
-    def cap(doc):
-        for entry in doc["joints"].values():
-            entry["dynamic"]["phi"]["config"]["max_iter"] = 1       # no solve can meet the tolerance in one step
-    c = dnn(0, write(tmp_path, _mutated(cap)))
+    def oscillate(doc):
+        # NN_phi of joint 1 with no stable equilibrium: B = 0 and W = [[1, -1], [1, 1]], so u = 0 is the
+        # only equilibrium, unstable, and (4.2) goes round a limit cycle (neither stage of the solver settles).
+        net = doc["joints"]["joint_1"]["dynamic"]["phi"]
+        assert net["config"]["n_hidden"] == 2
+        net["W"] = [[1.0, -1.0], [1.0, 1.0]]
+        net["B"] = [[0.0] * len(row) for row in net["B"]]
+    c = dnn(0, write(tmp_path, _mutated(oscillate)))
     obs = observation([0.0, 0.8, 0.7], [0.0, 0.0, 0.0], [0.01, 0.8, 0.7])
     c.reset(obs)
     for k in range(3):

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from nn_controllers.networks.dynamical import (DynamicalConfig, DynamicalNetwork, LmsConfig, _relax_source,
-                                               lms_step)
+from nn_controllers.networks.dynamical import (RELAX_MAX_STEPS, DynamicalConfig, DynamicalNetwork, LmsConfig,
+                                               _relax_source, lms_step)
 from nn_controllers.networks.mlp import Mlp
 
 
@@ -46,18 +46,129 @@ def test_converges_in_the_saturated_region_with_W_identity():
     assert eq.max_iterations <= 10
 
 
-def test_reports_failure_on_non_contractive_W_and_keeps_the_last_good_equilibrium():
+def _hurwitz(net, u):
+    return float(np.max(np.linalg.eigvals(net.jacobian(u)).real)) < 0
+
+
+def _oscillator():
+    """W = [[1, -1], [1, 1]], z = 0: the only equilibrium u = 0 is unstable (J = -I + 40 W), the
+    trajectories of (4.2) go round a limit cycle: no stable equilibrium is reachable."""
+    return DynamicalNetwork(DynamicalConfig(2, 2), [1.0, 2.0], [[1.0, -1.0], [1.0, 1.0]], np.eye(2))
+
+
+def test_finds_the_stable_equilibrium_where_the_spectral_radius_is_above_one():
+    """W = -2 I, z = 0: u = 0 is the only equilibrium and it is stable (J = -81 I), but the spectral
+    radius of W D is 80, so the fixed-point iteration falls into a 2-cycle; the relaxation along (4.2)
+    reaches it. (The old solver reported this solve as failed.)"""
     net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, 2.0], -2.0 * np.eye(2), np.eye(2))
     eq = net.equilibrium()
-    assert net.relax([10.0, -10.0], eq)             # saturated: g' ~ 1e-4, contractive there
-    good = eq.u
-    # At z = 0 the only equilibrium is u = 0, where W D = -80 I: the iteration falls into a 2-cycle.
+    assert net.relax([10.0, -10.0], eq)             # saturated: g' ~ 1e-4, the fast path
+    assert eq.dynamics_solves == 0 and eq.steps == 0
     y = net.output([0.0, 0.0], eq)
-    assert not eq.converged and eq.iterations == net.config.max_iter and eq.failures == 1
-    assert np.array_equal(eq.u, good)               # the fallback: the last good equilibrium
-    assert y == pytest.approx(net.c @ good) and math.isfinite(y)
-    # A later input that has a reachable stable equilibrium is solved again.
-    assert net.relax([10.0, -10.0], eq) and eq.converged and eq.failures == 1
+    assert eq.converged and eq.failures == 0 and eq.dynamics_solves == 1 and eq.steps > 0
+    assert eq.iterations == net.config.max_iter     # the fast path was tried first, to its cap
+    assert np.max(np.abs(eq.u)) < 1e-9 and _residual(net, eq) < 1e-9
+    assert max(abs(np.linalg.eigvals(net.W * net.g_prime(eq.u)[None, :]))) > 1   # spectral radius 80
+    assert _hurwitz(net, eq.u) and y == pytest.approx(net.c @ eq.u)
+
+
+def test_finds_a_stable_equilibrium_with_a_large_spectral_radius_off_the_origin():
+    """A non-symmetric W with an equilibrium in the steep part of g (as Example 4.4's, radius up to 16)."""
+    net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, -1.0], [[-1.5, 0.5], [0.2, -2.0]], np.eye(2))
+    eq = net.equilibrium(u0=[1.0, 1.0])
+    z = [0.02, -0.03]
+    assert net.relax(z, eq)
+    assert eq.dynamics_solves == 1 and _residual(net, eq) < 1e-9 and _hurwitz(net, eq.u)
+    assert max(abs(np.linalg.eigvals(net.W * net.g_prime(eq.u)[None, :]))) > 1
+
+
+def test_an_unstable_equilibrium_at_the_start_is_not_returned_as_converged():
+    """W = I, z = 0 from u = 0 (Example 4.4's first sample): u = 0 is an equilibrium with J = 39 I.
+    The fixed point stops there at once (the old solver returned it as converged); the dynamics rest
+    there too, so the solve fails and is recorded. A start 1e-6 away relaxes to a stable one."""
+    net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, 2.0], np.eye(2), np.eye(2))
+    eq = net.equilibrium()
+    y = net.output([0.0, 0.0], eq)
+    assert not eq.converged and eq.failures == 1 and eq.unstable_rejected == 1
+    assert eq.failure_reasons == {"unstable equilibrium": 1}
+    rec = eq.failure_log[0]
+    assert rec["solve"] == 1 and rec["reason"] == "unstable equilibrium" and rec["z"] == [0.0, 0.0]
+    assert np.array_equal(eq.u, [0.0, 0.0]) and y == 0.0    # the fallback: the initial state
+    assert max(np.linalg.eigvals(net.jacobian(eq.u)).real) == pytest.approx(39.0)
+    near = net.equilibrium(u0=[1e-6, -1e-6])
+    assert net.relax([0.0, 0.0], near) and _hurwitz(net, near.u) and np.min(np.abs(near.u)) > 0.5
+
+
+def test_reports_failure_where_no_stable_equilibrium_is_reachable_and_keeps_the_last_good_one():
+    net = _oscillator()
+    eq = net.equilibrium()
+    assert net.relax([10.0, 10.0], eq)              # saturated: a stable equilibrium
+    good = eq.u
+    y = net.output([0.0, 0.0], eq)
+    assert not eq.converged and eq.failures == 1 and math.isfinite(y)
+    assert np.array_equal(eq.u, good) and y == pytest.approx(net.c @ good)
+    rec = eq.failure_log[-1]
+    assert rec["reason"] == "not settled" and rec["steps"] == RELAX_MAX_STEPS and rec["start"] == good.tolist()
+    u, info = net.relax_dynamics([0.0, 0.0], good)
+    assert u is None and info["reason"] == "not settled"
+    assert net.relax([10.0, 10.0], eq) and eq.converged and eq.failures == 1
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fixed_point_and_relaxation_agree_where_both_reach_the_same_equilibrium(seed):
+    """Same start, same input: the fast path's point and the relaxation's are the same equilibrium
+    within the solver's tolerance (the residual test sum|F| <= tol (1 + sum|u|), and the distance)."""
+    net = _net(n=3, m=2, seed=seed, w_scale=0.3)
+    net.W += np.eye(3)                              # near Example 4.1's W = I: bistable nodes, saturated
+    rng = np.random.default_rng(10 + seed)
+    eq = net.equilibrium(u0=rng.uniform(-1, 1, 3))
+    agreed = 0
+    for z in rng.uniform(-0.5, 0.5, (10, 2)):
+        start = eq.u
+        assert net.relax(z, eq)
+        if eq.steps or eq.unstable_rejected:        # this solve needed the relaxation: nothing to compare
+            continue
+        u, info = net.relax_dynamics(z, start)
+        assert info["reason"] is None and _hurwitz(net, u)
+        if np.max(np.abs(u - eq.u)) < 1e-3:         # the same equilibrium (the other case is not the claim)
+            scale = net.config.tol * (1.0 + np.sum(np.abs(eq.u)))
+            assert np.sum(np.abs(u - eq.u)) <= scale, (u, eq.u)
+            agreed += 1
+    assert agreed >= 5
+
+
+def test_the_solver_is_deterministic_through_the_relaxation():
+    """Same weights, inputs and start: the same bits, including solves done by the relaxation."""
+    def run():
+        net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, -1.0], [[-1.5, 0.5], [0.2, -2.0]], np.eye(2))
+        eq = net.equilibrium(u0=[1.0, 1.0])
+        Z = np.random.default_rng(11).uniform(-0.05, 0.05, (40, 2))
+        return net.outputs(Z, eq).tobytes(), eq.u.tobytes(), eq.dynamics_solves
+    a, b = run(), run()
+    assert a == b and a[2] > 0
+
+
+def test_gradient_at_a_relaxation_equilibrium_matches_finite_differences():
+    """Spectral radius of W D above 1: the adjoint fixed point diverges, the linear solve gives it."""
+    net = DynamicalNetwork(DynamicalConfig(2, 2, tol=1e-14), [1.0, -1.0], [[-1.5, 0.5], [0.2, -2.0]],
+                           np.eye(2))
+    z = np.array([0.02, -0.03])
+    start = net.equilibrium(u0=[1.0, 1.0])
+    grad = net.gradient(z, start.copy())
+    assert grad["converged"]
+    h = 1e-7
+    for name in ("c", "W", "B"):
+        param = getattr(net, name)
+        fd = np.zeros_like(param)
+        for idx in np.ndindex(param.shape):
+            old = param[idx]
+            param[idx] = old + h
+            yp = net.output(z, start.copy())
+            param[idx] = old - h
+            ym = net.output(z, start.copy())
+            param[idx] = old
+            fd[idx] = (yp - ym) / (2 * h)
+        np.testing.assert_allclose(grad[name], fd, rtol=1e-5, atol=1e-7, err_msg=name)
 
 
 def test_non_finite_input_fails_without_a_non_finite_state():
@@ -181,7 +292,7 @@ def test_lms_step_sizes_select_what_learns():
 
 
 def test_lms_learns_nothing_at_an_unconverged_equilibrium():
-    net = DynamicalNetwork(DynamicalConfig(2, 2), [1.0, 2.0], -2.0 * np.eye(2), np.eye(2))
+    net = _oscillator()
     eq = net.equilibrium(u0=[0.5, 0.5])
     c0 = net.c.copy()
     err = lms_step(net, eq, [0.0, 0.0], 1.0, LmsConfig(0.5, 0.5, 0.5))
