@@ -41,8 +41,9 @@ holds it):
 2. Relaxation along (4.2) itself, when the fast path does not converge or
    stops at an unstable point (it stops at once at a start that is an
    equilibrium, e.g. ``u = 0`` for ``B z = 0``, stable or not): the
-   trajectory of du/dt = F(u) from the same start, integrated by an adaptive
-   Bogacki-Shampine 3(2) pair (at most ``RELAX_MAX_STEPS`` steps), and, once
+   trajectory of du/dt = F(u) from the same start, integrated by adaptive
+   linearly implicit Euler steps (at most ``RELAX_MAX_STEPS`` steps and
+   ``RELAX_MAX_TIME`` time units), and, once
    the residual is below ``NEWTON_SWITCH``, Newton's method on ``F(u) = 0``
    (at most ``NEWTON_MAX_ITER`` iterations) to the fast path's tolerance.
    Newton's result is accepted only if ``J`` is Hurwitz there; otherwise the
@@ -57,7 +58,7 @@ agree within the tolerance (tested), so the fast path changes no result the
 dynamics would give. See docs/decisions.md (2026-12-20).
 
 Failure and fallback. The solve *fails* if neither stage reaches a stable
-equilibrium: the trajectory has not settled after ``RELAX_MAX_STEPS`` steps
+equilibrium: the trajectory has not settled within the step or time bound
 (a limit cycle, or a slow approach), or it rests at an unstable equilibrium
 (a start exactly at one: the dynamics stay there), or a value is not finite.
 Then the state keeps its last good equilibrium (the fallback; before any
@@ -139,8 +140,9 @@ DEFAULT_GAIN = 20.0 * math.pi
 SIGMOIDS = ("atan", "bipolar")
 OUTPUTS = ("state", "sigmoid")
 HIDDEN_ERRORS = ("adjoint", "saturated")
-RELAX_MAX_STEPS = 5000   # integration steps of (4.2) per solve when the fixed point fails
-RELAX_RTOL = 1e-6        # local error tolerance of the integration (relative to 1 + |u|)
+RELAX_MAX_STEPS = 300    # integration steps of (4.2) per solve when the fixed point fails
+RELAX_MAX_TIME = 200.0   # and time units of (4.2) (its slowest time constant is 1, in saturation)
+RELAX_RTOL = 1e-4        # local error tolerance of the integration (relative to 1 + |u|)
 NEWTON_SWITCH = 1e-3     # residual sum|F(u)| / (1 + sum|u + F(u)|) below which Newton finishes
 NEWTON_MAX_ITER = 20     # Newton iterations per attempt
 FAILURE_LOG = 100        # failure records kept per Equilibrium (all are counted)
@@ -467,9 +469,15 @@ class DynamicalNetwork:
     def _dynamics(self, zt: tuple, u0: tuple):
         """Integrate du/dt = F(u) = -u + W g(u) + B z (4.2) from ``u0``; Newton once the residual is small.
 
-        Adaptive Bogacki-Shampine 3(2) (error per step below ``RELAX_RTOL (1 +
-        |u|)``, max norm), at most ``RELAX_MAX_STEPS`` accepted or rejected
-        steps. Returns ``(u, steps, reason, residual)``, ``u`` a tuple or None.
+        Linearly implicit (Rosenbrock) Euler steps ``(I - h J(u)) du = h F(u)``,
+        L-stable, so the steep sigmoid's stiffness (``g'(0) = 40``, and any
+        weight size) never forces tiny steps; the step ``h`` is controlled by
+        the local error estimate ``h/2 |F(u_new) - F(u)|`` below
+        ``RELAX_RTOL (1 + |u|)`` (max norm). At most ``RELAX_MAX_STEPS`` steps or
+        ``RELAX_MAX_TIME`` time units (a limit cycle never settles; a state
+        ``~1e90`` after the learning diverged decays at rate 1 and would take
+        longer). Returns ``(u, steps, reason, residual)``,
+        ``u`` a tuple or None.
         """
         tol = self.config.tol
         W, c = self.W, self.B @ np.array(zt)
@@ -484,7 +492,7 @@ class DynamicalNetwork:
 
         u = np.array(u0, dtype=float)
         r = F(u)
-        h = 0.1
+        h, t = 0.1, 0.0
         hold = 0              # steps left before Newton may be tried again (after an unstable or failed attempt)
         steps = 0
         while True:
@@ -499,24 +507,26 @@ class DynamicalNetwork:
                     # The trajectory rests at an unstable equilibrium (a start exactly at one): it stays there.
                     return None, steps, "unstable equilibrium", res
                 hold = 20
-            if steps >= RELAX_MAX_STEPS:
+            if steps >= RELAX_MAX_STEPS or t >= RELAX_MAX_TIME:
                 return None, steps, "not settled", res
             steps += 1
             hold = max(0, hold - 1)
-            k1 = r
-            k2 = F(u + 0.5 * h * k1)
-            k3 = F(u + 0.75 * h * k2)
-            new = u + h * (2.0 * k1 + 3.0 * k2 + 4.0 * k3) / 9.0
-            k4 = F(new)
-            err = h * np.max(np.abs(-5.0 * k1 / 72.0 + k2 / 12.0 + k3 / 9.0 - k4 / 8.0))
-            scale = RELAX_RTOL * (1.0 + np.max(np.abs(u)))
+            try:
+                du = np.linalg.solve(eye - h * (W * self.g_prime(u)[None, :] - eye), h * r)
+            except np.linalg.LinAlgError:
+                h *= 0.25
+                continue
+            new = u + du
+            rn = F(new)
+            err = 0.5 * h * float(np.max(np.abs(rn - r)))
+            scale = RELAX_RTOL * (1.0 + float(np.max(np.abs(u))))
             if not math.isfinite(err):
                 h *= 0.25
                 continue
             if err <= scale:
-                u, r = new, k4
-            # Step control of a third-order pair, growth limited to 5x, and h at most 10 time units.
-            h = min(10.0, h * min(5.0, max(0.2, 0.9 * (scale / err) ** (1.0 / 3.0) if err > 0 else 5.0)))
+                u, r, t = new, rn, t + h
+            # First-order step control, growth limited to 5x per step.
+            h *= min(5.0, max(0.2, 0.9 * math.sqrt(scale / err))) if err > 0 else 5.0
 
     def _newton(self, u, r, F, eye, small, tol):
         """Newton's method on F(u) = 0 from ``u``; ``(v, converged)``; stops if the residual grows."""

@@ -108,7 +108,7 @@ def test_reports_failure_where_no_stable_equilibrium_is_reachable_and_keeps_the_
     assert not eq.converged and eq.failures == 1 and math.isfinite(y)
     assert np.array_equal(eq.u, good) and y == pytest.approx(net.c @ good)
     rec = eq.failure_log[-1]
-    assert rec["reason"] == "not settled" and rec["steps"] == RELAX_MAX_STEPS and rec["start"] == good.tolist()
+    assert rec["reason"] == "not settled" and 0 < rec["steps"] <= RELAX_MAX_STEPS and rec["start"] == good.tolist()
     u, info = net.relax_dynamics([0.0, 0.0], good)
     assert u is None and info["reason"] == "not settled"
     assert net.relax([10.0, 10.0], eq) and eq.converged and eq.failures == 1
