@@ -170,10 +170,27 @@ def _try_lock(d: int) -> bool:
     except OSError:
         f.close()
         return False
-    _claimed.append(f)
+    _claimed.append((d, f))
     held = [x for x in os.environ.get(HELD_DOMAINS_ENV, "").split(",") if x]
     os.environ[HELD_DOMAINS_ENV] = ",".join(held + [str(d)])
     return True
+
+
+def claimed_domains() -> int:
+    """How many domain locks this process holds (a mark for :func:`release_domains`)."""
+    return len(_claimed)
+
+
+def release_domains(mark: int = 0) -> None:
+    """Let go of the domains this process claimed after ``mark`` (:func:`claimed_domains`): a test
+    suite claims one per test, and a process that kept them all would run out of the 200."""
+    released = set()
+    while len(_claimed) > mark:
+        d, f = _claimed.pop()
+        f.close()   # closing the file drops its flock
+        released.add(str(d))
+    held = [x for x in os.environ.get(HELD_DOMAINS_ENV, "").split(",") if x and x not in released]
+    os.environ[HELD_DOMAINS_ENV] = ",".join(held)
 
 
 def claim_domain(low: int = 1, high: int = 200) -> int:

@@ -78,3 +78,19 @@ def pytest_runtest_makereport(item, call):
         if found:
             report.outcome = "failed"
             report.longrepr = f"a Python traceback in the captured output ({report.when}):\n" + "\n---\n".join(found)
+
+
+# -- ROS domains: one per test, given back when it ends ----------------------------------------
+# Every DDS test claims a private domain (ros_harness.fresh_domain); a lock held to the end of
+# the pytest process would use up the 200 once the suite has that many such tests.
+
+@pytest.fixture(autouse=True)
+def _give_back_domains():
+    import sys
+
+    launcher = sys.modules.get("arm_graph.launcher")
+    mark = launcher.claimed_domains() if launcher else 0
+    yield
+    launcher = sys.modules.get("arm_graph.launcher")
+    if launcher:
+        launcher.release_domains(mark)
