@@ -1,0 +1,135 @@
+"""The plant's RK4 step beside MuJoCo's RK4 on the same URDF (a bench-only peer, ``requirements-bench.txt``).
+
+MuJoCo reads ``urdf/stanford_arm.urdf`` through ``mujoco.MjModel.from_xml_path``
+from a patched copy in a temporary folder: a ``<mujoco><compiler .../></mujoco>``
+tag keeps the fixed DH-offset links as bodies of their own (``fusestatic="false"``
+would be equivalent; the default fusion only merges inertia) and drops the visual
+cylinders (``discardvisual``), so the model has the URDF's inertia and no geometry.
+The rest is set to the plant's dynamics (2.14): the motor inertias J_m as
+``dof_armature`` (as :class:`stanford_arm_sim.arm.StanfordArm` does), the
+project's gravity, no friction (the plant's default), every constraint off
+(contacts and joint limits: the plant handles limits itself, around the ODE),
+the RK4 integrator at the plant's integration step (0.0025 s), and the
+joint torques as ``qfrc_applied``.
+
+:func:`dynamics_agreement` checks that the comparison is apples to apples:
+``mj_forward``'s ``qacc`` against Pinocchio's ABA on the same (q, v, tau),
+and one RK4 step of each from the same state.
+"""
+from __future__ import annotations
+
+import re
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+URDF = Path(__file__).resolve().parent.parent / "urdf" / "stanford_arm.urdf"
+MUJOCO_TAG = '<mujoco><compiler discardvisual="true" balanceinertia="false" fusestatic="false"/></mujoco>'
+
+
+def mujoco_model(integration_step: float = 0.0025):
+    """MuJoCo's model of the project's URDF, set to the plant's dynamics (see the module docstring)."""
+    import mujoco
+
+    from stanford_arm_sim.dh import GRAVITY, STANFORD_DH
+
+    text = URDF.read_text()
+    text = re.sub(r"(<robot[^>]*>)", r"\1\n  " + MUJOCO_TAG, text, count=1)
+    with tempfile.TemporaryDirectory(prefix="arm_mujoco_") as tmp:
+        path = Path(tmp) / "stanford_arm.urdf"
+        path.write_text(text)
+        m = mujoco.MjModel.from_xml_path(str(path))
+    if m.nv != 3:
+        raise RuntimeError(f"MuJoCo read {m.nv} degrees of freedom from {URDF.name}, expected 3")
+    m.dof_armature[:] = [link.motor_inertia for link in STANFORD_DH[:3]]
+    m.dof_damping[:] = 0.0
+    m.dof_frictionloss[:] = 0.0
+    m.opt.gravity[:] = GRAVITY
+    m.opt.timestep = integration_step
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    return m
+
+
+def dynamics_agreement(inputs, integration_step: float = 0.0025) -> dict:
+    """Largest differences of MuJoCo against the plant on ``inputs`` ((q, v, tau) triples):
+    accelerations (``mj_forward``'s qacc vs ``pin.aba``, absolute and relative to |qdd|)
+    and the state after one RK4 step (``mj_step`` vs :func:`rk4_hold` with one substep)."""
+    import mujoco
+    import pinocchio as pin
+
+    from stanford_arm_sim.arm import StanfordArm
+    from stanford_arm_sim.integrator import rk4_hold
+
+    m = mujoco_model(integration_step)
+    d = mujoco.MjData(m)
+    arm = StanfordArm(joints=3)
+    acc_abs = acc_rel = step_abs = 0.0
+    for q, v, tau in inputs:
+        d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
+        mujoco.mj_forward(m, d)
+        want = pin.aba(arm.model, arm.data, q, v, tau)
+        diff = float(np.max(np.abs(d.qacc - want)))
+        acc_abs = max(acc_abs, diff)
+        acc_rel = max(acc_rel, diff / max(1.0, float(np.max(np.abs(want)))))
+        d.time = 0.0
+        mujoco.mj_step(m, d)
+        q1, v1 = rk4_hold(arm.model, arm.data, q, v, tau, integration_step, 1)
+        step_abs = max(step_abs, float(np.max(np.abs(np.concatenate([d.qpos - q1, d.qvel - v1])))))
+    return {"states": len(inputs), "qacc_max_abs_diff": acc_abs, "qacc_max_rel_diff": acc_rel,
+            "rk4_step_max_abs_diff": step_abs}
+
+
+def _median_per_item(body, items: int, seconds: float) -> float:
+    """Median over passes of ``body()``'s wall time per item (a warm-up pass first)."""
+    body()
+    times, total = [], 0.0
+    while not times or total < seconds:
+        t0 = time.perf_counter()
+        body()
+        dt = time.perf_counter() - t0
+        times.append(dt)
+        total += dt
+    return float(np.median(times)) / items
+
+
+def rk4_peer(inputs, integration_step: float = 0.0025, seconds: float = 1.0) -> dict:
+    """Time per RK4 step: the plant's :func:`rk4_hold` (one substep) and MuJoCo's ``mj_step`` (RK4), from
+    each of ``inputs``; also the bare ABA (4 per RK4 step) for scale. ``ratio`` = plant / MuJoCo."""
+    import mujoco
+    import pinocchio as pin
+
+    from stanford_arm_sim.arm import StanfordArm
+    from stanford_arm_sim.integrator import rk4_hold
+
+    m = mujoco_model(integration_step)
+    d = mujoco.MjData(m)
+    arm = StanfordArm(joints=3)
+    model, data = arm.model, arm.data
+    mj_step = mujoco.mj_step
+    aba = pin.aba
+
+    def plant_pass():
+        for q, v, tau in inputs:
+            rk4_hold(model, data, q, v, tau, integration_step, 1)
+
+    def mujoco_pass():
+        for q, v, tau in inputs:
+            d.qpos[:] = q
+            d.qvel[:] = v
+            d.qfrc_applied[:] = tau
+            mj_step(m, d)
+
+    def aba_pass():
+        for q, v, tau in inputs:
+            aba(model, data, q, v, tau)
+
+    plant = _median_per_item(plant_pass, len(inputs), seconds)
+    peer = _median_per_item(mujoco_pass, len(inputs), seconds)
+    aba_call = _median_per_item(aba_pass, len(inputs), seconds / 2)
+    return {"mujoco": mujoco.__version__, "steps": len(inputs), "integration_step": integration_step,
+            "plant_us_per_rk4_step": plant * 1e6, "mujoco_us_per_rk4_step": peer * 1e6,
+            "aba_us_per_rk4_step": 4 * aba_call * 1e6, "ratio": plant / peer,
+            "agreement": dynamics_agreement(inputs[:: max(1, len(inputs) // 50)], integration_step)}
