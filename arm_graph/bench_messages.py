@@ -1,0 +1,293 @@
+"""The cost of each per-sample message the graph sends: publish plus take, in one process and across two.
+
+The messages are the graph's own, filled as its nodes fill them, from sample
+100 of an in-process run of the composite task under mrac2
+(:func:`sample_messages`): the simulator's ``/clock``, ``/reference`` (two
+trajectory points), ``/arm_status`` (the DiagnosticArray of :func:`encode_sample`
+with the simulator's counters) and ``/joint_states``, and one controller's
+``/joint_commands`` and status DiagnosticArray.
+
+For each: its wire size (serialized CDR, ``rclpy.serialization.serialize_message``);
+the Python (de)serialization alone; ``one_process``: one node publishes and its
+own subscription takes the message on the same executor (rclpy has no
+intra-process delivery: this goes through the DDS); ``two_processes``: a
+round trip with an echo process that publishes every message it takes back
+unchanged, halved (one publish plus one take across processes). The graph's
+QoS (reliable, volatile, depth 1000) and the SingleThreadedExecutor, as the nodes.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+RESULT_PREFIX = "BENCH_MESSAGES "
+
+
+def sample_messages(k: int = 100) -> dict:
+    """topic label -> message, as the graph fills them at sample ``k`` of composite under mrac2."""
+    from arm_interfaces.messages import encode_sample, joint_state, status_msg
+    from arm_runtime.engine import build_controllers
+    from stanford_arm_sim.dh import joint_names
+    from stanford_arm_sim.plant import ArmSimulation, PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    config = PlantConfig()
+    names = joint_names(3)
+    sim = ArmSimulation(load_scenario("composite"), config)
+    controllers = build_controllers("mrac2", names, config.control_period)
+    obs = sim.observe()
+    for c in controllers:
+        c.reset(obs)
+    u = np.zeros(3)
+    for _ in range(k):
+        obs = sim.observe()
+        outs = [c.step(obs) for c in controllers]
+        for c, out in zip(controllers, outs):
+            u[list(c.joints)] = out.effort
+        sim.advance(u)
+    obs = sim.observe()
+    out = controllers[0].step(obs)
+    period_ns = int(round(config.control_period * 1e9))
+    counters = {"mode": "lockstep", "rejected_commands": 0, "stale_commands": 0, "deadline_misses": 0,
+                "command_conflicts": 0}
+    for n in names:
+        counters[f"saturations.{n}"] = 0
+        counters[f"limit_hits.{n}"] = 0
+    js, ref, status, clock = encode_sample(names, obs, period_ns, counters)
+    t_ns = obs.k * period_ns
+    values = {key: (float(v) if isinstance(v, (float, np.floating)) else v) for key, v in out.diagnostics.items()}
+    values["command"] = float(out.effort[0])
+    return {"/clock (rosgraph_msgs/Clock)": clock,
+            "/reference (trajectory_msgs/JointTrajectory, 2 points)": ref,
+            "/arm_status (diagnostic_msgs/DiagnosticArray)": status,
+            "/joint_states (sensor_msgs/JointState)": js,
+            "/joint_commands (sensor_msgs/JointState, one joint)": joint_state(names[:1], t_ns, [], [], out.effort),
+            "controller status (diagnostic_msgs/DiagnosticArray)": status_msg(t_ns, "mrac2_joint_1", "ok", "running",
+                                                                               values)}
+
+
+def _topic(i: int, side: str) -> str:
+    return f"/bench/msg{i}/{side}"
+
+
+def _qos():
+    from arm_interfaces import topics
+    from arm_interfaces.ros_qos import qos_profile
+
+    return qos_profile(topics.DATA_QOS)
+
+
+def serialization(messages: dict, repeats: int = 200) -> dict:
+    """Wire size and the median time of ``serialize_message`` and ``deserialize_message`` of each message."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    out = {}
+    for label, msg in messages.items():
+        wire = serialize_message(msg)
+        t = np.empty(repeats)
+        for i in range(repeats):
+            t0 = time.perf_counter()
+            serialize_message(msg)
+            t[i] = time.perf_counter() - t0
+        d = np.empty(repeats)
+        for i in range(repeats):
+            t0 = time.perf_counter()
+            deserialize_message(wire, type(msg))
+            d[i] = time.perf_counter() - t0
+        out[label] = {"type": f"{type(msg).__module__.split('.')[0]}/{type(msg).__name__}", "wire_bytes": len(wire),
+                      "serialize_us": float(np.median(t)) * 1e6, "deserialize_us": float(np.median(d)) * 1e6}
+    return out
+
+
+def _spin_until(executor, flag: dict, key, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while flag.get(key) is None:
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"no message within {timeout} s")
+        executor.spin_once(timeout_sec=0.05)
+
+
+def one_process(messages: dict, repeats: int = 300, warmup: int = 30) -> dict:
+    """Per message: median and p99 of publish plus its take by a subscription of the same node and executor."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("bench_messages_one")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    out = {}
+    try:
+        for i, (label, msg) in enumerate(messages.items()):
+            got: dict = {}
+            pub = node.create_publisher(type(msg), _topic(i, "one"), _qos())
+            sub = node.create_subscription(type(msg), _topic(i, "one"), lambda m, g=got: g.__setitem__("m", m),
+                                           _qos())
+            deadline = time.monotonic() + 10.0
+            while pub.get_subscription_count() < 1:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the subscription never matched")
+                executor.spin_once(timeout_sec=0.02)
+            times = np.empty(repeats)
+            for r in range(warmup + repeats):
+                got.clear()
+                t0 = time.perf_counter()
+                pub.publish(msg)
+                _spin_until(executor, got, "m", 5.0)
+                if r >= warmup:
+                    times[r - warmup] = time.perf_counter() - t0
+            out[label] = {"us": float(np.median(times)) * 1e6, "p99_us": float(np.percentile(times, 99)) * 1e6,
+                          "repeats": repeats}
+            node.destroy_subscription(sub)
+            node.destroy_publisher(pub)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    return out
+
+
+def _echo(count: int, timeout: float) -> int:
+    """The echo process: every message taken on ``/bench/msgI/ping`` published back on ``.../pong``."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from arm_interfaces.node_runtime import StopFlag
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    stop.install()
+    node = rclpy.create_node("bench_messages_echo")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    messages = sample_messages()
+    for i, msg in enumerate(messages.values()):
+        pub = node.create_publisher(type(msg), _topic(i, "pong"), _qos())
+        node.create_subscription(type(msg), _topic(i, "ping"), pub.publish, _qos())
+    deadline = time.monotonic() + timeout
+    try:
+        while not stop and rclpy.ok() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+def two_processes(messages: dict, domain_id: int, repeats: int = 300, warmup: int = 30,
+                  timeout: float = 120.0) -> dict:
+    """Per message: half the median round trip through an echo process on ``domain_id``."""
+    from arm_graph.bench import _stop, ros_env
+
+    env = ros_env(domain_id)
+    echo = subprocess.Popen([sys.executable, "-m", "arm_graph.bench_messages", "--role", "echo",
+                             "--timeout", str(timeout)], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        ping = subprocess.run([sys.executable, "-m", "arm_graph.bench_messages", "--role", "ping",
+                               "--repeats", str(repeats), "--warmup", str(warmup), "--timeout", str(timeout)],
+                              env=env, capture_output=True, text=True, timeout=timeout + 30)
+    finally:
+        _stop(echo)
+        echo.communicate()
+    lines = [ln for ln in ping.stdout.splitlines() if ln.startswith(RESULT_PREFIX)]
+    if ping.returncode != 0 or not lines:
+        raise RuntimeError(f"message round trips failed (exit {ping.returncode}): {ping.stderr[-2000:]}")
+    return json.loads(lines[-1][len(RESULT_PREFIX):])
+
+
+def _ping(repeats: int, warmup: int, timeout: float) -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("bench_messages_ping")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    out = {}
+    code = 0
+    try:
+        for i, (label, msg) in enumerate(sample_messages().items()):
+            got: dict = {}
+            pub = node.create_publisher(type(msg), _topic(i, "ping"), _qos())
+            sub = node.create_subscription(type(msg), _topic(i, "pong"), lambda m, g=got: g.__setitem__("m", m),
+                                           _qos())
+            deadline = time.monotonic() + timeout
+            while pub.get_subscription_count() < 1 or sub.get_publisher_count() < 1:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the echo never matched")
+                executor.spin_once(timeout_sec=0.02)
+            times = np.empty(repeats)
+            r = 0
+            while r < warmup + repeats:
+                got.clear()
+                t0 = time.perf_counter()
+                pub.publish(msg)
+                try:
+                    _spin_until(executor, got, "m", 1.0)
+                except RuntimeError:
+                    continue   # sent before the echo's own publisher had matched us: send it again
+                if r >= warmup:
+                    times[r - warmup] = time.perf_counter() - t0
+                r += 1
+            out[label] = {"us": float(np.median(times)) / 2 * 1e6, "p99_us": float(np.percentile(times, 99)) / 2 * 1e6,
+                          "repeats": repeats}
+        print(RESULT_PREFIX + json.dumps(out), flush=True)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 1
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    return code
+
+
+def message_costs(domain_id: int, repeats: int = 300, warmup: int = 30) -> dict:
+    """Every measurement of this module, per message: wire size, (de)serialization, one process, two."""
+    messages = sample_messages()
+    ser = serialization(messages)
+    one = one_process(messages, repeats, warmup)
+    two = two_processes(messages, domain_id, repeats, warmup)
+    return {label: {**ser[label], "one_process_us": one[label]["us"], "one_process_p99_us": one[label]["p99_us"],
+                    "two_processes_us": two[label]["us"], "two_processes_p99_us": two[label]["p99_us"],
+                    "repeats": repeats} for label in messages}
+
+
+def markdown(costs: dict) -> str:
+    out = ["| message | wire bytes (CDR) | serialize / deserialize (us) | publish + take, one process (us) | "
+           "publish + take, two processes (us, half a round trip) |", "| --- | --- | --- | --- | --- |"]
+    for label, c in costs.items():
+        out.append(f"| {label} | {c['wire_bytes']} | {c['serialize_us']:.1f} / {c['deserialize_us']:.1f} | "
+                   f"{c['one_process_us']:.0f} (p99 {c['one_process_p99_us']:.0f}) | "
+                   f"{c['two_processes_us']:.0f} (p99 {c['two_processes_p99_us']:.0f}) |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m arm_graph.bench_messages", description=__doc__.splitlines()[0])
+    ap.add_argument("--domain-id", type=int, default=233, help="the two-process round trips' ROS_DOMAIN_ID")
+    ap.add_argument("--repeats", type=int, default=300)
+    ap.add_argument("--warmup", type=int, default=30)
+    ap.add_argument("--timeout", type=float, default=120.0, help=argparse.SUPPRESS)
+    ap.add_argument("--role", choices=("echo", "ping"), default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.repeats < 1 or args.warmup < 0:
+        ap.error("--repeats must be at least 1 and --warmup at least 0")
+    if args.role == "echo":
+        return _echo(args.repeats, args.timeout)
+    if args.role == "ping":
+        return _ping(args.repeats, args.warmup, args.timeout)
+    print(markdown(message_costs(args.domain_id, args.repeats, args.warmup)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
