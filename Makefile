@@ -38,8 +38,16 @@ test: $(STAMP)
 stress: $(STAMP)
 	$(BIN)/python test/stress.py
 
-bench: $(STAMP)
+# The bench-only extras (requirements-bench.txt: MuJoCo, py-spy) go into the same venv first;
+# demo and test do not need them.
+BENCH_STAMP := $(VENV)/.bench-installed
+$(BENCH_STAMP): $(STAMP) requirements-bench.txt
+	$(BIN)/python -m pip install --quiet -r requirements-bench.txt
+	touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)
 	$(BIN)/python -m arm_graph.bench
+	$(BIN)/python -m arm_graph.bench_profile
 	$(BIN)/python -m arm_graph.sweep_bench
 
 # The 1,000-run sweep of docs/performance.md's table, timed (a few minutes on 2 cores).

@@ -12,7 +12,12 @@ One run measures, each against its own floor:
    publish/subscribe round trip between two processes (ping-pong);
 3. the realtime graph at T = 10 ms: deadline misses and period jitter, next
    to the machine's own floor (a bare Python loop sleeping to 10 ms deadlines);
-4. the update time of every registered controller type on real observations.
+4. the update time of every registered controller type on real observations;
+5. issue 25's goal rows side by side (:mod:`arm_graph.bench_goals`): besides the
+   above, the lockstep graph recording a bag as users run it, whole in-process
+   runs with their set-up (:func:`arm_graph.bench_goals.whole_runs`) and the
+   plant's RK4 step beside MuJoCo's on the same URDF (:mod:`arm_graph.bench_peer`);
+6. the cost of each per-sample message type (:mod:`arm_graph.bench_messages`).
 
 Timings are medians over runs or passes (and, in process, also by CPU time,
 which does not count the time other processes had the core). Every ROS
@@ -37,9 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
-SCENARIO = "composite"
-GOAL_REALTIME_FACTOR = 100.0
-GOAL_FLOOR_RATIO = 3.0
+from arm_graph import bench_goals, bench_messages, bench_peer
+from arm_graph.bench_goals import GOAL_FLOOR_RATIO, GOAL_REALTIME_FACTOR, SCENARIO, VSC_NN
+
 # Domains 215..232 are outside the ranges the launcher (1..101) and the tests (1..200) draw from.
 DOMAIN_RANGE = range(215, 233)
 
@@ -58,6 +63,10 @@ def sizes(scale: float = 1.0) -> dict:
         "realtime_duration": max(0.2, round(60.0 * scale, 2)),
         "sleep_jitter_duration": max(0.1, round(10.0 * scale, 2)),
         "train_dnn_passes": max(1, int(round(20 * min(scale, 1.0)))),
+        "peer_seconds": 1.0 * scale,
+        "message_repeats": max(5, int(round(600 * scale))),
+        "message_warmup": max(2, int(round(60 * scale))),
+        "whole_runs": max(1, int(round(7 * scale))),
     }
 
 
@@ -380,7 +389,6 @@ def controller_update_times(steps: int = 1080, scenario: str = SCENARIO, names=N
     return out
 
 
-VSC_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6}
 VSC_VARIANTS = {"vsc (adaptive)": {"adaptive": True, "c": 0.6}, "vsc (adaptive, NN_p)": VSC_NN,
                 "vsc (adaptive, NN_a/NN_b + NN_p)": {**VSC_NN, "source": "nn"}}
 
@@ -555,8 +563,10 @@ def ping_pong(domain_id: int, exchanges: int = 2000, warmup: int = 200, timeout:
 # -- 2, 3. the graph -------------------------------------------------------------
 def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, duration: float | None = None,
               scenario: str = SCENARIO, controller: str = "pid", timeout: float | None = None,
-              supervisor: str | None = None) -> dict:
-    """``arm_launch --quiet --mode MODE [--composed]`` as a subprocess; the simulator's metrics."""
+              supervisor: str | None = None, bag: bool = False) -> dict:
+    """``arm_launch --quiet --mode MODE [--composed] [--bag]`` as a subprocess; the simulator's metrics.
+
+    ``bag``: the recorder writes the run into a bag (in a temporary folder), as every user run records."""
     if timeout is None:
         timeout = 120.0 + 10.0 * (duration or 10.0)
     with tempfile.TemporaryDirectory(prefix="arm_bench_") as tmp:
@@ -571,6 +581,8 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
             cmd.append("--composed")
         if supervisor:
             cmd += ["--supervisor", supervisor]
+        if bag:
+            cmd += ["--bag", str(Path(tmp) / "bag")]
         t0 = time.monotonic()
         proc = subprocess.Popen(cmd, env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True)
@@ -588,7 +600,7 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
             "stale_commands", "rejected_commands", "resends", "period_jitter_p99", "period_jitter_max")
     out = {k: m[k] for k in keep if k in m}
     out.update(composed=composed, domain_id=domain_id, process_seconds=elapsed, controller=controller,
-               supervisor=supervisor)
+               supervisor=supervisor, bag=bag)
     return out
 
 
@@ -623,9 +635,9 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     import pinocchio as pin
 
     s = sizes(scale)
-    domains = pick_domains(7, domain_base)
+    domains = pick_domains(9, domain_base)
     res: dict = {"scale": scale, "sizes": s,
-                 "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                 "machine": {"cpus": os.cpu_count(), "nproc": len(os.sched_getaffinity(0)), "python": platform.python_version(),
                              "pinocchio": pin.__version__, "numpy": np.__version__,
                              "rmw": os.environ.get("RMW_IMPLEMENTATION", "default (Fast DDS)"),
                              "loadavg_start": list(os.getloadavg())}}
@@ -644,6 +656,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     integ["floor_ratio"] = integ["us_per_step"] / floor["us_per_step"]
     naive["floor_ratio"] = naive["us_per_step"] / floor["us_per_step"]
     res.update(in_process=loop, aba_floor=floor, integrator_only=integ, naive_rk4=naive)
+    progress("the plant's RK4 step beside MuJoCo's (bench_peer) ...")
+    res["mujoco_peer"] = bench_peer.rk4_peer(inputs, loop["integration_step"], s["peer_seconds"])
     progress(f"in-process closed loop with three MRAC joints ({s['inprocess_seconds']:.2f} s) ...")
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
@@ -664,6 +678,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
         r = inprocess_loop(s["inprocess_seconds"], controller="vsc", overrides=over)
         r.pop("_log")
         res[key] = r
+    progress(f"whole in-process runs, set-up included ({s['whole_runs']} + 1 of each) ...")
+    res["whole_runs"] = bench_goals.whole_runs(s["whole_runs"])
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
     for label, over in VSC_VARIANTS.items():
@@ -678,9 +694,13 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
         progress(f"ping-pong on the EventsExecutor (domain {domains[4]}) ...")
         res["ping_pong_events"] = ping_pong(domains[4], s["pingpong_exchanges"], s["pingpong_warmup"],
                                             executor="events")
-    for key, composed, dom in (("lockstep", False, domains[1]), ("lockstep_composed", True, domains[2])):
+    progress(f"per-sample message costs ({s['message_repeats']} each, domain {domains[7]}) ...")
+    res["messages"] = bench_messages.message_costs(domains[7], s["message_repeats"], s["message_warmup"])
+    for key, composed, dom, bag in (("lockstep", False, domains[1], False),
+                                    ("lockstep_recorded", False, domains[8], True),
+                                    ("lockstep_composed", True, domains[2], False)):
         progress(f"{key} ({s['lockstep_duration']} s of {SCENARIO}, domain {dom}) ...")
-        r = graph_run(dom, "lockstep", composed, s["lockstep_duration"])
+        r = graph_run(dom, "lockstep", composed, s["lockstep_duration"], bag=bag)
         r["pingpong_ratio"] = r["steps_per_second"] / pp["round_trips_per_second"]
         res[key] = r
     for key, sup, dom in (("lockstep_mrac", None, domains[5]), ("lockstep_supervised", "rules", domains[6])):
@@ -723,7 +743,8 @@ def dnn_rows(res: dict) -> list[tuple[str, str, str]]:
 
 
 def markdown(res: dict) -> str:
-    """The results as markdown tables (measurement, value, goal / floor)."""
+    """The results as markdown tables: issue 25's goal rows, then every measurement (value, goal / floor),
+    the per-sample messages and the controllers' update times."""
     rows = []
     lp, fl, ig, nv = res["in_process"], res["aba_floor"], res["integrator_only"], res["naive_rk4"]
     rows.append(("in-process loop, multiple of real time", f"{lp['realtime_factor']:.1f}x",
@@ -751,12 +772,21 @@ def markdown(res: dict) -> str:
     rows.append(("floor: bare pin.aba", f"{fl['us_per_aba']:.3f} us/call x {fl['aba_per_step']} "
                  f"= {fl['us_per_step']:.1f} us/step", "4 ABA x substeps per control period"))
     rows.append(("in-process loop / floor", f"{lp['floor_ratio']:.2f}x",
-                 f"<= {GOAL_FLOOR_RATIO:.0f}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)} "
+                 f"<= {GOAL_FLOOR_RATIO}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)} "
                  f"(by CPU time {lp['floor_ratio_cpu']:.2f}x; best run vs best pass {lp['floor_ratio_min']:.2f}x)"))
     rows.append(("integrator (rk4_hold) alone / floor", f"{ig['floor_ratio']:.2f}x",
                  f"{ig['us_per_step']:.1f} us/step; by CPU time {ig['floor_ratio_cpu']:.2f}x"))
     rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x",
                  f"{nv['us_per_step']:.1f} us/step; by CPU time {nv['floor_ratio_cpu']:.2f}x"))
+    pe = res.get("mujoco_peer")
+    if pe:
+        ag = pe["agreement"]
+        rows.append((f"plant RK4 step (rk4_hold, one substep) / MuJoCo {pe['mujoco']} mj_step (RK4, same URDF)",
+                     f"{pe['ratio']:.2f}x", f"{pe['plant_us_per_rk4_step']:.1f} vs {pe['mujoco_us_per_rk4_step']:.1f} "
+                     f"us per RK4 step of {pe['integration_step']} s (bare ABA x 4: {pe['aba_us_per_rk4_step']:.1f} us); "
+                     f"same dynamics: qacc differs by at most {ag['qacc_max_abs_diff']:.1e} "
+                     f"(relative {ag['qacc_max_rel_diff']:.1e}), one step's state by {ag['rk4_step_max_abs_diff']:.1e}, "
+                     f"on {ag['states']} states"))
     dn = res.get("dynamical_network")
     if dn:
         rows.append(("dynamical network (Sec. 4.2), equilibrium iterations per solve",
@@ -771,7 +801,9 @@ def markdown(res: dict) -> str:
             rows.append((label, f"{pp['round_trips_per_second']:.0f} round trips/s",
                          f"{pp['us_per_round_trip']:.0f} us each, p99 {pp['latency_p99_us']:.0f} us, "
                          f"{pp['exchanges']} exchanges"))
-    for key, label in (("lockstep", "lockstep graph, multi-process"), ("lockstep_composed", "lockstep graph, composed")):
+    for key, label in (("lockstep", "lockstep graph, multi-process"),
+                       ("lockstep_recorded", "lockstep graph, multi-process, recording a bag"),
+                       ("lockstep_composed", "lockstep graph, composed")):
         r = res.get(key)
         if r:
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s",
@@ -804,7 +836,7 @@ def markdown(res: dict) -> str:
         rows.append(("timer floor: bare 100 Hz sleep loop, jitter p99", f"{sj['jitter_p99'] * 1e3:.3f} ms",
                      f"max {sj['jitter_max'] * 1e3:.3f} ms; {sj['late_wakeups']} of {sj['wakeups']} wake-ups "
                      f"> 1.5 T late (no ROS: the machine itself)"))
-    out = ["| measurement | value | goal / notes |", "| --- | --- | --- |"]
+    out = [bench_goals.markdown(res), "", "| measurement | value | goal / notes |", "| --- | --- | --- |"]
     out += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     m = res.get("machine", {})
     if "loadavg_start" in m:
@@ -820,6 +852,8 @@ def markdown(res: dict) -> str:
         else:
             out.append(f"| {name} | {c['controllers']} x {c['joints_per_controller']} | {c['us_per_call']:.1f} "
                        f"(median {c['us_per_call_median']:.1f}) | {c['us_per_joint']:.1f} | {c['us_per_sample']:.1f} |")
+    if res.get("messages"):
+        out += ["", bench_messages.markdown(res["messages"])]
     return "\n".join(out)
 
 
@@ -829,7 +863,7 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-realtime", action="store_true", help="leave out the realtime run")
     ap.add_argument("--out", default=None, help="also write the results as JSON here")
     ap.add_argument("--domain-base", type=int, default=None,
-                    help="use ROS_DOMAIN_ID base..base+4 (default: drawn from 215..232)")
+                    help="use ROS_DOMAIN_ID base..base+8 (default: drawn from 215..232)")
     ap.add_argument("--scale", type=float, default=None, help=argparse.SUPPRESS)   # tests: tiny sizes
     # The ping-pong's processes (internal).
     ap.add_argument("--role", choices=("ping", "pong"), default=None, help=argparse.SUPPRESS)
@@ -840,8 +874,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.role:
         return _pingpong_role(args.role, args.exchanges, args.warmup, args.timeout, args.executor)
-    if args.domain_base is not None and not 0 <= args.domain_base <= 228:
-        ap.error("--domain-base must be in 0..228")
+    if args.domain_base is not None and not 0 <= args.domain_base <= 224:
+        ap.error("--domain-base must be in 0..224")
     scale = args.scale if args.scale is not None else (1.0 / 6.0 if args.quick else 1.0)
     if not scale > 0:
         ap.error("--scale must be positive")

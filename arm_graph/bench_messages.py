@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -181,12 +183,25 @@ def _echo(count: int, timeout: float) -> int:
     return 0
 
 
+def _env(domain_id: int) -> dict:
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                PYTHONUNBUFFERED="1")
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(10.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 def two_processes(messages: dict, domain_id: int, repeats: int = 300, warmup: int = 30,
                   timeout: float = 120.0) -> dict:
     """Per message: half the median round trip through an echo process on ``domain_id``."""
-    from arm_graph.bench import _stop, ros_env
-
-    env = ros_env(domain_id)
+    env = _env(domain_id)
     echo = subprocess.Popen([sys.executable, "-m", "arm_graph.bench_messages", "--role", "echo",
                              "--timeout", str(timeout)], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
@@ -273,7 +288,7 @@ def markdown(costs: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arm_graph.bench_messages", description=__doc__.splitlines()[0])
-    ap.add_argument("--domain-id", type=int, default=233, help="the two-process round trips' ROS_DOMAIN_ID")
+    ap.add_argument("--domain-id", type=int, default=232, help="the two-process round trips' ROS_DOMAIN_ID")
     ap.add_argument("--repeats", type=int, default=300)
     ap.add_argument("--warmup", type=int, default=30)
     ap.add_argument("--timeout", type=float, default=120.0, help=argparse.SUPPRESS)

@@ -1,0 +1,119 @@
+"""Issue 25's table: every goal row of ``make bench`` side by side, each with its goal.
+
+The rows read the results of :func:`arm_graph.bench.run_all`; :func:`whole_runs`
+adds the one measurement of its own: a whole in-process run of the composite
+task, set-up included, as ``arm_experiment`` and every sweep run pay it
+(loading the scenario, the plant's and the controllers' construction with
+their parameter files and networks, the run).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+SCENARIO = "composite"
+GOAL_REALTIME_FACTOR = 100.0
+GOAL_FLOOR_RATIO = 2.5
+# The adaptive sliding-mode law of Sec. 5 with its gains from NN_p (and, with ``source: nn``, its
+# model from NN_a/NN_b).
+VSC_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6}
+
+# (label, controller, overrides) of the whole-run rows.
+WHOLE_RUNS = (("pid", "pid", None), ("mrac2", "mrac2", None), ("dnn", "dnn", None),
+              ("adaptive vsc with NN_p", "vsc", VSC_NN),
+              ("adaptive vsc with NN_a/NN_b and NN_p", "vsc", {**VSC_NN, "source": "nn"}))
+
+
+def whole_run(controller: str, overrides=None, scenario: str = SCENARIO) -> tuple[float, float]:
+    """Wall seconds of one whole run, set-up included, and the seconds it simulated."""
+    from arm_runtime.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.dh import joint_names
+    from stanford_arm_sim.plant import PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    t0 = time.perf_counter()
+    sc = load_scenario(scenario)
+    config = PlantConfig().validate()
+    controllers = build_controllers(controller, joint_names(sc.joints), config.control_period, overrides=overrides)
+    log = run_closed_loop(sc, controllers, config)
+    dt = time.perf_counter() - t0
+    if log.status != "finished":
+        raise RuntimeError(f"whole run of {scenario} under {controller} ended {log.status}: {log.message}")
+    return dt, (len(log.t) - 1) * config.control_period
+
+
+def whole_runs(runs: int = 5, scenario: str = SCENARIO) -> dict:
+    """Each of :data:`WHOLE_RUNS` ``runs`` times, interleaved (the first, which imports and loads caches,
+    left out of the median but reported): the median multiple of real time."""
+    out = {label: {"controller": c, "times": []} for label, c, _ in WHOLE_RUNS}
+    for _ in range(runs + 1):
+        for label, controller, over in WHOLE_RUNS:
+            dt, simulated = whole_run(controller, over, scenario)
+            out[label]["times"].append(dt)
+            out[label]["simulated_seconds"] = simulated
+    for r in out.values():
+        first, rest = r["times"][0], r["times"][1:]
+        r.update(runs=len(rest), first_run_seconds=first, median_seconds=float(np.median(rest)),
+                 realtime_factor=r["simulated_seconds"] / float(np.median(rest)))
+    return out
+
+
+def _ratio(res, key, field):
+    r = res.get(key)
+    return None if not r or field not in r else r[field]
+
+
+def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
+    """(measure, now, goal, met) of every row of the issue's table; ``now`` is "not measured" where a
+    measurement is missing from ``res`` (the realtime run is not one of them)."""
+    rows = []
+
+    def add(label, value, fmt, goal_text, ok):
+        if value is None or not math.isfinite(value):
+            rows.append((label, "not measured", goal_text, "-"))
+        else:
+            rows.append((label, fmt(value), goal_text, "yes" if ok(value) else "**no**"))
+
+    pp = res.get("ping_pong", {}).get("round_trips_per_second")
+    for key, label, goal in (("lockstep", "lockstep graph, separate processes, without the recorder", 0.6),
+                             ("lockstep_recorded", "the same with the recorder writing a bag, as users run it "
+                                                   "(composite)", 0.5),
+                             ("lockstep_composed", "composed graph", 0.8)):
+        r = res.get(key)
+        sps = r.get("steps_per_second") if r else None
+        ratio = sps / pp if sps and pp else None
+        add(label, ratio, lambda x, s=sps: f"{s:.0f} steps/s = {x:.2f}x a round trip ({pp:.0f}/s)",
+            f">= {goal}x a bare two-process rclpy round trip", lambda x, g=goal: x >= g)
+    add("three MRAC joints + rule supervisor", _ratio(res, "lockstep_supervised", "unsupervised_ratio"),
+        lambda x: f"keeps {x:.2f} of the MRAC graph's rate", ">= 0.8", lambda x: x >= 0.8)
+    add("in-process closed loop / bare Pinocchio ABA floor", _ratio(res, "in_process", "floor_ratio"),
+        lambda x: f"{x:.2f}x", f"<= {GOAL_FLOOR_RATIO}x", lambda x: x <= GOAL_FLOOR_RATIO)
+    for key, label in (("in_process_dnn", "in process, three dnn joints"),
+                       ("in_process_vsc_nn", "in process, three adaptive vsc joints with NN_p"),
+                       ("in_process_vsc_all_nn", "in process, three adaptive vsc joints with NN_a/NN_b and NN_p")):
+        add(label, _ratio(res, key, "realtime_factor"), lambda x: f"{x:.1f}x real time",
+            f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
+    peer = res.get("mujoco_peer")
+    add("the plant's RK4 step", peer.get("ratio") if peer else None,
+        lambda x: f"{x:.2f}x MuJoCo's RK4 on the same URDF ({peer['plant_us_per_rk4_step']:.1f} vs "
+                  f"{peer['mujoco_us_per_rk4_step']:.1f} us)", "<= 1.0x", lambda x: x <= 1.0)
+    whole = res.get("whole_runs", {})
+    for label, _, _ in WHOLE_RUNS:
+        w = whole.get(label)
+        add(f"a whole in-process run of the composite task, set-up included: {label}",
+            w["realtime_factor"] if w else None,
+            lambda x, w=w: f"{x:.1f}x real time ({w['median_seconds'] * 1e3:.0f} ms a run)",
+            f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
+    return rows
+
+
+def markdown(res: dict) -> str:
+    m = res.get("machine", {})
+    load = m.get("loadavg_start")
+    head = (f"Machine: {m.get('nproc', m.get('cpus'))} CPUs (nproc); load average at the start "
+            f"{' / '.join(f'{x:.2f}' for x in load)} (1, 5, 15 min)" if load else "Machine: load average not read")
+    out = [head, "", "| measure | now | goal | met |", "| --- | --- | --- | --- |"]
+    out += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in goal_rows(res)]
+    return "\n".join(out)
