@@ -657,7 +657,10 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     naive["floor_ratio"] = naive["us_per_step"] / floor["us_per_step"]
     res.update(in_process=loop, aba_floor=floor, integrator_only=integ, naive_rk4=naive)
     progress("the plant's RK4 step beside MuJoCo's (bench_peer) ...")
-    res["mujoco_peer"] = bench_peer.rk4_peer(inputs, loop["integration_step"], s["peer_seconds"])
+    try:
+        res["mujoco_peer"] = bench_peer.rk4_peer(inputs, loop["integration_step"], s["peer_seconds"])
+    except ImportError:   # a bench-only extra: the test suite's venv runs the rest without it
+        res["mujoco_peer"] = {"error": "mujoco is not installed (pip install -r requirements-bench.txt)"}
     progress(f"in-process closed loop with three MRAC joints ({s['inprocess_seconds']:.2f} s) ...")
     mrac = inprocess_loop(s["inprocess_seconds"], controller="mrac2")
     mrac.pop("_log")
@@ -779,7 +782,7 @@ def markdown(res: dict) -> str:
     rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x",
                  f"{nv['us_per_step']:.1f} us/step; by CPU time {nv['floor_ratio_cpu']:.2f}x"))
     pe = res.get("mujoco_peer")
-    if pe:
+    if pe and "error" not in pe:
         ag = pe["agreement"]
         rows.append((f"plant RK4 step (rk4_hold, one substep) / MuJoCo {pe['mujoco']} mj_step (RK4, same URDF)",
                      f"{pe['ratio']:.2f}x", f"{pe['plant_us_per_rk4_step']:.1f} vs {pe['mujoco_us_per_rk4_step']:.1f} "

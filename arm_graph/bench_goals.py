@@ -70,9 +70,9 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
     measurement is missing from ``res`` (the realtime run is not one of them)."""
     rows = []
 
-    def add(label, value, fmt, goal_text, ok):
+    def add(label, value, fmt, goal_text, ok, why=""):
         if value is None or not math.isfinite(value):
-            rows.append((label, "not measured", goal_text, "-"))
+            rows.append((label, f"not measured{': ' + why if why else ''}", goal_text, "-"))
         else:
             rows.append((label, fmt(value), goal_text, "yes" if ok(value) else "**no**"))
 
@@ -95,10 +95,10 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
                        ("in_process_vsc_all_nn", "in process, three adaptive vsc joints with NN_a/NN_b and NN_p")):
         add(label, _ratio(res, key, "realtime_factor"), lambda x: f"{x:.1f}x real time",
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
-    peer = res.get("mujoco_peer")
-    add("the plant's RK4 step", peer.get("ratio") if peer else None,
+    peer = res.get("mujoco_peer") or {}
+    add("the plant's RK4 step", peer.get("ratio"),
         lambda x: f"{x:.2f}x MuJoCo's RK4 on the same URDF ({peer['plant_us_per_rk4_step']:.1f} vs "
-                  f"{peer['mujoco_us_per_rk4_step']:.1f} us)", "<= 1.0x", lambda x: x <= 1.0)
+                  f"{peer['mujoco_us_per_rk4_step']:.1f} us)", "<= 1.0x", lambda x: x <= 1.0, peer.get("error", ""))
     whole = res.get("whole_runs", {})
     for label, _, _ in WHOLE_RUNS:
         w = whole.get(label)

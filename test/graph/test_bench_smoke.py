@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from arm_graph import bench
+from arm_graph import bench, bench_goals, bench_messages, bench_peer, bench_profile
 
 
 def positive(x) -> bool:
@@ -92,6 +92,7 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
     assert bench.main(["--scale", "0.005", "--out", str(out)]) == 0
     table = capsys.readouterr().out
     assert "| measurement | value |" in table and "| pid |" in table
+    assert "| measure | now | goal | met |" in table and "load average at the start" in table
     res = json.loads(out.read_text())
     assert positive(res["in_process"]["realtime_factor"]) and positive(res["in_process"]["floor_ratio"])
     assert positive(res["naive_rk4"]["floor_ratio"])
@@ -104,11 +105,25 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
     pp = res["ping_pong"]
     assert pp["exchanges"] == 10 and positive(pp["round_trips_per_second"])
     domains = {pp["domain_id"]}
-    for key, composed in (("lockstep", False), ("lockstep_composed", True)):
+    for key, composed, bag in (("lockstep", False, False), ("lockstep_recorded", False, True),
+                               ("lockstep_composed", True, False)):
         r = res[key]
         assert r["status"] == "finished" and r["composed"] is composed and r["mode"] == "lockstep"
+        assert r["bag"] is bag
         assert r["steps"] == 10 and positive(r["steps_per_second"]) and positive(r["pingpong_ratio"])
         domains.add(r["domain_id"])
+    assert len(res["messages"]) == 6
+    for label, c in res["messages"].items():
+        assert c["wire_bytes"] > 0 and all(positive(c[k]) for k in ("one_process_us", "two_processes_us")), label
+    # Every goal row of issue 25 is in the table with a number (the MuJoCo peer needs the bench-only extra).
+    rows = {r[0]: r for r in bench_goals.goal_rows(res)}
+    assert len(rows) == 14
+    for label, (_, now, goal, met) in rows.items():
+        if label == "the plant's RK4 step" and "error" in res["mujoco_peer"]:
+            assert "requirements-bench.txt" in now and met == "-"
+        else:
+            assert now[0].isdigit() or now.startswith("keeps "), (label, now)
+            assert met in ("yes", "**no**") and goal in table and now in table
     rt = res["realtime"]
     assert rt["status"] == "finished" and rt["mode"] == "realtime" and rt["steps"] == 30
     assert rt["deadline_misses"] >= 0 and rt["period_jitter_p99"] >= 0
@@ -118,7 +133,8 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
     if "ping_pong_events" in res:
         assert positive(res["ping_pong_events"]["round_trips_per_second"])
         domains.add(res["ping_pong_events"]["domain_id"])
-    assert len(domains) == 4 + ("ping_pong_events" in res)
+    domains |= {res["lockstep_mrac"]["domain_id"], res["lockstep_supervised"]["domain_id"]}
+    assert len(domains) == 7 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
 
 
@@ -150,3 +166,63 @@ def test_dnn_measurements():
                            "dnn_iterations": it, "train_dnn": tr})
     assert [r[0] for r in rows] == ["in-process loop with three dnn joints, multiple of real time",
                                     "dnn equilibrium iterations per solve", "arm_train_dnn, whole regeneration"]
+
+
+def test_whole_runs_with_their_set_up():
+    r = bench_goals.whole_runs(runs=1, scenario="step")
+    assert sorted(r) == sorted(label for label, _, _ in bench_goals.WHOLE_RUNS)
+    for w in r.values():
+        assert w["runs"] == 1 and len(w["times"]) == 2
+        assert positive(w["realtime_factor"]) and positive(w["first_run_seconds"])
+        assert w["simulated_seconds"] == pytest.approx(1.2)
+
+
+def test_goal_rows_name_what_is_missing():
+    rows = bench_goals.goal_rows({"machine": {"loadavg_start": [1.0, 2.0, 3.0], "nproc": 2}})
+    assert len(rows) == 14 and all(now.startswith("not measured") and met == "-" for _, now, _, met in rows)
+    assert "load average at the start 1.00 / 2.00 / 3.00" in bench_goals.markdown({"machine": {
+        "loadavg_start": [1.0, 2.0, 3.0], "nproc": 2}})
+
+
+def test_the_graphs_messages_and_their_wire_sizes():
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    msgs = bench_messages.sample_messages(k=5)
+    assert len(msgs) == 6
+    for msg in msgs.values():   # real messages: each survives the wire unchanged
+        assert deserialize_message(serialize_message(msg), type(msg)) == msg
+    status = msgs["/arm_status (diagnostic_msgs/DiagnosticArray)"]
+    assert {kv.key for kv in status.status[0].values} >= {"sample", "power", "load", "stale_commands"}
+    ser = bench_messages.serialization(msgs, repeats=3)
+    assert ser["/clock (rosgraph_msgs/Clock)"]["wire_bytes"] < ser["/joint_states (sensor_msgs/JointState)"][
+        "wire_bytes"] < ser["/arm_status (diagnostic_msgs/DiagnosticArray)"]["wire_bytes"]
+    assert all(positive(c["serialize_us"]) and positive(c["deserialize_us"]) for c in ser.values())
+
+
+def test_the_mujoco_peer_or_its_missing_extra(loop):
+    """With the bench-only extra MuJoCo reads the project's URDF into the plant's dynamics (the same qacc
+    and RK4 step to rounding); without it the peer is reported as missing, not raised."""
+    few = bench.trajectory_inputs(loop["_log"])[:20]
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError):
+            bench_peer.rk4_peer(few, seconds=0.005)
+        return
+    r = bench_peer.rk4_peer(few, seconds=0.005)
+    assert positive(r["plant_us_per_rk4_step"]) and positive(r["mujoco_us_per_rk4_step"]) and positive(r["ratio"])
+    ag = r["agreement"]
+    assert ag["states"] == 20 and ag["qacc_max_rel_diff"] < 1e-9 and ag["rk4_step_max_abs_diff"] < 1e-9
+
+
+def test_profile_parsing():
+    raw = ("process 1:\"python\";main (a/b.py:3);publish (rclpy/publisher.py:90) 30\n"
+           "process 1:\"python\";main (a/b.py:3);step (c.py:7) 10\n"
+           "process 1:\"python\";main (a/b.py:4);step (c.py:8);aba (d.py:1) 10\n")
+    samples, self_c, total_c = bench_profile.parse_raw(raw)
+    assert samples == 50
+    assert self_c == {"publish (rclpy/publisher.py)": 30, "step (c.py)": 10, "aba (d.py)": 10}
+    assert total_c["main (a/b.py)"] == 50 and total_c["step (c.py)"] == 20
+    text = bench_profile.markdown({"arm_sim": {"pid": 7, "samples": samples, "rate": 10, "seconds": 10,
+                                               "self": self_c.most_common(), "total": total_c.most_common()}})
+    assert "| `publish (rclpy/publisher.py)` | 60.0% | 60.0% |" in text and "| `step (c.py)` | 20.0% | 40.0% |" in text
