@@ -797,8 +797,8 @@ def markdown(res: dict) -> str:
                      f"max {dn['iterations_max']}, {dn['failures']} failed of {dn['solves']} (Example 4.4 "
                      f"identification, LMS on); {dn['us_per_eval']:.1f} us per evaluation, "
                      f"{dn['us_per_lms_step']:.1f} us per LMS step"))
-    for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor, as the nodes)"),
-                       ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor)")):
+    for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor: the goal rows' reference)"),
+                       ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor, as the nodes)")):
         pp = res.get(key)
         if pp:
             rows.append((label, f"{pp['round_trips_per_second']:.0f} round trips/s",

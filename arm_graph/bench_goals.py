@@ -76,7 +76,10 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         else:
             rows.append((label, fmt(value), goal_text, "yes" if ok(value) else "**no**"))
 
+    # The issue's reference is the bench's SingleThreadedExecutor ping-pong; the nodes spin rclpy's
+    # EventsExecutor (arm_interfaces.node_runtime.make_executor), whose round trip is shown beside it.
     pp = res.get("ping_pong", {}).get("round_trips_per_second")
+    ev = res.get("ping_pong_events", {}).get("round_trips_per_second")
     for key, label, goal in (("lockstep", "lockstep graph, separate processes, without the recorder", 0.6),
                              ("lockstep_recorded", "the same with the recorder writing a bag, as users run it "
                                                    "(composite)", 0.5),
@@ -84,7 +87,8 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         r = res.get(key)
         sps = r.get("steps_per_second") if r else None
         ratio = sps / pp if sps and pp else None
-        add(label, ratio, lambda x, s=sps: f"{s:.0f} steps/s = {x:.2f}x a round trip ({pp:.0f}/s)",
+        add(label, ratio, lambda x, s=sps: f"{s:.0f} steps/s = {x:.2f}x a round trip ({pp:.0f}/s)"
+            + (f"; {s / ev:.2f}x the EventsExecutor's ({ev:.0f}/s), the nodes' executor" if ev else ""),
             f">= {goal}x a bare two-process rclpy round trip", lambda x, g=goal: x >= g)
     add("three MRAC joints + rule supervisor", _ratio(res, "lockstep_supervised", "unsupervised_ratio"),
         lambda x: f"keeps {x:.2f} of the MRAC graph's rate", ">= 0.8", lambda x: x >= 0.8)

@@ -13,7 +13,8 @@ own subscription takes the message on the same executor (rclpy has no
 intra-process delivery: this goes through the DDS); ``two_processes``: a
 round trip with an echo process that publishes every message it takes back
 unchanged, halved (one publish plus one take across processes). The graph's
-QoS (reliable, volatile, depth 1000) and the SingleThreadedExecutor, as the nodes.
+QoS (reliable, volatile, depth 1000); the SingleThreadedExecutor of the bench's reference ping-pong
+(the nodes spin rclpy's EventsExecutor, whose per-message cost is lower).
 """
 from __future__ import annotations
 
