@@ -290,18 +290,25 @@ def markdown(costs: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arm_graph.bench_messages", description=__doc__.splitlines()[0])
     ap.add_argument("--domain-id", type=int, default=232, help="the two-process round trips' ROS_DOMAIN_ID")
-    ap.add_argument("--repeats", type=int, default=300)
-    ap.add_argument("--warmup", type=int, default=30)
+    ap.add_argument("--repeats", type=int, default=300, help="timed exchanges per message")
+    ap.add_argument("--warmup", type=int, default=30, help="untimed exchanges per message first")
     ap.add_argument("--timeout", type=float, default=120.0, help=argparse.SUPPRESS)
     ap.add_argument("--role", choices=("echo", "ping"), default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.repeats < 1 or args.warmup < 0:
         ap.error("--repeats must be at least 1 and --warmup at least 0")
+    if not 0 <= args.domain_id <= 232:
+        ap.error("--domain-id must be in 0..232")
     if args.role == "echo":
         return _echo(args.repeats, args.timeout)
     if args.role == "ping":
         return _ping(args.repeats, args.warmup, args.timeout)
-    print(markdown(message_costs(args.domain_id, args.repeats, args.warmup)))
+    try:
+        costs = message_costs(args.domain_id, args.repeats, args.warmup)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(markdown(costs))
     return 0
 
 

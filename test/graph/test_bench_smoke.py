@@ -226,3 +226,16 @@ def test_profile_parsing():
     text = bench_profile.markdown({"arm_sim": {"pid": 7, "samples": samples, "rate": 10, "seconds": 10,
                                                "self": self_c.most_common(), "total": total_c.most_common()}})
     assert "| `publish (rclpy/publisher.py)` | 60.0% | 60.0% |" in text and "| `step (c.py)` | 20.0% | 40.0% |" in text
+
+
+@pytest.mark.parametrize("module, args, says", [
+    ("arm_graph.bench_profile", ["--seconds", "0"], "--seconds must be at least 1"),
+    ("arm_graph.bench_profile", ["--domain-id", "300"], "--domain-id must be in 0..232"),
+    ("arm_graph.bench_messages", ["--repeats", "0"], "--repeats must be at least 1"),
+    ("arm_graph.bench_messages", ["--domain-id", "-1"], "--domain-id must be in 0..232")])
+def test_the_bench_tools_refuse_bad_input_in_one_line(module, args, says):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr and r.stdout == ""
