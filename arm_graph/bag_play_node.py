@@ -16,12 +16,11 @@ exit code 2 (a recording that did not finish: run ``arm_bag_repair`` on it).
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 
 from .bag import BagError
-from .playback import Playback, PlayQos, load_playback
+from .playback import Playback, load_playback
 
 PROG = "arm_bag_play"
 # Longest sleep between checks of the stop flag and progress updates.
@@ -30,21 +29,6 @@ TICK_S = 0.05
 # subscriber has matched the writer, and a volatile subscriber drops what comes
 # before; the first messages would be lost without this settle time.
 SETTLE_S = 0.5
-
-
-def _qos_profile(q: PlayQos):
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=q.depth,
-        reliability=ReliabilityPolicy.RELIABLE if q.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if q.durability == "transient_local"
-        else DurabilityPolicy.VOLATILE)
-
-
-def _message_class(type_name: str):
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 class Progress:
@@ -76,14 +60,15 @@ class Player:
     def __init__(self, node, play: Playback):
         from rosgraph_msgs.msg import Clock
 
+        from arm_interfaces.ros_qos import message_class, qos_profile
+
         self.node, self.play = node, play
         self.publishers = {}
         for topic in play.topics.values():
             self.publishers[topic.name] = node.create_publisher(
-                _message_class(topic.type), topic.name, _qos_profile(topic.qos))
+                message_class(topic.type), topic.name, qos_profile(topic.qos))
         self._clock_pub = None
         if play.synthesized_clock:
-            from arm_interfaces.ros_qos import qos_profile
             from arm_interfaces.topics import CLOCK, DATA_QOS
 
             self._clock_pub = node.create_publisher(Clock, CLOCK, qos_profile(DATA_QOS))

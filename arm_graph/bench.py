@@ -76,8 +76,8 @@ def pick_domains(count: int, base: int | None = None) -> list[int]:
 
 # -- 1. in process -------------------------------------------------------------
 def _joint_names():
-    from stanford_arm_sim.dh import joint_names
-    return joint_names(3)
+    from stanford_arm_sim.dh import ARM_JOINTS
+    return ARM_JOINTS
 
 
 def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid",

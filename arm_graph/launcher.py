@@ -94,13 +94,12 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
     """The recorder (if any), the controller nodes, the supervisor (if any) and the simulator,
     in start order; ``metrics_file``: where the simulator writes the run's metrics ('' none)."""
     from nn_controllers.registry import controller_type
-    from arm_runtime.engine import controller_node_name
     from nn_controllers.registry import default_params_file
-    from stanford_arm_sim.dh import joint_names
+    from stanford_arm_sim.dh import ARM_JOINTS
 
     o = options
     cls = controller_type(o.controller)
-    names = joint_names(3)
+    names = ARM_JOINTS
     params_file = o.params_file or default_params_file(cls.params_file_name())
     common = _p("control_period", o.control_period)
     specs = []
@@ -117,7 +116,7 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
     # Every node joins the run (subscribes to the simulator's samples, which the simulator
     # waits for) only once its own publishers have matched all of their subscribers.
     for joint in joints:
-        node = controller_node_name(o.controller, joint)
+        node = topics.controller_node_name(joint)
         ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", o.controller) + common
         ros += _p("required_command_subscribers", 1 + recorded) + \
             _p("required_status_subscribers", recorded + int(supervised)) + \

@@ -25,7 +25,6 @@ file is synced about once a second, so a SIGKILL loses at most the last second
 """
 from __future__ import annotations
 
-import importlib
 import sys
 import time
 
@@ -37,7 +36,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from arm_interfaces.node_runtime import StartupError, run
 from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec
-from arm_interfaces.ros_qos import qos_profile
+from arm_interfaces.ros_qos import message_class, qos_profile
 from arm_interfaces.topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
 
 GRAPH_POLL_S = 0.2
@@ -69,12 +68,6 @@ def request_matching(offers: list[QoSProfile]) -> QoSProfile:
         history=HistoryPolicy.KEEP_LAST, depth=DATA_QOS.depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-
-
-def message_class(type_name: str) -> type:
-    """The Python class of ``pkg/msg/Type``, needed to create a subscription to it."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 def _descriptor(description: str) -> ParameterDescriptor:

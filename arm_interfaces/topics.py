@@ -39,6 +39,15 @@ DATA_QOS = Qos()
 LATCHED_QOS = Qos(durability="transient_local", depth=1)
 
 
+CENTRAL_CONTROLLER_NODE = "arm_controller"
+
+
+def controller_node_name(joint: str | None) -> str:
+    """A controller node's name: ``<joint>_controller`` for a decentralized law, ``arm_controller``
+    for a centralized one (``joint`` None or ``"all"``). The one place this convention is written."""
+    return CENTRAL_CONTROLLER_NODE if joint in (None, "all") else f"{joint}_controller"
+
+
 def controller_status_topic(node_name: str) -> str:
     """Each controller node's own status topic, ``/<node>/status``."""
     return f"/{node_name}/status"

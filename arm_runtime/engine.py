@@ -34,17 +34,10 @@ from stanford_arm_sim.plant import ArmSimulation, PlantConfig
 from stanford_arm_sim.scenario import Scenario
 
 from arm_interfaces.param_file import node_parameters
+from arm_interfaces.topics import controller_node_name
 from nn_controllers.base import Controller
 from nn_controllers.params import build_config
 from nn_controllers.registry import controller_type, default_params_file
-
-CENTRAL_NODE = "arm_controller"
-
-
-def controller_node_name(controller: str, joint_name: str | None) -> str:
-    """``<joint>_controller`` for a decentralized law, ``arm_controller`` for a centralized one."""
-    return CENTRAL_NODE if joint_name is None else f"{joint_name}_controller"
-
 
 def controller_config(controller: str, node_name: str, params_file=None, overrides=None):
     """The typed config a controller node of this name gets from the parameter file."""
@@ -63,11 +56,11 @@ def build_controllers(controller: str, joint_names, period: float, params_file=N
     cls = controller_type(controller)
     n = len(joint_names)
     if cls.centralized:
-        cfg = controller_config(controller, CENTRAL_NODE, params_file, overrides)
+        cfg = controller_config(controller, controller_node_name(None), params_file, overrides)
         return [cls(cfg, tuple(range(n)), n, period)]
     out = []
     for i, name in enumerate(joint_names):
-        cfg = controller_config(controller, controller_node_name(controller, name), params_file, overrides)
+        cfg = controller_config(controller, controller_node_name(name), params_file, overrides)
         out.append(cls(cfg, (i,), n, period))
     return out
 

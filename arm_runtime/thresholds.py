@@ -49,7 +49,7 @@ import numpy as np
 import yaml
 
 from arm_runtime.engine import build_controllers, run_closed_loop
-from stanford_arm_sim.dh import joint_names as arm_joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.metrics import tracking_metrics
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
@@ -60,7 +60,7 @@ from rule_supervisor.rules import RuleBase, RuleConfig
 from .train_classifier import TRAINING
 
 PROG = "arm_fix_thresholds"
-JOINTS = tuple(arm_joint_names(3))
+JOINTS = ARM_JOINTS
 SEED = {"y0": 3.80, "s0": 1.80, "m1": 5, "m2": 18, "m3": 12, "m4": 3, "m5": 3}   # Sec. 3.4.2, joint 1
 MARGIN = 1.5
 FLOOR_FRACTION = 0.1

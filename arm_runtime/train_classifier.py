@@ -66,7 +66,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from stanford_arm_sim.dh import joint_names as arm_joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
@@ -80,7 +80,7 @@ from arm_networks.training import BackpropTrainer, RlsTrainer
 
 PROG = "arm_train_classifier"
 CONTROLLER = "mrac2"
-JOINTS = tuple(arm_joint_names(3))
+JOINTS = ARM_JOINTS
 # One scenario per row of Table 3.1 (the table's objective -> the control the rule base should pick).
 TRAINING = (
     ("learning_preamble", "fast convergence rate (control 2): the 0.2 s learning signal alone, estimators "

@@ -62,7 +62,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
@@ -75,7 +75,7 @@ from arm_networks.mlp import Mlp
 PROG = "arm_train_dnn"
 SCENARIO = "dnn_training"
 TEACHER = "computed_torque"
-JOINTS = joint_names(3)
+JOINTS = ARM_JOINTS
 # mu1, mu2, mu3 of the off-line LMS, the static nets' back-propagation step, passes, seed.
 DEFAULTS = {"passes": 20, "static_passes": 20, "seed": 0, "mu": (0.01, 0.01, 0.01), "lr": 0.05, "w0": 1.0,
             "dither": (5.0, 5.0, 5.0)}

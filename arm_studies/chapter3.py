@@ -60,12 +60,13 @@ import numpy as np
 from tqdm import tqdm
 
 from arm_studies.jsonable import finite
-from stanford_arm_sim.dh import STANFORD_DH, joint_names
+from stanford_arm_sim.dh import ARM_JOINTS, STANFORD_DH, joint_names
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import Scenario, load_scenario
 
 from nn_controllers.registry import controller_type
-from arm_runtime.engine import build_controllers, controller_node_name, controller_config, run_closed_loop
+from arm_interfaces.topics import controller_node_name
+from arm_runtime.engine import build_controllers, controller_config, run_closed_loop
 from arm_graph.experiment import positive_number, run_metrics, with_duration
 from arm_graph.sweep import run_many
 from arm_graph.sweep_spec import RunSpec
@@ -284,7 +285,7 @@ class _VoltageDrive(_Proxy):
 
 def default_forgetting() -> float:
     """The bundled MRAC forgetting factor (joint 1), for the texts."""
-    return controller_config("mrac1", controller_node_name("mrac1", joint_names(3)[0])).forgetting
+    return controller_config("mrac1", controller_node_name(ARM_JOINTS[0])).forgetting
 
 
 # The forgetting-factor and noise probes run on the torque-driven plant with the commanded input
@@ -964,7 +965,7 @@ def _config_lines(controllers, joints, plant) -> list[str]:
     names = joint_names(joints)
     for c in controllers:
         cls = controller_type(c)
-        nodes = [controller_node_name(c, None)] if cls.centralized else [controller_node_name(c, n) for n in names]
+        nodes = [controller_node_name(None)] if cls.centralized else [controller_node_name(n) for n in names]
         configs = {n: dataclasses.asdict(controller_config(c, n)) for n in nodes}
         distinct = list({json.dumps(v, sort_keys=True): v for v in configs.values()}.values())
         if len(distinct) == 1:

@@ -42,12 +42,12 @@ from arm_runtime import train_dnn
 from nn_controllers.dnn import DnnConfig, default_weights_file
 from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.arm import DEFAULT_EFFORT_LIMITS
-from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
 T = 0.01
-JOINTS = joint_names(3)
+JOINTS = ARM_JOINTS
 AFTER = 0.2            # s: "after the first 0.2 seconds" (Sec. 4.5)
 MAIN = "dnn_mismatch"
 MOTIONS = ("parabolic", "step", "effective_inertia", "coupling_inertia", "unknown_load", "power_failure")

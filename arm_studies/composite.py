@@ -72,7 +72,7 @@ from arm_studies.chapter3 import MOTOR_MRAC
 from arm_studies.jsonable import finite
 from arm_runtime.engine import ParameterChange, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
-from stanford_arm_sim.dh import joint_names as arm_joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
@@ -86,7 +86,7 @@ from arm_runtime.train_classifier import HELD_OUT, TRAINING, agreement_stats
 PROG = "python -m arm_studies.composite"
 COMMAND = f"{PROG} --out docs/composite --report docs/composite_report.md"
 SCENARIO = "composite"
-JOINTS = tuple(arm_joint_names(3))
+JOINTS = ARM_JOINTS
 BAND = 1e-3              # m: learning-time band (as the Chapter 3 report)
 AFTER = 0.4              # s: "after the start": the mismatched start is worked off by then
 ZOOM = (0.2, 3.6)        # s: the magnified panel (Fig. 3.20.b: t > 0.2 s)

@@ -17,15 +17,17 @@ from typing import ClassVar
 
 import numpy as np
 
+from arm_interfaces.diagnostics import Diagnostics, NoDiagnostics
 from arm_interfaces.signals import Observation
 
 
 @dataclass(frozen=True)
 class ControlOutput:
-    """Efforts for the controller's joints (N m or N) and named diagnostics."""
+    """Efforts for the controller's joints (N m or N) and the law's typed diagnostics record
+    (:mod:`arm_interfaces.diagnostics`)."""
 
     effort: np.ndarray
-    diagnostics: dict = field(default_factory=dict)
+    diagnostics: Diagnostics = field(default_factory=NoDiagnostics)
 
 
 class Controller(ABC):

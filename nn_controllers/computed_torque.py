@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 from stanford_arm_sim.arm import StanfordArm
 
+from arm_interfaces.diagnostics import NoDiagnostics
+
 from .base import ControlOutput, Controller
 from .params import param
 
@@ -48,4 +50,4 @@ class ComputedTorque(Controller):
             bias = self.model.nonlinear_effects(r.position, r.velocity)
         else:
             bias = self.model.nonlinear_effects(q, v)
-        return ControlOutput(H @ a + bias, {})
+        return ControlOutput(H @ a + bias, NoDiagnostics())

@@ -38,10 +38,10 @@ from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.messages import decode_observation, joint_state, status_msg
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
-from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 
 from .registry import controller_type
-from .params import build_config, schema
+from .params import accepted_config, build_config, schema
 
 
 def _descriptor(spec) -> ParameterDescriptor:
@@ -76,7 +76,7 @@ class JointControllerNode(Node):
             self.cls = controller_type(kind)
         except ValueError as exc:
             raise StartupError(str(exc)) from None
-        self.all_names = joint_names(3)
+        self.all_names = ARM_JOINTS
         if joint == "all":
             joints = tuple(range(len(self.all_names)))
         elif joint in self.all_names:
@@ -149,6 +149,8 @@ class JointControllerNode(Node):
 
     # -- parameters: validate in one callback, apply in another ------------
     def _validate(self, params) -> SetParametersResult:
+        # The one validation of a change: build_config checks every value and the config's
+        # validate(); the post-set callback then only assembles the accepted values.
         values = {n: self.get_parameter(n).value for n in self.specs}
         for prm in params:
             if prm.name in self.specs:
@@ -169,7 +171,7 @@ class JointControllerNode(Node):
         if any(p.name in self.specs for p in params):
             values = {n: self.get_parameter(n).value for n in self.specs}
             at = self.get_parameter("apply_at_sample").value
-            self.scheduled.append((at, build_config(self.cls.config_type, values)))
+            self.scheduled.append((at, accepted_config(self.cls.config_type, values)))
             self.scheduled.sort(key=lambda item: item[0])
 
     def _apply_scheduled(self, k: int) -> list:
@@ -213,7 +215,7 @@ class JointControllerNode(Node):
         cmd = joint_state(self.names, t_ns, [], [], out.effort)
         self.pub_cmd.publish(cmd)
         self.last_k, self.last_command = k, cmd
-        values = {key: (float(v) if isinstance(v, (float, np.floating)) else v) for key, v in out.diagnostics.items()}
+        values = out.diagnostics.encode()
         values["command"] = [float(x) for x in out.effort] if len(out.effort) > 1 else float(out.effort[0])
         self.last_status = status_msg(t_ns, self.get_name(), "ok", "running", values)
         self.pub_status.publish(self.last_status)
@@ -233,7 +235,7 @@ def default_node_name(argv) -> str:
     for a, b in zip(argv, argv[1:]):
         if a in ("-p", "--param") and b.startswith("joint:="):
             joint = b.split(":=", 1)[1]
-    return "arm_controller" if joint == "all" else f"{joint}_controller"
+    return topics.controller_node_name(joint)
 
 
 def main(args=None):

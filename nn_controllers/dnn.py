@@ -86,6 +86,8 @@ import numpy as np
 
 from stanford_arm_sim.dh import joint_names
 
+from arm_interfaces.diagnostics import DnnDiagnostics
+
 from .base import ControlOutput, Controller
 from arm_networks.dynamical import DynamicalNetwork, LmsConfig, lms_update
 from arm_networks.mlp import INPUT_CLIP, Mlp
@@ -556,12 +558,12 @@ class Dnn(Controller):
             u = self.last_command
         else:
             self.last_command = u
-        diagnostics = {"phi": pred.phi if math.isfinite(pred.phi) else 0.0,
-                       "psi": pred.psi if math.isfinite(pred.psi) else 0.0,
-                       "prediction_error": e if math.isfinite(e) else 0.0,
-                       "desired_velocity": target if math.isfinite(target) else 0.0,
-                       "floored": floored, "floor_hits": self.floor_hits,
-                       "equilibrium_failures": model.equilibrium_failures,
-                       "equilibrium_iterations": model.iterations,
-                       "held": held, "held_commands": self.held_commands, "command": u}
+        diagnostics = DnnDiagnostics(phi=pred.phi if math.isfinite(pred.phi) else 0.0,
+                                     psi=pred.psi if math.isfinite(pred.psi) else 0.0,
+                                     prediction_error=e if math.isfinite(e) else 0.0,
+                                     desired_velocity=target if math.isfinite(target) else 0.0,
+                                     floored=floored, floor_hits=self.floor_hits,
+                                     equilibrium_failures=model.equilibrium_failures,
+                                     equilibrium_iterations=model.iterations,
+                                     held=held, held_commands=self.held_commands, command=u)
         return ControlOutput(np.array([u]), diagnostics)

@@ -134,6 +134,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arm_interfaces.diagnostics import MracDiagnostics
+
 from .base import ControlOutput, Controller
 from .params import param
 from .rls import MODERATE, Rls
@@ -299,8 +301,8 @@ class Mrac(Controller):
         self._pending = check_variant(v)
 
     def reconfigure(self, config) -> None:
-        """New parameters: RLS settings apply at once, a new ``variant`` at the next step."""
-        config.validate()
+        """New parameters (a config validated when it was built: ``params.build_config``): RLS
+        settings apply at once, a new ``variant`` at the next step."""
         super().reconfigure(config)
         if not hasattr(self, "estimators"):
             return  # not started yet: reset() builds everything from the new config
@@ -420,10 +422,10 @@ class Mrac(Controller):
             self.desired = (yd_next, desired[0])
         # Rule 4's s_i(k): the part of the desired motion the local model a_1, b_0 does not explain.
         s = yd_next - a1 * y - b0 * u
-        diagnostics = {"variant": variant, "a1": a1, "b0": b0,
-                       "prediction_error": eps, "command": u, "s": s if math.isfinite(s) else 0.0,
-                       "desired_velocity": yd_next if math.isfinite(yd_next) else 0.0,
-                       "held": held, "switched": switched}
+        diagnostics = MracDiagnostics(variant=variant, a1=a1, b0=b0, prediction_error=eps, command=u,
+                                      s=s if math.isfinite(s) else 0.0,
+                                      desired_velocity=yd_next if math.isfinite(yd_next) else 0.0,
+                                      held=held, switched=switched)
         return ControlOutput(np.array([u]), diagnostics)
 
 

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arm_interfaces.diagnostics import PidDiagnostics
+
 from .base import ControlOutput, Controller
 from .params import param
 
@@ -37,4 +39,4 @@ class Pid(Controller):
         de = float(obs.reference.velocity[j]) - float(obs.velocity[j])
         self.integral = min(max(self.integral + self.period * e, -c.integral_limit), c.integral_limit)
         u = c.kp * e + c.ki * self.integral + c.kd * de
-        return ControlOutput(np.array([u]), {"error": e})
+        return ControlOutput(np.array([u]), PidDiagnostics(error=e))

@@ -62,6 +62,8 @@ import numpy as np
 
 from stanford_arm_sim.arm import StanfordArm
 
+from arm_interfaces.diagnostics import VscDiagnostics
+
 from .base import ControlOutput, Controller
 from .params import param
 from .p_network import FastNet, fast_output, load_networks
@@ -242,11 +244,11 @@ class Vsc(Controller):
         if self.identifier is not None:
             self.identifier.applied(u)
         self._prev = (e1, e2, self.integral)
-        diag = {"s": s, "e1": e1, "e2": e2, "p": p, "w": w, "slope": self.slope, "a": a, "b": b,
-                "phase": self.phase, "line": self.line, "lines": self.lines,
-                "reached_at": self.reached_at, "s_sign_changes": self.sign_changes,
-                "u_variation": self.u_variation, "b_floor_hits": self.b_floor_hits,
-                "nonfinite": self.nonfinite}
+        diag = VscDiagnostics(s=s, e1=e1, e2=e2, p=p, w=w, slope=self.slope, a=a, b=b,
+                              phase=self.phase, line=self.line, lines=self.lines,
+                              reached_at=self.reached_at, s_sign_changes=self.sign_changes,
+                              u_variation=self.u_variation, b_floor_hits=self.b_floor_hits,
+                              nonfinite=self.nonfinite)
         return ControlOutput(np.array([u]), diag)
 
     def _surface(self, e1: float, e2: float, integral: float | None = None) -> float:

@@ -51,7 +51,7 @@ from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
 
 from arm_interfaces.param_file import read_params_file
-from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 
 from .registry import build_supervisor, supervisor_names
 
@@ -120,7 +120,7 @@ class SupervisorNode(Node):
         if mode not in MODES:
             raise StartupError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         self.joints = list(self.get_parameter("joints").value)
-        known = joint_names(3)
+        known = ARM_JOINTS
         unknown = [j for j in self.joints if j not in known]
         if not self.joints or unknown or len(set(self.joints)) != len(self.joints):
             raise StartupError(f"joints must be distinct names among {', '.join(known)}, got {self.joints!r}")
@@ -147,7 +147,7 @@ class SupervisorNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
         self.param_clients = {j: self.create_client(SetParametersAtomically,
-                                              f"/{j}_controller/set_parameters_atomically") for j in self.joints}
+                                              f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
         parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error)
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
@@ -169,7 +169,7 @@ class SupervisorNode(Node):
     def _join_when_ready(self) -> None:
         """Subscribe to the samples once every controller's parameter service is ready and the
         decisions have their subscribers."""
-        missing = [f"the parameter service of /{j}_controller" for j, c in self.param_clients.items()
+        missing = [f"the parameter service of /{topics.controller_node_name(j)}" for j, c in self.param_clients.items()
                    if not c.service_is_ready()]
         required = self.get_parameter("required_subscribers").value
         if self.pub.get_subscription_count() < required:
@@ -185,7 +185,7 @@ class SupervisorNode(Node):
         self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
         self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_arm_status, data)
         for j in self.joints:
-            self.create_subscription(DiagnosticArray, topics.controller_status_topic(f"{j}_controller"),
+            self.create_subscription(DiagnosticArray, topics.controller_status_topic(topics.controller_node_name(j)),
                                      lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
         self.joined = True
         self.get_logger().info("every controller's parameter service is ready: subscribed to the samples")
@@ -271,7 +271,7 @@ class SupervisorNode(Node):
             return diag
         if joint not in self.foreign:
             self.foreign.add(joint)
-            self.get_logger().error(f"/{joint}_controller reports no MRAC estimates "
+            self.get_logger().error(f"/{topics.controller_node_name(joint)} reports no MRAC estimates "
                                     f"(missing {', '.join(k for k in MRAC_KEYS if k not in diag)}); "
                                     "its rule inputs are neutral and it will likely refuse variants")
         return dict(NEUTRAL, command=float(diag.get("command", 0.0)))
@@ -305,7 +305,7 @@ class SupervisorNode(Node):
             if result.successful:
                 # The controller took it (from sample k+1 in lockstep): so must the supervisor's view.
                 self.variants[req.joint] = req.variant
-                self.get_logger().warning(f"sample {req.k}: /{req.joint}_controller answered late: variant "
+                self.get_logger().warning(f"sample {req.k}: /{topics.controller_node_name(req.joint)} answered late: variant "
                                           f"{req.variant} was set after all (the decisions say {req.outcome})")
 
     def _check_requests(self) -> None:
@@ -333,18 +333,18 @@ class SupervisorNode(Node):
                         self.given_up.remove(old)
                     continue
                 self.refusals += 1
-                self.get_logger().error(f"sample {k}: /{req.joint}_controller refused variant {req.variant}: "
+                self.get_logger().error(f"sample {k}: /{topics.controller_node_name(req.joint)} refused variant {req.variant}: "
                                         f"{result.reason}")
                 failure = f"refused: {result.reason}"
             elif now - req.sent_at > timeout:
                 self.timeouts += 1
-                self.get_logger().error(f"sample {k}: /{req.joint}_controller did not answer within {timeout} s")
+                self.get_logger().error(f"sample {k}: /{topics.controller_node_name(req.joint)} did not answer within {timeout} s")
                 failure = "timeout"
             else:
                 continue
             if req.attempts > retries:
                 req.outcome = failure
-                self.get_logger().error(f"sample {k}: gave up on variant {req.variant} for /{req.joint}_controller "
+                self.get_logger().error(f"sample {k}: gave up on variant {req.variant} for /{topics.controller_node_name(req.joint)} "
                                         f"after {req.attempts} attempt(s) ({failure}); it keeps variant "
                                         f"{self.variants.get(req.joint)}")
                 if req.futures:

@@ -65,3 +65,8 @@ def check_joint_count(joints: int) -> None:
     if joints not in (3, 6):
         raise ValueError(
             f"joints must be 3 (links 1-3, the dissertation's model) or 6 (with the wrist), got {joints!r}")
+
+
+# The arm the graph runs and the URDF file describes: the first three joints of Table 2.1
+# (the positioning joints of Ch. 3-5). Every node, trainer and study takes its joints from here.
+ARM_JOINTS: tuple[str, ...] = joint_names(3)

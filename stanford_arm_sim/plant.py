@@ -44,11 +44,10 @@ class PlantConfig:
     control_period: float = 0.01
     integration_step: float = 0.0025
     friction: tuple[float, ...] = (0.0, 0.0, 0.0)
-    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits
+    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits (dc_motor: the voltage limits)
     position_noise: tuple[float, ...] | None = None  # std per joint (rad, m) of the observed position; None: off
     velocity_noise: tuple[float, ...] | None = None  # std per joint (rad/s, m/s) of the observed velocity; None: off
     noise_seed: int = 0                              # seeds the sensor noise, the only source of its draws
-    effort_limits: tuple[float, ...] | None = None  # None: the URDF's limits (dc_motor: the voltage limits)
     actuator: str = "torque"                         # torque | dc_motor: what a command is
     motors: DcMotors = STANFORD_MOTORS               # the motors' constants (dc_motor only)
 

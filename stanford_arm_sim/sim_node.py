@@ -315,7 +315,7 @@ class ArmSimNode(Node):
 
     def _report_conflict(self, joint: str, what: str) -> None:
         publishers = self.get_publishers_info_by_topic(topics.JOINT_COMMANDS)
-        controllers = {f"{n}_controller" for n in self.names} | {"arm_controller"}
+        controllers = {topics.controller_node_name(n) for n in (*self.names, None)}
         strangers = [p for p in publishers if p.node_name not in controllers] or publishers
         who = ", ".join(f"/{p.node_name.lstrip('/')} (gid {_gid(p.endpoint_gid)})" for p in strangers)
         self.get_logger().error(

@@ -9,7 +9,7 @@ pose here as in any DH-based tool.
 """
 from __future__ import annotations
 
-from .dh import STANFORD_DH, check_joint_count
+from .dh import ARM_JOINTS, STANFORD_DH, check_joint_count
 
 # Effort limits (N m, N) are not in the published data; these are the
 # saturation levels of the simulated amplifiers, chosen well above the loads of
@@ -43,7 +43,7 @@ def _moving_link(name: str, link) -> list[str]:
             '  </link>']
 
 
-def stanford_arm_urdf(joints: int = 3, effort_limits=DEFAULT_EFFORT_LIMITS) -> str:
+def stanford_arm_urdf(joints: int = len(ARM_JOINTS), effort_limits=DEFAULT_EFFORT_LIMITS) -> str:
     """URDF text of the first ``joints`` joints of the Stanford arm."""
     check_joint_count(joints)
     out = ['<?xml version="1.0"?>', '<robot name="stanford_arm">', '  <link name="base_link"/>']

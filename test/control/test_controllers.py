@@ -13,6 +13,7 @@ from nn_controllers.pid import Pid, PidConfig
 from stanford_arm_sim.arm import StanfordArm
 from stanford_arm_sim.plant import ArmSimulation, PlantConfig
 from stanford_arm_sim.scenario import load_scenario, parse_scenario
+from arm_interfaces.diagnostics import Diagnostics
 from arm_interfaces.signals import Observation, ReferencePoint
 
 T = 0.01
@@ -55,7 +56,11 @@ def test_contract_builds_with_defaults_and_steps_finite(name):
             effort = np.asarray(out.effort)
             assert effort.shape == (len(g),), (name, effort.shape)
             assert np.all(np.isfinite(effort)), name
-            assert isinstance(out.diagnostics, dict)
+            # A typed record that crosses the wire unchanged (as text: a NaN stays a NaN).
+            d = out.diagnostics
+            assert isinstance(d, Diagnostics) and dataclasses.is_dataclass(d), name
+            assert type(d).decode(d.encode()).encode() == d.encode(), name
+            assert [n for n, _ in type(d).layout()] == list(d), name
             u[list(g)] = effort
         sim.advance(u)
     assert sim.state.status == "running"

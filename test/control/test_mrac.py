@@ -521,7 +521,7 @@ def test_the_step_is_bit_identical_to_the_controller_as_first_written(mode):
             for out, ref in zip(outs, slow):
                 u, diag = ref.step(obs)
                 assert out.effort.tobytes() == np.array([u]).tobytes(), k
-                assert out.diagnostics == diag, k
+                assert dict(out.diagnostics) == diag, k
             sim.advance(np.concatenate([o.effort for o in outs]))
             if sim.done:
                 break

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from nn_controllers.base import ControlOutput, Controller
-from arm_runtime.engine import build_controllers, controller_config, controller_node_name, run_closed_loop
+from arm_runtime.engine import build_controllers, controller_config, run_closed_loop
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from nn_controllers.pid import PidConfig
 from stanford_arm_sim import plant as plant_module
@@ -116,9 +116,7 @@ def test_diverging_plant_ends_the_run(monkeypatch):
     assert np.all(np.isfinite(log.position[:5])) and np.all(np.isnan(log.position[5:]))
 
 
-def test_node_names_and_config_from_the_parameter_file(tmp_path):
-    assert controller_node_name("pid", "joint_2") == "joint_2_controller"
-    assert controller_node_name("computed_torque", None) == "arm_controller"
+def test_config_from_the_parameter_file(tmp_path):
     path = tmp_path / "p.yaml"
     path.write_text("/**:\n  ros__parameters:\n    use_sim_time: true\n    kp: 10.0\n"
                     "joint_2_controller:\n  ros__parameters:\n    kp: 20.0\n")

@@ -1,0 +1,147 @@
+"""What each control law reports besides its command at sample k: a typed record per law.
+
+A law's :meth:`step` returns one of these frozen dataclasses (``ControlOutput.diagnostics``);
+the controller node encodes it into the ``KeyValue`` pairs of its ``/<node>/status`` message
+with :meth:`Diagnostics.encode`, and whoever reads that topic (the supervisor node, a bag
+report) decodes it with :meth:`Diagnostics.decode` into the same record, bit for bit (a
+float travels as its ``repr``, which round-trips exactly). So the engine's supervisor and
+the graph's see equal records, and no reader restates a law's keys by hand.
+
+:meth:`Diagnostics.layout` is the record's wire layout: its fields in order, each with its
+unit. Units are written in the joint's own units, since a decentralized law runs on a
+revolute joint (rad, rad/s, N m) or on the prismatic joint 3 (m, m/s, N): ``q`` is a joint
+position unit, ``v`` = ``q/s`` a joint velocity unit, ``u`` an effort unit (N m or N; V with
+the ``dc_motor`` actuator), ``1`` a pure number, ``count`` a cumulative count, ``bool`` a flag.
+
+A record is also read as a mapping of its field names (``diag["a1"]``, ``diag.get(...)``),
+which is how the decision units and the studies index it.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+
+_PARSE = {"float": float, "int": int, "bool": None}
+
+
+def diag_field(unit: str, default=0.0):
+    """A diagnostics field with its unit (see the module docstring for the notation)."""
+    return field(default=default, metadata={"unit": unit})
+
+
+class Diagnostics(Mapping):
+    """Base of the records: a frozen dataclass whose fields are the diagnostics, in order."""
+
+    @classmethod
+    def layout(cls) -> tuple[tuple[str, str], ...]:
+        """``((name, unit), ...)``: the fields in declaration order, the record's wire layout."""
+        return tuple((f.name, f.metadata["unit"]) for f in fields(cls))
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+    def __getitem__(self, key: str):
+        if key not in self.__dataclass_fields__:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self):
+        return iter(self.__dataclass_fields__)
+
+    def __len__(self) -> int:
+        return len(self.__dataclass_fields__)
+
+    def encode(self) -> dict[str, str]:
+        """The ``KeyValue`` texts of the record, in field order: a float as its ``repr``."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = repr(float(v)) if f.type == "float" else str(bool(v) if f.type == "bool" else int(v))
+        return out
+
+    @classmethod
+    def decode(cls, values: Mapping[str, str]):
+        """The record from its ``KeyValue`` texts (other keys are ignored); ValueError names
+        what is missing or malformed."""
+        missing = [f.name for f in fields(cls) if f.name not in values]
+        if missing:
+            raise ValueError(f"{cls.__name__}: missing {', '.join(missing)}")
+        out = {}
+        for f in fields(cls):
+            text = values[f.name]
+            if f.type == "bool":
+                if text not in ("True", "False"):
+                    raise ValueError(f"{cls.__name__}.{f.name} must be True or False, got {text!r}")
+                out[f.name] = text == "True"
+                continue
+            try:
+                out[f.name] = _PARSE[f.type](text)
+            except ValueError:
+                raise ValueError(f"{cls.__name__}.{f.name} must be a{'n int' if f.type == 'int' else ' float'}, "
+                                 f"got {text!r}") from None
+        return cls(**out)
+
+
+@dataclass(frozen=True)
+class NoDiagnostics(Diagnostics):
+    """A law that reports nothing but its command (computed torque)."""
+
+
+@dataclass(frozen=True)
+class PidDiagnostics(Diagnostics):
+    error: float = diag_field("q")          # e = y_d - y
+
+
+@dataclass(frozen=True)
+class MracDiagnostics(Diagnostics):
+    """The MRAC of Ch. 3 (nn_controllers/mrac.py): what the rule base of Sec. 3.4.2 reads."""
+
+    variant: int = diag_field("1", 0)       # the variant in force at k (1..3, Sec. 3.4)
+    a1: float = diag_field("1")             # a^_1 of the local model (3.4)
+    b0: float = diag_field("v/u")           # b^_0 of the local model (3.4)
+    prediction_error: float = diag_field("v")   # eps(k), (3.7)
+    command: float = diag_field("u")        # u(k) of (3.15), before saturation
+    s: float = diag_field("v")              # rule 4's s_i(k)
+    desired_velocity: float = diag_field("v")   # y'_d(k+1) of (3.1)
+    held: bool = diag_field("bool", False)  # a non-finite u: the last command held
+    switched: bool = diag_field("bool", False)  # the variant changed at k
+
+
+@dataclass(frozen=True)
+class DnnDiagnostics(Diagnostics):
+    """The dynamical-network controller of Sec. 4.5 (nn_controllers/dnn.py)."""
+
+    phi: float = diag_field("v")            # phi^ of (4.19)
+    psi: float = diag_field("v/u")          # psi^ of (4.19)
+    prediction_error: float = diag_field("v")
+    desired_velocity: float = diag_field("v")   # the target of (4.20)
+    floored: bool = diag_field("bool", False)   # psi^ below psi_min: the floor used
+    floor_hits: int = diag_field("count", 0)
+    equilibrium_failures: int = diag_field("count", 0)
+    equilibrium_iterations: int = diag_field("count", 0)
+    held: bool = diag_field("bool", False)
+    held_commands: int = diag_field("count", 0)
+    command: float = diag_field("u")        # u(k) of (4.20)
+
+
+@dataclass(frozen=True)
+class VscDiagnostics(Diagnostics):
+    """The sliding-mode controller of Ch. 5 (nn_controllers/vsc.py)."""
+
+    s: float = diag_field("v")              # the sliding variable, (5.11) or (5.12)
+    e1: float = diag_field("q")             # y_d - y
+    e2: float = diag_field("v")             # y'_d - y'
+    p: float = diag_field("v/s")            # the reaching gain of (5.6)
+    w: float = diag_field("v/s")            # the switching term p sgn(s) (or NN_p's)
+    slope: float = diag_field("1/s")        # c of the line in force (5.12)
+    a: float = diag_field("v/s")            # a^p of (5.21)
+    b: float = diag_field("v/(s u)")        # b^p of (5.21)
+    phase: int = diag_field("1", 0)         # 0 reach, 1 slide, 2 push (Sec. 5.3.2)
+    line: int = diag_field("1", 1)          # index of the line in force
+    lines: int = diag_field("1", 1)         # lines planned, (5.18)
+    reached_at: float = diag_field("s", -1.0)   # time s first changed sign (-1: not yet)
+    s_sign_changes: int = diag_field("count", 0)
+    u_variation: float = diag_field("u")    # total variation of u so far
+    b_floor_hits: int = diag_field("count", 0)
+    nonfinite: int = diag_field("count", 0)
