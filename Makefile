@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean
+.PHONY: venv demo test test-fast stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean
 
 venv: $(STAMP)
 
@@ -22,7 +22,13 @@ demo: $(STAMP)
 	$(BIN)/arm_launch --scenario composite --controller mrac2 --supervisor classifier --bag bags/demo --overwrite --plot bags/demo.png
 
 test: $(STAMP)
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest
+
+# The tests marked neither `ros` (DDS) nor `slow`: under a minute on 2 cores.
+test-fast: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q -m "not ros and not slow"
 
 # The DDS tests (marker `ros`) STRESS_N times (default 5) with every core busy;
 # a table of passes and failures per test. STRESS_ARGS selects other tests.

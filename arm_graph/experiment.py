@@ -36,7 +36,7 @@ from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import Scenario, load_scenario
 
 from nn_controllers.registry import controller_names
-from arm_runtime.engine import ParameterChange, RunLog, build_controllers, run_closed_loop
+from arm_runtime.engine import RunLog, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import tracking_metrics
 from .plotting import plot_comparison, plot_run
 from .run_checks import (ALL, build_supervisor, check_changes, check_controllers, check_run,  # noqa: F401

@@ -26,6 +26,7 @@ ValueError before the run starts.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, is_dataclass
+from itertools import groupby
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,7 @@ from arm_interfaces.topics import controller_node_name
 from nn_controllers.base import Controller
 from nn_controllers.params import build_config
 from nn_controllers.registry import controller_type, default_params_file
+from rule_supervisor.base import Decision, variant_switches
 
 def controller_config(controller: str, node_name: str, params_file=None, overrides=None):
     """The typed config a controller node of this name gets from the parameter file."""
@@ -162,15 +164,13 @@ def decision_changes(log: RunLog, changes=()) -> list[ParameterChange]:
     otherwise have used at k+1 and is not overridden by a variant in ``changes`` at k+1.
     ``changes`` followed by these, without a supervisor, is the same run."""
     names = list(log.joint_names)
-    out, upcoming, given, at = [], None, set(), None
-    for k, joint, variant, _, _ in log.decisions:
-        if k != at:
-            at, upcoming = k, _next_variants(list(log.variant[k]), changes, k + 1, names)
-            given = _variant_changed(changes, k + 1, names)
-        i = names.index(joint)
-        if i not in given and variant != upcoming[i]:
-            out.append(ParameterChange(k + 1, joint, {"variant": variant}))
-            upcoming[i] = variant
+    out = []
+    for k, group in groupby(log.decisions, key=lambda row: row[0]):
+        upcoming = dict(zip(names, _next_variants(list(log.variant[k]), changes, k + 1, names)))
+        given = {names[i] for i in _variant_changed(changes, k + 1, names)}
+        decisions = [Decision(joint, variant, source, score) for _, joint, variant, source, score in group]
+        out += [ParameterChange(k + 1, d.joint, {"variant": d.variant})
+                for d in variant_switches(decisions, upcoming, given)]
     return out
 
 
@@ -255,18 +255,17 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
         command.append(u)
         variant.append(list(variants))
         if supervisor is not None:
-            upcoming = _next_variants(variants, changes, k + 1, names)
-            given = _variant_changed(changes, k + 1, names)  # a variant given in `changes` wins
-            for d in supervisor.decide(obs, diagnostics):
+            upcoming = dict(zip(names, _next_variants(variants, changes, k + 1, names)))
+            given = {names[i] for i in _variant_changed(changes, k + 1, names)}
+            decisions = supervisor.decide(obs, diagnostics)
+            for d in decisions:
                 if d.joint not in diagnostics:
                     raise ValueError(f"supervisor decided for joint {d.joint!r} at sample {k}; "
                                      f"the joints are {', '.join(names)}")
                 log.decisions.append((k, d.joint, int(d.variant), d.source, float(d.score)))
-                i = names.index(d.joint)
-                if i not in given and d.variant != upcoming[i]:
-                    decided.append(ParameterChange(k + 1, d.joint, {"variant": d.variant}))
-                    upcoming[i] = d.variant
-            variants = upcoming
+            decided = [ParameterChange(k + 1, d.joint, {"variant": d.variant})
+                       for d in variant_switches(decisions, upcoming, given)]
+            variants = [upcoming[n] for n in names]
         if not isfinite(u).all():
             s.status, s.message = "failed", f"controller returned non-finite effort at sample {k}"
             break

@@ -116,8 +116,8 @@ DEFINITIONS = [
     f"{SETTLE_THRESHOLD:g} for every pass up to the cap of {PASSES_44}; never if it is above at the cap "
     f"(fixed before the first Example 4.4 run). "
     f"\"About 14 and 55\": within a factor {SETTLE_FACTOR:g} of each.",
-    f"Tracking error (Examples 4.3, 4.5): RMS of y_d - y over the whole run (4.3: 400 samples; 4.5: 8 s), "
-    f"on-line learning on; *better*: a lower RMS. A run whose output is not finite counts as the worst.",
+    "Tracking error (Examples 4.3, 4.5): RMS of y_d - y over the whole run (4.3: 400 samples; 4.5: 8 s), "
+    "on-line learning on; *better*: a lower RMS. A run whose output is not finite counts as the worst.",
     "Identification (Example 4.2): *better*: a lower frozen MSE after the last pass.",
     "Verdict: *confirmed* if the claim holds in every case (gain readings, MSE readings, references), "
     "*partly confirmed* if in some, *not confirmed* if in none.",

@@ -22,12 +22,12 @@ rejected value leaves the running law untouched.
 """
 from __future__ import annotations
 
-import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -36,73 +36,60 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.messages import decode_observation, joint_state, status_msg
+from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
 from stanford_arm_sim.dh import ARM_JOINTS
 
 from .registry import controller_type
-from .params import accepted_config, build_config, schema
+from .params import accepted_config, param, schema
 
 
-def _descriptor(spec) -> ParameterDescriptor:
-    extra = {}
-    if isinstance(spec.default, bool) or spec.low is None and spec.high is None:
-        pass
-    elif isinstance(spec.default, int):
-        extra["integer_range"] = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
-    elif isinstance(spec.default, float):
-        extra["floating_point_range"] = [FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high),
-                                                            step=0.0)]
-    constraints = f"one of {', '.join(map(str, spec.choices))}" if spec.choices else ""
-    return ParameterDescriptor(description=spec.description, read_only=spec.read_only,
-                               additional_constraints=constraints, **extra)
+@dataclass(frozen=True)
+class ControllerNodeParams:
+    """The node's own parameters; the law's follow from its config type's schema."""
+
+    joint: str = param("joint_1", "joint this node commands, or 'all' for a centralized law",
+                       read_only=True, choices=(*ARM_JOINTS, "all"))
+    controller: str = param("pid", "registered controller type", read_only=True)
+    control_period: float = param(0.01, "sampling period T (s); must equal the simulator's", 1e-4, 1.0,
+                                  read_only=True)
+    apply_at_sample: int = param(-1, "parameter changes take effect at the first sample >= this one that the "
+                                 "node controls (-1: the next); set it before, or atomically with, the change",
+                                 -1, 2**31 - 1)
+    required_command_subscribers: int = param(
+        0, "matched subscribers of /joint_commands (the simulator, the recorder) to wait for before "
+        "subscribing to the samples", 0, 64, read_only=True)
+    required_status_subscribers: int = param(
+        0, "matched subscribers of its status topic (the recorder, the supervisor) to wait for before "
+        "subscribing to the samples", 0, 64, read_only=True)
+    required_parameter_event_subscribers: int = param(
+        0, "matched subscribers of its /parameter_events (the recorder) to wait for before subscribing "
+        "to the samples", 0, 64, read_only=True)
 
 
 class JointControllerNode(Node):
     def __init__(self, node_name: str | None = None, **kwargs):
         super().__init__(node_name or "joint_controller", **kwargs)
-        self.declare_parameter("joint", "joint_1", ParameterDescriptor(
-            description="joint this node commands, or 'all' for a centralized law", read_only=True))
-        self.declare_parameter("controller", "pid", ParameterDescriptor(
-            description="registered controller type", read_only=True))
-        self.declare_parameter("control_period", 0.01, ParameterDescriptor(
-            description="sampling period T (s); must equal the simulator's", read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=1.0, step=0.0)]))
-        joint = self.get_parameter("joint").value
-        kind = self.get_parameter("controller").value
-        self.period = self.get_parameter("control_period").value
+        try:
+            own = declare(self, ControllerNodeParams)
+        except ValueError as exc:
+            raise StartupError(f"{self.get_name()}: {exc}") from None
+        self.period = own.control_period
         self.period_ns = int(round(self.period * 1e9))
         try:
-            self.cls = controller_type(kind)
+            self.cls = controller_type(own.controller)
         except ValueError as exc:
             raise StartupError(str(exc)) from None
         self.all_names = ARM_JOINTS
-        if joint == "all":
-            joints = tuple(range(len(self.all_names)))
-        elif joint in self.all_names:
-            joints = (self.all_names.index(joint),)
-        else:
-            raise StartupError(f"joint must be one of {', '.join(self.all_names)} or 'all', got {joint!r}")
+        joints = (tuple(range(len(self.all_names))) if own.joint == "all"
+                  else (self.all_names.index(own.joint),))
         self.specs = {s.name: s for s in schema(self.cls.config_type)}
-        for spec in self.specs.values():
-            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
         try:
-            config = build_config(self.cls.config_type,
-                                  {n: self.get_parameter(n).value for n in self.specs})
-            self.law = self.cls(config, joints, len(self.all_names), self.period)
+            self.law = self.cls(declare(self, self.cls.config_type), joints, len(self.all_names), self.period)
         except ValueError as exc:
             raise StartupError(f"{self.get_name()}: {exc}") from None
         self.names = [self.all_names[j] for j in joints]
-        self.declare_parameter("apply_at_sample", -1, ParameterDescriptor(
-            description="parameter changes take effect at the first sample >= this one that the node "
-                        "controls (-1: the next); set it before, or atomically with, the change",
-            integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)]))
-        for name, who in (("required_command_subscribers", "/joint_commands (the simulator, the recorder)"),
-                          ("required_status_subscribers", "its status topic (the recorder, the supervisor)"),
-                          ("required_parameter_event_subscribers", "its /parameter_events (the recorder)")):
-            self.declare_parameter(name, 0, ParameterDescriptor(
-                description=f"matched subscribers of {who} to wait for before subscribing to the samples",
-                read_only=True, integer_range=[IntegerRange(from_value=0, to_value=64, step=1)]))
         self.scheduled: list[tuple[int, object]] = []   # (sample, config) waiting to take effect
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
@@ -121,7 +108,7 @@ class JointControllerNode(Node):
             self._join()
         else:
             self._join_timer = self.create_timer(0.02, self._join_when_ready)
-        self.get_logger().info(f"{kind} on {', '.join(self.names)}")
+        self.get_logger().info(f"{own.controller} on {', '.join(self.names)}")
 
     # -- start-up ----------------------------------------------------------
     def _ready_to_join(self) -> bool:
@@ -149,21 +136,15 @@ class JointControllerNode(Node):
 
     # -- parameters: validate in one callback, apply in another ------------
     def _validate(self, params) -> SetParametersResult:
-        # The one validation of a change: build_config checks every value and the config's
-        # validate(); the post-set callback then only assembles the accepted values.
-        values = {n: self.get_parameter(n).value for n in self.specs}
+        # The one validation of a change (refusal: build_config checks every value and the
+        # config's validate()); the post-set callback only assembles the accepted values.
         for prm in params:
-            if prm.name in self.specs:
-                values[prm.name] = prm.value
-            elif prm.name == "apply_at_sample" and prm.value >= 0 and prm.value <= self.last_k:
+            if prm.name == "apply_at_sample" and prm.value >= 0 and prm.value <= self.last_k:
                 return SetParametersResult(successful=False, reason=(
                     f"apply_at_sample = {prm.value} has already been controlled (last sample: {self.last_k}); "
                     "choose a later sample or -1 for the next one"))
-        try:
-            build_config(self.cls.config_type, values)
-        except ValueError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
+        reason = refusal(self, self.cls.config_type, params)
+        return SetParametersResult(successful=reason is None, reason=reason or "")
 
     def _apply(self, params) -> None:
         # Accepted changes wait in a queue and take effect at the start of a step, never

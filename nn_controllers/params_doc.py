@@ -1,20 +1,13 @@
 """Markdown tables of every registered controller's parameters, from their schemas.
 
 ``python -m nn_controllers.params_doc`` prints what the README's controller
-section shows; a test checks the README lists every parameter.
+section shows; a test checks the README lists every parameter. docs/nodes.md holds
+them too, with every other node's (``python -m arm_graph.nodes_doc``).
 """
 from __future__ import annotations
 
 from .registry import controller_names, controller_type
-from .params import schema
-
-
-def _range(spec) -> str:
-    if spec.choices:
-        return " \\| ".join(map(str, spec.choices))
-    if spec.low is None and spec.high is None:
-        return ""
-    return f"[{spec.low:g}, {spec.high:g}]"
+from .params import range_text, schema
 
 
 def _alias_line(cls) -> str | None:
@@ -37,7 +30,7 @@ def controller_table(name: str) -> str:
     kind = "centralized (one node, `joint:=all`)" if cls.centralized else "decentralized (one node per joint)"
     rows = [f"**`{name}`**: {kind}", "", "| parameter | default | range | meaning |", "|---|---|---|---|"]
     for spec in schema(cls.config_type):
-        rows.append(f"| `{spec.name}` | {spec.default!r} | {_range(spec)} | {spec.description} |")
+        rows.append(f"| `{spec.name}` | {spec.default!r} | {range_text(spec)} | {spec.description} |")
     return "\n".join(rows)
 
 

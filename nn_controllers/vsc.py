@@ -196,7 +196,7 @@ class Vsc(Controller):
     # -- the law -----------------------------------------------------------------------
     def step(self, obs) -> ControlOutput:
         cfg = self.config
-        j, T, t = self._j, self.period, obs.t
+        j, T = self._j, self.period
         r = obs.reference
         e1 = float(r.position[j] - obs.position[j])
         e2 = float(r.velocity[j] - obs.velocity[j])

@@ -45,3 +45,18 @@ class Supervisor(ABC):
     def decide(self, obs: Observation, diagnostics: dict[str, dict]) -> list[Decision]:
         """One decision per joint for sample k; ``diagnostics`` maps joint name -> that joint
         controller's diagnostics of sample k (see ``nn_controllers.mrac.Mrac.step``)."""
+
+
+def variant_switches(decisions, upcoming: dict[str, int], given=frozenset()) -> list[Decision]:
+    """The switching rule, the one definition the engine and the supervisor node share:
+    a decision taken on sample k is in force from k+1, and it is a switch only if its variant
+    differs from ``upcoming[joint]``, the variant that joint's controller would otherwise
+    use at k+1 (updated in place, so a second decision for a joint is judged against the
+    first). A joint in ``given`` gets its variant at k+1 from an explicit parameter change,
+    which wins: its decision is kept in the log, not applied. Returns the switches in order."""
+    out = []
+    for d in decisions:
+        if d.joint not in given and d.variant != upcoming.get(d.joint):
+            out.append(d)
+            upcoming[d.joint] = d.variant
+    return out

@@ -33,11 +33,11 @@ of each joint's variant follows the controller's.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, Parameter, ParameterDescriptor,
-                                ParameterType, ParameterValue, SetParametersResult)
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetParametersResult
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -47,35 +47,49 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.messages import decode_observation, stamp, status_values
+from arm_interfaces.diagnostics import MracDiagnostics
+from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
+from arm_interfaces.param_schema import param
 from arm_interfaces.ros_qos import qos_profile
 
 from arm_interfaces.param_file import read_params_file
 from stanford_arm_sim.dh import ARM_JOINTS
 
+from .base import variant_switches
 from .registry import build_supervisor, supervisor_names
 
 MODES = ("rules", "classifier", "off")
-MRAC_KEYS = ("variant", "a1", "b0", "prediction_error", "s")
-NEUTRAL = {"variant": 2, "a1": 0.0, "b0": 0.0, "prediction_error": 0.0, "s": 0.0, "switched": False}
-
-
-def parse_value(text: str):
-    """A diagnostics value as the controller had it: int, float (repr round-trips exactly) or bool."""
-    if text in ("True", "False"):
-        return text == "True"
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
+# The variant a controller that reports no MRAC diagnostics is taken to run (its estimates zero).
+NEUTRAL_VARIANT = 2
 
 
 def _int_param(name: str, value: int) -> Parameter:
     return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value))
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """The ``supervisor`` node's parameters (its schema: declared, validated and documented from here)."""
+
+    mode: str = param("rules", "decision unit: rules | classifier | off", choices=MODES)
+    joints: tuple = param(ARM_JOINTS, "joints to supervise; their controllers are /<joint>_controller",
+                          read_only=True)
+    control_period: float = param(0.01, "sampling period T (s)", 1e-4, 1.0, read_only=True)
+    lockstep: bool = param(True, "decisions of sample k apply at k+1 and the simulator waits for them; "
+                           "false: apply at the next sample each controller reaches", read_only=True)
+    service_timeout: float = param(2.0, "seconds to wait for a controller's answer before retrying", 0.01, 60.0)
+    max_retries: int = param(3, "retries of a refused or unanswered request before giving up on it", 0, 100)
+    required_subscribers: int = param(0, "matched subscribers of /supervisor/decisions to wait for before "
+                                      "subscribing to the samples", 0, 64, read_only=True)
+    params_file: str = param("", "decision units' thresholds/weights file (empty: the bundled one)", read_only=True)
+    selection: str = param("", "rule base: per_joint (each joint its own control) or common (one selection for "
+                           "all joints, as in Sec. 3.5.4); empty: the parameter file's", read_only=True)
+
+    def validate(self) -> None:
+        joints = list(self.joints)
+        if not joints or any(j not in ARM_JOINTS for j in joints) or len(set(joints)) != len(joints):
+            raise ValueError(f"joints must be distinct names among {', '.join(ARM_JOINTS)}, got {joints!r}")
 
 
 class _Request:
@@ -92,44 +106,17 @@ class _Request:
 class SupervisorNode(Node):
     def __init__(self, **kwargs):
         super().__init__(topics.SUPERVISOR_NODE, **kwargs)
-        self.declare_parameter("mode", "rules", ParameterDescriptor(
-            description="decision unit: rules | classifier | off", additional_constraints="rules, classifier or off"))
-        self.declare_parameter("joints", ["joint_1", "joint_2", "joint_3"], ParameterDescriptor(
-            description="joints to supervise; their controllers are /<joint>_controller", read_only=True))
-        self.declare_parameter("control_period", 0.01, ParameterDescriptor(
-            description="sampling period T (s)", read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=1.0, step=0.0)]))
-        self.declare_parameter("lockstep", True, ParameterDescriptor(
-            description="decisions of sample k apply at k+1 and the simulator waits for them; "
-                        "false: apply at the next sample each controller reaches", read_only=True))
-        self.declare_parameter("service_timeout", 2.0, ParameterDescriptor(
-            description="seconds to wait for a controller's answer before retrying",
-            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0, step=0.0)]))
-        self.declare_parameter("max_retries", 3, ParameterDescriptor(
-            description="retries of a refused or unanswered request before giving up on it",
-            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)]))
-        self.declare_parameter("required_subscribers", 0, ParameterDescriptor(
-            description="matched subscribers of /supervisor/decisions to wait for before subscribing to the samples",
-            read_only=True, integer_range=[IntegerRange(from_value=0, to_value=64, step=1)]))
-        self.declare_parameter("params_file", "", ParameterDescriptor(
-            description="decision units' thresholds/weights file (empty: the bundled one)", read_only=True))
-        self.declare_parameter("selection", "", ParameterDescriptor(
-            description="rule base: per_joint (each joint its own control) or common (one selection for all "
-                        "joints, as in Sec. 3.5.4); empty: the parameter file's", read_only=True))
-        mode = self.get_parameter("mode").value
-        if mode not in MODES:
-            raise StartupError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-        self.joints = list(self.get_parameter("joints").value)
-        known = ARM_JOINTS
-        unknown = [j for j in self.joints if j not in known]
-        if not self.joints or unknown or len(set(self.joints)) != len(self.joints):
-            raise StartupError(f"joints must be distinct names among {', '.join(known)}, got {self.joints!r}")
-        self.period = self.get_parameter("control_period").value
+        try:
+            p = declare(self, SupervisorParams)
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        mode = p.mode
+        self.joints = list(p.joints)
+        self.period = p.control_period
         self.period_ns = int(round(self.period * 1e9))
-        self.lockstep = self.get_parameter("lockstep").value
-        self.params_file = self.get_parameter("params_file").value or None
-        selection = self.get_parameter("selection").value
-        self.unit_overrides = {"selection": selection} if selection else {}
+        self.lockstep = p.lockstep
+        self.params_file = p.params_file or None
+        self.unit_overrides = {"selection": p.selection} if p.selection else {}
         self.unit = None
         self.mode = None
         self._next = None     # (mode, unit) built when `mode` was set, in force from the next sample
@@ -143,6 +130,7 @@ class SupervisorNode(Node):
         except ValueError as exc:
             raise StartupError(str(exc)) from None
         self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._commit)
 
         data = qos_profile(topics.DATA_QOS)
         self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
@@ -197,25 +185,35 @@ class SupervisorNode(Node):
                                                            self.unit_overrides)
 
     def _validate(self, params) -> SetParametersResult:
-        switch = self._next
+        """On-set: check only. A new mode's unit is built here to learn whether it can be (its
+        files read), then dropped; :meth:`_commit` builds the one that runs."""
+        reason = refusal(self, SupervisorParams, params)
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
         for p in params:
-            if p.name == "mode":
-                if p.value not in MODES:
-                    return SetParametersResult(successful=False,
-                                               reason=f"mode must be one of {', '.join(MODES)}, got {p.value!r}")
+            if p.name == "mode" and p.value != self.mode:
                 if p.value != "off" and p.value not in supervisor_names():
                     return SetParametersResult(successful=False, reason=f"no decision unit {p.value!r}")
-                if p.value == self.mode:
-                    switch = None      # back to the unit in force: no switch (it keeps its state)
-                    continue
-                # Built here, not in the sample callback: reading the classifier's weights there
-                # held up sample k's decisions (and, in lockstep, the whole graph).
                 try:
-                    switch = p.value, self._build(p.value)
+                    self._build(p.value)
                 except ValueError as exc:
                     return SetParametersResult(successful=False, reason=f"mode {p.value}: {exc}")
-        self._next = switch
         return SetParametersResult(successful=True)
+
+    def _commit(self, params) -> None:
+        """Post-set: the accepted mode's unit, in force from the next sample. Built here, not in
+        the sample callback: reading the classifier's weights there held up sample k's
+        decisions (and, in lockstep, the whole graph)."""
+        for p in params:
+            if p.name != "mode":
+                continue
+            if p.value == self.mode:
+                self._next = None      # back to the unit in force: no switch (it keeps its state)
+                continue
+            try:
+                self._next = p.value, self._build(p.value)
+            except ValueError as exc:   # its files changed since the on-set check: keep the unit in force
+                self.get_logger().error(f"mode {p.value}: {exc}; {self.mode} stays in force")
 
     # -- the step ----------------------------------------------------------
     def _on_arm_status(self, msg) -> None:
@@ -243,8 +241,7 @@ class SupervisorNode(Node):
                                           "skipped samples are counted and reported at the end)")
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
-        diags = {j: self._mrac_inputs(j, {kv.key: parse_value(kv.value) for kv in slot[f"ctrl:{j}"].status[0].values})
-                 for j in self.joints}
+        diags = {j: self._mrac_inputs(j, status_values(slot[f"ctrl:{j}"])) for j in self.joints}
         if not self.started:
             self.variants = {j: int(diags[j].get("variant", 0)) for j in self.joints}
             self.started = True
@@ -256,25 +253,24 @@ class SupervisorNode(Node):
             self.unit.reset(obs, dict(self.variants))
         decisions = [] if self.unit is None else self.unit.decide(obs, diags)
         requests = []
-        for d in decisions:
-            if d.variant != self.variants.get(d.joint):
-                req = _Request(d.joint, d.variant, k)
-                self._send(req)
-                requests.append(req)
+        for d in variant_switches(decisions, dict(self.variants)):
+            req = _Request(d.joint, d.variant, k)
+            self._send(req)
+            requests.append(req)
         self.current = (k, decisions, requests)
         self._check_requests()
 
-    def _mrac_inputs(self, joint: str, diag: dict) -> dict:
-        """The controller's diagnostics; a controller that is not an MRAC (a stale or foreign
-        node) gets neutral estimates, so the run goes on and its refusals are logged."""
-        if all(key in diag for key in MRAC_KEYS):
-            return diag
-        if joint not in self.foreign:
-            self.foreign.add(joint)
-            self.get_logger().error(f"/{topics.controller_node_name(joint)} reports no MRAC estimates "
-                                    f"(missing {', '.join(k for k in MRAC_KEYS if k not in diag)}); "
-                                    "its rule inputs are neutral and it will likely refuse variants")
-        return dict(NEUTRAL, command=float(diag.get("command", 0.0)))
+    def _mrac_inputs(self, joint: str, values: dict[str, str]) -> MracDiagnostics:
+        """The controller's diagnostics record; a controller that is not an MRAC (a stale or
+        foreign node) gets neutral estimates, so the run goes on and its refusals are logged."""
+        try:
+            return MracDiagnostics.decode(values)
+        except ValueError as exc:
+            if joint not in self.foreign:
+                self.foreign.add(joint)
+                self.get_logger().error(f"/{topics.controller_node_name(joint)} reports no MRAC estimates "
+                                        f"({exc}); its rule inputs are neutral and it will likely refuse variants")
+            return MracDiagnostics(variant=NEUTRAL_VARIANT, command=float(values.get("command", "0.0")))
 
     def _send(self, req: _Request) -> None:
         client = self.param_clients[req.joint]

@@ -288,7 +288,6 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
     if not isinstance(data["segments"], list):
         fail(f"segments must be a list of segments, got {data['segments']!r}")
     segments = []
-    q_end = start
     for i, seg in enumerate(data["segments"]):
         if not isinstance(seg, dict):
             fail(f"segment {i}: a segment is a mapping with type, duration and arguments, got {seg!r}")

@@ -18,13 +18,12 @@ the in-process engine steps.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 import json
-import math
 import time
 
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -35,10 +34,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.messages import encode_sample, sample_of, stamp_ns, status_msg
+from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
+from arm_interfaces.param_schema import param
 from arm_interfaces.ros_qos import qos_profile
 
 from .commands import Refused, Stale, validate_command
+from .motor import ACTUATORS
 from .plant import DIVERGED, FINISHED, RUNNING, ArmSimulation, PlantConfig
 from .scenario import ScenarioError, describe_events, load_scenario
 
@@ -66,10 +68,33 @@ def _check_writable(path: str) -> None:
         raise StartupError(f"metrics_file {path}: folder {folder} is not writable")
 
 
-def _range(low, high, integer=False):
-    if integer:
-        return {"integer_range": [IntegerRange(from_value=low, to_value=high, step=1)]}
-    return {"floating_point_range": [FloatingPointRange(from_value=low, to_value=high, step=0.0)]}
+@dataclass(frozen=True)
+class SimParams:
+    """The ``arm_sim`` node's parameters (its schema: declared, validated and documented from here)."""
+
+    scenario: str = param("parabolic", "bundled scenario name or path to a scenario YAML", read_only=True)
+    mode: str = param("lockstep", "lockstep | realtime", read_only=True, choices=("lockstep", "realtime"))
+    control_period: float = param(0.01, "sampling period T (s)", 1e-4, 1.0, read_only=True)
+    integration_step: float = param(0.0025, "RK4 step (s); T must be a whole multiple", 1e-5, 1.0, read_only=True)
+    friction: tuple = param((0.0, 0.0, 0.0), "viscous friction B_v per joint (N m s/rad, N s/m)", read_only=True)
+    effort_limits: tuple = param((0.0,), "saturation level per joint (N m, N; V with actuator dc_motor); [0.0] = "
+                                 "the URDF's limits (dc_motor: the amplifier's)", read_only=True)
+    actuator: str = param("torque", "what a command's effort is: torque (joint torques/forces) or dc_motor "
+                          "(armature voltages of the DC motor model (2.32)-(2.33), stanford_arm_sim/motor.py)",
+                          read_only=True, choices=ACTUATORS)
+    duration: float = param(0.0, "run length (s); 0 = the scenario's own", 0.0, 3600.0, read_only=True)
+    command_timeout: float = param(5.0, "lockstep: seconds to wait for every joint's command before the run ends "
+                                   "with an error", 0.01, 600.0)
+    resend_interval: float = param(0.5, "lockstep: republish a sample whose commands are overdue by this long (s)",
+                                   0.01, 600.0)
+    required_subscribers: int = param(1, "subscribers of /joint_states to wait for before sample 0", 0, 64,
+                                      read_only=True)
+    required_command_publishers: int = param(1, "publishers of /joint_commands to wait for before sample 0", 0, 64,
+                                             read_only=True)
+    start_timeout: float = param(60.0, "seconds to wait for the graph before giving up", 0.1, 3600.0, read_only=True)
+    wait_for_supervisor: bool = param(False, "lockstep: also wait for /supervisor/decisions of each sample before "
+                                      "integrating (the supervisor is part of the step)", read_only=True)
+    metrics_file: str = param("", "if set, write the run's metrics (JSON) here at the end", read_only=True)
 
 
 class ArmSimNode(Node):
@@ -148,38 +173,14 @@ class ArmSimNode(Node):
 
     # -- parameters -------------------------------------------------------
     def _declare_parameters(self) -> dict:
-        ro = dict(read_only=True)
-        decl = [
-            ("scenario", "parabolic", ParameterDescriptor(description="bundled scenario name or path to a scenario YAML", **ro)),
-            ("mode", "lockstep", ParameterDescriptor(description="lockstep | realtime", additional_constraints="lockstep or realtime", **ro)),
-            ("control_period", 0.01, ParameterDescriptor(description="sampling period T (s)", **_range(1e-4, 1.0), **ro)),
-            ("integration_step", 0.0025, ParameterDescriptor(description="RK4 step (s); T must be a whole multiple", **_range(1e-5, 1.0), **ro)),
-            ("friction", [0.0, 0.0, 0.0], ParameterDescriptor(description="viscous friction B_v per joint (N m s/rad, N s/m)", **ro)),
-            ("effort_limits", [0.0], ParameterDescriptor(description="saturation level per joint (N m, N; V with actuator dc_motor); [0.0] = the URDF's limits (dc_motor: the amplifier's)", **ro)),
-            ("actuator", "torque", ParameterDescriptor(description="what a command's effort is: torque (joint torques/forces) or dc_motor (armature voltages of the DC motor model (2.32)-(2.33), stanford_arm_sim/motor.py)", additional_constraints="torque or dc_motor", **ro)),
-            ("duration", 0.0, ParameterDescriptor(description="run length (s); 0 = the scenario's own", **_range(0.0, 3600.0), **ro)),
-            ("command_timeout", 5.0, ParameterDescriptor(description="lockstep: seconds to wait for every joint's command before the run ends with an error", **_range(0.01, 600.0))),
-            ("resend_interval", 0.5, ParameterDescriptor(description="lockstep: republish a sample whose commands are overdue by this long (s)", **_range(0.01, 600.0))),
-            ("required_subscribers", 1, ParameterDescriptor(description="subscribers of /joint_states to wait for before sample 0", **_range(0, 64, True), **ro)),
-            ("required_command_publishers", 1, ParameterDescriptor(description="publishers of /joint_commands to wait for before sample 0", **_range(0, 64, True), **ro)),
-            ("start_timeout", 60.0, ParameterDescriptor(description="seconds to wait for the graph before giving up", **_range(0.1, 3600.0), **ro)),
-            ("wait_for_supervisor", False, ParameterDescriptor(description="lockstep: also wait for /supervisor/decisions of each sample before integrating (the supervisor is part of the step)", **ro)),
-            ("metrics_file", "", ParameterDescriptor(description="if set, write the run's metrics (JSON) here at the end", **ro)),
-        ]
-        for name, default, desc in decl:
-            self.declare_parameter(name, default, desc)
-        values = {name: self.get_parameter(name).value for name, _, _ in decl}
-        if values["mode"] not in ("lockstep", "realtime"):
-            raise StartupError(f"mode must be lockstep or realtime, got {values['mode']!r}")
-        return values
+        try:
+            return dataclasses.asdict(declare(self, SimParams))
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
 
     def _validate_parameters(self, params) -> SetParametersResult:
-        for prm in params:
-            if prm.name in ("command_timeout", "resend_interval"):
-                v = prm.value
-                if not isinstance(v, float) or not math.isfinite(v) or v <= 0:
-                    return SetParametersResult(successful=False, reason=f"{prm.name} must be a positive number of seconds")
-        return SetParametersResult(successful=True)
+        reason = refusal(self, SimParams, params)
+        return SetParametersResult(successful=reason is None, reason=reason or "")
 
     # -- start-up ---------------------------------------------------------
     def _check_other_simulators(self) -> None:

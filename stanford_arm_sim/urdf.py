@@ -63,7 +63,7 @@ def stanford_arm_urdf(joints: int = len(ARM_JOINTS), effort_limits=DEFAULT_EFFOR
             f'    {joint_origin}', '    <axis xyz="0 0 1"/>',
             f'    <limit lower="{link.lower:.17g}" upper="{link.upper:.17g}" '
             f'effort="{effort_limits[i - 1]:.17g}" velocity="{DEFAULT_VELOCITY_LIMITS[i - 1]:.17g}"/>',
-            f'    <dynamics damping="0" friction="0"/>',
+            '    <dynamics damping="0" friction="0"/>',
             '  </joint>',
             *_moving_link(moving, link),
             f'  <joint name="link_{i}_dh_offset" type="fixed">',
@@ -92,7 +92,6 @@ URDF_FILE = "urdf/stanford_arm.urdf"
 def main(argv=None) -> int:
     """``python -m stanford_arm_sim.urdf [--check] [--out FILE]``: write (or check) the shipped URDF."""
     import argparse
-    import sys
     from pathlib import Path
 
     ap = argparse.ArgumentParser(prog="python -m stanford_arm_sim.urdf", description=main.__doc__)

@@ -12,7 +12,7 @@ from nn_controllers import sliding
 from arm_runtime.engine import build_controllers, run_closed_loop
 from nn_controllers.params import build_config
 from nn_controllers.vsc import Vsc, VscConfig
-from stanford_arm_sim.scenario import load_scenario, parse_scenario
+from stanford_arm_sim.scenario import load_scenario
 
 T = 0.01
 JOINTS = ("joint_1", "joint_2", "joint_3")

@@ -262,7 +262,6 @@ class _Started:
                 self.started.set()
 
     def child(self, needle):
-        import os
 
         out = subprocess.run(["pgrep", "-P", str(self.proc.pid)], capture_output=True, text=True).stdout
         for pid in map(int, out.split()):

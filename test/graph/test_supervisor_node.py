@@ -325,9 +325,22 @@ def test_a_mode_switch_builds_its_unit_when_set_and_refuses_one_that_cannot_be_b
         builds.clear()
         node = sn.SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "mode:=rules"])
         assert node.set_parameters([Parameter("mode", value="classifier")])[0].successful
-        assert builds == ["rules", "classifier"], "built when set, before any sample"
+        # Checked on set (built, then dropped), built again when committed: before any sample.
+        assert builds == ["rules", "classifier", "classifier"], "built when set, before any sample"
+        assert node._next[0] == "classifier"
         assert node.set_parameters([Parameter("mode", value="rules")])[0].successful
-        assert builds == ["rules", "classifier"], "back to the unit in force: nothing to build"
+        assert builds == ["rules", "classifier", "classifier"], "back to the unit in force: nothing to build"
+        assert node._next is None
+        node.destroy_node()
+
+        # On-set only checks: a change another callback refuses leaves no switch behind (the
+        # unit used to be stored by the check itself, and then taken at the next sample).
+        node = sn.SupervisorNode(context=ctx, cli_args=["--ros-args", "-p", "mode:=rules"])
+        from rcl_interfaces.msg import SetParametersResult
+        # Run after the node's own check (rclpy calls the newest callback first).
+        node._on_set_parameters_callbacks.append(lambda ps: SetParametersResult(successful=False, reason="no"))
+        assert not node.set_parameters([Parameter("mode", value="classifier")])[0].successful
+        assert node._next is None and node.get_parameter("mode").value == "rules"
         node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)

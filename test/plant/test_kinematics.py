@@ -1,5 +1,4 @@
 """Closed-form kinematics (stanford_arm_sim.kinematics) against Pinocchio's forward kinematics."""
-import math
 
 import numpy as np
 import pytest
