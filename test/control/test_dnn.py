@@ -57,6 +57,7 @@ def test_the_parameter_file_gives_every_joint_its_table_4_1_delays():
         assert c.model.delays.as_tuple() == TABLE_4_1[i]
 
 
+@pytest.mark.slow
 def test_committed_weights_are_reproduced_byte_for_byte_by_arm_train_dnn(capsys):
     assert train_dnn.main(["--check", "--quiet"]) == 0, capsys.readouterr().err
 
@@ -70,6 +71,7 @@ def test_check_flags_a_file_that_differs(tmp_path, capsys):
     assert "differs" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_training_is_deterministic_and_lowers_the_prediction_error():
     data = train_dnn.collect()
     config = train_dnn.config_from(passes=2, static_passes=2)

@@ -52,6 +52,7 @@ def test_forgetting_tracks_a_parameter_step(rng):
     assert np.abs(remembering.theta - after).max() > 0.1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("phi", [np.zeros(3), np.array([1.0, 0.0, 0.0])], ids=["none", "one direction"])
 def test_the_gain_stays_bounded_when_excitation_vanishes(phi):
     """(3.18) alone gives F/lambda^k in the unexcited directions: overflow after ~35 000 samples."""

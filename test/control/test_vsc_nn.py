@@ -75,6 +75,7 @@ def test_bad_weight_file_is_refused_clearly(tmp_path):
         load_networks(tmp_path / "missing.json")
 
 
+@pytest.mark.slow
 def test_training_is_byte_for_byte_deterministic_and_check_detects_a_change(tmp_path, capsys):
     out, out_ab = tmp_path / "w.json", tmp_path / "ab.json"
     args = ["--epochs", "1", "--passes", "1", "--id-passes", "1", "--out", str(out), "--out-ab", str(out_ab)]

@@ -135,11 +135,13 @@ def test_committed_provenance_is_the_default_command():
         assert set(a["per_joint"]) == set(JOINTS) and 0 <= a["overall"]["agreement"] <= 1
 
 
+@pytest.mark.slow
 def test_committed_file_is_reproduced_by_the_documented_command(capsys):
     # The full default regeneration (data set from the rule base, RLS training): a few seconds.
     assert tc.main(["--check", "--quiet"]) == 0, capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_training_is_byte_for_byte_deterministic_and_check_detects_a_change(tmp_path, capsys):
     out = tmp_path / "c.json"
     assert tc.main(["--epochs", "1", "--out", str(out), "--quiet"]) == 0
@@ -156,6 +158,7 @@ def test_training_is_byte_for_byte_deterministic_and_check_detects_a_change(tmp_
 
 
 # -- agreement --------------------------------------------------------------------------
+@pytest.mark.slow
 def test_agreement_on_a_small_data_set_is_above_chance():
     parts = [tc.collect("step"), tc.collect("unknown_load")]
     X, Y = tc.stack(parts)

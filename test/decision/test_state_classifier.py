@@ -35,6 +35,7 @@ def test_features_are_the_rule_state():
     assert x[2] == pytest.approx(cfg.m2 / cfg.m2)                                     # Rule 2's window open
 
 
+@pytest.mark.slow
 def test_nets_on_the_rule_state_copy_the_rule_base():
     data = []
     for name in ("step", "power_failure"):

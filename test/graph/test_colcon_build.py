@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow   # builds the package with colcon (`make test-fast` leaves it out)
+
 PACKAGE = "nn_arm_control"
 REPO = Path(__file__).resolve().parents[2]
 # Every console script of setup.py must be an executable `ros2 run` finds.

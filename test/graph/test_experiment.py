@@ -16,6 +16,8 @@ from arm_graph.run_io import JOINT_FIELDS, read_run_csv, run_columns
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
+pytestmark = pytest.mark.slow   # runs arm_experiment end to end (`make test-fast` leaves it out)
+
 SCENARIOS = ("step", "power_failure")
 CONTROLLERS = ("pid", "computed_torque")
 RUN_FILES = ("run.csv", "metrics.json", "plot.png")

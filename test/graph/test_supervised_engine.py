@@ -151,6 +151,7 @@ def test_rules_beat_both_fixed_controls_on_composite_with_the_applied_estimator_
     assert rms(switched, 40) < min(rms(f, 40) for f in fixed)   # after the initial offset (0.4 s)
 
 
+@pytest.mark.slow
 def test_arm_experiment_with_a_supervisor_writes_variants_and_decisions(tmp_path, capsys):
     assert main(["--scenario", "composite", "--controller", "mrac2", "--supervisor", "rules", "--out", str(tmp_path),
                  "--duration", "0.6", "--drop-late-events", "--quiet"]) == 0

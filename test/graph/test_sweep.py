@@ -17,6 +17,8 @@ import yaml
 from arm_graph.sweep import main
 from arm_graph.sweep_spec import SpecError, derived_seed, load_spec, parse_spec
 
+pytestmark = pytest.mark.slow   # starts dask workers and runs sweeps (`make test-fast` leaves it out)
+
 ARM_SWEEP = str(Path(sys.executable).with_name("arm_sweep"))
 
 # 2 forgetting factors x 2 payloads x 2 repeats with sensor noise: 8 short runs.

@@ -7,6 +7,8 @@ from rule_supervisor.rules import RuleConfig
 from arm_runtime.train_classifier import HELD_OUT
 from stanford_arm_sim import scenario as scenario_module
 
+pytestmark = pytest.mark.slow   # runs the threshold procedure (`make test-fast` leaves it out)
+
 
 @pytest.fixture
 def training_only(monkeypatch):

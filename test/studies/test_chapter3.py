@@ -10,6 +10,8 @@ from arm_studies.chapter3 import (CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTL
                                      claim_d, event_time, index, main, table_markdown, verdict, zoom_interval)
 from stanford_arm_sim.scenario import load_scenario
 
+pytestmark = pytest.mark.slow   # regenerates Chapter 3 runs (`make test-fast` leaves it out)
+
 SCENARIOS = ("step", "power_failure")
 CONTROLLERS = ("computed_torque", "mrac1", "mrac2")
 DURATION = "1.0"  # long enough for the step (0.4 s) and the power failure (0.8 s)

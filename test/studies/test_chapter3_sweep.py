@@ -9,6 +9,8 @@ from arm_studies import chapter3
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
+pytestmark = pytest.mark.slow   # runs Chapter 3 probes through the sweep runner (`make test-fast` leaves it out)
+
 METRICS = Path(__file__).resolve().parents[2] / "docs" / "chapter3" / "metrics.json"
 SCENARIOS = ("step", "unknown_load")
 PROBES = {p.key: p for p in chapter3.PROBES}

@@ -12,6 +12,8 @@ from arm_studies.chapter4 import (CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTL
                                   claim_42, claim_43, claim_44a, claim_44b, claim_45, main, relative_changes,
                                   settled_pass, verdict)
 
+pytestmark = pytest.mark.slow   # regenerates the Chapter 4 examples (`make test-fast` leaves it out)
+
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED_OUT = ROOT / "docs" / "chapter4"
 COMMITTED_REPORT = ROOT / "docs" / "chapter4_report.md"

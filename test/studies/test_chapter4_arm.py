@@ -7,6 +7,8 @@ import pytest
 
 from arm_studies import chapter4_arm as ch4
 
+pytestmark = pytest.mark.slow   # regenerates the Sec. 4.5 arm study (`make test-fast` leaves it out)
+
 
 def metrics(e0=0.05, rms=0.0005, mx=0.004, sat=0, status="finished"):
     return {"initial_ee_error": e0, "rms_ee_after": rms, "max_ee_after": mx, "saturated_samples_after": sat,

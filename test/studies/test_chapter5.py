@@ -9,6 +9,8 @@ import pytest
 
 from arm_studies import chapter5 as ch5
 
+pytestmark = pytest.mark.slow   # regenerates Chapter 5 figures (`make test-fast` leaves it out)
+
 ROOT = Path(__file__).resolve().parents[2]
 METRICS = ROOT / "docs" / "chapter5" / "metrics.json"
 REPORT = ROOT / "docs" / "chapter5_report.md"

@@ -1,7 +1,10 @@
 """The Sec. 3.3 mapping demonstration (arm_studies.mapping), on a tiny budget."""
+import pytest
+
 from arm_studies import mapping as mapping_demo
 
 
+@pytest.mark.slow
 def test_mapping_demo_smoke(tmp_path):
     summary = mapping_demo.run(tmp_path, samples=12, epochs=2, inits=1, jobs=1, quiet=True)
     assert {p.name for p in tmp_path.iterdir()} == {"mapping_sine_product.png", "mapping_gaussian_bump.png",
