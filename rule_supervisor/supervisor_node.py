@@ -243,7 +243,7 @@ class SupervisorNode(Node):
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, status_values(slot[f"ctrl:{j}"])) for j in self.joints}
         if not self.started:
-            self.variants = {j: int(diags[j].get("variant", 0)) for j in self.joints}
+            self.variants = {j: diags[j].variant for j in self.joints}
             self.started = True
         if self._next is not None:
             (self.mode, self.unit), self._next = self._next, None
