@@ -163,3 +163,33 @@ def test_vsc_refuses_out_of_range_gains_and_slopes_over_the_service():
         assert ctrl.alive()
         assert ctrl.stop() == 0
         assert "Traceback" not in ctrl.output
+
+
+def test_a_change_is_validated_once_on_set_and_only_assembled_after(monkeypatch):
+    """The same config used to be validated three times: on set, again when queued, and in
+    Mrac.reconfigure. Now once, on set; what is queued and applied is that accepted config."""
+    import rclpy
+    from rclpy.parameter import Parameter as RclpyParameter
+
+    from nn_controllers.controller_node import JointControllerNode
+    from nn_controllers.mrac import MracConfig
+
+    checks = []
+    real = MracConfig.validate
+    monkeypatch.setattr(MracConfig, "validate", lambda self: checks.append(self.variant) or real(self))
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    try:
+        node = JointControllerNode("joint_1_controller", context=ctx, cli_args=[
+            "--ros-args", "-p", "joint:=joint_1", "-p", "controller:=mrac2"])
+        checks.clear()
+        assert node.set_parameters([RclpyParameter("variant", value=3)])[0].successful
+        assert checks == [3], "validated on set, not again when queued"
+        assert [cfg.variant for _, cfg in node.scheduled] == [3]
+        node._apply_scheduled(0)
+        assert checks == [3] and node.law.config.variant == 3, "nor when the law takes it"
+        assert not node.set_parameters([RclpyParameter("variant", value=7)])[0].successful
+        assert node.scheduled == [] and node.law.config.variant == 3
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
