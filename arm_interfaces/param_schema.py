@@ -85,6 +85,8 @@ def range_text(spec: ParamSpec) -> str:
         return " \\| ".join(map(str, spec.choices))
     if spec.low is None and spec.high is None:
         return ""
+    if isinstance(spec.default, int) and not isinstance(spec.default, bool):
+        return f"[{int(spec.low)}, {int(spec.high)}]"
     return f"[{spec.low:g}, {spec.high:g}]"
 
 
