@@ -29,6 +29,8 @@ NODES = (
      "nn_controllers.controller_node:ControllerNodeParams",
      "one control law: rebuilds each sample's observation, publishes the effort on `/joint_commands` and "
      "the law's diagnostics on `/<node>/status`; then the law's own parameters (below)"),
+    (topics.RECORDER_NODE, "bag_recorder", "arm_graph.recorder_node:RecorderParams",
+     "records the graph's topics into an MCAP bag (rosbag2's layout) from before the run starts"),
     (topics.SUPERVISOR_NODE, "supervisor", "rule_supervisor.supervisor_node:SupervisorParams",
      "picks each joint's MRAC variant every sample and sets it through the controllers' parameter "
      "services; its decisions go out on `/supervisor/decisions`"),

@@ -27,14 +27,15 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from arm_interfaces.node_params import declare
 from arm_interfaces.node_runtime import StartupError, run
+from arm_interfaces.param_schema import param
 from .bag import BagError, BagExistsError, BagWriter, OfferedQos, TopicSpec
 from arm_interfaces.ros_qos import message_class, qos_profile
 from arm_interfaces.topics import DATA_QOS, GRAPH_TOPICS, RECORDER_NODE
@@ -70,9 +71,22 @@ def request_matching(offers: list[QoSProfile]) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-def _descriptor(description: str) -> ParameterDescriptor:
-    # Read only: the recording is set up once, at start.
-    return ParameterDescriptor(description=description, read_only=True)
+@dataclass(frozen=True)
+class RecorderParams:
+    """The ``bag_recorder`` node's parameters; read only: the recording is set up once, at start."""
+
+    output: str = param("", "bag folder to create (required)", read_only=True)
+    topics: tuple[str, ...] = param((), "topics to record; empty records every topic", read_only=True)
+    overwrite: bool = param(False, "replace an existing output folder, if it is a bag this recorder wrote",
+                            read_only=True)
+    custom_data: tuple[str, ...] = param((), "KEY=VALUE pairs stored in metadata.yaml's custom_data", read_only=True)
+
+    def validate(self) -> None:
+        if not self.output:
+            raise ValueError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
+        bad = [c for c in self.custom_data if "=" not in c or not c.split("=", 1)[0]]
+        if bad:
+            raise ValueError(f"custom_data entries must be KEY=VALUE, got {bad[0]!r}")
 
 
 class BagRecorder(Node):
@@ -80,20 +94,12 @@ class BagRecorder(Node):
 
     def __init__(self, **kwargs):
         super().__init__(RECORDER_NODE, **kwargs)
-        output = self.declare_parameter("output", Parameter.Type.STRING, _descriptor(
-            "bag folder to create (required)")).value
-        topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, _descriptor(
-            "topics to record; empty records every topic")).value
-        overwrite = self.declare_parameter("overwrite", False, _descriptor(
-            "replace an existing output folder, if it is a bag this recorder wrote")).value
-        custom = self.declare_parameter("custom_data", Parameter.Type.STRING_ARRAY, _descriptor(
-            "KEY=VALUE pairs stored in metadata.yaml's custom_data")).value or []
-        if not output:
-            raise StartupError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
-        bad = [c for c in custom if "=" not in c or not c.split("=", 1)[0]]
-        if bad:
-            raise StartupError(f"custom_data entries must be KEY=VALUE, got {bad[0]!r}")
-        custom_data = dict(c.split("=", 1) for c in custom)
+        try:
+            p = declare(self, RecorderParams)
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        output, topics, overwrite = p.output, p.topics, p.overwrite
+        custom_data = dict(c.split("=", 1) for c in p.custom_data)
         self._only = frozenset(topics or ())
         self._types: dict[str, str] = {}  # subscribed topic -> type
         self._skipped: set[str] = set()  # topics reported unrecordable once

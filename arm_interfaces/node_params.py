@@ -9,6 +9,8 @@ either: a node commits an accepted change in its post-set callback (ros2/demos).
 from __future__ import annotations
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
 
 from .param_schema import build_config, schema
 
@@ -30,11 +32,20 @@ def descriptor(spec) -> ParameterDescriptor:
 def declare(node, config_type):
     """Declare ``config_type``'s parameters on ``node``; the config of their values (from the
     command line or a parameter file), ValueError with the reason if one is not acceptable."""
-    specs = schema(config_type)
-    for spec in specs:
-        default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
-        node.declare_parameter(spec.name, default, descriptor(spec))
-    return build_config(config_type, {s.name: node.get_parameter(s.name).value for s in specs})
+    # An empty list parameter that nobody set has no value in rclpy (get_parameter would raise):
+    # it is its empty default.
+    values = {s.name: node.declare_parameter(s.name, _declared(s), descriptor(s)).value for s in schema(config_type)}
+    return build_config(config_type, {n: () if v is None else v for n, v in values.items()})
+
+
+def _declared(spec):
+    """What to declare: the default (a list for a tuple), or the array type of an empty default
+    (rclpy would take an empty list for a byte array)."""
+    if spec.default == ():
+        item = spec.item_default()
+        return (Parameter.Type.STRING_ARRAY if isinstance(item, str) else Parameter.Type.INTEGER_ARRAY
+                if isinstance(item, int) else Parameter.Type.DOUBLE_ARRAY)
+    return list(spec.default) if isinstance(spec.default, tuple) else spec.default
 
 
 def refusal(node, config_type, params) -> str | None:
@@ -44,10 +55,19 @@ def refusal(node, config_type, params) -> str | None:
     changed = {p.name: p.value for p in params if p.name in names}
     if not changed:
         return None
-    values = {n: node.get_parameter(n).value for n in names}
+    values = {n: _value(node, n) for n in names}
     values.update(changed)
+    values = {n: () if v is None else v for n, v in values.items()}
     try:
         build_config(config_type, values)
     except ValueError as exc:
         return str(exc)
     return None
+
+
+def _value(node, name: str):
+    """The parameter's value; None for a list parameter that was declared without one."""
+    try:
+        return node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return None

@@ -8,7 +8,8 @@ in-process engine builds the same config from the same YAML parameter file, and
 ``docs/nodes.md`` lists it (``python -m arm_graph.nodes_doc``).
 
 A list parameter has a tuple default (a dataclass default must be immutable); its elements
-are numbers (each within the range) or strings (each among the choices).
+are numbers (each within the range) or strings (each among the choices); an empty default
+takes its element type from the annotation (``tuple[str, ...]``).
 """
 from __future__ import annotations
 
@@ -27,6 +28,13 @@ class ParamSpec:
     high: float | None = None
     read_only: bool = False
     choices: tuple | None = None
+    annotation: str = ""       # the field's type as written, e.g. "tuple[str, ...]"
+
+    def item_default(self):
+        """A list parameter's element type, as a value: its first default, else from the annotation."""
+        if self.default:
+            return self.default[0]
+        return "" if "str" in self.annotation else 0 if "int" in self.annotation else 0.0
 
     def check(self, value) -> str | None:
         """Why ``value`` is not acceptable, or None."""
@@ -34,7 +42,7 @@ class ParamSpec:
         if isinstance(d, tuple):
             if not isinstance(value, (list, tuple)):
                 return f"{self.name} must be a list, got {value!r}"
-            item = ParamSpec(f"{self.name}[]", d[0] if d else 0.0, "", self.low, self.high, choices=self.choices)
+            item = ParamSpec(f"{self.name}[]", self.item_default(), "", self.low, self.high, choices=self.choices)
             for x in value:
                 reason = item.check(float(x) if isinstance(item.default, float) and isinstance(x, int)
                                     and not isinstance(x, bool) else x)
@@ -75,7 +83,7 @@ def schema(config_type) -> tuple[ParamSpec, ...]:
     for f in dataclasses.fields(config_type):
         meta = f.metadata.get("param")
         if meta is not None:
-            out.append(ParamSpec(name=f.name, default=f.default, **meta))
+            out.append(ParamSpec(name=f.name, default=f.default, annotation=str(f.type), **meta))
     return tuple(out)
 
 

@@ -53,5 +53,4 @@ def test_one_qos_translation_and_one_message_class_lookup(pattern, home):
 
 
 def test_nodes_declare_their_parameters_from_a_schema():
-    # The recorder's are declared by hand still (required, typed without a default).
-    assert where(r"\.declare_parameter\(") == {"arm_interfaces/node_params.py", "arm_graph/recorder_node.py"}
+    assert where(r"\.declare_parameter\(") == {"arm_interfaces/node_params.py"}
