@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 export NPY_DISABLE_CPU_FEATURES = X86_V4 AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR
 export OPENBLAS_CORETYPE = Haswell
 
-.PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean mapping reports reports-check
+.PHONY: venv demo test stress bench experiment chapter3 chapter4 chapter5 classifier composite dnn-weights chapter4-arm vsc_nn clean mapping reports reports-check test-fast
 
 venv: $(STAMP)
 
@@ -31,7 +31,13 @@ demo: $(STAMP)
 # is missing and we are root (CI); without it that test fails.
 test: $(STAMP)
 	@if ! command -v chromium >/dev/null && [ "$$(id -u)" = 0 ]; then apt-get update && apt-get install -y chromium; fi
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest
+
+# The tests marked neither `ros` (DDS) nor `slow`: under a minute on 2 cores.
+test-fast: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q -m "not ros and not slow"
 
 # The DDS tests (marker `ros`) STRESS_N times (default 5) with every core busy;
 # a table of passes and failures per test. STRESS_ARGS selects other tests.

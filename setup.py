@@ -15,6 +15,7 @@ setup(
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml", "config/*.json"],
         "rule_supervisor": ["config/*.yaml", "config/*.json"],
+        "arm_graph": ["nodes_doc_notes/*.md"],
         "arm_studies.chapter4_arm": ["*.j2", "*.md"],
         "arm_studies.composite": ["*.j2", "*.md"],
         "arm_studies.mapping": ["*.j2", "*.md"],

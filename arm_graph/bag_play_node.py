@@ -19,13 +19,12 @@ exit code 2 (a recording that did not finish: run ``arm_bag_repair`` on it).
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 from pathlib import Path
 
 from .bag import BagError, check_not_live
-from .playback import Playback, PlayQos, load_playback
+from .playback import Playback, load_playback
 
 PROG = "arm_bag_play"
 # Longest sleep between checks of the stop flag and progress updates.
@@ -38,36 +37,18 @@ SETTLE_S = 0.5
 WAIT_ALL_TIMEOUT_S = 10.0
 
 
-def _qos_profile(q: PlayQos):
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=q.depth,
-        reliability=ReliabilityPolicy.RELIABLE if q.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if q.durability == "transient_local"
-        else DurabilityPolicy.VOLATILE)
-
-
 def _folder(bag: str) -> Path:
     return Path(bag) if Path(bag).is_dir() else Path(bag).parent
-
-
-def _message_class(type_name: str):
-    """The Python class of ``pkg/msg/Type``; ImportError when it is not installed here."""
-    parts = type_name.split("/")
-    package, kind, name = parts if len(parts) == 3 else (parts[0], "msg", parts[-1])
-    try:
-        return getattr(importlib.import_module(f"{package}.{kind}"), name)
-    except (ImportError, AttributeError, ValueError) as e:
-        raise ImportError(f"no Python module for {type_name} here ({type(e).__name__}: {e})") from None
 
 
 def drop_unpublishable(play: Playback) -> None:
     """Leave out the topics whose type has no Python module here (rclpy publishes only the
     types it can import), saying which in ``play.skipped``."""
+    from arm_interfaces.ros_qos import message_class
+
     for topic in list(play.topics.values()):
         try:
-            _message_class(topic.type)
+            message_class(topic.type)
         except ImportError as e:
             play.drop(topic.name, str(e))
 
@@ -101,14 +82,15 @@ class Player:
     def __init__(self, node, play: Playback):
         from rosgraph_msgs.msg import Clock
 
+        from arm_interfaces.ros_qos import message_class, qos_profile
+
         self.node, self.play = node, play
         self.publishers = {}
         for topic in play.topics.values():
             self.publishers[topic.name] = node.create_publisher(
-                _message_class(topic.type), topic.name, _qos_profile(topic.qos))
+                message_class(topic.type), topic.name, qos_profile(topic.qos))
         self._clock_pub = None
         if play.synthesized_clock:
-            from arm_interfaces.ros_qos import qos_profile
             from arm_interfaces.topics import CLOCK, DATA_QOS
 
             self._clock_pub = node.create_publisher(Clock, CLOCK, qos_profile(DATA_QOS))

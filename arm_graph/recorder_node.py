@@ -39,23 +39,23 @@ file is synced about once a second, so a SIGKILL loses at most the last second
 """
 from __future__ import annotations
 
-import importlib
 import sys
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
+from arm_interfaces.node_params import declare
 from arm_interfaces.node_runtime import StartupError, run
+from arm_interfaces.param_schema import param
 from .bag import BagError, BagExistsError, BagWriteError, BagWriter, OfferedQos, TopicSpec, message_definition
 from .sim_time import RECEIVE_TIME, SIM_TIME, TIME_BASIS_KEY, SimLogTime, starts_with_header
-from arm_interfaces.ros_qos import qos_profile
+from arm_interfaces.ros_qos import message_class, qos_profile
 from arm_interfaces.topics import ARM_STATUS, DATA_QOS, GRAPH_TOPICS, RECORDER_NODE, SIM_NODE
 
 GRAPH_POLL_S = 0.2
@@ -90,15 +90,25 @@ def request_matching(offers: list[QoSProfile]) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-def message_class(type_name: str) -> type:
-    """The Python class of ``pkg/msg/Type``, needed to create a subscription to it."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+@dataclass(frozen=True)
+class RecorderParams:
+    """The ``bag_recorder`` node's parameters; read only: the recording is set up once, at start."""
 
+    output: str = param("", "bag folder to create (required)", read_only=True)
+    topics: tuple[str, ...] = param((), "topics to record; empty records every topic", read_only=True)
+    overwrite: bool = param(False, "replace an existing output folder, if it is a bag this recorder wrote",
+                            read_only=True)
+    custom_data: tuple[str, ...] = param((), "KEY=VALUE pairs stored in metadata.yaml's custom_data", read_only=True)
+    log_sim_time: bool = param(False, "log messages at their simulated time (/clock, header stamps), not at "
+                               "wall-clock receipt", read_only=True)
+    compression: str = param("none", "MCAP chunk compression: none or zstd", read_only=True, choices=("none", "zstd"))
 
-def _descriptor(description: str) -> ParameterDescriptor:
-    # Read only: the recording is set up once, at start.
-    return ParameterDescriptor(description=description, read_only=True)
+    def validate(self) -> None:
+        if not self.output:
+            raise ValueError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
+        bad = [c for c in self.custom_data if "=" not in c or not c.split("=", 1)[0]]
+        if bad:
+            raise ValueError(f"custom_data entries must be KEY=VALUE, got {bad[0]!r}")
 
 
 class BagRecorder(Node):
@@ -106,26 +116,14 @@ class BagRecorder(Node):
 
     def __init__(self, **kwargs):
         super().__init__(RECORDER_NODE, **kwargs)
-        output = self.declare_parameter("output", Parameter.Type.STRING, _descriptor(
-            "bag folder to create (required)")).value
-        topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, _descriptor(
-            "topics to record; empty records every topic")).value
-        overwrite = self.declare_parameter("overwrite", False, _descriptor(
-            "replace an existing output folder, if it is a bag this recorder wrote")).value
-        custom = self.declare_parameter("custom_data", Parameter.Type.STRING_ARRAY, _descriptor(
-            "KEY=VALUE pairs stored in metadata.yaml's custom_data")).value or []
-        sim_time = self.declare_parameter("log_sim_time", False, _descriptor(
-            "log messages at their simulated time (/clock, header stamps), not at wall-clock receipt")).value
-        compression = self.declare_parameter("compression", "none", _descriptor(
-            "MCAP chunk compression: none or zstd")).value
-        if not output:
-            raise StartupError("parameter 'output' is required: --ros-args -p output:=<bag folder>")
-        bad = [c for c in custom if "=" not in c or not c.split("=", 1)[0]]
-        if bad:
-            raise StartupError(f"custom_data entries must be KEY=VALUE, got {bad[0]!r}")
-        custom_data = dict(c.split("=", 1) for c in custom)
-        custom_data[TIME_BASIS_KEY] = SIM_TIME if sim_time else RECEIVE_TIME
-        self._sim_time = SimLogTime() if sim_time else None
+        try:
+            p = declare(self, RecorderParams)
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        output, topics, overwrite, compression = p.output, p.topics, p.overwrite, p.compression
+        custom_data = dict(c.split("=", 1) for c in p.custom_data)
+        custom_data[TIME_BASIS_KEY] = SIM_TIME if p.log_sim_time else RECEIVE_TIME
+        self._sim_time = SimLogTime() if p.log_sim_time else None
         self._stamped: dict[str, bool] = {}  # topic -> its type starts with a std_msgs/Header
         self._only = frozenset(topics or ())
         self._types: dict[str, str] = {}  # subscribed topic -> type

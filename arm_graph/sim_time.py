@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from arm_interfaces.topics import CLOCK
 # The player's readers of a CDR message's leading Header stamp and of a definition's first field.
-from .playback import _has_header as starts_with_header, header_stamp_ns
+from .playback import _has_header as starts_with_header, header_stamp_ns  # noqa: F401 (starts_with_header: re-exported for the recorder)
 
 # How far a header stamp may run ahead of the last /clock and still be taken as simulated time.
 MAX_LEAD_NS = 1_000_000_000

@@ -57,7 +57,7 @@ from stanford_arm_sim.dh import joint_names
 
 from .experiment import build_supervisor, run_label, run_metrics
 from .run_io import write_run_csv
-from .sweep_spec import RunSpec, SpecError, Sweep, load_spec
+from .sweep_spec import RunSpec, Sweep, load_spec
 from arm_interfaces.yaml_io import load_json_text
 
 PROG = "arm_sweep"

@@ -22,7 +22,6 @@ PAGES = [ROOT / "README.md", *DOCS]
 # Pages another branch writes (docs/nodes.md: every node's parameters, generated from their
 # schemas). Linked already; a link to one is not checked while it is missing, and the test
 # below fails as soon as it lands, so that it leaves this set and gets checked like the rest.
-AWAITED = {ROOT / "docs" / "nodes.md"}
 
 
 def _prose(text: str) -> str:
@@ -94,12 +93,7 @@ def test_every_page_the_readme_links_exists():
             "docs/performance.md", "docs/developing.md", "CITATION.cff"} <= {t.split("#")[0] for t in pages}
     for target in pages:
         path = ROOT / target.split("#")[0]
-        assert path.exists() or path in AWAITED, f"README links {target}, which does not exist"
-
-
-def test_awaited_pages_are_still_missing():
-    for page in AWAITED:
-        assert not page.exists(), f"{page.relative_to(ROOT)} is there now: take it out of AWAITED"
+        assert path.exists(), f"README links {target}, which does not exist"
 
 
 def test_every_relative_link_resolves():
@@ -111,8 +105,6 @@ def test_every_relative_link_resolves():
             file, _, anchor = target.partition("#")
             path = (page.parent / file).resolve() if file else page
             name = f"{page.relative_to(ROOT)}: {target}"
-            if path in AWAITED:
-                continue
             if not path.exists():
                 broken.append(f"{name} (no such file)")
             elif anchor and (path.suffix != ".md" or anchor not in _anchors(path)):

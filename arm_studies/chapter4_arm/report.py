@@ -2,7 +2,6 @@
 explanations in ``why_it_differs.md`` and ``why_lms_fails.md`` beside it)."""
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path

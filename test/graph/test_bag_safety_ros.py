@@ -4,7 +4,6 @@ counts), a full disk stops it with one line and a repairable bag, and the player
 one line each, the channels it cannot publish."""
 from __future__ import annotations
 
-import os
 import shutil
 import signal
 import subprocess
@@ -109,7 +108,7 @@ def test_a_live_recording_survives_every_tool_pointed_at_it(tmp_path):
     assert not (tmp_path / "fox").exists() and not (tmp_path / "report").exists()
 
 
-def test_the_recorder_on_a_full_disk_says_so_and_leaves_a_repairable_bag(small_disk, tmp_path):
+def test_the_recorder_on_a_full_disk_says_so_and_leaves_a_repairable_bag(small_disk, tmp_path):  # noqa: F811 (the fixture)
     domain = fresh_domain()
     env = ros_env(domain)
     folder = small_disk / "run"

@@ -17,7 +17,7 @@ from arm_graph.run_checks import check_run
 from arm_graph.sweep import execute
 from arm_graph.sweep_spec import MAX_RUNS, parse_spec
 from arm_runtime.engine import build_controllers, run_closed_loop
-from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 
 SECTIONS = ["/**", "/*", "**", "joint_1_controller", "/joint_2_controller", "/**/joint_3_controller",
             "joint_*_controller", "ns/joint_1_controller", "arm_sim", "a-b", "", "/", "//x"]
@@ -55,7 +55,7 @@ def test_a_parameter_file_runs_or_is_refused_with_one_line(tmp_path, text):
     except ValueError as exc:
         assert str(path) in str(exc), exc   # names the file
         return
-    controllers = build_controllers("pid", joint_names(3), 0.01, path)
+    controllers = build_controllers("pid", ARM_JOINTS, 0.01, path)
     log = run_closed_loop(plan.scenarios[0], controllers, plan.plant)
     assert log.status == "finished"
 
