@@ -11,7 +11,7 @@
 # * acc_floor, s_floor: 0.1 x the median peak |y''_d| of the motions and the median
 #   |s| of the control-2 runs after the learning signal; m_load = m_2, m_param = m_3, settle = 2 m_1.
 # * The parameter-discontinuity rule: thresholds 1.5 x the largest values of the fixed-control runs
-#   without events (joint_1 eps_max 0.363873, b0_jump 2.329556, a1_jump 0.526093; joint_2 eps_max 0.018283, b0_jump 0.029911, a1_jump 0.009159; joint_3 eps_max 0.199712, b0_jump 1.194706, a1_jump 0.327757);
+#   without events (joint_1 eps_max 0.363868, b0_jump 2.329712, a1_jump 0.526094; joint_2 eps_max 0.018283, b0_jump 0.029911, a1_jump 0.009159; joint_3 eps_max 0.200181, b0_jump 1.194705, a1_jump 0.327768);
 #   OFF (written as 0): summed RMS end-effector error of the rule base over the training scenarios
 #   with it 3.783 mm, without it 3.780 mm.
 supervisor:
