@@ -35,12 +35,12 @@ def sample_messages(k: int = 100) -> dict:
     """topic label -> message, as the graph fills them at sample ``k`` of composite under mrac2."""
     from arm_interfaces.messages import encode_sample, joint_state, status_msg
     from arm_runtime.engine import build_controllers
-    from stanford_arm_sim.dh import joint_names
+    from stanford_arm_sim.dh import ARM_JOINTS
     from stanford_arm_sim.plant import ArmSimulation, PlantConfig
     from stanford_arm_sim.scenario import load_scenario
 
     config = PlantConfig()
-    names = joint_names(3)
+    names = list(ARM_JOINTS)
     sim = ArmSimulation(load_scenario("composite"), config)
     controllers = build_controllers("mrac2", names, config.control_period)
     obs = sim.observe()
@@ -63,7 +63,7 @@ def sample_messages(k: int = 100) -> dict:
         counters[f"limit_hits.{n}"] = 0
     js, ref, status, clock = encode_sample(names, obs, period_ns, counters)
     t_ns = obs.k * period_ns
-    values = {key: (float(v) if isinstance(v, (float, np.floating)) else v) for key, v in out.diagnostics.items()}
+    values = out.diagnostics.encode()   # as the controller node fills its status
     values["command"] = float(out.effort[0])
     return {"/clock (rosgraph_msgs/Clock)": clock,
             "/reference (trajectory_msgs/JointTrajectory, 2 points)": ref,

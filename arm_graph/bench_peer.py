@@ -2,8 +2,8 @@
 
 MuJoCo reads ``urdf/stanford_arm.urdf`` through ``mujoco.MjModel.from_xml_path``
 from a patched copy in a temporary folder: a ``<mujoco><compiler .../></mujoco>``
-tag keeps the fixed DH-offset links as bodies of their own (``fusestatic="false"``
-would be equivalent; the default fusion only merges inertia) and drops the visual
+tag keeps the fixed DH-offset links as bodies of their own (``fusestatic="false"``),
+keeps the inertias as written (``balanceinertia="false"``) and drops the visual
 cylinders (``discardvisual``), so the model has the URDF's inertia and no geometry.
 The rest is set to the plant's dynamics (2.14): the motor inertias J_m as
 ``dof_armature`` (as :class:`stanford_arm_sim.arm.StanfordArm` does), the
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-URDF = Path(__file__).resolve().parent.parent / "urdf" / "stanford_arm.urdf"
+ROOT = Path(__file__).resolve().parent.parent
 MUJOCO_TAG = '<mujoco><compiler discardvisual="true" balanceinertia="false" fusestatic="false"/></mujoco>'
 
 
@@ -34,15 +34,17 @@ def mujoco_model(integration_step: float = 0.0025):
     import mujoco
 
     from stanford_arm_sim.dh import GRAVITY, STANFORD_DH
+    from stanford_arm_sim.urdf import URDF_FILE
 
-    text = URDF.read_text()
+    urdf = ROOT / URDF_FILE
+    text = urdf.read_text()
     text = re.sub(r"(<robot[^>]*>)", r"\1\n  " + MUJOCO_TAG, text, count=1)
     with tempfile.TemporaryDirectory(prefix="arm_mujoco_") as tmp:
         path = Path(tmp) / "stanford_arm.urdf"
         path.write_text(text)
         m = mujoco.MjModel.from_xml_path(str(path))
     if m.nv != 3:
-        raise RuntimeError(f"MuJoCo read {m.nv} degrees of freedom from {URDF.name}, expected 3")
+        raise RuntimeError(f"MuJoCo read {m.nv} degrees of freedom from {urdf.name}, expected 3")
     m.dof_armature[:] = [link.motor_inertia for link in STANFORD_DH[:3]]
     m.dof_damping[:] = 0.0
     m.dof_frictionloss[:] = 0.0

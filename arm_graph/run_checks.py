@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from arm_runtime.engine import ParameterChange, build_controllers, check_supervisable
-from arm_runtime.engine import CENTRAL_NODE, controller_node_name
+from arm_interfaces.topics import controller_node_name
 from arm_interfaces.param_file import read_params_file, section_pattern
 from nn_controllers.params import build_config
 from nn_controllers.registry import controller_names, controller_type
@@ -104,7 +104,7 @@ def check_params_file(params_file) -> None:
     if not Path(params_file).is_file():
         raise ValueError(f"parameter file {params_file} not found")
     data = read_params_file(params_file)
-    nodes = ["/" + controller_node_name("", j) for j in joint_names(6)] + ["/" + CENTRAL_NODE]
+    nodes = ["/" + controller_node_name(j) for j in joint_names(6)] + ["/" + controller_node_name(None)]
     for key in data:
         # The file goes to the controller nodes only: a section none of them matches would
         # be read by nobody, so what it sets would silently not happen.

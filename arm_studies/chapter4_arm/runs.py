@@ -19,7 +19,7 @@ from arm_interfaces.yaml_io import load_json_text
 from arm_runtime import train_dnn
 from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.arm import DEFAULT_EFFORT_LIMITS
-from stanford_arm_sim.dh import joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
@@ -27,7 +27,7 @@ from .claims import CRITERION, verdict
 from .figures import plot_joints
 from .readings import LEDGER
 
-JOINTS = joint_names(3)
+JOINTS = ARM_JOINTS
 
 
 class _Recording:

@@ -3,7 +3,6 @@ loop the ROS graph runs) under each fixed control, the rule base, the classifier
 rule-switched run under the alternative readings; the agreement of the classifier with the rule base."""
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 
@@ -15,7 +14,7 @@ from arm_runtime.engine import ParameterChange, build_controllers, run_closed_lo
 from rule_supervisor.base import Supervisor
 from rule_supervisor.classifier import ClassifierSupervisor
 from rule_supervisor.registry import build_supervisor, default_params_file
-from stanford_arm_sim.dh import joint_names as arm_joint_names
+from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
@@ -24,7 +23,7 @@ from .claims import beats, windows
 from .readings import LEDGER
 
 PROG = "python -m arm_studies.composite"
-JOINTS = tuple(arm_joint_names(3))
+JOINTS = ARM_JOINTS
 
 
 def plant_of(ledger=LEDGER, actuator: str | None = None) -> PlantConfig:

@@ -12,6 +12,8 @@ from arm_studies.chapter5.readings import LEDGER
 from arm_studies.chapter5.report import COMMAND
 from arm_studies.common.claims import unknown_thresholds, verdict_cell
 
+pytestmark = pytest.mark.slow   # regenerates Chapter 5 figures (`make test-fast` leaves it out)
+
 ROOT = Path(__file__).resolve().parents[2]
 METRICS = ROOT / "docs" / "chapter5" / "metrics.json"
 REPORT = ROOT / "docs" / "chapter5_report.md"
