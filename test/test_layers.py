@@ -120,6 +120,7 @@ def test_every_test_imports_only_its_layer_and_below():
     assert violations_in_tests(ROOT / "test") == []
 
 
+@pytest.mark.slow
 def test_a_lower_layer_test_importing_a_higher_package_is_caught(tmp_path):
     tests = tmp_path / "test"
     shutil.copytree(ROOT / "test", tests, ignore=shutil.ignore_patterns("__pycache__"))

@@ -75,6 +75,7 @@ LIVE_TOOLS = [
 ]
 
 
+@pytest.mark.slow
 def test_every_tool_refuses_a_bag_being_written_and_the_bag_ends_complete(tmp_path):
     folder = tmp_path / "live"
     writer = bag.BagWriter(folder)
@@ -109,6 +110,7 @@ def test_a_second_writer_and_an_overwrite_are_refused_while_the_first_writes(tmp
     assert bag.bag_info(folder).message_count == 0
 
 
+@pytest.mark.slow
 def test_wait_waits_for_the_recording_to_end(tmp_path):
     folder = tmp_path / "live"
     writer = bag.BagWriter(folder)
@@ -177,6 +179,7 @@ FOREIGN_TOOLS = [
 
 
 @pytest.mark.parametrize("with_metadata", [False, True], ids=["alone", "with_its_own_metadata_yaml"])
+@pytest.mark.slow
 def test_another_programs_mcap_is_byte_identical_after_every_tool(tmp_path, with_metadata):
     folder = tmp_path / "foreign"
     folder.mkdir()
@@ -399,6 +402,7 @@ yaml_values = st.recursive(st.none() | st.booleans() | st.integers() | st.floats
              max_size=3).map(lambda files: yaml.safe_dump({"rosbag2_bagfile_information": {
                  "relative_file_paths": files, "topics_with_message_count": [], "message_count": 1}}).encode()),
 ))
+@pytest.mark.slow
 def test_any_metadata_yaml_is_read_or_refused_with_one_line(good_bag, tmp_path_factory, text):
     folder = tmp_path_factory.mktemp("meta") / "run"
     shutil.copytree(good_bag, folder)
@@ -409,6 +413,7 @@ def test_any_metadata_yaml_is_read_or_refused_with_one_line(good_bag, tmp_path_f
 @settings(max_examples=150, deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(data=st.data())
+@pytest.mark.slow
 def test_truncated_or_garbled_mcap_bytes_are_read_or_refused_with_one_line(good_bag, tmp_path_factory, data):
     original = (good_bag / "run_0.mcap").read_bytes()
     cut = data.draw(st.integers(0, len(original)))
@@ -499,6 +504,7 @@ def test_report_out_in_the_bag_is_refused(good_bag):
         assert snapshot(good_bag) == before
 
 
+@pytest.mark.slow
 def test_a_report_whose_metrics_are_not_numbers_warns_and_exits_1(good_bag, tmp_path):
     # /joint_states only: no /reference to compute the errors from.
     code, out, err = tool("arm_graph.bag_report", str(good_bag), "--out", str(tmp_path / "r"))

@@ -57,6 +57,7 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
+@pytest.mark.slow
 def test_both_front_ends_refuse_up_front_with_the_same_line(tmp_path, case):
     text, needles = BAD[case]
     params = tmp_path / "params.yaml"
@@ -69,6 +70,7 @@ def test_both_front_ends_refuse_up_front_with_the_same_line(tmp_path, case):
     assert not (tmp_path / "exp").exists()
 
 
+@pytest.mark.slow
 def test_an_alias_bomb_is_refused_before_any_node_starts(tmp_path):
     from test_yaml_io import BOMB
     params = tmp_path / "params.yaml"

@@ -132,6 +132,7 @@ def test_a_duplicate_key_in_the_store_line_is_not_a_result(tmp_path):
     assert os.path.exists(tmp_path / "runs.jsonl")
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_a_dask_sweep_is_one_line(tmp_path):
     """A terminal's Ctrl-C reaches the whole process group, the LocalCluster's workers too."""
     import signal

@@ -1,6 +1,8 @@
 """arm_graph.sweep_study: study-function runs keyed by their configuration, cached, serial == 2 workers."""
 from __future__ import annotations
 
+import pytest
+
 import json
 
 import numpy as np
@@ -36,6 +38,7 @@ def test_a_failing_study_run_is_an_error_row_not_an_exception():
     assert execute_study(StudyRun("no_colon", {})).status == "error"
 
 
+@pytest.mark.slow
 def test_serial_and_two_workers_give_the_same_numbers_and_the_cache_skips_finished_runs(tmp_path):
     serial = metrics_or_raise(run_studies(grid(), serial=True))
     assert serial[0] == json.loads(json.dumps(noisy_mean(grid()[0].config)))

@@ -2,6 +2,8 @@
 and one short regeneration that reads every reading of the ledger."""
 from __future__ import annotations
 
+import pytest
+
 import json
 
 import numpy as np
@@ -34,6 +36,7 @@ def test_composite_schedule_and_verdicts():
     assert unknown_thresholds(claims.CLAIMS, LEDGER) == []
 
 
+@pytest.mark.slow
 def test_a_short_regeneration_reads_every_reading_and_opens_the_page_with_the_ledger(tmp_path):
     book = LEDGER.replaced(classifier_probes={"rls seed 1": {"seed": 1}}, random={"seeds": (0,), "p1": 0.25,
                                                                                   "dwell": 5}, timing_repeats=1)

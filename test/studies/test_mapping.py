@@ -2,6 +2,8 @@
 serial and two workers give the same files."""
 from __future__ import annotations
 
+import pytest
+
 import json
 
 from arm_studies.common.claims import unknown_thresholds
@@ -23,6 +25,7 @@ def test_every_reading_of_the_ledger_is_used_and_every_claim_threshold_is_declar
            {r.config["weights_seed"] for r in work if r.config["algorithm"] == "backprop"}   # same start
 
 
+@pytest.mark.slow
 def test_serial_and_two_workers_write_the_same_files(tmp_path):
     args = ["--samples", "8", "--epochs", "3", "--inits", "1"]
     assert main(["--out", str(tmp_path / "serial"), "--workers", "1", *args]) == 0
