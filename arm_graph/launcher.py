@@ -150,7 +150,7 @@ TAIL_LINES = 60           # of each node's output, kept for its error report and
 DEFAULT_TIMEOUT_S = 600.0
 RECORDER_STOP_TIMEOUT_S = 30.0
 
-_claimed: list = []  # lock files held open for the life of the process
+_claimed: list = []  # (domain, lock file) held open until release_domains() or the end of the process
 
 
 # The domains this process or an ancestor holds, passed down to child processes (a test claims
