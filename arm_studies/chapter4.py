@@ -331,6 +331,18 @@ def settled_pass(changes: list[float], threshold: float) -> int | None:
     return p
 
 
+def identify_44(phi, psi, y, u, passes: int):
+    """Example 4.4's identification (4.21) pass by pass: the model, the a-priori MSE before the
+    first pass and after each one, and the relative weight change of each pass."""
+    model = IdentificationModel(Regressor((2,)), Regressor((2,)), phi, psi)
+    thetas = [np.concatenate([parameters(phi), parameters(psi)])]
+    mse = [float(identify(model, y, u, passes=0)[0])]
+    for _ in range(passes):
+        mse.append(float(identify(model, y, u, passes=1)[1]))
+        thetas.append(np.concatenate([parameters(phi), parameters(psi)]))
+    return model, mse, relative_changes(thetas)
+
+
 def example_44(passes: int, which=("dynamic", "static"), dyn_mu=DYN_MU_44, static_lr=STATIC_MU_44,
                dyn_kw: dict | None = None) -> dict:
     u = input_44()
@@ -342,13 +354,7 @@ def example_44(passes: int, which=("dynamic", "static"), dyn_mu=DYN_MU_44, stati
             psi = dynamic_learner(3, 3, dyn_mu, **(dyn_kw or {}))
         else:
             phi, psi = static_learner(3, 3, static_lr, seed=0), static_learner(3, 3, static_lr, seed=1)
-        model = IdentificationModel(Regressor((2,)), Regressor((2,)), phi, psi)
-        thetas = [np.concatenate([parameters(phi), parameters(psi)])]
-        mse = [float(identify(model, y, u, passes=0)[0])]
-        for _ in range(passes):
-            mse.append(float(identify(model, y, u, passes=1)[1]))
-            thetas.append(np.concatenate([parameters(phi), parameters(psi)]))
-        ch = relative_changes(thetas)
+        model, mse, ch = identify_44(phi, psi, y, u, passes)
         out[kind] = {"mse": mse, "changes": ch, "passes": passes,
                      "settled": {f"{t:g}": settled_pass(ch, t) for t in (SETTLE_THRESHOLD,) + SETTLE_PROBES},
                      "solver": _counters(model)}

@@ -42,11 +42,11 @@ import math
 
 import numpy as np
 
-from arm_studies.chapter4 import (DYN_MU_41, DYN_MU_44, GAINS_41, K41, STATIC_MU_44, record_414, record_chen,
-                                  relative_changes, settled_pass, static_learner)
+from arm_studies.chapter4 import (DYN_MU_41, DYN_MU_44, GAINS_41, K41, STATIC_MU_44, identify_44, record_414,
+                                  record_chen, settled_pass, static_learner)
 from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
 from arm_networks.identification import (DynamicalLearner, FixedLearner, IdentificationModel, Regressor,
-                                                    identify, parameters)
+                                                    identify)
 
 R_READINGS = {
     "pi k/4": math.pi / 4.0,      # the page's reading: "4~" as pi/4
@@ -245,13 +245,7 @@ def run_44(kind: str = "dynamic", reading: str = "pi k/4", passes: int = max(SET
         phi, psi = _dynamic(3, 2, DYN_MU_44, u0), _dynamic(3, 3, DYN_MU_44, u0)
     else:
         phi, psi = static_learner(3, 3, STATIC_MU_44, seed=0), static_learner(3, 3, STATIC_MU_44, seed=1)
-    model = IdentificationModel(Regressor((2,)), Regressor((2,)), phi, psi)
-    thetas = [np.concatenate([parameters(phi), parameters(psi)])]
-    mse = [float(identify(model, y, u, passes=0)[0])]
-    for _ in range(passes):
-        mse.append(float(identify(model, y, u, passes=1)[1]))
-        thetas.append(np.concatenate([parameters(phi), parameters(psi)]))
-    ch = relative_changes(thetas)
+    _, mse, ch = identify_44(phi, psi, y, u, passes)
     out = {"kind": kind, "reading": reading, "u0": u0, "mse": mse, "changes": ch,
            "settled": settled_table(ch, thresholds, caps), "baselines": baselines(y, u, 2, passes=2)}
     if kind == "dynamic":
