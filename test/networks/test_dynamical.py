@@ -156,19 +156,7 @@ def test_gradient_at_a_relaxation_equilibrium_matches_finite_differences():
     start = net.equilibrium(u0=[1.0, 1.0])
     grad = net.gradient(z, start.copy())
     assert grad["converged"]
-    h = 1e-7
-    for name in ("c", "W", "B"):
-        param = getattr(net, name)
-        fd = np.zeros_like(param)
-        for idx in np.ndindex(param.shape):
-            old = param[idx]
-            param[idx] = old + h
-            yp = net.output(z, start.copy())
-            param[idx] = old - h
-            ym = net.output(z, start.copy())
-            param[idx] = old
-            fd[idx] = (yp - ym) / (2 * h)
-        np.testing.assert_allclose(grad[name], fd, rtol=1e-5, atol=1e-7, err_msg=name)
+    _check_against_finite_differences(net, z, start, grad, h=1e-7, atol=1e-7)
 
 
 def test_non_finite_input_fails_without_a_non_finite_state():
@@ -238,19 +226,7 @@ def test_gradient_matches_finite_differences(sigmoid, output, gain):
     start = net.equilibrium()
     grad = net.gradient(z, start.copy())
     assert grad["converged"]
-    h = 1e-6
-    for name in ("c", "W", "B"):
-        param = getattr(net, name)
-        fd = np.zeros_like(param)
-        for idx in np.ndindex(param.shape):
-            old = param[idx]
-            param[idx] = old + h
-            yp = net.output(z, start.copy())
-            param[idx] = old - h
-            ym = net.output(z, start.copy())
-            param[idx] = old
-            fd[idx] = (yp - ym) / (2 * h)
-        np.testing.assert_allclose(grad[name], fd, rtol=1e-5, atol=1e-8, err_msg=name)
+    _check_against_finite_differences(net, z, start, grad, h=1e-6, atol=1e-8)
     # The adjoint is (I - W D)^-T a, obtained without an inverse; the saturated form drops D W^T.
     eq = start.copy()
     net.relax(z, eq)
@@ -345,3 +321,19 @@ def test_lms_config_validation():
         LmsConfig(0.1, -0.1, 0.0)
     with pytest.raises(ValueError, match="hidden_error"):
         LmsConfig(hidden_error="inverse")
+
+
+def _check_against_finite_differences(net, z, start, grad, h, atol):
+    """The gradient of the output in c, W and B against central differences of step h, from ``start``."""
+    for name in ("c", "W", "B"):
+        param = getattr(net, name)
+        fd = np.zeros_like(param)
+        for idx in np.ndindex(param.shape):
+            old = param[idx]
+            param[idx] = old + h
+            yp = net.output(z, start.copy())
+            param[idx] = old - h
+            ym = net.output(z, start.copy())
+            param[idx] = old
+            fd[idx] = (yp - ym) / (2 * h)
+        np.testing.assert_allclose(grad[name], fd, rtol=1e-5, atol=atol, err_msg=name)
