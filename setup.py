@@ -10,7 +10,8 @@ setup(
     version="0.1.0",
     packages=["arm_interfaces", "arm_networks", "stanford_arm_sim", "nn_controllers", "rule_supervisor",
               "arm_runtime", "arm_graph", "arm_studies", "arm_studies.common",
-              "arm_studies.chapter4_arm", "arm_studies.composite", "arm_studies.mapping", "arm_studies.chapter5"],
+              "arm_studies.chapter4_arm", "arm_studies.composite", "arm_studies.mapping", "arm_studies.chapter5",
+              "arm_studies.chapter3"],
     package_data={
         "stanford_arm_sim": ["scenarios/*.yaml"],
         "nn_controllers": ["config/*.yaml", "config/*.json"],
@@ -20,6 +21,7 @@ setup(
         "arm_studies.composite": ["*.j2", "*.md"],
         "arm_studies.mapping": ["*.j2", "*.md"],
         "arm_studies.chapter5": ["*.j2", "*.md"],
+        "arm_studies.chapter3": ["*.j2", "*.md"],
     },
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),

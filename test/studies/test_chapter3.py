@@ -5,16 +5,22 @@ import re
 
 import pytest
 
-from arm_studies import chapter3
-from arm_studies.chapter3 import (CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, claim_a, claim_b, claim_c,
-                                     claim_d, event_time, index, main, table_markdown, verdict, zoom_interval)
+from arm_studies.chapter3 import explain, runs as chapter3_runs
+from arm_studies.chapter3.claims import (CLAIMS, CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, claim_a, claim_b,
+                                         claim_c, claim_d, evaluate_claims, index, verdict)
+from arm_studies.chapter3.probes import event_time, zoom_interval
+from arm_studies.chapter3.readings import LEDGER
+from arm_studies.chapter3.report import table_markdown
+from arm_studies.chapter3.study import COMMAND, main
+from arm_studies.common.claims import unknown_thresholds
 from stanford_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.slow   # regenerates Chapter 3 runs (`make test-fast` leaves it out)
 
-SCENARIOS = ("step", "power_failure")
+SCENARIOS = ("step", "coupling_inertia", "power_failure")   # coupling_inertia: a motion without an event
 CONTROLLERS = ("computed_torque", "mrac1", "mrac2")
 DURATION = "1.0"  # long enough for the step (0.4 s) and the power failure (0.8 s)
+ADAPTIVE = LEDGER.value("adaptive")
 
 
 def _args(out, report):
@@ -24,17 +30,18 @@ def _args(out, report):
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
-    """The shortened configuration, generated twice into different folders."""
+    """The shortened configuration, generated twice into different folders (the first reading the ledger)."""
     outs = []
     for name in ("first", "second"):
         root = tmp_path_factory.mktemp(name)
-        code = main(_args(root / "chapter3", root / "report.md"))
-        outs.append((code, root))
+        with LEDGER.tracking() as used:
+            code = main(_args(root / "chapter3", root / "report.md"))
+        outs.append((code, root, set(used)))
     return outs
 
 
 def test_files_exist(generated):
-    code, root = generated[0]
+    code, root, _ = generated[0]
     assert code == 0
     out = root / "chapter3"
     for name in ("table.md", "metrics.json", "report.md"):
@@ -45,14 +52,14 @@ def test_files_exist(generated):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert png.stat().st_size < 200_000, f"{png} is {png.stat().st_size} bytes"
     report = (root / "report.md").read_text()
-    assert chapter3.COMMAND in report
+    assert COMMAND in report
     assert "shortened configuration" in report
     for s in SCENARIOS:
         assert f"](chapter3/{s}.png)" in report  # figure links relative to the page
 
 
 def test_rerun_is_identical(generated):
-    (_, a), (_, b) = generated
+    (_, a, _), (_, b, _) = generated
     for name in ("table.md", "metrics.json"):
         assert (a / "chapter3" / name).read_text() == (b / "chapter3" / name).read_text(), name
     assert (a / "report.md").read_text() == (b / "report.md").read_text()
@@ -66,7 +73,7 @@ def _table_rows(text):
 
 
 def test_table_numbers_equal_metrics(generated):
-    _, root = generated[0]
+    _, root, _ = generated[0]
     result = json.loads((root / "chapter3" / "metrics.json").read_text())
     rows = _table_rows((root / "chapter3" / "table.md").read_text())
     runs = result["runs"]
@@ -82,21 +89,23 @@ def test_table_numbers_equal_metrics(generated):
         learning = row["settling after events, 1 mm (s)"]
         assert (m["learning_time"] is None) if learning == "never" else float(learning) == round(m["learning_time"], 2)
         assert row["saturated samples"] == ", ".join(str(s) for s in m["saturations"])
-        assert m["learning_band"] == chapter3.BAND
+        assert m["learning_band"] == LEDGER.value("band")
     # The report embeds the same table and the verdicts computed from these metrics.
     report = (root / "report.md").read_text()
     assert table_markdown(runs) in report
-    assert [c["verdict"] for c in result["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(runs)]
+    assert [c["verdict"] for c in result["claims"]] == [c["verdict"] for c in evaluate_claims(runs)]
     # Every reading's verdicts are computed from its own runs; the first reading is the text's.
     readings = list(result["readings"].values())
     assert [(r["estimator_input"], r["actuator"]) for r in readings] == [
         ("commanded", "dc_motor"), ("applied", "dc_motor"), ("commanded", "torque"), ("applied", "torque")]
     for r in readings:
-        assert [c["verdict"] for c in r["claims"]] == [c["verdict"] for c in chapter3.evaluate_claims(r["runs"])]
+        assert [c["verdict"] for c in r["claims"]] == [c["verdict"] for c in evaluate_claims(r["runs"])]
     for m in runs:
-        assert ("convergence_time" in m) == (m["controller"] in chapter3.ADAPTIVE)
+        assert ("convergence_time" in m) == (m["controller"] in ADAPTIVE)
     for c in result["claims"]:
-        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** |" in report
+        ocr = next(x.ocr for x in CLAIMS if x.id == c["claim"])
+        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** under the text's reading (OCR: \"{ocr}\")" \
+            in report
 
 
 def test_event_times_and_zoom():
@@ -116,7 +125,7 @@ def _m(scenario, controller, rms, mx=None, learning=0.0, status="finished"):
             "max_ee_error": 2 * rms if mx is None else mx, "learning_time": learning, "learning_band": 1e-3}
 
 
-def _runs(values, scenarios=chapter3.SCENARIOS, **kw):
+def _runs(values, scenarios=LEDGER.value("scenarios"), **kw):
     """values: {controller: rms} (the same in every scenario) or {scenario: {controller: rms}}."""
     out = []
     for s in scenarios:
@@ -135,7 +144,7 @@ def test_verdict_levels():
 def test_claim_a():
     holds = index(_runs({"computed_torque": 5e-3, "pid": 1e-2, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}))
     c = claim_a(holds)
-    assert c["verdict"] == CONFIRMED and c["cases"] == 3 * len(chapter3.SCENARIOS)
+    assert c["verdict"] == CONFIRMED and c["cases"] == 3 * len(LEDGER.value("scenarios"))
     fails = _runs({"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4})
     next(m for m in fails if m["scenario"] == "step" and m["controller"] == "mrac3")["rms_ee_error"] = 6e-3
     c = claim_a(index(fails))
@@ -148,9 +157,9 @@ def test_claim_a():
 
 
 def test_claim_b_and_c():
-    as_claimed = {s: {"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 3e-4} for s in chapter3.SMOOTH}
+    as_claimed = {s: {"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 3e-4} for s in LEDGER.value("smooth")}
     as_claimed.update({s: {"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}
-                       for s in chapter3.DISCONTINUOUS})
+                       for s in LEDGER.value("discontinuous")})
     by = index(_runs(as_claimed))
     assert claim_b(by)["verdict"] == CONFIRMED
     assert claim_c(by)["verdict"] == CONFIRMED
@@ -194,21 +203,50 @@ def test_convergence_time_is_the_slowest_joints_last_exit_from_the_fraction():
             self.prediction_error = eps
     fast = R([0.0, 1.0, 0.5, 0.2, 0.05, 0.02] + [0.01] * 14)       # below 10 % of 1.0 from sample 4
     slow = R([0.0, 2.0, 1.0, 0.5, 0.3, 0.1] + [0.3] * 5 + [0.1] * 9)  # from sample 11 (0.1 is not > 0.2)
-    assert chapter3.convergence_time([fast], 0.01, 0.2) == pytest.approx(0.04)
-    assert chapter3.convergence_time([fast, slow], 0.01, 0.2) == pytest.approx(0.11)
+    assert chapter3_runs.convergence_time([fast], 0.01, 0.2, 0.1, 5) == pytest.approx(0.04)
+    assert chapter3_runs.convergence_time([fast, slow], 0.01, 0.2, 0.1, 5) == pytest.approx(0.11)
     never = R([0.0, 1.0] + [0.05] * 17 + [0.5])                     # above again at the last sample
-    assert chapter3.convergence_time([fast, never], 0.01, 0.2) is None
+    assert chapter3_runs.convergence_time([fast, never], 0.01, 0.2, 0.1, 5) is None
 
 
 def test_explanations_follow_the_numbers():
     """The hand-written paragraphs appear only under a claim that does not hold."""
-    result = {"runs": [], "claims": [], "probes": {}}
-    good = _runs({s: {"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 3e-4} for s in chapter3.SMOOTH},
-                 scenarios=chapter3.SMOOTH)
-    claims = {c["claim"]: c for c in chapter3.evaluate_claims(good)}
-    assert chapter3.explain_b(claims, result["probes"], index(good)) == ""
-    bad = _runs({"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}, scenarios=chapter3.SMOOTH)
-    claims = {c["claim"]: c for c in chapter3.evaluate_claims(bad)}
-    text = chapter3.explain_b(claims, result["probes"], index(bad))
+    smooth = LEDGER.value("smooth")
+    good = _runs({s: {"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 3e-4} for s in smooth},
+                 scenarios=smooth)
+    assert explain.context_b(claim_b(index(good)), {}) is None
+    bad = _runs({"computed_torque": 5e-3, "mrac1": 1e-4, "mrac2": 2e-4, "mrac3": 3e-4}, scenarios=smooth)
+    text = explain.why("b", **explain.context_b(claim_b(index(bad)), {}))
     assert "0.200 mm against control 1's 0.100 mm (+100 %)" in text
     assert math.isfinite(float(re.search(r"\+(\d+) %", text).group(1)))
+
+
+def test_every_reading_is_read_and_every_threshold_declared(generated):
+    assert unknown_thresholds(CLAIMS, LEDGER) == []
+    assert set(LEDGER.names) - generated[0][2] == set()
+
+
+def test_check_compares_a_fresh_run_with_the_files(generated, capsys):
+    _, root, _ = generated[0]
+    assert main(_args(root / "chapter3", root / "report.md") + ["--check"]) == 0
+    table = root / "chapter3" / "table.md"
+    table.write_text(table.read_text() + "edited\n")
+    assert main(_args(root / "chapter3", root / "report.md") + ["--check"]) == 1
+    assert f"differs from a fresh run: {table}" in capsys.readouterr().err
+
+
+def test_the_runs_take_the_dither_and_the_motor_values_from_the_ledger():
+    book = LEDGER.replaced(dither={"learning_time": 0.05, "learning_amplitude": 0.0})
+    settings = chapter3_runs.settings_of(book)
+    torque = chapter3_runs.mrac_overrides(settings, "torque", "commanded")
+    assert (torque["learning_time"], torque["learning_amplitude"]) == (0.05, 0.0)
+    motor = chapter3_runs.mrac_overrides(settings, "dc_motor", "applied", {"forgetting": 0.9})
+    assert motor == dict(book.value("motor_mrac"), learning_time=0.05, estimator_input="applied", forgetting=0.9)
+    spec = chapter3_runs.probe_specs({"forgetting": 0.9}, 0.0, [load_scenario("step")], ["mrac1", "pid"], book)
+    assert dict(spec[0].params)["learning_amplitude"] == 0.0 and spec[1].params == ()
+
+
+def test_bad_scenario_is_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["--out", str(tmp_path / "out"), "--scenario", "no_such_motion", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("python -m arm_studies.chapter3: error:")

@@ -5,15 +5,16 @@ from pathlib import Path
 
 import pytest
 
-from arm_studies import chapter3
-from stanford_arm_sim.plant import PlantConfig
+from arm_studies.chapter3 import runs
+from arm_studies.chapter3.readings import LEDGER
 from stanford_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.slow   # runs Chapter 3 probes through the sweep runner (`make test-fast` leaves it out)
 
 METRICS = Path(__file__).resolve().parents[2] / "docs" / "chapter3" / "metrics.json"
 SCENARIOS = ("step", "unknown_load")
-PROBES = {p.key: p for p in chapter3.PROBES}
+PROBES = {key: (extra, noise) for key, _, extra, noise in LEDGER.value("probes")}
+ADAPTIVE, CONTROLLERS = LEDGER.value("adaptive"), LEDGER.value("controllers")
 
 
 @pytest.fixture(scope="module")
@@ -22,28 +23,27 @@ def report():
 
 
 @pytest.mark.parametrize("key, controllers", [
-    ("forgetting_0.90", chapter3.ADAPTIVE),
-    ("noise_1", chapter3.CONTROLLERS),
+    ("forgetting_0.90", ADAPTIVE),
+    ("noise_1", CONTROLLERS),
 ])
 def test_probe_through_the_runner_gives_the_report_numbers(report, key, controllers):
-    plant = PlantConfig().validate()
     scenarios = [load_scenario(s) for s in SCENARIOS]
-    got = chapter3.probe_metrics(PROBES[key], scenarios, list(controllers), plant, report["inputs"]["band"])
+    got = runs.probe_metrics(*PROBES[key], scenarios, list(controllers), LEDGER)
     want = {(m["scenario"], m["controller"]): m for m in report["probes"]["settings"][key]["runs"]}
     assert len(got) == len(SCENARIOS) * len(controllers)
     for m in got:
-        assert chapter3.compact(m) == want[(m["scenario"], m["controller"])], (m["scenario"], m["controller"])
+        assert runs.compact(m) == want[(m["scenario"], m["controller"])], (m["scenario"], m["controller"])
 
 
 def test_plant_sensor_noise_is_the_old_noise_wrapper_bit_for_bit():
     """The runner's noise (PlantConfig sensor noise, seed 0) equals the controller wrapper the probe
     used by hand: every metric, every controller."""
-    plant = PlantConfig().validate()
     scenario = load_scenario("unknown_load")
-    probe = PROBES["noise_0.1"]
-    through_runner = chapter3.probe_metrics(probe, [scenario], list(chapter3.CONTROLLERS), plant, chapter3.BAND)
+    extra, noise = PROBES["noise_0.1"]
+    through_runner = runs.probe_metrics(extra, noise, [scenario], list(CONTROLLERS), LEDGER)
     # The probes' reading: the torque-driven plant, the estimators told the commanded input.
-    reading = next(r for r in chapter3.READINGS if r.key == chapter3.PROBE_READING)
-    for c, m in zip(chapter3.CONTROLLERS, through_runner):
-        log, _ = chapter3.run(scenario, c, plant, probe, reading=reading)
-        assert m == chapter3.clean_metrics(log, scenario.name, c, chapter3.BAND), c
+    changes = next(ch for key, _, ch in LEDGER.value("readings") if key == LEDGER.value("probe_reading"))
+    settings = runs.settings_of(LEDGER)
+    for c, m in zip(CONTROLLERS, through_runner):
+        log, _ = runs.run(scenario, c, settings, changes, extra, noise)
+        assert m == runs.clean_metrics(log, scenario.name, c, settings["band"]), c
