@@ -11,6 +11,7 @@ from arm_interfaces.topics import controller_node_name
 from arm_runtime.engine import controller_config
 from arm_studies.common.templates import render
 from stanford_arm_sim.dh import ARM_JOINTS
+from stanford_arm_sim.scenario import load_scenario
 
 from .claims import best, index, score
 from .readings import LEDGER
@@ -48,8 +49,17 @@ FILTERS = {"mm": mm, "short": short, "cap": cap}
 
 def why(which: str, ledger=LEDGER, **context) -> str:
     """The paragraphs of ``which`` (``a``, ``b``, ``c``, ``d``, ``settling``): one blank line between paragraphs."""
-    text = render(__file__, "why_it_differs.md", FILTERS, which=which, ledger=ledger, **context)
+    text = render(__file__, "why_it_differs.md", FILTERS, which=which, ledger=ledger, mrac=mrac_numbers(ledger),
+                  **context)
     return re.sub(r"\n{3,}", "\n\n", text.strip())
+
+
+def mrac_numbers(ledger=LEDGER) -> dict:
+    """The MRAC settings the paragraphs name: the bundled F(0) and c (3.1), the ledger's dither and learning
+    signal, as the page writes them."""
+    config = controller_config("mrac1", controller_node_name(ARM_JOINTS[0]))
+    return {"gain": f"{config.initial_gain:g}", "c": f"{config.position_gain:g}",
+            "dither": f"{ledger.value('dither')['learning_time']:g}", "signal": f"{ledger.value('learning_signal'):g}"}
 
 
 def default_forgetting() -> float:
@@ -122,11 +132,11 @@ def context_b(claim: dict, probes: dict, ledger=LEDGER) -> dict | None:
             "noise": noise}
 
 
-def context_c(claim: dict, probes: dict, readings: dict) -> dict | None:
+def context_c(claim: dict, probes: dict, readings: dict, ledger=LEDGER) -> dict | None:
     fails = [d for d in claim["details"] if not d["holds"]]
     if not fails:
         return None
-    cases, adaptive = [], LEDGER.value("adaptive")
+    cases, adaptive = [], ledger.value("adaptive")
     for d in fails:
         s, w = d["scenario"], probes.get("event_windows", {}).get(d["scenario"])
         case = {"d": d, "pct": pct(d["winner_rms_ee_error"], d["best_rms_ee_error"]), "w": None, "others": []}
@@ -135,7 +145,8 @@ def context_c(claim: dict, probes: dict, readings: dict) -> dict | None:
             case["w"] = {"te": f"{next(iter(w.values()))['event_time']:g}",
                          "parts": "; ".join(f"{short(c)} {mm(v['before'] or 0)} / {mm(v['transient'] or 0)} / "
                                             f"{mm(v['after'] or 0)}" for c, v in w.items()),
-                         "best_after": min(w, key=key("after")), "best_transient": min(w, key=key("transient"))}
+                         "best_after": min(w, key=key("after")), "best_transient": min(w, key=key("transient")),
+                         "failure": _failure(s, w, ledger)}
         for r in list(readings.values())[1:]:
             pb = index(r["runs"])
             if all((s, c) in pb for c in adaptive):
@@ -143,6 +154,19 @@ def context_c(claim: dict, probes: dict, readings: dict) -> dict | None:
                                        "nums": ", ".join(f"{short(c)} {mm(score(pb[(s, c)]))}" for c in adaptive)})
         cases.append(case)
     return {"cases": cases}
+
+
+def _failure(scenario: str, w: dict, ledger) -> dict | None:
+    """A power failure's length and how far apart the controls' errors over its transient are: ``alike`` when
+    the largest is at most ``alike`` times the smallest."""
+    events = [e for e in load_scenario(scenario).events_spec if e["type"] == "power_failure"]
+    transient = {c: v["transient"] for c, v in w.items() if v["transient"] is not None}
+    if not events or not transient or min(transient.values()) <= 0:
+        return None
+    hi, lo = max(transient, key=transient.get), min(transient, key=transient.get)
+    return {"ms": f"{1e3 * int(events[0].get('samples', 1)) * ledger.value('period'):g}",
+            "alike": transient[hi] <= ledger.value("alike") * transient[lo], "hi": hi, "lo": lo,
+            "hi_mm": mm(transient[hi]), "lo_mm": mm(transient[lo]), "ratio": f"{transient[hi] / transient[lo]:.1f}"}
 
 
 def _no_later(details) -> tuple[int, int]:

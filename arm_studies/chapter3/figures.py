@@ -13,12 +13,10 @@ LABELS = {"computed_torque": "computed torque (10 % H error)", "pid": "PID",
           "mrac1": "control 1 (model 1)", "mrac2": "control 2 (model 2)", "mrac3": "control 3 (model 3)"}
 COLORS = {"computed_torque": "black", "pid": "tab:gray", "mrac1": "tab:blue", "mrac2": "tab:orange",
           "mrac3": "tab:green"}
-FIGURE = {"parabolic": "3.5", "step": "3.6", "effective_inertia": "3.7", "coupling_inertia": "3.8",
-          "unknown_load": "3.9", "power_failure": "3.10"}
 
 
-def title(name: str) -> str:
-    fig = FIGURE.get(name)
+def title(name: str, ledger=LEDGER) -> str:
+    fig = ledger.value("figures").get(name)
     return f"{name}: end-effector and joint errors" + (f" (Fig. {fig} analogue)" if fig else "")
 
 
@@ -26,7 +24,7 @@ def plot_motion(scenario, logs: dict, folder: Path, ledger=LEDGER) -> Path:
     """``<scenario>.png``: the errors of the runs ``logs`` ({controller: log}) of one motion."""
     t0, t1, what = zoom_interval(scenario, ledger)
     path = folder / f"{scenario.name}.png"
-    plot_error_panels({LABELS.get(c, c): g for c, g in logs.items()}, path, title=title(scenario.name),
+    plot_error_panels({LABELS.get(c, c): g for c, g in logs.items()}, path, title=title(scenario.name, ledger),
                       band=ledger.value("band"), zoom=(t0, t1), zoom_label=f"magnified: {what}",
                       colors={LABELS.get(c, c): COLORS.get(c) for c in logs})
     return path

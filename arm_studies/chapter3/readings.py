@@ -76,6 +76,10 @@ LEDGER = Ledger("chapter3", (
          what="the motions of claim (c)"),
     text("learning_order", ("mrac1", "mrac3", "mrac2"), "the learning time of control 1 is longer than that for "
          "control 3, followed by control 2.", what="claim (d): the claimed order, longest learning time first"),
+    text("figures", {"parabolic": "3.5", "step": "3.6", "effective_inertia": "3.7", "coupling_inertia": "3.8",
+                     "unknown_load": "3.10"}, "The position errors of Fig. 3.10 show that control 1 gives the best "
+         "performance.", what="the text's error figure of each motion (Fig. 3.9 is the unknown load's inertia "
+         "profiles; the text has no figure of a power failure in Sec. 3.3)"),
     assumed("margin", 0.0, what="claim (a): an adaptive control beats computed torque when its RMS end-effector "
             "error is lower by more than this (m)"),
     assumed("convergence_fraction", 0.1, what="claim (d): a joint has converged when its absolute a-priori "
@@ -90,6 +94,8 @@ LEDGER = Ledger("chapter3", (
     assumed("learning_window", 0.4, what="the magnified panel of a motion without an event: the learning signal "
             "and the start of the motion (s)"),
     assumed("event_transient", 0.3, what="probe: the time after an event counted as its transient (s)"),
+    assumed("alike", 1.5, what="the page calls the controls' errors over a power failure's transient alike when "
+            "the largest is at most this times the smallest"),
     assumed("estimator_windows", ((0.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4)),
             what="probe: the windows of the estimators' peak prediction error (s)"),
     assumed("probe_reading", "torque_commanded", what="the reading the forgetting and noise probes run on (the "

@@ -13,7 +13,6 @@ from stanford_arm_sim.plant import FINISHED
 from . import explain as X
 from .claims import BY_ID, CONFIRMED, NOT_EVALUATED, SETTLING, best, index, scenarios_of, score
 from .explain import mm, short
-from .figures import FIGURE
 from .readings import LEDGER
 
 _KIND = {link.name: link.kind for link in STANFORD_DH}
@@ -107,7 +106,7 @@ def _explanation(claim: dict, probes: dict, readings: dict, ledger) -> str:
         context = X.context_b(claim, probes, ledger)
         return "" if context is None else X.why("b", ledger, **context)
     if key == "c":
-        context = X.context_c(claim, probes, readings)
+        context = X.context_c(claim, probes, readings, ledger)
         return "" if context is None else X.why("c", ledger, **context)
     return X.why("d", ledger, **X.context_d(claim, probes, ledger))
 
@@ -229,6 +228,6 @@ def report_markdown(result: dict, rel: str, ledger=LEDGER) -> str:
                   reading_labels=[r["label"] for r in result.get("readings", {}).values()],
                   verdicts=verdict_table(result, ledger), sections=_sections(result, ledger),
                   readings=_readings(result, ledger), table=table_markdown(result["runs"], ledger).rstrip("\n"),
-                  figure=FIGURE, probes=result["probes"],
+                  figure=ledger.value("figures"), probes=result["probes"],
                   p=_probe_tables(result["probes"], inputs["scenarios"], ledger))
     return text.rstrip() + "\n"

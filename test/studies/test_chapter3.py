@@ -250,3 +250,28 @@ def test_bad_scenario_is_one_line_and_exit_2(tmp_path, capsys):
     assert main(["--out", str(tmp_path / "out"), "--scenario", "no_such_motion", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("python -m arm_studies.chapter3: error:")
+
+
+def _power_failure_case(transients):
+    """Claim (c) failing on the power failure (control 2 best), with the given transient RMS per control."""
+    runs = [_m("power_failure", c, rms) for c, rms in (("mrac1", 2e-4), ("mrac2", 1e-4), ("mrac3", 3e-4))]
+    windows = {"power_failure": {c: {"event_time": 0.8, "before": 1e-4, "transient": t, "after": 1e-4}
+                                 for c, t in transients.items()}}
+    return explain.why("c", **explain.context_c(claim_c(index(runs)), {"event_windows": windows}, {}))
+
+
+def test_the_power_failure_paragraph_says_alike_only_when_the_transients_are():
+    alike = _power_failure_case({"mrac1": 1.9e-3, "mrac2": 1.5e-3, "mrac3": 1.6e-3})
+    assert "grows alike for all three" in alike and "does not grow alike" not in alike
+    assert "During the 40 ms failure" in alike      # 4 samples of the bundled scenario at T = 0.01 s
+    apart = _power_failure_case({"mrac1": 1.921e-3, "mrac2": 1.549e-3, "mrac3": 7.815e-3})
+    assert "grows alike" not in apart
+    assert "control 3 has 7.815 mm RMS, 5.0 times control 2's 1.549 mm" in apart
+
+
+def test_figure_labels_follow_the_ledger():
+    from arm_studies.chapter3.figures import title
+    assert title("unknown_load") == "unknown_load: end-effector and joint errors (Fig. 3.10 analogue)"
+    assert title("power_failure") == "power_failure: end-effector and joint errors"
+    book = LEDGER.replaced(figures={"power_failure": "3.99"})
+    assert title("power_failure", book).endswith("(Fig. 3.99 analogue)")
