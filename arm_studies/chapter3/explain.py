@@ -49,7 +49,7 @@ FILTERS = {"mm": mm, "short": short, "cap": cap}
 
 def why(which: str, ledger=LEDGER, **context) -> str:
     """The paragraphs of ``which`` (``a``, ``b``, ``c``, ``d``, ``settling``): one blank line between paragraphs."""
-    text = render(__file__, "why_it_differs.md", FILTERS, which=which, ledger=ledger, mrac=mrac_numbers(ledger),
+    text = render(__file__, "why_it_differs.md", FILTERS, which=which, ledger=ledger, mrac=mrac_numbers(ledger), inf=math.inf,
                   **context)
     return re.sub(r"\n{3,}", "\n\n", text.strip())
 
@@ -68,22 +68,19 @@ def default_forgetting() -> float:
 
 
 def convergence(conv: dict, ledger=LEDGER) -> dict:
-    """The medians as text, the window in which each control's peak prediction error first falls below
-    ``convergence_fraction`` of its start-up value, and whether every control got there within the learning
-    signal."""
+    """The medians per window, the window in which each control's peak prediction error first falls below
+    ``convergence_fraction`` of its start-up value (None: not within the last window), and whether every control
+    got there within the learning signal."""
     fraction, signal = ledger.value("convergence_fraction"), ledger.value("learning_signal")
-    last = ledger.value("estimator_windows")[-1][1]
-    windows = list(conv[next(iter(conv))])
-    values = "; ".join(f"{short(c)} " + " / ".join("-" if v is None else f"{v:.1e}" for v in conv[c].values())
-                       for c in conv)
     settle, early = [], True
     for c, w in conv.items():
         first = next(iter(w.values()))
         hit = next((k for k, v in w.items() if v is not None and first and v < fraction * first), None)
-        settle.append(f"{short(c)} {hit + ' s' if hit else f'not within {last:g} s'}")
+        settle.append((c, hit))
         early = early and hit is not None and float(hit.split("-")[1]) <= signal + 1e-9
-    return {"medians": f"in the windows {', '.join(w + ' s' for w in windows)}: {values}", "settle": "; ".join(settle),
-            "early": early, "percent": f"{100 * fraction:g}"}
+    return {"windows": list(conv[next(iter(conv))]), "settle": settle, "early": early,
+            "rows": [(c, ["-" if v is None else f"{v:.1e}" for v in w.values()]) for c, w in conv.items()],
+            "last": f"{ledger.value('estimator_windows')[-1][1]:g}", "percent": f"{100 * fraction:g}"}
 
 
 def context_a(claim: dict) -> dict:
@@ -117,9 +114,6 @@ def context_b(claim: dict, probes: dict, ledger=LEDGER) -> dict | None:
     if not fails:
         return None
     lam = default_forgetting()
-    gaps = ", ".join(f"{d['scenario']} {mm(d['winner_rms_ee_error'])} mm against {short(d['best'])}'s "
-                     f"{mm(d['best_rms_ee_error'])} mm (+{pct(d['winner_rms_ee_error'], d['best_rms_ee_error'])})"
-                     for d in fails)
     noise = []
     for p in probes.get("settings", {}).values():
         if p["noise"]:
@@ -127,7 +121,8 @@ def context_b(claim: dict, probes: dict, ledger=LEDGER) -> dict | None:
             noise.append({"label": p["label"], "holds": c["holds"], "cases": c["cases"],
                           "wins": ", ".join(d["scenario"] for d in c["details"] if d["holds"])})
     conv = probes.get("estimator_convergence", {})
-    return {"lam": f"{lam:g}", "memory": f"{1 / (1 - lam):.0f}", "gaps": gaps,
+    return {"lam": f"{lam:g}", "memory": f"{1 / (1 - lam):.0f}",
+            "fails": [(d, pct(d["winner_rms_ee_error"], d["best_rms_ee_error"])) for d in fails],
             "conv": convergence(conv, ledger) if conv else None, "sweep": _forgetting_sweep(claim, probes, lam),
             "noise": noise}
 
@@ -174,13 +169,11 @@ def _no_later(details) -> tuple[int, int]:
     return sum(d["learning_time"]["mrac1"] <= d["learning_time"]["mrac2"] for d in both), len(details)
 
 
-def _median_time(ms: list[dict], controller: str, ledger) -> str:
+def _median_time(ms: list[dict], controller: str) -> float | None:
+    """The median convergence time of ``controller``'s runs (inf: not within; None: no run)."""
     v = [math.inf if m.get("convergence_time") is None else m["convergence_time"]
          for m in ms if m["controller"] == controller]
-    if not v:
-        return "-"
-    med = float(np.median(v))
-    return f"not within {ledger.value('learning_signal'):g} s" if not math.isfinite(med) else f"{med:.2f} s"
+    return float(np.median(v)) if v else None
 
 
 def context_d(claim: dict, probes: dict, ledger=LEDGER) -> dict:
@@ -192,8 +185,7 @@ def context_d(claim: dict, probes: dict, ledger=LEDGER) -> dict:
         c = p["claim"]
         k, m = _no_later(c["details"])
         parts.append({"p": p, "c": c, "no_later": k, "total": m,
-                      "medians": ", ".join(f"{short(x)} {_median_time(p['runs'], x, ledger)}"
-                                           for x in ledger.value("learning_order"))})
+                      "medians": [(x, _median_time(p["runs"], x)) for x in ledger.value("learning_order")]})
     window = probes.get("learning_window", {})
     return {"ties": [(d, times(d, ledger).split(" / ")[0]) for d in details if d["tie"]],
             "others": [(d, times(d, ledger)) for d in details if not d["tie"] and not d["holds"]],
