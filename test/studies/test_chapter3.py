@@ -275,3 +275,14 @@ def test_figure_labels_follow_the_ledger():
     assert title("power_failure") == "power_failure: end-effector and joint errors"
     book = LEDGER.replaced(figures={"power_failure": "3.99"})
     assert title("power_failure", book).endswith("(Fig. 3.99 analogue)")
+
+
+def test_the_reading_grid_gives_the_same_files_serially_and_on_two_workers(tmp_path):
+    args = ["--scenario", "power_failure", "--controller", "computed_torque", "mrac1", "mrac2", "--duration", "1.0",
+            "--no-probes", "--quiet"]
+    for name, workers in (("serial", "1"), ("two", "2")):
+        out = tmp_path / name
+        assert main(["--out", str(out / "chapter3"), "--report", str(out / "report.md"), "--workers", workers,
+                     *args]) == 0
+    for name in ("chapter3/metrics.json", "chapter3/table.md", "chapter3/power_failure.png", "report.md"):
+        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "two" / name).read_bytes(), name
