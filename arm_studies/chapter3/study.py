@@ -173,6 +173,17 @@ def produce(args, ledger, out: Path, page: Path | None, rel: str | None) -> dict
     return result
 
 
+def workers_count(text: str) -> int:
+    """``--workers``: a whole number of at least 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"a whole number of workers >= 1, got {text!r}")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="The Chapter 3 comparison (Sec. 3.3, Table 3.1): runs, "
                                 "table, figures, metrics and the report page with computed verdicts.")
@@ -187,7 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--band", type=positive_number, default=LEDGER.value("band"), metavar="METERS",
                    help="learning-time band on the end-effector error (default %(default)s)")
     p.add_argument("--no-probes", action="store_true", help="skip the probe runs")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
+    p.add_argument("--workers", type=workers_count, default=None, metavar="N",
                    help="run the alternative readings and the learning-signal probes on N Dask workers "
                    "(default: serially; the numbers are the same)")
     p.add_argument("--check", action="store_true", help="write nothing: regenerate in a temporary folder and "

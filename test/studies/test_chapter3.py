@@ -286,3 +286,10 @@ def test_the_reading_grid_gives_the_same_files_serially_and_on_two_workers(tmp_p
                      *args]) == 0
     for name in ("chapter3/metrics.json", "chapter3/table.md", "chapter3/power_failure.png", "report.md"):
         assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "two" / name).read_bytes(), name
+
+
+def test_bad_workers_is_one_line_and_exit_2(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["--out", str(tmp_path / "out"), "--workers", "0", "--quiet"])
+    assert exit_.value.code == 2
+    assert "--workers: a whole number of workers >= 1, got '0'" in capsys.readouterr().err
