@@ -104,13 +104,14 @@ def setting_probes(scenarios, controllers, default: list[dict], ledger=LEDGER, d
 
 
 def band_probe(runs: list[dict], lt_times: dict, ledger=LEDGER) -> dict:
-    """Settling after events at the finer ``learning_bands``, and (d) at each band."""
+    """Settling after events at the finer ``learning_bands``, and (d) at each band, judged on the settling times
+    at that band."""
     bands = [f"{1e3 * b:g}" for b in ledger.value("learning_bands")]
     adaptive, claims_at = ledger.value("adaptive"), {}
     for b, bval in zip(bands, ledger.value("learning_bands")):
         ms = [dict(compact(m), learning_time=lt_times[m["scenario"]][m["controller"]][b], learning_band=bval)
               for m in runs if m["controller"] in adaptive]
-        claims_at[b] = claim_d(index(ms), ledger=ledger)
+        claims_at[b] = claim_d(index(ms), "learning_time", ledger)
     return {"bands": bands, "times": lt_times, "claims": claims_at}
 
 

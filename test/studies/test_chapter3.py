@@ -293,3 +293,15 @@ def test_bad_workers_is_one_line_and_exit_2(tmp_path, capsys):
         main(["--out", str(tmp_path / "out"), "--workers", "0", "--quiet"])
     assert exit_.value.code == 2
     assert "--workers: a whole number of workers >= 1, got '0'" in capsys.readouterr().err
+
+
+def test_the_finer_band_probe_judges_d_on_the_settling_times_at_each_band():
+    from arm_studies.chapter3.probes import band_probe
+    runs = [dict(_m("step", c, 1e-4), convergence_time=0.1) for c in ADAPTIVE]   # the same convergence time
+    lt_times = {"step": {"mrac1": {"1": 0.0, "0.5": 0.9, "0.2": 0.9, "0.1": 0.9},
+                         "mrac3": {"1": 0.0, "0.5": 0.6, "0.2": 0.6, "0.1": 0.6},
+                         "mrac2": {"1": 0.0, "0.5": 0.3, "0.2": 0.3, "0.1": None}}}
+    claims = band_probe(runs, lt_times)["claims"]
+    assert [claims[b]["verdict"] for b in ("1", "0.5", "0.2", "0.1")] == \
+        [NOT_CONFIRMED, CONFIRMED, CONFIRMED, NOT_CONFIRMED]
+    assert claims["0.5"]["details"][0]["learning_time"] == {"mrac1": 0.9, "mrac3": 0.6, "mrac2": 0.3}
