@@ -55,8 +55,8 @@ therefore fixed for the controller's lifetime (read-only).
 
 Readings of the scan and the defaults, measured with ``run_closed_loop`` on
 the bundled scenarios at T = 0.01 s (numbers: RMS end-effector error, mm,
-before the start-up dither of the last item, which moves them by < 1 % except
-where stated there; effective_inertia figures are of the scenario's first
+before the start-up dither of the last item (now off by default), which moves
+them by < 1 % except where stated there; effective_inertia figures are of the scenario's first
 version, which varied H11 by 16 % only - ``make chapter3`` has current ones):
 
 * ``c`` is per sample in the scan ("0.3 to 0.6 for a critically damped
@@ -89,13 +89,20 @@ version, which varied H11 by 16 % only - ``make chapter3`` has current ones):
   0.25, effective_inertia 0.16 -> 0.11, unknown_load 0.31 -> 0.24; mrac2 is
   unchanged, 100 gains < 5 % more. lambda = 0.95 would lower mrac2's errors
   (unknown_load 0.30 -> 0.18) but is not the dissertation's value.
-* Learning signal: the scenarios' 0.2 s preamble is in the reference, and the
-  controller adapts from its first sample. On top, ``learning_amplitude`` = 2
-  N m of PRBS (7-bit maximal-length sequence) dither is added over the first
-  ``learning_time`` = 0.1 s, for references without a preamble: mrac3
-  cartesian_goal 0.088 -> 0.070, learning_preamble 0.160 -> 0.153, every other
-  run within 1 %; 10 N m over 0.2 s made every run worse. Set the amplitude to
-  0 to switch it off.
+* Learning signal: the text's only aid is "a learning signal is applied during
+  the first 0.2 sec. to enable the adaptation algorithm to converge to the
+  proper parameters before the trajectory of interest starts at t = 0.2 sec."
+  (Sec. 3.3.3, OCR line 3145; Sec. 3.3.4, line 3211: "a small learning signal
+  of 0.2 seconds duration"). It is the scenarios' 0.2 s preamble, a motion of
+  the reference (:func:`stanford_arm_sim.trajectories.learning_signal`), and
+  the controller adapts from its first sample; nothing is added to the
+  command (``dither`` off, the default). The declared alternative
+  (``dither`` on, an earlier version's default): ``learning_amplitude`` = 2
+  N m of PRBS (7-bit maximal-length sequence) dither added to the command over
+  the first ``learning_time`` = 0.1 s, for references without a preamble:
+  mrac3 cartesian_goal 0.088 -> 0.070, learning_preamble 0.160 -> 0.153, every
+  other run within 1 %; 10 N m over 0.2 s made every run worse. The numbers
+  of this docstring were measured with it on.
 
 Variant switching (Sec. 3.4, 6.3): :meth:`Mrac.set_variant` takes effect at the
 start of the next :meth:`Mrac.step`, which reports ``switched``. How the new
@@ -166,9 +173,12 @@ class MracConfig:
     a1_initial: float = param(1.0, "initial estimate of a_1", -2.0, 2.0)
     b0_min: float = param(5e-4, "floor of |b^_0| in the control law (5e-4: T / 20 kg m^2)", 1e-12, 1.0)
     b0_positive: bool = param(True, "project the estimate onto b^_0 >= b0_min (a torque's sign is known)")
-    learning_time: float = param(0.1, "seconds from the start of the run during which a PRBS dither is added",
-                                 0.0, 60.0)
-    learning_amplitude: float = param(2.0, "amplitude of that dither (N m or N)", 0.0, 1000.0)
+    dither: bool = param(False, "add a PRBS dither to the command over the first learning_time s (off: the "
+                         "text's only learning signal is the reference's 0.2 s preamble, Sec. 3.3.3)")
+    learning_time: float = param(0.1, "seconds from the start of the run during which the dither (when on) is "
+                                 "added", 0.0, 60.0)
+    learning_amplitude: float = param(2.0, "amplitude of that dither (N m or N; V on the DC motor plant)",
+                                      0.0, 1000.0)
     estimator_input: str = param("commanded", "input entry of the estimator's regressor: commanded (the command "
                                  "this controller sent) or applied (the plant's effort: after saturation, zero "
                                  "during a power failure)", choices=ESTIMATOR_INPUTS)
@@ -409,7 +419,7 @@ class Mrac(Controller):
         b0_min = c.b0_min
         floor = abs(b0)                      # floor_b0 inline: max(|b0|, b0_min), b0's sign
         u = (target - known) / math.copysign(b0_min if b0_min > floor else floor, b0)  # (3.15)
-        if obs.t < c.learning_time:
+        if c.dither and obs.t < c.learning_time:
             u += self._dither()
         held = not math.isfinite(u)
         if held:

@@ -19,6 +19,7 @@ joint_1_controller:
     a1_initial: 1.0
     b0_min: 0.0005
     b0_positive: true
+    dither: false
     learning_time: 0.1
     learning_amplitude: 2.0
     estimator_input: commanded
@@ -36,6 +37,7 @@ joint_2_controller:
     a1_initial: 1.0
     b0_min: 0.0005
     b0_positive: true
+    dither: false
     learning_time: 0.1
     learning_amplitude: 2.0
     estimator_input: commanded
@@ -53,6 +55,7 @@ joint_3_controller:
     a1_initial: 1.0
     b0_min: 0.0005
     b0_positive: true
+    dither: false
     learning_time: 0.1
     learning_amplitude: 2.0
     estimator_input: commanded

@@ -174,7 +174,7 @@ def test_b0_estimate_is_projected_onto_its_known_sign():
 def test_the_start_up_dither_is_a_prbs_of_the_set_amplitude_for_the_set_time():
     # Applied input (zero here): the two estimators see the same data, only the command differs.
     plain = mrac(learning_amplitude=0.0, estimator_input="applied")
-    dithered = mrac(learning_amplitude=2.0, learning_time=0.1, estimator_input="applied")
+    dithered = mrac(dither=True, learning_amplitude=2.0, learning_time=0.1, estimator_input="applied")
     diffs = []
     for k in range(15):
         obs = obs_at(k, [0.1, 0, 0], [0.0, 0, 0], [0, 0, 0], 0.1, 0.0, 0)
@@ -186,6 +186,19 @@ def test_the_start_up_dither_is_a_prbs_of_the_set_amplitude_for_the_set_time():
     np.testing.assert_allclose(np.abs(diffs[:10]), 2.0)
     assert 0 < sum(d > 0 for d in diffs[:10]) < 10
     np.testing.assert_allclose(diffs[10:], 0.0, atol=1e-9)
+
+
+def test_the_dither_is_off_unless_declared_on():
+    # The text's only aid is the 0.2 s learning signal of the reference (OCR line 3145): no dither.
+    assert MracConfig().dither is False
+    assert node_parameters(default_params_file("mrac"), "joint_1_controller")["dither"] is False
+    default, zero = mrac(), mrac(learning_amplitude=0.0)
+    for k in range(12):
+        obs = obs_at(k, [0.1, 0, 0], [0.0, 0, 0], [0, 0, 0], 0.1, 0.0, 0)
+        if k == 0:
+            default.reset(obs)
+            zero.reset(obs)
+        assert default.step(obs).effort[0] == zero.step(obs).effort[0]
 
 
 # -- faults ------------------------------------------------------------------------------------
@@ -482,7 +495,7 @@ class PrintedMrac:
         with np.errstate(all="ignore"):
             target = yd + c.d1 * (self.desired[0] - self.v[0, i]) + c.d2 * (self.desired[1] - self.v[1, i])
             u = (target - float(theta[1:] @ phi[1:])) / floor_b0(float(theta[0]), c.b0_min)
-        if obs.t < c.learning_time:
+        if c.dither and obs.t < c.learning_time:
             self.prbs = ((self.prbs << 1) | (((self.prbs >> 6) ^ (self.prbs >> 5)) & 1)) & 0x7F
             u += c.learning_amplitude * (1.0 if self.prbs & 1 else -1.0)
         held = not math.isfinite(u)
