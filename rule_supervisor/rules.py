@@ -42,17 +42,20 @@ decides which name a decision carries.
 Readings of the scan (Sec. 3.4.2, p. 117-119; the conditions of Rules 1 and 3
 are blank in the scan and are read from the text that explains them):
 
-* Rule 2 reads ``y''_d(k+1) / y''_d(k) < 0``: a sign change of the desired
-  acceleration between k and k+1. A smooth acceleration changes sign too
-  (every cosine segment, the learning preamble), so the sign change counts
-  only if it is a jump: ``y''_d(k+1) y''_d(k) < 0`` and
-  ``|y''_d(k+1) - y''_d(k)| >= acc_jump``. An exact zero on either side is not
-  a sign change (the scan's ratio is 0 or undefined), and tiny values never
-  make a jump of ``acc_jump``. ``acc_jump`` lies between the largest smooth
-  crossing of the task and its discontinuities: on ``composite`` the smooth
-  crossings change by at most 3.84 rad/s^2 per sample (the preamble's bumps;
-  1.92 m/s^2 on joint 3) and the jump at 0.4 s by 25.1 / 17.6 rad/s^2
-  (joints 1, 2; joint 3's acceleration jumps from -0.0, no sign change).
+* Rule 2 (``rule_2``, the file's top-level key): the headline reading
+  ``jump`` is the prose, "Rule 2 is fired when there is a discontinuity in
+  acceleration" (OCR line 3523): ``|y''_d(k+1) - y''_d(k)| >= acc_jump``, any
+  jump of the desired acceleration of at least the threshold, a jump from 0
+  (the step's, the start of a cosine) included. ``acc_jump`` lies between the
+  largest per-sample change of a smooth acceleration and the discontinuities
+  (fixed from the training motions by :mod:`arm_runtime.thresholds`); it must
+  be > 0 in this reading. The alternative ``sign_change`` is the scan's
+  formula, ``y''_d(k+1) / y''_d(k) < 0``: a sign change of the desired
+  acceleration between k and k+1, counted only if it is a jump
+  (``|y''_d(k+1) - y''_d(k)| >= acc_jump``), since a smooth acceleration
+  changes sign too (every cosine segment, the learning preamble). An exact
+  zero on either side is not a sign change (the scan's ratio is 0 or
+  undefined), so under it the step's jump from rest never fires the rule.
 * Rule 4: ``s_i(k) = y'_di(k+1) - a^_i1 y'_i(k) - b^_i0 u_i(k)`` is the
   controller's diagnostic ``s``. The scan writes ``s*_i(k) = s_i(k) /
   s_i(k - m_4)``; here magnitudes are compared, ``s*(k) = |s(k)| /
@@ -72,9 +75,9 @@ are blank in the scan and are read from the text that explains them):
 * Table 3.1's other rows (fast convergence, effective inertia, both fast
   convergence and coupling, the default) all give control 2: Rule 5.
 
-Rule 2's literal form (``acc_jump = 0``): any sign change of the desired
-acceleration, as the scan writes it (``y''_d(k+1) / y''_d(k) < 0``), smooth
-crossings included.
+Rule 2's literal form (``sign_change`` with ``acc_jump = 0``): any sign change
+of the desired acceleration, as the scan writes it (``y''_d(k+1) / y''_d(k) <
+0``), smooth crossings included.
 
 Selection (``selection``, the file's top-level key or the node parameter):
 ``per_joint`` - each joint's rules decide its own control; ``common`` - one
@@ -102,6 +105,7 @@ from .base import Decision, Supervisor
 
 CONTROL_1, CONTROL_2 = 1, 2
 SELECTIONS = ("per_joint", "common")
+RULE_2_READINGS = ("jump", "sign_change")   # the prose (headline), the scan's formula
 WINDOW_RULES = ("rule 2", "rule 3", "load", "parameters")  # window rules, in priority order
 
 
@@ -121,7 +125,7 @@ class RuleConfig:
     m3: int = 12              # Rule 3: samples of control 1 after a power failure
     m4: int = 3               # Rule 4: s* compares s(k) with s(k - m4)
     m5: int = 3               # Rule 4: y* compares y''_d(k+1) with y''_d(k+1 - m5)
-    acc_jump: float = 5.0     # Rule 2: least jump of a sign change of y''_d that is a discontinuity (0: any)
+    acc_jump: float = 5.0     # Rule 2: least jump of y''_d per sample that is a discontinuity (sign_change: 0 any)
     acc_floor: float = 1.0    # Rule 4: floor of y*'s denominator
     s_floor: float = 0.005    # Rule 4: floor of s*'s denominator
     m_load: int = 18          # load: samples of control 1 after the load status changes
@@ -174,7 +178,7 @@ class RuleBase(Supervisor):
 
     name = "rules"
 
-    def __init__(self, configs: dict, period: float = 0.01, selection: str = "per_joint"):
+    def __init__(self, configs: dict, period: float = 0.01, selection: str = "per_joint", rule_2: str = "jump"):
         if not configs:
             raise ValueError("the rule base needs the RuleConfig of at least one joint")
         for joint, cfg in configs.items():
@@ -184,7 +188,15 @@ class RuleBase(Supervisor):
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")
         if selection not in SELECTIONS:
             raise ValueError(f"selection must be one of {', '.join(SELECTIONS)}, got {selection!r}")
+        if rule_2 not in RULE_2_READINGS:
+            raise ValueError(f"rule_2 must be one of {', '.join(RULE_2_READINGS)}, got {rule_2!r}")
+        if rule_2 == "jump":
+            for joint, cfg in configs.items():
+                if cfg.acc_jump <= 0:
+                    raise ValueError(f"{joint}: rule_2 jump needs acc_jump > 0 (every sample would be a "
+                                     f"discontinuity), got {cfg.acc_jump}")
         self.selection = selection
+        self.rule_2 = rule_2
         self.configs = dict(configs)
         self.joint_names = tuple(configs)
         self.period = float(period)
@@ -217,7 +229,7 @@ class RuleBase(Supervisor):
                 configs[joint] = RuleConfig(**kw)
             except ValueError as exc:
                 raise ValueError(f"{joint}: {exc}") from None
-        return cls(configs, period, values.get("selection", "per_joint"))
+        return cls(configs, period, values.get("selection", "per_joint"), values.get("rule_2", "jump"))
 
     def reset(self, obs: Observation, variants: dict[str, int]) -> None:
         missing = [j for j in self.joint_names if j not in variants]
@@ -234,7 +246,8 @@ class RuleBase(Supervisor):
                 diag = diagnostics[joint]
             except KeyError:
                 raise ValueError(f"no diagnostics for joint {joint!r} at sample {obs.k}") from None
-            variant, source = self._decide_joint(obs, i, self.configs[joint], self.state[joint], diag)
+            variant, source = self._decide_joint(obs, i, self.configs[joint], self.state[joint], diag,
+                                                 self.rule_2 == "jump")
             out.append(Decision(joint, variant, source))
         if self.selection == "common":
             out = self._common(out)
@@ -254,12 +267,13 @@ class RuleBase(Supervisor):
 
     # -- one joint ------------------------------------------------------------
     @staticmethod
-    def _decide_joint(obs: Observation, i: int, cfg: RuleConfig, st: _JointState, diag: dict) -> tuple[int, str]:
-        RuleBase._observe(obs, i, cfg, st, diag)
+    def _decide_joint(obs: Observation, i: int, cfg: RuleConfig, st: _JointState, diag: dict,
+                      jump: bool = True) -> tuple[int, str]:
+        RuleBase._observe(obs, i, cfg, st, diag, jump)
         return RuleBase._choose(obs.k + 1, cfg, st)
 
     @staticmethod
-    def _observe(obs: Observation, i: int, cfg: RuleConfig, st: _JointState, diag: dict) -> None:
+    def _observe(obs: Observation, i: int, cfg: RuleConfig, st: _JointState, diag: dict, jump: bool = True) -> None:
         """The facts of sample k: the variant in force, the windows opened, the histories of s and y''_d."""
         k = obs.k
         variant = int(diag["variant"])
@@ -271,7 +285,9 @@ class RuleBase(Supervisor):
         # Facts of sample k: open the windows whatever Rule 1 says now.
         a_now = float(obs.reference.acceleration[i])
         a_next = float(obs.reference_next.acceleration[i])
-        if a_next * a_now < 0 and (cfg.acc_jump == 0 or abs(a_next - a_now) >= cfg.acc_jump):
+        step = abs(a_next - a_now)
+        if (step >= cfg.acc_jump if jump
+                else a_next * a_now < 0 and (cfg.acc_jump == 0 or step >= cfg.acc_jump)):
             st.until["rule 2"] = k + cfg.m2
         if not obs.power:
             st.until["rule 3"] = k + cfg.m3

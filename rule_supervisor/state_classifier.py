@@ -82,7 +82,7 @@ class StateClassifierSupervisor(Supervisor):
         out = []
         for i, joint in enumerate(self.joint_names):
             cfg, st = self.rules.configs[joint], self.rules.state[joint]
-            RuleBase._observe(obs, i, cfg, st, diagnostics[joint])
+            RuleBase._observe(obs, i, cfg, st, diagnostics[joint], self.rules.rule_2 == "jump")
             out.append(state_features(obs.k + 1, cfg, st))
         return out
 
@@ -118,7 +118,7 @@ class FeatureTeacher(Supervisor):
         row = []
         for i, joint in enumerate(self.shadow.joint_names):
             cfg, st = self.shadow.configs[joint], self.shadow.state[joint]
-            RuleBase._observe(obs, i, cfg, st, diagnostics[joint])
+            RuleBase._observe(obs, i, cfg, st, diagnostics[joint], self.shadow.rule_2 == "jump")
             row.append(state_features(obs.k + 1, cfg, st))
         self.x.append(row)
         self.y.append([d.variant for d in decisions])

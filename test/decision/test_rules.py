@@ -35,8 +35,8 @@ def diag(variant, s=0.01, a1=1.0, b0=2e-3, eps=0.0, switched=False):
 class Loop:
     """Drives a one-joint rule base as the engine does: the decision of k is the variant of k+1."""
 
-    def __init__(self, cfg=CFG, start=2):
-        self.sup = RuleBase({"joint_1": cfg})
+    def __init__(self, cfg=CFG, start=2, rule_2="jump"):
+        self.sup = RuleBase({"joint_1": cfg}, rule_2=rule_2)
         self.variant = start
         self.sup.reset(obs(0), {"joint_1": start})
         self.k = 0
@@ -133,18 +133,47 @@ def test_rule_1_follows_a_switch_made_by_someone_else():
     (1e-12, -1e-12, False),  # tiny values
     (5.0, 30.0, False),     # a jump without a sign change
 ])
-def test_rule_2_fires_on_a_sign_change_that_is_a_jump(acc, acc_next, fires):
+def test_rule_2_sign_change_reading_fires_on_a_sign_change_that_is_a_jump(acc, acc_next, fires):
+    loop = Loop(start=2, rule_2="sign_change")
+    loop.run(10)
+    d = loop.step(acc=acc, acc_next=acc_next)
+    assert (d.variant, d.source) == ((1, "rule 2") if fires else (2, "rule 5"))
+
+
+@pytest.mark.parametrize("acc, acc_next, fires", [
+    (-6.4, 18.7, True),     # composite at 0.4 s
+    (0.0, 18.0, True),      # the step's jump from rest: a discontinuity although no sign change
+    (-0.0, 18.0, True),
+    (18.0, 0.0, True),
+    (5.0, 30.0, True),      # a jump without a sign change
+    (3.0, -3.0, True),      # 6 >= acc_jump 5
+    (2.0, -2.0, False),     # 4 < acc_jump: a smooth crossing
+    (10.0, 14.0, False),    # smooth growth
+])
+def test_rule_2_fires_on_any_acceleration_jump_of_the_threshold(acc, acc_next, fires):
+    """The headline reading, the prose: "Rule 2 is fired when there is a discontinuity in acceleration"
+    (OCR line 3523): |y''_d(k+1) - y''_d(k)| >= acc_jump, a jump from 0 included."""
     loop = Loop(start=2)
     loop.run(10)
     d = loop.step(acc=acc, acc_next=acc_next)
     assert (d.variant, d.source) == ((1, "rule 2") if fires else (2, "rule 5"))
 
 
+def test_rule_2_reading_is_a_declared_option():
+    assert RuleBase({"joint_1": CFG}).rule_2 == "jump"
+    with pytest.raises(ValueError, match="rule_2 must be one of jump, sign_change"):
+        RuleBase({"joint_1": CFG}, rule_2="ratio")
+    with pytest.raises(ValueError, match="joint_1: rule_2 jump needs acc_jump > 0"):
+        RuleBase({"joint_1": replace(CFG, acc_jump=0.0)})
+    sup = build_supervisor("rules", JOINTS, 0.01, overrides={"rule_2": "sign_change"})
+    assert sup.rule_2 == "sign_change"
+
+
 def test_rule_2_literal_form_fires_on_any_sign_change():
-    """acc_jump = 0: y''_d(k+1) / y''_d(k) < 0 as the scan writes it, smooth crossings included."""
+    """sign_change with acc_jump = 0: y''_d(k+1) / y''_d(k) < 0 as the scan writes it, smooth crossings included."""
     literal = replace(CFG, acc_jump=0.0)
     for acc, acc_next, fires in ((2.0, -2.0, True), (1e-12, -1e-12, True), (0.0, 18.0, False), (5.0, 30.0, False)):
-        loop = Loop(cfg=literal, start=2)
+        loop = Loop(cfg=literal, start=2, rule_2="sign_change")
         loop.run(10)
         d = loop.step(acc=acc, acc_next=acc_next)
         assert (d.variant, d.source) == ((1, "rule 2") if fires else (2, "rule 5")), (acc, acc_next)
