@@ -155,6 +155,7 @@ _TOP_KEYS = ("name", "description", "excites", "duration", "start", "start_carte
 _SEGMENT_ARGS = {
     "hold": ((), ()),
     "quintic": (("to",), ()),
+    "quartic": (("to",), ()),
     "parabolic": (("to",), ()),
     "cosine": (("amplitude", "frequency"), ()),
     "step": (("to",), ("at", "natural_frequency")),

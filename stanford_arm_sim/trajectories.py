@@ -40,6 +40,21 @@ def quintic(q0, tau, duration, to):
     return pos, vel, acc
 
 
+def quartic(q0, tau, duration, to):
+    """Rest-to-rest move to ``to`` whose acceleration *jumps* at its start: ``p(u) = 6 u^2 - 8 u^3 +
+    3 u^4``, u = t / D, so position and velocity are continuous with a segment that ends at rest,
+    the acceleration jumps from 0 to ``12 (to - q0) / D^2`` and then falls smoothly to zero at the end
+    (``p'' = 12 (1 - u)(1 - 3 u) / D^2``): one acceleration discontinuity, at the segment's start
+    (the effective-inertia motion of Sec. 3.3.3)."""
+    q1 = _vec(to, len(q0), "quartic 'to'")
+    u = np.clip(tau / duration, 0.0, 1.0)[:, None]
+    d = q1 - q0
+    pos = q0 + d * (6 * u**2 - 8 * u**3 + 3 * u**4)
+    vel = d * (12 * u - 24 * u**2 + 12 * u**3) / duration
+    acc = d * (12 - 48 * u + 36 * u**2) / duration**2
+    return pos, vel, acc
+
+
 def parabolic(q0, tau, duration, to):
     """Bang-bang move to ``to``: constant acceleration +A then -A, A = 4 (to - q0) / D^2.
 
@@ -174,6 +189,7 @@ def learning_signal(q0, tau, duration, amplitude):
 PRIMITIVES = {
     "hold": hold,
     "quintic": quintic,
+    "quartic": quartic,
     "parabolic": parabolic,
     "cartesian_parabola": cartesian_parabola,
     "cosine": cosine,

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from stanford_arm_sim.arm import StanfordArm
 from stanford_arm_sim.kinematics import forward_position
 from stanford_arm_sim.plant import ArmSimulation
 from stanford_arm_sim.scenario import ScenarioError, _scenario_files, list_scenarios, load_scenario, parse_scenario
@@ -334,3 +335,24 @@ def test_the_dnn_training_reference_is_the_dissertations():
     np.testing.assert_array_equal(train.initial_position, train.start)
     assert np.all(np.abs(run.initial_position - run.start) > 0.01)
     np.testing.assert_allclose(train.reference(T).velocity[0], 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["effective_inertia", "unknown_load"])
+def test_the_effective_inertia_motion_is_the_texts(name):
+    """Sec. 3.3.3 (OCR lines 3141-3161): "this 1.2 second motion", a learning signal "during the first
+    0.2 sec.", and "the marked deviation at t = 0.85 sec. which is caused by a discontinuity in
+    acceleration at that instant": one jump of the desired acceleration, at 0.85 s, smooth elsewhere.
+    The unknown-load task follows the same trajectories (line 3246)."""
+    sc = load_scenario(name)
+    assert sc.duration == pytest.approx(1.2) and sc.preamble == pytest.approx(0.2)
+    h = 0.0005
+    ref = sc.reference(h)
+    n = sc.steps(h) + 1                                     # rows 0 .. N: the run's samples
+    jumps = np.abs(np.diff(ref.acceleration[:n], axis=0)) > 2.0   # smooth changes are < 0.2 per h
+    rows = np.nonzero(jumps.any(axis=1))[0]
+    assert len(rows) == 1 and (rows[0] + 1) * h == pytest.approx(0.85), rows * h
+    assert jumps[rows[0]].all()                             # every joint's acceleration jumps there
+    # and the effective inertia H11 changes significantly (the scenario's purpose)
+    arm = StanfordArm(joints=sc.joints)
+    h11 = [arm.mass_matrix(q)[0, 0] for q in ref.position[:n:20]]
+    assert max(h11) > 2 * min(h11)
