@@ -2,7 +2,8 @@
 
 ::
 
-    arm_train_classifier [--seed N] [--epochs N] [--algorithm rls|backprop] [--out FILE] [--check]
+    arm_train_classifier [--seed N] [--epochs N] [--algorithm rls|backprop] [--actuator dc_motor|torque]
+                         [--thresholds FILE] [--out FILE] [--check]
 
 regenerates, deterministically, the data set and the weights of the NN
 classifier (:mod:`rule_supervisor.classifier`) and writes
@@ -16,8 +17,13 @@ the documented command.
 Data set (Sec. 3.5.4: "several representative trajectories ... designed to
 represent the cases listed in Table 1 ... presented both to the neural network
 and to the RBDMU"). Each training scenario is run in-process under the
-decentralized MRAC starting on control 2 (``mrac2``), supervised by the rule
-base with its bundled parameters (``config/supervisor.yaml``); on every sample
+decentralized MRAC starting on control 2 (``mrac2``) on the text's plant (the
+DC motors, armature voltages, MRAC with
+:data:`nn_controllers.mrac.DC_MOTOR_SETTINGS`, as the Chapter 3 report and
+the thresholds; ``--actuator torque``: the torque-driven plant, the
+alternative reading, best with the thresholds ``arm_fix_thresholds
+--actuator torque`` writes, ``--thresholds``), supervised by the rule base
+with its bundled parameters (``config/supervisor.yaml``, per joint); on every sample
 k the 11 inputs of :func:`rule_supervisor.classifier.features` are recorded
 with the rule base's decision for each joint (1 or 2, the variant of k+1),
 which is the teacher signal of that joint's net. :data:`TRAINING` gives the
@@ -70,6 +76,7 @@ from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.plant import FINISHED, PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
+from nn_controllers.mrac import plant_settings
 from rule_supervisor.base import Decision, Supervisor
 from rule_supervisor.classifier import (CONTROL_1, CONTROL_2, DEFAULT_THRESHOLD, FORMAT, SIZES, VERSION, ClassifierSupervisor,
                          default_weights_file, feature_names, features)
@@ -95,7 +102,9 @@ TRAINING = (
     ("parabolic", "default case (control 2): high-speed smooth motion (an end-effector parabola)"),
 )
 HELD_OUT = ("composite", "mismatched_start", "cartesian_goal")
-DEFAULTS = {"seed": 0, "epochs": 20, "algorithm": "rls", "lam": 0.99, "p0": 100.0, "lr": 0.1}
+DEFAULTS = {"seed": 0, "epochs": 20, "algorithm": "rls", "lam": 0.99, "p0": 100.0, "lr": 0.1,
+            "actuator": "dc_motor"}
+ACTUATORS = ("dc_motor", "torque")   # the text's plant first, then the alternative
 ALGORITHMS = ("rls", "backprop")
 DATA_HASH = "sha256 of the shapes 'N,11;N,3' then X then Y, float64 little-endian row-major"
 
@@ -131,13 +140,22 @@ class Part:
     sources: list          # (n, 3) the rule that took each decision
 
 
-def collect(scenario: str, controller: str = CONTROLLER, plant: PlantConfig | None = None) -> Part:
-    """Run ``scenario`` under ``controller`` supervised by the bundled rule base; its samples."""
+def teacher_plant(actuator: str = DEFAULTS["actuator"]) -> PlantConfig:
+    """The plant of the teacher's runs: the text's (DC motors) unless told otherwise."""
+    return PlantConfig(actuator=actuator).validate()
+
+
+def collect(scenario: str, controller: str = CONTROLLER, plant: PlantConfig | None = None,
+            thresholds=None) -> Part:
+    """Run ``scenario`` under ``controller`` (with the plant's MRAC settings) supervised by the rule base
+    of ``thresholds`` (None: the bundled file); its samples."""
     from arm_runtime.engine import build_controllers, run_closed_loop
 
-    plant = (plant or PlantConfig()).validate()
-    teacher = _Teacher(build_supervisor("rules", JOINTS, plant.control_period))
-    log = run_closed_loop(load_scenario(scenario), build_controllers(controller, JOINTS, plant.control_period),
+    plant = (plant or teacher_plant()).validate()
+    teacher = _Teacher(build_supervisor("rules", JOINTS, plant.control_period, thresholds))
+    log = run_closed_loop(load_scenario(scenario),
+                          build_controllers(controller, JOINTS, plant.control_period, None,
+                                            plant_settings(plant.actuator) or None),
                           plant, supervisor=teacher)
     if log.status != FINISHED:
         raise RuntimeError(f"{scenario} under {controller} + rules did not finish: {log.status} {log.message}")
@@ -246,13 +264,15 @@ def train_nets(X, Y, config: dict, progress: bool = True) -> tuple[dict, dict]:
     return nets, records
 
 
-def build_document(config: dict, progress: bool = True, parts=None) -> dict:
+def build_document(config: dict, progress: bool = True, parts=None, thresholds=None) -> dict:
     """Regenerate everything: data set, nets, agreement; the weights file as a dict.
-    ``parts`` = (training parts, held-out parts) to reuse data already collected."""
+    ``parts`` = (training parts, held-out parts) to reuse data already collected (on the plant of
+    ``config["actuator"]``); ``thresholds``: the rule base's parameter file (None: the bundled one)."""
     if parts is None:
         scen = [s for s, _ in TRAINING] + list(HELD_OUT)
-        collected = [collect(s) for s in tqdm(scen, unit="run", file=sys.stderr, disable=not progress,
-                                              desc=f"{PROG} data")]
+        plant = teacher_plant(config["actuator"])
+        collected = [collect(s, plant=plant, thresholds=thresholds)
+                     for s in tqdm(scen, unit="run", file=sys.stderr, disable=not progress, desc=f"{PROG} data")]
         parts = (collected[:len(TRAINING)], collected[len(TRAINING):])
     train_parts, held_parts = parts
     X, Y = stack(train_parts)
@@ -268,7 +288,7 @@ def build_document(config: dict, progress: bool = True, parts=None) -> dict:
     return {
         "format": FORMAT,
         "version": VERSION,
-        "command": _command(config),
+        "command": _command(config, thresholds),
         "joints": list(JOINTS),
         "sizes": list(SIZES),
         "inputs": feature_names(JOINTS),
@@ -278,8 +298,13 @@ def build_document(config: dict, progress: bool = True, parts=None) -> dict:
         "threshold": DEFAULT_THRESHOLD,
         "output": "score < threshold: control 1; else control 2 (in force from sample k+1)",
         "data": {
-            "teacher": "rule_supervisor.rules.RuleBase with the bundled config/supervisor.yaml",
-            "controller": f"{CONTROLLER} (decentralized MRAC starting on control 2), bundled parameters",
+            "teacher": "rule_supervisor.rules.RuleBase with the "
+                       + ("bundled config/supervisor.yaml" if thresholds is None else f"thresholds of {thresholds}"),
+            "controller": f"{CONTROLLER} (decentralized MRAC starting on control 2), bundled parameters"
+                          + (", DC motor settings (nn_controllers.mrac.DC_MOTOR_SETTINGS)"
+                             if config["actuator"] == "dc_motor" else ""),
+            "plant": ("DC motors driven by armature voltages (the text's reading)" if config["actuator"] == "dc_motor"
+                      else f"{config['actuator']} (an alternative reading)"),
             "training_scenarios": [{"scenario": s, "table_3_1": row} for s, row in TRAINING],
             "held_out_scenarios": list(HELD_OUT),
             "samples": {"training": int(X.shape[0]), "held_out": int(Xh.shape[0]),
@@ -298,14 +323,16 @@ def build_document(config: dict, progress: bool = True, parts=None) -> dict:
     }
 
 
-def _command(config: dict) -> str:
+def _command(config: dict, thresholds=None) -> str:
     parts = [PROG]
-    for key in ("seed", "epochs", "algorithm"):
+    for key in ("seed", "epochs", "algorithm", "actuator"):
         if config[key] != DEFAULTS[key]:
             parts.append(f"--{key} {config[key]}")
     for key in ("lam", "p0") if config["algorithm"] == "rls" else ("lr",):
         if config[key] != DEFAULTS[key]:
             parts.append(f"--{key} {config[key]!r}")
+    if thresholds is not None:
+        parts.append(f"--thresholds {thresholds}")
     return " ".join(parts)
 
 
@@ -314,8 +341,9 @@ def render(doc: dict) -> str:
     return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
 
-def config_from(seed=None, epochs=None, algorithm=None, lam=None, p0=None, lr=None) -> dict:
-    given = {"seed": seed, "epochs": epochs, "algorithm": algorithm, "lam": lam, "p0": p0, "lr": lr}
+def config_from(seed=None, epochs=None, algorithm=None, lam=None, p0=None, lr=None, actuator=None) -> dict:
+    given = {"seed": seed, "epochs": epochs, "algorithm": algorithm, "lam": lam, "p0": p0, "lr": lr,
+             "actuator": actuator}
     return {k: (DEFAULTS[k] if v is None else v) for k, v in given.items()}
 
 
@@ -332,6 +360,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lam", type=float, default=DEFAULTS["lam"], help="RLS forgetting factor (default %(default)s)")
     p.add_argument("--p0", type=float, default=DEFAULTS["p0"], help="RLS P(0) = p0 I (default %(default)s)")
     p.add_argument("--lr", type=float, default=DEFAULTS["lr"], help="back-propagation step mu (default %(default)s)")
+    p.add_argument("--actuator", choices=ACTUATORS, default=DEFAULTS["actuator"],
+                   help="plant of the teacher's runs: dc_motor (the text's, default) or torque (the alternative)")
+    p.add_argument("--thresholds", type=Path, default=None, metavar="FILE",
+                   help="the rule base's parameter file (default: the bundled rule_supervisor/config/supervisor.yaml)")
     p.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="weights file (default: the bundled rule_supervisor/config/classifier.json)")
     p.add_argument("--check", action="store_true",
@@ -361,17 +393,17 @@ def main(argv=None) -> int:
     if problem:
         print(f"{PROG}: error: {problem}", file=sys.stderr)
         return 2
-    config = config_from(args.seed, args.epochs, args.algorithm, args.lam, args.p0, args.lr)
+    config = config_from(args.seed, args.epochs, args.algorithm, args.lam, args.p0, args.lr, args.actuator)
     start = time.perf_counter()
     try:
-        text = render(build_document(config, progress=not args.quiet))
+        text = render(build_document(config, progress=not args.quiet, thresholds=args.thresholds))
     except ValueError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     elapsed = time.perf_counter() - start
     if not (args.check or args.quiet):
         print(summary(json.loads(text)))
-    return write_or_check(PROG, out, text, _command(config), elapsed, args.check, args.quiet)
+    return write_or_check(PROG, out, text, _command(config, args.thresholds), elapsed, args.check, args.quiet)
 
 
 if __name__ == "__main__":

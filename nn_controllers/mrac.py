@@ -154,6 +154,20 @@ ESTIMATOR_INPUTS = ("commanded", "applied")
 _VARIANT_HELP = "subsystem model the control is built on: 1 (11 parameters), 2 (3) or 3 (7)"
 
 
+# MRAC parameters on the DC motor plant (``PlantConfig(actuator="dc_motor")``), where u is an armature
+# voltage: the torque-plant values scaled by the motors' torque per volt at standstill (gain = N K_t /
+# R_m = 5 N m/V, 10 N/V; docs/decisions.md, "DC motor model of the plant"): b0_initial = T gain /
+# 5 kg m^2, b0_min = T gain / 20 kg m^2, the 2 N m dither (when on) as 0.4 V, the drive rating the
+# amplifier's 40 V. The text's plant (the Chapter 3 report, the thresholds, the classifier's teacher
+# runs and the composite task run on it).
+DC_MOTOR_SETTINGS = {"b0_initial": 0.01, "b0_min": 2.5e-3, "learning_amplitude": 0.4, "effort_limit": 40.0}
+
+
+def plant_settings(actuator: str) -> dict:
+    """The MRAC parameter overrides for a plant driven by ``actuator`` (``torque``: none, the bundled file's)."""
+    return dict(DC_MOTOR_SETTINGS) if actuator == "dc_motor" else {}
+
+
 @dataclass(frozen=True)
 class MracConfig:
     variant: int = param(2, _VARIANT_HELP, 1, 3)

@@ -33,6 +33,16 @@ the same settings and agreed with the rule base no better (training 86 / 98 /
 97 %, composite 40 / 81 / 91 % on joints 1 / 2 / 3, against 85 / 98 / 95 % and
 57 / 81 / 84 % for the desired values).
 
+Selection (``selection``, the parameter file's top-level key it shares with
+the rule base, or the node parameter): ``per_joint`` - each joint's net
+decides its own control; ``common`` - one selection for all joints, as the
+run of Figs. 3.20-3.21 makes it ("all three joints were required to make the
+same selection of adaptive control algorithm at any given instant", OCR line
+4085), combined as the rule base's common selection does (without its Rule 1
+hold, which the net does not have): control 1 for every joint if any joint's
+net asks for it, else control 2; the source names the joint that asked
+(``classifier (joint_2)``), the scores stay each net's own.
+
 The net has no memory: the rule base's Rule 1 (hold a control m_1 samples)
 and the windows of Rules 2 and 3 and of the load rule depend on the past, which
 the 11 inputs do not show (a power failure of 4 samples is followed by 12 more
@@ -67,6 +77,7 @@ SIZES = (11, 11, 20, 1)
 DEFAULT_THRESHOLD = 1.5
 N_JOINTS = 3
 CONTROL_1, CONTROL_2 = 1, 2
+SELECTIONS = ("per_joint", "common")   # as the rule base's (rule_supervisor.rules.SELECTIONS)
 SOURCE = "classifier"
 # Parameter names the classifier reads from the ``supervisor`` node's section (no dot: the rule
 # base ignores names without one, so both units can share one parameter file).
@@ -108,7 +119,8 @@ class ClassifierSupervisor(Supervisor):
 
     name = "classifier"
 
-    def __init__(self, nets: dict, threshold: float = DEFAULT_THRESHOLD, period: float = 0.01):
+    def __init__(self, nets: dict, threshold: float = DEFAULT_THRESHOLD, period: float = 0.01,
+                 selection: str = "per_joint"):
         if not nets:
             raise ValueError("the classifier needs the net of at least one joint")
         for joint, net in nets.items():
@@ -120,6 +132,9 @@ class ClassifierSupervisor(Supervisor):
             raise ValueError(f"threshold must be a finite number, got {threshold!r}")
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")
+        if selection not in SELECTIONS:
+            raise ValueError(f"selection must be one of {', '.join(SELECTIONS)}, got {selection!r}")
+        self.selection = selection
         self.nets = dict(nets)
         self.joint_names = tuple(nets)
         self.threshold = float(threshold)
@@ -129,7 +144,8 @@ class ClassifierSupervisor(Supervisor):
 
     # -- construction -------------------------------------------------------------
     @classmethod
-    def from_document(cls, doc: dict, joint_names=None, threshold=None, period: float = 0.01):
+    def from_document(cls, doc: dict, joint_names=None, threshold=None, period: float = 0.01,
+                      selection: str = "per_joint"):
         """From a weights-file dict; ``joint_names`` (None: the file's) must all have a net.
         ValueError, never a KeyError, for a document that lacks or garbles a part: a run-time
         switch to ``classifier`` is refused with the reason, and the running unit stays."""
@@ -153,14 +169,16 @@ class ClassifierSupervisor(Supervisor):
             except (KeyError, TypeError, AttributeError, IndexError, ValueError) as exc:
                 what = f"missing {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())
                 raise ValueError(f"the classifier net of {j} is malformed ({what})") from None
-        return cls(built, doc.get("threshold", DEFAULT_THRESHOLD) if threshold is None else threshold, period)
+        return cls(built, doc.get("threshold", DEFAULT_THRESHOLD) if threshold is None else threshold, period,
+                   selection)
 
     @classmethod
-    def from_file(cls, path=None, joint_names=None, threshold=None, period: float = 0.01):
+    def from_file(cls, path=None, joint_names=None, threshold=None, period: float = 0.01,
+                  selection: str = "per_joint"):
         """From a weights file (None: the bundled ``config/classifier.json``)."""
         path = default_weights_file() if path is None else Path(path)
         try:
-            return cls.from_document(load_document(path), joint_names, threshold, period)
+            return cls.from_document(load_document(path), joint_names, threshold, period, selection)
         except ValueError as exc:
             text = str(exc)
             raise ValueError(text if str(path) in text else f"classifier weights file {path}: {text}") from None
@@ -168,13 +186,14 @@ class ClassifierSupervisor(Supervisor):
     @classmethod
     def from_parameters(cls, joint_names, period: float, values: dict) -> "ClassifierSupervisor":
         """Build as the ``supervisor`` node is configured: ``classifier_weights`` (a path; empty or
-        absent: the bundled file) and ``classifier_threshold`` (absent: the file's). The rule
-        base's ``<joint>.<field>`` values and ``mode`` are not the classifier's and are ignored."""
+        absent: the bundled file), ``classifier_threshold`` (absent: the file's) and ``selection``
+        (shared with the rule base; absent: per_joint). The rule base's ``<joint>.<field>`` values
+        and ``mode`` are not the classifier's and are ignored."""
         path = values.get(WEIGHTS_PARAM) or None
         threshold = values.get(THRESHOLD_PARAM)
         if threshold is not None and (isinstance(threshold, bool) or not isinstance(threshold, (int, float))):
             raise ValueError(f"{THRESHOLD_PARAM} must be a number, got {threshold!r}")
-        return cls.from_file(path, tuple(joint_names), threshold, period)
+        return cls.from_file(path, tuple(joint_names), threshold, period, values.get("selection", "per_joint"))
 
     def _compile(self) -> None:
         """Stack the nets' layers for one evaluation of all joints (see the module text): the first
@@ -259,4 +278,12 @@ class ClassifierSupervisor(Supervisor):
                 variant = self.variants[joint]
             self.variants[joint] = variant
             out.append(Decision(joint, variant, SOURCE, score))
+        if self.selection == "common":
+            asked = next((d for d in out if d.variant == CONTROL_1 and d.score < self.threshold), None)
+            if asked is not None:
+                out = [Decision(d.joint, CONTROL_1, f"{SOURCE} ({asked.joint})", d.score) for d in out]
+            elif any(d.score >= self.threshold for d in out):
+                out = [Decision(d.joint, CONTROL_2, SOURCE, d.score) for d in out]
+            # else every score is NaN: each joint keeps its variant
+            self.variants = {d.joint: d.variant for d in out}
         return out

@@ -83,7 +83,7 @@ class SupervisorParams:
     required_subscribers: int = param(0, "matched subscribers of /supervisor/decisions to wait for before "
                                       "subscribing to the samples", 0, 64, read_only=True)
     params_file: str = param("", "decision units' thresholds/weights file (empty: the bundled one)", read_only=True)
-    selection: str = param("", "rule base: per_joint (each joint its own control) or common (one selection for "
+    selection: str = param("", "rule base and classifier: per_joint (each joint its own control) or common (one selection for "
                            "all joints, as in Sec. 3.5.4); empty: the parameter file's", read_only=True)
 
     def validate(self) -> None:

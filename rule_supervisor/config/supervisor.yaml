@@ -3,21 +3,25 @@
 # do not edit: `arm_fix_thresholds --check` regenerates it byte for byte. Every value comes from
 # runs of the training scenarios alone (learning_preamble, coupling_inertia, effective_inertia, step, power_failure, unknown_load, parabolic); the held-out
 # scenarios, the composite task among them, are never read. The procedure is in the module
-# docstring and in docs/decisions.md. `mode` picks the supervisor type; `selection`: per_joint
-# (each joint its own control) or common (one selection for all joints, Sec. 3.5.4).
+# docstring and in docs/decisions.md. Plant: the DC motors (armature voltages), the text's reading.
+# `mode` picks the supervisor type; `selection`: per_joint (each joint its own control) or common
+# (one selection for all joints, Sec. 3.5.4); `rule_2`: jump (any jump of y''_d of at least
+# acc_jump, the prose) or sign_change (the scan's formula).
 # * Y_0, S_0, m_1..m_5: the seed's (joint 1 of one task), for every joint.
-# * acc_jump: 1.5 x the largest smooth sign change of y''_d per sample on the training
-#   motions (joint_1 6.542309, joint_2 3.925385, joint_3 2.616923).
+# * acc_jump: 1.5 x the largest change of y''_d per sample on the training motions outside
+#   their discontinuities and the m_2 samples after each (joint_1 4.14161, joint_2 4.14161, joint_3 2.070805);
+#   discontinuities of the training motions that fire Rule 2 (of all found): joint_1 5 of 6, joint_2 5 of 6, joint_3 5 of 6.
 # * acc_floor, s_floor: 0.1 x the median peak |y''_d| of the motions and the median
 #   |s| of the control-2 runs after the learning signal; m_load = m_2, m_param = m_3, settle = 2 m_1.
 # * The parameter-discontinuity rule: thresholds 1.5 x the largest values of the fixed-control runs
-#   without events (joint_1 eps_max 0.363868, b0_jump 2.329712, a1_jump 0.526094; joint_2 eps_max 0.018283, b0_jump 0.029911, a1_jump 0.009159; joint_3 eps_max 0.200181, b0_jump 1.194705, a1_jump 0.327768);
+#   without events (joint_1 eps_max 0.051557, b0_jump 0.082535, a1_jump 0.039518; joint_2 eps_max 0.017452, b0_jump 0.023236, a1_jump 0.00907; joint_3 eps_max 0.109028, b0_jump 0.256785, a1_jump 0.056572);
 #   OFF (written as 0): summed RMS end-effector error of the rule base over the training scenarios
-#   with it 3.783 mm, without it 3.780 mm.
+#   with it 3.548 mm, without it 3.521 mm.
 supervisor:
   ros__parameters:
     mode: rules
     selection: per_joint
+    rule_2: jump
     joint_1:
       y0: 3.8
       s0: 1.8
@@ -26,9 +30,9 @@ supervisor:
       m3: 12
       m4: 3
       m5: 3
-      acc_jump: 9.813463
-      acc_floor: 1.579137
-      s_floor: 0.000337
+      acc_jump: 6.212416
+      acc_floor: 1.469388
+      s_floor: 0.000219
       m_load: 18
       m_param: 12
       eps_max: 0.0
@@ -43,9 +47,9 @@ supervisor:
       m3: 12
       m4: 3
       m5: 3
-      acc_jump: 5.888078
-      acc_floor: 0.98696
-      s_floor: 0.000582
+      acc_jump: 6.212416
+      acc_floor: 1.959184
+      s_floor: 0.000463
       m_load: 18
       m_param: 12
       eps_max: 0.0
@@ -60,9 +64,9 @@ supervisor:
       m3: 12
       m4: 3
       m5: 3
-      acc_jump: 3.925385
-      acc_floor: 0.49348
-      s_floor: 0.006065
+      acc_jump: 3.106208
+      acc_floor: 0.561471
+      s_floor: 0.005656
       m_load: 18
       m_param: 12
       eps_max: 0.0

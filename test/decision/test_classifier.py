@@ -65,6 +65,27 @@ def test_threshold_decides_between_control_1_and_2():
     assert cls.decide(obs(), {})[0].variant == 2
 
 
+def test_common_selection_is_control_1_for_all_when_any_joint_asks_for_it():
+    """Sec. 3.5.4 (OCR line 4085): "all three joints were required to make the same selection", as the
+    rule base's common selection: control 1 if any joint's net asks for it, else control 2."""
+    nets = {"joint_1": constant_net(1.9), "joint_2": constant_net(1.2), "joint_3": constant_net(1.7)}
+    common = ClassifierSupervisor(nets, selection="common")
+    common.reset(obs(), dict.fromkeys(JOINTS, 2))
+    out = common.decide(obs(), {})
+    assert [d.variant for d in out] == [1, 1, 1] and [d.score for d in out] == [1.9, 1.2, 1.7]
+    assert {d.source for d in out} == {"classifier (joint_2)"}
+    per_joint = ClassifierSupervisor(nets)
+    per_joint.reset(obs(), dict.fromkeys(JOINTS, 2))
+    assert per_joint.selection == "per_joint" and [d.variant for d in per_joint.decide(obs(), {})] == [2, 1, 2]
+    calm = ClassifierSupervisor({j: constant_net(1.8) for j in JOINTS}, selection="common")
+    calm.reset(obs(), dict.fromkeys(JOINTS, 1))
+    assert [d.variant for d in calm.decide(obs(), {})] == [2, 2, 2]
+    with pytest.raises(ValueError, match="selection must be one of per_joint, common"):
+        ClassifierSupervisor(nets, selection="majority")
+    built = build_supervisor("classifier", JOINTS, T, overrides={"selection": "common"})
+    assert built.selection == "common"
+
+
 def test_scores_are_the_nets_outputs(bundled):
     nets = {j: Mlp.create(SIZES, seed=i + 3) for i, j in enumerate(JOINTS)}
     cls = ClassifierSupervisor(nets)
@@ -133,6 +154,19 @@ def test_committed_provenance_is_the_default_command():
     for which in ("training", "held_out"):
         a = doc["agreement"][which]
         assert set(a["per_joint"]) == set(JOINTS) and 0 <= a["overall"]["agreement"] <= 1
+
+
+def test_the_teacher_runs_on_the_text_plant_and_rule_2_fires_in_the_training_set():
+    """Table 3.1's "robustness to discontinuities" row has teacher samples: Rule 2 (the prose, any
+    acceleration jump) decides on the step's jump from rest, on the text's plant (the DC motors)."""
+    doc = load_document()
+    assert doc["data"]["plant"].startswith("DC motors") and tc.DEFAULTS["actuator"] == "dc_motor"
+    sources = doc["data"]["teacher_sources"]
+    training = [s["scenario"] for s in doc["data"]["training_scenarios"]]
+    assert sources["step"].get("rule 2", 0) > 0 and sources["effective_inertia"].get("rule 2", 0) > 0
+    assert sum(sources[s].get("rule 2", 0) for s in training) >= 3 * 18
+    part = tc.collect("step")
+    assert sum(src == "rule 2" for row in part.sources for src in row) == sources["step"]["rule 2"]
 
 
 @pytest.mark.slow

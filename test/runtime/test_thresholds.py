@@ -1,4 +1,5 @@
 """The rule base's thresholds are fixed from the training scenarios alone (issue 10)."""
+import numpy as np
 import pytest
 
 from arm_runtime import thresholds
@@ -57,3 +58,34 @@ def test_an_unwritable_output_is_one_line_and_exit_2(tmp_path, capsys):
     assert thresholds.main(["--out", str(tmp_path / "no_such_folder" / "supervisor.yaml")]) == 2
     err = capsys.readouterr().err
     assert "cannot write" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_discontinuities_are_told_from_smooth_changes():
+    """The step's jump from rest (0.4 s), the effective-inertia motion's (0.85 s) and the start of a
+    cosine (coupling_inertia at 0.2 s) are discontinuities; the learning signal's bumps are smooth."""
+    found = {}
+    for name in ("learning_preamble", "step", "effective_inertia", "coupling_inertia"):
+        change, jump = thresholds.acceleration_changes(scenario_module.load_scenario(name), 0.01)
+        big = jump & (change > 1.0)     # (the step's reference model is 0.01 rad/s^2 short of rest at its end)
+        found[name] = [round((k + 1) * 0.01, 2) for k in np.nonzero(big.all(axis=1))[0]]
+    assert found["learning_preamble"] == [] and found["step"] == [0.4] and found["effective_inertia"] == [0.85]
+    assert found["coupling_inertia"][0] == 0.2
+
+
+def test_the_bundled_file_is_the_text_plant_s_and_rule_2_fires_on_the_training_jumps():
+    text = default_params_file().read_text()
+    assert "Plant: the DC motors" in text and "    rule_2: jump\n" in text
+    sup = build_supervisor("rules", ("joint_1", "joint_2", "joint_3"), 0.01)
+    assert sup.rule_2 == "jump"
+    step = scenario_module.load_scenario("step")
+    change, jump = thresholds.acceleration_changes(step, 0.01)
+    k = int(np.nonzero(jump.all(axis=1))[0][0])
+    for i, j in enumerate(sup.joint_names):      # the step's jump is above every joint's threshold
+        assert change[k, i] >= sup.configs[j].acc_jump > 0
+
+
+def test_the_torque_plant_is_the_alternative(tmp_path, capsys):
+    out = tmp_path / "torque.yaml"
+    assert thresholds.main(["--actuator", "torque", "--out", str(out)]) == 0, capsys.readouterr().err
+    text = out.read_text()
+    assert "Plant: torque (an alternative reading" in text and text != default_params_file().read_text()
