@@ -150,6 +150,8 @@ def test_the_docs_name_every_executable():
 
 
 # The README's results table against the pages' verdicts.
+# The composite page's claim lines: "for the **classifier-switched** run: holds in part (...)".
+COMPOSITE_CLAIM = r"for the \*\*([\w' -]+)\*\*(?: run)?: (does not hold|holds in part|holds)"
 CLASSES = {"confirmed": 1, "partly confirmed": 2, "not confirmed": 3,
            "holds": 1, "holds in part": 2, "does not hold": 3}
 
@@ -182,8 +184,7 @@ def _verdicts(name: str) -> list[tuple[str | None, int]]:
         cells = [re.match(r"\*\*([a-z ]+)\*\*", r[2].strip()) for r in rows if len(r) > 3]
         return [(None, CLASSES[m.group(1)]) for m in cells if m and m.group(1) in CLASSES]
     if name == "composite_report.md":
-        return [(None, CLASSES[v]) for _, v in
-                re.findall(r"for the \*\*([\w-]+)\*\* run: (does not hold|holds)", page)]
+        return [(None, CLASSES[v]) for _, v in re.findall(COMPOSITE_CLAIM, page)]
     return _labelled_verdicts(page)
 
 
@@ -209,7 +210,7 @@ def test_the_readme_results_are_the_pages_verdicts():
 def test_the_composite_row_names_which_run_holds():
     cells = next(line for line in README.split("\n") if "(docs/composite_report.md)" in line).split("|")
     page = (ROOT / "docs" / "composite_report.md").read_text()
-    for run, verdict in re.findall(r"for the \*\*([\w-]+)\*\* run: (does not hold|holds)", page):
+    for run, verdict in re.findall(COMPOSITE_CLAIM, page):
         assert run in cells[1 + CLASSES[verdict]], run
 
 

@@ -1,6 +1,6 @@
-"""Probes of the composite task, never a verdict's input: the state classifier (beyond the dissertation),
-switching at random (the null model), classifiers trained at other seeds and with back-propagation, and the
-decision-time replay (wall times)."""
+"""Probes of the composite task: switching at random (the null model, the verdict's baseline), and, never a
+verdict's input, the state classifier (beyond the dissertation), classifiers trained at other seeds and with
+back-propagation, and the decision-time replay (wall times)."""
 from __future__ import annotations
 
 import math
@@ -23,27 +23,7 @@ from stanford_arm_sim.scenario import load_scenario
 
 from .claims import SWITCHED, windows
 from .readings import LEDGER
-from .runs import JOINTS, PROG, Replay, metrics_of, rules_unit, run
-
-
-class RandomSwitching(Supervisor):
-    """Null model: every ``dwell`` samples each joint draws control 1 with probability ``p1``, else
-    control 2, from ``numpy.random.default_rng(seed)``; it looks at nothing."""
-
-    name = "random"
-
-    def __init__(self, seed: int, p1: float, dwell: int):
-        self.seed, self.p1, self.dwell = seed, p1, dwell
-        self.rng, self.current = None, None
-
-    def reset(self, obs, variants):
-        self.rng = np.random.default_rng(self.seed)
-        self.current = [int(variants[j]) for j in JOINTS]
-
-    def decide(self, obs, diagnostics):
-        if (obs.k + 1) % self.dwell == 0:
-            self.current = [1 if u < self.p1 else 2 for u in self.rng.random(len(JOINTS))]
-        return [Decision(j, v, "random") for j, v in zip(JOINTS, self.current)]
+from .runs import JOINTS, PROG, Replay, classifier_unit, metrics_of, mrac_overrides, random_baseline, rules_unit, run
 
 
 def state_classifier_study(plant: PlantConfig, progress: bool = True, ledger=LEDGER) -> dict:
@@ -55,7 +35,8 @@ def state_classifier_study(plant: PlantConfig, progress: bool = True, ledger=LED
     names = [n for n, _ in TRAINING] + list(HELD_OUT)
     for name in tqdm(names, unit="run", file=sys.stderr, disable=not progress, desc=f"{PROG} state classifier"):
         unit = sc_mod.FeatureTeacher(rules_unit(period, teacher), rules_unit(period, teacher))
-        run_closed_loop(load_scenario(name), build_controllers("mrac2", JOINTS, period), plant, supervisor=unit)
+        run_closed_loop(load_scenario(name), build_controllers("mrac2", JOINTS, period, None, mrac_overrides(ledger)),
+                        plant, supervisor=unit)
         data[name] = (np.array(unit.x), np.array(unit.y))
     train_names = [n for n, _ in TRAINING]
     X = np.concatenate([data[n][0] for n in train_names])
@@ -75,15 +56,13 @@ def state_classifier_study(plant: PlantConfig, progress: bool = True, ledger=LED
     return {"result": out, "nets": nets}
 
 
-def random_probe(plant: PlantConfig, metrics: dict, progress: bool = True, ledger=LEDGER) -> dict:
-    """The null model (:class:`RandomSwitching`) at the ledger's seeds: does switching at random beat both
-    fixed controls too?"""
+def random_probe(plant: PlantConfig, metrics: dict, ledger=LEDGER) -> dict:
+    """The null model (:class:`RandomSwitching`) at the ledger's seeds, the text's readings: the verdict's
+    baseline (the median run), and does switching at random beat both fixed controls too?"""
     r = ledger.value("random")
-    runs = []
-    for seed in tqdm(r["seeds"], unit="run", file=sys.stderr, disable=not progress, desc="random switching"):
-        log = run("mrac2", RandomSwitching(seed, r["p1"], r["dwell"]), plant=plant, ledger=ledger)
-        runs.append({"seed": seed, **metrics_of(log, ledger)})
-    out = {"p1": r["p1"], "dwell": r["dwell"], "runs": runs}
+    base = random_baseline(plant, mrac_overrides(ledger), ledger)
+    runs = base["runs"]
+    out = {"p1": r["p1"], "dwell": r["dwell"], "runs": runs, "median": base["median"]}
     margin = ledger.value("margin")
     for key, _ in windows(ledger):
         fixed = min(metrics[f][key] for f in ledger.value("fixed"))
@@ -104,7 +83,7 @@ def _probe(task):
     if key == "bundled":
         out["identical"] = tc.render(doc) == default_weights_file().read_text()
         return out
-    cls = ClassifierSupervisor.from_document(doc, JOINTS, period=plant.control_period)
+    cls = classifier_unit(doc, plant.control_period, ledger.value("classifier_selection"))
     out["metrics"] = metrics_of(run("mrac2", cls, plant=plant, ledger=ledger), ledger)
     scenario = ledger.value("scenario")
     out["agreement"] = {w: {"overall": doc["agreement"][w]["overall"]["agreement"],
@@ -125,8 +104,8 @@ def run_probes(plant: PlantConfig, progress: bool = True, jobs: int | None = Non
     scen = [s for s, _ in tc.TRAINING] + list(tc.HELD_OUT)
     collected = [tc.collect(s, plant=plant) for s in scen]
     parts = (collected[:len(tc.TRAINING)], collected[len(tc.TRAINING):])
-    tasks = [("bundled", tc.config_from(), parts, plant, ledger)]
-    tasks += [(key, tc.config_from(**kw), parts, plant, ledger)
+    tasks = [("bundled", tc.config_from(actuator=plant.actuator), parts, plant, ledger)]
+    tasks += [(key, tc.config_from(**dict(kw, actuator=plant.actuator)), parts, plant, ledger)
               for key, kw in ledger.value("classifier_probes").items()]
     jobs = jobs or max(1, min(len(tasks), os.cpu_count() or 1))
     results = {}

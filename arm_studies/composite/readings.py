@@ -2,21 +2,30 @@
 to this project. The runs, figures and page take their settings from :data:`LEDGER` only."""
 from __future__ import annotations
 
-from arm_studies.chapter3 import MOTOR_MRAC
 from arm_studies.common.ledger import Ledger, assumed, text
+from nn_controllers.mrac import DC_MOTOR_SETTINGS
 
 # The rule-switched run under the text's reading and the alternatives the study runs, each against the fixed
-# controls with the same estimator input: (label, the readings it changes from the text's).
+# controls and random switching with the same plant and MRAC settings: (label, the readings it changes).
 RULE_READINGS = (
-    ("text's reading: common selection, thresholds as fixed", {}),
+    ("text's reading: common selection, Rule 2 on any acceleration jump, DC motors, no dither", {}),
     ("per-joint selection", {"selection": "per_joint"}),
+    ("Rule 2 as the scan's sign change (of at least acc_jump), common", {"rule_2": "sign_change"}),
     ("Rule 2 literal (any sign change of y''_d), common", {"rule_2": "literal"}),
     ("parameter rule on (its candidate thresholds), common", {"parameter_rule": True}),
     ("estimators see the applied input, common", {"estimator_input": "applied"}),
-    ("estimators see the applied input, per joint", {"selection": "per_joint", "estimator_input": "applied"}),
-    ("DC motor plant (voltages; MRAC as in the Chapter 3 report), common", {"actuator": "dc_motor"}),
-    ("DC motor plant, estimators see the applied input, common", {"actuator": "dc_motor",
-                                                                   "estimator_input": "applied"}),
+    ("MRAC command dither on (0.1 s PRBS), common", {"dither": True}),
+    ("torque-driven plant, common", {"actuator": "torque"}),
+    ("torque-driven plant, estimators see the applied input, common", {"actuator": "torque",
+                                                                        "estimator_input": "applied"}),
+)
+# The classifier-switched run (the headline) under the text's reading and the alternatives.
+CLASSIFIER_READINGS = (
+    ("text's reading: common selection, DC motors, no dither", {}),
+    ("per-joint selection", {"classifier_selection": "per_joint"}),
+    ("estimators see the applied input, common", {"estimator_input": "applied"}),
+    ("MRAC command dither on (0.1 s PRBS), common", {"dither": True}),
+    ("torque-driven plant, common", {"actuator": "torque"}),
 )
 
 LEDGER = Ledger("composite", (
@@ -26,37 +35,51 @@ LEDGER = Ledger("composite", (
          "assumed, the events are the text's)"),
     text("period", 0.01, "we used a sampling rate of 0.01 seconds",
          what="control period T (s; the line is Chapter 5's, the same arm)"),
-    text("actuator", "torque", "input torques applied to the joints were set to zero for 4 sampling periods",
-         alternatives=("dc_motor",), what="what drives the joints (the text's power failure zeroes torques)"),
+    text("actuator", "dc_motor", "trol section calculates the armature voltages by using either the computed torque",
+         alternatives=("torque",), what="what drives the joints: the DC motors of (2.32)-(2.33) (armature "
+         "voltages, as the Chapter 3 report, the thresholds and the classifier's teacher runs; Sec. 3.3.1, OCR "
+         "line 3050), or torques (the alternative)"),
+    text("dither", False, "a learning signal is applied during the first 0.2 sec. to enable the",
+         alternatives=(True,), what="the MRAC command dither (`dither` of `nn_controllers/mrac.py`): off, the "
+         "text's only learning signal is the reference's 0.2 s preamble (OCR line 3145); on: 0.1 s of PRBS"),
     text("runs", (("control 1 only", "mrac1", None), ("control 2 only", "mrac2", None),
-                  ("rule-switched", "mrac2", "rules"), ("classifier-switched", "mrac2", "classifier"),
+                  ("classifier-switched", "mrac2", "classifier"), ("rule-switched", "mrac2", "rules"),
                   ("dissertation's schedule", "mrac2", "schedule")),
          "the neural network switches control 2 during the period 0 :5 t < 0.4 sec.",
-         what="the runs: each fixed control, and control 2 at the start switched by the rule base, the "
-         "classifier and the text's timeline", shown="control 1 only; control 2 only; rule-switched, "
-         "classifier-switched and the text's schedule, all starting on control 2"),
+         what="the runs: each fixed control, and control 2 at the start switched by the classifier (the "
+         "headline: the run of Figs. 3.20-3.21), the rule base and the text's timeline",
+         shown="control 1 only; control 2 only; classifier-switched, rule-switched and the text's schedule, "
+         "all starting on control 2"),
     text("fixed", ("control 1 only", "control 2 only"), "for both control 1 and control 2, which clearly "
          "establishes the efficiency of the neu ral network-based implementation",
          what="the fixed controls every switched run is compared with"),
     text("selection", "common", "all three joints were required to make the same selection of adaptive control "
          "algorithm at any given instant", alternatives=("per_joint",),
          what="the rule-switched run: one selection for all joints"),
+    text("classifier_selection", "common", "all three joints were required to make the same selection of "
+         "adaptive control algorithm at any given instant", alternatives=("per_joint",),
+         what="the classifier-switched run (the headline, Figs. 3.20-3.21): one selection for all joints "
+         "(control 1 if any joint's net asks for it)"),
     assumed("teacher_selection", "per_joint", alternatives=("common",),
-            what="the rule base the classifier is trained on, shadowed by and timed against (the bundled file's); "
-            "the classifier decides per joint"),
+            what="the rule base the classifier is trained on, shadowed by and timed against (the bundled file's)"),
     assumed("weights", "rule_supervisor/config/classifier.json", what="the classifier: trained by "
-            "`arm_train_classifier` (RLS, seed 0) on the training scenarios' per-joint rule-base runs"),
+            "`arm_train_classifier` (RLS, seed 0) on the training scenarios' per-joint rule-base runs, DC motors"),
     assumed("thresholds", "rule_supervisor/config/supervisor.yaml", what="the rule base's thresholds: fixed by "
-            "`arm_fix_thresholds` from the training scenarios alone (rerun and compared here)"),
-    assumed("rule_2", "as fixed", alternatives=("literal",), what="Rule 2's acceleration-jump threshold "
-            "(literal: any sign change of y''_d, `acc_jump` = 0)"),
+            "`arm_fix_thresholds` from the training scenarios alone on the DC motor plant (rerun and compared here)"),
+    text("rule_2", "jump", "Rule 2 is fired when there is a discontinuity in acceleration.",
+         alternatives=("sign_change", "literal"), what="Rule 2: any jump of y''_d of at least `acc_jump` (the "
+         "prose); sign_change: the scan's formula, a sign change of at least `acc_jump`; literal: any sign change "
+         "(`acc_jump` = 0)"),
     assumed("parameter_rule", False, alternatives=(True,), what="the rule on the model parameters (Table 3.1, "
             "discontinuities in model parameters); on: with the thresholds the procedure computed for it"),
     assumed("estimator_input", "commanded", alternatives=("applied",),
             what="the input the MRAC estimators are told was applied"),
-    assumed("motor_mrac", MOTOR_MRAC, what="MRAC settings on the DC motor plant (as the Chapter 3 report)"),
+    assumed("motor_mrac", DC_MOTOR_SETTINGS, what="MRAC settings on the DC motor plant "
+            "(`nn_controllers.mrac.DC_MOTOR_SETTINGS`, as the Chapter 3 report)"),
     assumed("rule_readings", RULE_READINGS, what="the rule-switched run's readings that are run",
             shown="; ".join(label for label, _ in RULE_READINGS)),
+    assumed("classifier_readings", CLASSIFIER_READINGS, what="the classifier-switched run's readings that are run",
+            shown="; ".join(label for label, _ in CLASSIFIER_READINGS)),
     text("schedule", ((0.0, 2), (0.4, 1), (2.58, 2), (3.0, 1)),
          "The control is switched from control 1 to control 2 at t = 2.58 sec.",
          what="the text's timeline, (from t, control), all joints together (0.4 s and 3.0 s from the lines "
@@ -78,8 +101,12 @@ LEDGER = Ledger("composite", (
             what="the rules whose decisions depend on the past (Rule 1, the windows)"),
     assumed("state_kappa_goal", 0.6, what="Cohen's kappa goal of the state classifier on the held-out "
             "scenarios (issue 10)"),
-    assumed("random", {"seeds": tuple(range(10)), "p1": 0.25, "dwell": 5}, what="the null model: control 1 "
-            "with probability p1, redrawn every dwell (= m_1) samples"),
+    assumed("mimic_kappa", 0.6, what="\"closely mimics\": the classifier's agreement with the rule base on the "
+            "held-out scenarios (teacher forced) beats always answering control 2 and Cohen's kappa reaches this "
+            "(0.6: substantial agreement); beating the baseline with a lower kappa is partly"),
+    assumed("random", {"seeds": tuple(range(10)), "p1": 0.25, "dwell": 5}, what="the null model, in the verdict: "
+            "control 1 with probability p1, redrawn every dwell (= m_1) samples; a switched run must beat the "
+            "median of its runs as well as both fixed controls"),
     assumed("classifier_probes", {**{f"rls seed {s}": {"seed": s} for s in (1, 2, 3, 4)},
                                   "backprop seed 0": {"algorithm": "backprop"}},
             what="classifiers trained by the default command at other seeds and with back-propagation",

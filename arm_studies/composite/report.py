@@ -11,7 +11,7 @@ from arm_studies.common.tables import markdown_table
 from arm_studies.common.templates import render
 from stanford_arm_sim.plant import FINISHED
 
-from .claims import BEATS, BEATS_BOTH, FASTER, SWITCHED, beats_word, windows
+from .claims import BEATS, BEATS_BOTH, FASTER, MIMICS, NOT_BEATS, RANDOM, SWITCHED, beats_word, windows
 from .readings import LEDGER
 
 
@@ -68,19 +68,20 @@ def _setup_tables(result: dict, ledger) -> dict:
 
 def _alternatives(result: dict, ledger) -> dict:
     """Per (run, window): every reading's verdict where the study runs alternatives (the rule readings for
-    the rule-switched run, the classifier probes for the classifier-switched run)."""
+    the rule-switched run, the classifier readings and probes for the classifier-switched run)."""
     out = {}
     for key, what in windows(ledger):
-        rows = result.get("rule_readings", [])
-        if rows:
-            out[("rule-switched", what)] = {r["label"]: BEATS if r[f"beats_both_{key}"] else "does not beat both"
-                                            for r in rows}
+        for run, rows in (("rule-switched", result.get("rule_readings", [])),
+                          ("classifier-switched", result.get("classifier_readings", []))):
+            if rows:
+                out[(run, what)] = {r["label"]: r[f"verdict_{key}"] for r in rows}
         probes = result.get("probes")
         if probes:
             fixed = {f: result["metrics"][f][key] for f in ledger.value("fixed")}
-            words = {"bundled (rls seed 0)": beats_word(result["metrics"]["classifier-switched"][key], fixed, ledger)}
-            words.update({k: beats_word(p["metrics"][key], fixed, ledger) for k, p in probes.items() if k != "bundled"})
-            out[("classifier-switched", what)] = words
+            rnd = result["random_switching"]["median"][key]
+            out.setdefault(("classifier-switched", what), {}).update(
+                {f"net `{p['command']}`": beats_word(p["metrics"][key], fixed, rnd, ledger)
+                 for k, p in probes.items() if k != "bundled"})
     return out
 
 
@@ -88,21 +89,23 @@ def _verdicts_table(result: dict, ledger) -> str:
     alts = _alternatives(result, ledger)
     rows = []
     for v in result["verdicts"]:
-        word = BEATS if v["beats_both"] else "does not beat both"
+        is_random = v["run"] == RANDOM
         rows.append([v["run"], v["window"], mm(v["rms_ee_error"]), mm(v["fixed"]["control 1 only"]),
-                     mm(v["fixed"]["control 2 only"]),
-                     "**yes**" if v["beats_both"] else ("**no** (beats " + (", ".join(v["beats"]) or "neither") + ")"),
-                     verdict_cell(BEATS_BOTH, word, alts.get((v["run"], v["window"])))])
-    return markdown_table(["run", "window", "RMS ee error (mm)", "control 1 only", "control 2 only", "beats both",
+                     mm(v["fixed"]["control 2 only"]), "-" if is_random else mm(v["random"]),
+                     ("**yes**" if v["beats_both"] else "**no** (beats " + (", ".join(v["beats"]) or "neither") + ")"),
+                     "-" if is_random else ("**yes**" if v["beats_random"] else "**no**"),
+                     ("beats both fixed controls" if v["beats_both"] else "does not beat both") + " (the null model)"
+                     if is_random else verdict_cell(BEATS_BOTH, v["verdict"], alts.get((v["run"], v["window"])))])
+    return markdown_table(["run", "window", "RMS ee error (mm)", "control 1 only", "control 2 only",
+                           "random switching (median)", "beats both fixed", "beats random switching",
                            "verdict row (sensitivity: the readings and probes tables below)"], rows)
 
 
-def _rule_readings_table(rows: list, ledger) -> str:
+def _readings_table(rows: list, ledger) -> str:
     after, (f0, f1) = ledger.value("after"), ledger.value("failure_window")
-    yn = {True: "**yes**", False: "**no**"}
     return markdown_table(
         ["reading", "RMS ee (mm)", f"RMS after {after:g} s (mm)", "control 1 only", "control 2 only",
-         "beats both (whole)", f"beats both (after {after:g} s)",
+         "random switching (median)", "verdict (whole)", f"verdict (after {after:g} s)",
          f"RMS {f0:g}-{f1:g} s (mm): switched / control 1 / control 2", "switch at the failure",
          "switches (joints 1, 2, 3)"],
         [[r["label"], mm(r["metrics"]["rms_ee_error"]), mm(r["metrics"]["rms_ee_error_after"]),
@@ -110,7 +113,8 @@ def _rule_readings_table(rows: list, ledger) -> str:
           f"{mm(r['fixed']['control 1 only']['rms_ee_error_after'])}",
           f"{mm(r['fixed']['control 2 only']['rms_ee_error'])} / "
           f"{mm(r['fixed']['control 2 only']['rms_ee_error_after'])}",
-          yn[r["beats_both_rms_ee_error"]], yn[r["beats_both_rms_ee_error_after"]],
+          f"{mm(r['random']['rms_ee_error'])} / {mm(r['random']['rms_ee_error_after'])}",
+          f"**{r['verdict_rms_ee_error']}**", f"**{r['verdict_rms_ee_error_after']}**",
           f"{mm(r['metrics']['failure_window'])} / {mm(r['fixed']['control 1 only']['failure_window'])}"
           f" / {mm(r['fixed']['control 2 only']['failure_window'])}",
           "yes" if r["metrics"]["switched_at_failure"] else "no", joined(r["metrics"]["switches"])] for r in rows])
@@ -151,7 +155,8 @@ def _state(result: dict, ledger) -> dict | None:
         return None
     ho, tr = st["held_out"]["overall"], st["training"]["overall"]
     m, fixed = st["composite_run"], {f: result["metrics"][f] for f in ledger.value("fixed")}
-    beats = {k: beats_word(m[k], {f: v[k] for f, v in fixed.items()}, ledger) == BEATS for k, _ in windows(ledger)}
+    rnd = result["random_switching"]["median"]
+    beats = {k: beats_word(m[k], {f: v[k] for f, v in fixed.items()}, rnd[k], ledger) for k, _ in windows(ledger)}
     rows = [[name, v["samples"], pct(v["agreement"]), pct(v["always_control_2"]),
              pct(v["recall_control_1"]) if v["recall_control_1"] is not None else "-",
              f"{v['kappa']:.2f}" if v["kappa"] is not None else "-"]
@@ -180,15 +185,15 @@ def _probes_table(result: dict, ledger) -> str | None:
         return None
     m, a = result["metrics"], result["classifier"]["agreement"]
     scenario, after = ledger.value("scenario"), ledger.value("after")
-    claim = {(v["run"], v["window"]): v["beats_both"] for v in result["verdicts"]}
+    claim = {(v["run"], v["window"]): v["verdict"] for v in result["verdicts"]}
+    rnd = result["random_switching"]["median"]
     (whole_key, whole), (after_key, late) = windows(ledger)
     rows = [["bundled (rls seed 0)", pct(a["training"]["overall"]["agreement"]),
              pct(a["held_out"]["overall"]["agreement"]), kappa(a["held_out"]["overall"]["kappa"]),
              pct(a["held_out"]["overall"]["recall_control_1"]),
              pct(a["held_out"]["per_scenario"][scenario]["overall"]["agreement"]),
              mm(m["classifier-switched"][whole_key]), mm(m["classifier-switched"][after_key]),
-             "yes" if claim[("classifier-switched", whole)] else "no",
-             "yes" if claim[("classifier-switched", late)] else "no"]]
+             claim[("classifier-switched", whole)], claim[("classifier-switched", late)]]]
     fixed = {k: {f: m[f][k] for f in ledger.value("fixed")} for k in (whole_key, after_key)}
     for key, pr in probes.items():
         if key == "bundled":
@@ -197,17 +202,39 @@ def _probes_table(result: dict, ledger) -> str | None:
         rows.append([f"`{pr['command']}`", pct(pa["training"]["overall"]), pct(pa["held_out"]["overall"]),
                      kappa(pa["held_out"]["kappa"]), pct(pa["held_out"]["recall_control_1"]),
                      pct(pa["held_out"]["composite"]), mm(pm[whole_key]), mm(pm[after_key])]
-                    + ["yes" if beats_word(pm[k], fixed[k], ledger) == BEATS else "no" for k in (whole_key, after_key)])
+                    + [beats_word(pm[k], fixed[k], rnd[k], ledger) for k in (whole_key, after_key)])
     return markdown_table(["net", "agreement, training", "agreement, held-out", "kappa, held-out",
                            "recall control 1, held-out", "agreement, composite", "classifier-switched RMS (mm)",
-                           f"RMS after {after:g} s (mm)", "beats both (whole)",
-                           f"beats both (after {after:g} s)"], rows)
+                           f"RMS after {after:g} s (mm)", "verdict (whole)", f"verdict (after {after:g} s)"], rows)
 
 
 def _claims(result: dict, ledger) -> list[dict]:
-    claim = {(v["run"], v["window"]): v["beats_both"] for v in result["verdicts"]}
-    (_, whole), (_, late) = windows(ledger)
-    return [{"run": label, "whole": claim[(label, whole)], "after": claim[(label, late)]} for label in SWITCHED]
+    """Per switched run: holds (beats both fixed controls and random switching in both windows), holds in part
+    (beats both fixed controls in a window at least) or does not hold; the words of both windows."""
+    claim = {(v["run"], v["window"]): v["verdict"] for v in result["verdicts"]}
+    out = []
+    for label in SWITCHED:
+        words = {what: claim[(label, what)] for _, what in windows(ledger)}
+        if all(w == BEATS for w in words.values()):
+            holds = "holds"
+        elif any(w != NOT_BEATS for w in words.values()):
+            holds = "holds in part"
+        else:
+            holds = "does not hold"
+        out.append({"run": label, "holds": holds, "words": "; ".join(f"{w}: {v}" for w, v in words.items())})
+    return out
+
+
+def _mimics(result: dict, ledger) -> dict:
+    mi, held = result["mimics"], result["classifier"]["agreement"]["held_out"]
+    holds = {"confirmed": "holds", "partly": "holds in part", "not confirmed": "does not hold"}[mi["verdict"]]
+    o = held["overall"]
+    rows = [[scope, pct(st["agreement"]), pct(st["always_control_2"]), kappa(st["kappa"]), word]
+            for scope, st, word in [("held-out, overall", o, mi["verdict"])]
+            + [(f"held-out, {j}", held["per_joint"][j], w) for j, w in mi["per_joint"].items()]
+            + [(f"`{s}` (held out)", held["per_scenario"][s]["overall"], w) for s, w in mi["per_scenario"].items()]]
+    return {"holds": holds, "cell": verdict_cell(MIMICS, mi["verdict"]), "o": o,
+            "table": markdown_table(["data", "agreement", "always control 2", "kappa", "verdict"], rows)}
 
 
 def report_markdown(result: dict, out: Path, report: Path, timing: dict | None, ledger=LEDGER) -> str:
@@ -225,7 +252,10 @@ def report_markdown(result: dict, out: Path, report: Path, timing: dict | None, 
                   seeds=ledger.value("random")["seeds"],
                   learning_by_failure=fail_t is not None and all(lt is not None and lt > fail_t for lt in lts),
                   verdicts_table=_verdicts_table(result, ledger),
-                  rule_table=_rule_readings_table(rows, ledger) if rows else None,
+                  rule_table=_readings_table(rows, ledger) if rows else None,
+                  classifier_table=(_readings_table(result["classifier_readings"], ledger)
+                                    if result.get("classifier_readings") else None),
+                  mimics=_mimics(result, ledger), random_label=RANDOM,
                   reason=_failure_reason(rows) if rows else None, claims=_claims(result, ledger),
                   state=_state(result, ledger), timing=_timing(timing, ledger), rnd=rnd,
                   probes_table=_probes_table(result, ledger), **_setup_tables(result, ledger),

@@ -1,6 +1,7 @@
 """The runs of the composite task, every setting from the ledger: the in-process engine's closed loop (the
-loop the ROS graph runs) under each fixed control, the rule base, the classifier and the text's schedule; the
-rule-switched run under the alternative readings; the agreement of the classifier with the rule base."""
+loop the ROS graph runs) under each fixed control, the classifier, the rule base and the text's schedule;
+switching at random (the null model of the verdict); the switched runs under the alternative readings; the
+agreement of the classifier with the rule base."""
 from __future__ import annotations
 
 import json
@@ -11,7 +12,7 @@ from tqdm import tqdm
 
 from arm_runtime import thresholds as threshold_procedure
 from arm_runtime.engine import ParameterChange, build_controllers, run_closed_loop
-from rule_supervisor.base import Supervisor
+from rule_supervisor.base import Decision, Supervisor
 from rule_supervisor.classifier import ClassifierSupervisor
 from rule_supervisor.registry import build_supervisor, default_params_file
 from stanford_arm_sim.dh import ARM_JOINTS
@@ -19,7 +20,7 @@ from stanford_arm_sim.metrics import ee_error, tracking_metrics
 from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
-from .claims import beats, windows
+from .claims import beats, beats_word, windows
 from .readings import LEDGER
 
 PROG = "python -m arm_studies.composite"
@@ -30,6 +31,21 @@ def plant_of(ledger=LEDGER, actuator: str | None = None) -> PlantConfig:
     """The plant of the ledger's period and actuator (``actuator``: another reading's)."""
     return PlantConfig(control_period=ledger.value("period"),
                        actuator=ledger.value("actuator") if actuator is None else actuator).validate()
+
+
+def mrac_overrides(ledger=LEDGER, changes: dict | None = None) -> dict:
+    """The MRAC parameters of a reading (``changes`` on top of the ledger's text readings): the DC motor
+    settings on that plant, the dither, the estimator input."""
+    get = lambda name: (changes or {}).get(name, ledger.value(name))   # noqa: E731 - the reading or the text's
+    out = dict(ledger.value("motor_mrac")) if get("actuator") == "dc_motor" else {}
+    out["dither"] = bool(get("dither"))
+    out["estimator_input"] = get("estimator_input")
+    return out
+
+
+def classifier_unit(doc: dict, period: float, selection: str) -> ClassifierSupervisor:
+    """The classifier of the weights document ``doc``, with ``selection`` (``common``, ``per_joint``)."""
+    return ClassifierSupervisor.from_document(doc, JOINTS, period=period, selection=selection)
 
 
 def rules_unit(period: float, selection: str, **overrides) -> Supervisor:
@@ -74,6 +90,26 @@ class Replay(Supervisor):
         return self.unit.decide(obs, diagnostics)
 
 
+class RandomSwitching(Supervisor):
+    """Null model: every ``dwell`` samples each joint draws control 1 with probability ``p1``, else
+    control 2, from ``numpy.random.default_rng(seed)``; it looks at nothing."""
+
+    name = "random"
+
+    def __init__(self, seed: int, p1: float, dwell: int):
+        self.seed, self.p1, self.dwell = seed, p1, dwell
+        self.rng, self.current = None, None
+
+    def reset(self, obs, variants):
+        self.rng = np.random.default_rng(self.seed)
+        self.current = [int(variants[j]) for j in JOINTS]
+
+    def decide(self, obs, diagnostics):
+        if (obs.k + 1) % self.dwell == 0:
+            self.current = [1 if u < self.p1 else 2 for u in self.rng.random(len(JOINTS))]
+        return [Decision(j, v, "random") for j, v in zip(JOINTS, self.current)]
+
+
 def schedule_changes(period: float, ledger=LEDGER) -> tuple[ParameterChange, ...]:
     """The text's timeline (``schedule``) as variant changes of every joint."""
     return tuple(ParameterChange(int(round(t / period)), j, {"variant": v})
@@ -89,7 +125,9 @@ def schedule_variant(t: np.ndarray, ledger=LEDGER) -> np.ndarray:
 
 def run(controller: str, supervisor=None, changes=(), plant: PlantConfig | None = None, overrides=None,
         ledger=LEDGER):
+    """One run of the task; ``overrides``: the MRAC parameters (None: the text's readings')."""
     plant = (plant or plant_of(ledger)).validate()
+    overrides = mrac_overrides(ledger) if overrides is None else overrides
     return run_closed_loop(load_scenario(ledger.value("scenario")),
                            build_controllers(controller, JOINTS, plant.control_period, None, overrides),
                            plant, changes=tuple(changes), supervisor=supervisor)
@@ -120,7 +158,8 @@ def switch_times(log) -> dict:
 
 
 def run_all(classifier: ClassifierSupervisor, plant: PlantConfig, progress: bool = True, ledger=LEDGER) -> dict:
-    """Every run of the table; the classifier run with the (teacher's) rule base shadowing it."""
+    """Every run of the table; the classifier run (``classifier``: in the ledger's selection) with the
+    (teacher's) rule base shadowing it."""
     logs, extra = {}, {}
     runs, period = ledger.value("runs"), plant.control_period
     with tqdm(total=len(runs) + 1, unit="run", file=sys.stderr, disable=not progress, desc=PROG) as bar:
@@ -131,7 +170,7 @@ def run_all(classifier: ClassifierSupervisor, plant: PlantConfig, progress: bool
             elif unit == "schedule":
                 logs[label] = run(controller, changes=schedule_changes(period, ledger), plant=plant, ledger=ledger)
             elif unit == "rules":
-                replay = Replay(rules_unit(period, ledger.value("selection")))
+                replay = Replay(rules_unit(period, ledger.value("selection"), rule_2=ledger.value("rule_2")))
                 logs[label] = run(controller, replay, plant=plant, ledger=ledger)
                 extra["replay"] = replay
             else:
@@ -186,18 +225,17 @@ def memory_share(doc: dict, ledger=LEDGER) -> float:
 
 
 def reading_setup(changes: dict, candidate: dict, ledger=LEDGER):
-    """(supervisor overrides, controller overrides, plant, selection) of one rule reading."""
+    """(supervisor overrides, MRAC overrides, plant, rule selection, classifier selection) of one reading."""
     get = lambda name: changes.get(name, ledger.value(name))      # noqa: E731 - the reading or the text's
     sup = {}
     if get("rule_2") == "literal":
-        sup.update({f"{j}.acc_jump": 0.0 for j in JOINTS})
+        sup.update({"rule_2": "sign_change"}, **{f"{j}.acc_jump": 0.0 for j in JOINTS})
+    else:
+        sup["rule_2"] = get("rule_2")
     if get("parameter_rule"):
         sup.update({f"{j}.{k}": v for j, c in candidate.items() for k, v in c.items()})
-    ctrl = {"estimator_input": "applied"} if get("estimator_input") == "applied" else None
-    actuator = get("actuator")
-    if actuator == "dc_motor":
-        ctrl = dict(ledger.value("motor_mrac"), **(ctrl or {}))
-    return sup, ctrl, plant_of(ledger, actuator), get("selection")
+    return (sup, mrac_overrides(ledger, changes), plant_of(ledger, get("actuator")), get("selection"),
+            get("classifier_selection"))
 
 
 def _failure(log, ledger) -> tuple[float, bool]:
@@ -209,31 +247,48 @@ def _failure(log, ledger) -> tuple[float, bool]:
     return float(np.sqrt(np.mean(e[mask] ** 2))), bool((log.variant[k:k + n] != log.variant[k - 1]).any())
 
 
-def rule_readings(candidate: dict, progress: bool = True, ledger=LEDGER) -> list[dict]:
-    """The rule-switched run under the text's reading and the alternatives (``rule_readings``), each against
-    the fixed controls with the same estimator input (thresholds as fixed from the training scenarios)."""
-    readings, margin = ledger.value("rule_readings"), ledger.value("margin")
-    setups = [(label, *reading_setup(changes, candidate, ledger)) for label, changes in readings]
-    keys = {json.dumps([ctrl, pl.actuator], sort_keys=True) for _, _, ctrl, pl, _ in setups}
-    fixed, out = {}, []
-    with tqdm(total=len(readings) + 2 * len(keys), unit="run", file=sys.stderr, disable=not progress,
-              desc=f"{PROG} readings") as bar:
-        for label, sup, ctrl, pl, selection in setups:
+def random_baseline(plant: PlantConfig, overrides: dict, ledger=LEDGER) -> dict:
+    """The null model (:class:`RandomSwitching`) at the ledger's seeds, with these settings: every
+    run's metrics, and per window the median RMS (the verdict's baseline)."""
+    r = ledger.value("random")
+    runs = [{"seed": seed, **metrics_of(run("mrac2", RandomSwitching(seed, r["p1"], r["dwell"]), plant=plant,
+                                            overrides=overrides, ledger=ledger), ledger)} for seed in r["seeds"]]
+    median = {key: float(np.median([x[key] if x["status"] == "finished" else np.inf for x in runs]))
+              for key, _ in windows(ledger)}
+    return {"runs": runs, "median": median}
+
+
+def readings(kind: str, candidate: dict, doc: dict, progress: bool = True, ledger=LEDGER) -> list[dict]:
+    """The ``kind`` (``rules`` or ``classifier``) switched run under the text's reading and the alternatives
+    (``rule_readings``, ``classifier_readings``), each against the fixed controls and the random-switching
+    median with the same plant and MRAC settings (thresholds as fixed from the training scenarios)."""
+    table, margin = ledger.value(f"{'rule' if kind == 'rules' else 'classifier'}_readings"), ledger.value("margin")
+    setups = [(label, *reading_setup(changes, candidate, ledger)) for label, changes in table]
+    baselines, out = {}, []
+    with tqdm(total=len(table), unit="reading", file=sys.stderr, disable=not progress,
+              desc=f"{PROG} {kind} readings") as bar:
+        for label, sup, ctrl, pl, selection, cls_selection in setups:
             key = json.dumps([ctrl, pl.actuator], sort_keys=True)
-            if key not in fixed:
-                fixed[key] = {}
+            if key not in baselines:
+                fixed = {}
                 for name, c in (("control 1 only", "mrac1"), ("control 2 only", "mrac2")):
                     log = run(c, plant=pl, overrides=ctrl, ledger=ledger)
-                    fixed[key][name] = dict(metrics_of(log, ledger), failure_window=_failure(log, ledger)[0])
-                bar.update(2)
-            log = run("mrac2", rules_unit(pl.control_period, selection, **sup), plant=pl, overrides=ctrl,
-                      ledger=ledger)
+                    fixed[name] = dict(metrics_of(log, ledger), failure_window=_failure(log, ledger)[0])
+                baselines[key] = {"fixed": fixed, "random": random_baseline(pl, ctrl, ledger)["median"]}
+            if kind == "rules":
+                unit = rules_unit(pl.control_period, selection, **sup)
+            else:
+                unit = classifier_unit(doc, pl.control_period, cls_selection)
+            log = run("mrac2", unit, plant=pl, overrides=ctrl, ledger=ledger)
             window, switched = _failure(log, ledger)
             m = dict(metrics_of(log, ledger), failure_window=window, switched_at_failure=switched)
             bar.update()
-            row = {"label": label, "metrics": m, "fixed": fixed[key]}
+            base = baselines[key]
+            row = {"label": label, "metrics": m, "fixed": base["fixed"], "random": base["random"]}
             for k, _ in windows(ledger):
-                against = {f: v[k] for f, v in fixed[key].items()}
-                row[f"beats_both_{k}"] = len(beats(m[k], against, margin)) == len(against)
+                against = {f: v[k] for f, v in base["fixed"].items()}
+                value = m[k] if m["status"] == "finished" else np.inf
+                row[f"verdict_{k}"] = beats_word(value, against, base["random"][k], ledger)
+                row[f"beats_both_{k}"] = len(beats(value, against, margin)) == len(against)
             out.append(row)
     return out

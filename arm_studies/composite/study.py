@@ -6,9 +6,11 @@
 
 runs the 3.6 s ``composite`` scenario (mismatched start, coupling-rich motion, grasp at 2.4 s,
 effective-inertia-rich motion, power failure at 3.0 s) with the in-process engine (the loop the ROS graph
-runs) under control 1 only, control 2 only, the rule base with one selection for all joints (the text's
-reading), the trained classifier per joint and the text's timeline as a fixed schedule; the rule-switched
-run under the ledger's alternative readings; then the probes (:mod:`.probes`). Writes into ``--out``:
+runs) on the text's plant (DC motors, no dither) under control 1 only, control 2 only, the trained
+classifier and the rule base, each with one selection for all joints (the text's reading; the classifier's
+run is the headline, Figs. 3.20-3.21), the text's timeline as a fixed schedule, and switching at random (the
+null model every verdict is measured against as well); the switched runs under the ledger's alternative
+readings; then the probes (:mod:`.probes`). Writes into ``--out``:
 ``reference.png`` (Fig. 3.19 analogue), ``error.png`` (Figs. 3.20-3.21), ``switching.png``,
 ``metrics.json`` (every number of the page except the wall times) and the decisions of both supervised runs
 (``decisions_<unit>.csv``, the format of ``arm_experiment``); ``--report`` writes the page.
@@ -30,11 +32,11 @@ from pathlib import Path
 import numpy as np
 
 from arm_studies.jsonable import finite
-from rule_supervisor.classifier import ClassifierSupervisor, load_document
+from rule_supervisor.classifier import load_document
 from stanford_arm_sim.plant import FINISHED
 
 from . import figures, probes, runs
-from .claims import verdicts
+from .claims import MIMICS, verdicts
 from .readings import LEDGER
 from .report import lt, mm, us, report_markdown
 
@@ -53,16 +55,24 @@ def compute(weights=None, progress: bool = True, with_probes: bool = True, jobs:
     plant = runs.plant_of(ledger)
     check = runs.threshold_check()
     doc = load_document(weights)
-    cls = ClassifierSupervisor.from_document(doc, runs.JOINTS, period=plant.control_period)
+    cls = runs.classifier_unit(doc, plant.control_period, ledger.value("classifier_selection"))
     done = runs.run_all(cls, plant, progress, ledger)
     logs = done["logs"]
     metrics = {label: runs.metrics_of(log, ledger) for label, log in logs.items()}
     switched = ("rule-switched", "classifier-switched")
+    random = probes.random_probe(plant, metrics, ledger)
+    held = doc["agreement"]["held_out"]
+    candidate = check["evidence"]["candidate_parameter_thresholds"]
     result = {
         "command": COMMAND,
         "weights": str(Path(weights)) if weights else f"bundled {ledger.value('weights')}",
         "metrics": metrics,
-        "verdicts": verdicts(metrics, ledger),
+        "random_switching": random,
+        "verdicts": verdicts(metrics, random["median"], ledger),
+        "mimics": {"verdict": MIMICS.judge(held["overall"], ledger),
+                   "per_joint": {j: MIMICS.judge(v, ledger) for j, v in held["per_joint"].items()},
+                   "per_scenario": {s: MIMICS.judge(v["overall"], ledger) for s, v in held["per_scenario"].items()},
+                   "mimic_kappa": ledger.value("mimic_kappa")},
         "switch_times": {label: runs.switch_times(logs[label]) for label in switched},
         "closed_loop": runs.closed_loop_agreement(logs["classifier-switched"], done["shadow"]),
         "shadow_is_plain": done["shadow_is_plain"],
@@ -72,7 +82,8 @@ def compute(weights=None, progress: bool = True, with_probes: bool = True, jobs:
                            for label in switched},
         "memory_share": runs.memory_share(doc, ledger),
         "thresholds": check,
-        "rule_readings": runs.rule_readings(check["evidence"]["candidate_parameter_thresholds"], progress, ledger),
+        "rule_readings": runs.readings("rules", candidate, doc, progress, ledger),
+        "classifier_readings": runs.readings("classifier", candidate, doc, progress, ledger),
         "power_failure_time": _failure_time(logs["control 1 only"]),
         "classifier": {k: doc[k] for k in ("command", "sizes", "inputs", "input_reading", "threshold", "output",
                                            "data", "agreement")}
@@ -81,7 +92,6 @@ def compute(weights=None, progress: bool = True, with_probes: bool = True, jobs:
     state = probes.state_classifier_study(plant, progress, ledger)
     result["state_classifier"] = state["result"]
     if with_probes:
-        result["random_switching"] = probes.random_probe(plant, metrics, progress, ledger)
         result["probes"] = probes.run_probes(plant, progress, jobs, ledger)
     return {"result": result, "logs": logs, "classifier": cls, "replay": done["replay"], "state_nets": state["nets"],
             "plant": plant}
@@ -126,7 +136,8 @@ def _summary(result: dict, timing: dict | None, ledger) -> None:
               f"max {mm(v['max_ee_error'])} mm, learning time {lt(v['learning_time'])} s, "
               f"switches {v['switches']}")
     for v in result["verdicts"]:
-        print(f"{v['run']} beats both fixed controls ({v['window']}): {v['beats_both']}")
+        print(f"{v['run']} ({v['window']}): {v['verdict']}")
+    print(f"the classifier closely mimics the rule base (held-out): {result['mimics']['verdict']}")
     for name, t in (timing or {}).items():
         print(f"decision time per sample, {name}: {us(t['median'])} (wall time; varies)")
 
