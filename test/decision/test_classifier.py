@@ -169,6 +169,13 @@ def test_the_teacher_runs_on_the_text_plant_and_rule_2_fires_in_the_training_set
     assert sum(src == "rule 2" for row in part.sources for src in row) == sources["step"]["rule 2"]
 
 
+def test_the_torque_plant_is_the_declared_alternative():
+    config = tc.config_from(actuator="torque")
+    assert tc._command(config, "torque.yaml") == "arm_train_classifier --actuator torque --thresholds torque.yaml"
+    assert tc.teacher_plant("torque").actuator == "torque" and tc.teacher_plant().actuator == "dc_motor"
+    assert tc.build_parser().parse_args([]).actuator == "dc_motor"
+
+
 @pytest.mark.slow
 def test_committed_file_is_reproduced_by_the_documented_command(capsys):
     # The full default regeneration (data set from the rule base, RLS training): a few seconds.
