@@ -41,7 +41,7 @@ bounded by its initial value) or back-propagation (3.23) (``backprop``,
 step ``lr``), both from :mod:`arm_networks.training`. Defaults
 (:data:`DEFAULTS`): seed 0, 20 epochs, the trainer's lam = 0.99 and p0 = 100
 (back-propagation: lr = 0.1, as in ``mapping_demo``); the training MSE changes
-little after the first 5 epochs (joint_1 3.92 initially, 0.093 after 4, 0.065
+little after the first 5 epochs (joint_1 3.73 initially, 0.124 after 4, 0.112
 after 20). They were not tuned on the held-out scenarios; the other seeds and
 back-propagation are probes of ``docs/composite_report.md``. The whole
 command takes about 6 s.
@@ -92,8 +92,9 @@ JOINTS = ARM_JOINTS
 TRAINING = (
     ("learning_preamble", "fast convergence rate (control 2): the 0.2 s learning signal alone, estimators "
                           "starting from their initial values"),
-    ("coupling_inertia", "tracking of rapidly varying coupling inertia terms (control 1), and, in its first "
-                         "samples after the learning signal, both fast convergence and coupling (control 2)"),
+    ("coupling_inertia", "tracking of rapidly varying coupling inertia terms (control 1); its start at 0.2 s is "
+                         "an acceleration discontinuity (Rule 2), so Table 3.1's row 'both fast convergence and "
+                         "coupling (control 2)' has no training motion"),
     ("effective_inertia", "tracking of rapidly varying effective inertia terms (control 2)"),
     ("step", "robustness to discontinuities (control 1): the acceleration jump at 0.4 s (Rule 2); the rule "
              "base's test on the model parameters themselves is off in the bundled configuration"),
