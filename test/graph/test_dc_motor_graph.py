@@ -12,14 +12,15 @@ from arm_runtime.engine import build_controllers, run_closed_loop
 from nn_controllers.registry import default_params_file
 from ros_harness import NodeProcess, fresh_domain, node_processes, ros_env
 from stanford_arm_sim.plant import PlantConfig
+from nn_controllers.mrac import DC_MOTOR_SETTINGS
 from stanford_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 DURATION = 0.5
-# The MRAC on voltages (docs/nodes.md, arm_sim's `actuator`; arm_studies.chapter3.MOTOR_MRAC).
-MOTOR = {"b0_initial": 0.01, "b0_min": 0.0025, "learning_amplitude": 0.4, "effort_limit": 40.0}
+# The MRAC on voltages (docs/nodes.md, arm_sim's `actuator`; nn_controllers.mrac.DC_MOTOR_SETTINGS).
+MOTOR = dict(DC_MOTOR_SETTINGS)
 
 
 def test_dc_motor_graph_equals_the_in_process_run(tmp_path):
