@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from stanford_arm_sim.arm import StanfordArm
-from stanford_arm_sim.integrator import rk4_hold
+from stanford_arm_sim.integrator import rk4_hold, rk4_hold_vector
 
 Q0 = np.array([0.3, 1.1, 0.7])
 V0 = np.array([0.9, -0.7, 0.4])
@@ -63,3 +63,18 @@ def test_one_step_matches_the_model_acceleration():
     q, v = rk4_hold(arm.model, arm.data, Q0, V0, TAU, h, 1, arm.friction)
     np.testing.assert_allclose((v - V0) / h, arm.forward_dynamics(Q0, V0, TAU), rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose((q - Q0) / h, V0, rtol=1e-4, atol=1e-4)
+
+
+@pytest.mark.parametrize("friction", [None, np.array([2.0, 3.0, 5.0])])
+@pytest.mark.parametrize("substeps", [1, 4])
+def test_three_joint_float_path_equals_the_vector_definition_bit_for_bit(friction, substeps):
+    """The float path (reused ABA argument arrays) against rk4_hold_vector from each state of a fixed
+    trajectory under a changing torque: exactly the same bits, not merely close."""
+    arm = StanfordArm()
+    q, v = Q0, V0
+    for k in range(200):
+        tau = TAU * np.array([np.sin(0.05 * k), np.cos(0.03 * k), 1.0 - 0.01 * k])
+        want = rk4_hold_vector(arm.model, arm.data, q, v, tau, 0.0025, substeps, friction)
+        got = rk4_hold(arm.model, arm.data, q, v, tau, 0.0025, substeps, friction)
+        assert got[0].tobytes() == want[0].tobytes() and got[1].tobytes() == want[1].tobytes(), k
+        q, v = got
