@@ -100,12 +100,15 @@ sit in the saturated region of g (``D -> 0``), which is the scan's stated
 reason for needing no inverse. ``"adjoint"`` (default) is the exact gradient
 (tested against finite differences).
 
-Per-step cost. The relaxation and the sensitivity run in code unrolled for
-the net's size (generated once per ``(n, m)``, plain float arithmetic: numpy's
-per-call overhead is larger than the work on two or three entries); the state
-holds tuples of floats, so no array is allocated per iteration. A two-node
-net evaluates in about 6 us (6 iterations), an LMS step in about 25 us
-(process time on a loaded 2-core machine; ``make bench`` row "dynamical
+Per-step cost. The relaxation, the sensitivity, the stability test's
+Gershgorin discs, ``g``, ``g'``, the read-out and the input test run in code
+unrolled for the net's size (generated once per ``(n, m, sigmoid)``, plain
+float arithmetic in the order of the list definitions, so the same bits:
+numpy's per-call overhead is larger than the work on two or three entries);
+the state and the weights are held as tuples of floats, so a solve converts
+nothing and allocates no array (the weights are read-only arrays on request;
+assigning one checks it). A two-node net evaluates in about 4 us (6
+iterations), an LMS step in about 12 us (``make bench`` row "dynamical
 network"). ``z`` may be a list or tuple (cheapest) or an array.
 
 Serialization. :meth:`DynamicalNetwork.to_dict` gives JSON-able floats (their
@@ -322,13 +325,106 @@ def _adjoint_source(n: int) -> str:
     return "\n".join(L) + "\n"
 
 
+def _derivative_lines(n: int, sigmoid: str, indent: str) -> list[str]:
+    """``d<i> = g'(u<i>)``, operation for operation as :meth:`DynamicalNetwork.g_prime` does it per entry."""
+    if sigmoid == "atan":
+        return [f"{indent}d{i} = s * k / (1.0 + (k * u{i}) * (k * u{i}))" for i in range(n)]
+    return [f"{indent}t{i} = f(k * u{i})\n{indent}d{i} = k * (1.0 - t{i} * t{i})" for i in range(n)]
+
+
+def _stable_source(n: int, sigmoid: str) -> str:
+    """Source of the cheap stability test at ``u``: ``(d, verdict)``, ``d = g'(u)`` and verdict True where
+    Gershgorin's discs of ``W D`` (rows, then columns) put ``-I + W D`` in the left half plane, else None
+    (undecided: the eigenvalues decide). The sums are those of :meth:`DynamicalNetwork._hurwitz_lists`,
+    in the same order (``sum`` starts at 0)."""
+    N = range(n)
+    L = ["def stable(W, u, f, k, s):",
+         f"    {_tuple(_tuple(f'w{i}_{j}' for j in N) for i in N)} = W",
+         f"    {_tuple(f'u{i}' for i in N)} = u"]
+    L += _derivative_lines(n, sigmoid, "    ")
+    L += [f"    x{i}_{j} = w{i}_{j} * d{j}" for i in N for j in N]
+    L.append(f"    d = {_tuple(f'd{i}' for i in N)}")
+
+    def disc(centre, others):
+        return f"x{centre} + (0 + " + " + ".join(f"abs(x{o})" for o in others) + ")" if others else f"x{centre}"
+    rows = " and ".join(disc(f"{i}_{i}", [f"{i}_{j}" for j in N if j != i]) + " < 1.0" for i in N)
+    cols = " and ".join(disc(f"{j}_{j}", [f"{i}_{j}" for i in N if i != j]) + " < 1.0" for j in N)
+    L += [f"    if {rows}:", "        return d, True", f"    if {cols}:", "        return d, True",
+          "    return d, None"]
+    return "\n".join(L) + "\n"
+
+
+def _sigmoid_source(n: int, sigmoid: str) -> str:
+    """Source of ``g(u)`` and ``g'(u)`` for n nodes as tuples, and of ``c . v`` as ``sum`` computes it on
+    Python 3.11 (from 0, left to right)."""
+    N = range(n)
+    return "\n".join([
+        "def sigmoid(u, f, k, s):",
+        f"    {_tuple(f'u{i}' for i in N)} = u",
+        "    return " + _tuple(f"s * f(k * u{i})" for i in N),
+        "def derivative(u, f, k, s):",
+        f"    {_tuple(f'u{i}' for i in N)} = u",
+        *_derivative_lines(n, sigmoid, "    "),
+        "    return " + _tuple(f"d{i}" for i in N),
+        "def dot(c, v):",
+        f"    {_tuple(f'c{i}' for i in N)} = c",
+        f"    {_tuple(f'v{i}' for i in N)} = v",
+        "    return 0 + " + " + ".join(f"c{i} * v{i}" for i in N)]) + "\n"
+
+
+def _update_source(n: int, m: int) -> str:
+    """Source of the weight update (4.8)-(4.10): the new ``(c, W, B)`` as tuples (``B`` None when
+    ``a3`` is 0: unchanged), or None if a new weight is not finite or beyond ``WEIGHT_LIMIT`` (NaN fails
+    ``abs(x) <= LIMIT``). Each weight's expression is that of :func:`lms_update`'s list form."""
+    N, M = range(n), range(m)
+    L = ["def update(c, W, B, dc, g, z, lam, a1, a2, a3):",
+         f"    {_tuple(f'c{i}' for i in N)} = c",
+         f"    {_tuple(_tuple(f'w{i}_{j}' for j in N) for i in N)} = W",
+         f"    {_tuple(f'e{i}' for i in N)} = dc",
+         f"    {_tuple(f'g{j}' for j in N)} = g",
+         f"    {_tuple(f'l{i}' for i in N)} = lam"]
+    L += [f"    c{i} = c{i} + a1 * e{i}" for i in N]
+    L += [f"    w{i}_{j} = w{i}_{j} + a2 * l{i} * g{j}" for i in N for j in N]
+    L.append("    if not (" + " and ".join([f"abs(c{i}) <= LIMIT" for i in N]
+                                          + [f"abs(w{i}_{j}) <= LIMIT" for i in N for j in N]) + "):")
+    L.append("        return None")
+    L.append(f"    new = ({_tuple(f'c{i}' for i in N)}, {_tuple(_tuple(f'w{i}_{j}' for j in N) for i in N)})")
+    L.append("    if not a3:")
+    L.append("        return new + (None,)")
+    L += [f"    {_tuple(_tuple(f'b{i}_{j}' for j in M) for i in N)} = B",
+          f"    {_tuple(f'z{j}' for j in M)} = z"]
+    L += [f"    b{i}_{j} = b{i}_{j} + a3 * l{i} * z{j}" for i in N for j in M]
+    L.append("    if not (" + " and ".join(f"abs(b{i}_{j}) <= LIMIT" for i in N for j in M) + "):")
+    L.append("        return None")
+    L.append(f"    return new + ({_tuple(_tuple(f'b{i}_{j}' for j in M) for i in N)},)")
+    return "\n".join(L) + "\n"
+
+
+def _inside_source(m: int) -> str:
+    """Source of the common-case input test: every entry finite and within +-INPUT_CLIP (NaN fails)."""
+    M = range(m)
+    return "\n".join(["def inside(z):", f"    {_tuple(f'z{j}' for j in M)} = z",
+                      "    return " + " and ".join(f"-CLIP <= z{j} <= CLIP" for j in M)]) + "\n"
+
+
 @lru_cache(maxsize=None)
-def _kernels(n: int, m: int):
-    """The compiled (relax, adjoint) pair for n hidden nodes and m inputs (pure functions, cached)."""
-    scope = {"INF": math.inf}
+def _kernels(n: int, m: int, sigmoid: str = "atan"):
+    """The compiled kernels for n hidden nodes, m inputs and the sigmoid (pure functions, cached):
+    relax, adjoint, stable, sigmoid, derivative, dot, inside, update."""
+    scope = {"INF": math.inf, "CLIP": INPUT_CLIP, "LIMIT": WEIGHT_LIMIT}
     exec(compile(_relax_source(n, m), f"<dynamical relax n={n} m={m}>", "exec"), scope)
     exec(compile(_adjoint_source(n), f"<dynamical adjoint n={n}>", "exec"), scope)
-    return scope["relax"], scope["adjoint"]
+    exec(compile(_stable_source(n, sigmoid), f"<dynamical stable n={n} {sigmoid}>", "exec"), scope)
+    exec(compile(_sigmoid_source(n, sigmoid), f"<dynamical sigmoid n={n} {sigmoid}>", "exec"), scope)
+    exec(compile(_inside_source(m), f"<dynamical inside m={m}>", "exec"), scope)
+    exec(compile(_update_source(n, m), f"<dynamical update n={n} m={m}>", "exec"), scope)
+    return tuple(scope[k] for k in ("relax", "adjoint", "stable", "sigmoid", "derivative", "dot", "inside", "update"))
+
+
+def _frozen(values) -> np.ndarray:
+    a = np.array(values, dtype=float)
+    a.flags.writeable = False
+    return a
 
 
 def _array(values, shape, name) -> np.ndarray:
@@ -346,22 +442,57 @@ def _array(values, shape, name) -> np.ndarray:
 class DynamicalNetwork:
     """The weights ``c``, ``W``, ``B`` of a dynamical network with a :class:`DynamicalConfig`.
 
-    The weight arrays are owned by the network and changed in place by
-    :func:`lms_step` (on-line learning); :meth:`copy` to keep a snapshot.
+    The weights are held as tuples of floats, what the kernels read: no
+    conversion per solve. ``c``, ``W`` and ``B`` give them as read-only arrays
+    (built when first read after a change); assigning one (``net.W = ...``)
+    checks its shape and finiteness, as the constructor does. :func:`lms_step`
+    replaces them (on-line learning); :meth:`copy` to keep a snapshot.
     """
 
     def __init__(self, config: DynamicalConfig, c, W, B, provenance: dict | None = None):
         self.config = config
         n, m = config.n_hidden, config.n_inputs
-        self.c = _array(c, (n,), "c")
-        self.W = _array(W, (n, n), "W")
-        self.B = _array(B, (n, m), "B")
+        self.c, self.W, self.B = c, W, B
         self.provenance = dict(provenance or {})
         atan = config.sigmoid == "atan"
         self._f = math.atan if atan else math.tanh
         self._k = config.gain if atan else 0.5 * config.gain   # argument scale
         self._s = 2.0 / math.pi if atan else 1.0                # output scale
-        self._relax, self._adjoint = _kernels(n, m)
+        (self._relax, self._adjoint, self._stable, self._sigmoid, self._derivative, self._dot,
+         self._inside, self._update) = _kernels(n, m, config.sigmoid)
+
+    # ------------------------------------------------------------------ weights
+    @property
+    def c(self) -> np.ndarray:
+        if self._ca is None:
+            self._ca = _frozen(self._c)
+        return self._ca
+
+    @c.setter
+    def c(self, values) -> None:
+        self._c, self._ca = tuple(_array(values, (self.config.n_hidden,), "c").tolist()), None
+
+    @property
+    def W(self) -> np.ndarray:
+        if self._Wa is None:
+            self._Wa = _frozen(self._W)
+        return self._Wa
+
+    @W.setter
+    def W(self, values) -> None:
+        n = self.config.n_hidden
+        self._W, self._Wa = tuple(map(tuple, _array(values, (n, n), "W").tolist())), None
+
+    @property
+    def B(self) -> np.ndarray:
+        if self._Ba is None:
+            self._Ba = _frozen(self._B)
+        return self._Ba
+
+    @B.setter
+    def B(self, values) -> None:
+        shape = (self.config.n_hidden, self.config.n_inputs)
+        self._B, self._Ba = tuple(map(tuple, _array(values, shape, "B").tolist())), None
 
     @classmethod
     def identity(cls, config: DynamicalConfig, c=None, provenance: dict | None = None) -> "DynamicalNetwork":
@@ -402,15 +533,16 @@ class DynamicalNetwork:
         is counted and recorded (``eq.failures``, ``eq.failure_log``).
         """
         cfg = self.config
-        zt = z.tolist() if isinstance(z, np.ndarray) else list(map(float, z))
+        zt = tuple(z.tolist() if isinstance(z, np.ndarray) else map(float, z))
         eq.solves += 1
         eq.steps = 0
-        if not all(map(math.isfinite, zt)):
-            eq.iterations = 0
-            return eq._fail("non-finite input", zt, eq._u, math.nan, 0, 0)
-        zt = tuple([x if -INPUT_CLIP <= x <= INPUT_CLIP else math.copysign(INPUT_CLIP, x) for x in zt])
-        W = self.W.tolist()
-        u, it = self._relax(W, self.B.tolist(), zt, eq._u, self._f, self._k, self._s, cfg.tol, cfg.max_iter)
+        if not self._inside(zt):      # the common case (finite, within the clip) in one test
+            if not all(map(math.isfinite, zt)):
+                eq.iterations = 0
+                return eq._fail("non-finite input", list(zt), eq._u, math.nan, 0, 0)
+            zt = tuple([x if -INPUT_CLIP <= x <= INPUT_CLIP else math.copysign(INPUT_CLIP, x) for x in zt])
+        W, f, k, s = self._W, self._f, self._k, self._s
+        u, it = self._relax(W, self._B, zt, eq._u, f, k, s, cfg.tol, cfg.max_iter)
         eq.iterations = it
         if u is not None and not self._hurwitz(W, u):
             eq.unstable_rejected += 1
@@ -421,9 +553,8 @@ class DynamicalNetwork:
             eq.steps = steps
             if u is None:
                 return eq._fail(reason, zt, eq._u, residual, it, steps)
-        f, k, s = self._f, self._k, self._s
         eq._u = u
-        eq._g = tuple([s * f(k * x) for x in u])
+        eq._g = self._sigmoid(u, f, k, s)
         eq._z = zt
         eq.converged = True
         eq.total_iterations += it
@@ -448,15 +579,15 @@ class DynamicalNetwork:
         u = np.asarray(u, dtype=float)
         return self.W * self.g_prime(u)[None, :] - np.eye(self.config.n_hidden)
 
-    def _d(self, u) -> list:
-        k, s = self._k, self._s
-        if self.config.sigmoid == "atan":
-            return [s * k / (1.0 + (k * x) * (k * x)) for x in u]
-        return [k * (1.0 - t * t) for t in map(self._f, [k * x for x in u])]
+    def _hurwitz(self, W, u) -> bool:
+        """Whether ``-I + W D(u)`` is Hurwitz: Gershgorin first (rows, then columns; the unrolled
+        ``stable`` kernel), else the eigenvalues (:meth:`_hurwitz_lists`)."""
+        d, verdict = self._stable(W, u, self._f, self._k, self._s)
+        return True if verdict else self._hurwitz_lists(W, d)
 
-    def _hurwitz(self, W: list, u) -> bool:
-        """Whether ``-I + W D(u)`` is Hurwitz: Gershgorin first (rows, then columns), else the eigenvalues."""
-        d = self._d(u)
+    @staticmethod
+    def _hurwitz_lists(W, d) -> bool:
+        """The test on ``W`` (rows) and ``d = g'(u)`` in list form: the definition the kernel unrolls."""
         WD = [[w * dj for w, dj in zip(row, d)] for row in W]
         n = len(d)
         if all(WD[i][i] + sum(abs(WD[i][j]) for j in range(n) if j != i) < 1.0 for i in range(n)):
@@ -501,7 +632,7 @@ class DynamicalNetwork:
             res = small(u, r)
             if hold == 0 and res <= NEWTON_SWITCH:
                 v, ok = self._newton(u, r, F, eye, small, tol)
-                if ok and self._hurwitz(W.tolist(), v.tolist()):
+                if ok and self._hurwitz(self._W, tuple(v.tolist())):
                     return tuple(v.tolist()), steps, None, small(v, F(v))
                 if res <= tol and (not ok or np.sum(np.abs(v - u)) <= tol * (1.0 + np.sum(np.abs(u)))):
                     # The trajectory rests at an unstable equilibrium (a start exactly at one): it stays there.
@@ -550,8 +681,7 @@ class DynamicalNetwork:
 
     def read(self, eq: Equilibrium) -> float:
         """The output (4.3) at the state's equilibrium: ``c^T u*`` (or ``c^T g(u*)``)."""
-        v = eq._u if self.config.output == "state" else eq._g
-        return sum([ci * vi for ci, vi in zip(self.c.tolist(), v)])
+        return self._dot(self._c, eq._u if self.config.output == "state" else eq._g)
 
     def output(self, z, eq: Equilibrium) -> float:
         """Relax to the equilibrium for ``z`` and read (4.3); on failure, read the fallback."""
@@ -581,12 +711,12 @@ class DynamicalNetwork:
         return np.array(lam), ok
 
     def _sensitivity(self, eq: Equilibrium, form: str) -> tuple[tuple, bool]:
-        d = self._d(eq._u)
-        c = self.c.tolist()
-        a = tuple(c) if self.config.output == "state" else tuple([ci * di for ci, di in zip(c, d)])
+        d = self._derivative(eq._u, self._f, self._k, self._s)
+        c = self._c
+        a = c if self.config.output == "state" else tuple([ci * di for ci, di in zip(c, d)])
         if form == "saturated":
             return a, True
-        lam, _ = self._adjoint(self.W.tolist(), a, d, self.config.tol, self.config.max_iter)
+        lam, _ = self._adjoint(self._W, a, d, self.config.tol, self.config.max_iter)
         if lam is not None:
             return lam, True
         # Spectral radius of W D >= 1 (an equilibrium from the relaxation): solve (I - D W^T) lambda = a.
@@ -615,7 +745,7 @@ class DynamicalNetwork:
         return {"format": FORMAT, "version": VERSION, "config": asdict(self.config),
                 "sigmoid_text": ("g(u) = (2/pi) atan(gain u)" if self.config.sigmoid == "atan"
                                  else "g(u) = tanh(gain u / 2)"),
-                "c": self.c.tolist(), "W": self.W.tolist(), "B": self.B.tolist(),
+                "c": list(self._c), "W": list(map(list, self._W)), "B": list(map(list, self._B)),
                 "provenance": self.provenance}
 
     @classmethod
@@ -680,20 +810,12 @@ def lms_update(net: DynamicalNetwork, eq: Equilibrium, e: float, lms: LmsConfig)
         return False
     g = eq._g
     dc = eq._u if net.config.output == "state" else g
-    a1, a2, a3 = lms.mu1 * e, lms.mu2 * e, lms.mu3 * e
-    new_c = [ci + a1 * x for ci, x in zip(net.c.tolist(), dc)]                         # (4.8)
-    new_W = [[w + a2 * li * gj for w, gj in zip(row, g)]                              # (4.9), e_i = e lambda_i (4.11)
-             for row, li in zip(net.W.tolist(), lam)]
-    total = sum(new_c) + sum([sum(row) for row in new_W])
-    if a3:
-        new_B = [[b + a3 * li * zj for b, zj in zip(row, eq._z)] for row, li in zip(net.B.tolist(), lam)]   # (4.10)
-        total += sum([sum(row) for row in new_B])
-    if not (math.isfinite(total) and max(map(abs, new_c)) <= WEIGHT_LIMIT
-            and max([max(map(abs, row)) for row in new_W]) <= WEIGHT_LIMIT
-            and (not a3 or max([max(map(abs, row)) for row in new_B]) <= WEIGHT_LIMIT)):
+    new = net._update(net._c, net._W, net._B, dc, g, eq._z, lam, lms.mu1 * e, lms.mu2 * e, lms.mu3 * e)
+    if new is None:
         return False
-    net.c[:] = new_c
-    net.W[:] = new_W
-    if a3:
-        net.B[:] = new_B
+    # Checked by the kernel (finite, within the bound): set directly, not through the validating setters.
+    net._c, net._ca = new[0], None
+    net._W, net._Wa = new[1], None
+    if new[2] is not None:
+        net._B, net._Ba = new[2], None
     return True

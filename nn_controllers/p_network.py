@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -63,8 +64,9 @@ def nn_p_output(net: Mlp, x, p_max: float) -> float | None:
 
 class FastNet:
     """The same net evaluated on Python floats, for the control loop: a 4-8-1 net through numpy's
-    per-call overhead costs about 15 us, this about 3 us. Equal to :meth:`Mlp.predict` to rounding
-    (the sums run in another order), and always the same bits for the same input."""
+    per-call overhead costs about 15 us, this about 1 us (code unrolled for the layer sizes,
+    :func:`_fast_source`). Equal to :meth:`Mlp.predict` to rounding (the sums run in another order),
+    and always the same bits for the same input."""
 
     def __init__(self, net: Mlp):
         if net.config.n_outputs != 1:
@@ -73,23 +75,44 @@ class FastNet:
         self.scale = [float(x) for x in net.scaler.scale]
         self.layers = [([[float(x) for x in row] for row in w], [float(x) for x in b])
                        for w, b in zip(net.weights, net.biases)]
+        sizes = (len(self.offset),) + tuple(len(b) for _, b in self.layers)
+        self._kernel = _fast_kernel(sizes)
+        self._params = tuple(self.offset + self.scale + [v for w, b in self.layers for row in w for v in row]
+                             + [v for _, b in self.layers for v in b])
 
     def __call__(self, x) -> float:
-        clip = INPUT_CLIP
-        h = []
-        for xi, o, sc in zip(x, self.offset, self.scale):
-            v = (xi - o) / sc
-            h.append(clip if v > clip else (-clip if v < -clip else v))   # NaN passes through
-        last = len(self.layers) - 1
-        for l, (w, b) in enumerate(self.layers):
-            out = []
-            for row, bias in zip(w, b):
-                a = bias
-                for wi, hi in zip(row, h):
-                    a += wi * hi
-                out.append(a if l == last else math.tanh(0.5 * a))
-            h = out
-        return h[0]
+        return self._kernel(x, self._params)
+
+
+def _fast_source(sizes: tuple[int, ...]) -> str:
+    """Source of the forward pass for layer ``sizes``: the inputs scaled and clipped to +-INPUT_CLIP (NaN
+    passes through), then per layer ``a = bias + w_0 h_0 + w_1 h_1 + ...`` left to right and
+    ``tanh(a / 2)`` (3.22) on the hidden layers; the parameters come flat, in ``FastNet._params`` order."""
+    n0 = sizes[0]
+    names = [f"o{j}" for j in range(n0)] + [f"s{j}" for j in range(n0)]
+    for l in range(1, len(sizes)):
+        names += [f"w{l}_{i}_{j}" for i in range(sizes[l]) for j in range(sizes[l - 1])]
+    for l in range(1, len(sizes)):
+        names += [f"b{l}_{i}" for i in range(sizes[l])]
+    L = ["def forward(x, P):", "    " + ", ".join(names) + ", = P",
+         "    " + ", ".join(f"x{j}" for j in range(n0)) + ", = x"]
+    for j in range(n0):
+        L += [f"    h0_{j} = (x{j} - o{j}) / s{j}",
+              f"    h0_{j} = CLIP if h0_{j} > CLIP else (-CLIP if h0_{j} < -CLIP else h0_{j})"]
+    last = len(sizes) - 1
+    for l in range(1, len(sizes)):
+        for i in range(sizes[l]):
+            a = f"b{l}_{i} + " + " + ".join(f"w{l}_{i}_{j} * h{l - 1}_{j}" for j in range(sizes[l - 1]))
+            L.append(f"    h{l}_{i} = {a}" if l == last else f"    h{l}_{i} = tanh(0.5 * ({a}))")
+    L.append(f"    return h{last}_0")
+    return "\n".join(L) + "\n"
+
+
+@lru_cache(maxsize=None)
+def _fast_kernel(sizes: tuple[int, ...]):
+    scope = {"CLIP": INPUT_CLIP, "tanh": math.tanh}
+    exec(compile(_fast_source(sizes), f"<NN_p forward {sizes}>", "exec"), scope)
+    return scope["forward"]
 
 
 def fast_output(net: FastNet, x, p_max: float) -> float | None:

@@ -116,3 +116,35 @@ def test_a_failing_identifier_falls_back_to_the_model_for_that_sample():
     log = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=10)
     ref = run_closed_loop(load_scenario("vsc_tracking"), build_controllers("vsc", JOINTS, 0.01), steps=10)
     assert np.array_equal(log.command[:10], ref.command[:10]) and all(c.nonfinite == 10 for c in cs)
+
+
+def _loop_forward(fast, x):
+    """NN_p's forward pass as plain loops (the definition FastNet's unrolled kernel follows)."""
+    h = []
+    for xi, o, sc in zip(x, fast.offset, fast.scale):
+        v = (xi - o) / sc
+        h.append(1e6 if v > 1e6 else (-1e6 if v < -1e6 else v))
+    for layer, (w, b) in enumerate(fast.layers):
+        out = []
+        for row, bias in zip(w, b):
+            a = bias
+            for wi, hi in zip(row, h):
+                a += wi * hi
+            out.append(a if layer == len(fast.layers) - 1 else math.tanh(0.5 * a))
+        h = out
+    return h[0]
+
+
+@pytest.mark.parametrize("sizes", [(4, 8, 1), (3, 5, 4, 1)])
+def test_fast_net_kernel_equals_the_loop_definition_bit_for_bit(sizes):
+    rng = np.random.default_rng(5)
+    nets = list(load_networks().values()) if sizes == (4, 8, 1) else []
+    nets.append(Mlp.create(sizes, seed=2, init_range=3.0, scaler=InputScaler(rng.normal(0, 1, sizes[0]),
+                                                                             rng.uniform(0.5, 2, sizes[0]))))
+    inputs = [rng.normal(0, 5, sizes[0]).tolist() for _ in range(500)]
+    inputs += [[1e300, -1e300, 0.0, -0.0][:sizes[0]], [math.nan] + [0.0] * (sizes[0] - 1)]
+    for net in nets:
+        fast = FastNet(net)
+        for x in inputs:
+            want, got = _loop_forward(fast, x), fast(x)
+            assert got.hex() == want.hex() or (math.isnan(got) and math.isnan(want)), (x, got, want)

@@ -119,7 +119,7 @@ def test_fixed_point_and_relaxation_agree_where_both_reach_the_same_equilibrium(
     """Same start, same input: the fast path's point and the relaxation's are the same equilibrium
     within the solver's tolerance (the residual test sum|F| <= tol (1 + sum|u|), and the distance)."""
     net = _net(n=3, m=2, seed=seed, w_scale=0.3)
-    net.W += np.eye(3)                              # near Example 4.1's W = I: bistable nodes, saturated
+    net.W = net.W + np.eye(3)                         # near Example 4.1's W = I: bistable nodes, saturated
     rng = np.random.default_rng(10 + seed)
     eq = net.equilibrium(u0=rng.uniform(-1, 1, 3))
     agreed = 0
@@ -204,14 +204,14 @@ def test_W_zero_is_the_static_mlp():
     y_mlp = mlp.forward(Z)[:, 0]
     np.testing.assert_allclose(y_dyn, y_mlp, rtol=1e-13, atol=1e-15)
     # ... and not with W != 0 (the comparison can fail).
-    net.W[:] = 0.5 * np.eye(n)
+    net.W = 0.5 * np.eye(n)
     assert np.max(np.abs(net.outputs(Z) - y_mlp)) > 1e-2
 
 
 def test_W_zero_with_the_state_output_is_linear():
     """The scan's (4.3) reading y = c^T u*: W = 0 leaves the linear map c^T B z (docs/decisions.md)."""
     net = _net(n=3, m=2)
-    net.W[:] = 0.0
+    net.W = np.zeros((3, 3))
     Z = np.random.default_rng(3).uniform(-1, 1, (20, 2))
     np.testing.assert_allclose(net.outputs(Z), Z @ (net.B.T @ net.c), rtol=1e-13, atol=1e-15)
 
@@ -278,7 +278,7 @@ def test_lms_learns_nothing_at_an_unconverged_equilibrium():
 # -- serialization -------------------------------------------------------------------------
 def test_serialization_round_trips_exactly(tmp_path):
     net = _net(n=3, m=4, seed=7, output="sigmoid", gain=17.3, tol=1e-12, max_iter=57)
-    net.c[:] = [1 / 3, math.pi, -1e-300]
+    net.c = [1 / 3, math.pi, -1e-300]
     net.provenance = {"data": "example 4.1, gain 0.5", "seed": 3, "passes": 85, "mu": [0.5, 0.5, 0.0]}
     back = DynamicalNetwork.from_dict(json.loads(json.dumps(net.to_dict())))
     assert back == net
@@ -326,14 +326,100 @@ def test_lms_config_validation():
 def _check_against_finite_differences(net, z, start, grad, h, atol):
     """The gradient of the output in c, W and B against central differences of step h, from ``start``."""
     for name in ("c", "W", "B"):
-        param = getattr(net, name)
+        param = getattr(net, name).copy()
         fd = np.zeros_like(param)
         for idx in np.ndindex(param.shape):
             old = param[idx]
             param[idx] = old + h
+            setattr(net, name, param)
             yp = net.output(z, start.copy())
             param[idx] = old - h
+            setattr(net, name, param)
             ym = net.output(z, start.copy())
             param[idx] = old
+            setattr(net, name, param)
             fd[idx] = (yp - ym) / (2 * h)
         np.testing.assert_allclose(grad[name], fd, rtol=1e-5, atol=atol, err_msg=name)
+
+
+# -- the unrolled kernels against their definitions ------------------------------------------
+def _gershgorin_lists(W, d):
+    """The stability test's Gershgorin part in list form (rows, then columns), as the solver defines it."""
+    WD = [[w * dj for w, dj in zip(row, d)] for row in W]
+    n = len(d)
+    return (all(WD[i][i] + sum(abs(WD[i][j]) for j in range(n) if j != i) < 1.0 for i in range(n))
+            or all(WD[j][j] + sum(abs(WD[i][j]) for i in range(n) if i != j) < 1.0 for j in range(n)))
+
+
+@pytest.mark.parametrize("sigmoid", ["atan", "bipolar"])
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_kernels_equal_their_definitions_bit_for_bit(sigmoid, n):
+    """g(u), g'(u) (on the scalar math functions), the read-out c . v and the Gershgorin verdict of the
+    unrolled kernels against list comprehensions, sum() and the list form, on points both sides of the
+    stability boundary. (Tuples of floats compare equal only if every float is equal; no -0.0 arises.)"""
+    rng = np.random.default_rng(n)
+    verdicts = set()
+    for trial in range(300):
+        net = _net(n=n, m=2, seed=trial, w_scale=rng.choice([0.01, 0.05, 1.0]), sigmoid=sigmoid)
+        u = tuple(rng.normal(0, rng.choice([0.003, 0.03, 1.0]), n).tolist())
+        f, k, s = net._f, net._k, net._s
+        assert net._sigmoid(u, f, k, s) == tuple([s * f(k * x) for x in u])
+        d = net._derivative(u, f, k, s)
+        if sigmoid == "atan":
+            assert d == tuple([s * k / (1.0 + (k * x) * (k * x)) for x in u])
+        else:
+            assert d == tuple([k * (1.0 - t * t) for t in map(f, [k * x for x in u])])
+        assert net._dot(net._c, u).hex() == sum([c * x for c, x in zip(net.c.tolist(), u)]).hex()
+        dk, verdict = net._stable(net._W, u, f, k, s)
+        assert dk == d and bool(verdict) == _gershgorin_lists(net.W.tolist(), d)
+        verdicts.add(bool(verdict))
+    assert verdicts == {True, False}     # both branches were exercised
+
+
+def test_weights_are_read_only_arrays_and_assignment_checks_them():
+    """The solver reads the weights as tuples: an in-place write to the arrays would be lost, so it is
+    refused; assigning a whole array goes through the constructor's checks."""
+    net = _net(n=2, m=3)
+    for name in ("c", "W", "B"):
+        with pytest.raises(ValueError):
+            getattr(net, name)[0] = 1.0
+    with pytest.raises(ValueError, match="W must have shape"):
+        net.W = np.zeros((3, 3))
+    with pytest.raises(ValueError, match="c must be finite"):
+        net.c = [math.nan, 0.0]
+    eq = net.equilibrium()
+    y0 = net.output([0.2, -0.1, 0.4], eq)
+    net.c = 2.0 * net.c
+    assert net.read(eq) == 2.0 * y0 and net.to_dict()["c"] == net.c.tolist()
+
+
+def _update_lists(c, W, B, dc, g, z, lam, a1, a2, a3):
+    """(4.8)-(4.10) in list form with the bound check on the sums and maxima: the definition of the kernel."""
+    new_c = [ci + a1 * x for ci, x in zip(c, dc)]
+    new_W = [[w + a2 * li * gj for w, gj in zip(row, g)] for row, li in zip(W, lam)]
+    total = sum(new_c) + sum([sum(row) for row in new_W])
+    new_B = None
+    if a3:
+        new_B = [[b + a3 * li * zj for b, zj in zip(row, z)] for row, li in zip(B, lam)]
+        total += sum([sum(row) for row in new_B])
+    if not (math.isfinite(total) and max(map(abs, new_c)) <= 1e100
+            and max([max(map(abs, row)) for row in new_W]) <= 1e100
+            and (not a3 or max([max(map(abs, row)) for row in new_B]) <= 1e100)):
+        return None
+    return (tuple(new_c), tuple(map(tuple, new_W)), None if new_B is None else tuple(map(tuple, new_B)))
+
+
+@pytest.mark.parametrize("n, m", [(1, 1), (2, 3), (3, 2)])
+def test_update_kernel_equals_the_list_form_bit_for_bit(n, m):
+    rng = np.random.default_rng(10 * n + m)
+    net = _net(n=n, m=m)
+    update = net._update
+    for trial in range(300):
+        c, W, B = (tuple(rng.normal(0, 1, n).tolist()), tuple(map(tuple, rng.normal(0, 1, (n, n)).tolist())),
+                   tuple(map(tuple, rng.normal(0, 1, (n, m)).tolist())))
+        dc, g, lam = (tuple(rng.normal(0, 1, n).tolist()) for _ in range(3))
+        z = tuple(rng.normal(0, 1, m).tolist())
+        a1, a2, a3 = (float(rng.choice([0.0, 1e-3, 1.0, 1e99, 1e200])) for _ in range(3))
+        if trial % 7 == 0:
+            c = (math.nan,) + c[1:]
+        assert update(c, W, B, dc, g, z, lam, a1, a2, a3) == _update_lists(c, W, B, dc, g, z, lam, a1, a2, a3)
