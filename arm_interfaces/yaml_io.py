@@ -16,12 +16,18 @@ file is held to the same rules before anything uses it:
   Python object is built, so refusing costs as little as parsing the text.
 
 Every refusal is an :class:`InputError` (a ValueError) with one line naming the
-file. Parsing happens once per call; callers that need a file several times
-keep what they got (see ``nn_controllers/param_file.py``).
+file. A text parsed once is not parsed again in the same process: the document
+is remembered by its text (up to :data:`REMEMBERED_DOCUMENTS` texts of at most
+:data:`REMEMBERED_BYTES` each) and every later call gets a fresh copy of it (a
+pickle round trip: a caller may change what it gets). A sweep of short runs
+loads the same scenario and weights files every run, and the YAML parser costs
+milliseconds per file; the file is still read every time, so an edited file is
+parsed anew.
 """
 from __future__ import annotations
 
 import json
+import pickle
 from pathlib import Path
 
 import yaml
@@ -33,10 +39,31 @@ MAX_JSON_BYTES = 64 * 1024 * 1024
 # Expanded YAML nodes (scalars, sequences, mappings; a node reached through n aliases
 # counts n times): a 4 MiB file without aliases has fewer than this.
 MAX_YAML_NODES = 2_000_000
+# Documents remembered by their text (see the module text): how many, and the largest text.
+REMEMBERED_DOCUMENTS = 64
+REMEMBERED_BYTES = 1024 * 1024
+_documents: dict[tuple[str, str], bytes] = {}    # (kind, text) -> the parsed document, pickled
 
 
 class InputError(ValueError):
     """A file the project cannot read as it is; the message is one line naming the file."""
+
+
+def _remembered(kind: str, text: str, parse):
+    """``parse()``'s document for ``text``, parsed only the first time (a fresh copy every time).
+    Only documents that parsed are remembered: a refused text is refused anew, with its message."""
+    key = (kind, text)
+    blob = _documents.get(key)
+    if blob is None:
+        document = parse()
+        if len(text) > REMEMBERED_BYTES:
+            return document
+        blob = pickle.dumps(document, protocol=pickle.HIGHEST_PROTOCOL)
+        if len(_documents) >= REMEMBERED_DOCUMENTS:
+            _documents.clear()
+        _documents[key] = blob
+        return document
+    return pickle.loads(blob)
 
 
 def _one_line(text: str) -> str:
@@ -134,6 +161,10 @@ def load_yaml_text(text: str, source: str = "<text>"):
     it is not YAML, repeats a key, or expands past :data:`MAX_YAML_NODES`."""
     if len(text) > MAX_YAML_BYTES:
         raise InputError(f"{source}: more than the {MAX_YAML_BYTES} bytes this project reads as YAML")
+    return _remembered("yaml", text, lambda: _parse_yaml(text, source))
+
+
+def _parse_yaml(text: str, source: str):
     loader = _Loader(text)
     loader.source = source
     try:
@@ -201,6 +232,10 @@ def _duplicate_places(text: str):
 
 def load_json_text(text: str, source: str = "<text>"):
     """The JSON document in ``text``; InputError if it is not JSON or repeats a key."""
+    return _remembered("json", text, lambda: _parse_json(text, source))
+
+
+def _parse_json(text: str, source: str):
     try:
         return json.loads(text, object_pairs_hook=_refuse_duplicates)
     except _Duplicate as dup:

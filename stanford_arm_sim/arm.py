@@ -12,6 +12,7 @@ link (:meth:`attach_payload`), as the unknown-load experiments require.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +42,19 @@ class Payload:
         return Payload(mass, (0.0, 0.0, 0.0), ((i, 0.0, 0.0), (0.0, i, 0.0), (0.0, 0.0, i)))
 
 
+@lru_cache(maxsize=None)
+def _model(joints: int, motor_inertia: bool) -> tuple[str, pin.Model]:
+    """The URDF text and the model built from it, with the project's gravity and the motor inertias
+    as armature: built once per process; each arm copies the model (``pin.Model(template)``, a deep
+    copy), which costs a tenth of parsing the URDF. Never handed out itself."""
+    urdf = stanford_arm_urdf(joints)
+    model = pin.buildModelFromXML(urdf)
+    model.gravity.linear = np.array(GRAVITY)
+    if motor_inertia:
+        model.armature = np.array([link.motor_inertia for link in STANFORD_DH[:joints]])
+    return urdf, model
+
+
 class StanfordArm:
     """The first ``joints`` joints (3 or 6) of the Stanford arm.
 
@@ -51,11 +65,8 @@ class StanfordArm:
         check_joint_count(joints)
         self.joints = joints
         self.joint_names = joint_names(joints)
-        self.urdf = stanford_arm_urdf(joints)
-        model = pin.buildModelFromXML(self.urdf)
-        model.gravity.linear = np.array(GRAVITY)
-        if motor_inertia:
-            model.armature = np.array([link.motor_inertia for link in STANFORD_DH[:joints]])
+        self.urdf, template = _model(joints, motor_inertia)
+        model = pin.Model(template)     # a copy (grasping changes its inertias), not a parse of the URDF
         self.model = model
         self.data = model.createData()
         self.friction = np.zeros(joints) if friction is None else np.asarray(friction, dtype=float).copy()

@@ -82,3 +82,33 @@ def test_deep_nesting_is_refused():
 def test_same_values_as_safe_load():
     text = "a: 1\nb: [1.5, true, 'x']\nc: {d: null}\n"
     assert load_yaml_text(text) == yaml.safe_load(text)
+
+
+@pytest.mark.parametrize("kind", ["yaml", "json"])
+def test_a_text_is_parsed_once_and_every_caller_gets_its_own_copy(tmp_path, monkeypatch, kind):
+    """A sweep loads the same files every run: the second load of the same text is not parsed again,
+    changing what one load returned does not change the next, and an edited file is parsed anew."""
+    parse = {"yaml": "_parse_yaml", "json": "_parse_json"}[kind]
+    load = {"yaml": load_yaml, "json": load_json}[kind]
+    calls = []
+    real = getattr(yaml_io, parse)
+    monkeypatch.setattr(yaml_io, parse, lambda text, source: calls.append(source) or real(text, source))
+    monkeypatch.setattr(yaml_io, "_documents", {})
+    f = tmp_path / f"doc.{kind}"
+    f.write_text('{"a": [1.5, -0.0, {"b": "x"}], "c": 1.0e-300}')
+    first = load(f, "file")
+    first["a"][2]["b"] = "changed"
+    second = load(f, "file")
+    assert second == {"a": [1.5, -0.0, {"b": "x"}], "c": 1.0e-300} and len(calls) == 1
+    assert second is not first and second["a"] is not first["a"]
+    f.write_text('{"a": 2}')
+    assert load(f, "file") == {"a": 2} and len(calls) == 2
+
+
+def test_a_refused_text_is_refused_every_time_with_its_file_named(tmp_path):
+    for name in ("one.yaml", "two.yaml"):
+        f = tmp_path / name
+        f.write_text("a: 1\na: 2\n")
+        for _ in range(2):
+            with pytest.raises(InputError, match=name):
+                load_yaml(f, "file")

@@ -319,3 +319,21 @@ def test_inertia_row_is_the_row_of_the_mass_matrix():
         H = arm.mass_matrix(q)
         for j in range(3):
             assert arm.inertia_row(q, j) == H[j].tolist()
+
+
+def test_each_arm_has_its_own_copy_of_the_model(random_q):
+    """Arms copy one model built per process: a payload on one arm changes neither another arm nor a
+    later one, and each computes the same bits as a model parsed from the URDF itself."""
+    a, b = StanfordArm(), StanfordArm()
+    a.attach_payload(Payload.cube(5.4, 0.1))
+    c = StanfordArm()
+    parsed = pin.buildModelFromXML(c.urdf)
+    parsed.gravity.linear = np.array(c.model.gravity.linear)
+    parsed.armature = np.array(c.model.armature)
+    v, tau = np.array([0.3, -0.2, 0.1]), np.array([1.0, 20.0, 5.0])
+    for q in random_q(c, 5):
+        want = pin.aba(parsed, parsed.createData(), q, v, tau)
+        for arm in (b, c):
+            assert arm.model.inertias[3] == parsed.inertias[3]
+            assert pin.aba(arm.model, arm.data, q, v, tau).tobytes() == want.tobytes()
+    assert not a.model.inertias[3] == parsed.inertias[3]
