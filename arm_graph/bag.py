@@ -534,6 +534,30 @@ class BagWriter:
         self._last_ns = log_time_ns if self._last_ns is None else max(self._last_ns, log_time_ns)
         self._unsynced = True
 
+    def write_many(self, records: Sequence[tuple[str, int, bytes]]) -> None:
+        """Append serialized messages ``(topic, log_time_ns, data)`` in order: the same records as
+        :meth:`write` for each, under one write guard (the recorder's batches)."""
+        if self._closed:
+            raise BagError(f"bag {self.folder} is closed")
+        topics, add = self._topics, self._writer.add_message
+        first, last = self._first_ns, self._last_ns
+        try:
+            with self._guard():
+                for topic, log_time_ns, data in records:
+                    state = topics.get(topic)
+                    if state is None:
+                        raise BagError(f"topic {topic} was not added to the bag")
+                    add(channel_id=state.channel_id, log_time=log_time_ns, data=data, publish_time=log_time_ns,
+                        sequence=0)
+                    state.message_count += 1
+                    if first is None or log_time_ns < first:
+                        first = log_time_ns
+                    if last is None or log_time_ns > last:
+                        last = log_time_ns
+        finally:
+            self._first_ns, self._last_ns = first, last
+            self._unsynced = self._unsynced or bool(records)
+
     def sync(self) -> None:
         """Write the buffered chunk and fsync the MCAP file."""
         if self._unsynced and not self._closed:

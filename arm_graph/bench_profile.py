@@ -3,8 +3,8 @@
 Runs the graph as users run it (``arm_launch --mode lockstep --scenario composite
 --controller mrac2 --supervisor rules --bag ...``, separate processes, the run
 lengthened with ``--duration`` so that it outlasts the profile), and samples
-``arm_sim`` and one controller process with ``py-spy record --format raw
---nonblocking`` for ``--seconds`` after a start-up wait. py-spy counts only
+``arm_sim``, one controller process and the bag recorder with ``py-spy record
+--format raw --nonblocking`` for ``--seconds`` after a start-up wait. py-spy counts only
 active samples (not a thread waiting in the executor's ``wait``), so the
 shares are of each process's busy time. Prints, per process, the top functions
 by self time (the leaf of the stack) and by total time (anywhere in the stack).
@@ -23,7 +23,8 @@ from pathlib import Path
 
 from arm_graph.bench import pick_domains, ros_env
 
-NODES = {"arm_sim": "stanford_arm_sim.sim_node", "controller": "nn_controllers.controller_node"}
+NODES = {"arm_sim": "stanford_arm_sim.sim_node", "controller": "nn_controllers.controller_node",
+         "bag_recorder": "arm_graph.recorder_node"}
 _LINE = re.compile(r":\d+\)$")
 
 
@@ -81,7 +82,7 @@ def parse_raw(text: str) -> tuple[int, Counter, Counter]:
 
 def profile(seconds: float = 10.0, wait: float = 4.0, rate: int = 250, duration: float = 60.0,
             domain_id: int | None = None) -> dict:
-    """Profile ``arm_sim`` and one controller of a running graph (see the module docstring)."""
+    """Profile ``arm_sim``, one controller and the recorder of a running graph (see the module docstring)."""
     py_spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
     if not Path(py_spy).exists():
         raise RuntimeError("py-spy is not installed: pip install -r requirements-bench.txt")

@@ -36,6 +36,13 @@ SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
 drained, the MCAP file is finished and ``metadata.yaml`` is written last. The
 file is synced about once a second, so a SIGKILL loses at most the last second
 (``arm_bag_repair`` restores the rest). Exit code 2 means bad parameters.
+
+Each message is taken as it came on the wire (a raw subscription: never
+deserialized) and kept in a list; the list goes to the writer in one batch
+(:meth:`~arm_graph.bag.BagWriter.write_many`) at each sync, before a topic is
+added and when it reaches :data:`BATCH_MAX`, so the MCAP file holds the same
+records in the same order as writing each message on arrival, for less work
+per message.
 """
 from __future__ import annotations
 
@@ -62,6 +69,8 @@ GRAPH_POLL_S = 0.2
 SYNC_PERIOD_S = 1.0
 # How long the stream must stay quiet after a stop request before the bag is closed.
 DRAIN_IDLE_S = 0.3
+# Messages kept before they go to the writer in one batch (besides at each sync).
+BATCH_MAX = 4096
 RUN_STATUS_KEY = "run_status"
 
 
@@ -131,6 +140,8 @@ class BagRecorder(Node):
         self.received = 0
         self.failure = ""   # why the bag can no longer be written (node_runtime stops the node)
         self._last_status: bytes | None = None  # the last /arm_status, for custom_data's run_status
+        self._pending: list[tuple[str, int, bytes]] = []   # (topic, log time, data) not yet written
+        self._in_bag: set[str] = set()   # topics added to the bag
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
@@ -173,18 +184,30 @@ class BagRecorder(Node):
             log_time_ns = time.time_ns()
         else:
             log_time_ns = self._sim_time.log_time(topic, data, self._stamped[topic])
-        with self._stop_on_write_failure():
-            if not self._writer.has_topic(topic):
+        if topic not in self._in_bag:
+            with self._stop_on_write_failure():
                 self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
-            self._writer.write(topic, log_time_ns, data)
+            if self.failure:
+                return
+        pending = self._pending
+        pending.append((topic, log_time_ns, data))
         self.received += 1
         if topic == ARM_STATUS:
             self._last_status = data
+        if len(pending) >= BATCH_MAX:
+            with self._stop_on_write_failure():
+                self._write_pending()
+
+    def _write_pending(self) -> None:
+        if self._pending:
+            batch, self._pending = self._pending, []
+            self._writer.write_many(batch)
 
     def _sync(self) -> None:
         if self.failure:
             return
         with self._stop_on_write_failure():
+            self._write_pending()
             self._writer.sync()
 
     def _add_to_bag(self, topic: str, type_name: str, publishers: list) -> None:
@@ -195,7 +218,9 @@ class BagRecorder(Node):
             # Only a graph topic can get here (its publisher left before it was
             # seen): store what the graph table says its publishers offer.
             offers = [OfferedQos.from_table(GRAPH_TOPICS[topic][1])]
+        self._write_pending()   # the messages before it first: the same order as writing each on arrival
         self._writer.add_topic(TopicSpec.for_type(topic, type_name, offers))
+        self._in_bag.add(topic)
         self.get_logger().info(f"recording {topic} ({type_name})")
 
     def _poll_graph(self) -> None:
@@ -208,7 +233,10 @@ class BagRecorder(Node):
             if not publishers:
                 continue
             if topic in self._types:  # subscribed at start; its publishers just appeared
-                self._add_to_bag(topic, self._types[topic], publishers)
+                with self._stop_on_write_failure():
+                    self._add_to_bag(topic, self._types[topic], publishers)
+                if self.failure:
+                    return
                 continue
             if len(types) != 1:
                 self._skip(topic, f"it carries several types {types}")
@@ -236,6 +264,7 @@ class BagRecorder(Node):
                 self._writer.custom_data[RUN_STATUS_KEY] = status
         finally:
             with self._stop_on_write_failure():
+                self._write_pending()
                 self._writer.close()
         if self.failure:
             return

@@ -373,3 +373,32 @@ def test_copy_of_a_finished_bag_reads_the_same(small_bag, tmp_path):
     shutil.copytree(small_bag, moved)
     assert bag.bag_info(moved).message_count == 4
     assert len(bag.read_bag(moved)[JOINT_STATES]) == 3
+
+
+def test_write_many_writes_the_same_bytes_as_write_one_by_one(tmp_path):
+    """The recorder's batches: the same records in the same order, the same syncs, give the same MCAP file
+    and metadata.yaml, byte for byte (log times out of order, a topic added between messages)."""
+    messages = [(JOINT_STATES, t + k, joint_state(k)) for k in range(40) for t in LOG_TIMES]
+    late = (ROBOT_DESCRIPTION, LOG_TIMES[0] + 7, encoder(STRING)({"data": "<robot/>"}))
+    specs = topic_specs()
+    files = []
+    for way in ("one by one", "batched"):
+        folder = tmp_path / way.replace(" ", "_") / "run"
+        folder.parent.mkdir()
+        with bag.BagWriter(folder) as writer:
+            writer.add_topic(specs[0])
+            for part in (messages[:50], messages[50:]):
+                if way == "batched":
+                    writer.write_many(part)
+                else:
+                    for m in part:
+                        writer.write(*m)
+                writer.sync()
+            writer.add_topic(specs[1])
+            writer.write_many([late]) if way == "batched" else writer.write(*late)
+        files.append(((folder / "run_0.mcap").read_bytes(), (folder / "metadata.yaml").read_text()))
+    assert files[0] == files[1]
+    assert load_metadata(tmp_path / "batched" / "run")["message_count"] == len(messages) + 1
+    with pytest.raises(bag.BagError, match="was not added"):
+        with bag.BagWriter(tmp_path / "other") as writer:
+            writer.write_many([late])
