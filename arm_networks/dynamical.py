@@ -101,15 +101,16 @@ reason for needing no inverse. ``"adjoint"`` (default) is the exact gradient
 (tested against finite differences).
 
 Per-step cost. The relaxation, the sensitivity, the stability test's
-Gershgorin discs, ``g``, ``g'``, the read-out and the input test run in code
+Gershgorin discs, ``g``, ``g'``, the read-out, the input test and the LMS update run in code
 unrolled for the net's size (generated once per ``(n, m, sigmoid)``, plain
 float arithmetic in the order of the list definitions, so the same bits:
 numpy's per-call overhead is larger than the work on two or three entries);
 the state and the weights are held as tuples of floats, so a solve converts
 nothing and allocates no array (the weights are read-only arrays on request;
-assigning one checks it). A two-node net evaluates in about 4 us (6
-iterations), an LMS step in about 12 us (``make bench`` row "dynamical
-network"). ``z`` may be a list or tuple (cheapest) or an array.
+assigning one checks it). That halved a solve and an LMS step against the
+first unrolled version, which converted the weights per call (docs/performance.md;
+``make bench`` row "dynamical network" for the time on this machine). ``z``
+may be a list or tuple (cheapest) or an array.
 
 Serialization. :meth:`DynamicalNetwork.to_dict` gives JSON-able floats (their
 ``repr`` round-trips float64 exactly) and a free ``provenance`` dict (data,
