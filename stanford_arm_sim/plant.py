@@ -26,6 +26,7 @@ circuit (no current, no torque: only the friction B_v acts).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,6 +146,23 @@ class PlantState:
     message: str = ""
 
 
+def _within(values, bounds) -> bool:
+    """``|x| <= b`` for every pair (False for a NaN): the common-case test of a command, on floats
+    (numpy's per-call overhead on three entries is several times the comparisons)."""
+    for x, b in zip(values, bounds):
+        if not abs(x) <= b:
+            return False
+    return True
+
+
+def _inside(values, lower, upper) -> bool:
+    """``lower <= x <= upper`` for every entry (False for a NaN), on floats as :func:`_within`."""
+    for x, lo, hi in zip(values, lower, upper):
+        if not lo <= x <= hi:
+            return False
+    return True
+
+
 class ArmSimulation:
     """One run of a scenario on the three-joint Stanford arm."""
 
@@ -254,7 +272,7 @@ class ArmSimulation:
         arm = self.arm
         limit = arm.effort_limit
         # One test for the common case, finite and within the limits (NaN compares False).
-        if not (np.abs(u) <= limit).all():
+        if not _within(u.tolist(), limit.tolist()):
             if not np.isfinite(u).all():
                 raise ValueError(f"non-finite command {u.tolist()} refused")
             over = np.abs(u) > limit
@@ -271,7 +289,8 @@ class ArmSimulation:
             q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, gain * u,
                             self.config.integration_step, self._substeps, damping_on if s.power else damping_off)
         # The common case in one test: inside finite limits (so finite) and a finite velocity.
-        if not (self._finite_limits and ((arm.lower <= q) & (q <= arm.upper)).all() and np.isfinite(v).all()):
+        if not (self._finite_limits and _inside(q.tolist(), arm.lower.tolist(), arm.upper.tolist())
+                and all(map(math.isfinite, v.tolist()))):
             if not (np.isfinite(q).all() and np.isfinite(v).all()):
                 s.status, s.message = DIVERGED, f"non-finite plant state at sample {s.k + 1}"
                 return

@@ -365,3 +365,17 @@ def test_bad_sensor_noise_is_refused(kwargs, match):
 def test_sensor_noise_needs_one_value_per_joint():
     with pytest.raises(ValueError, match="position_noise needs 3"):
         ArmSimulation(scenario(), PlantConfig(position_noise=(1e-3, 1e-3)))
+
+
+def test_the_common_case_tests_on_floats_agree_with_numpy():
+    """advance()'s one-test checks (command within its limits; state inside the joint limits) on floats
+    give numpy's answer, NaN and infinities included."""
+    from stanford_arm_sim.plant import _inside, _within
+    rng = np.random.default_rng(4)
+    specials = [np.nan, np.inf, -np.inf, -0.0, 0.0, 1e308]
+    for _ in range(2000):
+        x = rng.normal(0, 2, 3)
+        x[rng.integers(0, 3)] = rng.choice(specials + [float(x[0])] * 6)
+        lo, hi = -np.abs(rng.normal(0, 2, 3)), np.abs(rng.normal(0, 2, 3))
+        assert _within(x.tolist(), hi.tolist()) == bool((np.abs(x) <= hi).all())
+        assert _inside(x.tolist(), lo.tolist(), hi.tolist()) == bool(((lo <= x) & (x <= hi)).all())
