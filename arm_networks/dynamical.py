@@ -459,8 +459,22 @@ class DynamicalNetwork:
         self._f = math.atan if atan else math.tanh
         self._k = config.gain if atan else 0.5 * config.gain   # argument scale
         self._s = 2.0 / math.pi if atan else 1.0                # output scale
-        (self._relax, self._adjoint, self._stable, self._sigmoid, self._derivative, self._dot,
-         self._inside, self._update) = _kernels(n, m, config.sigmoid)
+        for name, kernel in zip(self._KERNELS, _kernels(n, m, config.sigmoid)):
+            setattr(self, name, kernel)
+
+    # The kernels are generated code (not picklable): a pickled net carries its config and rebuilds them.
+    _KERNELS = ("_relax", "_adjoint", "_stable", "_sigmoid", "_derivative", "_dot", "_inside", "_update")
+
+    def __getstate__(self) -> dict:
+        # Without the read-only array copies either: an unpickled array would be writeable.
+        return {k: v for k, v in self.__dict__.items() if k not in self._KERNELS + ("_ca", "_Wa", "_Ba")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._ca = self._Wa = self._Ba = None
+        c = self.config
+        for name, kernel in zip(self._KERNELS, _kernels(c.n_hidden, c.n_inputs, c.sigmoid)):
+            setattr(self, name, kernel)
 
     # ------------------------------------------------------------------ weights
     @property

@@ -83,6 +83,14 @@ class FastNet:
     def __call__(self, x) -> float:
         return self._kernel(x, self._params)
 
+    # The kernel is generated code (not picklable): a pickled net carries its sizes and rebuilds it.
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_kernel"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._kernel = _fast_kernel((len(self.offset),) + tuple(len(b) for _, b in self.layers))
+
 
 def _fast_source(sizes: tuple[int, ...]) -> str:
     """Source of the forward pass for layer ``sizes``: the inputs scaled and clipped to +-INPUT_CLIP (NaN

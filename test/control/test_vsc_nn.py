@@ -148,3 +148,10 @@ def test_fast_net_kernel_equals_the_loop_definition_bit_for_bit(sizes):
         for x in inputs:
             want, got = _loop_forward(fast, x), fast(x)
             assert got.hex() == want.hex() or (math.isnan(got) and math.isnan(want)), (x, got, want)
+
+
+def test_fast_net_survives_pickling():
+    import pickle
+    fast = FastNet(next(iter(load_networks().values())))
+    back = pickle.loads(pickle.dumps(fast))
+    assert back([0.1, -0.2, 0.3, 1.0]) == fast([0.1, -0.2, 0.3, 1.0])

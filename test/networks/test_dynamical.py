@@ -423,3 +423,14 @@ def test_update_kernel_equals_the_list_form_bit_for_bit(n, m):
         if trial % 7 == 0:
             c = (math.nan,) + c[1:]
         assert update(c, W, B, dc, g, z, lam, a1, a2, a3) == _update_lists(c, W, B, dc, g, z, lam, a1, a2, a3)
+
+
+def test_a_net_survives_pickling_bit_for_bit():
+    """Sweeps may send nets to other processes: the generated kernels are rebuilt, the weights kept."""
+    import pickle
+    net = _net(n=3, m=2, seed=3)
+    net.W    # builds the read-only array copy, which must not come back writeable
+    back = pickle.loads(pickle.dumps(net))
+    assert back == net and not back.W.flags.writeable
+    z = [0.3, -0.2]
+    assert back.output(z, back.equilibrium()) == net.output(z, net.equilibrium())
