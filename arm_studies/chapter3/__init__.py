@@ -6,4 +6,3 @@ torque and PID.
 ``evidence.md.j2`` and the hand-written ``why_it_differs.md`` (numbers from ``explain.py``); ``study.py``:
 ``python -m arm_studies.chapter3``.
 """
-from .readings import MOTOR_MRAC  # noqa: F401 - the composite task runs the DC motor plant with these

@@ -55,11 +55,12 @@ def why(which: str, ledger=LEDGER, **context) -> str:
 
 
 def mrac_numbers(ledger=LEDGER) -> dict:
-    """The MRAC settings the paragraphs name: the bundled F(0) and c (3.1), the ledger's dither and learning
-    signal, as the page writes them."""
+    """The MRAC settings the paragraphs name: the bundled F(0) and c (3.1), the ledger's learning signal and
+    the dither's length (None when the dither is off, the text's reading), as the page writes them."""
     config = controller_config("mrac1", controller_node_name(ARM_JOINTS[0]))
     return {"gain": f"{config.initial_gain:g}", "c": f"{config.position_gain:g}",
-            "dither": f"{ledger.value('dither')['learning_time']:g}", "signal": f"{ledger.value('learning_signal'):g}"}
+            "dither": f"{ledger.value('dither_signal')['learning_time']:g}" if ledger.value("dither") else None,
+            "signal": f"{ledger.value('learning_signal'):g}"}
 
 
 def default_forgetting() -> float:

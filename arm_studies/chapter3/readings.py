@@ -4,12 +4,7 @@ what it leaves to this project. The runs, the probes, the claims and the page ta
 from __future__ import annotations
 
 from arm_studies.common.ledger import Ledger, assumed, derived, text
-
-# MRAC parameters on the DC motor plant, where u is an armature voltage: the torque-plant values scaled by the
-# motors' torque per volt at standstill (gain = N K_t / R_m = 5 N m/V, 10 N/V; docs/decisions.md, "DC motor
-# model of the plant"): b0_initial = T gain / 5 kg m^2, b0_min = T gain / 20 kg m^2, the 2 N m dither as
-# 0.4 V, the drive rating the amplifier's 40 V. The composite task reads it too.
-MOTOR_MRAC = {"b0_initial": 0.01, "b0_min": 2.5e-3, "learning_amplitude": 0.4, "effort_limit": 40.0}
+from nn_controllers.mrac import DC_MOTOR_SETTINGS
 
 # The readings the claims are evaluated under, the text's first: (key, label, the readings it changes).
 READINGS = (
@@ -60,11 +55,16 @@ LEDGER = Ledger("chapter3", (
             what="the input the MRAC estimators are told was applied (commanded: not told of a power failure)"),
     assumed("readings", READINGS, what="the readings run, each against the text's",
             shown="; ".join(label for _, label, _ in READINGS)),
-    derived("motor_mrac", MOTOR_MRAC, "(2.32)-(2.33)", "the torque-plant MRAC values scaled by the motors' "
-            "5 N m/V (docs/decisions.md)", what="MRAC parameters on the DC motor plant"),
-    assumed("dither", {"learning_time": 0.1, "learning_amplitude": 2.0},
-            what="the MRAC's PRBS command dither: its duration (s) and amplitude (N m on the torque plant; on "
-            "the DC motor plant `motor_mrac`'s learning_amplitude)"),
+    derived("motor_mrac", DC_MOTOR_SETTINGS, "(2.32)-(2.33)", "the torque-plant MRAC values scaled by the motors' "
+            "5 N m/V (`nn_controllers.mrac.DC_MOTOR_SETTINGS`, docs/decisions.md)",
+            what="MRAC parameters on the DC motor plant"),
+    text("dither", False, "a learning signal is applied during the first 0.2 sec. to enable the adaptation "
+         "algorithm to converge", alternatives=(True,),
+         what="the MRAC's PRBS command dither (`dither` of `nn_controllers/mrac.py`): off, the text's only aid "
+         "is the learning signal (the scenarios' 0.2 s preamble); on, `dither_signal` is added to the command"),
+    assumed("dither_signal", {"learning_time": 0.1, "learning_amplitude": 2.0},
+            what="the dither when on (an earlier version's default): its duration (s) and amplitude (N m on the "
+            "torque plant; on the DC motor plant `motor_mrac`'s learning_amplitude)"),
     text("learning_signal", 0.2, "a learning signal is applied during the first 0.2 sec. to enable the adaptation "
          "algorithm to converge", what="the learning signal (s): the scenarios' preamble and the window of the "
          "convergence time"),

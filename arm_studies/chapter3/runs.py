@@ -23,7 +23,7 @@ from .wrappers import Noisy, Recorder, SensorNoise, VoltageDrive
 STUDY_RUN = "arm_studies.chapter3.runs:study_run"
 # What a study run needs of the ledger (it runs in a worker from its configuration alone).
 SETTINGS = ("period", "integration_step", "actuator", "estimator_input", "adaptive", "motor_mrac", "dither",
-            "band", "convergence_fraction", "convergence_start", "learning_signal", "noise_seed")
+            "dither_signal", "band", "convergence_fraction", "convergence_start", "learning_signal", "noise_seed")
 
 
 def settings_of(ledger=LEDGER) -> dict:
@@ -49,10 +49,13 @@ def touches(settings: dict, changes: dict, controller: str) -> bool:
 
 
 def mrac_overrides(settings: dict, actuator: str, estimator_input: str, extra: dict | None = None) -> dict:
-    """The MRAC's parameters from the ledger: the dither, the DC motor values on that plant, the estimator input,
-    then a probe's ``extra``."""
-    motor = settings["motor_mrac"] if actuator == "dc_motor" else {}
-    return dict(settings["dither"], **motor, estimator_input=estimator_input, **(extra or {}))
+    """The MRAC's parameters from the ledger: the dither (and its signal when on), the DC motor values on that
+    plant, the estimator input, then a probe's ``extra``."""
+    out = {"dither": bool(settings["dither"])}
+    if settings["dither"]:
+        out.update(settings["dither_signal"])
+    out.update(settings["motor_mrac"] if actuator == "dc_motor" else {})
+    return dict(out, estimator_input=estimator_input, **(extra or {}))
 
 
 def scenario_of(name: str, duration: float | None, settings: dict) -> Scenario:

@@ -13,6 +13,7 @@ from arm_studies.chapter3.readings import LEDGER
 from arm_studies.chapter3.report import table_markdown
 from arm_studies.chapter3.study import COMMAND, main
 from arm_studies.common.claims import unknown_thresholds
+from nn_controllers.mrac import DC_MOTOR_SETTINGS
 from stanford_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.slow   # regenerates Chapter 3 runs (`make test-fast` leaves it out)
@@ -236,14 +237,31 @@ def test_check_compares_a_fresh_run_with_the_files(generated, capsys):
 
 
 def test_the_runs_take_the_dither_and_the_motor_values_from_the_ledger():
-    book = LEDGER.replaced(dither={"learning_time": 0.05, "learning_amplitude": 0.0})
+    # The text's reading: no dither, the DC motor values of nn_controllers.mrac.DC_MOTOR_SETTINGS.
+    settings = chapter3_runs.settings_of(LEDGER)
+    assert chapter3_runs.mrac_overrides(settings, "torque", "commanded") == {"dither": False,
+                                                                           "estimator_input": "commanded"}
+    assert LEDGER.value("motor_mrac") == DC_MOTOR_SETTINGS
+    # The alternative: the dither on, with its signal from the ledger (the DC motor amplitude on that plant).
+    book = LEDGER.replaced(dither=True, dither_signal={"learning_time": 0.05, "learning_amplitude": 0.0})
     settings = chapter3_runs.settings_of(book)
     torque = chapter3_runs.mrac_overrides(settings, "torque", "commanded")
-    assert (torque["learning_time"], torque["learning_amplitude"]) == (0.05, 0.0)
+    assert (torque["dither"], torque["learning_time"], torque["learning_amplitude"]) == (True, 0.05, 0.0)
     motor = chapter3_runs.mrac_overrides(settings, "dc_motor", "applied", {"forgetting": 0.9})
-    assert motor == dict(book.value("motor_mrac"), learning_time=0.05, estimator_input="applied", forgetting=0.9)
+    assert motor == dict(DC_MOTOR_SETTINGS, dither=True, learning_time=0.05, estimator_input="applied",
+                         forgetting=0.9)
     spec = chapter3_runs.probe_specs({"forgetting": 0.9}, 0.0, [load_scenario("step")], ["mrac1", "pid"], book)
     assert dict(spec[0].params)["learning_amplitude"] == 0.0 and spec[1].params == ()
+
+
+def test_the_dither_sentence_follows_the_reading():
+    off, on = explain.mrac_numbers(LEDGER), explain.mrac_numbers(LEDGER.replaced(dither=True))
+    assert off["dither"] is None and on["dither"] == "0.1"
+    conv = {c: {"0-0.05": 1.0, "0.05-0.1": 0.01} for c in ADAPTIVE}
+    claim = {"details": [], "verdict": NOT_CONFIRMED, "cases": 1}
+    context = explain.context_settling(dict(claim, details=[]), {"estimator_convergence": conv})
+    assert "dither" not in explain.why("settling", LEDGER, **context)
+    assert "the PRBS dither of the first 0.1 s" in explain.why("settling", LEDGER.replaced(dither=True), **context)
 
 
 def test_bad_scenario_is_one_line_and_exit_2(tmp_path, capsys):
