@@ -295,6 +295,16 @@ def test_figure_labels_follow_the_ledger():
     assert title("power_failure", book).endswith("(Fig. 3.99 analogue)")
 
 
+def test_a_motion_cites_only_its_own_figure():
+    """The power failure has no figure in the text (Fig. 3.10 is the unknown load's); the other motions cite
+    the ledger's figure of them (the unknown load also its inertia profiles, Fig. 3.9, and the trajectory it
+    follows, the effective-inertia motion's Fig. 3.7)."""
+    figures = LEDGER.value("figures")
+    for s in LEDGER.value("scenarios"):
+        cited = set(re.findall(r"Fig\. (3\.\d+)", load_scenario(s).description))
+        assert cited <= ({figures.get(s)} | ({"3.9", "3.7"} if s == "unknown_load" else set())) - {None}, s
+
+
 def test_the_reading_grid_gives_the_same_files_serially_and_on_two_workers(tmp_path):
     args = ["--scenario", "power_failure", "--controller", "computed_torque", "mrac1", "mrac2", "--duration", "1.0",
             "--no-probes", "--quiet"]
