@@ -1,8 +1,9 @@
 """The claims of Sec. 3.3-3.4.1 (SEED_NOTES 1.4), fixed before the runs: each a predicate over measured metrics,
 its OCR line and the ledger readings holding its thresholds.
 
-*Best* in a motion: the lowest RMS end-effector error among the controllers run (a run that did not finish
-counts as the worst); *beats*: a lower RMS end-effector error (by more than ``margin``). Claim (d) as the text
+*Beats*: a lower RMS end-effector error (by more than ``margin`` for claim (a); a run that did not finish counts as
+the worst). Claims (b) and (c) are the text's comparison, control 2 against control 1 (``compared``); the best of
+every controller run is shown beside it (*best* in a motion: the lowest RMS end-effector error). Claim (d) as the text
 measures it, the convergence time within the learning signal (:func:`.runs.convergence_time`): in each motion
 the times are strictly ordered control 1 > control 3 > control 2 ("not within" is the longest).
 """
@@ -35,10 +36,11 @@ CLAIMS = (
     Claim("a", "All adaptive controls beat computed torque in every motion.",
           "Evidently both adaptive controllers yield better perfonnance compared to the computed torque controller.",
           _of_cases, ("margin",), VERDICTS),
-    Claim("b", "Control 2 is best for high-speed smooth motions (parabolic, step, effective inertia).",
+    Claim("b", "Control 2 beats control 1 in high-speed smooth motions (parabolic, step, effective inertia).",
           "Model 2 yields faster convergence and hence excels in high speed tracking of trajectories with "
           "relatively smooth acceleration profiles.", _of_cases, (), VERDICTS),
-    Claim("c", "Control 1 is best with rapidly varying coupling inertia, power failure and an unknown load.",
+    Claim("c", "Control 1 beats control 2 with rapidly varying coupling inertia, power failure and an unknown "
+          "load.",
           "Model 1, on the other hand, is superior in compensating for coupling inertia disturbances with rapidly "
           "varying or discontinuous joint accelerations.", _of_cases, (), VERDICTS),
     Claim("d", "Learning time: control 1 > control 3 > control 2.",
@@ -94,27 +96,31 @@ def best(by: dict, scenario: str, key: str = "rms_ee_error") -> tuple[str, float
     return min(runs, key=lambda r: r[1])
 
 
-def claim_best(key: str, by: dict, winner: str, scenarios, ledger=LEDGER) -> dict:
-    """``winner`` has the lowest RMS end-effector error of all controllers run, in each of ``scenarios``."""
+def claim_pair(key: str, by: dict, winner: str, rival: str, scenarios, ledger=LEDGER) -> dict:
+    """``winner`` has a lower RMS end-effector error than ``rival`` in each of ``scenarios`` (the text's
+    comparison); the best of all controllers run is kept beside it."""
     cases = []
     for s in scenarios:
-        if (s, winner) not in by:
+        if (s, winner) not in by or (s, rival) not in by:
             continue
         name, value = best(by, s)
         by_max = best(by, s, "max_ee_error")[0]
-        cases.append({"scenario": s, "holds": name == winner, "best": name, "best_rms_ee_error": value,
-                      "winner_rms_ee_error": score(by[(s, winner)]), "best_by_max": by_max,
+        w, r = score(by[(s, winner)]), score(by[(s, rival)])
+        cases.append({"scenario": s, "holds": w < r, "winner": winner, "rival": rival, "rival_rms_ee_error": r,
+                      "winner_rms_ee_error": w, "best": name, "best_rms_ee_error": value, "best_by_max": by_max,
                       "rms_ee_error": {c: score(m) for (s2, c), m in by.items() if s2 == s},
                       "max_ee_error": {c: score(m, "max_ee_error") for (s2, c), m in by.items() if s2 == s}})
     return _claim(key, cases, ledger)
 
 
 def claim_b(by: dict, ledger=LEDGER) -> dict:
-    return claim_best("b", by, "mrac2", ledger.value("smooth"), ledger)
+    two, one = ledger.value("compared")
+    return claim_pair("b", by, two, one, ledger.value("smooth"), ledger)
 
 
 def claim_c(by: dict, ledger=LEDGER) -> dict:
-    return claim_best("c", by, "mrac1", ledger.value("discontinuous"), ledger)
+    two, one = ledger.value("compared")
+    return claim_pair("c", by, one, two, ledger.value("discontinuous"), ledger)
 
 
 def _lt(m: dict, key: str = "learning_time") -> float:

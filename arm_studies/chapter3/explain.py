@@ -100,8 +100,7 @@ def _forgetting_sweep(claim: dict, probes: dict, lam: float) -> dict | None:
         changed = {k: ", ".join(change(score(pb[(d["scenario"], k)]), score(default[(d["scenario"], k)]))
                                 for d in c["details"] if (d["scenario"], k) in default) for k in ("mrac2", "mrac1")}
         sweep.append({"label": p["label"], "holds": c["holds"], "cases": c["cases"], "changes": changed,
-                      "elsewhere": ", ".join(f"{d['scenario']} {short(d['best'])}" for d in c["details"]
-                                             if not d["holds"])})
+                      "elsewhere": ", ".join(d["scenario"] for d in c["details"] if not d["holds"])})
     shortest = min(forgetting, key=lambda p: p["overrides"]["forgetting"])
     pb = index(shortest["runs"])
     rel = {c: np.mean([score(pb[(d["scenario"], c)]) / score(default[(d["scenario"], c)])
@@ -123,7 +122,7 @@ def context_b(claim: dict, probes: dict, ledger=LEDGER) -> dict | None:
                           "wins": ", ".join(d["scenario"] for d in c["details"] if d["holds"])})
     conv = probes.get("estimator_convergence", {})
     return {"lam": f"{lam:g}", "memory": f"{1 / (1 - lam):.0f}",
-            "fails": [(d, pct(d["winner_rms_ee_error"], d["best_rms_ee_error"])) for d in fails],
+            "fails": [(d, pct(d["winner_rms_ee_error"], d["rival_rms_ee_error"])) for d in fails],
             "conv": convergence(conv, ledger) if conv else None, "sweep": _forgetting_sweep(claim, probes, lam),
             "noise": noise}
 
@@ -135,7 +134,7 @@ def context_c(claim: dict, probes: dict, readings: dict, ledger=LEDGER) -> dict 
     cases, adaptive = [], ledger.value("adaptive")
     for d in fails:
         s, w = d["scenario"], probes.get("event_windows", {}).get(d["scenario"])
-        case = {"d": d, "pct": pct(d["winner_rms_ee_error"], d["best_rms_ee_error"]), "w": None, "others": []}
+        case = {"d": d, "pct": pct(d["winner_rms_ee_error"], d["rival_rms_ee_error"]), "w": None, "others": []}
         if w:
             key = lambda part: (lambda c: w[c][part] if w[c][part] is not None else math.inf)  # noqa: E731
             case["w"] = {"te": f"{next(iter(w.values()))['event_time']:g}",

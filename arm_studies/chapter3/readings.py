@@ -70,7 +70,11 @@ LEDGER = Ledger("chapter3", (
          "convergence time"),
     text("smooth", ("parabolic", "step", "effective_inertia"), "Model 2 yields faster convergence and hence excels "
          "in high speed tracking of trajectories with relatively smooth acceleration profiles.",
-         what="the motions of claim (b); step has an acceleration jump at 0.4 s and is evaluated here as stated"),
+         what="the motions of claim (b); step has an acceleration jump at 0.4 s, the effective-inertia motion one at "
+         "0.85 s (the text's \"marked deviation\" of control 2), and both are evaluated here as stated"),
+    text("compared", ("mrac2", "mrac1"), "However, control 2 yields smaller errors than control 1 over the entire "
+         "length of the trajectory", what="claims (b) and (c): the text's comparison, control 2 against control 1 "
+         "(lower RMS end-effector error; the other controllers are shown beside it)"),
     text("discontinuous", ("coupling_inertia", "unknown_load", "power_failure"), "When power failures occur or "
          "there is a discontinuity in inertia terms, control 1 gives better performance.",
          what="the motions of claim (c)"),

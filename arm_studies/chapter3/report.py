@@ -86,8 +86,9 @@ def claim_table(claim: dict, ledger=LEDGER) -> str:
         controllers = list(dict.fromkeys(c for d in details for c in d["rms_ee_error"]))
         rows = [[d["scenario"]] + [f"{mm(d['rms_ee_error'][c])} ({mm(d['max_ee_error'][c])})" for c in controllers]
                 + [short(d["best"]), short(d["best_by_max"]), "yes" if d["holds"] else "**no**"] for d in details]
-        return markdown_table(["motion"] + [short(c) for c in controllers] + ["best (RMS)", "best (max)", "holds"],
-                              rows)
+        pair = f"{short(details[0]['winner'])} beats {short(details[0]['rival'])}" if details else "holds"
+        return markdown_table(["motion"] + [short(c) for c in controllers] + ["best of all (RMS)", "best of all (max)",
+                                                                             pair], rows)
     order = ledger.value("learning_order")
     never = "never" if details and details[0].get("key") == "learning_time" else "not within"
     rows = [[d["scenario"]] + [never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"

@@ -172,6 +172,12 @@ def test_claim_b_and_c():
     runs = [_m("power_failure", "mrac1", 1e-4, mx=9e-3), _m("power_failure", "mrac2", 2e-4, mx=1e-3)]
     c = claim_c(index(runs))
     assert c["verdict"] == CONFIRMED and c["details"][0]["best_by_max"] == "mrac2"
+    # The text's comparison is control 2 against control 1: a third control being best does not decide it.
+    third_best = index(_runs({"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 5e-5}))
+    b = claim_b(third_best)
+    assert b["verdict"] == CONFIRMED and {d["best"] for d in b["details"]} == {"mrac3"}
+    assert {(d["winner"], d["rival"]) for d in b["details"]} == {("mrac2", "mrac1")}
+    assert claim_c(third_best)["verdict"] == NOT_CONFIRMED
     # Without the claimed winner, nothing to evaluate.
     assert claim_b(index(_runs({"mrac1": 1e-4}, scenarios=("step",))))["verdict"] == NOT_EVALUATED
 
