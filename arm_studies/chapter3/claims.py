@@ -4,8 +4,9 @@ its OCR line and the ledger readings holding its thresholds.
 *Beats*: a lower RMS end-effector error (by more than ``margin`` for claim (a); a run that did not finish counts as
 the worst). Claims (b) and (c) are the text's comparison, control 2 against control 1 (``compared``); the best of
 every controller run is shown beside it (*best* in a motion: the lowest RMS end-effector error). Claim (d) as the text
-measures it, the convergence time within the learning signal (:func:`.runs.convergence_time`): in each motion
-the times are strictly ordered control 1 > control 3 > control 2 ("not within" is the longest).
+measures it, the convergence time within the learning signal (:func:`.runs.convergence_time`), on the motion the
+text states it for (the effective-inertia motion): the times are strictly ordered control 1 > control 3 >
+control 2 ("not within" is the longest); the other motions are extra rows, each distinct learning window once.
 """
 from __future__ import annotations
 
@@ -43,13 +44,13 @@ CLAIMS = (
           "load.",
           "Model 1, on the other hand, is superior in compensating for coupling inertia disturbances with rapidly "
           "varying or discontinuous joint accelerations.", _of_cases, (), VERDICTS),
-    Claim("d", "Learning time: control 1 > control 3 > control 2.",
+    Claim("d", "Learning time on the effective-inertia motion: control 1 > control 3 > control 2.",
           "the learning time of control 1 is longer than that for control 3, followed by control 2.",
           _of_cases, ("convergence_fraction", "convergence_start"), VERDICTS),
 )
 BY_ID = {c.id: c for c in CLAIMS}
-SETTLING = Claim("d_settling", "Learning time measured as settling after events (1 mm band): control 1 > "
-                 "control 3 > control 2.", BY_ID["d"].ocr, _of_cases, ("band",), VERDICTS)
+SETTLING = Claim("d_settling", "Learning time on the effective-inertia motion measured as settling after "
+                 "events (1 mm band): control 1 > control 3 > control 2.", BY_ID["d"].ocr, _of_cases, ("band",), VERDICTS)
 
 
 def index(metrics) -> dict:
@@ -129,23 +130,42 @@ def _lt(m: dict, key: str = "learning_time") -> float:
     return math.inf if lt is None or m.get("status", FINISHED) != FINISHED else float(lt)
 
 
+def window_group(by: dict, s: str, key: str, order) -> tuple:
+    """What makes two motions one learning window: for the convergence time, the bit-identical a-priori
+    prediction errors of every control over the learning signal (``window_key``: motions that share a start
+    pose share it); for the band metric, the motion itself."""
+    keys = [by[(s, c)].get("window_key") for c in order]
+    return tuple(keys) if key == "convergence_time" and None not in keys else (s,)
+
+
 def claim_d(by: dict, key: str = "convergence_time", ledger=LEDGER) -> dict:
-    """(d): in each scenario, learning time of control 1 > control 3 > control 2 (strictly; "never" is
-    longest). ``key``: ``convergence_time`` (the text's: convergence within the learning signal) or
-    ``learning_time`` (settling after events: the last exit from the band)."""
-    cases, order = [], ledger.value("learning_order")
+    """(d): learning time of control 1 > control 3 > control 2 (strictly; "never" is longest), on the motions
+    the text states it for (``learning_motions``); the other motions are extra rows (``extra``), not counted.
+    Motions with one learning window count once (the row of the first, ``motions`` naming them all).
+    ``key``: ``convergence_time`` (the text's: convergence within the learning signal) or ``learning_time``
+    (settling after events: the last exit from the band)."""
+    order, stated, rows = ledger.value("learning_order"), ledger.value("learning_motions"), {}
     for s in scenarios_of(by):
         if not all((s, c) in by and key in by[(s, c)] for c in order):
             continue
+        group = window_group(by, s, key, order)
+        if group in rows:
+            rows[group]["motions"].append(s)
+            continue
         lts = [_lt(by[(s, c)], key) for c in order]
-        holds = all(a > b for a, b in zip(lts, lts[1:]))
-        tie = len(set(lts)) == 1
-        cases.append({"scenario": s, "holds": holds, "tie": tie,
-                      "learning_time": {c: (None if math.isinf(v) else v) for c, v in zip(order, lts)},
-                      "band": by[(s, order[0])].get("learning_band"), "key": key})
-    ties = sum(c["tie"] for c in cases)
-    note = f"{ties} of {len(cases)} motions: all three learning times equal" if ties else ""
-    return _claim("d", cases, ledger, note)
+        rows[group] = {"scenario": s, "motions": [s], "holds": all(a > b for a, b in zip(lts, lts[1:])),
+                       "tie": len(set(lts)) == 1,
+                       "learning_time": {c: (None if math.isinf(v) else v) for c, v in zip(order, lts)},
+                       "band": by[(s, order[0])].get("learning_band"), "key": key}
+    for r in rows.values():
+        r["stated"], r["label"] = any(m in stated for m in r["motions"]), " = ".join(r["motions"])
+    cases = [r for r in rows.values() if r["stated"]]
+    extra = [r for r in rows.values() if not r["stated"]]
+    ties = sum(r["tie"] for r in rows.values())
+    unit = "learning windows" if key == "convergence_time" else "motions"
+    note = f"{ties} of {len(rows)} {unit}: all three learning times equal" if ties else ""
+    return dict(_claim("d", cases, ledger, note), extra=extra,
+                extra_holds=sum(r["holds"] for r in extra), windows=len(rows))
 
 
 def evaluate_claims(metrics, ledger=LEDGER) -> list[dict]:

@@ -176,14 +176,20 @@ def _median_time(ms: list[dict], controller: str) -> float | None:
     return float(np.median(v)) if v else None
 
 
+def rows_of(claim: dict) -> list[dict]:
+    """A claim-(d) verdict's rows: the motion it is stated for, then the extra rows."""
+    return claim["details"] + claim.get("extra", [])
+
+
 def context_d(claim: dict, probes: dict, ledger=LEDGER) -> dict:
-    """Why (d), measured as the text measures it (convergence within the learning signal), fails."""
-    details = claim["details"]
+    """Why (d), measured as the text measures it (convergence within the learning signal), fails: over every
+    distinct learning window, the verdict's and the extra rows."""
+    details = rows_of(claim)
     n, total = _no_later(details)
     parts = []
     for p in probes.get("learning_window", {}).values():
         c = p["claim"]
-        k, m = _no_later(c["details"])
+        k, m = _no_later(rows_of(c))
         parts.append({"p": p, "c": c, "no_later": k, "total": m,
                       "medians": [(x, _median_time(p["runs"], x)) for x in ledger.value("learning_order")]})
     window = probes.get("learning_window", {})
@@ -205,11 +211,11 @@ def _first_to_settle(case: dict) -> str | None:
 
 def context_settling(claim: dict, probes: dict, ledger=LEDGER) -> dict:
     """Why (d) measured by the band metric (settling after events) fails."""
-    ties = [d for d in claim["details"] if d["tie"]]
-    others = [d for d in claim["details"] if not d["tie"] and not d["holds"]]
+    ties = [d for d in rows_of(claim) if d["tie"]]
+    others = [d for d in rows_of(claim) if not d["tie"] and not d["holds"]]
     with_event = [d["scenario"] for d in others if d["scenario"] in probes.get("event_windows", {})]
     lb = probes.get("learning_bands", {})
-    bands = [{"band": b, "c": c, "fastest": sum(1 for d in c["details"] if _first_to_settle(d) == "mrac1")}
+    bands = [{"band": b, "c": c, "fastest": sum(1 for d in rows_of(c) if _first_to_settle(d) == "mrac1")}
              for b, c in lb.get("claims", {}).items()]
     conv = probes.get("estimator_convergence", {})
     return {"band": f"{1e3 * ledger.value('band'):g}",

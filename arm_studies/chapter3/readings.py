@@ -78,6 +78,9 @@ LEDGER = Ledger("chapter3", (
     text("discontinuous", ("coupling_inertia", "unknown_load", "power_failure"), "When power failures occur or "
          "there is a discontinuity in inertia terms, control 1 gives better performance.",
          what="the motions of claim (c)"),
+    text("learning_motions", ("effective_inertia",), "Consistent with the earlier results, the learning time of "
+         "control 1 is longer than that for control 3,", what="claim (d): the motions the text states it for "
+         "(Sec. 3.3.3); the others are extra rows"),
     text("learning_order", ("mrac1", "mrac3", "mrac2"), "the learning time of control 1 is longer than that for "
          "control 3, followed by control 2.", what="claim (d): the claimed order, longest learning time first"),
     text("figures", {"parabolic": "3.5", "step": "3.6", "effective_inertia": "3.7", "coupling_inertia": "3.8",
@@ -86,7 +89,7 @@ LEDGER = Ledger("chapter3", (
          "profiles; the text has no figure of a power failure in Sec. 3.3)"),
     assumed("margin", 0.0, what="claim (a): an adaptive control beats computed torque when its RMS end-effector "
             "error is lower by more than this (m)"),
-    assumed("convergence_fraction", 0.1, what="claim (d): a joint has converged when its absolute a-priori "
+    assumed("convergence_fraction", 0.1, alternatives=(0.05, 0.2), what="claim (d): a joint has converged when its absolute a-priori "
             "prediction error stays at or below this share of its start-up peak to the end of the learning signal"),
     assumed("convergence_start", 5, what="claim (d): the samples whose peak absolute a-priori prediction "
             "error is the start-up peak (the first 50 ms)"),

@@ -65,9 +65,10 @@ def evidence(claim: dict, ledger=LEDGER) -> str:
         worst = max(details, key=lambda d: d["ratio"] if d["ratio"] is not None else math.inf)
         extra = {"worst": worst, "ratio": "n/a" if worst["ratio"] is None else f"{worst['ratio']:.3f}",
                  "fails": ", ".join(f"{d['controller']} on {d['scenario']}" for d in details if not d["holds"])}
-    if details and claim["claim"] == "d":
-        never = "never" if details[0].get("key") == "learning_time" else "not within"
-        extra = {"times": [X.times(d, ledger, never) for d in details]}
+    if claim["claim"] == "d":
+        never = "not within" if claim_key_is_convergence(details + claim["extra"]) else "never"
+        extra = {"rows": [f"{d['label']}: {X.times(d, ledger, never)}" for d in details],
+                 "extra": [f"{d['label']}: {X.times(d, ledger, never)}" for d in claim["extra"]]}
     return render(__file__, "evidence.md.j2", X.FILTERS, claim=claim, **extra).strip()
 
 
@@ -89,12 +90,27 @@ def claim_table(claim: dict, ledger=LEDGER) -> str:
         pair = f"{short(details[0]['winner'])} beats {short(details[0]['rival'])}" if details else "holds"
         return markdown_table(["motion"] + [short(c) for c in controllers] + ["best of all (RMS)", "best of all (max)",
                                                                              pair], rows)
-    order = ledger.value("learning_order")
-    never = "never" if details and details[0].get("key") == "learning_time" else "not within"
-    rows = [[d["scenario"]] + [never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
-                               for c in order]
-            + ["yes" if d["holds"] else ("tie" if d["tie"] else "**no**")] for d in details]
-    return markdown_table(["motion"] + [f"{short(c)} (s)" for c in order] + ["1 > 3 > 2"], rows)
+    order, every = ledger.value("learning_order"), details + claim["extra"]
+    never = "not within" if claim_key_is_convergence(every) else "never"
+    rows = [[d["label"], "yes" if d["stated"] else "no (extra row)"]
+            + [never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}" for c in order]
+            + ["yes" if d["holds"] else ("tie" if d["tie"] else "**no**")] for d in every]
+    return markdown_table(["motions (one learning window)" if claim_key_is_convergence(every) else "motion",
+                           "in the verdict"] + [f"{short(c)} (s)" for c in order] + ["1 > 3 > 2"], rows)
+
+
+def claim_key_is_convergence(rows) -> bool:
+    """Whether claim-(d) rows are convergence times (the text's metric; no rows: taken as it)."""
+    return not rows or rows[0].get("key", "convergence_time") == "convergence_time"
+
+
+def grid_table(grid: list[dict], ledger=LEDGER) -> str:
+    """Claim (d) under the dither and convergence-threshold readings: each distinct learning window's times."""
+    rows = [[g["label"], "; ".join(f"{d['label']} {X.times(d, ledger)}" + ("" if d["stated"] else " (extra)")
+                                   for d in g["claim"]["details"] + g["claim"]["extra"]),
+             g["claim"]["verdict"], f"{g['claim']['extra_holds']} of {len(g['claim']['extra'])}"] for g in grid]
+    return markdown_table(["reading", "convergence time (s), controls 1 / 3 / 2, per learning window", "(d)",
+                           "extra rows that hold 1 > 3 > 2"], rows)
 
 
 def _explanation(claim: dict, probes: dict, readings: dict, ledger) -> str:
@@ -116,8 +132,7 @@ def _metric(claim: dict) -> str | None:
     """Claim (d)'s measure: ``convergence`` (the text's) or ``settling`` (after events)."""
     if claim["claim"] != "d":
         return None
-    details = claim["details"]
-    return "convergence" if details and details[0].get("key", "convergence_time") == "convergence_time" else "settling"
+    return "convergence" if claim_key_is_convergence(claim["details"] + claim["extra"]) else "settling"
 
 
 def _sections(result: dict, ledger) -> list[dict]:
@@ -125,16 +140,17 @@ def _sections(result: dict, ledger) -> list[dict]:
     probes, readings = result["probes"], result.get("readings", {})
     out = []
     for c in result["claims"]:
+        grid = grid_table(result["learning_grid"], ledger) if c["claim"] == "d" and result.get("learning_grid") \
+            else None
         out.append({"c": c, "head": f"### ({c['claim']})", "table": claim_table(c, ledger),
-                    "why": _explanation(c, probes, readings, ledger),
-                    "metric": _metric(c)})
+                    "why": _explanation(c, probes, readings, ledger), "metric": _metric(c), "grid": grid})
         if c["claim"] == "d" and readings:
             st = next(iter(readings.values()))["settling"]
-            if st["cases"]:
+            if st["cases"] or st["extra"]:
                 why = "" if st["verdict"] == CONFIRMED else X.why("settling", ledger,
                                                                   **X.context_settling(st, probes, ledger))
                 out.append({"c": dict(st, statement=SETTLING.statement), "head": "#### (d, alternative metric)",
-                            "table": claim_table(st, ledger), "why": why, "metric": _metric(st)})
+                            "table": claim_table(st, ledger), "why": why, "metric": _metric(st), "grid": None})
     return out
 
 
@@ -148,6 +164,8 @@ def verdict_table(result: dict, ledger=LEDGER) -> str:
     for c in result["claims"]:
         words = [next(x["verdict"] for x in r["claims"] if x["claim"] == c["claim"]) for r in readings]
         alts = {r["label"]: w for r, w in zip(readings, words)}
+        if c["claim"] == "d":
+            alts.update({g["label"]: g["claim"]["verdict"] for g in result.get("learning_grid", []) if not g["text"]})
         rows.append([f"({c['claim']}) {c['statement']}", verdict_cell(BY_ID[c["claim"]], c["verdict"], alts),
                      evidence(c, ledger)] + words[1:])
     if readings:
@@ -225,6 +243,9 @@ def report_markdown(result: dict, rel: str, ledger=LEDGER) -> str:
                   band=f"{1e3 * inputs['band']:g}", motor=motor, start=ledger.value("convergence_start"),
                   percent=f"{100 * ledger.value('convergence_fraction'):g}",
                   signal=f"{ledger.value('learning_signal'):g}",
+                  dither_signal=f"{ledger.value('dither_signal')['learning_time']:g} s of PRBS, "
+                                f"{ledger.value('dither_signal')['learning_amplitude']:g} N m on the torque plant, "
+                                f"{ledger.value('motor_mrac')['learning_amplitude']:g} V on the DC motor plant",
                   transient=f"{ledger.value('event_transient'):g}",
                   reading_labels=[r["label"] for r in result.get("readings", {}).values()],
                   verdicts=verdict_table(result, ledger), sections=_sections(result, ledger),

@@ -4,6 +4,7 @@ signal probe as :class:`~arm_graph.sweep_study.StudyRun` (:func:`study_run`); th
 the closed-loop sweep runner (:mod:`arm_graph.sweep`)."""
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -27,7 +28,10 @@ SETTINGS = ("period", "integration_step", "actuator", "estimator_input", "adapti
 
 
 def settings_of(ledger=LEDGER) -> dict:
-    return {name: ledger.value(name) for name in SETTINGS}
+    """The settings a run needs, and the convergence thresholds claim (d)'s sensitivity is judged at."""
+    out = {name: ledger.value(name) for name in SETTINGS}
+    out["fractions"] = (out["convergence_fraction"],) + ledger["convergence_fraction"].alternatives
+    return out
 
 
 def plant_of(settings: dict, actuator: str | None = None) -> PlantConfig:
@@ -97,7 +101,7 @@ def clean_metrics(log, scenario: str, controller: str, band: float) -> dict:
 def compact(m: dict) -> dict:
     """The part of a run's metrics the claim evaluators use."""
     return {k: m[k] for k in ("scenario", "controller", "status", "rms_ee_error", "max_ee_error",
-                              "learning_time", "learning_band", "convergence_time") if k in m}
+                              "learning_time", "learning_band", "convergence_time", "window_key") if k in m}
 
 
 def convergence_time(recorders, period: float, window: float, fraction: float, start: int) -> float | None:
@@ -123,9 +127,25 @@ def convergence_time(recorders, period: float, window: float, fraction: float, s
     return max(times) if times else None
 
 
-def converged(recorders, settings: dict, window: float) -> float | None:
-    return convergence_time(recorders, settings["period"], window, settings["convergence_fraction"],
+def converged(recorders, settings: dict, window: float, fraction: float | None = None) -> float | None:
+    return convergence_time(recorders, settings["period"], window,
+                            settings["convergence_fraction"] if fraction is None else fraction,
                             settings["convergence_start"])
+
+
+def window_key(recorders, period: float, window: float) -> str:
+    """A digest of every joint's a-priori prediction errors over the learning signal [0, ``window``): two
+    motions with the same key have bit-identical learning windows (claim (d) counts them once)."""
+    n, digest = int(round(window / period)), hashlib.sha256()
+    for r in recorders:
+        digest.update(np.asarray(r.prediction_error[:n], dtype=float).tobytes())
+    return digest.hexdigest()[:16]
+
+
+def learning(recorders, settings: dict, window: float) -> dict:
+    """Claim (d)'s measures of one run: the convergence time and the learning window's key."""
+    return {"convergence_time": converged(recorders, settings, window),
+            "window_key": window_key(recorders, settings["period"], window)}
 
 
 def study_run(config: dict) -> dict:
@@ -138,12 +158,13 @@ def study_run(config: dict) -> dict:
         scenario = with_duration(scenario, scenario.preamble, settings["period"])
     log, recorders = run(scenario, config["controller"], settings, config["changes"], config["extra"],
                          config["noise"], record=True)
-    window = converged(recorders, settings, scenario.preamble)
+    measures = learning(recorders, settings, scenario.preamble)
     if config["cut"]:
-        return {"scenario": config["scenario"], "controller": config["controller"], "status": log.status,
-                "convergence_time": window}
+        return dict({"scenario": config["scenario"], "controller": config["controller"], "status": log.status},
+                    **measures, convergence_by_fraction={f"{f:g}": converged(recorders, settings, scenario.preamble, f)
+                                                         for f in settings["fractions"]})
     return compact(dict(clean_metrics(log, config["scenario"], config["controller"], settings["band"]),
-                        convergence_time=window))
+                        **measures))
 
 
 def study_runs(pairs, duration, ledger=LEDGER, changes=None, extra=None, noise=0.0, cut=False) -> list[StudyRun]:

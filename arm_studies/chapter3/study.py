@@ -36,11 +36,11 @@ from stanford_arm_sim.plant import FINISHED
 from stanford_arm_sim.scenario import load_scenario
 
 from . import probes as P
-from .claims import evaluate_claims, settling_claim
+from .claims import claim_d, evaluate_claims, index, settling_claim
 from .figures import LABELS, plot_motion
 from .readings import LEDGER
 from .report import evidence, report_markdown, table_markdown, table_page
-from .runs import clean_metrics, compact, converged, reading_of, run, scenario_of, settings_of, study_runs, touches
+from .runs import clean_metrics, compact, learning, reading_of, run, scenario_of, settings_of, study_runs, touches
 
 PROG = "python -m arm_studies.chapter3"
 COMMAND = f"{PROG} --out docs/chapter3 --report docs/chapter3_report.md"
@@ -58,7 +58,7 @@ def _main_runs(scenarios, controllers, ledger, figures: Path | None, bar) -> dic
             runs.append(clean_metrics(log, scenario.name, c, settings["band"]))
             logs[c] = log
             if c in adaptive:
-                runs[-1]["convergence_time"] = converged(recorders, settings, scenario.preamble)
+                runs[-1].update(learning(recorders, settings, scenario.preamble))
                 convergence[c].append(P.estimator_windows(recorders, settings["period"], ledger))
                 lt_times.setdefault(scenario.name, {})[c] = P.learning_times(log, ledger.value("learning_bands"))
                 w = P.event_windows(log, scenario, ledger)
@@ -91,14 +91,36 @@ def _readings(runs: list[dict], duration, ledger, workers, bar) -> dict:
     return out
 
 
+def learning_grid(scenarios, adaptive, duration, ledger=LEDGER, workers: int | None = None) -> list[dict]:
+    """Claim (d)'s sensitivity to the dither and the convergence threshold: the learning signal alone (runs cut
+    at its end, so the rest of the motion cannot matter) with the dither off and on, judged at every threshold;
+    the text's reading first."""
+    names = [s.name for s in scenarios if s.preamble > 0]
+    dither, fractions = ledger.value("dither"), settings_of(ledger)["fractions"]
+    out = []
+    for d in (dither,) + ledger["dither"].alternatives:
+        work = study_runs([(s, c) for s in names for c in adaptive], duration, ledger.replaced(dither=d), cut=True)
+        ms = metrics_or_raise(run_studies(work, serial=not workers or workers == 1, workers=workers))
+        for f in fractions:
+            at = [dict(m, convergence_time=m["convergence_by_fraction"][f"{f:g}"]) for m in ms]
+            text = d == dither and f == fractions[0]
+            label = f"{'dither on' if d else 'no dither'}, {100 * f:g} %" + (" (the text's reading)" if text else "")
+            out.append({"label": label, "dither": d, "fraction": f, "text": text, "runs": at,
+                        "claim": claim_d(index(at), ledger=ledger)})
+    return out
+
+
 def compute(scenarios, controllers, duration=None, ledger=LEDGER, probes: bool = True, progress: bool = True,
             figures: Path | None = None, workers: int | None = None) -> dict:
-    """Run everything; return {"runs", "claims", "readings", "probes"} (and draw the figures into ``figures``)."""
+    """Run everything; return {"runs", "claims", "readings", "learning_grid", "probes"} (and draw the figures into
+    ``figures``)."""
     adaptive = [c for c in controllers if c in ledger.value("adaptive")]
     with tqdm(unit="run", file=sys.stderr, disable=not progress, desc=PROG) as bar:
         main = _main_runs(scenarios, controllers, ledger, figures, bar)
         runs = main["runs"]
         readings = _readings(runs, duration, ledger, workers, bar)
+        bar.set_postfix_str("claim (d): dither and thresholds")
+        grid = learning_grid(scenarios, adaptive, duration, ledger, workers) if adaptive else []
         result_probes = {}
         if probes and adaptive:
             bar.set_postfix_str("learning signal probes")
@@ -112,7 +134,8 @@ def compute(scenarios, controllers, duration=None, ledger=LEDGER, probes: bool =
         result_probes["learning_bands"] = P.band_probe(runs, main["lt_times"], ledger)
         result_probes["event_windows"] = main["windows"]
         result_probes["estimator_convergence"] = P.convergence_medians(main["convergence"])
-    return {"runs": runs, "claims": evaluate_claims(runs, ledger), "readings": readings, "probes": result_probes}
+    return {"runs": runs, "claims": evaluate_claims(runs, ledger), "readings": readings, "learning_grid": grid,
+            "probes": result_probes}
 
 
 def config_lines(controllers, joints) -> list[str]:
@@ -164,7 +187,7 @@ def produce(args, ledger, out: Path, page: Path | None, rel: str | None) -> dict
         "controller_config": config_lines(controllers, scenarios[0].joints if scenarios else 3),
         "zoom": {s.name: dict(zip(("t0", "t1", "what"), P.zoom_interval(s, ledger))) for s in scenarios},
     }
-    result = {k: result[k] for k in ("inputs", "claims", "readings", "runs", "probes")}
+    result = {k: result[k] for k in ("inputs", "claims", "readings", "learning_grid", "runs", "probes")}
     (out / "table.md").write_text(table_page(result["runs"], ledger, COMMAND))
     (out / "metrics.json").write_text(json.dumps(finite(result), indent=1, allow_nan=False) + "\n")
     if page is not None:

@@ -18,8 +18,8 @@ from stanford_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.slow   # regenerates Chapter 3 runs (`make test-fast` leaves it out)
 
-SCENARIOS = ("step", "coupling_inertia", "power_failure")   # coupling_inertia: a motion without an event
-CONTROLLERS = ("computed_torque", "mrac1", "mrac2")
+SCENARIOS = ("step", "effective_inertia", "power_failure")   # effective_inertia: (d)'s motion, without an event
+CONTROLLERS = ("computed_torque", "mrac1", "mrac2", "mrac3")   # all three: claim (d) orders them
 DURATION = "1.0"  # long enough for the step (0.4 s) and the power failure (0.8 s)
 ADAPTIVE = LEDGER.value("adaptive")
 
@@ -183,9 +183,9 @@ def test_claim_b_and_c():
 
 
 def test_claim_d():
-    def runs(times):
-        return index([dict(_m(s, c, 1e-4, learning=t), convergence_time=t)
-                      for s in ("step", "parabolic") for c, t in times.items()])
+    def runs(times, scenarios=("step", "effective_inertia"), keys=None):
+        return index([dict(_m(s, c, 1e-4, learning=t), convergence_time=t, window_key=(keys or {}).get(s, s))
+                      for s in scenarios for c, t in times.items()])
 
     assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}))["verdict"] == CONFIRMED
     # "never" (None) is the longest learning time.
@@ -197,11 +197,46 @@ def test_claim_d():
     # A partial order (1 > 3 = 2) does not hold.
     assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.3, "mrac2": 0.3}))["verdict"] == NOT_CONFIRMED
     assert claim_d(runs({"mrac1": 0.5, "mrac2": 0.3}))["verdict"] == NOT_EVALUATED
+    # The text states (d) for the effective-inertia motion only: the others are extra rows, not counted.
+    only_step = claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}, scenarios=("step",)))
+    assert only_step["verdict"] == NOT_EVALUATED and only_step["extra_holds"] == 1
+    both = claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}))
+    assert (both["cases"], [d["scenario"] for d in both["extra"]]) == (1, ["step"])
+    # Motions with bit-identical learning windows are one row, counted once.
+    shared = claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}, ("parabolic", "step", "effective_inertia"),
+                          {"parabolic": "a", "step": "a"}))
+    assert [d["label"] for d in shared["extra"]] == ["parabolic = step"] and shared["windows"] == 2
     # The text's metric (convergence within the learning signal) and the band metric are separate keys.
-    mixed = index([dict(_m("step", c, 1e-4, learning=lt), convergence_time=ct)
+    mixed = index([dict(_m("effective_inertia", c, 1e-4, learning=lt), convergence_time=ct)
                    for c, lt, ct in (("mrac1", 0.1, 0.09), ("mrac3", 0.2, 0.08), ("mrac2", 0.3, 0.07))])
     assert claim_d(mixed)["verdict"] == CONFIRMED
     assert claim_d(mixed, "learning_time")["verdict"] == NOT_CONFIRMED
+
+
+def test_claim_d_counts_each_learning_window_once_and_the_grid_starts_with_the_text(generated):
+    _, root, _ = generated[0]
+    result = json.loads((root / "chapter3" / "metrics.json").read_text())
+    d = next(c for c in result["claims"] if c["claim"] == "d")
+    # step and power_failure start from one pose with one learning signal: bit-identical windows, one row.
+    assert [x["label"] for x in d["details"]] == ["effective_inertia"]
+    assert [x["label"] for x in d["extra"]] == ["step = power_failure"]
+    by = index(result["runs"])
+    for c in CONTROLLERS[1:]:
+        assert by[("step", c)]["window_key"] == by[("power_failure", c)]["window_key"]
+        assert by[("step", c)]["window_key"] != by[("effective_inertia", c)]["window_key"]
+    grid = result["learning_grid"]
+    assert [(g["dither"], g["fraction"]) for g in grid] == [(False, 0.1), (False, 0.05), (False, 0.2),
+                                                            (True, 0.1), (True, 0.05), (True, 0.2)]
+    assert grid[0]["text"] and not any(g["text"] for g in grid[1:])
+    # The learning signal alone (runs cut at 0.2 s) gives the full runs' convergence times.
+    cut = index(grid[0]["runs"])
+    for s in SCENARIOS:
+        for c in CONTROLLERS[1:]:
+            assert cut[(s, c)]["convergence_time"] == by[(s, c)]["convergence_time"], (s, c)
+    assert grid[0]["claim"]["verdict"] == d["verdict"]
+    report = (root / "report.md").read_text()
+    assert f" of {4 + len(grid) - 1} readings" in next(line for line in report.splitlines()
+                                                         if line.startswith("| (d) "))
 
 
 def test_convergence_time_is_the_slowest_joints_last_exit_from_the_fraction():
@@ -331,8 +366,8 @@ def test_bad_workers_is_one_line_and_exit_2(tmp_path, capsys):
 
 def test_the_finer_band_probe_judges_d_on_the_settling_times_at_each_band():
     from arm_studies.chapter3.probes import band_probe
-    runs = [dict(_m("step", c, 1e-4), convergence_time=0.1) for c in ADAPTIVE]   # the same convergence time
-    lt_times = {"step": {"mrac1": {"1": 0.0, "0.5": 0.9, "0.2": 0.9, "0.1": 0.9},
+    runs = [dict(_m("effective_inertia", c, 1e-4), convergence_time=0.1) for c in ADAPTIVE]   # the same time
+    lt_times = {"effective_inertia": {"mrac1": {"1": 0.0, "0.5": 0.9, "0.2": 0.9, "0.1": 0.9},
                          "mrac3": {"1": 0.0, "0.5": 0.6, "0.2": 0.6, "0.1": 0.6},
                          "mrac2": {"1": 0.0, "0.5": 0.3, "0.2": 0.3, "0.1": None}}}
     claims = band_probe(runs, lt_times)["claims"]
