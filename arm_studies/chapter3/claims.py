@@ -49,6 +49,19 @@ CLAIMS = (
           _of_cases, ("convergence_fraction", "convergence_start"), VERDICTS),
 )
 BY_ID = {c.id: c for c in CLAIMS}
+# The statements given a motion here (:mod:`.statements`): judged under the text's reading only.
+STATEMENTS = {c.id: c for c in (
+    Claim("e", "The rule base beats control 1 alone and control 2 alone in every motion, and switching at random "
+          "(the median of the null model's runs) too.", "the resulting tracking performance is better than in the "
+          "cases when either control 1 or control 2 is implemented throughout.", _of_cases, ("margin",), VERDICTS),
+    Claim("f", "With coupling and convergence both of importance (the coupling motion begun cold from a mismatched "
+          "start), control 2, the model with fewer parameters, beats control 1.",
+          "vergence rate are of importance, the model with less number of parameters performs better.",
+          _of_cases, (), VERDICTS),
+    Claim("g", "After an acceleration discontinuity (the effective-inertia motion's at 0.85 s) control 1 beats "
+          "control 2.", "The problem will manifest itself during periods of dominant coupling with discontinuous "
+          "or rapidly varying joint accelerations.", _of_cases, ("event_transient",), VERDICTS),
+)}
 SETTLING = Claim("d_settling", "Learning time on the effective-inertia motion measured as settling after "
                  "events (1 mm band): control 1 > control 3 > control 2.", BY_ID["d"].ocr, _of_cases, ("band",), VERDICTS)
 

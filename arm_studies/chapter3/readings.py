@@ -4,6 +4,7 @@ what it leaves to this project. The runs, the probes, the claims and the page ta
 from __future__ import annotations
 
 from arm_studies.common.ledger import Ledger, assumed, derived, text
+from arm_studies.composite.readings import LEDGER as COMPOSITE
 from nn_controllers.mrac import DC_MOTOR_SETTINGS
 
 # The readings the claims are evaluated under, the text's first: (key, label, the readings it changes).
@@ -87,6 +88,25 @@ LEDGER = Ledger("chapter3", (
                      "unknown_load": "3.10"}, "The position errors of Fig. 3.10 show that control 1 gives the best "
          "performance.", what="the text's error figure of each motion (Fig. 3.9 is the unknown load's inertia "
          "profiles; the text has no figure of a power failure in Sec. 3.3)"),
+    text("rule_base", {"selection": "common", "rule_2": "jump", "start": "mrac2"}, "A detailed performance "
+         "evaluation study of the presently developed rule-based controller in the tracking of different "
+         "trajectories", what="(e): the rule-switched run on every motion: the bundled rule base "
+         "(`rule_supervisor/config/supervisor.yaml`, thresholds fixed from the training scenarios) with the "
+         "composite page's text readings (one selection for all joints, Rule 2 on any acceleration jump), "
+         "starting on control 2"),
+    assumed("random", COMPOSITE.value("random"), what="(e): the null model in the verdict, the composite page's "
+            "(`arm_studies.composite.runs.RandomSwitching`: control 1 with probability p1, redrawn every dwell "
+            "samples, at each seed); the rule base must beat the median of its runs as well as both fixed controls"),
+    assumed("both_motion", {"name": "coupling_cold_mismatched", "base": "coupling_inertia",
+                            "offset": (0.05, 0.05, 0.02), "early": 0.4},
+            what="(f): a motion where coupling and convergence both matter (the text names none): the coupling "
+            "motion without its learning signal, begun offset (rad, rad, m) away from the reference (the Chapter 4 "
+            "and 5 mismatch); verdict on the whole run, the first `early` s (the text's composite window in which "
+            "the network picks control 2) an extra row"),
+    text("discontinuities", (("effective_inertia", 0.85), ("step", 0.4)), "except for the marked deviation at "
+         "t = 0.85 sec. which is caused by a discontinuity in acceleration at that instant.",
+         what="(g): the acceleration discontinuities (motion, s) judged over `event_transient` after them: the "
+         "text's instance first (the verdict), the step's jump an extra row"),
     assumed("margin", 0.0, what="claim (a): an adaptive control beats computed torque when its RMS end-effector "
             "error is lower by more than this (m)"),
     assumed("convergence_fraction", 0.1, alternatives=(0.05, 0.2), what="claim (d): a joint has converged when its absolute a-priori "
@@ -100,7 +120,8 @@ LEDGER = Ledger("chapter3", (
             "it (s)"),
     assumed("learning_window", 0.4, what="the magnified panel of a motion without an event: the learning signal "
             "and the start of the motion (s)"),
-    assumed("event_transient", 0.3, what="probe: the time after an event counted as its transient (s)"),
+    assumed("event_transient", 0.3, what="the time after an event counted as its transient (s): claim (g)'s "
+            "window and a probe"),
     assumed("alike", 1.5, what="the page calls the controls' errors over a power failure's transient alike when "
             "the largest is at most this times the smallest"),
     assumed("estimator_windows", ((0.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4)),

@@ -11,7 +11,7 @@ from stanford_arm_sim.dh import STANFORD_DH
 from stanford_arm_sim.plant import FINISHED
 
 from . import explain as X
-from .claims import BY_ID, CONFIRMED, NOT_EVALUATED, SETTLING, best, index, scenarios_of, score
+from .claims import BY_ID, CONFIRMED, NOT_EVALUATED, SETTLING, STATEMENTS, best, index, scenarios_of, score
 from .explain import mm, short
 from .readings import LEDGER
 
@@ -173,7 +173,39 @@ def verdict_table(result: dict, ledger=LEDGER) -> str:
         alts = {r["label"]: r["settling"]["verdict"] for r in readings}
         rows.append([f"(d, alternative metric) {SETTLING.statement}", verdict_cell(SETTLING, st["verdict"], alts),
                      evidence(st, ledger)] + [r["settling"]["verdict"] for r in readings[1:]])
+    for c in result.get("statements", []):
+        rows.append([f"({c['claim']}) {c['statement']}", verdict_cell(STATEMENTS[c["claim"]], c["verdict"]),
+                     statement_evidence(c)] + ["not run"] * len(readings[1:]))
     return markdown_table(header, rows)
+
+
+def statement_evidence(c: dict) -> str:
+    """One line of numbers for a statement's verdict row."""
+    if c["claim"] == "e":
+        fails = "; ".join(f"{d['scenario']}: {d['word']}" for d in c["details"] if not d["holds"])
+        return (f"{c['holds']}/{c['cases']} motions{'; ' + fails if fails else ''}; random switching alone beats "
+                f"both fixed controls in {c['random_beats_both']} of {c['random_cases']}")
+    return "; ".join(_pair_label(d) + f": control 1 {mm(d['rms_ee_error']['mrac1'])} / control 2 "
+                     f"{mm(d['rms_ee_error']['mrac2'])} mm" for d in c["details"] + c["extra"])
+
+
+def _pair_label(d: dict) -> str:
+    t0, t1 = d["window"]
+    return d["scenario"] + ("" if t0 == 0 and t1 is None else f" {t0:g}-{'end' if t1 is None else f'{t1:g}'} s")
+
+
+def statement_table(c: dict) -> str:
+    """The table of a statement's section."""
+    if c["claim"] == "e":
+        rows = [[d["scenario"], mm(d["rms_ee_error"]), mm(d["fixed"]["control 1 only"]),
+                 mm(d["fixed"]["control 2 only"]), mm(d["random"]), d["word"]] for d in c["details"]]
+        return markdown_table(["motion", "rule base", "control 1 only", "control 2 only",
+                               "random switching (median)", "verdict"], rows)
+    rows = [[_pair_label(d), "yes" if d in c["details"] else "no (extra row)", mm(d["rms_ee_error"]["mrac1"]),
+             mm(d["rms_ee_error"]["mrac2"]), "yes" if d["holds"] else "**no**"] for d in c["details"] + c["extra"]]
+    return markdown_table(["motion (window)", "in the verdict", "control 1", "control 2",
+                           f"{short(c['details'][0]['winner']) if c['details'] else '-'} beats "
+                           f"{short(c['details'][0]['rival']) if c['details'] else '-'}"], rows)
 
 
 def _readings(result: dict, ledger) -> list[dict]:
@@ -251,5 +283,7 @@ def report_markdown(result: dict, rel: str, ledger=LEDGER) -> str:
                   verdicts=verdict_table(result, ledger), sections=_sections(result, ledger),
                   readings=_readings(result, ledger), table=table_markdown(result["runs"], ledger).rstrip("\n"),
                   figure=ledger.value("figures"), probes=result["probes"],
+                  statements=[{"c": c, "table": statement_table(c)} for c in result.get("statements", [])],
+                  random=ledger.value("random"),
                   p=_probe_tables(result["probes"], inputs["scenarios"], ledger))
     return text.rstrip() + "\n"

@@ -72,9 +72,10 @@ def scenario_of(name: str, duration: float | None, settings: dict) -> Scenario:
 
 
 def run(scenario: Scenario, controller: str, settings: dict, changes: dict | None = None, extra: dict | None = None,
-        noise: float = 0.0, record: bool = False):
+        noise: float = 0.0, record: bool = False, supervisor=None):
     """One closed-loop run under the reading ``changes`` (None: the text's) with a probe's MRAC ``extra`` and
-    sensor ``noise``; returns (log, recorders or None)."""
+    sensor ``noise``, the MRAC variants switched by ``supervisor`` (None: fixed); returns (log, recorders or
+    None)."""
     actuator, estimator_input = reading_of(settings, changes or {})
     plant = plant_of(settings, actuator)
     adaptive = controller in settings["adaptive"]
@@ -88,7 +89,7 @@ def run(scenario: Scenario, controller: str, settings: dict, changes: dict | Non
     recorders = None
     if record:
         recorders = controllers = [Recorder(c) for c in controllers]
-    return run_closed_loop(scenario, controllers, plant), recorders
+    return run_closed_loop(scenario, controllers, plant, supervisor=supervisor), recorders
 
 
 def clean_metrics(log, scenario: str, controller: str, band: float) -> dict:

@@ -41,6 +41,7 @@ from .figures import LABELS, plot_motion
 from .readings import LEDGER
 from .report import evidence, report_markdown, table_markdown, table_page
 from .runs import clean_metrics, compact, learning, reading_of, run, scenario_of, settings_of, study_runs, touches
+from .statements import statements
 
 PROG = "python -m arm_studies.chapter3"
 COMMAND = f"{PROG} --out docs/chapter3 --report docs/chapter3_report.md"
@@ -112,8 +113,8 @@ def learning_grid(scenarios, adaptive, duration, ledger=LEDGER, workers: int | N
 
 def compute(scenarios, controllers, duration=None, ledger=LEDGER, probes: bool = True, progress: bool = True,
             figures: Path | None = None, workers: int | None = None) -> dict:
-    """Run everything; return {"runs", "claims", "readings", "learning_grid", "probes"} (and draw the figures into
-    ``figures``)."""
+    """Run everything; return {"runs", "claims", "readings", "learning_grid", "statements", "probes"} (and draw the
+    figures into ``figures``)."""
     adaptive = [c for c in controllers if c in ledger.value("adaptive")]
     with tqdm(unit="run", file=sys.stderr, disable=not progress, desc=PROG) as bar:
         main = _main_runs(scenarios, controllers, ledger, figures, bar)
@@ -121,6 +122,8 @@ def compute(scenarios, controllers, duration=None, ledger=LEDGER, probes: bool =
         readings = _readings(runs, duration, ledger, workers, bar)
         bar.set_postfix_str("claim (d): dither and thresholds")
         grid = learning_grid(scenarios, adaptive, duration, ledger, workers) if adaptive else []
+        bar.set_postfix_str("statements (e)-(g)")
+        stated = statements(scenarios, controllers, duration, ledger)
         result_probes = {}
         if probes and adaptive:
             bar.set_postfix_str("learning signal probes")
@@ -135,7 +138,7 @@ def compute(scenarios, controllers, duration=None, ledger=LEDGER, probes: bool =
         result_probes["event_windows"] = main["windows"]
         result_probes["estimator_convergence"] = P.convergence_medians(main["convergence"])
     return {"runs": runs, "claims": evaluate_claims(runs, ledger), "readings": readings, "learning_grid": grid,
-            "probes": result_probes}
+            "statements": stated, "probes": result_probes}
 
 
 def config_lines(controllers, joints) -> list[str]:
@@ -187,7 +190,8 @@ def produce(args, ledger, out: Path, page: Path | None, rel: str | None) -> dict
         "controller_config": config_lines(controllers, scenarios[0].joints if scenarios else 3),
         "zoom": {s.name: dict(zip(("t0", "t1", "what"), P.zoom_interval(s, ledger))) for s in scenarios},
     }
-    result = {k: result[k] for k in ("inputs", "claims", "readings", "learning_grid", "runs", "probes")}
+    result = {k: result[k] for k in ("inputs", "claims", "readings", "learning_grid", "statements", "runs",
+                                          "probes")}
     (out / "table.md").write_text(table_page(result["runs"], ledger, COMMAND))
     (out / "metrics.json").write_text(json.dumps(finite(result), indent=1, allow_nan=False) + "\n")
     if page is not None:

@@ -239,6 +239,43 @@ def test_claim_d_counts_each_learning_window_once_and_the_grid_starts_with_the_t
                                                          if line.startswith("| (d) "))
 
 
+def test_the_statements_have_a_motion_and_a_verdict_from_their_numbers(generated):
+    import numpy as np
+    from arm_studies.composite.claims import BEATS, BEATS_BOTH
+    _, root, _ = generated[0]
+    result = json.loads((root / "chapter3" / "metrics.json").read_text())
+    e, f, g = result["statements"]
+    assert [x["claim"] for x in (e, f, g)] == ["e", "f", "g"]
+    # (e): random switching is in the verdict itself: a case holds only if the rule base beats its median too.
+    assert [d["scenario"] for d in e["details"]] == list(SCENARIOS)
+    for d in e["details"]:
+        assert d["random"] == float(np.median(d["random_runs"])) and len(d["random_runs"]) == 10
+        word = BEATS_BOTH.judge({"value": d["rms_ee_error"], "fixed": d["fixed"], "random": d["random"]}, LEDGER)
+        assert (d["word"], d["holds"]) == (word, word == BEATS)
+        assert d["holds"] <= (d["rms_ee_error"] < d["random"])
+    assert e["verdict"] == verdict(e["details"])
+    # (f): the coupling motion begun cold from a mismatch; (g): the effective-inertia motion's 0.85 s jump.
+    assert f["details"][0]["scenario"] == "coupling_cold_mismatched" and f["details"][0]["winner"] == "mrac2"
+    assert f["extra"][0]["window"] == [0.0, 0.4]
+    assert [(d["scenario"], d["window"], d["winner"]) for d in g["details"]] == [("effective_inertia", [0.85, 1.15],
+                                                                                  "mrac1")]
+    assert [d["scenario"] for d in g["extra"]] == ["step"]
+    for c in (f, g):
+        for d in c["details"] + c["extra"]:
+            assert d["holds"] == (d["rms_ee_error"][d["winner"]] < d["rms_ee_error"][d["rival"]])
+    report = (root / "report.md").read_text()
+    for c in (e, f, g):
+        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** under the text's reading" in report
+
+
+def test_the_cold_mismatched_coupling_motion():
+    from arm_studies.chapter3.statements import both_motion
+    base, motion = load_scenario("coupling_inertia"), both_motion()
+    assert motion.preamble == 0.0 and motion.duration == pytest.approx(base.duration - base.preamble)
+    assert motion.initial_position - motion.start == pytest.approx([0.05, 0.05, 0.02])
+    assert motion.segments == base.segments
+
+
 def test_convergence_time_is_the_slowest_joints_last_exit_from_the_fraction():
     class R:
         def __init__(self, eps):
