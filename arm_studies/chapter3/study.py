@@ -6,8 +6,9 @@
 
 runs computed torque (10 % inertia error), PID and the decentralized MRAC on subsystem models 1, 2 and 3
 ("controls 1-3") on every Chapter 3 motion with the in-process engine (the closed loop the ROS graph runs), under
-the text's reading and the ledger's alternative readings (:mod:`.readings`), then the probes (:mod:`.probes`),
-and writes into ``--out`` ``table.md`` (Table 3.1 reproduced), ``metrics.json`` (the inputs, every run's
+the text's reading and the ledger's alternative readings (:mod:`.readings`), claim (d) under its dither and
+threshold readings, the statements (e)-(g) with their motions (:mod:`.statements`), then the probes
+(:mod:`.probes`), and writes into ``--out`` ``table.md`` (Table 3.1 reproduced), ``metrics.json`` (the inputs, every run's
 metrics, every verdict and probe) and ``<scenario>.png``; ``--report`` writes the page (:mod:`.report`). Every
 verdict is computed from the measured metrics by the claims of :mod:`.claims`. Output is deterministic: no wall
 times are written; ``--check`` compares a fresh run with the files.
