@@ -55,11 +55,12 @@ def why(which: str, ledger=LEDGER, **context) -> str:
 
 
 def mrac_numbers(ledger=LEDGER) -> dict:
-    """The MRAC settings the paragraphs name: the bundled F(0) and c (3.1), the ledger's dither and learning
-    signal, as the page writes them."""
+    """The MRAC settings the paragraphs name: the bundled F(0) and c (3.1), the ledger's learning signal and
+    the dither's length (None when the dither is off, the text's reading), as the page writes them."""
     config = controller_config("mrac1", controller_node_name(ARM_JOINTS[0]))
     return {"gain": f"{config.initial_gain:g}", "c": f"{config.position_gain:g}",
-            "dither": f"{ledger.value('dither')['learning_time']:g}", "signal": f"{ledger.value('learning_signal'):g}"}
+            "dither": f"{ledger.value('dither_signal')['learning_time']:g}" if ledger.value("dither") else None,
+            "signal": f"{ledger.value('learning_signal'):g}"}
 
 
 def default_forgetting() -> float:
@@ -99,8 +100,7 @@ def _forgetting_sweep(claim: dict, probes: dict, lam: float) -> dict | None:
         changed = {k: ", ".join(change(score(pb[(d["scenario"], k)]), score(default[(d["scenario"], k)]))
                                 for d in c["details"] if (d["scenario"], k) in default) for k in ("mrac2", "mrac1")}
         sweep.append({"label": p["label"], "holds": c["holds"], "cases": c["cases"], "changes": changed,
-                      "elsewhere": ", ".join(f"{d['scenario']} {short(d['best'])}" for d in c["details"]
-                                             if not d["holds"])})
+                      "elsewhere": ", ".join(d["scenario"] for d in c["details"] if not d["holds"])})
     shortest = min(forgetting, key=lambda p: p["overrides"]["forgetting"])
     pb = index(shortest["runs"])
     rel = {c: np.mean([score(pb[(d["scenario"], c)]) / score(default[(d["scenario"], c)])
@@ -122,7 +122,7 @@ def context_b(claim: dict, probes: dict, ledger=LEDGER) -> dict | None:
                           "wins": ", ".join(d["scenario"] for d in c["details"] if d["holds"])})
     conv = probes.get("estimator_convergence", {})
     return {"lam": f"{lam:g}", "memory": f"{1 / (1 - lam):.0f}",
-            "fails": [(d, pct(d["winner_rms_ee_error"], d["best_rms_ee_error"])) for d in fails],
+            "fails": [(d, pct(d["winner_rms_ee_error"], d["rival_rms_ee_error"])) for d in fails],
             "conv": convergence(conv, ledger) if conv else None, "sweep": _forgetting_sweep(claim, probes, lam),
             "noise": noise}
 
@@ -134,7 +134,7 @@ def context_c(claim: dict, probes: dict, readings: dict, ledger=LEDGER) -> dict 
     cases, adaptive = [], ledger.value("adaptive")
     for d in fails:
         s, w = d["scenario"], probes.get("event_windows", {}).get(d["scenario"])
-        case = {"d": d, "pct": pct(d["winner_rms_ee_error"], d["best_rms_ee_error"]), "w": None, "others": []}
+        case = {"d": d, "pct": pct(d["winner_rms_ee_error"], d["rival_rms_ee_error"]), "w": None, "others": []}
         if w:
             key = lambda part: (lambda c: w[c][part] if w[c][part] is not None else math.inf)  # noqa: E731
             case["w"] = {"te": f"{next(iter(w.values()))['event_time']:g}",
@@ -176,14 +176,20 @@ def _median_time(ms: list[dict], controller: str) -> float | None:
     return float(np.median(v)) if v else None
 
 
+def rows_of(claim: dict) -> list[dict]:
+    """A claim-(d) verdict's rows: the motion it is stated for, then the extra rows."""
+    return claim["details"] + claim.get("extra", [])
+
+
 def context_d(claim: dict, probes: dict, ledger=LEDGER) -> dict:
-    """Why (d), measured as the text measures it (convergence within the learning signal), fails."""
-    details = claim["details"]
+    """Why (d), measured as the text measures it (convergence within the learning signal), fails: over every
+    distinct learning window, the verdict's and the extra rows."""
+    details = rows_of(claim)
     n, total = _no_later(details)
     parts = []
     for p in probes.get("learning_window", {}).values():
         c = p["claim"]
-        k, m = _no_later(c["details"])
+        k, m = _no_later(rows_of(c))
         parts.append({"p": p, "c": c, "no_later": k, "total": m,
                       "medians": [(x, _median_time(p["runs"], x)) for x in ledger.value("learning_order")]})
     window = probes.get("learning_window", {})
@@ -205,11 +211,11 @@ def _first_to_settle(case: dict) -> str | None:
 
 def context_settling(claim: dict, probes: dict, ledger=LEDGER) -> dict:
     """Why (d) measured by the band metric (settling after events) fails."""
-    ties = [d for d in claim["details"] if d["tie"]]
-    others = [d for d in claim["details"] if not d["tie"] and not d["holds"]]
+    ties = [d for d in rows_of(claim) if d["tie"]]
+    others = [d for d in rows_of(claim) if not d["tie"] and not d["holds"]]
     with_event = [d["scenario"] for d in others if d["scenario"] in probes.get("event_windows", {})]
     lb = probes.get("learning_bands", {})
-    bands = [{"band": b, "c": c, "fastest": sum(1 for d in c["details"] if _first_to_settle(d) == "mrac1")}
+    bands = [{"band": b, "c": c, "fastest": sum(1 for d in rows_of(c) if _first_to_settle(d) == "mrac1")}
              for b, c in lb.get("claims", {}).items()]
     conv = probes.get("estimator_convergence", {})
     return {"band": f"{1e3 * ledger.value('band'):g}",

@@ -4,12 +4,8 @@ what it leaves to this project. The runs, the probes, the claims and the page ta
 from __future__ import annotations
 
 from arm_studies.common.ledger import Ledger, assumed, derived, text
-
-# MRAC parameters on the DC motor plant, where u is an armature voltage: the torque-plant values scaled by the
-# motors' torque per volt at standstill (gain = N K_t / R_m = 5 N m/V, 10 N/V; docs/decisions.md, "DC motor
-# model of the plant"): b0_initial = T gain / 5 kg m^2, b0_min = T gain / 20 kg m^2, the 2 N m dither as
-# 0.4 V, the drive rating the amplifier's 40 V. The composite task reads it too.
-MOTOR_MRAC = {"b0_initial": 0.01, "b0_min": 2.5e-3, "learning_amplitude": 0.4, "effort_limit": 40.0}
+from arm_studies.composite.readings import LEDGER as COMPOSITE
+from nn_controllers.mrac import DC_MOTOR_SETTINGS
 
 # The readings the claims are evaluated under, the text's first: (key, label, the readings it changes).
 READINGS = (
@@ -60,29 +56,60 @@ LEDGER = Ledger("chapter3", (
             what="the input the MRAC estimators are told was applied (commanded: not told of a power failure)"),
     assumed("readings", READINGS, what="the readings run, each against the text's",
             shown="; ".join(label for _, label, _ in READINGS)),
-    derived("motor_mrac", MOTOR_MRAC, "(2.32)-(2.33)", "the torque-plant MRAC values scaled by the motors' "
-            "5 N m/V (docs/decisions.md)", what="MRAC parameters on the DC motor plant"),
-    assumed("dither", {"learning_time": 0.1, "learning_amplitude": 2.0},
-            what="the MRAC's PRBS command dither: its duration (s) and amplitude (N m on the torque plant; on "
-            "the DC motor plant `motor_mrac`'s learning_amplitude)"),
+    derived("motor_mrac", DC_MOTOR_SETTINGS, "(2.32)-(2.33)", "the torque-plant MRAC values scaled by the motors' "
+            "5 N m/V (`nn_controllers.mrac.DC_MOTOR_SETTINGS`, docs/decisions.md)",
+            what="MRAC parameters on the DC motor plant"),
+    text("dither", False, "a learning signal is applied during the first 0.2 sec. to enable the adaptation "
+         "algorithm to converge", alternatives=(True,),
+         what="the MRAC's PRBS command dither (`dither` of `nn_controllers/mrac.py`): off, the text's only aid "
+         "is the learning signal (the scenarios' 0.2 s preamble); on, `dither_signal` is added to the command"),
+    assumed("dither_signal", {"learning_time": 0.1, "learning_amplitude": 2.0},
+            what="the dither when on (an earlier version's default): its duration (s) and amplitude (N m on the "
+            "torque plant; on the DC motor plant `motor_mrac`'s learning_amplitude)"),
     text("learning_signal", 0.2, "a learning signal is applied during the first 0.2 sec. to enable the adaptation "
          "algorithm to converge", what="the learning signal (s): the scenarios' preamble and the window of the "
          "convergence time"),
     text("smooth", ("parabolic", "step", "effective_inertia"), "Model 2 yields faster convergence and hence excels "
          "in high speed tracking of trajectories with relatively smooth acceleration profiles.",
-         what="the motions of claim (b); step has an acceleration jump at 0.4 s and is evaluated here as stated"),
+         what="the motions of claim (b); step has an acceleration jump at 0.4 s, the effective-inertia motion one at "
+         "0.85 s (the text's \"marked deviation\" of control 2), and both are evaluated here as stated"),
+    text("compared", ("mrac2", "mrac1"), "However, control 2 yields smaller errors than control 1 over the entire "
+         "length of the trajectory", what="claims (b) and (c): the text's comparison, control 2 against control 1 "
+         "(lower RMS end-effector error; the other controllers are shown beside it)"),
     text("discontinuous", ("coupling_inertia", "unknown_load", "power_failure"), "When power failures occur or "
          "there is a discontinuity in inertia terms, control 1 gives better performance.",
          what="the motions of claim (c)"),
+    text("learning_motions", ("effective_inertia",), "Consistent with the earlier results, the learning time of "
+         "control 1 is longer than that for control 3,", what="claim (d): the motions the text states it for "
+         "(Sec. 3.3.3); the others are extra rows"),
     text("learning_order", ("mrac1", "mrac3", "mrac2"), "the learning time of control 1 is longer than that for "
          "control 3, followed by control 2.", what="claim (d): the claimed order, longest learning time first"),
     text("figures", {"parabolic": "3.5", "step": "3.6", "effective_inertia": "3.7", "coupling_inertia": "3.8",
                      "unknown_load": "3.10"}, "The position errors of Fig. 3.10 show that control 1 gives the best "
          "performance.", what="the text's error figure of each motion (Fig. 3.9 is the unknown load's inertia "
          "profiles; the text has no figure of a power failure in Sec. 3.3)"),
+    text("rule_base", {"selection": "common", "rule_2": "jump", "start": "mrac2"}, "A detailed performance "
+         "evaluation study of the presently developed rule-based controller in the tracking of different "
+         "trajectories", what="(e): the rule-switched run on every motion: the bundled rule base "
+         "(`rule_supervisor/config/supervisor.yaml`, thresholds fixed from the training scenarios) with the "
+         "composite page's text readings (one selection for all joints, Rule 2 on any acceleration jump), "
+         "starting on control 2"),
+    assumed("random", COMPOSITE.value("random"), what="(e): the null model in the verdict, the composite page's "
+            "(`arm_studies.composite.runs.RandomSwitching`: control 1 with probability p1, redrawn every dwell "
+            "samples, at each seed); the rule base must beat the median of its runs as well as both fixed controls"),
+    assumed("both_motion", {"name": "coupling_cold_mismatched", "base": "coupling_inertia",
+                            "offset": (0.05, 0.05, 0.02), "early": 0.4},
+            what="(f): a motion where coupling and convergence both matter (the text names none): the coupling "
+            "motion without its learning signal, begun offset (rad, rad, m) away from the reference (the Chapter 4 "
+            "and 5 mismatch); verdict on the whole run, the first `early` s (the text's composite window in which "
+            "the network picks control 2) an extra row"),
+    text("discontinuities", (("effective_inertia", 0.85), ("step", 0.4)), "except for the marked deviation at "
+         "t = 0.85 sec. which is caused by a discontinuity in acceleration at that instant.",
+         what="(g): the acceleration discontinuities (motion, s) judged over `event_transient` after them: the "
+         "text's instance first (the verdict), the step's jump an extra row"),
     assumed("margin", 0.0, what="claim (a): an adaptive control beats computed torque when its RMS end-effector "
             "error is lower by more than this (m)"),
-    assumed("convergence_fraction", 0.1, what="claim (d): a joint has converged when its absolute a-priori "
+    assumed("convergence_fraction", 0.1, alternatives=(0.05, 0.2), what="claim (d): a joint has converged when its absolute a-priori "
             "prediction error stays at or below this share of its start-up peak to the end of the learning signal"),
     assumed("convergence_start", 5, what="claim (d): the samples whose peak absolute a-priori prediction "
             "error is the start-up peak (the first 50 ms)"),
@@ -93,7 +120,8 @@ LEDGER = Ledger("chapter3", (
             "it (s)"),
     assumed("learning_window", 0.4, what="the magnified panel of a motion without an event: the learning signal "
             "and the start of the motion (s)"),
-    assumed("event_transient", 0.3, what="probe: the time after an event counted as its transient (s)"),
+    assumed("event_transient", 0.3, what="the time after an event counted as its transient (s): claim (g)'s "
+            "window and a probe"),
     assumed("alike", 1.5, what="the page calls the controls' errors over a power failure's transient alike when "
             "the largest is at most this times the smallest"),
     assumed("estimator_windows", ((0.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4)),

@@ -11,7 +11,7 @@ from stanford_arm_sim.dh import STANFORD_DH
 from stanford_arm_sim.plant import FINISHED
 
 from . import explain as X
-from .claims import BY_ID, CONFIRMED, NOT_EVALUATED, SETTLING, best, index, scenarios_of, score
+from .claims import BY_ID, CONFIRMED, NOT_EVALUATED, SETTLING, STATEMENTS, best, index, scenarios_of, score
 from .explain import mm, short
 from .readings import LEDGER
 
@@ -65,9 +65,10 @@ def evidence(claim: dict, ledger=LEDGER) -> str:
         worst = max(details, key=lambda d: d["ratio"] if d["ratio"] is not None else math.inf)
         extra = {"worst": worst, "ratio": "n/a" if worst["ratio"] is None else f"{worst['ratio']:.3f}",
                  "fails": ", ".join(f"{d['controller']} on {d['scenario']}" for d in details if not d["holds"])}
-    if details and claim["claim"] == "d":
-        never = "never" if details[0].get("key") == "learning_time" else "not within"
-        extra = {"times": [X.times(d, ledger, never) for d in details]}
+    if claim["claim"] == "d":
+        never = "not within" if claim_key_is_convergence(details + claim["extra"]) else "never"
+        extra = {"rows": [f"{d['label']}: {X.times(d, ledger, never)}" for d in details],
+                 "extra": [f"{d['label']}: {X.times(d, ledger, never)}" for d in claim["extra"]]}
     return render(__file__, "evidence.md.j2", X.FILTERS, claim=claim, **extra).strip()
 
 
@@ -86,14 +87,30 @@ def claim_table(claim: dict, ledger=LEDGER) -> str:
         controllers = list(dict.fromkeys(c for d in details for c in d["rms_ee_error"]))
         rows = [[d["scenario"]] + [f"{mm(d['rms_ee_error'][c])} ({mm(d['max_ee_error'][c])})" for c in controllers]
                 + [short(d["best"]), short(d["best_by_max"]), "yes" if d["holds"] else "**no**"] for d in details]
-        return markdown_table(["motion"] + [short(c) for c in controllers] + ["best (RMS)", "best (max)", "holds"],
-                              rows)
-    order = ledger.value("learning_order")
-    never = "never" if details and details[0].get("key") == "learning_time" else "not within"
-    rows = [[d["scenario"]] + [never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}"
-                               for c in order]
-            + ["yes" if d["holds"] else ("tie" if d["tie"] else "**no**")] for d in details]
-    return markdown_table(["motion"] + [f"{short(c)} (s)" for c in order] + ["1 > 3 > 2"], rows)
+        pair = f"{short(details[0]['winner'])} beats {short(details[0]['rival'])}" if details else "holds"
+        return markdown_table(["motion"] + [short(c) for c in controllers] + ["best of all (RMS)", "best of all (max)",
+                                                                             pair], rows)
+    order, every = ledger.value("learning_order"), details + claim["extra"]
+    never = "not within" if claim_key_is_convergence(every) else "never"
+    rows = [[d["label"], "yes" if d["stated"] else "no (extra row)"]
+            + [never if d["learning_time"][c] is None else f"{d['learning_time'][c]:.2f}" for c in order]
+            + ["yes" if d["holds"] else ("tie" if d["tie"] else "**no**")] for d in every]
+    return markdown_table(["motions (one learning window)" if claim_key_is_convergence(every) else "motion",
+                           "in the verdict"] + [f"{short(c)} (s)" for c in order] + ["1 > 3 > 2"], rows)
+
+
+def claim_key_is_convergence(rows) -> bool:
+    """Whether claim-(d) rows are convergence times (the text's metric; no rows: taken as it)."""
+    return not rows or rows[0].get("key", "convergence_time") == "convergence_time"
+
+
+def grid_table(grid: list[dict], ledger=LEDGER) -> str:
+    """Claim (d) under the dither and convergence-threshold readings: each distinct learning window's times."""
+    rows = [[g["label"], "; ".join(f"{d['label']} {X.times(d, ledger)}" + ("" if d["stated"] else " (extra)")
+                                   for d in g["claim"]["details"] + g["claim"]["extra"]),
+             g["claim"]["verdict"], f"{g['claim']['extra_holds']} of {len(g['claim']['extra'])}"] for g in grid]
+    return markdown_table(["reading", "convergence time (s), controls 1 / 3 / 2, per learning window", "(d)",
+                           "extra rows that hold 1 > 3 > 2"], rows)
 
 
 def _explanation(claim: dict, probes: dict, readings: dict, ledger) -> str:
@@ -115,8 +132,7 @@ def _metric(claim: dict) -> str | None:
     """Claim (d)'s measure: ``convergence`` (the text's) or ``settling`` (after events)."""
     if claim["claim"] != "d":
         return None
-    details = claim["details"]
-    return "convergence" if details and details[0].get("key", "convergence_time") == "convergence_time" else "settling"
+    return "convergence" if claim_key_is_convergence(claim["details"] + claim["extra"]) else "settling"
 
 
 def _sections(result: dict, ledger) -> list[dict]:
@@ -124,16 +140,17 @@ def _sections(result: dict, ledger) -> list[dict]:
     probes, readings = result["probes"], result.get("readings", {})
     out = []
     for c in result["claims"]:
+        grid = grid_table(result["learning_grid"], ledger) if c["claim"] == "d" and result.get("learning_grid") \
+            else None
         out.append({"c": c, "head": f"### ({c['claim']})", "table": claim_table(c, ledger),
-                    "why": _explanation(c, probes, readings, ledger),
-                    "metric": _metric(c)})
+                    "why": _explanation(c, probes, readings, ledger), "metric": _metric(c), "grid": grid})
         if c["claim"] == "d" and readings:
             st = next(iter(readings.values()))["settling"]
-            if st["cases"]:
+            if st["cases"] or st["extra"]:
                 why = "" if st["verdict"] == CONFIRMED else X.why("settling", ledger,
                                                                   **X.context_settling(st, probes, ledger))
                 out.append({"c": dict(st, statement=SETTLING.statement), "head": "#### (d, alternative metric)",
-                            "table": claim_table(st, ledger), "why": why, "metric": _metric(st)})
+                            "table": claim_table(st, ledger), "why": why, "metric": _metric(st), "grid": None})
     return out
 
 
@@ -147,6 +164,8 @@ def verdict_table(result: dict, ledger=LEDGER) -> str:
     for c in result["claims"]:
         words = [next(x["verdict"] for x in r["claims"] if x["claim"] == c["claim"]) for r in readings]
         alts = {r["label"]: w for r, w in zip(readings, words)}
+        if c["claim"] == "d":
+            alts.update({g["label"]: g["claim"]["verdict"] for g in result.get("learning_grid", []) if not g["text"]})
         rows.append([f"({c['claim']}) {c['statement']}", verdict_cell(BY_ID[c["claim"]], c["verdict"], alts),
                      evidence(c, ledger)] + words[1:])
     if readings:
@@ -154,7 +173,39 @@ def verdict_table(result: dict, ledger=LEDGER) -> str:
         alts = {r["label"]: r["settling"]["verdict"] for r in readings}
         rows.append([f"(d, alternative metric) {SETTLING.statement}", verdict_cell(SETTLING, st["verdict"], alts),
                      evidence(st, ledger)] + [r["settling"]["verdict"] for r in readings[1:]])
+    for c in result.get("statements", []):
+        rows.append([f"({c['claim']}) {c['statement']}", verdict_cell(STATEMENTS[c["claim"]], c["verdict"]),
+                     statement_evidence(c)] + ["not run"] * len(readings[1:]))
     return markdown_table(header, rows)
+
+
+def statement_evidence(c: dict) -> str:
+    """One line of numbers for a statement's verdict row."""
+    if c["claim"] == "e":
+        fails = "; ".join(f"{d['scenario']}: {d['word']}" for d in c["details"] if not d["holds"])
+        return (f"{c['holds']}/{c['cases']} motions{'; ' + fails if fails else ''}; random switching alone beats "
+                f"both fixed controls in {c['random_beats_both']} of {c['random_cases']}")
+    return "; ".join(_pair_label(d) + f": control 1 {mm(d['rms_ee_error']['mrac1'])} / control 2 "
+                     f"{mm(d['rms_ee_error']['mrac2'])} mm" for d in c["details"] + c["extra"])
+
+
+def _pair_label(d: dict) -> str:
+    t0, t1 = d["window"]
+    return d["scenario"] + ("" if t0 == 0 and t1 is None else f" {t0:g}-{'end' if t1 is None else f'{t1:g}'} s")
+
+
+def statement_table(c: dict) -> str:
+    """The table of a statement's section."""
+    if c["claim"] == "e":
+        rows = [[d["scenario"], mm(d["rms_ee_error"]), mm(d["fixed"]["control 1 only"]),
+                 mm(d["fixed"]["control 2 only"]), mm(d["random"]), d["word"]] for d in c["details"]]
+        return markdown_table(["motion", "rule base", "control 1 only", "control 2 only",
+                               "random switching (median)", "verdict"], rows)
+    rows = [[_pair_label(d), "yes" if d in c["details"] else "no (extra row)", mm(d["rms_ee_error"]["mrac1"]),
+             mm(d["rms_ee_error"]["mrac2"]), "yes" if d["holds"] else "**no**"] for d in c["details"] + c["extra"]]
+    return markdown_table(["motion (window)", "in the verdict", "control 1", "control 2",
+                           f"{short(c['details'][0]['winner']) if c['details'] else '-'} beats "
+                           f"{short(c['details'][0]['rival']) if c['details'] else '-'}"], rows)
 
 
 def _readings(result: dict, ledger) -> list[dict]:
@@ -224,10 +275,15 @@ def report_markdown(result: dict, rel: str, ledger=LEDGER) -> str:
                   band=f"{1e3 * inputs['band']:g}", motor=motor, start=ledger.value("convergence_start"),
                   percent=f"{100 * ledger.value('convergence_fraction'):g}",
                   signal=f"{ledger.value('learning_signal'):g}",
+                  dither_signal=f"{ledger.value('dither_signal')['learning_time']:g} s of PRBS, "
+                                f"{ledger.value('dither_signal')['learning_amplitude']:g} N m on the torque plant, "
+                                f"{ledger.value('motor_mrac')['learning_amplitude']:g} V on the DC motor plant",
                   transient=f"{ledger.value('event_transient'):g}",
                   reading_labels=[r["label"] for r in result.get("readings", {}).values()],
                   verdicts=verdict_table(result, ledger), sections=_sections(result, ledger),
                   readings=_readings(result, ledger), table=table_markdown(result["runs"], ledger).rstrip("\n"),
                   figure=ledger.value("figures"), probes=result["probes"],
+                  statements=[{"c": c, "table": statement_table(c)} for c in result.get("statements", [])],
+                  random=ledger.value("random"),
                   p=_probe_tables(result["probes"], inputs["scenarios"], ledger))
     return text.rstrip() + "\n"

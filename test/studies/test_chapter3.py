@@ -13,12 +13,13 @@ from arm_studies.chapter3.readings import LEDGER
 from arm_studies.chapter3.report import table_markdown
 from arm_studies.chapter3.study import COMMAND, main
 from arm_studies.common.claims import unknown_thresholds
+from nn_controllers.mrac import DC_MOTOR_SETTINGS
 from stanford_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.slow   # regenerates Chapter 3 runs (`make test-fast` leaves it out)
 
-SCENARIOS = ("step", "coupling_inertia", "power_failure")   # coupling_inertia: a motion without an event
-CONTROLLERS = ("computed_torque", "mrac1", "mrac2")
+SCENARIOS = ("step", "effective_inertia", "power_failure")   # effective_inertia: (d)'s motion, without an event
+CONTROLLERS = ("computed_torque", "mrac1", "mrac2", "mrac3")   # all three: claim (d) orders them
 DURATION = "1.0"  # long enough for the step (0.4 s) and the power failure (0.8 s)
 ADAPTIVE = LEDGER.value("adaptive")
 
@@ -171,14 +172,20 @@ def test_claim_b_and_c():
     runs = [_m("power_failure", "mrac1", 1e-4, mx=9e-3), _m("power_failure", "mrac2", 2e-4, mx=1e-3)]
     c = claim_c(index(runs))
     assert c["verdict"] == CONFIRMED and c["details"][0]["best_by_max"] == "mrac2"
+    # The text's comparison is control 2 against control 1: a third control being best does not decide it.
+    third_best = index(_runs({"computed_torque": 5e-3, "mrac1": 2e-4, "mrac2": 1e-4, "mrac3": 5e-5}))
+    b = claim_b(third_best)
+    assert b["verdict"] == CONFIRMED and {d["best"] for d in b["details"]} == {"mrac3"}
+    assert {(d["winner"], d["rival"]) for d in b["details"]} == {("mrac2", "mrac1")}
+    assert claim_c(third_best)["verdict"] == NOT_CONFIRMED
     # Without the claimed winner, nothing to evaluate.
     assert claim_b(index(_runs({"mrac1": 1e-4}, scenarios=("step",))))["verdict"] == NOT_EVALUATED
 
 
 def test_claim_d():
-    def runs(times):
-        return index([dict(_m(s, c, 1e-4, learning=t), convergence_time=t)
-                      for s in ("step", "parabolic") for c, t in times.items()])
+    def runs(times, scenarios=("step", "effective_inertia"), keys=None):
+        return index([dict(_m(s, c, 1e-4, learning=t), convergence_time=t, window_key=(keys or {}).get(s, s))
+                      for s in scenarios for c, t in times.items()])
 
     assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}))["verdict"] == CONFIRMED
     # "never" (None) is the longest learning time.
@@ -190,11 +197,83 @@ def test_claim_d():
     # A partial order (1 > 3 = 2) does not hold.
     assert claim_d(runs({"mrac1": 0.5, "mrac3": 0.3, "mrac2": 0.3}))["verdict"] == NOT_CONFIRMED
     assert claim_d(runs({"mrac1": 0.5, "mrac2": 0.3}))["verdict"] == NOT_EVALUATED
+    # The text states (d) for the effective-inertia motion only: the others are extra rows, not counted.
+    only_step = claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}, scenarios=("step",)))
+    assert only_step["verdict"] == NOT_EVALUATED and only_step["extra_holds"] == 1
+    both = claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}))
+    assert (both["cases"], [d["scenario"] for d in both["extra"]]) == (1, ["step"])
+    # Motions with bit-identical learning windows are one row, counted once.
+    shared = claim_d(runs({"mrac1": 0.5, "mrac3": 0.4, "mrac2": 0.3}, ("parabolic", "step", "effective_inertia"),
+                          {"parabolic": "a", "step": "a"}))
+    assert [d["label"] for d in shared["extra"]] == ["parabolic = step"] and shared["windows"] == 2
     # The text's metric (convergence within the learning signal) and the band metric are separate keys.
-    mixed = index([dict(_m("step", c, 1e-4, learning=lt), convergence_time=ct)
+    mixed = index([dict(_m("effective_inertia", c, 1e-4, learning=lt), convergence_time=ct)
                    for c, lt, ct in (("mrac1", 0.1, 0.09), ("mrac3", 0.2, 0.08), ("mrac2", 0.3, 0.07))])
     assert claim_d(mixed)["verdict"] == CONFIRMED
     assert claim_d(mixed, "learning_time")["verdict"] == NOT_CONFIRMED
+
+
+def test_claim_d_counts_each_learning_window_once_and_the_grid_starts_with_the_text(generated):
+    _, root, _ = generated[0]
+    result = json.loads((root / "chapter3" / "metrics.json").read_text())
+    d = next(c for c in result["claims"] if c["claim"] == "d")
+    # step and power_failure start from one pose with one learning signal: bit-identical windows, one row.
+    assert [x["label"] for x in d["details"]] == ["effective_inertia"]
+    assert [x["label"] for x in d["extra"]] == ["step = power_failure"]
+    by = index(result["runs"])
+    for c in CONTROLLERS[1:]:
+        assert by[("step", c)]["window_key"] == by[("power_failure", c)]["window_key"]
+        assert by[("step", c)]["window_key"] != by[("effective_inertia", c)]["window_key"]
+    grid = result["learning_grid"]
+    assert [(g["dither"], g["fraction"]) for g in grid] == [(False, 0.1), (False, 0.05), (False, 0.2),
+                                                            (True, 0.1), (True, 0.05), (True, 0.2)]
+    assert grid[0]["text"] and not any(g["text"] for g in grid[1:])
+    # The learning signal alone (runs cut at 0.2 s) gives the full runs' convergence times.
+    cut = index(grid[0]["runs"])
+    for s in SCENARIOS:
+        for c in CONTROLLERS[1:]:
+            assert cut[(s, c)]["convergence_time"] == by[(s, c)]["convergence_time"], (s, c)
+    assert grid[0]["claim"]["verdict"] == d["verdict"]
+    report = (root / "report.md").read_text()
+    assert f" of {4 + len(grid) - 1} readings" in next(line for line in report.splitlines()
+                                                         if line.startswith("| (d) "))
+
+
+def test_the_statements_have_a_motion_and_a_verdict_from_their_numbers(generated):
+    import numpy as np
+    from arm_studies.composite.claims import BEATS, BEATS_BOTH
+    _, root, _ = generated[0]
+    result = json.loads((root / "chapter3" / "metrics.json").read_text())
+    e, f, g = result["statements"]
+    assert [x["claim"] for x in (e, f, g)] == ["e", "f", "g"]
+    # (e): random switching is in the verdict itself: a case holds only if the rule base beats its median too.
+    assert [d["scenario"] for d in e["details"]] == list(SCENARIOS)
+    for d in e["details"]:
+        assert d["random"] == float(np.median(d["random_runs"])) and len(d["random_runs"]) == 10
+        word = BEATS_BOTH.judge({"value": d["rms_ee_error"], "fixed": d["fixed"], "random": d["random"]}, LEDGER)
+        assert (d["word"], d["holds"]) == (word, word == BEATS)
+        assert d["holds"] <= (d["rms_ee_error"] < d["random"])
+    assert e["verdict"] == verdict(e["details"])
+    # (f): the coupling motion begun cold from a mismatch; (g): the effective-inertia motion's 0.85 s jump.
+    assert f["details"][0]["scenario"] == "coupling_cold_mismatched" and f["details"][0]["winner"] == "mrac2"
+    assert f["extra"][0]["window"] == [0.0, 0.4]
+    assert [(d["scenario"], d["window"], d["winner"]) for d in g["details"]] == [("effective_inertia", [0.85, 1.15],
+                                                                                  "mrac1")]
+    assert [d["scenario"] for d in g["extra"]] == ["step"]
+    for c in (f, g):
+        for d in c["details"] + c["extra"]:
+            assert d["holds"] == (d["rms_ee_error"][d["winner"]] < d["rms_ee_error"][d["rival"]])
+    report = (root / "report.md").read_text()
+    for c in (e, f, g):
+        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** under the text's reading" in report
+
+
+def test_the_cold_mismatched_coupling_motion():
+    from arm_studies.chapter3.statements import both_motion
+    base, motion = load_scenario("coupling_inertia"), both_motion()
+    assert motion.preamble == 0.0 and motion.duration == pytest.approx(base.duration - base.preamble)
+    assert motion.initial_position - motion.start == pytest.approx([0.05, 0.05, 0.02])
+    assert motion.segments == base.segments
 
 
 def test_convergence_time_is_the_slowest_joints_last_exit_from_the_fraction():
@@ -236,14 +315,31 @@ def test_check_compares_a_fresh_run_with_the_files(generated, capsys):
 
 
 def test_the_runs_take_the_dither_and_the_motor_values_from_the_ledger():
-    book = LEDGER.replaced(dither={"learning_time": 0.05, "learning_amplitude": 0.0})
+    # The text's reading: no dither, the DC motor values of nn_controllers.mrac.DC_MOTOR_SETTINGS.
+    settings = chapter3_runs.settings_of(LEDGER)
+    assert chapter3_runs.mrac_overrides(settings, "torque", "commanded") == {"dither": False,
+                                                                           "estimator_input": "commanded"}
+    assert LEDGER.value("motor_mrac") == DC_MOTOR_SETTINGS
+    # The alternative: the dither on, with its signal from the ledger (the DC motor amplitude on that plant).
+    book = LEDGER.replaced(dither=True, dither_signal={"learning_time": 0.05, "learning_amplitude": 0.0})
     settings = chapter3_runs.settings_of(book)
     torque = chapter3_runs.mrac_overrides(settings, "torque", "commanded")
-    assert (torque["learning_time"], torque["learning_amplitude"]) == (0.05, 0.0)
+    assert (torque["dither"], torque["learning_time"], torque["learning_amplitude"]) == (True, 0.05, 0.0)
     motor = chapter3_runs.mrac_overrides(settings, "dc_motor", "applied", {"forgetting": 0.9})
-    assert motor == dict(book.value("motor_mrac"), learning_time=0.05, estimator_input="applied", forgetting=0.9)
+    assert motor == dict(DC_MOTOR_SETTINGS, dither=True, learning_time=0.05, estimator_input="applied",
+                         forgetting=0.9)
     spec = chapter3_runs.probe_specs({"forgetting": 0.9}, 0.0, [load_scenario("step")], ["mrac1", "pid"], book)
     assert dict(spec[0].params)["learning_amplitude"] == 0.0 and spec[1].params == ()
+
+
+def test_the_dither_sentence_follows_the_reading():
+    off, on = explain.mrac_numbers(LEDGER), explain.mrac_numbers(LEDGER.replaced(dither=True))
+    assert off["dither"] is None and on["dither"] == "0.1"
+    conv = {c: {"0-0.05": 1.0, "0.05-0.1": 0.01} for c in ADAPTIVE}
+    claim = {"details": [], "verdict": NOT_CONFIRMED, "cases": 1}
+    context = explain.context_settling(dict(claim, details=[]), {"estimator_convergence": conv})
+    assert "dither" not in explain.why("settling", LEDGER, **context)
+    assert "the PRBS dither of the first 0.1 s" in explain.why("settling", LEDGER.replaced(dither=True), **context)
 
 
 def test_bad_scenario_is_one_line_and_exit_2(tmp_path, capsys):
@@ -277,6 +373,16 @@ def test_figure_labels_follow_the_ledger():
     assert title("power_failure", book).endswith("(Fig. 3.99 analogue)")
 
 
+def test_a_motion_cites_only_its_own_figure():
+    """The power failure has no figure in the text (Fig. 3.10 is the unknown load's); the other motions cite
+    the ledger's figure of them (the unknown load also its inertia profiles, Fig. 3.9, and the trajectory it
+    follows, the effective-inertia motion's Fig. 3.7)."""
+    figures = LEDGER.value("figures")
+    for s in LEDGER.value("scenarios"):
+        cited = set(re.findall(r"Fig\. (3\.\d+)", load_scenario(s).description))
+        assert cited <= ({figures.get(s)} | ({"3.9", "3.7"} if s == "unknown_load" else set())) - {None}, s
+
+
 def test_the_reading_grid_gives_the_same_files_serially_and_on_two_workers(tmp_path):
     args = ["--scenario", "power_failure", "--controller", "computed_torque", "mrac1", "mrac2", "--duration", "1.0",
             "--no-probes", "--quiet"]
@@ -297,8 +403,8 @@ def test_bad_workers_is_one_line_and_exit_2(tmp_path, capsys):
 
 def test_the_finer_band_probe_judges_d_on_the_settling_times_at_each_band():
     from arm_studies.chapter3.probes import band_probe
-    runs = [dict(_m("step", c, 1e-4), convergence_time=0.1) for c in ADAPTIVE]   # the same convergence time
-    lt_times = {"step": {"mrac1": {"1": 0.0, "0.5": 0.9, "0.2": 0.9, "0.1": 0.9},
+    runs = [dict(_m("effective_inertia", c, 1e-4), convergence_time=0.1) for c in ADAPTIVE]   # the same time
+    lt_times = {"effective_inertia": {"mrac1": {"1": 0.0, "0.5": 0.9, "0.2": 0.9, "0.1": 0.9},
                          "mrac3": {"1": 0.0, "0.5": 0.6, "0.2": 0.6, "0.1": 0.6},
                          "mrac2": {"1": 0.0, "0.5": 0.3, "0.2": 0.3, "0.1": None}}}
     claims = band_probe(runs, lt_times)["claims"]
