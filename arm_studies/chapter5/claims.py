@@ -103,19 +103,24 @@ def _following(fol, th):
         f"{k} {mm(fol[k]['after_reaching']['rms'])}" for k in fol)
 
 
-def _order(tr, th, rows=(ALL_NN_ROW, NN_P_ROW, "adaptive")):
+def _order(tr, th, rows=(ALL_NN_ROW, NN_P_ROW, "adaptive"), window=None):
+    window = window or th["windows"][0]
     oks, parts = [], []
     for key in rows:
-        m = tr[key]["after_reaching"]
+        m = tr[key]["windows"][window]
         oks.append(m["max"] <= th["order_of"] and m["rms"] <= th["order_of"])
-        parts.append(f"{key}: RMS {mm(m['rms'])}, max {mm(m['max'])} from t = {m['from']:.2f} s")
-    return verdict(oks), "; ".join(parts)
+        parts.append(f"{key}: RMS {mm(m['rms'])}, max {mm(m['max'])}")
+    w = tr[rows[0]]["windows"][window]
+    return verdict(oks), f"{window} [{w['from']:g}, {w['to']:g}] s: " + "; ".join(parts)
 
 
-def _tracking_best(tr, th, rows=ADAPTIVE_ROWS):
-    fixed = min(tr[k]["after_reaching"]["rms"] for k in th["tracking"])
-    oks = [tr[a]["after_reaching"]["rms"] < fixed for a in rows]
-    return verdict(oks), ", ".join(f"{k} {mm(tr[k]['after_reaching']['rms'])}" for k in tr) + " (RMS after reaching)"
+def _tracking_best(tr, th, rows=ADAPTIVE_ROWS, window=None):
+    window = window or th["windows"][0]
+    fixed = min(tr[k]["windows"][window]["rms"] for k in th["tracking"])
+    oks = [tr[a]["windows"][window]["rms"] < fixed for a in rows]
+    w = tr[rows[0]]["windows"][window]
+    return verdict(oks), f"RMS EE error, {window} [{w['from']:g}, {w['to']:g}] s: " + ", ".join(
+        f"{k} {mm(tr[k]['windows'][window]['rms'])}" for k in tr)
 
 
 def _claim(id, statement, ocr, rule, thresholds=()):
@@ -161,12 +166,13 @@ CLAIMS = (
            "than the constant slope c = 2.2.", "In Fig. 5.14.a, b and care shown the corresponding phase-plane "
            "trajectories for a selected constant sliding slope of c = 2.2.", _following, ("following",)),
     _claim("T1", "Tracking (Fig. 5.16): the adaptive scheme's errors are of the order of 1e-3 m (stated here: RMS "
-           "and max end-effector error after the reaching phase below 10^-2.5 m = {order_mm:.2f} mm).",
+           "and max end-effector error below 10^-2.5 m = {order_mm:.2f} mm in the common window).",
            "It may be noted that the errors resulting from the adaptive scheme are almost negligible (of the "
-           "order of 1O-3m).", _order, ("order_of",)),
-    _claim("T2", "Tracking: the adaptive scheme beats the fixed (p, lambda) = (8, 15) and (22, 3).",
+           "order of 1O-3m).", _order, ("order_of", "windows")),
+    _claim("T2", "Tracking: the adaptive scheme beats the fixed (p, lambda) = (8, 15) and (22, 3) (RMS EE error in the "
+           "common window).",
            "the three cases of Pi = 8 and ni = 15 (ni being the sliding manifold parameter), Pi = 22 and n i = 3, "
-           "and both Pi and nj's adaptively varied", _tracking_best, ("tracking",)),
+           "and both Pi and nj's adaptively varied", _tracking_best, ("tracking", "windows")),
 )
 BY_ID = {c.id: c for c in CLAIMS}
 
@@ -181,7 +187,7 @@ def statement(claim: Claim, ledger=LEDGER) -> str:
 
 def evaluate(claim_id: str, measured, ledger=LEDGER, **rows) -> dict:
     """The verdict row of one claim: ``id``, ``text``, ``verdict`` (through :meth:`Claim.judge`), ``numbers``;
-    ``rows``: the rows a tracking claim is judged on (the sensitivity readings use the adaptive row only)."""
+    ``rows``: options of the rule, e.g. the rows or the window a tracking claim is judged on."""
     claim = BY_ID[claim_id]
     word, numbers = RULES[claim_id](measured, claim.threshold_values(ledger), **rows)
     if not rows:

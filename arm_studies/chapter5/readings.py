@@ -2,17 +2,36 @@
 the simplified system, the probes and the claims use, with its source."""
 from __future__ import annotations
 
-from arm_studies.common.ledger import Ledger, assumed, text
+from arm_studies.common.ledger import Ledger, assumed, derived, text
 
 NN_P_ROW, ALL_NN_ROW = "adaptive + NN_p", "adaptive, NN_a/NN_b + NN_p"
 ADAPTIVE_ROWS = ("adaptive", NN_P_ROW, ALL_NN_ROW)     # the rows of the adaptive schedule, before and after NN
+TASK_SCENARIOS = {"regulation": "vsc_regulation", "load": "vsc_regulation_load", "following": "vsc_model_following",
+                  "tracking": "vsc_tracking"}
+PERIOD, P_SMALL, P_MAX = 0.01, 1.0, 20.0     # the readings period, p_small and p_max below
+
+
+def _line_gains() -> dict:
+    """p on the lines per task and joint from (5.10) (:mod:`nn_controllers.vsc_bound`): the model of the
+    bundled vsc.yaml, the task's reference and the loads its scenario grasps (the text's 5.4 kg)."""
+    from arm_interfaces.topics import controller_node_name
+    from arm_runtime.engine import controller_config
+    from nn_controllers.vsc_bound import line_gain, scenario_bound
+    from stanford_arm_sim.scenario import load_scenario
+
+    err = controller_config("vsc", controller_node_name("joint_1")).inertia_error
+    return {task: tuple(line_gain(b, P_SMALL, P_MAX) for b in scenario_bound(load_scenario(name), PERIOD, err))
+            for task, name in TASK_SCENARIOS.items()}
+
+
+LINE_GAINS = _line_gains()
 
 LEDGER = Ledger("chapter5", (
-    text("period", 0.01, "For identifying the robot dynamics given by (5.21), we used a sampling rate of 0.01 "
+    text("period", PERIOD, "For identifying the robot dynamics given by (5.21), we used a sampling rate of 0.01 "
          "seconds.", what="control period T (s)"),
     text("c1", 0.6, "we set c = c} = 0.6 for the initial minimum slope", what="the shallow first line c1 of the "
          "adaptive schedule and of the simplified system"),
-    text("p_max", 20.0, "with 6t and Pmax being selected as 0.1 sec. and 20, respectively",
+    text("p_max", P_MAX, "with 6t and Pmax being selected as 0.1 sec. and 20, respectively",
          what="largest gain p_max (reaching, pushes between lines)"),
     text("push_time", 0.1, "with 6t and Pmax being selected as 0.1 sec. and 20, respectively",
          what="dt: the push between two lines (s)"),
@@ -21,8 +40,17 @@ LEDGER = Ledger("chapter5", (
     assumed("epsilon", 1e-3, what="epsilon: the neighbourhood the schedule plans to reach"),
     assumed("c_max", 20.0, what="the steepest slope a schedule may step up to"),
     assumed("k_max", 50, what="the most lines a schedule may plan (also Figs. 5.3, 5.5 up to k = 50)"),
-    assumed("p_line", 1.0, alternatives=(20.0,), what="the gain while sliding on a line of the schedule "
-            "(the bundled vsc.yaml); the alternative p_line = p_max runs as a probe on the adaptive rows"),
+    derived("p_line", LINE_GAINS, "(5.10)", "p > |v|/g on every sample of the task's reference, v the disturbance "
+            "of (5.8) and g the share of the switching term that reaches s', both from the law's model (the bare "
+            "arm, H^ = 1.1 H) against the arm with and without the loads the task grasps (the text's 5.4 kg); "
+            "the least multiple of 0.1 above, at least p_small, at most p_max (nn_controllers/vsc_bound.py)",
+            alternatives=(1.0, P_MAX, "probe"), what="the gain while sliding on a line of the schedule, per task "
+            "(joints 1/2/3); alternatives: the bundled vsc.yaml's 1, p_max, and \"probe\": the 95th percentile "
+            "of the disturbance |v| a probe measures on the same run after the event (rounded up to 0.1)",
+            shown="; ".join(f"{k} {'/'.join(f'{p:g}' for p in v)}" for k, v in LINE_GAINS.items())),
+    assumed("p_small", P_SMALL, what="the least p on a line, where (5.10) asks for less (the text: \"If the "
+            "disturbances are absent and the identification is exact, a small positive Pi value would be "
+            "sufficient\"; the value is the bundled vsc.yaml's p_line)"),
     assumed("lam1", 0.3, what="lam1: the shallow first surface of the adaptive schedule on the integral "
             "surface (5.11)"),
     text("rho_53", (0.1, 1.0, 10.0), "We conducted several simulation runs for Pl,O = 0.1, 1 and 10 and plotted "
@@ -63,6 +91,9 @@ LEDGER = Ledger("chapter5", (
     text("order_of", 10 ** -2.5, "the errors resulting from the adaptive scheme are almost negligible (of the "
          "order of 1O-3m)", what="T1: \"of the order of 1e-3 m\" read as RMS and max below 10^-2.5 m = 3.16 mm "
          "(the reading is assumed)", shown="10^-2.5 m"),
+    assumed("windows", ("after the grasp", "whole run"), what="the common windows of T1 and T2, one for every row "
+            "of the comparison: from the grasp (tracking_event) to the end, and the whole run; the verdicts are "
+            "given on the first, the second counts as an alternative reading"),
     assumed("nn_rows", {NN_P_ROW: {"gain_source": "nn"}, ALL_NN_ROW: {"gain_source": "nn", "source": "nn"}},
             what="the rows after NN training: NN_p gives p; NN_a, NN_b give a^p, b^p",
             shown=f"{NN_P_ROW}: gain_source = nn; {ALL_NN_ROW}: also source = nn"),

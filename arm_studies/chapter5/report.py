@@ -2,16 +2,15 @@
 hand-written explanations of the claims that do not hold in ``why_it_differs.md`` beside it."""
 from __future__ import annotations
 
-from arm_studies.common.claims import sensitivity_table, verdict_cell
+from arm_studies.common.claims import verdict_cell
 from arm_studies.common.tables import markdown_table
 from arm_studies.common.templates import render
 
 from .claims import BY_ID, evaluate, mm
-from .readings import ALL_NN_ROW, LEDGER, NN_P_ROW
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, LEDGER, NN_P_ROW
 
 PROG = "python -m arm_studies.chapter5"
 COMMAND = f"{PROG} --out docs/chapter5 --report docs/chapter5_report.md"
-SENSITIVE = ("T1", "T2")      # the claims the p_line = p_max probe gives a second reading of
 
 
 def _t(x):
@@ -49,20 +48,29 @@ def run_table(metrics: dict, band: float, after_event: bool = False, after_reach
     return markdown_table(header, rows)
 
 
+def _gains(g) -> str:
+    return "; ".join(f"{t} {'/'.join(f'{p:g}' for p in v)}" for t, v in g.items())
+
+
 def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
-    """T1 and T2 on the model-based adaptive row alone, under p_line = 1 (the runs) and p_line = p_max (the
-    probe): each claim's verdict per reading, and the table behind the counts."""
-    alt = ledger["p_line"].alternatives[0]
-    probe = res["probes"]["p_line_max"]["tracking"]
-    readings = {f"p_line = {ledger.value('p_line'):g}": res["tracking"],
-                f"p_line = {alt:g} (probe)": {**res["tracking"], "adaptive": probe}}
-    verdicts = {cid: {label: evaluate(cid, tr, ledger, rows=("adaptive",))["verdict"] for label, tr in readings.items()}
-                for cid in SENSITIVE}
-    numbers = {label: f"RMS {mm(tr['adaptive']['after_reaching']['rms'])}, max "
-                      f"{mm(tr['adaptive']['after_reaching']['max'])} after reaching"
-               for label, tr in readings.items()}
-    table = sensitivity_table({k: " / ".join(verdicts[c][k] for c in SENSITIVE) for k in readings}, numbers)
-    return verdicts, table.replace("| verdict |", "| verdict (T1 / T2) |", 1)
+    """L1, T1, T2 under each reading of p_line (the adaptive rows rerun with it) and, for T1 and T2, each
+    common window: each claim's verdict per reading, and the table behind the counts."""
+    sens = res["sensitivity"]
+    first = ledger.value("windows")[0]
+    verdicts = {"L1": {k.rsplit("; ", 1)[0]: v["verdicts"]["L1"] for k, v in sens.items() if k.endswith(first)},
+                "T1": {k: v["verdicts"]["T1"] for k, v in sens.items()},
+                "T2": {k: v["verdicts"]["T2"] for k, v in sens.items()}}
+    rows = []
+    for label, v in sens.items():
+        load = ", ".join(f"{mm(x)}" for x in v["numbers"]["load"].values())
+        trk = ", ".join(f"{mm(x['rms'])} / {mm(x['max'])}" for x in v["numbers"]["tracking"].values())
+        rows.append([label, _gains(v["p_line"]), " / ".join(v["verdicts"][c] for c in ("L1", "T1", "T2")),
+                     load, trk])
+    rows_named = " / ".join(ADAPTIVE_ROWS)
+    table = markdown_table(["reading", "p_line (joints 1/2/3)", "verdict (L1 / T1 / T2)",
+                            f"max EE after the grasp, regulation + load ({rows_named})",
+                            f"tracking RMS / max EE in the window ({rows_named})"], rows)
+    return verdicts, table
 
 
 def _verdicts(res: dict, ledger) -> tuple[str, str]:
@@ -87,17 +95,11 @@ def _identification(idn: dict) -> str:
                             f"{r['mean_b_model']:.3f}"] for j, r in idn["replay"].items()])
 
 
-def _probe_tables(pr: dict) -> tuple[str, str]:
-    dist = markdown_table(["run", "window", "median v (1/2/3)", "95 % v (1/2/3)", "median p (1/2/3)"],
+def _probe_table(pr: dict) -> str:
+    return markdown_table(["run", "window", "median v (1/2/3)", "95 % v (1/2/3)", "median p (1/2/3)"],
                           [[r["run"], r["window"], _slashed(r["joints"], lambda j: f"{j['median_v']:.2f}"),
                             _slashed(r["joints"], lambda j: f"{j['p95_v']:.2f}"),
                             _slashed(r["joints"], lambda j: f"{j['median_p']:.1f}")] for r in pr["disturbance"]])
-    pmax = markdown_table(["task", "RMS EE", "max EE after the event", "RMS after reaching", "max after reaching",
-                           "TV(u)"],
-                          [[k, mm(v["rms_ee"]), mm(v.get("max_ee_after_event")), mm(v["after_reaching"]["rms"]),
-                            mm(v["after_reaching"]["max"]), _slashed(v["u_total_variation"], lambda x: f"{x:.0f}")]
-                           for k, v in pr["p_line_max"].items()])
-    return dist, pmax
 
 
 def _least_excited(res) -> dict | None:
@@ -115,7 +117,7 @@ def _least_excited(res) -> dict | None:
 
 def report(res: dict, figdir: str, ledger=LEDGER) -> str:
     verdicts, sensitivity = _verdicts(res, ledger)
-    dist, pmax = _probe_tables(res["probes"])
+    dist = _probe_table(res["probes"])
     failed = {c["id"] for c in res["claims"] if c["verdict"] != "confirmed"}
     dist_by = {r["run"] + r["window"]: r["joints"] for r in res["probes"]["disturbance"]}
     ranked = sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"])
@@ -124,16 +126,16 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
                   ledger=ledger.markdown(), verdicts=verdicts, sensitivity=sensitivity, failed=failed,
                   period=ledger.value("period"), c1=ledger.value("c1"), lam1=ledger.value("lam1"),
                   p_max=f"{ledger.value('p_max'):g}", share=f"{100 * ledger.value('share'):g}",
-                  p_line=f"{ledger.value('p_line'):g}", push_time=ledger.value("push_time"),
+                  p_line=_gains(res["p_line"]), push_time=ledger.value("push_time"),
                   band_mm=f"{ledger.value('band') * 1e3:g}",
                   sliding_band=f"{ledger.value('sliding_band'):g}", before_event=ledger.value("before_event"),
-                  probe_p_line=f"{ledger['p_line'].alternatives[0]:g}", S=res["simple"]["settings"],
+                  sens=res["sensitivity"], S=res["simple"]["settings"],
                   NN_P_ROW=NN_P_ROW, ALL_NN_ROW=ALL_NN_ROW, simple_table=_simple_tables(res, ledger),
                   regulation=run_table(res["regulation"], ledger.value("band")),
                   load=run_table(res["load"], ledger.value("band"), after_event=True),
                   following=run_table(res["following"], ledger.value("band"), after_reach=True),
                   tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
-                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, pmax=pmax,
+                  ranked=ranked, identification=_identification(res["identification"]), dist=dist,
                   after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
                   low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],
                   least_excited=_least_excited(res))

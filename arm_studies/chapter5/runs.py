@@ -1,14 +1,16 @@
 """The runs of the Chapter 5 study, every setting from the ledger: the sliding-mode law ``vsc``
 (:mod:`nn_controllers.vsc`) in the in-process engine's closed loop (the one the ROS graph runs), the
 simplified second-order system (5.13) of Figs. 5.3-5.5 and Theorem 5.2, NN_a/NN_b replayed on their
-training record (Fig. 5.7), and the probes (Theorem 5.1's disturbance, p_line = p_max, the schedule's end)."""
+training record (Fig. 5.7), and the probes (Theorem 5.1's disturbance, the schedule's end)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 from arm_runtime.engine import build_controllers, run_closed_loop
+from arm_studies.common.windows import in_window, rms_in
 from nn_controllers import sliding
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
@@ -16,7 +18,7 @@ from stanford_arm_sim.scenario import load_scenario
 from .readings import LEDGER
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
-SCHEDULE = {"p_max": "p_max", "p_line": "p_line", "share": "share", "push_time": "push_time",
+SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time",
             "epsilon": "epsilon", "max_lines": "k_max", "c_max": "c_max"}   # vsc parameter -> reading
 
 
@@ -45,30 +47,52 @@ def simple(ledger=LEDGER) -> dict:
             "epsilon": ledger.value("epsilon"), "c_max": ledger.value("c_max")}
 
 
+def line_gains(task: str, ledger=LEDGER) -> tuple[float, ...]:
+    """p on the lines of ``task``, per joint: the ledger's ``p_line`` (a number, or per task a value per
+    joint), held within [p_small, p_max]."""
+    value, lo, hi = ledger.value("p_line"), ledger.value("p_small"), ledger.value("p_max")
+    if isinstance(value, str):
+        raise ValueError(f"p_line {value!r} is measured by the study, not a gain: replace it by the gains first")
+    per = value[task] if isinstance(value, Mapping) else (value,) * len(JOINTS)
+    return tuple(min(hi, max(lo, float(x))) for x in per)
+
+
 def rows(ledger=LEDGER) -> dict:
-    """Each task's runs as data: ``task -> {row label: vsc overrides}`` (the schedule's from the ledger)."""
+    """Each task's runs as data: ``task -> {row label: vsc overrides}`` (the schedule's from the ledger;
+    ``p_line`` a gain per joint)."""
     base = {key: ledger.value(name) for key, name in SCHEDULE.items()}
     line = {"adaptive": True, "c": ledger.value("c1")}
     integral = {"surface": "integral", "adaptive": True, "lam": ledger.value("lam1")}
     nn = ledger.value("nn_rows")
 
-    def task(fixed, adaptive, with_nn=True):
+    def task(name, fixed, adaptive, with_nn=True):
+        adaptive = {**adaptive, "p_line": line_gains(name, ledger)}
         out = {**fixed, "adaptive": adaptive}
         if with_nn:
             out.update({k: {**adaptive, **v} for k, v in nn.items()})
         return {k: {**base, **v} for k, v in out.items()}
 
-    return {"regulation": task(ledger.value("regulation"), line, with_nn=False),
-            "load": task(ledger.value("regulation"), line),
-            "following": task(ledger.value("following"), line),
-            "tracking": task(ledger.value("tracking"), integral),
-            "probe_load": {**base, **line, "p_line": ledger["p_line"].alternatives[0]},
-            "probe_tracking": {**base, **integral, "p_line": ledger["p_line"].alternatives[0]}}
+    return {"regulation": task("regulation", ledger.value("regulation"), line, with_nn=False),
+            "load": task("load", ledger.value("regulation"), line),
+            "following": task("following", ledger.value("following"), line),
+            "tracking": task("tracking", ledger.value("tracking"), integral)}
+
+
+def _joint_overrides(overrides: dict | None, i: int) -> dict | None:
+    """Joint i's overrides: a tuple value is one value per joint."""
+    if overrides is None:
+        return None
+    return {k: (v[i] if isinstance(v, tuple) else v) for k, v in overrides.items()}
 
 
 def run(scenario: str, controller: str, overrides: dict | None = None, ledger=LEDGER):
-    ctrls = [Recorder(c) for c in build_controllers(controller, JOINTS, ledger.value("period"),
-                                                    overrides=overrides)]
+    period = ledger.value("period")
+    if overrides and any(isinstance(v, tuple) for v in overrides.values()):
+        built = [build_controllers(controller, JOINTS, period, overrides=_joint_overrides(overrides, i))[i]
+                 for i in range(len(JOINTS))]
+    else:
+        built = build_controllers(controller, JOINTS, period, overrides=overrides)
+    ctrls = [Recorder(c) for c in built]
     log = run_closed_loop(load_scenario(scenario), ctrls)
     return log, ctrls
 
@@ -97,8 +121,9 @@ def _joint(r, n: int, period: float, factor: float) -> dict:
             "b_floor_hits": int(inner.b_floor_hits), "nonfinite": int(inner.nonfinite)}
 
 
-def vsc_metrics(log, recs, event_time=None, ledger=LEDGER) -> dict:
-    """The run's numbers (Definitions 5.1, 5.2 on the samples; chattering)."""
+def vsc_metrics(log, recs, event_time=None, ledger=LEDGER, windows=None) -> dict:
+    """The run's numbers (Definitions 5.1, 5.2 on the samples; chattering); ``windows``: name -> (start, end)
+    (s), the comparison's common windows, each with the RMS and max EE error inside it."""
     period = ledger.value("period")
     ee = ee_error(log.position, log.ref_position)
     n = len(log.t) - 1
@@ -112,6 +137,9 @@ def vsc_metrics(log, recs, event_time=None, ledger=LEDGER) -> dict:
         out["joints"] = joints
         reach = [j["reaching_time"] for j in joints]
         out["reached"] = None if any(x is None for x in reach) else max(reach)
+    if windows:
+        out["windows"] = {name: {"from": w[0], "to": w[1], "rms": rms_in(log.t, ee, w),
+                                 "max": float(ee[in_window(log.t, w)].max())} for name, w in windows.items()}
     if event_time is not None:
         ke = int(round(event_time / period))
         k0 = max(0, ke - int(round(ledger.value("before_event") / period)))

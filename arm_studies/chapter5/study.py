@@ -23,13 +23,15 @@ import numpy as np
 
 from arm_interfaces.yaml_io import load_json
 from arm_studies.common.check import check_fresh
+from arm_studies.common.windows import common_window
+from nn_controllers.vsc_bound import line_gain
 from nn_controllers.p_network import bundled_path
 
 from . import figures as F
 from .claims import CLAIMS, evaluate
 from .readings import ADAPTIVE_ROWS, LEDGER
 from .report import COMMAND, PROG, report
-from .runs import (after_reaching, chosen, disturbance_probe, identification_replay, rows, run,
+from .runs import (after_reaching, chosen, disturbance_probe, identification_replay, line_gains, rows, run,
                    schedule_end_probe, simple, simple_schedules, theorem_grid, vsc_metrics)
 
 
@@ -86,15 +88,14 @@ def _arm_tasks(out: Path, ledger) -> tuple[dict, dict]:
                 [tuple(ledger.value("following")), ADAPTIVE_ROWS])
 
     tr_runs = {k: run("vsc_tracking", "vsc", v, ledger) for k, v in task_rows["tracking"].items()}
-    tr = {k: vsc_metrics(*r, event_time=track_t, ledger=ledger) for k, r in tr_runs.items()}
-    for k, (log, _) in tr_runs.items():
-        tr[k]["after_reaching"] = after_reaching(log, tr[k]["reached"] or 0.0, ledger)
-    start = tr[all_nn]["reached"] or 0.0      # controllers without s: from the NN_a/NN_b run's reaching
     for c in ledger.value("comparison"):
-        log, recs = run("vsc_tracking", c, ledger=ledger)
-        tr_runs[c] = (log, recs)
-        tr[c] = vsc_metrics(log, recs, event_time=track_t, ledger=ledger)
-        tr[c]["after_reaching"] = after_reaching(log, start, ledger)
+        tr_runs[c] = run("vsc_tracking", c, ledger=ledger)
+    windows = tracking_windows(tr_runs, ledger)
+    tr = {k: vsc_metrics(*r, event_time=track_t, ledger=ledger, windows=windows) for k, r in tr_runs.items()}
+    start = tr[all_nn]["reached"] or 0.0      # controllers without s: from the NN_a/NN_b run's reaching
+    for k, (log, _) in tr_runs.items():
+        own = (tr[k]["reached"] or 0.0) if "reached" in tr[k] else start
+        tr[k]["after_reaching"] = after_reaching(log, own, ledger)
     runs["tracking"] = tr_runs
     F.fig_errors(tr_runs, out / "fig5_16_errors.png", "Fig. 5.16: end-effector error, tracking (load at 0.6 s)",
                  event=track_t, ledger=ledger)
@@ -118,24 +119,69 @@ def _networks(out: Path, ledger) -> tuple[dict, dict]:
     return identification, meta
 
 
+def tracking_windows(tr_runs: dict, ledger) -> dict:
+    """T1/T2's windows (the ``windows`` reading), each the common window of every row's own (s)."""
+    after, whole = ledger.value("windows")
+    event = ledger.value("tracking_event")
+    ends = {k: float(log.t[-1]) for k, (log, _) in tr_runs.items()}
+    return {after: common_window({k: (event, e) for k, e in ends.items()}),
+            whole: common_window({k: (0.0, e) for k, e in ends.items()})}
+
+
 def _probes(runs: dict, ledger) -> dict:
-    windows, task_rows = ledger.value("disturbance_windows"), rows(ledger)
+    windows = ledger.value("disturbance_windows")
     dist = []
     for name, r, key in (("regulation + load, adaptive", runs["load"]["adaptive"], "load"),
                          ("tracking, adaptive", runs["tracking"]["adaptive"], "tracking")):
         for t0, t1 in windows[key]:
             dist.append({"run": name, "window": f"[{t0:g}, {t1:g}) s",
                          "joints": disturbance_probe(r[1], t0, t1, ledger)})
-    pmax = {}
-    for name, scen, over, ev in (("regulation + load", "vsc_regulation_load", task_rows["probe_load"],
-                                  ledger.value("load_event")),
-                                 ("tracking", "vsc_tracking", task_rows["probe_tracking"],
-                                  ledger.value("tracking_event"))):
-        log, recs = run(scen, "vsc", over, ledger)
-        m = vsc_metrics(log, recs, event_time=ev, ledger=ledger)
-        m["after_reaching"] = after_reaching(log, m["reached"] or 0.0, ledger)
-        pmax[name] = m
-    return {"disturbance": dist, "p_line_max": pmax}
+    return {"disturbance": dist}
+
+
+def probe_gains(runs: dict, ledger) -> dict:
+    """The ``probe`` reading of p_line: per joint the 95th percentile of |v| the disturbance probe measures
+    after the event on the text reading's adaptive run of the same task, as a gain (vsc_bound.line_gain)."""
+    out = dict(ledger.value("p_line"))
+    lo, hi = ledger.value("p_small"), ledger.value("p_max")
+    for task, event, scen in (("load", ledger.value("load_event"), "vsc_regulation_load"),
+                              ("tracking", ledger.value("tracking_event"), "vsc_tracking")):
+        log, recs = runs[task]["adaptive"]
+        probe = disturbance_probe(recs, event, float(log.t[-1]), ledger)
+        out[task] = tuple(line_gain(j["p95_v"], lo, hi) for j in probe)
+    return out
+
+
+def _sensitivity_runs(tasks: dict, runs: dict, ledger) -> dict:
+    """L1, T1, T2 under each alternative reading of p_line (the adaptive rows rerun with it) and T1, T2 in each
+    common window: ``reading label -> {"p_line": gains, "load": metrics, "tracking": metrics, "verdicts"}``."""
+    after, whole = ledger.value("windows")
+    windows = tracking_windows(runs["tracking"], ledger)
+    out = {}
+    for alt in (ledger.value("p_line"),) + ledger["p_line"].alternatives:
+        if alt == "probe":
+            book, label = ledger.replaced(p_line=probe_gains(runs, ledger)), "p_line: probe"
+        elif isinstance(alt, dict):
+            book, label = ledger, "p_line: derived from (5.10)"
+        else:
+            book, label = ledger.replaced(p_line=alt), f"p_line = {alt:g}"
+        task_rows = rows(book)
+        load, tr = dict(tasks["load"]), dict(tasks["tracking"])
+        if book is not ledger:
+            for row in ADAPTIVE_ROWS:
+                load[row] = vsc_metrics(*run("vsc_regulation_load", "vsc", task_rows["load"][row], ledger),
+                                        event_time=ledger.value("load_event"), ledger=ledger)
+                tr[row] = vsc_metrics(*run("vsc_tracking", "vsc", task_rows["tracking"][row], ledger),
+                                      event_time=ledger.value("tracking_event"), ledger=ledger, windows=windows)
+        gains = {t: line_gains(t, book) for t in ("load", "tracking")}
+        for window in (after, whole):
+            verdicts = {"L1": evaluate("L1", load, ledger)["verdict"],
+                        "T1": evaluate("T1", tr, ledger, window=window)["verdict"],
+                        "T2": evaluate("T2", tr, ledger, window=window)["verdict"]}
+            numbers = {"load": {r: load[r]["max_ee_after_event"] for r in ADAPTIVE_ROWS},
+                       "tracking": {r: tr[r]["windows"][window] for r in ADAPTIVE_ROWS}}
+            out[f"{label}; {window}"] = {"p_line": gains, "verdicts": verdicts, "numbers": numbers}
+    return out
 
 
 def compute(out: Path, ledger=LEDGER) -> dict:
@@ -144,12 +190,13 @@ def compute(out: Path, ledger=LEDGER) -> dict:
     tasks, runs = _arm_tasks(out, ledger)
     identification, meta = _networks(out, ledger)
     probes = {**_probes(runs, ledger), "schedule_end": s["end_probe"]}
+    sensitivity = _sensitivity_runs(tasks, runs, ledger)
     res = {"command": COMMAND, "simple": {"settings": simple(ledger), "theorem_5_2": s["grid"],
                                           "schedules": {str(k): v for k, v in s["sim"].items()}},
            "chosen": s["chosen"], "identification": identification, **tasks,
            "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
                                          "specialized_lr", "curves")},
-           "probes": probes}
+           "probes": probes, "sensitivity": sensitivity, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
     measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
                 "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
                 "R4": tasks["regulation"], "L1": tasks["load"], "M1": tasks["following"],

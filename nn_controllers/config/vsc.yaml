@@ -3,6 +3,9 @@
 # fixed pair of Fig. 5.10), no boundary layer (as in the dissertation), the model-based a^p, b^p
 # with computed torque's 10 % inertia error; the adaptive schedule of Sec. 5.3.2 with
 # p_max = 20 and dt = 0.1 s (Fig. 5.5) and the share e = 80 % of the regulation runs.
+# p_line = 1 is the small positive gain (5.10) allows with an exact model and no disturbance; where
+# a load acts, (5.10) asks for more: the Chapter 5 study derives p_line per task and joint from the
+# model and the text's 5.4 kg load (nn_controllers/vsc_bound.py) and passes it as an override.
 joint_1_controller:
   ros__parameters:
     surface: line

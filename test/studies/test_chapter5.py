@@ -45,11 +45,15 @@ def test_committed_verdicts_are_the_claims_of_the_committed_numbers(committed):
     assert page.index("## Readings") < page.index("## Verdicts")
 
 
+def _win(rms, mx):
+    return {w: {"rms": rms, "max": mx, "from": 0.6, "to": 2.0} for w in LEDGER.value("windows")}
+
+
 def _tracking(rms, mx, fixed=(0.004, 0.009)):
     rows = {"p=8, lam=15": fixed[0], "p=22, lam=3": fixed[1]}
-    out = {k: {"after_reaching": {"rms": v, "max": v, "from": 0.1}} for k, v in rows.items()}
+    out = {k: {"windows": _win(v, v)} for k, v in rows.items()}
     for k in claims.ADAPTIVE_ROWS:
-        out[k] = {"after_reaching": {"rms": rms, "max": mx, "from": 0.1}}
+        out[k] = {"windows": _win(rms, mx)}
     return out
 
 
@@ -63,11 +67,15 @@ def test_the_order_of_1e_3_claim_is_a_stated_number():
     assert word("T2", _tracking(0.001, 0.003)) == "confirmed"
     assert word("T2", _tracking(0.005, 0.005)) == "not confirmed"
     tr = _tracking(0.005, 0.005)
-    tr["adaptive"] = {"after_reaching": {"rms": 0.001, "max": 0.002, "from": 0.1}}
+    tr["adaptive"] = {"windows": _win(0.001, 0.002)}
     assert word("T1", tr) == "partly confirmed" and word("T1", tr, rows=("adaptive",)) == "confirmed"
     # the threshold is the ledger's: a stricter reading turns the same numbers down
     assert claims.evaluate("T1", tr, LEDGER.replaced(order_of=1e-3), rows=("adaptive",))["verdict"] == \
         "not confirmed"
+    # one window for every row: the whole run judged apart from the window after the grasp
+    tr["adaptive"]["windows"]["whole run"] = {"rms": 0.02, "max": 0.04, "from": 0.0, "to": 2.0}
+    assert word("T1", tr, rows=("adaptive",)) == "confirmed"
+    assert word("T1", tr, rows=("adaptive",), window="whole run") == "not confirmed"
 
 
 def test_regulation_claims_on_constructed_numbers():
@@ -87,10 +95,32 @@ def test_every_vsc_run_takes_the_schedule_from_the_ledger():
     book = LEDGER.replaced(p_line=2.0, share=0.7, k_max=9)
     plan = runs.rows(book)
     overrides = [v for task in ("regulation", "load", "following", "tracking") for v in plan[task].values()]
-    assert overrides and all(o["p_line"] == 2.0 and o["share"] == 0.7 and o["max_lines"] == 9 for o in overrides)
-    assert plan["probe_tracking"]["p_line"] == LEDGER["p_line"].alternatives[0] == plan["probe_load"]["p_line"]
+    assert overrides and all(o["share"] == 0.7 and o["max_lines"] == 9 for o in overrides)
+    assert all(o["p_line"] == (2.0, 2.0, 2.0) for o in overrides if o.get("adaptive"))
     assert plan["tracking"]["adaptive"]["lam"] == LEDGER.value("lam1")
     assert set(plan["load"]) == set(LEDGER.value("regulation")) | set(claims.ADAPTIVE_ROWS)
+    # the text's reading: per task and joint from (5.10), held within [p_small, p_max]
+    plan = runs.rows()
+    assert plan["tracking"]["adaptive"]["p_line"] == LEDGER.value("p_line")["tracking"]
+    assert LEDGER["p_line"].kind == "derived" and "probe" in LEDGER["p_line"].alternatives
+    assert runs.line_gains("load", LEDGER.replaced(p_line=50.0, p_small=3.0)) == (20.0,) * 3
+    assert runs.line_gains("load", LEDGER.replaced(p_line=0.5, p_small=3.0)) == (3.0,) * 3
+    with pytest.raises(ValueError, match="measured by the study"):
+        runs.line_gains("load", LEDGER.replaced(p_line="probe"))
+
+
+def test_the_derived_line_gain_satisfies_5_10_where_the_load_acts():
+    """(5.10) on the arm: the derived gain of joints 2 and 3 exceeds the disturbance the law's model predicts
+    for the grasped load, and the p_line = 1 of the bundled vsc.yaml does not."""
+    from nn_controllers.vsc_bound import scenario_bound
+    from stanford_arm_sim.scenario import load_scenario
+
+    gains = LEDGER.value("p_line")
+    for task, scen in (("load", "vsc_regulation_load"), ("tracking", "vsc_tracking")):
+        bound = scenario_bound(load_scenario(scen), LEDGER.value("period"), 0.1)
+        assert all(g > b for g, b in zip(gains[task], bound))
+        assert bound[1] > 1.0 and bound[2] > 1.0
+        assert all(g - b <= 0.1 + 1e-9 for g, b in zip(gains[task], bound) if b >= LEDGER.value("p_small"))
 
 
 def test_simplified_system_figures_are_deterministic(tmp_path):
