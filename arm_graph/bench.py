@@ -404,7 +404,7 @@ def vsc_training_time(scale: float = 1.0) -> dict:
     t_id = time.perf_counter() - t0
     epochs = max(1, int(round(train_vsc.GENERAL_EPOCHS * scale)))
     passes = max(1, int(round(train_vsc.SPECIALIZED_PASSES * scale)))
-    _, _, timings = train_vsc.train(general_epochs=epochs, passes=passes)
+    _, _, timings, _ = train_vsc.train(general_epochs=epochs, passes=passes)
     return {"id_passes": id_passes, "id_s": t_id, "general_epochs": epochs, "passes": passes,
             "general_s": timings["general_s"], "total_s": timings["total_s"]}
 

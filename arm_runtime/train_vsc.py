@@ -5,6 +5,10 @@
     python -m arm_runtime.train_vsc            # writes nn_controllers/config/vsc_nn_p.json, vsc_nn_ab.json
     python -m arm_runtime.train_vsc --check    # regenerates in memory, compares byte for byte
 
+NN_p is also written as it stood after ``STAGES`` specialized passes (0: general learning
+only), beside the weight file as ``<name>_pass<k>.json``, for the Chapter 5 report's rows at
+several training stages (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained).
+
 NN_a and NN_b (:mod:`.vsc_identifiers`, Sec. 5.5.1) are trained first: the
 dynamical networks of Chapter 4 by series-parallel LMS on computed-torque data
 along the 4 s reference, ``ID_PASSES`` passes, step sizes ``ID_MU``.
@@ -67,6 +71,7 @@ GENERAL_EPOCHS = 8
 GENERAL_LR = 0.003
 SPECIALIZED_PASSES = 6
 SPECIALIZED_LR = 0.02
+STAGES = (0, 2)   # specialized passes after which NN_p is also written (0: general learning only)
 # The tasks of Sec. 5.5 with the load, under the adaptive schedule (the "after training" runs).
 TASKS = (("vsc_regulation_load", {"adaptive": True, "c": 0.6}),
          ("vsc_tracking", {"surface": "integral", "adaptive": True, "lam": 0.3}))
@@ -187,10 +192,12 @@ class _SpecializedVsc(Vsc):
         return w
 
 
-def train_specialized(nets, nn_error, passes: int, lr: float, seed: int):
+def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=()):
+    """The nets after ``passes`` passes, the learning curves, and ``{k: nets after k passes}`` for k in ``stages``."""
     trainers = {j: BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
     curves = {j: [] for j in nets}
-    for _ in range(passes):
+    kept = {0: dict(nets)} if 0 in stages else {}
+    for k in range(1, passes + 1):
         for name, values in TASKS:
             cfg = dataclasses.replace(VscConfig(), gain_source="law", p_max=P_MAX, **values)
             ctrls = [_SpecializedVsc(cfg, (i,), 3, PERIOD, trainers[j], nn_error[j]) for i, j in enumerate(JOINTS)]
@@ -198,7 +205,9 @@ def train_specialized(nets, nn_error, passes: int, lr: float, seed: int):
             for j, c in zip(JOINTS, ctrls):
                 e = np.array(c.errors)
                 curves[j].append(float(np.sqrt(np.mean(e * e))) if len(e) else 0.0)
-    return {j: t.net for j, t in trainers.items()}, curves
+        if k in stages:
+            kept[k] = {j: t.net for j, t in trainers.items()}
+    return {j: t.net for j, t in trainers.items()}, curves, kept
 
 
 def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES):
@@ -209,7 +218,8 @@ def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = 
     nets, general_curves = train_general(wide, seed, general_epochs)
     nn_error, error_curves = train_general(small, seed + 10, general_epochs)
     t_general = time.perf_counter() - t0
-    nets, specialized = train_specialized(nets, nn_error, passes, SPECIALIZED_LR, seed)
+    nets, specialized, stages = train_specialized(nets, nn_error, passes, SPECIALIZED_LR, seed,
+                                                  [k for k in STAGES if k < passes])
     meta = {"seed": seed, "sizes": list(SIZES), "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": GENERAL_LR,
             "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
             "specialized_lr": SPECIALIZED_LR, "tasks": [[n, v] for n, v in TASKS],
@@ -217,7 +227,12 @@ def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = 
             "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
                        "specialized_rms_e_o": specialized}}
     timings = {"general_s": t_general, "total_s": time.perf_counter() - t0}
-    return nets, meta, timings
+    return nets, meta, timings, stages
+
+
+def stage_path(out: Path, passes: int) -> Path:
+    """Where NN_p after ``passes`` specialized passes is written, beside the weight file ``out``."""
+    return out.with_name(f"{out.stem}_pass{passes}{out.suffix}")
 
 
 def main(argv=None) -> int:
@@ -234,7 +249,8 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
-    for option, path in (("--out", out), ("--out-ab", out_ab)):
+    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes]
+    for option, path in (("--out", out), ("--out-ab", out_ab), *stage_outs):
         problem = None if args.check else out_problem(path)
         if problem:
             print(f"train_vsc: error: {problem.replace('--out', option, 1)}", file=sys.stderr)
@@ -242,11 +258,16 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     id_nets, id_meta = train_identifiers(passes=args.id_passes)
     t_id = time.perf_counter() - t0
-    nets, meta, timings = train(general_epochs=args.epochs, passes=args.passes)
+    nets, meta, timings, stages = train(general_epochs=args.epochs, passes=args.passes)
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
         texts = {out: save_networks(Path(d) / "w.json", nets, meta), out_ab: ident.render(id_nets, id_meta)}
+        for k, kept in stages.items():
+            curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:k] for j, c in
+                                                                meta["curves"]["specialized_rms_e_o"].items()}}
+            texts[stage_path(out, k)] = save_networks(Path(d) / "w.json", kept, {**meta, "specialized_passes": k,
+                                                                                "curves": curves})
     if args.check:
         bad = 0
         for path, text in texts.items():
@@ -266,7 +287,9 @@ def main(argv=None) -> int:
         path.write_text(text)
     load_networks(out)
     ident.load_identifiers(out_ab)
-    print(f"wrote {out} and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
+    for k in stages:
+        load_networks(stage_path(out, k))
+    print(f"wrote {out}, {len(stages)} training stages of it and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
           f"total {timings['total_s']:.1f} s)")
     return 0
 

@@ -66,12 +66,12 @@ from arm_interfaces.diagnostics import VscDiagnostics
 
 from .base import ControlOutput, Controller
 from .params import param
-from .p_network import FastNet, fast_output, load_networks
+from .p_network import FastNet, fast_output, hard_limit, load_networks
 from .vsc_identifiers import JointIdentifier, load_identifiers
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
 SOURCES = ("model", "nn")
-GAIN_SOURCES = ("law", "nn")
+GAIN_SOURCES = ("law", "nn", "oracle")
 REACH, SLIDE, PUSH = 0, 1, 2
 
 
@@ -101,7 +101,9 @@ class VscConfig:
     nn_identifiers: str = param("", "NN_a/NN_b weight file (JSON); empty = the bundled "
                                 "nn_controllers/config/vsc_nn_ab.json", read_only=True)
     gain_source: str = param("law", "the switching term: law = p sgn(s) of (5.6) (fixed p, or the adaptive "
-                             "schedule's), nn = NN_p's output, hard-limited to [-p_max, p_max]", choices=GAIN_SOURCES)
+                             "schedule's), nn = NN_p's output, oracle = the output a perfect NN_p would give "
+                             "(r + p sgn(s) from its own inputs), both hard-limited to [-p_max, p_max]",
+                             choices=GAIN_SOURCES)
     nn_weights: str = param("", "NN_p weight file (JSON); empty = the bundled nn_controllers/config/vsc_nn_p.json",
                             read_only=True)
     inertia_error: float = param(0.1, "relative error of the model inertia matrix H^ = (1+e) H", -0.9, 10.0)
@@ -277,7 +279,16 @@ class Vsc(Controller):
 
     def switching_term(self, s: float, e1: float, e2: float, w_law: float) -> float:
         """The term that replaces ``p sgn(s)`` in (5.7): the law's, or NN_p's (Sec. 5.5.2), whose
-        desired rate of s is the law's ``-w_law``; a non-finite NN_p output falls back to the law's."""
+        desired rate of s is the law's ``-w_law``; a non-finite NN_p output falls back to the law's.
+
+        ``oracle``: NN_p's ideal output in closed form from its own inputs. With ``s' = -w + v`` the
+        residual ``r`` is v over the last sample, so ``w = r - y_d = r + w_law`` gives the desired rate
+        ``y_d = -p sgn(s)`` of (5.6) if v holds for one more sample: the inverse of ``w -> s'`` that NN_p
+        is trained to be, and the upper bound of what a perfect NN_p gives."""
+        if self.config.gain_source == "oracle":
+            _, r, _ = self.features(s)
+            w = r + w_law
+            return hard_limit(w, self.config.p_max) if math.isfinite(w) else w_law
         if self.net is None or self.config.gain_source != "nn":
             return w_law
         s_, r, slope = self.features(s)

@@ -103,6 +103,15 @@ def _following(fol, th):
         f"{k} {mm(fol[k]['after_reaching']['rms'])}" for k in fol)
 
 
+def _trained(stages, th):
+    """M1: along the stages (the fixed line without NN_p, then each NN_p stage), each error below the one
+    before it (RMS EE error over the whole run, one window for every row)."""
+    rms = {k: v["windows"]["whole run"]["rms"] for k, v in stages.items() if k not in th["oracle_row"]}
+    keys = list(rms)
+    oks = [rms[b] < rms[a] for a, b in zip(keys, keys[1:])]
+    return verdict(oks), "RMS EE error over the whole run: " + " -> ".join(f"{k} {mm(v)}" for k, v in rms.items())
+
+
 def _order(tr, th, rows=(ALL_NN_ROW, NN_P_ROW, "adaptive"), window=None):
     window = window or th["windows"][0]
     oks, parts = [], []
@@ -162,8 +171,13 @@ CLAIMS = (
            "Figures 5.12.a aJld 5.12.b respectively show the phase plane trajectories before and after the neural "
            "network training is completed for these cases, once again conclusively demonstrating the superior "
            "performance features of the present algorithm.", _load),
-    _claim("M1", "Model following (5.26): the adaptive law follows the sinusoidal reference models more closely "
-           "than the constant slope c = 2.2.", "In Fig. 5.14.a, b and care shown the corresponding phase-plane "
+    _claim("M1", "Model following (5.26) on the constant slope c = 2.2 (Figs. 5.13a-c): the controller improves "
+           "as NN_p is trained (RMS EE error falls from the law without NN_p through each training stage to the "
+           "bundled NN_p).", "Figures 5.13.a,b, and c show the performance of the controller as the training "
+           "process progresses.", _trained, ("oracle_row",)),
+    _claim("M2", "Model following (5.26): the adaptive law follows the sinusoidal reference models more closely "
+           "than the constant slope c = 2.2 (not the text's claim: the comparison the study made for M1 before).",
+           "In Fig. 5.14.a, b and care shown the corresponding phase-plane "
            "trajectories for a selected constant sliding slope of c = 2.2.", _following, ("following",)),
     _claim("T1", "Tracking (Fig. 5.16): the adaptive scheme's errors are of the order of 1e-3 m (stated here: RMS "
            "and max end-effector error below 10^-2.5 m = {order_mm:.2f} mm in the common window).",

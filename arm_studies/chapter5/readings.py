@@ -97,6 +97,13 @@ LEDGER = Ledger("chapter5", (
     assumed("nn_rows", {NN_P_ROW: {"gain_source": "nn"}, ALL_NN_ROW: {"gain_source": "nn", "source": "nn"}},
             what="the rows after NN training: NN_p gives p; NN_a, NN_b give a^p, b^p",
             shown=f"{NN_P_ROW}: gain_source = nn; {ALL_NN_ROW}: also source = nn"),
+    assumed("oracle_row", {"adaptive + NN_p oracle": {"gain_source": "oracle"}}, what="NN_p's upper bound: the "
+            "output a perfect NN_p gives, in closed form from its own inputs, w = r + p sgn(s) (the w that gives "
+            "s' = -p sgn(s) if the disturbance r of the last sample holds)", shown="adaptive + NN_p oracle: "
+            "gain_source = oracle"),
+    assumed("nn_stages", {"NN_p, general learning only": 0, "NN_p, 2 specialized passes": 2},
+            what="the earlier training stages of NN_p run beside the bundled one (6 passes), written by the "
+            "trainer as vsc_nn_p_pass<k>.json (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained)"),
     assumed("comparison", ("mrac1", "computed_torque"), what="the controllers of the tracking comparison row"),
     assumed("before_event", 0.3, what="the window before a grasp whose RMS error the probes report (s)"),
     assumed("disturbance_windows", {"load": ((1.0, 2.0), (2.0, 4.0)), "tracking": ((0.3, 0.6), (0.6, 2.0))},

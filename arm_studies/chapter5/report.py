@@ -2,8 +2,11 @@
 hand-written explanations of the claims that do not hold in ``why_it_differs.md`` beside it."""
 from __future__ import annotations
 
+import numpy as np
+
 from arm_studies.common.claims import verdict_cell
 from arm_studies.common.tables import markdown_table
+from arm_studies.common.windows import ORACLE, UpperBound, diagnosis, upper_bound_rows
 from arm_studies.common.templates import render
 
 from .claims import BY_ID, evaluate, mm
@@ -102,6 +105,75 @@ def _probe_table(pr: dict) -> str:
                             _slashed(r["joints"], lambda j: f"{j['median_p']:.1f}")] for r in pr["disturbance"]])
 
 
+def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
+    """NN_p at each training stage against its oracle (upper_bound_rows), the nets on the oracle's inputs, and
+    the numbers of the closing note."""
+    st = res["nn_p_stages"]
+    oracle = next(iter(ledger.value("oracle_row")))
+    fixed = next(iter(ledger.value("following")))
+    first = ledger.value("windows")[0]
+    cols = ["regulation + load: max EE after the grasp", f"tracking: RMS EE {first}", f"tracking: max EE {first}",
+            "model following, adaptive: RMS EE", f"model following, {fixed}: RMS EE"]
+
+    def values(row, fixed_row=None):
+        return {cols[0]: st["load"][row]["max_ee_after_event"], cols[1]: st["tracking"][row]["windows"][first]["rms"],
+                cols[2]: st["tracking"][row]["windows"][first]["max"],
+                cols[3]: st["following"][row]["windows"]["whole run"]["rms"],
+                cols[4]: st["following, fixed line"][fixed_row or row]["windows"]["whole run"]["rms"]}
+
+    stages = list(ledger.value("nn_stages")) + [NN_P_ROW]
+    bundled = "NN_p, bundled (6 specialized passes)"
+    head = [["before NN training (the law alone)", "no NN_p"] + [mm(v) for v in values("adaptive", fixed).values()]]
+    head += [[k, "learned"] + [mm(v) for v in values(k).values()] for k in stages[:-1]]
+    rows = head + upper_bound_rows(cols, {bundled: values(stages[-1])},
+                                   {bundled: [UpperBound(ORACLE, values(oracle), "w = r + p sgn(s)")]}, fmt=mm)
+    table = markdown_table(["run", "kind", *cols], rows)
+    against = st["against_oracle"]
+    prow = []
+    for task, per_stage in against.items():
+        for label, joints in per_stage.items():
+            prow.append([task, label, _slashed(joints, lambda j: f"{j['mean']:+.2f} ({j['oracle_mean']:+.2f})"),
+                         _slashed(joints, lambda j: f"{j['d_w_d_r']:+.2f}"),
+                         _slashed(joints, lambda j: f"{j['d_w_d_yd']:+.2f}"),
+                         _slashed(joints, lambda j: f"{j['rms_difference']:.2f}")])
+    probe = markdown_table(["task", "NN_p", "mean w (oracle's) 1/2/3", "d w / d r (oracle: +1)",
+                            "d w / d y_d (oracle: -1)", "RMS difference from the oracle's w"], prow)
+    diff = {label: sum(j["rms_difference"] for t in against.values() for j in t[label]) /
+            sum(len(t[label]) for t in against.values()) for label in stages}
+    closed = {label: values(label) for label in stages}
+    approaches = all(b < a for a, b in zip(list(diff.values()), list(diff.values())[1:]))
+    wrong = [(task, i + 1, j["mean"], j["oracle_mean"]) for task, t in against.items()
+             for i, j in enumerate(t[NN_P_ROW]) if j["mean"] * j["oracle_mean"] < 0]
+    ov = values(oracle)
+    best = [c for c in cols[:4] if all(ov[c] < closed[k][c] for k in stages) and ov[c] < values("adaptive", fixed)[c]]
+    d_r = {label: np.mean([j["d_w_d_r"] for t in against.values() for j in t[label]]) for label in stages}
+    joint1 = {label: [t[label][0]["d_w_d_r"] for t in against.values()] for label in stages}
+    # L1 and T1 on the NN_p row: the bundled net, and the oracle in its place (windows.diagnosis)
+    load = {**res["load"], NN_P_ROW: st["load"][NN_P_ROW]}
+    load_o = {**res["load"], NN_P_ROW: st["load"][oracle]}
+    tr_o = {**res["tracking"], NN_P_ROW: st["tracking"][oracle]}
+    l1 = [_nn_p_beats(m, ledger) for m in (load, load_o)]
+    t1 = [evaluate("T1", m, ledger, rows=(NN_P_ROW,))["verdict"] == "confirmed" for m in (res["tracking"], tr_o)]
+    note = {"approaches": approaches, "diff": diff, "closed": closed, "cols": cols, "oracle": ov,
+            "wrong_sign": wrong, "best": best, "d_r": d_r, "joint1": joint1, "names": NAMES,
+            "l1": diagnosis(*l1), "t1": diagnosis(*t1),
+            "j3": (against["load"][NN_P_ROW][2]["mean"], against["load"][NN_P_ROW][2]["oracle_mean"],
+                   against["tracking"][NN_P_ROW][2]["oracle_mean"]),
+            "autocorr": st["training_r_autocorrelation"]}
+    return table, probe, note
+
+
+NAMES = {"NN_p, general learning only": "general learning only", "NN_p, 2 specialized passes": "2 passes",
+         NN_P_ROW: "bundled"}
+
+
+def _nn_p_beats(load: dict, ledger) -> bool:
+    """L1's case for the NN_p row alone: closer after the grasp than the law before training and every fixed row."""
+    nn = load[NN_P_ROW]["max_ee_after_event"]
+    return nn < load["adaptive"]["max_ee_after_event"] and all(
+        nn < load[k]["max_ee_after_event"] for k in ledger.value("regulation"))
+
+
 def _least_excited(res) -> dict | None:
     """The numbers of a sentence if the joint with the least torque in the training record is the one NN_b
     gets worst (None otherwise)."""
@@ -118,6 +190,7 @@ def _least_excited(res) -> dict | None:
 def report(res: dict, figdir: str, ledger=LEDGER) -> str:
     verdicts, sensitivity = _verdicts(res, ledger)
     dist = _probe_table(res["probes"])
+    stage_table, stage_probe, stage_note = _stage_tables(res, ledger)
     failed = {c["id"] for c in res["claims"] if c["verdict"] != "confirmed"}
     dist_by = {r["run"] + r["window"]: r["joints"] for r in res["probes"]["disturbance"]}
     ranked = sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"])
@@ -135,7 +208,7 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
                   load=run_table(res["load"], ledger.value("band"), after_event=True),
                   following=run_table(res["following"], ledger.value("band"), after_reach=True),
                   tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
-                  ranked=ranked, identification=_identification(res["identification"]), dist=dist,
+                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, stage_table=stage_table, stage_probe=stage_probe, stage_note=stage_note,
                   after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
                   low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],
                   least_excited=_least_excited(res))

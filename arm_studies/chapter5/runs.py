@@ -15,7 +15,7 @@ from nn_controllers import sliding
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
-from .readings import LEDGER
+from .readings import LEDGER, NN_P_ROW
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time",
@@ -253,3 +253,81 @@ def identification_replay(ledger=LEDGER) -> dict:
                      "rms_error": float(np.sqrt(np.mean((meas - pred) ** 2))),
                      "mean_b_nn": float(b.mean()), "mean_b_model": float(inv_h[:-1, i].mean())}
     return out
+
+
+# -- NN_p against its oracle (training stages, the closed-form ideal output) --------------
+def stage_rows(task: str, ledger=LEDGER, base: str = "adaptive") -> dict:
+    """The NN_p rows of ``task`` at each training stage, then the bundled NN_p's and the oracle's:
+    ``label -> vsc overrides`` (those of the task's row ``base``: the adaptive schedule, or a fixed line)."""
+    from arm_runtime.train_vsc import stage_path
+    from nn_controllers.p_network import bundled_path
+
+    adaptive = rows(ledger)[task][base]
+    nn = ledger.value("nn_rows")[NN_P_ROW]
+    out = {label: {**adaptive, **nn, "nn_weights": str(stage_path(bundled_path(), k))}
+           for label, k in ledger.value("nn_stages").items()}
+    out[NN_P_ROW] = {**adaptive, **nn}
+    out.update({label: {**adaptive, **v} for label, v in ledger.value("oracle_row").items()})
+    return out
+
+
+class _FeatureVsc:
+    """Wraps a vsc: records NN_p's inputs (s, r, y_d, slope) and the switching term used, per sample."""
+
+    def __init__(self, inner):
+        self.inner, self.features = inner, []
+        original = inner.switching_term
+
+        def switching_term(s, e1, e2, w_law):
+            f = inner.features(s)
+            w = original(s, e1, e2, w_law)
+            self.features.append((f[0], f[1], -w_law, f[2], w))
+            return w
+
+        inner.switching_term = switching_term
+
+
+def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
+    """Each NN_p stage evaluated on the inputs the oracle run visits, per joint: its mean output against the
+    oracle's, the RMS difference, and its slope in the residual, d w / d r (the oracle's: 1) and in the desired
+    rate, d w / d y_d (the oracle's: -1), by central differences of +-0.5."""
+    from arm_runtime.train_vsc import stage_path
+    from nn_controllers.p_network import bundled_path, load_networks, nn_p_output
+
+    over = stage_rows(task, ledger)[next(iter(ledger.value("oracle_row")))]
+    log, recs = run(scenario, "vsc", over, ledger)
+    del log
+    wraps = [_FeatureVsc(r.inner) for r in recs]
+    run_closed_loop(load_scenario(scenario), recs)     # the same run again, its inputs recorded
+    p_max = ledger.value("p_max")
+    stages = {**{label: stage_path(bundled_path(), k) for label, k in ledger.value("nn_stages").items()},
+              NN_P_ROW: bundled_path()}
+    out = {}
+    for label, path in stages.items():
+        nets = load_networks(path)
+        per = []
+        for name, wrap in zip(JOINTS, wraps):
+            X = np.array(wrap.features)
+            net = nets[name]
+
+            def f(x):
+                return nn_p_output(net, x, p_max)
+
+            y = np.array([f(x[:4]) for x in X])
+            d_r = np.mean([f((x[0], x[1] + 0.5, x[2], x[3])) - f((x[0], x[1] - 0.5, x[2], x[3])) for x in X])
+            d_y = np.mean([f((x[0], x[1], x[2] + 0.5, x[3])) - f((x[0], x[1], x[2] - 0.5, x[3])) for x in X])
+            per.append({"mean": float(y.mean()), "oracle_mean": float(X[:, 4].mean()),
+                        "rms_difference": float(np.sqrt(np.mean((y - X[:, 4]) ** 2))),
+                        "oracle_rms": float(np.sqrt(np.mean(X[:, 4] ** 2))), "d_w_d_r": float(d_r),
+                        "d_w_d_yd": float(d_y)})
+        out[label] = per
+    return out
+
+
+def training_residual_autocorrelation() -> dict:
+    """Per joint, the lag-1 autocorrelation of NN_p's residual input r on its general-learning record (the
+    trainer's own data, :func:`arm_runtime.train_vsc.general_data`): how well r(k) predicts r(k+1)."""
+    from arm_runtime import train_vsc
+
+    data = train_vsc.general_data(train_vsc.P_MAX, train_vsc.SEED)
+    return {j: float(np.corrcoef(X[:-1, 1], X[1:, 1])[0, 1]) for j, (X, _) in data.items()}

@@ -31,8 +31,9 @@ from . import figures as F
 from .claims import CLAIMS, evaluate
 from .readings import ADAPTIVE_ROWS, LEDGER
 from .report import COMMAND, PROG, report
-from .runs import (after_reaching, chosen, disturbance_probe, identification_replay, line_gains, rows, run,
-                   schedule_end_probe, simple, simple_schedules, theorem_grid, vsc_metrics)
+from .runs import (after_reaching, chosen, disturbance_probe, identification_replay, line_gains, nn_p_against_oracle,
+                   rows, run, schedule_end_probe, simple, simple_schedules, stage_rows, theorem_grid,
+                   training_residual_autocorrelation, vsc_metrics)
 
 
 def _jsonable(obj):
@@ -184,6 +185,35 @@ def _sensitivity_runs(tasks: dict, runs: dict, ledger) -> dict:
     return out
 
 
+STAGE_TASKS = (("load", "vsc_regulation_load"), ("tracking", "vsc_tracking"), ("following", "vsc_model_following"))
+FIXED_FOLLOWING = "following, fixed line"    # M1: the constant slope c = 2.2 with NN_p at each stage
+
+
+def _nn_p_stages(runs: dict, ledger) -> dict:
+    """NN_p at each training stage and its oracle on the three tasks, with the model-based adaptive row (before
+    NN training) of each: ``task -> label -> metrics``; the tracking rows in its common windows, model following
+    over the whole run (one window for every row); and each stage against the oracle on the oracle's inputs."""
+    out = {}
+    for task, scen in STAGE_TASKS:
+        event = {"load": ledger.value("load_event"), "tracking": ledger.value("tracking_event")}.get(task)
+        stage_runs = {"adaptive": runs[task]["adaptive"]}
+        stage_runs.update({k: run(scen, "vsc", v, ledger) for k, v in stage_rows(task, ledger).items()})
+        ends = {k: float(log.t[-1]) for k, (log, _) in stage_runs.items()}
+        windows = (tracking_windows(stage_runs, ledger) if task == "tracking" else
+                   {"whole run": common_window({k: (0.0, e) for k, e in ends.items()})})
+        out[task] = {k: vsc_metrics(*r, event_time=event, ledger=ledger, windows=windows)
+                     for k, r in stage_runs.items()}
+    fixed = next(iter(ledger.value("following")))
+    fol = {fixed: runs["following"][fixed]}
+    fol.update({k: run("vsc_model_following", "vsc", v, ledger)
+                for k, v in stage_rows("following", ledger, base=fixed).items()})
+    whole = {"whole run": common_window({k: (0.0, float(log.t[-1])) for k, (log, _) in fol.items()})}
+    out[FIXED_FOLLOWING] = {k: vsc_metrics(*r, ledger=ledger, windows=whole) for k, r in fol.items()}
+    out["against_oracle"] = {task: nn_p_against_oracle(task, scen, ledger) for task, scen in STAGE_TASKS}
+    out["training_r_autocorrelation"] = training_residual_autocorrelation()
+    return out
+
+
 def compute(out: Path, ledger=LEDGER) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     s = _simplified(out, ledger)
@@ -191,15 +221,17 @@ def compute(out: Path, ledger=LEDGER) -> dict:
     identification, meta = _networks(out, ledger)
     probes = {**_probes(runs, ledger), "schedule_end": s["end_probe"]}
     sensitivity = _sensitivity_runs(tasks, runs, ledger)
+    stages = _nn_p_stages(runs, ledger)
     res = {"command": COMMAND, "simple": {"settings": simple(ledger), "theorem_5_2": s["grid"],
                                           "schedules": {str(k): v for k, v in s["sim"].items()}},
            "chosen": s["chosen"], "identification": identification, **tasks,
            "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
                                          "specialized_lr", "curves")},
-           "probes": probes, "sensitivity": sensitivity, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
+           "probes": probes, "sensitivity": sensitivity, "nn_p_stages": stages, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
     measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
                 "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
-                "R4": tasks["regulation"], "L1": tasks["load"], "M1": tasks["following"],
+                "R4": tasks["regulation"], "L1": tasks["load"], "M1": stages[FIXED_FOLLOWING],
+                "M2": tasks["following"],
                 "T1": tasks["tracking"], "T2": tasks["tracking"]}
     res["claims"] = [evaluate(c.id, measured[c.id], ledger) for c in CLAIMS]
     res = _jsonable(res)

@@ -41,3 +41,31 @@ def test_the_load_at_rest_is_its_weight_on_the_boom_and_the_prismatic_joint():
 @pytest.mark.parametrize("bound, want", [(0.0, 1.0), (5.7049, 5.8), (5.8, 5.9), (30.0, 20.0), (0.95, 1.0)])
 def test_the_line_gain_is_the_least_grid_value_strictly_above_the_bound(bound, want):
     assert line_gain(bound, 1.0, 20.0) == want
+
+
+def test_the_oracle_switching_term_is_the_residual_plus_the_law_and_is_hard_limited():
+    """gain_source oracle: w = r + p sgn(s) from NN_p's own inputs (Sec. 5.5.2's inverse of w -> s'), within
+    [-p_max, p_max]; a run with it on the grasped load keeps every output finite and within the limit."""
+    import math
+
+    from arm_runtime.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.dh import ARM_JOINTS
+
+    over = {"gain_source": "oracle", "adaptive": True, "c": 0.6, "p_line": 6.0}
+    ctrls = build_controllers("vsc", ARM_JOINTS, 0.01, overrides=over)
+    seen = []
+    for c in ctrls:
+        law = c.switching_term
+
+        def spy(s, e1, e2, w_law, c=c, law=law):
+            _, r, _ = c.features(s)
+            w = law(s, e1, e2, w_law)
+            seen.append((r + w_law, w))
+            return w
+
+        c.switching_term = spy
+    log = run_closed_loop(load_scenario("vsc_regulation_load"), ctrls)
+    assert log.status == "finished"
+    assert seen and all(math.isfinite(w) and abs(w) <= 20.0 for _, w in seen)
+    assert all(w == min(20.0, max(-20.0, want)) for want, w in seen)
+    assert any(abs(want) > 20.0 for want, _ in seen)          # the limiter acted at least once

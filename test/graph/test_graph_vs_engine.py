@@ -109,7 +109,7 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
             assert int(last["equilibrium_failures"]) == c.model.equilibrium_failures, j
 
 
-@pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n"])
+@pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n", "    gain_source: oracle\n"])
 def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path, extra):
     """The adaptive sliding-mode law (phase machine, planned lines, pushes; and with NN_a, NN_b, NN_p)
     on the graph and in process."""

@@ -32,9 +32,12 @@ def test_committed_verdicts_are_the_claims_of_the_committed_numbers(committed):
         m[key] = {k: m[key][k] for k in order[key]}
     m["tracking"] = {k: m["tracking"][k] for k in tuple(order["tracking"]) + LEDGER.value("comparison")}
     sim = {float(k): v for k, v in m["simple"]["schedules"].items()}
+    fixed = next(iter(LEDGER.value("following")))
+    stages = m["nn_p_stages"][study.FIXED_FOLLOWING]
+    stages = {k: stages[k] for k in (fixed, *runs.stage_rows("following", base=fixed))}
     measured = {"S1": sim, "S2": sim, "S3": m["simple"]["theorem_5_2"], "S4": m["probes"]["schedule_end"],
                 "R1": m["regulation"], "R2": m["regulation"], "R3": m["regulation"], "R4": m["regulation"],
-                "L1": m["load"], "M1": m["following"], "T1": m["tracking"], "T2": m["tracking"]}
+                "L1": m["load"], "M1": stages, "M2": m["following"], "T1": m["tracking"], "T2": m["tracking"]}
     again = [claims.evaluate(c.id, measured[c.id]) for c in claims.CLAIMS]
     assert again == m["claims"]
     page = REPORT.read_text()
@@ -76,6 +79,16 @@ def test_the_order_of_1e_3_claim_is_a_stated_number():
     tr["adaptive"]["windows"]["whole run"] = {"rms": 0.02, "max": 0.04, "from": 0.0, "to": 2.0}
     assert word("T1", tr, rows=("adaptive",)) == "confirmed"
     assert word("T1", tr, rows=("adaptive",), window="whole run") == "not confirmed"
+
+
+def test_m1_asks_the_error_to_fall_with_every_training_stage():
+    def stages(*rms):
+        labels = ("c=2.2, p=5", "general", "2 passes", "bundled", "adaptive + NN_p oracle")
+        return {k: {"windows": {"whole run": {"rms": v}}} for k, v in zip(labels, rms)}
+
+    assert claims.evaluate("M1", stages(0.03, 0.02, 0.01, 0.005, 0.5))["verdict"] == "confirmed"   # oracle left out
+    assert claims.evaluate("M1", stages(0.03, 0.04, 0.01, 0.005, 0.0))["verdict"] == "partly confirmed"
+    assert claims.evaluate("M1", stages(0.01, 0.02, 0.03, 0.04, 0.0))["verdict"] == "not confirmed"
 
 
 def test_regulation_claims_on_constructed_numbers():
