@@ -103,13 +103,62 @@ def _following(fol, th):
         f"{k} {mm(fol[k]['after_reaching']['rms'])}" for k in fol)
 
 
+def _stage_order(first: str, th) -> list[str]:
+    """The rows of a training-stage comparison in order: the law without NN_p, each stage, the bundled NN_p."""
+    return [first, *th["nn_stages"], NN_P_ROW]
+
+
 def _trained(stages, th):
     """M1: along the stages (the fixed line without NN_p, then each NN_p stage), each error below the one
     before it (RMS EE error over the whole run, one window for every row)."""
-    rms = {k: v["windows"]["whole run"]["rms"] for k, v in stages.items() if k not in th["oracle_row"]}
-    keys = list(rms)
+    keys = _stage_order(next(iter(th["following"])), th)
+    rms = {k: stages[k]["windows"]["whole run"]["rms"] for k in keys}
     oks = [rms[b] < rms[a] for a, b in zip(keys, keys[1:])]
     return verdict(oks), "RMS EE error over the whole run: " + " -> ".join(f"{k} {mm(v)}" for k, v in rms.items())
+
+
+def _phase_trained(stages, th):
+    """T3: on tracking, joint ``phase_joint``'s RMS distance from the origin of the phase plane after the grasp
+    falls with every training stage (the adaptive law without NN_p first)."""
+    window, j = th["windows"][0], th["phase_joint"] - 1
+    keys = _stage_order("adaptive", th)
+    d = {k: stages[k]["windows"][window]["phase_rms"][j] for k in keys}
+    oks = [d[b] < d[a] for a, b in zip(keys, keys[1:])]
+    return verdict(oks), f"joint {j + 1}, RMS |(e1, e2)| {window}: " + " -> ".join(f"{k} {v:.4f}" for k, v in d.items())
+
+
+def _networks_cut(stages, th):
+    """N1: with NN_p (bundled) against the adaptive law without it, on each task: the reaching time (the latest
+    joint's) is shorter, and on every joint that slides in both runs the chattering while sliding is smaller."""
+    oks, parts = [], []
+    for task in ("load", "tracking", "following"):
+        law, nn = stages[task]["adaptive"], stages[task][NN_P_ROW]
+        oks.append(nn["reached"] < law["reached"])
+        part = f"{task}: reaching {nn['reached']:.2f} s (law {law['reached']:.2f} s)"
+        for i, (a, b) in enumerate(zip(law["joints"], nn["joints"])):
+            if min(a["sliding_share"], b["sliding_share"]) >= th["slides"]:
+                oks.append(b["tv_u_sliding_per_s"] < a["tv_u_sliding_per_s"])
+                part += f", joint {i + 1} TV(u)/s sliding {b['tv_u_sliding_per_s']:.0f} (law {a['tv_u_sliding_per_s']:.0f})"
+            else:
+                part += (f", joint {i + 1} not compared (sliding {100 * b['sliding_share']:.0f} % with NN_p, "
+                         f"{100 * a['sliding_share']:.0f} % without)")
+        parts.append(part)
+    return verdict(oks), "; ".join(parts)
+
+
+def _exact(runs, th):
+    """E1: with no model error (inertia_error 0) and p = p_small, every joint reaches its line and slides for at
+    least e of the time after reaching, on regulation and model following."""
+    oks, parts = [], []
+    for task in ("regulation", "following"):
+        m = runs[task]
+        js = m["joints"]
+        oks += [j["reaching_time"] is not None and j["sliding_share"] >= th["share"] for j in js]
+        parts.append(f"{task}: reaching " + " / ".join("never" if j["reaching_time"] is None else
+                                                       f"{j['reaching_time']:.2f} s" for j in js) +
+                     ", sliding " + " / ".join(f"{100 * j['sliding_share']:.0f} %" for j in js) +
+                     f", final EE {mm(m['final_ee'])}")
+    return verdict(oks), "; ".join(parts)
 
 
 def _order(tr, th, rows=(ALL_NN_ROW, NN_P_ROW, "adaptive"), window=None):
@@ -174,7 +223,7 @@ CLAIMS = (
     _claim("M1", "Model following (5.26) on the constant slope c = 2.2 (Figs. 5.13a-c): the controller improves "
            "as NN_p is trained (RMS EE error falls from the law without NN_p through each training stage to the "
            "bundled NN_p).", "Figures 5.13.a,b, and c show the performance of the controller as the training "
-           "process progresses.", _trained, ("oracle_row",)),
+           "process progresses.", _trained, ("following", "nn_stages")),
     _claim("M2", "Model following (5.26): the adaptive law follows the sinusoidal reference models more closely "
            "than the constant slope c = 2.2 (not the text's claim: the comparison the study made for M1 before).",
            "In Fig. 5.14.a, b and care shown the corresponding phase-plane "
@@ -187,6 +236,20 @@ CLAIMS = (
            "common window).",
            "the three cases of Pi = 8 and ni = 15 (ni being the sliding manifold parameter), Pi = 22 and n i = 3, "
            "and both Pi and nj's adaptively varied", _tracking_best, ("tracking", "windows")),
+    _claim("T3", "Tracking (Fig. 5.17a-c): the phase plane improves as NN_p is trained (joint {phase_joint}'s RMS "
+           "distance from the origin after the grasp falls from the law without NN_p through each training stage).",
+           "Fig. 5.17.a, b and c show the performance on the phase-plane as the training progresses.",
+           _phase_trained, ("nn_stages", "windows", "phase_joint")),
+    _claim("N1", "The networks cut the reaching time and the chattering (adaptive law with NN_p against without, on "
+           "regulation with the load, tracking and model following; chattering as TV(u) per second while sliding, "
+           "on joints that slide at least {slides_pc:g} % of the time in both runs).",
+           "This, in turn, reduces both the reaching time to the sliding manifold and the amplitude of chattering.",
+           _networks_cut, ("slides",)),
+    _claim("E1", "With an exact model a small p is enough (p = p_small, no inertia error: every joint reaches its "
+           "line and slides at least e = 80 % of the time after reaching, on regulation and model following).",
+           "If the identification of af(·,·) and bf(·) functions is exact, any small positive control gain, Pi, "
+           "would be sufficient to steer the system trajectories into the sliding manifold, making the motion "
+           "stable.", _exact, ("share", "p_small")),
 )
 BY_ID = {c.id: c for c in CLAIMS}
 
@@ -196,7 +259,8 @@ def statement(claim: Claim, ledger=LEDGER) -> str:
     rho = ledger.value("rho_55")
     return claim.statement.format(rho_lo=rho[0], rho_hi=rho[-1], close=ledger.value("close"),
                                   k_max=ledger.value("k_max"), band_mm=ledger.value("band") * 1e3,
-                                  order_mm=ledger.value("order_of") * 1e3)
+                                  order_mm=ledger.value("order_of") * 1e3, phase_joint=ledger.value("phase_joint"),
+                                  slides_pc=100 * ledger.value("slides"))
 
 
 def evaluate(claim_id: str, measured, ledger=LEDGER, **rows) -> dict:

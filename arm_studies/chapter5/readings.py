@@ -104,6 +104,10 @@ LEDGER = Ledger("chapter5", (
     assumed("nn_stages", {"NN_p, general learning only": 0, "NN_p, 2 specialized passes": 2},
             what="the earlier training stages of NN_p run beside the bundled one (6 passes), written by the "
             "trainer as vsc_nn_p_pass<k>.json (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained)"),
+    assumed("phase_joint", 3, what="T3: the joint whose phase plane (e1, e2) Fig. 5.17 shows (Fig. 5.10's "
+            "\"e3,1 - e3,2 phase plane\")"),
+    assumed("slides", 0.5, what="N1: a joint's chattering is compared only where it slides (Definition 5.1) for at "
+            "least this share of the time after reaching, in both runs"),
     assumed("comparison", ("mrac1", "computed_torque"), what="the controllers of the tracking comparison row"),
     assumed("before_event", 0.3, what="the window before a grasp whose RMS error the probes report (s)"),
     assumed("disturbance_windows", {"load": ((1.0, 2.0), (2.0, 4.0)), "tracking": ((0.3, 0.6), (0.6, 2.0))},

@@ -104,15 +104,19 @@ def settle_time(t, ee, band):
     return None if above[-1] + 1 >= len(t) else float(t[above[-1] + 1])
 
 
-def _joint(r, n: int, period: float, factor: float) -> dict:
+def _joint(r, n: int, period: float, factor: float, u: np.ndarray) -> dict:
     s, p, w = r.series("s"), r.series("p"), r.series("w")
     k = sliding.reaching_sample(s)
     band = factor * np.maximum(p, np.abs(w)) * period
     on = sliding.sliding_samples(s, band)
     after = n - (k if k is not None else n)
     inner = r.inner
+    # chattering while sliding: |u(k+1) - u(k)| summed over the steps whose both ends slide, per second of them
+    both = on[:-1] & on[1:]
+    steps = np.abs(np.diff(u[:n]))[both[:n - 1]]
     return {"reaching_time": None if k is None else float(k * period),
             "sliding_share": float(on.sum() / after) if after else 0.0,
+            "tv_u_sliding_per_s": float(steps.sum() / (len(steps) * period)) if len(steps) else None,
             "s_sign_changes_per_s": sliding.sign_changes_per_second(s, period),
             "lines": int(inner.lines), "final_slope": float(inner.slope),
             "planned": None if inner.schedule is None else {
@@ -133,13 +137,18 @@ def vsc_metrics(log, recs, event_time=None, ledger=LEDGER, windows=None) -> dict
            "u_total_variation": [sliding.total_variation(log.command[:n, i]) for i in range(3)]}
     if recs and recs[0].rows and "slope" in recs[0].rows[0]:   # a vsc run (MRAC reports an s too)
         factor = ledger.value("sliding_band")
-        joints = [_joint(r, n, period, factor) for r in recs]
+        joints = [_joint(r, n, period, factor, log.command[:, i]) for i, r in enumerate(recs)]
         out["joints"] = joints
         reach = [j["reaching_time"] for j in joints]
         out["reached"] = None if any(x is None for x in reach) else max(reach)
     if windows:
         out["windows"] = {name: {"from": w[0], "to": w[1], "rms": rms_in(log.t, ee, w),
                                  "max": float(ee[in_window(log.t, w)].max())} for name, w in windows.items()}
+        if "joints" in out:       # the phase plane (e1, e2) per joint: RMS distance from the origin in the window
+            t = log.t[:n]
+            for name, w in windows.items():
+                out["windows"][name]["phase_rms"] = [
+                    rms_in(t, np.hypot(r.series("e1"), r.series("e2")), w) for r in recs]
     if event_time is not None:
         ke = int(round(event_time / period))
         k0 = max(0, ke - int(round(ledger.value("before_event") / period)))
@@ -331,3 +340,13 @@ def training_residual_autocorrelation() -> dict:
 
     data = train_vsc.general_data(train_vsc.P_MAX, train_vsc.SEED)
     return {j: float(np.corrcoef(X[:-1, 1], X[1:, 1])[0, 1]) for j, (X, _) in data.items()}
+
+
+def exact_rows(ledger=LEDGER) -> dict:
+    """The runs of "with an exact model a small p is enough": the fixed lines of regulation and model following
+    with p = p_small and no inertia error, ``task -> (scenario, overrides)``."""
+    small = {"p": ledger.value("p_small"), "inertia_error": 0.0}
+    reg = dict(ledger.value("regulation")[next(k for k, v in ledger.value("regulation").items()
+                                               if v["p"] == ledger.value("p_small"))])
+    fol = dict(next(iter(ledger.value("following").values())))
+    return {"regulation": ("vsc_regulation", {**reg, **small}), "following": ("vsc_model_following", {**fol, **small})}

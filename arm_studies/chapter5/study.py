@@ -31,7 +31,7 @@ from . import figures as F
 from .claims import CLAIMS, evaluate
 from .readings import ADAPTIVE_ROWS, LEDGER
 from .report import COMMAND, PROG, report
-from .runs import (after_reaching, chosen, disturbance_probe, identification_replay, line_gains, nn_p_against_oracle,
+from .runs import (after_reaching, chosen, exact_rows, disturbance_probe, identification_replay, line_gains, nn_p_against_oracle,
                    rows, run, schedule_end_probe, simple, simple_schedules, stage_rows, theorem_grid,
                    training_residual_autocorrelation, vsc_metrics)
 
@@ -222,16 +222,18 @@ def compute(out: Path, ledger=LEDGER) -> dict:
     probes = {**_probes(runs, ledger), "schedule_end": s["end_probe"]}
     sensitivity = _sensitivity_runs(tasks, runs, ledger)
     stages = _nn_p_stages(runs, ledger)
+    exact = {task: vsc_metrics(*run(scen, "vsc", over, ledger), ledger=ledger)
+             for task, (scen, over) in exact_rows(ledger).items()}
     res = {"command": COMMAND, "simple": {"settings": simple(ledger), "theorem_5_2": s["grid"],
                                           "schedules": {str(k): v for k, v in s["sim"].items()}},
            "chosen": s["chosen"], "identification": identification, **tasks,
            "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
                                          "specialized_lr", "curves")},
-           "probes": probes, "sensitivity": sensitivity, "nn_p_stages": stages, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
+           "probes": probes, "sensitivity": sensitivity, "nn_p_stages": stages, "exact": exact, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
     measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
                 "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
                 "R4": tasks["regulation"], "L1": tasks["load"], "M1": stages[FIXED_FOLLOWING],
-                "M2": tasks["following"],
+                "M2": tasks["following"], "T3": stages["tracking"], "N1": stages, "E1": exact,
                 "T1": tasks["tracking"], "T2": tasks["tracking"]}
     res["claims"] = [evaluate(c.id, measured[c.id], ledger) for c in CLAIMS]
     res = _jsonable(res)

@@ -37,7 +37,8 @@ def test_committed_verdicts_are_the_claims_of_the_committed_numbers(committed):
     stages = {k: stages[k] for k in (fixed, *runs.stage_rows("following", base=fixed))}
     measured = {"S1": sim, "S2": sim, "S3": m["simple"]["theorem_5_2"], "S4": m["probes"]["schedule_end"],
                 "R1": m["regulation"], "R2": m["regulation"], "R3": m["regulation"], "R4": m["regulation"],
-                "L1": m["load"], "M1": stages, "M2": m["following"], "T1": m["tracking"], "T2": m["tracking"]}
+                "L1": m["load"], "M1": stages, "M2": m["following"], "T1": m["tracking"], "T2": m["tracking"],
+                "T3": m["nn_p_stages"]["tracking"], "N1": m["nn_p_stages"], "E1": m["exact"]}
     again = [claims.evaluate(c.id, measured[c.id]) for c in claims.CLAIMS]
     assert again == m["claims"]
     page = REPORT.read_text()
@@ -83,12 +84,25 @@ def test_the_order_of_1e_3_claim_is_a_stated_number():
 
 def test_m1_asks_the_error_to_fall_with_every_training_stage():
     def stages(*rms):
-        labels = ("c=2.2, p=5", "general", "2 passes", "bundled", "adaptive + NN_p oracle")
+        labels = ("c=2.2, p=5", *LEDGER.value("nn_stages"), claims.NN_P_ROW, "adaptive + NN_p oracle")
         return {k: {"windows": {"whole run": {"rms": v}}} for k, v in zip(labels, rms)}
 
     assert claims.evaluate("M1", stages(0.03, 0.02, 0.01, 0.005, 0.5))["verdict"] == "confirmed"   # oracle left out
     assert claims.evaluate("M1", stages(0.03, 0.04, 0.01, 0.005, 0.0))["verdict"] == "partly confirmed"
     assert claims.evaluate("M1", stages(0.01, 0.02, 0.03, 0.04, 0.0))["verdict"] == "not confirmed"
+
+
+def test_n1_compares_chattering_only_on_joints_that_slide():
+    def row(reached, shares, tv):
+        return {"reached": reached, "joints": [{"sliding_share": a, "tv_u_sliding_per_s": b} for a, b in zip(shares, tv)]}
+
+    law = row(0.02, (0.9, 0.9, 0.9), (100.0, 100.0, 100.0))
+    nn = row(0.01, (0.9, 0.1, 0.9), (50.0, 1.0, 50.0))
+    stages = {t: {"adaptive": law, claims.NN_P_ROW: nn} for t in ("load", "tracking", "following")}
+    out = claims.evaluate("N1", stages)
+    assert out["verdict"] == "confirmed" and "joint 2 not compared (sliding 10 % with NN_p" in out["numbers"]
+    nn["joints"][2]["tv_u_sliding_per_s"] = 200.0
+    assert claims.evaluate("N1", stages)["verdict"] == "partly confirmed"
 
 
 def test_regulation_claims_on_constructed_numbers():
