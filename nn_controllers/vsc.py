@@ -42,14 +42,15 @@ number of sign changes of ``s`` (``s_sign_changes``) and the total variation of
 is there to reduce both.
 
 Adaptive slope (Sec. 5.3.2, ``adaptive: true``, on the line): reach the
-shallow line ``c`` with ``p_max``; once there (Definition 5.2: ``s`` changed
+shallow line ``c`` with ``p_max`` (``reach_gain: decrease``: from ``p_max``
+down towards ``p_line`` as ``|s|`` falls, the text's "progressively decreasing"); once there (Definition 5.2: ``s`` changed
 sign), plan ``k`` lines and ``dT`` from the distance to the origin
 (:func:`.sliding.choose_lines`, (5.18)-(5.20), share ``e = share``), slide for
 ``dT`` with ``p_line``, then push for ``push_time`` with ``p_max`` towards the
 origin under the old line's law and take the slope of the point reached,
 ``c_i = -e2/e1`` (5.19), as the next line (so the state is on it), and so on
 until the ``k``-th line, which is kept. On the integral surface the schedule
-steps ``lam`` with ``2 lam_i = c_i`` (``2 lam`` is the surface's ``e1``
+steps ``lam`` with ``2 lam_i = c_i`` (``lam_per_slope`` 0.5; ``2 lam`` is the surface's ``e1``
 coefficient), and the integral is restarted at each new value so that the
 state is on the new surface.
 """
@@ -89,6 +90,12 @@ class VscConfig:
     p_max: float = param(20.0, "largest gain, used to reach and to push to the next line (Fig. 5.5: 20)",
                          1e-3, 1e4)
     p_line: float = param(1.0, "adaptive: gain while sliding on a line", 0.0, 1e4)
+    reach_gain: str = param("hold", "adaptive: the gain while reaching the first line: hold = p_max throughout, "
+                            "decrease = from p_max down to p_line in proportion to |s|/|s(0)| (the text's "
+                            "\"progressively decreasing\")", choices=("hold", "decrease"))
+    lam_per_slope: float = param(0.5, "adaptive, integral surface: lam_i = this x c_i for the schedule's slope "
+                                 "c_i (0.5: 2 lam_i = c_i, the surface's e1 coefficient, so the state is on "
+                                 "the new surface)", 0.01, 10.0)
     share: float = param(0.8, "adaptive: least sliding-time share e of (5.18)", 0.01, 0.99)
     push_time: float = param(0.1, "adaptive: dt, the push between two lines (s) (Fig. 5.5: 0.1)", 1e-3, 10.0)
     epsilon: float = param(1e-3, "adaptive: radius of the target neighbourhood of the origin "
@@ -160,7 +167,7 @@ class Vsc(Controller):
         c = self.config
         self.integral = 0.0
         self.phase = REACH
-        self.slope = c.c if c.surface == "line" else 2.0 * c.lam
+        self.slope = c.c if c.surface == "line" else c.lam / c.lam_per_slope
         self.line = 1
         self.lines = 1
         self.schedule = None
@@ -173,6 +180,7 @@ class Vsc(Controller):
         self.b_floor_hits = 0
         self.nonfinite = 0
         self._reach_sign = 0.0
+        self._reach_s0 = None       # |s| when reaching began (reach_gain decrease)
         self._push_sign = 1.0
         self._prev = None           # (e1, e2, integral) of the last sample, for NN_p's residual
         if self.identifier is not None:
@@ -229,7 +237,7 @@ class Vsc(Controller):
         if cfg.surface == "line":
             eq = self.slope * e2 if cfg.adaptive else cfg.c * e2
         else:
-            lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
+            lam = cfg.lam_per_slope * self.slope if cfg.adaptive else cfg.lam
             eq = 2.0 * lam * e2 + lam * lam * e1
         u = (float(r.acceleration[j]) - a + eq + w) / b
         if bad or not math.isfinite(u):
@@ -258,7 +266,7 @@ class Vsc(Controller):
         if cfg.surface == "line":
             c = self.slope if cfg.adaptive else cfg.c
             return c * e1 + e2
-        lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
+        lam = cfg.lam_per_slope * self.slope if cfg.adaptive else cfg.lam
         return e2 + 2.0 * lam * e1 + lam * lam * (self.integral if integral is None else integral)
 
     def slope_now(self) -> float:
@@ -305,6 +313,10 @@ class Vsc(Controller):
             if self._reach_sign == 0.0:
                 self._reach_sign = 1.0 if s > 0 else (-1.0 if s < 0 else 0.0)
             if self._reach_sign != 0.0 and s * self._reach_sign > 0.0:
+                if cfg.reach_gain == "decrease":
+                    if self._reach_s0 is None:
+                        self._reach_s0 = abs(s)
+                    return cfg.p_line + (cfg.p_max - cfg.p_line) * min(1.0, abs(s) / self._reach_s0), None
                 return cfg.p_max, None
             # Definition 5.2: the manifold is reached; plan the lines (5.18)-(5.20).
             self.reached_at = t

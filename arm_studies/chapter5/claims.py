@@ -25,10 +25,10 @@ def mm(x) -> str:
 def _fig53(sim, th):
     oks, parts = [], []
     for rho in th["rho_53"]:
-        tot = [r["total"] for r in sim[rho]]
+        tot = [r["total"] for r in sim[rho] if r["k"] <= th["k_53"]]
         oks.append(all(b <= a + 1e-12 for a, b in zip(tot, tot[1:])))
         parts.append(f"rho0 = {rho:g}: T(1) = {tot[0]:.2f} s, least T = {min(tot):.2f} s at k = "
-                     f"{int(np.argmin(tot)) + 1}, T(50) = {tot[-1]:.2f} s")
+                     f"{int(np.argmin(tot)) + 1}, T({len(tot)}) = {tot[-1]:.2f} s")
     return verdict(oks), "; ".join(parts)
 
 
@@ -191,7 +191,7 @@ RULES: dict = {}
 CLAIMS = (
     _claim("S1", "Fig. 5.3: the larger k, the smaller the total time T = k dT + (k-1) dt.",
            "As it is seen from the graph, the larger the k gets, the smaller is the tot.al convergence time.",
-           _fig53, ("rho_53",)),
+           _fig53, ("rho_53", "k_53")),
     _claim("S2", "Fig. 5.5: although rho0 varies widely ({rho_lo:g} to {rho_hi:g}), the dT(k) curves stay "
            "very close as k grows (here: within a factor {close} at k = {k_max}).",
            "although the initial p's vary very largely, the curves stay very close to one other as k increases",

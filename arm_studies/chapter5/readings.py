@@ -38,8 +38,14 @@ LEDGER = Ledger("chapter5", (
     text("share", 0.8, "A parameter value for e of 80% was selected", what="e: the share of the time spent "
          "sliding that plans k and dT (5.18)-(5.20)"),
     assumed("epsilon", 1e-3, what="epsilon: the neighbourhood the schedule plans to reach"),
-    assumed("c_max", 20.0, what="the steepest slope a schedule may step up to"),
+    assumed("c_max", 20.0, alternatives=(10.0, 50.0), what="the steepest slope a schedule may step up to"),
     assumed("k_max", 50, what="the most lines a schedule may plan (also Figs. 5.3, 5.5 up to k = 50)"),
+    assumed("k_53", 50, alternatives=(10, 20), what="S1: the largest k of Fig. 5.3 over which \"the larger k, "
+            "the smaller T\" is judged"),
+    assumed("reach_gain", "hold", alternatives=("decrease",), what="the gain while reaching the first line: "
+            "p_max held (the text: \"update the control gain pj beginning with the allowable maximum value ... and "
+            "progressively decreasing this value until a sliding manifold with a small slope C = CI is reached\"; "
+            "decrease: from p_max to p_line in proportion to |s|/|s(0)|)"),
     derived("p_line", LINE_GAINS, "(5.10)", "p > |v|/g on every sample of the task's reference, v the disturbance "
             "of (5.8) and g the share of the switching term that reaches s', both from the law's model (the bare "
             "arm, H^ = 1.1 H) against the arm with and without the loads the task grasps (the text's 5.4 kg); "
@@ -51,8 +57,11 @@ LEDGER = Ledger("chapter5", (
     assumed("p_small", P_SMALL, what="the least p on a line, where (5.10) asks for less (the text: \"If the "
             "disturbances are absent and the identification is exact, a small positive Pi value would be "
             "sufficient\"; the value is the bundled vsc.yaml's p_line)"),
-    assumed("lam1", 0.3, what="lam1: the shallow first surface of the adaptive schedule on the integral "
-            "surface (5.11)"),
+    assumed("lam1", 0.3, alternatives=(0.6, 1.5), what="lam1: the shallow first surface of the adaptive "
+            "schedule on the integral surface (5.11); with 2 lam = c it is the text's c1 = 0.6"),
+    assumed("lam_per_slope", 0.5, alternatives=(1.0,), what="the integral surface's lam_i for the schedule's "
+            "slope c_i: 2 lam_i = c_i (the surface's e1 coefficient is the slope, and the state is on the new "
+            "surface); alternative lam_i = c_i"),
     text("rho_53", (0.1, 1.0, 10.0), "We conducted several simulation runs for Pl,O = 0.1, 1 and 10 and plotted "
          "the change of T with respect to k in Fig. 5.3.", what="rho0 of Fig. 5.3"),
     text("rho_54", (0.3, 1.0, 20.0), "for Pl,O = 0.3,1,20 and k = 2,10,18 and 50", what="rho0 of Fig. 5.4"),

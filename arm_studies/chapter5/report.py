@@ -76,11 +76,20 @@ def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
     return verdicts, table
 
 
-def _verdicts(res: dict, ledger) -> tuple[str, str]:
+def _verdicts(res: dict, ledger) -> tuple[str, str, str]:
+    """The verdict table (each claim's count over every reading it was judged under), the p_line and window
+    table, and the table of the readings judged one at a time."""
     sens, table = _sensitivity(res, ledger)
+    text = {c["id"]: c["verdict"] for c in res["claims"]}
+    for label, verdicts in res["one_at_a_time"].items():
+        for cid, word in verdicts.items():
+            sens.setdefault(cid, {"the text's reading": text[cid]})[label] = word
     rows = [[f"({c['id']}) {c['text']}", verdict_cell(BY_ID[c["id"]], c["verdict"], sens.get(c["id"])),
              c["numbers"]] for c in res["claims"]]
-    return markdown_table(["claim", "verdict", "numbers"], rows), table
+    one = markdown_table(["reading", "verdicts (the text's reading's in brackets)"],
+                         [[label, ", ".join(f"{cid} {word} ({text[cid]})" for cid, word in v.items())]
+                          for label, v in res["one_at_a_time"].items()])
+    return markdown_table(["claim", "verdict", "numbers"], rows), table, one
 
 
 def _simple_tables(res: dict, ledger) -> str:
@@ -188,7 +197,7 @@ def _least_excited(res) -> dict | None:
 
 
 def report(res: dict, figdir: str, ledger=LEDGER) -> str:
-    verdicts, sensitivity = _verdicts(res, ledger)
+    verdicts, sensitivity, one_at_a_time = _verdicts(res, ledger)
     dist = _probe_table(res["probes"])
     stage_table, stage_probe, stage_note = _stage_tables(res, ledger)
     failed = {c["id"] for c in res["claims"] if c["verdict"] != "confirmed"}
@@ -196,7 +205,8 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
     ranked = sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"])
     rp = res["identification"]["replay"]
     text = render(__file__, "report.md.j2", {"mm": mm}, res=res, figdir=figdir, command=COMMAND,
-                  ledger=ledger.markdown(), verdicts=verdicts, sensitivity=sensitivity, failed=failed,
+                  ledger=ledger.markdown(), verdicts=verdicts, sensitivity=sensitivity,
+                  one_at_a_time=one_at_a_time, failed=failed,
                   period=ledger.value("period"), c1=ledger.value("c1"), lam1=ledger.value("lam1"),
                   p_max=f"{ledger.value('p_max'):g}", share=f"{100 * ledger.value('share'):g}",
                   p_line=_gains(res["p_line"]), push_time=ledger.value("push_time"),

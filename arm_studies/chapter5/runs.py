@@ -18,8 +18,8 @@ from stanford_arm_sim.scenario import load_scenario
 from .readings import LEDGER, NN_P_ROW
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
-SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time",
-            "epsilon": "epsilon", "max_lines": "k_max", "c_max": "c_max"}   # vsc parameter -> reading
+SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time", "epsilon": "epsilon", "max_lines": "k_max",
+            "c_max": "c_max", "reach_gain": "reach_gain", "lam_per_slope": "lam_per_slope"}   # vsc parameter -> reading
 
 
 class Recorder:

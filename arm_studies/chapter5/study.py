@@ -185,6 +185,50 @@ def _sensitivity_runs(tasks: dict, runs: dict, ledger) -> dict:
     return out
 
 
+# The readings judged one at a time with each alternative, and the claims each can change.
+ONE_AT_A_TIME = {"k_53": ("S1",), "lam1": ("T1", "T2"), "lam_per_slope": ("T1", "T2"),
+                 "c_max": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"),
+                 "reach_gain": ("R1", "R2", "R3", "L1", "M2", "T1", "T2")}
+CLAIM_TASKS = {"R1": "regulation", "R2": "regulation", "R3": "regulation", "L1": "load", "M2": "following",
+               "T1": "tracking", "T2": "tracking"}
+
+
+def _rerun(task: str, book, ledger, windows) -> dict:
+    """The adaptive rows of ``task`` under the alternative ledger ``book``, measured as the study's own are."""
+    scen = {"regulation": "vsc_regulation", "load": "vsc_regulation_load", "following": "vsc_model_following",
+            "tracking": "vsc_tracking"}[task]
+    event = {"load": ledger.value("load_event"), "tracking": ledger.value("tracking_event")}.get(task)
+    out = {}
+    for row, over in rows(book)[task].items():
+        if row not in ADAPTIVE_ROWS:
+            continue
+        log, recs = run(scen, "vsc", over, ledger)
+        m = vsc_metrics(log, recs, event_time=event, ledger=ledger, windows=windows if task == "tracking" else None)
+        if task == "following":
+            m["after_reaching"] = after_reaching(log, m["reached"] or 0.0, ledger)
+        out[row] = m
+    return out
+
+
+def _one_at_a_time(s: dict, tasks: dict, runs: dict, ledger) -> dict:
+    """Each alternative of the ONE_AT_A_TIME readings alone: ``label -> {claim: verdict}`` for the claims it
+    can change (the runs those claims rest on rerun with it)."""
+    windows = tracking_windows(runs["tracking"], ledger)
+    out = {}
+    for name, claim_ids in ONE_AT_A_TIME.items():
+        for alt in ledger[name].alternatives:
+            book = ledger.replaced(**{name: alt})
+            label = f"{name} = {alt:g}" if isinstance(alt, (int, float)) else f"{name} = {alt}"
+            redone = {t: {**tasks[t], **_rerun(t, book, ledger, windows)}
+                      for t in sorted({CLAIM_TASKS[c] for c in claim_ids if c in CLAIM_TASKS})}
+            verdicts = {}
+            for cid in claim_ids:
+                measured = s["sim"] if cid == "S1" else redone[CLAIM_TASKS[cid]]
+                verdicts[cid] = evaluate(cid, measured, book)["verdict"]
+            out[label] = verdicts
+    return out
+
+
 STAGE_TASKS = (("load", "vsc_regulation_load"), ("tracking", "vsc_tracking"), ("following", "vsc_model_following"))
 FIXED_FOLLOWING = "following, fixed line"    # M1: the constant slope c = 2.2 with NN_p at each stage
 
@@ -221,6 +265,7 @@ def compute(out: Path, ledger=LEDGER) -> dict:
     identification, meta = _networks(out, ledger)
     probes = {**_probes(runs, ledger), "schedule_end": s["end_probe"]}
     sensitivity = _sensitivity_runs(tasks, runs, ledger)
+    one_at_a_time = _one_at_a_time(s, tasks, runs, ledger)
     stages = _nn_p_stages(runs, ledger)
     exact = {task: vsc_metrics(*run(scen, "vsc", over, ledger), ledger=ledger)
              for task, (scen, over) in exact_rows(ledger).items()}
@@ -229,7 +274,7 @@ def compute(out: Path, ledger=LEDGER) -> dict:
            "chosen": s["chosen"], "identification": identification, **tasks,
            "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
                                          "specialized_lr", "curves")},
-           "probes": probes, "sensitivity": sensitivity, "nn_p_stages": stages, "exact": exact, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
+           "probes": probes, "sensitivity": sensitivity, "one_at_a_time": one_at_a_time, "nn_p_stages": stages, "exact": exact, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
     measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
                 "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
                 "R4": tasks["regulation"], "L1": tasks["load"], "M1": stages[FIXED_FOLLOWING],

@@ -16,6 +16,8 @@ joint_1_controller:
     adaptive: false
     p_max: 20.0
     p_line: 1.0
+    reach_gain: hold
+    lam_per_slope: 0.5
     share: 0.8
     push_time: 0.1
     epsilon: 0.001
@@ -37,6 +39,8 @@ joint_2_controller:
     adaptive: false
     p_max: 20.0
     p_line: 1.0
+    reach_gain: hold
+    lam_per_slope: 0.5
     share: 0.8
     push_time: 0.1
     epsilon: 0.001
@@ -58,6 +62,8 @@ joint_3_controller:
     adaptive: false
     p_max: 20.0
     p_line: 1.0
+    reach_gain: hold
+    lam_per_slope: 0.5
     share: 0.8
     push_time: 0.1
     epsilon: 0.001

@@ -1,5 +1,5 @@
-"""The gain on the lines from (5.10) (nn_controllers.vsc_bound): the disturbance the law's model predicts on
-the reference, against closed forms."""
+"""Chapter 5 additions to vsc (issue 24): the gain on the lines from (5.10) (nn_controllers.vsc_bound) against
+closed forms, the oracle switching term, and the parameters of the readings the study varies."""
 from __future__ import annotations
 
 import numpy as np
@@ -69,3 +69,46 @@ def test_the_oracle_switching_term_is_the_residual_plus_the_law_and_is_hard_limi
     assert seen and all(math.isfinite(w) and abs(w) <= 20.0 for _, w in seen)
     assert all(w == min(20.0, max(-20.0, want)) for want, w in seen)
     assert any(abs(want) > 20.0 for want, _ in seen)          # the limiter acted at least once
+
+
+def _reach_gains(over):
+    from arm_runtime.engine import build_controllers
+    from nn_controllers.vsc import REACH
+    from stanford_arm_sim.dh import ARM_JOINTS
+
+    ctrls = build_controllers("vsc", ARM_JOINTS, 0.01, overrides=over)
+    scen = load_scenario("vsc_regulation")
+    from arm_runtime.engine import run_closed_loop
+
+    seen = {i: [] for i in range(3)}
+    for i, c in enumerate(ctrls):
+        step = c.step
+
+        def spy(obs, c=c, step=step, i=i):
+            out = step(obs)
+            seen[i].append((out.diagnostics.phase, out.diagnostics.p, out.diagnostics.slope))
+            return out
+
+        c.step = spy
+    run_closed_loop(scen, ctrls, steps=60)
+    return seen, REACH
+
+
+def test_reach_gain_decrease_falls_from_p_max_towards_p_line_while_reaching():
+    """The text's "progressively decreasing" gain while reaching (reach_gain decrease) against p_max held."""
+    over = {"adaptive": True, "c": 0.6, "p_line": 2.0, "reach_gain": "decrease"}
+    seen, reach = _reach_gains(over)
+    held, _ = _reach_gains({**over, "reach_gain": "hold"})
+    for i in range(3):
+        gains = [p for phase, p, _ in seen[i] if phase == reach]
+        assert gains[0] == 20.0 and all(2.0 <= p <= 20.0 for p in gains)
+        assert all(b <= a + 1e-12 for a, b in zip(gains, gains[1:]))
+        assert all(p == 20.0 for phase, p, _ in held[i] if phase == reach)
+    assert any(p < 20.0 for i in range(3) for phase, p, _ in seen[i] if phase == reach)
+
+
+def test_lam_per_slope_sets_the_first_slope_of_the_integral_schedule():
+    over = {"adaptive": True, "surface": "integral", "lam": 0.3}
+    half, _ = _reach_gains(over)
+    one, _ = _reach_gains({**over, "lam_per_slope": 1.0})
+    assert half[0][0][2] == 0.6 and one[0][0][2] == 0.3
