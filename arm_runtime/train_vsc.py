@@ -70,7 +70,11 @@ GENERAL_SURFACES = (("line", 0.6), ("line", 2.0), ("line", 5.0), ("line", 20.0),
 GENERAL_EPOCHS = 8
 GENERAL_LR = 0.003
 SPECIALIZED_PASSES = 6
-SPECIALIZED_LR = 0.02
+# On-line steps alternate two tasks, so one pass must not undo the other. Measured (largest EE error after the
+# grasp on regulation with the load, general learning alone 2.0 mm, the oracle 0.9 mm; after 2 / 6 passes):
+# mu = 0.02: 10.4 / 498 mm (the net follows the last task's disturbance); 0.003: 12.5 / 1.2 mm;
+# 0.002: 8.1 / 1.3 mm; 0.001: 1.4 / 1.4 mm.
+SPECIALIZED_LR = 0.001
 STAGES = (0, 2)   # specialized passes after which NN_p is also written (0: general learning only)
 # The tasks of Sec. 5.5 with the load, under the adaptive schedule (the "after training" runs).
 TASKS = (("vsc_regulation_load", {"adaptive": True, "c": 0.6}),

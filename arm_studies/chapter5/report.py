@@ -218,7 +218,8 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
                   load=run_table(res["load"], ledger.value("band"), after_event=True),
                   following=run_table(res["following"], ledger.value("band"), after_reach=True),
                   tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
-                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, ledger_phase_joint=ledger.value("phase_joint"), stage_table=stage_table, stage_probe=stage_probe, stage_note=stage_note,
+                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, ledger_phase_joint=ledger.value("phase_joint"),
+                  order_mm=f"{ledger.value('order_of') * 1e3:.3f}", stage_table=stage_table, stage_probe=stage_probe, stage_note=stage_note,
                   after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
                   low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],
                   least_excited=_least_excited(res))

@@ -66,6 +66,25 @@ def test_nn_gain_source_runs_finite_and_reports_the_switching_term():
     assert all(c.net is not None and abs(c.last_w) <= c.config.p_max for c in cs)
 
 
+def test_specialized_learning_does_not_undo_general_learning_on_its_own_tasks():
+    """Fig. 5.6's specialized learning is meant to improve NN_p: on the regulation task with the load that it
+    trains on, the bundled NN_p (6 passes) keeps the tool at least as close after the grasp as NN_p after
+    general learning only (with a gain on the lines that satisfies (5.10), as the Chapter 5 study runs it)."""
+    from arm_runtime.train_vsc import stage_path
+    from nn_controllers.p_network import bundled_path
+    from stanford_arm_sim.metrics import ee_error
+
+    def worst_after_grasp(weights):
+        over = {"gain_source": "nn", "adaptive": True, "c": 0.6, "nn_weights": str(weights)}
+        cs = [build_controllers("vsc", JOINTS, 0.01, overrides={**over, "p_line": p})[i]
+              for i, p in enumerate((1.0, 5.8, 1.5))]
+        log = run_closed_loop(load_scenario("vsc_regulation_load"), cs)
+        return float(ee_error(log.position, log.ref_position)[200:].max())
+
+    general, bundled = worst_after_grasp(stage_path(bundled_path(), 0)), worst_after_grasp(bundled_path())
+    assert bundled <= general, (bundled, general)
+
+
 def test_bad_weight_file_is_refused_clearly(tmp_path):
     bad = tmp_path / "w.json"
     bad.write_text('{"format": "something else"}')
