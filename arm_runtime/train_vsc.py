@@ -7,7 +7,10 @@
 
 NN_p is also written as it stood after ``STAGES`` specialized passes (0: general learning
 only), beside the weight file as ``<name>_pass<k>.json``, for the Chapter 5 report's rows at
-several training stages (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained).
+several training stages (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained), and
+trained again with NN_a/NN_b in the loop (a^p, b^p from the identifiers in every run) as
+``<name>_ab.json``, for the rows that use the identifiers: Sec. 5.5.2's NN_p exists "to overcome
+any possible uncertainties in the inverse dynamics method".
 
 NN_a and NN_b (:mod:`.vsc_identifiers`, Sec. 5.5.1) are trained first: the
 dynamical networks of Chapter 4 by series-parallel LMS on computed-torque data
@@ -131,14 +134,15 @@ def _with_load(scenario):
     return dataclasses.replace(scenario, events_spec=events)
 
 
-def general_data(amplitude: float, seed: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per joint ``(X, Y)``: inputs ``(s(k), r(k), y(k), slope)`` and targets ``w(k)``."""
+def general_data(amplitude: float, seed: int, model=None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per joint ``(X, Y)``: inputs ``(s(k), r(k), y(k), slope)`` and targets ``w(k)``; ``model``: vsc
+    overrides of where a^p, b^p come from (None: the model; ``source: nn`` with NN_a/NN_b)."""
     base = load_scenario("vsc_identification")
     rng = np.random.default_rng(seed)
     rows = {j: [] for j in JOINTS}
     for scenario in (base, _with_load(base)):
         for surface, slope in GENERAL_SURFACES:
-            values = {"surface": surface, "p": 5.0, "p_max": P_MAX}
+            values = {"surface": surface, "p": 5.0, "p_max": P_MAX, **(model or {})}
             values["c" if surface == "line" else "lam"] = slope if surface == "line" else slope / 2
             cfg = dataclasses.replace(VscConfig(), **values)
             ctrls = [_ExcitedVsc(cfg, (i,), 3, PERIOD, amplitude, rng) for i in range(3)]
@@ -196,14 +200,14 @@ class _SpecializedVsc(Vsc):
         return w
 
 
-def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=()):
+def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=(), model=None):
     """The nets after ``passes`` passes, the learning curves, and ``{k: nets after k passes}`` for k in ``stages``."""
     trainers = {j: BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
     curves = {j: [] for j in nets}
     kept = {0: dict(nets)} if 0 in stages else {}
     for k in range(1, passes + 1):
         for name, values in TASKS:
-            cfg = dataclasses.replace(VscConfig(), gain_source="law", p_max=P_MAX, **values)
+            cfg = dataclasses.replace(VscConfig(), gain_source="law", p_max=P_MAX, **values, **(model or {}))
             ctrls = [_SpecializedVsc(cfg, (i,), 3, PERIOD, trainers[j], nn_error[j]) for i, j in enumerate(JOINTS)]
             run_closed_loop(load_scenario(name), ctrls)
             for j, c in zip(JOINTS, ctrls):
@@ -214,24 +218,32 @@ def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=
     return {j: t.net for j, t in trainers.items()}, curves, kept
 
 
-def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES):
-    """The NN_p nets and the metadata (settings, learning curves) of one deterministic training."""
+def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES, model=None):
+    """The NN_p nets and the metadata (settings, learning curves) of one deterministic training; ``model``:
+    the vsc overrides of a^p, b^p in every training run (None: the model's; Sec. 5.5.2's NN_p for the
+    identifiers: ``{"source": "nn", "nn_identifiers": <file>}``)."""
     t0 = time.perf_counter()
-    wide = general_data(P_MAX, seed)
-    small = general_data(P_MAX / 10, seed + 100)
+    wide = general_data(P_MAX, seed, model)
+    small = general_data(P_MAX / 10, seed + 100, model)
     nets, general_curves = train_general(wide, seed, general_epochs)
     nn_error, error_curves = train_general(small, seed + 10, general_epochs)
     t_general = time.perf_counter() - t0
     nets, specialized, stages = train_specialized(nets, nn_error, passes, SPECIALIZED_LR, seed,
-                                                  [k for k in STAGES if k < passes])
+                                                  [k for k in STAGES if k < passes] if model is None else (), model)
     meta = {"seed": seed, "sizes": list(SIZES), "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": GENERAL_LR,
             "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
             "specialized_lr": SPECIALIZED_LR, "tasks": [[n, v] for n, v in TASKS],
+            "a_b": "model" if model is None else "NN_a/NN_b",
             "samples": {j: int(X.shape[0]) for j, (X, _) in wide.items()},
             "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
                        "specialized_rms_e_o": specialized}}
     timings = {"general_s": t_general, "total_s": time.perf_counter() - t0}
     return nets, meta, timings, stages
+
+
+def ab_path(out: Path) -> Path:
+    """Where NN_p trained with NN_a/NN_b in the loop is written, beside the weight file ``out``."""
+    return out.with_name(f"{out.stem}_ab{out.suffix}")
 
 
 def stage_path(out: Path, passes: int) -> Path:
@@ -253,7 +265,7 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
-    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes]
+    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out))]
     for option, path in (("--out", out), ("--out-ab", out_ab), *stage_outs):
         problem = None if args.check else out_problem(path)
         if problem:
@@ -267,6 +279,12 @@ def main(argv=None) -> int:
 
     with tempfile.TemporaryDirectory() as d:
         texts = {out: save_networks(Path(d) / "w.json", nets, meta), out_ab: ident.render(id_nets, id_meta)}
+        # NN_p for the rows that take a^p, b^p from NN_a/NN_b: trained with the fresh identifiers in the loop
+        ids = Path(d) / "ab.json"
+        ids.write_text(texts[out_ab])
+        ab_nets, ab_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes,
+                                       model={"source": "nn", "nn_identifiers": str(ids)})
+        texts[ab_path(out)] = save_networks(Path(d) / "w.json", ab_nets, ab_meta)
         for k, kept in stages.items():
             curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:k] for j, c in
                                                                 meta["curves"]["specialized_rms_e_o"].items()}}
@@ -293,6 +311,7 @@ def main(argv=None) -> int:
     ident.load_identifiers(out_ab)
     for k in stages:
         load_networks(stage_path(out, k))
+    load_networks(ab_path(out))
     print(f"wrote {out}, {len(stages)} training stages of it and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
           f"total {timings['total_s']:.1f} s)")
     return 0

@@ -106,6 +106,11 @@ LEDGER = Ledger("chapter5", (
     assumed("nn_rows", {NN_P_ROW: {"gain_source": "nn"}, ALL_NN_ROW: {"gain_source": "nn", "source": "nn"}},
             what="the rows after NN training: NN_p gives p; NN_a, NN_b give a^p, b^p",
             shown=f"{NN_P_ROW}: gain_source = nn; {ALL_NN_ROW}: also source = nn"),
+    text("ab_nn_p", "vsc_nn_p_ab.json", "For the cases where the approximation of these polynomials is not closely "
+         "performed by the neural nets N Nai and N Nbi, we propose to train a third neural net, N Npi, as was outlined "
+         "in Section 5.3.3 to overcome any possible uncertainties in the inverse dynamics method",
+         alternatives=("vsc_nn_p.json",), what="the NN_p of the rows with NN_a/NN_b: trained with the identifiers in "
+         "the loop (train_vsc); alternative: the NN_p trained with the model's a^p, b^p"),
     assumed("oracle_row", {"adaptive + NN_p oracle": {"gain_source": "oracle"}}, what="NN_p's upper bound: the "
             "output a perfect NN_p gives, in closed form from its own inputs, w = r + p sgn(s) (the w that gives "
             "s' = -p sgn(s) if the disturbance r of the last sample holds)", shown="adaptive + NN_p oracle: "

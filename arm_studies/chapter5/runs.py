@@ -57,6 +57,13 @@ def line_gains(task: str, ledger=LEDGER) -> tuple[float, ...]:
     return tuple(min(hi, max(lo, float(x))) for x in per)
 
 
+def bundled_weights(name: str):
+    """A weight file of nn_controllers/config by its name (the ledger names them, not machine paths)."""
+    from nn_controllers.p_network import bundled_path
+
+    return bundled_path().with_name(name)
+
+
 def rows(ledger=LEDGER) -> dict:
     """Each task's runs as data: ``task -> {row label: vsc overrides}`` (the schedule's from the ledger;
     ``p_line`` a gain per joint)."""
@@ -65,11 +72,13 @@ def rows(ledger=LEDGER) -> dict:
     integral = {"surface": "integral", "adaptive": True, "lam": ledger.value("lam1")}
     nn = ledger.value("nn_rows")
 
+    ab = {"nn_weights": str(bundled_weights(ledger.value("ab_nn_p")))}
+
     def task(name, fixed, adaptive, with_nn=True):
         adaptive = {**adaptive, "p_line": line_gains(name, ledger)}
         out = {**fixed, "adaptive": adaptive}
         if with_nn:
-            out.update({k: {**adaptive, **v} for k, v in nn.items()})
+            out.update({k: {**adaptive, **v, **(ab if v.get("source") == "nn" else {})} for k, v in nn.items()})
         return {k: {**base, **v} for k, v in out.items()}
 
     return {"regulation": task("regulation", ledger.value("regulation"), line, with_nn=False),

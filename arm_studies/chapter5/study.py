@@ -188,7 +188,7 @@ def _sensitivity_runs(tasks: dict, runs: dict, ledger) -> dict:
 # The readings judged one at a time with each alternative, and the claims each can change.
 ONE_AT_A_TIME = {"k_53": ("S1",), "lam1": ("T1", "T2"), "lam_per_slope": ("T1", "T2"),
                  "c_max": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"),
-                 "reach_gain": ("R1", "R2", "R3", "L1", "M2", "T1", "T2")}
+                 "reach_gain": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"), "ab_nn_p": ("L1", "M2", "T1", "T2")}
 CLAIM_TASKS = {"R1": "regulation", "R2": "regulation", "R3": "regulation", "L1": "load", "M2": "following",
                "T1": "tracking", "T2": "tracking"}
 
