@@ -76,6 +76,26 @@ def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
     return verdicts, table
 
 
+# The readings behind each claim's runs, beyond the thresholds the claim names (Claim.thresholds).
+_SCHEDULE = ("period", "c1", "p_max", "push_time", "share", "epsilon", "c_max", "k_max", "p_line", "p_small",
+             "reach_gain", "sliding_band")
+_RUNS = {"S1": ("c1", "push_time", "p_max", "epsilon", "c_max", "k_max"), "S2": ("c1", "push_time", "p_max", "epsilon"),
+         "S3": ("theorem_grid", "epsilon"), "S4": ("c1", "push_time", "p_max", "share", "c_max"),
+         "R1": _SCHEDULE + ("regulation",), "R2": _SCHEDULE, "R3": _SCHEDULE, "R4": ("regulation", "period"),
+         "L1": _SCHEDULE + ("regulation", "load_event", "nn_rows", "ab_nn_p"),
+         "M1": ("following", "nn_stages", "nn_rows", "period"), "M2": _SCHEDULE + ("nn_rows", "ab_nn_p"),
+         "T1": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p"),
+         "T2": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p", "comparison"),
+         "T3": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "oracle_row"),
+         "N1": _SCHEDULE + ("nn_rows", "load_event", "tracking_event"), "E1": ("regulation", "following", "period")}
+
+
+def rests_on(claim_id: str) -> list[str]:
+    """The ledger readings a claim's verdict rests on: its thresholds and the readings of its runs."""
+    out = list(BY_ID[claim_id].thresholds)
+    return out + [n for n in _RUNS.get(claim_id, ()) if n not in out]
+
+
 def _verdicts(res: dict, ledger) -> tuple[str, str, str]:
     """The verdict table (each claim's count over every reading it was judged under), the p_line and window
     table, and the table of the readings judged one at a time."""
@@ -85,11 +105,11 @@ def _verdicts(res: dict, ledger) -> tuple[str, str, str]:
         for cid, word in verdicts.items():
             sens.setdefault(cid, {"the text's reading": text[cid]})[label] = word
     rows = [[f"({c['id']}) {c['text']}", verdict_cell(BY_ID[c["id"]], c["verdict"], sens.get(c["id"])),
-             c["numbers"]] for c in res["claims"]]
+             c["numbers"], ", ".join(f"`{n}`" for n in rests_on(c["id"]))] for c in res["claims"]]
     one = markdown_table(["reading", "verdicts (the text's reading's in brackets)"],
                          [[label, ", ".join(f"{cid} {word} ({text[cid]})" for cid, word in v.items())]
                           for label, v in res["one_at_a_time"].items()])
-    return markdown_table(["claim", "verdict", "numbers"], rows), table, one
+    return markdown_table(["claim", "verdict", "numbers", "readings it rests on"], rows), table, one
 
 
 def _simple_tables(res: dict, ledger) -> str:

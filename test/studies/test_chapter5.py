@@ -174,3 +174,12 @@ def test_bad_out_is_one_line_and_exit_2(tmp_path, capsys):
     assert study.main(["--out", str(f)]) == 2
     err = capsys.readouterr().err
     assert "not a folder" in err and "Traceback" not in err
+
+
+def test_every_claim_names_the_readings_it_rests_on():
+    from arm_studies.chapter5.report import rests_on
+
+    for c in claims.CLAIMS:
+        names = rests_on(c.id)
+        assert names and all(n in LEDGER for n in names), c.id
+    assert "p_line" in rests_on("L1") and "k_53" in rests_on("S1") and "windows" in rests_on("T1")
