@@ -7,7 +7,7 @@ import numpy as np
 
 from arm_studies.common.claims import Claim
 
-from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, LEDGER, NN_P_ROW
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, BUNDLED_STAGE, LEDGER, NN_P_ROW
 
 VERDICTS = ("confirmed", "partly confirmed", "not confirmed")
 
@@ -105,7 +105,7 @@ def _following(fol, th):
 
 def _stage_order(first: str, th) -> list[str]:
     """The rows of a training-stage comparison in order: the law without NN_p, each stage, the bundled NN_p."""
-    return [first, *th["nn_stages"], NN_P_ROW]
+    return [first, *th["nn_stages"], BUNDLED_STAGE]
 
 
 def _trained(stages, th):
@@ -132,7 +132,7 @@ def _networks_cut(stages, th):
     joint's) is shorter, and on every joint that slides in both runs the chattering while sliding is smaller."""
     oks, parts = [], []
     for task in ("load", "tracking", "following"):
-        law, nn = stages[task]["adaptive"], stages[task][NN_P_ROW]
+        law, nn = stages[task]["adaptive"], stages[task][BUNDLED_STAGE]
         oks.append(nn["reached"] < law["reached"])
         part = f"{task}: reaching {nn['reached']:.2f} s (law {law['reached']:.2f} s)"
         for i, (a, b) in enumerate(zip(law["joints"], nn["joints"])):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from arm_studies.common.ledger import Ledger, assumed, derived, text
 
 NN_P_ROW, ALL_NN_ROW = "adaptive + NN_p", "adaptive, NN_a/NN_b + NN_p"
+BUNDLED_STAGE, ORACLE_ROW = "NN_p, bundled (6 specialized passes)", "NN_p oracle"   # rows of the NN_p stage tables
 ADAPTIVE_ROWS = ("adaptive", NN_P_ROW, ALL_NN_ROW)     # the rows of the adaptive schedule, before and after NN
 TASK_SCENARIOS = {"regulation": "vsc_regulation", "load": "vsc_regulation_load", "following": "vsc_model_following",
                   "tracking": "vsc_tracking"}
@@ -111,9 +112,9 @@ LEDGER = Ledger("chapter5", (
          "in Section 5.3.3 to overcome any possible uncertainties in the inverse dynamics method",
          alternatives=("vsc_nn_p.json",), what="the NN_p of the rows with NN_a/NN_b: trained with the identifiers in "
          "the loop (train_vsc); alternative: the NN_p trained with the model's a^p, b^p"),
-    assumed("oracle_row", {"adaptive + NN_p oracle": {"gain_source": "oracle"}}, what="NN_p's upper bound: the "
+    assumed("oracle_row", {ORACLE_ROW: {"gain_source": "oracle"}}, what="NN_p's upper bound: the "
             "output a perfect NN_p gives, in closed form from its own inputs, w = r + p sgn(s) (the w that gives "
-            "s' = -p sgn(s) if the disturbance r of the last sample holds)", shown="adaptive + NN_p oracle: "
+            "s' = -p sgn(s) if the disturbance r of the last sample holds)", shown=f"{ORACLE_ROW}: "
             "gain_source = oracle"),
     assumed("nn_stages", {"NN_p, general learning only": 0, "NN_p, 2 specialized passes": 2},
             what="the earlier training stages of NN_p run beside the bundled one (6 passes), written by the "

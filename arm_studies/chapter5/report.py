@@ -10,7 +10,7 @@ from arm_studies.common.windows import ORACLE, UpperBound, diagnosis, upper_boun
 from arm_studies.common.templates import render
 
 from .claims import BY_ID, evaluate, mm
-from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, LEDGER, NN_P_ROW
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, BUNDLED_STAGE, LEDGER, NN_P_ROW
 
 PROG = "python -m arm_studies.chapter5"
 COMMAND = f"{PROG} --out docs/chapter5 --report docs/chapter5_report.md"
@@ -150,8 +150,8 @@ def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
                 cols[3]: st["following"][row]["windows"]["whole run"]["rms"],
                 cols[4]: st["following, fixed line"][fixed_row or row]["windows"]["whole run"]["rms"]}
 
-    stages = list(ledger.value("nn_stages")) + [NN_P_ROW]
-    bundled = "NN_p, bundled (6 specialized passes)"
+    stages = list(ledger.value("nn_stages")) + [BUNDLED_STAGE]
+    bundled = BUNDLED_STAGE
     head = [["before NN training (the law alone)", "no NN_p"] + [mm(v) for v in values("adaptive", fixed).values()]]
     head += [[k, "learned"] + [mm(v) for v in values(k).values()] for k in stages[:-1]]
     rows = head + upper_bound_rows(cols, {bundled: values(stages[-1])},
@@ -172,13 +172,13 @@ def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
     closed = {label: values(label) for label in stages}
     approaches = all(b < a for a, b in zip(list(diff.values()), list(diff.values())[1:]))
     wrong = [(task, i + 1, j["mean"], j["oracle_mean"]) for task, t in against.items()
-             for i, j in enumerate(t[NN_P_ROW]) if j["mean"] * j["oracle_mean"] < 0]
+             for i, j in enumerate(t[BUNDLED_STAGE]) if j["mean"] * j["oracle_mean"] < 0]
     ov = values(oracle)
     best = [c for c in cols[:4] if all(ov[c] < closed[k][c] for k in stages) and ov[c] < values("adaptive", fixed)[c]]
     d_r = {label: np.mean([j["d_w_d_r"] for t in against.values() for j in t[label]]) for label in stages}
     joint1 = {label: [t[label][0]["d_w_d_r"] for t in against.values()] for label in stages}
     # L1 and T1 on the NN_p row: the bundled net, and the oracle in its place (windows.diagnosis)
-    load = {**res["load"], NN_P_ROW: st["load"][NN_P_ROW]}
+    load = {**res["load"], NN_P_ROW: st["load"][BUNDLED_STAGE]}
     load_o = {**res["load"], NN_P_ROW: st["load"][oracle]}
     tr_o = {**res["tracking"], NN_P_ROW: st["tracking"][oracle]}
     l1 = [_nn_p_beats(m, ledger) for m in (load, load_o)]
@@ -186,14 +186,14 @@ def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
     note = {"approaches": approaches, "diff": diff, "closed": closed, "cols": cols, "oracle": ov,
             "wrong_sign": wrong, "best": best, "d_r": d_r, "joint1": joint1, "names": NAMES,
             "l1": diagnosis(*l1), "t1": diagnosis(*t1),
-            "j3": (against["load"][NN_P_ROW][2]["mean"], against["load"][NN_P_ROW][2]["oracle_mean"],
-                   against["tracking"][NN_P_ROW][2]["oracle_mean"]),
+            "j3": (against["load"][BUNDLED_STAGE][2]["mean"], against["load"][BUNDLED_STAGE][2]["oracle_mean"],
+                   against["tracking"][BUNDLED_STAGE][2]["oracle_mean"]),
             "autocorr": st["training_r_autocorrelation"]}
     return table, probe, note
 
 
 NAMES = {"NN_p, general learning only": "general learning only", "NN_p, 2 specialized passes": "2 passes",
-         NN_P_ROW: "bundled"}
+         BUNDLED_STAGE: "bundled"}
 
 
 def _nn_p_beats(load: dict, ledger) -> bool:
@@ -238,7 +238,7 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
                   load=run_table(res["load"], ledger.value("band"), after_event=True),
                   following=run_table(res["following"], ledger.value("band"), after_reach=True),
                   tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
-                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, ledger_phase_joint=ledger.value("phase_joint"),
+                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, ledger_phase_joint=ledger.value("phase_joint"), oracle_label=next(iter(ledger.value("oracle_row"))),
                   order_mm=f"{ledger.value('order_of') * 1e3:.3f}", stage_table=stage_table, stage_probe=stage_probe, stage_note=stage_note,
                   after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
                   low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],

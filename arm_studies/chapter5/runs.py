@@ -15,7 +15,7 @@ from nn_controllers import sliding
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
-from .readings import LEDGER, NN_P_ROW
+from .readings import BUNDLED_STAGE, LEDGER, NN_P_ROW
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time", "epsilon": "epsilon", "max_lines": "k_max",
@@ -284,7 +284,7 @@ def stage_rows(task: str, ledger=LEDGER, base: str = "adaptive") -> dict:
     nn = ledger.value("nn_rows")[NN_P_ROW]
     out = {label: {**adaptive, **nn, "nn_weights": str(stage_path(bundled_path(), k))}
            for label, k in ledger.value("nn_stages").items()}
-    out[NN_P_ROW] = {**adaptive, **nn}
+    out[BUNDLED_STAGE] = {**adaptive, **nn}
     out.update({label: {**adaptive, **v} for label, v in ledger.value("oracle_row").items()})
     return out
 
@@ -313,13 +313,13 @@ def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
     from nn_controllers.p_network import bundled_path, load_networks, nn_p_output
 
     over = stage_rows(task, ledger)[next(iter(ledger.value("oracle_row")))]
-    log, recs = run(scenario, "vsc", over, ledger)
-    del log
-    wraps = [_FeatureVsc(r.inner) for r in recs]
-    run_closed_loop(load_scenario(scenario), recs)     # the same run again, its inputs recorded
+    ctrls = [build_controllers("vsc", JOINTS, ledger.value("period"), overrides=_joint_overrides(over, i))[i]
+             for i in range(len(JOINTS))]
+    wraps = [_FeatureVsc(c) for c in ctrls]
+    run_closed_loop(load_scenario(scenario), ctrls)
     p_max = ledger.value("p_max")
     stages = {**{label: stage_path(bundled_path(), k) for label, k in ledger.value("nn_stages").items()},
-              NN_P_ROW: bundled_path()}
+              BUNDLED_STAGE: bundled_path()}
     out = {}
     for label, path in stages.items():
         nets = load_networks(path)

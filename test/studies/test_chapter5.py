@@ -84,7 +84,7 @@ def test_the_order_of_1e_3_claim_is_a_stated_number():
 
 def test_m1_asks_the_error_to_fall_with_every_training_stage():
     def stages(*rms):
-        labels = ("c=2.2, p=5", *LEDGER.value("nn_stages"), claims.NN_P_ROW, "adaptive + NN_p oracle")
+        labels = ("c=2.2, p=5", *LEDGER.value("nn_stages"), claims.BUNDLED_STAGE, "NN_p oracle")
         return {k: {"windows": {"whole run": {"rms": v}}} for k, v in zip(labels, rms)}
 
     assert claims.evaluate("M1", stages(0.03, 0.02, 0.01, 0.005, 0.5))["verdict"] == "confirmed"   # oracle left out
@@ -98,7 +98,7 @@ def test_n1_compares_chattering_only_on_joints_that_slide():
 
     law = row(0.02, (0.9, 0.9, 0.9), (100.0, 100.0, 100.0))
     nn = row(0.01, (0.9, 0.1, 0.9), (50.0, 1.0, 50.0))
-    stages = {t: {"adaptive": law, claims.NN_P_ROW: nn} for t in ("load", "tracking", "following")}
+    stages = {t: {"adaptive": law, claims.BUNDLED_STAGE: nn} for t in ("load", "tracking", "following")}
     out = claims.evaluate("N1", stages)
     assert out["verdict"] == "confirmed" and "joint 2 not compared (sliding 10 % with NN_p" in out["numbers"]
     nn["joints"][2]["tv_u_sliding_per_s"] = 200.0
