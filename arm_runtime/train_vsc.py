@@ -57,10 +57,11 @@ from .engine import run_closed_loop
 from arm_interfaces.generated_file import out_problem
 from arm_networks.mlp import InputScaler, Mlp
 from arm_networks.training import BackpropTrainer, train_backprop
-from nn_controllers.p_network import bundled_path, load_networks, nn_p_output, save_networks
+from nn_controllers.p_network import (FEATURES, DynamicalNnP, bundled_path, hard_limit, load_networks, nn_p_output,
+                                      save_networks)
 from nn_controllers.vsc import Vsc, VscConfig
 from nn_controllers import vsc_identifiers as ident
-from arm_networks.dynamical import LmsConfig
+from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig, lms_step
 from arm_networks.identification import identify
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
@@ -174,6 +175,63 @@ def train_general(data, seed: int, epochs: int):
     return nets, curves
 
 
+DYN_HIDDEN = 8          # hidden nodes of the dynamical NN_p, as the MLP's
+DYN_MU = 0.01           # LMS (4.8)-(4.10), general learning, on outputs in units of p_max
+DYN_SPECIALIZED_MU = 0.001
+
+
+class _DynTrainer:
+    """On-line LMS (4.8)-(4.10) of a :class:`DynamicalNnP` at its own training equilibrium, with the
+    interface :class:`_SpecializedVsc` uses (``output``, ``step``)."""
+
+    def __init__(self, nnp: DynamicalNnP, mu: float):
+        self.nnp, self.lms, self.eq = nnp, LmsConfig(mu, mu, mu), nnp.net.equilibrium()
+
+    @property
+    def net(self):
+        return self.nnp
+
+    def output(self, x, p_max: float) -> float | None:
+        y = self.nnp.out_scale * self.nnp.net.output(self.nnp.inputs(x), self.eq)
+        return hard_limit(y, p_max) if np.isfinite(y) else None
+
+    def step(self, x, target) -> None:
+        lms_step(self.nnp.net, self.eq, self.nnp.inputs(x), float(target[0]) / self.nnp.out_scale, self.lms)
+
+
+def train_general_dynamical(data, seed: int, epochs: int, mu: float = DYN_MU):
+    """General learning of the dynamical NN_p on the same data as the MLP's: per joint a net of
+    ``DYN_HIDDEN`` nodes (bipolar sigmoid of gain 1, output c^T g(u*), W = 0 and small random B, c at the
+    start), on-line LMS over shuffled samples; the curve is the MSE (w units) after each epoch."""
+    nets, curves = {}, {}
+    for i, (j, (X, Y)) in enumerate(sorted(data.items())):
+        rng = np.random.default_rng(seed + i)
+        cfg = DynamicalConfig(X.shape[1] + 1, DYN_HIDDEN, gain=1.0, sigmoid="bipolar", output="sigmoid")
+        net = DynamicalNetwork(cfg, rng.uniform(-0.5, 0.5, DYN_HIDDEN), np.zeros((DYN_HIDDEN, DYN_HIDDEN)),
+                               rng.uniform(-0.5, 0.5, (DYN_HIDDEN, cfg.n_inputs)))
+        nnp = DynamicalNnP(net, InputScaler.fit(X, "std"), P_MAX)
+        trainer = _DynTrainer(nnp, mu)
+        Z, T = [nnp.inputs(x) for x in X.tolist()], (Y[:, 0] / P_MAX).tolist()
+
+        def mse():
+            eq = net.equilibrium()
+            return float(np.mean([(P_MAX * (t - net.output(z, eq))) ** 2 for z, t in zip(Z, T)]))
+
+        curve = [mse()]
+        for _ in range(epochs):
+            for k in rng.permutation(len(Z)).tolist():
+                lms_step(net, trainer.eq, Z[k], T[k], trainer.lms)
+            curve.append(mse())
+        nets[j], curves[j] = nnp, curve
+    return nets, curves
+
+
+def _output(trainer, x, p_max: float) -> float | None:
+    if isinstance(trainer, _DynTrainer):
+        return trainer.output(x, p_max)
+    return nn_p_output(trainer.net, x, p_max)
+
+
 class _SpecializedVsc(Vsc):
     """NN_p in the loop, learning on line from ``e_o`` mapped by NN_error (Fig. 5.6)."""
 
@@ -193,7 +251,7 @@ class _SpecializedVsc(Vsc):
             if hi is not None and lo is not None:
                 self.trainer.step(np.array(x), np.array([w + (hi - lo)]))
         x = (s_, r, -w_law, slope)
-        w = nn_p_output(self.trainer.net, x, self.config.p_max)
+        w = _output(self.trainer, x, self.config.p_max)
         if w is None:
             w = w_law
         self.pending = (x, w)
@@ -201,8 +259,10 @@ class _SpecializedVsc(Vsc):
 
 
 def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=(), model=None):
-    """The nets after ``passes`` passes, the learning curves, and ``{k: nets after k passes}`` for k in ``stages``."""
-    trainers = {j: BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
+    """The nets after ``passes`` passes, the learning curves, and ``{k: nets after k passes}`` for k in ``stages``
+    (MLPs by back-propagation, dynamical NN_p by LMS, both at step ``lr``)."""
+    trainers = {j: _DynTrainer(net, lr) if isinstance(net, DynamicalNnP) else
+                BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
     curves = {j: [] for j in nets}
     kept = {0: dict(nets)} if 0 in stages else {}
     for k in range(1, passes + 1):
@@ -218,27 +278,37 @@ def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=
     return {j: t.net for j, t in trainers.items()}, curves, kept
 
 
-def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES, model=None):
+def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES, model=None,
+          network: str = "mlp"):
     """The NN_p nets and the metadata (settings, learning curves) of one deterministic training; ``model``:
     the vsc overrides of a^p, b^p in every training run (None: the model's; Sec. 5.5.2's NN_p for the
     identifiers: ``{"source": "nn", "nn_identifiers": <file>}``)."""
     t0 = time.perf_counter()
     wide = general_data(P_MAX, seed, model)
     small = general_data(P_MAX / 10, seed + 100, model)
-    nets, general_curves = train_general(wide, seed, general_epochs)
+    dynamical = network == "dynamical"
+    nets, general_curves = (train_general_dynamical(wide, seed, general_epochs) if dynamical else
+                            train_general(wide, seed, general_epochs))
     nn_error, error_curves = train_general(small, seed + 10, general_epochs)
     t_general = time.perf_counter() - t0
-    nets, specialized, stages = train_specialized(nets, nn_error, passes, SPECIALIZED_LR, seed,
-                                                  [k for k in STAGES if k < passes] if model is None else (), model)
-    meta = {"seed": seed, "sizes": list(SIZES), "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": GENERAL_LR,
+    lr = DYN_SPECIALIZED_MU if dynamical else SPECIALIZED_LR
+    keep = [k for k in STAGES if k < passes] if model is None and not dynamical else ()
+    nets, specialized, stages = train_specialized(nets, nn_error, passes, lr, seed, keep, model)
+    meta = {"seed": seed, "network": network, "sizes": list(SIZES) if not dynamical else [len(FEATURES) + 1, DYN_HIDDEN, 1],
+            "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": DYN_MU if dynamical else GENERAL_LR,
             "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
-            "specialized_lr": SPECIALIZED_LR, "tasks": [[n, v] for n, v in TASKS],
+            "specialized_lr": lr, "tasks": [[n, v] for n, v in TASKS],
             "a_b": "model" if model is None else "NN_a/NN_b",
             "samples": {j: int(X.shape[0]) for j, (X, _) in wide.items()},
             "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
                        "specialized_rms_e_o": specialized}}
     timings = {"general_s": t_general, "total_s": time.perf_counter() - t0}
     return nets, meta, timings, stages
+
+
+def dyn_path(out: Path) -> Path:
+    """Where the dynamical NN_p (Chapter 4's network, the text's) is written, beside the weight file ``out``."""
+    return out.with_name(f"{out.stem}_dyn{out.suffix}")
 
 
 def ab_path(out: Path) -> Path:
@@ -265,7 +335,7 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
-    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out))]
+    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out)), ("--out", dyn_path(out))]
     for option, path in (("--out", out), ("--out-ab", out_ab), *stage_outs):
         problem = None if args.check else out_problem(path)
         if problem:
@@ -285,6 +355,8 @@ def main(argv=None) -> int:
         ab_nets, ab_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes,
                                        model={"source": "nn", "nn_identifiers": str(ids)})
         texts[ab_path(out)] = save_networks(Path(d) / "w.json", ab_nets, ab_meta)
+        dyn_nets, dyn_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical")
+        texts[dyn_path(out)] = save_networks(Path(d) / "w.json", dyn_nets, dyn_meta)
         for k, kept in stages.items():
             curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:k] for j, c in
                                                                 meta["curves"]["specialized_rms_e_o"].items()}}
@@ -312,6 +384,7 @@ def main(argv=None) -> int:
     for k in stages:
         load_networks(stage_path(out, k))
     load_networks(ab_path(out))
+    load_networks(dyn_path(out))
     print(f"wrote {out}, {len(stages)} training stages of it and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
           f"total {timings['total_s']:.1f} s)")
     return 0

@@ -19,10 +19,12 @@ Inputs (:data:`FEATURES`), per joint at sample k:
 * the slope ``c`` (or ``2 lambda``) of the current surface.
 
 NN_p is the inverse of the "plant" ``w -> s'``: given the state and the
-desired rate it gives the w that produces it. It is a static MLP
-(:mod:`.networks.mlp`, the Chapter 3 network; the Chapter 4 dynamical network
-was not yet available to build on, see docs/decisions.md), trained by
-:mod:`.train_vsc` with the general-then-specialized scheme of Fig. 5.6.
+desired rate it gives the w that produces it. Two networks, trained by
+:mod:`arm_runtime.train_vsc` with the general-then-specialized scheme of Fig. 5.6:
+a static MLP (:mod:`arm_networks.mlp`, the Chapter 3 network; the bundled
+``vsc_nn_p.json``) and the dynamical network of Chapter 4 that the text
+specifies (:class:`DynamicalNnP`, ``vsc_nn_p_dyn.json``). A weight file's
+networks say which they are.
 
 A finite input always gives an output in ``[-p_max, p_max]``: the MLP clips
 its scaled inputs (any finite input gives a finite output) and the hard
@@ -39,10 +41,12 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_networks.mlp import INPUT_CLIP, Mlp
+from arm_networks.dynamical import DynamicalNetwork
+from arm_networks.mlp import INPUT_CLIP, InputScaler, Mlp
 from arm_interfaces.yaml_io import load_json
 
 FEATURES = ("s", "residual", "desired_rate", "slope")
+INPUT_CLIP_DYN = 5.0     # standardized inputs beyond 5 sigma (the pushes, the grasp) saturate the dynamical net's input
 FORMAT = "nn_arm_control.vsc_nn_p"
 BUNDLED_FILE = "vsc_nn_p.json"
 
@@ -92,6 +96,46 @@ class FastNet:
         return h[0]
 
 
+class DynamicalNnP:
+    """NN_p as the dynamical network of Chapter 4 (Sec. 4.2, (4.2)-(4.5); the text: "a multilayer dynamical
+    neural network is used to generate the required control signals"): the features standardized by
+    ``scaler`` and clipped to [-INPUT_CLIP_DYN, INPUT_CLIP_DYN], a constant 1 appended (the network has no
+    biases), and the output ``y = c^T g(u*)`` times ``out_scale``. The hidden state relaxes from the
+    previous sample's equilibrium (:class:`arm_networks.dynamical.Equilibrium`), so the net has state:
+    :meth:`reset` at the start of every run."""
+
+    kind = "dynamical"
+
+    def __init__(self, net: DynamicalNetwork, scaler: InputScaler, out_scale: float):
+        if net.config.n_inputs != len(FEATURES) + 1:
+            raise ValueError(f"a dynamical NN_p has {len(FEATURES)} features and a constant input")
+        self.net, self.scaler, self.out_scale = net, scaler, float(out_scale)
+        self.offset = [float(x) for x in scaler.offset]
+        self.scale = [float(x) for x in scaler.scale]
+        self.reset()
+
+    def reset(self) -> None:
+        self.eq = self.net.equilibrium()
+
+    def inputs(self, x) -> list[float]:
+        z = []
+        for xi, o, sc in zip(x, self.offset, self.scale):
+            v = (xi - o) / sc
+            z.append(INPUT_CLIP_DYN if v > INPUT_CLIP_DYN else (-INPUT_CLIP_DYN if v < -INPUT_CLIP_DYN else v))
+        return z + [1.0]
+
+    def __call__(self, x) -> float:
+        return self.out_scale * self.net.output(self.inputs(x), self.eq)
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "net": self.net.to_dict(), "scaler": self.scaler.to_dict(),
+                "out_scale": self.out_scale}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DynamicalNnP":
+        return cls(DynamicalNetwork.from_dict(d["net"]), InputScaler.from_dict(d["scaler"]), d["out_scale"])
+
+
 def fast_output(net: FastNet, x, p_max: float) -> float | None:
     """:func:`nn_p_output` on a :class:`FastNet`."""
     try:
@@ -107,7 +151,7 @@ def bundled_path() -> Path:
     return Path(str(resources.files("nn_controllers").joinpath("config", BUNDLED_FILE)))
 
 
-def save_networks(path, nets: dict[str, Mlp], meta: dict) -> str:
+def save_networks(path, nets: dict, meta: dict) -> str:
     """Write the per-joint NN_p nets (and how they were made) as JSON; returns the text written."""
     doc = {"format": FORMAT, "version": 1, "features": list(FEATURES), "meta": meta,
            "networks": {name: net.to_dict() for name, net in sorted(nets.items())}}
@@ -116,7 +160,7 @@ def save_networks(path, nets: dict[str, Mlp], meta: dict) -> str:
     return text
 
 
-def load_networks(path=None) -> dict[str, Mlp]:
+def load_networks(path=None) -> dict[str, "Mlp | DynamicalNnP"]:
     """The per-joint NN_p nets of ``path`` (default: the bundled file); ValueError if unreadable."""
     p = bundled_path() if path in (None, "") else Path(path)
     try:
@@ -125,4 +169,5 @@ def load_networks(path=None) -> dict[str, Mlp]:
         raise ValueError(f"cannot read NN_p weights {p}: {exc}") from None
     if doc.get("format") != FORMAT or doc.get("features") != list(FEATURES):
         raise ValueError(f"{p} is not an NN_p weight file of this version (format {FORMAT}, features {FEATURES})")
-    return {name: Mlp.from_dict(d) for name, d in doc["networks"].items()}
+    return {name: DynamicalNnP.from_dict(d) if d.get("kind") == DynamicalNnP.kind else Mlp.from_dict(d)
+            for name, d in doc["networks"].items()}

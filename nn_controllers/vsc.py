@@ -67,7 +67,7 @@ from arm_interfaces.diagnostics import VscDiagnostics
 
 from .base import ControlOutput, Controller
 from .params import param
-from .p_network import FastNet, fast_output, hard_limit, load_networks
+from .p_network import DynamicalNnP, FastNet, fast_output, hard_limit, load_networks
 from .vsc_identifiers import JointIdentifier, load_identifiers
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
@@ -142,7 +142,7 @@ class Vsc(Controller):
             if name not in nets:
                 raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
             self.net = nets[name]
-            self._fast = FastNet(self.net)
+            self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net)
         self.identifier = None
         if config.source == "nn":
             ids = load_identifiers(config.nn_identifiers)
@@ -183,6 +183,8 @@ class Vsc(Controller):
         self._reach_s0 = None       # |s| when reaching began (reach_gain decrease)
         self._push_sign = 1.0
         self._prev = None           # (e1, e2, integral) of the last sample, for NN_p's residual
+        if isinstance(self.net, DynamicalNnP):
+            self.net.reset()         # the hidden state relaxes from rest again
         if self.identifier is not None:
             j = self._j
             self.identifier.reset(float(obs.position[j]), float(obs.velocity[j]))

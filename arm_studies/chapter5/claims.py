@@ -128,11 +128,12 @@ def _phase_trained(stages, th):
 
 
 def _networks_cut(stages, th):
-    """N1: with NN_p (bundled) against the adaptive law without it, on each task: the reaching time (the latest
-    joint's) is shorter, and on every joint that slides in both runs the chattering while sliding is smaller."""
+    """N1: the adaptive law with NN_p against without it (rows ``adaptive + NN_p`` and ``adaptive``), on each task:
+    the reaching time (the latest joint's) is shorter, and on every joint that slides in both runs the chattering
+    while sliding is smaller."""
     oks, parts = [], []
     for task in ("load", "tracking", "following"):
-        law, nn = stages[task]["adaptive"], stages[task][BUNDLED_STAGE]
+        law, nn = stages[task]["adaptive"], stages[task][NN_P_ROW]
         oks.append(nn["reached"] < law["reached"])
         part = f"{task}: reaching {nn['reached']:.2f} s (law {law['reached']:.2f} s)"
         for i, (a, b) in enumerate(zip(law["joints"], nn["joints"])):

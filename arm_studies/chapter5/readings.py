@@ -5,7 +5,8 @@ from __future__ import annotations
 from arm_studies.common.ledger import Ledger, assumed, derived, text
 
 NN_P_ROW, ALL_NN_ROW = "adaptive + NN_p", "adaptive, NN_a/NN_b + NN_p"
-BUNDLED_STAGE, ORACLE_ROW = "NN_p, bundled (6 specialized passes)", "NN_p oracle"   # rows of the NN_p stage tables
+BUNDLED_STAGE, ORACLE_ROW = "NN_p, bundled (6 specialized passes)", "NN_p oracle"
+DYNAMICAL_STAGE = "NN_p, dynamical network (6 specialized passes)"   # rows of the NN_p stage tables
 ADAPTIVE_ROWS = ("adaptive", NN_P_ROW, ALL_NN_ROW)     # the rows of the adaptive schedule, before and after NN
 TASK_SCENARIOS = {"regulation": "vsc_regulation", "load": "vsc_regulation_load", "following": "vsc_model_following",
                   "tracking": "vsc_tracking"}
@@ -107,6 +108,11 @@ LEDGER = Ledger("chapter5", (
     assumed("nn_rows", {NN_P_ROW: {"gain_source": "nn"}, ALL_NN_ROW: {"gain_source": "nn", "source": "nn"}},
             what="the rows after NN training: NN_p gives p; NN_a, NN_b give a^p, b^p",
             shown=f"{NN_P_ROW}: gain_source = nn; {ALL_NN_ROW}: also source = nn"),
+    text("nn_p_network", "vsc_nn_p_dyn.json", "In this chapter, we shall describe a decentralized VSC system where a "
+         "multilayer dynamical neural network is used to generate the required control signals",
+         alternatives=("vsc_nn_p.json",), what="NN_p of the row adaptive + NN_p: the Chapter 4 dynamical network "
+         "(train_vsc, vsc_nn_p_dyn.json); alternative: the static MLP (the bundled vsc_nn_p.json, whose training "
+         "stages and oracle the NN_p section compares)"),
     text("ab_nn_p", "vsc_nn_p_ab.json", "For the cases where the approximation of these polynomials is not closely "
          "performed by the neural nets N Nai and N Nbi, we propose to train a third neural net, N Npi, as was outlined "
          "in Section 5.3.3 to overcome any possible uncertainties in the inverse dynamics method",

@@ -10,7 +10,7 @@ from arm_studies.common.windows import ORACLE, UpperBound, diagnosis, upper_boun
 from arm_studies.common.templates import render
 
 from .claims import BY_ID, evaluate, mm
-from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, BUNDLED_STAGE, LEDGER, NN_P_ROW
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, BUNDLED_STAGE, DYNAMICAL_STAGE, LEDGER, NN_P_ROW
 
 PROG = "python -m arm_studies.chapter5"
 COMMAND = f"{PROG} --out docs/chapter5 --report docs/chapter5_report.md"
@@ -153,7 +153,7 @@ def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
     stages = list(ledger.value("nn_stages")) + [BUNDLED_STAGE]
     bundled = BUNDLED_STAGE
     head = [["before NN training (the law alone)", "no NN_p"] + [mm(v) for v in values("adaptive", fixed).values()]]
-    head += [[k, "learned"] + [mm(v) for v in values(k).values()] for k in stages[:-1]]
+    head += [[k, "learned"] + [mm(v) for v in values(k).values()] for k in (*stages[:-1], DYNAMICAL_STAGE)]
     rows = head + upper_bound_rows(cols, {bundled: values(stages[-1])},
                                    {bundled: [UpperBound(ORACLE, values(oracle), "w = r + p sgn(s)")]}, fmt=mm)
     table = markdown_table(["run", "kind", *cols], rows)

@@ -15,7 +15,7 @@ from nn_controllers import sliding
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
-from .readings import BUNDLED_STAGE, LEDGER, NN_P_ROW
+from .readings import BUNDLED_STAGE, DYNAMICAL_STAGE, LEDGER, NN_P_ROW
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time", "epsilon": "epsilon", "max_lines": "k_max",
@@ -73,12 +73,13 @@ def rows(ledger=LEDGER) -> dict:
     nn = ledger.value("nn_rows")
 
     ab = {"nn_weights": str(bundled_weights(ledger.value("ab_nn_p")))}
+    dyn = {"nn_weights": str(bundled_weights(ledger.value("nn_p_network")))}
 
     def task(name, fixed, adaptive, with_nn=True):
         adaptive = {**adaptive, "p_line": line_gains(name, ledger)}
         out = {**fixed, "adaptive": adaptive}
         if with_nn:
-            out.update({k: {**adaptive, **v, **(ab if v.get("source") == "nn" else {})} for k, v in nn.items()})
+            out.update({k: {**adaptive, **v, **(ab if v.get("source") == "nn" else dyn)} for k, v in nn.items()})
         return {k: {**base, **v} for k, v in out.items()}
 
     return {"regulation": task("regulation", ledger.value("regulation"), line, with_nn=False),
@@ -285,6 +286,7 @@ def stage_rows(task: str, ledger=LEDGER, base: str = "adaptive") -> dict:
     out = {label: {**adaptive, **nn, "nn_weights": str(stage_path(bundled_path(), k))}
            for label, k in ledger.value("nn_stages").items()}
     out[BUNDLED_STAGE] = {**adaptive, **nn}
+    out[DYNAMICAL_STAGE] = {**adaptive, **nn, "nn_weights": str(bundled_weights("vsc_nn_p_dyn.json"))}
     out.update({label: {**adaptive, **v} for label, v in ledger.value("oracle_row").items()})
     return out
 
@@ -310,7 +312,7 @@ def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
     oracle's, the RMS difference, and its slope in the residual, d w / d r (the oracle's: 1) and in the desired
     rate, d w / d y_d (the oracle's: -1), by central differences of +-0.5."""
     from arm_runtime.train_vsc import stage_path
-    from nn_controllers.p_network import bundled_path, load_networks, nn_p_output
+    from nn_controllers.p_network import DynamicalNnP, FastNet, bundled_path, fast_output, load_networks
 
     over = stage_rows(task, ledger)[next(iter(ledger.value("oracle_row")))]
     ctrls = [build_controllers("vsc", JOINTS, ledger.value("period"), overrides=_joint_overrides(over, i))[i]
@@ -319,7 +321,7 @@ def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
     run_closed_loop(load_scenario(scenario), ctrls)
     p_max = ledger.value("p_max")
     stages = {**{label: stage_path(bundled_path(), k) for label, k in ledger.value("nn_stages").items()},
-              BUNDLED_STAGE: bundled_path()}
+              BUNDLED_STAGE: bundled_path(), DYNAMICAL_STAGE: bundled_weights("vsc_nn_p_dyn.json")}
     out = {}
     for label, path in stages.items():
         nets = load_networks(path)
@@ -327,9 +329,10 @@ def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
         for name, wrap in zip(JOINTS, wraps):
             X = np.array(wrap.features)
             net = nets[name]
+            fn = net if isinstance(net, DynamicalNnP) else FastNet(net)
 
             def f(x):
-                return nn_p_output(net, x, p_max)
+                return fast_output(fn, x, p_max)
 
             y = np.array([f(x[:4]) for x in X])
             d_r = np.mean([f((x[0], x[1] + 0.5, x[2], x[3])) - f((x[0], x[1] - 0.5, x[2], x[3])) for x in X])

@@ -188,7 +188,8 @@ def _sensitivity_runs(tasks: dict, runs: dict, ledger) -> dict:
 # The readings judged one at a time with each alternative, and the claims each can change.
 ONE_AT_A_TIME = {"k_53": ("S1",), "lam1": ("T1", "T2"), "lam_per_slope": ("T1", "T2"),
                  "c_max": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"),
-                 "reach_gain": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"), "ab_nn_p": ("L1", "M2", "T1", "T2")}
+                 "reach_gain": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"), "ab_nn_p": ("L1", "M2", "T1", "T2"),
+                 "nn_p_network": ("L1", "M2", "T1", "T2")}
 CLAIM_TASKS = {"R1": "regulation", "R2": "regulation", "R3": "regulation", "L1": "load", "M2": "following",
                "T1": "tracking", "T2": "tracking"}
 
@@ -274,11 +275,15 @@ def compute(out: Path, ledger=LEDGER) -> dict:
            "chosen": s["chosen"], "identification": identification, **tasks,
            "nn_p": {k: meta[k] for k in ("sizes", "general_epochs", "general_lr", "samples", "specialized_passes",
                                          "specialized_lr", "curves")},
+           "nn_p_dyn": {k: v for k, v in load_json(bundled_path().with_name("vsc_nn_p_dyn.json"),
+                                                   "NN_p weights file")["meta"].items()
+                        if k in ("sizes", "general_epochs", "general_lr", "specialized_passes", "specialized_lr",
+                                 "curves")},
            "probes": probes, "sensitivity": sensitivity, "one_at_a_time": one_at_a_time, "nn_p_stages": stages, "exact": exact, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
     measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
                 "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
                 "R4": tasks["regulation"], "L1": tasks["load"], "M1": stages[FIXED_FOLLOWING],
-                "M2": tasks["following"], "T3": stages["tracking"], "N1": stages, "E1": exact,
+                "M2": tasks["following"], "T3": stages["tracking"], "N1": {t: tasks[t] for t in ("load", "tracking", "following")}, "E1": exact,
                 "T1": tasks["tracking"], "T2": tasks["tracking"]}
     res["claims"] = [evaluate(c.id, measured[c.id], ledger) for c in CLAIMS]
     res = _jsonable(res)

@@ -85,6 +85,22 @@ def test_specialized_learning_does_not_undo_general_learning_on_its_own_tasks():
     assert bundled <= general, (bundled, general)
 
 
+def test_the_dynamical_nn_p_runs_in_the_law_finite_within_p_max_and_the_same_twice():
+    """NN_p as Chapter 4's dynamical network (vsc_nn_p_dyn.json): its hidden state relaxes from the last
+    sample's equilibrium, and a reset restarts it, so two runs of the same controllers are bit for bit equal."""
+    from nn_controllers.p_network import DynamicalNnP, bundled_path
+
+    path = bundled_path().with_name("vsc_nn_p_dyn.json")
+    nets = load_networks(path)
+    assert all(isinstance(n, DynamicalNnP) and n.net.config.n_inputs == len(FEATURES) + 1 for n in nets.values())
+    over = {"gain_source": "nn", "adaptive": True, "c": 0.6, "nn_weights": str(path)}
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides=over)
+    a = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=120)
+    b = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=120)
+    assert np.all(np.isfinite(a.command[:120])) and np.array_equal(a.command, b.command, equal_nan=True)
+    assert all(abs(c.last_w) <= c.config.p_max for c in cs)
+
+
 def test_bad_weight_file_is_refused_clearly(tmp_path):
     bad = tmp_path / "w.json"
     bad.write_text('{"format": "something else"}')

@@ -12,6 +12,8 @@ import json
 import subprocess
 import sys
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -109,7 +111,11 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
             assert int(last["equilibrium_failures"]) == c.model.equilibrium_failures, j
 
 
-@pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n", "    gain_source: oracle\n"])
+_DYNAMICAL_NN_P = Path(__file__).resolve().parents[2] / "nn_controllers" / "config" / "vsc_nn_p_dyn.json"
+
+
+@pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n", "    gain_source: oracle\n",
+                                   f"    gain_source: nn\n    nn_weights: {_DYNAMICAL_NN_P}\n"])
 def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path, extra):
     """The adaptive sliding-mode law (phase machine, planned lines, pushes; and with NN_a, NN_b, NN_p)
     on the graph and in process."""

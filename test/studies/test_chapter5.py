@@ -38,7 +38,8 @@ def test_committed_verdicts_are_the_claims_of_the_committed_numbers(committed):
     measured = {"S1": sim, "S2": sim, "S3": m["simple"]["theorem_5_2"], "S4": m["probes"]["schedule_end"],
                 "R1": m["regulation"], "R2": m["regulation"], "R3": m["regulation"], "R4": m["regulation"],
                 "L1": m["load"], "M1": stages, "M2": m["following"], "T1": m["tracking"], "T2": m["tracking"],
-                "T3": m["nn_p_stages"]["tracking"], "N1": m["nn_p_stages"], "E1": m["exact"]}
+                "T3": m["nn_p_stages"]["tracking"], "N1": {t: m[t] for t in ("load", "tracking", "following")},
+                "E1": m["exact"]}
     again = [claims.evaluate(c.id, measured[c.id]) for c in claims.CLAIMS]
     assert again == m["claims"]
     page = REPORT.read_text()
@@ -98,7 +99,7 @@ def test_n1_compares_chattering_only_on_joints_that_slide():
 
     law = row(0.02, (0.9, 0.9, 0.9), (100.0, 100.0, 100.0))
     nn = row(0.01, (0.9, 0.1, 0.9), (50.0, 1.0, 50.0))
-    stages = {t: {"adaptive": law, claims.BUNDLED_STAGE: nn} for t in ("load", "tracking", "following")}
+    stages = {t: {"adaptive": law, claims.NN_P_ROW: nn} for t in ("load", "tracking", "following")}
     out = claims.evaluate("N1", stages)
     assert out["verdict"] == "confirmed" and "joint 2 not compared (sliding 10 % with NN_p" in out["numbers"]
     nn["joints"][2]["tv_u_sliding_per_s"] = 200.0
