@@ -79,6 +79,7 @@ SPECIALIZED_PASSES = 6
 # mu = 0.02: 10.4 / 498 mm (the net follows the last task's disturbance); 0.003: 12.5 / 1.2 mm;
 # 0.002: 8.1 / 1.3 mm; 0.001: 1.4 / 1.4 mm.
 SPECIALIZED_LR = 0.001
+INITIAL_SPREAD = (0.3, 0.3, 0.1)   # random_start: rad, rad, m about the reference's start (assumed)
 STAGES = (0, 2)   # specialized passes after which NN_p is also written (0: general learning only)
 # The tasks of Sec. 5.5 with the load, under the adaptive schedule (the "after training" runs).
 TASKS = (("vsc_regulation_load", {"adaptive": True, "c": 0.6}),
@@ -135,14 +136,22 @@ def _with_load(scenario):
     return dataclasses.replace(scenario, events_spec=events)
 
 
-def general_data(amplitude: float, seed: int, model=None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def general_data(amplitude: float, seed: int, model=None, random_start: bool = False
+                 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per joint ``(X, Y)``: inputs ``(s(k), r(k), y(k), slope)`` and targets ``w(k)``; ``model``: vsc
-    overrides of where a^p, b^p come from (None: the model; ``source: nn`` with NN_a/NN_b)."""
+    overrides of where a^p, b^p come from (None: the model; ``source: nn`` with NN_a/NN_b);
+    ``random_start``: every run starts from its own random state (the text: "a wide range of randomly
+    selected initial state values"), uniform within ``INITIAL_SPREAD`` of the reference's start."""
     base = load_scenario("vsc_identification")
     rng = np.random.default_rng(seed)
+    starts = np.random.default_rng(seed + 1000)
     rows = {j: [] for j in JOINTS}
-    for scenario in (base, _with_load(base)):
+    for loaded in (base, _with_load(base)):
         for surface, slope in GENERAL_SURFACES:
+            scenario = loaded
+            if random_start:
+                offset = starts.uniform(-1.0, 1.0, 3) * np.array(INITIAL_SPREAD)
+                scenario = dataclasses.replace(loaded, initial_position=loaded.start + offset)
             values = {"surface": surface, "p": 5.0, "p_max": P_MAX, **(model or {})}
             values["c" if surface == "line" else "lam"] = slope if surface == "line" else slope / 2
             cfg = dataclasses.replace(VscConfig(), **values)
@@ -279,26 +288,27 @@ def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=
 
 
 def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES, model=None,
-          network: str = "mlp"):
+          network: str = "mlp", random_start: bool = False):
     """The NN_p nets and the metadata (settings, learning curves) of one deterministic training; ``model``:
     the vsc overrides of a^p, b^p in every training run (None: the model's; Sec. 5.5.2's NN_p for the
     identifiers: ``{"source": "nn", "nn_identifiers": <file>}``)."""
     t0 = time.perf_counter()
-    wide = general_data(P_MAX, seed, model)
-    small = general_data(P_MAX / 10, seed + 100, model)
+    wide = general_data(P_MAX, seed, model, random_start)
+    small = general_data(P_MAX / 10, seed + 100, model, random_start)
     dynamical = network == "dynamical"
     nets, general_curves = (train_general_dynamical(wide, seed, general_epochs) if dynamical else
                             train_general(wide, seed, general_epochs))
     nn_error, error_curves = train_general(small, seed + 10, general_epochs)
     t_general = time.perf_counter() - t0
     lr = DYN_SPECIALIZED_MU if dynamical else SPECIALIZED_LR
-    keep = [k for k in STAGES if k < passes] if model is None and not dynamical else ()
+    keep = [k for k in STAGES if k < passes] if model is None and not dynamical and not random_start else ()
     nets, specialized, stages = train_specialized(nets, nn_error, passes, lr, seed, keep, model)
     meta = {"seed": seed, "network": network, "sizes": list(SIZES) if not dynamical else [len(FEATURES) + 1, DYN_HIDDEN, 1],
             "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": DYN_MU if dynamical else GENERAL_LR,
             "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
             "specialized_lr": lr, "tasks": [[n, v] for n, v in TASKS],
             "a_b": "model" if model is None else "NN_a/NN_b",
+            "general_starts": list(INITIAL_SPREAD) if random_start else "the reference's",
             "samples": {j: int(X.shape[0]) for j, (X, _) in wide.items()},
             "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
                        "specialized_rms_e_o": specialized}}
@@ -306,9 +316,10 @@ def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = 
     return nets, meta, timings, stages
 
 
-def dyn_path(out: Path) -> Path:
-    """Where the dynamical NN_p (Chapter 4's network, the text's) is written, beside the weight file ``out``."""
-    return out.with_name(f"{out.stem}_dyn{out.suffix}")
+def dyn_path(out: Path, random_start: bool = False) -> Path:
+    """Where the dynamical NN_p (Chapter 4's network, the text's) is written, beside the weight file ``out``
+    (``random_start``: its general learning from random initial states)."""
+    return out.with_name(f"{out.stem}_dyn{'_random' if random_start else ''}{out.suffix}")
 
 
 def ab_path(out: Path) -> Path:
@@ -335,7 +346,8 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
-    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out)), ("--out", dyn_path(out))]
+    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out)), ("--out", dyn_path(out)),
+                                                                               ("--out", dyn_path(out, True))]
     for option, path in (("--out", out), ("--out-ab", out_ab), *stage_outs):
         problem = None if args.check else out_problem(path)
         if problem:
@@ -357,6 +369,9 @@ def main(argv=None) -> int:
         texts[ab_path(out)] = save_networks(Path(d) / "w.json", ab_nets, ab_meta)
         dyn_nets, dyn_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical")
         texts[dyn_path(out)] = save_networks(Path(d) / "w.json", dyn_nets, dyn_meta)
+        rnd_nets, rnd_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical",
+                                         random_start=True)
+        texts[dyn_path(out, random_start=True)] = save_networks(Path(d) / "w.json", rnd_nets, rnd_meta)
         for k, kept in stages.items():
             curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:k] for j, c in
                                                                 meta["curves"]["specialized_rms_e_o"].items()}}
@@ -385,6 +400,7 @@ def main(argv=None) -> int:
         load_networks(stage_path(out, k))
     load_networks(ab_path(out))
     load_networks(dyn_path(out))
+    load_networks(dyn_path(out, True))
     print(f"wrote {out}, {len(stages)} training stages of it and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
           f"total {timings['total_s']:.1f} s)")
     return 0

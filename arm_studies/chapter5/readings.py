@@ -110,9 +110,11 @@ LEDGER = Ledger("chapter5", (
             shown=f"{NN_P_ROW}: gain_source = nn; {ALL_NN_ROW}: also source = nn"),
     text("nn_p_network", "vsc_nn_p_dyn.json", "In this chapter, we shall describe a decentralized VSC system where a "
          "multilayer dynamical neural network is used to generate the required control signals",
-         alternatives=("vsc_nn_p.json",), what="NN_p of the row adaptive + NN_p: the Chapter 4 dynamical network "
-         "(train_vsc, vsc_nn_p_dyn.json); alternative: the static MLP (the bundled vsc_nn_p.json, whose training "
-         "stages and oracle the NN_p section compares)"),
+         alternatives=("vsc_nn_p.json", "vsc_nn_p_dyn_random.json"), what="NN_p of the row adaptive + NN_p: the "
+         "Chapter 4 dynamical network (train_vsc, vsc_nn_p_dyn.json; general learning along the training "
+         "reference); alternatives: the static MLP (the bundled vsc_nn_p.json, whose training stages and oracle "
+         "the NN_p section compares), and the dynamical network whose general learning starts every run from a "
+         "random state (the text: \"using a wide range of randomly selected initial state values\")"),
     text("ab_nn_p", "vsc_nn_p_ab.json", "For the cases where the approximation of these polynomials is not closely "
          "performed by the neural nets N Nai and N Nbi, we propose to train a third neural net, N Npi, as was outlined "
          "in Section 5.3.3 to overcome any possible uncertainties in the inverse dynamics method",

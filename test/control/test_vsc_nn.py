@@ -151,3 +151,17 @@ def test_a_failing_identifier_falls_back_to_the_model_for_that_sample():
     log = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=10)
     ref = run_closed_loop(load_scenario("vsc_tracking"), build_controllers("vsc", JOINTS, 0.01), steps=10)
     assert np.array_equal(log.command[:10], ref.command[:10]) and all(c.nonfinite == 10 for c in cs)
+
+
+def test_the_random_start_nn_p_is_trained_from_random_initial_states():
+    """The text's "wide range of randomly selected initial state values": the trainer's second dynamical NN_p
+    records its starts' spread, and its general learning saw other data than the reference-start one's."""
+    import json
+
+    from nn_controllers.p_network import bundled_path
+
+    base, rnd = (json.loads(train_vsc.dyn_path(bundled_path(), flag).read_text()) for flag in (False, True))
+    assert rnd["meta"]["general_starts"] == list(train_vsc.INITIAL_SPREAD)
+    assert base["meta"]["general_starts"] == "the reference's"
+    assert rnd["networks"] != base["networks"]
+    assert rnd["meta"]["curves"]["general_mse"] != base["meta"]["curves"]["general_mse"]
