@@ -182,7 +182,8 @@ def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
     load_o = {**res["load"], NN_P_ROW: st["load"][oracle]}
     tr_o = {**res["tracking"], NN_P_ROW: st["tracking"][oracle]}
     l1 = [_nn_p_beats(m, ledger) for m in (load, load_o)]
-    t1 = [evaluate("T1", m, ledger, rows=(NN_P_ROW,))["verdict"] == "confirmed" for m in (res["tracking"], tr_o)]
+    tr_l = {**res["tracking"], NN_P_ROW: st["tracking"][BUNDLED_STAGE]}
+    t1 = [evaluate("T1", m, ledger, rows=(NN_P_ROW,))["verdict"] == "confirmed" for m in (tr_l, tr_o)]
     note = {"approaches": approaches, "diff": diff, "closed": closed, "cols": cols, "oracle": ov,
             "wrong_sign": wrong, "best": best, "d_r": d_r, "joint1": joint1, "names": NAMES,
             "l1": diagnosis(*l1), "t1": diagnosis(*t1),
