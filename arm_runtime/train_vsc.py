@@ -5,6 +5,13 @@
     python -m arm_runtime.train_vsc            # writes nn_controllers/config/vsc_nn_p.json, vsc_nn_ab.json
     python -m arm_runtime.train_vsc --check    # regenerates in memory, compares byte for byte
 
+NN_p is also written as it stood after ``STAGES`` specialized passes (0: general learning
+only), beside the weight file as ``<name>_pass<k>.json``, for the Chapter 5 report's rows at
+several training stages (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained), and
+trained again with NN_a/NN_b in the loop (a^p, b^p from the identifiers in every run) as
+``<name>_ab.json``, for the rows that use the identifiers: Sec. 5.5.2's NN_p exists "to overcome
+any possible uncertainties in the inverse dynamics method".
+
 NN_a and NN_b (:mod:`.vsc_identifiers`, Sec. 5.5.1) are trained first: the
 dynamical networks of Chapter 4 by series-parallel LMS on computed-torque data
 along the 4 s reference, ``ID_PASSES`` passes, step sizes ``ID_MU``.
@@ -50,10 +57,11 @@ from .engine import run_closed_loop
 from arm_interfaces.generated_file import out_problem
 from arm_networks.mlp import InputScaler, Mlp
 from arm_networks.training import BackpropTrainer, train_backprop
-from nn_controllers.p_network import bundled_path, load_networks, nn_p_output, save_networks
+from nn_controllers.p_network import (FEATURES, DynamicalNnP, bundled_path, hard_limit, load_networks, nn_p_output,
+                                      save_networks)
 from nn_controllers.vsc import Vsc, VscConfig
 from nn_controllers import vsc_identifiers as ident
-from arm_networks.dynamical import LmsConfig
+from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig, lms_step
 from arm_networks.identification import identify
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
@@ -66,7 +74,13 @@ GENERAL_SURFACES = (("line", 0.6), ("line", 2.0), ("line", 5.0), ("line", 20.0),
 GENERAL_EPOCHS = 8
 GENERAL_LR = 0.003
 SPECIALIZED_PASSES = 6
-SPECIALIZED_LR = 0.02
+# On-line steps alternate two tasks, so one pass must not undo the other. Measured (largest EE error after the
+# grasp on regulation with the load, general learning alone 2.0 mm, the oracle 0.9 mm; after 2 / 6 passes):
+# mu = 0.02: 10.4 / 498 mm (the net follows the last task's disturbance); 0.003: 12.5 / 1.2 mm;
+# 0.002: 8.1 / 1.3 mm; 0.001: 1.4 / 1.4 mm.
+SPECIALIZED_LR = 0.001
+INITIAL_SPREAD = (0.3, 0.3, 0.1)   # random_start: rad, rad, m about the reference's start (assumed)
+STAGES = (0, 2)   # specialized passes after which NN_p is also written (0: general learning only)
 # The tasks of Sec. 5.5 with the load, under the adaptive schedule (the "after training" runs).
 TASKS = (("vsc_regulation_load", {"adaptive": True, "c": 0.6}),
          ("vsc_tracking", {"surface": "integral", "adaptive": True, "lam": 0.3}))
@@ -122,14 +136,23 @@ def _with_load(scenario):
     return dataclasses.replace(scenario, events_spec=events)
 
 
-def general_data(amplitude: float, seed: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per joint ``(X, Y)``: inputs ``(s(k), r(k), y(k), slope)`` and targets ``w(k)``."""
+def general_data(amplitude: float, seed: int, model=None, random_start: bool = False
+                 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per joint ``(X, Y)``: inputs ``(s(k), r(k), y(k), slope)`` and targets ``w(k)``; ``model``: vsc
+    overrides of where a^p, b^p come from (None: the model; ``source: nn`` with NN_a/NN_b);
+    ``random_start``: every run starts from its own random state (the text: "a wide range of randomly
+    selected initial state values"), uniform within ``INITIAL_SPREAD`` of the reference's start."""
     base = load_scenario("vsc_identification")
     rng = np.random.default_rng(seed)
+    starts = np.random.default_rng(seed + 1000)
     rows = {j: [] for j in JOINTS}
-    for scenario in (base, _with_load(base)):
+    for loaded in (base, _with_load(base)):
         for surface, slope in GENERAL_SURFACES:
-            values = {"surface": surface, "p": 5.0, "p_max": P_MAX}
+            scenario = loaded
+            if random_start:
+                offset = starts.uniform(-1.0, 1.0, 3) * np.array(INITIAL_SPREAD)
+                scenario = dataclasses.replace(loaded, initial_position=loaded.start + offset)
+            values = {"surface": surface, "p": 5.0, "p_max": P_MAX, **(model or {})}
             values["c" if surface == "line" else "lam"] = slope if surface == "line" else slope / 2
             cfg = dataclasses.replace(VscConfig(), **values)
             ctrls = [_ExcitedVsc(cfg, (i,), 3, PERIOD, amplitude, rng) for i in range(3)]
@@ -161,6 +184,63 @@ def train_general(data, seed: int, epochs: int):
     return nets, curves
 
 
+DYN_HIDDEN = 8          # hidden nodes of the dynamical NN_p, as the MLP's
+DYN_MU = 0.01           # LMS (4.8)-(4.10), general learning, on outputs in units of p_max
+DYN_SPECIALIZED_MU = 0.001
+
+
+class _DynTrainer:
+    """On-line LMS (4.8)-(4.10) of a :class:`DynamicalNnP` at its own training equilibrium, with the
+    interface :class:`_SpecializedVsc` uses (``output``, ``step``)."""
+
+    def __init__(self, nnp: DynamicalNnP, mu: float):
+        self.nnp, self.lms, self.eq = nnp, LmsConfig(mu, mu, mu), nnp.net.equilibrium()
+
+    @property
+    def net(self):
+        return self.nnp
+
+    def output(self, x, p_max: float) -> float | None:
+        y = self.nnp.out_scale * self.nnp.net.output(self.nnp.inputs(x), self.eq)
+        return hard_limit(y, p_max) if np.isfinite(y) else None
+
+    def step(self, x, target) -> None:
+        lms_step(self.nnp.net, self.eq, self.nnp.inputs(x), float(target[0]) / self.nnp.out_scale, self.lms)
+
+
+def train_general_dynamical(data, seed: int, epochs: int, mu: float = DYN_MU):
+    """General learning of the dynamical NN_p on the same data as the MLP's: per joint a net of
+    ``DYN_HIDDEN`` nodes (bipolar sigmoid of gain 1, output c^T g(u*), W = 0 and small random B, c at the
+    start), on-line LMS over shuffled samples; the curve is the MSE (w units) after each epoch."""
+    nets, curves = {}, {}
+    for i, (j, (X, Y)) in enumerate(sorted(data.items())):
+        rng = np.random.default_rng(seed + i)
+        cfg = DynamicalConfig(X.shape[1] + 1, DYN_HIDDEN, gain=1.0, sigmoid="bipolar", output="sigmoid")
+        net = DynamicalNetwork(cfg, rng.uniform(-0.5, 0.5, DYN_HIDDEN), np.zeros((DYN_HIDDEN, DYN_HIDDEN)),
+                               rng.uniform(-0.5, 0.5, (DYN_HIDDEN, cfg.n_inputs)))
+        nnp = DynamicalNnP(net, InputScaler.fit(X, "std"), P_MAX)
+        trainer = _DynTrainer(nnp, mu)
+        Z, T = [nnp.inputs(x) for x in X.tolist()], (Y[:, 0] / P_MAX).tolist()
+
+        def mse():
+            eq = net.equilibrium()
+            return float(np.mean([(P_MAX * (t - net.output(z, eq))) ** 2 for z, t in zip(Z, T)]))
+
+        curve = [mse()]
+        for _ in range(epochs):
+            for k in rng.permutation(len(Z)).tolist():
+                lms_step(net, trainer.eq, Z[k], T[k], trainer.lms)
+            curve.append(mse())
+        nets[j], curves[j] = nnp, curve
+    return nets, curves
+
+
+def _output(trainer, x, p_max: float) -> float | None:
+    if isinstance(trainer, _DynTrainer):
+        return trainer.output(x, p_max)
+    return nn_p_output(trainer.net, x, p_max)
+
+
 class _SpecializedVsc(Vsc):
     """NN_p in the loop, learning on line from ``e_o`` mapped by NN_error (Fig. 5.6)."""
 
@@ -180,44 +260,76 @@ class _SpecializedVsc(Vsc):
             if hi is not None and lo is not None:
                 self.trainer.step(np.array(x), np.array([w + (hi - lo)]))
         x = (s_, r, -w_law, slope)
-        w = nn_p_output(self.trainer.net, x, self.config.p_max)
+        w = _output(self.trainer, x, self.config.p_max)
         if w is None:
             w = w_law
         self.pending = (x, w)
         return w
 
 
-def train_specialized(nets, nn_error, passes: int, lr: float, seed: int):
-    trainers = {j: BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
+def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=(), model=None):
+    """The nets after ``passes`` passes, the learning curves, and ``{k: nets after k passes}`` for k in ``stages``
+    (MLPs by back-propagation, dynamical NN_p by LMS, both at step ``lr``)."""
+    trainers = {j: _DynTrainer(net, lr) if isinstance(net, DynamicalNnP) else
+                BackpropTrainer(net, lr=lr, order="cyclic", seed=seed) for j, net in nets.items()}
     curves = {j: [] for j in nets}
-    for _ in range(passes):
+    kept = {0: dict(nets)} if 0 in stages else {}
+    for k in range(1, passes + 1):
         for name, values in TASKS:
-            cfg = dataclasses.replace(VscConfig(), gain_source="law", p_max=P_MAX, **values)
+            cfg = dataclasses.replace(VscConfig(), gain_source="law", p_max=P_MAX, **values, **(model or {}))
             ctrls = [_SpecializedVsc(cfg, (i,), 3, PERIOD, trainers[j], nn_error[j]) for i, j in enumerate(JOINTS)]
             run_closed_loop(load_scenario(name), ctrls)
             for j, c in zip(JOINTS, ctrls):
                 e = np.array(c.errors)
                 curves[j].append(float(np.sqrt(np.mean(e * e))) if len(e) else 0.0)
-    return {j: t.net for j, t in trainers.items()}, curves
+        if k in stages:
+            kept[k] = {j: t.net for j, t in trainers.items()}
+    return {j: t.net for j, t in trainers.items()}, curves, kept
 
 
-def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES):
-    """The NN_p nets and the metadata (settings, learning curves) of one deterministic training."""
+def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES, model=None,
+          network: str = "mlp", random_start: bool = False):
+    """The NN_p nets and the metadata (settings, learning curves) of one deterministic training; ``model``:
+    the vsc overrides of a^p, b^p in every training run (None: the model's; Sec. 5.5.2's NN_p for the
+    identifiers: ``{"source": "nn", "nn_identifiers": <file>}``)."""
     t0 = time.perf_counter()
-    wide = general_data(P_MAX, seed)
-    small = general_data(P_MAX / 10, seed + 100)
-    nets, general_curves = train_general(wide, seed, general_epochs)
+    wide = general_data(P_MAX, seed, model, random_start)
+    small = general_data(P_MAX / 10, seed + 100, model, random_start)
+    dynamical = network == "dynamical"
+    nets, general_curves = (train_general_dynamical(wide, seed, general_epochs) if dynamical else
+                            train_general(wide, seed, general_epochs))
     nn_error, error_curves = train_general(small, seed + 10, general_epochs)
     t_general = time.perf_counter() - t0
-    nets, specialized = train_specialized(nets, nn_error, passes, SPECIALIZED_LR, seed)
-    meta = {"seed": seed, "sizes": list(SIZES), "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": GENERAL_LR,
+    lr = DYN_SPECIALIZED_MU if dynamical else SPECIALIZED_LR
+    keep = [k for k in STAGES if k < passes] if model is None and not dynamical and not random_start else ()
+    nets, specialized, stages = train_specialized(nets, nn_error, passes, lr, seed, keep, model)
+    meta = {"seed": seed, "network": network, "sizes": list(SIZES) if not dynamical else [len(FEATURES) + 1, DYN_HIDDEN, 1],
+            "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": DYN_MU if dynamical else GENERAL_LR,
             "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
-            "specialized_lr": SPECIALIZED_LR, "tasks": [[n, v] for n, v in TASKS],
+            "specialized_lr": lr, "tasks": [[n, v] for n, v in TASKS],
+            "a_b": "model" if model is None else "NN_a/NN_b",
+            "general_starts": list(INITIAL_SPREAD) if random_start else "the reference's",
             "samples": {j: int(X.shape[0]) for j, (X, _) in wide.items()},
             "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
                        "specialized_rms_e_o": specialized}}
     timings = {"general_s": t_general, "total_s": time.perf_counter() - t0}
-    return nets, meta, timings
+    return nets, meta, timings, stages
+
+
+def dyn_path(out: Path, random_start: bool = False) -> Path:
+    """Where the dynamical NN_p (Chapter 4's network, the text's) is written, beside the weight file ``out``
+    (``random_start``: its general learning from random initial states)."""
+    return out.with_name(f"{out.stem}_dyn{'_random' if random_start else ''}{out.suffix}")
+
+
+def ab_path(out: Path) -> Path:
+    """Where NN_p trained with NN_a/NN_b in the loop is written, beside the weight file ``out``."""
+    return out.with_name(f"{out.stem}_ab{out.suffix}")
+
+
+def stage_path(out: Path, passes: int) -> Path:
+    """Where NN_p after ``passes`` specialized passes is written, beside the weight file ``out``."""
+    return out.with_name(f"{out.stem}_pass{passes}{out.suffix}")
 
 
 def main(argv=None) -> int:
@@ -234,7 +346,9 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
-    for option, path in (("--out", out), ("--out-ab", out_ab)):
+    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out)), ("--out", dyn_path(out)),
+                                                                               ("--out", dyn_path(out, True))]
+    for option, path in (("--out", out), ("--out-ab", out_ab), *stage_outs):
         problem = None if args.check else out_problem(path)
         if problem:
             print(f"train_vsc: error: {problem.replace('--out', option, 1)}", file=sys.stderr)
@@ -242,11 +356,27 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     id_nets, id_meta = train_identifiers(passes=args.id_passes)
     t_id = time.perf_counter() - t0
-    nets, meta, timings = train(general_epochs=args.epochs, passes=args.passes)
+    nets, meta, timings, stages = train(general_epochs=args.epochs, passes=args.passes)
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
         texts = {out: save_networks(Path(d) / "w.json", nets, meta), out_ab: ident.render(id_nets, id_meta)}
+        # NN_p for the rows that take a^p, b^p from NN_a/NN_b: trained with the fresh identifiers in the loop
+        ids = Path(d) / "ab.json"
+        ids.write_text(texts[out_ab])
+        ab_nets, ab_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes,
+                                       model={"source": "nn", "nn_identifiers": str(ids)})
+        texts[ab_path(out)] = save_networks(Path(d) / "w.json", ab_nets, ab_meta)
+        dyn_nets, dyn_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical")
+        texts[dyn_path(out)] = save_networks(Path(d) / "w.json", dyn_nets, dyn_meta)
+        rnd_nets, rnd_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical",
+                                         random_start=True)
+        texts[dyn_path(out, random_start=True)] = save_networks(Path(d) / "w.json", rnd_nets, rnd_meta)
+        for k, kept in stages.items():
+            curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:k] for j, c in
+                                                                meta["curves"]["specialized_rms_e_o"].items()}}
+            texts[stage_path(out, k)] = save_networks(Path(d) / "w.json", kept, {**meta, "specialized_passes": k,
+                                                                                "curves": curves})
     if args.check:
         bad = 0
         for path, text in texts.items():
@@ -266,7 +396,12 @@ def main(argv=None) -> int:
         path.write_text(text)
     load_networks(out)
     ident.load_identifiers(out_ab)
-    print(f"wrote {out} and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
+    for k in stages:
+        load_networks(stage_path(out, k))
+    load_networks(ab_path(out))
+    load_networks(dyn_path(out))
+    load_networks(dyn_path(out, True))
+    print(f"wrote {out}, {len(stages)} training stages of it and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
           f"total {timings['total_s']:.1f} s)")
     return 0
 

@@ -42,14 +42,15 @@ number of sign changes of ``s`` (``s_sign_changes``) and the total variation of
 is there to reduce both.
 
 Adaptive slope (Sec. 5.3.2, ``adaptive: true``, on the line): reach the
-shallow line ``c`` with ``p_max``; once there (Definition 5.2: ``s`` changed
+shallow line ``c`` with ``p_max`` (``reach_gain: decrease``: from ``p_max``
+down towards ``p_line`` as ``|s|`` falls, the text's "progressively decreasing"); once there (Definition 5.2: ``s`` changed
 sign), plan ``k`` lines and ``dT`` from the distance to the origin
 (:func:`.sliding.choose_lines`, (5.18)-(5.20), share ``e = share``), slide for
 ``dT`` with ``p_line``, then push for ``push_time`` with ``p_max`` towards the
 origin under the old line's law and take the slope of the point reached,
 ``c_i = -e2/e1`` (5.19), as the next line (so the state is on it), and so on
 until the ``k``-th line, which is kept. On the integral surface the schedule
-steps ``lam`` with ``2 lam_i = c_i`` (``2 lam`` is the surface's ``e1``
+steps ``lam`` with ``2 lam_i = c_i`` (``lam_per_slope`` 0.5; ``2 lam`` is the surface's ``e1``
 coefficient), and the integral is restarted at each new value so that the
 state is on the new surface.
 """
@@ -66,12 +67,12 @@ from arm_interfaces.diagnostics import VscDiagnostics
 
 from .base import ControlOutput, Controller
 from .params import param
-from .p_network import FastNet, fast_output, load_networks
+from .p_network import DynamicalNnP, FastNet, fast_output, hard_limit, load_networks
 from .vsc_identifiers import JointIdentifier, load_identifiers
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
 SOURCES = ("model", "nn")
-GAIN_SOURCES = ("law", "nn")
+GAIN_SOURCES = ("law", "nn", "oracle")
 REACH, SLIDE, PUSH = 0, 1, 2
 
 
@@ -89,6 +90,12 @@ class VscConfig:
     p_max: float = param(20.0, "largest gain, used to reach and to push to the next line (Fig. 5.5: 20)",
                          1e-3, 1e4)
     p_line: float = param(1.0, "adaptive: gain while sliding on a line", 0.0, 1e4)
+    reach_gain: str = param("hold", "adaptive: the gain while reaching the first line: hold = p_max throughout, "
+                            "decrease = from p_max down to p_line in proportion to |s|/|s(0)| (the text's "
+                            "\"progressively decreasing\")", choices=("hold", "decrease"))
+    lam_per_slope: float = param(0.5, "adaptive, integral surface: lam_i = this x c_i for the schedule's slope "
+                                 "c_i (0.5: 2 lam_i = c_i, the surface's e1 coefficient, so the state is on "
+                                 "the new surface)", 0.01, 10.0)
     share: float = param(0.8, "adaptive: least sliding-time share e of (5.18)", 0.01, 0.99)
     push_time: float = param(0.1, "adaptive: dt, the push between two lines (s) (Fig. 5.5: 0.1)", 1e-3, 10.0)
     epsilon: float = param(1e-3, "adaptive: radius of the target neighbourhood of the origin "
@@ -101,7 +108,9 @@ class VscConfig:
     nn_identifiers: str = param("", "NN_a/NN_b weight file (JSON); empty = the bundled "
                                 "nn_controllers/config/vsc_nn_ab.json", read_only=True)
     gain_source: str = param("law", "the switching term: law = p sgn(s) of (5.6) (fixed p, or the adaptive "
-                             "schedule's), nn = NN_p's output, hard-limited to [-p_max, p_max]", choices=GAIN_SOURCES)
+                             "schedule's), nn = NN_p's output, oracle = the output a perfect NN_p would give "
+                             "(r + p sgn(s) from its own inputs), both hard-limited to [-p_max, p_max]",
+                             choices=GAIN_SOURCES)
     nn_weights: str = param("", "NN_p weight file (JSON); empty = the bundled nn_controllers/config/vsc_nn_p.json",
                             read_only=True)
     inertia_error: float = param(0.1, "relative error of the model inertia matrix H^ = (1+e) H", -0.9, 10.0)
@@ -133,7 +142,7 @@ class Vsc(Controller):
             if name not in nets:
                 raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
             self.net = nets[name]
-            self._fast = FastNet(self.net)
+            self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net)
         self.identifier = None
         if config.source == "nn":
             ids = load_identifiers(config.nn_identifiers)
@@ -158,7 +167,7 @@ class Vsc(Controller):
         c = self.config
         self.integral = 0.0
         self.phase = REACH
-        self.slope = c.c if c.surface == "line" else 2.0 * c.lam
+        self.slope = c.c if c.surface == "line" else c.lam / c.lam_per_slope
         self.line = 1
         self.lines = 1
         self.schedule = None
@@ -171,8 +180,11 @@ class Vsc(Controller):
         self.b_floor_hits = 0
         self.nonfinite = 0
         self._reach_sign = 0.0
+        self._reach_s0 = None       # |s| when reaching began (reach_gain decrease)
         self._push_sign = 1.0
         self._prev = None           # (e1, e2, integral) of the last sample, for NN_p's residual
+        if isinstance(self.net, DynamicalNnP):
+            self.net.reset()         # the hidden state relaxes from rest again
         if self.identifier is not None:
             j = self._j
             self.identifier.reset(float(obs.position[j]), float(obs.velocity[j]))
@@ -227,7 +239,7 @@ class Vsc(Controller):
         if cfg.surface == "line":
             eq = self.slope * e2 if cfg.adaptive else cfg.c * e2
         else:
-            lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
+            lam = cfg.lam_per_slope * self.slope if cfg.adaptive else cfg.lam
             eq = 2.0 * lam * e2 + lam * lam * e1
         u = (float(r.acceleration[j]) - a + eq + w) / b
         if bad or not math.isfinite(u):
@@ -256,7 +268,7 @@ class Vsc(Controller):
         if cfg.surface == "line":
             c = self.slope if cfg.adaptive else cfg.c
             return c * e1 + e2
-        lam = 0.5 * self.slope if cfg.adaptive else cfg.lam
+        lam = cfg.lam_per_slope * self.slope if cfg.adaptive else cfg.lam
         return e2 + 2.0 * lam * e1 + lam * lam * (self.integral if integral is None else integral)
 
     def slope_now(self) -> float:
@@ -277,7 +289,16 @@ class Vsc(Controller):
 
     def switching_term(self, s: float, e1: float, e2: float, w_law: float) -> float:
         """The term that replaces ``p sgn(s)`` in (5.7): the law's, or NN_p's (Sec. 5.5.2), whose
-        desired rate of s is the law's ``-w_law``; a non-finite NN_p output falls back to the law's."""
+        desired rate of s is the law's ``-w_law``; a non-finite NN_p output falls back to the law's.
+
+        ``oracle``: NN_p's ideal output in closed form from its own inputs. With ``s' = -w + v`` the
+        residual ``r`` is v over the last sample, so ``w = r - y_d = r + w_law`` gives the desired rate
+        ``y_d = -p sgn(s)`` of (5.6) if v holds for one more sample: the inverse of ``w -> s'`` that NN_p
+        is trained to be, and the upper bound of what a perfect NN_p gives."""
+        if self.config.gain_source == "oracle":
+            _, r, _ = self.features(s)
+            w = r + w_law
+            return hard_limit(w, self.config.p_max) if math.isfinite(w) else w_law
         if self.net is None or self.config.gain_source != "nn":
             return w_law
         s_, r, slope = self.features(s)
@@ -294,6 +315,10 @@ class Vsc(Controller):
             if self._reach_sign == 0.0:
                 self._reach_sign = 1.0 if s > 0 else (-1.0 if s < 0 else 0.0)
             if self._reach_sign != 0.0 and s * self._reach_sign > 0.0:
+                if cfg.reach_gain == "decrease":
+                    if self._reach_s0 is None:
+                        self._reach_s0 = abs(s)
+                    return cfg.p_line + (cfg.p_max - cfg.p_line) * min(1.0, abs(s) / self._reach_s0), None
                 return cfg.p_max, None
             # Definition 5.2: the manifold is reached; plan the lines (5.18)-(5.20).
             self.reached_at = t

@@ -2,16 +2,18 @@
 hand-written explanations of the claims that do not hold in ``why_it_differs.md`` beside it."""
 from __future__ import annotations
 
-from arm_studies.common.claims import sensitivity_table, verdict_cell
+import numpy as np
+
+from arm_studies.common.claims import verdict_cell
 from arm_studies.common.tables import markdown_table
+from arm_studies.common.windows import ORACLE, UpperBound, diagnosis, upper_bound_rows
 from arm_studies.common.templates import render
 
 from .claims import BY_ID, evaluate, mm
-from .readings import ALL_NN_ROW, LEDGER, NN_P_ROW
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, BUNDLED_STAGE, DYNAMICAL_STAGE, LEDGER, NN_P_ROW
 
 PROG = "python -m arm_studies.chapter5"
 COMMAND = f"{PROG} --out docs/chapter5 --report docs/chapter5_report.md"
-SENSITIVE = ("T1", "T2")      # the claims the p_line = p_max probe gives a second reading of
 
 
 def _t(x):
@@ -49,27 +51,65 @@ def run_table(metrics: dict, band: float, after_event: bool = False, after_reach
     return markdown_table(header, rows)
 
 
+def _gains(g) -> str:
+    return "; ".join(f"{t} {'/'.join(f'{p:g}' for p in v)}" for t, v in g.items())
+
+
 def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
-    """T1 and T2 on the model-based adaptive row alone, under p_line = 1 (the runs) and p_line = p_max (the
-    probe): each claim's verdict per reading, and the table behind the counts."""
-    alt = ledger["p_line"].alternatives[0]
-    probe = res["probes"]["p_line_max"]["tracking"]
-    readings = {f"p_line = {ledger.value('p_line'):g}": res["tracking"],
-                f"p_line = {alt:g} (probe)": {**res["tracking"], "adaptive": probe}}
-    verdicts = {cid: {label: evaluate(cid, tr, ledger, rows=("adaptive",))["verdict"] for label, tr in readings.items()}
-                for cid in SENSITIVE}
-    numbers = {label: f"RMS {mm(tr['adaptive']['after_reaching']['rms'])}, max "
-                      f"{mm(tr['adaptive']['after_reaching']['max'])} after reaching"
-               for label, tr in readings.items()}
-    table = sensitivity_table({k: " / ".join(verdicts[c][k] for c in SENSITIVE) for k in readings}, numbers)
-    return verdicts, table.replace("| verdict |", "| verdict (T1 / T2) |", 1)
+    """L1, T1, T2 under each reading of p_line (the adaptive rows rerun with it) and, for T1 and T2, each
+    common window: each claim's verdict per reading, and the table behind the counts."""
+    sens = res["sensitivity"]
+    first = ledger.value("windows")[0]
+    verdicts = {"L1": {k.rsplit("; ", 1)[0]: v["verdicts"]["L1"] for k, v in sens.items() if k.endswith(first)},
+                "T1": {k: v["verdicts"]["T1"] for k, v in sens.items()},
+                "T2": {k: v["verdicts"]["T2"] for k, v in sens.items()}}
+    rows = []
+    for label, v in sens.items():
+        load = ", ".join(f"{mm(x)}" for x in v["numbers"]["load"].values())
+        trk = ", ".join(f"{mm(x['rms'])} / {mm(x['max'])}" for x in v["numbers"]["tracking"].values())
+        rows.append([label, _gains(v["p_line"]), " / ".join(v["verdicts"][c] for c in ("L1", "T1", "T2")),
+                     load, trk])
+    rows_named = " / ".join(ADAPTIVE_ROWS)
+    table = markdown_table(["reading", "p_line (joints 1/2/3)", "verdict (L1 / T1 / T2)",
+                            f"max EE after the grasp, regulation + load ({rows_named})",
+                            f"tracking RMS / max EE in the window ({rows_named})"], rows)
+    return verdicts, table
 
 
-def _verdicts(res: dict, ledger) -> tuple[str, str]:
+# The readings behind each claim's runs, beyond the thresholds the claim names (Claim.thresholds).
+_SCHEDULE = ("period", "c1", "p_max", "push_time", "share", "epsilon", "c_max", "k_max", "p_line", "p_small",
+             "reach_gain", "sliding_band")
+_RUNS = {"S1": ("c1", "push_time", "p_max", "epsilon", "c_max", "k_max"), "S2": ("c1", "push_time", "p_max", "epsilon"),
+         "S3": ("theorem_grid", "epsilon"), "S4": ("c1", "push_time", "p_max", "share", "c_max"),
+         "R1": _SCHEDULE + ("regulation",), "R2": _SCHEDULE, "R3": _SCHEDULE, "R4": ("regulation", "period"),
+         "L1": _SCHEDULE + ("regulation", "load_event", "nn_rows", "ab_nn_p"),
+         "M1": ("following", "nn_stages", "nn_rows", "period"), "M2": _SCHEDULE + ("nn_rows", "ab_nn_p"),
+         "T1": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p"),
+         "T2": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p", "comparison"),
+         "T3": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "oracle_row"),
+         "N1": _SCHEDULE + ("nn_rows", "load_event", "tracking_event"), "E1": ("regulation", "following", "period")}
+
+
+def rests_on(claim_id: str) -> list[str]:
+    """The ledger readings a claim's verdict rests on: its thresholds and the readings of its runs."""
+    out = list(BY_ID[claim_id].thresholds)
+    return out + [n for n in _RUNS.get(claim_id, ()) if n not in out]
+
+
+def _verdicts(res: dict, ledger) -> tuple[str, str, str]:
+    """The verdict table (each claim's count over every reading it was judged under), the p_line and window
+    table, and the table of the readings judged one at a time."""
     sens, table = _sensitivity(res, ledger)
+    text = {c["id"]: c["verdict"] for c in res["claims"]}
+    for label, verdicts in res["one_at_a_time"].items():
+        for cid, word in verdicts.items():
+            sens.setdefault(cid, {"the text's reading": text[cid]})[label] = word
     rows = [[f"({c['id']}) {c['text']}", verdict_cell(BY_ID[c["id"]], c["verdict"], sens.get(c["id"])),
-             c["numbers"]] for c in res["claims"]]
-    return markdown_table(["claim", "verdict", "numbers"], rows), table
+             c["numbers"], ", ".join(f"`{n}`" for n in rests_on(c["id"]))] for c in res["claims"]]
+    one = markdown_table(["reading", "verdicts (the text's reading's in brackets)"],
+                         [[label, ", ".join(f"{cid} {word} ({text[cid]})" for cid, word in v.items())]
+                          for label, v in res["one_at_a_time"].items()])
+    return markdown_table(["claim", "verdict", "numbers", "readings it rests on"], rows), table, one
 
 
 def _simple_tables(res: dict, ledger) -> str:
@@ -87,17 +127,81 @@ def _identification(idn: dict) -> str:
                             f"{r['mean_b_model']:.3f}"] for j, r in idn["replay"].items()])
 
 
-def _probe_tables(pr: dict) -> tuple[str, str]:
-    dist = markdown_table(["run", "window", "median v (1/2/3)", "95 % v (1/2/3)", "median p (1/2/3)"],
+def _probe_table(pr: dict) -> str:
+    return markdown_table(["run", "window", "median v (1/2/3)", "95 % v (1/2/3)", "median p (1/2/3)"],
                           [[r["run"], r["window"], _slashed(r["joints"], lambda j: f"{j['median_v']:.2f}"),
                             _slashed(r["joints"], lambda j: f"{j['p95_v']:.2f}"),
                             _slashed(r["joints"], lambda j: f"{j['median_p']:.1f}")] for r in pr["disturbance"]])
-    pmax = markdown_table(["task", "RMS EE", "max EE after the event", "RMS after reaching", "max after reaching",
-                           "TV(u)"],
-                          [[k, mm(v["rms_ee"]), mm(v.get("max_ee_after_event")), mm(v["after_reaching"]["rms"]),
-                            mm(v["after_reaching"]["max"]), _slashed(v["u_total_variation"], lambda x: f"{x:.0f}")]
-                           for k, v in pr["p_line_max"].items()])
-    return dist, pmax
+
+
+def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
+    """NN_p at each training stage against its oracle (upper_bound_rows), the nets on the oracle's inputs, and
+    the numbers of the closing note."""
+    st = res["nn_p_stages"]
+    oracle = next(iter(ledger.value("oracle_row")))
+    fixed = next(iter(ledger.value("following")))
+    first = ledger.value("windows")[0]
+    cols = ["regulation + load: max EE after the grasp", f"tracking: RMS EE {first}", f"tracking: max EE {first}",
+            "model following, adaptive: RMS EE", f"model following, {fixed}: RMS EE"]
+
+    def values(row, fixed_row=None):
+        return {cols[0]: st["load"][row]["max_ee_after_event"], cols[1]: st["tracking"][row]["windows"][first]["rms"],
+                cols[2]: st["tracking"][row]["windows"][first]["max"],
+                cols[3]: st["following"][row]["windows"]["whole run"]["rms"],
+                cols[4]: st["following, fixed line"][fixed_row or row]["windows"]["whole run"]["rms"]}
+
+    stages = list(ledger.value("nn_stages")) + [BUNDLED_STAGE]
+    bundled = BUNDLED_STAGE
+    head = [["before NN training (the law alone)", "no NN_p"] + [mm(v) for v in values("adaptive", fixed).values()]]
+    head += [[k, "learned"] + [mm(v) for v in values(k).values()] for k in (*stages[:-1], DYNAMICAL_STAGE)]
+    rows = head + upper_bound_rows(cols, {bundled: values(stages[-1])},
+                                   {bundled: [UpperBound(ORACLE, values(oracle), "w = r + p sgn(s)")]}, fmt=mm)
+    table = markdown_table(["run", "kind", *cols], rows)
+    against = st["against_oracle"]
+    prow = []
+    for task, per_stage in against.items():
+        for label, joints in per_stage.items():
+            prow.append([task, label, _slashed(joints, lambda j: f"{j['mean']:+.2f} ({j['oracle_mean']:+.2f})"),
+                         _slashed(joints, lambda j: f"{j['d_w_d_r']:+.2f}"),
+                         _slashed(joints, lambda j: f"{j['d_w_d_yd']:+.2f}"),
+                         _slashed(joints, lambda j: f"{j['rms_difference']:.2f}")])
+    probe = markdown_table(["task", "NN_p", "mean w (oracle's) 1/2/3", "d w / d r (oracle: +1)",
+                            "d w / d y_d (oracle: -1)", "RMS difference from the oracle's w"], prow)
+    diff = {label: sum(j["rms_difference"] for t in against.values() for j in t[label]) /
+            sum(len(t[label]) for t in against.values()) for label in stages}
+    closed = {label: values(label) for label in stages}
+    approaches = all(b < a for a, b in zip(list(diff.values()), list(diff.values())[1:]))
+    wrong = [(task, i + 1, j["mean"], j["oracle_mean"]) for task, t in against.items()
+             for i, j in enumerate(t[BUNDLED_STAGE]) if j["mean"] * j["oracle_mean"] < 0]
+    ov = values(oracle)
+    best = [c for c in cols[:4] if all(ov[c] < closed[k][c] for k in stages) and ov[c] < values("adaptive", fixed)[c]]
+    d_r = {label: np.mean([j["d_w_d_r"] for t in against.values() for j in t[label]]) for label in stages}
+    joint1 = {label: [t[label][0]["d_w_d_r"] for t in against.values()] for label in stages}
+    # L1 and T1 on the NN_p row: the bundled net, and the oracle in its place (windows.diagnosis)
+    load = {**res["load"], NN_P_ROW: st["load"][BUNDLED_STAGE]}
+    load_o = {**res["load"], NN_P_ROW: st["load"][oracle]}
+    tr_o = {**res["tracking"], NN_P_ROW: st["tracking"][oracle]}
+    l1 = [_nn_p_beats(m, ledger) for m in (load, load_o)]
+    tr_l = {**res["tracking"], NN_P_ROW: st["tracking"][BUNDLED_STAGE]}
+    t1 = [evaluate("T1", m, ledger, rows=(NN_P_ROW,))["verdict"] == "confirmed" for m in (tr_l, tr_o)]
+    note = {"approaches": approaches, "diff": diff, "closed": closed, "cols": cols, "oracle": ov,
+            "wrong_sign": wrong, "best": best, "d_r": d_r, "joint1": joint1, "names": NAMES,
+            "l1": diagnosis(*l1), "t1": diagnosis(*t1),
+            "j3": (against["load"][BUNDLED_STAGE][2]["mean"], against["load"][BUNDLED_STAGE][2]["oracle_mean"],
+                   against["tracking"][BUNDLED_STAGE][2]["oracle_mean"]),
+            "autocorr": st["training_r_autocorrelation"]}
+    return table, probe, note
+
+
+NAMES = {"NN_p, general learning only": "general learning only", "NN_p, 2 specialized passes": "2 passes",
+         BUNDLED_STAGE: "bundled"}
+
+
+def _nn_p_beats(load: dict, ledger) -> bool:
+    """L1's case for the NN_p row alone: closer after the grasp than the law before training and every fixed row."""
+    nn = load[NN_P_ROW]["max_ee_after_event"]
+    return nn < load["adaptive"]["max_ee_after_event"] and all(
+        nn < load[k]["max_ee_after_event"] for k in ledger.value("regulation"))
 
 
 def _least_excited(res) -> dict | None:
@@ -114,26 +218,29 @@ def _least_excited(res) -> dict | None:
 
 
 def report(res: dict, figdir: str, ledger=LEDGER) -> str:
-    verdicts, sensitivity = _verdicts(res, ledger)
-    dist, pmax = _probe_tables(res["probes"])
+    verdicts, sensitivity, one_at_a_time = _verdicts(res, ledger)
+    dist = _probe_table(res["probes"])
+    stage_table, stage_probe, stage_note = _stage_tables(res, ledger)
     failed = {c["id"] for c in res["claims"] if c["verdict"] != "confirmed"}
     dist_by = {r["run"] + r["window"]: r["joints"] for r in res["probes"]["disturbance"]}
     ranked = sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"])
     rp = res["identification"]["replay"]
     text = render(__file__, "report.md.j2", {"mm": mm}, res=res, figdir=figdir, command=COMMAND,
-                  ledger=ledger.markdown(), verdicts=verdicts, sensitivity=sensitivity, failed=failed,
+                  ledger=ledger.markdown(), verdicts=verdicts, sensitivity=sensitivity,
+                  one_at_a_time=one_at_a_time, failed=failed,
                   period=ledger.value("period"), c1=ledger.value("c1"), lam1=ledger.value("lam1"),
                   p_max=f"{ledger.value('p_max'):g}", share=f"{100 * ledger.value('share'):g}",
-                  p_line=f"{ledger.value('p_line'):g}", push_time=ledger.value("push_time"),
+                  p_line=_gains(res["p_line"]), push_time=ledger.value("push_time"),
                   band_mm=f"{ledger.value('band') * 1e3:g}",
                   sliding_band=f"{ledger.value('sliding_band'):g}", before_event=ledger.value("before_event"),
-                  probe_p_line=f"{ledger['p_line'].alternatives[0]:g}", S=res["simple"]["settings"],
+                  sens=res["sensitivity"], S=res["simple"]["settings"],
                   NN_P_ROW=NN_P_ROW, ALL_NN_ROW=ALL_NN_ROW, simple_table=_simple_tables(res, ledger),
                   regulation=run_table(res["regulation"], ledger.value("band")),
                   load=run_table(res["load"], ledger.value("band"), after_event=True),
                   following=run_table(res["following"], ledger.value("band"), after_reach=True),
                   tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
-                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, pmax=pmax,
+                  ranked=ranked, identification=_identification(res["identification"]), dist=dist, ledger_phase_joint=ledger.value("phase_joint"), oracle_label=next(iter(ledger.value("oracle_row"))),
+                  order_mm=f"{ledger.value('order_of') * 1e3:.3f}", stage_table=stage_table, stage_probe=stage_probe, stage_note=stage_note,
                   after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
                   low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],
                   least_excited=_least_excited(res))

@@ -1,23 +1,25 @@
 """The runs of the Chapter 5 study, every setting from the ledger: the sliding-mode law ``vsc``
 (:mod:`nn_controllers.vsc`) in the in-process engine's closed loop (the one the ROS graph runs), the
 simplified second-order system (5.13) of Figs. 5.3-5.5 and Theorem 5.2, NN_a/NN_b replayed on their
-training record (Fig. 5.7), and the probes (Theorem 5.1's disturbance, p_line = p_max, the schedule's end)."""
+training record (Fig. 5.7), and the probes (Theorem 5.1's disturbance, the schedule's end)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 from arm_runtime.engine import build_controllers, run_closed_loop
+from arm_studies.common.windows import in_window, rms_in
 from nn_controllers import sliding
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
-from .readings import LEDGER
+from .readings import BUNDLED_STAGE, DYNAMICAL_STAGE, LEDGER, NN_P_ROW
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
-SCHEDULE = {"p_max": "p_max", "p_line": "p_line", "share": "share", "push_time": "push_time",
-            "epsilon": "epsilon", "max_lines": "k_max", "c_max": "c_max"}   # vsc parameter -> reading
+SCHEDULE = {"p_max": "p_max", "share": "share", "push_time": "push_time", "epsilon": "epsilon", "max_lines": "k_max",
+            "c_max": "c_max", "reach_gain": "reach_gain", "lam_per_slope": "lam_per_slope"}   # vsc parameter -> reading
 
 
 class Recorder:
@@ -45,30 +47,62 @@ def simple(ledger=LEDGER) -> dict:
             "epsilon": ledger.value("epsilon"), "c_max": ledger.value("c_max")}
 
 
+def line_gains(task: str, ledger=LEDGER) -> tuple[float, ...]:
+    """p on the lines of ``task``, per joint: the ledger's ``p_line`` (a number, or per task a value per
+    joint), held within [p_small, p_max]."""
+    value, lo, hi = ledger.value("p_line"), ledger.value("p_small"), ledger.value("p_max")
+    if isinstance(value, str):
+        raise ValueError(f"p_line {value!r} is measured by the study, not a gain: replace it by the gains first")
+    per = value[task] if isinstance(value, Mapping) else (value,) * len(JOINTS)
+    return tuple(min(hi, max(lo, float(x))) for x in per)
+
+
+def bundled_weights(name: str):
+    """A weight file of nn_controllers/config by its name (the ledger names them, not machine paths)."""
+    from nn_controllers.p_network import bundled_path
+
+    return bundled_path().with_name(name)
+
+
 def rows(ledger=LEDGER) -> dict:
-    """Each task's runs as data: ``task -> {row label: vsc overrides}`` (the schedule's from the ledger)."""
+    """Each task's runs as data: ``task -> {row label: vsc overrides}`` (the schedule's from the ledger;
+    ``p_line`` a gain per joint)."""
     base = {key: ledger.value(name) for key, name in SCHEDULE.items()}
     line = {"adaptive": True, "c": ledger.value("c1")}
     integral = {"surface": "integral", "adaptive": True, "lam": ledger.value("lam1")}
     nn = ledger.value("nn_rows")
 
-    def task(fixed, adaptive, with_nn=True):
+    ab = {"nn_weights": str(bundled_weights(ledger.value("ab_nn_p")))}
+    dyn = {"nn_weights": str(bundled_weights(ledger.value("nn_p_network")))}
+
+    def task(name, fixed, adaptive, with_nn=True):
+        adaptive = {**adaptive, "p_line": line_gains(name, ledger)}
         out = {**fixed, "adaptive": adaptive}
         if with_nn:
-            out.update({k: {**adaptive, **v} for k, v in nn.items()})
+            out.update({k: {**adaptive, **v, **(ab if v.get("source") == "nn" else dyn)} for k, v in nn.items()})
         return {k: {**base, **v} for k, v in out.items()}
 
-    return {"regulation": task(ledger.value("regulation"), line, with_nn=False),
-            "load": task(ledger.value("regulation"), line),
-            "following": task(ledger.value("following"), line),
-            "tracking": task(ledger.value("tracking"), integral),
-            "probe_load": {**base, **line, "p_line": ledger["p_line"].alternatives[0]},
-            "probe_tracking": {**base, **integral, "p_line": ledger["p_line"].alternatives[0]}}
+    return {"regulation": task("regulation", ledger.value("regulation"), line, with_nn=False),
+            "load": task("load", ledger.value("regulation"), line),
+            "following": task("following", ledger.value("following"), line),
+            "tracking": task("tracking", ledger.value("tracking"), integral)}
+
+
+def _joint_overrides(overrides: dict | None, i: int) -> dict | None:
+    """Joint i's overrides: a tuple value is one value per joint."""
+    if overrides is None:
+        return None
+    return {k: (v[i] if isinstance(v, tuple) else v) for k, v in overrides.items()}
 
 
 def run(scenario: str, controller: str, overrides: dict | None = None, ledger=LEDGER):
-    ctrls = [Recorder(c) for c in build_controllers(controller, JOINTS, ledger.value("period"),
-                                                    overrides=overrides)]
+    period = ledger.value("period")
+    if overrides and any(isinstance(v, tuple) for v in overrides.values()):
+        built = [build_controllers(controller, JOINTS, period, overrides=_joint_overrides(overrides, i))[i]
+                 for i in range(len(JOINTS))]
+    else:
+        built = build_controllers(controller, JOINTS, period, overrides=overrides)
+    ctrls = [Recorder(c) for c in built]
     log = run_closed_loop(load_scenario(scenario), ctrls)
     return log, ctrls
 
@@ -80,15 +114,19 @@ def settle_time(t, ee, band):
     return None if above[-1] + 1 >= len(t) else float(t[above[-1] + 1])
 
 
-def _joint(r, n: int, period: float, factor: float) -> dict:
+def _joint(r, n: int, period: float, factor: float, u: np.ndarray) -> dict:
     s, p, w = r.series("s"), r.series("p"), r.series("w")
     k = sliding.reaching_sample(s)
     band = factor * np.maximum(p, np.abs(w)) * period
     on = sliding.sliding_samples(s, band)
     after = n - (k if k is not None else n)
     inner = r.inner
+    # chattering while sliding: |u(k+1) - u(k)| summed over the steps whose both ends slide, per second of them
+    both = on[:-1] & on[1:]
+    steps = np.abs(np.diff(u[:n]))[both[:n - 1]]
     return {"reaching_time": None if k is None else float(k * period),
             "sliding_share": float(on.sum() / after) if after else 0.0,
+            "tv_u_sliding_per_s": float(steps.sum() / (len(steps) * period)) if len(steps) else None,
             "s_sign_changes_per_s": sliding.sign_changes_per_second(s, period),
             "lines": int(inner.lines), "final_slope": float(inner.slope),
             "planned": None if inner.schedule is None else {
@@ -97,8 +135,9 @@ def _joint(r, n: int, period: float, factor: float) -> dict:
             "b_floor_hits": int(inner.b_floor_hits), "nonfinite": int(inner.nonfinite)}
 
 
-def vsc_metrics(log, recs, event_time=None, ledger=LEDGER) -> dict:
-    """The run's numbers (Definitions 5.1, 5.2 on the samples; chattering)."""
+def vsc_metrics(log, recs, event_time=None, ledger=LEDGER, windows=None) -> dict:
+    """The run's numbers (Definitions 5.1, 5.2 on the samples; chattering); ``windows``: name -> (start, end)
+    (s), the comparison's common windows, each with the RMS and max EE error inside it."""
     period = ledger.value("period")
     ee = ee_error(log.position, log.ref_position)
     n = len(log.t) - 1
@@ -108,10 +147,18 @@ def vsc_metrics(log, recs, event_time=None, ledger=LEDGER) -> dict:
            "u_total_variation": [sliding.total_variation(log.command[:n, i]) for i in range(3)]}
     if recs and recs[0].rows and "slope" in recs[0].rows[0]:   # a vsc run (MRAC reports an s too)
         factor = ledger.value("sliding_band")
-        joints = [_joint(r, n, period, factor) for r in recs]
+        joints = [_joint(r, n, period, factor, log.command[:, i]) for i, r in enumerate(recs)]
         out["joints"] = joints
         reach = [j["reaching_time"] for j in joints]
         out["reached"] = None if any(x is None for x in reach) else max(reach)
+    if windows:
+        out["windows"] = {name: {"from": w[0], "to": w[1], "rms": rms_in(log.t, ee, w),
+                                 "max": float(ee[in_window(log.t, w)].max())} for name, w in windows.items()}
+        if "joints" in out:       # the phase plane (e1, e2) per joint: RMS distance from the origin in the window
+            t = log.t[:n]
+            for name, w in windows.items():
+                out["windows"][name]["phase_rms"] = [
+                    rms_in(t, np.hypot(r.series("e1"), r.series("e2")), w) for r in recs]
     if event_time is not None:
         ke = int(round(event_time / period))
         k0 = max(0, ke - int(round(ledger.value("before_event") / period)))
@@ -225,3 +272,93 @@ def identification_replay(ledger=LEDGER) -> dict:
                      "rms_error": float(np.sqrt(np.mean((meas - pred) ** 2))),
                      "mean_b_nn": float(b.mean()), "mean_b_model": float(inv_h[:-1, i].mean())}
     return out
+
+
+# -- NN_p against its oracle (training stages, the closed-form ideal output) --------------
+def stage_rows(task: str, ledger=LEDGER, base: str = "adaptive") -> dict:
+    """The NN_p rows of ``task`` at each training stage, then the bundled NN_p's and the oracle's:
+    ``label -> vsc overrides`` (those of the task's row ``base``: the adaptive schedule, or a fixed line)."""
+    from arm_runtime.train_vsc import stage_path
+    from nn_controllers.p_network import bundled_path
+
+    adaptive = rows(ledger)[task][base]
+    nn = ledger.value("nn_rows")[NN_P_ROW]
+    out = {label: {**adaptive, **nn, "nn_weights": str(stage_path(bundled_path(), k))}
+           for label, k in ledger.value("nn_stages").items()}
+    out[BUNDLED_STAGE] = {**adaptive, **nn}
+    out[DYNAMICAL_STAGE] = {**adaptive, **nn, "nn_weights": str(bundled_weights("vsc_nn_p_dyn.json"))}
+    out.update({label: {**adaptive, **v} for label, v in ledger.value("oracle_row").items()})
+    return out
+
+
+class _FeatureVsc:
+    """Wraps a vsc: records NN_p's inputs (s, r, y_d, slope) and the switching term used, per sample."""
+
+    def __init__(self, inner):
+        self.inner, self.features = inner, []
+        original = inner.switching_term
+
+        def switching_term(s, e1, e2, w_law):
+            f = inner.features(s)
+            w = original(s, e1, e2, w_law)
+            self.features.append((f[0], f[1], -w_law, f[2], w))
+            return w
+
+        inner.switching_term = switching_term
+
+
+def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
+    """Each NN_p stage evaluated on the inputs the oracle run visits, per joint: its mean output against the
+    oracle's, the RMS difference, and its slope in the residual, d w / d r (the oracle's: 1) and in the desired
+    rate, d w / d y_d (the oracle's: -1), by central differences of +-0.5."""
+    from arm_runtime.train_vsc import stage_path
+    from nn_controllers.p_network import DynamicalNnP, FastNet, bundled_path, fast_output, load_networks
+
+    over = stage_rows(task, ledger)[next(iter(ledger.value("oracle_row")))]
+    ctrls = [build_controllers("vsc", JOINTS, ledger.value("period"), overrides=_joint_overrides(over, i))[i]
+             for i in range(len(JOINTS))]
+    wraps = [_FeatureVsc(c) for c in ctrls]
+    run_closed_loop(load_scenario(scenario), ctrls)
+    p_max = ledger.value("p_max")
+    stages = {**{label: stage_path(bundled_path(), k) for label, k in ledger.value("nn_stages").items()},
+              BUNDLED_STAGE: bundled_path(), DYNAMICAL_STAGE: bundled_weights("vsc_nn_p_dyn.json")}
+    out = {}
+    for label, path in stages.items():
+        nets = load_networks(path)
+        per = []
+        for name, wrap in zip(JOINTS, wraps):
+            X = np.array(wrap.features)
+            net = nets[name]
+            fn = net if isinstance(net, DynamicalNnP) else FastNet(net)
+
+            def f(x):
+                return fast_output(fn, x, p_max)
+
+            y = np.array([f(x[:4]) for x in X])
+            d_r = np.mean([f((x[0], x[1] + 0.5, x[2], x[3])) - f((x[0], x[1] - 0.5, x[2], x[3])) for x in X])
+            d_y = np.mean([f((x[0], x[1], x[2] + 0.5, x[3])) - f((x[0], x[1], x[2] - 0.5, x[3])) for x in X])
+            per.append({"mean": float(y.mean()), "oracle_mean": float(X[:, 4].mean()),
+                        "rms_difference": float(np.sqrt(np.mean((y - X[:, 4]) ** 2))),
+                        "oracle_rms": float(np.sqrt(np.mean(X[:, 4] ** 2))), "d_w_d_r": float(d_r),
+                        "d_w_d_yd": float(d_y)})
+        out[label] = per
+    return out
+
+
+def training_residual_autocorrelation() -> dict:
+    """Per joint, the lag-1 autocorrelation of NN_p's residual input r on its general-learning record (the
+    trainer's own data, :func:`arm_runtime.train_vsc.general_data`): how well r(k) predicts r(k+1)."""
+    from arm_runtime import train_vsc
+
+    data = train_vsc.general_data(train_vsc.P_MAX, train_vsc.SEED)
+    return {j: float(np.corrcoef(X[:-1, 1], X[1:, 1])[0, 1]) for j, (X, _) in data.items()}
+
+
+def exact_rows(ledger=LEDGER) -> dict:
+    """The runs of "with an exact model a small p is enough": the fixed lines of regulation and model following
+    with p = p_small and no inertia error, ``task -> (scenario, overrides)``."""
+    small = {"p": ledger.value("p_small"), "inertia_error": 0.0}
+    reg = dict(ledger.value("regulation")[next(k for k, v in ledger.value("regulation").items()
+                                               if v["p"] == ledger.value("p_small"))])
+    fol = dict(next(iter(ledger.value("following").values())))
+    return {"regulation": ("vsc_regulation", {**reg, **small}), "following": ("vsc_model_following", {**fol, **small})}

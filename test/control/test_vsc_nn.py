@@ -66,6 +66,41 @@ def test_nn_gain_source_runs_finite_and_reports_the_switching_term():
     assert all(c.net is not None and abs(c.last_w) <= c.config.p_max for c in cs)
 
 
+def test_specialized_learning_does_not_undo_general_learning_on_its_own_tasks():
+    """Fig. 5.6's specialized learning is meant to improve NN_p: on the regulation task with the load that it
+    trains on, the bundled NN_p (6 passes) keeps the tool at least as close after the grasp as NN_p after
+    general learning only (with a gain on the lines that satisfies (5.10), as the Chapter 5 study runs it)."""
+    from arm_runtime.train_vsc import stage_path
+    from nn_controllers.p_network import bundled_path
+    from stanford_arm_sim.metrics import ee_error
+
+    def worst_after_grasp(weights):
+        over = {"gain_source": "nn", "adaptive": True, "c": 0.6, "nn_weights": str(weights)}
+        cs = [build_controllers("vsc", JOINTS, 0.01, overrides={**over, "p_line": p})[i]
+              for i, p in enumerate((1.0, 5.8, 1.5))]
+        log = run_closed_loop(load_scenario("vsc_regulation_load"), cs)
+        return float(ee_error(log.position, log.ref_position)[200:].max())
+
+    general, bundled = worst_after_grasp(stage_path(bundled_path(), 0)), worst_after_grasp(bundled_path())
+    assert bundled <= general, (bundled, general)
+
+
+def test_the_dynamical_nn_p_runs_in_the_law_finite_within_p_max_and_the_same_twice():
+    """NN_p as Chapter 4's dynamical network (vsc_nn_p_dyn.json): its hidden state relaxes from the last
+    sample's equilibrium, and a reset restarts it, so two runs of the same controllers are bit for bit equal."""
+    from nn_controllers.p_network import DynamicalNnP, bundled_path
+
+    path = bundled_path().with_name("vsc_nn_p_dyn.json")
+    nets = load_networks(path)
+    assert all(isinstance(n, DynamicalNnP) and n.net.config.n_inputs == len(FEATURES) + 1 for n in nets.values())
+    over = {"gain_source": "nn", "adaptive": True, "c": 0.6, "nn_weights": str(path)}
+    cs = build_controllers("vsc", JOINTS, 0.01, overrides=over)
+    a = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=120)
+    b = run_closed_loop(load_scenario("vsc_tracking"), cs, steps=120)
+    assert np.all(np.isfinite(a.command[:120])) and np.array_equal(a.command, b.command, equal_nan=True)
+    assert all(abs(c.last_w) <= c.config.p_max for c in cs)
+
+
 def test_bad_weight_file_is_refused_clearly(tmp_path):
     bad = tmp_path / "w.json"
     bad.write_text('{"format": "something else"}')
@@ -155,3 +190,17 @@ def test_fast_net_survives_pickling():
     fast = FastNet(next(iter(load_networks().values())))
     back = pickle.loads(pickle.dumps(fast))
     assert back([0.1, -0.2, 0.3, 1.0]) == fast([0.1, -0.2, 0.3, 1.0])
+
+
+def test_the_random_start_nn_p_is_trained_from_random_initial_states():
+    """The text's "wide range of randomly selected initial state values": the trainer's second dynamical NN_p
+    records its starts' spread, and its general learning saw other data than the reference-start one's."""
+    import json
+
+    from nn_controllers.p_network import bundled_path
+
+    base, rnd = (json.loads(train_vsc.dyn_path(bundled_path(), flag).read_text()) for flag in (False, True))
+    assert rnd["meta"]["general_starts"] == list(train_vsc.INITIAL_SPREAD)
+    assert base["meta"]["general_starts"] == "the reference's"
+    assert rnd["networks"] != base["networks"]
+    assert rnd["meta"]["curves"]["general_mse"] != base["meta"]["curves"]["general_mse"]
