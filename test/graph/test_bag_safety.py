@@ -175,6 +175,9 @@ FOREIGN_TOOLS = [
     ["arm_graph.bag_report", "{file}", "--out", "{tmp}/report", "--csv", "--foxglove", "{tmp}/fox"],
     ["arm_graph.bag_play_node", "{bag}"],
     ["arm_graph.bag_play_node", "{file}"],
+    ["arm_graph.bag_info", "{bag}"],
+    ["arm_graph.bag_info", "{bag}", "--json"],
+    ["arm_graph.bag_info", "{file}"],
 ]
 
 
