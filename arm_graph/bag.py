@@ -96,25 +96,36 @@ LOCK_FILE = ".recording.lock"
 CUSTOM_DATA_RECORD = "nn_arm_control.custom_data"
 
 
-def _lock_holder(fd: int) -> str:
+# What a lock file's holder is doing, after its pid: the recorder writes "record", arm_bag_repair
+# "repair" (older recorders wrote the pid alone).
+_LOCK_ACTIVITY = {"record": "recorded", "repair": "repaired"}
+
+
+def _lock_holder(fd: int) -> tuple[str, str]:
+    """(who holds the lock file ``fd``, e.g. "pid 1234"; what it does: "recorded" or "repaired")."""
     try:
         text = os.pread(fd, 200, 0).decode(errors="replace").split()
     except OSError:
         text = []
-    return f"pid {text[0]}" if text and text[0].isdigit() else "a process"
+    who = f"pid {text[0]}" if text and text[0].isdigit() else "a process"
+    return who, _LOCK_ACTIVITY.get(text[1] if len(text) > 1 else "record", "recorded")
 
 
-def live_writer(folder: str | os.PathLike) -> str | None:
-    """Who is writing the bag at ``folder`` right now ("pid 1234"), or None when no one is.
+# The lock files this process holds through BagLock, as (device, inode): its own reads of the
+# bag it holds (the repair's summary) are not refused.
+_HELD: set[tuple[int, int]] = set()
 
-    A lock file nobody holds is what a killed recorder leaves: the bag is not live then.
-    """
+
+def _live(folder: str | os.PathLike) -> tuple[str, str] | None:
     path = Path(folder) / LOCK_FILE
     try:
         fd = os.open(path, os.O_RDONLY)
     except OSError:
         return None
     try:
+        st = os.fstat(fd)
+        if (st.st_dev, st.st_ino) in _HELD:
+            return None
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -125,20 +136,31 @@ def live_writer(folder: str | os.PathLike) -> str | None:
         os.close(fd)
 
 
-def in_use_message(folder: str | os.PathLike, holder: str) -> str:
-    return (f"{folder} is being recorded right now ({holder} holds {Path(folder) / LOCK_FILE}); "
-            f"wait until the recording ends (--wait), or stop it first")
+def live_writer(folder: str | os.PathLike) -> str | None:
+    """Who is writing the bag at ``folder`` right now ("pid 1234"), recording or repairing it,
+    or None when no one is.
+
+    A lock file nobody holds is what a killed recorder leaves: the bag is not live then.
+    """
+    live = _live(folder)
+    return None if live is None else live[0]
+
+
+def in_use_message(folder: str | os.PathLike, holder: str, activity: str = "recorded") -> str:
+    what = "recording" if activity == "recorded" else "repair"
+    return (f"{folder} is being {activity} right now ({holder} holds {Path(folder) / LOCK_FILE}); "
+            f"wait until the {what} ends (--wait), or stop it first")
 
 
 def check_not_live(folder: str | os.PathLike, wait: bool = False) -> None:
     """BagInUseError (one line naming the writer) if the bag at ``folder`` is being written;
     with ``wait``, block until its writer has closed it instead."""
-    holder = live_writer(folder)
-    if holder is None:
+    live = _live(folder)
+    if live is None:
         return
     if not wait:
-        raise BagInUseError(in_use_message(folder, holder))
-    print(f"waiting for the recording of {folder} ({holder}) to end", file=sys.stderr, flush=True)
+        raise BagInUseError(in_use_message(folder, *live))
+    _say_waiting(folder, *live)
     path = Path(folder) / LOCK_FILE
     while True:
         try:
@@ -152,6 +174,77 @@ def check_not_live(folder: str | os.PathLike, wait: bool = False) -> None:
         finally:
             os.close(fd)
         time.sleep(0.05)
+
+
+def _say_waiting(folder, holder: str, activity: str) -> None:
+    what = "recording" if activity == "recorded" else "repair"
+    print(f"waiting for the {what} of {folder} ({holder}) to end", file=sys.stderr, flush=True)
+
+
+class BagLock:
+    """The bag's lock (:data:`LOCK_FILE`) held by ``arm_bag_repair`` while it rewrites the bag:
+    every other repair, recorder, overwrite, report, player and export refuses the bag (or
+    waits, with ``--wait``) until :meth:`release`, as they do while the bag is recorded.
+
+    The lock file may be a killed recorder's, which nobody holds, so it is opened without
+    O_EXCL. A holder removes the file as it lets go: a lock won on a file that is no longer
+    the folder's guards nothing, so it is taken again on the file now there."""
+
+    def __init__(self, folder: str | os.PathLike, wait: bool = False, activity: str = "repair"):
+        self.folder = Path(folder)
+        path = self.folder / LOCK_FILE
+        said = False
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    holder = _lock_holder(fd)
+                    if not wait:
+                        raise BagInUseError(in_use_message(folder, *holder)) from None
+                    if not said:
+                        _say_waiting(folder, *holder)
+                        said = True
+                    fcntl.flock(fd, fcntl.LOCK_EX)
+                if _same_file(fd, path):
+                    break
+            except BaseException:
+                os.close(fd)
+                raise
+            os.close(fd)
+        self._fd = fd
+        st = os.fstat(fd)
+        self._key = (st.st_dev, st.st_ino)
+        _HELD.add(self._key)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()} {activity}\n".encode(), 0)
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        _HELD.discard(self._key)
+        try:
+            os.unlink(self.folder / LOCK_FILE)   # before letting go: see the class's docstring
+        except OSError:
+            pass
+        os.close(self._fd)
+        self._fd = None
+
+    def __enter__(self) -> BagLock:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _same_file(fd: int, path: Path) -> bool:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return False
+    mine = os.fstat(fd)
+    return (st.st_dev, st.st_ino) == (mine.st_dev, mine.st_ino)
 
 
 def written_by_us(mcap_path: str | os.PathLike) -> bool | None:
@@ -214,9 +307,9 @@ def _bag_files(folder: Path, nested: bool) -> list[Path]:
     resolved = folder.resolve()
     if resolved == here or resolved in here.parents:
         refuse("it is the current directory or one of its parents")
-    holder = live_writer(folder)
-    if holder is not None:
-        raise BagInUseError(in_use_message(folder, holder) + "; refusing to overwrite it")
+    live = _live(folder)
+    if live is not None:
+        raise BagInUseError(in_use_message(folder, *live) + "; refusing to overwrite it")
     files: list[Path] = []
     for entry in sorted(folder.iterdir()):
         name = entry.name
@@ -433,7 +526,7 @@ class BagWriter:
         # The lock first: from here until metadata.yaml is written the folder is this writer's.
         self._lock = os.open(self.folder / LOCK_FILE, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
         fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        os.write(self._lock, f"{os.getpid()}\n".encode())
+        os.write(self._lock, f"{os.getpid()} record\n".encode())
         self.file_name = file_name or f"{self.folder.name}_0.mcap"
         self.mcap_path = self.folder / self.file_name
         self._file = None

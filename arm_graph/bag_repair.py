@@ -8,8 +8,9 @@ What it may change, and how:
 
 - only a bag this project's recorder wrote (the MCAP Header's library is
   :data:`arm_graph.bag.LIBRARY`): another program's file is refused, untouched;
-- never a bag being recorded (its writer holds :data:`arm_graph.bag.LOCK_FILE`):
-  refused, or waited for with ``--wait``;
+- never a bag being recorded (its writer holds :data:`arm_graph.bag.LOCK_FILE`)
+  or repaired: refused, or waited for with ``--wait``. The repair holds that lock
+  itself (:class:`arm_graph.bag.BagLock`) for its whole rewrite;
 - never a file that is already a complete, readable MCAP; a damaged one is
   rewritten beside itself (``<file>.repair-<pid>.tmp``) with every record that
   survives, those it does not interpret too (schemaless channels, attachments,
@@ -33,8 +34,8 @@ from mcap.records import Attachment, Channel, DataEnd, Footer, Header, Message, 
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from .bag import (CUSTOM_DATA_RECORD, LIBRARY, LOCK_FILE, MCAP_MAGIC, MCAP_METADATA_NAME, METADATA_FILE,
-                  BagError, BagInfo, bag_info, bag_metadata, check_not_live, write_atomically, written_by_us)
+from .bag import (CUSTOM_DATA_RECORD, LIBRARY, MCAP_MAGIC, MCAP_METADATA_NAME, METADATA_FILE, BagError, BagInfo,
+                  BagLock, bag_info, bag_metadata, check_not_live, write_atomically, written_by_us)
 
 
 @dataclass
@@ -181,11 +182,7 @@ def _custom_data(old: dict | None, salvaged: list[Salvage]) -> dict:
     return {}
 
 
-def repair(path: str | os.PathLike, wait: bool = False) -> tuple[BagInfo, Salvage]:
-    """Make the bag around ``path`` (its folder or one of its .mcap files) complete again from
-    what survives; (the bag's summary, what was read from its first damaged file, else its first file)."""
-    folder, files = _bag_folder_and_files(Path(path))
-    check_not_live(folder, wait)
+def _refuse_foreign(files: list[Path]) -> None:
     for f in files:
         ours = written_by_us(f)
         if ours is False:
@@ -193,18 +190,31 @@ def repair(path: str | os.PathLike, wait: bool = False) -> tuple[BagInfo, Salvag
                            f"the bags it wrote, and left this one untouched")
         if ours is None:
             raise BagError(f"{f}: not an MCAP file this project's recorder wrote (no readable header)")
-    old = _old_metadata(folder, files)
-    salvaged = [salvage(f) for f in files]
-    damaged = [(f, s) for f, s in zip(files, salvaged) if s.damage is not None]
-    for f, found in damaged:
-        rewrite(f, found)
-    if old is None or damaged:
-        info = bag_metadata(folder, [f.name for f in files], _custom_data(old, salvaged))
-        write_atomically(folder / METADATA_FILE, yaml.safe_dump({"rosbag2_bagfile_information": info},
-                                                                 sort_keys=False, width=1 << 16))
-    # A killed recorder's lock file, nobody's now (check_not_live said so).
-    (folder / LOCK_FILE).unlink(missing_ok=True)
-    return bag_info(folder), (damaged[0][1] if damaged else salvaged[0])
+
+
+def repair(path: str | os.PathLike, wait: bool = False) -> tuple[BagInfo, Salvage]:
+    """Make the bag around ``path`` (its folder or one of its .mcap files) complete again from
+    what survives; (the bag's summary, what was read from its first damaged file, else its first file).
+
+    The bag's lock is held from before its files are read until its metadata.yaml is written,
+    so that no second repair, recorder or reader sees it half rewritten."""
+    folder, files = _bag_folder_and_files(Path(path))
+    check_not_live(folder, wait)
+    _refuse_foreign(files)   # before the lock file: another program's folder gets nothing, not even that
+    with BagLock(folder, wait):
+        folder, files = _bag_folder_and_files(Path(path))   # as the recording (--wait) or a repair left it
+        _refuse_foreign(files)
+        old = _old_metadata(folder, files)
+        salvaged = [salvage(f) for f in files]
+        damaged = [(f, s) for f, s in zip(files, salvaged) if s.damage is not None]
+        for f, found in damaged:
+            rewrite(f, found)
+        if old is None or damaged:
+            info = bag_metadata(folder, [f.name for f in files], _custom_data(old, salvaged))
+            write_atomically(folder / METADATA_FILE, yaml.safe_dump({"rosbag2_bagfile_information": info},
+                                                                     sort_keys=False, width=1 << 16))
+        # Releasing removes the lock file: a killed recorder's, if there was one.
+        return bag_info(folder), (damaged[0][1] if damaged else salvaged[0])
 
 
 def main(argv: list[str] | None = None) -> int:

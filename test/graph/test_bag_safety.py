@@ -147,6 +147,94 @@ def test_a_killed_writers_lock_file_does_not_make_the_bag_live(tmp_path):
     assert sorted(p.name for p in crashed.iterdir()) == ["crashed_0.mcap", "metadata.yaml"]
 
 
+def torn_bag(folder: Path, messages: int) -> None:
+    """What a recorder killed after ``messages`` messages leaves: the file as last synced, no
+    summary, no metadata.yaml, and a lock file that nobody holds."""
+    writer = bag.BagWriter(folder.with_name(folder.name + "_writing"))
+    writer.add_topic(js_spec())
+    for k in range(messages):
+        writer.write(JOINT_STATES, 1_000 + k, joint_state(k % 100))
+    writer.sync()
+    folder.mkdir()
+    shutil.copy(writer.mcap_path, folder / f"{folder.name}_0.mcap")
+    (folder / bag.LOCK_FILE).write_text("1 record\n")
+    writer.abort()
+
+
+def _stopped_holding_the_lock(folder: Path, pristine: Path, tries: int = 5):
+    """A real arm_bag_repair of ``folder`` stopped (SIGSTOP) while it holds the bag's lock: it
+    is caught by its pid in the lock file. A repair that finished before it could be caught is
+    run again on a fresh copy of ``pristine``; one that never holds the lock fails the test."""
+    import signal
+
+    for _ in range(tries):
+        shutil.rmtree(folder, ignore_errors=True)
+        shutil.copytree(pristine, folder)
+        proc = subprocess.Popen([sys.executable, "-m", "arm_graph.bag_repair", str(folder)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        mine = f"{proc.pid} repair"
+        while proc.poll() is None:
+            try:
+                held = (folder / bag.LOCK_FILE).read_text().strip() == mine
+            except OSError:
+                held = False
+            if held:
+                proc.send_signal(signal.SIGSTOP)
+                if (folder / bag.LOCK_FILE).read_text().strip() == mine and proc.poll() is None:
+                    return proc
+                proc.send_signal(signal.SIGCONT)
+        out, err = proc.communicate()
+        assert proc.returncode == 0, out + err
+    raise AssertionError(f"arm_bag_repair never held {folder / bag.LOCK_FILE} while it ran ({tries} runs)")
+
+
+OTHER_TOOLS = [
+    ("repair", ["arm_graph.bag_repair", "{bag}"]),
+    ("repair_file", ["arm_graph.bag_repair", "{bag}/torn_0.mcap"]),
+    ("report", ["arm_graph.bag_report", "{bag}", "--out", "{tmp}/report"]),
+    ("foxglove", ["arm_graph.bag_report", "{bag}", "--out", "{tmp}/report2", "--foxglove", "{tmp}/fox"]),
+    ("play", ["arm_graph.bag_play_node", "{bag}"]),
+    ("info", ["arm_graph.bag_info", "{bag}"]),
+    ("overwrite", ["arm_graph.launcher", "--scenario", "step", "--bag", "{bag}", "--overwrite", "--quiet"]),
+]
+
+
+@pytest.mark.slow
+def test_a_repair_holds_the_bag_for_its_whole_rewrite(tmp_path):
+    """Two real repairs of one torn bag at once: while the first rewrites it, the second (and
+    every other tool, and a second writer) refuses with one line naming the first, or waits
+    for it with --wait; the bag ends with every message it was given."""
+    import signal
+
+    messages = 30_000
+    pristine = tmp_path / "pristine" / "torn"
+    pristine.parent.mkdir()
+    torn_bag(pristine, messages)
+    folder = tmp_path / "torn"
+    first = _stopped_holding_the_lock(folder, pristine)
+    try:
+        holder = f"being repaired right now (pid {first.pid} holds {folder / bag.LOCK_FILE})"
+        for name, args in OTHER_TOOLS:
+            code, out, err = tool(*[a.format(bag=folder, tmp=tmp_path) for a in args])
+            assert code == 2, (name, out, err)
+            lines = err.strip().splitlines()
+            assert len(lines) == 1 and holder in lines[0], (name, err)
+        with pytest.raises(bag.BagInUseError, match=f"pid {first.pid}"):
+            bag.BagWriter(folder, overwrite=True)
+        waiting = subprocess.Popen([sys.executable, "-m", "arm_graph.bag_repair", str(folder), "--wait"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert waiting.stderr.readline() == f"waiting for the repair of {folder} (pid {first.pid}) to end\n"
+        assert not (tmp_path / "report").exists() and not (tmp_path / "fox").exists()
+    finally:
+        first.send_signal(signal.SIGCONT)
+    out, err = first.communicate(timeout=120)
+    assert first.returncode == 0 and f"recovered {messages} messages" in out, out + err
+    out, err = waiting.communicate(timeout=120)
+    assert waiting.returncode == 0 and "the file was complete and is unchanged" in out, out + err
+    assert bag.bag_info(folder).message_count == messages == mcap_counts(folder / "torn_0.mcap")
+    assert sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "torn_0.mcap"], "no lock, no staging file"
+
+
 # -- another program's files ------------------------------------------------------------------
 
 def write_foreign_mcap(path: Path) -> None:
