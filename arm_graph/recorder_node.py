@@ -33,7 +33,9 @@ simulator's last recorded ``/arm_status`` (``finished``, or how far the run got)
 for ``arm_bag_info``.
 
 SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
-drained, the MCAP file is finished and ``metadata.yaml`` is written last. The
+drained (until the topics are quiet for 0.3 s, at most 10 s while something
+keeps publishing, which is warned about), the MCAP file is finished and
+``metadata.yaml`` is written last. The
 file is synced about once a second, so a SIGKILL loses at most the last second
 (``arm_bag_repair`` restores the rest). Exit code 2 means bad parameters.
 """
@@ -60,8 +62,11 @@ from arm_interfaces.topics import ARM_STATUS, DATA_QOS, GRAPH_TOPICS, RECORDER_N
 
 GRAPH_POLL_S = 0.2
 SYNC_PERIOD_S = 1.0
-# How long the stream must stay quiet after a stop request before the bag is closed.
+# How long the stream must stay quiet after a stop request before the bag is closed, and how
+# long the drain may take in all: a publisher that never stops (another program on the domain,
+# a flood of forged messages) must not keep the bag open, and the launch waiting, forever.
 DRAIN_IDLE_S = 0.3
+DRAIN_MAX_S = 10.0
 RUN_STATUS_KEY = "run_status"
 
 
@@ -131,6 +136,7 @@ class BagRecorder(Node):
         self.received = 0
         self.failure = ""   # why the bag can no longer be written (node_runtime stops the node)
         self._last_status: bytes | None = None  # the last /arm_status, for custom_data's run_status
+        self._drained_topics: set[str] | None = None  # what still arrives once the drain gives up
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
@@ -178,6 +184,8 @@ class BagRecorder(Node):
                 self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
             self._writer.write(topic, log_time_ns, data)
         self.received += 1
+        if self._drained_topics is not None:
+            self._drained_topics.add(topic)
         if topic == ARM_STATUS:
             self._last_status = data
 
@@ -262,7 +270,17 @@ class BagRecorder(Node):
         executor.add_node(self)
         try:
             last_seen, quiet_since = self.received, time.monotonic()
+            give_up = quiet_since + DRAIN_MAX_S
             while time.monotonic() - quiet_since < DRAIN_IDLE_S:
+                if time.monotonic() > give_up:
+                    self._drained_topics = set()
+                    for _ in range(100):
+                        executor.spin_once(timeout_sec=0.01)
+                    self.get_logger().warning(
+                        f"closing the bag after draining for {DRAIN_MAX_S:g} s: messages still arrive on "
+                        f"{', '.join(sorted(self._drained_topics)) or 'its topics'} (another publisher on this "
+                        f"domain?); the bag holds what came before")
+                    break
                 executor.spin_once(timeout_sec=0.01)
                 if self.received != last_seen:
                     last_seen, quiet_since = self.received, time.monotonic()

@@ -31,6 +31,12 @@ class SampleAssembler:
             more = "; further ones are only counted" if self.refused == self.LOGGED else ""
             self.on_error(f"{why}{more}")
 
+    def refused_summary(self) -> str | None:
+        """The line a node logs as it finishes if it skipped any message (None if it did not)."""
+        if not self.refused:
+            return None
+        return f"{self.refused} message(s) ignored in all: not a sample's message as the graph publishes it"
+
     def add(self, part: str, msg) -> None:
         """Slot ``msg`` as ``part`` of its sample. A message that is not what the simulator
         or a controller publishes (given ``joints``: see check_sample_message) is counted

@@ -202,6 +202,8 @@ class JointControllerNode(Node):
         self.pub_status.publish(self.last_status)
 
     def finish(self) -> None:
+        if self.assembler.refused_summary():
+            self.get_logger().warning(self.assembler.refused_summary())
         # 2 s for both topics together: a peer that died never acknowledges.
         deadline = time.monotonic() + 2.0
         for pub in (self.pub_cmd, self.pub_status):

@@ -371,6 +371,8 @@ class SupervisorNode(Node):
     def finish(self) -> None:
         if self.skipped:
             self.get_logger().warning(f"{self.skipped} sample(s) skipped while an earlier one was being settled")
+        if self.assembler.refused_summary():
+            self.get_logger().warning(self.assembler.refused_summary())
         self.pub.wait_for_all_acked(Duration(seconds=2.0))
 
 

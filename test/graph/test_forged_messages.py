@@ -55,3 +55,102 @@ def test_forged_references_are_skipped_and_the_real_sample_is_answered():
         ctrl.stop()
         assert "reference message ignored: reference with 3 joints and 0 points" in ctrl.output
         assert "Traceback" not in ctrl.output
+
+
+def _forged() -> dict:
+    """One message of each kind a node of the graph takes from the wire, each refused by its
+    checks: the issue's reference with no points, a state with fewer values than names, a
+    status with two entries, and a command for a joint the arm does not have."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    reference = JointTrajectory()
+    reference.joint_names = list(NAMES)
+    state = JointState()
+    state.name, state.position, state.velocity, state.effort = list(NAMES), [0.0], [0.0], [0.0]
+    status = DiagnosticArray()
+    status.status = [DiagnosticStatus(message="running"), DiagnosticStatus(message="running")]
+    command = JointState()
+    command.name, command.effort = ["joint_9"], [1.0]
+    return {topics.REFERENCE: reference, topics.JOINT_STATES: state, topics.ARM_STATUS: status,
+            topics.JOINT_COMMANDS: command}
+
+
+RUN = ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--duration", "10"]
+# The graph's subscribers of each forged topic: the three controllers, the supervisor and the
+# recorder; the simulator and the recorder for the commands.
+SUBSCRIBERS = {topics.REFERENCE: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 5, topics.JOINT_COMMANDS: 2}
+
+
+def _flooded_launch(tmp_path, composed: bool):
+    """arm_launch of RUN while this process publishes forged messages, every 10 ms until the
+    launch has ended (the recorder's drain too): first /reference alone, until every node
+    takes it (so that each logs the issue's case among its first refusals), then every kind.
+    (exit code, output, whether every kind reached every node before the launch ended)."""
+    import subprocess
+    import sys
+    import time
+
+    from diagnostic_msgs.msg import DiagnosticArray as Diagnostics
+
+    domain = fresh_domain()
+    forged = _forged()
+    types = {topics.REFERENCE: JointTrajectory, topics.JOINT_STATES: JointState, topics.ARM_STATUS: Diagnostics,
+             topics.JOINT_COMMANDS: JointState}
+    with probe_node(domain, "forger") as (node, _), open(tmp_path / "launch.log", "w") as out:
+        pubs = {t: node.create_publisher(types[t], t, qos_profile(topics.DATA_QOS)) for t in forged}
+        run = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(domain),
+                                *RUN, "--bag", str(tmp_path / "bag"), "--metrics-out", str(tmp_path / "graph.json"),
+                                *(["--composed"] if composed else [])],
+                               stdout=out, stderr=subprocess.STDOUT, text=True)
+        references_first, everything = 20, False
+        while run.poll() is None:
+            if pubs[topics.REFERENCE].get_subscription_count() >= SUBSCRIBERS[topics.REFERENCE]:
+                references_first -= 1
+            for topic, msg in forged.items():
+                if topic == topics.REFERENCE or references_first <= 0:
+                    pubs[topic].publish(msg)
+            everything = everything or (references_first <= 0 and all(
+                pubs[t].get_subscription_count() >= n for t, n in SUBSCRIBERS.items()))
+            time.sleep(0.01)
+    return run.returncode, (tmp_path / "launch.log").read_text(), everything
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("composed", [False, True], ids=["processes", "composed"])
+def test_a_graph_flooded_with_forged_messages_runs_as_if_there_were_none(tmp_path, composed):
+    """The whole lockstep graph, its nodes in separate processes or in one (--composed, where a
+    controller's IndexError used to kill the launcher and leave the bag unclosed), while forged
+    messages arrive on every topic its nodes take: every node counts and skips them, the run
+    ends as the in-process run of the same scenario does, and the bag is closed (the recorder
+    stops draining a publisher that never stops)."""
+    import json
+    import subprocess
+    import sys
+
+    from arm_graph.bag import bag_info, read_bag
+
+    for attempt in range(3):   # DDS discovery on a loaded machine: the forger may match only after the run
+        folder = tmp_path / f"attempt_{attempt}"
+        folder.mkdir()
+        code, output, reached = _flooded_launch(folder, composed)
+        assert code == 0, output
+        assert "Traceback" not in output
+        if reached:
+            break
+    assert reached, "the forged messages never reached every node during the run (3 launches)"
+    for name in (*(f"{j}_controller" for j in NAMES), "supervisor"):
+        mine = [line for line in output.splitlines() if f"[{name}]" in line]
+        assert any("reference message ignored: reference with 3 joints and 0 points" in line for line in mine), name
+        assert len([line for line in mine if "message(s) ignored in all" in line]) == 1, (name, output)
+    graph = json.loads((folder / "graph.json").read_text())
+    assert graph["status"] == "finished" and graph["steps"] == 1000
+    assert graph["rejected_commands"] > 0, "the simulator took forged commands and refused them"
+    r = subprocess.run([sys.executable, "-m", "arm_graph.experiment", *RUN, "--quiet", "--out", str(tmp_path / "exp")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    in_process = json.loads((tmp_path / "exp" / "step" / "mrac2+rules" / "metrics.json").read_text())
+    for key in ("rms_ee_error", "max_ee_error", "rms_joint_error"):
+        assert graph[key] == in_process[key], key
+    bag = folder / "bag"
+    info = bag_info(bag)   # closed: metadata.yaml and the MCAP summary are written
+    assert info.topics[topics.JOINT_STATES].message_count == len(read_bag(bag)[topics.JOINT_STATES])
