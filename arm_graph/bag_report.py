@@ -172,10 +172,15 @@ def _bag_folder(path: str) -> Path:
 
 
 def check_outputs(bags: list[str], out: str, foxglove: str | None) -> None:
-    """ValueError unless ``out`` (and ``foxglove``) lie outside every input bag's folder."""
+    """ValueError unless ``out`` (and ``foxglove``) lie outside every input bag's folder, and
+    can be written (a read-only file system is refused before any bag is read)."""
+    from .run_checks import check_output_folder
+
     for option, target in (("--out", out), ("--foxglove", foxglove)):
         if target is None:
             continue
+        if option == "--out" or not Path(target).exists():   # an existing --foxglove folder: see write_foxglove_bag
+            check_output_folder(option, target)
         t = Path(target).resolve()
         for b in bags:
             folder = _bag_folder(b)

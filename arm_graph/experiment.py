@@ -39,8 +39,8 @@ from nn_controllers.registry import controller_names
 from arm_runtime.engine import RunLog, build_controllers, run_closed_loop
 from stanford_arm_sim.metrics import tracking_metrics
 from .plotting import plot_comparison, plot_run
-from .run_checks import (ALL, build_supervisor, check_changes, check_controllers, check_run,  # noqa: F401
-                         check_supervisor, resolve_controllers, resolve_scenarios, with_duration)
+from .run_checks import (ALL, build_supervisor, check_changes, check_controllers, check_output_folder,  # noqa: F401
+                         check_run, check_supervisor, resolve_controllers, resolve_scenarios, with_duration)
 from .run_io import write_run_csv
 
 PROG = "arm_experiment"
@@ -286,8 +286,7 @@ def main(argv=None) -> int:
                          integration_step=args.integration_step, duration=args.duration,
                          drop_late_events=args.drop_late_events,
                          params_file=args.params_file, supervisor=args.supervisor, changes=args.change)
-        if args.out.exists() and not args.out.is_dir():
-            raise ValueError(f"--out {args.out}: exists and is not a folder")
+        check_output_folder("--out", args.out)
         args.out.mkdir(parents=True, exist_ok=True)
     except (ValueError, OSError) as exc:  # ScenarioError is a ValueError
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
@@ -298,10 +297,14 @@ def main(argv=None) -> int:
     try:
         results = run_batch(scenarios, controllers, args.out, plant, args.params_file, args.band,
                             progress=not args.quiet, changes=changes, supervisor=args.supervisor)
+        table = write_summary(results, args.out)
     except ValueError as exc:  # a --change naming a joint or parameter the controller does not have
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    table = write_summary(results, args.out)
+    except OSError as exc:   # --out became unwritable or full during the runs
+        print(f"{PROG}: error: --out {args.out}: cannot write {exc.filename or 'there'}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 1
     if not args.quiet:
         print(table, end="")
     return 0 if all(m["status"] == FINISHED for m in results) else 1

@@ -188,13 +188,33 @@ def check_timeout(timeout: float | None, composed: bool = False) -> None:
         raise ValueError("--timeout does not apply to --composed (the graph runs in this process until it ends)")
 
 
+def check_output_folder(option: str, path) -> None:
+    """ValueError unless a folder can be written at ``path``: an existing, writable folder, or
+    one that can be created (its nearest existing ancestor is a writable folder). Asked before
+    the work, so that no result is computed only to be lost (a read-only file system)."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise ValueError(f"{option} {path}: exists and is not a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise ValueError(f"{option} {path}: not writable")
+        return
+    parent = next((p for p in path.absolute().parents if p.exists()), Path("/"))
+    if not parent.is_dir():
+        raise ValueError(f"{option} {path}: cannot create it ({parent} is a file, not a folder)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {path}: cannot create it ({parent} is not writable)")
+
+
 def check_bag_output(bag, overwrite: bool) -> None:
-    """ValueError unless ``bag`` is free, or ``overwrite`` and it is a bag the recorder wrote."""
+    """ValueError unless ``bag`` is free, or ``overwrite`` and it is a bag the recorder wrote;
+    either way its folder must be one the recorder can create."""
     if bag is None:
         return
     path = Path(bag)
     if not (path.exists() or path.is_symlink()):
-        return   # the recorder creates it, with any missing parents
+        check_output_folder("--bag", path)   # the recorder creates it, with any missing parents
+        return
     if not overwrite:
         raise ValueError(f"bag folder {bag} exists; pass --overwrite or choose another")
     from arm_graph.bag import BagError, bag_files
@@ -203,6 +223,9 @@ def check_bag_output(bag, overwrite: bool) -> None:
         bag_files(path)
     except BagError as exc:
         raise ValueError(str(exc)) from None
+    parent = path.absolute().parent
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"--bag {bag}: cannot replace it ({parent} is not writable)")
 
 
 def check_events_reached(scenario: Scenario, original: Scenario, drop_late_events: bool) -> str:
