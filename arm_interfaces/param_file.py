@@ -101,7 +101,10 @@ def read_params_file(path) -> dict:
         if not isinstance(section, dict) or "ros__parameters" not in section:
             raise ValueError(f"{path}: section {key!r} has no ros__parameters (a namespace section such as "
                              "'ns: {node: ...}' is not read here: write the node's full name, '/ns/node')")
-        params = section["ros__parameters"] or {}
+        params = section["ros__parameters"]
+        if params is None:   # rcl: "Cannot have a value before ros__parameters": the node would not start
+            raise ValueError(f"{path}: section {key!r}: ros__parameters is empty (null), which rcl refuses; "
+                             "give it names and values, or {}")
         if not isinstance(params, dict):
             raise ValueError(f"{path}: {key}.ros__parameters must be a mapping of names to values")
         for name, value in _flatten(params).items():

@@ -53,6 +53,8 @@ BAD = {
     "too big": ("joint_1_controller:\n  ros__parameters:\n    kp: 1.0\n" + "# padding\n" * 500_000,
                 ["bytes, more than the 4194304 bytes"]),
     "duplicate": ("joint_1_controller:\n  ros__parameters:\n    kp: 1.0\n    kp: 2.0\n", ["'kp'", ":4", ":3"]),
+    # rcl: "Cannot have a value before ros__parameters"; in process it meant "no parameters"
+    "empty_section": ("/**:\n  ros__parameters:\n", ["'/**'", "ros__parameters is empty"]),
 }
 
 
