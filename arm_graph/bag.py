@@ -283,7 +283,8 @@ def bag_files(folder: str | os.PathLike) -> list[Path]:
 
     ``folder`` must be recognisably a bag this recorder (or ``arm_bag_repair``)
     wrote: a real folder holding nothing but ``*.mcap`` files (each empty or
-    starting with the MCAP magic), at most a rosbag2 ``metadata.yaml``, the
+    starting with the MCAP magic, and none whose Header names another program:
+    see :func:`written_by_us`), at most a rosbag2 ``metadata.yaml``, the
     ``metadata.yaml.tmp`` of an interrupted atomic write and the staging
     folder of an interrupted repair (itself such a bag). A complete bag, a
     partial one left by a killed recorder and an empty folder qualify. Anything
@@ -328,6 +329,8 @@ def _bag_files(folder: Path, nested: bool) -> list[Path]:
                 head = f.read(len(MCAP_MAGIC))
             if head and not MCAP_MAGIC.startswith(head):
                 refuse(f"{name} is not an MCAP file")
+            if written_by_us(entry) is False:   # None: too short to tell, what a killed recorder may leave
+                refuse(f"{name} was written by another program")
         elif name == METADATA_FILE:
             try:
                 info = yaml.safe_load(entry.read_text())

@@ -266,6 +266,7 @@ FOREIGN_TOOLS = [
     ["arm_graph.bag_info", "{bag}"],
     ["arm_graph.bag_info", "{bag}", "--json"],
     ["arm_graph.bag_info", "{file}"],
+    ["arm_graph.launcher", "--isolated", "--scenario", "step", "--bag", "{bag}", "--overwrite", "--quiet"],
 ]
 
 
