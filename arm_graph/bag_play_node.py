@@ -35,6 +35,9 @@ TICK_S = 0.05
 SETTLE_S = 0.5
 # --wait-for on every played topic: some (/clock, /rosout) may have no subscriber at all.
 WAIT_ALL_TIMEOUT_S = 10.0
+# --start and --duration become nanoseconds of log time (int64): about 31 years is far beyond
+# any bag and far below the 292 years int64 holds.
+MAX_WINDOW_S = 1e9
 
 
 def _folder(bag: str) -> Path:
@@ -187,10 +190,10 @@ def parse_args(argv):
     args = ap.parse_args(argv)
     if not (args.rate > 0 and args.rate < float("inf")):
         ap.error("--rate must be positive")
-    if not (args.start >= 0 and args.start < float("inf")):
-        ap.error("--start must be a finite number of seconds >= 0")
-    if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
-        ap.error("--duration must be a finite positive number of seconds")
+    if not (0 <= args.start <= MAX_WINDOW_S):
+        ap.error(f"--start must be a finite number of seconds >= 0 (at most {MAX_WINDOW_S:g})")
+    if args.duration is not None and not (0 < args.duration <= MAX_WINDOW_S):
+        ap.error(f"--duration must be a finite positive number of seconds (at most {MAX_WINDOW_S:g})")
     if args.wait_for < 0:
         ap.error("--wait-for must be >= 0")
     if args.wait_timeout is not None and not (args.wait_timeout >= 0 and args.wait_timeout < float("inf")):

@@ -539,6 +539,8 @@ def test_offered_qos_from_a_bag_is_bounded(offers, depth):
 
 @pytest.mark.parametrize("args, says", [
     (["--start", "inf"], "--start"), (["--start", "nan"], "--start"), (["--duration", "inf"], "--duration"),
+    # finite, but not as nanoseconds of log time (an OverflowError traceback)
+    (["--start", "1e308"], "--start"), (["--duration", "1e308"], "--duration"),
 ])
 def test_player_refuses_infinite_windows(good_bag, args, says):
     code, out, err = tool("arm_graph.bag_play_node", str(good_bag), *args)
