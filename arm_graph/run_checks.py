@@ -32,7 +32,8 @@ from nn_controllers.params import build_config
 from nn_controllers.registry import controller_names, controller_type
 from stanford_arm_sim.dh import joint_names
 from stanford_arm_sim.plant import PlantConfig, check_steps
-from stanford_arm_sim.scenario import Scenario, ScenarioError, describe_events, list_scenarios, load_scenario
+from stanford_arm_sim.scenario import (MAX_DURATION, Scenario, ScenarioError, describe_events, list_scenarios,
+                                       load_scenario)
 
 ALL = "all"
 # The supervisor node's mode that decides nothing (the graph only); not a registered unit.
@@ -57,6 +58,8 @@ def with_duration(scenario: Scenario, duration: float | None, period: float) -> 
     """
     if duration is None:
         return scenario
+    if math.isfinite(duration) and duration > MAX_DURATION:   # before duration / period overflows (1e308)
+        raise ValueError(f"duration must be at most {MAX_DURATION:g} s, got {duration!r}")
     if not (math.isfinite(duration) and round(duration / period) >= 1):
         raise ValueError(f"duration must be at least one control period ({period} s), got {duration!r}")
     return dataclasses.replace(scenario, duration=float(duration))

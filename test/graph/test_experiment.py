@@ -209,6 +209,8 @@ SAME_CHECKS = [
     (["--scenario", "{blank.yaml}", "--controller", "pid"], "blank.yaml: description must be a non-blank line"),
     (["--scenario", "{latin1.yaml}", "--controller", "pid"], "latin1.yaml: not UTF-8"),
     (["--scenario", "{far.yaml}", "--controller", "pid"], "far.yaml: start: joint_3 = 2 m is above its upper limit 1.27 m"),
+    # finite, but its number of steps is not (an OverflowError traceback)
+    (["--scenario", "step", "--controller", "pid", "--duration", "1e308"], "duration must be at most 3600 s"),
 ]
 
 

@@ -121,6 +121,7 @@ UP_FRONT = [
     (["--timeout", "5", "--composed"], "--timeout does not apply to --composed"),
     (["--control-period", "0.003"], "whole multiple"),
     (["--duration", "7200"], "at most 3600"),
+    (["--duration", "1e308"], "duration must be at most 3600 s"),   # an OverflowError traceback
     (["--duration", "0.004"], "at least one control period"),
     (["--scenario", "{short}"], "short.yaml: scenario short: duration 0.004 s is shorter than one control period"),
     (["--scenario", "unknown_load", "--duration", "0.3"],
