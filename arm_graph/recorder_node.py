@@ -33,8 +33,9 @@ simulator's last recorded ``/arm_status`` (``finished``, or how far the run got)
 for ``arm_bag_info``.
 
 SIGINT, SIGTERM and SIGHUP stop recording cleanly: pending messages are
-drained (until the topics are quiet for 0.3 s, at most 10 s while something
-keeps publishing, which is warned about), the MCAP file is finished and
+drained (until the topics are quiet for 0.3 s; a topic that delivers more
+than its queue held is being published to after the run, and is warned about
+instead of waited for), the MCAP file is finished and
 ``metadata.yaml`` is written last. The
 file is synced about once a second, so a SIGKILL loses at most the last second
 (``arm_bag_repair`` restores the rest). Exit code 2 means bad parameters.
@@ -62,11 +63,13 @@ from arm_interfaces.topics import ARM_STATUS, DATA_QOS, GRAPH_TOPICS, RECORDER_N
 
 GRAPH_POLL_S = 0.2
 SYNC_PERIOD_S = 1.0
-# How long the stream must stay quiet after a stop request before the bag is closed, and how
-# long the drain may take in all: a publisher that never stops (another program on the domain,
-# a flood of forged messages) must not keep the bag open, and the launch waiting, forever.
+# How long the stream must stay quiet after a stop request before the bag is closed. What was
+# published before the stop is at most a subscription's queue (its depth) per topic, so a topic
+# that delivers more than that during the drain is being published to now (another program on
+# the domain, a flood of forged messages): it no longer keeps the drain going, else the bag, and
+# the launch, would wait for it forever. DRAIN_MAX_S bounds the rest (a queue without depth).
 DRAIN_IDLE_S = 0.3
-DRAIN_MAX_S = 10.0
+DRAIN_MAX_S = 60.0
 RUN_STATUS_KEY = "run_status"
 
 
@@ -136,7 +139,8 @@ class BagRecorder(Node):
         self.received = 0
         self.failure = ""   # why the bag can no longer be written (node_runtime stops the node)
         self._last_status: bytes | None = None  # the last /arm_status, for custom_data's run_status
-        self._drained_topics: set[str] | None = None  # what still arrives once the drain gives up
+        self._depths: dict[str, int | None] = {}  # subscribed topic -> its queue depth (None: keep all)
+        self._drained: dict[str, int] | None = None  # topic -> messages taken since the drain began
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
@@ -159,6 +163,7 @@ class BagRecorder(Node):
         self.create_subscription(
             msg_class, topic, lambda data: self._on_message(topic, data), qos, raw=True)
         self._types[topic] = type_name
+        self._depths[topic] = qos.depth if qos.history == HistoryPolicy.KEEP_LAST else None
         if self._sim_time is not None:
             self._stamped[topic] = starts_with_header(message_definition(type_name))
 
@@ -183,9 +188,12 @@ class BagRecorder(Node):
             if not self._writer.has_topic(topic):
                 self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
             self._writer.write(topic, log_time_ns, data)
+        if self._drained is not None:
+            self._drained[topic] = self._drained.get(topic, 0) + 1
+            depth = self._depths.get(topic)
+            if depth is not None and self._drained[topic] > depth:
+                return   # published after the stop: see DRAIN_IDLE_S
         self.received += 1
-        if self._drained_topics is not None:
-            self._drained_topics.add(topic)
         if topic == ARM_STATUS:
             self._last_status = data
 
@@ -268,19 +276,11 @@ class BagRecorder(Node):
         # process's spin loop has already let go of this node.
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
+        self._drained = {}
+        last_seen, quiet_since = self.received, time.monotonic()
+        give_up = quiet_since + DRAIN_MAX_S
         try:
-            last_seen, quiet_since = self.received, time.monotonic()
-            give_up = quiet_since + DRAIN_MAX_S
-            while time.monotonic() - quiet_since < DRAIN_IDLE_S:
-                if time.monotonic() > give_up:
-                    self._drained_topics = set()
-                    for _ in range(100):
-                        executor.spin_once(timeout_sec=0.01)
-                    self.get_logger().warning(
-                        f"closing the bag after draining for {DRAIN_MAX_S:g} s: messages still arrive on "
-                        f"{', '.join(sorted(self._drained_topics)) or 'its topics'} (another publisher on this "
-                        f"domain?); the bag holds what came before")
-                    break
+            while time.monotonic() - quiet_since < DRAIN_IDLE_S and time.monotonic() < give_up:
                 executor.spin_once(timeout_sec=0.01)
                 if self.received != last_seen:
                     last_seen, quiet_since = self.received, time.monotonic()
@@ -289,6 +289,11 @@ class BagRecorder(Node):
         finally:
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0)
+        live = sorted(t for t, n in self._drained.items() if self._depths.get(t) is not None and n > self._depths[t])
+        if live or time.monotonic() >= give_up:
+            self.get_logger().warning(
+                f"closing the bag while messages still arrive on {', '.join(live) or 'its topics'}, more "
+                f"than their queues held when the run ended (another publisher on this domain?)")
 
 
 def main(args: list[str] | None = None) -> int:
