@@ -195,7 +195,11 @@ class BagLock:
         path = self.folder / LOCK_FILE
         said = False
         while True:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as e:
+                raise BagError(f"{self.folder}: cannot take the bag's lock {path.name} "
+                               f"({e.strerror or e}); a repair writes into the bag's folder") from None
             try:
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

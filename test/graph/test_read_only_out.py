@@ -31,8 +31,9 @@ def tree(root: Path) -> dict:
 
 @pytest.fixture
 def read_only(tmp_path):
-    """A read-only file system holding an empty folder ``empty``, a file ``file`` and a sweep's
-    finished results ``sweep`` (its runs.jsonl, results.csv and plots), unmounted after the test."""
+    """A read-only file system holding an empty folder ``empty``, a file ``file``, a sweep's
+    finished results ``sweep`` (its runs.jsonl, results.csv and plots) and a complete bag
+    ``bag``, unmounted after the test."""
     mount = tmp_path / "ro"
     mount.mkdir()
     subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], check=True)
@@ -43,6 +44,7 @@ def read_only(tmp_path):
         spec.write_text(yaml.safe_dump(SPEC, sort_keys=False))
         code, out, err = tool("arm_graph.sweep", str(spec), "--out", str(mount / "sweep"), "--serial", "--quiet")
         assert code == 0, out + err
+        a_bag(mount / "bag")
         subprocess.run(["mount", "-o", "remount,ro", str(mount)], check=True)
         yield mount
     finally:
@@ -77,6 +79,7 @@ CASES = [
     ([*LAUNCH, "--metrics-out", "{ro}/m.json"], "--metrics-out {ro}/m.json"),
     ([*LAUNCH, "--bag", "{tmp}/bag2", "--plot", "{ro}/p.png"], "--plot {ro}/p.png"),
     (["arm_runtime.train_classifier", "--out", "{ro}/empty/classifier.json"], "--out {ro}/empty/classifier.json"),
+    (["arm_graph.bag_repair", "{ro}/bag"], "{ro}/bag: cannot take the bag's lock .recording.lock (Read-only"),
 ]
 
 
@@ -93,7 +96,7 @@ def test_a_read_only_output_is_refused_up_front_with_one_line_and_nothing_is_los
         lines = err.strip().splitlines()
         assert len(lines) == 1, (args, err)
         assert names.format(**fill) in lines[0], (args, err)
-        assert "not writable" in lines[0] or "is a file" in names, (args, err)
+        assert "not writable" in lines[0] or "is a file" in names or "Read-only" in names, (args, err)
         assert "ROS_DOMAIN_ID" not in out, "refused before any node started"
     assert tree(read_only) == before and tree(source) == before_bag
     assert not (tmp_path / "report").exists() and not (tmp_path / "bag2").exists()
