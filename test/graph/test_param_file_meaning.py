@@ -1,7 +1,7 @@
 """One parameter file, one meaning (issue 19): in process, on the graph and in rclpy itself.
 
 The sections of a ``--params-file`` resolve by rcl's rules everywhere
-(nn_controllers/param_file.py); what they do not resolve, and names the nodes
+(arm_interfaces/param_file.py); what they do not resolve, and names the nodes
 would not use (a misspelt ``kpp``) or that the launcher sets (``joint``), are
 refused before anything starts, by ``arm_experiment`` and ``arm_launch`` with
 the same line.
