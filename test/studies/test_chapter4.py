@@ -7,10 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from arm_studies import chapter4
-from arm_studies.chapter4 import (CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, claim_41a, claim_41b, claim_41c,
-                                  claim_42, claim_43, claim_44a, claim_44b, claim_45, main, relative_changes,
-                                  settled_pass, verdict)
+from arm_studies.chapter4 import study
+from arm_studies.chapter4.claims import (CLAIMS, CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, evaluate,
+                                         evaluate_claims, verdict)
+from arm_studies.chapter4.readings import LEDGER
+from arm_studies.chapter4.report import COMMAND, report_markdown
+from arm_studies.chapter4.runs import relative_changes, settled_pass
+from arm_studies.chapter4.study import main
+from arm_studies.common.claims import unknown_thresholds
 
 pytestmark = pytest.mark.slow   # regenerates the Chapter 4 examples (`make test-fast` leaves it out)
 
@@ -25,19 +29,20 @@ def generated(tmp_path_factory):
     """The shortened configuration, generated once (the result of compute() kept for the --check tests)."""
     root = tmp_path_factory.mktemp("chapter4")
     kept = []
-    real = chapter4.compute
+    real = study.compute
 
     def keep(*a, **kw):
         kept.append(real(*a, **kw))
         return copy.deepcopy(kept[-1])
 
-    chapter4.compute = keep
+    study.compute = keep
     try:
-        code = main(["--out", str(root / "chapter4"), "--report", str(root / "report.md"), "--scale", SCALE,
-                     "--no-probes", "--quiet"])
+        with LEDGER.tracking() as used:
+            code = main(["--out", str(root / "chapter4"), "--report", str(root / "report.md"), "--scale", SCALE,
+                         "--no-probes", "--quiet"])
     finally:
-        chapter4.compute = real
-    return code, root, kept[0]
+        study.compute = real
+    return code, root, kept[0], set(used)
 
 
 def _check_args(root):
@@ -46,10 +51,10 @@ def _check_args(root):
 
 
 def test_files_and_determinism(generated):
-    code, root, _ = generated
+    code, root, _, _ = generated
     assert code == 0
     report = (root / "report.md").read_text()
-    assert chapter4.COMMAND in report and "shortened configuration" in report
+    assert COMMAND in report and "shortened configuration" in report
     pngs = sorted(p.name for p in (root / "chapter4").glob("*.png"))
     assert len(pngs) == 10
     for name in pngs:
@@ -60,8 +65,8 @@ def test_files_and_determinism(generated):
 
 
 def test_check_notices_a_changed_file(generated, monkeypatch):
-    _, root, result = generated
-    monkeypatch.setattr(chapter4, "compute", lambda *a, **kw: copy.deepcopy(result))
+    _, root, result, _ = generated
+    monkeypatch.setattr(study, "compute", lambda *a, **kw: copy.deepcopy(result))
     assert main(_check_args(root)) == 0
     for path in (root / "report.md", root / "chapter4" / "metrics.json", root / "chapter4" / "ex44.png"):
         old = path.read_bytes()
@@ -72,12 +77,31 @@ def test_check_notices_a_changed_file(generated, monkeypatch):
 
 
 def test_verdicts_in_the_generated_page_are_the_evaluators(generated):
-    _, root, _ = generated
+    _, root, _, _ = generated
     result = json.loads((root / "chapter4" / "metrics.json").read_text())
-    assert [c["verdict"] for c in chapter4.evaluate_claims(result)] == [c["verdict"] for c in result["claims"]]
+    assert [c["verdict"] for c in evaluate_claims(result)] == [c["verdict"] for c in result["claims"]]
     report = (root / "report.md").read_text()
     for c in result["claims"]:
-        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** |" in report
+        assert f"| ({c['claim']}) {c['statement']} | **{c['verdict']}** under the text's reading" in report
+
+
+def test_every_reading_is_used_and_every_threshold_declared(generated):
+    """The runs take their settings from the ledger: without the probes, every reading but the probes' is
+    read; every claim's thresholds are ledger readings."""
+    *_, used = generated
+    assert set(LEDGER.names) - used == {"probes_41", "probe_seeds_41", "probes_42", "probes_44"}
+    assert unknown_thresholds(CLAIMS, LEDGER) == []
+    assert "## Readings\n\n" in (generated[1] / "report.md").read_text()
+
+
+def test_serial_and_two_workers_write_the_same_files(generated, tmp_path):
+    _, root, _, _ = generated
+    args = ["--report", str(tmp_path / "report.md"), "--scale", SCALE, "--no-probes", "--quiet"]
+    assert main(["--out", str(tmp_path / "chapter4"), "--workers", "2", "--cache", str(tmp_path / "cache"),
+                 *args]) == 0
+    for path in sorted((root / "chapter4").iterdir()):
+        assert (tmp_path / "chapter4" / path.name).read_bytes() == path.read_bytes(), path.name
+    assert (tmp_path / "report.md").read_bytes() == (root / "report.md").read_bytes()
 
 
 def test_committed_page_is_the_rendering_of_the_committed_metrics():
@@ -86,9 +110,9 @@ def test_committed_page_is_the_rendering_of_the_committed_metrics():
     (`make chapter4` regenerates both; `--check` compares a fresh run byte for byte.)"""
     result = json.loads((COMMITTED_OUT / "metrics.json").read_text())
     assert result["inputs"]["shortened"] == ""
-    assert [c["verdict"] for c in chapter4.evaluate_claims(result)] == [c["verdict"] for c in result["claims"]]
+    assert [c["verdict"] for c in evaluate_claims(result)] == [c["verdict"] for c in result["claims"]]
     figures = sorted(p.name for p in COMMITTED_OUT.glob("*.png"))
-    page = chapter4.report_markdown(result, figures, COMMITTED_OUT, COMMITTED_REPORT)
+    page = report_markdown(result, COMMITTED_OUT, COMMITTED_REPORT)
     assert page == COMMITTED_REPORT.read_text()
     for name in figures:
         assert f"](chapter4/{name})" in page
@@ -111,6 +135,14 @@ def test_verdict_levels():
     assert verdict([{"holds": True}]) == CONFIRMED
     assert verdict([{"holds": True}, {"holds": False}]) == PARTLY
     assert verdict([{"holds": False}]) == NOT_CONFIRMED
+
+
+def _claim(cid):
+    return lambda measured: evaluate(cid, measured)
+
+
+claim_41a, claim_41b, claim_41c, claim_42, claim_43, claim_44a, claim_44b, claim_45 = (
+    _claim(c) for c in ("4.1a", "4.1b", "4.1c", "4.2", "4.3", "4.4a", "4.4b", "4.5"))
 
 
 def test_claims_41():

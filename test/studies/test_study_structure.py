@@ -12,7 +12,7 @@ from arm_studies.common.claims import unknown_thresholds
 from arm_studies.common.ledger import Ledger
 
 ROOT = Path(__file__).resolve().parents[2] / "arm_studies"
-PORTED = ("mapping", "chapter4_arm", "chapter5", "composite")   # the chapter issues add theirs as they port
+PORTED = ("mapping", "chapter4_arm", "chapter4", "chapter5", "composite")   # the chapter issues add theirs as they port
 
 
 @pytest.mark.parametrize("folder", PORTED + ("common",))
