@@ -152,6 +152,7 @@ def test_the_docs_name_every_executable():
 # The README's results table against the pages' verdicts.
 CLASSES = {"confirmed": 1, "partly confirmed": 2, "not confirmed": 3,
            "holds": 1, "holds in part": 2, "does not hold": 3}
+NOT_EVALUABLE = "not evaluable as stated"      # a claim the text does not give enough to test (Chapter 4)
 
 
 def _section(text: str, heading: str) -> str:
@@ -168,7 +169,8 @@ def _labelled_verdicts(page: str) -> list[tuple[str | None, int]]:
         if len(cells) > 3 and (m := re.match(r"^(\([^)]+\))", cells[1])):
             # the verdict cell: "word", "**word**", or "**word** under the text's reading (OCR: ...); ..."
             word = re.match(r"\*{0,2}([a-z ]+?)\*{0,2}(?= under |$)", cells[2]).group(1)
-            out.append((m.group(1), CLASSES[word]))
+            # not evaluable: no column of the README; the row's first cell names it (column 0)
+            out.append((m.group(1), 0 if word == NOT_EVALUABLE else CLASSES[word]))
     return out
 
 
@@ -199,10 +201,10 @@ def test_the_readme_results_are_the_pages_verdicts():
         verdicts = _verdicts(name)
         assert verdicts, name
         filled = {i for i in (1, 2, 3) if cells[i]}
-        assert filled == {v for _, v in verdicts}, f"{name}: the README's columns against the page's verdicts"
+        assert filled == {v for _, v in verdicts if v}, f"{name}: the README's columns against the page's verdicts"
         for label, column in verdicts:
             if label is not None:
-                where = [i for i in (1, 2, 3) if label in cells[i]]
+                where = [i for i in (0, 1, 2, 3) if label in cells[i]]
                 assert where == [column], f"{name}: {label} belongs in column {column}, README has it in {where}"
 
 

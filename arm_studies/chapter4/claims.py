@@ -1,6 +1,8 @@
 """The claims of Examples 4.1-4.5, fixed before the runs: each a predicate over the measured numbers
 with its thresholds read from the ledger. A claim's verdict is *confirmed* if it holds in every case
-(gain readings, MSE readings, references), *partly confirmed* in some, *not confirmed* in none."""
+(gain readings, MSE readings, references), *partly confirmed* in some, *not confirmed* in none;
+*not evaluable as stated* where the text does not give what the claim needs (4.2: the input and the step
+sizes; 4.5: a comparison of identifiers, not of two commands held at the limit)."""
 from __future__ import annotations
 
 import math
@@ -11,7 +13,8 @@ from .probes import at, v
 from .readings import LEDGER
 
 CONFIRMED, PARTLY, NOT_CONFIRMED, NOT_EVALUATED = "confirmed", "partly confirmed", "not confirmed", "not evaluated"
-VERDICTS = (CONFIRMED, PARTLY, NOT_CONFIRMED, NOT_EVALUATED)
+NOT_EVALUABLE = "not evaluable as stated"     # the text does not give enough to test the claim
+VERDICTS = (CONFIRMED, PARTLY, NOT_CONFIRMED, NOT_EVALUATED, NOT_EVALUABLE)
 
 
 def verdict(cases: list[dict]) -> str:
@@ -87,15 +90,27 @@ def _44b(r, th):
 
 def _45(runs, th):
     return [{"omega": r["omega"], "dynamic": r["dynamic"]["rms"], "static": r["static"]["rms"],
+             "clipped": [r[k]["u_clips"] / th["samples_42"] for k in ("dynamic", "static")],
              "holds": lower(r["dynamic"]["rms"], r["static"]["rms"])} for r in runs]
+
+
+def _verdict_42(m, th):
+    return verdict(_42(m, th)) if th["evaluable_42"] else NOT_EVALUABLE
+
+
+def _verdict_45(m, th):
+    cases = _45(m, th)
+    if any(share > th["saturated_share_45"] for c in cases for share in c["clipped"]):
+        return NOT_EVALUABLE
+    return verdict(cases)
 
 
 CASES: dict = {}
 
 
-def _claim(id, statement, ocr, cases, thresholds=()):
+def _claim(id, statement, ocr, cases, thresholds=(), rule=None):
     CASES[id] = cases
-    return Claim(id, statement, ocr, lambda m, th: verdict(cases(m, th)), tuple(thresholds), VERDICTS)
+    return Claim(id, statement, ocr, rule or (lambda m, th: verdict(cases(m, th))), tuple(thresholds), VERDICTS)
 
 
 _MSE = ("mse_definitions",)
@@ -111,7 +126,7 @@ CLAIMS = (
            "from the dynamic network.", _41c, _MSE),
     _claim("4.2", "Example 4.2: the dynamic identifier (2 + 2 nodes) identifies the continuous plant better than "
            "the static one (4 + 3 nodes).", "The dynamic network with N Nq, having 2 hidden nodes and N N\", having "
-           "2 hidden nodes yields a better performance.", _42),
+           "2 hidden nodes yields a better performance.", _42, ("evaluable_42",), _verdict_42),
     _claim("4.3", "Example 4.3: the dynamic controller tracks the model's trajectories better than the static one.",
            "These plots clearly show the superiority of the dynamic network and the learning rule used here.", _43),
     _claim("4.4a", "Example 4.4: the dynamic network's weights settle in fewer passes than the static one's.",
@@ -122,7 +137,8 @@ CLAIMS = (
            ("settle_threshold", "settle_factor", "claimed_settle")),
     _claim("4.5", "Example 4.5: the dynamic controller tracks exp(-0.01 t) sin(w t) better than the static one.",
            "The performance of the neural controllers are shown in Fig. 4.13 and Fig. 4.14 for the dynamic neural "
-           "net controller and in Fig. 4.15 and 4.16 for the static one", _45),
+           "net controller and in Fig. 4.15 and 4.16 for the static one", _45, ("saturated_share_45", "samples_42"),
+           _verdict_45),
 )
 BY_ID = {c.id: c for c in CLAIMS}
 MEASURED = {"4.1a": "example_41", "4.1b": "example_41", "4.1c": "example_41", "4.2": "example_42",

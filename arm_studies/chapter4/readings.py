@@ -11,10 +11,19 @@ MSE_DEFINITIONS = ("frozen", "a-priori")
 LEDGER = Ledger("chapter4", (
     # -- Examples 4.1 and 4.4: the inputs
     text("r_k", "pi k/4", "and rk = 4~ k, k = 1,2, ... ,400", alternatives=("pi k/100", "k/100"),
-         what="r_k of the inputs of Examples 4.1, 4.3, 4.4 (\"4~\": a stacked fraction with pi)"),
+         what="r_k of the inputs of Examples 4.1, 4.3, 4.4. \"4~\" is a damaged stacked fraction (the OCR "
+         "prints \"~\" for fractions and symbols it cannot read); pi k/4 is the one reading that keeps the printed "
+         "4. Against it: the text says the input excites \"a large range of frequencies\", but under pi k/4 "
+         "4.1 r_k is above the Nyquist frequency, and Example 4.4's sin(20 r_k) vanishes at every sample, "
+         "cos^3(4 r_k) is (-1)^k and the input repeats every 16 samples with 10 values (the table of the "
+         "readings below). Declared before the alternatives were run"),
     text("input_form_41", "product", "- cos(1.2rk) sine 4.1rk)]", alternatives=("six terms",),
-         what="Example 4.1's last term: one product cos(1.2 r) sin(4.1 r), or - cos(1.2 r) - sin(4.1 r) "
-         "(the operator is lost at the line break)"),
+         what="Example 4.1's last term: no operator is printed between cos(1.2 r_k) and sin(4.1 r_k), which "
+         "reads as one product; the line break may have lost a minus (Example 4.4's input is six additive "
+         "terms): - cos(1.2 r_k) - sin(4.1 r_k)"),
+    assumed("start_states", (0.0, 1e-6), what="the dynamical nets' first relaxation start u(0) on every node "
+            "(0: the networks' default; from 0 with W = I the first equilibrium is the unstable u = 0, refused); "
+            "the second runs as a sensitivity"),
     text("samples", 400, "k = 1,2, ... ,400", what="samples of the Example 4.1, 4.3 and 4.4 records"),
     text("gains_41", (0.5, 0.8), "+ O.Su(k) (4.14)", what="(4.14)'s input gain (\"O.S\": 0.5 or 0.8): both "
          "are run, every 4.1 / 4.3 claim is evaluated on both"),
@@ -56,6 +65,13 @@ LEDGER = Ledger("chapter4", (
             "this up to the cap"),
     assumed("settle_probes", (1e-2, 1e-4), what="other settling thresholds shown"),
     assumed("settle_factor", 2.0, what="\"near the claimed count\": within this factor"),
+    assumed("settle_thresholds", (1e-2, 3e-3, 1e-3, 3e-4, 1e-4), what="the thresholds of the settled-pass "
+            "sensitivity table"),
+    assumed("settle_caps", (50, 100, 200), what="the caps of the settled-pass sensitivity table (the look "
+            "ends at the cap)"),
+    assumed("converged", {"window": 20, "tol": 1e-3, "cap": 500}, what="upper bound of a learned row: the "
+            "net trained until its training (a-priori) error stops falling: its lowest value has not fallen by a "
+            "relative tol over window passes (or cap passes)", shown="window = 20 passes, tol = 0.001, cap = 500"),
     # -- Examples 4.2 and 4.5: the continuous plant
     text("period", 0.01, "with a sampling rate -of T=O.01 sec", what="T (s); RK4 at the same step"),
     text("samples_42", 800, "the Yd(k) set points are obtained by sampling the Yd(t) function at 800 points",
@@ -74,11 +90,17 @@ LEDGER = Ledger("chapter4", (
     derived("psi_scale_42", "T^2/2", "(4.16)", "over one period u acts through about g T^2 / 2",
             what="psi^ = (T^2/2) NN_psi"),
     assumed("psi_floor_42", 0.05, what="psi floor of the continuous plant, in units of T^2/2"),
+    text("evaluable_42", False, "where WI = 18° 7f. Both the static and dynamic neural networks used to identify",
+         alternatives=(True,), what="whether (4.2) can be judged as stated: Example 4.2's input is lost (this "
+         "line is all that is left of it) and no step size is given; True judges it on the assumed input and "
+         "steps, over the step-size readings of the probes"),
     assumed("passes_42", 20, what="passes over the Example 4.2 record"),
     assumed("steps_42", "Example 4.1's", what="the step sizes the text does not give (Examples 4.2, 4.3, 4.5)"),
     text("omegas_45", (math.pi / 4, math.pi / 2), "where WI = i7l\" and W2 = i7l\"", shown="pi/4, pi/2",
          what="Example 4.5's frequencies"),
     assumed("u_limit_45", 100.0, what="actuator limit of the continuous plant in closed loop"),
+    assumed("saturated_share_45", 0.5, what="(4.5) compares identifiers only if neither controller sits at "
+            "the command limit in more than this share of the samples (else: not evaluable as stated)"),
     # -- Example 4.3
     text("reference_43", {"u1": "0.25 sin(0.5 r_k) + 0.3 cos(1.1 r_k)",
                           "u2": "0.3 sin(0.4 r_k) + 0.2 cos(1.2 r_k) (reading)"},

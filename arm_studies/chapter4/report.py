@@ -6,32 +6,18 @@ import math
 import os
 from pathlib import Path
 
-import numpy as np
-
 from arm_studies.common.claims import verdict_cell
 from arm_studies.common.tables import markdown_table
 from arm_studies.common.templates import render
 
 from .claims import BY_ID, CONFIRMED, lower
+from .report_readings import e, p, tables
 from .inputs import sampling_zero
 from .probes import at, lowest, v
 from .readings import LEDGER, MSE_DEFINITIONS
 
 PROG = "python -m arm_studies.chapter4"
 COMMAND = f"{PROG} --out docs/chapter4 --report docs/chapter4_report.md"
-
-
-def e(x) -> str:
-    """A number for the page; None (non-finite in metrics.json) is inf."""
-    if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
-        return str(x)
-    x = v(x)
-    return "inf" if not math.isfinite(x) else f"{x:.2e}"
-
-
-def p(x) -> str:
-    """A pass number; None: never."""
-    return "never" if x is None else str(x)
 
 
 def table(header: list[str], rows: list[list]) -> str:
@@ -66,9 +52,23 @@ def failures(solver: dict) -> str:
     return "; ".join(parts) if parts else "-"
 
 
-def verdict_rows(result: dict) -> str:
-    rows = [[f"({c['claim']}) {c['statement']}", verdict_cell(BY_ID[c["claim"]], c["verdict"]), evidence(c)]
-            for c in result["claims"]]
+READING_43 = "the text's reading, with a second reference input u2 that the text does not give"
+
+
+def verdict_rows(result: dict, extra: dict) -> str:
+    """The verdict table: the text-reading verdict with its OCR line and the count over the readings, the
+    numbers (with the baselines beside the MSE thresholds of 4.1a and 4.1b)."""
+    rows = []
+    for c in result["claims"]:
+        cid = c["claim"]
+        cell = verdict_cell(BY_ID[cid], c["verdict"], extra["alts"].get(cid),
+                            **({"reading": READING_43} if cid == "4.3" else {}))
+        nums = evidence(c)
+        if cid in ("4.1a", "4.1b"):
+            nums += f"; baselines: {extra['baselines_cell']}"
+        if cid == "4.5":
+            nums += f"; {extra['clipped_45']}"
+        rows.append([f"({cid}) {c['statement']}", cell, nums])
     return markdown_table(["claim", "verdict", "numbers"], rows)
 
 
@@ -171,8 +171,9 @@ def report_markdown(result: dict, out: Path, report_path: Path, ledger=LEDGER, r
     """The page from the study's result; ``rel``: the figures' folder as the page links it."""
     inp = result["inputs"]
     figdir = figure_folder(out, report_path) if rel is None else rel
+    extra = tables(result, ledger)
     text = render(__file__, "report.md.j2", {"e": e}, e=e, command=COMMAND, inp=inp, figdir=figdir,
-                  ledger=ledger.markdown(), verdicts=verdict_rows(result), res=result, L=ledger.value,
+                  ledger=ledger.markdown(), verdicts=verdict_rows(result, extra), res=result, L=ledger.value, **extra,
                   pi=math.pi, **tables_41(result), **tables_42_43(result, ledger),
                   **tables_44_45(result, ledger), **why(result, ledger))
     return text.rstrip() + "\n"

@@ -24,9 +24,9 @@ from .nets import dynamic_learner
 from .readings import LEDGER
 from .runs import identify_44, learners_44, settled_pass
 
-START_STATES = {"u(0) = 0": 0.0, "u(0) = 1e-6": 1e-6}
-SETTLE_THRESHOLDS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4)
-SETTLE_CAPS = (50, 100, 200)
+START_STATES = {f"u(0) = {u0:g}": u0 for u0 in LEDGER["start_states"].value}
+SETTLE_THRESHOLDS = LEDGER["settle_thresholds"].value
+SETTLE_CAPS = LEDGER["settle_caps"].value
 
 
 def _rows(y: np.ndarray, u: np.ndarray, delay: int):

@@ -28,6 +28,7 @@ from arm_studies.common.check import check_fresh
 from arm_studies.common.templates import render
 from arm_studies.jsonable import finite
 
+from . import grid as G
 from . import probes as P
 from . import runs as R
 from .claims import evaluate_claims
@@ -69,6 +70,7 @@ def compute(scale: float = 1.0, probes: bool = True, workers: int = 1, cache: Pa
     work = {f"main {k}": r for k, r in R.plan(npasses, probes, ledger).items()}
     if probes:
         work.update({f"probe {k}": r for k, r in P.plan(npasses, ledger).items()})
+    work.update({f"grid {k}": r for k, r in G.plan(npasses, scale, ledger).items()})
     done = _run(work, workers, cache)
     main = {k[5:]: v for k, v in done.items() if k.startswith("main ")}
     gains = ledger.value("gains_41")
@@ -79,9 +81,10 @@ def compute(scale: float = 1.0, probes: bool = True, workers: int = 1, cache: Pa
     result["probes"] = P.assemble({k[6:]: v for k, v in done.items() if k.startswith("probe ")}, main,
                                   ledger) if probes else {}
     result["claims"] = evaluate_claims(result, ledger)
+    result["readings"] = G.assemble({k[5:]: v for k, v in done.items() if k.startswith("grid ")}, result, ledger)
     shortened = ([f"pass counts x {scale:g}"] if scale != 1.0 else []) + ([] if probes else ["no probes"])
     result["inputs"] = {"command": COMMAND, "shortened": "; ".join(shortened), "passes": npasses, **notes(ledger)}
-    return {k: result[k] for k in ("inputs", "claims", "example_41", "example_42", "example_43", "example_44",
+    return {k: result[k] for k in ("inputs", "claims", "readings", "example_41", "example_42", "example_43", "example_44",
                                    "example_45", "probes")}
 
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import pytest
 
 from arm_studies.chapter4 import study
-from arm_studies.chapter4.claims import (CLAIMS, CONFIRMED, NOT_CONFIRMED, NOT_EVALUATED, PARTLY, evaluate,
-                                         evaluate_claims, verdict)
+from arm_studies.chapter4.claims import (CLAIMS, CONFIRMED, NOT_CONFIRMED, NOT_EVALUABLE, NOT_EVALUATED, PARTLY,
+                                         evaluate, evaluate_claims, verdict)
+from arm_studies.chapter4.grid import _stopped
 from arm_studies.chapter4.readings import LEDGER
 from arm_studies.chapter4.report import COMMAND, report_markdown
 from arm_studies.chapter4.runs import relative_changes, settled_pass
@@ -182,10 +183,51 @@ def test_claims_44():
 
 
 def test_claims_42_43_45():
-    assert claim_42({"dynamic": {"frozen": [1.0, 1e-3]}, "static": {"frozen": [1.0, 1e-2]}})["verdict"] == CONFIRMED
-    assert claim_42({"dynamic": {"frozen": [1.0, None]}, "static": {"frozen": [1.0, 1e-2]}})["verdict"] == NOT_CONFIRMED
+    as_measured = LEDGER.replaced(evaluable_42=True)
+    assert evaluate("4.2", {"dynamic": {"frozen": [1.0, 1e-3]}, "static": {"frozen": [1.0, 1e-2]}},
+                    as_measured)["verdict"] == CONFIRMED
+    assert evaluate("4.2", {"dynamic": {"frozen": [1.0, None]}, "static": {"frozen": [1.0, 1e-2]}},
+                    as_measured)["verdict"] == NOT_CONFIRMED
     runs = [{"gain": 0.5, "reference": "u1", "dynamic": {"rms": 0.1}, "static": {"rms": 0.2}},
             {"gain": 0.5, "reference": "u2", "dynamic": {"rms": math.inf}, "static": {"rms": 0.2}}]
     assert claim_43(runs)["verdict"] == PARTLY
-    runs = [{"omega": 1.0, "dynamic": {"rms": 0.1}, "static": {"rms": None}}]
+    runs = [{"omega": 1.0, "dynamic": {"rms": 0.1, "u_clips": 0}, "static": {"rms": None, "u_clips": 0}}]
     assert claim_45(runs)["verdict"] == CONFIRMED
+
+
+def test_42_and_45_are_not_evaluable_as_stated_and_the_comparison_is_kept():
+    """(4.2): the text gives neither input nor steps, so under the text's reading it is not evaluable; with the
+    assumed record and steps (evaluable_42 = True) it is the comparison. (4.5): a command at the limit in more
+    than the declared share of the samples makes it not evaluable, below that the comparison decides."""
+    r42 = {"dynamic": {"frozen": [1.0, 1e-3]}, "static": {"frozen": [1.0, 1e-2]}}
+    assert evaluate("4.2", r42)["verdict"] == NOT_EVALUABLE
+    assert evaluate("4.2", r42, LEDGER.replaced(evaluable_42=True))["verdict"] == CONFIRMED
+    K = LEDGER.value("samples_42")
+
+    def run(clips):
+        return [{"omega": 1.0, "dynamic": {"rms": 0.1, "u_clips": clips}, "static": {"rms": 0.2, "u_clips": 0}}]
+
+    assert evaluate("4.5", run(int(0.6 * K)))["verdict"] == NOT_EVALUABLE
+    assert evaluate("4.5", run(int(0.4 * K)))["verdict"] == CONFIRMED
+    assert evaluate("4.5", run(int(0.6 * K)))["holds"] == 1         # the measured comparison stays in the row
+
+
+def test_training_stops_when_its_error_stops_falling():
+    assert not _stopped([1.0, 0.5, 0.4], 3, 1e-3)                     # not yet a window of history
+    assert not _stopped([1.0, 0.9, 0.8, 0.7, 0.6], 3, 1e-3)          # still falling
+    assert _stopped([1.0, 0.5, 0.5, 0.5, 0.5], 3, 1e-3)              # the lowest value has not moved over 3 passes
+    assert _stopped([1.0, 0.5, 0.6, 0.7, 0.8], 3, 1e-3)
+
+
+def test_the_readings_section_puts_the_texts_reading_first(generated):
+    _, root, result, _ = generated
+    rd = result["readings"]
+    assert rd["rows"][0]["readings"] == {} and len(rd["rows"]) == 6
+    assert {tuple(sorted(r["readings"].items())) for r in rd["rows"][1:]} == {
+        (("r_k", r),) for r in ("pi k/100", "k/100")} | {(("input_form_41", "six terms"), ("r_k", r)) for r in
+                                                          ("pi k/100", "k/100")} | {(("input_form_41", "six terms"),)}
+    assert len(rd["verdicts_41a"]) == 12 and len(rd["starts_41"]) == 24
+    page = (root / "report.md").read_text()
+    assert "## The readings side by side" in page and "of 6 readings" in page and "of 12 readings" in page
+    for r in rd["starts_41"]:     # the baselines beside the threshold are the same for both start states
+        assert set(r["baselines"]) >= {"repeat_last", "least_squares"}
