@@ -30,8 +30,13 @@ LEDGER = Ledger("chapter4_arm", (
        "mu = 0.05; static nets with back-propagation"),
     assumed("nudge", 1e-9, what="start moved by this on every joint (rad, m) for the sensitivity probe"),
     assumed("sensitive", ("dnn", "dnn static", "mrac2"), what="controllers of the sensitivity probe"),
+    text("space", "joint", "the joint outputs closely follow the required patterns", alternatives=("end-effector",),
+         what="where \"closely follow\" is judged: each joint's error against its own initial mismatch (the text's "
+         "\"joint outputs\", OCR lines 5219-5221 of the seed), or the end-effector error against the end-effector "
+         "mismatch (the alternative)"),
     assumed("closely", {"max_fraction": 0.10, "rms_fraction": 0.02},
-            what="\"closely follow\": after 0.2 s the maximum and the RMS end-effector error at most these "
-            "fractions of the initial end-effector mismatch, and no saturated sample"),
+            alternatives=({"max_fraction": 0.05, "rms_fraction": 0.01}, {"max_fraction": 0.20, "rms_fraction": 0.05}),
+            what="\"closely follow\": after 0.2 s the maximum and the RMS error at most these fractions of the "
+            "initial mismatch (per joint, or of the end effector: `space`), and no saturated sample"),
     assumed("saturated", 0.999, what="a sample is saturated at this fraction of the effort limit"),
 ))

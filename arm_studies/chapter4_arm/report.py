@@ -10,6 +10,7 @@ from arm_interfaces.yaml_io import load_json
 from arm_studies.common.claims import sensitivity_table, verdict_cell
 from arm_studies.common.tables import markdown_table
 from arm_studies.common.templates import render
+from arm_studies.common.windows import common_window, window_note
 from nn_controllers.dnn import DnnConfig, default_weights_file
 
 from .claims import CLAIM, verdict
@@ -31,8 +32,7 @@ def _probes(doc: dict, main: str) -> dict:
     train = load_json(default_weights_file(), "weights file")["joints"]
     rms_train = {kind: [math.sqrt(train[j]["training"][kind]["mse_after_training"]) for j in JOINTS]
                  for kind in ("dynamic", "static")}
-    return {"max_joint": _fmt(m["max_joint_error_after"]),
-            "rms_dyn": _fmt(m["prediction_rms_after"], "rad/s"),
+    return {"rms_dyn": _fmt(m["prediction_rms_after"], "rad/s"),
             "rms_static": _fmt(st["prediction_rms_after"], "rad/s"),
             "train_dyn": _fmt(rms_train["dynamic"], "rad/s"), "train_static": _fmt(rms_train["static"], "rad/s"),
             "median_dyn": _fmt(m["prediction_median_after"], "rad/s"),
@@ -109,19 +109,48 @@ def _online(runs: dict, main: str, probes) -> dict:
             "norm": compare(runs[main][names[1]]), "fast": compare(runs[main][names[2]])}
 
 
+def _numbers(v: dict) -> str:
+    """A verdict's errors after 0.2 s as percentages of each part's initial mismatch."""
+    return "; ".join(f"{part.replace('_', ' ')} RMS {100 * c['rms_fraction']:.2f} %, "
+                     f"max {100 * c['max_fraction']:.2f} %" for part, c in v["parts"].items()) + " of the initial mismatch"
+
+
+def _joint_rows(doc: dict, main: str) -> str:
+    """Each joint's numbers after 0.2 s under dnn and the static nets, against the limits of the text's reading."""
+    rows = []
+    for label, key in (("dnn", "verdict"), ("dnn static", "verdict_static")):
+        m = doc["runs"][main][label]
+        for i, (joint, c) in enumerate(doc[key]["parts"].items()):
+            unit = "m" if i == 2 else "rad"
+            rows.append([f"{label}, {joint}", f"{c['initial']:.4f} {unit}", f"{c['rms']:.5f} {unit}",
+                         f"{100 * c['rms_fraction']:.2f} % ({'met' if c['rms_ok'] else 'not met'})",
+                         f"{c['max']:.5f} {unit}",
+                         f"{100 * c['max_fraction']:.2f} % ({'met' if c['max_ok'] else 'not met'})",
+                         f"{m['time_of_max_joint_after'][i]:.2f}", m["saturated_samples_after_per_joint"][i]])
+    return markdown_table(["run, joint", "initial mismatch", "RMS after 0.2 s", "RMS / mismatch", "max after 0.2 s",
+                           "max / mismatch", "max at t (s)", "saturated samples after 0.2 s"], rows)
+
+
 def _readings(doc: dict, main: str, probes, ledger) -> dict:
-    """The claim under the reading closest to the text (the bundled dnn, on-line learning off) and under the
-    alternatives the study already runs on the claim's scenario: on-line learning on, the nudged start, W = 0."""
+    """The claim under the text's reading (joint space, the bundled dnn, on-line learning off), under each
+    alternative of the criterion's readings (``space``, ``closely``) and under the alternatives the study
+    already runs on the claim's scenario: on-line learning on, the nudged start, W = 0."""
     runs = doc["runs"][main]
-    alternatives = {"the text's reading: bundled nets, on-line learning off": runs["dnn"]}
-    alternatives.update({f"online_learning: {label}": runs[label] for label in probes if label.startswith("dnn +")})
-    alternatives[f"start moved by {doc['sensitivity']['nudge']:g}"] = doc["sensitivity"]["runs"][main]["dnn"]
-    alternatives["nets without recurrence (W = 0)"] = doc["no_recurrence"]["runs"][main]
-    verdicts = {label: verdict(m, ledger)["verdict"] for label, m in alternatives.items()}
-    numbers = {label: f"RMS {_mm(m['rms_ee_after'])} mm, max {_mm(m['max_ee_after'])} mm after 0.2 s"
-               for label, m in alternatives.items()}
-    return {"ledger": ledger.markdown(), "verdict_cell": verdict_cell(CLAIM, doc["verdict"]["verdict"], verdicts),
-            "readings_table": sensitivity_table(verdicts, numbers)}
+    text_label = "the text's reading: joint space, bundled nets, on-line learning off"
+    judged = {text_label: (runs["dnn"], ledger)}
+    judged.update({f"criterion: {label}": (runs["dnn"], alt) for label, alt in
+                   ledger.one_at_a_time(("space", "closely"))[1:]})
+    judged.update({f"online_learning: {label}": (runs[label], ledger) for label in probes if label.startswith("dnn +")})
+    judged[f"start moved by {doc['sensitivity']['nudge']:g}"] = (doc["sensitivity"]["runs"][main]["dnn"], ledger)
+    judged["nets without recurrence (W = 0)"] = (doc["no_recurrence"]["runs"][main], ledger)
+    results = {label: verdict(m, led) for label, (m, led) in judged.items()}
+    verdicts = {label: v["verdict"] for label, v in results.items()}
+    numbers = {label: _numbers(v) for label, v in results.items()}
+    windows = {label: tuple(doc["runs"][main][label]["window_s"]) for label in ("dnn", "dnn static")}
+    return {"ledger": ledger.markdown(), "verdict_cell": verdict_cell(CLAIM, doc["verdict"]["verdict"], verdicts,
+                                                                     reading="the text's reading, joint space"),
+            "readings_table": sensitivity_table(verdicts, numbers), "joint_table": _joint_rows(doc, main),
+            "window": window_note(common_window(windows), windows)}
 
 
 def report(doc: dict, out: Path, path: Path, rel: str | None = None, ledger=LEDGER) -> str:
@@ -132,7 +161,9 @@ def report(doc: dict, out: Path, path: Path, rel: str | None = None, ledger=LEDG
     scenarios = (main,) + tuple(doc["motions"])
     sensitivity, bistable = _sensitivity(doc, ledger.value("sensitive"))
     text = render(__file__, "report.md.j2", {"mm": _mm}, weights=ledger.value("weights"), criterion=doc["criterion"],
-                  v=doc["verdict"], m=doc["runs"][main]["dnn"], main=main, rel=rel,
+                  criterion_ee=doc["criterion_ee"], v=doc["verdict"], v_ee=doc["verdict_ee"]["parts"]["end effector"],
+                  ee_verdict=doc["verdict_ee"]["verdict"], ee_static_verdict=doc["verdict_ee_static"]["verdict"],
+                  m=doc["runs"][main]["dnn"], main=main, rel=rel,
                   static_verdict=doc["verdict_static"]["verdict"], met=lambda ok: "met" if ok else "not met",
                   p=_probes(doc, main), scenarios=scenarios, nr=_no_recurrence(doc),
                   nudge=doc["sensitivity"]["nudge"], sensitivity=sensitivity, bistable=bistable,

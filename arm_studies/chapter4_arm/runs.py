@@ -23,7 +23,7 @@ from stanford_arm_sim.dh import ARM_JOINTS
 from stanford_arm_sim.metrics import ee_error
 from stanford_arm_sim.scenario import load_scenario
 
-from .claims import CRITERION, verdict
+from .claims import criterion, verdict
 from .figures import plot_joints
 from .readings import LEDGER
 
@@ -78,20 +78,28 @@ def run(scenario: str, controller: str, overrides: dict, nudge: float = 0.0, led
 
 
 def metrics_of(log, diag: dict, ledger=LEDGER) -> dict:
+    """The claim's numbers of one run, the end effector's and each joint's over the same samples (t >= 0.2 s,
+    up to the last finite one), so that the two readings of ``space`` judge one window."""
     ok = np.all(np.isfinite(log.position), axis=1)
     ee = ee_error(log.position[ok], log.ref_position[ok])
+    joint = np.abs(log.position[ok] - log.ref_position[ok])
     k0, period = _k0(ledger), ledger.value("period")
-    after = ee[k0:]
+    after, joint_after = ee[k0:], joint[k0:]
     limit = ledger.value("saturated") * np.array(DEFAULT_EFFORT_LIMITS[:3])
-    sat_after = int(np.sum(np.abs(log.effort[k0 + 1:]) >= limit))
-    out = {"status": log.status, "initial_ee_error": float(ee[0]),
+    sat_per_joint = np.sum(np.abs(log.effort[k0 + 1:]) >= limit, axis=0)
+    sat_after = int(np.sum(sat_per_joint))
+    out = {"status": log.status, "window_s": [k0 * period, (k0 + after.size - 1) * period] if after.size else [],
+           "initial_ee_error": float(ee[0]),
            "time_of_max_after": float((k0 + int(np.argmax(after))) * period) if after.size else math.nan,
            "rms_ee_after": float(np.sqrt(np.mean(after**2))) if after.size else math.nan,
            "max_ee_after": float(after.max()) if after.size else math.nan,
            "rms_ee_all": float(np.sqrt(np.mean(ee**2))), "saturations": [int(s) for s in log.saturations],
-           "saturated_samples_after": sat_after,
-           "max_joint_error_after": np.max(np.abs(log.position[ok][k0:] - log.ref_position[ok][k0:]),
-                                           axis=0).tolist()}
+           "saturated_samples_after": sat_after, "saturated_samples_after_per_joint": sat_per_joint.tolist(),
+           "initial_joint_error": joint[0].tolist(),
+           "rms_joint_error_after": np.sqrt(np.mean(joint_after**2, axis=0)).tolist() if after.size else [math.nan] * 3,
+           "max_joint_error_after": joint_after.max(axis=0).tolist() if after.size else [math.nan] * 3,
+           "time_of_max_joint_after": ((k0 + np.argmax(joint_after, axis=0)) * period).tolist() if after.size
+           else [math.nan] * 3}
     out.update(diag)
     return out
 
@@ -123,11 +131,15 @@ def study(out: Path, progress: bool = True, motions=None, ledger=LEDGER) -> dict
     scenarios = (main,) + motions
     results = {scenario: _scenario_runs(scenario, out, progress, ledger) for scenario in scenarios}
     nudge = ledger.value("nudge")
-    doc = {"after_s": ledger.value("after"), "criterion": CRITERION, "motions": list(motions),
+    ee_ledger = ledger.replaced(space=ledger["space"].alternatives[0])
+    doc = {"after_s": ledger.value("after"), "criterion": criterion(ledger), "criterion_ee": criterion(ee_ledger),
+           "motions": list(motions),
            "controllers": {k: [c, o] for k, (c, o) in controllers.items()},
            "probes": {k: [c, o] for k, (c, o) in probes.items()}, "runs": results,
            "verdict": verdict(results[main]["dnn"], ledger),
            "verdict_static": verdict(results[main]["dnn static"], ledger),
+           "verdict_ee": verdict(results[main]["dnn"], ee_ledger),
+           "verdict_ee_static": verdict(results[main]["dnn static"], ee_ledger),
            "sensitivity": {"nudge": nudge, "runs": {
                sc: {label: metrics_of(*run(sc, *controllers[label], nudge=nudge, ledger=ledger), ledger)
                     for label in ledger.value("sensitive")}
