@@ -72,6 +72,8 @@ P_MAX = 20.0
 GENERAL_SURFACES = (("line", 0.6), ("line", 2.0), ("line", 5.0), ("line", 20.0),
                     ("integral", 1.5), ("integral", 8.0))
 GENERAL_EPOCHS = 8
+GENERAL_P = 5.0             # the law's p while general learning excites w (the excitation dominates it)
+EXCITATION = (P_MAX, P_MAX / 10)   # the excitation's half-width: NN_plant's data, NN_error's (small signals)
 GENERAL_LR = 0.003
 SPECIALIZED_PASSES = 6
 # On-line steps alternate two tasks, so one pass must not undo the other. Measured (largest EE error after the
@@ -152,7 +154,7 @@ def general_data(amplitude: float, seed: int, model=None, random_start: bool = F
             if random_start:
                 offset = starts.uniform(-1.0, 1.0, 3) * np.array(INITIAL_SPREAD)
                 scenario = dataclasses.replace(loaded, initial_position=loaded.start + offset)
-            values = {"surface": surface, "p": 5.0, "p_max": P_MAX, **(model or {})}
+            values = {"surface": surface, "p": GENERAL_P, "p_max": P_MAX, **(model or {})}
             values["c" if surface == "line" else "lam"] = slope if surface == "line" else slope / 2
             cfg = dataclasses.replace(VscConfig(), **values)
             ctrls = [_ExcitedVsc(cfg, (i,), 3, PERIOD, amplitude, rng) for i in range(3)]
@@ -288,20 +290,24 @@ def train_specialized(nets, nn_error, passes: int, lr: float, seed: int, stages=
 
 
 def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = SPECIALIZED_PASSES, model=None,
-          network: str = "mlp", random_start: bool = False):
+          network: str = "mlp", random_start: bool = False, specialized_lr: float | None = None, stages=None):
     """The NN_p nets and the metadata (settings, learning curves) of one deterministic training; ``model``:
     the vsc overrides of a^p, b^p in every training run (None: the model's; Sec. 5.5.2's NN_p for the
-    identifiers: ``{"source": "nn", "nn_identifiers": <file>}``)."""
+    identifiers: ``{"source": "nn", "nn_identifiers": <file>}``); ``specialized_lr``: the specialized step
+    (None: ``SPECIALIZED_LR``, the dynamical net's ``DYN_SPECIALIZED_MU``); ``stages``: the passes after which
+    the nets are also returned (None: ``STAGES`` for the bundled MLP only)."""
     t0 = time.perf_counter()
-    wide = general_data(P_MAX, seed, model, random_start)
-    small = general_data(P_MAX / 10, seed + 100, model, random_start)
+    wide = general_data(EXCITATION[0], seed, model, random_start)
+    small = general_data(EXCITATION[1], seed + 100, model, random_start)
     dynamical = network == "dynamical"
     nets, general_curves = (train_general_dynamical(wide, seed, general_epochs) if dynamical else
                             train_general(wide, seed, general_epochs))
     nn_error, error_curves = train_general(small, seed + 10, general_epochs)
     t_general = time.perf_counter() - t0
-    lr = DYN_SPECIALIZED_MU if dynamical else SPECIALIZED_LR
-    keep = [k for k in STAGES if k < passes] if model is None and not dynamical and not random_start else ()
+    lr = specialized_lr if specialized_lr is not None else DYN_SPECIALIZED_MU if dynamical else SPECIALIZED_LR
+    if stages is None:
+        stages = STAGES if model is None and not dynamical and not random_start else ()
+    keep = [k for k in stages if k < passes]
     nets, specialized, stages = train_specialized(nets, nn_error, passes, lr, seed, keep, model)
     meta = {"seed": seed, "network": network, "sizes": list(SIZES) if not dynamical else [len(FEATURES) + 1, DYN_HIDDEN, 1],
             "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": DYN_MU if dynamical else GENERAL_LR,
@@ -314,6 +320,13 @@ def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = 
                        "specialized_rms_e_o": specialized}}
     timings = {"general_s": t_general, "total_s": time.perf_counter() - t0}
     return nets, meta, timings, stages
+
+
+def stage_meta(meta: dict, passes: int) -> dict:
+    """The metadata of the nets as they stood after ``passes`` specialized passes of the training ``meta``."""
+    curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:passes] for j, c in
+                                                        meta["curves"]["specialized_rms_e_o"].items()}}
+    return {**meta, "specialized_passes": passes, "curves": curves}
 
 
 def dyn_path(out: Path, random_start: bool = False) -> Path:
@@ -373,10 +386,7 @@ def main(argv=None) -> int:
                                          random_start=True)
         texts[dyn_path(out, random_start=True)] = save_networks(Path(d) / "w.json", rnd_nets, rnd_meta)
         for k, kept in stages.items():
-            curves = {**meta["curves"], "specialized_rms_e_o": {j: c[:k] for j, c in
-                                                                meta["curves"]["specialized_rms_e_o"].items()}}
-            texts[stage_path(out, k)] = save_networks(Path(d) / "w.json", kept, {**meta, "specialized_passes": k,
-                                                                                "curves": curves})
+            texts[stage_path(out, k)] = save_networks(Path(d) / "w.json", kept, stage_meta(meta, k))
     if args.check:
         bad = 0
         for path, text in texts.items():

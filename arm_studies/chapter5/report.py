@@ -76,18 +76,28 @@ def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
     return verdicts, table
 
 
+# The trainer readings behind the NN_p rows: the static MLP's (stages, the NN_a/NN_b rows' NN_p), the dynamical
+# network's (the row adaptive + NN_p), NN_a/NN_b's.
+_NN_P = ("nn_seed", "nn_p_sizes", "general_surfaces", "general_p", "general_excitation", "general_epochs", "general_lr",
+         "specialized_passes", "specialized_tasks", "specialized_lr")
+_DYN = ("dyn_hidden", "dyn_mu", "dyn_specialized_mu")
+_ID = ("id_hidden", "id_passes", "id_mu")
 # The readings behind each claim's runs, beyond the thresholds the claim names (Claim.thresholds).
 _SCHEDULE = ("period", "c1", "p_max", "push_time", "share", "epsilon", "c_max", "k_max", "p_line", "p_small",
              "reach_gain", "sliding_band")
 _RUNS = {"S1": ("c1", "push_time", "p_max", "epsilon", "c_max", "k_max"), "S2": ("c1", "push_time", "p_max", "epsilon"),
          "S3": ("theorem_grid", "epsilon"), "S4": ("c1", "push_time", "p_max", "share", "c_max"),
          "R1": _SCHEDULE + ("regulation",), "R2": _SCHEDULE, "R3": _SCHEDULE, "R4": ("regulation", "period"),
-         "L1": _SCHEDULE + ("regulation", "load_event", "nn_rows", "ab_nn_p"),
-         "M1": ("following", "nn_stages", "nn_rows", "period"), "M2": _SCHEDULE + ("nn_rows", "ab_nn_p"),
-         "T1": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p"),
-         "T2": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p", "comparison"),
-         "T3": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "oracle_row"),
-         "N1": _SCHEDULE + ("nn_rows", "load_event", "tracking_event"), "E1": ("regulation", "following", "period")}
+         "L1": _SCHEDULE + ("regulation", "load_event", "nn_rows", "ab_nn_p", "nn_p_network") + _NN_P + _DYN + _ID,
+         "M1": ("following", "nn_stages", "nn_rows", "period") + _NN_P,
+         "M2": _SCHEDULE + ("nn_rows", "ab_nn_p", "nn_p_network") + _NN_P + _DYN + _ID,
+         "T1": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p", "nn_p_network") + _NN_P
+         + _DYN + _ID,
+         "T2": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_rows", "ab_nn_p", "nn_p_network",
+                            "comparison") + _NN_P + _DYN + _ID,
+         "T3": _SCHEDULE + ("lam1", "lam_per_slope", "tracking_event", "nn_stages", "oracle_row") + _NN_P,
+         "N1": _SCHEDULE + ("nn_rows", "nn_p_network", "load_event", "tracking_event") + _NN_P[:-1] + _DYN,
+         "E1": ("regulation", "following", "period")}
 
 
 def rests_on(claim_id: str) -> list[str]:
@@ -134,21 +144,49 @@ def _probe_table(pr: dict) -> str:
                             _slashed(r["joints"], lambda j: f"{j['median_p']:.1f}")] for r in pr["disturbance"]])
 
 
+def _stage_columns(ledger) -> list[str]:
+    first, fixed = ledger.value("windows")[0], next(iter(ledger.value("following")))
+    return ["regulation + load: max EE after the grasp", f"tracking: RMS EE {first}", f"tracking: max EE {first}",
+            "model following, adaptive: RMS EE", f"model following, {fixed}: RMS EE"]
+
+
+def _stage_values(st: dict, row: str, cols: list[str], ledger, fixed_row: str | None = None) -> dict:
+    """The stage table's numbers of ``row`` (``st``: the stage metrics per task, as ``nn_p_stages``)."""
+    first = ledger.value("windows")[0]
+    return {cols[0]: st["load"][row]["max_ee_after_event"], cols[1]: st["tracking"][row]["windows"][first]["rms"],
+            cols[2]: st["tracking"][row]["windows"][first]["max"],
+            cols[3]: st["following"][row]["windows"]["whole run"]["rms"],
+            cols[4]: st["following, fixed line"][fixed_row or row]["windows"]["whole run"]["rms"]}
+
+
+def _step_table(res: dict, ledger) -> str:
+    """The rows specialized learning made, under the ledger's ``specialized_lr`` and each alternative: the stage
+    table's numbers of the static MLP's stages, and the NN_a/NN_b row's (its NN_p trained at that step)."""
+    cols = _stage_columns(ledger)
+    first = ledger.value("windows")[0]
+    readings = {f"specialized_lr = {ledger.value('specialized_lr'):g} (the ledger's)":
+                (res["nn_p_stages"], {t: res[t][ALL_NN_ROW] for t in ("load", "tracking", "following")})}
+    readings.update({k: (v["stages"], v["ab"]) for k, v in res["specialized_lr"].items()})
+    keys = [label for label, k in ledger.value("nn_stages").items() if k > 0] + [BUNDLED_STAGE]
+    rows = []
+    for reading, (st, ab) in readings.items():
+        rows += [[reading, k] + [mm(x) for x in _stage_values(st, k, cols, ledger).values()] for k in keys]
+        rows.append([reading, ALL_NN_ROW, mm(ab["load"]["max_ee_after_event"]),
+                     mm(ab["tracking"]["windows"][first]["rms"]), mm(ab["tracking"]["windows"][first]["max"]),
+                     mm(ab["following"]["rms_ee"]), "-"])
+    return markdown_table(["reading", "row", *cols], rows)
+
+
 def _stage_tables(res: dict, ledger) -> tuple[str, str, dict]:
     """NN_p at each training stage against its oracle (upper_bound_rows), the nets on the oracle's inputs, and
     the numbers of the closing note."""
     st = res["nn_p_stages"]
     oracle = next(iter(ledger.value("oracle_row")))
     fixed = next(iter(ledger.value("following")))
-    first = ledger.value("windows")[0]
-    cols = ["regulation + load: max EE after the grasp", f"tracking: RMS EE {first}", f"tracking: max EE {first}",
-            "model following, adaptive: RMS EE", f"model following, {fixed}: RMS EE"]
+    cols = _stage_columns(ledger)
 
     def values(row, fixed_row=None):
-        return {cols[0]: st["load"][row]["max_ee_after_event"], cols[1]: st["tracking"][row]["windows"][first]["rms"],
-                cols[2]: st["tracking"][row]["windows"][first]["max"],
-                cols[3]: st["following"][row]["windows"]["whole run"]["rms"],
-                cols[4]: st["following, fixed line"][fixed_row or row]["windows"]["whole run"]["rms"]}
+        return _stage_values(st, row, cols, ledger, fixed_row)
 
     stages = list(ledger.value("nn_stages")) + [BUNDLED_STAGE]
     bundled = BUNDLED_STAGE
@@ -221,6 +259,7 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
     verdicts, sensitivity, one_at_a_time = _verdicts(res, ledger)
     dist = _probe_table(res["probes"])
     stage_table, stage_probe, stage_note = _stage_tables(res, ledger)
+    step_table = _step_table(res, ledger)
     failed = {c["id"] for c in res["claims"] if c["verdict"] != "confirmed"}
     dist_by = {r["run"] + r["window"]: r["joints"] for r in res["probes"]["disturbance"]}
     ranked = sorted(res["tracking"].items(), key=lambda kv: kv[1]["after_reaching"]["rms"])
@@ -240,7 +279,7 @@ def report(res: dict, figdir: str, ledger=LEDGER) -> str:
                   following=run_table(res["following"], ledger.value("band"), after_reach=True),
                   tracking=run_table(res["tracking"], ledger.value("band"), after_event=True, after_reach=True),
                   ranked=ranked, identification=_identification(res["identification"]), dist=dist, ledger_phase_joint=ledger.value("phase_joint"), oracle_label=next(iter(ledger.value("oracle_row"))),
-                  order_mm=f"{ledger.value('order_of') * 1e3:.3f}", stage_table=stage_table, stage_probe=stage_probe, stage_note=stage_note,
+                  order_mm=f"{ledger.value('order_of') * 1e3:.3f}", stage_table=stage_table, step_table=step_table, stage_probe=stage_probe, stage_note=stage_note,
                   after=dist_by["tracking, adaptive[0.6, 2) s"], rp=rp,
                   low=[j for j, r in rp.items() if r["mean_b_nn"] < r["mean_b_model"]],
                   least_excited=_least_excited(res))

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_graph.sweep_study import metrics_or_raise, run_studies
 from arm_interfaces.yaml_io import load_json
 from arm_studies.common.check import check_fresh
 from arm_studies.common.windows import common_window
@@ -29,11 +30,12 @@ from nn_controllers.p_network import bundled_path
 
 from . import figures as F
 from .claims import CLAIMS, evaluate
-from .readings import ADAPTIVE_ROWS, LEDGER
+from .readings import ADAPTIVE_ROWS, ALL_NN_ROW, BUNDLED_STAGE, LEDGER
 from .report import COMMAND, PROG, report
 from .runs import (after_reaching, chosen, exact_rows, disturbance_probe, identification_replay, line_gains, nn_p_against_oracle,
                    rows, run, schedule_end_probe, simple, simple_schedules, stage_rows, theorem_grid,
                    training_residual_autocorrelation, vsc_metrics)
+from .training import specialized_lr_runs, trainer_settings
 
 
 def _jsonable(obj):
@@ -234,20 +236,25 @@ STAGE_TASKS = (("load", "vsc_regulation_load"), ("tracking", "vsc_tracking"), ("
 FIXED_FOLLOWING = "following, fixed line"    # M1: the constant slope c = 2.2 with NN_p at each stage
 
 
+def _stage_metrics(task: str, stage_runs: dict, ledger) -> dict:
+    """The metrics of one task's stage rows, in the common windows of those rows (tracking: after the grasp and
+    the whole run; the other tasks: the whole run)."""
+    event = {"load": ledger.value("load_event"), "tracking": ledger.value("tracking_event")}.get(task)
+    ends = {k: float(log.t[-1]) for k, (log, _) in stage_runs.items()}
+    windows = (tracking_windows(stage_runs, ledger) if task == "tracking" else
+               {"whole run": common_window({k: (0.0, e) for k, e in ends.items()})})
+    return {k: vsc_metrics(*r, event_time=event, ledger=ledger, windows=windows) for k, r in stage_runs.items()}
+
+
 def _nn_p_stages(runs: dict, ledger) -> dict:
     """NN_p at each training stage and its oracle on the three tasks, with the model-based adaptive row (before
     NN training) of each: ``task -> label -> metrics``; the tracking rows in its common windows, model following
     over the whole run (one window for every row); and each stage against the oracle on the oracle's inputs."""
     out = {}
     for task, scen in STAGE_TASKS:
-        event = {"load": ledger.value("load_event"), "tracking": ledger.value("tracking_event")}.get(task)
         stage_runs = {"adaptive": runs[task]["adaptive"]}
         stage_runs.update({k: run(scen, "vsc", v, ledger) for k, v in stage_rows(task, ledger).items()})
-        ends = {k: float(log.t[-1]) for k, (log, _) in stage_runs.items()}
-        windows = (tracking_windows(stage_runs, ledger) if task == "tracking" else
-                   {"whole run": common_window({k: (0.0, e) for k, e in ends.items()})})
-        out[task] = {k: vsc_metrics(*r, event_time=event, ledger=ledger, windows=windows)
-                     for k, r in stage_runs.items()}
+        out[task] = _stage_metrics(task, stage_runs, ledger)
     fixed = next(iter(ledger.value("following")))
     fol = {fixed: runs["following"][fixed]}
     fol.update({k: run("vsc_model_following", "vsc", v, ledger)
@@ -259,6 +266,64 @@ def _nn_p_stages(runs: dict, ledger) -> dict:
     return out
 
 
+def _stage_keys(ledger) -> list[str]:
+    """The stage rows specialized learning made (those an alternative ``specialized_lr`` retrains)."""
+    return [label for label, k in ledger.value("nn_stages").items() if k > 0] + [BUNDLED_STAGE]
+
+
+def _retrained(overrides: dict, files: dict, ledger) -> dict:
+    """The stage rows (``label -> vsc overrides``) that specialized learning made, with the weights of ``files``
+    (``pass<k>``, ``bundled``) in place of the bundled ones."""
+    passes = {label: f"pass{k}" for label, k in ledger.value("nn_stages").items() if k > 0}
+    passes[BUNDLED_STAGE] = "bundled"
+    return {label: {**over, "nn_weights": files[passes[label]]} for label, over in overrides.items() if label in passes}
+
+
+def _specialized_lr(tasks: dict, runs: dict, stages: dict, ledger) -> dict:
+    """Each alternative of ``specialized_lr``: NN_p and the NN_p of the NN_a/NN_b rows trained with it (train_vsc
+    through the sweep runner, :func:`.runs.train_nn_p`), the stage rows of every task and the NN_a/NN_b rows rerun
+    with them; ``label -> {"stages": {task: {row: metrics}}, "ab": {task: metrics}, "verdicts": {claim: verdict}}``
+    for the claims that rest on the static MLP (L1, M1, M2, T1, T2, T3)."""
+    import tempfile
+
+    results = metrics_or_raise(run_studies(specialized_lr_runs(ledger), serial=True))
+    fixed, windows = next(iter(ledger.value("following"))), tracking_windows(runs["tracking"], ledger)
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        for lr, result in zip(ledger["specialized_lr"].alternatives, results):
+            files = {}
+            for name, body in result["weights"].items():
+                files[name] = str(Path(d) / f"{name}.json")
+                Path(files[name]).write_text(body)
+            st = {}
+            for task, scen in STAGE_TASKS:
+                fresh = {k: run(scen, "vsc", v, ledger) for k, v in _retrained(stage_rows(task, ledger), files,
+                                                                                 ledger).items()}
+                st[task] = {**stages[task], **_stage_metrics(task, fresh, ledger)}
+            fresh = {k: run("vsc_model_following", "vsc", v, ledger)
+                     for k, v in _retrained(stage_rows("following", ledger, base=fixed), files, ledger).items()}
+            st[FIXED_FOLLOWING] = {**stages[FIXED_FOLLOWING], **_stage_metrics("following", fresh, ledger)}
+            redone = {}
+            for task, scen in STAGE_TASKS:
+                event = {"load": ledger.value("load_event"), "tracking": ledger.value("tracking_event")}.get(task)
+                log, recs = run(scen, "vsc", {**rows(ledger)[task][ALL_NN_ROW], "nn_weights": files["ab"]}, ledger)
+                m = vsc_metrics(log, recs, event_time=event, ledger=ledger,
+                                windows=windows if task == "tracking" else None)
+                if task == "following":
+                    m["after_reaching"] = after_reaching(log, m["reached"] or 0.0, ledger)
+                redone[task] = {**tasks[task], ALL_NN_ROW: m}
+            book = ledger.replaced(specialized_lr=lr)
+            verdicts = {"L1": evaluate("L1", redone["load"], book)["verdict"],
+                        "M1": evaluate("M1", st[FIXED_FOLLOWING], book)["verdict"],
+                        "M2": evaluate("M2", redone["following"], book)["verdict"],
+                        "T1": evaluate("T1", redone["tracking"], book)["verdict"],
+                        "T2": evaluate("T2", redone["tracking"], book)["verdict"],
+                        "T3": evaluate("T3", st["tracking"], book)["verdict"]}
+            out[f"specialized_lr = {lr:g}"] = {"stages": st, "ab": {t: m[ALL_NN_ROW] for t, m in redone.items()},
+                                              "verdicts": verdicts}
+    return out
+
+
 def compute(out: Path, ledger=LEDGER) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     s = _simplified(out, ledger)
@@ -267,7 +332,10 @@ def compute(out: Path, ledger=LEDGER) -> dict:
     probes = {**_probes(runs, ledger), "schedule_end": s["end_probe"]}
     sensitivity = _sensitivity_runs(tasks, runs, ledger)
     one_at_a_time = _one_at_a_time(s, tasks, runs, ledger)
+    trainer = trainer_settings(ledger)
     stages = _nn_p_stages(runs, ledger)
+    step = _specialized_lr(tasks, runs, stages, ledger)
+    one_at_a_time.update({label: v["verdicts"] for label, v in step.items()})
     exact = {task: vsc_metrics(*run(scen, "vsc", over, ledger), ledger=ledger)
              for task, (scen, over) in exact_rows(ledger).items()}
     res = {"command": COMMAND, "simple": {"settings": simple(ledger), "theorem_5_2": s["grid"],
@@ -279,7 +347,11 @@ def compute(out: Path, ledger=LEDGER) -> dict:
                                                    "NN_p weights file")["meta"].items()
                         if k in ("sizes", "general_epochs", "general_lr", "specialized_passes", "specialized_lr",
                                  "curves")},
-           "probes": probes, "sensitivity": sensitivity, "one_at_a_time": one_at_a_time, "nn_p_stages": stages, "exact": exact, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
+           "probes": probes, "sensitivity": sensitivity, "one_at_a_time": one_at_a_time, "nn_p_stages": stages, "exact": exact, "trainer": trainer,
+           "specialized_lr": {k: {"verdicts": v["verdicts"], "stages": {t: {r: v["stages"][t][r] for r in
+                                                                            _stage_keys(ledger)}
+                                                                        for t in v["stages"]}, "ab": v["ab"]}
+                              for k, v in step.items()}, "p_line": {t: line_gains(t, ledger) for t in rows(ledger)}}
     measured = {"S1": s["sim"], "S2": s["sim"], "S3": s["grid"], "S4": s["end_probe"],
                 "R1": tasks["regulation"], "R2": tasks["regulation"], "R3": tasks["regulation"],
                 "R4": tasks["regulation"], "L1": tasks["load"], "M1": stages[FIXED_FOLLOWING],

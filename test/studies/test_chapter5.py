@@ -184,3 +184,47 @@ def test_every_claim_names_the_readings_it_rests_on():
         names = rests_on(c.id)
         assert names and all(n in LEDGER for n in names), c.id
     assert "p_line" in rests_on("L1") and "k_53" in rests_on("S1") and "windows" in rests_on("T1")
+
+
+def test_the_trainer_settings_are_readings_that_the_bundled_files_record():
+    """One source: the ledger's trainer readings are train_vsc's constants, and every bundled NN file's meta
+    records them; a ledger that says another step than the weights were made with is refused, naming the file."""
+    from arm_runtime import train_vsc
+    from arm_studies.chapter5.training import trainer_settings
+
+    assert LEDGER.value("specialized_lr") == train_vsc.SPECIALIZED_LR
+    assert LEDGER.value("dyn_specialized_mu") == train_vsc.DYN_SPECIALIZED_MU
+    assert LEDGER.value("id_mu") == train_vsc.ID_MU and LEDGER.value("general_lr") == train_vsc.GENERAL_LR
+    assert trainer_settings()["mlp"]["specialized_lr"] == train_vsc.SPECIALIZED_LR
+    with pytest.raises(ValueError, match="vsc_nn_p.json: meta specialized_lr"):
+        trainer_settings(LEDGER.replaced(specialized_lr=0.02))
+    with pytest.raises(ValueError, match="vsc_nn_ab.json: meta mu"):
+        trainer_settings(LEDGER.replaced(id_mu=0.005))
+    with pytest.raises(ValueError, match="nn_stages"):
+        trainer_settings(LEDGER.replaced(nn_stages={"NN_p, 3 specialized passes": 3}))
+
+
+def test_the_study_retrains_nn_p_as_the_trainer_does():
+    """The study run that trains NN_p under an alternative specialized step, given the ledger's step, writes the
+    bundled files byte for byte (so the alternative's rows differ from the bundled ones by the step alone)."""
+    from arm_studies.chapter5.training import specialized_lr_runs, train_nn_p
+    from nn_controllers.p_network import bundled_path
+
+    (run,) = specialized_lr_runs()
+    assert run.config["specialized_lr"] == 0.02 and run.config["stages"] == [2]
+    weights = train_nn_p({**run.config, "specialized_lr": LEDGER.value("specialized_lr")})["weights"]
+    cfg = bundled_path().parent
+    for label, name in (("pass2", "vsc_nn_p_pass2.json"), ("bundled", "vsc_nn_p.json"), ("ab", "vsc_nn_p_ab.json")):
+        assert weights[label] == (cfg / name).read_text(), label
+
+
+def test_the_specialized_step_alternative_is_judged_on_the_claims_that_rest_on_nn_p(committed):
+    from arm_studies.chapter5.report import rests_on
+
+    alt = committed["specialized_lr"]["specialized_lr = 0.02"]
+    assert set(alt["verdicts"]) == {"L1", "M1", "M2", "T1", "T2", "T3"}
+    assert committed["one_at_a_time"]["specialized_lr = 0.02"] == alt["verdicts"]
+    assert all("specialized_lr" in rests_on(c) for c in alt["verdicts"])
+    # the retrained stage rows differ from the bundled ones; general learning only is shared
+    st, base = alt["stages"]["load"], committed["nn_p_stages"]["load"]
+    assert st["NN_p, bundled (6 specialized passes)"] != base["NN_p, bundled (6 specialized passes)"]
