@@ -345,12 +345,12 @@ def nn_p_against_oracle(task: str, scenario: str, ledger=LEDGER) -> dict:
     return out
 
 
-def training_residual_autocorrelation() -> dict:
+def training_residual_autocorrelation(ledger=LEDGER) -> dict:
     """Per joint, the lag-1 autocorrelation of NN_p's residual input r on its general-learning record (the
     trainer's own data, :func:`arm_runtime.train_vsc.general_data`): how well r(k) predicts r(k+1)."""
     from arm_runtime import train_vsc
 
-    data = train_vsc.general_data(train_vsc.P_MAX, train_vsc.SEED)
+    data = train_vsc.general_data(ledger.value("general_excitation")[0], ledger.value("nn_seed"))
     return {j: float(np.corrcoef(X[:-1, 1], X[1:, 1])[0, 1]) for j, (X, _) in data.items()}
 
 

@@ -262,7 +262,7 @@ def _nn_p_stages(runs: dict, ledger) -> dict:
     whole = {"whole run": common_window({k: (0.0, float(log.t[-1])) for k, (log, _) in fol.items()})}
     out[FIXED_FOLLOWING] = {k: vsc_metrics(*r, ledger=ledger, windows=whole) for k, r in fol.items()}
     out["against_oracle"] = {task: nn_p_against_oracle(task, scen, ledger) for task, scen in STAGE_TASKS}
-    out["training_r_autocorrelation"] = training_residual_autocorrelation()
+    out["training_r_autocorrelation"] = training_residual_autocorrelation(ledger)
     return out
 
 

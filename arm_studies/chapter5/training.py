@@ -43,7 +43,7 @@ def trainer_settings(ledger=LEDGER) -> dict:
         if bad:
             raise ValueError(f"{path.name}: meta {', '.join(f'{k} = {meta.get(k)!r}' for k in bad)} differs from the "
                              f"ledger's {', '.join(f'{k} = {want[k]!r}' for k in bad)}")
-    _normal(v("general_p")), _normal(v("general_excitation"))    # used by train_vsc alone, declared here
+    v("general_p")    # used by train_vsc alone (no meta records it): declared, read from the trainer
     return {"mlp": _normal(mlp), "dynamical": _normal(dyn)}
 
 
