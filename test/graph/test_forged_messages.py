@@ -84,7 +84,7 @@ SUBSCRIBERS = {topics.REFERENCE: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 5
 def _flooded_launch(tmp_path, composed: bool):
     """arm_launch of RUN while this process publishes forged messages, every 10 ms until the
     launch has ended (the recorder's drain too): first /reference alone, until every node
-    takes it (so that each logs the issue's case among its first refusals), then every kind.
+    has logged it (so that the issue's case is among each one's first refusals), then every kind.
     (exit code, output, whether every kind reached every node before the launch ended)."""
     import subprocess
     import sys
@@ -102,17 +102,28 @@ def _flooded_launch(tmp_path, composed: bool):
                                 *RUN, "--bag", str(tmp_path / "bag"), "--metrics-out", str(tmp_path / "graph.json"),
                                 *(["--composed"] if composed else [])],
                                stdout=out, stderr=subprocess.STDOUT, text=True)
-        references_first, everything = 20, False
+        # A publisher's match count says nothing of when each subscriber has matched it (on a loaded
+        # machine, seconds later): /reference goes alone until every node has logged it.
+        references_first, everything = True, False
         while run.poll() is None:
-            if pubs[topics.REFERENCE].get_subscription_count() >= SUBSCRIBERS[topics.REFERENCE]:
-                references_first -= 1
+            if references_first:
+                references_first = not _every_node_logged_the_reference((tmp_path / "launch.log").read_text())
             for topic, msg in forged.items():
-                if topic == topics.REFERENCE or references_first <= 0:
+                if topic == topics.REFERENCE or not references_first:
                     pubs[topic].publish(msg)
-            everything = everything or (references_first <= 0 and all(
+            everything = everything or (not references_first and all(
                 pubs[t].get_subscription_count() >= n for t, n in SUBSCRIBERS.items()))
             time.sleep(0.01)
     return run.returncode, (tmp_path / "launch.log").read_text(), everything
+
+
+REFERENCE_CASE = "reference message ignored: reference with 3 joints and 0 points"
+NODES = (*(f"{j}_controller" for j in NAMES), "supervisor")
+
+
+def _every_node_logged_the_reference(output: str) -> bool:
+    lines = output.splitlines()
+    return all(any(f"[{name}]" in line and REFERENCE_CASE in line for line in lines) for name in NODES)
 
 
 @pytest.mark.slow
@@ -138,9 +149,9 @@ def test_a_graph_flooded_with_forged_messages_runs_as_if_there_were_none(tmp_pat
         if reached:
             break
     assert reached, "the forged messages never reached every node during the run (3 launches)"
-    for name in (*(f"{j}_controller" for j in NAMES), "supervisor"):
+    for name in NODES:
         mine = [line for line in output.splitlines() if f"[{name}]" in line]
-        assert any("reference message ignored: reference with 3 joints and 0 points" in line for line in mine), name
+        assert any(REFERENCE_CASE in line for line in mine), name
         assert len([line for line in mine if "message(s) ignored in all" in line]) == 1, (name, output)
     graph = json.loads((folder / "graph.json").read_text())
     assert graph["status"] == "finished" and graph["steps"] == 1000
