@@ -10,7 +10,9 @@ only), beside the weight file as ``<name>_pass<k>.json``, for the Chapter 5 repo
 several training stages (Figs. 5.12, 5.13, 5.17 show the controller as NN_p is trained), and
 trained again with NN_a/NN_b in the loop (a^p, b^p from the identifiers in every run) as
 ``<name>_ab.json``, for the rows that use the identifiers: Sec. 5.5.2's NN_p exists "to overcome
-any possible uncertainties in the inverse dynamics method".
+any possible uncertainties in the inverse dynamics method". NN_a/NN_b are trained twice: on every
+joint's state ((5.21), (5.28): ``vsc_nn_ab.json``) and, the alternative, on the joint's own
+(``vsc_nn_ab_own.json``, its NN_p ``<name>_ab_own.json``).
 
 NN_a and NN_b (:mod:`.vsc_identifiers`, Sec. 5.5.1) are trained first: the
 dynamical networks of Chapter 4 by series-parallel LMS on computed-torque data
@@ -92,8 +94,9 @@ ID_PASSES = 30
 ID_MU = 0.002     # measured: 0.005 left joints 1 and 3 at twice the MSE; 0.0005 had not settled in 10 passes
 
 
-def identification_data():
-    """Per joint ``(Y, U)``: ``Y[k] = (y''(k), y(k), y'(k))`` with ``y''(k) = (y'(k) - y'(k-1)) / T`` and
+def identification_data(inputs: str = "all"):
+    """Per joint ``(Y, U)``: ``Y[k] = (y''(k), y(k), y'(k))`` (``inputs`` all: every joint's y(k), then every
+    joint's y'(k), :func:`.vsc_identifiers.sample`) with ``y''(k) = (y'(k) - y'(k-1)) / T`` the joint's and
     ``U[k]`` the torque applied over [k, k+1], from computed torque along ``vsc_identification``."""
     from .engine import build_controllers
 
@@ -102,21 +105,23 @@ def identification_data():
     out = {}
     for j, name in enumerate(JOINTS):
         acc = np.r_[0.0, (v[1:, j] - v[:-1, j]) / PERIOD]
-        out[name] = (np.column_stack([acc, q[:, j], v[:, j]]), np.r_[u[1:, j], 0.0])
+        out[name] = (np.array([ident.sample(a, qk, vk, j, inputs) for a, qk, vk in zip(acc, q, v)]),
+                     np.r_[u[1:, j], 0.0])
     return out
 
 
-def train_identifiers(seed: int = SEED, passes: int = ID_PASSES):
-    """NN_a, NN_b per joint: ``{joint: (net_a, net_b, u_scale)}`` and the learning curves."""
+def train_identifiers(seed: int = SEED, passes: int = ID_PASSES, inputs: str = "all"):
+    """NN_a, NN_b per joint on ``inputs`` (:data:`.vsc_identifiers.INPUTS`): ``{joint: (net_a, net_b, u_scale)}``
+    and the metadata with the learning curves."""
     nets, curves = {}, {}
-    for j, (name, (Y, U)) in enumerate(identification_data().items()):
+    for j, (name, (Y, U)) in enumerate(identification_data(inputs).items()):
         scale = float(np.sqrt(np.mean(U[:-1] ** 2)))
-        a, b = ident.initial_networks(j, seed)
-        model = ident.build_model(a, b, LmsConfig(ID_MU, ID_MU, ID_MU))
+        a, b = ident.initial_networks(j, seed, inputs)
+        model = ident.build_model(a, b, LmsConfig(ID_MU, ID_MU, ID_MU), inputs=inputs)
         curve = identify(model, Y, U / scale, passes)
         nets[name] = (model.phi.net, model.psi.net, scale)
         curves[name] = [float(x) for x in curve]
-    return nets, {"seed": seed, "passes": passes, "mu": ID_MU, "hidden": list(ident.HIDDEN),
+    return nets, {"seed": seed, "passes": passes, "mu": ID_MU, "hidden": list(ident.HIDDEN), "inputs": inputs,
                   "u_scale": {j: s for j, (_, _, s) in nets.items()}, "mse_per_pass": curves}
 
 
@@ -313,7 +318,7 @@ def train(seed: int = SEED, general_epochs: int = GENERAL_EPOCHS, passes: int = 
             "p_max": P_MAX, "general_epochs": general_epochs, "general_lr": DYN_MU if dynamical else GENERAL_LR,
             "general_surfaces": [list(s) for s in GENERAL_SURFACES], "specialized_passes": passes,
             "specialized_lr": lr, "tasks": [[n, v] for n, v in TASKS],
-            "a_b": "model" if model is None else "NN_a/NN_b",
+            "a_b": "model" if model is None else f"NN_a/NN_b ({model.get('identifier_inputs', 'all')} inputs)",
             "general_starts": list(INITIAL_SPREAD) if random_start else "the reference's",
             "samples": {j: int(X.shape[0]) for j, (X, _) in wide.items()},
             "curves": {"general_mse": general_curves, "nn_error_mse": error_curves,
@@ -335,9 +340,9 @@ def dyn_path(out: Path, random_start: bool = False) -> Path:
     return out.with_name(f"{out.stem}_dyn{'_random' if random_start else ''}{out.suffix}")
 
 
-def ab_path(out: Path) -> Path:
-    """Where NN_p trained with NN_a/NN_b in the loop is written, beside the weight file ``out``."""
-    return out.with_name(f"{out.stem}_ab{out.suffix}")
+def ab_path(out: Path, inputs: str = "all") -> Path:
+    """Where NN_p trained with NN_a/NN_b (seeing ``inputs``) in the loop is written, beside the weight file ``out``."""
+    return out.with_name(f"{out.stem}_ab{'' if inputs == 'all' else '_' + inputs}{out.suffix}")
 
 
 def stage_path(out: Path, passes: int) -> Path:
@@ -352,34 +357,40 @@ def main(argv=None) -> int:
     ap.add_argument("--epochs", type=int, default=GENERAL_EPOCHS, help="general-learning epochs")
     ap.add_argument("--passes", type=int, default=SPECIALIZED_PASSES, help="specialized-learning passes")
     ap.add_argument("--id-passes", type=int, default=ID_PASSES, help="NN_a/NN_b identification passes")
-    ap.add_argument("--out-ab", default=None, help="NN_a/NN_b weight file (default: the bundled one)")
+    ap.add_argument("--out-ab", default=None, help="NN_a/NN_b weight file, every joint's state (default: the "
+                    "bundled one); the own-joint alternative is written beside it as <name>_own.json")
     args = ap.parse_args(argv)
     if args.epochs < 0 or args.passes < 0 or args.id_passes < 0:
         print("--epochs, --passes and --id-passes must be >= 0", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else bundled_path()
     out_ab = Path(args.out_ab) if args.out_ab else ident.bundled_path()
-    stage_outs = [("--out", stage_path(out, k)) for k in STAGES if k < args.passes] + [("--out", ab_path(out)), ("--out", dyn_path(out)),
-                                                                               ("--out", dyn_path(out, True))]
+    out_ids = {"all": out_ab, "own": out_ab.with_name(f"{out_ab.stem}_own{out_ab.suffix}")}
+    stage_outs = ([("--out", stage_path(out, k)) for k in STAGES if k < args.passes] +
+                  [("--out", ab_path(out, i)) for i in ident.INPUTS] +
+                  [("--out", dyn_path(out)), ("--out", dyn_path(out, True)), ("--out-ab", out_ids["own"])])
     for option, path in (("--out", out), ("--out-ab", out_ab), *stage_outs):
         problem = None if args.check else out_problem(path)
         if problem:
             print(f"train_vsc: error: {problem.replace('--out', option, 1)}", file=sys.stderr)
             return 2
     t0 = time.perf_counter()
-    id_nets, id_meta = train_identifiers(passes=args.id_passes)
+    ids = {i: train_identifiers(passes=args.id_passes, inputs=i) for i in ident.INPUTS}
     t_id = time.perf_counter() - t0
     nets, meta, timings, stages = train(general_epochs=args.epochs, passes=args.passes)
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
-        texts = {out: save_networks(Path(d) / "w.json", nets, meta), out_ab: ident.render(id_nets, id_meta)}
-        # NN_p for the rows that take a^p, b^p from NN_a/NN_b: trained with the fresh identifiers in the loop
-        ids = Path(d) / "ab.json"
-        ids.write_text(texts[out_ab])
-        ab_nets, ab_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes,
-                                       model={"source": "nn", "nn_identifiers": str(ids)})
-        texts[ab_path(out)] = save_networks(Path(d) / "w.json", ab_nets, ab_meta)
+        texts = {out: save_networks(Path(d) / "w.json", nets, meta)}
+        for inputs, (id_nets, id_meta) in ids.items():
+            # NN_p for the rows that take a^p, b^p from NN_a/NN_b: trained with the fresh identifiers in the loop
+            texts[out_ids[inputs]] = ident.render(id_nets, id_meta)
+            fresh = Path(d) / f"ab_{inputs}.json"
+            fresh.write_text(texts[out_ids[inputs]])
+            ab_nets, ab_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes,
+                                           model={"source": "nn", "nn_identifiers": str(fresh),
+                                                  "identifier_inputs": inputs})
+            texts[ab_path(out, inputs)] = save_networks(Path(d) / "w.json", ab_nets, ab_meta)
         dyn_nets, dyn_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical")
         texts[dyn_path(out)] = save_networks(Path(d) / "w.json", dyn_nets, dyn_meta)
         rnd_nets, rnd_meta, _, _ = train(general_epochs=args.epochs, passes=args.passes, network="dynamical",
@@ -405,13 +416,14 @@ def main(argv=None) -> int:
     for path, text in texts.items():
         path.write_text(text)
     load_networks(out)
-    ident.load_identifiers(out_ab)
+    for inputs in ident.INPUTS:
+        ident.load_identifiers(out_ids[inputs], inputs)
+        load_networks(ab_path(out, inputs))
     for k in stages:
         load_networks(stage_path(out, k))
-    load_networks(ab_path(out))
     load_networks(dyn_path(out))
     load_networks(dyn_path(out, True))
-    print(f"wrote {out}, {len(stages)} training stages of it and {out_ab} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
+    print(f"wrote {out}, {len(stages)} training stages of it and {out_ab}, {out_ids['own'].name} (NN_a/NN_b {t_id:.1f} s; NN_p general {timings['general_s']:.1f} s, "
           f"total {timings['total_s']:.1f} s)")
     return 0
 

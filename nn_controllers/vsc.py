@@ -17,7 +17,9 @@ reference model's ``y''_m`` as ``y''_d``.
 
 Where ``a^p`` and ``b^p`` come from (``source``; ``nn``: NN_a and NN_b of
 :mod:`.vsc_identifiers`, Chapter 4's dynamical networks, a non-finite output
-replaced by the model's value for that sample and counted):
+replaced by the model's value for that sample and counted; they see every
+joint's measured state as (5.21), (5.28) write, or with ``identifier_inputs
+own`` the joint's own):
 
 * ``model``: the Pinocchio model of the bare arm (the controller knows nothing
   of a grasped load), its inertia matrix scaled by ``1 + inertia_error`` as
@@ -68,7 +70,7 @@ from arm_interfaces.diagnostics import VscDiagnostics
 from .base import ControlOutput, Controller
 from .params import param
 from .p_network import DynamicalNnP, FastNet, fast_output, hard_limit, load_networks
-from .vsc_identifiers import JointIdentifier, load_identifiers
+from .vsc_identifiers import INPUTS, JointIdentifier, load_identifiers
 from .sliding import SURFACES, choose_lines, next_slope, switching
 
 SOURCES = ("model", "nn")
@@ -106,7 +108,11 @@ class VscConfig:
     source: str = param("model", "where a^p and b^p come from: model (Pinocchio, bare arm) or nn "
                         "(NN_a, NN_b: Chapter 4 dynamical networks, Sec. 5.5.1)", choices=SOURCES)
     nn_identifiers: str = param("", "NN_a/NN_b weight file (JSON); empty = the bundled "
-                                "nn_controllers/config/vsc_nn_ab.json", read_only=True)
+                                "nn_controllers/config/vsc_nn_ab.json (identifier_inputs all) or vsc_nn_ab_own.json "
+                                "(own)", read_only=True)
+    identifier_inputs: str = param("all", "what NN_a, NN_b see: all = every joint's positions and velocities "
+                                   "((5.21), (5.28)), own = the joint's own (Table 4.1's regressors); the weight file "
+                                   "must have been trained on it", choices=INPUTS, read_only=True)
     gain_source: str = param("law", "the switching term: law = p sgn(s) of (5.6) (fixed p, or the adaptive "
                              "schedule's), nn = NN_p's output, oracle = the output a perfect NN_p would give "
                              "(r + p sgn(s) from its own inputs), both hard-limited to [-p_max, p_max]",
@@ -145,11 +151,11 @@ class Vsc(Controller):
             self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net)
         self.identifier = None
         if config.source == "nn":
-            ids = load_identifiers(config.nn_identifiers)
+            ids = load_identifiers(config.nn_identifiers, config.identifier_inputs)
             name = f"joint_{self._j + 1}"
             if name not in ids:
                 raise ValueError(f"NN_a/NN_b weights {config.nn_identifiers or 'bundled'} have no networks for {name}")
-            self.identifier = JointIdentifier(*ids[name], period)
+            self.identifier = JointIdentifier(*ids[name], period, self._j, config.identifier_inputs)
 
     def reconfigure(self, config) -> None:
         """New parameters from the next step on. In adaptive mode ``c`` (``lam``) is the first line's
@@ -186,8 +192,7 @@ class Vsc(Controller):
         if isinstance(self.net, DynamicalNnP):
             self.net.reset()         # the hidden state relaxes from rest again
         if self.identifier is not None:
-            j = self._j
-            self.identifier.reset(float(obs.position[j]), float(obs.velocity[j]))
+            self.identifier.reset(obs.position, obs.velocity)
         self.last_w = 0.0
 
     # -- the model of (5.21) ---------------------------------------------------------
@@ -213,7 +218,7 @@ class Vsc(Controller):
         e1 = float(r.position[j] - obs.position[j])
         e2 = float(r.velocity[j] - obs.velocity[j])
         if self.identifier is not None and cfg.source == "nn":
-            a, b = self.identifier.terms(float(obs.position[j]), float(obs.velocity[j]))
+            a, b = self.identifier.terms(obs.position, obs.velocity)
             if not (math.isfinite(a) and math.isfinite(b)):
                 self.nonfinite += 1          # a net that fails: the model's value for this sample
                 a, b = self.model_terms(obs)

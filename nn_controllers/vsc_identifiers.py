@@ -8,10 +8,19 @@ of Chapter 4 (:class:`.networks.identification.IdentificationModel`, (4.12)-(4.1
 
 with the sampled acceleration ``y''_i(k) = (y'_i(k+1) - y'_i(k)) / T`` as the
 model's output (so ``a^p = phi^``, ``b^p = psi^``, no amplification by 1/T or
-1/T^2 of a predicted position) and the regressors of Table 4.1
-``(m1 .. m6) = (2, 2, 0, 2, 2, 1)`` on the joint's own position and velocity:
-NN_a sees ``y(k..k-2), y'(k..k-2)``, NN_b the same and ``u(k-1)``. Hidden
-nodes 2, 2, 3 (Table 4.2). The torque enters in units of its RMS over the
+1/T^2 of a predicted position). What the nets see (``inputs``):
+
+- ``all`` (the text's): (5.21) writes ``a^p_i(y_i1, y_i2, y_j1, y_j2)`` and
+  ``b^p_i(y_i1, y_j1)``, and (5.28) feeds the nets ``Y_ai, Y'_ai, Y_bi`` built
+  from ``y(k) = [y_1(k) .. y_n(k)]^T``, every joint. NN_a sees every joint's
+  ``y(k..k-m1), y'(k..k-m2)``, NN_b every joint's ``y(k..k-m3)`` (positions
+  only), with the delays Table 4.1 gives NN_phi's y, y' and NN_psi's y
+  (m1 = m2 = m3 = 2; the scan gives none for Chapter 5).
+- ``own`` (an alternative): Table 4.1's ``(m1 .. m6) = (2, 2, 0, 2, 2, 1)`` on the
+  joint's own position and velocity: NN_a sees ``y(k..k-2), y'(k..k-2)``, NN_b
+  the same and ``u(k-1)``.
+
+Hidden nodes 2, 2, 3 (Table 4.2). The torque enters in units of its RMS over the
 training data (``u_scale``, per joint, stored with the weights): the LMS step
 of NN_b is ``u e``, and with torques of tens of N m a step size that suits
 NN_a makes NN_b diverge (measured: the weights overflowed within one pass).
@@ -37,15 +46,35 @@ from arm_networks.identification import DynamicalLearner, IdentificationModel, R
 from arm_interfaces.yaml_io import load_json
 
 FORMAT = "nn_arm_control.vsc_nn_ab"
-BUNDLED_FILE = "vsc_nn_ab.json"
+INPUTS = ("all", "own")
+BUNDLED_FILES = {"all": "vsc_nn_ab.json", "own": "vsc_nn_ab_own.json"}
 TABLE_4_1 = (2, 2, 0, 2, 2, 1)
 HIDDEN = (2, 2, 3)
+N_JOINTS = 3
 
 
-def regressors() -> tuple[Regressor, Regressor]:
-    """(NN_a, NN_b) regressors: output column y'' unused as input, then y and y' with Table 4.1's delays."""
+def _check(inputs: str) -> None:
+    if inputs not in INPUTS:
+        raise ValueError(f"identifier inputs must be one of {', '.join(INPUTS)}, got {inputs!r}")
+
+
+def regressors(inputs: str = "all", n_joints: int = N_JOINTS) -> tuple[Regressor, Regressor]:
+    """(NN_a, NN_b) regressors over the sample of :func:`sample`: y'' (the output, unused as input), then
+    y and y' (``own``: the joint's; ``all``: every joint's positions, then every joint's velocities)."""
+    _check(inputs)
     m1, m2, m3, m4, m5, m6 = TABLE_4_1
-    return Regressor((-1, m1, m2), m3), Regressor((-1, m4, m5), m6)
+    if inputs == "own":
+        return Regressor((-1, m1, m2), m3), Regressor((-1, m4, m5), m6)
+    n = n_joints
+    return Regressor((-1,) + (m1,) * n + (m2,) * n, 0), Regressor((-1,) + (m4,) * n + (-1,) * n, 0)
+
+
+def sample(acc: float, position, velocity, joint: int, inputs: str = "all") -> list[float]:
+    """One sample of the identification model's output vector: joint ``joint``'s acceleration, then the
+    positions and velocities the regressors of ``inputs`` draw on."""
+    if inputs == "own":
+        return [float(acc), float(position[joint]), float(velocity[joint])]
+    return [float(acc), *map(float, position), *map(float, velocity)]
 
 
 def network_config(n_inputs: int, hidden: int) -> DynamicalConfig:
@@ -55,8 +84,8 @@ def network_config(n_inputs: int, hidden: int) -> DynamicalConfig:
 
 
 def build_model(net_a: DynamicalNetwork, net_b: DynamicalNetwork, lms: LmsConfig | None = None,
-                b_min: float = 1e-3) -> IdentificationModel:
-    ra, rb = regressors()
+                b_min: float = 1e-3, inputs: str = "all") -> IdentificationModel:
+    ra, rb = regressors(inputs)
     lms = lms or LmsConfig(0.0, 0.0, 0.0)
     return IdentificationModel(ra, rb, DynamicalLearner(net_a, lms), DynamicalLearner(net_b, lms), psi_min=b_min)
 
@@ -64,23 +93,29 @@ def build_model(net_a: DynamicalNetwork, net_b: DynamicalNetwork, lms: LmsConfig
 class JointIdentifier:
     """NN_a, NN_b of one joint in the loop: regressor history, evaluation, the last command."""
 
-    def __init__(self, net_a: DynamicalNetwork, net_b: DynamicalNetwork, u_scale: float, period: float):
+    def __init__(self, net_a: DynamicalNetwork, net_b: DynamicalNetwork, u_scale: float, period: float,
+                 joint: int, inputs: str = "all"):
+        _check(inputs)
         self.net_a, self.net_b = net_a, net_b
         self.u_scale, self.period = float(u_scale), period
-        self.model = build_model(net_a.copy(), net_b.copy())
+        self.joint, self.inputs = joint, inputs
+        self.model = build_model(net_a.copy(), net_b.copy(), inputs=inputs)
         self._v = None
 
-    def reset(self, q: float, v: float) -> None:
-        self.model = build_model(self.net_a.copy(), self.net_b.copy())
-        self.model.reset([0.0, q, v])
-        self._v = v
+    def reset(self, position, velocity) -> None:
+        """Start at the arm's state (every joint's position and velocity)."""
+        self.model = build_model(self.net_a.copy(), self.net_b.copy(), inputs=self.inputs)
+        self.model.reset(sample(0.0, position, velocity, self.joint, self.inputs))
+        self._v = float(velocity[self.joint])
 
-    def terms(self, q: float, v: float) -> tuple[float, float]:
-        """``(a^p, b^p)`` at sample k (after :meth:`reset` at the first sample)."""
+    def terms(self, position, velocity) -> tuple[float, float]:
+        """``(a^p, b^p)`` at sample k from the arm's state (after :meth:`reset` at the first sample)."""
         if self._v is None:
-            self.reset(q, v)
+            self.reset(position, velocity)
         else:
-            self.model.observe([(v - self._v) / self.period, q, v], learn=False)
+            v = float(velocity[self.joint])
+            self.model.observe(sample((v - self._v) / self.period, position, velocity, self.joint, self.inputs),
+                               learn=False)
             self._v = v
         phi, psi = self.model.evaluate()
         return float(phi), float(psi) / self.u_scale
@@ -90,8 +125,9 @@ class JointIdentifier:
         self.model.apply(u / self.u_scale if math.isfinite(u) else 0.0)
 
 
-def bundled_path() -> Path:
-    return Path(str(resources.files("nn_controllers").joinpath("config", BUNDLED_FILE)))
+def bundled_path(inputs: str = "all") -> Path:
+    _check(inputs)
+    return Path(str(resources.files("nn_controllers").joinpath("config", BUNDLED_FILES[inputs])))
 
 
 def render(nets: dict, meta: dict) -> str:
@@ -101,21 +137,26 @@ def render(nets: dict, meta: dict) -> str:
     return json.dumps(doc, indent=1, sort_keys=True) + "\n"
 
 
-def load_identifiers(path=None) -> dict[str, tuple[DynamicalNetwork, DynamicalNetwork, float]]:
-    p = bundled_path() if path in (None, "") else Path(path)
+def load_identifiers(path=None, inputs: str = "all") -> dict[str, tuple[DynamicalNetwork, DynamicalNetwork, float]]:
+    """``{joint: (NN_a, NN_b, u_scale)}`` of a weight file (None or "": the bundled one for ``inputs``), which
+    must have been trained on ``inputs`` (its ``meta``)."""
+    p = bundled_path(inputs) if path in (None, "") else Path(path)
     try:
         doc = load_json(p, "NN_a/NN_b weights file")
     except ValueError as exc:
         raise ValueError(f"cannot read NN_a/NN_b weights {p}: {exc}") from None
     if doc.get("format") != FORMAT:
         raise ValueError(f"{p} is not an NN_a/NN_b weight file (format {FORMAT})")
+    trained = doc.get("meta", {}).get("inputs")
+    if trained != inputs:
+        raise ValueError(f"NN_a/NN_b weights {p} see {trained!r} joint inputs, the law asks for {inputs!r}")
     return {j: (DynamicalNetwork.from_dict(d["nn_a"]), DynamicalNetwork.from_dict(d["nn_b"]), float(d["u_scale"]))
             for j, d in doc["joints"].items()}
 
 
-def initial_networks(joint: int, seed: int) -> tuple[DynamicalNetwork, DynamicalNetwork]:
+def initial_networks(joint: int, seed: int, inputs: str = "all") -> tuple[DynamicalNetwork, DynamicalNetwork]:
     """W = 0, B uniform in [-0.5, 0.5] from the seed, c = 0 for NN_a and 1 for NN_b (b^p > 0 from the start)."""
-    ra, rb = regressors()
+    ra, rb = regressors(inputs)
     n = HIDDEN[joint]
     rng = np.random.default_rng(seed + joint)
     a = DynamicalNetwork(network_config(ra.n_inputs, n), np.zeros(n), np.zeros((n, n)),

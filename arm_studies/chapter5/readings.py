@@ -166,6 +166,11 @@ LEDGER = Ledger("chapter5", (
          "reference); alternatives: the static MLP (the bundled vsc_nn_p.json, whose training stages and oracle "
          "the NN_p section compares), and the dynamical network whose general learning starts every run from a "
          "random state (the text: \"using a wide range of randomly selected initial state values\")"),
+    text("id_inputs", "all", "y(k) = [Yl(k) Y2(k) ... YlI(k)]T. n denotes the number of joints of the robotic arm",
+         alternatives=("own",), what="what NN_a, NN_b see ((5.28), and (5.21)'s a^p_i(y_i1, y_i2, y_j1, y_j2), "
+         "b^p_i(y_i1, y_j1)): every joint's positions and velocities for NN_a, every joint's positions for NN_b "
+         "(vsc_nn_ab.json, its NN_p vsc_nn_p_ab.json); alternative: the joint's own position and velocity with "
+         "Table 4.1's regressors (vsc_nn_ab_own.json, vsc_nn_p_ab_own.json)"),
     text("ab_nn_p", "vsc_nn_p_ab.json", "For the cases where the approximation of these polynomials is not closely "
          "performed by the neural nets N Nai and N Nbi, we propose to train a third neural net, N Npi, as was outlined "
          "in Section 5.3.3 to overcome any possible uncertainties in the inverse dynamics method",

@@ -81,7 +81,7 @@ def _sensitivity(res: dict, ledger) -> tuple[dict, str]:
 _NN_P = ("nn_seed", "nn_p_sizes", "general_surfaces", "general_p", "general_excitation", "general_epochs", "general_lr",
          "specialized_passes", "specialized_tasks", "specialized_lr")
 _DYN = ("dyn_hidden", "dyn_mu", "dyn_specialized_mu")
-_ID = ("id_hidden", "id_passes", "id_mu")
+_ID = ("id_inputs", "id_hidden", "id_passes", "id_mu")
 # The readings behind each claim's runs, beyond the thresholds the claim names (Claim.thresholds).
 _SCHEDULE = ("period", "c1", "p_max", "push_time", "share", "epsilon", "c_max", "k_max", "p_line", "p_small",
              "reach_gain", "sliding_band")

@@ -72,7 +72,11 @@ def rows(ledger=LEDGER) -> dict:
     integral = {"surface": "integral", "adaptive": True, "lam": ledger.value("lam1")}
     nn = ledger.value("nn_rows")
 
-    ab = {"nn_weights": str(bundled_weights(ledger.value("ab_nn_p")))}
+    inputs = ledger.value("id_inputs")
+    ab_file = ledger.value("ab_nn_p")
+    if inputs != "all" and ab_file == "vsc_nn_p_ab.json":    # the NN_p trained with these identifiers
+        ab_file = f"vsc_nn_p_ab_{inputs}.json"
+    ab = {"nn_weights": str(bundled_weights(ab_file)), "identifier_inputs": inputs}
     dyn = {"nn_weights": str(bundled_weights(ledger.value("nn_p_network")))}
 
     def task(name, fixed, adaptive, with_nn=True):
@@ -241,6 +245,17 @@ def schedule_end_probe(ledger=LEDGER) -> list[dict]:
     return out
 
 
+def _state(row, joint: int, inputs: str):
+    """(positions, velocities) of one sample of :func:`arm_runtime.train_vsc.identification_data` (``own``: the
+    joint's alone, the other joints' zeros, which its identifier does not read)."""
+    if inputs == "all":
+        n = (len(row) - 1) // 2
+        return row[1:1 + n], row[1 + n:]
+    q, v = np.zeros(len(JOINTS)), np.zeros(len(JOINTS))
+    q[joint], v[joint] = row[1], row[2]
+    return q, v
+
+
 def identification_replay(ledger=LEDGER) -> dict:
     """The bundled NN_a, NN_b replayed (frozen) on the computed-torque record they were trained on:
     the predicted acceleration a^p + b^p u against the measured one, and b^p against 1/H_ii (Fig. 5.7)."""
@@ -248,19 +263,19 @@ def identification_replay(ledger=LEDGER) -> dict:
     from nn_controllers.vsc_identifiers import JointIdentifier, load_identifiers
     from stanford_arm_sim.arm import StanfordArm
 
-    period = ledger.value("period")
-    data = identification_data()
-    ids = load_identifiers()
+    period, inputs = ledger.value("period"), ledger.value("id_inputs")
+    data = identification_data(inputs)
+    ids = load_identifiers(None, inputs)
     arm = StanfordArm()
-    q_all = np.column_stack([data[j][0][:, 1] for j in JOINTS])
+    q_all = np.column_stack([data[j][0][:, 1 + (i if inputs == "all" else 0)] for i, j in enumerate(JOINTS)])
     inv_h = np.array([1.0 / np.diag(arm.mass_matrix(q)) for q in q_all])
     out = {}
     for i, name in enumerate(JOINTS):
         Y, U = data[name]
-        ji = JointIdentifier(*ids[name], period)
+        ji = JointIdentifier(*ids[name], period, i, inputs)
         pred, b = [], []
         for k in range(len(U) - 1):
-            ak, bk = ji.terms(Y[k, 1], Y[k, 2])
+            ak, bk = ji.terms(*_state(Y[k], i, inputs))
             pred.append(ak + bk * U[k])
             b.append(bk)
             ji.applied(U[k])

@@ -112,7 +112,7 @@ def _networks(out: Path, ledger) -> tuple[dict, dict]:
 
     meta = load_json(bundled_path(), "NN_p weights file")["meta"]
     F.fig_learning(meta, out / "nn_p_learning.png")
-    id_meta = load_json(ab_path(), "NN_a/NN_b weights file")["meta"]
+    id_meta = load_json(ab_path(ledger.value("id_inputs")), "NN_a/NN_b weights file")["meta"]
     F.fig_id_learning(id_meta, out / "nn_ab_learning.png")
     replay = identification_replay(ledger)
     F.fig_5_7(replay, out / "fig5_7_identification.png")
@@ -191,6 +191,7 @@ def _sensitivity_runs(tasks: dict, runs: dict, ledger) -> dict:
 ONE_AT_A_TIME = {"k_53": ("S1",), "lam1": ("T1", "T2"), "lam_per_slope": ("T1", "T2"),
                  "c_max": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"),
                  "reach_gain": ("R1", "R2", "R3", "L1", "M2", "T1", "T2"), "ab_nn_p": ("L1", "M2", "T1", "T2"),
+                 "id_inputs": ("L1", "M2", "T1", "T2"),
                  "nn_p_network": ("L1", "M2", "T1", "T2")}
 CLAIM_TASKS = {"R1": "regulation", "R2": "regulation", "R3": "regulation", "L1": "load", "M2": "following",
                "T1": "tracking", "T2": "tracking"}

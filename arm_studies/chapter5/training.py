@@ -28,11 +28,12 @@ def trainer_settings(ledger=LEDGER) -> dict:
            "specialized_lr": v("specialized_lr"), "tasks": v("specialized_tasks")}
     dyn = {**mlp, "sizes": [mlp["sizes"][0] + 1, v("dyn_hidden"), 1], "general_lr": v("dyn_mu"),
            "specialized_lr": v("dyn_specialized_mu")}
-    expect = {bundled_path(): mlp, bundled_weights("vsc_nn_p_ab.json"): mlp,
+    expect = {bundled_path(): mlp, bundled_weights("vsc_nn_p_ab.json"): mlp, bundled_weights("vsc_nn_p_ab_own.json"): mlp,
               bundled_weights("vsc_nn_p_dyn.json"): dyn,
               bundled_weights("vsc_nn_p_dyn_random.json"): {**dyn, "general_starts": list(v("initial_spread"))},
-              ab_path(): {"seed": v("nn_seed"), "passes": v("id_passes"), "mu": v("id_mu"),
-                          "hidden": list(v("id_hidden"))}}
+              **{ab_path(i): {"seed": v("nn_seed"), "passes": v("id_passes"), "mu": v("id_mu"),
+                              "hidden": list(v("id_hidden")), "inputs": i}
+                 for i in (v("id_inputs"),) + ledger["id_inputs"].alternatives}}
     stages = v("nn_stages")
     if tuple(sorted(stages.values())) != tuple(sorted(STAGES)):
         raise ValueError(f"nn_stages {sorted(stages.values())} are not the stages train_vsc writes {list(STAGES)}")

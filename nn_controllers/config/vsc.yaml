@@ -25,6 +25,7 @@ joint_1_controller:
     c_max: 20.0
     source: model
     nn_identifiers: ""
+    identifier_inputs: all
     gain_source: law
     nn_weights: ""
     inertia_error: 0.1
@@ -48,6 +49,7 @@ joint_2_controller:
     c_max: 20.0
     source: model
     nn_identifiers: ""
+    identifier_inputs: all
     gain_source: law
     nn_weights: ""
     inertia_error: 0.1
@@ -71,6 +73,7 @@ joint_3_controller:
     c_max: 20.0
     source: model
     nn_identifiers: ""
+    identifier_inputs: all
     gain_source: law
     nn_weights: ""
     inertia_error: 0.1

@@ -144,6 +144,31 @@ def test_bundled_identifiers_learnt_and_are_used_by_the_law():
     assert not np.array_equal(log.command[:60], ref.command[:60])     # the nets, not the model, are in use
 
 
+def test_identifiers_see_every_joints_state_or_only_their_own():
+    """(5.21), (5.28): a^p_i, b^p_i of every joint's state; the own-joint alternative ignores the others."""
+    from nn_controllers.vsc_identifiers import JointIdentifier, bundled_path as ab_path, load_identifiers
+
+    q, v = np.array([0.1, 0.2, 0.3]), np.array([0.0, 0.1, -0.1])
+    moved = q + np.array([0.0, 0.0, 0.05])         # another joint than joint 1 moves
+    for inputs, differs in (("all", True), ("own", False)):
+        nets = load_identifiers(None, inputs)["joint_1"]
+        terms = []
+        for pos in (q, moved):
+            ji = JointIdentifier(*nets, 0.01, 0, inputs)
+            ji.terms(pos, v)
+            ji.applied(1.0)
+            terms.append(ji.terms(pos, v))
+        assert (terms[0] != terms[1]) == differs, (inputs, terms)
+        assert json.loads(ab_path(inputs).read_text())["meta"]["inputs"] == inputs
+    with pytest.raises(ValueError, match="see 'own' joint inputs, the law asks for 'all'"):
+        build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn", "nn_identifiers": str(ab_path("own"))})
+    own = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn", "identifier_inputs": "own"})
+    every = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
+    sc = load_scenario("vsc_tracking")
+    a, b = run_closed_loop(sc, own, steps=40), run_closed_loop(sc, every, steps=40)
+    assert np.all(np.isfinite(a.command[:40])) and not np.array_equal(a.command[:40], b.command[:40])
+
+
 def test_a_failing_identifier_falls_back_to_the_model_for_that_sample():
     cs = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
     for c in cs:

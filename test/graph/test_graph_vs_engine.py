@@ -115,6 +115,7 @@ _DYNAMICAL_NN_P = Path(__file__).resolve().parents[2] / "nn_controllers" / "conf
 
 
 @pytest.mark.parametrize("extra", ["", "    gain_source: nn\n    source: nn\n", "    gain_source: oracle\n",
+                                   "    gain_source: nn\n    source: nn\n    identifier_inputs: own\n",
                                    f"    gain_source: nn\n    nn_weights: {_DYNAMICAL_NN_P}\n"])
 def test_lockstep_adaptive_vsc_equals_in_process_run_bit_for_bit(tmp_path, extra):
     """The adaptive sliding-mode law (phase machine, planned lines, pushes; and with NN_a, NN_b, NN_p)
