@@ -38,6 +38,7 @@ time ``k dT + (k-1) dt`` falls with ``k``, Fig. 5.3, while the share falls too).
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,15 +150,16 @@ def push(x1: float, x2: float, c: float, p_max: float, dt: float, c_max: float) 
     ``x1`` nears zero, so a full ``dt`` from a small state would cross ``x1 = 0`` and overshoot.
     ``g(t) = c_max x1 + x2`` (``s`` of the ``c_max`` line) starts at ``(c_max - c) x1`` and
     falls (``g' = (c_max - c) x2 - p_max sgn(x1)``), so its zero, if before ``dt``, is found by
-    bisection."""
+    bisection (60 halvings of ``[0, dt]``)."""
     sg = 1.0 if x1 > 0 else -1.0
     P = p_max * sg
-
-    def g(t):
-        y1, y2 = simplified_flow(x1, x2, c, P, t)
-        return sg * (c_max * y1 + y2)
-
-    if g(dt) >= 0.0 or c >= c_max:
+    # g(t) = sg (c_max y1 + y2) with (y1, y2) = simplified_flow(x1, x2, c, P, t), written out with
+    # the flow's operations in its order (the same bits; test_vsc.py holds it to the definition):
+    # the line planning evaluates g about 12,000 times a run, and the call was most of its cost.
+    x2c, Pc, nc = x2 / c, P / c, -c
+    e = math.exp(nc * dt)
+    f = 1.0 - e
+    if sg * (c_max * (x1 + x2c * f - Pc * (dt - f / c)) + (x2 * e - Pc * f)) >= 0.0 or c >= c_max:
         if c >= c_max:
             return x1, x2, 0.0
         y1, y2 = simplified_flow(x1, x2, c, P, dt)
@@ -165,7 +167,15 @@ def push(x1: float, x2: float, c: float, p_max: float, dt: float, c_max: float) 
     lo, hi = 0.0, dt
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if g(mid) > 0.0:
+        # Once lo and hi are neighbours, mid is one of them and the halvings left cannot move hi:
+        # at mid == hi it stays whatever g(mid) says; at mid == lo a positive g repeats this step.
+        if mid == hi:
+            break
+        e = math.exp(nc * mid)
+        f = 1.0 - e
+        if sg * (c_max * (x1 + x2c * f - Pc * (mid - f / c)) + (x2 * e - Pc * f)) > 0.0:
+            if mid == lo:
+                break
             lo = mid
         else:
             hi = mid
@@ -202,13 +212,45 @@ def slopes_for(k: int, dT: float, rho0: float, c1: float, dt: float, p_max: floa
     return tuple(slopes), corners
 
 
+def _slope_sum(k: int, dT: float, x1: float, x2: float, c1: float, dt: float, p_max: float,
+               c_max: float) -> float:
+    """``sum(slopes_for(k, dT, rho0, ...)[0])`` from slopes_for's start ``(x1, x2)`` on line ``c1``, the
+    same bits (``sum`` adds left to right from 0, and ``0 + c_1`` is ``c_1``) without the corners."""
+    total = c = c1
+    for _ in range(1, k):
+        e = math.exp(-c * dT)
+        x1, x2, _ = push(x1 * e, x2 * e, c, p_max, dt, c_max)
+        c = next_slope(x1, x2, c, c_max)
+        total += c
+    return total
+
+
+TOL, MAX_ITERATIONS = 1e-9, 200     # line_schedule's bisection: relative bracket, halvings
+
+
 def line_schedule(k: int, rho0: float, c1: float, dt: float, p_max: float, epsilon: float,
-                  c_max: float = 20.0, tol: float = 1e-9, max_iterations: int = 200) -> Schedule:
+                  c_max: float = 20.0, tol: float = TOL, max_iterations: int = MAX_ITERATIONS) -> Schedule:
     """Steps 1-4 of Sec. 5.3.2 for ``k`` lines: the ``dT`` with ``dT = ln(rho0/eps) / sum c_i(dT)``.
 
     ``g(dT) = dT sum c_i(dT) - ln(rho0/eps)`` is negative at 0 and positive at
     ``ln(rho0/eps) / (k c1)`` (every ``c_i >= c1``), so bisection brackets a root and stops after at
     most ``max_iterations`` halvings (or when the bracket is below ``tol``)."""
+    return _line_schedule(k, rho0, c1, dt, p_max, epsilon, c_max, tol, max_iterations)
+
+
+# Rounding of the share (5.18) (a few units of 1e-16 on values <= 1) is far below this margin.
+_SHARE_MARGIN = 1e-9
+
+
+def _line_schedule(k, rho0, c1, dt, p_max, epsilon, c_max, tol, max_iterations, fails_below=None):
+    """:func:`line_schedule`; given ``fails_below``, None as soon as the bracket shows that the
+    schedule's share (5.18) will be below it.
+
+    The share grows with dT and the bisection's result is at most its upper end ``hi``, so once
+    ``sliding_share(k, hi, dt)`` is below ``fails_below`` by more than rounding, so is the result's:
+    :func:`choose_lines` learns that ``k`` lines fail without finding their dT (the same answer,
+    since a failing schedule is not returned). Used only where every slope is positive
+    (``c_max >= c1``), where no later step of the search could raise instead."""
     if not (k >= 1 and rho0 > 0 and c1 > 0 and dt >= 0 and p_max > 0 and epsilon > 0):
         raise ValueError(f"line_schedule needs k >= 1, rho0, c1, p_max, epsilon > 0, dt >= 0; "
                          f"got k={k}, rho0={rho0}, c1={c1}, dt={dt}, p_max={p_max}, epsilon={epsilon}")
@@ -216,14 +258,25 @@ def line_schedule(k: int, rho0: float, c1: float, dt: float, p_max: float, epsil
     if target <= 0.0:
         return Schedule((c1,) * 1, 0.0, dt, rho0, epsilon, 0)
     lo, hi = 0.0, target / (k * c1)
+    if fails_below is not None:
+        # The relative bound on the share's rounding needs a normal (k - 1) dt.
+        if c_max >= c1 and (k - 1) * dt >= sys.float_info.min:
+            fails_below -= _SHARE_MARGIN
+            if sliding_share(k, hi, dt) < fails_below:
+                return None
+        else:
+            fails_below = None
+    x1 = rho0 / math.sqrt(1.0 + c1 * c1)     # slopes_for's start on line c_1, the same every call
+    x2 = -c1 * x1
     it = 0
     while hi - lo > tol * max(1.0, hi) and it < max_iterations:
         mid = 0.5 * (lo + hi)
-        slopes, _ = slopes_for(k, mid, rho0, c1, dt, p_max, c_max)
-        if mid * sum(slopes) < target:
+        if mid * _slope_sum(k, mid, x1, x2, c1, dt, p_max, c_max) < target:
             lo = mid
         else:
             hi = mid
+            if fails_below is not None and sliding_share(k, hi, dt) < fails_below:
+                return None
         it += 1
     slopes, _ = slopes_for(k, hi, rho0, c1, dt, p_max, c_max)
     return Schedule(slopes, hi, dt, rho0, epsilon, it)
@@ -237,13 +290,14 @@ def choose_lines(rho0: float, c1: float, dt: float, p_max: float, epsilon: float
     The qualifying k are 1 .. K: at a given dT the first k slopes do not depend on how many follow,
     so a longer schedule has a larger ``sum c_i`` and its fixed point dT(k) is no larger, while the
     dT a share needs, :func:`share_dT`, grows with k. The search therefore stops at the first k that
-    fails (or at ``max_lines``)."""
+    fails (or at ``max_lines``); that k's search itself stops once its bracket fails
+    (:func:`_line_schedule`)."""
     if not 0.0 < share < 1.0:
         raise ValueError(f"the sliding-time share e must be in (0, 1), got {share}")
     best = line_schedule(1, rho0, c1, dt, p_max, epsilon, c_max)
     for k in range(2, max_lines + 1):
-        sch = line_schedule(k, rho0, c1, dt, p_max, epsilon, c_max)
-        if sch.share < share:
+        sch = _line_schedule(k, rho0, c1, dt, p_max, epsilon, c_max, TOL, MAX_ITERATIONS, share)
+        if sch is None or sch.share < share:
             break
         best = sch
     return best

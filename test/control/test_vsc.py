@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -183,6 +184,134 @@ def test_bad_schedule_inputs_are_refused():
         sliding.choose_lines(1.0, 0.6, 0.1, 20.0, 1e-3, 1.0)
     with pytest.raises(ValueError):
         sliding.line_schedule(0, 1.0, 0.6, 0.1, 20.0, 1e-3)
+
+
+# -- the line planning's fast paths against their definitions, bit for bit ------------------------
+def _bits(x):
+    return tuple(struct.pack("<d", float(v)) for v in x) if isinstance(x, tuple) else struct.pack("<d", float(x))
+
+
+def _push_definition(x1, x2, c, p_max, dt, c_max):
+    """sliding.push as (5.14) and bisection define it: g through simplified_flow, 60 halvings."""
+    sg = 1.0 if x1 > 0 else -1.0
+    P = p_max * sg
+
+    def g(t):
+        y1, y2 = sliding.simplified_flow(x1, x2, c, P, t)
+        return sg * (c_max * y1 + y2)
+
+    if g(dt) >= 0.0 or c >= c_max:
+        if c >= c_max:
+            return x1, x2, 0.0
+        y1, y2 = sliding.simplified_flow(x1, x2, c, P, dt)
+        return y1, y2, dt
+    lo, hi = 0.0, dt
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if g(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    y1, y2 = sliding.simplified_flow(x1, x2, c, P, hi)
+    return y1, y2, hi
+
+
+def _slopes_definition(k, dT, rho0, c1, dt, p_max, c_max):
+    """The slopes of (5.19)-(5.20) (sliding.slopes_for without its corners), pushed by the definition."""
+    x1 = rho0 / math.sqrt(1.0 + c1 * c1)
+    x2 = -c1 * x1
+    slopes, c = [c1], c1
+    for _ in range(1, k):
+        e = math.exp(-c * dT)
+        x1, x2, _ = _push_definition(x1 * e, x2 * e, c, p_max, dt, c_max)
+        c = sliding.next_slope(x1, x2, c, c_max)
+        slopes.append(c)
+    return tuple(slopes)
+
+
+def _line_schedule_definition(k, rho0, c1, dt, p_max, epsilon, c_max):
+    target = math.log(rho0 / epsilon)
+    if target <= 0.0:
+        return sliding.Schedule((c1,), 0.0, dt, rho0, epsilon, 0)
+    lo, hi, it = 0.0, target / (k * c1), 0
+    while hi - lo > 1e-9 * max(1.0, hi) and it < 200:
+        mid = 0.5 * (lo + hi)
+        if mid * sum(_slopes_definition(k, mid, rho0, c1, dt, p_max, c_max)) < target:
+            lo = mid
+        else:
+            hi = mid
+        it += 1
+    return sliding.Schedule(_slopes_definition(k, hi, rho0, c1, dt, p_max, c_max), hi, dt, rho0, epsilon, it)
+
+
+def _choose_lines_definition(rho0, c1, dt, p_max, epsilon, share, max_lines, c_max):
+    """Every k's schedule found in full, the first that fails its share ending the search."""
+    best = _line_schedule_definition(1, rho0, c1, dt, p_max, epsilon, c_max)
+    for k in range(2, max_lines + 1):
+        sch = _line_schedule_definition(k, rho0, c1, dt, p_max, epsilon, c_max)
+        if sch.share < share:
+            break
+        best = sch
+    return best
+
+
+def _same_schedule(a, b):
+    return (_bits(a.slopes), _bits(a.dT), a.dt, a.rho0, a.epsilon, a.iterations) == \
+        (_bits(b.slopes), _bits(b.dT), b.dt, b.rho0, b.epsilon, b.iterations)
+
+
+def test_push_equals_its_definition_bit_for_bit():
+    rng = np.random.default_rng(25)
+    bisected = 0
+    for _ in range(3000):
+        x1 = float(rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-9, 1))
+        x2 = float(-rng.uniform(-0.5, 3.0) * abs(x1) * 10.0 ** rng.uniform(-1, 2) * np.sign(x1))
+        c = float(10.0 ** rng.uniform(-1, 1.5))
+        c_max = float(rng.choice([20.0, 5.0, 50.0, c, c * (1 + 1e-12), np.nextafter(c, 0.0)]))
+        p_max, dt = float(10.0 ** rng.uniform(-1, 2)), float(10.0 ** rng.uniform(-5, 0))
+        want = _push_definition(x1, x2, c, p_max, dt, c_max)
+        assert _bits(sliding.push(x1, x2, c, p_max, dt, c_max)) == _bits(want), (x1, x2, c, p_max, dt, c_max)
+        bisected += want[2] not in (0.0, dt)
+    assert bisected > 1000      # most cases reach the bisection, whose early end is the point
+
+
+def test_slope_sum_equals_the_sum_of_slopes_for():
+    for k, dT, rho0, c1, c_max in ((1, 0.3, 0.2, 0.6, 20.0), (2, 0.31, 0.25, 0.6, 20.0), (3, 0.17, 0.21, 0.6, 20.0),
+                                   (6, 0.05, 3.0, 1.3, 20.0), (4, 0.2, 1.0, 0.6, 2.0), (3, 0.2, 1.0, 1, 20)):
+        slopes, _ = sliding.slopes_for(k, dT, rho0, c1, 0.1, 20.0, c_max)
+        assert slopes == _slopes_definition(k, dT, rho0, c1, 0.1, 20.0, c_max)
+        x1 = rho0 / math.sqrt(1.0 + c1 * c1)
+        assert _bits(sliding._slope_sum(k, dT, x1, -c1 * x1, c1, 0.1, 20.0, c_max)) == _bits(sum(slopes))
+
+
+def test_line_planning_equals_its_definition_bit_for_bit():
+    """choose_lines ends a failing k's search early (its bracket's share already fails): the same
+    schedules as the full searches, also where the share is exactly at or just above a schedule's."""
+    rng = np.random.default_rng(5)
+    cases = [(0.24597313625256922, 0.6, 0.1, 20.0, 1e-3, 0.8, 50, 20.0),      # the composite task's joints
+             (0.2093240957080915, 0.6, 0.1, 20.0, 1e-3, 0.8, 50, 20.0),
+             (1.0, 0.6, 0.1, 20.0, 1e-3, 0.5, 50, 20.0), (5.0, 0.6, 0.1, 20.0, 1e-3, 0.9, 50, 20.0),
+             (1.0, 0.6, 0.1, 20.0, 1e-3, 0.8, 50, 0.5), (1.0, 0.6, 0.0, 20.0, 1e-3, 0.8, 6, 20.0),
+             (1e-4, 0.6, 0.1, 20.0, 1e-3, 0.8, 50, 20.0)]
+    for _ in range(10):
+        cases.append((float(10.0 ** rng.uniform(-2.5, 1.5)), float(10.0 ** rng.uniform(-1, 0.7)),
+                      float(10.0 ** rng.uniform(-3, -0.5)), float(10.0 ** rng.uniform(0, 2)),
+                      float(10.0 ** rng.uniform(-4, -2)), float(rng.uniform(0.3, 0.95)), 50, 20.0))
+    at_boundary = 0
+    for rho0, c1, dt, p_max, eps, share, max_lines, c_max in cases:
+        want = _choose_lines_definition(rho0, c1, dt, p_max, eps, share, max_lines, c_max)
+        assert _same_schedule(sliding.choose_lines(rho0, c1, dt, p_max, eps, share, max_lines, c_max), want)
+        for k in (1, 2, 3):
+            assert _same_schedule(sliding.line_schedule(k, rho0, c1, dt, p_max, eps, c_max),
+                                  _line_schedule_definition(k, rho0, c1, dt, p_max, eps, c_max))
+        # The share exactly at the next schedule's (it qualifies) and one float above it (it fails).
+        nxt = _line_schedule_definition(want.k + 1, rho0, c1, dt, p_max, eps, c_max).share
+        for e in (nxt, float(np.nextafter(nxt, 1.0))):
+            if 0.0 < e < 1.0 and want.k < max_lines:
+                at_boundary += 1
+                assert _same_schedule(sliding.choose_lines(rho0, c1, dt, p_max, eps, e, max_lines, c_max),
+                                      _choose_lines_definition(rho0, c1, dt, p_max, eps, e, max_lines, c_max))
+    assert at_boundary > 15
 
 
 def test_adaptive_law_plans_and_follows_its_lines_on_the_arm():
