@@ -77,7 +77,6 @@ on the same data.
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -185,11 +184,6 @@ class Regressors:
         self._map = np.vstack([self.phi_map @ S_phi, self.psi_map @ S_psi])
         self._bias = np.concatenate([self.phi_map @ self.phi_offset, self.psi_map @ self.psi_offset])
         self._split = d.n_phi - 1
-        # h is written into one array in place (struct copies the floats' bits) instead of a list
-        # converted per call: the same BLAS product on the same operands, so the same bits (the
-        # kernel reads x unaligned, in place); test_dnn.py holds it to the list form.
-        self._h = np.zeros(n_h)
-        self._h_format = f"{n_h}d"
 
     def push(self, q: float, v: float, u_prev: float) -> None:
         if not self.started:
@@ -214,10 +208,7 @@ class Regressors:
     def inputs(self) -> tuple[list, list]:
         """(z_phi, z_psi) of the current sample: [1, whitened regressors] (``T (x - offset)`` of each
         net's regressors x, computed as ``T x - T offset``), as lists of floats."""
-        struct.pack_into(self._h_format, self._h, 0, *self.q, *self.v, *self.u)
-        d = self._map.dot(self._h)
-        d -= self._bias
-        z = d.tolist()
+        z = (self._map.dot(self.q + self.v + self.u) - self._bias).tolist()
         n = self._split
         return [1.0] + z[:n], [1.0] + z[n:]
 

@@ -3,8 +3,6 @@ from __future__ import annotations
 
 import copy
 import json
-import math
-import struct
 
 import numpy as np
 import pytest
@@ -288,26 +286,3 @@ def test_the_net_inputs_are_the_whitened_regressors_of_4_21():
     assert z_phi[0] == z_psi[0] == 1.0
     np.testing.assert_allclose(z_phi[1:], T1 @ (np.array(r.raw_phi()) - o1), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(z_psi[1:], T2 @ (np.array(r.raw_psi()) - o2), rtol=1e-12, atol=1e-12)
-
-
-def test_the_inputs_are_the_list_form_product_bit_for_bit():
-    """Regressors.inputs writes h into its own array in place; the definition converts the list
-    q + v + u per call. The same BLAS product on the same operands: the same bits, on the bundled
-    scalings and with non-finite and signed-zero samples."""
-    from nn_controllers.dnn import joint_model
-
-    doc = read_weights(default_weights_file())
-    rng = np.random.default_rng(25)
-    specials = [0.0, -0.0, math.inf, -math.inf, math.nan, 1e-310, -1e300]
-    for j, joint in enumerate(JOINTS):
-        r = joint_model(doc, "bundled", joint, DnnConfig().delays(j), "dynamic", T).regressors
-        n = r._split
-        for k in range(300):
-            x = rng.normal(size=3) * 10.0 ** rng.uniform(-3, 3)
-            if k % 50 == 49:
-                x[rng.integers(3)] = specials[(k // 50) % len(specials)]
-            r.push(*(float(a) for a in x))
-            want = (r._map.dot(r.q + r.v + r.u) - r._bias).tolist()
-            z_phi, z_psi = r.inputs()
-            assert struct.pack(f"{len(want)}d", *want) == struct.pack(f"{len(want)}d", *z_phi[1:], *z_psi[1:])
-            assert z_phi[0] == z_psi[0] == 1.0 and len(z_phi) == n + 1
