@@ -33,7 +33,6 @@ import json
 import os
 import platform
 import random
-import signal
 import subprocess
 import sys
 import tempfile
@@ -530,32 +529,13 @@ def _pingpong_role(role: str, exchanges: int, warmup: int, timeout: float, execu
     return code
 
 
-def _stop(proc: subprocess.Popen, timeout: float = 10.0) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
 def ping_pong(domain_id: int, exchanges: int = 2000, warmup: int = 200, timeout: float = 120.0,
               executor: str = "single") -> dict:
     """Round trips per second between two rclpy processes on ``domain_id`` (see :func:`_pingpong_role`)."""
     env = ros_env(domain_id)
     base = [sys.executable, "-m", "arm_graph.bench", "--exchanges", str(exchanges), "--warmup", str(warmup),
             "--timeout", str(timeout), "--executor", executor, "--role"]
-    pong = subprocess.Popen(base + ["pong"], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        ping = subprocess.run(base + ["ping"], env=env, capture_output=True, text=True, timeout=timeout + 30)
-    finally:
-        _stop(pong)
-        pong.communicate()
-    lines = [ln for ln in ping.stdout.splitlines() if ln.startswith(RESULT_PREFIX)]
-    if ping.returncode != 0 or not lines:
-        raise RuntimeError(f"ping-pong failed (exit {ping.returncode}): {ping.stdout[-2000:]}{ping.stderr[-2000:]}")
-    out = json.loads(lines[-1][len(RESULT_PREFIX):])
+    out = bench_messages.pair_result(base + ["pong"], base + ["ping"], env, timeout, RESULT_PREFIX, "ping-pong")
     out["domain_id"] = domain_id
     return out
 
@@ -589,7 +569,7 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
         try:
             output, _ = proc.communicate(timeout=timeout + 30)
         except subprocess.TimeoutExpired:
-            _stop(proc, 30.0)
+            bench_messages.stop(proc, 30.0)
             output, _ = proc.communicate()
             raise RuntimeError(f"{' '.join(cmd[2:])} did not end within {timeout + 30} s:\n{output[-3000:]}")
         elapsed = time.monotonic() - t0

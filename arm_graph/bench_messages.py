@@ -189,34 +189,38 @@ def _env(domain_id: int) -> dict:
                 PYTHONUNBUFFERED="1")
 
 
-def _stop(proc: subprocess.Popen) -> None:
+def stop(proc: subprocess.Popen, timeout: float = 10.0) -> None:
+    """SIGINT (the nodes' clean shutdown), then SIGKILL after ``timeout`` seconds."""
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         try:
-            proc.wait(10.0)
+            proc.wait(timeout)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
 
 
+def pair_result(partner: list, ping: list, env: dict, timeout: float, prefix: str, what: str) -> dict:
+    """Run ``ping`` against a ``partner`` process started first (both commands, on ``env``); stop the
+    partner; the JSON of ping's last line starting with ``prefix`` (``what`` names a failure)."""
+    other = subprocess.Popen(partner, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        done = subprocess.run(ping, env=env, capture_output=True, text=True, timeout=timeout + 30)
+    finally:
+        stop(other)
+        other.communicate()
+    lines = [ln for ln in done.stdout.splitlines() if ln.startswith(prefix)]
+    if done.returncode != 0 or not lines:
+        raise RuntimeError(f"{what} failed (exit {done.returncode}): {done.stdout[-2000:]}{done.stderr[-2000:]}")
+    return json.loads(lines[-1][len(prefix):])
+
+
 def two_processes(messages: dict, domain_id: int, repeats: int = 300, warmup: int = 30,
                   timeout: float = 120.0) -> dict:
     """Per message: half the median round trip through an echo process on ``domain_id``."""
-    env = _env(domain_id)
-    echo = subprocess.Popen([sys.executable, "-m", "arm_graph.bench_messages", "--role", "echo",
-                             "--timeout", str(timeout)], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    try:
-        ping = subprocess.run([sys.executable, "-m", "arm_graph.bench_messages", "--role", "ping",
-                               "--repeats", str(repeats), "--warmup", str(warmup), "--timeout", str(timeout)],
-                              env=env, capture_output=True, text=True, timeout=timeout + 30)
-    finally:
-        _stop(echo)
-        echo.communicate()
-    lines = [ln for ln in ping.stdout.splitlines() if ln.startswith(RESULT_PREFIX)]
-    if ping.returncode != 0 or not lines:
-        raise RuntimeError(f"message round trips failed (exit {ping.returncode}): {ping.stderr[-2000:]}")
-    return json.loads(lines[-1][len(RESULT_PREFIX):])
+    base = [sys.executable, "-m", "arm_graph.bench_messages", "--timeout", str(timeout), "--role"]
+    return pair_result(base + ["echo"], base + ["ping", "--repeats", str(repeats), "--warmup", str(warmup)],
+                       _env(domain_id), timeout, RESULT_PREFIX, "message round trips")
 
 
 def _ping(repeats: int, warmup: int, timeout: float) -> int:
