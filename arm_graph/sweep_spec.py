@@ -478,6 +478,13 @@ def parse_spec(data, source: str = "<spec>") -> Sweep:
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise SpecError(f"repeats: a whole number >= 1, got {repeats!r}")
     total = count_runs(axes, repeats)
+    # An axis with no values makes the product 0, so each axis is bounded too: otherwise a 10^9
+    # grid beside an empty list was made in memory before the sweep was found empty.
+    for key, value in axes.items():
+        n = _axis_length(value)
+        if n is not None and n > MAX_RUNS:
+            raise SpecError(f"axes.{key}: {n} values, more than the {MAX_RUNS} runs one sweep may have; "
+                            f"split it into several specs")
     if total > MAX_RUNS:
         sizes = [f"{_axis_length(v)} {k}" for k, v in axes.items() if _axis_length(v) is not None]
         raise SpecError(f"the spec makes {total} runs ({' x '.join(sizes + [f'{repeats} repeats'])}), more "

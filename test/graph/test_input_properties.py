@@ -96,6 +96,10 @@ BASE = {"scenario": "step", "controller": "mrac2", "duration": 0.03}
 @example(spec={"sweep": 1, "base": {**BASE, "plant": {"sensor_noise": 1e-4}}, "axes": {"mrac.forgetting": [0.9]},
                "repeats": 10**9})
 @example(spec={"sweep": 1, "base": BASE, "axes": {"mrac.forgetting": [0.9, 0.95, 0.99], "mrac2.forgetting": [0.98]}})
+# An empty axis beside a huge one: the product is 0, and the huge axis was made in memory
+# (a MemoryError here; at 10^9 values the out-of-memory killer took a whole test run).
+@example(spec={"sweep": 1, "base": BASE, "axes": {"mrac.forgetting": {"grid": {"start": 0.9, "stop": 1.0, "num": 10**12}},
+                                                  "pid.kp": []}})
 def test_a_sweep_spec_runs_or_is_refused_with_one_line(spec):
     """Accepted: a bounded number of runs, each run with the value its row is labelled with
     for every controller parameter axis, and its first run runs."""
