@@ -5,8 +5,10 @@ point 0 of ``/reference``, power and load from ``/arm_status`` and, per joint,
 the command each controller sent on ``/joint_commands`` for k. Duplicates of a
 sample (re-sent by the simulator) collapse to one row. The saturation and
 end-stop counts are the last ``/arm_status``'s; the variant in force per joint
-comes from each controller's ``/<node>/status`` and the decisions from
-``/supervisor/decisions``, as the engine logs them (:class:`RunLog`). Messages that cannot be the
+comes from each controller's ``/<node>/status`` and the decisions, one per joint per
+sample as the engine logs them (:class:`RunLog`), from ``/supervisor/settled`` (which
+joints were decided on at k, and their scores) and ``/supervisor/decisions`` (each
+joint's decision as it changes: the last entry up to k). Messages that cannot be the
 simulator's are skipped and counted (:func:`read_run_from_bag`).
 
 :func:`run_identity` reads what the run was (scenario, controller, supervisor)
@@ -14,6 +16,7 @@ from the nodes' parameters recorded on ``/parameter_events``.
 """
 from __future__ import annotations
 
+import bisect
 from collections import Counter
 
 import numpy as np
@@ -156,6 +159,45 @@ def run_log_from_bag(path, period: float = 0.01, bag: dict | None = None) -> Run
     return read_run_from_bag(path, period, bag)[0]
 
 
+def supervisor_decisions(bag: dict, period_ns: int) -> list[tuple]:
+    """Every decision of a supervised run, (k, joint, variant, source, score) in the engine's order:
+    for each sample the supervisor settled (``/supervisor/settled``), each joint it names with
+    the score it carries and the variant and rule of that joint's last ``/supervisor/decisions``
+    entry up to k (the supervisor publishes an entry when a joint's decision changes). A
+    re-published sample counts once; a signal or an entry that is not the supervisor's
+    (off the grid, sizes that do not match) is skipped."""
+    changes: dict[str, list] = {}   # joint -> [(sample, variant, source)] in sample order
+    every = []                      # a bag recorded before 2026-12-20: an entry per joint per sample
+    for _, m in bag.get(topics.SUPERVISOR_DECISIONS, []):
+        for st in m.status:
+            v = {kv.key: kv.value for kv in st.values}
+            try:
+                k, variant = int(v["sample"]), int(v["variant"])
+                every.append((k, st.name, variant, st.message, float(v["score"])))
+            except (KeyError, ValueError):
+                continue
+            changes.setdefault(st.name, []).append((k, variant, st.message))
+    if topics.SUPERVISOR_SETTLED not in bag:
+        return list({(d[0], d[1]): d for d in sorted(every, key=lambda d: d[0])}.values())
+    for rows in changes.values():
+        rows.sort(key=lambda row: row[0])
+    starts = {j: [row[0] for row in rows] for j, rows in changes.items()}
+    settled = {}
+    for _, m in bag.get(topics.SUPERVISOR_SETTLED, []):
+        k = _on_grid(m, period_ns)
+        if k is not None and k not in settled and len(m.name) == len(m.position):
+            settled[k] = m
+    out = []
+    for k in sorted(settled):
+        m = settled[k]
+        for joint, score in zip(m.name, m.position):
+            i = bisect.bisect_right(starts.get(joint, []), k) - 1
+            if i >= 0:
+                _, variant, source = changes[joint][i]
+                out.append((k, joint, variant, source, float(score)))
+    return out
+
+
 def _variants_and_decisions(bag: dict, log: RunLog, index: dict, period_ns: int) -> None:
     """``log.variant`` from the controllers' status topics, ``log.decisions`` from the supervisor's."""
     rows = len(log.t)
@@ -175,13 +217,7 @@ def _variants_and_decisions(bag: dict, log: RunLog, index: dict, period_ns: int)
             v = status_values(m).get("variant")
             if v is not None and k < rows:
                 variant[k, i], reported[k, i] = int(v), True
-    decisions = []
-    for _, m in bag.get(topics.SUPERVISOR_DECISIONS, []):
-        for st in m.status:
-            v = {kv.key: kv.value for kv in st.values}
-            decisions.append((int(v["sample"]), st.name, int(v["variant"]), st.message, float(v["score"])))
-    # A re-sent sample repeats its decisions: one entry per (sample, joint), in order.
-    log.decisions = list({(d[0], d[1]): d for d in sorted(decisions, key=lambda d: d[0])}.values())
+    log.decisions = supervisor_decisions(bag, period_ns)
     # Samples no controller reported (the final one): the variant in force carries on,
     # changed by the decisions of the sample before, as the engine logs it.
     for k in range(1, rows):

@@ -82,7 +82,7 @@ def completeness_warnings(bag: dict, log) -> list[str]:
         if got < controlled:
             out.append(f"{topic}: {got} of {controlled} samples recorded")
     if log.decisions and len({d[0] for d in log.decisions}) < controlled:
-        out.append(f"{topics.SUPERVISOR_DECISIONS}: decisions of {len({d[0] for d in log.decisions})} "
+        out.append(f"{topics.SUPERVISOR_SETTLED}: decisions of {len({d[0] for d in log.decisions})} "
                    f"of {controlled} samples recorded")
     return out
 

@@ -117,6 +117,8 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
                               + _p("custom_data", [f"{k}={v}" for k, v in run.items()])))
     joints = [None] if cls.centralized else list(names)
     supervised = o.supervisor is not None
+    # In lockstep each supervised controller steps k+1 once the supervisor has settled k.
+    gated = supervised and o.mode == "lockstep"
     recorded = 1 if o.bag else 0
     # Every node joins the run (subscribes to the simulator's samples, which the simulator
     # waits for) only once its own publishers have matched all of their subscribers.
@@ -126,19 +128,22 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
         ros += _p("required_command_subscribers", 1 + recorded) + \
             _p("required_status_subscribers", recorded + int(supervised)) + \
             _p("required_parameter_event_subscribers", recorded)
+        if gated:
+            ros += _p("wait_for_supervisor", True)
         if o.params_file or Path(params_file).exists():
             ros += ["--params-file", str(params_file)]
         specs.append(NodeSpec(node, "nn_controllers.controller_node", "joint_controller", ros))
     n_ctrl = len(joints)
     if supervised:
-        waits = o.mode == "lockstep"    # the simulator subscribes to the decisions in lockstep only
+        # The controllers and the simulator take /supervisor/settled in lockstep only.
         specs.append(NodeSpec(topics.SUPERVISOR_NODE, "rule_supervisor.supervisor_node", "supervisor",
                               _p("mode", o.supervisor) + _p("lockstep", o.mode == "lockstep") + common
-                              + _p("required_subscribers", int(waits) + recorded)))
+                              + _p("required_subscribers", (n_ctrl + 1) * int(gated) + recorded)
+                              + _p("required_decision_subscribers", recorded)))
     sim = (_p("scenario", o.scenario) + _p("mode", o.mode) + common
            + _p("duration", float(o.duration or 0.0))
            + _p("required_subscribers", n_ctrl + recorded + int(supervised) + o.extra_subscribers)
-           + _p("wait_for_supervisor", supervised)
+           + _p("wait_for_supervisor", gated)
            + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
     specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", "arm_sim", sim))
     return specs

@@ -25,7 +25,9 @@ class SampleAssembler:
         self.pending: dict[int, dict] = {}
         self.refused = 0
 
-    def _refuse(self, why: str) -> None:
+    def refuse(self, why: str) -> None:
+        """Count (and log the first few of) a message refused, here or by the node (a message that
+        is not part of a sample but is checked as the assembler checks one)."""
         self.refused += 1
         if self.refused <= self.LOGGED:
             more = "; further ones are only counted" if self.refused == self.LOGGED else ""
@@ -46,7 +48,7 @@ class SampleAssembler:
             if self.joints is not None:
                 check_sample_message(msg, self.joints)
         except ValueError as exc:
-            self._refuse(f"{part} message ignored: {exc}")
+            self.refuse(f"{part} message ignored: {exc}")
             return
         slot = self.pending.setdefault(k, {})
         slot[part] = msg

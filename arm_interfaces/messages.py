@@ -152,3 +152,30 @@ def decode_observation(state: JointState, ref: JointTrajectory, status: Diagnost
                        velocity=np.array(state.velocity, dtype=float), effort=np.array(state.effort, dtype=float),
                        reference=_ref(ref.points[0]), reference_next=_ref(ref.points[1]),
                        power=values.get("power", "1") == "1", load=values.get("load", "0") == "1")
+
+
+def settled_msg(t_ns: int, joints, scores) -> JointState:
+    """The supervisor's completion signal of sample k (``/supervisor/settled``): every variant
+    request of k is settled (answered, refused or given up on). ``name``: the joints decided on
+    at k, in the decision unit's order; ``position``: each one's score (the classifier's raw
+    output, NaN under the rule base), the one per-sample number of a decision."""
+    msg = JointState()
+    msg.header.stamp = stamp(t_ns)
+    msg.name = list(joints)
+    msg.position = [float(s) for s in scores]
+    return msg
+
+
+def settled_sample(msg, period_ns: int, joints) -> int:
+    """The sample k that a completion signal settles; ValueError unless ``msg`` is one as the
+    supervisor publishes it: stamped on the grid, distinct names among ``joints``, one score each
+    and no velocities or efforts (sizes compared before anything is read)."""
+    if not isinstance(msg, JointState):
+        raise ValueError(f"unexpected message type {type(msg).__name__}")
+    sizes = (len(msg.name), len(msg.position), len(msg.velocity), len(msg.effort))
+    if sizes[0] > len(joints) or sizes != (sizes[0], sizes[0], 0, 0):
+        raise ValueError(f"settled signal with {sizes[0]} names, {sizes[1]} scores, {sizes[2]} velocities and "
+                         f"{sizes[3]} efforts; at most {len(joints)} names with one score each expected")
+    if len(set(msg.name)) != len(msg.name) or not set(msg.name) <= set(joints):
+        raise ValueError(f"settled signal for {', '.join(msg.name)}; joints among {', '.join(joints)} expected")
+    return sample_of(msg.header.stamp, period_ns)

@@ -26,6 +26,9 @@ SIM_NODE = "arm_sim"
 RECORDER_NODE = "bag_recorder"
 SUPERVISOR_NODE = "supervisor"
 SUPERVISOR_DECISIONS = "/supervisor/decisions"
+# The supervisor's per-sample completion signal (sensor_msgs/JointState stamped t_k): every variant
+# request of sample k is settled. ``name``: the joints decided on at k; ``position``: each one's score.
+SUPERVISOR_SETTLED = "/supervisor/settled"
 
 
 @dataclass(frozen=True)
@@ -65,4 +68,6 @@ GRAPH_TOPICS = {
     ARM_STATUS: ("diagnostic_msgs/msg/DiagnosticArray", DATA_QOS),
     CLOCK: ("rosgraph_msgs/msg/Clock", DATA_QOS),
     ROBOT_DESCRIPTION: ("std_msgs/msg/String", LATCHED_QOS),
+    # Part of the lockstep protocol (the supervised controllers wait for it): recorded from the start.
+    SUPERVISOR_SETTLED: ("sensor_msgs/msg/JointState", DATA_QOS),
 }

@@ -15,6 +15,14 @@ supervisor). The simulator waits for the
 controllers' subscriptions, so nothing a controller publishes for sample 0 can
 be lost to a subscriber that was still being matched.
 
+With ``wait_for_supervisor`` (the launcher sets it for a supervised lockstep run)
+the node steps sample k+1 only once the supervisor's ``/supervisor/settled``
+signal of sample k is in: the supervisor publishes it after every variant
+request of k is answered, so a request ``apply_at_sample = k+1`` is already
+scheduled here when k+1 is stepped ("decided at k, in force at k+1"), while the
+simulator publishes k+1 without waiting for the supervisor. A node that waits
+longer than :data:`SUPERVISOR_WAIT_WARNING_S` says so in one line.
+
 Parameters: ``joint`` (a joint name, or ``all`` for a centralized law),
 ``controller`` (registered type), ``control_period``, then the law's own
 parameters from its schema, declared with ranges and validated on set: a
@@ -35,7 +43,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, joint_state, status_msg
+from arm_interfaces.messages import decode_observation, joint_state, settled_sample, status_msg
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
@@ -43,6 +51,9 @@ from stanford_arm_sim.dh import ARM_JOINTS
 
 from .registry import controller_type
 from .params import accepted_config, param, schema
+
+# A supervised node that has waited this long for the supervisor's signal says so (once per sample).
+SUPERVISOR_WAIT_WARNING_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -66,6 +77,9 @@ class ControllerNodeParams:
     required_parameter_event_subscribers: int = param(
         0, "matched subscribers of its /parameter_events (the recorder) to wait for before subscribing "
         "to the samples", 0, 64, read_only=True)
+    wait_for_supervisor: bool = param(
+        False, "lockstep, supervised: step sample k+1 only once the supervisor's /supervisor/settled "
+        "of sample k is in (its variant requests for k+1 answered)", read_only=True)
 
 
 class JointControllerNode(Node):
@@ -102,6 +116,13 @@ class JointControllerNode(Node):
         self.last_k = -1
         self.last_command = None
         self.reset_done = False
+        self.supervised = own.wait_for_supervisor
+        self.settled_k = -1        # the last sample the supervisor has settled
+        self.waiting = None        # (k, slot, since, warned): assembled, waiting for the signal of k-1
+        if self.supervised:
+            # Subscribed from the start, so it is matched long before the supervisor joins.
+            self.create_subscription(JointState, topics.SUPERVISOR_SETTLED, self._on_settled, data)
+            self.create_timer(0.5, self._check_waiting)
         self.joined = False
         self._join_timer = None
         if self._ready_to_join():
@@ -174,11 +195,38 @@ class JointControllerNode(Node):
         if msg.status and msg.status[0].message == "running":
             self.assembler.add("status", msg)
 
+    def _on_settled(self, msg) -> None:
+        try:
+            k = settled_sample(msg, self.period_ns, self.all_names)
+        except ValueError as exc:
+            self.assembler.refuse(f"{topics.SUPERVISOR_SETTLED} message ignored: {exc}")
+            return
+        self.settled_k = max(self.settled_k, k)
+        if self.waiting is not None and self.waiting[0] - 1 <= self.settled_k:
+            k, slot = self.waiting[:2]
+            self.waiting = None
+            self._step(k, slot)
+
+    def _check_waiting(self) -> None:
+        if self.waiting is None or self.waiting[3]:
+            return
+        k, slot, since, _ = self.waiting
+        if time.monotonic() - since > SUPERVISOR_WAIT_WARNING_S:
+            self.waiting = (k, slot, since, True)
+            self.get_logger().warning(
+                f"sample {k} has waited {SUPERVISOR_WAIT_WARNING_S:g} s for the supervisor: no {topics.SUPERVISOR_SETTLED} "
+                f"for sample {k - 1} (settled up to sample {self.settled_k}); is /{topics.SUPERVISOR_NODE} running?")
+
     def _step(self, k: int, slot: dict) -> None:
         if k == self.last_k:
             # A re-sent sample: answer it again, the law does not step twice.
             self.pub_cmd.publish(self.last_command)
             self.pub_status.publish(self.last_status)
+            return
+        if self.supervised and k > 0 and self.settled_k < k - 1:
+            # Decisions of k-1 are in force at k: step once the supervisor has settled k-1.
+            since = self.waiting[2] if self.waiting is not None and self.waiting[0] == k else time.monotonic()
+            self.waiting = (k, slot, since, self.waiting is not None and self.waiting[0] == k and self.waiting[3])
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
         if not self.reset_done:

@@ -7,19 +7,32 @@ trained classifier) for every joint's variant, and for each joint whose
 variant changes sends that controller a ``SetParametersAtomically`` request
 ``apply_at_sample = k+1, variant = v``. A refused or unanswered request is
 logged and retried up to ``max_retries`` times, never stopping the run; an
-answer to any attempt settles it (a reply that was only slow still counts). The
-decisions of k (joint, variant, rule or score, outcome) go out on
-``/supervisor/decisions`` once every request of k is settled; in lockstep the
-simulator waits for that message before publishing k+1, so a decision taken
-on sample k is in force from sample k+1, deterministically.
+answer to any attempt settles it (a reply that was only slow still counts).
+
+Once every request of k is settled it publishes, in this order:
+
+- on ``/supervisor/decisions`` (``DiagnosticArray``), an entry for each joint
+  whose decision differs from its last one published (variant, rule, mode or
+  request outcome): only changes, nothing on most samples;
+- on ``/supervisor/settled`` (``sensor_msgs/JointState`` stamped t_k), the
+  completion signal of k: the joints decided on at k and each one's score.
+
+A decision of every joint at every sample is the last entry up to that sample
+with the signal's score (:func:`arm_graph.bag_analysis.run_log_from_bag`). In
+lockstep each supervised controller steps k+1 only once the signal of k is in
+(its ``wait_for_supervisor``), so the request ``apply_at_sample = k+1`` it
+answered is in force at k+1, deterministically, while the simulator goes on
+without waiting for the supervisor: only a sample with a switch pays the
+parameter round trip.
 
 The node subscribes to the samples only once every supervised controller's
-parameter service is ready and its decisions publisher has matched
-``required_subscribers`` subscribers (the simulator, the recorder; the
-launcher sets it): the simulator counts it among the subscribers it waits for,
-so the run cannot start before the supervisor can reach the controllers (slow
-discovery would otherwise turn the first requests into timeouts) nor before
-its first decisions can reach the simulator.
+parameter service is ready, its signal publisher has matched
+``required_subscribers`` subscribers (the controllers, the simulator, the
+recorder) and its decisions publisher ``required_decision_subscribers`` (the
+recorder); the launcher sets both. The simulator counts it among the
+subscribers it waits for, so the run cannot start before the supervisor can
+reach the controllers (slow discovery would otherwise turn the first requests
+into timeouts) nor before its first signal can reach them.
 
 ``mode`` (``rules`` | ``classifier`` | ``off``) can be changed at any time; the
 new unit starts at the next sample from the variants then in force. It is built
@@ -46,7 +59,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, stamp, status_values
+from arm_interfaces.messages import decode_observation, settled_msg, stamp, status_values
 from arm_interfaces.diagnostics import MracDiagnostics
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
@@ -76,12 +89,17 @@ class SupervisorParams:
     joints: tuple = param(ARM_JOINTS, "joints to supervise; their controllers are /<joint>_controller",
                           read_only=True)
     control_period: float = param(0.01, "sampling period T (s)", 1e-4, 1.0, read_only=True)
-    lockstep: bool = param(True, "decisions of sample k apply at k+1 and the simulator waits for them; "
-                           "false: apply at the next sample each controller reaches", read_only=True)
+    lockstep: bool = param(True, "decisions of sample k apply at k+1 (the supervised controllers wait for "
+                           "/supervisor/settled of k); false: apply at the next sample each controller reaches",
+                           read_only=True)
     service_timeout: float = param(2.0, "seconds to wait for a controller's answer before retrying", 0.01, 60.0)
     max_retries: int = param(3, "retries of a refused or unanswered request before giving up on it", 0, 100)
-    required_subscribers: int = param(0, "matched subscribers of /supervisor/decisions to wait for before "
-                                      "subscribing to the samples", 0, 64, read_only=True)
+    required_subscribers: int = param(0, "matched subscribers of /supervisor/settled (the controllers, the "
+                                      "simulator, the recorder) to wait for before subscribing to the samples",
+                                      0, 64, read_only=True)
+    required_decision_subscribers: int = param(0, "matched subscribers of /supervisor/decisions (the recorder) "
+                                               "to wait for before subscribing to the samples", 0, 64,
+                                               read_only=True)
     params_file: str = param("", "decision units' thresholds/weights file (empty: the bundled one)", read_only=True)
     selection: str = param("", "rule base and classifier: per_joint (each joint its own control) or common (one selection for "
                            "all joints, as in Sec. 3.5.4); empty: the parameter file's", read_only=True)
@@ -134,6 +152,7 @@ class SupervisorNode(Node):
 
         data = qos_profile(topics.DATA_QOS)
         self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
+        self.pub_settled = self.create_publisher(JointState, topics.SUPERVISOR_SETTLED, data)
         self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
         parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
@@ -142,7 +161,8 @@ class SupervisorNode(Node):
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
         self.started = False
         self.current = None                     # (k, decisions, requests) being settled
-        self.last_k, self.last_msg = -1, None
+        self.last_k, self.last_msgs = -1, ()
+        self.published: dict[str, tuple] = {}   # joint -> its decision as last published (on change)
         self.foreign: set[str] = set()          # joints whose controller is not an MRAC
         self.refusals = 0
         self.timeouts = 0
@@ -157,12 +177,13 @@ class SupervisorNode(Node):
     # -- start-up ----------------------------------------------------------
     def _join_when_ready(self) -> None:
         """Subscribe to the samples once every controller's parameter service is ready and the
-        decisions have their subscribers."""
+        signal and the decisions have their subscribers."""
         missing = [f"the parameter service of /{topics.controller_node_name(j)}" for j, c in self.param_clients.items()
                    if not c.service_is_ready()]
-        required = self.get_parameter("required_subscribers").value
-        if self.pub.get_subscription_count() < required:
-            missing.append(f"{required} subscriber(s) of {topics.SUPERVISOR_DECISIONS}")
+        for pub, name in ((self.pub_settled, "required_subscribers"), (self.pub, "required_decision_subscribers")):
+            required = self.get_parameter(name).value
+            if pub.get_subscription_count() < required:
+                missing.append(f"{required} subscriber(s) of {pub.topic_name}")
         if missing:
             if self._waiting_since is not None and time.monotonic() - self._waiting_since > 10.0:
                 self._waiting_since = None    # say it once
@@ -224,7 +245,8 @@ class SupervisorNode(Node):
     def _on_sample(self, k: int, slot: dict) -> None:
         if k == self.last_k:
             # A re-sent sample: the decisions stand, say them again.
-            self.pub.publish(self.last_msg)
+            for pub, msg in self.last_msgs:
+                pub.publish(msg)
             return
         if self.current is not None:
             if k == self.current[0]:
@@ -232,7 +254,7 @@ class SupervisorNode(Node):
                 return
             # Realtime does not wait for the decisions: a sample that arrives while the
             # previous one's requests are out is skipped, as expected, and counted. In
-            # lockstep the simulator waits for every decision, so this is a fault.
+            # lockstep the controllers wait for every signal, so this is a fault.
             self.skipped += 1
             if self.lockstep:
                 self.get_logger().error(f"sample {k} arrived while sample {self.current[0]} is still being settled")
@@ -353,27 +375,43 @@ class SupervisorNode(Node):
             self.current = None
 
     def _publish(self, k: int, decisions, requests: dict) -> None:
+        """The decisions of k that changed, then the signal that k is settled (see the module)."""
+        t_ns = k * self.period_ns
+        sent = []
         msg = DiagnosticArray()
-        msg.header.stamp = stamp(k * self.period_ns)
+        msg.header.stamp = stamp(t_ns)
         for d in decisions:
             req = requests.get(d.joint)
-            st = DiagnosticStatus(level=DiagnosticStatus.OK if req is None or req.outcome == "set"
-                                  else DiagnosticStatus.ERROR, name=d.joint, message=d.source,
-                                  hardware_id=self.mode)
+            outcome = "none" if req is None else req.outcome
+            decision = (int(d.variant), d.source, self.mode, outcome)
+            if self.published.get(d.joint) == decision:
+                continue
+            self.published[d.joint] = decision
+            st = DiagnosticStatus(level=DiagnosticStatus.OK if outcome in ("none", "set") else DiagnosticStatus.ERROR,
+                                  name=d.joint, message=d.source, hardware_id=self.mode)
             st.values = [KeyValue(key="sample", value=str(k)), KeyValue(key="variant", value=str(d.variant)),
                          KeyValue(key="score", value=repr(float(d.score))),
                          KeyValue(key="in_force_from", value=str(k + 1)),
-                         KeyValue(key="request", value="none" if req is None else req.outcome)]
+                         KeyValue(key="request", value=outcome)]
             msg.status.append(st)
-        self.pub.publish(msg)
-        self.last_k, self.last_msg = k, msg
+        if msg.status:
+            self.pub.publish(msg)
+            sent.append((self.pub, msg))
+        signal = settled_msg(t_ns, [d.joint for d in decisions], [d.score for d in decisions])
+        self.pub_settled.publish(signal)
+        sent.append((self.pub_settled, signal))
+        self.last_k, self.last_msgs = k, tuple(sent)
 
     def finish(self) -> None:
         if self.skipped:
             self.get_logger().warning(f"{self.skipped} sample(s) skipped while an earlier one was being settled")
         if self.assembler.refused_summary():
             self.get_logger().warning(self.assembler.refused_summary())
-        self.pub.wait_for_all_acked(Duration(seconds=2.0))
+        deadline = time.monotonic() + 2.0    # for both topics together: a peer that died never acknowledges
+        for pub in (self.pub, self.pub_settled):
+            left = deadline - time.monotonic()
+            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                break
 
 
 def main(args=None):

@@ -8,7 +8,12 @@ efforts, stamped with the sample they answer); a command message with any
 invalid entry is refused whole (:mod:`stanford_arm_sim.commands`).
 
 ``mode = lockstep``: publish k, wait for every joint's command for k, integrate,
-publish k+1 - as fast as the graph allows and reproducible bit for bit.
+publish k+1 - as fast as the graph allows and reproducible bit for bit. A
+supervised run (``wait_for_supervisor``) does not wait for the supervisor at
+each sample (the supervised controllers do: see
+:mod:`nn_controllers.controller_node`); only the last controlled sample waits
+for its ``/supervisor/settled`` too, so that the run ends with every decision
+made and recorded.
 ``mode = realtime``: a wall-clock timer at T; whatever command arrived last is
 held, and a joint whose command for k is not in by the tick is a deadline miss.
 
@@ -33,7 +38,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import encode_sample, sample_of, stamp_ns, status_msg
+from arm_interfaces.messages import encode_sample, settled_sample, stamp_ns, status_msg
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.param_schema import param
@@ -92,8 +97,9 @@ class SimParams:
     required_command_publishers: int = param(1, "publishers of /joint_commands to wait for before sample 0", 0, 64,
                                              read_only=True)
     start_timeout: float = param(60.0, "seconds to wait for the graph before giving up", 0.1, 3600.0, read_only=True)
-    wait_for_supervisor: bool = param(False, "lockstep: also wait for /supervisor/decisions of each sample before "
-                                      "integrating (the supervisor is part of the step)", read_only=True)
+    wait_for_supervisor: bool = param(False, "lockstep, supervised: end the run only once /supervisor/settled "
+                                      "of the last controlled sample is in (the controllers wait for it at every "
+                                      "sample)", read_only=True)
     metrics_file: str = param("", "if set, write the run's metrics (JSON) here at the end", read_only=True)
 
 
@@ -139,8 +145,7 @@ class ArmSimNode(Node):
         self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
         self.supervised_k = -1      # the last sample the supervisor has settled
         if self.wait_supervisor:
-            self.sub_decisions = self.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS,
-                                                          self._on_decisions, data)
+            self.sub_settled = self.create_subscription(JointState, topics.SUPERVISOR_SETTLED, self._on_settled, data)
         self.add_on_set_parameters_callback(self._validate_parameters)
 
         n = len(self.names)
@@ -323,20 +328,23 @@ class ArmSimNode(Node):
             f"{joint} got {what}: a second publisher commands it; {topics.JOINT_COMMANDS} is published by "
             f"{who or 'nobody left'}; further conflicts are only counted (command_conflicts in /arm_status)")
 
-    def _on_decisions(self, msg) -> None:
+    def _on_settled(self, msg) -> None:
         if not self.started or self.exit_code is not None:
             return
         try:
-            self.supervised_k = max(self.supervised_k, sample_of(msg.header.stamp, self.period_ns))
+            self.supervised_k = max(self.supervised_k, settled_sample(msg, self.period_ns, self.names))
         except ValueError as exc:
-            self._reject(f"supervisor decisions: {exc}")
+            self._reject(f"{topics.SUPERVISOR_SETTLED}: {exc}")
             return
         self._advance_if_complete()
 
+    def _waits_for_supervisor(self) -> bool:
+        """The last controlled sample, not yet settled by the supervisor: the run ends once it is."""
+        k = self.sim.state.k
+        return self.wait_supervisor and k + 1 >= self.sim.steps and self.supervised_k < k
+
     def _advance_if_complete(self) -> None:
-        if np.isnan(self.pending).any():
-            return
-        if self.wait_supervisor and self.supervised_k < self.sim.state.k:
+        if np.isnan(self.pending).any() or self._waits_for_supervisor():
             return
         self._advance(self.pending.copy())
 
@@ -363,15 +371,25 @@ class ArmSimNode(Node):
         self._check_other_simulators()
         waited = time.monotonic() - self.last_publish
         if waited > self.params["command_timeout"]:
-            missing = [n for n, u in zip(self.names, self.pending) if np.isnan(u)]
-            if self.wait_supervisor and self.supervised_k < self.sim.state.k:
-                missing.append("the supervisor")
-            self._end(1, f"no command from {', '.join(missing)} for sample {self.sim.state.k} within "
-                         f"{self.params['command_timeout']} s")
+            self._end(1, self._timeout_message())
         elif waited > self.params["resend_interval"] * (self.resends + 1):
             # A sample lost during discovery would stall the loop for good; repeat it.
             self.resends += 1
             self._publish_sample()
+
+    def _timeout_message(self) -> str:
+        """What the lockstep loop waits for, in one line (a supervised controller waits for the
+        supervisor's signal of the sample before)."""
+        k, timeout = self.sim.state.k, self.params["command_timeout"]
+        missing = [n for n, u in zip(self.names, self.pending) if np.isnan(u)]
+        if not missing:
+            return (f"no {topics.SUPERVISOR_SETTLED} from the supervisor for sample {k}, the last one, within "
+                    f"{timeout} s (settled up to sample {self.supervised_k})")
+        text = f"no command from {', '.join(missing)} for sample {k} within {timeout} s"
+        if self.wait_supervisor and k > 0 and self.supervised_k < k - 1:
+            text += (f"; the supervised controllers wait for the supervisor's {topics.SUPERVISOR_SETTLED} of sample "
+                     f"{k - 1} (settled up to sample {self.supervised_k})")
+        return text
 
     def _on_tick(self) -> None:
         if self.exit_code is not None:

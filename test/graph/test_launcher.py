@@ -345,15 +345,18 @@ def _ros_params(spec) -> dict:
     return dict(b.split(":=", 1) for a, b in zip(args, args[1:]) if a == "-p")
 
 
-@pytest.mark.parametrize("argv, commands, statuses, decisions", [
+@pytest.mark.parametrize("argv, commands, statuses, settled", [
     (["--controller", "pid"], "1", "0", None),
     (["--controller", "pid", "--bag", "b"], "2", "1", None),
-    (["--controller", "mrac2", "--supervisor", "rules", "--bag", "b"], "2", "2", "2"),
+    # /supervisor/settled: the three controllers and the simulator (in lockstep), the recorder.
+    (["--controller", "mrac2", "--supervisor", "rules", "--bag", "b"], "2", "2", "5"),
+    (["--controller", "mrac2", "--supervisor", "rules"], "1", "1", "4"),
     (["--controller", "mrac2", "--supervisor", "rules", "--mode", "realtime"], "1", "1", "0"),
 ])
-def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, statuses, decisions):
+def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, statuses, settled):
     """No ROS here: the counts the launcher hands the controllers and the supervisor (the
-    simulator, the recorder, the supervisor as subscribers of what they publish)."""
+    simulator, the recorder, the supervisor as subscribers of what they publish), and who
+    waits for the supervisor's signal (the controllers and the simulator of a lockstep run)."""
     from arm_graph.launcher import GraphOptions, graph_nodes, parse_args
 
     specs = graph_nodes(GraphOptions.from_args(parse_args(argv)), "metrics.json")
@@ -363,7 +366,13 @@ def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, 
         assert (p["required_command_subscribers"], p["required_status_subscribers"]) == (commands, statuses)
         assert p["required_parameter_event_subscribers"] == ("1" if "--bag" in argv else "0")
     sup = [_ros_params(s) for s in specs if s.module == "rule_supervisor.supervisor_node"]
-    assert [p["required_subscribers"] for p in sup] == ([] if decisions is None else [decisions])
+    assert [p["required_subscribers"] for p in sup] == ([] if settled is None else [settled])
+    assert [p["required_decision_subscribers"] for p in sup] == ([] if settled is None else
+                                                                 ["1" if "--bag" in argv else "0"])
+    gated = settled not in (None, "0")
+    assert [p.get("wait_for_supervisor") for p in ctrl] == ["true" if gated else None] * 3
+    sim = [_ros_params(s) for s in specs if s.module == "stanford_arm_sim.sim_node"][0]
+    assert sim["wait_for_supervisor"] == ("true" if gated else "false")
 
 
 STUCK_NODE = '''

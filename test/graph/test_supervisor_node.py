@@ -45,28 +45,37 @@ def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_p
 
     msgs = read_bag(bag)
     steps = round(float(DURATION) / 0.01)
-    # One per controlled sample; the supervisor says them again if the simulator re-sends a
-    # sample (a stalled process on a busy machine), and then they must be the same.
-    decisions, first = [], {}
-    for t, m in msgs[topics.SUPERVISOR_DECISIONS]:
+    # A signal per controlled sample; the supervisor says it again if the simulator re-sends a
+    # sample (a stalled process on a busy machine), and then it must be the same.
+    first = {}
+    for _, m in msgs[topics.SUPERVISOR_SETTLED]:
         k = sample_of(m.header.stamp, PERIOD_NS)
-        if k in first:
-            assert m == first[k], f"two different decisions for sample {k}"
-        else:
-            first[k] = m
-            decisions.append((t, m))
+        assert first.setdefault(k, m) == m, f"two different signals for sample {k}"
+        assert list(m.name) == ["joint_1", "joint_2", "joint_3"] and all(np.isnan(m.position))  # rules: no score
     assert sorted(first) == list(range(steps))
+    # The decisions go out on change only: a joint's entry when its variant, rule or request
+    # outcome differs from its last one (far fewer than one per joint per sample).
+    entries = {}
+    for _, m in msgs[topics.SUPERVISOR_DECISIONS]:
+        for st in m.status:
+            values = status_values_of(st)
+            entries.setdefault(st.name, {})[int(values["sample"])] = (values["variant"], st.message, values["request"])
     switches = 0
     for j in ("joint_1", "joint_2", "joint_3"):
         v = _variants(msgs, j)
-        decided = {sample_of(m.header.stamp, PERIOD_NS): st for _, m in decisions for st in m.status if st.name == j}
+        changes = entries[j]
+        assert 0 in changes and len(changes) < steps / 2, (j, len(changes))
+        last = None
         for k in range(steps - 1):
-            st = decided[k]
-            assert st.message.startswith("rule") or st.message == "load", st.message   # each carries its rule
-            assert v[k + 1] == int(status_values_of(st)["variant"]), (j, k)              # in force from k+1
+            if k in changes:
+                assert changes[k] != last, (j, k)      # an entry is a change
+                last = changes[k]
+            variant, rule, request = last
+            assert rule.startswith("rule") or rule == "load", rule   # each carries its rule
+            assert v[k + 1] == int(variant), (j, k)                   # in force from k+1
             if v[k + 1] != v[k]:
                 switches += 1
-                assert status_values_of(st)["request"] == "set"
+                assert request == "set" and k in changes
     assert switches >= 2
 
 
@@ -88,10 +97,11 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
             procs.append(NodeProcess("nn_controllers.controller_node",
                                      ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
                                       "-p", f"controller:={law}", "-p", "required_command_subscribers:=2",
-                                      "-p", "required_status_subscribers:=2", *common], env))
+                                      "-p", "required_status_subscribers:=2", "-p", "wait_for_supervisor:=true",
+                                      *common], env))
         sup = NodeProcess("rule_supervisor.supervisor_node",
                           ["-p", "mode:=rules", "-p", "max_retries:=2", "-p", "service_timeout:=5.0",
-                           "-p", "required_subscribers:=2", *common], env)
+                           "-p", "required_subscribers:=5", "-p", "required_decision_subscribers:=1", *common], env)
         procs.append(sup)
         sim = NodeProcess("stanford_arm_sim.sim_node",
                           ["-p", "scenario:=composite", "-p", "duration:=0.8", "-p", "required_subscribers:=5",
@@ -108,6 +118,10 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
     refused = [st for _, m in msgs[topics.SUPERVISOR_DECISIONS] for st in m.status
                if st.name == "joint_2" and status_values_of(st)["request"].startswith("refused")]
     assert refused, "the refusal is in the bag"
+    from arm_graph.bag_analysis import run_log_from_bag
+    log = run_log_from_bag(bag)
+    assert {d[0] for d in log.decisions} == set(range(80)), "a decision of every joint at every sample"
+    assert any(d[1] == "joint_2" and d[2] == 1 for d in log.decisions)
     # Every sample of the run was published; a sample whose commands were overdue while joint_2's
     # refusals were retried is re-sent (resend_interval), so count distinct samples.
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in msgs[topics.JOINT_STATES]]
@@ -211,6 +225,7 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
     from rcl_interfaces.srv import SetParametersAtomically
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.msg import SetParametersResult
+    from sensor_msgs.msg import JointState
 
     from ros_harness import probe_node, spin_until
 
@@ -220,7 +235,8 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
 
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
-        sup = NodeProcess("rule_supervisor.supervisor_node", ["-p", "mode:=rules", "-p", "required_subscribers:=1"],
+        sup = NodeProcess("rule_supervisor.supervisor_node", ["-p", "mode:=rules", "-p", "required_subscribers:=1",
+                                                              "-p", "required_decision_subscribers:=1"],
                           ros_env(domain))
         procs.append(sup)
         own = node.create_client(SetParametersAtomically, "/supervisor/set_parameters_atomically")
@@ -241,8 +257,13 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
         grace_end = time.monotonic() + 1.0
         while time.monotonic() < grace_end:
             ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed before /supervisor/settled had its subscriber"
+        node.create_subscription(JointState, topics.SUPERVISOR_SETTLED, lambda m: None, 10)  # reliable
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
         assert not supervisor_subscribes(node), "subscribed before /supervisor/decisions had its subscriber"
-        node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None, 10)  # reliable
+        node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None, 10)
         spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
         assert sup.stop() == 0 and "Traceback" not in sup.output
         assert "subscribed to the samples" in sup.output
@@ -273,10 +294,10 @@ def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):
                                      ["-r", f"__node:={joint}_controller", "-p", f"joint:={joint}",
                                       "-p", "controller:=mrac2", "--params-file", str(params),
                                       "-p", "required_command_subscribers:=2", "-p", "required_status_subscribers:=2",
-                                      *common], env))
+                                      "-p", "wait_for_supervisor:=true", *common], env))
         procs.append(NodeProcess("rule_supervisor.supervisor_node",
-                                 ["-p", "mode:=rules", "-p", "selection:=common", "-p", "required_subscribers:=2",
-                                  *common], env))
+                                 ["-p", "mode:=rules", "-p", "selection:=common", "-p", "required_subscribers:=5",
+                                  "-p", "required_decision_subscribers:=1", *common], env))
         sim = NodeProcess("stanford_arm_sim.sim_node",
                           ["-p", "scenario:=composite", "-p", f"duration:={DURATION}", "-p", "required_subscribers:=5",
                            "-p", "required_command_publishers:=3", "-p", "wait_for_supervisor:=true", *common], env)
