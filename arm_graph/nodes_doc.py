@@ -34,7 +34,8 @@ NODES = (
      "records the graph's topics into an MCAP bag (rosbag2's layout) from before the run starts"),
     (topics.SUPERVISOR_NODE, "supervisor", "rule_supervisor.supervisor_node:SupervisorParams",
      "picks each joint's MRAC variant every sample and sets it through the controllers' parameter "
-     "services; its decisions go out on `/supervisor/decisions`"),
+     "services; a joint's decision goes out on `/supervisor/decisions` when it changes, and every "
+     "sample ends with its completion signal on `/supervisor/settled`"),
 )
 
 

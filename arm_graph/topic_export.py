@@ -11,7 +11,8 @@ message's joint names (``sensor_msgs/JointState``'s ``name``,
 ``trajectory_msgs/JointTrajectory``'s ``joint_names``) by joint:
 ``joint_2.effort``, ``points.0.joint_2.positions``. So a column means one
 joint in every row, also on ``/joint_commands``, where each controller sends
-its own joint.
+its own joint (and on ``/supervisor/settled``, where ``joint_2.position`` is the
+supervisor's score for joint 2, without a unit).
 
 The CSV writes floats as the shortest text that parses back to the same
 double. The Parquet file beside it holds the same columns, typed, with each
@@ -183,6 +184,9 @@ def export_topics(bag: dict, folder: Path) -> list[Path]:
         rows = _rows(bag, topic, clock)
         columns = list(dict.fromkeys(key for row in [{"t": 0, "log_time_ns": 0}, *rows] for key in row))
         units = {c: unit_of(c, efforts) for c in columns}
+        if topic == topics.SUPERVISOR_SETTLED:
+            # Its JointState carries the supervisor's scores (no unit) as positions.
+            units = {c: "" if c.endswith(".position") else u for c, u in units.items()}
         path = folder / topic_file_name(topic)
         with path.open("w", newline="") as f:
             writer = csv.writer(f, lineterminator="\n")

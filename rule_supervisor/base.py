@@ -6,8 +6,9 @@ diagnostics of k (variant in force, a^_1, b^_0, command u, s, ...) and decides
 the variant of every joint. A decision taken on sample k is in force from
 sample k+1: in the in-process engine as a :class:`ParameterChange` at k+1, on
 the graph as a SetParametersAtomically request ``apply_at_sample = k+1`` that
-is answered before the simulator publishes k+1. The two paths therefore give
-the same run, bit for bit.
+is answered before the controller steps k+1 (it waits for the supervisor's
+``/supervisor/settled`` of k). The two paths therefore give the same run, bit
+for bit.
 """
 from __future__ import annotations
 

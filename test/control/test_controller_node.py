@@ -193,3 +193,75 @@ def test_a_change_is_validated_once_on_set_and_only_assembled_after(monkeypatch)
         node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signal_of_k():
+    """Issue 25: the simulator no longer waits for the supervisor; a supervised controller does,
+    before stepping k+1, for /supervisor/settled of k, by when the supervisor's request
+    apply_at_sample = k+1 has been answered: so a decision of k is in force at k+1. A forged
+    signal does not release it, and a long wait is said in one line."""
+    import rclpy
+    from rclpy.parameter import Parameter as RclpyParameter
+
+    from arm_interfaces.messages import encode_sample, settled_msg, status_values
+    import nn_controllers.controller_node as cn
+    from stanford_arm_sim.dh import ARM_JOINTS
+    from stanford_arm_sim.plant import ArmSimulation, PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    period_ns = 10_000_000
+    sim = ArmSimulation(load_scenario("composite"), PlantConfig())
+    sent = []
+
+    def sample():
+        js, ref, status, _ = encode_sample(ARM_JOINTS, sim.observe(), period_ns, {})
+        return {"state": js, "reference": ref, "status": status}
+
+    class Log:
+        def __init__(self):
+            self.lines = []
+
+        def warning(self, text):
+            self.lines.append(text)
+
+        error = info = debug = warning
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=fresh_domain())
+    try:
+        node = cn.JointControllerNode("joint_1_controller", context=ctx, cli_args=[
+            "--ros-args", "-p", "joint:=joint_1", "-p", "controller:=mrac2", "-p", "variant:=2",
+            "-p", "wait_for_supervisor:=true"])
+        log = Log()
+        node.get_logger = lambda: log
+        node.pub_status.publish = sent.append
+        node._step(0, sample())                     # sample 0 follows no decision: stepped at once
+        assert node.last_k == 0 and len(sent) == 1
+        sim.advance([0.0, 0.0, 0.0])
+        node._step(1, sample())                     # sample 1 waits for the supervisor's signal of 0
+        assert node.last_k == 0 and len(sent) == 1
+        # The supervisor's request for sample 1, answered before it signals sample 0 settled.
+        assert node.set_parameters_atomically([RclpyParameter("apply_at_sample", value=1),
+                                               RclpyParameter("variant", value=1)]).successful
+        forged = settled_msg(period_ns // 2, ["joint_1"], [0.5])   # off the sampling grid
+        node._on_settled(forged)
+        assert node.last_k == 0 and node.assembler.refused == 1
+        node.waiting = node.waiting[:2] + (time.monotonic() - 2 * cn.SUPERVISOR_WAIT_WARNING_S, False)
+        node._check_waiting()
+        node._check_waiting()
+        said = [line for line in log.lines if "waited" in line]
+        assert said == [f"sample 1 has waited {cn.SUPERVISOR_WAIT_WARNING_S:g} s for the supervisor: no "
+                        "/supervisor/settled for sample 0 (settled up to sample -1); is /supervisor running?"]
+        node._on_settled(settled_msg(0, ["joint_1", "joint_2", "joint_3"], [float("nan")] * 3))
+        assert node.last_k == 1 and len(sent) == 2
+        assert status_values(sent[-1])["variant"] == "1", "the decision of sample 0 is in force at sample 1"
+        node.destroy_node()
+
+        # Unsupervised, nothing waits.
+        free = cn.JointControllerNode("joint_2_controller", context=ctx, cli_args=[
+            "--ros-args", "-p", "joint:=joint_2", "-p", "controller:=mrac2"])
+        free._step(1, sample())
+        assert free.last_k == 1
+        free.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -280,3 +280,39 @@ def test_a_duration_that_ends_the_scenario_before_an_event_is_warned_about():
     assert sim.wait(30) == 1, sim.output           # nobody joins: "graph not ready"
     assert "duration 0.3 s ends unknown_load before grasp at 0.6 s: not applied" in sim.output, sim.output
     assert "WARN" in sim.output
+
+
+def test_a_supervised_lockstep_run_goes_on_without_the_supervisor_until_its_last_sample():
+    """Issue 25: the simulator used to wait for the supervisor's decisions of k before it
+    published k+1 (a full extra hop every sample). Now it publishes k+1 as soon as every
+    command of k is in (the supervised controllers wait for the supervisor instead); only the
+    last controlled sample waits for /supervisor/settled, so that every decision is made and
+    recorded before the run ends; missing, the timeout names it."""
+    from arm_interfaces.messages import settled_msg
+
+    for signal in (True, False):
+        domain = fresh_domain()
+        with node_processes() as procs, probe_node(domain) as (node, ex):
+            drv = Driver(node)
+            settled = node.create_publisher(JointState, topics.SUPERVISOR_SETTLED, qos_profile(topics.DATA_QOS))
+            sim = _sim(domain, "-p", "wait_for_supervisor:=true", "-p", "duration:=0.05", "-p", "command_timeout:=2.0")
+            procs.append(sim)
+            spin_until(ex, lambda: drv.states, 30, "sample 0")
+            drv.wait_matched(ex)
+            spin_until(ex, lambda: settled.get_subscription_count() >= 1, 30, "the simulator's signal subscription")
+            for k in range(5):     # 0.05 s: samples 0..4 are controlled, 5 is the final one
+                drv.command(k, list(NAMES), [0.0, 0.0, 0.0])
+                if k < 4:
+                    spin_until(ex, lambda k=k: drv.last_k() == k + 1, 30, f"sample {k + 1} without the supervisor")
+            grace_end = time.monotonic() + 0.5
+            while time.monotonic() < grace_end:
+                ex.spin_once(timeout_sec=0.05)
+            assert drv.last_k() == 4, "the last controlled sample waits for the supervisor"
+            if signal:
+                settled.publish(settled_msg(4 * PERIOD_NS, NAMES, [float("nan")] * 3))
+                assert sim.wait(20) == 0, sim.output
+                spin_until(ex, lambda: drv.last_k() == 5, 5, "the final sample")
+            else:
+                assert sim.wait(20) == 1, sim.output
+                assert "no /supervisor/settled from the supervisor for sample 4, the last one, within 2.0 s" \
+                    in sim.output, sim.output
