@@ -7,6 +7,8 @@ the in-process engine hands its controllers (float64 all the way).
 """
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -166,16 +168,19 @@ def settled_msg(t_ns: int, joints, scores) -> JointState:
     return msg
 
 
-def settled_sample(msg, period_ns: int, joints) -> int:
-    """The sample k that a completion signal settles; ValueError unless ``msg`` is one as the
-    supervisor publishes it: stamped on the grid, distinct names among ``joints``, one score each
-    and no velocities or efforts (sizes compared before anything is read)."""
-    if not isinstance(msg, JointState):
-        raise ValueError(f"unexpected message type {type(msg).__name__}")
-    sizes = (len(msg.name), len(msg.position), len(msg.velocity), len(msg.effort))
-    if sizes[0] > len(joints) or sizes != (sizes[0], sizes[0], 0, 0):
-        raise ValueError(f"settled signal with {sizes[0]} names, {sizes[1]} scores, {sizes[2]} velocities and "
-                         f"{sizes[3]} efforts; at most {len(joints)} names with one score each expected")
-    if len(set(msg.name)) != len(msg.name) or not set(msg.name) <= set(joints):
-        raise ValueError(f"settled signal for {', '.join(msg.name)}; joints among {', '.join(joints)} expected")
-    return sample_of(msg.header.stamp, period_ns)
+# The CDR encapsulations a serialized message may start with: (plain) CDR and XCDR2, little or big endian.
+_ENDIAN = {b"\x00\x01": "<", b"\x00\x07": "<", b"\x00\x00": ">", b"\x00\x06": ">"}
+
+
+def settled_sample(data: bytes, period_ns: int) -> int:
+    """The sample k that a completion signal settles, read from its serialized form (the nodes
+    that wait for it take it raw: its stamp is all they need, and a take without
+    deserialization is what the signal costs them each sample). ValueError unless ``data``
+    starts as a stamped message does: a known CDR encapsulation, then a stamp on the grid."""
+    endian = _ENDIAN.get(bytes(data[:2]))
+    if endian is None or len(data) < 12:
+        raise ValueError(f"settled signal of {len(data)} bytes that does not start with a CDR header and a stamp")
+    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
+    if nanosec >= 1_000_000_000:
+        raise ValueError(f"settled signal stamped with {nanosec} ns past the second")
+    return sample_of(Time(sec=sec, nanosec=nanosec), period_ns)

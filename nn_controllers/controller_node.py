@@ -121,7 +121,7 @@ class JointControllerNode(Node):
         self.waiting = None        # (k, slot, since, warned): assembled, waiting for the signal of k-1
         if self.supervised:
             # Subscribed from the start, so it is matched long before the supervisor joins.
-            self.create_subscription(JointState, topics.SUPERVISOR_SETTLED, self._on_settled, data)
+            self.create_subscription(JointState, topics.SUPERVISOR_SETTLED, self._on_settled, data, raw=True)
             self.create_timer(0.5, self._check_waiting)
         self.joined = False
         self._join_timer = None
@@ -195,9 +195,9 @@ class JointControllerNode(Node):
         if msg.status and msg.status[0].message == "running":
             self.assembler.add("status", msg)
 
-    def _on_settled(self, msg) -> None:
+    def _on_settled(self, data: bytes) -> None:
         try:
-            k = settled_sample(msg, self.period_ns, self.all_names)
+            k = settled_sample(data, self.period_ns)
         except ValueError as exc:
             self.assembler.refuse(f"{topics.SUPERVISOR_SETTLED} message ignored: {exc}")
             return

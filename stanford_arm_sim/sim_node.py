@@ -145,7 +145,9 @@ class ArmSimNode(Node):
         self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
         self.supervised_k = -1      # the last sample the supervisor has settled
         if self.wait_supervisor:
-            self.sub_settled = self.create_subscription(JointState, topics.SUPERVISOR_SETTLED, self._on_settled, data)
+            # Raw: the stamp is all it needs (arm_interfaces.messages.settled_sample).
+            self.sub_settled = self.create_subscription(JointState, topics.SUPERVISOR_SETTLED, self._on_settled, data,
+                                                        raw=True)
         self.add_on_set_parameters_callback(self._validate_parameters)
 
         n = len(self.names)
@@ -328,11 +330,11 @@ class ArmSimNode(Node):
             f"{joint} got {what}: a second publisher commands it; {topics.JOINT_COMMANDS} is published by "
             f"{who or 'nobody left'}; further conflicts are only counted (command_conflicts in /arm_status)")
 
-    def _on_settled(self, msg) -> None:
+    def _on_settled(self, data: bytes) -> None:
         if not self.started or self.exit_code is not None:
             return
         try:
-            self.supervised_k = max(self.supervised_k, settled_sample(msg, self.period_ns, self.names))
+            self.supervised_k = max(self.supervised_k, settled_sample(data, self.period_ns))
         except ValueError as exc:
             self._reject(f"{topics.SUPERVISOR_SETTLED}: {exc}")
             return

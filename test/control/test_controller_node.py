@@ -202,6 +202,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     signal does not release it, and a long wait is said in one line."""
     import rclpy
     from rclpy.parameter import Parameter as RclpyParameter
+    from rclpy.serialization import serialize_message
 
     from arm_interfaces.messages import encode_sample, settled_msg, status_values
     import nn_controllers.controller_node as cn
@@ -243,16 +244,16 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
         # The supervisor's request for sample 1, answered before it signals sample 0 settled.
         assert node.set_parameters_atomically([RclpyParameter("apply_at_sample", value=1),
                                                RclpyParameter("variant", value=1)]).successful
-        forged = settled_msg(period_ns // 2, ["joint_1"], [0.5])   # off the sampling grid
-        node._on_settled(forged)
-        assert node.last_k == 0 and node.assembler.refused == 1
+        node._on_settled(serialize_message(settled_msg(period_ns // 2, ["joint_1"], [0.5])))  # off the grid
+        node._on_settled(b"\x00\x01\x00\x00\x00")                                           # no stamp
+        assert node.last_k == 0 and node.assembler.refused == 2
         node.waiting = node.waiting[:2] + (time.monotonic() - 2 * cn.SUPERVISOR_WAIT_WARNING_S, False)
         node._check_waiting()
         node._check_waiting()
         said = [line for line in log.lines if "waited" in line]
         assert said == [f"sample 1 has waited {cn.SUPERVISOR_WAIT_WARNING_S:g} s for the supervisor: no "
                         "/supervisor/settled for sample 0 (settled up to sample -1); is /supervisor running?"]
-        node._on_settled(settled_msg(0, ["joint_1", "joint_2", "joint_3"], [float("nan")] * 3))
+        node._on_settled(serialize_message(settled_msg(0, ["joint_1", "joint_2", "joint_3"], [float("nan")] * 3)))
         assert node.last_k == 1 and len(sent) == 2
         assert status_values(sent[-1])["variant"] == "1", "the decision of sample 0 is in force at sample 1"
         node.destroy_node()
