@@ -81,7 +81,7 @@ def test_a_lockstep_bag_is_logged_on_simulated_time_stepping_by_exactly_t(lockst
     assert samples == [k * T_NS for k in range(51)]   # 0, T, ..., 50 T: steps of exactly T
     assert sorted(set(times["/clock"])) == samples
     for topic in ("/joint_states", "/reference", "/arm_status", "/clock", "/joint_commands",
-                  "/joint_2_controller/status", "/supervisor/decisions"):
+                  "/joint_2_controller/status", "/supervisor/decisions", "/supervisor/settled"):
         assert stamps[topic] and all(t == s for t, s in stamps[topic]), topic
     # The rest (parameter events, log lines, the URDF) at the simulated time they came in, on the grid.
     assert all(t % T_NS == 0 and 0 <= t <= samples[-1] for ts in times.values() for t in ts)
