@@ -303,8 +303,15 @@ class SupervisorNode(Node):
             return
         at = req.k + 1 if self.lockstep else -1
         # The same request every attempt, so that answering it twice changes nothing.
-        req.futures.append(client.call_async(SetParametersAtomically.Request(
-            parameters=[_int_param("apply_at_sample", at), _int_param("variant", req.variant)])))
+        future = client.call_async(SetParametersAtomically.Request(
+            parameters=[_int_param("apply_at_sample", at), _int_param("variant", req.variant)]))
+        # Settled as soon as answered: the 20 ms timer alone made every switch wait up to 20 ms
+        # (the controllers wait for the sample's signal), and it still times out what is not answered.
+        future.add_done_callback(self._on_answer)
+        req.futures.append(future)
+
+    def _on_answer(self, _future) -> None:
+        self._check_requests()
 
     def _forget(self, req: _Request) -> None:
         """Stop waiting for ``req``'s other copies (the client would keep them pending forever)."""
