@@ -65,3 +65,39 @@ def test_foreign_joint_states_are_skipped_and_counted(tmp_path):
     assert skipped == len(FOREIGN)
     _assert_the_simulators_run(log)
     _assert_the_simulators_run(run_log_from_bag(tmp_path / "run"))
+
+
+def test_every_decision_is_rebuilt_from_the_changes_and_the_per_sample_signal():
+    """Issue 25: /supervisor/decisions carries a joint's entry only when its decision changes, and
+    /supervisor/settled each sample's decided joints and scores; the reader gives the engine's
+    log, one decision per joint per sample, as the per-sample messages of old bags did."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from arm_interfaces import topics
+    from arm_interfaces.messages import settled_msg, stamp
+
+    def entries(k, *rows):
+        m = DiagnosticArray()
+        m.header.stamp = stamp(k * PERIOD_NS)
+        m.status = [DiagnosticStatus(name=j, message=rule, hardware_id="rules", values=[
+            KeyValue(key="sample", value=str(k)), KeyValue(key="variant", value=str(v)),
+            KeyValue(key="score", value="nan"), KeyValue(key="in_force_from", value=str(k + 1)),
+            KeyValue(key="request", value=request)]) for j, v, rule, request in rows]
+        return (k, m)
+
+    decisions = [entries(0, ("joint_1", 2, "rule 5", "none"), ("joint_2", 2, "rule 5", "none")),
+                 entries(3, ("joint_1", 1, "rule 2", "set")), entries(4, ("joint_1", 1, "rule 2", "none"))]
+    signal = {k: settled_msg(k * PERIOD_NS, ["joint_1", "joint_2"], [0.25 * k, -0.25 * k]) for k in range(6)}
+    signal[2] = settled_msg(2 * PERIOD_NS, [], [])          # mode off at sample 2: nothing decided
+    settled = [(k, m) for k, m in sorted(signal.items())] + [(5, signal[5])]   # sample 5 said twice
+    got = bag_analysis.supervisor_decisions({topics.SUPERVISOR_DECISIONS: decisions,
+                                             topics.SUPERVISOR_SETTLED: settled}, PERIOD_NS)
+    expected = []
+    for k in (0, 1, 3, 4, 5):
+        v1, rule1 = (2, "rule 5") if k < 3 else (1, "rule 2")
+        expected += [(k, "joint_1", v1, rule1, 0.25 * k), (k, "joint_2", 2, "rule 5", -0.25 * k)]
+    assert got == expected
+    # A bag from before the change (no signal): every entry is a sample's decision.
+    old = bag_analysis.supervisor_decisions({topics.SUPERVISOR_DECISIONS: decisions}, PERIOD_NS)
+    assert [d[:4] for d in old] == [(0, "joint_1", 2, "rule 5"), (0, "joint_2", 2, "rule 5"),
+                                   (3, "joint_1", 1, "rule 2"), (4, "joint_1", 1, "rule 2")]
