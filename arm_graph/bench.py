@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_graph import bench_goals, bench_messages, bench_peer
+from arm_graph import bench_floor, bench_goals, bench_messages, bench_peer
 from arm_graph.bench_goals import GOAL_FLOOR_RATIO, GOAL_REALTIME_FACTOR, SCENARIO, VSC_NN
 
 # Domains 215..232 are outside the ranges the launcher (1..101) and the tests (1..200) draw from.
@@ -615,7 +615,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     import pinocchio as pin
 
     s = sizes(scale)
-    domains = pick_domains(9, domain_base)
+    domains = pick_domains(14, domain_base)
     res: dict = {"scale": scale, "sizes": s,
                  "machine": {"cpus": os.cpu_count(), "nproc": len(os.sched_getaffinity(0)), "python": platform.python_version(),
                              "pinocchio": pin.__version__, "numpy": np.__version__,
@@ -689,6 +689,16 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     for key, sup, dom in (("lockstep_mrac", None, domains[5]), ("lockstep_supervised", "rules", domains[6])):
         progress(f"{key} (mrac2{' + ' + sup if sup else ''}, {s['lockstep_duration']} s, domain {dom}) ...")
         res[key] = graph_run(dom, "lockstep", False, s["lockstep_duration"], controller="mrac2", supervisor=sup)
+    # Each lockstep row's floor: the same messages between bare rclpy nodes (arm_graph.bench_floor).
+    floor_steps = max(10, int(round(s["lockstep_duration"] / 0.01)))
+    for key, dom in zip(("lockstep", "lockstep_recorded", "lockstep_composed", "lockstep_mrac",
+                         "lockstep_supervised"), domains[9:14]):
+        r = res[key]
+        progress(f"the wire's floor under {key} ({floor_steps} steps, domain {dom}) ...")
+        f = bench_floor.floor_run(dom, floor_steps, r["controller"], composed=r["composed"],
+                                  supervised=bool(r["supervisor"]), recorded=r["bag"])
+        r["floor"] = f
+        r["floor_share"] = bench_floor.share(r["steps_per_second"], f)
     res["lockstep_supervised"]["unsupervised_ratio"] = (res["lockstep_supervised"]["steps_per_second"]
                                                         / res["lockstep_mrac"]["steps_per_second"])
     if not skip_realtime:
@@ -799,6 +809,15 @@ def markdown(res: dict) -> str:
             if "unsupervised_ratio" in r:
                 note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor; " + note
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
+    for key in ("lockstep", "lockstep_recorded", "lockstep_composed", "lockstep_mrac", "lockstep_supervised"):
+        r = res.get(key)
+        if r and "floor" in r:
+            f = r["floor"]
+            rows.append((f"the wire's floor under `{key}`: its messages between bare rclpy nodes",
+                         f"{f['steps_per_second']:.0f} steps/s",
+                         f"the floor is {r['floor_share']:.0%} of the row's time per step "
+                         f"({1e6 / f['steps_per_second']:.0f} of {1e6 / r['steps_per_second']:.0f} us); "
+                         f"{f['steps']} steps, {f['executor']}"))
     vt = res.get("vsc_training")
     if vt:
         from arm_runtime.train_vsc import GENERAL_EPOCHS, ID_PASSES, SPECIALIZED_PASSES

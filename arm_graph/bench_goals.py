@@ -13,6 +13,8 @@ import time
 
 import numpy as np
 
+from arm_graph.bench_floor import BOUND_SHARE
+
 SCENARIO = "composite"
 GOAL_REALTIME_FACTOR = 100.0
 GOAL_FLOOR_RATIO = 2.5
@@ -70,11 +72,18 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
     measurement is missing from ``res`` (the realtime run is not one of them)."""
     rows = []
 
-    def add(label, value, fmt, goal_text, ok, why=""):
+    def add(label, value, fmt, goal_text, ok, why="", bound=None):
+        """``bound``: the share of the row's time its measured floor needs (arm_graph.bench_floor); a row
+        that misses its goal is bound by the floor where that share is at least BOUND_SHARE."""
         if value is None or not math.isfinite(value):
             rows.append((label, f"not measured{': ' + why if why else ''}", goal_text, "-"))
+        elif ok(value):
+            rows.append((label, fmt(value), goal_text, "yes"))
+        elif bound is not None and bound >= BOUND_SHARE:
+            rows.append((label, fmt(value), goal_text, f"bound by the wire ({bound:.0%} of its time)"))
         else:
-            rows.append((label, fmt(value), goal_text, "yes" if ok(value) else "**no**"))
+            rows.append((label, fmt(value), goal_text, "**no**"
+                         + (f" (the wire's floor is {bound:.0%} of its time)" if bound is not None else "")))
 
     # The issue's reference is the bench's SingleThreadedExecutor ping-pong; the nodes spin rclpy's
     # EventsExecutor (arm_interfaces.node_runtime.make_executor), whose round trip is shown beside it.
@@ -87,11 +96,18 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         r = res.get(key)
         sps = r.get("steps_per_second") if r else None
         ratio = sps / pp if sps and pp else None
-        add(label, ratio, lambda x, s=sps: f"{s:.0f} steps/s = {x:.2f}x a round trip ({pp:.0f}/s)"
-            + (f"; {s / ev:.2f}x the EventsExecutor's ({ev:.0f}/s), the nodes' executor" if ev else ""),
-            f">= {goal}x a bare two-process rclpy round trip", lambda x, g=goal: x >= g)
+        floor = (r or {}).get("floor")
+        add(label, ratio, lambda x, s=sps, f=floor: f"{s:.0f} steps/s = {x:.2f}x a round trip ({pp:.0f}/s)"
+            + (f"; {s / ev:.2f}x the EventsExecutor's ({ev:.0f}/s), the nodes' executor" if ev else "")
+            + (f"; its messages between bare rclpy nodes: {f['steps_per_second']:.0f} steps/s" if f else ""),
+            f">= {goal}x a bare two-process rclpy round trip", lambda x, g=goal: x >= g,
+            bound=(r or {}).get("floor_share"))
+    sup = res.get("lockstep_supervised") or {}
     add("three MRAC joints + rule supervisor", _ratio(res, "lockstep_supervised", "unsupervised_ratio"),
-        lambda x: f"keeps {x:.2f} of the MRAC graph's rate", ">= 0.8", lambda x: x >= 0.8)
+        lambda x: f"keeps {x:.2f} of the MRAC graph's rate"
+        + (f" (its floor keeps {sup['floor']['steps_per_second'] / res['lockstep_mrac']['floor']['steps_per_second']:.2f}"
+           " of the MRAC floor's)" if "floor" in sup and "floor" in res.get("lockstep_mrac", {}) else ""),
+        ">= 0.8", lambda x: x >= 0.8, bound=sup.get("floor_share"))
     add("in-process closed loop / bare Pinocchio ABA floor", _ratio(res, "in_process", "floor_ratio"),
         lambda x: f"{x:.2f}x", f"<= {GOAL_FLOOR_RATIO}x", lambda x: x <= GOAL_FLOOR_RATIO)
     for key, label in (("in_process_dnn", "in process, three dnn joints"),

@@ -31,8 +31,8 @@ import numpy as np
 RESULT_PREFIX = "BENCH_MESSAGES "
 
 
-def sample_messages(k: int = 100) -> dict:
-    """topic label -> message, as the graph fills them at sample ``k`` of composite under mrac2."""
+def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
+    """topic label -> message, as the graph fills them at sample ``k`` of composite under ``controller``."""
     from arm_interfaces.messages import encode_sample, joint_state, status_msg
     from arm_runtime.engine import build_controllers
     from stanford_arm_sim.dh import ARM_JOINTS
@@ -42,7 +42,7 @@ def sample_messages(k: int = 100) -> dict:
     config = PlantConfig()
     names = list(ARM_JOINTS)
     sim = ArmSimulation(load_scenario("composite"), config)
-    controllers = build_controllers("mrac2", names, config.control_period)
+    controllers = build_controllers(controller, names, config.control_period)
     obs = sim.observe()
     for c in controllers:
         c.reset(obs)
@@ -70,7 +70,7 @@ def sample_messages(k: int = 100) -> dict:
             "/arm_status (diagnostic_msgs/DiagnosticArray)": status,
             "/joint_states (sensor_msgs/JointState)": js,
             "/joint_commands (sensor_msgs/JointState, one joint)": joint_state(names[:1], t_ns, [], [], out.effort),
-            "controller status (diagnostic_msgs/DiagnosticArray)": status_msg(t_ns, "mrac2_joint_1", "ok", "running",
+            "controller status (diagnostic_msgs/DiagnosticArray)": status_msg(t_ns, f"{controller}_joint_1", "ok", "running",
                                                                                values)}
 
 

@@ -199,3 +199,22 @@ def test_the_html_report_renders_offline_in_headless_chromium_with_its_plots_and
     assert drawn.sum() > 300, drawn.sum()
     rows = np.flatnonzero(drawn.any(axis=1))
     assert rows.max() < 700   # in the 3-D view at the top of the page
+
+
+def test_the_bench_floor_sends_per_sample_what_the_graph_sends(runs):
+    """arm_graph.bench_floor's skeleton (the floor issue 25's lockstep rows are measured against) sends,
+    sample by sample, the topics the real supervised graph sent into this bag, as often."""
+    from collections import Counter
+
+    from arm_graph.bench_floor import pattern
+
+    tmp, _ = runs
+    bag = read_bag(tmp / "supervised")
+    samples = len({(m.header.stamp.sec, m.header.stamp.nanosec) for _, m in bag["/joint_commands"]})
+    assert samples == int(round(float(DURATION) / 0.01))
+    per_sample = {topic: round(len(msgs) / samples) for topic, msgs in bag.items() if len(msgs) >= samples / 2}
+    want = Counter(t for role in pattern(3, supervised=True, recorded=True) for t in role.publishes)
+    assert per_sample == dict(want)
+    # The skeleton's recorder takes every topic it sends; its supervisor and controllers wait for what the nodes do.
+    roles = {r.name: r for r in pattern(3, supervised=True, recorded=True)}
+    assert set(roles["bag_recorder"].raw) == set(want)

@@ -123,7 +123,9 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
             assert "requirements-bench.txt" in now and met == "-"
         else:
             assert now[0].isdigit() or now.startswith("keeps "), (label, now)
-            assert met in ("yes", "**no**") and goal in table and now in table
+            assert (met in ("yes", "**no**") or met.startswith("**no** (the wire's floor is ")
+                    or met.startswith("bound by the wire (")), (label, met)
+            assert goal in table and now in table
     rt = res["realtime"]
     assert rt["status"] == "finished" and rt["mode"] == "realtime" and rt["steps"] == 30
     assert rt["deadline_misses"] >= 0 and rt["period_jitter_p99"] >= 0
@@ -134,7 +136,15 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
         assert positive(res["ping_pong_events"]["round_trips_per_second"])
         domains.add(res["ping_pong_events"]["domain_id"])
     domains |= {res["lockstep_mrac"]["domain_id"], res["lockstep_supervised"]["domain_id"]}
-    assert len(domains) == 7 + ("ping_pong_events" in res)
+    # Every lockstep row has its floor: the same messages between bare rclpy nodes, on a domain of its own.
+    for key in ("lockstep", "lockstep_recorded", "lockstep_composed", "lockstep_mrac", "lockstep_supervised"):
+        r, f = res[key], res[key]["floor"]
+        assert f["steps"] == 10 and positive(f["steps_per_second"]) and positive(r["floor_share"])
+        assert (f["composed"], f["recorded"], f["supervised"], f["controller"]) == \
+            (r["composed"], r["bag"], bool(r["supervisor"]), r["controller"])
+        assert f"the wire's floor under `{key}`" in table
+        domains.add(f["domain_id"])
+    assert len(domains) == 12 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
 
 
@@ -232,7 +242,9 @@ def test_profile_parsing():
     ("arm_graph.bench_profile", ["--seconds", "0"], "--seconds must be at least 1"),
     ("arm_graph.bench_profile", ["--domain-id", "300"], "--domain-id must be in 0..232"),
     ("arm_graph.bench_messages", ["--repeats", "0"], "--repeats must be at least 1"),
-    ("arm_graph.bench_messages", ["--domain-id", "-1"], "--domain-id must be in 0..232")])
+    ("arm_graph.bench_messages", ["--domain-id", "-1"], "--domain-id must be in 0..232"),
+    ("arm_graph.bench_floor", ["--steps", "0"], "--steps must be at least 1"),
+    ("arm_graph.bench_floor", ["--domain-id", "233"], "--domain-id must be in 0..232")])
 def test_the_bench_tools_refuse_bad_input_in_one_line(module, args, says):
     import subprocess
     import sys

@@ -1,0 +1,315 @@
+"""The wire's floor under each lockstep row: the graph's own messages between bare rclpy nodes.
+
+Issue 25 lets a goal row name what bounds it where a measured floor accounts
+for at least 90 % of the row's time. For the lockstep graph that floor is what
+rclpy and the DDS cost to move the graph's messages in the graph's order, with
+none of our work: the same processes (or, composed, one process), the same
+executor (:func:`arm_interfaces.node_runtime.make_executor`), the same topics,
+types, QoS and readers, and the same messages as the nodes fill them
+(:func:`arm_graph.bench_messages.sample_messages`, restamped per sample), but
+no physics, no control law, no checks and no assembly: a "node" here counts the
+messages of the current sample and, once it has them all, publishes its
+prebuilt answer.
+
+:func:`pattern` is the graph's per-sample traffic, role by role: what each
+node publishes for a sample and what it must take first. It is written to
+match the nodes (stanford_arm_sim/sim_node.py, nn_controllers/controller_node.py,
+rule_supervisor/supervisor_node.py, arm_graph/recorder_node.py);
+test/graph/test_bench_floor.py holds it to a bag the real graph recorded, topic
+by topic and sample by sample.
+
+The floor's share of a row is ``row steps/s / floor steps/s``: the fraction of
+the row's time per step that the bare wire already needs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+RESULT_PREFIX = "BENCH_FLOOR "
+# The share of a row's time the floor must account for before the row may be called bound by it.
+BOUND_SHARE = 0.9
+
+
+@dataclass(frozen=True)
+class Role:
+    """One node of the skeleton: it takes ``waits`` (topic -> messages per sample) and then publishes
+    ``publishes`` for that sample (the simulator: for the next one); ``raw`` takes every topic
+    serialized and answers nothing (the recorder)."""
+
+    name: str
+    publishes: tuple = ()
+    waits: tuple = ()          # ((topic, count), ...)
+    raw: tuple = ()            # topics taken serialized, never waited for
+
+
+def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -> tuple[Role, ...]:
+    """The lockstep graph's per-sample traffic: the simulator first, as the launcher starts it last."""
+    from arm_interfaces import topics
+    from stanford_arm_sim.dh import ARM_JOINTS
+
+    controllers = [topics.controller_node_name(j) for j in ARM_JOINTS[:joints]]
+    statuses = [topics.controller_status_topic(c) for c in controllers]
+    sim_pubs = (topics.CLOCK, topics.REFERENCE, topics.ARM_STATUS, topics.JOINT_STATES)
+    sim_waits = ((topics.JOINT_COMMANDS, joints),) + (((topics.SUPERVISOR_DECISIONS, 1),) if supervised else ())
+    sample = ((topics.JOINT_STATES, 1), (topics.REFERENCE, 1), (topics.ARM_STATUS, 1))
+    roles = [Role(topics.SIM_NODE, sim_pubs, sim_waits)]
+    roles += [Role(c, (topics.JOINT_COMMANDS, s), sample) for c, s in zip(controllers, statuses)]
+    if supervised:
+        roles.append(Role(topics.SUPERVISOR_NODE, (topics.SUPERVISOR_DECISIONS,),
+                          sample + tuple((s, 1) for s in statuses)))
+    if recorded:
+        every = sorted({t for r in roles for t in r.publishes})
+        roles.append(Role(topics.RECORDER_NODE, raw=tuple(every)))
+    return tuple(roles)
+
+
+def _messages(controller: str, joints: int) -> dict:
+    """topic -> the message a role publishes on it, as the graph fills it (sample 100 of composite)."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from arm_graph.bench_messages import sample_messages
+    from arm_interfaces import topics
+    from arm_interfaces.messages import status_msg, status_values
+    from stanford_arm_sim.dh import ARM_JOINTS
+
+    m = sample_messages(controller=controller)
+    out = {topics.CLOCK: m["/clock (rosgraph_msgs/Clock)"],
+           topics.REFERENCE: m["/reference (trajectory_msgs/JointTrajectory, 2 points)"],
+           topics.ARM_STATUS: m["/arm_status (diagnostic_msgs/DiagnosticArray)"],
+           topics.JOINT_STATES: m["/joint_states (sensor_msgs/JointState)"],
+           topics.JOINT_COMMANDS: m["/joint_commands (sensor_msgs/JointState, one joint)"]}
+    status = m["controller status (diagnostic_msgs/DiagnosticArray)"]
+    for j in ARM_JOINTS[:joints]:
+        name = topics.controller_node_name(j)
+        out[topics.controller_status_topic(name)] = status_msg(0, name, "ok", "running", status_values(status))
+    # The supervisor's decisions as rule_supervisor/supervisor_node.py fills them: one status per joint.
+    decisions = DiagnosticArray()
+    for j in ARM_JOINTS[:joints]:
+        st = DiagnosticStatus(level=DiagnosticStatus.OK, name=j, message="rule 4", hardware_id="rules")
+        st.values = [KeyValue(key="sample", value="100"), KeyValue(key="variant", value="2"),
+                     KeyValue(key="score", value=repr(0.123456789)), KeyValue(key="in_force_from", value="101"),
+                     KeyValue(key="request", value="none")]
+        decisions.status.append(st)
+    out[topics.SUPERVISOR_DECISIONS] = decisions
+    return out
+
+
+def _restamp(msg, t_ns: int) -> None:
+    from arm_interfaces.messages import stamp
+
+    if hasattr(msg, "header"):
+        msg.header.stamp = stamp(t_ns)
+    else:   # rosgraph_msgs/Clock
+        msg.clock = stamp(t_ns)
+
+
+class _Node:
+    """One role on an rclpy node: count the current sample's messages, then publish its answer."""
+
+    def __init__(self, role: Role, node, messages: dict, period_ns: int, steps: int, readers: dict):
+        from arm_interfaces import topics
+        from arm_interfaces.ros_qos import qos_profile
+
+        self.role, self.node, self.period_ns, self.steps = role, node, period_ns, steps
+        self.is_sim = role.name == topics.SIM_NODE
+        qos = qos_profile(topics.DATA_QOS)
+        self.pubs = [(node.create_publisher(type(messages[t]), t, qos), messages[t]) for t in role.publishes]
+        self.readers = readers      # topic -> subscriptions it must have matched before it goes on
+        self.qos, self.messages = qos, messages
+        self.need = sum(c for _, c in role.waits)
+        self.got = 0
+        self.k = 0
+        self.subscribed = False
+        self.t0 = self.t1 = None
+        self.bytes = 0
+
+    def matched(self) -> bool:
+        return all(p.get_subscription_count() >= self.readers.get(p.topic_name, 0) for p, _ in self.pubs)
+
+    def subscribe(self) -> None:
+        for topic, _ in self.role.waits:
+            self.node.create_subscription(type(self.messages[topic]), topic, self._on, self.qos)
+        for topic in self.role.raw:
+            self.node.create_subscription(type(self.messages[topic]), topic, self._on_raw, self.qos, raw=True)
+        self.subscribed = True
+
+    def _on_raw(self, data: bytes) -> None:
+        self.bytes += len(data)
+
+    def _on(self, _msg) -> None:
+        self.got += 1
+        if self.got < self.need:
+            return
+        self.got = 0
+        if self.is_sim:
+            self.k += 1
+            if self.k >= self.steps:
+                self.t1 = time.perf_counter()
+                return
+        self.publish()
+
+    def publish(self) -> None:
+        t_ns = self.k * self.period_ns
+        for pub, msg in self.pubs:
+            _restamp(msg, t_ns)
+            pub.publish(msg)
+        if not self.is_sim:
+            self.k += 1
+
+    def start(self) -> None:
+        self.t0 = time.perf_counter()
+        self.publish()
+
+    @property
+    def done(self) -> bool:
+        return self.t1 is not None
+
+
+def _readers(roles) -> dict:
+    """topic -> how many roles take it (what each publisher waits to have matched)."""
+    out: dict = {}
+    for r in roles:
+        for t in [t for t, _ in r.waits] + list(r.raw):
+            out[t] = out.get(t, 0) + 1
+    return out
+
+
+def run_roles(roles, names: list[str], controller: str, steps: int, timeout: float,
+              period: float = 0.01) -> dict | None:
+    """Run the roles named ``names`` of ``roles`` in this process on one executor; the simulator's
+    result if it is one of them (else None once stopped by a signal or the timeout)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from arm_interfaces import topics
+    from arm_interfaces.node_runtime import StopFlag, make_executor
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    stop.install()
+    executor = make_executor()
+    joints = sum(1 for r in roles if r.name.endswith("_controller"))
+    messages = _messages(controller, joints)
+    readers = _readers(roles)
+    mine = [r for r in roles if r.name in names]
+    nodes = []
+    for r in mine:
+        node = rclpy.create_node(f"floor_{r.name}")
+        executor.add_node(node)
+        nodes.append(_Node(r, node, messages, int(round(period * 1e9)), steps, readers))
+    sim = next((n for n in nodes if n.is_sim), None)
+    deadline = time.monotonic() + timeout
+    ready_since = None
+    try:
+        # Start-up, like the nodes: a role subscribes once each of its publishers has its readers (so
+        # nothing is lost); the simulator starts 0.3 s after it has every reader and every publisher.
+        if sim is not None:
+            sim.subscribe()   # as the simulator node does when it is built
+        while not stop and time.monotonic() < deadline and not all(n.subscribed for n in nodes if not n.is_sim):
+            executor.spin_once(timeout_sec=0.01)
+            for n in nodes:
+                if not n.subscribed and not n.is_sim and n.matched():
+                    n.subscribe()
+        if sim is not None:
+            while not stop and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+                ready = sim.matched() and all(s.get_publisher_count() >= 1 for s in sim.node.subscriptions)
+                ready_since = (ready_since or time.monotonic()) if ready else None
+                if ready_since is not None and time.monotonic() - ready_since >= 0.3:
+                    break
+            sim.start()
+        # The run: the nodes' own spin loop (arm_interfaces.node_runtime.spin_nodes), nothing else.
+        while not stop and rclpy.ok() and time.monotonic() < deadline:
+            if sim is not None and sim.done:
+                wall = sim.t1 - sim.t0
+                return {"steps": steps, "wall_time": wall, "steps_per_second": steps / wall,
+                        "roles": [r.name for r in roles], "executor": type(executor).__name__}
+            executor.spin_once(timeout_sec=0.1)
+        if sim is not None:
+            raise RuntimeError(f"the floor's {topics.SIM_NODE} did not finish {steps} steps within {timeout} s "
+                               f"(at step {sim.k})")
+        return None
+    finally:
+        for n in nodes:
+            n.node.destroy_node()
+        executor.shutdown(timeout_sec=0)
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def floor_run(domain_id: int, steps: int = 1200, controller: str = "pid", composed: bool = False,
+              supervised: bool = False, recorded: bool = False, timeout: float = 120.0) -> dict:
+    """Steps per second of :func:`pattern`'s skeleton on ``domain_id``: one process per role, or one for all."""
+    from arm_graph.bench_messages import _env, stop
+
+    roles = pattern(3, supervised, recorded)
+    base = [sys.executable, "-m", "arm_graph.bench_floor", "--steps", str(steps), "--controller", controller,
+            "--timeout", str(timeout)] + (["--supervised"] if supervised else []) + \
+           (["--recorded"] if recorded else [])
+    env = _env(domain_id)
+    sim_name = roles[0].name
+    others = [] if composed else [r.name for r in roles[1:]]
+    procs = [subprocess.Popen(base + ["--roles", name], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True) for name in others]
+    try:
+        mine = [r.name for r in roles] if composed else [sim_name]
+        done = subprocess.run(base + ["--roles", ",".join(mine)], env=env, capture_output=True, text=True,
+                              timeout=timeout + 30)
+    finally:
+        for p in procs:
+            stop(p)
+            p.communicate()
+    lines = [ln for ln in done.stdout.splitlines() if ln.startswith(RESULT_PREFIX)]
+    if done.returncode != 0 or not lines:
+        raise RuntimeError(f"the wire's floor failed (exit {done.returncode}): {done.stdout[-2000:]}"
+                           f"{done.stderr[-2000:]}")
+    out = json.loads(lines[-1][len(RESULT_PREFIX):])
+    out.update(domain_id=domain_id, composed=composed, supervised=supervised, recorded=recorded,
+               controller=controller)
+    return out
+
+
+def share(row_steps_per_second: float, floor: dict) -> float:
+    """The fraction of the row's time per step that the floor needs."""
+    return row_steps_per_second / floor["steps_per_second"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m arm_graph.bench_floor", description=__doc__.splitlines()[0])
+    ap.add_argument("--domain-id", type=int, default=231, help="ROS_DOMAIN_ID of the run")
+    ap.add_argument("--steps", type=int, default=1200, help="samples of the run (1200: the bench's 12 s)")
+    ap.add_argument("--controller", default="pid", help="whose status messages the controllers send")
+    ap.add_argument("--composed", action="store_true", help="every role in one process, on one executor")
+    ap.add_argument("--supervised", action="store_true", help="with the supervisor's per-sample traffic")
+    ap.add_argument("--recorded", action="store_true", help="with a recorder taking every topic")
+    ap.add_argument("--timeout", type=float, default=120.0, help="seconds before giving up")
+    ap.add_argument("--roles", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.steps < 1 or args.timeout <= 0:
+        ap.error("--steps must be at least 1 and --timeout positive")
+    if not 0 <= args.domain_id <= 232:
+        ap.error("--domain-id must be in 0..232")
+    try:
+        if args.roles is not None:
+            roles = pattern(3, args.supervised, args.recorded)
+            res = run_roles(roles, args.roles.split(","), args.controller, args.steps, args.timeout)
+            if res is not None:
+                print(RESULT_PREFIX + json.dumps(res), flush=True)
+            return 0
+        res = floor_run(args.domain_id, args.steps, args.controller, args.composed, args.supervised, args.recorded,
+                        args.timeout)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"{res['steps_per_second']:.0f} steps/s ({res['steps']} steps in {res['wall_time']:.2f} s; "
+          f"{', '.join(res['roles'])}; {res['executor']})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
