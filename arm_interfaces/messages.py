@@ -7,6 +7,8 @@ the in-process engine hands its controllers (float64 all the way).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -96,7 +98,8 @@ def encode_sample(names, obs: Observation, period_ns: int, status: dict, level="
 
 
 def _finite(values, what: str) -> None:
-    if not np.all(np.isfinite(np.asarray(values, dtype=float))):
+    # A few float64 elements per field: math.isfinite on each costs a tenth of numpy's array round trip.
+    if not all(map(math.isfinite, values)):
         raise ValueError(f"{what}: not finite")
 
 
