@@ -185,6 +185,7 @@ def run_roles(roles, names: list[str], controller: str, steps: int, timeout: flo
     result if it is one of them (else None once stopped by a signal or the timeout)."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
 
     from arm_interfaces import topics
     from arm_interfaces.node_runtime import StopFlag, make_executor
@@ -229,7 +230,7 @@ def run_roles(roles, names: list[str], controller: str, steps: int, timeout: flo
                 wall = sim.t1 - sim.t0
                 return {"steps": steps, "wall_time": wall, "steps_per_second": steps / wall,
                         "roles": [r.name for r in roles], "executor": type(executor).__name__}
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_until_future_complete(Future(), timeout_sec=0.02)
         if sim is not None:
             raise RuntimeError(f"the floor's {topics.SIM_NODE} did not finish {steps} steps within {timeout} s "
                                f"(at step {sim.k})")
