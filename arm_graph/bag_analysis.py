@@ -1,10 +1,12 @@
 """A recorded run read back as the engine's :class:`RunLog`, for metrics, plots and comparison.
 
 Row k holds sample k: the state from ``/joint_states``, the reference from
-point 0 of ``/reference``, power and load from ``/arm_status`` and, per joint,
-the command each controller sent on ``/joint_commands`` for k. Duplicates of a
-sample (re-sent by the simulator) collapse to one row. The saturation and
-end-stop counts are the last ``/arm_status``'s; the variant in force per joint
+point 0 of ``/reference``, power and load from ``/arm_status/values`` (sample
+k's numbers; in bags recorded before 2026-12-20, from ``/arm_status``) and, per
+joint, the command each controller sent on ``/joint_commands`` for k. Duplicates
+of a sample (re-sent by the simulator) collapse to one row. ``/arm_status`` goes
+out on change: each of its values holds from its message to the next; the
+saturation and end-stop counts are the last one's; the variant in force per joint
 comes from each controller's ``/<node>/status`` and the decisions from
 ``/supervisor/decisions``, as the engine logs them (:class:`RunLog`). Messages that cannot be the
 simulator's are skipped and counted (:func:`read_run_from_bag`).
@@ -21,7 +23,7 @@ import numpy as np
 from arm_runtime.engine import RunLog
 
 from arm_interfaces import topics
-from arm_interfaces.messages import sample_of, status_values
+from arm_interfaces.messages import check_values, sample_of, status_values
 
 from .bag import read_bag
 
@@ -133,12 +135,21 @@ def read_run_from_bag(path, period: float = 0.01, bag: dict | None = None) -> tu
         if k is None or not m.status or m.status[0].name != topics.SIM_NODE:
             continue
         values = status_values(m)
-        if k < rows and "power" in values:
+        if k < rows and "power" in values:   # a bag recorded before /arm_status/values
             log.power[k], log.load[k] = values["power"] == "1", values["load"] == "1"
         status, last = m.status[0].message, values
         if values.get("error"):
             log.message = values["error"]
     log.status = status
+    taken = set()
+    for _, m in bag.get(topics.ARM_VALUES, []):
+        try:
+            k = check_values(m.data)
+        except (ValueError, AttributeError, TypeError):
+            continue    # not the simulator's
+        if k < rows and k not in taken:   # the first of a sample, as for the states; a re-send repeats it
+            taken.add(k)
+            log.power[k], log.load[k] = m.data[1] == 1.0, m.data[2] == 1.0
     log.saturations = np.array([int(last.get(f"saturations.{j}", 0)) for j in names], dtype=int)
     log.limit_hits = np.array([int(last.get(f"limit_hits.{j}", 0)) for j in names], dtype=int)
     _variants_and_decisions(bag, log, index, period_ns)

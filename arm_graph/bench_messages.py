@@ -3,9 +3,11 @@
 The messages are the graph's own, filled as its nodes fill them, from sample
 100 of an in-process run of the composite task under mrac2
 (:func:`sample_messages`): the simulator's ``/clock``, ``/reference`` (two
-trajectory points), ``/arm_status`` (the DiagnosticArray of :func:`encode_sample`
-with the simulator's counters) and ``/joint_states``, and one controller's
-``/joint_commands`` and status DiagnosticArray.
+trajectory points), ``/arm_status/values`` (sample, power, load as a
+Float64MultiArray, :func:`encode_sample`) and ``/joint_states``, and one
+controller's ``/joint_commands`` and status DiagnosticArray. The simulator's
+``/arm_status`` text (its counters) goes out on change and once a second of
+simulated time, not per sample: it is not in the table.
 
 For each: its wire size (serialized CDR, ``rclpy.serialization.serialize_message``);
 the Python (de)serialization alone; ``one_process``: one node publishes and its
@@ -56,18 +58,13 @@ def sample_messages(k: int = 100) -> dict:
     obs = sim.observe()
     out = controllers[0].step(obs)
     period_ns = int(round(config.control_period * 1e9))
-    counters = {"mode": "lockstep", "rejected_commands": 0, "stale_commands": 0, "deadline_misses": 0,
-                "command_conflicts": 0}
-    for n in names:
-        counters[f"saturations.{n}"] = 0
-        counters[f"limit_hits.{n}"] = 0
-    js, ref, status, clock = encode_sample(names, obs, period_ns, counters)
+    js, ref, numbers, clock = encode_sample(names, obs, period_ns)
     t_ns = obs.k * period_ns
     values = out.diagnostics.encode()   # as the controller node fills its status
     values["command"] = float(out.effort[0])
     return {"/clock (rosgraph_msgs/Clock)": clock,
             "/reference (trajectory_msgs/JointTrajectory, 2 points)": ref,
-            "/arm_status (diagnostic_msgs/DiagnosticArray)": status,
+            "/arm_status/values (std_msgs/Float64MultiArray)": numbers,
             "/joint_states (sensor_msgs/JointState)": js,
             "/joint_commands (sensor_msgs/JointState, one joint)": joint_state(names[:1], t_ns, [], [], out.effort),
             "controller status (diagnostic_msgs/DiagnosticArray)": status_msg(t_ns, "mrac2_joint_1", "ok", "running",

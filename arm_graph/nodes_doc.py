@@ -24,8 +24,9 @@ NOTES = Path(__file__).resolve().parent / "nodes_doc_notes"   # the hand-written
 # (node name, executable, "module:Schema", what the node does)
 NODES = (
     (topics.SIM_NODE, "arm_sim", "stanford_arm_sim.sim_node:SimParams",
-     "the simulated Stanford arm: publishes every sample (`/joint_states`, `/reference`, `/arm_status`, "
-     "`/clock`), latches `/robot_description`, integrates `/joint_commands`"),
+     "the simulated Stanford arm: publishes every sample (`/joint_states`, `/reference`, `/arm_status/values`, "
+     "`/clock`), `/arm_status` on change and once a second of simulated time, latches `/robot_description` "
+     "and the run description `/arm_run`, integrates `/joint_commands`"),
     (f"{topics.controller_node_name('<joint>')}, {topics.controller_node_name(None)}", "joint_controller",
      "nn_controllers.controller_node:ControllerNodeParams",
      "one control law: rebuilds each sample's observation, publishes the effort on `/joint_commands` and "

@@ -82,7 +82,6 @@ class SampleMonitor:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from diagnostic_msgs.msg import DiagnosticArray
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
 
@@ -99,9 +98,8 @@ class SampleMonitor:
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.line.sample(
             round((m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) / period_ns)), qos)
-        # Subscribed only to be counted: the simulator waits for the least-subscribed of the three.
+        # Subscribed only to be counted: the simulator waits for the less-subscribed of the two.
         node.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: None, qos)
-        node.create_subscription(DiagnosticArray, topics.ARM_STATUS, lambda m: None, qos)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         try:

@@ -7,7 +7,9 @@ Parameters:
 ``topics`` (string array, default empty)
     Topics to record. Empty records every topic: the graph's own topics
     (:data:`arm_interfaces.topics.GRAPH_TOPICS`) are subscribed at start, so the
-    recorder is matched before the simulator publishes, and any other topic
+    recorder is matched before the simulator publishes (the latched ones,
+    ``/robot_description`` and ``/arm_run``, transient local: it gets them
+    whenever it joins), and any other topic
     is added as soon as the graph shows a publisher for it.
 ``overwrite`` (bool, default false)
     Replace an existing ``output`` folder instead of refusing to start, but only

@@ -11,7 +11,11 @@ message's joint names (``sensor_msgs/JointState``'s ``name``,
 ``trajectory_msgs/JointTrajectory``'s ``joint_names``) by joint:
 ``joint_2.effort``, ``points.0.joint_2.positions``. So a column means one
 joint in every row, also on ``/joint_commands``, where each controller sends
-its own joint.
+its own joint. ``/arm_status/values`` (header-less numbers) is exported by the
+field names of the layout the bag's run description (``/arm_run``) records:
+``sample``, ``power``, ``load``, with ``t`` = sample x T. ``/arm_status`` has one
+row per message: it is sent on change (and once a second of simulated time), so
+each row's values hold until the next row.
 
 The CSV writes floats as the shortest text that parses back to the same
 double. The Parquet file beside it holds the same columns, typed, with each
@@ -135,7 +139,37 @@ def _text(v) -> str:
     return repr(v) if isinstance(v, float) else str(v)
 
 
+def _values_layout(bag: dict) -> tuple[list[str], int] | None:
+    """(field names, control period in ns) of ``/arm_status/values`` from the bag's last run
+    description, None if it has none that reads."""
+    import json
+
+    for _, m in reversed(bag.get(topics.ARM_RUN, [])):
+        try:
+            d = json.loads(m.data)
+            return [f["name"] for f in d["values"]["fields"]], int(d["control_period_ns"])
+        except (ValueError, KeyError, TypeError, AttributeError):
+            continue
+    return None
+
+
+def _value_rows(bag: dict, names: list[str], period_ns: int) -> list[dict]:
+    rows = []
+    for log_time, m in bag[topics.ARM_VALUES]:
+        data = list(m.data)
+        if len(data) == len(names) and names[0] == "sample":
+            t = data[0] * period_ns / 1e9
+            rows.append({"t": t, "log_time_ns": log_time, **dict(zip(names, data))})
+        else:   # not the layout's (not the simulator's): exported as it came
+            rows.append({"t": None, "log_time_ns": log_time, **flat_row(m)})
+    return rows
+
+
 def _rows(bag: dict, topic: str, clock: list[tuple[int, int]]) -> list[dict]:
+    if topic == topics.ARM_VALUES:
+        layout = _values_layout(bag)
+        if layout is not None:
+            return _value_rows(bag, *layout)
     clock_times = [c[0] for c in clock]
     rows = []
     for log_time, m in bag[topic]:

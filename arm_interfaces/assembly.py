@@ -3,11 +3,12 @@ from __future__ import annotations
 
 from typing import Callable
 
-from .messages import check_sample_message, sample_of
+from .messages import check_sample_message, sample_index
 
 
 class SampleAssembler:
-    """Collects one message per part for each sample k (keyed by the header stamp) and
+    """Collects one message per part for each sample k (keyed by the header stamp; for the
+    header-less /arm_status/values by its first number, :func:`~.messages.sample_index`) and
     calls ``on_complete(k, parts)`` once all ``parts`` of k are in; older incomplete
     samples are dropped then, since lockstep never goes back."""
 
@@ -25,7 +26,8 @@ class SampleAssembler:
         self.pending: dict[int, dict] = {}
         self.refused = 0
 
-    def _refuse(self, why: str) -> None:
+    def refuse(self, why: str) -> None:
+        """Count (and, the first few, log) a message refused here or by the node itself."""
         self.refused += 1
         if self.refused <= self.LOGGED:
             more = "; further ones are only counted" if self.refused == self.LOGGED else ""
@@ -42,11 +44,11 @@ class SampleAssembler:
         or a controller publishes (given ``joints``: see check_sample_message) is counted
         and skipped: it never replaces a good one, and never reaches a law."""
         try:
-            k = sample_of(msg.header.stamp, self.period_ns)
+            k = sample_index(msg, self.period_ns)
             if self.joints is not None:
                 check_sample_message(msg, self.joints)
         except ValueError as exc:
-            self._refuse(f"{part} message ignored: {exc}")
+            self.refuse(f"{part} message ignored: {exc}")
             return
         slot = self.pending.setdefault(k, {})
         slot[part] = msg

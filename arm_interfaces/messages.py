@@ -1,7 +1,8 @@
 """Translation between the core's arrays and the graph's messages, both ways.
 
 The simulator encodes sample k with :func:`encode_sample`, a controller node
-decodes it with :func:`decode_observation`; keeping both directions in one
+decodes it with :func:`decode_observation` (the supervisor with the sample's
+``/arm_status/values`` too: power and load); keeping both directions in one
 module is what makes the rebuilt :class:`Observation` bit-identical to the one
 the in-process engine hands its controllers (float64 all the way).
 """
@@ -12,14 +13,21 @@ from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from arm_interfaces.signals import Observation, ReferencePoint
+from arm_interfaces.topics import ARM_VALUES, ARM_VALUES_FIELDS, STATUS_HEARTBEAT_S
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
 # The most diagnostic values a status may carry (a controller sends about a dozen): a bound
 # on the work a message from the wire can cause.
 MAX_STATUS_VALUES = 256
+# The run description is a few hundred bytes; a bound on what a forged one costs to parse.
+MAX_RUN_DESCRIPTION = 65536
+VALUES_FIELDS = tuple(name for name, _, _ in ARM_VALUES_FIELDS)
+# Sample indices are carried as float64: exact up to 2^53, far beyond any run (2^31 samples).
+MAX_SAMPLE = 2**31 - 1
 
 
 def stamp(t_ns: int) -> Time:
@@ -84,15 +92,96 @@ def clock_msg(t_ns: int) -> Clock:
     return Clock(clock=stamp(t_ns))
 
 
-def encode_sample(names, obs: Observation, period_ns: int, status: dict, level="ok", message="running"):
-    """(JointState, JointTrajectory, DiagnosticArray, Clock) of sample k."""
+def values_msg(k: int, power: bool, load: bool) -> Float64MultiArray:
+    """Sample k's numbers on /arm_status/values, in the order of ARM_VALUES_FIELDS; the layout
+    is left empty (it is in the run description, sent once)."""
+    return Float64MultiArray(data=[float(k), 1.0 if power else 0.0, 1.0 if load else 0.0])
+
+
+def values_of(msg: Float64MultiArray) -> dict[str, float]:
+    """A checked /arm_status/values message as ``{field: value}``."""
+    return dict(zip(VALUES_FIELDS, msg.data))
+
+
+def heartbeat_samples(period: float) -> int:
+    """Samples between two heartbeats of the status text: STATUS_HEARTBEAT_S of simulated time."""
+    return max(1, int(round(STATUS_HEARTBEAT_S / period)))
+
+
+def run_description(final_sample: int, period_ns: int, joints, scenario: str) -> String:
+    """The latched /arm_run message, sent once before sample 0: which sample ends the run (the
+    controllers do not answer it), the period, the joints, and the layout of /arm_status/values."""
+    import json
+
+    return String(data=json.dumps({
+        "scenario": scenario, "final_sample": int(final_sample), "control_period_ns": int(period_ns),
+        "joints": list(joints), "status_heartbeat_samples": heartbeat_samples(period_ns / 1e9),
+        "values": {"topic": ARM_VALUES, "type": "std_msgs/msg/Float64MultiArray",
+                   "fields": [{"name": n, "unit": u, "meaning": m} for n, u, m in ARM_VALUES_FIELDS]}}))
+
+
+def read_run_description(msg: String, period_ns: int | None = None) -> dict:
+    """The run description in ``msg``, checked (ValueError, one line, if it is not one as the
+    simulator sends it, or is for another control period than ``period_ns``)."""
+    import json
+
+    if len(msg.data) > MAX_RUN_DESCRIPTION:
+        raise ValueError(f"run description of {len(msg.data)} characters; at most {MAX_RUN_DESCRIPTION} expected")
+    try:
+        d = json.loads(msg.data)
+    except ValueError:
+        raise ValueError("run description is not JSON") from None
+    if not isinstance(d, dict):
+        raise ValueError("run description is not a JSON object")
+    for key in ("final_sample", "control_period_ns"):
+        v = d.get(key)
+        if type(v) is not int or not 0 <= v <= MAX_SAMPLE * 10**9:
+            raise ValueError(f"run description: {key} = {v!r}, a non-negative integer expected")
+    if d["final_sample"] > MAX_SAMPLE or d["control_period_ns"] == 0:
+        raise ValueError(f"run description: final sample {d['final_sample']}, period {d['control_period_ns']} ns")
+    fields = [f.get("name") for f in d.get("values", {}).get("fields", []) if isinstance(f, dict)] \
+        if isinstance(d.get("values"), dict) else None
+    if fields != list(VALUES_FIELDS):
+        raise ValueError(f"run description: /arm_status/values fields {fields!r}; {list(VALUES_FIELDS)} expected")
+    if period_ns is not None and d["control_period_ns"] != period_ns:
+        raise ValueError(f"run description for a control period of {d['control_period_ns']} ns; this node's is "
+                         f"{period_ns} ns")
+    return d
+
+
+def encode_sample(names, obs: Observation, period_ns: int):
+    """(JointState, JointTrajectory, Float64MultiArray, Clock) of sample k; the status text
+    (:func:`status_msg`) goes out on change only (the simulator decides)."""
     t_ns = obs.k * period_ns
-    values = {"sample": obs.k, "power": int(obs.power), "load": int(obs.load)}
-    values.update(status)
     return (joint_state(names, t_ns, obs.position, obs.velocity, obs.effort),
             reference_msg(names, t_ns, period_ns, obs.reference, obs.reference_next),
-            status_msg(t_ns, "arm_sim", level, message, values),
+            values_msg(obs.k, obs.power, obs.load),
             clock_msg(t_ns))
+
+
+def check_values(data) -> int:
+    """The sample index of /arm_status/values numbers ``data`` (a message's, or one read from a
+    bag); ValueError unless they are exactly the layout's fields, an integral sample index, and
+    power and load each 0 or 1. The length is compared before anything is read."""
+    if len(data) != len(VALUES_FIELDS):
+        raise ValueError(f"sample values with {len(data)} numbers; {len(VALUES_FIELDS)} "
+                         f"({', '.join(VALUES_FIELDS)}) expected")
+    k = data[0]
+    if not (0 <= k <= MAX_SAMPLE) or k != int(k):
+        raise ValueError(f"sample values for sample {k!r}: not a sample index")
+    flags = data[1:]
+    if any(v not in (0.0, 1.0) for v in flags):
+        raise ValueError(f"sample values {', '.join(f'{n} = {v!r}' for n, v in zip(VALUES_FIELDS[1:], flags))}; "
+                         "0 or 1 expected")
+    return int(k)
+
+
+def sample_index(msg, period_ns: int) -> int:
+    """The sample a message belongs to: its header stamp, or for /arm_status/values (header-less)
+    its first number (:func:`check_values`); ValueError if it names none."""
+    if isinstance(msg, Float64MultiArray):
+        return check_values(msg.data)
+    return sample_of(msg.header.stamp, period_ns)
 
 
 def _finite(values, what: str) -> None:
@@ -105,7 +194,9 @@ def check_sample_message(msg, joints) -> None:
     controllers publish them for ``joints`` (their names): a state with exactly these names
     and one finite position, velocity and effort each; a reference for these joints with two
     points (k and k+1) of finite values; a status with one entry of at most
-    :data:`MAX_STATUS_VALUES` values. Every size is compared before anything is read, so a
+    :data:`MAX_STATUS_VALUES` values; sample values (/arm_status/values) of exactly the
+    fields of the layout, with no layout of their own, an integral sample index, and power
+    and load each 0 or 1. Every size is compared before anything is read, so a
     forged message costs what its header costs."""
     n = len(joints)
     if isinstance(msg, JointState):
@@ -134,6 +225,10 @@ def check_sample_message(msg, joints) -> None:
             raise ValueError(f"status with {len(msg.status)} entries "
                              f"({len(msg.status[0].values) if msg.status else 0} values); one entry of at most "
                              f"{MAX_STATUS_VALUES} values expected")
+    elif isinstance(msg, Float64MultiArray):
+        check_values(msg.data)
+        if msg.layout.dim or msg.layout.data_offset:
+            raise ValueError("sample values with a layout of their own; the run description's expected")
     else:
         raise ValueError(f"unexpected message type {type(msg).__name__}")
 
@@ -143,12 +238,13 @@ def _ref(pt: JointTrajectoryPoint) -> ReferencePoint:
                           np.array(pt.accelerations, dtype=float))
 
 
-def decode_observation(state: JointState, ref: JointTrajectory, status: DiagnosticArray,
+def decode_observation(state: JointState, ref: JointTrajectory, values: Float64MultiArray | None,
                        period: float, period_ns: int) -> Observation:
-    """The Observation of sample k rebuilt from its three messages."""
+    """The Observation of sample k rebuilt from its messages. ``values`` None (a controller: it
+    does not take /arm_status/values, and no law reads power or load) leaves power on and no load."""
     k = sample_of(state.header.stamp, period_ns)
-    values = status_values(status)
+    power, load = (True, False) if values is None else (values.data[1] == 1.0, values.data[2] == 1.0)
     return Observation(k=k, t=k * period, position=np.array(state.position, dtype=float),
                        velocity=np.array(state.velocity, dtype=float), effort=np.array(state.effort, dtype=float),
                        reference=_ref(ref.points[0]), reference_next=_ref(ref.points[1]),
-                       power=values.get("power", "1") == "1", load=values.get("load", "0") == "1")
+                       power=power, load=load)

@@ -2,7 +2,8 @@
 
 One :class:`Observation` per sample k is the whole input of a control step,
 in the in-process engine and in the ROS graph alike (the nodes rebuild it from
-``/joint_states``, ``/reference`` and ``/arm_status``, bit for bit).
+``/joint_states`` and ``/reference``, the supervisor with power and load from
+``/arm_status/values``, bit for bit).
 """
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 All data topics are reliable with a deep history so that neither a controller
 nor the recorder ever loses a sample (the lockstep protocol depends on it and
-the bag tests count it); ``/robot_description`` is latched (transient local).
+the bag tests count it); ``/robot_description`` and ``/arm_run`` are latched (transient local).
 This module imports no rclpy: the nodes build their ``QoSProfile`` from
 :data:`QOS` so the recorder can write the same profile into the bag.
 """
@@ -16,7 +16,15 @@ from dataclasses import dataclass
 JOINT_STATES = "/joint_states"
 JOINT_COMMANDS = "/joint_commands"
 REFERENCE = "/reference"
+# The simulator's status text (mode, level, run status, counters): on change, every
+# STATUS_HEARTBEAT_S of simulated time, and at the end (docs/decisions.md, 2026-12-20).
 ARM_STATUS = "/arm_status"
+# Every sample's numbers (std_msgs/Float64MultiArray, the fields of ARM_VALUES_FIELDS in order):
+# header-less, so the sample index k is its first field. Read by the supervisor and the recorder.
+ARM_VALUES = "/arm_status/values"
+# The run description (std_msgs/String, JSON), latched before sample 0: the final sample's index,
+# the control period, the joints and the layout of ARM_VALUES (arm_interfaces.messages.run_description).
+ARM_RUN = "/arm_run"
 CLOCK = "/clock"
 ROBOT_DESCRIPTION = "/robot_description"
 PARAMETER_EVENTS = "/parameter_events"
@@ -41,6 +49,15 @@ LATCHED_QOS = Qos(durability="transient_local", depth=1)
 
 CENTRAL_CONTROLLER_NODE = "arm_controller"
 
+# (name, unit, meaning) of each number on ARM_VALUES, in order; the run description carries it.
+ARM_VALUES_FIELDS = (
+    ("sample", "1", "the sample index k these numbers belong to (t_k = k T)"),
+    ("power", "1", "1: the motors are energized, 0: power failure"),
+    ("load", "1", "1: an unknown load is grasped, 0: none"),
+)
+# The status text's heartbeat: at least one /arm_status per second of simulated time.
+STATUS_HEARTBEAT_S = 1.0
+
 
 def controller_node_name(joint: str | None) -> str:
     """A controller node's name: ``<joint>_controller`` for a decentralized law, ``arm_controller``
@@ -63,6 +80,8 @@ GRAPH_TOPICS = {
     JOINT_COMMANDS: ("sensor_msgs/msg/JointState", DATA_QOS),
     REFERENCE: ("trajectory_msgs/msg/JointTrajectory", DATA_QOS),
     ARM_STATUS: ("diagnostic_msgs/msg/DiagnosticArray", DATA_QOS),
+    ARM_VALUES: ("std_msgs/msg/Float64MultiArray", DATA_QOS),
+    ARM_RUN: ("std_msgs/msg/String", LATCHED_QOS),
     CLOCK: ("rosgraph_msgs/msg/Clock", DATA_QOS),
     ROBOT_DESCRIPTION: ("std_msgs/msg/String", LATCHED_QOS),
 }

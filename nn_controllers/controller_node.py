@@ -1,11 +1,15 @@
 """Node ``joint_controller``: one control law on the graph, named ``/<joint>_controller``.
 
-Rebuilds sample k's :class:`Observation` from ``/joint_states``, ``/reference``
-and ``/arm_status`` (whichever arrives last completes it), calls the law's
+Rebuilds sample k's :class:`Observation` from ``/joint_states`` and
+``/reference`` (whichever arrives last completes it), calls the law's
 :meth:`step` - the same call the in-process engine makes - and publishes the
 effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
 ``/<node>/status``. A repeated sample (the simulator re-sends one that seemed
 lost) gets the cached answer again, so the law steps exactly once per sample.
+The final sample (the run description's ``final_sample``, latched on
+``/arm_run`` by the simulator before sample 0) is not answered: samples are
+held until the description is in. ``/arm_status`` is not read (no law uses
+power or load; the observation has power on and no load).
 
 With ``required_command_subscribers`` / ``required_status_subscribers`` /
 ``required_parameter_event_subscribers`` set (the launcher sets them), the node
@@ -31,11 +35,12 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, joint_state, status_msg
+from arm_interfaces.messages import decode_observation, joint_state, read_run_description, status_msg
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
@@ -97,8 +102,11 @@ class JointControllerNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
         self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(self.get_name()), data)
-        self.assembler = SampleAssembler(("state", "reference", "status"), self.period_ns, self._step,
+        self.assembler = SampleAssembler(("state", "reference"), self.period_ns, self._on_sample,
                                          self.get_logger().error, joints=self.all_names)
+        self.final_sample = None   # from the run description: the sample not to answer
+        self.held = None           # (k, slot) completed before the run description came
+        self.create_subscription(String, topics.ARM_RUN, self._on_run, qos_profile(topics.LATCHED_QOS))
         self.last_k = -1
         self.last_command = None
         self.reset_done = False
@@ -131,7 +139,6 @@ class JointControllerNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
         self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, data)
-        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_status, data)
         self.joined = True
 
     # -- parameters: validate in one callback, apply in another ------------
@@ -169,10 +176,30 @@ class JointControllerNode(Node):
     def _on_reference(self, msg):
         self.assembler.add("reference", msg)
 
-    def _on_status(self, msg):
-        # Only running samples want a command: the final one ("finished") and errors do not.
-        if msg.status and msg.status[0].message == "running":
-            self.assembler.add("status", msg)
+    def _on_run(self, msg):
+        try:
+            final = read_run_description(msg, self.period_ns)["final_sample"]
+        except ValueError as exc:
+            self.assembler.refuse(f"{topics.ARM_RUN} message ignored: {exc}")
+            return
+        if self.final_sample is not None and final != self.final_sample:
+            # The first description is the run's (latched before sample 0): a later one that
+            # differs is not its simulator's.
+            self.assembler.refuse(f"{topics.ARM_RUN} message ignored: final sample {final}, after a description "
+                                  f"with final sample {self.final_sample}")
+            return
+        self.final_sample = final
+        if self.held is not None:
+            self._on_sample(*self.held)
+
+    def _on_sample(self, k: int, slot: dict) -> None:
+        if self.final_sample is None:
+            self.held = (k, slot)   # lockstep: only the latest sample can still want an answer
+            return
+        self.held = None
+        # Only running samples want a command: the final one ("finished") does not.
+        if k < self.final_sample:
+            self._step(k, slot)
 
     def _step(self, k: int, slot: dict) -> None:
         if k == self.last_k:
@@ -180,7 +207,7 @@ class JointControllerNode(Node):
             self.pub_cmd.publish(self.last_command)
             self.pub_status.publish(self.last_status)
             return
-        obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
+        obs = decode_observation(slot["state"], slot["reference"], None, self.period, self.period_ns)
         if not self.reset_done:
             self.law.reset(obs)
             self.reset_done = True

@@ -2,7 +2,9 @@
 <!-- PlotJuggler layout of an nn_arm_control bag (per joint: position vs reference, error, effort).
      Curve names as PlotJuggler's ROS 2 parser names them: /joint_states/<joint>/position.
      /tracking_error is in the copy that arm_bag_report writes with its foxglove option.
-     Time axis: the log times, which are simulated time in a lockstep bag (time_basis sim_time). -->
+     Time axis: the log times, which are simulated time in a lockstep bag (time_basis sim_time).
+     Tab status: power (data[1]) and load (data[2]) of /arm_status/values, the fields named in the
+     bag's /arm_run layout (sample, power, load). -->
 <root>
  <tabbed_widget name="Main Window" parent="main_window">
   <Tab tab_name="joint_1" containers="1">
@@ -87,6 +89,26 @@
        <limitY/>
        <curve name="/joint_states/joint_3/effort" color="#1f77b4"/>
        <curve name="/joint_commands/joint_3/effort" color="#2ca02c"/>
+      </plot>
+     </DockArea>
+    </DockSplitter>
+   </Container>
+  </Tab>
+  <Tab tab_name="status" containers="1">
+   <Container>
+    <DockSplitter orientation="-" count="2" sizes="0.5;0.5">
+     <DockArea name="...">
+      <plot mode="TimeSeries" style="Steps" flip_x="false" flip_y="false">
+       <range left="0.000000" right="1.000000" bottom="-0.100000" top="1.100000"/>
+       <limitY/>
+       <curve name="/arm_status/values/data[1]" color="#1f77b4"/>
+      </plot>
+     </DockArea>
+     <DockArea name="...">
+      <plot mode="TimeSeries" style="Steps" flip_x="false" flip_y="false">
+       <range left="0.000000" right="1.000000" bottom="-0.100000" top="1.100000"/>
+       <limitY/>
+       <curve name="/arm_status/values/data[2]" color="#d62728"/>
       </plot>
      </DockArea>
     </DockSplitter>

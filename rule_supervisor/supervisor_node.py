@@ -1,7 +1,7 @@
 """Node ``supervisor``: picks each joint's MRAC variant and sets it through the parameter service.
 
-Every sample k it gathers ``/joint_states``, ``/reference``, ``/arm_status`` and
-each joint controller's ``/<joint>_controller/status`` (the diagnostics of k),
+Every sample k it gathers ``/joint_states``, ``/reference``, ``/arm_status/values``
+(power and load of k, as numbers) and each joint controller's ``/<joint>_controller/status`` (the diagnostics of k),
 asks its decision unit (:mod:`rule_supervisor.registry`: the rule base or the
 trained classifier) for every joint's variant, and for each joint whose
 variant changes sends that controller a ``SetParametersAtomically`` request
@@ -42,6 +42,7 @@ from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
@@ -136,7 +137,7 @@ class SupervisorNode(Node):
         self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
         self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
-        parts = ["state", "reference", "status"] + [f"ctrl:{j}" for j in self.joints]
+        parts = ["state", "reference", "values"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
                                          joints=ARM_JOINTS)
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
@@ -172,7 +173,7 @@ class SupervisorNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.assembler.add("state", m), data)
         self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
-        self.create_subscription(DiagnosticArray, topics.ARM_STATUS, self._on_arm_status, data)
+        self.create_subscription(Float64MultiArray, topics.ARM_VALUES, lambda m: self.assembler.add("values", m), data)
         for j in self.joints:
             self.create_subscription(DiagnosticArray, topics.controller_status_topic(topics.controller_node_name(j)),
                                      lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
@@ -217,10 +218,6 @@ class SupervisorNode(Node):
                 self.get_logger().error(f"mode {p.value}: {exc}; {self.mode} stays in force")
 
     # -- the step ----------------------------------------------------------
-    def _on_arm_status(self, msg) -> None:
-        if msg.status and msg.status[0].message == "running":
-            self.assembler.add("status", msg)
-
     def _on_sample(self, k: int, slot: dict) -> None:
         if k == self.last_k:
             # A re-sent sample: the decisions stand, say them again.
@@ -241,7 +238,7 @@ class SupervisorNode(Node):
                                           "settled: skipped (realtime does not wait for decisions; "
                                           "skipped samples are counted and reported at the end)")
             return
-        obs = decode_observation(slot["state"], slot["reference"], slot["status"], self.period, self.period_ns)
+        obs = decode_observation(slot["state"], slot["reference"], slot["values"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, status_values(slot[f"ctrl:{j}"])) for j in self.joints}
         if not self.started:
             self.variants = {j: diags[j].variant for j in self.joints}

@@ -1,9 +1,11 @@
 """Node ``arm_sim``: the simulated Stanford arm on the graph.
 
 Publishes, for every sample k: ``/joint_states`` (position, velocity, applied
-effort), ``/reference`` (the reference at k and k+1), ``/arm_status`` (power,
-load, counters, run status) and ``/clock``; latches the URDF on
-``/robot_description``. Takes ``/joint_commands`` (JointState: joint names and
+effort), ``/reference`` (the reference at k and k+1), ``/arm_status/values``
+(sample index, power, load as numbers) and ``/clock``; ``/arm_status`` (mode,
+counters, run status as text) when it changes, every second of simulated time
+(the heartbeat) and at the end; latches the URDF on ``/robot_description`` and
+the run description (final sample, layout of the values) on ``/arm_run``. Takes ``/joint_commands`` (JointState: joint names and
 efforts, stamped with the sample they answer); a command message with any
 invalid entry is refused whole (:mod:`stanford_arm_sim.commands`).
 
@@ -27,13 +29,14 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import encode_sample, sample_of, stamp_ns, status_msg
+from arm_interfaces.messages import (encode_sample, heartbeat_samples, run_description, sample_of, stamp_ns,
+                                     status_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.param_schema import param
@@ -132,9 +135,16 @@ class ArmSimNode(Node):
         self.pub_state = self.create_publisher(JointState, topics.JOINT_STATES, data)
         self.pub_ref = self.create_publisher(JointTrajectory, topics.REFERENCE, data)
         self.pub_status = self.create_publisher(DiagnosticArray, topics.ARM_STATUS, data)
+        self.pub_values = self.create_publisher(Float64MultiArray, topics.ARM_VALUES, data)
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, data)
-        self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, qos_profile(topics.LATCHED_QOS))
+        latched = qos_profile(topics.LATCHED_QOS)
+        self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
         self.pub_urdf.publish(String(data=self.sim.arm.urdf))
+        # Before sample 0: the controllers hold sample 0 until they know the final sample.
+        self.pub_run = self.create_publisher(String, topics.ARM_RUN, latched)
+        self.pub_run.publish(run_description(self.sim.steps, self.period_ns, self.names, scenario.name))
+        self.heartbeat = heartbeat_samples(config.control_period)
+        self._last_text = None    # (level, message, counters) of the last /arm_status sent
         self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data)
         self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
         self.supervised_k = -1      # the last sample the supervisor has settled
@@ -200,8 +210,7 @@ class ArmSimNode(Node):
     def _wait_for_graph(self) -> None:
         self._check_other_simulators()
         p = self.params
-        subs = min(self.pub_state.get_subscription_count(), self.pub_ref.get_subscription_count(),
-                   self.pub_status.get_subscription_count())
+        subs = min(self.pub_state.get_subscription_count(), self.pub_ref.get_subscription_count())
         pubs = self.sub_cmd.get_publisher_count()
         now = time.monotonic()
         if subs >= p["required_subscribers"] and pubs >= p["required_command_publishers"]:
@@ -245,13 +254,25 @@ class ArmSimNode(Node):
 
     def _publish_sample(self, level="ok", message=RUNNING) -> None:
         obs = self.sim.observe()
-        js, ref, status, clock = encode_sample(self.names, obs, self.period_ns, self._counters(), level, message)
+        js, ref, values, clock = encode_sample(self.names, obs, self.period_ns)
         self.pub_clock.publish(clock)
         self.pub_ref.publish(ref)
-        self.pub_status.publish(status)
+        self.pub_values.publish(values)
+        self._publish_status(obs.k, level, message)
         self.pub_state.publish(js)
         self.published[obs.k] = self.published.get(obs.k, 0) + 1
         self.last_publish = time.monotonic()
+
+    def _publish_status(self, k: int, level: str, message: str) -> None:
+        """/arm_status for sample k if its text changed since the last one sent, on every
+        heartbeat-th sample, and for the final sample: a reader holds each value until the next."""
+        counters = self._counters()
+        text = (level, message, counters)
+        if text == self._last_text and k % self.heartbeat and message == RUNNING:
+            return
+        self._last_text = text
+        self.pub_status.publish(status_msg(k * self.period_ns, topics.SIM_NODE, level, message,
+                                           dict(sample=k, **counters)))
 
     def _on_command(self, msg: JointState) -> None:
         if not self.started or self.exit_code is not None:
@@ -438,7 +459,7 @@ class ArmSimNode(Node):
         graph never acknowledges, and waiting for it per topic made the stop take 20 s.
         """
         deadline = time.monotonic() + FINISH_TIMEOUT_S
-        for pub in (self.pub_state, self.pub_ref, self.pub_status, self.pub_clock):
+        for pub in (self.pub_state, self.pub_ref, self.pub_values, self.pub_status, self.pub_clock, self.pub_run):
             left = deadline - time.monotonic()
             if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 self.get_logger().warning(f"not every subscriber of {pub.topic_name} acknowledged the last "

@@ -215,6 +215,7 @@ def test_wait_for_waits_only_on_the_named_topics_and_names_those_lacking(source_
     original = raw_messages(source_bag)["/joint_states"]
     assert [d for _, d in raw_messages(out)["/joint_states"]][:len(original)] == [d for _, d in original]
     lacking = every.stderr.splitlines()[-2]
-    assert lacking.startswith("arm_bag_play: playing after 8 s without 1 subscriber(s) on /arm_status, /clock"), \
+    assert lacking.startswith("arm_bag_play: playing after 8 s without 1 subscriber(s) on /arm_run, /arm_status, "
+                              "/arm_status/values, /clock"), \
         every.stderr
     assert "/joint_states" not in lacking

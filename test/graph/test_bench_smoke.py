@@ -191,11 +191,11 @@ def test_the_graphs_messages_and_their_wire_sizes():
     assert len(msgs) == 6
     for msg in msgs.values():   # real messages: each survives the wire unchanged
         assert deserialize_message(serialize_message(msg), type(msg)) == msg
-    status = msgs["/arm_status (diagnostic_msgs/DiagnosticArray)"]
-    assert {kv.key for kv in status.status[0].values} >= {"sample", "power", "load", "stale_commands"}
+    numbers = msgs["/arm_status/values (std_msgs/Float64MultiArray)"]
+    assert list(numbers.data) == [5.0, 1.0, 0.0]    # sample 5, power on, no load
     ser = bench_messages.serialization(msgs, repeats=3)
     assert ser["/clock (rosgraph_msgs/Clock)"]["wire_bytes"] < ser["/joint_states (sensor_msgs/JointState)"][
-        "wire_bytes"] < ser["/arm_status (diagnostic_msgs/DiagnosticArray)"]["wire_bytes"]
+        "wire_bytes"] < ser["controller status (diagnostic_msgs/DiagnosticArray)"]["wire_bytes"]
     assert all(positive(c["serialize_us"]) and positive(c["deserialize_us"]) for c in ser.values())
 
 

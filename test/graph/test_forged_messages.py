@@ -1,5 +1,5 @@
-"""Forged messages on the wire (issue 19): a controller node that has the state and the
-status of a sample, then gets /reference messages with no points for it, counts and skips
+"""Forged messages on the wire (issue 19): a controller node that has the state of a
+sample and the run description, then gets /reference messages with no points for it, counts and skips
 them (it used to die of an IndexError, all three at once on a graph), and answers the
 sample once the real reference comes."""
 from __future__ import annotations
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
-from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64MultiArray, String
 
 from arm_interfaces import topics
-from arm_interfaces.messages import encode_sample
+from arm_interfaces.messages import encode_sample, run_description
 from arm_interfaces.ros_qos import qos_profile
 from arm_interfaces.signals import Observation, ReferencePoint
 from ros_harness import NodeProcess, fresh_domain, node_processes, probe_node, ros_env, spin_until
@@ -26,7 +26,7 @@ def test_forged_references_are_skipped_and_the_real_sample_is_answered():
     ref = ReferencePoint(np.array([0.1, 0.8, 0.6]), np.zeros(3), np.zeros(3))
     obs = Observation(k=0, t=0.0, position=np.array([0.0, 0.8, 0.6]), velocity=np.zeros(3), effort=np.zeros(3),
                       reference=ref, reference_next=ref, power=True, load=False)
-    state, reference, status, _ = encode_sample(NAMES, obs, 10_000_000, {})
+    state, reference, _, _ = encode_sample(NAMES, obs, 10_000_000)
     with node_processes() as procs, probe_node(domain) as (node, ex):
         ctrl = NodeProcess("nn_controllers.controller_node",
                            ["-r", "__node:=joint_1_controller", "-p", "joint:=joint_1", "-p", "controller:=pid"],
@@ -34,12 +34,12 @@ def test_forged_references_are_skipped_and_the_real_sample_is_answered():
         procs.append(ctrl)
         qos = qos_profile(topics.DATA_QOS)
         pubs = {t: node.create_publisher(m, t, qos) for t, m in ((topics.JOINT_STATES, JointState),
-                                                                  (topics.REFERENCE, JointTrajectory),
-                                                                  (topics.ARM_STATUS, DiagnosticArray))}
+                                                                  (topics.REFERENCE, JointTrajectory))}
+        pubs[topics.ARM_RUN] = node.create_publisher(String, topics.ARM_RUN, qos_profile(topics.LATCHED_QOS))
         commands = []
         node.create_subscription(JointState, topics.JOINT_COMMANDS, commands.append, qos)
         spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()), 60, "the controller")
-        pubs[topics.ARM_STATUS].publish(status)
+        pubs[topics.ARM_RUN].publish(run_description(100, 10_000_000, NAMES, "step"))
         pubs[topics.JOINT_STATES].publish(state)
         for _ in range(3):
             forged = JointTrajectory()
@@ -60,7 +60,8 @@ def test_forged_references_are_skipped_and_the_real_sample_is_answered():
 def _forged() -> dict:
     """One message of each kind a node of the graph takes from the wire, each refused by its
     checks: the issue's reference with no points, a state with fewer values than names, a
-    status with two entries, and a command for a joint the arm does not have."""
+    status with two entries (only the recorder takes it), sample values with a power of 0.5
+    (the supervisor and the recorder), and a command for a joint the arm does not have."""
     from diagnostic_msgs.msg import DiagnosticStatus
 
     reference = JointTrajectory()
@@ -71,14 +72,17 @@ def _forged() -> dict:
     status.status = [DiagnosticStatus(message="running"), DiagnosticStatus(message="running")]
     command = JointState()
     command.name, command.effort = ["joint_9"], [1.0]
+    values = Float64MultiArray(data=[5.0, 0.5, 0.0])
     return {topics.REFERENCE: reference, topics.JOINT_STATES: state, topics.ARM_STATUS: status,
-            topics.JOINT_COMMANDS: command}
+            topics.ARM_VALUES: values, topics.JOINT_COMMANDS: command}
 
 
 RUN = ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--duration", "10"]
 # The graph's subscribers of each forged topic: the three controllers, the supervisor and the
-# recorder; the simulator and the recorder for the commands.
-SUBSCRIBERS = {topics.REFERENCE: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 5, topics.JOINT_COMMANDS: 2}
+# recorder; the supervisor and the recorder for the sample values; the recorder alone for the
+# status text; the simulator and the recorder for the commands.
+SUBSCRIBERS = {topics.REFERENCE: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 1, topics.ARM_VALUES: 2,
+               topics.JOINT_COMMANDS: 2}
 
 
 def _flooded_launch(tmp_path, composed: bool):
@@ -95,7 +99,7 @@ def _flooded_launch(tmp_path, composed: bool):
     domain = fresh_domain()
     forged = _forged()
     types = {topics.REFERENCE: JointTrajectory, topics.JOINT_STATES: JointState, topics.ARM_STATUS: Diagnostics,
-             topics.JOINT_COMMANDS: JointState}
+             topics.ARM_VALUES: Float64MultiArray, topics.JOINT_COMMANDS: JointState}
     with probe_node(domain, "forger") as (node, _), open(tmp_path / "launch.log", "w") as out:
         pubs = {t: node.create_publisher(types[t], t, qos_profile(topics.DATA_QOS)) for t in forged}
         run = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(domain),

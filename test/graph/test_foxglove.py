@@ -158,8 +158,9 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
     topics = set(bag_info(fox).topics)
     used = {re.match(r"(/[\w/]+?)(?=\.|\{|$)", p).group(1) for p in paths}
     assert used <= topics, used - topics
-    assert {"/joint_states", "/reference", "/tracking_error", "/arm_status", "/supervisor/decisions",
-            "/joint_1_controller/status"} <= used
+    assert {"/joint_states", "/reference", "/tracking_error", "/arm_status", "/arm_status/values",
+            "/supervisor/decisions", "/joint_1_controller/status"} <= used
+    assert "/arm_status/values.data[1]" in paths and "/arm_status/values.data[2]" in paths   # power, load
     for i, j in enumerate(("joint_1", "joint_2", "joint_3")):
         assert f"/joint_states.position[{i}]" in paths and f"/reference.points[0].positions[{i}]" in paths
         assert f"/tracking_error.position[{i}]" in paths and f"/joint_states.effort[{i}]" in paths
@@ -170,8 +171,12 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
         summary = make_reader(f).get_summary()
     stamped = {c.topic for c in summary.channels.values()
                if starts_with_header(summary.schemas[c.schema_id].data.decode())}
-    plotted = {re.match(r"(/[\w/]+?)(?=\.|\{|$)", p["value"]).group(1) for c in panels.values() for p in c.get("paths", [])}
-    assert {p["timestampMethod"] for c in panels.values() for p in c.get("paths", [])} == {"headerStamp"}
+    series = [p for c in panels.values() for p in c.get("paths", [])]
+    topic_of = lambda p: re.match(r"(/[\w/]+?)(?=\.|\{|$)", p["value"]).group(1)   # noqa: E731
+    # /arm_status/values has no header: on its log time, which in a lockstep bag is its simulated time.
+    assert {p["timestampMethod"] for p in series if topic_of(p) != "/arm_status/values"} == {"headerStamp"}
+    assert {p["timestampMethod"] for p in series if topic_of(p) == "/arm_status/values"} == {"receiveTime"}
+    plotted = {topic_of(p) for p in series} - {"/arm_status/values"}
     assert plotted <= stamped, plotted - stamped
     urdf = [c["layers"]["urdf"] for c in panels.values() if "layers" in c]
     assert urdf and urdf[0]["topic"] == "/robot_description"
@@ -203,9 +208,13 @@ def test_the_plotjuggler_layout_plots_topics_joints_and_fields_of_the_copy(expor
         # PlotJuggler's ROS 2 parser: /<topic>/<joint>/<field> for a JointState, arrays as [i] otherwise.
         match = re.fullmatch(r"(/\w+)/(joint_\d)/(position|velocity|effort)", curve) or \
             re.fullmatch(r"(/reference)/points\[0\]/positions\[(\d)\]", curve)
+        if curve.startswith("/arm_status/values/"):   # power and load, by the layout's field order
+            assert curve in ("/arm_status/values/data[1]", "/arm_status/values/data[2]") and copy["/arm_status/values"]
+            continue
         assert match, curve
         topic, which = match.group(1), match.group(2)
         assert topic in copy and copy[topic], curve
         assert (which in names) if which.startswith("joint_") else int(which) < len(names), curve
     assert {c.split("/")[2] for c in curves if c.startswith("/joint_states/")} == set(names)
-    assert [t.get("tab_name") for t in root.iter("Tab")] == names
+    assert [t.get("tab_name") for t in root.iter("Tab")] == [*names, "status"]
+    assert {"/arm_status/values/data[1]", "/arm_status/values/data[2]"} <= set(curves)

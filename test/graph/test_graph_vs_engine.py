@@ -156,9 +156,15 @@ def test_the_bag_holds_every_message_of_the_run(tmp_path):
     for topic in (topics.JOINT_STATES, topics.REFERENCE):
         assert len(msgs[topic]) == steps + 1 + resends, topic
         assert len(_distinct(msgs[topic], _stamp)) == steps + 1, topic
-    # (A re-sent status may count a late duplicate command that the first one did not.)
-    assert len(msgs[topics.ARM_STATUS]) == steps + 1 + resends
-    assert len({_stamp(m) for _, m in msgs[topics.ARM_STATUS]}) == steps + 1
+    # Every sample's numbers, once per publication; the status text on change, on its
+    # heartbeat (every 100 samples at T = 0.01 s) and at the end.
+    values = msgs[topics.ARM_VALUES]
+    assert len(values) == steps + 1 + resends
+    assert sorted({int(m.data[0]) for _, m in values}) == list(range(steps + 1))
+    status = sorted({_stamp(m) for _, m in msgs[topics.ARM_STATUS]})
+    assert status[0] == (0, 0) and status[-1] == (1, 0) and len(status) < steps // 4, status
+    [(_, run)] = msgs[topics.ARM_RUN]
+    assert json.loads(run.data)["final_sample"] == steps
     assert len(msgs[topics.CLOCK]) == steps + 1 + resends
     assert len({(m.clock.sec, m.clock.nanosec) for _, m in msgs[topics.CLOCK]}) == steps + 1
     # One command per joint per step (a controller answers a re-sent sample again).

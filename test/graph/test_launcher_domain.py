@@ -23,7 +23,6 @@ pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 OBSERVER = r"""
 import json, sys, time
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 rclpy.init()
@@ -31,7 +30,6 @@ node = rclpy.create_node("second_shell")
 got = []
 node.create_subscription(JointState, "/joint_states", lambda m: got.append(m.header.stamp.nanosec), 1000)
 node.create_subscription(JointTrajectory, "/reference", lambda m: None, 1000)
-node.create_subscription(DiagnosticArray, "/arm_status", lambda m: None, 1000)
 names = set()
 # Every node the test asserts on: discovery names them one by one, in no set order.
 want = {"arm_sim", "joint_1_controller", "joint_2_controller", "joint_3_controller"}

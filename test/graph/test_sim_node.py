@@ -280,3 +280,58 @@ def test_a_duration_that_ends_the_scenario_before_an_event_is_warned_about():
     assert sim.wait(30) == 1, sim.output           # nobody joins: "graph not ready"
     assert "duration 0.3 s ends unknown_load before grasp at 0.6 s: not applied" in sim.output, sim.output
     assert "WARN" in sim.output
+
+
+def test_the_status_text_goes_out_on_change_on_its_heartbeat_and_at_the_end():
+    """/arm_status on change (a refused command at sample 4), every second of simulated time
+    (10 samples at T = 0.1 s), and for the final sample; every sample's numbers on
+    /arm_status/values; the run description latched before sample 0."""
+    import json
+
+    from std_msgs.msg import Float64MultiArray
+
+    domain = fresh_domain()
+    with node_processes() as procs, probe_node(domain) as (node, ex):
+        drv = Driver(node)
+        values, run = [], []
+        node.create_subscription(Float64MultiArray, topics.ARM_VALUES, values.append, qos_profile(topics.DATA_QOS))
+        node.create_subscription(String, topics.ARM_RUN, run.append, qos_profile(topics.LATCHED_QOS))
+        # No re-sends: each sample is published once, so its status is sent at most once.
+        sim = _sim(domain, "-p", "control_period:=0.1", "-p", "duration:=2.5", "-p", "resend_interval:=600.0",
+                   "-p", "command_timeout:=60.0")
+        procs.append(sim)
+        spin_until(ex, lambda: drv.states and run, 30, "sample 0 and the run description")
+        drv.wait_matched(ex)
+        period = 100_000_000
+        # Held where it starts (gravity compensated, damped): no end stop hit, no saturation, so
+        # the counters change only with the refused command.
+        import numpy as np
+
+        from stanford_arm_sim.arm import StanfordArm
+
+        arm, q0 = StanfordArm(), np.array(drv.states[0].position)
+        for k in range(25):
+            if k == 3:
+                drv.pub.publish(joint_state(["joint_9"], k * period, [], [], [0.0]))   # refused: counted
+            q, v = np.array(drv.states[-1].position), np.array(drv.states[-1].velocity)
+            u = arm.gravity(q) + 20.0 * (q0 - q) - 5.0 * v
+            drv.pub.publish(joint_state(list(NAMES), k * period, [], [], u))
+            spin_until(ex, lambda: drv.states and sample_of(drv.states[-1].header.stamp, period) == k + 1, 10,
+                       f"sample {k + 1}")
+        assert sim.wait(20) == 0, sim.output
+        spin_until(ex, lambda: len(values) == 26 and drv.statuses
+                   and drv.statuses[-1].status[0].message == "finished", 10, "the final sample")
+    description = json.loads(run[0].data)
+    assert description["final_sample"] == 25 and description["status_heartbeat_samples"] == 10
+    assert [m.data[0] for m in values] == list(range(26)) and all(list(m.data[1:]) == [1.0, 0.0] for m in values)
+    sent = [(int(status_values(m)["sample"]), status_values(m)) for m in drv.statuses]
+    samples = [k for k, _ in sent]
+    assert samples[0] == 0 and samples[-1] == 25 and {10, 20} <= set(samples) and 4 in samples, samples
+    assert len(samples) < 26 // 2, "the status text went out per sample"
+    assert sent[samples.index(4)][1]["rejected_commands"] == "1"
+    assert all(v["rejected_commands"] == ("1" if k >= 4 else "0") for k, v in sent)
+    assert "power" not in sent[0][1] and sent[-1][1]["mode"] == "lockstep"
+    # Between two messages nothing changed: each one off the heartbeat differs from the one before.
+    strip = lambda v: {key: x for key, x in v.items() if key != "sample"}   # noqa: E731
+    for (k, v), (_, before) in zip(sent[1:], sent):
+        assert k % 10 == 0 or k == 25 or strip(v) != strip(before), (k, v, before)

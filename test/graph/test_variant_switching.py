@@ -15,7 +15,6 @@ import sys
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters, SetParametersAtomically
 from sensor_msgs.msg import JointState
@@ -72,7 +71,6 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
             seen = []
             node.create_subscription(JointState, topics.JOINT_STATES, seen.append, qos)
             node.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: None, qos)
-            node.create_subscription(DiagnosticArray, topics.ARM_STATUS, lambda m: None, qos)
             spin_until(ex, lambda: len(seen) >= 10, 120, "the run to start")
             past = _set(node, ex, "joint_2_controller", [_int("apply_at_sample", 1), _int("variant", 1)])
             assert not past.successful and "already been controlled" in past.reason

@@ -23,15 +23,15 @@ def observation(k: int, power=True, load=False) -> Observation:
 @pytest.mark.parametrize("k, power, load", [(0, True, False), (7, False, True), (123456, True, True)])
 def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
     obs = observation(k, power, load)
-    state, ref, status, clock = encode_sample(NAMES, obs, PERIOD_NS, {"saturations": 2})
-    back = decode_observation(state, ref, status, PERIOD, PERIOD_NS)
+    state, ref, values, clock = encode_sample(NAMES, obs, PERIOD_NS)
+    back = decode_observation(state, ref, values, PERIOD, PERIOD_NS)
     assert (back.k, back.t, back.power, back.load) == (k, k * PERIOD, power, load)
     for a, b in [(obs.position, back.position), (obs.velocity, back.velocity), (obs.effort, back.effort),
                  (obs.reference.position, back.reference.position),
                  (obs.reference_next.acceleration, back.reference_next.acceleration)]:
         assert a.tobytes() == b.tobytes()
     assert list(state.name) == list(NAMES) and clock.clock == state.header.stamp
-    assert status_values(status)["saturations"] == "2"
+    assert list(values.data) == [k, power, load] and not values.layout.dim
 
 
 def test_status_values_keep_floats_exact_and_their_order():
@@ -44,3 +44,23 @@ def test_a_stamp_off_the_sample_grid_is_refused():
     assert sample_of(stamp(30_000_000), PERIOD_NS) == 3
     with pytest.raises(ValueError, match="not a multiple of the control period"):
         sample_of(stamp(30_000_001), PERIOD_NS)
+
+
+def test_the_run_description_carries_the_final_sample_and_the_values_layout():
+    import json
+
+    from arm_interfaces.messages import read_run_description, run_description
+
+    msg = run_description(360, PERIOD_NS, NAMES, "composite")
+    d = read_run_description(msg, PERIOD_NS)
+    assert d["final_sample"] == 360 and d["status_heartbeat_samples"] == 100
+    assert [f["name"] for f in d["values"]["fields"]] == ["sample", "power", "load"]
+    assert d["values"]["topic"] == "/arm_status/values"
+    with pytest.raises(ValueError, match="control period of 10000000 ns"):
+        read_run_description(msg, 2 * PERIOD_NS)
+    for forged, says in (("[1, 2]", "not a JSON object"), ("{", "not JSON"), ("x" * 70000, "at most"),
+                         (json.dumps({**d, "final_sample": -1}), "final_sample = -1"),
+                         (json.dumps({**d, "final_sample": 1.5}), "final_sample = 1.5"),
+                         (json.dumps({**d, "values": {"fields": [{"name": "power"}]}}), "fields")):
+        with pytest.raises(ValueError, match=says):
+            read_run_description(type(msg)(data=forged))
