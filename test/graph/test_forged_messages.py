@@ -62,7 +62,7 @@ def _forged() -> dict:
     checks: the issue's reference with no points, a state with fewer values than names, a
     status with two entries (only the recorder takes it), sample values with a power of 0.5
     (the supervisor and the recorder), and a command for a joint the arm does not have."""
-    from diagnostic_msgs.msg import DiagnosticStatus
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
     reference = JointTrajectory()
     reference.joint_names = list(NAMES)
