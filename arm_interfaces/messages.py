@@ -129,18 +129,18 @@ def read_run_description(msg: String, period_ns: int | None = None) -> dict:
         raise ValueError(f"run description of {len(msg.data)} characters; at most {MAX_RUN_DESCRIPTION} expected")
     try:
         d = json.loads(msg.data)
-    except ValueError:
+    except (ValueError, RecursionError):
         raise ValueError("run description is not JSON") from None
     if not isinstance(d, dict):
         raise ValueError("run description is not a JSON object")
-    for key in ("final_sample", "control_period_ns"):
+    for key, low, high in (("final_sample", 0, MAX_SAMPLE), ("control_period_ns", 1, 3600 * 10**9)):
         v = d.get(key)
-        if type(v) is not int or not 0 <= v <= MAX_SAMPLE * 10**9:
-            raise ValueError(f"run description: {key} = {v!r}, a non-negative integer expected")
-    if d["final_sample"] > MAX_SAMPLE or d["control_period_ns"] == 0:
-        raise ValueError(f"run description: final sample {d['final_sample']}, period {d['control_period_ns']} ns")
-    fields = [f.get("name") for f in d.get("values", {}).get("fields", []) if isinstance(f, dict)] \
-        if isinstance(d.get("values"), dict) else None
+        if type(v) is not int or not low <= v <= high:
+            raise ValueError(f"run description: {key} = {v!r}, an integer in {low}..{high} expected")
+    values = d.get("values")
+    fields = values.get("fields") if isinstance(values, dict) else None
+    if isinstance(fields, list):
+        fields = [f.get("name") if isinstance(f, dict) else f for f in fields]
     if fields != list(VALUES_FIELDS):
         raise ValueError(f"run description: /arm_status/values fields {fields!r}; {list(VALUES_FIELDS)} expected")
     if period_ns is not None and d["control_period_ns"] != period_ns:

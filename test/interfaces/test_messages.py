@@ -61,6 +61,8 @@ def test_the_run_description_carries_the_final_sample_and_the_values_layout():
     for forged, says in (("[1, 2]", "not a JSON object"), ("{", "not JSON"), ("x" * 70000, "at most"),
                          (json.dumps({**d, "final_sample": -1}), "final_sample = -1"),
                          (json.dumps({**d, "final_sample": 1.5}), "final_sample = 1.5"),
-                         (json.dumps({**d, "values": {"fields": [{"name": "power"}]}}), "fields")):
+                         (json.dumps({**d, "values": {"fields": [{"name": "power"}]}}), "fields"),
+                         (json.dumps({**d, "values": {"fields": 3}}), "fields"), (json.dumps({**d, "values": 1}), "fields"),
+                         ("[" * 60000, "not JSON")):
         with pytest.raises(ValueError, match=says):
             read_run_description(type(msg)(data=forged))
