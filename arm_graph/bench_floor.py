@@ -54,14 +54,16 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
 
     controllers = [topics.controller_node_name(j) for j in ARM_JOINTS[:joints]]
     statuses = [topics.controller_status_topic(c) for c in controllers]
-    sim_pubs = (topics.CLOCK, topics.REFERENCE, topics.ARM_STATUS, topics.JOINT_STATES)
+    # /arm_status is sent on change and once a second of simulated time (every 100th sample): not per
+    # sample, so not here; /arm_run is sent once, before the run.
+    sim_pubs = (topics.CLOCK, topics.REFERENCE, topics.ARM_VALUES, topics.JOINT_STATES)
     sim_waits = ((topics.JOINT_COMMANDS, joints),) + (((topics.SUPERVISOR_DECISIONS, 1),) if supervised else ())
-    sample = ((topics.JOINT_STATES, 1), (topics.REFERENCE, 1), (topics.ARM_STATUS, 1))
+    sample = ((topics.JOINT_STATES, 1), (topics.REFERENCE, 1))
     roles = [Role(topics.SIM_NODE, sim_pubs, sim_waits)]
     roles += [Role(c, (topics.JOINT_COMMANDS, s), sample) for c, s in zip(controllers, statuses)]
     if supervised:
         roles.append(Role(topics.SUPERVISOR_NODE, (topics.SUPERVISOR_DECISIONS,),
-                          sample + tuple((s, 1) for s in statuses)))
+                          sample + ((topics.ARM_VALUES, 1),) + tuple((s, 1) for s in statuses)))
     if recorded:
         every = sorted({t for r in roles for t in r.publishes})
         roles.append(Role(topics.RECORDER_NODE, raw=tuple(every)))
@@ -80,7 +82,7 @@ def _messages(controller: str, joints: int) -> dict:
     m = sample_messages(controller=controller)
     out = {topics.CLOCK: m["/clock (rosgraph_msgs/Clock)"],
            topics.REFERENCE: m["/reference (trajectory_msgs/JointTrajectory, 2 points)"],
-           topics.ARM_STATUS: m["/arm_status (diagnostic_msgs/DiagnosticArray)"],
+           topics.ARM_VALUES: m["/arm_status/values (std_msgs/Float64MultiArray)"],
            topics.JOINT_STATES: m["/joint_states (sensor_msgs/JointState)"],
            topics.JOINT_COMMANDS: m["/joint_commands (sensor_msgs/JointState, one joint)"]}
     status = m["controller status (diagnostic_msgs/DiagnosticArray)"]
@@ -99,13 +101,16 @@ def _messages(controller: str, joints: int) -> dict:
     return out
 
 
-def _restamp(msg, t_ns: int) -> None:
+def _restamp(msg, k: int, period_ns: int) -> None:
     from arm_interfaces.messages import stamp
 
+    t_ns = k * period_ns
     if hasattr(msg, "header"):
         msg.header.stamp = stamp(t_ns)
-    else:   # rosgraph_msgs/Clock
+    elif hasattr(msg, "clock"):   # rosgraph_msgs/Clock
         msg.clock = stamp(t_ns)
+    else:   # /arm_status/values: the sample index is its first number
+        msg.data[0] = float(k)
 
 
 class _Node:
@@ -154,9 +159,8 @@ class _Node:
         self.publish()
 
     def publish(self) -> None:
-        t_ns = self.k * self.period_ns
         for pub, msg in self.pubs:
-            _restamp(msg, t_ns)
+            _restamp(msg, self.k, self.period_ns)
             pub.publish(msg)
         if not self.is_sim:
             self.k += 1
