@@ -38,13 +38,16 @@ BOUND_SHARE = 0.9
 @dataclass(frozen=True)
 class Role:
     """One node of the skeleton: it takes ``waits`` (topic -> messages per sample) and then publishes
-    ``publishes`` for that sample (the simulator: for the next one); ``raw`` takes every topic
-    serialized and answers nothing (the recorder)."""
+    ``publishes`` for that sample (the simulator: for the next one); ``lagged``: the messages of
+    the sample before it also waits for (none for sample 0: a supervised controller and the
+    supervisor's signal); ``raw`` takes topics serialized and never waits for them (the recorder
+    every topic, the supervised simulator the signal)."""
 
     name: str
     publishes: tuple = ()
     waits: tuple = ()          # ((topic, count), ...)
     raw: tuple = ()            # topics taken serialized, never waited for
+    lagged: tuple = ()         # ((topic, count), ...) of the sample before
 
 
 def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -> tuple[Role, ...]:
@@ -57,12 +60,15 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
     # /arm_status is sent on change and once a second of simulated time (every 100th sample): not per
     # sample, so not here; /arm_run is sent once, before the run.
     sim_pubs = (topics.CLOCK, topics.REFERENCE, topics.ARM_VALUES, topics.JOINT_STATES)
-    sim_waits = ((topics.JOINT_COMMANDS, joints),) + (((topics.SUPERVISOR_DECISIONS, 1),) if supervised else ())
+    # Supervised: the simulator takes the supervisor's signal (raw) without waiting for it but at
+    # the end; each controller steps k+1 once the signal of k is in; /supervisor/decisions goes
+    # out on change only, so it is no per-sample traffic.
+    settled = ((topics.SUPERVISOR_SETTLED, 1),) if supervised else ()
     sample = ((topics.JOINT_STATES, 1), (topics.REFERENCE, 1))
-    roles = [Role(topics.SIM_NODE, sim_pubs, sim_waits)]
-    roles += [Role(c, (topics.JOINT_COMMANDS, s), sample) for c, s in zip(controllers, statuses)]
+    roles = [Role(topics.SIM_NODE, sim_pubs, ((topics.JOINT_COMMANDS, joints),), raw=tuple(t for t, _ in settled))]
+    roles += [Role(c, (topics.JOINT_COMMANDS, s), sample, lagged=settled) for c, s in zip(controllers, statuses)]
     if supervised:
-        roles.append(Role(topics.SUPERVISOR_NODE, (topics.SUPERVISOR_DECISIONS,),
+        roles.append(Role(topics.SUPERVISOR_NODE, (topics.SUPERVISOR_SETTLED,),
                           sample + ((topics.ARM_VALUES, 1),) + tuple((s, 1) for s in statuses)))
     if recorded:
         every = sorted({t for r in roles for t in r.publishes})
@@ -72,11 +78,9 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
 
 def _messages(controller: str, joints: int) -> dict:
     """topic -> the message a role publishes on it, as the graph fills it (sample 100 of composite)."""
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-
     from arm_graph.bench_messages import sample_messages
     from arm_interfaces import topics
-    from arm_interfaces.messages import status_msg, status_values
+    from arm_interfaces.messages import settled_msg, status_msg, status_values
     from stanford_arm_sim.dh import ARM_JOINTS
 
     m = sample_messages(controller=controller)
@@ -89,15 +93,8 @@ def _messages(controller: str, joints: int) -> dict:
     for j in ARM_JOINTS[:joints]:
         name = topics.controller_node_name(j)
         out[topics.controller_status_topic(name)] = status_msg(0, name, "ok", "running", status_values(status))
-    # The supervisor's decisions as rule_supervisor/supervisor_node.py fills them: one status per joint.
-    decisions = DiagnosticArray()
-    for j in ARM_JOINTS[:joints]:
-        st = DiagnosticStatus(level=DiagnosticStatus.OK, name=j, message="rule 4", hardware_id="rules")
-        st.values = [KeyValue(key="sample", value="100"), KeyValue(key="variant", value="2"),
-                     KeyValue(key="score", value=repr(0.123456789)), KeyValue(key="in_force_from", value="101"),
-                     KeyValue(key="request", value="none")]
-        decisions.status.append(st)
-    out[topics.SUPERVISOR_DECISIONS] = decisions
+    # The supervisor's signal as rule_supervisor/supervisor_node.py fills it (the rule base: no scores).
+    out[topics.SUPERVISOR_SETTLED] = settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints)
     return out
 
 
@@ -126,12 +123,16 @@ class _Node:
         self.pubs = [(node.create_publisher(type(messages[t]), t, qos), messages[t]) for t in role.publishes]
         self.readers = readers      # topic -> subscriptions it must have matched before it goes on
         self.qos, self.messages = qos, messages
-        self.need = sum(c for _, c in role.waits)
+        self.need = sum(c for _, c in role.waits + role.lagged)
+        self.first_need = sum(c for _, c in role.waits)     # sample 0: nothing of a sample before
         self.got = 0
         self.k = 0
         self.subscribed = False
         self.t0 = self.t1 = None
         self.bytes = 0
+        # As a supervised controller does when it is built: the supervisor joins only once these match.
+        for topic, _ in role.lagged:
+            node.create_subscription(type(messages[topic]), topic, self._on, self.qos)
 
     def matched(self) -> bool:
         return all(p.get_subscription_count() >= self.readers.get(p.topic_name, 0) for p, _ in self.pubs)
@@ -148,7 +149,7 @@ class _Node:
 
     def _on(self, _msg) -> None:
         self.got += 1
-        if self.got < self.need:
+        if self.got < (self.first_need if self.k == 0 and not self.is_sim else self.need):
             return
         self.got = 0
         if self.is_sim:
@@ -178,7 +179,7 @@ def _readers(roles) -> dict:
     """topic -> how many roles take it (what each publisher waits to have matched)."""
     out: dict = {}
     for r in roles:
-        for t in [t for t, _ in r.waits] + list(r.raw):
+        for t in [t for t, _ in r.waits + r.lagged] + list(r.raw):
             out[t] = out.get(t, 0) + 1
     return out
 
