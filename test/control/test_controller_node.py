@@ -215,8 +215,8 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     sent = []
 
     def sample():
-        js, ref, status, _ = encode_sample(ARM_JOINTS, sim.observe(), period_ns, {})
-        return {"state": js, "reference": ref, "status": status}
+        js, ref, _, _ = encode_sample(ARM_JOINTS, sim.observe(), period_ns)
+        return {"state": js, "reference": ref}
 
     class Log:
         def __init__(self):
