@@ -11,7 +11,8 @@ message's joint names (``sensor_msgs/JointState``'s ``name``,
 ``trajectory_msgs/JointTrajectory``'s ``joint_names``) by joint:
 ``joint_2.effort``, ``points.0.joint_2.positions``. So a column means one
 joint in every row, also on ``/joint_commands``, where each controller sends
-its own joint. ``/arm_status/values`` (header-less numbers) is exported by the
+its own joint (and on ``/supervisor/settled``, where ``joint_2.position`` is the
+supervisor's score for joint 2, without a unit). ``/arm_status/values`` (header-less numbers) is exported by the
 field names of the layout the bag's run description (``/arm_run``) records:
 ``sample``, ``power``, ``load``, with ``t`` = sample x T. ``/arm_status`` has one
 row per message: it is sent on change (and once a second of simulated time), so
@@ -217,6 +218,9 @@ def export_topics(bag: dict, folder: Path) -> list[Path]:
         rows = _rows(bag, topic, clock)
         columns = list(dict.fromkeys(key for row in [{"t": 0, "log_time_ns": 0}, *rows] for key in row))
         units = {c: unit_of(c, efforts) for c in columns}
+        if topic == topics.SUPERVISOR_SETTLED:
+            # Its JointState carries the supervisor's scores (no unit) as positions.
+            units = {c: "" if c.endswith(".position") else u for c, u in units.items()}
         path = folder / topic_file_name(topic)
         with path.open("w", newline="") as f:
             writer = csv.writer(f, lineterminator="\n")

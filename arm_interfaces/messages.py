@@ -9,6 +9,7 @@ the in-process engine hands its controllers (float64 all the way).
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -251,3 +252,34 @@ def decode_observation(state: JointState, ref: JointTrajectory, values: Float64M
                        velocity=np.array(state.velocity, dtype=float), effort=np.array(state.effort, dtype=float),
                        reference=_ref(ref.points[0]), reference_next=_ref(ref.points[1]),
                        power=power, load=load)
+
+
+
+def settled_msg(t_ns: int, joints, scores) -> JointState:
+    """The supervisor's completion signal of sample k (``/supervisor/settled``): every variant
+    request of k is settled (answered, refused or given up on). ``name``: the joints decided on
+    at k, in the decision unit's order; ``position``: each one's score (the classifier's raw
+    output, NaN under the rule base), the one per-sample number of a decision."""
+    msg = JointState()
+    msg.header.stamp = stamp(t_ns)
+    msg.name = list(joints)
+    msg.position = [float(s) for s in scores]
+    return msg
+
+
+# The CDR encapsulations a serialized message may start with: (plain) CDR and XCDR2, little or big endian.
+_ENDIAN = {b"\x00\x01": "<", b"\x00\x07": "<", b"\x00\x00": ">", b"\x00\x06": ">"}
+
+
+def settled_sample(data: bytes, period_ns: int) -> int:
+    """The sample k that a completion signal settles, read from its serialized form (the nodes
+    that wait for it take it raw: its stamp is all they need, and a take without
+    deserialization is what the signal costs them each sample). ValueError unless ``data``
+    starts as a stamped message does: a known CDR encapsulation, then a stamp on the grid."""
+    endian = _ENDIAN.get(bytes(data[:2]))
+    if endian is None or len(data) < 12:
+        raise ValueError(f"settled signal of {len(data)} bytes that does not start with a CDR header and a stamp")
+    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
+    if nanosec >= 1_000_000_000:
+        raise ValueError(f"settled signal stamped with {nanosec} ns past the second")
+    return sample_of(Time(sec=sec, nanosec=nanosec), period_ns)
