@@ -306,6 +306,71 @@ def _relax_source(n: int, m: int) -> str:
     return "\n".join(L) + "\n"
 
 
+def _solve_source(n: int, m: int, sigmoid: str, output: str) -> str:
+    """Source of the whole common-case solve: the input test, the relaxation, ``g(u*)``, the
+    Gershgorin test and the read-out, fused into one call.
+
+    Each quantity is the expression of its own kernel (:func:`_inside_source`,
+    :func:`_relax_source`, :func:`_stable_source`, :func:`_sigmoid_source`), so the
+    same bits; ``g(u*)`` and ``g'(u*)`` share the sigmoid's ``f(k u)`` (bipolar), and the
+    bipolar ``s = 1`` is left out (``1.0 * x`` is ``x``). One more test per iteration skips
+    the convergence test's sum while the step is above ``quick``, twice the largest value
+    its threshold ``tol (1 + sum|u|)`` can take: every iterate is ``c + W g`` with
+    ``|g| <= 1``, so ``sum|u| <= sum|c| + sum|W|`` (``wabs``), and the factor 2 covers the
+    rounding of both sides; the iterations, their order and the result are those of
+    ``relax``. Returns None for an input outside the clip (the caller takes the general
+    path), ``(None, None, None, it, None)`` where the iteration did not converge, else
+    ``(u, g, y, it, d)`` with ``d`` None where Gershgorin decides stability, ``g'(u*)``
+    where it does not (the eigenvalues decide).
+    """
+    N, M = range(n), range(m)
+    bip = sigmoid == "bipolar"
+    g_of = (lambda x: f"f(k * {x})") if bip else (lambda x: f"s * f(k * {x})")
+    L = ["def solve(W, B, c, z, u, f, k, s, tol, cap, wabs):",
+         f"    {_tuple(f'z{j}' for j in M)} = z",
+         "    if not (" + " and ".join(f"-CLIP <= z{j} <= CLIP" for j in M) + "):",
+         "        return None",
+         f"    {_tuple(_tuple(f'w{i}_{j}' for j in N) for i in N)} = W",
+         f"    {_tuple(_tuple(f'b{i}_{j}' for j in M) for i in N)} = B",
+         f"    {_tuple(f'u{i}' for i in N)} = u"]
+    L += [f"    c{i} = " + " + ".join(f"b{i}_{j} * z{j}" for j in M) for i in N]
+    L.append("    quick = 2.0 * tol * (1.0 + (wabs + " + " + ".join(f"abs(c{i})" for i in N) + "))")
+    L.append("    for it in range(1, cap + 1):")
+    L += [f"        g{i} = {g_of(f'u{i}')}" for i in N]
+    L += [f"        v{i} = c{i} + " + " + ".join(f"w{i}_{j} * g{j}" for j in N) for i in N]
+    L.append("        step = " + " + ".join(f"abs(v{i} - u{i})" for i in N))
+    L += [f"        u{i} = v{i}" for i in N]
+    L += ["        if quick < step < INF:",
+          "            continue",
+          "        if not step < INF:",
+          "            return None, None, None, it, None",
+          "        if step <= tol * (1.0 + " + " + ".join(f"abs(u{i})" for i in N) + "):",
+          "            break",
+          "    else:",
+          "        return None, None, None, cap, None"]
+    if bip:
+        for i in N:
+            L += [f"    t{i} = f(k * u{i})", f"    d{i} = k * (1.0 - t{i} * t{i})"]
+        gs = [f"t{i}" for i in N]
+    else:
+        L += [f"    t{i} = s * f(k * u{i})" for i in N]
+        L += _derivative_lines(n, sigmoid, "    ")
+        gs = [f"t{i}" for i in N]
+    L += [f"    x{i}_{j} = w{i}_{j} * d{j}" for i in N for j in N]
+    L.append(f"    {_tuple(f'o{i}' for i in N)} = c")
+    read = [f"u{i}" for i in N] if output == "state" else gs
+    L.append("    y = 0 + " + " + ".join(f"o{i} * {v}" for i, v in zip(N, read)))
+
+    def disc(centre, others):
+        return f"x{centre} + (0 + " + " + ".join(f"abs(x{o})" for o in others) + ")" if others else f"x{centre}"
+    rows = " and ".join(disc(f"{i}_{i}", [f"{i}_{j}" for j in N if j != i]) + " < 1.0" for i in N)
+    cols = " and ".join(disc(f"{j}_{j}", [f"{i}_{j}" for i in N if i != j]) + " < 1.0" for j in N)
+    out = f"{_tuple(f'u{i}' for i in N)}, {_tuple(gs)}, y, it"
+    L += [f"    if ({rows}) or ({cols}):", f"        return {out}, None",
+          f"    return {out}, {_tuple(f'd{i}' for i in N)}"]
+    return "\n".join(L) + "\n"
+
+
 def _adjoint_source(n: int) -> str:
     """Source of the sensitivity relaxation ``lambda <- a + D W^T lambda`` unrolled for n nodes."""
     N = range(n)
@@ -409,6 +474,15 @@ def _inside_source(m: int) -> str:
 
 
 @lru_cache(maxsize=None)
+def _solve_kernel(n: int, m: int, sigmoid: str, output: str):
+    """The compiled :func:`_solve_source` (a pure function, cached)."""
+    scope = {"INF": math.inf, "CLIP": INPUT_CLIP}
+    exec(compile(_solve_source(n, m, sigmoid, output), f"<dynamical solve n={n} m={m} {sigmoid} {output}>",
+                 "exec"), scope)
+    return scope["solve"]
+
+
+@lru_cache(maxsize=None)
 def _kernels(n: int, m: int, sigmoid: str = "atan"):
     """The compiled kernels for n hidden nodes, m inputs and the sigmoid (pure functions, cached):
     relax, adjoint, stable, sigmoid, derivative, dot, inside, update."""
@@ -453,6 +527,7 @@ class DynamicalNetwork:
     def __init__(self, config: DynamicalConfig, c, W, B, provenance: dict | None = None):
         self.config = config
         n, m = config.n_hidden, config.n_inputs
+        self._wabs = (None, 0.0)    # (the W tuple, its sum|w|): the solve's bound, kept per W
         self.c, self.W, self.B = c, W, B
         self.provenance = dict(provenance or {})
         atan = config.sigmoid == "atan"
@@ -461,20 +536,24 @@ class DynamicalNetwork:
         self._s = 2.0 / math.pi if atan else 1.0                # output scale
         for name, kernel in zip(self._KERNELS, _kernels(n, m, config.sigmoid)):
             setattr(self, name, kernel)
+        self._solve = _solve_kernel(n, m, config.sigmoid, config.output)
 
     # The kernels are generated code (not picklable): a pickled net carries its config and rebuilds them.
     _KERNELS = ("_relax", "_adjoint", "_stable", "_sigmoid", "_derivative", "_dot", "_inside", "_update")
+    _NOT_PICKLED = _KERNELS + ("_solve", "_ca", "_Wa", "_Ba", "_wabs")
 
     def __getstate__(self) -> dict:
         # Without the read-only array copies either: an unpickled array would be writeable.
-        return {k: v for k, v in self.__dict__.items() if k not in self._KERNELS + ("_ca", "_Wa", "_Ba")}
+        return {k: v for k, v in self.__dict__.items() if k not in self._NOT_PICKLED}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._ca = self._Wa = self._Ba = None
+        self._wabs = (None, 0.0)
         c = self.config
         for name, kernel in zip(self._KERNELS, _kernels(c.n_hidden, c.n_inputs, c.sigmoid)):
             setattr(self, name, kernel)
+        self._solve = _solve_kernel(c.n_hidden, c.n_inputs, c.sigmoid, c.output)
 
     # ------------------------------------------------------------------ weights
     @property
@@ -547,19 +626,40 @@ class DynamicalNetwork:
         reached, non-finite input) it keeps the last good one, and the failure
         is counted and recorded (``eq.failures``, ``eq.failure_log``).
         """
+        return self._output(tuple(z.tolist() if isinstance(z, np.ndarray) else map(float, z)), eq) is not None
+
+    def output_floats(self, z: tuple, eq: Equilibrium) -> float:
+        """:meth:`output` for ``z`` a tuple of ``n_inputs`` Python floats (no conversion: for callers
+        that build their inputs as floats; anything else is the caller's error). Non-finite or
+        out-of-range entries are handled as by :meth:`output`."""
+        y = self._output(z, eq)
+        return self.read(eq) if y is None else y
+
+    def _output(self, zt: tuple, eq: Equilibrium) -> float | None:
+        """Relax for the tuple of floats ``zt``; the output (4.3) at the new equilibrium, or None where
+        the solve failed (``eq`` keeps its last good equilibrium)."""
         cfg = self.config
-        zt = tuple(z.tolist() if isinstance(z, np.ndarray) else map(float, z))
+        W = self._W
+        if self._wabs[0] is not W:
+            self._wabs = (W, sum(abs(w) for row in W for w in row))
+        r = self._solve(W, self._B, self._c, zt, eq._u, self._f, self._k, self._s, cfg.tol, cfg.max_iter,
+                        self._wabs[1])
         eq.solves += 1
         eq.steps = 0
-        if not self._inside(zt):      # the common case (finite, within the clip) in one test
+        if r is None:       # an input outside the clip or not finite
             if not all(map(math.isfinite, zt)):
                 eq.iterations = 0
-                return eq._fail("non-finite input", list(zt), eq._u, math.nan, 0, 0)
+                eq._fail("non-finite input", list(zt), eq._u, math.nan, 0, 0)
+                return None
             zt = tuple([x if -INPUT_CLIP <= x <= INPUT_CLIP else math.copysign(INPUT_CLIP, x) for x in zt])
-        W, f, k, s = self._W, self._f, self._k, self._s
-        u, it = self._relax(W, self._B, zt, eq._u, f, k, s, cfg.tol, cfg.max_iter)
+            u, it = self._relax(W, self._B, zt, eq._u, self._f, self._k, self._s, cfg.tol, cfg.max_iter)
+            g = y = None
+            stable = u is not None and self._hurwitz(W, u)
+        else:
+            u, g, y, it, d = r
+            stable = u is not None and (d is None or self._hurwitz_lists(W, d))
         eq.iterations = it
-        if u is not None and not self._hurwitz(W, u):
+        if u is not None and not stable:
             eq.unstable_rejected += 1
             u = None
         if u is None:
@@ -567,15 +667,17 @@ class DynamicalNetwork:
             u, steps, reason, residual = self._dynamics(zt, eq._u)
             eq.steps = steps
             if u is None:
-                return eq._fail(reason, zt, eq._u, residual, it, steps)
+                eq._fail(reason, zt, eq._u, residual, it, steps)
+                return None
+            g = y = None
         eq._u = u
-        eq._g = self._sigmoid(u, f, k, s)
+        eq._g = self._sigmoid(u, self._f, self._k, self._s) if g is None else g
         eq._z = zt
         eq.converged = True
         eq.total_iterations += it
         if it > eq.max_iterations:
             eq.max_iterations = it
-        return True
+        return self.read(eq) if y is None else y
 
     def relax_dynamics(self, z, u0) -> tuple[np.ndarray | None, dict]:
         """The relaxation stage alone: integrate (4.2) from ``u0`` for input ``z``, finish with Newton.
@@ -700,8 +802,7 @@ class DynamicalNetwork:
 
     def output(self, z, eq: Equilibrium) -> float:
         """Relax to the equilibrium for ``z`` and read (4.3); on failure, read the fallback."""
-        self.relax(z, eq)
-        return self.read(eq)
+        return self.output_floats(tuple(z.tolist() if isinstance(z, np.ndarray) else map(float, z)), eq)
 
     __call__ = output
 

@@ -25,6 +25,7 @@ ValueError before the run starts.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields, is_dataclass
 from itertools import groupby
 from pathlib import Path
@@ -34,6 +35,7 @@ import numpy as np
 from stanford_arm_sim.plant import ArmSimulation, PlantConfig
 from stanford_arm_sim.scenario import Scenario
 
+from arm_interfaces.diagnostics import Diagnostics
 from arm_interfaces.topics import controller_node_name
 from nn_controllers.base import Controller
 from nn_controllers.registry import controller_type, default_params_file
@@ -155,6 +157,14 @@ def _has_variant(c: Controller) -> bool:
             and any(f.name == "variant" for f in fields(config)))
 
 
+def _no_variant(kind: type) -> bool:
+    """Whether every record of this type reports variant 0 to :func:`_reported_variant`: a typed
+    record (Diagnostics' own lookup) without a ``variant`` field."""
+    return (isinstance(kind, type) and issubclass(kind, Diagnostics)
+            and kind.__getitem__ is Diagnostics.__getitem__ and kind.get is Diagnostics.get
+            and "variant" not in getattr(kind, "__dataclass_fields__", {}))
+
+
 def _reported_variant(diagnostics: dict) -> int:
     v = diagnostics.get("variant", 0)
     return int(v) if isinstance(v, (int, np.integer)) and not isinstance(v, bool) else 0
@@ -229,6 +239,8 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
     if supervisor is not None:
         supervisor.reset(obs, {names[c.joints[0]]: int(c.config.variant) for c in controllers})
     index = [list(c.joints) for c in controllers]
+    single = [idx[0] if len(idx) == 1 else None for idx in index]
+    no_variant: dict[type, bool] = {}     # per record type: reports no variant (see _no_variant)
     # The variant each joint's controller will use at the coming sample (0: no variants).
     variants = [0] * n
     for c in controllers:
@@ -238,7 +250,7 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
     # Rows are collected in lists and written into the log once at the end: a row
     # assignment into a 2-D array per sample and signal costs more than a PID step.
     position, velocity, effort, power, load, command, variant = [], [], [], [], [], [], []
-    observe, advance, isfinite = sim.observe, sim.advance, np.isfinite
+    observe, advance = sim.observe, sim.advance
     s = sim.state
     k = 0
     while True:
@@ -258,12 +270,25 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
             decided = []
         diagnostics = {}
         u = np.empty(n)
-        for c, idx in zip(controllers, index):
+        for c, idx, one in zip(controllers, index, single):
             out = c.step(obs)
-            u[idx] = out.effort
-            if len(idx) == 1:
-                diagnostics[names[idx[0]]] = out.diagnostics
-                variants[idx[0]] = _reported_variant(out.diagnostics)
+            if one is None:
+                u[idx] = out.effort
+                continue
+            # One joint: a scalar store, what u[[i]] = effort stores for an effort of one entry
+            # (anything else is left to numpy, to be refused as before).
+            e = out.effort
+            if type(e) is np.ndarray and e.shape == (1,):
+                u[one] = e[0]
+            else:
+                u[idx] = e
+            d = out.diagnostics
+            diagnostics[names[one]] = d
+            kind = type(d)
+            plain = no_variant.get(kind)
+            if plain is None:
+                plain = no_variant[kind] = _no_variant(kind)
+            variants[one] = 0 if plain else _reported_variant(d)
         command.append(u)
         variant.append(list(variants))
         if supervisor is not None:
@@ -278,7 +303,7 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
             decided = [ParameterChange(k + 1, d.joint, {"variant": d.variant})
                        for d in variant_switches(decisions, upcoming, given)]
             variants = [upcoming[n] for n in names]
-        if not isfinite(u).all():
+        if not all(map(math.isfinite, u.tolist())):
             s.status, s.message = "failed", f"controller returned non-finite effort at sample {k}"
             break
         advance(u)

@@ -90,39 +90,83 @@ def build_model(net_a: DynamicalNetwork, net_b: DynamicalNetwork, lms: LmsConfig
     return IdentificationModel(ra, rb, DynamicalLearner(net_a, lms), DynamicalLearner(net_b, lms), psi_min=b_min)
 
 
+def _shift_source(reg: Regressor, inputs: str, joint: int, n_joints: int) -> str:
+    """Source of ``shift(z, q, v, u)``: a net's input at sample k from its input at k-1 (``z``), the
+    arm's positions ``q`` and velocities ``v`` at k (lists of floats) and the past commands ``u``
+    (newest first), the vector :meth:`IdentificationModel.regressors` builds from its history
+    (each signal's samples newest first, positions before velocities, then ``u(k-1) ..``); and of
+    ``fill(q, v, u)``, the input after a reset (every past sample equal to the present one)."""
+    signals = ([f"q[{joint}]", f"v[{joint}]"] if inputs == "own"
+               else [f"q[{i}]" for i in range(n_joints)] + [f"v[{i}]" for i in range(n_joints)])
+    if reg.y[0] != -1 or len(reg.y) != 1 + len(signals):
+        raise ValueError(f"regressor {reg} does not fit the identifier's sample (y'', then {', '.join(signals)})")
+    shifted, filled, at = [], [], 0
+    for now, m in zip(signals, reg.y[1:]):      # reg.y[0] is y'' (the model's output): never an input
+        if m < 0:
+            continue
+        shifted += [now] + [f"z[{at + d}]" for d in range(m)]
+        filled += [now] * (m + 1)
+        at += m + 1
+    tail = [f"u[{d}]" for d in range(reg.u)]
+    return (f"def shift(z, q, v, u):\n    return ({', '.join(shifted + tail)},)\n"
+            f"def fill(q, v, u):\n    return ({', '.join(filled + tail)},)\n")
+
+
+def _shifts(reg: Regressor, inputs: str, joint: int, n_joints: int):
+    scope: dict = {}
+    exec(compile(_shift_source(reg, inputs, joint, n_joints), f"<identifier inputs {inputs} joint {joint}>",
+                 "exec"), scope)
+    return scope["shift"], scope["fill"]
+
+
 class JointIdentifier:
-    """NN_a, NN_b of one joint in the loop: regressor history, evaluation, the last command."""
+    """NN_a, NN_b of one joint in the loop: regressor history, evaluation, the last command.
+
+    Frozen nets (no learning in the loop), so no prediction error is formed: each net's input is
+    kept as a tuple of floats and shifted per sample by generated code (:func:`_shift_source`), the
+    vector :class:`.networks.identification.IdentificationModel` builds from its history (tested
+    against it), and the nets are evaluated on it with their own relaxation states."""
 
     def __init__(self, net_a: DynamicalNetwork, net_b: DynamicalNetwork, u_scale: float, period: float,
                  joint: int, inputs: str = "all"):
         _check(inputs)
-        self.net_a, self.net_b = net_a, net_b
+        # Copies: the caller's nets may change later (train_vsc learns on its own); these never do.
+        self.net_a, self.net_b = net_a.copy(), net_b.copy()
         self.u_scale, self.period = float(u_scale), period
         self.joint, self.inputs = joint, inputs
-        self.model = build_model(net_a.copy(), net_b.copy(), inputs=inputs)
-        self._v = None
+        ra, rb = regressors(inputs)
+        for name, reg, net in (("a", ra, self.net_a), ("b", rb, self.net_b)):
+            if net.config.n_inputs != reg.n_inputs:
+                raise ValueError(f"NN_{name} has {net.config.n_inputs} inputs, its delays {reg} give {reg.n_inputs}")
+        self._shift_a, self._fill_a = _shifts(ra, inputs, joint, N_JOINTS)
+        self._shift_b, self._fill_b = _shifts(rb, inputs, joint, N_JOINTS)
+        self._n_u = max(ra.u, rb.u, 1)
+        self._z = None
 
     def reset(self, position, velocity) -> None:
         """Start at the arm's state (every joint's position and velocity)."""
-        self.model = build_model(self.net_a.copy(), self.net_b.copy(), inputs=self.inputs)
-        self.model.reset(sample(0.0, position, velocity, self.joint, self.inputs))
-        self._v = float(velocity[self.joint])
+        q, v = list(map(float, position)), list(map(float, velocity))
+        self._eq_a, self._eq_b = self.net_a.equilibrium(), self.net_b.equilibrium()
+        self._u = (0.0,) * self._n_u
+        self._z = (self._fill_a(q, v, self._u), self._fill_b(q, v, self._u))
 
     def terms(self, position, velocity) -> tuple[float, float]:
         """``(a^p, b^p)`` at sample k from the arm's state (after :meth:`reset` at the first sample)."""
-        if self._v is None:
+        if self._z is None:
             self.reset(position, velocity)
+            za, zb = self._z
         else:
-            v = float(velocity[self.joint])
-            self.model.observe(sample((v - self._v) / self.period, position, velocity, self.joint, self.inputs),
-                               learn=False)
-            self._v = v
-        phi, psi = self.model.evaluate()
-        return float(phi), float(psi) / self.u_scale
+            q = position.tolist() if isinstance(position, np.ndarray) else list(map(float, position))
+            v = velocity.tolist() if isinstance(velocity, np.ndarray) else list(map(float, velocity))
+            za, zb = self._z
+            za, zb = self._shift_a(za, q, v, self._u), self._shift_b(zb, q, v, self._u)
+            self._z = (za, zb)
+        return (self.net_a.output_floats(za, self._eq_a),
+                self.net_b.output_floats(zb, self._eq_b) / self.u_scale)
 
     def applied(self, u: float) -> None:
         """The command of sample k, in the nets' torque unit, for the next regressor."""
-        self.model.apply(u / self.u_scale if math.isfinite(u) else 0.0)
+        self._u = (float(u / self.u_scale if math.isfinite(u) else 0.0),) + self._u[:-1]
 
 
 def bundled_path(inputs: str = "all") -> Path:

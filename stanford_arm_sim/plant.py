@@ -272,12 +272,14 @@ class ArmSimulation:
         arm = self.arm
         limit = arm.effort_limit
         # One test for the common case, finite and within the limits (NaN compares False).
-        if not _within(u.tolist(), limit.tolist()):
-            if not np.isfinite(u).all():
-                raise ValueError(f"non-finite command {u.tolist()} refused")
-            over = np.abs(u) > limit
-            s.saturations += over
-            u = np.clip(u, -limit, limit)
+        ul, bounds = u.tolist(), limit.tolist()
+        if not _within(ul, bounds):
+            if not all(map(math.isfinite, ul)):
+                raise ValueError(f"non-finite command {ul} refused")
+            # np.clip(u, -limit, limit) and the count of np.abs(u) > limit, on floats (a sliding-mode
+            # law saturates most samples): the same values for finite entries.
+            s.saturations += [abs(x) > b for x, b in zip(ul, bounds)]
+            u = np.array([-b if x < -b else (b if x > b else x) for x, b in zip(ul, bounds)])
         if not s.power:
             u = np.zeros_like(u)
         if self._motor is None:
@@ -289,17 +291,19 @@ class ArmSimulation:
             q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, gain * u,
                             self.config.integration_step, self._substeps, damping_on if s.power else damping_off)
         # The common case in one test: inside finite limits (so finite) and a finite velocity.
-        if not (self._finite_limits and _inside(q.tolist(), arm.lower.tolist(), arm.upper.tolist())
-                and all(map(math.isfinite, v.tolist()))):
-            if not (np.isfinite(q).all() and np.isfinite(v).all()):
+        ql, vl, lower, upper = q.tolist(), v.tolist(), arm.lower.tolist(), arm.upper.tolist()
+        if not (self._finite_limits and _inside(ql, lower, upper) and all(map(math.isfinite, vl))):
+            if not (all(map(math.isfinite, ql)) and all(map(math.isfinite, vl))):
                 s.status, s.message = DIVERGED, f"non-finite plant state at sample {s.k + 1}"
                 return
-            low, high = q < arm.lower, q > arm.upper
-            if low.any() or high.any():
-                # An end stop: the joint stays at the limit and loses the velocity into it.
-                s.limit_hits += low | high
-                q = np.clip(q, arm.lower, arm.upper)
-                v = np.where((low & (v < 0)) | (high & (v > 0)), 0.0, v)
+            # An end stop: the joint stays at the limit and loses the velocity into it (np.clip of q,
+            # and v zeroed where it points beyond, on floats: an end stop can last many samples).
+            hits = [x < lo or x > hi for x, lo, hi in zip(ql, lower, upper)]
+            if any(hits):
+                s.limit_hits += hits
+                q = np.array([lo if x < lo else (hi if x > hi else x) for x, lo, hi in zip(ql, lower, upper)])
+                v = np.array([0.0 if (x < lo and w < 0) or (x > hi and w > 0) else w
+                              for x, w, lo, hi in zip(ql, vl, lower, upper)])
         s.position, s.velocity, s.effort = q, v, u
         s.k += 1
         self._apply_events(s.k)

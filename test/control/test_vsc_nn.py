@@ -169,6 +169,44 @@ def test_identifiers_see_every_joints_state_or_only_their_own():
     assert np.all(np.isfinite(a.command[:40])) and not np.array_equal(a.command[:40], b.command[:40])
 
 
+@pytest.mark.parametrize("inputs", ["all", "own"])
+def test_the_identifier_in_the_loop_is_the_identification_model_bit_for_bit(inputs):
+    """JointIdentifier keeps its nets' inputs as shifted tuples; the definition is Chapter 4's
+    IdentificationModel (history, regressors (4.21), evaluation) with learning off, as the law used
+    it: the same a^p, b^p on a random walk of states and commands, with resets and non-finite
+    commands and states along the way."""
+    from nn_controllers.vsc_identifiers import JointIdentifier, build_model, load_identifiers, sample
+
+    rng = np.random.default_rng(5)
+    ids = load_identifiers(None, inputs)
+    for joint, name in enumerate(JOINTS):
+        net_a, net_b, u_scale = ids[name]
+        ji = JointIdentifier(net_a, net_b, u_scale, 0.01, joint, inputs)
+        model, v_last = None, None
+        q, v = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+        for k in range(200):
+            q, v = q + 0.01 * v, v + rng.normal(0, 0.3, 3)
+            if k % 70 == 0:
+                model = build_model(net_a.copy(), net_b.copy(), inputs=inputs)
+                model.reset(sample(0.0, q, v, joint, inputs))
+                v_last = float(v[joint])
+                ji.reset(q, v)
+            elif k == 150:
+                v[1] = math.nan             # a non-finite state: both fail the same way
+            # The former JointIdentifier.terms: observe y(k) (also right after a reset), evaluate.
+            model.observe(sample((float(v[joint]) - v_last) / 0.01, q, v, joint, inputs), learn=False)
+            v_last = float(v[joint])
+            phi, psi = model.evaluate()
+            got = ji.terms(q, v)
+            want = (float(phi), float(psi) / u_scale)
+            assert [x.hex() for x in got] == [x.hex() for x in want], (inputs, joint, k)
+            u = math.inf if k == 30 else float(rng.normal(0, 20))
+            ji.applied(u)
+            model.apply(u / u_scale if math.isfinite(u) else 0.0)
+            if k == 150:
+                v[1] = 0.0
+
+
 def test_a_failing_identifier_falls_back_to_the_model_for_that_sample():
     cs = build_controllers("vsc", JOINTS, 0.01, overrides={"source": "nn"})
     for c in cs:

@@ -376,6 +376,59 @@ def test_kernels_equal_their_definitions_bit_for_bit(sigmoid, n):
     assert verdicts == {True, False}     # both branches were exercised
 
 
+@pytest.mark.parametrize("output", ["state", "sigmoid"])
+@pytest.mark.parametrize("sigmoid", ["atan", "bipolar"])
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_the_fused_solve_equals_its_kernels_bit_for_bit(sigmoid, n, output):
+    """The common-case solve (one call) against the kernels it fuses, in the order relax() used them:
+    the input test, the relaxation (same iteration count), the Gershgorin verdict with g'(u*), g(u*)
+    and the read-out; on nets where the fixed point converges, fails, or stops where Gershgorin
+    cannot decide, and on inputs outside the clip. The solver's answers are compared too."""
+    rng = np.random.default_rng(10 * n + len(sigmoid) + len(output))
+    seen = set()
+    for trial in range(300):
+        w = rng.choice([0.01, 0.05, 1.0, 20.0])
+        net = _net(n=n, m=3, seed=trial, w_scale=w, sigmoid=sigmoid, output=output,
+                   **({"gain": 1.0} if sigmoid == "bipolar" and trial % 2 else {}))
+        z = tuple(rng.normal(0, rng.choice([0.01, 1.0, 3e6]), 3).tolist())
+        u0 = tuple(rng.normal(0, 0.5, n).tolist())
+        if n > 1 and trial % 4 == 0:
+            # A contraction whose discs Gershgorin cannot place (|W D| row and column sums above 1):
+            # one large and one tiny coupling, near u = 0 where g' is largest.
+            top = net._k * (net._s if sigmoid == "atan" else 1.0)
+            W = np.zeros((n, n))
+            W[0, 1], W[1, 0] = 2.0 / top, 0.0025 / top
+            net.W = W
+            z, u0 = tuple(0.001 * x for x in z), (0.0,) * n
+        cfg, f, k, s = net.config, net._f, net._k, net._s
+        wabs = sum(abs(x) for row in net._W for x in row)
+        r = net._solve(net._W, net._B, net._c, z, u0, f, k, s, cfg.tol, cfg.max_iter, wabs)
+        if not net._inside(z):
+            assert r is None
+            seen.add("clip")
+            continue
+        u, it = net._relax(net._W, net._B, z, u0, f, k, s, cfg.tol, cfg.max_iter)
+        assert r[3] == it
+        if u is None:
+            assert r == (None, None, None, it, None)
+            seen.add("no fixed point")
+            continue
+        d, verdict = net._stable(net._W, u, f, k, s)
+        g = net._sigmoid(u, f, k, s)
+        y = net._dot(net._c, u if output == "state" else g)
+        assert r[:3] == (u, g, y) and r[4] == (None if verdict else d)
+        seen.add("gershgorin" if verdict else "undecided")
+        eq, ref = net.equilibrium(u0), net.equilibrium(u0)
+        assert net.output(z, eq) == y
+        # relax() before the fused kernel: the kernels in sequence (here: the fast path's answer).
+        if verdict or net._hurwitz_lists(net._W, d):
+            assert eq.u.tolist() == list(u) and eq.iterations == it and eq.steps == 0
+    assert seen == {"clip", "no fixed point", "gershgorin"} | ({"undecided"} if n > 1 else set())
+    eq = net.equilibrium()
+    y = net.output_floats((0.1, 0.2, 0.3), eq)
+    assert type(net.output_floats((math.nan, 0.2, 0.3), eq)) is float and eq.failures == 1 and net.read(eq) == y
+
+
 def test_weights_are_read_only_arrays_and_assignment_checks_them():
     """The solver reads the weights as tuples: an in-place write to the arrays would be lost, so it is
     refused; assigning a whole array goes through the constructor's checks."""
