@@ -595,7 +595,12 @@ class DynamicalNetwork:
         return cls(config, np.zeros(n) if c is None else c, np.eye(n), np.eye(n, m), provenance)
 
     def copy(self) -> "DynamicalNetwork":
-        return DynamicalNetwork(self.config, self.c, self.W, self.B, self.provenance)
+        """An independent net with the same weights: the weight tuples are shared (immutable; every
+        change replaces them), so a copy costs no conversion or check."""
+        other = DynamicalNetwork.__new__(DynamicalNetwork)
+        other.__dict__.update(self.__dict__)
+        other.provenance = dict(self.provenance)
+        return other
 
     def equilibrium(self, u0=None) -> Equilibrium:
         """A fresh relaxation state (``u0``: the first start and fallback, default zeros)."""

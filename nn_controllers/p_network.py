@@ -44,7 +44,7 @@ import numpy as np
 
 from arm_networks.dynamical import DynamicalNetwork
 from arm_networks.mlp import INPUT_CLIP, InputScaler, Mlp
-from arm_interfaces.yaml_io import load_json
+from arm_interfaces.yaml_io import MAX_JSON_BYTES, load_json_text, read_text
 
 FEATURES = ("s", "residual", "desired_rate", "slope")
 INPUT_CLIP_DYN = 5.0     # standardized inputs beyond 5 sigma (the pushes, the grasp) saturate the dynamical net's input
@@ -192,10 +192,37 @@ def save_networks(path, nets: dict, meta: dict) -> str:
 
 
 def load_networks(path=None) -> dict[str, "Mlp | DynamicalNnP"]:
-    """The per-joint NN_p nets of ``path`` (default: the bundled file); ValueError if unreadable."""
+    """The per-joint NN_p nets of ``path`` (default: the bundled file); ValueError if unreadable.
+    The file is read every time; the nets of a text already read are copies of those built from it
+    then (:data:`_BUILT`)."""
     p = bundled_path() if path in (None, "") else Path(path)
     try:
-        doc = load_json(p, "NN_p weights file")
+        text = read_text(p, "NN_p weights file", MAX_JSON_BYTES)
+    except ValueError as exc:
+        raise ValueError(f"cannot read NN_p weights {p}: {exc}") from None
+    built = _BUILT.get(text)
+    if built is None:
+        built = _build_networks(p, text)
+        if len(_BUILT) >= 16:
+            _BUILT.clear()
+        _BUILT[text] = built
+    return {name: _copy(net) for name, net in built.items()}
+
+
+# The nets built from a weight file's text, per process (a sweep builds each run's laws anew); only
+# ever handed out as copies, so never changed.
+_BUILT: dict[str, dict] = {}
+
+
+def _copy(net):
+    if isinstance(net, DynamicalNnP):
+        return DynamicalNnP(net.net.copy(), net.scaler, net.out_scale)
+    return net.copy()
+
+
+def _build_networks(p: Path, text: str) -> dict:
+    try:
+        doc = load_json_text(text, f"NN_p weights file {p}")
     except ValueError as exc:
         raise ValueError(f"cannot read NN_p weights {p}: {exc}") from None
     if doc.get("format") != FORMAT or doc.get("features") != list(FEATURES):

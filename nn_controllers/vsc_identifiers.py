@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -43,7 +44,7 @@ import numpy as np
 
 from arm_networks.dynamical import DynamicalConfig, DynamicalNetwork, LmsConfig
 from arm_networks.identification import DynamicalLearner, IdentificationModel, Regressor
-from arm_interfaces.yaml_io import load_json
+from arm_interfaces.yaml_io import MAX_JSON_BYTES, load_json_text, read_text
 
 FORMAT = "nn_arm_control.vsc_nn_ab"
 INPUTS = ("all", "own")
@@ -112,7 +113,9 @@ def _shift_source(reg: Regressor, inputs: str, joint: int, n_joints: int) -> str
             f"def fill(q, v, u):\n    return ({', '.join(filled + tail)},)\n")
 
 
+@lru_cache(maxsize=None)
 def _shifts(reg: Regressor, inputs: str, joint: int, n_joints: int):
+    """The compiled :func:`_shift_source` (pure functions, one per layout and process)."""
     scope: dict = {}
     exec(compile(_shift_source(reg, inputs, joint, n_joints), f"<identifier inputs {inputs} joint {joint}>",
                  "exec"), scope)
@@ -183,10 +186,31 @@ def render(nets: dict, meta: dict) -> str:
 
 def load_identifiers(path=None, inputs: str = "all") -> dict[str, tuple[DynamicalNetwork, DynamicalNetwork, float]]:
     """``{joint: (NN_a, NN_b, u_scale)}`` of a weight file (None or "": the bundled one for ``inputs``), which
-    must have been trained on ``inputs`` (its ``meta``)."""
+    must have been trained on ``inputs`` (its ``meta``). The file is read every time; the nets of a text
+    already read are copies of the ones built from it then (:data:`_BUILT`)."""
     p = bundled_path(inputs) if path in (None, "") else Path(path)
     try:
-        doc = load_json(p, "NN_a/NN_b weights file")
+        text = read_text(p, "NN_a/NN_b weights file", MAX_JSON_BYTES)
+    except ValueError as exc:
+        raise ValueError(f"cannot read NN_a/NN_b weights {p}: {exc}") from None
+    built = _BUILT.get((text, inputs))
+    if built is None:
+        built = _build_identifiers(p, text, inputs)
+        if len(_BUILT) >= 16:
+            _BUILT.clear()
+        _BUILT[(text, inputs)] = built
+    return {j: (a.copy(), b.copy(), s) for j, (a, b, s) in built.items()}
+
+
+# The nets built from a weight file's text (and the inputs asked for), per process: a sweep builds each
+# run's controllers anew, and building the nets from the JSON was most of the law's set-up. Only ever
+# handed out as copies (DynamicalNetwork.copy shares the immutable weight tuples), so never changed.
+_BUILT: dict[tuple[str, str], dict] = {}
+
+
+def _build_identifiers(p: Path, text: str, inputs: str) -> dict:
+    try:
+        doc = load_json_text(text, f"NN_a/NN_b weights file {p}")
     except ValueError as exc:
         raise ValueError(f"cannot read NN_a/NN_b weights {p}: {exc}") from None
     if doc.get("format") != FORMAT:

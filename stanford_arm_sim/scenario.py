@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -120,8 +121,14 @@ SCENARIO_DIR = "scenarios"
 
 
 def _scenario_files() -> dict[str, Path]:
+    return dict(_bundled_files())
+
+
+@lru_cache(maxsize=1)
+def _bundled_files() -> tuple[tuple[str, Path], ...]:
+    # Package data: listed once per process (the listing was about a tenth of a scenario's load).
     root = resources.files("stanford_arm_sim") / SCENARIO_DIR
-    return {Path(str(p)).stem: Path(str(p)) for p in root.iterdir() if str(p).endswith(".yaml")}
+    return tuple((Path(str(p)).stem, Path(str(p))) for p in root.iterdir() if str(p).endswith(".yaml"))
 
 
 def list_scenarios() -> list[tuple[str, str]]:
