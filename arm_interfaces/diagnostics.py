@@ -21,6 +21,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
+from .records import positional
+
 _PARSE = {"float": float, "int": int, "bool": None}
 
 
@@ -40,6 +42,14 @@ class Diagnostics(Mapping):
     @classmethod
     def names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def positional(cls):
+        """A constructor of the record from every field's value, positionally in field order (no
+        defaults): the same record as ``cls(*values)``, without the frozen dataclass ``__init__``'s
+        per-field ``object.__setattr__`` (about 60 % of building a 16-field record, which a law
+        does every sample; :func:`arm_interfaces.records.positional`)."""
+        return positional(cls)
 
     def __getitem__(self, key: str):
         if key not in self.__dataclass_fields__:

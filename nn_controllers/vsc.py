@@ -129,6 +129,11 @@ class VscConfig:
             raise ValueError(f"c = {self.c} is above c_max = {self.c_max}")
 
 
+# VscDiagnostics(s, e1, e2, p, w, slope, a, b, phase, line, lines, reached_at, s_sign_changes, u_variation,
+# b_floor_hits, nonfinite), built without the frozen __init__'s per-field setattr.
+_RECORD = VscDiagnostics.positional()
+
+
 class Vsc(Controller):
     """Sliding-mode control of one joint; state: the integral of e1, the adaptive phase, the
     line index and slope, the chattering counters, the last finite command."""
@@ -261,11 +266,8 @@ class Vsc(Controller):
         if self.identifier is not None:
             self.identifier.applied(u)
         self._prev = (e1, e2, self.integral)
-        diag = VscDiagnostics(s=s, e1=e1, e2=e2, p=p, w=w, slope=self.slope, a=a, b=b,
-                              phase=self.phase, line=self.line, lines=self.lines,
-                              reached_at=self.reached_at, s_sign_changes=self.sign_changes,
-                              u_variation=self.u_variation, b_floor_hits=self.b_floor_hits,
-                              nonfinite=self.nonfinite)
+        diag = _RECORD(s, e1, e2, p, w, self.slope, a, b, self.phase, self.line, self.lines, self.reached_at,
+                       self.sign_changes, self.u_variation, self.b_floor_hits, self.nonfinite)
         return ControlOutput(np.array([u]), diag)
 
     def _surface(self, e1: float, e2: float, integral: float | None = None) -> float:

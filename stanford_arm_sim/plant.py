@@ -35,6 +35,7 @@ from .arm import Payload, StanfordArm
 from .integrator import rk4_hold
 from .motor import ACTUATORS, STANFORD_MOTORS, DcMotors
 from .scenario import Scenario
+from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferencePoint
 
 
@@ -163,6 +164,11 @@ def _inside(values, lower, upper) -> bool:
     return True
 
 
+# Observation(k, t, position, velocity, effort, reference, reference_next, power, load), built without
+# the frozen __init__'s per-field setattr (every sample).
+_OBSERVATION = positional(Observation)
+
+
 class ArmSimulation:
     """One run of a scenario on the three-joint Stanford arm."""
 
@@ -189,8 +195,8 @@ class ArmSimulation:
         self.reference = scenario.reference(self.config.control_period)
         r = self.reference
         # Sample k's ReferencePoint, built once (observe() runs every sample).
-        self._ref_points = [ReferencePoint(r.position[k], r.velocity[k], r.acceleration[k])
-                            for k in range(len(r.position))]
+        point = positional(ReferencePoint)
+        self._ref_points = list(map(point, r.position, r.velocity, r.acceleration))   # rows: views, as r.x[k]
         self._events = {}
         for ev in scenario.events(self.config.control_period):
             self._events.setdefault(ev.k, []).append(ev)
@@ -238,9 +244,8 @@ class ArmSimulation:
         else:                        # new arrays: the state itself stays noise-free
             row = min(k, len(self._noise[0]) - 1)
             position, velocity = s.position + self._noise[0][row], s.velocity + self._noise[1][row]
-        return Observation(k=k, t=k * self.config.control_period, position=position,
-                           velocity=velocity, effort=s.effort.copy(), reference=pts[min(k, last)],
-                           reference_next=pts[min(k + 1, last)], power=s.power, load=s.load)
+        return _OBSERVATION(k, k * self.config.control_period, position, velocity, s.effort.copy(),
+                            pts[min(k, last)], pts[min(k + 1, last)], s.power, s.load)
 
     def _apply_events(self, k: int) -> None:
         s = self.state

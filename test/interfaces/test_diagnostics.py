@@ -60,3 +60,30 @@ def test_a_record_reads_as_a_mapping_of_its_fields():
     with pytest.raises(KeyError):
         d["missing"]
     assert dict(NoDiagnostics()) == {} and NoDiagnostics().encode() == {}
+
+
+def test_the_positional_constructor_builds_the_same_record():
+    """positional(): every field by position, the record the dataclass __init__ builds (equal, same hash,
+    repr and encoding, still frozen); refused for a record that is not a plain frozen one."""
+    import dataclasses
+
+    from arm_interfaces import diagnostics as d
+
+    for cls in (d.PidDiagnostics, d.MracDiagnostics, d.DnnDiagnostics, d.VscDiagnostics, d.NoDiagnostics):
+        values = [0.5 * (i + 1) if f.type == "float" else (i % 2 == 0 if f.type == "bool" else i)
+                  for i, f in enumerate(dataclasses.fields(cls))]
+        a, b = cls(*values), cls.positional()(*values)
+        assert type(b) is cls and a == b and hash(a) == hash(b) and repr(a) == repr(b)
+        assert a.encode() == b.encode() and vars(a) == vars(b)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            b.__setattr__(next(iter(vars(b)), "x"), 1)
+
+    @dataclasses.dataclass(frozen=True)
+    class Checked(d.Diagnostics):
+        x: float = d.diag_field("1")
+
+        def __post_init__(self):
+            pass
+
+    with pytest.raises(TypeError, match="positional"):
+        Checked.positional()
