@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 
@@ -77,8 +78,10 @@ def param(default, description, low=None, high=None, read_only=False, choices=No
     return dataclasses.field(default=default, metadata={"param": spec})
 
 
+@lru_cache(maxsize=None)
 def schema(config_type) -> tuple[ParamSpec, ...]:
-    """The parameters of a config dataclass, in declaration order."""
+    """The parameters of a config dataclass, in declaration order (frozen specs of a class's own
+    fields: built once per class and process; every controller's configuration reads it twice)."""
     out = []
     for f in dataclasses.fields(config_type):
         meta = f.metadata.get("param")

@@ -18,6 +18,7 @@ from typing import ClassVar
 import numpy as np
 
 from arm_interfaces.diagnostics import Diagnostics, NoDiagnostics
+from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation
 
 
@@ -28,6 +29,11 @@ class ControlOutput:
 
     effort: np.ndarray
     diagnostics: Diagnostics = field(default_factory=NoDiagnostics)
+
+
+# ControlOutput(effort, diagnostics), built without the frozen __init__'s per-field setattr (every
+# law, every sample; arm_interfaces.records).
+control_output = positional(ControlOutput)
 
 
 class Controller(ABC):

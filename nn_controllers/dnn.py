@@ -87,11 +87,15 @@ from stanford_arm_sim.dh import joint_names
 
 from arm_interfaces.diagnostics import DnnDiagnostics
 
-from .base import ControlOutput, Controller
+from .base import ControlOutput, Controller, control_output
 from arm_networks.dynamical import DynamicalNetwork, LmsConfig, lms_update
 from arm_networks.mlp import INPUT_CLIP, Mlp
 from .params import param
 from arm_interfaces.yaml_io import InputError, load_json
+
+# DnnDiagnostics(phi, psi, prediction_error, desired_velocity, floored, floor_hits, equilibrium_failures,
+# equilibrium_iterations, held, held_commands, command)
+_RECORD = DnnDiagnostics.positional()
 
 FORMAT = "nn_arm_control.dnn_weights"
 VERSION = 1
@@ -553,12 +557,10 @@ class Dnn(Controller):
             u = self.last_command
         else:
             self.last_command = u
-        diagnostics = DnnDiagnostics(phi=pred.phi if math.isfinite(pred.phi) else 0.0,
-                                     psi=pred.psi if math.isfinite(pred.psi) else 0.0,
-                                     prediction_error=e if math.isfinite(e) else 0.0,
-                                     desired_velocity=target if math.isfinite(target) else 0.0,
-                                     floored=floored, floor_hits=self.floor_hits,
-                                     equilibrium_failures=model.equilibrium_failures,
-                                     equilibrium_iterations=model.iterations,
-                                     held=held, held_commands=self.held_commands, command=u)
-        return ControlOutput(np.array([u]), diagnostics)
+        diagnostics = _RECORD(pred.phi if math.isfinite(pred.phi) else 0.0,
+                              pred.psi if math.isfinite(pred.psi) else 0.0,
+                              e if math.isfinite(e) else 0.0,
+                              target if math.isfinite(target) else 0.0,
+                              floored, self.floor_hits, model.equilibrium_failures, model.iterations,
+                              held, self.held_commands, u)
+        return control_output(np.array([u]), diagnostics)

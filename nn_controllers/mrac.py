@@ -143,10 +143,13 @@ import numpy as np
 
 from arm_interfaces.diagnostics import MracDiagnostics
 
-from .base import ControlOutput, Controller
+from .base import ControlOutput, Controller, control_output
 from .params import param
 from .rls import MODERATE, Rls
 from .subsystem_models import A1, B0, History, regressor_getter, subsystem_model
+
+# MracDiagnostics(variant, a1, b0, prediction_error, command, s, desired_velocity, held, switched)
+_RECORD = MracDiagnostics.positional()
 
 VARIANTS = (1, 2, 3)
 SWITCH_MODES = ("scratch", "inherit", "parallel")
@@ -446,11 +449,9 @@ class Mrac(Controller):
             self.desired = (yd_next, desired[0])
         # Rule 4's s_i(k): the part of the desired motion the local model a_1, b_0 does not explain.
         s = yd_next - a1 * y - b0 * u
-        diagnostics = MracDiagnostics(variant=variant, a1=a1, b0=b0, prediction_error=eps, command=u,
-                                      s=s if math.isfinite(s) else 0.0,
-                                      desired_velocity=yd_next if math.isfinite(yd_next) else 0.0,
-                                      held=held, switched=switched)
-        return ControlOutput(np.array([u]), diagnostics)
+        diagnostics = _RECORD(variant, a1, b0, eps, u, s if math.isfinite(s) else 0.0,
+                              yd_next if math.isfinite(yd_next) else 0.0, held, switched)
+        return control_output(np.array([u]), diagnostics)
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,10 @@ import numpy as np
 
 from arm_interfaces.diagnostics import PidDiagnostics
 
-from .base import ControlOutput, Controller
+from .base import ControlOutput, Controller, control_output
 from .params import param
+
+_RECORD = PidDiagnostics.positional()   # PidDiagnostics(error)
 
 
 @dataclass(frozen=True)
@@ -39,4 +41,4 @@ class Pid(Controller):
         de = float(obs.reference.velocity[j]) - float(obs.velocity[j])
         self.integral = min(max(self.integral + self.period * e, -c.integral_limit), c.integral_limit)
         u = c.kp * e + c.ki * self.integral + c.kd * de
-        return ControlOutput(np.array([u]), PidDiagnostics(error=e))
+        return control_output(np.array([u]), _RECORD(e))

@@ -67,7 +67,7 @@ from stanford_arm_sim.arm import StanfordArm
 
 from arm_interfaces.diagnostics import VscDiagnostics
 
-from .base import ControlOutput, Controller
+from .base import ControlOutput, Controller, control_output
 from .params import param
 from .p_network import DynamicalNnP, FastNet, fast_output, hard_limit, load_networks
 from .vsc_identifiers import INPUTS, JointIdentifier, load_identifiers
@@ -144,7 +144,7 @@ class Vsc(Controller):
     def __init__(self, config, joints, n_joints, period):
         config.validate()
         super().__init__(config, joints, n_joints, period)
-        self.model = StanfordArm(joints=n_joints)
+        self._model = None
         self._j = self.joints[0]
         self.net = None
         if config.gain_source == "nn":
@@ -201,6 +201,14 @@ class Vsc(Controller):
         self.last_w = 0.0
 
     # -- the model of (5.21) ---------------------------------------------------------
+    @property
+    def model(self) -> StanfordArm:
+        """The Pinocchio model of (5.21), built when first needed: with NN_a/NN_b it is only the
+        fallback of a sample whose nets fail (every copy of the arm's model is the same)."""
+        if self._model is None:
+            self._model = StanfordArm(joints=self.n_joints)
+        return self._model
+
     def model_terms(self, obs) -> tuple[float, float]:
         """``(a^p, b^p)`` of this joint from the Pinocchio model (see the module docstring)."""
         j = self._j
@@ -268,7 +276,7 @@ class Vsc(Controller):
         self._prev = (e1, e2, self.integral)
         diag = _RECORD(s, e1, e2, p, w, self.slope, a, b, self.phase, self.line, self.lines, self.reached_at,
                        self.sign_changes, self.u_variation, self.b_floor_hits, self.nonfinite)
-        return ControlOutput(np.array([u]), diag)
+        return control_output(np.array([u]), diag)
 
     def _surface(self, e1: float, e2: float, integral: float | None = None) -> float:
         cfg = self.config

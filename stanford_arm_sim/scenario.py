@@ -68,12 +68,24 @@ class Scenario:
     excites: str = ""
     extra: dict = field(default_factory=dict)
 
+    def __getstate__(self) -> dict:
+        # Without the checked reference parse_scenario hands on (up to 26 MB for an hour's run): a
+        # pickled or copied scenario computes its own.
+        state = dict(self.__dict__)
+        state.pop("_checked_reference", None)
+        return state
+
     def steps(self, period: float) -> int:
         """Number of control steps N: states 0..N are published, commands 0..N-1."""
         return int(round(self.duration / period))
 
     def reference(self, period: float) -> Reference:
         """y_d, y'_d, y''_d at t_k = k T for k = 0 .. N+1."""
+        # parse_scenario computed this one to check it: handed to the first caller at that period
+        # (and then forgotten, so no two callers ever share its arrays).
+        handoff = self.__dict__.pop("_checked_reference", None)
+        if handoff is not None and handoff[0] == period:
+            return handoff[1]
         n_samples = self.steps(period) + 2
         t = np.arange(n_samples) * period
         pos = np.empty((n_samples, self.joints))
@@ -409,14 +421,17 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
     # The whole reference, as sampled at the default period, must be finite and reachable.
     with np.errstate(all="ignore"):
         try:
-            ref = scenario.reference(0.01).position
+            checked = scenario.reference(0.01)
         except (TypeError, ValueError) as exc:
             fail(f"bad segment arguments: {exc}")
+    ref = checked.position
     bad = ~(np.isfinite(ref) & (ref >= lower - 1e-9) & (ref <= upper + 1e-9))
     if bad.any():
         k, j = (int(x) for x in np.argwhere(bad)[0])
         fail(f"the reference leaves the joint limits at t = {k * 0.01:.2f} s ({_piece_at(scenario, k * 0.01)}): "
              f"{names[j]} = {ref[k, j]:.6g}, limits [{lower[j]:.6g}, {upper[j]:.6g}]")
+    # The reference checked is what a run at the default period computes first (the plant's).
+    object.__setattr__(scenario, "_checked_reference", (0.01, checked))
     return scenario
 
 

@@ -356,3 +356,22 @@ def test_the_effective_inertia_motion_is_the_texts(name):
     arm = StanfordArm(joints=sc.joints)
     h11 = [arm.mass_matrix(q)[0, 0] for q in ref.position[:n:20]]
     assert max(h11) > 2 * min(h11)
+
+
+def test_the_reference_checked_at_load_is_handed_on_once_and_equals_a_fresh_one():
+    """parse_scenario checks the reference at T = 0.01 and hands that computation to the first caller at
+    that period: bit for bit what the scenario computes anew, never shared by two callers, not pickled."""
+    import pickle
+
+    import numpy as np
+
+    from stanford_arm_sim.scenario import load_scenario
+
+    sc = load_scenario("composite")
+    first, again = sc.reference(0.01), sc.reference(0.01)
+    assert first is not again and not np.shares_memory(first.position, again.position)
+    for name in ("position", "velocity", "acceleration"):
+        assert getattr(first, name).tobytes() == getattr(again, name).tobytes()
+    other = load_scenario("composite")
+    assert other.reference(0.02).position.shape != first.position.shape       # another period: computed
+    assert "_checked_reference" not in pickle.loads(pickle.dumps(load_scenario("composite"))).__dict__
