@@ -318,21 +318,24 @@ def _solve_source(n: int, m: int, sigmoid: str, output: str) -> str:
     its threshold ``tol (1 + sum|u|)`` can take: every iterate is ``c + W g`` with
     ``|g| <= 1``, so ``sum|u| <= sum|c| + sum|W|`` (``wabs``), and the factor 2 covers the
     rounding of both sides; the iterations, their order and the result are those of
-    ``relax``. Returns None for an input outside the clip (the caller takes the general
-    path), ``(None, None, None, it, None)`` where the iteration did not converge, else
-    ``(u, g, y, it, d)`` with ``d`` None where Gershgorin decides stability, ``g'(u*)``
-    where it does not (the eigenvalues decide).
+    ``relax``. The source is ``bind(f, k, s, tol, cap)``, which returns ``solve(W, B, c, z,
+    eq, wabs)`` with the net's constants bound. Where Gershgorin decides stability, ``solve``
+    records the solve in ``eq`` as :meth:`DynamicalNetwork.relax` does and returns the output
+    ``y`` (a float); otherwise it changes nothing and returns None for an input outside the
+    clip (the caller takes the general path), ``(None, None, None, it, None)`` where the
+    iteration did not converge, else ``(u, g, y, it, d)`` with ``d = g'(u*)`` (the
+    eigenvalues decide).
     """
     N, M = range(n), range(m)
     bip = sigmoid == "bipolar"
     g_of = (lambda x: f"f(k * {x})") if bip else (lambda x: f"s * f(k * {x})")
-    L = ["def solve(W, B, c, z, u, f, k, s, tol, cap, wabs):",
+    L = ["def solve(W, B, c, z, eq, wabs):",
          f"    {_tuple(f'z{j}' for j in M)} = z",
          "    if not (" + " and ".join(f"-CLIP <= z{j} <= CLIP" for j in M) + "):",
          "        return None",
          f"    {_tuple(_tuple(f'w{i}_{j}' for j in N) for i in N)} = W",
          f"    {_tuple(_tuple(f'b{i}_{j}' for j in M) for i in N)} = B",
-         f"    {_tuple(f'u{i}' for i in N)} = u"]
+         f"    {_tuple(f'u{i}' for i in N)} = eq._u"]
     L += [f"    c{i} = " + " + ".join(f"b{i}_{j} * z{j}" for j in M) for i in N]
     L.append("    quick = 2.0 * tol * (1.0 + (wabs + " + " + ".join(f"abs(c{i})" for i in N) + "))")
     L.append("    for it in range(1, cap + 1):")
@@ -366,8 +369,21 @@ def _solve_source(n: int, m: int, sigmoid: str, output: str) -> str:
     rows = " and ".join(disc(f"{i}_{i}", [f"{i}_{j}" for j in N if j != i]) + " < 1.0" for i in N)
     cols = " and ".join(disc(f"{j}_{j}", [f"{i}_{j}" for i in N if i != j]) + " < 1.0" for j in N)
     out = f"{_tuple(f'u{i}' for i in N)}, {_tuple(gs)}, y, it"
-    L += [f"    if ({rows}) or ({cols}):", f"        return {out}, None",
+    L += [f"    if ({rows}) or ({cols}):",
+          "        eq.solves += 1",
+          "        eq.steps = 0",
+          "        eq.iterations = it",
+          f"        eq._u = {_tuple(f'u{i}' for i in N)}",
+          f"        eq._g = {_tuple(gs)}",
+          "        eq._z = z",
+          "        eq.converged = True",
+          "        eq.total_iterations += it",
+          "        if it > eq.max_iterations:",
+          "            eq.max_iterations = it",
+          "        return y",
           f"    return {out}, {_tuple(f'd{i}' for i in N)}"]
+    # The net's constants bound once (fewer arguments per call).
+    L = ["def bind(f, k, s, tol, cap):"] + ["    " + line for line in L] + ["    return solve"]
     return "\n".join(L) + "\n"
 
 
@@ -475,11 +491,11 @@ def _inside_source(m: int) -> str:
 
 @lru_cache(maxsize=None)
 def _solve_kernel(n: int, m: int, sigmoid: str, output: str):
-    """The compiled :func:`_solve_source` (a pure function, cached)."""
+    """The compiled ``bind`` of :func:`_solve_source` (a pure function, cached)."""
     scope = {"INF": math.inf, "CLIP": INPUT_CLIP}
     exec(compile(_solve_source(n, m, sigmoid, output), f"<dynamical solve n={n} m={m} {sigmoid} {output}>",
                  "exec"), scope)
-    return scope["solve"]
+    return scope["bind"]
 
 
 @lru_cache(maxsize=None)
@@ -536,7 +552,8 @@ class DynamicalNetwork:
         self._s = 2.0 / math.pi if atan else 1.0                # output scale
         for name, kernel in zip(self._KERNELS, _kernels(n, m, config.sigmoid)):
             setattr(self, name, kernel)
-        self._solve = _solve_kernel(n, m, config.sigmoid, config.output)
+        self._solve = _solve_kernel(n, m, config.sigmoid, config.output)(self._f, self._k, self._s, config.tol,
+                                                                         config.max_iter)
 
     # The kernels are generated code (not picklable): a pickled net carries its config and rebuilds them.
     _KERNELS = ("_relax", "_adjoint", "_stable", "_sigmoid", "_derivative", "_dot", "_inside", "_update")
@@ -553,7 +570,8 @@ class DynamicalNetwork:
         c = self.config
         for name, kernel in zip(self._KERNELS, _kernels(c.n_hidden, c.n_inputs, c.sigmoid)):
             setattr(self, name, kernel)
-        self._solve = _solve_kernel(c.n_hidden, c.n_inputs, c.sigmoid, c.output)
+        self._solve = _solve_kernel(c.n_hidden, c.n_inputs, c.sigmoid, c.output)(self._f, self._k, self._s, c.tol,
+                                                                                c.max_iter)
 
     # ------------------------------------------------------------------ weights
     @property
@@ -643,12 +661,13 @@ class DynamicalNetwork:
     def _output(self, zt: tuple, eq: Equilibrium) -> float | None:
         """Relax for the tuple of floats ``zt``; the output (4.3) at the new equilibrium, or None where
         the solve failed (``eq`` keeps its last good equilibrium)."""
-        cfg = self.config
         W = self._W
         if self._wabs[0] is not W:
             self._wabs = (W, sum(abs(w) for row in W for w in row))
-        r = self._solve(W, self._B, self._c, zt, eq._u, self._f, self._k, self._s, cfg.tol, cfg.max_iter,
-                        self._wabs[1])
+        r = self._solve(W, self._B, self._c, zt, eq, self._wabs[1])
+        if r.__class__ is float:      # the common case, recorded in eq by the kernel
+            return r
+        cfg = self.config
         eq.solves += 1
         eq.steps = 0
         if r is None:       # an input outside the clip or not finite

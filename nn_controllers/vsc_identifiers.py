@@ -164,8 +164,11 @@ class JointIdentifier:
             za, zb = self._z
             za, zb = self._shift_a(za, q, v, self._u), self._shift_b(zb, q, v, self._u)
             self._z = (za, zb)
-        return (self.net_a.output_floats(za, self._eq_a),
-                self.net_b.output_floats(zb, self._eq_b) / self.u_scale)
+        a = self.net_a._output(za, self._eq_a)
+        b = self.net_b._output(zb, self._eq_b)
+        # None: a failed solve, the output at the last good equilibrium (DynamicalNetwork.output_floats).
+        return (self.net_a.read(self._eq_a) if a is None else a,
+                (self.net_b.read(self._eq_b) if b is None else b) / self.u_scale)
 
     def applied(self, u: float) -> None:
         """The command of sample k, in the nets' torque unit, for the next regressor."""

@@ -382,8 +382,8 @@ def test_kernels_equal_their_definitions_bit_for_bit(sigmoid, n):
 def test_the_fused_solve_equals_its_kernels_bit_for_bit(sigmoid, n, output):
     """The common-case solve (one call) against the kernels it fuses, in the order relax() used them:
     the input test, the relaxation (same iteration count), the Gershgorin verdict with g'(u*), g(u*)
-    and the read-out; on nets where the fixed point converges, fails, or stops where Gershgorin
-    cannot decide, and on inputs outside the clip. The solver's answers are compared too."""
+    and the read-out, and the solve's record in the state; on nets where the fixed point converges,
+    fails, or stops where Gershgorin cannot decide, and on inputs outside the clip."""
     rng = np.random.default_rng(10 * n + len(sigmoid) + len(output))
     seen = set()
     for trial in range(300):
@@ -402,27 +402,34 @@ def test_the_fused_solve_equals_its_kernels_bit_for_bit(sigmoid, n, output):
             z, u0 = tuple(0.001 * x for x in z), (0.0,) * n
         cfg, f, k, s = net.config, net._f, net._k, net._s
         wabs = sum(abs(x) for row in net._W for x in row)
-        r = net._solve(net._W, net._B, net._c, z, u0, f, k, s, cfg.tol, cfg.max_iter, wabs)
+        eq = net.equilibrium(u0)
+        before = {name: getattr(eq, name) for name in eq.__slots__ if name not in ("failure_log", "failure_reasons")}
+        r = net._solve(net._W, net._B, net._c, z, eq, wabs)
+        unchanged = {name: getattr(eq, name) for name in before} == before
         if not net._inside(z):
-            assert r is None
+            assert r is None and unchanged
             seen.add("clip")
             continue
         u, it = net._relax(net._W, net._B, z, u0, f, k, s, cfg.tol, cfg.max_iter)
-        assert r[3] == it
         if u is None:
-            assert r == (None, None, None, it, None)
+            assert r == (None, None, None, it, None) and unchanged
             seen.add("no fixed point")
             continue
         d, verdict = net._stable(net._W, u, f, k, s)
         g = net._sigmoid(u, f, k, s)
         y = net._dot(net._c, u if output == "state" else g)
-        assert r[:3] == (u, g, y) and r[4] == (None if verdict else d)
-        seen.add("gershgorin" if verdict else "undecided")
-        eq, ref = net.equilibrium(u0), net.equilibrium(u0)
-        assert net.output(z, eq) == y
-        # relax() before the fused kernel: the kernels in sequence (here: the fast path's answer).
+        if verdict:
+            assert r.__class__ is float and r == y
+            assert (eq._u, eq._g, eq._z, eq.iterations, eq.steps, eq.solves, eq.converged, eq.total_iterations,
+                    eq.max_iterations) == (u, g, z, it, 0, 1, True, it, it)
+            seen.add("gershgorin")
+        else:
+            assert r == (u, g, y, it, d) and unchanged
+            seen.add("undecided")
+        ref = net.equilibrium(u0)
+        assert net.output(z, ref) == net.read(ref)
         if verdict or net._hurwitz_lists(net._W, d):
-            assert eq.u.tolist() == list(u) and eq.iterations == it and eq.steps == 0
+            assert ref._u == u and ref.iterations == it and ref.steps == 0 and net.read(ref) == y
     assert seen == {"clip", "no fixed point", "gershgorin"} | ({"undecided"} if n > 1 else set())
     eq = net.equilibrium()
     y = net.output_floats((0.1, 0.2, 0.3), eq)
