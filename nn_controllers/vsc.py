@@ -59,6 +59,7 @@ state is on the new surface.
 from __future__ import annotations
 
 import math
+from math import isfinite
 from dataclasses import dataclass
 
 import numpy as np
@@ -225,42 +226,72 @@ class Vsc(Controller):
 
     # -- the law -----------------------------------------------------------------------
     def step(self, obs) -> ControlOutput:
+        # The helpers (_surface, switching, switching_term, features, slope_now, fast_output, hard_limit)
+        # are written out here for the line surface and NN_p, each operation as the helper does it:
+        # the law runs every sample, and the calls were a sixth of it.
         cfg = self.config
         j, T = self._j, self.period
         r = obs.reference
         e1 = float(r.position[j] - obs.position[j])
         e2 = float(r.velocity[j] - obs.velocity[j])
-        if self.identifier is not None and cfg.source == "nn":
-            a, b = self.identifier.terms(obs.position, obs.velocity)
-            if not (math.isfinite(a) and math.isfinite(b)):
+        identifier = self.identifier
+        if identifier is not None and cfg.source == "nn":
+            a, b = identifier.terms(obs.position, obs.velocity)
+            if not (isfinite(a) and isfinite(b)):
                 self.nonfinite += 1          # a net that fails: the model's value for this sample
                 a, b = self.model_terms(obs)
         else:
             a, b = self.model_terms(obs)
-        bad = not (math.isfinite(a) and math.isfinite(b))
+        bad = not (isfinite(a) and isfinite(b))
         if bad:
             a, b = 0.0, 1.0
         if b < cfg.b_min:
             self.b_floor_hits += 1
             b = cfg.b_min
-        if cfg.surface == "integral":
+        line, adaptive = cfg.surface == "line", cfg.adaptive
+        if not line:
             self.integral += T * e1
-        s = self._surface(e1, e2)
+        s = ((self.slope if adaptive else cfg.c) * e1 + e2) if line else self._surface(e1, e2)
 
         p, sw = cfg.p, None
-        if cfg.adaptive:
+        if adaptive:
             p, sw = self._adapt(obs, e1, e2, s)
-            s = self._surface(e1, e2)   # the slope may have changed
+            s = (self.slope * e1 + e2) if line else self._surface(e1, e2)   # the slope may have changed
         if sw is None:
-            sw = switching(s, cfg.boundary_layer)
-        w = self.switching_term(s, e1, e2, p * sw)
-        if cfg.surface == "line":
-            eq = self.slope * e2 if cfg.adaptive else cfg.c * e2
+            phi = cfg.boundary_layer
+            if phi > 0.0:
+                q = s / phi
+                sw = 1.0 if q > 1.0 else (-1.0 if q < -1.0 else q)
+            else:
+                sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+        w_law = p * sw
+        if cfg.gain_source == "nn" and self.net is not None:
+            prev = self._prev
+            if prev is None:
+                res = 0.0
+            else:
+                before = ((self.slope if adaptive else cfg.c) * prev[0] + prev[1]) if line else self._surface(*prev)
+                res = (s - before) / T + self.last_w
+            slope = self.slope if adaptive else (cfg.c if line else 2.0 * cfg.lam)
+            try:
+                y = self._fast((s, res, -w_law, slope))
+            except OverflowError:
+                y = math.nan
+            if isfinite(y):
+                p_max = cfg.p_max
+                w = p_max if y > p_max else (-p_max if y < -p_max else y)
+            else:
+                self.nonfinite += 1
+                w = w_law
         else:
-            lam = cfg.lam_per_slope * self.slope if cfg.adaptive else cfg.lam
+            w = self.switching_term(s, e1, e2, w_law)
+        if line:
+            eq = self.slope * e2 if adaptive else cfg.c * e2
+        else:
+            lam = cfg.lam_per_slope * self.slope if adaptive else cfg.lam
             eq = 2.0 * lam * e2 + lam * lam * e1
         u = (float(r.acceleration[j]) - a + eq + w) / b
-        if bad or not math.isfinite(u):
+        if bad or not isfinite(u):
             self.nonfinite += 1
             u = 0.0 if self.last_u is None else self.last_u
         if self.last_u is not None:
@@ -271,8 +302,8 @@ class Vsc(Controller):
             self.last_s = s
         self.last_u = u
         self.last_w = w
-        if self.identifier is not None:
-            self.identifier.applied(u)
+        if identifier is not None:
+            identifier.applied(u)
         self._prev = (e1, e2, self.integral)
         diag = _RECORD(s, e1, e2, p, w, self.slope, a, b, self.phase, self.line, self.lines, self.reached_at,
                        self.sign_changes, self.u_variation, self.b_floor_hits, self.nonfinite)
