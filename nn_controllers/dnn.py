@@ -78,6 +78,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -106,6 +107,7 @@ NETWORKS = ("dynamic", "static")
 DELAY_NAMES = ("m1", "m2", "m3", "m4", "m5", "m6")
 
 
+@lru_cache(maxsize=1)      # package data: where it is does not change within a process
 def default_weights_file() -> Path:
     """The bundled weights, written by ``arm_train_dnn``."""
     return Path(str(resources.files("nn_controllers") / "config" / "dnn_weights.json"))

@@ -178,6 +178,7 @@ def fast_output(net: FastNet, x, p_max: float) -> float | None:
     return hard_limit(y, p_max)
 
 
+@lru_cache(maxsize=1)      # package data: where it is does not change within a process
 def bundled_path() -> Path:
     return Path(str(resources.files("nn_controllers").joinpath("config", BUNDLED_FILE)))
 

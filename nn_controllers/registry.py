@@ -7,6 +7,7 @@ on it before the run (e.g. from a plugin's import).
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -42,6 +43,7 @@ def controller_names() -> list[str]:
     return sorted(REGISTRY)
 
 
+@lru_cache(maxsize=64)     # package data: where it is does not change within a process
 def default_params_file(controller: str) -> Path:
     """The bundled parameter file of a controller type (``nn_controllers/config/<type>.yaml``)."""
     return Path(str(resources.files("nn_controllers") / "config" / f"{controller}.yaml"))

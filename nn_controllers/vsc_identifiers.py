@@ -175,6 +175,7 @@ class JointIdentifier:
         self._u = (float(u / self.u_scale if math.isfinite(u) else 0.0),) + self._u[:-1]
 
 
+@lru_cache(maxsize=None)   # package data (a refused name raises, and is not remembered)
 def bundled_path(inputs: str = "all") -> Path:
     _check(inputs)
     return Path(str(resources.files("nn_controllers").joinpath("config", BUNDLED_FILES[inputs])))
