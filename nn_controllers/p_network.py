@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -80,20 +81,20 @@ class FastNet:
         self.layers = [([[float(x) for x in row] for row in w], [float(x) for x in b])
                        for w, b in zip(net.weights, net.biases)]
         sizes = (len(self.offset),) + tuple(len(b) for _, b in self.layers)
-        self._kernel = _fast_kernel(sizes)
         self._params = tuple(self.offset + self.scale + [v for w, b in self.layers for row in w for v in row]
                              + [v for _, b in self.layers for v in b])
+        self.forward = _baked_kernel(sizes, self._params)   # ``forward(x)``: what a call does, one call less
 
     def __call__(self, x) -> float:
-        return self._kernel(x, self._params)
+        return self.forward(x)
 
-    # The kernel is generated code (not picklable): a pickled net carries its sizes and rebuilds it.
+    # The kernel is generated code (not picklable): a pickled net carries its parameters and rebuilds it.
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k != "_kernel"}
+        return {k: v for k, v in self.__dict__.items() if k != "forward"}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._kernel = _fast_kernel((len(self.offset),) + tuple(len(b) for _, b in self.layers))
+        self.forward = _baked_kernel((len(self.offset),) + tuple(len(b) for _, b in self.layers), self._params)
 
 
 def _fast_source(sizes: tuple[int, ...]) -> str:
@@ -120,10 +121,18 @@ def _fast_source(sizes: tuple[int, ...]) -> str:
     return "\n".join(L) + "\n"
 
 
-@lru_cache(maxsize=None)
-def _fast_kernel(sizes: tuple[int, ...]):
+@lru_cache(maxsize=256)
+def _baked_kernel(sizes: tuple[int, ...], params: tuple[float, ...]):
+    """``forward(x)``: :func:`_fast_source`'s pass with the parameters written in as constants (each
+    ``repr``, parenthesized: the same floats), not unpacked per call; cached per net (a sweep's runs
+    reuse it)."""
+    lines = _fast_source(sizes).split("\n")
+    names = [n.strip() for n in lines[1].strip()[:-len(", = P")].split(",")]
+    values = dict(zip(names, params))
+    body = [lines[0].replace("def forward(x, P):", "def forward(x):")] + lines[2:]
+    src = re.sub(r"\b(o\d+|s\d+|w\d+_\d+_\d+|b\d+_\d+)\b", lambda mt: f"({values[mt.group(1)]!r})", "\n".join(body))
     scope = {"CLIP": INPUT_CLIP, "tanh": math.tanh}
-    exec(compile(_fast_source(sizes), f"<NN_p forward {sizes}>", "exec"), scope)
+    exec(compile(src, f"<NN_p forward {sizes}, weights compiled in>", "exec"), scope)
     return scope["forward"]
 
 

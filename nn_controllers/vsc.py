@@ -72,7 +72,7 @@ from .base import ControlOutput, Controller, control_output
 from .params import param
 from .p_network import DynamicalNnP, FastNet, fast_output, hard_limit, load_networks
 from .vsc_identifiers import INPUTS, JointIdentifier, load_identifiers
-from .sliding import SURFACES, choose_lines, next_slope, switching
+from .sliding import SURFACES, choose_lines, next_slope
 
 SOURCES = ("model", "nn")
 GAIN_SOURCES = ("law", "nn", "oracle")
@@ -154,7 +154,8 @@ class Vsc(Controller):
             if name not in nets:
                 raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
             self.net = nets[name]
-            self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net)
+            # NN_p's forward pass as one callable: the dynamical net itself, or the MLP's compiled pass.
+            self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net).forward
         self.identifier = None
         if config.source == "nn":
             ids = load_identifiers(config.nn_identifiers, config.identifier_inputs)

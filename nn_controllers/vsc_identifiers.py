@@ -144,6 +144,8 @@ class JointIdentifier:
         self._shift_a, self._fill_a = _shifts(ra, inputs, joint, N_JOINTS)
         self._shift_b, self._fill_b = _shifts(rb, inputs, joint, N_JOINTS)
         self._n_u = max(ra.u, rb.u, 1)
+        # The nets never change here: their weights compiled into the solve (DynamicalNetwork.frozen_solver).
+        self._solve_a, self._solve_b = self.net_a.frozen_solver(), self.net_b.frozen_solver()
         self._z = None
 
     def reset(self, position, velocity) -> None:
@@ -164,11 +166,7 @@ class JointIdentifier:
             za, zb = self._z
             za, zb = self._shift_a(za, q, v, self._u), self._shift_b(zb, q, v, self._u)
             self._z = (za, zb)
-        a = self.net_a._output(za, self._eq_a)
-        b = self.net_b._output(zb, self._eq_b)
-        # None: a failed solve, the output at the last good equilibrium (DynamicalNetwork.output_floats).
-        return (self.net_a.read(self._eq_a) if a is None else a,
-                (self.net_b.read(self._eq_b) if b is None else b) / self.u_scale)
+        return self._solve_a(za, self._eq_a), self._solve_b(zb, self._eq_b) / self.u_scale
 
     def applied(self, u: float) -> None:
         """The command of sample k, in the nets' torque unit, for the next regressor."""

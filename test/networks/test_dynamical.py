@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arm_networks.dynamical import (RELAX_MAX_STEPS, DynamicalConfig, DynamicalNetwork, LmsConfig,
+from arm_networks.dynamical import (RELAX_MAX_STEPS, DynamicalConfig, DynamicalNetwork, Equilibrium, LmsConfig,
                                                _relax_source, lms_step)
 from arm_networks.mlp import Mlp
 
@@ -494,3 +494,20 @@ def test_a_net_survives_pickling_bit_for_bit():
     assert back == net and not back.W.flags.writeable
     z = [0.3, -0.2]
     assert back.output(z, back.equilibrium()) == net.output(z, net.equilibrium())
+
+
+@pytest.mark.parametrize("sigmoid", ["atan", "bipolar"])
+def test_the_frozen_solver_is_the_solve_on_the_same_weights(sigmoid):
+    """frozen_solver(): the weights compiled in as constants; every answer and every field of the state
+    as output_floats gives them, through relaxations, unstable points, failures and clipped inputs."""
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        net = _net(n=2 + trial % 2, m=3, seed=trial, w_scale=rng.choice([0.01, 1.0, 20.0]), sigmoid=sigmoid)
+        solve = net.frozen_solver()
+        mine, ref = net.equilibrium(), net.equilibrium()
+        for k in range(20):
+            z = tuple(rng.normal(0, rng.choice([0.01, 1.0, 3e6]), 3).tolist())
+            if k == 7:
+                z = (math.nan,) + z[1:]
+            assert solve(z, mine).hex() == net.output_floats(z, ref).hex()
+            assert all(getattr(mine, f) == getattr(ref, f) for f in Equilibrium.__slots__), (trial, k)
