@@ -59,6 +59,7 @@ state is on the new surface.
 from __future__ import annotations
 
 import math
+from math import isfinite
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,11 +68,11 @@ from stanford_arm_sim.arm import StanfordArm
 
 from arm_interfaces.diagnostics import VscDiagnostics
 
-from .base import ControlOutput, Controller
+from .base import ControlOutput, Controller, control_output
 from .params import param
 from .p_network import DynamicalNnP, FastNet, fast_output, hard_limit, load_networks
 from .vsc_identifiers import INPUTS, JointIdentifier, load_identifiers
-from .sliding import SURFACES, choose_lines, next_slope, switching
+from .sliding import SURFACES, choose_lines, next_slope
 
 SOURCES = ("model", "nn")
 GAIN_SOURCES = ("law", "nn", "oracle")
@@ -129,6 +130,11 @@ class VscConfig:
             raise ValueError(f"c = {self.c} is above c_max = {self.c_max}")
 
 
+# VscDiagnostics(s, e1, e2, p, w, slope, a, b, phase, line, lines, reached_at, s_sign_changes, u_variation,
+# b_floor_hits, nonfinite), built without the frozen __init__'s per-field setattr.
+_RECORD = VscDiagnostics.positional()
+
+
 class Vsc(Controller):
     """Sliding-mode control of one joint; state: the integral of e1, the adaptive phase, the
     line index and slope, the chattering counters, the last finite command."""
@@ -139,7 +145,7 @@ class Vsc(Controller):
     def __init__(self, config, joints, n_joints, period):
         config.validate()
         super().__init__(config, joints, n_joints, period)
-        self.model = StanfordArm(joints=n_joints)
+        self._model = None
         self._j = self.joints[0]
         self.net = None
         if config.gain_source == "nn":
@@ -148,7 +154,8 @@ class Vsc(Controller):
             if name not in nets:
                 raise ValueError(f"NN_p weights {config.nn_weights or 'bundled'} have no network for {name}")
             self.net = nets[name]
-            self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net)
+            # NN_p's forward pass as one callable: the dynamical net itself, or the MLP's compiled pass.
+            self._fast = self.net if isinstance(self.net, DynamicalNnP) else FastNet(self.net).forward
         self.identifier = None
         if config.source == "nn":
             ids = load_identifiers(config.nn_identifiers, config.identifier_inputs)
@@ -196,6 +203,14 @@ class Vsc(Controller):
         self.last_w = 0.0
 
     # -- the model of (5.21) ---------------------------------------------------------
+    @property
+    def model(self) -> StanfordArm:
+        """The Pinocchio model of (5.21), built when first needed: with NN_a/NN_b it is only the
+        fallback of a sample whose nets fail (every copy of the arm's model is the same)."""
+        if self._model is None:
+            self._model = StanfordArm(joints=self.n_joints)
+        return self._model
+
     def model_terms(self, obs) -> tuple[float, float]:
         """``(a^p, b^p)`` of this joint from the Pinocchio model (see the module docstring)."""
         j = self._j
@@ -212,42 +227,72 @@ class Vsc(Controller):
 
     # -- the law -----------------------------------------------------------------------
     def step(self, obs) -> ControlOutput:
+        # The helpers (_surface, switching, switching_term, features, slope_now, fast_output, hard_limit)
+        # are written out here for the line surface and NN_p, each operation as the helper does it:
+        # the law runs every sample, and the calls were a sixth of it.
         cfg = self.config
         j, T = self._j, self.period
         r = obs.reference
         e1 = float(r.position[j] - obs.position[j])
         e2 = float(r.velocity[j] - obs.velocity[j])
-        if self.identifier is not None and cfg.source == "nn":
-            a, b = self.identifier.terms(obs.position, obs.velocity)
-            if not (math.isfinite(a) and math.isfinite(b)):
+        identifier = self.identifier
+        if identifier is not None and cfg.source == "nn":
+            a, b = identifier.terms(obs.position, obs.velocity)
+            if not (isfinite(a) and isfinite(b)):
                 self.nonfinite += 1          # a net that fails: the model's value for this sample
                 a, b = self.model_terms(obs)
         else:
             a, b = self.model_terms(obs)
-        bad = not (math.isfinite(a) and math.isfinite(b))
+        bad = not (isfinite(a) and isfinite(b))
         if bad:
             a, b = 0.0, 1.0
         if b < cfg.b_min:
             self.b_floor_hits += 1
             b = cfg.b_min
-        if cfg.surface == "integral":
+        line, adaptive = cfg.surface == "line", cfg.adaptive
+        if not line:
             self.integral += T * e1
-        s = self._surface(e1, e2)
+        s = ((self.slope if adaptive else cfg.c) * e1 + e2) if line else self._surface(e1, e2)
 
         p, sw = cfg.p, None
-        if cfg.adaptive:
+        if adaptive:
             p, sw = self._adapt(obs, e1, e2, s)
-            s = self._surface(e1, e2)   # the slope may have changed
+            s = (self.slope * e1 + e2) if line else self._surface(e1, e2)   # the slope may have changed
         if sw is None:
-            sw = switching(s, cfg.boundary_layer)
-        w = self.switching_term(s, e1, e2, p * sw)
-        if cfg.surface == "line":
-            eq = self.slope * e2 if cfg.adaptive else cfg.c * e2
+            phi = cfg.boundary_layer
+            if phi > 0.0:
+                q = s / phi
+                sw = 1.0 if q > 1.0 else (-1.0 if q < -1.0 else q)
+            else:
+                sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+        w_law = p * sw
+        if cfg.gain_source == "nn" and self.net is not None:
+            prev = self._prev
+            if prev is None:
+                res = 0.0
+            else:
+                before = ((self.slope if adaptive else cfg.c) * prev[0] + prev[1]) if line else self._surface(*prev)
+                res = (s - before) / T + self.last_w
+            slope = self.slope if adaptive else (cfg.c if line else 2.0 * cfg.lam)
+            try:
+                y = self._fast((s, res, -w_law, slope))
+            except OverflowError:
+                y = math.nan
+            if isfinite(y):
+                p_max = cfg.p_max
+                w = p_max if y > p_max else (-p_max if y < -p_max else y)
+            else:
+                self.nonfinite += 1
+                w = w_law
         else:
-            lam = cfg.lam_per_slope * self.slope if cfg.adaptive else cfg.lam
+            w = self.switching_term(s, e1, e2, w_law)
+        if line:
+            eq = self.slope * e2 if adaptive else cfg.c * e2
+        else:
+            lam = cfg.lam_per_slope * self.slope if adaptive else cfg.lam
             eq = 2.0 * lam * e2 + lam * lam * e1
         u = (float(r.acceleration[j]) - a + eq + w) / b
-        if bad or not math.isfinite(u):
+        if bad or not isfinite(u):
             self.nonfinite += 1
             u = 0.0 if self.last_u is None else self.last_u
         if self.last_u is not None:
@@ -258,15 +303,12 @@ class Vsc(Controller):
             self.last_s = s
         self.last_u = u
         self.last_w = w
-        if self.identifier is not None:
-            self.identifier.applied(u)
+        if identifier is not None:
+            identifier.applied(u)
         self._prev = (e1, e2, self.integral)
-        diag = VscDiagnostics(s=s, e1=e1, e2=e2, p=p, w=w, slope=self.slope, a=a, b=b,
-                              phase=self.phase, line=self.line, lines=self.lines,
-                              reached_at=self.reached_at, s_sign_changes=self.sign_changes,
-                              u_variation=self.u_variation, b_floor_hits=self.b_floor_hits,
-                              nonfinite=self.nonfinite)
-        return ControlOutput(np.array([u]), diag)
+        diag = _RECORD(s, e1, e2, p, w, self.slope, a, b, self.phase, self.line, self.lines, self.reached_at,
+                       self.sign_changes, self.u_variation, self.b_floor_hits, self.nonfinite)
+        return control_output(np.array([u]), diag)
 
     def _surface(self, e1: float, e2: float, integral: float | None = None) -> float:
         cfg = self.config

@@ -35,6 +35,7 @@ from .arm import Payload, StanfordArm
 from .integrator import rk4_hold
 from .motor import ACTUATORS, STANFORD_MOTORS, DcMotors
 from .scenario import Scenario
+from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferencePoint
 
 
@@ -163,6 +164,11 @@ def _inside(values, lower, upper) -> bool:
     return True
 
 
+# Observation(k, t, position, velocity, effort, reference, reference_next, power, load), built without
+# the frozen __init__'s per-field setattr (every sample).
+_OBSERVATION = positional(Observation)
+
+
 class ArmSimulation:
     """One run of a scenario on the three-joint Stanford arm."""
 
@@ -189,8 +195,8 @@ class ArmSimulation:
         self.reference = scenario.reference(self.config.control_period)
         r = self.reference
         # Sample k's ReferencePoint, built once (observe() runs every sample).
-        self._ref_points = [ReferencePoint(r.position[k], r.velocity[k], r.acceleration[k])
-                            for k in range(len(r.position))]
+        point = positional(ReferencePoint)
+        self._ref_points = list(map(point, r.position, r.velocity, r.acceleration))   # rows: views, as r.x[k]
         self._events = {}
         for ev in scenario.events(self.config.control_period):
             self._events.setdefault(ev.k, []).append(ev)
@@ -238,9 +244,8 @@ class ArmSimulation:
         else:                        # new arrays: the state itself stays noise-free
             row = min(k, len(self._noise[0]) - 1)
             position, velocity = s.position + self._noise[0][row], s.velocity + self._noise[1][row]
-        return Observation(k=k, t=k * self.config.control_period, position=position,
-                           velocity=velocity, effort=s.effort.copy(), reference=pts[min(k, last)],
-                           reference_next=pts[min(k + 1, last)], power=s.power, load=s.load)
+        return _OBSERVATION(k, k * self.config.control_period, position, velocity, s.effort.copy(),
+                            pts[min(k, last)], pts[min(k + 1, last)], s.power, s.load)
 
     def _apply_events(self, k: int) -> None:
         s = self.state
@@ -272,12 +277,14 @@ class ArmSimulation:
         arm = self.arm
         limit = arm.effort_limit
         # One test for the common case, finite and within the limits (NaN compares False).
-        if not _within(u.tolist(), limit.tolist()):
-            if not np.isfinite(u).all():
-                raise ValueError(f"non-finite command {u.tolist()} refused")
-            over = np.abs(u) > limit
-            s.saturations += over
-            u = np.clip(u, -limit, limit)
+        ul, bounds = u.tolist(), limit.tolist()
+        if not _within(ul, bounds):
+            if not all(map(math.isfinite, ul)):
+                raise ValueError(f"non-finite command {ul} refused")
+            # np.clip(u, -limit, limit) and the count of np.abs(u) > limit, on floats (a sliding-mode
+            # law saturates most samples): the same values for finite entries.
+            s.saturations += [abs(x) > b for x, b in zip(ul, bounds)]
+            u = np.array([-b if x < -b else (b if x > b else x) for x, b in zip(ul, bounds)])
         if not s.power:
             u = np.zeros_like(u)
         if self._motor is None:
@@ -289,17 +296,19 @@ class ArmSimulation:
             q, v = rk4_hold(arm.model, arm.data, s.position, s.velocity, gain * u,
                             self.config.integration_step, self._substeps, damping_on if s.power else damping_off)
         # The common case in one test: inside finite limits (so finite) and a finite velocity.
-        if not (self._finite_limits and _inside(q.tolist(), arm.lower.tolist(), arm.upper.tolist())
-                and all(map(math.isfinite, v.tolist()))):
-            if not (np.isfinite(q).all() and np.isfinite(v).all()):
+        ql, vl, lower, upper = q.tolist(), v.tolist(), arm.lower.tolist(), arm.upper.tolist()
+        if not (self._finite_limits and _inside(ql, lower, upper) and all(map(math.isfinite, vl))):
+            if not (all(map(math.isfinite, ql)) and all(map(math.isfinite, vl))):
                 s.status, s.message = DIVERGED, f"non-finite plant state at sample {s.k + 1}"
                 return
-            low, high = q < arm.lower, q > arm.upper
-            if low.any() or high.any():
-                # An end stop: the joint stays at the limit and loses the velocity into it.
-                s.limit_hits += low | high
-                q = np.clip(q, arm.lower, arm.upper)
-                v = np.where((low & (v < 0)) | (high & (v > 0)), 0.0, v)
+            # An end stop: the joint stays at the limit and loses the velocity into it (np.clip of q,
+            # and v zeroed where it points beyond, on floats: an end stop can last many samples).
+            hits = [x < lo or x > hi for x, lo, hi in zip(ql, lower, upper)]
+            if any(hits):
+                s.limit_hits += hits
+                q = np.array([lo if x < lo else (hi if x > hi else x) for x, lo, hi in zip(ql, lower, upper)])
+                v = np.array([0.0 if (x < lo and w < 0) or (x > hi and w > 0) else w
+                              for x, w, lo, hi in zip(ql, vl, lower, upper)])
         s.position, s.velocity, s.effort = q, v, u
         s.k += 1
         self._apply_events(s.k)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arm_networks.dynamical import (RELAX_MAX_STEPS, DynamicalConfig, DynamicalNetwork, LmsConfig,
+from arm_networks.dynamical import (RELAX_MAX_STEPS, DynamicalConfig, DynamicalNetwork, Equilibrium, LmsConfig,
                                                _relax_source, lms_step)
 from arm_networks.mlp import Mlp
 
@@ -376,6 +376,66 @@ def test_kernels_equal_their_definitions_bit_for_bit(sigmoid, n):
     assert verdicts == {True, False}     # both branches were exercised
 
 
+@pytest.mark.parametrize("output", ["state", "sigmoid"])
+@pytest.mark.parametrize("sigmoid", ["atan", "bipolar"])
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_the_fused_solve_equals_its_kernels_bit_for_bit(sigmoid, n, output):
+    """The common-case solve (one call) against the kernels it fuses, in the order relax() used them:
+    the input test, the relaxation (same iteration count), the Gershgorin verdict with g'(u*), g(u*)
+    and the read-out, and the solve's record in the state; on nets where the fixed point converges,
+    fails, or stops where Gershgorin cannot decide, and on inputs outside the clip."""
+    rng = np.random.default_rng(10 * n + len(sigmoid) + len(output))
+    seen = set()
+    for trial in range(300):
+        w = rng.choice([0.01, 0.05, 1.0, 20.0])
+        net = _net(n=n, m=3, seed=trial, w_scale=w, sigmoid=sigmoid, output=output,
+                   **({"gain": 1.0} if sigmoid == "bipolar" and trial % 2 else {}))
+        z = tuple(rng.normal(0, rng.choice([0.01, 1.0, 3e6]), 3).tolist())
+        u0 = tuple(rng.normal(0, 0.5, n).tolist())
+        if n > 1 and trial % 4 == 0:
+            # A contraction whose discs Gershgorin cannot place (|W D| row and column sums above 1):
+            # one large and one tiny coupling, near u = 0 where g' is largest.
+            top = net._k * (net._s if sigmoid == "atan" else 1.0)
+            W = np.zeros((n, n))
+            W[0, 1], W[1, 0] = 2.0 / top, 0.0025 / top
+            net.W = W
+            z, u0 = tuple(0.001 * x for x in z), (0.0,) * n
+        cfg, f, k, s = net.config, net._f, net._k, net._s
+        wabs = sum(abs(x) for row in net._W for x in row)
+        eq = net.equilibrium(u0)
+        before = {name: getattr(eq, name) for name in eq.__slots__ if name not in ("failure_log", "failure_reasons")}
+        r = net._solve(net._W, net._B, net._c, z, eq, wabs)
+        unchanged = {name: getattr(eq, name) for name in before} == before
+        if not net._inside(z):
+            assert r is None and unchanged
+            seen.add("clip")
+            continue
+        u, it = net._relax(net._W, net._B, z, u0, f, k, s, cfg.tol, cfg.max_iter)
+        if u is None:
+            assert r == (None, None, None, it, None) and unchanged
+            seen.add("no fixed point")
+            continue
+        d, verdict = net._stable(net._W, u, f, k, s)
+        g = net._sigmoid(u, f, k, s)
+        y = net._dot(net._c, u if output == "state" else g)
+        if verdict:
+            assert r.__class__ is float and r == y
+            assert (eq._u, eq._g, eq._z, eq.iterations, eq.steps, eq.solves, eq.converged, eq.total_iterations,
+                    eq.max_iterations) == (u, g, z, it, 0, 1, True, it, it)
+            seen.add("gershgorin")
+        else:
+            assert r == (u, g, y, it, d) and unchanged
+            seen.add("undecided")
+        ref = net.equilibrium(u0)
+        assert net.output(z, ref) == net.read(ref)
+        if verdict or net._hurwitz_lists(net._W, d):
+            assert ref._u == u and ref.iterations == it and ref.steps == 0 and net.read(ref) == y
+    assert seen == {"clip", "no fixed point", "gershgorin"} | ({"undecided"} if n > 1 else set())
+    eq = net.equilibrium()
+    y = net.output_floats((0.1, 0.2, 0.3), eq)
+    assert type(net.output_floats((math.nan, 0.2, 0.3), eq)) is float and eq.failures == 1 and net.read(eq) == y
+
+
 def test_weights_are_read_only_arrays_and_assignment_checks_them():
     """The solver reads the weights as tuples: an in-place write to the arrays would be lost, so it is
     refused; assigning a whole array goes through the constructor's checks."""
@@ -434,3 +494,20 @@ def test_a_net_survives_pickling_bit_for_bit():
     assert back == net and not back.W.flags.writeable
     z = [0.3, -0.2]
     assert back.output(z, back.equilibrium()) == net.output(z, net.equilibrium())
+
+
+@pytest.mark.parametrize("sigmoid", ["atan", "bipolar"])
+def test_the_frozen_solver_is_the_solve_on_the_same_weights(sigmoid):
+    """frozen_solver(): the weights compiled in as constants; every answer and every field of the state
+    as output_floats gives them, through relaxations, unstable points, failures and clipped inputs."""
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        net = _net(n=2 + trial % 2, m=3, seed=trial, w_scale=rng.choice([0.01, 1.0, 20.0]), sigmoid=sigmoid)
+        solve = net.frozen_solver()
+        mine, ref = net.equilibrium(), net.equilibrium()
+        for k in range(20):
+            z = tuple(rng.normal(0, rng.choice([0.01, 1.0, 3e6]), 3).tolist())
+            if k == 7:
+                z = (math.nan,) + z[1:]
+            assert solve(z, mine).hex() == net.output_floats(z, ref).hex()
+            assert all(getattr(mine, f) == getattr(ref, f) for f in Equilibrium.__slots__), (trial, k)
