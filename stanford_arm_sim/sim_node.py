@@ -40,7 +40,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import (encode_sample, heartbeat_samples, run_description, sample_of, settled_sample,
+from arm_interfaces.messages import (encode_sample, heartbeat_samples, run_description, settled_sample,
                                      stamp_ns, status_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
