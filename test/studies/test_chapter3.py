@@ -31,14 +31,19 @@ def _args(out, report):
 
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
-    """The shortened configuration, generated twice into different folders (the first reading the ledger)."""
-    outs = []
-    for name in ("first", "second"):
-        root = tmp_path_factory.mktemp(name)
-        with LEDGER.tracking() as used:
-            code = main(_args(root / "chapter3", root / "report.md"))
-        outs.append((code, root, set(used)))
-    return outs
+    """The shortened configuration, generated once (reading the ledger); ``[0]`` as the tests index it."""
+    root = tmp_path_factory.mktemp("first")
+    with LEDGER.tracking() as used:
+        code = main(_args(root / "chapter3", root / "report.md"))
+    return [(code, root, set(used))]
+
+
+@pytest.fixture(scope="module")
+def fresh_check(generated):
+    """``--check`` on the generated files before any test edits them: a second, independent run of the same
+    configuration compared byte for byte with every file of the first (table, metrics, figures, page)."""
+    _, root, _ = generated[0]
+    return main(_args(root / "chapter3", root / "report.md") + ["--check"])
 
 
 def test_files_exist(generated):
@@ -59,11 +64,9 @@ def test_files_exist(generated):
         assert f"](chapter3/{s}.png)" in report  # figure links relative to the page
 
 
-def test_rerun_is_identical(generated):
-    (_, a, _), (_, b, _) = generated
-    for name in ("table.md", "metrics.json"):
-        assert (a / "chapter3" / name).read_text() == (b / "chapter3" / name).read_text(), name
-    assert (a / "report.md").read_text() == (b / "report.md").read_text()
+def test_rerun_is_identical(generated, fresh_check):
+    _, a, _ = generated[0]
+    assert fresh_check == 0     # table.md, metrics.json, the figures and the page: the same bytes again
     assert "wall_time" not in (a / "chapter3" / "metrics.json").read_text()
 
 
@@ -305,13 +308,18 @@ def test_every_reading_is_read_and_every_threshold_declared(generated):
     assert set(LEDGER.names) - generated[0][2] == set()
 
 
-def test_check_compares_a_fresh_run_with_the_files(generated, capsys):
+def test_check_compares_a_fresh_run_with_the_files(generated, fresh_check, capsys):
     _, root, _ = generated[0]
-    assert main(_args(root / "chapter3", root / "report.md") + ["--check"]) == 0
+    assert fresh_check == 0
+    capsys.readouterr()
     table = root / "chapter3" / "table.md"
-    table.write_text(table.read_text() + "edited\n")
-    assert main(_args(root / "chapter3", root / "report.md") + ["--check"]) == 1
-    assert f"differs from a fresh run: {table}" in capsys.readouterr().err
+    old = table.read_text()
+    table.write_text(old + "edited\n")
+    try:
+        assert main(_args(root / "chapter3", root / "report.md") + ["--check"]) == 1
+        assert f"differs from a fresh run: {table}" in capsys.readouterr().err
+    finally:
+        table.write_text(old)
 
 
 def test_the_runs_take_the_dither_and_the_motor_values_from_the_ledger():

@@ -61,8 +61,8 @@ def test_files_and_determinism(generated):
     for name in pngs:
         assert f"](chapter4/{name})" in report            # links relative to the page
         assert (root / "chapter4" / name).stat().st_size < 150_000
-    # A second, independent run (--check regenerates everything) gives the same bytes.
-    assert main(_check_args(root)) == 0
+    # Determinism: the second, independent run of test_serial_and_two_workers_write_the_same_files gives
+    # every one of these files byte for byte (a --check here would only repeat that run serially).
 
 
 def test_check_notices_a_changed_file(generated, monkeypatch):
@@ -96,6 +96,8 @@ def test_every_reading_is_used_and_every_threshold_declared(generated):
 
 
 def test_serial_and_two_workers_write_the_same_files(generated, tmp_path):
+    """A second, independent run (on two workers, into an empty cache) writes every file of the first, serial
+    one byte for byte: the study is deterministic and its workers change nothing."""
     _, root, _, _ = generated
     args = ["--report", str(tmp_path / "report.md"), "--scale", SCALE, "--no-probes", "--quiet"]
     assert main(["--out", str(tmp_path / "chapter4"), "--workers", "2", "--cache", str(tmp_path / "cache"),
