@@ -32,7 +32,6 @@ import argparse
 import json
 import os
 import platform
-import random
 import subprocess
 import sys
 import tempfile
@@ -76,10 +75,14 @@ def ros_env(domain_id: int) -> dict:
 
 
 def pick_domains(count: int, base: int | None = None) -> list[int]:
-    """``count`` distinct domain ids: ``base, base+1, ...`` or drawn from :data:`DOMAIN_RANGE`."""
+    """``count`` distinct domain ids: ``base, base+1, ...`` or drawn from :data:`DOMAIN_RANGE`, each claimed as
+    the tests claim theirs (:func:`arm_graph.launcher.claim_domain`: held until this process ends), so that two
+    benchmarks on one machine never share a domain."""
+    from arm_graph.launcher import claim_domain
+
     if base is not None:
         return [base + i for i in range(count)]
-    return random.SystemRandom().sample(list(DOMAIN_RANGE), count)
+    return [claim_domain(DOMAIN_RANGE.start, DOMAIN_RANGE.stop - 1) for _ in range(count)]
 
 
 # -- 1. in process -------------------------------------------------------------
