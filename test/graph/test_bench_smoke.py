@@ -68,15 +68,18 @@ def test_a_failing_controller_is_reported_not_raised():
 def test_domains_are_distinct_and_outside_the_test_range():
     d = bench.pick_domains(4)
     assert len(set(d)) == 4 and all(215 <= x <= 232 for x in d)
-    # Held while this process runs: a second benchmark (or bench smoke test) on the machine draws
-    # the other 14 of the 18, never one of these (two graphs on one domain mix their messages).
+    # Held while this process runs: a second benchmark on the machine draws only among the other 14 of the
+    # 18 (those no other job holds), never one of these (two graphs on one domain mix their messages).
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-c", "from arm_graph import bench; print(*bench.pick_domains(14))"],
-                       capture_output=True, text=True, timeout=120)
+    grab = ("from arm_graph import bench\ngot = []\nfor _ in range(18):\n    try:\n"
+            "        got += bench.pick_domains(1)\n    except RuntimeError:\n        break\nprint(*got)")
+    r = subprocess.run([sys.executable, "-c", grab], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert sorted(d + [int(x) for x in r.stdout.split()]) == list(range(215, 233))
+    other = [int(x) for x in r.stdout.split()]
+    assert other and len(set(other)) == len(other) <= 14 and all(215 <= x <= 232 for x in other)
+    assert not set(other) & set(d)
     assert bench.pick_domains(3, base=40) == [40, 41, 42]
     env = bench.ros_env(217)
     assert env["ROS_DOMAIN_ID"] == "217" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
