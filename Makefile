@@ -29,10 +29,13 @@ demo: $(STAMP)
 
 # The HTML report's test renders the page in Debian's headless Chromium: installed here when it
 # is missing and we are root (CI); without it that test fails.
+# TEST_WORKERS pytest-xdist workers (default 2, the CI machine's cores), each test file on one worker
+# so that a module's fixture runs once; every DDS test claims its own domain by a lock (ros_harness).
+TEST_WORKERS ?= 2
 test: $(STAMP)
 	@if ! command -v chromium >/dev/null && [ "$$(id -u)" = 0 ]; then apt-get update && apt-get install -y chromium; fi
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The tests marked neither `ros` (DDS) nor `slow`: under a minute on 2 cores.
 test-fast: $(STAMP)

@@ -9,7 +9,8 @@ CONFTEST = Path(__file__).with_name("conftest.py")
 
 
 @pytest.mark.traceback_expected   # the inner run's report prints the tracebacks it found
-def test_a_traceback_in_a_child_process_or_the_captured_output_fails_the_test(pytester):
+@pytest.mark.parametrize("workers", [[], ["-n", "2"]], ids=["one process", "two xdist workers"])
+def test_a_traceback_in_a_child_process_or_the_captured_output_fails_the_test(pytester, workers):
     pytester.makeconftest(CONFTEST.read_text())
     pytester.makepyfile(test_cases='''
         import subprocess, sys
@@ -31,7 +32,7 @@ def test_a_traceback_in_a_child_process_or_the_captured_output_fails_the_test(py
                                capture_output=True, text=True)
             assert r.returncode == 1 and r.stderr == "tool: error: bad input\\n"
     ''')
-    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", *workers)   # as `make test` runs it
     outcomes = result.parseoutcomes()
     assert outcomes.get("passed") == 3 and outcomes.get("failed") == 1 and outcomes.get("errors") == 2, outcomes
     result.stdout.fnmatch_lines(["FAILED test_cases.py::test_inherited_output - a Python traceback*",
