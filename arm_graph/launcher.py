@@ -197,11 +197,11 @@ def release_domains(mark: int = 0) -> None:
     os.environ[HELD_DOMAINS_ENV] = ",".join(held)
 
 
-def claim_domain(low: int = 1, high: int = 200) -> int:
+def claim_domain(low: int = 1, high: int = 200, exclude=()) -> int:
     """A ROS_DOMAIN_ID no other process on this machine has claimed: an exclusive lock on
     ``<tmp>/nn_arm_control_domains/<id>.lock``, held until this process exits, so that
-    concurrent launches and test runs never share a domain."""
-    candidates = list(range(low, high + 1))
+    concurrent launches and test runs never share a domain; never one of ``exclude``."""
+    candidates = [d for d in range(low, high + 1) if d not in set(exclude)]
     random.SystemRandom().shuffle(candidates)
     for d in candidates:
         if _try_lock(d):
@@ -225,7 +225,9 @@ def isolated_env(domain_id: int | None) -> dict:
     """This process's environment on its own DDS domain, discovering only on localhost."""
     env = dict(os.environ)
     if domain_id is None:
-        domain_id = claim_domain()
+        # Never the environment's own domain: the user's other graph is there, and no lock says so.
+        own = env.get("ROS_DOMAIN_ID", "").strip()
+        domain_id = claim_domain(exclude={int(own)} if own.isdigit() else ())
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     # Static peers would reach beyond localhost; an isolated graph has none.

@@ -212,7 +212,11 @@ def test_the_bench_floor_sends_per_sample_what_the_graph_sends(runs):
     bag = read_bag(tmp / "supervised")
     samples = len({(m.header.stamp.sec, m.header.stamp.nanosec) for _, m in bag["/joint_commands"]})
     assert samples == int(round(float(DURATION) / 0.01))
-    per_sample = {topic: round(len(msgs) / samples) for topic, msgs in bag.items() if len(msgs) >= samples / 2}
+    # Parameter events and log lines come with switches and start-up, not with samples: how many of them
+    # the recorder catches depends on when it matched each node.
+    events = {"/parameter_events", "/rosout"}
+    per_sample = {topic: round(len(msgs) / samples) for topic, msgs in bag.items()
+                  if len(msgs) >= samples / 2 and topic not in events}
     want = Counter(t for role in pattern(3, supervised=True, recorded=True) for t in role.publishes)
     assert per_sample == dict(want)
     # The skeleton's recorder takes every topic it sends; its supervisor and controllers wait for what the nodes do.

@@ -89,6 +89,8 @@ def test_isolated_claims_a_private_localhost_domain(monkeypatch):
     monkeypatch.setenv("ROS_STATIC_PEERS", "192.168.0.7")
     a, b = isolated_env(None), isolated_env(None)
     assert a["ROS_DOMAIN_ID"] != b["ROS_DOMAIN_ID"] and "42" not in (a["ROS_DOMAIN_ID"], b["ROS_DOMAIN_ID"])
+    # Never the environment's own domain (before, each pick was it once in 200; a test run met it).
+    assert "42" not in {isolated_env(None)["ROS_DOMAIN_ID"] for _ in range(40)}
     assert a["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and "ROS_STATIC_PEERS" not in a
 
 
