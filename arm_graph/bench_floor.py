@@ -129,7 +129,6 @@ class _Node:
         self.k = 0
         self.subscribed = False
         self.t0 = self.t1 = None
-        self.bytes = 0
         # As a supervised controller does when it is built: the supervisor joins only once these match.
         for topic, _ in role.lagged:
             node.create_subscription(type(messages[topic]), topic, self._on, self.qos)
@@ -145,7 +144,7 @@ class _Node:
         self.subscribed = True
 
     def _on_raw(self, data: bytes) -> None:
-        self.bytes += len(data)
+        """The recorder's take: the message serialized, kept no further."""
 
     def _on(self, _msg) -> None:
         self.got += 1

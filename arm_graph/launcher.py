@@ -201,7 +201,8 @@ def claim_domain(low: int = 1, high: int = 200, exclude=()) -> int:
     """A ROS_DOMAIN_ID no other process on this machine has claimed: an exclusive lock on
     ``<tmp>/nn_arm_control_domains/<id>.lock``, held until this process exits, so that
     concurrent launches and test runs never share a domain; never one of ``exclude``."""
-    candidates = [d for d in range(low, high + 1) if d not in set(exclude)]
+    skip = set(exclude)
+    candidates = [d for d in range(low, high + 1) if d not in skip]
     random.SystemRandom().shuffle(candidates)
     for d in candidates:
         if _try_lock(d):

@@ -17,6 +17,29 @@ import rclpy
 from arm_graph.launcher import claim_domain
 from rclpy.executors import SingleThreadedExecutor
 
+def sample_at_rest(k: int, period_ns: int = 10_000_000):
+    """(JointState, JointTrajectory) of sample k as the simulator encodes them, for a controller fed by
+    hand: the arm at rest at (0, 0.8, 0.6), the reference (0.1, 0.8, 0.6) at k and k+1."""
+    import numpy as np
+
+    from arm_interfaces.messages import encode_sample
+    from arm_interfaces.signals import Observation, ReferencePoint
+    from stanford_arm_sim.dh import ARM_JOINTS
+
+    ref = ReferencePoint(np.array([0.1, 0.8, 0.6]), np.zeros(3), np.zeros(3))
+    obs = Observation(k=k, t=k * period_ns * 1e-9, position=np.array([0.0, 0.8, 0.6]), velocity=np.zeros(3),
+                      effort=np.zeros(3), reference=ref, reference_next=ref, power=True, load=False)
+    state, reference, _, _ = encode_sample(ARM_JOINTS, obs, period_ns)
+    return state, reference
+
+
+def pid_controller(domain: int) -> "NodeProcess":
+    """``/joint_1_controller`` running pid, on ``domain``."""
+    return NodeProcess("nn_controllers.controller_node",
+                       ["-r", "__node:=joint_1_controller", "-p", "joint:=joint_1", "-p", "controller:=pid"],
+                       ros_env(domain))
+
+
 def fresh_domain() -> int:
     """A domain this test process holds exclusively (see :func:`arm_graph.launcher.claim_domain`)."""
     return claim_domain()

@@ -6,17 +6,15 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import encode_sample, run_description, sample_of
+from arm_interfaces.messages import run_description, sample_of
 from arm_interfaces.ros_qos import qos_profile
-from arm_interfaces.signals import Observation, ReferencePoint
-from ros_harness import NodeProcess, fresh_domain, node_processes, probe_node, ros_env, spin_until
+from ros_harness import fresh_domain, node_processes, pid_controller, probe_node, sample_at_rest, spin_until
 
 pytestmark = pytest.mark.ros
 
@@ -25,20 +23,10 @@ PERIOD_NS = 10_000_000
 FINAL = 2
 
 
-def _sample(k: int):
-    ref = ReferencePoint(np.array([0.1, 0.8, 0.6]), np.zeros(3), np.zeros(3))
-    obs = Observation(k=k, t=k * 0.01, position=np.array([0.0, 0.8, 0.6]), velocity=np.zeros(3),
-                      effort=np.zeros(3), reference=ref, reference_next=ref, power=True, load=False)
-    state, reference, _, _ = encode_sample(NAMES, obs, PERIOD_NS)
-    return state, reference
-
-
 def test_a_controller_answers_without_arm_status_and_leaves_the_final_sample_unanswered():
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
-        ctrl = NodeProcess("nn_controllers.controller_node",
-                           ["-r", "__node:=joint_1_controller", "-p", "joint:=joint_1", "-p", "controller:=pid"],
-                           ros_env(domain))
+        ctrl = pid_controller(domain)
         procs.append(ctrl)
         qos = qos_profile(topics.DATA_QOS)
         pub_state = node.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -50,7 +38,7 @@ def test_a_controller_answers_without_arm_status_and_leaves_the_final_sample_una
                    and pub_run.get_subscription_count(), 60, "the controller")
 
         def publish(k):
-            state, reference = _sample(k)
+            state, reference = sample_at_rest(k, PERIOD_NS)
             pub_ref.publish(reference)
             pub_state.publish(state)
 

@@ -11,10 +11,9 @@ from trajectory_msgs.msg import JointTrajectory
 from std_msgs.msg import Float64MultiArray, String
 
 from arm_interfaces import topics
-from arm_interfaces.messages import encode_sample, run_description
+from arm_interfaces.messages import run_description
 from arm_interfaces.ros_qos import qos_profile
-from arm_interfaces.signals import Observation, ReferencePoint
-from ros_harness import NodeProcess, fresh_domain, node_processes, probe_node, ros_env, spin_until
+from ros_harness import fresh_domain, node_processes, pid_controller, probe_node, sample_at_rest, spin_until
 
 pytestmark = pytest.mark.ros
 
@@ -23,14 +22,9 @@ NAMES = ("joint_1", "joint_2", "joint_3")
 
 def test_forged_references_are_skipped_and_the_real_sample_is_answered():
     domain = fresh_domain()
-    ref = ReferencePoint(np.array([0.1, 0.8, 0.6]), np.zeros(3), np.zeros(3))
-    obs = Observation(k=0, t=0.0, position=np.array([0.0, 0.8, 0.6]), velocity=np.zeros(3), effort=np.zeros(3),
-                      reference=ref, reference_next=ref, power=True, load=False)
-    state, reference, _, _ = encode_sample(NAMES, obs, 10_000_000)
+    state, reference = sample_at_rest(0)
     with node_processes() as procs, probe_node(domain) as (node, ex):
-        ctrl = NodeProcess("nn_controllers.controller_node",
-                           ["-r", "__node:=joint_1_controller", "-p", "joint:=joint_1", "-p", "controller:=pid"],
-                           ros_env(domain))
+        ctrl = pid_controller(domain)
         procs.append(ctrl)
         qos = qos_profile(topics.DATA_QOS)
         pubs = {t: node.create_publisher(m, t, qos) for t, m in ((topics.JOINT_STATES, JointState),
