@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import struct
+from array import array
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -19,6 +20,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferencePoint
 from arm_interfaces.topics import ARM_VALUES, ARM_VALUES_FIELDS, STATUS_HEARTBEAT_S
 
@@ -60,22 +62,8 @@ def joint_state(names, t_ns: int, position, velocity, effort) -> JointState:
     return msg
 
 
-def _point(p: ReferencePoint, from_start_ns: int) -> JointTrajectoryPoint:
-    pt = JointTrajectoryPoint()
-    pt.positions = [float(x) for x in p.position]
-    pt.velocities = [float(x) for x in p.velocity]
-    pt.accelerations = [float(x) for x in p.acceleration]
-    pt.time_from_start = Duration(sec=int(from_start_ns // 1_000_000_000), nanosec=int(from_start_ns % 1_000_000_000))
-    return pt
-
-
-def reference_msg(names, t_ns: int, period_ns: int, now: ReferencePoint, nxt: ReferencePoint) -> JointTrajectory:
-    """The reference at sample k and k+1 (the one-sample look-ahead (3.1) and (3.15) use)."""
-    msg = JointTrajectory()
-    msg.header.stamp = stamp(t_ns)
-    msg.joint_names = list(names)
-    msg.points = [_point(now, 0), _point(nxt, period_ns)]
-    return msg
+def _duration(ns: int) -> Duration:
+    return Duration(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
 def status_msg(t_ns: int, name: str, level: str, message: str, values: dict) -> DiagnosticArray:
@@ -89,16 +77,6 @@ def status_msg(t_ns: int, name: str, level: str, message: str, values: dict) -> 
 
 def status_values(msg: DiagnosticArray) -> dict[str, str]:
     return {kv.key: kv.value for kv in msg.status[0].values} if msg.status else {}
-
-
-def clock_msg(t_ns: int) -> Clock:
-    return Clock(clock=stamp(t_ns))
-
-
-def values_msg(k: int, power: bool, load: bool) -> Float64MultiArray:
-    """Sample k's numbers on /arm_status/values, in the order of ARM_VALUES_FIELDS; the layout
-    is left empty (it is in the run description, sent once)."""
-    return Float64MultiArray(data=[float(k), 1.0 if power else 0.0, 1.0 if load else 0.0])
 
 
 def values_of(msg: Float64MultiArray) -> dict[str, float]:
@@ -152,14 +130,74 @@ def read_run_description(msg: String, period_ns: int | None = None) -> dict:
     return d
 
 
+class SampleEncoder:
+    """The simulator's four messages of a sample, built once and filled in place every sample.
+
+    rclpy serializes a message inside ``publish``, so a publisher can hand it the same object
+    every sample. Building a ``JointState`` anew costs rosidl's Python constructors a ``Header``
+    and two ``Time`` objects, and a list of floats is checked element by element by the field's
+    setter; filling the same message's stamp and giving each field an ``array('d')`` (which the
+    setter takes whole) costs a fifth of that (docs/performance.md). The messages
+    :meth:`encode` returns are this encoder's own: valid until its next call.
+    """
+
+    def __init__(self, names, period_ns: int):
+        self.period_ns = period_ns
+        self.state = JointState()
+        self.state.name = list(names)
+        self.reference = JointTrajectory()
+        self.reference.joint_names = list(names)
+        # (3.1) and (3.15) look one sample ahead: the points of k and k+1, T apart.
+        self.reference.points = [JointTrajectoryPoint(time_from_start=_duration(0)),
+                                 JointTrajectoryPoint(time_from_start=_duration(period_ns))]
+        self.values = Float64MultiArray()
+        self.clock = Clock()
+
+    def encode(self, obs: Observation):
+        """(JointState, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``; the status
+        text (:func:`status_msg`) goes out on change only (the simulator decides)."""
+        t_ns = obs.k * self.period_ns
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
+        js = self.state
+        _restamp(js.header.stamp, sec, nanosec)
+        js.position = array("d", obs.position.tolist())
+        js.velocity = array("d", obs.velocity.tolist())
+        js.effort = array("d", obs.effort.tolist())
+        ref = self.reference
+        _restamp(ref.header.stamp, sec, nanosec)
+        for pt, p in zip(ref.points, (obs.reference, obs.reference_next)):
+            pt.positions = array("d", p.position.tolist())
+            pt.velocities = array("d", p.velocity.tolist())
+            pt.accelerations = array("d", p.acceleration.tolist())
+        self.values.data = array("d", (float(obs.k), 1.0 if obs.power else 0.0, 1.0 if obs.load else 0.0))
+        _restamp(self.clock.clock, sec, nanosec)
+        return js, ref, self.values, self.clock
+
+
 def encode_sample(names, obs: Observation, period_ns: int):
-    """(JointState, JointTrajectory, Float64MultiArray, Clock) of sample k; the status text
-    (:func:`status_msg`) goes out on change only (the simulator decides)."""
-    t_ns = obs.k * period_ns
-    return (joint_state(names, t_ns, obs.position, obs.velocity, obs.effort),
-            reference_msg(names, t_ns, period_ns, obs.reference, obs.reference_next),
-            values_msg(obs.k, obs.power, obs.load),
-            clock_msg(t_ns))
+    """Sample k's (JointState, JointTrajectory, Float64MultiArray, Clock), in new messages: what
+    :class:`SampleEncoder` fills, for a caller that keeps them."""
+    return SampleEncoder(names, period_ns).encode(obs)
+
+
+class CommandEncoder:
+    """A controller's ``/joint_commands`` message, built once and filled in place every sample
+    (see :class:`SampleEncoder`): the joints' names and efforts, stamped t_k. :meth:`encode`
+    returns this encoder's own message, valid until its next call."""
+
+    def __init__(self, names):
+        self.msg = JointState()
+        self.msg.name = list(names)
+
+    def encode(self, t_ns: int, effort) -> JointState:
+        _restamp(self.msg.header.stamp, *divmod(t_ns, 1_000_000_000))
+        self.msg.effort = array("d", [float(u) for u in effort])
+        return self.msg
+
+
+def _restamp(t: Time, sec: int, nanosec: int) -> None:
+    t.sec = sec
+    t.nanosec = nanosec
 
 
 def check_values(data) -> int:
@@ -238,8 +276,12 @@ def check_sample_message(msg, joints) -> None:
 
 
 def _ref(pt: JointTrajectoryPoint) -> ReferencePoint:
-    return ReferencePoint(np.array(pt.positions, dtype=float), np.array(pt.velocities, dtype=float),
-                          np.array(pt.accelerations, dtype=float))
+    return _REFERENCE_POINT(np.array(pt.positions, dtype=float), np.array(pt.velocities, dtype=float),
+                            np.array(pt.accelerations, dtype=float))
+
+
+_REFERENCE_POINT = positional(ReferencePoint)
+_OBSERVATION = positional(Observation)
 
 
 def decode_observation(state: JointState, ref: JointTrajectory, values: Float64MultiArray | None,
@@ -248,11 +290,9 @@ def decode_observation(state: JointState, ref: JointTrajectory, values: Float64M
     does not take /arm_status/values, and no law reads power or load) leaves power on and no load."""
     k = sample_of(state.header.stamp, period_ns)
     power, load = (True, False) if values is None else (values.data[1] == 1.0, values.data[2] == 1.0)
-    return Observation(k=k, t=k * period, position=np.array(state.position, dtype=float),
-                       velocity=np.array(state.velocity, dtype=float), effort=np.array(state.effort, dtype=float),
-                       reference=_ref(ref.points[0]), reference_next=_ref(ref.points[1]),
-                       power=power, load=load)
-
+    points = ref.points
+    return _OBSERVATION(k, k * period, np.array(state.position, dtype=float), np.array(state.velocity, dtype=float),
+                        np.array(state.effort, dtype=float), _ref(points[0]), _ref(points[1]), power, load)
 
 
 def settled_msg(t_ns: int, joints, scores) -> JointState:

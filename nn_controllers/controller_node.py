@@ -48,7 +48,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, joint_state, read_run_description, settled_sample, status_msg
+from arm_interfaces.messages import CommandEncoder, decode_observation, read_run_description, settled_sample, status_msg
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
@@ -109,6 +109,7 @@ class JointControllerNode(Node):
         except ValueError as exc:
             raise StartupError(f"{self.get_name()}: {exc}") from None
         self.names = [self.all_names[j] for j in joints]
+        self.command = CommandEncoder(self.names)
         self.scheduled: list[tuple[int, object]] = []   # (sample, config) waiting to take effect
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
@@ -268,7 +269,7 @@ class JointControllerNode(Node):
                                     "nothing sent")
             return
         t_ns = k * self.period_ns
-        cmd = joint_state(self.names, t_ns, [], [], out.effort)
+        cmd = self.command.encode(t_ns, out.effort)
         self.pub_cmd.publish(cmd)
         self.last_k, self.last_command = k, cmd
         values = out.diagnostics.encode()

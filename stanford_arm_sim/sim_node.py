@@ -40,7 +40,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import (encode_sample, heartbeat_samples, run_description, settled_sample,
+from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample,
                                      stamp_ns, status_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
@@ -143,6 +143,7 @@ class ArmSimNode(Node):
         self.pub_status = self.create_publisher(DiagnosticArray, topics.ARM_STATUS, data)
         self.pub_values = self.create_publisher(Float64MultiArray, topics.ARM_VALUES, data)
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, data)
+        self.encoder = SampleEncoder(self.names, self.period_ns)
         latched = qos_profile(topics.LATCHED_QOS)
         self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
         self.pub_urdf.publish(String(data=self.sim.arm.urdf))
@@ -150,7 +151,7 @@ class ArmSimNode(Node):
         self.pub_run = self.create_publisher(String, topics.ARM_RUN, latched)
         self.pub_run.publish(run_description(self.sim.steps, self.period_ns, self.names, scenario.name))
         self.heartbeat = heartbeat_samples(config.control_period)
-        self._last_text = None    # (level, message, counters) of the last /arm_status sent
+        self._last_text = None    # what the last /arm_status sent said (see _publish_status)
         self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data)
         self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
         self.supervised_k = -1      # the last sample the supervisor has settled
@@ -261,7 +262,7 @@ class ArmSimNode(Node):
 
     def _publish_sample(self, level="ok", message=RUNNING) -> None:
         obs = self.sim.observe()
-        js, ref, values, clock = encode_sample(self.names, obs, self.period_ns)
+        js, ref, values, clock = self.encoder.encode(obs)
         self.pub_clock.publish(clock)
         self.pub_ref.publish(ref)
         self.pub_values.publish(values)
@@ -273,13 +274,15 @@ class ArmSimNode(Node):
     def _publish_status(self, k: int, level: str, message: str) -> None:
         """/arm_status for sample k if its text changed since the last one sent, on every
         heartbeat-th sample, and for the final sample: a reader holds each value until the next."""
-        counters = self._counters()
-        text = (level, message, counters)
+        s = self.sim.state
+        # What the text says, compared every sample; the text itself is built only when it is sent.
+        text = (level, message, self.rejected, self.stale, self.deadline_misses, self.conflicts,
+                s.saturations.tobytes(), s.limit_hits.tobytes())
         if text == self._last_text and k % self.heartbeat and message == RUNNING:
             return
         self._last_text = text
         self.pub_status.publish(status_msg(k * self.period_ns, topics.SIM_NODE, level, message,
-                                           dict(sample=k, **counters)))
+                                           dict(sample=k, **self._counters())))
 
     def _on_command(self, msg: JointState) -> None:
         if not self.started or self.exit_code is not None:
