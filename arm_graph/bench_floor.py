@@ -64,7 +64,9 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
     # the end; each controller steps k+1 once the signal of k is in; /supervisor/decisions goes
     # out on change only, so it is no per-sample traffic.
     settled = ((topics.SUPERVISOR_SETTLED, 1),) if supervised else ()
-    sample = ((topics.JOINT_STATES, 1), (topics.REFERENCE, 1))
+    # The nodes follow the latched /reference/trajectory, sent once: per sample they take the state
+    # only (the simulator still sends /reference, for tools and the bag).
+    sample = ((topics.JOINT_STATES, 1),)
     roles = [Role(topics.SIM_NODE, sim_pubs, ((topics.JOINT_COMMANDS, joints),), raw=tuple(t for t, _ in settled))]
     roles += [Role(c, (topics.JOINT_COMMANDS, s), sample, lagged=settled) for c, s in zip(controllers, statuses)]
     if supervised:
@@ -99,13 +101,11 @@ def _messages(controller: str, joints: int) -> dict:
 
 
 def _restamp(msg, k: int, period_ns: int) -> None:
-    from arm_interfaces.messages import stamp
-
-    t_ns = k * period_ns
-    if hasattr(msg, "header"):
-        msg.header.stamp = stamp(t_ns)
-    elif hasattr(msg, "clock"):   # rosgraph_msgs/Clock
-        msg.clock = stamp(t_ns)
+    # In place, as the nodes fill their messages (arm_interfaces.messages.SampleEncoder).
+    sec, nanosec = divmod(k * period_ns, 1_000_000_000)
+    if hasattr(msg, "header") or hasattr(msg, "clock"):   # rosgraph_msgs/Clock: its own Time
+        t = msg.header.stamp if hasattr(msg, "header") else msg.clock
+        t.sec, t.nanosec = sec, nanosec
     else:   # /arm_status/values: the sample index is its first number
         msg.data[0] = float(k)
 

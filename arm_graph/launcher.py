@@ -516,7 +516,7 @@ def parse_args(argv):
     ap.add_argument("--metrics-out", default=None, help="also write the metrics JSON here")
     ap.add_argument("--plot", default=None, help="write a PNG of the recorded run here (needs --bag)")
     ap.add_argument("--extra-subscribers", type=int, default=0, metavar="N",
-                    help="sample 0 also waits for N more subscribers of the simulator's topics "
+                    help="sample 0 also waits for N more subscribers of /joint_states and /reference/trajectory "
                          "(a tool of yours that must see the whole run)")
     ap.add_argument("--quiet", action="store_true", help="do not relay the nodes' output")
     args = ap.parse_args(argv)

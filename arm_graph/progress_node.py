@@ -98,8 +98,9 @@ class SampleMonitor:
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.line.sample(
             round((m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) / period_ns)), qos)
-        # Subscribed only to be counted: the simulator waits for the less-subscribed of the two.
-        node.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: None, qos)
+        # Subscribed only to be counted: the simulator waits for the less-subscribed of the two
+        # (raw, volatile: the latched reference itself is neither wanted nor parsed).
+        node.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, lambda m: None, qos, raw=True)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         try:

@@ -68,7 +68,8 @@ from arm_interfaces.param_schema import param
 from .bag import BagError, BagExistsError, BagWriteError, BagWriter, OfferedQos, TopicSpec, message_definition
 from .sim_time import RECEIVE_TIME, SIM_TIME, TIME_BASIS_KEY, SimLogTime, starts_with_header
 from arm_interfaces.ros_qos import message_class, qos_profile
-from arm_interfaces.topics import ARM_STATUS, DATA_QOS, GRAPH_TOPICS, RECORDER_NODE, SIM_NODE
+from arm_interfaces.topics import (ARM_STATUS, DATA_QOS, GRAPH_TOPICS, LATCHED_QOS, LATCHED_READER_QOS, RECORDER_NODE,
+                                   SIM_NODE)
 
 GRAPH_POLL_S = 0.2
 SYNC_PERIOD_S = 1.0
@@ -156,6 +157,8 @@ class BagRecorder(Node):
         self._in_bag: set[str] = set()   # topics added to the bag
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
+                # A latched topic's one message must not be pushed out of a one-deep queue by others.
+                qos = LATCHED_READER_QOS if qos == LATCHED_QOS else qos
                 self._subscribe(topic, type_name, message_class(type_name), qos_profile(qos))
         # Last, so that a failure above leaves no half-made bag folder behind.
         try:

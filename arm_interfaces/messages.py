@@ -21,7 +21,7 @@ from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from arm_interfaces.records import positional
-from arm_interfaces.signals import Observation, ReferencePoint
+from arm_interfaces.signals import Observation, ReferenceTrajectory
 from arm_interfaces.topics import ARM_VALUES, ARM_VALUES_FIELDS, STATUS_HEARTBEAT_S
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
@@ -31,6 +31,9 @@ MAX_STATUS_VALUES = 256
 # The run description is a few hundred bytes; a bound on what a forged one costs to parse.
 MAX_RUN_DESCRIPTION = 65536
 VALUES_FIELDS = tuple(name for name, _, _ in ARM_VALUES_FIELDS)
+# A run's whole reference is one latched message, about 112 bytes a point of three joints: the
+# longest run (an hour at 100 Hz) is 40 MB. A bound on what a forged one costs to read.
+MAX_TRAJECTORY_BYTES = 64 * 2**20
 # Sample indices are carried as float64: exact up to 2^53, far beyond any run (2^31 samples).
 MAX_SAMPLE = 2**31 - 1
 
@@ -234,8 +237,7 @@ def _finite(values, what: str) -> None:
 def check_sample_message(msg, joints) -> None:
     """ValueError unless ``msg`` is one of a sample's messages as the simulator and the
     controllers publish them for ``joints`` (their names): a state with exactly these names
-    and one finite position, velocity and effort each; a reference for these joints with two
-    points (k and k+1) of finite values; a status with one entry of at most
+    and one finite position, velocity and effort each; a status with one entry of at most
     :data:`MAX_STATUS_VALUES` values; sample values (/arm_status/values) of exactly the
     fields of the layout, with no layout of their own, an integral sample index, and power
     and load each 0 or 1. Every size is compared before anything is read, so a
@@ -250,18 +252,6 @@ def check_sample_message(msg, joints) -> None:
             raise ValueError(f"joint state for {', '.join(msg.name)}; expected {', '.join(joints)}")
         for what in ("position", "velocity", "effort"):
             _finite(getattr(msg, what), f"joint state {what}")
-    elif isinstance(msg, JointTrajectory):
-        if len(msg.joint_names) != n or len(msg.points) != 2:
-            raise ValueError(f"reference with {len(msg.joint_names)} joints and {len(msg.points)} points; "
-                             f"{n} joints and 2 points (samples k and k+1) expected")
-        if tuple(msg.joint_names) != tuple(joints):
-            raise ValueError(f"reference for {', '.join(msg.joint_names)}; expected {', '.join(joints)}")
-        for pt in msg.points:
-            for what in ("positions", "velocities", "accelerations"):
-                values = getattr(pt, what)
-                if len(values) != n:
-                    raise ValueError(f"reference point with {len(values)} {what}; {n} expected")
-                _finite(values, f"reference {what}")
     elif isinstance(msg, DiagnosticArray):
         if len(msg.status) != 1 or len(msg.status[0].values) > MAX_STATUS_VALUES:
             raise ValueError(f"status with {len(msg.status)} entries "
@@ -275,24 +265,102 @@ def check_sample_message(msg, joints) -> None:
         raise ValueError(f"unexpected message type {type(msg).__name__}")
 
 
-def _ref(pt: JointTrajectoryPoint) -> ReferencePoint:
-    return _REFERENCE_POINT(np.array(pt.positions, dtype=float), np.array(pt.velocities, dtype=float),
-                            np.array(pt.accelerations, dtype=float))
+def trajectory_msg(names, period_ns: int, position, velocity, acceleration) -> JointTrajectory:
+    """The run's whole reference (``/reference/trajectory``, latched before sample 0): point k is
+    row k of each array, at ``time_from_start`` k T from the run's start (stamp 0)."""
+    msg = JointTrajectory()
+    msg.joint_names = list(names)
+    points = []
+    for k, (p, v, a) in enumerate(zip(np.asarray(position, dtype=float).tolist(),
+                                      np.asarray(velocity, dtype=float).tolist(),
+                                      np.asarray(acceleration, dtype=float).tolist())):
+        pt = JointTrajectoryPoint()
+        pt.positions, pt.velocities, pt.accelerations = array("d", p), array("d", v), array("d", a)
+        pt.time_from_start = _duration(k * period_ns)
+        points.append(pt)
+    msg.points = points
+    return msg
 
 
-_REFERENCE_POINT = positional(ReferencePoint)
+def read_trajectory(data: bytes, joints, period_ns: int) -> ReferenceTrajectory:
+    """The reference a node follows, from the serialized ``/reference/trajectory`` ``data``;
+    ValueError (one line) unless it is one as the simulator sends it: at most
+    :data:`MAX_TRAJECTORY_BYTES` (compared before it is parsed), for exactly ``joints``, at
+    least one point, each with one finite position, velocity and acceleration per joint,
+    point k at k T."""
+    from rclpy.serialization import deserialize_message
+
+    if len(data) > MAX_TRAJECTORY_BYTES:
+        raise ValueError(f"reference trajectory of {len(data)} bytes; at most {MAX_TRAJECTORY_BYTES} expected")
+    try:
+        msg = deserialize_message(data, JointTrajectory)
+    except Exception as exc:   # rclpy raises its own RCLError for bytes that are no JointTrajectory
+        raise ValueError(f"reference trajectory that does not deserialize ({type(exc).__name__})") from None
+    n = len(joints)
+    if tuple(msg.joint_names) != tuple(joints):
+        raise ValueError(f"reference trajectory for {', '.join(msg.joint_names) or 'no joints'}; "
+                         f"expected {', '.join(joints)}")
+    points = msg.points
+    if not points:
+        raise ValueError("reference trajectory with no points")
+    for k, pt in enumerate(points):
+        sizes = (len(pt.positions), len(pt.velocities), len(pt.accelerations))
+        if sizes != (n,) * 3:
+            raise ValueError(f"reference trajectory point {k} with {sizes[0]} positions, {sizes[1]} velocities "
+                             f"and {sizes[2]} accelerations; {n} joints expected")
+        t = pt.time_from_start
+        if t.sec * 1_000_000_000 + t.nanosec != k * period_ns:
+            raise ValueError(f"reference trajectory point {k} at {t.sec} s {t.nanosec} ns; at {k} control "
+                             f"periods ({k * period_ns} ns) expected")
+    rows = [np.array([getattr(pt, what) for pt in points], dtype=float)
+            for what in ("positions", "velocities", "accelerations")]
+    for what, r in zip(("positions", "velocities", "accelerations"), rows):
+        if not np.isfinite(r).all():
+            raise ValueError(f"reference trajectory {what}: not finite")
+    return ReferenceTrajectory(*rows)
+
+
+class RunReference:
+    """The latched ``/reference/trajectory`` as a node takes it (raw): the first good one is the
+    run's (sent before sample 0); one that differs from it later is refused through ``refuse``
+    (one line, counted by the node's assembler), as is one that is no reference for ``joints``.
+    ``trajectory`` is None until the run's has come."""
+
+    def __init__(self, joints, period_ns: int, refuse):
+        self.joints, self.period_ns, self.refuse = tuple(joints), period_ns, refuse
+        self.trajectory: ReferenceTrajectory | None = None
+        self._data: bytes | None = None
+
+    def take(self, data: bytes) -> bool:
+        """True if ``data`` is the run's reference, newly taken."""
+        from arm_interfaces.topics import REFERENCE_TRAJECTORY
+
+        if self._data is not None:
+            if data != self._data:
+                self.refuse(f"{REFERENCE_TRAJECTORY} message ignored: it differs from the run's, taken before")
+            return False
+        try:
+            self.trajectory = read_trajectory(data, self.joints, self.period_ns)
+        except ValueError as exc:
+            self.refuse(f"{REFERENCE_TRAJECTORY} message ignored: {exc}")
+            return False
+        self._data = bytes(data)
+        return True
+
+
 _OBSERVATION = positional(Observation)
 
 
-def decode_observation(state: JointState, ref: JointTrajectory, values: Float64MultiArray | None,
+def decode_observation(state: JointState, reference: ReferenceTrajectory, values: Float64MultiArray | None,
                        period: float, period_ns: int) -> Observation:
-    """The Observation of sample k rebuilt from its messages. ``values`` None (a controller: it
-    does not take /arm_status/values, and no law reads power or load) leaves power on and no load."""
+    """The Observation of sample k rebuilt from its state message and the run's reference
+    (:func:`read_trajectory`). ``values`` None (a controller: it does not take
+    /arm_status/values, and no law reads power or load) leaves power on and no load."""
     k = sample_of(state.header.stamp, period_ns)
     power, load = (True, False) if values is None else (values.data[1] == 1.0, values.data[2] == 1.0)
-    points = ref.points
+    ref, ref_next = reference.pair(k)
     return _OBSERVATION(k, k * period, np.array(state.position, dtype=float), np.array(state.velocity, dtype=float),
-                        np.array(state.effort, dtype=float), _ref(points[0]), _ref(points[1]), power, load)
+                        np.array(state.effort, dtype=float), ref, ref_next, power, load)
 
 
 def settled_msg(t_ns: int, joints, scores) -> JointState:

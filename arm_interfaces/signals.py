@@ -2,14 +2,16 @@
 
 One :class:`Observation` per sample k is the whole input of a control step,
 in the in-process engine and in the ROS graph alike (the nodes rebuild it from
-``/joint_states`` and ``/reference``, the supervisor with power and load from
-``/arm_status/values``, bit for bit).
+``/joint_states`` and the latched ``/reference/trajectory``, the supervisor with
+power and load from ``/arm_status/values``, bit for bit).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from .records import positional
 
 
 @dataclass(frozen=True)
@@ -39,3 +41,22 @@ class Observation:
     reference_next: ReferencePoint
     power: bool
     load: bool
+
+
+class ReferenceTrajectory:
+    """Every sample's reference point, built once: row k of ``position``, ``velocity`` and
+    ``acceleration`` is sample k's; past the last row, the last. The simulator's observation
+    and a node's rebuilt one both take their pair (k, k+1) from here."""
+
+    def __init__(self, position, velocity, acceleration):
+        make = positional(ReferencePoint)
+        # Rows as views, built once: a sample only indexes.
+        self.points = list(map(make, position, velocity, acceleration))
+        if not self.points:
+            raise ValueError("a reference trajectory needs at least one point")
+        self.last = len(self.points) - 1
+
+    def pair(self, k: int) -> tuple[ReferencePoint, ReferencePoint]:
+        """The reference at sample k and k+1: the one-sample look-ahead (3.1) and (3.15) use."""
+        last = self.last
+        return self.points[min(k, last)], self.points[min(k + 1, last)]

@@ -2,7 +2,8 @@
 
 All data topics are reliable with a deep history so that neither a controller
 nor the recorder ever loses a sample (the lockstep protocol depends on it and
-the bag tests count it); ``/robot_description`` and ``/arm_run`` are latched (transient local).
+the bag tests count it); ``/robot_description``, ``/arm_run`` and ``/reference/trajectory``
+are latched (transient local).
 This module imports no rclpy: the nodes build their ``QoSProfile`` from
 :data:`QOS` so the recorder can write the same profile into the bag.
 """
@@ -15,7 +16,13 @@ from dataclasses import dataclass
 # DC motors (stanford_arm_sim/motor.py); on /joint_states the effort applied over the last period.
 JOINT_STATES = "/joint_states"
 JOINT_COMMANDS = "/joint_commands"
+# The reference of sample k and k+1 (trajectory_msgs/JointTrajectory, two points), every sample:
+# for tools and the bag. The nodes follow REFERENCE_TRAJECTORY instead.
 REFERENCE = "/reference"
+# The run's whole reference (trajectory_msgs/JointTrajectory, point k at k T, one point past the
+# last step), latched before sample 0: what the controllers and the supervisor follow
+# (docs/decisions.md, 2026-12-21).
+REFERENCE_TRAJECTORY = "/reference/trajectory"
 # The simulator's status text (mode, level, run status, counters): on change, every
 # STATUS_HEARTBEAT_S of simulated time, and at the end (docs/decisions.md, 2026-12-20).
 ARM_STATUS = "/arm_status"
@@ -48,6 +55,10 @@ class Qos:
 
 DATA_QOS = Qos()
 LATCHED_QOS = Qos(durability="transient_local", depth=1)
+# A node's reader of a latched topic it needs (the run description, the reference): as deep as a
+# data topic's, so that messages from another publisher arriving before it is taken cannot push
+# the one latched message out of a one-deep queue; the simulator sends it once.
+LATCHED_READER_QOS = Qos(durability="transient_local")
 
 
 CENTRAL_CONTROLLER_NODE = "arm_controller"
@@ -82,6 +93,7 @@ GRAPH_TOPICS = {
     JOINT_STATES: ("sensor_msgs/msg/JointState", DATA_QOS),
     JOINT_COMMANDS: ("sensor_msgs/msg/JointState", DATA_QOS),
     REFERENCE: ("trajectory_msgs/msg/JointTrajectory", DATA_QOS),
+    REFERENCE_TRAJECTORY: ("trajectory_msgs/msg/JointTrajectory", LATCHED_QOS),
     ARM_STATUS: ("diagnostic_msgs/msg/DiagnosticArray", DATA_QOS),
     ARM_VALUES: ("std_msgs/msg/Float64MultiArray", DATA_QOS),
     ARM_RUN: ("std_msgs/msg/String", LATCHED_QOS),

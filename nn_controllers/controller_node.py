@@ -1,14 +1,15 @@
 """Node ``joint_controller``: one control law on the graph, named ``/<joint>_controller``.
 
-Rebuilds sample k's :class:`Observation` from ``/joint_states`` and
-``/reference`` (whichever arrives last completes it), calls the law's
-:meth:`step` - the same call the in-process engine makes - and publishes the
-effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
+Rebuilds sample k's :class:`Observation` from ``/joint_states`` and the run's
+reference (the whole of it, latched on ``/reference/trajectory`` by the
+simulator before sample 0: one message per sample to take, not two), calls the
+law's :meth:`step` - the same call the in-process engine makes - and publishes
+the effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
 ``/<node>/status``. A repeated sample (the simulator re-sends one that seemed
 lost) gets the cached answer again, so the law steps exactly once per sample.
 The final sample (the run description's ``final_sample``, latched on
 ``/arm_run`` by the simulator before sample 0) is not answered: samples are
-held until the description is in. ``/arm_status`` is not read (no law uses
+held until the description and the reference are in. ``/arm_status`` is not read (no law uses
 power or load; the observation has power on and no load).
 
 With ``required_command_subscribers`` / ``required_status_subscribers`` /
@@ -48,7 +49,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import CommandEncoder, decode_observation, read_run_description, settled_sample, status_msg
+from arm_interfaces.messages import CommandEncoder, RunReference, decode_observation, read_run_description, settled_sample, status_msg
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
@@ -117,11 +118,12 @@ class JointControllerNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
         self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(self.get_name()), data)
-        self.assembler = SampleAssembler(("state", "reference"), self.period_ns, self._on_sample,
+        self.assembler = SampleAssembler(("state",), self.period_ns, self._on_sample,
                                          self.get_logger().error, joints=self.all_names)
         self.final_sample = None   # from the run description: the sample not to answer
-        self.held = None           # (k, slot) completed before the run description came
-        self.create_subscription(String, topics.ARM_RUN, self._on_run, qos_profile(topics.LATCHED_QOS))
+        self.reference = RunReference(self.all_names, self.period_ns, self.assembler.refuse)
+        self.held = None           # (k, slot) completed before the run description and the reference came
+        self.create_subscription(String, topics.ARM_RUN, self._on_run, qos_profile(topics.LATCHED_READER_QOS))
         self.last_k = -1
         self.last_command = None
         self.reset_done = False
@@ -160,7 +162,9 @@ class JointControllerNode(Node):
         """Subscribe to the simulator's per-sample topics (the simulator waits for this)."""
         data = qos_profile(topics.DATA_QOS)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
-        self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, data)
+        # Raw: its size is bounded before it is parsed, and a later copy is compared byte for byte.
+        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_trajectory,
+                                 qos_profile(topics.LATCHED_READER_QOS), raw=True)
         self.joined = True
 
     # -- parameters: validate in one callback, apply in another ------------
@@ -195,8 +199,9 @@ class JointControllerNode(Node):
     def _on_state(self, msg):
         self.assembler.add("state", msg)
 
-    def _on_reference(self, msg):
-        self.assembler.add("reference", msg)
+    def _on_trajectory(self, data: bytes) -> None:
+        if self.reference.take(data) and self.held is not None:
+            self._on_sample(*self.held)
 
     def _on_run(self, msg):
         try:
@@ -215,7 +220,7 @@ class JointControllerNode(Node):
             self._on_sample(*self.held)
 
     def _on_sample(self, k: int, slot: dict) -> None:
-        if self.final_sample is None:
+        if self.final_sample is None or self.reference.trajectory is None:
             self.held = (k, slot)   # lockstep: only the latest sample can still want an answer
             return
         self.held = None
@@ -256,7 +261,7 @@ class JointControllerNode(Node):
             since = self.waiting[2] if self.waiting is not None and self.waiting[0] == k else time.monotonic()
             self.waiting = (k, slot, since, self.waiting is not None and self.waiting[0] == k and self.waiting[3])
             return
-        obs = decode_observation(slot["state"], slot["reference"], None, self.period, self.period_ns)
+        obs = decode_observation(slot["state"], self.reference.trajectory, None, self.period, self.period_ns)
         if not self.reset_done:
             self.law.reset(obs)
             self.reset_done = True

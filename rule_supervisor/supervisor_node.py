@@ -1,7 +1,9 @@
 """Node ``supervisor``: picks each joint's MRAC variant and sets it through the parameter service.
 
-Every sample k it gathers ``/joint_states``, ``/reference``, ``/arm_status/values``
-(power and load of k, as numbers) and each joint controller's ``/<joint>_controller/status`` (the diagnostics of k),
+Every sample k it gathers ``/joint_states``, ``/arm_status/values`` (power and
+load of k, as numbers) and each joint controller's ``/<joint>_controller/status``
+(the diagnostics of k), with the reference of k and k+1 from the run's whole
+reference (latched on ``/reference/trajectory``),
 asks its decision unit (:mod:`rule_supervisor.registry`: the rule base or the
 trained classifier) for every joint's variant, and for each joint whose
 variant changes sends that controller a ``SetParametersAtomically`` request
@@ -60,7 +62,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, settled_msg, stamp, status_values
+from arm_interfaces.messages import RunReference, decode_observation, settled_msg, stamp, status_values
 from arm_interfaces.diagnostics import MracDiagnostics
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
@@ -156,9 +158,11 @@ class SupervisorNode(Node):
         self.pub_settled = self.create_publisher(JointState, topics.SUPERVISOR_SETTLED, data)
         self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
-        parts = ["state", "reference", "values"] + [f"ctrl:{j}" for j in self.joints]
+        parts = ["state", "values"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
                                          joints=ARM_JOINTS)
+        self.reference = RunReference(ARM_JOINTS, self.period_ns, self.assembler.refuse)
+        self.held = None                        # (k, slot) complete before the reference came
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
         self.started = False
         self.current = None                     # (k, decisions, requests) being settled
@@ -193,7 +197,8 @@ class SupervisorNode(Node):
         self._join_timer.cancel()
         data = qos_profile(topics.DATA_QOS)
         self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.assembler.add("state", m), data)
-        self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
+        self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_trajectory,
+                                 qos_profile(topics.LATCHED_READER_QOS), raw=True)
         self.create_subscription(Float64MultiArray, topics.ARM_VALUES, lambda m: self.assembler.add("values", m), data)
         for j in self.joints:
             self.create_subscription(DiagnosticArray, topics.controller_status_topic(topics.controller_node_name(j)),
@@ -239,7 +244,15 @@ class SupervisorNode(Node):
                 self.get_logger().error(f"mode {p.value}: {exc}; {self.mode} stays in force")
 
     # -- the step ----------------------------------------------------------
+    def _on_trajectory(self, data: bytes) -> None:
+        if self.reference.take(data) and self.held is not None:
+            held, self.held = self.held, None
+            self._on_sample(*held)
+
     def _on_sample(self, k: int, slot: dict) -> None:
+        if self.reference.trajectory is None:
+            self.held = (k, slot)   # latched before sample 0: it follows the first sample at the latest
+            return
         if k == self.last_k:
             # A re-sent sample: the decisions stand, say them again.
             for pub, msg in self.last_msgs:
@@ -260,7 +273,7 @@ class SupervisorNode(Node):
                                           "settled: skipped (realtime does not wait for decisions; "
                                           "skipped samples are counted and reported at the end)")
             return
-        obs = decode_observation(slot["state"], slot["reference"], slot["values"], self.period, self.period_ns)
+        obs = decode_observation(slot["state"], self.reference.trajectory, slot["values"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, status_values(slot[f"ctrl:{j}"])) for j in self.joints}
         if not self.started:
             self.variants = {j: diags[j].variant for j in self.joints}

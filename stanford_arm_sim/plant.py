@@ -36,7 +36,7 @@ from .integrator import rk4_hold
 from .motor import ACTUATORS, STANFORD_MOTORS, DcMotors
 from .scenario import Scenario
 from arm_interfaces.records import positional
-from arm_interfaces.signals import Observation, ReferencePoint
+from arm_interfaces.signals import Observation, ReferenceTrajectory
 
 
 # Bounds of the sampling (the ranges arm_sim and the controller nodes declare).
@@ -194,9 +194,7 @@ class ArmSimulation:
         self.steps = check_steps(scenario, self.config.control_period)
         self.reference = scenario.reference(self.config.control_period)
         r = self.reference
-        # Sample k's ReferencePoint, built once (observe() runs every sample).
-        point = positional(ReferencePoint)
-        self._ref_points = list(map(point, r.position, r.velocity, r.acceleration))   # rows: views, as r.x[k]
+        self.trajectory = ReferenceTrajectory(r.position, r.velocity, r.acceleration)
         self._events = {}
         for ev in scenario.events(self.config.control_period):
             self._events.setdefault(ev.k, []).append(ev)
@@ -237,15 +235,15 @@ class ArmSimulation:
     def observe(self) -> Observation:
         """What the controllers see at the current sample k."""
         s = self.state
-        k, pts = s.k, self._ref_points
-        last = len(pts) - 1          # Reference.point: past the end, the last row
+        k = s.k
+        ref, ref_next = self.trajectory.pair(k)
         if self._noise is None:
             position, velocity = s.position.copy(), s.velocity.copy()
         else:                        # new arrays: the state itself stays noise-free
             row = min(k, len(self._noise[0]) - 1)
             position, velocity = s.position + self._noise[0][row], s.velocity + self._noise[1][row]
         return _OBSERVATION(k, k * self.config.control_period, position, velocity, s.effort.copy(),
-                            pts[min(k, last)], pts[min(k + 1, last)], s.power, s.load)
+                            ref, ref_next, s.power, s.load)
 
     def _apply_events(self, k: int) -> None:
         s = self.state

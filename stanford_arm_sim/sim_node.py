@@ -4,8 +4,10 @@ Publishes, for every sample k: ``/joint_states`` (position, velocity, applied
 effort), ``/reference`` (the reference at k and k+1), ``/arm_status/values``
 (sample index, power, load as numbers) and ``/clock``; ``/arm_status`` (mode,
 counters, run status as text) when it changes, every second of simulated time
-(the heartbeat) and at the end; latches the URDF on ``/robot_description`` and
-the run description (final sample, layout of the values) on ``/arm_run``. Takes ``/joint_commands`` (JointState: joint names and
+(the heartbeat) and at the end; latches the URDF on ``/robot_description``,
+the run description (final sample, layout of the values) on ``/arm_run`` and the
+run's whole reference on ``/reference/trajectory`` (what the controllers and the
+supervisor follow; ``/reference`` is for tools and the bag). Takes ``/joint_commands`` (JointState: joint names and
 efforts, stamped with the sample they answer); a command message with any
 invalid entry is refused whole (:mod:`stanford_arm_sim.commands`).
 
@@ -40,8 +42,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample,
-                                     stamp_ns, status_msg)
+from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, stamp_ns,
+                                     status_msg, trajectory_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.param_schema import param
@@ -95,7 +97,7 @@ class SimParams:
                                    "with an error", 0.01, 600.0)
     resend_interval: float = param(0.5, "lockstep: republish a sample whose commands are overdue by this long (s)",
                                    0.01, 600.0)
-    required_subscribers: int = param(1, "subscribers of /joint_states to wait for before sample 0", 0, 64,
+    required_subscribers: int = param(1, "subscribers of /joint_states and /reference/trajectory to wait for before sample 0", 0, 64,
                                       read_only=True)
     required_command_publishers: int = param(1, "publishers of /joint_commands to wait for before sample 0", 0, 64,
                                              read_only=True)
@@ -150,6 +152,10 @@ class ArmSimNode(Node):
         # Before sample 0: the controllers hold sample 0 until they know the final sample.
         self.pub_run = self.create_publisher(String, topics.ARM_RUN, latched)
         self.pub_run.publish(run_description(self.sim.steps, self.period_ns, self.names, scenario.name))
+        # Before sample 0 too: the controllers and the supervisor follow the whole reference, taken once.
+        self.pub_trajectory = self.create_publisher(JointTrajectory, topics.REFERENCE_TRAJECTORY, latched)
+        r = self.sim.reference
+        self.pub_trajectory.publish(trajectory_msg(self.names, self.period_ns, r.position, r.velocity, r.acceleration))
         self.heartbeat = heartbeat_samples(config.control_period)
         self._last_text = None    # what the last /arm_status sent said (see _publish_status)
         self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data)
@@ -218,7 +224,7 @@ class ArmSimNode(Node):
     def _wait_for_graph(self) -> None:
         self._check_other_simulators()
         p = self.params
-        subs = min(self.pub_state.get_subscription_count(), self.pub_ref.get_subscription_count())
+        subs = min(self.pub_state.get_subscription_count(), self.pub_trajectory.get_subscription_count())
         pubs = self.sub_cmd.get_publisher_count()
         now = time.monotonic()
         if subs >= p["required_subscribers"] and pubs >= p["required_command_publishers"]:
@@ -482,7 +488,8 @@ class ArmSimNode(Node):
         graph never acknowledges, and waiting for it per topic made the stop take 20 s.
         """
         deadline = time.monotonic() + FINISH_TIMEOUT_S
-        for pub in (self.pub_state, self.pub_ref, self.pub_values, self.pub_status, self.pub_clock, self.pub_run):
+        for pub in (self.pub_state, self.pub_ref, self.pub_values, self.pub_status, self.pub_clock, self.pub_run,
+                    self.pub_trajectory):
             left = deadline - time.monotonic()
             if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 self.get_logger().warning(f"not every subscriber of {pub.topic_name} acknowledged the last "

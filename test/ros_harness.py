@@ -19,7 +19,8 @@ from rclpy.executors import SingleThreadedExecutor
 
 def sample_at_rest(k: int, period_ns: int = 10_000_000):
     """(JointState, JointTrajectory) of sample k as the simulator encodes them, for a controller fed by
-    hand: the arm at rest at (0, 0.8, 0.6), the reference (0.1, 0.8, 0.6) at k and k+1."""
+    hand: the arm at rest at (0, 0.8, 0.6), the reference (0.1, 0.8, 0.6) at k and k+1 (the nodes
+    follow the same on the latched :func:`reference_at_rest`)."""
     import numpy as np
 
     from arm_interfaces.messages import encode_sample
@@ -31,6 +32,18 @@ def sample_at_rest(k: int, period_ns: int = 10_000_000):
                       effort=np.zeros(3), reference=ref, reference_next=ref, power=True, load=False)
     state, reference, _, _ = encode_sample(ARM_JOINTS, obs, period_ns)
     return state, reference
+
+
+def reference_at_rest(period_ns: int = 10_000_000, samples: int = 100):
+    """The latched /reference/trajectory that goes with :func:`sample_at_rest`: (0.1, 0.8, 0.6) at
+    rest, ``samples`` points."""
+    import numpy as np
+
+    from arm_interfaces.messages import trajectory_msg
+    from stanford_arm_sim.dh import ARM_JOINTS
+
+    rows = np.tile([0.1, 0.8, 0.6], (samples, 1))
+    return trajectory_msg(ARM_JOINTS, period_ns, rows, np.zeros_like(rows), np.zeros_like(rows))
 
 
 def pid_controller(domain: int) -> "NodeProcess":

@@ -1,6 +1,7 @@
 """Every message a node takes from the wire is checked before use (issue 19): the sample
 assembler of the controllers and the supervisor counts and skips what the simulator would
-never send, and a forged message never replaces the real one of its sample."""
+never send, a forged message never replaces the real one of its sample, and the run's
+reference (latched once) is refused unless it is one the simulator sends."""
 from __future__ import annotations
 
 import math
@@ -9,8 +10,11 @@ import numpy as np
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, encode_sample
-from arm_interfaces.signals import Observation, ReferencePoint
+from rclpy.serialization import serialize_message
+
+from arm_interfaces.messages import (MAX_TRAJECTORY_BYTES, RunReference, decode_observation, encode_sample,
+                                     trajectory_msg)
+from arm_interfaces.signals import Observation, ReferencePoint, ReferenceTrajectory
 
 NAMES = ("joint_1", "joint_2", "joint_3")
 T_NS = 10_000_000
@@ -24,33 +28,49 @@ def sample(k):
     return js, tr, values
 
 
-def forged_references(k):
+def trajectory(rows=4):
+    ref = np.tile([0.1, 0.2, 0.3], (rows, 1))
+    return trajectory_msg(NAMES, T_NS, ref, np.zeros_like(ref), np.zeros_like(ref))
+
+
+def forged_trajectories():
+    """(message, the reason it is refused for) of every way a reference can be no run's."""
     empty = JointTrajectory()
-    empty.header.stamp = sample(k)[1].header.stamp
     empty.joint_names = list(NAMES)
-    short = sample(k)[1]
+    short, nan, late, foreign = trajectory(), trajectory(), trajectory(), trajectory()
     short.points[1].positions = [0.0]
-    nan = sample(k)[1]
-    nan.points[0].positions = [math.nan, 0.0, 0.0]
-    return [empty, short, nan]
+    nan.points[2].accelerations = [0.0, -math.inf, 0.0]
+    late.points[3].time_from_start.nanosec += 1
+    foreign.joint_names = ["joint_3", "joint_2", "joint_1"]
+    return [(empty, "no points"), (short, "point 1 with 1 positions"), (nan, "accelerations: not finite"),
+            (late, "point 3 at 0 s 30000001 ns"), (foreign, "for joint_3, joint_2, joint_1")]
 
 
-def test_forged_references_are_counted_and_skipped_and_the_real_one_is_used():
-    done, errors = [], []
-    a = SampleAssembler(("state", "reference", "values"), T_NS, lambda k, slot: done.append((k, slot)),
-                        errors.append, joints=NAMES)
-    js, tr, st = sample(3)
-    a.add("reference", tr)
-    for forged in forged_references(3):   # after the real one: it must not be replaced
-        a.add("reference", forged)
-    a.add("state", js)
-    a.add("values", st)
-    assert a.refused == 3 and len(errors) == 3
-    assert "0 points" in errors[0] and "1 positions" in errors[1] and "not finite" in errors[2]
-    [(k, slot)] = done
-    assert k == 3 and slot["reference"] is tr
-    obs = decode_observation(slot["state"], slot["reference"], slot["values"], 0.01, T_NS)
-    assert obs.reference.position.tolist() == [0.1, 0.2, 0.3]
+def test_forged_reference_trajectories_are_counted_and_refused_and_the_run_s_is_kept():
+    """The latched /reference/trajectory: what is no reference for the run's joints and period is
+    refused in one line; the first good one is the run's, and one that differs later is refused."""
+    errors = []
+    ref = RunReference(NAMES, T_NS, errors.append)
+    for forged, why in forged_trajectories():
+        assert not ref.take(serialize_message(forged))
+        assert why in errors[-1], (why, errors[-1])
+    assert ref.trajectory is None
+    real = serialize_message(trajectory())
+    assert ref.take(real) and not ref.take(real)    # a second delivery of the same: taken once, no refusal
+    assert len(errors) == 5
+    assert not ref.take(serialize_message(trajectory(rows=5)))
+    assert "differs from the run's" in errors[-1]
+    js = sample(3)[0]
+    obs = decode_observation(js, ref.trajectory, None, 0.01, T_NS)
+    assert obs.reference.position.tolist() == obs.reference_next.position.tolist() == [0.1, 0.2, 0.3]
+    # Past the last point, the last (as the simulator's observation): sample 3 is the last row.
+    assert decode_observation(sample(7)[0], ref.trajectory, None, 0.01, T_NS).reference is ref.trajectory.points[3]
+
+
+def test_an_oversized_reference_is_refused_before_it_is_parsed():
+    errors = []
+    assert not RunReference(NAMES, T_NS, errors.append).take(b"\x00\x01\x00\x00" + bytes(MAX_TRAJECTORY_BYTES))
+    assert f"at most {MAX_TRAJECTORY_BYTES} expected" in errors[0]
 
 
 def test_oversized_and_foreign_states_are_refused_by_size():
@@ -67,9 +87,11 @@ def test_oversized_and_foreign_states_are_refused_by_size():
 
 def test_a_flood_is_logged_five_times_then_counted():
     errors = []
-    a = SampleAssembler(("reference",), T_NS, lambda k, slot: None, errors.append, joints=NAMES)
+    a = SampleAssembler(("state",), T_NS, lambda k, slot: None, errors.append, joints=NAMES)
     for k in range(100):
-        a.add("reference", forged_references(k)[0])
+        forged = sample(k)[0]
+        forged.effort = [math.nan] * 3
+        a.add("state", forged)
     assert a.refused == 100 and len(errors) == 5 and "only counted" in errors[-1]
 
 
@@ -97,5 +119,5 @@ def test_forged_sample_values_are_refused_with_one_counted_line_and_never_reach_
     assert "power = 0.5" in errors[4]
     [(k, slot)] = done
     assert k == 4 and slot["values"] is real
-    obs = decode_observation(slot["state"], sample(4)[1], slot["values"], 0.01, T_NS)
+    obs = decode_observation(slot["state"], ReferenceTrajectory(*(np.zeros((1, 3)),) * 3), slot["values"], 0.01, T_NS)
     assert (obs.power, obs.load) == (True, False)

@@ -204,7 +204,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     from rclpy.parameter import Parameter as RclpyParameter
     from rclpy.serialization import serialize_message
 
-    from arm_interfaces.messages import encode_sample, settled_msg, status_values
+    from arm_interfaces.messages import encode_sample, settled_msg, status_values, trajectory_msg
     import nn_controllers.controller_node as cn
     from stanford_arm_sim.dh import ARM_JOINTS
     from stanford_arm_sim.plant import ArmSimulation, PlantConfig
@@ -215,8 +215,11 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     sent = []
 
     def sample():
-        js, ref, _, _ = encode_sample(ARM_JOINTS, sim.observe(), period_ns)
-        return {"state": js, "reference": ref}
+        js, _, _, _ = encode_sample(ARM_JOINTS, sim.observe(), period_ns)
+        return {"state": js}
+
+    r = sim.reference
+    trajectory = serialize_message(trajectory_msg(ARM_JOINTS, period_ns, r.position, r.velocity, r.acceleration))
 
     class Log:
         def __init__(self):
@@ -236,6 +239,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
         log = Log()
         node.get_logger = lambda: log
         node.pub_status.publish = sent.append
+        assert node.reference.take(trajectory)
         node._step(0, sample())                     # sample 0 follows no decision: stepped at once
         assert node.last_k == 0 and len(sent) == 1
         sim.advance([0.0, 0.0, 0.0])
@@ -261,6 +265,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
         # Unsupervised, nothing waits.
         free = cn.JointControllerNode("joint_2_controller", context=ctx, cli_args=[
             "--ros-args", "-p", "joint:=joint_2", "-p", "controller:=mrac2"])
+        free.reference.take(trajectory)
         free._step(1, sample())
         assert free.last_k == 1
         free.destroy_node()

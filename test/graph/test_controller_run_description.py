@@ -14,7 +14,8 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces import topics
 from arm_interfaces.messages import run_description, sample_of
 from arm_interfaces.ros_qos import qos_profile
-from ros_harness import fresh_domain, node_processes, pid_controller, probe_node, sample_at_rest, spin_until
+from ros_harness import (fresh_domain, node_processes, pid_controller, probe_node, reference_at_rest, sample_at_rest,
+                         spin_until)
 
 pytestmark = pytest.mark.ros
 
@@ -30,7 +31,8 @@ def test_a_controller_answers_without_arm_status_and_leaves_the_final_sample_una
         procs.append(ctrl)
         qos = qos_profile(topics.DATA_QOS)
         pub_state = node.create_publisher(JointState, topics.JOINT_STATES, qos)
-        pub_ref = node.create_publisher(JointTrajectory, topics.REFERENCE, qos)
+        pub_ref = node.create_publisher(JointTrajectory, topics.REFERENCE_TRAJECTORY, qos_profile(topics.LATCHED_QOS))
+        pub_ref.publish(reference_at_rest(PERIOD_NS))
         pub_run = node.create_publisher(String, topics.ARM_RUN, qos_profile(topics.LATCHED_QOS))
         commands = []
         node.create_subscription(JointState, topics.JOINT_COMMANDS, commands.append, qos)
@@ -38,8 +40,7 @@ def test_a_controller_answers_without_arm_status_and_leaves_the_final_sample_una
                    and pub_run.get_subscription_count(), 60, "the controller")
 
         def publish(k):
-            state, reference = sample_at_rest(k, PERIOD_NS)
-            pub_ref.publish(reference)
+            state, _ = sample_at_rest(k, PERIOD_NS)
             pub_state.publish(state)
 
         def answered():

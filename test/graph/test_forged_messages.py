@@ -1,7 +1,8 @@
 """Forged messages on the wire (issue 19): a controller node that has the state of a
-sample and the run description, then gets /reference messages with no points for it, counts and skips
-them (it used to die of an IndexError, all three at once on a graph), and answers the
-sample once the real reference comes."""
+sample and the run description, then gets references with no points (per sample on /reference
+it used to die of an IndexError, all three at once on a graph; the nodes now follow the latched
+/reference/trajectory), counts and skips them, and answers the sample once the real reference
+comes."""
 from __future__ import annotations
 
 import numpy as np
@@ -13,7 +14,8 @@ from std_msgs.msg import Float64MultiArray, String
 from arm_interfaces import topics
 from arm_interfaces.messages import run_description
 from arm_interfaces.ros_qos import qos_profile
-from ros_harness import fresh_domain, node_processes, pid_controller, probe_node, sample_at_rest, spin_until
+from ros_harness import (fresh_domain, node_processes, pid_controller, probe_node, reference_at_rest, sample_at_rest,
+                         spin_until)
 
 pytestmark = pytest.mark.ros
 
@@ -22,14 +24,15 @@ NAMES = ("joint_1", "joint_2", "joint_3")
 
 def test_forged_references_are_skipped_and_the_real_sample_is_answered():
     domain = fresh_domain()
-    state, reference = sample_at_rest(0)
+    state, _ = sample_at_rest(0)
     with node_processes() as procs, probe_node(domain) as (node, ex):
         ctrl = pid_controller(domain)
         procs.append(ctrl)
-        qos = qos_profile(topics.DATA_QOS)
-        pubs = {t: node.create_publisher(m, t, qos) for t, m in ((topics.JOINT_STATES, JointState),
-                                                                  (topics.REFERENCE, JointTrajectory))}
-        pubs[topics.ARM_RUN] = node.create_publisher(String, topics.ARM_RUN, qos_profile(topics.LATCHED_QOS))
+        qos, latched = qos_profile(topics.DATA_QOS), qos_profile(topics.LATCHED_QOS)
+        pubs = {topics.JOINT_STATES: node.create_publisher(JointState, topics.JOINT_STATES, qos),
+                topics.REFERENCE_TRAJECTORY: node.create_publisher(JointTrajectory, topics.REFERENCE_TRAJECTORY,
+                                                                   latched),
+                topics.ARM_RUN: node.create_publisher(String, topics.ARM_RUN, latched)}
         commands = []
         node.create_subscription(JointState, topics.JOINT_COMMANDS, commands.append, qos)
         spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()), 60, "the controller")
@@ -37,23 +40,22 @@ def test_forged_references_are_skipped_and_the_real_sample_is_answered():
         pubs[topics.JOINT_STATES].publish(state)
         for _ in range(3):
             forged = JointTrajectory()
-            forged.header.stamp = reference.header.stamp
             forged.joint_names = list(NAMES)
-            pubs[topics.REFERENCE].publish(forged)
+            pubs[topics.REFERENCE_TRAJECTORY].publish(forged)
         ex.spin_once(timeout_sec=1.0)
         assert ctrl.alive() and not commands
-        pubs[topics.REFERENCE].publish(reference)
+        pubs[topics.REFERENCE_TRAJECTORY].publish(reference_at_rest())
         spin_until(ex, lambda: commands or not ctrl.alive(), 60, "a command")
         assert ctrl.alive(), ctrl.output
         assert list(commands[0].name) == ["joint_1"] and np.isfinite(commands[0].effort[0])
         ctrl.stop()
-        assert "reference message ignored: reference with 3 joints and 0 points" in ctrl.output
+        assert "/reference/trajectory message ignored: reference trajectory with no points" in ctrl.output
         assert "Traceback" not in ctrl.output
 
 
 def _forged() -> dict:
     """One message of each kind a node of the graph takes from the wire, each refused by its
-    checks: the issue's reference with no points, a state with fewer values than names, a
+    checks: the issue's reference with no points (now the latched one's), a state with fewer values than names, a
     status with two entries (only the recorder takes it), sample values with a power of 0.5
     (the supervisor and the recorder), and a command for a joint the arm does not have."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -67,7 +69,7 @@ def _forged() -> dict:
     command = JointState()
     command.name, command.effort = ["joint_9"], [1.0]
     values = Float64MultiArray(data=[5.0, 0.5, 0.0])
-    return {topics.REFERENCE: reference, topics.JOINT_STATES: state, topics.ARM_STATUS: status,
+    return {topics.REFERENCE_TRAJECTORY: reference, topics.JOINT_STATES: state, topics.ARM_STATUS: status,
             topics.ARM_VALUES: values, topics.JOINT_COMMANDS: command}
 
 
@@ -75,13 +77,13 @@ RUN = ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "
 # The graph's subscribers of each forged topic: the three controllers, the supervisor and the
 # recorder; the supervisor and the recorder for the sample values; the recorder alone for the
 # status text; the simulator and the recorder for the commands.
-SUBSCRIBERS = {topics.REFERENCE: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 1, topics.ARM_VALUES: 2,
+SUBSCRIBERS = {topics.REFERENCE_TRAJECTORY: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 1, topics.ARM_VALUES: 2,
                topics.JOINT_COMMANDS: 2}
 
 
 def _flooded_launch(tmp_path, composed: bool):
     """arm_launch of RUN while this process publishes forged messages, every 10 ms until the
-    launch has ended (the recorder's drain too): first /reference alone, until every node
+    launch has ended (the recorder's drain too): first the reference alone, until every node
     has logged it (so that the issue's case is among each one's first refusals), then every kind.
     (exit code, output, whether every kind reached every node before the launch ended)."""
     import subprocess
@@ -92,22 +94,23 @@ def _flooded_launch(tmp_path, composed: bool):
 
     domain = fresh_domain()
     forged = _forged()
-    types = {topics.REFERENCE: JointTrajectory, topics.JOINT_STATES: JointState, topics.ARM_STATUS: Diagnostics,
+    types = {topics.REFERENCE_TRAJECTORY: JointTrajectory, topics.JOINT_STATES: JointState, topics.ARM_STATUS: Diagnostics,
              topics.ARM_VALUES: Float64MultiArray, topics.JOINT_COMMANDS: JointState}
     with probe_node(domain, "forger") as (node, _), open(tmp_path / "launch.log", "w") as out:
-        pubs = {t: node.create_publisher(types[t], t, qos_profile(topics.DATA_QOS)) for t in forged}
+        # Each with the QoS the graph's readers ask for (a latched reader takes no volatile writer).
+        pubs = {t: node.create_publisher(types[t], t, qos_profile(topics.GRAPH_TOPICS[t][1])) for t in forged}
         run = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(domain),
                                 *RUN, "--bag", str(tmp_path / "bag"), "--metrics-out", str(tmp_path / "graph.json"),
                                 *(["--composed"] if composed else [])],
                                stdout=out, stderr=subprocess.STDOUT, text=True)
         # A publisher's match count says nothing of when each subscriber has matched it (on a loaded
-        # machine, seconds later): /reference goes alone until every node has logged it.
+        # machine, seconds later): the reference goes alone until every node has logged it.
         references_first, everything = True, False
         while run.poll() is None:
             if references_first:
                 references_first = not _every_node_logged_the_reference((tmp_path / "launch.log").read_text())
             for topic, msg in forged.items():
-                if topic == topics.REFERENCE or not references_first:
+                if topic == topics.REFERENCE_TRAJECTORY or not references_first:
                     pubs[topic].publish(msg)
             everything = everything or (not references_first and all(
                 pubs[t].get_subscription_count() >= n for t, n in SUBSCRIBERS.items()))
@@ -115,7 +118,8 @@ def _flooded_launch(tmp_path, composed: bool):
     return run.returncode, (tmp_path / "launch.log").read_text(), everything
 
 
-REFERENCE_CASE = "reference message ignored: reference with 3 joints and 0 points"
+# Refused as no reference before the run's came, as differing from it after.
+REFERENCE_CASE = "/reference/trajectory message ignored: "
 NODES = (*(f"{j}_controller" for j in NAMES), "supervisor")
 
 

@@ -17,7 +17,7 @@ from ros_harness import fresh_domain
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
 # A separate process, as `ros2 node list` in a second shell would be: it only knows
-# the environment. It subscribes to the simulator's per-sample topics (the launcher
+# the environment. It subscribes to /joint_states and the latched reference (the launcher
 # waits for it through --extra-subscribers 1), lists the graph's nodes, and reports
 # what it saw.
 OBSERVER = r"""
@@ -29,7 +29,7 @@ rclpy.init()
 node = rclpy.create_node("second_shell")
 got = []
 node.create_subscription(JointState, "/joint_states", lambda m: got.append(m.header.stamp.nanosec), 1000)
-node.create_subscription(JointTrajectory, "/reference", lambda m: None, 1000)
+node.create_subscription(JointTrajectory, "/reference/trajectory", lambda m: None, 1000, raw=True)
 names = set()
 # Every node the test asserts on: discovery names them one by one, in no set order.
 want = {"arm_sim", "joint_1_controller", "joint_2_controller", "joint_3_controller"}

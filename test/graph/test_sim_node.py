@@ -37,8 +37,9 @@ class Driver:
         self.states, self.statuses, self.urdf = [], [], []
         node.create_subscription(JointState, topics.JOINT_STATES, self.states.append, qos)
         node.create_subscription(DiagnosticArray, topics.ARM_STATUS, self.statuses.append, qos)
-        # The simulator waits for subscribers on all of its per-sample topics.
-        node.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: None, qos)
+        # The simulator waits for subscribers of /joint_states and of the latched reference.
+        node.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, lambda m: None,
+                                 qos_profile(topics.LATCHED_QOS), raw=True)
         node.create_subscription(String, topics.ROBOT_DESCRIPTION, self.urdf.append,
                                  qos_profile(topics.LATCHED_QOS))
         self.pub = node.create_publisher(JointState, topics.JOINT_COMMANDS, qos)

@@ -70,7 +70,8 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
             qos = qos_profile(topics.DATA_QOS)
             seen = []
             node.create_subscription(JointState, topics.JOINT_STATES, seen.append, qos)
-            node.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: None, qos)
+            node.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, lambda m: None,
+                                     qos_profile(topics.LATCHED_QOS), raw=True)
             spin_until(ex, lambda: len(seen) >= 10, 120, "the run to start")
             past = _set(node, ex, "joint_2_controller", [_int("apply_at_sample", 1), _int("variant", 1)])
             assert not past.successful and "already been controlled" in past.reason
