@@ -250,9 +250,6 @@ class SupervisorNode(Node):
             self._on_sample(*held)
 
     def _on_sample(self, k: int, slot: dict) -> None:
-        if self.reference.trajectory is None:
-            self.held = (k, slot)   # latched before sample 0: it follows the first sample at the latest
-            return
         if k == self.last_k:
             # A re-sent sample: the decisions stand, say them again.
             for pub, msg in self.last_msgs:
@@ -272,6 +269,9 @@ class SupervisorNode(Node):
                 self.get_logger().warning(f"sample {k} arrived while sample {self.current[0]} is still being "
                                           "settled: skipped (realtime does not wait for decisions; "
                                           "skipped samples are counted and reported at the end)")
+            return
+        if self.reference.trajectory is None:
+            self.held = (k, slot)   # latched before sample 0: it follows the first sample at the latest
             return
         obs = decode_observation(slot["state"], self.reference.trajectory, slot["values"], self.period, self.period_ns)
         diags = {j: self._mrac_inputs(j, status_values(slot[f"ctrl:{j}"])) for j in self.joints}
