@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arm_interfaces.messages import check_sample_message, encode_sample, joint_state
-from arm_interfaces.signals import Observation, ReferencePoint
+from rclpy.serialization import serialize_message
+
+from arm_interfaces.messages import check_sample_message, joint_state, read_trajectory, trajectory_msg
 
 NAMES = ("joint_1", "joint_2", "joint_3")
 T_NS = 12_340_000_000 + 7
@@ -19,10 +20,7 @@ def test_a_non_finite_value_from_the_wire_is_still_refused(bad):
         what = ("position", "velocity", "effort")[field]
         with pytest.raises(ValueError, match=f"joint state {what}: not finite"):
             check_sample_message(joint_state(NAMES, T_NS, *values), NAMES)
-    zero = np.zeros(3)
-    obs = Observation(k=1234, t=12.34, position=zero, velocity=zero, effort=zero,
-                      reference=ReferencePoint(zero, zero, np.array([0, 0, bad])),
-                      reference_next=ReferencePoint(zero, zero, zero), power=True, load=False)
-    _, ref, _, _ = encode_sample(NAMES, obs, 10_000_000)
-    with pytest.raises(ValueError, match="reference accelerations: not finite"):
-        check_sample_message(ref, NAMES)
+    rows = np.zeros((3, 4, 3))
+    rows[2, 3, 2] = bad
+    with pytest.raises(ValueError, match="reference trajectory accelerations: not finite"):
+        read_trajectory(serialize_message(trajectory_msg(NAMES, 10_000_000, *rows)), NAMES, 10_000_000)

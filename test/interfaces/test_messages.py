@@ -20,16 +20,31 @@ def observation(k: int, power=True, load=False) -> Observation:
                        reference_next=ref(), power=power, load=load)
 
 
-@pytest.mark.parametrize("k, power, load", [(0, True, False), (7, False, True), (123456, True, True)])
+@pytest.mark.parametrize("k, power, load", [(0, True, False), (7, False, True), (1234, True, True)])
 def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
+    """The state, the numbers and the per-sample /reference as the simulator sends them, and the
+    reference as the nodes take it (the whole trajectory, latched, through its serialized form):
+    the rebuilt observation is the one sent, to the bit."""
+    from rclpy.serialization import serialize_message
+
+    from arm_interfaces.messages import read_trajectory, trajectory_msg
+
     obs = observation(k, power, load)
     state, ref, values, clock = encode_sample(NAMES, obs, PERIOD_NS)
-    back = decode_observation(state, ref, values, PERIOD, PERIOD_NS)
+    rows = np.random.default_rng(k + 1).standard_normal((3, k + 3, 3))   # k, k+1 and one more
+    for i, point in ((k, obs.reference), (k + 1, obs.reference_next)):
+        rows[:, i] = point.position, point.velocity, point.acceleration
+    trajectory = read_trajectory(serialize_message(trajectory_msg(NAMES, PERIOD_NS, *rows)), NAMES, PERIOD_NS)
+    back = decode_observation(state, trajectory, values, PERIOD, PERIOD_NS)
     assert (back.k, back.t, back.power, back.load) == (k, k * PERIOD, power, load)
     for a, b in [(obs.position, back.position), (obs.velocity, back.velocity), (obs.effort, back.effort),
                  (obs.reference.position, back.reference.position),
+                 (obs.reference.velocity, back.reference.velocity),
                  (obs.reference_next.acceleration, back.reference_next.acceleration)]:
         assert a.tobytes() == b.tobytes()
+    for point, sent in zip(ref.points, (obs.reference, obs.reference_next)):
+        assert np.array(point.positions).tobytes() == sent.position.tobytes()
+        assert np.array(point.accelerations).tobytes() == sent.acceleration.tobytes()
     assert list(state.name) == list(NAMES) and clock.clock == state.header.stamp
     assert list(values.data) == [k, power, load] and not values.layout.dim
 
