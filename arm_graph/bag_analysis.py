@@ -7,7 +7,9 @@ joint, the command each controller sent on ``/joint_commands`` for k. Duplicates
 of a sample (re-sent by the simulator) collapse to one row. ``/arm_status`` goes
 out on change: each of its values holds from its message to the next; the
 saturation and end-stop counts are the last one's; the variant in force per joint
-comes from each controller's ``/<node>/status`` and the decisions, one per joint per
+comes from each controller's ``/<node>/status/values`` (read by the layout the
+controller latched on ``/<node>/status/layout``; in bags recorded before 2026-12-21,
+from the per-sample ``/<node>/status`` text) and the decisions, one per joint per
 sample as the engine logs them (:class:`RunLog`), from ``/supervisor/settled`` (which
 joints were decided on at k, and their scores) and ``/supervisor/decisions`` (each
 joint's decision as it changes: the last entry up to k). Messages that cannot be the
@@ -26,7 +28,7 @@ import numpy as np
 from arm_runtime.engine import RunLog
 
 from arm_interfaces import topics
-from arm_interfaces.messages import check_values, sample_of, status_values
+from arm_interfaces.messages import StatusLayout, check_values, read_status_layout, sample_of, status_values
 
 from .bag import read_bag
 
@@ -209,14 +211,56 @@ def supervisor_decisions(bag: dict, period_ns: int) -> list[tuple]:
     return out
 
 
+def controller_layouts(bag: dict) -> dict[str, StatusLayout]:
+    """node -> the layout its controller latched on ``/<node>/status/layout``: the first one in the
+    bag that reads and is that node's (none in a bag recorded before 2026-12-21)."""
+    out = {}
+    for topic in bag:
+        node = topic[1:-len("/status/layout")] if topic.endswith("/status/layout") and topic.count("/") == 3 else None
+        if node is None or topic != topics.controller_layout_topic(node):
+            continue
+        for _, m in bag[topic]:
+            try:
+                layout = read_status_layout(m)
+            except (ValueError, AttributeError, TypeError):
+                continue
+            if layout.node == node:
+                out[node] = layout
+                break
+    return out
+
+
+def controller_values(bag: dict, node: str, layout: StatusLayout) -> dict[int, list]:
+    """sample k -> the numbers of ``node``'s ``/<node>/status/values`` for k (the first message of
+    each sample that checks against ``layout``, as its kinds' Python values; a re-send repeats it)."""
+    out = {}
+    for _, m in bag.get(topics.controller_values_topic(node), []):
+        try:
+            k, _ = layout.check(m, typed=False)
+        except (ValueError, AttributeError, TypeError):
+            continue   # not the controller's
+        if k not in out:
+            out[k] = list(m.data)
+    return out
+
+
 def _variants_and_decisions(bag: dict, log: RunLog, index: dict, period_ns: int) -> None:
     """``log.variant`` from the controllers' status topics, ``log.decisions`` from the supervisor's."""
     rows = len(log.t)
     params = node_parameters(bag)
     variant = np.zeros((rows, len(index)), dtype=int)
     reported = np.zeros((rows, len(index)), dtype=bool)
+    for node, layout in controller_layouts(bag).items():
+        joint = params.get(node, {}).get("joint") or node.removesuffix("_controller")
+        if joint not in index or "variant" not in layout.names:
+            continue
+        i, at = index[joint], layout.names.index("variant")
+        for k, data in controller_values(bag, node, layout).items():
+            if k < rows:
+                variant[k, i], reported[k, i] = int(data[at]), True
+    # A bag recorded before 2026-12-21: the variant in each sample's /<node>/status text.
     status_topics = {t[1:-len("/status")] for t in bag if t.endswith("/status") and t.count("/") == 2}
-    for node in sorted(status_topics):
+    for node in sorted(status_topics - set(controller_layouts(bag))):
         # The node's joint parameter, else its name (<joint>_controller, engine.controller_node_name).
         joint = params.get(node, {}).get("joint") or node.removesuffix("_controller")
         msgs = bag.get(topics.controller_status_topic(node), [])

@@ -56,9 +56,10 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
     from stanford_arm_sim.dh import ARM_JOINTS
 
     controllers = [topics.controller_node_name(j) for j in ARM_JOINTS[:joints]]
-    statuses = [topics.controller_status_topic(c) for c in controllers]
-    # /arm_status is sent on change and once a second of simulated time (every 100th sample): not per
-    # sample, so not here; /arm_run is sent once, before the run.
+    statuses = [topics.controller_values_topic(c) for c in controllers]
+    # /arm_status and each controller's /<node>/status text are sent on change and once a second of
+    # simulated time (every 100th sample): not per sample, so not here; /arm_run and each controller's
+    # layout are sent once, before the run.
     sim_pubs = (topics.CLOCK, topics.REFERENCE, topics.ARM_VALUES, topics.JOINT_STATES)
     # Supervised: the simulator takes the supervisor's signal (raw) without waiting for it but at
     # the end; each controller steps k+1 once the signal of k is in; /supervisor/decisions goes
@@ -80,7 +81,7 @@ def _messages(controller: str, joints: int) -> dict:
     """topic -> the message a role publishes on it, as the graph fills it (sample 100 of composite)."""
     from arm_graph.bench_messages import sample_messages
     from arm_interfaces import topics
-    from arm_interfaces.messages import settled_msg, status_msg, status_values
+    from arm_interfaces.messages import settled_msg
     from stanford_arm_sim.dh import ARM_JOINTS
 
     m = sample_messages(controller=controller)
@@ -89,10 +90,9 @@ def _messages(controller: str, joints: int) -> dict:
            topics.ARM_VALUES: m["/arm_status/values (std_msgs/Float64MultiArray)"],
            topics.JOINT_STATES: m["/joint_states (sensor_msgs/JointState)"],
            topics.JOINT_COMMANDS: m["/joint_commands (sensor_msgs/JointState, one joint)"]}
-    status = m["controller status (diagnostic_msgs/DiagnosticArray)"]
+    values = m["controller values (std_msgs/Float64MultiArray)"]
     for j in ARM_JOINTS[:joints]:
-        name = topics.controller_node_name(j)
-        out[topics.controller_status_topic(name)] = status_msg(0, name, "ok", "running", status_values(status))
+        out[topics.controller_values_topic(topics.controller_node_name(j))] = type(values)(data=values.data)
     # The supervisor's signal as rule_supervisor/supervisor_node.py fills it (the rule base: no scores).
     out[topics.SUPERVISOR_SETTLED] = settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints)
     return out
@@ -106,7 +106,7 @@ def _restamp(msg, k: int, period_ns: int) -> None:
         msg.header.stamp = stamp(t_ns)
     elif hasattr(msg, "clock"):   # rosgraph_msgs/Clock
         msg.clock = stamp(t_ns)
-    else:   # /arm_status/values: the sample index is its first number
+    else:   # /arm_status/values, a controller's values: the sample index is their first number
         msg.data[0] = float(k)
 
 

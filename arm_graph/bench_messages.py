@@ -5,9 +5,11 @@ The messages are the graph's own, filled as its nodes fill them, from sample
 (:func:`sample_messages`): the simulator's ``/clock``, ``/reference`` (two
 trajectory points), ``/arm_status/values`` (sample, power, load as a
 Float64MultiArray, :func:`encode_sample`) and ``/joint_states``, and one
-controller's ``/joint_commands`` and status DiagnosticArray. The simulator's
-``/arm_status`` text (its counters) goes out on change and once a second of
-simulated time, not per sample: it is not in the table.
+controller's ``/joint_commands`` and ``/<node>/status/values`` (the sample, the
+command and the law's diagnostics record as a Float64MultiArray,
+:func:`status_values_msg`). The simulator's ``/arm_status`` text (its counters)
+and each controller's ``/<node>/status`` text go out on change and once a second
+of simulated time, not per sample: they are not in the table.
 
 For each: its wire size (serialized CDR, ``rclpy.serialization.serialize_message``);
 the Python (de)serialization alone; ``one_process``: one node publishes and its
@@ -35,7 +37,7 @@ RESULT_PREFIX = "BENCH_MESSAGES "
 
 def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     """topic label -> message, as the graph fills them at sample ``k`` of composite under ``controller``."""
-    from arm_interfaces.messages import encode_sample, joint_state, status_msg
+    from arm_interfaces.messages import encode_sample, joint_state, status_values_msg
     from arm_runtime.engine import build_controllers
     from stanford_arm_sim.dh import ARM_JOINTS
     from stanford_arm_sim.plant import ArmSimulation, PlantConfig
@@ -60,15 +62,13 @@ def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     period_ns = int(round(config.control_period * 1e9))
     js, ref, numbers, clock = encode_sample(names, obs, period_ns)
     t_ns = obs.k * period_ns
-    values = out.diagnostics.encode()   # as the controller node fills its status
-    values["command"] = float(out.effort[0])
     return {"/clock (rosgraph_msgs/Clock)": clock,
             "/reference (trajectory_msgs/JointTrajectory, 2 points)": ref,
             "/arm_status/values (std_msgs/Float64MultiArray)": numbers,
             "/joint_states (sensor_msgs/JointState)": js,
             "/joint_commands (sensor_msgs/JointState, one joint)": joint_state(names[:1], t_ns, [], [], out.effort),
-            "controller status (diagnostic_msgs/DiagnosticArray)": status_msg(t_ns, f"{controller}_joint_1", "ok", "running",
-                                                                               values)}
+            "controller values (std_msgs/Float64MultiArray)": status_values_msg(obs.k, out.effort.tolist(),
+                                                                                 out.diagnostics.to_numbers())}
 
 
 def _topic(i: int, side: str) -> str:

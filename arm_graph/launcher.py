@@ -127,6 +127,7 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
         ros = ["-r", f"__node:={node}"] + _p("joint", joint or "all") + _p("controller", o.controller) + common
         ros += _p("required_command_subscribers", 1 + recorded) + \
             _p("required_status_subscribers", recorded + int(supervised)) + \
+            _p("required_status_text_subscribers", recorded) + \
             _p("required_parameter_event_subscribers", recorded)
         if gated:
             ros += _p("wait_for_supervisor", True)

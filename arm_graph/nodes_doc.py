@@ -30,7 +30,9 @@ NODES = (
     (f"{topics.controller_node_name('<joint>')}, {topics.controller_node_name(None)}", "joint_controller",
      "nn_controllers.controller_node:ControllerNodeParams",
      "one control law: rebuilds each sample's observation, publishes the effort on `/joint_commands` and "
-     "the law's diagnostics on `/<node>/status`; then the law's own parameters (below)"),
+     "every sample's numbers (the command and the law's diagnostics record) on `/<node>/status/values`, "
+     "latches their layout on `/<node>/status/layout`, sends the status text `/<node>/status` on change and "
+     "once a second of simulated time; then the law's own parameters (below)"),
     (topics.RECORDER_NODE, "bag_recorder", "arm_graph.recorder_node:RecorderParams",
      "records the graph's topics into an MCAP bag (rosbag2's layout) from before the run starts"),
     (topics.SUPERVISOR_NODE, "supervisor", "rule_supervisor.supervisor_node:SupervisorParams",

@@ -14,9 +14,14 @@ joint in every row, also on ``/joint_commands``, where each controller sends
 its own joint (and on ``/supervisor/settled``, where ``joint_2.position`` is the
 supervisor's score for joint 2, without a unit). ``/arm_status/values`` (header-less numbers) is exported by the
 field names of the layout the bag's run description (``/arm_run``) records:
-``sample``, ``power``, ``load``, with ``t`` = sample x T. ``/arm_status`` has one
-row per message: it is sent on change (and once a second of simulated time), so
-each row's values hold until the next row.
+``sample``, ``power``, ``load``, with ``t`` = sample x T; a controller's
+``/<node>/status/values`` by the names of the layout it latched on
+``/<node>/status/layout``: ``sample``, ``command.<joint>``, then its diagnostics
+record's fields (``variant``, ``a1``, ...), each with its unit (``q``, ``v`` and
+``u`` resolved to the joint's units; the others as
+:mod:`arm_interfaces.diagnostics` writes them). ``/arm_status`` and a controller's
+``/<node>/status`` have one row per message: they are sent on change (and once
+a second of simulated time), so each row's values hold until the next row.
 
 The CSV writes floats as the shortest text that parses back to the same
 double. The Parquet file beside it holds the same columns, typed, with each
@@ -36,7 +41,7 @@ from pathlib import Path
 from arm_interfaces import topics
 from stanford_arm_sim.dh import STANFORD_DH
 
-from .bag_analysis import node_parameters
+from .bag_analysis import controller_layouts, node_parameters
 
 # The fields that carry joint values, and their unit per joint kind; the effort's depends on the actuator.
 _UNITS = {
@@ -130,6 +135,20 @@ def effort_units(bag: dict) -> dict[str, str]:
     return {j: "V" if actuator == "dc_motor" else _UNITS[kind]["effort"] for j, kind in JOINT_KINDS.items()}
 
 
+def _layout_units(layout, effort_unit: dict[str, str]) -> dict[str, str]:
+    """column -> unit of a controller's values: the layout's, with the joint units ``q``, ``v``
+    and ``u`` (a command's, or a one-joint law's field) written out for its joint."""
+    out = {}
+    for name, unit, _ in layout.fields:
+        joint = name.split(".", 1)[1] if name.startswith("command.") else (
+            layout.joints[0] if len(layout.joints) == 1 else None)
+        kind = JOINT_KINDS.get(joint)
+        if kind is not None and unit in ("q", "v", "u"):
+            unit = {"q": _UNITS[kind]["position"], "v": _UNITS[kind]["velocity"], "u": effort_unit.get(joint, "")}[unit]
+        out[name] = "" if unit == "bool" else unit
+    return out
+
+
 def topic_file_name(topic: str, suffix: str = ".csv") -> str:
     return topic.strip("/").replace("/", "__") + suffix
 
@@ -154,9 +173,9 @@ def _values_layout(bag: dict) -> tuple[list[str], int] | None:
     return None
 
 
-def _value_rows(bag: dict, names: list[str], period_ns: int) -> list[dict]:
+def _value_rows(bag: dict, names: list[str], period_ns: int, topic: str = topics.ARM_VALUES) -> list[dict]:
     rows = []
-    for log_time, m in bag[topics.ARM_VALUES]:
+    for log_time, m in bag[topic]:
         data = list(m.data)
         if len(data) == len(names) and names[0] == "sample":
             t = data[0] * period_ns / 1e9
@@ -171,6 +190,10 @@ def _rows(bag: dict, topic: str, clock: list[tuple[int, int]]) -> list[dict]:
         layout = _values_layout(bag)
         if layout is not None:
             return _value_rows(bag, *layout)
+    if topic.endswith("/status/values"):
+        layout, run = controller_layouts(bag).get(topic[1:-len("/status/values")]), _values_layout(bag)
+        if layout is not None and run is not None:
+            return _value_rows(bag, list(layout.names), run[1], topic)
     clock_times = [c[0] for c in clock]
     rows = []
     for log_time, m in bag[topic]:
@@ -221,6 +244,10 @@ def export_topics(bag: dict, folder: Path) -> list[Path]:
         if topic == topics.SUPERVISOR_SETTLED:
             # Its JointState carries the supervisor's scores (no unit) as positions.
             units = {c: "" if c.endswith(".position") else u for c, u in units.items()}
+        layout = controller_layouts(bag).get(topic[1:-len("/status/values")]) if topic.endswith("/status/values") \
+            else None
+        if layout is not None:
+            units.update(_layout_units(layout, efforts))
         path = folder / topic_file_name(topic)
         with path.open("w", newline="") as f:
             writer = csv.writer(f, lineterminator="\n")

@@ -10,19 +10,23 @@ class SampleAssembler:
     """Collects one message per part for each sample k (keyed by the header stamp; for the
     header-less /arm_status/values by its first number, :func:`~.messages.sample_index`) and
     calls ``on_complete(k, parts)`` once all ``parts`` of k are in; older incomplete
-    samples are dropped then, since lockstep never goes back."""
+    samples are dropped then, since lockstep never goes back. ``checks``: part -> a function of
+    a message that returns (k, what to slot for it) or raises ValueError, for a part whose
+    messages need more than :func:`~.messages.check_sample_message` knows (a controller's
+    values, checked against its layout)."""
 
     # Refusals logged one by one; after that only counted (``refused``), so that a flood of
     # forged messages cannot flood the log too.
     LOGGED = 5
 
     def __init__(self, parts, period_ns: int, on_complete: Callable[[int, dict], None],
-                 on_error: Callable[[str], None], joints=None):
+                 on_error: Callable[[str], None], joints=None, checks=None):
         self.parts = frozenset(parts)
         self.period_ns = period_ns
         self.on_complete = on_complete
         self.on_error = on_error
         self.joints = None if joints is None else tuple(joints)
+        self.checks = dict(checks or {})
         self.pending: dict[int, dict] = {}
         self.refused = 0
 
@@ -44,9 +48,13 @@ class SampleAssembler:
         or a controller publishes (given ``joints``: see check_sample_message) is counted
         and skipped: it never replaces a good one, and never reaches a law."""
         try:
-            k = sample_index(msg, self.period_ns)
-            if self.joints is not None:
-                check_sample_message(msg, self.joints)
+            check = self.checks.get(part)
+            if check is not None:
+                k, msg = check(msg)
+            else:
+                k = sample_index(msg, self.period_ns)
+                if self.joints is not None:
+                    check_sample_message(msg, self.joints)
         except ValueError as exc:
             self.refuse(f"{part} message ignored: {exc}")
             return

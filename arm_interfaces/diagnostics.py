@@ -1,17 +1,19 @@
 """What each control law reports besides its command at sample k: a typed record per law.
 
 A law's :meth:`step` returns one of these frozen dataclasses (``ControlOutput.diagnostics``);
-the controller node encodes it into the ``KeyValue`` pairs of its ``/<node>/status`` message
-with :meth:`Diagnostics.encode`, and whoever reads that topic (the supervisor node, a bag
-report) decodes it with :meth:`Diagnostics.decode` into the same record, bit for bit (a
-float travels as its ``repr``, which round-trips exactly). So the engine's supervisor and
-the graph's see equal records, and no reader restates a law's keys by hand.
+the controller node sends it as numbers on ``/<node>/status/values`` with
+:meth:`Diagnostics.to_numbers` (after the sample index and the command), and whoever reads
+that topic (the supervisor node, a bag report) rebuilds the same record, bit for bit, with
+:meth:`Diagnostics.from_numbers` (float64 all the way: a float, NaN and the infinities
+included, an int or a count below 2^53 and a flag as 0 or 1 are exact). So the engine's
+supervisor and the graph's see equal records, and no reader restates a law's fields by hand.
 
 :meth:`Diagnostics.layout` is the record's wire layout: its fields in order, each with its
-unit. Units are written in the joint's own units, since a decentralized law runs on a
-revolute joint (rad, rad/s, N m) or on the prismatic joint 3 (m, m/s, N): ``q`` is a joint
-position unit, ``v`` = ``q/s`` a joint velocity unit, ``u`` an effort unit (N m or N; V with
-the ``dc_motor`` actuator), ``1`` a pure number, ``count`` a cumulative count, ``bool`` a flag.
+unit (the controller latches it once on ``/<node>/status/layout``). Units are written in the
+joint's own units, since a decentralized law runs on a revolute joint (rad, rad/s, N m) or on
+the prismatic joint 3 (m, m/s, N): ``q`` is a joint position unit, ``v`` = ``q/s`` a joint
+velocity unit, ``u`` an effort unit (N m or N; V with the ``dc_motor`` actuator), ``1`` a pure
+number, ``count`` a cumulative count, ``bool`` a flag.
 
 A record is also read as a mapping of its field names (``diag["a1"]``, ``diag.get(...)``),
 which is how the decision units and the studies index it.
@@ -20,10 +22,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from functools import lru_cache
+from operator import attrgetter
 
 from .records import positional
 
-_PARSE = {"float": float, "int": int, "bool": None}
+# Integers travel as float64: exact up to 2^53.
+MAX_EXACT_INT = 2**53
 
 
 def diag_field(unit: str, default=0.0):
@@ -62,35 +67,68 @@ class Diagnostics(Mapping):
     def __len__(self) -> int:
         return len(self.__dataclass_fields__)
 
-    def encode(self) -> dict[str, str]:
-        """The ``KeyValue`` texts of the record, in field order: a float as its ``repr``."""
-        out = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
-            out[f.name] = repr(float(v)) if f.type == "float" else str(bool(v) if f.type == "bool" else int(v))
-        return out
+    @classmethod
+    def kinds(cls) -> tuple[str, ...]:
+        """Each field's kind in order: ``float``, ``int``, ``count`` (an int >= 0) or ``bool``."""
+        return _kinds(cls)
+
+    def to_numbers(self) -> list[float]:
+        """The record as float64 numbers in field order (a flag as 1.0 or 0.0), for
+        ``/<node>/status/values``; :meth:`from_numbers` gives it back, bit for bit."""
+        return list(map(float, _getter(type(self))(self)))
 
     @classmethod
-    def decode(cls, values: Mapping[str, str]):
-        """The record from its ``KeyValue`` texts (other keys are ignored); ValueError names
-        what is missing or malformed."""
-        missing = [f.name for f in fields(cls) if f.name not in values]
-        if missing:
-            raise ValueError(f"{cls.__name__}: missing {', '.join(missing)}")
-        out = {}
-        for f in fields(cls):
-            text = values[f.name]
-            if f.type == "bool":
-                if text not in ("True", "False"):
-                    raise ValueError(f"{cls.__name__}.{f.name} must be True or False, got {text!r}")
-                out[f.name] = text == "True"
-                continue
-            try:
-                out[f.name] = _PARSE[f.type](text)
-            except ValueError:
-                raise ValueError(f"{cls.__name__}.{f.name} must be a{'n int' if f.type == 'int' else ' float'}, "
-                                 f"got {text!r}") from None
-        return cls(**out)
+    def from_numbers(cls, numbers):
+        """The record from its :meth:`to_numbers` form (numbers off the wire, not trusted):
+        ValueError in one line unless there is exactly one number per field (compared before
+        anything is read), each int integral and below 2^53 in size (a count not negative)
+        and each flag 0 or 1. A float field takes any float64, NaN and the infinities too:
+        a law may report them (the text form, a ``repr``, carried them as well)."""
+        names, kinds, make = _spec(cls)
+        if len(numbers) != len(kinds):
+            raise ValueError(f"{cls.__name__}: {len(numbers)} numbers; {len(kinds)} "
+                             f"({', '.join(names) or 'none'}) expected")
+        return make(*typed_numbers(cls.__name__, names, kinds, numbers))
+
+
+def typed_numbers(what: str, names, kinds, numbers) -> list:
+    """``numbers`` (as many as ``kinds``: the caller has compared) as the Python values of their
+    kinds (see :meth:`Diagnostics.kinds`); ValueError naming ``what.name`` for one that is not
+    of its kind. A float takes any float64, NaN and the infinities too."""
+    values = list(map(float, numbers))
+    for i, kind in enumerate(kinds):
+        if kind == "float":
+            continue
+        v = values[i]
+        if kind == "bool":
+            if v != 0.0 and v != 1.0:
+                raise ValueError(f"{what}.{names[i]} = {v!r}; 0 or 1 expected")
+            values[i] = v == 1.0
+        elif not (-MAX_EXACT_INT <= v <= MAX_EXACT_INT and v == int(v)) or (kind == "count" and v < 0):
+            raise ValueError(f"{what}.{names[i]} = {v!r}; an integer{' >= 0' if kind == 'count' else ''} expected")
+        else:
+            values[i] = int(v)
+    return values
+
+
+@lru_cache(maxsize=None)
+def _spec(cls):
+    """(names, kinds, positional constructor) of a record type, looked up once."""
+    return cls.names(), _kinds(cls), positional(cls)
+
+
+@lru_cache(maxsize=None)
+def _kinds(cls) -> tuple[str, ...]:
+    return tuple("count" if f.type == "int" and f.metadata["unit"] == "count" else f.type for f in fields(cls))
+
+
+@lru_cache(maxsize=None)
+def _getter(cls):
+    """The record's field values as a tuple, in field order, in one call."""
+    names = [f.name for f in fields(cls)]
+    if len(names) > 1:
+        return attrgetter(*names)
+    return (lambda d: ()) if not names else (lambda d, g=attrgetter(names[0]): (g(d),))
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,10 @@ the in-process engine hands its controllers (float64 all the way).
 """
 from __future__ import annotations
 
+import json
 import math
 import struct
+from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -19,8 +21,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from arm_interfaces.diagnostics import typed_numbers
 from arm_interfaces.signals import Observation, ReferencePoint
-from arm_interfaces.topics import ARM_VALUES, ARM_VALUES_FIELDS, STATUS_HEARTBEAT_S
+from arm_interfaces.topics import ARM_VALUES, ARM_VALUES_FIELDS, STATUS_HEARTBEAT_S, controller_values_topic
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
 # The most diagnostic values a status may carry (a controller sends about a dozen): a bound
@@ -111,11 +114,113 @@ def heartbeat_samples(period: float) -> int:
     return max(1, int(round(STATUS_HEARTBEAT_S / period)))
 
 
+# The kinds a number of a controller's values may be (arm_interfaces.diagnostics.Diagnostics.kinds).
+VALUE_KINDS = ("float", "int", "count", "bool")
+VALUES_TYPE = "std_msgs/msg/Float64MultiArray"
+
+
+@dataclass(frozen=True)
+class StatusLayout:
+    """The layout of a controller's ``/<node>/status/values``: ``fields`` holds (name, unit, kind)
+    of each number in order: ``sample`` (the sample index k: the message has no header), then
+    ``command.<joint>`` (the effort sent for k, one per joint of the controller, unit ``u``), then
+    the fields of the law's diagnostics record ``record`` in declaration order
+    (:meth:`arm_interfaces.diagnostics.Diagnostics.layout`). The controller latches it once, before
+    its first sample, on ``/<node>/status/layout`` (:meth:`message`)."""
+
+    node: str
+    controller: str
+    joints: tuple[str, ...]
+    record: str
+    fields: tuple[tuple[str, str, str], ...]
+
+    @classmethod
+    def of(cls, node: str, controller: str, joints, record_type) -> "StatusLayout":
+        joints = tuple(joints)
+        return cls(node, controller, joints, record_type.__name__,
+                   (("sample", "1", "int"), *((f"command.{j}", "u", "float") for j in joints),
+                    *((n, u, kind) for (n, u), kind in zip(record_type.layout(), record_type.kinds()))))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(f[0] for f in self.fields)
+
+    def record_numbers(self, data):
+        """The record's part of a checked values message (after the sample and the commands)."""
+        return data[1 + len(self.joints):]
+
+    def message(self) -> String:
+        return String(data=json.dumps({
+            "node": self.node, "controller": self.controller, "joints": list(self.joints), "record": self.record,
+            "topic": controller_values_topic(self.node), "type": VALUES_TYPE,
+            "fields": [{"name": n, "unit": u, "kind": k} for n, u, k in self.fields]}))
+
+    def check(self, msg: Float64MultiArray, typed: bool = True) -> tuple[int, list]:
+        """(k, the record's numbers as their kinds' Python values) of a values message from the
+        wire; ValueError in one line unless it is one of this layout: exactly its numbers (the
+        length compared before anything is read), no layout of its own, an integral sample
+        index, a finite command per joint, and each record number of its kind (``typed``
+        False: the record's part is left to the caller, who rebuilds the record with
+        :meth:`~arm_interfaces.diagnostics.Diagnostics.from_numbers`, which checks it)."""
+        data = msg.data
+        if len(data) != len(self.fields):
+            raise ValueError(f"controller values with {len(data)} numbers; {len(self.fields)} "
+                             f"(sample, {len(self.joints)} command(s), {self.record}) expected")
+        if msg.layout.dim or msg.layout.data_offset:
+            raise ValueError(f"controller values with a layout of their own; {self.node}'s latched one expected")
+        k = data[0]
+        if not (0 <= k <= MAX_SAMPLE) or k != int(k):
+            raise ValueError(f"controller values for sample {k!r}: not a sample index")
+        n = 1 + len(self.joints)
+        _finite(data[1:n], "controller values command")
+        if not typed:
+            return int(k), []
+        rest = self.fields[n:]
+        return int(k), typed_numbers(self.record, [f[0] for f in rest], [f[2] for f in rest], data[n:])
+
+
+def status_values_msg(k: int, effort, numbers) -> Float64MultiArray:
+    """A controller's numbers of sample k on ``/<node>/status/values`` (:class:`StatusLayout`):
+    the sample index, the effort sent (float64 each), the record's numbers
+    (:meth:`~arm_interfaces.diagnostics.Diagnostics.to_numbers`); no layout of its own."""
+    return Float64MultiArray(data=[float(k), *effort, *numbers])
+
+
+def read_status_layout(msg: String) -> StatusLayout:
+    """The layout in ``msg`` (a controller's ``/<node>/status/layout``), checked: ValueError in one
+    line unless it is one as :meth:`StatusLayout.message` writes it (bounded in size and in
+    numbers, names unique, ``sample`` then one ``command.<joint>`` per joint first)."""
+    if len(msg.data) > MAX_RUN_DESCRIPTION:
+        raise ValueError(f"status layout of {len(msg.data)} characters; at most {MAX_RUN_DESCRIPTION} expected")
+    try:
+        d = json.loads(msg.data)
+    except (ValueError, RecursionError):
+        raise ValueError("status layout is not JSON") from None
+    if not isinstance(d, dict):
+        raise ValueError("status layout is not a JSON object")
+    for key in ("node", "controller", "record"):
+        if not isinstance(d.get(key), str):
+            raise ValueError(f"status layout: {key} = {d.get(key)!r}, a string expected")
+    joints, fields = d.get("joints"), d.get("fields")
+    if not (isinstance(joints, list) and 0 < len(joints) <= 64 and all(isinstance(j, str) for j in joints)):
+        raise ValueError("status layout: joints is not a list of 1 to 64 names")
+    if not (isinstance(fields, list) and len(fields) <= MAX_STATUS_VALUES
+            and all(isinstance(f, dict) and isinstance(f.get("name"), str) and isinstance(f.get("unit"), str)
+                    and f.get("kind") in VALUE_KINDS for f in fields)):
+        raise ValueError(f"status layout: fields is not a list of at most {MAX_STATUS_VALUES} "
+                         f"{{name, unit, kind in {', '.join(VALUE_KINDS)}}}")
+    layout = StatusLayout(d["node"], d["controller"], tuple(joints), d["record"],
+                          tuple((f["name"], f["unit"], f["kind"]) for f in fields))
+    head = ("sample", *(f"command.{j}" for j in joints))
+    if layout.names[:len(head)] != head or len(set(layout.names)) != len(layout.names):
+        raise ValueError(f"status layout: fields {', '.join(layout.names[:len(head) + 1])}...; "
+                         f"{', '.join(head)} first, and each name once, expected")
+    return layout
+
+
 def run_description(final_sample: int, period_ns: int, joints, scenario: str) -> String:
     """The latched /arm_run message, sent once before sample 0: which sample ends the run (the
     controllers do not answer it), the period, the joints, and the layout of /arm_status/values."""
-    import json
-
     return String(data=json.dumps({
         "scenario": scenario, "final_sample": int(final_sample), "control_period_ns": int(period_ns),
         "joints": list(joints), "status_heartbeat_samples": heartbeat_samples(period_ns / 1e9),
@@ -126,8 +231,6 @@ def run_description(final_sample: int, period_ns: int, joints, scenario: str) ->
 def read_run_description(msg: String, period_ns: int | None = None) -> dict:
     """The run description in ``msg``, checked (ValueError, one line, if it is not one as the
     simulator sends it, or is for another control period than ``period_ns``)."""
-    import json
-
     if len(msg.data) > MAX_RUN_DESCRIPTION:
         raise ValueError(f"run description of {len(msg.data)} characters; at most {MAX_RUN_DESCRIPTION} expected")
     try:

@@ -69,8 +69,29 @@ def controller_node_name(joint: str | None) -> str:
 
 
 def controller_status_topic(node_name: str) -> str:
-    """Each controller node's own status topic, ``/<node>/status``."""
+    """Each controller node's status text, ``/<node>/status``: on change, every
+    STATUS_HEARTBEAT_S of simulated time and at the end (docs/decisions.md, 2026-12-21)."""
     return f"/{node_name}/status"
+
+
+def controller_values_topic(node_name: str) -> str:
+    """Each controller node's per-sample numbers, ``/<node>/status/values``
+    (std_msgs/Float64MultiArray, header-less): ``[sample, command per joint, the law's
+    diagnostics record in field order]``, as its layout says. Read by the supervisor and the recorder."""
+    return f"{controller_status_topic(node_name)}/values"
+
+
+def controller_layout_topic(node_name: str) -> str:
+    """Each controller node's layout of its values (std_msgs/String, JSON, latched before its
+    first sample: arm_interfaces.messages.status_layout)."""
+    return f"{controller_status_topic(node_name)}/layout"
+
+
+def controller_topics(node_name: str) -> dict[str, tuple[str, Qos]]:
+    """topic -> (type, qos) of what a controller node publishes besides /joint_commands."""
+    return {controller_status_topic(node_name): ("diagnostic_msgs/msg/DiagnosticArray", DATA_QOS),
+            controller_values_topic(node_name): ("std_msgs/msg/Float64MultiArray", DATA_QOS),
+            controller_layout_topic(node_name): ("std_msgs/msg/String", LATCHED_QOS)}
 
 
 # topic -> (type, qos) of the topics the simulator and controllers publish; the

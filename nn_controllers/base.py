@@ -40,13 +40,17 @@ class Controller(ABC):
     """Base class: a control law for ``joints`` (indices into the arm's joints).
 
     Subclasses set ``name`` (the registry key), ``config_type`` (a frozen
-    dataclass declared with :func:`.params.param`) and ``centralized`` (True if
-    it needs all joints at once), and implement :meth:`reset` and :meth:`step`.
+    dataclass declared with :func:`.params.param`), ``centralized`` (True if
+    it needs all joints at once) and ``diagnostics_type`` (the record its step
+    returns), and implement :meth:`reset` and :meth:`step`.
     """
 
     name: ClassVar[str]
     config_type: ClassVar[type]
     centralized: ClassVar[bool] = False
+    # The type of ``step(...).diagnostics``: its layout is what the controller node latches before
+    # its first sample (``/<node>/status/layout``), and every sample's record must be one.
+    diagnostics_type: ClassVar[type[Diagnostics]] = NoDiagnostics
     # Bundled parameter file ``nn_controllers/config/<params_file>.yaml``; empty: ``<name>.yaml``.
     params_file: ClassVar[str] = ""
 

@@ -32,6 +32,7 @@ class ComputedTorque(Controller):
     name = "computed_torque"
     config_type = ComputedTorqueConfig
     centralized = True
+    diagnostics_type = NoDiagnostics
 
     def __init__(self, config, joints, n_joints, period):
         super().__init__(config, joints, n_joints, period)

@@ -3,19 +3,24 @@
 Rebuilds sample k's :class:`Observation` from ``/joint_states`` and
 ``/reference`` (whichever arrives last completes it), calls the law's
 :meth:`step` - the same call the in-process engine makes - and publishes the
-effort on ``/joint_commands`` stamped with sample k, and its diagnostics on
-``/<node>/status``. A repeated sample (the simulator re-sends one that seemed
-lost) gets the cached answer again, so the law steps exactly once per sample.
+effort on ``/joint_commands`` stamped with sample k, and sample k's numbers on
+``/<node>/status/values`` (``[k, the effort, the law's diagnostics record]``, as
+numbers; their layout latched on ``/<node>/status/layout`` before the first
+sample). The status text ``/<node>/status`` (level, message, the law's modes such
+as the MRAC variant) goes out when it changes, every second of simulated time and
+for the final sample ("finished"). A repeated sample (the simulator re-sends one
+that seemed lost) gets the cached answer again, so the law steps exactly once per sample.
 The final sample (the run description's ``final_sample``, latched on
 ``/arm_run`` by the simulator before sample 0) is not answered: samples are
 held until the description is in. ``/arm_status`` is not read (no law uses
 power or load; the observation has power on and no load).
 
 With ``required_command_subscribers`` / ``required_status_subscribers`` /
-``required_parameter_event_subscribers`` set (the launcher sets them), the node
-subscribes to the samples only once its command, status and parameter-event
-publishers have matched that many subscribers (the simulator, the recorder, the
-supervisor). The simulator waits for the
+``required_status_text_subscribers`` / ``required_parameter_event_subscribers`` set
+(the launcher sets them), the node subscribes to the samples only once its command,
+values, status text and parameter-event publishers have matched that many
+subscribers (the simulator, the recorder, the supervisor). The layout is latched:
+whoever joins later still gets it. The simulator waits for the
 controllers' subscriptions, so nothing a controller publishes for sample 0 can
 be lost to a subscriber that was still being matched.
 
@@ -43,12 +48,13 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, joint_state, read_run_description, settled_sample, status_msg
+from arm_interfaces.messages import (StatusLayout, decode_observation, heartbeat_samples, joint_state,
+                                     read_run_description, settled_sample, status_msg, status_values_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import qos_profile
@@ -77,8 +83,11 @@ class ControllerNodeParams:
         0, "matched subscribers of /joint_commands (the simulator, the recorder) to wait for before "
         "subscribing to the samples", 0, 64, read_only=True)
     required_status_subscribers: int = param(
-        0, "matched subscribers of its status topic (the recorder, the supervisor) to wait for before "
-        "subscribing to the samples", 0, 64, read_only=True)
+        0, "matched subscribers of its per-sample /<node>/status/values (the recorder, the supervisor) to wait "
+        "for before subscribing to the samples", 0, 64, read_only=True)
+    required_status_text_subscribers: int = param(
+        0, "matched subscribers of its status text /<node>/status (the recorder) to wait for before subscribing "
+        "to the samples", 0, 64, read_only=True)
     required_parameter_event_subscribers: int = param(
         0, "matched subscribers of its /parameter_events (the recorder) to wait for before subscribing "
         "to the samples", 0, 64, read_only=True)
@@ -115,7 +124,26 @@ class JointControllerNode(Node):
 
         data = qos_profile(topics.DATA_QOS)
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
-        self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(self.get_name()), data)
+        name = self.get_name()
+        self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(name), data)
+        self.pub_values = self.create_publisher(Float64MultiArray, topics.controller_values_topic(name), data)
+        # The values' layout, once and latched: before the first sample, and for whoever joins later.
+        self.record_type = self.cls.diagnostics_type
+        self.layout = StatusLayout.of(name, own.controller, self.names, self.record_type)
+        self.pub_layout = self.create_publisher(String, topics.controller_layout_topic(name),
+                                                qos_profile(topics.LATCHED_QOS))
+        self.pub_layout.publish(self.layout.message())
+        kinds = self.record_type.kinds()
+        # The status text carries the law's modes: its int fields that are not counts (the MRAC
+        # variant, the sliding-mode phase and line); a held command makes it a warning.
+        self.modes = tuple((n, i) for i, ((n, _), kind) in enumerate(zip(self.record_type.layout(), kinds))
+                           if kind == "int")
+        names = self.record_type.names()
+        self.held_at = names.index("held") if "held" in names and kinds[names.index("held")] == "bool" else None
+        self.heartbeat = heartbeat_samples(self.period)
+        self.last_text = None      # (level, message, modes) of the last status text sent
+        self.last_numbers = None   # the record's numbers of the last sample stepped
+        self.wrong_record = False
         self.assembler = SampleAssembler(("state", "reference"), self.period_ns, self._on_sample,
                                          self.get_logger().error, joints=self.all_names)
         self.final_sample = None   # from the run description: the sample not to answer
@@ -123,6 +151,7 @@ class JointControllerNode(Node):
         self.create_subscription(String, topics.ARM_RUN, self._on_run, qos_profile(topics.LATCHED_QOS))
         self.last_k = -1
         self.last_command = None
+        self.last_values = None
         self.reset_done = False
         self.supervised = own.wait_for_supervisor
         self.settled_k = -1        # the last sample the supervisor has settled
@@ -145,8 +174,10 @@ class JointControllerNode(Node):
         # events (a variant switch) the bag must hold, so its matches are counted too.
         events = self._parameter_event_publisher
         return (self.pub_cmd.get_subscription_count() >= self.get_parameter("required_command_subscribers").value
-                and self.pub_status.get_subscription_count()
+                and self.pub_values.get_subscription_count()
                 >= self.get_parameter("required_status_subscribers").value
+                and self.pub_status.get_subscription_count()
+                >= self.get_parameter("required_status_text_subscribers").value
                 and events.get_subscription_count()
                 >= self.get_parameter("required_parameter_event_subscribers").value)
 
@@ -221,6 +252,8 @@ class JointControllerNode(Node):
         # Only running samples want a command: the final one ("finished") does not.
         if k < self.final_sample:
             self._step(k, slot)
+        elif k == self.final_sample and (self.last_text is None or self.last_text[1] != "finished"):
+            self._publish_text(k, "ok", "finished", self.last_numbers)
 
     def _on_settled(self, data: bytes) -> None:
         try:
@@ -247,8 +280,9 @@ class JointControllerNode(Node):
     def _step(self, k: int, slot: dict) -> None:
         if k == self.last_k:
             # A re-sent sample: answer it again, the law does not step twice.
+            if self.last_values is not None:
+                self.pub_values.publish(self.last_values)
             self.pub_cmd.publish(self.last_command)
-            self.pub_status.publish(self.last_status)
             return
         if self.supervised and k > 0 and self.settled_k < k - 1:
             # Decisions of k-1 are in force at k: step once the supervisor has settled k-1.
@@ -269,19 +303,51 @@ class JointControllerNode(Node):
             return
         t_ns = k * self.period_ns
         cmd = joint_state(self.names, t_ns, [], [], out.effort)
+        # The numbers before the command: the simulator goes on to k+1 (its /clock) once it has every
+        # command, and a recorder on simulated time logs these header-less numbers at the last /clock.
+        numbers = self._publish_values(k, out)
         self.pub_cmd.publish(cmd)
         self.last_k, self.last_command = k, cmd
-        values = out.diagnostics.encode()
-        values["command"] = [float(x) for x in out.effort] if len(out.effort) > 1 else float(out.effort[0])
-        self.last_status = status_msg(t_ns, self.get_name(), "ok", "running", values)
-        self.pub_status.publish(self.last_status)
+        if numbers is None:
+            return
+        held = self.held_at is not None and numbers[self.held_at] == 1.0
+        level, message = ("warn", "held: the law's command was not finite, its last one sent") if held \
+            else ("ok", "running")
+        if (level, message, tuple(numbers[i] for _, i in self.modes)) != self.last_text or not k % self.heartbeat:
+            self._publish_text(k, level, message, numbers)
+
+    def _publish_values(self, k: int, out) -> list | None:
+        """/<node>/status/values of sample k; its record's numbers (None, and nothing sent, for a
+        record that is not the law's declared type: the latched layout cannot describe it)."""
+        d = out.diagnostics
+        if type(d) is not self.record_type:
+            if not self.wrong_record:
+                self.wrong_record = True
+                self.get_logger().error(f"sample {k}: {self.cls.name} returned {type(d).__name__} diagnostics; its "
+                                        f"diagnostics_type is {self.record_type.__name__}: no values sent")
+            self.last_values = None
+            return None
+        numbers = d.to_numbers()
+        self.last_values = status_values_msg(k, out.effort.tolist(), numbers)
+        self.pub_values.publish(self.last_values)
+        self.last_numbers = numbers
+        return numbers
+
+    def _publish_text(self, k: int, level: str, message: str, numbers) -> None:
+        """/<node>/status for sample k: on change of its level, message or modes, on every
+        heartbeat-th sample and for the final sample; a reader holds it until the next."""
+        modes = tuple(numbers[i] for _, i in self.modes) if numbers is not None else ()
+        self.last_text = (level, message, modes)
+        values = {"sample": k, "controller": self.layout.controller}
+        values.update((n, int(v)) for (n, _), v in zip(self.modes, modes))
+        self.pub_status.publish(status_msg(k * self.period_ns, self.get_name(), level, message, values))
 
     def finish(self) -> None:
         if self.assembler.refused_summary():
             self.get_logger().warning(self.assembler.refused_summary())
-        # 2 s for both topics together: a peer that died never acknowledges.
+        # 2 s for every topic together: a peer that died never acknowledges.
         deadline = time.monotonic() + 2.0
-        for pub in (self.pub_cmd, self.pub_status):
+        for pub in (self.pub_cmd, self.pub_values, self.pub_status):
             left = deadline - time.monotonic()
             if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 break

@@ -51,7 +51,7 @@ of which the two equilibrium solves are about 13 us (``make bench``).
 Equilibria. Each net keeps its :class:`~.networks.dynamical.Equilibrium`; a
 solve that does not converge keeps the last good equilibrium (the
 documented fallback of the network) and is counted (``equilibrium_failures``
-in the diagnostics, published on ``/<node>/status``); nothing is learnt from
+in the diagnostics, published on ``/<node>/status/values``); nothing is learnt from
 it. A non-finite command is replaced by the last finite one (``held``), so a
 non-finite effort never leaves :meth:`Dnn.step`.
 
@@ -499,6 +499,7 @@ class Dnn(Controller):
 
     name = "dnn"
     config_type = DnnConfig
+    diagnostics_type = DnnDiagnostics
 
     def __init__(self, config, joints, n_joints, period):
         super().__init__(config, joints, n_joints, period)

@@ -255,6 +255,7 @@ class Mrac(Controller):
 
     name = "mrac"
     config_type = MracConfig
+    diagnostics_type = MracDiagnostics
 
     def __init__(self, config, joints, n_joints, period):
         config.validate()

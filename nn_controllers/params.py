@@ -13,7 +13,8 @@ __all__ = ["LAUNCHER_PARAMETERS", "ParamSpec", "ROS_NODE_PARAMETERS", "RUN_TIME_
 # ControllerNodeParams). The launcher sets these on each node itself, after which a parameter file
 # would override them (rcl applies the file after the command line's -p values): refused in a file.
 LAUNCHER_PARAMETERS = ("joint", "controller", "control_period", "required_command_subscribers",
-                       "required_status_subscribers", "required_parameter_event_subscribers", "wait_for_supervisor")
+                       "required_status_subscribers", "required_status_text_subscribers",
+                       "required_parameter_event_subscribers", "wait_for_supervisor")
 # Set at run time with SetParameters (the sample a change takes effect at); not in a file.
 RUN_TIME_PARAMETERS = ("apply_at_sample",)
 # Every rclpy node's own; they do not change a law, so the in-process engine ignores them.

@@ -29,6 +29,7 @@ class PidConfig:
 class Pid(Controller):
     name = "pid"
     config_type = PidConfig
+    diagnostics_type = PidDiagnostics
 
     def reset(self, obs) -> None:
         self.integral = 0.0

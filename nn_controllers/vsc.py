@@ -141,6 +141,7 @@ class Vsc(Controller):
 
     name = "vsc"
     config_type = VscConfig
+    diagnostics_type = VscDiagnostics
 
     def __init__(self, config, joints, n_joints, period):
         config.validate()

@@ -4,7 +4,9 @@
      /tracking_error is in the copy that arm_bag_report writes with its foxglove option.
      Time axis: the log times, which are simulated time in a lockstep bag (time_basis sim_time).
      Tab status: power (data[1]) and load (data[2]) of /arm_status/values, the fields named in the
-     bag's /arm_run layout (sample, power, load). -->
+     bag's /arm_run layout (sample, power, load); each MRAC joint's variant in force (data[2] of
+     /<joint>_controller/status/values: sample, command.<joint>, variant, ... as the controller's
+     latched /<joint>_controller/status/layout names them). -->
 <root>
  <tabbed_widget name="Main Window" parent="main_window">
   <Tab tab_name="joint_1" containers="1">
@@ -96,7 +98,7 @@
   </Tab>
   <Tab tab_name="status" containers="1">
    <Container>
-    <DockSplitter orientation="-" count="2" sizes="0.5;0.5">
+    <DockSplitter orientation="-" count="3" sizes="0.333333;0.333333;0.333333">
      <DockArea name="...">
       <plot mode="TimeSeries" style="Steps" flip_x="false" flip_y="false">
        <range left="0.000000" right="1.000000" bottom="-0.100000" top="1.100000"/>
@@ -109,6 +111,15 @@
        <range left="0.000000" right="1.000000" bottom="-0.100000" top="1.100000"/>
        <limitY/>
        <curve name="/arm_status/values/data[2]" color="#d62728"/>
+      </plot>
+     </DockArea>
+     <DockArea name="...">
+      <plot mode="TimeSeries" style="Steps" flip_x="false" flip_y="false">
+       <range left="0.000000" right="1.000000" bottom="0.500000" top="3.500000"/>
+       <limitY/>
+       <curve name="/joint_1_controller/status/values/data[2]" color="#1f77b4"/>
+       <curve name="/joint_2_controller/status/values/data[2]" color="#d62728"/>
+       <curve name="/joint_3_controller/status/values/data[2]" color="#2ca02c"/>
       </plot>
      </DockArea>
     </DockSplitter>

@@ -1,7 +1,9 @@
 """Node ``supervisor``: picks each joint's MRAC variant and sets it through the parameter service.
 
 Every sample k it gathers ``/joint_states``, ``/reference``, ``/arm_status/values``
-(power and load of k, as numbers) and each joint controller's ``/<joint>_controller/status`` (the diagnostics of k),
+(power and load of k, as numbers) and each joint controller's ``/<joint>_controller/status/values``
+(the command and the diagnostics record of k, as numbers, read by the layout the controller
+latched on ``/<joint>_controller/status/layout``, which is checked once, as it comes),
 asks its decision unit (:mod:`rule_supervisor.registry`: the rule base or the
 trained classifier) for every joint's variant, and for each joint whose
 variant changes sends that controller a ``SetParametersAtomically`` request
@@ -26,7 +28,7 @@ without waiting for the supervisor: only a sample with a switch pays the
 parameter round trip.
 
 The node subscribes to the samples only once every supervised controller's
-parameter service is ready, its signal publisher has matched
+parameter service is ready and its layout is in, its signal publisher has matched
 ``required_subscribers`` subscribers (the controllers, the simulator, the
 recorder) and its decisions publisher ``required_decision_subscribers`` (the
 recorder); the launcher sets both. The simulator counts it among the
@@ -55,12 +57,12 @@ from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.messages import decode_observation, settled_msg, stamp, status_values
+from arm_interfaces.messages import StatusLayout, decode_observation, read_status_layout, settled_msg, stamp
 from arm_interfaces.diagnostics import MracDiagnostics
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
@@ -158,7 +160,13 @@ class SupervisorNode(Node):
                                               f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
         parts = ["state", "reference", "values"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
-                                         joints=ARM_JOINTS)
+                                         joints=ARM_JOINTS,
+                                         checks={f"ctrl:{j}": (lambda m, j=j: self._values(j, m)) for j in self.joints})
+        self.layouts: dict[str, StatusLayout] = {}   # joint -> its controller's layout (the first that read)
+        for j in self.joints:
+            # Latched: taken whenever the controller publishes it, before or after this node starts.
+            self.create_subscription(String, topics.controller_layout_topic(topics.controller_node_name(j)),
+                                     lambda m, j=j: self._on_layout(j, m), qos_profile(topics.LATCHED_QOS))
         self.variants: dict[str, int] = {}      # the variant each joint will use at the next sample
         self.started = False
         self.current = None                     # (k, decisions, requests) being settled
@@ -181,6 +189,8 @@ class SupervisorNode(Node):
         signal and the decisions have their subscribers."""
         missing = [f"the parameter service of /{topics.controller_node_name(j)}" for j, c in self.param_clients.items()
                    if not c.service_is_ready()]
+        missing += [topics.controller_layout_topic(topics.controller_node_name(j)) for j in self.joints
+                    if j not in self.layouts]
         for pub, name in ((self.pub_settled, "required_subscribers"), (self.pub, "required_decision_subscribers")):
             required = self.get_parameter(name).value
             if pub.get_subscription_count() < required:
@@ -196,7 +206,7 @@ class SupervisorNode(Node):
         self.create_subscription(JointTrajectory, topics.REFERENCE, lambda m: self.assembler.add("reference", m), data)
         self.create_subscription(Float64MultiArray, topics.ARM_VALUES, lambda m: self.assembler.add("values", m), data)
         for j in self.joints:
-            self.create_subscription(DiagnosticArray, topics.controller_status_topic(topics.controller_node_name(j)),
+            self.create_subscription(Float64MultiArray, topics.controller_values_topic(topics.controller_node_name(j)),
                                      lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
         self.joined = True
         self.get_logger().info("every controller's parameter service is ready: subscribed to the samples")
@@ -261,7 +271,7 @@ class SupervisorNode(Node):
                                           "skipped samples are counted and reported at the end)")
             return
         obs = decode_observation(slot["state"], slot["reference"], slot["values"], self.period, self.period_ns)
-        diags = {j: self._mrac_inputs(j, status_values(slot[f"ctrl:{j}"])) for j in self.joints}
+        diags = {j: slot[f"ctrl:{j}"] for j in self.joints}
         if not self.started:
             self.variants = {j: diags[j].variant for j in self.joints}
             self.started = True
@@ -280,17 +290,39 @@ class SupervisorNode(Node):
         self.current = (k, decisions, requests)
         self._check_requests()
 
-    def _mrac_inputs(self, joint: str, values: dict[str, str]) -> MracDiagnostics:
-        """The controller's diagnostics record; a controller that is not an MRAC (a stale or
-        foreign node) gets neutral estimates, so the run goes on and its refusals are logged."""
+    def _on_layout(self, joint: str, msg: String) -> None:
+        """A controller's latched layout: the first one that reads is its controller's (it is
+        latched before the controller's first sample); a later one that differs is refused."""
+        node = topics.controller_node_name(joint)
         try:
-            return MracDiagnostics.decode(values)
+            layout = read_status_layout(msg)
+            if layout.node != node or layout.joints != (joint,):
+                raise ValueError(f"layout of {layout.node} for {', '.join(layout.joints)}; {node}'s for {joint} expected")
         except ValueError as exc:
-            if joint not in self.foreign:
-                self.foreign.add(joint)
-                self.get_logger().error(f"/{topics.controller_node_name(joint)} reports no MRAC estimates "
-                                        f"({exc}); its rule inputs are neutral and it will likely refuse variants")
-            return MracDiagnostics(variant=NEUTRAL_VARIANT, command=float(values.get("command", "0.0")))
+            self.assembler.refuse(f"{topics.controller_layout_topic(node)} message ignored: {exc}")
+            return
+        if joint in self.layouts:
+            if layout != self.layouts[joint]:
+                self.assembler.refuse(f"{topics.controller_layout_topic(node)} message ignored: a layout of "
+                                      f"{layout.record} after one of {self.layouts[joint].record}")
+            return
+        self.layouts[joint] = layout
+        if layout.fields != StatusLayout.of(node, layout.controller, (joint,), MracDiagnostics).fields:
+            # A controller that is not an MRAC (a stale or foreign node): neutral estimates, so the
+            # run goes on and its refusals are logged.
+            self.foreign.add(joint)
+            self.get_logger().error(f"/{node} reports no MRAC estimates (its values are {layout.controller}'s "
+                                    f"{layout.record}); its rule inputs are neutral and it will likely refuse variants")
+
+    def _values(self, joint: str, msg: Float64MultiArray) -> tuple[int, MracDiagnostics]:
+        """(k, the MRAC record) of a controller's values message, checked against its layout
+        (ValueError: the assembler counts and skips it); a foreign controller's, neutral estimates."""
+        layout = self.layouts[joint]
+        if joint in self.foreign:
+            k, _ = layout.check(msg)
+            return k, MracDiagnostics(variant=NEUTRAL_VARIANT, command=msg.data[1])
+        k, _ = layout.check(msg, typed=False)
+        return k, MracDiagnostics.from_numbers(layout.record_numbers(msg.data))
 
     def _send(self, req: _Request) -> None:
         client = self.param_clients[req.joint]

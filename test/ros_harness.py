@@ -152,6 +152,21 @@ def assert_bag_equals_csv(bag, csv_path) -> None:
         assert np.array_equal(log.command[:, i], csv[f"command_{j}"], equal_nan=True), j
 
 
+def recorded_variants(msgs: dict, joint: str):
+    """The variant ``joint``'s controller reported for each sample it stepped, in sample order, from
+    its ``/<node>/status/values`` as its latched layout reads them (one value per sample, each once)."""
+    import numpy as np
+
+    from arm_graph.bag_analysis import controller_layouts, controller_values
+
+    node = f"{joint}_controller"
+    layout = controller_layouts(msgs)[node]
+    values = controller_values(msgs, node, layout)
+    at = layout.names.index("variant")
+    assert sorted(values) == list(range(len(values))), f"{node}: samples missing from its values"
+    return np.array([int(values[k][at]) for k in sorted(values)])
+
+
 def run_on_a_terminal(args, env=None, stdout: bool = True, timeout: float = 240) -> tuple[int, str]:
     """Run ``args`` with its stderr, and its stdout unless ``stdout`` is False (then it goes
     nowhere), on a pseudo-terminal, as in a user's shell: (exit code, what the terminal showed)."""

@@ -70,6 +70,7 @@ def test_the_controller_subscribes_to_the_samples_only_once_its_publishers_are_m
     subscribes only when its command and status publishers have matched the subscribers the
     launcher counted, so its answer to sample 0 cannot be lost to one still being matched."""
     from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import Float64MultiArray
     from sensor_msgs.msg import JointState
 
     def controller_subscribes():
@@ -84,18 +85,23 @@ def test_the_controller_subscribes_to_the_samples_only_once_its_publishers_are_m
     with node_processes() as procs, probe_node(domain) as (node, ex):
         ctrl = NodeProcess("nn_controllers.controller_node",
                            ["-r", "__node:=joint_2_controller", "-p", "joint:=joint_2", "-p", "controller:=pid",
-                            "-p", "required_command_subscribers:=1", "-p", "required_status_subscribers:=1"],
+                            "-p", "required_command_subscribers:=1", "-p", "required_status_subscribers:=1",
+                            "-p", "required_status_text_subscribers:=1"],
                            ros_env(domain))
         procs.append(ctrl)
         client = node.create_client(GetParameters, "/joint_2_controller/get_parameters")
         values = _call(node, ex, client, GetParameters.Request(
-            names=["required_command_subscribers", "required_status_subscribers"])).values
-        assert [v.integer_value for v in values] == [1, 1]
+            names=["required_command_subscribers", "required_status_subscribers",
+                   "required_status_text_subscribers"])).values
+        assert [v.integer_value for v in values] == [1, 1, 1]
         grace()
         assert not controller_subscribes(), "subscribed with no subscriber of its publishers"
         node.create_subscription(JointState, "/joint_commands", lambda m: None, 10)   # reliable, volatile
         grace()
-        assert not controller_subscribes(), "subscribed while its status topic had no subscriber"
+        assert not controller_subscribes(), "subscribed while its values topic had no subscriber"
+        node.create_subscription(Float64MultiArray, "/joint_2_controller/status/values", lambda m: None, 10)
+        grace()
+        assert not controller_subscribes(), "subscribed while its status text had no subscriber"
         node.create_subscription(DiagnosticArray, "/joint_2_controller/status", lambda m: None, 10)
         spin_until(ex, controller_subscribes, 30, "the controller's /joint_states subscription")
         assert ctrl.stop() == 0 and "Traceback" not in ctrl.output
@@ -204,7 +210,8 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     from rclpy.parameter import Parameter as RclpyParameter
     from rclpy.serialization import serialize_message
 
-    from arm_interfaces.messages import encode_sample, settled_msg, status_values
+    from arm_interfaces.diagnostics import MracDiagnostics
+    from arm_interfaces.messages import encode_sample, settled_msg
     import nn_controllers.controller_node as cn
     from stanford_arm_sim.dh import ARM_JOINTS
     from stanford_arm_sim.plant import ArmSimulation, PlantConfig
@@ -235,7 +242,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
             "-p", "wait_for_supervisor:=true"])
         log = Log()
         node.get_logger = lambda: log
-        node.pub_status.publish = sent.append
+        node.pub_values.publish = sent.append
         node._step(0, sample())                     # sample 0 follows no decision: stepped at once
         assert node.last_k == 0 and len(sent) == 1
         sim.advance([0.0, 0.0, 0.0])
@@ -255,7 +262,8 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
                         "/supervisor/settled for sample 0 (settled up to sample -1); is /supervisor running?"]
         node._on_settled(serialize_message(settled_msg(0, ["joint_1", "joint_2", "joint_3"], [float("nan")] * 3)))
         assert node.last_k == 1 and len(sent) == 2
-        assert status_values(sent[-1])["variant"] == "1", "the decision of sample 0 is in force at sample 1"
+        assert MracDiagnostics.from_numbers(node.layout.record_numbers(sent[-1].data)).variant == 1, \
+            "the decision of sample 0 is in force at sample 1"
         node.destroy_node()
 
         # Unsupervised, nothing waits.

@@ -1,5 +1,6 @@
 """Control laws (nn_controllers): the contract every registered type meets, then PID and computed torque."""
 import dataclasses
+import struct
 
 import numpy as np
 import pytest
@@ -56,10 +57,13 @@ def test_contract_builds_with_defaults_and_steps_finite(name):
             effort = np.asarray(out.effort)
             assert effort.shape == (len(g),), (name, effort.shape)
             assert np.all(np.isfinite(effort)), name
-            # A typed record that crosses the wire unchanged (as text: a NaN stays a NaN).
+            # A typed record of the law's declared type (the layout its node latches), which crosses
+            # the wire unchanged as numbers (a NaN stays a NaN).
             d = out.diagnostics
             assert isinstance(d, Diagnostics) and dataclasses.is_dataclass(d), name
-            assert type(d).decode(d.encode()).encode() == d.encode(), name
+            assert type(d) is type(c).diagnostics_type, name
+            back = type(d).from_numbers(d.to_numbers())
+            assert [struct.pack("<d", x) for x in back.to_numbers()] == [struct.pack("<d", x) for x in d.to_numbers()], name
             assert [n for n, _ in type(d).layout()] == list(d), name
             u[list(g)] = effort
         sim.advance(u)

@@ -105,6 +105,15 @@ def test_csv_export_is_one_row_per_message_one_column_per_field(runs):
     assert {p.name for p in folder.glob("*.csv")} >= {"supervisor__decisions.csv", "joint_1_controller__status.csv",
                                                        "robot_description.csv", "parameter_events.csv"}
     assert flat_row(states[0][1])["header.stamp.sec"] == 0
+    # A controller's numbers by the names of its latched layout, t = sample x T, each value exact.
+    with (folder / "joint_3_controller__status__values.csv").open() as f:
+        values = list(csv.DictReader(f))
+    sent = bag["/joint_3_controller/status/values"]
+    assert len(values) == len(sent) > 0
+    assert list(values[0])[:5] == ["t", "log_time_ns", "sample", "command.joint_3", "variant"]
+    for row, (_, m) in zip(values, sent):
+        assert [float(row[c]) for c in list(row)[2:]] == list(m.data)
+        assert float(row["t"]) == m.data[0] * 10_000_000 / 1e9   # as the /arm_status/values rows
 
 
 def test_parquet_beside_each_csv_round_trips_in_pandas_with_units(runs):
@@ -128,6 +137,11 @@ def test_parquet_beside_each_csv_round_trips_in_pandas_with_units(runs):
     assert pq.read_schema(folder / "joint_states.parquet").field("joint_3.velocity").metadata == {b"unit": b"m/s"}
     reference = pd.read_parquet(folder / "reference.parquet")
     assert reference.attrs["units"]["points.0.joint_2.accelerations"] == "rad/s^2"
+    # A controller's numbers with the layout's units, the joint's own for q, v and u (joint 3 is prismatic).
+    units = pd.read_parquet(folder / "joint_3_controller__status__values.parquet").attrs["units"]
+    assert (units["command.joint_3"], units["prediction_error"], units["b0"], units["variant"]) == \
+        ("N", "m/s", "v/u", "1")
+    assert "held" not in units    # a flag has no unit
 
 
 def test_titles_name_the_supervisor():
@@ -160,14 +174,14 @@ def test_a_bag_missing_a_controllers_messages_is_reported_as_incomplete(runs, tm
             w.add_topic(TopicSpec(c.topic, s.name, c.metadata["offered_qos_profiles"],
                                   c.metadata["topic_type_hash"], s.data.decode()))
         for _, c, m in reader.iter_messages(log_time_order=True):
-            if c.topic != "/joint_2_controller/status":
+            if c.topic != "/joint_2_controller/status/values":
                 w.write(c.topic, m.log_time, m.data)
     from arm_graph.bag import read_metadata
     assert read_metadata(copy)["topics_with_message_count"]
     r = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(copy), "--out", str(tmp_path / "out")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert "warning" in r.stderr and "/joint_2_controller/status: 0 of 60 samples recorded" in r.stderr
+    assert "warning" in r.stderr and "/joint_2_controller/status/values: 0 of 60 samples recorded" in r.stderr
     full = subprocess.run([sys.executable, "-m", "arm_graph.bag_report", str(source), "--out", str(tmp_path / "o2")],
                           capture_output=True, text=True, timeout=120)
     assert full.returncode == 0 and "warning" not in full.stderr, full.stderr

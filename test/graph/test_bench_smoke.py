@@ -215,9 +215,15 @@ def test_the_graphs_messages_and_their_wire_sizes():
         assert deserialize_message(serialize_message(msg), type(msg)) == msg
     numbers = msgs["/arm_status/values (std_msgs/Float64MultiArray)"]
     assert list(numbers.data) == [5.0, 1.0, 0.0]    # sample 5, power on, no load
+    # The controller's numbers: the sample, its command, the MRAC record (9 fields) in order.
+    values = msgs["controller values (std_msgs/Float64MultiArray)"]
+    assert len(values.data) == 11 and values.data[0] == 5.0 and not values.layout.dim
     ser = bench_messages.serialization(msgs, repeats=3)
     assert ser["/clock (rosgraph_msgs/Clock)"]["wire_bytes"] < ser["/joint_states (sensor_msgs/JointState)"][
-        "wire_bytes"] < ser["controller status (diagnostic_msgs/DiagnosticArray)"]["wire_bytes"]
+        "wire_bytes"] < ser["/reference (trajectory_msgs/JointTrajectory, 2 points)"]["wire_bytes"]
+    # Eleven float64 and a few headers: lighter than a joint state (the text it replaces was 394 bytes).
+    assert ser["controller values (std_msgs/Float64MultiArray)"]["wire_bytes"] < ser[
+        "/joint_states (sensor_msgs/JointState)"]["wire_bytes"]
     assert all(positive(c["serialize_us"]) and positive(c["deserialize_us"]) for c in ser.values())
 
 

@@ -55,8 +55,13 @@ def _forged() -> dict:
     """One message of each kind a node of the graph takes from the wire, each refused by its
     checks: the issue's reference with no points, a state with fewer values than names, a
     status with two entries (only the recorder takes it), sample values with a power of 0.5
-    (the supervisor and the recorder), and a command for a joint the arm does not have."""
+    (the supervisor and the recorder), joint_1's controller values with the simulator's three
+    numbers and a layout of another law for it (the supervisor and the recorder: the first
+    layout, the controller's own, stands), and a command for a joint the arm does not have."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from arm_interfaces.diagnostics import PidDiagnostics
+    from arm_interfaces.messages import StatusLayout
 
     reference = JointTrajectory()
     reference.joint_names = list(NAMES)
@@ -67,16 +72,21 @@ def _forged() -> dict:
     command = JointState()
     command.name, command.effort = ["joint_9"], [1.0]
     values = Float64MultiArray(data=[5.0, 0.5, 0.0])
+    node = topics.controller_node_name("joint_1")
     return {topics.REFERENCE: reference, topics.JOINT_STATES: state, topics.ARM_STATUS: status,
-            topics.ARM_VALUES: values, topics.JOINT_COMMANDS: command}
+            topics.ARM_VALUES: values, topics.JOINT_COMMANDS: command,
+            topics.controller_values_topic(node): Float64MultiArray(data=[5.0, 1.0, 0.0]),
+            topics.controller_layout_topic(node): StatusLayout.of(node, "pid", ["joint_1"], PidDiagnostics).message()}
 
 
 RUN = ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--duration", "10"]
 # The graph's subscribers of each forged topic: the three controllers, the supervisor and the
-# recorder; the supervisor and the recorder for the sample values; the recorder alone for the
-# status text; the simulator and the recorder for the commands.
+# recorder; the supervisor and the recorder for the sample values and a controller's values and
+# layout; the recorder alone for the status text; the simulator and the recorder for the commands.
+JOINT_1_VALUES = topics.controller_values_topic(topics.controller_node_name("joint_1"))
+JOINT_1_LAYOUT = topics.controller_layout_topic(topics.controller_node_name("joint_1"))
 SUBSCRIBERS = {topics.REFERENCE: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 1, topics.ARM_VALUES: 2,
-               topics.JOINT_COMMANDS: 2}
+               topics.JOINT_COMMANDS: 2, JOINT_1_VALUES: 2, JOINT_1_LAYOUT: 2}
 
 
 def _flooded_launch(tmp_path, composed: bool):
@@ -93,9 +103,12 @@ def _flooded_launch(tmp_path, composed: bool):
     domain = fresh_domain()
     forged = _forged()
     types = {topics.REFERENCE: JointTrajectory, topics.JOINT_STATES: JointState, topics.ARM_STATUS: Diagnostics,
-             topics.ARM_VALUES: Float64MultiArray, topics.JOINT_COMMANDS: JointState}
+             topics.ARM_VALUES: Float64MultiArray, topics.JOINT_COMMANDS: JointState,
+             JOINT_1_VALUES: Float64MultiArray, JOINT_1_LAYOUT: String}
     with probe_node(domain, "forger") as (node, _), open(tmp_path / "launch.log", "w") as out:
-        pubs = {t: node.create_publisher(types[t], t, qos_profile(topics.DATA_QOS)) for t in forged}
+        # The layout latched as the controller's is (a volatile one would not match its readers).
+        pubs = {t: node.create_publisher(types[t], t, qos_profile(topics.LATCHED_QOS if t == JOINT_1_LAYOUT
+                                                                  else topics.DATA_QOS)) for t in forged}
         run = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(domain),
                                 *RUN, "--bag", str(tmp_path / "bag"), "--metrics-out", str(tmp_path / "graph.json"),
                                 *(["--composed"] if composed else [])],

@@ -149,6 +149,13 @@ def test_the_copy_is_a_consistent_rosbag2_bag_holding_every_original_message(exp
         assert list(e.position) == [a - b for a, b in zip(ref[k], js.position)]
 
 
+def variant_index(bag_path, joint: str) -> int:
+    """Where the variant is in ``joint``'s controller values, by the layout the bag holds."""
+    from arm_graph.bag_analysis import controller_layouts
+
+    return controller_layouts(read_bag(bag_path))[f"{joint}_controller"].names.index("variant")
+
+
 def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported):
     _, fox = exported
     layout = json.loads((REPO / "foxglove" / "nn_arm_control.json").read_text())
@@ -159,12 +166,12 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
     used = {re.match(r"(/[\w/]+?)(?=\.|\{|$)", p).group(1) for p in paths}
     assert used <= topics, used - topics
     assert {"/joint_states", "/reference", "/tracking_error", "/arm_status", "/arm_status/values",
-            "/supervisor/decisions", "/joint_1_controller/status"} <= used
+            "/supervisor/decisions", "/joint_1_controller/status/values"} <= used
     assert "/arm_status/values.data[1]" in paths and "/arm_status/values.data[2]" in paths   # power, load
     for i, j in enumerate(("joint_1", "joint_2", "joint_3")):
         assert f"/joint_states.position[{i}]" in paths and f"/reference.points[0].positions[{i}]" in paths
         assert f"/tracking_error.position[{i}]" in paths and f"/joint_states.effort[{i}]" in paths
-        assert f'/{j}_controller/status.status[0].values[:]{{key=="variant"}}.value' in paths
+        assert f"/{j}_controller/status/values.data[{variant_index(fox, j)}]" in paths
         assert f'/supervisor/decisions.status[:]{{name=="{j}"}}.message' in paths
     # Every plot on the run's own time: the header stamps (t_k = k T), not when a message was received.
     with open(mcap_file(fox), "rb") as f:
@@ -173,10 +180,11 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
                if starts_with_header(summary.schemas[c.schema_id].data.decode())}
     series = [p for c in panels.values() for p in c.get("paths", [])]
     topic_of = lambda p: re.match(r"(/[\w/]+?)(?=\.|\{|$)", p["value"]).group(1)   # noqa: E731
-    # /arm_status/values has no header: on its log time, which in a lockstep bag is its simulated time.
-    assert {p["timestampMethod"] for p in series if topic_of(p) != "/arm_status/values"} == {"headerStamp"}
-    assert {p["timestampMethod"] for p in series if topic_of(p) == "/arm_status/values"} == {"receiveTime"}
-    plotted = {topic_of(p) for p in series} - {"/arm_status/values"}
+    # The values topics have no header: on their log time, which in a lockstep bag is their simulated time.
+    numbers = lambda p: topic_of(p).endswith("/values")   # noqa: E731
+    assert {p["timestampMethod"] for p in series if not numbers(p)} == {"headerStamp"}
+    assert {p["timestampMethod"] for p in series if numbers(p)} == {"receiveTime"}
+    plotted = {topic_of(p) for p in series if not numbers(p)}
     assert plotted <= stamped, plotted - stamped
     urdf = [c["layers"]["urdf"] for c in panels.values() if "layers" in c]
     assert urdf and urdf[0]["topic"] == "/robot_description"
@@ -211,6 +219,10 @@ def test_the_plotjuggler_layout_plots_topics_joints_and_fields_of_the_copy(expor
         if curve.startswith("/arm_status/values/"):   # power and load, by the layout's field order
             assert curve in ("/arm_status/values/data[1]", "/arm_status/values/data[2]") and copy["/arm_status/values"]
             continue
+        if "_controller/status/values/" in curve:       # the variant, by the controller's latched layout
+            joint = curve.split("/")[1].removesuffix("_controller")
+            assert curve.endswith(f"/data[{variant_index(fox, joint)}]") and copy[curve.rsplit("/", 1)[0]], curve
+            continue
         assert match, curve
         topic, which = match.group(1), match.group(2)
         assert topic in copy and copy[topic], curve
@@ -218,3 +230,4 @@ def test_the_plotjuggler_layout_plots_topics_joints_and_fields_of_the_copy(expor
     assert {c.split("/")[2] for c in curves if c.startswith("/joint_states/")} == set(names)
     assert [t.get("tab_name") for t in root.iter("Tab")] == [*names, "status"]
     assert {"/arm_status/values/data[1]", "/arm_status/values/data[2]"} <= set(curves)
+    assert {f"/{j}_controller/status/values/data[2]" for j in names} <= set(curves)

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from arm_interfaces import topics
-from arm_interfaces.messages import status_values
+from arm_interfaces.diagnostics import DnnDiagnostics
 from arm_graph.bag import bag_info, read_bag, read_metadata
-from arm_graph.bag_analysis import run_log_from_bag
+from arm_graph.bag_analysis import controller_layouts, controller_values, run_log_from_bag
 from arm_graph.run_io import read_run_csv
 from arm_runtime.engine import build_controllers, run_closed_loop
 from stanford_arm_sim.scenario import load_scenario
@@ -97,18 +97,22 @@ def test_lockstep_bag_equals_in_process_run_bit_for_bit(tmp_path, scenario, cont
         # The law's counters reach the status topic (floor hits, equilibrium failures, held commands)
         # and are those of the same law run in process.
         msgs = read_bag(bag)
+        layouts = controller_layouts(msgs)
+        records = {}
         for j in log.joint_names:
-            values = [status_values(m) for _, m in msgs[topics.controller_status_topic(f"{j}_controller")]]
-            assert len(values) == round(float(DURATION) / 0.01)
-            for key in ("phi", "psi", "floor_hits", "equilibrium_failures", "held_commands"):
-                assert key in values[-1], (j, key)
+            layout = layouts[f"{j}_controller"]
+            assert layout.record == "DnnDiagnostics" and layout.joints == (j,)
+            values = controller_values(msgs, f"{j}_controller", layout)
+            assert sorted(values) == list(range(round(float(DURATION) / 0.01)))
+            # Each sample's command is the one on /joint_commands, bit for bit.
+            i = log.joint_names.index(j)
+            assert [values[k][1] for k in sorted(values)] == list(log.command[:len(values), i]), j
+            records[j] = DnnDiagnostics.from_numbers(layout.record_numbers(values[max(values)]))
         cs = build_controllers("dnn", log.joint_names, 0.01)
         run_closed_loop(load_scenario(scenario), cs, steps=round(float(DURATION) / 0.01))
         for j, c in zip(log.joint_names, cs):
-            status = msgs[topics.controller_status_topic(f"{j}_controller")]
-            last = status_values(max((m for _, m in status), key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)))
-            assert int(last["floor_hits"]) == c.floor_hits, j
-            assert int(last["equilibrium_failures"]) == c.model.equilibrium_failures, j
+            assert records[j].floor_hits == c.floor_hits, j
+            assert records[j].equilibrium_failures == c.model.equilibrium_failures, j
 
 
 _DYNAMICAL_NN_P = Path(__file__).resolve().parents[2] / "nn_controllers" / "config" / "vsc_nn_p_dyn.json"
@@ -172,8 +176,15 @@ def test_the_bag_holds_every_message_of_the_run(tmp_path):
     assert len(_distinct(commands, lambda m: (_stamp(m), tuple(m.name)))) == 3 * steps
     assert 3 * steps <= len(commands) <= 3 * (steps + resends)
     for node in ("joint_1_controller", "joint_2_controller", "joint_3_controller"):
-        status = msgs[topics.controller_status_topic(node)]
-        assert len(_distinct(status, _stamp)) == steps and steps <= len(status) <= steps + resends
+        # Each controller's numbers per sample (again for a re-sent one), its layout once, its text on
+        # change, on the heartbeat and for the final sample ("finished").
+        values = msgs[topics.controller_values_topic(node)]
+        assert sorted({int(m.data[0]) for _, m in values}) == list(range(steps))
+        assert steps <= len(values) <= steps + resends
+        [(_, layout)] = msgs[topics.controller_layout_topic(node)]
+        assert json.loads(layout.data)["record"] == "PidDiagnostics"
+        text = sorted(((_stamp(m), m.status[0].message) for _, m in msgs[topics.controller_status_topic(node)]))
+        assert text[0] == ((0, 0), "running") and text[-1] == ((1, 0), "finished") and len(text) < steps // 4, text
     assert len(msgs[topics.ROBOT_DESCRIPTION]) == 1
     assert topics.PARAMETER_EVENTS in msgs and topics.ROSOUT in msgs
     meta = read_metadata(bag)

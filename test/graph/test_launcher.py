@@ -365,6 +365,7 @@ def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, 
     for p in ctrl:
         assert (p["required_command_subscribers"], p["required_status_subscribers"]) == (commands, statuses)
         assert p["required_parameter_event_subscribers"] == ("1" if "--bag" in argv else "0")
+        assert p["required_status_text_subscribers"] == ("1" if "--bag" in argv else "0")   # the recorder only
     sup = [_ros_params(s) for s in specs if s.module == "rule_supervisor.supervisor_node"]
     assert [p["required_subscribers"] for p in sup] == ([] if settled is None else [settled])
     assert [p["required_decision_subscribers"] for p in sup] == ([] if settled is None else

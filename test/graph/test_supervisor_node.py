@@ -15,8 +15,8 @@ import pytest
 
 from arm_interfaces import topics
 from arm_graph.bag import read_bag
-from arm_interfaces.messages import sample_of, status_values
-from ros_harness import assert_bag_equals_csv, NodeProcess, fresh_domain, node_processes, ros_env
+from arm_interfaces.messages import sample_of
+from ros_harness import assert_bag_equals_csv, NodeProcess, fresh_domain, node_processes, recorded_variants, ros_env
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
@@ -25,9 +25,7 @@ PERIOD_NS = 10_000_000
 
 
 def _variants(msgs, joint):
-    per_k = {sample_of(m.header.stamp, PERIOD_NS): int(status_values(m)["variant"])
-             for _, m in msgs[topics.controller_status_topic(f"{joint}_controller")]}
-    return np.array([per_k[k] for k in sorted(per_k)])
+    return recorded_variants(msgs, joint)
 
 
 def test_rule_supervised_graph_equals_the_engine_and_records_its_decisions(tmp_path):
@@ -130,8 +128,7 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
     joint_1 = [st for _, m in msgs[topics.SUPERVISOR_DECISIONS] for st in m.status if st.name == "joint_1"]
     requests = [status_values_of(st)["request"] for st in joint_1 if status_values_of(st)["request"] != "none"]
     assert requests and all(r == "set" for r in requests), (requests, sup.output[-3000:])
-    assert any(int(status_values(m)["variant"]) == 1
-               for _, m in msgs[topics.controller_status_topic("joint_1_controller")]), sup.output[-3000:]
+    assert (recorded_variants(msgs, "joint_1") == 1).any(), sup.output[-3000:]
 
 
 def test_mode_switches_at_run_time_and_bad_modes_are_refused():
@@ -220,13 +217,19 @@ def test_realtime_overruns_are_a_counted_warning_not_an_error_stream():
 def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_controller():
     """The simulator waits for the supervisor's subscriptions, so the run cannot start before
     every controller's parameter service is ready to the supervisor (no timeouts from slow
-    discovery) nor before its decisions publisher has matched the simulator. Here the
+    discovery), nor before its decisions publisher has matched the simulator, nor before it has
+    every controller's layout (to read their values by). Here the
     controllers and the simulator are stand-ins in the test process."""
     from rcl_interfaces.srv import SetParametersAtomically
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.msg import SetParametersResult
     from sensor_msgs.msg import JointState
 
+    from std_msgs.msg import String
+
+    from arm_interfaces.diagnostics import MracDiagnostics
+    from arm_interfaces.messages import StatusLayout
+    from arm_interfaces.ros_qos import qos_profile
     from ros_harness import probe_node, spin_until
 
     def supervisor_subscribes(node):
@@ -264,9 +267,21 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
             ex.spin_once(timeout_sec=0.05)
         assert not supervisor_subscribes(node), "subscribed before /supervisor/decisions had its subscriber"
         node.create_subscription(DiagnosticArray, topics.SUPERVISOR_DECISIONS, lambda m: None, 10)
+        grace_end = time.monotonic() + 1.0
+        while time.monotonic() < grace_end:
+            ex.spin_once(timeout_sec=0.05)
+        assert not supervisor_subscribes(node), "subscribed before it had every controller's layout"
+        # The controllers' layouts, latched as a controller latches its own when it is built.
+        layouts = []
+        for j in ("joint_1", "joint_2", "joint_3"):
+            name = topics.controller_node_name(j)
+            pub = node.create_publisher(String, topics.controller_layout_topic(name), qos_profile(topics.LATCHED_QOS))
+            pub.publish(StatusLayout.of(name, "mrac2", [j], MracDiagnostics).message())
+            layouts.append(pub)
         spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
         assert sup.stop() == 0 and "Traceback" not in sup.output
         assert "subscribed to the samples" in sup.output
+        assert "reports no MRAC estimates" not in sup.output
 
 
 def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):

@@ -22,9 +22,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_graph.bag import read_bag
-from arm_interfaces.messages import sample_of, status_values
 from arm_interfaces.ros_qos import qos_profile
-from ros_harness import assert_bag_equals_csv, call_service, fresh_domain, probe_node, spin_until
+from ros_harness import assert_bag_equals_csv, call_service, fresh_domain, probe_node, recorded_variants, spin_until
 
 pytestmark = pytest.mark.ros   # starts real nodes over DDS (`make stress`)
 
@@ -84,9 +83,7 @@ def test_switches_via_set_parameters_are_recorded_and_match_the_engine(tmp_path)
     msgs = read_bag(bag)
     variants = {}
     for j in ("joint_1", "joint_2", "joint_3"):
-        per_k = {sample_of(m.header.stamp, 10_000_000): int(status_values(m)["variant"])
-                 for _, m in msgs[topics.controller_status_topic(f"{j}_controller")]}
-        variants[j] = np.array([per_k[k] for k in sorted(per_k)])
+        variants[j] = recorded_variants(msgs, j)
     steps = len(variants["joint_1"])
     k = np.arange(steps)
     assert np.array_equal(variants["joint_1"], np.where((k >= 40) & (k < 110), 1, 2))

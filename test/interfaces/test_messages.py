@@ -1,6 +1,8 @@
 """The wire translation (arm_interfaces.messages): encode_sample / decode_observation, status values, stamps."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -66,3 +68,104 @@ def test_the_run_description_carries_the_final_sample_and_the_values_layout():
                          ("[" * 60000, "not JSON")):
         with pytest.raises(ValueError, match=says):
             read_run_description(type(msg)(data=forged))
+
+
+def _mrac_layout():
+    from arm_interfaces.diagnostics import MracDiagnostics
+    from arm_interfaces.messages import StatusLayout
+
+    return StatusLayout.of("joint_2_controller", "mrac2", ["joint_2"], MracDiagnostics)
+
+
+def test_a_controllers_values_and_their_latched_layout_cross_the_wire():
+    """/<node>/status/values: [k, the command per joint, the record's numbers], read back by the layout
+    the controller latches (name, unit and kind of each number); a centralized law's commands per joint."""
+    import math
+    import struct
+
+    from rclpy.serialization import deserialize_message, serialize_message
+    from std_msgs.msg import Float64MultiArray, String
+
+    from arm_interfaces.diagnostics import MracDiagnostics, NoDiagnostics
+    from arm_interfaces.messages import StatusLayout, read_status_layout, status_values_msg
+
+    layout = _mrac_layout()
+    assert layout.names == ("sample", "command.joint_2", *MracDiagnostics.names())
+    assert layout.fields[:3] == (("sample", "1", "int"), ("command.joint_2", "u", "float"), ("variant", "1", "int"))
+    wire = deserialize_message(serialize_message(layout.message()), String)
+    assert read_status_layout(wire) == layout
+    d = MracDiagnostics(variant=3, a1=math.nan, b0=-0.0, prediction_error=math.inf, command=1 / 3, held=True)
+    msg = deserialize_message(serialize_message(status_values_msg(41, [1 / 3], d.to_numbers())), Float64MultiArray)
+    k, typed = layout.check(msg)
+    assert k == 41 and typed[0] == 3 and typed[-2:] == [True, False]
+    back = MracDiagnostics.from_numbers(layout.record_numbers(msg.data))
+    assert [struct.pack("<d", x) for x in back.to_numbers()] == [struct.pack("<d", x) for x in d.to_numbers()]
+    central = StatusLayout.of("arm_controller", "computed_torque", NAMES, NoDiagnostics)
+    assert central.names == ("sample", "command.joint_1", "command.joint_2", "command.joint_3")
+    assert central.check(status_values_msg(0, [1.0, 2.0, 3.0], [])) == (0, [])
+
+
+def test_controller_values_from_the_wire_that_are_not_the_layouts_are_refused():
+    """Every refusal in one line: wrong length (compared first), a layout of their own, a sample that is
+    not an index, a non-finite command, a record number not of its kind."""
+    import math
+
+    from std_msgs.msg import MultiArrayDimension
+
+    from arm_interfaces.diagnostics import MracDiagnostics
+    from arm_interfaces.messages import status_values_msg
+
+    layout = _mrac_layout()
+    good = status_values_msg(5, [0.5], MracDiagnostics(variant=2).to_numbers())
+
+    def forged(**change):
+        data = list(good.data)
+        for i, v in change.get("at", {}).items():
+            data[i] = v
+        msg = type(good)(data=change.get("data", data))
+        if change.get("dim"):
+            msg.layout.dim = [MultiArrayDimension(label="x", size=1, stride=1)]
+        return msg
+
+    cases = {
+        "controller values with 10 numbers; 11 (sample, 1 command(s), MracDiagnostics) expected": forged(data=good.data[:-1]),
+        "controller values with 3 numbers": forged(data=[5.0, 1.0, 0.0]),
+        "a layout of their own": forged(dim=True),
+        "sample 5.5: not a sample index": forged(at={0: 5.5}),
+        "sample -1.0: not a sample index": forged(at={0: -1.0}),
+        "sample nan: not a sample index": forged(at={0: math.nan}),
+        "controller values command: not finite": forged(at={1: math.inf}),
+        "MracDiagnostics.variant = 2.5; an integer expected": forged(at={2: 2.5}),
+        "MracDiagnostics.held = 3.0; 0 or 1 expected": forged(at={9: 3.0}),
+    }
+    for message, msg in cases.items():
+        with pytest.raises(ValueError, match=re.escape(message)) as e:
+            layout.check(msg)
+        assert "\n" not in str(e.value)
+    # Unchecked record part: left to from_numbers, which refuses it the same way.
+    assert layout.check(forged(at={2: 2.5}), typed=False)[0] == 5
+    with pytest.raises(ValueError, match="variant = 2.5"):
+        MracDiagnostics.from_numbers(layout.record_numbers(forged(at={2: 2.5}).data))
+
+
+@pytest.mark.parametrize("text, why", [
+    ("[]", "not a JSON object"), ("{", "not JSON"), ("[" * 100000 + "]" * 100000, "characters"),
+    ('{"node": 1, "controller": "x", "record": "y"}', "node = 1, a string expected"),
+    ('{"node": "n", "controller": "x", "record": "y", "joints": [], "fields": []}', "joints is not a list"),
+    ('{"node": "n", "controller": "x", "record": "y", "joints": ["joint_1"], "fields": [{"name": "sample"}]}',
+     "fields is not a list"),
+    ('{"node": "n", "controller": "x", "record": "y", "joints": ["joint_1"], "fields": '
+     '[{"name": "sample", "unit": "1", "kind": "int"}, {"name": "variant", "unit": "1", "kind": "int"}]}',
+     "sample, command.joint_1 first"),
+    ('{"node": "n", "controller": "x", "record": "y", "joints": ["joint_1"], "fields": '
+     '[{"name": "sample", "unit": "1", "kind": "int"}, {"name": "command.joint_1", "unit": "u", "kind": "float"},'
+     ' {"name": "a", "unit": "1", "kind": "float"}, {"name": "a", "unit": "1", "kind": "int"}]}', "each name once"),
+])
+def test_a_forged_status_layout_is_refused_in_one_line(text, why):
+    from std_msgs.msg import String
+
+    from arm_interfaces.messages import read_status_layout
+
+    with pytest.raises(ValueError, match=re.escape(why)) as e:
+        read_status_layout(String(data=text))
+    assert "\n" not in str(e.value)
