@@ -26,7 +26,7 @@ from arm_interfaces.signals import Observation, ReferencePoint
 from arm_interfaces.topics import ARM_VALUES, ARM_VALUES_FIELDS, STATUS_HEARTBEAT_S, controller_values_topic
 
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR}
-# The most diagnostic values a status may carry (a controller sends about a dozen): a bound
+# The most numbers a controller's status layout may name (a law reports about a dozen): a bound
 # on the work a message from the wire can cause.
 MAX_STATUS_VALUES = 256
 # The run description is a few hundred bytes; a bound on what a forged one costs to parse.
@@ -300,8 +300,7 @@ def check_sample_message(msg, joints) -> None:
     """ValueError unless ``msg`` is one of a sample's messages as the simulator and the
     controllers publish them for ``joints`` (their names): a state with exactly these names
     and one finite position, velocity and effort each; a reference for these joints with two
-    points (k and k+1) of finite values; a status with one entry of at most
-    :data:`MAX_STATUS_VALUES` values; sample values (/arm_status/values) of exactly the
+    points (k and k+1) of finite values; sample values (/arm_status/values) of exactly the
     fields of the layout, with no layout of their own, an integral sample index, and power
     and load each 0 or 1. Every size is compared before anything is read, so a
     forged message costs what its header costs."""
@@ -327,11 +326,6 @@ def check_sample_message(msg, joints) -> None:
                 if len(values) != n:
                     raise ValueError(f"reference point with {len(values)} {what}; {n} expected")
                 _finite(values, f"reference {what}")
-    elif isinstance(msg, DiagnosticArray):
-        if len(msg.status) != 1 or len(msg.status[0].values) > MAX_STATUS_VALUES:
-            raise ValueError(f"status with {len(msg.status)} entries "
-                             f"({len(msg.status[0].values) if msg.status else 0} values); one entry of at most "
-                             f"{MAX_STATUS_VALUES} values expected")
     elif isinstance(msg, Float64MultiArray):
         check_values(msg.data)
         if msg.layout.dim or msg.layout.data_offset:

@@ -43,12 +43,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
@@ -57,7 +56,7 @@ from arm_interfaces.messages import (StatusLayout, decode_observation, heartbeat
                                      read_run_description, settled_sample, status_msg, status_values_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
-from arm_interfaces.ros_qos import qos_profile
+from arm_interfaces.ros_qos import message_class, qos_profile
 from stanford_arm_sim.dh import ARM_JOINTS
 
 from .registry import controller_type
@@ -125,13 +124,15 @@ class JointControllerNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, data)
         name = self.get_name()
-        self.pub_status = self.create_publisher(DiagnosticArray, topics.controller_status_topic(name), data)
-        self.pub_values = self.create_publisher(Float64MultiArray, topics.controller_values_topic(name), data)
+        own_topics = topics.controller_topics(name)     # the text, the values, the layout (latched)
+        pubs = {t: self.create_publisher(message_class(type_name), t, qos_profile(q))
+                for t, (type_name, q) in own_topics.items()}
+        self.pub_status, self.pub_values, self.pub_layout = (
+            pubs[f(name)] for f in (topics.controller_status_topic, topics.controller_values_topic,
+                                    topics.controller_layout_topic))
         # The values' layout, once and latched: before the first sample, and for whoever joins later.
         self.record_type = self.cls.diagnostics_type
         self.layout = StatusLayout.of(name, own.controller, self.names, self.record_type)
-        self.pub_layout = self.create_publisher(String, topics.controller_layout_topic(name),
-                                                qos_profile(topics.LATCHED_QOS))
         self.pub_layout.publish(self.layout.message())
         kinds = self.record_type.kinds()
         # The status text carries the law's modes: its int fields that are not counts (the MRAC

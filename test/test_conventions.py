@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from arm_interfaces.topics import controller_node_name, controller_status_topic
+from arm_interfaces.topics import (controller_layout_topic, controller_node_name, controller_status_topic,
+                                   controller_topics, controller_values_topic)
 from stanford_arm_sim.dh import ARM_JOINTS, STANFORD_DH
 from stanford_arm_sim.urdf import URDF_FILE
 
@@ -32,6 +33,9 @@ def test_the_controller_node_name_is_spelled_only_in_topics():
     assert controller_node_name("joint_2") == "joint_2_controller"
     assert controller_node_name(None) == controller_node_name("all") == "arm_controller"
     assert controller_status_topic(controller_node_name("joint_1")) == "/joint_1_controller/status"
+    assert controller_values_topic("joint_1_controller") == "/joint_1_controller/status/values"
+    assert controller_layout_topic("arm_controller") == "/arm_controller/status/layout"
+    assert set(controller_topics("x")) == {"/x/status", "/x/status/values", "/x/status/layout"}
     # An f-string ending a joint in `_controller`, or the central node's name as a literal.
     assert where(r"\}_controller\b") == {"arm_interfaces/topics.py"}
     assert where(r"[\"']arm_controller[\"']") == {"arm_interfaces/topics.py"}

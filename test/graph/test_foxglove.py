@@ -11,6 +11,7 @@ import json
 import re
 import subprocess
 import sys
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,8 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from arm_graph.bag import bag_info, mcap_file, read_bag, type_hash
+from arm_graph.bag_analysis import controller_layouts
+from arm_interfaces.diagnostics import MracDiagnostics
 from arm_graph.sim_time import starts_with_header
 from ros_harness import fresh_domain, ros_env
 from stanford_arm_sim.arm import StanfordArm
@@ -151,8 +154,6 @@ def test_the_copy_is_a_consistent_rosbag2_bag_holding_every_original_message(exp
 
 def variant_index(bag_path, joint: str) -> int:
     """Where the variant is in ``joint``'s controller values, by the layout the bag holds."""
-    from arm_graph.bag_analysis import controller_layouts
-
     return controller_layouts(read_bag(bag_path))[f"{joint}_controller"].names.index("variant")
 
 
@@ -172,6 +173,10 @@ def test_the_layout_shows_every_joint_and_reads_only_topics_of_the_copy(exported
         assert f"/joint_states.position[{i}]" in paths and f"/reference.points[0].positions[{i}]" in paths
         assert f"/tracking_error.position[{i}]" in paths and f"/joint_states.effort[{i}]" in paths
         assert f"/{j}_controller/status/values.data[{variant_index(fox, j)}]" in paths
+        # And every field of its record, each by its index in the bag's layout.
+        status_layout = controller_layouts(read_bag(fox))[f"{j}_controller"]
+        for name in MracDiagnostics.names():
+            assert f"/{j}_controller/status/values.data[{status_layout.names.index(name)}]" in paths, (j, name)
         assert f'/supervisor/decisions.status[:]{{name=="{j}"}}.message' in paths
     # Every plot on the run's own time: the header stamps (t_k = k T), not when a message was received.
     with open(mcap_file(fox), "rb") as f:
@@ -211,6 +216,7 @@ def test_the_plotjuggler_layout_plots_topics_joints_and_fields_of_the_copy(expor
     root = ET.parse(REPO / "plotjuggler" / "nn_arm_control.xml").getroot()
     curves = [c.get("name") for c in root.iter("curve")]
     copy = read_bag(fox)
+    record = defaultdict(set)
     names = list(copy["/joint_states"][0][1].name)
     for curve in curves:
         # PlotJuggler's ROS 2 parser: /<topic>/<joint>/<field> for a JointState, arrays as [i] otherwise.
@@ -219,15 +225,20 @@ def test_the_plotjuggler_layout_plots_topics_joints_and_fields_of_the_copy(expor
         if curve.startswith("/arm_status/values/"):   # power and load, by the layout's field order
             assert curve in ("/arm_status/values/data[1]", "/arm_status/values/data[2]") and copy["/arm_status/values"]
             continue
-        if "_controller/status/values/" in curve:       # the variant, by the controller's latched layout
-            joint = curve.split("/")[1].removesuffix("_controller")
-            assert curve.endswith(f"/data[{variant_index(fox, joint)}]") and copy[curve.rsplit("/", 1)[0]], curve
+        if "_controller/status/values/" in curve:       # a field of the controller's latched layout
+            node = curve.split("/")[1]
+            layout = controller_layouts(copy)[node]
+            index = int(re.fullmatch(r".*/data\[(\d+)\]", curve).group(1))
+            assert 2 <= index < len(layout.names) and copy[curve.rsplit("/", 1)[0]], curve
+            record[node].add(layout.names[index])
             continue
         assert match, curve
         topic, which = match.group(1), match.group(2)
         assert topic in copy and copy[topic], curve
         assert (which in names) if which.startswith("joint_") else int(which) < len(names), curve
     assert {c.split("/")[2] for c in curves if c.startswith("/joint_states/")} == set(names)
-    assert [t.get("tab_name") for t in root.iter("Tab")] == [*names, "status"]
+    assert [t.get("tab_name") for t in root.iter("Tab")] == [*names, "status", "mrac"]
+    # Every field of each MRAC joint's record is plotted.
+    assert record == {f"{j}_controller": set(MracDiagnostics.names()) for j in names}
     assert {"/arm_status/values/data[1]", "/arm_status/values/data[2]"} <= set(curves)
     assert {f"/{j}_controller/status/values/data[2]" for j in names} <= set(curves)
