@@ -230,6 +230,15 @@ def controller_layouts(bag: dict) -> dict[str, StatusLayout]:
     return out
 
 
+def old_status_nodes(bag: dict) -> list[str]:
+    """The controllers whose per-sample record is the ``/<node>/status`` text: those of a bag recorded
+    before 2026-12-21, which has neither their values nor their layout (a newer bag's text is sent on
+    change only: it is no sample's report)."""
+    nodes = {t[1:-len("/status")] for t in bag if t.endswith("/status") and t.count("/") == 2}
+    return sorted(n for n in nodes if topics.controller_values_topic(n) not in bag
+                  and topics.controller_layout_topic(n) not in bag)
+
+
 def controller_values(bag: dict, node: str, layout: StatusLayout) -> dict[int, list]:
     """sample k -> the numbers of ``node``'s ``/<node>/status/values`` for k (the first message of
     each sample that checks against ``layout``, as its kinds' Python values; a re-send repeats it)."""
@@ -259,8 +268,7 @@ def _variants_and_decisions(bag: dict, log: RunLog, index: dict, period_ns: int)
             if k < rows:
                 variant[k, i], reported[k, i] = int(data[at]), True
     # A bag recorded before 2026-12-21: the variant in each sample's /<node>/status text.
-    status_topics = {t[1:-len("/status")] for t in bag if t.endswith("/status") and t.count("/") == 2}
-    for node in sorted(status_topics - set(controller_layouts(bag))):
+    for node in old_status_nodes(bag):
         # The node's joint parameter, else its name (<joint>_controller, engine.controller_node_name).
         joint = params.get(node, {}).get("joint") or node.removesuffix("_controller")
         msgs = bag.get(topics.controller_status_topic(node), [])

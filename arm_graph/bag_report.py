@@ -77,15 +77,19 @@ def completeness_warnings(bag: dict, log) -> list[str]:
         missing = int(np.isnan(log.command[:controlled, i]).sum())
         if missing:
             out.append(f"{joint}: no recorded command for {missing} of {controlled} samples")
-    from .bag_analysis import controller_layouts, controller_values
+    from .bag_analysis import controller_layouts, controller_values, old_status_nodes
 
     layouts = controller_layouts(bag)
     for node, layout in sorted(layouts.items()):
         got = len(controller_values(bag, node, layout))
         if got < controlled:
             out.append(f"{topics.controller_values_topic(node)}: {got} of {controlled} samples recorded")
+    for topic in sorted(t for t in bag if t.endswith("/status/values") and t.count("/") == 3):
+        if topic[1:-len("/status/values")] not in layouts:
+            out.append(f"{topic}: no layout that reads on {topic.removesuffix('/values')}/layout: its numbers "
+                       "cannot be read")
     # A bag recorded before 2026-12-21: a /<node>/status text per sample.
-    for topic in sorted(t for t in bag if t.endswith("/status") and t.count("/") == 2 and t[1:-7] not in layouts):
+    for topic in (topics.controller_status_topic(n) for n in old_status_nodes(bag)):
         got = len({m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in bag[topic]})
         if got < controlled:
             out.append(f"{topic}: {got} of {controlled} samples recorded")

@@ -101,3 +101,66 @@ def test_every_decision_is_rebuilt_from_the_changes_and_the_per_sample_signal():
     old = bag_analysis.supervisor_decisions({topics.SUPERVISOR_DECISIONS: decisions}, PERIOD_NS)
     assert [d[:4] for d in old] == [(0, "joint_1", 2, "rule 5"), (0, "joint_2", 2, "rule 5"),
                                    (3, "joint_1", 1, "rule 2"), (4, "joint_1", 1, "rule 2")]
+
+
+def _memory_bag(form: str, variants: list[int]) -> dict:
+    """A read bag (topic -> [(log time, message)]) of len(variants) + 1 samples where joint_1's MRAC
+    controller reports ``variants``: as numbers by its layout (``new``, since 2026-12-21: with its
+    status text on change, a forged values message and a re-send) or as the per-sample status text
+    the controllers sent before (``old``)."""
+    from sensor_msgs.msg import JointState
+
+    from arm_interfaces import topics
+    from arm_interfaces.diagnostics import MracDiagnostics
+    from arm_interfaces.messages import StatusLayout, joint_state, status_msg, status_values_msg
+
+    steps = len(variants)
+    node = topics.controller_node_name("joint_1")
+    out = {topics.JOINT_STATES: [(k, joint_state(NAMES, k * PERIOD_NS, [0.0] * 3, [0.0] * 3, [0.0] * 3))
+                                 for k in range(steps + 1)]}
+    assert isinstance(out[topics.JOINT_STATES][0][1], JointState)
+    records = [MracDiagnostics(variant=v, a1=0.5, command=0.25) for v in variants]
+    if form == "old":
+        text = [status_msg(k * PERIOD_NS, node, "ok", "running",
+                           {**{n: repr(float(x)) if f == "float" else str(int(x)) if f != "bool" else str(bool(x))
+                               for n, f, x in zip(r.names(), r.kinds(), r.to_numbers())}, "command": 0.25})
+                for k, r in enumerate(records)]
+        out[topics.controller_status_topic(node)] = list(enumerate(text))
+        return out
+    layout = StatusLayout.of(node, "mrac2", ["joint_1"], MracDiagnostics)
+    values = [status_values_msg(k, [0.25], r.to_numbers()) for k, r in enumerate(records)]
+    resent = status_values_msg(2, [0.25], MracDiagnostics(variant=3).to_numbers())   # not the first of sample 2
+    forged = status_values_msg(1, [0.25], [3.0])                                     # not the layout's
+    out[topics.controller_layout_topic(node)] = [(0, layout.message())]
+    out[topics.controller_values_topic(node)] = [(k, m) for k, m in enumerate(values)] + [(9, resent), (9, forged)]
+    out[topics.controller_status_topic(node)] = [(0, status_msg(0, node, "ok", "running", {"variant": 1}))]
+    return out
+
+
+def test_the_variants_read_the_same_from_a_controllers_numbers_and_from_an_old_bags_text():
+    """A bag recorded since 2026-12-21 holds each controller's record as numbers by its latched
+    layout; an older one as the per-sample status text. Both give the same variant per sample
+    (the last sample, not stepped, carries the one before), and the status text on change, now
+    sent only when the variant changes, is not read as a sample's report."""
+    variants = [2, 2, 1, 1, 3]
+    old = bag_analysis.read_run_from_bag("old", 0.01, bag=_memory_bag("old", variants))[0]
+    new = bag_analysis.read_run_from_bag("new", 0.01, bag=_memory_bag("new", variants))[0]
+    expected = variants + [variants[-1]]
+    assert old.variant[:, 0].tolist() == new.variant[:, 0].tolist() == expected
+    assert (old.variant[:, 1:] == 0).all() and (new.variant[:, 1:] == 0).all()   # joints with no controller
+
+
+def test_a_controllers_numbers_without_a_layout_that_reads_give_no_variants_and_a_warning():
+    from std_msgs.msg import String
+
+    from arm_interfaces import topics
+
+    bag = _memory_bag("new", [2, 1, 1])
+    node = topics.controller_node_name("joint_1")
+    bag[topics.controller_layout_topic(node)] = [(0, String(data="{not json"))]
+    log = bag_analysis.read_run_from_bag("foreign", 0.01, bag=bag)[0]
+    # The numbers cannot be read without their layout, and the text on change is no per-sample report.
+    assert (log.variant == 0).all()
+    assert bag_analysis.controller_layouts(bag) == {} and bag_analysis.old_status_nodes(bag) == []
+    from arm_graph.bag_report import completeness_warnings
+    assert any("no layout that reads" in w for w in completeness_warnings(bag, log))
