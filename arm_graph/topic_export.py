@@ -35,6 +35,7 @@ from __future__ import annotations
 import bisect
 import csv
 import json
+import math
 import os
 from pathlib import Path
 
@@ -173,10 +174,17 @@ def _values_layout(bag: dict) -> tuple[list[str], int] | None:
     return None
 
 
-def _value_rows(bag: dict, names: list[str], period_ns: int, topic: str = topics.ARM_VALUES) -> list[dict]:
+def _value_rows(bag: dict, names: list[str], period_ns: int, topic: str = topics.ARM_VALUES,
+                kinds: list[str] | None = None) -> list[dict]:
+    """One row per message by the layout's ``names``; with ``kinds`` (a controller's layout) each
+    number as its kind's value (an int, a flag as a bool), a float as it came."""
+    cast = [{"int": int, "count": int, "bool": bool}.get(k) for k in kinds] if kinds else None
     rows = []
     for log_time, m in bag[topic]:
         data = list(m.data)
+        if cast and len(data) == len(cast) and all(
+                c is None or (v == int(v) if math.isfinite(v) else False) for c, v in zip(cast, data)):
+            data = [v if c is None else c(int(v)) for c, v in zip(cast, data)]
         if len(data) == len(names) and names[0] == "sample":
             t = data[0] * period_ns / 1e9
             rows.append({"t": t, "log_time_ns": log_time, **dict(zip(names, data))})
@@ -193,7 +201,7 @@ def _rows(bag: dict, topic: str, clock: list[tuple[int, int]]) -> list[dict]:
     if topic.endswith("/status/values"):
         layout, run = controller_layouts(bag).get(topic[1:-len("/status/values")]), _values_layout(bag)
         if layout is not None and run is not None:
-            return _value_rows(bag, list(layout.names), run[1], topic)
+            return _value_rows(bag, list(layout.names), run[1], topic, [f[2] for f in layout.fields])
     clock_times = [c[0] for c in clock]
     rows = []
     for log_time, m in bag[topic]:

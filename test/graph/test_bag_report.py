@@ -111,8 +111,10 @@ def test_csv_export_is_one_row_per_message_one_column_per_field(runs):
     sent = bag["/joint_3_controller/status/values"]
     assert len(values) == len(sent) > 0
     assert list(values[0])[:5] == ["t", "log_time_ns", "sample", "command.joint_3", "variant"]
+    number = lambda text: {"True": 1.0, "False": 0.0}.get(text) if text in ("True", "False") else float(text)  # noqa: E731
     for row, (_, m) in zip(values, sent):
-        assert [float(row[c]) for c in list(row)[2:]] == list(m.data)
+        assert [number(row[c]) for c in list(row)[2:]] == list(m.data)
+        assert row["variant"] in ("1", "2", "3") and row["held"] in ("True", "False")   # by the layout's kinds
         assert float(row["t"]) == m.data[0] * 10_000_000 / 1e9   # as the /arm_status/values rows
 
 
