@@ -25,12 +25,15 @@ NOTES = Path(__file__).resolve().parent / "nodes_doc_notes"   # the hand-written
 NODES = (
     (topics.SIM_NODE, "arm_sim", "stanford_arm_sim.sim_node:SimParams",
      "the simulated Stanford arm: publishes every sample (`/joint_states`, `/reference`, `/arm_status/values`, "
-     "`/clock`), `/arm_status` on change and once a second of simulated time, latches `/robot_description` "
-     "and the run description `/arm_run`, integrates `/joint_commands`"),
+     "`/clock`), `/arm_status` on change and once a second of simulated time, latches `/robot_description`, "
+     "the run description `/arm_run` and the whole reference `/reference/trajectory`, integrates "
+     "`/joint_commands`"),
     (f"{topics.controller_node_name('<joint>')}, {topics.controller_node_name(None)}", "joint_controller",
      "nn_controllers.controller_node:ControllerNodeParams",
      "one control law: rebuilds each sample's observation, publishes the effort on `/joint_commands` and "
-     "the law's diagnostics on `/<node>/status`; then the law's own parameters (below)"),
+     "every sample's numbers (the command and the law's diagnostics record) on `/<node>/status/values`, "
+     "latches their layout on `/<node>/status/layout`, sends the status text `/<node>/status` on change and "
+     "once a second of simulated time; then the law's own parameters (below)"),
     (topics.RECORDER_NODE, "bag_recorder", "arm_graph.recorder_node:RecorderParams",
      "records the graph's topics into an MCAP bag (rosbag2's layout) from before the run starts"),
     (topics.SUPERVISOR_NODE, "supervisor", "rule_supervisor.supervisor_node:SupervisorParams",
