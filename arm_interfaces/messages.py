@@ -167,18 +167,25 @@ def status_values_msg(k: int, effort, numbers) -> Float64MultiArray:
     return Float64MultiArray(data=[float(k), *effort, *numbers])
 
 
+def _json_object(text: str, what: str) -> dict:
+    """The JSON object a latched description holds; ValueError in one line if it is longer than
+    :data:`MAX_RUN_DESCRIPTION` (compared before it is parsed) or no JSON object."""
+    if len(text) > MAX_RUN_DESCRIPTION:
+        raise ValueError(f"{what} of {len(text)} characters; at most {MAX_RUN_DESCRIPTION} expected")
+    try:
+        d = json.loads(text)
+    except (ValueError, RecursionError):
+        raise ValueError(f"{what} is not JSON") from None
+    if not isinstance(d, dict):
+        raise ValueError(f"{what} is not a JSON object")
+    return d
+
+
 def read_status_layout(msg: String) -> StatusLayout:
     """The layout in ``msg`` (a controller's ``/<node>/status/layout``), checked: ValueError in one
     line unless it is one as :meth:`StatusLayout.message` writes it (bounded in size and in
     numbers, names unique, ``sample`` then one ``command.<joint>`` per joint first)."""
-    if len(msg.data) > MAX_RUN_DESCRIPTION:
-        raise ValueError(f"status layout of {len(msg.data)} characters; at most {MAX_RUN_DESCRIPTION} expected")
-    try:
-        d = json.loads(msg.data)
-    except (ValueError, RecursionError):
-        raise ValueError("status layout is not JSON") from None
-    if not isinstance(d, dict):
-        raise ValueError("status layout is not a JSON object")
+    d = _json_object(msg.data, "status layout")
     for key in ("node", "controller", "record"):
         if not isinstance(d.get(key), str):
             raise ValueError(f"status layout: {key} = {d.get(key)!r}, a string expected")
@@ -212,14 +219,7 @@ def run_description(final_sample: int, period_ns: int, joints, scenario: str) ->
 def read_run_description(msg: String, period_ns: int | None = None) -> dict:
     """The run description in ``msg``, checked (ValueError, one line, if it is not one as the
     simulator sends it, or is for another control period than ``period_ns``)."""
-    if len(msg.data) > MAX_RUN_DESCRIPTION:
-        raise ValueError(f"run description of {len(msg.data)} characters; at most {MAX_RUN_DESCRIPTION} expected")
-    try:
-        d = json.loads(msg.data)
-    except (ValueError, RecursionError):
-        raise ValueError("run description is not JSON") from None
-    if not isinstance(d, dict):
-        raise ValueError("run description is not a JSON object")
+    d = _json_object(msg.data, "run description")
     for key, low, high in (("final_sample", 0, MAX_SAMPLE), ("control_period_ns", 1, 3600 * 10**9)):
         v = d.get(key)
         if type(v) is not int or not low <= v <= high:
