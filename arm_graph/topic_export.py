@@ -22,6 +22,9 @@ record's fields (``variant``, ``a1``, ...), each with its unit (``q``, ``v`` and
 :mod:`arm_interfaces.diagnostics` writes them). ``/arm_status`` and a controller's
 ``/<node>/status`` have one row per message: they are sent on change (and once
 a second of simulated time), so each row's values hold until the next row.
+The latched ``/reference/trajectory`` (a whole run's reference) has one row per
+point: ``t`` its time from the start, ``point`` its index, ``joint_2.positions``,
+``joint_2.velocities``, ``joint_2.accelerations``.
 
 The CSV writes floats as the shortest text that parses back to the same
 double. The Parquet file beside it holds the same columns, typed, with each
@@ -193,7 +196,24 @@ def _value_rows(bag: dict, names: list[str], period_ns: int, topic: str = topics
     return rows
 
 
+def _trajectory_rows(bag: dict, topic: str) -> list[dict]:
+    """A whole trajectory a row per point (the latched ``/reference/trajectory`` holds a run: a
+    column per point and joint would make one row millions of columns wide): ``t`` its
+    ``time_from_start``, ``point`` its index, then each joint's positions, velocities and
+    accelerations."""
+    rows = []
+    for log_time, m in bag[topic]:
+        for i, pt in enumerate(m.points):
+            row = {"t": pt.time_from_start.sec + pt.time_from_start.nanosec / 1e9, "log_time_ns": log_time, "point": i}
+            for what in ("positions", "velocities", "accelerations"):
+                row.update((f"{j}.{what}", v) for j, v in zip(m.joint_names, getattr(pt, what)))
+            rows.append(row)
+    return rows
+
+
 def _rows(bag: dict, topic: str, clock: list[tuple[int, int]]) -> list[dict]:
+    if topic == topics.REFERENCE_TRAJECTORY:
+        return _trajectory_rows(bag, topic)
     if topic == topics.ARM_VALUES:
         layout = _values_layout(bag)
         if layout is not None:

@@ -53,3 +53,27 @@ def test_columns_by_joint_t_in_simulated_seconds_and_units(tmp_path):
     assert reference.attrs["units"]["points.0.joint_1.velocities"] == "rad/s"
     assert reference.attrs["topic"] == REFERENCE
     assert unit_of("joint_2.effort", {"joint_2": "V"}) == "V" and unit_of("status.0.values.power", {}) == ""
+
+
+def test_the_latched_reference_is_a_row_per_point_not_a_column_per_point(tmp_path):
+    """/reference/trajectory holds a whole run (an hour at 100 Hz is 360,001 points): one row per
+    point, t its time from the start, the joints' positions, velocities and accelerations as columns
+    (a column per point and joint made one row 4 million columns wide)."""
+    from arm_interfaces.topics import LATCHED_QOS, REFERENCE_TRAJECTORY
+
+    t = "trajectory_msgs/msg/JointTrajectory"
+    folder = tmp_path / "run"
+    points = [{"positions": [0.1 * k, 0.5], "velocities": [0.1, 0.0], "accelerations": [0.0, -0.0],
+               "time_from_start": {"sec": 0, "nanosec": k * 10_000_000}} for k in range(5)]
+    with bag.BagWriter(folder) as w:
+        w.add_topic(bag.TopicSpec.for_type(REFERENCE_TRAJECTORY, t, [bag.OfferedQos.from_table(LATCHED_QOS)]))
+        w.write(REFERENCE_TRAJECTORY, 1_000, serialize_dynamic(t, bag.message_definition(t))[t](
+            {"joint_names": ["joint_1", "joint_3"], "points": points}))
+    export_topics(bag.read_bag(folder), tmp_path / "topics")
+    table = pd.read_parquet(tmp_path / "topics" / "reference__trajectory.parquet")
+    assert list(table.columns) == ["t", "log_time_ns", "point", "joint_1.positions", "joint_3.positions",
+                                   "joint_1.velocities", "joint_3.velocities", "joint_1.accelerations",
+                                   "joint_3.accelerations"]
+    assert table["t"].tolist() == [0.0, 0.01, 0.02, 0.03, 0.04] and table["point"].tolist() == list(range(5))
+    assert table["joint_1.positions"].tolist() == [0.1 * k for k in range(5)]
+    assert table.attrs["units"]["joint_3.positions"] == "m" and table.attrs["units"]["joint_1.accelerations"] == "rad/s^2"
