@@ -279,6 +279,20 @@ def _tuple(names) -> str:
     return "(" + "".join(f"{x}, " for x in names) + ")"
 
 
+def _iteration_lines(N, M, g_of, before_loop=()) -> list[str]:
+    """The lines both generated solvers share: ``c = B z``, then each iteration's
+    ``g = g(u)``, ``v = c + W g``, its L1 step and ``u = v`` (``g_of``: the source of ``g`` at
+    a name); ``before_loop`` goes between ``c`` and the loop."""
+    L = [f"    c{i} = " + " + ".join(f"b{i}_{j} * z{j}" for j in M) for i in N]
+    L += list(before_loop)
+    L.append("    for it in range(1, cap + 1):")
+    L += [f"        g{i} = {g_of(f'u{i}')}" for i in N]
+    L += [f"        v{i} = c{i} + " + " + ".join(f"w{i}_{j} * g{j}" for j in N) for i in N]
+    L.append("        step = " + " + ".join(f"abs(v{i} - u{i})" for i in N))
+    L += [f"        u{i} = v{i}" for i in N]
+    return L
+
+
 def _relax_source(n: int, m: int) -> str:
     """Source of the fixed-point relaxation (4.4) unrolled for n hidden nodes and m inputs.
 
@@ -293,12 +307,7 @@ def _relax_source(n: int, m: int) -> str:
          f"    {_tuple(_tuple(f'b{i}_{j}' for j in M) for i in N)} = B",
          f"    {_tuple(f'z{j}' for j in M)} = z",
          f"    {_tuple(f'u{i}' for i in N)} = u"]
-    L += [f"    c{i} = " + " + ".join(f"b{i}_{j} * z{j}" for j in M) for i in N]
-    L.append("    for it in range(1, cap + 1):")
-    L += [f"        g{i} = s * f(k * u{i})" for i in N]
-    L += [f"        v{i} = c{i} + " + " + ".join(f"w{i}_{j} * g{j}" for j in N) for i in N]
-    L.append("        step = " + " + ".join(f"abs(v{i} - u{i})" for i in N))
-    L += [f"        u{i} = v{i}" for i in N]
+    L += _iteration_lines(N, M, lambda x: f"s * f(k * {x})")
     L += ["        if not step < INF:",
           "            return None, it",
           "        if step <= tol * (1.0 + " + " + ".join(f"abs(u{i})" for i in N) + "):",
@@ -337,13 +346,8 @@ def _solve_source(n: int, m: int, sigmoid: str, output: str) -> str:
          f"    {_tuple(_tuple(f'w{i}_{j}' for j in N) for i in N)} = W",
          f"    {_tuple(_tuple(f'b{i}_{j}' for j in M) for i in N)} = B",
          f"    {_tuple(f'u{i}' for i in N)} = eq._u"]
-    L += [f"    c{i} = " + " + ".join(f"b{i}_{j} * z{j}" for j in M) for i in N]
-    L.append("    quick = 2.0 * tol * (1.0 + (wabs + " + " + ".join(f"abs(c{i})" for i in N) + "))")
-    L.append("    for it in range(1, cap + 1):")
-    L += [f"        g{i} = {g_of(f'u{i}')}" for i in N]
-    L += [f"        v{i} = c{i} + " + " + ".join(f"w{i}_{j} * g{j}" for j in N) for i in N]
-    L.append("        step = " + " + ".join(f"abs(v{i} - u{i})" for i in N))
-    L += [f"        u{i} = v{i}" for i in N]
+    quick = "    quick = 2.0 * tol * (1.0 + (wabs + " + " + ".join(f"abs(c{i})" for i in N) + "))"
+    L += _iteration_lines(N, M, g_of, before_loop=[quick])
     L += ["        if quick < step < INF:",
           "            continue",
           "        if not step < INF:",
