@@ -101,11 +101,13 @@ def _messages(controller: str, joints: int) -> dict:
 
 
 def _restamp(msg, k: int, period_ns: int) -> None:
+    from arm_interfaces.messages import restamp
+
     # In place, as the nodes fill their messages (arm_interfaces.messages.SampleEncoder).
-    sec, nanosec = divmod(k * period_ns, 1_000_000_000)
-    if hasattr(msg, "header") or hasattr(msg, "clock"):   # rosgraph_msgs/Clock: its own Time
-        t = msg.header.stamp if hasattr(msg, "header") else msg.clock
-        t.sec, t.nanosec = sec, nanosec
+    if hasattr(msg, "header"):
+        restamp(msg.header.stamp, k * period_ns)
+    elif hasattr(msg, "clock"):   # rosgraph_msgs/Clock
+        restamp(msg.clock, k * period_ns)
     else:   # /arm_status/values, a controller's values: the sample index is their first number
         msg.data[0] = float(k)
 

@@ -263,20 +263,19 @@ class SampleEncoder:
         """(JointState, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``; the status
         text (:func:`status_msg`) goes out on change only (the simulator decides)."""
         t_ns = obs.k * self.period_ns
-        sec, nanosec = divmod(t_ns, 1_000_000_000)
         js = self.state
-        _restamp(js.header.stamp, sec, nanosec)
+        restamp(js.header.stamp, t_ns)
         js.position = array("d", obs.position.tolist())
         js.velocity = array("d", obs.velocity.tolist())
         js.effort = array("d", obs.effort.tolist())
         ref = self.reference
-        _restamp(ref.header.stamp, sec, nanosec)
+        restamp(ref.header.stamp, t_ns)
         for pt, p in zip(ref.points, (obs.reference, obs.reference_next)):
             pt.positions = array("d", p.position.tolist())
             pt.velocities = array("d", p.velocity.tolist())
             pt.accelerations = array("d", p.acceleration.tolist())
         self.values.data = array("d", (float(obs.k), 1.0 if obs.power else 0.0, 1.0 if obs.load else 0.0))
-        _restamp(self.clock.clock, sec, nanosec)
+        restamp(self.clock.clock, t_ns)
         return js, ref, self.values, self.clock
 
 
@@ -296,14 +295,14 @@ class CommandEncoder:
         self.msg.name = list(names)
 
     def encode(self, t_ns: int, effort) -> JointState:
-        _restamp(self.msg.header.stamp, *divmod(t_ns, 1_000_000_000))
+        restamp(self.msg.header.stamp, t_ns)
         self.msg.effort = array("d", [float(u) for u in effort])
         return self.msg
 
 
-def _restamp(t: Time, sec: int, nanosec: int) -> None:
-    t.sec = sec
-    t.nanosec = nanosec
+def restamp(t: Time, t_ns: int) -> None:
+    """Set the stamp ``t`` of a message that is filled in place to ``t_ns``."""
+    t.sec, t.nanosec = divmod(t_ns, 1_000_000_000)
 
 
 def check_values(data) -> int:
@@ -406,12 +405,12 @@ def read_trajectory(data: bytes, joints, period_ns: int) -> ReferenceTrajectory:
             raise ValueError(f"reference trajectory point {k} with {sizes[0]} positions, {sizes[1]} velocities "
                              f"and {sizes[2]} accelerations; {n} joints expected")
         t = pt.time_from_start
-        if t.sec * 1_000_000_000 + t.nanosec != k * period_ns:
+        if stamp_ns(t) != k * period_ns:
             raise ValueError(f"reference trajectory point {k} at {t.sec} s {t.nanosec} ns; at {k} control "
                              f"periods ({k * period_ns} ns) expected")
-    rows = [np.array([getattr(pt, what) for pt in points], dtype=float)
-            for what in ("positions", "velocities", "accelerations")]
-    for what, r in zip(("positions", "velocities", "accelerations"), rows):
+    whats = ("positions", "velocities", "accelerations")
+    rows = [np.array([getattr(pt, what) for pt in points], dtype=float) for what in whats]
+    for what, r in zip(whats, rows):
         if not np.isfinite(r).all():
             raise ValueError(f"reference trajectory {what}: not finite")
     return ReferenceTrajectory(*rows)
