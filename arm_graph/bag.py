@@ -853,17 +853,36 @@ READ_ERRORS = (McapError, EOFError, OSError, ValueError, KeyError, IndexError, T
                UnicodeDecodeError, AssertionError, OverflowError, MemoryError)
 
 
-def read_bag(path: str | os.PathLike) -> dict[str, list[tuple[int, Any]]]:
+class BagMessages(dict):
+    """topic -> [(log_time_ns, decoded message)], as :func:`read_bag` returns them; ``undecodable``:
+    topic -> how many of its messages were left out because their bytes are no message of the
+    topic's type (anybody on the domain may publish any bytes on a topic, and the recorder keeps
+    what it was sent)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.undecodable: dict[str, int] = {}
+
+    def undecodable_line(self) -> str | None:
+        """One line naming what was left out (None if nothing was)."""
+        if not self.undecodable:
+            return None
+        parts = ", ".join(f"{n} on {t}" for t, n in sorted(self.undecodable.items()))
+        return f"left out {sum(self.undecodable.values())} message(s) whose bytes do not decode as their topic's type: {parts}"
+
+
+def read_bag(path: str | os.PathLike) -> BagMessages:
     """Every message of a complete bag: topic -> [(log_time_ns, decoded message)] in log-time order.
 
     Messages are decoded with mcap_ros2 from the bag's own schemas, so float64
-    fields come back bit-exact.
+    fields come back bit-exact. A message whose bytes do not decode is left out
+    and counted (:attr:`BagMessages.undecodable`); the rest of the bag is read.
     """
     mcap_path = mcap_file(path)
-    messages: dict[str, list[tuple[int, Any]]] = {}
+    messages = BagMessages()
     try:
         with open(mcap_path, "rb") as f:
-            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None:
                 raise McapError("no summary section")
@@ -873,9 +892,21 @@ def read_bag(path: str | os.PathLike) -> dict[str, list[tuple[int, Any]]]:
                 raise BagError(f"{mcap_path}: {', '.join(foreign)} "
                                f"{'holds' if len(foreign) == 1 else 'hold'} messages that are not ROS 2 CDR "
                                f"(the only encoding this tool reads); {repair_hint(mcap_path)}")
+            factory = DecoderFactory()
+            decoders = {}
             for channel in summary.channels.values():
                 messages[channel.topic] = []
-            for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+                decoders[channel.id] = factory.decoder_for(channel.message_encoding,
+                                                           summary.schemas.get(channel.schema_id))
+            for _, channel, message in reader.iter_messages(log_time_order=True):
+                decode = decoders[channel.id]
+                if decode is None:
+                    raise McapError(f"no ROS 2 schema for {channel.topic}")
+                try:
+                    decoded = decode(message.data)
+                except READ_ERRORS:
+                    messages.undecodable[channel.topic] = messages.undecodable.get(channel.topic, 0) + 1
+                    continue
                 messages[channel.topic].append((message.log_time, decoded))
     except READ_ERRORS as e:
         raise BagError(f"{mcap_path}: cannot read as a complete MCAP file of ROS 2 messages "

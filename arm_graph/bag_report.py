@@ -66,7 +66,8 @@ def run_title(scenario: str, controller: str, supervisor: str | None, mode: str 
 
 def completeness_warnings(bag: dict, log) -> list[str]:
     """What the bag lacks of the run it records: samples without a joint's command, controllers
-    whose status topic the recorder did not get (it matched their publishers late or never)."""
+    whose status topic the recorder did not get (it matched their publishers late or never), and
+    messages left out because their bytes do not decode (:class:`arm_graph.bag.BagMessages`)."""
     import numpy as np
 
     from arm_interfaces import topics
@@ -96,6 +97,9 @@ def completeness_warnings(bag: dict, log) -> list[str]:
     if log.decisions and len({d[0] for d in log.decisions}) < controlled:
         out.append(f"{topics.SUPERVISOR_SETTLED}: decisions of {len({d[0] for d in log.decisions})} "
                    f"of {controlled} samples recorded")
+    undecodable = getattr(bag, "undecodable_line", lambda: None)()
+    if undecodable:
+        out.append(undecodable)
     return out
 
 

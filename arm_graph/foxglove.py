@@ -109,7 +109,7 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
         raise BagError("--foxglove must name a new bag folder, not the bag itself or a folder in or around it")
     try:
         with open(src_mcap, "rb") as f:
-            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None:
                 raise BagError(f"{src_mcap}: no MCAP summary; run arm_bag_repair on its bag")
@@ -123,8 +123,21 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
                     definition=schema.data.decode())
             records = []
             states, references, urdf = [], {}, None
-            for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            # Only the state, the reference and the URDF are decoded; every message is copied as it is.
+            # Bytes that are no message of their topic (anybody may publish them) are copied, not decoded.
+            factory = DecoderFactory()
+            wanted = {c.id: factory.decoder_for(c.message_encoding, summary.schemas.get(c.schema_id))
+                      for c in summary.channels.values()
+                      if c.topic in (topics.JOINT_STATES, topics.REFERENCE, topics.ROBOT_DESCRIPTION)}
+            for _, channel, message in reader.iter_messages(log_time_order=True):
                 records.append((channel.id, message))
+                decode = wanted.get(channel.id)
+                if decode is None:
+                    continue
+                try:
+                    decoded = decode(message.data)
+                except READ_ERRORS:
+                    continue
                 if channel.topic == topics.JOINT_STATES:
                     states.append((message.log_time, decoded))
                 elif channel.topic == topics.REFERENCE and decoded.points:

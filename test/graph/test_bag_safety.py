@@ -605,3 +605,26 @@ def test_a_report_whose_metrics_are_not_numbers_warns_and_exits_1(good_bag, tmp_
     assert code == 1, out + err
     assert "rms_ee_error" in err and "not a number (NaN)" in err, err
     assert (tmp_path / "r" / "run" / "metrics.json").is_file()
+
+
+def test_bytes_that_are_no_message_of_their_topic_are_left_out_counted_and_the_rest_is_read(tmp_path):
+    """Anybody on the domain may publish any bytes on a topic, and the recorder keeps what it was
+    sent: one such message used to make the whole bag unreadable by every tool. The Foxglove copy
+    keeps it as it is, as it keeps every message."""
+    folder = tmp_path / "bag"
+    no_joint_state = b"\x00\x01\x00\x00" + bytes(8) + b"\xff" * 8   # a frame id of 4 GB
+    with bag.BagWriter(folder) as writer:
+        writer.add_topic(js_spec())
+        writer.write(JOINT_STATES, 1_000, joint_state(0))
+        writer.write(JOINT_STATES, 2_000, no_joint_state)
+        writer.write(JOINT_STATES, 3_000, joint_state(2))
+    copy = write_foxglove_bag(folder, tmp_path / "fox")
+    assert copy.topics[JOINT_STATES].message_count == 3
+    with open(bag.mcap_file(tmp_path / "fox"), "rb") as f:
+        assert no_joint_state in [m.data for _, c, m in make_reader(f).iter_messages() if c.topic == JOINT_STATES]
+    got = bag.read_bag(folder)
+    assert [t for t, _ in got[JOINT_STATES]] == [1_000, 3_000]
+    assert got[JOINT_STATES][1][1].position == [0.02] * 3
+    assert got.undecodable == {JOINT_STATES: 1}
+    assert got.undecodable_line() == (f"left out 1 message(s) whose bytes do not decode as their topic's type: "
+                                      f"1 on {JOINT_STATES}")
