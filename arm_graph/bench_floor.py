@@ -6,7 +6,9 @@ rclpy and the DDS cost to move the graph's messages in the graph's order, with
 none of our work: the same processes (or, composed, one process), the same
 executor (:func:`arm_interfaces.node_runtime.make_executor`), the same topics,
 types, QoS and readers, and the same messages as the nodes fill them
-(:func:`arm_graph.bench_messages.sample_messages`, restamped per sample), but
+(:func:`arm_graph.bench_messages.sample_messages`, restamped per sample; the
+state and the commands written and taken serialized, as the nodes do:
+:mod:`arm_interfaces.cdr`), but
 no physics, no control law, no checks and no assembly: a "node" here counts the
 messages of the current sample and, once it has them all, publishes its
 prebuilt answer.
@@ -79,6 +81,28 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
     return tuple(roles)
 
 
+class _Serialized:
+    """A JointState the nodes publish serialized (arm_interfaces.cdr.JointStateWriter), rewritten
+    for each sample as they write it."""
+
+    def __init__(self, msg):
+        from arm_interfaces.cdr import JointStateWriter
+
+        self.msg_type = type(msg)
+        self.arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
+        self.writer = JointStateWriter(msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
+
+    def write(self, t_ns: int) -> bytes:
+        return self.writer.write(t_ns, *self.arrays)
+
+
+def _serialized_topics() -> frozenset:
+    """The topics the nodes publish serialized and take raw: the state and the commands."""
+    from arm_interfaces import topics
+
+    return frozenset((topics.JOINT_STATES, topics.JOINT_COMMANDS))
+
+
 def _messages(controller: str, joints: int) -> dict:
     """topic -> the message a role publishes on it, as the graph fills it (sample 100 of composite)."""
     from arm_graph.bench_messages import sample_messages
@@ -90,14 +114,18 @@ def _messages(controller: str, joints: int) -> dict:
     out = {topics.CLOCK: m["/clock (rosgraph_msgs/Clock)"],
            topics.REFERENCE: m["/reference (trajectory_msgs/JointTrajectory, 2 points)"],
            topics.ARM_VALUES: m["/arm_status/values (std_msgs/Float64MultiArray)"],
-           topics.JOINT_STATES: m["/joint_states (sensor_msgs/JointState)"],
-           topics.JOINT_COMMANDS: m["/joint_commands (sensor_msgs/JointState, one joint)"]}
+           topics.JOINT_STATES: _Serialized(m["/joint_states (sensor_msgs/JointState)"]),
+           topics.JOINT_COMMANDS: _Serialized(m["/joint_commands (sensor_msgs/JointState, one joint)"])}
     values = m["controller values (std_msgs/Float64MultiArray)"]
     for j in ARM_JOINTS[:joints]:
         out[topics.controller_values_topic(topics.controller_node_name(j))] = type(values)(data=values.data)
     # The supervisor's signal as rule_supervisor/supervisor_node.py fills it (the rule base: no scores).
     out[topics.SUPERVISOR_SETTLED] = settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints)
     return out
+
+
+def _msg_type(msg):
+    return msg.msg_type if isinstance(msg, _Serialized) else type(msg)
 
 
 def _restamp(msg, k: int, period_ns: int) -> None:
@@ -122,7 +150,7 @@ class _Node:
         self.role, self.node, self.period_ns, self.steps = role, node, period_ns, steps
         self.is_sim = role.name == topics.SIM_NODE
         qos = qos_profile(topics.DATA_QOS)
-        self.pubs = [(node.create_publisher(type(messages[t]), t, qos), messages[t]) for t in role.publishes]
+        self.pubs = [(node.create_publisher(_msg_type(messages[t]), t, qos), messages[t]) for t in role.publishes]
         self.readers = readers      # topic -> subscriptions it must have matched before it goes on
         self.qos, self.messages = qos, messages
         self.need = sum(c for _, c in role.waits + role.lagged)
@@ -132,17 +160,23 @@ class _Node:
         self.subscribed = False
         self.t0 = self.t1 = None
         # As a supervised controller does when it is built: the supervisor joins only once these match.
+        self.serialized = _serialized_topics()
         for topic, _ in role.lagged:
-            node.create_subscription(type(messages[topic]), topic, self._on, self.qos)
+            self._subscribe(topic)
+
+    def _subscribe(self, topic: str) -> None:
+        # Raw where the nodes take it raw: the state and the commands, never deserialized.
+        self.node.create_subscription(_msg_type(self.messages[topic]), topic, self._on, self.qos,
+                                      raw=topic in self.serialized)
 
     def matched(self) -> bool:
         return all(p.get_subscription_count() >= self.readers.get(p.topic_name, 0) for p, _ in self.pubs)
 
     def subscribe(self) -> None:
         for topic, _ in self.role.waits:
-            self.node.create_subscription(type(self.messages[topic]), topic, self._on, self.qos)
+            self._subscribe(topic)
         for topic in self.role.raw:
-            self.node.create_subscription(type(self.messages[topic]), topic, self._on_raw, self.qos, raw=True)
+            self.node.create_subscription(_msg_type(self.messages[topic]), topic, self._on_raw, self.qos, raw=True)
         self.subscribed = True
 
     def _on_raw(self, data: bytes) -> None:
@@ -162,6 +196,9 @@ class _Node:
 
     def publish(self) -> None:
         for pub, msg in self.pubs:
+            if isinstance(msg, _Serialized):
+                pub.publish(msg.write(self.k * self.period_ns))
+                continue
             _restamp(msg, self.k, self.period_ns)
             pub.publish(msg)
         if not self.is_sim:

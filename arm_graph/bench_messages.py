@@ -60,8 +60,10 @@ def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     obs = sim.observe()
     out = controllers[0].step(obs)
     period_ns = int(round(config.control_period * 1e9))
-    js, ref, numbers, clock = encode_sample(names, obs, period_ns)
+    _, ref, numbers, clock = encode_sample(names, obs, period_ns)
     t_ns = obs.k * period_ns
+    # The nodes write the state serialized (arm_interfaces.cdr); here as the message it is.
+    js = joint_state(names, t_ns, obs.position, obs.velocity, obs.effort)
     return {"/clock (rosgraph_msgs/Clock)": clock,
             "/reference (trajectory_msgs/JointTrajectory, 2 points)": ref,
             "/arm_status/values (std_msgs/Float64MultiArray)": numbers,
@@ -82,25 +84,38 @@ def _qos():
     return qos_profile(topics.DATA_QOS)
 
 
+def _median_us(f, repeats: int) -> float:
+    t = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        t[i] = time.perf_counter() - t0
+    return float(np.median(t)) * 1e6
+
+
 def serialization(messages: dict, repeats: int = 200) -> dict:
-    """Wire size and the median time of ``serialize_message`` and ``deserialize_message`` of each message."""
+    """Wire size and the median time of ``serialize_message`` and ``deserialize_message`` of each
+    message; for a JointState also of the nodes' own writer and reader (arm_interfaces.cdr), which
+    the nodes use instead for the state and the commands (``nodes_write_us``/``nodes_read_us``)."""
     from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    from arm_interfaces.cdr import JointStateReader, JointStateWriter
 
     out = {}
     for label, msg in messages.items():
         wire = serialize_message(msg)
-        t = np.empty(repeats)
-        for i in range(repeats):
-            t0 = time.perf_counter()
-            serialize_message(msg)
-            t[i] = time.perf_counter() - t0
-        d = np.empty(repeats)
-        for i in range(repeats):
-            t0 = time.perf_counter()
-            deserialize_message(wire, type(msg))
-            d[i] = time.perf_counter() - t0
         out[label] = {"type": f"{type(msg).__module__.split('.')[0]}/{type(msg).__name__}", "wire_bytes": len(wire),
-                      "serialize_us": float(np.median(t)) * 1e6, "deserialize_us": float(np.median(d)) * 1e6}
+                      "serialize_us": _median_us(lambda: serialize_message(msg), repeats),
+                      "deserialize_us": _median_us(lambda: deserialize_message(wire, type(msg)), repeats)}
+        if isinstance(msg, JointState):
+            layout = (msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
+            writer, reader = JointStateWriter(*layout), JointStateReader([layout])
+            arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
+            t_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            written = writer.write(t_ns, *arrays)
+            out[label].update(nodes_write_us=_median_us(lambda: writer.write(t_ns, *arrays), repeats),
+                              nodes_read_us=_median_us(lambda: reader.read(written), repeats))
     return out
 
 
@@ -279,10 +294,12 @@ def message_costs(domain_id: int, repeats: int = 300, warmup: int = 30) -> dict:
 
 
 def markdown(costs: dict) -> str:
-    out = ["| message | wire bytes (CDR) | serialize / deserialize (us) | publish + take, one process (us) | "
-           "publish + take, two processes (us, half a round trip) |", "| --- | --- | --- | --- | --- |"]
+    out = ["| message | wire bytes (CDR) | serialize / deserialize (us) | the nodes' own write / read (us) | "
+           "publish + take, one process (us) | publish + take, two processes (us, half a round trip) |",
+           "| --- | --- | --- | --- | --- | --- |"]
     for label, c in costs.items():
-        out.append(f"| {label} | {c['wire_bytes']} | {c['serialize_us']:.1f} / {c['deserialize_us']:.1f} | "
+        own = f"{c['nodes_write_us']:.1f} / {c['nodes_read_us']:.1f}" if "nodes_read_us" in c else "-"
+        out.append(f"| {label} | {c['wire_bytes']} | {c['serialize_us']:.1f} / {c['deserialize_us']:.1f} | {own} | "
                    f"{c['one_process_us']:.0f} (p99 {c['one_process_p99_us']:.0f}) | "
                    f"{c['two_processes_us']:.0f} (p99 {c['two_processes_p99_us']:.0f}) |")
     return "\n".join(out)

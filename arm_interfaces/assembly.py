@@ -13,20 +13,23 @@ class SampleAssembler:
     samples are dropped then, since lockstep never goes back. ``checks``: part -> a function of
     a message that returns (k, what to slot for it) or raises ValueError, for a part whose
     messages need more than :func:`~.messages.check_sample_message` knows (a controller's
-    values, checked against its layout)."""
+    values, checked against its layout). ``readers``: part -> a function that turns what a raw
+    subscription took (bytes) into the message, or raises ValueError (the state:
+    :meth:`arm_interfaces.cdr.JointStateReader.read`)."""
 
     # Refusals logged one by one; after that only counted (``refused``), so that a flood of
     # forged messages cannot flood the log too.
     LOGGED = 5
 
     def __init__(self, parts, period_ns: int, on_complete: Callable[[int, dict], None],
-                 on_error: Callable[[str], None], joints=None, checks=None):
+                 on_error: Callable[[str], None], joints=None, checks=None, readers=None):
         self.parts = frozenset(parts)
         self.period_ns = period_ns
         self.on_complete = on_complete
         self.on_error = on_error
         self.joints = None if joints is None else tuple(joints)
         self.checks = dict(checks or {})
+        self.readers = dict(readers or {})
         self.pending: dict[int, dict] = {}
         self.refused = 0
 
@@ -48,6 +51,9 @@ class SampleAssembler:
         or a controller publishes (given ``joints``: see check_sample_message) is counted
         and skipped: it never replaces a good one, and never reaches a law."""
         try:
+            read = self.readers.get(part)
+            if read is not None:
+                msg = read(msg)
             check = self.checks.get(part)
             if check is not None:
                 k, msg = check(msg)

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from arm_interfaces.cdr import JointStateData, JointStateWriter
 from arm_interfaces.diagnostics import typed_numbers
 from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferenceTrajectory
@@ -51,7 +52,11 @@ def stamp_ns(t: Time) -> int:
 
 def sample_of(t: Time, period_ns: int) -> int:
     """The sample index k of a stamp t_k = k T; ValueError if it is not on the grid."""
-    ns = stamp_ns(t)
+    return grid_sample(stamp_ns(t), period_ns)
+
+
+def grid_sample(ns: int, period_ns: int) -> int:
+    """The sample index k of a time ``ns`` = k T in nanoseconds; ValueError if it is not on the grid."""
     k, rest = divmod(ns, period_ns)
     if rest:
         raise ValueError(f"stamp {ns} ns is not a multiple of the control period {period_ns} ns")
@@ -160,11 +165,14 @@ class StatusLayout:
         return int(k), typed_numbers(self.record, [f[0] for f in rest], [f[2] for f in rest], data[n:])
 
 
-def status_values_msg(k: int, effort, numbers) -> Float64MultiArray:
+def status_values_msg(k: int, effort, numbers, into: Float64MultiArray | None = None) -> Float64MultiArray:
     """A controller's numbers of sample k on ``/<node>/status/values`` (:class:`StatusLayout`):
     the sample index, the effort sent (float64 each), the record's numbers
-    (:meth:`~arm_interfaces.diagnostics.Diagnostics.to_numbers`); no layout of its own."""
-    return Float64MultiArray(data=[float(k), *effort, *numbers])
+    (:meth:`~arm_interfaces.diagnostics.Diagnostics.to_numbers`); no layout of its own. ``into``:
+    a message to fill in place (a node's, every sample) instead of a new one."""
+    msg = Float64MultiArray() if into is None else into
+    msg.data = array("d", [float(k), *effort, *numbers])
+    return msg
 
 
 def _json_object(text: str, what: str) -> dict:
@@ -243,14 +251,16 @@ class SampleEncoder:
     every sample. Building a ``JointState`` anew costs rosidl's Python constructors a ``Header``
     and two ``Time`` objects, and a list of floats is checked element by element by the field's
     setter; filling the same message's stamp and giving each field an ``array('d')`` (which the
-    setter takes whole) costs a fifth of that (docs/performance.md). The messages
-    :meth:`encode` returns are this encoder's own: valid until its next call.
+    setter takes whole) costs a fifth of that (docs/performance.md). The state, the per-sample
+    message every node takes, goes out serialized (:class:`~arm_interfaces.cdr.JointStateWriter`:
+    a tenth of rosidl's conversion and serialization). The messages :meth:`encode` returns are
+    this encoder's own: valid until its next call.
     """
 
     def __init__(self, names, period_ns: int):
         self.period_ns = period_ns
-        self.state = JointState()
-        self.state.name = list(names)
+        n = len(names)
+        self.state = JointStateWriter(names, n, n, n)
         self.reference = JointTrajectory()
         self.reference.joint_names = list(names)
         # (3.1) and (3.15) look one sample ahead: the points of k and k+1, T apart.
@@ -260,14 +270,10 @@ class SampleEncoder:
         self.clock = Clock()
 
     def encode(self, obs: Observation):
-        """(JointState, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``; the status
-        text (:func:`status_msg`) goes out on change only (the simulator decides)."""
+        """(JointState serialized, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``; the
+        status text (:func:`status_msg`) goes out on change only (the simulator decides)."""
         t_ns = obs.k * self.period_ns
-        js = self.state
-        restamp(js.header.stamp, t_ns)
-        js.position = array("d", obs.position.tolist())
-        js.velocity = array("d", obs.velocity.tolist())
-        js.effort = array("d", obs.effort.tolist())
+        js = self.state.write(t_ns, obs.position.tolist(), obs.velocity.tolist(), obs.effort.tolist())
         ref = self.reference
         restamp(ref.header.stamp, t_ns)
         for pt, p in zip(ref.points, (obs.reference, obs.reference_next)):
@@ -280,24 +286,20 @@ class SampleEncoder:
 
 
 def encode_sample(names, obs: Observation, period_ns: int):
-    """Sample k's (JointState, JointTrajectory, Float64MultiArray, Clock), in new messages: what
+    """Sample k's (JointState serialized, JointTrajectory, Float64MultiArray, Clock), in new messages: what
     :class:`SampleEncoder` fills, for a caller that keeps them."""
     return SampleEncoder(names, period_ns).encode(obs)
 
 
 class CommandEncoder:
-    """A controller's ``/joint_commands`` message, built once and filled in place every sample
-    (see :class:`SampleEncoder`): the joints' names and efforts, stamped t_k. :meth:`encode`
-    returns this encoder's own message, valid until its next call."""
+    """A controller's ``/joint_commands`` message, serialized (see :class:`SampleEncoder`): the
+    joints' names and efforts, stamped t_k, no position or velocity."""
 
     def __init__(self, names):
-        self.msg = JointState()
-        self.msg.name = list(names)
+        self.writer = JointStateWriter(names, 0, 0, len(names))
 
-    def encode(self, t_ns: int, effort) -> JointState:
-        restamp(self.msg.header.stamp, t_ns)
-        self.msg.effort = array("d", [float(u) for u in effort])
-        return self.msg
+    def encode(self, t_ns: int, effort) -> bytes:
+        return self.writer.write(t_ns, [float(u) for u in effort])
 
 
 def restamp(t: Time, t_ns: int) -> None:
@@ -323,10 +325,13 @@ def check_values(data) -> int:
 
 
 def sample_index(msg, period_ns: int) -> int:
-    """The sample a message belongs to: its header stamp, or for /arm_status/values (header-less)
-    its first number (:func:`check_values`); ValueError if it names none."""
+    """The sample a message belongs to: a state's stamp (:class:`~arm_interfaces.cdr.JointStateData`,
+    as the nodes read it), or for /arm_status/values (header-less) its first number
+    (:func:`check_values`); ValueError if it names none."""
     if isinstance(msg, Float64MultiArray):
         return check_values(msg.data)
+    if isinstance(msg, JointStateData):
+        return grid_sample(msg.stamp_ns, period_ns)
     return sample_of(msg.header.stamp, period_ns)
 
 
@@ -344,7 +349,7 @@ def check_sample_message(msg, joints) -> None:
     and load each 0 or 1. Every size is compared before anything is read, so a
     forged message costs what its header costs."""
     n = len(joints)
-    if isinstance(msg, JointState):
+    if isinstance(msg, (JointStateData, JointState)):
         sizes = (len(msg.name), len(msg.position), len(msg.velocity), len(msg.effort))
         if sizes != (n,) * 4:
             raise ValueError(f"joint state with {sizes[0]} names, {sizes[1]} positions, {sizes[2]} velocities "
@@ -447,12 +452,13 @@ class RunReference:
 _OBSERVATION = positional(Observation)
 
 
-def decode_observation(state: JointState, reference: ReferenceTrajectory, values: Float64MultiArray | None,
+def decode_observation(state: JointStateData, reference: ReferenceTrajectory, values: Float64MultiArray | None,
                        period: float, period_ns: int) -> Observation:
-    """The Observation of sample k rebuilt from its state message and the run's reference
+    """The Observation of sample k rebuilt from its state (as the nodes read it:
+    :class:`~arm_interfaces.cdr.JointStateReader`) and the run's reference
     (:func:`read_trajectory`). ``values`` None (a controller: it does not take
     /arm_status/values, and no law reads power or load) leaves power on and no load."""
-    k = sample_of(state.header.stamp, period_ns)
+    k = grid_sample(state.stamp_ns, period_ns)
     power, load = (True, False) if values is None else (values.data[1] == 1.0, values.data[2] == 1.0)
     ref, ref_next = reference.pair(k)
     return _OBSERVATION(k, k * period, np.array(state.position, dtype=float), np.array(state.velocity, dtype=float),

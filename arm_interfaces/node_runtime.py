@@ -17,6 +17,7 @@ leaves a callback, so the executor prints no stack).
 from __future__ import annotations
 
 import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -119,6 +120,9 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
     code = 0
     try:
         nodes = make_nodes()
+        # What is built by now (modules, the model, the nodes) lives as long as the process: out of
+        # the collector's sight, its full collections no longer walk it every few thousand samples.
+        gc.freeze()
         spin_nodes(nodes, stop)
         failures = [n.failure for n in nodes if getattr(n, "failure", "")]
         for n in nodes:

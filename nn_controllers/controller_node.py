@@ -40,19 +40,20 @@ rejected value leaves the running law untouched.
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
-import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
+from arm_interfaces.cdr import JointStateReader
 from arm_interfaces.messages import (CommandEncoder, RunReference, StatusLayout, decode_observation, heartbeat_samples,
                                      read_run_description, settled_sample, status_msg, status_values_msg)
 from arm_interfaces.node_params import declare, refusal
@@ -119,6 +120,8 @@ class JointControllerNode(Node):
             raise StartupError(f"{self.get_name()}: {exc}") from None
         self.names = [self.all_names[j] for j in joints]
         self.command = CommandEncoder(self.names)
+        # Refilled every sample (the publish serializes it); a re-sent sample sends it again as it is.
+        self.values_msg = Float64MultiArray()
         self.scheduled: list[tuple[int, object]] = []   # (sample, config) waiting to take effect
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
@@ -147,8 +150,10 @@ class JointControllerNode(Node):
         self.last_text = None      # (level, message, modes) of the last status text sent
         self.last_numbers = None   # the record's numbers of the last sample stepped
         self.wrong_record = False
-        self.assembler = SampleAssembler(("state",), self.period_ns, self._on_sample,
-                                         self.get_logger().error, joints=self.all_names)
+        n = len(self.all_names)
+        self.assembler = SampleAssembler(("state",), self.period_ns, self._on_sample, self.get_logger().error,
+                                         joints=self.all_names,
+                                         readers={"state": JointStateReader([(self.all_names, n, n, n)]).read})
         self.final_sample = None   # from the run description: the sample not to answer
         self.reference = RunReference(self.all_names, self.period_ns, self.assembler.refuse)
         self.held = None           # (k, slot) completed before the run description and the reference came
@@ -193,7 +198,8 @@ class JointControllerNode(Node):
     def _join(self) -> None:
         """Subscribe to the simulator's per-sample topics (the simulator waits for this)."""
         data = qos_profile(topics.DATA_QOS)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data)
+        # Raw: read by the one JointState reader (arm_interfaces.cdr), without rosidl's Python objects.
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state, data, raw=True)
         # Raw: its size is bounded before it is parsed, and a later copy is compared byte for byte.
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_trajectory,
                                  qos_profile(topics.LATCHED_READER_QOS), raw=True)
@@ -228,8 +234,8 @@ class JointControllerNode(Node):
         return due
 
     # -- sample assembly ---------------------------------------------------
-    def _on_state(self, msg):
-        self.assembler.add("state", msg)
+    def _on_state(self, data: bytes) -> None:
+        self.assembler.add("state", data)
 
     def _on_trajectory(self, data: bytes) -> None:
         if self.reference.take(data) and self.held is not None:
@@ -304,15 +310,15 @@ class JointControllerNode(Node):
             # Per-sample events are DEBUG: a supervised run switches dozens of times.
             self.get_logger().debug(f"sample {k}: new parameters in force")
         out = self.law.step(obs)
-        if not np.all(np.isfinite(out.effort)):
-            self.get_logger().error(f"sample {k}: the law returned a non-finite effort {out.effort.tolist()}; "
-                                    "nothing sent")
+        effort = out.effort.tolist()
+        if not all(map(math.isfinite, effort)):
+            self.get_logger().error(f"sample {k}: the law returned a non-finite effort {effort}; nothing sent")
             return
         t_ns = k * self.period_ns
-        cmd = self.command.encode(t_ns, out.effort)
+        cmd = self.command.encode(t_ns, effort)
         # The numbers before the command: the simulator goes on to k+1 (its /clock) once it has every
         # command, and a recorder on simulated time logs these header-less numbers at the last /clock.
-        numbers = self._publish_values(k, out)
+        numbers = self._publish_values(k, effort, out.diagnostics)
         self.pub_cmd.publish(cmd)
         self.last_k, self.last_command = k, cmd
         if numbers is None:
@@ -323,10 +329,10 @@ class JointControllerNode(Node):
         if (level, message, tuple(numbers[i] for _, i in self.modes)) != self.last_text or not k % self.heartbeat:
             self._publish_text(k, level, message, numbers)
 
-    def _publish_values(self, k: int, out) -> list | None:
-        """/<node>/status/values of sample k; its record's numbers (None, and nothing sent, for a
-        record that is not the law's declared type: the latched layout cannot describe it)."""
-        d = out.diagnostics
+    def _publish_values(self, k: int, effort: list, d) -> list | None:
+        """/<node>/status/values of sample k (:class:`StatusLayout`: the sample, the effort sent,
+        the record ``d``'s numbers); those numbers (None, and nothing sent, for a record that is
+        not the law's declared type: the latched layout cannot describe it)."""
         if type(d) is not self.record_type:
             if not self.wrong_record:
                 self.wrong_record = True
@@ -335,7 +341,7 @@ class JointControllerNode(Node):
             self.last_values = None
             return None
         numbers = d.to_numbers()
-        self.last_values = status_values_msg(k, out.effort.tolist(), numbers)
+        self.last_values = status_values_msg(k, effort, numbers, into=self.values_msg)
         self.pub_values.publish(self.last_values)
         self.last_numbers = numbers
         return numbers

@@ -64,6 +64,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
+from arm_interfaces.cdr import JointStateReader
 from arm_interfaces.messages import (RunReference, StatusLayout, decode_observation, read_status_layout, settled_msg,
                                      stamp)
 from arm_interfaces.diagnostics import MracDiagnostics
@@ -164,6 +165,7 @@ class SupervisorNode(Node):
         parts = ["state", "values"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
                                          joints=ARM_JOINTS,
+                                         readers={"state": JointStateReader([(ARM_JOINTS, *(len(ARM_JOINTS),) * 3)]).read},
                                          checks={f"ctrl:{j}": (lambda m, j=j: self._values(j, m)) for j in self.joints})
         self.layouts: dict[str, StatusLayout] = {}   # joint -> its controller's layout (the first that read)
         for j in self.joints:
@@ -207,7 +209,9 @@ class SupervisorNode(Node):
             return
         self._join_timer.cancel()
         data = qos_profile(topics.DATA_QOS)
-        self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self.assembler.add("state", m), data)
+        # Raw: read by the one JointState reader (arm_interfaces.cdr), without rosidl's Python objects.
+        self.create_subscription(JointState, topics.JOINT_STATES, lambda d: self.assembler.add("state", d), data,
+                                 raw=True)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_trajectory,
                                  qos_profile(topics.LATCHED_READER_QOS), raw=True)
         self.create_subscription(Float64MultiArray, topics.ARM_VALUES, lambda m: self.assembler.add("values", m), data)

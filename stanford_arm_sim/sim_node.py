@@ -42,8 +42,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, stamp_ns,
-                                     status_msg, trajectory_msg)
+from arm_interfaces.cdr import JointStateReader
+from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, status_msg, trajectory_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.param_schema import param
@@ -158,7 +158,10 @@ class ArmSimNode(Node):
         self.pub_trajectory.publish(trajectory_msg(self.names, self.period_ns, r.position, r.velocity, r.acceleration))
         self.heartbeat = heartbeat_samples(config.control_period)
         self._last_text = None    # what the last /arm_status sent said (see _publish_status)
-        self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data)
+        # Raw, read by the one JointState reader (arm_interfaces.cdr): a joint's controller commands
+        # that joint, a centralized one all of them; any other JointState is read the long way.
+        self.command_reader = JointStateReader([([n], 0, 0, 1) for n in self.names] + [(self.names, 0, 0, len(self.names))])
+        self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data, raw=True)
         self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
         self.supervised_k = -1      # the last sample the supervisor has settled
         if self.wait_supervisor:
@@ -290,12 +293,16 @@ class ArmSimNode(Node):
         self.pub_status.publish(status_msg(k * self.period_ns, topics.SIM_NODE, level, message,
                                            dict(sample=k, **self._counters())))
 
-    def _on_command(self, msg: JointState) -> None:
+    def _on_command(self, data: bytes) -> None:
         if not self.started or self.exit_code is not None:
             return
+        try:
+            msg = self.command_reader.read(data)
+        except ValueError as exc:
+            self._reject(f"{topics.JOINT_COMMANDS}: {exc}")
+            return
         # Judged whole before anything is applied (see stanford_arm_sim.commands).
-        verdict = validate_command(msg.name, msg.effort, stamp_ns(msg.header.stamp), self.period_ns,
-                                   self.sim.state.k, self.index)
+        verdict = validate_command(msg.name, msg.effort, msg.stamp_ns, self.period_ns, self.sim.state.k, self.index)
         if isinstance(verdict, Refused):
             self._reject(verdict.reason)
             return

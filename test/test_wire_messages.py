@@ -12,20 +12,30 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces.assembly import SampleAssembler
 from rclpy.serialization import serialize_message
 
+from arm_interfaces.cdr import JointStateReader
 from arm_interfaces.messages import (MAX_TRAJECTORY_BYTES, RunReference, decode_observation, encode_sample,
-                                     trajectory_msg)
+                                     joint_state, trajectory_msg)
 from arm_interfaces.signals import Observation, ReferencePoint, ReferenceTrajectory
 
 NAMES = ("joint_1", "joint_2", "joint_3")
 T_NS = 10_000_000
 
 
+READ_STATE = {"state": JointStateReader([(NAMES, 3, 3, 3)]).read}   # as the nodes' assemblers read it
+
+
 def sample(k):
+    """(the state as the simulator sends it, serialized; the per-sample reference; the values)."""
     ref = ReferencePoint(np.array([0.1, 0.2, 0.3]), np.zeros(3), np.zeros(3))
     obs = Observation(k=k, t=k * 0.01, position=np.array([0.0, 0.8, 0.6]), velocity=np.zeros(3),
                       effort=np.zeros(3), reference=ref, reference_next=ref, power=True, load=False)
     js, tr, values, _ = encode_sample(NAMES, obs, T_NS)
     return js, tr, values
+
+
+def state_msg(k):
+    """Sample k's state as a JointState message, to forge from (serialized by rclpy to be sent)."""
+    return joint_state(NAMES, k * T_NS, [0.0, 0.8, 0.6], [0.0] * 3, [0.0] * 3)
 
 
 def trajectory(rows=4):
@@ -60,11 +70,12 @@ def test_forged_reference_trajectories_are_counted_and_refused_and_the_run_s_is_
     assert len(errors) == 5
     assert not ref.take(serialize_message(trajectory(rows=5)))
     assert "differs from the run's" in errors[-1]
-    js = sample(3)[0]
+    js = READ_STATE["state"](sample(3)[0])
     obs = decode_observation(js, ref.trajectory, None, 0.01, T_NS)
     assert obs.reference.position.tolist() == obs.reference_next.position.tolist() == [0.1, 0.2, 0.3]
     # Past the last point, the last (as the simulator's observation): sample 3 is the last row.
-    assert decode_observation(sample(7)[0], ref.trajectory, None, 0.01, T_NS).reference is ref.trajectory.points[3]
+    last = decode_observation(READ_STATE["state"](sample(7)[0]), ref.trajectory, None, 0.01, T_NS)
+    assert last.reference is ref.trajectory.points[3]
 
 
 def test_an_oversized_reference_is_refused_before_it_is_parsed():
@@ -75,23 +86,23 @@ def test_an_oversized_reference_is_refused_before_it_is_parsed():
 
 def test_oversized_and_foreign_states_are_refused_by_size():
     errors = []
-    a = SampleAssembler(("state",), T_NS, lambda k, slot: None, errors.append, joints=NAMES)
-    js = sample(0)[0]
+    a = SampleAssembler(("state",), T_NS, lambda k, slot: None, errors.append, joints=NAMES, readers=READ_STATE)
+    js = state_msg(0)
     js.name = [f"j{i}" for i in range(10**5)]
-    a.add("state", js)
-    other = sample(0)[0]
+    a.add("state", serialize_message(js))
+    other = state_msg(0)
     other.name = ["joint_3", "joint_2", "joint_1"]
-    a.add("state", other)
+    a.add("state", serialize_message(other))
     assert a.refused == 2 and "100000 names" in errors[0] and "expected joint_1" in errors[1]
 
 
 def test_a_flood_is_logged_five_times_then_counted():
     errors = []
-    a = SampleAssembler(("state",), T_NS, lambda k, slot: None, errors.append, joints=NAMES)
+    a = SampleAssembler(("state",), T_NS, lambda k, slot: None, errors.append, joints=NAMES, readers=READ_STATE)
     for k in range(100):
-        forged = sample(k)[0]
+        forged = state_msg(k)
         forged.effort = [math.nan] * 3
-        a.add("state", forged)
+        a.add("state", serialize_message(forged))
     assert a.refused == 100 and len(errors) == 5 and "only counted" in errors[-1]
 
 
@@ -102,7 +113,7 @@ def test_forged_sample_values_are_refused_with_one_counted_line_and_never_reach_
 
     done, errors = [], []
     a = SampleAssembler(("state", "values"), T_NS, lambda k, slot: done.append((k, slot)), errors.append,
-                        joints=NAMES)
+                        joints=NAMES, readers=READ_STATE)
     js, _, real = sample(4)
     laid_out = Float64MultiArray(data=[4.0, 1.0, 0.0])
     laid_out.layout.dim = [MultiArrayDimension(label="x", size=3, stride=3)]

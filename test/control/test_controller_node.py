@@ -210,6 +210,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     from rclpy.parameter import Parameter as RclpyParameter
     from rclpy.serialization import serialize_message
 
+    from arm_interfaces.cdr import JointStateReader
     from arm_interfaces.diagnostics import MracDiagnostics
     from arm_interfaces.messages import encode_sample, settled_msg, trajectory_msg
     import nn_controllers.controller_node as cn
@@ -221,9 +222,11 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     sim = ArmSimulation(load_scenario("composite"), PlantConfig())
     sent = []
 
+    read = JointStateReader([(ARM_JOINTS, 3, 3, 3)]).read
+
     def sample():
         js, _, _, _ = encode_sample(ARM_JOINTS, sim.observe(), period_ns)
-        return {"state": js}
+        return {"state": read(js)}                  # as the node's assembler slots it
 
     r = sim.reference
     trajectory = serialize_message(trajectory_msg(ARM_JOINTS, period_ns, r.position, r.velocity, r.acceleration))

@@ -81,6 +81,9 @@ def _forged() -> dict:
             topics.controller_layout_topic(node): StatusLayout.of(node, "pid", ["joint_1"], PidDiagnostics).message()}
 
 
+# A CDR header and a frame id that claims 4 GB: refused by the nodes' reader (arm_interfaces.cdr) by its size.
+NO_JOINT_STATE = b"\x00\x01\x00\x00" + bytes(8) + b"\xff" * 8
+
 RUN = ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--duration", "10"]
 # The graph's subscribers of each forged topic: the three controllers, the supervisor and the
 # recorder; the supervisor and the recorder for the sample values and a controller's values and
@@ -125,6 +128,10 @@ def _flooded_launch(tmp_path, composed: bool):
             for topic, msg in forged.items():
                 if topic == topics.REFERENCE_TRAJECTORY or not references_first:
                     pubs[topic].publish(msg)
+            if not references_first:
+                # Bytes that are no JointState at all, on the two topics the nodes read serialized.
+                for topic in (topics.JOINT_STATES, topics.JOINT_COMMANDS):
+                    pubs[topic].publish(NO_JOINT_STATE)
             everything = everything or (not references_first and all(
                 pubs[t].get_subscription_count() >= n for t, n in SUBSCRIBERS.items()))
             time.sleep(0.01)
@@ -146,7 +153,8 @@ def _every_node_logged_the_reference(output: str) -> bool:
 def test_a_graph_flooded_with_forged_messages_runs_as_if_there_were_none(tmp_path, composed):
     """The whole lockstep graph, its nodes in separate processes or in one (--composed, where a
     controller's IndexError used to kill the launcher and leave the bag unclosed), while forged
-    messages arrive on every topic its nodes take: every node counts and skips them, the run
+    messages arrive on every topic its nodes take (on the state and the commands also bytes that
+    are no JointState): every node counts and skips them, the run
     ends as the in-process run of the same scenario does, and the bag is closed (the recorder
     stops draining a publisher that never stops)."""
     import json
@@ -179,4 +187,9 @@ def test_a_graph_flooded_with_forged_messages_runs_as_if_there_were_none(tmp_pat
         assert graph[key] == in_process[key], key
     bag = folder / "bag"
     info = bag_info(bag)   # closed: metadata.yaml and the MCAP summary are written
-    assert info.topics[topics.JOINT_STATES].message_count == len(read_bag(bag)[topics.JOINT_STATES])
+    # The bag holds what was sent, the bytes that are no JointState too; they are left out, counted, when it is read.
+    messages = read_bag(bag)
+    for topic in (topics.JOINT_STATES, topics.JOINT_COMMANDS):
+        assert messages.undecodable.get(topic, 0) > 0, topic
+        assert info.topics[topic].message_count == len(messages[topic]) + messages.undecodable[topic]
+    assert "do not decode as their topic's type" in messages.undecodable_line()

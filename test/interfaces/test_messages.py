@@ -29,10 +29,12 @@ def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
     the rebuilt observation is the one sent, to the bit."""
     from rclpy.serialization import serialize_message
 
+    from arm_interfaces.cdr import JointStateReader
     from arm_interfaces.messages import read_trajectory, trajectory_msg
 
     obs = observation(k, power, load)
-    state, ref, values, clock = encode_sample(NAMES, obs, PERIOD_NS)
+    sent, ref, values, clock = encode_sample(NAMES, obs, PERIOD_NS)
+    state = JointStateReader([(NAMES, 3, 3, 3)]).read(sent)    # as the nodes take it
     rows = np.random.default_rng(k + 1).standard_normal((3, k + 3, 3))   # k, k+1 and one more
     for i, point in ((k, obs.reference), (k + 1, obs.reference_next)):
         rows[:, i] = point.position, point.velocity, point.acceleration
@@ -47,7 +49,7 @@ def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
     for point, sent in zip(ref.points, (obs.reference, obs.reference_next)):
         assert np.array(point.positions).tobytes() == sent.position.tobytes()
         assert np.array(point.accelerations).tobytes() == sent.acceleration.tobytes()
-    assert list(state.name) == list(NAMES) and clock.clock == state.header.stamp
+    assert state.name == NAMES and clock.clock.sec * 10**9 + clock.clock.nanosec == state.stamp_ns == k * PERIOD_NS
     assert list(values.data) == [k, power, load] and not values.layout.dim
 
 
