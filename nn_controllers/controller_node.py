@@ -293,7 +293,7 @@ class JointControllerNode(Node):
     def _step(self, k: int, slot: dict) -> None:
         if k == self.last_k:
             # A re-sent sample: answer it again, the law does not step twice.
-            if self.last_values is not None:
+            if self.last_values is not None and self.pub_values.get_subscription_count():
                 self.pub_values.publish(self.last_values)
             self.pub_cmd.publish(self.last_command)
             return
@@ -342,7 +342,9 @@ class JointControllerNode(Node):
             return None
         numbers = d.to_numbers()
         self.last_values = status_values_msg(k, effort, numbers, into=self.values_msg)
-        self.pub_values.publish(self.last_values)
+        # Only to a matched reader (the supervisor, a recorder, a tool): nobody else would get it.
+        if self.pub_values.get_subscription_count():
+            self.pub_values.publish(self.last_values)
         self.last_numbers = numbers
         return numbers
 

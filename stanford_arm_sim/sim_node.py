@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 import json
+import math
 import time
 
 import numpy as np
@@ -171,7 +172,7 @@ class ArmSimNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
 
         n = len(self.names)
-        self.pending = np.full(n, np.nan)     # commands received for the current sample
+        self.pending = [math.nan] * n        # commands received for the current sample (NaN: none yet)
         self.held = np.zeros(n)               # realtime: the last command of each joint
         self.rejected = 0
         self.stale = 0
@@ -272,9 +273,11 @@ class ArmSimNode(Node):
     def _publish_sample(self, level="ok", message=RUNNING) -> None:
         obs = self.sim.observe()
         js, ref, values, clock = self.encoder.encode(obs)
-        self.pub_clock.publish(clock)
-        self.pub_ref.publish(ref)
-        self.pub_values.publish(values)
+        # Only to a matched reader (a recorder, the supervisor, a tool): the DDS would send it to no
+        # one else either, but rclpy would still serialize it and Fast DDS store it.
+        for pub, msg in ((self.pub_clock, clock), (self.pub_ref, ref), (self.pub_values, values)):
+            if pub.get_subscription_count():
+                pub.publish(msg)
         self._publish_status(obs.k, level, message)
         self.pub_state.publish(js)
         self.published[obs.k] = self.published.get(obs.k, 0) + 1
@@ -318,7 +321,7 @@ class ArmSimNode(Node):
                 self.held[i] = effort
         if not self.realtime:
             self._advance_if_complete()
-        elif self._last_tick is None and not np.isnan(self.pending).any():
+        elif self._last_tick is None and not self._missing():
             self._start_clock()
 
     def _entries(self, msg) -> tuple:
@@ -383,16 +386,20 @@ class ArmSimNode(Node):
         return self.wait_supervisor and k + 1 >= self.sim.steps and self.supervised_k < k
 
     def _advance_if_complete(self) -> None:
-        if np.isnan(self.pending).any() or self._waits_for_supervisor():
+        if self._missing() or self._waits_for_supervisor():
             return
-        self._advance(self.pending.copy())
+        self._advance(list(self.pending))
+
+    def _missing(self) -> bool:
+        """Whether a joint has no command for the current sample yet (NaN is the one float != itself)."""
+        return any(u != u for u in self.pending)
 
     def _reject(self, why: str) -> None:
         self.rejected += 1
         self.get_logger().error(why)
 
     def _advance(self, u) -> None:
-        self.pending[:] = np.nan
+        self.pending[:] = [math.nan] * len(self.pending)
         self.sim.advance(u)
         s = self.sim.state
         self.log_q.append(s.position.copy())
@@ -420,7 +427,7 @@ class ArmSimNode(Node):
         """What the lockstep loop waits for, in one line (a supervised controller waits for the
         supervisor's signal of the sample before)."""
         k, timeout = self.sim.state.k, self.params["command_timeout"]
-        missing = [n for n, u in zip(self.names, self.pending) if np.isnan(u)]
+        missing = [n for n, u in zip(self.names, self.pending) if u != u]
         if not missing:
             return (f"no {topics.SUPERVISOR_SETTLED} from the supervisor for sample {k}, the last one, within "
                     f"{timeout} s (settled up to sample {self.supervised_k})")
@@ -437,7 +444,7 @@ class ArmSimNode(Node):
         now = time.monotonic()
         self.periods.append(now - self._last_tick)
         self._last_tick = now
-        missing = np.isnan(self.pending)
+        missing = np.isnan(np.array(self.pending))
         self.deadline_misses += int(missing.sum())
         u = np.where(missing, self.held, self.pending)
         self._advance(u)

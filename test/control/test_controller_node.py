@@ -249,6 +249,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
         log = Log()
         node.get_logger = lambda: log
         node.pub_values.publish = sent.append
+        node.pub_values.get_subscription_count = lambda: 1    # as if the supervisor had matched it
         assert node.reference.take(trajectory)
         node._step(0, sample())                     # sample 0 follows no decision: stepped at once
         assert node.last_k == 0 and len(sent) == 1
