@@ -37,6 +37,13 @@ RESULT_PREFIX = "BENCH_FLOOR "
 BOUND_SHARE = 0.9
 
 
+def _state_and_commands() -> frozenset:
+    """The two topics the nodes publish every sample whoever listens, write serialized and take raw."""
+    from arm_interfaces import topics
+
+    return frozenset((topics.JOINT_STATES, topics.JOINT_COMMANDS))
+
+
 @dataclass(frozen=True)
 class Role:
     """One node of the skeleton: it takes ``waits`` (topic -> messages per sample) and then publishes
@@ -96,13 +103,6 @@ class _Serialized:
         return self.writer.write(t_ns, *self.arrays)
 
 
-def _serialized_topics() -> frozenset:
-    """The topics the nodes publish serialized and take raw: the state and the commands."""
-    from arm_interfaces import topics
-
-    return frozenset((topics.JOINT_STATES, topics.JOINT_COMMANDS))
-
-
 def _messages(controller: str, joints: int) -> dict:
     """topic -> the message a role publishes on it, as the graph fills it (sample 100 of composite)."""
     from arm_graph.bench_messages import sample_messages
@@ -150,7 +150,10 @@ class _Node:
         self.role, self.node, self.period_ns, self.steps = role, node, period_ns, steps
         self.is_sim = role.name == topics.SIM_NODE
         qos = qos_profile(topics.DATA_QOS)
-        self.pubs = [(node.create_publisher(_msg_type(messages[t]), t, qos), messages[t]) for t in role.publishes]
+        # As the nodes, which publish a per-sample topic nobody has matched not at all (the simulator's
+        # /clock, /reference and /arm_status/values, a controller's values, without recorder or supervisor).
+        self.pubs = [(node.create_publisher(_msg_type(messages[t]), t, qos), messages[t]) for t in role.publishes
+                     if readers.get(t, 0) or t in _state_and_commands()]
         self.readers = readers      # topic -> subscriptions it must have matched before it goes on
         self.qos, self.messages = qos, messages
         self.need = sum(c for _, c in role.waits + role.lagged)
@@ -160,7 +163,7 @@ class _Node:
         self.subscribed = False
         self.t0 = self.t1 = None
         # As a supervised controller does when it is built: the supervisor joins only once these match.
-        self.serialized = _serialized_topics()
+        self.serialized = _state_and_commands()
         for topic, _ in role.lagged:
             self._subscribe(topic)
 

@@ -271,18 +271,30 @@ class SampleEncoder:
 
     def encode(self, obs: Observation):
         """(JointState serialized, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``; the
-        status text (:func:`status_msg`) goes out on change only (the simulator decides)."""
-        t_ns = obs.k * self.period_ns
-        js = self.state.write(t_ns, obs.position.tolist(), obs.velocity.tolist(), obs.effort.tolist())
+        status text (:func:`status_msg`) goes out on change only (the simulator decides). Each
+        is also filled alone (:meth:`state_of` ...): a node fills only what it will publish."""
+        return self.state_of(obs), self.reference_of(obs), self.values_of(obs), self.clock_of(obs)
+
+    def state_of(self, obs: Observation) -> bytes:
+        return self.state.write(obs.k * self.period_ns, obs.position.tolist(), obs.velocity.tolist(),
+                                obs.effort.tolist())
+
+    def reference_of(self, obs: Observation) -> JointTrajectory:
         ref = self.reference
-        restamp(ref.header.stamp, t_ns)
+        restamp(ref.header.stamp, obs.k * self.period_ns)
         for pt, p in zip(ref.points, (obs.reference, obs.reference_next)):
             pt.positions = array("d", p.position.tolist())
             pt.velocities = array("d", p.velocity.tolist())
             pt.accelerations = array("d", p.acceleration.tolist())
+        return ref
+
+    def values_of(self, obs: Observation) -> Float64MultiArray:
         self.values.data = array("d", (float(obs.k), 1.0 if obs.power else 0.0, 1.0 if obs.load else 0.0))
-        restamp(self.clock.clock, t_ns)
-        return js, ref, self.values, self.clock
+        return self.values
+
+    def clock_of(self, obs: Observation) -> Clock:
+        restamp(self.clock.clock, obs.k * self.period_ns)
+        return self.clock
 
 
 def encode_sample(names, obs: Observation, period_ns: int):

@@ -57,25 +57,31 @@ def validate_command(names: Sequence[str], efforts: Sequence[float], t_ns: int, 
         # Sizes first: a message of 10^6 names is refused for what its header says.
         return Refused(f"command for {len(names)} joints refused: the plant has {len(index)} "
                        f"({', '.join(index)}), and each may be named once")
-    names, efforts = list(names), list(efforts)
-    who = f"command for {', '.join(names) or 'no joint'}"
     if len(names) != len(efforts):
-        return Refused(f"{who} refused: {len(names)} names and {len(efforts)} efforts")
+        return Refused(f"{_who(names)} refused: {len(names)} names and {len(efforts)} efforts")
     k, rest = divmod(t_ns, period_ns)
     if rest:
-        return Refused(f"{who} refused: stamp {t_ns} ns is not a multiple of the control period {period_ns} ns")
-    unknown = [n for n in names if n not in index]
-    if unknown:
-        return Refused(f"{who} refused: unknown joint {unknown[0]!r}; joints are {', '.join(index)}")
-    seen: set = set()
-    twice = sorted({n for n in names if n in seen or seen.add(n)})
-    if twice:
-        return Refused(f"{who} refused: joint {twice[0]!r} named more than once")
-    for name, effort in zip(names, efforts):
-        if not math.isfinite(effort):
-            return Refused(f"{who} refused: non-finite effort {effort!r} for {name} at sample {k}")
+        return Refused(f"{_who(names)} refused: stamp {t_ns} ns is not a multiple of the control period "
+                       f"{period_ns} ns")
+    joints = [index.get(n) for n in names]
+    if None in joints:
+        unknown = next(n for n, i in zip(names, joints) if i is None)
+        return Refused(f"{_who(names)} refused: unknown joint {unknown!r}; joints are {', '.join(index)}")
+    if len(set(joints)) != len(joints):
+        seen: set = set()
+        twice = sorted({n for n in names if n in seen or seen.add(n)})
+        return Refused(f"{_who(names)} refused: joint {twice[0]!r} named more than once")
+    efforts = [float(u) for u in efforts]
+    if not all(map(math.isfinite, efforts)):
+        name, effort = next((n, u) for n, u in zip(names, efforts) if not math.isfinite(u))
+        return Refused(f"{_who(names)} refused: non-finite effort {effort!r} for {name} at sample {k}")
     if k > current:
-        return Refused(f"{who} refused: stamped for sample {k}, ahead of the current sample {current}")
+        return Refused(f"{_who(names)} refused: stamped for sample {k}, ahead of the current sample {current}")
     if k < current:
         return Stale(k)
-    return Accepted(k, tuple((index[n], float(u)) for n, u in zip(names, efforts)))
+    return Accepted(k, tuple(zip(joints, efforts)))
+
+
+def _who(names) -> str:
+    """What a refusal calls the message (built only for a refusal: a valid command is the common case)."""
+    return f"command for {', '.join(names) or 'no joint'}"

@@ -182,6 +182,7 @@ class ArmSimNode(Node):
         self.received: dict[int, dict] = {}   # sample -> {joint index: (first effort, commands received)}
         self.published: dict[int, int] = {}  # sample -> times it was published (re-sends included)
         self.conflicted: set = set()          # (sample, joint index) already counted as a conflict
+        self._noted_k = None                  # the sample whose older entries were last forgotten
         self.deadline_misses = 0
         self.resends = 0
         self.periods: list[float] = []
@@ -272,14 +273,14 @@ class ArmSimNode(Node):
 
     def _publish_sample(self, level="ok", message=RUNNING) -> None:
         obs = self.sim.observe()
-        js, ref, values, clock = self.encoder.encode(obs)
-        # Only to a matched reader (a recorder, the supervisor, a tool): the DDS would send it to no
-        # one else either, but rclpy would still serialize it and Fast DDS store it.
-        for pub, msg in ((self.pub_clock, clock), (self.pub_ref, ref), (self.pub_values, values)):
+        e = self.encoder
+        # Only to a matched reader (a recorder, the supervisor, a tool), and filled only then: the DDS
+        # would send it to no one else either, but rclpy would still serialize it and Fast DDS store it.
+        for pub, fill in ((self.pub_clock, e.clock_of), (self.pub_ref, e.reference_of), (self.pub_values, e.values_of)):
             if pub.get_subscription_count():
-                pub.publish(msg)
+                pub.publish(fill(obs))
         self._publish_status(obs.k, level, message)
-        self.pub_state.publish(js)
+        self.pub_state.publish(e.state_of(obs))
         self.published[obs.k] = self.published.get(obs.k, 0) + 1
         self.last_publish = time.monotonic()
 
@@ -353,7 +354,10 @@ class ArmSimNode(Node):
                     what = (f"two different commands for sample {k} ({first!r}, then {effort!r})" if differs else
                             f"{count + 1} commands for sample {k}, published {published} time(s)")
                     self._report_conflict(self.names[i], what)
-        # Only the last few samples can still be answered late; forget older ones.
+        # Only the last few samples can still be answered late; forget older ones (once a sample).
+        if k == self._noted_k:
+            return
+        self._noted_k = k
         for old in [j for j in self.received if j < k - 16]:
             del self.received[old]
         for old in [j for j in self.published if j < k - 16]:

@@ -88,9 +88,12 @@ def sim_node():
 
 
 def command(names, efforts, k):
+    """A command as the simulator takes it from the wire: serialized (it reads /joint_commands raw)."""
+    from rclpy.serialization import serialize_message
+
     from arm_interfaces.messages import joint_state
 
-    return joint_state(names, k * T_NS, [], [], efforts)
+    return serialize_message(joint_state(names, k * T_NS, [], [], efforts))
 
 
 def test_the_node_never_steps_on_efforts_merged_from_refused_commands(sim_node):
