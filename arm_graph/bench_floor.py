@@ -7,8 +7,8 @@ none of our work: the same processes (or, composed, one process), the same
 executor (:func:`arm_interfaces.node_runtime.make_executor`), the same topics,
 types, QoS and readers, and the same messages as the nodes fill them
 (:func:`arm_graph.bench_messages.sample_messages`, restamped per sample; the
-state and the commands written and taken serialized, as the nodes do:
-:mod:`arm_interfaces.cdr`), but
+state, the commands and the per-sample numbers written and taken serialized,
+as the nodes do: :mod:`arm_interfaces.cdr`), but
 no physics, no control law, no checks and no assembly: a "node" here counts the
 messages of the current sample and, once it has them all, publishes its
 prebuilt answer.
@@ -38,7 +38,7 @@ BOUND_SHARE = 0.9
 
 
 def _state_and_commands() -> frozenset:
-    """The two topics the nodes publish every sample whoever listens, write serialized and take raw."""
+    """The two topics the nodes publish every sample whoever listens."""
     from arm_interfaces import topics
 
     return frozenset((topics.JOINT_STATES, topics.JOINT_COMMANDS))
@@ -89,18 +89,27 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
 
 
 class _Serialized:
-    """A JointState the nodes publish serialized (arm_interfaces.cdr.JointStateWriter), rewritten
-    for each sample as they write it."""
+    """A message the nodes publish serialized (arm_interfaces.cdr), rewritten for each sample as they
+    write it: a JointState stamped with the sample, a Float64MultiArray whose first number it is."""
 
     def __init__(self, msg):
-        from arm_interfaces.cdr import JointStateWriter
+        from sensor_msgs.msg import JointState
+
+        from arm_interfaces.cdr import Float64ArrayWriter, JointStateWriter
 
         self.msg_type = type(msg)
-        self.arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
-        self.writer = JointStateWriter(msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
+        if isinstance(msg, JointState):
+            self.arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
+            self.writer = JointStateWriter(msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
+        else:
+            self.numbers = list(msg.data)
+            self.writer = Float64ArrayWriter(len(self.numbers))
 
-    def write(self, t_ns: int) -> bytes:
-        return self.writer.write(t_ns, *self.arrays)
+    def write(self, k: int, period_ns: int) -> bytes:
+        if self.msg_type.__name__ == "JointState":
+            return self.writer.write(k * period_ns, *self.arrays)
+        self.numbers[0] = float(k)
+        return self.writer.write(self.numbers)
 
 
 def _messages(controller: str, joints: int) -> dict:
@@ -113,12 +122,12 @@ def _messages(controller: str, joints: int) -> dict:
     m = sample_messages(controller=controller)
     out = {topics.CLOCK: m["/clock (rosgraph_msgs/Clock)"],
            topics.REFERENCE: m["/reference (trajectory_msgs/JointTrajectory, 2 points)"],
-           topics.ARM_VALUES: m["/arm_status/values (std_msgs/Float64MultiArray)"],
+           topics.ARM_VALUES: _Serialized(m["/arm_status/values (std_msgs/Float64MultiArray)"]),
            topics.JOINT_STATES: _Serialized(m["/joint_states (sensor_msgs/JointState)"]),
            topics.JOINT_COMMANDS: _Serialized(m["/joint_commands (sensor_msgs/JointState, one joint)"])}
     values = m["controller values (std_msgs/Float64MultiArray)"]
     for j in ARM_JOINTS[:joints]:
-        out[topics.controller_values_topic(topics.controller_node_name(j))] = type(values)(data=values.data)
+        out[topics.controller_values_topic(topics.controller_node_name(j))] = _Serialized(values)
     # The supervisor's signal as rule_supervisor/supervisor_node.py fills it (the rule base: no scores).
     out[topics.SUPERVISOR_SETTLED] = settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints)
     return out
@@ -136,8 +145,8 @@ def _restamp(msg, k: int, period_ns: int) -> None:
         restamp(msg.header.stamp, k * period_ns)
     elif hasattr(msg, "clock"):   # rosgraph_msgs/Clock
         restamp(msg.clock, k * period_ns)
-    else:   # /arm_status/values, a controller's values: the sample index is their first number
-        msg.data[0] = float(k)
+    else:
+        raise TypeError(f"no stamp to set in a {type(msg).__name__}")
 
 
 class _Node:
@@ -163,12 +172,13 @@ class _Node:
         self.subscribed = False
         self.t0 = self.t1 = None
         # As a supervised controller does when it is built: the supervisor joins only once these match.
-        self.serialized = _state_and_commands()
+        # The nodes write these serialized and take them raw (the state, the commands, the numbers).
+        self.serialized = frozenset(t for t, m in messages.items() if isinstance(m, _Serialized))
         for topic, _ in role.lagged:
             self._subscribe(topic)
 
     def _subscribe(self, topic: str) -> None:
-        # Raw where the nodes take it raw: the state and the commands, never deserialized.
+        # Raw where the nodes take it raw, never deserialized.
         self.node.create_subscription(_msg_type(self.messages[topic]), topic, self._on, self.qos,
                                       raw=topic in self.serialized)
 
@@ -200,7 +210,7 @@ class _Node:
     def publish(self) -> None:
         for pub, msg in self.pubs:
             if isinstance(msg, _Serialized):
-                pub.publish(msg.write(self.k * self.period_ns))
+                pub.publish(msg.write(self.k, self.period_ns))
                 continue
             _restamp(msg, self.k, self.period_ns)
             pub.publish(msg)

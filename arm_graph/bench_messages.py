@@ -37,6 +37,9 @@ RESULT_PREFIX = "BENCH_MESSAGES "
 
 def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     """topic label -> message, as the graph fills them at sample ``k`` of composite under ``controller``."""
+    from std_msgs.msg import Float64MultiArray
+
+    from arm_interfaces.cdr import read_float64_array
     from arm_interfaces.messages import encode_sample, joint_state, status_values_msg
     from arm_runtime.engine import build_controllers
     from stanford_arm_sim.dh import ARM_JOINTS
@@ -60,10 +63,11 @@ def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     obs = sim.observe()
     out = controllers[0].step(obs)
     period_ns = int(round(config.control_period * 1e9))
-    _, ref, numbers, clock = encode_sample(names, obs, period_ns)
+    _, ref, values, clock = encode_sample(names, obs, period_ns)
     t_ns = obs.k * period_ns
-    # The nodes write the state serialized (arm_interfaces.cdr); here as the message it is.
+    # The nodes write the state and the numbers serialized (arm_interfaces.cdr); here as the messages they are.
     js = joint_state(names, t_ns, obs.position, obs.velocity, obs.effort)
+    numbers = Float64MultiArray(data=read_float64_array(values).data)
     return {"/clock (rosgraph_msgs/Clock)": clock,
             "/reference (trajectory_msgs/JointTrajectory, 2 points)": ref,
             "/arm_status/values (std_msgs/Float64MultiArray)": numbers,
@@ -95,12 +99,14 @@ def _median_us(f, repeats: int) -> float:
 
 def serialization(messages: dict, repeats: int = 200) -> dict:
     """Wire size and the median time of ``serialize_message`` and ``deserialize_message`` of each
-    message; for a JointState also of the nodes' own writer and reader (arm_interfaces.cdr), which
-    the nodes use instead for the state and the commands (``nodes_write_us``/``nodes_read_us``)."""
+    message; for a JointState and a Float64MultiArray also of the nodes' own writer and reader
+    (arm_interfaces.cdr), which the nodes use instead for the state, the commands and the numbers
+    (``nodes_write_us``/``nodes_read_us``)."""
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
 
-    from arm_interfaces.cdr import JointStateReader, JointStateWriter
+    from arm_interfaces.cdr import Float64ArrayWriter, JointStateReader, JointStateWriter, read_float64_array
 
     out = {}
     for label, msg in messages.items():
@@ -110,12 +116,17 @@ def serialization(messages: dict, repeats: int = 200) -> dict:
                       "deserialize_us": _median_us(lambda: deserialize_message(wire, type(msg)), repeats)}
         if isinstance(msg, JointState):
             layout = (msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
-            writer, reader = JointStateWriter(*layout), JointStateReader([layout])
+            writer, read = JointStateWriter(*layout), JointStateReader([layout]).read
             arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
             t_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-            written = writer.write(t_ns, *arrays)
-            out[label].update(nodes_write_us=_median_us(lambda: writer.write(t_ns, *arrays), repeats),
-                              nodes_read_us=_median_us(lambda: reader.read(written), repeats))
+            write = lambda: writer.write(t_ns, *arrays)  # noqa: E731
+        elif isinstance(msg, Float64MultiArray):
+            numbers, writer, read = list(msg.data), Float64ArrayWriter(len(msg.data)), read_float64_array
+            write = lambda: writer.write(numbers)  # noqa: E731
+        else:
+            continue
+        written = write()
+        out[label].update(nodes_write_us=_median_us(write, repeats), nodes_read_us=_median_us(lambda: read(written), repeats))
     return out
 
 

@@ -1,21 +1,26 @@
-"""``sensor_msgs/JointState`` in its serialized form (CDR), read and written without rosidl's Python messages.
+"""The graph's per-sample messages in their serialized form (CDR), read and written without rosidl's Python messages.
 
 The lockstep graph's per-sample state (``/joint_states``) and commands
-(``/joint_commands``) are JointStates. rclpy turns a taken message into Python
-objects field by field (a ``JointState``, its ``Header``, a ``Time``, a list of
-names, three ``array('d')``) and a published one back, and those conversions
-were the largest share of a node's Python per sample after the transport's own
-work (docs/performance.md, "Issue 25's fourth round"). The nodes therefore
-take these topics raw (``create_subscription(..., raw=True)``) and read them
-with :func:`read_joint_state`, and publish the bytes :class:`JointStateWriter`
-fills. The wire is unchanged: the bytes are the JointState any ROS tool reads,
-and a JointState any ROS tool sends is read (any frame id, either endianness).
+(``/joint_commands``) are ``sensor_msgs/JointState``; its per-sample numbers
+(``/arm_status/values``, each controller's ``/<node>/status/values``) are
+``std_msgs/Float64MultiArray``. rclpy turns a taken message into Python objects
+field by field (a ``JointState``, its ``Header``, a ``Time``, a list of names,
+three ``array('d')``) and a published one back, and those conversions were the
+largest share of a node's Python per sample after the transport's own work
+(docs/performance.md, "Issue 25's fourth round"). The nodes therefore take
+these topics raw (``create_subscription(..., raw=True)``) and read them with
+:class:`JointStateReader` and :func:`read_float64_array`, and publish the bytes
+:class:`JointStateWriter` and :class:`Float64ArrayWriter` fill. The wire is
+unchanged: the bytes are the messages any ROS tool reads, and what any ROS tool
+sends is read (any frame id, any layout, either endianness).
 
-Layout (plain CDR, XCDR1, as Fast DDS writes it): a 4-byte encapsulation header,
-then, aligned relative to the end of that header: ``int32 sec``, ``uint32
-nanosec``, ``string frame_id`` (uint32 length with the NUL, the bytes),
-``sequence<string> name``, and ``sequence<float64>`` position, velocity, effort
-(uint32 count, padding to 8, the doubles).
+Layouts (plain CDR, XCDR1, as Fast DDS writes it): a 4-byte encapsulation header,
+then, aligned relative to the end of that header. A JointState: ``int32 sec``,
+``uint32 nanosec``, ``string frame_id`` (uint32 length with the NUL, the
+bytes), ``sequence<string> name``, and ``sequence<float64>`` position, velocity,
+effort (uint32 count, padding to 8, the doubles). A Float64MultiArray:
+``sequence<MultiArrayDimension> dim`` (label, size, stride), ``uint32
+data_offset``, ``sequence<float64> data``.
 """
 from __future__ import annotations
 
@@ -40,6 +45,53 @@ class JointStateData(NamedTuple):
     effort: tuple
 
 
+class _Reader:
+    """Plain CDR read in order from a memoryview, every length checked against the bytes left."""
+
+    def __init__(self, view, endian: str, what: str):
+        self.view, self.endian, self.what, self.pos, self.size = view, endian, what, 4, len(view)
+
+    def _align(self, to: int) -> None:
+        self.pos += -(self.pos - 4) % to
+
+    def u32s(self, n: int, what: str) -> tuple:
+        self._align(4)
+        if self.pos + 4 * n > self.size:
+            raise ValueError(f"{self.what} truncated at its {what}")
+        out = struct.unpack_from(f"{self.endian}{n}I", self.view, self.pos)
+        self.pos += 4 * n
+        return out
+
+    def count(self, what: str, each: int) -> int:
+        (n,) = self.u32s(1, what)
+        if n * each > self.size - self.pos:
+            raise ValueError(f"{self.what} with {n} {what}: more than the {self.size - self.pos} bytes left of its "
+                             f"{self.size} hold")
+        return n
+
+    def string(self, what: str) -> str:
+        n = self.count(what, 1)
+        if n == 0 or self.view[self.pos + n - 1] != 0:
+            raise ValueError(f"{self.what} {what} without its terminating NUL")
+        try:
+            text = str(self.view[self.pos:self.pos + n - 1], "utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"{self.what} {what} that is not UTF-8") from None
+        self.pos += n
+        return text
+
+    def doubles(self, what: str) -> tuple:
+        n = self.count(what, 8)
+        if not n:
+            return ()
+        self._align(8)
+        if self.pos + 8 * n > self.size:
+            raise ValueError(f"{self.what} truncated in its {what}")
+        out = struct.unpack_from(f"{self.endian}{n}d", self.view, self.pos)
+        self.pos += 8 * n
+        return out
+
+
 def read_joint_state(data) -> JointStateData:
     """The JointState serialized in ``data`` (bytes as a raw subscription hands them); ValueError
     in one line unless it is one: a known encapsulation, every length within the bytes, each
@@ -49,52 +101,16 @@ def read_joint_state(data) -> JointStateData:
     endian = _ENDIAN.get(bytes(view[:2]))
     if endian is None:
         raise ValueError(f"joint state of {size} bytes that does not start with a plain CDR encapsulation")
-    u32 = struct.Struct(endian + "I")
-    base = 4
-    pos = base
-
-    def count(what: str, each: int) -> int:
-        nonlocal pos
-        pos += -(pos - base) % 4
-        if pos + 4 > size:
-            raise ValueError(f"joint state truncated at its {what}")
-        (n,) = u32.unpack_from(view, pos)
-        pos += 4
-        if n * each > size - pos:
-            raise ValueError(f"joint state with {n} {what}: more than the {size - pos} bytes left of its {size} hold")
-        return n
-
-    def string(what: str) -> str:
-        nonlocal pos
-        n = count(what, 1)
-        if n == 0 or view[pos + n - 1] != 0:
-            raise ValueError(f"joint state {what} without its terminating NUL")
-        try:
-            text = str(view[pos:pos + n - 1], "utf-8")
-        except UnicodeDecodeError:
-            raise ValueError(f"joint state {what} that is not UTF-8") from None
-        pos += n
-        return text
-
-    if size < base + 8:
+    if size < 12:
         raise ValueError(f"joint state of {size} bytes: no room for its stamp")
-    sec, nanosec = struct.unpack_from(endian + "iI", view, pos)
-    pos += 8
+    reader = _Reader(view, endian, "joint state")
+    sec, nanosec = struct.unpack_from(endian + "iI", view, 4)
+    reader.pos = 12
     if nanosec >= 1_000_000_000:
         raise ValueError(f"joint state stamped with {nanosec} ns past the second")
-    string("frame id")
-    names = tuple(string("name") for _ in range(count("names", 5)))
-    arrays = []
-    for what in ("positions", "velocities", "efforts"):
-        n = count(what, 8)
-        if n:
-            pos += -(pos - base) % 8
-            if pos + 8 * n > size:
-                raise ValueError(f"joint state truncated in its {what}")
-            arrays.append(struct.unpack_from(f"{endian}{n}d", view, pos))
-            pos += 8 * n
-        else:
-            arrays.append(())
+    reader.string("frame id")
+    names = tuple(reader.string("name") for _ in range(reader.count("names", 5)))
+    arrays = [reader.doubles(what) for what in ("positions", "velocities", "efforts")]
     return JointStateData(sec * 1_000_000_000 + nanosec, names, *arrays)
 
 
@@ -217,3 +233,54 @@ def _codes(fmt: str) -> list[str]:
             out.append(num + ch)
             num = ""
     return out
+
+
+class ArrayLayout(NamedTuple):
+    """A Float64MultiArray's ``layout`` as read: ``dim`` ((label, size, stride), ...) and ``data_offset``."""
+
+    dim: tuple
+    data_offset: int
+
+
+class Float64ArrayData(NamedTuple):
+    """A ``std_msgs/Float64MultiArray`` as the nodes read it: ``layout`` and ``data`` (a tuple), under
+    the message's own field names, so that what checks a message checks this alike."""
+
+    layout: ArrayLayout
+    data: tuple
+
+
+_NO_LAYOUT = ArrayLayout((), 0)
+_HEAD = struct.Struct("<4sIII")   # the encapsulation; no dims, data_offset, the count (then 4 bytes of padding)
+
+
+def read_float64_array(data) -> Float64ArrayData:
+    """The Float64MultiArray serialized in ``data``; ValueError in one line unless it is one (as
+    :func:`read_joint_state` checks a JointState). A message without a layout of its own, little
+    endian (what every node writes: :class:`Float64ArrayWriter`), is unpacked in two calls."""
+    size = len(data)
+    if size >= 20 and data[:4] == _CDR_LE:
+        _, dims, offset, n = _HEAD.unpack_from(data)
+        if dims == 0 and offset == 0 and size == 20 + 8 * n:
+            return Float64ArrayData(_NO_LAYOUT, struct.unpack_from(f"<{n}d", data, 20))
+    view = memoryview(data)
+    endian = _ENDIAN.get(bytes(view[:2]))
+    if endian is None:
+        raise ValueError(f"float64 array of {size} bytes that does not start with a plain CDR encapsulation")
+    reader = _Reader(view, endian, "float64 array")
+    dims = tuple((reader.string("dimension label"), *reader.u32s(2, "dimension size and stride"))
+                 for _ in range(reader.count("dimensions", 12)))
+    (offset,) = reader.u32s(1, "data offset")
+    return Float64ArrayData(ArrayLayout(dims, offset), reader.doubles("numbers"))
+
+
+class Float64ArrayWriter:
+    """Serialized Float64MultiArrays of ``n`` numbers and no layout of their own (as the graph sends
+    its per-sample numbers: their layout is latched apart), one ``struct.pack`` each."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self._struct = struct.Struct(f"<4sIII4x{n}d")
+
+    def write(self, numbers) -> bytes:
+        return self._struct.pack(_CDR_LE, 0, 0, self.n, *numbers)

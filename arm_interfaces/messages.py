@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_interfaces.cdr import JointStateData, JointStateWriter
+from arm_interfaces.cdr import Float64ArrayData, Float64ArrayWriter, JointStateData, JointStateWriter
 from arm_interfaces.diagnostics import typed_numbers
 from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferenceTrajectory
@@ -141,7 +141,7 @@ class StatusLayout:
             "topic": controller_values_topic(self.node), "type": VALUES_TYPE,
             "fields": [{"name": n, "unit": u, "kind": k} for n, u, k in self.fields]}))
 
-    def check(self, msg: Float64MultiArray, typed: bool = True) -> tuple[int, list]:
+    def check(self, msg: Float64ArrayData | Float64MultiArray, typed: bool = True) -> tuple[int, list]:
         """(k, the record's numbers as their kinds' Python values) of a values message from the
         wire; ValueError in one line unless it is one of this layout: exactly its numbers (the
         length compared before anything is read), no layout of its own, an integral sample
@@ -165,14 +165,17 @@ class StatusLayout:
         return int(k), typed_numbers(self.record, [f[0] for f in rest], [f[2] for f in rest], data[n:])
 
 
-def status_values_msg(k: int, effort, numbers, into: Float64MultiArray | None = None) -> Float64MultiArray:
+def controller_numbers(k: int, effort, numbers) -> list[float]:
     """A controller's numbers of sample k on ``/<node>/status/values`` (:class:`StatusLayout`):
     the sample index, the effort sent (float64 each), the record's numbers
-    (:meth:`~arm_interfaces.diagnostics.Diagnostics.to_numbers`); no layout of its own. ``into``:
-    a message to fill in place (a node's, every sample) instead of a new one."""
-    msg = Float64MultiArray() if into is None else into
-    msg.data = array("d", [float(k), *effort, *numbers])
-    return msg
+    (:meth:`~arm_interfaces.diagnostics.Diagnostics.to_numbers`)."""
+    return [float(k), *effort, *numbers]
+
+
+def status_values_msg(k: int, effort, numbers) -> Float64MultiArray:
+    """:func:`controller_numbers` as a message, with no layout of its own (the nodes send them
+    serialized: :class:`~arm_interfaces.cdr.Float64ArrayWriter`)."""
+    return Float64MultiArray(data=controller_numbers(k, effort, numbers))
 
 
 def _json_object(text: str, what: str) -> dict:
@@ -251,10 +254,10 @@ class SampleEncoder:
     every sample. Building a ``JointState`` anew costs rosidl's Python constructors a ``Header``
     and two ``Time`` objects, and a list of floats is checked element by element by the field's
     setter; filling the same message's stamp and giving each field an ``array('d')`` (which the
-    setter takes whole) costs a fifth of that (docs/performance.md). The state, the per-sample
-    message every node takes, goes out serialized (:class:`~arm_interfaces.cdr.JointStateWriter`:
-    a tenth of rosidl's conversion and serialization). The messages :meth:`encode` returns are
-    this encoder's own: valid until its next call.
+    setter takes whole) costs a fifth of that (docs/performance.md). The state and the numbers,
+    which the nodes take, go out serialized (:mod:`arm_interfaces.cdr`: a fifth of rosidl's
+    conversion and serialization). The messages :meth:`encode` returns are this encoder's own:
+    valid until its next call.
     """
 
     def __init__(self, names, period_ns: int):
@@ -266,11 +269,11 @@ class SampleEncoder:
         # (3.1) and (3.15) look one sample ahead: the points of k and k+1, T apart.
         self.reference.points = [JointTrajectoryPoint(time_from_start=_duration(0)),
                                  JointTrajectoryPoint(time_from_start=_duration(period_ns))]
-        self.values = Float64MultiArray()
+        self.values = Float64ArrayWriter(len(VALUES_FIELDS))
         self.clock = Clock()
 
     def encode(self, obs: Observation):
-        """(JointState serialized, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``; the
+        """(JointState and Float64MultiArray serialized, JointTrajectory, Clock) of sample ``obs.k``; the
         status text (:func:`status_msg`) goes out on change only (the simulator decides). Each
         is also filled alone (:meth:`state_of` ...): a node fills only what it will publish."""
         return self.state_of(obs), self.reference_of(obs), self.values_of(obs), self.clock_of(obs)
@@ -288,9 +291,8 @@ class SampleEncoder:
             pt.accelerations = array("d", p.acceleration.tolist())
         return ref
 
-    def values_of(self, obs: Observation) -> Float64MultiArray:
-        self.values.data = array("d", (float(obs.k), 1.0 if obs.power else 0.0, 1.0 if obs.load else 0.0))
-        return self.values
+    def values_of(self, obs: Observation) -> bytes:
+        return self.values.write((float(obs.k), 1.0 if obs.power else 0.0, 1.0 if obs.load else 0.0))
 
     def clock_of(self, obs: Observation) -> Clock:
         restamp(self.clock.clock, obs.k * self.period_ns)
@@ -298,7 +300,7 @@ class SampleEncoder:
 
 
 def encode_sample(names, obs: Observation, period_ns: int):
-    """Sample k's (JointState serialized, JointTrajectory, Float64MultiArray, Clock), in new messages: what
+    """Sample k's (JointState serialized, JointTrajectory, Float64MultiArray serialized, Clock), in new messages: what
     :class:`SampleEncoder` fills, for a caller that keeps them."""
     return SampleEncoder(names, period_ns).encode(obs)
 
@@ -340,7 +342,7 @@ def sample_index(msg, period_ns: int) -> int:
     """The sample a message belongs to: a state's stamp (:class:`~arm_interfaces.cdr.JointStateData`,
     as the nodes read it), or for /arm_status/values (header-less) its first number
     (:func:`check_values`); ValueError if it names none."""
-    if isinstance(msg, Float64MultiArray):
+    if isinstance(msg, (Float64ArrayData, Float64MultiArray)):
         return check_values(msg.data)
     if isinstance(msg, JointStateData):
         return grid_sample(msg.stamp_ns, period_ns)
@@ -370,7 +372,7 @@ def check_sample_message(msg, joints) -> None:
             raise ValueError(f"joint state for {', '.join(msg.name)}; expected {', '.join(joints)}")
         for what in ("position", "velocity", "effort"):
             _finite(getattr(msg, what), f"joint state {what}")
-    elif isinstance(msg, Float64MultiArray):
+    elif isinstance(msg, (Float64ArrayData, Float64MultiArray)):
         check_values(msg.data)
         if msg.layout.dim or msg.layout.data_offset:
             raise ValueError("sample values with a layout of their own; the run description's expected")
@@ -464,7 +466,7 @@ class RunReference:
 _OBSERVATION = positional(Observation)
 
 
-def decode_observation(state: JointStateData, reference: ReferenceTrajectory, values: Float64MultiArray | None,
+def decode_observation(state: JointStateData, reference: ReferenceTrajectory, values: Float64ArrayData | None,
                        period: float, period_ns: int) -> Observation:
     """The Observation of sample k rebuilt from its state (as the nodes read it:
     :class:`~arm_interfaces.cdr.JointStateReader`) and the run's reference

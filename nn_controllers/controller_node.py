@@ -48,14 +48,14 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.cdr import JointStateReader
+from arm_interfaces.cdr import Float64ArrayWriter, JointStateReader
 from arm_interfaces.messages import (CommandEncoder, RunReference, StatusLayout, decode_observation, heartbeat_samples,
-                                     read_run_description, settled_sample, status_msg, status_values_msg)
+                                     read_run_description, settled_sample, status_msg, controller_numbers)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.ros_qos import message_class, qos_profile
@@ -120,8 +120,6 @@ class JointControllerNode(Node):
             raise StartupError(f"{self.get_name()}: {exc}") from None
         self.names = [self.all_names[j] for j in joints]
         self.command = CommandEncoder(self.names)
-        # Refilled every sample (the publish serializes it); a re-sent sample sends it again as it is.
-        self.values_msg = Float64MultiArray()
         self.scheduled: list[tuple[int, object]] = []   # (sample, config) waiting to take effect
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
@@ -138,6 +136,7 @@ class JointControllerNode(Node):
         # The values' layout, once and latched: before the first sample, and for whoever joins later.
         self.record_type = self.cls.diagnostics_type
         self.layout = StatusLayout.of(name, own.controller, self.names, self.record_type)
+        self.values_writer = Float64ArrayWriter(len(self.layout.fields))     # the values go out serialized
         self.pub_layout.publish(self.layout.message())
         kinds = self.record_type.kinds()
         # The status text carries the law's modes: its int fields that are not counts (the MRAC
@@ -341,7 +340,7 @@ class JointControllerNode(Node):
             self.last_values = None
             return None
         numbers = d.to_numbers()
-        self.last_values = status_values_msg(k, effort, numbers, into=self.values_msg)
+        self.last_values = self.values_writer.write(controller_numbers(k, effort, numbers))
         # Only to a matched reader (the supervisor, a recorder, a tool): nobody else would get it.
         if self.pub_values.get_subscription_count():
             self.pub_values.publish(self.last_values)

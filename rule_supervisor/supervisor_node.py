@@ -64,7 +64,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
-from arm_interfaces.cdr import JointStateReader
+from arm_interfaces.cdr import Float64ArrayData, JointStateReader, read_float64_array
 from arm_interfaces.messages import (RunReference, StatusLayout, decode_observation, read_status_layout, settled_msg,
                                      stamp)
 from arm_interfaces.diagnostics import MracDiagnostics
@@ -165,7 +165,9 @@ class SupervisorNode(Node):
         parts = ["state", "values"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
                                          joints=ARM_JOINTS,
-                                         readers={"state": JointStateReader([(ARM_JOINTS, *(len(ARM_JOINTS),) * 3)]).read},
+                                         readers={"state": JointStateReader([(ARM_JOINTS, *(len(ARM_JOINTS),) * 3)]).read,
+                                                  "values": read_float64_array,
+                                                  **{f"ctrl:{j}": read_float64_array for j in self.joints}},
                                          checks={f"ctrl:{j}": (lambda m, j=j: self._values(j, m)) for j in self.joints})
         self.layouts: dict[str, StatusLayout] = {}   # joint -> its controller's layout (the first that read)
         for j in self.joints:
@@ -214,10 +216,12 @@ class SupervisorNode(Node):
                                  raw=True)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_trajectory,
                                  qos_profile(topics.LATCHED_READER_QOS), raw=True)
-        self.create_subscription(Float64MultiArray, topics.ARM_VALUES, lambda m: self.assembler.add("values", m), data)
+        # The numbers raw too (arm_interfaces.cdr.read_float64_array).
+        self.create_subscription(Float64MultiArray, topics.ARM_VALUES, lambda d: self.assembler.add("values", d), data,
+                                 raw=True)
         for j in self.joints:
             self.create_subscription(Float64MultiArray, topics.controller_values_topic(topics.controller_node_name(j)),
-                                     lambda m, j=j: self.assembler.add(f"ctrl:{j}", m), data)
+                                     lambda d, j=j: self.assembler.add(f"ctrl:{j}", d), data, raw=True)
         self.joined = True
         self.get_logger().info("every controller's parameter service is ready: subscribed to the samples")
 
@@ -332,7 +336,7 @@ class SupervisorNode(Node):
             self.get_logger().error(f"/{node} reports no MRAC estimates (its values are {layout.controller}'s "
                                     f"{layout.record}); its rule inputs are neutral and it will likely refuse variants")
 
-    def _values(self, joint: str, msg: Float64MultiArray) -> tuple[int, MracDiagnostics]:
+    def _values(self, joint: str, msg: Float64ArrayData) -> tuple[int, MracDiagnostics]:
         """(k, the MRAC record) of a controller's values message, checked against its layout
         (ValueError: the assembler counts and skips it); a foreign controller's, neutral estimates."""
         layout = self.layouts[joint]

@@ -12,7 +12,7 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces.assembly import SampleAssembler
 from rclpy.serialization import serialize_message
 
-from arm_interfaces.cdr import JointStateReader
+from arm_interfaces.cdr import JointStateReader, read_float64_array
 from arm_interfaces.messages import (MAX_TRAJECTORY_BYTES, RunReference, decode_observation, encode_sample,
                                      joint_state, trajectory_msg)
 from arm_interfaces.signals import Observation, ReferencePoint, ReferenceTrajectory
@@ -21,11 +21,14 @@ NAMES = ("joint_1", "joint_2", "joint_3")
 T_NS = 10_000_000
 
 
-READ_STATE = {"state": JointStateReader([(NAMES, 3, 3, 3)]).read}   # as the nodes' assemblers read it
+# As the nodes' assemblers read what they take raw.
+READ_STATE = {"state": JointStateReader([(NAMES, 3, 3, 3)]).read}
+READ_SAMPLE = {**READ_STATE, "values": read_float64_array}
 
 
 def sample(k):
-    """(the state as the simulator sends it, serialized; the per-sample reference; the values)."""
+    """(the state, the per-sample reference and the values as the simulator sends them; the state
+    and the values serialized)."""
     ref = ReferencePoint(np.array([0.1, 0.2, 0.3]), np.zeros(3), np.zeros(3))
     obs = Observation(k=k, t=k * 0.01, position=np.array([0.0, 0.8, 0.6]), velocity=np.zeros(3),
                       effort=np.zeros(3), reference=ref, reference_next=ref, power=True, load=False)
@@ -113,7 +116,7 @@ def test_forged_sample_values_are_refused_with_one_counted_line_and_never_reach_
 
     done, errors = [], []
     a = SampleAssembler(("state", "values"), T_NS, lambda k, slot: done.append((k, slot)), errors.append,
-                        joints=NAMES, readers=READ_STATE)
+                        joints=NAMES, readers=READ_SAMPLE)
     js, _, real = sample(4)
     laid_out = Float64MultiArray(data=[4.0, 1.0, 0.0])
     laid_out.layout.dim = [MultiArrayDimension(label="x", size=3, stride=3)]
@@ -123,12 +126,12 @@ def test_forged_sample_values_are_refused_with_one_counted_line_and_never_reach_
               Float64MultiArray(data=[2.0**40, 1.0, 0.0]), laid_out, Float64MultiArray(data=[0.0] * 10**5)]
     a.add("values", real)
     for m in forged:
-        a.add("values", m)
+        a.add("values", serialize_message(m))     # as they come off the wire: the supervisor reads them raw
     a.add("state", js)
     assert a.refused == len(forged) == 9 and len(errors) == 5
     assert "2 numbers" in errors[0] and "4.5" in errors[1] and "-4.0" in errors[2] and "nan" in errors[3]
     assert "power = 0.5" in errors[4]
     [(k, slot)] = done
-    assert k == 4 and slot["values"] is real
+    assert k == 4 and slot["values"] == read_float64_array(real)
     obs = decode_observation(slot["state"], ReferenceTrajectory(*(np.zeros((1, 3)),) * 3), slot["values"], 0.01, T_NS)
     assert (obs.power, obs.load) == (True, False)

@@ -210,7 +210,7 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
     from rclpy.parameter import Parameter as RclpyParameter
     from rclpy.serialization import serialize_message
 
-    from arm_interfaces.cdr import JointStateReader
+    from arm_interfaces.cdr import JointStateReader, read_float64_array
     from arm_interfaces.diagnostics import MracDiagnostics
     from arm_interfaces.messages import encode_sample, settled_msg, trajectory_msg
     import nn_controllers.controller_node as cn
@@ -270,7 +270,8 @@ def test_a_supervised_controller_steps_k_plus_1_only_after_the_supervisors_signa
                         "/supervisor/settled for sample 0 (settled up to sample -1); is /supervisor running?"]
         node._on_settled(serialize_message(settled_msg(0, ["joint_1", "joint_2", "joint_3"], [float("nan")] * 3)))
         assert node.last_k == 1 and len(sent) == 2
-        assert MracDiagnostics.from_numbers(node.layout.record_numbers(sent[-1].data)).variant == 1, \
+        numbers = read_float64_array(sent[-1]).data     # sent serialized, as the supervisor reads it
+        assert MracDiagnostics.from_numbers(node.layout.record_numbers(numbers)).variant == 1, \
             "the decision of sample 0 is in force at sample 1"
         node.destroy_node()
 

@@ -225,9 +225,10 @@ def test_the_graphs_messages_and_their_wire_sizes():
     assert ser["controller values (std_msgs/Float64MultiArray)"]["wire_bytes"] < ser[
         "/joint_states (sensor_msgs/JointState)"]["wire_bytes"]
     assert all(positive(c["serialize_us"]) and positive(c["deserialize_us"]) for c in ser.values())
-    # The state and the commands, which the nodes write and read with their own codec, and only those.
+    # The state, the commands and the numbers, which the nodes write and read with their own codec, and only those.
     own = {label for label, c in ser.items() if "nodes_read_us" in c}
-    assert own == {"/joint_states (sensor_msgs/JointState)", "/joint_commands (sensor_msgs/JointState, one joint)"}
+    assert own == {"/joint_states (sensor_msgs/JointState)", "/joint_commands (sensor_msgs/JointState, one joint)",
+                   "/arm_status/values (std_msgs/Float64MultiArray)", "controller values (std_msgs/Float64MultiArray)"}
     assert all(positive(ser[label]["nodes_write_us"]) and positive(ser[label]["nodes_read_us"]) for label in own)
 
 

@@ -115,3 +115,54 @@ def test_a_count_is_compared_with_the_bytes_before_anything_is_read():
     data = b"\x00\x01\x00\x00" + struct.pack("<iII", 0, 0, 1) + b"\x00\x00\x00\x00" + struct.pack("<I", 2**32 - 1)
     with pytest.raises(ValueError, match="4294967295 names: more than the"):
         read_joint_state(data)
+
+
+def float64_array(data, dims=(), data_offset=0):
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    msg = Float64MultiArray(data=list(data))
+    msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=stride) for label, size, stride in dims]
+    msg.layout.data_offset = data_offset
+    return msg
+
+
+ARRAYS = [([], (), 0), ([7.0, 1.0, 0.0], (), 0), (ODD, (), 0), ([1.0] * 11, (("x", 11, 11),), 0),
+          ([0.5, 2.5], (("rows", 1, 2), ("colümns", 2, 2)), 3)]
+
+
+@pytest.mark.parametrize("data, dims, data_offset", ARRAYS)
+def test_a_float64_array_rclpy_serializes_is_read_to_the_bit_and_the_writer_s_is_the_one_rclpy_reads(
+        data, dims, data_offset):
+    from std_msgs.msg import Float64MultiArray
+
+    from arm_interfaces.cdr import ArrayLayout, Float64ArrayWriter, read_float64_array
+
+    got = read_float64_array(serialize_message(float64_array(data, dims, data_offset)))
+    assert got.layout == ArrayLayout(tuple(dims), data_offset) and bits(got.data) == bits(data)
+    if not dims and not data_offset:
+        written = Float64ArrayWriter(len(data)).write(data)
+        back = deserialize_message(written, Float64MultiArray)
+        assert bits(back.data) == bits(data) and not back.layout.dim and back.layout.data_offset == 0
+        assert read_float64_array(written) == got
+
+
+def forged_arrays():
+    from arm_interfaces.cdr import Float64ArrayWriter
+
+    good = Float64ArrayWriter(3).write([1.0, 2.0, 3.0])
+    many = bytearray(good)
+    struct.pack_into("<I", many, 12, 2**31)                  # the numbers' count
+    dims = bytearray(good)
+    struct.pack_into("<I", dims, 4, 5)                       # five dimensions in 32 bytes
+    return [(good[:3], "truncated at its dimensions"), (good[:-1], "truncated in its numbers"),
+            (good[:-5], "3 numbers: more than the 23 bytes left"), (b"\x01" + good[1:], "does not start with a plain CDR"),
+            (bytes(many), "2147483648 numbers: more than the"), (bytes(dims), "5 dimensions: more than the"),
+            (b"\x00\x07" + good[2:], "does not start with a plain CDR"), (good[:10], "truncated at its data offset")]
+
+
+@pytest.mark.parametrize("data, why", forged_arrays())
+def test_what_is_no_float64_array_is_refused_in_one_line(data, why):
+    from arm_interfaces.cdr import read_float64_array
+
+    with pytest.raises(ValueError, match=why):
+        read_float64_array(data)

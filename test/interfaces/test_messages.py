@@ -29,12 +29,13 @@ def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
     the rebuilt observation is the one sent, to the bit."""
     from rclpy.serialization import serialize_message
 
-    from arm_interfaces.cdr import JointStateReader
+    from arm_interfaces.cdr import JointStateReader, read_float64_array
     from arm_interfaces.messages import read_trajectory, trajectory_msg
 
     obs = observation(k, power, load)
-    sent, ref, values, clock = encode_sample(NAMES, obs, PERIOD_NS)
-    state = JointStateReader([(NAMES, 3, 3, 3)]).read(sent)    # as the nodes take it
+    sent, ref, sent_values, clock = encode_sample(NAMES, obs, PERIOD_NS)
+    state = JointStateReader([(NAMES, 3, 3, 3)]).read(sent)    # as the nodes take them
+    values = read_float64_array(sent_values)
     rows = np.random.default_rng(k + 1).standard_normal((3, k + 3, 3))   # k, k+1 and one more
     for i, point in ((k, obs.reference), (k + 1, obs.reference_next)):
         rows[:, i] = point.position, point.velocity, point.acceleration
