@@ -155,14 +155,23 @@ class JointStateWriter:
                 out.extend(bytes(8 * n))
         # The format: the encapsulation, the stamp, then each run of constant bytes (counts, names,
         # padding) as an "s" field holding them and each array as its doubles.
+        # The unpacked tuple's indices of each constant run (constant_at) and each array (slices, an
+        # empty slice for an empty array): what JointStateReader reads back.
         fmt, self._constants, at = ["<4siI"], [], base + 8
+        self.constant_at, arrays, i = [], [], 3
         for off, n in doubles + [(len(out), 0)]:
             if off > at:
                 fmt.append(f"{off - at}s")
                 self._constants.append(bytes(out[at:off]))
+                self.constant_at.append(i)
+                i += 1
             if n:
                 fmt.append(f"{n}d")
+                arrays.append(slice(i, i + n))
+                i += n
             at = off + 8 * n
+        nonempty = iter(arrays)
+        self.slices = tuple(next(nonempty) if c else slice(0, 0) for c in self.counts)
         self._struct = struct.Struct("".join(fmt))
         self._head = bytes(out[:base])
         self.size = len(out)
@@ -196,43 +205,17 @@ class JointStateReader:
         self._by_size: dict[int, list] = {}
         for layout in layouts:
             w = JointStateWriter(*layout)
-            fields = w._struct.format[1:]
-            # The unpacked tuple: head, sec, nanosec, then constant runs and doubles in format order.
-            constant_at, arrays, i = [], [], 3
-            for code in _codes(fields)[3:]:
-                if code.endswith("s"):
-                    constant_at.append(i)
-                    i += 1
-                else:
-                    n = int(code[:-1])
-                    arrays.append(slice(i, i + n))
-                    i += n
-            nonempty = iter(arrays)
-            slices = tuple(next(nonempty) if c else None for c in w.counts)
             # itemgetter of several indices gives a tuple, of one the item: compared as it gives them.
-            constants = tuple(w._constants) if len(constant_at) > 1 else w._constants[0]
+            constants = tuple(w._constants) if len(w.constant_at) > 1 else w._constants[0]
             self._by_size.setdefault(w.size, []).append(
-                (w._struct, w._head, constants, itemgetter(*constant_at), slices, tuple(layout[0])))
+                (w._struct, w._head, constants, itemgetter(*w.constant_at), *w.slices, tuple(layout[0])))
 
     def read(self, data) -> JointStateData:
-        for fmt, head, constants, constant_of, slices, names in self._by_size.get(len(data), ()):
-            v = fmt.unpack(data)
-            if v[0] == head and constant_of(v) == constants and v[2] < 1_000_000_000:
-                return JointStateData(v[1] * 1_000_000_000 + v[2], names,
-                                      *(v[s] if s is not None else () for s in slices))
+        for fmt, head, constants, constant_of, p, v, e, names in self._by_size.get(len(data), ()):
+            u = fmt.unpack(data)
+            if u[0] == head and constant_of(u) == constants and u[2] < 1_000_000_000:
+                return JointStateData(u[1] * 1_000_000_000 + u[2], names, u[p], u[v], u[e])
         return read_joint_state(data)
-
-
-def _codes(fmt: str) -> list[str]:
-    """The fields of a struct format of counted codes ("4s", "i", "3d") one by one."""
-    out, num = [], ""
-    for ch in fmt:
-        if ch.isdigit():
-            num += ch
-        else:
-            out.append(num + ch)
-            num = ""
-    return out
 
 
 class ArrayLayout(NamedTuple):
