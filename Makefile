@@ -57,6 +57,7 @@ $(BENCH_STAMP): $(STAMP) requirements-bench.txt
 bench: $(BENCH_STAMP)
 	$(BIN)/python -m arm_graph.bench
 	$(BIN)/python -m arm_graph.bench_profile
+	$(BIN)/python -m arm_graph.bench_node_step
 	$(BIN)/python -m arm_graph.sweep_bench
 
 # The 1,000-run sweep of docs/performance.md's table, timed (a few minutes on 2 cores).

@@ -232,6 +232,19 @@ def test_the_graphs_messages_and_their_wire_sizes():
     assert all(positive(ser[label]["nodes_write_us"]) and positive(ser[label]["nodes_read_us"]) for label in own)
 
 
+def test_each_node_s_own_work_per_sample_is_timed():
+    """bench_node_step: the simulator and two laws' controllers, their per-sample callbacks called
+    directly; every sample steps the node (the simulator reaches the last one)."""
+    from ros_harness import fresh_domain
+
+    from arm_graph import bench_node_step
+
+    got = bench_node_step.measure(samples=20, passes=1, domain_id=fresh_domain())
+    assert list(got) == ["arm_sim", "controller (pid)", "controller (mrac2)"]
+    assert all(0 < us < 1e6 for us in got.values())
+    assert "| arm_sim |" in bench_node_step.markdown(got, 20, 1)
+
+
 def test_the_mujoco_peer_or_its_missing_extra(loop):
     """With the bench-only extra MuJoCo reads the project's URDF into the plant's dynamics (the same qacc
     and RK4 step to rounding); without it the peer is reported as missing, not raised."""
@@ -267,6 +280,8 @@ def test_profile_parsing():
     ("arm_graph.bench_messages", ["--repeats", "0"], "--repeats must be at least 1"),
     ("arm_graph.bench_messages", ["--domain-id", "-1"], "--domain-id must be in 0..232"),
     ("arm_graph.bench_floor", ["--steps", "0"], "--steps must be at least 1"),
+    ("arm_graph.bench_node_step", ["--passes", "0"], "--samples and --passes must be at least 1"),
+    ("arm_graph.bench_node_step", ["--domain-id", "233"], "--domain-id must be in 0..232"),
     ("arm_graph.bench_floor", ["--domain-id", "233"], "--domain-id must be in 0..232")])
 def test_the_bench_tools_refuse_bad_input_in_one_line(module, args, says):
     import subprocess
