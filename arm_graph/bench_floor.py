@@ -98,7 +98,8 @@ class _Serialized:
         from arm_interfaces.cdr import Float64ArrayWriter, JointStateWriter
 
         self.msg_type = type(msg)
-        if isinstance(msg, JointState):
+        self.stamped = isinstance(msg, JointState)
+        if self.stamped:
             self.arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
             self.writer = JointStateWriter(msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
         else:
@@ -106,7 +107,7 @@ class _Serialized:
             self.writer = Float64ArrayWriter(len(self.numbers))
 
     def write(self, k: int, period_ns: int) -> bytes:
-        if self.msg_type.__name__ == "JointState":
+        if self.stamped:
             return self.writer.write(k * period_ns, *self.arrays)
         self.numbers[0] = float(k)
         return self.writer.write(self.numbers)

@@ -300,8 +300,8 @@ class SampleEncoder:
 
 
 def encode_sample(names, obs: Observation, period_ns: int):
-    """Sample k's (JointState serialized, JointTrajectory, Float64MultiArray serialized, Clock), in new messages: what
-    :class:`SampleEncoder` fills, for a caller that keeps them."""
+    """Sample k's (JointState serialized, JointTrajectory, Float64MultiArray serialized, Clock), in
+    new messages: what :class:`SampleEncoder` fills, for a caller that keeps them."""
     return SampleEncoder(names, period_ns).encode(obs)
 
 

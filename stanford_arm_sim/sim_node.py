@@ -44,7 +44,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
 from arm_interfaces.cdr import JointStateReader
-from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, status_msg, trajectory_msg)
+from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, status_msg,
+                                     trajectory_msg)
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
 from arm_interfaces.param_schema import param
@@ -161,7 +162,8 @@ class ArmSimNode(Node):
         self._last_text = None    # what the last /arm_status sent said (see _publish_status)
         # Raw, read by the one JointState reader (arm_interfaces.cdr): a joint's controller commands
         # that joint, a centralized one all of them; any other JointState is read the long way.
-        self.command_reader = JointStateReader([([n], 0, 0, 1) for n in self.names] + [(self.names, 0, 0, len(self.names))])
+        self.command_reader = JointStateReader([([n], 0, 0, 1) for n in self.names]
+                                               + [(self.names, 0, 0, len(self.names))])
         self.sub_cmd = self.create_subscription(JointState, topics.JOINT_COMMANDS, self._on_command, data, raw=True)
         self.wait_supervisor = p["wait_for_supervisor"] and not self.realtime
         self.supervised_k = -1      # the last sample the supervisor has settled
@@ -276,7 +278,8 @@ class ArmSimNode(Node):
         e = self.encoder
         # Only to a matched reader (a recorder, the supervisor, a tool), and filled only then: the DDS
         # would send it to no one else either, but rclpy would still serialize it and Fast DDS store it.
-        for pub, fill in ((self.pub_clock, e.clock_of), (self.pub_ref, e.reference_of), (self.pub_values, e.values_of)):
+        lazy = ((self.pub_clock, e.clock_of), (self.pub_ref, e.reference_of), (self.pub_values, e.values_of))
+        for pub, fill in lazy:
             if pub.get_subscription_count():
                 pub.publish(fill(obs))
         self._publish_status(obs.k, level, message)
