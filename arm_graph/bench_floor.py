@@ -129,8 +129,8 @@ def _messages(controller: str, joints: int) -> dict:
     values = m["controller values (std_msgs/Float64MultiArray)"]
     for j in ARM_JOINTS[:joints]:
         out[topics.controller_values_topic(topics.controller_node_name(j))] = _Serialized(values)
-    # The supervisor's signal as rule_supervisor/supervisor_node.py fills it (the rule base: no scores).
-    out[topics.SUPERVISOR_SETTLED] = settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints)
+    # The supervisor's signal as rule_supervisor/supervisor_node.py writes it (the rule base: no scores).
+    out[topics.SUPERVISOR_SETTLED] = _Serialized(settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints))
     return out
 
 

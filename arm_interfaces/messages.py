@@ -491,6 +491,21 @@ def settled_msg(t_ns: int, joints, scores) -> JointState:
     return msg
 
 
+class SettledEncoder:
+    """:func:`settled_msg` serialized (:class:`~arm_interfaces.cdr.JointStateWriter`), as the
+    supervisor sends it every sample: one writer per set of joints decided on."""
+
+    def __init__(self):
+        self._writers: dict[tuple, JointStateWriter] = {}
+
+    def encode(self, t_ns: int, joints, scores) -> bytes:
+        joints = tuple(joints)
+        writer = self._writers.get(joints)
+        if writer is None:
+            writer = self._writers[joints] = JointStateWriter(joints, len(joints), 0, 0)
+        return writer.write(t_ns, *([[float(s) for s in scores]] if joints else []))
+
+
 # The CDR encapsulations a serialized message may start with: (plain) CDR and XCDR2, little or big endian.
 _ENDIAN = {b"\x00\x01": "<", b"\x00\x07": "<", b"\x00\x00": ">", b"\x00\x06": ">"}
 

@@ -65,7 +65,7 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.cdr import Float64ArrayData, JointStateReader, read_float64_array
-from arm_interfaces.messages import (RunReference, StatusLayout, decode_observation, read_status_layout, settled_msg,
+from arm_interfaces.messages import (RunReference, SettledEncoder, StatusLayout, decode_observation, read_status_layout,
                                      stamp)
 from arm_interfaces.diagnostics import MracDiagnostics
 from arm_interfaces.node_params import declare, refusal
@@ -160,6 +160,7 @@ class SupervisorNode(Node):
         data = qos_profile(topics.DATA_QOS)
         self.pub = self.create_publisher(DiagnosticArray, topics.SUPERVISOR_DECISIONS, data)
         self.pub_settled = self.create_publisher(JointState, topics.SUPERVISOR_SETTLED, data)
+        self.settled = SettledEncoder()     # the signal goes out serialized, written in one struct call
         self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
         parts = ["state", "values"] + [f"ctrl:{j}" for j in self.joints]
@@ -436,8 +437,7 @@ class SupervisorNode(Node):
         """The decisions of k that changed, then the signal that k is settled (see the module)."""
         t_ns = k * self.period_ns
         sent = []
-        msg = DiagnosticArray()
-        msg.header.stamp = stamp(t_ns)
+        changed = []
         for d in decisions:
             req = requests.get(d.joint)
             outcome = "none" if req is None else req.outcome
@@ -451,11 +451,14 @@ class SupervisorNode(Node):
                          KeyValue(key="score", value=repr(float(d.score))),
                          KeyValue(key="in_force_from", value=str(k + 1)),
                          KeyValue(key="request", value=outcome)]
-            msg.status.append(st)
-        if msg.status:
+            changed.append(st)
+        if changed:
+            # Built only when a decision changed: most samples change none.
+            msg = DiagnosticArray(status=changed)
+            msg.header.stamp = stamp(t_ns)
             self.pub.publish(msg)
             sent.append((self.pub, msg))
-        signal = settled_msg(t_ns, [d.joint for d in decisions], [d.score for d in decisions])
+        signal = self.settled.encode(t_ns, [d.joint for d in decisions], [d.score for d in decisions])
         self.pub_settled.publish(signal)
         sent.append((self.pub_settled, signal))
         self.last_k, self.last_msgs = k, tuple(sent)

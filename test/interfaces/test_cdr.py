@@ -166,3 +166,17 @@ def test_what_is_no_float64_array_is_refused_in_one_line(data, why):
 
     with pytest.raises(ValueError, match=why):
         read_float64_array(data)
+
+
+@pytest.mark.parametrize("joints, scores", [(NAMES, [math.nan, 0.25, -1.0]), (("joint_2",), [0.5]), ((), [])])
+def test_the_supervisor_s_serialized_signal_is_its_message(joints, scores):
+    """SettledEncoder: what the supervisor sends every sample, the same JointState as settled_msg."""
+    from arm_interfaces.messages import SettledEncoder, settled_msg, settled_sample
+
+    encoder = SettledEncoder()
+    for k in (0, 7, 2**31 - 1):
+        data = encoder.encode(k * 10_000_000, joints, scores)
+        back, want = deserialize_message(data, JointState), settled_msg(k * 10_000_000, joints, scores)
+        assert (back.header.stamp, list(back.name), bits(back.position)) == \
+            (want.header.stamp, list(want.name), bits(want.position))
+        assert settled_sample(data, 10_000_000) == k
