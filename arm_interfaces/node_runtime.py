@@ -142,13 +142,38 @@ def run(make_nodes, args=None, stop: StopFlag | None = None) -> int:
         code = 2
 
     finally:
+        # A node process whose nodes have finished must not hang in rclpy's teardown: destroy_node
+        # intermittently never returns from destroying the type description service after a signal
+        # (seen twice in two-worker test suites; docs/decisions.md). Its work is done by
+        # then (finish() has flushed its last messages), so it exits with its code after
+        # DESTROY_TIMEOUT_S, saying so. Not in a composed launcher, which goes on after its nodes.
+        guard = None
+        if own_flag:
+            failing = sys.exc_info()[0] is not None
+            guard = threading.Timer(DESTROY_TIMEOUT_S, _exit_stuck, (1 if failing else code,))
+            guard.daemon = True
+            guard.start()
         for n in nodes:
             n.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        if guard is not None:
+            guard.cancel()
         if not own_flag:
             stop.restore()   # a node process keeps its flag to the end: a late signal changes nothing
     return code
+
+
+# Seconds a node process gives rclpy's teardown (destroy_node, shutdown) before it exits anyway:
+# well inside the launcher's STOP_TIMEOUT_S with finish()'s 2 s of acknowledgements before it.
+DESTROY_TIMEOUT_S = 3.0
+
+
+def _exit_stuck(code: int) -> None:
+    print(f"warning: rclpy's teardown (destroy_node) did not return within {DESTROY_TIMEOUT_S:g} s, after the "
+          f"node had finished; exiting with code {code}", file=sys.stderr, flush=True)
+    sys.stdout.flush()
+    os._exit(code)
 
 
 class StartupError(Exception):
