@@ -28,10 +28,25 @@ import struct
 from operator import itemgetter
 from typing import NamedTuple
 
-# Plain CDR, little and big endian: what rmw_fastrtps writes (XCDR2, which it does not use for ROS
-# types, lays sequences of strings out differently and is refused).
+# The encapsulations a serialized message may start with: plain CDR and XCDR2, little or big endian.
+_ENCAPSULATIONS = {b"\x00\x01": "<", b"\x00\x07": "<", b"\x00\x00": ">", b"\x00\x06": ">"}
+# Plain CDR only: what rmw_fastrtps writes (XCDR2, which it does not use for ROS types, lays
+# sequences of strings out differently, and is refused by the readers of whole messages).
 _ENDIAN = {b"\x00\x01": "<", b"\x00\x00": ">"}
 _CDR_LE = b"\x00\x01\x00\x00"
+
+
+def read_stamp_ns(data, what: str) -> int:
+    """The header stamp (ns) a serialized stamped message starts with: its first member, laid out
+    alike in every encapsulation of :data:`_ENCAPSULATIONS`. ValueError in one line (naming the
+    message ``what``) unless ``data`` starts with one, then a stamp below one second's nanoseconds."""
+    endian = _ENCAPSULATIONS.get(bytes(data[:2]))
+    if endian is None or len(data) < 12:
+        raise ValueError(f"{what} of {len(data)} bytes that does not start with a CDR header and a stamp")
+    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
+    if nanosec >= 1_000_000_000:
+        raise ValueError(f"{what} stamped with {nanosec} ns past the second")
+    return sec * 1_000_000_000 + nanosec
 
 
 class JointStateData(NamedTuple):
@@ -103,15 +118,13 @@ def read_joint_state(data) -> JointStateData:
         raise ValueError(f"joint state of {size} bytes that does not start with a plain CDR encapsulation")
     if size < 12:
         raise ValueError(f"joint state of {size} bytes: no room for its stamp")
+    stamp = read_stamp_ns(view, "joint state")
     reader = _Reader(view, endian, "joint state")
-    sec, nanosec = struct.unpack_from(endian + "iI", view, 4)
     reader.pos = 12
-    if nanosec >= 1_000_000_000:
-        raise ValueError(f"joint state stamped with {nanosec} ns past the second")
     reader.string("frame id")
     names = tuple(reader.string("name") for _ in range(reader.count("names", 5)))
     arrays = [reader.doubles(what) for what in ("positions", "velocities", "efforts")]
-    return JointStateData(sec * 1_000_000_000 + nanosec, names, *arrays)
+    return JointStateData(stamp, names, *arrays)
 
 
 class JointStateWriter:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import struct
 from array import array
 from dataclasses import dataclass
 
@@ -22,7 +21,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_interfaces.cdr import Float64ArrayData, Float64ArrayWriter, JointStateData, JointStateWriter
+from arm_interfaces.cdr import Float64ArrayData, Float64ArrayWriter, JointStateData, JointStateWriter, read_stamp_ns
 from arm_interfaces.diagnostics import typed_numbers
 from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferenceTrajectory
@@ -506,19 +505,9 @@ class SettledEncoder:
         return writer.write(t_ns, *([[float(s) for s in scores]] if joints else []))
 
 
-# The CDR encapsulations a serialized message may start with: (plain) CDR and XCDR2, little or big endian.
-_ENDIAN = {b"\x00\x01": "<", b"\x00\x07": "<", b"\x00\x00": ">", b"\x00\x06": ">"}
-
-
 def settled_sample(data: bytes, period_ns: int) -> int:
     """The sample k that a completion signal settles, read from its serialized form (the nodes
     that wait for it take it raw: its stamp is all they need, and a take without
     deserialization is what the signal costs them each sample). ValueError unless ``data``
     starts as a stamped message does: a known CDR encapsulation, then a stamp on the grid."""
-    endian = _ENDIAN.get(bytes(data[:2]))
-    if endian is None or len(data) < 12:
-        raise ValueError(f"settled signal of {len(data)} bytes that does not start with a CDR header and a stamp")
-    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
-    if nanosec >= 1_000_000_000:
-        raise ValueError(f"settled signal stamped with {nanosec} ns past the second")
-    return sample_of(Time(sec=sec, nanosec=nanosec), period_ns)
+    return grid_sample(read_stamp_ns(data, "settled signal"), period_ns)
