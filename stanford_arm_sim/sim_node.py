@@ -148,6 +148,9 @@ class ArmSimNode(Node):
         self.pub_values = self.create_publisher(Float64MultiArray, topics.ARM_VALUES, data)
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, data)
         self.encoder = SampleEncoder(self.names, self.period_ns)
+        e = self.encoder   # the per-sample topics published only to a matched reader (_publish_sample)
+        self._if_matched = ((self.pub_clock, e.clock_of), (self.pub_ref, e.reference_of),
+                            (self.pub_values, e.values_of))
         latched = qos_profile(topics.LATCHED_QOS)
         self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
         self.pub_urdf.publish(String(data=self.sim.arm.urdf))
@@ -275,15 +278,13 @@ class ArmSimNode(Node):
 
     def _publish_sample(self, level="ok", message=RUNNING) -> None:
         obs = self.sim.observe()
-        e = self.encoder
         # Only to a matched reader (a recorder, the supervisor, a tool), and filled only then: the DDS
         # would send it to no one else either, but rclpy would still serialize it and Fast DDS store it.
-        lazy = ((self.pub_clock, e.clock_of), (self.pub_ref, e.reference_of), (self.pub_values, e.values_of))
-        for pub, fill in lazy:
+        for pub, fill in self._if_matched:
             if pub.get_subscription_count():
                 pub.publish(fill(obs))
         self._publish_status(obs.k, level, message)
-        self.pub_state.publish(e.state_of(obs))
+        self.pub_state.publish(self.encoder.state_of(obs))
         self.published[obs.k] = self.published.get(obs.k, 0) + 1
         self.last_publish = time.monotonic()
 
