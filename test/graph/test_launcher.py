@@ -376,7 +376,9 @@ def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, 
     assert sim["wait_for_supervisor"] == ("true" if gated else "false")
 
 
-STUCK_NODE = '''
+def stuck_node(method: str) -> str:
+    """A node script whose ``method`` (``finish`` or ``destroy_node``) never returns."""
+    return f'''
 import time
 
 from rclpy.node import Node
@@ -389,7 +391,7 @@ class Stuck(Node):
         super().__init__("stuck")
         self.get_logger().info("spinning")
 
-    def finish(self):
+    def {method}(self):
         while True:          # a teardown that never returns
             time.sleep(0.05)
 
@@ -404,7 +406,7 @@ def test_a_node_that_does_not_stop_is_killed_and_the_report_says_where_it_was(tm
     from arm_graph.launcher import NodeSpec, Running, _exit_report, _stop_all
     from ros_harness import ros_env
 
-    (tmp_path / "stuck_node.py").write_text(STUCK_NODE)
+    (tmp_path / "stuck_node.py").write_text(stuck_node("finish"))
     env = dict(ros_env(fresh_domain()), PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
     r = Running(NodeSpec("stuck", "stuck_node", "stuck_node"), env, quiet=True)
     deadline = time.monotonic() + 60
@@ -418,58 +420,29 @@ def test_a_node_that_does_not_stop_is_killed_and_the_report_says_where_it_was(tm
     assert "stuck_node.py" in report and "in finish" in report, report
 
 
-STUCK_IN_TEARDOWN = '''
-import time
-
-from rclpy.node import Node
-
-from arm_interfaces.node_runtime import run
-
-
-class Finished(Node):
-    def __init__(self):
-        super().__init__("finished")
-        self.get_logger().info("spinning")
-
-    def destroy_node(self):
-        while True:          # rclpy's intermittent teardown hang, after the node has finished
-            time.sleep(0.05)
-
-
-raise SystemExit(run(lambda: [Finished()]))
-'''
-
-
 def test_a_node_process_whose_teardown_hangs_after_it_finished_exits_by_itself_with_its_code(tmp_path):
     """rclpy's destroy_node intermittently never returns after SIGINT (in destroying the type
     description service); the node's work is done then, so its process exits anyway, with its
     code and one line, before the launcher would kill it."""
-    import signal
-    import subprocess
-    import sys
     import time
 
     from arm_graph.launcher import STOP_TIMEOUT_S
     from arm_interfaces.node_runtime import DESTROY_TIMEOUT_S
-    from ros_harness import ros_env
+    from ros_harness import NodeProcess, node_processes, ros_env
 
-    (tmp_path / "teardown_node.py").write_text(STUCK_IN_TEARDOWN)
+    (tmp_path / "teardown_node.py").write_text(stuck_node("destroy_node"))
     env = dict(ros_env(fresh_domain()), PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-m", "teardown_node"], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    try:
+    with node_processes() as procs:
+        node = NodeProcess("teardown_node", [], env)
+        procs.append(node)
         seen = ""
         deadline = time.monotonic() + 60
         while "spinning" not in seen and time.monotonic() < deadline:
-            seen += proc.stdout.readline()
+            seen += node.proc.stdout.readline()
         assert "spinning" in seen, seen
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 0, out
+        code = node.stop(timeout=60)    # SIGINT; an AssertionError if it has not ended by itself
+    out = seen + node.output
+    assert code == 0, out
     assert f"warning: rclpy's teardown (destroy_node) did not return within {DESTROY_TIMEOUT_S:g} s" in out, out
     assert "Traceback" not in out
     assert DESTROY_TIMEOUT_S + 2.0 < STOP_TIMEOUT_S   # finish()'s 2 s of acknowledgements, then the teardown
