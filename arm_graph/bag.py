@@ -871,6 +871,14 @@ class BagMessages(dict):
         return f"left out {sum(self.undecodable.values())} message(s) whose bytes do not decode as their topic's type: {parts}"
 
 
+def channel_decoders(summary, topics=None) -> dict:
+    """channel id -> mcap_ros2's decoder of its messages (None for a channel without a ROS 2
+    schema), for the channels of an MCAP ``summary`` on ``topics`` (every channel if None)."""
+    factory = DecoderFactory()
+    return {c.id: factory.decoder_for(c.message_encoding, summary.schemas.get(c.schema_id))
+            for c in summary.channels.values() if topics is None or c.topic in topics}
+
+
 def read_bag(path: str | os.PathLike) -> BagMessages:
     """Every message of a complete bag: topic -> [(log_time_ns, decoded message)] in log-time order.
 
@@ -892,12 +900,9 @@ def read_bag(path: str | os.PathLike) -> BagMessages:
                 raise BagError(f"{mcap_path}: {', '.join(foreign)} "
                                f"{'holds' if len(foreign) == 1 else 'hold'} messages that are not ROS 2 CDR "
                                f"(the only encoding this tool reads); {repair_hint(mcap_path)}")
-            factory = DecoderFactory()
-            decoders = {}
             for channel in summary.channels.values():
                 messages[channel.topic] = []
-                decoders[channel.id] = factory.decoder_for(channel.message_encoding,
-                                                           summary.schemas.get(channel.schema_id))
+            decoders = channel_decoders(summary)
             for _, channel, message in reader.iter_messages(log_time_order=True):
                 decode = decoders[channel.id]
                 if decode is None:

@@ -33,12 +33,11 @@ from pathlib import Path
 import numpy as np
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
-from mcap_ros2.decoder import DecoderFactory
 
 from arm_interfaces import topics
 from .bag import (READ_ERRORS, BagError, BagExistsError, BagInfo, BagInUseError, BagWriter, NotABagError,
-                  OfferedQos, TopicSpec, bag_info, mcap_file, message_definition, read_metadata, remove_bag,
-                  repair_hint, _first_line)
+                  OfferedQos, TopicSpec, bag_info, channel_decoders, mcap_file, message_definition, read_metadata,
+                  remove_bag, repair_hint, _first_line)
 
 TF = "/transforms"
 TF_STATIC = "/transforms_static"
@@ -125,10 +124,7 @@ def write_foxglove_bag(source: str | os.PathLike, output: str | os.PathLike, ove
             states, references, urdf = [], {}, None
             # Only the state, the reference and the URDF are decoded; every message is copied as it is.
             # Bytes that are no message of their topic (anybody may publish them) are copied, not decoded.
-            factory = DecoderFactory()
-            wanted = {c.id: factory.decoder_for(c.message_encoding, summary.schemas.get(c.schema_id))
-                      for c in summary.channels.values()
-                      if c.topic in (topics.JOINT_STATES, topics.REFERENCE, topics.ROBOT_DESCRIPTION)}
+            wanted = channel_decoders(summary, (topics.JOINT_STATES, topics.REFERENCE, topics.ROBOT_DESCRIPTION))
             for _, channel, message in reader.iter_messages(log_time_order=True):
                 records.append((channel.id, message))
                 decode = wanted.get(channel.id)
