@@ -47,7 +47,11 @@ deserialized) and kept in a list; the list goes to the writer in one batch
 (:meth:`~arm_graph.bag.BagWriter.write_many`) at each sync, before a topic is
 added and when it reaches :data:`BATCH_MAX`, so the MCAP file holds the same
 records in the same order as writing each message on arrival, for less work
-per message.
+per message. A message's simulated log time (:class:`~arm_graph.sim_time.SimLogTime`,
+which depends only on the messages before it, in arrival order) is worked out
+when its batch is written, not as it arrives: in a running graph each arrival
+finds the caches cold, so every line run per message costs several times what
+it costs in a loop (``python -m arm_graph.bench_node_step``'s cold column).
 """
 from __future__ import annotations
 
@@ -153,8 +157,11 @@ class BagRecorder(Node):
         self._last_status: bytes | None = None  # the last /arm_status, for custom_data's run_status
         self._depths: dict[str, int | None] = {}  # subscribed topic -> its queue depth (None: keep all)
         self._drained: dict[str, int] | None = None  # topic -> messages taken since the drain began
-        self._pending: list[tuple[str, int, bytes]] = []   # (topic, log time, data) not yet written
+        # (topic, receive time or None on simulated time, data) not yet written, in arrival order;
+        # one list for the node's life, taken in place, as the subscriptions' callbacks hold it.
+        self._pending: list[tuple[str, int | None, bytes]] = []
         self._in_bag: set[str] = set()   # topics added to the bag
+        self._lean = True   # no failure and no drain: a message of a topic in the bag needs only appending
         for topic, (type_name, qos) in GRAPH_TOPICS.items():
             if self._wanted(topic):
                 # A latched topic's one message must not be pushed out of a one-deep queue by others.
@@ -176,8 +183,7 @@ class BagRecorder(Node):
         return not self._only or topic in self._only
 
     def _subscribe(self, topic: str, type_name: str, msg_class: type, qos: QoSProfile) -> None:
-        self.create_subscription(
-            msg_class, topic, lambda data: self._on_message(topic, data), qos, raw=True)
+        self.create_subscription(msg_class, topic, self._taker(topic), qos, raw=True)
         self._types[topic] = type_name
         self._depths[topic] = qos.depth if qos.history == HistoryPolicy.KEEP_LAST else None
         if self._sim_time is not None:
@@ -192,24 +198,53 @@ class BagRecorder(Node):
             yield
         except BagWriteError as e:
             self.failure = str(e)
+            self._lean = False
+
+    def _taker(self, topic: str):
+        """``topic``'s subscription callback. Most messages only need appending: that is all it
+        does for them, with names bound once; the rest (a topic's first message, /arm_status,
+        a failed bag, the drain) take :meth:`_on_message`."""
+        if topic == ARM_STATUS:
+            return lambda data: self._on_message(topic, data)
+        pending, in_bag, slow = self._pending, self._in_bag, self._on_message
+        append, time_ns = pending.append, time.time_ns
+
+        def take(data: bytes) -> None:
+            if self._lean and topic in in_bag:
+                append((topic, time_ns(), data))
+                self.received += 1
+                if len(pending) >= BATCH_MAX:
+                    self._write_full()
+            else:
+                slow(topic, data)
+
+        def take_on_sim_time(data: bytes) -> None:
+            if self._lean and topic in in_bag:
+                append((topic, None, data))
+                self.received += 1
+                if len(pending) >= BATCH_MAX:
+                    self._write_full()
+            else:
+                slow(topic, data)
+        return take if self._sim_time is None else take_on_sim_time
+
+    def _write_full(self) -> None:
+        with self._stop_on_write_failure():
+            self._write_pending()
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.failure:
             return
-        if self._sim_time is None:
-            log_time_ns = time.time_ns()
-        else:
-            log_time_ns = self._sim_time.log_time(topic, data, self._stamped[topic])
+        received_ns = time.time_ns() if self._sim_time is None else None
         if topic not in self._in_bag:
             with self._stop_on_write_failure():
                 self._add_to_bag(topic, self._types[topic], self.get_publishers_info_by_topic(topic))
             if self.failure:
                 return
         pending = self._pending
-        pending.append((topic, log_time_ns, data))
+        pending.append((topic, received_ns, data))
         if len(pending) >= BATCH_MAX:
-            with self._stop_on_write_failure():
-                self._write_pending()
+            self._write_full()
         if self._drained is not None:
             n = self._drained[topic] = self._drained.get(topic, 0) + 1
             depth = self._depths.get(topic)
@@ -220,9 +255,15 @@ class BagRecorder(Node):
             self._last_status = data
 
     def _write_pending(self) -> None:
-        if self._pending:
-            batch, self._pending = self._pending, []
-            self._writer.write_many(batch)
+        pending = self._pending
+        if not pending:
+            return
+        batch = pending[:]
+        pending.clear()
+        if self._sim_time is not None:
+            log_time, stamped = self._sim_time.log_time, self._stamped
+            batch = [(topic, log_time(topic, data, stamped[topic]), data) for topic, _, data in batch]
+        self._writer.write_many(batch)
 
     def _sync(self) -> None:
         if self.failure:
@@ -311,6 +352,7 @@ class BagRecorder(Node):
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
         self._drained = {}
+        self._lean = False   # each message counted by topic (DRAIN_IDLE_S)
         last_seen, quiet_since = self.received, time.monotonic()
         give_up = quiet_since + DRAIN_MAX_S
         try:
