@@ -6,9 +6,8 @@ rclpy and the DDS cost to move the graph's messages in the graph's order, with
 none of our work: the same processes (or, composed, one process), the same
 executor (:func:`arm_interfaces.node_runtime.make_executor`), the same topics,
 types, QoS and readers, and the same messages as the nodes fill them
-(:func:`arm_graph.bench_messages.sample_messages`, restamped per sample; the
-state, the commands and the per-sample numbers written and taken serialized,
-as the nodes do: :mod:`arm_interfaces.cdr`), but
+(:func:`arm_graph.bench_messages.sample_messages`, restamped per sample, every
+one written serialized and taken raw, as the nodes do: :mod:`arm_interfaces.cdr`), but
 no physics, no control law, no checks and no assembly: a "node" here counts the
 messages of the current sample and, once it has them all, publishes its
 prebuilt answer.
@@ -90,27 +89,37 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
 
 class _Serialized:
     """A message the nodes publish serialized (arm_interfaces.cdr), rewritten for each sample as they
-    write it: a JointState stamped with the sample, a Float64MultiArray whose first number it is."""
+    write it: a JointState, a JointTrajectory or a Clock stamped with the sample, a Float64MultiArray
+    whose first number it is."""
 
     def __init__(self, msg):
+        from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
 
-        from arm_interfaces.cdr import Float64ArrayWriter, JointStateWriter
+        from arm_interfaces.cdr import Float64ArrayWriter, JointStateWriter, ReferenceWriter, write_clock
 
         self.msg_type = type(msg)
-        self.stamped = isinstance(msg, JointState)
-        if self.stamped:
+        self.numbers = None
+        if isinstance(msg, JointState):
             self.arrays = [list(a) for a in (msg.position, msg.velocity, msg.effort) if len(a)]
-            self.writer = JointStateWriter(msg.name, len(msg.position), len(msg.velocity), len(msg.effort))
+            self.writer = JointStateWriter(msg.name, len(msg.position), len(msg.velocity), len(msg.effort)).write
+        elif isinstance(msg, JointTrajectory):
+            pts = msg.points
+            period_ns = pts[1].time_from_start.sec * 10**9 + pts[1].time_from_start.nanosec if len(pts) > 1 else 0
+            self.arrays = [list(getattr(pt, a)) for pt in pts for a in ("positions", "velocities", "accelerations")]
+            self.writer = ReferenceWriter(msg.joint_names, len(pts), period_ns).write
+        elif isinstance(msg, Clock):
+            self.arrays, self.writer = [], write_clock
         else:
             self.numbers = list(msg.data)
-            self.writer = Float64ArrayWriter(len(self.numbers))
+            self.writer = Float64ArrayWriter(len(self.numbers)).write
 
     def write(self, k: int, period_ns: int) -> bytes:
-        if self.stamped:
-            return self.writer.write(k * period_ns, *self.arrays)
+        if self.numbers is None:
+            return self.writer(k * period_ns, *self.arrays)
         self.numbers[0] = float(k)
-        return self.writer.write(self.numbers)
+        return self.writer(self.numbers)
 
 
 def _messages(controller: str, joints: int) -> dict:
@@ -121,8 +130,8 @@ def _messages(controller: str, joints: int) -> dict:
     from stanford_arm_sim.dh import ARM_JOINTS
 
     m = sample_messages(controller=controller)
-    out = {topics.CLOCK: m["/clock (rosgraph_msgs/Clock)"],
-           topics.REFERENCE: m["/reference (trajectory_msgs/JointTrajectory, 2 points)"],
+    out = {topics.CLOCK: _Serialized(m["/clock (rosgraph_msgs/Clock)"]),
+           topics.REFERENCE: _Serialized(m["/reference (trajectory_msgs/JointTrajectory, 2 points)"]),
            topics.ARM_VALUES: _Serialized(m["/arm_status/values (std_msgs/Float64MultiArray)"]),
            topics.JOINT_STATES: _Serialized(m["/joint_states (sensor_msgs/JointState)"]),
            topics.JOINT_COMMANDS: _Serialized(m["/joint_commands (sensor_msgs/JointState, one joint)"])}
@@ -132,22 +141,6 @@ def _messages(controller: str, joints: int) -> dict:
     # The supervisor's signal as rule_supervisor/supervisor_node.py writes it (the rule base: no scores).
     out[topics.SUPERVISOR_SETTLED] = _Serialized(settled_msg(0, ARM_JOINTS[:joints], [float("nan")] * joints))
     return out
-
-
-def _msg_type(msg):
-    return msg.msg_type if isinstance(msg, _Serialized) else type(msg)
-
-
-def _restamp(msg, k: int, period_ns: int) -> None:
-    from arm_interfaces.messages import restamp
-
-    # In place, as the nodes fill their messages (arm_interfaces.messages.SampleEncoder).
-    if hasattr(msg, "header"):
-        restamp(msg.header.stamp, k * period_ns)
-    elif hasattr(msg, "clock"):   # rosgraph_msgs/Clock
-        restamp(msg.clock, k * period_ns)
-    else:
-        raise TypeError(f"no stamp to set in a {type(msg).__name__}")
 
 
 class _Node:
@@ -162,7 +155,7 @@ class _Node:
         qos = qos_profile(topics.DATA_QOS)
         # As the nodes, which publish a per-sample topic nobody has matched not at all (the simulator's
         # /clock, /reference and /arm_status/values, a controller's values, without recorder or supervisor).
-        self.pubs = [(node.create_publisher(_msg_type(messages[t]), t, qos), messages[t]) for t in role.publishes
+        self.pubs = [(node.create_publisher(messages[t].msg_type, t, qos), messages[t]) for t in role.publishes
                      if readers.get(t, 0) or t in _state_and_commands()]
         self.readers = readers      # topic -> subscriptions it must have matched before it goes on
         self.qos, self.messages = qos, messages
@@ -173,15 +166,12 @@ class _Node:
         self.subscribed = False
         self.t0 = self.t1 = None
         # As a supervised controller does when it is built: the supervisor joins only once these match.
-        # The nodes write these serialized and take them raw (the state, the commands, the numbers).
-        self.serialized = frozenset(t for t, m in messages.items() if isinstance(m, _Serialized))
         for topic, _ in role.lagged:
             self._subscribe(topic)
 
     def _subscribe(self, topic: str) -> None:
-        # Raw where the nodes take it raw, never deserialized.
-        self.node.create_subscription(_msg_type(self.messages[topic]), topic, self._on, self.qos,
-                                      raw=topic in self.serialized)
+        # Raw, as the nodes take every per-sample message: never deserialized.
+        self.node.create_subscription(self.messages[topic].msg_type, topic, self._on, self.qos, raw=True)
 
     def matched(self) -> bool:
         return all(p.get_subscription_count() >= self.readers.get(p.topic_name, 0) for p, _ in self.pubs)
@@ -190,7 +180,7 @@ class _Node:
         for topic, _ in self.role.waits:
             self._subscribe(topic)
         for topic in self.role.raw:
-            self.node.create_subscription(_msg_type(self.messages[topic]), topic, self._on_raw, self.qos, raw=True)
+            self.node.create_subscription(self.messages[topic].msg_type, topic, self._on_raw, self.qos, raw=True)
         self.subscribed = True
 
     def _on_raw(self, data: bytes) -> None:
@@ -210,11 +200,7 @@ class _Node:
 
     def publish(self) -> None:
         for pub, msg in self.pubs:
-            if isinstance(msg, _Serialized):
-                pub.publish(msg.write(self.k, self.period_ns))
-                continue
-            _restamp(msg, self.k, self.period_ns)
-            pub.publish(msg)
+            pub.publish(msg.write(self.k, self.period_ns))
         if not self.is_sim:
             self.k += 1
 

@@ -11,7 +11,7 @@ command and the law's diagnostics record as a Float64MultiArray,
 and each controller's ``/<node>/status`` text go out on change and once a second
 of simulated time, not per sample: they are not in the table.
 
-For each: its wire size (serialized CDR, ``rclpy.serialization.serialize_message``);
+For each: its wire size (serialized CDR, as the nodes write it: :mod:`arm_interfaces.cdr`);
 the Python (de)serialization alone; ``one_process``: one node publishes and its
 own subscription takes the message on the same executor (rclpy has no
 intra-process delivery: this goes through the DDS); ``two_processes``: a
@@ -37,7 +37,10 @@ RESULT_PREFIX = "BENCH_MESSAGES "
 
 def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     """topic label -> message, as the graph fills them at sample ``k`` of composite under ``controller``."""
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
 
     from arm_interfaces.cdr import read_float64_array
     from arm_interfaces.messages import encode_sample, joint_state, status_values_msg
@@ -64,6 +67,8 @@ def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     out = controllers[0].step(obs)
     period_ns = int(round(config.control_period * 1e9))
     _, ref, values, clock = encode_sample(names, obs, period_ns)
+    # The nodes send all four serialized (arm_interfaces.cdr); here as the messages they are.
+    ref, clock = deserialize_message(ref, JointTrajectory), deserialize_message(clock, Clock)
     t_ns = obs.k * period_ns
     # The nodes write the state and the numbers serialized (arm_interfaces.cdr); here as the messages they are.
     js = joint_state(names, t_ns, obs.position, obs.velocity, obs.effort)
@@ -98,15 +103,18 @@ def _median_us(f, repeats: int) -> float:
 
 
 def serialization(messages: dict, repeats: int = 200) -> dict:
-    """Wire size and the median time of ``serialize_message`` and ``deserialize_message`` of each
-    message; for a JointState and a Float64MultiArray also of the nodes' own writer and reader
-    (arm_interfaces.cdr), which the nodes use instead for the state, the commands and the numbers
-    (``nodes_write_us``/``nodes_read_us``)."""
+    """Wire size (as the nodes write it) and the median time of ``serialize_message`` and
+    ``deserialize_message`` of each message, and of the nodes' own writer (arm_interfaces.cdr),
+    which they publish every one with (``nodes_write_us``), and for what they take (a JointState,
+    a Float64MultiArray) their own reader (``nodes_read_us``)."""
     from rclpy.serialization import deserialize_message, serialize_message
+    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
 
-    from arm_interfaces.cdr import Float64ArrayWriter, JointStateReader, JointStateWriter, read_float64_array
+    from arm_interfaces.cdr import (Float64ArrayWriter, JointStateReader, JointStateWriter, ReferenceWriter,
+                                    read_float64_array, write_clock)
 
     out = {}
     for label, msg in messages.items():
@@ -123,11 +131,28 @@ def serialization(messages: dict, repeats: int = 200) -> dict:
         elif isinstance(msg, Float64MultiArray):
             numbers, writer, read = list(msg.data), Float64ArrayWriter(len(msg.data)), read_float64_array
             write = lambda: writer.write(numbers)  # noqa: E731
+        elif isinstance(msg, JointTrajectory):
+            period_ns = _nanoseconds(msg.points[1].time_from_start) if len(msg.points) > 1 else 0
+            writer, read = ReferenceWriter(msg.joint_names, len(msg.points), period_ns), None
+            arrays = [list(getattr(pt, a)) for pt in msg.points for a in ("positions", "velocities", "accelerations")]
+            t_ns = _nanoseconds(msg.header.stamp)
+            write = lambda: writer.write(t_ns, *arrays)  # noqa: E731
+        elif isinstance(msg, Clock):
+            t_ns, read = _nanoseconds(msg.clock), None
+            write = lambda: write_clock(t_ns)  # noqa: E731
         else:
             continue
         written = write()
-        out[label].update(nodes_write_us=_median_us(write, repeats), nodes_read_us=_median_us(lambda: read(written), repeats))
+        if deserialize_message(written, type(msg)) != msg:
+            raise RuntimeError(f"the nodes' writer of {label} wrote another message")
+        out[label].update(wire_bytes=len(written), nodes_write_us=_median_us(write, repeats))
+        if read is not None:
+            out[label]["nodes_read_us"] = _median_us(lambda: read(written), repeats)
     return out
+
+
+def _nanoseconds(t) -> int:
+    return t.sec * 10**9 + t.nanosec
 
 
 def _spin_until(executor, flag: dict, key, timeout: float) -> None:
@@ -309,7 +334,8 @@ def markdown(costs: dict) -> str:
            "publish + take, one process (us) | publish + take, two processes (us, half a round trip) |",
            "| --- | --- | --- | --- | --- | --- |"]
     for label, c in costs.items():
-        own = f"{c['nodes_write_us']:.1f} / {c['nodes_read_us']:.1f}" if "nodes_read_us" in c else "-"
+        own = "-" if "nodes_write_us" not in c else \
+            f"{c['nodes_write_us']:.1f} / " + (f"{c['nodes_read_us']:.1f}" if "nodes_read_us" in c else "-")
         out.append(f"| {label} | {c['wire_bytes']} | {c['serialize_us']:.1f} / {c['deserialize_us']:.1f} | {own} | "
                    f"{c['one_process_us']:.0f} (p99 {c['one_process_p99_us']:.0f}) | "
                    f"{c['two_processes_us']:.0f} (p99 {c['two_processes_p99_us']:.0f}) |")

@@ -127,52 +127,54 @@ def read_joint_state(data) -> JointStateData:
     return JointStateData(stamp, names, *arrays)
 
 
-class JointStateWriter:
-    """Serialized JointStates of fixed names (``names``) and array lengths, filled per sample.
+class _Layout:
+    """A serialized message laid out once: constant bytes (counts, strings, padding, fixed numbers)
+    with a stamp first and runs of doubles in their places, zeros until :meth:`compile`. Every
+    padding byte is zero, as Fast DDS writes it."""
 
-    Everything but the stamp and the doubles is the same every sample, so it is laid out once, and a
-    message is one ``struct.pack`` of the constant bytes, the stamp and the doubles in their places.
-    ``position``/``velocity``/``effort``: how many values each array holds (0 for an empty one, as a
-    command's position and velocity). The frame id is empty, as the nodes' messages were, and every
-    padding byte is zero. :meth:`write` returns ``bytes``: what ``Publisher.publish`` sends raw."""
+    def __init__(self):
+        self.out = bytearray(_CDR_LE)
+        self.doubles = []                # (offset, count) of each non-empty array
+        self.out.extend(bytes(8))        # the stamp: the first member of every message laid out here
 
-    def __init__(self, names, position: int, velocity: int, effort: int):
-        out = bytearray(_CDR_LE)
-        base = len(out)
-        doubles = []                     # (offset, count) of each non-empty array
+    def pad(self, to: int) -> None:
+        self.out.extend(bytes(-(len(self.out) - len(_CDR_LE)) % to))
 
-        def pad(to: int) -> None:
-            out.extend(bytes(-(len(out) - base) % to))
+    def u32(self, n: int) -> None:
+        self.pad(4)
+        self.out.extend(struct.pack("<I", n))
 
-        def u32(n: int) -> None:
-            pad(4)
-            out.extend(struct.pack("<I", n))
+    def time(self, t_ns: int) -> None:
+        """A constant builtin_interfaces Time or Duration (int32 sec, uint32 nanosec)."""
+        self.pad(4)
+        self.out.extend(struct.pack("<iI", *divmod(t_ns, 1_000_000_000)))
 
-        def string(text: str) -> None:
-            b = text.encode("utf-8") + b"\x00"
-            u32(len(b))
-            out.extend(b)
+    def string(self, text: str) -> None:
+        b = str(text).encode("utf-8") + b"\x00"
+        self.u32(len(b))
+        self.out.extend(b)
 
-        out.extend(bytes(8))             # the stamp
-        string("")                       # frame_id
-        names = [str(n) for n in names]
-        u32(len(names))
-        for n in names:
-            string(n)
-        self.counts = (position, velocity, effort)
-        for n in self.counts:
-            u32(n)
-            if n:
-                pad(8)
-                doubles.append((len(out), n))
-                out.extend(bytes(8 * n))
-        # The format: the encapsulation, the stamp, then each run of constant bytes (counts, names,
-        # padding) as an "s" field holding them and each array as its doubles.
-        # The unpacked tuple's indices of each constant run (constant_at) and each array (slices, an
-        # empty slice for an empty array): what JointStateReader reads back.
+    def array(self, n: int) -> None:
+        """A sequence<float64> of ``n`` doubles, filled per message (none: just its count)."""
+        self.u32(n)
+        if n:
+            self.pad(8)
+            self.doubles.append((len(self.out), n))
+            self.out.extend(bytes(8 * n))
+
+
+class _StampedWriter:
+    """Messages of one :class:`_Layout`, each one ``struct.pack`` of the constant bytes, the stamp
+    and the doubles. :meth:`write` returns ``bytes``: what ``Publisher.publish`` sends raw."""
+
+    def __init__(self, layout: _Layout):
+        out, base = layout.out, len(_CDR_LE)
+        # The format: the encapsulation, the stamp, then each run of constant bytes as an "s" field
+        # holding them and each array as its doubles. The unpacked tuple's indices of each constant
+        # run (constant_at) and each array (arrays): what JointStateReader reads back.
         fmt, self._constants, at = ["<4siI"], [], base + 8
-        self.constant_at, arrays, i = [], [], 3
-        for off, n in doubles + [(len(out), 0)]:
+        self.constant_at, self.arrays, i = [], [], 3
+        for off, n in layout.doubles + [(len(out), 0)]:
             if off > at:
                 fmt.append(f"{off - at}s")
                 self._constants.append(bytes(out[at:off]))
@@ -180,18 +182,16 @@ class JointStateWriter:
                 i += 1
             if n:
                 fmt.append(f"{n}d")
-                arrays.append(slice(i, i + n))
+                self.arrays.append(slice(i, i + n))
                 i += n
             at = off + 8 * n
-        nonempty = iter(arrays)
-        self.slices = tuple(next(nonempty) if c else slice(0, 0) for c in self.counts)
         self._struct = struct.Struct("".join(fmt))
         self._head = bytes(out[:base])
         self.size = len(out)
 
     def write(self, t_ns: int, *arrays) -> bytes:
         """The message stamped ``t_ns`` with the given arrays: one per non-empty array, in the
-        order position, velocity, effort, each of its declared length (struct.error otherwise)."""
+        layout's order, each of its declared length (struct.error otherwise)."""
         sec, nanosec = divmod(t_ns, 1_000_000_000)
         args = [self._head, sec, nanosec]
         constants = iter(self._constants)
@@ -203,6 +203,59 @@ class JointStateWriter:
             if c is not None:
                 args.append(c)
         return self._struct.pack(*args)
+
+
+class JointStateWriter(_StampedWriter):
+    """Serialized JointStates of fixed names (``names``) and array lengths, filled per sample.
+
+    Everything but the stamp and the doubles is the same every sample, so it is laid out once, and a
+    message is one ``struct.pack`` of the constant bytes, the stamp and the doubles in their places.
+    ``position``/``velocity``/``effort``: how many values each array holds (0 for an empty one, as a
+    command's position and velocity). The frame id is empty, as the nodes' messages were."""
+
+    def __init__(self, names, position: int, velocity: int, effort: int):
+        layout = _Layout()
+        layout.string("")                # frame_id
+        names = list(names)
+        layout.u32(len(names))
+        for n in names:
+            layout.string(n)
+        self.counts = (position, velocity, effort)
+        for n in self.counts:
+            layout.array(n)
+        super().__init__(layout)
+        nonempty = iter(self.arrays)
+        self.slices = tuple(next(nonempty) if c else slice(0, 0) for c in self.counts)
+
+
+class ReferenceWriter(_StampedWriter):
+    """The simulator's per-sample ``/reference`` serialized (``trajectory_msgs/JointTrajectory``):
+    the joints ``names``, and ``points`` points ``period_ns`` apart, each with a position, a
+    velocity and an acceleration per joint and no effort; empty frame id. :meth:`write` takes the
+    points' arrays in order (point 0's positions, velocities, accelerations, then point 1's...)."""
+
+    def __init__(self, names, points: int, period_ns: int):
+        layout = _Layout()
+        layout.string("")                # frame_id
+        names = list(names)
+        layout.u32(len(names))
+        for n in names:
+            layout.string(n)
+        layout.u32(points)
+        for i in range(points):
+            for _ in range(3):
+                layout.array(len(names))
+            layout.array(0)              # effort
+            layout.time(i * period_ns)   # time_from_start
+        super().__init__(layout)
+
+
+_CLOCK = struct.Struct("<4siI")
+
+
+def write_clock(t_ns: int) -> bytes:
+    """A serialized ``rosgraph_msgs/Clock`` of ``t_ns``: its one member is a builtin Time."""
+    return _CLOCK.pack(_CDR_LE, *divmod(t_ns, 1_000_000_000))
 
 
 class JointStateReader:

@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_interfaces.cdr import Float64ArrayData, Float64ArrayWriter, JointStateData, JointStateWriter, read_stamp_ns
+from arm_interfaces.cdr import (Float64ArrayData, Float64ArrayWriter, JointStateData, JointStateWriter, ReferenceWriter,
+                                read_stamp_ns, write_clock)
 from arm_interfaces.diagnostics import typed_numbers
 from arm_interfaces.records import positional
 from arm_interfaces.signals import Observation, ReferenceTrajectory
@@ -247,60 +247,47 @@ def read_run_description(msg: String, period_ns: int | None = None) -> dict:
 
 
 class SampleEncoder:
-    """The simulator's four messages of a sample, built once and filled in place every sample.
-
-    rclpy serializes a message inside ``publish``, so a publisher can hand it the same object
-    every sample. Building a ``JointState`` anew costs rosidl's Python constructors a ``Header``
-    and two ``Time`` objects, and a list of floats is checked element by element by the field's
-    setter; filling the same message's stamp and giving each field an ``array('d')`` (which the
-    setter takes whole) costs a fifth of that (docs/performance.md). The state and the numbers,
-    which the nodes take, go out serialized (:mod:`arm_interfaces.cdr`: a fifth of rosidl's
-    conversion and serialization). The messages :meth:`encode` returns are this encoder's own:
-    valid until its next call.
+    """The simulator's four messages of a sample, laid out once and written serialized every sample
+    (:mod:`arm_interfaces.cdr`): rclpy's ``publish`` sends ``bytes`` as they are. Filling a rosidl
+    message and serializing it cost far more: for the 2-point JointTrajectory, 43 us against 2 us
+    in a loop, and 188 us against about 50 us with the caches cold, as a running graph finds them
+    (docs/performance.md, issue 25's fifth round). The status text (:func:`status_msg`) goes out
+    on change only.
     """
 
     def __init__(self, names, period_ns: int):
         self.period_ns = period_ns
         n = len(names)
         self.state = JointStateWriter(names, n, n, n)
-        self.reference = JointTrajectory()
-        self.reference.joint_names = list(names)
         # (3.1) and (3.15) look one sample ahead: the points of k and k+1, T apart.
-        self.reference.points = [JointTrajectoryPoint(time_from_start=_duration(0)),
-                                 JointTrajectoryPoint(time_from_start=_duration(period_ns))]
+        self.reference = ReferenceWriter(names, 2, period_ns)
         self.values = Float64ArrayWriter(len(VALUES_FIELDS))
-        self.clock = Clock()
 
     def encode(self, obs: Observation):
-        """(JointState and Float64MultiArray serialized, JointTrajectory, Clock) of sample ``obs.k``; the
-        status text (:func:`status_msg`) goes out on change only (the simulator decides). Each
-        is also filled alone (:meth:`state_of` ...): a node fills only what it will publish."""
+        """The serialized (JointState, JointTrajectory, Float64MultiArray, Clock) of sample ``obs.k``.
+        Each is also written alone (:meth:`state_of` ...): a node writes only what it will publish."""
         return self.state_of(obs), self.reference_of(obs), self.values_of(obs), self.clock_of(obs)
 
     def state_of(self, obs: Observation) -> bytes:
         return self.state.write(obs.k * self.period_ns, obs.position.tolist(), obs.velocity.tolist(),
                                 obs.effort.tolist())
 
-    def reference_of(self, obs: Observation) -> JointTrajectory:
-        ref = self.reference
-        restamp(ref.header.stamp, obs.k * self.period_ns)
-        for pt, p in zip(ref.points, (obs.reference, obs.reference_next)):
-            pt.positions = array("d", p.position.tolist())
-            pt.velocities = array("d", p.velocity.tolist())
-            pt.accelerations = array("d", p.acceleration.tolist())
-        return ref
+    def reference_of(self, obs: Observation) -> bytes:
+        r, s = obs.reference, obs.reference_next
+        return self.reference.write(obs.k * self.period_ns, r.position.tolist(), r.velocity.tolist(),
+                                    r.acceleration.tolist(), s.position.tolist(), s.velocity.tolist(),
+                                    s.acceleration.tolist())
 
     def values_of(self, obs: Observation) -> bytes:
         return self.values.write((float(obs.k), 1.0 if obs.power else 0.0, 1.0 if obs.load else 0.0))
 
-    def clock_of(self, obs: Observation) -> Clock:
-        restamp(self.clock.clock, obs.k * self.period_ns)
-        return self.clock
+    def clock_of(self, obs: Observation) -> bytes:
+        return write_clock(obs.k * self.period_ns)
 
 
 def encode_sample(names, obs: Observation, period_ns: int):
-    """Sample k's (JointState serialized, JointTrajectory, Float64MultiArray serialized, Clock), in
-    new messages: what :class:`SampleEncoder` fills, for a caller that keeps them."""
+    """Sample k's serialized (JointState, JointTrajectory, Float64MultiArray, Clock): what
+    :class:`SampleEncoder` writes."""
     return SampleEncoder(names, period_ns).encode(obs)
 
 
@@ -313,11 +300,6 @@ class CommandEncoder:
 
     def encode(self, t_ns: int, effort) -> bytes:
         return self.writer.write(t_ns, [float(u) for u in effort])
-
-
-def restamp(t: Time, t_ns: int) -> None:
-    """Set the stamp ``t`` of a message that is filled in place to ``t_ns``."""
-    t.sec, t.nanosec = divmod(t_ns, 1_000_000_000)
 
 
 def check_values(data) -> int:

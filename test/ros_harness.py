@@ -18,7 +18,7 @@ from arm_graph.launcher import claim_domain
 from rclpy.executors import SingleThreadedExecutor
 
 def sample_at_rest(k: int, period_ns: int = 10_000_000):
-    """(JointState, JointTrajectory) of sample k as the simulator encodes them, for a controller fed by
+    """(JointState, JointTrajectory) of sample k, serialized as the simulator writes them, for a controller fed by
     hand: the arm at rest at (0, 0.8, 0.6), the reference (0.1, 0.8, 0.6) at k and k+1 (the nodes
     follow the same on the latched :func:`reference_at_rest`)."""
     import numpy as np

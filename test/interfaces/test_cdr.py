@@ -180,3 +180,37 @@ def test_the_supervisor_s_serialized_signal_is_its_message(joints, scores):
         assert (back.header.stamp, list(back.name), bits(back.position)) == \
             (want.header.stamp, list(want.name), bits(want.position))
         assert settled_sample(data, 10_000_000) == k
+
+
+@pytest.mark.parametrize("points", [2, 1, 3])
+def test_the_reference_writer_writes_the_joint_trajectory_rclpy_reads(points):
+    """/reference as the simulator sends it (ReferenceWriter): every stamp, name, number and
+    time_from_start as written. (rclpy's own serialization of the same message is the same bytes
+    but for its padding, which it leaves uninitialised, and 4 to 20 bytes after the message, the
+    surplus of its size estimate, also uninitialised.)"""
+    from trajectory_msgs.msg import JointTrajectory
+
+    from arm_interfaces.cdr import ReferenceWriter
+
+    period_ns = 10_000_000
+    rows = [[ODD[(3 * i + j) % len(ODD)] for j in range(3)] for i in range(3 * points)]
+    t_ns = 2**31 * 10**9 - 1
+    data = ReferenceWriter(NAMES, points, period_ns).write(t_ns, *rows)
+    msg = deserialize_message(data, JointTrajectory)
+    assert (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, msg.header.frame_id) == (t_ns, "")
+    assert tuple(msg.joint_names) == NAMES and len(msg.points) == points
+    for i, pt in enumerate(msg.points):
+        assert [bits(pt.positions), bits(pt.velocities), bits(pt.accelerations)] == [bits(r) for r in rows[3 * i:3 * i + 3]]
+        assert len(pt.effort) == 0
+        assert pt.time_from_start.sec * 10**9 + pt.time_from_start.nanosec == i * period_ns
+
+
+def test_the_clock_writer_writes_the_clock_rclpy_writes():
+    from rosgraph_msgs.msg import Clock
+
+    from arm_interfaces.cdr import write_clock
+
+    for t_ns in (0, 10_000_000, 12_345_678_901, 2**31 * 10**9 - 1):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 10**9)
+        assert write_clock(t_ns) == serialize_message(msg)     # no padding: equal to the byte

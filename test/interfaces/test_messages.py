@@ -27,7 +27,9 @@ def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
     """The state, the numbers and the per-sample /reference as the simulator sends them, and the
     reference as the nodes take it (the whole trajectory, latched, through its serialized form):
     the rebuilt observation is the one sent, to the bit."""
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
+    from rosgraph_msgs.msg import Clock
+    from trajectory_msgs.msg import JointTrajectory
 
     from arm_interfaces.cdr import JointStateReader, read_float64_array
     from arm_interfaces.messages import read_trajectory, trajectory_msg
@@ -47,9 +49,14 @@ def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
                  (obs.reference.velocity, back.reference.velocity),
                  (obs.reference_next.acceleration, back.reference_next.acceleration)]:
         assert a.tobytes() == b.tobytes()
-    for point, sent in zip(ref.points, (obs.reference, obs.reference_next)):
+    ref, clock = deserialize_message(ref, JointTrajectory), deserialize_message(clock, Clock)   # as any tool takes them
+    assert tuple(ref.joint_names) == NAMES
+    assert ref.header.stamp.sec * 10**9 + ref.header.stamp.nanosec == k * PERIOD_NS
+    for i, (point, sent) in enumerate(zip(ref.points, (obs.reference, obs.reference_next))):
         assert np.array(point.positions).tobytes() == sent.position.tobytes()
+        assert np.array(point.velocities).tobytes() == sent.velocity.tobytes()
         assert np.array(point.accelerations).tobytes() == sent.acceleration.tobytes()
+        assert point.time_from_start.sec * 10**9 + point.time_from_start.nanosec == i * PERIOD_NS
     assert state.name == NAMES and clock.clock.sec * 10**9 + clock.clock.nanosec == state.stamp_ns == k * PERIOD_NS
     assert list(values.data) == [k, power, load] and not values.layout.dim
 
