@@ -65,21 +65,26 @@ def test_a_failing_controller_is_reported_not_raised():
     assert "error" in res["no_such_law"]
 
 
-def test_domains_are_distinct_and_outside_the_test_range():
-    d = bench.pick_domains(4)
-    assert len(set(d)) == 4 and all(215 <= x <= 232 for x in d)
-    # Held while this process runs: a second benchmark on the machine draws only among the other 14 of the
-    # 18 (those no other job holds), never one of these (two graphs on one domain mix their messages).
+def test_domains_are_distinct_and_outside_the_test_range(tmp_path):
+    """Four claimed, then held while their process runs: a second benchmark on the machine draws only
+    among the other 14 of the 18, never one of these (two graphs on one domain mix their messages).
+    On a lock folder of its own (TMPDIR), so that what the other test workers hold does not count."""
+    import os
     import subprocess
     import sys
 
     grab = ("from arm_graph import bench\ngot = []\nfor _ in range(18):\n    try:\n"
             "        got += bench.pick_domains(1)\n    except RuntimeError:\n        break\nprint(*got)")
-    r = subprocess.run([sys.executable, "-c", grab], capture_output=True, text=True, timeout=120)
+    first = ("import subprocess, sys\nfrom arm_graph import bench\nprint(*bench.pick_domains(4))\n"
+             f"r = subprocess.run([sys.executable, '-c', {grab!r}], capture_output=True, text=True, timeout=120)\n"
+             "print(r.stdout.strip())\nsys.stderr.write(r.stderr)\nsys.exit(r.returncode)")
+    r = subprocess.run([sys.executable, "-c", first], capture_output=True, text=True, timeout=240,
+                       env=dict(os.environ, TMPDIR=str(tmp_path)))
     assert r.returncode == 0, r.stderr
-    other = [int(x) for x in r.stdout.split()]
-    assert other and len(set(other)) == len(other) <= 14 and all(215 <= x <= 232 for x in other)
-    assert not set(other) & set(d)
+    mine, other = ([int(x) for x in line.split()] for line in r.stdout.splitlines())
+    assert len(set(mine)) == 4 and all(215 <= x <= 232 for x in mine)
+    assert len(set(other)) == len(other) == 14 and all(215 <= x <= 232 for x in other)
+    assert not set(other) & set(mine)
     assert bench.pick_domains(3, base=40) == [40, 41, 42]
     env = bench.ros_env(217)
     assert env["ROS_DOMAIN_ID"] == "217" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
@@ -233,16 +238,22 @@ def test_the_graphs_messages_and_their_wire_sizes():
 
 
 def test_each_node_s_own_work_per_sample_is_timed():
-    """bench_node_step: the simulator and two laws' controllers, their per-sample callbacks called
-    directly; every sample steps the node (the simulator reaches the last one)."""
+    """bench_node_step: the simulator, two laws' controllers, the supervisor and the recorder, their
+    per-sample callbacks called directly, warm and with the caches evicted before each sample; every
+    sample steps the node (the simulator reaches the last one, the supervisor settles every sample,
+    the recorder writes every message), else the bench raises."""
     from ros_harness import fresh_domain
 
     from arm_graph import bench_node_step
 
-    got = bench_node_step.measure(samples=20, passes=1, domain_id=fresh_domain())
-    assert list(got) == ["arm_sim", "controller (pid)", "controller (mrac2)"]
-    assert all(0 < us < 1e6 for us in got.values())
-    assert "| arm_sim |" in bench_node_step.markdown(got, 20, 1)
+    got = bench_node_step.measure(samples=20, passes=1, domain_id=fresh_domain(), evict_mib=1)
+    assert list(got) == ["arm_sim", "controller (pid)", "controller (mrac2)", "supervisor (rules, three mrac2 joints)",
+                         "bag_recorder (a pid graph's sample, on simulated time)"]
+    assert all(0 < us[side] < 1e6 for us in got.values() for side in ("warm", "cold"))
+    table = bench_node_step.markdown(got, 20, 1, 1)
+    assert "| arm_sim |" in table and "1 MiB written before each sample" in table
+    alone = bench_node_step.measure(samples=5, passes=1, domain_id=fresh_domain(), evict_mib=0)
+    assert all(list(us) == ["warm"] for us in alone.values())
 
 
 def test_the_mujoco_peer_or_its_missing_extra(loop):
@@ -281,6 +292,7 @@ def test_profile_parsing():
     ("arm_graph.bench_messages", ["--domain-id", "-1"], "--domain-id must be in 0..232"),
     ("arm_graph.bench_floor", ["--steps", "0"], "--steps must be at least 1"),
     ("arm_graph.bench_node_step", ["--passes", "0"], "--samples and --passes must be at least 1"),
+    ("arm_graph.bench_node_step", ["--evict-mib", "-1"], "--evict-mib must be at least 0"),
     ("arm_graph.bench_node_step", ["--domain-id", "233"], "--domain-id must be in 0..232"),
     ("arm_graph.bench_floor", ["--domain-id", "233"], "--domain-id must be in 0..232")])
 def test_the_bench_tools_refuse_bad_input_in_one_line(module, args, says):
