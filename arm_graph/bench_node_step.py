@@ -2,10 +2,11 @@
 
 The lockstep rows' time per step is the wire's (arm_graph.bench_floor) plus the
 nodes' own work. This measures the latter where nothing else runs: one node in
-this process, its per-sample callbacks called directly with the serialized
-messages it would take, its publishers stubbed (no DDS traffic), the thread's
-CPU time per sample, the best of ``--passes`` passes of ``--samples`` samples
-of composite:
+this process, its subscriptions' callbacks called directly with the serialized
+messages it would take, its publishers stubbed (no DDS traffic; what is not
+serialized yet is serialized, as rclpy's ``publish`` does), the thread's CPU
+time of those calls per sample, the best of ``--passes`` passes of ``--samples``
+samples of composite:
 
 - ``arm_sim``: three commands in (the efforts an in-process pid run sent), the
   plant's step, sample k+1 out (``ArmSimNode._on_command``);
@@ -17,12 +18,12 @@ of composite:
 - the ``bag_recorder`` on simulated time: the ten messages of a recorded pid
   graph's sample in, and its share of the batch written to the MCAP file.
 
-Each is timed twice: **warm**, the samples one after another as in any loop, and
-**cold**, with the caches evicted before each sample (``--evict-mib`` of memory
-written, twice the last-level cache this machine reports by default). In the
-running graph a node's sample comes after the other processes and their DDS
-threads have had the core, so its work there sits between the two; the cold
-column is what it costs when none of its code or data is still cached.
+Each is timed twice: **warm**, the messages one after another as in any loop,
+and **cold**, with the caches evicted before each message (``--evict-mib`` of
+memory written, twice the last-level cache of the bench machine by default). In
+the running graph each message arrives after the other processes and their DDS
+threads have had the cores, so a node's work there sits between the two; the
+cold column is what it costs when none of its code or data is still cached.
 
 Set beside a row's time per step and its floor, this says how much of the row is
 the nodes' work, and so how much four processes sharing two cores add.
@@ -37,7 +38,7 @@ import time
 from types import SimpleNamespace
 
 PERIOD_NS = 10_000_000
-# Written between two samples in the cold column: twice the 32 MiB L3 of the bench machine.
+# Written before each message in the cold column: twice the 32 MiB L3 of the bench machine.
 EVICT_MIB = 64
 
 
@@ -73,12 +74,14 @@ def _efforts_and_states(samples: int):
 
 
 def _stub(sink: list | None, *publishers) -> None:
-    """Publishers that send nothing; with ``sink``, each sample's messages kept as (topic, bytes)."""
+    """Publishers that send nothing, but serialize what they are given as rclpy's ``publish`` does;
+    with ``sink``, each sample's messages kept as (topic, bytes)."""
     from rclpy.serialization import serialize_message
 
     for p in publishers:
         if sink is None:
-            p.publish = lambda msg: None
+            # What rclpy's publish does before the DDS: serialize what is not serialized yet.
+            p.publish = lambda msg: None if isinstance(msg, bytes) else serialize_message(msg)
         else:
             p.publish = lambda msg, topic=p.topic_name: sink.append(
                 (topic, msg if isinstance(msg, bytes) else serialize_message(msg)))
@@ -98,30 +101,42 @@ class _Evictor:
         self._np.add(self._junk, 1.0, out=self._junk)
 
 
+class _Takes:
+    """Hands a node one message: its callback called with it, the thread's CPU time of that call alone
+    added up; cold, after the caches were evicted (``evict``)."""
+
+    def __init__(self, evict=None):
+        self.evict, self.ns = evict, 0
+
+    def __call__(self, callback, data) -> None:
+        if self.evict is not None:
+            self.evict()
+        t0 = time.thread_time_ns()
+        callback(data)
+        self.ns += time.thread_time_ns() - t0
+
+
 def _best(run_sample, reset, passes: int, samples: int, evict=None, tail=None) -> float:
-    """us of thread CPU per sample, the best of ``passes``: ``run_sample(k)`` for each sample (after
-    ``evict()`` if given), plus ``tail()`` (work a node does once for all of them), per sample."""
+    """us of thread CPU per sample, the best of ``passes``: ``run_sample(k, takes)`` for each sample
+    (each of its messages handed over by ``takes``: :class:`_Takes`), plus ``tail()`` (work a node
+    does once for all of them), per sample."""
     best = float("inf")
     for _ in range(passes):
         reset()
-        total = 0
+        takes = _Takes(evict)
         for k in range(samples):
-            if evict is not None:
-                evict()
-            t0 = time.thread_time_ns()
-            run_sample(k)
-            total += time.thread_time_ns() - t0
+            run_sample(k, takes)
         if tail is not None:
             t0 = time.thread_time_ns()
             tail()
-            total += time.thread_time_ns() - t0
-        best = min(best, total / samples)
+            takes.ns += time.thread_time_ns() - t0
+        best = min(best, takes.ns / samples)
     return best / 1e3
 
 
 def measure(samples: int = 300, passes: int = 5, domain_id: int = 229, evict_mib: int = EVICT_MIB) -> dict:
     """node label -> {"warm": us of CPU per sample, "cold": the same with the caches evicted before
-    each sample (absent with ``evict_mib`` 0)}."""
+    each message (absent with ``evict_mib`` 0)}."""
     import rclpy
     from rclpy.serialization import serialize_message
     from rcl_interfaces.msg import SetParametersResult
@@ -178,10 +193,10 @@ def measure(samples: int = 300, passes: int = 5, domain_id: int = 229, evict_mib
             node._publish_sample()
             return node
 
-        def step_sim(k):
+        def step_sim(k, take=lambda f, data: f(data)):
             node = holder["node"]
             for c in commands[k]:
-                node._on_command(c)
+                take(node._on_command, c)
             if k == samples - 1 and (node.sim.state.k != samples or node.rejected):
                 raise RuntimeError(f"the simulator stepped to sample {node.sim.state.k} of {samples} "
                                    f"({node.rejected} command(s) refused)")
@@ -202,9 +217,9 @@ def measure(samples: int = 300, passes: int = 5, domain_id: int = 229, evict_mib
             node._on_run(run_description(samples + 1, PERIOD_NS, ARM_JOINTS, "composite"))
             return node
 
-        def step_controller(k):
+        def step_controller(k, take=lambda f, data: f(data)):
             node = holder["node"]
-            node._on_state(states[k])
+            take(node._on_state, states[k])
             if k == samples - 1 and (node.last_k != samples - 1 or node.assembler.refused):
                 raise RuntimeError(f"{node.get_name()} answered up to sample {node.last_k} of {samples}")
 
@@ -244,13 +259,13 @@ def measure(samples: int = 300, passes: int = 5, domain_id: int = 229, evict_mib
             node._on_trajectory(trajectory)
             return node
 
-        def step_supervisor(k):
+        def step_supervisor(k, take):
             node = holder["node"]
-            add = node.assembler.add
-            add("state", states[k])
-            add("values", arm_values[k][1])
+            # What its subscriptions' callbacks do (SupervisorNode._join_when_ready).
+            take(lambda d: node.assembler.add("state", d), states[k])
+            take(lambda d: node.assembler.add("values", d), arm_values[k][1])
             for joint, (_, values) in mrac_values.items():
-                add(f"ctrl:{joint}", values[k])
+                take(lambda d, part=f"ctrl:{joint}": node.assembler.add(part, d), values[k])
             if k == samples - 1 and (node.last_k != samples - 1 or node.assembler.refused or node.skipped):
                 raise RuntimeError(f"the supervisor settled up to sample {node.last_k} of {samples}")
 
@@ -292,10 +307,10 @@ def measure(samples: int = 300, passes: int = 5, domain_id: int = 229, evict_mib
             node.takers = {s.topic_name: s.callback for s in node.subscriptions}
             return node
 
-        def step_recorder(k):
+        def step_recorder(k, take):
             takers = holder["node"].takers
             for topic, data in sample_sent[k]:
-                takers[topic](data)
+                take(takers[topic], data)
 
         def write_batch():
             node = holder["node"]
@@ -320,7 +335,7 @@ def markdown(result: dict, samples: int, passes: int, evict_mib: int = EVICT_MIB
                  "| --- | --- |"]
         return "\n".join(lines + [f"| {label} | {us['warm']:.1f} |" for label, us in result.items()])
     lines = [f"| node, alone, publishes stubbed | warm: us of CPU per sample (best of {passes} passes of {samples}) "
-             f"| cold: the same, {evict_mib} MiB written before each sample | cold / warm |",
+             f"| cold: the same, {evict_mib} MiB written before each message | cold / warm |",
              "| --- | --- | --- | --- |"]
     lines += [f"| {label} | {us['warm']:.1f} | {us['cold']:.1f} | {us['cold'] / us['warm']:.1f}x |"
               for label, us in result.items()]
@@ -332,7 +347,7 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=300, help="samples of composite per pass")
     ap.add_argument("--passes", type=int, default=5, help="passes; the best is reported")
     ap.add_argument("--evict-mib", type=int, default=EVICT_MIB,
-                    help="MiB written before each sample of the cold column (0: no cold column)")
+                    help="MiB written before each message of the cold column (0: no cold column)")
     ap.add_argument("--domain-id", type=int, default=229, help="ROS_DOMAIN_ID of the nodes (nothing is sent)")
     args = ap.parse_args(argv)
     if args.samples < 1 or args.passes < 1:

@@ -239,7 +239,7 @@ def test_the_graphs_messages_and_their_wire_sizes():
 
 def test_each_node_s_own_work_per_sample_is_timed():
     """bench_node_step: the simulator, two laws' controllers, the supervisor and the recorder, their
-    per-sample callbacks called directly, warm and with the caches evicted before each sample; every
+    per-sample callbacks called directly, warm and with the caches evicted before each message; every
     sample steps the node (the simulator reaches the last one, the supervisor settles every sample,
     the recorder writes every message), else the bench raises."""
     from ros_harness import fresh_domain
@@ -251,7 +251,7 @@ def test_each_node_s_own_work_per_sample_is_timed():
                          "bag_recorder (a pid graph's sample, on simulated time)"]
     assert all(0 < us[side] < 1e6 for us in got.values() for side in ("warm", "cold"))
     table = bench_node_step.markdown(got, 20, 1, 1)
-    assert "| arm_sim |" in table and "1 MiB written before each sample" in table
+    assert "| arm_sim |" in table and "1 MiB written before each message" in table
     alone = bench_node_step.measure(samples=5, passes=1, domain_id=fresh_domain(), evict_mib=0)
     assert all(list(us) == ["warm"] for us in alone.values())
 
