@@ -67,10 +67,9 @@ def sample_messages(k: int = 100, controller: str = "mrac2") -> dict:
     out = controllers[0].step(obs)
     period_ns = int(round(config.control_period * 1e9))
     _, ref, values, clock = encode_sample(names, obs, period_ns)
-    # The nodes send all four serialized (arm_interfaces.cdr); here as the messages they are.
+    # The nodes write every one serialized (arm_interfaces.cdr); here as the messages they are.
     ref, clock = deserialize_message(ref, JointTrajectory), deserialize_message(clock, Clock)
     t_ns = obs.k * period_ns
-    # The nodes write the state and the numbers serialized (arm_interfaces.cdr); here as the messages they are.
     js = joint_state(names, t_ns, obs.position, obs.velocity, obs.effort)
     numbers = Float64MultiArray(data=read_float64_array(values).data)
     return {"/clock (rosgraph_msgs/Clock)": clock,

@@ -10,7 +10,9 @@ largest share of a node's Python per sample after the transport's own work
 (docs/performance.md, "Issue 25's fourth round"). The nodes therefore take
 these topics raw (``create_subscription(..., raw=True)``) and read them with
 :class:`JointStateReader` and :func:`read_float64_array`, and publish the bytes
-:class:`JointStateWriter` and :class:`Float64ArrayWriter` fill. The wire is
+:class:`JointStateWriter` and :class:`Float64ArrayWriter` fill; the simulator
+writes its per-sample ``/reference`` (:class:`ReferenceWriter`) and ``/clock``
+(:func:`write_clock`) so too. The wire is
 unchanged: the bytes are the messages any ROS tool reads, and what any ROS tool
 sends is read (any frame id, any layout, either endianness).
 
@@ -128,9 +130,9 @@ def read_joint_state(data) -> JointStateData:
 
 
 class _Layout:
-    """A serialized message laid out once: constant bytes (counts, strings, padding, fixed numbers)
-    with a stamp first and runs of doubles in their places, zeros until :meth:`compile`. Every
-    padding byte is zero, as Fast DDS writes it."""
+    """A serialized message laid out once: a stamp first, then constant bytes (counts, strings,
+    padding, fixed numbers) with zeros where each run of doubles goes, which
+    :class:`_StampedWriter` turns into one ``struct`` format. Every padding byte is zero."""
 
     def __init__(self):
         self.out = bytearray(_CDR_LE)
@@ -153,6 +155,16 @@ class _Layout:
         b = str(text).encode("utf-8") + b"\x00"
         self.u32(len(b))
         self.out.extend(b)
+
+    def frame_and_names(self, names) -> None:
+        """After the stamp: the header's frame id (empty, as every node's message) and a
+        sequence<string> of joint ``names`` (a JointState's ``name``, a JointTrajectory's
+        ``joint_names``)."""
+        self.string("")
+        names = list(names)
+        self.u32(len(names))
+        for n in names:
+            self.string(n)
 
     def array(self, n: int) -> None:
         """A sequence<float64> of ``n`` doubles, filled per message (none: just its count)."""
@@ -215,11 +227,7 @@ class JointStateWriter(_StampedWriter):
 
     def __init__(self, names, position: int, velocity: int, effort: int):
         layout = _Layout()
-        layout.string("")                # frame_id
-        names = list(names)
-        layout.u32(len(names))
-        for n in names:
-            layout.string(n)
+        layout.frame_and_names(names)
         self.counts = (position, velocity, effort)
         for n in self.counts:
             layout.array(n)
@@ -235,12 +243,9 @@ class ReferenceWriter(_StampedWriter):
     points' arrays in order (point 0's positions, velocities, accelerations, then point 1's...)."""
 
     def __init__(self, names, points: int, period_ns: int):
-        layout = _Layout()
-        layout.string("")                # frame_id
         names = list(names)
-        layout.u32(len(names))
-        for n in names:
-            layout.string(n)
+        layout = _Layout()
+        layout.frame_and_names(names)
         layout.u32(points)
         for i in range(points):
             for _ in range(3):

@@ -249,10 +249,10 @@ def read_run_description(msg: String, period_ns: int | None = None) -> dict:
 class SampleEncoder:
     """The simulator's four messages of a sample, laid out once and written serialized every sample
     (:mod:`arm_interfaces.cdr`): rclpy's ``publish`` sends ``bytes`` as they are. Filling a rosidl
-    message and serializing it cost far more: for the 2-point JointTrajectory and the Clock together,
-    23-27 us against 3 us in a loop, and 290 us against 60-65 with the caches cold, as a running
-    graph finds them (docs/performance.md, issue 25's fifth round). The status text (:func:`status_msg`) goes out
-    on change only.
+    message and serializing it cost far more: for the 2-point JointTrajectory and the Clock
+    together, 23-27 us against 3 us in a loop, and 290 us against 60-65 with the caches cold, as a
+    running graph finds them (docs/performance.md, issue 25's fifth round). The status text
+    (:func:`status_msg`) goes out on change only.
     """
 
     def __init__(self, names, period_ns: int):
