@@ -51,10 +51,13 @@ def controller_config(controller: str, node_name: str, params_file=None, overrid
     path = default_params_file(cls.params_file_name()) if params_file is None else Path(params_file)
     sources = node_parameter_sources(path, node_name) if path.exists() else {}
     known = {s.name for s in schema(cls.config_type)}
-    for name, (_, section) in sources.items():
+    for name, (value, section) in sources.items():
         # A name the law does not have would be dropped here and ignored by the node:
         # a misspelt gain must not pass for a tuned one.
         where = f"parameter file {path}: section {section!r}: {name!r}"
+        if name in ROS_NODE_PARAMETERS and not isinstance(value, bool):
+            # rclpy declares these on every node as bools: another type stops the node as it starts.
+            raise ValueError(f"{where} must be true or false (every ROS node declares it a bool), got {value!r}")
         if name in LAUNCHER_PARAMETERS:
             raise ValueError(f"{where} is set by the launcher on each node (here {node_name}); "
                              "remove it from the file")

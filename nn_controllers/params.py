@@ -17,5 +17,6 @@ LAUNCHER_PARAMETERS = ("joint", "controller", "control_period", "required_comman
                        "required_parameter_event_subscribers", "wait_for_supervisor")
 # Set at run time with SetParameters (the sample a change takes effect at); not in a file.
 RUN_TIME_PARAMETERS = ("apply_at_sample",)
-# Every rclpy node's own; they do not change a law, so the in-process engine ignores them.
+# Every rclpy node's own, both bools; they do not change a law, so the in-process engine ignores
+# them (but refuses another type, which stops a node as it starts).
 ROS_NODE_PARAMETERS = ("use_sim_time", "start_type_description_service")

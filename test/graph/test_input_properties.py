@@ -159,6 +159,8 @@ def rcl_overrides(path, node_name: str):
 @example(text="joint_1_controller:\n  ros__parameters:\n    kpp: 900.0\n")
 @example(text="joint_1_controller:\n  ros__parameters:\n    joint: joint_2\n")
 @example(text="/**:\n  ros__parameters:\n")
+# Found by this test on 2026-12-21: rclpy's own use_sim_time as a double stopped the node as it started.
+@example(text="/**:\n  ros__parameters:\n    use_sim_time: 0.0\n")
 def test_an_accepted_parameter_file_means_what_rcl_makes_of_it(tmp_path, text):
     """The graph's meaning of a file is rcl's: a file the project accepts must give the
     in-process controller every value rcl hands its node, and rcl must read it at all. (The
