@@ -392,6 +392,15 @@ class SupervisorNode(Node):
         if self.current is None:
             return
         k, decisions, requests = self.current
+        if requests:    # most samples switch nothing: nothing to settle
+            self._settle(k, requests)
+        if all(r.outcome for r in requests):
+            self._publish(k, decisions, {r.joint: r for r in requests})
+            self.current = None
+
+    def _settle(self, k: int, requests: list) -> None:
+        """Each request of sample k answered, refused or timed out since the last look: its
+        outcome, a retry, or nothing yet."""
         timeout = self.get_parameter("service_timeout").value
         retries = self.get_parameter("max_retries").value
         now = time.monotonic()
@@ -429,9 +438,6 @@ class SupervisorNode(Node):
                     self.given_up.append(req)   # copies still unanswered: a late answer is taken
             else:
                 self._send(req)
-        if all(r.outcome for r in requests):
-            self._publish(k, decisions, {r.joint: r for r in requests})
-            self.current = None
 
     def _publish(self, k: int, decisions, requests: dict) -> None:
         """The decisions of k that changed, then the signal that k is settled (see the module)."""
