@@ -129,6 +129,16 @@ def test_config_from_the_parameter_file(tmp_path):
         controller_config("pid", "joint_1_controller", path, overrides={"kq": 1.0})
 
 
+@pytest.mark.parametrize("name, value", [("use_sim_time", "0.0"), ("use_sim_time", "1"),
+                                         ("start_type_description_service", "'true'")])
+def test_a_ros_node_parameter_that_is_no_bool_is_refused(tmp_path, name, value):
+    """rclpy declares both on every node as bools: another type would stop the node as it starts."""
+    path = tmp_path / "p.yaml"
+    path.write_text(f"/**:\n  ros__parameters:\n    {name}: {value}\n")
+    with pytest.raises(ValueError, match=f"'{name}' must be true or false"):
+        controller_config("pid", "joint_1_controller", path)
+
+
 # -- metrics -------------------------------------------------------------------------------
 def test_tracking_metrics_match_a_direct_computation(rng):
     t = np.arange(50) * T
