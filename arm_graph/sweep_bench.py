@@ -114,9 +114,11 @@ class _Clusters:
         return self
 
     def __exit__(self, *exc):
+        from .sweep_dask import close_cluster
+
         for n in reversed(self.sizes):  # the first cluster restores the log levels it silenced: last
             self.clients[n].close()
-            self.clusters[n].close()
+            close_cluster(self.clusters[n])
 
 
 def _dask_cpu(client, runs) -> float:

@@ -10,6 +10,7 @@ import logging
 import signal
 import sys
 import threading
+import time
 
 import dask
 
@@ -101,7 +102,19 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
             _submit(own, todo, execute, save_runs, arrived, imports, lost)
     finally:
         if cluster is not None:
-            cluster.close()
+            close_cluster(cluster)
+
+
+def close_cluster(cluster: LocalCluster, timeout: float = 10.0) -> None:
+    """The workers first, then the scheduler. Closed the other way round (``LocalCluster.close``
+    alone), a worker whose heartbeat is on its way when the scheduler goes logs "Failed to
+    communicate with scheduler during heartbeat" with a traceback (a loaded machine makes that
+    likely); a worker that is retired first stops its heartbeat before anything closes."""
+    cluster.scale(0)
+    deadline = time.monotonic() + timeout
+    while cluster.workers and time.monotonic() < deadline:
+        time.sleep(0.02)
+    cluster.close()
 
 
 def _submit(client, todo, execute, save_runs, arrived, imports, lost) -> None:

@@ -250,7 +250,7 @@ def test_one_and_two_workers_give_the_serial_table_bit_for_bit(serial_sweep, tmp
 
 
 def test_an_existing_scheduler_gives_the_same_table(serial_sweep, tmp_path):
-    from arm_graph.sweep_dask import local_cluster
+    from arm_graph.sweep_dask import close_cluster, local_cluster
 
     _, spec, serial_out = serial_sweep
     cluster = local_cluster(1)
@@ -259,14 +259,14 @@ def test_an_existing_scheduler_gives_the_same_table(serial_sweep, tmp_path):
                      "--quiet"]) == 0
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
     finally:
-        cluster.close()
+        close_cluster(cluster)
     assert (tmp_path / "out" / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes()
 
 
 def test_a_scheduler_without_workers_is_warned_about_and_the_runs_wait_for_one(tmp_path):
     import threading
 
-    from arm_graph.sweep_dask import local_cluster
+    from arm_graph.sweep_dask import close_cluster, local_cluster
 
     spec = write_spec(tmp_path / "one.yaml", {**SMALL, "axes": {"mrac.forgetting": [0.9]}, "repeats": 1})
     cluster = local_cluster(0)
@@ -286,7 +286,7 @@ def test_a_scheduler_without_workers_is_warned_about_and_the_runs_wait_for_one(t
     finally:
         if proc.poll() is None:
             proc.kill()
-        cluster.close()
+        close_cluster(cluster)
     assert len(rows(tmp_path / "out")) == 1
 
 
@@ -294,7 +294,7 @@ def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
     from distributed import Client
 
     from arm_graph.sweep import run_many
-    from arm_graph.sweep_dask import local_cluster
+    from arm_graph.sweep_dask import close_cluster, local_cluster
 
     _, spec, serial_out = serial_sweep
     cluster = local_cluster(1)
@@ -303,7 +303,7 @@ def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
             results = run_many(load_spec(spec).runs, client=client)
             assert client.status == "running"   # left open
     finally:
-        cluster.close()
+        close_cluster(cluster)
     assert [r.metrics["rms_ee_error"] for r in results] == [float(r["rms_ee_error"]) for r in rows(serial_out)]
 
 
@@ -311,7 +311,7 @@ def test_the_dashboard_is_opt_in(tmp_path):
     import urllib.error
     import urllib.request
 
-    from arm_graph.sweep_dask import local_cluster
+    from arm_graph.sweep_dask import close_cluster, local_cluster
 
     for dashboard in (None, "127.0.0.1:0"):
         cluster = local_cluster(1, dashboard)
@@ -323,7 +323,7 @@ def test_the_dashboard_is_opt_in(tmp_path):
             with urllib.request.urlopen(cluster.dashboard_link, timeout=60) as page:   # bokeh serves it
                 assert page.status == 200 and b"Dask" in page.read()
         finally:
-            cluster.close()
+            close_cluster(cluster)
     assert main([str(write_spec(tmp_path / "s.yaml", SMALL)), "--out", str(tmp_path / "o"), "--serial",
                  "--dashboard"]) == 2
 
