@@ -169,6 +169,9 @@ def test_a_graph_flooded_with_forged_messages_runs_as_if_there_were_none(tmp_pat
         code, output, reached = _flooded_launch(folder, composed)
         assert code == 0, output
         assert "Traceback" not in output
+        # The forger's match counts can come true while the recorder drains, after the run: then the
+        # simulator, which judges commands only while it runs, has refused none (seen once, loaded).
+        reached = reached and json.loads((folder / "graph.json").read_text())["rejected_commands"] > 0
         if reached:
             break
     assert reached, "the forged messages never reached every node during the run (3 launches)"
