@@ -108,13 +108,15 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
 def close_cluster(cluster: LocalCluster, timeout: float = 10.0) -> None:
     """The workers first, then the scheduler. Closed the other way round (``LocalCluster.close``
     alone), a worker whose heartbeat is on its way when the scheduler goes logs "Failed to
-    communicate with scheduler during heartbeat" with a traceback (a loaded machine makes that
-    likely); a worker that is retired first stops its heartbeat before anything closes."""
-    cluster.scale(0)
-    deadline = time.monotonic() + timeout
-    while cluster.workers and time.monotonic() < deadline:
-        time.sleep(0.02)
-    cluster.close()
+    communicate with scheduler during heartbeat" with a traceback (more often on a loaded
+    machine); a worker that is retired first stops its heartbeat before anything closes."""
+    try:
+        cluster.scale(0)
+        deadline = time.monotonic() + timeout
+        while cluster.workers and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        cluster.close()
 
 
 def _submit(client, todo, execute, save_runs, arrived, imports, lost) -> None:
