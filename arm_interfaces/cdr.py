@@ -71,13 +71,18 @@ class _Reader:
     def _align(self, to: int) -> None:
         self.pos += -(self.pos - 4) % to
 
-    def u32s(self, n: int, what: str) -> tuple:
-        self._align(4)
-        if self.pos + 4 * n > self.size:
-            raise ValueError(f"{self.what} truncated at its {what}")
-        out = struct.unpack_from(f"{self.endian}{n}I", self.view, self.pos)
-        self.pos += 4 * n
+    def _numbers(self, code: str, width: int, n: int, where: str) -> tuple:
+        """``n`` numbers of ``width`` bytes (``struct`` ``code``), aligned to their width; ValueError
+        ("truncated ``where``") if the bytes end first."""
+        self._align(width)
+        if self.pos + width * n > self.size:
+            raise ValueError(f"{self.what} truncated {where}")
+        out = struct.unpack_from(f"{self.endian}{n}{code}", self.view, self.pos)
+        self.pos += width * n
         return out
+
+    def u32s(self, n: int, what: str) -> tuple:
+        return self._numbers("I", 4, n, f"at its {what}")
 
     def count(self, what: str, each: int) -> int:
         (n,) = self.u32s(1, what)
@@ -101,12 +106,7 @@ class _Reader:
         n = self.count(what, 8)
         if not n:
             return ()
-        self._align(8)
-        if self.pos + 8 * n > self.size:
-            raise ValueError(f"{self.what} truncated in its {what}")
-        out = struct.unpack_from(f"{self.endian}{n}d", self.view, self.pos)
-        self.pos += 8 * n
-        return out
+        return self._numbers("d", 8, n, f"in its {what}")
 
 
 def read_joint_state(data) -> JointStateData:
