@@ -79,8 +79,12 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
     roles = [Role(topics.SIM_NODE, sim_pubs, ((topics.JOINT_COMMANDS, joints),), raw=tuple(t for t, _ in settled))]
     roles += [Role(c, (topics.JOINT_COMMANDS, s), sample, lagged=settled) for c, s in zip(controllers, statuses)]
     if supervised:
+        # The supervisor takes the state only if a decision unit it can run reads it (none bundled).
+        from rule_supervisor.registry import units_read_state
+
+        state = sample if units_read_state() else ()
         roles.append(Role(topics.SUPERVISOR_NODE, (topics.SUPERVISOR_SETTLED,),
-                          sample + ((topics.ARM_VALUES, 1),) + tuple((s, 1) for s in statuses)))
+                          state + ((topics.ARM_VALUES, 1),) + tuple((s, 1) for s in statuses)))
     if recorded:
         every = sorted({t for r in roles for t in r.publishes})
         roles.append(Role(topics.RECORDER_NODE, raw=tuple(every)))

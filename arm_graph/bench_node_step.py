@@ -12,9 +12,10 @@ samples of composite:
   plant's step, sample k+1 out (``ArmSimNode._on_command``);
 - a controller (``pid`` and ``mrac2``): the state in, the law's step, the command
   and the values out (``JointControllerNode._on_state``);
-- the ``supervisor`` (rules, over three ``mrac2`` controllers' values): the state,
-  the simulator's values and the three controllers' values in, the decisions and
-  the signal out (a variant request is answered at once);
+- the ``supervisor`` (rules, over three ``mrac2`` controllers' values): the
+  simulator's values and the three controllers' values in (and the state, were a
+  unit it can run to read it), the decisions and the signal out (a variant
+  request is answered at once);
 - the ``bag_recorder`` on simulated time: the ten messages of a recorded pid
   graph's sample in, and its share of the batch written to the MCAP file.
 
@@ -261,8 +262,10 @@ def measure(samples: int = 300, passes: int = 5, domain_id: int = 229, evict_mib
 
         def step_supervisor(k, take):
             node = holder["node"]
-            # What its subscriptions' callbacks do (SupervisorNode._join_when_ready).
-            take(lambda d: node.assembler.add("state", d), states[k])
+            # What its subscriptions' callbacks do (SupervisorNode._join_when_ready): the state only
+            # if a unit it can run reads it.
+            if node.reads_state:
+                take(lambda d: node.assembler.add("state", d), states[k])
             take(lambda d: node.assembler.add("values", d), arm_values[k][1])
             for joint, (_, values) in mrac_values.items():
                 take(lambda d, part=f"ctrl:{joint}": node.assembler.add(part, d), values[k])

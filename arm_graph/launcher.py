@@ -98,6 +98,7 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
     in start order; ``metrics_file``: where the simulator writes the run's metrics ('' none)."""
     from nn_controllers.registry import controller_type
     from nn_controllers.registry import default_params_file
+    from rule_supervisor.registry import units_read_state
     from stanford_arm_sim.dh import ARM_JOINTS
 
     o = options
@@ -143,7 +144,10 @@ def graph_nodes(options: GraphOptions, metrics_file: str = "") -> list[NodeSpec]
                               + _p("required_decision_subscribers", recorded)))
     sim = (_p("scenario", o.scenario) + _p("mode", o.mode) + common
            + _p("duration", float(o.duration or 0.0))
-           + _p("required_subscribers", n_ctrl + recorded + int(supervised) + o.extra_subscribers)
+           # The supervisor takes /joint_states only if a unit it can run reads the state; it always
+           # takes /arm_status/values, which the simulator sends only to matched readers.
+           + _p("required_subscribers", n_ctrl + recorded + int(supervised and units_read_state()) + o.extra_subscribers)
+           + _p("required_values_subscribers", recorded + int(supervised))
            + _p("wait_for_supervisor", gated)
            + _p("required_command_publishers", n_ctrl) + _p("metrics_file", metrics_file))
     specs.append(NodeSpec(topics.SIM_NODE, "stanford_arm_sim.sim_node", "arm_sim", sim))

@@ -460,6 +460,17 @@ def decode_observation(state: JointStateData, reference: ReferenceTrajectory, va
                         np.array(state.effort, dtype=float), ref, ref_next, power, load)
 
 
+def decode_observation_without_state(k: int, reference: ReferenceTrajectory, values: Float64ArrayData,
+                                     period: float) -> Observation:
+    """The Observation of sample k from its /arm_status/values (power and load; ``k`` its checked
+    sample index) and the run's reference, without the plant's state: the simulator's observation
+    after :func:`~arm_interfaces.signals.without_state`, bit for bit, for the supervisor when no
+    decision unit reads the state (it then takes no /joint_states)."""
+    ref, ref_next = reference.pair(k)
+    return _OBSERVATION(k, k * period, None, None, None, ref, ref_next, values.data[1] == 1.0,
+                        values.data[2] == 1.0)
+
+
 def settled_msg(t_ns: int, joints, scores) -> JointState:
     """The supervisor's completion signal of sample k (``/supervisor/settled``): every variant
     request of k is settled (answered, refused or given up on). ``name``: the joints decided on

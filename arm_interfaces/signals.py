@@ -43,6 +43,13 @@ class Observation:
     load: bool
 
 
+def without_state(obs: Observation) -> Observation:
+    """``obs`` without the plant's state (``position``, ``velocity`` and ``effort`` None): what a
+    decision unit that does not read it is handed (``rule_supervisor.base.Supervisor.reads_state``),
+    in process and on the graph alike, so that a unit which reads it after all fails in both."""
+    return Observation(obs.k, obs.t, None, None, None, obs.reference, obs.reference_next, obs.power, obs.load)
+
+
 class ReferenceTrajectory:
     """Every sample's reference point, built once: row k of ``position``, ``velocity`` and
     ``acceleration`` is sample k's; past the last row, the last. The simulator's observation

@@ -42,7 +42,7 @@ from nn_controllers.registry import controller_type, default_params_file
 from arm_interfaces.param_file import node_parameter_sources
 from nn_controllers.params import LAUNCHER_PARAMETERS, ROS_NODE_PARAMETERS, RUN_TIME_PARAMETERS, build_config, schema
 from arm_interfaces.yaml_io import load_yaml_text
-from rule_supervisor.base import Decision, variant_switches
+from rule_supervisor.base import Decision, unit_observation, variant_switches
 
 
 def controller_config(controller: str, node_name: str, params_file=None, overrides=None):
@@ -240,7 +240,8 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
     for c in controllers:
         c.reset(obs)
     if supervisor is not None:
-        supervisor.reset(obs, {names[c.joints[0]]: int(c.config.variant) for c in controllers})
+        supervisor.reset(unit_observation(supervisor, obs), {names[c.joints[0]]: int(c.config.variant)
+                                                             for c in controllers})
     index = [list(c.joints) for c in controllers]
     single = [idx[0] if len(idx) == 1 else None for idx in index]
     no_variant: dict[type, bool] = {}     # per record type: reports no variant (see _no_variant)
@@ -297,7 +298,7 @@ def run_closed_loop(scenario: Scenario, controllers: list[Controller],
         if supervisor is not None:
             upcoming = dict(zip(names, _next_variants(variants, changes, k + 1, names)))
             given = {names[i] for i in _variant_changed(changes, k + 1, names)}
-            decisions = supervisor.decide(obs, diagnostics)
+            decisions = supervisor.decide(unit_observation(supervisor, obs), diagnostics)
             for d in decisions:
                 if d.joint not in diagnostics:
                     raise ValueError(f"supervisor decided for joint {d.joint!r} at sample {k}; "

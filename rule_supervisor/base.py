@@ -15,7 +15,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
-from arm_interfaces.signals import Observation
+from arm_interfaces.signals import Observation, without_state
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,11 @@ class Supervisor(ABC):
     """Base class of the decision units; ``name`` is its registry key (``rules``, ``classifier``)."""
 
     name = ""
+    # Whether reset and decide read the plant's state (the observation's position, velocity and
+    # effort). A unit that does not is handed the observation without it
+    # (arm_interfaces.signals.without_state), in process and on the graph alike, and on the graph
+    # the supervisor then takes no /joint_states: one message fewer every sample.
+    reads_state = True
 
     @abstractmethod
     def reset(self, obs: Observation, variants: dict[str, int]) -> None:
@@ -46,6 +51,12 @@ class Supervisor(ABC):
     def decide(self, obs: Observation, diagnostics: dict[str, dict]) -> list[Decision]:
         """One decision per joint for sample k; ``diagnostics`` maps joint name -> that joint
         controller's diagnostics of sample k (see ``nn_controllers.mrac.Mrac.step``)."""
+
+
+def unit_observation(unit, obs: Observation) -> Observation:
+    """What ``unit`` is handed of sample k: ``obs``, or ``obs`` without the plant's state where the
+    unit does not read it (:attr:`Supervisor.reads_state`; a unit without the attribute reads it)."""
+    return obs if getattr(unit, "reads_state", True) else without_state(obs)
 
 
 def variant_switches(decisions, upcoming: dict[str, int], given=frozenset()) -> list[Decision]:

@@ -118,6 +118,7 @@ class ClassifierSupervisor(Supervisor):
     """Per joint an MLP 11-11-20-1; control 1 if its output is below ``threshold``, else control 2."""
 
     name = "classifier"
+    reads_state = False     # the sample index, the reference, power, load and the diagnostics
 
     def __init__(self, nets: dict, threshold: float = DEFAULT_THRESHOLD, period: float = 0.01,
                  selection: str = "per_joint"):

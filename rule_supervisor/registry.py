@@ -51,6 +51,13 @@ def supervisor_type(name: str) -> type[Supervisor]:
     return _LOADED[name]
 
 
+def units_read_state() -> bool:
+    """Whether any decision unit a supervisor node can run (every registered one: its ``mode`` may
+    change during a run) reads the plant's state (:attr:`Supervisor.reads_state`); the node takes
+    /joint_states, and the launcher counts it among that topic's subscribers, only then."""
+    return any(supervisor_type(name).reads_state for name in supervisor_names())
+
+
 def default_params_file() -> Path:
     """The bundled parameter file of the ``supervisor`` node."""
     return Path(str(resources.files("rule_supervisor") / "config" / "supervisor.yaml"))

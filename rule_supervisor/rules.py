@@ -177,6 +177,7 @@ class RuleBase(Supervisor):
     """Rules 1-5 and Table 3.1 of Sec. 3.4.2, one :class:`RuleConfig` per joint."""
 
     name = "rules"
+    reads_state = False     # the sample index, the reference, power, load and the diagnostics
 
     def __init__(self, configs: dict, period: float = 0.01, selection: str = "per_joint", rule_2: str = "jump"):
         if not configs:

@@ -64,6 +64,7 @@ class StateClassifierSupervisor(Supervisor):
     """Per joint, a net on :func:`state_features` decides control 1 (score < threshold) or 2."""
 
     name = "state_classifier"
+    reads_state = False     # the sample index, the reference, power, load and the diagnostics
 
     def __init__(self, rules: RuleBase, nets: dict, threshold: float = THRESHOLD):
         if rules.selection != "per_joint":

@@ -1,7 +1,9 @@
 """Node ``supervisor``: picks each joint's MRAC variant and sets it through the parameter service.
 
-Every sample k it gathers ``/joint_states``, ``/arm_status/values`` (power and
-load of k, as numbers) and each joint controller's ``/<joint>_controller/status/values``
+Every sample k it gathers ``/arm_status/values`` (power and load of k, as numbers),
+``/joint_states`` only if a decision unit it can run reads the plant's state (none of
+the bundled ones does: :attr:`rule_supervisor.base.Supervisor.reads_state`), and each joint
+controller's ``/<joint>_controller/status/values``
 (the command and the diagnostics record of k, as numbers, read by the layout the controller
 latched on ``/<joint>_controller/status/layout``, which is checked once, as it comes),
 with the reference of k and k+1 from the run's whole reference (latched on
@@ -65,8 +67,8 @@ from trajectory_msgs.msg import JointTrajectory
 from arm_interfaces import topics
 from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.cdr import Float64ArrayData, JointStateReader, read_float64_array
-from arm_interfaces.messages import (RunReference, SettledEncoder, StatusLayout, decode_observation, read_status_layout,
-                                     stamp)
+from arm_interfaces.messages import (RunReference, SettledEncoder, StatusLayout, decode_observation,
+                                     decode_observation_without_state, read_status_layout, stamp)
 from arm_interfaces.diagnostics import MracDiagnostics
 from arm_interfaces.node_params import declare, refusal
 from arm_interfaces.node_runtime import StartupError, run
@@ -76,8 +78,8 @@ from arm_interfaces.ros_qos import qos_profile
 from arm_interfaces.param_file import read_params_file
 from stanford_arm_sim.dh import ARM_JOINTS
 
-from .base import variant_switches
-from .registry import build_supervisor, supervisor_names
+from .base import unit_observation, variant_switches
+from .registry import build_supervisor, supervisor_names, units_read_state
 
 MODES = ("rules", "classifier", "off")
 # The variant a controller that reports no MRAC diagnostics is taken to run (its estimates zero).
@@ -163,7 +165,9 @@ class SupervisorNode(Node):
         self.settled = SettledEncoder()     # the signal goes out serialized, written in one struct call
         self.param_clients = {j: self.create_client(SetParametersAtomically,
                                               f"/{topics.controller_node_name(j)}/set_parameters_atomically") for j in self.joints}
-        parts = ["state", "values"] + [f"ctrl:{j}" for j in self.joints]
+        # The state only if a unit it may run reads it (the rule base and the classifiers do not).
+        self.reads_state = units_read_state()
+        parts = (["state"] if self.reads_state else []) + ["values"] + [f"ctrl:{j}" for j in self.joints]
         self.assembler = SampleAssembler(parts, self.period_ns, self._on_sample, self.get_logger().error,
                                          joints=ARM_JOINTS,
                                          readers={"state": JointStateReader([(ARM_JOINTS, *(len(ARM_JOINTS),) * 3)]).read,
@@ -213,8 +217,9 @@ class SupervisorNode(Node):
         self._join_timer.cancel()
         data = qos_profile(topics.DATA_QOS)
         # Raw: read by the one JointState reader (arm_interfaces.cdr), without rosidl's Python objects.
-        self.create_subscription(JointState, topics.JOINT_STATES, lambda d: self.assembler.add("state", d), data,
-                                 raw=True)
+        if self.reads_state:
+            self.create_subscription(JointState, topics.JOINT_STATES, lambda d: self.assembler.add("state", d), data,
+                                     raw=True)
         self.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, self._on_trajectory,
                                  qos_profile(topics.LATCHED_READER_QOS), raw=True)
         # The numbers raw too (arm_interfaces.cdr.read_float64_array).
@@ -293,16 +298,21 @@ class SupervisorNode(Node):
         if self.reference.trajectory is None:
             self.held = (k, slot)   # latched before sample 0: it follows the first sample at the latest
             return
-        obs = decode_observation(slot["state"], self.reference.trajectory, slot["values"], self.period, self.period_ns)
+        if self.reads_state:
+            obs = decode_observation(slot["state"], self.reference.trajectory, slot["values"], self.period,
+                                     self.period_ns)
+        else:
+            obs = decode_observation_without_state(k, self.reference.trajectory, slot["values"], self.period)
         diags = {j: slot[f"ctrl:{j}"] for j in self.joints}
         if not self.started:
             self.variants = {j: diags[j].variant for j in self.joints}
             self.started = True
-        if self._next is not None:
+        switched = self._next is not None
+        if switched:
             (self.mode, self.unit), self._next = self._next, None
-            if self.unit is not None:
-                self.unit.reset(obs, dict(self.variants))
-        elif k == 0 and self.unit is not None:
+        if self.reads_state and self.unit is not None:
+            obs = unit_observation(self.unit, obs)    # what the engine hands the unit
+        if self.unit is not None and (switched or k == 0):
             self.unit.reset(obs, dict(self.variants))
         decisions = [] if self.unit is None else self.unit.decide(obs, diags)
         requests = []

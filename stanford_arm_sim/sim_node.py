@@ -101,6 +101,9 @@ class SimParams:
                                    0.01, 600.0)
     required_subscribers: int = param(1, "subscribers of /joint_states and /reference/trajectory to wait for before sample 0", 0, 64,
                                       read_only=True)
+    required_values_subscribers: int = param(0, "subscribers of /arm_status/values to wait for before sample 0 (the "
+                                             "supervisor, which may take no /joint_states, and a recorder)", 0, 64,
+                                             read_only=True)
     required_command_publishers: int = param(1, "publishers of /joint_commands to wait for before sample 0", 0, 64,
                                              read_only=True)
     start_timeout: float = param(60.0, "seconds to wait for the graph before giving up", 0.1, 3600.0, read_only=True)
@@ -202,8 +205,8 @@ class ArmSimNode(Node):
         self._timer = self.create_timer(0.02, self._wait_for_graph)
         self.get_logger().info(
             f"scenario {scenario.name!r}: {self.sim.steps} steps of {config.control_period} s, mode {p['mode']}; "
-            f"waiting for {p['required_subscribers']} subscriber(s) and {p['required_command_publishers']} "
-            f"command publisher(s)")
+            f"waiting for {p['required_subscribers']} subscriber(s), {p['required_values_subscribers']} of "
+            f"{topics.ARM_VALUES} and {p['required_command_publishers']} command publisher(s)")
 
     # -- parameters -------------------------------------------------------
     def _declare_parameters(self) -> dict:
@@ -235,9 +238,11 @@ class ArmSimNode(Node):
         self._check_other_simulators()
         p = self.params
         subs = min(self.pub_state.get_subscription_count(), self.pub_trajectory.get_subscription_count())
+        values = self.pub_values.get_subscription_count()
         pubs = self.sub_cmd.get_publisher_count()
         now = time.monotonic()
-        if subs >= p["required_subscribers"] and pubs >= p["required_command_publishers"]:
+        if (subs >= p["required_subscribers"] and values >= p["required_values_subscribers"]
+                and pubs >= p["required_command_publishers"]):
             # Matching is not symmetric in time: give the other side a moment to match us too.
             if self.ready_since is None:
                 self.ready_since = now
@@ -249,7 +254,8 @@ class ArmSimNode(Node):
         if now > self._startup_deadline:
             self._timer.cancel()
             self._end(1, f"graph not ready after {p['start_timeout']} s: {subs} of {p['required_subscribers']} "
-                         f"subscribers, {pubs} of {p['required_command_publishers']} command publishers")
+                         f"subscribers, {values} of {p['required_values_subscribers']} of {topics.ARM_VALUES}, "
+                         f"{pubs} of {p['required_command_publishers']} command publishers")
 
     def _start(self) -> None:
         self.started = True

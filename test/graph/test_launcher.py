@@ -374,6 +374,11 @@ def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, 
     assert [p.get("wait_for_supervisor") for p in ctrl] == ["true" if gated else None] * 3
     sim = [_ros_params(s) for s in specs if s.module == "stanford_arm_sim.sim_node"][0]
     assert sim["wait_for_supervisor"] == ("true" if gated else "false")
+    # /joint_states: the controllers and the recorder (no bundled decision unit reads the state);
+    # /arm_status/values, sent only to matched readers: the recorder and the supervisor.
+    recorded, supervised = int("--bag" in argv), int(settled is not None)
+    assert (sim["required_subscribers"], sim["required_values_subscribers"]) == (str(3 + recorded),
+                                                                               str(recorded + supervised))
 
 
 def stuck_node(method: str) -> str:

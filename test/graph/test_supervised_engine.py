@@ -137,6 +137,43 @@ def test_a_supervisor_deciding_for_an_unknown_joint_is_an_error():
         run_closed_loop(load_scenario("composite"), build_controllers("mrac2", JOINTS, T), steps=5, supervisor=Bad())
 
 
+@pytest.mark.parametrize("reads_state", [True, False])
+def test_a_unit_is_handed_the_state_only_if_it_reads_it(reads_state):
+    """``Supervisor.reads_state``: a unit that does not read the plant's state is handed every
+    sample without it (so the graph's supervisor need not take /joint_states), one that does, with."""
+    from arm_interfaces.signals import without_state
+
+    class Probe(Supervisor):
+        name = "probe"
+
+        def __init__(self, reads):
+            self.reads_state, self.seen = reads, []
+
+        def reset(self, obs, variants):
+            self.seen.append(obs)
+
+        def decide(self, obs, diagnostics):
+            self.seen.append(obs)
+            return []
+
+    def run(unit):
+        run_closed_loop(load_scenario("composite"), build_controllers("mrac2", JOINTS, T), steps=5, supervisor=unit)
+        return unit.seen
+
+    got, plant = run(Probe(reads_state)), run(Probe(True))
+    assert len(got) == len(plant) == 6        # reset at sample 0, then samples 0 .. 4
+    for g, obs in zip(got, plant):
+        want = obs if reads_state else without_state(obs)
+        assert (g.k, g.t, g.power, g.load) == (want.k, want.t, want.power, want.load)
+        assert g.reference_next.acceleration.tobytes() == want.reference_next.acceleration.tobytes()
+        if reads_state:
+            assert g.position.tobytes() == obs.position.tobytes() and g.effort.tobytes() == obs.effort.tobytes()
+        else:
+            assert g.position is g.velocity is g.effort is None and obs.position is not None
+    for unit in ("rules", "classifier"):
+        assert build_supervisor(unit, JOINTS, T).reads_state is False
+
+
 def test_rules_beat_both_fixed_controls_on_composite_with_the_applied_estimator_input():
     """With the estimators told the applied effort. Under the default (commanded) input the switch
     to control 1 at the power failure restarts its estimator just when the data lie, and the

@@ -102,8 +102,9 @@ def test_a_controller_that_refuses_variants_leaves_the_run_going(tmp_path):
                            "-p", "required_subscribers:=5", "-p", "required_decision_subscribers:=1", *common], env)
         procs.append(sup)
         sim = NodeProcess("stanford_arm_sim.sim_node",
-                          ["-p", "scenario:=composite", "-p", "duration:=0.8", "-p", "required_subscribers:=5",
-                           "-p", "required_command_publishers:=3", "-p", "wait_for_supervisor:=true", *common], env)
+                          ["-p", "scenario:=composite", "-p", "duration:=0.8", "-p", "required_subscribers:=4",
+                           "-p", "required_values_subscribers:=2", "-p", "required_command_publishers:=3",
+                           "-p", "wait_for_supervisor:=true", *common], env)
         procs.append(sim)
         assert sim.wait(120) == 0, sim.output
         for p in procs[1:-1]:
@@ -232,9 +233,8 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
     from arm_interfaces.ros_qos import qos_profile
     from ros_harness import probe_node, spin_until
 
-    def supervisor_subscribes(node):
-        return any(i.node_name == topics.SUPERVISOR_NODE
-                   for i in node.get_subscriptions_info_by_topic(topics.JOINT_STATES))
+    def supervisor_subscribes(node, topic=topics.ARM_VALUES):
+        return any(i.node_name == topics.SUPERVISOR_NODE for i in node.get_subscriptions_info_by_topic(topic))
 
     domain = fresh_domain()
     with node_processes() as procs, probe_node(domain) as (node, ex):
@@ -278,7 +278,9 @@ def test_the_supervisor_subscribes_to_the_samples_only_once_it_can_reach_every_c
             pub = node.create_publisher(String, topics.controller_layout_topic(name), qos_profile(topics.LATCHED_QOS))
             pub.publish(StatusLayout.of(name, "mrac2", [j], MracDiagnostics).message())
             layouts.append(pub)
-        spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /joint_states subscription")
+        spin_until(ex, lambda: supervisor_subscribes(node), 30, "the supervisor's /arm_status/values subscription")
+        # No bundled decision unit reads the plant's state: the sample is its values, not /joint_states.
+        assert not supervisor_subscribes(node, topics.JOINT_STATES)
         assert sup.stop() == 0 and "Traceback" not in sup.output
         assert "subscribed to the samples" in sup.output
         assert "reports no MRAC estimates" not in sup.output
@@ -314,8 +316,9 @@ def test_common_selection_switches_every_joint_at_the_same_sample(tmp_path):
                                  ["-p", "mode:=rules", "-p", "selection:=common", "-p", "required_subscribers:=5",
                                   "-p", "required_decision_subscribers:=1", *common], env))
         sim = NodeProcess("stanford_arm_sim.sim_node",
-                          ["-p", "scenario:=composite", "-p", f"duration:={DURATION}", "-p", "required_subscribers:=5",
-                           "-p", "required_command_publishers:=3", "-p", "wait_for_supervisor:=true", *common], env)
+                          ["-p", "scenario:=composite", "-p", f"duration:={DURATION}", "-p", "required_subscribers:=4",
+                           "-p", "required_values_subscribers:=2", "-p", "required_command_publishers:=3",
+                           "-p", "wait_for_supervisor:=true", *common], env)
         procs.append(sim)
         assert sim.wait(120) == 0, sim.output
         for p in procs[1:-1]:

@@ -59,6 +59,15 @@ def test_an_observation_crosses_the_wire_bit_for_bit(k, power, load):
         assert point.time_from_start.sec * 10**9 + point.time_from_start.nanosec == i * PERIOD_NS
     assert state.name == NAMES and clock.clock.sec * 10**9 + clock.clock.nanosec == state.stamp_ns == k * PERIOD_NS
     assert list(values.data) == [k, power, load] and not values.layout.dim
+    # The supervisor's observation when no unit it runs reads the state: from the numbers alone.
+    from arm_interfaces.messages import decode_observation_without_state
+    from arm_interfaces.signals import without_state
+
+    bare, want = decode_observation_without_state(k, trajectory, values, PERIOD), without_state(back)
+    assert (bare.k, bare.t, bare.power, bare.load) == (want.k, want.t, want.power, want.load)
+    assert bare.position is bare.velocity is bare.effort is None
+    assert bare.reference_next.acceleration.tobytes() == obs.reference_next.acceleration.tobytes()
+    assert bare.reference.position.tobytes() == obs.reference.position.tobytes()
 
 
 def test_status_values_keep_floats_exact_and_their_order():
