@@ -269,6 +269,7 @@ class Running:
         self._out = out
         self.tail: list[str] = []
         self.stuck = ""      # where a node that would not stop was, from its stack dump
+        self.teardown_hang = False   # killed while hung in rclpy's teardown, its run complete
         self.lines = 0       # lines of output so far
         # Through arm_graph.die_with_parent, which sets the node's die-with-parent signal in the
         # child itself: no preexec_fn (unsafe while the relay threads of the nodes started
@@ -339,9 +340,31 @@ def _exit_report(r: Running, ended_early: bool) -> str:
     return f"node /{r.spec.name} exited with code {code}{when}" + (f": {why}" if why else "")
 
 
+_THREAD = re.compile(r"^(Current thread|Thread) 0x[0-9a-f]+")
+
+
+def main_thread_frames(dump: list[str]) -> list[str]:
+    """The main thread's frames, innermost first, in a faulthandler dump of every thread: its last
+    block (the threads are listed newest first); every frame if the dump names no thread."""
+    blocks: list[list[str]] = [[]]
+    for line in dump:
+        if _THREAD.match(line.strip()):
+            blocks.append([])
+        elif line.strip().startswith("File "):
+            blocks[-1].append(line.strip())
+    return next((b for b in reversed(blocks) if b), [])
+
+
+def in_rclpy_teardown(frames: list[str]) -> bool:
+    """Whether a main thread at ``frames`` is in rclpy's teardown of a node or of its context:
+    ``arm_interfaces.node_runtime.run`` destroys them only after the nodes have finished."""
+    return any(f.endswith(" in destroy_node") or ("rclpy" in f and f.endswith(" in shutdown")) for f in frames)
+
+
 def _where_stuck(r: Running) -> str:
     """Ask a node that does not stop for its Python stacks (SIGUSR1: faulthandler, registered
-    by arm_interfaces.node_runtime) and sum up the main thread's innermost frames."""
+    by arm_interfaces.node_runtime) and sum up the main thread's innermost frames; note whether
+    it hangs in rclpy's teardown (``r.teardown_hang``, unless the node said it failed)."""
     mark = r.lines
     r.proc.send_signal(signal.SIGUSR1)
     deadline = time.monotonic() + 1.5
@@ -349,13 +372,20 @@ def _where_stuck(r: Running) -> str:
         time.sleep(0.05)
     time.sleep(0.3)   # the rest of the dump
     dump = r.tail[-(r.lines - mark):] if r.lines > mark else []
-    frames = [line.strip() for line in dump if line.strip().startswith("File ")]
+    frames = main_thread_frames(dump)
+    # The node's own guard (node_runtime.DESTROY_TIMEOUT_S) needs the GIL; a teardown that hangs
+    # in C holding it outlasts the guard, so the launcher is the one to tell.
+    before = [line.strip() for line in r.tail[:len(r.tail) - len(dump)]]
+    failed = any(line.startswith("error: ") or line == _TRACEBACK for line in before)   # as node_runtime says it
+    r.teardown_hang = in_rclpy_teardown(frames) and not failed
     return "; ".join(frames[:3]) or "an unknown place (no stack dump)"
 
 
 def _stop_all(runs: list[Running], timeout: float) -> dict:
     """SIGINT to every one of ``runs`` at once, SIGKILL to those still running after ``timeout`` s;
-    their exit codes. At once, so a dead peer that every node waits for costs its wait once."""
+    their exit codes, 0 for one killed while hung in rclpy's teardown after it had finished without
+    an error (``Running.teardown_hang``: its run was complete). At once, so a dead peer that every
+    node waits for costs its wait once."""
     for r in runs:
         if r.proc.poll() is None:
             r.proc.send_signal(signal.SIGINT)
@@ -369,7 +399,7 @@ def _stop_all(runs: list[Running], timeout: float) -> dict:
             r.proc.wait()
     for r in runs:
         r._relay.join(timeout=2)
-    return {r.spec.name: r.proc.returncode for r in runs}
+    return {r.spec.name: 0 if r.teardown_hang else r.proc.returncode for r in runs}
 
 
 def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool,
@@ -405,6 +435,10 @@ def run_processes(specs: list[NodeSpec], env: dict, timeout: float, quiet: bool,
             break
         except KeyboardInterrupt:   # a second signal while stopping: finish stopping all the same
             continue
+    for r in running:
+        if r.teardown_hang:
+            print(f"arm_launch: warning: node /{r.spec.name} hung in rclpy's teardown after it had finished "
+                  f"and was killed; its run was complete (it was at {r.stuck})", file=sys.stderr, flush=True)
     if not error:
         error = "; ".join(_exit_report(r, False) for r in running if codes[r.spec.name] != 0)
     return (0 if not error else 1), error

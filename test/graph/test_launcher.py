@@ -381,9 +381,18 @@ def test_every_node_waits_for_the_subscribers_of_its_publishers(argv, commands, 
                                                                                str(recorded + supervised))
 
 
-def stuck_node(method: str) -> str:
-    """A node script whose ``method`` (``finish`` or ``destroy_node``) never returns."""
+def stuck_node(method: str, holding_the_gil: bool = False) -> str:
+    """A node script whose ``method`` (``finish`` or ``destroy_node``) never returns; with
+    ``holding_the_gil``, in a C call that keeps Python's lock (a mutex locked twice: no signal
+    ends it), so no Python thread of the process runs again."""
+    body = ("        libc = ctypes.PyDLL(None)      # PyDLL: the call keeps the GIL\n"
+            "        mutex = ctypes.create_string_buffer(64)\n"
+            "        libc.pthread_mutex_lock(mutex)\n"
+            "        libc.pthread_mutex_lock(mutex)\n") if holding_the_gil else (
+            "        while True:          # a teardown that never returns\n"
+            "            time.sleep(0.05)\n")
     return f'''
+import ctypes
 import time
 
 from rclpy.node import Node
@@ -397,8 +406,7 @@ class Stuck(Node):
         self.get_logger().info("spinning")
 
     def {method}(self):
-        while True:          # a teardown that never returns
-            time.sleep(0.05)
+{body}
 
 
 raise SystemExit(run(lambda: [Stuck()]))
@@ -423,6 +431,46 @@ def test_a_node_that_does_not_stop_is_killed_and_the_report_says_where_it_was(tm
     report = _exit_report(r, False)
     assert report.startswith("node /stuck did not stop on SIGINT and was killed; it was at File "), report
     assert "stuck_node.py" in report and "in finish" in report, report
+    assert not r.teardown_hang      # stuck before its teardown: its run may not be complete
+
+
+def test_a_node_hung_in_rclpys_teardown_holding_the_gil_is_killed_and_counted_as_finished(tmp_path):
+    """A teardown that hangs in C holding the GIL outlasts the node's own guard (a Python timer):
+    the launcher kills the node, reads from its main thread's stack that it hung in destroy_node,
+    after the node had finished, and counts it so (its run was complete), with a warning."""
+    import time
+
+    from arm_graph.launcher import NodeSpec, Running, _exit_report, _stop_all
+    from arm_interfaces.node_runtime import DESTROY_TIMEOUT_S
+    from ros_harness import ros_env
+
+    (tmp_path / "gil_node.py").write_text(stuck_node("destroy_node", holding_the_gil=True))
+    env = dict(ros_env(fresh_domain()), PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    r = Running(NodeSpec("stuck", "gil_node", "gil_node"), env, quiet=True)
+    deadline = time.monotonic() + 60
+    while not any("spinning" in line for line in r.tail) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert r.proc.poll() is None, r.tail
+    codes = _stop_all([r], timeout=DESTROY_TIMEOUT_S + 3.0)
+    assert r.proc.returncode == -9, r.tail          # the guard could not fire: it was killed
+    assert codes == {"stuck": 0} and r.teardown_hang, r.tail
+    assert "gil_node.py" in r.stuck and "in destroy_node" in r.stuck, r.stuck
+    assert "did not stop on SIGINT" in _exit_report(r, False)
+
+
+def test_the_main_thread_is_the_last_one_a_faulthandler_dump_lists():
+    from arm_graph.launcher import in_rclpy_teardown, main_thread_frames
+
+    dump = ["Thread 0x00007f01 (most recent call first):",
+            '  File "/usr/lib/python3.11/threading.py", line 331 in wait',
+            '  File "/usr/lib/python3.11/threading.py", line 1399 in run', "",
+            "Current thread 0x00007f02 (most recent call first):",
+            '  File "/venv/rclpy/node.py", line 2300 in destroy_node',
+            '  File "/work/arm_interfaces/node_runtime.py", line 160 in run']
+    frames = main_thread_frames(dump)
+    assert frames == [d.strip() for d in dump[5:]] and in_rclpy_teardown(frames)
+    assert not in_rclpy_teardown(main_thread_frames(dump[:3]))
+    assert main_thread_frames(['  File "x.py", line 1 in f']) == ['File "x.py", line 1 in f']
 
 
 def test_a_node_process_whose_teardown_hangs_after_it_finished_exits_by_itself_with_its_code(tmp_path):
