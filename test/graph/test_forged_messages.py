@@ -86,11 +86,13 @@ NO_JOINT_STATE = b"\x00\x01\x00\x00" + bytes(8) + b"\xff" * 8
 
 RUN = ["--scenario", "step", "--controller", "mrac2", "--supervisor", "rules", "--duration", "10"]
 # The graph's subscribers of each forged topic: the three controllers, the supervisor and the
-# recorder; the supervisor and the recorder for the sample values and a controller's values and
-# layout; the recorder alone for the status text; the simulator and the recorder for the commands.
+# recorder for the reference; the controllers and the recorder for the state (no bundled decision
+# unit reads it: the supervisor takes none); the supervisor and the recorder for the sample values
+# and a controller's values and layout; the recorder alone for the status text; the simulator and
+# the recorder for the commands.
 JOINT_1_VALUES = topics.controller_values_topic(topics.controller_node_name("joint_1"))
 JOINT_1_LAYOUT = topics.controller_layout_topic(topics.controller_node_name("joint_1"))
-SUBSCRIBERS = {topics.REFERENCE_TRAJECTORY: 5, topics.JOINT_STATES: 5, topics.ARM_STATUS: 1, topics.ARM_VALUES: 2,
+SUBSCRIBERS = {topics.REFERENCE_TRAJECTORY: 5, topics.JOINT_STATES: 4, topics.ARM_STATUS: 1, topics.ARM_VALUES: 2,
                topics.JOINT_COMMANDS: 2, JOINT_1_VALUES: 2, JOINT_1_LAYOUT: 2}
 
 
