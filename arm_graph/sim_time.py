@@ -10,7 +10,9 @@ message the simulated time it belongs to:
 - a message whose first field is a ``std_msgs/Header``: its header stamp, as
   long as it is no more than :data:`MAX_LEAD_NS` ahead of the last ``/clock``
   (the recorder's executor may take a sample's messages before that sample's
-  ``/clock``: different writers, no order between them);
+  ``/clock``: different writers, no order between them; under load a rare topic
+  such as ``/arm_status`` comes more than a hundred samples ahead of the
+  ``/clock`` backlog);
 - anything else (``/parameter_events``, ``/rosout``, ``/robot_description``,
   a stamp from another clock): the last ``/clock`` received (0 before any).
 
@@ -24,8 +26,11 @@ from arm_interfaces.topics import CLOCK
 # The player's readers of a CDR message's leading Header stamp and of a definition's first field.
 from .playback import _has_header as starts_with_header, header_stamp_ns  # noqa: F401 (starts_with_header: re-exported for the recorder)
 
-# How far a header stamp may run ahead of the last /clock and still be taken as simulated time.
-MAX_LEAD_NS = 1_000_000_000
+# How far a header stamp may run ahead of the last /clock and still be taken as simulated time: the
+# longest run (arm_sim's duration is at most 3600 s), so that no lag of the recorder's /clock can
+# lose a stamp, while another clock's (seconds since 1970) is still not taken. It was 1 s, and a
+# loaded recorder logged the final /arm_status of a 3.6 s run at 1.86 s and 2.42 s (docs/decisions.md).
+MAX_LEAD_NS = 3_600 * 1_000_000_000
 # custom_data key and values that say which time a bag's log times are.
 TIME_BASIS_KEY = "time_basis"
 SIM_TIME = "sim_time"

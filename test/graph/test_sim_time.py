@@ -33,6 +33,9 @@ def test_clock_then_stamps_then_the_last_clock_for_the_rest():
     # A stamp from another clock (seconds since 1970) is not taken for simulated time.
     assert s.log_time("/joint_states", _cdr_time(1_700_000_000 * 10**9), stamped=True) == 3 * T_NS
     assert s.log_time("/joint_states", _cdr_time(3 * T_NS + MAX_LEAD_NS + 1), stamped=True) == 3 * T_NS
+    # A rare topic taken far ahead of the /clock backlog (seen: 118 samples, the final /arm_status of a
+    # loaded run) still gets its own stamp.
+    assert s.log_time("/arm_status", _cdr_time(3 * T_NS + 118 * T_NS), stamped=True) == 121 * T_NS
     # A late /clock does not turn the recorder's clock back.
     assert s.log_time("/clock", _cdr_time(T_NS), stamped=False) == T_NS
     assert s.log_time("/robot_description", b"\x00\x01\x00\x00", stamped=False) == 3 * T_NS
