@@ -413,19 +413,27 @@ raise SystemExit(run(lambda: [Stuck()]))
 '''
 
 
-def test_a_node_that_does_not_stop_is_killed_and_the_report_says_where_it_was(tmp_path):
+def _spinning(tmp_path, module: str, script: str):
+    """The node script ``script``, started as the launcher starts a node (``Running``), once it spins."""
     import time
 
-    from arm_graph.launcher import NodeSpec, Running, _exit_report, _stop_all
+    from arm_graph.launcher import NodeSpec, Running
     from ros_harness import ros_env
 
-    (tmp_path / "stuck_node.py").write_text(stuck_node("finish"))
+    (tmp_path / f"{module}.py").write_text(script)
     env = dict(ros_env(fresh_domain()), PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
-    r = Running(NodeSpec("stuck", "stuck_node", "stuck_node"), env, quiet=True)
+    r = Running(NodeSpec("stuck", module, module), env, quiet=True)
     deadline = time.monotonic() + 60
     while not any("spinning" in line for line in r.tail) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert r.proc.poll() is None, r.tail
+    return r
+
+
+def test_a_node_that_does_not_stop_is_killed_and_the_report_says_where_it_was(tmp_path):
+    from arm_graph.launcher import _exit_report, _stop_all
+
+    r = _spinning(tmp_path, "stuck_node", stuck_node("finish"))
     codes = _stop_all([r], timeout=1.0)
     assert codes == {"stuck": -9}
     report = _exit_report(r, False)
@@ -438,19 +446,10 @@ def test_a_node_hung_in_rclpys_teardown_holding_the_gil_is_killed_and_counted_as
     """A teardown that hangs in C holding the GIL outlasts the node's own guard (a Python timer):
     the launcher kills the node, reads from its main thread's stack that it hung in destroy_node,
     after the node had finished, and counts it so (its run was complete), with a warning."""
-    import time
-
-    from arm_graph.launcher import NodeSpec, Running, _exit_report, _stop_all
+    from arm_graph.launcher import _exit_report, _stop_all
     from arm_interfaces.node_runtime import DESTROY_TIMEOUT_S
-    from ros_harness import ros_env
 
-    (tmp_path / "gil_node.py").write_text(stuck_node("destroy_node", holding_the_gil=True))
-    env = dict(ros_env(fresh_domain()), PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
-    r = Running(NodeSpec("stuck", "gil_node", "gil_node"), env, quiet=True)
-    deadline = time.monotonic() + 60
-    while not any("spinning" in line for line in r.tail) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert r.proc.poll() is None, r.tail
+    r = _spinning(tmp_path, "gil_node", stuck_node("destroy_node", holding_the_gil=True))
     codes = _stop_all([r], timeout=DESTROY_TIMEOUT_S + 3.0)
     assert r.proc.returncode == -9, r.tail          # the guard could not fire: it was killed
     assert codes == {"stuck": 0} and r.teardown_hang, r.tail
