@@ -15,6 +15,7 @@ import time
 import dask
 
 from distributed import Client, LocalCluster, as_completed
+from distributed.comm.core import CommClosedError
 from distributed.diagnostics.plugin import WorkerPlugin
 
 
@@ -29,6 +30,30 @@ class ImportModules(WorkerPlugin):
     def setup(self, worker):
         for module in self.modules:
             importlib.import_module(module)
+
+
+class ClosingHeartbeat(logging.Filter):
+    """Drops the one record a worker logs, with a traceback, when its own close ends a heartbeat
+    that was on its way: ``Worker.close`` stops the heartbeat's timer but not a call in flight,
+    then closes its connection pool, and the call fails with "ConnectionPool closing"
+    (``distributed.worker.Worker.heartbeat``, ``except OSError: logger.exception``; distributed
+    2026.11). Any other failure of a heartbeat (a scheduler gone, refused, timed out) is kept."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (isinstance(exc, CommClosedError) and str(exc).startswith("ConnectionPool closing")
+                    and record.getMessage().startswith("Failed to communicate with scheduler during heartbeat"))
+
+
+class QuietClose(WorkerPlugin):
+    """Puts :class:`ClosingHeartbeat` on every worker's log, on those a nanny restarts too."""
+
+    name = "arm-sweep-quiet-close"
+
+    def setup(self, worker):
+        log = logging.getLogger("distributed.worker")
+        if not any(isinstance(f, ClosingHeartbeat) for f in log.filters):
+            log.addFilter(ClosingHeartbeat())
 
 
 def _stderr(line: str) -> None:
@@ -106,10 +131,10 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
 
 
 def close_cluster(cluster: LocalCluster, timeout: float = 10.0) -> None:
-    """The workers first, then the scheduler. Closed the other way round (``LocalCluster.close``
-    alone), a worker whose heartbeat is on its way when the scheduler goes logs "Failed to
-    communicate with scheduler during heartbeat" with a traceback (more often on a loaded
-    machine); a worker that is retired first stops its heartbeat before anything closes."""
+    """The workers first, then the scheduler (``LocalCluster.close`` alone closes the scheduler
+    first, under workers that still send it heartbeats). A heartbeat already on its way when a
+    worker closes still fails, inside the worker's own close: :class:`ClosingHeartbeat` keeps
+    that one record out of the logs of every worker a sweep runs on."""
     try:
         cluster.scale(0)
         deadline = time.monotonic() + timeout
@@ -120,6 +145,7 @@ def close_cluster(cluster: LocalCluster, timeout: float = 10.0) -> None:
 
 
 def _submit(client, todo, execute, save_runs, arrived, imports, lost) -> None:
+    client.register_plugin(QuietClose())
     if imports:
         client.register_plugin(ImportModules(imports))
     futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k for k, run in todo}

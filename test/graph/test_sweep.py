@@ -290,6 +290,32 @@ def test_a_scheduler_without_workers_is_warned_about_and_the_runs_wait_for_one(t
     assert len(rows(tmp_path / "out")) == 1
 
 
+def _closing_heartbeat_filtered() -> bool:
+    import logging
+
+    from arm_graph.sweep_dask import ClosingHeartbeat
+
+    return any(isinstance(f, ClosingHeartbeat) for f in logging.getLogger("distributed.worker").filters)
+
+
+def test_only_the_heartbeat_a_workers_own_close_cuts_short_is_kept_out_of_its_log():
+    import logging
+
+    from distributed.comm.core import CommClosedError
+
+    from arm_graph.sweep_dask import ClosingHeartbeat
+
+    def record(exc, text="Failed to communicate with scheduler during heartbeat."):
+        return logging.LogRecord("distributed.worker", logging.ERROR, "worker.py", 1206, text, (),
+                                 (type(exc), exc, None))
+
+    keep = ClosingHeartbeat().filter
+    assert not keep(record(CommClosedError("ConnectionPool closing.")))
+    assert keep(record(CommClosedError("in <TCP (closed)>: Stream is closed")))     # the scheduler went away
+    assert keep(record(OSError("Timed out trying to connect to tcp://127.0.0.1:1")))
+    assert keep(record(CommClosedError("ConnectionPool closing."), "Unexpected exception during heartbeat."))
+
+
 def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
     from distributed import Client
 
@@ -302,6 +328,8 @@ def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
         with Client(cluster.scheduler_address) as client:
             results = run_many(load_spec(spec).runs, client=client)
             assert client.status == "running"   # left open
+            # Its workers' logs now keep out the heartbeat their own close cuts short (sweep_dask.ClosingHeartbeat).
+            assert list(client.run(_closing_heartbeat_filtered).values()) == [True]
     finally:
         close_cluster(cluster)
     assert [r.metrics["rms_ee_error"] for r in results] == [float(r["rms_ee_error"]) for r in rows(serial_out)]
