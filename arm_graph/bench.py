@@ -74,6 +74,28 @@ def ros_env(domain_id: int) -> dict:
     return env
 
 
+def cpu_times() -> list[int] | None:
+    """The machine's CPU time so far, in ticks, from ``/proc/stat``'s ``cpu`` line: user, nice,
+    system, idle, iowait, irq, softirq, steal (None where there is no such file)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+    except OSError:
+        return None
+    if not fields or fields[0] != "cpu" or len(fields) < 9:
+        return None
+    return [int(x) for x in fields[1:9]]
+
+
+def steal_share(start: list[int] | None, end: list[int] | None) -> float | None:
+    """The share of the CPUs' time between two :func:`cpu_times` that the hypervisor gave to other
+    guests (``steal``): a load the load average does not count, which slows every row alike."""
+    if not start or not end:
+        return None
+    total = sum(end) - sum(start)
+    return (end[7] - start[7]) / total if total > 0 else None
+
+
 def pick_domains(count: int, base: int | None = None) -> list[int]:
     """``count`` distinct domain ids: ``base, base+1, ...`` or drawn from :data:`DOMAIN_RANGE`, each claimed as
     the tests claim theirs (:func:`arm_graph.launcher.claim_domain`: held until this process ends), so that two
@@ -623,7 +645,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
                  "machine": {"cpus": os.cpu_count(), "nproc": len(os.sched_getaffinity(0)), "python": platform.python_version(),
                              "pinocchio": pin.__version__, "numpy": np.__version__,
                              "rmw": os.environ.get("RMW_IMPLEMENTATION", "default (Fast DDS)"),
-                             "loadavg_start": list(os.getloadavg())}}
+                             "loadavg_start": list(os.getloadavg()), "cpu_times_start": cpu_times()}}
     progress(f"in-process closed loop ({s['inprocess_seconds']:.2f} s) ...")
     loop = inprocess_loop(s["inprocess_seconds"])
     log = loop.pop("_log")
@@ -710,6 +732,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
         progress(f"realtime ({s['realtime_duration']} s of {SCENARIO} at 100 Hz, domain {domains[3]}) ...")
         res["realtime"] = graph_run(domains[3], "realtime", False, s["realtime_duration"])
     res["machine"]["loadavg_end"] = list(os.getloadavg())
+    res["machine"]["steal_share"] = steal_share(res["machine"]["cpu_times_start"], cpu_times())
     return res
 
 
@@ -848,7 +871,10 @@ def markdown(res: dict) -> str:
         rows_note = f"{m.get('cpus')} CPUs; load average (1 min) {m['loadavg_start'][0]:.2f} at the start"
         if "loadavg_end" in m:
             rows_note += f", {m['loadavg_end'][0]:.2f} at the end"
-        out.append(f"| machine | {rows_note} | numbers are noisy when the load exceeds the CPU count |")
+        if m.get("steal_share") is not None:
+            rows_note += f"; steal {100 * m['steal_share']:.1f} % of the CPUs' time during the bench (/proc/stat)"
+        out.append(f"| machine | {rows_note} | numbers are noisy when the load exceeds the CPU count, and when the "
+                   "hypervisor steals time (a load the load average does not show) |")
     out += ["", "| controller | controllers x joints | us per step() | us per joint | us per sample |",
             "| --- | --- | --- | --- | --- |"]
     for name, c in res.get("controllers", {}).items():

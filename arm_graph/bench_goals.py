@@ -134,6 +134,8 @@ def markdown(res: dict) -> str:
     load = m.get("loadavg_start")
     head = (f"Machine: {m.get('nproc', m.get('cpus'))} CPUs (nproc); load average at the start "
             f"{' / '.join(f'{x:.2f}' for x in load)} (1, 5, 15 min)" if load else "Machine: load average not read")
+    if m.get("steal_share") is not None:
+        head += f"; steal {100 * m['steal_share']:.1f} % of the CPUs' time during the run (/proc/stat)"
     out = [head, "", "| measure | now | goal | met |", "| --- | --- | --- | --- |"]
     out += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in goal_rows(res)]
     return "\n".join(out)

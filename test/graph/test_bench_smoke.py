@@ -211,6 +211,20 @@ def test_goal_rows_name_what_is_missing():
         "loadavg_start": [1.0, 2.0, 3.0], "nproc": 2}})
 
 
+def test_the_machine_row_says_how_much_time_the_hypervisor_stole():
+    start = bench.cpu_times()
+    assert start is not None and len(start) == 8 and all(t >= 0 for t in start)
+    sum(range(2_000_000))   # some CPU time between the two readings
+    end = bench.cpu_times()
+    assert all(b >= a for a, b in zip(start, end)) and sum(end) > sum(start)
+    assert 0.0 <= bench.steal_share(start, end) <= 1.0
+    # 40 of the 200 ticks between these two readings were stolen.
+    assert bench.steal_share([100, 0, 50, 800, 0, 0, 0, 10], [200, 0, 80, 830, 0, 0, 0, 50]) == pytest.approx(0.2)
+    assert bench.steal_share(None, end) is None and bench.steal_share(end, end) is None
+    m = {"machine": {"loadavg_start": [0.3, 0.2, 0.1], "nproc": 2, "steal_share": 0.2}}
+    assert "steal 20.0 % of the CPUs' time during the run" in bench_goals.markdown(m)
+
+
 def test_the_graphs_messages_and_their_wire_sizes():
     from rclpy.serialization import deserialize_message, serialize_message
 
