@@ -9,7 +9,8 @@ One run measures, each against its own floor:
    integrator alone and a textbook ``f(t, x)`` RK4 with ``np.concatenate``;
 2. the lockstep graph (``arm_launch --mode lockstep``), multi-process and
    ``--composed``, in steps per second and as a fraction of a bare rclpy
-   publish/subscribe round trip between two processes (ping-pong);
+   publish/subscribe round trip between two processes (ping-pong) measured
+   just before it, each beside its floor, in rounds (:func:`graph_rows`);
 3. the realtime graph at T = 10 ms: deadline misses and period jitter, next
    to the machine's own floor (a bare Python loop sleeping to 10 ms deadlines);
 4. the update time of every registered controller type on real observations;
@@ -65,6 +66,7 @@ def sizes(scale: float = 1.0) -> dict:
         "message_repeats": max(5, int(round(600 * scale))),
         "message_warmup": max(2, int(round(60 * scale))),
         "whole_runs": max(1, int(round(7 * scale))),
+        "graph_rounds": max(1, int(round(3 * scale))),
     }
 
 
@@ -609,6 +611,55 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
     return out
 
 
+# The lockstep rows: (key, composed, recorded, controller, supervisor). The supervised row follows
+# the unsupervised MRAC row it is a fraction of.
+GRAPH_ROWS = (("lockstep", False, False, "pid", None), ("lockstep_recorded", False, True, "pid", None),
+              ("lockstep_composed", True, False, "pid", None), ("lockstep_mrac", False, False, "mrac2", None),
+              ("lockstep_supervised", False, False, "mrac2", "rules"))
+
+
+def graph_rows(s: dict, pp_domain: int, row_domains, floor_domains, progress=print) -> dict:
+    """Every lockstep row of :data:`GRAPH_ROWS` in ``s["graph_rounds"]`` rounds. In each round each row
+    is one window: the bare round trip (:func:`ping_pong`), the row, its floor
+    (:func:`arm_graph.bench_floor.floor_run`), back to back, so that the two sides of each of its
+    ratios are measured at the same time; the supervised row's ratio is to the MRAC row just before it.
+
+    A shared virtual machine's speed drifts several-fold within an hour (its ``steal``, which the load
+    average does not show: docs/performance.md); a round trip measured once, minutes before a row, made
+    that drift part of the row's ratio. Each row is its round with the median ratio (the lower of the two
+    middle ones for an even count), with every round's numbers in ``rounds``."""
+    rounds = s["graph_rounds"]
+    floor_steps = max(10, int(round(s["lockstep_duration"] / 0.01)))
+    per: dict[str, list[dict]] = {key: [] for key, *_ in GRAPH_ROWS}
+    for i in range(rounds):
+        for (key, composed, bag, controller, sup), dom, fdom in zip(GRAPH_ROWS, row_domains, floor_domains):
+            progress(f"{key} (round {i + 1} of {rounds}: the round trip, {s['lockstep_duration']} s of {SCENARIO} "
+                     f"under {controller}{' + ' + sup if sup else ''} on domain {dom}, its floor of {floor_steps} "
+                     f"steps on domain {fdom}) ...")
+            pp = ping_pong(pp_domain, s["pingpong_exchanges"], s["pingpong_warmup"])
+            r = graph_run(dom, "lockstep", composed, s["lockstep_duration"], controller=controller, supervisor=sup,
+                          bag=bag)
+            f = bench_floor.floor_run(fdom, floor_steps, controller, composed=composed, supervised=bool(sup),
+                                      recorded=bag)
+            r.update(round_trips_per_second=pp["round_trips_per_second"], floor=f,
+                     pingpong_ratio=r["steps_per_second"] / pp["round_trips_per_second"],
+                     floor_share=bench_floor.share(r["steps_per_second"], f))
+            per[key].append(r)
+    for sup_r, mrac_r in zip(per["lockstep_supervised"], per["lockstep_mrac"]):
+        sup_r["unsupervised_ratio"] = sup_r["steps_per_second"] / mrac_r["steps_per_second"]
+        sup_r["floor_unsupervised_ratio"] = sup_r["floor"]["steps_per_second"] / mrac_r["floor"]["steps_per_second"]
+    out = {}
+    for key, runs in per.items():
+        by = "unsupervised_ratio" if key == "lockstep_supervised" else "pingpong_ratio"
+        row = dict(sorted(runs, key=lambda r: r[by])[(len(runs) - 1) // 2])
+        row["median_of"] = by
+        row["rounds"] = [{k: r[k] for k in ("steps_per_second", "round_trips_per_second", "pingpong_ratio",
+                                            "floor_share", "unsupervised_ratio", "floor_unsupervised_ratio")
+                          if k in r} | {"floor_steps_per_second": r["floor"]["steps_per_second"]} for r in runs]
+        out[key] = row
+    return out
+
+
 def sleep_jitter(seconds: float = 10.0, period: float = 0.01) -> dict:
     """The machine's own timer floor: a bare Python loop sleeping to absolute deadlines every ``period``.
 
@@ -704,28 +755,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
                                             executor="events")
     progress(f"per-sample message costs ({s['message_repeats']} each, domain {domains[7]}) ...")
     res["messages"] = bench_messages.message_costs(domains[7], s["message_repeats"], s["message_warmup"])
-    for key, composed, dom, bag in (("lockstep", False, domains[1], False),
-                                    ("lockstep_recorded", False, domains[8], True),
-                                    ("lockstep_composed", True, domains[2], False)):
-        progress(f"{key} ({s['lockstep_duration']} s of {SCENARIO}, domain {dom}) ...")
-        r = graph_run(dom, "lockstep", composed, s["lockstep_duration"], bag=bag)
-        r["pingpong_ratio"] = r["steps_per_second"] / pp["round_trips_per_second"]
-        res[key] = r
-    for key, sup, dom in (("lockstep_mrac", None, domains[5]), ("lockstep_supervised", "rules", domains[6])):
-        progress(f"{key} (mrac2{' + ' + sup if sup else ''}, {s['lockstep_duration']} s, domain {dom}) ...")
-        res[key] = graph_run(dom, "lockstep", False, s["lockstep_duration"], controller="mrac2", supervisor=sup)
-    # Each lockstep row's floor: the same messages between bare rclpy nodes (arm_graph.bench_floor).
-    floor_steps = max(10, int(round(s["lockstep_duration"] / 0.01)))
-    for key, dom in zip(("lockstep", "lockstep_recorded", "lockstep_composed", "lockstep_mrac",
-                         "lockstep_supervised"), domains[9:14]):
-        r = res[key]
-        progress(f"the wire's floor under {key} ({floor_steps} steps, domain {dom}) ...")
-        f = bench_floor.floor_run(dom, floor_steps, r["controller"], composed=r["composed"],
-                                  supervised=bool(r["supervisor"]), recorded=r["bag"])
-        r["floor"] = f
-        r["floor_share"] = bench_floor.share(r["steps_per_second"], f)
-    res["lockstep_supervised"]["unsupervised_ratio"] = (res["lockstep_supervised"]["steps_per_second"]
-                                                        / res["lockstep_mrac"]["steps_per_second"])
+    res.update(graph_rows(s, domains[0], (domains[1], domains[8], domains[2], domains[5], domains[6]),
+                          domains[9:14], progress))
     if not skip_realtime:
         progress(f"timer floor: a bare 100 Hz sleep loop ({s['sleep_jitter_duration']} s) ...")
         res["sleep_jitter"] = sleep_jitter(s["sleep_jitter_duration"])
@@ -759,6 +790,15 @@ def dnn_rows(res: dict) -> list[tuple[str, str, str]]:
         rows.append(("arm_train_dnn, whole regeneration", f"{td['seconds']:.1f} s",
                      f"{td['passes']} passes of each net kind; CPU {td['cpu_seconds']:.1f} s"))
     return rows
+
+
+def _rounds_note(row: dict) -> str:
+    """Which of :func:`graph_rows`' rounds the row is, and every round's rate."""
+    rounds = row.get("rounds") or []
+    if len(rounds) < 2:
+        return ""
+    rates = ", ".join(f"{r['steps_per_second']:.0f}" for r in rounds)
+    return f"; the round with the median {row['median_of'].replace('_', ' ')} of {len(rounds)} (steps/s: {rates})"
 
 
 def markdown(res: dict) -> str:
@@ -826,14 +866,16 @@ def markdown(res: dict) -> str:
         r = res.get(key)
         if r:
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s",
-                         f"{r['pingpong_ratio']:.3f} x ping-pong rate; {r['steps']} steps in {r['wall_time']:.2f} s"))
+                         f"{r['pingpong_ratio']:.3f} x the ping-pong rate just before it "
+                         f"({r['round_trips_per_second']:.0f}/s); {r['steps']} steps in {r['wall_time']:.2f} s"
+                         + _rounds_note(r)))
     for key, label in (("lockstep_mrac", "lockstep graph, three MRAC joints"),
                        ("lockstep_supervised", "lockstep graph, three MRAC joints + rule supervisor")):
         r = res.get(key)
         if r:
-            note = f"{r['steps']} steps in {r['wall_time']:.2f} s"
+            note = f"{r['steps']} steps in {r['wall_time']:.2f} s" + _rounds_note(r)
             if "unsupervised_ratio" in r:
-                note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor; " + note
+                note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor just before it; " + note
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
     for key in ("lockstep", "lockstep_recorded", "lockstep_composed", "lockstep_mrac", "lockstep_supervised"):
         r = res.get(key)

@@ -67,6 +67,14 @@ def _ratio(res, key, field):
     return None if not r or field not in r else r[field]
 
 
+def _rounds(row: dict, field: str, unit: str) -> str:
+    """The row's rounds (arm_graph.bench.graph_rows), when there were several: each one's ``field``."""
+    rounds = row.get("rounds") or []
+    if len(rounds) < 2:
+        return ""
+    return f", the median of {len(rounds)} rounds ({', '.join(f'{r[field]:.2f}{unit}' for r in rounds)})"
+
+
 def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
     """(measure, now, goal, met) of every row of the issue's table; ``now`` is "not measured" where a
     measurement is missing from ``res`` (the realtime run is not one of them)."""
@@ -85,28 +93,25 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
             rows.append((label, fmt(value), goal_text, "**no**"
                          + (f" (the wire's floor is {bound:.0%} of its time)" if bound is not None else "")))
 
-    # The issue's reference is the bench's SingleThreadedExecutor ping-pong; the nodes spin rclpy's
-    # EventsExecutor (arm_interfaces.node_runtime.make_executor), whose round trip is shown beside it.
-    pp = res.get("ping_pong", {}).get("round_trips_per_second")
-    ev = res.get("ping_pong_events", {}).get("round_trips_per_second")
+    # The issue's reference is the bench's SingleThreadedExecutor ping-pong, measured in each row's own
+    # window, just before the row (arm_graph.bench.graph_rows); the nodes' EventsExecutor's round trip
+    # is in the measurements' table.
     for key, label, goal in (("lockstep", "lockstep graph, separate processes, without the recorder", 0.6),
                              ("lockstep_recorded", "the same with the recorder writing a bag, as users run it "
                                                    "(composite)", 0.5),
                              ("lockstep_composed", "composed graph", 0.8)):
-        r = res.get(key)
-        sps = r.get("steps_per_second") if r else None
-        ratio = sps / pp if sps and pp else None
-        floor = (r or {}).get("floor")
-        add(label, ratio, lambda x, s=sps, f=floor: f"{s:.0f} steps/s = {x:.2f}x a round trip ({pp:.0f}/s)"
-            + (f"; {s / ev:.2f}x the EventsExecutor's ({ev:.0f}/s), the nodes' executor" if ev else "")
+        r = res.get(key) or {}
+        floor = r.get("floor")
+        add(label, r.get("pingpong_ratio"),
+            lambda x, r=r, f=floor: f"{r['steps_per_second']:.0f} steps/s = {x:.2f}x a round trip "
+            f"({r['round_trips_per_second']:.0f}/s, measured just before it)" + _rounds(r, "pingpong_ratio", "x")
             + (f"; its messages between bare rclpy nodes: {f['steps_per_second']:.0f} steps/s" if f else ""),
-            f">= {goal}x a bare two-process rclpy round trip", lambda x, g=goal: x >= g,
-            bound=(r or {}).get("floor_share"))
+            f">= {goal}x a bare two-process rclpy round trip", lambda x, g=goal: x >= g, bound=r.get("floor_share"))
     sup = res.get("lockstep_supervised") or {}
-    add("three MRAC joints + rule supervisor", _ratio(res, "lockstep_supervised", "unsupervised_ratio"),
-        lambda x: f"keeps {x:.2f} of the MRAC graph's rate"
-        + (f" (its floor keeps {sup['floor']['steps_per_second'] / res['lockstep_mrac']['floor']['steps_per_second']:.2f}"
-           " of the MRAC floor's)" if "floor" in sup and "floor" in res.get("lockstep_mrac", {}) else ""),
+    add("three MRAC joints + rule supervisor", sup.get("unsupervised_ratio"),
+        lambda x: f"keeps {x:.2f} of the MRAC graph's rate" + _rounds(sup, "unsupervised_ratio", "")
+        + (f" (its floor keeps {sup['floor_unsupervised_ratio']:.2f} of the MRAC floor's)"
+           if "floor_unsupervised_ratio" in sup else ""),
         ">= 0.8", lambda x: x >= 0.8, bound=sup.get("floor_share"))
     add("in-process closed loop / bare Pinocchio ABA floor", _ratio(res, "in_process", "floor_ratio"),
         lambda x: f"{x:.2f}x", f"<= {GOAL_FLOOR_RATIO}x", lambda x: x <= GOAL_FLOOR_RATIO)

@@ -127,7 +127,9 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
         r = res[key]
         assert r["status"] == "finished" and r["composed"] is composed and r["mode"] == "lockstep"
         assert r["bag"] is bag
-        assert r["steps"] == 10 and positive(r["steps_per_second"]) and positive(r["pingpong_ratio"])
+        assert r["steps"] == 10 and positive(r["steps_per_second"]) and positive(r["round_trips_per_second"])
+        assert r["pingpong_ratio"] == r["steps_per_second"] / r["round_trips_per_second"]
+        assert len(r["rounds"]) == res["sizes"]["graph_rounds"] == 1
         domains.add(r["domain_id"])
     assert len(res["messages"]) == 6
     for label, c in res["messages"].items():
@@ -163,6 +165,53 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
         domains.add(f["domain_id"])
     assert len(domains) == 12 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
+
+
+def test_each_graph_row_is_measured_against_the_round_trip_of_its_own_window(monkeypatch):
+    """A machine that slows down through the bench: each ratio is taken within one window, each row
+    is its median round, and the supervised row is a fraction of the MRAC row of the same round."""
+    clock = iter(range(1, 1000))
+    speed = {}
+
+    def fake_ping_pong(domain_id, exchanges, warmup):
+        speed["now"] = 1000.0 / next(clock)   # each window slower than the one before
+        return {"round_trips_per_second": speed["now"], "domain_id": domain_id}
+
+    def fake_graph_run(dom, mode, composed, duration, controller="pid", supervisor=None, bag=False):
+        share = {(False, False, None): 0.5, (False, True, None): 0.3, (True, False, None): 1.5}
+        k = (composed, bag, None if controller == "pid" else controller)
+        ratio = share.get(k, 0.45 if supervisor is None else 0.45 * 0.6)
+        return {"steps_per_second": ratio * speed["now"], "controller": controller, "composed": composed,
+                "bag": bag, "supervisor": supervisor, "domain_id": dom}
+
+    def fake_floor_run(dom, steps, controller, composed, supervised, recorded):
+        return {"steps_per_second": speed["now"] * (0.55 if supervised else 1.0), "domain_id": dom}
+
+    monkeypatch.setattr(bench, "ping_pong", fake_ping_pong)
+    monkeypatch.setattr(bench, "graph_run", fake_graph_run)
+    monkeypatch.setattr(bench.bench_floor, "floor_run", fake_floor_run)
+    s = dict(bench.sizes(1.0), graph_rounds=3)
+    res = bench.graph_rows(s, 215, range(216, 221), range(221, 226), progress=lambda *_: None)
+    assert [key for key, *_ in bench.GRAPH_ROWS] == list(res)
+    for key, want in (("lockstep", 0.5), ("lockstep_recorded", 0.3), ("lockstep_composed", 1.5),
+                      ("lockstep_mrac", 0.45)):
+        r = res[key]
+        assert len(r["rounds"]) == 3 and all(x["pingpong_ratio"] == pytest.approx(want) for x in r["rounds"])
+        assert r["pingpong_ratio"] == pytest.approx(want)
+        # The middle round of three, by its own window's round trip and floor.
+        assert r["round_trips_per_second"] == r["rounds"][1]["round_trips_per_second"]
+        assert r["floor_share"] == pytest.approx(want * (0.55 if key == "lockstep_supervised" else 1.0))
+    sup = res["lockstep_supervised"]
+    # Each round's supervised graph runs one window after its MRAC graph, on a slower machine: in round i it
+    # keeps 0.6 (5i + 4) / (5i + 5); the middle round's is the row.
+    assert sup["unsupervised_ratio"] == pytest.approx(0.6 * 9 / 10) and sup["median_of"] == "unsupervised_ratio"
+    assert all(x["unsupervised_ratio"] < 0.6 for x in sup["rounds"])
+    rows = {label: (now, met) for label, now, _, met in bench_goals.goal_rows(res)}
+    assert rows["three MRAC joints + rule supervisor"][0].startswith("keeps 0.54 of the MRAC graph's rate, the "
+                                                                     "median of 3 rounds (")
+    now, met = rows["lockstep graph, separate processes, without the recorder"]
+    assert "= 0.50x a round trip" in now and "the median of 3 rounds (0.50x, 0.50x, 0.50x)" in now
+    assert met == "**no** (the wire's floor is 50% of its time)"
 
 
 def test_dynamical_network_iterations():
