@@ -5,6 +5,7 @@ assertion (the benchmark itself is not part of the suite).
 """
 import json
 import math
+import time
 
 import pytest
 
@@ -200,7 +201,7 @@ def test_each_graph_row_is_measured_against_the_round_trip_of_its_own_window(mon
         assert r["pingpong_ratio"] == pytest.approx(want)
         # The middle round of three, by its own window's round trip and floor.
         assert r["round_trips_per_second"] == r["rounds"][1]["round_trips_per_second"]
-        assert r["floor_share"] == pytest.approx(want * (0.55 if key == "lockstep_supervised" else 1.0))
+        assert r["floor_share"] == pytest.approx(want)
     sup = res["lockstep_supervised"]
     # Each round's supervised graph runs one window after its MRAC graph, on a slower machine: in round i it
     # keeps 0.6 (5i + 4) / (5i + 5); the middle round's is the row.
@@ -263,7 +264,7 @@ def test_goal_rows_name_what_is_missing():
 def test_the_machine_row_says_how_much_time_the_hypervisor_stole():
     start = bench.cpu_times()
     assert start is not None and len(start) == 8 and all(t >= 0 for t in start)
-    sum(range(2_000_000))   # some CPU time between the two readings
+    time.sleep(0.05)   # five ticks of each CPU's clock, at the kernel's 100 ticks a second
     end = bench.cpu_times()
     assert all(b >= a for a, b in zip(start, end)) and sum(end) > sum(start)
     assert 0.0 <= bench.steal_share(start, end) <= 1.0
