@@ -4,7 +4,10 @@ Runs the graph as users run it (``arm_launch --mode lockstep --scenario composit
 --controller mrac2 --supervisor rules --bag ...``, separate processes, the run
 lengthened with ``--duration`` so that it outlasts the profile), and samples
 ``arm_sim``, one controller process and the bag recorder with ``py-spy record
---format raw --nonblocking`` for ``--seconds`` after a start-up wait. py-spy counts only
+--format raw --nonblocking`` for ``--seconds``, beginning ``--wait`` seconds after the
+simulator has started the run (its "starting the run" line: on a slow machine the
+nodes' start-up, the reference's parsing above all, outlasts any fixed wait, and
+would be profiled as if it were the running graph). py-spy counts only
 active samples (not a thread waiting in the executor's ``wait``), so the
 shares are of each process's busy time. Prints, per process, the top functions
 by self time (the leaf of the stack) and by total time (anywhere in the stack).
@@ -17,8 +20,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from pathlib import Path
 
 from arm_graph.bench import pick_domains, ros_env
@@ -26,6 +30,34 @@ from arm_graph.bench import pick_domains, ros_env
 NODES = {"arm_sim": "stanford_arm_sim.sim_node", "controller": "nn_controllers.controller_node",
          "bag_recorder": "arm_graph.recorder_node"}
 _LINE = re.compile(r":\d+\)$")
+# What arm_sim logs as it publishes sample 0 (stanford_arm_sim.sim_node).
+RUN_STARTED = "graph ready: starting the run"
+
+
+class RunWatch:
+    """Reads a launcher's relayed output in a thread, so that its pipe never fills, and notes when the
+    simulator has started the run; keeps the last lines for an error."""
+
+    def __init__(self, stream):
+        self.started = threading.Event()
+        self.tail: deque[str] = deque(maxlen=100)
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream) -> None:
+        for line in stream:
+            self.tail.append(line)
+            if RUN_STARTED in line:
+                self.started.set()
+
+    def wait_started(self, timeout: float) -> None:
+        if not self.started.wait(timeout):
+            raise RuntimeError(f"the graph did not start its run within {timeout:g} s; its last output:\n"
+                               + "".join(self.tail)[-3000:])
+
+    def output(self) -> str:
+        self._thread.join(timeout=5)
+        return "".join(self.tail)
 
 
 def _children(pid: int) -> list[int]:
@@ -80,8 +112,8 @@ def parse_raw(text: str) -> tuple[int, Counter, Counter]:
     return samples, self_c, total_c
 
 
-def profile(seconds: float = 10.0, wait: float = 4.0, rate: int = 250, duration: float = 60.0,
-            domain_id: int | None = None) -> dict:
+def profile(seconds: float = 10.0, wait: float = 1.0, rate: int = 250, duration: float = 60.0,
+            domain_id: int | None = None, start_timeout: float = 120.0) -> dict:
     """Profile ``arm_sim``, one controller and the recorder of a running graph (see the module docstring)."""
     py_spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
     if not Path(py_spy).exists():
@@ -91,13 +123,15 @@ def profile(seconds: float = 10.0, wait: float = 4.0, rate: int = 250, duration:
     env = ros_env(domain_id)
     out = {}
     with tempfile.TemporaryDirectory(prefix="arm_profile_") as tmp:
-        cmd = [sys.executable, "-m", "arm_graph.launcher", "--quiet", "--mode", "lockstep", "--scenario", "composite",
+        cmd = [sys.executable, "-m", "arm_graph.launcher", "--mode", "lockstep", "--scenario", "composite",
                "--controller", "mrac2", "--supervisor", "rules", "--bag", str(Path(tmp) / "bag"),
                "--duration", str(duration), "--drop-late-events", "--isolated", "--domain-id", str(domain_id),
                "--metrics-out", str(Path(tmp) / "metrics.json")]
         graph = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        watch = RunWatch(graph.stdout)
         try:
             pids = find_nodes(graph.pid)
+            watch.wait_started(start_timeout)
             time.sleep(wait)
             spies = {label: subprocess.Popen([py_spy, "record", "--pid", str(pid), "--duration", str(int(seconds)),
                                               "--rate", str(rate), "--format", "raw", "--nonblocking",
@@ -116,10 +150,11 @@ def profile(seconds: float = 10.0, wait: float = 4.0, rate: int = 250, duration:
             if graph.poll() is None:
                 graph.terminate()
             try:
-                graph.communicate(timeout=60)
+                graph.wait(timeout=60)
             except subprocess.TimeoutExpired:
                 graph.kill()
-                graph.communicate()
+                graph.wait()
+            watch.output()
     return out
 
 
@@ -145,7 +180,7 @@ def markdown(prof: dict, top: int = 12) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arm_graph.bench_profile", description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="how long py-spy samples each process")
-    ap.add_argument("--wait", type=float, default=4.0, help="seconds after the nodes start before sampling")
+    ap.add_argument("--wait", type=float, default=1.0, help="seconds after the run has started before sampling")
     ap.add_argument("--rate", type=int, default=250, help="py-spy samples per second")
     ap.add_argument("--top", type=int, default=12, help="rows per process")
     ap.add_argument("--domain-id", type=int, default=None, help="default: drawn from 215..232")

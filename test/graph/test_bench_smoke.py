@@ -349,6 +349,29 @@ def test_profile_parsing():
     assert "| `publish (rclpy/publisher.py)` | 60.0% | 60.0% |" in text and "| `step (c.py)` | 20.0% | 40.0% |" in text
 
 
+def test_the_profile_waits_for_the_run_to_start_not_for_a_fixed_time():
+    """The profile begins once arm_sim says it started the run, however long the start-up took."""
+    import subprocess
+    import sys
+
+    from stanford_arm_sim import sim_node
+
+    assert bench_profile.RUN_STARTED in open(sim_node.__file__).read()   # the line the simulator logs
+    slow = subprocess.Popen([sys.executable, "-c", "import time\nprint('[arm_sim] starting up', flush=True)\n"
+                             "time.sleep(1.5)\n"
+                             f"print('[arm_sim] [INFO] [1.0] [arm_sim]: {bench_profile.RUN_STARTED}', flush=True)"],
+                            stdout=subprocess.PIPE, text=True)
+    watch = bench_profile.RunWatch(slow.stdout)
+    assert not watch.started.is_set()
+    watch.wait_started(60)
+    assert slow.wait(60) == 0 and "starting up" in watch.output()
+    silent = subprocess.Popen([sys.executable, "-c", "print('[arm_sim] error: no graph')"], stdout=subprocess.PIPE,
+                              text=True)
+    with pytest.raises(RuntimeError, match="did not start its run within 2 s; its last output:\n.*no graph"):
+        bench_profile.RunWatch(silent.stdout).wait_started(2)
+    silent.wait(60)
+
+
 @pytest.mark.parametrize("module, args, says", [
     ("arm_graph.bench_profile", ["--seconds", "0"], "--seconds must be at least 1"),
     ("arm_graph.bench_profile", ["--domain-id", "300"], "--domain-id must be in 0..232"),
