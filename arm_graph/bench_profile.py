@@ -40,6 +40,8 @@ class RunWatch:
 
     def __init__(self, stream):
         self.started = threading.Event()
+        self._news = threading.Event()     # the run started, or the output ended
+        self.ended = False
         self.tail: deque[str] = deque(maxlen=100)
         self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
         self._thread.start()
@@ -49,13 +51,20 @@ class RunWatch:
             self.tail.append(line)
             if RUN_STARTED in line:
                 self.started.set()
+                self._news.set()
+        self.ended = True
+        self._news.set()
 
     def wait_started(self, timeout: float) -> None:
-        if not self.started.wait(timeout):
-            raise RuntimeError(f"the graph did not start its run within {timeout:g} s; its last output:\n"
-                               + "".join(self.tail)[-3000:])
+        """Return once the run has started; raise if the output ends first or ``timeout`` s pass."""
+        self._news.wait(timeout)
+        if not self.started.is_set():
+            why = "its output ended before its run started" if self.ended else \
+                f"it did not start its run within {timeout:g} s"
+            raise RuntimeError(f"the graph failed: {why}; its last output:\n" + "".join(self.tail)[-3000:])
 
     def output(self) -> str:
+        """Everything kept of the output, once it has ended (or after 5 s)."""
         self._thread.join(timeout=5)
         return "".join(self.tail)
 
@@ -154,7 +163,7 @@ def profile(seconds: float = 10.0, wait: float = 1.0, rate: int = 250, duration:
             except subprocess.TimeoutExpired:
                 graph.kill()
                 graph.wait()
-            watch.output()
+            watch.output()   # the reader's end, with the launcher's
     return out
 
 

@@ -365,11 +365,22 @@ def test_the_profile_waits_for_the_run_to_start_not_for_a_fixed_time():
     assert not watch.started.is_set()
     watch.wait_started(60)
     assert slow.wait(60) == 0 and "starting up" in watch.output()
-    silent = subprocess.Popen([sys.executable, "-c", "print('[arm_sim] error: no graph')"], stdout=subprocess.PIPE,
+    # A graph that fails at start-up is reported as its output ends, not after the timeout.
+    failed = subprocess.Popen([sys.executable, "-c", "print('[arm_sim] error: no graph')"], stdout=subprocess.PIPE,
                               text=True)
-    with pytest.raises(RuntimeError, match="did not start its run within 2 s; its last output:\n.*no graph"):
-        bench_profile.RunWatch(silent.stdout).wait_started(2)
-    silent.wait(60)
+    with pytest.raises(RuntimeError, match="output ended before its run started; its last output:\n.*no graph"):
+        bench_profile.RunWatch(failed.stdout).wait_started(600)
+    failed.wait(60)
+    hung = subprocess.Popen([sys.executable, "-c", "import time\nprint('[arm_sim] waiting', flush=True)\n"
+                             "time.sleep(30)"], stdout=subprocess.PIPE, text=True)
+    watch = bench_profile.RunWatch(hung.stdout)
+    deadline = time.monotonic() + 60
+    while not watch.tail and time.monotonic() < deadline:   # its first line is in before the wait begins
+        time.sleep(0.05)
+    with pytest.raises(RuntimeError, match="did not start its run within 0.5 s; its last output:\n.*waiting"):
+        watch.wait_started(0.5)
+    hung.kill()
+    hung.wait(60)
 
 
 @pytest.mark.parametrize("module, args, says", [
