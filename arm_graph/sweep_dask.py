@@ -11,11 +11,13 @@ import signal
 import sys
 import threading
 import time
+import weakref
 
 import dask
 
 from distributed import Client, LocalCluster, as_completed
 from distributed.comm.core import CommClosedError
+from distributed.core import Status
 from distributed.diagnostics.plugin import WorkerPlugin
 
 
@@ -34,15 +36,36 @@ class ImportModules(WorkerPlugin):
 
 class ClosingHeartbeat(logging.Filter):
     """Drops the one record a worker logs, with a traceback, when its own close ends a heartbeat
-    that was on its way: ``Worker.close`` stops the heartbeat's timer but not a call in flight,
-    then closes its connection pool, and the call fails with "ConnectionPool closing"
-    (``distributed.worker.Worker.heartbeat``, ``except OSError: logger.exception``; distributed
-    2026.11). Any other failure of a heartbeat (a scheduler gone, refused, timed out) is kept."""
+    that was on its way: ``Worker.close`` sets the worker closing and stops the heartbeat's timer
+    but not a call in flight, then closes its connection pool under it, and the call fails with a
+    ``CommClosedError``: "ConnectionPool closing" if it was still connecting, "Stream is closed" if
+    it was waiting for the answer (``distributed.worker.Worker.heartbeat``, ``except OSError:
+    logger.exception``; distributed 2026.11). The error's text cannot tell the second from a
+    scheduler that went away under a running worker, so the worker's own state decides: the record
+    is dropped only while every worker :meth:`watch` was given in this process is closing or
+    closed. A heartbeat of a running worker that fails for any reason is kept."""
+
+    def __init__(self):
+        super().__init__()
+        self._workers: list[weakref.ref] = []
+
+    def watch(self, worker) -> None:
+        self._workers = [r for r in self._workers if r() is not None] + [weakref.ref(worker)]
+
+    def _closing(self) -> bool:
+        workers = [w for w in (r() for r in self._workers) if w is not None]
+        return bool(workers) and all(w.status in _CLOSING for w in workers)
 
     def filter(self, record: logging.LogRecord) -> bool:
         exc = record.exc_info[1] if record.exc_info else None
-        return not (isinstance(exc, CommClosedError) and str(exc).startswith("ConnectionPool closing")
-                    and record.getMessage().startswith("Failed to communicate with scheduler during heartbeat"))
+        return not (isinstance(exc, CommClosedError)
+                    and record.getMessage().startswith("Failed to communicate with scheduler during heartbeat")
+                    and self._closing())
+
+
+# Set by Worker.close before it stops anything (Status.closing_gracefully, a retirement, is not:
+# the worker still runs then, and a failed heartbeat means something).
+_CLOSING = (Status.closing, Status.closed)
 
 
 class QuietClose(WorkerPlugin):
@@ -52,8 +75,11 @@ class QuietClose(WorkerPlugin):
 
     def setup(self, worker):
         log = logging.getLogger("distributed.worker")
-        if not any(isinstance(f, ClosingHeartbeat) for f in log.filters):
-            log.addFilter(ClosingHeartbeat())
+        quiet = next((f for f in log.filters if isinstance(f, ClosingHeartbeat)), None)
+        if quiet is None:
+            quiet = ClosingHeartbeat()
+            log.addFilter(quiet)
+        quiet.watch(worker)
 
 
 def _stderr(line: str) -> None:

@@ -302,6 +302,7 @@ def test_only_the_heartbeat_a_workers_own_close_cuts_short_is_kept_out_of_its_lo
     import logging
 
     from distributed.comm.core import CommClosedError
+    from distributed.core import Status
 
     from arm_graph.sweep_dask import ClosingHeartbeat
 
@@ -309,11 +310,72 @@ def test_only_the_heartbeat_a_workers_own_close_cuts_short_is_kept_out_of_its_lo
         return logging.LogRecord("distributed.worker", logging.ERROR, "worker.py", 1206, text, (),
                                  (type(exc), exc, None))
 
-    keep = ClosingHeartbeat().filter
-    assert not keep(record(CommClosedError("ConnectionPool closing.")))
-    assert keep(record(CommClosedError("in <TCP (closed)>: Stream is closed")))     # the scheduler went away
-    assert keep(record(OSError("Timed out trying to connect to tcp://127.0.0.1:1")))
-    assert keep(record(CommClosedError("ConnectionPool closing."), "Unexpected exception during heartbeat."))
+    class Worker:
+        status = Status.running
+
+    # Both ways Worker.close cuts a heartbeat short: still connecting, and waiting for the answer.
+    pool_closing = CommClosedError("ConnectionPool closing.")
+    stream_closed = CommClosedError("in <TCP (closed) ConnectionPool.heartbeat_worker local=tcp://127.0.0.1:46178 "
+                                    "remote=tcp://127.0.0.1:45735>: Stream is closed")
+    timed_out = OSError("Timed out trying to connect to tcp://127.0.0.1:1")
+    quiet = ClosingHeartbeat()
+    assert quiet.filter(record(pool_closing)) and quiet.filter(record(stream_closed))   # no worker watched
+    a, b = Worker(), Worker()
+    quiet.watch(a)
+    quiet.watch(b)
+    # While a worker runs, every failed heartbeat is kept: the scheduler may have gone away under it.
+    assert quiet.filter(record(stream_closed)) and quiet.filter(record(pool_closing))
+    a.status = Status.closing
+    assert quiet.filter(record(stream_closed))          # b, in the same process, still runs
+    b.status = Status.closed
+    assert not quiet.filter(record(stream_closed)) and not quiet.filter(record(pool_closing))
+    assert quiet.filter(record(timed_out))              # no connection its close ended
+    assert quiet.filter(record(pool_closing, "Unexpected exception during heartbeat."))
+    a.status = b.status = Status.closing_gracefully     # retiring: still running its tasks
+    assert quiet.filter(record(stream_closed))
+    del a, b                                            # a worker gone is not watched any more
+    assert quiet.filter(record(stream_closed))
+
+
+def _close_under_a_heartbeat(quiet: bool) -> int:
+    """A one-worker cluster closed while its worker's heartbeat waits for the scheduler's answer
+    (the scheduler, in this process, holds every answer back 3 s): the race of a sweep's close,
+    made certain. Returns how many heartbeats were on their way."""
+    import asyncio
+
+    from distributed import Client
+
+    from arm_graph.sweep_dask import QuietClose, close_cluster, local_cluster
+
+    cluster = local_cluster(1)
+    calls = []
+
+    async def held_back(*args, **kwargs):
+        calls.append(1)
+        await asyncio.sleep(3.0)
+        return {"status": "OK", "time": time.time(), "heartbeat-interval": 0.5}
+
+    try:
+        if quiet:
+            with Client(cluster.scheduler_address) as client:
+                client.register_plugin(QuietClose())
+        cluster.scheduler.handlers["heartbeat_worker"] = held_back
+        deadline = time.monotonic() + 30
+        while not calls and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        close_cluster(cluster)
+    return len(calls)
+
+
+def test_a_worker_closed_while_its_heartbeat_waits_logs_no_traceback(capfd):
+    failed = "Failed to communicate with scheduler during heartbeat"
+    # Without the sweep's plugin the closing worker logs the cut heartbeat, with a traceback.
+    assert _close_under_a_heartbeat(quiet=False) >= 1
+    assert failed in capfd.readouterr().err
+    # With it, as every sweep runs, it does not (the record is read by the worker's state, closing).
+    assert _close_under_a_heartbeat(quiet=True) >= 1
+    assert failed not in capfd.readouterr().err
 
 
 def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
