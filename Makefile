@@ -47,7 +47,7 @@ test-fast: $(STAMP)
 stress: $(STAMP)
 	$(BIN)/python test/stress.py
 
-# The bench-only extras (requirements-bench.txt: MuJoCo, py-spy) go into the same venv first;
+# The bench-only extras (requirements-bench.txt: MuJoCo, py-spy, numba) go into the same venv first;
 # demo and test do not need them.
 BENCH_STAMP := $(VENV)/.bench-installed
 $(BENCH_STAMP): $(STAMP) requirements-bench.txt
@@ -58,6 +58,7 @@ bench: $(BENCH_STAMP)
 	$(BIN)/python -m arm_graph.bench
 	$(BIN)/python -m arm_graph.bench_profile
 	$(BIN)/python -m arm_graph.bench_node_step
+	$(BIN)/python -m arm_graph.bench_jit
 	$(BIN)/python -m arm_graph.sweep_bench
 
 # The 1,000-run sweep of docs/performance.md's table, timed (a few minutes on 2 cores).

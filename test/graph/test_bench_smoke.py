@@ -392,7 +392,8 @@ def test_the_profile_waits_for_the_run_to_start_not_for_a_fixed_time():
     ("arm_graph.bench_node_step", ["--passes", "0"], "--samples and --passes must be at least 1"),
     ("arm_graph.bench_node_step", ["--evict-mib", "-1"], "--evict-mib must be at least 0"),
     ("arm_graph.bench_node_step", ["--domain-id", "233"], "--domain-id must be in 0..232"),
-    ("arm_graph.bench_floor", ["--domain-id", "233"], "--domain-id must be in 0..232")])
+    ("arm_graph.bench_floor", ["--domain-id", "233"], "--domain-id must be in 0..232"),
+    ("arm_graph.bench_jit", ["--passes", "0"], "--seconds must be positive and --passes at least 1")])
 def test_the_bench_tools_refuse_bad_input_in_one_line(module, args, says):
     import subprocess
     import sys
