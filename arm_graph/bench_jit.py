@@ -2,7 +2,7 @@
 
 Issue 25 allows "compiled inner loops where that measurably wins", numba among them,
 "if it wins clearly with its compile time counted". This probe measures that for
-the one solve where a compiled kernel can be a drop-in: the frozen dynamical
+a solve where a compiled kernel can be a drop-in: the frozen dynamical
 networks NN_a and NN_b of the adaptive sliding-mode law (Sec. 5.5.1, Chapter 4's
 (4.2)-(4.5)), whose weights never change in the loop. numba is a bench-only extra
 (``requirements-bench.txt``); nothing else in the project imports it.
