@@ -100,6 +100,10 @@ def _flooded_launch(tmp_path, composed: bool):
     """arm_launch of RUN while this process publishes forged messages, every 10 ms until the
     launch has ended (the recorder's drain too): first the reference alone, until every node
     has logged it (so that the issue's case is among each one's first refusals), then every kind.
+    The run's sample 0 waits for one more subscriber of the state and the reference
+    (``--extra-subscribers 1``), which this process becomes only once every kind is matched by
+    every node that takes it: the composed graph runs its 1,000 samples in a fraction of a
+    second, over before a forger that started with it would be matched on a loaded machine.
     (exit code, output, whether every kind reached every node before the launch ended)."""
     import subprocess
     import sys
@@ -119,11 +123,11 @@ def _flooded_launch(tmp_path, composed: bool):
                 for t in forged}
         run = subprocess.Popen([sys.executable, "-m", "arm_graph.launcher", "--isolated", "--domain-id", str(domain),
                                 *RUN, "--bag", str(tmp_path / "bag"), "--metrics-out", str(tmp_path / "graph.json"),
-                                *(["--composed"] if composed else [])],
+                                "--extra-subscribers", "1", *(["--composed"] if composed else [])],
                                stdout=out, stderr=subprocess.STDOUT, text=True)
         # A publisher's match count says nothing of when each subscriber has matched it (on a loaded
         # machine, seconds later): the reference goes alone until every node has logged it.
-        references_first, everything = True, False
+        references_first, everything, holding = True, False, True
         while run.poll() is None:
             if references_first:
                 references_first = not _every_node_logged_the_reference((tmp_path / "launch.log").read_text())
@@ -136,6 +140,12 @@ def _flooded_launch(tmp_path, composed: bool):
                     pubs[topic].publish(NO_JOINT_STATE)
             everything = everything or (not references_first and all(
                 pubs[t].get_subscription_count() >= n for t, n in SUBSCRIBERS.items()))
+            if holding and everything:
+                # Now sample 0 may go. Never spun: the run only needs them matched.
+                node.create_subscription(JointState, topics.JOINT_STATES, lambda _: None, qos_profile(topics.DATA_QOS))
+                node.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, lambda _: None,
+                                         qos_profile(topics.LATCHED_READER_QOS))
+                holding = False
             time.sleep(0.01)
     return run.returncode, (tmp_path / "launch.log").read_text(), everything
 
@@ -165,7 +175,9 @@ def test_a_graph_flooded_with_forged_messages_runs_as_if_there_were_none(tmp_pat
 
     from arm_graph.bag import bag_info, read_bag
 
-    for attempt in range(3):   # DDS discovery on a loaded machine: the forger may match only after the run
+    # The run starts only once the forger is matched (_flooded_launch), so the first launch should do; a
+    # launch the forger still did not reach in time (its simulator refused no command) is tried again.
+    for attempt in range(3):
         folder = tmp_path / f"attempt_{attempt}"
         folder.mkdir()
         code, output, reached = _flooded_launch(folder, composed)
