@@ -43,6 +43,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
+from arm_interfaces.assembly import SampleAssembler
 from arm_interfaces.cdr import JointStateReader
 from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, status_msg,
                                      trajectory_msg)
@@ -409,8 +410,14 @@ class ArmSimNode(Node):
         return any(u != u for u in self.pending)
 
     def _reject(self, why: str) -> None:
+        """Count a refused message and log the first few, as every node does its refusals
+        (:class:`arm_interfaces.assembly.SampleAssembler`): a flood of forged commands logged one
+        by one flooded the log and held the lockstep run up (42 steps/s in the flood test). The
+        count is in the status, the metrics and the launcher's summary."""
         self.rejected += 1
-        self.get_logger().error(why)
+        if self.rejected <= SampleAssembler.LOGGED:
+            more = "; further ones are only counted" if self.rejected == SampleAssembler.LOGGED else ""
+            self.get_logger().error(f"{why}{more}")
 
     def _advance(self, u) -> None:
         self.pending[:] = [math.nan] * len(self.pending)

@@ -81,6 +81,10 @@ def _forged() -> dict:
             topics.controller_layout_topic(node): StatusLayout.of(node, "pid", ["joint_1"], PidDiagnostics).message()}
 
 
+# The forger's readers that let the run start (_flooded_launch): nobody takes from them, so they
+# keep one message and ask for no resends.
+HELD_OPEN = topics.Qos(reliability="best_effort", depth=1)
+
 # A CDR header and a frame id that claims 4 GB: refused by the nodes' reader (arm_interfaces.cdr) by its size.
 NO_JOINT_STATE = b"\x00\x01\x00\x00" + bytes(8) + b"\xff" * 8
 
@@ -141,10 +145,9 @@ def _flooded_launch(tmp_path, composed: bool):
             everything = everything or (not references_first and all(
                 pubs[t].get_subscription_count() >= n for t, n in SUBSCRIBERS.items()))
             if holding and everything:
-                # Now sample 0 may go. Never spun: the run only needs them matched.
-                node.create_subscription(JointState, topics.JOINT_STATES, lambda _: None, qos_profile(topics.DATA_QOS))
-                node.create_subscription(JointTrajectory, topics.REFERENCE_TRAJECTORY, lambda _: None,
-                                         qos_profile(topics.LATCHED_READER_QOS))
+                # Now sample 0 may go. Never spun: the run only needs them matched (HELD_OPEN).
+                for kind, topic in ((JointState, topics.JOINT_STATES), (JointTrajectory, topics.REFERENCE_TRAJECTORY)):
+                    node.create_subscription(kind, topic, lambda _: None, qos_profile(HELD_OPEN))
                 holding = False
             time.sleep(0.01)
     return run.returncode, (tmp_path / "launch.log").read_text(), everything

@@ -122,6 +122,27 @@ def test_the_node_never_steps_on_efforts_merged_from_refused_commands(sim_node):
     assert sim_node._counters()["rejected_commands"] == 4
 
 
+def test_a_flood_of_refused_commands_is_counted_whole_and_logged_only_at_first(sim_node, monkeypatch):
+    from arm_interfaces.assembly import SampleAssembler
+
+    logged = []
+
+    class Log:
+        def error(self, text):
+            logged.append(text)
+    monkeypatch.setattr(sim_node, "get_logger", Log)
+    for _ in range(3 * SampleAssembler.LOGGED):
+        sim_node._on_command(command(["joint_9"], [1.0], 0))
+    assert sim_node.rejected == 3 * SampleAssembler.LOGGED
+    assert sim_node._counters()["rejected_commands"] == 3 * SampleAssembler.LOGGED
+    assert len(logged) == SampleAssembler.LOGGED and all("unknown joint 'joint_9'" in line for line in logged)
+    assert logged[-1].endswith("; further ones are only counted") and not logged[0].endswith("counted")
+    # The refused commands never stood for a joint: the sample waits for good ones.
+    assert sim_node.sim.state.k == 0
+    sim_node._on_command(command(list(NAMES), [0.0, 0.0, 50.0], 0))
+    assert sim_node.sim.state.k == 1
+
+
 def test_a_joint_answered_more_often_than_its_sample_was_published_is_a_conflict(sim_node):
     """Identical efforts from two publishers are told apart by their number: a controller
     answers each publication of a sample once, a re-sent sample twice."""
