@@ -411,9 +411,9 @@ class ArmSimNode(Node):
 
     def _reject(self, why: str) -> None:
         """Count a refused message and log the first few, as every node does its refusals
-        (:class:`arm_interfaces.assembly.SampleAssembler`): a flood of forged commands logged one
-        by one flooded the log and held the lockstep run up (42 steps/s in the flood test). The
-        count is in the status, the metrics and the launcher's summary."""
+        (:class:`arm_interfaces.assembly.SampleAssembler`): logged one by one, a flood of forged
+        commands flooded the log too (2,124 lines in one run of the flood test). The count is in
+        the status, the metrics and the launcher's summary."""
         self.rejected += 1
         if self.rejected <= SampleAssembler.LOGGED:
             more = "; further ones are only counted" if self.rejected == SampleAssembler.LOGGED else ""
