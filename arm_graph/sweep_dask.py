@@ -90,9 +90,11 @@ def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
     """``workers`` single-threaded worker processes (each with a nanny that restarts it if it
     dies), on 127.0.0.1 only; no dashboard unless ``dashboard`` names its address
     (``127.0.0.1:8787``; it needs bokeh, pinned)."""
+    # QuietClose on every worker from its start, not only once a sweep registers it: a cluster closed
+    # before or without any run (a refused spec, the dashboard test) closes its workers too.
     if dashboard:
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                            dashboard_address=dashboard, silence_logs=logging.ERROR)
+                            dashboard_address=dashboard, silence_logs=logging.ERROR, plugins={QuietClose()})
     # The scheduler serves HTTP (health, metrics) even without a dashboard; by default on port
     # 8787, taken by whichever cluster came first: any free port, on loopback too.
     # Without a dashboard nobody reads the workers' statistical profile, which samples the
@@ -107,7 +109,7 @@ def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
         with dask.config.set({"distributed.worker.profile.enabled": False}):
             return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                 dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                                silence_logs=logging.ERROR)
+                                silence_logs=logging.ERROR, plugins={QuietClose()})
     finally:
         if main:
             signal.signal(signal.SIGINT, old)

@@ -340,14 +340,18 @@ def test_only_the_heartbeat_a_workers_own_close_cuts_short_is_kept_out_of_its_lo
 def _close_under_a_heartbeat(quiet: bool) -> int:
     """A one-worker cluster closed while its worker's heartbeat waits for the scheduler's answer
     (the scheduler, in this process, holds every answer back 3 s): the race of a sweep's close,
-    made certain. Returns how many heartbeats were on their way."""
+    made certain. ``quiet``: the sweeps' cluster (``local_cluster``); else Dask's own, without
+    QuietClose. Returns how many heartbeats were on their way."""
     import asyncio
+    import logging
 
-    from distributed import Client
+    from distributed import LocalCluster
 
-    from arm_graph.sweep_dask import QuietClose, close_cluster, local_cluster
+    from arm_graph.sweep_dask import close_cluster, local_cluster
 
-    cluster = local_cluster(1)
+    cluster = local_cluster(1) if quiet else LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                                          host="127.0.0.1", dashboard_address=None,
+                                                          silence_logs=logging.ERROR)
     calls = []
 
     async def held_back(*args, **kwargs):
@@ -356,9 +360,6 @@ def _close_under_a_heartbeat(quiet: bool) -> int:
         return {"status": "OK", "time": time.time(), "heartbeat-interval": 0.5}
 
     try:
-        if quiet:
-            with Client(cluster.scheduler_address) as client:
-                client.register_plugin(QuietClose())
         cluster.scheduler.handlers["heartbeat_worker"] = held_back
         deadline = time.monotonic() + 30
         while not calls and time.monotonic() < deadline:
@@ -373,7 +374,8 @@ def test_a_worker_closed_while_its_heartbeat_waits_logs_no_traceback(capfd):
     # Without the sweep's plugin the closing worker logs the cut heartbeat, with a traceback.
     assert _close_under_a_heartbeat(quiet=False) >= 1
     assert failed in capfd.readouterr().err
-    # With it, as every sweep runs, it does not (the record is read by the worker's state, closing).
+    # The sweeps' cluster, with no run on it (as the dashboard test closes one), does not: its workers
+    # have the plugin from their start, and the record is judged by the worker's state, closing.
     assert _close_under_a_heartbeat(quiet=True) >= 1
     assert failed not in capfd.readouterr().err
 
