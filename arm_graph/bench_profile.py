@@ -26,12 +26,11 @@ from collections import Counter, deque
 from pathlib import Path
 
 from arm_graph.bench import pick_domains, ros_env
+from stanford_arm_sim.sim_node import RUN_STARTED
 
 NODES = {"arm_sim": "stanford_arm_sim.sim_node", "controller": "nn_controllers.controller_node",
          "bag_recorder": "arm_graph.recorder_node"}
 _LINE = re.compile(r":\d+\)$")
-# What arm_sim logs as it publishes sample 0 (stanford_arm_sim.sim_node).
-RUN_STARTED = "graph ready: starting the run"
 
 
 class RunWatch:

@@ -64,6 +64,8 @@ def _gid(gid) -> str:
 
 # Bound on the final flush (every topic together) when the node stops.
 FINISH_TIMEOUT_S = 3.0
+# Logged as sample 0 goes out: the profile (arm_graph.bench_profile) begins its sampling from it.
+RUN_STARTED = "graph ready: starting the run"
 
 
 def _check_writable(path: str) -> None:
@@ -261,7 +263,7 @@ class ArmSimNode(Node):
     def _start(self) -> None:
         self.started = True
         self.wall_start = time.monotonic()
-        self.get_logger().info("graph ready: starting the run")
+        self.get_logger().info(RUN_STARTED)
         self._publish_sample()
         # Lockstep throughout; in realtime mode too until every joint has answered
         # sample 0, so the clock starts on a warm graph rather than counting

@@ -356,7 +356,7 @@ def test_the_profile_waits_for_the_run_to_start_not_for_a_fixed_time():
 
     from stanford_arm_sim import sim_node
 
-    assert bench_profile.RUN_STARTED in open(sim_node.__file__).read()   # the line the simulator logs
+    assert bench_profile.RUN_STARTED is sim_node.RUN_STARTED   # the line the simulator logs
     slow = subprocess.Popen([sys.executable, "-c", "import time\nprint('[arm_sim] starting up', flush=True)\n"
                              "time.sleep(1.5)\n"
                              f"print('[arm_sim] [INFO] [1.0] [arm_sim]: {bench_profile.RUN_STARTED}', flush=True)"],
