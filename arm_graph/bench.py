@@ -747,8 +747,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     progress("NN_p training (arm_runtime.train_vsc) ...")
     res["vsc_training"] = vsc_training_time(scale)
     progress(f"ping-pong ({s['pingpong_exchanges']} round trips, domain {domains[0]}) ...")
-    pp = ping_pong(domains[0], s["pingpong_exchanges"], s["pingpong_warmup"])
-    res["ping_pong"] = pp
+    res["ping_pong"] = ping_pong(domains[0], s["pingpong_exchanges"], s["pingpong_warmup"])
     if events_executor_available():
         progress(f"ping-pong on the EventsExecutor (domain {domains[4]}) ...")
         res["ping_pong_events"] = ping_pong(domains[4], s["pingpong_exchanges"], s["pingpong_warmup"],
@@ -853,7 +852,7 @@ def markdown(res: dict) -> str:
                      f"max {dn['iterations_max']}, {dn['failures']} failed of {dn['solves']} (Example 4.4 "
                      f"identification, LMS on); {dn['us_per_eval']:.1f} us per evaluation, "
                      f"{dn['us_per_lms_step']:.1f} us per LMS step"))
-    for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor: the goal rows' reference)"),
+    for key, label in (("ping_pong", "rclpy ping-pong, 2 processes (SingleThreadedExecutor, as each goal row's own)"),
                        ("ping_pong_events", "rclpy ping-pong, 2 processes (EventsExecutor, as the nodes)")):
         pp = res.get(key)
         if pp:
