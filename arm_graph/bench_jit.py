@@ -251,9 +251,10 @@ def measure(seconds: float = 3.0, passes: int = 5) -> dict:
     except ImportError:
         return {"error": MISSING}
     import_s = time.perf_counter() - t0
-    calls = _record_solves(_controllers())
+    controllers = _controllers()
+    calls = _record_solves(controllers)          # wraps the solves; the nets themselves never change
     nets, solvers = [], {}
-    for label, _, _, net in _nets(_controllers()):
+    for label, _, _, net in _nets(controllers):
         solve, compile_s = numba_solver(net, njit)
         solvers[label] = solve
         mine = calls[label]
