@@ -47,7 +47,7 @@ test-fast: $(STAMP)
 stress: $(STAMP)
 	$(BIN)/python test/stress.py
 
-# The bench-only extras (requirements-bench.txt: MuJoCo, py-spy, numba) go into the same venv first;
+# The bench-only extras (requirements-bench.txt: MuJoCo, py-spy) go into the same venv first;
 # demo and test do not need them.
 BENCH_STAMP := $(VENV)/.bench-installed
 $(BENCH_STAMP): $(STAMP) requirements-bench.txt

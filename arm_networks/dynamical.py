@@ -130,12 +130,13 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from . import frozen_solve
 
 FORMAT = "nn_arm_control.dynamical"
 INPUT_CLIP = 1e6        # as the MLP's: inputs beyond +-1e6 are clipped
@@ -494,39 +495,6 @@ def _inside_source(m: int) -> str:
                       "    return " + " and ".join(f"-CLIP <= z{j} <= CLIP" for j in M)]) + "\n"
 
 
-def _literal(value: float) -> str:
-    """A float as source text that compiles to the same float (``repr`` round-trips; parenthesized, so a
-    sign folds into the constant)."""
-    return f"({float(value)!r})"
-
-
-def _baked_solve_source(n: int, m: int, sigmoid: str, output: str, W: tuple, B: tuple, c: tuple) -> str:
-    """:func:`_solve_source` with the weights written in as constants: ``bind(f, k, s, tol, cap)`` returns
-    ``solve(z, eq)``, for a net whose weights never change (the identifiers in the loop). Every
-    operation is the same; the weights are read as constants instead of unpacked per call."""
-    values = {f"w{i}_{j}": W[i][j] for i in range(n) for j in range(n)}
-    values.update({f"b{i}_{j}": B[i][j] for i in range(n) for j in range(m)})
-    values.update({f"o{i}": c[i] for i in range(n)})
-    values["wabs"] = sum(abs(w) for row in W for w in row)       # as DynamicalNetwork._output forms it
-    lines = []
-    for line in _solve_source(n, m, sigmoid, output).split("\n"):
-        stripped = line.strip()
-        if stripped.endswith("= W") or stripped.endswith("= B") or stripped.endswith("= c"):
-            continue                                       # the unpacking of the weights
-        lines.append(line.replace("def solve(W, B, c, z, eq, wabs):", "def solve(z, eq):"))
-    return re.sub(r"\b(w\d+_\d+|b\d+_\d+|o\d+|wabs)\b", lambda mt: _literal(values[mt.group(1)]),
-                  "\n".join(lines))
-
-
-@lru_cache(maxsize=256)
-def _baked_kernel(n: int, m: int, sigmoid: str, output: str, W: tuple, B: tuple, c: tuple):
-    """The compiled ``bind`` of :func:`_baked_solve_source` (cached per weights: a sweep's runs reuse it)."""
-    scope = {"INF": math.inf, "CLIP": INPUT_CLIP}
-    exec(compile(_baked_solve_source(n, m, sigmoid, output, W, B, c),
-                 f"<dynamical frozen solve n={n} m={m} {sigmoid} {output}>", "exec"), scope)
-    return scope["bind"]
-
-
 @lru_cache(maxsize=None)
 def _solve_kernel(n: int, m: int, sigmoid: str, output: str):
     """The compiled ``bind`` of :func:`_solve_source` (a pure function, cached)."""
@@ -708,18 +676,42 @@ class DynamicalNetwork:
         return self._general(zt, eq, r)
 
     def frozen_solver(self):
-        """``solve(z, eq)``: :meth:`_output` for a tuple of floats ``z`` with this net's present weights
-        compiled in as constants (the common case; the general path otherwise), for a net that will not
-        change (a copy nobody trains). Same results as :meth:`output_floats` on these weights."""
+        """``solve(z, eq)``: :meth:`_output` for a tuple of floats ``z``, for a net that will not change
+        (a copy nobody trains): the common case compiled by numba with this net's present weights
+        (:mod:`.frozen_solve`), the general path otherwise. Same results as :meth:`output_floats` on
+        these weights, bit for bit. A ``z`` of another length than the net's inputs is refused."""
         cfg = self.config
-        fast = _baked_kernel(cfg.n_hidden, cfg.n_inputs, cfg.sigmoid, cfg.output, self._W, self._B,
-                             self._c)(self._f, self._k, self._s, cfg.tol, cfg.max_iter)
+        kern = frozen_solve.kernel()
+        P = frozen_solve.pack(self._W, self._B, self._c, self._k, self._s, cfg.tol, INPUT_CLIP)
+        mode = ((frozen_solve.ATAN if cfg.sigmoid == "atan" else 0)
+                | (frozen_solve.STATE_OUTPUT if cfg.output == "state" else 0))
+        cap, n, m = cfg.max_iter, cfg.n_hidden, cfg.n_inputs
         general, read = self._general, self.read
+        STABLE, NOT_CONVERGED, REFUSED = frozen_solve.STABLE, frozen_solve.NOT_CONVERGED, frozen_solve.REFUSED
 
         def solve(z, eq):
-            r = fast(z, eq)
-            if r.__class__ is float:
-                return r
+            code, y, u, g, d, it = kern(z, eq._u, P, mode, cap)
+            if code == STABLE:
+                eq.solves += 1
+                eq.steps = 0
+                eq.iterations = it
+                eq._u = u
+                eq._g = g
+                eq._z = z
+                eq.converged = True
+                eq.total_iterations += it
+                if it > eq.max_iterations:
+                    eq.max_iterations = it
+                return y
+            if code == REFUSED:
+                r = None
+            elif code == NOT_CONVERGED:
+                r = None, None, None, it, None
+            elif code == frozen_solve.UNDECIDED:
+                r = u, g, y, it, d
+            else:
+                raise ValueError(f"z must have {m} entries and eq be of this net's {n} nodes, "
+                                 f"got {len(z)} and {len(eq._u)}")
             y = general(z, eq, r)
             return read(eq) if y is None else y
         return solve

@@ -1,9 +1,4 @@
-"""bench_jit: the numba kernel is made from the loop's own frozen solve and held to it bit for bit.
-
-numba is a bench-only extra, so the translation is tested here without it: compiled by an
-identity "njit", the translated kernel is plain Python, and with the drop-in solver around it
-it must give what the loop's Python kernel gives, solve by solve and over a whole run.
-"""
+"""bench_jit: the compiled frozen solve held to the Python kernel on a run's own solves, and its report."""
 import math
 
 import pytest
@@ -11,62 +6,55 @@ import pytest
 from arm_graph import bench_jit
 
 
-def identity(f):
-    return f
-
-
 @pytest.fixture(scope="module")
 def recorded():
     return bench_jit._record_solves(bench_jit._controllers())
 
 
-def test_the_translated_kernel_gives_every_solve_of_a_run_bit_for_bit(recorded):
+def test_every_solve_of_a_run_is_the_python_kernels_bit_for_bit(recorded):
     nets = bench_jit._nets(bench_jit._controllers())
     assert sorted(label for label, *_ in nets) == sorted(recorded) and len(nets) == 6
     for label, _, _, net in nets:
-        solve, _ = bench_jit.numba_solver(net, identity)
         calls = recorded[label]
         assert len(calls) > 300
-        assert bench_jit._compare(net, solve.kernel, calls) == 0, label
-        # Refused inputs (out of the clip, not finite) come out as the Python kernel's None.
+        assert bench_jit.differing(net, net.frozen_solver(), net.output_floats, calls) == 0, label
+        # Refused inputs (out of the clip, not finite) take the general path alike.
         z, u = calls[0]
-        for bad in (1e9, math.nan, -math.inf):
-            wrong = (bad,) + z[1:]
-            assert bench_jit._compare(net, solve.kernel, [(wrong, u)]) == 0
-            assert solve.kernel(wrong, u, net._k, net.config.tol, net.config.max_iter)[0] == 0
+        wrong = [((bad,) + z[1:], u) for bad in (1e9, math.nan, -math.inf)]
+        assert bench_jit.differing(net, net.frozen_solver(), net.output_floats, wrong) == 0
 
 
-def test_the_comparison_sees_a_kernel_that_differs_in_the_last_bit(recorded):
+def test_the_comparison_sees_an_answer_or_a_state_that_differs_in_the_last_bit(recorded):
     label, _, _, net = bench_jit._nets(bench_jit._controllers())[0]
-    solve, _ = bench_jit.numba_solver(net, identity)
+    calls = recorded[label]
 
-    def off_by_an_ulp(*args):
-        code, y, u, g, d, it = solve.kernel(*args)
-        return code, math.nextafter(y, math.inf), u, g, d, it
-    assert bench_jit._compare(net, off_by_an_ulp, recorded[label]) == len(recorded[label])
+    def off_by_an_ulp(z, eq):
+        return math.nextafter(net.output_floats(z, eq), math.inf)
+
+    def state_off(z, eq):
+        y = net.output_floats(z, eq)
+        eq.iterations += 1
+        return y
+    assert bench_jit.differing(net, net.frozen_solver(), off_by_an_ulp, calls) == len(calls)
+    assert bench_jit.differing(net, net.frozen_solver(), state_off, calls) == len(calls)
 
 
-def test_a_whole_run_with_the_translated_solves_equals_the_loops_own():
-    python, _ = bench_jit._run(bench_jit._controllers())
-    controllers = bench_jit._controllers()
-    for _, ident, which, net in bench_jit._nets(controllers):
-        setattr(ident, f"_solve_{which}", bench_jit.numba_solver(net, identity)[0])
-    translated, _ = bench_jit._run(controllers)
-    assert bench_jit._logs_equal(python, translated)
+def test_a_whole_run_with_the_python_solves_equals_the_compiled_run():
+    compiled, _ = bench_jit._run(bench_jit._controllers())
+    python, _ = bench_jit._run(bench_jit._with_python_solves(bench_jit._controllers()))
+    assert bench_jit.logs_equal(compiled, python)
     # And the check can fail: one command changed in its last bit.
-    translated.command[5, 0] = math.nextafter(translated.command[5, 0], math.inf)
-    assert not bench_jit._logs_equal(python, translated)
+    python.command[5, 0] = math.nextafter(python.command[5, 0], math.inf)
+    assert not bench_jit.logs_equal(compiled, python)
 
 
-def test_the_probe_or_its_missing_extra():
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        res = bench_jit.measure(seconds=0.01, passes=1)
-        assert res == {"error": bench_jit.MISSING}
-        assert bench_jit.markdown(res) == f"bench_jit: {bench_jit.MISSING}"
-        return
+@pytest.mark.slow
+def test_the_report_with_a_cold_and_a_warm_start():
     res = bench_jit.measure(seconds=0.01, passes=1)
-    assert all(r["differ"] == 0 and r["fma"] == 0 for r in res["nets"]) and res["loop"]["logs_equal"]
+    assert all(r["differ"] == 0 for r in res["nets"]) and res["loop"]["logs_equal"]
+    # Four kernels (2 or 3 nodes, 9 or 18 inputs): compiled into the empty cache, loaded from the other.
+    assert (res["cold"]["hits"], res["cold"]["misses"]) == (0, 4)
+    assert res["warm"]["misses"] == 0 and res["warm"]["hits"] == 4
     table = bench_jit.markdown(res)
     assert "| joint 3 NN_b | 3 x 9 |" in table and "logs equal bit for bit | | yes |" in table
+    assert "| an empty cache (once per machine and source) |" in table and " | 0 / 4 |" in table

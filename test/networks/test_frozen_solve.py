@@ -1,0 +1,152 @@
+"""The frozen nets' compiled solve: every outcome bit for bit the Python kernel's, no FMA, cached on disk."""
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from arm_networks import frozen_solve
+from arm_networks.dynamical import INPUT_CLIP, DynamicalConfig, DynamicalNetwork, _solve_kernel
+
+SIZES = [(1, 1), (1, 4), (2, 3), (2, 9), (3, 2), (3, 18)]     # (hidden, inputs); NN_a/NN_b are 2-3 x 9-18
+
+
+def _net(n, m, rng, w_scale, **cfg):
+    return DynamicalNetwork(DynamicalConfig(m, n, **cfg), rng.uniform(-1, 1, n),
+                            w_scale * rng.uniform(-1, 1, (n, n)), rng.uniform(-1, 1, (n, m)))
+
+
+def _bits(x):
+    """A value compared by its bits: floats by their bytes, tuples item by item."""
+    if isinstance(x, tuple):
+        return tuple(_bits(v) for v in x)
+    return np.float64(x).tobytes() if isinstance(x, float) else x
+
+
+def _python(net, z, u):
+    """The Python kernel's answer in the compiled kernel's form ``(code, y, u, g, d, it)``, the state
+    written on the fast path read back (None where the kernel gives no value)."""
+    cfg = net.config
+    solve = _solve_kernel(cfg.n_hidden, cfg.n_inputs, cfg.sigmoid, cfg.output)(net._f, net._k, net._s, cfg.tol,
+                                                                              cfg.max_iter)
+    eq = net.equilibrium()
+    eq._u = u
+    wabs = sum(abs(w) for row in net._W for w in row)
+    r = solve(net._W, net._B, net._c, z, eq, wabs)
+    if r is None:
+        return frozen_solve.REFUSED, None, None, None, None, 0
+    if isinstance(r, float):
+        return frozen_solve.STABLE, r, eq._u, eq._g, None, eq.iterations
+    if r[0] is None:
+        return frozen_solve.NOT_CONVERGED, None, None, None, None, r[3]
+    return frozen_solve.UNDECIDED, r[2], r[0], r[1], r[4], r[3]
+
+
+def _compiled(kern, net, z, u):
+    cfg = net.config
+    P = frozen_solve.pack(net._W, net._B, net._c, net._k, net._s, cfg.tol, INPUT_CLIP)
+    mode = ((frozen_solve.ATAN if cfg.sigmoid == "atan" else 0)
+            | (frozen_solve.STATE_OUTPUT if cfg.output == "state" else 0))
+    code, y, un, g, d, it = kern(z, u, P, mode, cfg.max_iter)
+    if code in (frozen_solve.REFUSED, frozen_solve.NOT_CONVERGED):
+        return code, None, None, None, None, it
+    return code, y, un, g, (d if code == frozen_solve.UNDECIDED else None), it
+
+
+def _cases(seed=0, per_net=12):
+    """Nets of every size, both sigmoids and both read-outs, weights from contractive to wild, with
+    inputs inside, beyond the clip and not finite: every outcome occurs (checked below)."""
+    rng = np.random.default_rng(seed)
+    for trial, (n, m) in enumerate(SIZES * 8):
+        sigmoid = ("atan", "bipolar")[trial % 2]
+        output = ("sigmoid", "state")[(trial // 2) % 2]
+        net = _net(n, m, rng, float(rng.choice([0.005, 0.05, 1.0, 30.0])), sigmoid=sigmoid, output=output,
+                   max_iter=int(rng.choice([3, 500])))
+        for k in range(per_net):
+            z = tuple(rng.normal(0, float(rng.choice([0.01, 1.0, 5.0])), m).tolist())
+            if k == 3:
+                z = (INPUT_CLIP * 2,) + z[1:]
+            elif k == 4:
+                z = z[:-1] + (math.nan,)
+            u = tuple(rng.normal(0, float(rng.choice([0.0, 1.0, 100.0])), n).tolist())
+            yield net, z, u
+
+
+def test_every_outcome_is_the_python_kernels_bit_for_bit():
+    kern = frozen_solve.kernel()
+    seen = set()
+    for net, z, u in _cases():
+        want = _python(net, z, u)
+        assert _bits(_compiled(kern, net, z, u)) == _bits(want), (net.config, z, u)
+        seen.add(want[0])
+    assert seen == {frozen_solve.REFUSED, frozen_solve.NOT_CONVERGED, frozen_solve.STABLE, frozen_solve.UNDECIDED}
+
+
+def test_the_uncompiled_kernel_is_the_same_function():
+    """``_solve`` runs as plain Python too (what a reader can step through): the same answers."""
+    for net, z, u in _cases(seed=1, per_net=4):
+        assert _bits(_compiled(frozen_solve._solve, net, z, u)) == _bits(_python(net, z, u))
+
+
+def test_the_comparison_sees_one_ulp():
+    net, z, u = next(c for c in _cases() if _python(*c)[0] == frozen_solve.STABLE)
+    code, y, *rest = _python(net, z, u)
+    assert _bits((code, math.nextafter(y, math.inf), *rest)) != _bits(_python(net, z, u))
+
+
+def _count(dispatcher, pattern) -> int:
+    import re
+    return sum(len(re.findall(pattern, asm)) for asm in dispatcher.inspect_asm().values())
+
+
+FMA = r"\bvfn?m(?:add|sub)(?:sub|add)?\d{3}[sp][sd]\b"       # x86 FMA3: vfmadd231sd, vfnmsub132pd, ...
+MULTIPLY = r"\bv?mul[sp]d\b"
+
+
+def test_no_product_is_fused_into_its_sum():
+    """An FMA rounds once where Python rounds twice: none may be in the machine code (compiled as the
+    cached kernel is, but kept in memory: numba cannot show the code of a kernel it loaded from the
+    disk). The counter's control, ``a * b + c`` with fastmath, finds one on a CPU that has FMA."""
+    import llvmlite.binding as llvm
+    import numba
+
+    kern = frozen_solve.compile_kernel(cache=False)
+    for net, z, u in _cases(per_net=1):
+        _compiled(kern, net, z, u)             # compiles every signature the cases use
+    assert len(kern.signatures) >= len(SIZES)
+    assert _count(kern, MULTIPLY) > 10 * len(kern.signatures)     # the code is there to read
+    assert _count(kern, FMA) == 0
+    contracted = numba.njit(fastmath=True)(lambda a, b, c: a * b + c)
+    contracted(1.0, 2.0, 3.0)
+    if llvm.get_host_cpu_features().get("fma", False):
+        assert _count(contracted, FMA) >= 1
+
+
+def test_the_frozen_solver_refuses_an_input_of_the_wrong_length():
+    net = _net(2, 3, np.random.default_rng(0), 0.1)
+    solve = net.frozen_solver()
+    eq = net.equilibrium()
+    with pytest.raises(ValueError, match="z must have 3 entries"):
+        solve((0.1, 0.2), eq)
+    assert eq.solves == 0
+    assert math.isfinite(solve((0.1, 0.2, 0.3), eq)) and eq.solves == 1
+
+
+@pytest.mark.slow
+def test_a_second_process_loads_the_kernel_from_the_disk_cache(tmp_path):
+    """numba caches the kernel on disk (NUMBA_CACHE_DIR here, beside the module by default): the
+    first process compiles it, the next loads it."""
+    probe = ("from arm_networks import frozen_solve\n"
+             "P = frozen_solve.pack(((0.1,),), ((0.5, 0.5),), (1.0,), 1.0, 1.0, 1e-10, 1e6)\n"
+             "k = frozen_solve.kernel()\n"
+             "k((0.1, 0.2), (0.0,), P, 0, 100)\n"
+             "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
+        return tuple(map(int, out.stdout.split()))
+    assert run() == (0, 1)
+    assert run() == (1, 0)
