@@ -714,7 +714,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     res.update(in_process=loop, aba_floor=floor, integrator_only=integ, naive_rk4=naive)
     progress("the plant's RK4 step beside MuJoCo's (bench_peer) ...")
     try:
-        res["mujoco_peer"] = bench_peer.rk4_peer(inputs, loop["integration_step"], s["peer_seconds"])
+        res["mujoco_peer"] = bench_peer.rk4_peer(inputs, loop["integration_step"], s["peer_seconds"], loop["substeps"])
     except ImportError:   # a bench-only extra: the test suite's venv runs the rest without it
         res["mujoco_peer"] = {"error": "mujoco is not installed (pip install -r requirements-bench.txt)"}
     progress(f"in-process closed loop with three MRAC joints ({s['inprocess_seconds']:.2f} s) ...")
@@ -839,12 +839,16 @@ def markdown(res: dict) -> str:
     pe = res.get("mujoco_peer")
     if pe and "error" not in pe:
         ag = pe["agreement"]
-        rows.append((f"plant RK4 step (rk4_hold, one substep) / MuJoCo {pe['mujoco']} mj_step (RK4, same URDF)",
+        rows.append((f"plant RK4 step (rk4_hold, {pe['substeps']} substeps a call, as the plant steps) / MuJoCo "
+                     f"{pe['mujoco']} mj_step (RK4, same URDF, nstep={pe['substeps']})",
                      f"{pe['ratio']:.2f}x", f"{pe['plant_us_per_rk4_step']:.1f} vs {pe['mujoco_us_per_rk4_step']:.1f} "
                      f"us per RK4 step of {pe['integration_step']} s (bare ABA x 4: {pe['aba_us_per_rk4_step']:.1f} us); "
                      f"same dynamics: qacc differs by at most {ag['qacc_max_abs_diff']:.1e} "
                      f"(relative {ag['qacc_max_rel_diff']:.1e}), one step's state by {ag['rk4_step_max_abs_diff']:.1e}, "
-                     f"on {ag['states']} states"))
+                     f"{ag['substeps']} steps' by {ag['period_max_abs_diff']:.1e}, on {ag['states']} states"))
+        rows.append(("plant RK4 step / MuJoCo mj_step, one step a call", f"{pe['ratio_one_step']:.2f}x",
+                     f"{pe['plant_us_one_step']:.1f} vs {pe['mujoco_us_one_step']:.1f} us (each call's own cost on "
+                     "one step; the plant makes one call a control period)"))
     dn = res.get("dynamical_network")
     if dn:
         rows.append(("dynamical network (Sec. 4.2), equilibrium iterations per solve",

@@ -123,7 +123,8 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
     peer = res.get("mujoco_peer") or {}
     add("the plant's RK4 step", peer.get("ratio"),
         lambda x: f"{x:.2f}x MuJoCo's RK4 on the same URDF ({peer['plant_us_per_rk4_step']:.1f} vs "
-                  f"{peer['mujoco_us_per_rk4_step']:.1f} us)", "<= 1.0x", lambda x: x <= 1.0, peer.get("error", ""))
+                  f"{peer['mujoco_us_per_rk4_step']:.1f} us a step, {peer['substeps']} a call as the plant steps; "
+                  f"one step a call: {peer['ratio_one_step']:.2f}x)", "<= 1.0x", lambda x: x <= 1.0, peer.get("error", ""))
     whole = res.get("whole_runs", {})
     for label, _, _ in WHOLE_RUNS:
         w = whole.get(label)

@@ -55,10 +55,11 @@ def mujoco_model(integration_step: float = 0.0025):
     return m
 
 
-def dynamics_agreement(inputs, integration_step: float = 0.0025) -> dict:
+def dynamics_agreement(inputs, integration_step: float = 0.0025, substeps: int = 4) -> dict:
     """Largest differences of MuJoCo against the plant on ``inputs`` ((q, v, tau) triples):
-    accelerations (``mj_forward``'s qacc vs ``pin.aba``, absolute and relative to |qdd|)
-    and the state after one RK4 step (``mj_step`` vs :func:`rk4_hold` with one substep)."""
+    accelerations (``mj_forward``'s qacc vs ``pin.aba``, absolute and relative to |qdd|),
+    the state after one RK4 step (``mj_step`` vs :func:`rk4_hold` with one substep) and after
+    ``substeps`` of them (``nstep``; a control period of the plant)."""
     import mujoco
     import pinocchio as pin
 
@@ -68,7 +69,7 @@ def dynamics_agreement(inputs, integration_step: float = 0.0025) -> dict:
     m = mujoco_model(integration_step)
     d = mujoco.MjData(m)
     arm = StanfordArm(joints=3)
-    acc_abs = acc_rel = step_abs = 0.0
+    acc_abs = acc_rel = step_abs = period_abs = 0.0
     for q, v, tau in inputs:
         d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
         mujoco.mj_forward(m, d)
@@ -80,8 +81,13 @@ def dynamics_agreement(inputs, integration_step: float = 0.0025) -> dict:
         mujoco.mj_step(m, d)
         q1, v1 = rk4_hold(arm.model, arm.data, q, v, tau, integration_step, 1)
         step_abs = max(step_abs, float(np.max(np.abs(np.concatenate([d.qpos - q1, d.qvel - v1])))))
-    return {"states": len(inputs), "qacc_max_abs_diff": acc_abs, "qacc_max_rel_diff": acc_rel,
-            "rk4_step_max_abs_diff": step_abs}
+        d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
+        d.time = 0.0
+        mujoco.mj_step(m, d, substeps)
+        qn, vn = rk4_hold(arm.model, arm.data, q, v, tau, integration_step, substeps)
+        period_abs = max(period_abs, float(np.max(np.abs(np.concatenate([d.qpos - qn, d.qvel - vn])))))
+    return {"states": len(inputs), "substeps": substeps, "qacc_max_abs_diff": acc_abs, "qacc_max_rel_diff": acc_rel,
+            "rk4_step_max_abs_diff": step_abs, "period_max_abs_diff": period_abs}
 
 
 def _median_per_item(body, items: int, seconds: float) -> float:
@@ -97,9 +103,11 @@ def _median_per_item(body, items: int, seconds: float) -> float:
     return float(np.median(times)) / items
 
 
-def rk4_peer(inputs, integration_step: float = 0.0025, seconds: float = 1.0) -> dict:
-    """Time per RK4 step: the plant's :func:`rk4_hold` (one substep) and MuJoCo's ``mj_step`` (RK4), from
-    each of ``inputs``; also the bare ABA (4 per RK4 step) for scale. ``ratio`` = plant / MuJoCo."""
+def rk4_peer(inputs, integration_step: float = 0.0025, seconds: float = 1.0, substeps: int = 4) -> dict:
+    """Time per RK4 step of the plant's :func:`rk4_hold` and of MuJoCo's ``mj_step`` (RK4), from each of
+    ``inputs``, two ways: as the plant takes its steps, ``substeps`` of them per call (a control period:
+    ``mj_step(..., nstep=substeps)``), and one step per call; also the bare ABA (4 per RK4 step) for
+    scale. ``ratio`` = plant / MuJoCo as the plant steps, ``ratio_one_step`` one step per call."""
     import mujoco
     import pinocchio as pin
 
@@ -113,25 +121,29 @@ def rk4_peer(inputs, integration_step: float = 0.0025, seconds: float = 1.0) -> 
     mj_step = mujoco.mj_step
     aba = pin.aba
 
-    def plant_pass():
+    def plant_pass(n):
         for q, v, tau in inputs:
-            rk4_hold(model, data, q, v, tau, integration_step, 1)
+            rk4_hold(model, data, q, v, tau, integration_step, n)
 
-    def mujoco_pass():
+    def mujoco_pass(n):
         for q, v, tau in inputs:
             d.qpos[:] = q
             d.qvel[:] = v
             d.qfrc_applied[:] = tau
-            mj_step(m, d)
+            mj_step(m, d, n)
 
     def aba_pass():
         for q, v, tau in inputs:
             aba(model, data, q, v, tau)
 
-    plant = _median_per_item(plant_pass, len(inputs), seconds)
-    peer = _median_per_item(mujoco_pass, len(inputs), seconds)
+    per = {}
+    for n in (substeps, 1):
+        per[n] = (_median_per_item(lambda n=n: plant_pass(n), n * len(inputs), seconds / 2),
+                  _median_per_item(lambda n=n: mujoco_pass(n), n * len(inputs), seconds / 2))
     aba_call = _median_per_item(aba_pass, len(inputs), seconds / 2)
+    (plant, peer), (plant1, peer1) = per[substeps], per[1]
     return {"mujoco": mujoco.__version__, "steps": len(inputs), "integration_step": integration_step,
-            "plant_us_per_rk4_step": plant * 1e6, "mujoco_us_per_rk4_step": peer * 1e6,
-            "aba_us_per_rk4_step": 4 * aba_call * 1e6, "ratio": plant / peer,
-            "agreement": dynamics_agreement(inputs[:: max(1, len(inputs) // 50)], integration_step)}
+            "substeps": substeps, "plant_us_per_rk4_step": plant * 1e6, "mujoco_us_per_rk4_step": peer * 1e6,
+            "ratio": plant / peer, "plant_us_one_step": plant1 * 1e6, "mujoco_us_one_step": peer1 * 1e6,
+            "ratio_one_step": plant1 / peer1, "aba_us_per_rk4_step": 4 * aba_call * 1e6,
+            "agreement": dynamics_agreement(inputs[:: max(1, len(inputs) // 50)], integration_step, substeps)}

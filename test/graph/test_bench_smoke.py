@@ -331,9 +331,12 @@ def test_the_mujoco_peer_or_its_missing_extra(loop):
             bench_peer.rk4_peer(few, seconds=0.005)
         return
     r = bench_peer.rk4_peer(few, seconds=0.005)
-    assert positive(r["plant_us_per_rk4_step"]) and positive(r["mujoco_us_per_rk4_step"]) and positive(r["ratio"])
+    assert all(positive(r[k]) for k in ("plant_us_per_rk4_step", "mujoco_us_per_rk4_step", "ratio",
+                                        "plant_us_one_step", "mujoco_us_one_step", "ratio_one_step"))
+    assert r["substeps"] == 4
     ag = r["agreement"]
     assert ag["states"] == 20 and ag["qacc_max_rel_diff"] < 1e-9 and ag["rk4_step_max_abs_diff"] < 1e-9
+    assert ag["substeps"] == 4 and ag["period_max_abs_diff"] < 1e-9
 
 
 def test_profile_parsing():
