@@ -220,22 +220,32 @@ class Regressors:
 
 
 class _DynamicNet:
-    """A dynamical network and its relaxation state; one LMS step (4.8)-(4.11) per call to learn."""
+    """A dynamical network and its relaxation state; one LMS step (4.8)-(4.11) per call to learn.
+
+    ``frozen`` (the controller's nets, :func:`joint_model`): until its first LMS step the net is the
+    trained one and does not change, so it solves with the compiled frozen solve
+    (:meth:`DynamicalNetwork.frozen_solver`), and from then on with the Python kernel on the weights
+    as they are. Both give the same bits (:meth:`DynamicalNetwork.output_floats`). The training's
+    nets learn from their second sample on and keep the Python kernel: a regeneration pays no numba
+    start-up."""
 
     kind = "dynamic"
 
-    def __init__(self, net: DynamicalNetwork, lms: LmsConfig):
+    def __init__(self, net: DynamicalNetwork, lms: LmsConfig, frozen: bool = False):
         self.net = net
         self.eq = net.equilibrium()
         self.lms = lms
+        self._solve = net.frozen_solver() if frozen else net.output_floats
 
     def value(self, z) -> float:
-        self.net.relax(z, self.eq)
-        return self.net.read(self.eq)
+        """The output (4.3) for ``z``, a list of floats (:meth:`Regressors.inputs`): the new equilibrium's,
+        or the last good one's where the solve failed."""
+        return self._solve(tuple(z), self.eq)
 
     def learn(self, z, y: float, err: float, scale: float = 1.0) -> None:
         """One LMS step (4.8)-(4.11) on the output error ``scale * err`` at the equilibrium of the last
         solve, which was for ``z`` (nothing is learnt if that solve failed)."""
+        self._solve = self.net.output_floats         # the weights change: no longer frozen
         lms_update(self.net, self.eq, err * scale, self.lms)
 
     @property
@@ -446,7 +456,7 @@ def joint_model(doc: dict, path, joint: str, delays: Delays, network: str, perio
     except (ValueError, TypeError, KeyError) as exc:
         raise WeightsError(f"{where}: {joint}: bad input/output scaling: {exc}") from None
     if network == "dynamic":
-        return JointModel(delays, _DynamicNet(phi, lms), _DynamicNet(psi, lms), clean)
+        return JointModel(delays, _DynamicNet(phi, lms, frozen=True), _DynamicNet(psi, lms, frozen=True), clean)
     return JointModel(delays, _StaticNet(phi, static_lr), _StaticNet(psi, static_lr), clean)
 
 

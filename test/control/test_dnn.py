@@ -221,6 +221,26 @@ def test_online_learning_changes_the_nets_and_off_leaves_them(tmp_path):
     assert not np.array_equal(runs[True][1].command[:30], runs[False][1].command[:30])
 
 
+@pytest.mark.parametrize("online", [False, True])
+def test_the_compiled_frozen_solve_gives_the_python_kernels_run_bit_for_bit(online, monkeypatch):
+    """The controller's dynamical nets solve with the compiled frozen solve until they first learn, then
+    with the Python kernel: a run logs what the Python kernel alone logs, learning or not."""
+    from arm_networks.dynamical import DynamicalNetwork
+
+    def nets_of(cs):
+        return [n for c in cs for n in (c.model.phi_net, c.model.psi_net)]
+    cs = build_controllers("dnn", JOINTS, T, overrides={"online_learning": online})
+    compiled = run_closed_loop(load_scenario("dnn_mismatch"), cs, steps=60)
+    # Learning leaves the frozen solve behind (the weights it was built with are gone); without, it stays.
+    assert all((n._solve == n.net.output_floats) == online for n in nets_of(cs))
+    monkeypatch.setattr(DynamicalNetwork, "frozen_solver", lambda net: net.output_floats)
+    cs = build_controllers("dnn", JOINTS, T, overrides={"online_learning": online})
+    python = run_closed_loop(load_scenario("dnn_mismatch"), cs, steps=60)
+    assert all(n._solve == n.net.output_floats for n in nets_of(cs))
+    for f in ("position", "velocity", "effort", "command"):
+        assert np.asarray(getattr(compiled, f)).tobytes() == np.asarray(getattr(python, f)).tobytes(), f
+
+
 def test_reset_restores_the_trained_networks():
     c = build_controllers("dnn", JOINTS, T, overrides={"online_learning": True, "network": "static"})
     first = run_closed_loop(load_scenario("dnn_mismatch"), c, steps=20)
