@@ -11,10 +11,11 @@ holds the two to each other and measures both, on one composite run's inputs
 
 - per net: the solves, those whose answer or state differs in any bit, and the
   time per solve of each (best of ``--passes`` passes);
-- the whole in-process loop (three vsc joints, adaptive, NN_a/NN_b and NN_p), run
-  by turns with the compiled and the Python solves for about ``--seconds`` each:
-  the median time per step of each, and whether the two runs' logs are equal bit
-  for bit;
+- the whole in-process loop, run by turns with the compiled and the Python solves
+  for about ``--seconds`` each: the median time per step of each, and whether the
+  two runs' logs are equal bit for bit; with three vsc joints (adaptive, NN_a/NN_b
+  and NN_p), and with three dnn joints (Sec. 4.5: NN_phi and NN_psi, frozen while
+  ``online_learning`` is off, as by default);
 - what a fresh process pays before its first solve, each in its own interpreter:
   importing numba, then loading the kernels of the six nets from numba's disk
   cache, or compiling them where the cache is empty (once per machine and
@@ -23,6 +24,7 @@ holds the two to each other and measures both, on one composite run's inputs
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -30,20 +32,22 @@ import subprocess
 import sys
 import tempfile
 import time
+from unittest import mock
 
 import numpy as np
 
-from arm_networks.dynamical import Equilibrium
+from arm_networks.dynamical import DynamicalNetwork, Equilibrium
 
 VSC_ALL_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6, "source": "nn"}
 
 
-def _controllers():
+def _controllers(family: str = "vsc"):
     from arm_graph.bench import _joint_names
     from arm_runtime.engine import build_controllers
     from stanford_arm_sim.plant import PlantConfig
 
-    return build_controllers("vsc", _joint_names(), PlantConfig().control_period, overrides=VSC_ALL_NN)
+    return build_controllers(family, _joint_names(), PlantConfig().control_period,
+                             overrides=VSC_ALL_NN if family == "vsc" else None)
 
 
 def _run(controllers):
@@ -71,10 +75,41 @@ def _nets(controllers):
 
 
 def _with_python_solves(controllers):
-    """The controllers with each frozen solve replaced by the Python kernel's on the same weights."""
+    """The vsc controllers with each frozen solve replaced by the Python kernel's on the same weights."""
     for _, ident, which, net in _nets(controllers):
         setattr(ident, f"_solve_{which}", net.output_floats)
     return controllers
+
+
+@contextlib.contextmanager
+def python_frozen_solves():
+    """Every frozen solver built inside is the Python kernel's (``output_floats``): the dnn law builds its
+    nets anew at each reset, so its solves cannot be replaced after the build as the vsc law's are."""
+    with mock.patch.object(DynamicalNetwork, "frozen_solver", lambda net: net.output_floats):
+        yield
+
+
+def by_turns(seconds: float, family: str) -> dict:
+    """Runs of ``family``'s bench loop by turns, with the Python kernels and with the compiled solves, for
+    about ``seconds`` each: the median us per step of each, the runs, and the two logs equal or not."""
+    steps = {"python": [], "numba": []}
+    logs = {}
+    spent = 0.0
+    while spent < 2 * seconds or not steps["numba"]:
+        for kind in ("python", "numba"):
+            if kind == "numba":
+                log, per_step = _run(_controllers(family))
+            elif family == "vsc":
+                log, per_step = _run(_with_python_solves(_controllers(family)))
+            else:
+                with python_frozen_solves():
+                    log, per_step = _run(_controllers(family))
+            logs.setdefault(kind, log)
+            steps[kind].append(per_step)
+            spent += per_step * (len(log.t) - 1)
+    py, nb = (float(np.median(steps[k])) * 1e6 for k in ("python", "numba"))
+    return {"runs": len(steps["python"]), "python_us_per_step": py, "numba_us_per_step": nb,
+            "logs_equal": logs_equal(logs["python"], logs["numba"])}
 
 
 def _record_solves(controllers) -> dict:
@@ -183,24 +218,11 @@ def measure(seconds: float = 3.0, passes: int = 5) -> dict:
                      "solves": len(mine), "differ": differing(net, frozen, net.output_floats, mine),
                      "python_us": _per_solve(net.output_floats, net, mine, passes) * 1e6,
                      "numba_us": _per_solve(frozen, net, mine, passes) * 1e6})
-    # The whole loop, by turns: the Python kernels, then the controllers as they are built.
-    steps = {"python": [], "numba": []}
-    logs = {}
-    spent = 0.0
-    while spent < 2 * seconds or not steps["numba"]:
-        for kind in ("python", "numba"):
-            controllers = _with_python_solves(_controllers()) if kind == "python" else _controllers()
-            log, per_step = _run(controllers)
-            logs.setdefault(kind, log)
-            steps[kind].append(per_step)
-            spent += per_step * (len(log.t) - 1)
-    py, nb = (float(np.median(steps[k])) * 1e6 for k in ("python", "numba"))
+    loops = {family: by_turns(seconds, family) for family in ("vsc", "dnn")}
     warm = startup()
     with tempfile.TemporaryDirectory(prefix="bench_jit_cache_") as d:
         cold = startup(d)
-    return {"numba": numba_version, "nets": nets, "passes": passes, "warm": warm, "cold": cold,
-            "loop": {"runs": len(steps["python"]), "python_us_per_step": py, "numba_us_per_step": nb,
-                     "logs_equal": logs_equal(logs["python"], logs["numba"])}}
+    return {"numba": numba_version, "nets": nets, "passes": passes, "warm": warm, "cold": cold, "loops": loops}
 
 
 def markdown(res: dict) -> str:
@@ -212,15 +234,16 @@ def markdown(res: dict) -> str:
     for r in res["nets"]:
         out.append(f"| {r['net']} | {r['hidden']} x {r['inputs']} | {r['solves']} | {r['differ']} | "
                    f"{r['python_us']:.2f} | {r['numba_us']:.2f} |")
-    lp = res["loop"]
-    py, nb = lp["python_us_per_step"], lp["numba_us_per_step"]
     warm, cold = res["warm"], res["cold"]
-    out += ["", "| in-process loop, three vsc joints (adaptive, NN_a/NN_b + NN_p) | Python kernels | numba solves |",
-            "| --- | --- | --- |",
-            f"| us per step (median of {lp['runs']} runs each, by turns) | {py:.1f} | {nb:.1f} ({nb / py:.2f}x) |",
-            f"| multiple of real time (T = 0.01 s) | {1e4 / py:.1f}x | {1e4 / nb:.1f}x |",
-            f"| the two runs' logs equal bit for bit | | {'yes' if lp['logs_equal'] else '**no**'} |",
-            "", "| a fresh process, before its first solve | import numba (s) | the six nets' kernels (s) "
+    for family, label in (("vsc", "three vsc joints (adaptive, NN_a/NN_b + NN_p)"),
+                          ("dnn", "three dnn joints (NN_phi, NN_psi; no on-line learning)")):
+        lp = res["loops"][family]
+        py, nb = lp["python_us_per_step"], lp["numba_us_per_step"]
+        out += ["", f"| in-process loop, {label} | Python kernels | numba solves |", "| --- | --- | --- |",
+                f"| us per step (median of {lp['runs']} runs each, by turns) | {py:.1f} | {nb:.1f} ({nb / py:.2f}x) |",
+                f"| multiple of real time (T = 0.01 s) | {1e4 / py:.1f}x | {1e4 / nb:.1f}x |",
+                f"| the two runs' logs equal bit for bit | | {'yes' if lp['logs_equal'] else '**no**'} |"]
+    out += ["", "| a fresh process, before its first solve | import numba (s) | the six nets' kernels (s) "
             "| kernels loaded from numba's cache / compiled |", "| --- | --- | --- | --- |",
             f"| numba's cache as it is | {warm['import_s']:.2f} | {warm['kernels_s']:.2f} | "
             f"{warm['hits']} / {warm['misses']} |",

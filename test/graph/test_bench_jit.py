@@ -48,13 +48,24 @@ def test_a_whole_run_with_the_python_solves_equals_the_compiled_run():
     assert not bench_jit.logs_equal(compiled, python)
 
 
+def test_the_dnn_runs_with_the_python_kernels_inside_the_patch_only():
+    with bench_jit.python_frozen_solves():
+        cs = bench_jit._controllers("dnn")
+    nets = [n for c in cs for n in (c.model.phi_net, c.model.psi_net)]
+    assert len(nets) == 6 and all(n._solve == n.net.output_floats for n in nets)
+    cs = bench_jit._controllers("dnn")
+    assert not any(n._solve == n.net.output_floats for c in cs for n in (c.model.phi_net, c.model.psi_net))
+
+
 @pytest.mark.slow
 def test_the_report_with_a_cold_and_a_warm_start():
     res = bench_jit.measure(seconds=0.01, passes=1)
-    assert all(r["differ"] == 0 for r in res["nets"]) and res["loop"]["logs_equal"]
+    assert all(r["differ"] == 0 for r in res["nets"])
+    assert res["loops"]["vsc"]["logs_equal"] and res["loops"]["dnn"]["logs_equal"]
     # Four kernels (2 or 3 nodes, 9 or 18 inputs): compiled into the empty cache, loaded from the other.
     assert (res["cold"]["hits"], res["cold"]["misses"]) == (0, 4)
     assert res["warm"]["misses"] == 0 and res["warm"]["hits"] == 4
     table = bench_jit.markdown(res)
-    assert "| joint 3 NN_b | 3 x 9 |" in table and "logs equal bit for bit | | yes |" in table
+    assert "| joint 3 NN_b | 3 x 9 |" in table and table.count("logs equal bit for bit | | yes |") == 2
+    assert "| in-process loop, three dnn joints" in table
     assert "| an empty cache (once per machine and source) |" in table and " | 0 / 4 |" in table
