@@ -679,7 +679,8 @@ class DynamicalNetwork:
         """``solve(z, eq)``: :meth:`_output` for a tuple of floats ``z``, for a net that will not change
         (a copy nobody trains): the common case compiled by numba with this net's present weights
         (:mod:`.frozen_solve`), the general path otherwise. Same results as :meth:`output_floats` on
-        these weights, bit for bit. A ``z`` of another length than the net's inputs is refused."""
+        these weights, bit for bit. Another sequence of numbers is taken as its floats (at a cost); a
+        ``z`` of another length than the net's inputs is refused (ValueError)."""
         cfg = self.config
         kern = frozen_solve.kernel()
         P = frozen_solve.pack(self._W, self._B, self._c, self._k, self._s, cfg.tol, INPUT_CLIP)
@@ -690,7 +691,15 @@ class DynamicalNetwork:
         STABLE, NOT_CONVERGED, REFUSED = frozen_solve.STABLE, frozen_solve.NOT_CONVERGED, frozen_solve.REFUSED
 
         def solve(z, eq):
-            code, y, u, g, d, it = kern(z, eq._u, P, mode, cap)
+            if z.__class__ is not tuple:
+                z = tuple(map(float, z))
+            try:
+                code, y, u, g, d, it = kern(z, eq._u, P, mode, cap)
+            except Exception as exc:         # numba types a tuple with an int in it as no tuple of floats
+                if exc.__class__.__name__ != "TypingError":
+                    raise
+                z = tuple(map(float, z))
+                code, y, u, g, d, it = kern(z, eq._u, P, mode, cap)
             if code == STABLE:
                 eq.solves += 1
                 eq.steps = 0

@@ -134,6 +134,18 @@ def test_the_frozen_solver_refuses_an_input_of_the_wrong_length():
     assert math.isfinite(solve((0.1, 0.2, 0.3), eq)) and eq.solves == 1
 
 
+def test_the_frozen_solver_takes_other_sequences_of_numbers_as_their_floats():
+    """Its callers pass tuples of floats; a list, an array or a tuple with an int in it is converted (numba
+    would type it otherwise), with the same answer, and a non-number is refused."""
+    net = _net(2, 3, np.random.default_rng(1), 0.1)
+    solve = net.frozen_solver()
+    want = net.output_floats((1.0, 0.2, 0.3), net.equilibrium()).hex()
+    for z in ((1, 0.2, 0.3), [1, 0.2, 0.3], np.array([1.0, 0.2, 0.3]), (np.float32(1.0), 0.2, 0.3)):
+        assert solve(z, net.equilibrium()).hex() == want, z
+    with pytest.raises(ValueError, match="could not convert"):
+        solve(("a", 0.2, 0.3), net.equilibrium())
+
+
 @pytest.mark.slow
 def test_a_second_process_loads_the_kernel_from_the_disk_cache(tmp_path):
     """numba caches the kernel on disk (NUMBA_CACHE_DIR here, beside the module by default): the
