@@ -123,28 +123,23 @@ def _solve(z, uin, P, mode, cap):
     y = 0.0
     for i in range(n):
         y = y + P[o + i] * (u[i] if (mode & STATE_OUTPUT) != 0 else gt[i])
-    # Gershgorin on W D: each disc's centre plus its radius (the radius summed from 0), rows first.
-    stable = True
-    for i in range(n):
-        radius = 0.0
-        for j in range(n):
-            if j != i:
-                radius = radius + abs(P[i * n + j] * dt[j])
-        centre = P[i * n + i] * dt[i]
-        if not (centre + radius if n > 1 else centre) < 1.0:
-            stable = False
-            break
-    if not stable:
+    # Gershgorin on W D (x_ab = w_ab d_b): each disc's centre x_cc plus its radius, the others of its row
+    # (x_co), then of its column (x_oc), summed from 0; stable where every disc of either lies left of 1.
+    stable = False
+    for columns in range(2):
         stable = True
-        for j in range(n):
+        for c in range(n):
             radius = 0.0
-            for i in range(n):
-                if i != j:
-                    radius = radius + abs(P[i * n + j] * dt[j])
-            centre = P[j * n + j] * dt[j]
+            for o in range(n):
+                if o != c:
+                    a, b = (o, c) if columns else (c, o)
+                    radius = radius + abs(P[a * n + b] * dt[b])
+            centre = P[c * n + c] * dt[c]
             if not (centre + radius if n > 1 else centre) < 1.0:
                 stable = False
                 break
+        if stable:
+            break
     return (STABLE if stable else UNDECIDED), y, ut, gt, dt, it
 
 

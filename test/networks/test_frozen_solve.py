@@ -59,6 +59,11 @@ def _cases(seed=0, per_net=12):
     """Nets of every size, both sigmoids and both read-outs, weights from contractive to wild, with
     inputs inside, beyond the clip and not finite: every outcome occurs (checked below)."""
     rng = np.random.default_rng(seed)
+    # Near u = 0 with g' about 1, row 0's disc reaches past 1 and every column's stays left of it.
+    for sigmoid, gain in (("bipolar", 2.0), ("atan", math.pi / 2)):
+        net = DynamicalNetwork(DynamicalConfig(2, 3, sigmoid=sigmoid, gain=gain), [1.0, 0.5, -0.5],
+                               [[0, .6, .6], [0, -.5, 0], [0, 0, -.5]], [[0.01, 0.0], [0.0, 0.01], [0.01, 0.01]])
+        yield net, (0.1, -0.2), (0.0, 0.0, 0.0)
     for trial, (n, m) in enumerate(SIZES * 8):
         sigmoid = ("atan", "bipolar")[trial % 2]
         output = ("sigmoid", "state")[(trial // 2) % 2]
@@ -74,14 +79,28 @@ def _cases(seed=0, per_net=12):
             yield net, z, u
 
 
+def _discs(net, u) -> tuple[bool, bool]:
+    """Gershgorin's verdicts at ``u`` by rows and by columns, from their definition."""
+    W, n = net._W, len(u)
+    d = net._derivative(u, net._f, net._k, net._s)
+    x = [[W[i][j] * d[j] for j in range(n)] for i in range(n)]
+    rows = all(x[i][i] + sum(abs(x[i][j]) for j in range(n) if j != i) < 1.0 for i in range(n))
+    columns = all(x[j][j] + sum(abs(x[i][j]) for i in range(n) if i != j) < 1.0 for j in range(n))
+    return rows, columns
+
+
 def test_every_outcome_is_the_python_kernels_bit_for_bit():
     kern = frozen_solve.kernel()
-    seen = set()
+    seen, discs = set(), set()
     for net, z, u in _cases():
         want = _python(net, z, u)
         assert _bits(_compiled(kern, net, z, u)) == _bits(want), (net.config, z, u)
         seen.add(want[0])
+        if want[0] in (frozen_solve.STABLE, frozen_solve.UNDECIDED):
+            discs.add(_discs(net, want[2]))
     assert seen == {frozen_solve.REFUSED, frozen_solve.NOT_CONVERGED, frozen_solve.STABLE, frozen_solve.UNDECIDED}
+    # Stable by rows, by the columns alone, and by neither (the eigenvalues decide).
+    assert {(True, True), (False, True), (False, False)} <= discs
 
 
 def test_the_uncompiled_kernel_is_the_same_function():
