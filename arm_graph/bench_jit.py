@@ -1,4 +1,4 @@
-"""``python -m arm_graph.bench_jit``: NN_a/NN_b's compiled frozen solve beside the Python kernel, and what it costs at start-up.
+"""``python -m arm_graph.bench_jit``: the frozen nets' compiled solve beside the Python kernel, and what it costs at start-up.
 
 Issue 25 allows "compiled inner loops where that measurably wins", numba among them,
 "if it wins clearly with its compile time counted". The frozen dynamical networks

@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
-# Where the parameters sit in the packed array after W (n x n), B (n x m) and c (n).
+# Where the scalars sit in the packed array after W (n x n), B (n x m) and c (n), and how many there are.
 _WABS, _K, _S, _TOL, _CLIP, _SCALARS = range(6)
 # mode's bits.
 ATAN, STATE_OUTPUT = 1, 2
@@ -36,9 +36,10 @@ def pack(W: tuple, B: tuple, c: tuple, k: float, s: float, tol: float, clip: flo
     """The kernel's parameter array: ``W``, ``B`` and ``c`` row by row, then ``sum |w|`` (summed
     as :meth:`.dynamical.DynamicalNetwork._output` sums it: from 0, row by row), ``k``, ``s``,
     ``tol`` and the input clip."""
-    wabs = sum(abs(w) for row in W for w in row)
-    flat = [w for row in W for w in row] + [b for row in B for b in row] + list(c)
-    p = np.array(flat + [wabs, k, s, tol, clip] + [0.0] * (_SCALARS - 5), dtype=np.float64)
+    scalars = [0.0] * _SCALARS
+    scalars[_WABS] = sum(abs(w) for row in W for w in row)
+    scalars[_K], scalars[_S], scalars[_TOL], scalars[_CLIP] = k, s, tol, clip
+    p = np.array([w for row in W for w in row] + [b for row in B for b in row] + list(c) + scalars, dtype=np.float64)
     p.flags.writeable = False
     return p
 
