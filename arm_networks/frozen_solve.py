@@ -1,7 +1,8 @@
 """The equilibrium solve of a dynamical network whose weights never change, compiled by numba.
 
-The common case of the solve of (4.2)-(4.5) for a net nobody trains (NN_a and NN_b in the
-adaptive sliding-mode law, Sec. 5.5.1): the input test, the fixed-point relaxation (4.4),
+The common case of the solve of (4.2)-(4.5) for a net nobody trains (NN_a and NN_b of the
+adaptive sliding-mode law, Sec. 5.5.1; NN_phi and NN_psi of the dnn law, Sec. 4.5, until they
+first learn): the input test, the fixed-point relaxation (4.4),
 ``g(u*)``, Gershgorin's test of ``-I + W D`` and the read-out, in one compiled call.
 :meth:`.dynamical.DynamicalNetwork.frozen_solver` wraps it; everything this kernel does not
 answer goes on to the net's general path there.
@@ -74,7 +75,8 @@ def _solve(z, uin, P, mode, cap):
     bound = wabs
     for i in range(n):
         bound = bound + abs(c[i])
-    # While the step is above twice the largest value (4.4) can take, convergence cannot be near.
+    # Above twice the largest threshold tol (1 + sum|u|) can reach (every iterate is c + W g, |g| <= 1),
+    # the step cannot pass the convergence test: its sum is skipped, as in the Python kernel.
     quick = 2.0 * tol * (1.0 + bound)
     u = np.empty(n)
     for i in range(n):
