@@ -165,6 +165,20 @@ def test_the_frozen_solver_takes_other_sequences_of_numbers_as_their_floats():
         solve(("a", 0.2, 0.3), net.equilibrium())
 
 
+def test_a_kernel_numba_cannot_cache_is_compiled_in_memory(monkeypatch):
+    """Where numba finds no writable place for its cache it refuses ``cache=True`` ("no locator
+    available"): the kernel is then compiled in memory, with the same answers."""
+    from numba.core.dispatcher import Dispatcher
+
+    def no_locator(self):
+        raise RuntimeError(f"cannot cache function {self.py_func.__name__!r}: no locator available for file")
+    monkeypatch.setattr(Dispatcher, "enable_caching", no_locator)
+    kern = frozen_solve.compile_kernel(cache=True)
+    assert kern._cache.__class__.__name__ == "NullCache"
+    for net, z, u in list(_cases(per_net=2))[:6]:
+        assert _bits(_compiled(kern, net, z, u)) == _bits(_python(net, z, u))
+
+
 @pytest.mark.slow
 def test_a_second_process_loads_the_kernel_from_the_disk_cache(tmp_path):
     """numba caches the kernel on disk (NUMBA_CACHE_DIR here, beside the module by default): the
