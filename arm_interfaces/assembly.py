@@ -5,6 +5,17 @@ from typing import Callable
 
 from .messages import check_sample_message, sample_index
 
+# Refusals logged one by one; after that only counted, so that a flood of forged messages cannot
+# flood the log too.
+LOGGED = 5
+
+
+def log_refusal(count: int, why: str, log: Callable[[str], None]) -> None:
+    """Log the ``count``-th refusal, ``why``, if it is among the first :data:`LOGGED` (the last of
+    them says that further ones are only counted); the caller counts them all."""
+    if count <= LOGGED:
+        log(f"{why}; further ones are only counted" if count == LOGGED else why)
+
 
 class SampleAssembler:
     """Collects one message per part for each sample k (keyed by the header stamp; for the
@@ -17,9 +28,7 @@ class SampleAssembler:
     subscription took (bytes) into the message, or raises ValueError (the state:
     :meth:`arm_interfaces.cdr.JointStateReader.read`)."""
 
-    # Refusals logged one by one; after that only counted (``refused``), so that a flood of
-    # forged messages cannot flood the log too.
-    LOGGED = 5
+    LOGGED = LOGGED
 
     def __init__(self, parts, period_ns: int, on_complete: Callable[[int, dict], None],
                  on_error: Callable[[str], None], joints=None, checks=None, readers=None):
@@ -36,9 +45,7 @@ class SampleAssembler:
     def refuse(self, why: str) -> None:
         """Count (and, the first few, log) a message refused here or by the node itself."""
         self.refused += 1
-        if self.refused <= self.LOGGED:
-            more = "; further ones are only counted" if self.refused == self.LOGGED else ""
-            self.on_error(f"{why}{more}")
+        log_refusal(self.refused, why, self.on_error)
 
     def refused_summary(self) -> str | None:
         """The line a node logs as it finishes if it skipped any message (None if it did not)."""

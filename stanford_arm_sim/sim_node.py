@@ -43,7 +43,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_interfaces import topics
-from arm_interfaces.assembly import SampleAssembler
+from arm_interfaces.assembly import log_refusal
 from arm_interfaces.cdr import JointStateReader
 from arm_interfaces.messages import (SampleEncoder, heartbeat_samples, run_description, settled_sample, status_msg,
                                      trajectory_msg)
@@ -413,13 +413,11 @@ class ArmSimNode(Node):
 
     def _reject(self, why: str) -> None:
         """Count a refused message and log the first few, as every node does its refusals
-        (:class:`arm_interfaces.assembly.SampleAssembler`): logged one by one, a flood of forged
+        (:func:`arm_interfaces.assembly.log_refusal`): logged one by one, a flood of forged
         commands flooded the log too (2,124 lines in one run of the flood test). The count is in
         the status, the metrics and the launcher's summary."""
         self.rejected += 1
-        if self.rejected <= SampleAssembler.LOGGED:
-            more = "; further ones are only counted" if self.rejected == SampleAssembler.LOGGED else ""
-            self.get_logger().error(f"{why}{more}")
+        log_refusal(self.rejected, why, self.get_logger().error)
 
     def _advance(self, u) -> None:
         self.pending[:] = [math.nan] * len(self.pending)
