@@ -684,11 +684,11 @@ class DynamicalNetwork:
         cfg = self.config
         kern = frozen_solve.kernel()
         P = frozen_solve.pack(self._W, self._B, self._c, self._k, self._s, cfg.tol, INPUT_CLIP)
-        mode = ((frozen_solve.ATAN if cfg.sigmoid == "atan" else 0)
-                | (frozen_solve.STATE_OUTPUT if cfg.output == "state" else 0))
+        mode = frozen_solve.mode_of(cfg.sigmoid, cfg.output)
         cap, n, m = cfg.max_iter, cfg.n_hidden, cfg.n_inputs
         general, read = self._general, self.read
-        STABLE, NOT_CONVERGED, REFUSED = frozen_solve.STABLE, frozen_solve.NOT_CONVERGED, frozen_solve.REFUSED
+        STABLE, NOT_CONVERGED, REFUSED, UNDECIDED = (frozen_solve.STABLE, frozen_solve.NOT_CONVERGED,
+                                                     frozen_solve.REFUSED, frozen_solve.UNDECIDED)
 
         def solve(z, eq):
             if z.__class__ is not tuple:
@@ -716,7 +716,7 @@ class DynamicalNetwork:
                 r = None
             elif code == NOT_CONVERGED:
                 r = None, None, None, it, None
-            elif code == frozen_solve.UNDECIDED:
+            elif code == UNDECIDED:
                 r = u, g, y, it, d
             else:
                 raise ValueError(f"z must have {m} entries and eq be of this net's {n} nodes, "

@@ -45,6 +45,11 @@ def pack(W: tuple, B: tuple, c: tuple, k: float, s: float, tol: float, clip: flo
     return p
 
 
+def mode_of(sigmoid: str, output: str) -> int:
+    """The kernel's ``mode`` for a net's sigmoid and read-out (:class:`.dynamical.DynamicalConfig`)."""
+    return (ATAN if sigmoid == "atan" else 0) | (STATE_OUTPUT if output == "state" else 0)
+
+
 def _solve(z, uin, P, mode, cap):
     """``(code, y, u, g, d, iterations)`` for input ``z`` (a tuple of m floats) from ``uin`` (n
     floats). ``code``: :data:`REFUSED` for an input outside the clip or not finite,

@@ -47,9 +47,7 @@ def _python(net, z, u):
 def _compiled(kern, net, z, u):
     cfg = net.config
     P = frozen_solve.pack(net._W, net._B, net._c, net._k, net._s, cfg.tol, INPUT_CLIP)
-    mode = ((frozen_solve.ATAN if cfg.sigmoid == "atan" else 0)
-            | (frozen_solve.STATE_OUTPUT if cfg.output == "state" else 0))
-    code, y, un, g, d, it = kern(z, u, P, mode, cfg.max_iter)
+    code, y, un, g, d, it = kern(z, u, P, frozen_solve.mode_of(cfg.sigmoid, cfg.output), cfg.max_iter)
     if code in (frozen_solve.REFUSED, frozen_solve.NOT_CONVERGED):
         return code, None, None, None, None, it
     return code, y, un, g, (d if code == frozen_solve.UNDECIDED else None), it
