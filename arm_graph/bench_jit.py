@@ -74,17 +74,10 @@ def _nets(controllers):
     return out
 
 
-def _with_python_solves(controllers):
-    """The vsc controllers with each frozen solve replaced by the Python kernel's on the same weights."""
-    for _, ident, which, net in _nets(controllers):
-        setattr(ident, f"_solve_{which}", net.output_floats)
-    return controllers
-
-
 @contextlib.contextmanager
 def python_frozen_solves():
-    """Every frozen solver built inside is the Python kernel's (``output_floats``): the dnn law builds its
-    nets anew at each reset, so its solves cannot be replaced after the build as the vsc law's are."""
+    """Every frozen solver built inside is the Python kernel's on the same weights (``output_floats``).
+    A patch rather than a swap after the build: the dnn law builds its nets anew at each reset."""
     with mock.patch.object(DynamicalNetwork, "frozen_solver", lambda net: net.output_floats):
         yield
 
@@ -99,8 +92,6 @@ def by_turns(seconds: float, family: str) -> dict:
         for kind in ("python", "numba"):
             if kind == "numba":
                 log, per_step = _run(_controllers(family))
-            elif family == "vsc":
-                log, per_step = _run(_with_python_solves(_controllers(family)))
             else:
                 with python_frozen_solves():
                     log, per_step = _run(_controllers(family))
@@ -209,8 +200,8 @@ def measure(seconds: float = 3.0, passes: int = 5) -> dict:
     from numba import __version__ as numba_version
 
     controllers = _controllers()
+    calls = _record_solves(controllers)          # wraps the identifiers' solves; the nets stay as built
     nets = []
-    calls = _record_solves(_controllers())
     for label, _, _, net in _nets(controllers):
         mine = calls[label]
         frozen = net.frozen_solver()

@@ -41,7 +41,11 @@ def test_the_comparison_sees_an_answer_or_a_state_that_differs_in_the_last_bit(r
 
 def test_a_whole_run_with_the_python_solves_equals_the_compiled_run():
     compiled, _ = bench_jit._run(bench_jit._controllers())
-    python, _ = bench_jit._run(bench_jit._with_python_solves(bench_jit._controllers()))
+    with bench_jit.python_frozen_solves():
+        controllers = bench_jit._controllers()
+        assert all(getattr(ident, f"_solve_{which}") == net.output_floats
+                   for _, ident, which, net in bench_jit._nets(controllers))
+        python, _ = bench_jit._run(controllers)
     assert bench_jit.logs_equal(compiled, python)
     # And the check can fail: one command changed in its last bit.
     python.command[5, 0] = math.nextafter(python.command[5, 0], math.inf)
