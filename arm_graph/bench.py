@@ -5,7 +5,8 @@ One run measures, each against its own floor:
 1. the in-process closed loop (:func:`arm_runtime.engine.run_closed_loop`,
    3-joint plant, one PID per joint) as a multiple of real time, and its time
    per control step as a multiple of the bare ``pinocchio.aba`` calls the RK4
-   needs for that step (4 per substep); for comparison the hand-written
+   needs for that step (4 per substep), the two timed by turns in one window
+   (:mod:`arm_graph.bench_paired`); for comparison the hand-written
    integrator alone and a textbook ``f(t, x)`` RK4 with ``np.concatenate``;
 2. the lockstep graph (``arm_launch --mode lockstep``), multi-process and
    ``--composed``, in steps per second and as a fraction of a bare rclpy
@@ -41,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_graph import bench_floor, bench_goals, bench_messages, bench_peer
+from arm_graph import bench_floor, bench_goals, bench_messages, bench_paired, bench_peer
 from arm_graph.bench_goals import GOAL_FLOOR_RATIO, GOAL_REALTIME_FACTOR, SCENARIO, VSC_NN
 
 # Domains 215..232 are outside the ranges the launcher (1..101) and the tests (1..200) draw from.
@@ -256,6 +257,51 @@ def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
             "us_per_step": per_call * calls_per_step * 1e6,
             "us_per_step_min": float(times.min()) / len(inputs) * calls_per_step * 1e6,
             "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * calls_per_step * 1e6}
+
+
+def loop_against_floor(inputs, substeps: int, seconds: float = 2.0, scenario: str = SCENARIO,
+                       controller: str = "pid") -> dict:
+    """The in-process loop against its floor in one window: closed-loop runs (each one's controllers
+    built before its timing, as in :func:`inprocess_loop`) and floor passes (``4 x substeps`` bare
+    ABA calls on each of ``inputs``, the floor of one control step each) by turns
+    (:func:`arm_graph.bench_paired.alternate`); the ratios are the medians of the pairs' ratios, per
+    control step."""
+    import pinocchio as pin
+
+    from arm_runtime.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.arm import StanfordArm
+    from stanford_arm_sim.plant import PlantConfig
+    from stanford_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    config = PlantConfig()
+    names = _joint_names()
+    arm = StanfordArm(joints=3)
+    model, data, aba = arm.model, arm.data, pin.aba
+    calls = 4 * substeps
+    steps = []
+
+    def run() -> tuple[float, float]:
+        controllers = build_controllers(controller, names, config.control_period)
+        c0, t0 = time.thread_time(), time.perf_counter()
+        log = run_closed_loop(sc, controllers, config)
+        dt, dc = time.perf_counter() - t0, time.thread_time() - c0
+        if log.status != "finished":
+            raise RuntimeError(f"in-process run of {scenario} ended {log.status}: {log.message}")
+        steps.append(len(log.t) - 1)
+        return dt, dc
+
+    def floor() -> None:
+        for _ in range(calls):
+            for q, v, tau in inputs:
+                aba(model, data, q, v, tau)
+
+    run()
+    p = bench_paired.alternate(run, bench_paired.timed(floor), steps[0], len(inputs), seconds)
+    if len(set(steps)) != 1:
+        raise RuntimeError(f"the runs of {scenario} took different numbers of steps: {sorted(set(steps))}")
+    return {"pairs": p.pairs, "ratio": p.ratio(), "ratio_cpu": p.ratio_cpu(), "ratio_best": p.ratio_best(),
+            "loop_us_per_step": float(np.median(p.a)) * 1e6, "floor_us_per_step": float(np.median(p.b)) * 1e6}
 
 
 def _time_integrator(integrate, inputs, substeps: int, h: float, seconds: float) -> dict:
@@ -705,9 +751,12 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     floor = aba_floor(inputs, loop["substeps"], s["floor_seconds"])
     integ = integrator_only(inputs, loop["substeps"], loop["integration_step"], s["floor_seconds"])
     naive = naive_rk4(inputs, loop["substeps"], loop["integration_step"], s["naive_seconds"])
-    loop["floor_ratio"] = loop["us_per_step"] / floor["us_per_step"]
-    loop["floor_ratio_min"] = loop["us_per_step_min"] / floor["us_per_step_min"]
-    for r in (loop, integ, naive):
+    progress("the loop against its floor, by turns ...")
+    paired = loop_against_floor(inputs, loop["substeps"], 2 * s["floor_seconds"])
+    loop["floor_ratio_apart"] = loop["us_per_step"] / floor["us_per_step"]
+    loop.update(floor_ratio=paired["ratio"], floor_ratio_cpu=paired["ratio_cpu"], floor_ratio_min=paired["ratio_best"],
+                floor_pairs=paired["pairs"])
+    for r in (integ, naive):
         r["floor_ratio_cpu"] = r["cpu_us_per_step"] / floor["cpu_us_per_step"]
     integ["floor_ratio"] = integ["us_per_step"] / floor["us_per_step"]
     naive["floor_ratio"] = naive["us_per_step"] / floor["us_per_step"]
@@ -830,8 +879,10 @@ def markdown(res: dict) -> str:
     rows.append(("floor: bare pin.aba", f"{fl['us_per_aba']:.3f} us/call x {fl['aba_per_step']} "
                  f"= {fl['us_per_step']:.1f} us/step", "4 ABA x substeps per control period"))
     rows.append(("in-process loop / floor", f"{lp['floor_ratio']:.2f}x",
-                 f"<= {GOAL_FLOOR_RATIO}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)} "
-                 f"(by CPU time {lp['floor_ratio_cpu']:.2f}x; best run vs best pass {lp['floor_ratio_min']:.2f}x)"))
+                 f"<= {GOAL_FLOOR_RATIO}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)}; runs and floor passes by "
+                 f"turns, the median of {lp['floor_pairs']} pairs' ratios (by CPU time {lp['floor_ratio_cpu']:.2f}x; "
+                 f"best run vs best pass {lp['floor_ratio_min']:.2f}x; the two rows above, timed apart: "
+                 f"{lp['floor_ratio_apart']:.2f}x)"))
     rows.append(("integrator (rk4_hold) alone / floor", f"{ig['floor_ratio']:.2f}x",
                  f"{ig['us_per_step']:.1f} us/step; by CPU time {ig['floor_ratio_cpu']:.2f}x"))
     rows.append(("naive f(t, x) RK4 / floor", f"{nv['floor_ratio']:.2f}x",

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_graph.bench_paired import alternate, timed
+
 ROOT = Path(__file__).resolve().parent.parent
 MUJOCO_TAG = '<mujoco><compiler discardvisual="true" balanceinertia="false" fusestatic="false"/></mujoco>'
 
@@ -107,7 +109,9 @@ def rk4_peer(inputs, integration_step: float = 0.0025, seconds: float = 1.0, sub
     """Time per RK4 step of the plant's :func:`rk4_hold` and of MuJoCo's ``mj_step`` (RK4), from each of
     ``inputs``, two ways: as the plant takes its steps, ``substeps`` of them per call (a control period:
     ``mj_step(..., nstep=substeps)``), and one step per call; also the bare ABA (4 per RK4 step) for
-    scale. ``ratio`` = plant / MuJoCo as the plant steps, ``ratio_one_step`` one step per call."""
+    scale. The two sides' passes alternate (:func:`arm_graph.bench_paired.alternate`): ``ratio`` =
+    plant / MuJoCo as the plant steps and ``ratio_one_step`` one step per call are medians of the
+    pairs' ratios; each side's time is the median of its passes."""
     import mujoco
     import pinocchio as pin
 
@@ -136,14 +140,14 @@ def rk4_peer(inputs, integration_step: float = 0.0025, seconds: float = 1.0, sub
         for q, v, tau in inputs:
             aba(model, data, q, v, tau)
 
-    per = {}
-    for n in (substeps, 1):
-        per[n] = (_median_per_item(lambda n=n: plant_pass(n), n * len(inputs), seconds / 2),
-                  _median_per_item(lambda n=n: mujoco_pass(n), n * len(inputs), seconds / 2))
+    per = {n: alternate(timed(lambda n=n: plant_pass(n)), timed(lambda n=n: mujoco_pass(n)),
+                        n * len(inputs), n * len(inputs), seconds) for n in (substeps, 1)}
     aba_call = _median_per_item(aba_pass, len(inputs), seconds / 2)
-    (plant, peer), (plant1, peer1) = per[substeps], per[1]
+    p, p1 = per[substeps], per[1]
     return {"mujoco": mujoco.__version__, "steps": len(inputs), "integration_step": integration_step,
-            "substeps": substeps, "plant_us_per_rk4_step": plant * 1e6, "mujoco_us_per_rk4_step": peer * 1e6,
-            "ratio": plant / peer, "plant_us_one_step": plant1 * 1e6, "mujoco_us_one_step": peer1 * 1e6,
-            "ratio_one_step": plant1 / peer1, "aba_us_per_rk4_step": 4 * aba_call * 1e6,
+            "substeps": substeps, "pairs": p.pairs, "pairs_one_step": p1.pairs,
+            "plant_us_per_rk4_step": float(np.median(p.a)) * 1e6, "mujoco_us_per_rk4_step": float(np.median(p.b)) * 1e6,
+            "ratio": p.ratio(), "plant_us_one_step": float(np.median(p1.a)) * 1e6,
+            "mujoco_us_one_step": float(np.median(p1.b)) * 1e6, "ratio_one_step": p1.ratio(),
+            "aba_us_per_rk4_step": 4 * aba_call * 1e6,
             "agreement": dynamics_agreement(inputs[:: max(1, len(inputs) // 50)], integration_step, substeps)}

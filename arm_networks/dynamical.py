@@ -679,27 +679,27 @@ class DynamicalNetwork:
         """``solve(z, eq)``: :meth:`_output` for a tuple of floats ``z``, for a net that will not change
         (a copy nobody trains): the common case compiled by numba with this net's present weights
         (:mod:`.frozen_solve`), the general path otherwise. Same results as :meth:`output_floats` on
-        these weights, bit for bit. Another sequence of numbers is taken as its floats (at a cost); a
-        ``z`` of another length than the net's inputs is refused (ValueError)."""
+        these weights, bit for bit. The kernel is called through its entry point, without numba's
+        dispatch (:func:`.frozen_solve.entry`); another sequence of numbers is taken as its
+        floats (at a cost); a ``z`` of another length than the net's inputs is refused (ValueError)."""
         cfg = self.config
-        kern = frozen_solve.kernel()
         P = frozen_solve.pack(self._W, self._B, self._c, self._k, self._s, cfg.tol, INPUT_CLIP)
         mode = frozen_solve.mode_of(cfg.sigmoid, cfg.output)
         cap, n, m = cfg.max_iter, cfg.n_hidden, cfg.n_inputs
         general, read = self._general, self.read
         STABLE, NOT_CONVERGED, REFUSED, UNDECIDED = (frozen_solve.STABLE, frozen_solve.NOT_CONVERGED,
                                                      frozen_solve.REFUSED, frozen_solve.UNDECIDED)
+        call = frozen_solve.entry(m, n)
 
         def solve(z, eq):
-            if z.__class__ is not tuple:
-                z = tuple(map(float, z))
             try:
-                code, y, u, g, d, it = kern(z, eq._u, P, mode, cap)
-            except Exception as exc:         # numba types a tuple with an int in it as no tuple of floats
-                if exc.__class__.__name__ != "TypingError":
-                    raise
+                code, y, u, g, d, it = call(z, eq._u, P, mode, cap)
+            except (TypeError, ValueError):   # not tuples of numbers of the net's sizes (numba's unboxing)
                 z = tuple(map(float, z))
-                code, y, u, g, d, it = kern(z, eq._u, P, mode, cap)
+                if len(z) != m or len(eq._u) != n:
+                    raise ValueError(f"z must have {m} entries and eq be of this net's {n} nodes, "
+                                     f"got {len(z)} and {len(eq._u)}") from None
+                code, y, u, g, d, it = call(z, tuple(map(float, eq._u)), P, mode, cap)
             if code == STABLE:
                 eq.solves += 1
                 eq.steps = 0
@@ -718,9 +718,8 @@ class DynamicalNetwork:
                 r = None, None, None, it, None
             elif code == UNDECIDED:
                 r = u, g, y, it, d
-            else:
-                raise ValueError(f"z must have {m} entries and eq be of this net's {n} nodes, "
-                                 f"got {len(z)} and {len(eq._u)}")
+            else:     # WRONG_SHAPE cannot come from an entry point typed to this net's sizes
+                raise RuntimeError(f"the frozen solve answered {code}")
             y = general(z, eq, r)
             return read(eq) if y is None else y
         return solve

@@ -177,3 +177,22 @@ def compile_kernel(cache: bool = True):
 def kernel():
     """The compiled :func:`_solve`, cached on disk (:func:`compile_kernel`), one per process."""
     return compile_kernel(cache=True)
+
+
+@lru_cache(maxsize=None)
+def entry(m: int, n: int):
+    """:func:`kernel`'s machine code for a net of ``m`` inputs and ``n`` nodes, called without numba's
+    dispatch: ``entry(m, n)(z, uin, P, mode, cap)``.
+
+    The dispatcher types every argument of every call, which for a net's input tuple is half of a
+    solve's cost. The entry point (numba's ``Dispatcher.get_overload``) only unboxes: it takes a
+    tuple of ``m`` and one of ``n`` numbers (each as ``float()`` takes it, ints and numpy scalars
+    included), a one-dimensional float64 array and two ints, and raises TypeError for anything
+    else (ValueError for a tuple longer than its type). The kernel is compiled, or loaded from the cache, by calling it once on arguments of
+    these types."""
+    import numba
+
+    args = ((0.0,) * m, (0.0,) * n, pack(((0.0,) * n,) * n, ((0.0,) * m,) * n, (0.0,) * n, 1.0, 1.0, 1e-10, 1.0), 0, 1)
+    kern = kernel()
+    kern(*args)
+    return kern.get_overload(tuple(numba.typeof(a) for a in args))

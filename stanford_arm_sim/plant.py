@@ -281,8 +281,13 @@ class ArmSimulation:
                 raise ValueError(f"non-finite command {ul} refused")
             # np.clip(u, -limit, limit) and the count of np.abs(u) > limit, on floats (a sliding-mode
             # law saturates most samples): the same values for finite entries.
-            s.saturations += [abs(x) > b for x, b in zip(ul, bounds)]
-            u = np.array([-b if x < -b else (b if x > b else x) for x, b in zip(ul, bounds)])
+            counts, clipped = s.saturations, []
+            for i, (x, b) in enumerate(zip(ul, bounds)):
+                if x < -b or x > b:
+                    counts[i] += 1
+                    x = -b if x < -b else b
+                clipped.append(x)
+            u = np.array(clipped)
         if not s.power:
             u = np.zeros_like(u)
         if self._motor is None:

@@ -33,6 +33,9 @@ def test_inprocess_loop_and_its_floors(loop):
     for fn in (bench.integrator_only, bench.naive_rk4):
         r = fn(few, loop["substeps"], loop["integration_step"], seconds=0.005)
         assert positive(r["us_per_step"])
+    paired = bench.loop_against_floor(few, loop["substeps"], seconds=0.005)
+    assert paired["pairs"] >= 5 and positive(paired["ratio"]) and positive(paired["ratio_cpu"])
+    assert paired["ratio"] > 1.0     # a closed-loop step does more than its bare ABA calls
 
 
 def test_naive_rk4_integrates_the_same_system(loop):
@@ -226,7 +229,8 @@ def test_dynamical_network_iterations():
 def _minimal_result(dn):
     """The markdown of a result holding only the keys markdown() always reads, plus the network row."""
     loop = {"realtime_factor": 1.0, "us_per_step": 1.0, "runs": 1, "scenario": "s", "steps": 1,
-            "us_per_step_min": 1.0, "floor_ratio": 1.0, "floor_ratio_cpu": 1.0, "floor_ratio_min": 1.0}
+            "us_per_step_min": 1.0, "floor_ratio": 1.0, "floor_ratio_cpu": 1.0, "floor_ratio_min": 1.0,
+            "floor_pairs": 5, "floor_ratio_apart": 1.0}
     floor = {"us_per_aba": 1.0, "aba_per_step": 1, "us_per_step": 1.0}
     integ = {"floor_ratio": 1.0, "us_per_step": 1.0, "floor_ratio_cpu": 1.0}
     return {"in_process": loop, "aba_floor": floor, "integrator_only": integ, "naive_rk4": integ,
@@ -333,7 +337,7 @@ def test_the_mujoco_peer_or_its_missing_extra(loop):
     r = bench_peer.rk4_peer(few, seconds=0.005)
     assert all(positive(r[k]) for k in ("plant_us_per_rk4_step", "mujoco_us_per_rk4_step", "ratio",
                                         "plant_us_one_step", "mujoco_us_one_step", "ratio_one_step"))
-    assert r["substeps"] == 4
+    assert r["substeps"] == 4 and r["pairs"] >= 5 and r["pairs_one_step"] >= 5
     ag = r["agreement"]
     assert ag["states"] == 20 and ag["qacc_max_rel_diff"] < 1e-9 and ag["rk4_step_max_abs_diff"] < 1e-9
     assert ag["substeps"] == 4 and ag["period_max_abs_diff"] < 1e-9

@@ -87,8 +87,13 @@ def _discs(net, u) -> tuple[bool, bool]:
     return rows, columns
 
 
+def _entry(z, u, P, mode, cap):
+    """The kernel as the frozen solver calls it: through its entry point for the sizes, undispatched."""
+    return frozen_solve.entry(len(z), len(u))(z, u, P, mode, cap)
+
+
 def test_every_outcome_is_the_python_kernels_bit_for_bit():
-    kern = frozen_solve.kernel()
+    kern = _entry
     seen, discs = set(), set()
     for net, z, u in _cases():
         want = _python(net, z, u)
@@ -141,12 +146,32 @@ def test_no_product_is_fused_into_its_sum():
         assert _count(contracted, FMA) >= 1
 
 
+def test_the_entry_point_takes_only_its_types_and_answers_as_the_dispatcher():
+    """Without numba's dispatch nothing retypes a call: a list, a tuple of another length or a
+    non-number is refused (TypeError, or numba's ValueError for a longer tuple) (the frozen solver converts them or says why, below), numbers are
+    taken as their floats."""
+    net = _net(2, 3, np.random.default_rng(2), 0.1)
+    cfg = net.config
+    P = frozen_solve.pack(net._W, net._B, net._c, net._k, net._s, cfg.tol, INPUT_CLIP)
+    args = (frozen_solve.mode_of(cfg.sigmoid, cfg.output), cfg.max_iter)
+    call = frozen_solve.entry(3, 2)
+    z, u = (0.1, -0.2, 0.3), (0.0, 0.0)
+    assert _bits(call(z, u, P, *args)) == _bits(frozen_solve.kernel()(z, u, P, *args))
+    assert _bits(call((1, np.float32(-0.5), 0.3), u, P, *args)) == _bits(call((1.0, -0.5, 0.3), u, P, *args))
+    for bad_z, bad_u in ((list(z), u), (z[:2], u), (z + (0.0,), u), (("a",) + z[1:], u), (z, (0.0,))):
+        with pytest.raises((TypeError, ValueError)):       # numba: ValueError for a longer tuple
+            call(bad_z, bad_u, P, *args)
+
+
 def test_the_frozen_solver_refuses_an_input_of_the_wrong_length():
     net = _net(2, 3, np.random.default_rng(0), 0.1)
     solve = net.frozen_solver()
     eq = net.equilibrium()
-    with pytest.raises(ValueError, match="z must have 3 entries"):
-        solve((0.1, 0.2), eq)
+    for z in ((0.1, 0.2), (0.1, 0.2, 0.3, 0.4)):
+        with pytest.raises(ValueError, match="z must have 3 entries"):
+            solve(z, eq)
+    with pytest.raises(ValueError, match="eq be of this net's 2 nodes, got 3 and 3"):
+        solve((0.1, 0.2, 0.3), _net(3, 3, np.random.default_rng(0), 0.1).equilibrium())
     assert eq.solves == 0
     assert math.isfinite(solve((0.1, 0.2, 0.3), eq)) and eq.solves == 1
 
