@@ -118,44 +118,66 @@ def _joint_names():
 
 def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: str = "pid",
                    overrides: dict | None = None) -> dict:
-    """Repeat ``run_closed_loop`` for about ``seconds`` of (timed) wall time.
+    """Repeat ``run_closed_loop`` for about ``seconds`` of (timed) wall time, by turns with passes of
+    its floor.
 
     Building the controllers (a YAML read) is outside the timing; the plant's
-    construction inside ``run_closed_loop`` is inside (about 1 ms a run).
-    The per-step figures are the median over runs; ``_log`` is the last
-    run's log (the floor's inputs; not JSON).
+    construction inside ``run_closed_loop`` is inside (about 1 ms a run). A
+    floor pass is the bare ``pin.aba`` calls of a control step (4 x substeps)
+    on each state of a first, untimed run; runs and floor passes alternate
+    (:func:`arm_graph.bench_paired.alternate`), so ``floor_ratio`` (the
+    median of the pairs' ratios) compares the loop with the bare ABA calls in
+    one window, and ``floor_us_per_step`` tells how fast the host ran during
+    this row. The per-step figures are medians over runs; ``_log`` is the
+    last run's log (not JSON).
     """
+    import pinocchio as pin
+
     from arm_runtime.engine import build_controllers, run_closed_loop
+    from stanford_arm_sim.arm import StanfordArm
     from stanford_arm_sim.plant import PlantConfig
     from stanford_arm_sim.scenario import load_scenario
 
     sc = load_scenario(scenario)
     config = PlantConfig()
     names = _joint_names()
-    per_step: list[float] = []    # seconds per step of each run
-    cpu_per_step: list[float] = []
-    steps = 0
-    wall = 0.0
-    log = None
-    while not per_step or wall < seconds:
+    logs = []
+
+    def run() -> tuple[float, float]:
         controllers = build_controllers(controller, names, config.control_period, overrides=overrides)
         c0, t0 = time.thread_time(), time.perf_counter()
         log = run_closed_loop(sc, controllers, config)
         dt, dc = time.perf_counter() - t0, time.thread_time() - c0
         if log.status != "finished":
             raise RuntimeError(f"in-process run of {scenario} ended {log.status}: {log.message}")
-        wall += dt
-        steps += len(log.t) - 1
-        per_step.append(dt / (len(log.t) - 1))
-        cpu_per_step.append(dc / (len(log.t) - 1))
-    median = float(np.median(per_step))
-    return {"scenario": scenario, "controller": controller, "runs": len(per_step), "steps": steps,
-            "simulated_seconds": steps * config.control_period, "wall_seconds": wall,
+        if logs and len(log.t) != len(logs[0].t):
+            raise RuntimeError(f"the runs of {scenario} took different numbers of steps")
+        logs[:] = [log]
+        return dt, dc
+
+    run()
+    inputs = trajectory_inputs(logs[0])
+    arm = StanfordArm(joints=3)
+    model, data, aba = arm.model, arm.data, pin.aba
+    calls = 4 * config.substeps
+
+    def floor() -> None:
+        for _ in range(calls):
+            for q, v, tau in inputs:
+                aba(model, data, q, v, tau)
+
+    steps_per_run = len(logs[0].t) - 1
+    p = bench_paired.alternate(run, bench_paired.timed(floor), steps_per_run, len(inputs), seconds)
+    median = float(np.median(p.a))
+    steps = p.pairs * steps_per_run
+    return {"scenario": scenario, "controller": controller, "runs": p.pairs, "steps": steps,
+            "simulated_seconds": steps * config.control_period, "wall_seconds": float(p.a.sum()) * steps_per_run,
             "realtime_factor": config.control_period / median,
-            "realtime_factor_mean": steps * config.control_period / wall,
-            "us_per_step": median * 1e6, "us_per_step_min": min(per_step) * 1e6,
-            "cpu_us_per_step": float(np.median(cpu_per_step)) * 1e6,
-            "substeps": config.substeps, "integration_step": config.integration_step, "_log": log}
+            "us_per_step": median * 1e6, "us_per_step_min": float(p.a.min()) * 1e6,
+            "cpu_us_per_step": float(np.median(p.a_cpu)) * 1e6,
+            "floor_ratio": p.ratio(), "floor_ratio_cpu": p.ratio_cpu(), "floor_ratio_min": p.ratio_best(),
+            "floor_us_per_step": float(np.median(p.b)) * 1e6, "floor_pairs": p.pairs,
+            "substeps": config.substeps, "integration_step": config.integration_step, "_log": logs[0]}
 
 
 def dnn_equilibrium_iterations(scenario: str = SCENARIO) -> dict:
@@ -257,51 +279,6 @@ def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
             "us_per_step": per_call * calls_per_step * 1e6,
             "us_per_step_min": float(times.min()) / len(inputs) * calls_per_step * 1e6,
             "cpu_us_per_step": float(np.median(cpu)) / len(inputs) * calls_per_step * 1e6}
-
-
-def loop_against_floor(inputs, substeps: int, seconds: float = 2.0, scenario: str = SCENARIO,
-                       controller: str = "pid") -> dict:
-    """The in-process loop against its floor in one window: closed-loop runs (each one's controllers
-    built before its timing, as in :func:`inprocess_loop`) and floor passes (``4 x substeps`` bare
-    ABA calls on each of ``inputs``, the floor of one control step each) by turns
-    (:func:`arm_graph.bench_paired.alternate`); the ratios are the medians of the pairs' ratios, per
-    control step."""
-    import pinocchio as pin
-
-    from arm_runtime.engine import build_controllers, run_closed_loop
-    from stanford_arm_sim.arm import StanfordArm
-    from stanford_arm_sim.plant import PlantConfig
-    from stanford_arm_sim.scenario import load_scenario
-
-    sc = load_scenario(scenario)
-    config = PlantConfig()
-    names = _joint_names()
-    arm = StanfordArm(joints=3)
-    model, data, aba = arm.model, arm.data, pin.aba
-    calls = 4 * substeps
-    steps = []
-
-    def run() -> tuple[float, float]:
-        controllers = build_controllers(controller, names, config.control_period)
-        c0, t0 = time.thread_time(), time.perf_counter()
-        log = run_closed_loop(sc, controllers, config)
-        dt, dc = time.perf_counter() - t0, time.thread_time() - c0
-        if log.status != "finished":
-            raise RuntimeError(f"in-process run of {scenario} ended {log.status}: {log.message}")
-        steps.append(len(log.t) - 1)
-        return dt, dc
-
-    def floor() -> None:
-        for _ in range(calls):
-            for q, v, tau in inputs:
-                aba(model, data, q, v, tau)
-
-    run()
-    p = bench_paired.alternate(run, bench_paired.timed(floor), steps[0], len(inputs), seconds)
-    if len(set(steps)) != 1:
-        raise RuntimeError(f"the runs of {scenario} took different numbers of steps: {sorted(set(steps))}")
-    return {"pairs": p.pairs, "ratio": p.ratio(), "ratio_cpu": p.ratio_cpu(), "ratio_best": p.ratio_best(),
-            "loop_us_per_step": float(np.median(p.a)) * 1e6, "floor_us_per_step": float(np.median(p.b)) * 1e6}
 
 
 def _time_integrator(integrate, inputs, substeps: int, h: float, seconds: float) -> dict:
@@ -751,11 +728,7 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
     floor = aba_floor(inputs, loop["substeps"], s["floor_seconds"])
     integ = integrator_only(inputs, loop["substeps"], loop["integration_step"], s["floor_seconds"])
     naive = naive_rk4(inputs, loop["substeps"], loop["integration_step"], s["naive_seconds"])
-    progress("the loop against its floor, by turns ...")
-    paired = loop_against_floor(inputs, loop["substeps"], 2 * s["floor_seconds"])
     loop["floor_ratio_apart"] = loop["us_per_step"] / floor["us_per_step"]
-    loop.update(floor_ratio=paired["ratio"], floor_ratio_cpu=paired["ratio_cpu"], floor_ratio_min=paired["ratio_best"],
-                floor_pairs=paired["pairs"])
     for r in (integ, naive):
         r["floor_ratio_cpu"] = r["cpu_us_per_step"] / floor["cpu_us_per_step"]
     integ["floor_ratio"] = integ["us_per_step"] / floor["us_per_step"]
@@ -819,6 +792,15 @@ def _goal(ok: bool) -> str:
     return "yes" if ok else "**no**"
 
 
+def _host_note(row: dict) -> str:
+    """An in-process row's loop against the bare ABA floor timed by turns with it (:func:`inprocess_loop`):
+    how fast the host ran while the row was measured."""
+    if "floor_ratio" not in row:
+        return ""
+    return (f"; {row['floor_ratio']:.2f}x its bare-ABA floor timed by turns with it "
+            f"({row['floor_us_per_step']:.1f} us/step)")
+
+
 def dnn_rows(res: dict) -> list[tuple[str, str, str]]:
     """The rows of the dnn measurements (those present in ``res``)."""
     rows = []
@@ -827,7 +809,7 @@ def dnn_rows(res: dict) -> list[tuple[str, str, str]]:
         rows.append(("in-process loop with three dnn joints, multiple of real time",
                      f"{dn['realtime_factor']:.1f}x",
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(dn['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
-                     f"{dn['us_per_step']:.1f} us/step"))
+                     f"{dn['us_per_step']:.1f} us/step" + _host_note(dn)))
     di = res.get("dnn_iterations")
     if di:
         rows.append(("dnn equilibrium iterations per solve", f"median {di['median']:g}, p99 {di['p99']:g}",
@@ -861,7 +843,7 @@ def markdown(res: dict) -> str:
         rows.append(("in-process loop with three MRAC joints (mrac2), multiple of real time",
                      f"{mr['realtime_factor']:.1f}x",
                      f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(mr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
-                     f"{mr['us_per_step']:.1f} us/step"))
+                     f"{mr['us_per_step']:.1f} us/step" + _host_note(mr)))
     rows += dnn_rows(res)
     for key, label in (("in_process_vsc", "in-process loop with three vsc joints (bundled: line, p = 5, c = 1)"),
                        ("in_process_vsc_nn", "in-process loop with three vsc joints (adaptive, NN_p)"),
@@ -872,12 +854,13 @@ def markdown(res: dict) -> str:
             rows.append((label, f"{vr['realtime_factor']:.1f}x",
                          f">= {GOAL_REALTIME_FACTOR:.0f}x: {_goal(vr['realtime_factor'] >= GOAL_REALTIME_FACTOR)}; "
                          f"{vr['us_per_step']:.1f} us/step; by CPU time {cpu_factor:.1f}x "
-                         f"({vr['cpu_us_per_step']:.1f} us/step)"))
+                         f"({vr['cpu_us_per_step']:.1f} us/step)" + _host_note(vr)))
     rows.append(("in-process loop, time per control step", f"{lp['us_per_step']:.1f} us",
                  f"median of {lp['runs']} runs of {lp['scenario']} ({lp['steps']} steps); "
-                 f"best run {lp['us_per_step_min']:.1f} us"))
+                 f"best run {lp['us_per_step_min']:.1f} us; by turns with its floor passes"))
     rows.append(("floor: bare pin.aba", f"{fl['us_per_aba']:.3f} us/call x {fl['aba_per_step']} "
-                 f"= {fl['us_per_step']:.1f} us/step", "4 ABA x substeps per control period"))
+                 f"= {fl['us_per_step']:.1f} us/step", "4 ABA x substeps per control period, in a hot loop of "
+                 f"its own; by turns with the loop's runs: {lp['floor_us_per_step']:.1f} us/step"))
     rows.append(("in-process loop / floor", f"{lp['floor_ratio']:.2f}x",
                  f"<= {GOAL_FLOOR_RATIO}x: {_goal(lp['floor_ratio'] <= GOAL_FLOOR_RATIO)}; runs and floor passes by "
                  f"turns, the median of {lp['floor_pairs']} pairs' ratios (by CPU time {lp['floor_ratio_cpu']:.2f}x; "

@@ -113,8 +113,11 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         + (f" (its floor keeps {sup['floor_unsupervised_ratio']:.2f} of the MRAC floor's)"
            if "floor_unsupervised_ratio" in sup else ""),
         ">= 0.8", lambda x: x >= 0.8, bound=sup.get("floor_share"))
-    add("in-process closed loop / bare Pinocchio ABA floor", _ratio(res, "in_process", "floor_ratio"),
-        lambda x: f"{x:.2f}x", f"<= {GOAL_FLOOR_RATIO}x", lambda x: x <= GOAL_FLOOR_RATIO)
+    lp = res.get("in_process") or {}
+    add("in-process closed loop / bare Pinocchio ABA floor", lp.get("floor_ratio"),
+        lambda x: f"{x:.2f}x, runs and floor passes by turns, the median of {lp['floor_pairs']} pairs"
+        + (f" (timed apart: {lp['floor_ratio_apart']:.2f}x)" if "floor_ratio_apart" in lp else ""),
+        f"<= {GOAL_FLOOR_RATIO}x", lambda x: x <= GOAL_FLOOR_RATIO)
     for key, label in (("in_process_dnn", "in process, three dnn joints"),
                        ("in_process_vsc_nn", "in process, three adaptive vsc joints with NN_p"),
                        ("in_process_vsc_all_nn", "in process, three adaptive vsc joints with NN_a/NN_b and NN_p")):

@@ -33,9 +33,9 @@ def test_inprocess_loop_and_its_floors(loop):
     for fn in (bench.integrator_only, bench.naive_rk4):
         r = fn(few, loop["substeps"], loop["integration_step"], seconds=0.005)
         assert positive(r["us_per_step"])
-    paired = bench.loop_against_floor(few, loop["substeps"], seconds=0.005)
-    assert paired["pairs"] >= 5 and positive(paired["ratio"]) and positive(paired["ratio_cpu"])
-    assert paired["ratio"] > 1.0     # a closed-loop step does more than its bare ABA calls
+    # The loop's runs took turns with floor passes: a closed-loop step does more than its bare ABA calls.
+    assert loop["floor_pairs"] == loop["runs"] >= 5 and positive(loop["floor_us_per_step"])
+    assert loop["floor_ratio"] > 1.0 and loop["floor_ratio_cpu"] > 1.0 and loop["floor_ratio_min"] > 1.0
 
 
 def test_naive_rk4_integrates_the_same_system(loop):
@@ -230,7 +230,7 @@ def _minimal_result(dn):
     """The markdown of a result holding only the keys markdown() always reads, plus the network row."""
     loop = {"realtime_factor": 1.0, "us_per_step": 1.0, "runs": 1, "scenario": "s", "steps": 1,
             "us_per_step_min": 1.0, "floor_ratio": 1.0, "floor_ratio_cpu": 1.0, "floor_ratio_min": 1.0,
-            "floor_pairs": 5, "floor_ratio_apart": 1.0}
+            "floor_pairs": 5, "floor_ratio_apart": 1.0, "floor_us_per_step": 1.0}
     floor = {"us_per_aba": 1.0, "aba_per_step": 1, "us_per_step": 1.0}
     integ = {"floor_ratio": 1.0, "us_per_step": 1.0, "floor_ratio_cpu": 1.0}
     return {"in_process": loop, "aba_floor": floor, "integrator_only": integ, "naive_rk4": integ,
