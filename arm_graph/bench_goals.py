@@ -62,11 +62,6 @@ def whole_runs(runs: int = 5, scenario: str = SCENARIO) -> dict:
     return out
 
 
-def _ratio(res, key, field):
-    r = res.get(key)
-    return None if not r or field not in r else r[field]
-
-
 def _rounds(row: dict, field: str, unit: str) -> str:
     """The row's rounds (arm_graph.bench.graph_rows), when there were several: each one's ``field``."""
     rounds = row.get("rounds") or []
@@ -121,7 +116,10 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
     for key, label in (("in_process_dnn", "in process, three dnn joints"),
                        ("in_process_vsc_nn", "in process, three adaptive vsc joints with NN_p"),
                        ("in_process_vsc_all_nn", "in process, three adaptive vsc joints with NN_a/NN_b and NN_p")):
-        add(label, _ratio(res, key, "realtime_factor"), lambda x: f"{x:.1f}x real time",
+        r = res.get(key) or {}
+        add(label, r.get("realtime_factor"), lambda x, r=r: f"{x:.1f}x real time" + (
+            f" ({r['floor_ratio']:.2f}x the bare-ABA floor timed by turns with it, {r['floor_us_per_step']:.1f} us "
+            f"a step)" if "floor_ratio" in r else ""),
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
     peer = res.get("mujoco_peer") or {}
     add("the plant's RK4 step", peer.get("ratio"),
