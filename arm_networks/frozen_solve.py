@@ -188,8 +188,8 @@ def entry(m: int, n: int):
     solve's cost. The entry point (numba's ``Dispatcher.get_overload``) only unboxes: it takes a
     tuple of ``m`` and one of ``n`` numbers (each as ``float()`` takes it, ints and numpy scalars
     included), a one-dimensional float64 array and two ints, and raises TypeError for anything
-    else (ValueError for a tuple longer than its type). The kernel is compiled, or loaded from the cache, by calling it once on arguments of
-    these types."""
+    else (ValueError for a tuple longer than its type). The kernel is compiled, or loaded from the
+    cache, by calling it once on arguments of these types."""
     import numba
 
     args = ((0.0,) * m, (0.0,) * n, pack(((0.0,) * n,) * n, ((0.0,) * m,) * n, (0.0,) * n, 1.0, 1.0, 1e-10, 1.0), 0, 1)
