@@ -5,15 +5,19 @@ Issue 25 allows "compiled inner loops where that measurably wins", numba among t
 NN_a and NN_b of the adaptive sliding-mode law (Sec. 5.5.1, Chapter 4's
 (4.2)-(4.5)) solve with numba (:mod:`arm_networks.frozen_solve`, through
 ``DynamicalNetwork.frozen_solver``); a net that learns solves with the Python
-kernel (``output_floats``), the same operations in the same order. This bench
-holds the two to each other and measures both, on one composite run's inputs
-(every solve of the six nets):
+kernel (``output_floats``), the same operations in the same order. The compiled
+solve is called through its entry point (``frozen_solve.entry``), not numba's
+dispatcher, which types every call's arguments. This bench holds the compiled
+solve to the Python kernel and measures three ways of solving: the Python kernel,
+the compiled solve through the dispatcher, and through the entry point, on one
+composite run's inputs (every solve of the six nets):
 
-- per net: the solves, those whose answer or state differs in any bit, and the
-  time per solve of each (best of ``--passes`` passes);
-- the whole in-process loop, run by turns with the compiled and the Python solves
-  for about ``--seconds`` each: the median time per step of each, and whether the
-  two runs' logs are equal bit for bit; with three vsc joints (adaptive, NN_a/NN_b
+- per net: the solves, those whose answer or state differs in any bit (either
+  way of calling the compiled solve), and the time per solve of each way (best of
+  ``--passes`` passes);
+- the whole in-process loop, run by turns each of the three ways for about
+  ``--seconds`` each: the median time per step of each, and whether the runs'
+  logs equal the Python kernels' bit for bit; with three vsc joints (adaptive, NN_a/NN_b
   and NN_p), and with three dnn joints (Sec. 4.5: NN_phi and NN_psi, frozen while
   ``online_learning`` is off, as by default);
 - what a fresh process pays before its first solve, each in its own interpreter:
@@ -36,6 +40,7 @@ from unittest import mock
 
 import numpy as np
 
+from arm_networks import frozen_solve
 from arm_networks.dynamical import DynamicalNetwork, Equilibrium
 
 VSC_ALL_NN = {"gain_source": "nn", "adaptive": True, "c": 0.6, "source": "nn"}
@@ -82,25 +87,38 @@ def python_frozen_solves():
         yield
 
 
+@contextlib.contextmanager
+def dispatched_frozen_solves():
+    """Every frozen solver built inside calls the compiled kernel through numba's dispatcher, which
+    types each call's arguments, instead of its entry point (``frozen_solve.entry``): the compiled
+    solve as it was called before the entry point (docs/decisions.md)."""
+    with mock.patch.object(frozen_solve, "entry", lambda m, n: frozen_solve.kernel()):
+        yield
+
+
+# The three ways the loops are run by turns: the Python kernels, the compiled solve through numba's
+# dispatcher, and the compiled solve through its entry point (what the controllers use).
+KINDS = {"python": python_frozen_solves, "dispatched": dispatched_frozen_solves, "numba": contextlib.nullcontext}
+
+
 def by_turns(seconds: float, family: str) -> dict:
-    """Runs of ``family``'s bench loop by turns, with the Python kernels and with the compiled solves, for
-    about ``seconds`` each: the median us per step of each, the runs, and the two logs equal or not."""
-    steps = {"python": [], "numba": []}
+    """Runs of ``family``'s bench loop by turns, each of :data:`KINDS` for about ``seconds``: the median
+    us per step of each, the runs, and whether each kind's log equals the Python kernels' bit for bit."""
+    steps = {kind: [] for kind in KINDS}
     logs = {}
     spent = 0.0
-    while spent < 2 * seconds or not steps["numba"]:
-        for kind in ("python", "numba"):
-            if kind == "numba":
-                log, per_step = _run(_controllers(family))
-            else:
-                with python_frozen_solves():
-                    log, per_step = _run(_controllers(family))
+    while spent < len(KINDS) * seconds or not steps["numba"]:
+        for kind, patch in KINDS.items():
+            with patch():
+                controllers = _controllers(family)
+            log, per_step = _run(controllers)
             logs.setdefault(kind, log)
             steps[kind].append(per_step)
             spent += per_step * (len(log.t) - 1)
-    py, nb = (float(np.median(steps[k])) * 1e6 for k in ("python", "numba"))
-    return {"runs": len(steps["python"]), "python_us_per_step": py, "numba_us_per_step": nb,
-            "logs_equal": logs_equal(logs["python"], logs["numba"])}
+    us = {kind: float(np.median(steps[kind])) * 1e6 for kind in KINDS}
+    return {"runs": len(steps["python"]), "python_us_per_step": us["python"],
+            "dispatched_us_per_step": us["dispatched"], "numba_us_per_step": us["numba"],
+            "logs_equal": all(logs_equal(logs["python"], logs[kind]) for kind in KINDS)}
 
 
 def _record_solves(controllers) -> dict:
@@ -205,9 +223,13 @@ def measure(seconds: float = 3.0, passes: int = 5) -> dict:
     for label, _, _, net in _nets(controllers):
         mine = calls[label]
         frozen = net.frozen_solver()
+        with dispatched_frozen_solves():
+            dispatched = net.frozen_solver()
         nets.append({"net": label, "hidden": net.config.n_hidden, "inputs": net.config.n_inputs,
-                     "solves": len(mine), "differ": differing(net, frozen, net.output_floats, mine),
+                     "solves": len(mine), "differ": differing(net, frozen, net.output_floats, mine)
+                     + differing(net, dispatched, net.output_floats, mine),
                      "python_us": _per_solve(net.output_floats, net, mine, passes) * 1e6,
+                     "dispatched_us": _per_solve(dispatched, net, mine, passes) * 1e6,
                      "numba_us": _per_solve(frozen, net, mine, passes) * 1e6})
     loops = {family: by_turns(seconds, family) for family in ("vsc", "dnn")}
     warm = startup()
@@ -220,20 +242,23 @@ def markdown(res: dict) -> str:
     out = [f"NN_a/NN_b's frozen solve, the Python kernel and numba {res['numba']}'s, on one composite run's "
            f"solves (best of {res['passes']} passes):", "",
            "| net | hidden x inputs | solves | solves differing in any bit (answer or state) "
-           "| Python (us per solve) | numba (us per solve) |",
-           "| --- | --- | --- | --- | --- | --- |"]
+           "| Python (us per solve) | numba, dispatched (us per solve) | numba, entry point (us per solve) |",
+           "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in res["nets"]:
         out.append(f"| {r['net']} | {r['hidden']} x {r['inputs']} | {r['solves']} | {r['differ']} | "
-                   f"{r['python_us']:.2f} | {r['numba_us']:.2f} |")
+                   f"{r['python_us']:.2f} | {r['dispatched_us']:.2f} | {r['numba_us']:.2f} |")
     warm, cold = res["warm"], res["cold"]
     for family, label in (("vsc", "three vsc joints (adaptive, NN_a/NN_b + NN_p)"),
                           ("dnn", "three dnn joints (NN_phi, NN_psi; no on-line learning)")):
         lp = res["loops"][family]
-        py, nb = lp["python_us_per_step"], lp["numba_us_per_step"]
-        out += ["", f"| in-process loop, {label} | Python kernels | numba solves |", "| --- | --- | --- |",
-                f"| us per step (median of {lp['runs']} runs each, by turns) | {py:.1f} | {nb:.1f} ({nb / py:.2f}x) |",
-                f"| multiple of real time (T = 0.01 s) | {1e4 / py:.1f}x | {1e4 / nb:.1f}x |",
-                f"| the two runs' logs equal bit for bit | | {'yes' if lp['logs_equal'] else '**no**'} |"]
+        py, dp, nb = lp["python_us_per_step"], lp["dispatched_us_per_step"], lp["numba_us_per_step"]
+        out += ["", f"| in-process loop, {label} | Python kernels | numba, dispatched | numba, entry point |",
+                "| --- | --- | --- | --- |",
+                f"| us per step (median of {lp['runs']} runs each, by turns) | {py:.1f} | {dp:.1f} ({dp / py:.2f}x) "
+                f"| {nb:.1f} ({nb / py:.2f}x) |",
+                f"| multiple of real time (T = 0.01 s) | {1e4 / py:.1f}x | {1e4 / dp:.1f}x | {1e4 / nb:.1f}x |",
+                f"| the runs' logs equal the Python kernels' bit for bit | | "
+                f"{'yes' if lp['logs_equal'] else '**no**'} | |"]
     out += ["", "| a fresh process, before its first solve | import numba (s) | the six nets' kernels (s) "
             "| kernels loaded from numba's cache / compiled |", "| --- | --- | --- | --- |",
             f"| numba's cache as it is | {warm['import_s']:.2f} | {warm['kernels_s']:.2f} | "
@@ -245,7 +270,7 @@ def markdown(res: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arm_graph.bench_jit", description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=3.0, help="seconds of runs for each of the two loops")
+    ap.add_argument("--seconds", type=float, default=3.0, help="seconds of runs of each of the three ways, for each of the two loops")
     ap.add_argument("--passes", type=int, default=5, help="passes over the recorded solves; the best is reported")
     args = ap.parse_args(argv)
     if args.seconds <= 0 or args.passes < 1:

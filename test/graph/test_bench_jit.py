@@ -61,6 +61,19 @@ def test_the_dnn_runs_with_the_python_kernels_inside_the_patch_only():
     assert not any(n._solve == n.net.output_floats for c in cs for n in (c.model.phi_net, c.model.psi_net))
 
 
+def test_the_dispatched_solves_call_numbas_dispatcher_and_the_others_its_entry_point(recorded):
+    from numba.core.dispatcher import Dispatcher
+
+    def callee(solve):
+        return solve.__closure__[solve.__code__.co_freevars.index("call")].cell_contents
+    label, _, _, net = bench_jit._nets(bench_jit._controllers())[0]
+    with bench_jit.dispatched_frozen_solves():
+        dispatched = net.frozen_solver()
+    assert isinstance(callee(dispatched), Dispatcher)
+    assert not isinstance(callee(net.frozen_solver()), Dispatcher)
+    assert bench_jit.differing(net, dispatched, net.output_floats, recorded[label]) == 0
+
+
 @pytest.mark.slow
 def test_the_report_with_a_cold_and_a_warm_start():
     res = bench_jit.measure(seconds=0.01, passes=1)
@@ -70,6 +83,7 @@ def test_the_report_with_a_cold_and_a_warm_start():
     assert (res["cold"]["hits"], res["cold"]["misses"]) == (0, 4)
     assert res["warm"]["misses"] == 0 and res["warm"]["hits"] == 4
     table = bench_jit.markdown(res)
-    assert "| joint 3 NN_b | 3 x 9 |" in table and table.count("logs equal bit for bit | | yes |") == 2
+    assert "| joint 3 NN_b | 3 x 9 |" in table
+    assert table.count("| the runs' logs equal the Python kernels' bit for bit | | yes | |") == 2
     assert "| in-process loop, three dnn joints" in table
     assert "| an empty cache (once per machine and source) |" in table and " | 0 / 4 |" in table
