@@ -119,7 +119,9 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         r = res.get(key) or {}
         add(label, r.get("realtime_factor"), lambda x, r=r: f"{x:.1f}x real time" + (
             f" ({r['floor_ratio']:.2f}x the bare-ABA floor timed by turns with it, {r['floor_us_per_step']:.1f} us "
-            f"a step)" if "floor_ratio" in r else ""),
+            f"a step: {GOAL_REALTIME_FACTOR:.0f}x needs a host whose floor is at most "
+            f"{1e6 * r['substeps'] * r['integration_step'] / GOAL_REALTIME_FACTOR / r['floor_ratio']:.1f} us a step)"
+            if "floor_ratio" in r else ""),
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
     peer = res.get("mujoco_peer") or {}
     add("the plant's RK4 step", peer.get("ratio"),

@@ -101,6 +101,25 @@ def dispatched_frozen_solves():
 KINDS = {"python": python_frozen_solves, "dispatched": dispatched_frozen_solves, "numba": contextlib.nullcontext}
 
 
+def solve_kind(solve, net) -> str:
+    """Which of :data:`KINDS` a net's solve is: the Python kernel, or the frozen solver calling the compiled
+    solve through numba's dispatcher or through its entry point."""
+    from numba.core.dispatcher import Dispatcher
+
+    if solve == net.output_floats:
+        return "python"
+    call = solve.__closure__[solve.__code__.co_freevars.index("call")].cell_contents
+    return "dispatched" if isinstance(call, Dispatcher) else "numba"
+
+
+def solve_kinds(controllers, family: str) -> set:
+    """The kinds of solve the frozen nets of ``family``'s controllers use (as built, or as reset by a run)."""
+    if family == "vsc":
+        return {solve_kind(getattr(c.identifier, f"_solve_{w}"), getattr(c.identifier, f"net_{w}"))
+                for c in controllers for w in "ab"}
+    return {solve_kind(n._solve, n.net) for c in controllers for n in (c.model.phi_net, c.model.psi_net)}
+
+
 def by_turns(seconds: float, family: str) -> dict:
     """Runs of ``family``'s bench loop by turns, each of :data:`KINDS` for about ``seconds``: the median
     us per step of each, the runs, and whether each kind's log equals the Python kernels' bit for bit."""
@@ -109,9 +128,12 @@ def by_turns(seconds: float, family: str) -> dict:
     spent = 0.0
     while spent < len(KINDS) * seconds or not steps["numba"]:
         for kind, patch in KINDS.items():
-            with patch():
+            with patch():      # around the run too: the dnn law builds its nets anew at each reset
                 controllers = _controllers(family)
-            log, per_step = _run(controllers)
+                log, per_step = _run(controllers)
+            used = solve_kinds(controllers, family)
+            if used != {kind}:
+                raise RuntimeError(f"the {kind} runs of {family} solved with {', '.join(sorted(used))}")
             logs.setdefault(kind, log)
             steps[kind].append(per_step)
             spent += per_step * (len(log.t) - 1)
@@ -185,22 +207,24 @@ def logs_equal(a, b) -> bool:
 
 
 # A fresh interpreter's start-up: numba's import, then the six nets' frozen solvers built and each
-# solved once (the kernel loaded from the cache, or compiled); seconds of each, and numba's counts.
+# solved once (the kernel loaded from the cache, or compiled); seconds of each, and numba's counts
+# (before the timed solvers too: none, or the kernels were loaded outside the timing).
 STARTUP = """
 import json, time
 t0 = time.perf_counter()
 import numba
 t1 = time.perf_counter()
-from arm_graph import bench_jit
 from arm_networks import frozen_solve
-nets = [net for *_, net in bench_jit._nets(bench_jit._controllers())]
+from nn_controllers.vsc_identifiers import load_identifiers
+nets = [net for a, b, _ in load_identifiers().values() for net in (a, b)]
+stats = frozen_solve.kernel().stats
+before = sum(stats.cache_hits.values()) + sum(stats.cache_misses.values())
 t2 = time.perf_counter()
 for net in nets:
     net.frozen_solver()((0.0,) * net.config.n_inputs, net.equilibrium())
 t3 = time.perf_counter()
-stats = frozen_solve.kernel().stats
-print(json.dumps({"import_s": t1 - t0, "kernels_s": t3 - t2, "hits": sum(stats.cache_hits.values()),
-                  "misses": sum(stats.cache_misses.values())}))
+print(json.dumps({"nets": len(nets), "import_s": t1 - t0, "kernels_s": t3 - t2, "before": before,
+                  "hits": sum(stats.cache_hits.values()), "misses": sum(stats.cache_misses.values())}))
 """
 
 

@@ -62,16 +62,26 @@ def test_the_dnn_runs_with_the_python_kernels_inside_the_patch_only():
 
 
 def test_the_dispatched_solves_call_numbas_dispatcher_and_the_others_its_entry_point(recorded):
-    from numba.core.dispatcher import Dispatcher
-
-    def callee(solve):
-        return solve.__closure__[solve.__code__.co_freevars.index("call")].cell_contents
     label, _, _, net = bench_jit._nets(bench_jit._controllers())[0]
     with bench_jit.dispatched_frozen_solves():
         dispatched = net.frozen_solver()
-    assert isinstance(callee(dispatched), Dispatcher)
-    assert not isinstance(callee(net.frozen_solver()), Dispatcher)
+    assert bench_jit.solve_kind(dispatched, net) == "dispatched"
+    assert bench_jit.solve_kind(net.frozen_solver(), net) == "numba"
+    assert bench_jit.solve_kind(net.output_floats, net) == "python"
     assert bench_jit.differing(net, dispatched, net.output_floats, recorded[label]) == 0
+
+
+@pytest.mark.parametrize("family", ["vsc", "dnn"])
+def test_each_kind_of_run_by_turns_solves_its_own_way(family):
+    """by_turns checks after each run that its nets solved as the kind says (the dnn law builds its nets
+    anew at each reset, so a patch around the build alone would leave its runs on the entry point)."""
+    r = bench_jit.by_turns(0.001, family)
+    assert r["runs"] == 1 and r["logs_equal"]
+    for patch, kind in ((bench_jit.python_frozen_solves, "python"), (bench_jit.dispatched_frozen_solves, "dispatched")):
+        with patch():
+            controllers = bench_jit._controllers(family)
+        bench_jit._run(controllers)
+        assert bench_jit.solve_kinds(controllers, family) == ({kind} if family == "vsc" else {"numba"})
 
 
 @pytest.mark.slow
@@ -82,6 +92,8 @@ def test_the_report_with_a_cold_and_a_warm_start():
     # Four kernels (2 or 3 nodes, 9 or 18 inputs): compiled into the empty cache, loaded from the other.
     assert (res["cold"]["hits"], res["cold"]["misses"]) == (0, 4)
     assert res["warm"]["misses"] == 0 and res["warm"]["hits"] == 4
+    # All of it while the six solvers were built and timed, none before.
+    assert res["cold"]["nets"] == res["warm"]["nets"] == 6 and res["cold"]["before"] == res["warm"]["before"] == 0
     table = bench_jit.markdown(res)
     assert "| joint 3 NN_b | 3 x 9 |" in table
     assert table.count("| the runs' logs equal the Python kernels' bit for bit | | yes | |") == 2
