@@ -265,7 +265,8 @@ def measure(seconds: float = 3.0, passes: int = 5) -> dict:
 def markdown(res: dict) -> str:
     out = [f"NN_a/NN_b's frozen solve, the Python kernel and numba {res['numba']}'s, on one composite run's "
            f"solves (best of {res['passes']} passes):", "",
-           "| net | hidden x inputs | solves | solves differing in any bit (answer or state) "
+           "| net | hidden x inputs | solves | solves differing in any bit (answer or state; both ways of calling "
+           "the compiled solve, added) "
            "| Python (us per solve) | numba, dispatched (us per solve) | numba, entry point (us per solve) |",
            "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in res["nets"]:
