@@ -93,11 +93,10 @@ def _entry(z, u, P, mode, cap):
 
 
 def test_every_outcome_is_the_python_kernels_bit_for_bit():
-    kern = _entry
     seen, discs = set(), set()
     for net, z, u in _cases():
         want = _python(net, z, u)
-        assert _bits(_compiled(kern, net, z, u)) == _bits(want), (net.config, z, u)
+        assert _bits(_compiled(_entry, net, z, u)) == _bits(want), (net.config, z, u)
         seen.add(want[0])
         if want[0] in (frozen_solve.STABLE, frozen_solve.UNDECIDED):
             discs.add(_discs(net, want[2]))
@@ -147,9 +146,9 @@ def test_no_product_is_fused_into_its_sum():
 
 
 def test_the_entry_point_takes_only_its_types_and_answers_as_the_dispatcher():
-    """Without numba's dispatch nothing retypes a call: a list, a tuple of another length or a
-    non-number is refused (TypeError, or numba's ValueError for a longer tuple) (the frozen solver converts them or says why, below), numbers are
-    taken as their floats."""
+    """Without numba's dispatch nothing retypes a call. A list, a tuple of another length or a
+    non-number is refused: TypeError, or numba's ValueError for a longer tuple (the frozen solver
+    converts them or says why, below). Numbers are taken as their floats."""
     net = _net(2, 3, np.random.default_rng(2), 0.1)
     cfg = net.config
     P = frozen_solve.pack(net._W, net._B, net._c, net._k, net._s, cfg.tol, INPUT_CLIP)
