@@ -131,10 +131,7 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
     this row. The per-step figures are medians over runs; ``_log`` is the
     last run's log (not JSON).
     """
-    import pinocchio as pin
-
     from arm_runtime.engine import build_controllers, run_closed_loop
-    from stanford_arm_sim.arm import StanfordArm
     from stanford_arm_sim.plant import PlantConfig
     from stanford_arm_sim.scenario import load_scenario
 
@@ -157,17 +154,9 @@ def inprocess_loop(seconds: float = 3.0, scenario: str = SCENARIO, controller: s
 
     run()
     inputs = trajectory_inputs(logs[0])
-    arm = StanfordArm(joints=3)
-    model, data, aba = arm.model, arm.data, pin.aba
-    calls = 4 * config.substeps
-
-    def floor() -> None:
-        for _ in range(calls):
-            for q, v, tau in inputs:
-                aba(model, data, q, v, tau)
-
     steps_per_run = len(logs[0].t) - 1
-    p = bench_paired.alternate(run, bench_paired.timed(floor), steps_per_run, len(inputs), seconds)
+    floor = bench_paired.timed(bare_aba_pass(inputs, 4 * config.substeps))
+    p = bench_paired.alternate(run, floor, steps_per_run, len(inputs), seconds)
     median = float(np.median(p.a))
     steps = p.pairs * steps_per_run
     return {"scenario": scenario, "controller": controller, "runs": p.pairs, "steps": steps,
@@ -256,23 +245,27 @@ def _repeat_timed(body, seconds: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(times), np.array(cpu)
 
 
-def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
-    """The bare ``pin.aba`` calls: time per call on the trajectory's inputs, and per control step.
-
-    A fresh 3-joint arm model (no payload, no friction); the loop does nothing
-    but call ``aba(model, data, q, v, tau)`` on preallocated float64 arrays.
-    """
+def bare_aba_pass(inputs, repeats: int = 1):
+    """``pass_()``: ``repeats`` bare ``pin.aba`` calls on each of ``inputs``, on a fresh 3-joint arm model
+    (no payload, no friction); the loop does nothing but call ``aba(model, data, q, v, tau)`` on
+    preallocated float64 arrays."""
     import pinocchio as pin
     from stanford_arm_sim.arm import StanfordArm
 
     arm = StanfordArm(joints=3)
     model, data, aba = arm.model, arm.data, pin.aba
 
-    def one_pass():
-        for q, v, tau in inputs:
-            aba(model, data, q, v, tau)
+    def pass_() -> None:
+        for _ in range(repeats):
+            for q, v, tau in inputs:
+                aba(model, data, q, v, tau)
+    return pass_
 
-    times, cpu = _repeat_timed(one_pass, seconds)
+
+def aba_floor(inputs, substeps: int, seconds: float = 1.0) -> dict:
+    """The bare ``pin.aba`` calls (:func:`bare_aba_pass`): time per call on the trajectory's inputs, and
+    per control step."""
+    times, cpu = _repeat_timed(bare_aba_pass(inputs), seconds)
     per_call = float(np.median(times)) / len(inputs)
     calls_per_step = 4 * substeps
     return {"aba_calls": len(times) * len(inputs), "us_per_aba": per_call * 1e6, "aba_per_step": calls_per_step,
