@@ -632,6 +632,8 @@ def graph_run(domain_id: int, mode: str = "lockstep", composed: bool = False, du
 GRAPH_ROWS = (("lockstep", False, False, "pid", None), ("lockstep_recorded", False, True, "pid", None),
               ("lockstep_composed", True, False, "pid", None), ("lockstep_mrac", False, False, "mrac2", None),
               ("lockstep_supervised", False, False, "mrac2", "rules"))
+# The ways to supervise whose floors the supervised row is shown beside (bench_floor.SUPERVISED_TRAFFIC).
+OTHER_SUPERVISED_TRAFFIC = tuple(t for t in bench_floor.SUPERVISED_TRAFFIC if t != "graph")
 
 
 def graph_rows(s: dict, pp_domain: int, row_domains, floor_domains, progress=print) -> dict:
@@ -660,18 +662,31 @@ def graph_rows(s: dict, pp_domain: int, row_domains, floor_domains, progress=pri
             r.update(round_trips_per_second=pp["round_trips_per_second"], floor=f,
                      pingpong_ratio=r["steps_per_second"] / pp["round_trips_per_second"],
                      floor_share=bench_floor.share(r["steps_per_second"], f))
+            if sup:
+                # The other ways to supervise, on the bare wire in the same window (no node behind them).
+                r["traffic_floors"] = {t: bench_floor.floor_run(fdom, floor_steps, controller, supervised=True,
+                                                                traffic=t)["steps_per_second"]
+                                       for t in OTHER_SUPERVISED_TRAFFIC}
             per[key].append(r)
     for sup_r, mrac_r in zip(per["lockstep_supervised"], per["lockstep_mrac"]):
+        mrac_floor = mrac_r["floor"]["steps_per_second"]
         sup_r["unsupervised_ratio"] = sup_r["steps_per_second"] / mrac_r["steps_per_second"]
-        sup_r["floor_unsupervised_ratio"] = sup_r["floor"]["steps_per_second"] / mrac_r["floor"]["steps_per_second"]
+        sup_r["floor_unsupervised_ratio"] = sup_r["floor"]["steps_per_second"] / mrac_floor
+        sup_r["traffic_floor_ratios"] = {"graph": sup_r["floor_unsupervised_ratio"]} | {
+            t: v / mrac_floor for t, v in sup_r.pop("traffic_floors").items()}
     out = {}
     for key, runs in per.items():
         by = "unsupervised_ratio" if key == "lockstep_supervised" else "pingpong_ratio"
         row = dict(sorted(runs, key=lambda r: r[by])[(len(runs) - 1) // 2])
         row["median_of"] = by
         row["rounds"] = [{k: r[k] for k in ("steps_per_second", "round_trips_per_second", "pingpong_ratio",
-                                            "floor_share", "unsupervised_ratio", "floor_unsupervised_ratio")
+                                            "floor_share", "unsupervised_ratio", "floor_unsupervised_ratio",
+                                            "traffic_floor_ratios")
                           if k in r} | {"floor_steps_per_second": r["floor"]["steps_per_second"]} for r in runs]
+        if key == "lockstep_supervised":
+            # Each way's own median over the rounds: each round's ratio is within its window.
+            row["traffic_floor_ratios"] = {t: float(np.median([r["traffic_floor_ratios"][t] for r in runs]))
+                                           for t in bench_floor.SUPERVISED_TRAFFIC}
         out[key] = row
     return out
 
@@ -907,6 +922,14 @@ def markdown(res: dict) -> str:
             if "unsupervised_ratio" in r:
                 note = f"{r['unsupervised_ratio']:.2f} x the graph without the supervisor just before it; " + note
             rows.append((label, f"{r['steps_per_second']:.0f} steps/s", note))
+    sup = res.get("lockstep_supervised") or {}
+    if "traffic_floor_ratios" in sup:
+        ratios = sup["traffic_floor_ratios"]
+        rows.append(("the wire's floor of each way to supervise (`bench_floor --supervised --traffic`), "
+                     "against the MRAC graph's floor",
+                     ", ".join(f"{t} {x:.2f}" for t, x in ratios.items()),
+                     f"each the median of {len(sup['rounds'])} rounds' ratios, in the supervised row's window; "
+                     + "; ".join(f"{t}: {why}" for t, why in bench_floor.SUPERVISED_TRAFFIC.items())))
     for key in ("lockstep", "lockstep_recorded", "lockstep_composed", "lockstep_mrac", "lockstep_supervised"):
         r = res.get(key)
         if r and "floor" in r:

@@ -58,11 +58,32 @@ class Role:
     lagged: tuple = ()         # ((topic, count), ...) of the sample before
 
 
-def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -> tuple[Role, ...]:
-    """The lockstep graph's per-sample traffic: the simulator first, as the launcher starts it last."""
+# How a supervisor can take part in each sample with the same inputs (the controllers' values of k,
+# power and load of k) and the same "decided at k, in force at k+1": the graph's own way and two
+# others, whose floors the bench measures beside the supervised row (docs/decisions.md, 2026-12-21:
+# "The supervised row's goal against the floors of three ways to supervise").
+SUPERVISED_TRAFFIC = {
+    "graph": "the graph's: each controller steps k+1 once the supervisor's signal of k is in",
+    "one_message": "as the graph, but each controller sends one message a sample (its values, which begin "
+                   "with the command), taken by the simulator as the command and by the supervisor",
+    "serial": "the simulator sends k+1 once the supervisor's signal of k is in, besides the commands; the "
+              "controllers wait for nothing else (the graph's way before 2026-12-20)",
+}
+
+
+def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False,
+            traffic: str = "graph") -> tuple[Role, ...]:
+    """The lockstep graph's per-sample traffic: the simulator first, as the launcher starts it last.
+    ``traffic`` other than ``graph`` (supervised only) is another way to supervise
+    (:data:`SUPERVISED_TRAFFIC`), with no node of the graph behind it."""
     from arm_interfaces import topics
     from stanford_arm_sim.dh import ARM_JOINTS
 
+    if traffic not in SUPERVISED_TRAFFIC:
+        raise ValueError(f"traffic must be one of {', '.join(SUPERVISED_TRAFFIC)}, got {traffic!r}")
+    if traffic != "graph" and not supervised:
+        raise ValueError(f"traffic {traffic!r} is a way to supervise: it needs supervised=True")
+    one_message, serial = traffic == "one_message", traffic == "serial"
     controllers = [topics.controller_node_name(j) for j in ARM_JOINTS[:joints]]
     statuses = [topics.controller_values_topic(c) for c in controllers]
     # /arm_status and each controller's /<node>/status text are sent on change and once a second of
@@ -76,8 +97,14 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False) -
     # The nodes follow the latched /reference/trajectory, sent once: per sample they take the state
     # only (the simulator still sends /reference, for tools and the bag).
     sample = ((topics.JOINT_STATES, 1),)
-    roles = [Role(topics.SIM_NODE, sim_pubs, ((topics.JOINT_COMMANDS, joints),), raw=tuple(t for t, _ in settled))]
-    roles += [Role(c, (topics.JOINT_COMMANDS, s), sample, lagged=settled) for c, s in zip(controllers, statuses)]
+    commands = tuple((s, 1) for s in statuses) if one_message else ((topics.JOINT_COMMANDS, joints),)
+    if serial:
+        roles = [Role(topics.SIM_NODE, sim_pubs, commands + settled)]
+    else:
+        roles = [Role(topics.SIM_NODE, sim_pubs, commands, raw=tuple(t for t, _ in settled))]
+    lagged = () if serial else settled
+    roles += [Role(c, (s,) if one_message else (topics.JOINT_COMMANDS, s), sample, lagged=lagged)
+              for c, s in zip(controllers, statuses)]
     if supervised:
         # The supervisor takes the state only if a decision unit it can run reads it (none bundled).
         from rule_supervisor.registry import units_read_state
@@ -291,13 +318,14 @@ def run_roles(roles, names: list[str], controller: str, steps: int, timeout: flo
 
 
 def floor_run(domain_id: int, steps: int = 1200, controller: str = "pid", composed: bool = False,
-              supervised: bool = False, recorded: bool = False, timeout: float = 120.0) -> dict:
+              supervised: bool = False, recorded: bool = False, timeout: float = 120.0,
+              traffic: str = "graph") -> dict:
     """Steps per second of :func:`pattern`'s skeleton on ``domain_id``: one process per role, or one for all."""
     from arm_graph.bench_messages import _env, stop
 
-    roles = pattern(3, supervised, recorded)
+    roles = pattern(3, supervised, recorded, traffic)
     base = [sys.executable, "-m", "arm_graph.bench_floor", "--steps", str(steps), "--controller", controller,
-            "--timeout", str(timeout)] + (["--supervised"] if supervised else []) + \
+            "--timeout", str(timeout), "--traffic", traffic] + (["--supervised"] if supervised else []) + \
            (["--recorded"] if recorded else [])
     env = _env(domain_id)
     sim_name = roles[0].name
@@ -318,7 +346,7 @@ def floor_run(domain_id: int, steps: int = 1200, controller: str = "pid", compos
                            f"{done.stderr[-2000:]}")
     out = json.loads(lines[-1][len(RESULT_PREFIX):])
     out.update(domain_id=domain_id, composed=composed, supervised=supervised, recorded=recorded,
-               controller=controller)
+               controller=controller, traffic=traffic)
     return out
 
 
@@ -335,6 +363,8 @@ def main(argv=None) -> int:
     ap.add_argument("--composed", action="store_true", help="every role in one process, on one executor")
     ap.add_argument("--supervised", action="store_true", help="with the supervisor's per-sample traffic")
     ap.add_argument("--recorded", action="store_true", help="with a recorder taking every topic")
+    ap.add_argument("--traffic", default="graph", choices=tuple(SUPERVISED_TRAFFIC),
+                    help="with --supervised: the way to supervise (graph: the graph's own)")
     ap.add_argument("--timeout", type=float, default=120.0, help="seconds before giving up")
     ap.add_argument("--roles", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -342,15 +372,17 @@ def main(argv=None) -> int:
         ap.error("--steps must be at least 1 and --timeout positive")
     if not 0 <= args.domain_id <= 232:
         ap.error("--domain-id must be in 0..232")
+    if args.traffic != "graph" and not args.supervised:
+        ap.error(f"--traffic {args.traffic} is a way to supervise: it needs --supervised")
     try:
         if args.roles is not None:
-            roles = pattern(3, args.supervised, args.recorded)
+            roles = pattern(3, args.supervised, args.recorded, args.traffic)
             res = run_roles(roles, args.roles.split(","), args.controller, args.steps, args.timeout)
             if res is not None:
                 print(RESULT_PREFIX + json.dumps(res), flush=True)
             return 0
         res = floor_run(args.domain_id, args.steps, args.controller, args.composed, args.supervised, args.recorded,
-                        args.timeout)
+                        args.timeout, args.traffic)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -105,7 +105,10 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
     sup = res.get("lockstep_supervised") or {}
     add("three MRAC joints + rule supervisor", sup.get("unsupervised_ratio"),
         lambda x: f"keeps {x:.2f} of the MRAC graph's rate" + _rounds(sup, "unsupervised_ratio", "")
-        + (f" (its floor keeps {sup['floor_unsupervised_ratio']:.2f} of the MRAC floor's)"
+        + (f" (its floor keeps {sup['floor_unsupervised_ratio']:.2f} of the MRAC floor's"
+           + (f"; of the other ways to supervise, the best floor keeps "
+              f"{max(x for t, x in sup['traffic_floor_ratios'].items() if t != 'graph'):.2f}"
+              if len(sup.get("traffic_floor_ratios", {})) > 1 else "") + ")"
            if "floor_unsupervised_ratio" in sup else ""),
         ">= 0.8", lambda x: x >= 0.8, bound=sup.get("floor_share"))
     lp = res.get("in_process") or {}

@@ -167,6 +167,9 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
             (r["composed"], r["bag"], bool(r["supervisor"]), r["controller"])
         assert f"the wire's floor under `{key}`" in table
         domains.add(f["domain_id"])
+    ways = res["lockstep_supervised"]["traffic_floor_ratios"]
+    assert set(ways) == {"graph", "one_message", "serial"} and all(positive(x) for x in ways.values())
+    assert "the wire's floor of each way to supervise" in table
     assert len(domains) == 12 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
 
@@ -188,8 +191,9 @@ def test_each_graph_row_is_measured_against_the_round_trip_of_its_own_window(mon
         return {"steps_per_second": ratio * speed["now"], "controller": controller, "composed": composed,
                 "bag": bag, "supervisor": supervisor, "domain_id": dom}
 
-    def fake_floor_run(dom, steps, controller, composed, supervised, recorded):
-        return {"steps_per_second": speed["now"] * (0.55 if supervised else 1.0), "domain_id": dom}
+    def fake_floor_run(dom, steps, controller, composed=False, supervised=False, recorded=False, traffic="graph"):
+        share = {"graph": 0.55, "one_message": 0.7, "serial": 0.6}[traffic] if supervised else 1.0
+        return {"steps_per_second": speed["now"] * share, "domain_id": dom}
 
     monkeypatch.setattr(bench, "ping_pong", fake_ping_pong)
     monkeypatch.setattr(bench, "graph_run", fake_graph_run)
@@ -210,9 +214,18 @@ def test_each_graph_row_is_measured_against_the_round_trip_of_its_own_window(mon
     # keeps 0.6 (5i + 4) / (5i + 5); the middle round's is the row.
     assert sup["unsupervised_ratio"] == pytest.approx(0.6 * 9 / 10) and sup["median_of"] == "unsupervised_ratio"
     assert all(x["unsupervised_ratio"] < 0.6 for x in sup["rounds"])
+    # The other ways to supervise run in the supervised row's window, after its own floor: in round i
+    # they keep 0.7 (5i + 4) / (5i + 5) and 0.6 (5i + 4) / (5i + 5) of the MRAC floor, the graph's own
+    # floor 0.55 (5i + 4) / (5i + 5). Each way's ratio is the median of its rounds'.
+    assert sup["traffic_floor_ratios"] == pytest.approx({"graph": 0.55 * 9 / 10, "one_message": 0.7 * 9 / 10,
+                                                         "serial": 0.6 * 9 / 10})
+    assert all(set(x["traffic_floor_ratios"]) == {"graph", "one_message", "serial"} for x in sup["rounds"])
     rows = {label: (now, met) for label, now, _, met in bench_goals.goal_rows(res)}
     assert rows["three MRAC joints + rule supervisor"][0].startswith("keeps 0.54 of the MRAC graph's rate, the "
                                                                      "median of 3 rounds (")
+    assert rows["three MRAC joints + rule supervisor"][0].endswith(
+        f"(its floor keeps {sup['floor_unsupervised_ratio']:.2f} of the MRAC floor's; of the other ways to supervise, the best "
+        f"floor keeps {0.7 * 9 / 10:.2f})")
     now, met = rows["lockstep graph, separate processes, without the recorder"]
     assert "= 0.50x a round trip" in now and "the median of 3 rounds (0.50x, 0.50x, 0.50x)" in now
     assert met == "**no** (the wire's floor is 50% of its time)"
@@ -400,6 +413,7 @@ def test_the_profile_waits_for_the_run_to_start_not_for_a_fixed_time():
     ("arm_graph.bench_node_step", ["--evict-mib", "-1"], "--evict-mib must be at least 0"),
     ("arm_graph.bench_node_step", ["--domain-id", "233"], "--domain-id must be in 0..232"),
     ("arm_graph.bench_floor", ["--domain-id", "233"], "--domain-id must be in 0..232"),
+    ("arm_graph.bench_floor", ["--traffic", "serial"], "--traffic serial is a way to supervise: it needs --supervised"),
     ("arm_graph.bench_jit", ["--passes", "0"], "--seconds must be positive and --passes at least 1")])
 def test_the_bench_tools_refuse_bad_input_in_one_line(module, args, says):
     import subprocess
