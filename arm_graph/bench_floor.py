@@ -68,6 +68,8 @@ SUPERVISED_TRAFFIC = {
                    "with the command), taken by the simulator as the command and by the supervisor",
     "serial": "the simulator sends k+1 once the supervisor's signal of k is in, besides the commands; the "
               "controllers wait for nothing else (the graph's way before 2026-12-20)",
+    "least": "both: one message a controller and the simulator waiting for the signal, the fewest messages "
+             "(by count: 2 publishes and 5 deliveries a sample added to the MRAC graph's 4 and 6)",
 }
 
 
@@ -83,7 +85,7 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False,
         raise ValueError(f"traffic must be one of {', '.join(SUPERVISED_TRAFFIC)}, got {traffic!r}")
     if traffic != "graph" and not supervised:
         raise ValueError(f"traffic {traffic!r} is a way to supervise: it needs supervised=True")
-    one_message, serial = traffic == "one_message", traffic == "serial"
+    one_message, serial = traffic in ("one_message", "least"), traffic in ("serial", "least")
     controllers = [topics.controller_node_name(j) for j in ARM_JOINTS[:joints]]
     statuses = [topics.controller_values_topic(c) for c in controllers]
     # /arm_status and each controller's /<node>/status text are sent on change and once a second of

@@ -1,6 +1,8 @@
 """arm_graph.bench_floor: the ways to supervise whose floors the supervised row is shown beside."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from arm_graph import bench_floor
@@ -55,6 +57,28 @@ def test_serially_the_simulator_waits_for_the_signal_and_the_controllers_do_not(
     assert all(r.lagged == () for n, r in roles.items() if n.endswith("_controller"))
 
 
+def test_the_least_traffic_is_both_ways_at_once_and_the_fewest_messages():
+    """By count, the least a supervisor adds to the MRAC graph's 4 publishes and 6 deliveries a sample:
+    its signal and power and load (2 publishes), and 5 deliveries (the values and power and load to it,
+    its signal to the simulator)."""
+    least, one, serial = _roles("least"), _roles("one_message"), _roles("serial")
+    assert least[topics.SIM_NODE] == replace(serial[topics.SIM_NODE],
+                                             waits=one[topics.SIM_NODE].waits + ((topics.SUPERVISOR_SETTLED, 1),))
+    assert all(least[n] == replace(one[n], lagged=()) for n in least if n.endswith("_controller"))
+
+    def count(roles):
+        readers = bench_floor._readers(roles.values())
+        sent = {t for r in roles.values() for t in r.publishes if readers.get(t)}
+        return (sum(1 for r in roles.values() for t in r.publishes if t in sent),
+                sum(c for r in roles.values() for _, c in r.waits + r.lagged) + sum(len(r.raw) for r in roles.values()))
+
+    mrac = {r.name: r for r in pattern(3)}
+    assert count(mrac) == (4, 6)
+    assert count(least) == (6, 11)
+    assert count(_roles("graph")) == (9, 14)
+    assert min(count(_roles(t)) for t in SUPERVISED_TRAFFIC) == count(least)
+
+
 def test_a_recorder_takes_every_topic_of_each_way():
     for traffic in SUPERVISED_TRAFFIC:
         roles = _roles(traffic, recorded=True)
@@ -65,11 +89,11 @@ def test_a_recorder_takes_every_topic_of_each_way():
 def test_a_way_to_supervise_needs_the_supervisor_and_a_known_name():
     with pytest.raises(ValueError, match="needs supervised=True"):
         pattern(3, supervised=False, traffic="serial")
-    with pytest.raises(ValueError, match="traffic must be one of graph, one_message, serial"):
+    with pytest.raises(ValueError, match="traffic must be one of graph, one_message, serial, least"):
         pattern(3, supervised=True, traffic="batched")
 
 
-@pytest.mark.parametrize("traffic", ["one_message", "serial"])
+@pytest.mark.parametrize("traffic", ["one_message", "serial", "least"])
 def test_each_other_way_runs_between_bare_nodes(traffic):
     """The skeleton of each other way runs to its end, one process per role, like the graph's."""
     from ros_harness import fresh_domain
