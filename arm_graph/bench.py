@@ -11,7 +11,9 @@ One run measures, each against its own floor:
 2. the lockstep graph (``arm_launch --mode lockstep``), multi-process and
    ``--composed``, in steps per second and as a fraction of a bare rclpy
    publish/subscribe round trip between two processes (ping-pong) measured
-   just before it, each beside its floor, in rounds (:func:`graph_rows`);
+   just before it, each beside its floor, in rounds (:func:`graph_rows`); the
+   supervised row also beside the floors of the other ways to supervise
+   (:data:`arm_graph.bench_floor.SUPERVISED_TRAFFIC`);
 3. the realtime graph at T = 10 ms: deadline misses and period jitter, next
    to the machine's own floor (a bare Python loop sleeping to 10 ms deadlines);
 4. the update time of every registered controller type on real observations;
