@@ -59,9 +59,9 @@ class Role:
 
 
 # How a supervisor can take part in each sample with the same inputs (the controllers' values of k,
-# power and load of k) and the same "decided at k, in force at k+1": the graph's own way and two
+# power and load of k) and the same "decided at k, in force at k+1": the graph's own way and three
 # others, whose floors the bench measures beside the supervised row (docs/decisions.md, 2026-12-21:
-# "The supervised row's goal against the floors of three ways to supervise").
+# "The supervised row against the floors of four ways to supervise").
 SUPERVISED_TRAFFIC = {
     "graph": "the graph's: each controller steps k+1 once the supervisor's signal of k is in",
     "one_message": "as the graph, but each controller sends one message a sample (its values, which begin "
@@ -92,9 +92,9 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False,
     # simulated time (every 100th sample): not per sample, so not here; /arm_run and each controller's
     # layout are sent once, before the run.
     sim_pubs = (topics.CLOCK, topics.REFERENCE, topics.ARM_VALUES, topics.JOINT_STATES)
-    # Supervised: the simulator takes the supervisor's signal (raw) without waiting for it but at
-    # the end; each controller steps k+1 once the signal of k is in; /supervisor/decisions goes
-    # out on change only, so it is no per-sample traffic.
+    # Supervised, the graph's way: the simulator takes the supervisor's signal (raw) without waiting
+    # for it but at the end; each controller steps k+1 once the signal of k is in. In every way
+    # /supervisor/decisions goes out on change only, so it is no per-sample traffic.
     settled = ((topics.SUPERVISOR_SETTLED, 1),) if supervised else ()
     # The nodes follow the latched /reference/trajectory, sent once: per sample they take the state
     # only (the simulator still sends /reference, for tools and the bag).
