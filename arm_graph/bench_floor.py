@@ -70,7 +70,11 @@ SUPERVISED_TRAFFIC = {
               "controllers wait for nothing else (the graph's way before 2026-12-20)",
     "least": "both: one message a controller and the simulator waiting for the signal, the fewest messages "
              "(by count: 2 publishes and 5 deliveries a sample added to the MRAC graph's 4 and 6)",
+    "with_simulator": "the graph's traffic, with the supervisor in the simulator's process (one process "
+                      "fewer; its messages to and from the simulator stay within that process)",
 }
+# The ways that run a role in the simulator's process besides the simulator (the rest: one process each).
+WITH_SIMULATOR = {"with_simulator": ("supervisor",)}
 
 
 def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False,
@@ -85,6 +89,7 @@ def pattern(joints: int = 3, supervised: bool = False, recorded: bool = False,
         raise ValueError(f"traffic must be one of {', '.join(SUPERVISED_TRAFFIC)}, got {traffic!r}")
     if traffic != "graph" and not supervised:
         raise ValueError(f"traffic {traffic!r} is a way to supervise: it needs supervised=True")
+    # with_simulator is the graph's traffic; only where its roles run differs (floor_run).
     one_message, serial = traffic in ("one_message", "least"), traffic in ("serial", "least")
     controllers = [topics.controller_node_name(j) for j in ARM_JOINTS[:joints]]
     statuses = [topics.controller_values_topic(c) for c in controllers]
@@ -331,11 +336,12 @@ def floor_run(domain_id: int, steps: int = 1200, controller: str = "pid", compos
            (["--recorded"] if recorded else [])
     env = _env(domain_id)
     sim_name = roles[0].name
-    others = [] if composed else [r.name for r in roles[1:]]
+    beside = WITH_SIMULATOR.get(traffic, ())
+    others = [] if composed else [r.name for r in roles[1:] if r.name not in beside]
     procs = [subprocess.Popen(base + ["--roles", name], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                               text=True) for name in others]
     try:
-        mine = [r.name for r in roles] if composed else [sim_name]
+        mine = [r.name for r in roles] if composed else [sim_name, *beside]
         done = subprocess.run(base + ["--roles", ",".join(mine)], env=env, capture_output=True, text=True,
                               timeout=timeout + 30)
     finally:

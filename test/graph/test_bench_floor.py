@@ -36,8 +36,12 @@ def test_each_way_to_supervise_waits_only_for_what_is_sent(traffic):
     assert sup.publishes == (topics.SUPERVISOR_SETTLED,)
 
 
-def test_the_graphs_way_is_the_graphs_pattern():
-    assert pattern(3, supervised=True) == pattern(3, supervised=True, traffic="graph")
+def test_the_graphs_way_is_the_graphs_pattern_and_so_is_the_supervisor_beside_the_simulator():
+    graph = pattern(3, supervised=True)
+    assert graph == pattern(3, supervised=True, traffic="graph") == pattern(3, supervised=True, traffic="with_simulator")
+    # Only where the roles run differs: these in the simulator's process.
+    assert set(bench_floor.WITH_SIMULATOR) <= set(SUPERVISED_TRAFFIC)
+    assert bench_floor.WITH_SIMULATOR["with_simulator"] == (topics.SUPERVISOR_NODE,)
 
 
 def test_one_message_a_controller_sends_no_command_topic():
@@ -89,13 +93,14 @@ def test_a_recorder_takes_every_topic_of_each_way():
 def test_a_way_to_supervise_needs_the_supervisor_and_a_known_name():
     with pytest.raises(ValueError, match="needs supervised=True"):
         pattern(3, supervised=False, traffic="serial")
-    with pytest.raises(ValueError, match="traffic must be one of graph, one_message, serial, least"):
+    with pytest.raises(ValueError, match="traffic must be one of graph, one_message, serial, least, with_simulator"):
         pattern(3, supervised=True, traffic="batched")
 
 
-@pytest.mark.parametrize("traffic", ["one_message", "serial", "least"])
+@pytest.mark.parametrize("traffic", ["one_message", "serial", "least", "with_simulator"])
 def test_each_other_way_runs_between_bare_nodes(traffic):
-    """The skeleton of each other way runs to its end, one process per role, like the graph's."""
+    """The skeleton of each other way runs to its end, one process per role but those it runs beside the
+    simulator (with_simulator: the supervisor), like the graph's."""
     from ros_harness import fresh_domain
 
     res = bench_floor.floor_run(fresh_domain(), steps=20, controller="mrac2", supervised=True, traffic=traffic,

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from arm_graph import bench, bench_goals, bench_messages, bench_peer, bench_profile
+from arm_graph import bench, bench_floor, bench_goals, bench_messages, bench_peer, bench_profile
 
 
 def positive(x) -> bool:
@@ -168,7 +168,7 @@ def test_whole_benchmark_at_tiny_scale(tmp_path, capsys):
         assert f"the wire's floor under `{key}`" in table
         domains.add(f["domain_id"])
     ways = res["lockstep_supervised"]["traffic_floor_ratios"]
-    assert set(ways) == {"graph", "one_message", "serial", "least"} and all(positive(x) for x in ways.values())
+    assert set(ways) == set(bench_floor.SUPERVISED_TRAFFIC) and all(positive(x) for x in ways.values())
     assert "the wire's floor of each way to supervise" in table
     assert len(domains) == 12 + ("ping_pong_events" in res)
     assert res["table"] == table.strip()
@@ -192,7 +192,8 @@ def test_each_graph_row_is_measured_against_the_round_trip_of_its_own_window(mon
                 "bag": bag, "supervisor": supervisor, "domain_id": dom}
 
     def fake_floor_run(dom, steps, controller, composed=False, supervised=False, recorded=False, traffic="graph"):
-        share = {"graph": 0.55, "one_message": 0.7, "serial": 0.6, "least": 0.65}[traffic] if supervised else 1.0
+        share = ({"graph": 0.55, "one_message": 0.7, "serial": 0.6, "least": 0.65, "with_simulator": 0.75}[traffic]
+                 if supervised else 1.0)
         return {"steps_per_second": speed["now"] * share, "domain_id": dom}
 
     monkeypatch.setattr(bench, "ping_pong", fake_ping_pong)
@@ -215,17 +216,18 @@ def test_each_graph_row_is_measured_against_the_round_trip_of_its_own_window(mon
     assert sup["unsupervised_ratio"] == pytest.approx(0.6 * 9 / 10) and sup["median_of"] == "unsupervised_ratio"
     assert all(x["unsupervised_ratio"] < 0.6 for x in sup["rounds"])
     # The other ways to supervise run in the supervised row's window, after its own floor: in round i
-    # they keep 0.7, 0.6 and 0.65 times (5i + 4) / (5i + 5) of the MRAC floor, the graph's own floor
+    # they keep 0.7, 0.6, 0.65 and 0.75 times (5i + 4) / (5i + 5) of the MRAC floor, the graph's own floor
     # 0.55 (5i + 4) / (5i + 5). Each way's ratio is the median of its rounds'.
     assert sup["traffic_floor_ratios"] == pytest.approx({"graph": 0.55 * 9 / 10, "one_message": 0.7 * 9 / 10,
-                                                         "serial": 0.6 * 9 / 10, "least": 0.65 * 9 / 10})
-    assert all(set(x["traffic_floor_ratios"]) == set(bench.bench_floor.SUPERVISED_TRAFFIC) for x in sup["rounds"])
+                                                         "serial": 0.6 * 9 / 10, "least": 0.65 * 9 / 10,
+                                                         "with_simulator": 0.75 * 9 / 10})
+    assert all(set(x["traffic_floor_ratios"]) == set(bench_floor.SUPERVISED_TRAFFIC) for x in sup["rounds"])
     rows = {label: (now, met) for label, now, _, met in bench_goals.goal_rows(res)}
     assert rows["three MRAC joints + rule supervisor"][0].startswith("keeps 0.54 of the MRAC graph's rate, the "
                                                                      "median of 3 rounds (")
     assert rows["three MRAC joints + rule supervisor"][0].endswith(
         f"(its floor keeps {sup['floor_unsupervised_ratio']:.2f} of the MRAC floor's; of the other ways to supervise, the best "
-        f"floor keeps {0.7 * 9 / 10:.2f})")
+        f"floor keeps {sup['traffic_floor_ratios']['with_simulator']:.2f})")
     now, met = rows["lockstep graph, separate processes, without the recorder"]
     assert "= 0.50x a round trip" in now and "the median of 3 rounds (0.50x, 0.50x, 0.50x)" in now
     assert met == "**no** (the wire's floor is 50% of its time)"
