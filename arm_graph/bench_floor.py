@@ -59,9 +59,9 @@ class Role:
 
 
 # How a supervisor can take part in each sample with the same inputs (the controllers' values of k,
-# power and load of k) and the same "decided at k, in force at k+1": the graph's own way and three
+# power and load of k) and the same "decided at k, in force at k+1": the graph's own way and four
 # others, whose floors the bench measures beside the supervised row (docs/decisions.md, 2026-12-21:
-# "The supervised row against the floors of four ways to supervise").
+# "The supervised row against the floors of five ways to supervise").
 SUPERVISED_TRAFFIC = {
     "graph": "the graph's: each controller steps k+1 once the supervisor's signal of k is in",
     "one_message": "as the graph, but each controller sends one message a sample (its values, which begin "
