@@ -354,7 +354,7 @@ def floor_run(domain_id: int, steps: int = 1200, controller: str = "pid", compos
                            f"{done.stderr[-2000:]}")
     out = json.loads(lines[-1][len(RESULT_PREFIX):])
     out.update(domain_id=domain_id, composed=composed, supervised=supervised, recorded=recorded,
-               controller=controller, traffic=traffic)
+               controller=controller, traffic=traffic, processes=[mine] + [[name] for name in others])
     return out
 
 

@@ -15,7 +15,7 @@ def _roles(traffic: str, recorded: bool = False) -> dict:
 
 
 def _waits_are_sent(roles: dict) -> None:
-    """Every topic a role waits for is published by another role, once per sample by each of that many."""
+    """Each topic a role waits for is published by as many roles as the messages it waits for."""
     sent: dict = {}
     for r in roles.values():
         for t in r.publishes:
@@ -106,4 +106,7 @@ def test_each_other_way_runs_between_bare_nodes(traffic):
     res = bench_floor.floor_run(fresh_domain(), steps=20, controller="mrac2", supervised=True, traffic=traffic,
                                 timeout=60.0)
     assert res["steps"] == 20 and res["steps_per_second"] > 0 and res["traffic"] == traffic
-    assert res["roles"] == [r.name for r in pattern(3, supervised=True, traffic=traffic)]
+    names = [r.name for r in pattern(3, supervised=True, traffic=traffic)]
+    assert res["roles"] == names
+    beside = [topics.SUPERVISOR_NODE] if traffic == "with_simulator" else []
+    assert res["processes"] == [[topics.SIM_NODE, *beside]] + [[n] for n in names[1:] if n not in beside]
