@@ -327,7 +327,8 @@ def run_roles(roles, names: list[str], controller: str, steps: int, timeout: flo
 def floor_run(domain_id: int, steps: int = 1200, controller: str = "pid", composed: bool = False,
               supervised: bool = False, recorded: bool = False, timeout: float = 120.0,
               traffic: str = "graph") -> dict:
-    """Steps per second of :func:`pattern`'s skeleton on ``domain_id``: one process per role, or one for all."""
+    """Steps per second of :func:`pattern`'s skeleton on ``domain_id``: one process per role (but the roles
+    a way runs beside the simulator, :data:`WITH_SIMULATOR`), or one for all; ``processes`` says which."""
     from arm_graph.bench_messages import _env, stop
 
     roles = pattern(3, supervised, recorded, traffic)
