@@ -43,6 +43,14 @@ def _state_and_commands() -> frozenset:
     return frozenset((topics.JOINT_STATES, topics.JOINT_COMMANDS))
 
 
+def sent(role: "Role", readers: dict) -> tuple:
+    """The topics ``role`` publishes each sample, given ``readers`` (:func:`_readers`): as the nodes, which
+    publish a per-sample topic nobody has matched not at all (the simulator's /clock, /reference and
+    /arm_status/values, a controller's values, without recorder or supervisor), but the state and the
+    commands whoever listens."""
+    return tuple(t for t in role.publishes if readers.get(t, 0) or t in _state_and_commands())
+
+
 @dataclass(frozen=True)
 class Role:
     """One node of the skeleton: it takes ``waits`` (topic -> messages per sample) and then publishes
@@ -191,10 +199,7 @@ class _Node:
         self.role, self.node, self.period_ns, self.steps = role, node, period_ns, steps
         self.is_sim = role.name == topics.SIM_NODE
         qos = qos_profile(topics.DATA_QOS)
-        # As the nodes, which publish a per-sample topic nobody has matched not at all (the simulator's
-        # /clock, /reference and /arm_status/values, a controller's values, without recorder or supervisor).
-        self.pubs = [(node.create_publisher(messages[t].msg_type, t, qos), messages[t]) for t in role.publishes
-                     if readers.get(t, 0) or t in _state_and_commands()]
+        self.pubs = [(node.create_publisher(messages[t].msg_type, t, qos), messages[t]) for t in sent(role, readers)]
         self.readers = readers      # topic -> subscriptions it must have matched before it goes on
         self.qos, self.messages = qos, messages
         self.need = sum(c for _, c in role.waits + role.lagged)

@@ -71,9 +71,9 @@ def test_the_least_traffic_is_both_ways_at_once_and_the_fewest_messages():
     assert all(least[n] == replace(one[n], lagged=()) for n in least if n.endswith("_controller"))
 
     def count(roles):
+        """(publishes, deliveries) a sample, as the floor's nodes send them (bench_floor.sent)."""
         readers = bench_floor._readers(roles.values())
-        sent = {t for r in roles.values() for t in r.publishes if readers.get(t)}
-        return (sum(1 for r in roles.values() for t in r.publishes if t in sent),
+        return (sum(len(bench_floor.sent(r, readers)) for r in roles.values()),
                 sum(c for r in roles.values() for _, c in r.waits + r.lagged) + sum(len(r.raw) for r in roles.values()))
 
     mrac = {r.name: r for r in pattern(3)}
