@@ -108,9 +108,36 @@ def execute(run: RunSpec, save_run: bool = False) -> RunResult:
 
 
 # -- execution --------------------------------------------------------------------------
+# Runs a Dask task holds, by default (:func:`default_runs_per_task`): each worker thread gets about
+# TASKS_PER_THREAD tasks, so one slow task or a late worker still leaves the others work to take
+# (Dask steals queued tasks, never a running one), and no task holds more than MAX_RUNS_PER_TASK
+# runs, the work a dying worker or a Ctrl-C loses with it and the step of the progress bar.
+TASKS_PER_THREAD = 4
+MAX_RUNS_PER_TASK = 16
+
+
+def default_runs_per_task(runs: int, threads: int) -> int:
+    """How many of ``runs`` runs one Dask task holds when ``threads`` worker threads share them.
+
+    A Dask task costs this 2-core machine about 6 ms of CPU (client, scheduler and worker), a
+    third of a 1.2 s run of ``unknown_load`` under mrac2 (``python -m arm_graph.sweep_bench``), so a
+    task holds as many runs as :data:`TASKS_PER_THREAD` tasks per thread leave, 1 to
+    :data:`MAX_RUNS_PER_TASK`. The grouping changes how the runs travel, never a result: each run
+    is still :func:`execute` of its configuration alone.
+    """
+    if runs < 0 or threads < 1:
+        raise ValueError(f"default_runs_per_task needs runs >= 0 and threads >= 1, got {runs} and {threads}")
+    return max(1, min(MAX_RUNS_PER_TASK, runs // (threads * TASKS_PER_THREAD)))
+
+
+def execute_all(runs, save_run: bool = False) -> list[RunResult]:
+    """:func:`execute` of each of ``runs``, in order: one Dask task's work."""
+    return [execute(run, save_run) for run in runs]
+
+
 def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, serial: bool = False,
              save_runs: bool = False, imports=(), on_result=None, client=None,
-             dashboard: str | None = None) -> list[RunResult]:
+             dashboard: str | None = None, runs_per_task: int | None = None) -> list[RunResult]:
     """Run ``runs`` (RunSpecs) and return their results in the same order.
 
     ``serial``: in this process; else on ``scheduler`` (an address) or on a new
@@ -120,7 +147,9 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
     completion order; ``imports``: modules every worker imports first; ``client``: an
     open Dask Client to run on instead (left open); ``dashboard``: the new LocalCluster's
     dashboard address (``127.0.0.1:8787``; None: no dashboard). A scheduler without
-    workers is warned about on stderr (the runs wait for one).
+    workers is warned about on stderr (the runs wait for one). On Dask, each task holds
+    ``runs_per_task`` runs (None: :func:`default_runs_per_task` of the runs and the worker threads);
+    the results are the same for any grouping, and arrive a task at a time.
 
     From Python, on a cluster of your own::
 
@@ -132,6 +161,9 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
             results = run_many(load_spec("docs/sweeps/forgetting_noise.yaml").runs, client=client)
         rows = [r.metrics for r in results]   # RunResult: key, status, error, metrics, ...
     """
+    if runs_per_task is not None and (isinstance(runs_per_task, bool) or not isinstance(runs_per_task, int)
+                                      or runs_per_task < 1):
+        raise ValueError(f"runs_per_task must be a whole number >= 1 (or None), got {runs_per_task!r}")
     keys = [r.key() for r in runs]
     first = {}
     for i, k in enumerate(keys):
@@ -150,9 +182,10 @@ def run_many(runs, *, workers: int | None = None, scheduler: str | None = None, 
     elif todo:
         from .sweep_dask import run_on_dask
 
-        run_on_dask(todo, execute, save_runs, arrived, workers=workers or os.cpu_count() or 1,
+        run_on_dask(todo, execute_all, save_runs, arrived, workers=workers or os.cpu_count() or 1,
                     scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text),
-                    client=client, dashboard=dashboard)
+                    client=client, dashboard=dashboard,
+                    group=default_runs_per_task if runs_per_task is None else (lambda runs, threads: runs_per_task))
     return [results[k] for k in keys]
 
 
@@ -394,9 +427,9 @@ def write_table(rows: list[dict], out: Path, metadata: dict[str, str] | None = N
 
 # -- the command ---------------------------------------------------------------------------
 def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, serial=False, save_runs=False,
-                  progress=False, dashboard=None) -> tuple[list[RunResult | None], int]:
+                  progress=False, dashboard=None, runs_per_task=None) -> tuple[list[RunResult | None], int]:
     """Run the runs of ``sweep`` not yet stored in ``out`` and store them; returns every run's
-    result (in spec order) and how many ran now."""
+    result (in spec order) and how many ran now (``runs_per_task``: as :func:`run_many`'s)."""
     keys = [r.key() for r in sweep.runs]
     store = ResultStore(out)
     found = store.load()
@@ -415,7 +448,7 @@ def sweep_results(sweep: Sweep, out: Path, *, workers=None, scheduler=None, seri
 
         try:
             run_many(missing, workers=workers, scheduler=scheduler, serial=serial, save_runs=save_runs,
-                     imports=sweep.imports, on_result=arrived, dashboard=dashboard)
+                     imports=sweep.imports, on_result=arrived, dashboard=dashboard, runs_per_task=runs_per_task)
         finally:
             bar.close()
     return [done.get(k) for k in keys], unique_missing
@@ -460,6 +493,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dashboard", nargs="?", const="127.0.0.1:8787", default=None, metavar="ADDRESS",
                    help="serve the LocalCluster's Dask dashboard (default address 127.0.0.1:8787) and print "
                         "its link; with --scheduler, print that scheduler's link (off by default)")
+    p.add_argument("--runs-per-task", type=int, metavar="N",
+                   help=f"runs each Dask task holds (default: enough for about {TASKS_PER_THREAD} tasks per "
+                        f"worker thread, 1 to {MAX_RUNS_PER_TASK}); a task's results arrive, and are stored, "
+                        "together")
     p.add_argument("--save-runs", action="store_true", help="keep each run's run.csv (OUT/runs/<key>.csv)")
     p.add_argument("--metric", default=DEFAULT_METRIC, metavar="NAME", help="metric of the plots (default %(default)s)")
     p.add_argument("--html", action="store_true",
@@ -477,13 +514,16 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    if args.dashboard and args.serial:
-        print(f"{PROG}: error: --dashboard needs Dask (not --serial)", file=sys.stderr)
-        return 2
+    for flag, value in (("--dashboard", args.dashboard), ("--runs-per-task", args.runs_per_task)):
+        if value is not None and args.serial:
+            print(f"{PROG}: error: {flag} needs Dask (not --serial)", file=sys.stderr)
+            return 2
     most = WORKERS_PER_CORE * (os.cpu_count() or 1)
     try:
         if args.workers is not None and not 1 <= args.workers <= most:
             raise ValueError(f"--workers must be 1 to {most} ({WORKERS_PER_CORE} per core), got {args.workers}")
+        if args.runs_per_task is not None and args.runs_per_task < 1:
+            raise ValueError(f"--runs-per-task must be at least 1, got {args.runs_per_task}")
         if args.scheduler is not None:
             check_scheduler(args.scheduler)
         sweep = load_spec(args.spec)
@@ -511,7 +551,7 @@ def main(argv=None) -> int:
     try:
         results, ran = sweep_results(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
                                      serial=args.serial, save_runs=args.save_runs, progress=progress,
-                                     dashboard=args.dashboard)
+                                     dashboard=args.dashboard, runs_per_task=args.runs_per_task)
     except ConnectionError as exc:  # --scheduler: nobody there
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

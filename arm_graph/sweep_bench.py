@@ -5,9 +5,10 @@ the runner's overhead per run against calling the engine directly.
   forgetting factor each) serially and on a LocalCluster of 1 and of 2
   workers, in runs per second. The cluster is started and each worker warmed
   up (one run) before the clock starts (the start-up time is reported apart),
-  the three taking turns in every pass; next to them, the floor: the same runs
-  on a bare ``ProcessPoolExecutor(2)`` (what two processes get from the
-  machine at the time, without Dask).
+  taking turns in every pass with 2 workers given one run a task (the runner
+  before it grouped runs into tasks: :func:`.sweep.default_runs_per_task`) and
+  the floor: the same runs on a bare ``ProcessPoolExecutor(2)`` (what two
+  processes get from the machine at the time, without Dask).
   Goal: 2 workers at >= 1.7x serial (on a 2-core machine).
 * overhead: ``short`` runs of 0.2 s (``step``, PID) called directly
   (controllers built, :func:`arm_runtime.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
@@ -41,7 +42,7 @@ from stanford_arm_sim.plant import PlantConfig
 from stanford_arm_sim.scenario import load_scenario
 
 from .experiment import run_metrics, with_duration
-from .sweep import execute, run_many, sweep_results
+from .sweep import default_runs_per_task, execute, run_many, sweep_results
 from .sweep_spec import RunSpec, Sweep
 
 GOAL_SPEEDUP = 1.7
@@ -156,6 +157,7 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
         timed = _interleaved({"serial": lambda: run_many(runs, serial=True),
                               "workers_1": lambda: run_many(runs, client=c.clients[1]),
                               "workers_2": lambda: run_many(runs, client=c.clients[2]),
+                              "workers_2_single": lambda: run_many(runs, client=c.clients[2], runs_per_task=1),
                               "pool_2": lambda: list(pool.map(execute, runs))}, passes)
         out.update({f"workers_{n}_startup_s": c.startup[n] for n in (1, 2)})
         out["serial_cpu_per_run_s"] = timed["serial"][1] / count
@@ -165,6 +167,9 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
         out[f"{key}_s"], out[f"{key}_runs_per_s"], out[f"{key}_best_s"] = wall, count / wall, best
     out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
     out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
+    out["speedup_2_single"] = out["serial_s"] / out["workers_2_single_s"]
+    for n in (1, 2):  # what run_many chose: the LocalCluster's n single-threaded workers
+        out[f"workers_{n}_runs_per_task"] = default_runs_per_task(count, n)
     # The best pass of each: the least disturbed by the other load (as timeit takes the minimum).
     out["speedup_1_best"] = out["serial_best_s"] / out["workers_1_best_s"]
     out["speedup_2_best"] = out["serial_best_s"] / out["workers_2_best_s"]
@@ -189,7 +194,8 @@ def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=N
         timed = _interleaved({"direct": lambda: direct(runs), "serial": through_runner,
                               "worker_1": lambda: run_many(runs, client=c.clients[1])}, passes)
         worker_cpu = _dask_cpu(c.clients[1], runs) / count
-    out = {"runs": count, "duration": duration, "passes": passes, "worker_1_cpu_s": worker_cpu}
+    out = {"runs": count, "duration": duration, "passes": passes, "worker_1_cpu_s": worker_cpu,
+           "worker_1_runs_per_task": default_runs_per_task(count, 1)}
     for key, (wall, cpu, best) in timed.items():
         out[f"{key}_s"], out[f"{key}_cpu_s"], out[f"{key}_best_s"] = wall / count, cpu / count, best / count
     out["serial_overhead"] = out["serial_s"] / out["direct_s"] - 1.0
@@ -222,13 +228,18 @@ def markdown(tp: dict, oh: dict) -> str:
     lines = ["| sweep measurement | median of passes | best pass | goal |", "|---|---|---|---|",
              f"| runs/s serial ({tp['runs']} runs of unknown_load, mrac2; {tp['passes']} passes) | "
              f"{tp['serial_runs_per_s']:.2f} | {tp['runs'] / tp['serial_best_s']:.2f} | |",
-             f"| runs/s on 1 Dask worker (cluster start {tp['workers_1_startup_s']:.1f} s, not counted) | "
+             f"| runs/s on 1 Dask worker ({tp['workers_1_runs_per_task']} runs a task; cluster start "
+             f"{tp['workers_1_startup_s']:.1f} s, not counted) | "
              f"{tp['workers_1_runs_per_s']:.2f} = {tp['speedup_1']:.2f}x serial | "
              f"{tp['speedup_1_best']:.2f}x serial | |",
-             f"| runs/s on 2 Dask workers (cluster start {tp['workers_2_startup_s']:.1f} s, not counted) | "
+             f"| runs/s on 2 Dask workers ({tp['workers_2_runs_per_task']} runs a task; cluster start "
+             f"{tp['workers_2_startup_s']:.1f} s, not counted) | "
              f"{tp['workers_2_runs_per_s']:.2f} = {tp['speedup_2']:.2f}x serial | "
              f"{tp['speedup_2_best']:.2f}x serial | >= {GOAL_SPEEDUP}x serial: median "
              f"{ok(tp['speedup_2'] >= GOAL_SPEEDUP)}, best {ok(tp['speedup_2_best'] >= GOAL_SPEEDUP)} |",
+             f"| the same, one run a task (`--runs-per-task 1`, the runner before 2026-12-21) | "
+             f"{tp['workers_2_single_runs_per_s']:.2f} = {tp['speedup_2_single']:.2f}x serial | "
+             f"{tp['runs'] / tp['workers_2_single_best_s']:.2f} runs/s | what grouping the runs saves |",
              f"| floor: the same runs on a bare ProcessPoolExecutor(2), no Dask | "
              f"{tp['pool_2_runs_per_s']:.2f} = {tp['pool_speedup_2']:.2f}x serial | "
              f"{tp['pool_speedup_2_best']:.2f}x serial | what 2 processes can get from the machine now |",
@@ -242,7 +253,8 @@ def markdown(tp: dict, oh: dict) -> str:
              f"<= {100 * GOAL_OVERHEAD:g} %: median {ok(oh['serial_overhead'] <= GOAL_OVERHEAD)}, "
              f"CPU {ok(oh['serial_cpu_overhead'] <= GOAL_OVERHEAD)}, best "
              f"{ok(oh['serial_best_overhead'] <= GOAL_OVERHEAD)} |",
-             f"| overhead per {oh['duration']:g} s run, 1 Dask worker vs the engine called directly | "
+             f"| overhead per {oh['duration']:g} s run, 1 Dask worker ({oh['worker_1_runs_per_task']} runs a "
+             "task) vs the engine called directly | "
              f"wall {100 * oh['worker_1_overhead']:+.1f} %; CPU (worker + client + scheduler) "
              f"{100 * oh['worker_1_cpu_overhead']:+.1f} % | wall {100 * oh['worker_1_best_overhead']:+.1f} % | |"]
     lines.append(f"\n{tp['cpus']} CPUs; 1-minute load average {tp['load_before']:.1f} when the throughput "

@@ -1,10 +1,11 @@
-"""The Dask side of :mod:`.sweep`: a loopback LocalCluster or an existing scheduler, one task per run.
+"""The Dask side of :mod:`.sweep`: a loopback LocalCluster or an existing scheduler, a task per few runs.
 
 Kept apart so that ``--serial`` and the studies that run sweeps serially never
 import distributed.
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
 import logging
 import signal
@@ -115,6 +116,12 @@ def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
             signal.signal(signal.SIGINT, old)
 
 
+def worker_threads(client) -> int:
+    """The threads of the workers the scheduler of ``client`` has now (at least 1: a cluster
+    still waiting for its workers is planned for one)."""
+    return max(1, sum(client.nthreads().values()))
+
+
 def warn_if_no_workers(client, where: str, say=_stderr) -> bool:
     """Say so when the scheduler of ``client`` has no worker (the runs would wait for one in
     silence); True if it has none."""
@@ -127,16 +134,19 @@ def warn_if_no_workers(client, where: str, say=_stderr) -> bool:
 
 
 def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, scheduler: str | None = None,
-                imports=(), lost, client=None, dashboard: str | None = None, say=_stderr) -> None:
-    """Submit ``execute(run, save_runs)`` for every ``(key, run)`` of ``todo`` and call
-    ``arrived(key, result)`` as each completes; a task that never returned (its worker died
+                imports=(), lost, client=None, dashboard: str | None = None, say=_stderr, group) -> None:
+    """Submit ``execute(runs, save_runs)`` for the ``(key, run)`` pairs of ``todo``, in tasks of
+    ``group(len(todo), threads)`` consecutive runs each (``threads``: the workers' threads: ``workers``
+    on a LocalCluster of its own, else those the scheduler has at the start), and call
+    ``arrived(key, result)`` for each run of a task as the task completes (``execute`` returns the
+    results of its runs in order); every run of a task that never returned (its worker died
     past Dask's retries, the cluster went away) arrives as ``lost(key, text)``. ``client``:
     an open Client to use (it stays open); else one on ``scheduler`` or on a new
     LocalCluster of ``workers``, both closed at the end. ``dashboard``: the LocalCluster's
     dashboard address (None: none); its link is said, as is a scheduler without workers."""
     if client is not None:
         warn_if_no_workers(client, f"of the client at {client.scheduler.address}", say)
-        _submit(client, todo, execute, save_runs, arrived, imports, lost)
+        _submit(client, todo, execute, save_runs, arrived, imports, lost, group(len(todo), worker_threads(client)))
         return
     cluster = None if scheduler else local_cluster(workers, dashboard)
     try:
@@ -152,7 +162,9 @@ def run_on_dask(todo, execute, save_runs: bool, arrived, *, workers: int, schedu
                     say(f"dashboard: {link}")
             if scheduler:
                 warn_if_no_workers(own, f"at {scheduler}", say)
-            _submit(own, todo, execute, save_runs, arrived, imports, lost)
+            # A LocalCluster of ours has ``workers`` single-threaded workers, registered or not yet.
+            threads = workers if cluster is not None else worker_threads(own)
+            _submit(own, todo, execute, save_runs, arrived, imports, lost, group(len(todo), threads))
     finally:
         if cluster is not None:
             close_cluster(cluster)
@@ -172,21 +184,35 @@ def close_cluster(cluster: LocalCluster, timeout: float = 10.0) -> None:
         cluster.close()
 
 
-def _submit(client, todo, execute, save_runs, arrived, imports, lost) -> None:
+def task_key(keys) -> str:
+    """A task's Dask key, from the keys of its runs: a scheduler that still holds a task of the
+    same key hands back its result instead of running it, which is only right for the same runs."""
+    if len(keys) == 1:
+        return f"arm-sweep-{keys[0]}"
+    return "arm-sweep-" + hashlib.sha256(" ".join(keys).encode()).hexdigest()[:16] + f"-{len(keys)}"
+
+
+def _submit(client, todo, execute, save_runs, arrived, imports, lost, size) -> None:
     client.register_plugin(QuietClose())
     if imports:
         client.register_plugin(ImportModules(imports))
-    futures = {client.submit(execute, run, save_runs, key=f"arm-sweep-{k}", pure=False): k for k, run in todo}
+    futures = {}
+    for i in range(0, len(todo), size):
+        task = todo[i:i + size]
+        keys = [k for k, _ in task]
+        futures[client.submit(execute, [run for _, run in task], save_runs, key=task_key(keys), pure=False)] = keys
     try:
         for future in as_completed(futures):
-            k = futures[future]
+            keys = futures[future]
             try:
                 # A result lives on its worker until gathered: a worker that dies
                 # in between loses it too (Dask recomputes it, or gives up).
-                result = future.result()
+                results = future.result()
             except Exception as exc:  # noqa: BLE001 - KilledWorker, CancelledError, a lost connection
-                result = lost(k, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
-            arrived(k, result)
+                text = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+                results = [lost(k, text) for k in keys]
+            for k, result in zip(keys, results, strict=True):
+                arrived(k, result)
     finally:
-        for future in futures:
-            future.cancel()
+        # One call for every future (each Future.cancel is a round trip to the scheduler of its own).
+        client.cancel(list(futures))

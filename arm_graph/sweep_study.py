@@ -60,6 +60,11 @@ def execute_study(run: StudyRun, save_run: bool = False) -> RunResult:
     return RunResult(key, "finished", "", metrics, time.perf_counter() - start)
 
 
+def execute_studies(runs, _save_runs: bool = False) -> list[RunResult]:
+    """:func:`execute_study` of each of ``runs``, in order: one Dask task's work."""
+    return [execute_study(run) for run in runs]
+
+
 def run_studies(runs, *, out: Path | None = None, workers: int | None = None, scheduler: str | None = None,
                 serial: bool = False, client=None, imports=()) -> list[RunResult]:
     """Run ``runs`` (StudyRuns), each configuration once, and return their results in order.
@@ -84,9 +89,11 @@ def run_studies(runs, *, out: Path | None = None, workers: int | None = None, sc
             else:
                 from .sweep_dask import run_on_dask
 
-                run_on_dask(todo, execute_study, False, arrived, workers=workers or os.cpu_count() or 1,
+                # A task per run: a study's run takes seconds, beside which a task's cost is nothing,
+                # and single runs share the workers best.
+                run_on_dask(todo, execute_studies, False, arrived, workers=workers or os.cpu_count() or 1,
                             scheduler=scheduler, imports=imports, lost=lambda k, text: RunResult(k, LOST, text),
-                            client=client)
+                            client=client, group=lambda runs, threads: 1)
     return [results[k] for k in keys]
 
 

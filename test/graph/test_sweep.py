@@ -249,6 +249,44 @@ def test_one_and_two_workers_give_the_serial_table_bit_for_bit(serial_sweep, tmp
         assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes(), workers
 
 
+def test_runs_grouped_into_tasks_give_the_serial_table_bit_for_bit(serial_sweep, tmp_path):
+    """Tasks of 3 runs (3, 3 and 2 of the 8), and of 1 on one worker, where the default groups 2."""
+    _, spec, serial_out = serial_sweep
+    for workers, per_task in (("2", "3"), ("1", "1")):
+        out = tmp_path / f"w{workers}_{per_task}"
+        assert main([str(spec), "--out", str(out), "--workers", workers, "--runs-per-task", per_task,
+                     "--quiet"]) == 0
+        assert (out / "results.csv").read_bytes() == (serial_out / "results.csv").read_bytes(), (workers, per_task)
+
+
+def test_the_default_task_holds_runs_for_four_tasks_a_thread_up_to_sixteen():
+    from arm_graph.sweep import MAX_RUNS_PER_TASK, TASKS_PER_THREAD, default_runs_per_task
+
+    assert (TASKS_PER_THREAD, MAX_RUNS_PER_TASK) == (4, 16)
+    cases = {(0, 2): 1, (7, 2): 1, (8, 2): 1, (16, 2): 2, (24, 2): 3, (24, 1): 6, (50, 1): 12, (1000, 2): 16,
+             (1000, 64): 3, (5, 64): 1}
+    assert {c: default_runs_per_task(*c) for c in cases} == cases
+    with pytest.raises(ValueError, match="threads >= 1"):
+        default_runs_per_task(8, 0)
+
+
+def test_a_task_key_names_its_runs():
+    from arm_graph.sweep_dask import task_key
+
+    assert task_key(["abc"]) == "arm-sweep-abc"   # a task of one run: the run's key, as before grouping
+    a, b = task_key(["k1", "k2"]), task_key(["k1", "k3"])
+    assert a != b and a.startswith("arm-sweep-") and a.endswith("-2")   # the same first run, other runs
+    assert task_key(["k1", "k2"]) == a and task_key(["k2", "k1"]) != a
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_run_many_refuses_a_task_without_runs(bad):
+    from arm_graph.sweep import run_many
+
+    with pytest.raises(ValueError, match="runs_per_task must be a whole number >= 1"):
+        run_many(parse_spec(SMALL).runs[:1], runs_per_task=bad)
+
+
 def test_an_existing_scheduler_gives_the_same_table(serial_sweep, tmp_path):
     from arm_graph.sweep_dask import close_cluster, local_cluster
 
@@ -429,6 +467,18 @@ def test_bad_worker_count_is_refused(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_bad_runs_per_task_is_refused(tmp_path, capsys):
+    spec = write_spec(tmp_path / "s.yaml", SMALL)
+    assert main([str(spec), "--out", str(tmp_path / "o"), "--runs-per-task", "0"]) == 2
+    assert main([str(spec), "--out", str(tmp_path / "o"), "--runs-per-task", "2", "--serial"]) == 2
+    assert main([str(spec), "--out", str(tmp_path / "o"), "--runs-per-task", "two"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[:2] == ["arm_sweep: error: --runs-per-task must be at least 1, got 0",
+                       "arm_sweep: error: --runs-per-task needs Dask (not --serial)"], err
+    assert len(err) == 3 and "--runs-per-task: invalid int value: 'two'" in err[2], err
+    assert not (tmp_path / "o").exists()
+
+
 def test_restart_runs_only_the_missing_runs(serial_sweep, tmp_path, capsys):
     """Two results lost (their lines removed, one more cut in half as a kill would): the restart runs those three."""
     _, spec, serial_out = serial_sweep
@@ -540,6 +590,31 @@ def test_a_dying_worker_loses_only_its_runs_and_a_restart_completes_them(tmp_pat
     assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
 
 
+def test_a_dying_worker_loses_every_run_of_its_task(tmp_path):
+    """Tasks of two runs: [pid 800, pid 1000], [pid 1200, dying 800], [dying 1000, dying 1200]. The
+    task that dies takes pid 1200 with it, finished or not (a task's results come back together);
+    a restart runs the four again, each run still its configuration's alone."""
+    spec, env = _plugin(tmp_path, ["pid", "dying_pid"])
+    (tmp_path / "die").write_text("")
+    out = tmp_path / "out"
+    cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--workers", "1", "--runs-per-task", "2"]
+    first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert first.returncode == 1, first.stderr
+    table = rows(out)
+    assert [(t["controller"], t["status"]) for t in table] == \
+        [("pid", "finished")] * 2 + [("pid", "lost")] + [("dying_pid", "lost")] * 3
+    assert all("KilledWorker" in t["error"] for t in table[2:])
+    assert sorted(stored(out)) == sorted(t["key"] for t in table[:2])
+    (tmp_path / "die").unlink()
+    second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert second.returncode == 0, second.stderr
+    assert "(4 run now, 2 from" in second.stderr
+    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
+                           capture_output=True, text=True, env=env, timeout=300)
+    assert clean.returncode == 0, clean.stderr
+    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+
+
 def test_sweep_bench_at_tiny_sizes():
     """make bench's sweep rows still compute: sane numbers and a complete table, no timing asserted."""
     from arm_graph import sweep_bench
@@ -548,12 +623,14 @@ def test_sweep_bench_at_tiny_sizes():
         tp = sweep_bench.throughput(count=2, passes=1, duration=0.05, clusters=clusters)
         oh = sweep_bench.overhead(count=2, passes=1, duration=0.05, clusters=clusters)
     for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2",
-                "serial_cpu_per_run_s", "workers_2_cpu_per_run_s"):
+                "serial_cpu_per_run_s", "workers_2_cpu_per_run_s", "workers_2_single_runs_per_s"):
         assert tp[key] > 0, key
+    # Two runs: a task of one on either cluster, as run_many chose.
+    assert (tp["workers_1_runs_per_task"], tp["workers_2_runs_per_task"], oh["worker_1_runs_per_task"]) == (1, 1, 1)
     for key in ("direct_s", "serial_s", "worker_1_s", "direct_cpu_s", "serial_cpu_s"):
         assert oh[key] > 0, key
     table = sweep_bench.markdown(tp, oh)
-    assert table.count("\n| ") == 7 and "goal" in table
+    assert table.count("\n| ") == 8 and "goal" in table and "one run a task" in table
     assert tp["pool_speedup_2"] > 0
 
 
