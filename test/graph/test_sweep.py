@@ -592,8 +592,10 @@ def test_a_dying_worker_loses_only_its_runs_and_a_restart_completes_them(tmp_pat
 
 def test_a_dying_worker_loses_every_run_of_its_task(tmp_path):
     """Tasks of two runs: [pid 800, pid 1000], [pid 1200, dying 800], [dying 1000, dying 1200]. The
-    task that dies takes pid 1200 with it, finished or not (a task's results come back together);
-    a restart runs the four again, each run still its configuration's alone."""
+    task that dies takes pid 1200 with it, finished or not (a task's results come back together),
+    and the error names the task; a restart runs the lost runs again, each its configuration's alone."""
+    from arm_graph.sweep_dask import task_key
+
     spec, env = _plugin(tmp_path, ["pid", "dying_pid"])
     (tmp_path / "die").write_text("")
     out = tmp_path / "out"
@@ -601,14 +603,20 @@ def test_a_dying_worker_loses_every_run_of_its_task(tmp_path):
     first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert first.returncode == 1, first.stderr
     table = rows(out)
-    assert [(t["controller"], t["status"]) for t in table] == \
-        [("pid", "finished")] * 2 + [("pid", "lost")] + [("dying_pid", "lost")] * 3
-    assert all("KilledWorker" in t["error"] for t in table[2:])
-    assert sorted(stored(out)) == sorted(t["key"] for t in table[:2])
+    assert [t["controller"] for t in table] == ["pid"] * 3 + ["dying_pid"] * 3
+    keys = [t["key"] for t in table]
+    tasks = [task_key(keys[i:i + 2]) for i in (0, 2, 4)]
+    assert [t["status"] for t in table[2:]] == ["lost"] * 4
+    # The first task finished, unless the worker died before it had said so (then it is lost too).
+    for i, t in enumerate(table):
+        if t["status"] == "lost":
+            assert t["error"].startswith(f"KilledWorker: Attempted to run task '{tasks[i // 2]}'"), (i, t["error"])
+    lost = sum(t["status"] == "lost" for t in table)
+    assert sorted(stored(out)) == sorted(t["key"] for t in table if t["status"] == "finished")
     (tmp_path / "die").unlink()
     second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert second.returncode == 0, second.stderr
-    assert "(4 run now, 2 from" in second.stderr
+    assert f"({lost} run now, {6 - lost} from" in second.stderr
     clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
                            capture_output=True, text=True, env=env, timeout=300)
     assert clean.returncode == 0, clean.stderr
