@@ -14,8 +14,12 @@ the runner's overhead per run against calling the engine directly.
   (controllers built, :func:`arm_runtime.engine.run_closed_loop`, :func:`.experiment.run_metrics`), through
   the serial runner with its result store (:func:`.sweep.sweep_results`), and
   on one Dask worker; the added time per run, as a share of the direct run,
-  in CPU time of this process (serial; the machine's other load does not
-  inflate it) and in wall time. Goal: <= 10 % serial.
+  in CPU time (serial; the machine's other load does not inflate it) and in
+  wall time. Goal: <= 10 % serial.
+
+The serial passes (and the direct runs) run in a process of their own, as
+``arm_sweep --serial`` does, not beside the clusters' scheduler threads in this
+one (:class:`_Plain`).
 
 ``--sweep-demo SPEC`` instead times one whole ``arm_sweep`` sweep (e.g.
 ``docs/sweeps/demo_1000.yaml``, 1,000 runs) into a fresh folder. Medians over
@@ -78,17 +82,63 @@ def _sweep_of(runs) -> Sweep:
     return Sweep(name="bench", axes=(), repeats=1, runs=tuple(runs))
 
 
+def _serial_pass(runs) -> float:
+    """:func:`.sweep.run_many` of ``runs`` serially, as ``arm_sweep --serial`` runs them; its CPU seconds."""
+    c = time.process_time()
+    run_many(runs, serial=True)
+    return time.process_time() - c
+
+
+def _direct_pass(runs) -> float:
+    """:func:`direct` of ``runs``; its CPU seconds."""
+    c = time.process_time()
+    direct(runs)
+    return time.process_time() - c
+
+
+def _runner_pass(runs) -> float:
+    """The serial runner with its result store (:func:`.sweep.sweep_results`) on ``runs``, into a
+    fresh folder; its CPU seconds."""
+    c = time.process_time()
+    with tempfile.TemporaryDirectory(prefix="arm_sweep_bench_") as tmp:
+        sweep_results(_sweep_of(runs), Path(tmp), serial=True)
+    return time.process_time() - c
+
+
+class _Plain:
+    """A process of its own (spawned: no thread of this one's), for the passes that run in one process.
+
+    Beside the LocalClusters, whose schedulers and nannies run threads in this process, a serial
+    pass here ran 1.25x slower than the same pass in a process of its own (a 2026-12-21 probe),
+    which flattered every ratio to serial; ``arm_sweep --serial`` has no cluster beside it.
+    """
+
+    def __enter__(self):
+        import multiprocessing
+
+        self.pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+        self.pool.submit(_serial_pass, short_runs(1, duration=0.05)).result()   # started, imports warm
+        return self
+
+    def __exit__(self, *exc):
+        self.pool.shutdown()
+
+    def run(self, body, runs) -> float:
+        return self.pool.submit(body, runs).result()
+
+
 def _interleaved(bodies: dict, passes: int) -> dict:
-    """Median wall and CPU (this process) seconds of each body, the bodies taking turns in every
-    pass so that a change in the machine's other load hits them alike."""
+    """Median wall and CPU seconds of each body, the bodies taking turns in every pass so that a
+    change in the machine's other load hits them alike. CPU is this process's, unless the body
+    returns a float: the CPU seconds of the process it ran in (:class:`_Plain`)."""
     wall = {name: [] for name in bodies}
     cpu = {name: [] for name in bodies}
     for _ in range(passes):
         for name, body in bodies.items():
             w, c = time.perf_counter(), time.process_time()
-            body()
+            elsewhere = body()
             wall[name].append(time.perf_counter() - w)
-            cpu[name].append(time.process_time() - c)
+            cpu[name].append(elsewhere if isinstance(elsewhere, float) else time.process_time() - c)
     return {name: (float(np.median(wall[name])), float(np.median(cpu[name])), float(np.min(wall[name])))
             for name in bodies}
 
@@ -150,11 +200,12 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
     """Runs per second serial and on 1 and 2 workers, the same runs (``clusters``: open
     :class:`_Clusters` of sizes 1 and 2 to use; default: new ones)."""
     runs = throughput_runs(count, duration)
-    run_many(runs[:1], serial=True)  # imports and caches warm, as the workers are
     out = {"runs": count, "passes": passes, "cpus": os.cpu_count(), "load_before": os.getloadavg()[0]}
-    with (_Clusters((1, 2)) if clusters is None else _Open(clusters)) as c, ProcessPoolExecutor(2) as pool:
+    with (_Clusters((1, 2)) if clusters is None else _Open(clusters)) as c, ProcessPoolExecutor(2) as pool, \
+            _Plain() as plain:
         list(pool.map(execute, short_runs(2, duration=0.05)))  # the pool's processes started and warm
-        timed = _interleaved({"serial": lambda: run_many(runs, serial=True),
+        plain.run(_serial_pass, runs[:1])   # imports and caches warm, as the workers are
+        timed = _interleaved({"serial": lambda: plain.run(_serial_pass, runs),
                               "workers_1": lambda: run_many(runs, client=c.clients[1]),
                               "workers_2": lambda: run_many(runs, client=c.clients[2]),
                               "workers_2_single": lambda: run_many(runs, client=c.clients[2], runs_per_task=1),
@@ -181,23 +232,21 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
 
 def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=None) -> dict:
     """Seconds per short run: direct, through the serial runner (with its result store), on one
-    worker; wall time, and for the in-process two also CPU time (which the machine's other
+    worker; wall time, and for the two in one process also CPU time (which the machine's other
     load does not inflate)."""
     runs = short_runs(count, duration)
-    direct(runs[:1])
-
-    def through_runner():
-        with tempfile.TemporaryDirectory(prefix="arm_sweep_bench_") as tmp:
-            sweep_results(_sweep_of(runs), Path(tmp), serial=True)
-
-    with (_Clusters((1,)) if clusters is None else _Open(clusters)) as c:
-        timed = _interleaved({"direct": lambda: direct(runs), "serial": through_runner,
+    with (_Clusters((1,)) if clusters is None else _Open(clusters)) as c, _Plain() as plain:
+        plain.run(_direct_pass, runs[:1])
+        timed = _interleaved({"direct": lambda: plain.run(_direct_pass, runs),
+                              "serial": lambda: plain.run(_runner_pass, runs),
                               "worker_1": lambda: run_many(runs, client=c.clients[1])}, passes)
         worker_cpu = _dask_cpu(c.clients[1], runs) / count
-    out = {"runs": count, "duration": duration, "passes": passes, "worker_1_cpu_s": worker_cpu,
+    out = {"runs": count, "duration": duration, "passes": passes,
            "worker_1_runs_per_task": default_runs_per_task(count, 1)}
     for key, (wall, cpu, best) in timed.items():
         out[f"{key}_s"], out[f"{key}_cpu_s"], out[f"{key}_best_s"] = wall / count, cpu / count, best / count
+    # Every process's CPU, not the passes' (which, on Dask, is the client's and the scheduler's only).
+    out["worker_1_cpu_s"] = worker_cpu
     out["serial_overhead"] = out["serial_s"] / out["direct_s"] - 1.0
     out["serial_cpu_overhead"] = out["serial_cpu_s"] / out["direct_cpu_s"] - 1.0
     out["worker_1_overhead"] = out["worker_1_s"] / out["direct_s"] - 1.0

@@ -623,13 +623,19 @@ def test_a_dying_worker_loses_every_run_of_its_task(tmp_path):
     assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
 
 
-def test_sweep_bench_at_tiny_sizes():
+def test_sweep_bench_at_tiny_sizes(monkeypatch):
     """make bench's sweep rows still compute: sane numbers and a complete table, no timing asserted."""
     from arm_graph import sweep_bench
 
+    counted, dask_cpu = [], sweep_bench._dask_cpu
+    monkeypatch.setattr(sweep_bench, "_dask_cpu", lambda client, runs: counted.append(dask_cpu(client, runs)) or
+                        counted[-1])
     with sweep_bench._Clusters((1, 2)) as clusters:
         tp = sweep_bench.throughput(count=2, passes=1, duration=0.05, clusters=clusters)
         oh = sweep_bench.overhead(count=2, passes=1, duration=0.05, clusters=clusters)
+    # The 1-worker row's CPU is every process's (workers, client, scheduler), not the passes' own.
+    assert len(counted) == 3 and oh["worker_1_cpu_s"] == counted[-1] / 2
+    assert tp["workers_2_cpu_per_run_s"] == counted[1] / 2
     for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2",
                 "serial_cpu_per_run_s", "workers_2_cpu_per_run_s", "workers_2_single_runs_per_s"):
         assert tp[key] > 0, key
@@ -637,6 +643,8 @@ def test_sweep_bench_at_tiny_sizes():
     assert (tp["workers_1_runs_per_task"], tp["workers_2_runs_per_task"], oh["worker_1_runs_per_task"]) == (1, 1, 1)
     for key in ("direct_s", "serial_s", "worker_1_s", "direct_cpu_s", "serial_cpu_s"):
         assert oh[key] > 0, key
+    # A pass run in a process of its own (sweep_bench._Plain) reports that process's CPU, not this one's.
+    assert sweep_bench._interleaved({"elsewhere": lambda: 0.25}, 2)["elsewhere"][1] == 0.25
     table = sweep_bench.markdown(tp, oh)
     assert table.count("\n| ") == 8 and "goal" in table and "one run a task" in table
     assert tp["pool_speedup_2"] > 0
