@@ -109,8 +109,9 @@ class _Plain:
     """A process of its own (spawned: no thread of this one's), for the passes that run in one process.
 
     Beside the LocalClusters, whose schedulers and nannies run threads in this process, a serial
-    pass here ran 1.25x slower than the same pass in a process of its own (a 2026-12-21 probe),
-    which flattered every ratio to serial; ``arm_sweep --serial`` has no cluster beside it.
+    pass here runs slower than the same pass in a process of its own (the bench's "serial in the
+    bench's own process" row), which flattered every ratio to serial until 2026-12-21;
+    ``arm_sweep --serial`` has no cluster beside it.
     """
 
     def __enter__(self):
@@ -205,7 +206,9 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
             _Plain() as plain:
         list(pool.map(execute, short_runs(2, duration=0.05)))  # the pool's processes started and warm
         plain.run(_serial_pass, runs[:1])   # imports and caches warm, as the workers are
+        run_many(runs[:1], serial=True)
         timed = _interleaved({"serial": lambda: plain.run(_serial_pass, runs),
+                              "serial_here": lambda: run_many(runs, serial=True),
                               "workers_1": lambda: run_many(runs, client=c.clients[1]),
                               "workers_2": lambda: run_many(runs, client=c.clients[2]),
                               "workers_2_single": lambda: run_many(runs, client=c.clients[2], runs_per_task=1),
@@ -219,6 +222,7 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
     out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
     out["speedup_2"] = out["serial_s"] / out["workers_2_s"]
     out["speedup_2_single"] = out["serial_s"] / out["workers_2_single_s"]
+    out["serial_here_slowdown"] = out["serial_here_s"] / out["serial_s"]
     for n in (1, 2):  # what run_many chose: the LocalCluster's n single-threaded workers
         out[f"workers_{n}_runs_per_task"] = default_runs_per_task(count, n)
     # The best pass of each: the least disturbed by the other load (as timeit takes the minimum).
@@ -277,6 +281,10 @@ def markdown(tp: dict, oh: dict) -> str:
     lines = ["| sweep measurement | median of passes | best pass | goal |", "|---|---|---|---|",
              f"| runs/s serial ({tp['runs']} runs of unknown_load, mrac2; {tp['passes']} passes) | "
              f"{tp['serial_runs_per_s']:.2f} | {tp['runs'] / tp['serial_best_s']:.2f} | |",
+             f"| the same serial runs in the bench's own process, beside its two clusters (the serial row "
+             f"until 2026-12-21) | {tp['serial_here_runs_per_s']:.2f} = {tp['serial_here_slowdown']:.2f}x the "
+             f"serial row's time | {tp['runs'] / tp['serial_here_best_s']:.2f} | what the clusters' threads cost a "
+             "process beside them |",
              f"| runs/s on 1 Dask worker ({tp['workers_1_runs_per_task']} runs a task; cluster start "
              f"{tp['workers_1_startup_s']:.1f} s, not counted) | "
              f"{tp['workers_1_runs_per_s']:.2f} = {tp['speedup_1']:.2f}x serial | "

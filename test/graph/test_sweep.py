@@ -637,7 +637,8 @@ def test_sweep_bench_at_tiny_sizes(monkeypatch):
     assert len(counted) == 3 and oh["worker_1_cpu_s"] == counted[-1] / 2
     assert tp["workers_2_cpu_per_run_s"] == counted[1] / 2
     for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2",
-                "serial_cpu_per_run_s", "workers_2_cpu_per_run_s", "workers_2_single_runs_per_s"):
+                "serial_cpu_per_run_s", "workers_2_cpu_per_run_s", "workers_2_single_runs_per_s",
+                "serial_here_runs_per_s", "serial_here_slowdown"):
         assert tp[key] > 0, key
     # Two runs: a task of one on either cluster, as run_many chose.
     assert (tp["workers_1_runs_per_task"], tp["workers_2_runs_per_task"], oh["worker_1_runs_per_task"]) == (1, 1, 1)
@@ -646,7 +647,7 @@ def test_sweep_bench_at_tiny_sizes(monkeypatch):
     # A pass run in a process of its own (sweep_bench._Plain) reports that process's CPU, not this one's.
     assert sweep_bench._interleaved({"elsewhere": lambda: 0.25}, 2)["elsewhere"][1] == 0.25
     table = sweep_bench.markdown(tp, oh)
-    assert table.count("\n| ") == 8 and "goal" in table and "one run a task" in table
+    assert table.count("\n| ") == 9 and "goal" in table and "one run a task" in table and "own process" in table
     assert tp["pool_speedup_2"] > 0
 
 
