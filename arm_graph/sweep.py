@@ -119,9 +119,10 @@ MAX_RUNS_PER_TASK = 16
 def default_runs_per_task(runs: int, threads: int) -> int:
     """How many of ``runs`` runs one Dask task holds when ``threads`` worker threads share them.
 
-    A Dask task costs this 2-core machine about 6 ms of CPU (client, scheduler and worker), a
-    third of a 1.2 s run of ``unknown_load`` under mrac2 (``python -m arm_graph.sweep_bench``), so a
-    task holds as many runs as :data:`TASKS_PER_THREAD` tasks per thread leave, 1 to
+    A Dask task costs this 2-core machine a few milliseconds of CPU in the client, the scheduler
+    and the worker, a good share of a 1.2 s run of ``unknown_load`` under mrac2 (about 20 ms;
+    ``python -m arm_graph.sweep_bench`` gives the CPU per run with one run a task and with this
+    default), so a task holds as many runs as :data:`TASKS_PER_THREAD` tasks per thread leave, 1 to
     :data:`MAX_RUNS_PER_TASK`. The grouping changes how the runs travel, never a result: each run
     is still :func:`execute` of its configuration alone.
     """

@@ -173,12 +173,12 @@ class _Clusters:
             close_cluster(self.clusters[n])
 
 
-def _dask_cpu(client, runs) -> float:
+def _dask_cpu(client, runs, runs_per_task=None) -> float:
     """CPU seconds the runs cost on Dask: every worker process plus this one (client and, for a
     LocalCluster, the scheduler) - what the machine's other load does not inflate."""
     before = client.run(time.process_time)
     here = time.process_time()
-    run_many(runs, client=client)
+    run_many(runs, client=client, runs_per_task=runs_per_task)
     here = time.process_time() - here
     after = client.run(time.process_time)
     return here + sum(after[w] - before[w] for w in after if w in before)
@@ -217,6 +217,7 @@ def throughput(count: int = 24, passes: int = 3, duration: float | None = None, 
         out["serial_cpu_per_run_s"] = timed["serial"][1] / count
         for n in (1, 2):
             out[f"workers_{n}_cpu_per_run_s"] = _dask_cpu(c.clients[n], runs) / count
+        out["workers_2_single_cpu_per_run_s"] = _dask_cpu(c.clients[2], runs, runs_per_task=1) / count
     for key, (wall, _, best) in timed.items():
         out[f"{key}_s"], out[f"{key}_runs_per_s"], out[f"{key}_best_s"] = wall, count / wall, best
     out["speedup_1"] = out["serial_s"] / out["workers_1_s"]
@@ -300,9 +301,10 @@ def markdown(tp: dict, oh: dict) -> str:
              f"| floor: the same runs on a bare ProcessPoolExecutor(2), no Dask | "
              f"{tp['pool_2_runs_per_s']:.2f} = {tp['pool_speedup_2']:.2f}x serial | "
              f"{tp['pool_speedup_2_best']:.2f}x serial | what 2 processes can get from the machine now |",
-             f"| CPU per run, all processes: serial / 1 worker / 2 workers | "
+             f"| CPU per run, all processes: serial / 1 worker / 2 workers / 2 workers, one run a task | "
              f"{ms(tp['serial_cpu_per_run_s'])} / {ms(tp['workers_1_cpu_per_run_s'])} / "
-             f"{ms(tp['workers_2_cpu_per_run_s'])} | | what Dask adds per run, in CPU time |",
+             f"{ms(tp['workers_2_cpu_per_run_s'])} / {ms(tp['workers_2_single_cpu_per_run_s'])} | | "
+             "what Dask adds per run, in CPU time |",
              f"| overhead per {oh['duration']:g} s run ({oh['runs']} runs), serial runner (with its result store) "
              f"vs the engine called directly | wall {100 * oh['serial_overhead']:+.1f} % of {ms(oh['direct_s'])}; "
              f"CPU {100 * oh['serial_cpu_overhead']:+.1f} % of {ms(oh['direct_cpu_s'])} | "

@@ -628,14 +628,14 @@ def test_sweep_bench_at_tiny_sizes(monkeypatch):
     from arm_graph import sweep_bench
 
     counted, dask_cpu = [], sweep_bench._dask_cpu
-    monkeypatch.setattr(sweep_bench, "_dask_cpu", lambda client, runs: counted.append(dask_cpu(client, runs)) or
-                        counted[-1])
+    monkeypatch.setattr(sweep_bench, "_dask_cpu", lambda client, runs, runs_per_task=None:
+                        counted.append(dask_cpu(client, runs, runs_per_task)) or counted[-1])
     with sweep_bench._Clusters((1, 2)) as clusters:
         tp = sweep_bench.throughput(count=2, passes=1, duration=0.05, clusters=clusters)
         oh = sweep_bench.overhead(count=2, passes=1, duration=0.05, clusters=clusters)
     # The 1-worker row's CPU is every process's (workers, client, scheduler), not the passes' own.
-    assert len(counted) == 3 and oh["worker_1_cpu_s"] == counted[-1] / 2
-    assert tp["workers_2_cpu_per_run_s"] == counted[1] / 2
+    assert len(counted) == 4 and oh["worker_1_cpu_s"] == counted[-1] / 2
+    assert tp["workers_2_cpu_per_run_s"] == counted[1] / 2 and tp["workers_2_single_cpu_per_run_s"] == counted[2] / 2
     for key in ("serial_runs_per_s", "workers_1_runs_per_s", "workers_2_runs_per_s", "speedup_2",
                 "serial_cpu_per_run_s", "workers_2_cpu_per_run_s", "workers_2_single_runs_per_s",
                 "serial_here_runs_per_s", "serial_here_slowdown"):
