@@ -16,6 +16,9 @@ the runner's overhead per run against calling the engine directly.
   on one Dask worker; the added time per run, as a share of the direct run,
   in CPU time (serial; the machine's other load does not inflate it) and in
   wall time. Goal: <= 10 % serial.
+* cluster settings: 2 workers on the runner's LocalCluster (its periodic checks
+  slowed, :data:`.sweep_dask.QUIET_CLUSTER`) against 2 on one with Dask's own
+  intervals, one cluster open at a time, by turns; and each cluster's idle CPU.
 
 The serial passes (and the direct runs) run in a process of their own, as
 ``arm_sweep --serial`` does, not beside the clusters' scheduler threads in this
@@ -261,6 +264,53 @@ def overhead(count: int = 50, passes: int = 3, duration: float = 0.2, clusters=N
     return out
 
 
+def _idle_cpu(client, seconds: float) -> float:
+    """The CPU of a cluster's processes (this one, with its scheduler and nannies, and every worker)
+    while it runs nothing for ``seconds``, as a share of one core."""
+    before, here = client.run(time.process_time), time.process_time()
+    time.sleep(seconds)
+    here, after = time.process_time() - here, client.run(time.process_time)
+    return (here + sum(after[w] - before[w] for w in after if w in before)) / seconds
+
+
+def cluster_settings(count: int = 24, rounds: int = 4, idle: float = 2.0) -> dict:
+    """2 workers on the runner's LocalCluster (:data:`.sweep_dask.QUIET_CLUSTER`) against one with
+    Dask's own intervals (:data:`.sweep_dask.NO_PROFILE`), one cluster open at a time, the two by
+    turns for ``rounds`` rounds: each pass of ``count`` runs against the serial pass (in a process
+    of its own) right after it, the median of those ratios; and each cluster's idle CPU."""
+    from distributed import Client
+
+    from .sweep_dask import NO_PROFILE, QUIET_CLUSTER, close_cluster, local_cluster
+
+    runs = throughput_runs(count)
+    settings = {"quiet": QUIET_CLUSTER, "defaults": NO_PROFILE}
+    speedups = {name: [] for name in settings}
+    idle_cpu = {name: [] for name in settings}
+    with _Plain() as plain:
+        plain.run(_serial_pass, runs[:1])
+        for i in range(rounds):
+            for name in (list(settings) if i % 2 == 0 else list(reversed(settings))):
+                cluster = local_cluster(2, config=settings[name])
+                try:
+                    with Client(cluster) as client:
+                        client.wait_for_workers(2)
+                        run_many(short_runs(2, duration=0.05), client=client)   # the workers warm
+                        idle_cpu[name].append(_idle_cpu(client, idle))
+                        start = time.perf_counter()
+                        run_many(runs, client=client)
+                        on_dask = time.perf_counter() - start
+                        start = time.perf_counter()
+                        plain.run(_serial_pass, runs)
+                        speedups[name].append((time.perf_counter() - start) / on_dask)
+                finally:
+                    close_cluster(cluster)
+    out = {"runs": count, "rounds": rounds, "idle_s": idle}
+    for name in settings:
+        out[f"{name}_speedup"] = float(np.median(speedups[name]))
+        out[f"{name}_idle_cpu"] = float(np.median(idle_cpu[name]))
+    return out
+
+
 def sweep_demo(spec: Path, workers: int | None = None) -> dict:
     """Wall time of one whole ``arm_sweep SPEC`` into a new folder (cluster start-up included)."""
     with tempfile.TemporaryDirectory(prefix="arm_sweep_demo_") as tmp:
@@ -276,7 +326,7 @@ def sweep_demo(spec: Path, workers: int | None = None) -> dict:
             "exit": done.returncode, "stderr": done.stderr[-2000:]}
 
 
-def markdown(tp: dict, oh: dict) -> str:
+def markdown(tp: dict, oh: dict, cs: dict | None = None) -> str:
     ok = lambda good: "met" if good else "**not met**"  # noqa: E731
     ms = lambda x: f"{1e3 * x:.2f} ms"  # noqa: E731
     lines = ["| sweep measurement | median of passes | best pass | goal |", "|---|---|---|---|",
@@ -316,6 +366,13 @@ def markdown(tp: dict, oh: dict) -> str:
              "task) vs the engine called directly | "
              f"wall {100 * oh['worker_1_overhead']:+.1f} %; CPU (worker + client + scheduler) "
              f"{100 * oh['worker_1_cpu_overhead']:+.1f} % | wall {100 * oh['worker_1_best_overhead']:+.1f} % | |"]
+    if cs is not None:
+        lines.append(
+            f"| 2 Dask workers, the runner's cluster settings (`sweep_dask.QUIET_CLUSTER`) against Dask's own "
+            f"intervals, one cluster open at a time ({cs['rounds']} rounds by turns, {cs['runs']} runs a pass) | "
+            f"{cs['quiet_speedup']:.2f}x against {cs['defaults_speedup']:.2f}x serial | | idle, all the "
+            f"cluster's processes: {100 * cs['quiet_idle_cpu']:.1f} % against {100 * cs['defaults_idle_cpu']:.1f} % "
+            "of a core |")
     lines.append(f"\n{tp['cpus']} CPUs; 1-minute load average {tp['load_before']:.1f} when the throughput "
                  "passes began (other processes share the cores: every number counts their load).")
     return "\n".join(lines) + "\n"
@@ -338,8 +395,9 @@ def main(argv=None) -> int:
         if res["exit"] not in (0, 1):
             print(res["stderr"], file=sys.stderr)
     else:
-        res = {"throughput": throughput(args.runs, args.passes), "overhead": overhead(args.short_runs, args.passes)}
-        print(markdown(res["throughput"], res["overhead"]), end="")
+        res = {"throughput": throughput(args.runs, args.passes), "overhead": overhead(args.short_runs, args.passes),
+               "cluster_settings": cluster_settings(args.runs)}
+        print(markdown(res["throughput"], res["overhead"], res["cluster_settings"]), end="")
     if args.out is not None:
         args.out.write_text(json.dumps(res, indent=1) + "\n")
     return 0

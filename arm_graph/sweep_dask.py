@@ -87,10 +87,22 @@ def _stderr(line: str) -> None:
     print(f"arm_sweep: {line}", file=sys.stderr, flush=True)
 
 
-def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
+# A LocalCluster without a dashboard: no statistical profile, and its processes' periodic checks
+# slowed (`python -m arm_graph.sweep_bench` times a cluster of Dask's intervals against this one).
+NO_PROFILE = {"distributed.worker.profile.enabled": False}
+QUIET_CLUSTER = {
+    **NO_PROFILE,
+    "distributed.admin.tick.interval": "1s",                # event-loop health check (default 20 ms)
+    "distributed.admin.system-monitor.interval": "5s",      # CPU, memory and network samples (500 ms)
+    "distributed.worker.memory.monitor-interval": "1s",     # the nanny's memory limit check (100 ms)
+}
+
+
+def local_cluster(workers: int, dashboard: str | None = None, config: dict = QUIET_CLUSTER) -> LocalCluster:
     """``workers`` single-threaded worker processes (each with a nanny that restarts it if it
     dies), on 127.0.0.1 only; no dashboard unless ``dashboard`` names its address
-    (``127.0.0.1:8787``; it needs bokeh, pinned)."""
+    (``127.0.0.1:8787``; it needs bokeh, pinned). ``config``: the Dask settings of a cluster without
+    a dashboard (:data:`NO_PROFILE` keeps Dask's intervals, for the bench)."""
     # QuietClose on every worker from its start, not only once a sweep registers it: a cluster closed
     # before or without any run (a refused spec, the dashboard test) closes its workers too.
     if dashboard:
@@ -99,7 +111,9 @@ def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
     # The scheduler serves HTTP (health, metrics) even without a dashboard; by default on port
     # 8787, taken by whichever cluster came first: any free port, on loopback too.
     # Without a dashboard nobody reads the workers' statistical profile, which samples the
-    # running task's stack 100 times a second: off. The nannies keep this config for restarts.
+    # running task's stack 100 times a second: off; nor the system monitor's plots. The rest of
+    # QUIET_CLUSTER slows checks that wake every process's event loop many times a second, on
+    # cores the runs need (docs/decisions.md). The nannies keep this config for restarts.
     # Ctrl-C on a terminal goes to the whole process group: the workers would die of it half-way
     # through an import (tracebacks, "Nanny failed to start") while this process stores what
     # finished. Spawned with SIGINT ignored, which they inherit, they are stopped by the
@@ -107,7 +121,7 @@ def local_cluster(workers: int, dashboard: str | None = None) -> LocalCluster:
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
-        with dask.config.set({"distributed.worker.profile.enabled": False}):
+        with dask.config.set(config):
             return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                 dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                 silence_logs=logging.ERROR, plugins={QuietClose()})

@@ -437,6 +437,30 @@ def test_run_many_on_a_client_of_yours_as_the_readme_shows(serial_sweep):
     assert [r.metrics["rms_ee_error"] for r in results] == [float(r["rms_ee_error"]) for r in rows(serial_out)]
 
 
+def test_the_runners_cluster_slows_its_periodic_checks_on_every_process():
+    """QUIET_CLUSTER reaches the scheduler and the workers (the nannies hand it on), and a cluster
+    built with NO_PROFILE keeps Dask's own intervals; both leave the profile off."""
+    import dask
+    from distributed import Client
+
+    from arm_graph.sweep_dask import NO_PROFILE, QUIET_CLUSTER, close_cluster, local_cluster
+
+    keys = list(QUIET_CLUSTER)
+    defaults = {k: dask.config.get(k) for k in keys}
+    assert defaults["distributed.admin.tick.interval"] == "20ms" and defaults != QUIET_CLUSTER
+    for config, want in ((QUIET_CLUSTER, QUIET_CLUSTER), (NO_PROFILE, {**defaults, **NO_PROFILE})):
+        cluster = local_cluster(1, config=config)
+        try:
+            with Client(cluster) as client:
+                seen = client.run(lambda: {k: dask.config.get(k) for k in keys})
+                assert list(seen.values()) == [want]
+                # The scheduler's event-loop check runs at the cluster's interval.
+                tick = cluster.scheduler.periodic_callbacks["tick"].callback_time
+                assert tick == 1000 * dask.utils.parse_timedelta(want["distributed.admin.tick.interval"])   # ms
+        finally:
+            close_cluster(cluster)
+
+
 def test_the_dashboard_is_opt_in(tmp_path):
     import urllib.error
     import urllib.request
@@ -644,10 +668,14 @@ def test_sweep_bench_at_tiny_sizes(monkeypatch):
     assert (tp["workers_1_runs_per_task"], tp["workers_2_runs_per_task"], oh["worker_1_runs_per_task"]) == (1, 1, 1)
     for key in ("direct_s", "serial_s", "worker_1_s", "direct_cpu_s", "serial_cpu_s"):
         assert oh[key] > 0, key
+    cs = sweep_bench.cluster_settings(count=2, rounds=1, idle=0.2)
+    assert cs["quiet_speedup"] > 0 and cs["defaults_speedup"] > 0
+    assert cs["quiet_idle_cpu"] > 0 and cs["defaults_idle_cpu"] > 0
     # A pass run in a process of its own (sweep_bench._Plain) reports that process's CPU, not this one's.
     assert sweep_bench._interleaved({"elsewhere": lambda: 0.25}, 2)["elsewhere"][1] == 0.25
-    table = sweep_bench.markdown(tp, oh)
-    assert table.count("\n| ") == 9 and "goal" in table and "one run a task" in table and "own process" in table
+    assert sweep_bench.markdown(tp, oh).count("\n| ") == 9
+    table = sweep_bench.markdown(tp, oh, cs)
+    assert table.count("\n| ") == 10 and "QUIET_CLUSTER" in table and "goal" in table and "one run a task" in table and "own process" in table
     assert tp["pool_speedup_2"] > 0
 
 
