@@ -94,7 +94,7 @@ QUIET_CLUSTER = {
     **NO_PROFILE,
     "distributed.admin.tick.interval": "1s",                # event-loop health check (default 20 ms)
     "distributed.admin.system-monitor.interval": "5s",      # CPU, memory and network samples (500 ms)
-    "distributed.worker.memory.monitor-interval": "1s",     # the nanny's memory limit check (100 ms)
+    "distributed.worker.memory.monitor-interval": "1s",     # the nanny's and worker's memory checks (100 ms)
 }
 
 
