@@ -709,6 +709,43 @@ def test_ctrl_c_then_restart_completes_the_sweep(tmp_path):
     assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
 
 
+def test_ctrl_c_on_dask_keeps_the_finished_tasks_and_a_restart_runs_the_rest(tmp_path):
+    import psutil
+
+    """SIGINT while a task of two runs waits on a marker (tasks [pid 800, pid 1000], [pid 1200,
+    blocking 800], [blocking 1000, blocking 1200] on one worker): exit 130 soon, the first task's two
+    runs stored, no worker left behind; the same command runs the other four and gives the table of
+    an uninterrupted sweep."""
+    spec, env = _plugin(tmp_path, ["pid", "blocking_pid"])
+    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
+                           capture_output=True, text=True, env=env, timeout=300)
+    assert clean.returncode == 0, clean.stderr
+    (tmp_path / "block").write_text("")
+    out = tmp_path / "out"
+    cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--workers", "1", "--runs-per-task", "2"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while len(stored(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.5)   # the second task is on the worker, blocked in its second run
+    assert proc.poll() is None, proc.communicate()[1]
+    children = psutil.Process(proc.pid).children(recursive=True)   # the worker, and what spawned it
+    assert children
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted: 2 of 6 runs stored" in err, err
+    _, alive = psutil.wait_procs(children, timeout=30)
+    assert not alive, alive
+    assert [r["status"] for r in rows(out)] == ["finished"] * 2 + ["pending"] * 4
+    (tmp_path / "block").unlink()
+    again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "(4 run now, 2 from" in again.stderr
+    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+
+
 def test_an_unknown_metric_is_refused_before_any_run(tmp_path):
     # A misspelt --metric gave a sweep without plots and exit 0 (issue 19).
     out = tmp_path / "out"
