@@ -32,4 +32,4 @@ def test_per_sample_events_are_debug():
     assert "new parameters in force" not in r.stdout
     relayed = [line for line in r.stdout.splitlines() if line.startswith("[")]
     # Start-up and end lines only: one or two per node, none per sample.
-    assert len(relayed) <= 12, relayed
+    assert len(relayed) <= 12, "\n".join(relayed)
