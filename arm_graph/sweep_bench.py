@@ -148,10 +148,12 @@ def _interleaved(bodies: dict, passes: int) -> dict:
 
 
 class _Clusters:
-    """LocalClusters of the given sizes, open side by side, each worker warmed up by one run."""
+    """LocalClusters of the given sizes, open side by side, each worker warmed up by one run
+    (``config``: :func:`.sweep_dask.local_cluster`'s; None: the runner's own)."""
 
-    def __init__(self, sizes):
+    def __init__(self, sizes, config=None):
         self.sizes = sizes
+        self.config = config
 
     def __enter__(self):
         from distributed import Client
@@ -159,21 +161,27 @@ class _Clusters:
         from .sweep_dask import local_cluster
 
         self.clusters, self.clients, self.startup = {}, {}, {}
-        for n in self.sizes:
-            start = time.perf_counter()
-            self.clusters[n] = local_cluster(n)
-            self.clients[n] = Client(self.clusters[n])
-            self.clients[n].wait_for_workers(n)
-            run_many(short_runs(n, duration=0.05), client=self.clients[n])
-            self.startup[n] = time.perf_counter() - start
+        try:
+            for n in self.sizes:
+                start = time.perf_counter()
+                self.clusters[n] = local_cluster(n) if self.config is None else local_cluster(n, config=self.config)
+                self.clients[n] = Client(self.clusters[n])
+                self.clients[n].wait_for_workers(n)
+                run_many(short_runs(n, duration=0.05), client=self.clients[n])
+                self.startup[n] = time.perf_counter() - start
+        except BaseException:
+            self.__exit__()   # the clusters already started, not left running
+            raise
         return self
 
     def __exit__(self, *exc):
         from .sweep_dask import close_cluster
 
         for n in reversed(self.sizes):  # the first cluster restores the log levels it silenced: last
-            self.clients[n].close()
-            close_cluster(self.clusters[n])
+            if n in self.clients:
+                self.clients[n].close()
+            if n in self.clusters:
+                close_cluster(self.clusters[n])
 
 
 def _dask_cpu(client, runs, runs_per_task=None) -> float:
@@ -278,9 +286,7 @@ def cluster_settings(count: int = 24, rounds: int = 4, idle: float = 2.0) -> dic
     Dask's own intervals (:data:`.sweep_dask.NO_PROFILE`), one cluster open at a time, the two by
     turns for ``rounds`` rounds: each pass of ``count`` runs against the serial pass (in a process
     of its own) right after it, the median of those ratios; and each cluster's idle CPU."""
-    from distributed import Client
-
-    from .sweep_dask import NO_PROFILE, QUIET_CLUSTER, close_cluster, local_cluster
+    from .sweep_dask import NO_PROFILE, QUIET_CLUSTER
 
     runs = throughput_runs(count)
     settings = {"quiet": QUIET_CLUSTER, "defaults": NO_PROFILE}
@@ -290,20 +296,15 @@ def cluster_settings(count: int = 24, rounds: int = 4, idle: float = 2.0) -> dic
         plain.run(_serial_pass, runs[:1])
         for i in range(rounds):
             for name in (list(settings) if i % 2 == 0 else list(reversed(settings))):
-                cluster = local_cluster(2, config=settings[name])
-                try:
-                    with Client(cluster) as client:
-                        client.wait_for_workers(2)
-                        run_many(short_runs(2, duration=0.05), client=client)   # the workers warm
-                        idle_cpu[name].append(_idle_cpu(client, idle))
-                        start = time.perf_counter()
-                        run_many(runs, client=client)
-                        on_dask = time.perf_counter() - start
-                        start = time.perf_counter()
-                        plain.run(_serial_pass, runs)
-                        speedups[name].append((time.perf_counter() - start) / on_dask)
-                finally:
-                    close_cluster(cluster)
+                with _Clusters((2,), settings[name]) as c:
+                    client = c.clients[2]
+                    idle_cpu[name].append(_idle_cpu(client, idle))
+                    start = time.perf_counter()
+                    run_many(runs, client=client)
+                    on_dask = time.perf_counter() - start
+                    start = time.perf_counter()
+                    plain.run(_serial_pass, runs)
+                    speedups[name].append((time.perf_counter() - start) / on_dask)
     out = {"runs": count, "rounds": rounds, "idle_s": idle}
     for name in settings:
         out[f"{name}_speedup"] = float(np.median(speedups[name]))
