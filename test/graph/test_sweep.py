@@ -576,6 +576,37 @@ def _plugin(tmp_path, controllers):
     return write_spec(tmp_path / "plugin.yaml", spec), env
 
 
+def _clean_table(spec, env, tmp_path) -> bytes:
+    """The ``results.csv`` of ``spec`` swept serially, uninterrupted, into ``tmp_path/clean``."""
+    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
+                           capture_output=True, text=True, env=env, timeout=300)
+    assert clean.returncode == 0, clean.stderr
+    return (tmp_path / "clean" / "results.csv").read_bytes()
+
+
+def _started_until_stored(cmd, env, out: Path, runs: int) -> subprocess.Popen:
+    """``cmd`` started as from a terminal, returned once ``runs`` runs are in ``OUT/runs.jsonl`` (or it
+    ended, or two minutes passed). A suite started in the background (`make test &`, nohup) hands
+    its children SIGINT ignored, and Python then never raises KeyboardInterrupt: restored here."""
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while len(stored(out)) < runs and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return proc
+
+
+def _unblocked_restart_finishes(cmd, env, tmp_path, out: Path, stored_before: int, clean: bytes) -> None:
+    """After an interrupt left ``stored_before`` of 6 runs stored (the rest pending): with the block
+    marker gone, the same command runs only the rest and gives the uninterrupted table."""
+    assert [r["status"] for r in rows(out)] == ["finished"] * stored_before + ["pending"] * (6 - stored_before)
+    (tmp_path / "block").unlink()
+    again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f"({6 - stored_before} run now, {stored_before} from" in again.stderr
+    assert (out / "results.csv").read_bytes() == clean
+
+
 def test_a_failed_run_is_a_row_and_the_sweep_goes_on(tmp_path):
     spec, env = _plugin(tmp_path, ["pid", "raising_pid"])
     r = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "out"), "--serial"], capture_output=True,
@@ -608,10 +639,7 @@ def test_a_dying_worker_loses_only_its_runs_and_a_restart_completes_them(tmp_pat
     assert f"({len(lost)} run now, {6 - len(lost)} from" in second.stderr
     assert [t["status"] for t in rows(out)] == ["finished"] * 6
     # The restarted runs are the runs of a clean serial sweep.
-    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
-                           capture_output=True, text=True, env=env, timeout=300)
-    assert clean.returncode == 0, clean.stderr
-    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+    assert (out / "results.csv").read_bytes() == _clean_table(spec, env, tmp_path)
 
 
 def test_a_dying_worker_loses_every_run_of_its_task(tmp_path):
@@ -641,10 +669,7 @@ def test_a_dying_worker_loses_every_run_of_its_task(tmp_path):
     second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert second.returncode == 0, second.stderr
     assert f"({lost} run now, {6 - lost} from" in second.stderr
-    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
-                           capture_output=True, text=True, env=env, timeout=300)
-    assert clean.returncode == 0, clean.stderr
-    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+    assert (out / "results.csv").read_bytes() == _clean_table(spec, env, tmp_path)
 
 
 def test_sweep_bench_at_tiny_sizes(monkeypatch):
@@ -683,51 +708,32 @@ def test_ctrl_c_then_restart_completes_the_sweep(tmp_path):
     """SIGINT mid-sweep (while a run waits on a marker file): exit 130, the finished runs stay;
     the same command runs only the rest and gives the table of an uninterrupted sweep."""
     spec, env = _plugin(tmp_path, ["pid", "blocking_pid"])
-    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
-                           capture_output=True, text=True, env=env, timeout=300)
-    assert clean.returncode == 0, clean.stderr
+    clean = _clean_table(spec, env, tmp_path)
     (tmp_path / "block").write_text("")
     out = tmp_path / "out"
     cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--serial"]
-    # As from a terminal: a suite started in the background (`make test &`, nohup) hands its
-    # children SIGINT ignored, and Python then never raises KeyboardInterrupt.
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.monotonic() + 120
-    while len(stored(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
+    proc = _started_until_stored(cmd, env, out, 3)
     assert proc.poll() is None, proc.communicate()[1]   # the 4th run (blocking_pid) waits: mid-sweep
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "interrupted: 3 of 6 runs stored" in err
-    assert [r["status"] for r in rows(out)] == ["finished"] * 3 + ["pending"] * 3
-    (tmp_path / "block").unlink()
-    again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
-    assert again.returncode == 0, again.stderr
-    assert "(3 run now, 3 from" in again.stderr
-    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+    _unblocked_restart_finishes(cmd, env, tmp_path, out, 3, clean)
 
 
 def test_ctrl_c_on_dask_keeps_the_finished_tasks_and_a_restart_runs_the_rest(tmp_path):
-    import psutil
-
     """SIGINT while a task of two runs waits on a marker (tasks [pid 800, pid 1000], [pid 1200,
     blocking 800], [blocking 1000, blocking 1200] on one worker): exit 130 soon, the first task's two
     runs stored, no worker left behind; the same command runs the other four and gives the table of
     an uninterrupted sweep."""
+    import psutil
+
     spec, env = _plugin(tmp_path, ["pid", "blocking_pid"])
-    clean = subprocess.run([ARM_SWEEP, str(spec), "--out", str(tmp_path / "clean"), "--serial"],
-                           capture_output=True, text=True, env=env, timeout=300)
-    assert clean.returncode == 0, clean.stderr
+    clean = _clean_table(spec, env, tmp_path)
     (tmp_path / "block").write_text("")
     out = tmp_path / "out"
     cmd = [ARM_SWEEP, str(spec), "--out", str(out), "--workers", "1", "--runs-per-task", "2"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.monotonic() + 120
-    while len(stored(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
+    proc = _started_until_stored(cmd, env, out, 2)
     time.sleep(0.5)   # the second task is on the worker, blocked in its second run
     assert proc.poll() is None, proc.communicate()[1]
     children = psutil.Process(proc.pid).children(recursive=True)   # the worker, and what spawned it
@@ -738,12 +744,7 @@ def test_ctrl_c_on_dask_keeps_the_finished_tasks_and_a_restart_runs_the_rest(tmp
     assert "interrupted: 2 of 6 runs stored" in err, err
     _, alive = psutil.wait_procs(children, timeout=30)
     assert not alive, alive
-    assert [r["status"] for r in rows(out)] == ["finished"] * 2 + ["pending"] * 4
-    (tmp_path / "block").unlink()
-    again = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
-    assert again.returncode == 0, again.stderr
-    assert "(4 run now, 2 from" in again.stderr
-    assert (out / "results.csv").read_bytes() == (tmp_path / "clean" / "results.csv").read_bytes()
+    _unblocked_restart_finishes(cmd, env, tmp_path, out, 2, clean)
 
 
 def test_an_unknown_metric_is_refused_before_any_run(tmp_path):
