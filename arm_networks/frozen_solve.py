@@ -24,6 +24,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import jit
+
 # Where the scalars sit in the packed array after W (n x n), B (n x m) and c (n), and how many there are.
 _WABS, _K, _S, _TOL, _CLIP, _SCALARS = range(6)
 # mode's bits.
@@ -157,20 +159,13 @@ def tuple_setitem(t, i, value):
 
 
 def compile_kernel(cache: bool = True):
-    """:func:`_solve` compiled by numba (imported here, so only a process that solves a frozen net
-    pays for it). With ``cache``, on disk where numba finds a writable place (beside this file, else
-    numba's user-wide cache; in memory only if neither is). Without, nothing is cached, so its
-    machine code can be inspected (numba does not keep it for code it loaded from the disk)."""
-    import numba
+    """:func:`_solve` compiled by numba (:func:`.jit.compiled`: on disk with
+    ``cache``, else in memory, where its machine code can be inspected), with numba's own
+    ``tuple_setitem``."""
     from numba.cpython.unsafe.tuple import tuple_setitem as compiled_setitem
 
     py = type(_solve)(_solve.__code__, dict(globals(), tuple_setitem=compiled_setitem), _solve.__name__)
-    if cache:
-        try:
-            return numba.njit(cache=True)(py)
-        except RuntimeError:          # "cannot cache function ...: no locator available for file ..."
-            pass
-    return numba.njit(py)
+    return jit.compiled(py, cache)
 
 
 @lru_cache(maxsize=None)
@@ -190,9 +185,5 @@ def entry(m: int, n: int):
     included), a one-dimensional float64 array and two ints, and raises TypeError for anything
     else (ValueError for a tuple longer than its type). The kernel is compiled, or loaded from the
     cache, by calling it once on arguments of these types."""
-    import numba
-
     args = ((0.0,) * m, (0.0,) * n, pack(((0.0,) * n,) * n, ((0.0,) * m,) * n, (0.0,) * n, 1.0, 1.0, 1e-10, 1.0), 0, 1)
-    kern = kernel()
-    kern(*args)
-    return kern.get_overload(tuple(numba.typeof(a) for a in args))
+    return jit.entry_point(kernel(), args)

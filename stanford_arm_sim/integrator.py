@@ -3,19 +3,25 @@
 Written out for this one system rather than as a generic ``f(t, x)`` solver:
 no state stacking, no closures, the four ABA calls and a dozen vector
 operations per substep. That is what keeps the loop within a small factor of
-the bare ABA calls (see ``make bench``). For the three-joint arm the vector
-operations are done on Python floats (:func:`_rk4_hold3`): numpy's per-call
-overhead on a 3-vector is ten times the arithmetic, and the same IEEE
-operations in the same order give the same bits.
+the bare ABA calls (see ``make bench``). :func:`rk4_hold_vector` is the
+definition, in numpy. The plant's path (:func:`rk4_hold` on arrays) does the
+vector operations between two ABA calls in one compiled call
+(:func:`_stage`, compiled by numba): numpy's per-call overhead on a 3-vector
+is ten times the arithmetic, and so was Python's on floats, element by
+element (docs/decisions.md, 2026-12-22). The same IEEE operations in the same
+order give the same bits.
 """
 from __future__ import annotations
 
 import threading
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
 
-_stage = threading.local()
+from arm_networks import jit
+
+_scratch = threading.local()
 
 
 def rk4_hold(model, data, q, v, tau, h, substeps, friction=None):
@@ -24,14 +30,15 @@ def rk4_hold(model, data, q, v, tau, h, substeps, friction=None):
     Returns new arrays (q, v); ``friction`` is the viscous coefficient vector B_v
     or None for none. Prismatic and revolute joints only (q and v alike).
     """
-    if substeps >= 1 and isinstance(q, np.ndarray) and isinstance(v, np.ndarray) and q.shape == v.shape == (3,):
-        return _rk4_hold3(model, data, q, v, tau, h, substeps, friction)
+    if (substeps >= 1 and isinstance(q, np.ndarray) and isinstance(v, np.ndarray)
+            and q.ndim == 1 and q.shape == v.shape):
+        return _rk4_hold_compiled(model, data, q, v, tau, h, substeps, friction)
     return rk4_hold_vector(model, data, q, v, tau, h, substeps, friction)
 
 
 def rk4_hold_vector(model, data, q, v, tau, h, substeps, friction=None):
-    """:func:`rk4_hold` in numpy vector operations, for any number of joints: the definition that
-    :func:`_rk4_hold3` follows element by element."""
+    """:func:`rk4_hold` in numpy vector operations: the definition that
+    :func:`_stage` follows element by element."""
     aba = pin.aba
     h2 = 0.5 * h
     h6 = h / 6.0
@@ -57,68 +64,124 @@ def rk4_hold_vector(model, data, q, v, tau, h, substeps, friction=None):
     return q, v
 
 
-def _stage_buffers():
-    """This thread's three ABA argument arrays (q, v, tau) and a memoryview of each.
+# The scratch array's slots, n floats each (:func:`_stage`): the next ABA call's q, v and tau
+# first (pin.aba reads views of them), the state at the substep's start, stages 2-4's velocities,
+# stages 1-3's accelerations, the held torque and the friction; then four scalars.
+_QA, _VA, _TA, _Q, _V, _W, _X, _Y, _A1, _A2, _A3, _TAU, _FRICTION, _SLOTS = range(14)
+_H, _H2, _H6, _WITH_FRICTION, _SCALARS = range(5)
 
-    ``pin.aba`` only reads its arguments during the call and returns a new
-    array, so the stages can refill the same arrays: writing three floats
-    through a memoryview costs a quarter of building a new array from them.
-    One set per thread, since a Dask or thread-pool sweep may integrate in
-    several threads at once.
-    """
+
+def _stage(s, a, i):
+    """The vector operations of :func:`rk4_hold_vector` after its ABA call ``i`` (1-4) returned ``a``,
+    element by element on the scratch array ``s``; ``i`` 0 starts a call's first substep from the
+    state and the step ``h`` its caller wrote (``a`` unused), and works out ``h / 2`` and ``h / 6``.
+
+    Each stage keeps what the rest of the substep needs (its acceleration, its velocity) and
+    writes the next call's arguments; the fourth writes the new state, which the next substep
+    starts from. With friction, the torque argument is ``tau - friction * v`` of the new
+    velocity argument. Plain Python, run as numba compiles it (:func:`_compiled_stage`)."""
+    n = (s.shape[0] - _SCALARS) // _SLOTS
+    b = _SLOTS * n
+    if i == 0:
+        s[b + _H2] = 0.5 * s[b + _H]
+        s[b + _H6] = s[b + _H] / 6.0
+    h, h2, h6 = s[b + _H], s[b + _H2], s[b + _H6]
+    qa, va, ta, q, v = _QA * n, _VA * n, _TA * n, _Q * n, _V * n
+    w, x, y, a1, a2, a3 = _W * n, _X * n, _Y * n, _A1 * n, _A2 * n, _A3 * n
+    for j in range(n):
+        if i == 0:
+            s[qa + j] = s[q + j]
+            s[va + j] = s[v + j]
+        elif i == 1:
+            s[a1 + j] = a[j]
+            s[w + j] = s[v + j] + h2 * a[j]
+            s[qa + j] = s[q + j] + h2 * s[v + j]
+            s[va + j] = s[w + j]
+        elif i == 2:
+            s[a2 + j] = a[j]
+            s[x + j] = s[v + j] + h2 * a[j]
+            s[qa + j] = s[q + j] + h2 * s[w + j]
+            s[va + j] = s[x + j]
+        elif i == 3:
+            s[a3 + j] = a[j]
+            s[y + j] = s[v + j] + h * a[j]
+            s[qa + j] = s[q + j] + h * s[x + j]
+            s[va + j] = s[y + j]
+        else:
+            s[q + j] = s[q + j] + h6 * (s[v + j] + 2.0 * (s[w + j] + s[x + j]) + s[y + j])
+            s[v + j] = s[v + j] + h6 * (s[a1 + j] + 2.0 * (s[a2 + j] + s[a3 + j]) + a[j])
+            s[qa + j] = s[q + j]
+            s[va + j] = s[v + j]
+        if s[b + _WITH_FRICTION] != 0.0:
+            s[ta + j] = s[_TAU * n + j] - s[_FRICTION * n + j] * s[va + j]
+
+
+@lru_cache(maxsize=None)
+def kernel():
+    """:func:`_stage` compiled by numba, cached on disk (:func:`arm_networks.jit.compiled`): compiled
+    once per machine and source, then loaded from the cache; one per process."""
+    return jit.compiled(_stage)
+
+
+@lru_cache(maxsize=None)
+def _compiled_stage(n: int):
+    """:func:`kernel`'s machine code for ``n`` joints, called without numba's dispatch
+    (:func:`arm_networks.jit.entry_point`): it only unboxes, so it is given only the scratch
+    arrays and pin.aba's results, never a caller's array."""
+    s = np.zeros(_SLOTS * n + _SCALARS)
+    return jit.entry_point(kernel(), (s, s[:n], 1))
+
+
+def _buffers(n: int):
+    """This thread's scratch array for ``n`` joints, its views for the ABA arguments (q, v, tau), the
+    state and the held torque and friction, and the compiled stage.
+
+    ``pin.aba`` only reads its arguments during the call and returns a new array, so every stage
+    can refill the same arrays. One set per thread, since a Dask or thread-pool sweep may
+    integrate in several threads at once."""
     try:
-        return _stage.buffers
+        return _scratch.buffers[n]
     except AttributeError:
-        arrays = (np.zeros(3), np.zeros(3), np.zeros(3))
-        _stage.buffers = arrays + tuple(memoryview(a) for a in arrays)
-        return _stage.buffers
+        _scratch.buffers = {}
+    except KeyError:
+        pass
+    s = np.zeros(_SLOTS * n + _SCALARS)
+    views = tuple(s[k * n:(k + 1) * n] for k in (_QA, _VA, _TA, _Q, _V, _TAU, _FRICTION))
+    _scratch.buffers[n] = found = (_compiled_stage(n), s, *views)
+    return found
 
 
-def _rk4_hold3(model, data, q, v, tau, h, substeps, friction):
-    """:func:`rk4_hold_vector` for three joints, bit for bit: each numpy expression, per element.
+def prepare(joints: int) -> None:
+    """Compile the RK4 stage for ``joints`` joints, or load it from numba's cache, and make this
+    thread's buffers. A plant calls it when it is built, so that its first step (a realtime run's
+    first deadline) does not wait for numba."""
+    _buffers(joints)
 
-    Stage k's velocity is (w, x, y)[k-2], its acceleration a<k><joint>; the ABA
-    arguments are this thread's reused arrays (:func:`_stage_buffers`), filled
-    in place, and only the result becomes new arrays.
-    """
+
+def _rk4_hold_compiled(model, data, q, v, tau, h, substeps, friction):
+    """:func:`rk4_hold_vector` bit for bit, its vector operations compiled (:func:`_stage`).
+
+    The state, the torque and the friction are copied into this thread's scratch array (as numpy
+    converts them in the definition's expressions); the ABA calls read its argument views, and
+    only the result becomes new arrays."""
+    n = q.shape[0]
+    stage, s, qa, va, ta, qs, vs, taus, frs = _buffers(n)
     aba = pin.aba
-    qb, vb, tb, qm, vm, tm = _stage_buffers()
-    h2 = 0.5 * h
-    h6 = h / 6.0
-    q0, q1, q2 = q.tolist()
-    v0, v1, v2 = v.tolist()
-    if friction is not None:
-        t0, t1, t2 = np.asarray(tau, dtype=float).tolist()
-        f0, f1, f2 = np.asarray(friction, dtype=float).tolist()
-        tau = tb
+    qs[:] = q
+    vs[:] = v
+    b = _SLOTS * n
+    s[b + _H] = h
+    if friction is None:
+        s[b + _WITH_FRICTION] = 0.0
+    else:
+        s[b + _WITH_FRICTION] = 1.0
+        taus[:] = tau
+        frs[:] = friction
+        tau = ta
+    stage(s, qs, 0)
     for _ in range(substeps):
-        qm[0], qm[1], qm[2] = q0, q1, q2
-        vm[0], vm[1], vm[2] = v0, v1, v2
-        if friction is not None:
-            tm[0], tm[1], tm[2] = t0 - f0 * v0, t1 - f1 * v1, t2 - f2 * v2
-        a10, a11, a12 = aba(model, data, qb, vb, tau).tolist()
-        w0, w1, w2 = v0 + h2 * a10, v1 + h2 * a11, v2 + h2 * a12
-        qm[0], qm[1], qm[2] = q0 + h2 * v0, q1 + h2 * v1, q2 + h2 * v2
-        vm[0], vm[1], vm[2] = w0, w1, w2
-        if friction is not None:
-            tm[0], tm[1], tm[2] = t0 - f0 * w0, t1 - f1 * w1, t2 - f2 * w2
-        a20, a21, a22 = aba(model, data, qb, vb, tau).tolist()
-        x0, x1, x2 = v0 + h2 * a20, v1 + h2 * a21, v2 + h2 * a22
-        qm[0], qm[1], qm[2] = q0 + h2 * w0, q1 + h2 * w1, q2 + h2 * w2
-        vm[0], vm[1], vm[2] = x0, x1, x2
-        if friction is not None:
-            tm[0], tm[1], tm[2] = t0 - f0 * x0, t1 - f1 * x1, t2 - f2 * x2
-        a30, a31, a32 = aba(model, data, qb, vb, tau).tolist()
-        y0, y1, y2 = v0 + h * a30, v1 + h * a31, v2 + h * a32
-        qm[0], qm[1], qm[2] = q0 + h * x0, q1 + h * x1, q2 + h * x2
-        vm[0], vm[1], vm[2] = y0, y1, y2
-        if friction is not None:
-            tm[0], tm[1], tm[2] = t0 - f0 * y0, t1 - f1 * y1, t2 - f2 * y2
-        a40, a41, a42 = aba(model, data, qb, vb, tau).tolist()
-        q0 = q0 + h6 * (v0 + 2.0 * (w0 + x0) + y0)
-        q1 = q1 + h6 * (v1 + 2.0 * (w1 + x1) + y1)
-        q2 = q2 + h6 * (v2 + 2.0 * (w2 + x2) + y2)
-        v0 = v0 + h6 * (a10 + 2.0 * (a20 + a30) + a40)
-        v1 = v1 + h6 * (a11 + 2.0 * (a21 + a31) + a41)
-        v2 = v2 + h6 * (a12 + 2.0 * (a22 + a32) + a42)
-    return np.array((q0, q1, q2)), np.array((v0, v1, v2))
+        stage(s, aba(model, data, qa, va, tau), 1)
+        stage(s, aba(model, data, qa, va, tau), 2)
+        stage(s, aba(model, data, qa, va, tau), 3)
+        stage(s, aba(model, data, qa, va, tau), 4)
+    return qs.copy(), vs.copy()

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .arm import Payload, StanfordArm
-from .integrator import rk4_hold
+from .integrator import prepare, rk4_hold
 from .motor import ACTUATORS, STANFORD_MOTORS, DcMotors
 from .scenario import Scenario
 from arm_interfaces.records import positional
@@ -204,6 +204,7 @@ class ArmSimulation:
         if self._friction is not None:
             self._friction = np.array(self._friction, dtype=float)
         n = scenario.joints
+        prepare(n)
         q0 = np.clip(scenario.initial_position, self.arm.lower, self.arm.upper)
         self.state = PlantState(k=0, position=q0, velocity=np.zeros(n), effort=np.zeros(n),
                                 saturations=np.zeros(n, dtype=int), limit_hits=np.zeros(n, dtype=int))

@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 
+import machine_code
 import numpy as np
 import pytest
 
@@ -117,32 +118,17 @@ def test_the_comparison_sees_one_ulp():
     assert _bits((code, math.nextafter(y, math.inf), *rest)) != _bits(_python(net, z, u))
 
 
-def _count(dispatcher, pattern) -> int:
-    import re
-    return sum(len(re.findall(pattern, asm)) for asm in dispatcher.inspect_asm().values())
-
-
-FMA = r"\bvfn?m(?:add|sub)(?:sub|add)?\d{3}[sp][sd]\b"       # x86 FMA3: vfmadd231sd, vfnmsub132pd, ...
-MULTIPLY = r"\bv?mul[sp]d\b"
-
-
 def test_no_product_is_fused_into_its_sum():
     """An FMA rounds once where Python rounds twice: none may be in the machine code (compiled as the
     cached kernel is, but kept in memory: numba cannot show the code of a kernel it loaded from the
     disk). The counter's control, ``a * b + c`` with fastmath, finds one on a CPU that has FMA."""
-    import llvmlite.binding as llvm
-    import numba
-
     kern = frozen_solve.compile_kernel(cache=False)
     for net, z, u in _cases(per_net=1):
         _compiled(kern, net, z, u)             # compiles every signature the cases use
     assert len(kern.signatures) >= len(SIZES)
-    assert _count(kern, MULTIPLY) > 10 * len(kern.signatures)     # the code is there to read
-    assert _count(kern, FMA) == 0
-    contracted = numba.njit(fastmath=True)(lambda a, b, c: a * b + c)
-    contracted(1.0, 2.0, 3.0)
-    if llvm.get_host_cpu_features().get("fma", False):
-        assert _count(contracted, FMA) >= 1
+    assert machine_code.count(kern, machine_code.MULTIPLY) > 10 * len(kern.signatures)     # the code is there to read
+    assert machine_code.count(kern, machine_code.FMA) == 0
+    assert machine_code.fma_control() != 0     # None: a CPU without FMA, where nothing can be fused
 
 
 def test_the_entry_point_takes_only_its_types_and_answers_as_the_dispatcher():

@@ -1,9 +1,20 @@
-"""The hand-written RK4 of stanford_arm_sim.integrator."""
+"""The hand-written RK4 of stanford_arm_sim.integrator, and its compiled stages."""
+import os
+import subprocess
+import sys
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import machine_code
 import numpy as np
 import pytest
 
+from arm_networks import jit
+from stanford_arm_sim import integrator
 from stanford_arm_sim.arm import StanfordArm
 from stanford_arm_sim.integrator import rk4_hold, rk4_hold_vector
+from stanford_arm_sim.plant import ArmSimulation
+from stanford_arm_sim.scenario import load_scenario
 
 Q0 = np.array([0.3, 1.1, 0.7])
 V0 = np.array([0.9, -0.7, 0.4])
@@ -65,16 +76,122 @@ def test_one_step_matches_the_model_acceleration():
     np.testing.assert_allclose((q - Q0) / h, V0, rtol=1e-4, atol=1e-4)
 
 
+def _states(joints, count, seed):
+    """(q, v, tau) triples over the arm's working range and beyond: large speeds and torques too."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        yield rng.uniform(-3, 3, joints), rng.normal(0, 4, joints), rng.normal(0, 80, joints)
+
+
+def _same_bits(got, want):
+    return all(g.tobytes() == w.tobytes() for g, w in zip(got, want))
+
+
 @pytest.mark.parametrize("friction", [None, np.array([2.0, 3.0, 5.0])])
 @pytest.mark.parametrize("substeps", [1, 4])
-def test_three_joint_float_path_equals_the_vector_definition_bit_for_bit(friction, substeps):
-    """The float path (reused ABA argument arrays) against rk4_hold_vector from each state of a fixed
-    trajectory under a changing torque: exactly the same bits, not merely close."""
+def test_the_compiled_path_equals_the_vector_definition_bit_for_bit(friction, substeps):
+    """The compiled stages (reused ABA argument arrays) against rk4_hold_vector from each state of a
+    fixed trajectory under a changing torque: exactly the same bits, not merely close."""
     arm = StanfordArm()
     q, v = Q0, V0
     for k in range(200):
         tau = TAU * np.array([np.sin(0.05 * k), np.cos(0.03 * k), 1.0 - 0.01 * k])
         want = rk4_hold_vector(arm.model, arm.data, q, v, tau, 0.0025, substeps, friction)
         got = rk4_hold(arm.model, arm.data, q, v, tau, 0.0025, substeps, friction)
-        assert got[0].tobytes() == want[0].tobytes() and got[1].tobytes() == want[1].tobytes(), k
+        assert _same_bits(got, want), k
         q, v = got
+
+
+@pytest.mark.parametrize("joints", [3, 6])
+@pytest.mark.parametrize("with_friction", [False, True])
+def test_the_compiled_path_equals_the_definition_on_any_state_and_joint_count(joints, with_friction):
+    arm = StanfordArm(joints=joints)
+    friction = np.linspace(0.5, 4.0, joints) if with_friction else None
+    for i, (q, v, tau) in enumerate(_states(joints, 300, seed=joints)):
+        want = rk4_hold_vector(arm.model, arm.data, q, v, tau, 0.0025, 4, friction)
+        assert _same_bits(rk4_hold(arm.model, arm.data, q, v, tau, 0.0025, 4, friction), want), i
+
+
+def test_the_comparison_sees_one_ulp():
+    arm = StanfordArm()
+    q, v = rk4_hold(arm.model, arm.data, Q0, V0, TAU, 0.0025, 4)
+    assert not _same_bits((np.nextafter(q, np.inf), v), (q, v))
+
+
+def test_the_uncompiled_stage_is_the_same_function(monkeypatch):
+    """``_stage`` runs as plain Python too (what a reader can step through): the same bits."""
+    monkeypatch.setattr(integrator, "_compiled_stage", lambda n: integrator._stage)
+    monkeypatch.setattr(integrator, "_scratch", threading.local())
+    arm = StanfordArm()
+    for friction in (None, np.array([2.0, 3.0, 5.0])):
+        for q, v, tau in _states(3, 20, seed=7):
+            want = rk4_hold_vector(arm.model, arm.data, q, v, tau, 0.0025, 4, friction)
+            assert _same_bits(rk4_hold(arm.model, arm.data, q, v, tau, 0.0025, 4, friction), want)
+    assert integrator._scratch.buffers[3][0] is integrator._stage      # it ran the Python
+
+
+def test_no_product_is_fused_into_its_sum():
+    """An FMA rounds once where numpy rounds twice: none may be in the stage's machine code (compiled
+    as the cached kernel is, but kept in memory, where numba shows it)."""
+    kern = jit.compiled(integrator._stage, cache=False)
+    s = np.zeros(integrator._SLOTS * 3 + integrator._SCALARS)
+    kern(s, s[:3], 1)
+    assert machine_code.count(kern, machine_code.MULTIPLY) >= 5     # the code is there to read
+    assert machine_code.count(kern, machine_code.FMA) == 0
+    assert machine_code.fma_control() != 0     # None: a CPU without FMA, where nothing can be fused
+
+
+@pytest.mark.parametrize("q, v, tau, friction", [
+    (np.zeros(2), np.zeros(2), TAU, None),          # a state of another arm: pinocchio refuses it
+    (Q0, V0, TAU[:2], None),
+    (Q0, V0, TAU[:2], np.ones(3)),                  # numpy refuses to broadcast them
+    (Q0, V0, TAU, np.ones(2)),
+])
+def test_arguments_that_do_not_fit_the_arm_are_refused_as_the_definition_refuses_them(q, v, tau, friction):
+    """The compiled stage reads only its scratch array; what a caller passes is copied into it or
+    handed to pin.aba, which check it: nothing of the wrong size is read as it lies in memory."""
+    arm = StanfordArm()
+    for f in (rk4_hold, rk4_hold_vector):
+        with pytest.raises(ValueError):
+            f(arm.model, arm.data, q, v, tau, 0.0025, 1, friction)
+
+
+def test_threads_integrate_at_once_each_with_its_own_buffers():
+    """A thread-pool sweep integrates in several threads at once: each gets the serial bits."""
+    def trajectory(seed):
+        arm = StanfordArm()         # a pinocchio Data per thread: pin.aba writes into it
+        out = []
+        for q, v, tau in _states(3, 400, seed):
+            out.append(rk4_hold(arm.model, arm.data, q, v, tau, 0.0025, 4, arm.friction))
+        return [b for q, v in out for b in (q.tobytes(), v.tobytes())]
+
+    serial = [trajectory(seed) for seed in range(4)]
+    with ThreadPoolExecutor(4) as pool:
+        assert list(pool.map(trajectory, range(4))) == serial
+
+
+def test_a_plant_readies_the_compiled_stage_when_it_is_built():
+    """Built in a thread, the plant has that thread's buffers and the compiled stage before its first
+    step, so the first step (a realtime run's first deadline) does not wait for numba."""
+    def build():
+        ArmSimulation(load_scenario("composite"))
+        return sorted(integrator._scratch.buffers)
+    with ThreadPoolExecutor(1) as pool:
+        assert pool.submit(build).result() == [3]
+
+
+@pytest.mark.slow
+def test_a_second_process_loads_the_stage_from_the_disk_cache(tmp_path):
+    """numba caches the stage on disk (NUMBA_CACHE_DIR here, beside the module by default): the first
+    process compiles it, the next loads it."""
+    probe = ("from stanford_arm_sim import integrator\n"
+             "integrator.prepare(3)\n"
+             "k = integrator.kernel()\n"
+             "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
+        return tuple(map(int, out.stdout.split()))
+    assert run() == (0, 1)
+    assert run() == (1, 0)
