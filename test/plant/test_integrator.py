@@ -166,8 +166,13 @@ def test_threads_integrate_at_once_each_with_its_own_buffers():
         return [b for q, v in out for b in (q.tobytes(), v.tobytes())]
 
     serial = [trajectory(seed) for seed in range(4)]
-    with ThreadPoolExecutor(4) as pool:
-        assert list(pool.map(trajectory, range(4))) == serial
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)      # threads switch within a call, not only every 5 ms
+    try:
+        with ThreadPoolExecutor(4) as pool:
+            assert list(pool.map(trajectory, range(4))) == serial
+    finally:
+        sys.setswitchinterval(interval)
 
 
 def test_a_plant_readies_the_compiled_stage_when_it_is_built():
