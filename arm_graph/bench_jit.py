@@ -1,4 +1,4 @@
-"""``python -m arm_graph.bench_jit``: the frozen nets' compiled solve beside the Python kernel, and what it costs at start-up.
+"""``python -m arm_graph.bench_jit``: the frozen nets' compiled solve beside the Python kernel, and what numba costs at start-up.
 
 Issue 25 allows "compiled inner loops where that measurably wins", numba among them,
 "if it wins clearly with its compile time counted". The frozen dynamical networks
@@ -23,7 +23,10 @@ composite run's inputs (every solve of the six nets):
 - what a fresh process pays before its first solve, each in its own interpreter:
   importing numba, then loading the kernels of the six nets from numba's disk
   cache, or compiling them where the cache is empty (once per machine and
-  source).
+  source);
+- the same for the plant's RK4 stage (:mod:`stanford_arm_sim.integrator`, compiled
+  by numba too), which every process that builds a plant readies: the simulator
+  node, an in-process run, a sweep's worker.
 """
 from __future__ import annotations
 
@@ -228,13 +231,29 @@ print(json.dumps({"nets": len(nets), "import_s": t1 - t0, "kernels_s": t3 - t2, 
 """
 
 
-def startup(cache_dir: str | None = None) -> dict:
-    """:data:`STARTUP` in a fresh interpreter, with numba's cache where it is by default, or in
-    ``cache_dir``."""
+# The same for the plant: numba's import, then the RK4 stage readied as a plant readies it.
+PLANT_STARTUP = """
+import json, time
+t0 = time.perf_counter()
+import numba
+t1 = time.perf_counter()
+from stanford_arm_sim import integrator
+stats = integrator.kernel().stats
+t2 = time.perf_counter()
+integrator.prepare(3)
+t3 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "kernels_s": t3 - t2,
+                  "hits": sum(stats.cache_hits.values()), "misses": sum(stats.cache_misses.values())}))
+"""
+
+
+def startup(cache_dir: str | None = None, probe: str = STARTUP) -> dict:
+    """``probe`` (:data:`STARTUP` or :data:`PLANT_STARTUP`) in a fresh interpreter, with numba's cache
+    where it is by default, or in ``cache_dir``."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
-    out = subprocess.run([sys.executable, "-c", STARTUP], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -256,10 +275,13 @@ def measure(seconds: float = 3.0, passes: int = 5) -> dict:
                      "dispatched_us": _per_solve(dispatched, net, mine, passes) * 1e6,
                      "numba_us": _per_solve(frozen, net, mine, passes) * 1e6})
     loops = {family: by_turns(seconds, family) for family in ("vsc", "dnn")}
-    warm = startup()
+    warm, plant_warm = startup(), startup(probe=PLANT_STARTUP)
     with tempfile.TemporaryDirectory(prefix="bench_jit_cache_") as d:
         cold = startup(d)
-    return {"numba": numba_version, "nets": nets, "passes": passes, "warm": warm, "cold": cold, "loops": loops}
+    with tempfile.TemporaryDirectory(prefix="bench_jit_cache_") as d:
+        plant_cold = startup(d, PLANT_STARTUP)
+    return {"numba": numba_version, "nets": nets, "passes": passes, "warm": warm, "cold": cold, "loops": loops,
+            "plant_warm": plant_warm, "plant_cold": plant_cold}
 
 
 def markdown(res: dict) -> str:
@@ -284,12 +306,13 @@ def markdown(res: dict) -> str:
                 f"| multiple of real time (T = 0.01 s) | {1e4 / py:.1f}x | {1e4 / dp:.1f}x | {1e4 / nb:.1f}x |",
                 f"| the runs' logs equal the Python kernels' bit for bit | | "
                 f"{'yes' if lp['logs_equal'] else '**no**'} | |"]
-    out += ["", "| a fresh process, before its first solve | import numba (s) | the six nets' kernels (s) "
-            "| kernels loaded from numba's cache / compiled |", "| --- | --- | --- | --- |",
-            f"| numba's cache as it is | {warm['import_s']:.2f} | {warm['kernels_s']:.2f} | "
-            f"{warm['hits']} / {warm['misses']} |",
-            f"| an empty cache (once per machine and source) | {cold['import_s']:.2f} | {cold['kernels_s']:.2f} | "
-            f"{cold['hits']} / {cold['misses']} |"]
+    for what, items, w, c in (("its first solve", "the six nets' kernels", warm, cold),
+                              ("its first plant step", "the plant's RK4 stage", res["plant_warm"], res["plant_cold"])):
+        out += ["", f"| a fresh process, before {what} | import numba (s) | {items} (s) "
+                "| kernels loaded from numba's cache / compiled |", "| --- | --- | --- | --- |",
+                f"| numba's cache as it is | {w['import_s']:.2f} | {w['kernels_s']:.2f} | {w['hits']} / {w['misses']} |",
+                f"| an empty cache (once per machine and source) | {c['import_s']:.2f} | {c['kernels_s']:.2f} | "
+                f"{c['hits']} / {c['misses']} |"]
     return "\n".join(out)
 
 

@@ -3,6 +3,11 @@ solve, :mod:`.frozen_solve`; the plant's RK4 stages, :mod:`stanford_arm_sim.inte
 
 Both hold compiled code to the bits of the Python it compiles: ``fastmath`` off, sums in the
 Python's order, the C library's ``math`` functions (docs/decisions.md, 2026-12-21 and 2026-12-22).
+
+numba keys a kernel's disk cache on the contents of the kernel's file and on its bytecode, not on
+the options it is compiled with. So :func:`compiled` passes numba none (its defaults, ``fastmath``
+off among them), and an option added here would reach no kernel already cached until the
+kernel's ``*.nbi`` and ``*.nbc`` files (in ``__pycache__`` beside its file) are removed.
 """
 from __future__ import annotations
 

@@ -94,8 +94,13 @@ def test_the_report_with_a_cold_and_a_warm_start():
     assert res["warm"]["misses"] == 0 and res["warm"]["hits"] == 4
     # All of it while the six solvers were built and timed, none before.
     assert res["cold"]["nets"] == res["warm"]["nets"] == 6 and res["cold"]["before"] == res["warm"]["before"] == 0
+    # The plant's RK4 stage: one kernel, compiled into its empty cache, loaded from the other.
+    assert (res["plant_cold"]["hits"], res["plant_cold"]["misses"]) == (0, 1)
+    assert (res["plant_warm"]["hits"], res["plant_warm"]["misses"]) == (1, 0)
     table = bench_jit.markdown(res)
     assert "| joint 3 NN_b | 3 x 9 |" in table
     assert table.count("| the runs' logs equal the Python kernels' bit for bit | | yes | |") == 2
     assert "| in-process loop, three dnn joints" in table
     assert "| an empty cache (once per machine and source) |" in table and " | 0 / 4 |" in table
+    assert "| a fresh process, before its first plant step | import numba (s) | the plant's RK4 stage (s) |" in table
+    assert " | 0 / 1 |" in table and " | 1 / 0 |" in table
