@@ -14,6 +14,7 @@ order give the same bits.
 from __future__ import annotations
 
 import threading
+import warnings
 from functools import lru_cache
 
 import numpy as np
@@ -123,13 +124,53 @@ def kernel():
     return jit.compiled(_stage)
 
 
+# Lanes of the start-up check (:func:`same_as_python`): one substep of this many joints at once.
+CHECK_LANES = 64
+
+
+def same_as_python(stage) -> bool:
+    """Whether ``stage`` (compiled) gives :func:`_stage`'s bits, run as Python, on one substep with
+    friction of :data:`CHECK_LANES` joints at once, from made-up states and accelerations spread
+    over several magnitudes: an FMA or a reordered sum changes the last bit of some of them."""
+    n = CHECK_LANES
+    lanes = np.arange(1, n + 1, dtype=float)
+    start = np.zeros(_SLOTS * n + _SCALARS)
+    for slot in (_Q, _V, _TAU, _FRICTION):
+        start[slot * n:(slot + 1) * n] = np.sin(lanes * (slot + 1.7)) * 10.0 ** (lanes % 5 - 2)
+    start[_SLOTS * n + _H] = 0.0025
+    start[_SLOTS * n + _WITH_FRICTION] = 1.0
+    accelerations = [np.cos(lanes * k) * 10.0 ** (lanes % 7 - 3) for k in (1.3, 2.9, 4.1, 5.3)]
+    compiled, python = start.copy(), start.copy()
+    stage(compiled, compiled[:n], 0)
+    _stage(python, python[:n], 0)
+    for i, a in enumerate(accelerations, 1):
+        stage(compiled, a, i)
+        _stage(python, a, i)
+    return compiled.tobytes() == python.tobytes()
+
+
 @lru_cache(maxsize=None)
 def _compiled_stage(n: int):
     """:func:`kernel`'s machine code for ``n`` joints, called without numba's dispatch
     (:func:`arm_networks.jit.entry_point`): it only unboxes, so it is given only the scratch
-    arrays and pin.aba's results, never a caller's array."""
+    arrays and pin.aba's results, never a caller's array.
+
+    Checked once per process against :func:`_stage` as Python (:func:`same_as_python`). numba's
+    disk cache is not keyed on how a kernel was compiled (:mod:`arm_networks.jit`): a copy
+    compiled some other way would be loaded as it is. Such a copy is set aside with a warning and
+    the stage compiled anew, in memory; a stage that still differs is refused."""
     s = np.zeros(_SLOTS * n + _SCALARS)
-    return jit.entry_point(kernel(), (s, s[:n], 1))
+    for cache in (True, False):
+        stage = jit.entry_point(kernel() if cache else jit.compiled(_stage, cache=False), (s, s[:n], 1))
+        if same_as_python(stage):
+            return stage
+        if cache:
+            warnings.warn("numba's cached copy of the plant's RK4 stage gives other bits than its source "
+                          "(compiled with other options?): compiled anew, in memory; remove the cached copies "
+                          "(stanford_arm_sim/__pycache__/integrator._stage-*.nbi, *.nbc) to keep this off "
+                          "every start", RuntimeWarning, stacklevel=2)
+    raise RuntimeError("numba's compiled RK4 stage gives other bits than its Python source "
+                       "(stanford_arm_sim.integrator._stage); the plant cannot keep its results")
 
 
 def _buffers(n: int):

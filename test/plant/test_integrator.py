@@ -141,6 +141,46 @@ def test_no_product_is_fused_into_its_sum():
     assert machine_code.fma_control() != 0     # None: a CPU without FMA, where nothing can be fused
 
 
+def _fused(py, cache=True):
+    """``py`` compiled as a careless copy would be: with fastmath, products fused into their sums."""
+    import numba
+    return numba.njit(fastmath=True)(py)
+
+
+@pytest.fixture
+def fresh_stage(monkeypatch):
+    """The compiled stage looked up anew in this test, and again after it (its lru_cache cleared)."""
+    monkeypatch.setattr(integrator, "_scratch", threading.local())
+    integrator._compiled_stage.cache_clear()
+    yield
+    integrator._compiled_stage.cache_clear()
+
+
+def test_the_start_up_check_sees_a_product_fused_into_its_sum():
+    s = np.zeros(integrator._SLOTS * 3 + integrator._SCALARS)
+    assert integrator.same_as_python(integrator._compiled_stage(3))
+    assert not integrator.same_as_python(jit.entry_point(_fused(integrator._stage), (s, s[:3], 1)))
+
+
+def test_a_cached_stage_compiled_another_way_is_set_aside_and_compiled_anew(monkeypatch, fresh_stage):
+    """numba's disk cache is not keyed on the compile options: a copy compiled with fastmath would be
+    loaded as it is. The plant warns, compiles the stage anew in memory and keeps the definition's bits."""
+    monkeypatch.setattr(integrator, "kernel", lambda: _fused(integrator._stage))
+    arm = StanfordArm()
+    with pytest.warns(RuntimeWarning, match="gives other bits than its source"):
+        integrator.prepare(3)
+    for q, v, tau in _states(3, 50, seed=11):
+        want = rk4_hold_vector(arm.model, arm.data, q, v, tau, 0.0025, 4, arm.friction)
+        assert _same_bits(rk4_hold(arm.model, arm.data, q, v, tau, 0.0025, 4, arm.friction), want)
+
+
+def test_a_stage_that_differs_even_compiled_anew_is_refused(monkeypatch, fresh_stage):
+    monkeypatch.setattr(integrator, "kernel", lambda: _fused(integrator._stage))
+    monkeypatch.setattr(jit, "compiled", _fused)
+    with pytest.warns(RuntimeWarning), pytest.raises(RuntimeError, match="the plant cannot keep its results"):
+        integrator.prepare(3)
+
+
 @pytest.mark.parametrize("q, v, tau, friction", [
     (np.zeros(2), np.zeros(2), TAU, None),          # a state of another arm: pinocchio refuses it
     (Q0, V0, TAU[:2], None),
