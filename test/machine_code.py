@@ -1,7 +1,11 @@
-"""What a numba kernel compiled to: its x86 instructions counted in the machine code numba shows."""
+"""What a numba kernel compiled to: its x86 instructions counted in the machine code numba shows, and
+where it came from in a fresh process (compiled, or loaded from numba's disk cache)."""
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
 
 FMA = r"\bvfn?m(?:add|sub)(?:sub|add)?\d{3}[sp][sd]\b"       # x86 FMA3: vfmadd231sd, vfnmsub132pd, ...
 MULTIPLY = r"\bv?mul[sp]d\b"
@@ -24,3 +28,12 @@ def fma_control() -> int | None:
     contracted = numba.njit(fastmath=True)(lambda a, b, c: a * b + c)
     contracted(1.0, 2.0, 3.0)
     return count(contracted, FMA)
+
+
+def fresh_process_cache_counts(probe: str, cache_dir) -> tuple[int, int]:
+    """(kernels loaded from numba's disk cache, kernels compiled) in a fresh interpreter running
+    ``probe`` (Python that ends with ``k``, a dispatcher, having run) with its cache in ``cache_dir``."""
+    code = probe + "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return tuple(map(int, out.stdout.split()))

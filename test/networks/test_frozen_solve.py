@@ -1,8 +1,5 @@
 """The frozen nets' compiled solve: every outcome bit for bit the Python kernel's, no FMA, cached on disk."""
 import math
-import os
-import subprocess
-import sys
 
 import machine_code
 import numpy as np
@@ -194,12 +191,6 @@ def test_a_second_process_loads_the_kernel_from_the_disk_cache(tmp_path):
     probe = ("from arm_networks import frozen_solve\n"
              "P = frozen_solve.pack(((0.1,),), ((0.5, 0.5),), (1.0,), 1.0, 1.0, 1e-10, 1e6)\n"
              "k = frozen_solve.kernel()\n"
-             "k((0.1, 0.2), (0.0,), P, 0, 100)\n"
-             "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-
-    def run():
-        out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
-        return tuple(map(int, out.stdout.split()))
-    assert run() == (0, 1)
-    assert run() == (1, 0)
+             "k((0.1, 0.2), (0.0,), P, 0, 100)\n")
+    assert machine_code.fresh_process_cache_counts(probe, tmp_path) == (0, 1)
+    assert machine_code.fresh_process_cache_counts(probe, tmp_path) == (1, 0)

@@ -1,6 +1,4 @@
 """The hand-written RK4 of stanford_arm_sim.integrator, and its compiled stages."""
-import os
-import subprocess
 import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -229,14 +227,6 @@ def test_a_plant_readies_the_compiled_stage_when_it_is_built():
 def test_a_second_process_loads_the_stage_from_the_disk_cache(tmp_path):
     """numba caches the stage on disk (NUMBA_CACHE_DIR here, beside the module by default): the first
     process compiles it, the next loads it."""
-    probe = ("from stanford_arm_sim import integrator\n"
-             "integrator.prepare(3)\n"
-             "k = integrator.kernel()\n"
-             "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-
-    def run():
-        out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
-        return tuple(map(int, out.stdout.split()))
-    assert run() == (0, 1)
-    assert run() == (1, 0)
+    probe = "from stanford_arm_sim import integrator\nintegrator.prepare(3)\nk = integrator.kernel()\n"
+    assert machine_code.fresh_process_cache_counts(probe, tmp_path) == (0, 1)
+    assert machine_code.fresh_process_cache_counts(probe, tmp_path) == (1, 0)
