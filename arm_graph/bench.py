@@ -770,7 +770,8 @@ def run_all(scale: float = 1.0, skip_realtime: bool = False, domain_base: int | 
         r.pop("_log")
         res[key] = r
     progress(f"whole in-process runs, set-up included ({s['whole_runs']} + 1 of each) ...")
-    res["whole_runs"] = bench_goals.whole_runs(s["whole_runs"])
+    res["whole_runs"] = bench_goals.whole_runs(s["whole_runs"], floor=bench_paired.timed(
+        bare_aba_pass(inputs, 4 * loop["substeps"])), floor_steps=len(inputs))
     progress(f"controller update times ({s['controller_steps']} samples each) ...")
     res["controllers"] = controller_update_times(s["controller_steps"])
     for label, over in VSC_VARIANTS.items():

@@ -28,8 +28,8 @@ WHOLE_RUNS = (("pid", "pid", None), ("mrac2", "mrac2", None), ("dnn", "dnn", Non
               ("adaptive vsc with NN_a/NN_b and NN_p", "vsc", {**VSC_NN, "source": "nn"}))
 
 
-def whole_run(controller: str, overrides=None, scenario: str = SCENARIO) -> tuple[float, float]:
-    """Wall seconds of one whole run, set-up included, and the seconds it simulated."""
+def whole_run(controller: str, overrides=None, scenario: str = SCENARIO) -> tuple[float, float, int]:
+    """Wall seconds of one whole run, set-up included, the seconds it simulated and its steps."""
     from arm_runtime.engine import build_controllers, run_closed_loop
     from stanford_arm_sim.dh import joint_names
     from stanford_arm_sim.plant import PlantConfig
@@ -43,23 +43,51 @@ def whole_run(controller: str, overrides=None, scenario: str = SCENARIO) -> tupl
     dt = time.perf_counter() - t0
     if log.status != "finished":
         raise RuntimeError(f"whole run of {scenario} under {controller} ended {log.status}: {log.message}")
-    return dt, (len(log.t) - 1) * config.control_period
+    return dt, (len(log.t) - 1) * config.control_period, len(log.t) - 1
 
 
-def whole_runs(runs: int = 5, scenario: str = SCENARIO) -> dict:
+def whole_runs(runs: int = 5, scenario: str = SCENARIO, floor=None, floor_steps: int = 1) -> dict:
     """Each of :data:`WHOLE_RUNS` ``runs`` times, interleaved (the first, which imports and loads caches,
-    left out of the median but reported): the median multiple of real time."""
-    out = {label: {"controller": c, "times": []} for label, c, _ in WHOLE_RUNS}
+    left out of the median but reported): the median multiple of real time.
+
+    ``floor``: a pass of the bare-ABA floor (:func:`arm_graph.bench_paired.timed`; ``floor_steps``
+    control steps' worth), timed by turns with the runs, one pass beside each run, before it and after
+    it in turn: ``floor_ratio`` is the median over a row's runs of the run's time per step, set-up
+    included, against its floor pass's, and ``floor_us_per_step`` says how fast the host ran while
+    the row was measured."""
+    out = {label: {"controller": c, "times": [], "ratios": [], "floor_steps_us": []} for label, c, _ in WHOLE_RUNS}
+    turn = 0
     for _ in range(runs + 1):
         for label, controller, over in WHOLE_RUNS:
-            dt, simulated = whole_run(controller, over, scenario)
-            out[label]["times"].append(dt)
-            out[label]["simulated_seconds"] = simulated
+            before = floor is not None and turn % 2 == 1
+            fb = floor()[0] if before else None
+            dt, simulated, steps = whole_run(controller, over, scenario)
+            fa = floor()[0] if floor is not None and not before else fb
+            turn += 1
+            r = out[label]
+            r["times"].append(dt)
+            r["simulated_seconds"], r["steps"] = simulated, steps
+            if floor is not None:
+                per_floor_step = fa / floor_steps
+                r["ratios"].append(dt / steps / per_floor_step)
+                r["floor_steps_us"].append(per_floor_step * 1e6)
     for r in out.values():
         first, rest = r["times"][0], r["times"][1:]
         r.update(runs=len(rest), first_run_seconds=first, median_seconds=float(np.median(rest)),
                  realtime_factor=r["simulated_seconds"] / float(np.median(rest)))
+        ratios, floors = r.pop("ratios")[1:], r.pop("floor_steps_us")[1:]
+        if ratios:
+            r.update(floor_ratio=float(np.median(ratios)), floor_us_per_step=float(np.median(floors)))
     return out
+
+
+def _floor_text(r: dict, period: float) -> str:
+    """What a row timed by turns with its bare-ABA floor says about the host (empty without one)."""
+    if "floor_ratio" not in r:
+        return ""
+    return (f"; {r['floor_ratio']:.2f}x the bare-ABA floor timed by turns with it, {r['floor_us_per_step']:.1f} us a "
+            f"step: {GOAL_REALTIME_FACTOR:.0f}x needs a host whose floor is at most "
+            f"{1e6 * period / GOAL_REALTIME_FACTOR / r['floor_ratio']:.1f} us a step")
 
 
 def _rounds(row: dict, field: str, unit: str) -> str:
@@ -121,10 +149,7 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
                        ("in_process_vsc_all_nn", "in process, three adaptive vsc joints with NN_a/NN_b and NN_p")):
         r = res.get(key) or {}
         add(label, r.get("realtime_factor"), lambda x, r=r: f"{x:.1f}x real time" + (
-            f" ({r['floor_ratio']:.2f}x the bare-ABA floor timed by turns with it, {r['floor_us_per_step']:.1f} us "
-            f"a step: {GOAL_REALTIME_FACTOR:.0f}x needs a host whose floor is at most "
-            f"{1e6 * r['substeps'] * r['integration_step'] / GOAL_REALTIME_FACTOR / r['floor_ratio']:.1f} us a step)"
-            if "floor_ratio" in r else ""),
+            f" ({_floor_text(r, r['substeps'] * r['integration_step'])[2:]})" if "floor_ratio" in r else ""),
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
     peer = res.get("mujoco_peer") or {}
     add("the plant's RK4 step", peer.get("ratio"),
@@ -136,7 +161,8 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         w = whole.get(label)
         add(f"a whole in-process run of the composite task, set-up included: {label}",
             w["realtime_factor"] if w else None,
-            lambda x, w=w: f"{x:.1f}x real time ({w['median_seconds'] * 1e3:.0f} ms a run)",
+            lambda x, w=w: f"{x:.1f}x real time ({w['median_seconds'] * 1e3:.0f} ms a run"
+                           f"{_floor_text(w, w['simulated_seconds'] / w['steps']) if 'steps' in w else ''})",
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
     return rows
 

@@ -7,6 +7,7 @@ import json
 import math
 import time
 
+import numpy as np
 import pytest
 
 from arm_graph import bench, bench_floor, bench_goals, bench_messages, bench_peer, bench_profile
@@ -270,7 +271,28 @@ def test_whole_runs_with_their_set_up():
     for w in r.values():
         assert w["runs"] == 1 and len(w["times"]) == 2
         assert positive(w["realtime_factor"]) and positive(w["first_run_seconds"])
-        assert w["simulated_seconds"] == pytest.approx(1.2)
+        assert w["simulated_seconds"] == pytest.approx(1.2) and w["steps"] == 120
+        assert "floor_ratio" not in w
+
+
+def test_whole_runs_by_turns_with_their_floor():
+    """A floor pass beside each run: the ratio of the run's time per step to the floor's, and the floor's
+    time per step, each the median over the runs after the first; the goal row says what host 100x needs."""
+    passes = []
+
+    def floor():
+        passes.append(1)
+        return 0.002, 0.002       # a pass of 4 steps' floor: 500 us a step
+    r = bench_goals.whole_runs(runs=2, scenario="step", floor=floor, floor_steps=4)
+    assert len(passes) == 3 * len(bench_goals.WHOLE_RUNS)
+    for w in r.values():
+        assert w["floor_us_per_step"] == pytest.approx(500.0)
+        assert w["floor_ratio"] == pytest.approx(float(np.median(w["times"][1:])) / 120 / 500e-6)
+    rows = {label: now for label, now, _, _ in bench_goals.goal_rows({"whole_runs": r})}
+    pid = rows["a whole in-process run of the composite task, set-up included: pid"]
+    limit = 1e6 * 0.01 / 100 / r["pid"]["floor_ratio"]
+    assert (f"x the bare-ABA floor timed by turns with it, 500.0 us a step: 100x needs a host whose floor is at "
+            f"most {limit:.1f} us a step)") in pid
 
 
 def test_goal_rows_name_what_is_missing():
