@@ -59,16 +59,17 @@ def whole_runs(runs: int = 5, scenario: str = SCENARIO, floor=None, floor_steps:
     turn = 0
     for _ in range(runs + 1):
         for label, controller, over in WHOLE_RUNS:
-            before = floor is not None and turn % 2 == 1
-            fb = floor()[0] if before else None
+            floor_first = floor is not None and turn % 2 == 1
+            floor_wall = floor()[0] if floor_first else None
             dt, simulated, steps = whole_run(controller, over, scenario)
-            fa = floor()[0] if floor is not None and not before else fb
+            if floor is not None and not floor_first:
+                floor_wall = floor()[0]
             turn += 1
             r = out[label]
             r["times"].append(dt)
             r["simulated_seconds"], r["steps"] = simulated, steps
             if floor is not None:
-                per_floor_step = fa / floor_steps
+                per_floor_step = floor_wall / floor_steps
                 r["ratios"].append(dt / steps / per_floor_step)
                 r["floor_steps_us"].append(per_floor_step * 1e6)
     for r in out.values():
@@ -82,10 +83,9 @@ def whole_runs(runs: int = 5, scenario: str = SCENARIO, floor=None, floor_steps:
 
 
 def _floor_text(r: dict, period: float) -> str:
-    """What a row timed by turns with its bare-ABA floor says about the host (empty without one)."""
-    if "floor_ratio" not in r:
-        return ""
-    return (f"; {r['floor_ratio']:.2f}x the bare-ABA floor timed by turns with it, {r['floor_us_per_step']:.1f} us a "
+    """What a row timed by turns with its bare-ABA floor (``floor_ratio``) says about the host; ``period``
+    is its control period."""
+    return (f"{r['floor_ratio']:.2f}x the bare-ABA floor timed by turns with it, {r['floor_us_per_step']:.1f} us a "
             f"step: {GOAL_REALTIME_FACTOR:.0f}x needs a host whose floor is at most "
             f"{1e6 * period / GOAL_REALTIME_FACTOR / r['floor_ratio']:.1f} us a step")
 
@@ -149,7 +149,7 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
                        ("in_process_vsc_all_nn", "in process, three adaptive vsc joints with NN_a/NN_b and NN_p")):
         r = res.get(key) or {}
         add(label, r.get("realtime_factor"), lambda x, r=r: f"{x:.1f}x real time" + (
-            f" ({_floor_text(r, r['substeps'] * r['integration_step'])[2:]})" if "floor_ratio" in r else ""),
+            f" ({_floor_text(r, r['substeps'] * r['integration_step'])})" if "floor_ratio" in r else ""),
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
     peer = res.get("mujoco_peer") or {}
     add("the plant's RK4 step", peer.get("ratio"),
@@ -162,7 +162,8 @@ def goal_rows(res: dict) -> list[tuple[str, str, str, str]]:
         add(f"a whole in-process run of the composite task, set-up included: {label}",
             w["realtime_factor"] if w else None,
             lambda x, w=w: f"{x:.1f}x real time ({w['median_seconds'] * 1e3:.0f} ms a run"
-                           f"{_floor_text(w, w['simulated_seconds'] / w['steps']) if 'steps' in w else ''})",
+                           + (f"; {_floor_text(w, w['simulated_seconds'] / w['steps'])}" if "floor_ratio" in w else "")
+                           + ")",
             f">= {GOAL_REALTIME_FACTOR:.0f}x real time", lambda x: x >= GOAL_REALTIME_FACTOR)
     return rows
 
