@@ -89,25 +89,19 @@ def _stage(s, a, i):
     h, h2, h6 = s[b + _H], s[b + _H2], s[b + _H6]
     qa, va, ta, q, v = _QA * n, _VA * n, _TA * n, _Q * n, _V * n
     w, x, y, a1, a2, a3 = _W * n, _X * n, _Y * n, _A1 * n, _A2 * n, _A3 * n
+    # Stages 1-3 differ only in where they keep their acceleration and velocity, the velocity their
+    # position argument steps with, and the step's fraction: (a1, w, v, h/2), (a2, x, w, h/2), (a3, y, x, h).
+    acc, vel, prev = (a1, w, v) if i == 1 else (a2, x, w) if i == 2 else (a3, y, x)
+    c = h if i == 3 else h2
     for j in range(n):
         if i == 0:
             s[qa + j] = s[q + j]
             s[va + j] = s[v + j]
-        elif i == 1:
-            s[a1 + j] = a[j]
-            s[w + j] = s[v + j] + h2 * a[j]
-            s[qa + j] = s[q + j] + h2 * s[v + j]
-            s[va + j] = s[w + j]
-        elif i == 2:
-            s[a2 + j] = a[j]
-            s[x + j] = s[v + j] + h2 * a[j]
-            s[qa + j] = s[q + j] + h2 * s[w + j]
-            s[va + j] = s[x + j]
-        elif i == 3:
-            s[a3 + j] = a[j]
-            s[y + j] = s[v + j] + h * a[j]
-            s[qa + j] = s[q + j] + h * s[x + j]
-            s[va + j] = s[y + j]
+        elif i <= 3:
+            s[acc + j] = a[j]
+            s[vel + j] = s[v + j] + c * a[j]
+            s[qa + j] = s[q + j] + c * s[prev + j]
+            s[va + j] = s[vel + j]
         else:
             s[q + j] = s[q + j] + h6 * (s[v + j] + 2.0 * (s[w + j] + s[x + j]) + s[y + j])
             s[v + j] = s[v + j] + h6 * (s[a1 + j] + 2.0 * (s[a2 + j] + s[a3 + j]) + a[j])
